@@ -1,0 +1,38 @@
+# symadapt: make demo | make test | make bench | make check | make notebooks
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP_BASE := $(VENV)/.installed-base
+STAMP_TEST := $(VENV)/.installed-test
+OUT    ?= build/paper
+
+.PHONY: demo test bench check notebooks lint clean
+
+$(BIN)/python:
+	@$(PYTHON) -m venv $(VENV)
+	@$(BIN)/python -m pip install --quiet --upgrade pip
+
+$(STAMP_BASE): pyproject.toml | $(BIN)/python
+	@echo "installing symadapt into $(VENV) ..."
+	@$(BIN)/python -m pip install --quiet -e .
+	@touch $@
+
+$(STAMP_TEST): pyproject.toml | $(BIN)/python
+	@echo "installing symadapt[test] into $(VENV) ..."
+	@$(BIN)/python -m pip install --quiet -e ".[test]"
+	@touch $@ $(STAMP_BASE)
+
+demo: $(STAMP_BASE)
+	@$(BIN)/symadapt paper --out $(OUT)
+
+test: $(STAMP_TEST)
+	@$(BIN)/python -m pytest -q
+
+bench: $(STAMP_TEST)
+	@$(BIN)/python -m benchmarks
+
+lint: $(STAMP_TEST)
+	@$(BIN)/ruff check .
+
+clean:
+	rm -rf build .pytest_cache

@@ -1,0 +1,128 @@
+"""Basis functions phi: R^N -> R^d of the N past outputs, as CasADi expressions (2).
+
+A :class:`Basis` holds one CasADi SX expression of the symbol ``x = [y_{t-1}, ..., y_{t-N}]``
+and the Function that evaluates it. Everything downstream (the law, the simulator, the
+generated C and the proof layer) reads the basis from this one expression.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import casadi as cs
+import numpy as np
+
+from . import _validate as v
+from .errors import NonFiniteError, ParameterTypeError, ShapeError
+
+# Points at which a user basis is evaluated once at construction, to reject a callable
+# that is singular or non-finite at ordinary states (the sector bound (5) needs phi
+# finite everywhere). Scaled per component by these factors.
+_PROBE_SCALES = (0.0, 1.0, -1.0, 0.5, -3.0, 10.0, -100.0)
+
+
+@dataclass(frozen=True, eq=False)
+class Basis:
+    """phi(x) with x the vector of N past outputs.
+
+    Use :meth:`paper`, :meth:`linear`, :meth:`polynomial` or :meth:`from_callable`
+    rather than the constructor.
+    """
+
+    name: str
+    N: int
+    d: int
+    x: cs.SX = field(repr=False)
+    expr: cs.SX = field(repr=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "_function", cs.Function(
+            f"phi_{_c_name(self.name)}", [self.x], [self.expr], ["x"], ["phi"]))
+
+    @property
+    def function(self) -> cs.Function:
+        """CasADi Function ``phi(x)`` with input ``x`` (N) and output ``phi`` (d)."""
+        return self._function
+
+    def __call__(self, x):
+        """phi evaluated on a CasADi symbol/expression or a numeric vector of length N."""
+        if isinstance(x, (cs.SX, cs.MX)):
+            return self._function(x)
+        arr = v.finite_array("x", x, shape=(self.N,))
+        return np.array(self._function(arr)).reshape(self.d)
+
+    # -- built-ins -------------------------------------------------------------------
+    @classmethod
+    def paper(cls) -> "Basis":
+        """The Section 5 basis phi(y) = y^3 / (1 + y^2)  (N = 1, d = 1)."""
+        return cls.from_callable(lambda x: x[0] ** 3 / (1 + x[0] ** 2), N=1, name="paper")
+
+    @classmethod
+    def linear(cls, N: int = 1) -> "Basis":
+        """phi(x) = x: the linear ARX-type model (N = d)."""
+        N = v.positive_int("N", N)
+        return cls.from_callable(lambda x: x, N=N, name=f"linear{N}")
+
+    @classmethod
+    def polynomial(cls, degree: int, *, N: int = 1, constant: bool = False) -> "Basis":
+        """phi(x) = [x_i^k for i < N, 1 <= k <= degree] (+ a constant 1 if asked).
+
+        For degree >= 2 this grows faster than linear, (C2) rather than (C1).
+        """
+        degree = v.positive_int("degree", degree)
+        N = v.positive_int("N", N)
+
+        def phi(x):
+            terms = [x[i] ** k for i in range(N) for k in range(1, degree + 1)]
+            if constant:
+                terms.insert(0, cs.SX(1))
+            return cs.vertcat(*terms)
+
+        return cls.from_callable(phi, N=N, name=f"poly{degree}n{N}{'c' if constant else ''}")
+
+    @classmethod
+    def from_callable(cls, fn: Callable, *, N: int, d: int | None = None, name: str = "user") -> "Basis":
+        """Build a basis from ``fn(x)`` working on a CasADi SX column of length N.
+
+        ``fn`` must return a CasADi expression (or a list/tuple of them) with d entries;
+        when ``d`` is given the size is checked against it. The result is evaluated at a
+        few probe states and must be finite there.
+        """
+        N = v.positive_int("N", N)
+        if d is not None:
+            d = v.positive_int("d", d)
+        if not callable(fn):
+            raise ParameterTypeError("fn", "a callable taking a CasADi SX vector", fn)
+        x = cs.SX.sym("x", N)
+        try:
+            out = fn(x)
+        except Exception as exc:  # the user's callable failed on symbols: say so plainly
+            raise ParameterTypeError(
+                "fn", "a callable that works on CasADi SX symbols", f"{fn!r} raising {exc!r}") from exc
+        if isinstance(out, (list, tuple)):
+            out = cs.vertcat(*[cs.SX(o) if not isinstance(o, cs.SX) else o for o in out])
+        if isinstance(out, (int, float)):
+            out = cs.SX(out)
+        if not isinstance(out, cs.SX):
+            raise ParameterTypeError("fn", "a callable returning a CasADi SX expression", type(out).__name__)
+        if out.shape[1] != 1 and out.shape[0] == 1:
+            out = out.T
+        if out.shape[1] != 1 or out.shape[0] < 1:
+            raise ShapeError("fn", "a column of basis values (d x 1)", f"an expression of shape {out.shape}")
+        if d is not None and out.shape[0] != d:
+            raise ShapeError("fn", f"{d} basis values (d = {d})", f"{out.shape[0]} values")
+        out = cs.densify(out)
+        basis = cls(name=name, N=N, d=out.shape[0], x=x, expr=out)
+        probe = np.ones(N) * np.linspace(1.0, 2.0, N)
+        for scale in _PROBE_SCALES:
+            val = np.array(basis.function(probe * scale)).ravel()
+            if not np.all(np.isfinite(val)):
+                raise NonFiniteError(
+                    "fn", "finite basis values at every state (sector bound (5))",
+                    f"{val.tolist()} at x = {(probe * scale).tolist()}")
+        return basis
+
+
+def _c_name(text: str) -> str:
+    return "".join(ch if ch.isalnum() else "_" for ch in text)

@@ -1,0 +1,90 @@
+"""Certainty-equivalence control (11) and the closed-loop step (plant + law + controller).
+
+    u_t = b_t^{-1} [y*_t - theta_t^T phi(x_t)]                             (11)
+
+:class:`ClosedLoop` assembles one CasADi Function for a whole step t-1 -> t, following the
+time convention of DESIGN.md section 3: the plant produces y_t from x_{t-1}, u_{t-1}, v_t,
+Delta_t; the law updates with chi_{t-1}, g_t, y_t; then u_t uses the new estimate.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from functools import cached_property
+
+import casadi as cs
+
+from .errors import ShapeError
+from .law import AdaptiveLaw
+from .plant import Plant
+
+STEP_INPUTS = ("estimate", "x", "u", "ystar", "v", "Delta", "g")
+# The first three outputs are the carried state, in the order of the first three inputs,
+# so the Function can be chained with mapaccum.
+STEP_OUTPUTS = ("estimate_next", "x_next", "u_next", "y", "gamma", "ebar", "f0", "D0", "active")
+
+
+def control_expression(law: AdaptiveLaw, phi_x: cs.SX, estimate: cs.SX, ystar: cs.SX) -> cs.SX:
+    """u_t = (y*_t - theta_t^T phi(x_t)) / b_t   (11)."""
+    d = law.d
+    return (ystar - cs.dot(estimate[:d], phi_x)) / estimate[d]
+
+
+class ClosedLoop:
+    """The plant and the adaptive controller as CasADi Functions of one step."""
+
+    def __init__(self, plant: Plant, law: AdaptiveLaw):
+        if plant.d != law.d:
+            raise ShapeError("law", f"a law for d = {plant.d} basis functions (the plant's)",
+                             f"a law with d = {law.d}")
+        self.plant = plant
+        self.law = law
+
+    @property
+    def N(self) -> int:
+        return self.plant.N
+
+    @property
+    def n_estimate(self) -> int:
+        return self.law.n_estimate
+
+    @cached_property
+    def step_function(self) -> cs.Function:
+        """closed_loop_step(estimate, x, u, ystar, v, Delta, g) ->
+        (estimate_next, x_next, u_next, y, gamma, ebar, f0, D0, active).
+
+        ``x`` = x_{t-1} = [y_{t-1}..y_{t-N}], ``u`` = u_{t-1}, signals at time t.
+        """
+        N, ne = self.N, self.n_estimate
+        est = cs.SX.sym("estimate", ne)
+        x = cs.SX.sym("x", N)
+        u = cs.SX.sym("u")
+        ystar, vt, delta, g = (cs.SX.sym(n) for n in ("ystar", "v", "Delta", "g"))
+        basis = self.plant.basis
+        y = self.plant.output_expression(x, u, vt, delta)  # (3)
+        phi_prev = cs.substitute(basis.expr, basis.x, x)
+        chi = cs.vertcat(phi_prev, u)  # chi_{t-1} = [phi(x_{t-1}), u_{t-1}]   (18)
+        law = self.law.expressions(est, chi, g, y)
+        x_next = cs.vertcat(y, x[: N - 1]) if N > 1 else y
+        phi_next = cs.substitute(basis.expr, basis.x, x_next)
+        u_next = control_expression(self.law, phi_next, law["estimate_next"], ystar)  # (11)
+        outs = dict(law, x_next=x_next, u_next=u_next, y=y)
+        return cs.Function("closed_loop_step", [est, x, u, ystar, vt, delta, g],
+                           [outs[k] for k in STEP_OUTPUTS], list(STEP_INPUTS), list(STEP_OUTPUTS))
+
+    @cached_property
+    def init_function(self) -> cs.Function:
+        """closed_loop_init(estimate, x, ystar) -> u: the control u_0 at t = 0 (no update)."""
+        est = cs.SX.sym("estimate", self.n_estimate)
+        x = cs.SX.sym("x", self.N)
+        ystar = cs.SX.sym("ystar")
+        basis = self.plant.basis
+        phi = cs.substitute(basis.expr, basis.x, x)
+        u = control_expression(self.law, phi, est, ystar)
+        return cs.Function("closed_loop_init", [est, x, ystar], [u], ["estimate", "x", "ystar"], ["u"])
+
+    @cached_property
+    def key(self) -> str:
+        """A hash of the two Functions' expression graphs (identifies compiled code)."""
+        text = self.step_function.serialize() + self.init_function.serialize()
+        return hashlib.sha256(text.encode()).hexdigest()

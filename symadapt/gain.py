@@ -1,0 +1,123 @@
+"""Relaxation gain policies gamma_t (25) that keep b_t away from zero (12).
+
+A policy is a frozen dataclass that builds gamma_t as a CasADi expression of the previous
+estimate b_{t-1} and the b-increment per unit gain c_t, where the update (22) gives
+
+    b_t(gamma) = b_{t-1} + gamma c_t,     c_t = f0 / ||w_t||^2 * sign(ebar_t) u_{t-1}.
+
+Every policy returns gamma_t inside [gamma_min, gamma_max] with 0 < gamma_min <= gamma_max < 2.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as cs
+
+from . import _validate as v
+from .errors import ValidationError
+
+# The singularity-avoiding policy moves gamma to the edge of the forbidden interval computed
+# with rho_sel = rho + SELECT_MARGIN * (rho_max - rho) rather than rho itself, so the
+# guarantee |b_t| >= rho |b_{t-1}| holds with a strict margin after floating-point rounding.
+# rho_sel < rho_max keeps the edge inside [gamma_min, gamma_max] (see rho_max).
+SELECT_MARGIN = 1e-3
+
+
+def _gamma_bounds(gamma_min, gamma_max):
+    lo = v.in_open_interval("gamma_min", gamma_min, 0.0, 2.0)
+    hi = v.in_open_interval("gamma_max", gamma_max, 0.0, 2.0)
+    if lo > hi:
+        raise ValidationError("gamma_min", f"gamma_min <= gamma_max = {hi:g}", gamma_min)
+    return lo, hi
+
+
+@dataclass(frozen=True)
+class FixedGain:
+    """gamma_t = gamma for every t (25) with gamma_min = gamma_max = gamma.
+
+    Makes no promise about b_t: with a fixed gain b_t can land on zero, and (11) is then
+    singular. Use :class:`SingularityAvoidingGain` to rule that out.
+    """
+
+    gamma: float = 1.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "gamma", v.in_open_interval("gamma", self.gamma, 0.0, 2.0))
+
+    @property
+    def gamma_min(self) -> float:
+        return self.gamma
+
+    @property
+    def gamma_max(self) -> float:
+        return self.gamma
+
+    def expression(self, b_prev: cs.SX, c: cs.SX) -> cs.SX:
+        return cs.SX(self.gamma)
+
+
+@dataclass(frozen=True)
+class SingularityAvoidingGain:
+    """gamma_t nearest to ``nominal`` such that |b_t| >= rho |b_{t-1}|.
+
+    b_t(gamma) = b_{t-1} + gamma c_t is linear in gamma, so the forbidden set
+    {gamma : |b_t(gamma)| < rho |b_{t-1}|} is the open interval gamma0 (1 -+ rho) around
+    gamma0 = -b_{t-1}/c_t. For 0 < rho < rho_max = (gamma_max - gamma_min)/(gamma_max +
+    gamma_min) that interval cannot cover [gamma_min, gamma_max], so a gamma outside it
+    always exists. The policy keeps ``nominal`` when it is outside the interval, and
+    otherwise takes the nearest edge (computed with a slightly larger rho, SELECT_MARGIN)
+    that lies in [gamma_min, gamma_max].
+
+    Guarantee (proved in proofs_checks): gamma_min <= gamma_t <= gamma_max and
+    |b_t| >= rho |b_{t-1}|, hence b_t != 0 for all t when b_0 != 0. Not guaranteed: a
+    uniform lower bound on |b_t| (it may shrink by the factor rho at every step).
+    """
+
+    nominal: float = 1.0
+    gamma_min: float = 0.1
+    gamma_max: float = 1.9
+    rho: float = 0.5
+
+    def __post_init__(self):
+        lo, hi = _gamma_bounds(self.gamma_min, self.gamma_max)
+        object.__setattr__(self, "gamma_min", lo)
+        object.__setattr__(self, "gamma_max", hi)
+        nominal = v.real_scalar("nominal", self.nominal)
+        if not (lo <= nominal <= hi):
+            raise ValidationError("nominal", f"a gain in [gamma_min, gamma_max] = [{lo:g}, {hi:g}]", self.nominal)
+        object.__setattr__(self, "nominal", nominal)
+        rmax = (hi - lo) / (hi + lo)
+        rho = v.real_scalar("rho", self.rho)
+        if not (0.0 < rho < rmax):
+            raise ValidationError(
+                "rho", f"0 < rho < (gamma_max - gamma_min)/(gamma_max + gamma_min) = {rmax:.6g}", self.rho)
+        object.__setattr__(self, "rho", rho)
+
+    @property
+    def rho_max(self) -> float:
+        """(gamma_max - gamma_min) / (gamma_max + gamma_min): the supremum of admissible rho."""
+        return (self.gamma_max - self.gamma_min) / (self.gamma_max + self.gamma_min)
+
+    @property
+    def rho_select(self) -> float:
+        return self.rho + SELECT_MARGIN * (self.rho_max - self.rho)
+
+    def expression(self, b_prev: cs.SX, c: cs.SX) -> cs.SX:
+        gn, gmin, gmax = self.nominal, self.gamma_min, self.gamma_max
+        rs = self.rho_select
+        # nominal is safe when |b_{t-1} + gamma_nom c_t| >= rho |b_{t-1}|
+        safe = cs.fabs(b_prev + gn * c) >= self.rho * cs.fabs(b_prev)
+        # gamma0 = -b_{t-1}/c_t, the gain that would put b_t on zero (guarded: c_t = 0 is
+        # always safe, the guard only keeps the unused branch free of a division by zero)
+        c_safe = cs.if_else(c == 0, 1, c)
+        gamma0 = -b_prev / c_safe
+        lo = gamma0 * (1 - rs)
+        hi = gamma0 * (1 + rs)
+        lo_ok = lo >= gmin
+        hi_ok = hi <= gmax
+        prefer_lo = (gn - lo) <= (hi - gn)
+        edge = cs.if_else(cs.logic_and(lo_ok, hi_ok),
+                          cs.if_else(prefer_lo, lo, hi),
+                          cs.if_else(lo_ok, lo, hi))
+        return cs.if_else(safe, gn, edge)

@@ -1,0 +1,71 @@
+"""The Section 5 example of the paper, exactly as DESIGN.md section 3 states it.
+
+    y_t = theta y_{t-1}^3 / (1 + y_{t-1}^2) + b u_{t-1} + v_t + Delta_t,  theta = -0.5, b = 4
+
+The printed plant equation shows "+ u_t" where the disturbance v_t belongs (a typesetting
+slip: u_t is not yet known at time t, and the text describes v_t as the PRBS); symadapt
+uses v_t. v_t is a 10-bit PRBS of amplitude 0.5, delta_t uniform on [0, 1],
+g_t = |G sin(omega t)| with G = 1, omega = 0.6, Delta_t = delta_t g_t; initial estimates
+theta = 1.5, b = 0.5, D = 0, eps = 0; T = 100; y* = 1 for t <= 40 and 5 for t > 40.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _validate as val
+from .basis import Basis
+from .errors import ValidationError
+from .law import AdaptiveLaw, GainPolicy, Variant
+from .plant import Plant
+from .signals import Scenario, piecewise, prbs, sine_bound, uniform
+
+THETA, B = -0.5, 4.0
+PRBS_BITS, PRBS_AMPLITUDE = 10, 0.5
+DELTA_RANGE = (0.0, 1.0)
+G, OMEGA = 1.0, 0.6
+INITIAL = (1.5, 0.5, 0.0, 0.0)
+STEPS = 100
+SETPOINTS = ((0, 1.0), (41, 5.0))
+
+
+@dataclass(frozen=True, eq=False)
+class PaperExample:
+    """The Section 5 setup; unpacks as ``plant, law, initial, scenario``."""
+
+    plant: Plant
+    law: AdaptiveLaw
+    initial: np.ndarray
+    scenario: Scenario
+    seed: int
+
+    def __iter__(self):
+        return iter((self.plant, self.law, self.initial, self.scenario))
+
+
+def paper_scenario(*, seed: int = 0, steps: int = STEPS, G: float = G, omega: float = OMEGA,
+                   amplitude: float = PRBS_AMPLITUDE) -> Scenario:
+    """The Section 5 signals for t = 0..steps, seeded (PRBS start state and delta_t)."""
+    steps = val.positive_int("steps", steps)
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValidationError("seed", "a non-negative integer", seed)
+    n = steps + 1
+    ss = np.random.SeedSequence(int(seed))
+    s_prbs, s_delta = (int(c.generate_state(1)[0]) for c in ss.spawn(2))
+    v = prbs(n, nbits=PRBS_BITS, amplitude=amplitude, seed=s_prbs)
+    delta = uniform(n, low=DELTA_RANGE[0], high=DELTA_RANGE[1], seed=s_delta)
+    g = sine_bound(n, G=G, omega=omega)
+    ystar = piecewise(n, [p for p in SETPOINTS if p[0] < n])
+    return Scenario(ystar=ystar, v=v, Delta=delta * g, g=g, eps_bound=abs(amplitude),
+                    D_bound=DELTA_RANGE[1], name=f"section5-seed{seed}")
+
+
+def paper_example(*, seed: int = 0, steps: int = STEPS, variant: Variant = Variant.CORRECTED,
+                  gain: GainPolicy | None = None) -> PaperExample:
+    """The Section 5 example: plant, law (corrected by default), initial estimate, scenario."""
+    plant = Plant(theta=[THETA], b=B, basis=Basis.paper())
+    law = AdaptiveLaw(1, variant=variant, gain=gain)
+    return PaperExample(plant=plant, law=law, initial=np.array(INITIAL),
+                        scenario=paper_scenario(seed=seed, steps=steps), seed=int(seed))
