@@ -31,6 +31,9 @@ test: $(STAMP_TEST)
 bench: $(STAMP_TEST)
 	@$(BIN)/python -m benchmarks
 
+check: $(STAMP_BASE)
+	@$(BIN)/symadapt check
+
 lint: $(STAMP_TEST)
 	@$(BIN)/ruff check .
 

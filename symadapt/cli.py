@@ -1,0 +1,57 @@
+"""The ``symadapt`` command.
+
+Each subcommand lives in its own module exposing ``configure(parser)`` (adds arguments)
+and ``run(args) -> int`` (the exit code); this file only dispatches, importing a module
+when its subcommand runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+# name -> (module, one-line help)
+SUBCOMMANDS = {
+    "paper": ("symadapt.cli_paper", "run the Section 5 example; write Figures 1-3, CSV and JSON"),
+    "check": ("proofs_checks.cli", "prove or refute the paper's claims; print the report"),
+    "codegen": ("symadapt.codegen", "generate the update law (or controller step) as embedded C"),
+    "campaign": ("symadapt.campaign", "run a Monte Carlo campaign from a TOML config"),
+    "compare": ("symadapt.campaign", "compare every law and baseline on built-in scenarios"),
+}
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="symadapt",
+        description="Singularity-free adaptive control of nonlinear discrete-time systems.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name, (module, help_text) in SUBCOMMANDS.items():
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        p.set_defaults(_module=module)
+        try:
+            mod = importlib.import_module(module)
+        except ImportError as exc:  # a subcommand whose optional dependency is absent
+            p.set_defaults(_missing=str(exc))
+            continue
+        configure = getattr(mod, f"configure_{name}", None) or mod.configure
+        configure(p)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return 2
+    if getattr(args, "_missing", None):
+        print(f"symadapt {args.command}: unavailable ({args._missing})", file=sys.stderr)
+        return 2
+    mod = importlib.import_module(args._module)
+    run = getattr(mod, f"run_{args.command}", None) or mod.run
+    return int(run(args) or 0)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
