@@ -25,6 +25,7 @@ from . import _compiled
 from . import _validate as val
 from .controller import ClosedLoop
 from .errors import CompilerUnavailable, ParameterTypeError, ShapeError, ValidationError
+from .baselines.base import EstimatorLaw
 from .law import AdaptiveLaw
 from .plant import Plant
 from .signals import Scenario
@@ -33,22 +34,35 @@ _SIGNALS = ("ystar", "v", "Delta", "g")
 
 
 @lru_cache(maxsize=64)
-def closed_loop(plant: Plant, law: AdaptiveLaw) -> ClosedLoop:
-    """The (cached) ClosedLoop of a plant and a law."""
+def closed_loop(plant: Plant, law: AdaptiveLaw | EstimatorLaw) -> ClosedLoop:
+    """The (cached) ClosedLoop of a plant and a law (the paper's AdaptiveLaw or any
+    symadapt.baselines EstimatorLaw)."""
     if not isinstance(plant, Plant):
         raise ParameterTypeError("plant", "a symadapt.Plant", plant)
-    if not isinstance(law, AdaptiveLaw):
-        raise ParameterTypeError("law", "a symadapt.AdaptiveLaw", law)
-    return ClosedLoop(plant, law)
+    if not isinstance(law, (AdaptiveLaw, EstimatorLaw)):
+        raise ParameterTypeError("law", "a symadapt.AdaptiveLaw or a symadapt.baselines EstimatorLaw", law)
+    if isinstance(law, AdaptiveLaw):
+        return ClosedLoop(plant, law)
+    if plant.d != law.d:
+        raise ShapeError("law", f"a law for d = {plant.d} basis functions (the plant's)",
+                         f"a law with d = {law.d}")
+    return law.closed_loop(plant)
 
 
-def check_initial(law: AdaptiveLaw, initial, name: str = "initial", *, batch: bool = False) -> np.ndarray:
+def check_initial(law: AdaptiveLaw | EstimatorLaw, initial, name: str = "initial", *,
+                  batch: bool = False) -> np.ndarray:
     """Validate an initial estimate [theta, b, D, eps] (b != 0, D >= 0, eps >= 0); with
-    ``batch`` also a (B, d + 3) array of them."""
+    ``batch`` also a (B, d + 3) array of them. For a law with a longer state (RLS, ...)
+    the law's extra entries follow; an estimate of length d + 3 is extended by the law."""
     d = law.d
     arr = val.finite_array(name, initial)
-    if arr.ndim not in ((1, 2) if batch else (1,)) or arr.shape[-1] != d + 3:
+    extra = not isinstance(law, AdaptiveLaw) and law.n_estimate != d + 3
+    if extra and arr.ndim in ((1, 2) if batch else (1,)) and arr.shape[-1] == d + 3:
+        arr = law.extend_initial(arr)
+    if arr.ndim not in ((1, 2) if batch else (1,)) or arr.shape[-1] != law.n_estimate:
         want = f"[theta_1..theta_{d}, b, D, eps] of length d + 3 = {d + 3}"
+        if extra:
+            want += f" (or the full state of length {law.n_estimate})"
         raise ShapeError(name, want + (" (or a (B, d + 3) array)" if batch else ""),
                          f"an array of shape {arr.shape}")
     for i, row in enumerate(np.atleast_2d(arr)):
@@ -59,6 +73,8 @@ def check_initial(law: AdaptiveLaw, initial, name: str = "initial", *, batch: bo
             raise ValidationError(name, f"a non-negative initial D_0{where}", row[d + 1])
         if row[d + 2] < 0:
             raise ValidationError(name, f"a non-negative initial eps_0{where}", row[d + 2])
+        if extra:
+            law.check_extra(name, row[d + 3:], where)
     return arr
 
 
@@ -170,7 +186,8 @@ def _true_vector(plant: Plant, scenario: Scenario) -> np.ndarray | None:
 def _result(plant, scenario, est, y, u, gamma, ebar, f0, D0, active, diverged_at) -> SimulationResult:
     n = y.shape[0]
     true = _true_vector(plant, scenario)
-    V = None if true is None else np.sum((true - est) ** 2, axis=1)
+    # V (26) on [theta, b, D, eps]: a law's extra state entries (RLS covariance, ...) are not part of it
+    V = None if true is None else np.sum((true - est[:, : true.shape[0]]) ** 2, axis=1)
     ystar = scenario.ystar[:n].copy()
     return SimulationResult(
         t=np.arange(n), y=y, u=u, ystar=ystar, e=ystar - y, estimate=est, gamma=gamma, ebar=ebar,
@@ -371,7 +388,7 @@ def simulate_batch(plant: Plant, law: AdaptiveLaw, scenarios: Scenario | Sequenc
     V = None
     if all(s.bounds_known for s in scenarios):
         true = np.stack([_true_vector(plant, scenarios[j]) for j in scenario_index])
-        V = np.sum((true[:, None, :] - out["estimate"]) ** 2, axis=2)
+        V = np.sum((true[:, None, :] - out["estimate"][:, :, : true.shape[1]]) ** 2, axis=2)
     ystar = sig["ystar"][scenario_index] if S > 1 else np.broadcast_to(sig["ystar"], (B, T + 1)).copy()
     return BatchResult(y=out["y"], u=out["u"], ystar=ystar, estimate=out["estimate"], gamma=out["gamma"],
                        ebar=out["ebar"], f0=out["f0"], D0=out["D0"], active=out["active"], V=V,
