@@ -1,0 +1,330 @@
+"""Comparison estimator laws, each a CasADi expression on the interfaces of the paper's law.
+
+All of them use the identification error (16) and the regressor (18) of the paper,
+
+    ebar_t = y_t - theta_{t-1}^T phi(x_{t-1}) - b_{t-1} u_{t-1}          (16)
+    chi_{t-1} = [phi(x_{t-1}), u_{t-1}]                                   (18)
+
+and drive the same certainty-equivalence control (11). The state starts with
+``[theta, b, D, eps]`` (19); the laws that do not learn bounds carry D and eps unchanged.
+The gain gamma_t comes from the same policies as the paper's law (25) (``FixedGain`` or
+``SingularityAvoidingGain``), applied to the b-increment, so a comparison can hold the
+singularity protection fixed and vary only the update.
+
+What each law needs to know in advance (``requires``):
+
+========================  ==========================================================
+law                       prior knowledge
+========================  ==========================================================
+NormalizedGradient        none (no robustness to disturbances: drifts, see docs)
+FixedDeadZone             the true bounds eps (6) and D (7b)
+SigmaModification         a reference (nominal) parameter vector and the leakage sigma
+BoxProjection             a box [lower, upper] holding [theta, b], b's sign known
+RLS                       none (initial covariance, optional forgetting)
+AdaptiveLaw (the paper)   none: learns eps and D (15)-(24)
+========================  ==========================================================
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import casadi as cs
+import numpy as np
+
+from .. import _validate as v
+from ..errors import ParameterTypeError, ShapeError, ValidationError
+from ..gain import FixedGain, SingularityAvoidingGain
+from .base import EstimatorLaw, MissingBoundError
+
+GainPolicy = FixedGain | SingularityAvoidingGain
+
+
+def _gain(gain, default=None):
+    if gain is None:
+        return default if default is not None else FixedGain(1.0)
+    if not isinstance(gain, (FixedGain, SingularityAvoidingGain)):
+        raise ParameterTypeError("gain", "a FixedGain or SingularityAvoidingGain", gain)
+    return gain
+
+
+def _d(d):
+    return v.positive_int("d", d)
+
+
+def _ident(estimate, chi, y, d):
+    """ebar_t (16) and ||chi_{t-1}||^2."""
+    theta0 = estimate[: d + 1]
+    ebar = y - cs.dot(theta0, chi)  # ebar_t = y_t - theta^T phi - b u   (16)
+    return theta0, ebar, cs.sumsqr(chi)
+
+
+def _with_params(estimate, theta0_next, d):
+    """The state with [theta, b] replaced and the rest carried unchanged."""
+    return cs.vertcat(theta0_next, estimate[d + 1:])
+
+
+@dataclass(frozen=True, eq=False)
+class NormalizedGradient(EstimatorLaw):
+    """Normalized gradient: the paper's update (20)/(22) without the dead zone.
+
+        theta0_t = theta0_{t-1} + gamma_t ebar_t chi_{t-1} / (1 + ||chi_{t-1}||^2)
+
+    i.e. (22) with f0 = |ebar_t| (D0 = 0, no dead zone). Needs no bounds, and is not robust:
+    with a bounded disturbance and a non-persistently exciting regressor the estimate can
+    drift without bound (docs/results.md). D and eps are carried unchanged.
+    """
+
+    d: int
+    gain: GainPolicy | None = None
+    label: str = field(default="gradient", init=False)
+    requires: tuple = field(default=(), init=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "d", _d(self.d))
+        object.__setattr__(self, "gain", _gain(self.gain))
+
+    def expressions(self, estimate, chi, g, y):
+        d = self.d
+        theta0, ebar, chi2 = _ident(estimate, chi, y, d)
+        step = ebar / (1 + chi2)  # ebar / (1 + ||chi||^2), (22) without (15)
+        gamma = self.gain.expression(estimate[d], step * chi[d])  # (25) on b_t = b + gamma c
+        nxt = _with_params(estimate, theta0 + gamma * step * chi, d)
+        return dict(estimate_next=nxt, gamma=gamma, ebar=ebar, f0=cs.fabs(ebar), D0=cs.SX(0),
+                    active=ebar != 0)
+
+
+@dataclass(frozen=True, eq=False)
+class FixedDeadZone(EstimatorLaw):
+    """Classical dead zone with the bounds known in advance (Goodwin and Sin; Ortega and Lozano):
+
+        D0(t)  = eps + D g_t                        (21) with the true eps, D fixed
+        f0     = |ebar_t| - D0(t) if |ebar_t| >= D0(t), else 0      (15), corrected
+        theta0_t = theta0_{t-1} + gamma_t f0 sign(ebar_t) chi_{t-1} / (1 + ||chi_{t-1}||^2)
+
+    Requires ``eps_bound`` (6) and ``D_bound`` (7b); raises MissingBoundError without them.
+    The D and eps entries of the state are carried unchanged (set them to the bounds).
+    """
+
+    d: int
+    eps_bound: float | None = None
+    D_bound: float | None = None
+    gain: GainPolicy | None = None
+    label: str = field(default="dead-zone", init=False)
+    requires: tuple = field(default=("eps_bound", "D_bound"), init=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "d", _d(self.d))
+        for name in ("eps_bound", "D_bound"):
+            value = getattr(self, name)
+            if value is None:
+                raise MissingBoundError(name, f"the known bound {name} (the fixed dead zone needs eps (6) "
+                                        "and D (7b) in advance)", None)
+            value = v.real_scalar(name, value)
+            if value < 0:
+                raise ValidationError(name, "a non-negative bound", value)
+            object.__setattr__(self, name, value)
+        object.__setattr__(self, "gain", _gain(self.gain))
+
+    def expressions(self, estimate, chi, g, y):
+        d = self.d
+        theta0, ebar, chi2 = _ident(estimate, chi, y, d)
+        D0 = self.eps_bound + self.D_bound * g  # D0(t) = eps + D g_t with the true bounds
+        a = cs.fabs(ebar)
+        f0 = cs.if_else(a >= D0, a - D0, 0)  # (15), corrected sign
+        step = f0 * cs.sign(ebar) / (1 + chi2)
+        gamma = self.gain.expression(estimate[d], step * chi[d])
+        nxt = _with_params(estimate, theta0 + gamma * step * chi, d)
+        return dict(estimate_next=nxt, gamma=gamma, ebar=ebar, f0=f0, D0=D0, active=f0 != 0)
+
+
+def _param_vector(name, value, d):
+    if value is None:
+        return None
+    arr = v.finite_array(name, np.atleast_1d(np.asarray(value, dtype=float)), shape=(d + 1,))
+    return tuple(float(x) for x in arr)
+
+
+@dataclass(frozen=True, eq=False)
+class SigmaModification(EstimatorLaw):
+    """sigma-modification (leakage, Ioannou and Kokotovic) of the normalized gradient:
+
+        theta0_t = theta0_{t-1} - sigma (theta0_{t-1} - theta0_ref)
+                   + gamma_t ebar_t chi_{t-1} / (1 + ||chi_{t-1}||^2)
+
+    Leakage is toward ``reference`` (a nominal [theta, b] with b != 0), not toward zero,
+    which would pull b_t onto the singularity of (11). Requires ``reference``; ``sigma`` in
+    (0, 1). Robust to bounded disturbances (no drift) at the price of a bias toward the
+    reference that does not vanish.
+    """
+
+    d: int
+    reference: tuple | None = None
+    sigma: float = 0.01
+    gain: GainPolicy | None = None
+    label: str = field(default="sigma-mod", init=False)
+    requires: tuple = field(default=("reference",), init=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "d", _d(self.d))
+        if self.reference is None:
+            raise MissingBoundError("reference", f"a nominal parameter vector [theta, b] of length "
+                                    f"{self.d + 1} to leak toward", None)
+        ref = _param_vector("reference", self.reference, self.d)
+        if ref[self.d] == 0:
+            raise ValidationError("reference", "a nominal b != 0 (leakage toward b = 0 makes (11) singular)", ref)
+        object.__setattr__(self, "reference", ref)
+        object.__setattr__(self, "sigma", v.in_open_interval("sigma", self.sigma, 0.0, 1.0))
+        object.__setattr__(self, "gain", _gain(self.gain))
+
+    def expressions(self, estimate, chi, g, y):
+        d = self.d
+        theta0, ebar, chi2 = _ident(estimate, chi, y, d)
+        ref = cs.DM(self.reference)
+        step = ebar / (1 + chi2)
+        leak = -self.sigma * (theta0 - ref)  # -sigma (theta0 - theta0_ref)
+        # b_t(gamma) = b_{t-1} + leak_b + gamma c: the policy sees the leaked b as its base
+        gamma = self.gain.expression(estimate[d] + leak[d], step * chi[d])
+        nxt = _with_params(estimate, theta0 + leak + gamma * step * chi, d)
+        return dict(estimate_next=nxt, gamma=gamma, ebar=ebar, f0=cs.fabs(ebar), D0=cs.SX(0),
+                    active=ebar != 0)
+
+
+@dataclass(frozen=True, eq=False)
+class BoxProjection(EstimatorLaw):
+    """Normalized gradient with projection onto a known box (Goodwin and Sin, Sec. 3.3):
+
+        theta0_t = Proj_[lower, upper]( theta0_{t-1} + gamma ebar_t chi_{t-1} / (1 + ||chi||^2) )
+
+    componentwise clipping. Requires the box (``lower``, ``upper``, length d + 1); the b
+    interval must not contain 0 (the sign of b known), which keeps (11) non-singular.
+    """
+
+    d: int
+    lower: tuple | None = None
+    upper: tuple | None = None
+    gamma: float = 1.0
+    label: str = field(default="projection", init=False)
+    requires: tuple = field(default=("lower", "upper"), init=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "d", _d(self.d))
+        d = self.d
+        for name in ("lower", "upper"):
+            if getattr(self, name) is None:
+                raise MissingBoundError(name, f"the {name} corner of a known box for [theta, b] "
+                                        f"(length {d + 1})", None)
+            object.__setattr__(self, name, _param_vector(name, getattr(self, name), d))
+        lo, hi = np.array(self.lower), np.array(self.upper)
+        if np.any(lo > hi):
+            i = int(np.argmax(lo > hi))
+            raise ValidationError("lower", f"lower <= upper componentwise (upper[{i}] = {hi[i]:g})", lo[i])
+        if lo[d] <= 0 <= hi[d]:
+            raise ValidationError("lower", "a b interval [lower_b, upper_b] not containing 0 (sign of b known)",
+                                  (lo[d], hi[d]))
+        object.__setattr__(self, "gamma", v.in_open_interval("gamma", self.gamma, 0.0, 2.0))
+
+    def expressions(self, estimate, chi, g, y):
+        d = self.d
+        theta0, ebar, chi2 = _ident(estimate, chi, y, d)
+        raw = theta0 + self.gamma * ebar / (1 + chi2) * chi
+        proj = cs.fmin(cs.fmax(raw, cs.DM(self.lower)), cs.DM(self.upper))  # Proj onto the box
+        return dict(estimate_next=_with_params(estimate, proj, d), gamma=cs.SX(self.gamma), ebar=ebar,
+                    f0=cs.fabs(ebar), D0=cs.SX(0), active=ebar != 0)
+
+
+@dataclass(frozen=True, eq=False)
+class RLS(EstimatorLaw):
+    """Recursive least squares with certainty equivalence (Goodwin and Sin, 3.3.54):
+
+        k_t   = P_{t-1} chi_{t-1} / (lambda + chi^T P_{t-1} chi)
+        theta0_t = theta0_{t-1} + gamma_t k_t ebar_t
+        P_t   = (P_{t-1} - k_t chi^T P_{t-1}) / lambda,   symmetrized (P + P^T)/2,
+                scaled down to trace(P_t) <= trace_max when larger
+
+    ``forgetting`` = lambda in (0, 1]. With lambda < 1 and a non-exciting regressor P grows
+    (windup); the trace clamp keeps it bounded. The state is [theta, b, D, eps, vech(P)]
+    (upper triangle of P row by row, (d+1)(d+2)/2 entries); an estimate of length d + 3 is
+    extended with P_0 = p0 I. ``gain`` defaults to gamma_t = 1 (plain RLS).
+    """
+
+    d: int
+    forgetting: float = 1.0
+    p0: float = 100.0
+    trace_max: float = 1e4
+    gain: GainPolicy | None = None
+    label: str = field(default="rls", init=False)
+    requires: tuple = field(default=(), init=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "d", _d(self.d))
+        lam = v.real_scalar("forgetting", self.forgetting)
+        if not (0.0 < lam <= 1.0):
+            raise ValidationError("forgetting", "a forgetting factor lambda in (0, 1]", self.forgetting)
+        object.__setattr__(self, "forgetting", lam)
+        p0 = v.real_scalar("p0", self.p0)
+        if p0 <= 0:
+            raise ValidationError("p0", "a positive initial covariance scale p0 > 0", self.p0)
+        object.__setattr__(self, "p0", p0)
+        tmax = v.real_scalar("trace_max", self.trace_max)
+        if tmax < p0 * (self.d + 1):
+            raise ValidationError("trace_max", f"trace_max >= trace(P_0) = p0 (d + 1) = {p0 * (self.d + 1):g}",
+                                  self.trace_max)
+        object.__setattr__(self, "trace_max", tmax)
+        object.__setattr__(self, "gain", _gain(self.gain))
+
+    @property
+    def n_extra(self) -> int:
+        m = self.d + 1
+        return m * (m + 1) // 2
+
+    def _unpack(self, vech):
+        m = self.d + 1
+        rows = []
+        idx = {}
+        k = 0
+        for i in range(m):
+            for j in range(i, m):
+                idx[(i, j)] = idx[(j, i)] = k
+                k += 1
+        for i in range(m):
+            rows.append(cs.horzcat(*[vech[idx[(i, j)]] for j in range(m)]))
+        return cs.vertcat(*rows)
+
+    def _pack(self, P):
+        m = self.d + 1
+        return cs.vertcat(*[P[i, j] for i in range(m) for j in range(i, m)])
+
+    def _initial_extra(self, initial):
+        m = self.d + 1
+        return np.array([self.p0 if i == j else 0.0 for i in range(m) for j in range(i, m)])
+
+    def check_extra(self, name, extra, where=""):
+        m = self.d + 1
+        P = np.zeros((m, m))
+        P[np.triu_indices(m)] = extra
+        P = P + np.triu(P, 1).T
+        if np.any(np.linalg.eigvalsh(P) <= 0):
+            raise ValidationError(name, f"a positive definite initial covariance P_0{where}", P.tolist())
+
+    def expressions(self, estimate, chi, g, y):
+        d = self.d
+        m = d + 1
+        theta0, ebar, _ = _ident(estimate, chi, y, d)
+        P = self._unpack(estimate[d + 3: d + 3 + self.n_extra])
+        Pchi = cs.mtimes(P, chi)
+        den = self.forgetting + cs.dot(chi, Pchi)
+        k = Pchi / den  # k_t = P chi / (lambda + chi^T P chi)
+        gamma = self.gain.expression(estimate[d], k[d] * ebar)
+        theta_next = theta0 + gamma * k * ebar
+        Pn = (P - cs.mtimes(k, Pchi.T)) / self.forgetting  # P_t = (P - k chi^T P) / lambda
+        Pn = (Pn + Pn.T) / 2  # keep P symmetric
+        tr = cs.trace(Pn)
+        Pn = Pn * cs.fmin(1, self.trace_max / tr)  # bound: trace(P_t) <= trace_max
+        nxt = cs.vertcat(theta_next, estimate[m: m + 2], self._pack(Pn))
+        return dict(estimate_next=nxt, gamma=gamma, ebar=ebar, f0=cs.fabs(ebar), D0=cs.SX(0),
+                    active=ebar != 0)
+
+
+__all__ = ["BoxProjection", "FixedDeadZone", "NormalizedGradient", "RLS", "SigmaModification",
+           "MissingBoundError", "ShapeError"]
