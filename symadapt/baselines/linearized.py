@@ -1,0 +1,320 @@
+"""Linearized baselines with python-control, and the frozen-parameter analysis.
+
+* :func:`linearize` -- the exact linearization of a plant (3) (or of a nominal model with
+  estimated theta, b) at an operating point, by CasADi Jacobians, as ``control.ss(dt=1)``.
+  With the state x_t = [y_t, ..., y_{t-N+1}] and v = Delta = 0,
+
+      x_{t+1} = F(x_t, u_t),   F = [f(x_t) + b u_t, y_t, ..., y_{t-N+2}]         (1)/(3)
+      A = dF/dx,  B = dF/du,  C = [1, 0, ..., 0],  D = 0   at (x_op, u_op).
+
+* :func:`design_controller` -- fixed-gain controllers designed on the linearization of a
+  nominal model: pole placement (``control.place``), LQR with integral action
+  (``control.dlqr`` on the system augmented with z_{t+1} = z_t + y_{t+1} - y*), deadbeat
+  (``control.acker`` with all poles at 0). The result is a :class:`FixedGainController`,
+  an EstimatorLaw whose closed loop replaces (11) by
+
+      u_t = u_ff(y*_t) - K (x_t - y*_t 1) - K_z z_t,   u_ff(y*) = (y* - f_nom(y* 1)) / b_nom
+
+  so it simulates through ``simulate`` / ``simulate_batch`` (compiled C) like every law.
+
+* :func:`frozen_pole` / :func:`frozen_pole_grid` -- with the estimates frozen at
+  (theta_hat, b_hat), the eigenvalues of the Jacobian at x = y* 1 of the closed-loop map
+  x_{t-1} -> x_t under the certainty-equivalence control (11); for N = 1 the single pole
+
+      lambda = phi'(y*) (theta - b theta_hat / b_hat).
+"""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import casadi as cs
+import numpy as np
+
+from .. import _validate as v
+from ..controller import STEP_INPUTS, STEP_OUTPUTS, ClosedLoop, control_expression
+from ..errors import ParameterTypeError, ShapeError, ValidationError
+from ..law import AdaptiveLaw
+from ..plant import Plant
+from .base import EstimatorLaw
+
+
+@dataclass(frozen=True, eq=False)
+class Linearization:
+    """A linearization: ``sys`` (control.StateSpace, dt = 1) and the operating point."""
+
+    sys: object
+    x_op: np.ndarray
+    u_op: float
+    y_op: float
+
+    @property
+    def A(self) -> np.ndarray:
+        return np.asarray(self.sys.A)
+
+    @property
+    def B(self) -> np.ndarray:
+        return np.asarray(self.sys.B)
+
+
+def _model(plant: Plant, theta=None, b=None) -> Plant:
+    if not isinstance(plant, Plant):
+        raise ParameterTypeError("plant", "a symadapt.Plant", plant)
+    if theta is None and b is None:
+        return plant
+    theta = plant.theta if theta is None else theta
+    b = plant.b if b is None else b
+    return Plant(theta=theta, b=b, basis=plant.basis)
+
+
+def _state_map(plant: Plant):
+    N = plant.N
+    x = cs.SX.sym("x", N)
+    u = cs.SX.sym("u")
+    y = plant.output_expression(x, u, 0, 0)  # y_{t+1} = f(x_t) + b u_t   (3), v = Delta = 0
+    xn = cs.vertcat(y, x[: N - 1]) if N > 1 else y
+    return x, u, xn
+
+
+def equilibrium_input(plant: Plant, y_op: float) -> float:
+    """u_op with y_op = f(y_op 1) + b u_op: the input holding the output at y_op."""
+    x, u, xn = _state_map(plant)
+    f0 = float(cs.Function("f", [x, u], [xn[0]])(np.full(plant.N, y_op), 0.0))
+    return (y_op - f0) / plant.b
+
+
+def linearize(plant: Plant, *, y_op: float, u_op: float | None = None, theta=None, b=None) -> Linearization:
+    """Exact linearization (CasADi Jacobians) of the plant, or of the model with the given
+    ``theta``/``b``, at x_op = y_op 1 and u_op (default: the equilibrium input)."""
+    import control
+
+    model = _model(plant, theta, b)
+    y_op = v.real_scalar("y_op", y_op)
+    if u_op is None:
+        u_op = equilibrium_input(model, y_op)
+    u_op = v.real_scalar("u_op", u_op)
+    x, u, xn = _state_map(model)
+    jac = cs.Function("lin", [x, u], [cs.jacobian(xn, x), cs.jacobian(xn, u)])
+    x_op = np.full(model.N, y_op)
+    A, B = (np.array(m, dtype=float) for m in jac(x_op, u_op))
+    C = np.zeros((1, model.N))
+    C[0, 0] = 1.0
+    return Linearization(sys=control.ss(A, B, C, np.zeros((1, 1)), dt=1), x_op=x_op, u_op=u_op, y_op=y_op)
+
+
+class Design(enum.Enum):
+    """Fixed-gain designs on the linearized nominal model."""
+
+    POLE_PLACEMENT = "pole-placement"
+    """u = u_ff - K (x - x*), K = control.place(A, B, poles); no integral action."""
+    LQR_INTEGRAL = "lqr-integral"
+    """[K, K_z] = control.dlqr(A_aug, B_aug, Q, R) with an integrator of y - y*."""
+    DEADBEAT = "deadbeat"
+    """K = control.acker(A, B, 0): all closed-loop poles at the origin."""
+
+
+@dataclass(frozen=True, eq=False)
+class FixedGainController(EstimatorLaw):
+    """A fixed linear controller around a nominal model (no adaptation), as an EstimatorLaw.
+
+    ``model`` is the nominal plant the design used (its f and b give the feedforward
+    u_ff(y*)); ``K`` (length N) the state gain, ``K_z`` the integral gain (0 = none). The
+    state is [theta_nom, b_nom, D, eps, z]: theta and b carried unchanged (they report the
+    design model), z_t = z_{t-1} + y_t - y*_t the integrator.
+    """
+
+    model: Plant
+    K: tuple
+    K_z: float = 0.0
+    design: Design = Design.POLE_PLACEMENT
+    label: str = field(default="fixed-gain", init=False)
+    requires: tuple = field(default=("nominal model",), init=False)
+
+    def __post_init__(self):
+        if not isinstance(self.model, Plant):
+            raise ParameterTypeError("model", "a symadapt.Plant (the nominal design model)", self.model)
+        K = v.finite_array("K", np.atleast_1d(np.asarray(self.K, dtype=float)), shape=(self.model.N,))
+        object.__setattr__(self, "K", tuple(float(k) for k in K))
+        object.__setattr__(self, "K_z", v.real_scalar("K_z", self.K_z))
+        object.__setattr__(self, "design", v.enum_member("design", self.design, Design))
+        object.__setattr__(self, "label", self.design.value)
+
+    @property
+    def d(self) -> int:
+        return self.model.d
+
+    @property
+    def n_extra(self) -> int:
+        return 1
+
+    def expressions(self, estimate, chi, g, y):
+        """No adaptation: the estimate is carried; ebar is the design model's prediction error.
+        (The integrator needs y*_t and is updated in the closed-loop step.)"""
+        d = self.d
+        ebar = y - cs.dot(estimate[: d + 1], chi)
+        z = cs.SX(0)
+        return dict(estimate_next=estimate, gamma=z, ebar=ebar, f0=z, D0=z, active=z)
+
+    def control(self, x, z, ystar) -> cs.SX:
+        """u = u_ff(y*) - K (x - y* 1) - K_z z, u_ff(y*) = (y* - f_nom(y* 1)) / b_nom."""
+        N = self.model.N
+        xs = cs.DM.ones(N) * ystar if N > 1 else ystar
+        u_ff = (ystar - self.model.f_expression(xs)) / self.model.b
+        return u_ff - cs.dot(cs.DM(self.K), x - xs) - self.K_z * z
+
+    def closed_loop(self, plant):
+        return FixedGainLoop(plant, self)
+
+
+class FixedGainLoop(ClosedLoop):
+    """The closed loop of a :class:`FixedGainController` on a plant (same Function
+    signatures as ClosedLoop, so the batch simulator and its compiled path run it)."""
+
+    @cached_property
+    def step_function(self) -> cs.Function:
+        N, ne, law = self.N, self.n_estimate, self.law
+        est = cs.SX.sym("estimate", ne)
+        x = cs.SX.sym("x", N)
+        u = cs.SX.sym("u")
+        ystar, vt, delta, g = (cs.SX.sym(n) for n in ("ystar", "v", "Delta", "g"))
+        basis = self.plant.basis
+        y = self.plant.output_expression(x, u, vt, delta)  # (3)
+        chi = cs.vertcat(cs.substitute(basis.expr, basis.x, x), u)
+        out = law.expressions(est, chi, g, y)
+        z = est[ne - 1] + (y - ystar)  # z_t = z_{t-1} + y_t - y*_t
+        est_next = cs.vertcat(est[: ne - 1], z)
+        x_next = cs.vertcat(y, x[: N - 1]) if N > 1 else y
+        u_next = law.control(x_next, z, ystar)
+        outs = dict(out, estimate_next=est_next, x_next=x_next, u_next=u_next, y=y)
+        return cs.Function("closed_loop_step", [est, x, u, ystar, vt, delta, g],
+                           [outs[k] for k in STEP_OUTPUTS], list(STEP_INPUTS), list(STEP_OUTPUTS))
+
+    @cached_property
+    def init_function(self) -> cs.Function:
+        est = cs.SX.sym("estimate", self.n_estimate)
+        x = cs.SX.sym("x", self.N)
+        ystar = cs.SX.sym("ystar")
+        u = self.law.control(x, est[self.n_estimate - 1], ystar)
+        return cs.Function("closed_loop_init", [est, x, ystar], [u], ["estimate", "x", "ystar"], ["u"])
+
+
+def design_controller(design: Design, plant: Plant, *, y_op: float, theta=None, b=None, poles=None,
+                      Q=None, R: float = 1.0) -> FixedGainController:
+    """Design a fixed-gain controller on the linearization at y_op of the nominal model
+    (``plant`` with ``theta``/``b`` replaced when given: e.g. the initial estimates).
+
+    ``poles`` (pole placement; default 0.5, 0.45, ...), ``Q`` (LQR state weight on [x, z],
+    default identity) and ``R`` (LQR input weight).
+    """
+    import control
+
+    design = v.enum_member("design", design, Design)
+    model = _model(plant, theta, b)
+    lin = linearize(model, y_op=y_op)
+    A, B = lin.A, lin.B
+    N = model.N
+    if design is Design.POLE_PLACEMENT:
+        if poles is None:
+            poles = [0.5 - 0.05 * i for i in range(N)]
+        poles = v.finite_array("poles", np.atleast_1d(poles), shape=(N,))
+        if np.any(np.abs(poles) >= 1):
+            raise ValidationError("poles", "closed-loop poles inside the unit circle", poles.tolist())
+        K = np.asarray(control.place(A, B, poles)).ravel()
+        return FixedGainController(model=model, K=tuple(K), design=design)
+    if design is Design.DEADBEAT:
+        K = np.asarray(control.acker(A, B, np.zeros(N))).ravel()
+        return FixedGainController(model=model, K=tuple(K), design=design)
+    C = np.asarray(lin.sys.C)
+    A_aug = np.block([[A, np.zeros((N, 1))], [C @ A, np.ones((1, 1))]])  # z_{t+1} = z_t + C x_{t+1}
+    B_aug = np.vstack([B, C @ B])
+    Q = np.eye(N + 1) if Q is None else v.finite_array("Q", Q, shape=(N + 1, N + 1))
+    R = v.real_scalar("R", R)
+    if R <= 0:
+        raise ValidationError("R", "a positive input weight R > 0", R)
+    K_aug, _, _ = control.dlqr(A_aug, B_aug, Q, np.array([[R]]))
+    K_aug = np.asarray(K_aug).ravel()
+    return FixedGainController(model=model, K=tuple(K_aug[:N]), K_z=float(K_aug[N]), design=design)
+
+
+def frozen_pole(plant: Plant, estimate, *, ystar: float) -> np.ndarray:
+    """Closed-loop poles (eigenvalues) at x = y* 1 of plant + (11) with the estimate frozen.
+
+    ``estimate`` is [theta_hat, b_hat] (d + 1) or [theta_hat, b_hat, D, eps] (d + 3).
+    """
+    fn = _frozen_jacobian(plant)
+    est = v.finite_array("estimate", estimate)
+    if est.ndim != 1 or est.shape[0] not in (plant.d + 1, plant.d + 3):
+        raise ShapeError("estimate", f"[theta_hat, b_hat] of length {plant.d + 1} (or d + 3)", f"shape {est.shape}")
+    if est[plant.d] == 0:
+        raise ValidationError("estimate", "b_hat != 0 ((11) is singular at b_hat = 0)", est[plant.d])
+    J = np.array(fn(est[: plant.d + 1], np.full(plant.N, v.real_scalar("ystar", ystar)), ystar))
+    return np.linalg.eigvals(J.reshape(plant.N, plant.N))
+
+
+def _frozen_jacobian(plant: Plant) -> cs.Function:
+    cache = _FROZEN.get(id(plant))
+    if cache is not None and cache[0] is plant:
+        return cache[1]
+    N, d = plant.N, plant.d
+    law = AdaptiveLaw(d)
+    p = cs.SX.sym("p", d + 1)
+    est = cs.vertcat(p, 0, 0)
+    x = cs.SX.sym("x", N)
+    ystar = cs.SX.sym("ystar")
+    phi = cs.substitute(plant.basis.expr, plant.basis.x, x)
+    u = control_expression(law, phi, est, ystar)  # (11), frozen estimate
+    y = plant.output_expression(x, u, 0, 0)
+    xn = cs.vertcat(y, x[: N - 1]) if N > 1 else y
+    fn = cs.Function("frozen_jacobian", [p, x, ystar], [cs.jacobian(xn, x)], ["p", "x", "ystar"], ["J"])
+    _FROZEN[id(plant)] = (plant, fn)
+    return fn
+
+
+_FROZEN: dict = {}
+
+
+def frozen_pole_grid(plant: Plant, theta_hat, b_hat, *, ystar: float) -> np.ndarray:
+    """Spectral radius of the frozen-estimate loop on the grid theta_hat x b_hat (d = 1):
+    array of shape (len(b_hat), len(theta_hat)); NaN where b_hat = 0."""
+    if plant.d != 1:
+        raise ShapeError("plant", "a plant with d = 1 (a 2-D grid of theta_hat, b_hat)", f"d = {plant.d}")
+    th = v.finite_array("theta_hat", theta_hat, shape=(None,))
+    bh = v.finite_array("b_hat", b_hat, shape=(None,))
+    fn = _frozen_jacobian(plant)
+    TH, BH = np.meshgrid(th, bh)
+    ok = BH != 0
+    P = np.vstack([TH.ravel(), np.where(ok, BH, 1.0).ravel()])
+    n = P.shape[1]
+    J = np.array(fn.map(n)(P, np.full((plant.N, n), ystar), np.full((1, n), ystar)))
+    N = plant.N
+    J = J.reshape(N, n, N) if N > 1 else J.reshape(1, n, 1)
+    rho = np.array([np.max(np.abs(np.linalg.eigvals(J[:, i, :].T))) for i in range(n)]).reshape(TH.shape)
+    return np.where(ok, rho, np.nan)
+
+
+def plot_frozen_poles(plant: Plant, theta_hat, b_hat, *, ystar: float, path, trajectory=None):
+    """Contour plot of the frozen-loop spectral radius over (theta_hat, b_hat), with the
+    stability boundary |lambda| = 1 and optionally an estimate trajectory; writes ``path``."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rho = frozen_pole_grid(plant, theta_hat, b_hat, ystar=ystar)
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    cf = ax.contourf(theta_hat, b_hat, np.log10(np.clip(rho, 1e-3, 1e3)), levels=30, cmap="viridis")
+    ax.contour(theta_hat, b_hat, rho, levels=[1.0], colors="w", linewidths=1.5)
+    fig.colorbar(cf, ax=ax, label="log10 |closed-loop pole| (frozen estimates)")
+    ax.plot([plant.theta[0]], [plant.b], "r*", ms=12, label="true (theta, b)")
+    if trajectory is not None:
+        tr = np.asarray(trajectory)
+        ax.plot(tr[:, 0], tr[:, 1], "w.-", ms=2, lw=0.7, label="estimate trajectory")
+    ax.set_xlabel("theta_hat")
+    ax.set_ylabel("b_hat")
+    ax.set_title(f"frozen-parameter loop at y* = {ystar:g} (white: |pole| = 1)")
+    ax.legend(loc="lower left", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
