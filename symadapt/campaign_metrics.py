@@ -1,0 +1,117 @@
+"""Per-run metrics of a batch and per-cell aggregates with confidence intervals.
+
+Per run (arrays over the runs of a batch):
+
+* ``rms_e``             sqrt(mean_{t>=1} e_t^2), e_t = y* - y_t (8)
+* ``tail_max_e``        max |e_t| over the tail (last ``tail`` fraction of the horizon)
+* ``tail_ratio``        max over the tail of |e_t| / (eps_T + D_T g_t): the bound (31) with the
+                        law's own final eps, D (NaN when the law learns no bounds: eps_T = D_T = 0)
+* ``tail_ratio_true``   max over the tail of |e_t| / (eps + D g_t): the minimum (10) with the true bounds
+* ``final_param_error`` ||[theta_T, b_T] - [theta, b]||;  ``max_param_error`` its max over t
+* ``max_norm``          max_t ||[theta_t, b_t, D_t, eps_t]||  (parameter drift)
+* ``min_abs_b``         min_t |b_t|  (distance to the singularity (12))
+* ``V_increases``       #{t : V_t > V_{t-1} (1 + 1e-9) + 1e-12} for V (26)
+* ``diverged``          1 when the state became non-finite or |y| or |u| exceeded the threshold
+
+The continuous metrics of a diverged run are NaN; aggregates are over completed runs, and the
+failure rate counts diverged runs, with a Clopper-Pearson interval.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+METRICS = ("rms_e", "tail_max_e", "tail_ratio", "tail_ratio_true", "final_param_error", "max_param_error",
+           "max_norm", "min_abs_b", "V_increases", "diverged")
+
+# V_t counts as an increase when V_t > V_{t-1} (1 + V_REL) + V_ABS: rounding of a
+# non-increasing V must not count (relative 1e-9 is ~1e7 ulps, far above rounding noise)
+V_REL, V_ABS = 1e-9, 1e-12
+CONFIDENCE = 0.95
+
+
+def run_metrics(batch, plant, *, tail: float, threshold: float, points: int) -> dict:
+    d = plant.d
+    B, T = batch.B, batch.T
+    y, u = batch.y, batch.u
+    e = batch.e
+    est = batch.estimate
+    finite_state = np.isfinite(y) & np.isfinite(u)
+    blowup = np.any((np.abs(np.where(finite_state, y, 0)) > threshold)
+                    | (np.abs(np.where(finite_state, u, 0)) > threshold), axis=1)
+    diverged = (batch.diverged_at >= 0) | blowup
+    true = np.concatenate([plant.theta, [plant.b]])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rms = np.sqrt(np.mean(e[:, 1:] ** 2, axis=1))
+        k0 = T + 1 - max(1, int(np.ceil(tail * T)))
+        abs_tail = np.abs(e[:, k0:])
+        tail_max = np.max(abs_tail, axis=1)
+        g = np.stack([batch.scenarios[j].g for j in batch.scenario_index])[:, k0:]
+        eps_T, D_T = est[:, -1, d + 2], est[:, -1, d + 1]
+        den = eps_T[:, None] + D_T[:, None] * g
+        ratio = np.where(np.all(den > 0, axis=1), np.max(abs_tail / np.where(den > 0, den, 1), axis=1), np.nan)
+        eps_true = np.array([batch.scenarios[j].eps_bound for j in batch.scenario_index])
+        D_true = np.array([batch.scenarios[j].D_bound for j in batch.scenario_index])
+        den_t = eps_true[:, None] + D_true[:, None] * g
+        ratio_true = np.where(np.all(den_t > 0, axis=1), np.max(abs_tail / np.where(den_t > 0, den_t, 1), axis=1),
+                              np.nan)
+        perr = np.linalg.norm(est[:, :, : d + 1] - true, axis=2)
+        norm = np.linalg.norm(est[:, :, : d + 3], axis=2)
+        min_b = np.min(np.abs(est[:, :, d]), axis=1)
+        if batch.V is not None:
+            V = batch.V
+            vinc = np.sum(V[:, 1:] > V[:, :-1] * (1 + V_REL) + V_ABS, axis=1).astype(float)
+        else:
+            vinc = np.full(B, np.nan)
+    out = dict(rms_e=rms, tail_max_e=tail_max, tail_ratio=ratio, tail_ratio_true=ratio_true,
+               final_param_error=perr[:, -1], max_param_error=np.max(perr, axis=1), max_norm=np.max(norm, axis=1),
+               min_abs_b=min_b, V_increases=vinc)
+    for k in out:
+        out[k] = np.where(diverged, np.nan, out[k]).astype(float)
+    out["diverged"] = diverged.astype(float)
+    idx = np.linspace(0, T, min(points, T + 1)).round().astype(int)
+    out["trace_t"] = idx
+    out["trace_norm"] = norm[:, idx]
+    out["trace_abs_e"] = np.abs(e[:, idx])
+    return out
+
+
+def clopper_pearson(k: int, n: int, confidence: float = CONFIDENCE) -> tuple[float, float]:
+    """Exact (Clopper-Pearson) confidence interval of a binomial proportion k/n."""
+    from scipy.stats import beta
+
+    if n == 0:
+        return (0.0, 1.0)
+    a = 1 - confidence
+    lo = 0.0 if k == 0 else float(beta.ppf(a / 2, k, n - k + 1))
+    hi = 1.0 if k == n else float(beta.ppf(1 - a / 2, k + 1, n - k))
+    return lo, hi
+
+
+def summarize(values: np.ndarray, confidence: float = CONFIDENCE) -> dict:
+    """mean with a Student-t confidence interval, median, 95th percentile and max of the
+    finite values (NaN when there are none)."""
+    from scipy.stats import t as student
+
+    x = values[np.isfinite(values)]
+    n = x.size
+    if n == 0:
+        nan = float("nan")
+        return dict(n=0, mean=nan, ci_low=nan, ci_high=nan, median=nan, p95=nan, max=nan)
+    mean = float(np.mean(x))
+    if n > 1:
+        half = float(student.ppf(0.5 + confidence / 2, n - 1) * np.std(x, ddof=1) / np.sqrt(n))
+    else:
+        half = float("nan")
+    return dict(n=int(n), mean=mean, ci_low=mean - half, ci_high=mean + half, median=float(np.median(x)),
+                p95=float(np.quantile(x, 0.95)), max=float(np.max(x)))
+
+
+def aggregate(runs: dict) -> dict:
+    n = int(runs["diverged"].size)
+    k = int(np.sum(runs["diverged"]))
+    out = dict(n=n, failures=k, failure_rate=k / n if n else float("nan"), failure_ci=clopper_pearson(k, n))
+    for m in METRICS:
+        if m != "diverged":
+            out[m] = summarize(runs[m])
+    return out
