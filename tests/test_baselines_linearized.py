@@ -100,6 +100,7 @@ def test_integral_action_removes_offset_that_pole_placement_keeps():
     assert abs(e_lqi) < 1e-9 and abs(e_pp) > 1e-2
 
 
+@pytest.mark.filterwarnings("ignore:All-NaN slice")  # diverged runs are NaN on the tail
 def test_fixed_gain_loses_tracking_under_mismatch_where_adaptive_recovers():
     # Section 5: the nominal model is the initial estimate (theta = 1.5, b = 0.5), the true
     # plant (-0.5, 4). Tail window: the last 40 steps of 200 (y* = 5 from t = 41).
