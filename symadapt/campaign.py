@@ -28,16 +28,40 @@ from pathlib import Path
 
 import numpy as np
 
-from .campaign_config import (CampaignConfig, CampaignSettings, ConfigError, ExecutorKind, LawKind, LawSpec,
-                              PlantSpec, ScenarioSpec, load_config, loads_config, parse_config)
+from .campaign_config import (
+    CampaignConfig,
+    CampaignSettings,
+    ConfigError,
+    ExecutorKind,
+    LawKind,
+    LawSpec,
+    PlantSpec,
+    ScenarioSpec,
+    load_config,
+    loads_config,
+    parse_config,
+)
 from .campaign_metrics import METRICS, aggregate, run_metrics
 
-__all__ = ["CampaignResult", "build_law", "build_scenario", "compare_config", "configure_campaign",
-           "configure_compare", "load_config", "loads_config", "make_executor", "parse_config", "run",
-           "run_campaign", "run_compare"]
+__all__ = [
+    "CampaignResult",
+    "build_law",
+    "build_scenario",
+    "compare_config",
+    "configure_campaign",
+    "configure_compare",
+    "load_config",
+    "loads_config",
+    "make_executor",
+    "parse_config",
+    "run",
+    "run_campaign",
+    "run_compare",
+]
 
 
 # -- building laws and signals -----------------------------------------------------------------
+
 
 def build_law(spec: LawSpec, plant: PlantSpec, scenario: ScenarioSpec):
     """The law object of a cell. Bounds 'known in advance' (fixed dead zone) are the
@@ -51,19 +75,24 @@ def build_law(spec: LawSpec, plant: PlantSpec, scenario: ScenarioSpec):
     d = plant.d
     init = np.array(scenario.initial)
     if kind is LawKind.PAPER:
-        gain = SingularityAvoidingGain(**{k: o[k] for k in ("nominal", "gamma_min", "gamma_max", "rho") if k in o})
+        gain = SingularityAvoidingGain(
+            **{k: o[k] for k in ("nominal", "gamma_min", "gamma_max", "rho") if k in o}
+        )
         return AdaptiveLaw(d, gain=gain)
     if kind is LawKind.PAPER_FIXED_GAIN:
         return AdaptiveLaw(d, gain=FixedGain(o.get("gamma", 1.0)))
     from .baselines import laws as bl
+
     if kind is LawKind.GRADIENT:
         return bl.NormalizedGradient(d, gain=FixedGain(o.get("gamma", 1.0)))
     if kind is LawKind.DEAD_ZONE:
-        return bl.FixedDeadZone(d, eps_bound=scenario.amplitude, D_bound=scenario.delta_max,
-                                gain=FixedGain(o.get("gamma", 1.0)))
+        return bl.FixedDeadZone(
+            d, eps_bound=scenario.amplitude, D_bound=scenario.delta_max, gain=FixedGain(o.get("gamma", 1.0))
+        )
     if kind is LawKind.SIGMA:
-        return bl.SigmaModification(d, reference=tuple(init[: d + 1]), sigma=o.get("sigma", 0.01),
-                                    gain=FixedGain(o.get("gamma", 1.0)))
+        return bl.SigmaModification(
+            d, reference=tuple(init[: d + 1]), sigma=o.get("sigma", 0.01), gain=FixedGain(o.get("gamma", 1.0))
+        )
     if kind is LawKind.PROJECTION:
         if "box_margin" in o:
             m = float(o["box_margin"])
@@ -80,8 +109,12 @@ def build_law(spec: LawSpec, plant: PlantSpec, scenario: ScenarioSpec):
     if kind is LawKind.RLS:
         return bl.RLS(d, **{k: o[k] for k in ("forgetting", "p0", "trace_max") if k in o})
     from .baselines import linearized as lz
-    design = {LawKind.POLE_PLACEMENT: lz.Design.POLE_PLACEMENT, LawKind.LQR_INTEGRAL: lz.Design.LQR_INTEGRAL,
-              LawKind.DEADBEAT: lz.Design.DEADBEAT}[kind]
+
+    design = {
+        LawKind.POLE_PLACEMENT: lz.Design.POLE_PLACEMENT,
+        LawKind.LQR_INTEGRAL: lz.Design.LQR_INTEGRAL,
+        LawKind.DEADBEAT: lz.Design.DEADBEAT,
+    }[kind]
     p = plant.build()
     model = {} if o.get("model", "initial") == "true" else dict(theta=init[:d], b=init[d])
     extra = {}
@@ -95,6 +128,7 @@ def build_law(spec: LawSpec, plant: PlantSpec, scenario: ScenarioSpec):
 @lru_cache(maxsize=64)
 def _prbs_period(nbits: int) -> np.ndarray:
     from .signals import lfsr_bits, lfsr_period
+
     n = lfsr_period(nbits)
     return 2.0 * lfsr_bits(nbits, n).astype(float) - 1.0
 
@@ -115,11 +149,19 @@ def build_scenario(spec: ScenarioSpec, steps: int, seed: int, scenario_index: in
     delta = rng.uniform(0.0, spec.delta_max, n)
     g = np.abs(spec.G * np.sin(spec.omega * np.arange(n)))
     ystar = piecewise(n, [p for p in spec.setpoints if p[0] < n])
-    return Scenario(ystar=ystar, v=v, Delta=delta * g, g=g, eps_bound=spec.amplitude, D_bound=spec.delta_max,
-                    name=f"{spec.name}-run{run}")
+    return Scenario(
+        ystar=ystar,
+        v=v,
+        Delta=delta * g,
+        g=g,
+        eps_bound=spec.amplitude,
+        D_bound=spec.delta_max,
+        name=f"{spec.name}-run{run}",
+    )
 
 
 # -- the worker ---------------------------------------------------------------------------------
+
 
 @dataclass(frozen=True)
 class Task:
@@ -144,8 +186,9 @@ def _built(task: Task):
     with _BUILD_LOCK:
         hit = _BUILT.get(key)
         if hit is None:
-            from .simulate import _compiled_for, closed_loop
             from .errors import CompilerUnavailable
+            from .simulate import _compiled_for, closed_loop
+
             plant = task.plant.build()
             law = build_law(task.law, task.plant, task.scenario)
             cl = closed_loop(plant, law)
@@ -164,8 +207,10 @@ def run_task(task: Task) -> dict:
 
     plant, law = _built(task)
     s = task.settings
-    scenarios = [build_scenario(task.scenario, s.steps, s.seed, task.scenario_index, r)
-                 for r in range(task.r0, task.r1)]
+    scenarios = [
+        build_scenario(task.scenario, s.steps, s.seed, task.scenario_index, r)
+        for r in range(task.r0, task.r1)
+    ]
     batch = simulate_batch(plant, law, scenarios, np.array(task.scenario.initial), threads=1)
     out = run_metrics(batch, plant, tail=s.tail, threshold=s.divergence_threshold, points=s.trace_points)
     out["cell"] = task.cell
@@ -174,6 +219,7 @@ def run_task(task: Task) -> dict:
 
 
 # -- executors ----------------------------------------------------------------------------------
+
 
 def make_executor(kind: ExecutorKind, *, workers: int | None = None, scheduler: str | None = None):
     """A context manager yielding a concurrent.futures.Executor (None for SERIAL)."""
@@ -184,6 +230,7 @@ class _ExecutorContext:
     def __init__(self, kind, workers, scheduler):
         if not isinstance(kind, ExecutorKind):
             from .errors import ParameterTypeError
+
             raise ParameterTypeError("executor", "an ExecutorKind", kind)
         self.kind, self.workers, self.scheduler = kind, workers, scheduler
         self._close = []
@@ -194,38 +241,39 @@ class _ExecutorContext:
             return None
         if k is ExecutorKind.THREAD:
             ex = ThreadPoolExecutor(max_workers=w)
-        elif k is ExecutorKind.PROCESS:
+            self._close.append(ex.shutdown)
+            return ex
+        if k is ExecutorKind.PROCESS:
             import multiprocessing
+
             ex = ProcessPoolExecutor(max_workers=w, mp_context=multiprocessing.get_context("spawn"))
-        else:
-            try:
-                from distributed import Client
-            except ImportError as exc:
-                raise ConfigError("scheduler", "the dask extra installed (pip install symadapt[dask])",
-                                  str(exc)) from None
-            if self.scheduler is None:
-                from distributed import LocalCluster
-                cluster = LocalCluster(n_workers=w, threads_per_worker=1, host="127.0.0.1",
-                                       dashboard_address=None, processes=True)
-                self._close.append(cluster)
-                client = Client(cluster)
-            else:
-                client = Client(self.scheduler)
-            self._close.insert(0, client)
-            ex = client.get_executor()
-        self._close.insert(0, ex) if k is not ExecutorKind.DASK else None
-        return ex
+            self._close.append(ex.shutdown)
+            return ex
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError as exc:
+            raise ConfigError(
+                "scheduler", "the dask extra installed (pip install 'symadapt[dask]')", str(exc)
+            ) from None
+        if self.scheduler is None:  # a LocalCluster on loopback, owned (and closed) here
+            cluster = LocalCluster(
+                n_workers=w, threads_per_worker=1, host="127.0.0.1", dashboard_address=None, processes=True
+            )
+            self._close.append(cluster.close)
+            client = Client(cluster)
+        else:  # an existing scheduler: connect, and only disconnect on exit
+            client = Client(self.scheduler)
+        self._close.insert(0, client.close)
+        return client.get_executor()
 
     def __exit__(self, *exc):
-        for obj in self._close:
-            try:
-                obj.shutdown() if hasattr(obj, "shutdown") and not hasattr(obj, "scheduler_info") else obj.close()
-            except Exception:  # closing a cluster that is already down
-                pass
+        for close in self._close:
+            close()
         return False
 
 
 # -- running -----------------------------------------------------------------------------------
+
 
 @dataclass(frozen=True, eq=False)
 class CampaignResult:
@@ -243,15 +291,19 @@ class CampaignResult:
         cfg = self.config
         multi_plant = len(cfg.plants) > 1
         cols = [(pi, si) for pi in range(len(cfg.plants)) for si in range(len(cfg.scenarios))]
-        names = [(cfg.plants[pi].name + "/" if multi_plant else "") + cfg.scenarios[si].name for pi, si in cols]
+        names = [
+            (cfg.plants[pi].name + "/" if multi_plant else "") + cfg.scenarios[si].name for pi, si in cols
+        ]
         by = {(c["plant_index"], c["scenario_index"], c["law_index"]): c for c in self.cells}
         w0 = max(len("law"), *(len(law.label) for law in cfg.laws))
         widths = [max(len(n), 16) for n in names]
-        lines = [f"{metric} median (failure rate, {cfg.settings.runs} runs per cell)",
-                 "  ".join(["law".ljust(w0)] + [n.rjust(w) for n, w in zip(names, widths)])]
+        lines = [
+            f"{metric} median (failure rate, {cfg.settings.runs} runs per cell)",
+            "  ".join(["law".ljust(w0)] + [n.rjust(w) for n, w in zip(names, widths, strict=False)]),
+        ]
         for li, law in enumerate(cfg.laws):
             row = [law.label.ljust(w0)]
-            for (pi, si), w in zip(cols, widths):
+            for (pi, si), w in zip(cols, widths, strict=False):
                 c = by[(pi, si, li)]
                 med = c[metric]["median"]
                 val = "-" if not np.isfinite(med) else f"{med:.3g}"
@@ -261,8 +313,12 @@ class CampaignResult:
 
     def to_json(self, path) -> Path:
         path = Path(path)
-        doc = {"name": self.config.settings.name, "settings": _jsonable(self.config.settings.__dict__),
-               "elapsed_s": self.elapsed, "cells": _jsonable(self.cells)}
+        doc = {
+            "name": self.config.settings.name,
+            "settings": _jsonable(self.config.settings.__dict__),
+            "elapsed_s": self.elapsed,
+            "cells": _jsonable(self.cells),
+        }
         path.write_text(json.dumps(doc, indent=1))
         return path
 
@@ -298,8 +354,18 @@ def _tasks(config: CampaignConfig) -> list[Task]:
     tasks = []
     for cell, (pi, si, li) in enumerate(config.cells):
         for r0 in range(0, s.runs, s.chunk_size):
-            tasks.append(Task(cell=cell, plant=config.plants[pi], scenario=config.scenarios[si], scenario_index=si,
-                              law=config.laws[li], r0=r0, r1=min(s.runs, r0 + s.chunk_size), settings=s))
+            tasks.append(
+                Task(
+                    cell=cell,
+                    plant=config.plants[pi],
+                    scenario=config.scenarios[si],
+                    scenario_index=si,
+                    law=config.laws[li],
+                    r0=r0,
+                    r1=min(s.runs, r0 + s.chunk_size),
+                    settings=s,
+                )
+            )
     return tasks
 
 
@@ -317,17 +383,22 @@ class _Progress:
         bar = "#" * int(30 * frac)
         el = time.perf_counter() - self.t0
         eta = el / frac - el if frac > 0 else 0.0
-        self.stream.write(f"\rcampaign [{bar:<30}] {self.done}/{self.total} tasks  {el:5.1f} s  eta {eta:5.1f} s")
+        self.stream.write(
+            f"\rcampaign [{bar:<30}] {self.done}/{self.total} tasks  {el:5.1f} s  eta {eta:5.1f} s"
+        )
         if self.done == self.total:
             self.stream.write("\n")
         self.stream.flush()
 
 
-def run(config: CampaignConfig, *, executor: Executor | None = None, progress: bool | None = None) -> CampaignResult:
+def run(
+    config: CampaignConfig, *, executor: Executor | None = None, progress: bool | None = None
+) -> CampaignResult:
     """Run a campaign. ``executor``: any concurrent.futures.Executor (None = in this
     process). ``progress`` (default: when stderr is a terminal and there are > 20 tasks)."""
     if not isinstance(config, CampaignConfig):
         from .errors import ParameterTypeError
+
         raise ParameterTypeError("config", "a CampaignConfig (see load_config / parse_config)", config)
     tasks = _tasks(config)
     if progress is None:
@@ -342,6 +413,7 @@ def run(config: CampaignConfig, *, executor: Executor | None = None, progress: b
     else:
         futures = [executor.submit(run_task, task) for task in tasks]
         from concurrent.futures import as_completed
+
         index = {id(f): i for i, f in enumerate(futures)}
         try:
             for f in as_completed(futures):
@@ -369,20 +441,31 @@ def _assemble(config, results, elapsed) -> CampaignResult:
     for cell, (pi, si, li) in enumerate(cells_meta):
         sel = cell_of_run == cell
         agg = aggregate({k: runs[k][sel] for k in METRICS})
-        agg.update(cell=cell, plant_index=pi, scenario_index=si, law_index=li, plant=config.plants[pi].name,
-                   scenario=config.scenarios[si].name, law=config.laws[li].label)
+        agg.update(
+            cell=cell,
+            plant_index=pi,
+            scenario_index=si,
+            law_index=li,
+            plant=config.plants[pi].name,
+            scenario=config.scenarios[si].name,
+            law=config.laws[li].label,
+        )
         cells.append(agg)
         with warnings.catch_warnings():  # cells whose runs all diverged have all-NaN traces
             warnings.simplefilter("ignore", RuntimeWarning)
-            traces[cell] = {"norm_median": np.nanmedian(norm_tr[sel], axis=0) if sel.any() else None,
-                            "abs_e_median": np.nanmedian(err_tr[sel], axis=0) if sel.any() else None}
+            traces[cell] = {
+                "norm_median": np.nanmedian(norm_tr[sel], axis=0) if sel.any() else None,
+                "abs_e_median": np.nanmedian(err_tr[sel], axis=0) if sel.any() else None,
+            }
     return CampaignResult(config=config, runs=runs, cells=cells, traces=traces, elapsed=elapsed)
 
 
 # -- writers -----------------------------------------------------------------------------------
 
+
 def _write_runs_csv(res: CampaignResult, path: Path):
     import csv
+
     cfg = res.config
     cells = cfg.cells
     with path.open("w", newline="") as fh:
@@ -390,27 +473,53 @@ def _write_runs_csv(res: CampaignResult, path: Path):
         w.writerow(["plant", "scenario", "law", "run", *METRICS])
         for i in range(len(res.runs["run"])):
             pi, si, li = cells[int(res.runs["cell"][i])]
-            w.writerow([cfg.plants[pi].name, cfg.scenarios[si].name, cfg.laws[li].label, int(res.runs["run"][i]),
-                        *(repr(float(res.runs[k][i])) for k in METRICS)])
+            w.writerow(
+                [
+                    cfg.plants[pi].name,
+                    cfg.scenarios[si].name,
+                    cfg.laws[li].label,
+                    int(res.runs["run"][i]),
+                    *(repr(float(res.runs[k][i])) for k in METRICS),
+                ]
+            )
 
 
 def _write_cells_csv(res: CampaignResult, path: Path):
     import csv
+
     with path.open("w", newline="") as fh:
         w = csv.writer(fh)
-        head = ["plant", "scenario", "law", "n", "failures", "failure_rate", "failure_ci_low", "failure_ci_high"]
+        head = [
+            "plant",
+            "scenario",
+            "law",
+            "n",
+            "failures",
+            "failure_rate",
+            "failure_ci_low",
+            "failure_ci_high",
+        ]
         stats = ["mean", "ci_low", "ci_high", "median", "p95", "max"]
         head += [f"{m}_{s}" for m in METRICS if m != "diverged" for s in stats]
         w.writerow(head)
         for c in res.cells:
-            row = [c["plant"], c["scenario"], c["law"], c["n"], c["failures"], c["failure_rate"],
-                   c["failure_ci"][0], c["failure_ci"][1]]
+            row = [
+                c["plant"],
+                c["scenario"],
+                c["law"],
+                c["n"],
+                c["failures"],
+                c["failure_rate"],
+                c["failure_ci"][0],
+                c["failure_ci"][1],
+            ]
             row += [c[m][s] for m in METRICS if m != "diverged" for s in stats]
             w.writerow(row)
 
 
 def _plots(res: CampaignResult, out: Path) -> dict:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -457,6 +566,7 @@ def _plots(res: CampaignResult, out: Path) -> dict:
 
 
 # -- the built-in comparison -------------------------------------------------------------------
+
 
 def compare_config(*, runs: int = 50, steps: int = 300, seed: int = 0) -> CampaignConfig:
     """The built-in comparison: the Section 5 plant and a b < 0 variant; the Section 5
@@ -532,12 +642,21 @@ label = "lqr-oracle"
 
 # -- command line ------------------------------------------------------------------------------
 
+
 def _executor_args(parser):
-    parser.add_argument("--executor", choices=[k.value for k in ExecutorKind], default=None,
-                        help="where runs execute: process (default), thread, dask, serial")
+    parser.add_argument(
+        "--executor",
+        choices=[k.value for k in ExecutorKind],
+        default=None,
+        help="where runs execute: process (default), thread, dask, serial",
+    )
     parser.add_argument("--workers", type=int, default=None, help="worker count (default: all cores)")
-    parser.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                        help="Dask scheduler address (implies --executor dask)")
+    parser.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help="Dask scheduler address (implies --executor dask)",
+    )
     parser.add_argument("--out", default=None, help="output directory for CSV/JSON/PNG")
     parser.add_argument("--json", metavar="PATH", default=None, help="write the per-cell summary as JSON")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
@@ -557,8 +676,11 @@ def configure_compare(parser: argparse.ArgumentParser):
 
 
 def _run_cli(config: CampaignConfig, args, default_out: str) -> int:
-    kind = ExecutorKind(args.executor) if args.executor else (
-        ExecutorKind.DASK if args.scheduler else ExecutorKind.PROCESS)
+    kind = (
+        ExecutorKind(args.executor)
+        if args.executor
+        else (ExecutorKind.DASK if args.scheduler else ExecutorKind.PROCESS)
+    )
     if args.scheduler and kind is not ExecutorKind.DASK:
         print("symadapt: --scheduler needs --executor dask", file=sys.stderr)
         return 2
@@ -570,7 +692,9 @@ def _run_cli(config: CampaignConfig, args, default_out: str) -> int:
     print(res.table("rms_e"))
     print()
     print(res.table("tail_max_e"))
-    print(f"({len(res.runs['run'])} runs x {config.settings.steps} steps in {res.elapsed:.1f} s, {kind.value})")
+    print(
+        f"({len(res.runs['run'])} runs x {config.settings.steps} steps in {res.elapsed:.1f} s, {kind.value})"
+    )
     out = Path(args.out or default_out)
     files = res.write(out, plots=not args.no_plots)
     print("wrote " + ", ".join(str(f) for f in files.values()))

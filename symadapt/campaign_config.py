@@ -41,11 +41,9 @@ import enum
 import itertools
 import math
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
-
-import numpy as np
 
 from .errors import ParameterTypeError, ValidationError
 
@@ -197,10 +195,13 @@ class CampaignConfig:
     @property
     def cells(self) -> list[tuple[int, int, int]]:
         """(plant index, scenario index, law index) for every cell, in a fixed order."""
-        return list(itertools.product(range(len(self.plants)), range(len(self.scenarios)), range(len(self.laws))))
+        return list(
+            itertools.product(range(len(self.plants)), range(len(self.scenarios)), range(len(self.laws)))
+        )
 
 
 # -- validation helpers ----------------------------------------------------------------------
+
 
 def _type_name(t):
     if isinstance(t, tuple):
@@ -230,8 +231,11 @@ def _finite(name, value):
 def _unknown(table: dict, allowed, where: str):
     extra = sorted(set(table) - set(allowed))
     if extra:
-        raise ConfigError(f"{where}.{extra[0]}", f"one of the keys {', '.join(sorted(allowed))} "
-                          "(unknown key)", table[extra[0]])
+        raise ConfigError(
+            f"{where}.{extra[0]}",
+            f"one of the keys {', '.join(sorted(allowed))} (unknown key)",
+            table[extra[0]],
+        )
 
 
 def _enum(kind, value, name):
@@ -251,8 +255,16 @@ def _vector(name, value, length=None):
     return tuple(_finite(f"{name}[{i}]", x) for i, x in enumerate(value))
 
 
-_SETTINGS_KEYS = {"name": str, "runs": int, "steps": int, "seed": int, "tail": _NUM,
-                  "divergence_threshold": _NUM, "chunk_size": int, "trace_points": int}
+_SETTINGS_KEYS = {
+    "name": str,
+    "runs": int,
+    "steps": int,
+    "seed": int,
+    "tail": _NUM,
+    "divergence_threshold": _NUM,
+    "chunk_size": int,
+    "trace_points": int,
+}
 
 
 def _settings(table: dict) -> CampaignSettings:
@@ -271,8 +283,9 @@ def _settings(table: dict) -> CampaignSettings:
         raise ConfigError(f"{where}.seed", "a non-negative integer", kw["seed"])
     if "tail" in kw and not (0 < kw["tail"] <= 1):
         raise ConfigError(f"{where}.tail", "a fraction in (0, 1]", kw["tail"])
-    if "divergence_threshold" in kw and not (_finite(f"{where}.divergence_threshold",
-                                                     kw["divergence_threshold"]) > 0):
+    if "divergence_threshold" in kw and not (
+        _finite(f"{where}.divergence_threshold", kw["divergence_threshold"]) > 0
+    ):
         raise ConfigError(f"{where}.divergence_threshold", "a positive number", kw["divergence_threshold"])
     return CampaignSettings(**kw)
 
@@ -294,8 +307,9 @@ def _plant(table, i) -> PlantSpec:
         raise ConfigError(f"{where}.degree", "an integer >= 1", degree)
     if basis is BasisKind.PAPER and N != 1:
         raise ConfigError(f"{where}.N", "N = 1 for the paper basis", N)
-    spec = PlantSpec(name=_get(table, "name", where, str, f"plant{i}"), basis=basis, theta=(), b=1.0,
-                     N=N, degree=degree)
+    spec = PlantSpec(
+        name=_get(table, "name", where, str, f"plant{i}"), basis=basis, theta=(), b=1.0, N=N, degree=degree
+    )
     theta = _vector(f"{where}.theta", _get(table, "theta", where, list, required=True), spec.d)
     b = _finite(f"{where}.b", _get(table, "b", where, _NUM, required=True))
     if b == 0:
@@ -303,8 +317,16 @@ def _plant(table, i) -> PlantSpec:
     return PlantSpec(name=spec.name, basis=basis, theta=theta, b=b, N=N, degree=degree)
 
 
-_SCEN_KEYS = {"name": str, "amplitude": (*_NUM, list), "delta_max": (*_NUM, list), "G": (*_NUM, list),
-              "omega": (*_NUM, list), "prbs_bits": int, "setpoints": list, "initial": list}
+_SCEN_KEYS = {
+    "name": str,
+    "amplitude": (*_NUM, list),
+    "delta_max": (*_NUM, list),
+    "G": (*_NUM, list),
+    "omega": (*_NUM, list),
+    "prbs_bits": int,
+    "setpoints": list,
+    "initial": list,
+}
 _SWEEPABLE = ("amplitude", "delta_max", "G", "omega")
 
 
@@ -332,17 +354,25 @@ def _scenarios(table, i, d_values) -> list[ScenarioSpec]:
         grid[key] = out
     bits = _get(table, "prbs_bits", where, int, 10)
     from .signals import LFSR_TAPS
+
     if bits not in LFSR_TAPS:
         raise ConfigError(f"{where}.prbs_bits", f"one of {sorted(LFSR_TAPS)}", bits)
     sp = _get(table, "setpoints", where, list, [list(p) for p in ScenarioSpec.setpoints])
     setpoints = []
     for j, p in enumerate(sp):
         k = f"{where}.setpoints[{j}]"
-        if (not isinstance(p, list) or len(p) != 2 or isinstance(p[0], bool) or not isinstance(p[0], int)
-                or isinstance(p[1], bool) or not isinstance(p[1], _NUM)):
+        if (
+            not isinstance(p, list)
+            or len(p) != 2
+            or isinstance(p[0], bool)
+            or not isinstance(p[0], int)
+            or isinstance(p[1], bool)
+            or not isinstance(p[1], _NUM)
+        ):
             raise ConfigTypeError(k, "a pair [t_start (integer), value]", p)
         setpoints.append((int(p[0]), _finite(k, p[1])))
-    if not setpoints or setpoints[0][0] != 0 or any(b[0] <= a[0] for a, b in zip(setpoints, setpoints[1:])):
+    starts = [p[0] for p in setpoints]
+    if not starts or starts[0] != 0 or any(b <= a for a, b in zip(starts, starts[1:], strict=False)):
         raise ConfigError(f"{where}.setpoints", "strictly ascending start times beginning at 0", sp)
     init = _get(table, "initial", where, list, list(ScenarioSpec.initial))
     nested = bool(init) and all(isinstance(r, list) for r in init)
@@ -352,8 +382,12 @@ def _scenarios(table, i, d_values) -> list[ScenarioSpec]:
         k = f"{where}.initial" + (f"[{j}]" if nested else "")
         vec = _vector(k, row)
         if len(vec) - 3 not in d_values:
-            raise ConfigError(k, f"[theta_1..theta_d, b, D, eps] of length d + 3 = "
-                              f"{' or '.join(str(dv + 3) for dv in sorted(d_values))}", row)
+            raise ConfigError(
+                k,
+                f"[theta_1..theta_d, b, D, eps] of length d + 3 = "
+                f"{' or '.join(str(dv + 3) for dv in sorted(d_values))}",
+                row,
+            )
         dd = len(vec) - 3
         if vec[dd] == 0:
             raise ConfigError(k, "a nonzero initial b_0 (12)", vec[dd])
@@ -364,12 +398,19 @@ def _scenarios(table, i, d_values) -> list[ScenarioSpec]:
     keys = list(grid)
     combos = list(itertools.product(*(grid[k] for k in keys), range(len(initials))))
     for combo in combos:
-        vals = dict(zip(keys, combo[:-1]))
+        vals = dict(zip(keys, combo[:-1], strict=False))
         suffix = ",".join(f"{k}={vals[k]:g}" for k in keys if len(grid[k]) > 1)
         if len(initials) > 1:
             suffix += ("," if suffix else "") + f"init{combo[-1]}"
-        out.append(ScenarioSpec(name=name + (f"[{suffix}]" if suffix else ""), prbs_bits=bits,
-                                setpoints=tuple(setpoints), initial=initials[combo[-1]], **vals))
+        out.append(
+            ScenarioSpec(
+                name=name + (f"[{suffix}]" if suffix else ""),
+                prbs_bits=bits,
+                setpoints=tuple(setpoints),
+                initial=initials[combo[-1]],
+                **vals,
+            )
+        )
     return out
 
 
@@ -391,11 +432,16 @@ def _law(entry, i) -> LawSpec:
             _finite(f"{where}.{key}", val)
     if kind is LawKind.PROJECTION and not ({"lower", "upper"} <= set(opts) or "box_margin" in opts):
         missing = "lower" if "lower" not in opts else "upper"
-        raise ConfigError(f"{where}.{missing}", "the known parameter box (lower and upper, or box_margin "
-                          "around the true parameters): projection needs it (missing bound)", None)
+        raise ConfigError(
+            f"{where}.{missing}",
+            "the known parameter box (lower and upper, or box_margin "
+            "around the true parameters): projection needs it (missing bound)",
+            None,
+        )
     if "model" in opts and opts["model"] not in DESIGN_MODELS:
-        raise ConfigError(f"{where}.model", "'initial' (design on the initial estimates) or 'true' (oracle)",
-                          opts["model"])
+        raise ConfigError(
+            f"{where}.model", "'initial' (design on the initial estimates) or 'true' (oracle)", opts["model"]
+        )
     for key in ("lower", "upper", "poles"):
         if key in opts:
             opts[key] = list(_vector(f"{where}.{key}", opts[key]))
@@ -408,6 +454,7 @@ def _law(entry, i) -> LawSpec:
 def check_law_options(spec: LawSpec, where: str, plant_d: int):
     """Build the law once (on a placeholder problem) to reject impossible option values."""
     from . import campaign
+
     plant = PlantSpec(name="check", basis=BasisKind.LINEAR, theta=(0.5,) * plant_d, b=1.0, N=plant_d)
     scen = ScenarioSpec(name="check", initial=(0.0,) * plant_d + (1.0, 0.0, 0.0))
     try:
@@ -431,8 +478,11 @@ def parse_config(data: dict) -> CampaignConfig:
     plants = tuple(_plant(t, i) for i, t in enumerate(data["plants"]))
     d_values = {p.d for p in plants}
     if len(d_values) > 1:
-        raise ConfigError("plants", "plants with the same number of basis functions d (the initial estimates "
-                          "are shared)", sorted(d_values))
+        raise ConfigError(
+            "plants",
+            "plants with the same number of basis functions d (the initial estimates are shared)",
+            sorted(d_values),
+        )
     scenarios = tuple(s for i, t in enumerate(data["scenarios"]) for s in _scenarios(t, i, d_values))
     laws = tuple(_law(t, i) for i, t in enumerate(data["laws"]))
     (d,) = d_values
@@ -441,18 +491,19 @@ def parse_config(data: dict) -> CampaignConfig:
     labels = [law.label for law in laws]
     dup = sorted({x for x in labels if labels.count(x) > 1})
     if dup:
-        raise ConfigError("laws", f"distinct labels (set 'label' to tell apart two laws of one kind)", dup)
+        raise ConfigError("laws", "distinct labels (set 'label' to tell apart two laws of one kind)", dup)
     if settings.steps < max(s.setpoints[-1][0] for s in scenarios):
-        raise ConfigError("campaign.steps", "a horizon covering every set-point start time",
-                          settings.steps)
+        raise ConfigError("campaign.steps", "a horizon covering every set-point start time", settings.steps)
     return CampaignConfig(settings=settings, plants=plants, scenarios=scenarios, laws=laws)
 
 
 def _toml():
     if sys.version_info >= (3, 11):
         import tomllib
+
         return tomllib
     import tomli  # pragma: no cover (Python 3.10)
+
     return tomli
 
 
@@ -477,5 +528,3 @@ def loads_config(text: str) -> CampaignConfig:
     except toml.TOMLDecodeError as exc:
         raise ConfigError("config", "valid TOML", str(exc)) from None
     return parse_config(data)
-
-

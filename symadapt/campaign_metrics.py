@@ -21,8 +21,18 @@ from __future__ import annotations
 
 import numpy as np
 
-METRICS = ("rms_e", "tail_max_e", "tail_ratio", "tail_ratio_true", "final_param_error", "max_param_error",
-           "max_norm", "min_abs_b", "V_increases", "diverged")
+METRICS = (
+    "rms_e",
+    "tail_max_e",
+    "tail_ratio",
+    "tail_ratio_true",
+    "final_param_error",
+    "max_param_error",
+    "max_norm",
+    "min_abs_b",
+    "V_increases",
+    "diverged",
+)
 
 # V_t counts as an increase when V_t > V_{t-1} (1 + V_REL) + V_ABS: rounding of a
 # non-increasing V must not count (relative 1e-9 is ~1e7 ulps, far above rounding noise)
@@ -37,8 +47,11 @@ def run_metrics(batch, plant, *, tail: float, threshold: float, points: int) -> 
     e = batch.e
     est = batch.estimate
     finite_state = np.isfinite(y) & np.isfinite(u)
-    blowup = np.any((np.abs(np.where(finite_state, y, 0)) > threshold)
-                    | (np.abs(np.where(finite_state, u, 0)) > threshold), axis=1)
+    blowup = np.any(
+        (np.abs(np.where(finite_state, y, 0)) > threshold)
+        | (np.abs(np.where(finite_state, u, 0)) > threshold),
+        axis=1,
+    )
     diverged = (batch.diverged_at >= 0) | blowup
     true = np.concatenate([plant.theta, [plant.b]])
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -49,12 +62,15 @@ def run_metrics(batch, plant, *, tail: float, threshold: float, points: int) -> 
         g = np.stack([batch.scenarios[j].g for j in batch.scenario_index])[:, k0:]
         eps_T, D_T = est[:, -1, d + 2], est[:, -1, d + 1]
         den = eps_T[:, None] + D_T[:, None] * g
-        ratio = np.where(np.all(den > 0, axis=1), np.max(abs_tail / np.where(den > 0, den, 1), axis=1), np.nan)
+        ratio = np.where(
+            np.all(den > 0, axis=1), np.max(abs_tail / np.where(den > 0, den, 1), axis=1), np.nan
+        )
         eps_true = np.array([batch.scenarios[j].eps_bound for j in batch.scenario_index])
         D_true = np.array([batch.scenarios[j].D_bound for j in batch.scenario_index])
         den_t = eps_true[:, None] + D_true[:, None] * g
-        ratio_true = np.where(np.all(den_t > 0, axis=1), np.max(abs_tail / np.where(den_t > 0, den_t, 1), axis=1),
-                              np.nan)
+        ratio_true = np.where(
+            np.all(den_t > 0, axis=1), np.max(abs_tail / np.where(den_t > 0, den_t, 1), axis=1), np.nan
+        )
         perr = np.linalg.norm(est[:, :, : d + 1] - true, axis=2)
         norm = np.linalg.norm(est[:, :, : d + 3], axis=2)
         min_b = np.min(np.abs(est[:, :, d]), axis=1)
@@ -63,9 +79,17 @@ def run_metrics(batch, plant, *, tail: float, threshold: float, points: int) -> 
             vinc = np.sum(V[:, 1:] > V[:, :-1] * (1 + V_REL) + V_ABS, axis=1).astype(float)
         else:
             vinc = np.full(B, np.nan)
-    out = dict(rms_e=rms, tail_max_e=tail_max, tail_ratio=ratio, tail_ratio_true=ratio_true,
-               final_param_error=perr[:, -1], max_param_error=np.max(perr, axis=1), max_norm=np.max(norm, axis=1),
-               min_abs_b=min_b, V_increases=vinc)
+    out = dict(
+        rms_e=rms,
+        tail_max_e=tail_max,
+        tail_ratio=ratio,
+        tail_ratio_true=ratio_true,
+        final_param_error=perr[:, -1],
+        max_param_error=np.max(perr, axis=1),
+        max_norm=np.max(norm, axis=1),
+        min_abs_b=min_b,
+        V_increases=vinc,
+    )
     for k in out:
         out[k] = np.where(diverged, np.nan, out[k]).astype(float)
     out["diverged"] = diverged.astype(float)
@@ -103,8 +127,15 @@ def summarize(values: np.ndarray, confidence: float = CONFIDENCE) -> dict:
         half = float(student.ppf(0.5 + confidence / 2, n - 1) * np.std(x, ddof=1) / np.sqrt(n))
     else:
         half = float("nan")
-    return dict(n=int(n), mean=mean, ci_low=mean - half, ci_high=mean + half, median=float(np.median(x)),
-                p95=float(np.quantile(x, 0.95)), max=float(np.max(x)))
+    return dict(
+        n=int(n),
+        mean=mean,
+        ci_low=mean - half,
+        ci_high=mean + half,
+        median=float(np.median(x)),
+        p95=float(np.quantile(x, 0.95)),
+        max=float(np.max(x)),
+    )
 
 
 def aggregate(runs: dict) -> dict:

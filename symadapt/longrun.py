@@ -39,8 +39,9 @@ class LongRunResult:
         return np.maximum.accumulate(self.max_param_norm)
 
 
-def simulate_long(plant, law, scenario: Scenario, initial, *, segment: int = 100_000, every: int = 1000,
-                  x0=None) -> LongRunResult:
+def simulate_long(
+    plant, law, scenario: Scenario, initial, *, segment: int = 100_000, every: int = 1000, x0=None
+) -> LongRunResult:
     """Simulate one run of ``scenario.T`` steps in segments of ``segment`` steps (memory
     O(segment)), keeping per-block envelopes (see :class:`LongRunResult`)."""
     from .simulate import check_initial, simulate_batch
@@ -51,6 +52,7 @@ def simulate_long(plant, law, scenario: Scenario, initial, *, segment: int = 100
     every = val.positive_int("every", every)
     if segment % every:
         from .errors import ValidationError
+
         raise ValidationError("segment", f"a multiple of every = {every}", segment)
     est = check_initial(law, initial)
     d, N, T = plant.d, plant.N, scenario.T
@@ -63,8 +65,13 @@ def simulate_long(plant, law, scenario: Scenario, initial, *, segment: int = 100
     s0 = 0
     while s0 < T:
         s1 = min(T, s0 + segment)
-        sub = Scenario(ystar=scenario.ystar[s0: s1 + 1], v=scenario.v[s0: s1 + 1], Delta=scenario.Delta[s0: s1 + 1],
-                       g=scenario.g[s0: s1 + 1], name=scenario.name)
+        sub = Scenario(
+            ystar=scenario.ystar[s0 : s1 + 1],
+            v=scenario.v[s0 : s1 + 1],
+            Delta=scenario.Delta[s0 : s1 + 1],
+            g=scenario.g[s0 : s1 + 1],
+            name=scenario.name,
+        )
         res = simulate_batch(plant, law, sub, est, x0=x, threads=1)
         E = res.estimate[0, 1:]
         n = np.linalg.norm(E[:, : d + 1], axis=1)
@@ -86,5 +93,12 @@ def simulate_long(plant, law, scenario: Scenario, initial, *, segment: int = 100
         x = hist[::-1][:N].copy()
         s0 = s1
     t_end = np.minimum(np.arange(1, nb + 1) * every, T)
-    return LongRunResult(every=every, t_end=t_end, max_param_norm=maxn, max_abs_e=maxe, min_abs_b=minb,
-                         final_estimate=est, diverged_at=diverged)
+    return LongRunResult(
+        every=every,
+        t_end=t_end,
+        max_param_norm=maxn,
+        max_abs_e=maxe,
+        min_abs_b=minb,
+        final_estimate=est,
+        diverged_at=diverged,
+    )

@@ -15,9 +15,15 @@ REF_TOL = 1e-12
 
 
 def _laws():
-    return [NormalizedGradient(1), NormalizedGradient(1, gain=sa.SingularityAvoidingGain()),
-            FixedDeadZone(1, eps_bound=0.5, D_bound=1.0), SigmaModification(1, reference=[1.5, 0.5]),
-            BoxProjection(1, lower=[-3, 0.1], upper=[3, 10]), RLS(1), RLS(1, forgetting=0.95, trace_max=500.0)]
+    return [
+        NormalizedGradient(1),
+        NormalizedGradient(1, gain=sa.SingularityAvoidingGain()),
+        FixedDeadZone(1, eps_bound=0.5, D_bound=1.0),
+        SigmaModification(1, reference=[1.5, 0.5]),
+        BoxProjection(1, lower=[-3, 0.1], upper=[3, 10]),
+        RLS(1),
+        RLS(1, forgetting=0.95, trace_max=500.0),
+    ]
 
 
 def test_paper_law_is_an_estimator_law():
@@ -71,15 +77,21 @@ def test_laws_match_independent_references():
         p = np.concatenate([rng.normal(size=2) * 3, rng.uniform(0, 1, 2)])
         chi = rng.normal(size=2) * 4
         g, y = rng.uniform(0, 2), rng.normal() * 5
-        np.testing.assert_allclose(grad.step(p, chi, g, y)["estimate_next"], _ref_gradient(p, chi, y), rtol=REF_TOL,
-                                   atol=REF_TOL)
-        np.testing.assert_allclose(dz.step(p, chi, g, y)["estimate_next"], _ref_dead_zone(p, chi, g, y, 0.3, 0.7),
-                                   rtol=REF_TOL, atol=REF_TOL)
+        np.testing.assert_allclose(
+            grad.step(p, chi, g, y)["estimate_next"], _ref_gradient(p, chi, y), rtol=REF_TOL, atol=REF_TOL
+        )
+        np.testing.assert_allclose(
+            dz.step(p, chi, g, y)["estimate_next"],
+            _ref_dead_zone(p, chi, g, y, 0.3, 0.7),
+            rtol=REF_TOL,
+            atol=REF_TOL,
+        )
         A = rng.normal(size=(2, 2))
         P = A @ A.T + 0.1 * np.eye(2)
         s = np.concatenate([p, [P[0, 0], P[0, 1], P[1, 1]]])
-        np.testing.assert_allclose(rls.step(s, chi, g, y)["estimate_next"], _ref_rls(s, chi, y, 0.97, 300.0),
-                                   rtol=1e-10, atol=1e-10)
+        np.testing.assert_allclose(
+            rls.step(s, chi, g, y)["estimate_next"], _ref_rls(s, chi, y, 0.97, 300.0), rtol=1e-10, atol=1e-10
+        )
 
 
 def test_dead_zone_freezes_inside_the_known_bound():
@@ -103,7 +115,7 @@ def test_rls_covariance_symmetric_positive_and_bounded_under_windup():
     assert trace.max() <= 1000.0 * (1 + 1e-12)
     assert trace.max() > 900.0  # the clamp was reached: the test exercises it
     det = P[:, 0] * P[:, 2] - P[:, 1] ** 2
-    assert np.all(P[:, 0] > 0) and np.all(det > -1e-9 * trace ** 2)
+    assert np.all(P[:, 0] > 0) and np.all(det > -1e-9 * trace**2)
 
 
 def test_projection_keeps_estimate_in_box():
@@ -135,7 +147,9 @@ def test_bad_law_parameters():
         SigmaModification(1, reference=[1.0, 2.0, 3.0])
     with pytest.raises(sa.ValidationError, match="reference: expected a nominal b != 0"):
         SigmaModification(1, reference=[1.0, 0.0])
-    with pytest.raises(sa.ValidationError, match=r"forgetting: expected a forgetting factor lambda in \(0, 1\]"):
+    with pytest.raises(
+        sa.ValidationError, match=r"forgetting: expected a forgetting factor lambda in \(0, 1\]"
+    ):
         RLS(1, forgetting=1.5)
     with pytest.raises(sa.ValidationError, match="p0: expected a positive"):
         RLS(1, p0=0.0)

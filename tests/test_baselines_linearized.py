@@ -30,10 +30,14 @@ def _nlsys(plant: sa.Plant):
     return control.nlsys(upd, lambda t, xs, us, params: xs[:1], states=plant.N, inputs=1, outputs=1, dt=1)
 
 
-@pytest.mark.parametrize("plant", [
-    sa.Plant(theta=[-0.5], b=4.0, basis=sa.Basis.paper()),
-    sa.Plant(theta=[0.3, -0.2, 0.1, 0.05], b=-1.5, basis=sa.Basis.polynomial(2, N=2)),
-], ids=["paper", "poly2-N2"])
+@pytest.mark.parametrize(
+    "plant",
+    [
+        sa.Plant(theta=[-0.5], b=4.0, basis=sa.Basis.paper()),
+        sa.Plant(theta=[0.3, -0.2, 0.1, 0.05], b=-1.5, basis=sa.Basis.polynomial(2, N=2)),
+    ],
+    ids=["paper", "poly2-N2"],
+)
 @pytest.mark.parametrize("y_op", [0.7, 2.0])
 def test_exact_linearization_matches_control_linearize(plant, y_op):
     lin = lz.linearize(plant, y_op=y_op)
@@ -52,7 +56,7 @@ def test_paper_plant_linearization_is_analytic():
     plant = sa.Plant(theta=[-0.5], b=4.0, basis=sa.Basis.paper())
     for y in (0.3, 1.0, 5.0):
         lin = lz.linearize(plant, y_op=y)
-        np.testing.assert_allclose(lin.A[0, 0], -0.5 * (y ** 4 + 3 * y ** 2) / (1 + y ** 2) ** 2, rtol=1e-14)
+        np.testing.assert_allclose(lin.A[0, 0], -0.5 * (y**4 + 3 * y**2) / (1 + y**2) ** 2, rtol=1e-14)
         assert lin.B[0, 0] == 4.0
 
 
@@ -61,7 +65,9 @@ def test_designs_place_the_requested_poles():
     lin = lz.linearize(plant, y_op=1.0)
     A, B = lin.A, lin.B
     pp = lz.design_controller(lz.Design.POLE_PLACEMENT, plant, y_op=1.0, poles=[0.3, -0.2])
-    np.testing.assert_allclose(np.sort(np.linalg.eigvals(A - B @ np.atleast_2d(pp.K))), [-0.2, 0.3], atol=1e-10)
+    np.testing.assert_allclose(
+        np.sort(np.linalg.eigvals(A - B @ np.atleast_2d(pp.K))), [-0.2, 0.3], atol=1e-10
+    )
     db = lz.design_controller(lz.Design.DEADBEAT, plant, y_op=1.0)
     M = A - B @ np.atleast_2d(db.K)
     np.testing.assert_allclose(np.linalg.matrix_power(M, 2), 0, atol=1e-10)  # nilpotent: deadbeat
@@ -82,8 +88,9 @@ def test_fixed_gain_runs_single_and_batch_identically():
     np.testing.assert_array_equal(one.y, batch.y[0])
     np.testing.assert_array_equal(one.estimate, batch.estimate[0])
     # integrator state = running sum of y - y*
-    np.testing.assert_allclose(one.estimate[:, -1], np.cumsum(np.r_[0.0, (one.y - one.ystar)[1:]]),
-                               rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(
+        one.estimate[:, -1], np.cumsum(np.r_[0.0, (one.y - one.ystar)[1:]]), rtol=1e-12, atol=1e-9
+    )
 
 
 def test_integral_action_removes_offset_that_pole_placement_keeps():
@@ -117,7 +124,9 @@ def test_fixed_gain_loses_tracking_under_mismatch_where_adaptive_recovers():
     for design in lz.Design:
         nominal = lz.design_controller(design, plant, y_op=1.0, theta=[1.5], b=0.5)
         res = sa.simulate_batch(plant, nominal, scenarios, init)
-        lost = (res.diverged_at >= 0) | (np.nanmax(np.abs(res.e[:, tail]), axis=1) > 10 * bound[:, tail].max())
+        lost = (res.diverged_at >= 0) | (
+            np.nanmax(np.abs(res.e[:, tail]), axis=1) > 10 * bound[:, tail].max()
+        )
         assert lost.all(), design
         oracle = lz.design_controller(design, plant, y_op=1.0)  # same design on the true model
         ok = sa.simulate_batch(plant, oracle, scenarios, init)
@@ -128,7 +137,7 @@ def test_frozen_pole_matches_formula_and_grid():
     # lambda = phi'(y*) (theta - b theta_hat / b_hat)
     plant = sa.Plant(theta=[-0.5], b=4.0, basis=sa.Basis.paper())
     ystar = 1.3
-    dphi = (ystar ** 4 + 3 * ystar ** 2) / (1 + ystar ** 2) ** 2
+    dphi = (ystar**4 + 3 * ystar**2) / (1 + ystar**2) ** 2
     th = np.linspace(-2, 2, 7)
     bh = np.array([-3.0, -0.5, 0.0, 0.7, 4.0])
     grid = lz.frozen_pole_grid(plant, th, bh, ystar=ystar)
@@ -149,8 +158,14 @@ def test_frozen_pole_matches_formula_and_grid():
 def test_frozen_pole_plot(tmp_path):
     plant, law, init, sc = sa.paper_example()
     res = sa.simulate(plant, law, sc, init)
-    path = lz.plot_frozen_poles(plant, np.linspace(-2, 3, 60), np.linspace(0.2, 6, 60), ystar=1.0,
-                                path=tmp_path / "frozen.png", trajectory=res.estimate[:, :2])
+    path = lz.plot_frozen_poles(
+        plant,
+        np.linspace(-2, 3, 60),
+        np.linspace(0.2, 6, 60),
+        ystar=1.0,
+        path=tmp_path / "frozen.png",
+        trajectory=res.estimate[:, :2],
+    )
     assert path.stat().st_size > 10_000
 
 

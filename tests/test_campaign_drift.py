@@ -60,6 +60,8 @@ def test_gradient_drifts_while_paper_law_stays_bounded():
 @pytest.mark.slow
 def test_fixed_dead_zone_with_true_bounds_also_stays_bounded():
     plant, sc = _plant(), _regulation(200_000)
-    dz = simulate_long(plant, FixedDeadZone(1, eps_bound=0.5, D_bound=0.0), sc, INIT, segment=100_000, every=1000)
+    dz = simulate_long(
+        plant, FixedDeadZone(1, eps_bound=0.5, D_bound=0.0), sc, INIT, segment=100_000, every=1000
+    )
     n = dz.running_max_norm()
     assert n[-1] == n[9]  # no growth after t = 1e4

@@ -14,10 +14,17 @@ import importlib
 from .base import EXPRESSION_KEYS, EstimatorLaw, MissingBoundError
 
 _LAZY = {
-    "RLS": "laws", "NormalizedGradient": "laws", "FixedDeadZone": "laws", "SigmaModification": "laws",
+    "RLS": "laws",
+    "NormalizedGradient": "laws",
+    "FixedDeadZone": "laws",
+    "SigmaModification": "laws",
     "BoxProjection": "laws",
-    "linearize": "linearized", "FixedGainController": "linearized", "Design": "linearized",
-    "design_controller": "linearized", "frozen_pole": "linearized", "frozen_pole_grid": "linearized",
+    "linearize": "linearized",
+    "FixedGainController": "linearized",
+    "Design": "linearized",
+    "design_controller": "linearized",
+    "frozen_pole": "linearized",
+    "frozen_pole_grid": "linearized",
 }
 
 __all__ = ["EXPRESSION_KEYS", "EstimatorLaw", "MissingBoundError", *_LAZY]

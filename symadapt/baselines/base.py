@@ -69,20 +69,28 @@ class EstimatorLaw(abc.ABC):
             return arr
         if arr.shape[-1] != self.d + 3:
             from ..errors import ShapeError
-            raise ShapeError("initial", f"an estimate of length d + 3 = {self.d + 3} or a full state of "
-                             f"length {self.n_estimate}", f"shape {arr.shape}")
-        return np.concatenate([arr, np.broadcast_to(self._initial_extra(arr), arr.shape[:-1] + (self.n_extra,))],
-                              axis=-1)
+
+            raise ShapeError(
+                "initial",
+                f"an estimate of length d + 3 = {self.d + 3} or a full state of length {self.n_estimate}",
+                f"shape {arr.shape}",
+            )
+        return np.concatenate(
+            [arr, np.broadcast_to(self._initial_extra(arr), arr.shape[:-1] + (self.n_extra,))], axis=-1
+        )
 
     def _initial_extra(self, initial: np.ndarray) -> np.ndarray:
         return np.zeros(self.n_extra)
 
     def check_extra(self, name: str, extra: np.ndarray, where: str = "") -> None:
-        """Validate the law-specific part of an initial state (raise ValidationError)."""
+        """Validate the law-specific part of an initial state (raise ValidationError);
+        the default accepts any finite values (already checked by the caller)."""
+        return None
 
     def closed_loop(self, plant):
         """The ClosedLoop of this law on ``plant`` (overridden by fixed-gain controllers)."""
         from ..controller import ClosedLoop
+
         return ClosedLoop(plant, self)
 
     def _function(self) -> cs.Function:
@@ -90,9 +98,13 @@ class EstimatorLaw(abc.ABC):
         chi = cs.SX.sym("chi", self.d + 1)
         g, y = cs.SX.sym("g"), cs.SX.sym("y")
         out = self.expressions(est, chi, g, y)
-        return cs.Function(f"{self.label.replace('-', '_')}_update", [est, chi, g, y],
-                           [out[k] for k in EXPRESSION_KEYS], ["estimate", "chi", "g", "y"],
-                           list(EXPRESSION_KEYS))
+        return cs.Function(
+            f"{self.label.replace('-', '_')}_update",
+            [est, chi, g, y],
+            [out[k] for k in EXPRESSION_KEYS],
+            ["estimate", "chi", "g", "y"],
+            list(EXPRESSION_KEYS),
+        )
 
     def casadi_function(self) -> cs.Function:
         """The CasADi Function of one step: (estimate, chi, g, y) -> EXPRESSION_KEYS."""
@@ -109,7 +121,9 @@ class EstimatorLaw(abc.ABC):
         g = v.real_scalar("g", g)
         y = v.real_scalar("y", y)
         res = self.casadi_function()(estimate=estimate, chi=chi, g=g, y=y)
-        return {k: np.array(res[k]).ravel() if k == "estimate_next" else float(res[k]) for k in EXPRESSION_KEYS}
+        return {
+            k: np.array(res[k]).ravel() if k == "estimate_next" else float(res[k]) for k in EXPRESSION_KEYS
+        }
 
 
 EstimatorLaw.register(AdaptiveLaw)

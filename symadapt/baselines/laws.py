@@ -61,7 +61,7 @@ def _ident(estimate, chi, y, d):
 
 def _with_params(estimate, theta0_next, d):
     """The state with [theta, b] replaced and the rest carried unchanged."""
-    return cs.vertcat(theta0_next, estimate[d + 1:])
+    return cs.vertcat(theta0_next, estimate[d + 1 :])
 
 
 @dataclass(frozen=True, eq=False)
@@ -90,8 +90,9 @@ class NormalizedGradient(EstimatorLaw):
         step = ebar / (1 + chi2)  # ebar / (1 + ||chi||^2), (22) without (15)
         gamma = self.gain.expression(estimate[d], step * chi[d])  # (25) on b_t = b + gamma c
         nxt = _with_params(estimate, theta0 + gamma * step * chi, d)
-        return dict(estimate_next=nxt, gamma=gamma, ebar=ebar, f0=cs.fabs(ebar), D0=cs.SX(0),
-                    active=ebar != 0)
+        return dict(
+            estimate_next=nxt, gamma=gamma, ebar=ebar, f0=cs.fabs(ebar), D0=cs.SX(0), active=ebar != 0
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -118,8 +119,11 @@ class FixedDeadZone(EstimatorLaw):
         for name in ("eps_bound", "D_bound"):
             value = getattr(self, name)
             if value is None:
-                raise MissingBoundError(name, f"the known bound {name} (the fixed dead zone needs eps (6) "
-                                        "and D (7b) in advance)", None)
+                raise MissingBoundError(
+                    name,
+                    f"the known bound {name} (the fixed dead zone needs eps (6) and D (7b) in advance)",
+                    None,
+                )
             value = v.real_scalar(name, value)
             if value < 0:
                 raise ValidationError(name, "a non-negative bound", value)
@@ -168,11 +172,16 @@ class SigmaModification(EstimatorLaw):
     def __post_init__(self):
         object.__setattr__(self, "d", _d(self.d))
         if self.reference is None:
-            raise MissingBoundError("reference", f"a nominal parameter vector [theta, b] of length "
-                                    f"{self.d + 1} to leak toward", None)
+            raise MissingBoundError(
+                "reference",
+                f"a nominal parameter vector [theta, b] of length {self.d + 1} to leak toward",
+                None,
+            )
         ref = _param_vector("reference", self.reference, self.d)
         if ref[self.d] == 0:
-            raise ValidationError("reference", "a nominal b != 0 (leakage toward b = 0 makes (11) singular)", ref)
+            raise ValidationError(
+                "reference", "a nominal b != 0 (leakage toward b = 0 makes (11) singular)", ref
+            )
         object.__setattr__(self, "reference", ref)
         object.__setattr__(self, "sigma", v.in_open_interval("sigma", self.sigma, 0.0, 1.0))
         object.__setattr__(self, "gain", _gain(self.gain))
@@ -186,8 +195,9 @@ class SigmaModification(EstimatorLaw):
         # b_t(gamma) = b_{t-1} + leak_b + gamma c: the policy sees the leaked b as its base
         gamma = self.gain.expression(estimate[d] + leak[d], step * chi[d])
         nxt = _with_params(estimate, theta0 + leak + gamma * step * chi, d)
-        return dict(estimate_next=nxt, gamma=gamma, ebar=ebar, f0=cs.fabs(ebar), D0=cs.SX(0),
-                    active=ebar != 0)
+        return dict(
+            estimate_next=nxt, gamma=gamma, ebar=ebar, f0=cs.fabs(ebar), D0=cs.SX(0), active=ebar != 0
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -212,16 +222,18 @@ class BoxProjection(EstimatorLaw):
         d = self.d
         for name in ("lower", "upper"):
             if getattr(self, name) is None:
-                raise MissingBoundError(name, f"the {name} corner of a known box for [theta, b] "
-                                        f"(length {d + 1})", None)
+                raise MissingBoundError(
+                    name, f"the {name} corner of a known box for [theta, b] (length {d + 1})", None
+                )
             object.__setattr__(self, name, _param_vector(name, getattr(self, name), d))
         lo, hi = np.array(self.lower), np.array(self.upper)
         if np.any(lo > hi):
             i = int(np.argmax(lo > hi))
             raise ValidationError("lower", f"lower <= upper componentwise (upper[{i}] = {hi[i]:g})", lo[i])
         if lo[d] <= 0 <= hi[d]:
-            raise ValidationError("lower", "a b interval [lower_b, upper_b] not containing 0 (sign of b known)",
-                                  (lo[d], hi[d]))
+            raise ValidationError(
+                "lower", "a b interval [lower_b, upper_b] not containing 0 (sign of b known)", (lo[d], hi[d])
+            )
         object.__setattr__(self, "gamma", v.in_open_interval("gamma", self.gamma, 0.0, 2.0))
 
     def expressions(self, estimate, chi, g, y):
@@ -229,8 +241,14 @@ class BoxProjection(EstimatorLaw):
         theta0, ebar, chi2 = _ident(estimate, chi, y, d)
         raw = theta0 + self.gamma * ebar / (1 + chi2) * chi
         proj = cs.fmin(cs.fmax(raw, cs.DM(self.lower)), cs.DM(self.upper))  # Proj onto the box
-        return dict(estimate_next=_with_params(estimate, proj, d), gamma=cs.SX(self.gamma), ebar=ebar,
-                    f0=cs.fabs(ebar), D0=cs.SX(0), active=ebar != 0)
+        return dict(
+            estimate_next=_with_params(estimate, proj, d),
+            gamma=cs.SX(self.gamma),
+            ebar=ebar,
+            f0=cs.fabs(ebar),
+            D0=cs.SX(0),
+            active=ebar != 0,
+        )
 
 
 @dataclass(frozen=True, eq=False)
@@ -268,8 +286,9 @@ class RLS(EstimatorLaw):
         object.__setattr__(self, "p0", p0)
         tmax = v.real_scalar("trace_max", self.trace_max)
         if tmax < p0 * (self.d + 1):
-            raise ValidationError("trace_max", f"trace_max >= trace(P_0) = p0 (d + 1) = {p0 * (self.d + 1):g}",
-                                  self.trace_max)
+            raise ValidationError(
+                "trace_max", f"trace_max >= trace(P_0) = p0 (d + 1) = {p0 * (self.d + 1):g}", self.trace_max
+            )
         object.__setattr__(self, "trace_max", tmax)
         object.__setattr__(self, "gain", _gain(self.gain))
 
@@ -311,7 +330,7 @@ class RLS(EstimatorLaw):
         d = self.d
         m = d + 1
         theta0, ebar, _ = _ident(estimate, chi, y, d)
-        P = self._unpack(estimate[d + 3: d + 3 + self.n_extra])
+        P = self._unpack(estimate[d + 3 : d + 3 + self.n_extra])
         Pchi = cs.mtimes(P, chi)
         den = self.forgetting + cs.dot(chi, Pchi)
         k = Pchi / den  # k_t = P chi / (lambda + chi^T P chi)
@@ -321,10 +340,18 @@ class RLS(EstimatorLaw):
         Pn = (Pn + Pn.T) / 2  # keep P symmetric
         tr = cs.trace(Pn)
         Pn = Pn * cs.fmin(1, self.trace_max / tr)  # bound: trace(P_t) <= trace_max
-        nxt = cs.vertcat(theta_next, estimate[m: m + 2], self._pack(Pn))
-        return dict(estimate_next=nxt, gamma=gamma, ebar=ebar, f0=cs.fabs(ebar), D0=cs.SX(0),
-                    active=ebar != 0)
+        nxt = cs.vertcat(theta_next, estimate[m : m + 2], self._pack(Pn))
+        return dict(
+            estimate_next=nxt, gamma=gamma, ebar=ebar, f0=cs.fabs(ebar), D0=cs.SX(0), active=ebar != 0
+        )
 
 
-__all__ = ["BoxProjection", "FixedDeadZone", "NormalizedGradient", "RLS", "SigmaModification",
-           "MissingBoundError", "ShapeError"]
+__all__ = [
+    "BoxProjection",
+    "FixedDeadZone",
+    "NormalizedGradient",
+    "RLS",
+    "SigmaModification",
+    "MissingBoundError",
+    "ShapeError",
+]

@@ -188,8 +188,13 @@ class FixedGainLoop(ClosedLoop):
         x_next = cs.vertcat(y, x[: N - 1]) if N > 1 else y
         u_next = law.control(x_next, z, ystar)
         outs = dict(out, estimate_next=est_next, x_next=x_next, u_next=u_next, y=y)
-        return cs.Function("closed_loop_step", [est, x, u, ystar, vt, delta, g],
-                           [outs[k] for k in STEP_OUTPUTS], list(STEP_INPUTS), list(STEP_OUTPUTS))
+        return cs.Function(
+            "closed_loop_step",
+            [est, x, u, ystar, vt, delta, g],
+            [outs[k] for k in STEP_OUTPUTS],
+            list(STEP_INPUTS),
+            list(STEP_OUTPUTS),
+        )
 
     @cached_property
     def init_function(self) -> cs.Function:
@@ -200,8 +205,9 @@ class FixedGainLoop(ClosedLoop):
         return cs.Function("closed_loop_init", [est, x, ystar], [u], ["estimate", "x", "ystar"], ["u"])
 
 
-def design_controller(design: Design, plant: Plant, *, y_op: float, theta=None, b=None, poles=None,
-                      Q=None, R: float = 1.0) -> FixedGainController:
+def design_controller(
+    design: Design, plant: Plant, *, y_op: float, theta=None, b=None, poles=None, Q=None, R: float = 1.0
+) -> FixedGainController:
     """Design a fixed-gain controller on the linearization at y_op of the nominal model
     (``plant`` with ``theta``/``b`` replaced when given: e.g. the initial estimates).
 
@@ -246,7 +252,9 @@ def frozen_pole(plant: Plant, estimate, *, ystar: float) -> np.ndarray:
     fn = _frozen_jacobian(plant)
     est = v.finite_array("estimate", estimate)
     if est.ndim != 1 or est.shape[0] not in (plant.d + 1, plant.d + 3):
-        raise ShapeError("estimate", f"[theta_hat, b_hat] of length {plant.d + 1} (or d + 3)", f"shape {est.shape}")
+        raise ShapeError(
+            "estimate", f"[theta_hat, b_hat] of length {plant.d + 1} (or d + 3)", f"shape {est.shape}"
+        )
     if est[plant.d] == 0:
         raise ValidationError("estimate", "b_hat != 0 ((11) is singular at b_hat = 0)", est[plant.d])
     J = np.array(fn(est[: plant.d + 1], np.full(plant.N, v.real_scalar("ystar", ystar)), ystar))
@@ -298,6 +306,7 @@ def plot_frozen_poles(plant: Plant, theta_hat, b_hat, *, ystar: float, path, tra
     """Contour plot of the frozen-loop spectral radius over (theta_hat, b_hat), with the
     stability boundary |lambda| = 1 and optionally an estimate trajectory; writes ``path``."""
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 

@@ -1,0 +1,212 @@
+"""Campaign runs: metrics, aggregates, executors (bitwise identical), CLI."""
+
+from __future__ import annotations
+
+import io
+import json
+
+import numpy as np
+import pytest
+
+import symadapt as sa
+from symadapt import campaign as C
+from symadapt.campaign_config import ExecutorKind, loads_config
+from symadapt.campaign_metrics import clopper_pearson, summarize
+from symadapt.cli import main
+
+SMALL = """
+[campaign]
+name = "small"
+runs = 12
+steps = 80
+seed = 5
+chunk_size = 12
+[[plants]]
+name = "p"
+theta = [-0.5]
+b = 4.0
+[[scenarios]]
+name = "s"
+G = [1.0, 3.0]
+[[laws]]
+kind = "paper"
+[[laws]]
+kind = "rls"
+[[laws]]
+kind = "deadbeat"
+"""
+
+
+@pytest.fixture(scope="module")
+def small():
+    return loads_config(SMALL)
+
+
+@pytest.fixture(scope="module")
+def reference(small):
+    return C.run(small)
+
+
+def _same(a, b):
+    assert a.runs.keys() == b.runs.keys()
+    for k in a.runs:
+        np.testing.assert_array_equal(a.runs[k], b.runs[k], err_msg=k)
+    for cell in range(len(a.cells)):
+        for k in ("norm_median", "abs_e_median"):
+            np.testing.assert_array_equal(a.traces[cell][k], b.traces[cell][k])
+
+
+def test_metrics_match_a_direct_simulation(small, reference):
+    # cell order: plant x scenario x law; cell 0 = paper law on scenario G = 1
+    plant = small.plants[0].build()
+    spec = small.scenarios[0]
+    r = 3
+    sc = C.build_scenario(spec, small.settings.steps, small.settings.seed, 0, r)
+    res = sa.simulate(plant, sa.AdaptiveLaw(1), sc, np.array(spec.initial))
+    i = np.flatnonzero((reference.runs["cell"] == 0) & (reference.runs["run"] == r))[0]
+    assert reference.runs["rms_e"][i] == np.sqrt(np.mean(res.e[1:] ** 2))
+    k0 = 81 - 16  # tail = 0.2 of 80 steps
+    assert reference.runs["tail_max_e"][i] == np.max(np.abs(res.e[k0:]))
+    assert reference.runs["min_abs_b"][i] == np.min(np.abs(res.b))
+    assert reference.runs["V_increases"][i] == 0  # (27): V non-increasing when the bounds hold
+    np.testing.assert_allclose(
+        reference.runs["final_param_error"][i], np.hypot(res.theta[-1, 0] + 0.5, res.b[-1] - 4.0), rtol=1e-15
+    )
+    bound31 = res.eps[-1] + res.D[-1] * res.g[k0:]
+    assert reference.runs["tail_ratio"][i] == np.max(np.abs(res.e[k0:]) / bound31)
+
+
+def test_signals_are_common_random_numbers_and_bounded(small):
+    spec = small.scenarios[1]
+    a = C.build_scenario(spec, 80, 5, 1, 7)
+    b = C.build_scenario(spec, 80, 5, 1, 7)
+    c = C.build_scenario(spec, 80, 5, 1, 8)
+    np.testing.assert_array_equal(a.v, b.v)
+    assert not np.array_equal(a.v, c.v)
+    assert set(np.unique(a.v)) == {-0.5, 0.5} and a.bounds_hold()
+
+
+def test_aggregates_and_failure_rates(small, reference):
+    cells = {c["law"]: c for c in reference.cells if c["scenario_index"] == 0}
+    assert cells["paper"]["failures"] == 0 and cells["paper"]["n"] == 12
+    # deadbeat designed on the initial estimates (theta 1.5, b 0.5) against (-0.5, 4): unstable
+    assert cells["deadbeat"]["failure_rate"] == 1.0
+    assert cells["deadbeat"]["failure_ci"][0] == pytest.approx(0.025 ** (1 / 12))
+    assert np.isnan(cells["deadbeat"]["rms_e"]["median"])
+    s = cells["paper"]["rms_e"]
+    assert s["ci_low"] < s["mean"] < s["ci_high"] and s["median"] <= s["max"]
+
+
+def test_clopper_pearson_and_summary():
+    assert clopper_pearson(0, 10) == (0.0, pytest.approx(1 - 0.025**0.1))
+    lo, hi = clopper_pearson(3, 10)
+    from scipy.stats import binom
+
+    # the exact interval: P(X >= 3 | lo) = 0.025 and P(X <= 3 | hi) = 0.025
+    assert binom.sf(2, 10, lo) == pytest.approx(0.025) and binom.cdf(3, 10, hi) == pytest.approx(0.025)
+    s = summarize(np.array([1.0, 2.0, 3.0, np.nan]))
+    assert s["n"] == 3 and s["mean"] == 2.0 and s["median"] == 2.0
+    assert s["ci_high"] - 2.0 == pytest.approx(4.302652729911275 / np.sqrt(3))  # t_{0.975, 2}
+
+
+def test_bitwise_identical_across_chunking_threads_processes(small, reference):
+    for chunk in (1, 5):
+        _same(reference, C.run(C.with_settings(small, chunk_size=chunk)))
+    with C.make_executor(ExecutorKind.THREAD, workers=2) as ex:
+        _same(reference, C.run(C.with_settings(small, chunk_size=4), executor=ex))
+    with C.make_executor(ExecutorKind.PROCESS, workers=2) as ex:
+        _same(reference, C.run(C.with_settings(small, chunk_size=5), executor=ex))
+
+
+def test_bitwise_identical_on_dask_local_cluster(small, reference):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(
+        n_workers=1,
+        threads_per_worker=2,
+        processes=False,
+        protocol="tcp",
+        host="127.0.0.1",
+        dashboard_address=None,
+    ) as cluster:
+        with distributed.Client(cluster) as client:
+            with C.make_executor(ExecutorKind.DASK, scheduler=cluster.scheduler_address) as ex:
+                _same(reference, C.run(C.with_settings(small, chunk_size=7), executor=ex))
+            assert client.scheduler_info()["address"].startswith("tcp://127.0.0.1")
+
+
+def test_progress_bar_writes_to_stream():
+    stream = io.StringIO()
+    bar = C._Progress(3, True, stream)
+    for _ in range(3):
+        bar.update()
+    out = stream.getvalue()
+    assert "3/3 tasks" in out and out.endswith("\n") and "#" * 30 in out
+
+
+def test_campaign_cli(tmp_path, capsys):
+    path = tmp_path / "c.toml"
+    path.write_text(SMALL.replace("runs = 12", "runs = 3"))
+    out = tmp_path / "out"
+    code = main(
+        [
+            "campaign",
+            str(path),
+            "--executor",
+            "serial",
+            "--out",
+            str(out),
+            "--json",
+            str(tmp_path / "s.json"),
+            "--no-progress",
+        ]
+    )
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "rms_e median" in text and "deadbeat" in text and "s[G=3]" in text
+    for name in ("runs.csv", "cells.csv", "summary.json", "error_distribution.png", "estimate_norm.png"):
+        assert (out / name).stat().st_size > 0
+    doc = json.loads((tmp_path / "s.json").read_text())
+    assert len(doc["cells"]) == 6 and doc["cells"][0]["law"] == "paper"
+    assert len((out / "runs.csv").read_text().splitlines()) == 1 + 6 * 3
+
+
+def test_campaign_cli_rejects_bad_config(tmp_path, capsys):
+    path = tmp_path / "bad.toml"
+    path.write_text(SMALL.replace('kind = "rls"', 'kind = "rls"\nlambda = 0.9'))
+    assert main(["campaign", str(path), "--executor", "serial"]) == 2
+    assert "laws[1].lambda: expected one of the keys" in capsys.readouterr().err
+
+
+def test_compare_cli_lists_every_law(tmp_path, capsys):
+    code = main(
+        [
+            "compare",
+            "--runs",
+            "2",
+            "--steps",
+            "60",
+            "--executor",
+            "serial",
+            "--no-plots",
+            "--out",
+            str(tmp_path),
+        ]
+    )
+    assert code == 0
+    text = capsys.readouterr().out
+    for label in (
+        "paper",
+        "paper-fixed-gain",
+        "gradient",
+        "dead-zone",
+        "sigma-mod",
+        "projection",
+        "rls",
+        "rls-forget",
+        "pole-placement",
+        "lqr-integral",
+        "deadbeat",
+        "lqr-oracle",
+    ):
+        assert f"\n{label} " in text
+    assert "b=-4/wrong-sign-b0" in text
