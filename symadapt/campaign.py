@@ -133,12 +133,24 @@ def _prbs_period(nbits: int) -> np.ndarray:
     return 2.0 * lfsr_bits(nbits, n).astype(float) - 1.0
 
 
+@lru_cache(maxsize=256)
+def _deterministic_signals(spec: ScenarioSpec, n: int):
+    """g_t = |G sin(omega t)| and the set-point schedule: the same for every run."""
+    from .signals import piecewise
+
+    g = np.abs(spec.G * np.sin(spec.omega * np.arange(n)))
+    ystar = piecewise(n, [p for p in spec.setpoints if p[0] < n])
+    g.setflags(write=False)
+    ystar.setflags(write=False)
+    return g, ystar
+
+
 def build_scenario(spec: ScenarioSpec, steps: int, seed: int, scenario_index: int, run: int):
     """The signals of run ``run`` of a scenario (length steps + 1), seeded by
     SeedSequence([seed, scenario_index, run]): v_t a PRBS of +-amplitude (the LFSR sequence
     from a seeded start), delta_t uniform on [0, delta_max], g_t = |G sin(omega t)|,
     Delta_t = delta_t g_t (Section 5 construction)."""
-    from .signals import Scenario, piecewise
+    from .signals import Scenario
 
     n = steps + 1
     ss = np.random.SeedSequence([seed, scenario_index, run])
@@ -147,8 +159,7 @@ def build_scenario(spec: ScenarioSpec, steps: int, seed: int, scenario_index: in
     start = int(rng.integers(period.shape[0]))
     v = spec.amplitude * np.take(period, np.arange(start, start + n), mode="wrap")
     delta = rng.uniform(0.0, spec.delta_max, n)
-    g = np.abs(spec.G * np.sin(spec.omega * np.arange(n)))
-    ystar = piecewise(n, [p for p in spec.setpoints if p[0] < n])
+    g, ystar = _deterministic_signals(spec, n)
     return Scenario(
         ystar=ystar,
         v=v,

@@ -71,8 +71,8 @@ def run_metrics(batch, plant, *, tail: float, threshold: float, points: int) -> 
         ratio_true = np.where(
             np.all(den_t > 0, axis=1), np.max(abs_tail / np.where(den_t > 0, den_t, 1), axis=1), np.nan
         )
-        perr = np.linalg.norm(est[:, :, : d + 1] - true, axis=2)
-        norm = np.linalg.norm(est[:, :, : d + 3], axis=2)
+        perr = np.sqrt(np.einsum("btk,btk->bt", est[:, :, : d + 1] - true, est[:, :, : d + 1] - true))
+        norm = np.sqrt(np.einsum("btk,btk->bt", est[:, :, : d + 3], est[:, :, : d + 3]))
         min_b = np.min(np.abs(est[:, :, d]), axis=1)
         if batch.V is not None:
             V = batch.V
