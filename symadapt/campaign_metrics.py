@@ -10,6 +10,7 @@ Per run (arrays over the runs of a batch):
 * ``final_param_error`` ||[theta_T, b_T] - [theta, b]||;  ``max_param_error`` its max over t
 * ``max_norm``          max_t ||[theta_t, b_t, D_t, eps_t]||  (parameter drift)
 * ``min_abs_b``         min_t |b_t|  (distance to the singularity (12))
+* ``max_abs_u``         max_t |u_t|  (a near-singular b_t shows here as a control spike)
 * ``V_increases``       #{t : V_t > V_{t-1} (1 + 1e-9) + 1e-12} for V (26)
 * ``diverged``          1 when the state became non-finite or |y| or |u| exceeded the threshold
 
@@ -30,6 +31,7 @@ METRICS = (
     "max_param_error",
     "max_norm",
     "min_abs_b",
+    "max_abs_u",
     "V_increases",
     "diverged",
 )
@@ -74,6 +76,7 @@ def run_metrics(batch, plant, *, tail: float, threshold: float, points: int) -> 
         perr = np.sqrt(np.einsum("btk,btk->bt", est[:, :, : d + 1] - true, est[:, :, : d + 1] - true))
         norm = np.sqrt(np.einsum("btk,btk->bt", est[:, :, : d + 3], est[:, :, : d + 3]))
         min_b = np.min(np.abs(est[:, :, d]), axis=1)
+        max_u = np.max(np.abs(u), axis=1)
         if batch.V is not None:
             V = batch.V
             vinc = np.sum(V[:, 1:] > V[:, :-1] * (1 + V_REL) + V_ABS, axis=1).astype(float)
@@ -88,6 +91,7 @@ def run_metrics(batch, plant, *, tail: float, threshold: float, points: int) -> 
         max_param_error=np.max(perr, axis=1),
         max_norm=np.max(norm, axis=1),
         min_abs_b=min_b,
+        max_abs_u=max_u,
         V_increases=vinc,
     )
     for k in out:

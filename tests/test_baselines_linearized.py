@@ -87,6 +87,7 @@ def test_fixed_gain_runs_single_and_batch_identically():
     batch = sa.simulate_batch(plant, law, sc, init)
     np.testing.assert_array_equal(one.y, batch.y[0])
     np.testing.assert_array_equal(one.estimate, batch.estimate[0])
+    np.testing.assert_array_equal(one.estimate[:, :2], np.tile([-0.5, 4.0], (121, 1)))  # the design model
     # integrator state = running sum of y - y*
     np.testing.assert_allclose(
         one.estimate[:, -1], np.cumsum(np.r_[0.0, (one.y - one.ystar)[1:]]), rtol=1e-12, atol=1e-9

@@ -210,3 +210,24 @@ def test_compare_cli_lists_every_law(tmp_path, capsys):
     ):
         assert f"\n{label} " in text
     assert "b=-4/wrong-sign-b0" in text
+
+
+def test_gamma_policy_matters_when_b_must_shrink():
+    # plant b = 0.2, initial b = 4: with a fixed gamma the estimate b_t comes within 1e-3 of
+    # the singularity (huge u); the singularity-avoiding policy (25) keeps |b_t| >= rho |b_{t-1}|
+    from symadapt.campaign_config import BasisKind, LawKind, LawSpec, PlantSpec, ScenarioSpec
+
+    p = PlantSpec(name="small-b", basis=BasisKind.PAPER, theta=(-0.5,), b=0.2)
+    s = ScenarioSpec(name="s", initial=(1.5, 4.0, 0.0, 0.0))
+    plant = p.build()
+    scs = [C.build_scenario(s, 300, 0, 0, r) for r in range(40)]
+    out = {}
+    for kind in (LawKind.PAPER, LawKind.PAPER_FIXED_GAIN):
+        law = C.build_law(LawSpec(kind), p, s)
+        out[kind] = sa.simulate_batch(plant, law, scs, np.array(s.initial))
+    safe, fixed = out[LawKind.PAPER], out[LawKind.PAPER_FIXED_GAIN]
+    b = np.abs(safe.estimate[:, :, 1])
+    assert np.all(b[:, 1:] >= 0.5 * b[:, :-1])  # rho = 0.5 (default policy)
+    assert np.any(safe.gamma[:, 1:] != 1.0)  # the policy acted
+    assert b.min() > 10 * np.abs(fixed.estimate[:, :, 1]).min()
+    assert np.abs(safe.u).max() < np.abs(fixed.u).max() / 5

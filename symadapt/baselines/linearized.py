@@ -121,8 +121,9 @@ class FixedGainController(EstimatorLaw):
 
     ``model`` is the nominal plant the design used (its f and b give the feedforward
     u_ff(y*)); ``K`` (length N) the state gain, ``K_z`` the integral gain (0 = none). The
-    state is [theta_nom, b_nom, D, eps, z]: theta and b carried unchanged (they report the
-    design model), z_t = z_{t-1} + y_t - y*_t the integrator.
+    state is [theta_nom, b_nom, D, eps, z]: theta and b hold the design model (an initial
+    estimate of length d + 3 is extended with them and z_0 = 0; they stay constant), D and eps
+    are carried, z_t = z_{t-1} + y_t - y*_t is the integrator.
     """
 
     model: Plant
@@ -148,6 +149,13 @@ class FixedGainController(EstimatorLaw):
     @property
     def n_extra(self) -> int:
         return 1
+
+    def extend_initial(self, initial):
+        """The initial state with theta, b set to the design model and z_0 = 0."""
+        arr = super().extend_initial(initial)
+        arr = np.array(arr, dtype=float)
+        arr[..., : self.d + 1] = self.model.parameters
+        return arr
 
     def expressions(self, estimate, chi, g, y):
         """No adaptation: the estimate is carried; ebar is the design model's prediction error.
@@ -184,7 +192,8 @@ class FixedGainLoop(ClosedLoop):
         chi = cs.vertcat(cs.substitute(basis.expr, basis.x, x), u)
         out = law.expressions(est, chi, g, y)
         z = est[ne - 1] + (y - ystar)  # z_t = z_{t-1} + y_t - y*_t
-        est_next = cs.vertcat(est[: ne - 1], z)
+        # theta, b report the design model (constant); D, eps carried; z the integrator
+        est_next = cs.vertcat(cs.DM(law.model.parameters), est[law.d + 1 : ne - 1], z)
         x_next = cs.vertcat(y, x[: N - 1]) if N > 1 else y
         u_next = law.control(x_next, z, ystar)
         outs = dict(out, estimate_next=est_next, x_next=x_next, u_next=u_next, y=y)
