@@ -1,6 +1,8 @@
 """Campaign throughput (runs x steps / s): 1e4 runs of 1e3 steps of the Section 5 loop
 (paper's law), in this process (serial), on a thread pool, on a process pool and on a Dask
-LocalCluster (loopback), all in the same run; results checked bitwise identical.
+LocalCluster (loopback), all in the same run; results checked bitwise identical. "startup"
+is the executor start plus a small warm-up campaign (workers import symadapt and load the
+compiled loop); "run" is the timed campaign alone.
 
     python -m benchmarks campaign            # full size
     python -m benchmarks.bench_campaign --runs 2000 --steps 500 --workers 2
@@ -62,6 +64,8 @@ def main(argv) -> int:
     for kind in kinds:
         t0 = time.perf_counter()
         with C.make_executor(kind, workers=args.workers) as ex:
+            # startup: start the workers and let each build (or load) the compiled loop
+            C.run(_config(4 * args.workers, args.steps, 1), executor=ex, progress=False)
             t1 = time.perf_counter()
             res = C.run(cfg, executor=ex, progress=False)
         t2 = time.perf_counter()

@@ -322,6 +322,33 @@ class CampaignResult:
             lines.append("  ".join(row))
         return "\n".join(lines)
 
+    def markdown(self, metric: str = "tail_max_e") -> str:
+        """Markdown tables (one per plant), laws x scenarios: median of ``metric`` with its
+        95 % distribution-free interval, and the failure rate with its Clopper-Pearson
+        interval when nonzero."""
+        cfg = self.config
+        by = {(c["plant_index"], c["scenario_index"], c["law_index"]): c for c in self.cells}
+        out = []
+        for pi, plant in enumerate(cfg.plants):
+            out.append(f"\n**plant {plant.name}**: {metric}, median [95% CI of the median]; failure rate "
+                       f"[Clopper-Pearson 95%] when nonzero ({cfg.settings.runs} runs per cell)\n")
+            out.append("| law | " + " | ".join(s.name for s in cfg.scenarios) + " |")
+            out.append("|---|" + "---|" * len(cfg.scenarios))
+            for li, law in enumerate(cfg.laws):
+                row = []
+                for si in range(len(cfg.scenarios)):
+                    c = by[(pi, si, li)]
+                    m = c[metric]
+                    fr, (lo, hi) = c["failure_rate"], c["failure_ci"]
+                    fail = f"fail {100 * fr:.0f}% [{100 * lo:.0f}, {100 * hi:.0f}]"
+                    if not np.isfinite(m["median"]):
+                        row.append(fail)
+                    else:
+                        row.append(f"{m['median']:.3g} [{m['median_ci_low']:.3g}, {m['median_ci_high']:.3g}]"
+                                   + (", " + fail if fr else ""))
+                out.append(f"| {law.label} | " + " | ".join(row) + " |")
+        return "\n".join(out) + "\n"
+
     def to_json(self, path) -> Path:
         path = Path(path)
         doc = {
@@ -337,10 +364,12 @@ class CampaignResult:
         """runs.csv, cells.csv, summary.json and (with ``plots``) PNGs in ``out_dir``."""
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        files = {"runs": out / "runs.csv", "cells": out / "cells.csv", "summary": out / "summary.json"}
+        files = {"runs": out / "runs.csv", "cells": out / "cells.csv", "summary": out / "summary.json",
+                 "markdown": out / "tables.md"}
         _write_runs_csv(self, files["runs"])
         _write_cells_csv(self, files["cells"])
         self.to_json(files["summary"])
+        files["markdown"].write_text("".join(self.markdown(m) for m in ("tail_max_e", "rms_e", "max_abs_u")))
         if plots:
             files.update(_plots(self, out))
         return files
@@ -510,7 +539,7 @@ def _write_cells_csv(res: CampaignResult, path: Path):
             "failure_ci_low",
             "failure_ci_high",
         ]
-        stats = ["mean", "ci_low", "ci_high", "median", "p95", "max"]
+        stats = ["mean", "ci_low", "ci_high", "median", "median_ci_low", "median_ci_high", "p95", "max"]
         head += [f"{m}_{s}" for m in METRICS if m != "diverged" for s in stats]
         w.writerow(head)
         for c in res.cells:

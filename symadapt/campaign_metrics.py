@@ -116,16 +116,34 @@ def clopper_pearson(k: int, n: int, confidence: float = CONFIDENCE) -> tuple[flo
     return lo, hi
 
 
+def median_ci(x: np.ndarray, confidence: float = CONFIDENCE) -> tuple[float, float]:
+    """Distribution-free confidence interval of the median: order statistics x_(j), x_(n-j+1)
+    with j the largest index such that P(Binomial(n, 1/2) < j) <= (1 - confidence)/2 (at least
+    the nominal coverage; NaN when n is too small for it)."""
+    from scipy.stats import binom
+
+    n = x.size
+    xs = np.sort(x)
+    a = (1 - confidence) / 2
+    j = int(binom.ppf(a, n, 0.5))  # P(B <= j - 1) <= a  <=>  j = ppf(a) (0-based lower index)
+    while j > 0 and binom.cdf(j - 1, n, 0.5) > a:
+        j -= 1
+    if j < 1:
+        return float("nan"), float("nan")
+    return float(xs[j - 1]), float(xs[n - j])
+
+
 def summarize(values: np.ndarray, confidence: float = CONFIDENCE) -> dict:
-    """mean with a Student-t confidence interval, median, 95th percentile and max of the
-    finite values (NaN when there are none)."""
+    """mean with a Student-t confidence interval, median with a distribution-free interval,
+    95th percentile and max of the finite values (NaN when there are none)."""
     from scipy.stats import t as student
 
     x = values[np.isfinite(values)]
     n = x.size
     if n == 0:
         nan = float("nan")
-        return dict(n=0, mean=nan, ci_low=nan, ci_high=nan, median=nan, p95=nan, max=nan)
+        return dict(n=0, mean=nan, ci_low=nan, ci_high=nan, median=nan, median_ci_low=nan, median_ci_high=nan,
+                    p95=nan, max=nan)
     mean = float(np.mean(x))
     if n > 1:
         half = float(student.ppf(0.5 + confidence / 2, n - 1) * np.std(x, ddof=1) / np.sqrt(n))
@@ -137,6 +155,8 @@ def summarize(values: np.ndarray, confidence: float = CONFIDENCE) -> dict:
         ci_low=mean - half,
         ci_high=mean + half,
         median=float(np.median(x)),
+        median_ci_low=median_ci(x, confidence)[0],
+        median_ci_high=median_ci(x, confidence)[1],
         p95=float(np.quantile(x, 0.95)),
         max=float(np.max(x)),
     )

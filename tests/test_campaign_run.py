@@ -104,6 +104,11 @@ def test_clopper_pearson_and_summary():
 
     # the exact interval: P(X >= 3 | lo) = 0.025 and P(X <= 3 | hi) = 0.025
     assert binom.sf(2, 10, lo) == pytest.approx(0.025) and binom.cdf(3, 10, hi) == pytest.approx(0.025)
+    from symadapt.campaign_metrics import median_ci
+
+    # textbook order statistics for n = 100: x_(40), x_(61); P(Binomial(100, 1/2) <= 39) <= 0.025
+    assert median_ci(np.arange(1.0, 101.0)) == (40.0, 61.0)
+    assert binom.cdf(39, 100, 0.5) <= 0.025 < binom.cdf(40, 100, 0.5)
     s = summarize(np.array([1.0, 2.0, 3.0, np.nan]))
     assert s["n"] == 3 and s["mean"] == 2.0 and s["median"] == 2.0
     assert s["ci_high"] - 2.0 == pytest.approx(4.302652729911275 / np.sqrt(3))  # t_{0.975, 2}
