@@ -1,0 +1,96 @@
+"""``symadapt paper``: the Section 5 example, Figures 1-3, trajectory CSV and summary JSON."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from .law import Variant
+from .paper import paper_example
+from .plotting import paper_figures
+from .simulate import SimulationResult, simulate
+
+# Tail length over which the ultimate bound (31) is compared, as in the summary.
+TAIL = 20
+# A V_t increase smaller than this (relative to V_0) is rounding, not an increase.
+V_TOL = 1e-12
+
+
+def configure(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", required=True, type=Path, help="directory for fig1-3.png, trajectory.csv, summary.json")
+    p.add_argument("--seed", type=int, default=0, help="seed of the PRBS start state and delta_t (default 0)")
+    p.add_argument("--steps", type=int, default=100, help="horizon T (default 100, as in the paper)")
+    p.add_argument("--variant", choices=[v.value for v in Variant], default=Variant.CORRECTED.value,
+                   help="law variant (default: corrected)")
+    p.add_argument("--json", type=Path, default=None, help="also write the summary JSON here")
+
+
+def summarize(result: SimulationResult) -> dict:
+    """The numbers the command prints: final estimates, tail error vs (31), min |b_t|, V_t."""
+    n = len(result.t)
+    tail = slice(max(1, n - TAIL), n)
+    eps_inf, D_inf = float(result.eps[-1]), float(result.D[-1])
+    err = np.abs(result.e[tail])
+    bound = eps_inf + D_inf * result.g[tail]
+    out = {
+        "status": result.status,
+        "diverged_at": result.diverged_at,
+        "steps": result.T,
+        "final_estimate": {"theta": result.theta[-1].tolist(), "b": float(result.b[-1]),
+                           "D": D_inf, "eps": eps_inf},
+        "true_vector": None if result.true_vector is None else result.true_vector.tolist(),
+        "tail_steps": int(err.size),
+        "tail_max_abs_error": float(err.max()) if err.size else None,
+        "tail_max_bound_eps_inf_plus_D_inf_g": float(bound.max()) if err.size else None,
+        "tail_error_within_bound": bool(np.all(err <= bound)) if err.size else None,
+        "min_abs_b": float(np.min(np.abs(result.b))),
+    }
+    if result.V is not None:
+        tol = V_TOL * max(1.0, float(result.V[0]))
+        out.update(V_0=float(result.V[0]), V_final=float(result.V[-1]),
+                   V_increases=result.V_increases(tol), V_never_increased=result.V_increases(tol) == 0)
+    return out
+
+
+def run(args) -> int:
+    variant = Variant(args.variant)
+    t0 = time.perf_counter()
+    ex = paper_example(seed=args.seed, steps=args.steps, variant=variant)
+    result = simulate(ex.plant, ex.law, ex.scenario, ex.initial)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    figs = paper_figures(result, out)
+    result.to_csv(out / "trajectory.csv")
+    summary = dict(summarize(result), variant=variant.value, seed=args.seed,
+                   figures=[str(f) for f in figs], trajectory=str(out / "trajectory.csv"))
+    text = json.dumps(summary, indent=2)
+    (out / "summary.json").write_text(text)
+    if args.json is not None:
+        Path(args.json).write_text(text)
+    _print(summary, time.perf_counter() - t0)
+    return 0
+
+
+def _print(s: dict, seconds: float) -> None:
+    fe = s["final_estimate"]
+    th = ", ".join(f"{v:.4f}" for v in fe["theta"])
+    print(f"Section 5 example, variant {s['variant']}, seed {s['seed']}: {s['status']}")
+    if s["true_vector"]:
+        tv = s["true_vector"]
+        print(f"  true      theta = {', '.join(f'{v:.4f}' for v in tv[:-3])}, b = {tv[-3]:.4f}, "
+              f"D = {tv[-2]:.4f}, eps = {tv[-1]:.4f}")
+    print(f"  estimated theta = {th}, b = {fe['b']:.4f}, D = {fe['D']:.4f}, eps = {fe['eps']:.4f}")
+    if s["tail_max_abs_error"] is not None:
+        verdict = "within" if s["tail_error_within_bound"] else "NOT within"
+        print(f"  last {s['tail_steps']} steps: max |e_t| = {s['tail_max_abs_error']:.4g}, "
+              f"{verdict} eps_inf + D_inf g_t (max {s['tail_max_bound_eps_inf_plus_D_inf_g']:.4g})  (31)")
+    print(f"  min |b_t| = {s['min_abs_b']:.4g}  (12)")
+    if "V_never_increased" in s:
+        print(f"  V_t never increased: {s['V_never_increased']} ({s['V_increases']} increases; "
+              f"V_0 = {s['V_0']:.4g}, V_T = {s['V_final']:.4g})  (27)-(28)")
+    print(f"  wrote {', '.join(Path(f).name for f in s['figures'])}, trajectory.csv, summary.json "
+          f"to {Path(s['trajectory']).parent}  ({seconds:.2f} s)")

@@ -1,0 +1,164 @@
+"""python-control interop: the closed loop, the plant and the controller as
+``control.NonlinearIOSystem`` objects with dt = 1, wrapping the package's CasADi Functions.
+
+Time alignment. python-control advances ``x[k+1] = f(k, x[k], u[k])``; in the closed loop
+the state at index k is (estimate_k, x_k, u_k) and the input column k carries the signals
+of the *next* step, (y*_{k+1}, v_{k+1}, Delta_{k+1}, g_{k+1}). :func:`closed_loop_inputs`
+builds that array from a Scenario and :func:`response` runs the whole thing, reproducing
+:func:`symadapt.simulate`.
+
+For the separate systems: :func:`plant_nlsys` has state x_k and inputs (u_k, v_{k+1},
+Delta_{k+1}) and output y_k = x_k[0] (strictly proper); :func:`controller_nlsys` has inputs
+(y_k, y*_k, g_k), output u_k (with feedthrough) and estimate_k, and a start flag in its state so
+that, as in DESIGN.md section 3, there is no update at k = 0.
+"""
+
+from __future__ import annotations
+
+import casadi as cs
+import control
+import numpy as np
+
+from .controller import control_expression
+from .law import AdaptiveLaw
+from .plant import Plant
+from .signals import Scenario
+from .simulate import _check_x0, check_initial, closed_loop
+
+
+def _estimate_names(d: int) -> list[str]:
+    theta = [f"theta[{i}]" for i in range(d)] if d > 1 else ["theta"]
+    return theta + ["b", "D", "eps"]
+
+
+def to_nlsys(plant: Plant, law: AdaptiveLaw, *, name: str = "symadapt_closed_loop") -> control.NonlinearIOSystem:
+    """The closed loop (3) + (15)-(24) + (11) as one discrete-time NonlinearIOSystem.
+
+    States: estimate (d+3), x (N past outputs), u. Inputs (next step's signals): ystar, v,
+    Delta, g. Outputs: y, u, then the estimate.
+    """
+    cl = closed_loop(plant, law)
+    F = cl.step_function
+    ne, N = cl.n_estimate, cl.N
+
+    def update(t, xs, us, params):
+        est, x, u = xs[:ne], xs[ne:ne + N], xs[ne + N]
+        out = F(est, x, u, us[0], us[1], us[2], us[3])
+        return np.concatenate([np.array(out[0]).ravel(), np.array(out[1]).ravel(), [float(out[2])]])
+
+    def output(t, xs, us, params):
+        return np.concatenate([[xs[ne], xs[ne + N]], xs[:ne]])
+
+    states = _estimate_names(law.d) + [f"x[{j}]" for j in range(N)] + ["u"]
+    return control.nlsys(update, output, inputs=["ystar", "v", "Delta", "g"],
+                         outputs=["y", "u"] + _estimate_names(law.d), states=states, dt=1, name=name)
+
+
+def closed_loop_inputs(scenario: Scenario) -> np.ndarray:
+    """The (4, T+1) input array for :func:`to_nlsys`: column k holds the signals at k+1."""
+    U = np.stack([scenario.ystar, scenario.v, scenario.Delta, scenario.g])
+    return np.concatenate([U[:, 1:], U[:, -1:]], axis=1)
+
+
+def closed_loop_initial_state(plant: Plant, law: AdaptiveLaw, initial, *, scenario: Scenario, x0=None) -> np.ndarray:
+    """[estimate_0, x_0, u_0] with u_0 from (11) at t = 0."""
+    cl = closed_loop(plant, law)
+    p0 = check_initial(law, initial)
+    x = _check_x0(plant.N, x0)
+    u0 = float(cl.init_function(p0, x, scenario.ystar[0]))
+    return np.concatenate([p0, x, [u0]])
+
+
+def response(plant: Plant, law: AdaptiveLaw, scenario: Scenario, initial, *, x0=None,
+             system: control.NonlinearIOSystem | None = None) -> control.TimeResponseData:
+    """``control.input_output_response`` of the closed loop over t = 0..T."""
+    sys = system if system is not None else to_nlsys(plant, law)
+    return control.input_output_response(
+        sys, T=np.arange(scenario.T + 1), U=closed_loop_inputs(scenario),
+        X0=closed_loop_initial_state(plant, law, initial, scenario=scenario, x0=x0))
+
+
+def plant_nlsys(plant: Plant, *, name: str = "plant") -> control.NonlinearIOSystem:
+    """The plant (3) alone. State x_k = [y_k..y_{k-N+1}]; inputs u (u_k), v, Delta (v_{k+1},
+    Delta_{k+1}); output y = y_k."""
+    N = plant.N
+    x = cs.SX.sym("x", N)
+    u, vt, dt_ = cs.SX.sym("u"), cs.SX.sym("v"), cs.SX.sym("Delta")
+    y = plant.output_expression(x, u, vt, dt_)
+    x_next = cs.vertcat(y, x[: N - 1]) if N > 1 else y
+    F = cs.Function("plant_step", [x, u, vt, dt_], [x_next], ["x", "u", "v", "Delta"], ["x_next"])
+
+    def update(t, xs, us, params):
+        return np.array(F(xs, us[0], us[1], us[2])).ravel()
+
+    return control.nlsys(update, lambda t, xs, us, params: xs[:1], inputs=["u", "v", "Delta"], outputs=["y"],
+                         states=[f"x[{j}]" for j in range(N)], dt=1, name=name)
+
+
+def controller_function(plant: Plant, law: AdaptiveLaw) -> cs.Function:
+    """adaptive_controller(state, y, ystar, g) -> (state_next, u): the estimator and (11)
+    as one step with state [estimate_{k-1}, x_{k-1}, u_{k-1}, started]."""
+    cl = closed_loop(plant, law)
+    ne, N, basis = cl.n_estimate, cl.N, plant.basis
+    s = cs.SX.sym("state", ne + N + 2)
+    y, ystar, g = cs.SX.sym("y"), cs.SX.sym("ystar"), cs.SX.sym("g")
+    est, x_prev, u_prev, started = s[:ne], s[ne:ne + N], s[ne + N], s[ne + N + 1]
+    chi = cs.vertcat(cs.substitute(basis.expr, basis.x, x_prev), u_prev)  # (18)
+    est_upd = law.expressions(est, chi, g, y)["estimate_next"]
+    est_k = cs.if_else(started > 0.5, est_upd, est)  # no update at k = 0
+    x_k = cs.vertcat(y, x_prev[: N - 1]) if N > 1 else y
+    u_k = control_expression(law, cs.substitute(basis.expr, basis.x, x_k), est_k, ystar)  # (11)
+    return cs.Function("adaptive_controller", [s, y, ystar, g], [cs.vertcat(est_k, x_k, u_k, 1), u_k],
+                       ["state", "y", "ystar", "g"], ["state_next", "u"])
+
+
+def controller_nlsys(plant: Plant, law: AdaptiveLaw, *, name: str = "controller") -> control.NonlinearIOSystem:
+    """The adaptive controller alone: inputs y, ystar, g; outputs u and the estimate."""
+    F = controller_function(plant, law)
+    ne, N = law.n_estimate, plant.N
+
+    def step(xs, us):
+        out = F(xs, us[0], us[1], us[2])
+        return np.array(out[0]).ravel()
+
+    def output(t, xs, us, params):
+        nxt = step(xs, us)
+        return np.concatenate([[nxt[ne + N]], nxt[:ne]])
+
+    states = ([f"prev_{n}" for n in _estimate_names(law.d)] + [f"prev_x[{j}]" for j in range(N)]
+              + ["prev_u", "started"])
+    return control.nlsys(lambda t, xs, us, params: step(xs, us), output, inputs=["y", "ystar", "g"],
+                         outputs=["u"] + _estimate_names(law.d), states=states, dt=1, name=name)
+
+
+def controller_initial_state(plant: Plant, law: AdaptiveLaw, initial, *, x0=None) -> np.ndarray:
+    """The controller state at k = 0: [estimate_0, x_{-1}, 0, started = 0]."""
+    p0 = check_initial(law, initial)
+    x = _check_x0(plant.N, x0)
+    x_prev = np.concatenate([x[1:], [0.0]])
+    return np.concatenate([p0, x_prev, [0.0, 0.0]])
+
+
+def interconnected(plant: Plant, law: AdaptiveLaw) -> control.InterconnectedSystem:
+    """plant_nlsys and controller_nlsys connected (y -> controller, u -> plant). Inputs:
+    ystar, g (at k), v, Delta (at k+1). Outputs y, u, estimate."""
+    P = plant_nlsys(plant)
+    C = controller_nlsys(plant, law)
+    est = _estimate_names(law.d)
+    return control.interconnect(
+        [P, C], connections=[["controller.y", "plant.y"], ["plant.u", "controller.u"]],
+        inplist=["controller.ystar", "controller.g", "plant.v", "plant.Delta"],
+        inputs=["ystar", "g", "v", "Delta"],
+        outlist=["plant.y", "controller.u"] + [f"controller.{n}" for n in est],
+        outputs=["y", "u"] + est, dt=1, name="symadapt_interconnected")
+
+
+def interconnected_inputs(scenario: Scenario) -> np.ndarray:
+    """The (4, T+1) input array for :func:`interconnected`: ystar_k, g_k, v_{k+1}, Delta_{k+1}."""
+    nxt = lambda a: np.concatenate([a[1:], a[-1:]])  # noqa: E731
+    return np.stack([scenario.ystar, scenario.g, nxt(scenario.v), nxt(scenario.Delta)])
+
+
+def interconnected_initial_state(plant: Plant, law: AdaptiveLaw, initial, *, x0=None) -> np.ndarray:
+    """[plant x_0, controller state at k = 0] for :func:`interconnected`."""
+    return np.concatenate([_check_x0(plant.N, x0), controller_initial_state(plant, law, initial, x0=x0)])

@@ -1,0 +1,82 @@
+"""Figures 1-3 of the paper (matplotlib, Agg backend, PNG)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .simulate import SimulationResult  # noqa: E402
+
+
+def _finish(fig, path):
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def figure1(result: SimulationResult, path) -> Path:
+    """Fig. 1: plant output y_t with y* (upper) and control input u_t (lower)."""
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    ax1.plot(result.t, result.y, label="$y_t$")
+    ax1.step(result.t, result.ystar, "k--", where="post", lw=1, label="$y^*$")
+    ax1.set_ylabel("output")
+    ax1.legend(loc="best")
+    ax2.plot(result.t, result.u, color="C1", label="$u_t$")
+    ax2.set_ylabel("control")
+    ax2.set_xlabel("t")
+    ax2.legend(loc="best")
+    _diverged_note(ax1, result)
+    fig.suptitle("Fig. 1: plant output and control input")
+    return _finish(fig, path)
+
+
+def figure2(result: SimulationResult, path) -> Path:
+    """Fig. 2: parameter estimates b_t and theta_t, with the true values when known."""
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(result.t, result.b, label="$b_t$")
+    for i in range(result.d):
+        ax.plot(result.t, result.theta[:, i], label=r"$\theta_t$" if result.d == 1 else rf"$\theta_{{{i + 1},t}}$")
+    if result.true_vector is not None:
+        tv = result.true_vector
+        ax.axhline(tv[result.d], color="C0", ls=":", lw=1, label="true $b$")
+        for i in range(result.d):
+            ax.axhline(tv[i], color="C1", ls=":", lw=1, label=r"true $\theta$" if i == 0 else None)
+    ax.set_xlabel("t")
+    ax.legend(loc="best")
+    _diverged_note(ax, result)
+    fig.suptitle(r"Fig. 2: parameter estimates $b_t$ and $\theta_t$")
+    return _finish(fig, path)
+
+
+def figure3(result: SimulationResult, path) -> Path:
+    """Fig. 3: bound estimates eps_t (solid) and D_t (dotted)."""
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(result.t, result.eps, "-", label=r"$\varepsilon_t$")
+    ax.plot(result.t, result.D, ":", label="$D_t$")
+    ax.set_xlabel("t")
+    ax.legend(loc="best")
+    _diverged_note(ax, result)
+    fig.suptitle(r"Fig. 3: estimates $\varepsilon_t$ and $D_t$")
+    return _finish(fig, path)
+
+
+def paper_figures(result: SimulationResult, out_dir) -> list[Path]:
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    return [figure1(result, out / "fig1.png"), figure2(result, out / "fig2.png"),
+            figure3(result, out / "fig3.png")]
+
+
+def _diverged_note(ax, result):
+    if result.diverged_at is not None:
+        ax.text(0.02, 0.95, f"diverged at t = {result.diverged_at}", transform=ax.transAxes,
+                va="top", color="red")
+    elif np.nanmax(np.abs(result.estimate)) > 1e6:
+        ax.set_yscale("symlog")
