@@ -7,8 +7,7 @@ python-control systems are derived from them.
 
 from .basis import Basis
 from .controller import ClosedLoop
-from .errors import (CompilerUnavailable, NonFiniteError, ParameterTypeError, ShapeError,
-                     SymadaptError, ValidationError)
+from .errors import CompilerUnavailable, NonFiniteError, ParameterTypeError, ShapeError, SymadaptError, ValidationError
 from .gain import FixedGain, SingularityAvoidingGain
 from .law import AdaptiveLaw, LawStep, Variant
 from .paper import PaperExample, paper_example, paper_scenario

@@ -56,7 +56,7 @@ def finite_array(name: str, value: Any, *, shape: tuple[int | None, ...] | None 
     if bad.any():
         idx = tuple(int(i) for i in np.argwhere(bad)[0])
         where = idx[0] if len(idx) == 1 else idx
-        raise NonFiniteError(name, "finite values", f"{arr[idx]!r} at index {where}")
+        raise NonFiniteError(name, "finite values", f"{float(arr[idx])!r} at index {where}")
     return arr
 
 

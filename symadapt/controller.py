@@ -62,15 +62,41 @@ class ClosedLoop:
         ystar, vt, delta, g = (cs.SX.sym(n) for n in ("ystar", "v", "Delta", "g"))
         basis = self.plant.basis
         y = self.plant.output_expression(x, u, vt, delta)  # (3)
-        phi_prev = cs.substitute(basis.expr, basis.x, x)
+        phi_prev = cs.substitute(basis.expr, basis.x, x)  # phi(x_{t-1})
         chi = cs.vertcat(phi_prev, u)  # chi_{t-1} = [phi(x_{t-1}), u_{t-1}]   (18)
         law = self.law.expressions(est, chi, g, y)
         x_next = cs.vertcat(y, x[: N - 1]) if N > 1 else y
         phi_next = cs.substitute(basis.expr, basis.x, x_next)
         u_next = control_expression(self.law, phi_next, law["estimate_next"], ystar)  # (11)
         outs = dict(law, x_next=x_next, u_next=u_next, y=y)
+        # common subexpressions (phi(x_{t-1}) appears in the plant and in chi) merged once
+        exprs = cs.cse([outs[k] for k in STEP_OUTPUTS])
         return cs.Function("closed_loop_step", [est, x, u, ystar, vt, delta, g],
-                           [outs[k] for k in STEP_OUTPUTS], list(STEP_INPUTS), list(STEP_OUTPUTS))
+                           exprs, list(STEP_INPUTS), list(STEP_OUTPUTS))
+
+    def block_function(self, K: int) -> cs.Function:
+        """K consecutive steps unrolled into one Function (for the compiled batch path).
+
+        Inputs as ``step_function`` but with ystar, v, Delta, g of length K; outputs
+        estimate (d+3 x K, column j = step j), x_next (after the K steps), then u_next, y,
+        gamma, ebar, f0, D0, active (K x 1 each). The same operations in the same order as K
+        calls of ``step_function``, so the values are identical.
+        """
+        F = self.step_function
+        est0 = cs.SX.sym("estimate", self.n_estimate)
+        x0 = cs.SX.sym("x", self.N)
+        u0 = cs.SX.sym("u")
+        sig = [cs.SX.sym(n, K) for n in ("ystar", "v", "Delta", "g")]
+        cols = {k: [] for k in STEP_OUTPUTS}
+        est, x, u = est0, x0, u0
+        for j in range(K):
+            out = F(est, x, u, *(s[j] for s in sig))
+            for k, val in zip(STEP_OUTPUTS, out):
+                cols[k].append(val)
+            est, x, u = out[0], out[1], out[2]
+        outs = [cs.horzcat(*cols["estimate_next"]), x] + [cs.vertcat(*cols[k]) for k in STEP_OUTPUTS[2:]]
+        return cs.Function("closed_loop_block", [est0, x0, u0, *sig], outs, list(STEP_INPUTS),
+                           ["estimate_seq", "x_next", *STEP_OUTPUTS[2:]])
 
     @cached_property
     def init_function(self) -> cs.Function:

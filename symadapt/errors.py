@@ -54,7 +54,8 @@ class CompilerUnavailable(SymadaptError, RuntimeError):
 
 
 def _render(value: object) -> str:
-    text = repr(value)
+    """Descriptions (strings) as they are; values by repr, shortened."""
+    text = value if isinstance(value, str) else repr(value)
     if len(text) > 80:
         text = text[:77] + "..."
     return text

@@ -114,10 +114,10 @@ class SingularityAvoidingGain:
         gamma0 = -b_prev / c_safe
         lo = gamma0 * (1 - rs)
         hi = gamma0 * (1 + rs)
+        # take the lower edge when it is admissible and either the upper one is not or the
+        # lower one is at least as near to the nominal gain; otherwise the upper edge
         lo_ok = lo >= gmin
         hi_ok = hi <= gmax
-        prefer_lo = (gn - lo) <= (hi - gn)
-        edge = cs.if_else(cs.logic_and(lo_ok, hi_ok),
-                          cs.if_else(prefer_lo, lo, hi),
-                          cs.if_else(lo_ok, lo, hi))
+        take_lo = cs.logic_and(lo_ok, cs.logic_or(cs.logic_not(hi_ok), (gn - lo) <= (hi - gn)))
+        edge = cs.if_else(take_lo, lo, hi)
         return cs.if_else(safe, gn, edge)

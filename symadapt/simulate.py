@@ -14,11 +14,10 @@ import os
 import sys
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, fields
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from pathlib import Path
 from typing import Sequence
 
-import casadi as cs
 import numpy as np
 
 from . import _compiled
@@ -192,7 +191,8 @@ def simulate(plant: Plant, law: AdaptiveLaw, scenario: Scenario, initial, *, x0=
     """
     cl = closed_loop(plant, law)
     if not isinstance(scenario, Scenario):
-        raise ParameterTypeError("scenario", "a symadapt.Scenario (argument order: plant, law, scenario, initial)", scenario)
+        raise ParameterTypeError("scenario", "a symadapt.Scenario (argument order: plant, law, scenario, initial)",
+                                 scenario)
     p = check_initial(law, initial)
     x = _check_x0(plant.N, x0)
     T = scenario.T
@@ -253,7 +253,6 @@ class BatchResult:
     f0: np.ndarray
     D0: np.ndarray
     active: np.ndarray
-    V: np.ndarray | None
     diverged_at: np.ndarray
     backend: Backend
     plant: Plant
@@ -263,6 +262,22 @@ class BatchResult:
     @property
     def B(self) -> int:
         return self.y.shape[0]
+
+    @cached_property
+    def true_vectors(self) -> np.ndarray | None:
+        """(B, d+3) true [theta, b, D, eps] per run, or None unless every scenario has bounds."""
+        if not all(s.bounds_known for s in self.scenarios):
+            return None
+        per_scenario = np.stack([_true_vector(self.plant, s) for s in self.scenarios])
+        return per_scenario[self.scenario_index]
+
+    @cached_property
+    def V(self) -> np.ndarray | None:
+        """(B, T+1) V_t = ||true - estimate_t||^2 (26), computed on first use."""
+        true = self.true_vectors
+        if true is None:
+            return None
+        return np.sum((true[:, None, :] - self.estimate) ** 2, axis=2)
 
     @property
     def T(self) -> int:
@@ -367,15 +382,10 @@ def simulate_batch(plant: Plant, law: AdaptiveLaw, scenarios: Scenario | Sequenc
     else:
         out = _casadi_batch(cl, T, B, init, x0, sig, S, chunk_size)
         used = Backend.CASADI
-    diverged = out["diverged"]
-    V = None
-    if all(s.bounds_known for s in scenarios):
-        true = np.stack([_true_vector(plant, scenarios[j]) for j in scenario_index])
-        V = np.sum((true[:, None, :] - out["estimate"]) ** 2, axis=2)
-    ystar = sig["ystar"][scenario_index] if S > 1 else np.broadcast_to(sig["ystar"], (B, T + 1)).copy()
+    ystar = sig["ystar"] if S == B else np.broadcast_to(sig["ystar"], (B, T + 1))
     return BatchResult(y=out["y"], u=out["u"], ystar=ystar, estimate=out["estimate"], gamma=out["gamma"],
-                       ebar=out["ebar"], f0=out["f0"], D0=out["D0"], active=out["active"], V=V,
-                       diverged_at=diverged, backend=used, plant=plant, scenarios=scenarios,
+                       ebar=out["ebar"], f0=out["f0"], D0=out["D0"], active=out["active"],
+                       diverged_at=out["diverged"], backend=used, plant=plant, scenarios=scenarios,
                        scenario_index=scenario_index)
 
 
@@ -385,7 +395,7 @@ _COMPILED_CACHE: dict[str, _compiled.CompiledLoop] = {}
 def _compiled_for(cl: ClosedLoop) -> _compiled.CompiledLoop:
     lib = _COMPILED_CACHE.get(cl.key)
     if lib is None:
-        lib = _compiled.compiled_loop(cl.step_function, cl.init_function)
+        lib = _compiled.compiled_loop(cl.step_function, cl.init_function, cl.block_function(_compiled.BLOCK))
         _COMPILED_CACHE[cl.key] = lib
     return lib
 

@@ -25,7 +25,7 @@ from ..errors import CompilerUnavailable
 
 # -ffp-contract=off: no fused multiply-add, so the compiled step rounds exactly like
 # CasADi's own evaluation of the same expression graph.
-CFLAGS = ("-O2", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-fast-math")
+CFLAGS = ("-O3", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-fast-math")
 
 _DRIVER = Path(__file__).with_name("driver.c")
 
@@ -50,16 +50,22 @@ def find_compiler() -> str | None:
     return None
 
 
-def generate_source(step: cs.Function, init: cs.Function) -> str:
-    """The CasADi-generated C of both Functions followed by the batch driver."""
+# Steps per call of the unrolled block function (controller.ClosedLoop.block_function).
+BLOCK = 8
+
+
+def generate_source(step: cs.Function, init: cs.Function, block: cs.Function) -> str:
+    """The CasADi-generated C of the three Functions followed by the batch driver."""
     with tempfile.TemporaryDirectory() as tmp:
         gen = cs.CodeGenerator("closed_loop.c", {"with_header": False, "casadi_real": "double",
                                                  "casadi_int": "long long"})
         gen.add(step)
         gen.add(init)
+        gen.add(block)
         gen.generate(tmp + os.sep)
         generated = Path(tmp, "closed_loop.c").read_text()
-    return generated + "\n/* ---- batch driver ---- */\n" + _DRIVER.read_text()
+    return (generated + f"\n/* ---- batch driver ---- */\n#define SA_BLOCK {BLOCK}\n"
+            + _DRIVER.read_text())
 
 
 class CompiledLoop:
@@ -113,7 +119,7 @@ def _load(source: str, compiler: str) -> CompiledLoop:
     return CompiledLoop(lib)
 
 
-def compiled_loop(step: cs.Function, init: cs.Function) -> CompiledLoop:
+def compiled_loop(step: cs.Function, init: cs.Function, block: cs.Function) -> CompiledLoop:
     """Build (or fetch from the cache) the library for these Functions.
 
     Raises CompilerUnavailable when no C compiler is found or compilation fails.
@@ -121,7 +127,7 @@ def compiled_loop(step: cs.Function, init: cs.Function) -> CompiledLoop:
     compiler = find_compiler()
     if compiler is None:
         raise CompilerUnavailable("no C compiler found ($CC, cc, gcc, clang)")
-    return _load(generate_source(step, init), compiler)
+    return _load(generate_source(step, init, block), compiler)
 
 
 def empty_outputs(B: int, T: int, NE: int) -> dict[str, np.ndarray]:

@@ -24,6 +24,9 @@ static int sa_finite(const casadi_real* p, sa_int n) {
   return 1;
 }
 
+/* Steps are taken SA_BLOCK at a time through closed_loop_block (the step unrolled SA_BLOCK
+ * times by CasADi, same operations in the same order), the remainder one at a time through
+ * closed_loop_step. A block's outputs land directly in the trajectory arrays. */
 int symadapt_batch(sa_int r0, sa_int r1, sa_int T, sa_int NE, sa_int NX,
                    const casadi_real* est0, sa_int est0_stride,
                    const casadi_real* x0, sa_int x0_stride,
@@ -32,21 +35,25 @@ int symadapt_batch(sa_int r0, sa_int r1, sa_int T, sa_int NE, sa_int NX,
                    casadi_real* est, casadi_real* y, casadi_real* u, casadi_real* gamma,
                    casadi_real* ebar, casadi_real* f0, casadi_real* D0, casadi_real* active,
                    sa_int* diverged) {
-  casadi_int sz_arg, sz_res, sz_iw, sz_w, a2, r2, iw2, w2;
+  casadi_int sz_arg = 0, sz_res = 0, sz_iw = 0, sz_w = 0, a2, r2, iw2, w2;
   const casadi_real** arg;
   casadi_real** res;
   casadi_int* iw;
   casadi_real* w;
   casadi_real *xa, *xb, *tmp;
-  sa_int run, t, k;
+  sa_int run, t, k, j, n, stop;
   const casadi_real nan = NAN;
 
-  closed_loop_step_work(&sz_arg, &sz_res, &sz_iw, &sz_w);
-  closed_loop_init_work(&a2, &r2, &iw2, &w2);
-  if (a2 > sz_arg) sz_arg = a2;
-  if (r2 > sz_res) sz_res = r2;
-  if (iw2 > sz_iw) sz_iw = iw2;
+#define SA_MAX_WORK(fun) \
+  fun(&a2, &r2, &iw2, &w2); \
+  if (a2 > sz_arg) sz_arg = a2; \
+  if (r2 > sz_res) sz_res = r2; \
+  if (iw2 > sz_iw) sz_iw = iw2; \
   if (w2 > sz_w) sz_w = w2;
+  SA_MAX_WORK(closed_loop_step_work)
+  SA_MAX_WORK(closed_loop_init_work)
+  SA_MAX_WORK(closed_loop_block_work)
+#undef SA_MAX_WORK
   arg = (const casadi_real**)malloc(sizeof(casadi_real*) * (size_t)(sz_arg + 1));
   res = (casadi_real**)malloc(sizeof(casadi_real*) * (size_t)(sz_res + 1));
   iw = (casadi_int*)malloc(sizeof(casadi_int) * (size_t)(sz_iw + 1));
@@ -59,32 +66,34 @@ int symadapt_batch(sa_int r0, sa_int r1, sa_int T, sa_int NE, sa_int NX,
   xb = xa + NX;
 
   for (run = r0; run < r1; ++run) {
-    const casadi_real* ys = ystar + run * sig_stride;
-    const casadi_real* vs = v + run * sig_stride;
-    const casadi_real* ds = Delta + run * sig_stride;
-    const casadi_real* gs = g + run * sig_stride;
-    casadi_real* E = est + run * (T + 1) * NE;
     sa_int o = run * (T + 1);
-    sa_int stop = -1;
-
+    const sa_int s0 = run * sig_stride;
+    casadi_real* E = est + o * NE;
     for (k = 0; k < NE; ++k) E[k] = est0[run * est0_stride + k];
     for (k = 0; k < NX; ++k) xa[k] = x0[run * x0_stride + k];
     y[o] = xa[0];
     gamma[o] = nan; ebar[o] = nan; f0[o] = nan; D0[o] = nan; active[o] = 0.0;
     /* u_0 from the control law with the initial estimate: no update at t = 0 */
-    arg[0] = E; arg[1] = xa; arg[2] = ys;
+    arg[0] = E; arg[1] = xa; arg[2] = ystar + s0;
     res[0] = u + o;
     closed_loop_init(arg, res, iw, w, 0);
-    if (!isfinite(u[o])) stop = 0;
+    stop = isfinite(u[o]) ? -1 : 0;
 
-    for (t = 1; t <= T && stop < 0; ++t) {
+    for (t = 1; t <= T && stop < 0; t += n) {
+      n = (T - t + 1 >= SA_BLOCK) ? SA_BLOCK : 1;
       arg[0] = E + (t - 1) * NE; arg[1] = xa; arg[2] = u + o + t - 1;
-      arg[3] = ys + t; arg[4] = vs + t; arg[5] = ds + t; arg[6] = gs + t;
+      arg[3] = ystar + s0 + t; arg[4] = v + s0 + t; arg[5] = Delta + s0 + t; arg[6] = g + s0 + t;
       res[0] = E + t * NE; res[1] = xb; res[2] = u + o + t; res[3] = y + o + t;
       res[4] = gamma + o + t; res[5] = ebar + o + t; res[6] = f0 + o + t;
       res[7] = D0 + o + t; res[8] = active + o + t;
-      closed_loop_step(arg, res, iw, w, 0);
-      if (!sa_finite(E + t * NE, NE) || !isfinite(u[o + t]) || !isfinite(y[o + t])) stop = t;
+      if (n == SA_BLOCK) closed_loop_block(arg, res, iw, w, 0);
+      else closed_loop_step(arg, res, iw, w, 0);
+      for (j = 0; j < n; ++j) {
+        if (!sa_finite(E + (t + j) * NE, NE) || !isfinite(u[o + t + j]) || !isfinite(y[o + t + j])) {
+          stop = t + j;
+          break;
+        }
+      }
       tmp = xa; xa = xb; xb = tmp;
     }
     diverged[run] = stop;
