@@ -10,16 +10,16 @@ OUT    ?= build/paper
 
 $(BIN)/python:
 	@$(PYTHON) -m venv $(VENV)
-	@$(BIN)/python -m pip install --quiet --upgrade pip
+	@$(BIN)/python -m pip install --quiet --upgrade pip > /dev/null 2>&1 || true
 
 $(STAMP_BASE): pyproject.toml | $(BIN)/python
 	@echo "installing symadapt into $(VENV) ..."
-	@$(BIN)/python -m pip install --quiet -e .
+	@$(BIN)/python -m pip install --quiet -e . > $(VENV)/install.log 2>&1 || { cat $(VENV)/install.log; exit 1; }
 	@touch $@
 
 $(STAMP_TEST): pyproject.toml | $(BIN)/python
 	@echo "installing symadapt[test] into $(VENV) ..."
-	@$(BIN)/python -m pip install --quiet -e ".[test]"
+	@$(BIN)/python -m pip install --quiet -e ".[test]" > $(VENV)/install.log 2>&1 || { cat $(VENV)/install.log; exit 1; }
 	@touch $@ $(STAMP_BASE)
 
 demo: $(STAMP_BASE)
