@@ -1,7 +1,8 @@
 """Closed-loop steps per second for the Section 5 plant (issue: core benchmark).
 
 Measured in one run, on the same closed loop:
-  - simulate_batch, compiled C, 1 thread and 2 threads (B x T steps)
+  - simulate_batch, compiled C, 1 thread and 2 threads (B x T steps; scenarios given as a
+    ScenarioBatch, and once as a list of Scenario objects, which adds the stacking)
   - simulate_batch, CasADi map/mapaccum fallback (fewer runs, scaled)
   - a Python loop calling the CasADi step Function once per step (fewer steps, scaled)
   - python-control input_output_response on the interop system (fewer steps, scaled)
@@ -43,10 +44,11 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     B, T = args.runs, args.steps
     ex = sa.paper_example(seed=0, steps=T)
-    scenarios = [sa.paper_scenario(seed=s, steps=T) for s in range(B)]
+    scenario_list = [sa.paper_scenario(seed=s, steps=T) for s in range(B)]
+    scenarios = sa.ScenarioBatch.from_scenarios(scenario_list)  # stacked once, as a Monte Carlo study would
     plant, law = ex.plant, ex.law
     # warm-up: compile (or load from the cache) once, outside the timings
-    sa.simulate_batch(plant, law, scenarios[:2], ex.initial, backend=sa.Backend.COMPILED)
+    sa.simulate_batch(plant, law, scenario_list[:2], ex.initial, backend=sa.Backend.COMPILED)
 
     rows = []
 
@@ -58,12 +60,15 @@ def main(argv=None) -> int:
                                                       backend=sa.Backend.COMPILED, threads=n), args.repeat)
         add(f"simulate_batch compiled, {threads} thread{'s' if threads > 1 else ''}", B * T, s,
             f"B={B} x T={T}")
+    s = _best(lambda: sa.simulate_batch(plant, law, scenario_list, ex.initial, backend=sa.Backend.COMPILED,
+                                        threads=1), args.repeat)
+    add("simulate_batch compiled, 1 thread, list of Scenarios", B * T, s, "includes stacking the list")
     Bf = max(1, B // 50)
-    s = _best(lambda: sa.simulate_batch(plant, law, scenarios[:Bf], ex.initial, backend=sa.Backend.CASADI), 1)
+    s = _best(lambda: sa.simulate_batch(plant, law, scenario_list[:Bf], ex.initial, backend=sa.Backend.CASADI), 1)
     add("simulate_batch CasADi fallback (map/mapaccum)", Bf * T, s, f"B={Bf} x T={T}, scaled")
     Tl = max(10, T // 5)
     F = closed_loop(plant, law).step_function
-    sc = scenarios[0]
+    sc = scenario_list[0]
 
     def py_loop():
         p, x, u = ex.initial, np.zeros(1), 0.0
@@ -82,9 +87,9 @@ def main(argv=None) -> int:
     pc = ref["python-control input_output_response (interop)"]
     one = ref["simulate_batch compiled, 1 thread"]
     print(f"Section 5 closed loop, {os.cpu_count()} cores; best of {args.repeat} for the compiled path")
-    print(f"{'method':52s} {'steps':>9s} {'seconds':>9s} {'steps/s':>11s} {'vs python-control':>18s}")
+    print(f"{'method':56s} {'steps':>9s} {'seconds':>9s} {'steps/s':>11s} {'vs python-control':>18s}")
     for r in rows:
-        print(f"{r['method']:52s} {r['steps']:9d} {r['seconds']:9.4f} {r['steps_per_s']:11.3e} "
+        print(f"{r['method']:56s} {r['steps']:9d} {r['seconds']:9.4f} {r['steps_per_s']:11.3e} "
               f"{r['steps_per_s'] / pc:17.1f}x   {r['note']}")
     print(f"targets: compiled 1 thread >= 2e7 steps/s: {'met' if one >= 2e7 else 'NOT met'} ({one:.3e}); "
           f">= 500x python-control: {'met' if one / pc >= 500 else 'NOT met'} ({one / pc:.0f}x)")

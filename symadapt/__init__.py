@@ -10,9 +10,9 @@ from .controller import ClosedLoop
 from .errors import CompilerUnavailable, NonFiniteError, ParameterTypeError, ShapeError, SymadaptError, ValidationError
 from .gain import FixedGain, SingularityAvoidingGain
 from .law import AdaptiveLaw, LawStep, Variant
-from .paper import PaperExample, paper_example, paper_scenario
+from .paper import PaperExample, paper_example, paper_scenario, paper_scenarios
 from .plant import Plant
-from .signals import Scenario
+from .signals import Scenario, ScenarioBatch
 from .simulate import Backend, BatchResult, SimulationResult, simulate, simulate_batch
 
 __version__ = "0.1.0"
@@ -20,7 +20,7 @@ __version__ = "0.1.0"
 __all__ = [
     "AdaptiveLaw", "Backend", "Basis", "BatchResult", "ClosedLoop", "CompilerUnavailable",
     "FixedGain", "LawStep", "NonFiniteError", "PaperExample", "ParameterTypeError", "Plant",
-    "Scenario", "ShapeError", "SimulationResult", "SingularityAvoidingGain", "SymadaptError",
-    "ValidationError", "Variant", "paper_example", "paper_scenario", "simulate",
+    "Scenario", "ScenarioBatch", "ShapeError", "SimulationResult", "SingularityAvoidingGain", "SymadaptError",
+    "ValidationError", "Variant", "paper_example", "paper_scenario", "paper_scenarios", "simulate",
     "simulate_batch",
 ]

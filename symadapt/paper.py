@@ -20,7 +20,7 @@ from .basis import Basis
 from .errors import ValidationError
 from .law import AdaptiveLaw, GainPolicy, Variant
 from .plant import Plant
-from .signals import Scenario, piecewise, prbs, sine_bound, uniform
+from .signals import Scenario, ScenarioBatch, piecewise, prbs, sine_bound, uniform
 
 THETA, B = -0.5, 4.0
 PRBS_BITS, PRBS_AMPLITUDE = 10, 0.5
@@ -60,6 +60,11 @@ def paper_scenario(*, seed: int = 0, steps: int = STEPS, G: float = G, omega: fl
     ystar = piecewise(n, [p for p in SETPOINTS if p[0] < n])
     return Scenario(ystar=ystar, v=v, Delta=delta * g, g=g, eps_bound=abs(amplitude),
                     D_bound=DELTA_RANGE[1], name=f"section5-seed{seed}")
+
+
+def paper_scenarios(seeds, *, steps: int = STEPS, **kwargs) -> ScenarioBatch:
+    """Section 5 scenarios for each seed in ``seeds``, stacked for :func:`simulate_batch`."""
+    return ScenarioBatch.from_scenarios([paper_scenario(seed=s, steps=steps, **kwargs) for s in seeds])
 
 
 def paper_example(*, seed: int = 0, steps: int = STEPS, variant: Variant = Variant.CORRECTED,

@@ -171,3 +171,83 @@ def _seed(name, seed):
     if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValidationError(name, "a non-negative integer seed", seed)
     return int(seed)
+
+
+@dataclass(frozen=True, eq=False)
+class ScenarioBatch:
+    """S scenarios of one horizon T, stored as (S, T+1) arrays (what simulate_batch runs on).
+
+    Build with :meth:`from_scenarios` or directly from arrays; ``batch[i]`` is the i-th
+    :class:`Scenario`. ``eps_bound`` and ``D_bound`` are (S,) arrays or None.
+    """
+
+    ystar: np.ndarray
+    v: np.ndarray
+    Delta: np.ndarray
+    g: np.ndarray
+    eps_bound: np.ndarray | None = None
+    D_bound: np.ndarray | None = None
+
+    def __post_init__(self):
+        ystar = val.finite_array("ystar", self.ystar, shape=(None, None))
+        S, n = ystar.shape
+        if n < 2 or S < 1:
+            raise ShapeError("ystar", "an (S, T + 1) array with S >= 1 and T >= 1", f"shape {ystar.shape}")
+        object.__setattr__(self, "ystar", np.ascontiguousarray(ystar))
+        for name in ("v", "Delta", "g"):
+            arr = val.finite_array(name, getattr(self, name), shape=(S, n))
+            object.__setattr__(self, name, np.ascontiguousarray(arr))
+        if np.any(self.g < 0):
+            i = tuple(int(k) for k in np.argwhere(self.g < 0)[0])
+            raise ValidationError("g", "a non-negative bound g_t >= 0 (7)", f"{self.g[i]} at index {i}")
+        for name in ("eps_bound", "D_bound"):
+            value = getattr(self, name)
+            if value is not None:
+                arr = val.finite_array(name, np.broadcast_to(np.asarray(value, dtype=float), (S,)), shape=(S,))
+                if np.any(arr < 0):
+                    raise ValidationError(name, "non-negative bounds", value)
+                object.__setattr__(self, name, arr)
+        for name in ("ystar", "v", "Delta", "g"):
+            getattr(self, name).setflags(write=False)
+
+    @classmethod
+    def from_scenarios(cls, scenarios) -> "ScenarioBatch":
+        """Stack Scenarios of one horizon (bounds kept when every scenario has them)."""
+        from .errors import ParameterTypeError
+
+        scenarios = tuple(scenarios)
+        if not scenarios or not all(isinstance(s, Scenario) for s in scenarios):
+            raise ParameterTypeError("scenarios", "a Scenario, a ScenarioBatch or a non-empty sequence of Scenarios",
+                                     scenarios)
+        T = scenarios[0].T
+        for i, s in enumerate(scenarios):
+            if s.T != T:
+                raise ShapeError("scenarios", f"the same horizon T = {T} for every scenario",
+                                 f"T = {s.T} for scenario {i}")
+        known = all(s.bounds_known for s in scenarios)
+        return cls(*(np.stack([getattr(s, k) for s in scenarios]) for k in ("ystar", "v", "Delta", "g")),
+                   eps_bound=np.array([s.eps_bound for s in scenarios]) if known else None,
+                   D_bound=np.array([s.D_bound for s in scenarios]) if known else None)
+
+    @property
+    def T(self) -> int:
+        return self.ystar.shape[1] - 1
+
+    @property
+    def bounds_known(self) -> bool:
+        return self.eps_bound is not None and self.D_bound is not None
+
+    def __len__(self) -> int:
+        return self.ystar.shape[0]
+
+    def __getitem__(self, i: int) -> Scenario:
+        i = int(i)
+        if not -len(self) <= i < len(self):
+            raise ValidationError("i", f"a scenario index in [0, {len(self)})", i)
+        known = self.bounds_known
+        return Scenario(ystar=self.ystar[i], v=self.v[i], Delta=self.Delta[i], g=self.g[i],
+                        eps_bound=float(self.eps_bound[i]) if known else None,
+                        D_bound=float(self.D_bound[i]) if known else None, name=f"scenario{i}")
+
+    def __iter__(self):
+        return (self[i] for i in range(len(self)))

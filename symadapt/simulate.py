@@ -26,7 +26,7 @@ from .controller import ClosedLoop
 from .errors import CompilerUnavailable, ParameterTypeError, ShapeError, ValidationError
 from .law import AdaptiveLaw
 from .plant import Plant
-from .signals import Scenario
+from .signals import Scenario, ScenarioBatch
 
 _SIGNALS = ("ystar", "v", "Delta", "g")
 
@@ -256,7 +256,7 @@ class BatchResult:
     diverged_at: np.ndarray
     backend: Backend
     plant: Plant
-    scenarios: tuple
+    scenarios: ScenarioBatch
     scenario_index: np.ndarray
 
     @property
@@ -266,9 +266,10 @@ class BatchResult:
     @cached_property
     def true_vectors(self) -> np.ndarray | None:
         """(B, d+3) true [theta, b, D, eps] per run, or None unless every scenario has bounds."""
-        if not all(s.bounds_known for s in self.scenarios):
+        sc = self.scenarios
+        if not sc.bounds_known:
             return None
-        per_scenario = np.stack([_true_vector(self.plant, s) for s in self.scenarios])
+        per_scenario = np.stack([self.plant.true_extended(e, D) for e, D in zip(sc.eps_bound, sc.D_bound)])
         return per_scenario[self.scenario_index]
 
     @cached_property
@@ -305,16 +306,12 @@ class BatchResult:
 
 def _broadcast(plant, law, scenarios, initials, x0):
     if isinstance(scenarios, Scenario):
-        scenarios = (scenarios,)
-    else:
-        scenarios = tuple(scenarios)
-        if not scenarios or not all(isinstance(s, Scenario) for s in scenarios):
-            raise ParameterTypeError("scenarios", "a Scenario or a non-empty sequence of Scenarios", scenarios)
-    T = scenarios[0].T
-    for i, s in enumerate(scenarios):
-        if s.T != T:
-            raise ShapeError("scenarios", f"the same horizon T = {T} for every scenario",
-                             f"T = {s.T} for scenario {i}")
+        scenarios = ScenarioBatch.from_scenarios((scenarios,))
+    elif not isinstance(scenarios, ScenarioBatch):
+        if isinstance(scenarios, (str, bytes)) or not hasattr(scenarios, "__iter__"):
+            raise ParameterTypeError("scenarios", "a Scenario, a ScenarioBatch or a sequence of Scenarios", scenarios)
+        scenarios = ScenarioBatch.from_scenarios(scenarios)
+    T = scenarios.T
     init = check_initial(law, initials, "initials", batch=True)
     init = np.atleast_2d(init)
     nx = plant.N
@@ -329,12 +326,13 @@ def _broadcast(plant, law, scenarios, initials, x0):
     return scenarios, T, init, x0, B
 
 
-def simulate_batch(plant: Plant, law: AdaptiveLaw, scenarios: Scenario | Sequence[Scenario], initials,
+def simulate_batch(plant: Plant, law: AdaptiveLaw, scenarios: Scenario | ScenarioBatch | Sequence[Scenario], initials,
                    *, x0=None, backend: Backend = Backend.AUTO, threads: int | None = None,
                    chunk_size: int | None = None) -> BatchResult:
     """Simulate many closed-loop runs: one per scenario and/or initial estimate.
 
-    ``scenarios`` is one Scenario or a sequence (same T); ``initials`` one estimate (d+3) or
+    ``scenarios`` is one Scenario, a ScenarioBatch or a sequence of Scenarios (same T; a
+    ScenarioBatch avoids stacking them on every call); ``initials`` one estimate (d+3) or
     a (B, d+3) array; ``x0`` one (N,) or (B, N) array. Singletons broadcast to B runs.
     ``threads`` (default: all cores) and ``chunk_size`` split the runs; results are bitwise
     identical whatever they are. Every run equals :func:`simulate` of the same inputs.
@@ -348,7 +346,7 @@ def simulate_batch(plant: Plant, law: AdaptiveLaw, scenarios: Scenario | Sequenc
         chunk_size = val.positive_int("chunk_size", chunk_size)
     NE, NX = law.n_estimate, plant.N
     S = len(scenarios)
-    sig = {k: np.ascontiguousarray(np.stack([getattr(s, k) for s in scenarios])) for k in _SIGNALS}
+    sig = {k: getattr(scenarios, k) for k in _SIGNALS}
     scenario_index = np.arange(B) % S if S > 1 else np.zeros(B, dtype=int)
 
     lib = None

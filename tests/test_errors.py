@@ -141,6 +141,10 @@ def test_dimension_mismatch_and_batch_shapes(parts):
     other = sa.paper_scenario(seed=1, steps=30)
     with pytest.raises(sa.ShapeError, match=r"scenarios: expected the same horizon T = 20"):
         sa.simulate_batch(plant, law, [sc, other], p0)
+    with pytest.raises(sa.ParameterTypeError, match=r"scenarios: expected a Scenario, a ScenarioBatch"):
+        sa.simulate_batch(plant, law, [p0], p0)
+    with pytest.raises(sa.ShapeError, match=r"g: expected an array of shape \(2, 21\)"):
+        sa.ScenarioBatch(ystar=np.ones((2, 21)), v=np.zeros((2, 21)), Delta=np.zeros((2, 21)), g=np.ones(21))
     with pytest.raises(sa.ParameterTypeError, match=r"scenario: expected a symadapt.Scenario"):
         sa.simulate(plant, law, p0, sc)
 

@@ -65,6 +65,19 @@ def test_bitwise_across_threads_and_chunks(runs):
             assert np.array_equal(getattr(ref, name), getattr(b, name), equal_nan=True), (threads, chunk, name)
 
 
+def test_scenario_batch_input(runs):
+    ex, scenarios, initials, singles = runs
+    batch = sa.ScenarioBatch.from_scenarios(scenarios)
+    assert len(batch) == 9 and batch.T == 150 and batch.bounds_known
+    np.testing.assert_array_equal(batch[4].v, scenarios[4].v)
+    a = sa.simulate_batch(ex.plant, ex.law, batch, initials)
+    b = sa.simulate_batch(ex.plant, ex.law, scenarios, initials)
+    assert np.array_equal(a.estimate, b.estimate) and np.array_equal(a.V, b.V)
+    _assert_same(a.run(6), singles[6])
+    seeds = sa.paper_scenarios(range(3), steps=150)
+    np.testing.assert_array_equal(seeds.Delta[2], sa.paper_scenario(seed=2, steps=150).Delta)
+
+
 def test_broadcasting_one_scenario_many_initials(runs):
     ex, scenarios, initials, _ = runs
     b = sa.simulate_batch(ex.plant, ex.law, scenarios[0], initials)
