@@ -292,6 +292,16 @@ class BatchResult:
     def e(self) -> np.ndarray:
         return self.ystar - self.y
 
+    def to_npz(self, path) -> Path:
+        """Save every trajectory array (and V when known) to one .npz file."""
+        path = Path(path)
+        data = {k: getattr(self, k) for k in ("y", "u", "ystar", "estimate", "gamma", "ebar", "f0", "D0",
+                                               "active", "diverged_at", "scenario_index")}
+        if self.V is not None:
+            data["V"] = self.V
+        np.savez(path, **data)
+        return path
+
     def run(self, i: int) -> SimulationResult:
         i = int(i)
         if not (0 <= i < self.B):
@@ -328,7 +338,7 @@ def _broadcast(plant, law, scenarios, initials, x0):
 
 def simulate_batch(plant: Plant, law: AdaptiveLaw, scenarios: Scenario | ScenarioBatch | Sequence[Scenario], initials,
                    *, x0=None, backend: Backend = Backend.AUTO, threads: int | None = None,
-                   chunk_size: int | None = None) -> BatchResult:
+                   chunk_size: int | None = None, progress: bool = False) -> BatchResult:
     """Simulate many closed-loop runs: one per scenario and/or initial estimate.
 
     ``scenarios`` is one Scenario, a ScenarioBatch or a sequence of Scenarios (same T; a
@@ -336,6 +346,7 @@ def simulate_batch(plant: Plant, law: AdaptiveLaw, scenarios: Scenario | Scenari
     a (B, d+3) array; ``x0`` one (N,) or (B, N) array. Singletons broadcast to B runs.
     ``threads`` (default: all cores) and ``chunk_size`` split the runs; results are bitwise
     identical whatever they are. Every run equals :func:`simulate` of the same inputs.
+    ``progress`` prints a one-line progress bar to stderr as chunks of runs complete.
     """
     cl = closed_loop(plant, law)
     backend = val.enum_member("backend", backend, Backend)
@@ -365,9 +376,13 @@ def simulate_batch(plant: Plant, law: AdaptiveLaw, scenarios: Scenario | Scenari
         chunk = chunk_size or max(1, -(-B // (4 * (threads or os.cpu_count() or 1))))
         bounds = [(r, min(B, r + chunk)) for r in range(0, B, chunk)]
 
+        bar = _Progress(B, T) if progress else None
+
         def work(rng):
             lib.run(rng[0], rng[1], T, NE, NX, init_c, NE if init.shape[0] > 1 else 0,
                     x0_c, NX if x0.shape[0] > 1 else 0, sig, (T + 1) if S > 1 else 0, out)
+            if bar is not None:
+                bar.add(rng[1] - rng[0])
 
         nthreads = threads or os.cpu_count() or 1
         if nthreads == 1 or len(bounds) == 1:
@@ -376,9 +391,11 @@ def simulate_batch(plant: Plant, law: AdaptiveLaw, scenarios: Scenario | Scenari
         else:
             with ThreadPoolExecutor(max_workers=nthreads) as pool:
                 list(pool.map(work, bounds))
+        if bar is not None:
+            bar.close()
         used = Backend.COMPILED
     else:
-        out = _casadi_batch(cl, T, B, init, x0, sig, S, chunk_size)
+        out = _casadi_batch(cl, T, B, init, x0, sig, S, chunk_size, _Progress(B, T) if progress else None)
         used = Backend.CASADI
     ystar = sig["ystar"] if S == B else np.broadcast_to(sig["ystar"], (B, T + 1))
     return BatchResult(y=out["y"], u=out["u"], ystar=ystar, estimate=out["estimate"], gamma=out["gamma"],
@@ -398,7 +415,33 @@ def _compiled_for(cl: ClosedLoop) -> _compiled.CompiledLoop:
     return lib
 
 
-def _casadi_batch(cl: ClosedLoop, T, B, init, x0, sig, S, chunk_size):
+class _Progress:
+    """A one-line progress bar on stderr (thread-safe counts of finished runs)."""
+
+    def __init__(self, B: int, T: int):
+        import threading
+        import time
+
+        self.B, self.T, self.done = B, T, 0
+        self._lock = threading.Lock()
+        self._t0 = time.perf_counter()
+        self._clock = time.perf_counter
+        self.add(0)
+
+    def add(self, n: int) -> None:
+        with self._lock:
+            self.done += n
+            frac = self.done / self.B
+            rate = self.done * self.T / max(1e-9, self._clock() - self._t0)
+            bar = "#" * int(30 * frac)
+            print(f"\rsimulate_batch [{bar:<30s}] {self.done}/{self.B} runs, {rate:.3g} steps/s",
+                  end="", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        print(file=sys.stderr, flush=True)
+
+
+def _casadi_batch(cl: ClosedLoop, T, B, init, x0, sig, S, chunk_size, bar=None):
     """The fallback: mapaccum over time, map over runs, evaluated by CasADi."""
     NE = cl.n_estimate
     traj = cl.step_function.mapaccum("closed_loop_traj", T, 3)
@@ -426,6 +469,10 @@ def _casadi_batch(cl: ClosedLoop, T, B, init, x0, sig, S, chunk_size):
         for k, j in (("gamma", 4), ("ebar", 5), ("f0", 6), ("D0", 7), ("active", 8)):
             out[k][r0:r1, 0] = np.nan if k != "active" else 0.0
             out[k][r0:r1, 1:] = np.array(res[j]).reshape(n, T)
+        if bar is not None:
+            bar.add(n)
+    if bar is not None:
+        bar.close()
     # stop each run at its first non-finite state, as the compiled driver does
     bad = ~np.isfinite(out["estimate"]).all(axis=2) | ~np.isfinite(out["u"]) | ~np.isfinite(out["y"])
     first = np.where(bad.any(axis=1), bad.argmax(axis=1), -1)

@@ -78,6 +78,17 @@ def test_scenario_batch_input(runs):
     np.testing.assert_array_equal(seeds.Delta[2], sa.paper_scenario(seed=2, steps=150).Delta)
 
 
+def test_progress_and_npz(runs, capsys, tmp_path):
+    ex, scenarios, initials, _ = runs
+    for backend in (sa.Backend.COMPILED, sa.Backend.CASADI):
+        b = sa.simulate_batch(ex.plant, ex.law, scenarios, initials, backend=backend, chunk_size=3, progress=True)
+        err = capsys.readouterr().err
+        assert "9/9 runs" in err and "steps/s" in err
+    data = np.load(b.to_npz(tmp_path / "b.npz"))
+    np.testing.assert_array_equal(data["estimate"], b.estimate)
+    np.testing.assert_array_equal(data["V"], b.V)
+
+
 def test_broadcasting_one_scenario_many_initials(runs):
     ex, scenarios, initials, _ = runs
     b = sa.simulate_batch(ex.plant, ex.law, scenarios[0], initials)
