@@ -1,29 +1,37 @@
-"""Figures 1-3 of the paper (matplotlib, Agg backend, PNG)."""
+"""Figures 1-3 of the paper (PNG, rendered with matplotlib's Agg canvas).
+
+Figures are built on ``matplotlib.figure.Figure`` directly, not through pyplot, so they do
+not touch the global backend (a notebook keeps its inline backend) and are thread-safe.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from .simulate import SimulationResult
 
-from .simulate import SimulationResult  # noqa: E402
+
+def new_figure(nrows: int = 1, *, figsize=(7, 4), sharex: bool = False):
+    """A Figure with an Agg canvas and ``nrows`` axes (no pyplot state involved)."""
+    fig = Figure(figsize=figsize)
+    FigureCanvasAgg(fig)
+    return fig, fig.subplots(nrows, 1, sharex=sharex)
 
 
 def _finish(fig, path):
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=120)
-    plt.close(fig)
     return path
 
 
 def figure1(result: SimulationResult, path) -> Path:
     """Fig. 1: plant output y_t with y* (upper) and control input u_t (lower)."""
-    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+    fig, (ax1, ax2) = new_figure(2, figsize=(7, 5), sharex=True)
     ax1.plot(result.t, result.y, label="$y_t$")
     ax1.step(result.t, result.ystar, "k--", where="post", lw=1, label="$y^*$")
     ax1.set_ylabel("output")
@@ -39,7 +47,7 @@ def figure1(result: SimulationResult, path) -> Path:
 
 def figure2(result: SimulationResult, path) -> Path:
     """Fig. 2: parameter estimates b_t and theta_t, with the true values when known."""
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig, ax = new_figure()
     ax.plot(result.t, result.b, label="$b_t$")
     for i in range(result.d):
         ax.plot(result.t, result.theta[:, i], label=r"$\theta_t$" if result.d == 1 else rf"$\theta_{{{i + 1},t}}$")
@@ -57,7 +65,7 @@ def figure2(result: SimulationResult, path) -> Path:
 
 def figure3(result: SimulationResult, path) -> Path:
     """Fig. 3: bound estimates eps_t (solid) and D_t (dotted)."""
-    fig, ax = plt.subplots(figsize=(7, 4))
+    fig, ax = new_figure()
     ax.plot(result.t, result.eps, "-", label=r"$\varepsilon_t$")
     ax.plot(result.t, result.D, ":", label="$D_t$")
     ax.set_xlabel("t")
