@@ -4,6 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP_BASE := $(VENV)/.installed-base
 STAMP_TEST := $(VENV)/.installed-test
+STAMP_NB   := $(VENV)/.installed-notebooks
 OUT    ?= build/paper
 
 .PHONY: demo test bench check notebooks lint clean
@@ -22,6 +23,11 @@ $(STAMP_TEST): pyproject.toml | $(BIN)/python
 	@$(BIN)/python -m pip install --quiet -e ".[test]" > $(VENV)/install.log 2>&1 || { cat $(VENV)/install.log; exit 1; }
 	@touch $@ $(STAMP_BASE)
 
+$(STAMP_NB): pyproject.toml | $(BIN)/python
+	@echo "installing symadapt[test,notebooks] into $(VENV) ..."
+	@$(BIN)/python -m pip install --quiet -e ".[test,notebooks]" > $(VENV)/install.log 2>&1 || { cat $(VENV)/install.log; exit 1; }
+	@touch $@ $(STAMP_TEST) $(STAMP_BASE)
+
 demo: $(STAMP_BASE)
 	@$(BIN)/symadapt paper --out $(OUT)
 
@@ -33,6 +39,9 @@ bench: $(STAMP_TEST)
 
 check: $(STAMP_BASE)
 	@$(BIN)/symadapt check
+
+notebooks: $(STAMP_NB)
+	@$(BIN)/python notebooks/render.py
 
 lint: $(STAMP_TEST)
 	@$(BIN)/ruff check .
