@@ -61,14 +61,14 @@ def run_metrics(batch, plant, *, tail: float, threshold: float, points: int) -> 
         k0 = T + 1 - max(1, int(np.ceil(tail * T)))
         abs_tail = np.abs(e[:, k0:])
         tail_max = np.max(abs_tail, axis=1)
-        g = np.stack([batch.scenarios[j].g for j in batch.scenario_index])[:, k0:]
+        g = batch.scenarios.g[batch.scenario_index][:, k0:]
         eps_T, D_T = est[:, -1, d + 2], est[:, -1, d + 1]
         den = eps_T[:, None] + D_T[:, None] * g
         ratio = np.where(
             np.all(den > 0, axis=1), np.max(abs_tail / np.where(den > 0, den, 1), axis=1), np.nan
         )
-        eps_true = np.array([batch.scenarios[j].eps_bound for j in batch.scenario_index])
-        D_true = np.array([batch.scenarios[j].D_bound for j in batch.scenario_index])
+        eps_true = batch.scenarios.eps_bound[batch.scenario_index]
+        D_true = batch.scenarios.D_bound[batch.scenario_index]
         den_t = eps_true[:, None] + D_true[:, None] * g
         ratio_true = np.where(
             np.all(den_t > 0, axis=1), np.max(abs_tail / np.where(den_t > 0, den_t, 1), axis=1), np.nan

@@ -9,6 +9,9 @@ import symadapt as sa
 from symadapt.baselines import EstimatorLaw, MissingBoundError
 from symadapt.baselines.laws import RLS, BoxProjection, FixedDeadZone, NormalizedGradient, SigmaModification
 
+# simulate (CasADi evaluation) and simulate_batch (compiled C, unrolled blocks) evaluate the
+# same expression graph; the project tolerance for their agreement (tests/test_simulate.py)
+AGREE = 1e-12
 # agreement of the CasADi laws with the numpy references below: both evaluate the same
 # formulas in double precision, in a slightly different order, on O(1..100) numbers
 REF_TOL = 1e-12
@@ -38,7 +41,7 @@ def test_law_simulates_single_and_batch_identically(law):
     assert batch.estimate.shape == (2, 151, law.n_estimate)
     assert one.diverged_at is None
     for name in ("y", "u", "estimate", "ebar", "f0"):
-        np.testing.assert_array_equal(getattr(one, name), getattr(batch.run(0), name))
+        np.testing.assert_allclose(getattr(one, name), getattr(batch.run(0), name), rtol=AGREE, atol=AGREE)
     assert one.V is not None and one.V.shape == (151,)
 
 

@@ -85,8 +85,8 @@ def test_fixed_gain_runs_single_and_batch_identically():
     law = lz.design_controller(lz.Design.LQR_INTEGRAL, plant, y_op=1.0)  # oracle design: stable
     one = sa.simulate(plant, law, sc, init)
     batch = sa.simulate_batch(plant, law, sc, init)
-    np.testing.assert_array_equal(one.y, batch.y[0])
-    np.testing.assert_array_equal(one.estimate, batch.estimate[0])
+    np.testing.assert_allclose(one.y, batch.y[0], rtol=1e-12, atol=1e-12)  # project tolerance (test_simulate)
+    np.testing.assert_allclose(one.estimate, batch.estimate[0], rtol=1e-12, atol=1e-12)
     np.testing.assert_array_equal(one.estimate[:, :2], np.tile([-0.5, 4.0], (121, 1)))  # the design model
     # integrator state = running sum of y - y*
     np.testing.assert_allclose(

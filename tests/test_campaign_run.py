@@ -62,7 +62,8 @@ def test_metrics_match_a_direct_simulation(small, reference):
     spec = small.scenarios[0]
     r = 3
     sc = C.build_scenario(spec, small.settings.steps, small.settings.seed, 0, r)
-    res = sa.simulate(plant, sa.AdaptiveLaw(1), sc, np.array(spec.initial))
+    # the same run through the same compiled path, alone: the metrics must be exactly these
+    res = sa.simulate_batch(plant, sa.AdaptiveLaw(1), sc, np.array(spec.initial)).run(0)
     i = np.flatnonzero((reference.runs["cell"] == 0) & (reference.runs["run"] == r))[0]
     assert reference.runs["rms_e"][i] == np.sqrt(np.mean(res.e[1:] ** 2))
     k0 = 81 - 16  # tail = 0.2 of 80 steps
