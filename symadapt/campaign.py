@@ -145,6 +145,16 @@ def _deterministic_signals(spec: ScenarioSpec, n: int):
     return g, ystar
 
 
+def _random_signals(spec: ScenarioSpec, n: int, seed: int, scenario_index: int, run: int):
+    """v_t and delta_t of one run, seeded by SeedSequence([seed, scenario_index, run])."""
+    rng = np.random.default_rng(np.random.SeedSequence([seed, scenario_index, run]))
+    period = _prbs_period(spec.prbs_bits)
+    start = int(rng.integers(period.shape[0]))
+    v = spec.amplitude * np.take(period, np.arange(start, start + n), mode="wrap")
+    delta = rng.uniform(0.0, spec.delta_max, n)
+    return v, delta
+
+
 def build_scenario(spec: ScenarioSpec, steps: int, seed: int, scenario_index: int, run: int):
     """The signals of run ``run`` of a scenario (length steps + 1), seeded by
     SeedSequence([seed, scenario_index, run]): v_t a PRBS of +-amplitude (the LFSR sequence
@@ -153,22 +163,25 @@ def build_scenario(spec: ScenarioSpec, steps: int, seed: int, scenario_index: in
     from .signals import Scenario
 
     n = steps + 1
-    ss = np.random.SeedSequence([seed, scenario_index, run])
-    rng = np.random.default_rng(ss)
-    period = _prbs_period(spec.prbs_bits)
-    start = int(rng.integers(period.shape[0]))
-    v = spec.amplitude * np.take(period, np.arange(start, start + n), mode="wrap")
-    delta = rng.uniform(0.0, spec.delta_max, n)
+    v, delta = _random_signals(spec, n, seed, scenario_index, run)
     g, ystar = _deterministic_signals(spec, n)
-    return Scenario(
-        ystar=ystar,
-        v=v,
-        Delta=delta * g,
-        g=g,
-        eps_bound=spec.amplitude,
-        D_bound=spec.delta_max,
-        name=f"{spec.name}-run{run}",
-    )
+    return Scenario(ystar=ystar, v=v, Delta=delta * g, g=g, eps_bound=spec.amplitude, D_bound=spec.delta_max,
+                    name=f"{spec.name}-run{run}")
+
+
+def build_scenarios(spec: ScenarioSpec, steps: int, seed: int, scenario_index: int, r0: int, r1: int):
+    """Runs r0..r1-1 as one ScenarioBatch; row j equals ``build_scenario(..., r0 + j)``."""
+    from .signals import ScenarioBatch
+
+    n = steps + 1
+    B = r1 - r0
+    v = np.empty((B, n))
+    delta = np.empty((B, n))
+    for j in range(B):
+        v[j], delta[j] = _random_signals(spec, n, seed, scenario_index, r0 + j)
+    g, ystar = _deterministic_signals(spec, n)
+    return ScenarioBatch(ystar=np.broadcast_to(ystar, (B, n)), v=v, Delta=delta * g, g=np.broadcast_to(g, (B, n)),
+                         eps_bound=spec.amplitude, D_bound=spec.delta_max)
 
 
 # -- the worker ---------------------------------------------------------------------------------
@@ -218,10 +231,7 @@ def run_task(task: Task) -> dict:
 
     plant, law = _built(task)
     s = task.settings
-    scenarios = [
-        build_scenario(task.scenario, s.steps, s.seed, task.scenario_index, r)
-        for r in range(task.r0, task.r1)
-    ]
+    scenarios = build_scenarios(task.scenario, s.steps, s.seed, task.scenario_index, task.r0, task.r1)
     batch = simulate_batch(plant, law, scenarios, np.array(task.scenario.initial), threads=1)
     out = run_metrics(batch, plant, tail=s.tail, threshold=s.divergence_threshold, points=s.trace_points)
     out["cell"] = task.cell

@@ -180,3 +180,17 @@ def test_design_errors():
         lz.design_controller(lz.Design.LQR_INTEGRAL, plant, y_op=1.0, R=0.0)
     with pytest.raises(sa.ParameterTypeError, match="plant: expected a symadapt.Plant"):
         lz.linearize("plant", y_op=1.0)
+
+
+@pytest.mark.parametrize("y_op", [0.5, 3.0])
+def test_exact_linearization_matches_linearize_of_interop_plant(y_op):
+    from symadapt.interop import plant_nlsys
+
+    plant = sa.Plant(theta=[0.3, -0.2, 0.1, 0.05], b=-1.5, basis=sa.Basis.polynomial(2, N=2))
+    lin = lz.linearize(plant, y_op=y_op)
+    sys = plant_nlsys(plant)  # inputs (u_k, v_{k+1}, Delta_{k+1})
+    fd = control.linearize(sys, lin.x_op, [lin.u_op, 0.0, 0.0])
+    np.testing.assert_allclose(lin.A, fd.A, rtol=FD_TOL, atol=FD_TOL)
+    np.testing.assert_allclose(lin.B[:, 0], np.asarray(fd.B)[:, 0], rtol=FD_TOL, atol=FD_TOL)
+    # v and Delta enter like b u with unit gain: the second and third input columns are e_1
+    np.testing.assert_allclose(np.asarray(fd.B)[:, 1:], [[1, 1], [0, 0]], atol=FD_TOL)

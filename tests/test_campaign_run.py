@@ -237,3 +237,13 @@ def test_gamma_policy_matters_when_b_must_shrink():
     assert np.any(safe.gamma[:, 1:] != 1.0)  # the policy acted
     assert b.min() > 10 * np.abs(fixed.estimate[:, :, 1]).min()
     assert np.abs(safe.u).max() < np.abs(fixed.u).max() / 5
+
+
+def test_scenario_batch_rows_equal_single_scenarios(small):
+    spec = small.scenarios[1]
+    batch = C.build_scenarios(spec, 80, 5, 1, 3, 9)
+    for j in range(6):
+        one = C.build_scenario(spec, 80, 5, 1, 3 + j)
+        for k in ("ystar", "v", "Delta", "g"):
+            np.testing.assert_array_equal(getattr(batch, k)[j], getattr(one, k))
+    assert batch.eps_bound[0] == 0.5 and batch.D_bound[0] == 1.0
