@@ -621,8 +621,9 @@ def _plots(res: CampaignResult, out: Path) -> dict:
 def compare_config(*, runs: int = 50, steps: int = 300, seed: int = 0) -> CampaignConfig:
     """The built-in comparison: the Section 5 plant, a b < 0 variant and a small-gain
     variant b = 0.2 (the initial b = 0.5 overestimates it: b_t must shrink toward the
-    singularity, where the gamma policy (25) matters); the Section 5 scenario, larger disturbances, G = 3, and a wrong-sign initial b; every law and baseline
-    (fixed-gain designs on the initial estimates, linearized at y* = 1)."""
+    singularity, where the gamma policy (25) matters); the Section 5 scenario, larger
+    disturbances, G = 3, and a wrong-sign initial b; every law and baseline (fixed-gain
+    designs on the initial estimates, linearized at y* = 1)."""
     text = f"""
 [campaign]
 name = "compare"

@@ -124,7 +124,7 @@ def test_bitwise_identical_across_chunking_threads_processes(small, reference):
         _same(reference, C.run(C.with_settings(small, chunk_size=5), executor=ex))
 
 
-def test_bitwise_identical_on_dask_local_cluster(small, reference):
+def test_bitwise_identical_on_dask_local_cluster(small, reference, tmp_path):
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(
         n_workers=1,
@@ -138,6 +138,12 @@ def test_bitwise_identical_on_dask_local_cluster(small, reference):
             with C.make_executor(ExecutorKind.DASK, scheduler=cluster.scheduler_address) as ex:
                 _same(reference, C.run(C.with_settings(small, chunk_size=7), executor=ex))
             assert client.scheduler_info()["address"].startswith("tcp://127.0.0.1")
+            # the command line reaches the same scheduler through --scheduler ADDRESS
+            path = tmp_path / "c.toml"
+            path.write_text(SMALL.replace("runs = 12", "runs = 3"))
+            code = main(["campaign", str(path), "--scheduler", cluster.scheduler_address, "--out",
+                         str(tmp_path / "out"), "--no-plots", "--no-progress"])
+            assert code == 0 and (tmp_path / "out" / "cells.csv").exists()
 
 
 def test_progress_bar_writes_to_stream():
