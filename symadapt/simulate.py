@@ -22,9 +22,9 @@ import numpy as np
 
 from . import _compiled
 from . import _validate as val
+from .baselines.base import EstimatorLaw
 from .controller import ClosedLoop
 from .errors import CompilerUnavailable, ParameterTypeError, ShapeError, ValidationError
-from .baselines.base import EstimatorLaw
 from .law import AdaptiveLaw
 from .plant import Plant
 from .signals import Scenario, ScenarioBatch
