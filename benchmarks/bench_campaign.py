@@ -50,6 +50,7 @@ def main(argv) -> int:
     ap.add_argument("--steps", type=int, default=1000)
     ap.add_argument("--chunk", type=int, default=500)
     ap.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+    ap.add_argument("--repeat", type=int, default=3, help="timed campaigns per executor (best and worst reported)")
     args = ap.parse_args(argv)
     cfg = _config(args.runs, args.steps, args.chunk)
     C.run(_config(4, args.steps, 4))  # compile (cached) outside the timings
@@ -67,23 +68,32 @@ def main(argv) -> int:
             # startup: start the workers and let each build (or load) the compiled loop
             C.run(_config(4 * args.workers, args.steps, 1), executor=ex, progress=False)
             t1 = time.perf_counter()
-            res = C.run(cfg, executor=ex, progress=False)
+            times = []
+            for _ in range(args.repeat):
+                res = C.run(cfg, executor=ex, progress=False)
+                times.append(res.elapsed)
         t2 = time.perf_counter()
         if ref is None:
             ref = res
         same = all(np.array_equal(ref.runs[k], res.runs[k], equal_nan=True) for k in ref.runs)
         steps = args.runs * args.steps
+        best, worst = min(times), max(times)
         rows.append(dict(executor=kind.value, workers=1 if kind is ExecutorKind.SERIAL else args.workers,
-                         startup_s=t1 - t0, run_s=res.elapsed, total_s=t2 - t0,
-                         steps_per_s=steps / res.elapsed, steps_per_s_total=steps / (t2 - t0),
-                         identical=same))
+                         startup_s=t1 - t0, run_s_best=best, run_s_worst=worst,
+                         steps_per_s=steps / best, steps_per_s_worst=steps / worst,
+                         steps_per_s_with_startup=steps / (t1 - t0 + best), identical=same))
+    try:
+        load = " load average %.2f" % os.getloadavg()[0]
+    except OSError:
+        load = ""
     print(f"campaign throughput: {args.runs} runs x {args.steps} steps, chunk {args.chunk}, "
-          f"{os.cpu_count()} cores")
-    print(f"{'executor':<9} {'workers':>7} {'startup s':>9} {'run s':>7} {'steps/s (run)':>14} "
-          f"{'steps/s (incl. startup)':>24} {'identical':>9}")
+          f"{os.cpu_count()} cores,{load}, best/worst of {args.repeat}")
+    print(f"{'executor':<9} {'workers':>7} {'startup s':>9} {'run s best':>10} {'worst':>6} {'steps/s best':>13} "
+          f"{'worst':>8} {'incl. startup':>13} {'identical':>9}")
     for r in rows:
-        print(f"{r['executor']:<9} {r['workers']:>7} {r['startup_s']:>9.2f} {r['run_s']:>7.2f} "
-              f"{r['steps_per_s']:>14.3g} {r['steps_per_s_total']:>24.3g} {str(r['identical']):>9}")
+        print(f"{r['executor']:<9} {r['workers']:>7} {r['startup_s']:>9.2f} {r['run_s_best']:>10.2f} "
+              f"{r['run_s_worst']:>6.2f} {r['steps_per_s']:>13.3g} {r['steps_per_s_worst']:>8.3g} "
+              f"{r['steps_per_s_with_startup']:>13.3g} {str(r['identical']):>9}")
     OUT.mkdir(parents=True, exist_ok=True)
     with (OUT / "campaign.csv").open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))

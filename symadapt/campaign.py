@@ -285,7 +285,9 @@ class _ExecutorContext:
         else:  # an existing scheduler: connect, and only disconnect on exit
             client = Client(self.scheduler)
         self._close.insert(0, client.close)
-        return client.get_executor()
+        # pure=False: every submission runs (Dask would otherwise reuse the result of an
+        # identical earlier task, e.g. when a campaign is repeated for timing)
+        return client.get_executor(pure=False)
 
     def __exit__(self, *exc):
         for close in self._close:
