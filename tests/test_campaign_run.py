@@ -253,3 +253,47 @@ def test_scenario_batch_rows_equal_single_scenarios(small):
         for k in ("ystar", "v", "Delta", "g"):
             np.testing.assert_array_equal(getattr(batch, k)[j], getattr(one, k))
     assert batch.eps_bound[0] == 0.5 and batch.D_bound[0] == 1.0
+
+
+def test_campaign_with_other_bases_d2():
+    # a linear ARX plant with N = 2 (d = 2) and a polynomial plant (N = 1, degree 2): every law
+    # kind builds and runs; the oracle LQR design tracks, RLS carries a 3 x 3 covariance
+    cfg = loads_config("""
+[campaign]
+runs = 4
+steps = 120
+[[plants]]
+name = "arx2"
+basis = "linear"
+N = 2
+theta = [0.5, -0.2]
+b = 1.0
+[[plants]]
+name = "poly2"
+basis = "polynomial"
+degree = 2
+theta = [0.3, -0.05]
+b = -2.0
+[[scenarios]]
+name = "s"
+amplitude = 0.1
+delta_max = 0.1
+initial = [0.0, 0.0, 1.0, 0.0, 0.0]
+[[laws]]
+kind = "paper"
+[[laws]]
+kind = "rls"
+[[laws]]
+kind = "projection"
+box_margin = 1.0
+[[laws]]
+kind = "lqr-integral"
+model = "true"
+""")
+    res = C.run(cfg)
+    by = {(c["plant"], c["law"]): c for c in res.cells}
+    assert by[("arx2", "paper")]["failures"] == 0 and by[("arx2", "rls")]["failures"] == 0
+    assert by[("arx2", "lqr-integral")]["failures"] == 0
+    assert by[("arx2", "lqr-integral")]["tail_max_e"]["max"] < 1.0
+    law = C.build_law(cfg.laws[1], cfg.plants[0], cfg.scenarios[0])
+    assert law.n_estimate == 2 + 3 + 6
