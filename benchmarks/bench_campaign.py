@@ -72,7 +72,6 @@ def main(argv) -> int:
             for _ in range(args.repeat):
                 res = C.run(cfg, executor=ex, progress=False)
                 times.append(res.elapsed)
-        t2 = time.perf_counter()
         if ref is None:
             ref = res
         same = all(np.array_equal(ref.runs[k], res.runs[k], equal_nan=True) for k in ref.runs)
