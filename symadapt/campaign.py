@@ -225,6 +225,11 @@ def _built(task: Task):
     return hit
 
 
+def build_task(task: Task) -> None:
+    """Build (compile or load) a cell's closed loop in the executing worker."""
+    _built(task)
+
+
 def run_task(task: Task) -> dict:
     """Simulate runs r0..r1-1 of one cell and return their metrics (and traces)."""
     from .simulate import simulate_batch
@@ -444,10 +449,14 @@ class _Progress:
 
 
 def run(
-    config: CampaignConfig, *, executor: Executor | None = None, progress: bool | None = None
+    config: CampaignConfig, *, executor: Executor | None = None, progress: bool | None = None,
+    precompile: bool = True,
 ) -> CampaignResult:
     """Run a campaign. ``executor``: any concurrent.futures.Executor (None = in this
-    process). ``progress`` (default: when stderr is a terminal and there are > 20 tasks)."""
+    process). ``progress`` (default: when stderr is a terminal and there are > 20 tasks).
+    ``precompile``: with an executor, first have the workers build each cell's compiled loop
+    once (one build task per cell, spread over the workers), so that workers sharing the
+    compile cache load it instead of compiling it again (no effect on results)."""
     if not isinstance(config, CampaignConfig):
         from .errors import ParameterTypeError
 
@@ -463,6 +472,9 @@ def run(
             results[i] = run_task(task)
             bar.update()
     else:
+        if precompile:
+            for f in [executor.submit(build_task, task) for task in tasks if task.r0 == 0]:
+                f.result()
         futures = [executor.submit(run_task, task) for task in tasks]
         from concurrent.futures import as_completed
 
