@@ -451,17 +451,21 @@ def _law(entry, i) -> LawSpec:
     return spec
 
 
-def check_law_options(spec: LawSpec, where: str, plant_d: int):
-    """Build the law once (on a placeholder problem) to reject impossible option values."""
+def check_law_options(spec: LawSpec, where: str, plants, scenarios):
+    """Build the law for every plant and scenario (no compilation) to reject impossible
+    option values before anything runs, naming the option."""
     from . import campaign
 
-    plant = PlantSpec(name="check", basis=BasisKind.LINEAR, theta=(0.5,) * plant_d, b=1.0, N=plant_d)
-    scen = ScenarioSpec(name="check", initial=(0.0,) * plant_d + (1.0, 0.0, 0.0))
-    try:
-        campaign.build_law(spec, plant, scen)
-    except (ValidationError, ParameterTypeError) as exc:
-        key = getattr(exc, "parameter", "?")
-        raise ConfigError(f"{where}.{key}", exc.expected, exc.received) from None
+    for plant in plants:
+        for scen in scenarios:
+            try:
+                campaign.build_law(spec, plant, scen)
+            except (ValidationError, ParameterTypeError) as exc:
+                key = getattr(exc, "parameter", "?")
+                raise ConfigError(f"{where}.{key}", exc.expected, exc.received) from None
+            except Exception as exc:  # a design that fails on this plant (python-control error)
+                raise ConfigError(where, f"a law that can be built for plant {plant.name!r} and scenario "
+                                  f"{scen.name!r}", f"{type(exc).__name__}: {exc}") from None
 
 
 def parse_config(data: dict) -> CampaignConfig:
@@ -485,9 +489,8 @@ def parse_config(data: dict) -> CampaignConfig:
         )
     scenarios = tuple(s for i, t in enumerate(data["scenarios"]) for s in _scenarios(t, i, d_values))
     laws = tuple(_law(t, i) for i, t in enumerate(data["laws"]))
-    (d,) = d_values
     for i, spec in enumerate(laws):
-        check_law_options(spec, f"laws[{i}]", d)
+        check_law_options(spec, f"laws[{i}]", plants, scenarios)
     labels = [law.label for law in laws]
     dup = sorted({x for x in labels if labels.count(x) > 1})
     if dup:

@@ -207,3 +207,11 @@ def test_bad_plants_and_structure():
         loads_config("[[plants]\n")
     with pytest.raises(ConfigError, match="config: expected an existing TOML file"):
         load_config("/nonexistent/campaign.toml")
+
+
+def test_law_options_checked_against_every_plant():
+    # two poles for an N = 1 plant: rejected at load time, naming the option
+    with pytest.raises(ConfigError, match=r"laws\[1\]\.poles: expected an array of shape \(1\)"):
+        cfg("", '[[laws]]\nkind = "pole-placement"\npoles = [0.5, 0.2]')
+    with pytest.raises(ConfigError, match=r"laws\[1\]\.poles: expected closed-loop poles inside the unit circle"):
+        cfg("", '[[laws]]\nkind = "pole-placement"\npoles = [1.5]')
