@@ -38,8 +38,9 @@ def test_segmented_long_run_equals_one_batch_run():
 
 
 @pytest.mark.slow
-def test_gradient_drifts_while_paper_law_stays_bounded():
-    plant, sc = _plant(), _regulation(T_LONG)
+@pytest.mark.parametrize("start", [0, 17, 900])  # PRBS start states: the effect is not seed-specific
+def test_gradient_drifts_while_paper_law_stays_bounded(start):
+    plant, sc = _plant(), _regulation(T_LONG, start=start)
     assert sc.bounds_hold()  # the disturbance is bounded by eps = 0.5
     grad = simulate_long(plant, NormalizedGradient(1), sc, INIT, segment=100_000, every=1000)
     paper = simulate_long(plant, sa.AdaptiveLaw(1), sc, INIT, segment=100_000, every=1000)
@@ -52,9 +53,13 @@ def test_gradient_drifts_while_paper_law_stays_bounded():
     assert decades[1] > 2 * decades[0] and decades[2] > 2 * decades[1], decades
     # and it still grows in the last tenth of the run
     assert grad.max_param_norm[-100:].max() > g[at[900_000]]
-    # the paper's law: no growth at all after the first 1000 steps (dead zone frozen)
+    # the paper's law: no growth at all after the first 1000 steps (dead zone frozen) ...
     assert p[-1] == p[0]
-    assert p[-1] < 3.0 and decades[2] > 10 * p[-1]
+    # ... and inside the Lyapunov bound of (28): ||p_t|| <= ||p*|| + sqrt(V_0), p* the true
+    # extended vector [theta, b, D, eps] = [-0.5, 4, 0, 0.5]; the gradient leaves it 3x over
+    true = plant.true_extended(0.5, 0.0)
+    bound = np.linalg.norm(true) + np.linalg.norm(true - np.array(INIT))
+    assert p[-1] <= bound and decades[2] > 3 * bound
 
 
 @pytest.mark.slow
