@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 import symadapt as sa
 from symadapt.baselines import EstimatorLaw, MissingBoundError
@@ -181,3 +183,27 @@ def test_initial_state_checks_for_extended_laws():
         sa.simulate(plant, NormalizedGradient(2), sc, [0, 0, 1, 0, 0])
     with pytest.raises(sa.ParameterTypeError, match="law: expected a symadapt.AdaptiveLaw or"):
         sa.simulate(plant, "rls", sc, init)
+
+
+def _P(state):
+    a, b, c = state[4:7]
+    return np.array([[a, b], [b, c]])
+
+
+_RLS_STEP = {lam: RLS(1, forgetting=lam, p0=10.0, trace_max=200.0) for lam in (0.8, 0.95, 1.0)}
+
+
+@given(lam=st.sampled_from(sorted(_RLS_STEP)),
+       data=st.lists(st.tuples(st.floats(-50, 50), st.floats(-50, 50), st.floats(-100, 100)), min_size=1,
+                     max_size=12))
+def test_rls_covariance_stays_positive_definite_and_bounded(lam, data):
+    # the covariance entries of the state: P_t positive semidefinite (to rounding relative to
+    # its trace) and trace(P_t) <= trace_max along any regressor/output sequence
+    law = _RLS_STEP[lam]
+    s = law.extend_initial([0.0, 1.0, 0.0, 0.0])
+    for phi, u, y in data:
+        s = law.step(s, [phi, u], 0.0, y)["estimate_next"]
+        P = _P(s)
+        tr = np.trace(P)
+        assert tr <= 200.0 * (1 + 1e-12)
+        assert np.linalg.eigvalsh(P).min() >= -1e-9 * tr
