@@ -18,7 +18,6 @@ import numpy as np
 import symadapt as sa
 from symadapt.baselines import linearized as lz
 
-
 THRESHOLD = 1e6  # |y| beyond this counts as diverged (the campaign default)
 
 
