@@ -418,15 +418,16 @@ def _source(p: str, P: str, what: What, precision: Precision, kernel_c: str, ker
 {kernel_c}
 
 /* ---- part 2: wrapper ---------------------------------------------------------------- */
-static int {p}_all_finite(const {p}_real *a, int n)
+/* sum of a[i] - a[i]: 0 when every a[i] is finite, NaN when one is NaN or +-inf (IEEE 754;
+ * do not compile with -ffast-math / -ffinite-math-only). One test for many values. */
+static {p}_real {p}_nonfinite(const {p}_real *a, int n)
 {{
+    {p}_real z = 0;
     int i;
     for (i = 0; i < n; ++i) {{
-        if (!isfinite(a[i])) {{
-            return 0;
-        }}
+        z += a[i] - a[i];
     }}
-    return 1;
+    return z;
 }}
 
 static void {p}_fail_diag({p}_diag *diag)
@@ -477,9 +478,13 @@ int {p}_step(const {p}_state *prev, const {p}_real chi[{P}_NCHI], {p}_real g, {p
     for (i = 0; i < {P}_NCHI; ++i) {{
         c[i] = chi[i];
     }}
-    if (!{p}_all_finite(est, {P}_NEST) || !{p}_all_finite(c, {P}_NCHI) || !isfinite(gv) || !isfinite(yv)) {{
-        status = {P}_STATUS_NONFINITE_INPUT;
-    }} else if (gv < {zero}) {{
+    /* g < 0 is rejected before the kernel runs (with the printed normalization 1 + ||chi||^2 + g
+     * of (22)-(24) it could divide by zero). Non-finite inputs are detected from the outputs:
+     * a NaN or +-inf in the estimate reaches estimate_next, in chi or y reaches ebar (16), in g
+     * reaches D0 (21), so one test on the results covers them; the inputs are examined only
+     * on that (rare) path, to tell the caller which status applies. The kernel is safe on any
+     * input with g >= 0 or NaN: its divisors are ||w||^2 >= 1 (or NaN) and a guarded c_t != 0. */
+    if (gv < {zero} && gv - gv == {zero}) {{   /* finite g < 0; g = -inf is a non-finite input */
         status = {P}_STATUS_INVALID_INPUT;
     }} else {{
         arg[0] = est;
@@ -491,8 +496,9 @@ int {p}_step(const {p}_state *prev, const {p}_real chi[{P}_NCHI], {p}_real g, {p
             res[i + 1] = &out[i];
         }}
         (void){_call(k)};
-        if (!{p}_all_finite(est_next, {P}_NEST) || !{p}_all_finite(out, 6)) {{
-            status = {P}_STATUS_OVERFLOW;
+        if (!({p}_nonfinite(est_next, {P}_NEST) + {p}_nonfinite(out, 6) == {zero})) {{
+            status = ({p}_nonfinite(est, {P}_NEST) + {p}_nonfinite(c, {P}_NCHI) + (gv - gv) + (yv - yv) == {zero})
+                     ? {P}_STATUS_OVERFLOW : {P}_STATUS_NONFINITE_INPUT;
         }}
     }}
     if (status != {P}_OK) {{
@@ -527,7 +533,7 @@ int {p}_control_init({p}_state *s, {p}_real ystar)
     for (i = 0; i < {P}_N; ++i) {{
         x[i] = s->x[i];
     }}
-    if (!{p}_all_finite(est, {P}_NEST) || !{p}_all_finite(x, {P}_N) || !isfinite(ys)) {{
+    if (!({p}_nonfinite(est, {P}_NEST) + {p}_nonfinite(x, {P}_N) + (ys - ys) == {zero})) {{
         status = {P}_STATUS_NONFINITE_INPUT;
     }} else if (est[{P}_D] == {zero}) {{
         status = {P}_STATUS_INVALID_INPUT;
@@ -537,7 +543,7 @@ int {p}_control_init({p}_state *s, {p}_real ystar)
         arg[2] = &ys;
         res[0] = &u;
         (void){_call(ki)};
-        if (!isfinite(u)) {{
+        if (!(u - u == {zero})) {{
             status = {P}_STATUS_OVERFLOW;
             u = NAN;
         }}
@@ -559,8 +565,10 @@ int {p}_step(const {p}_state *prev, {p}_real y, {p}_real g, {p}_real ystar,
         x[i] = prev->x[i];
     }}
     uv = prev->u;
-    if (!{p}_all_finite(est, {P}_NEST) || !{p}_all_finite(x, {P}_N) || !isfinite(uv) || !isfinite(yv)
-        || !isfinite(gv) || !isfinite(ys)) {{
+    /* the inputs are checked before the kernel: a basis may map a non-finite x to a finite
+     * phi(x) (for example through fmax), so the outputs alone would not show it */
+    if (!({p}_nonfinite(est, {P}_NEST) + {p}_nonfinite(x, {P}_N) + (uv - uv) + (yv - yv) + (gv - gv)
+          + (ys - ys) == {zero})) {{
         status = {P}_STATUS_NONFINITE_INPUT;
     }} else if (gv < {zero} || est[{P}_D] == {zero}) {{
         status = {P}_STATUS_INVALID_INPUT;
@@ -578,7 +586,7 @@ int {p}_step(const {p}_state *prev, {p}_real y, {p}_real g, {p}_real ystar,
             res[i + 3] = &out[i];
         }}
         (void){_call(ks)};
-        if (!{p}_all_finite(est_next, {P}_NEST) || !{p}_all_finite(out, 6) || !isfinite(u_next)) {{
+        if (!({p}_nonfinite(est_next, {P}_NEST) + {p}_nonfinite(out, 6) + (u_next - u_next) == {zero})) {{
             status = {P}_STATUS_OVERFLOW;
         }} else if (est_next[{P}_D] == {zero}) {{
             status = {P}_STATUS_SINGULAR;
