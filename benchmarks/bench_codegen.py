@@ -42,6 +42,7 @@ DIMS = (1, 2, 5, 10, 20)
 TARGET_NS_D1 = 20.0
 SAMPLES = 4096
 ROUNDS = 15
+OPT_LEVELS = ("-O2", "-O3")
 OUT = Path("build/bench")
 
 HARNESS = r"""
@@ -261,36 +262,45 @@ def main(argv) -> int:
                 kname = re.search(r"static int (casadi_f\d+)\(", kernel_c).group(1)
                 harness = code.out_dir / "bench.c"
                 harness.write_text(HARNESS.format(p="bn", P="BN", ns=SAMPLES, rounds=ROUNDS, kernel=kname))
-                exe = code.out_dir / "bench"
-                proc = subprocess.run([gcc, "-O2", "-std=c99", "-ffp-contract=off", f"-I{code.out_dir}",
-                                       str(harness), "-o", str(exe), "-lm"], capture_output=True, text=True)
-                if proc.returncode != 0:
-                    print(proc.stderr, file=sys.stderr)
-                    return 1
-                out = subprocess.run([str(exe), str(reps)], capture_output=True, text=True, check=True).stdout
-                step_ns, indep_ns, kernel_ns, op_ns, div_ns, active, active_i = map(float, out.split())
+                timings = {}
+                for opt in OPT_LEVELS:
+                    exe = code.out_dir / f"bench{opt}"
+                    proc = subprocess.run([gcc, opt, "-std=c99", "-ffp-contract=off", f"-I{code.out_dir}",
+                                           str(harness), "-o", str(exe), "-lm"], capture_output=True, text=True)
+                    if proc.returncode != 0:
+                        print(proc.stderr, file=sys.stderr)
+                        return 1
+                    out = subprocess.run([str(exe), str(reps)], capture_output=True, text=True,
+                                         check=True).stdout
+                    timings[opt] = list(map(float, out.split()))
+                step_ns, indep_ns, kernel_ns, op_ns, div_ns, active, active_i = timings["-O2"]
                 flops = 6 * d + 28
                 est_ns = (flops - 1) * op_ns + div_ns
                 rows.append(dict(precision=precision.value, d=d, step_ns=step_ns, independent_ns=indep_ns,
-                                 kernel_ns=kernel_ns,
+                                 kernel_ns=kernel_ns, step_ns_O3=timings["-O3"][0],
+                                 independent_ns_O3=timings["-O3"][1], kernel_ns_O3=timings["-O3"][2],
                                  min_flops=flops, kernel_ops=_count_ops(kernel_c), t_op_ns=op_ns, t_div_ns=div_ns,
                                  min_estimate_ns=est_ns, ratio=step_ns / est_ns,
                                  active_chained=active, active_independent=active_i,
                                  m4_text_bytes=_m4_text(cg, tmp, d) if precision is cg.Precision.FLOAT else None))
-    hdr = (f"{'prec':>6} {'d':>3} {'chained':>8} {'indep.':>7} {'kernel':>7} {'F(d)':>5} {'ops':>4} "
-           f"{'est':>6} {'ch/est':>6} {'active':>11} {'M4 .text':>8}")
-    print(f"generated C update law: ns per update, best of {ROUNDS} timings of {reps} updates "
-          f"(gcc -O2 -ffp-contract=off)")
-    print("  chained: NAME_step with the state carried over (control loop); indep.: NAME_step from one "
-          "state (throughput);")
-    print("  kernel: the CasADi kernel alone, chained; est: lower-bound estimate of the arithmetic; "
-          "active: fraction outside the dead zone (chained / indep.)")
+    hdr = (f"{'prec':>6} {'d':>3} | {'chained':>7} {'indep.':>7} {'kernel':>7} | {'chained':>7} {'indep.':>7} "
+           f"{'kernel':>7} | {'F(d)':>5} {'ops':>4} {'est':>6} {'ch/est':>6} | {'active':>9} {'M4 .text':>8}")
+    print(f"generated C update law: ns per update, best of {ROUNDS} timings of {reps} updates each "
+          f"(gcc, -ffp-contract=off)")
+    print("  chained: NAME_step with the state carried over (a control loop); indep.: NAME_step always from "
+          "the same state (throughput);")
+    print("  kernel: the CasADi kernel alone, chained; F(d): minimal operation count; ops: operations in "
+          "the kernel; est: lower-bound")
+    print("  time of F(d) operations on this machine; active: fraction of updates outside the dead zone "
+          "(chained/indep.)")
+    print(f"{'':>10} | {'-O2 (generated Makefile)':^23} | {'-O3':^23} |")
     print(hdr)
     for r in rows:
         m4 = "-" if r["m4_text_bytes"] is None else f"{r['m4_text_bytes']} B"
-        print(f"{r['precision']:>6} {r['d']:>3} {r['step_ns']:8.2f} {r['independent_ns']:7.2f} "
-              f"{r['kernel_ns']:7.2f} {r['min_flops']:5d} {r['kernel_ops']:4d} {r['min_estimate_ns']:6.2f} "
-              f"{r['ratio']:6.2f} {r['active_chained']:5.2f}/{r['active_independent']:4.2f} {m4:>8}")
+        print(f"{r['precision']:>6} {r['d']:>3} | {r['step_ns']:7.2f} {r['independent_ns']:7.2f} "
+              f"{r['kernel_ns']:7.2f} | {r['step_ns_O3']:7.2f} {r['independent_ns_O3']:7.2f} "
+              f"{r['kernel_ns_O3']:7.2f} | {r['min_flops']:5d} {r['kernel_ops']:4d} {r['min_estimate_ns']:6.2f} "
+              f"{r['ratio']:6.2f} | {r['active_chained']:4.2f}/{r['active_independent']:4.2f} {m4:>8}")
     for prec in ("double", "float"):
         r = next(r for r in rows if r["precision"] == prec)
         print(f"machine, {prec} (measured in the same run): t_op = {r['t_op_ns']:.3f} ns (add/multiply "
@@ -298,7 +308,8 @@ def main(argv) -> int:
     print("est ns = (F(d) - 1) t_op + t_div: a lower-bound estimate of the arithmetic alone")
     for prec in ("double", "float"):
         r = next(r for r in rows if r["precision"] == prec and r["d"] == 1)
-        for mode, key in (("chained", "step_ns"), ("independent", "independent_ns")):
+        for mode, key in (("chained", "step_ns"), ("independent", "independent_ns"),
+                          ("chained -O3", "step_ns_O3"), ("independent -O3", "independent_ns_O3")):
             ok = r[key] <= TARGET_NS_D1
             print(f"target d = 1, {prec}, {mode}: {r[key]:.2f} ns per update vs <= {TARGET_NS_D1:.0f} ns: "
                   f"{'met' if ok else 'NOT met'}")
