@@ -192,7 +192,12 @@ def kernel_source(functions: list[cs.Function], precision: Precision) -> tuple[s
         # the kernels of SX Functions ignore iw, w, mem; say so to -Wextra
         text = text.replace(m.group(0), m.group(0) + "  (void)iw; (void)w; (void)mem;\n", 1)
         kernels_c.append(text)
-        kernels.append(Kernel(fn, m.group(1), fn.sz_arg(), fn.sz_res(), fn.sz_iw(), fn.sz_w()))
+        # CasADi reports work sizes for the general case; an SX kernel keeps its values in
+        # local variables and touches w / iw only when the body says so
+        uses_w = re.search(r"\bw\s*[\[+]", text) is not None
+        uses_iw = re.search(r"\biw\s*[\[+]", text) is not None
+        kernels.append(Kernel(fn, m.group(1), fn.sz_arg(), fn.sz_res(), fn.sz_iw() if uses_iw else 0,
+                              fn.sz_w() if uses_w else 0))
     code = helpers + "\n\n" + "\n\n".join(kernels_c)
     if "casadi_inf" in code or "casadi_nan" in code:
         code = "#define casadi_inf INFINITY\n#define casadi_nan NAN\n" + code
@@ -890,8 +895,8 @@ only packs the struct, checks the inputs and reports a status.
 {api}
 
 `next` may be the same object as `prev`; `diag` may be NULL. The caller owns all memory; the
-functions use about {stack * size_real} bytes of work array plus their local variables on the
-stack and nothing else.
+functions use {f"a work array of {stack * size_real} bytes and " if stack else ""}local variables on the stack
+and nothing else (measure with `-fstack-usage` for your target).
 
 ## Status
 

@@ -127,7 +127,7 @@ def test_cortex_m4_object_is_single_precision(tmp_path):
     helper (__aeabi_d*, i.e. software double arithmetic) and no libm/libc function."""
     code = cg.generate(tmp_path, prefix="m4", precision=cg.Precision.FLOAT)
     obj = tmp_path / "m4.o"
-    _arm([*ARM_FLAGS, "-c", str(code.source), "-o", str(obj)])
+    _arm([*ARM_FLAGS, "-fstack-usage", "-c", str(code.source), "-o", str(obj)], cwd=tmp_path)
     nm = subprocess.run([ARM_GCC.replace("gcc", "nm"), str(obj)], capture_output=True, text=True, check=True).stdout
     undefined = {ln.split()[-1] for ln in nm.splitlines() if ln.split()[0] == "U"}
     assert not [u for u in undefined if u.startswith("__aeabi_d") or u.endswith("df2") or u.endswith("df")]
@@ -135,7 +135,12 @@ def test_cortex_m4_object_is_single_precision(tmp_path):
     size = subprocess.run([ARM_GCC.replace("gcc", "size"), "-A", str(obj)], capture_output=True, text=True,
                           check=True).stdout
     text = [int(ln.split()[1]) for ln in size.splitlines() if ln.startswith(".text")]
-    assert text and 0 < sum(text) < 4096  # the whole d = 1 update law fits in a few hundred bytes
+    assert text and 0 < sum(text) < 4096  # the whole d = 1 update law fits in well under 4 KiB
+    sections = {ln.split()[0]: int(ln.split()[1]) for ln in size.splitlines() if ln.startswith(".")}
+    assert sections.get(".data", 0) == 0 and sections.get(".bss", 0) == 0  # no static state
+    su = (tmp_path / "m4.su").read_text()
+    stack = {ln.split("\t")[0].rsplit(":", 1)[-1]: int(ln.split("\t")[1]) for ln in su.splitlines()}
+    assert 0 < stack["m4_step"] <= 256 and all(ln.endswith("static") for ln in su.splitlines())
 
 
 @pytest.mark.skipif(QEMU is None, reason="qemu-arm not found (apt-get install qemu-user)")
