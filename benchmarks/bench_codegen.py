@@ -266,7 +266,8 @@ def main(argv) -> int:
                 for opt in OPT_LEVELS:
                     exe = code.out_dir / f"bench{opt}"
                     proc = subprocess.run([gcc, opt, "-std=c99", "-ffp-contract=off", f"-I{code.out_dir}",
-                                           str(harness), "-o", str(exe), "-lm"], capture_output=True, text=True)
+                                           str(harness), "-o", str(exe), "-lm"],
+                                          capture_output=True, text=True)
                     if proc.returncode != 0:
                         print(proc.stderr, file=sys.stderr)
                         return 1
@@ -279,11 +280,14 @@ def main(argv) -> int:
                 rows.append(dict(precision=precision.value, d=d, step_ns=step_ns, independent_ns=indep_ns,
                                  kernel_ns=kernel_ns, step_ns_O3=timings["-O3"][0],
                                  independent_ns_O3=timings["-O3"][1], kernel_ns_O3=timings["-O3"][2],
-                                 min_flops=flops, kernel_ops=_count_ops(kernel_c), t_op_ns=op_ns, t_div_ns=div_ns,
+                                 min_flops=flops, kernel_ops=_count_ops(kernel_c), t_op_ns=op_ns,
+                                 t_div_ns=div_ns,
                                  min_estimate_ns=est_ns, ratio=step_ns / est_ns,
                                  active_chained=active, active_independent=active_i,
-                                 m4_text_bytes=_m4_text(cg, tmp, d) if precision is cg.Precision.FLOAT else None))
-    hdr = (f"{'prec':>6} {'d':>3} | {'chained':>7} {'indep.':>7} {'kernel':>7} | {'chained':>7} {'indep.':>7} "
+                                 m4_text_bytes=(_m4_text(cg, tmp, d) if precision is cg.Precision.FLOAT
+                                                else None)))
+    hdr = (f"{'prec':>6} {'d':>3} | {'chained':>7} {'indep.':>7} {'kernel':>7} | {'chained':>7} "
+           f"{'indep.':>7} "
            f"{'kernel':>7} | {'F(d)':>5} {'ops':>4} {'est':>6} {'ch/est':>6} | {'active':>9} {'M4 .text':>8}")
     print(f"generated C update law: ns per update, best of {ROUNDS} timings of {reps} updates each "
           f"(gcc, -ffp-contract=off)")
@@ -299,7 +303,8 @@ def main(argv) -> int:
         m4 = "-" if r["m4_text_bytes"] is None else f"{r['m4_text_bytes']} B"
         print(f"{r['precision']:>6} {r['d']:>3} | {r['step_ns']:7.2f} {r['independent_ns']:7.2f} "
               f"{r['kernel_ns']:7.2f} | {r['step_ns_O3']:7.2f} {r['independent_ns_O3']:7.2f} "
-              f"{r['kernel_ns_O3']:7.2f} | {r['min_flops']:5d} {r['kernel_ops']:4d} {r['min_estimate_ns']:6.2f} "
+              f"{r['kernel_ns_O3']:7.2f} | {r['min_flops']:5d} {r['kernel_ops']:4d} "
+              f"{r['min_estimate_ns']:6.2f} "
               f"{r['ratio']:6.2f} | {r['active_chained']:4.2f}/{r['active_independent']:4.2f} {m4:>8}")
     for prec in ("double", "float"):
         r = next(r for r in rows if r["precision"] == prec)
@@ -318,7 +323,8 @@ def main(argv) -> int:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    (OUT / "codegen.json").write_text(json.dumps(dict(target_ns_d1=TARGET_NS_D1, reps=reps, rows=rows), indent=2))
+    summary = dict(target_ns_d1=TARGET_NS_D1, reps=reps, rounds=ROUNDS, rows=rows)
+    (OUT / "codegen.json").write_text(json.dumps(summary, indent=2))
     print(f"wrote {OUT / 'codegen.csv'} and {OUT / 'codegen.json'}")
     return 0
 

@@ -125,7 +125,10 @@ def reference(law, est, chi, g, y):
 def random_inputs(rng, n, d, *, wide=True):
     """n inputs of the law with magnitudes over many decades, both dead-zone sides and
     both branches of the gain policy represented."""
-    mag = (lambda size: 10.0 ** rng.uniform(-3, 3, size)) if wide else (lambda size: rng.uniform(0.1, 2, size))
+    if wide:
+        mag = lambda size: 10.0 ** rng.uniform(-3, 3, size)  # noqa: E731
+    else:
+        mag = lambda size: rng.uniform(0.1, 2, size)  # noqa: E731
     sgn = lambda size: rng.choice([-1.0, 1.0], size)  # noqa: E731
     theta = sgn((n, d)) * mag((n, d))
     b = sgn(n) * mag(n)

@@ -32,7 +32,7 @@ def test_prefix_type(tmp_path):
 
 
 def test_options_are_enums_and_keyword_only(tmp_path):
-    with pytest.raises(ParameterTypeError, match="precision: expected one of Precision.DOUBLE, Precision.FLOAT"):
+    with pytest.raises(ParameterTypeError, match="precision: expected one of Precision.DOUBLE, Precision.FL"):
         cg.generate(tmp_path, precision="float")
     with pytest.raises(ParameterTypeError, match="what: expected one of What.UPDATE, What.CONTROLLER"):
         cg.generate(tmp_path, what="update")
@@ -99,7 +99,8 @@ def test_controller_function_is_closed_loop_without_plant(example):
     cl = sa.ClosedLoop(plant, law)
     x, u = np.array([0.3]), 0.2
     for t in range(1, 6):
-        ref = cl.step_function(initial, x, u, scenario.ystar[t], scenario.v[t], scenario.Delta[t], scenario.g[t])
+        ref = cl.step_function(initial, x, u, scenario.ystar[t], scenario.v[t], scenario.Delta[t],
+                               scenario.g[t])
         y = float(ref[3])
         got = step(initial, x, u, y, scenario.g[t], scenario.ystar[t])
         assert np.array_equal(np.array(got[0]), np.array(ref[0]))  # estimate

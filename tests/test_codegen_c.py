@@ -17,8 +17,17 @@ import subprocess
 
 import numpy as np
 import pytest
-from _codegen_support import (GCC, SANITIZE, UpdateLib, compile_c, float_error_units, needs_gcc,
-                              random_inputs, reference, sanitizers_work)
+from _codegen_support import (
+    GCC,
+    SANITIZE,
+    UpdateLib,
+    compile_c,
+    float_error_units,
+    needs_gcc,
+    random_inputs,
+    reference,
+    sanitizers_work,
+)
 
 import symadapt as sa
 from symadapt import codegen as cg
@@ -140,7 +149,8 @@ def test_special_value_table(built, precision):
         assert over.sum() > 0  # 1e300 in chi overflows ||w||^2: reported, not hidden
     else:
         units, switch = float_error_units(code.law, est[fin], chi[fin], g[fin], y[fin],
-                                          {k: v[fin] for k, v in c.items()}, {k: v[fin] for k, v in r.items()})
+                                          {k: v[fin] for k, v in c.items()},
+                                          {k: v[fin] for k, v in r.items()})
         for k, u in units.items():
             assert float(np.max(u[~switch])) <= FLOAT_UNITS, k
     assert fin.sum() > 100
@@ -245,7 +255,8 @@ def test_object_symbols(tmp_path, what, precision):
 def test_float_source_has_no_double_literals(tmp_path):
     code = cg.generate(tmp_path, precision=cg.Precision.FLOAT, what=cg.What.CONTROLLER)
     kernel = code.source.read_text().split("part 1: CasADi kernel")[1].split("part 2: wrapper")[0]
-    literals = re.findall(r"(?<![\w.])(?:\d+\.\d*|\.\d+|\d+[eE][+-]?\d+)(?:[eE][+-]?\d+)?[fF]?(?![\w.])", kernel)
+    number = r"(?<![\w.])(?:\d+\.\d*|\.\d+|\d+[eE][+-]?\d+)(?:[eE][+-]?\d+)?[fF]?(?![\w.])"
+    literals = re.findall(number, kernel)
     assert literals and all(lit.lower().endswith("f") for lit in literals), literals
     assert not re.search(r"(?<![\w.])(fabs|sqrt|pow|exp|log|sin|cos)\s*\(", kernel)
 
@@ -277,3 +288,31 @@ def test_sanitizers_on_example(tmp_path, what, precision):
     assert int(counts["status 0"]) > 1000 and int(counts["nonfinite input"]) > 1000
     # and the demo mode
     assert subprocess.run([str(exe)], capture_output=True).returncode == 0
+
+
+def test_controller_reports_singular_b(tmp_path):
+    """FixedGain can put b_t exactly on 0; the controller then reports STATUS_SINGULAR (8) and NaN
+    instead of dividing by zero in (11). Here b_{t-1} = 1, u_{t-1} = 1, x = 0 (phi = 0), g = 0,
+    y = -1: ebar = -2, f0 = 2, ||w||^2 = 2, so b_t = 1 + 1 * (2/2) * (-1) * 1 = 0."""
+    import ctypes
+
+    code = cg.generate(tmp_path / "gen", prefix="sg", what=cg.What.CONTROLLER, gain=sa.FixedGain(1.0))
+    lib = ctypes.CDLL(str(compile_c([code.source], tmp_path / "libsg.so")))
+    real = ctypes.c_double
+
+    class State(ctypes.Structure):
+        _fields_ = [("theta", real * 1), ("b", real), ("D", real), ("eps", real), ("x", real * 1),
+                    ("u", real)]
+
+    class Diag(ctypes.Structure):
+        _fields_ = [("gamma", real), ("ebar", real), ("f0", real), ("D0", real), ("norm2", real),
+                    ("active", ctypes.c_int)]
+
+    lib.sg_step.argtypes = [ctypes.POINTER(State), real, real, real, ctypes.POINTER(State),
+                            ctypes.POINTER(Diag)]
+    prev, nxt, diag = State((real * 1)(0.0), 1.0, 0.0, 0.0, (real * 1)(0.0), 1.0), State(), Diag()
+    assert lib.sg_step(ctypes.byref(prev), -1.0, 0.0, 1.0, ctypes.byref(nxt), ctypes.byref(diag)) == 8
+    assert np.isnan(nxt.u) and np.isnan(nxt.b) and diag.active == -1
+    # the same state with y = 0.5 (ebar = -0.5, f0 = 0.5): b_t = 0.75, a normal step
+    assert lib.sg_step(ctypes.byref(prev), 0.5, 0.0, 1.0, ctypes.byref(nxt), ctypes.byref(diag)) == 0
+    assert nxt.b == 0.75 and diag.active == 1 and np.isfinite(nxt.u)

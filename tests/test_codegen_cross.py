@@ -24,11 +24,11 @@ QEMU = shutil.which("qemu-arm")
 pytestmark = [
     pytest.mark.cross,
     pytest.mark.codegen,
-    pytest.mark.skipif(ARM_GCC is None, reason="arm-none-eabi-gcc not found (apt-get install gcc-arm-none-eabi "
-                       "libnewlib-arm-none-eabi)"),
+    pytest.mark.skipif(ARM_GCC is None, reason="arm-none-eabi-gcc not found (apt-get install "
+                       "gcc-arm-none-eabi libnewlib-arm-none-eabi)"),
 ]
-ARM_FLAGS = ("-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard", "-O2", "-ffp-contract=off",
-             "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror")
+ARM_FLAGS = ("-mcpu=cortex-m4", "-mthumb", "-mfpu=fpv4-sp-d16", "-mfloat-abi=hard", "-O2",
+             "-ffp-contract=off", "-std=c99", "-pedantic", "-Wall", "-Wextra", "-Werror")
 QEMU_CPU = "cortex-a15"
 
 SYSCALLS = r"""
@@ -128,7 +128,8 @@ def test_cortex_m4_object_is_single_precision(tmp_path):
     code = cg.generate(tmp_path, prefix="m4", precision=cg.Precision.FLOAT)
     obj = tmp_path / "m4.o"
     _arm([*ARM_FLAGS, "-fstack-usage", "-c", str(code.source), "-o", str(obj)], cwd=tmp_path)
-    nm = subprocess.run([ARM_GCC.replace("gcc", "nm"), str(obj)], capture_output=True, text=True, check=True).stdout
+    nm = subprocess.run([ARM_GCC.replace("gcc", "nm"), str(obj)], capture_output=True, text=True,
+                        check=True).stdout
     undefined = {ln.split()[-1] for ln in nm.splitlines() if ln.split()[0] == "U"}
     assert not [u for u in undefined if u.startswith("__aeabi_d") or u.endswith("df2") or u.endswith("df")]
     assert undefined <= {"fabsf"}, undefined
