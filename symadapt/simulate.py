@@ -14,11 +14,10 @@ import os
 import sys
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, fields
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from pathlib import Path
 from typing import Sequence
 
-import casadi as cs
 import numpy as np
 
 from . import _compiled
@@ -27,7 +26,7 @@ from .controller import ClosedLoop
 from .errors import CompilerUnavailable, ParameterTypeError, ShapeError, ValidationError
 from .law import AdaptiveLaw
 from .plant import Plant
-from .signals import Scenario
+from .signals import Scenario, ScenarioBatch
 
 _SIGNALS = ("ystar", "v", "Delta", "g")
 
@@ -192,7 +191,8 @@ def simulate(plant: Plant, law: AdaptiveLaw, scenario: Scenario, initial, *, x0=
     """
     cl = closed_loop(plant, law)
     if not isinstance(scenario, Scenario):
-        raise ParameterTypeError("scenario", "a symadapt.Scenario (argument order: plant, law, scenario, initial)", scenario)
+        raise ParameterTypeError("scenario", "a symadapt.Scenario (argument order: plant, law, scenario, initial)",
+                                 scenario)
     p = check_initial(law, initial)
     x = _check_x0(plant.N, x0)
     T = scenario.T
@@ -253,16 +253,32 @@ class BatchResult:
     f0: np.ndarray
     D0: np.ndarray
     active: np.ndarray
-    V: np.ndarray | None
     diverged_at: np.ndarray
     backend: Backend
     plant: Plant
-    scenarios: tuple
+    scenarios: ScenarioBatch
     scenario_index: np.ndarray
 
     @property
     def B(self) -> int:
         return self.y.shape[0]
+
+    @cached_property
+    def true_vectors(self) -> np.ndarray | None:
+        """(B, d+3) true [theta, b, D, eps] per run, or None unless every scenario has bounds."""
+        sc = self.scenarios
+        if not sc.bounds_known:
+            return None
+        per_scenario = np.stack([self.plant.true_extended(e, D) for e, D in zip(sc.eps_bound, sc.D_bound)])
+        return per_scenario[self.scenario_index]
+
+    @cached_property
+    def V(self) -> np.ndarray | None:
+        """(B, T+1) V_t = ||true - estimate_t||^2 (26), computed on first use."""
+        true = self.true_vectors
+        if true is None:
+            return None
+        return np.sum((true[:, None, :] - self.estimate) ** 2, axis=2)
 
     @property
     def T(self) -> int:
@@ -275,6 +291,16 @@ class BatchResult:
     @property
     def e(self) -> np.ndarray:
         return self.ystar - self.y
+
+    def to_npz(self, path) -> Path:
+        """Save every trajectory array (and V when known) to one .npz file."""
+        path = Path(path)
+        data = {k: getattr(self, k) for k in ("y", "u", "ystar", "estimate", "gamma", "ebar", "f0", "D0",
+                                               "active", "diverged_at", "scenario_index")}
+        if self.V is not None:
+            data["V"] = self.V
+        np.savez(path, **data)
+        return path
 
     def run(self, i: int) -> SimulationResult:
         i = int(i)
@@ -290,16 +316,12 @@ class BatchResult:
 
 def _broadcast(plant, law, scenarios, initials, x0):
     if isinstance(scenarios, Scenario):
-        scenarios = (scenarios,)
-    else:
-        scenarios = tuple(scenarios)
-        if not scenarios or not all(isinstance(s, Scenario) for s in scenarios):
-            raise ParameterTypeError("scenarios", "a Scenario or a non-empty sequence of Scenarios", scenarios)
-    T = scenarios[0].T
-    for i, s in enumerate(scenarios):
-        if s.T != T:
-            raise ShapeError("scenarios", f"the same horizon T = {T} for every scenario",
-                             f"T = {s.T} for scenario {i}")
+        scenarios = ScenarioBatch.from_scenarios((scenarios,))
+    elif not isinstance(scenarios, ScenarioBatch):
+        if isinstance(scenarios, (str, bytes)) or not hasattr(scenarios, "__iter__"):
+            raise ParameterTypeError("scenarios", "a Scenario, a ScenarioBatch or a sequence of Scenarios", scenarios)
+        scenarios = ScenarioBatch.from_scenarios(scenarios)
+    T = scenarios.T
     init = check_initial(law, initials, "initials", batch=True)
     init = np.atleast_2d(init)
     nx = plant.N
@@ -314,15 +336,17 @@ def _broadcast(plant, law, scenarios, initials, x0):
     return scenarios, T, init, x0, B
 
 
-def simulate_batch(plant: Plant, law: AdaptiveLaw, scenarios: Scenario | Sequence[Scenario], initials,
+def simulate_batch(plant: Plant, law: AdaptiveLaw, scenarios: Scenario | ScenarioBatch | Sequence[Scenario], initials,
                    *, x0=None, backend: Backend = Backend.AUTO, threads: int | None = None,
-                   chunk_size: int | None = None) -> BatchResult:
+                   chunk_size: int | None = None, progress: bool = False) -> BatchResult:
     """Simulate many closed-loop runs: one per scenario and/or initial estimate.
 
-    ``scenarios`` is one Scenario or a sequence (same T); ``initials`` one estimate (d+3) or
+    ``scenarios`` is one Scenario, a ScenarioBatch or a sequence of Scenarios (same T; a
+    ScenarioBatch avoids stacking them on every call); ``initials`` one estimate (d+3) or
     a (B, d+3) array; ``x0`` one (N,) or (B, N) array. Singletons broadcast to B runs.
     ``threads`` (default: all cores) and ``chunk_size`` split the runs; results are bitwise
     identical whatever they are. Every run equals :func:`simulate` of the same inputs.
+    ``progress`` prints a one-line progress bar to stderr as chunks of runs complete.
     """
     cl = closed_loop(plant, law)
     backend = val.enum_member("backend", backend, Backend)
@@ -333,7 +357,7 @@ def simulate_batch(plant: Plant, law: AdaptiveLaw, scenarios: Scenario | Sequenc
         chunk_size = val.positive_int("chunk_size", chunk_size)
     NE, NX = law.n_estimate, plant.N
     S = len(scenarios)
-    sig = {k: np.ascontiguousarray(np.stack([getattr(s, k) for s in scenarios])) for k in _SIGNALS}
+    sig = {k: getattr(scenarios, k) for k in _SIGNALS}
     scenario_index = np.arange(B) % S if S > 1 else np.zeros(B, dtype=int)
 
     lib = None
@@ -352,9 +376,13 @@ def simulate_batch(plant: Plant, law: AdaptiveLaw, scenarios: Scenario | Sequenc
         chunk = chunk_size or max(1, -(-B // (4 * (threads or os.cpu_count() or 1))))
         bounds = [(r, min(B, r + chunk)) for r in range(0, B, chunk)]
 
+        bar = _Progress(B, T) if progress else None
+
         def work(rng):
             lib.run(rng[0], rng[1], T, NE, NX, init_c, NE if init.shape[0] > 1 else 0,
                     x0_c, NX if x0.shape[0] > 1 else 0, sig, (T + 1) if S > 1 else 0, out)
+            if bar is not None:
+                bar.add(rng[1] - rng[0])
 
         nthreads = threads or os.cpu_count() or 1
         if nthreads == 1 or len(bounds) == 1:
@@ -363,19 +391,16 @@ def simulate_batch(plant: Plant, law: AdaptiveLaw, scenarios: Scenario | Sequenc
         else:
             with ThreadPoolExecutor(max_workers=nthreads) as pool:
                 list(pool.map(work, bounds))
+        if bar is not None:
+            bar.close()
         used = Backend.COMPILED
     else:
-        out = _casadi_batch(cl, T, B, init, x0, sig, S, chunk_size)
+        out = _casadi_batch(cl, T, B, init, x0, sig, S, chunk_size, _Progress(B, T) if progress else None)
         used = Backend.CASADI
-    diverged = out["diverged"]
-    V = None
-    if all(s.bounds_known for s in scenarios):
-        true = np.stack([_true_vector(plant, scenarios[j]) for j in scenario_index])
-        V = np.sum((true[:, None, :] - out["estimate"]) ** 2, axis=2)
-    ystar = sig["ystar"][scenario_index] if S > 1 else np.broadcast_to(sig["ystar"], (B, T + 1)).copy()
+    ystar = sig["ystar"] if S == B else np.broadcast_to(sig["ystar"], (B, T + 1))
     return BatchResult(y=out["y"], u=out["u"], ystar=ystar, estimate=out["estimate"], gamma=out["gamma"],
-                       ebar=out["ebar"], f0=out["f0"], D0=out["D0"], active=out["active"], V=V,
-                       diverged_at=diverged, backend=used, plant=plant, scenarios=scenarios,
+                       ebar=out["ebar"], f0=out["f0"], D0=out["D0"], active=out["active"],
+                       diverged_at=out["diverged"], backend=used, plant=plant, scenarios=scenarios,
                        scenario_index=scenario_index)
 
 
@@ -385,12 +410,38 @@ _COMPILED_CACHE: dict[str, _compiled.CompiledLoop] = {}
 def _compiled_for(cl: ClosedLoop) -> _compiled.CompiledLoop:
     lib = _COMPILED_CACHE.get(cl.key)
     if lib is None:
-        lib = _compiled.compiled_loop(cl.step_function, cl.init_function)
+        lib = _compiled.compiled_loop(cl.step_function, cl.init_function, cl.block_function(_compiled.BLOCK))
         _COMPILED_CACHE[cl.key] = lib
     return lib
 
 
-def _casadi_batch(cl: ClosedLoop, T, B, init, x0, sig, S, chunk_size):
+class _Progress:
+    """A one-line progress bar on stderr (thread-safe counts of finished runs)."""
+
+    def __init__(self, B: int, T: int):
+        import threading
+        import time
+
+        self.B, self.T, self.done = B, T, 0
+        self._lock = threading.Lock()
+        self._t0 = time.perf_counter()
+        self._clock = time.perf_counter
+        self.add(0)
+
+    def add(self, n: int) -> None:
+        with self._lock:
+            self.done += n
+            frac = self.done / self.B
+            rate = self.done * self.T / max(1e-9, self._clock() - self._t0)
+            bar = "#" * int(30 * frac)
+            print(f"\rsimulate_batch [{bar:<30s}] {self.done}/{self.B} runs, {rate:.3g} steps/s",
+                  end="", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        print(file=sys.stderr, flush=True)
+
+
+def _casadi_batch(cl: ClosedLoop, T, B, init, x0, sig, S, chunk_size, bar=None):
     """The fallback: mapaccum over time, map over runs, evaluated by CasADi."""
     NE = cl.n_estimate
     traj = cl.step_function.mapaccum("closed_loop_traj", T, 3)
@@ -418,6 +469,10 @@ def _casadi_batch(cl: ClosedLoop, T, B, init, x0, sig, S, chunk_size):
         for k, j in (("gamma", 4), ("ebar", 5), ("f0", 6), ("D0", 7), ("active", 8)):
             out[k][r0:r1, 0] = np.nan if k != "active" else 0.0
             out[k][r0:r1, 1:] = np.array(res[j]).reshape(n, T)
+        if bar is not None:
+            bar.add(n)
+    if bar is not None:
+        bar.close()
     # stop each run at its first non-finite state, as the compiled driver does
     bad = ~np.isfinite(out["estimate"]).all(axis=2) | ~np.isfinite(out["u"]) | ~np.isfinite(out["y"])
     first = np.where(bad.any(axis=1), bad.argmax(axis=1), -1)
