@@ -182,9 +182,11 @@ def test_large_regressor_gives_finite_outputs(built, precision, norm):
             assert float(np.max(u[~switch])) <= FLOAT_UNITS, k
 
 
-def test_guard_boundaries_exact(built):
-    """ebar = +-D0, ||chi|| = 0, b_{t-1} at the policy threshold: finite and as CasADi."""
-    code, lib = built(cg.Precision.DOUBLE, 1)
+@pytest.mark.parametrize("precision", list(cg.Precision))
+def test_guard_boundaries_exact(built, precision):
+    """ebar = +-D0, ||chi|| = 0, b_{t-1} at the policy threshold: finite and as CasADi (all the
+    values below are exact in float too, so both builds must agree with CasADi exactly)."""
+    code, lib = built(precision, 1)
     # [theta, b, D, eps], chi, g, y
     cases = [
         ([0.5, 1.0, 0.25, 0.5], [2.0, 1.0], 2.0, 3.0),                  # ebar = +D0 = 1
