@@ -921,7 +921,7 @@ The return value is `{P}_OK` (0) or a bit mask:
 |---|---|---|
 | `{P}_STATUS_NONFINITE_INPUT` (1) | an input (state or argument) is NaN or +-inf | all NaN, active = -1 |
 | `{P}_STATUS_INVALID_INPUT` (2) | {invalid} | all NaN, active = -1 |
-| `{P}_STATUS_OVERFLOW` (4) | finite inputs, but a result or the normalization (20) is not finite | all NaN, active = -1 |
+| `{P}_STATUS_OVERFLOW` (4) | finite inputs, but a result or the norm (20) is not finite | all NaN, active = -1 |
 {sing_row}
 Overflow first occurs when 1 + ||chi||^2 + g^2 exceeds the largest {code.precision.value}
 (||chi|| about {limit}); below that every output of a step is finite.

@@ -183,3 +183,77 @@ def float_error_units(law, est, chi, g, y, c, r):
     switch = ((c["active"] != r["active"]) | ((cg == nominal) != (gam == nominal))
               | (np.abs(cg - gam) > 0.1 * np.abs(gam)))
     return units, switch
+
+
+CONTROLLER_HARNESS = r"""
+#include "{p}.h"
+/* n independent controller steps; out: estimate_next (NEST), x_next (N), u_next, then
+ * gamma, ebar, f0, D0, norm2, active */
+void harness_ctrl(long n, const {p}_real *est, const {p}_real *x, const {p}_real *u, const {p}_real *y,
+                  const {p}_real *g, const {p}_real *ystar, {p}_real *out, int *status)
+{{
+    const long w = {P}_NEST + {P}_N + 7;
+    long k;
+    int i;
+    for (k = 0; k < n; ++k) {{
+        {p}_state s, t;
+        {p}_diag dg;
+        {p}_real *o = out + k * w;
+        for (i = 0; i < {P}_D; ++i) {{
+            s.theta[i] = est[k * {P}_NEST + i];
+        }}
+        s.b = est[k * {P}_NEST + {P}_D];
+        s.D = est[k * {P}_NEST + {P}_D + 1];
+        s.eps = est[k * {P}_NEST + {P}_D + 2];
+        for (i = 0; i < {P}_N; ++i) {{
+            s.x[i] = x[k * {P}_N + i];
+        }}
+        s.u = u[k];
+        status[k] = {p}_step(&s, y[k], g[k], ystar[k], &t, &dg);
+        for (i = 0; i < {P}_D; ++i) {{
+            o[i] = t.theta[i];
+        }}
+        o[{P}_D] = t.b;
+        o[{P}_D + 1] = t.D;
+        o[{P}_D + 2] = t.eps;
+        for (i = 0; i < {P}_N; ++i) {{
+            o[{P}_NEST + i] = t.x[i];
+        }}
+        o[{P}_NEST + {P}_N] = t.u;
+        o[{P}_NEST + {P}_N + 1] = dg.gamma;
+        o[{P}_NEST + {P}_N + 2] = dg.ebar;
+        o[{P}_NEST + {P}_N + 3] = dg.f0;
+        o[{P}_NEST + {P}_N + 4] = dg.D0;
+        o[{P}_NEST + {P}_N + 5] = dg.norm2;
+        o[{P}_NEST + {P}_N + 6] = ({p}_real)dg.active;
+    }}
+}}
+"""
+
+
+class ControllerLib:
+    """A generated controller step compiled with a batch harness (double builds)."""
+
+    def __init__(self, code, tmp: Path):
+        p, P = code.prefix, code.prefix.upper()
+        harness = tmp / "ctrl_harness.c"
+        harness.write_text(CONTROLLER_HARNESS.format(p=p, P=P))
+        self.path = compile_c([code.source, harness], tmp / f"libctrl{p}.so", include=code.out_dir)
+        self.d, self.N = code.d, code.N
+        self._fn = ctypes.CDLL(str(self.path)).harness_ctrl
+        self._fn.restype = None
+        self._fn.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * 8
+
+    def __call__(self, est, x, u, y, g, ystar):
+        n = len(u)
+        args = [np.ascontiguousarray(a, dtype=np.float64) for a in (est, x, u, y, g, ystar)]
+        ne, N = self.d + 3, self.N
+        out = np.empty((n, ne + N + 7))
+        status = np.empty(n, dtype=np.intc)
+        self._fn(n, *(a.ctypes.data for a in args), out.ctypes.data, status.ctypes.data)
+        names = ("u_next", "gamma", "ebar", "f0", "D0", "norm2", "active")
+        res = {k: out[:, ne + N + i] for i, k in enumerate(names)}
+        res["estimate_next"] = out[:, :ne]
+        res["x_next"] = out[:, ne:ne + N]
+        res["status"] = status
+        return res

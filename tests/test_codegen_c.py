@@ -318,3 +318,30 @@ def test_controller_reports_singular_b(tmp_path):
     # the same state with y = 0.5 (ebar = -0.5, f0 = 0.5): b_t = 0.75, a normal step
     assert lib.sg_step(ctypes.byref(prev), 0.5, 0.0, 1.0, ctypes.byref(nxt), ctypes.byref(diag)) == 0
     assert nxt.b == 0.75 and diag.active == 1 and np.isfinite(nxt.u)
+
+
+@pytest.mark.parametrize("basis", [sa.Basis.paper(), sa.Basis.linear(3)], ids=["paper", "linear3"])
+def test_controller_random_inputs_match_casadi(tmp_path, basis):
+    """The controller build (double) against controller_step evaluated by CasADi, 1e4 inputs."""
+    from _codegen_support import ControllerLib
+
+    code = cg.generate(tmp_path / "gen", prefix="ct", what=cg.What.CONTROLLER, basis=basis)
+    lib = ControllerLib(code, tmp_path)
+    d, N, n = basis.d, basis.N, 10_000
+    rng = np.random.default_rng(21)
+    est, chi, g, y = random_inputs(rng, n, d, wide=False)
+    x = rng.uniform(-3, 3, (n, N))
+    u = chi[:, -1]
+    ystar = rng.uniform(-5, 5, n)
+    c = lib(est, x, u, y, g, ystar)
+    step, _ = code.functions
+    res = step.map(n)(est.T, x.T, u[None, :], y[None, :], g[None, :], ystar[None, :])
+    ref = dict(zip(step.name_out(), (np.array(r) for r in res), strict=True))
+    assert np.all(c["status"] == 0)
+    assert 0.1 < ref["active"].mean() < 0.95  # both sides of the dead zone
+    for k, got in (("estimate_next", c["estimate_next"].T), ("x_next", c["x_next"].T), ("u_next", c["u_next"]),
+                   ("gamma", c["gamma"]), ("ebar", c["ebar"]), ("f0", c["f0"]), ("D0", c["D0"]),
+                   ("norm2", c["norm2"]), ("active", c["active"])):
+        want = ref[k].reshape(np.shape(got))
+        rel = np.abs(got - want) / np.maximum(np.abs(want), np.finfo(float).tiny)
+        assert np.all((got == want) | (rel <= REL_DOUBLE)), k
