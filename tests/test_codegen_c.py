@@ -345,3 +345,27 @@ def test_controller_random_inputs_match_casadi(tmp_path, basis):
         want = ref[k].reshape(np.shape(got))
         rel = np.abs(got - want) / np.maximum(np.abs(want), np.finfo(float).tiny)
         assert np.all((got == want) | (rel <= REL_DOUBLE)), k
+
+
+def test_cmake_snippet_builds_the_example(tmp_path):
+    import os
+    import shutil
+
+    cmake = shutil.which("cmake")
+    if cmake is None:
+        pytest.skip("cmake not found: the CMake snippet is not exercised")
+    code = cg.generate(tmp_path / "gen", prefix="cm", precision=cg.Precision.FLOAT)
+    proj = tmp_path / "proj"
+    proj.mkdir()
+    (proj / "CMakeLists.txt").write_text(
+        "cmake_minimum_required(VERSION 3.13)\nproject(demo C)\n"
+        f"include({code.cmake.as_posix()})\n"
+        f"add_executable(demo {code.example.as_posix()})\n"
+        "target_link_libraries(demo PRIVATE cm)\n")
+    build = tmp_path / "build"
+    env = {**os.environ, "CC": GCC}
+    for cmd in ([cmake, "-S", str(proj), "-B", str(build)], [cmake, "--build", str(build)]):
+        proc = subprocess.run(cmd, capture_output=True, text=True, env=env)
+        assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    run = subprocess.run([str(build / "demo")], capture_output=True, text=True)
+    assert run.returncode == 0 and "after 2000 steps" in run.stdout
