@@ -809,11 +809,13 @@ def _makefile(p: str, precision: Precision) -> str:
     return f"""# Builds the example and the library object for {p}.c ({precision.value} precision).
 #   make            ./example            (demo run: ./example; sanitizer: make sanitize)
 #   make lib        {p}.o               (the object to link into firmware)
+#   make OPT=-O3    (on x86-64 the d = 1 update is about 25 % faster at -O3; see docs/codegen.md)
 CC      ?= cc
 CSTD    ?= -std=c99
 WARN    ?= -pedantic -Wall -Wextra -Werror
+OPT     ?= -O2
 # -ffp-contract=off: no fused multiply-add, so results round as in symadapt's evaluation
-CFLAGS  ?= -O2 $(CSTD) $(WARN) -ffp-contract=off
+CFLAGS  ?= $(OPT) $(CSTD) $(WARN) -ffp-contract=off
 LDLIBS  ?= -lm
 SANITIZE = -fsanitize=address,undefined,float-divide-by-zero -fno-sanitize-recover=all -g
 
