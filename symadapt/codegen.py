@@ -682,6 +682,7 @@ int main(int argc, char **argv)
     {R} chi[{P}_NCHI], truth[{P}_NCHI], y;
     unsigned long seed = 1u;
     long t, steps = 2000, moves = 0, bad[16] = {{0}};
+    double worst = 0.0;
     int i, status;
 
     if (argc == 3 && strcmp(argv[1], "--stress") == 0) {{
@@ -720,12 +721,19 @@ int main(int argc, char **argv)
             return 1;
         }}
         moves += diag.active;
+        if (t >= steps - 500 && fabs((double)diag.ebar) > worst) {{
+            worst = fabs((double)diag.ebar);
+        }}
     }}
+    /* The law guarantees bounded errors, not convergence to the true parameters: it stops
+     * moving once |ebar_t| lies inside the dead zone D0 it has learned (15), (21). */
     printf("after %ld steps (%ld outside the dead zone):\\n", steps, moves);
     for (i = 0; i < {P}_D; ++i) {{
-        printf("  theta[%d] = %.6g (true %.6g)\\n", i, (double)s.theta[i], (double)truth[i]);
+        printf("  theta[%d] = %.6g (data generated with %.6g)\\n", i, (double)s.theta[i], (double)truth[i]);
     }}
-    printf("  b = %.6g (true 2), D = %.6g, eps = %.6g (bound 0.1)\\n", (double)s.b, (double)s.D,
+    printf("  b = %.6g (data: 2), D = %.6g, eps = %.6g (noise bound 0.1)\\n", (double)s.b, (double)s.D,
+           (double)s.eps);
+    printf("  max |ebar| over the last 500 steps: %.6g, dead zone D0 = eps + D g = %.6g\\n", worst,
            (double)s.eps);
     return 0;
 }}
