@@ -194,12 +194,14 @@ def _result(plant, scenario, est, y, u, gamma, ebar, f0, D0, active, diverged_at
         T=scenario.T, diverged_at=diverged_at, true_vector=true)
 
 
-def simulate(plant: Plant, law: AdaptiveLaw, scenario: Scenario, initial, *, x0=None) -> SimulationResult:
+def simulate(plant: Plant, law: AdaptiveLaw | EstimatorLaw, scenario: Scenario, initial, *,
+             x0=None) -> SimulationResult:
     """Simulate one closed-loop run: plant (3), law (15)-(24), control (11).
 
     Parameters
     ----------
-    plant, law : the plant and the adaptive law (``law.d`` must equal ``plant.d``).
+    plant, law : the plant and the adaptive law (``law.d`` must equal ``plant.d``); any
+        symadapt.baselines EstimatorLaw runs the same way.
     scenario : Scenario with ystar, v, Delta, g of length T + 1.
     initial : the initial estimate [theta, b, D, eps] (b != 0, D >= 0, eps >= 0).
     x0 : initial past outputs [y_0, ..., y_{1-N}] (default zeros).
@@ -354,7 +356,8 @@ def _broadcast(plant, law, scenarios, initials, x0):
     return scenarios, T, init, x0, B
 
 
-def simulate_batch(plant: Plant, law: AdaptiveLaw, scenarios: Scenario | ScenarioBatch | Sequence[Scenario], initials,
+def simulate_batch(plant: Plant, law: AdaptiveLaw | EstimatorLaw,
+                   scenarios: Scenario | ScenarioBatch | Sequence[Scenario], initials,
                    *, x0=None, backend: Backend = Backend.AUTO, threads: int | None = None,
                    chunk_size: int | None = None, progress: bool = False) -> BatchResult:
     """Simulate many closed-loop runs: one per scenario and/or initial estimate.
