@@ -53,6 +53,11 @@ class FixedGain:
     def gamma_max(self) -> float:
         return self.gamma
 
+    @property
+    def nominal(self) -> float:
+        """The gain used whenever nothing forces another (here: always)."""
+        return self.gamma
+
     def expression(self, b_prev: cs.SX, c: cs.SX) -> cs.SX:
         return cs.SX(self.gamma)
 

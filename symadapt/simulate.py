@@ -77,6 +77,21 @@ def check_initial(law: AdaptiveLaw | EstimatorLaw, initial, name: str = "initial
     return arr
 
 
+def _fill_t0(law, est0: np.ndarray, g0: np.ndarray, out: dict) -> None:
+    """Diagnostics at t = 0, where there is no update: gamma_0 the policy's nominal gain
+    (NaN for a law without one), f0_0 = 0, inactive, D0(0) = eps_0 + D_0 g_0 (21), ebar_0 NaN
+    (no chi_{-1} exists). ``out`` holds (B, T+1) arrays (or (T+1,) for one run)."""
+    d = law.d
+    gain = getattr(law, "gain", None)
+    est0 = np.atleast_2d(est0)
+    out["gamma"][..., 0] = getattr(gain, "nominal", np.nan)
+    out["f0"][..., 0] = 0.0
+    out["active"][..., 0] = 0.0
+    out["ebar"][..., 0] = np.nan
+    D0 = est0[:, d + 2] + est0[:, d + 1] * np.asarray(g0)
+    out["D0"][..., 0] = D0 if out["D0"].ndim == 2 else D0[0]
+
+
 def _check_x0(N: int, x0, name: str = "x0") -> np.ndarray:
     if x0 is None:
         return np.zeros(N)
@@ -90,8 +105,8 @@ class SimulationResult:
     Arrays: ``t``, ``y``, ``u``, ``ystar``, ``e`` = ystar - y (8), ``estimate`` (T+1 x d+3,
     ordering [theta, b, D, eps]), ``gamma``, ``ebar``, ``f0``, ``D0``, ``active`` (True
     where the estimate moved, False in the dead zone), and ``V`` = ||true - estimate||^2 (26)
-    when the true bounds are known (else None). Entries at t = 0 of gamma, ebar, f0, D0 are
-    NaN: there is no update at t = 0.
+    when the true bounds are known (else None). At t = 0 there is no update: gamma_0 is the
+    policy's nominal gain, f0_0 = 0 (inactive), D0(0) = eps_0 + D_0 g_0, and ebar_0 is NaN.
 
     ``diverged_at`` is the first step whose state was not finite (the arrays stop before
     it), or None.
@@ -220,7 +235,7 @@ def simulate(plant: Plant, law: AdaptiveLaw | EstimatorLaw, scenario: Scenario, 
     traj = {k: np.full(T + 1, np.nan) for k in ("y", "u", "gamma", "ebar", "f0", "D0", "active")}
     est[0] = p
     traj["y"][0] = x[0]
-    traj["active"][0] = 0.0
+    _fill_t0(law, p, scenario.g[:1], traj)
     ys, vs, ds, gs = (getattr(scenario, k) for k in _SIGNALS)
     u = float(cl.init_function(p, x, ys[0]))
     traj["u"][0] = u
@@ -418,6 +433,9 @@ def simulate_batch(plant: Plant, law: AdaptiveLaw | EstimatorLaw,
     else:
         out = _casadi_batch(cl, T, B, init, x0, sig, S, chunk_size, _Progress(B, T) if progress else None)
         used = Backend.CASADI
+    _fill_t0(law, out["estimate"][:, 0], sig["g"][scenario_index, 0], out)
+    for name in ("gamma", "ebar", "f0", "D0", "active"):  # a run stopped at t = 0 keeps NaN
+        out[name][out["diverged"] == 0, 0] = np.nan
     ystar = sig["ystar"] if S == B else np.broadcast_to(sig["ystar"], (B, T + 1))
     return BatchResult(y=out["y"], u=out["u"], ystar=ystar, estimate=out["estimate"], gamma=out["gamma"],
                        ebar=out["ebar"], f0=out["f0"], D0=out["D0"], active=out["active"],
@@ -488,7 +506,6 @@ def _casadi_batch(cl: ClosedLoop, T, B, init, x0, sig, S, chunk_size, bar=None):
         out["y"][r0:r1, 0] = X0[:, 0]
         out["y"][r0:r1, 1:] = np.array(res[3]).reshape(n, T)
         for k, j in (("gamma", 4), ("ebar", 5), ("f0", 6), ("D0", 7), ("active", 8)):
-            out[k][r0:r1, 0] = np.nan if k != "active" else 0.0
             out[k][r0:r1, 1:] = np.array(res[j]).reshape(n, T)
         if bar is not None:
             bar.add(n)

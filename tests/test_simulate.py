@@ -200,3 +200,15 @@ def test_two_past_outputs_and_mismatched_true_f():
 
     resp = interop.response(plant, law, sc, p0, x0=[0.5, -0.5])
     np.testing.assert_allclose(resp.outputs[0], r.y, rtol=AGREE, atol=AGREE)
+
+
+def test_t0_conventions(example):
+    """No update at t = 0: nominal gain, f0 = 0, inactive, D0(0) = eps_0 + D_0 g_0, ebar NaN."""
+    p0 = np.array([1.5, 0.5, 0.2, 0.1])
+    r = sa.simulate(example.plant, example.law, example.scenario, p0)
+    assert r.gamma[0] == example.law.gain.nominal and r.f0[0] == 0.0 and not r.active[0]
+    assert r.D0[0] == 0.1 + 0.2 * example.scenario.g[0] and np.isnan(r.ebar[0])
+    assert r.u[0] == (example.scenario.ystar[0] - 1.5 * example.plant.basis([0.0])[0]) / 0.5  # (11) at t = 0
+    np.testing.assert_array_equal(r.estimate[0], p0)
+    b = sa.simulate_batch(example.plant, example.law, example.scenario, p0)
+    _assert_same(b.run(0), r, tol=0.0)
