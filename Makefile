@@ -7,7 +7,7 @@ STAMP_TEST := $(VENV)/.installed-test
 STAMP_NB   := $(VENV)/.installed-notebooks
 OUT    ?= build/paper
 
-.PHONY: demo test bench check notebooks lint clean
+.PHONY: demo test bench check compare notebooks lint clean
 
 $(BIN)/python:
 	@$(PYTHON) -m venv $(VENV)
@@ -36,6 +36,9 @@ test: $(STAMP_TEST)
 
 bench: $(STAMP_TEST)
 	@$(BIN)/python -m benchmarks
+
+compare: $(STAMP_BASE)
+	@$(BIN)/symadapt compare --out build/compare
 
 check: $(STAMP_BASE)
 	@$(BIN)/symadapt check
