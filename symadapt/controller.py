@@ -48,6 +48,16 @@ class ClosedLoop:
     def n_estimate(self) -> int:
         return self.law.n_estimate
 
+    # -- the two pieces a closed loop is made of (overridden by other controllers) --------
+    def update_expressions(self, estimate: cs.SX, chi: cs.SX, g: cs.SX, y: cs.SX, ystar: cs.SX) -> dict:
+        """The estimator step: the law's expressions (15)-(24) (``ystar`` unused here)."""
+        return self.law.expressions(estimate, chi, g, y)
+
+    def control(self, estimate: cs.SX, x: cs.SX, ystar: cs.SX) -> cs.SX:
+        """u_t from the estimate at t and x_t = [y_t..y_{t-N+1}]: (11)."""
+        basis = self.plant.basis
+        return control_expression(self.law, cs.substitute(basis.expr, basis.x, x), estimate, ystar)
+
     @cached_property
     def step_function(self) -> cs.Function:
         """closed_loop_step(estimate, x, u, ystar, v, Delta, g) ->
@@ -64,10 +74,9 @@ class ClosedLoop:
         y = self.plant.output_expression(x, u, vt, delta)  # (3)
         phi_prev = cs.substitute(basis.expr, basis.x, x)  # phi(x_{t-1})
         chi = cs.vertcat(phi_prev, u)  # chi_{t-1} = [phi(x_{t-1}), u_{t-1}]   (18)
-        law = self.law.expressions(est, chi, g, y)
+        law = self.update_expressions(est, chi, g, y, ystar)
         x_next = cs.vertcat(y, x[: N - 1]) if N > 1 else y
-        phi_next = cs.substitute(basis.expr, basis.x, x_next)
-        u_next = control_expression(self.law, phi_next, law["estimate_next"], ystar)  # (11)
+        u_next = self.control(law["estimate_next"], x_next, ystar)  # (11)
         outs = dict(law, x_next=x_next, u_next=u_next, y=y)
         # common subexpressions (phi(x_{t-1}) appears in the plant and in chi) merged once
         exprs = cs.cse([outs[k] for k in STEP_OUTPUTS])
@@ -104,10 +113,8 @@ class ClosedLoop:
         est = cs.SX.sym("estimate", self.n_estimate)
         x = cs.SX.sym("x", self.N)
         ystar = cs.SX.sym("ystar")
-        basis = self.plant.basis
-        phi = cs.substitute(basis.expr, basis.x, x)
-        u = control_expression(self.law, phi, est, ystar)
-        return cs.Function("closed_loop_init", [est, x, ystar], [u], ["estimate", "x", "ystar"], ["u"])
+        return cs.Function("closed_loop_init", [est, x, ystar], [self.control(est, x, ystar)],
+                           ["estimate", "x", "ystar"], ["u"])
 
     @cached_property
     def key(self) -> str:

@@ -28,13 +28,12 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from functools import cached_property
 
 import casadi as cs
 import numpy as np
 
 from .. import _validate as v
-from ..controller import STEP_INPUTS, STEP_OUTPUTS, ClosedLoop, control_expression
+from ..controller import ClosedLoop, control_expression
 from ..errors import ParameterTypeError, ShapeError, ValidationError
 from ..law import AdaptiveLaw
 from ..plant import Plant
@@ -180,38 +179,16 @@ class FixedGainLoop(ClosedLoop):
     """The closed loop of a :class:`FixedGainController` on a plant (same Function
     signatures as ClosedLoop, so the batch simulator and its compiled path run it)."""
 
-    @cached_property
-    def step_function(self) -> cs.Function:
-        N, ne, law = self.N, self.n_estimate, self.law
-        est = cs.SX.sym("estimate", ne)
-        x = cs.SX.sym("x", N)
-        u = cs.SX.sym("u")
-        ystar, vt, delta, g = (cs.SX.sym(n) for n in ("ystar", "v", "Delta", "g"))
-        basis = self.plant.basis
-        y = self.plant.output_expression(x, u, vt, delta)  # (3)
-        chi = cs.vertcat(cs.substitute(basis.expr, basis.x, x), u)
-        out = law.expressions(est, chi, g, y)
-        z = est[ne - 1] + (y - ystar)  # z_t = z_{t-1} + y_t - y*_t
+    def update_expressions(self, estimate, chi, g, y, ystar) -> dict:
+        ne, law = self.n_estimate, self.law
+        out = law.expressions(estimate, chi, g, y)
+        z = estimate[ne - 1] + (y - ystar)  # z_t = z_{t-1} + y_t - y*_t
         # theta, b report the design model (constant); D, eps carried; z the integrator
-        est_next = cs.vertcat(cs.DM(law.model.parameters), est[law.d + 1 : ne - 1], z)
-        x_next = cs.vertcat(y, x[: N - 1]) if N > 1 else y
-        u_next = law.control(x_next, z, ystar)
-        outs = dict(out, estimate_next=est_next, x_next=x_next, u_next=u_next, y=y)
-        return cs.Function(
-            "closed_loop_step",
-            [est, x, u, ystar, vt, delta, g],
-            [outs[k] for k in STEP_OUTPUTS],
-            list(STEP_INPUTS),
-            list(STEP_OUTPUTS),
-        )
+        est_next = cs.vertcat(cs.DM(law.model.parameters), estimate[law.d + 1 : ne - 1], z)
+        return dict(out, estimate_next=est_next)
 
-    @cached_property
-    def init_function(self) -> cs.Function:
-        est = cs.SX.sym("estimate", self.n_estimate)
-        x = cs.SX.sym("x", self.N)
-        ystar = cs.SX.sym("ystar")
-        u = self.law.control(x, est[self.n_estimate - 1], ystar)
-        return cs.Function("closed_loop_init", [est, x, ystar], [u], ["estimate", "x", "ystar"], ["u"])
+    def control(self, estimate, x, ystar):
+        return self.law.control(x, estimate[self.n_estimate - 1], ystar)
 
 
 def design_controller(
