@@ -19,19 +19,22 @@ import casadi as cs
 import control
 import numpy as np
 
-from .controller import control_expression
+from .baselines.base import EstimatorLaw
 from .law import AdaptiveLaw
 from .plant import Plant
 from .signals import Scenario
 from .simulate import _check_x0, check_initial, closed_loop
 
 
-def _estimate_names(d: int) -> list[str]:
+def _estimate_names(law) -> list[str]:
+    """Names of the estimate entries: theta, b, D, eps, then a baseline law's extra state."""
+    d = law.d
     theta = [f"theta[{i}]" for i in range(d)] if d > 1 else ["theta"]
-    return theta + ["b", "D", "eps"]
+    return theta + ["b", "D", "eps"] + [f"extra[{i}]" for i in range(law.n_estimate - d - 3)]
 
 
-def to_nlsys(plant: Plant, law: AdaptiveLaw, *, name: str = "symadapt_closed_loop") -> control.NonlinearIOSystem:
+def to_nlsys(plant: Plant, law: AdaptiveLaw | EstimatorLaw, *,
+             name: str = "symadapt_closed_loop") -> control.NonlinearIOSystem:
     """The closed loop (3) + (15)-(24) + (11) as one discrete-time NonlinearIOSystem.
 
     States: estimate (d+3), x (N past outputs), u. Inputs (next step's signals): ystar, v,
@@ -49,9 +52,9 @@ def to_nlsys(plant: Plant, law: AdaptiveLaw, *, name: str = "symadapt_closed_loo
     def output(t, xs, us, params):
         return np.concatenate([[xs[ne], xs[ne + N]], xs[:ne]])
 
-    states = _estimate_names(law.d) + [f"x[{j}]" for j in range(N)] + ["u"]
+    states = _estimate_names(law) + [f"x[{j}]" for j in range(N)] + ["u"]
     return control.nlsys(update, output, inputs=["ystar", "v", "Delta", "g"],
-                         outputs=["y", "u"] + _estimate_names(law.d), states=states, dt=1, name=name)
+                         outputs=["y", "u"] + _estimate_names(law), states=states, dt=1, name=name)
 
 
 def closed_loop_inputs(scenario: Scenario) -> np.ndarray:
@@ -104,10 +107,10 @@ def controller_function(plant: Plant, law: AdaptiveLaw) -> cs.Function:
     y, ystar, g = cs.SX.sym("y"), cs.SX.sym("ystar"), cs.SX.sym("g")
     est, x_prev, u_prev, started = s[:ne], s[ne:ne + N], s[ne + N], s[ne + N + 1]
     chi = cs.vertcat(cs.substitute(basis.expr, basis.x, x_prev), u_prev)  # (18)
-    est_upd = law.expressions(est, chi, g, y)["estimate_next"]
+    est_upd = cl.update_expressions(est, chi, g, y, ystar)["estimate_next"]
     est_k = cs.if_else(started > 0.5, est_upd, est)  # no update at k = 0
     x_k = cs.vertcat(y, x_prev[: N - 1]) if N > 1 else y
-    u_k = control_expression(law, cs.substitute(basis.expr, basis.x, x_k), est_k, ystar)  # (11)
+    u_k = cl.control(est_k, x_k, ystar)  # (11)
     return cs.Function("adaptive_controller", [s, y, ystar, g], [cs.vertcat(est_k, x_k, u_k, 1), u_k],
                        ["state", "y", "ystar", "g"], ["state_next", "u"])
 
@@ -125,10 +128,10 @@ def controller_nlsys(plant: Plant, law: AdaptiveLaw, *, name: str = "controller"
         nxt = step(xs, us)
         return np.concatenate([[nxt[ne + N]], nxt[:ne]])
 
-    states = ([f"prev_{n}" for n in _estimate_names(law.d)] + [f"prev_x[{j}]" for j in range(N)]
+    states = ([f"prev_{n}" for n in _estimate_names(law)] + [f"prev_x[{j}]" for j in range(N)]
               + ["prev_u", "started"])
     return control.nlsys(lambda t, xs, us, params: step(xs, us), output, inputs=["y", "ystar", "g"],
-                         outputs=["u"] + _estimate_names(law.d), states=states, dt=1, name=name)
+                         outputs=["u"] + _estimate_names(law), states=states, dt=1, name=name)
 
 
 def controller_initial_state(plant: Plant, law: AdaptiveLaw, initial, *, x0=None) -> np.ndarray:
@@ -144,7 +147,7 @@ def interconnected(plant: Plant, law: AdaptiveLaw) -> control.InterconnectedSyst
     ystar, g (at k), v, Delta (at k+1). Outputs y, u, estimate."""
     P = plant_nlsys(plant)
     C = controller_nlsys(plant, law)
-    est = _estimate_names(law.d)
+    est = _estimate_names(law)
     return control.interconnect(
         [P, C], connections=[["controller.y", "plant.y"], ["plant.u", "controller.u"]],
         inplist=["controller.ystar", "controller.g", "plant.v", "plant.Delta"],

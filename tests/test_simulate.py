@@ -212,3 +212,23 @@ def test_t0_conventions(example):
     np.testing.assert_array_equal(r.estimate[0], p0)
     b = sa.simulate_batch(example.plant, example.law, example.scenario, p0)
     _assert_same(b.run(0), r, tol=0.0)
+
+
+def test_interop_with_baseline_laws(example):
+    """Comparison laws (longer state, other controllers) export to python-control too."""
+    import control
+
+    from symadapt import interop
+    from symadapt.baselines import RLS, design_controller
+    from symadapt.baselines.linearized import Design
+
+    for law in (RLS(1), design_controller(Design.LQR_INTEGRAL, example.plant, y_op=1.0)):
+        r = sa.simulate(example.plant, law, example.scenario, example.initial)
+        resp = interop.response(example.plant, law, example.scenario, example.initial)
+        np.testing.assert_allclose(resp.outputs[0], r.y, rtol=AGREE, atol=AGREE)
+        np.testing.assert_allclose(resp.outputs[2:].T, r.estimate, rtol=AGREE, atol=AGREE)
+        ic = interop.interconnected(example.plant, law)
+        ri = control.input_output_response(
+            ic, T=np.arange(101), U=interop.interconnected_inputs(example.scenario),
+            X0=interop.interconnected_initial_state(example.plant, law, example.initial))
+        np.testing.assert_allclose(ri.outputs[1], r.u, rtol=AGREE, atol=AGREE)
