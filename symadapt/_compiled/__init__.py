@@ -3,7 +3,7 @@
 The CasADi code generator writes ``closed_loop_step`` and ``closed_loop_init`` to C; the
 batch loop of ``driver.c`` is appended and the whole is compiled once with the system C
 compiler. Libraries are cached in a per-user directory, keyed by a hash of the generated
-source, the compiler and the flags, so a second process or session loads them directly.
+source, the compiler and the flags, so later runs and other processes load them directly.
 """
 
 from __future__ import annotations
