@@ -1062,6 +1062,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--gain", default="avoid",
                         help="avoid | avoid:NOMINAL,GMIN,GMAX,RHO | fixed:GAMMA (default avoid)")
     parser.add_argument("--variant", choices=[m.value for m in Variant], default=Variant.CORRECTED.value)
+    parser.add_argument("--json", default=None, metavar="PATH",
+                        help="also write a JSON summary (files, prefix, precision, d, law) here")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -1075,4 +1077,11 @@ def run(args: argparse.Namespace) -> int:
         return 2
     for path in code.files:
         print(path)
+    if args.json:
+        import json
+
+        summary = {"out_dir": str(code.out_dir), "files": [str(p) for p in code.files], "prefix": code.prefix,
+                   "precision": code.precision.value, "what": code.what.value, "d": code.d, "N": code.N,
+                   "law": repr(code.law), "step_function": f"{code.prefix}_step"}
+        Path(args.json).write_text(json.dumps(summary, indent=2))
     return 0

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from pathlib import Path
 
 import pytest
 
@@ -117,6 +118,16 @@ def test_cli_writes_files(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "ctl.c" in out and (tmp_path / "ctl.h").exists()
     assert "gamma_min=0.2" in (tmp_path / "ctl.c").read_text()
+
+
+def test_cli_json_summary(tmp_path, capsys):
+    import json
+
+    summary_path = tmp_path / "codegen.json"
+    assert cli.main(["codegen", "--out", str(tmp_path / "c"), "--prefix", "law1", "--json", str(summary_path)]) == 0
+    summary = json.loads(summary_path.read_text())
+    assert summary["prefix"] == "law1" and summary["precision"] == "double" and summary["d"] == 1
+    assert all(Path(f).exists() for f in summary["files"]) and summary["step_function"] == "law1_step"
 
 
 @pytest.mark.parametrize("argv,match", [
