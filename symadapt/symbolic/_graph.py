@@ -1,0 +1,94 @@
+"""Walk the instruction list of a CasADi SX Function (shared by the z3 and sympy backends)."""
+
+from __future__ import annotations
+
+from typing import Any, Callable, Mapping, Sequence
+
+import casadi as cs
+
+from ..errors import ParameterTypeError, ShapeError, SymadaptError
+
+_OP_NAMES = {getattr(cs, n): n for n in dir(cs) if n.startswith("OP_")}
+
+
+def op_name(code: int) -> str:
+    """The CasADi name of an operation code, e.g. ``OP_MUL``."""
+    return _OP_NAMES.get(code, f"<unknown op {code}>")
+
+
+class UnsupportedOperationError(SymadaptError, NotImplementedError):
+    """An expression graph contains an operation the target algebra does not translate.
+
+    Attributes: ``operation`` (CasADi name, e.g. ``OP_EXP``), ``backend`` ("z3"/"sympy").
+    """
+
+    def __init__(self, operation: str, backend: str, detail: str = ""):
+        self.operation = operation
+        self.backend = backend
+        msg = f"operation {operation} is not supported by the {backend} translator"
+        super().__init__(msg + (f": {detail}" if detail else ""))
+
+
+def supported_ops(table: Mapping[int, Any]) -> tuple[str, ...]:
+    return tuple(sorted(op_name(k) for k in table))
+
+
+def check_function(f) -> cs.Function:
+    if not isinstance(f, cs.Function):
+        raise ParameterTypeError("f", "a casadi.Function", f)
+    if not f.is_a("SXFunction"):
+        raise ParameterTypeError("f", "an SX Function (expand MX Functions first)", f.class_name())
+    return f
+
+
+def bind_inputs(f: cs.Function, inputs: Mapping[str, Sequence[Any]] | Sequence[Sequence[Any]]):
+    """Per-input lists of target values, by name or by position, with length checks."""
+    names = f.name_in()
+    if isinstance(inputs, Mapping):
+        unknown = sorted(set(inputs) - set(names))
+        if unknown:
+            raise ParameterTypeError("inputs", f"input names among {names}", unknown)
+        missing = [n for n in names if n not in inputs]
+        if missing:
+            raise ShapeError("inputs", f"a value list for every input {names}", f"missing {missing}")
+        seq = [inputs[n] for n in names]
+    else:
+        seq = list(inputs)
+        if len(seq) != len(names):
+            raise ShapeError("inputs", f"{len(names)} input lists", f"{len(seq)}")
+    out = []
+    for i, (name, vals) in enumerate(zip(names, seq)):
+        vals = list(vals) if isinstance(vals, (list, tuple)) else [vals]
+        if len(vals) != f.nnz_in(i):
+            raise ShapeError(name, f"{f.nnz_in(i)} values (structural nonzeros)", f"{len(vals)}")
+        out.append(vals)
+    return out
+
+
+def walk(f: cs.Function, inputs, *, const: Callable[[float], Any],
+         table: Mapping[int, Callable], backend: str) -> dict[str, list]:
+    """Evaluate ``f``'s instructions with ``table[op](*args)``; return outputs by name.
+
+    Outputs are lists over the structural nonzeros of each output (dense outputs: all
+    entries, column-major); unset nonzeros are ``const(0.0)``.
+    """
+    f = check_function(f)
+    ins = bind_inputs(f, inputs)
+    work: dict[int, Any] = {}
+    outs = [[const(0.0)] * f.nnz_out(i) for i in range(f.n_out())]
+    for k in range(f.n_instructions()):
+        op = f.instruction_id(k)
+        o = f.instruction_output(k)
+        i = f.instruction_input(k)
+        if op == cs.OP_INPUT:
+            work[o[0]] = ins[i[0]][i[1]]
+        elif op == cs.OP_OUTPUT:
+            outs[o[0]][o[1]] = work[i[0]]
+        elif op == cs.OP_CONST:
+            work[o[0]] = const(float(f.instruction_constant(k)))
+        else:
+            fn = table.get(op)
+            if fn is None:
+                raise UnsupportedOperationError(op_name(op), backend)
+            work[o[0]] = fn(*(work[j] for j in i))
+    return dict(zip(f.name_out(), outs))

@@ -1,0 +1,175 @@
+"""CasADi SX graph -> z3 terms (nonlinear real arithmetic).
+
+Values are z3 reals; comparisons and logic produce z3 booleans, converted to 0/1 reals
+where CasADi uses them as numbers (as CasADi does). Branches become ``If`` terms.
+
+Semantics that differ from IEEE evaluation, made explicit rather than hidden:
+
+- ``a / b`` is z3's real division, which is unconstrained when ``b = 0``; every divisor is
+  recorded in :attr:`Z3Translation.divisors` so a proof can discharge ``b != 0`` (the
+  CasADi Function would return inf/NaN there).
+- ``sqrt(a)`` is a fresh real ``r >= 0`` with ``a >= 0 -> r*r = a`` (side condition in
+  :attr:`Z3Translation.side_conditions`); :attr:`Z3Translation.sqrt_args` lists ``a``.
+- ``pow``/``constpow`` only with a constant integer exponent (expanded into products).
+- Transcendental functions (exp, log, sin, ...) are refused.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from fractions import Fraction
+from itertools import count
+from typing import Any
+
+import casadi as cs
+
+from ._graph import UnsupportedOperationError, walk
+
+_fresh = count()
+
+
+@dataclass
+class Z3Translation:
+    """Outputs (name -> list of z3 terms over the nonzeros) plus proof obligations."""
+
+    outputs: dict[str, list]
+    divisors: list = field(default_factory=list)
+    side_conditions: list = field(default_factory=list)
+    sqrt_args: list = field(default_factory=list)
+
+    def __getitem__(self, name):
+        return self.outputs[name]
+
+    def scalar(self, name):
+        """The single term of a scalar output."""
+        vals = self.outputs[name]
+        if len(vals) != 1:
+            raise ValueError(f"output {name} has {len(vals)} entries, not 1")
+        return vals[0]
+
+
+def _z3():
+    import z3
+
+    return z3
+
+
+def real_value(x: float):
+    """The exact rational of a double, as a z3 RealVal."""
+    z3 = _z3()
+    fr = Fraction(x)
+    return z3.RealVal(f"{fr.numerator}/{fr.denominator}") if fr.denominator != 1 else z3.RealVal(fr.numerator)
+
+
+def to_z3(f: cs.Function, inputs) -> Z3Translation:
+    """Translate the SX Function ``f`` with z3 terms bound to its inputs.
+
+    ``inputs``: mapping input name -> list of z3 terms (one per structural nonzero), or a
+    sequence of such lists by position. Returns a :class:`Z3Translation`.
+    """
+    z3 = _z3()
+    tr = Z3Translation(outputs={})
+
+    def R(a):
+        return z3.If(a, z3.RealVal(1), z3.RealVal(0)) if z3.is_bool(a) else a
+
+    def B(a):
+        return a if z3.is_bool(a) else a != 0
+
+    def const(x: float):
+        if x != x or x in (float("inf"), float("-inf")):
+            raise UnsupportedOperationError("OP_CONST", "z3", f"non-finite constant {x!r}")
+        return real_value(x)
+
+    def div(a, b):
+        b = R(b)
+        tr.divisors.append(b)
+        return R(a) / b
+
+    def sqrt(a):
+        a = R(a)
+        r = z3.Real(f"sqrt_{next(_fresh)}")
+        tr.side_conditions.append(r >= 0)
+        tr.side_conditions.append(z3.Implies(a >= 0, r * r == a))
+        tr.sqrt_args.append(a)
+        return r
+
+    def ipow(a, n):
+        n = z3.simplify(R(n))
+        if not (z3.is_rational_value(n) and n.denominator_as_long() == 1):
+            raise UnsupportedOperationError("OP_POW", "z3", f"exponent {n} is not a constant integer")
+        k = n.numerator_as_long()
+        a = R(a)
+        if k == 0:
+            return z3.RealVal(1)
+        out = a
+        for _ in range(abs(k) - 1):
+            out = out * a
+        return out if k > 0 else div(z3.RealVal(1), out)
+
+    def fabs(a):
+        a = R(a)
+        return z3.If(a >= 0, a, -a)
+
+    def sign(a):
+        a = R(a)
+        return z3.If(a > 0, z3.RealVal(1), z3.If(a < 0, z3.RealVal(-1), z3.RealVal(0)))
+
+    table = {
+        cs.OP_ADD: lambda a, b: R(a) + R(b),
+        cs.OP_SUB: lambda a, b: R(a) - R(b),
+        cs.OP_MUL: lambda a, b: R(a) * R(b),
+        cs.OP_DIV: div,
+        cs.OP_NEG: lambda a: -R(a),
+        cs.OP_TWICE: lambda a: 2 * R(a),
+        cs.OP_SQ: lambda a: R(a) * R(a),
+        cs.OP_INV: lambda a: div(z3.RealVal(1), a),
+        cs.OP_SQRT: sqrt,
+        cs.OP_POW: ipow,
+        cs.OP_CONSTPOW: ipow,
+        cs.OP_FABS: fabs,
+        cs.OP_SIGN: sign,
+        cs.OP_FMIN: lambda a, b: z3.If(R(a) <= R(b), R(a), R(b)),
+        cs.OP_FMAX: lambda a, b: z3.If(R(a) >= R(b), R(a), R(b)),
+        cs.OP_COPYSIGN: lambda a, b: z3.If(R(b) >= 0, fabs(a), -fabs(a)),
+        cs.OP_IF_ELSE_ZERO: lambda c, a: z3.If(B(c), R(a), z3.RealVal(0)),
+        cs.OP_LT: lambda a, b: R(a) < R(b),
+        cs.OP_LE: lambda a, b: R(a) <= R(b),
+        cs.OP_EQ: lambda a, b: R(a) == R(b),
+        cs.OP_NE: lambda a, b: R(a) != R(b),
+        cs.OP_AND: lambda a, b: z3.And(B(a), B(b)),
+        cs.OP_OR: lambda a, b: z3.Or(B(a), B(b)),
+        cs.OP_NOT: lambda a: z3.Not(B(a)),
+        cs.OP_ASSIGN: lambda a: a,
+    }
+    outs = walk(f, inputs, const=const, table=table, backend="z3")
+    tr.outputs = {k: [R(x) for x in v] for k, v in outs.items()}
+    return tr
+
+
+SUPPORTED = None  # filled lazily by supported_z3_ops()
+
+
+def supported_z3_ops() -> tuple[str, ...]:
+    from ._graph import op_name
+
+    return tuple(sorted(op_name(k) for k in (
+        cs.OP_ADD, cs.OP_SUB, cs.OP_MUL, cs.OP_DIV, cs.OP_NEG, cs.OP_TWICE, cs.OP_SQ, cs.OP_INV,
+        cs.OP_SQRT, cs.OP_POW, cs.OP_CONSTPOW, cs.OP_FABS, cs.OP_SIGN, cs.OP_FMIN, cs.OP_FMAX,
+        cs.OP_COPYSIGN, cs.OP_IF_ELSE_ZERO, cs.OP_LT, cs.OP_LE, cs.OP_EQ, cs.OP_NE, cs.OP_AND,
+        cs.OP_OR, cs.OP_NOT, cs.OP_ASSIGN, cs.OP_INPUT, cs.OP_OUTPUT, cs.OP_CONST)))
+
+
+def evaluate(term: Any, assignment: dict) -> Fraction:
+    """Exact value of a z3 term under ``{z3 const: python number}`` (rationals)."""
+    z3 = _z3()
+    subs = [(k, real_value(float(v)) if not isinstance(v, Fraction) else
+             z3.RealVal(f"{v.numerator}/{v.denominator}")) for k, v in assignment.items()]
+    val = z3.simplify(z3.substitute(term, *subs) if subs else term)
+    if z3.is_true(val):
+        return Fraction(1)
+    if z3.is_false(val):
+        return Fraction(0)
+    if not z3.is_rational_value(val):
+        raise ValueError(f"term did not evaluate to a rational: {val}")
+    return Fraction(val.numerator_as_long(), val.denominator_as_long())
