@@ -1,0 +1,159 @@
+"""Evidence, results and the report of ``proofs_checks.run_all``."""
+
+from __future__ import annotations
+
+import enum
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+
+class Verdict(enum.Enum):
+    """What a check established."""
+
+    PROVED = "proved"
+    """SMT proof (z3, nonlinear real arithmetic) or exact symbolic identity."""
+    REFUTED = "refuted"
+    """A counterexample, re-evaluated exactly (rationals) and through the CasADi Function."""
+    HOLDS_NUMERICALLY = "holds numerically"
+    """No violation on N samples / M trajectories plus an adversarial search."""
+    VIOLATED_NUMERICALLY = "violated numerically"
+    """A violation observed on samples or trajectories (not an exact counterexample)."""
+    INCONCLUSIVE = "inconclusive"
+    """The solver timed out or returned unknown."""
+    NOT_CHECKABLE = "not checkable here"
+
+
+class Method(enum.Enum):
+    SMT = "SMT (z3)"
+    SYMBOLIC = "exact algebra (sympy)"
+    WITNESS = "constructed witness, exact + CasADi re-check"
+    SAMPLING = "random samples + adversarial search"
+    TRAJECTORY = "closed-loop trajectories"
+    NONE = "none"
+
+
+class Expect(enum.Enum):
+    """What the check must report for the run to pass (exit code of ``symadapt check``)."""
+
+    HOLD = "hold"
+    """proved or holds numerically"""
+    REFUTE = "refute"
+    """a refutation (counterexample or observed violation) must be found"""
+    INFO = "info"
+    """reported, never fails the run"""
+
+
+_HOLDING = (Verdict.PROVED, Verdict.HOLDS_NUMERICALLY)
+_FAILING = (Verdict.REFUTED, Verdict.VIOLATED_NUMERICALLY)
+
+
+@dataclass(frozen=True)
+class Result:
+    """One claim checked for one law variant (and dimension d where it applies)."""
+
+    claim: str
+    equations: str
+    statement: str
+    variant: str
+    d: int | None
+    method: Method
+    verdict: Verdict
+    expected: Expect = Expect.INFO
+    detail: str = ""
+    margin: float | None = None
+    """Worst margin found (>= 0 holds, < 0 violated), when the check measures one."""
+    samples: int | None = None
+    counterexample: dict[str, Any] | None = None
+    seconds: float = 0.0
+
+    @property
+    def ok(self) -> bool:
+        if self.expected is Expect.HOLD:
+            return self.verdict in _HOLDING
+        if self.expected is Expect.REFUTE:
+            return self.verdict in _FAILING
+        return True
+
+    def as_dict(self) -> dict[str, Any]:
+        out = asdict(self)
+        out["method"] = self.method.value
+        out["verdict"] = self.verdict.value
+        out["expected"] = self.expected.value
+        out["ok"] = self.ok
+        if out["margin"] is not None and not math.isfinite(out["margin"]):
+            out["margin"] = str(out["margin"])
+        return out
+
+
+@dataclass
+class Report:
+    """All results of one run; ``ok`` is the exit-code criterion of ``symadapt check``."""
+
+    results: list[Result] = field(default_factory=list)
+    seconds: float = 0.0
+
+    @property
+    def ok(self) -> bool:
+        return all(r.ok for r in self.results)
+
+    def failures(self) -> list[Result]:
+        return [r for r in self.results if not r.ok]
+
+    def select(self, claim: str | None = None, variant: str | None = None, d: int | None = None) -> list[Result]:
+        return [r for r in self.results if (claim is None or r.claim == claim)
+                and (variant is None or r.variant == variant) and (d is None or r.d == d)]
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"ok": self.ok, "seconds": self.seconds, "results": [r.as_dict() for r in self.results]}
+
+    def to_json(self, path) -> Path:
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(self.as_dict(), indent=2, default=str))
+        return path
+
+    def table(self) -> str:
+        return format_table(self.results)
+
+    def to_markdown(self, path=None) -> str:
+        lines = ["| claim | eq. | variant | d | verdict | method | expected | ok | margin / detail | s |",
+                 "|---|---|---|---|---|---|---|---|---|---|"]
+        for r in self.results:
+            det = _detail(r).replace("|", "\\|")
+            lines.append(f"| {r.claim} | {r.equations} | {r.variant} | {r.d if r.d is not None else ''} | "
+                         f"{r.verdict.value} | {r.method.value} | {r.expected.value} | "
+                         f"{'yes' if r.ok else 'NO'} | {det} | {r.seconds:.2f} |")
+        lines.append("")
+        lines.append(f"Overall: {'PASS' if self.ok else 'FAIL'} in {self.seconds:.1f} s")
+        text = "\n".join(lines) + "\n"
+        if path is not None:
+            Path(path).parent.mkdir(parents=True, exist_ok=True)
+            Path(path).write_text(text)
+        return text
+
+
+def _detail(r: Result, width: int = 70) -> str:
+    parts = []
+    if r.margin is not None:
+        parts.append(f"margin {r.margin:.3g}")
+    if r.samples is not None:
+        parts.append(f"N={r.samples}")
+    if r.detail:
+        parts.append(r.detail)
+    text = "; ".join(parts)
+    return text if len(text) <= width else text[: width - 3] + "..."
+
+
+def format_row(r: Result) -> str:
+    d = "" if r.d is None else str(r.d)
+    return (f"{r.claim:<22} {r.equations:<9} {r.variant:<22} {d:>2} {r.verdict.value:<20} "
+            f"{r.method.value[:22]:<22} {'ok' if r.ok else 'FAIL':<4} {r.seconds:6.2f}s  {_detail(r, 60)}")
+
+
+def format_table(results) -> str:
+    head = (f"{'claim':<22} {'eq.':<9} {'variant':<22} {'d':>2} {'verdict':<20} {'method':<22} "
+            f"{'ok':<4} {'time':>7}  detail")
+    return "\n".join([head, "-" * len(head)] + [format_row(r) for r in results])
