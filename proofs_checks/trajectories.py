@@ -1,0 +1,280 @@
+"""Claims about whole closed-loop trajectories, checked on simulated runs of the d = 1
+Section 5 plant (symadapt.simulate_batch, the same CasADi closed-loop step as everywhere):
+
+    lemma-a     (Lemma a)  D_t, eps_t non-decreasing and bounded by D* + sqrt(V_0), eps* + sqrt(V_0)
+    lemma-b     (29)       sum_t f0^2/N_t <= V_0 / (gamma_min (2 - gamma_max)), and the sharper
+                           sum_t gamma_t (2 - gamma_t) f0^2/N_t <= V_0 - V_T
+    traj-28     (28)       V_t non-increasing along the runs
+    ktl-30      (30),(35)  f0^2/N_t -> 0: tail maximum against the head maximum
+    ktl-34      (33),(34)  smallest C with ||chi_{t-1}|| <= C5 max_{tau<=t} |f0_tau| + C6 (and with
+                           max |e_tau| for (33)) fitted on growing horizons; must not grow
+    ultimate-31 (31)       well-posed form limsup_t (|e_t| - eps_inf - D_inf g_t) <= 0, on tails
+
+All asymptotic statements are checked on finite horizons only ("holds numerically" means:
+on these runs, to the stated tolerance), never reported as proved. N_t, f0 and gamma_t are
+re-evaluated by mapping the law's own Function over the recorded steps.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+import symadapt as sa
+
+from ._common import gain_range, variant_name
+from .report import Expect, Method, Result, Verdict
+
+# Tolerances (named, explained):
+# MONO_TOL: D_t, eps_t are sums of non-negative terms in exact arithmetic; in double
+#   precision an update can only add, so any decrease at all is a violation.
+MONO_TOL = 0.0
+# SUM_REL_TOL: relative slack of the (29) comparison, for summation rounding over T terms.
+SUM_REL_TOL = 1e-9
+# V_TOL: relative slack for V_t <= V_{t-1} (rounding of the squared norm).
+V_TOL = 1e-12
+# TAIL_RATIO: (30) counts as "tending to 0" on a finite horizon when the tail maximum of
+#   f0^2/N_t is below this fraction of its head maximum (or below ABS_TINY).
+TAIL_RATIO = 1e-3
+ABS_TINY = 1e-12
+# ULT_TOL: rounding allowance (output units) for the exact domination |e_t| - eps_T - D_T g_t <= f0_t.
+ULT_TOL = 1e-9
+# FIT_REL_TOL: the fitted constants of (33)/(34) may not grow from horizon T/2 to T by more.
+FIT_REL_TOL = 1e-6
+
+
+@dataclass(frozen=True)
+class Runs:
+    law: sa.AdaptiveLaw
+    batch: sa.BatchResult
+    chi: np.ndarray   # (B, T, 2): chi_{t-1} for t = 1..T
+    norm2: np.ndarray  # (B, T)
+    g: np.ndarray     # (B, T+1)
+    true: np.ndarray  # (B, d+3)
+    steps: int
+
+    @property
+    def ok_rows(self) -> np.ndarray:
+        return np.asarray(self.batch.diverged_at) < 0
+
+
+def scenarios(*, runs: int, steps: int, seed: int = 0):
+    """Section 5 signals with seeds from ``seed`` and G alternating 1 (as in the paper, g_t <= 1)
+    and 3 (g_t up to 3: where the printed normalization matters)."""
+    rng = np.random.default_rng(seed)
+    seeds = rng.integers(0, 2**31, runs)
+    Gs = [1.0 if i % 2 == 0 else 3.0 for i in range(runs)]
+    return [sa.paper_scenario(seed=int(s), steps=steps, G=G) for s, G in zip(seeds, Gs)]
+
+
+def simulate_runs(law: sa.AdaptiveLaw, *, runs: int = 16, steps: int = 400, seed: int = 0) -> Runs:
+    if law.d != 1:
+        raise sa.ValidationError("law", "a d = 1 law (the Section 5 plant)", f"d = {law.d}")
+    return _runs(law, runs, steps, seed)
+
+
+@lru_cache(maxsize=16)
+def _runs(law, runs, steps, seed) -> Runs:
+    ex = sa.paper_example(seed=0)
+    scen = scenarios(runs=runs, steps=steps, seed=seed)
+    batch = sa.simulate_batch(ex.plant, law, scen, ex.initial)
+    B, T = batch.B, batch.T
+    phi = ex.plant.basis.function
+    y = batch.y
+    # chi_{t-1} = [phi(y_{t-1}), u_{t-1}]  (18), t = 1..T
+    phi_prev = np.array(phi.map(B * T)(y[:, :-1].reshape(1, -1))).reshape(B, T)
+    chi = np.stack([phi_prev, batch.u[:, :-1]], axis=2)
+    g = np.stack([s.g for s in scen])
+    F = law.casadi_function().map(B * T)
+    est_prev = batch.estimate[:, :-1, :].reshape(B * T, -1).T
+    res = F(est_prev, chi.reshape(B * T, 2).T, g[:, 1:].reshape(1, -1), y[:, 1:].reshape(1, -1))
+    norm2 = np.array(res[6]).reshape(B, T)
+    true = np.stack([ex.plant.true_extended(s.eps_bound, s.D_bound) for s in scen])
+    return Runs(law=law, batch=batch, chi=chi, norm2=norm2, g=g, true=true, steps=steps)
+
+
+def _base(claim, eq, statement, law, expected):
+    return dict(claim=claim, equations=eq, statement=statement, variant=variant_name(law), d=law.d,
+                expected=expected)
+
+
+def _nan_guard(R: Runs, base, t0):
+    ok = R.ok_rows
+    if not ok.any():
+        return Result(**base, method=Method.TRAJECTORY, verdict=Verdict.VIOLATED_NUMERICALLY,
+                      detail="every run diverged", seconds=time.perf_counter() - t0)
+    return None
+
+
+def check_lemma_a(R: Runs, *, expected=Expect.INFO) -> Result:
+    t0 = time.perf_counter()
+    law, b = R.law, R.batch
+    base = _base("lemma-a", "Lemma a)", "D_t, eps_t non-decreasing, D_t <= D* + sqrt(V_0), eps_t <= eps* + "
+                 "sqrt(V_0)", law, expected)
+    bad = _nan_guard(R, base, t0)
+    if bad:
+        return bad
+    d = law.d
+    est = b.estimate[R.ok_rows]
+    true = R.true[R.ok_rows]
+    dD = np.diff(est[:, :, d + 1], axis=1)
+    de = np.diff(est[:, :, d + 2], axis=1)
+    worst_mono = float(min(dD.min(), de.min()))
+    V0 = np.sum((true - est[:, 0, :]) ** 2, axis=1)
+    capD = true[:, d + 1] + np.sqrt(V0)
+    cape = true[:, d + 2] + np.sqrt(V0)
+    worst_cap = float(min((capD - est[:, :, d + 1].max(axis=1)).min(), (cape - est[:, :, d + 2].max(axis=1)).min()))
+    n_div = int((~R.ok_rows).sum())
+    ok = worst_mono >= -MONO_TOL and worst_cap >= 0 and n_div == 0
+    return Result(**base, method=Method.TRAJECTORY, verdict=Verdict.HOLDS_NUMERICALLY if ok
+                  else Verdict.VIOLATED_NUMERICALLY, margin=min(worst_mono, worst_cap), samples=int(est.shape[0]),
+                  detail=f"min increment {worst_mono:.3g}, min cap slack {worst_cap:.3g}, diverged {n_div}; "
+                         f"T={R.steps} (finite horizon)", seconds=time.perf_counter() - t0)
+
+
+def check_lemma_b(R: Runs, *, expected=Expect.INFO) -> Result:
+    t0 = time.perf_counter()
+    law, b = R.law, R.batch
+    base = _base("lemma-b", "(29)", "sum f0^2/N_t <= V_0/(gamma_min(2-gamma_max)) along runs", law, expected)
+    gmin, gmax = gain_range(law)
+    k = gmin * (2 - gmax)
+    if not k > 0:
+        return Result(**base, method=Method.TRAJECTORY, verdict=Verdict.VIOLATED_NUMERICALLY, margin=k,
+                      detail=f"gamma_min(2 - gamma_max) = {k:g} <= 0: (29) bounds nothing",
+                      seconds=time.perf_counter() - t0)
+    bad = _nan_guard(R, base, t0)
+    if bad:
+        return bad
+    ok = R.ok_rows
+    f0 = b.f0[ok, 1:]
+    s = np.sum(f0 ** 2 / R.norm2[ok], axis=1)
+    V = b.V[ok]
+    bound = V[:, 0] / k
+    rel = (bound - s) / np.maximum(1.0, bound)
+    gam = b.gamma[ok, 1:]
+    sharp = np.sum(gam * (2 - gam) * f0 ** 2 / R.norm2[ok], axis=1)
+    rel2 = (V[:, 0] - V[:, -1] - sharp) / np.maximum(1.0, V[:, 0])
+    worst = float(min(rel.min(), rel2.min()))
+    holds = worst >= -SUM_REL_TOL and (~ok).sum() == 0
+    return Result(**base, method=Method.TRAJECTORY, verdict=Verdict.HOLDS_NUMERICALLY if holds
+                  else Verdict.VIOLATED_NUMERICALLY, margin=worst, samples=int(ok.sum()),
+                  detail=f"max sum/bound = {float(np.max(s / bound)):.3g}; sharper form slack {float(rel2.min()):.3g}",
+                  seconds=time.perf_counter() - t0)
+
+
+def check_V_traj(R: Runs, *, expected=Expect.INFO) -> Result:
+    t0 = time.perf_counter()
+    law, b = R.law, R.batch
+    base = _base("traj-28", "(28)", "V_t <= V_{t-1} along runs (G = 1 and G = 3)", law, expected)
+    V = b.V
+    dV = np.diff(V, axis=1) / np.maximum(1.0, V[:, :-1])
+    fin = np.isfinite(dV)
+    worst = float(-np.max(np.where(fin, dV, -np.inf)))
+    n_inc = int(np.sum(np.where(fin, dV, 0) > V_TOL))
+    n_div = int((~R.ok_rows).sum())
+    ok = n_inc == 0 and n_div == 0
+    return Result(**base, method=Method.TRAJECTORY, verdict=Verdict.HOLDS_NUMERICALLY if ok
+                  else Verdict.VIOLATED_NUMERICALLY, margin=worst, samples=int(fin.sum()),
+                  detail=f"{n_inc} increases, {n_div} diverged runs", seconds=time.perf_counter() - t0)
+
+
+def check_ratio(R: Runs, *, expected=Expect.INFO) -> Result:
+    t0 = time.perf_counter()
+    law, b = R.law, R.batch
+    base = _base("ktl-30", "(30),(35)", "f0^2/N_t -> 0 (finite horizon: tail max << head max)", law, expected)
+    bad = _nan_guard(R, base, t0)
+    if bad:
+        return bad
+    ok = R.ok_rows
+    r = b.f0[ok, 1:] ** 2 / R.norm2[ok]
+    T = r.shape[1]
+    head = r[:, : T // 4].max(axis=1)
+    tail = r[:, 3 * T // 4:].max(axis=1)
+    good = (tail <= TAIL_RATIO * head) | (tail <= ABS_TINY)
+    holds = bool(good.all()) and (~ok).sum() == 0
+    return Result(**base, method=Method.TRAJECTORY, verdict=Verdict.HOLDS_NUMERICALLY if holds
+                  else Verdict.VIOLATED_NUMERICALLY, margin=float(np.max(tail)), samples=int(ok.sum()),
+                  detail=f"max tail ratio {float(np.max(tail)):.3g} vs min head max {float(np.min(head)):.3g}; "
+                         f"T={R.steps}, asymptotic claim only on a finite horizon", seconds=time.perf_counter() - t0)
+
+
+def _fit(norm_chi, driver):
+    """Smallest C5 + C6 (both >= 0) with norm_chi <= C5 driver + C6 (linear program)."""
+    from scipy.optimize import linprog
+
+    A = -np.column_stack([driver, np.ones_like(driver)])
+    res = linprog(c=[1.0, 1.0], A_ub=A, b_ub=-norm_chi, bounds=[(0, None), (0, None)], method="highs")
+    return res.x if res.success else np.array([np.inf, np.inf])
+
+
+def check_linear_bound(R: Runs, *, expected=Expect.INFO) -> Result:
+    t0 = time.perf_counter()
+    law, b = R.law, R.batch
+    base = _base("ktl-34", "(33),(34)", "||chi_{t-1}|| <= C5 max|f0| + C6 (and C3 max|e| + C4); "
+                 "fitted C do not grow with the horizon", law, expected)
+    bad = _nan_guard(R, base, t0)
+    if bad:
+        return bad
+    ok = np.flatnonzero(R.ok_rows)
+    worst = 0.0
+    worst_c = None
+    for i in ok:
+        nc = np.linalg.norm(R.chi[i], axis=1)
+        mf = np.maximum.accumulate(np.abs(b.f0[i, 1:]))
+        me = np.maximum.accumulate(np.abs(b.e[i, 1:]))
+        T = nc.shape[0]
+        for driver, name in ((mf, "34"), (me, "33")):
+            ch = _fit(nc[: T // 2], driver[: T // 2])
+            cf = _fit(nc, driver)
+            grow = (cf.sum() - ch.sum()) / max(1.0, ch.sum()) if np.all(np.isfinite(cf)) else np.inf
+            if not grow <= worst:
+                worst, worst_c = grow, (name, ch, cf)
+    holds = worst <= FIT_REL_TOL and len(ok) == b.B
+    det = "constants identical on T/2 and T" if worst_c is None else (
+        f"({worst_c[0]}) C grew {worst:.3g}: {worst_c[1].round(4).tolist()} -> {worst_c[2].round(4).tolist()}")
+    return Result(**base, method=Method.TRAJECTORY, verdict=Verdict.HOLDS_NUMERICALLY if holds
+                  else Verdict.VIOLATED_NUMERICALLY, margin=-worst, samples=len(ok),
+                  detail=det + f"; T={R.steps}", seconds=time.perf_counter() - t0)
+
+
+def check_ultimate(R: Runs, *, expected=Expect.INFO) -> Result:
+    """(31) as printed has t on both sides of a limsup; the well-posed form is
+    limsup_t (|e_t| - eps_inf - D_inf g_t) <= 0. On a finite run: the positive excess over
+    every excess is dominated by f0_t (so (31) follows from (35)); tail excess reported."""
+    t0 = time.perf_counter()
+    law, b = R.law, R.batch
+    base = _base("ultimate-31", "(31),(10)", "limsup_t (|e_t| - eps_inf - D_inf g_t) <= 0 (well-posed (31)); "
+                 "checked on the last quarter with eps_T, D_T", law, expected)
+    bad = _nan_guard(R, base, t0)
+    if bad:
+        return bad
+    ok = R.ok_rows
+    d = law.d
+    e = np.abs(b.e[ok])
+    epsT = b.estimate[ok, -1, d + 2][:, None]
+    DT = b.estimate[ok, -1, d + 1][:, None]
+    g = R.g[ok]
+    T = e.shape[1]
+    excess = e - epsT - DT * g
+    f0 = np.abs(b.f0[ok])
+    ebar = np.abs(b.ebar[ok])
+    # e_t = -ebar_t when y*_t = y*_{t-1} ((8), (11), (16)); on those steps the exact
+    # structure gives |e_t| - eps_T - D_T g_t <= f0_t (proved per step: ultimate-step), so
+    # (31) follows from (35), f0_t -> 0 (ktl-30). Checked here on every such step.
+    ys = b.ystar[ok]
+    const = np.zeros_like(e, dtype=bool)
+    const[:, 1:] = ys[:, 1:] == ys[:, :-1]
+    gap = np.where(const[:, 1:], excess[:, 1:] - f0[:, 1:], -np.inf)
+    dom = float(np.max(gap))
+    gap_ebar = float(np.max((ebar - epsT - DT * g - f0)[:, 1:]))
+    tail = excess[:, 3 * T // 4:]
+    worst = float(np.max(tail))
+    holds = bool(max(dom, gap_ebar) <= ULT_TOL and (~ok).sum() == 0 and np.isfinite(worst))
+    return Result(**base, method=Method.TRAJECTORY, verdict=Verdict.HOLDS_NUMERICALLY if holds
+                  else Verdict.VIOLATED_NUMERICALLY, margin=-max(dom, gap_ebar), samples=int(ok.sum()),
+        detail=f"tail max excess {worst:.3g}; excess - f0 <= {max(dom, gap_ebar):.2g} on all steps "
+                         f"(reduces (31) to (35)); T={R.steps}, finite horizon",
+                  seconds=time.perf_counter() - t0)
