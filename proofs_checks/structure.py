@@ -141,7 +141,8 @@ def check_projection(law: sa.AdaptiveLaw, *, expected=Expect.INFO, timeout_ms: i
     # one query per component and case (the negated conjunction is a disjunction; split it)
     out = None
     for claim in comps:
-        out = _smt.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms, variables=T.variables())
+        out = _smt.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms,
+                         variables=T.est + T.chi + [T.g, e_var] + ([T.gamma_in] if free else []))
         if out.status != "unsat":
             break
     if out.status == "unsat":
