@@ -100,7 +100,11 @@ class LawTerms:
         return v + ([self.gamma_in] if self.gamma_in is not None else [])
 
 
-def law_terms(law: AdaptiveLaw, *, free_gamma: bool) -> LawTerms:
+def law_terms(law: AdaptiveLaw, *, free_gamma: bool, ebar_variable: bool = False) -> LawTerms:
+    """Translate the law. With ``ebar_variable`` the output y_t is re-expressed as
+    y = e + chi^T theta0 with a fresh variable e (a change of variables, exact: every term is
+    the same function, written so that sign(ebar_t) is the sign of a variable), which the
+    nonlinear solver handles much faster. ``LawTerms.y`` is then that expression."""
     import z3
 
     d = law.d
@@ -116,9 +120,18 @@ def law_terms(law: AdaptiveLaw, *, free_gamma: bool) -> LawTerms:
         gin = z3.Real("gamma")
         inputs["gamma_in"] = [gin]
     tr = to_z3(f, inputs)
-    out = {k: (v if len(v) > 1 else v[0]) for k, v in tr.outputs.items()}
+    outs, divs, side = tr.outputs, tr.divisors, tr.side_conditions
+    if ebar_variable:
+        e = z3.Real("ebar_var")
+        yv = e + sum(c * q for c, q in zip(chi, est[: d + 1]))
+        sub = (y, yv)
+        outs = {k: [z3.substitute(x, sub) for x in v] for k, v in outs.items()}
+        divs = [z3.substitute(x, sub) for x in divs]
+        side = [z3.substitute(x, sub) for x in side]
+        y = yv
+    out = {k: (v if len(v) > 1 else v[0]) for k, v in outs.items()}
     return LawTerms(d=d, est=est, chi=chi, g=g, y=y, gamma_in=gin, true=true, out=out,
-                    divisors=tr.divisors, side=tr.side_conditions)
+                    divisors=divs, side=side)
 
 
 @dataclass

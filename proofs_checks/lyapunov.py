@@ -33,7 +33,8 @@ from .report import Expect, Method, Result, Verdict
 EQUATIONS = {"lyapunov-27a": "(27)", "lyapunov-27b": "(27),(25)", "lyapunov-28": "(28)"}
 STATEMENTS = {
     "lyapunov-27a": "V_t - V_{t-1} <= -gamma_t(2-gamma_t) f0^2/N_t for every admissible true vector",
-    "lyapunov-27b": "V_t - V_{t-1} <= -gamma_min(2-gamma_max) f0^2/N_t for every admissible true vector",
+    "lyapunov-27b": "V_t - V_{t-1} <= -gamma_min(2-gamma_max) f0^2/N_t with gamma_min(2-gamma_max) > 0, for every "
+                    "admissible true vector",
     "lyapunov-28": "V_t <= V_{t-1} for every admissible true vector",
 }
 # Numerical tolerance of the CasADi re-check of a counterexample: the violation must exceed
@@ -72,31 +73,56 @@ def check(kind: str, law: AdaptiveLaw, *, expected: Expect = Expect.INFO,
     t0 = time.perf_counter()
     gmin, gmax = gain_range(law)
     free = uses_free_gamma(law)
-    T = _smt.law_terms(law, free_gamma=free)
+    how = ("gamma abstracted to [gamma_min, gamma_max] = "
+           f"[{gmin:g}, {gmax:g}] (policy range: gain-25)" if free else f"fixed gamma = {gmin:g}")
+    base = dict(claim=kind, equations=EQUATIONS[kind], statement=STATEMENTS[kind], variant=variant_name(law),
+                d=law.d, expected=expected)
+    if kind == "lyapunov-27b" and not gmin * (2 - gmax) > 0:
+        # (27b) is only a decrease when gamma_min (2 - gamma_max) > 0, as (25) demands
+        cex = find_counterexample("lyapunov-28", law)
+        return Result(**base, method=Method.WITNESS, verdict=Verdict.REFUTED, margin=gmin * (2 - gmax),
+                      counterexample=cex, detail=f"gamma_min(2-gamma_max) = {gmin * (2 - gmax):g} <= 0"
+                      + (f"; V increases: {_describe(cex)}" if cex else ""), seconds=time.perf_counter() - t0)
+    # cheap first: readable witness points (a refutation needs no proof attempt)
+    cex = find_counterexample(kind, law)
+    if cex is not None:
+        return Result(**base, method=Method.WITNESS, verdict=Verdict.REFUTED, margin=cex["margin"],
+                      counterexample=cex, detail=_describe(cex), seconds=time.perf_counter() - t0)
+    T = _smt.law_terms(law, free_gamma=free, ebar_variable=True)
     o = T.out
     hyps = T.admissible() + T.side
     if free:
         hyps += [T.gamma_in >= _smt.rational(gmin), T.gamma_in <= _smt.rational(gmax)]
-    claim = _claim_term(kind, T, o["estimate_next"], o["gamma"], o["f0"], o["norm2"], gmin, gmax)
+    # (27b) is proved as (27a) plus a scalar lemma (lemma chaining, both steps by z3):
+    # gamma in [gamma_min, gamma_max], q >= 0, dV <= -gamma(2-gamma) q  =>  dV <= -gamma_min(2-gamma_max) q
+    proof_kind = "lyapunov-27a" if kind == "lyapunov-27b" else kind
+    claim = _claim_term(proof_kind, T, o["estimate_next"], o["gamma"], o["f0"], o["norm2"], gmin, gmax)
     act = o["active"] == 1
     cases = [(o["ebar"] > 0, act), (o["ebar"] < 0, act), (o["ebar"] == 0, act), (z3.Not(act),)]
     # N_t > 0 is part of what is proved: the divisor of (20) never vanishes
     claim = z3.And(claim, o["norm2"] > 0)
     out = _smt.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms)
-    base = dict(claim=kind, equations=EQUATIONS[kind], statement=STATEMENTS[kind], variant=variant_name(law),
-                d=law.d, expected=expected)
-    how = ("gamma abstracted to [gamma_min, gamma_max] = "
-           f"[{gmin:g}, {gmax:g}] (policy range: gain-25)" if free else f"fixed gamma = {gmin:g}")
-    if out.status == "unsat":
+    if out.status == "unsat" and kind == "lyapunov-27b":
+        lem = _scalar_lemma(gmin, gmax, timeout_ms)
+        if lem.status == "unsat":
+            return Result(**base, method=Method.SMT, verdict=Verdict.PROVED,
+                          detail=f"(27a) 4-case split + scalar lemma, {how}", seconds=time.perf_counter() - t0)
+        out = lem
+    elif out.status == "unsat":
         return Result(**base, method=Method.SMT, verdict=Verdict.PROVED,
                       detail=f"4-case split, {how}", seconds=time.perf_counter() - t0)
-    cex = find_counterexample(kind, law, timeout_ms=min(timeout_ms, 3000))
-    if cex is not None:
-        return Result(**base, method=Method.WITNESS, verdict=Verdict.REFUTED, margin=cex["margin"],
-                      counterexample=cex, detail=_describe(cex), seconds=time.perf_counter() - t0)
     return Result(**base, method=Method.SMT, verdict=Verdict.INCONCLUSIVE,
                   detail=f"z3 {out.status} ({how}); no counterexample among witness points",
                   seconds=time.perf_counter() - t0)
+
+
+def _scalar_lemma(gmin: float, gmax: float, timeout_ms: int):
+    import z3
+
+    gam, q, dV = z3.Reals("gamma q dV")
+    R = _smt.rational
+    hyps = [gam >= R(gmin), gam <= R(gmax), q >= 0, dV <= -gam * (2 - gam) * q]
+    return _smt.prove(hyps, dV <= -R(gmin) * (2 - R(gmax)) * q, timeout_ms=timeout_ms)
 
 
 def _describe(cex) -> str:
@@ -113,7 +139,7 @@ def witness_truth(law: AdaptiveLaw, est, ebar: float, D0: float) -> np.ndarray:
     return true
 
 
-def find_counterexample(kind: str, law: AdaptiveLaw, *, timeout_ms: int = 3000) -> dict | None:
+def find_counterexample(kind: str, law: AdaptiveLaw) -> dict | None:
     """A concrete violation of ``kind`` for ``law`` at its own gamma_t, or None.
 
     Tries readable candidate points with the witness truth, each confirmed (i) exactly with
@@ -175,7 +201,7 @@ def check_exact_condition(law: AdaptiveLaw, *, expected: Expect = Expect.INFO,
     if law.variant.printed_dead_zone:
         return Result(**base, method=Method.NONE, verdict=Verdict.NOT_CHECKABLE,
                       detail="stated for the corrected dead-zone sign only", seconds=time.perf_counter() - t0)
-    T = _smt.law_terms(law, free_gamma=True)
+    T = _smt.law_terms(law, free_gamma=True, ebar_variable=True)
     o = T.out
     gam, f0, n2, ebar = o["gamma"], o["f0"], o["norm2"], o["ebar"]
     chi2 = sum(c * c for c in T.chi)

@@ -1,0 +1,74 @@
+"""``symadapt check``: run the claim checks and print the report.
+
+Exit code 0 when every claim for the corrected law is proved or holds and every expected
+refutation of a printed form is found; 1 otherwise; 2 for bad arguments.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from symadapt import Variant
+
+from .registry import BY_ID
+
+
+def _ds(text: str) -> tuple[int, ...]:
+    try:
+        out = tuple(int(t) for t in text.split(",") if t.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"--d: expected a comma list of integers >= 1, received {text!r}") from None
+    if not out or any(k < 1 for k in out):
+        raise argparse.ArgumentTypeError(f"--d: expected a comma list of integers >= 1, received {text!r}")
+    return out
+
+
+def _variant(text: str) -> Variant:
+    for v in Variant:
+        if text in (v.value, v.name.lower(), v.name):
+            return v
+    raise argparse.ArgumentTypeError(
+        f"--variant: expected one of {', '.join(v.value for v in Variant)}, received {text!r}")
+
+
+def _claim(text: str) -> str:
+    if text not in BY_ID:
+        raise argparse.ArgumentTypeError(f"--claim: expected one of {', '.join(BY_ID)}, received {text!r}")
+    return text
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--d", type=_ds, default=(1, 2, 3), metavar="1,2,3",
+                        help="dimensions d for the per-step (SMT) claims (default 1,2,3)")
+    parser.add_argument("--variant", type=_variant, action="append", dest="variants", metavar="VARIANT",
+                        help="law variant(s): " + ", ".join(v.value for v in Variant) + " (default: all)")
+    parser.add_argument("--claim", type=_claim, action="append", dest="claims", metavar="ID",
+                        help="only these claim ids (repeatable): " + ", ".join(BY_ID))
+    parser.add_argument("--json", metavar="PATH", help="write the report as JSON")
+    parser.add_argument("--markdown", metavar="PATH", help="write the report as a Markdown table")
+    parser.add_argument("--quick", action="store_true", help="shorter trajectories and Monte Carlo runs")
+    parser.add_argument("--quiet", action="store_true", help="no per-claim progress lines")
+
+
+def run(args: argparse.Namespace) -> int:
+    from . import run_all
+    from .report import format_row, format_table
+
+    def progress(r, k, n):
+        if not args.quiet:
+            print(f"[{k:3d}/{n}] {format_row(r)}", file=sys.stderr, flush=True)
+
+    variants = tuple(args.variants) if args.variants else tuple(Variant)
+    report = run_all(d=args.d, variants=variants, quick=args.quick, claims=args.claims, progress=progress)
+    print(format_table(report.results))
+    fails = report.failures()
+    print(f"\n{len(report.results)} checks in {report.seconds:.1f} s: "
+          f"{'PASS' if report.ok else f'FAIL ({len(fails)} not as expected)'}")
+    for r in fails:
+        print(f"  not as expected: {r.claim} [{r.variant}, d={r.d}] expected {r.expected.value}, got {r.verdict.value}")
+    if args.json:
+        report.to_json(args.json)
+    if args.markdown:
+        report.to_markdown(args.markdown)
+    return 0 if report.ok else 1
