@@ -40,6 +40,25 @@ class Z3Translation:
     def __getitem__(self, name):
         return self.outputs[name]
 
+    def evaluate(self, term, assignment: dict) -> float:
+        """Value of ``term`` at ``assignment`` (z3 input const -> number). Exact rationals
+        when the term has no sqrt; otherwise the side conditions are solved and the
+        algebraic value approximated to 30 digits."""
+        if not self.sqrt_args:
+            return float(evaluate(term, assignment))
+        z3 = _z3()
+        s = z3.Solver()
+        s.add(*self.side_conditions)
+        s.add(*[k == real_value(float(v)) for k, v in assignment.items()])
+        if s.check() != z3.sat:
+            raise ValueError("sqrt side conditions are unsatisfiable at this point (negative argument)")
+        val = s.model().eval(term, model_completion=True)
+        if z3.is_algebraic_value(val):
+            val = val.approx(30)
+        if z3.is_true(val) or z3.is_false(val):
+            return float(z3.is_true(val))
+        return float(Fraction(val.numerator_as_long(), val.denominator_as_long()))
+
     def scalar(self, name):
         """The single term of a scalar output."""
         vals = self.outputs[name]
