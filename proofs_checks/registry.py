@@ -62,7 +62,7 @@ CLAIMS: tuple[Claim, ...] = (
           "gain_policy", "symadapt/simulate.py simulate_batch", per_d=False, expect={C: _H}),
     Claim("lemma-a-step", ("(15)", "(23)", "(24)"), "D_t >= D_{t-1}, eps_t >= eps_{t-1}", "structure",
           "symadapt/law.py AdaptiveLaw.expressions", per_d=True, expect={C: _H, PDZ: _R, PN: _H, P: _R}),
-    Claim("lemma-a", ("Lemma a)",), "D_t, eps_t non-decreasing, bounded by D*+sqrt(V_0), eps*+sqrt(V_0)",
+    Claim("lemma-a", ("(23)", "(24)", "Lemma a)"), "D_t, eps_t non-decreasing, bounded by D*+sqrt(V_0), eps*+sqrt(V_0)",
           "trajectories", "symadapt/simulate.py simulate_batch", per_d=False, expect={C: _H, PDZ: _R, PN: _I, P: _R}),
     Claim("lemma-b", ("(29)", "Lemma b)"), "sum f0^2/N_t <= V_0/(gamma_min(2-gamma_max))", "trajectories",
           "symadapt/simulate.py simulate_batch", per_d=False, expect={C: _H, PDZ: _R, PN: _I, P: _R}),

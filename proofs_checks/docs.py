@@ -1,0 +1,144 @@
+"""docs/equations.md: every numbered equation (1)-(35) -> code -> checks and verdicts.
+
+    python -m proofs_checks.docs            # run the checks, rewrite docs/equations.md
+
+The claim column is generated from the registry; tests/test_proofs_equations_doc.py checks
+that the file on disk still matches the registry (so the map cannot silently go stale).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from .registry import CLAIMS, NOT_CHECKED
+
+# equation -> (what it is, where it lives in the code)
+EQUATIONS: dict[str, tuple[str, str]] = {
+    "(1)": ("plant y_t = f(x_{t-1}) + b u_{t-1} + v_t", "symadapt/plant.py Plant.output_expression"),
+    "(2)": ("model f^(x, theta) = theta^T phi(x)", "symadapt/basis.py Basis; symadapt/plant.py"),
+    "(3)": ("LP form with Delta_t", "symadapt/plant.py Plant.output_expression"),
+    "(4)": ("Delta_t = f - theta^T phi", "symadapt/plant.py (true_f mismatch enters Delta)"),
+    "(5)": ("sector bound ||phi|| <= k1||x|| + k0 (A1)", "proofs_checks/sector.py sector_constants"),
+    "(6)": ("|v_t| <= eps (A2)", "symadapt/signals.py Scenario.eps_bound, bounds_hold"),
+    "(7)": ("|Delta_t| <= delta_t g_t, delta <= D (A3)", "symadapt/signals.py Scenario.D_bound, bounds_hold"),
+    "(8)": ("e_t = y* - y_t", "symadapt/simulate.py SimulationResult.e"),
+    "(9)": ("non-adaptive control u = (y* - theta^T phi)/b", "symadapt/controller.py control_expression (true params)"),
+    "(10)": ("|e_t| <= eps + g_t D (non-adaptive)", "proofs_checks/structure.py check_bound10"),
+    "(11)": ("certainty-equivalence control", "symadapt/controller.py control_expression"),
+    "(12)": ("b_t != 0", "symadapt/gain.py SingularityAvoidingGain"),
+    "(13)": ("theta0 = [theta, b]", "symadapt/law.py (estimate[:d+1])"),
+    "(14)": ("inequalities |y - theta^T phi - b u| <= eps + D g", "proofs_checks/structure.py"),
+    "(15)": ("dead zone f0 (corrected sign: |e| - D0)", "symadapt/law.py AdaptiveLaw.expressions"),
+    "(16)": ("identification error ebar_t", "symadapt/law.py AdaptiveLaw.expressions"),
+    "(17)": ("w_t = [chi sign ebar, g, 1]", "symadapt/law.py AdaptiveLaw.expressions"),
+    "(18)": ("chi_{t-1} = [phi(x_{t-1}), u_{t-1}]", "symadapt/controller.py ClosedLoop.step_function"),
+    "(19)": ("extended estimate [theta, b, D, eps]", "symadapt/law.py (estimate ordering)"),
+    "(20)": ("update normalized by ||w||^2", "symadapt/law.py AdaptiveLaw.expressions"),
+    "(21)": ("D0(t) = eps_{t-1} + D_{t-1} g_t", "symadapt/law.py AdaptiveLaw.expressions"),
+    "(22)": ("theta0 update (printed normalization 1+||chi||^2+g)", "symadapt/law.py (Variant)"),
+    "(23)": ("D_t update", "symadapt/law.py AdaptiveLaw.expressions"),
+    "(24)": ("eps_t update", "symadapt/law.py AdaptiveLaw.expressions"),
+    "(25)": ("0 < gamma_min <= gamma_t <= gamma_max < 2", "symadapt/gain.py"),
+    "(26)": ("V_t = ||theta~0 - theta~0(t)||^2", "symadapt/simulate.py (V); proofs_checks/_smt.py LawTerms.V"),
+    "(27)": ("per-step decrease of V", "proofs_checks/lyapunov.py"),
+    "(28)": ("V_t <= V_{t-1}", "proofs_checks/lyapunov.py, trajectories.py"),
+    "(29)": ("sum bound on f0^2/N", "proofs_checks/trajectories.py check_lemma_b"),
+    "(30)": ("f0^2/N -> 0", "proofs_checks/trajectories.py check_ratio"),
+    "(31)": ("ultimate bound (well-posed: limsup(|e_t| - eps_inf - D_inf g_t) <= 0)",
+             "proofs_checks/trajectories.py check_ultimate; structure.py check_ultimate_step"),
+    "(32)": ("|u| linearly bounded", "proofs_checks/trajectories.py check_linear_bound"),
+    "(33)": ("||chi|| <= C3 max|e| + C4", "proofs_checks/trajectories.py check_linear_bound"),
+    "(34)": ("||chi|| <= C5 max|f0| + C6", "proofs_checks/trajectories.py check_linear_bound"),
+    "(35)": ("f0 -> 0", "proofs_checks/trajectories.py check_ratio"),
+}
+
+
+def parse(text: str) -> dict[str, list[str]]:
+    """equation -> claim ids, read back from a rendered docs/equations.md."""
+    import re
+
+    out = {}
+    for line in text.splitlines():
+        if not line.startswith("| ("):
+            continue
+        cells = [c.strip() for c in re.split(r"(?<!\\)\|", line)[1:-1]]
+        out[cells[0]] = re.findall(r"`([a-z0-9-]+)`", cells[3])
+    return out
+
+
+def claims_for(eq: str) -> list[str]:
+    return [c.id for c in CLAIMS if eq in c.equations]
+
+
+def table(verdicts: dict[str, str] | None = None) -> str:
+    """The Markdown table; ``verdicts`` maps claim id -> corrected-law verdict summary."""
+    lines = ["| eq. | what | code | checks | verdict (corrected law) |", "|---|---|---|---|---|"]
+    for eq, (what, code) in EQUATIONS.items():
+        ids = claims_for(eq)
+        if ids:
+            chk = ", ".join(f"`{i}`" for i in ids)
+            ver = "; ".join(f"{i}: {verdicts.get(i, 'not run')}" for i in ids) if verdicts else "see `symadapt check`"
+        else:
+            chk = "-"
+            ver = "no check of its own: " + NOT_CHECKED.get(eq, "definition")
+        cells = [eq, what, code, chk, ver]
+        lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def verdict_summary(report) -> dict[str, str]:
+    out: dict[str, list] = {}
+    for r in report.results:
+        if r.variant == "corrected" or r.variant.startswith("basis paper") or r.variant in ("plant", "section 5 plant"):
+            out.setdefault(r.claim, []).append(r)
+    summ = {}
+    for cid, rs in out.items():
+        verdicts = sorted({r.verdict.value for r in rs})
+        ds = sorted({r.d for r in rs if r.d is not None})
+        summ[cid] = "/".join(verdicts) + (f" (d={','.join(map(str, ds))})" if len(ds) > 1 else "")
+    return summ
+
+
+HEADER = """# Equations -> code -> checks
+
+Every numbered equation of the paper, where it lives in symadapt, which check of
+`symadapt check` covers it and the verdict measured for the corrected law (default
+settings, d = 1, 2, 3). Printed-form verdicts and the evidence are in docs/errata.md.
+Generated by `python -m proofs_checks.docs`; tests/test_proofs_equations_doc.py keeps the
+check column in sync with proofs_checks/registry.py.
+
+## Symbols
+
+| paper | code |
+|---|---|
+| theta, b | `estimate[:d]`, `estimate[d]` |
+| D_t, eps_t | `estimate[d+1]`, `estimate[d+2]` |
+| chi_{t-1} | `chi` = [phi(x_{t-1}), u_{t-1}] |
+| ebar_t, f0, D0(t) | `ebar`, `f0`, `D0` (law outputs) |
+| ||w_t||^2 (or the printed 1+||chi||^2+g) | `norm2` |
+| gamma_t | `gamma` |
+| V_t | `V` (SimulationResult, BatchResult) |
+
+## Map
+
+"""
+
+
+def render(report=None) -> str:
+    return HEADER + table(verdict_summary(report) if report is not None else None)
+
+
+def main(argv=None) -> int:
+    from . import run_all
+
+    rep = run_all()
+    path = Path(__file__).resolve().parent.parent / "docs" / "equations.md"
+    path.parent.mkdir(exist_ok=True)
+    path.write_text(render(rep))
+    print(f"wrote {path} ({'PASS' if rep.ok else 'FAIL'}, {rep.seconds:.1f} s)")
+    return 0 if rep.ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
