@@ -40,7 +40,9 @@ def _nosplit(law, timeout_ms):
     T = _smt.law_terms(law, free_gamma=True, ebar_variable=True)
     o = T.out
     hyps = T.admissible() + T.side + [T.gamma_in >= _smt.rational(gmin), T.gamma_in <= _smt.rational(gmax)]
-    claim = lyapunov._claim_term("lyapunov-27a", T, o["estimate_next"], o["gamma"], o["f0"], o["norm2"], gmin, gmax)
+    claim = lyapunov._claim_term(
+        "lyapunov-27a", T, o["estimate_next"], o["gamma"], o["f0"], o["norm2"], gmin, gmax
+    )
     out = _smt.prove(hyps, claim, timeout_ms=timeout_ms)
     return {"unsat": "proved"}.get(out.status, out.status if out.status != "unknown" else "timeout")
 
@@ -60,22 +62,37 @@ def main(argv) -> int:
     print("-" * len(head))
     for d in range(1, a.max_d + 1):
         law = sa.AdaptiveLaw(d)
-        t27, v27 = _time(lambda: lyapunov.check("lyapunov-27a", law).verdict.value, a.repeats)
-        t28, v28 = _time(lambda: lyapunov.check("lyapunov-28", law).verdict.value, a.repeats)
-        tla, vla = _time(lambda: structure.check_monotone(law).verdict.value, a.repeats)
-        tns, vns = _time(lambda: _nosplit(law, NOSPLIT_TIMEOUT_MS), 1)
-        rows.append(dict(d=d, t27a_split_s=t27, t28_split_s=t28, t_lemma_a_s=tla, t27a_nosplit_s=tns,
-                         v27a=v27, v28=v28, v_lemma_a=vla, v27a_nosplit=vns))
-        print(f"{d:>2} {t27:>11.3f}s {t28:>10.3f}s {tla:>8.3f}s {tns:>13.3f}s  {v27}, {v28}, {vla}, 1-query: {vns}",
-              flush=True)
+        t27, v27 = _time(lambda law=law: lyapunov.check("lyapunov-27a", law).verdict.value, a.repeats)
+        t28, v28 = _time(lambda law=law: lyapunov.check("lyapunov-28", law).verdict.value, a.repeats)
+        tla, vla = _time(lambda law=law: structure.check_monotone(law).verdict.value, a.repeats)
+        tns, vns = _time(lambda law=law: _nosplit(law, NOSPLIT_TIMEOUT_MS), 1)
+        rows.append(
+            dict(
+                d=d,
+                t27a_split_s=t27,
+                t28_split_s=t28,
+                t_lemma_a_s=tla,
+                t27a_nosplit_s=tns,
+                v27a=v27,
+                v28=v28,
+                v_lemma_a=vla,
+                v27a_nosplit=vns,
+            )
+        )
+        print(
+            f"{d:>2} {t27:>11.3f}s {t28:>10.3f}s {tla:>8.3f}s {tns:>13.3f}s  "
+            f"{v27}, {v28}, {vla}, 1-query: {vns}",
+            flush=True,
+        )
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     with (out / "proofs.csv").open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    (out / "proofs.json").write_text(json.dumps(dict(repeats=a.repeats, nosplit_timeout_ms=NOSPLIT_TIMEOUT_MS,
-                                                     rows=rows), indent=2))
+    (out / "proofs.json").write_text(
+        json.dumps(dict(repeats=a.repeats, nosplit_timeout_ms=NOSPLIT_TIMEOUT_MS, rows=rows), indent=2)
+    )
     print(f"wrote {out / 'proofs.csv'} and {out / 'proofs.json'}")
     ok = all(r["v27a"] == "proved" and r["v28"] == "proved" for r in rows)
     return 0 if ok else 1

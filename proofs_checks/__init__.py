@@ -17,7 +17,6 @@ from typing import Callable, Iterable
 import symadapt as sa
 from symadapt import Variant
 
-from . import registry
 from .registry import BY_ID, CLAIMS, Claim
 from .report import Expect, Method, Report, Result, Verdict
 
@@ -33,8 +32,14 @@ def _law(variant: Variant, d: int) -> sa.AdaptiveLaw:
     return sa.AdaptiveLaw(d, variant=variant)
 
 
-def run_claim(claim: Claim | str, law: sa.AdaptiveLaw, *, quick: bool = False,
-              expected: Expect | None = None, timeout_ms: int | None = None) -> Result:
+def run_claim(
+    claim: Claim | str,
+    law: sa.AdaptiveLaw,
+    *,
+    quick: bool = False,
+    expected: Expect | None = None,
+    timeout_ms: int | None = None,
+) -> Result:
     """Check one claim for one law (any law, including deliberately broken ones)."""
     from . import _smt, gain_policy, lyapunov, structure, trajectories
 
@@ -65,19 +70,38 @@ def run_claim(claim: Claim | str, law: sa.AdaptiveLaw, *, quick: bool = False,
     ex = sa.paper_example(seed=0)
     if cid == "compat-14":
         s = ex.scenario
-        return structure.check_compat_bounds(ex.plant, eps_bound=s.eps_bound, D_bound=s.D_bound, eps=s.eps_bound,
-                                             D=s.D_bound, expected=exp, label="section 5 plant", timeout_ms=tmo)
+        return structure.check_compat_bounds(
+            ex.plant,
+            eps_bound=s.eps_bound,
+            D_bound=s.D_bound,
+            eps=s.eps_bound,
+            D=s.D_bound,
+            expected=exp,
+            label="section 5 plant",
+            timeout_ms=tmo,
+        )
     if cid == "bound-10":
         s = ex.scenario
-        return structure.check_bound10(ex.plant, law if law.d == ex.plant.d else ex.law, eps=s.eps_bound,
-                                       D=s.D_bound, expected=exp, timeout_ms=tmo)
+        return structure.check_bound10(
+            ex.plant,
+            law if law.d == ex.plant.d else ex.law,
+            eps=s.eps_bound,
+            D=s.D_bound,
+            expected=exp,
+            timeout_ms=tmo,
+        )
     if cid == "sector-5":
         from .sector import sector_constants
 
         return sector_constants(ex.plant.basis, expected=exp).evidence
-    fns: dict[str, Callable] = {"lemma-a": trajectories.check_lemma_a, "lemma-b": trajectories.check_lemma_b,
-                                "traj-28": trajectories.check_V_traj, "ktl-30": trajectories.check_ratio,
-                                "ktl-34": trajectories.check_linear_bound, "ultimate-31": trajectories.check_ultimate}
+    fns: dict[str, Callable] = {
+        "lemma-a": trajectories.check_lemma_a,
+        "lemma-b": trajectories.check_lemma_b,
+        "traj-28": trajectories.check_V_traj,
+        "ktl-30": trajectories.check_ratio,
+        "ktl-34": trajectories.check_linear_bound,
+        "ultimate-31": trajectories.check_ultimate,
+    }
     if cid in fns:
         t0 = time.perf_counter()
         runs, steps = (QUICK_RUNS, QUICK_STEPS) if quick else (TRAJ_RUNS, TRAJ_STEPS)
@@ -99,9 +123,16 @@ def _parse_variants(variants) -> tuple[Variant, ...]:
     return out
 
 
-def run_all(*, d: Iterable[int] = (1, 2, 3), variants: Iterable[Variant] = tuple(Variant), quick: bool = False,
-            claims: Iterable[str] | None = None, progress: Callable[[Result, int, int], None] | None = None,
-            extra_bases: bool = True, timeout_ms: int | None = None) -> Report:
+def run_all(
+    *,
+    d: Iterable[int] = (1, 2, 3),
+    variants: Iterable[Variant] = tuple(Variant),
+    quick: bool = False,
+    claims: Iterable[str] | None = None,
+    progress: Callable[[Result, int, int], None] | None = None,
+    extra_bases: bool = True,
+    timeout_ms: int | None = None,
+) -> Report:
     """Check every registered claim for each variant (and each d for per-step claims).
 
     ``quick`` shortens trajectories and Monte Carlo runs. ``progress(result, k, n)`` is
@@ -122,7 +153,7 @@ def run_all(*, d: Iterable[int] = (1, 2, 3), variants: Iterable[Variant] = tuple
         for v in vs:
             if v not in c.expect:
                 continue
-            for k in (ds if c.per_d else (1,)):
+            for k in ds if c.per_d else (1,):
                 jobs.append((c, v, k))
     extra = []
     if extra_bases and (wanted is None or "sector-5" in wanted):

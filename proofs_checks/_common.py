@@ -71,5 +71,18 @@ def default_gain_kind(law: AdaptiveLaw) -> str:
     return "singularity-avoiding" if isinstance(law.gain, SingularityAvoidingGain) else "fixed"
 
 
-__all__ = ["Expect", "Method", "Result", "Verdict", "_smt", "gain_range", "uses_free_gamma", "variant_name",
-           "timed", "candidate_points", "fraction_dict", "as_float_list", "is_printed"]
+__all__ = [
+    "Expect",
+    "Method",
+    "Result",
+    "Verdict",
+    "_smt",
+    "gain_range",
+    "uses_free_gamma",
+    "variant_name",
+    "timed",
+    "candidate_points",
+    "fraction_dict",
+    "as_float_list",
+    "is_printed",
+]

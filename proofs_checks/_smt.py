@@ -53,8 +53,13 @@ def law_function(law: AdaptiveLaw, *, free_gamma: bool) -> cs.Function:
     s = twin.symbols
     out = twin.expressions(**s)
     names = ("estimate_next", "gamma", "ebar", "f0", "D0", "active", "norm2")
-    return cs.Function("adaptive_law_update_free_gamma", [s["estimate"], s["chi"], s["g"], s["y"], sym],
-                       [out[k] for k in names], ["estimate", "chi", "g", "y", "gamma_in"], list(names))
+    return cs.Function(
+        "adaptive_law_update_free_gamma",
+        [s["estimate"], s["chi"], s["g"], s["y"], sym],
+        [out[k] for k in names],
+        ["estimate", "chi", "g", "y", "gamma_in"],
+        list(names),
+    )
 
 
 @dataclass
@@ -83,7 +88,7 @@ class LawTerms:
         return self.true[self.d + 2]
 
     def noise(self):
-        return self.y - sum(c * t for c, t in zip(self.chi, self.theta0_true))
+        return self.y - sum(c * t for c, t in zip(self.chi, self.theta0_true, strict=True))
 
     def admissible(self):
         """(3), (6), (7): the true vector explains y within eps* + D* g."""
@@ -93,7 +98,7 @@ class LawTerms:
 
     def V(self, p):
         """(26): ||true - p||^2."""
-        return sum((a - b) * (a - b) for a, b in zip(self.true, p))
+        return sum((a - b) * (a - b) for a, b in zip(self.true, p, strict=True))
 
     def variables(self):
         v = self.est + self.chi + [self.g, self.y] + self.true
@@ -112,8 +117,11 @@ def law_terms(law: AdaptiveLaw, *, free_gamma: bool, ebar_variable: bool = False
     est = [z3.Real(f"theta{i + 1}") for i in range(d)] + [z3.Real("b"), z3.Real("D"), z3.Real("eps")]
     chi = [z3.Real(f"phi{i + 1}") for i in range(d)] + [z3.Real("u")]
     g, y = z3.Real("g"), z3.Real("y")
-    true = [z3.Real(f"theta{i + 1}_true") for i in range(d)] + [z3.Real("b_true"), z3.Real("D_true"),
-                                                                 z3.Real("eps_true")]
+    true = [z3.Real(f"theta{i + 1}_true") for i in range(d)] + [
+        z3.Real("b_true"),
+        z3.Real("D_true"),
+        z3.Real("eps_true"),
+    ]
     inputs = {"estimate": est, "chi": chi, "g": [g], "y": [y]}
     gin = None
     if free_gamma:
@@ -123,15 +131,16 @@ def law_terms(law: AdaptiveLaw, *, free_gamma: bool, ebar_variable: bool = False
     outs, divs, side = tr.outputs, tr.divisors, tr.side_conditions
     if ebar_variable:
         e = z3.Real("ebar_var")
-        yv = e + sum(c * q for c, q in zip(chi, est[: d + 1]))
+        yv = e + sum(c * q for c, q in zip(chi, est[: d + 1], strict=True))
         sub = (y, yv)
         outs = {k: [z3.substitute(x, sub) for x in v] for k, v in outs.items()}
         divs = [z3.substitute(x, sub) for x in divs]
         side = [z3.substitute(x, sub) for x in side]
         y = yv
     out = {k: (v if len(v) > 1 else v[0]) for k, v in outs.items()}
-    return LawTerms(d=d, est=est, chi=chi, g=g, y=y, gamma_in=gin, true=true, out=out,
-                    divisors=divs, side=side)
+    return LawTerms(
+        d=d, est=est, chi=chi, g=g, y=y, gamma_in=gin, true=true, out=out, divisors=divs, side=side
+    )
 
 
 @dataclass
@@ -191,6 +200,7 @@ def rational(x) -> Any:
 
 def casadi_eval(law: AdaptiveLaw, est, chi, g, y) -> dict[str, np.ndarray]:
     """Re-evaluate the law's own CasADi Function (double precision)."""
-    res = law.casadi_function()(estimate=np.asarray(est, float), chi=np.asarray(chi, float),
-                                g=float(g), y=float(y))
+    res = law.casadi_function()(
+        estimate=np.asarray(est, float), chi=np.asarray(chi, float), g=float(g), y=float(y)
+    )
     return {k: np.array(v).ravel() for k, v in res.items()}

@@ -18,7 +18,9 @@ def _ds(text: str) -> tuple[int, ...]:
     try:
         out = tuple(int(t) for t in text.split(",") if t.strip())
     except ValueError:
-        raise argparse.ArgumentTypeError(f"--d: expected a comma list of integers >= 1, received {text!r}") from None
+        raise argparse.ArgumentTypeError(
+            f"--d: expected a comma list of integers >= 1, received {text!r}"
+        ) from None
     if not out or any(k < 1 for k in out):
         raise argparse.ArgumentTypeError(f"--d: expected a comma list of integers >= 1, received {text!r}")
     return out
@@ -29,7 +31,8 @@ def _variant(text: str) -> Variant:
         if text in (v.value, v.name.lower(), v.name):
             return v
     raise argparse.ArgumentTypeError(
-        f"--variant: expected one of {', '.join(v.value for v in Variant)}, received {text!r}")
+        f"--variant: expected one of {', '.join(v.value for v in Variant)}, received {text!r}"
+    )
 
 
 def _claim(text: str) -> str:
@@ -39,12 +42,29 @@ def _claim(text: str) -> str:
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--d", type=_ds, default=(1, 2, 3), metavar="1,2,3",
-                        help="dimensions d for the per-step (SMT) claims (default 1,2,3)")
-    parser.add_argument("--variant", type=_variant, action="append", dest="variants", metavar="VARIANT",
-                        help="law variant(s): " + ", ".join(v.value for v in Variant) + " (default: all)")
-    parser.add_argument("--claim", type=_claim, action="append", dest="claims", metavar="ID",
-                        help="only these claim ids (repeatable): " + ", ".join(BY_ID))
+    parser.add_argument(
+        "--d",
+        type=_ds,
+        default=(1, 2, 3),
+        metavar="1,2,3",
+        help="dimensions d for the per-step (SMT) claims (default 1,2,3)",
+    )
+    parser.add_argument(
+        "--variant",
+        type=_variant,
+        action="append",
+        dest="variants",
+        metavar="VARIANT",
+        help="law variant(s): " + ", ".join(v.value for v in Variant) + " (default: all)",
+    )
+    parser.add_argument(
+        "--claim",
+        type=_claim,
+        action="append",
+        dest="claims",
+        metavar="ID",
+        help="only these claim ids (repeatable): " + ", ".join(BY_ID),
+    )
     parser.add_argument("--json", metavar="PATH", help="write the report as JSON")
     parser.add_argument("--markdown", metavar="PATH", help="write the report as a Markdown table")
     parser.add_argument("--quick", action="store_true", help="shorter trajectories and Monte Carlo runs")
@@ -63,10 +83,15 @@ def run(args: argparse.Namespace) -> int:
     report = run_all(d=args.d, variants=variants, quick=args.quick, claims=args.claims, progress=progress)
     print(format_table(report.results))
     fails = report.failures()
-    print(f"\n{len(report.results)} checks in {report.seconds:.1f} s: "
-          f"{'PASS' if report.ok else f'FAIL ({len(fails)} not as expected)'}")
+    print(
+        f"\n{len(report.results)} checks in {report.seconds:.1f} s: "
+        f"{'PASS' if report.ok else f'FAIL ({len(fails)} not as expected)'}"
+    )
     for r in fails:
-        print(f"  not as expected: {r.claim} [{r.variant}, d={r.d}] expected {r.expected.value}, got {r.verdict.value}")
+        print(
+            f"  not as expected: {r.claim} [{r.variant}, d={r.d}] "
+            f"expected {r.expected.value}, got {r.verdict.value}"
+        )
     if args.json:
         report.to_json(args.json)
     if args.markdown:

@@ -23,7 +23,10 @@ EQUATIONS: dict[str, tuple[str, str]] = {
     "(6)": ("|v_t| <= eps (A2)", "symadapt/signals.py Scenario.eps_bound, bounds_hold"),
     "(7)": ("|Delta_t| <= delta_t g_t, delta <= D (A3)", "symadapt/signals.py Scenario.D_bound, bounds_hold"),
     "(8)": ("e_t = y* - y_t", "symadapt/simulate.py SimulationResult.e"),
-    "(9)": ("non-adaptive control u = (y* - theta^T phi)/b", "symadapt/controller.py control_expression (true params)"),
+    "(9)": (
+        "non-adaptive control u = (y* - theta^T phi)/b",
+        "symadapt/controller.py control_expression (true params)",
+    ),
     "(10)": ("|e_t| <= eps + g_t D (non-adaptive)", "proofs_checks/structure.py check_bound10"),
     "(11)": ("certainty-equivalence control", "symadapt/controller.py control_expression"),
     "(12)": ("b_t != 0", "symadapt/gain.py SingularityAvoidingGain"),
@@ -40,13 +43,18 @@ EQUATIONS: dict[str, tuple[str, str]] = {
     "(23)": ("D_t update", "symadapt/law.py AdaptiveLaw.expressions"),
     "(24)": ("eps_t update", "symadapt/law.py AdaptiveLaw.expressions"),
     "(25)": ("0 < gamma_min <= gamma_t <= gamma_max < 2", "symadapt/gain.py"),
-    "(26)": ("V_t = ||theta~0 - theta~0(t)||^2", "symadapt/simulate.py (V); proofs_checks/_smt.py LawTerms.V"),
+    "(26)": (
+        "V_t = ||theta~0 - theta~0(t)||^2",
+        "symadapt/simulate.py (V); proofs_checks/_smt.py LawTerms.V",
+    ),
     "(27)": ("per-step decrease of V", "proofs_checks/lyapunov.py"),
     "(28)": ("V_t <= V_{t-1}", "proofs_checks/lyapunov.py, trajectories.py"),
     "(29)": ("sum bound on f0^2/N", "proofs_checks/trajectories.py check_lemma_b"),
     "(30)": ("f0^2/N -> 0", "proofs_checks/trajectories.py check_ratio"),
-    "(31)": ("ultimate bound (well-posed: limsup(|e_t| - eps_inf - D_inf g_t) <= 0)",
-             "proofs_checks/trajectories.py check_ultimate; structure.py check_ultimate_step"),
+    "(31)": (
+        "ultimate bound (well-posed: limsup(|e_t| - eps_inf - D_inf g_t) <= 0)",
+        "proofs_checks/trajectories.py check_ultimate; structure.py check_ultimate_step",
+    ),
     "(32)": ("|u| linearly bounded", "proofs_checks/trajectories.py check_linear_bound"),
     "(33)": ("||chi|| <= C3 max|e| + C4", "proofs_checks/trajectories.py check_linear_bound"),
     "(34)": ("||chi|| <= C5 max|f0| + C6", "proofs_checks/trajectories.py check_linear_bound"),
@@ -78,7 +86,11 @@ def table(verdicts: dict[str, str] | None = None) -> str:
         ids = claims_for(eq)
         if ids:
             chk = ", ".join(f"`{i}`" for i in ids)
-            ver = "; ".join(f"{i}: {verdicts.get(i, 'not run')}" for i in ids) if verdicts else "see `symadapt check`"
+            ver = (
+                "; ".join(f"{i}: {verdicts.get(i, 'not run')}" for i in ids)
+                if verdicts
+                else "see `symadapt check`"
+            )
         else:
             chk = "-"
             ver = "no check of its own: " + NOT_CHECKED.get(eq, "definition")
@@ -90,7 +102,11 @@ def table(verdicts: dict[str, str] | None = None) -> str:
 def verdict_summary(report) -> dict[str, str]:
     out: dict[str, list] = {}
     for r in report.results:
-        if r.variant == "corrected" or r.variant.startswith("basis paper") or r.variant in ("plant", "section 5 plant"):
+        if (
+            r.variant == "corrected"
+            or r.variant.startswith("basis paper")
+            or r.variant in ("plant", "section 5 plant")
+        ):
             out.setdefault(r.claim, []).append(r)
     summ = {}
     for cid, rs in out.items():

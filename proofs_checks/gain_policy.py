@@ -30,14 +30,21 @@ def _model_point(T, model):
     return {k: float(model[k]) for k in keys if k in model}
 
 
-def check_range(law: AdaptiveLaw, *, expected: Expect = Expect.INFO,
-                timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Result:
+def check_range(
+    law: AdaptiveLaw, *, expected: Expect = Expect.INFO, timeout_ms: int = _smt.QUERY_TIMEOUT_MS
+) -> Result:
     import z3
 
     t0 = time.perf_counter()
     gmin, gmax = gain_range(law)
-    base = dict(claim="gain-25", equations="(25)", statement="0 < gamma_min <= gamma_t <= gamma_max < 2",
-                variant=variant_name(law), d=law.d, expected=expected)
+    base = dict(
+        claim="gain-25",
+        equations="(25)",
+        statement="0 < gamma_min <= gamma_t <= gamma_max < 2",
+        variant=variant_name(law),
+        d=law.d,
+        expected=expected,
+    )
     T = _smt.law_terms(law, free_gamma=False)
     gam = T.out["gamma"]
     R = _smt.rational
@@ -45,35 +52,58 @@ def check_range(law: AdaptiveLaw, *, expected: Expect = Expect.INFO,
     hyps = [T.g >= 0] + T.side
     out = _smt.prove(hyps, claim, timeout_ms=timeout_ms, variables=T.est + T.chi + [T.g, T.y])
     if out.status == "unsat":
-        return Result(**base, method=Method.SMT, verdict=Verdict.PROVED,
-                      detail=f"gamma_t in [{gmin:g}, {gmax:g}] for all inputs", seconds=time.perf_counter() - t0)
+        return Result(
+            **base,
+            method=Method.SMT,
+            verdict=Verdict.PROVED,
+            detail=f"gamma_t in [{gmin:g}, {gmax:g}] for all inputs",
+            seconds=time.perf_counter() - t0,
+        )
     if out.status == "sat":
         pt = _model_point(T, out.model)
-        res = _smt.casadi_eval(law, [pt[str(v)] for v in T.est], [pt[str(v)] for v in T.chi],
-                               pt["g"], pt["y"])
+        res = _smt.casadi_eval(
+            law, [pt[str(v)] for v in T.est], [pt[str(v)] for v in T.chi], pt["g"], pt["y"]
+        )
         gnum = float(res["gamma"][0])
         ok_num = (gmin <= gnum <= gmax) and 0 < gnum < 2
-        return Result(**base, method=Method.SMT, verdict=Verdict.REFUTED if not ok_num else Verdict.INCONCLUSIVE,
-                      counterexample=dict(pt, gamma=gnum), margin=min(gnum, 2 - gnum, gnum - gmin, gmax - gnum),
-                      detail=f"gamma_t = {gnum:g} (CasADi re-check)", seconds=time.perf_counter() - t0)
-    return Result(**base, method=Method.SMT, verdict=Verdict.INCONCLUSIVE, detail="z3 unknown",
-                  seconds=time.perf_counter() - t0)
+        return Result(
+            **base,
+            method=Method.SMT,
+            verdict=Verdict.REFUTED if not ok_num else Verdict.INCONCLUSIVE,
+            counterexample=dict(pt, gamma=gnum),
+            margin=min(gnum, 2 - gnum, gnum - gmin, gmax - gnum),
+            detail=f"gamma_t = {gnum:g} (CasADi re-check)",
+            seconds=time.perf_counter() - t0,
+        )
+    return Result(
+        **base,
+        method=Method.SMT,
+        verdict=Verdict.INCONCLUSIVE,
+        detail="z3 unknown",
+        seconds=time.perf_counter() - t0,
+    )
 
 
 def rho_of(law: AdaptiveLaw) -> float:
     return float(law.gain.rho) if isinstance(law.gain, SingularityAvoidingGain) else 0.0
 
 
-def check_b_ratio(law: AdaptiveLaw, *, expected: Expect = Expect.INFO,
-                  timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Result:
+def check_b_ratio(
+    law: AdaptiveLaw, *, expected: Expect = Expect.INFO, timeout_ms: int = _smt.QUERY_TIMEOUT_MS
+) -> Result:
     import z3
 
     t0 = time.perf_counter()
     rho = rho_of(law)
     d = law.d
-    base = dict(claim="gain-12", equations="(12),(25)",
-                statement="b_{t-1} != 0 -> |b_t| >= rho |b_{t-1}| and b_t != 0",
-                variant=variant_name(law), d=d, expected=expected)
+    base = dict(
+        claim="gain-12",
+        equations="(12),(25)",
+        statement="b_{t-1} != 0 -> |b_t| >= rho |b_{t-1}| and b_t != 0",
+        variant=variant_name(law),
+        d=d,
+        expected=expected,
+    )
     T = _smt.law_terms(law, free_gamma=False)
     b0, b1 = T.est[d], T.out["estimate_next"][d]
     ab = lambda x: z3.If(x >= 0, x, -x)  # noqa: E731
@@ -83,25 +113,42 @@ def check_b_ratio(law: AdaptiveLaw, *, expected: Expect = Expect.INFO,
     cases = [(T.out["ebar"] > 0, act), (T.out["ebar"] < 0, act), (z3.Not(act),)]
     out = _smt.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms, variables=T.est + T.chi + [T.g, T.y])
     if out.status == "unsat":
-        return Result(**base, method=Method.SMT, verdict=Verdict.PROVED, detail=f"rho = {rho:g}, 3-case split",
-                      seconds=time.perf_counter() - t0)
+        return Result(
+            **base,
+            method=Method.SMT,
+            verdict=Verdict.PROVED,
+            detail=f"rho = {rho:g}, 3-case split",
+            seconds=time.perf_counter() - t0,
+        )
     cex = None
     if out.status == "sat":
         cex = _model_point(T, out.model)
     else:
         cex = _zero_b_witness(law)
     if cex is not None:
-        res = _smt.casadi_eval(law, [cex[str(v)] for v in T.est], [cex[str(v)] for v in T.chi], cex["g"], cex["y"])
+        res = _smt.casadi_eval(
+            law, [cex[str(v)] for v in T.est], [cex[str(v)] for v in T.chi], cex["g"], cex["y"]
+        )
         bn = float(res["estimate_next"][d])
         bp = cex[str(T.est[d])]
         viol = abs(bn) < rho * abs(bp) or bn == 0.0
         if viol:
-            return Result(**base, method=Method.SMT if out.status == "sat" else Method.WITNESS,
-                          verdict=Verdict.REFUTED, counterexample=dict(cex, b_next=bn),
-                          margin=abs(bn) - rho * abs(bp), detail=f"b_prev={bp:g} -> b_t={bn:g} (CasADi re-check)",
-                          seconds=time.perf_counter() - t0)
-    return Result(**base, method=Method.SMT, verdict=Verdict.INCONCLUSIVE, detail=f"z3 {out.status}",
-                  seconds=time.perf_counter() - t0)
+            return Result(
+                **base,
+                method=Method.SMT if out.status == "sat" else Method.WITNESS,
+                verdict=Verdict.REFUTED,
+                counterexample=dict(cex, b_next=bn),
+                margin=abs(bn) - rho * abs(bp),
+                detail=f"b_prev={bp:g} -> b_t={bn:g} (CasADi re-check)",
+                seconds=time.perf_counter() - t0,
+            )
+    return Result(
+        **base,
+        method=Method.SMT,
+        verdict=Verdict.INCONCLUSIVE,
+        detail=f"z3 {out.status}",
+        seconds=time.perf_counter() - t0,
+    )
 
 
 def _zero_b_witness(law: AdaptiveLaw):
@@ -111,41 +158,73 @@ def _zero_b_witness(law: AdaptiveLaw):
     gam = float(law.gain.gamma_min)
     # b_t = 1 + gamma (y - 1) / 2 = 0  <=>  y = 1 - 2 / gamma
     y = 1 - 2 / gam
-    names = [f"theta{i + 1}" for i in range(d)] + ["b", "D", "eps"] + [f"phi{i + 1}" for i in range(d)] + ["u"]
+    names = (
+        [f"theta{i + 1}" for i in range(d)] + ["b", "D", "eps"] + [f"phi{i + 1}" for i in range(d)] + ["u"]
+    )
     vals = [0.0] * d + [1.0, 0.0, 0.0] + [0.0] * d + [1.0]
-    pt = dict(zip(names, vals))
+    pt = dict(zip(names, vals, strict=True))
     pt.update(g=0.0, y=y)
     return pt
 
 
-def observed_min_b(law: AdaptiveLaw, *, runs: int = 64, steps: int = 300, seed: int = 0,
-                   expected: Expect = Expect.INFO) -> Result:
+def observed_min_b(
+    law: AdaptiveLaw, *, runs: int = 64, steps: int = 300, seed: int = 0, expected: Expect = Expect.INFO
+) -> Result:
     """Monte Carlo over Section 5 scenarios with random initial estimates (b_0 of either sign,
     small): min_t |b_t| and min_t |b_t|/|b_{t-1}| observed. A uniform bound is not claimed."""
     import symadapt as sa
 
     t0 = time.perf_counter()
-    base = dict(claim="gain-uniform", equations="(12)", statement="min_t |b_t| > 0 along Monte Carlo runs "
-                "(a uniform lower bound is NOT guaranteed by the policy)", variant=variant_name(law), d=law.d,
-                expected=expected)
+    base = dict(
+        claim="gain-uniform",
+        equations="(12)",
+        statement="min_t |b_t| > 0 along Monte Carlo runs "
+        "(a uniform lower bound is NOT guaranteed by the policy)",
+        variant=variant_name(law),
+        d=law.d,
+        expected=expected,
+    )
     if law.d != 1:
-        return Result(**base, method=Method.NONE, verdict=Verdict.NOT_CHECKABLE, detail="runs use the d = 1 plant",
-                      seconds=time.perf_counter() - t0)
+        return Result(
+            **base,
+            method=Method.NONE,
+            verdict=Verdict.NOT_CHECKABLE,
+            detail="runs use the d = 1 plant",
+            seconds=time.perf_counter() - t0,
+        )
     rng = np.random.default_rng(seed)
     plant = sa.paper_example(seed=0).plant
-    scen = [sa.paper_scenario(seed=int(s), steps=steps, G=float(G))
-            for s, G in zip(rng.integers(0, 2**31, runs), rng.choice([1.0, 2.0], runs))]
-    init = np.column_stack([rng.uniform(-3, 3, runs), rng.choice([-1, 1], runs) * rng.uniform(0.05, 2, runs),
-                            np.zeros(runs), np.zeros(runs)])
+    scen = [
+        sa.paper_scenario(seed=int(s), steps=steps, G=float(G))
+        for s, G in zip(rng.integers(0, 2**31, runs), rng.choice([1.0, 2.0], runs), strict=True)
+    ]
+    init = np.column_stack(
+        [
+            rng.uniform(-3, 3, runs),
+            rng.choice([-1, 1], runs) * rng.uniform(0.05, 2, runs),
+            np.zeros(runs),
+            np.zeros(runs),
+        ]
+    )
     res = sa.simulate_batch(plant, law, scen, init)
     b = np.abs(res.estimate[:, :, 1])
     finite = np.isfinite(b)
     bmin = float(np.nanmin(np.where(finite, b, np.nan)))
     ratio = b[:, 1:] / b[:, :-1]
     rmin = float(np.nanmin(np.where(np.isfinite(ratio), ratio, np.nan)))
-    div = int(np.sum(res.diverged_at >= 0)) if np.issubdtype(np.asarray(res.diverged_at).dtype, np.number) else 0
+    div = (
+        int(np.sum(res.diverged_at >= 0))
+        if np.issubdtype(np.asarray(res.diverged_at).dtype, np.number)
+        else 0
+    )
     ok = bmin > 0
-    return Result(**base, method=Method.TRAJECTORY, verdict=Verdict.HOLDS_NUMERICALLY if ok
-                  else Verdict.VIOLATED_NUMERICALLY, margin=bmin, samples=runs * steps,
-                  detail=f"{runs} runs x {steps} steps: min|b_t| = {bmin:.3g}, min ratio {rmin:.3g}, "
-                         f"diverged runs {div}", seconds=time.perf_counter() - t0)
+    return Result(
+        **base,
+        method=Method.TRAJECTORY,
+        verdict=Verdict.HOLDS_NUMERICALLY if ok else Verdict.VIOLATED_NUMERICALLY,
+        margin=bmin,
+        samples=runs * steps,
+        detail=f"{runs} runs x {steps} steps: min|b_t| = {bmin:.3g}, min ratio {rmin:.3g}, "
+        f"diverged runs {div}",
+        seconds=time.perf_counter() - t0,
+    )

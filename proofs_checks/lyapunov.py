@@ -33,8 +33,9 @@ from .report import Expect, Method, Result, Verdict
 EQUATIONS = {"lyapunov-27a": "(27)", "lyapunov-27b": "(27),(25)", "lyapunov-28": "(28)"}
 STATEMENTS = {
     "lyapunov-27a": "V_t - V_{t-1} <= -gamma_t(2-gamma_t) f0^2/N_t for every admissible true vector",
-    "lyapunov-27b": "V_t - V_{t-1} <= -gamma_min(2-gamma_max) f0^2/N_t with gamma_min(2-gamma_max) > 0, for every "
-                    "admissible true vector",
+    "lyapunov-27b": "V_t - V_{t-1} <= -gamma_min(2-gamma_max) f0^2/N_t with gamma_min(2-gamma_max) > 0, "
+    "for every "
+    "admissible true vector",
     "lyapunov-28": "V_t <= V_{t-1} for every admissible true vector",
 }
 # Numerical tolerance of the CasADi re-check of a counterexample: the violation must exceed
@@ -57,37 +58,61 @@ def _claim_numeric(kind, true, est, est_next, gamma, f0, n2, gmin, gmax) -> floa
     V1 = float(np.sum((true - est_next) ** 2))
     dV = V1 - V0
     if kind == "lyapunov-27a":
-        rhs = -gamma * (2 - gamma) * f0 ** 2 / n2
+        rhs = -gamma * (2 - gamma) * f0**2 / n2
     elif kind == "lyapunov-27b":
-        rhs = -gmin * (2 - gmax) * f0 ** 2 / n2
+        rhs = -gmin * (2 - gmax) * f0**2 / n2
     else:
         rhs = 0.0
     return (rhs - dV) / max(1.0, abs(V0))
 
 
-def check(kind: str, law: AdaptiveLaw, *, expected: Expect = Expect.INFO,
-          timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Result:
+def check(
+    kind: str, law: AdaptiveLaw, *, expected: Expect = Expect.INFO, timeout_ms: int = _smt.QUERY_TIMEOUT_MS
+) -> Result:
     """Prove or refute (27a), (27b) or (28) (``kind``) for ``law`` (its own expressions)."""
     import z3
 
     t0 = time.perf_counter()
     gmin, gmax = gain_range(law)
     free = uses_free_gamma(law)
-    how = ("gamma abstracted to [gamma_min, gamma_max] = "
-           f"[{gmin:g}, {gmax:g}] (policy range: gain-25)" if free else f"fixed gamma = {gmin:g}")
-    base = dict(claim=kind, equations=EQUATIONS[kind], statement=STATEMENTS[kind], variant=variant_name(law),
-                d=law.d, expected=expected)
+    how = (
+        f"gamma abstracted to [gamma_min, gamma_max] = [{gmin:g}, {gmax:g}] (policy range: gain-25)"
+        if free
+        else f"fixed gamma = {gmin:g}"
+    )
+    base = dict(
+        claim=kind,
+        equations=EQUATIONS[kind],
+        statement=STATEMENTS[kind],
+        variant=variant_name(law),
+        d=law.d,
+        expected=expected,
+    )
     if kind == "lyapunov-27b" and not gmin * (2 - gmax) > 0:
         # (27b) is only a decrease when gamma_min (2 - gamma_max) > 0, as (25) demands
         cex = find_counterexample("lyapunov-28", law)
-        return Result(**base, method=Method.WITNESS, verdict=Verdict.REFUTED, margin=gmin * (2 - gmax),
-                      counterexample=cex, detail=f"gamma_min(2-gamma_max) = {gmin * (2 - gmax):g} <= 0"
-                      + (f"; V increases: {_describe(cex)}" if cex else ""), seconds=time.perf_counter() - t0)
+        return Result(
+            **base,
+            method=Method.WITNESS,
+            verdict=Verdict.REFUTED,
+            margin=gmin * (2 - gmax),
+            counterexample=cex,
+            detail=f"gamma_min(2-gamma_max) = {gmin * (2 - gmax):g} <= 0"
+            + (f"; V increases: {_describe(cex)}" if cex else ""),
+            seconds=time.perf_counter() - t0,
+        )
     # cheap first: readable witness points (a refutation needs no proof attempt)
     cex = find_counterexample(kind, law)
     if cex is not None:
-        return Result(**base, method=Method.WITNESS, verdict=Verdict.REFUTED, margin=cex["margin"],
-                      counterexample=cex, detail=_describe(cex), seconds=time.perf_counter() - t0)
+        return Result(
+            **base,
+            method=Method.WITNESS,
+            verdict=Verdict.REFUTED,
+            margin=cex["margin"],
+            counterexample=cex,
+            detail=_describe(cex),
+            seconds=time.perf_counter() - t0,
+        )
     T = _smt.law_terms(law, free_gamma=free, ebar_variable=True)
     o = T.out
     hyps = T.admissible() + T.side
@@ -105,15 +130,29 @@ def check(kind: str, law: AdaptiveLaw, *, expected: Expect = Expect.INFO,
     if out.status == "unsat" and kind == "lyapunov-27b":
         lem = _scalar_lemma(gmin, gmax, timeout_ms)
         if lem.status == "unsat":
-            return Result(**base, method=Method.SMT, verdict=Verdict.PROVED,
-                          detail=f"(27a) 4-case split + scalar lemma, {how}", seconds=time.perf_counter() - t0)
+            return Result(
+                **base,
+                method=Method.SMT,
+                verdict=Verdict.PROVED,
+                detail=f"(27a) 4-case split + scalar lemma, {how}",
+                seconds=time.perf_counter() - t0,
+            )
         out = lem
     elif out.status == "unsat":
-        return Result(**base, method=Method.SMT, verdict=Verdict.PROVED,
-                      detail=f"4-case split, {how}", seconds=time.perf_counter() - t0)
-    return Result(**base, method=Method.SMT, verdict=Verdict.INCONCLUSIVE,
-                  detail=f"z3 {out.status} ({how}); no counterexample among witness points",
-                  seconds=time.perf_counter() - t0)
+        return Result(
+            **base,
+            method=Method.SMT,
+            verdict=Verdict.PROVED,
+            detail=f"4-case split, {how}",
+            seconds=time.perf_counter() - t0,
+        )
+    return Result(
+        **base,
+        method=Method.SMT,
+        verdict=Verdict.INCONCLUSIVE,
+        detail=f"z3 {out.status} ({how}); no counterexample among witness points",
+        seconds=time.perf_counter() - t0,
+    )
 
 
 def _scalar_lemma(gmin: float, gmax: float, timeout_ms: int):
@@ -126,8 +165,9 @@ def _scalar_lemma(gmin: float, gmax: float, timeout_ms: int):
 
 
 def _describe(cex) -> str:
-    return (f"g={cex['g']:g}, gamma={cex['gamma']:g}, ebar={cex['ebar']:g}, f0={cex['f0']:g}, "
-            f"dV={cex['dV']:.4g}")
+    return (
+        f"g={cex['g']:g}, gamma={cex['gamma']:g}, ebar={cex['ebar']:g}, f0={cex['f0']:g}, dV={cex['dV']:.4g}"
+    )
 
 
 def witness_truth(law: AdaptiveLaw, est, ebar: float, D0: float) -> np.ndarray:
@@ -166,7 +206,9 @@ def find_counterexample(kind: str, law: AdaptiveLaw) -> dict | None:
         if T is None:
             T = _smt.law_terms(law, free_gamma=False)
         asg = {}
-        for sym, val in zip(T.est + T.chi + [T.g, T.y] + T.true, list(est) + list(chi) + [g, y] + list(true)):
+        for sym, val in zip(
+            T.est + T.chi + [T.g, T.y] + T.true, list(est) + list(chi) + [g, y] + list(true), strict=True
+        ):
             asg[sym] = val
         o = T.out
         claim = _claim_term(kind, T, o["estimate_next"], o["gamma"], o["f0"], o["norm2"], gmin, gmax)
@@ -175,14 +217,29 @@ def find_counterexample(kind: str, law: AdaptiveLaw) -> dict | None:
             continue
         V0 = float(np.sum((true - est) ** 2))
         V1 = float(np.sum((true - est_next) ** 2))
-        return dict(estimate=list(est), chi=list(chi), g=g, y=y, true=[float(x) for x in true],
-                    gamma=gamma, ebar=ebar, D0=D0, f0=f0, norm2=n2, V_prev=V0, V_next=V1, dV=V1 - V0,
-                    margin=margin, confirmed="exact (z3 rationals) and CasADi double")
+        return dict(
+            estimate=list(est),
+            chi=list(chi),
+            g=g,
+            y=y,
+            true=[float(x) for x in true],
+            gamma=gamma,
+            ebar=ebar,
+            D0=D0,
+            f0=f0,
+            norm2=n2,
+            V_prev=V0,
+            V_next=V1,
+            dV=V1 - V0,
+            margin=margin,
+            confirmed="exact (z3 rationals) and CasADi double",
+        )
     return None
 
 
-def check_exact_condition(law: AdaptiveLaw, *, expected: Expect = Expect.INFO,
-                          timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Result:
+def check_exact_condition(
+    law: AdaptiveLaw, *, expected: Expect = Expect.INFO, timeout_ms: int = _smt.QUERY_TIMEOUT_MS
+) -> Result:
     """For a law with the corrected dead-zone sign and any normalization N_t: with
     s = sign(ebar_t) and ||w_t||^2 = s^2 ||chi||^2 + g^2 + 1 (17), for an active step
 
@@ -195,12 +252,22 @@ def check_exact_condition(law: AdaptiveLaw, *, expected: Expect = Expect.INFO,
     import z3
 
     t0 = time.perf_counter()
-    base = dict(claim="lyapunov-exact", equations="(27),(28),(17)",
-                statement="(27a) <=> ||w||^2 <= N_t and (28) <=> gamma ||w||^2 <= 2 N_t (active steps)",
-                variant=variant_name(law), d=law.d, expected=expected)
+    base = dict(
+        claim="lyapunov-exact",
+        equations="(27),(28),(17)",
+        statement="(27a) <=> ||w||^2 <= N_t and (28) <=> gamma ||w||^2 <= 2 N_t (active steps)",
+        variant=variant_name(law),
+        d=law.d,
+        expected=expected,
+    )
     if law.variant.printed_dead_zone:
-        return Result(**base, method=Method.NONE, verdict=Verdict.NOT_CHECKABLE,
-                      detail="stated for the corrected dead-zone sign only", seconds=time.perf_counter() - t0)
+        return Result(
+            **base,
+            method=Method.NONE,
+            verdict=Verdict.NOT_CHECKABLE,
+            detail="stated for the corrected dead-zone sign only",
+            seconds=time.perf_counter() - t0,
+        )
     T = _smt.law_terms(law, free_gamma=True, ebar_variable=True)
     o = T.out
     gam, f0, n2, ebar = o["gamma"], o["f0"], o["norm2"], o["ebar"]
@@ -208,33 +275,59 @@ def check_exact_condition(law: AdaptiveLaw, *, expected: Expect = Expect.INFO,
     dV = T.V(o["estimate_next"]) - T.V(T.est)
     c27 = dV <= -gam * (2 - gam) * f0 * f0 / n2
     c28 = dV <= 0
-    hyps = T.admissible() + [T.gamma_in > 0, T.gamma_in < 2, o["active"] == 1, T.est[law.d + 1] >= 0,
-                             T.est[law.d + 2] >= 0]
+    hyps = T.admissible() + [
+        T.gamma_in > 0,
+        T.gamma_in < 2,
+        o["active"] == 1,
+        T.est[law.d + 1] >= 0,
+        T.est[law.d + 2] >= 0,
+    ]
     # witness truth: theta0* = theta0, D* = D, eps* = eps + f0 (f0 = |ebar| - D0 here)
-    wit = [a == b for a, b in zip(T.true[: law.d + 2], T.est[: law.d + 2])]
+    wit = [a == b for a, b in zip(T.true[: law.d + 2], T.est[: law.d + 2], strict=True)]
     wit.append(T.true[law.d + 2] == T.est[law.d + 2] + f0)
     log = []
     # ebar != 0 (s^2 = 1, ||w||^2 = ||chi||^2 + g^2 + 1); ebar = 0 cannot be active when
     # D, eps, g >= 0 (then D0 >= 0 = |ebar| gives f0 = 0): proved as the third query.
     w2 = chi2 + T.g * T.g + 1
-    queries = [("27a if", hyps + [w2 <= n2], c27), ("28 if", hyps + [gam * w2 <= 2 * n2], c28),
-               ("27a only if", hyps + wit + [w2 > n2], z3.Not(c27)),
-               ("28 only if", hyps + wit + [gam * w2 > 2 * n2], z3.Not(c28))]
+    queries = [
+        ("27a if", hyps + [w2 <= n2], c27),
+        ("28 if", hyps + [gam * w2 <= 2 * n2], c28),
+        ("27a only if", hyps + wit + [w2 > n2], z3.Not(c27)),
+        ("28 only if", hyps + wit + [gam * w2 > 2 * n2], z3.Not(c28)),
+    ]
     for name, h, c in queries:
         for case in ((ebar > 0,), (ebar < 0,)):
             r = _smt.prove(h, c, cases=(case,), timeout_ms=timeout_ms)
             log.append(f"{name} {r.status} {r.seconds:.2f}s")
             if r.status != "unsat":
-                return Result(**base, method=Method.SMT, verdict=Verdict.INCONCLUSIVE, detail="; ".join(log),
-                              seconds=time.perf_counter() - t0)
+                return Result(
+                    **base,
+                    method=Method.SMT,
+                    verdict=Verdict.INCONCLUSIVE,
+                    detail="; ".join(log),
+                    seconds=time.perf_counter() - t0,
+                )
     r = _smt.prove(hyps, z3.BoolVal(False), cases=((ebar == 0,),), timeout_ms=timeout_ms)
     if r.status != "unsat":
-        return Result(**base, method=Method.SMT, verdict=Verdict.INCONCLUSIVE,
-                      detail="could not exclude an active step with ebar = 0", seconds=time.perf_counter() - t0)
-    note = ("N_t = ||w||^2 when ebar != 0: (27a) always" if not law.variant.printed_normalization
-            else "printed N_t: (27a) iff g_t <= 1")
-    return Result(**base, method=Method.SMT, verdict=Verdict.PROVED, detail=note + "; 4 implications x 2 cases + ebar = 0 excluded",
-                  seconds=time.perf_counter() - t0)
+        return Result(
+            **base,
+            method=Method.SMT,
+            verdict=Verdict.INCONCLUSIVE,
+            detail="could not exclude an active step with ebar = 0",
+            seconds=time.perf_counter() - t0,
+        )
+    note = (
+        "N_t = ||w||^2 when ebar != 0: (27a) always"
+        if not law.variant.printed_normalization
+        else "printed N_t: (27a) iff g_t <= 1"
+    )
+    return Result(
+        **base,
+        method=Method.SMT,
+        verdict=Verdict.PROVED,
+        detail=note + "; 4 implications x 2 cases + ebar = 0 excluded",
+        seconds=time.perf_counter() - t0,
+    )
 
 
 def _frac(x):

@@ -102,9 +102,16 @@ class Report:
     def failures(self) -> list[Result]:
         return [r for r in self.results if not r.ok]
 
-    def select(self, claim: str | None = None, variant: str | None = None, d: int | None = None) -> list[Result]:
-        return [r for r in self.results if (claim is None or r.claim == claim)
-                and (variant is None or r.variant == variant) and (d is None or r.d == d)]
+    def select(
+        self, claim: str | None = None, variant: str | None = None, d: int | None = None
+    ) -> list[Result]:
+        return [
+            r
+            for r in self.results
+            if (claim is None or r.claim == claim)
+            and (variant is None or r.variant == variant)
+            and (d is None or r.d == d)
+        ]
 
     def as_dict(self) -> dict[str, Any]:
         return {"ok": self.ok, "seconds": self.seconds, "results": [r.as_dict() for r in self.results]}
@@ -119,13 +126,17 @@ class Report:
         return format_table(self.results)
 
     def to_markdown(self, path=None) -> str:
-        lines = ["| claim | eq. | variant | d | verdict | method | expected | ok | margin / detail | s |",
-                 "|---|---|---|---|---|---|---|---|---|---|"]
+        lines = [
+            "| claim | eq. | variant | d | verdict | method | expected | ok | margin / detail | s |",
+            "|---|---|---|---|---|---|---|---|---|---|",
+        ]
         for r in self.results:
             det = _detail(r).replace("|", "\\|")
-            lines.append(f"| {r.claim} | {r.equations} | {r.variant} | {r.d if r.d is not None else ''} | "
-                         f"{r.verdict.value} | {r.method.value} | {r.expected.value} | "
-                         f"{'yes' if r.ok else 'NO'} | {det} | {r.seconds:.2f} |")
+            lines.append(
+                f"| {r.claim} | {r.equations} | {r.variant} | {r.d if r.d is not None else ''} | "
+                f"{r.verdict.value} | {r.method.value} | {r.expected.value} | "
+                f"{'yes' if r.ok else 'NO'} | {det} | {r.seconds:.2f} |"
+            )
         lines.append("")
         lines.append(f"Overall: {'PASS' if self.ok else 'FAIL'} in {self.seconds:.1f} s")
         text = "\n".join(lines) + "\n"
@@ -149,11 +160,15 @@ def _detail(r: Result, width: int = 70) -> str:
 
 def format_row(r: Result) -> str:
     d = "" if r.d is None else str(r.d)
-    return (f"{r.claim:<22} {r.equations:<9} {r.variant:<22} {d:>2} {r.verdict.value:<20} "
-            f"{r.method.value[:22]:<22} {'ok' if r.ok else 'FAIL':<4} {r.seconds:6.2f}s  {_detail(r, 60)}")
+    return (
+        f"{r.claim:<22} {r.equations:<9} {r.variant:<22} {d:>2} {r.verdict.value:<20} "
+        f"{r.method.value[:22]:<22} {'ok' if r.ok else 'FAIL':<4} {r.seconds:6.2f}s  {_detail(r, 60)}"
+    )
 
 
 def format_table(results) -> str:
-    head = (f"{'claim':<22} {'eq.':<9} {'variant':<22} {'d':>2} {'verdict':<20} {'method':<22} "
-            f"{'ok':<4} {'time':>7}  detail")
+    head = (
+        f"{'claim':<22} {'eq.':<9} {'variant':<22} {'d':>2} {'verdict':<20} {'method':<22} "
+        f"{'ok':<4} {'time':>7}  detail"
+    )
     return "\n".join([head, "-" * len(head)] + [format_row(r) for r in results])

@@ -114,8 +114,9 @@ def _z3_prove(basis: sa.Basis, k1: float, k0: float, timeout_ms: int = 5000) -> 
     return "proved" if res == z3.unsat and s2.check() == z3.unsat else str(res)
 
 
-def sector_constants(basis: sa.Basis, *, seed: int = 0, expected: Expect = Expect.INFO,
-                     prove: bool = True) -> SectorConstants:
+def sector_constants(
+    basis: sa.Basis, *, seed: int = 0, expected: Expect = Expect.INFO, prove: bool = True
+) -> SectorConstants:
     """k0, k1 of (5) for ``basis``, the growth exponent and the evidence (see module doc)."""
     if not isinstance(basis, sa.Basis):
         raise sa.ParameterTypeError("basis", "a symadapt.Basis", basis)
@@ -138,18 +139,34 @@ def sector_constants(basis: sa.Basis, *, seed: int = 0, expected: Expect = Expec
     beta = float(np.polyfit(np.log(radii[sel]), lg, 1)[0]) if np.all(np.isfinite(lg)) else float("inf")
     beta_sym = _symbolic_beta(basis)
     linear = (beta_sym <= 1.0) if beta_sym is not None else (beta <= 1 + BETA_TOL)
-    base = dict(claim="sector-5", equations="(5),(C1),(C2)", statement="||phi(x)|| <= k1||x|| + k0 (linear growth)",
-                variant=f"basis {basis.name}", d=basis.d, expected=expected)
+    base = dict(
+        claim="sector-5",
+        equations="(5),(C1),(C2)",
+        statement="||phi(x)|| <= k1||x|| + k0 (linear growth)",
+        variant=f"basis {basis.name}",
+        d=basis.d,
+        expected=expected,
+    )
     if not finite.all():
-        ev = Result(**base, method=Method.SAMPLING, verdict=Verdict.VIOLATED_NUMERICALLY,
-                    detail="phi not finite at some sample", seconds=time.perf_counter() - t0)
+        ev = Result(
+            **base,
+            method=Method.SAMPLING,
+            verdict=Verdict.VIOLATED_NUMERICALLY,
+            detail="phi not finite at some sample",
+            seconds=time.perf_counter() - t0,
+        )
         return SectorConstants(None, None, beta, beta_sym, "C2", ev)
     if not linear:
-        ev = Result(**base, method=Method.SYMBOLIC if beta_sym is not None else Method.SAMPLING,
-                    verdict=Verdict.REFUTED if beta_sym is not None else Verdict.VIOLATED_NUMERICALLY,
-                    margin=-(beta - 1), samples=int(pts.shape[0]),
-                    detail=f"growth exponent {beta_sym if beta_sym is not None else beta:.3g} > 1: (C2), no finite "
-                           "k1", seconds=time.perf_counter() - t0)
+        ev = Result(
+            **base,
+            method=Method.SYMBOLIC if beta_sym is not None else Method.SAMPLING,
+            verdict=Verdict.REFUTED if beta_sym is not None else Verdict.VIOLATED_NUMERICALLY,
+            margin=-(beta - 1),
+            samples=int(pts.shape[0]),
+            detail=f"growth exponent {beta_sym if beta_sym is not None else beta:.3g} > 1: (C2), no finite "
+            "k1",
+            seconds=time.perf_counter() - t0,
+        )
         return SectorConstants(None, None, beta, beta_sym, "C2", ev)
     outer = nx >= R_MAX / 10
     k1 = _round_up(float(np.max(nphi[outer] / nx[outer])))
@@ -157,15 +174,27 @@ def sector_constants(basis: sa.Basis, *, seed: int = 0, expected: Expect = Expec
     worst = _adversarial(basis, k1, k0, pts[np.argsort(nphi - k1 * nx)[-5:]])
     status = _z3_prove(basis, k1, k0) if prove else "skipped"
     if status == "proved":
-        ev = Result(**base, method=Method.SMT, verdict=Verdict.PROVED, margin=-worst, samples=int(pts.shape[0]),
-                    detail=f"k1={k1:g}, k0={k0:g}, beta={beta_sym if beta_sym is not None else beta:.3g}; z3 proof "
-                           "for all x", seconds=time.perf_counter() - t0)
+        ev = Result(
+            **base,
+            method=Method.SMT,
+            verdict=Verdict.PROVED,
+            margin=-worst,
+            samples=int(pts.shape[0]),
+            detail=f"k1={k1:g}, k0={k0:g}, beta={beta_sym if beta_sym is not None else beta:.3g}; z3 proof "
+            "for all x",
+            seconds=time.perf_counter() - t0,
+        )
     else:
         ok = worst <= ADV_TOL
-        ev = Result(**base, method=Method.SAMPLING, verdict=Verdict.HOLDS_NUMERICALLY if ok
-                    else Verdict.VIOLATED_NUMERICALLY, margin=-worst, samples=int(pts.shape[0]),
-                    detail=f"k1={k1:g}, k0={k0:g}, beta={beta:.3g}; z3 {status}; radii to {R_MAX:g}",
-                    seconds=time.perf_counter() - t0)
+        ev = Result(
+            **base,
+            method=Method.SAMPLING,
+            verdict=Verdict.HOLDS_NUMERICALLY if ok else Verdict.VIOLATED_NUMERICALLY,
+            margin=-worst,
+            samples=int(pts.shape[0]),
+            detail=f"k1={k1:g}, k0={k0:g}, beta={beta:.3g}; z3 {status}; radii to {R_MAX:g}",
+            seconds=time.perf_counter() - t0,
+        )
     return SectorConstants(k0, k1, beta, beta_sym, "C1", ev)
 
 

@@ -1,15 +1,15 @@
 """Per-step structural claims, proved on the translated law and plant expressions:
 
-    compat-14     (14)       the true extended vector satisfies (14) whenever (6), (7) hold
-                             (from Plant.output_expression translated to z3)
-    bound-10      (9),(10)   with known theta, b the control (9) gives |e_t| <= eps + D g_t
-                             (controller.control_expression at the true parameters)
-    projection-20 (20)       theta~0(t) = theta~0(t-1) + gamma_t (P_t - theta~0(t-1)), P_t the
-                             orthogonal projection of theta~0(t-1) onto the half-space of (14) at
-                             time t selected by sign(ebar_t): {q : w_t^T q >= sign(ebar_t) y_t}
-    lemma-a-step  Lemma a)   D_t >= D_{t-1}, eps_t >= eps_{t-1} (every step, any inputs)
-    ultimate-step (31),(15)  |ebar_t| - eps' - D' g_t <= f0 for every eps' >= eps_{t-1},
-                             D' >= D_{t-1}: the step that turns (35) into (31)
+compat-14     (14)       the true extended vector satisfies (14) whenever (6), (7) hold
+                         (from Plant.output_expression translated to z3)
+bound-10      (9),(10)   with known theta, b the control (9) gives |e_t| <= eps + D g_t
+                         (controller.control_expression at the true parameters)
+projection-20 (20)       theta~0(t) = theta~0(t-1) + gamma_t (P_t - theta~0(t-1)), P_t the
+                         orthogonal projection of theta~0(t-1) onto the half-space of (14) at
+                         time t selected by sign(ebar_t): {q : w_t^T q >= sign(ebar_t) y_t}
+lemma-a-step  Lemma a)   D_t >= D_{t-1}, eps_t >= eps_{t-1} (every step, any inputs)
+ultimate-step (31),(15)  |ebar_t| - eps' - D' g_t <= f0 for every eps' >= eps_{t-1},
+                         D' >= D_{t-1}: the step that turns (35) into (31)
 """
 
 from __future__ import annotations
@@ -47,44 +47,89 @@ def _plant_terms(plant: sa.Plant):
     return X, U, V, DL, tr
 
 
-def check_compat_bounds(plant: sa.Plant, *, eps_bound: float, D_bound: float, eps: float, D: float,
-                        expected=Expect.INFO, label="plant", timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Result:
+def check_compat_bounds(
+    plant: sa.Plant,
+    *,
+    eps_bound: float,
+    D_bound: float,
+    eps: float,
+    D: float,
+    expected=Expect.INFO,
+    label="plant",
+    timeout_ms: int = _smt.QUERY_TIMEOUT_MS,
+) -> Result:
     """(14) for all x, u, g >= 0 and admissible v, Delta: the disturbance bounds (eps_bound, D_bound) of (6),
     (7) separate from the (eps, D) placed in the vector: a too-small vector is refuted."""
     import z3
 
     t0 = time.perf_counter()
-    base = dict(claim="compat-14", equations="(14),(3),(6),(7)", statement="true theta~0 satisfies (14) when "
-                "(6),(7) hold", variant=label, d=plant.d, expected=expected)
+    base = dict(
+        claim="compat-14",
+        equations="(14),(3),(6),(7)",
+        statement="true theta~0 satisfies (14) when (6),(7) hold",
+        variant=label,
+        d=plant.d,
+        expected=expected,
+    )
     X, U, V, DL, tr = _plant_terms(plant)
     y, phi = tr.outputs["y"][0], tr.outputs["phi"]
     g, delta = z3.Reals("g delta")
     th = [_smt.rational(t) for t in plant.theta]
-    resid = y - sum(a * p for a, p in zip(th, phi)) - _smt.rational(plant.b) * U
-    hyps = [g >= 0, delta >= 0, delta <= _smt.rational(D_bound), _abs(z3, V) <= _smt.rational(eps_bound),
-            _abs(z3, DL) <= delta * g] + tr.side_conditions
+    resid = y - sum(a * p for a, p in zip(th, phi, strict=True)) - _smt.rational(plant.b) * U
+    hyps = [
+        g >= 0,
+        delta >= 0,
+        delta <= _smt.rational(D_bound),
+        _abs(z3, V) <= _smt.rational(eps_bound),
+        _abs(z3, DL) <= delta * g,
+    ] + tr.side_conditions
     claim = _abs(z3, resid) <= _smt.rational(eps) + _smt.rational(D) * g
     out = _smt.prove(hyps, claim, timeout_ms=timeout_ms, variables=X + [U, V, DL, g, delta])
     det = f"vector eps = {eps:g}, D = {D:g}; bounds (6),(7): {eps_bound:g}, {D_bound:g}"
     if out.status == "unsat":
-        return Result(**base, method=Method.SMT, verdict=Verdict.PROVED, detail=det, seconds=time.perf_counter() - t0)
+        return Result(
+            **base, method=Method.SMT, verdict=Verdict.PROVED, detail=det, seconds=time.perf_counter() - t0
+        )
     if out.status == "sat":
-        return Result(**base, method=Method.SMT, verdict=Verdict.REFUTED,
-                      counterexample={k: float(v) for k, v in out.model.items()}, detail=det + "; z3 model",
-                      seconds=time.perf_counter() - t0)
-    return Result(**base, method=Method.SMT, verdict=Verdict.INCONCLUSIVE, detail="z3 unknown",
-                  seconds=time.perf_counter() - t0)
+        return Result(
+            **base,
+            method=Method.SMT,
+            verdict=Verdict.REFUTED,
+            counterexample={k: float(v) for k, v in out.model.items()},
+            detail=det + "; z3 model",
+            seconds=time.perf_counter() - t0,
+        )
+    return Result(
+        **base,
+        method=Method.SMT,
+        verdict=Verdict.INCONCLUSIVE,
+        detail="z3 unknown",
+        seconds=time.perf_counter() - t0,
+    )
 
 
-def check_bound10(plant: sa.Plant, law: sa.AdaptiveLaw, *, eps: float, D: float, expected=Expect.INFO,
-                  timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Result:
+def check_bound10(
+    plant: sa.Plant,
+    law: sa.AdaptiveLaw,
+    *,
+    eps: float,
+    D: float,
+    expected=Expect.INFO,
+    timeout_ms: int = _smt.QUERY_TIMEOUT_MS,
+) -> Result:
     """(9)/(10): u from control_expression (11) evaluated at the true [theta, b] is (9);
     then y_t = y* + v_t + Delta_t and |e_t| <= eps + D g_t, for all x, y*, admissible v, Delta."""
     import z3
 
     t0 = time.perf_counter()
-    base = dict(claim="bound-10", equations="(9),(10)", statement="known theta, b: |e_t| <= eps + D g_t",
-                variant="plant", d=plant.d, expected=expected)
+    base = dict(
+        claim="bound-10",
+        equations="(9),(10)",
+        statement="known theta, b: |e_t| <= eps + D g_t",
+        variant="plant",
+        d=plant.d,
+        expected=expected,
+    )
     N = plant.N
     xs, ystar, v, Dl = cs.SX.sym("x", N), cs.SX.sym("ystar"), cs.SX.sym("v"), cs.SX.sym("Delta")
     est = cs.SX(np.concatenate([plant.parameters, [D, eps]]))
@@ -96,22 +141,40 @@ def check_bound10(plant: sa.Plant, law: sa.AdaptiveLaw, *, eps: float, D: float,
     YS, V, DL, g, delta = z3.Reals("ystar v Delta g delta")
     tr = to_z3(f, {"x": X, "ystar": [YS], "v": [V], "Delta": [DL]})
     e = tr.outputs["e"][0]
-    hyps = [g >= 0, delta >= 0, delta <= _smt.rational(D), _abs(z3, V) <= _smt.rational(eps),
-            _abs(z3, DL) <= delta * g] + tr.side_conditions
+    hyps = [
+        g >= 0,
+        delta >= 0,
+        delta <= _smt.rational(D),
+        _abs(z3, V) <= _smt.rational(eps),
+        _abs(z3, DL) <= delta * g,
+    ] + tr.side_conditions
     out = _smt.prove(hyps, _abs(z3, e) <= _smt.rational(eps) + _smt.rational(D) * g, timeout_ms=timeout_ms)
     verdict = {"unsat": Verdict.PROVED, "sat": Verdict.REFUTED}.get(out.status, Verdict.INCONCLUSIVE)
-    return Result(**base, method=Method.SMT, verdict=verdict, detail=f"eps = {eps:g}, D = {D:g}",
-                  seconds=time.perf_counter() - t0)
+    return Result(
+        **base,
+        method=Method.SMT,
+        verdict=verdict,
+        detail=f"eps = {eps:g}, D = {D:g}",
+        seconds=time.perf_counter() - t0,
+    )
 
 
-def check_projection(law: sa.AdaptiveLaw, *, expected=Expect.INFO, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Result:
+def check_projection(
+    law: sa.AdaptiveLaw, *, expected=Expect.INFO, timeout_ms: int = _smt.QUERY_TIMEOUT_MS
+) -> Result:
     import z3
 
     t0 = time.perf_counter()
     d = law.d
-    base = dict(claim="projection-20", equations="(14),(17),(20)", statement="update = relaxation gamma_t of "
-                "the orthogonal projection onto the (14) half-space at time t", variant=variant_name(law), d=d,
-                expected=expected)
+    base = dict(
+        claim="projection-20",
+        equations="(14),(17),(20)",
+        statement="update = relaxation gamma_t of "
+        "the orthogonal projection onto the (14) half-space at time t",
+        variant=variant_name(law),
+        d=d,
+        expected=expected,
+    )
     free = uses_free_gamma(law)
     T = _smt.law_terms(law, free_gamma=free)
     o = T.out
@@ -120,15 +183,15 @@ def check_projection(law: sa.AdaptiveLaw, *, expected=Expect.INFO, timeout_ms: i
     w = [c * s for c in T.chi] + [T.g, z3.RealVal(1)]
     p = T.est
     w2 = sum(a * a for a in w)
-    viol = s * T.y - sum(a * b for a, b in zip(w, p))  # > 0 iff p violates the half-space
+    viol = s * T.y - sum(a * b for a, b in zip(w, p, strict=True))  # > 0 iff p violates the half-space
     # P = p + max(viol, 0)/||w||^2 w  (projection onto {q: w^T q >= s y})
-    P = [pi + z3.If(viol > 0, viol, 0) / w2 * wi for pi, wi in zip(p, w)]
+    P = [pi + z3.If(viol > 0, viol, 0) / w2 * wi for pi, wi in zip(p, w, strict=True)]
     gam = o["gamma"]
-    comps = [ni == pi + gam * (Pi - pi) for ni, pi, Pi in zip(o["estimate_next"], p, P)]
+    comps = [ni == pi + gam * (Pi - pi) for ni, pi, Pi in zip(o["estimate_next"], p, P, strict=True)]
     # change of variables y = e + chi^T theta0 (so ebar_t is the variable e): the same
     # formulas, easier for the nonlinear solver
     e_var = z3.Real("ebar_var")
-    sub = (T.y, e_var + sum(c * q for c, q in zip(T.chi, p[: d + 1])))
+    sub = (T.y, e_var + sum(c * q for c, q in zip(T.chi, p[: d + 1], strict=True)))
     comps = [z3.substitute(c, sub) for c in comps]
     ebar = z3.substitute(ebar, sub)
     o = dict(o, active=z3.substitute(o["active"], sub))
@@ -141,12 +204,23 @@ def check_projection(law: sa.AdaptiveLaw, *, expected=Expect.INFO, timeout_ms: i
     # one query per component and case (the negated conjunction is a disjunction; split it)
     out = None
     for claim in comps:
-        out = _smt.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms,
-                         variables=T.est + T.chi + [T.g, e_var] + ([T.gamma_in] if free else []))
+        out = _smt.prove(
+            hyps,
+            claim,
+            cases=cases,
+            timeout_ms=timeout_ms,
+            variables=T.est + T.chi + [T.g, e_var] + ([T.gamma_in] if free else []),
+        )
         if out.status != "unsat":
             break
     if out.status == "unsat":
-        return Result(**base, method=Method.SMT, verdict=Verdict.PROVED, detail="per component, 4-case split (sign(ebar), dead zone)", seconds=time.perf_counter() - t0)
+        return Result(
+            **base,
+            method=Method.SMT,
+            verdict=Verdict.PROVED,
+            detail="per component, 4-case split (sign(ebar), dead zone)",
+            seconds=time.perf_counter() - t0,
+        )
     if out.status == "sat":
         m = {k: float(v) for k, v in out.model.items()}
         est = np.array([m[str(v)] for v in T.est])
@@ -156,11 +230,23 @@ def check_projection(law: sa.AdaptiveLaw, *, expected=Expect.INFO, timeout_ms: i
         dev = _projection_deviation(law, est, chi, m["g"], y, gam_num)
         m["y"] = y
         verdict = Verdict.REFUTED if dev > 1e-9 else Verdict.INCONCLUSIVE
-        return Result(**base, method=Method.SMT, verdict=verdict, counterexample=m, margin=-dev,
-                      detail=f"g={m['g']:g}: update differs from the gamma-relaxed projection by {dev:.3g} "
-                             "(CasADi re-check)", seconds=time.perf_counter() - t0)
-    return Result(**base, method=Method.SMT, verdict=Verdict.INCONCLUSIVE, detail="z3 unknown",
-                  seconds=time.perf_counter() - t0)
+        return Result(
+            **base,
+            method=Method.SMT,
+            verdict=verdict,
+            counterexample=m,
+            margin=-dev,
+            detail=f"g={m['g']:g}: update differs from the gamma-relaxed projection by {dev:.3g} "
+            "(CasADi re-check)",
+            seconds=time.perf_counter() - t0,
+        )
+    return Result(
+        **base,
+        method=Method.SMT,
+        verdict=Verdict.INCONCLUSIVE,
+        detail="z3 unknown",
+        seconds=time.perf_counter() - t0,
+    )
 
 
 def _projection_deviation(law, est, chi, g, y, gamma=None) -> float:
@@ -181,13 +267,21 @@ def _projection_deviation(law, est, chi, g, y, gamma=None) -> float:
     return float(np.max(np.abs(res["estimate_next"] - (est + gam * (P - est)))))
 
 
-def check_monotone(law: sa.AdaptiveLaw, *, expected=Expect.INFO, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Result:
+def check_monotone(
+    law: sa.AdaptiveLaw, *, expected=Expect.INFO, timeout_ms: int = _smt.QUERY_TIMEOUT_MS
+) -> Result:
     import z3
 
     t0 = time.perf_counter()
     d = law.d
-    base = dict(claim="lemma-a-step", equations="Lemma a),(23),(24)", statement="D_t >= D_{t-1} and "
-                "eps_t >= eps_{t-1} at every step", variant=variant_name(law), d=d, expected=expected)
+    base = dict(
+        claim="lemma-a-step",
+        equations="Lemma a),(23),(24)",
+        statement="D_t >= D_{t-1} and eps_t >= eps_{t-1} at every step",
+        variant=variant_name(law),
+        d=d,
+        expected=expected,
+    )
     T = _smt.law_terms(law, free_gamma=False)
     n = T.out["estimate_next"]
     claim = z3.And(n[d + 1] >= T.est[d + 1], n[d + 2] >= T.est[d + 2])
@@ -196,37 +290,72 @@ def check_monotone(law: sa.AdaptiveLaw, *, expected=Expect.INFO, timeout_ms: int
     cases = [(T.out["ebar"] > 0, act), (T.out["ebar"] < 0, act), (T.out["ebar"] == 0, act), (z3.Not(act),)]
     out = _smt.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms, variables=T.est + T.chi + [T.g, T.y])
     if out.status == "unsat":
-        return Result(**base, method=Method.SMT, verdict=Verdict.PROVED, detail="law's own gamma policy included",
-                      seconds=time.perf_counter() - t0)
+        return Result(
+            **base,
+            method=Method.SMT,
+            verdict=Verdict.PROVED,
+            detail="law's own gamma policy included",
+            seconds=time.perf_counter() - t0,
+        )
     if out.status == "sat":
         m = {k: float(v) for k, v in out.model.items()}
         est = [m[str(v)] for v in T.est]
         res = _smt.casadi_eval(law, est, [m[str(v)] for v in T.chi], m["g"], m["y"])
         nd = res["estimate_next"]
         dec = min(nd[d + 1] - est[d + 1], nd[d + 2] - est[d + 2])
-        return Result(**base, method=Method.SMT, verdict=Verdict.REFUTED if dec < 0 else Verdict.INCONCLUSIVE,
-                      counterexample=m, margin=float(dec), detail=f"CasADi re-check: change {dec:.3g}",
-                      seconds=time.perf_counter() - t0)
-    return Result(**base, method=Method.SMT, verdict=Verdict.INCONCLUSIVE, detail="z3 unknown",
-                  seconds=time.perf_counter() - t0)
+        return Result(
+            **base,
+            method=Method.SMT,
+            verdict=Verdict.REFUTED if dec < 0 else Verdict.INCONCLUSIVE,
+            counterexample=m,
+            margin=float(dec),
+            detail=f"CasADi re-check: change {dec:.3g}",
+            seconds=time.perf_counter() - t0,
+        )
+    return Result(
+        **base,
+        method=Method.SMT,
+        verdict=Verdict.INCONCLUSIVE,
+        detail="z3 unknown",
+        seconds=time.perf_counter() - t0,
+    )
 
 
-def check_ultimate_step(law: sa.AdaptiveLaw, *, expected=Expect.INFO, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Result:
+def check_ultimate_step(
+    law: sa.AdaptiveLaw, *, expected=Expect.INFO, timeout_ms: int = _smt.QUERY_TIMEOUT_MS
+) -> Result:
     import z3
 
     t0 = time.perf_counter()
     d = law.d
-    base = dict(claim="ultimate-step", equations="(15),(21),(31)", statement="|ebar_t| - eps' - D' g_t <= f0 for "
-                "all eps' >= eps_{t-1}, D' >= D_{t-1}", variant=variant_name(law), d=d, expected=expected)
+    base = dict(
+        claim="ultimate-step",
+        equations="(15),(21),(31)",
+        statement="|ebar_t| - eps' - D' g_t <= f0 for all eps' >= eps_{t-1}, D' >= D_{t-1}",
+        variant=variant_name(law),
+        d=d,
+        expected=expected,
+    )
     T = _smt.law_terms(law, free_gamma=True)
     o = T.out
     ep, Dp = z3.Reals("eps_inf D_inf")
     hyps = [T.g >= 0, ep >= T.est[d + 2], Dp >= T.est[d + 1], T.est[d + 1] >= 0, T.est[d + 2] >= 0] + T.side
     ebar = o["ebar"]
     claim = _abs(z3, ebar) - ep - Dp * T.g <= o["f0"]
-    out = _smt.prove(hyps, claim, cases=[(ebar >= 0,), (ebar < 0,)], timeout_ms=timeout_ms,
-                     variables=T.est + T.chi + [T.g, T.y, ep, Dp])
+    out = _smt.prove(
+        hyps,
+        claim,
+        cases=[(ebar >= 0,), (ebar < 0,)],
+        timeout_ms=timeout_ms,
+        variables=T.est + T.chi + [T.g, T.y, ep, Dp],
+    )
     verdict = {"unsat": Verdict.PROVED, "sat": Verdict.REFUTED}.get(out.status, Verdict.INCONCLUSIVE)
     cex = {k: float(v) for k, v in out.model.items()} if out.model else None
-    return Result(**base, method=Method.SMT, verdict=verdict, counterexample=cex,
-                  detail="z3 model" if cex else "", seconds=time.perf_counter() - t0)
+    return Result(
+        **base,
+        method=Method.SMT,
+        verdict=verdict,
+        counterexample=cex,
+        detail="z3 model" if cex else "",
+        seconds=time.perf_counter() - t0,
+    )

@@ -50,9 +50,9 @@ FIT_REL_TOL = 1e-6
 class Runs:
     law: sa.AdaptiveLaw
     batch: sa.BatchResult
-    chi: np.ndarray   # (B, T, 2): chi_{t-1} for t = 1..T
+    chi: np.ndarray  # (B, T, 2): chi_{t-1} for t = 1..T
     norm2: np.ndarray  # (B, T)
-    g: np.ndarray     # (B, T+1)
+    g: np.ndarray  # (B, T+1)
     true: np.ndarray  # (B, d+3)
     steps: int
 
@@ -67,7 +67,7 @@ def scenarios(*, runs: int, steps: int, seed: int = 0):
     rng = np.random.default_rng(seed)
     seeds = rng.integers(0, 2**31, runs)
     Gs = [1.0 if i % 2 == 0 else 3.0 for i in range(runs)]
-    return [sa.paper_scenario(seed=int(s), steps=steps, G=G) for s, G in zip(seeds, Gs)]
+    return [sa.paper_scenario(seed=int(s), steps=steps, G=G) for s, G in zip(seeds, Gs, strict=True)]
 
 
 def simulate_runs(law: sa.AdaptiveLaw, *, runs: int = 16, steps: int = 400, seed: int = 0) -> Runs:
@@ -97,23 +97,34 @@ def _runs(law, runs, steps, seed) -> Runs:
 
 
 def _base(claim, eq, statement, law, expected):
-    return dict(claim=claim, equations=eq, statement=statement, variant=variant_name(law), d=law.d,
-                expected=expected)
+    return dict(
+        claim=claim, equations=eq, statement=statement, variant=variant_name(law), d=law.d, expected=expected
+    )
 
 
 def _nan_guard(R: Runs, base, t0):
     ok = R.ok_rows
     if not ok.any():
-        return Result(**base, method=Method.TRAJECTORY, verdict=Verdict.VIOLATED_NUMERICALLY,
-                      detail="every run diverged", seconds=time.perf_counter() - t0)
+        return Result(
+            **base,
+            method=Method.TRAJECTORY,
+            verdict=Verdict.VIOLATED_NUMERICALLY,
+            detail="every run diverged",
+            seconds=time.perf_counter() - t0,
+        )
     return None
 
 
 def check_lemma_a(R: Runs, *, expected=Expect.INFO) -> Result:
     t0 = time.perf_counter()
     law, b = R.law, R.batch
-    base = _base("lemma-a", "Lemma a)", "D_t, eps_t non-decreasing, D_t <= D* + sqrt(V_0), eps_t <= eps* + "
-                 "sqrt(V_0)", law, expected)
+    base = _base(
+        "lemma-a",
+        "Lemma a)",
+        "D_t, eps_t non-decreasing, D_t <= D* + sqrt(V_0), eps_t <= eps* + sqrt(V_0)",
+        law,
+        expected,
+    )
     bad = _nan_guard(R, base, t0)
     if bad:
         return bad
@@ -126,13 +137,21 @@ def check_lemma_a(R: Runs, *, expected=Expect.INFO) -> Result:
     V0 = np.sum((true - est[:, 0, :]) ** 2, axis=1)
     capD = true[:, d + 1] + np.sqrt(V0)
     cape = true[:, d + 2] + np.sqrt(V0)
-    worst_cap = float(min((capD - est[:, :, d + 1].max(axis=1)).min(), (cape - est[:, :, d + 2].max(axis=1)).min()))
+    worst_cap = float(
+        min((capD - est[:, :, d + 1].max(axis=1)).min(), (cape - est[:, :, d + 2].max(axis=1)).min())
+    )
     n_div = int((~R.ok_rows).sum())
     ok = worst_mono >= -MONO_TOL and worst_cap >= 0 and n_div == 0
-    return Result(**base, method=Method.TRAJECTORY, verdict=Verdict.HOLDS_NUMERICALLY if ok
-                  else Verdict.VIOLATED_NUMERICALLY, margin=min(worst_mono, worst_cap), samples=int(est.shape[0]),
-                  detail=f"min increment {worst_mono:.3g}, min cap slack {worst_cap:.3g}, diverged {n_div}; "
-                         f"T={R.steps} (finite horizon)", seconds=time.perf_counter() - t0)
+    return Result(
+        **base,
+        method=Method.TRAJECTORY,
+        verdict=Verdict.HOLDS_NUMERICALLY if ok else Verdict.VIOLATED_NUMERICALLY,
+        margin=min(worst_mono, worst_cap),
+        samples=int(est.shape[0]),
+        detail=f"min increment {worst_mono:.3g}, min cap slack {worst_cap:.3g}, diverged {n_div}; "
+        f"T={R.steps} (finite horizon)",
+        seconds=time.perf_counter() - t0,
+    )
 
 
 def check_lemma_b(R: Runs, *, expected=Expect.INFO) -> Result:
@@ -142,27 +161,37 @@ def check_lemma_b(R: Runs, *, expected=Expect.INFO) -> Result:
     gmin, gmax = gain_range(law)
     k = gmin * (2 - gmax)
     if not k > 0:
-        return Result(**base, method=Method.TRAJECTORY, verdict=Verdict.VIOLATED_NUMERICALLY, margin=k,
-                      detail=f"gamma_min(2 - gamma_max) = {k:g} <= 0: (29) bounds nothing",
-                      seconds=time.perf_counter() - t0)
+        return Result(
+            **base,
+            method=Method.TRAJECTORY,
+            verdict=Verdict.VIOLATED_NUMERICALLY,
+            margin=k,
+            detail=f"gamma_min(2 - gamma_max) = {k:g} <= 0: (29) bounds nothing",
+            seconds=time.perf_counter() - t0,
+        )
     bad = _nan_guard(R, base, t0)
     if bad:
         return bad
     ok = R.ok_rows
     f0 = b.f0[ok, 1:]
-    s = np.sum(f0 ** 2 / R.norm2[ok], axis=1)
+    s = np.sum(f0**2 / R.norm2[ok], axis=1)
     V = b.V[ok]
     bound = V[:, 0] / k
     rel = (bound - s) / np.maximum(1.0, bound)
     gam = b.gamma[ok, 1:]
-    sharp = np.sum(gam * (2 - gam) * f0 ** 2 / R.norm2[ok], axis=1)
+    sharp = np.sum(gam * (2 - gam) * f0**2 / R.norm2[ok], axis=1)
     rel2 = (V[:, 0] - V[:, -1] - sharp) / np.maximum(1.0, V[:, 0])
     worst = float(min(rel.min(), rel2.min()))
     holds = worst >= -SUM_REL_TOL and (~ok).sum() == 0
-    return Result(**base, method=Method.TRAJECTORY, verdict=Verdict.HOLDS_NUMERICALLY if holds
-                  else Verdict.VIOLATED_NUMERICALLY, margin=worst, samples=int(ok.sum()),
-                  detail=f"max sum/bound = {float(np.max(s / bound)):.3g}; sharper form slack {float(rel2.min()):.3g}",
-                  seconds=time.perf_counter() - t0)
+    return Result(
+        **base,
+        method=Method.TRAJECTORY,
+        verdict=Verdict.HOLDS_NUMERICALLY if holds else Verdict.VIOLATED_NUMERICALLY,
+        margin=worst,
+        samples=int(ok.sum()),
+        detail=f"max sum/bound = {float(np.max(s / bound)):.3g}; sharper form slack {float(rel2.min()):.3g}",
+        seconds=time.perf_counter() - t0,
+    )
 
 
 def check_V_traj(R: Runs, *, expected=Expect.INFO) -> Result:
@@ -176,9 +205,15 @@ def check_V_traj(R: Runs, *, expected=Expect.INFO) -> Result:
     n_inc = int(np.sum(np.where(fin, dV, 0) > V_TOL))
     n_div = int((~R.ok_rows).sum())
     ok = n_inc == 0 and n_div == 0
-    return Result(**base, method=Method.TRAJECTORY, verdict=Verdict.HOLDS_NUMERICALLY if ok
-                  else Verdict.VIOLATED_NUMERICALLY, margin=worst, samples=int(fin.sum()),
-                  detail=f"{n_inc} increases, {n_div} diverged runs", seconds=time.perf_counter() - t0)
+    return Result(
+        **base,
+        method=Method.TRAJECTORY,
+        verdict=Verdict.HOLDS_NUMERICALLY if ok else Verdict.VIOLATED_NUMERICALLY,
+        margin=worst,
+        samples=int(fin.sum()),
+        detail=f"{n_inc} increases, {n_div} diverged runs",
+        seconds=time.perf_counter() - t0,
+    )
 
 
 def check_ratio(R: Runs, *, expected=Expect.INFO) -> Result:
@@ -192,13 +227,19 @@ def check_ratio(R: Runs, *, expected=Expect.INFO) -> Result:
     r = b.f0[ok, 1:] ** 2 / R.norm2[ok]
     T = r.shape[1]
     head = r[:, : T // 4].max(axis=1)
-    tail = r[:, 3 * T // 4:].max(axis=1)
+    tail = r[:, 3 * T // 4 :].max(axis=1)
     good = (tail <= TAIL_RATIO * head) | (tail <= ABS_TINY)
     holds = bool(good.all()) and (~ok).sum() == 0
-    return Result(**base, method=Method.TRAJECTORY, verdict=Verdict.HOLDS_NUMERICALLY if holds
-                  else Verdict.VIOLATED_NUMERICALLY, margin=float(np.max(tail)), samples=int(ok.sum()),
-                  detail=f"max tail ratio {float(np.max(tail)):.3g} vs min head max {float(np.min(head)):.3g}; "
-                         f"T={R.steps}, asymptotic claim only on a finite horizon", seconds=time.perf_counter() - t0)
+    return Result(
+        **base,
+        method=Method.TRAJECTORY,
+        verdict=Verdict.HOLDS_NUMERICALLY if holds else Verdict.VIOLATED_NUMERICALLY,
+        margin=float(np.max(tail)),
+        samples=int(ok.sum()),
+        detail=f"max tail ratio {float(np.max(tail)):.3g} vs min head max {float(np.min(head)):.3g}; "
+        f"T={R.steps}, asymptotic claim only on a finite horizon",
+        seconds=time.perf_counter() - t0,
+    )
 
 
 def _fit(norm_chi, driver):
@@ -213,8 +254,13 @@ def _fit(norm_chi, driver):
 def check_linear_bound(R: Runs, *, expected=Expect.INFO) -> Result:
     t0 = time.perf_counter()
     law, b = R.law, R.batch
-    base = _base("ktl-34", "(33),(34)", "||chi_{t-1}|| <= C5 max|f0| + C6 (and C3 max|e| + C4); "
-                 "fitted C do not grow with the horizon", law, expected)
+    base = _base(
+        "ktl-34",
+        "(33),(34)",
+        "||chi_{t-1}|| <= C5 max|f0| + C6 (and C3 max|e| + C4); fitted C do not grow with the horizon",
+        law,
+        expected,
+    )
     bad = _nan_guard(R, base, t0)
     if bad:
         return bad
@@ -233,11 +279,23 @@ def check_linear_bound(R: Runs, *, expected=Expect.INFO) -> Result:
             if not grow <= worst:
                 worst, worst_c = grow, (name, ch, cf)
     holds = worst <= FIT_REL_TOL and len(ok) == b.B
-    det = "constants identical on T/2 and T" if worst_c is None else (
-        f"({worst_c[0]}) C grew {worst:.3g}: {worst_c[1].round(4).tolist()} -> {worst_c[2].round(4).tolist()}")
-    return Result(**base, method=Method.TRAJECTORY, verdict=Verdict.HOLDS_NUMERICALLY if holds
-                  else Verdict.VIOLATED_NUMERICALLY, margin=-worst, samples=len(ok),
-                  detail=det + f"; T={R.steps}", seconds=time.perf_counter() - t0)
+    det = (
+        "constants identical on T/2 and T"
+        if worst_c is None
+        else (
+            f"({worst_c[0]}) C grew {worst:.3g}: {worst_c[1].round(4).tolist()} -> "
+            f"{worst_c[2].round(4).tolist()}"
+        )
+    )
+    return Result(
+        **base,
+        method=Method.TRAJECTORY,
+        verdict=Verdict.HOLDS_NUMERICALLY if holds else Verdict.VIOLATED_NUMERICALLY,
+        margin=-worst,
+        samples=len(ok),
+        detail=det + f"; T={R.steps}",
+        seconds=time.perf_counter() - t0,
+    )
 
 
 def check_ultimate(R: Runs, *, expected=Expect.INFO) -> Result:
@@ -246,8 +304,14 @@ def check_ultimate(R: Runs, *, expected=Expect.INFO) -> Result:
     every excess is dominated by f0_t (so (31) follows from (35)); tail excess reported."""
     t0 = time.perf_counter()
     law, b = R.law, R.batch
-    base = _base("ultimate-31", "(31),(10)", "limsup_t (|e_t| - eps_inf - D_inf g_t) <= 0 (well-posed (31)); "
-                 "checked on the last quarter with eps_T, D_T", law, expected)
+    base = _base(
+        "ultimate-31",
+        "(31),(10)",
+        "limsup_t (|e_t| - eps_inf - D_inf g_t) <= 0 (well-posed (31)); "
+        "checked on the last quarter with eps_T, D_T",
+        law,
+        expected,
+    )
     bad = _nan_guard(R, base, t0)
     if bad:
         return bad
@@ -270,11 +334,16 @@ def check_ultimate(R: Runs, *, expected=Expect.INFO) -> Result:
     gap = np.where(const[:, 1:], excess[:, 1:] - f0[:, 1:], -np.inf)
     dom = float(np.max(gap))
     gap_ebar = float(np.max((ebar - epsT - DT * g - f0)[:, 1:]))
-    tail = excess[:, 3 * T // 4:]
+    tail = excess[:, 3 * T // 4 :]
     worst = float(np.max(tail))
     holds = bool(max(dom, gap_ebar) <= ULT_TOL and (~ok).sum() == 0 and np.isfinite(worst))
-    return Result(**base, method=Method.TRAJECTORY, verdict=Verdict.HOLDS_NUMERICALLY if holds
-                  else Verdict.VIOLATED_NUMERICALLY, margin=-max(dom, gap_ebar), samples=int(ok.sum()),
+    return Result(
+        **base,
+        method=Method.TRAJECTORY,
+        verdict=Verdict.HOLDS_NUMERICALLY if holds else Verdict.VIOLATED_NUMERICALLY,
+        margin=-max(dom, gap_ebar),
+        samples=int(ok.sum()),
         detail=f"tail max excess {worst:.3g}; excess - f0 <= {max(dom, gap_ebar):.2g} on all steps "
-                         f"(reduces (31) to (35)); T={R.steps}, finite horizon",
-                  seconds=time.perf_counter() - t0)
+        f"(reduces (31) to (35)); T={R.steps}, finite horizon",
+        seconds=time.perf_counter() - t0,
+    )

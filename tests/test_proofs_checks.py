@@ -18,8 +18,12 @@ from proofs_checks import run_claim
 from proofs_checks.report import Expect, Verdict
 from proofs_checks.sector import sector_constants
 
-C, PDZ, PN, P = (sa.Variant.CORRECTED, sa.Variant.PRINTED_DEAD_ZONE, sa.Variant.PRINTED_NORMALIZATION,
-                 sa.Variant.PRINTED)
+C, PDZ, PN, P = (
+    sa.Variant.CORRECTED,
+    sa.Variant.PRINTED_DEAD_ZONE,
+    sa.Variant.PRINTED_NORMALIZATION,
+    sa.Variant.PRINTED,
+)
 FAILS = (Verdict.REFUTED, Verdict.VIOLATED_NUMERICALLY)
 
 
@@ -48,8 +52,20 @@ def reference_step(est, chi, g, y, gamma, *, printed_norm=False, printed_dz=Fals
     return np.asarray(est) + gamma * f0 / n2 * w, f0, n2
 
 
-@pytest.mark.parametrize("claim", ["lyapunov-27a", "lyapunov-27b", "lyapunov-28", "lyapunov-exact", "projection-20",
-                                   "gain-25", "gain-12", "lemma-a-step", "ultimate-step"])
+@pytest.mark.parametrize(
+    "claim",
+    [
+        "lyapunov-27a",
+        "lyapunov-27b",
+        "lyapunov-28",
+        "lyapunov-exact",
+        "projection-20",
+        "gain-25",
+        "gain-12",
+        "lemma-a-step",
+        "ultimate-step",
+    ],
+)
 def test_corrected_law_is_proved(claim):
     r = run_claim(claim, sa.AdaptiveLaw(2))
     assert r.verdict is Verdict.PROVED, r
@@ -90,11 +106,12 @@ def test_printed_normalization_counterexample_has_g_above_one():
     assert r.verdict is Verdict.REFUTED
     cex = r.counterexample
     assert cex["g"] > 1
-    est_next, f0, n2 = reference_step(np.array(cex["estimate"]), np.array(cex["chi"]), cex["g"], cex["y"],
-                                      cex["gamma"], printed_norm=True)
+    est_next, f0, n2 = reference_step(
+        np.array(cex["estimate"]), np.array(cex["chi"]), cex["g"], cex["y"], cex["gamma"], printed_norm=True
+    )
     true = np.array(cex["true"])
     dV = np.sum((true - est_next) ** 2) - np.sum((true - np.array(cex["estimate"])) ** 2)
-    assert dV > -cex["gamma"] * (2 - cex["gamma"]) * f0 ** 2 / n2
+    assert dV > -cex["gamma"] * (2 - cex["gamma"]) * f0**2 / n2
     # the exact condition is proved: (27a) iff g <= 1, (28) iff gamma ||w||^2 <= 2 N
     assert run_claim("lyapunov-exact", law).verdict is Verdict.PROVED
     assert run_claim("lyapunov-28", law).counterexample["g"] > 1
@@ -107,7 +124,7 @@ def test_printed_normalization_with_g_two_breaks_27_but_g_at_most_one_does_not()
         res = law.step(est, [0.0, 0.0], g, 1.0)
         true = np.array([0.0, 1.0, 0.0, 1.0])  # witness: eps* = |ebar| - D0 = 1
         dV = np.sum((true - res.estimate) ** 2) - np.sum((true - est) ** 2)
-        bound = -res.gamma * (2 - res.gamma) * res.f0 ** 2 / res.norm2
+        bound = -res.gamma * (2 - res.gamma) * res.f0**2 / res.norm2
         assert bool(dV > bound + 1e-12) == violated
 
 
@@ -126,9 +143,16 @@ def test_compat_refuted_for_too_small_vector_and_true_f_mismatch():
     assert ok.verdict is Verdict.PROVED
     small = structure.check_compat_bounds(ex.plant, eps_bound=0.5, D_bound=1.0, eps=0.4, D=1.0)
     assert small.verdict is Verdict.REFUTED
-    mis = sa.Plant(theta=[-0.5], b=4.0, basis=sa.Basis.paper(),
-                   true_f=lambda x: -0.5 * x[0] ** 3 / (1 + x[0] ** 2) + 0.1 * x[0])
-    assert structure.check_compat_bounds(mis, eps_bound=0.5, D_bound=1.0, eps=0.5, D=1.0).verdict is Verdict.REFUTED
+    mis = sa.Plant(
+        theta=[-0.5],
+        b=4.0,
+        basis=sa.Basis.paper(),
+        true_f=lambda x: -0.5 * x[0] ** 3 / (1 + x[0] ** 2) + 0.1 * x[0],
+    )
+    assert (
+        structure.check_compat_bounds(mis, eps_bound=0.5, D_bound=1.0, eps=0.5, D=1.0).verdict
+        is Verdict.REFUTED
+    )
 
 
 def test_sector_constants():
@@ -176,8 +200,22 @@ def test_cli_check(tmp_path, capsys):
     from symadapt.cli import main
 
     js = tmp_path / "c.json"
-    code = main(["check", "--quiet", "--d", "1", "--claim", "lyapunov-28", "--claim", "gain-12", "--json", str(js),
-                 "--markdown", str(tmp_path / "c.md")])
+    code = main(
+        [
+            "check",
+            "--quiet",
+            "--d",
+            "1",
+            "--claim",
+            "lyapunov-28",
+            "--claim",
+            "gain-12",
+            "--json",
+            str(js),
+            "--markdown",
+            str(tmp_path / "c.md"),
+        ]
+    )
     out = capsys.readouterr().out
     assert code == 0 and "PASS" in out and "lyapunov-28" in out
     assert json.loads(js.read_text())["ok"] is True

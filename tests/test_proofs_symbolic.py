@@ -10,8 +10,7 @@ import z3
 
 import symadapt as sa
 from symadapt.errors import ParameterTypeError, ShapeError
-from symadapt.symbolic import UnsupportedOperationError, to_sympy, to_z3
-from symadapt.symbolic import sympy_backend, z3_backend
+from symadapt.symbolic import UnsupportedOperationError, sympy_backend, to_sympy, to_z3, z3_backend
 
 # Exact rational evaluation of the translation vs CasADi double evaluation: the only
 # difference is double rounding in CasADi, a few ulps of the values involved.
@@ -83,9 +82,22 @@ def test_fixed_gain_law_and_closed_loop_step_agree():
 def test_every_translated_operation_agrees():
     """sqrt, integer pow, fmin/fmax, logic, comparisons, if_else, sign, fabs, twice, inv."""
     x, y = cs.SX.sym("x"), cs.SX.sym("y")
-    exprs = [cs.sqrt(x * x + 1), x ** 3, cs.constpow(y, 2), cs.fmin(x, y), cs.fmax(x, y), 2 * x, 1 / (x * x + 1),
-             cs.if_else(cs.logic_or(x > 0, y < 0), x - y, x + y), cs.logic_not(x <= y), x == y, x != y,
-             cs.sign(x) * cs.fabs(y), cs.logic_and(x < 1, y >= -1), cs.copysign(x, y)]
+    exprs = [
+        cs.sqrt(x * x + 1),
+        x**3,
+        cs.constpow(y, 2),
+        cs.fmin(x, y),
+        cs.fmax(x, y),
+        2 * x,
+        1 / (x * x + 1),
+        cs.if_else(cs.logic_or(x > 0, y < 0), x - y, x + y),
+        cs.logic_not(x <= y),
+        x == y,
+        x != y,
+        cs.sign(x) * cs.fabs(y),
+        cs.logic_and(x < 1, y >= -1),
+        cs.copysign(x, y),
+    ]
     f = cs.Function("ops", [x, y], exprs, ["x", "y"], [f"o{i}" for i in range(len(exprs))])
     _check_agreement(f, np.random.default_rng(3), n_points=40)
 
@@ -95,7 +107,7 @@ def test_unknown_operation_is_refused_by_z3():
     f = cs.Function("f", [x], [cs.exp(x)], ["x"], ["y"])
     with pytest.raises(UnsupportedOperationError, match="OP_EXP is not supported by the z3 translator"):
         to_z3(f, {"x": [z3.Real("x")]})
-    g = cs.Function("g", [x], [x ** x], ["x"], ["y"])
+    g = cs.Function("g", [x], [x**x], ["x"], ["y"])
     with pytest.raises(UnsupportedOperationError, match="OP_POW.*not a constant integer"):
         to_z3(g, {"x": [z3.Real("x")]})
     h = cs.Function("h", [x], [cs.erf(x)], ["x"], ["y"])

@@ -57,7 +57,7 @@ def bind_inputs(f: cs.Function, inputs: Mapping[str, Sequence[Any]] | Sequence[S
         if len(seq) != len(names):
             raise ShapeError("inputs", f"{len(names)} input lists", f"{len(seq)}")
     out = []
-    for i, (name, vals) in enumerate(zip(names, seq)):
+    for i, (name, vals) in enumerate(zip(names, seq, strict=True)):
         vals = list(vals) if isinstance(vals, (list, tuple)) else [vals]
         if len(vals) != f.nnz_in(i):
             raise ShapeError(name, f"{f.nnz_in(i)} values (structural nonzeros)", f"{len(vals)}")
@@ -65,8 +65,9 @@ def bind_inputs(f: cs.Function, inputs: Mapping[str, Sequence[Any]] | Sequence[S
     return out
 
 
-def walk(f: cs.Function, inputs, *, const: Callable[[float], Any],
-         table: Mapping[int, Callable], backend: str) -> dict[str, list]:
+def walk(
+    f: cs.Function, inputs, *, const: Callable[[float], Any], table: Mapping[int, Callable], backend: str
+) -> dict[str, list]:
     """Evaluate ``f``'s instructions with ``table[op](*args)``; return outputs by name.
 
     Outputs are lists over the structural nonzeros of each output (dense outputs: all
@@ -91,4 +92,4 @@ def walk(f: cs.Function, inputs, *, const: Callable[[float], Any],
             if fn is None:
                 raise UnsupportedOperationError(op_name(op), backend)
             work[o[0]] = fn(*(work[j] for j in i))
-    return dict(zip(f.name_out(), outs))
+    return dict(zip(f.name_out(), outs, strict=True))

@@ -21,8 +21,10 @@ def to_sympy(f: cs.Function, inputs=None) -> dict[str, list]:
     import sympy as sp
 
     if inputs is None:
-        inputs = {name: [sp.Symbol(f"{name}_{k}", real=True) for k in range(f.nnz_in(i))]
-                  for i, name in enumerate(f.name_in())}
+        inputs = {
+            name: [sp.Symbol(f"{name}_{k}", real=True) for k in range(f.nnz_in(i))]
+            for i, name in enumerate(f.name_in())
+        }
 
     from sympy.core.basic import Basic
     from sympy.core.relational import Relational
@@ -32,8 +34,11 @@ def to_sympy(f: cs.Function, inputs=None) -> dict[str, list]:
     def pw(a, c):
         # Piecewise((a, c), (0, True)) built without piecewise_fold, whose cost grows
         # exponentially with nested branches; substitution later evaluates it normally.
-        return Basic.__new__(sp.Piecewise, Basic.__new__(ExprCondPair, a, c),
-                             Basic.__new__(ExprCondPair, sp.Integer(0), sp.true))
+        return Basic.__new__(
+            sp.Piecewise,
+            Basic.__new__(ExprCondPair, a, c),
+            Basic.__new__(ExprCondPair, sp.Integer(0), sp.true),
+        )
 
     def is_bool(a):
         # (sympy Symbols are Booleans too, so test for the boolean node types explicitly)
@@ -73,7 +78,9 @@ def to_sympy(f: cs.Function, inputs=None) -> dict[str, list]:
         cs.OP_SIGN: lambda a: sp.sign(R(a)),
         cs.OP_FMIN: lambda a, b: sp.Min(R(a), R(b)),
         cs.OP_FMAX: lambda a, b: sp.Max(R(a), R(b)),
-        cs.OP_COPYSIGN: lambda a, b: sp.Piecewise((sp.Abs(R(a)), R(b) >= 0), (-sp.Abs(R(a)), True), evaluate=False),
+        cs.OP_COPYSIGN: lambda a, b: sp.Piecewise(
+            (sp.Abs(R(a)), R(b) >= 0), (-sp.Abs(R(a)), True), evaluate=False
+        ),
         cs.OP_IF_ELSE_ZERO: lambda c, a: pw(R(a), Bo(c)),
         cs.OP_LT: lambda a, b: sp.Lt(R(a), R(b)),
         cs.OP_LE: lambda a, b: sp.Le(R(a), R(b)),
@@ -107,9 +114,14 @@ def evaluate(expr, assignment: dict):
     """
     import sympy as sp
 
-    vals = {k: (v if isinstance(v, sp.Basic) else sp.Rational(Fraction(float(v)).numerator,
-                                                              Fraction(float(v)).denominator))
-            for k, v in assignment.items()}
+    vals = {
+        k: (
+            v
+            if isinstance(v, sp.Basic)
+            else sp.Rational(Fraction(float(v)).numerator, Fraction(float(v)).denominator)
+        )
+        for k, v in assignment.items()
+    }
     memo: dict = {}
 
     def ev(e):

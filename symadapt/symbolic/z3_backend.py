@@ -172,18 +172,55 @@ SUPPORTED = None  # filled lazily by supported_z3_ops()
 def supported_z3_ops() -> tuple[str, ...]:
     from ._graph import op_name
 
-    return tuple(sorted(op_name(k) for k in (
-        cs.OP_ADD, cs.OP_SUB, cs.OP_MUL, cs.OP_DIV, cs.OP_NEG, cs.OP_TWICE, cs.OP_SQ, cs.OP_INV,
-        cs.OP_SQRT, cs.OP_POW, cs.OP_CONSTPOW, cs.OP_FABS, cs.OP_SIGN, cs.OP_FMIN, cs.OP_FMAX,
-        cs.OP_COPYSIGN, cs.OP_IF_ELSE_ZERO, cs.OP_LT, cs.OP_LE, cs.OP_EQ, cs.OP_NE, cs.OP_AND,
-        cs.OP_OR, cs.OP_NOT, cs.OP_ASSIGN, cs.OP_INPUT, cs.OP_OUTPUT, cs.OP_CONST)))
+    return tuple(
+        sorted(
+            op_name(k)
+            for k in (
+                cs.OP_ADD,
+                cs.OP_SUB,
+                cs.OP_MUL,
+                cs.OP_DIV,
+                cs.OP_NEG,
+                cs.OP_TWICE,
+                cs.OP_SQ,
+                cs.OP_INV,
+                cs.OP_SQRT,
+                cs.OP_POW,
+                cs.OP_CONSTPOW,
+                cs.OP_FABS,
+                cs.OP_SIGN,
+                cs.OP_FMIN,
+                cs.OP_FMAX,
+                cs.OP_COPYSIGN,
+                cs.OP_IF_ELSE_ZERO,
+                cs.OP_LT,
+                cs.OP_LE,
+                cs.OP_EQ,
+                cs.OP_NE,
+                cs.OP_AND,
+                cs.OP_OR,
+                cs.OP_NOT,
+                cs.OP_ASSIGN,
+                cs.OP_INPUT,
+                cs.OP_OUTPUT,
+                cs.OP_CONST,
+            )
+        )
+    )
 
 
 def evaluate(term: Any, assignment: dict) -> Fraction:
     """Exact value of a z3 term under ``{z3 const: python number}`` (rationals)."""
     z3 = _z3()
-    subs = [(k, real_value(float(v)) if not isinstance(v, Fraction) else
-             z3.RealVal(f"{v.numerator}/{v.denominator}")) for k, v in assignment.items()]
+    subs = [
+        (
+            k,
+            real_value(float(v))
+            if not isinstance(v, Fraction)
+            else z3.RealVal(f"{v.numerator}/{v.denominator}"),
+        )
+        for k, v in assignment.items()
+    ]
     val = z3.simplify(z3.substitute(term, *subs) if subs else term)
     if z3.is_true(val):
         return Fraction(1)
