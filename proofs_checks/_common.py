@@ -8,7 +8,7 @@ from typing import Callable
 
 import numpy as np
 
-from symadapt import AdaptiveLaw, FixedGain, SingularityAvoidingGain, Variant
+from symadapt import AdaptiveLaw, SingularityAvoidingGain, Variant
 
 from . import _smt
 from .report import Expect, Method, Result, Verdict
@@ -18,12 +18,6 @@ def gain_range(law: AdaptiveLaw) -> tuple[float, float]:
     """(gamma_min, gamma_max) declared by the law's gain policy (25)."""
     g = law.gain
     return float(g.gamma_min), float(g.gamma_max)
-
-
-def uses_free_gamma(law: AdaptiveLaw) -> bool:
-    """Fixed gains are translated as the constant they are; other policies are abstracted
-    to a free gamma in their declared range (the range itself is proved by gain-25)."""
-    return not isinstance(law.gain, FixedGain)
 
 
 def variant_name(law: AdaptiveLaw) -> str:
@@ -78,7 +72,6 @@ __all__ = [
     "Verdict",
     "_smt",
     "gain_range",
-    "uses_free_gamma",
     "variant_name",
     "timed",
     "candidate_points",

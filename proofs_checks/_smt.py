@@ -5,10 +5,11 @@ the batch path and the generated C use) into z3 terms over fresh real variables,
 with the true extended vector [theta*, b*, D*, eps*] (19) and the admissibility hypotheses
 of (3), (6), (7): g >= 0, D* >= 0, eps* >= 0 and |y - chi^T theta0*| <= eps* + D* g.
 
-With ``free_gamma=True`` the gain policy's subgraph is replaced by a free variable gamma
-(the rest of the graph is the law's own code, built by ``AdaptiveLaw.expressions``); a
-claim proved for every gamma in [gamma_min, gamma_max] then holds for the law with any
-policy that is proved (gain checks) to stay in that interval.
+The claims about the law are proved on its own Function, gain policy subgraph included.
+With ``free_gamma=True`` the policy's subgraph is replaced by a free variable gamma (the
+rest of the graph is the law's own code, built by ``AdaptiveLaw.expressions``); this is
+used where gamma is itself quantified over, as in the exact condition of
+``lyapunov.check_exact_condition`` ("for every gamma in (0, 2)").
 """
 
 from __future__ import annotations

@@ -27,7 +27,7 @@ import numpy as np
 from symadapt import AdaptiveLaw
 
 from . import _smt
-from ._common import candidate_points, gain_range, uses_free_gamma, variant_name
+from ._common import candidate_points, gain_range, variant_name
 from .report import Expect, Method, Result, Verdict
 
 EQUATIONS = {"lyapunov-27a": "(27)", "lyapunov-27b": "(27),(25)", "lyapunov-28": "(28)"}
@@ -74,12 +74,9 @@ def check(
 
     t0 = time.perf_counter()
     gmin, gmax = gain_range(law)
-    free = uses_free_gamma(law)
-    how = (
-        f"gamma abstracted to [gamma_min, gamma_max] = [{gmin:g}, {gmax:g}] (policy range: gain-25)"
-        if free
-        else f"fixed gamma = {gmin:g}"
-    )
+    # the law's own Function, gain policy subgraph included (no abstraction of gamma_t)
+    free = False
+    how = f"{type(law.gain).__name__} subgraph included"
     base = dict(
         claim=kind,
         equations=EQUATIONS[kind],
@@ -118,7 +115,8 @@ def check(
     hyps = T.admissible() + T.side
     if free:
         hyps += [T.gamma_in >= _smt.rational(gmin), T.gamma_in <= _smt.rational(gmax)]
-    # (27b) is proved as (27a) plus a scalar lemma (lemma chaining, both steps by z3):
+    # (27b) is proved as (27a) plus gamma_t in [gamma_min, gamma_max] plus a scalar lemma
+    # (lemma chaining, each step by z3):
     # gamma in [gamma_min, gamma_max], q >= 0, dV <= -gamma(2-gamma) q  =>  dV <= -gamma_min(2-gamma_max) q
     proof_kind = "lyapunov-27a" if kind == "lyapunov-27b" else kind
     claim = _claim_term(proof_kind, T, o["estimate_next"], o["gamma"], o["f0"], o["norm2"], gmin, gmax)
@@ -128,13 +126,18 @@ def check(
     claim = z3.And(claim, o["norm2"] > 0)
     out = _smt.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms)
     if out.status == "unsat" and kind == "lyapunov-27b":
+        from .gain_policy import check_range
+
+        rng = check_range(law, timeout_ms=timeout_ms)
         lem = _scalar_lemma(gmin, gmax, timeout_ms)
+        if lem.status != "unsat" or rng.verdict is not Verdict.PROVED:
+            lem.status = "unknown" if lem.status == "unsat" else lem.status
         if lem.status == "unsat":
             return Result(
                 **base,
                 method=Method.SMT,
                 verdict=Verdict.PROVED,
-                detail=f"(27a) 4-case split + scalar lemma, {how}",
+                detail=f"(27a) 4-case split + gamma_t range (gain-25) + scalar lemma, {how}",
                 seconds=time.perf_counter() - t0,
             )
         out = lem

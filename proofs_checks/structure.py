@@ -24,7 +24,7 @@ from symadapt.controller import control_expression
 from symadapt.symbolic import to_z3
 
 from . import _smt
-from ._common import gain_range, uses_free_gamma, variant_name
+from ._common import gain_range, variant_name
 from .report import Expect, Method, Result, Verdict
 
 
@@ -175,7 +175,7 @@ def check_projection(
         d=d,
         expected=expected,
     )
-    free = uses_free_gamma(law)
+    free = False  # the law's own Function, gain policy subgraph included
     T = _smt.law_terms(law, free_gamma=free)
     o = T.out
     ebar = o["ebar"]
@@ -336,7 +336,7 @@ def check_ultimate_step(
         d=d,
         expected=expected,
     )
-    T = _smt.law_terms(law, free_gamma=True)
+    T = _smt.law_terms(law, free_gamma=False)
     o = T.out
     ep, Dp = z3.Reals("eps_inf D_inf")
     hyps = [T.g >= 0, ep >= T.est[d + 2], Dp >= T.est[d + 1], T.est[d + 1] >= 0, T.est[d + 2] >= 0] + T.side
