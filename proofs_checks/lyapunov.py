@@ -133,27 +133,41 @@ def check(
         if lem.status != "unsat" or rng.verdict is not Verdict.PROVED:
             lem.status = "unknown" if lem.status == "unsat" else lem.status
         if lem.status == "unsat":
-            return Result(
-                **base,
-                method=Method.SMT,
-                verdict=Verdict.PROVED,
-                detail=f"(27a) 4-case split + gamma_t range (gain-25) + scalar lemma, {how}",
-                seconds=time.perf_counter() - t0,
+            return _proved(
+                kind, law, base, f"(27a) 4-case split + gamma_t range (gain-25) + scalar lemma, {how}", t0
             )
         out = lem
     elif out.status == "unsat":
-        return Result(
-            **base,
-            method=Method.SMT,
-            verdict=Verdict.PROVED,
-            detail=f"4-case split, {how}",
-            seconds=time.perf_counter() - t0,
-        )
+        return _proved(kind, law, base, f"4-case split, {how}", t0)
     return Result(
         **base,
         method=Method.SMT,
         verdict=Verdict.INCONCLUSIVE,
         detail=f"z3 {out.status} ({how}); no counterexample among witness points",
+        seconds=time.perf_counter() - t0,
+    )
+
+
+def _proved(kind, law, base, how, t0) -> Result:
+    """A PROVED result, with the numeric cross-check's worst margin (must not contradict)."""
+    worst, n = cross_check(kind, law)
+    if worst < -CROSS_TOL:
+        return Result(
+            **base,
+            method=Method.SMT,
+            verdict=Verdict.INCONCLUSIVE,
+            margin=worst,
+            samples=n,
+            detail=f"z3 says proved but the numeric cross-check violates it: {worst:.3g}",
+            seconds=time.perf_counter() - t0,
+        )
+    return Result(
+        **base,
+        method=Method.SMT,
+        verdict=Verdict.PROVED,
+        margin=worst,
+        samples=n,
+        detail=how + "; numeric cross-check (samples + Nelder-Mead) agrees",
         seconds=time.perf_counter() - t0,
     )
 
@@ -335,3 +349,67 @@ def check_exact_condition(
 
 def _frac(x):
     return Fraction(x)
+
+
+# Numeric cross-check of a proof: random admissible steps plus an adversarial local search.
+# A margin below -CROSS_TOL (relative) would contradict the proof (e.g. a translator bug)
+# and turns the verdict to INCONCLUSIVE.
+CROSS_SAMPLES = 2000
+CROSS_TOL = 1e-9
+
+
+def _margins(kind, law, est, chi, g, true, nfrac, gmin, gmax):
+    """Vectorized margins (rhs - lhs)/max(1, V) of ``kind`` at B random steps."""
+    d = law.d
+    B = est.shape[0]
+    bound = true[:, d + 2] + true[:, d + 1] * g
+    y = np.sum(chi * true[:, : d + 1], axis=1) + nfrac * bound
+    F = law.casadi_function().map(B)
+    res = F(est.T, chi.T, g[None, :], y[None, :])
+    est_next = np.array(res[0]).T
+    gam, f0, n2 = (np.array(res[k]).ravel() for k in (1, 3, 6))
+    V0 = np.sum((true - est) ** 2, axis=1)
+    dV = np.sum((true - est_next) ** 2, axis=1) - V0
+    if kind == "lyapunov-27a":
+        rhs = -gam * (2 - gam) * f0**2 / n2
+    elif kind == "lyapunov-27b":
+        rhs = -gmin * (2 - gmax) * f0**2 / n2
+    else:
+        rhs = np.zeros(B)
+    return (rhs - dV) / np.maximum(1.0, V0)
+
+
+def cross_check(kind: str, law: AdaptiveLaw, *, n: int = CROSS_SAMPLES, seed: int = 0) -> tuple[float, int]:
+    """Worst margin of ``kind`` over n random admissible steps (g in [0, 3], a third of
+    them with the disturbance at its bound) and a Nelder-Mead search from the worst one."""
+    from scipy.optimize import minimize
+
+    gmin, gmax = gain_range(law)
+    d = law.d
+    rng = np.random.default_rng(seed)
+    est = rng.normal(size=(n, d + 3))
+    est[:, d + 1 :] = np.abs(est[:, d + 1 :])
+    chi = rng.normal(scale=2.0, size=(n, d + 1))
+    g = rng.uniform(0, 3, n)
+    true = rng.normal(size=(n, d + 3))
+    true[:, d + 1 :] = np.abs(true[:, d + 1 :])
+    nfrac = np.where(rng.random(n) < 1 / 3, rng.choice([-1.0, 1.0], n), rng.uniform(-1, 1, n))
+    m = _margins(kind, law, est, chi, g, true, nfrac, gmin, gmax)
+    k = int(np.argmin(m))
+    worst = float(m[k])
+    z0 = np.concatenate([est[k], chi[k], [g[k]], true[k], [np.arctanh(np.clip(nfrac[k], -0.999, 0.999))]])
+
+    def unpack(z):
+        e = z[: d + 3].copy()
+        e[d + 1 :] = np.abs(e[d + 1 :])
+        c = z[d + 3 : 2 * d + 4]
+        gg = abs(z[2 * d + 4])
+        t = z[2 * d + 5 : 3 * d + 8].copy()
+        t[d + 1 :] = np.abs(t[d + 1 :])
+        return e[None], c[None], np.array([gg]), t[None], np.array([np.tanh(z[-1])])
+
+    def obj(z):
+        return float(_margins(kind, law, *unpack(z), gmin, gmax)[0])
+
+    r = minimize(obj, z0, method="Nelder-Mead", options=dict(maxiter=400, xatol=1e-10, fatol=1e-14))
+    return min(worst, float(r.fun)), n + int(r.nfev)

@@ -226,3 +226,23 @@ def test_cli_check(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main(["check", "--variant", "bogus"])
     assert "--variant: expected one of" in capsys.readouterr().err
+
+
+def test_numeric_cross_check_agrees_with_proofs_and_refutations():
+    from proofs_checks import lyapunov
+
+    worst, n = lyapunov.cross_check("lyapunov-28", sa.AdaptiveLaw(1), n=500)
+    assert n >= 500 and worst >= -lyapunov.CROSS_TOL
+    for variant in (PDZ, PN):
+        worst, _ = lyapunov.cross_check("lyapunov-28", sa.AdaptiveLaw(1, variant=variant))
+        assert worst < -1e-3, variant
+
+
+def test_bound10_and_linear_bound_have_teeth():
+    from proofs_checks import structure
+
+    ex = sa.paper_example()
+    assert structure.check_bound10(ex.plant, ex.law, eps=0.5, D=1.0).verdict is Verdict.PROVED
+    mis = sa.Plant(theta=[-0.5], b=4.0, basis=sa.Basis.paper(), true_f=lambda x: -0.5 * x[0] + 0.2)
+    assert structure.check_bound10(mis, ex.law, eps=0.5, D=1.0).verdict is Verdict.REFUTED
+    assert run_claim("ktl-34", sa.AdaptiveLaw(1, variant=PDZ), quick=True).verdict in FAILS
