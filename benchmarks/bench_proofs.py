@@ -1,11 +1,14 @@
 """SMT proof time of the Lyapunov decrease (27) against the dimension d.
 
-For d = 1..5 (default) and the corrected law, times the z3 proof of (27a) (first
-inequality), (28) and the per-step monotonicity (Lemma a)), each the median of R repeats,
-and, in the same run, (27a) without the hand case split (one query), to show what the
-split buys. Writes build/bench/proofs.csv and proofs.json.
+For d = 1..5 (default) and the corrected law with its default singularity-avoiding gain
+(policy subgraph included in the formulas), times the z3 proof of (27a) (first inequality
+of (27)), (28) and the per-step monotonicity of Lemma a), each the median of R repeats,
+with the hand case split (sign(ebar) x dead zone active: 4 queries) and, in the same run,
+(27a) as one query without the split, to show what the split buys. Times are z3 queries
+plus the translation of the law's Function (no witness search, no numeric cross-check).
+Writes build/bench/proofs.csv and proofs.json.
 
-    python -m benchmarks proofs
+    python -m benchmarks proofs [--max-d 5] [--repeats 3]
 """
 
 from __future__ import annotations
@@ -21,6 +24,7 @@ import symadapt as sa
 
 # per-query timeout of the no-split comparison (ms); beyond it the row reports "timeout"
 NOSPLIT_TIMEOUT_MS = 10000
+SPLIT_TIMEOUT_MS = 20000
 
 
 def _time(fn, repeats):
@@ -33,18 +37,8 @@ def _time(fn, repeats):
     return statistics.median(ts), "/".join(sorted(verdicts))
 
 
-def _nosplit(law, timeout_ms):
-    from proofs_checks import _smt, lyapunov
-
-    gmin, gmax = lyapunov.gain_range(law)
-    T = _smt.law_terms(law, free_gamma=True, ebar_variable=True)
-    o = T.out
-    hyps = T.admissible() + T.side + [T.gamma_in >= _smt.rational(gmin), T.gamma_in <= _smt.rational(gmax)]
-    claim = lyapunov._claim_term(
-        "lyapunov-27a", T, o["estimate_next"], o["gamma"], o["f0"], o["norm2"], gmin, gmax
-    )
-    out = _smt.prove(hyps, claim, timeout_ms=timeout_ms)
-    return {"unsat": "proved"}.get(out.status, out.status if out.status != "unknown" else "timeout")
+def _status(out) -> str:
+    return {"unsat": "proved", "unknown": "timeout"}.get(out.status, out.status)
 
 
 def main(argv) -> int:
@@ -56,16 +50,31 @@ def main(argv) -> int:
     p.add_argument("--out", default="build/bench")
     a = p.parse_args(argv)
     rows = []
-    print(f"z3 proof time (median of {a.repeats}), corrected law, singularity-avoiding gain")
+    print(f"z3 proof time (median of {a.repeats}), corrected law, SingularityAvoidingGain() included")
     head = f"{'d':>2} {'(27a) split':>12} {'(28) split':>11} {'Lemma a)':>9} {'(27a) 1 query':>14}  verdicts"
     print(head)
     print("-" * len(head))
     for d in range(1, a.max_d + 1):
         law = sa.AdaptiveLaw(d)
-        t27, v27 = _time(lambda law=law: lyapunov.check("lyapunov-27a", law).verdict.value, a.repeats)
-        t28, v28 = _time(lambda law=law: lyapunov.check("lyapunov-28", law).verdict.value, a.repeats)
-        tla, vla = _time(lambda law=law: structure.check_monotone(law).verdict.value, a.repeats)
-        tns, vns = _time(lambda law=law: _nosplit(law, NOSPLIT_TIMEOUT_MS), 1)
+
+        def p27(law=law):
+            return _status(lyapunov.prove_smt("lyapunov-27a", law, timeout_ms=SPLIT_TIMEOUT_MS))
+
+        def p28(law=law):
+            return _status(lyapunov.prove_smt("lyapunov-28", law, timeout_ms=SPLIT_TIMEOUT_MS))
+
+        def pla(law=law):
+            return structure.check_monotone(law).verdict.value
+
+        def pns(law=law):
+            return _status(
+                lyapunov.prove_smt("lyapunov-27a", law, timeout_ms=NOSPLIT_TIMEOUT_MS, split=False)
+            )
+
+        t27, v27 = _time(p27, a.repeats)
+        t28, v28 = _time(p28, a.repeats)
+        tla, vla = _time(pla, a.repeats)
+        tns, vns = _time(pns, 1)
         rows.append(
             dict(
                 d=d,
@@ -90,9 +99,8 @@ def main(argv) -> int:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    (out / "proofs.json").write_text(
-        json.dumps(dict(repeats=a.repeats, nosplit_timeout_ms=NOSPLIT_TIMEOUT_MS, rows=rows), indent=2)
-    )
+    meta = dict(repeats=a.repeats, nosplit_timeout_ms=NOSPLIT_TIMEOUT_MS, split_timeout_ms=SPLIT_TIMEOUT_MS)
+    (out / "proofs.json").write_text(json.dumps(dict(meta, rows=rows), indent=2))
     print(f"wrote {out / 'proofs.csv'} and {out / 'proofs.json'}")
     ok = all(r["v27a"] == "proved" and r["v28"] == "proved" for r in rows)
     return 0 if ok else 1

@@ -70,12 +70,9 @@ def check(
     kind: str, law: AdaptiveLaw, *, expected: Expect = Expect.INFO, timeout_ms: int = _smt.QUERY_TIMEOUT_MS
 ) -> Result:
     """Prove or refute (27a), (27b) or (28) (``kind``) for ``law`` (its own expressions)."""
-    import z3
-
     t0 = time.perf_counter()
     gmin, gmax = gain_range(law)
     # the law's own Function, gain policy subgraph included (no abstraction of gamma_t)
-    free = False
     how = f"{type(law.gain).__name__} subgraph included"
     base = dict(
         claim=kind,
@@ -110,21 +107,10 @@ def check(
             detail=_describe(cex),
             seconds=time.perf_counter() - t0,
         )
-    T = _smt.law_terms(law, free_gamma=free, ebar_variable=True)
-    o = T.out
-    hyps = T.admissible() + T.side
-    if free:
-        hyps += [T.gamma_in >= _smt.rational(gmin), T.gamma_in <= _smt.rational(gmax)]
     # (27b) is proved as (27a) plus gamma_t in [gamma_min, gamma_max] plus a scalar lemma
     # (lemma chaining, each step by z3):
     # gamma in [gamma_min, gamma_max], q >= 0, dV <= -gamma(2-gamma) q  =>  dV <= -gamma_min(2-gamma_max) q
-    proof_kind = "lyapunov-27a" if kind == "lyapunov-27b" else kind
-    claim = _claim_term(proof_kind, T, o["estimate_next"], o["gamma"], o["f0"], o["norm2"], gmin, gmax)
-    act = o["active"] == 1
-    cases = [(o["ebar"] > 0, act), (o["ebar"] < 0, act), (o["ebar"] == 0, act), (z3.Not(act),)]
-    # N_t > 0 is part of what is proved: the divisor of (20) never vanishes
-    claim = z3.And(claim, o["norm2"] > 0)
-    out = _smt.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms)
+    out = prove_smt("lyapunov-27a" if kind == "lyapunov-27b" else kind, law, timeout_ms=timeout_ms)
     if out.status == "unsat" and kind == "lyapunov-27b":
         from .gain_policy import check_range
 
@@ -146,6 +132,24 @@ def check(
         detail=f"z3 {out.status} ({how}); no counterexample among witness points",
         seconds=time.perf_counter() - t0,
     )
+
+
+def prove_smt(kind: str, law: AdaptiveLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS, split: bool = True):
+    """The z3 query of (27a) or (28) on the law's whole Function (gain policy included):
+    hypotheses = admissible truth, cases = sign(ebar_t) x dead zone active (4 queries), or
+    one query with ``split=False``. Returns the :class:`_smt.Outcome`."""
+    import z3
+
+    gmin, gmax = gain_range(law)
+    T = _smt.law_terms(law, free_gamma=False, ebar_variable=True)
+    o = T.out
+    hyps = T.admissible() + T.side
+    claim = _claim_term(kind, T, o["estimate_next"], o["gamma"], o["f0"], o["norm2"], gmin, gmax)
+    act = o["active"] == 1
+    cases = [(o["ebar"] > 0, act), (o["ebar"] < 0, act), (o["ebar"] == 0, act), (z3.Not(act),)]
+    # N_t > 0 is part of what is proved: the divisor of (20) never vanishes
+    claim = z3.And(claim, o["norm2"] > 0)
+    return _smt.prove(hyps, claim, cases=cases if split else ((),), timeout_ms=timeout_ms)
 
 
 def _proved(kind, law, base, how, t0) -> Result:
