@@ -82,6 +82,8 @@ def run(args: argparse.Namespace) -> int:
     variants = tuple(args.variants) if args.variants else tuple(Variant)
     report = run_all(d=args.d, variants=variants, quick=args.quick, claims=args.claims, progress=progress)
     print(format_table(report.results))
+    print()
+    print(report.errata_text())
     fails = report.failures()
     print(
         f"\n{len(report.results)} checks in {report.seconds:.1f} s: "

@@ -116,7 +116,7 @@ CLAIMS: tuple[Claim, ...] = (
         "gain_policy",
         "symadapt/gain.py SingularityAvoidingGain.expression",
         per_d=True,
-        expect={C: _H},
+        expect=ALL_HOLD,
     ),
     Claim(
         "gain-12",
@@ -125,7 +125,7 @@ CLAIMS: tuple[Claim, ...] = (
         "gain_policy",
         "symadapt/gain.py SingularityAvoidingGain.expression",
         per_d=True,
-        expect={C: _H},
+        expect=ALL_HOLD,
     ),
     Claim(
         "gain-uniform",
@@ -219,3 +219,54 @@ NOT_CHECKED = {
     "(11)": "control law: symadapt/controller.py control_expression (used by bound-10 and every trajectory)",
     "(18)": "regressor definition: symadapt/controller.py ClosedLoop.step_function (used by trajectories)",
 }
+
+
+@dataclass(frozen=True)
+class Erratum:
+    """One inconsistency of the printed paper (DESIGN.md section 4) and the checks that
+    settle it: (claim id, variant value) pairs whose verdicts are quoted as evidence."""
+
+    id: str
+    title: str
+    resolution: str
+    evidence: tuple[tuple[str, str], ...]
+
+
+ERRATA: tuple[Erratum, ...] = (
+    Erratum(
+        "E1",
+        "dead-zone sign (15): printed D0 - |e| <= 0",
+        "use f0 = |e| - D0 (projection reading of (14)/(20))",
+        (
+            ("projection-20", "corrected"),
+            ("projection-20", "printed-dead-zone"),
+            ("lemma-a-step", "printed-dead-zone"),
+            ("lyapunov-28", "printed-dead-zone"),
+            ("traj-28", "printed-dead-zone"),
+        ),
+    ),
+    Erratum(
+        "E2",
+        "normalization: (20) ||w||^2 = 1+||chi||^2+g^2 vs (22)-(24) 1+||chi||^2+g",
+        "use ||w||^2; the printed form satisfies (27) iff g_t <= 1 and (28) iff "
+        "gamma(1+||chi||^2+g^2) <= 2(1+||chi||^2+g)",
+        (
+            ("lyapunov-27a", "corrected"),
+            ("lyapunov-27a", "printed-normalization"),
+            ("lyapunov-28", "printed-normalization"),
+            ("lyapunov-exact", "printed-normalization"),
+        ),
+    ),
+    Erratum(
+        "E3",
+        "(31) has t on both sides of a limsup",
+        "check limsup_t (|e_t| - eps_inf - D_inf g_t) <= 0",
+        (("ultimate-step", "corrected"), ("ultimate-31", "corrected"), ("ktl-30", "corrected")),
+    ),
+    Erratum(
+        "E4",
+        "the proof divides by b_t; no gamma_t rule is given",
+        "SingularityAvoidingGain: |b_t| >= rho|b_{t-1}| proved; no uniform bound (observed only)",
+        (("gain-25", "corrected"), ("gain-12", "corrected"), ("gain-uniform", "corrected")),
+    ),
+)

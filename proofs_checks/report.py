@@ -114,7 +114,12 @@ class Report:
         ]
 
     def as_dict(self) -> dict[str, Any]:
-        return {"ok": self.ok, "seconds": self.seconds, "results": [r.as_dict() for r in self.results]}
+        return {
+            "ok": self.ok,
+            "seconds": self.seconds,
+            "results": [r.as_dict() for r in self.results],
+            "errata": self.errata(),
+        }
 
     def to_json(self, path) -> Path:
         path = Path(path)
@@ -124,6 +129,34 @@ class Report:
 
     def table(self) -> str:
         return format_table(self.results)
+
+    def errata(self) -> list[dict[str, Any]]:
+        """Each erratum of the printed paper with the verdicts (from this run) that settle it."""
+        from .registry import ERRATA
+
+        out = []
+        for e in ERRATA:
+            ev = []
+            for cid, var in e.evidence:
+                rs = [r for r in self.results if r.claim == cid and r.variant == var]
+                if rs:
+                    verdicts = sorted({r.verdict.value for r in rs})
+                    ds = sorted({r.d for r in rs if r.d is not None})
+                    ev.append(
+                        f"{cid} [{var}{', d=' + ','.join(map(str, ds)) if len(ds) > 1 else ''}]: "
+                        + "/".join(verdicts)
+                    )
+            out.append(dict(id=e.id, title=e.title, resolution=e.resolution, evidence=ev))
+        return out
+
+    def errata_text(self) -> str:
+        lines = ["Errata of the printed paper (evidence from this run):"]
+        for e in self.errata():
+            lines.append(f"  {e['id']} {e['title']}")
+            lines.append(f"     -> {e['resolution']}")
+            for ev in e["evidence"] or ["(no evidence checked in this run)"]:
+                lines.append(f"        {ev}")
+        return "\n".join(lines)
 
     def to_markdown(self, path=None) -> str:
         lines = [
@@ -139,6 +172,14 @@ class Report:
             )
         lines.append("")
         lines.append(f"Overall: {'PASS' if self.ok else 'FAIL'} in {self.seconds:.1f} s")
+        lines.append("")
+        lines.append("## Errata")
+        lines.append("")
+        for e in self.errata():
+            lines.append(
+                f"- **{e['id']}** {e['title']}: {e['resolution']}. Evidence: "
+                + ("; ".join(e["evidence"]) or "none in this run")
+            )
         text = "\n".join(lines) + "\n"
         if path is not None:
             Path(path).parent.mkdir(parents=True, exist_ok=True)

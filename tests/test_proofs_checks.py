@@ -179,6 +179,8 @@ def test_run_all_report_and_outputs(tmp_path):
     assert ("lyapunov-28", "printed-dead-zone") in ids and ("gain-25", "corrected") in ids
     data = json.loads(rep.to_json(tmp_path / "r.json").read_text())
     assert data["ok"] is True and len(data["results"]) == len(rep.results)
+    e1 = next(e for e in data["errata"] if e["id"] == "E1")
+    assert any("lyapunov-28 [printed-dead-zone" in ev and "refuted" in ev for ev in e1["evidence"])
     md = rep.to_markdown(tmp_path / "r.md")
     assert "| lyapunov-28 |" in md and "Overall: PASS" in md
     with pytest.raises(sa.ValidationError, match="claims: expected claim ids among"):
@@ -217,7 +219,7 @@ def test_cli_check(tmp_path, capsys):
         ]
     )
     out = capsys.readouterr().out
-    assert code == 0 and "PASS" in out and "lyapunov-28" in out
+    assert code == 0 and "PASS" in out and "lyapunov-28" in out and "E4 the proof divides by b_t" in out
     assert json.loads(js.read_text())["ok"] is True
     with pytest.raises(SystemExit) as exc:
         main(["check", "--d", "0"])
