@@ -1,0 +1,299 @@
+"""Campaign runs: metrics, aggregates, executors (bitwise identical), CLI."""
+
+from __future__ import annotations
+
+import io
+import json
+
+import numpy as np
+import pytest
+
+import symadapt as sa
+from symadapt import campaign as C
+from symadapt.campaign_config import ExecutorKind, loads_config
+from symadapt.campaign_metrics import clopper_pearson, summarize
+from symadapt.cli import main
+
+SMALL = """
+[campaign]
+name = "small"
+runs = 12
+steps = 80
+seed = 5
+chunk_size = 12
+[[plants]]
+name = "p"
+theta = [-0.5]
+b = 4.0
+[[scenarios]]
+name = "s"
+G = [1.0, 3.0]
+[[laws]]
+kind = "paper"
+[[laws]]
+kind = "rls"
+[[laws]]
+kind = "deadbeat"
+"""
+
+
+@pytest.fixture(scope="module")
+def small():
+    return loads_config(SMALL)
+
+
+@pytest.fixture(scope="module")
+def reference(small):
+    return C.run(small)
+
+
+def _same(a, b):
+    assert a.runs.keys() == b.runs.keys()
+    for k in a.runs:
+        np.testing.assert_array_equal(a.runs[k], b.runs[k], err_msg=k)
+    for cell in range(len(a.cells)):
+        for k in ("norm_median", "abs_e_median"):
+            np.testing.assert_array_equal(a.traces[cell][k], b.traces[cell][k])
+
+
+def test_metrics_match_a_direct_simulation(small, reference):
+    # cell order: plant x scenario x law; cell 0 = paper law on scenario G = 1
+    plant = small.plants[0].build()
+    spec = small.scenarios[0]
+    r = 3
+    sc = C.build_scenario(spec, small.settings.steps, small.settings.seed, 0, r)
+    # the same run through the same compiled path, alone: the metrics must be exactly these
+    res = sa.simulate_batch(plant, sa.AdaptiveLaw(1), sc, np.array(spec.initial)).run(0)
+    i = np.flatnonzero((reference.runs["cell"] == 0) & (reference.runs["run"] == r))[0]
+    assert reference.runs["rms_e"][i] == np.sqrt(np.mean(res.e[1:] ** 2))
+    k0 = 81 - 16  # tail = 0.2 of 80 steps
+    assert reference.runs["tail_max_e"][i] == np.max(np.abs(res.e[k0:]))
+    assert reference.runs["min_abs_b"][i] == np.min(np.abs(res.b))
+    assert reference.runs["V_increases"][i] == 0  # (27): V non-increasing when the bounds hold
+    np.testing.assert_allclose(
+        reference.runs["final_param_error"][i], np.hypot(res.theta[-1, 0] + 0.5, res.b[-1] - 4.0), rtol=1e-15
+    )
+    bound31 = res.eps[-1] + res.D[-1] * res.g[k0:]
+    assert reference.runs["tail_ratio"][i] == np.max(np.abs(res.e[k0:]) / bound31)
+
+
+def test_signals_are_common_random_numbers_and_bounded(small):
+    spec = small.scenarios[1]
+    a = C.build_scenario(spec, 80, 5, 1, 7)
+    b = C.build_scenario(spec, 80, 5, 1, 7)
+    c = C.build_scenario(spec, 80, 5, 1, 8)
+    np.testing.assert_array_equal(a.v, b.v)
+    assert not np.array_equal(a.v, c.v)
+    assert set(np.unique(a.v)) == {-0.5, 0.5} and a.bounds_hold()
+
+
+def test_aggregates_and_failure_rates(small, reference):
+    cells = {c["law"]: c for c in reference.cells if c["scenario_index"] == 0}
+    assert cells["paper"]["failures"] == 0 and cells["paper"]["n"] == 12
+    # deadbeat designed on the initial estimates (theta 1.5, b 0.5) against (-0.5, 4): unstable
+    assert cells["deadbeat"]["failure_rate"] == 1.0
+    assert cells["deadbeat"]["failure_ci"][0] == pytest.approx(0.025 ** (1 / 12))
+    assert np.isnan(cells["deadbeat"]["rms_e"]["median"])
+    s = cells["paper"]["rms_e"]
+    assert s["ci_low"] < s["mean"] < s["ci_high"] and s["median"] <= s["max"]
+
+
+def test_clopper_pearson_and_summary():
+    assert clopper_pearson(0, 10) == (0.0, pytest.approx(1 - 0.025**0.1))
+    lo, hi = clopper_pearson(3, 10)
+    from scipy.stats import binom
+
+    # the exact interval: P(X >= 3 | lo) = 0.025 and P(X <= 3 | hi) = 0.025
+    assert binom.sf(2, 10, lo) == pytest.approx(0.025) and binom.cdf(3, 10, hi) == pytest.approx(0.025)
+    from symadapt.campaign_metrics import median_ci
+
+    # textbook order statistics for n = 100: x_(40), x_(61); P(Binomial(100, 1/2) <= 39) <= 0.025
+    assert median_ci(np.arange(1.0, 101.0)) == (40.0, 61.0)
+    assert binom.cdf(39, 100, 0.5) <= 0.025 < binom.cdf(40, 100, 0.5)
+    s = summarize(np.array([1.0, 2.0, 3.0, np.nan]))
+    assert s["n"] == 3 and s["mean"] == 2.0 and s["median"] == 2.0
+    assert s["ci_high"] - 2.0 == pytest.approx(4.302652729911275 / np.sqrt(3))  # t_{0.975, 2}
+
+
+def test_bitwise_identical_across_chunking_threads_processes(small, reference):
+    for chunk in (1, 5):
+        _same(reference, C.run(C.with_settings(small, chunk_size=chunk)))
+    with C.make_executor(ExecutorKind.THREAD, workers=2) as ex:
+        _same(reference, C.run(C.with_settings(small, chunk_size=4), executor=ex))
+    with C.make_executor(ExecutorKind.PROCESS, workers=2) as ex:
+        _same(reference, C.run(C.with_settings(small, chunk_size=5), executor=ex))
+
+
+def test_bitwise_identical_on_dask_local_cluster(small, reference, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(
+        n_workers=1,
+        threads_per_worker=2,
+        processes=False,
+        protocol="tcp",
+        host="127.0.0.1",
+        dashboard_address=None,
+    ) as cluster:
+        with distributed.Client(cluster) as client:
+            with C.make_executor(ExecutorKind.DASK, scheduler=cluster.scheduler_address) as ex:
+                _same(reference, C.run(C.with_settings(small, chunk_size=7), executor=ex))
+            assert client.scheduler_info()["address"].startswith("tcp://127.0.0.1")
+            # the command line reaches the same scheduler through --scheduler ADDRESS
+            path = tmp_path / "c.toml"
+            path.write_text(SMALL.replace("runs = 12", "runs = 3"))
+            code = main(["campaign", str(path), "--scheduler", cluster.scheduler_address, "--out",
+                         str(tmp_path / "out"), "--no-plots", "--no-progress"])
+            assert code == 0 and (tmp_path / "out" / "cells.csv").exists()
+
+
+def test_progress_bar_writes_to_stream():
+    stream = io.StringIO()
+    bar = C._Progress(3, True, stream)
+    for _ in range(3):
+        bar.update()
+    out = stream.getvalue()
+    assert "3/3 tasks" in out and out.endswith("\n") and "#" * 30 in out
+
+
+def test_campaign_cli(tmp_path, capsys):
+    path = tmp_path / "c.toml"
+    path.write_text(SMALL.replace("runs = 12", "runs = 3"))
+    out = tmp_path / "out"
+    code = main(
+        [
+            "campaign",
+            str(path),
+            "--executor",
+            "serial",
+            "--out",
+            str(out),
+            "--json",
+            str(tmp_path / "s.json"),
+            "--no-progress",
+        ]
+    )
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "rms_e median" in text and "deadbeat" in text and "s[G=3]" in text
+    for name in ("runs.csv", "cells.csv", "summary.json", "error_distribution.png", "estimate_norm.png"):
+        assert (out / name).stat().st_size > 0
+    doc = json.loads((tmp_path / "s.json").read_text())
+    assert len(doc["cells"]) == 6 and doc["cells"][0]["law"] == "paper"
+    assert len((out / "runs.csv").read_text().splitlines()) == 1 + 6 * 3
+
+
+def test_campaign_cli_rejects_bad_config(tmp_path, capsys):
+    path = tmp_path / "bad.toml"
+    path.write_text(SMALL.replace('kind = "rls"', 'kind = "rls"\nlambda = 0.9'))
+    assert main(["campaign", str(path), "--executor", "serial"]) == 2
+    assert "laws[1].lambda: expected one of the keys" in capsys.readouterr().err
+
+
+def test_compare_cli_lists_every_law(tmp_path, capsys):
+    code = main(
+        [
+            "compare",
+            "--runs",
+            "2",
+            "--steps",
+            "60",
+            "--executor",
+            "serial",
+            "--no-plots",
+            "--out",
+            str(tmp_path),
+        ]
+    )
+    assert code == 0
+    text = capsys.readouterr().out
+    for label in (
+        "paper",
+        "paper-fixed-gain",
+        "gradient",
+        "dead-zone",
+        "sigma-mod",
+        "projection",
+        "rls",
+        "rls-forget",
+        "pole-placement",
+        "lqr-integral",
+        "deadbeat",
+        "lqr-oracle",
+    ):
+        assert f"\n{label} " in text
+    assert "b=-4/wrong-sign-b0" in text
+
+
+def test_gamma_policy_matters_when_b_must_shrink():
+    # plant b = 0.2, initial b = 4: with a fixed gamma the estimate b_t comes within 1e-3 of
+    # the singularity (huge u); the singularity-avoiding policy (25) keeps |b_t| >= rho |b_{t-1}|
+    from symadapt.campaign_config import BasisKind, LawKind, LawSpec, PlantSpec, ScenarioSpec
+
+    p = PlantSpec(name="small-b", basis=BasisKind.PAPER, theta=(-0.5,), b=0.2)
+    s = ScenarioSpec(name="s", initial=(1.5, 4.0, 0.0, 0.0))
+    plant = p.build()
+    scs = [C.build_scenario(s, 300, 0, 0, r) for r in range(40)]
+    out = {}
+    for kind in (LawKind.PAPER, LawKind.PAPER_FIXED_GAIN):
+        law = C.build_law(LawSpec(kind), p, s)
+        out[kind] = sa.simulate_batch(plant, law, scs, np.array(s.initial))
+    safe, fixed = out[LawKind.PAPER], out[LawKind.PAPER_FIXED_GAIN]
+    b = np.abs(safe.estimate[:, :, 1])
+    assert np.all(b[:, 1:] >= 0.5 * b[:, :-1])  # rho = 0.5 (default policy)
+    assert np.any(safe.gamma[:, 1:] != 1.0)  # the policy acted
+    assert b.min() > 10 * np.abs(fixed.estimate[:, :, 1]).min()
+    assert np.abs(safe.u).max() < np.abs(fixed.u).max() / 5
+
+
+def test_scenario_batch_rows_equal_single_scenarios(small):
+    spec = small.scenarios[1]
+    batch = C.build_scenarios(spec, 80, 5, 1, 3, 9)
+    for j in range(6):
+        one = C.build_scenario(spec, 80, 5, 1, 3 + j)
+        for k in ("ystar", "v", "Delta", "g"):
+            np.testing.assert_array_equal(getattr(batch, k)[j], getattr(one, k))
+    assert batch.eps_bound[0] == 0.5 and batch.D_bound[0] == 1.0
+
+
+def test_campaign_with_other_bases_d2():
+    # a linear ARX plant with N = 2 (d = 2) and a polynomial plant (N = 1, degree 2): every law
+    # kind builds and runs; the oracle LQR design tracks, RLS carries a 3 x 3 covariance
+    cfg = loads_config("""
+[campaign]
+runs = 4
+steps = 120
+[[plants]]
+name = "arx2"
+basis = "linear"
+N = 2
+theta = [0.5, -0.2]
+b = 1.0
+[[plants]]
+name = "poly2"
+basis = "polynomial"
+degree = 2
+theta = [0.3, -0.05]
+b = -2.0
+[[scenarios]]
+name = "s"
+amplitude = 0.1
+delta_max = 0.1
+initial = [0.0, 0.0, 1.0, 0.0, 0.0]
+[[laws]]
+kind = "paper"
+[[laws]]
+kind = "rls"
+[[laws]]
+kind = "projection"
+box_margin = 1.0
+[[laws]]
+kind = "lqr-integral"
+model = "true"
+""")
+    res = C.run(cfg)
+    by = {(c["plant"], c["law"]): c for c in res.cells}
+    assert by[("arx2", "paper")]["failures"] == 0 and by[("arx2", "rls")]["failures"] == 0
+    assert by[("arx2", "lqr-integral")]["failures"] == 0
+    assert by[("arx2", "lqr-integral")]["tail_max_e"]["max"] < 1.0
+    law = C.build_law(cfg.laws[1], cfg.plants[0], cfg.scenarios[0])
+    assert law.n_estimate == 2 + 3 + 6
