@@ -139,9 +139,7 @@ def law_terms(law: AdaptiveLaw, *, free_gamma: bool, ebar_variable: bool = False
         side = [z3.substitute(x, sub) for x in side]
         y = yv
     out = {k: (v if len(v) > 1 else v[0]) for k, v in outs.items()}
-    return LawTerms(
-        d=d, est=est, chi=chi, g=g, y=y, gamma_in=gin, true=true, out=out, divisors=divs, side=side
-    )
+    return LawTerms(d=d, est=est, chi=chi, g=g, y=y, gamma_in=gin, true=true, out=out, divisors=divs, side=side)
 
 
 @dataclass
@@ -201,7 +199,5 @@ def rational(x) -> Any:
 
 def casadi_eval(law: AdaptiveLaw, est, chi, g, y) -> dict[str, np.ndarray]:
     """Re-evaluate the law's own CasADi Function (double precision)."""
-    res = law.casadi_function()(
-        estimate=np.asarray(est, float), chi=np.asarray(chi, float), g=float(g), y=float(y)
-    )
+    res = law.casadi_function()(estimate=np.asarray(est, float), chi=np.asarray(chi, float), g=float(g), y=float(y))
     return {k: np.array(v).ravel() for k, v in res.items()}

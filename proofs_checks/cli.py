@@ -18,9 +18,7 @@ def _ds(text: str) -> tuple[int, ...]:
     try:
         out = tuple(int(t) for t in text.split(",") if t.strip())
     except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"--d: expected a comma list of integers >= 1, received {text!r}"
-        ) from None
+        raise argparse.ArgumentTypeError(f"--d: expected a comma list of integers >= 1, received {text!r}") from None
     if not out or any(k < 1 for k in out):
         raise argparse.ArgumentTypeError(f"--d: expected a comma list of integers >= 1, received {text!r}")
     return out
@@ -90,10 +88,7 @@ def run(args: argparse.Namespace) -> int:
         f"{'PASS' if report.ok else f'FAIL ({len(fails)} not as expected)'}"
     )
     for r in fails:
-        print(
-            f"  not as expected: {r.claim} [{r.variant}, d={r.d}] "
-            f"expected {r.expected.value}, got {r.verdict.value}"
-        )
+        print(f"  not as expected: {r.claim} [{r.variant}, d={r.d}] expected {r.expected.value}, got {r.verdict.value}")
     if args.json:
         report.to_json(args.json)
     if args.markdown:

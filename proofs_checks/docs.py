@@ -86,11 +86,7 @@ def table(verdicts: dict[str, str] | None = None) -> str:
         ids = claims_for(eq)
         if ids:
             chk = ", ".join(f"`{i}`" for i in ids)
-            ver = (
-                "; ".join(f"{i}: {verdicts.get(i, 'not run')}" for i in ids)
-                if verdicts
-                else "see `symadapt check`"
-            )
+            ver = "; ".join(f"{i}: {verdicts.get(i, 'not run')}" for i in ids) if verdicts else "see `symadapt check`"
         else:
             chk = "-"
             ver = "no check of its own: " + NOT_CHECKED.get(eq, "definition")
@@ -102,11 +98,7 @@ def table(verdicts: dict[str, str] | None = None) -> str:
 def verdict_summary(report) -> dict[str, str]:
     out: dict[str, list] = {}
     for r in report.results:
-        if (
-            r.variant == "corrected"
-            or r.variant.startswith("basis paper")
-            or r.variant in ("plant", "section 5 plant")
-        ):
+        if r.variant == "corrected" or r.variant.startswith("basis paper") or r.variant in ("plant", "section 5 plant"):
             out.setdefault(r.claim, []).append(r)
     summ = {}
     for cid, rs in out.items():

@@ -30,9 +30,7 @@ def _model_point(T, model):
     return {k: float(model[k]) for k in keys if k in model}
 
 
-def check_range(
-    law: AdaptiveLaw, *, expected: Expect = Expect.INFO, timeout_ms: int = _smt.QUERY_TIMEOUT_MS
-) -> Result:
+def check_range(law: AdaptiveLaw, *, expected: Expect = Expect.INFO, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Result:
     import z3
 
     t0 = time.perf_counter()
@@ -61,9 +59,7 @@ def check_range(
         )
     if out.status == "sat":
         pt = _model_point(T, out.model)
-        res = _smt.casadi_eval(
-            law, [pt[str(v)] for v in T.est], [pt[str(v)] for v in T.chi], pt["g"], pt["y"]
-        )
+        res = _smt.casadi_eval(law, [pt[str(v)] for v in T.est], [pt[str(v)] for v in T.chi], pt["g"], pt["y"])
         gnum = float(res["gamma"][0])
         ok_num = (gmin <= gnum <= gmax) and 0 < gnum < 2
         return Result(
@@ -126,9 +122,7 @@ def check_b_ratio(
     else:
         cex = _zero_b_witness(law)
     if cex is not None:
-        res = _smt.casadi_eval(
-            law, [cex[str(v)] for v in T.est], [cex[str(v)] for v in T.chi], cex["g"], cex["y"]
-        )
+        res = _smt.casadi_eval(law, [cex[str(v)] for v in T.est], [cex[str(v)] for v in T.chi], cex["g"], cex["y"])
         bn = float(res["estimate_next"][d])
         bp = cex[str(T.est[d])]
         viol = abs(bn) < rho * abs(bp) or bn == 0.0
@@ -158,9 +152,7 @@ def _zero_b_witness(law: AdaptiveLaw):
     gam = float(law.gain.gamma_min)
     # b_t = 1 + gamma (y - 1) / 2 = 0  <=>  y = 1 - 2 / gamma
     y = 1 - 2 / gam
-    names = (
-        [f"theta{i + 1}" for i in range(d)] + ["b", "D", "eps"] + [f"phi{i + 1}" for i in range(d)] + ["u"]
-    )
+    names = [f"theta{i + 1}" for i in range(d)] + ["b", "D", "eps"] + [f"phi{i + 1}" for i in range(d)] + ["u"]
     vals = [0.0] * d + [1.0, 0.0, 0.0] + [0.0] * d + [1.0]
     pt = dict(zip(names, vals, strict=True))
     pt.update(g=0.0, y=y)
@@ -178,8 +170,7 @@ def observed_min_b(
     base = dict(
         claim="gain-uniform",
         equations="(12)",
-        statement="min_t |b_t| > 0 along Monte Carlo runs "
-        "(a uniform lower bound is NOT guaranteed by the policy)",
+        statement="min_t |b_t| > 0 along Monte Carlo runs (a uniform lower bound is NOT guaranteed by the policy)",
         variant=variant_name(law),
         d=law.d,
         expected=expected,
@@ -212,11 +203,7 @@ def observed_min_b(
     bmin = float(np.nanmin(np.where(finite, b, np.nan)))
     ratio = b[:, 1:] / b[:, :-1]
     rmin = float(np.nanmin(np.where(np.isfinite(ratio), ratio, np.nan)))
-    div = (
-        int(np.sum(res.diverged_at >= 0))
-        if np.issubdtype(np.asarray(res.diverged_at).dtype, np.number)
-        else 0
-    )
+    div = int(np.sum(res.diverged_at >= 0)) if np.issubdtype(np.asarray(res.diverged_at).dtype, np.number) else 0
     ok = bmin > 0
     return Result(
         **base,
@@ -224,7 +211,6 @@ def observed_min_b(
         verdict=Verdict.HOLDS_NUMERICALLY if ok else Verdict.VIOLATED_NUMERICALLY,
         margin=bmin,
         samples=runs * steps,
-        detail=f"{runs} runs x {steps} steps: min|b_t| = {bmin:.3g}, min ratio {rmin:.3g}, "
-        f"diverged runs {div}",
+        detail=f"{runs} runs x {steps} steps: min|b_t| = {bmin:.3g}, min ratio {rmin:.3g}, diverged runs {div}",
         seconds=time.perf_counter() - t0,
     )

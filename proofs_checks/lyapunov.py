@@ -119,9 +119,7 @@ def check(
         if lem.status != "unsat" or rng.verdict is not Verdict.PROVED:
             lem.status = "unknown" if lem.status == "unsat" else lem.status
         if lem.status == "unsat":
-            return _proved(
-                kind, law, base, f"(27a) 4-case split + gamma_t range (gain-25) + scalar lemma, {how}", t0
-            )
+            return _proved(kind, law, base, f"(27a) 4-case split + gamma_t range (gain-25) + scalar lemma, {how}", t0)
         out = lem
     elif out.status == "unsat":
         return _proved(kind, law, base, f"4-case split, {how}", t0)
@@ -186,9 +184,7 @@ def _scalar_lemma(gmin: float, gmax: float, timeout_ms: int):
 
 
 def _describe(cex) -> str:
-    return (
-        f"g={cex['g']:g}, gamma={cex['gamma']:g}, ebar={cex['ebar']:g}, f0={cex['f0']:g}, dV={cex['dV']:.4g}"
-    )
+    return f"g={cex['g']:g}, gamma={cex['gamma']:g}, ebar={cex['ebar']:g}, f0={cex['f0']:g}, dV={cex['dV']:.4g}"
 
 
 def witness_truth(law: AdaptiveLaw, est, ebar: float, D0: float) -> np.ndarray:

@@ -102,9 +102,7 @@ class Report:
     def failures(self) -> list[Result]:
         return [r for r in self.results if not r.ok]
 
-    def select(
-        self, claim: str | None = None, variant: str | None = None, d: int | None = None
-    ) -> list[Result]:
+    def select(self, claim: str | None = None, variant: str | None = None, d: int | None = None) -> list[Result]:
         return [
             r
             for r in self.results
@@ -143,8 +141,7 @@ class Report:
                     verdicts = sorted({r.verdict.value for r in rs})
                     ds = sorted({r.d for r in rs if r.d is not None})
                     ev.append(
-                        f"{cid} [{var}{', d=' + ','.join(map(str, ds)) if len(ds) > 1 else ''}]: "
-                        + "/".join(verdicts)
+                        f"{cid} [{var}{', d=' + ','.join(map(str, ds)) if len(ds) > 1 else ''}]: " + "/".join(verdicts)
                     )
             out.append(dict(id=e.id, title=e.title, resolution=e.resolution, evidence=ev))
         return out

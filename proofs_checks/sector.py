@@ -30,8 +30,13 @@ R_MAX = 1e6
 # growth exponents up to 1 + BETA_TOL count as linear (C1) in the numeric estimate
 BETA_TOL = 0.05
 N_DIRECTIONS = 64
+# radii per ray, geometric from 1e-3 to R_MAX: dense enough to resolve oscillating bases
+# (e.g. y sin y, whose peaks set k1) on the outer decade
+N_RADII_1D = 200_001
+N_RADII = 2_001
 # relative rounding allowance of the numeric comparison ||phi|| <= k1||x|| + k0
 ADV_TOL = 1e-12
+REFINE_ROUNDS = 4
 
 
 @dataclass(frozen=True)
@@ -56,6 +61,8 @@ def _round_up(x: float, digits: int = 3) -> float:
 
 
 def _directions(N: int, seed: int) -> np.ndarray:
+    if N == 1:
+        return np.array([[1.0], [-1.0]])
     rng = np.random.default_rng(seed)
     eye = np.eye(N)
     dirs = [eye, -eye, np.ones((1, N)) / math.sqrt(N), -np.ones((1, N)) / math.sqrt(N)]
@@ -123,7 +130,7 @@ def sector_constants(
     t0 = time.perf_counter()
     N = basis.N
     dirs = _directions(N, seed)
-    radii = np.geomspace(1e-3, R_MAX, 91)
+    radii = np.geomspace(1e-3, R_MAX, N_RADII_1D if N == 1 else N_RADII)
     pts = (dirs[:, None, :] * radii[None, :, None]).reshape(-1, N)
     pts = np.vstack([np.zeros((1, N)), pts])
     F = basis.function.map(pts.shape[0])
@@ -163,15 +170,25 @@ def sector_constants(
             verdict=Verdict.REFUTED if beta_sym is not None else Verdict.VIOLATED_NUMERICALLY,
             margin=-(beta - 1),
             samples=int(pts.shape[0]),
-            detail=f"growth exponent {beta_sym if beta_sym is not None else beta:.3g} > 1: (C2), no finite "
-            "k1",
+            detail=f"growth exponent {beta_sym if beta_sym is not None else beta:.3g} > 1: (C2), no finite k1",
             seconds=time.perf_counter() - t0,
         )
         return SectorConstants(None, None, beta, beta_sym, "C2", ev)
     outer = nx >= R_MAX / 10
     k1 = _round_up(float(np.max(nphi[outer] / nx[outer])))
     k0 = _round_up(float(np.max(np.maximum(nphi - k1 * nx, 0.0))))
-    worst = _adversarial(basis, k1, k0, pts[np.argsort(nphi - k1 * nx)[-5:]])
+    # refine: a point found by the adversarial search that violates the bound raises k1
+    # (if it lies on the outer decade) or k0, and the search runs again (REFINE_ROUNDS)
+    for _ in range(REFINE_ROUNDS):
+        worst, xw = _adversarial(basis, k1, k0, pts[np.argsort(nphi - k1 * nx)[-5:]])
+        if worst <= ADV_TOL:
+            break
+        pw = float(np.linalg.norm(np.array(basis.function(xw)).ravel()))
+        nw = float(np.linalg.norm(xw))
+        if nw >= R_MAX / 10:
+            k1 = _round_up(max(k1, pw / nw) * (1 + 1e-9))
+        else:
+            k0 = _round_up(max(k0, pw - k1 * nw) * (1 + 1e-9))
     status = _z3_prove(basis, k1, k0) if prove else "skipped"
     if status == "proved":
         ev = Result(
@@ -180,8 +197,7 @@ def sector_constants(
             verdict=Verdict.PROVED,
             margin=-worst,
             samples=int(pts.shape[0]),
-            detail=f"k1={k1:g}, k0={k0:g}, beta={beta_sym if beta_sym is not None else beta:.3g}; z3 proof "
-            "for all x",
+            detail=f"k1={k1:g}, k0={k0:g}, beta={beta_sym if beta_sym is not None else beta:.3g}; z3 proof for all x",
             seconds=time.perf_counter() - t0,
         )
     else:
@@ -209,8 +225,9 @@ def _adversarial(basis, k1, k0, starts) -> float:
         nx = float(np.linalg.norm(x))
         return -(float(np.linalg.norm(np.array(f(x)).ravel())) - k1 * nx - k0) / (1.0 + nx)
 
-    best = -np.inf
+    best, xbest = -np.inf, None
     for x0 in starts:
         r = minimize(neg, x0, method="Nelder-Mead", options=dict(maxiter=200, xatol=1e-9, fatol=1e-12))
-        best = max(best, -r.fun)
-    return float(best)
+        if -r.fun > best:
+            best, xbest = -r.fun, r.x
+    return float(best), xbest

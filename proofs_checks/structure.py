@@ -87,9 +87,7 @@ def check_compat_bounds(
     out = _smt.prove(hyps, claim, timeout_ms=timeout_ms, variables=X + [U, V, DL, g, delta])
     det = f"vector eps = {eps:g}, D = {D:g}; bounds (6),(7): {eps_bound:g}, {D_bound:g}"
     if out.status == "unsat":
-        return Result(
-            **base, method=Method.SMT, verdict=Verdict.PROVED, detail=det, seconds=time.perf_counter() - t0
-        )
+        return Result(**base, method=Method.SMT, verdict=Verdict.PROVED, detail=det, seconds=time.perf_counter() - t0)
     if out.status == "sat":
         return Result(
             **base,
@@ -159,9 +157,7 @@ def check_bound10(
     )
 
 
-def check_projection(
-    law: sa.AdaptiveLaw, *, expected=Expect.INFO, timeout_ms: int = _smt.QUERY_TIMEOUT_MS
-) -> Result:
+def check_projection(law: sa.AdaptiveLaw, *, expected=Expect.INFO, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Result:
     import z3
 
     t0 = time.perf_counter()
@@ -169,8 +165,7 @@ def check_projection(
     base = dict(
         claim="projection-20",
         equations="(14),(17),(20)",
-        statement="update = relaxation gamma_t of "
-        "the orthogonal projection onto the (14) half-space at time t",
+        statement="update = relaxation gamma_t of the orthogonal projection onto the (14) half-space at time t",
         variant=variant_name(law),
         d=d,
         expected=expected,
@@ -236,8 +231,7 @@ def check_projection(
             verdict=verdict,
             counterexample=m,
             margin=-dev,
-            detail=f"g={m['g']:g}: update differs from the gamma-relaxed projection by {dev:.3g} "
-            "(CasADi re-check)",
+            detail=f"g={m['g']:g}: update differs from the gamma-relaxed projection by {dev:.3g} (CasADi re-check)",
             seconds=time.perf_counter() - t0,
         )
     return Result(
@@ -267,9 +261,7 @@ def _projection_deviation(law, est, chi, g, y, gamma=None) -> float:
     return float(np.max(np.abs(res["estimate_next"] - (est + gam * (P - est)))))
 
 
-def check_monotone(
-    law: sa.AdaptiveLaw, *, expected=Expect.INFO, timeout_ms: int = _smt.QUERY_TIMEOUT_MS
-) -> Result:
+def check_monotone(law: sa.AdaptiveLaw, *, expected=Expect.INFO, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Result:
     import z3
 
     t0 = time.perf_counter()

@@ -97,9 +97,7 @@ def _runs(law, runs, steps, seed) -> Runs:
 
 
 def _base(claim, eq, statement, law, expected):
-    return dict(
-        claim=claim, equations=eq, statement=statement, variant=variant_name(law), d=law.d, expected=expected
-    )
+    return dict(claim=claim, equations=eq, statement=statement, variant=variant_name(law), d=law.d, expected=expected)
 
 
 def _nan_guard(R: Runs, base, t0):
@@ -137,9 +135,7 @@ def check_lemma_a(R: Runs, *, expected=Expect.INFO) -> Result:
     V0 = np.sum((true - est[:, 0, :]) ** 2, axis=1)
     capD = true[:, d + 1] + np.sqrt(V0)
     cape = true[:, d + 2] + np.sqrt(V0)
-    worst_cap = float(
-        min((capD - est[:, :, d + 1].max(axis=1)).min(), (cape - est[:, :, d + 2].max(axis=1)).min())
-    )
+    worst_cap = float(min((capD - est[:, :, d + 1].max(axis=1)).min(), (cape - est[:, :, d + 2].max(axis=1)).min()))
     n_div = int((~R.ok_rows).sum())
     ok = worst_mono >= -MONO_TOL and worst_cap >= 0 and n_div == 0
     return Result(
@@ -282,10 +278,7 @@ def check_linear_bound(R: Runs, *, expected=Expect.INFO) -> Result:
     det = (
         "constants identical on T/2 and T"
         if worst_c is None
-        else (
-            f"({worst_c[0]}) C grew {worst:.3g}: {worst_c[1].round(4).tolist()} -> "
-            f"{worst_c[2].round(4).tolist()}"
-        )
+        else (f"({worst_c[0]}) C grew {worst:.3g}: {worst_c[1].round(4).tolist()} -> {worst_c[2].round(4).tolist()}")
     )
     return Result(
         **base,
@@ -307,8 +300,7 @@ def check_ultimate(R: Runs, *, expected=Expect.INFO) -> Result:
     base = _base(
         "ultimate-31",
         "(31),(10)",
-        "limsup_t (|e_t| - eps_inf - D_inf g_t) <= 0 (well-posed (31)); "
-        "checked on the last quarter with eps_T, D_T",
+        "limsup_t (|e_t| - eps_inf - D_inf g_t) <= 0 (well-posed (31)); checked on the last quarter with eps_T, D_T",
         law,
         expected,
     )
