@@ -64,6 +64,8 @@ def run_claim(
         return gain_policy.check_range(law, expected=exp, timeout_ms=tmo)
     if cid == "gain-12":
         return gain_policy.check_b_ratio(law, expected=exp, timeout_ms=tmo)
+    if cid == "gain-no-uniform":
+        return gain_policy.no_uniform_bound(law, expected=exp)
     if cid == "gain-uniform":
         runs, steps = (32, 200) if quick else (MC_RUNS, MC_STEPS)
         return gain_policy.observed_min_b(law, runs=runs, steps=steps, expected=exp)

@@ -214,3 +214,52 @@ def observed_min_b(
         detail=f"{runs} runs x {steps} steps: min|b_t| = {bmin:.3g}, min ratio {rmin:.3g}, diverged runs {div}",
         seconds=time.perf_counter() - t0,
     )
+
+
+def no_uniform_bound(law: AdaptiveLaw, *, steps: int = 40, expected: Expect = Expect.INFO) -> Result:
+    """Refute "the policy keeps |b_t| uniformly away from 0" with an explicit input sequence.
+
+    Each step feeds the law's own Function with phi = 0, u = 1, g = 0 and an output y chosen
+    so that the nominal gain would put b_t exactly on 0 (c_t = -b_{t-1}/gamma_nom): with
+    D0 = eps_{t-1} (g = 0) that is ebar = -sign(b) (D0 + 2|b| / gamma_nom). The policy must then
+    move to an edge, |b_t| = rho_sel |b_{t-1}| (or at least rho |b_{t-1}|), and |b_t| decays
+    geometrically. The sequence is re-evaluated step by step through CasADi.
+    """
+    t0 = time.perf_counter()
+    d = law.d
+    base = dict(
+        claim="gain-no-uniform",
+        equations="(12),(25)",
+        statement="the gamma policy alone keeps |b_t| >= c > 0 uniformly in t (not claimed; refuted)",
+        variant=variant_name(law),
+        d=d,
+        expected=expected,
+    )
+    f = law.casadi_function()
+    gn = float(getattr(law.gain, "nominal", law.gain.gamma_min))
+    est = np.zeros(d + 3)
+    est[d] = 1.0
+    chi = np.zeros(d + 1)
+    chi[d] = 1.0
+    bs = [1.0]
+    for _ in range(steps):
+        b = est[d]
+        D0 = est[d + 2]
+        ebar = -np.sign(b) * (D0 + 2 * abs(b) / gn)
+        y = b * 1.0 + ebar  # theta^T phi = 0
+        res = f(estimate=est, chi=chi, g=0.0, y=y)
+        est = np.array(res["estimate_next"]).ravel()
+        bs.append(float(est[d]))
+    bs = np.abs(np.array(bs))
+    ratio = float(np.min(bs[1:] / bs[:-1]))
+    decayed = bs[-1] < 1e-6 * bs[0] and bs[-1] > 0
+    return Result(
+        **base,
+        method=Method.WITNESS,
+        verdict=Verdict.REFUTED if decayed else Verdict.INCONCLUSIVE,
+        margin=float(bs[-1]),
+        samples=steps,
+        counterexample=dict(b=bs.tolist(), phi=0.0, u=1.0, g=0.0, rule="ebar = -sign(b)(D0 + 2|b|/gamma_nom)"),
+        detail=f"|b_{steps}| = {bs[-1]:.3g} after {steps} steps (min ratio {ratio:.4g}); every b_t != 0",
+        seconds=time.perf_counter() - t0,
+    )

@@ -137,6 +137,15 @@ CLAIMS: tuple[Claim, ...] = (
         expect={C: _H},
     ),
     Claim(
+        "gain-no-uniform",
+        ("(12)", "(25)"),
+        "the policy alone gives a uniform bound |b_t| >= c > 0 (refuted by an input sequence)",
+        "gain_policy",
+        "symadapt/gain.py SingularityAvoidingGain.expression",
+        per_d=False,
+        expect={C: _R},
+    ),
+    Claim(
         "lemma-a-step",
         ("(15)", "(23)", "(24)"),
         "D_t >= D_{t-1}, eps_t >= eps_{t-1}",
@@ -266,7 +275,13 @@ ERRATA: tuple[Erratum, ...] = (
     Erratum(
         "E4",
         "the proof divides by b_t; no gamma_t rule is given",
-        "SingularityAvoidingGain: |b_t| >= rho|b_{t-1}| proved; no uniform bound (observed only)",
-        (("gain-25", "corrected"), ("gain-12", "corrected"), ("gain-uniform", "corrected")),
+        "SingularityAvoidingGain: |b_t| >= rho|b_{t-1}| proved; a uniform bound is not implied (an input "
+        "sequence drives |b_t| to 1e-12); min |b_t| on closed-loop runs observed only",
+        (
+            ("gain-25", "corrected"),
+            ("gain-12", "corrected"),
+            ("gain-no-uniform", "corrected"),
+            ("gain-uniform", "corrected"),
+        ),
     ),
 )

@@ -248,3 +248,15 @@ def test_bound10_and_linear_bound_have_teeth():
     mis = sa.Plant(theta=[-0.5], b=4.0, basis=sa.Basis.paper(), true_f=lambda x: -0.5 * x[0] + 0.2)
     assert structure.check_bound10(mis, ex.law, eps=0.5, D=1.0).verdict is Verdict.REFUTED
     assert run_claim("ktl-34", sa.AdaptiveLaw(1, variant=PDZ), quick=True).verdict in FAILS
+
+
+def test_no_uniform_bound_and_oscillating_sector_basis():
+    import casadi as cs
+
+    r = run_claim("gain-no-uniform", sa.AdaptiveLaw(1))
+    b = np.array(r.counterexample["b"])
+    assert r.verdict is Verdict.REFUTED and np.all(b > 0) and b[-1] < 1e-6
+    rho = sa.SingularityAvoidingGain().rho
+    assert np.all(b[1:] >= rho * b[:-1])  # the proved per-step guarantee still holds on it
+    ysin = sector_constants(sa.Basis.from_callable(lambda x: x[0] * cs.sin(x[0]), N=1, name="ysin"))
+    assert ysin.k1 >= 1.0 and ysin.evidence.verdict is Verdict.HOLDS_NUMERICALLY
