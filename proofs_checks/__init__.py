@@ -52,6 +52,10 @@ def run_claim(
     cid = claim.id
     if cid.startswith("lyapunov-27") or cid == "lyapunov-28":
         return lyapunov.check(cid, law, expected=exp, timeout_ms=tmo)
+    if cid == "lyapunov-identity":
+        from .identity import check_identity
+
+        return check_identity(law, expected=exp)
     if cid == "lyapunov-exact":
         return lyapunov.check_exact_condition(law, expected=exp, timeout_ms=tmo)
     if cid == "projection-20":

@@ -101,6 +101,15 @@ CLAIMS: tuple[Claim, ...] = (
         expect={C: _H, PDZ: _R, PN: _R, P: _R},
     ),
     Claim(
+        "lyapunov-identity",
+        ("(26)", "(27)"),
+        "exact identity for V_t - V_{t-1} (sympy); implies (27a) when the extra terms vanish",
+        "identity",
+        "symadapt/law.py AdaptiveLaw.expressions",
+        per_d=True,
+        expect={C: _H, PDZ: _I, PN: _I, P: _I},
+    ),
+    Claim(
         "lyapunov-exact",
         ("(17)", "(27)", "(28)"),
         "(27a) <=> ||w||^2 <= N_t; (28) <=> gamma||w||^2 <= 2N_t",

@@ -260,3 +260,13 @@ def test_no_uniform_bound_and_oscillating_sector_basis():
     assert np.all(b[1:] >= rho * b[:-1])  # the proved per-step guarantee still holds on it
     ysin = sector_constants(sa.Basis.from_callable(lambda x: x[0] * cs.sin(x[0]), N=1, name="ysin"))
     assert ysin.k1 >= 1.0 and ysin.evidence.verdict is Verdict.HOLDS_NUMERICALLY
+
+
+def test_sympy_identity_route():
+    from proofs_checks.identity import check_identity
+
+    assert check_identity(sa.AdaptiveLaw(2)).verdict is Verdict.PROVED
+    pn = check_identity(sa.AdaptiveLaw(1, variant=PN))
+    assert pn.verdict is Verdict.INCONCLUSIVE and "||w||^2 - N" in pn.detail
+    pdz = check_identity(sa.AdaptiveLaw(1, variant=PDZ))
+    assert pdz.verdict is Verdict.INCONCLUSIVE and "f0 = -f" in pdz.detail
