@@ -159,6 +159,10 @@ def _zero_b_witness(law: AdaptiveLaw):
     return pt
 
 
+# relative rounding allowance for the observed ratio |b_t|/|b_{t-1}| against rho
+RATIO_RTOL = 1e-12
+
+
 def observed_min_b(
     law: AdaptiveLaw, *, runs: int = 64, steps: int = 300, seed: int = 0, expected: Expect = Expect.INFO
 ) -> Result:
@@ -170,7 +174,8 @@ def observed_min_b(
     base = dict(
         claim="gain-uniform",
         equations="(12)",
-        statement="min_t |b_t| > 0 along Monte Carlo runs (a uniform lower bound is NOT guaranteed by the policy)",
+        statement="along Monte Carlo runs |b_t| >= rho |b_{t-1}| and b_t != 0 (observed); min |b_t| reported, "
+        "a uniform lower bound is NOT guaranteed",
         variant=variant_name(law),
         d=law.d,
         expected=expected,
@@ -204,14 +209,18 @@ def observed_min_b(
     ratio = b[:, 1:] / b[:, :-1]
     rmin = float(np.nanmin(np.where(np.isfinite(ratio), ratio, np.nan)))
     div = int(np.sum(res.diverged_at >= 0)) if np.issubdtype(np.asarray(res.diverged_at).dtype, np.number) else 0
-    ok = bmin > 0
+    # the ratio expected of a singularity-avoiding law: its own rho, or the default policy's
+    # rho for a law without one (a fixed gain must then be caught violating it)
+    rho = rho_of(law) if isinstance(law.gain, SingularityAvoidingGain) else SingularityAvoidingGain().rho
+    ok = bmin > 0 and rmin >= rho * (1 - RATIO_RTOL)
     return Result(
         **base,
         method=Method.TRAJECTORY,
         verdict=Verdict.HOLDS_NUMERICALLY if ok else Verdict.VIOLATED_NUMERICALLY,
         margin=bmin,
         samples=runs * steps,
-        detail=f"{runs} runs x {steps} steps: min|b_t| = {bmin:.3g}, min ratio {rmin:.3g}, diverged runs {div}",
+        detail=f"{runs} runs x {steps} steps: min|b_t| = {bmin:.3g}, min ratio {rmin:.3g} (rho {rho:g}), "
+        f"diverged runs {div}",
         seconds=time.perf_counter() - t0,
     )
 

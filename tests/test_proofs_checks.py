@@ -112,6 +112,8 @@ def test_printed_normalization_counterexample_has_g_above_one():
     true = np.array(cex["true"])
     dV = np.sum((true - est_next) ** 2) - np.sum((true - np.array(cex["estimate"])) ** 2)
     assert dV > -cex["gamma"] * (2 - cex["gamma"]) * f0**2 / n2
+    for claim in ("lyapunov-27b", "projection-20"):
+        assert run_claim(claim, law).verdict is Verdict.REFUTED, claim
     # the exact condition is proved: (27a) iff g <= 1, (28) iff gamma ||w||^2 <= 2 N
     assert run_claim("lyapunov-exact", law).verdict is Verdict.PROVED
     assert run_claim("lyapunov-28", law).counterexample["g"] > 1
@@ -133,6 +135,8 @@ def test_policy_allowing_b_zero_is_caught():
         r = run_claim("gain-12", sa.AdaptiveLaw(1, gain=gain))
         assert r.verdict is Verdict.REFUTED, r
         assert r.counterexample["b_next"] == 0.0
+    # on Monte Carlo runs a fixed gain breaks the ratio the singularity-avoiding policy keeps
+    assert run_claim("gain-uniform", sa.AdaptiveLaw(1, gain=sa.FixedGain(1.0)), quick=True).verdict in FAILS
 
 
 def test_compat_refuted_for_too_small_vector_and_true_f_mismatch():
