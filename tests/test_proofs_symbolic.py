@@ -148,3 +148,37 @@ def test_division_is_recorded_as_proof_obligation():
     s.add(tr.divisors[0] == 0)
     # the first divisor is the normalization 1 + ||chi||^2 + g^2 >= 1: never zero
     assert s.check() == z3.unsat
+
+
+def _package_functions():
+    from symadapt import baselines as bl
+
+    fns = []
+    for variant in sa.Variant:
+        for gain in (None, sa.FixedGain(1.0)):
+            fns.append(sa.AdaptiveLaw(2, variant=variant, gain=gain).casadi_function())
+    ex = sa.paper_example()
+    cl = sa.ClosedLoop(ex.plant, ex.law)
+    fns += [cl.step_function, cl.init_function]
+    fns += [b.function for b in (sa.Basis.paper(), sa.Basis.linear(2), sa.Basis.polynomial(3, constant=True))]
+    fns += [
+        bl.RLS(1).casadi_function(),
+        bl.NormalizedGradient(1).casadi_function(),
+        bl.FixedDeadZone(1, eps_bound=0.5, D_bound=1.0).casadi_function(),
+        bl.SigmaModification(1, reference=(0.0, 1.0)).casadi_function(),
+        bl.BoxProjection(1, lower=(-5.0, 0.1), upper=(5.0, 10.0)).casadi_function(),
+    ]
+    return fns
+
+
+def test_every_operation_the_package_emits_is_translated():
+    from symadapt.symbolic._graph import op_name
+    from symadapt.symbolic.z3_backend import supported_z3_ops
+
+    ok = set(supported_z3_ops())
+    for f in _package_functions():
+        used = {op_name(f.instruction_id(k)) for k in range(f.n_instructions())}
+        assert used <= ok, (f.name(), sorted(used - ok))
+        # and the translation goes through for both targets
+        to_z3(f, _z3_inputs(f))
+        to_sympy(f)
