@@ -199,14 +199,14 @@ def _detail(r: Result, width: int = 70) -> str:
 def format_row(r: Result) -> str:
     d = "" if r.d is None else str(r.d)
     return (
-        f"{r.claim:<22} {r.equations:<9} {r.variant:<22} {d:>2} {r.verdict.value:<20} "
+        f"{r.claim:<22} {r.equations:<18} {r.variant:<22} {d:>2} {r.verdict.value:<20} "
         f"{r.method.value[:22]:<22} {'ok' if r.ok else 'FAIL':<4} {r.seconds:6.2f}s  {_detail(r, 60)}"
     )
 
 
 def format_table(results) -> str:
     head = (
-        f"{'claim':<22} {'eq.':<9} {'variant':<22} {'d':>2} {'verdict':<20} {'method':<22} "
+        f"{'claim':<22} {'eq.':<18} {'variant':<22} {'d':>2} {'verdict':<20} {'method':<22} "
         f"{'ok':<4} {'time':>7}  detail"
     )
     return "\n".join([head, "-" * len(head)] + [format_row(r) for r in results])
