@@ -1,17 +1,9 @@
-"""Shared helpers for the claim modules: gain facts, witness search, result assembly."""
+"""Shared helpers for the claim modules: gain facts, variant names, witness candidates."""
 
 from __future__ import annotations
 
-import time
-from fractions import Fraction
-from typing import Callable
+from symadapt import AdaptiveLaw
 
-import numpy as np
-
-from symadapt import AdaptiveLaw, SingularityAvoidingGain, Variant
-
-from . import _smt
-from .report import Expect, Method, Result, Verdict
 
 
 def gain_range(law: AdaptiveLaw) -> tuple[float, float]:
@@ -22,18 +14,6 @@ def gain_range(law: AdaptiveLaw) -> tuple[float, float]:
 
 def variant_name(law: AdaptiveLaw) -> str:
     return law.variant.value
-
-
-def timed(fn: Callable[[], Result]) -> Result:
-    t0 = time.perf_counter()
-    r = fn()
-    return _replace(r, seconds=time.perf_counter() - t0)
-
-
-def _replace(r: Result, **kw) -> Result:
-    from dataclasses import replace
-
-    return replace(r, **kw)
 
 
 def candidate_points(law: AdaptiveLaw):
@@ -49,33 +29,4 @@ def candidate_points(law: AdaptiveLaw):
                     yield est, chi, g, y
 
 
-def fraction_dict(model: dict) -> dict:
-    return {k: (float(v) if isinstance(v, Fraction) else v) for k, v in model.items()}
-
-
-def as_float_list(xs) -> list[float]:
-    return [float(x) for x in np.asarray(xs, float).ravel()]
-
-
-def is_printed(law: AdaptiveLaw) -> bool:
-    return law.variant is not Variant.CORRECTED
-
-
-def default_gain_kind(law: AdaptiveLaw) -> str:
-    return "singularity-avoiding" if isinstance(law.gain, SingularityAvoidingGain) else "fixed"
-
-
-__all__ = [
-    "Expect",
-    "Method",
-    "Result",
-    "Verdict",
-    "_smt",
-    "gain_range",
-    "variant_name",
-    "timed",
-    "candidate_points",
-    "fraction_dict",
-    "as_float_list",
-    "is_printed",
-]
+__all__ = ["candidate_points", "gain_range", "variant_name"]

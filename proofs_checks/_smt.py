@@ -101,6 +101,13 @@ class LawTerms:
         """(26): ||true - p||^2."""
         return sum((a - b) * (a - b) for a, b in zip(self.true, p, strict=True))
 
+    def defined(self):
+        """Every division of the translated graph has a nonzero divisor (so the real-number
+        semantics of the proof is the CasADi evaluation's, with no inf/NaN)."""
+        import z3
+
+        return z3.And(*[dv != 0 for dv in self.divisors]) if self.divisors else z3.BoolVal(True)
+
     def variables(self):
         v = self.est + self.chi + [self.g, self.y] + self.true
         return v + ([self.gamma_in] if self.gamma_in is not None else [])

@@ -46,7 +46,7 @@ def check_range(law: AdaptiveLaw, *, expected: Expect = Expect.INFO, timeout_ms:
     T = _smt.law_terms(law, free_gamma=False)
     gam = T.out["gamma"]
     R = _smt.rational
-    claim = z3.And(gam >= R(gmin), gam <= R(gmax), gam > 0, gam < 2)
+    claim = z3.And(gam >= R(gmin), gam <= R(gmax), gam > 0, gam < 2, T.defined())
     hyps = [T.g >= 0] + T.side
     out = _smt.prove(hyps, claim, timeout_ms=timeout_ms, variables=T.est + T.chi + [T.g, T.y])
     if out.status == "unsat":
@@ -103,7 +103,7 @@ def check_b_ratio(
     T = _smt.law_terms(law, free_gamma=False)
     b0, b1 = T.est[d], T.out["estimate_next"][d]
     ab = lambda x: z3.If(x >= 0, x, -x)  # noqa: E731
-    claim = z3.And(ab(b1) >= _smt.rational(rho) * ab(b0), b1 != 0)
+    claim = z3.And(ab(b1) >= _smt.rational(rho) * ab(b0), b1 != 0, T.defined())
     hyps = [T.g >= 0, b0 != 0] + T.side
     act = T.out["active"] == 1
     cases = [(T.out["ebar"] > 0, act), (T.out["ebar"] < 0, act), (z3.Not(act),)]

@@ -146,7 +146,7 @@ def prove_smt(kind: str, law: AdaptiveLaw, *, timeout_ms: int = _smt.QUERY_TIMEO
     act = o["active"] == 1
     cases = [(o["ebar"] > 0, act), (o["ebar"] < 0, act), (o["ebar"] == 0, act), (z3.Not(act),)]
     # N_t > 0 is part of what is proved: the divisor of (20) never vanishes
-    claim = z3.And(claim, o["norm2"] > 0)
+    claim = z3.And(claim, o["norm2"] > 0, T.defined())
     return _smt.prove(hyps, claim, cases=cases if split else ((),), timeout_ms=timeout_ms)
 
 

@@ -276,7 +276,7 @@ def check_monotone(law: sa.AdaptiveLaw, *, expected=Expect.INFO, timeout_ms: int
     )
     T = _smt.law_terms(law, free_gamma=False)
     n = T.out["estimate_next"]
-    claim = z3.And(n[d + 1] >= T.est[d + 1], n[d + 2] >= T.est[d + 2])
+    claim = z3.And(n[d + 1] >= T.est[d + 1], n[d + 2] >= T.est[d + 2], T.defined())
     hyps = [T.g >= 0] + T.side
     act = T.out["active"] == 1
     cases = [(T.out["ebar"] > 0, act), (T.out["ebar"] < 0, act), (T.out["ebar"] == 0, act), (z3.Not(act),)]
