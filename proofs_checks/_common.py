@@ -5,7 +5,6 @@ from __future__ import annotations
 from symadapt import AdaptiveLaw
 
 
-
 def gain_range(law: AdaptiveLaw) -> tuple[float, float]:
     """(gamma_min, gamma_max) declared by the law's gain policy (25)."""
     g = law.gain
