@@ -41,6 +41,31 @@ def _status(out) -> str:
     return {"unsat": "proved", "unknown": "timeout"}.get(out.status, out.status)
 
 
+def _plot(rows, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ds = [r["d"] for r in rows]
+    fig, ax = plt.subplots(figsize=(5, 3.2))
+    for key, label in (
+        ("t27a_split_s", "(27a), 4-case split"),
+        ("t27a_nosplit_s", "(27a), one query"),
+        ("t28_split_s", "(28), 4-case split"),
+        ("t_lemma_a_s", "Lemma a), per step"),
+    ):
+        ax.semilogy(ds, [r[key] for r in rows], marker="o", label=label)
+    ax.set_xlabel("d (number of basis functions)")
+    ax.set_ylabel("z3 time [s]")
+    ax.set_xticks(ds)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+
+
 def main(argv) -> int:
     from proofs_checks import lyapunov, structure
 
@@ -67,9 +92,7 @@ def main(argv) -> int:
             return structure.check_monotone(law).verdict.value
 
         def pns(law=law):
-            return _status(
-                lyapunov.prove_smt("lyapunov-27a", law, timeout_ms=NOSPLIT_TIMEOUT_MS, split=False)
-            )
+            return _status(lyapunov.prove_smt("lyapunov-27a", law, timeout_ms=NOSPLIT_TIMEOUT_MS, split=False))
 
         t27, v27 = _time(p27, a.repeats)
         t28, v28 = _time(p28, a.repeats)
@@ -89,8 +112,7 @@ def main(argv) -> int:
             )
         )
         print(
-            f"{d:>2} {t27:>11.3f}s {t28:>10.3f}s {tla:>8.3f}s {tns:>13.3f}s  "
-            f"{v27}, {v28}, {vla}, 1-query: {vns}",
+            f"{d:>2} {t27:>11.3f}s {t28:>10.3f}s {tla:>8.3f}s {tns:>13.3f}s  {v27}, {v28}, {vla}, 1-query: {vns}",
             flush=True,
         )
     out = Path(a.out)
@@ -101,6 +123,7 @@ def main(argv) -> int:
         w.writerows(rows)
     meta = dict(repeats=a.repeats, nosplit_timeout_ms=NOSPLIT_TIMEOUT_MS, split_timeout_ms=SPLIT_TIMEOUT_MS)
     (out / "proofs.json").write_text(json.dumps(dict(meta, rows=rows), indent=2))
-    print(f"wrote {out / 'proofs.csv'} and {out / 'proofs.json'}")
+    _plot(rows, out / "proofs.png")
+    print(f"wrote {out / 'proofs.csv'}, {out / 'proofs.json'} and {out / 'proofs.png'}")
     ok = all(r["v27a"] == "proved" and r["v28"] == "proved" for r in rows)
     return 0 if ok else 1

@@ -110,7 +110,8 @@ def check(
     # (27b) is proved as (27a) plus gamma_t in [gamma_min, gamma_max] plus a scalar lemma
     # (lemma chaining, each step by z3):
     # gamma in [gamma_min, gamma_max], q >= 0, dV <= -gamma(2-gamma) q  =>  dV <= -gamma_min(2-gamma_max) q
-    out = prove_smt("lyapunov-27a" if kind == "lyapunov-27b" else kind, law, timeout_ms=timeout_ms)
+    out = prove_smt("lyapunov-27a" if kind == "lyapunov-27b" else kind, law, timeout_ms=timeout_ms, split=None)
+    how = ("one query" if len(out.cases) == 1 else "4-case split (sign(ebar), dead zone)") + ", " + how
     if out.status == "unsat" and kind == "lyapunov-27b":
         from .gain_policy import check_range
 
@@ -119,10 +120,10 @@ def check(
         if lem.status != "unsat" or rng.verdict is not Verdict.PROVED:
             lem.status = "unknown" if lem.status == "unsat" else lem.status
         if lem.status == "unsat":
-            return _proved(kind, law, base, f"(27a) 4-case split + gamma_t range (gain-25) + scalar lemma, {how}", t0)
+            return _proved(kind, law, base, f"(27a) + gamma_t range (gain-25) + scalar lemma; {how}", t0)
         out = lem
     elif out.status == "unsat":
-        return _proved(kind, law, base, f"4-case split, {how}", t0)
+        return _proved(kind, law, base, how, t0)
     return Result(
         **base,
         method=Method.SMT,
@@ -132,10 +133,16 @@ def check(
     )
 
 
-def prove_smt(kind: str, law: AdaptiveLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS, split: bool = True):
+# first attempt of the automatic mode: one query with this timeout, then the case split
+ONE_QUERY_TIMEOUT_MS = 3000
+
+
+def prove_smt(kind: str, law: AdaptiveLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS, split: bool | None = True):
     """The z3 query of (27a) or (28) on the law's whole Function (gain policy included):
     hypotheses = admissible truth, cases = sign(ebar_t) x dead zone active (4 queries), or
-    one query with ``split=False``. Returns the :class:`_smt.Outcome`."""
+    one query with ``split=False``; ``split=None`` tries the one query first (measured
+    faster with the ebar change of variables, benchmarks/bench_proofs.py) and falls back to
+    the split. Returns the :class:`_smt.Outcome` (``cases`` tells which was used)."""
     import z3
 
     gmin, gmax = gain_range(law)
@@ -147,6 +154,11 @@ def prove_smt(kind: str, law: AdaptiveLaw, *, timeout_ms: int = _smt.QUERY_TIMEO
     cases = [(o["ebar"] > 0, act), (o["ebar"] < 0, act), (o["ebar"] == 0, act), (z3.Not(act),)]
     # N_t > 0 is part of what is proved: the divisor of (20) never vanishes
     claim = z3.And(claim, o["norm2"] > 0, T.defined())
+    if split is None:
+        one = _smt.prove(hyps, claim, timeout_ms=min(timeout_ms, ONE_QUERY_TIMEOUT_MS))
+        if one.status == "unsat":
+            return one
+        return _smt.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms)
     return _smt.prove(hyps, claim, cases=cases if split else ((),), timeout_ms=timeout_ms)
 
 

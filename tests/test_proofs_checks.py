@@ -153,10 +153,7 @@ def test_compat_refuted_for_too_small_vector_and_true_f_mismatch():
         basis=sa.Basis.paper(),
         true_f=lambda x: -0.5 * x[0] ** 3 / (1 + x[0] ** 2) + 0.1 * x[0],
     )
-    assert (
-        structure.check_compat_bounds(mis, eps_bound=0.5, D_bound=1.0, eps=0.5, D=1.0).verdict
-        is Verdict.REFUTED
-    )
+    assert structure.check_compat_bounds(mis, eps_bound=0.5, D_bound=1.0, eps=0.5, D=1.0).verdict is Verdict.REFUTED
 
 
 def test_sector_constants():
@@ -274,3 +271,15 @@ def test_sympy_identity_route():
     assert pn.verdict is Verdict.INCONCLUSIVE and "||w||^2 - N" in pn.detail
     pdz = check_identity(sa.AdaptiveLaw(1, variant=PDZ))
     assert pdz.verdict is Verdict.INCONCLUSIVE and "f0 = -f" in pdz.detail
+
+
+def test_both_smt_routes_prove_27a_and_find_the_printed_violation():
+    from proofs_checks import lyapunov
+
+    law = sa.AdaptiveLaw(1)
+    for split in (True, False):
+        out = lyapunov.prove_smt("lyapunov-27a", law, split=split)
+        assert out.status == "unsat" and len(out.cases) == (4 if split else 1)
+    # the same query on the printed forms is satisfiable: z3 finds a violation by itself
+    for variant in (PDZ, PN):
+        assert lyapunov.prove_smt("lyapunov-28", sa.AdaptiveLaw(1, variant=variant), split=True).status == "sat"
