@@ -124,7 +124,7 @@ def check_bound10(
         claim="bound-10",
         equations="(9),(10)",
         statement="known theta, b: |e_t| <= eps + D g_t",
-        variant="plant",
+        variant="section 5 plant",
         d=plant.d,
         expected=expected,
     )
