@@ -263,6 +263,7 @@ def check_linear_bound(R: Runs, *, expected=Expect.INFO) -> Result:
     ok = np.flatnonzero(R.ok_rows)
     worst = 0.0
     worst_c = None
+    cmax = {"34": np.zeros(2), "33": np.zeros(2)}
     for i in ok:
         nc = np.linalg.norm(R.chi[i], axis=1)
         mf = np.maximum.accumulate(np.abs(b.f0[i, 1:]))
@@ -271,12 +272,16 @@ def check_linear_bound(R: Runs, *, expected=Expect.INFO) -> Result:
         for driver, name in ((mf, "34"), (me, "33")):
             ch = _fit(nc[: T // 2], driver[: T // 2])
             cf = _fit(nc, driver)
+            cmax[name] = np.maximum(cmax[name], cf)
             grow = (cf.sum() - ch.sum()) / max(1.0, ch.sum()) if np.all(np.isfinite(cf)) else np.inf
             if not grow <= worst:
                 worst, worst_c = grow, (name, ch, cf)
     holds = worst <= FIT_REL_TOL and len(ok) == b.B
+    c5, c6 = cmax["34"]
+    c3, c4 = cmax["33"]
     det = (
-        "constants identical on T/2 and T"
+        f"per-run (C5, C6) and (C3, C4) identical on T/2 and T; max over runs C5={c5:.3g}, C6={c6:.3g}, "
+        f"C3={c3:.3g}, C4={c4:.3g}"
         if worst_c is None
         else (f"({worst_c[0]}) C grew {worst:.3g}: {worst_c[1].round(4).tolist()} -> {worst_c[2].round(4).tolist()}")
     )
