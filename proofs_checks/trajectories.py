@@ -36,9 +36,9 @@ MONO_TOL = 0.0
 SUM_REL_TOL = 1e-9
 # V_TOL: relative slack for V_t <= V_{t-1} (rounding of the squared norm).
 V_TOL = 1e-12
-# TAIL_RATIO: (30) counts as "tending to 0" on a finite horizon when the tail maximum of
-#   f0^2/N_t is below this fraction of its head maximum (or below ABS_TINY).
-TAIL_RATIO = 1e-3
+# ETA_LEVELS: levels eta of the quantitative form of (30) (counts of f0^2/N_t > eta).
+ETA_LEVELS = (1e-1, 1e-2, 1e-3, 1e-4)
+# ABS_TINY: floor of the head maximum in the reported tail/head ratio.
 ABS_TINY = 1e-12
 # ULT_TOL: rounding allowance (output units) for the exact domination |e_t| - eps_T - D_T g_t <= f0_t.
 ULT_TOL = 1e-9
@@ -63,11 +63,28 @@ class Runs:
 
 def scenarios(*, runs: int, steps: int, seed: int = 0):
     """Section 5 signals with seeds from ``seed`` and G alternating 1 (as in the paper, g_t <= 1)
-    and 3 (g_t up to 3: where the printed normalization matters)."""
+    and 3 (g_t up to 3: where the printed normalization matters). v_t is the PRBS, always at
+    its bound +-eps; in every other pair of runs Delta_t is also put on its bound, +-D g_t with
+    a random sign (extreme points of the admissible disturbances, (6), (7))."""
     rng = np.random.default_rng(seed)
     seeds = rng.integers(0, 2**31, runs)
     Gs = [1.0 if i % 2 == 0 else 3.0 for i in range(runs)]
-    return [sa.paper_scenario(seed=int(s), steps=steps, G=G) for s, G in zip(seeds, Gs, strict=True)]
+    out = []
+    for i, (s, G) in enumerate(zip(seeds, Gs, strict=True)):
+        sc = sa.paper_scenario(seed=int(s), steps=steps, G=G)
+        if (i // 2) % 2 == 1:
+            sign = rng.choice([-1.0, 1.0], sc.g.shape[0])
+            sc = sa.Scenario(
+                ystar=sc.ystar,
+                v=sc.v,
+                Delta=sign * sc.D_bound * sc.g,
+                g=sc.g,
+                eps_bound=sc.eps_bound,
+                D_bound=sc.D_bound,
+                name=sc.name + "-extreme",
+            )
+        out.append(sc)
+    return out
 
 
 def simulate_runs(law: sa.AdaptiveLaw, *, runs: int = 16, steps: int = 400, seed: int = 0) -> Runs:
@@ -213,27 +230,45 @@ def check_V_traj(R: Runs, *, expected=Expect.INFO) -> Result:
 
 
 def check_ratio(R: Runs, *, expected=Expect.INFO) -> Result:
+    """(30) r_t = f0^2/N_t -> 0 is asymptotic; on a finite run its quantitative content is
+    checked: by (29), for every level eta the number of steps with r_t > eta is at most
+    V_0 / (gamma_min (2 - gamma_max) eta), a bound that does not grow with T (so r_t -> 0).
+    The ratio of the tail maximum (last quarter) to the head maximum (first quarter) is
+    reported, not judged: with disturbances at their bounds late bursts are sparse but occur."""
     t0 = time.perf_counter()
     law, b = R.law, R.batch
-    base = _base("ktl-30", "(30),(35)", "f0^2/N_t -> 0 (finite horizon: tail max << head max)", law, expected)
+    base = _base(
+        "ktl-30",
+        "(30),(35)",
+        "f0^2/N_t -> 0, in the quantitative form #{t: f0^2/N_t > eta} <= V_0/(gamma_min(2-gamma_max) eta)",
+        law,
+        expected,
+    )
     bad = _nan_guard(R, base, t0)
     if bad:
         return bad
+    gmin, gmax = gain_range(law)
+    k = gmin * (2 - gmax)
     ok = R.ok_rows
     r = b.f0[ok, 1:] ** 2 / R.norm2[ok]
+    V0 = b.V[ok, 0]
     T = r.shape[1]
+    worst = np.inf
+    for eta in ETA_LEVELS:
+        count = np.sum(r > eta, axis=1)
+        allowed = V0 / (k * eta) if k > 0 else np.zeros_like(V0)
+        worst = min(worst, float(np.min(allowed - count)))
     head = r[:, : T // 4].max(axis=1)
     tail = r[:, 3 * T // 4 :].max(axis=1)
-    good = (tail <= TAIL_RATIO * head) | (tail <= ABS_TINY)
-    holds = bool(good.all()) and (~ok).sum() == 0
+    holds = worst >= 0 and (~ok).sum() == 0
     return Result(
         **base,
         method=Method.TRAJECTORY,
         verdict=Verdict.HOLDS_NUMERICALLY if holds else Verdict.VIOLATED_NUMERICALLY,
-        margin=float(np.max(tail)),
+        margin=worst,
         samples=int(ok.sum()),
-        detail=f"max tail ratio {float(np.max(tail)):.3g} vs min head max {float(np.min(head)):.3g}; "
-        f"T={R.steps}, asymptotic claim only on a finite horizon",
+        detail=f"min slack of the counts {worst:.3g} (eta = {', '.join(f'{e:g}' for e in ETA_LEVELS)}); "
+        f"tail/head max {float(np.max(tail / np.maximum(head, ABS_TINY))):.2g}; T={R.steps}, finite horizon",
         seconds=time.perf_counter() - t0,
     )
 
