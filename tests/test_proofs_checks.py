@@ -82,7 +82,7 @@ def test_gamma_above_two_is_caught():
     est_next, _, _ = reference_step(np.array(cex["estimate"]), np.array(cex["chi"]), cex["g"], cex["y"], 2.5)
     true = np.array(cex["true"])
     assert np.sum((true - est_next) ** 2) > np.sum((true - np.array(cex["estimate"])) ** 2)
-    for claim in ("lemma-b", "traj-28"):
+    for claim in ("lemma-b", "traj-28", "ktl-30"):
         assert run_claim(claim, law, quick=True).verdict in FAILS
 
 
