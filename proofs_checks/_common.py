@@ -1,0 +1,31 @@
+"""Shared helpers for the claim modules: gain facts, variant names, witness candidates."""
+
+from __future__ import annotations
+
+from symadapt import AdaptiveLaw
+
+
+def gain_range(law: AdaptiveLaw) -> tuple[float, float]:
+    """(gamma_min, gamma_max) declared by the law's gain policy (25)."""
+    g = law.gain
+    return float(g.gamma_min), float(g.gamma_max)
+
+
+def variant_name(law: AdaptiveLaw) -> str:
+    return law.variant.value
+
+
+def candidate_points(law: AdaptiveLaw):
+    """Deterministic readable candidate points (estimate, chi, g, y) for counterexamples:
+    simple estimates, regressors and bounds, the kind a reader can recompute by hand."""
+    d = law.d
+    for g in (2.0, 3.0, 0.0, 0.5, 1.0, 5.0):
+        for u in (0.0, 0.5, 1.0):
+            for y in (1.0, 2.0, 10.0):
+                for b in (1.0, -1.0):
+                    est = [0.0] * d + [b, 0.0, 0.0]
+                    chi = [0.0] * d + [u]
+                    yield est, chi, g, y
+
+
+__all__ = ["candidate_points", "gain_range", "variant_name"]
