@@ -297,6 +297,28 @@ class BatchResult:
     def B(self) -> int:
         return self.y.shape[0]
 
+    @property
+    def d(self) -> int:
+        return self.plant.d
+
+    @property
+    def theta(self) -> np.ndarray:
+        """(B, T+1, d) estimates of theta."""
+        return self.estimate[:, :, : self.d]
+
+    @property
+    def b(self) -> np.ndarray:
+        """(B, T+1) estimates of b."""
+        return self.estimate[:, :, self.d]
+
+    @property
+    def D(self) -> np.ndarray:
+        return self.estimate[:, :, self.d + 1]
+
+    @property
+    def eps(self) -> np.ndarray:
+        return self.estimate[:, :, self.d + 2]
+
     @cached_property
     def true_vectors(self) -> np.ndarray | None:
         """(B, d+3) true [theta, b, D, eps] per run, or None unless every scenario has bounds."""

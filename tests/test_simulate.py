@@ -73,6 +73,8 @@ def test_scenario_batch_input(runs):
     a = sa.simulate_batch(ex.plant, ex.law, batch, initials)
     b = sa.simulate_batch(ex.plant, ex.law, scenarios, initials)
     assert np.array_equal(a.estimate, b.estimate) and np.array_equal(a.V, b.V)
+    assert a.b.shape == (9, 151) and np.array_equal(a.theta[..., 0], a.estimate[..., 0])
+    assert np.array_equal(a.eps, a.estimate[..., 3]) and np.array_equal(a.D, a.estimate[..., 2])
     _assert_same(a.run(6), singles[6])
     seeds = sa.paper_scenarios(range(3), steps=150)
     np.testing.assert_array_equal(seeds.Delta[2], sa.paper_scenario(seed=2, steps=150).Delta)
