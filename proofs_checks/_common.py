@@ -5,6 +5,16 @@ from __future__ import annotations
 from symadapt import AdaptiveLaw
 
 
+def result_fields(claim_id: str, *, variant: str, d: int | None, expected) -> dict:
+    """The identifying fields of a Result: the claim's equations and statement come from the
+    registry (one source for the report, the CLI and docs/equations.md)."""
+    from .registry import BY_ID
+
+    claim = BY_ID[claim_id]
+    return dict(claim=claim_id, equations=",".join(claim.equations), statement=claim.statement,
+                variant=variant, d=d, expected=expected)
+
+
 def gain_range(law: AdaptiveLaw) -> tuple[float, float]:
     """(gamma_min, gamma_max) declared by the law's gain policy (25)."""
     g = law.gain
@@ -28,4 +38,4 @@ def candidate_points(law: AdaptiveLaw):
                     yield est, chi, g, y
 
 
-__all__ = ["candidate_points", "gain_range", "variant_name"]
+__all__ = ["candidate_points", "gain_range", "result_fields", "variant_name"]

@@ -21,7 +21,7 @@ import numpy as np
 from symadapt import AdaptiveLaw, SingularityAvoidingGain
 
 from . import _smt
-from ._common import gain_range, variant_name
+from ._common import gain_range, result_fields, variant_name
 from .report import Expect, Method, Result, Verdict
 
 
@@ -35,14 +35,7 @@ def check_range(law: AdaptiveLaw, *, expected: Expect = Expect.INFO, timeout_ms:
 
     t0 = time.perf_counter()
     gmin, gmax = gain_range(law)
-    base = dict(
-        claim="gain-25",
-        equations="(25)",
-        statement="0 < gamma_min <= gamma_t <= gamma_max < 2",
-        variant=variant_name(law),
-        d=law.d,
-        expected=expected,
-    )
+    base = result_fields("gain-25", variant=variant_name(law), d=law.d, expected=expected)
     T = _smt.law_terms(law, free_gamma=False)
     gam = T.out["gamma"]
     R = _smt.rational
@@ -92,14 +85,7 @@ def check_b_ratio(
     t0 = time.perf_counter()
     rho = rho_of(law)
     d = law.d
-    base = dict(
-        claim="gain-12",
-        equations="(12),(25)",
-        statement="b_{t-1} != 0 -> |b_t| >= rho |b_{t-1}| and b_t != 0",
-        variant=variant_name(law),
-        d=d,
-        expected=expected,
-    )
+    base = result_fields("gain-12", variant=variant_name(law), d=d, expected=expected)
     T = _smt.law_terms(law, free_gamma=False)
     b0, b1 = T.est[d], T.out["estimate_next"][d]
     ab = lambda x: z3.If(x >= 0, x, -x)  # noqa: E731
@@ -171,15 +157,7 @@ def observed_min_b(
     import symadapt as sa
 
     t0 = time.perf_counter()
-    base = dict(
-        claim="gain-uniform",
-        equations="(12)",
-        statement="along Monte Carlo runs |b_t| >= rho |b_{t-1}| and b_t != 0 (observed); min |b_t| reported, "
-        "a uniform lower bound is NOT guaranteed",
-        variant=variant_name(law),
-        d=law.d,
-        expected=expected,
-    )
+    base = result_fields("gain-uniform", variant=variant_name(law), d=law.d, expected=expected)
     if law.d != 1:
         return Result(
             **base,
@@ -236,14 +214,7 @@ def no_uniform_bound(law: AdaptiveLaw, *, steps: int = 40, expected: Expect = Ex
     """
     t0 = time.perf_counter()
     d = law.d
-    base = dict(
-        claim="gain-no-uniform",
-        equations="(12),(25)",
-        statement="the gamma policy alone keeps |b_t| >= c > 0 uniformly in t (not claimed; refuted)",
-        variant=variant_name(law),
-        d=d,
-        expected=expected,
-    )
+    base = result_fields("gain-no-uniform", variant=variant_name(law), d=d, expected=expected)
     f = law.casadi_function()
     gn = float(getattr(law.gain, "nominal", law.gain.gamma_min))
     est = np.zeros(d + 3)

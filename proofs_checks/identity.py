@@ -28,7 +28,7 @@ from symadapt import AdaptiveLaw
 from symadapt.symbolic import to_sympy
 
 from . import _smt
-from ._common import variant_name
+from ._common import result_fields, variant_name
 from .report import Expect, Method, Result, Verdict
 
 
@@ -37,14 +37,7 @@ def check_identity(law: AdaptiveLaw, *, expected: Expect = Expect.INFO) -> Resul
 
     t0 = time.perf_counter()
     d = law.d
-    base = dict(
-        claim="lyapunov-identity",
-        equations="(26),(27)",
-        statement="exact identity for V_t - V_{t-1}; for this law it implies (27a)",
-        variant=variant_name(law),
-        d=d,
-        expected=expected,
-    )
+    base = result_fields("lyapunov-identity", variant=variant_name(law), d=d, expected=expected)
     f = _smt.law_function(law, free_gamma=True)
     th = [sp.Symbol(f"theta0_{i}", real=True) for i in range(d + 1)]
     D = sp.Symbol("D", real=True)

@@ -27,7 +27,7 @@ import numpy as np
 from symadapt import AdaptiveLaw
 
 from . import _smt
-from ._common import candidate_points, gain_range, variant_name
+from ._common import candidate_points, gain_range, result_fields, variant_name
 from .report import Expect, Method, Result, Verdict
 
 EQUATIONS = {"lyapunov-27a": "(27)", "lyapunov-27b": "(27),(25)", "lyapunov-28": "(28)"}
@@ -74,14 +74,7 @@ def check(
     gmin, gmax = gain_range(law)
     # the law's own Function, gain policy subgraph included (no abstraction of gamma_t)
     how = f"{type(law.gain).__name__} subgraph included"
-    base = dict(
-        claim=kind,
-        equations=EQUATIONS[kind],
-        statement=STATEMENTS[kind],
-        variant=variant_name(law),
-        d=law.d,
-        expected=expected,
-    )
+    base = result_fields(kind, variant=variant_name(law), d=law.d, expected=expected)
     if kind == "lyapunov-27b" and not gmin * (2 - gmax) > 0:
         # (27b) is only a decrease when gamma_min (2 - gamma_max) > 0, as (25) demands
         cex = find_counterexample("lyapunov-28", law)
@@ -281,14 +274,7 @@ def check_exact_condition(
     import z3
 
     t0 = time.perf_counter()
-    base = dict(
-        claim="lyapunov-exact",
-        equations="(27),(28),(17)",
-        statement="(27a) <=> ||w||^2 <= N_t and (28) <=> gamma ||w||^2 <= 2 N_t (active steps)",
-        variant=variant_name(law),
-        d=law.d,
-        expected=expected,
-    )
+    base = result_fields("lyapunov-exact", variant=variant_name(law), d=law.d, expected=expected)
     if law.variant.printed_dead_zone:
         return Result(
             **base,

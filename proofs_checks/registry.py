@@ -139,7 +139,8 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "gain-uniform",
         ("(12)",),
-        "min_t |b_t| > 0 on Monte Carlo runs (no uniform bound guaranteed)",
+        "along Monte Carlo runs |b_t| >= rho |b_{t-1}| and b_t != 0 (observed); min |b_t| reported "
+        "(no uniform bound guaranteed)",
         "gain_policy",
         "symadapt/simulate.py simulate_batch",
         per_d=False,
@@ -184,7 +185,7 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "traj-28",
         ("(28)",),
-        "V_t <= V_{t-1} along runs",
+        "V_t <= V_{t-1} along runs (G = 1 and G = 3)",
         "trajectories",
         "symadapt/simulate.py",
         per_d=False,
@@ -193,7 +194,7 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "ktl-30",
         ("(30)", "(35)"),
-        "f0^2/N_t -> 0 (finite horizon)",
+        "f0^2/N_t -> 0, in the quantitative form #{t: f0^2/N_t > eta} <= V_0/(gamma_min(2-gamma_max) eta)",
         "trajectories",
         "symadapt/simulate.py",
         per_d=False,
@@ -202,7 +203,7 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "ktl-34",
         ("(32)", "(33)", "(34)"),
-        "||chi|| <= C max|f0| + C' with C not growing with T",
+        "||chi_{t-1}|| <= C5 max|f0| + C6 (and C3 max|e| + C4); fitted C do not grow with the horizon",
         "trajectories",
         "symadapt/simulate.py",
         per_d=False,
@@ -220,7 +221,7 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "ultimate-31",
         ("(31)", "(11)", "(16)"),
-        "limsup (|e_t| - eps_inf - D_inf g_t) <= 0 on tails",
+        "limsup_t (|e_t| - eps_inf - D_inf g_t) <= 0 (well-posed (31)); checked on the last quarter with eps_T, D_T",
         "trajectories",
         "symadapt/simulate.py",
         per_d=False,

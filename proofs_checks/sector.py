@@ -24,6 +24,7 @@ import numpy as np
 import symadapt as sa
 from symadapt.symbolic import UnsupportedOperationError, to_sympy, to_z3
 
+from ._common import result_fields
 from .report import Expect, Method, Result, Verdict
 
 R_MAX = 1e6
@@ -146,14 +147,7 @@ def sector_constants(
     beta = float(np.polyfit(np.log(radii[sel]), lg, 1)[0]) if np.all(np.isfinite(lg)) else float("inf")
     beta_sym = _symbolic_beta(basis)
     linear = (beta_sym <= 1.0) if beta_sym is not None else (beta <= 1 + BETA_TOL)
-    base = dict(
-        claim="sector-5",
-        equations="(5),(C1),(C2)",
-        statement="||phi(x)|| <= k1||x|| + k0 (linear growth)",
-        variant=f"basis {basis.name}",
-        d=basis.d,
-        expected=expected,
-    )
+    base = result_fields("sector-5", variant=f"basis {basis.name}", d=basis.d, expected=expected)
     if not finite.all():
         ev = Result(
             **base,

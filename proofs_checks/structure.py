@@ -24,7 +24,7 @@ from symadapt.controller import control_expression
 from symadapt.symbolic import to_z3
 
 from . import _smt
-from ._common import gain_range, variant_name
+from ._common import gain_range, result_fields, variant_name
 from .report import Expect, Method, Result, Verdict
 
 
@@ -63,14 +63,7 @@ def check_compat_bounds(
     import z3
 
     t0 = time.perf_counter()
-    base = dict(
-        claim="compat-14",
-        equations="(14),(3),(6),(7)",
-        statement="true theta~0 satisfies (14) when (6),(7) hold",
-        variant=label,
-        d=plant.d,
-        expected=expected,
-    )
+    base = result_fields("compat-14", variant=label, d=plant.d, expected=expected)
     X, U, V, DL, tr = _plant_terms(plant)
     y, phi = tr.outputs["y"][0], tr.outputs["phi"]
     g, delta = z3.Reals("g delta")
@@ -120,14 +113,7 @@ def check_bound10(
     import z3
 
     t0 = time.perf_counter()
-    base = dict(
-        claim="bound-10",
-        equations="(9),(10)",
-        statement="known theta, b: |e_t| <= eps + D g_t",
-        variant="section 5 plant",
-        d=plant.d,
-        expected=expected,
-    )
+    base = result_fields("bound-10", variant="section 5 plant", d=plant.d, expected=expected)
     N = plant.N
     xs, ystar, v, Dl = cs.SX.sym("x", N), cs.SX.sym("ystar"), cs.SX.sym("v"), cs.SX.sym("Delta")
     est = cs.SX(np.concatenate([plant.parameters, [D, eps]]))
@@ -162,14 +148,7 @@ def check_projection(law: sa.AdaptiveLaw, *, expected=Expect.INFO, timeout_ms: i
 
     t0 = time.perf_counter()
     d = law.d
-    base = dict(
-        claim="projection-20",
-        equations="(14),(17),(20)",
-        statement="update = relaxation gamma_t of the orthogonal projection onto the (14) half-space at time t",
-        variant=variant_name(law),
-        d=d,
-        expected=expected,
-    )
+    base = result_fields("projection-20", variant=variant_name(law), d=d, expected=expected)
     free = False  # the law's own Function, gain policy subgraph included
     T = _smt.law_terms(law, free_gamma=free)
     o = T.out
@@ -266,14 +245,7 @@ def check_monotone(law: sa.AdaptiveLaw, *, expected=Expect.INFO, timeout_ms: int
 
     t0 = time.perf_counter()
     d = law.d
-    base = dict(
-        claim="lemma-a-step",
-        equations="Lemma a),(23),(24)",
-        statement="D_t >= D_{t-1} and eps_t >= eps_{t-1} at every step",
-        variant=variant_name(law),
-        d=d,
-        expected=expected,
-    )
+    base = result_fields("lemma-a-step", variant=variant_name(law), d=d, expected=expected)
     T = _smt.law_terms(law, free_gamma=False)
     n = T.out["estimate_next"]
     claim = z3.And(n[d + 1] >= T.est[d + 1], n[d + 2] >= T.est[d + 2], T.defined())
@@ -320,14 +292,7 @@ def check_ultimate_step(
 
     t0 = time.perf_counter()
     d = law.d
-    base = dict(
-        claim="ultimate-step",
-        equations="(15),(21),(31)",
-        statement="|ebar_t| - eps' - D' g_t <= f0 for all eps' >= eps_{t-1}, D' >= D_{t-1}",
-        variant=variant_name(law),
-        d=d,
-        expected=expected,
-    )
+    base = result_fields("ultimate-step", variant=variant_name(law), d=d, expected=expected)
     T = _smt.law_terms(law, free_gamma=False)
     o = T.out
     ep, Dp = z3.Reals("eps_inf D_inf")

@@ -25,7 +25,7 @@ import numpy as np
 
 import symadapt as sa
 
-from ._common import gain_range, variant_name
+from ._common import gain_range, result_fields, variant_name
 from .report import Expect, Method, Result, Verdict
 
 # Tolerances (named, explained):
@@ -113,8 +113,8 @@ def _runs(law, runs, steps, seed) -> Runs:
     return Runs(law=law, batch=batch, chi=chi, norm2=norm2, g=g, true=true, steps=steps)
 
 
-def _base(claim, eq, statement, law, expected):
-    return dict(claim=claim, equations=eq, statement=statement, variant=variant_name(law), d=law.d, expected=expected)
+def _base(claim, law, expected):
+    return result_fields(claim, variant=variant_name(law), d=law.d, expected=expected)
 
 
 def _nan_guard(R: Runs, base, t0):
@@ -133,13 +133,7 @@ def _nan_guard(R: Runs, base, t0):
 def check_lemma_a(R: Runs, *, expected=Expect.INFO) -> Result:
     t0 = time.perf_counter()
     law, b = R.law, R.batch
-    base = _base(
-        "lemma-a",
-        "Lemma a)",
-        "D_t, eps_t non-decreasing, D_t <= D* + sqrt(V_0), eps_t <= eps* + sqrt(V_0)",
-        law,
-        expected,
-    )
+    base = _base("lemma-a", law, expected)
     bad = _nan_guard(R, base, t0)
     if bad:
         return bad
@@ -170,7 +164,7 @@ def check_lemma_a(R: Runs, *, expected=Expect.INFO) -> Result:
 def check_lemma_b(R: Runs, *, expected=Expect.INFO) -> Result:
     t0 = time.perf_counter()
     law, b = R.law, R.batch
-    base = _base("lemma-b", "(29)", "sum f0^2/N_t <= V_0/(gamma_min(2-gamma_max)) along runs", law, expected)
+    base = _base("lemma-b", law, expected)
     gmin, gmax = gain_range(law)
     k = gmin * (2 - gmax)
     if not k > 0:
@@ -210,7 +204,7 @@ def check_lemma_b(R: Runs, *, expected=Expect.INFO) -> Result:
 def check_V_traj(R: Runs, *, expected=Expect.INFO) -> Result:
     t0 = time.perf_counter()
     law, b = R.law, R.batch
-    base = _base("traj-28", "(28)", "V_t <= V_{t-1} along runs (G = 1 and G = 3)", law, expected)
+    base = _base("traj-28", law, expected)
     V = b.V
     dV = np.diff(V, axis=1) / np.maximum(1.0, V[:, :-1])
     fin = np.isfinite(dV)
@@ -237,13 +231,7 @@ def check_ratio(R: Runs, *, expected=Expect.INFO) -> Result:
     reported, not judged: with disturbances at their bounds late bursts are sparse but occur."""
     t0 = time.perf_counter()
     law, b = R.law, R.batch
-    base = _base(
-        "ktl-30",
-        "(30),(35)",
-        "f0^2/N_t -> 0, in the quantitative form #{t: f0^2/N_t > eta} <= V_0/(gamma_min(2-gamma_max) eta)",
-        law,
-        expected,
-    )
+    base = _base("ktl-30", law, expected)
     bad = _nan_guard(R, base, t0)
     if bad:
         return bad
@@ -285,13 +273,7 @@ def _fit(norm_chi, driver):
 def check_linear_bound(R: Runs, *, expected=Expect.INFO) -> Result:
     t0 = time.perf_counter()
     law, b = R.law, R.batch
-    base = _base(
-        "ktl-34",
-        "(33),(34)",
-        "||chi_{t-1}|| <= C5 max|f0| + C6 (and C3 max|e| + C4); fitted C do not grow with the horizon",
-        law,
-        expected,
-    )
+    base = _base("ktl-34", law, expected)
     bad = _nan_guard(R, base, t0)
     if bad:
         return bad
@@ -337,13 +319,7 @@ def check_ultimate(R: Runs, *, expected=Expect.INFO) -> Result:
     every excess is dominated by f0_t (so (31) follows from (35)); tail excess reported."""
     t0 = time.perf_counter()
     law, b = R.law, R.batch
-    base = _base(
-        "ultimate-31",
-        "(31),(10)",
-        "limsup_t (|e_t| - eps_inf - D_inf g_t) <= 0 (well-posed (31)); checked on the last quarter with eps_T, D_T",
-        law,
-        expected,
-    )
+    base = _base("ultimate-31", law, expected)
     bad = _nan_guard(R, base, t0)
     if bad:
         return bad
