@@ -15,6 +15,16 @@ def result_fields(claim_id: str, *, variant: str, d: int | None, expected) -> di
                 variant=variant, d=d, expected=expected)
 
 
+def smt_unknown(base: dict, t0: float):
+    """The Result when z3 neither proves nor refutes within its timeout (verdict inconclusive)."""
+    import time
+
+    from .report import Method, Result, Verdict
+
+    return Result(**base, method=Method.SMT, verdict=Verdict.INCONCLUSIVE, detail="z3 unknown",
+                  seconds=time.perf_counter() - t0)
+
+
 def gain_range(law: AdaptiveLaw) -> tuple[float, float]:
     """(gamma_min, gamma_max) declared by the law's gain policy (25)."""
     g = law.gain
@@ -38,4 +48,4 @@ def candidate_points(law: AdaptiveLaw):
                     yield est, chi, g, y
 
 
-__all__ = ["candidate_points", "gain_range", "result_fields", "variant_name"]
+__all__ = ["candidate_points", "gain_range", "result_fields", "smt_unknown", "variant_name"]

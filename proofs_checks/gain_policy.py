@@ -21,7 +21,7 @@ import numpy as np
 from symadapt import AdaptiveLaw, SingularityAvoidingGain
 
 from . import _smt
-from ._common import gain_range, result_fields, variant_name
+from ._common import gain_range, result_fields, smt_unknown, variant_name
 from .report import Expect, Method, Result, Verdict
 
 
@@ -64,13 +64,7 @@ def check_range(law: AdaptiveLaw, *, expected: Expect = Expect.INFO, timeout_ms:
             detail=f"gamma_t = {gnum:g} (CasADi re-check)",
             seconds=time.perf_counter() - t0,
         )
-    return Result(
-        **base,
-        method=Method.SMT,
-        verdict=Verdict.INCONCLUSIVE,
-        detail="z3 unknown",
-        seconds=time.perf_counter() - t0,
-    )
+    return smt_unknown(base, t0)
 
 
 def rho_of(law: AdaptiveLaw) -> float:

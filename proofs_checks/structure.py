@@ -24,7 +24,7 @@ from symadapt.controller import control_expression
 from symadapt.symbolic import to_z3
 
 from . import _smt
-from ._common import gain_range, result_fields, variant_name
+from ._common import gain_range, result_fields, smt_unknown, variant_name
 from .report import Expect, Method, Result, Verdict
 
 
@@ -90,13 +90,7 @@ def check_compat_bounds(
             detail=det + "; z3 model",
             seconds=time.perf_counter() - t0,
         )
-    return Result(
-        **base,
-        method=Method.SMT,
-        verdict=Verdict.INCONCLUSIVE,
-        detail="z3 unknown",
-        seconds=time.perf_counter() - t0,
-    )
+    return smt_unknown(base, t0)
 
 
 def check_bound10(
@@ -213,13 +207,7 @@ def check_projection(law: sa.AdaptiveLaw, *, expected=Expect.INFO, timeout_ms: i
             detail=f"g={m['g']:g}: update differs from the gamma-relaxed projection by {dev:.3g} (CasADi re-check)",
             seconds=time.perf_counter() - t0,
         )
-    return Result(
-        **base,
-        method=Method.SMT,
-        verdict=Verdict.INCONCLUSIVE,
-        detail="z3 unknown",
-        seconds=time.perf_counter() - t0,
-    )
+    return smt_unknown(base, t0)
 
 
 def _projection_deviation(law, est, chi, g, y, gamma=None) -> float:
@@ -276,13 +264,7 @@ def check_monotone(law: sa.AdaptiveLaw, *, expected=Expect.INFO, timeout_ms: int
             detail=f"CasADi re-check: change {dec:.3g}",
             seconds=time.perf_counter() - t0,
         )
-    return Result(
-        **base,
-        method=Method.SMT,
-        verdict=Verdict.INCONCLUSIVE,
-        detail="z3 unknown",
-        seconds=time.perf_counter() - t0,
-    )
+    return smt_unknown(base, t0)
 
 
 def check_ultimate_step(
