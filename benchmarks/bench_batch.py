@@ -22,7 +22,7 @@ import numpy as np
 
 import symadapt as sa
 from symadapt import interop
-from symadapt.simulate import closed_loop
+from symadapt.controller import closed_loop
 
 OUT = Path("build/bench")
 

@@ -22,7 +22,8 @@ from typing import Any
 import casadi as cs
 import numpy as np
 
-from symadapt import AdaptiveLaw, FixedGain
+from symadapt import AdaptiveLaw, GainPolicy
+from symadapt.law import with_gain
 from symadapt.symbolic import to_z3
 from symadapt.symbolic.z3_backend import evaluate, real_value
 
@@ -30,20 +31,22 @@ from symadapt.symbolic.z3_backend import evaluate, real_value
 QUERY_TIMEOUT_MS = 8000
 
 
-class _FreeGain(FixedGain):
-    """A gain whose expression is a free symbol (only for proofs; built without validation)."""
+class _FreeGain(GainPolicy):
+    """A gain whose expression is a free symbol (only for proofs), declaring the range of the
+    policy it stands in for."""
+
+    def __init__(self, symbol: cs.SX, like: GainPolicy):
+        self._symbol = symbol
+        self.gamma_min, self.gamma_max, self.nominal = like.gamma_min, like.gamma_max, like.nominal
 
     def expression(self, b_prev, c):
         return self._symbol
 
 
 def free_gamma_law(law: AdaptiveLaw) -> tuple[AdaptiveLaw, cs.SX]:
-    gain = object.__new__(_FreeGain)
-    object.__setattr__(gain, "gamma", 1.0)
+    """The law itself (its own class and expressions) with gamma_t a free symbol."""
     sym = cs.SX.sym("gamma_free")
-    object.__setattr__(gain, "_symbol", sym)
-    twin = AdaptiveLaw(law.d, variant=law.variant, gain=gain)
-    return twin, sym
+    return with_gain(law, _FreeGain(sym, law.gain)), sym
 
 
 def law_function(law: AdaptiveLaw, *, free_gamma: bool) -> cs.Function:

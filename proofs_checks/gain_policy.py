@@ -68,7 +68,9 @@ def check_range(law: AdaptiveLaw, *, expected: Expect = Expect.INFO, timeout_ms:
 
 
 def rho_of(law: AdaptiveLaw) -> float:
-    return float(law.gain.rho) if isinstance(law.gain, SingularityAvoidingGain) else 0.0
+    """The rho the law's gain policy declares (its ``guarantee``), 0 when it promises none."""
+    rho = law.gain.guarantee
+    return 0.0 if rho is None else float(rho)
 
 
 def check_b_ratio(
@@ -183,7 +185,7 @@ def observed_min_b(
     div = int(np.sum(res.diverged_at >= 0)) if np.issubdtype(np.asarray(res.diverged_at).dtype, np.number) else 0
     # the ratio expected of a singularity-avoiding law: its own rho, or the default policy's
     # rho for a law without one (a fixed gain must then be caught violating it)
-    rho = rho_of(law) if isinstance(law.gain, SingularityAvoidingGain) else SingularityAvoidingGain().rho
+    rho = rho_of(law) if law.gain.guarantee is not None else SingularityAvoidingGain().rho
     ok = bmin > 0 and rmin >= rho * (1 - RATIO_RTOL)
     return Result(
         **base,
@@ -210,7 +212,7 @@ def no_uniform_bound(law: AdaptiveLaw, *, steps: int = 40, expected: Expect = Ex
     d = law.d
     base = result_fields("gain-no-uniform", variant=variant_name(law), d=d, expected=expected)
     f = law.casadi_function()
-    gn = float(getattr(law.gain, "nominal", law.gain.gamma_min))
+    gn = float(law.gain.nominal)
     est = np.zeros(d + 3)
     est[d] = 1.0
     chi = np.zeros(d + 1)

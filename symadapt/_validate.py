@@ -65,3 +65,10 @@ def enum_member(name: str, value: Any, kind: type[enum.Enum]) -> enum.Enum:
         return value
     names = ", ".join(f"{kind.__name__}.{m.name}" for m in kind)
     raise ParameterTypeError(name, f"one of {names}", value)
+
+
+def past_outputs(name: str, value: Any, N: int) -> np.ndarray:
+    """Initial past outputs x_0 = [y_0, ..., y_{1-N}] (zeros when ``value`` is None)."""
+    if value is None:
+        return np.zeros(N)
+    return finite_array(name, value, shape=(N,))

@@ -45,6 +45,32 @@ class Basis:
         """CasADi Function ``phi(x)`` with input ``x`` (N) and output ``phi`` (d)."""
         return self._function
 
+    @staticmethod
+    def shift(x: cs.SX, y: cs.SX) -> cs.SX:
+        """x_t = [y_t, y_{t-1}, .., y_{t-N+1}] from x_{t-1} = [y_{t-1}, .., y_{t-N}] and y_t.
+
+        The state of the past outputs that phi reads (2); the one definition of the shift
+        (plant, controller, linearization and python-control systems all use it).
+
+        Parameters
+        ----------
+        x : casadi.SX
+            x_{t-1} (length N).
+        y : casadi.SX
+            The new output y_t.
+
+        Returns
+        -------
+        casadi.SX
+            x_t (length N).
+        """
+        N = x.shape[0]
+        return cs.vertcat(y, x[: N - 1]) if N > 1 else y
+
+    def at(self, x: cs.SX) -> cs.SX:
+        """phi(x) as an expression of ``x`` (the basis expression with its symbol replaced)."""
+        return cs.substitute(self.expr, self.x, x)
+
     def __call__(self, x):
         """phi evaluated on a CasADi symbol/expression or a numeric vector of length N."""
         if isinstance(x, (cs.SX, cs.MX)):

@@ -210,14 +210,15 @@ def _built(task: Task):
     with _BUILD_LOCK:
         hit = _BUILT.get(key)
         if hit is None:
+            from .controller import closed_loop
             from .errors import CompilerUnavailable
-            from .simulate import _compiled_for, closed_loop
+            from .simulation import compiled
 
             plant = task.plant.build()
             law = build_law(task.law, task.plant, task.scenario)
             cl = closed_loop(plant, law)
             try:
-                _compiled_for(cl)
+                compiled(cl)
             except CompilerUnavailable:
                 pass
             hit = (plant, law)
@@ -232,7 +233,7 @@ def build_task(task: Task) -> None:
 
 def run_task(task: Task) -> dict:
     """Simulate runs r0..r1-1 of one cell and return their metrics (and traces)."""
-    from .simulate import simulate_batch
+    from .simulation import simulate_batch
 
     plant, law = _built(task)
     s = task.settings

@@ -32,10 +32,10 @@ import casadi as cs
 
 from . import _validate as v
 from .basis import Basis
-from .controller import control_expression
+from .controller import Controller
 from .errors import ParameterTypeError, ShapeError, SymadaptError, ValidationError
-from .gain import FixedGain, SingularityAvoidingGain
-from .law import AdaptiveLaw, GainPolicy, Variant
+from .gain import FixedGain, GainPolicy, SingularityAvoidingGain
+from .law import AdaptiveLaw, Variant
 
 __all__ = ["Precision", "What", "GeneratedCode", "generate", "controller_functions",
            "kernel_source", "validate_prefix", "configure", "run"]
@@ -207,50 +207,11 @@ def kernel_source(functions: list[cs.Function], precision: Precision) -> tuple[s
 
 
 # -- the Functions ----------------------------------------------------------------------
-CONTROLLER_INPUTS = ("estimate", "x", "u", "y", "g", "ystar")
-CONTROLLER_OUTPUTS = ("estimate_next", "x_next", "u_next", "gamma", "ebar", "f0", "D0", "active", "norm2")
-
-
 def controller_functions(basis: Basis, law: AdaptiveLaw) -> tuple[cs.Function, cs.Function]:
-    """The controller step and the initial control, from the package's own expressions.
-
-    ``controller_step(estimate, x, u, y, g, ystar)``: with x = x_{t-1} = [y_{t-1}..y_{t-N}]
-    and u = u_{t-1}, chi_{t-1} = [phi(x_{t-1}), u_{t-1}] (18); the law (15)-(24) updates with
-    the measured y_t and g_t; x_t = [y_t, y_{t-1}..y_{t-N+1}] and u_t is (11) with the new
-    estimate. ``controller_init(estimate, x, ystar)`` is (11) at t = 0 (no update). This is
-    ClosedLoop.step_function with the measured y_t in place of the plant.
-    """
-    if not isinstance(basis, Basis):
-        raise ParameterTypeError("basis", "a symadapt.Basis", basis)
-    if basis.d != law.d:
-        raise ShapeError("basis", f"a basis with d = {law.d} functions (the law's)", f"d = {basis.d}")
-    N, ne = basis.N, law.n_estimate
-    est = cs.SX.sym("estimate", ne)
-    x = cs.SX.sym("x", N)
-    u, y, g, ystar = (cs.SX.sym(n) for n in ("u", "y", "g", "ystar"))
-    phi_prev = cs.substitute(basis.expr, basis.x, x)
-    chi = cs.vertcat(phi_prev, u)  # (18)
-    out = dict(law.expressions(est, chi, g, y))  # (15)-(24)
-    x_next = cs.vertcat(y, x[: N - 1]) if N > 1 else y
-    phi_next = cs.substitute(basis.expr, basis.x, x_next)
-    # (11) divides by b_t. The gain policy keeps b_t != 0 in exact arithmetic; in floating
-    # point b_t can still be 0 (a FixedGain, or |b_{t-1}| so small that rho |b_{t-1}|
-    # underflows). The generated C evaluates the division anyway, so it gets a nonzero
-    # divisor there (if_else(b_t == 0, 1, b_t)); the wrapper then reports
-    # STATUS_SINGULAR and returns NaN. For b_t != 0 the expression is (11) unchanged.
-    est_next = out["estimate_next"]
-    b_next = est_next[law.d]
-    est_u = cs.vertcat(est_next[: law.d], cs.if_else(b_next == 0, 1, b_next), est_next[law.d + 1:])
-    out["u_next"] = control_expression(law, phi_next, est_u, ystar)  # (11)
-    out["x_next"] = x_next
-    step = cs.Function("controller_step", [est, x, u, y, g, ystar], [out[k] for k in CONTROLLER_OUTPUTS],
-                       list(CONTROLLER_INPUTS), list(CONTROLLER_OUTPUTS))
-    est0 = cs.SX.sym("estimate", ne)
-    x0 = cs.SX.sym("x", N)
-    ys0 = cs.SX.sym("ystar")
-    u0 = control_expression(law, cs.substitute(basis.expr, basis.x, x0), est0, ys0)
-    init = cs.Function("controller_init", [est0, x0, ys0], [u0], ["estimate", "x", "ystar"], ["u"])
-    return step, init
+    """The controller step and the initial control: the Functions of
+    :class:`symadapt.controller.Controller` (the same graph the closed loop simulates)."""
+    ctrl = Controller(basis, law)
+    return ctrl.step_function, ctrl.init_function
 
 
 # -- result -----------------------------------------------------------------------------
@@ -299,13 +260,7 @@ class GeneratedCode:
 
 # -- C text -----------------------------------------------------------------------------
 def _describe(law: AdaptiveLaw, basis: Basis | None) -> str:
-    gain = law.gain
-    if isinstance(gain, FixedGain):
-        g = f"FixedGain(gamma={gain.gamma!r})"
-    else:
-        g = (f"SingularityAvoidingGain(nominal={gain.nominal!r}, gamma_min={gain.gamma_min!r}, "
-             f"gamma_max={gain.gamma_max!r}, rho={gain.rho!r})")
-    text = f"AdaptiveLaw(d={law.d}, variant=Variant.{law.variant.name}, gain={g})"
+    text = law.describe()
     if basis is not None:
         text += f", basis '{basis.name}' (N={basis.N}, d={basis.d})"
     return text
@@ -533,8 +488,8 @@ int {p}_step(const {p}_state *prev, const {p}_real chi[{P}_NCHI], {p}_real g, {p
         wrapper = f"""
 int {p}_control_init({p}_state *s, {p}_real ystar)
 {{
-    {p}_real est[{P}_NEST], x[{P}_N], ys = ystar, u = NAN;
-{_work_decls(p, ki, 3, 1)}    int i, status = {P}_OK;
+    {p}_real est[{P}_NEST], x[{P}_N], ys = ystar, u = NAN, singular;
+{_work_decls(p, ki, 3, 2)}    int i, status = {P}_OK;
 
     {p}_pack(s, est);
     for (i = 0; i < {P}_N; ++i) {{
@@ -549,6 +504,7 @@ int {p}_control_init({p}_state *s, {p}_real ystar)
         arg[1] = x;
         arg[2] = &ys;
         res[0] = &u;
+        res[1] = &singular;
         (void){_call(ki)};
         if (!(u - u == {zero})) {{
             status = {P}_STATUS_OVERFLOW;
@@ -563,9 +519,9 @@ int {p}_step(const {p}_state *prev, {p}_real y, {p}_real g, {p}_real ystar,
              {p}_state *next, {p}_diag *diag)
 {{
     {p}_real est[{P}_NEST], x[{P}_N], uv, yv = y, gv = g, ys = ystar;
-    {p}_real est_next[{P}_NEST], x_next[{P}_N], u_next;
+    {p}_real est_next[{P}_NEST], x_next[{P}_N], u_next, singular;
     {p}_real out[6];    /* gamma, ebar, f0, D0, active, norm2 */
-{_work_decls(p, ks, 6, 9)}    int i, status = {P}_OK;
+{_work_decls(p, ks, 6, 10)}    int i, status = {P}_OK;
 
     {p}_pack(prev, est);
     for (i = 0; i < {P}_N; ++i) {{
@@ -592,10 +548,11 @@ int {p}_step(const {p}_state *prev, {p}_real y, {p}_real g, {p}_real ystar,
         for (i = 0; i < 6; ++i) {{
             res[i + 3] = &out[i];
         }}
+        res[9] = &singular;
         (void){_call(ks)};
         if (!({p}_nonfinite(est_next, {P}_NEST) + {p}_nonfinite(out, 6) + (u_next - u_next) == {zero})) {{
             status = {P}_STATUS_OVERFLOW;
-        }} else if (est_next[{P}_D] == {zero}) {{
+        }} else if (singular != {zero}) {{   /* b_t = 0: the guarded (11) is flagged, not used */
             status = {P}_STATUS_SINGULAR;
         }}
     }}

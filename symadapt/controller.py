@@ -1,123 +1,264 @@
-"""Certainty-equivalence control (11) and the closed-loop step (plant + law + controller).
+"""The closed loop, assembled once: the adaptive controller (law + (11)) and the plant.
 
     u_t = b_t^{-1} [y*_t - theta_t^T phi(x_t)]                             (11)
 
-:class:`ClosedLoop` assembles one CasADi Function for a whole step t-1 -> t, following the
-time convention of DESIGN.md section 3: the plant produces y_t from x_{t-1}, u_{t-1}, v_t,
-Delta_t; the law updates with chi_{t-1}, g_t, y_t; then u_t uses the new estimate.
+:class:`Controller` is the controller half: from the measured output y_t it forms the
+regressor chi_{t-1} = [phi(x_{t-1}), u_{t-1}] (18), runs the law (15)-(24), shifts the past
+outputs and computes u_t from the new estimate. Its step Function is what the generated C
+controller runs (``symadapt.codegen``) and what python-control's controller system wraps
+(``symadapt.interop``). :class:`ClosedLoop` puts the plant (3) in front of it: the closed
+loop's step Function *calls* the controller's, so the simulated, the proved and the
+generated loop are one CasADi graph. Nothing else in the package builds a loop.
+
+The time convention (docs/conventions.md): the plant produces y_t from x_{t-1}, u_{t-1},
+v_t, Delta_t; the law updates with chi_{t-1}, g_t, y_t; then u_t uses the new estimate. At
+t = 0 there is no update: u_0 comes from (11) with the initial estimate.
 """
 
 from __future__ import annotations
 
 import hashlib
-from functools import cached_property
+from functools import cached_property, lru_cache
 
 import casadi as cs
 
-from .errors import ShapeError
-from .law import AdaptiveLaw
+from .basis import Basis
+from .errors import ParameterTypeError, ShapeError
+from .law.protocol import DIAGNOSTICS, INITIAL_DIAGNOSTICS, EstimatorLaw
 from .plant import Plant
 
+#: inputs and outputs of :attr:`Controller.step_function`
+CONTROLLER_INPUTS = ("estimate", "x", "u", "y", "g", "ystar")
+CONTROLLER_OUTPUTS = ("estimate_next", "x_next", "u_next", *DIAGNOSTICS, "singular")
+#: inputs and outputs of :attr:`Controller.init_function`
+INIT_INPUTS = ("estimate", "x", "ystar")
+INIT_OUTPUTS = ("u", "singular")
+#: inputs and outputs of :attr:`ClosedLoop.step_function`. The first three outputs are the
+#: carried state, in the order of the first three inputs, so the Function chains with mapaccum.
 STEP_INPUTS = ("estimate", "x", "u", "ystar", "v", "Delta", "g")
-# The first three outputs are the carried state, in the order of the first three inputs,
-# so the Function can be chained with mapaccum.
-STEP_OUTPUTS = ("estimate_next", "x_next", "u_next", "y", "gamma", "ebar", "f0", "D0", "active")
+STEP_OUTPUTS = ("estimate_next", "x_next", "u_next", "y", "gamma", "ebar", "f0", "D0", "active", "singular")
+#: inputs and outputs of :attr:`ClosedLoop.init_function` (t = 0)
+START_INPUTS = ("estimate", "x", "ystar", "g")
+START_OUTPUTS = ("u", "singular", *INITIAL_DIAGNOSTICS)
 
 
-def control_expression(law: AdaptiveLaw, phi_x: cs.SX, estimate: cs.SX, ystar: cs.SX) -> cs.SX:
-    """u_t = (y*_t - theta_t^T phi(x_t)) / b_t   (11)."""
-    d = law.d
-    return (ystar - cs.dot(estimate[:d], phi_x)) / estimate[d]
+def _check_law(law) -> EstimatorLaw:
+    if not isinstance(law, EstimatorLaw):
+        raise ParameterTypeError(
+            "law", "a symadapt.AdaptiveLaw or another symadapt.EstimatorLaw (a baseline, your own)", law)
+    return law
+
+
+def control_expression(law: EstimatorLaw, phi_x: cs.SX, estimate: cs.SX, ystar: cs.SX) -> cs.SX:
+    """u_t of ``law`` from the estimate at t: for the paper's law (11).
+
+    Parameters
+    ----------
+    law : EstimatorLaw
+        The law whose control hook is used.
+    phi_x : casadi.SX
+        phi(x_t).
+    estimate : casadi.SX
+        The state at t.
+    ystar : casadi.SX
+        The set-point.
+
+    Returns
+    -------
+    casadi.SX
+        u_t (guarded at b_t = 0, see :func:`symadapt.law.terms.certainty_equivalence`).
+    """
+    return _check_law(law).control(estimate, phi_x, None, ystar)[0]
+
+
+class Controller:
+    """The adaptive controller: a basis phi (2) and a law, as CasADi Functions of one step.
+
+    Parameters
+    ----------
+    basis : Basis
+        The basis the law's regressor is built from.
+    law : EstimatorLaw
+        The estimator (``law.d`` must equal ``basis.d``).
+
+    Raises
+    ------
+    ParameterTypeError
+        ``basis`` is not a Basis or ``law`` is not an EstimatorLaw.
+    ShapeError
+        ``law.d != basis.d``.
+    """
+
+    def __init__(self, basis: Basis, law: EstimatorLaw):
+        if not isinstance(basis, Basis):
+            raise ParameterTypeError("basis", "a symadapt.Basis", basis)
+        law = _check_law(law)
+        if basis.d != law.d:
+            raise ShapeError("basis", f"a basis with d = {law.d} functions (the law's)", f"d = {basis.d}")
+        self.basis = basis
+        self.law = law
+
+    @property
+    def N(self) -> int:
+        """Number of past outputs in x."""
+        return self.basis.N
+
+    @property
+    def n_estimate(self) -> int:
+        """Length of the law's state."""
+        return self.law.n_estimate
+
+    def expressions(self, estimate: cs.SX, x: cs.SX, u: cs.SX, y: cs.SX, g: cs.SX, ystar: cs.SX) -> dict:
+        """One controller step t-1 -> t as expressions (keys :data:`CONTROLLER_OUTPUTS`).
+
+        ``x`` = x_{t-1} = [y_{t-1}..y_{t-N}], ``u`` = u_{t-1}, ``y`` = y_t, ``g`` = g_t,
+        ``ystar`` = y*_t.
+        """
+        basis, law = self.basis, self.law
+        chi = cs.vertcat(basis.at(x), u)  # chi_{t-1} = [phi(x_{t-1}), u_{t-1}]   (18)
+        out = dict(law.controller_expressions(estimate, chi, g, y, ystar))  # (15)-(24)
+        x_next = basis.shift(x, y)  # x_t
+        u_next, singular = law.control(out["estimate_next"], basis.at(x_next), x_next, ystar)  # (11)
+        return dict(out, x_next=x_next, u_next=u_next, singular=singular)
+
+    @cached_property
+    def step_function(self) -> cs.Function:
+        """controller_step(estimate, x, u, y, g, ystar) -> :data:`CONTROLLER_OUTPUTS`."""
+        sym = dict(estimate=cs.SX.sym("estimate", self.n_estimate), x=cs.SX.sym("x", self.N),
+                   **{k: cs.SX.sym(k) for k in ("u", "y", "g", "ystar")})
+        out = self.expressions(**sym)
+        return cs.Function("controller_step", [sym[k] for k in CONTROLLER_INPUTS],
+                           [out[k] for k in CONTROLLER_OUTPUTS], list(CONTROLLER_INPUTS), list(CONTROLLER_OUTPUTS))
+
+    @cached_property
+    def init_function(self) -> cs.Function:
+        """controller_init(estimate, x, ystar) -> (u, singular): the control u_0 at t = 0 (no update)."""
+        est, x, ystar = cs.SX.sym("estimate", self.n_estimate), cs.SX.sym("x", self.N), cs.SX.sym("ystar")
+        u, singular = self.law.control(est, self.basis.at(x), x, ystar)  # (11) at t = 0
+        return cs.Function("controller_init", [est, x, ystar], [u, singular], list(INIT_INPUTS),
+                           list(INIT_OUTPUTS))
 
 
 class ClosedLoop:
-    """The plant and the adaptive controller as CasADi Functions of one step."""
+    """The plant (3) and the adaptive controller as CasADi Functions of one step.
 
-    def __init__(self, plant: Plant, law: AdaptiveLaw):
+    Parameters
+    ----------
+    plant : Plant
+        The plant; its basis is the controller's.
+    law : EstimatorLaw
+        The estimator (``law.d`` must equal ``plant.d``).
+
+    Raises
+    ------
+    ParameterTypeError, ShapeError
+        As :class:`Controller`; the dimension error names ``law``.
+    """
+
+    def __init__(self, plant: Plant, law: EstimatorLaw):
+        if not isinstance(plant, Plant):
+            raise ParameterTypeError("plant", "a symadapt.Plant", plant)
+        law = _check_law(law)
         if plant.d != law.d:
             raise ShapeError("law", f"a law for d = {plant.d} basis functions (the plant's)",
                              f"a law with d = {law.d}")
         self.plant = plant
         self.law = law
+        self.controller = Controller(plant.basis, law)
 
     @property
     def N(self) -> int:
+        """Number of past outputs in x."""
         return self.plant.N
 
     @property
     def n_estimate(self) -> int:
+        """Length of the law's state."""
         return self.law.n_estimate
-
-    # -- the two pieces a closed loop is made of (overridden by other controllers) --------
-    def update_expressions(self, estimate: cs.SX, chi: cs.SX, g: cs.SX, y: cs.SX, ystar: cs.SX) -> dict:
-        """The estimator step: the law's expressions (15)-(24) (``ystar`` unused here)."""
-        return self.law.expressions(estimate, chi, g, y)
-
-    def control(self, estimate: cs.SX, x: cs.SX, ystar: cs.SX) -> cs.SX:
-        """u_t from the estimate at t and x_t = [y_t..y_{t-N+1}]: (11)."""
-        basis = self.plant.basis
-        return control_expression(self.law, cs.substitute(basis.expr, basis.x, x), estimate, ystar)
 
     @cached_property
     def step_function(self) -> cs.Function:
-        """closed_loop_step(estimate, x, u, ystar, v, Delta, g) ->
-        (estimate_next, x_next, u_next, y, gamma, ebar, f0, D0, active).
+        """closed_loop_step(estimate, x, u, ystar, v, Delta, g) -> :data:`STEP_OUTPUTS`.
 
-        ``x`` = x_{t-1} = [y_{t-1}..y_{t-N}], ``u`` = u_{t-1}, signals at time t.
+        ``x`` = x_{t-1} = [y_{t-1}..y_{t-N}], ``u`` = u_{t-1}, signals at time t. The plant's
+        y_t (3) fed to :attr:`Controller.step_function` (called, so the graph is the
+        controller's own).
         """
-        N, ne = self.N, self.n_estimate
-        est = cs.SX.sym("estimate", ne)
-        x = cs.SX.sym("x", N)
-        u = cs.SX.sym("u")
-        ystar, vt, delta, g = (cs.SX.sym(n) for n in ("ystar", "v", "Delta", "g"))
-        basis = self.plant.basis
+        est = cs.SX.sym("estimate", self.n_estimate)
+        x = cs.SX.sym("x", self.N)
+        u, ystar, vt, delta, g = (cs.SX.sym(n) for n in ("u", "ystar", "v", "Delta", "g"))
         y = self.plant.output_expression(x, u, vt, delta)  # (3)
-        phi_prev = cs.substitute(basis.expr, basis.x, x)  # phi(x_{t-1})
-        chi = cs.vertcat(phi_prev, u)  # chi_{t-1} = [phi(x_{t-1}), u_{t-1}]   (18)
-        law = self.update_expressions(est, chi, g, y, ystar)
-        x_next = cs.vertcat(y, x[: N - 1]) if N > 1 else y
-        u_next = self.control(law["estimate_next"], x_next, ystar)  # (11)
-        outs = dict(law, x_next=x_next, u_next=u_next, y=y)
+        ctrl = self.controller.step_function(estimate=est, x=x, u=u, y=y, g=g, ystar=ystar)
+        outs = dict(ctrl, y=y)
         # common subexpressions (phi(x_{t-1}) appears in the plant and in chi) merged once
         exprs = cs.cse([outs[k] for k in STEP_OUTPUTS])
-        return cs.Function("closed_loop_step", [est, x, u, ystar, vt, delta, g],
-                           exprs, list(STEP_INPUTS), list(STEP_OUTPUTS))
+        return cs.Function("closed_loop_step", [est, x, u, ystar, vt, delta, g], exprs, list(STEP_INPUTS),
+                           list(STEP_OUTPUTS))
 
     def block_function(self, K: int) -> cs.Function:
         """K consecutive steps unrolled into one Function (for the compiled batch path).
 
-        Inputs as ``step_function`` but with ystar, v, Delta, g of length K; outputs
-        estimate (d+3 x K, column j = step j), x_next (after the K steps), then u_next, y,
-        gamma, ebar, f0, D0, active (K x 1 each). The same operations in the same order as K
-        calls of ``step_function``, so the values are identical.
+        Inputs as :attr:`step_function` but with ystar, v, Delta, g of length K; outputs
+        ``estimate_seq`` (n_estimate x K, column j = step j), ``x_next`` (after the K steps),
+        then u_next, y, gamma, ebar, f0, D0, active, singular (K x 1 each). The same
+        operations in the same order as K calls of :attr:`step_function`.
         """
         F = self.step_function
         est0 = cs.SX.sym("estimate", self.n_estimate)
         x0 = cs.SX.sym("x", self.N)
         u0 = cs.SX.sym("u")
-        sig = [cs.SX.sym(n, K) for n in ("ystar", "v", "Delta", "g")]
+        sig = {n: cs.SX.sym(n, K) for n in ("ystar", "v", "Delta", "g")}
         cols = {k: [] for k in STEP_OUTPUTS}
         est, x, u = est0, x0, u0
         for j in range(K):
-            out = F(est, x, u, *(s[j] for s in sig))
-            for k, val in zip(STEP_OUTPUTS, out):
-                cols[k].append(val)
-            est, x, u = out[0], out[1], out[2]
-        outs = [cs.horzcat(*cols["estimate_next"]), x] + [cs.vertcat(*cols[k]) for k in STEP_OUTPUTS[2:]]
-        return cs.Function("closed_loop_block", [est0, x0, u0, *sig], outs, list(STEP_INPUTS),
-                           ["estimate_seq", "x_next", *STEP_OUTPUTS[2:]])
+            out = F(estimate=est, x=x, u=u, **{n: s[j] for n, s in sig.items()})
+            for k in STEP_OUTPUTS:
+                cols[k].append(out[k])
+            est, x, u = out["estimate_next"], out["x_next"], out["u_next"]
+        per_step = STEP_OUTPUTS[2:]
+        outs = [cs.horzcat(*cols["estimate_next"]), x] + [cs.vertcat(*cols[k]) for k in per_step]
+        return cs.Function("closed_loop_block", [est0, x0, u0, *sig.values()], outs, list(STEP_INPUTS),
+                           ["estimate_seq", "x_next", *per_step])
 
     @cached_property
     def init_function(self) -> cs.Function:
-        """closed_loop_init(estimate, x, ystar) -> u: the control u_0 at t = 0 (no update)."""
-        est = cs.SX.sym("estimate", self.n_estimate)
-        x = cs.SX.sym("x", self.N)
-        ystar = cs.SX.sym("ystar")
-        return cs.Function("closed_loop_init", [est, x, ystar], [self.control(est, x, ystar)],
-                           ["estimate", "x", "ystar"], ["u"])
+        """closed_loop_init(estimate, x, ystar, g) -> :data:`START_OUTPUTS`: t = 0.
+
+        u_0 from :attr:`Controller.init_function` (11) and the law's t = 0 diagnostics
+        (:meth:`EstimatorLaw.initial_expressions`: no update at t = 0).
+        """
+        est, x = cs.SX.sym("estimate", self.n_estimate), cs.SX.sym("x", self.N)
+        ystar, g = cs.SX.sym("ystar"), cs.SX.sym("g")
+        u = self.controller.init_function(estimate=est, x=x, ystar=ystar)
+        diag = self.law.initial_function()(estimate=est, g=g)
+        outs = dict(u, **diag)
+        return cs.Function("closed_loop_init", [est, x, ystar, g], [outs[k] for k in START_OUTPUTS],
+                           list(START_INPUTS), list(START_OUTPUTS))
 
     @cached_property
     def key(self) -> str:
         """A hash of the two Functions' expression graphs (identifies compiled code)."""
         text = self.step_function.serialize() + self.init_function.serialize()
         return hashlib.sha256(text.encode()).hexdigest()
+
+
+def closed_loop(plant: Plant, law: EstimatorLaw) -> ClosedLoop:
+    """The (cached) :class:`ClosedLoop` of a plant and a law.
+
+    Raises
+    ------
+    ParameterTypeError, ShapeError
+        As :class:`ClosedLoop`.
+    """
+    if not isinstance(plant, Plant):
+        raise ParameterTypeError("plant", "a symadapt.Plant", plant)
+    try:
+        hash(_check_law(law))
+    except TypeError:  # a law that is not hashable (a user's mutable dataclass): built, not cached
+        return ClosedLoop(plant, law)
+    return _closed_loop(plant, law)
+
+
+@lru_cache(maxsize=64)
+def _closed_loop(plant: Plant, law: EstimatorLaw) -> ClosedLoop:
+    return ClosedLoop(plant, law)

@@ -49,8 +49,20 @@ class ParameterTypeError(SymadaptError, TypeError):
         super().__init__(f"{parameter}: expected {expected}, received {self.received}")
 
 
+class MissingBoundError(ValidationError):
+    """A law needs a bound (eps, D, a parameter box, ...) that was not given."""
+
+
 class CompilerUnavailable(SymadaptError, RuntimeError):
     """No working C compiler was found for the compiled batch path."""
+
+
+class SymadaptWarning(UserWarning):
+    """Base class of the warnings symadapt issues (notices that do not stop the work)."""
+
+
+class CompilerWarning(SymadaptWarning, RuntimeWarning):
+    """The compiled path is not available; the slower CasADi evaluation is used instead."""
 
 
 def _render(value: object) -> str:

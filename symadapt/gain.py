@@ -1,27 +1,119 @@
 """Relaxation gain policies gamma_t (25) that keep b_t away from zero (12).
 
-A policy is a frozen dataclass that builds gamma_t as a CasADi expression of the previous
-estimate b_{t-1} and the b-increment per unit gain c_t, where the update (22) gives
+A policy builds gamma_t as a CasADi expression of the previous estimate b_{t-1} and the
+b-increment per unit gain c_t, where the update (22) gives
 
     b_t(gamma) = b_{t-1} + gamma c_t,     c_t = f0 / ||w_t||^2 * sign(ebar_t) u_{t-1}.
 
-Every policy returns gamma_t inside [gamma_min, gamma_max] with 0 < gamma_min <= gamma_max < 2.
+:class:`GainPolicy` is the public base: a policy written in a user's own script (a
+subclass, registered nowhere) runs through ``simulate``, ``simulate_batch``,
+``codegen.generate`` and ``proofs_checks`` unchanged. The checks read what a policy
+declares (:attr:`GainPolicy.gamma_min`, :attr:`GainPolicy.gamma_max`,
+:attr:`GainPolicy.guarantee`) and prove it on the policy's own expression.
 """
 
 from __future__ import annotations
 
+import abc
 from dataclasses import dataclass
 
 import casadi as cs
 
 from . import _validate as v
-from .errors import ValidationError
+from .errors import ParameterTypeError, ShapeError, ValidationError
 
 # The singularity-avoiding policy moves gamma to the edge of the forbidden interval computed
 # with rho_sel = rho + SELECT_MARGIN * (rho_max - rho) rather than rho itself, so the
 # guarantee |b_t| >= rho |b_{t-1}| holds with a strict margin after floating-point rounding.
 # rho_sel < rho_max keeps the edge inside [gamma_min, gamma_max] (see rho_max).
 SELECT_MARGIN = 1e-3
+
+
+class GainPolicy(abc.ABC):
+    """A rule for the relaxation gain gamma_t of (25).
+
+    Subclasses provide :meth:`expression` and the declared range ``gamma_min``,
+    ``gamma_max`` (with 0 < gamma_min <= gamma_max < 2, as (25) requires), the ``nominal``
+    gain and the ``guarantee`` they promise. ``proofs_checks`` proves the declarations on
+    the expression itself (claims ``gain-25`` and ``gain-12``); nothing is taken on trust.
+
+    Attributes
+    ----------
+    gamma_min, gamma_max : float
+        The range of gamma_t the policy declares (25).
+    nominal : float
+        The gain used whenever nothing forces another one (reported at t = 0).
+    guarantee : float or None
+        The rho of the promise |b_t| >= rho |b_{t-1}| (hence b_t != 0 whenever
+        b_{t-1} != 0 when rho > 0), or None when the policy promises nothing about b_t.
+    """
+
+    gamma_min: float
+    gamma_max: float
+    nominal: float
+
+    @property
+    def guarantee(self) -> float | None:
+        """The rho of |b_t| >= rho |b_{t-1}| that the policy promises, or None."""
+        return None
+
+    @abc.abstractmethod
+    def expression(self, b_prev: cs.SX, c: cs.SX) -> cs.SX:
+        """gamma_t as a CasADi expression of b_{t-1} and the increment per unit gain c_t.
+
+        Parameters
+        ----------
+        b_prev : casadi.SX
+            b_{t-1}.
+        c : casadi.SX
+            c_t, so that b_t(gamma) = b_{t-1} + gamma c_t (22).
+
+        Returns
+        -------
+        casadi.SX
+            The scalar gamma_t.
+        """
+
+    def gamma_expression(self, b_prev: cs.SX, c: cs.SX) -> cs.SX:
+        """:meth:`expression`, checked to be one scalar CasADi expression.
+
+        Raises
+        ------
+        ParameterTypeError
+            The policy returned something that is not a CasADi expression or a number.
+        ShapeError
+            The policy returned a non-scalar expression.
+        """
+        out = self.expression(b_prev, c)
+        if isinstance(out, (int, float)) and not isinstance(out, bool):
+            out = cs.SX(out)
+        if not isinstance(out, cs.SX):
+            raise ParameterTypeError("gain", f"{type(self).__name__}.expression returning a CasADi SX scalar",
+                                     type(out).__name__)
+        if out.numel() != 1:
+            raise ShapeError("gain", f"{type(self).__name__}.expression returning one scalar gamma_t",
+                             f"an expression of shape {out.shape}")
+        return out
+
+    def describe(self) -> str:
+        """A one-line description (used in generated code and reports)."""
+        return repr(self)
+
+
+def check_gain(gain, *, default: GainPolicy | None = None) -> GainPolicy:
+    """Return ``gain`` (or ``default`` when it is None) if it is a :class:`GainPolicy`.
+
+    Raises
+    ------
+    ParameterTypeError
+        ``gain`` is not a GainPolicy.
+    """
+    if gain is None:
+        return default if default is not None else SingularityAvoidingGain()
+    if not isinstance(gain, GainPolicy):
+        raise ParameterTypeError("gain", "a FixedGain or SingularityAvoidingGain (or another symadapt.GainPolicy)",
+                                 gain)
+    return gain
 
 
 def _gamma_bounds(gamma_min, gamma_max):
@@ -33,11 +125,21 @@ def _gamma_bounds(gamma_min, gamma_max):
 
 
 @dataclass(frozen=True)
-class FixedGain:
+class FixedGain(GainPolicy):
     """gamma_t = gamma for every t (25) with gamma_min = gamma_max = gamma.
 
-    Makes no promise about b_t: with a fixed gain b_t can land on zero, and (11) is then
-    singular. Use :class:`SingularityAvoidingGain` to rule that out.
+    Makes no promise about b_t (``guarantee`` is None): with a fixed gain b_t can land on
+    zero, and (11) is then singular. Use :class:`SingularityAvoidingGain` to rule that out.
+
+    Parameters
+    ----------
+    gamma : float
+        The gain, in the open interval (0, 2).
+
+    Raises
+    ------
+    ValidationError
+        ``gamma`` outside (0, 2).
     """
 
     gamma: float = 1.0
@@ -63,8 +165,8 @@ class FixedGain:
 
 
 @dataclass(frozen=True)
-class SingularityAvoidingGain:
-    """gamma_t nearest to ``nominal`` such that |b_t| >= rho |b_{t-1}|.
+class SingularityAvoidingGain(GainPolicy):
+    """gamma_t nearest to ``nominal`` such that |b_t| >= rho |b_{t-1}|   (12), (25).
 
     b_t(gamma) = b_{t-1} + gamma c_t is linear in gamma, so the forbidden set
     {gamma : |b_t(gamma)| < rho |b_{t-1}|} is the open interval gamma0 (1 -+ rho) around
@@ -74,9 +176,24 @@ class SingularityAvoidingGain:
     otherwise takes the nearest edge (computed with a slightly larger rho, SELECT_MARGIN)
     that lies in [gamma_min, gamma_max].
 
-    Guarantee (proved in proofs_checks): gamma_min <= gamma_t <= gamma_max and
-    |b_t| >= rho |b_{t-1}|, hence b_t != 0 for all t when b_0 != 0. Not guaranteed: a
-    uniform lower bound on |b_t| (it may shrink by the factor rho at every step).
+    Guarantee (proved in proofs_checks, claim ``gain-12``): gamma_min <= gamma_t <=
+    gamma_max and |b_t| >= rho |b_{t-1}|, hence b_t != 0 for all t when b_0 != 0. Not
+    guaranteed: a uniform lower bound on |b_t| (it may shrink by the factor rho at every
+    step; claim ``gain-no-uniform``).
+
+    Parameters
+    ----------
+    nominal : float
+        The preferred gain, in [gamma_min, gamma_max].
+    gamma_min, gamma_max : float
+        The range (25), 0 < gamma_min <= gamma_max < 2.
+    rho : float
+        The promised ratio, 0 < rho < rho_max.
+
+    Raises
+    ------
+    ValidationError
+        A parameter outside its admissible range (the message names it).
     """
 
     nominal: float = 1.0
@@ -100,12 +217,18 @@ class SingularityAvoidingGain:
         object.__setattr__(self, "rho", rho)
 
     @property
+    def guarantee(self) -> float:
+        """rho: the policy promises |b_t| >= rho |b_{t-1}|."""
+        return self.rho
+
+    @property
     def rho_max(self) -> float:
         """(gamma_max - gamma_min) / (gamma_max + gamma_min): the supremum of admissible rho."""
         return (self.gamma_max - self.gamma_min) / (self.gamma_max + self.gamma_min)
 
     @property
     def rho_select(self) -> float:
+        """The rho used to place the edge: rho + SELECT_MARGIN (rho_max - rho)."""
         return self.rho + SELECT_MARGIN * (self.rho_max - self.rho)
 
     def expression(self, b_prev: cs.SX, c: cs.SX) -> cs.SX:

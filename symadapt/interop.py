@@ -10,7 +10,9 @@ builds that array from a Scenario and :func:`response` runs the whole thing, rep
 For the separate systems: :func:`plant_nlsys` has state x_k and inputs (u_k, v_{k+1},
 Delta_{k+1}) and output y_k = x_k[0] (strictly proper); :func:`controller_nlsys` has inputs
 (y_k, y*_k, g_k), output u_k (with feedthrough) and estimate_k, and a start flag in its state so
-that, as in DESIGN.md section 3, there is no update at k = 0.
+that, as docs/conventions.md states, there is no update at k = 0. Every system wraps the
+Functions of :class:`symadapt.controller.ClosedLoop` / :class:`~symadapt.controller.Controller`;
+none assembles a loop of its own.
 """
 
 from __future__ import annotations
@@ -19,11 +21,12 @@ import casadi as cs
 import control
 import numpy as np
 
-from .baselines.base import EstimatorLaw
-from .law import AdaptiveLaw
+from . import _validate as val
+from .basis import Basis
+from .controller import STEP_OUTPUTS, closed_loop
+from .law.protocol import EstimatorLaw
 from .plant import Plant
 from .signals import Scenario
-from .simulate import _check_x0, check_initial, closed_loop
 
 
 def _estimate_names(law) -> list[str]:
@@ -33,7 +36,7 @@ def _estimate_names(law) -> list[str]:
     return theta + ["b", "D", "eps"] + [f"extra[{i}]" for i in range(law.n_estimate - d - 3)]
 
 
-def to_nlsys(plant: Plant, law: AdaptiveLaw | EstimatorLaw, *,
+def to_nlsys(plant: Plant, law: EstimatorLaw, *,
              name: str = "symadapt_closed_loop") -> control.NonlinearIOSystem:
     """The closed loop (3) + (15)-(24) + (11) as one discrete-time NonlinearIOSystem.
 
@@ -43,11 +46,13 @@ def to_nlsys(plant: Plant, law: AdaptiveLaw | EstimatorLaw, *,
     cl = closed_loop(plant, law)
     F = cl.step_function
     ne, N = cl.n_estimate, cl.N
+    i = {k: j for j, k in enumerate(STEP_OUTPUTS)}
 
     def update(t, xs, us, params):
         est, x, u = xs[:ne], xs[ne:ne + N], xs[ne + N]
         out = F(est, x, u, us[0], us[1], us[2], us[3])
-        return np.concatenate([np.array(out[0]).ravel(), np.array(out[1]).ravel(), [float(out[2])]])
+        return np.concatenate([np.array(out[i["estimate_next"]]).ravel(), np.array(out[i["x_next"]]).ravel(),
+                               [float(out[i["u_next"]])]])
 
     def output(t, xs, us, params):
         return np.concatenate([[xs[ne], xs[ne + N]], xs[:ne]])
@@ -63,16 +68,16 @@ def closed_loop_inputs(scenario: Scenario) -> np.ndarray:
     return np.concatenate([U[:, 1:], U[:, -1:]], axis=1)
 
 
-def closed_loop_initial_state(plant: Plant, law: AdaptiveLaw, initial, *, scenario: Scenario, x0=None) -> np.ndarray:
+def closed_loop_initial_state(plant: Plant, law: EstimatorLaw, initial, *, scenario: Scenario, x0=None) -> np.ndarray:
     """[estimate_0, x_0, u_0] with u_0 from (11) at t = 0."""
     cl = closed_loop(plant, law)
-    p0 = check_initial(law, initial)
-    x = _check_x0(plant.N, x0)
-    u0 = float(cl.init_function(p0, x, scenario.ystar[0]))
+    p0 = law.check_initial(initial)
+    x = val.past_outputs("x0", x0, plant.N)
+    u0 = float(cl.controller.init_function(estimate=p0, x=x, ystar=scenario.ystar[0])["u"])
     return np.concatenate([p0, x, [u0]])
 
 
-def response(plant: Plant, law: AdaptiveLaw, scenario: Scenario, initial, *, x0=None,
+def response(plant: Plant, law: EstimatorLaw, scenario: Scenario, initial, *, x0=None,
              system: control.NonlinearIOSystem | None = None) -> control.TimeResponseData:
     """``control.input_output_response`` of the closed loop over t = 0..T."""
     sys = system if system is not None else to_nlsys(plant, law)
@@ -87,8 +92,7 @@ def plant_nlsys(plant: Plant, *, name: str = "plant") -> control.NonlinearIOSyst
     N = plant.N
     x = cs.SX.sym("x", N)
     u, vt, dt_ = cs.SX.sym("u"), cs.SX.sym("v"), cs.SX.sym("Delta")
-    y = plant.output_expression(x, u, vt, dt_)
-    x_next = cs.vertcat(y, x[: N - 1]) if N > 1 else y
+    x_next = Basis.shift(x, plant.output_expression(x, u, vt, dt_))  # (3)
     F = cs.Function("plant_step", [x, u, vt, dt_], [x_next], ["x", "u", "v", "Delta"], ["x_next"])
 
     def update(t, xs, us, params):
@@ -98,24 +102,27 @@ def plant_nlsys(plant: Plant, *, name: str = "plant") -> control.NonlinearIOSyst
                          states=[f"x[{j}]" for j in range(N)], dt=1, name=name)
 
 
-def controller_function(plant: Plant, law: AdaptiveLaw) -> cs.Function:
-    """adaptive_controller(state, y, ystar, g) -> (state_next, u): the estimator and (11)
-    as one step with state [estimate_{k-1}, x_{k-1}, u_{k-1}, started]."""
-    cl = closed_loop(plant, law)
-    ne, N, basis = cl.n_estimate, cl.N, plant.basis
+def controller_function(plant: Plant, law: EstimatorLaw) -> cs.Function:
+    """adaptive_controller(state, y, ystar, g) -> (state_next, u): the controller step
+    (:attr:`symadapt.controller.Controller.step_function`) with state [estimate_{k-1},
+    x_{k-1}, u_{k-1}, started]; while ``started`` is 0 (k = 0) the estimate is kept and u_k
+    comes from :attr:`~symadapt.controller.Controller.init_function` (no update at k = 0)."""
+    ctrl = closed_loop(plant, law).controller
+    ne, N = ctrl.n_estimate, ctrl.N
     s = cs.SX.sym("state", ne + N + 2)
     y, ystar, g = cs.SX.sym("y"), cs.SX.sym("ystar"), cs.SX.sym("g")
     est, x_prev, u_prev, started = s[:ne], s[ne:ne + N], s[ne + N], s[ne + N + 1]
-    chi = cs.vertcat(cs.substitute(basis.expr, basis.x, x_prev), u_prev)  # (18)
-    est_upd = cl.update_expressions(est, chi, g, y, ystar)["estimate_next"]
-    est_k = cs.if_else(started > 0.5, est_upd, est)  # no update at k = 0
-    x_k = cs.vertcat(y, x_prev[: N - 1]) if N > 1 else y
-    u_k = cl.control(est_k, x_k, ystar)  # (11)
+    step = ctrl.step_function(estimate=est, x=x_prev, u=u_prev, y=y, g=g, ystar=ystar)
+    x_k = step["x_next"]
+    u_start = ctrl.init_function(estimate=est, x=x_k, ystar=ystar)["u"]
+    on = started > 0.5
+    est_k = cs.if_else(on, step["estimate_next"], est)  # no update at k = 0
+    u_k = cs.if_else(on, step["u_next"], u_start)  # (11)
     return cs.Function("adaptive_controller", [s, y, ystar, g], [cs.vertcat(est_k, x_k, u_k, 1), u_k],
                        ["state", "y", "ystar", "g"], ["state_next", "u"])
 
 
-def controller_nlsys(plant: Plant, law: AdaptiveLaw, *, name: str = "controller") -> control.NonlinearIOSystem:
+def controller_nlsys(plant: Plant, law: EstimatorLaw, *, name: str = "controller") -> control.NonlinearIOSystem:
     """The adaptive controller alone: inputs y, ystar, g; outputs u and the estimate."""
     F = controller_function(plant, law)
     ne, N = law.n_estimate, plant.N
@@ -134,15 +141,15 @@ def controller_nlsys(plant: Plant, law: AdaptiveLaw, *, name: str = "controller"
                          outputs=["u"] + _estimate_names(law), states=states, dt=1, name=name)
 
 
-def controller_initial_state(plant: Plant, law: AdaptiveLaw, initial, *, x0=None) -> np.ndarray:
+def controller_initial_state(plant: Plant, law: EstimatorLaw, initial, *, x0=None) -> np.ndarray:
     """The controller state at k = 0: [estimate_0, x_{-1}, 0, started = 0]."""
-    p0 = check_initial(law, initial)
-    x = _check_x0(plant.N, x0)
+    p0 = law.check_initial(initial)
+    x = val.past_outputs("x0", x0, plant.N)
     x_prev = np.concatenate([x[1:], [0.0]])
     return np.concatenate([p0, x_prev, [0.0, 0.0]])
 
 
-def interconnected(plant: Plant, law: AdaptiveLaw) -> control.InterconnectedSystem:
+def interconnected(plant: Plant, law: EstimatorLaw) -> control.InterconnectedSystem:
     """plant_nlsys and controller_nlsys connected (y -> controller, u -> plant). Inputs:
     ystar, g (at k), v, Delta (at k+1). Outputs y, u, estimate."""
     P = plant_nlsys(plant)
@@ -162,6 +169,6 @@ def interconnected_inputs(scenario: Scenario) -> np.ndarray:
     return np.stack([scenario.ystar, scenario.g, nxt(scenario.v), nxt(scenario.Delta)])
 
 
-def interconnected_initial_state(plant: Plant, law: AdaptiveLaw, initial, *, x0=None) -> np.ndarray:
+def interconnected_initial_state(plant: Plant, law: EstimatorLaw, initial, *, x0=None) -> np.ndarray:
     """[plant x_0, controller state at k = 0] for :func:`interconnected`."""
-    return np.concatenate([_check_x0(plant.N, x0), controller_initial_state(plant, law, initial, x0=x0)])
+    return np.concatenate([val.past_outputs("x0", x0, plant.N), controller_initial_state(plant, law, initial, x0=x0)])

@@ -44,7 +44,7 @@ def simulate_long(
 ) -> LongRunResult:
     """Simulate one run of ``scenario.T`` steps in segments of ``segment`` steps (memory
     O(segment)), keeping per-block envelopes (see :class:`LongRunResult`)."""
-    from .simulate import check_initial, simulate_batch
+    from .simulation import simulate_batch
 
     if not isinstance(scenario, Scenario):
         raise ParameterTypeError("scenario", "a symadapt.Scenario", scenario)
@@ -54,7 +54,7 @@ def simulate_long(
         from .errors import ValidationError
 
         raise ValidationError("segment", f"a multiple of every = {every}", segment)
-    est = check_initial(law, initial)
+    est = law.check_initial(initial)
     d, N, T = plant.d, plant.N, scenario.T
     x = np.zeros(N) if x0 is None else val.finite_array("x0", x0, shape=(N,))
     nb = -(-T // every)

@@ -1,4 +1,4 @@
-"""The Section 5 example of the paper, exactly as DESIGN.md section 3 states it.
+"""The Section 5 example of the paper, exactly as docs/conventions.md states it.
 
     y_t = theta y_{t-1}^3 / (1 + y_{t-1}^2) + b u_{t-1} + v_t + Delta_t,  theta = -0.5, b = 4
 
@@ -18,7 +18,8 @@ import numpy as np
 from . import _validate as val
 from .basis import Basis
 from .errors import ValidationError
-from .law import AdaptiveLaw, GainPolicy, Variant
+from .gain import GainPolicy
+from .law import AdaptiveLaw, Variant
 from .plant import Plant
 from .signals import Scenario, ScenarioBatch, piecewise, prbs, sine_bound, uniform
 

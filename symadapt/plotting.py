@@ -12,7 +12,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from .simulate import SimulationResult
+from .results import SimulationResult
 
 
 def new_figure(nrows: int = 1, *, figsize=(7, 4), sharex: bool = False):

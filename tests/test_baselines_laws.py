@@ -83,10 +83,10 @@ def test_laws_match_independent_references():
         chi = rng.normal(size=2) * 4
         g, y = rng.uniform(0, 2), rng.normal() * 5
         np.testing.assert_allclose(
-            grad.step(p, chi, g, y)["estimate_next"], _ref_gradient(p, chi, y), rtol=REF_TOL, atol=REF_TOL
+            grad.step(p, chi, g, y).estimate, _ref_gradient(p, chi, y), rtol=REF_TOL, atol=REF_TOL
         )
         np.testing.assert_allclose(
-            dz.step(p, chi, g, y)["estimate_next"],
+            dz.step(p, chi, g, y).estimate,
             _ref_dead_zone(p, chi, g, y, 0.3, 0.7),
             rtol=REF_TOL,
             atol=REF_TOL,
@@ -95,7 +95,7 @@ def test_laws_match_independent_references():
         P = A @ A.T + 0.1 * np.eye(2)
         s = np.concatenate([p, [P[0, 0], P[0, 1], P[1, 1]]])
         np.testing.assert_allclose(
-            rls.step(s, chi, g, y)["estimate_next"], _ref_rls(s, chi, y, 0.97, 300.0), rtol=1e-10, atol=1e-10
+            rls.step(s, chi, g, y).estimate, _ref_rls(s, chi, y, 0.97, 300.0), rtol=1e-10, atol=1e-10
         )
 
 
@@ -104,8 +104,8 @@ def test_dead_zone_freezes_inside_the_known_bound():
     p = np.array([1.0, 2.0, 0.0, 0.0])
     # |ebar| = 0.6 < eps + D g = 0.5 + 0.2: inside the dead zone, no update
     out = law.step(p, [1.0, 0.0], 0.2, 1.0 + 0.6)
-    np.testing.assert_array_equal(out["estimate_next"], p)
-    assert out["active"] == 0.0
+    np.testing.assert_array_equal(out.estimate, p)
+    assert not out.active
 
 
 def test_rls_covariance_symmetric_positive_and_bounded_under_windup():
@@ -202,7 +202,7 @@ def test_rls_covariance_stays_positive_definite_and_bounded(lam, data):
     law = _RLS_STEP[lam]
     s = law.extend_initial([0.0, 1.0, 0.0, 0.0])
     for phi, u, y in data:
-        s = law.step(s, [phi, u], 0.0, y)["estimate_next"]
+        s = law.step(s, [phi, u], 0.0, y).estimate
         P = _P(s)
         tr = np.trace(P)
         assert tr <= 200.0 * (1 + 1e-12)

@@ -10,6 +10,7 @@ import pytest
 
 import symadapt as sa
 from symadapt import campaign as C
+from symadapt._progress import Progress
 from symadapt.campaign_config import ExecutorKind, loads_config
 from symadapt.campaign_metrics import clopper_pearson, summarize
 from symadapt.cli import main
@@ -148,9 +149,9 @@ def test_bitwise_identical_on_dask_local_cluster(small, reference, tmp_path):
 
 def test_progress_bar_writes_to_stream():
     stream = io.StringIO()
-    bar = C._Progress(3, True, stream)
+    bar = Progress(3, label="campaign", unit="tasks", stream=stream)
     for _ in range(3):
-        bar.update()
+        bar.add()
     out = stream.getvalue()
     assert "3/3 tasks" in out and out.endswith("\n") and "#" * 30 in out
 

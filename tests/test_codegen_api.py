@@ -106,7 +106,7 @@ def test_controller_function_is_closed_loop_without_plant(example):
         got = step(initial, x, u, y, scenario.g[t], scenario.ystar[t])
         assert np.array_equal(np.array(got[0]), np.array(ref[0]))  # estimate
         assert float(got[2]) == float(ref[2])                      # u_t
-    assert float(init(initial, x, 1.0)) == float(cl.init_function(initial, x, 1.0))
+    assert float(init(initial, x, 1.0)[0]) == float(cl.init_function(initial, x, 1.0, 0.0)[0])
     with pytest.raises(ShapeError, match="basis: expected a basis with d = 1"):
         cg.controller_functions(sa.Basis.linear(2), law)
 

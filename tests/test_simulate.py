@@ -10,7 +10,7 @@ import pytest
 import symadapt as sa
 from symadapt import _compiled
 
-SIM = importlib.import_module("symadapt.simulate")
+SIM = importlib.import_module("symadapt.simulation")
 
 # The compiled path must agree with simulate to this tolerance run by run (issue spec);
 # in practice it agrees bitwise because both evaluate the same expression graph.
@@ -100,14 +100,14 @@ def test_broadcasting_one_scenario_many_initials(runs):
     _assert_same(b2.run(3), sa.simulate(ex.plant, ex.law, scenarios[3], ex.initial))
 
 
-def test_no_compiler_falls_back_with_notice(runs, monkeypatch, capsys):
+def test_no_compiler_falls_back_with_notice(runs, monkeypatch):
     ex, scenarios, initials, singles = runs
     monkeypatch.setattr(_compiled, "find_compiler", lambda: None)
     monkeypatch.setattr(SIM, "_COMPILED_CACHE", {})
-    b = sa.simulate_batch(ex.plant, ex.law, scenarios[:2], initials[:2])
+    with pytest.warns(sa.CompilerWarning, match="no working C compiler") as record:
+        b = sa.simulate_batch(ex.plant, ex.law, scenarios[:2], initials[:2])
     assert b.backend is sa.Backend.CASADI
-    err = capsys.readouterr().err
-    assert "no working C compiler" in err and len(err.strip().splitlines()) == 1
+    assert len(record) == 1 and len(str(record[0].message).splitlines()) == 1
     _assert_same(b.run(1), singles[1])
     with pytest.raises(sa.CompilerUnavailable):
         sa.simulate_batch(ex.plant, ex.law, scenarios[:2], initials[:2], backend=sa.Backend.COMPILED)

@@ -11,7 +11,13 @@
  *   sig[run*sig_stride + t]     ystar, v, Delta, g for t = 0..T
  *   est[(run*(T+1) + t)*NE + k] estimate trajectory; y, u, gamma, ebar, f0, D0, active
  *                               [run*(T+1) + t]
- *   diverged[run]               first t whose state is not finite, or -1
+ *   diverged[run]               first t whose state is not finite or whose control is
+ *                               singular (b_t = 0), or -1
+ *
+ * Outputs of closed_loop_init: u, singular, gamma, f0, D0, active (t = 0, no update; ebar_0
+ * does not exist and is NaN);
+ * of closed_loop_step / closed_loop_block: estimate, x, u, y, gamma, ebar, f0, D0, active,
+ * singular (controller.py STEP_OUTPUTS).
  */
 #include <math.h>
 #include <stdlib.h>
@@ -41,6 +47,7 @@ int symadapt_batch(sa_int r0, sa_int r1, sa_int T, sa_int NE, sa_int NX,
   casadi_int* iw;
   casadi_real* w;
   casadi_real *xa, *xb, *tmp;
+  casadi_real singular[SA_BLOCK];
   sa_int run, t, k, j, n, stop;
   const casadi_real nan = NAN;
 
@@ -72,12 +79,14 @@ int symadapt_batch(sa_int r0, sa_int r1, sa_int T, sa_int NE, sa_int NX,
     for (k = 0; k < NE; ++k) E[k] = est0[run * est0_stride + k];
     for (k = 0; k < NX; ++k) xa[k] = x0[run * x0_stride + k];
     y[o] = xa[0];
-    gamma[o] = nan; ebar[o] = nan; f0[o] = nan; D0[o] = nan; active[o] = 0.0;
-    /* u_0 from the control law with the initial estimate: no update at t = 0 */
-    arg[0] = E; arg[1] = xa; arg[2] = ystar + s0;
-    res[0] = u + o;
+    /* u_0 from the control law with the initial estimate, and the t = 0 diagnostics:
+     * no update at t = 0 */
+    arg[0] = E; arg[1] = xa; arg[2] = ystar + s0; arg[3] = g + s0;
+    res[0] = u + o; res[1] = singular; res[2] = gamma + o; res[3] = f0 + o; res[4] = D0 + o;
+    res[5] = active + o;
+    ebar[o] = nan;
     closed_loop_init(arg, res, iw, w, 0);
-    stop = isfinite(u[o]) ? -1 : 0;
+    stop = (isfinite(u[o]) && singular[0] == 0.0) ? -1 : 0;
 
     for (t = 1; t <= T && stop < 0; t += n) {
       n = (T - t + 1 >= SA_BLOCK) ? SA_BLOCK : 1;
@@ -85,11 +94,12 @@ int symadapt_batch(sa_int r0, sa_int r1, sa_int T, sa_int NE, sa_int NX,
       arg[3] = ystar + s0 + t; arg[4] = v + s0 + t; arg[5] = Delta + s0 + t; arg[6] = g + s0 + t;
       res[0] = E + t * NE; res[1] = xb; res[2] = u + o + t; res[3] = y + o + t;
       res[4] = gamma + o + t; res[5] = ebar + o + t; res[6] = f0 + o + t;
-      res[7] = D0 + o + t; res[8] = active + o + t;
+      res[7] = D0 + o + t; res[8] = active + o + t; res[9] = singular;
       if (n == SA_BLOCK) closed_loop_block(arg, res, iw, w, 0);
       else closed_loop_step(arg, res, iw, w, 0);
       for (j = 0; j < n; ++j) {
-        if (!sa_finite(E + (t + j) * NE, NE) || !isfinite(u[o + t + j]) || !isfinite(y[o + t + j])) {
+        if (!sa_finite(E + (t + j) * NE, NE) || !isfinite(u[o + t + j]) || !isfinite(y[o + t + j])
+            || singular[j] != 0.0) {
           stop = t + j;
           break;
         }

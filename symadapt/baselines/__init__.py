@@ -1,36 +1,28 @@
 """Comparison laws and python-control linearized baselines.
 
-Every law here is a CasADi expression on the interfaces of :class:`symadapt.AdaptiveLaw`
-(see :mod:`symadapt.baselines.base`), so it simulates through ``simulate`` /
-``simulate_batch`` unchanged. Submodules: ``laws`` (RLS, gradient, fixed dead zone,
-sigma-modification, projection), ``linearized`` (python-control designs, frozen-parameter
-analysis; imported on first use).
+Every law here is an :class:`symadapt.law.EstimatorLaw` composed from the terms of
+:mod:`symadapt.law.terms`, so it simulates through ``simulate`` / ``simulate_batch``
+unchanged and generates to C like the paper's law. Modules: :mod:`~symadapt.baselines.laws`
+(RLS, normalized gradient, fixed dead zone, sigma-modification, box projection) and
+:mod:`~symadapt.baselines.linearized` (python-control designs on the linearized nominal
+model, frozen-parameter analysis).
 """
 
 from __future__ import annotations
 
-import importlib
+from ..errors import MissingBoundError
+from ..law.protocol import EXPRESSION_KEYS, EstimatorLaw
+from .laws import RLS, BoxProjection, FixedDeadZone, NormalizedGradient, SigmaModification
+from .linearized import (
+    Design,
+    FixedGainController,
+    design_controller,
+    frozen_pole,
+    frozen_pole_grid,
+    linearize,
+    plot_frozen_poles,
+)
 
-from .base import EXPRESSION_KEYS, EstimatorLaw, MissingBoundError
-
-_LAZY = {
-    "RLS": "laws",
-    "NormalizedGradient": "laws",
-    "FixedDeadZone": "laws",
-    "SigmaModification": "laws",
-    "BoxProjection": "laws",
-    "linearize": "linearized",
-    "FixedGainController": "linearized",
-    "Design": "linearized",
-    "design_controller": "linearized",
-    "frozen_pole": "linearized",
-    "frozen_pole_grid": "linearized",
-}
-
-__all__ = ["EXPRESSION_KEYS", "EstimatorLaw", "MissingBoundError", *_LAZY]
-
-
-def __getattr__(name):
-    if name in _LAZY:
-        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+__all__ = ["BoxProjection", "Design", "EXPRESSION_KEYS", "EstimatorLaw", "FixedDeadZone", "FixedGainController",
+           "MissingBoundError", "NormalizedGradient", "RLS", "SigmaModification", "design_controller", "frozen_pole",
+           "frozen_pole_grid", "linearize", "plot_frozen_poles"]

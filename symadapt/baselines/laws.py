@@ -1,4 +1,4 @@
-"""Comparison estimator laws, each a CasADi expression on the interfaces of the paper's law.
+"""Comparison estimator laws, each an EstimatorLaw composed from :mod:`symadapt.law.terms`.
 
 All of them use the identification error (16) and the regressor (18) of the paper,
 
@@ -33,35 +33,23 @@ import casadi as cs
 import numpy as np
 
 from .. import _validate as v
-from ..errors import ParameterTypeError, ShapeError, ValidationError
-from ..gain import FixedGain, SingularityAvoidingGain
-from .base import EstimatorLaw, MissingBoundError
+from ..errors import MissingBoundError, ValidationError
+from ..gain import FixedGain, GainPolicy, check_gain
+from ..law import terms
+from ..law.protocol import EstimatorLaw
 
-GainPolicy = FixedGain | SingularityAvoidingGain
 
-
-def _gain(gain, default=None):
-    if gain is None:
-        return default if default is not None else FixedGain(1.0)
-    if not isinstance(gain, (FixedGain, SingularityAvoidingGain)):
-        raise ParameterTypeError("gain", "a FixedGain or SingularityAvoidingGain", gain)
-    return gain
+def _gain(gain):
+    return check_gain(gain, default=FixedGain(1.0))
 
 
 def _d(d):
     return v.positive_int("d", d)
 
 
-def _ident(estimate, chi, y, d):
-    """ebar_t (16) and ||chi_{t-1}||^2."""
-    theta0 = estimate[: d + 1]
-    ebar = y - cs.dot(theta0, chi)  # ebar_t = y_t - theta^T phi - b u   (16)
-    return theta0, ebar, cs.sumsqr(chi)
-
-
-def _with_params(estimate, theta0_next, d):
-    """The state with [theta, b] replaced and the rest carried unchanged."""
-    return cs.vertcat(theta0_next, estimate[d + 1 :])
+def _no_dead_zone(ebar, norm2) -> dict:
+    """The diagnostics of a law without a dead zone: f0 = |ebar|, D0 = 0, active when ebar != 0."""
+    return dict(ebar=ebar, f0=cs.fabs(ebar), D0=cs.SX(0), active=ebar != 0, norm2=norm2)
 
 
 @dataclass(frozen=True, eq=False)
@@ -73,6 +61,13 @@ class NormalizedGradient(EstimatorLaw):
     i.e. (22) with f0 = |ebar_t| (D0 = 0, no dead zone). Needs no bounds, and is not robust:
     with a bounded disturbance and a non-persistently exciting regressor the estimate can
     drift without bound (docs/results.md). D and eps are carried unchanged.
+
+    Parameters
+    ----------
+    d : int
+        Number of basis functions.
+    gain : GainPolicy, optional
+        gamma_t (25) applied to the b-increment; default ``FixedGain(1.0)``.
     """
 
     d: int
@@ -86,13 +81,13 @@ class NormalizedGradient(EstimatorLaw):
 
     def expressions(self, estimate, chi, g, y):
         d = self.d
-        theta0, ebar, chi2 = _ident(estimate, chi, y, d)
-        step = ebar / (1 + chi2)  # ebar / (1 + ||chi||^2), (22) without (15)
-        gamma = self.gain.expression(estimate[d], step * chi[d])  # (25) on b_t = b + gamma c
-        nxt = _with_params(estimate, theta0 + gamma * step * chi, d)
-        return dict(
-            estimate_next=nxt, gamma=gamma, ebar=ebar, f0=cs.fabs(ebar), D0=cs.SX(0), active=ebar != 0
-        )
+        theta0 = terms.parameters(estimate, d)
+        ebar = terms.identification_error(theta0, chi, y)  # (16)
+        n2 = terms.gradient_normalization(chi)
+        step = ebar / n2  # ebar / (1 + ||chi||^2), (22) without (15)
+        gamma = self.gain.gamma_expression(estimate[d], step * chi[d])  # (25) on b_t = b + gamma c
+        nxt = terms.with_parameters(estimate, terms.relaxed_update(theta0, gamma, step, chi), d)
+        return dict(estimate_next=nxt, gamma=gamma, **_no_dead_zone(ebar, n2))
 
 
 @dataclass(frozen=True, eq=False)
@@ -103,8 +98,21 @@ class FixedDeadZone(EstimatorLaw):
         f0     = |ebar_t| - D0(t) if |ebar_t| >= D0(t), else 0      (15), corrected
         theta0_t = theta0_{t-1} + gamma_t f0 sign(ebar_t) chi_{t-1} / (1 + ||chi_{t-1}||^2)
 
-    Requires ``eps_bound`` (6) and ``D_bound`` (7b); raises MissingBoundError without them.
     The D and eps entries of the state are carried unchanged (set them to the bounds).
+
+    Parameters
+    ----------
+    d : int
+        Number of basis functions.
+    eps_bound, D_bound : float
+        The known bounds eps (6) and D (7b), both required.
+    gain : GainPolicy, optional
+        gamma_t (25); default ``FixedGain(1.0)``.
+
+    Raises
+    ------
+    MissingBoundError
+        A bound was not given.
     """
 
     d: int
@@ -120,26 +128,28 @@ class FixedDeadZone(EstimatorLaw):
             value = getattr(self, name)
             if value is None:
                 raise MissingBoundError(
-                    name,
-                    f"the known bound {name} (the fixed dead zone needs eps (6) and D (7b) in advance)",
-                    None,
-                )
+                    name, f"the known bound {name} (the fixed dead zone needs eps (6) and D (7b) in advance)", None)
             value = v.real_scalar(name, value)
             if value < 0:
                 raise ValidationError(name, "a non-negative bound", value)
             object.__setattr__(self, name, value)
         object.__setattr__(self, "gain", _gain(self.gain))
 
+    def dead_zone_size(self, estimate, g):
+        """D0(t) = eps + D g_t with the known bounds (21)."""
+        return terms.dead_zone_size(self.eps_bound, self.D_bound, g)
+
     def expressions(self, estimate, chi, g, y):
         d = self.d
-        theta0, ebar, chi2 = _ident(estimate, chi, y, d)
-        D0 = self.eps_bound + self.D_bound * g  # D0(t) = eps + D g_t with the true bounds
-        a = cs.fabs(ebar)
-        f0 = cs.if_else(a >= D0, a - D0, 0)  # (15), corrected sign
-        step = f0 * cs.sign(ebar) / (1 + chi2)
-        gamma = self.gain.expression(estimate[d], step * chi[d])
-        nxt = _with_params(estimate, theta0 + gamma * step * chi, d)
-        return dict(estimate_next=nxt, gamma=gamma, ebar=ebar, f0=f0, D0=D0, active=f0 != 0)
+        theta0 = terms.parameters(estimate, d)
+        ebar = terms.identification_error(theta0, chi, y)  # (16)
+        n2 = terms.gradient_normalization(chi)
+        D0 = self.dead_zone_size(estimate, g)  # (21) with the true bounds
+        f0 = terms.dead_zone(ebar, D0)  # (15), corrected sign
+        step = f0 * cs.sign(ebar) / n2
+        gamma = self.gain.gamma_expression(estimate[d], step * chi[d])
+        nxt = terms.with_parameters(estimate, terms.relaxed_update(theta0, gamma, step, chi), d)
+        return dict(estimate_next=nxt, gamma=gamma, ebar=ebar, f0=f0, D0=D0, active=f0 != 0, norm2=n2)
 
 
 def _param_vector(name, value, d):
@@ -157,9 +167,24 @@ class SigmaModification(EstimatorLaw):
                    + gamma_t ebar_t chi_{t-1} / (1 + ||chi_{t-1}||^2)
 
     Leakage is toward ``reference`` (a nominal [theta, b] with b != 0), not toward zero,
-    which would pull b_t onto the singularity of (11). Requires ``reference``; ``sigma`` in
-    (0, 1). Robust to bounded disturbances (no drift) at the price of a bias toward the
-    reference that does not vanish.
+    which would pull b_t onto the singularity of (11). Robust to bounded disturbances (no
+    drift) at the price of a bias toward the reference that does not vanish.
+
+    Parameters
+    ----------
+    d : int
+        Number of basis functions.
+    reference : sequence of float
+        The nominal [theta, b] (length d + 1, b != 0); required.
+    sigma : float
+        The leakage, in (0, 1).
+    gain : GainPolicy, optional
+        gamma_t (25); default ``FixedGain(1.0)``.
+
+    Raises
+    ------
+    MissingBoundError
+        No reference given.
     """
 
     d: int
@@ -173,31 +198,25 @@ class SigmaModification(EstimatorLaw):
         object.__setattr__(self, "d", _d(self.d))
         if self.reference is None:
             raise MissingBoundError(
-                "reference",
-                f"a nominal parameter vector [theta, b] of length {self.d + 1} to leak toward",
-                None,
-            )
+                "reference", f"a nominal parameter vector [theta, b] of length {self.d + 1} to leak toward", None)
         ref = _param_vector("reference", self.reference, self.d)
         if ref[self.d] == 0:
-            raise ValidationError(
-                "reference", "a nominal b != 0 (leakage toward b = 0 makes (11) singular)", ref
-            )
+            raise ValidationError("reference", "a nominal b != 0 (leakage toward b = 0 makes (11) singular)", ref)
         object.__setattr__(self, "reference", ref)
         object.__setattr__(self, "sigma", v.in_open_interval("sigma", self.sigma, 0.0, 1.0))
         object.__setattr__(self, "gain", _gain(self.gain))
 
     def expressions(self, estimate, chi, g, y):
         d = self.d
-        theta0, ebar, chi2 = _ident(estimate, chi, y, d)
-        ref = cs.DM(self.reference)
-        step = ebar / (1 + chi2)
-        leak = -self.sigma * (theta0 - ref)  # -sigma (theta0 - theta0_ref)
+        theta0 = terms.parameters(estimate, d)
+        ebar = terms.identification_error(theta0, chi, y)  # (16)
+        n2 = terms.gradient_normalization(chi)
+        step = ebar / n2
+        leak = -self.sigma * (theta0 - cs.DM(self.reference))  # -sigma (theta0 - theta0_ref)
         # b_t(gamma) = b_{t-1} + leak_b + gamma c: the policy sees the leaked b as its base
-        gamma = self.gain.expression(estimate[d] + leak[d], step * chi[d])
-        nxt = _with_params(estimate, theta0 + leak + gamma * step * chi, d)
-        return dict(
-            estimate_next=nxt, gamma=gamma, ebar=ebar, f0=cs.fabs(ebar), D0=cs.SX(0), active=ebar != 0
-        )
+        gamma = self.gain.gamma_expression(estimate[d] + leak[d], step * chi[d])
+        nxt = terms.with_parameters(estimate, theta0 + leak + gamma * step * chi, d)
+        return dict(estimate_next=nxt, gamma=gamma, **_no_dead_zone(ebar, n2))
 
 
 @dataclass(frozen=True, eq=False)
@@ -206,8 +225,24 @@ class BoxProjection(EstimatorLaw):
 
         theta0_t = Proj_[lower, upper]( theta0_{t-1} + gamma ebar_t chi_{t-1} / (1 + ||chi||^2) )
 
-    componentwise clipping. Requires the box (``lower``, ``upper``, length d + 1); the b
-    interval must not contain 0 (the sign of b known), which keeps (11) non-singular.
+    componentwise clipping. The b interval must not contain 0 (the sign of b known), which
+    keeps (11) non-singular.
+
+    Parameters
+    ----------
+    d : int
+        Number of basis functions.
+    lower, upper : sequence of float
+        The box corners for [theta, b] (length d + 1), both required.
+    gamma : float
+        The fixed gain, in (0, 2).
+
+    Raises
+    ------
+    MissingBoundError
+        A corner was not given.
+    ValidationError
+        lower > upper somewhere, or the b interval contains 0.
     """
 
     d: int
@@ -222,33 +257,31 @@ class BoxProjection(EstimatorLaw):
         d = self.d
         for name in ("lower", "upper"):
             if getattr(self, name) is None:
-                raise MissingBoundError(
-                    name, f"the {name} corner of a known box for [theta, b] (length {d + 1})", None
-                )
+                raise MissingBoundError(name, f"the {name} corner of a known box for [theta, b] (length {d + 1})",
+                                        None)
             object.__setattr__(self, name, _param_vector(name, getattr(self, name), d))
         lo, hi = np.array(self.lower), np.array(self.upper)
         if np.any(lo > hi):
             i = int(np.argmax(lo > hi))
             raise ValidationError("lower", f"lower <= upper componentwise (upper[{i}] = {hi[i]:g})", lo[i])
         if lo[d] <= 0 <= hi[d]:
-            raise ValidationError(
-                "lower", "a b interval [lower_b, upper_b] not containing 0 (sign of b known)", (lo[d], hi[d])
-            )
+            raise ValidationError("lower", "a b interval [lower_b, upper_b] not containing 0 (sign of b known)",
+                                  (lo[d], hi[d]))
         object.__setattr__(self, "gamma", v.in_open_interval("gamma", self.gamma, 0.0, 2.0))
+
+    @property
+    def nominal_gain(self) -> float:
+        return self.gamma
 
     def expressions(self, estimate, chi, g, y):
         d = self.d
-        theta0, ebar, chi2 = _ident(estimate, chi, y, d)
-        raw = theta0 + self.gamma * ebar / (1 + chi2) * chi
+        theta0 = terms.parameters(estimate, d)
+        ebar = terms.identification_error(theta0, chi, y)  # (16)
+        n2 = terms.gradient_normalization(chi)
+        raw = theta0 + self.gamma * ebar / n2 * chi
         proj = cs.fmin(cs.fmax(raw, cs.DM(self.lower)), cs.DM(self.upper))  # Proj onto the box
-        return dict(
-            estimate_next=_with_params(estimate, proj, d),
-            gamma=cs.SX(self.gamma),
-            ebar=ebar,
-            f0=cs.fabs(ebar),
-            D0=cs.SX(0),
-            active=ebar != 0,
-        )
+        return dict(estimate_next=terms.with_parameters(estimate, proj, d), gamma=cs.SX(self.gamma),
+                    **_no_dead_zone(ebar, n2))
 
 
 @dataclass(frozen=True, eq=False)
@@ -260,10 +293,22 @@ class RLS(EstimatorLaw):
         P_t   = (P_{t-1} - k_t chi^T P_{t-1}) / lambda,   symmetrized (P + P^T)/2,
                 scaled down to trace(P_t) <= trace_max when larger
 
-    ``forgetting`` = lambda in (0, 1]. With lambda < 1 and a non-exciting regressor P grows
-    (windup); the trace clamp keeps it bounded. The state is [theta, b, D, eps, vech(P)]
-    (upper triangle of P row by row, (d+1)(d+2)/2 entries); an estimate of length d + 3 is
-    extended with P_0 = p0 I. ``gain`` defaults to gamma_t = 1 (plain RLS).
+    With lambda < 1 and a non-exciting regressor P grows (windup); the trace clamp keeps it
+    bounded. The state is [theta, b, D, eps, vech(P)] (upper triangle of P row by row,
+    (d+1)(d+2)/2 entries); an estimate of length d + 3 is extended with P_0 = p0 I.
+
+    Parameters
+    ----------
+    d : int
+        Number of basis functions.
+    forgetting : float
+        lambda in (0, 1].
+    p0 : float
+        P_0 = p0 I, p0 > 0.
+    trace_max : float
+        The clamp, >= p0 (d + 1).
+    gain : GainPolicy, optional
+        gamma_t (25); default ``FixedGain(1.0)`` (plain RLS).
     """
 
     d: int
@@ -287,8 +332,7 @@ class RLS(EstimatorLaw):
         tmax = v.real_scalar("trace_max", self.trace_max)
         if tmax < p0 * (self.d + 1):
             raise ValidationError(
-                "trace_max", f"trace_max >= trace(P_0) = p0 (d + 1) = {p0 * (self.d + 1):g}", self.trace_max
-            )
+                "trace_max", f"trace_max >= trace(P_0) = p0 (d + 1) = {p0 * (self.d + 1):g}", self.trace_max)
         object.__setattr__(self, "trace_max", tmax)
         object.__setattr__(self, "gain", _gain(self.gain))
 
@@ -297,26 +341,22 @@ class RLS(EstimatorLaw):
         m = self.d + 1
         return m * (m + 1) // 2
 
+    def _upper(self):
+        m = self.d + 1
+        return [(i, j) for i in range(m) for j in range(i, m)]
+
     def _unpack(self, vech):
         m = self.d + 1
-        rows = []
         idx = {}
-        k = 0
-        for i in range(m):
-            for j in range(i, m):
-                idx[(i, j)] = idx[(j, i)] = k
-                k += 1
-        for i in range(m):
-            rows.append(cs.horzcat(*[vech[idx[(i, j)]] for j in range(m)]))
-        return cs.vertcat(*rows)
+        for k, (i, j) in enumerate(self._upper()):
+            idx[(i, j)] = idx[(j, i)] = k
+        return cs.vertcat(*[cs.horzcat(*[vech[idx[(i, j)]] for j in range(m)]) for i in range(m)])
 
     def _pack(self, P):
-        m = self.d + 1
-        return cs.vertcat(*[P[i, j] for i in range(m) for j in range(i, m)])
+        return cs.vertcat(*[P[i, j] for i, j in self._upper()])
 
     def _initial_extra(self, initial):
-        m = self.d + 1
-        return np.array([self.p0 if i == j else 0.0 for i in range(m) for j in range(i, m)])
+        return np.array([self.p0 if i == j else 0.0 for i, j in self._upper()])
 
     def check_extra(self, name, extra, where=""):
         m = self.d + 1
@@ -329,29 +369,19 @@ class RLS(EstimatorLaw):
     def expressions(self, estimate, chi, g, y):
         d = self.d
         m = d + 1
-        theta0, ebar, _ = _ident(estimate, chi, y, d)
-        P = self._unpack(estimate[d + 3 : d + 3 + self.n_extra])
+        theta0 = terms.parameters(estimate, d)
+        ebar = terms.identification_error(theta0, chi, y)  # (16)
+        P = self._unpack(estimate[d + 3: d + 3 + self.n_extra])
         Pchi = cs.mtimes(P, chi)
         den = self.forgetting + cs.dot(chi, Pchi)
         k = Pchi / den  # k_t = P chi / (lambda + chi^T P chi)
-        gamma = self.gain.expression(estimate[d], k[d] * ebar)
+        gamma = self.gain.gamma_expression(estimate[d], k[d] * ebar)
         theta_next = theta0 + gamma * k * ebar
         Pn = (P - cs.mtimes(k, Pchi.T)) / self.forgetting  # P_t = (P - k chi^T P) / lambda
         Pn = (Pn + Pn.T) / 2  # keep P symmetric
-        tr = cs.trace(Pn)
-        Pn = Pn * cs.fmin(1, self.trace_max / tr)  # bound: trace(P_t) <= trace_max
-        nxt = cs.vertcat(theta_next, estimate[m : m + 2], self._pack(Pn))
-        return dict(
-            estimate_next=nxt, gamma=gamma, ebar=ebar, f0=cs.fabs(ebar), D0=cs.SX(0), active=ebar != 0
-        )
+        Pn = Pn * cs.fmin(1, self.trace_max / cs.trace(Pn))  # bound: trace(P_t) <= trace_max
+        nxt = cs.vertcat(theta_next, estimate[m: m + 2], self._pack(Pn))
+        return dict(estimate_next=nxt, gamma=gamma, **_no_dead_zone(ebar, den))
 
 
-__all__ = [
-    "BoxProjection",
-    "FixedDeadZone",
-    "NormalizedGradient",
-    "RLS",
-    "SigmaModification",
-    "MissingBoundError",
-    "ShapeError",
-]
+__all__ = ["BoxProjection", "FixedDeadZone", "NormalizedGradient", "RLS", "SigmaModification"]

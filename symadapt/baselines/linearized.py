@@ -15,7 +15,9 @@
 
       u_t = u_ff(y*_t) - K (x_t - y*_t 1) - K_z z_t,   u_ff(y*) = (y* - f_nom(y* 1)) / b_nom
 
-  so it simulates through ``simulate`` / ``simulate_batch`` (compiled C) like every law.
+  so it simulates through ``simulate`` / ``simulate_batch`` (compiled C) like every law
+  (its integrator and control law enter the loop through the law protocol's
+  ``controller_expressions`` and ``control`` hooks).
 
 * :func:`frozen_pole` / :func:`frozen_pole_grid` -- with the estimates frozen at
   (theta_hat, b_hat), the eigenvalues of the Jacobian at x = y* 1 of the closed-loop map
@@ -33,11 +35,11 @@ import casadi as cs
 import numpy as np
 
 from .. import _validate as v
-from ..controller import ClosedLoop, control_expression
+from ..basis import Basis
 from ..errors import ParameterTypeError, ShapeError, ValidationError
-from ..law import AdaptiveLaw
+from ..law import terms
+from ..law.protocol import EstimatorLaw
 from ..plant import Plant
-from .base import EstimatorLaw
 
 
 @dataclass(frozen=True, eq=False)
@@ -69,12 +71,10 @@ def _model(plant: Plant, theta=None, b=None) -> Plant:
 
 
 def _state_map(plant: Plant):
-    N = plant.N
-    x = cs.SX.sym("x", N)
+    x = cs.SX.sym("x", plant.N)
     u = cs.SX.sym("u")
     y = plant.output_expression(x, u, 0, 0)  # y_{t+1} = f(x_t) + b u_t   (3), v = Delta = 0
-    xn = cs.vertcat(y, x[: N - 1]) if N > 1 else y
-    return x, u, xn
+    return x, u, Basis.shift(x, y)
 
 
 def equilibrium_input(plant: Plant, y_op: float) -> float:
@@ -158,37 +158,28 @@ class FixedGainController(EstimatorLaw):
 
     def expressions(self, estimate, chi, g, y):
         """No adaptation: the estimate is carried; ebar is the design model's prediction error.
-        (The integrator needs y*_t and is updated in the closed-loop step.)"""
+        (The integrator needs y*_t: :meth:`controller_expressions`.)"""
         d = self.d
-        ebar = y - cs.dot(estimate[: d + 1], chi)
+        ebar = terms.identification_error(terms.parameters(estimate, d), chi, y)
         z = cs.SX(0)
-        return dict(estimate_next=estimate, gamma=z, ebar=ebar, f0=z, D0=z, active=z)
+        return dict(estimate_next=estimate, gamma=z, ebar=ebar, f0=z, D0=z, active=z, norm2=cs.SX(1))
 
-    def control(self, x, z, ystar) -> cs.SX:
-        """u = u_ff(y*) - K (x - y* 1) - K_z z, u_ff(y*) = (y* - f_nom(y* 1)) / b_nom."""
+    def controller_expressions(self, estimate, chi, g, y, ystar):
+        """The integrator z_t = z_{t-1} + y_t - y*_t; theta, b report the design model
+        (constant); D, eps carried."""
+        ne = self.n_estimate
+        out = self.expressions(estimate, chi, g, y)
+        z = estimate[ne - 1] + (y - ystar)  # z_t = z_{t-1} + y_t - y*_t
+        est_next = cs.vertcat(cs.DM(self.model.parameters), estimate[self.d + 1: ne - 1], z)
+        return dict(out, estimate_next=est_next)
+
+    def control(self, estimate, phi_x, x, ystar):
+        """u = u_ff(y*) - K (x - y* 1) - K_z z, u_ff(y*) = (y* - f_nom(y* 1)) / b_nom (never singular)."""
         N = self.model.N
         xs = cs.DM.ones(N) * ystar if N > 1 else ystar
         u_ff = (ystar - self.model.f_expression(xs)) / self.model.b
-        return u_ff - cs.dot(cs.DM(self.K), x - xs) - self.K_z * z
-
-    def closed_loop(self, plant):
-        return FixedGainLoop(plant, self)
-
-
-class FixedGainLoop(ClosedLoop):
-    """The closed loop of a :class:`FixedGainController` on a plant (same Function
-    signatures as ClosedLoop, so the batch simulator and its compiled path run it)."""
-
-    def update_expressions(self, estimate, chi, g, y, ystar) -> dict:
-        ne, law = self.n_estimate, self.law
-        out = law.expressions(estimate, chi, g, y)
-        z = estimate[ne - 1] + (y - ystar)  # z_t = z_{t-1} + y_t - y*_t
-        # theta, b report the design model (constant); D, eps carried; z the integrator
-        est_next = cs.vertcat(cs.DM(law.model.parameters), estimate[law.d + 1 : ne - 1], z)
-        return dict(out, estimate_next=est_next)
-
-    def control(self, estimate, x, ystar):
-        return self.law.control(x, estimate[self.n_estimate - 1], ystar)
+        z = estimate[self.n_estimate - 1]
+        return u_ff - cs.dot(cs.DM(self.K), x - xs) - self.K_z * z, cs.SX(0)
 
 
 def design_controller(
@@ -252,15 +243,11 @@ def _frozen_jacobian(plant: Plant) -> cs.Function:
     if cache is not None and cache[0] is plant:
         return cache[1]
     N, d = plant.N, plant.d
-    law = AdaptiveLaw(d)
     p = cs.SX.sym("p", d + 1)
-    est = cs.vertcat(p, 0, 0)
     x = cs.SX.sym("x", N)
     ystar = cs.SX.sym("ystar")
-    phi = cs.substitute(plant.basis.expr, plant.basis.x, x)
-    u = control_expression(law, phi, est, ystar)  # (11), frozen estimate
-    y = plant.output_expression(x, u, 0, 0)
-    xn = cs.vertcat(y, x[: N - 1]) if N > 1 else y
+    u, _ = terms.certainty_equivalence(p[:d], p[d], plant.basis.at(x), ystar)  # (11), frozen estimate
+    xn = Basis.shift(x, plant.output_expression(x, u, 0, 0))
     fn = cs.Function("frozen_jacobian", [p, x, ystar], [cs.jacobian(xn, x)], ["p", "x", "ystar"], ["J"])
     _FROZEN[id(plant)] = (plant, fn)
     return fn
@@ -291,13 +278,10 @@ def frozen_pole_grid(plant: Plant, theta_hat, b_hat, *, ystar: float) -> np.ndar
 def plot_frozen_poles(plant: Plant, theta_hat, b_hat, *, ystar: float, path, trajectory=None):
     """Contour plot of the frozen-loop spectral radius over (theta_hat, b_hat), with the
     stability boundary |lambda| = 1 and optionally an estimate trajectory; writes ``path``."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from ..plotting import new_figure
 
     rho = frozen_pole_grid(plant, theta_hat, b_hat, ystar=ystar)
-    fig, ax = plt.subplots(figsize=(6, 4.5))
+    fig, ax = new_figure(figsize=(6, 4.5))
     cf = ax.contourf(theta_hat, b_hat, np.log10(np.clip(rho, 1e-3, 1e3)), levels=30, cmap="viridis")
     ax.contour(theta_hat, b_hat, rho, levels=[1.0], colors="w", linewidths=1.5)
     fig.colorbar(cf, ax=ax, label="log10 |closed-loop pole| (frozen estimates)")
@@ -311,5 +295,4 @@ def plot_frozen_poles(plant: Plant, theta_hat, b_hat, *, ystar: float, path, tra
     ax.legend(loc="lower left", fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path

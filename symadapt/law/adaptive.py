@@ -1,0 +1,117 @@
+"""The adaptive law (15)-(24) of the paper: an adjustable dead zone learning eps and D.
+
+With estimate ``p = [theta_1..theta_d, b, D, eps]`` (19), regressor chi_{t-1} =
+[phi(x_{t-1}), u_{t-1}] (18), known bound g_t and output y_t, one step is
+
+    ebar_t = y_t - theta_{t-1}^T phi(x_{t-1}) - b_{t-1} u_{t-1}           (16)
+    D0(t)  = eps_{t-1} + D_{t-1} g_t                                      (21)
+    f0     = |ebar_t| - D0(t) if |ebar_t| >= D0(t), else 0                (15), corrected
+    w_t    = [chi_{t-1} sign(ebar_t), g_t, 1]                             (17)
+    p_t    = p_{t-1} + gamma_t f0 / ||w_t||^2 w_t                         (20), (22)-(24)
+
+composed from :mod:`symadapt.law.terms`. This is the law written once; every other form
+(numeric step, batch simulation, C, proof objects, python-control systems) is derived from
+:meth:`AdaptiveLaw.expressions`.
+
+The printed paper differs in two places, kept as selectable :class:`Variant` members:
+(15) prints ``D0 - |e|`` (a non-positive value, so the update moves away from the
+solution set of (14)), and (22)-(24) print the normalization ``1 + ||chi||^2 + g_t``
+instead of ||w_t||^2 = 1 + ||chi||^2 + g_t^2. See docs/errata.md and proofs_checks.
+"""
+
+from __future__ import annotations
+
+import enum
+
+import casadi as cs
+
+from .. import _validate as v
+from ..gain import GainPolicy, check_gain
+from . import terms
+from .protocol import EstimatorLaw
+
+
+class Variant(enum.Enum):
+    """Which form of (15) and (22)-(24) the law uses."""
+
+    CORRECTED = "corrected"
+    """f0 = |ebar| - D0 and the normalization ||w||^2 = 1 + ||chi||^2 + g^2 (the default)."""
+    PRINTED_DEAD_ZONE = "printed-dead-zone"
+    """f0 = D0 - |ebar| as printed in (15); normalization corrected."""
+    PRINTED_NORMALIZATION = "printed-normalization"
+    """Normalization 1 + ||chi||^2 + g as printed in (22)-(24); dead zone corrected."""
+    PRINTED = "printed"
+    """Both printed forms."""
+
+    @property
+    def printed_dead_zone(self) -> bool:
+        """True for the variants with the printed sign of (15)."""
+        return self in (Variant.PRINTED_DEAD_ZONE, Variant.PRINTED)
+
+    @property
+    def printed_normalization(self) -> bool:
+        """True for the variants with the printed normalization of (22)-(24)."""
+        return self in (Variant.PRINTED_NORMALIZATION, Variant.PRINTED)
+
+
+class AdaptiveLaw(EstimatorLaw):
+    """The estimator (15)-(24) for a d-dimensional basis.
+
+    Parameters
+    ----------
+    d : int
+        Number of basis functions; the estimate has length d + 3.
+    variant : Variant
+        Corrected (default) or one of the printed forms.
+    gain : GainPolicy
+        The gamma_t policy (25); default ``SingularityAvoidingGain()``.
+
+    Raises
+    ------
+    ParameterTypeError
+        ``d`` not an integer, ``variant`` not a Variant, ``gain`` not a GainPolicy.
+    ValidationError
+        ``d < 1``.
+
+    Examples
+    --------
+    >>> import symadapt as sa
+    >>> law = sa.AdaptiveLaw(1)
+    >>> st = law.step([0.5, 2.0, 0.3, 0.1], [1.0, 0.5], 2.0, 3.0)
+    >>> round(st.ebar, 12), round(st.D0, 12), round(st.f0, 12)     # (16), (21), (15)
+    (1.5, 0.7, 0.8)
+    """
+
+    label = "paper"
+
+    def __init__(self, d: int, *, variant: Variant = Variant.CORRECTED, gain: GainPolicy | None = None):
+        self.d = v.positive_int("d", d)
+        self.variant = v.enum_member("variant", variant, Variant)
+        self.gain = check_gain(gain)
+
+    def __repr__(self):
+        return f"AdaptiveLaw(d={self.d}, variant=Variant.{self.variant.name}, gain={self.gain.describe()})"
+
+    @property
+    def function_name(self) -> str:
+        return "adaptive_law_update"
+
+    def dead_zone_size(self, estimate: cs.SX, g: cs.SX) -> cs.SX:
+        """D0 = eps + D g (21) of the current estimate."""
+        d = self.d
+        return terms.dead_zone_size(estimate[d + 2], estimate[d + 1], g)
+
+    def expressions(self, estimate: cs.SX, chi: cs.SX, g: cs.SX, y: cs.SX) -> dict[str, cs.SX]:
+        """The law as CasADi expressions of (estimate, chi, g, y); keys as in the Function."""
+        d, variant = self.d, self.variant
+        ebar = terms.identification_error(terms.parameters(estimate, d), chi, y)  # (16)
+        D0 = self.dead_zone_size(estimate, g)  # (21)
+        f0 = terms.dead_zone(ebar, D0, printed=variant.printed_dead_zone)  # (15)
+        w = terms.update_direction(chi, ebar, g)  # (17)
+        norm2 = terms.normalization(chi, g, printed=variant.printed_normalization)  # (20) / (22)
+        step = f0 / norm2
+        c = step * w[d]  # b_t(gamma) = b_{t-1} + gamma c_t
+        gamma = self.gain.gamma_expression(estimate[d], c)  # (25)
+        estimate_next = terms.relaxed_update(estimate, gamma, step, w)  # (20), (22)-(24)
+        return dict(estimate_next=estimate_next, gamma=gamma, ebar=ebar, f0=f0, D0=D0, active=f0 != 0,
+                    norm2=norm2)

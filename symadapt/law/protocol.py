@@ -1,0 +1,348 @@
+"""The protocol every estimator law satisfies, and the one result type of its step.
+
+A law is a pure map of CasADi expressions
+
+    (estimate_{t-1}, chi_{t-1}, g_t, y_t) -> estimate_t and diagnostics         (20)-style
+
+whose state starts with the estimate layout of (19), ``[theta_1..theta_d, b, D, eps]``
+(docs/conventions.md), optionally followed by law-specific entries (the covariance of RLS,
+the integrator of a fixed-gain controller). Subclass :class:`EstimatorLaw`, implement
+:meth:`EstimatorLaw.expressions` (compose it from :mod:`symadapt.law.terms`), and the law
+runs through :func:`symadapt.simulate`, :func:`symadapt.simulate_batch`, the generated C
+and the checks of ``proofs_checks`` without being registered anywhere.
+
+Two more hooks let a law change the controller half of the loop
+(:class:`symadapt.controller.Controller`): :meth:`EstimatorLaw.controller_expressions`
+(the update as the controller sees it, with the set-point) and
+:meth:`EstimatorLaw.control` (default: the certainty-equivalence control (11)).
+"""
+
+from __future__ import annotations
+
+import abc
+import copy
+from dataclasses import dataclass
+from functools import cached_property
+
+import casadi as cs
+import numpy as np
+
+from .. import _validate as v
+from ..errors import ShapeError, ValidationError
+from . import terms
+
+#: inputs of a law's step Function, in order
+INPUTS = ("estimate", "chi", "g", "y")
+#: outputs every law's ``expressions`` provides, in the order of its step Function
+EXPRESSION_KEYS = ("estimate_next", "gamma", "ebar", "f0", "D0", "active", "norm2")
+#: diagnostics of a step (every output but the new estimate)
+DIAGNOSTICS = EXPRESSION_KEYS[1:]
+#: the diagnostics that have a value at t = 0, where there is no update (ebar_0 and the
+#: normalization need chi_{-1}, which does not exist: they are NaN in results)
+INITIAL_DIAGNOSTICS = ("gamma", "f0", "D0", "active")
+#: caches dropped when a law is copied with another gain (:func:`with_gain`)
+_CACHED = ("symbols", "_function", "_initial_function")
+
+
+@dataclass(frozen=True)
+class LawStep:
+    """One evaluated step of a law (numeric); returned by every law's ``step``.
+
+    Attributes
+    ----------
+    estimate : numpy.ndarray
+        The new state: the estimate [theta, b, D, eps] (19) and any extra entries.
+    gamma : float
+        gamma_t (25) (0 for a law that does not adapt).
+    ebar : float
+        The identification error ebar_t (16).
+    f0 : float
+        The dead-zone output (15) (|ebar_t| for laws without a dead zone).
+    D0 : float
+        The dead-zone size (21) (0 for laws without a dead zone).
+    active : bool
+        True when the estimate moved, False inside the dead zone.
+    norm2 : float
+        The normalization of the update: ||w_t||^2 (20) for the paper's law (its printed
+        form for printed variants), 1 + ||chi||^2 for the gradient laws, the RLS
+        denominator, 1 for a law that does not normalize.
+    """
+
+    estimate: np.ndarray
+    gamma: float
+    ebar: float
+    f0: float
+    D0: float
+    active: bool
+    norm2: float
+
+    @property
+    def in_dead_zone(self) -> bool:
+        """True when the step did not move the estimate."""
+        return not self.active
+
+
+class EstimatorLaw(abc.ABC):
+    """Abstract estimator law on the conventions of docs/conventions.md.
+
+    Subclasses set ``d`` (number of basis functions) and implement :meth:`expressions`.
+    ``n_extra`` (default 0) is the number of state entries after ``[theta, b, D, eps]``.
+    A law that uses a gain policy (25) keeps it in ``gain`` (a
+    :class:`symadapt.gain.GainPolicy`); the checks read it from there.
+
+    Attributes
+    ----------
+    d : int
+        Number of basis functions.
+    label : str
+        A short name used in tables.
+    requires : tuple of str
+        The prior knowledge the law needs (shown in tables).
+    """
+
+    d: int
+    label: str = "law"
+    requires: tuple[str, ...] = ()
+
+    # -- layout ----------------------------------------------------------------------------
+    @property
+    def n_extra(self) -> int:
+        """Number of law-specific state entries after [theta, b, D, eps]."""
+        return 0
+
+    @property
+    def n_estimate(self) -> int:
+        """Length of the law's state: d + 3 + n_extra."""
+        return self.d + 3 + self.n_extra
+
+    @property
+    def nominal_gain(self) -> float:
+        """gamma reported at t = 0 (no update): the gain policy's nominal gain, 0 for a law
+        without one (override where the law has a gain of another kind)."""
+        gain = getattr(self, "gain", None)
+        return float(gain.nominal) if gain is not None else 0.0
+
+    # -- the expressions ---------------------------------------------------------------------
+    @abc.abstractmethod
+    def expressions(self, estimate: cs.SX, chi: cs.SX, g: cs.SX, y: cs.SX) -> dict[str, cs.SX]:
+        """The update as CasADi expressions.
+
+        Parameters
+        ----------
+        estimate : casadi.SX
+            The state at t - 1 (length :attr:`n_estimate`).
+        chi : casadi.SX
+            chi_{t-1} = [phi(x_{t-1}), u_{t-1}] (18), length d + 1.
+        g : casadi.SX
+            The known bound g_t >= 0 (7).
+        y : casadi.SX
+            The output y_t.
+
+        Returns
+        -------
+        dict
+            Expressions for every key of :data:`EXPRESSION_KEYS`.
+        """
+
+    def dead_zone_size(self, estimate: cs.SX, g: cs.SX) -> cs.SX:
+        """D0 as the law defines it, reported at t = 0 where there is no update (default 0)."""
+        return cs.SX(0)
+
+    def initial_expressions(self, estimate: cs.SX, g: cs.SX) -> dict[str, cs.SX]:
+        """The diagnostics at t = 0, where there is no update (docs/conventions.md).
+
+        Keys :data:`INITIAL_DIAGNOSTICS`: gamma_0 the nominal gain, f0 = 0, inactive, D0(0)
+        from :meth:`dead_zone_size`. (ebar_0 does not exist: there is no chi_{-1}.)
+        """
+        return dict(gamma=cs.SX(self.nominal_gain), f0=cs.SX(0), D0=self.dead_zone_size(estimate, g),
+                    active=cs.SX(0))
+
+    def controller_expressions(self, estimate: cs.SX, chi: cs.SX, g: cs.SX, y: cs.SX,
+                               ystar: cs.SX) -> dict[str, cs.SX]:
+        """The update as the controller runs it (with the set-point y*_t at hand).
+
+        Default: :meth:`expressions` (the set-point is not used). A law whose state holds
+        controller memory (an integrator of y - y*) overrides this.
+        """
+        return self.expressions(estimate, chi, g, y)
+
+    def control(self, estimate: cs.SX, phi_x: cs.SX, x: cs.SX, ystar: cs.SX) -> tuple[cs.SX, cs.SX]:
+        """u_t from the state at t: default the certainty-equivalence control (11).
+
+        Parameters
+        ----------
+        estimate : casadi.SX
+            The state at t.
+        phi_x : casadi.SX
+            phi(x_t).
+        x : casadi.SX
+            x_t = [y_t..y_{t-N+1}].
+        ystar : casadi.SX
+            The set-point.
+
+        Returns
+        -------
+        u, singular : casadi.SX
+            The control and the flag that it is undefined (see :func:`terms.certainty_equivalence`).
+        """
+        d = self.d
+        return terms.certainty_equivalence(estimate[:d], estimate[d], phi_x, ystar)
+
+    # -- derived forms -------------------------------------------------------------------------
+    @cached_property
+    def symbols(self) -> dict[str, cs.SX]:
+        """The input symbols of the step Function, by name."""
+        return dict(estimate=cs.SX.sym("estimate", self.n_estimate), chi=cs.SX.sym("chi", self.d + 1),
+                    g=cs.SX.sym("g"), y=cs.SX.sym("y"))
+
+    @property
+    def function_name(self) -> str:
+        """Name of the step Function (a C identifier)."""
+        return "".join(ch if ch.isalnum() else "_" for ch in self.label) + "_update"
+
+    @cached_property
+    def _function(self) -> cs.Function:
+        sym = self.symbols
+        out = self.expressions(**sym)
+        missing = [k for k in EXPRESSION_KEYS if k not in out]
+        if missing:
+            raise ShapeError("law", f"{type(self).__name__}.expressions returning every key of {EXPRESSION_KEYS}",
+                             f"missing {missing}")
+        exprs = [cs.SX(out[k]) for k in EXPRESSION_KEYS]
+        if exprs[0].shape != (self.n_estimate, 1):
+            raise ShapeError("law", f"estimate_next of length n_estimate = {self.n_estimate}",
+                             f"an expression of shape {exprs[0].shape}")
+        for k, e in zip(EXPRESSION_KEYS[1:], exprs[1:]):
+            if e.numel() != 1:
+                raise ShapeError("law", f"a scalar {k}", f"an expression of shape {e.shape}")
+        return cs.Function(self.function_name, [sym[k] for k in INPUTS], exprs, list(INPUTS), list(EXPRESSION_KEYS))
+
+    def casadi_function(self) -> cs.Function:
+        """The CasADi Function of one step: (estimate, chi, g, y) -> :data:`EXPRESSION_KEYS`."""
+        return self._function
+
+    @cached_property
+    def _initial_function(self) -> cs.Function:
+        est, g = cs.SX.sym("estimate", self.n_estimate), cs.SX.sym("g")
+        out = self.initial_expressions(est, g)
+        return cs.Function(f"{self.function_name}_initial", [est, g], [cs.SX(out[k]) for k in INITIAL_DIAGNOSTICS],
+                           ["estimate", "g"], list(INITIAL_DIAGNOSTICS))
+
+    def initial_function(self) -> cs.Function:
+        """The CasADi Function of the t = 0 diagnostics: (estimate, g) -> :data:`INITIAL_DIAGNOSTICS`."""
+        return self._initial_function
+
+    def step(self, estimate, chi, g, y) -> LawStep:
+        """Evaluate one step numerically (pure: no state is kept).
+
+        Parameters
+        ----------
+        estimate : array_like
+            The state at t - 1 (length :attr:`n_estimate`).
+        chi : array_like
+            chi_{t-1} (length d + 1).
+        g : float
+            g_t >= 0.
+        y : float
+            y_t.
+
+        Returns
+        -------
+        LawStep
+
+        Raises
+        ------
+        ShapeError, NonFiniteError, ValidationError
+            Bad input (wrong length, NaN/inf, g < 0), naming the parameter.
+        """
+        estimate = v.finite_array("estimate", estimate, shape=(self.n_estimate,))
+        chi = v.finite_array("chi", chi, shape=(self.d + 1,))
+        g = v.real_scalar("g", g)
+        if g < 0:
+            raise ValidationError("g", "a non-negative bound g_t >= 0 (7)", g)
+        y = v.real_scalar("y", y)
+        res = self._function(estimate=estimate, chi=chi, g=g, y=y)
+        return LawStep(estimate=np.array(res["estimate_next"]).ravel(), gamma=float(res["gamma"]),
+                       ebar=float(res["ebar"]), f0=float(res["f0"]), D0=float(res["D0"]),
+                       active=bool(float(res["active"])), norm2=float(res["norm2"]))
+
+    def describe(self) -> str:
+        """A one-line description (used in generated code and reports)."""
+        return repr(self)
+
+    # -- initial states ----------------------------------------------------------------------
+    def extend_initial(self, initial) -> np.ndarray:
+        """The full initial state from an initial estimate [theta, b, D, eps] (d + 3), or from
+        a (B, d + 3) array; a full state (n_estimate) is returned unchanged."""
+        arr = v.finite_array("initial", initial)
+        if arr.shape[-1] == self.n_estimate:
+            return arr
+        if arr.shape[-1] != self.d + 3:
+            raise ShapeError("initial",
+                             f"an estimate of length d + 3 = {self.d + 3} or a full state of length {self.n_estimate}",
+                             f"shape {arr.shape}")
+        extra = np.broadcast_to(self._initial_extra(arr), arr.shape[:-1] + (self.n_extra,))
+        return np.concatenate([arr, extra], axis=-1)
+
+    def _initial_extra(self, initial: np.ndarray) -> np.ndarray:
+        return np.zeros(self.n_extra)
+
+    def check_extra(self, name: str, extra: np.ndarray, where: str = "") -> None:
+        """Validate the law-specific part of an initial state (raise ValidationError); the
+        default accepts any finite values (already checked by the caller)."""
+        return None
+
+    def check_initial(self, initial, name: str = "initial", *, batch: bool = False) -> np.ndarray:
+        """Validate an initial estimate [theta, b, D, eps] (b != 0, D >= 0, eps >= 0).
+
+        With ``batch`` also a (B, d + 3) array of them. For a law with a longer state the
+        law's extra entries follow; an estimate of length d + 3 is extended by
+        :meth:`extend_initial`.
+
+        Returns
+        -------
+        numpy.ndarray
+            The full initial state(s), float64.
+
+        Raises
+        ------
+        ShapeError, NonFiniteError, ValidationError
+            Naming ``name`` (and the row for a batch).
+        """
+        d = self.d
+        arr = v.finite_array(name, initial)
+        extra = self.n_estimate != d + 3
+        if extra and arr.ndim in ((1, 2) if batch else (1,)) and arr.shape[-1] == d + 3:
+            arr = self.extend_initial(arr)
+        if arr.ndim not in ((1, 2) if batch else (1,)) or arr.shape[-1] != self.n_estimate:
+            want = f"[theta_1..theta_{d}, b, D, eps] of length d + 3 = {d + 3}"
+            if extra:
+                want += f" (or the full state of length {self.n_estimate})"
+            raise ShapeError(name, want + (" (or a (B, d + 3) array)" if batch else ""),
+                             f"an array of shape {arr.shape}")
+        for i, row in enumerate(np.atleast_2d(arr)):
+            where = "" if arr.ndim == 1 else f" (row {i})"
+            if row[d] == 0.0:
+                raise ValidationError(name, f"a nonzero initial b_0{where} (12)", row[d])
+            if row[d + 1] < 0:
+                raise ValidationError(name, f"a non-negative initial D_0{where}", row[d + 1])
+            if row[d + 2] < 0:
+                raise ValidationError(name, f"a non-negative initial eps_0{where}", row[d + 2])
+            if extra:
+                self.check_extra(name, row[d + 3:], where)
+        return arr
+
+
+def with_gain(law: EstimatorLaw, gain) -> EstimatorLaw:
+    """A copy of ``law`` (same class, same expressions) with its gain policy replaced.
+
+    The proofs use it to put a free symbol in the place of gamma_t while keeping every
+    other part of the law's own code, overridden methods included.
+    """
+    if not hasattr(law, "gain"):
+        raise ValidationError("law", "a law with a gain policy (attribute 'gain')", type(law).__name__)
+    twin = copy.copy(law)
+    object.__setattr__(twin, "gain", gain)
+    for name in _CACHED:
+        twin.__dict__.pop(name, None)
+    return twin

@@ -1,0 +1,234 @@
+"""The pieces the laws are made of: pure CasADi SX expressions, one per equation.
+
+Every estimator of the package (the paper's :class:`~symadapt.law.AdaptiveLaw` and the
+comparison laws of :mod:`symadapt.baselines`) and the certainty-equivalence control are
+composed from these functions, so an equation is written once. Each function is pure: it
+builds an expression from its arguments and keeps nothing.
+
+The estimate vector is ordered as (19): ``[theta_1..theta_d, b, D, eps]`` (see
+docs/conventions.md); ``theta0 = [theta, b]`` is the parameter part of (13).
+"""
+
+from __future__ import annotations
+
+import casadi as cs
+
+
+def parameters(estimate: cs.SX, d: int) -> cs.SX:
+    """theta0 = [theta_1..theta_d, b], the first d + 1 entries of the estimate (13).
+
+    Parameters
+    ----------
+    estimate : casadi.SX
+        The estimate ``[theta, b, D, eps, ...]`` (19).
+    d : int
+        Number of basis functions.
+
+    Returns
+    -------
+    casadi.SX
+        The (d + 1) vector theta0.
+    """
+    return estimate[: d + 1]
+
+
+def with_parameters(estimate: cs.SX, theta0_next: cs.SX, d: int) -> cs.SX:
+    """The estimate with theta0 = [theta, b] replaced and every later entry carried.
+
+    Parameters
+    ----------
+    estimate : casadi.SX
+        The estimate (19), possibly followed by a law's extra state.
+    theta0_next : casadi.SX
+        The new (d + 1) parameter vector.
+    d : int
+        Number of basis functions.
+
+    Returns
+    -------
+    casadi.SX
+        ``[theta0_next, estimate[d + 1:]]``.
+    """
+    return cs.vertcat(theta0_next, estimate[d + 1:])
+
+
+def identification_error(theta0: cs.SX, chi: cs.SX, y: cs.SX) -> cs.SX:
+    """ebar_t = y_t - theta_{t-1}^T phi(x_{t-1}) - b_{t-1} u_{t-1} = y_t - theta0^T chi   (16).
+
+    Parameters
+    ----------
+    theta0 : casadi.SX
+        [theta_{t-1}, b_{t-1}] (13).
+    chi : casadi.SX
+        The regressor chi_{t-1} = [phi(x_{t-1}), u_{t-1}] (18).
+    y : casadi.SX
+        The measured output y_t.
+
+    Returns
+    -------
+    casadi.SX
+        The scalar ebar_t.
+    """
+    return y - cs.dot(theta0, chi)
+
+
+def dead_zone_size(eps, D, g: cs.SX) -> cs.SX:
+    """D0(t) = eps_{t-1} + D_{t-1} g_t   (21).
+
+    Parameters
+    ----------
+    eps, D : casadi.SX or float
+        The current bound estimates (or, for a fixed dead zone, the known bounds (6), (7b)).
+    g : casadi.SX
+        The known bound g_t >= 0 of (7).
+
+    Returns
+    -------
+    casadi.SX
+        The dead-zone size D0(t).
+    """
+    return eps + D * g
+
+
+def dead_zone(ebar: cs.SX, D0: cs.SX, *, printed: bool = False) -> cs.SX:
+    """f0 of (15): |ebar| - D0 when |ebar| >= D0, else 0.
+
+    Parameters
+    ----------
+    ebar : casadi.SX
+        The identification error (16).
+    D0 : casadi.SX
+        The dead-zone size (21).
+    printed : bool
+        Use the sign printed in the paper, ``D0 - |ebar|`` (a non-positive value that moves
+        the estimate away from the solution set of (14): erratum E1, docs/errata.md).
+
+    Returns
+    -------
+    casadi.SX
+        The scalar f0 (>= 0 in the corrected form).
+    """
+    a = cs.fabs(ebar)
+    if printed:
+        return cs.if_else(a >= D0, D0 - a, 0)  # (15) as printed: non-positive
+    return cs.if_else(a >= D0, a - D0, 0)  # (15) corrected: |e| - D0 >= 0, erratum E1
+
+
+def update_direction(chi: cs.SX, ebar: cs.SX, g: cs.SX) -> cs.SX:
+    """w_t = [chi_{t-1} sign(ebar_t), g_t, 1]   (17).
+
+    Parameters
+    ----------
+    chi : casadi.SX
+        The regressor (18).
+    ebar : casadi.SX
+        The identification error (16).
+    g : casadi.SX
+        The known bound g_t.
+
+    Returns
+    -------
+    casadi.SX
+        The (d + 3) direction of the update of [theta, b, D, eps].
+    """
+    return cs.vertcat(chi * cs.sign(ebar), g, 1)
+
+
+def normalization(chi: cs.SX, g: cs.SX, *, printed: bool = False) -> cs.SX:
+    """||w_t||^2 = 1 + ||chi_{t-1}||^2 + g_t^2, the normalization of (20).
+
+    Parameters
+    ----------
+    chi : casadi.SX
+        The regressor (18).
+    g : casadi.SX
+        The known bound g_t.
+    printed : bool
+        Use ``1 + ||chi||^2 + g_t`` as printed in (22)-(24) (erratum E2: equal to ||w_t||^2
+        only when g_t is 0 or 1).
+
+    Returns
+    -------
+    casadi.SX
+        The scalar normalization N_t (>= 1 for g_t >= 0).
+    """
+    chi2 = cs.sumsqr(chi)
+    if printed:
+        return 1 + chi2 + g  # (22)-(24) as printed, erratum E2
+    return 1 + chi2 + g ** 2  # ||w_t||^2 of (20)
+
+
+def gradient_normalization(chi: cs.SX) -> cs.SX:
+    """1 + ||chi_{t-1}||^2, the normalization of a plain normalized-gradient update of theta0.
+
+    Parameters
+    ----------
+    chi : casadi.SX
+        The regressor (18).
+
+    Returns
+    -------
+    casadi.SX
+        The scalar 1 + ||chi||^2.
+    """
+    return 1 + cs.sumsqr(chi)
+
+
+def relaxed_update(estimate: cs.SX, gamma: cs.SX, step: cs.SX, direction: cs.SX) -> cs.SX:
+    """p_t = p_{t-1} + gamma_t step_t w_t: the relaxed projection (20), (22)-(24).
+
+    With ``step = f0 / ||w_t||^2`` this is the gamma_t-relaxed orthogonal projection of
+    p_{t-1} onto the half-space of (14) selected by sign(ebar_t).
+
+    Parameters
+    ----------
+    estimate : casadi.SX
+        p_{t-1}.
+    gamma : casadi.SX
+        The relaxation gain gamma_t (25).
+    step : casadi.SX
+        The scalar step length per unit gain.
+    direction : casadi.SX
+        The update direction (same length as ``estimate``).
+
+    Returns
+    -------
+    casadi.SX
+        p_t.
+    """
+    return estimate + gamma * step * direction
+
+
+def certainty_equivalence(theta: cs.SX, b: cs.SX, phi_x: cs.SX, ystar: cs.SX) -> tuple[cs.SX, cs.SX]:
+    """u_t = b_t^{-1} [y*_t - theta_t^T phi(x_t)]   (11), with its guard.
+
+    (11) is undefined at b_t = 0. The gain policy (25) keeps b_t != 0 in exact arithmetic;
+    in floating point b_t can still be 0 (a fixed gain, or |b_{t-1}| so small that
+    rho |b_{t-1}| underflows). The expression divides by ``if_else(b == 0, 1, b)`` and
+    returns the flag ``singular = (b == 0)`` beside u: for every b != 0 the value is (11)
+    exactly (``0 + b`` is ``b`` in IEEE arithmetic), and at b = 0 the caller sees the flag
+    (the simulators stop the run, the generated C returns STATUS_SINGULAR). The guard is
+    proved to act only at b = 0 by the ``controller-11`` claim of proofs_checks.
+
+    Parameters
+    ----------
+    theta : casadi.SX
+        theta_t (d).
+    b : casadi.SX
+        b_t.
+    phi_x : casadi.SX
+        phi(x_t) (d).
+    ystar : casadi.SX
+        The set-point y* (the schedule's value y*_t at the step that computes u_t,
+        docs/conventions.md).
+
+    Returns
+    -------
+    u : casadi.SX
+        The control (11).
+    singular : casadi.SX
+        1 when b_t = 0 (u is then not (11)), else 0.
+    """
+    singular = b == 0
+    u = (ystar - cs.dot(theta, phi_x)) / cs.if_else(singular, 1, b)  # (11), guarded at b = 0
+    return u, singular
