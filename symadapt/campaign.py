@@ -9,12 +9,12 @@ client). Run r of a scenario uses the seed SeedSequence([seed, scenario, r]) wha
 executor, worker count or chunking, and every law sees the same signals (common random
 numbers), so results are bitwise identical across all of them.
 
-Command line: ``symadapt campaign CONFIG`` and ``symadapt compare`` (built-in campaign).
+Command line: ``symadapt campaign CONFIG`` and ``symadapt compare`` (built-in campaign),
+in :mod:`symadapt.cli.campaign`.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import sys
@@ -48,15 +48,12 @@ __all__ = [
     "build_law",
     "build_scenario",
     "compare_config",
-    "configure_campaign",
-    "configure_compare",
     "load_config",
     "loads_config",
     "make_executor",
     "parse_config",
     "run",
-    "run_campaign",
-    "run_compare",
+    "with_settings",
 ]
 
 
@@ -711,87 +708,6 @@ model = "true"
 label = "lqr-oracle"
 """
     return loads_config(text)
-
-
-# -- command line ------------------------------------------------------------------------------
-
-
-def _executor_args(parser):
-    parser.add_argument(
-        "--executor",
-        choices=[k.value for k in ExecutorKind],
-        default=None,
-        help="where runs execute: process (default), thread, dask, serial",
-    )
-    parser.add_argument("--workers", type=int, default=None, help="worker count (default: all cores)")
-    parser.add_argument(
-        "--scheduler",
-        metavar="ADDRESS",
-        default=None,
-        help="Dask scheduler address (implies --executor dask)",
-    )
-    parser.add_argument("--out", default=None, help="output directory for CSV/JSON/PNG")
-    parser.add_argument("--json", metavar="PATH", default=None, help="write the per-cell summary as JSON")
-    parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
-
-
-def configure_campaign(parser: argparse.ArgumentParser):
-    parser.add_argument("config", metavar="CONFIG", help="campaign TOML file (see examples/campaign.toml)")
-    _executor_args(parser)
-
-
-def configure_compare(parser: argparse.ArgumentParser):
-    parser.add_argument("--runs", type=int, default=50, help="runs per cell (default 50)")
-    parser.add_argument("--steps", type=int, default=300, help="steps per run (default 300)")
-    parser.add_argument("--seed", type=int, default=0)
-    _executor_args(parser)
-
-
-def _run_cli(config: CampaignConfig, args, default_out: str) -> int:
-    kind = (
-        ExecutorKind(args.executor)
-        if args.executor
-        else (ExecutorKind.DASK if args.scheduler else ExecutorKind.PROCESS)
-    )
-    if args.scheduler and kind is not ExecutorKind.DASK:
-        print("symadapt: --scheduler needs --executor dask", file=sys.stderr)
-        return 2
-    if args.workers is not None and args.workers < 1:
-        print(f"symadapt: --workers: expected an integer >= 1, received {args.workers}", file=sys.stderr)
-        return 2
-    with make_executor(kind, workers=args.workers, scheduler=args.scheduler) as ex:
-        res = run(config, executor=ex, progress=not args.no_progress and None)
-    print(res.table("rms_e"))
-    print()
-    print(res.table("tail_max_e"))
-    print(
-        f"({len(res.runs['run'])} runs x {config.settings.steps} steps in {res.elapsed:.1f} s, {kind.value})"
-    )
-    out = Path(args.out or default_out)
-    files = res.write(out, plots=not args.no_plots)
-    print("wrote " + ", ".join(str(f) for f in files.values()))
-    if args.json:
-        res.to_json(args.json)
-    return 0
-
-
-def run_campaign(args) -> int:
-    try:
-        config = load_config(args.config)
-    except ConfigError as exc:
-        print(f"symadapt campaign: {exc}", file=sys.stderr)
-        return 2
-    return _run_cli(config, args, f"build/campaign/{config.settings.name}")
-
-
-def run_compare(args) -> int:
-    try:
-        config = compare_config(runs=args.runs, steps=args.steps, seed=args.seed)
-    except ConfigError as exc:
-        print(f"symadapt compare: {exc}", file=sys.stderr)
-        return 2
-    return _run_cli(config, args, "build/compare")
 
 
 def with_settings(config: CampaignConfig, **changes) -> CampaignConfig:

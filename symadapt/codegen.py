@@ -21,10 +21,8 @@ with ``nm``/``objdump``). See docs/codegen.md.
 
 from __future__ import annotations
 
-import argparse
 import enum
 import re
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,11 +32,11 @@ from . import _validate as v
 from .basis import Basis
 from .controller import Controller
 from .errors import ParameterTypeError, ShapeError, SymadaptError, ValidationError
-from .gain import FixedGain, GainPolicy, SingularityAvoidingGain
+from .gain import GainPolicy
 from .law import AdaptiveLaw, Variant
 
 __all__ = ["Precision", "What", "GeneratedCode", "generate", "controller_functions",
-           "kernel_source", "validate_prefix", "configure", "run"]
+           "kernel_source", "validate_prefix"]
 
 
 class Precision(enum.Enum):
@@ -972,73 +970,3 @@ def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precis
     code.cmake.write_text(_cmake(prefix))
     code.readme.write_text(_readme(code, desc, kernels))
     return code
-
-
-# -- command line -------------------------------------------------------------------------
-def parse_basis(text: str) -> Basis:
-    """``paper`` | ``linear:N`` | ``poly:DEGREE`` | ``poly:DEGREE:N`` | ``polyc:DEGREE[:N]``."""
-    parts = text.split(":")
-    kind, args = parts[0], parts[1:]
-    try:
-        nums = [int(a) for a in args]
-    except ValueError:
-        raise ValidationError("basis", "paper, linear:N, poly:DEGREE[:N] or polyc:DEGREE[:N]", text) from None
-    if kind == "paper" and not nums:
-        return Basis.paper()
-    if kind == "linear" and len(nums) <= 1:
-        return Basis.linear(*nums)
-    if kind in ("poly", "polyc") and 1 <= len(nums) <= 2:
-        return Basis.polynomial(nums[0], N=nums[1] if len(nums) > 1 else 1, constant=kind == "polyc")
-    raise ValidationError("basis", "paper, linear:N, poly:DEGREE[:N] or polyc:DEGREE[:N]", text)
-
-
-def parse_gain(text: str) -> GainPolicy:
-    """``avoid`` | ``avoid:NOMINAL,GMIN,GMAX,RHO`` | ``fixed:GAMMA``."""
-    kind, _, rest = text.partition(":")
-    try:
-        nums = [float(a) for a in rest.split(",")] if rest else []
-    except ValueError:
-        raise ValidationError("gain", "avoid, avoid:NOMINAL,GMIN,GMAX,RHO or fixed:GAMMA", text) from None
-    if kind == "avoid" and len(nums) in (0, 4):
-        return SingularityAvoidingGain(*nums)
-    if kind == "fixed" and len(nums) == 1:
-        return FixedGain(nums[0])
-    raise ValidationError("gain", "avoid, avoid:NOMINAL,GMIN,GMAX,RHO or fixed:GAMMA", text)
-
-
-def configure(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--out", required=True, metavar="DIR", help="output directory")
-    parser.add_argument("--prefix", default="symadapt", help="prefix of every C symbol (default symadapt)")
-    parser.add_argument("--precision", choices=[p.value for p in Precision], default="double")
-    parser.add_argument("--what", choices=[w.value for w in What], default="update",
-                        help="update: the law (15)-(24); controller: law + control (11)")
-    parser.add_argument("--d", type=int, default=None, help="number of basis functions (update law)")
-    parser.add_argument("--basis", default=None,
-                        help="paper | linear:N | poly:DEGREE[:N] | polyc:DEGREE[:N] "
-                             "(controller; default paper)")
-    parser.add_argument("--gain", default="avoid",
-                        help="avoid | avoid:NOMINAL,GMIN,GMAX,RHO | fixed:GAMMA (default avoid)")
-    parser.add_argument("--variant", choices=[m.value for m in Variant], default=Variant.CORRECTED.value)
-    parser.add_argument("--json", default=None, metavar="PATH",
-                        help="also write a JSON summary (files, prefix, precision, d, law) here")
-
-
-def run(args: argparse.Namespace) -> int:
-    try:
-        code = generate(args.out, prefix=args.prefix, precision=Precision(args.precision),
-                        what=What(args.what), d=args.d,
-                        basis=parse_basis(args.basis) if args.basis else None,
-                        gain=parse_gain(args.gain), variant=Variant(args.variant))
-    except SymadaptError as exc:
-        print(f"symadapt codegen: {exc}", file=sys.stderr)
-        return 2
-    for path in code.files:
-        print(path)
-    if args.json:
-        import json
-
-        summary = {"out_dir": str(code.out_dir), "files": [str(p) for p in code.files], "prefix": code.prefix,
-                   "precision": code.precision.value, "what": code.what.value, "d": code.d, "N": code.N,
-                   "law": repr(code.law), "step_function": f"{code.prefix}_step"}
-        Path(args.json).write_text(json.dumps(summary, indent=2))
-    return 0

@@ -150,7 +150,9 @@ def test_cli_help(capsys):
 
 
 def test_parse_helpers():
-    assert cg.parse_basis("poly:3:2").d == 6
-    assert cg.parse_gain("fixed:0.5") == sa.FixedGain(0.5)
+    from symadapt.registry import BASES, GAINS
+
+    assert BASES.parse("poly:3:2").d == 6
+    assert GAINS.parse("fixed:0.5") == sa.FixedGain(0.5)
     with pytest.raises(ValidationError, match="basis: expected"):
-        cg.parse_basis("poly:")
+        BASES.parse("poly:")

@@ -9,11 +9,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .law import Variant
-from .paper import paper_example
-from .plotting import paper_figures
-from .results import SimulationResult
-from .simulation import simulate
+from ..law import Variant
+from ..paper import paper_example
+from ..plotting import paper_figures
+from ..results import SimulationResult
+from ..simulation import simulate
 
 # Tail length over which the ultimate bound (31) is compared, as in the summary.
 TAIL = 20

@@ -1,8 +1,9 @@
 """The ``symadapt`` command.
 
 Each subcommand lives in its own module exposing ``configure(parser)`` (adds arguments)
-and ``run(args) -> int`` (the exit code); this file only dispatches, importing a module
-when its subcommand runs.
+and ``run(args) -> int`` (the exit code): :mod:`symadapt.cli.paper`,
+:mod:`symadapt.cli.codegen`, :mod:`symadapt.cli.campaign` (``campaign`` and ``compare``)
+and ``proofs_checks.cli`` (``check``). This module only dispatches.
 """
 
 from __future__ import annotations
@@ -13,11 +14,11 @@ import sys
 
 # name -> (module, one-line help)
 SUBCOMMANDS = {
-    "paper": ("symadapt.cli_paper", "run the Section 5 example; write Figures 1-3, CSV and JSON"),
+    "paper": ("symadapt.cli.paper", "run the Section 5 example; write Figures 1-3, CSV and JSON"),
     "check": ("proofs_checks.cli", "prove or refute the paper's claims; print the report"),
-    "codegen": ("symadapt.codegen", "generate the update law (or controller step) as embedded C"),
-    "campaign": ("symadapt.campaign", "run a Monte Carlo campaign from a TOML config"),
-    "compare": ("symadapt.campaign", "compare every law and baseline on built-in scenarios"),
+    "codegen": ("symadapt.cli.codegen", "generate the update law (or controller step) as embedded C"),
+    "campaign": ("symadapt.cli.campaign", "run a Monte Carlo campaign from a TOML config"),
+    "compare": ("symadapt.cli.campaign", "compare every law and baseline on built-in scenarios"),
 }
 
 
@@ -53,5 +54,3 @@ def main(argv: list[str] | None = None) -> int:
     return int(run(args) or 0)
 
 
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

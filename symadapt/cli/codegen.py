@@ -1,0 +1,51 @@
+"""``symadapt codegen``: the update law (or the controller step) as embedded C."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from ..codegen import Precision, What, generate
+from ..errors import SymadaptError
+from ..law import Variant
+from ..registry import BASES, GAINS
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    parser.add_argument("--prefix", default="symadapt", help="prefix of every C symbol (default symadapt)")
+    parser.add_argument("--precision", choices=[p.value for p in Precision], default="double",
+                        help="floating-point type of the generated code (default double)")
+    parser.add_argument("--what", choices=[w.value for w in What], default="update",
+                        help="update: the law (15)-(24); controller: law + control (11) (default update)")
+    parser.add_argument("--d", type=int, default=None, help="number of basis functions (update law; default 1)")
+    parser.add_argument("--basis", default=None,
+                        help=BASES.spellings().replace(", ", " | ").replace(" or ", " | ")
+                        + " (controller; default paper)")
+    parser.add_argument("--gain", default="avoid",
+                        help=GAINS.spellings().replace(", ", " | ").replace(" or ", " | ") + " (default avoid)")
+    parser.add_argument("--variant", choices=[m.value for m in Variant], default=Variant.CORRECTED.value,
+                        help="law variant (default corrected)")
+    parser.add_argument("--json", default=None, metavar="PATH",
+                        help="also write a JSON summary (files, prefix, precision, d, law) here")
+
+
+def run(args: argparse.Namespace) -> int:
+    try:
+        code = generate(args.out, prefix=args.prefix, precision=Precision(args.precision),
+                        what=What(args.what), d=args.d,
+                        basis=BASES.parse(args.basis) if args.basis else None,
+                        gain=GAINS.parse(args.gain), variant=Variant(args.variant))
+    except SymadaptError as exc:
+        print(f"symadapt codegen: {exc}", file=sys.stderr)
+        return 2
+    for path in code.files:
+        print(path)
+    if args.json:
+        summary = {"out_dir": str(code.out_dir), "files": [str(p) for p in code.files], "prefix": code.prefix,
+                   "precision": code.precision.value, "what": code.what.value, "d": code.d, "N": code.N,
+                   "law": repr(code.law), "step_function": f"{code.prefix}_step"}
+        Path(args.json).write_text(json.dumps(summary, indent=2))
+    return 0

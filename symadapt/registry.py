@@ -1,0 +1,413 @@
+"""Named kinds of gain policies, bases and laws: one table behind every spelling.
+
+The command line (``--gain avoid:1,0.1,1.9,0.5``, ``--basis poly:3:2``), the campaign TOML
+(``[[laws]] kind = "rls"``, ``[[plants]] basis = "linear"``) and
+:func:`symadapt.campaign.build_law` all resolve names here. A :class:`Kind` holds the
+builder, the option schema (name, accepted types, default, help) and the spelling shown in
+messages; :meth:`Registry.register` adds one, so a user can make their own policy or law
+available under a name without editing the package::
+
+    from symadapt.registry import GAINS, Option
+    GAINS.register("clamped", MyClampedGain, options=(Option("gamma", float, 1.0),))
+
+Laws are built for a context (:class:`LawContext`: the dimension, the plant, the bounds and
+the initial estimate of a campaign cell), since some baselines need prior knowledge.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from .errors import ParameterTypeError, ValidationError
+
+REQUIRED = object()
+_NUMBER = (int, float)
+
+
+@dataclass(frozen=True)
+class Option:
+    """One option of a kind: its name, the Python types it accepts, its default, its help.
+
+    ``types`` (a type or a tuple) are the types a TOML value may have; numbers given as
+    ``int`` are accepted where ``float`` is (and converted). ``default`` is
+    :data:`REQUIRED` for a mandatory option.
+    """
+
+    name: str
+    types: type | tuple = float
+    default: Any = REQUIRED
+    help: str = ""
+
+    @property
+    def accepts(self) -> tuple:
+        t = self.types if isinstance(self.types, tuple) else (self.types,)
+        return t + ((int,) if float in t and int not in t else ())
+
+    def check(self, value, where: str):
+        """``value`` converted to this option's type, or a typed error naming ``where``."""
+        if isinstance(value, bool) and bool not in self.accepts:
+            raise ParameterTypeError(where, f"a {self.type_name}", value)
+        if not isinstance(value, self.accepts):
+            raise ParameterTypeError(where, f"a {self.type_name}", value)
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ValidationError(where, "a finite number", value)
+        if isinstance(value, int) and float in self.accepts and int not in (
+                self.types if isinstance(self.types, tuple) else (self.types,)):
+            return float(value)
+        if isinstance(value, (list, tuple)):
+            for i, x in enumerate(value):
+                if isinstance(x, bool) or not isinstance(x, _NUMBER):
+                    raise ParameterTypeError(f"{where}[{i}]", "a number", x)
+                if not math.isfinite(x):
+                    raise ValidationError(f"{where}[{i}]", "a finite number", x)
+            return tuple(float(x) for x in value)
+        return value
+
+    @property
+    def type_name(self) -> str:
+        t = self.types if isinstance(self.types, tuple) else (self.types,)
+        names = {float: "number", int: "integer", str: "string", list: "list of numbers", tuple: "list of numbers",
+                 bool: "boolean"}
+        return " or ".join(names.get(x, x.__name__) for x in t)
+
+
+@dataclass(frozen=True)
+class Kind:
+    """A named kind: ``build(**options)`` (for laws ``build(context, **options)``)."""
+
+    family: str
+    name: str
+    build: Callable
+    options: tuple[Option, ...] = ()
+    help: str = ""
+    spelling: str = ""
+    """How the command line writes it, e.g. ``avoid:NOMINAL,GMIN,GMAX,RHO``."""
+    adaptive: bool = True
+    """False for fixed controllers (plots of estimate drift skip them)."""
+    aliases: tuple[str, ...] = ()
+
+    def option_names(self) -> tuple[str, ...]:
+        return tuple(o.name for o in self.options)
+
+    def resolve(self, options: Mapping[str, Any] | None = None, *, where: str | None = None) -> dict:
+        """The options with defaults filled in, each checked against the schema.
+
+        Raises
+        ------
+        ValidationError
+            An unknown or a missing option (named ``where.option``).
+        ParameterTypeError
+            An option of the wrong type.
+        """
+        where = where or self.name
+        given = dict(options or {})
+        known = {o.name: o for o in self.options}
+        unknown = sorted(set(given) - set(known))
+        if unknown:
+            raise ValidationError(f"{where}.{unknown[0]}",
+                                  f"one of the options {', '.join(known) or '(none)'} of {self.family} "
+                                  f"{self.name!r} (unknown option)", given[unknown[0]])
+        out = {}
+        for name, opt in known.items():
+            if name in given:
+                out[name] = opt.check(given[name], f"{where}.{name}")
+            elif opt.default is REQUIRED:
+                raise ValidationError(f"{where}.{name}", f"a value for {name} (required by {self.family} "
+                                      f"{self.name!r})", None)
+            else:
+                out[name] = opt.default
+        return out
+
+
+@dataclass(frozen=True)
+class LawContext:
+    """What a law kind may need to know of the problem it is built for.
+
+    Attributes
+    ----------
+    d : int
+        Number of basis functions.
+    plant : symadapt.Plant
+        The true plant (used only by kinds that declare an oracle or a known box).
+    initial : numpy.ndarray
+        The initial estimate [theta, b, D, eps].
+    eps_bound, D_bound : float
+        The true disturbance bounds (6), (7b) (a fixed dead zone takes them as known).
+    setpoint : float
+        The first set-point (fixed-gain designs linearize there).
+    """
+
+    d: int
+    plant: Any
+    initial: np.ndarray
+    eps_bound: float
+    D_bound: float
+    setpoint: float
+
+
+@dataclass
+class Registry:
+    """The kinds of one family (``"gain"``, ``"basis"``, ``"law"``), by name."""
+
+    family: str
+    kinds: dict = field(default_factory=dict)
+
+    def register(self, name: str, build: Callable, *, options=(), help: str = "", spelling: str = "",
+                 adaptive: bool = True, aliases=()) -> Kind:
+        """Add a kind (its name and aliases must be new) and return it."""
+        if not isinstance(name, str) or not re.fullmatch(r"[a-z][a-z0-9-]*", name):
+            raise ValidationError("name", "a lower-case name of letters, digits and '-'", name)
+        for n in (name, *aliases):
+            if n in self.kinds:
+                raise ValidationError("name", f"a {self.family} name not registered yet", n)
+        kind = Kind(self.family, name, build, tuple(options), help, spelling or self._spell(name, options),
+                    adaptive, tuple(aliases))
+        for n in (name, *aliases):
+            self.kinds[n] = kind
+        return kind
+
+    @staticmethod
+    def _spell(name, options) -> str:
+        metas = [o.name.upper() for o in options]
+        return name + (":" + ",".join(metas) if metas else "")
+
+    def names(self) -> list[str]:
+        """The registered names (aliases excluded), in registration order."""
+        return list(dict.fromkeys(k.name for k in self.kinds.values()))
+
+    def spellings(self) -> str:
+        """'a, b or c': how every kind is written on the command line."""
+        seen = list(dict.fromkeys(k.spelling for k in self.kinds.values()))
+        return ", ".join(seen[:-1]) + (" or " if len(seen) > 1 else "") + seen[-1]
+
+    def __contains__(self, name) -> bool:
+        return name in self.kinds
+
+    def __getitem__(self, name: str) -> Kind:
+        if not isinstance(name, str):
+            raise ParameterTypeError(self.family, f"a {self.family} name (one of {', '.join(self.names())})", name)
+        try:
+            return self.kinds[name]
+        except KeyError:
+            raise ValidationError(self.family, f"one of {', '.join(repr(n) for n in self.names())}", name) from None
+
+    def build(self, name: str, options: Mapping[str, Any] | None = None, *, context: LawContext | None = None,
+              where: str | None = None):
+        """Build the kind ``name`` with ``options`` (and ``context`` for laws)."""
+        kind = self[name]
+        opts = kind.resolve(options, where=where)
+        return kind.build(context, **opts) if self.family == "law" else kind.build(**opts)
+
+    def parse(self, text: str):
+        """Build a kind from its command-line spelling ``NAME[:V1,V2,...]`` (values in the
+        order of the options, separated by ',' or ':'), or ``NAME:opt=value,...``.
+
+        Raises
+        ------
+        ValidationError
+            The text is not one of :meth:`spellings` (the message lists them); an option
+            value out of range raises the builder's own error, naming that option.
+        """
+        if not isinstance(text, str):
+            raise ParameterTypeError(self.family, f"a string: {self.spellings()}", text)
+        name, _, rest = text.partition(":")
+        bad = ValidationError(self.family, self.spellings(), text)
+        if name not in self.kinds:
+            raise bad
+        kind = self.kinds[name]
+        values = [v for v in re.split(r"[:,]", rest)] if rest else []
+        opts = {}
+        for i, item in enumerate(values):
+            key, eq, val = item.partition("=")
+            if eq:
+                if key not in kind.option_names():
+                    raise bad
+            else:
+                if i >= len(kind.options) or any("=" in v for v in values[:i]):
+                    raise bad
+                key, val = kind.options[i].name, item
+            opt = next(o for o in kind.options if o.name == key)
+            opts[key] = _from_text(val, opt, bad)
+        try:
+            return self.build(name, opts)
+        except ValidationError as exc:
+            if exc.parameter.startswith(f"{kind.name}."):  # a missing/unknown option: the spelling was wrong
+                raise bad from None
+            raise
+
+
+def _from_text(text: str, opt: Option, bad: Exception):
+    accepts = opt.accepts
+    try:
+        if int in accepts and float not in accepts:
+            return int(text)
+        if float in accepts:
+            return float(text)
+    except ValueError:
+        raise bad from None
+    if str in accepts:
+        return text
+    raise bad
+
+
+# -- gain policies (25) ------------------------------------------------------------------------
+def _avoid(nominal, gamma_min, gamma_max, rho):
+    from .gain import SingularityAvoidingGain
+
+    return SingularityAvoidingGain(nominal=nominal, gamma_min=gamma_min, gamma_max=gamma_max, rho=rho)
+
+
+def _fixed(gamma):
+    from .gain import FixedGain
+
+    return FixedGain(gamma)
+
+
+GAINS = Registry("gain")
+GAINS.register("avoid", _avoid, options=(
+    Option("nominal", float, 1.0, "the preferred gain"), Option("gamma_min", float, 0.1, "lower end of (25)"),
+    Option("gamma_max", float, 1.9, "upper end of (25)"), Option("rho", float, 0.5, "|b_t| >= rho |b_{t-1}|")),
+    help="SingularityAvoidingGain: the gain nearest to nominal with |b_t| >= rho |b_{t-1}|",
+    spelling="avoid, avoid:NOMINAL,GMIN,GMAX,RHO")
+GAINS.register("fixed", _fixed, options=(Option("gamma", float, REQUIRED, "the gain, in (0, 2)"),),
+               help="FixedGain: gamma_t = gamma (no singularity protection)", spelling="fixed:GAMMA")
+
+
+# -- bases phi (2) -----------------------------------------------------------------------------
+def _paper():
+    from .basis import Basis
+
+    return Basis.paper()
+
+
+def _linear(N):
+    from .basis import Basis
+
+    return Basis.linear(N)
+
+
+def _poly(degree, N, constant=False):
+    from .basis import Basis
+
+    return Basis.polynomial(degree, N=N, constant=constant)
+
+
+BASES = Registry("basis")
+BASES.register("paper", _paper, help="phi(y) = y^3/(1 + y^2) of Section 5 (N = 1, d = 1)")
+BASES.register("linear", _linear, options=(Option("N", int, 1, "number of past outputs"),),
+               help="phi(x) = x, an ARX-type model (d = N)", spelling="linear:N")
+BASES.register("poly", _poly, options=(Option("degree", int, REQUIRED, "highest power"),
+                                        Option("N", int, 1, "number of past outputs")),
+               help="phi(x) = [x_i^k, k = 1..degree] (C2 for degree >= 2)", spelling="poly:DEGREE[:N]",
+               aliases=("polynomial",))
+BASES.register("polyc", lambda degree, N: _poly(degree, N, constant=True),
+               options=(Option("degree", int, REQUIRED, "highest power"), Option("N", int, 1, "past outputs")),
+               help="poly with a constant term 1", spelling="polyc:DEGREE[:N]")
+
+
+# -- laws --------------------------------------------------------------------------------------
+def _paper_law(ctx: LawContext, nominal, gamma_min, gamma_max, rho):
+    from .law import AdaptiveLaw
+
+    return AdaptiveLaw(ctx.d, gain=_avoid(nominal, gamma_min, gamma_max, rho))
+
+
+def _paper_fixed(ctx: LawContext, gamma):
+    from .law import AdaptiveLaw
+
+    return AdaptiveLaw(ctx.d, gain=_fixed(gamma))
+
+
+def _gradient(ctx: LawContext, gamma):
+    from .baselines.laws import NormalizedGradient
+
+    return NormalizedGradient(ctx.d, gain=_fixed(gamma))
+
+
+def _dead_zone(ctx: LawContext, gamma):
+    from .baselines.laws import FixedDeadZone
+
+    return FixedDeadZone(ctx.d, eps_bound=ctx.eps_bound, D_bound=ctx.D_bound, gain=_fixed(gamma))
+
+
+def _sigma(ctx: LawContext, gamma, sigma):
+    from .baselines.laws import SigmaModification
+
+    return SigmaModification(ctx.d, reference=tuple(ctx.initial[: ctx.d + 1]), sigma=sigma, gain=_fixed(gamma))
+
+
+def _projection(ctx: LawContext, gamma, lower, upper, box_margin):
+    from .baselines.laws import BoxProjection
+
+    d = ctx.d
+    if box_margin is not None:
+        m = float(box_margin)
+        plant = ctx.plant
+        true = np.array([*plant.theta, plant.b])
+        lower, upper = true - m, true + m
+        # the b interval must keep the sign of b (projection assumes it known)
+        if plant.b > 0:
+            lower[d] = max(lower[d], 1e-3 * abs(plant.b))
+        else:
+            upper[d] = min(upper[d], -1e-3 * abs(plant.b))
+    elif lower is None or upper is None:
+        from .errors import MissingBoundError
+
+        missing = "lower" if lower is None else "upper"
+        raise MissingBoundError(missing, "the known parameter box (lower and upper, or box_margin around the true "
+                                "parameters): projection needs it (missing bound)", None)
+    return BoxProjection(d, lower=tuple(lower), upper=tuple(upper), gamma=gamma)
+
+
+def _rls(ctx: LawContext, forgetting, p0, trace_max):
+    from .baselines.laws import RLS
+
+    return RLS(ctx.d, forgetting=forgetting, p0=p0, trace_max=trace_max)
+
+
+_MODEL = Option("model", str, "initial", "'initial' (design on the initial estimates) or 'true' (an oracle)")
+
+
+def _design(design_name):
+    def build(ctx: LawContext, model, **extra):
+        from .baselines import linearized as lz
+
+        if model not in ("initial", "true"):
+            raise ValidationError("model", "'initial' (design on the initial estimates) or 'true' (oracle)", model)
+        nominal = {} if model == "true" else dict(theta=ctx.initial[: ctx.d], b=ctx.initial[ctx.d])
+        extra = {k: (list(v) if isinstance(v, tuple) else v) for k, v in extra.items() if v is not None}
+        return lz.design_controller(lz.Design(design_name), ctx.plant, y_op=ctx.setpoint, **nominal, **extra)
+
+    return build
+
+
+_GAMMA = Option("gamma", float, 1.0, "the fixed gain gamma (25)")
+LAWS = Registry("law")
+LAWS.register("paper", _paper_law, options=GAINS["avoid"].options,
+              help="the paper's law (15)-(24), corrected, with the singularity-avoiding gain (25)")
+LAWS.register("paper-fixed-gain", _paper_fixed, options=(_GAMMA,),
+              help="the paper's law with a fixed gamma (no singularity protection)")
+LAWS.register("gradient", _gradient, options=(_GAMMA,), help="normalized gradient, no dead zone")
+LAWS.register("dead-zone", _dead_zone, options=(_GAMMA,), help="fixed dead zone with the true bounds eps, D")
+LAWS.register("sigma-mod", _sigma, options=(_GAMMA, Option("sigma", float, 0.01, "leakage in (0, 1)")),
+              help="sigma-modification toward the initial estimate")
+LAWS.register("projection", _projection, options=(
+    _GAMMA, Option("lower", list, None, "box corner [theta, b]"), Option("upper", list, None, "box corner"),
+    Option("box_margin", float, None, "box of this half-width around the true [theta, b]")),
+    help="normalized gradient with projection onto a known box")
+LAWS.register("rls", _rls, options=(Option("forgetting", float, 1.0, "lambda in (0, 1]"),
+                                    Option("p0", float, 100.0, "P_0 = p0 I"),
+                                    Option("trace_max", float, 1e4, "bound on trace(P_t)")),
+              help="recursive least squares with a bounded covariance")
+LAWS.register("pole-placement", _design("pole-placement"), options=(
+    _MODEL, Option("poles", list, None, "closed-loop poles (default 0.5, 0.45, ...)")), adaptive=False,
+    help="fixed gain by pole placement on the linearized nominal model")
+LAWS.register("lqr-integral", _design("lqr-integral"), options=(_MODEL, Option("R", float, 1.0, "input weight")),
+              adaptive=False, help="fixed gain LQR with integral action on the linearized nominal model")
+LAWS.register("deadbeat", _design("deadbeat"), options=(_MODEL,), adaptive=False,
+              help="fixed deadbeat gain on the linearized nominal model")
