@@ -1,6 +1,6 @@
 """Exogenous signals: PRBS from a maximal-length LFSR, delta_t, g_t, set-points, Scenario.
 
-All signal arrays have length T + 1 and are indexed by t = 0..T (DESIGN.md section 3);
+All signal arrays have length T + 1 and are indexed by t = 0..T (docs/conventions.md);
 the entries at t = 0 of v, Delta and g are unused by the closed loop.
 """
 

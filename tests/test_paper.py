@@ -1,4 +1,4 @@
-"""paper_example(): the Section 5 setup exactly as DESIGN.md section 3 states it."""
+"""paper_example(): the Section 5 setup exactly as docs/conventions.md states it."""
 
 from __future__ import annotations
 
