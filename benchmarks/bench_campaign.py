@@ -23,7 +23,7 @@ OUT = Path("build/bench")
 
 
 def _config(runs, steps, chunk):
-    from symadapt.campaign_config import loads_config
+    from symadapt.campaign import loads_config
 
     return loads_config(f"""
 [campaign]
@@ -43,7 +43,7 @@ kind = "paper"
 
 def main(argv) -> int:
     from symadapt import campaign as C
-    from symadapt.campaign_config import ExecutorKind
+    from symadapt.campaign import ExecutorKind
 
     ap = argparse.ArgumentParser(prog="bench_campaign")
     ap.add_argument("--runs", type=int, default=10_000)

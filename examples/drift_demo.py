@@ -16,7 +16,7 @@ import numpy as np
 import symadapt as sa
 from symadapt.baselines import linearized as lz
 from symadapt.baselines.laws import RLS, FixedDeadZone, NormalizedGradient, SigmaModification
-from symadapt.campaign import _prbs_period
+from symadapt.campaign.signals import prbs_period
 from symadapt.longrun import simulate_long
 
 T = 1_000_000
@@ -31,7 +31,7 @@ def main(out: Path) -> int:
 
     out.mkdir(parents=True, exist_ok=True)
     plant = sa.Plant(theta=[-0.5], b=4.0, basis=sa.Basis.paper())
-    v = 0.5 * np.take(_prbs_period(10), np.arange(17, 17 + T + 1), mode="wrap")
+    v = 0.5 * np.take(prbs_period(10), np.arange(17, 17 + T + 1), mode="wrap")
     z = np.zeros(T + 1)
     sc = sa.Scenario(ystar=z, v=v, Delta=z, g=z, eps_bound=0.5, D_bound=0.0, name="regulation")
     laws = {

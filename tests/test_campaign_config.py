@@ -6,14 +6,13 @@ from pathlib import Path
 
 import pytest
 
-from symadapt.campaign_config import (
-    BasisKind,
+from symadapt.campaign import (
     ConfigError,
     ConfigTypeError,
-    LawKind,
     load_config,
     loads_config,
 )
+from symadapt.registry import BASES, LAWS
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -44,7 +43,7 @@ def test_example_config_loads_and_expands():
     c = load_config(ROOT / "examples" / "campaign.toml")
     assert len(c.plants) == 2 and len(c.scenarios) == 4  # G = [1, 3] x two initial estimates
     assert {s.G for s in c.scenarios} == {1.0, 3.0}
-    assert c.plants[0].basis is BasisKind.PAPER and c.laws[0].kind is LawKind.PAPER
+    assert c.plants[0].basis is BASES["paper"] and c.laws[0].kind is LAWS["paper"]
     assert len(c.cells) == 2 * 4 * len(c.laws)
 
 

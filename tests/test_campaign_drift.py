@@ -8,7 +8,7 @@ import pytest
 
 import symadapt as sa
 from symadapt.baselines.laws import RLS, FixedDeadZone, NormalizedGradient
-from symadapt.campaign import _prbs_period
+from symadapt.campaign.signals import prbs_period
 from symadapt.longrun import simulate_long
 
 T_LONG = 1_000_000
@@ -18,7 +18,7 @@ INIT = [1.5, 0.5, 0.0, 0.0]
 def _regulation(T, amplitude=0.5, start=17):
     """y* = 0 (a constant set point: the regressor is not persistently exciting), v_t the
     Section 5 10-bit PRBS of amplitude 0.5 (bounded by eps = 0.5), Delta = 0."""
-    v = amplitude * np.take(_prbs_period(10), np.arange(start, start + T + 1), mode="wrap")
+    v = amplitude * np.take(prbs_period(10), np.arange(start, start + T + 1), mode="wrap")
     z = np.zeros(T + 1)
     return sa.Scenario(ystar=z, v=v, Delta=z, g=z, eps_bound=amplitude, D_bound=0.0)
 

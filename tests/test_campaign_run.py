@@ -11,8 +11,8 @@ import pytest
 import symadapt as sa
 from symadapt import campaign as C
 from symadapt._progress import Progress
-from symadapt.campaign_config import ExecutorKind, loads_config
-from symadapt.campaign_metrics import clopper_pearson, summarize
+from symadapt.campaign import ExecutorKind, loads_config
+from symadapt.campaign.metrics import clopper_pearson, summarize
 from symadapt.cli import main
 
 SMALL = """
@@ -106,7 +106,7 @@ def test_clopper_pearson_and_summary():
 
     # the exact interval: P(X >= 3 | lo) = 0.025 and P(X <= 3 | hi) = 0.025
     assert binom.sf(2, 10, lo) == pytest.approx(0.025) and binom.cdf(3, 10, hi) == pytest.approx(0.025)
-    from symadapt.campaign_metrics import median_ci
+    from symadapt.campaign.metrics import median_ci
 
     # textbook order statistics for n = 100: x_(40), x_(61); P(Binomial(100, 1/2) <= 39) <= 0.025
     assert median_ci(np.arange(1.0, 101.0)) == (40.0, 61.0)
@@ -228,17 +228,18 @@ def test_compare_cli_lists_every_law(tmp_path, capsys):
 def test_gamma_policy_matters_when_b_must_shrink():
     # plant b = 0.2, initial b = 4: with a fixed gamma the estimate b_t comes within 1e-3 of
     # the singularity (huge u); the singularity-avoiding policy (25) keeps |b_t| >= rho |b_{t-1}|
-    from symadapt.campaign_config import BasisKind, LawKind, LawSpec, PlantSpec, ScenarioSpec
+    from symadapt.campaign import LawSpec, PlantSpec, ScenarioSpec
+    from symadapt.registry import BASES, LAWS
 
-    p = PlantSpec(name="small-b", basis=BasisKind.PAPER, theta=(-0.5,), b=0.2)
+    p = PlantSpec(name="small-b", basis=BASES["paper"], theta=(-0.5,), b=0.2)
     s = ScenarioSpec(name="s", initial=(1.5, 4.0, 0.0, 0.0))
     plant = p.build()
     scs = [C.build_scenario(s, 300, 0, 0, r) for r in range(40)]
     out = {}
-    for kind in (LawKind.PAPER, LawKind.PAPER_FIXED_GAIN):
+    for kind in (LAWS["paper"], LAWS["paper-fixed-gain"]):
         law = C.build_law(LawSpec(kind), p, s)
         out[kind] = sa.simulate_batch(plant, law, scs, np.array(s.initial))
-    safe, fixed = out[LawKind.PAPER], out[LawKind.PAPER_FIXED_GAIN]
+    safe, fixed = out[LAWS["paper"]], out[LAWS["paper-fixed-gain"]]
     b = np.abs(safe.estimate[:, :, 1])
     assert np.all(b[:, 1:] >= 0.5 * b[:, :-1])  # rho = 0.5 (default policy)
     assert np.any(safe.gamma[:, 1:] != 1.0)  # the policy acted
@@ -298,3 +299,4 @@ model = "true"
     assert by[("arx2", "lqr-integral")]["tail_max_e"]["max"] < 1.0
     law = C.build_law(cfg.laws[1], cfg.plants[0], cfg.scenarios[0])
     assert law.n_estimate == 2 + 3 + 6
+

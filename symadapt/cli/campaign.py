@@ -6,8 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..campaign import compare_config, make_executor, run
-from ..campaign_config import CampaignConfig, ConfigError, ExecutorKind, load_config
+from ..campaign import CampaignConfig, ConfigError, ExecutorKind, compare_config, load_config, make_executor, run
 
 
 def _executor_args(parser):

@@ -43,6 +43,28 @@ CONFIDENCE = 0.95
 
 
 def run_metrics(batch, plant, *, tail: float, threshold: float, points: int) -> dict:
+    """The per-run metrics of a batch, and the subsampled traces kept for the plots.
+
+    Parameters
+    ----------
+    batch : symadapt.BatchResult
+        The simulated runs.
+    plant : symadapt.Plant
+        The true plant (the parameter errors are measured against it).
+    tail : float
+        Fraction of the horizon of the tail metrics, in (0, 1].
+    threshold : float
+        A run whose |y| or |u| exceeds it counts as diverged.
+    points : int
+        Samples kept per run of ||estimate|| and |e|.
+
+    Returns
+    -------
+    dict
+        One array (over the runs) per name of :data:`METRICS` (continuous metrics NaN for
+        diverged runs), and ``trace_t`` (the sampled times), ``trace_norm``,
+        ``trace_abs_e`` (runs x samples).
+    """
     d = plant.d
     B, T = batch.B, batch.T
     y, u = batch.y, batch.u
@@ -105,7 +127,20 @@ def run_metrics(batch, plant, *, tail: float, threshold: float, points: int) -> 
 
 
 def clopper_pearson(k: int, n: int, confidence: float = CONFIDENCE) -> tuple[float, float]:
-    """Exact (Clopper-Pearson) confidence interval of a binomial proportion k/n."""
+    """Exact (Clopper-Pearson) confidence interval of a binomial proportion k/n.
+
+    Parameters
+    ----------
+    k, n : int
+        Successes (here: diverged runs) out of n trials.
+    confidence : float
+        The coverage.
+
+    Returns
+    -------
+    tuple of float
+        (low, high); (0, 1) when n = 0.
+    """
     from scipy.stats import beta
 
     if n == 0:
@@ -117,9 +152,23 @@ def clopper_pearson(k: int, n: int, confidence: float = CONFIDENCE) -> tuple[flo
 
 
 def median_ci(x: np.ndarray, confidence: float = CONFIDENCE) -> tuple[float, float]:
-    """Distribution-free confidence interval of the median: order statistics x_(j), x_(n-j+1)
-    with j the largest index such that P(Binomial(n, 1/2) < j) <= (1 - confidence)/2 (at least
-    the nominal coverage; NaN when n is too small for it)."""
+    """Distribution-free confidence interval of the median.
+
+    The order statistics x_(j), x_(n-j+1) with j the largest index such that
+    P(Binomial(n, 1/2) < j) <= (1 - confidence)/2 (at least the nominal coverage).
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        The sample (finite values).
+    confidence : float
+        The coverage.
+
+    Returns
+    -------
+    tuple of float
+        (low, high); NaN when n is too small for the coverage.
+    """
     from scipy.stats import binom
 
     n = x.size
@@ -134,8 +183,22 @@ def median_ci(x: np.ndarray, confidence: float = CONFIDENCE) -> tuple[float, flo
 
 
 def summarize(values: np.ndarray, confidence: float = CONFIDENCE) -> dict:
-    """mean with a Student-t confidence interval, median with a distribution-free interval,
-    95th percentile and max of the finite values (NaN when there are none)."""
+    """Statistics of the finite values of a sample.
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        The sample (NaN entries, e.g. diverged runs, are left out).
+    confidence : float
+        The coverage of the intervals.
+
+    Returns
+    -------
+    dict
+        ``n``, ``mean`` with a Student-t interval (``ci_low``, ``ci_high``), ``median`` with
+        a distribution-free interval (``median_ci_low``, ``median_ci_high``), ``p95`` and
+        ``max``; NaN when there are no finite values.
+    """
     from scipy.stats import t as student
 
     x = values[np.isfinite(values)]
@@ -163,6 +226,19 @@ def summarize(values: np.ndarray, confidence: float = CONFIDENCE) -> dict:
 
 
 def aggregate(runs: dict) -> dict:
+    """The aggregates of one cell.
+
+    Parameters
+    ----------
+    runs : dict
+        One array per name of :data:`METRICS`, over the cell's runs.
+
+    Returns
+    -------
+    dict
+        ``n`` (runs), ``failures`` (diverged runs), ``failure_rate`` with its
+        Clopper-Pearson interval ``failure_ci``, and :func:`summarize` of every other metric.
+    """
     n = int(runs["diverged"].size)
     k = int(np.sum(runs["diverged"]))
     out = dict(n=n, failures=k, failure_rate=k / n if n else float("nan"), failure_ci=clopper_pearson(k, n))

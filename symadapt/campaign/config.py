@@ -1,0 +1,514 @@
+"""Reading a campaign: TOML into a validated :class:`~symadapt.campaign.spec.CampaignConfig`.
+
+Scenario fields given as lists expand into a grid (e.g. ``G = [1.0, 3.0]`` gives two
+scenarios). The keys a ``[[laws]]`` table may hold are ``kind``, ``label`` and the options
+of that kind in :data:`symadapt.registry.LAWS`; a ``[[plants]]`` table holds ``name``,
+``basis``, ``theta``, ``b`` and the options of its basis kind in
+:data:`symadapt.registry.BASES` (``N`` for ``linear``, ``degree`` and ``N`` for
+``polynomial``). Every error names the key as written in the file (``scenarios[1].G``,
+``laws[2].forgetting``) and the problem, and is raised while loading: every law is built
+once for every plant and scenario, so nothing runs on a bad file.
+
+Example (examples/campaign.toml ships a complete one)::
+
+    [campaign]
+    name = "demo"
+    runs = 100
+    steps = 500
+
+    [[plants]]
+    name = "section5"
+    basis = "paper"
+    theta = [-0.5]
+    b = 4.0
+
+    [[scenarios]]
+    name = "section5"
+    amplitude = 0.5            # eps of (6): v_t = PRBS of +-amplitude
+    delta_max = 1.0            # D of (7b): delta_t uniform on [0, delta_max]
+    G = [1.0, 3.0]             # g_t = |G sin(omega t)|; a list sweeps
+    omega = 0.6
+    setpoints = [[0, 1.0], [41, 5.0]]
+    initial = [1.5, 0.5, 0.0, 0.0]
+
+    [[laws]]
+    kind = "paper"
+    [[laws]]
+    kind = "rls"
+    forgetting = 0.99
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import sys
+from dataclasses import asdict, replace
+from importlib import resources
+from pathlib import Path
+
+from ..errors import ParameterTypeError, ValidationError
+from ..registry import BASES, LAWS
+from .spec import CampaignConfig, CampaignSettings, LawSpec, PlantSpec, ScenarioSpec, build_law
+
+
+class ConfigError(ValidationError):
+    """A campaign configuration is not admissible (names the key and the problem).
+
+    Parameters
+    ----------
+    parameter : str
+        The key as written in the file, e.g. ``scenarios[1].G``.
+    expected : str
+        What the key must hold.
+    received : object
+        What it holds.
+    """
+
+
+class ConfigTypeError(ParameterTypeError):
+    """A campaign configuration value has the wrong type.
+
+    Parameters
+    ----------
+    parameter : str
+        The key as written in the file.
+    expected : str
+        The type it must have.
+    received : object
+        What it holds.
+    """
+
+
+_NUM = (int, float)
+
+# -- validation helpers ----------------------------------------------------------------------
+
+
+def _type_name(t):
+    if isinstance(t, tuple):
+        return " or ".join(x.__name__ for x in t)
+    return t.__name__
+
+
+def _get(table: dict, key: str, where: str, types, default=None, required=False):
+    if key not in table:
+        if required:
+            raise ConfigError(f"{where}.{key}", "a value (required key missing)", None)
+        return default
+    value = table[key]
+    if isinstance(value, bool) and bool not in (types if isinstance(types, tuple) else (types,)):
+        raise ConfigTypeError(f"{where}.{key}", f"a {_type_name(types)}", value)
+    if not isinstance(value, types):
+        raise ConfigTypeError(f"{where}.{key}", f"a {_type_name(types)}", value)
+    return value
+
+
+def _finite(name, value):
+    if not math.isfinite(float(value)):
+        raise ConfigError(name, "a finite number", value)
+    return float(value)
+
+
+def _unknown(table: dict, allowed, where: str):
+    extra = sorted(set(table) - set(allowed))
+    if extra:
+        raise ConfigError(f"{where}.{extra[0]}", f"one of the keys {', '.join(sorted(allowed))} (unknown key)",
+                          table[extra[0]])
+
+
+def _vector(name, value, length=None):
+    if not isinstance(value, list) or not all(isinstance(x, _NUM) and not isinstance(x, bool) for x in value):
+        raise ConfigTypeError(name, "a list of numbers", value)
+    if length is not None and len(value) != length:
+        raise ConfigError(name, f"a list of {length} numbers", value)
+    return tuple(_finite(f"{name}[{i}]", x) for i, x in enumerate(value))
+
+
+def _checked(build, where: str | None = None):
+    """``build()``, its typed errors turned into config errors; ``where`` prefixes the
+    parameter they name (a builder names its own option, the registry's schema check names
+    ``where.option`` already)."""
+    try:
+        return build()
+    except ParameterTypeError as exc:
+        raise ConfigTypeError(f"{where}.{exc.parameter}" if where else exc.parameter, exc.expected,
+                              exc.received) from None
+    except ValidationError as exc:
+        raise ConfigError(f"{where}.{exc.parameter}" if where else exc.parameter, exc.expected,
+                          exc.received) from None
+
+
+def _kind(registry, table: dict, key: str, where: str, default=None):
+    """The registry kind named by ``table[key]`` (``kind`` of a law, ``basis`` of a plant)."""
+    name = _get(table, key, where, str, default, required=default is None)
+    if name not in registry:
+        raise ConfigError(f"{where}.{key}", "one of " + ", ".join(repr(n) for n in registry.names()), name)
+    return registry[name]
+
+
+# -- tables ----------------------------------------------------------------------------------
+
+_SETTINGS_KEYS = {
+    "name": str,
+    "runs": int,
+    "steps": int,
+    "seed": int,
+    "tail": _NUM,
+    "divergence_threshold": _NUM,
+    "chunk_size": int,
+    "trace_points": int,
+}
+
+
+def _settings(table: dict) -> CampaignSettings:
+    where = "campaign"
+    if not isinstance(table, dict):
+        raise ConfigTypeError(where, "a table", table)
+    _unknown(table, _SETTINGS_KEYS, where)
+    kw = {key: _get(table, key, where, types) for key, types in _SETTINGS_KEYS.items() if key in table}
+    for key in ("runs", "steps", "chunk_size", "trace_points"):
+        if key in kw and kw[key] < 1:
+            raise ConfigError(f"{where}.{key}", "an integer >= 1", kw[key])
+    if "seed" in kw and kw["seed"] < 0:
+        raise ConfigError(f"{where}.seed", "a non-negative integer", kw["seed"])
+    if "tail" in kw and not (0 < kw["tail"] <= 1):
+        raise ConfigError(f"{where}.tail", "a fraction in (0, 1]", kw["tail"])
+    if "divergence_threshold" in kw and not (
+        _finite(f"{where}.divergence_threshold", kw["divergence_threshold"]) > 0
+    ):
+        raise ConfigError(f"{where}.divergence_threshold", "a positive number", kw["divergence_threshold"])
+    return CampaignSettings(**kw)
+
+
+_PLANT_KEYS = {"name": str, "basis": str, "theta": list, "b": _NUM}
+
+
+def _plant(table, i) -> PlantSpec:
+    where = f"plants[{i}]"
+    if not isinstance(table, dict):
+        raise ConfigTypeError(where, "a table", table)
+    basis = _kind(BASES, table, "basis", where, "paper")
+    _unknown(table, (*_PLANT_KEYS, *basis.option_names()), where)
+    given = {k: table[k] for k in basis.option_names() if k in table}
+    options = _checked(lambda: basis.resolve(given, where=where))
+    spec = PlantSpec(name=_get(table, "name", where, str, f"plant{i}"), basis=basis, theta=(), b=1.0,
+                     options=tuple(options.items()))
+    d = _checked(lambda: spec.d, where)  # the basis builder names its own option (N, degree)
+    theta = _vector(f"{where}.theta", _get(table, "theta", where, list, required=True), d)
+    b = _finite(f"{where}.b", _get(table, "b", where, _NUM, required=True))
+    if b == 0:
+        raise ConfigError(f"{where}.b", "a nonzero control gain b != 0 (either sign)", b)
+    return replace(spec, theta=theta, b=b)
+
+
+_SCEN_KEYS = {
+    "name": str,
+    "amplitude": (*_NUM, list),
+    "delta_max": (*_NUM, list),
+    "G": (*_NUM, list),
+    "omega": (*_NUM, list),
+    "prbs_bits": int,
+    "setpoints": list,
+    "initial": list,
+}
+_SWEEPABLE = ("amplitude", "delta_max", "G", "omega")
+
+
+def _sweep(table, key, where) -> list[float]:
+    value = _get(table, key, where, _SCEN_KEYS[key], getattr(ScenarioSpec, key))
+    values = value if isinstance(value, list) else [value]
+    if not values:
+        raise ConfigError(f"{where}.{key}", "a number or a non-empty list of numbers", value)
+    out = []
+    for j, x in enumerate(values):
+        k = f"{where}.{key}" + (f"[{j}]" if isinstance(value, list) else "")
+        if isinstance(x, bool) or not isinstance(x, _NUM):
+            raise ConfigTypeError(k, "a number", x)
+        x = _finite(k, x)
+        if key in ("amplitude", "delta_max", "G") and x < 0:
+            raise ConfigError(k, "a non-negative number (a bound)", x)
+        out.append(x)
+    return out
+
+
+def _setpoints(table, where) -> tuple:
+    sp = _get(table, "setpoints", where, list, [list(p) for p in ScenarioSpec.setpoints])
+    setpoints = []
+    for j, p in enumerate(sp):
+        k = f"{where}.setpoints[{j}]"
+        if (not isinstance(p, list) or len(p) != 2 or isinstance(p[0], bool) or not isinstance(p[0], int)
+                or isinstance(p[1], bool) or not isinstance(p[1], _NUM)):
+            raise ConfigTypeError(k, "a pair [t_start (integer), value]", p)
+        setpoints.append((int(p[0]), _finite(k, p[1])))
+    starts = [p[0] for p in setpoints]
+    if not starts or starts[0] != 0 or any(b <= a for a, b in zip(starts, starts[1:], strict=False)):
+        raise ConfigError(f"{where}.setpoints", "strictly ascending start times beginning at 0", sp)
+    return tuple(setpoints)
+
+
+def _initials(table, where, d_values) -> list[tuple]:
+    init = _get(table, "initial", where, list, list(ScenarioSpec.initial))
+    nested = bool(init) and all(isinstance(r, list) for r in init)
+    initials = []
+    for j, row in enumerate(init if nested else [init]):
+        k = f"{where}.initial" + (f"[{j}]" if nested else "")
+        vec = _vector(k, row)
+        if len(vec) - 3 not in d_values:
+            lengths = " or ".join(str(dv + 3) for dv in sorted(d_values))
+            raise ConfigError(k, f"[theta_1..theta_d, b, D, eps] of length d + 3 = {lengths}", row)
+        dd = len(vec) - 3
+        if vec[dd] == 0:
+            raise ConfigError(k, "a nonzero initial b_0 (12)", vec[dd])
+        if vec[dd + 1] < 0 or vec[dd + 2] < 0:
+            raise ConfigError(k, "non-negative initial D_0 and eps_0", vec)
+        initials.append(vec)
+    return initials
+
+
+def _scenarios(table, i, d_values) -> list[ScenarioSpec]:
+    where = f"scenarios[{i}]"
+    if not isinstance(table, dict):
+        raise ConfigTypeError(where, "a table", table)
+    _unknown(table, _SCEN_KEYS, where)
+    name = _get(table, "name", where, str, f"scenario{i}")
+    grid = {key: _sweep(table, key, where) for key in _SWEEPABLE}
+    bits = _get(table, "prbs_bits", where, int, 10)
+    from ..signals import LFSR_TAPS
+
+    if bits not in LFSR_TAPS:
+        raise ConfigError(f"{where}.prbs_bits", f"one of {sorted(LFSR_TAPS)}", bits)
+    setpoints = _setpoints(table, where)
+    initials = _initials(table, where, d_values)
+    out = []
+    for combo in itertools.product(*grid.values(), range(len(initials))):
+        vals = dict(zip(grid, combo[:-1], strict=True))
+        suffix = ",".join(f"{k}={vals[k]:g}" for k in grid if len(grid[k]) > 1)
+        if len(initials) > 1:
+            suffix += ("," if suffix else "") + f"init{combo[-1]}"
+        out.append(ScenarioSpec(name=name + (f"[{suffix}]" if suffix else ""), prbs_bits=bits,
+                                setpoints=setpoints, initial=initials[combo[-1]], **vals))
+    return out
+
+
+_LAW_KEYS = ("kind", "label")
+
+
+def _law(entry, i) -> LawSpec:
+    where = f"laws[{i}]"
+    if isinstance(entry, str):
+        entry = {"kind": entry}
+    if not isinstance(entry, dict):
+        raise ConfigTypeError(where, "a law name or a table with 'kind'", entry)
+    kind = _kind(LAWS, entry, "kind", where)
+    _unknown(entry, (*_LAW_KEYS, *kind.option_names()), where)
+    label = _get(entry, "label", where, str, kind.name)
+    given = {k: val for k, val in entry.items() if k not in _LAW_KEYS}
+    checked = _checked(lambda: kind.resolve(given, where=where))  # names, types, required options
+    return LawSpec(kind=kind, options=tuple(sorted((k, checked[k]) for k in given)), label=label)
+
+
+def check_law_options(spec: LawSpec, where: str, plants, scenarios) -> None:
+    """Build the law for every plant and scenario (no compilation) to reject impossible
+    option values before anything runs, naming the option.
+
+    Parameters
+    ----------
+    spec : LawSpec
+        The law.
+    where : str
+        How the file names the law (``laws[2]``).
+    plants : sequence of PlantSpec
+        The campaign's plants.
+    scenarios : sequence of ScenarioSpec
+        The campaign's scenarios.
+
+    Raises
+    ------
+    ConfigError
+        An option value the law kind rejects (``where.option``), or a law that cannot be
+        built for one of the plants and scenarios (a design that fails there).
+    ConfigTypeError
+        An option value of a type the law kind rejects.
+    """
+    for plant in plants:
+        built = plant.build()
+        for scen in scenarios:
+            try:
+                _checked(lambda p=plant, s=scen, b=built: build_law(spec, p, s, built_plant=b), where)
+            except (ConfigError, ConfigTypeError):
+                raise
+            except Exception as exc:  # a design that fails on this plant (python-control error)
+                raise ConfigError(where, f"a law that can be built for plant {plant.name!r} and scenario "
+                                  f"{scen.name!r}", f"{type(exc).__name__}: {exc}") from None
+
+
+def _check_horizon(settings: CampaignSettings, scenarios) -> None:
+    if settings.steps < max(s.setpoints[-1][0] for s in scenarios):
+        raise ConfigError("campaign.steps", "a horizon covering every set-point start time", settings.steps)
+
+
+# -- entry points ----------------------------------------------------------------------------
+
+
+def parse_config(data: dict) -> CampaignConfig:
+    """Validate a parsed TOML document into a campaign.
+
+    Parameters
+    ----------
+    data : dict
+        The document: tables ``campaign`` (optional), ``plants``, ``scenarios``, ``laws``.
+
+    Returns
+    -------
+    CampaignConfig
+        The campaign; a scenario with list-valued fields becomes one scenario per
+        combination.
+
+    Raises
+    ------
+    ConfigError
+        A missing, unknown or inadmissible key (the message names it as written).
+    ConfigTypeError
+        A value of the wrong type.
+    """
+    if not isinstance(data, dict):
+        raise ConfigTypeError("config", "a table", data)
+    _unknown(data, ("campaign", "plants", "scenarios", "laws"), "config")
+    settings = _settings(data.get("campaign", {}))
+    for key in ("plants", "scenarios", "laws"):
+        if key not in data:
+            raise ConfigError(key, f"at least one entry in [[{key}]] (required key missing)", None)
+        if not isinstance(data[key], list) or not data[key]:
+            raise ConfigTypeError(key, "a non-empty array of tables", data[key])
+    plants = tuple(_plant(t, i) for i, t in enumerate(data["plants"]))
+    d_values = {p.d for p in plants}
+    if len(d_values) > 1:
+        raise ConfigError("plants", "plants with the same number of basis functions d (the initial estimates "
+                          "are shared)", sorted(d_values))
+    scenarios = tuple(s for i, t in enumerate(data["scenarios"]) for s in _scenarios(t, i, d_values))
+    laws = tuple(_law(t, i) for i, t in enumerate(data["laws"]))
+    for i, spec in enumerate(laws):
+        check_law_options(spec, f"laws[{i}]", plants, scenarios)
+    labels = [law.label for law in laws]
+    dup = sorted({x for x in labels if labels.count(x) > 1})
+    if dup:
+        raise ConfigError("laws", "distinct labels (set 'label' to tell apart two laws of one kind)", dup)
+    _check_horizon(settings, scenarios)
+    return CampaignConfig(settings=settings, plants=plants, scenarios=scenarios, laws=laws)
+
+
+def _toml_data(text: str, origin: str = "") -> dict:
+    if sys.version_info >= (3, 11):
+        import tomllib as toml
+    else:  # pragma: no cover (Python 3.10)
+        import tomli as toml
+    try:
+        return toml.loads(text)
+    except toml.TOMLDecodeError as exc:
+        raise ConfigError("config", "valid TOML", f"{origin}{exc}") from None
+
+
+def load_config(path) -> CampaignConfig:
+    """Read and validate a TOML campaign file: :func:`loads_config` of its text.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Where the TOML document is.
+
+    Returns
+    -------
+    CampaignConfig
+        The campaign the file describes.
+
+    Raises
+    ------
+    ConfigError, ConfigTypeError
+        There is no such file (``config``), or as :func:`loads_config`.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError("config", "an existing TOML file", str(path))
+    return parse_config(_toml_data(path.read_text(), f"{path}: "))
+
+
+def loads_config(text: str) -> CampaignConfig:
+    """Parse and validate TOML text: :func:`parse_config` of the parsed document.
+
+    Parameters
+    ----------
+    text : str
+        A TOML document.
+
+    Returns
+    -------
+    CampaignConfig
+        The campaign, scenario sweeps expanded.
+
+    Raises
+    ------
+    ConfigError
+        The text is not valid TOML (``config``), or as :func:`parse_config`.
+    ConfigTypeError
+        As :func:`parse_config`.
+    """
+    return parse_config(_toml_data(text))
+
+
+def compare_config(*, runs: int | None = None, steps: int | None = None, seed: int | None = None) -> CampaignConfig:
+    """The built-in comparison campaign (``compare.toml`` of this package).
+
+    The Section 5 plant, a b < 0 variant and a small-gain variant b = 0.2 (the initial
+    b = 0.5 overestimates it: b_t must shrink toward the singularity, where the gamma policy
+    (25) matters); the Section 5 scenario, larger disturbances, G = 3, and a wrong-sign
+    initial b; every law and baseline (fixed-gain designs on the initial estimates,
+    linearized at y* = 1).
+
+    Parameters
+    ----------
+    runs, steps, seed : int, optional
+        Replace the file's settings (50 runs of 300 steps, seed 0) when given.
+
+    Returns
+    -------
+    CampaignConfig
+        The campaign.
+
+    Raises
+    ------
+    ConfigError, ConfigTypeError
+        An inadmissible ``runs``, ``steps`` or ``seed`` (named ``campaign.<key>``).
+    """
+    data = _toml_data(resources.files(__package__).joinpath("compare.toml").read_text())
+    overrides = {"runs": runs, "steps": steps, "seed": seed}
+    data["campaign"].update({k: v for k, v in overrides.items() if v is not None})
+    return parse_config(data)
+
+
+def with_settings(config: CampaignConfig, **changes) -> CampaignConfig:
+    """A copy of ``config`` with some campaign settings replaced, validated as when loading.
+
+    Parameters
+    ----------
+    config : CampaignConfig
+        The campaign.
+    **changes
+        Settings of :class:`~symadapt.campaign.spec.CampaignSettings` (``runs=200``,
+        ``chunk_size=8``, ...).
+
+    Returns
+    -------
+    CampaignConfig
+        The copy.
+
+    Raises
+    ------
+    ConfigError, ConfigTypeError
+        An unknown setting or an inadmissible value (named ``campaign.<key>``).
+    """
+    if not isinstance(config, CampaignConfig):
+        raise ParameterTypeError("config", "a CampaignConfig (see load_config / parse_config)", config)
+    settings = _settings({**asdict(config.settings), **changes})
+    _check_horizon(settings, config.scenarios)
+    return replace(config, settings=settings)

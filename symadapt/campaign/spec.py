@@ -1,0 +1,288 @@
+"""What a campaign is: frozen specifications of its plants, scenarios, laws and settings.
+
+A campaign is the product plants x scenarios x laws ("cells"), each cell simulated for
+``runs`` seeded runs of ``steps`` steps. The basis of a plant and the kind of a law are
+kinds of the registry (:data:`symadapt.registry.BASES`, :data:`symadapt.registry.LAWS`):
+a spec holds the :class:`~symadapt.registry.Kind` itself, resolved once when the
+configuration is read (:mod:`symadapt.campaign.config`), and :func:`build_law` builds the
+law of a cell through the registry.
+
+Specs are hashable (they key the per-process cache of compiled loops) and pickle their
+kinds by name, so a process or Dask worker finds the kind in its own registry: a kind
+registered at run time must be registered by a module the workers import as well.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from ..registry import BASES, LAWS, Kind, LawContext
+
+
+@lru_cache(maxsize=64)
+def _basis(kind: Kind, options: tuple):
+    return kind.build(**kind.resolve(dict(options), where="basis"))
+
+
+def _plant_spec(name, basis, theta, b, options):  # unpickling: the kind by name
+    return PlantSpec(name=name, basis=BASES[basis], theta=theta, b=b, options=options)
+
+
+def _law_spec(kind, options, label):  # unpickling: the kind by name
+    return LawSpec(kind=LAWS[kind], options=options, label=label)
+
+
+@dataclass(frozen=True)
+class PlantSpec:
+    """One plant (3) of a campaign: x_{t+1} = theta^T phi(x_t) + b u_t + disturbances.
+
+    Parameters
+    ----------
+    name : str
+        The name shown in tables and files.
+    basis : symadapt.registry.Kind
+        A basis kind of :data:`symadapt.registry.BASES` (e.g. ``BASES["paper"]``).
+    theta : tuple of float
+        The true parameters (length d, the basis size).
+    b : float
+        The true control gain (nonzero, either sign).
+    options : tuple of (str, value) pairs, optional
+        The options of the basis kind (e.g. ``(("N", 2),)`` for ``linear``); options not
+        given take the kind's defaults.
+    """
+
+    name: str
+    basis: Kind
+    theta: tuple
+    b: float
+    options: tuple = ()
+
+    def basis_object(self):
+        """The basis phi of this plant (built once per kind and options).
+
+        Returns
+        -------
+        symadapt.Basis
+            The basis.
+
+        Raises
+        ------
+        ValidationError, ParameterTypeError
+            An option the basis kind rejects (named by the option).
+        """
+        return _basis(self.basis, tuple(self.options))
+
+    @property
+    def d(self) -> int:
+        """The number of basis functions d."""
+        return self.basis_object().d
+
+    def build(self):
+        """The plant object.
+
+        Returns
+        -------
+        symadapt.Plant
+            The plant with this spec's theta, b and basis.
+
+        Raises
+        ------
+        ValidationError
+            Parameters the plant rejects (as :class:`symadapt.Plant`).
+        """
+        from ..plant import Plant
+
+        return Plant(theta=list(self.theta), b=self.b, basis=self.basis_object())
+
+    def __reduce__(self):
+        return _plant_spec, (self.name, self.basis.name, self.theta, self.b, self.options)
+
+
+@dataclass(frozen=True)
+class ScenarioSpec:
+    """The signals of one scenario; each run draws its own PRBS start and delta_t sequence.
+
+    Parameters
+    ----------
+    name : str
+        The scenario's name (sweeps append the swept values, e.g. ``s[G=3]``).
+    amplitude : float
+        eps of (6): v_t is a PRBS of values +-amplitude.
+    delta_max : float
+        D of (7b): delta_t is uniform on [0, delta_max], Delta_t = delta_t g_t.
+    G, omega : float
+        g_t = |G sin(omega t)|.
+    prbs_bits : int
+        The length of the LFSR behind the PRBS.
+    setpoints : tuple of (int, float) pairs
+        The set-point schedule: (start time, value), start times ascending from 0.
+    initial : tuple of float
+        The initial estimate [theta_1..theta_d, b, D, eps] (length d + 3).
+    """
+
+    name: str
+    amplitude: float = 0.5
+    delta_max: float = 1.0
+    G: float = 1.0
+    omega: float = 0.6
+    prbs_bits: int = 10
+    setpoints: tuple = ((0, 1.0), (41, 5.0))
+    initial: tuple = (1.5, 0.5, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class LawSpec:
+    """One law of a campaign: a registry law kind, its options and a label.
+
+    Parameters
+    ----------
+    kind : symadapt.registry.Kind
+        A law kind of :data:`symadapt.registry.LAWS` (e.g. ``LAWS["rls"]``).
+    options : tuple of (str, value) pairs, optional
+        The kind's options as given (options not given take the kind's defaults when the
+        law is built).
+    label : str, optional
+        The name of the law in tables and files (default: the kind's name); it tells two
+        laws of one kind apart.
+    """
+
+    kind: Kind
+    options: tuple = ()
+    label: str | None = None
+
+    def __post_init__(self):
+        if self.label is None:
+            object.__setattr__(self, "label", self.kind.name)
+
+    @property
+    def opts(self) -> dict:
+        """The options as a dict, with ``label`` when it is not the kind's name."""
+        extra = {"label": self.label} if self.label != self.kind.name else {}
+        return {**dict(self.options), **extra}
+
+    def __reduce__(self):
+        return _law_spec, (self.kind.name, self.options, self.label)
+
+
+@dataclass(frozen=True)
+class CampaignSettings:
+    """The ``[campaign]`` table: sizes, seed and the metric settings.
+
+    Parameters
+    ----------
+    name : str
+        The campaign's name (the default output directory is named after it).
+    runs : int
+        Seeded runs per cell.
+    steps : int
+        Steps per run.
+    seed : int
+        The root seed: run r of scenario s uses SeedSequence([seed, s, r]).
+    tail : float
+        Fraction of the horizon used for the tail metrics, in (0, 1].
+    divergence_threshold : float
+        A run whose |y| or |u| exceeds this counts as diverged (as does a non-finite state).
+    chunk_size : int
+        Runs per task handed to the executor (results do not depend on it).
+    trace_points : int
+        Samples kept per run of ||estimate|| and |e| for the plots.
+    """
+
+    name: str = "campaign"
+    runs: int = 20
+    steps: int = 200
+    seed: int = 0
+    tail: float = 0.2
+    divergence_threshold: float = 1e6
+    chunk_size: int = 64
+    trace_points: int = 200
+
+
+@dataclass(frozen=True)
+class CampaignConfig:
+    """A validated campaign: settings and the plants, scenarios and laws of its cells.
+
+    Parameters
+    ----------
+    settings : CampaignSettings
+        The ``[campaign]`` table.
+    plants : tuple of PlantSpec
+        The plants (all of one basis size d).
+    scenarios : tuple of ScenarioSpec
+        The scenarios, sweeps expanded.
+    laws : tuple of LawSpec
+        The laws (distinct labels).
+    """
+
+    settings: CampaignSettings
+    plants: tuple
+    scenarios: tuple
+    laws: tuple
+
+    @property
+    def cells(self) -> list[tuple[int, int, int]]:
+        """(plant index, scenario index, law index) for every cell, in a fixed order."""
+        return list(itertools.product(range(len(self.plants)), range(len(self.scenarios)), range(len(self.laws))))
+
+
+def law_context(plant: PlantSpec, scenario: ScenarioSpec, *, built_plant=None) -> LawContext:
+    """What a law kind may know of a cell.
+
+    The bounds 'known in advance' (a fixed dead zone) are the scenario's true eps =
+    ``amplitude`` and D = ``delta_max``; the initial estimate is the scenario's; fixed-gain
+    designs linearize at the first set-point.
+
+    Parameters
+    ----------
+    plant : PlantSpec
+        The cell's plant.
+    scenario : ScenarioSpec
+        The cell's scenario.
+    built_plant : symadapt.Plant, optional
+        ``plant.build()`` when the caller has it already.
+
+    Returns
+    -------
+    symadapt.registry.LawContext
+        The context handed to the law kind's builder.
+    """
+    return LawContext(d=plant.d, plant=built_plant if built_plant is not None else plant.build(),
+                      initial=np.array(scenario.initial), eps_bound=scenario.amplitude,
+                      D_bound=scenario.delta_max, setpoint=scenario.setpoints[0][1])
+
+
+def build_law(spec: LawSpec, plant: PlantSpec, scenario: ScenarioSpec, *, built_plant=None):
+    """The law object of a cell, built by the registry (``LAWS.build``).
+
+    Parameters
+    ----------
+    spec : LawSpec
+        The law: its kind and options.
+    plant : PlantSpec
+        The cell's plant (kinds using prior knowledge, e.g. a box around the true
+        parameters or an oracle design, read it).
+    scenario : ScenarioSpec
+        The cell's scenario (bounds, initial estimate, first set-point: see
+        :func:`law_context`).
+    built_plant : symadapt.Plant, optional
+        ``plant.build()`` when the caller has it already.
+
+    Returns
+    -------
+    symadapt.EstimatorLaw or symadapt.baselines.linearized.FixedGainController
+        What the kind's builder returns.
+
+    Raises
+    ------
+    ValidationError, ParameterTypeError
+        An option value the kind rejects (named by the option, without the ``laws[i].``
+        prefix the configuration adds).
+    """
+    context = law_context(plant, scenario, built_plant=built_plant)
+    # list options are stored as tuples (a spec is hashable); the schema takes them as lists
+    options = {k: list(v) if isinstance(v, tuple) else v for k, v in spec.options}
+    return LAWS.build(spec.kind.name, options, context=context)
