@@ -300,3 +300,49 @@ model = "true"
     law = C.build_law(cfg.laws[1], cfg.plants[0], cfg.scenarios[0])
     assert law.n_estimate == 2 + 3 + 6
 
+
+def test_a_law_kind_registered_here_runs_in_a_campaign():
+    # the registry is open: a kind registered by the user (here, in this test only) is a
+    # campaign law kind at once, its option schema checks the file, and it runs
+    from symadapt.baselines.laws import NormalizedGradient
+    from symadapt.campaign import ConfigError, ConfigTypeError
+    from symadapt.gain import FixedGain
+    from symadapt.registry import LAWS, Option
+
+    def build(ctx, gamma):
+        return NormalizedGradient(ctx.d, gain=FixedGain(gamma))
+
+    text = SMALL.split("[[laws]]")[0] + """
+[[laws]]
+kind = "my-gradient"
+[[laws]]
+kind = "my-gradient"
+gamma = 0.5
+label = "mine-0.5"
+[[laws]]
+kind = "gradient"
+gamma = 0.7
+"""
+    kind = LAWS.register("my-gradient", build, options=(Option("gamma", float, 0.7, "the fixed gain"),),
+                         help="a normalized gradient registered by a test")
+    try:
+        cfg = loads_config(text)
+        assert cfg.laws[0].kind is kind and cfg.laws[0].label == "my-gradient"
+        assert cfg.laws[1].opts == {"gamma": 0.5, "label": "mine-0.5"}
+        res = C.run(cfg)
+        # the same law as the built-in gradient with gamma 0.7: the same runs, bit for bit
+        mine, builtin = (res.runs["cell"] % 3 == 0), (res.runs["cell"] % 3 == 2)
+        for k in ("rms_e", "max_norm", "diverged"):
+            np.testing.assert_array_equal(res.runs[k][mine], res.runs[k][builtin], err_msg=k)
+        assert not np.array_equal(res.runs["rms_e"][res.runs["cell"] % 3 == 1], res.runs["rms_e"][mine])
+        assert "mine-0.5" in res.table()
+        with pytest.raises(ConfigError, match=r"laws\[0\]\.sigma: expected one of the keys gamma, kind, label"):
+            loads_config(text.replace('kind = "my-gradient"\n', 'kind = "my-gradient"\nsigma = 0.1\n', 1))
+        with pytest.raises(ConfigTypeError, match=r"laws\[1\]\.gamma: expected a number"):
+            loads_config(text.replace("gamma = 0.5", 'gamma = "fast"'))
+        with pytest.raises(ConfigError, match=r"laws\[1\]\.gamma: expected a number in the open interval"):
+            loads_config(text.replace("gamma = 0.5", "gamma = 2.5"))
+    finally:
+        del LAWS.kinds["my-gradient"]
+    with pytest.raises(ConfigError, match=r"laws\[0\]\.kind: expected one of 'paper'"):
+        loads_config(text)
