@@ -12,7 +12,39 @@ from .errors import NonFiniteError, ParameterTypeError, ShapeError, ValidationEr
 
 
 def real_scalar(name: str, value: Any) -> float:
-    """Return ``value`` as a finite Python float, or raise naming ``name``."""
+    """Return ``value`` as a finite Python float, or raise naming ``name``.
+
+    Parameters
+    ----------
+    name : str
+        The parameter name used in the error message.
+    value : object
+        A Python int or float, a NumPy integer or floating scalar, or a 0-d array of one;
+        ``bool`` (Python or NumPy) is refused.
+
+    Returns
+    -------
+    float
+        ``float(value)``.
+
+    Raises
+    ------
+    ParameterTypeError
+        ``value`` is not a real number (a bool, a string, an array of more than one
+        entry, ...).
+    NonFiniteError
+        ``value`` is NaN or infinite.
+
+    Examples
+    --------
+    >>> from symadapt._validate import real_scalar
+    >>> real_scalar("b", 4)
+    4.0
+    >>> real_scalar("b", True)
+    Traceback (most recent call last):
+    ...
+    symadapt.errors.ParameterTypeError: b: expected a real number, received True
+    """
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
         if isinstance(value, np.ndarray) and value.shape == ():
             return real_scalar(name, value.item())
@@ -24,6 +56,39 @@ def real_scalar(name: str, value: Any) -> float:
 
 
 def in_open_interval(name: str, value: Any, low: float, high: float) -> float:
+    """Return ``value`` as a finite float in the open interval (``low``, ``high``).
+
+    Parameters
+    ----------
+    name : str
+        The parameter name used in the error message.
+    value : object
+        The value, checked as by :func:`real_scalar`.
+    low, high : float
+        The excluded ends of the interval.
+
+    Returns
+    -------
+    float
+        ``float(value)``.
+
+    Raises
+    ------
+    ParameterTypeError, NonFiniteError
+        As :func:`real_scalar`.
+    ValidationError
+        ``value <= low`` or ``value >= high``.
+
+    Examples
+    --------
+    >>> from symadapt._validate import in_open_interval
+    >>> in_open_interval("gamma", 1.5, 0.0, 2.0)
+    1.5
+    >>> in_open_interval("gamma", 2.0, 0.0, 2.0)
+    Traceback (most recent call last):
+    ...
+    symadapt.errors.ValidationError: gamma: expected a number in the open interval (0, 2), received 2.0
+    """
     out = real_scalar(name, value)
     if not (low < out < high):
         raise ValidationError(name, f"a number in the open interval ({low:g}, {high:g})", value)
@@ -31,6 +96,39 @@ def in_open_interval(name: str, value: Any, low: float, high: float) -> float:
 
 
 def positive_int(name: str, value: Any, *, minimum: int = 1) -> int:
+    """Return ``value`` as a Python int >= ``minimum``.
+
+    Parameters
+    ----------
+    name : str
+        The parameter name used in the error message.
+    value : object
+        A Python or NumPy integer (``bool`` and floats such as ``2.0`` are refused).
+    minimum : int
+        The smallest admissible value (default 1; 0 admits non-negative integers).
+
+    Returns
+    -------
+    int
+        ``int(value)``.
+
+    Raises
+    ------
+    ParameterTypeError
+        ``value`` is not an integer.
+    ValidationError
+        ``value < minimum``.
+
+    Examples
+    --------
+    >>> from symadapt._validate import positive_int
+    >>> positive_int("N", 2)
+    2
+    >>> positive_int("N", 0)
+    Traceback (most recent call last):
+    ...
+    symadapt.errors.ValidationError: N: expected an integer >= 1, received 0
+    """
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
         raise ParameterTypeError(name, f"an integer >= {minimum}", value)
     if value < minimum:
@@ -39,10 +137,42 @@ def positive_int(name: str, value: Any, *, minimum: int = 1) -> int:
 
 
 def finite_array(name: str, value: Any, *, shape: tuple[int | None, ...] | None = None) -> np.ndarray:
-    """Return ``value`` as a float64 array with the given shape (None = any length).
+    """Return ``value`` as a float64 array of finite values with the given shape.
 
-    Raises ShapeError for the wrong number of dimensions or lengths and NonFiniteError for
-    NaN or infinity, naming the first offending index.
+    Parameters
+    ----------
+    name : str
+        The parameter name used in the error message.
+    value : array_like
+        Anything ``numpy.array(value, dtype=float64)`` converts (always a new array).
+    shape : tuple of (int or None), optional
+        The required shape; ``None`` in a position admits any length there. Without it
+        any shape is accepted.
+
+    Returns
+    -------
+    numpy.ndarray
+        The float64 array.
+
+    Raises
+    ------
+    ParameterTypeError
+        ``value`` cannot be converted to an array of real numbers (a string, a ragged
+        list, complex values, ...).
+    ShapeError
+        The number of dimensions or a length differs from ``shape``.
+    NonFiniteError
+        An entry is NaN or infinite; the message names the first offending index.
+
+    Examples
+    --------
+    >>> from symadapt._validate import finite_array
+    >>> finite_array("x0", [1, 2], shape=(2,))
+    array([1., 2.])
+    >>> finite_array("x0", [1.0, float("inf")])
+    Traceback (most recent call last):
+    ...
+    symadapt.errors.NonFiniteError: x0: expected finite values, received inf at index 1
     """
     try:
         arr = np.array(value, dtype=np.float64)
@@ -61,6 +191,36 @@ def finite_array(name: str, value: Any, *, shape: tuple[int | None, ...] | None 
 
 
 def enum_member(name: str, value: Any, kind: type[enum.Enum]) -> enum.Enum:
+    """Return ``value`` if it is a member of the Enum ``kind``.
+
+    The member's value (a string such as ``"auto"``) is not accepted in its place.
+
+    Parameters
+    ----------
+    name : str
+        The parameter name used in the error message.
+    value : object
+        The candidate member.
+    kind : type
+        The Enum class.
+
+    Returns
+    -------
+    enum.Enum
+        ``value`` itself.
+
+    Raises
+    ------
+    ParameterTypeError
+        ``value`` is not a member of ``kind`` (the message lists the members).
+
+    Examples
+    --------
+    >>> from symadapt._validate import enum_member
+    >>> from symadapt.law import Variant
+    >>> enum_member("variant", Variant.PRINTED, Variant)
+    <Variant.PRINTED: 'printed'>
+    """
     if isinstance(value, kind):
         return value
     names = ", ".join(f"{kind.__name__}.{m.name}" for m in kind)
@@ -68,7 +228,33 @@ def enum_member(name: str, value: Any, kind: type[enum.Enum]) -> enum.Enum:
 
 
 def past_outputs(name: str, value: Any, N: int) -> np.ndarray:
-    """Initial past outputs x_0 = [y_0, ..., y_{1-N}] (zeros when ``value`` is None)."""
+    """Initial past outputs x_0 = [y_0, y_{-1}, ..., y_{1-N}], newest first (docs/conventions.md).
+
+    Parameters
+    ----------
+    name : str
+        The parameter name used in the error message (``"x0"`` at the call sites).
+    value : array_like or None
+        The N past outputs; None gives zeros.
+    N : int
+        Number of past outputs.
+
+    Returns
+    -------
+    numpy.ndarray
+        The (N,) float64 array.
+
+    Raises
+    ------
+    ParameterTypeError, ShapeError, NonFiniteError
+        As :func:`finite_array` with ``shape=(N,)``.
+
+    Examples
+    --------
+    >>> from symadapt._validate import past_outputs
+    >>> past_outputs("x0", None, 2)
+    array([0., 0.])
+    """
     if value is None:
         return np.zeros(N)
     return finite_array(name, value, shape=(N,))

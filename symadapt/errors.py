@@ -8,11 +8,28 @@ from __future__ import annotations
 
 
 class SymadaptError(Exception):
-    """Base class of every error symadapt raises on purpose."""
+    """Base class of every error symadapt raises on purpose.
+
+    Catch it to handle any of the package's typed errors at once; each concrete error is
+    also a subclass of the matching built-in (``ValueError``, ``TypeError``,
+    ``RuntimeError`` or ``NotImplementedError``).
+    """
 
 
 class ValidationError(SymadaptError, ValueError):
     """A value given to a public function is not admissible.
+
+    The message reads ``PARAMETER: expected WHAT, received VALUE`` (docs/conventions.md).
+
+    Parameters
+    ----------
+    parameter : str
+        Name of the offending parameter, as the user spelt it.
+    expected : str
+        What the parameter must be.
+    received : object
+        What was passed: a string is shown as it is (a description), any other value by
+        its ``repr``; either is cut to 80 characters.
 
     Attributes
     ----------
@@ -22,6 +39,15 @@ class ValidationError(SymadaptError, ValueError):
         What the parameter must be.
     received : str
         A short rendering of what was passed.
+
+    Examples
+    --------
+    >>> from symadapt.errors import ValidationError
+    >>> err = ValidationError("gamma", "a number in the open interval (0, 2)", 2.5)
+    >>> str(err)
+    'gamma: expected a number in the open interval (0, 2), received 2.5'
+    >>> err.parameter, err.received, isinstance(err, ValueError)
+    ('gamma', '2.5', True)
     """
 
     def __init__(self, parameter: str, expected: str, received: object):
@@ -32,15 +58,46 @@ class ValidationError(SymadaptError, ValueError):
 
 
 class ShapeError(ValidationError):
-    """An array has the wrong number of dimensions or the wrong length."""
+    """An array has the wrong number of dimensions or the wrong length.
+
+    A subclass of :class:`ValidationError`, built with the same arguments.
+    """
 
 
 class NonFiniteError(ValidationError):
-    """An array holds NaN or infinity where finite values are required."""
+    """A value holds NaN or infinity where finite values are required.
+
+    A subclass of :class:`ValidationError`, built with the same arguments; for an array
+    ``received`` names the first offending index.
+    """
 
 
 class ParameterTypeError(SymadaptError, TypeError):
-    """A parameter has the wrong type (for example a string where an Enum is required)."""
+    """A parameter has the wrong type (for example a string where an Enum is required).
+
+    A subclass of ``TypeError`` (not of :class:`ValidationError`); the message reads
+    ``PARAMETER: expected WHAT, received VALUE``.
+
+    Parameters
+    ----------
+    parameter : str
+        Name of the offending parameter.
+    expected : str
+        What the parameter must be.
+    received : object
+        What was passed (a string as it is, anything else by ``repr``; cut to 80 characters).
+
+    Attributes
+    ----------
+    parameter, expected, received : str
+        As for :class:`ValidationError`.
+
+    Examples
+    --------
+    >>> from symadapt.errors import ParameterTypeError
+    >>> str(ParameterTypeError("backend", "one of Backend.AUTO, Backend.COMPILED", "auto"))
+    'backend: expected one of Backend.AUTO, Backend.COMPILED, received auto'
+    """
 
     def __init__(self, parameter: str, expected: str, received: object):
         self.parameter = parameter
@@ -50,11 +107,19 @@ class ParameterTypeError(SymadaptError, TypeError):
 
 
 class MissingBoundError(ValidationError):
-    """A law needs a bound (eps, D, a parameter box, ...) that was not given."""
+    """A law needs prior knowledge (eps, D, a parameter box, a reference, ...) that was not given.
+
+    A subclass of :class:`ValidationError`; ``received`` is ``None``.
+    """
 
 
 class CompilerUnavailable(SymadaptError, RuntimeError):
-    """No working C compiler was found for the compiled batch path."""
+    """No working C compiler was found, or compiling the closed-loop step failed.
+
+    Raised by the compiled batch path (``simulate_batch(..., backend=Backend.COMPILED)``);
+    the message is the reason (no compiler among ``$CC``, cc, gcc, clang, or the
+    compiler's error output). A subclass of ``RuntimeError``.
+    """
 
 
 class SymadaptWarning(UserWarning):
@@ -62,7 +127,11 @@ class SymadaptWarning(UserWarning):
 
 
 class CompilerWarning(SymadaptWarning, RuntimeWarning):
-    """The compiled path is not available; the slower CasADi evaluation is used instead."""
+    """The compiled path is not available; the slower CasADi evaluation is used instead.
+
+    Issued by ``simulate_batch(..., backend=Backend.AUTO)`` when compilation raised
+    :class:`CompilerUnavailable`.
+    """
 
 
 def _render(value: object) -> str:
