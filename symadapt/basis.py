@@ -24,10 +24,34 @@ _PROBE_SCALES = (0.0, 1.0, -1.0, 0.5, -3.0, 10.0, -100.0)
 
 @dataclass(frozen=True, eq=False)
 class Basis:
-    """phi(x) with x the vector of N past outputs.
+    """phi(x) of (2): d basis functions of the vector x of N past outputs.
 
     Use :meth:`paper`, :meth:`linear`, :meth:`polynomial` or :meth:`from_callable`
-    rather than the constructor.
+    rather than the constructor: the constructor checks nothing, while
+    :meth:`from_callable` checks the shape and that phi is finite at a few probe states.
+    Instances are frozen and compare by identity.
+
+    Parameters
+    ----------
+    name : str
+        A short name (used in the name of :attr:`function`, e.g. ``phi_paper``).
+    N : int
+        Number of past outputs, the length of ``x``.
+    d : int
+        Number of basis functions, the length of ``expr``.
+    x : casadi.SX
+        The (N, 1) symbol of the past outputs, newest first (docs/conventions.md).
+    expr : casadi.SX
+        The dense (d, 1) expression phi(x) of ``x``.
+
+    Examples
+    --------
+    >>> import symadapt as sa
+    >>> phi = sa.Basis.paper()
+    >>> phi
+    Basis(name='paper', N=1, d=1)
+    >>> phi([2.0])                      # 2^3 / (1 + 2^2)
+    array([1.6])
     """
 
     name: str
@@ -68,11 +92,39 @@ class Basis:
         return cs.vertcat(y, x[: N - 1]) if N > 1 else y
 
     def at(self, x: cs.SX) -> cs.SX:
-        """phi(x) as an expression of ``x`` (the basis expression with its symbol replaced)."""
+        """phi(x) as an expression of ``x`` (the basis expression with its symbol replaced).
+
+        Parameters
+        ----------
+        x : casadi.SX
+            An (N, 1) expression, e.g. x_{t-1} or x_t.
+
+        Returns
+        -------
+        casadi.SX
+            The (d, 1) expression phi(x) (2).
+        """
         return cs.substitute(self.expr, self.x, x)
 
     def __call__(self, x):
-        """phi evaluated on a CasADi symbol/expression or a numeric vector of length N."""
+        """phi(x) (2), evaluated on a CasADi symbol/expression or a numeric vector of length N.
+
+        Parameters
+        ----------
+        x : casadi.SX, casadi.MX or array_like
+            The N past outputs.
+
+        Returns
+        -------
+        casadi.SX, casadi.MX or numpy.ndarray
+            For a CasADi argument the result of calling :attr:`function` on it (same type);
+            for a numeric one the (d,) float64 array.
+
+        Raises
+        ------
+        ParameterTypeError, ShapeError, NonFiniteError
+            A numeric ``x`` that is not a finite real vector of length N.
+        """
         if isinstance(x, (cs.SX, cs.MX)):
             return self._function(x)
         arr = v.finite_array("x", x, shape=(self.N,))
@@ -81,20 +133,80 @@ class Basis:
     # -- built-ins -------------------------------------------------------------------
     @classmethod
     def paper(cls) -> "Basis":
-        """The Section 5 basis phi(y) = y^3 / (1 + y^2)  (N = 1, d = 1)."""
+        """The Section 5 basis phi(y) = y^3 / (1 + y^2)  (N = 1, d = 1), named ``"paper"``.
+
+        Returns
+        -------
+        Basis
+            The basis; it satisfies the sector bound (5) with k_1 = 1, k_0 = 0.
+        """
         return cls.from_callable(lambda x: x[0] ** 3 / (1 + x[0] ** 2), N=1, name="paper")
 
     @classmethod
     def linear(cls, N: int = 1) -> "Basis":
-        """phi(x) = x: the linear ARX-type model (N = d)."""
+        """phi(x) = x: the linear ARX-type model (d = N), named ``"linear{N}"``.
+
+        Parameters
+        ----------
+        N : int
+            Number of past outputs (>= 1).
+
+        Returns
+        -------
+        Basis
+            The basis.
+
+        Raises
+        ------
+        ParameterTypeError
+            ``N`` is not an integer.
+        ValidationError
+            ``N < 1``.
+
+        Examples
+        --------
+        >>> import symadapt as sa
+        >>> sa.Basis.linear(2)([1.0, -3.0])
+        array([ 1., -3.])
+        """
         N = v.positive_int("N", N)
         return cls.from_callable(lambda x: x, N=N, name=f"linear{N}")
 
     @classmethod
     def polynomial(cls, degree: int, *, N: int = 1, constant: bool = False) -> "Basis":
-        """phi(x) = [x_i^k for i < N, 1 <= k <= degree] (+ a constant 1 if asked).
+        """phi(x) = [x_i^k for i < N, 1 <= k <= degree], optionally preceded by a constant 1.
 
-        For degree >= 2 this grows faster than linear, (C2) rather than (C1).
+        The entries are ordered by past output, then by power: ``[x_0, x_0^2, ...,
+        x_1, ...]``; d = N degree (+ 1 with ``constant``). For degree >= 2 this grows
+        faster than linear, (C2) rather than (C1), so (5) does not hold.
+
+        Parameters
+        ----------
+        degree : int
+            The highest power (>= 1).
+        N : int
+            Number of past outputs (>= 1).
+        constant : bool
+            Put a constant term 1 first.
+
+        Returns
+        -------
+        Basis
+            The basis, named ``"poly{degree}n{N}"`` (with a trailing ``c`` for ``constant``).
+
+        Raises
+        ------
+        ParameterTypeError
+            ``degree`` or ``N`` is not an integer.
+        ValidationError
+            ``degree < 1`` or ``N < 1``.
+
+        Examples
+        --------
+        >>> import symadapt as sa
+        >>> phi = sa.Basis.polynomial(2, N=2, constant=True)
+        >>> phi.d, phi([1.0, 2.0])
+        (5, array([1., 1., 1., 2., 4.]))
         """
         degree = v.positive_int("degree", degree)
         N = v.positive_int("N", N)
@@ -111,9 +223,47 @@ class Basis:
     def from_callable(cls, fn: Callable, *, N: int, d: int | None = None, name: str = "user") -> "Basis":
         """Build a basis from ``fn(x)`` working on a CasADi SX column of length N.
 
-        ``fn`` must return a CasADi expression (or a list/tuple of them) with d entries;
-        when ``d`` is given the size is checked against it. The result is evaluated at a
-        few probe states and must be finite there.
+        ``fn`` is called once on the symbol ``x``. It must return a CasADi SX expression
+        with d entries (a column, or a row that is transposed), a list/tuple of them, or a
+        plain number (d = 1). The result is densified and evaluated at a few probe states
+        (multiples of ``linspace(1, 2, N)`` by 0, 1, -1, 0.5, -3, 10 and -100), where
+        it must be finite.
+
+        Parameters
+        ----------
+        fn : callable
+            ``fn(x) -> expression``, x a ``casadi.SX`` of shape (N, 1).
+        N : int
+            Number of past outputs (>= 1).
+        d : int, optional
+            The expected number of basis functions; checked when given.
+        name : str
+            A short name for the basis.
+
+        Returns
+        -------
+        Basis
+            The basis.
+
+        Raises
+        ------
+        ParameterTypeError
+            ``N`` or ``d`` is not an integer; ``fn`` is not callable, raises on CasADi
+            symbols, or returns something that is not an SX expression.
+        ValidationError
+            ``N < 1`` or ``d < 1``.
+        ShapeError
+            The result is not a column of at least one value, or has not ``d`` entries.
+        NonFiniteError
+            phi is NaN or infinite at a probe state (e.g. ``1 / x[0]`` at x = 0).
+
+        Examples
+        --------
+        >>> import casadi as cs
+        >>> import symadapt as sa
+        >>> phi = sa.Basis.from_callable(lambda x: [x[0], cs.tanh(x[0])], N=1, name="tanh")
+        >>> phi.d, phi([0.0])
+        (2, array([0., 0.]))
         """
         N = v.positive_int("N", N)
         if d is not None:

@@ -22,10 +22,43 @@ from .errors import NonFiniteError, ParameterTypeError, ShapeError, ValidationEr
 
 @dataclass(frozen=True, eq=False)
 class Plant:
-    """The plant (3): parameters ``theta`` (d), ``b`` (nonzero, either sign), a ``basis``.
+    """The plant (3): y_t = f(x_{t-1}) + b u_{t-1} + v_t + Delta_t, with f = theta^T phi by default.
 
-    ``true_f`` is an optional callable on a CasADi SX vector x (length N) returning the true
-    f(x) of (1); when omitted, f = theta^T phi(x).
+    Frozen; compares by identity. ``theta`` is stored as a float64 array and ``b`` as a
+    float after validation.
+
+    Parameters
+    ----------
+    theta : array_like
+        The true parameter vector theta of (2), length ``basis.d`` (a scalar is accepted
+        for d = 1).
+    b : float
+        The control gain b of (1), nonzero, either sign.
+    basis : Basis
+        The basis phi (2).
+    true_f : callable, optional
+        ``true_f(x)`` on the basis symbol x (a ``casadi.SX`` of length N), returning the
+        true f(x) of (1) as a scalar SX expression (or a number). When omitted,
+        f = theta^T phi(x); when given, the mismatch f - theta^T phi (4) is added to the
+        scenario's Delta_t.
+
+    Raises
+    ------
+    ParameterTypeError
+        ``basis`` is not a Basis; ``theta`` or ``b`` is not real; ``true_f`` is not callable.
+    ShapeError
+        ``theta`` has not d entries; ``true_f`` does not return a scalar SX expression.
+    NonFiniteError
+        ``theta`` or ``b`` is NaN or infinite; ``true_f`` is not finite at x = 0.
+    ValidationError
+        ``b == 0``.
+
+    Examples
+    --------
+    >>> import symadapt as sa
+    >>> plant = sa.Plant(theta=[-0.5], b=4.0, basis=sa.Basis.paper())
+    >>> plant.parameters, plant.true_extended(eps=0.5, D=1.0)
+    (array([-0.5,  4. ]), array([-0.5,  4. ,  1. ,  0.5]))
     """
 
     theta: np.ndarray
@@ -64,18 +97,48 @@ class Plant:
 
     @property
     def N(self) -> int:
+        """Number of past outputs in x (the basis's N)."""
         return self.basis.N
 
     @property
     def d(self) -> int:
+        """Number of basis functions, the length of theta (the basis's d)."""
         return self.basis.d
 
     def f_expression(self, x: cs.SX) -> cs.SX:
-        """The true f(x) of (1) as an expression of ``x`` (substituted into the basis symbol)."""
+        """The true f(x) of (1) as an expression of ``x`` (substituted for the basis symbol).
+
+        Parameters
+        ----------
+        x : casadi.SX
+            An (N, 1) expression of past outputs.
+
+        Returns
+        -------
+        casadi.SX
+            The scalar f(x): ``true_f`` when given, else theta^T phi(x).
+        """
         return cs.substitute(self._f_expr, self.basis.x, x)
 
     def output_expression(self, x: cs.SX, u: cs.SX, v_t: cs.SX, delta_t: cs.SX) -> cs.SX:
-        """y_t = f(x_{t-1}) + b u_{t-1} + v_t + Delta_t   (1), (3)."""
+        """y_t = f(x_{t-1}) + b u_{t-1} + v_t + Delta_t   (1), (3).
+
+        Parameters
+        ----------
+        x : casadi.SX
+            x_{t-1} = [y_{t-1}, ..., y_{t-N}] (length N).
+        u : casadi.SX
+            u_{t-1}.
+        v_t : casadi.SX
+            The disturbance v_t (6).
+        delta_t : casadi.SX
+            The unmodeled term Delta_t (7).
+
+        Returns
+        -------
+        casadi.SX
+            The scalar y_t.
+        """
         return self.f_expression(x) + self.b * u + v_t + delta_t
 
     @property
@@ -84,5 +147,19 @@ class Plant:
         return np.concatenate([self.theta, [self.b]])
 
     def true_extended(self, eps: float, D: float) -> np.ndarray:
-        """The extended true vector [theta, b, D, eps] of (19)/(26) for given bounds."""
+        """The extended true vector [theta, b, D, eps] of (19)/(26) for given bounds.
+
+        Parameters
+        ----------
+        eps : float
+            The bound eps on |v_t| (6).
+        D : float
+            The bound D on delta_t (7b).
+
+        Returns
+        -------
+        numpy.ndarray
+            The (d + 3,) vector, the reference point of V_t (26). The bounds are not
+            checked.
+        """
         return np.concatenate([self.theta, [self.b, D, eps]])

@@ -26,7 +26,40 @@ LFSR_TAPS: dict[int, tuple[int, ...]] = {
 
 
 def lfsr_bits(nbits: int, length: int, *, state: int = 1) -> np.ndarray:
-    """``length`` output bits (0/1) of the n-bit maximal-length LFSR started at ``state``."""
+    """``length`` output bits (0/1) of the n-bit maximal-length Fibonacci LFSR started at ``state``.
+
+    Each step outputs the lowest bit of the register, then shifts it right and feeds the XOR
+    of the tap bits of :data:`LFSR_TAPS` into the highest bit; the output repeats with
+    period 2^n - 1.
+
+    Parameters
+    ----------
+    nbits : int
+        The register length n, a key of :data:`LFSR_TAPS` (2..20).
+    length : int
+        Number of bits to produce (>= 0).
+    state : int
+        The nonzero start state, 0 < state < 2^n.
+
+    Returns
+    -------
+    numpy.ndarray
+        The (length,) int8 array of 0/1 bits.
+
+    Raises
+    ------
+    ParameterTypeError
+        ``nbits`` or ``length`` is not an integer.
+    ValidationError
+        ``nbits < 2`` or without taps in :data:`LFSR_TAPS`, ``length < 0``, or ``state``
+        is not an integer in (0, 2^n).
+
+    Examples
+    --------
+    >>> from symadapt.signals import lfsr_bits
+    >>> lfsr_bits(3, 8)
+    array([1, 0, 0, 1, 0, 1, 1, 1], dtype=int8)
+    """
     nbits = val.positive_int("nbits", nbits, minimum=2)
     if nbits not in LFSR_TAPS:
         raise ValidationError("nbits", f"one of {sorted(LFSR_TAPS)}", nbits)
@@ -47,7 +80,36 @@ def lfsr_bits(nbits: int, length: int, *, state: int = 1) -> np.ndarray:
 
 
 def lfsr_period(nbits: int, *, state: int = 1) -> int:
-    """Number of steps until the LFSR returns to ``state`` (2^n - 1 for maximal taps)."""
+    """Number of steps until the n-bit LFSR of :func:`lfsr_bits` returns to ``state``.
+
+    2^n - 1 for the maximal-length taps of :data:`LFSR_TAPS` (the loop gives up after
+    2^n + 1 steps).
+
+    Parameters
+    ----------
+    nbits : int
+        The register length n, a key of :data:`LFSR_TAPS`.
+    state : int
+        The start state (not checked; use a nonzero value below 2^n).
+
+    Returns
+    -------
+    int
+        The period.
+
+    Raises
+    ------
+    ParameterTypeError
+        ``nbits`` is not an integer.
+    ValidationError
+        ``nbits < 2`` or ``nbits`` has no taps in :data:`LFSR_TAPS`.
+
+    Examples
+    --------
+    >>> from symadapt.signals import lfsr_period
+    >>> lfsr_period(10)
+    1023
+    """
     nbits = val.positive_int("nbits", nbits, minimum=2)
     if nbits not in LFSR_TAPS:
         raise ValidationError("nbits", f"one of {sorted(LFSR_TAPS)}", nbits)
@@ -65,7 +127,44 @@ def lfsr_period(nbits: int, *, state: int = 1) -> int:
 
 
 def prbs(length: int, *, nbits: int = 10, amplitude: float = 1.0, seed: int = 0) -> np.ndarray:
-    """A PRBS of values +-amplitude from the n-bit LFSR; ``seed`` picks the start state."""
+    """A PRBS of values +-amplitude from the n-bit LFSR; ``seed`` picks the start state.
+
+    The start state is drawn by ``numpy.random.default_rng(seed)`` from 1..2^n - 1; bit 1
+    gives ``+amplitude`` and bit 0 ``-amplitude``. Section 5 uses ``nbits=10,
+    amplitude=0.5`` for v_t.
+
+    Parameters
+    ----------
+    length : int
+        Number of samples (>= 0).
+    nbits : int
+        The LFSR length n, a key of :data:`LFSR_TAPS`.
+    amplitude : float
+        The amplitude.
+    seed : int
+        A non-negative integer seed.
+
+    Returns
+    -------
+    numpy.ndarray
+        The (length,) float64 array.
+
+    Raises
+    ------
+    ParameterTypeError
+        ``amplitude`` is not real, or ``nbits`` or ``length`` is not an integer.
+    NonFiniteError
+        ``amplitude`` is NaN or infinite.
+    ValidationError
+        ``nbits < 2`` or without taps, ``length < 0``, or ``seed`` is not a non-negative
+        integer (a bool is refused).
+
+    Examples
+    --------
+    >>> from symadapt.signals import prbs
+    >>> prbs(6, amplitude=0.5, seed=0)
+    array([ 0.5,  0.5,  0.5, -0.5, -0.5,  0.5])
+    """
     amplitude = val.real_scalar("amplitude", amplitude)
     nbits = val.positive_int("nbits", nbits, minimum=2)
     if nbits not in LFSR_TAPS:
@@ -77,7 +176,31 @@ def prbs(length: int, *, nbits: int = 10, amplitude: float = 1.0, seed: int = 0)
 
 
 def uniform(length: int, *, low: float = 0.0, high: float = 1.0, seed: int = 0) -> np.ndarray:
-    """delta_t drawn uniformly from [low, high], seeded."""
+    """Samples drawn uniformly from [low, high] by ``numpy.random.default_rng(seed)`` (delta_t of (7)).
+
+    Parameters
+    ----------
+    length : int
+        Number of samples (>= 0).
+    low, high : float
+        The range, ``low <= high``.
+    seed : int
+        A non-negative integer seed.
+
+    Returns
+    -------
+    numpy.ndarray
+        The (length,) float64 array.
+
+    Raises
+    ------
+    ParameterTypeError
+        ``low`` or ``high`` is not real, or ``length`` is not an integer.
+    NonFiniteError
+        ``low`` or ``high`` is NaN or infinite.
+    ValidationError
+        ``low > high``, ``length < 0``, or ``seed`` is not a non-negative integer.
+    """
     low = val.real_scalar("low", low)
     high = val.real_scalar("high", high)
     if low > high:
@@ -87,7 +210,37 @@ def uniform(length: int, *, low: float = 0.0, high: float = 1.0, seed: int = 0) 
 
 
 def sine_bound(length: int, *, G: float = 1.0, omega: float = 0.6) -> np.ndarray:
-    """g_t = |G sin(omega t)| for t = 0..length-1 (Section 5)."""
+    """g_t = |G sin(omega t)| for t = 0..length-1 (Section 5; the known bound g_t of (7)).
+
+    Parameters
+    ----------
+    length : int
+        Number of samples (>= 0).
+    G : float
+        The amplitude.
+    omega : float
+        The angular frequency (rad per step).
+
+    Returns
+    -------
+    numpy.ndarray
+        The (length,) float64 array, g_0 = 0.
+
+    Raises
+    ------
+    ParameterTypeError
+        ``G`` or ``omega`` is not real, or ``length`` is not an integer.
+    NonFiniteError
+        ``G`` or ``omega`` is NaN or infinite.
+    ValidationError
+        ``length < 0``.
+
+    Examples
+    --------
+    >>> from symadapt.signals import sine_bound
+    >>> sine_bound(3).round(6)
+    array([0.      , 0.564642, 0.932039])
+    """
     G = val.real_scalar("G", G)
     omega = val.real_scalar("omega", omega)
     length = val.positive_int("length", length, minimum=0)
@@ -95,8 +248,39 @@ def sine_bound(length: int, *, G: float = 1.0, omega: float = 0.6) -> np.ndarray
 
 
 def piecewise(length: int, pieces: Sequence[tuple[int, float]]) -> np.ndarray:
-    """A piecewise-constant schedule: ``pieces = [(t_start, value), ...]``, t_start ascending,
-    the first at 0. Example (Section 5): ``piecewise(101, [(0, 1.0), (41, 5.0)])``."""
+    """A piecewise-constant schedule (a set-point y*_t): each value holds from its t_start on.
+
+    Parameters
+    ----------
+    length : int
+        Number of samples (>= 1), t = 0..length-1.
+    pieces : sequence of (int, float)
+        ``[(t_start, value), ...]`` with strictly ascending t_start, the first 0. A piece
+        whose t_start is at or beyond ``length`` contributes nothing.
+
+    Returns
+    -------
+    numpy.ndarray
+        The (length,) float64 array.
+
+    Raises
+    ------
+    ParameterTypeError
+        ``length`` is not an integer, or a value is not real (named ``pieces[i] value``).
+    NonFiniteError
+        A value is NaN or infinite.
+    ValidationError
+        ``length < 1``, ``pieces`` is empty, or the start times do not ascend strictly
+        from 0.
+
+    Examples
+    --------
+    Section 5: y* = 1 for t <= 40 and 5 for t > 40 is ``piecewise(101, [(0, 1.0), (41, 5.0)])``.
+
+    >>> from symadapt.signals import piecewise
+    >>> piecewise(6, [(0, 1.0), (3, 5.0)])
+    array([1., 1., 1., 5., 5., 5.])
+    """
     length = val.positive_int("length", length, minimum=1)
     if not pieces:
         raise ValidationError("pieces", "at least one (t_start, value) pair", pieces)
@@ -114,9 +298,44 @@ def piecewise(length: int, pieces: Sequence[tuple[int, float]]) -> np.ndarray:
 class Scenario:
     """The exogenous signals of one run, each of length T + 1 (indexed by t = 0..T).
 
-    ``ystar`` set-point, ``v`` disturbance (6), ``Delta`` unmodeled term (7), ``g`` its known
-    bound g_t >= 0. ``eps_bound`` and ``D_bound``, when known, are the true eps and D of
-    (6)/(7b); they give V_t (26) in results.
+    The entries at t = 0 of ``v``, ``Delta`` and ``g`` are unused by the update (g_0 enters
+    only the t = 0 diagnostic D0(0); docs/conventions.md). After validation the arrays are
+    float64 and read-only. Frozen; compares by identity.
+
+    Parameters
+    ----------
+    ystar : array_like
+        The set-point y*_t, length T + 1 >= 2.
+    v : array_like
+        The disturbance v_t (6), length T + 1.
+    Delta : array_like
+        The unmodeled term Delta_t (3), (7), length T + 1.
+    g : array_like
+        Its known bound g_t >= 0 (7), length T + 1.
+    eps_bound, D_bound : float, optional
+        The true eps of (6) and D of (7b), when known (>= 0); with both, results carry
+        V_t (26). They are not checked against the signals (see :meth:`bounds_hold`).
+    name : str
+        A label.
+
+    Raises
+    ------
+    ParameterTypeError, NonFiniteError
+        A signal that is not a finite real array, or a bound that is not a finite real.
+    ShapeError
+        A signal that is not 1-D, ``ystar`` with fewer than 2 samples, or a signal whose
+        length differs from that of ``ystar``.
+    ValidationError
+        Some g_t < 0, or a negative bound.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import symadapt as sa
+    >>> sc = sa.Scenario(ystar=np.ones(4), v=np.zeros(4), Delta=np.zeros(4), g=np.ones(4),
+    ...                  eps_bound=0.0, D_bound=1.0)
+    >>> sc.T, sc.bounds_known, sc.bounds_hold()
+    (3, True, True)
     """
 
     ystar: np.ndarray
@@ -153,14 +372,22 @@ class Scenario:
 
     @property
     def T(self) -> int:
+        """The horizon T (the signals have length T + 1)."""
         return self.ystar.shape[0] - 1
 
     @property
     def bounds_known(self) -> bool:
+        """True when both ``eps_bound`` and ``D_bound`` are given (then V_t (26) is known)."""
         return self.eps_bound is not None and self.D_bound is not None
 
     def bounds_hold(self) -> bool:
-        """Whether |v_t| <= eps and |Delta_t| <= D g_t for t >= 1 ((6), (7))."""
+        """Whether |v_t| <= eps and |Delta_t| <= D g_t for t = 1..T ((6), (7)).
+
+        Returns
+        -------
+        bool
+            False also when the bounds are not known (:attr:`bounds_known`).
+        """
         if not self.bounds_known:
             return False
         return bool(np.all(np.abs(self.v[1:]) <= self.eps_bound)
@@ -178,7 +405,28 @@ class ScenarioBatch:
     """S scenarios of one horizon T, stored as (S, T+1) arrays (what simulate_batch runs on).
 
     Build with :meth:`from_scenarios` or directly from arrays; ``batch[i]`` is the i-th
-    :class:`Scenario`. ``eps_bound`` and ``D_bound`` are (S,) arrays or None.
+    :class:`Scenario`, ``len(batch)`` is S and iterating yields the S scenarios. After
+    validation the signal arrays are C-contiguous, float64 and read-only. Frozen; compares
+    by identity.
+
+    Parameters
+    ----------
+    ystar : array_like
+        (S, T + 1) set-points, S >= 1, T >= 1.
+    v, Delta, g : array_like
+        (S, T + 1) disturbance, unmodeled term and its known bound (g >= 0), as in
+        :class:`Scenario`.
+    eps_bound, D_bound : array_like, optional
+        The true bounds per scenario, (S,) or a scalar broadcast to (S,), >= 0.
+
+    Raises
+    ------
+    ParameterTypeError, NonFiniteError
+        An array that is not finite and real.
+    ShapeError
+        ``ystar`` not 2-D with S >= 1 and T >= 1, or another signal not of its shape.
+    ValidationError
+        Some g < 0, or a negative bound.
     """
 
     ystar: np.ndarray
@@ -212,7 +460,33 @@ class ScenarioBatch:
 
     @classmethod
     def from_scenarios(cls, scenarios) -> "ScenarioBatch":
-        """Stack Scenarios of one horizon (bounds kept when every scenario has them)."""
+        """Stack Scenarios of one horizon (bounds kept when every scenario has them).
+
+        Parameters
+        ----------
+        scenarios : iterable of Scenario
+            At least one Scenario, all with the same T.
+
+        Returns
+        -------
+        ScenarioBatch
+            The stacked signals; ``eps_bound`` and ``D_bound`` are (S,) arrays when every
+            scenario has both bounds, else None. The scenarios' names are not kept.
+
+        Raises
+        ------
+        ParameterTypeError
+            ``scenarios`` is empty or holds something that is not a Scenario.
+        ShapeError
+            The horizons differ.
+
+        Examples
+        --------
+        >>> import symadapt as sa
+        >>> batch = sa.ScenarioBatch.from_scenarios([sa.paper_scenario(seed=s) for s in (0, 1)])
+        >>> len(batch), batch.T, batch.ystar.shape, batch.bounds_known
+        (2, 100, (2, 101), True)
+        """
         from .errors import ParameterTypeError
 
         scenarios = tuple(scenarios)
@@ -231,16 +505,36 @@ class ScenarioBatch:
 
     @property
     def T(self) -> int:
+        """The horizon T (the arrays have T + 1 columns)."""
         return self.ystar.shape[1] - 1
 
     @property
     def bounds_known(self) -> bool:
+        """True when both ``eps_bound`` and ``D_bound`` are given."""
         return self.eps_bound is not None and self.D_bound is not None
 
     def __len__(self) -> int:
+        """The number of scenarios S."""
         return self.ystar.shape[0]
 
     def __getitem__(self, i: int) -> Scenario:
+        """Scenario ``i`` (negative indices count from the end), named ``f"scenario{i}"``.
+
+        Parameters
+        ----------
+        i : int
+            The index, -S <= i < S.
+
+        Returns
+        -------
+        Scenario
+            Its signals (and bounds when :attr:`bounds_known`).
+
+        Raises
+        ------
+        ValidationError
+            ``i`` is out of range.
+        """
         i = int(i)
         if not -len(self) <= i < len(self):
             raise ValidationError("i", f"a scenario index in [0, {len(self)})", i)
@@ -250,4 +544,5 @@ class ScenarioBatch:
                         D_bound=float(self.D_bound[i]) if known else None, name=f"scenario{i}")
 
     def __iter__(self):
+        """Yield the S scenarios in order (as :meth:`__getitem__`)."""
         return (self[i] for i in range(len(self)))
