@@ -20,7 +20,7 @@ TRAJECTORY = ("y", "u", "gamma", "ebar", "f0", "D0", "active")
 
 
 class Backend(enum.Enum):
-    """How :func:`symadapt.simulate_batch` evaluates the closed loop."""
+    """How :func:`symadapt.simulate_batch` evaluates the closed loop (the results are the same)."""
 
     AUTO = "auto"
     """Compiled C when a compiler works, else CasADi (with a warning)."""
@@ -61,30 +61,54 @@ class _EstimateViews:
 class SimulationResult(_EstimateViews):
     """One closed-loop trajectory, t = 0..T (or up to the step before divergence).
 
+    Returned by :func:`symadapt.simulate` and :meth:`BatchResult.run`; frozen. The views
+    ``theta`` (n, d), ``b``, ``D`` and ``eps`` read the columns of ``estimate`` in the order
+    [theta, b, D, eps] (19).
+
     Attributes
     ----------
     t, y, u, ystar, g : numpy.ndarray
-        Time, output, control, set-point and the bound g_t, each of length T + 1.
+        Time 0..n-1, output, control, set-point and the bound g_t, each of length n = T + 1
+        (shorter after a divergence). ``y[0]`` is y_0, the first entry of ``x0``.
     e : numpy.ndarray
-        e_t = y* - y_t (8).
+        e_t = y*_t - y_t (8).
     estimate : numpy.ndarray
-        (T + 1, n_estimate), ordered [theta, b, D, eps] (19) then any extra state.
+        (n, n_estimate), ordered [theta, b, D, eps] (19) then any extra state of the law.
     gamma, ebar, f0, D0 : numpy.ndarray
-        The law's diagnostics (25), (16), (15), (21).
+        The law's diagnostics gamma_t (25), ebar_t (16), f0 (15) and D0(t) (21).
     active : numpy.ndarray
-        True where the estimate moved, False in the dead zone.
+        Bool: True where the estimate moved, False in the dead zone (and at t = 0).
     V : numpy.ndarray or None
         V_t = ||true - estimate_t||^2 (26) on [theta, b, D, eps] when the true bounds are
-        known.
+        known (the law's extra state is not part of it).
+    g : numpy.ndarray
+        The known bound g_t (7).
+    d : int
+        Number of basis functions.
+    T : int
+        The scenario's horizon (also when the run stopped early).
     diverged_at : int or None
         The first step whose state was not finite or whose control was singular (b_t = 0);
-        the arrays stop before it.
+        the arrays stop before it. None for a completed run.
+    true_vector : numpy.ndarray or None
+        The true [theta, b, D, eps] behind ``V``, or None.
 
     Notes
     -----
-    At t = 0 there is no update: gamma_0 is the policy's nominal gain, f0_0 = 0
-    (inactive), D0(0) is the law's dead-zone size at the initial estimate (eps_0 + D_0 g_0
-    for the paper's law) and ebar_0 is NaN.
+    At t = 0 there is no update (docs/conventions.md): gamma_0 is the law's nominal gain
+    (the gain policy's ``nominal``, 0 for a law that does not adapt), f0_0 = 0 (inactive),
+    D0(0) is the law's dead-zone size at the initial estimate (eps_0 + D_0 g_0 for the
+    paper's law) and ebar_0 is NaN (there is no chi_{-1}).
+
+    Examples
+    --------
+    >>> import symadapt as sa
+    >>> ex = sa.paper_example(seed=0, steps=5)
+    >>> r = sa.simulate(ex.plant, ex.law, ex.scenario, ex.initial)
+    >>> r.status, r.t.tolist(), float(r.gamma[0]), bool(r.active[0])
+    ('completed 5 steps', [0, 1, 2, 3, 4, 5], 1.0, False)
+    >>> list(r.columns())[:10]
+    ['t', 'y', 'u', 'ystar', 'e', 'g', 'theta', 'b', 'D', 'eps']
     """
 
     t: np.ndarray
@@ -107,14 +131,26 @@ class SimulationResult(_EstimateViews):
 
     @property
     def status(self) -> str:
-        """One line: completed, or where the run stopped."""
+        """One line: ``"completed T steps"``, or at which step the run stopped.
+
+        The stop message reads "the state became non-finite" also when the stop was a
+        singular control (b_t = 0).
+        """
         if self.diverged_at is None:
             return f"completed {self.T} steps"
         return (f"diverged at step {self.diverged_at} of {self.T}: the state became non-finite; "
                 f"data kept for t = 0..{self.diverged_at - 1}")
 
     def columns(self) -> dict[str, np.ndarray]:
-        """The trajectory as named 1-D columns (estimate split into theta_i, b, D, eps)."""
+        """The trajectory as named 1-D columns (estimate split into theta_i, b, D, eps).
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+            In order ``t, y, u, ystar, e, g``, then ``theta`` (``theta_1``.. ``theta_d`` for
+            d > 1), ``b, D, eps, gamma, ebar, f0, D0``, ``active`` (as 0/1 ints) and ``V``
+            when known. A law's extra state entries are not included.
+        """
         cols = {"t": self.t, "y": self.y, "u": self.u, "ystar": self.ystar, "e": self.e, "g": self.g}
         for i in range(self.d):
             cols[f"theta_{i + 1}" if self.d > 1 else "theta"] = self.theta[:, i]
@@ -125,7 +161,21 @@ class SimulationResult(_EstimateViews):
         return cols
 
     def to_csv(self, path) -> Path:
-        """Write :meth:`columns` as CSV (floats by repr, exact); returns the path."""
+        """Write :meth:`columns` as CSV: a header row, then one row per t.
+
+        Floats are written by ``repr`` (exact round trip, ``nan`` for NaN), integers (t,
+        active) as integers.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file to write (overwritten).
+
+        Returns
+        -------
+        pathlib.Path
+            ``path``.
+        """
         path = Path(path)
         cols = self.columns()
         with path.open("w", newline="") as fh:
@@ -136,7 +186,21 @@ class SimulationResult(_EstimateViews):
         return path
 
     def to_npz(self, path) -> Path:
-        """Write every array (and d, T, diverged_at = -1 when none) to one .npz file."""
+        """Write every array attribute, and d, T and diverged_at, to one .npz file.
+
+        ``V`` and ``true_vector`` are written only when they are not None;
+        ``diverged_at`` is -1 for a completed run.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file to write (``numpy.savez`` adds ``.npz`` when missing).
+
+        Returns
+        -------
+        pathlib.Path
+            ``path`` as given.
+        """
         path = Path(path)
         data = {f.name: getattr(self, f.name) for f in fields(self)
                 if isinstance(getattr(self, f.name), np.ndarray)}
@@ -147,7 +211,21 @@ class SimulationResult(_EstimateViews):
         return path
 
     def V_increases(self, tol: float = 0.0) -> int | None:
-        """Number of steps with V_t > V_{t-1} + tol (None when V is unknown)."""
+        """Number of steps with V_t > V_{t-1} + tol: increases of the Lyapunov function (26).
+
+        The lemma's (28) states V_t <= V_{t-1} for the paper's law (corrected variant) when
+        the bounds (6), (7) hold.
+
+        Parameters
+        ----------
+        tol : float
+            The tolerance an increase must exceed.
+
+        Returns
+        -------
+        int or None
+            The count, or None when V is unknown.
+        """
         if self.V is None:
             return None
         return int(np.sum(np.diff(self.V) > tol))
@@ -155,7 +233,29 @@ class SimulationResult(_EstimateViews):
 
 def make_result(plant: Plant, scenario: Scenario, estimate: np.ndarray, traj: dict,
                 diverged_at: int | None) -> SimulationResult:
-    """A :class:`SimulationResult` from the arrays of one run (``traj`` keyed by :data:`TRAJECTORY`)."""
+    """A :class:`SimulationResult` from the arrays of one run (``traj`` keyed by :data:`TRAJECTORY`).
+
+    Computes V (26) when the scenario's bounds are known and e_t = y*_t - y_t (8), and cuts
+    ``ystar`` and ``g`` to the run's length.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant (its d and true [theta, b]).
+    scenario : Scenario
+        The run's signals and bounds.
+    estimate : numpy.ndarray
+        (n, n_estimate) estimates, n <= T + 1.
+    traj : dict
+        The n-long arrays ``y, u, gamma, ebar, f0, D0, active``.
+    diverged_at : int or None
+        The divergence step, or None.
+
+    Returns
+    -------
+    SimulationResult
+        The result (no input is checked).
+    """
     n = estimate.shape[0]
     true = plant.true_extended(scenario.eps_bound, scenario.D_bound) if scenario.bounds_known else None
     # V (26) on [theta, b, D, eps]: a law's extra state entries (RLS covariance, ...) are not part of it
@@ -170,11 +270,42 @@ def make_result(plant: Plant, scenario: Scenario, estimate: np.ndarray, traj: di
 
 @dataclass(frozen=True, eq=False)
 class BatchResult(_EstimateViews):
-    """B closed-loop runs of T steps.
+    """B closed-loop runs of T steps, returned by :func:`symadapt.simulate_batch`.
 
     Arrays have the run index first: ``y`` (B, T + 1), ``estimate`` (B, T + 1, n_estimate),
     ... Runs that diverged hold NaN from ``diverged_at[i]`` on (-1 = did not diverge).
-    ``run(i)`` gives run i as a :class:`SimulationResult`.
+    ``run(i)`` gives run i as a :class:`SimulationResult`. The views ``theta``, ``b``,
+    ``D``, ``eps`` read the last axis of ``estimate`` (19). Frozen.
+
+    Attributes
+    ----------
+    y, u, ystar : numpy.ndarray
+        (B, T + 1) output, control and set-point (``ystar`` may be a read-only broadcast
+        view).
+    estimate : numpy.ndarray
+        (B, T + 1, n_estimate) estimates [theta, b, D, eps, extra...].
+    gamma, ebar, f0, D0, active : numpy.ndarray
+        (B, T + 1) diagnostics as in :class:`SimulationResult` (``active`` as 0/1 floats,
+        NaN after a divergence).
+    diverged_at : numpy.ndarray
+        (B,) int64, the divergence step of each run, -1 for none.
+    backend : Backend
+        The backend that ran (COMPILED or CASADI, never AUTO).
+    plant : Plant
+        The plant.
+    scenarios : ScenarioBatch
+        The S scenarios.
+    scenario_index : numpy.ndarray
+        (B,) the scenario of each run (``i % S``, or 0 when S = 1).
+
+    Examples
+    --------
+    >>> import symadapt as sa
+    >>> ex = sa.paper_example(steps=5)
+    >>> res = sa.simulate_batch(ex.plant, ex.law, sa.paper_scenarios(range(3), steps=5), ex.initial,
+    ...                         backend=sa.Backend.CASADI)
+    >>> res.B, res.T, res.estimate.shape, res.diverged_at.tolist(), res.V.shape
+    (3, 5, (3, 6, 4), [-1, -1, -1], (3, 6))
     """
 
     y: np.ndarray
@@ -204,7 +335,7 @@ class BatchResult(_EstimateViews):
 
     @cached_property
     def true_vectors(self) -> np.ndarray | None:
-        """(B, d+3) true [theta, b, D, eps] per run, or None unless every scenario has bounds."""
+        """(B, d + 3) true [theta, b, D, eps] per run, or None unless every scenario has bounds."""
         sc = self.scenarios
         if not sc.bounds_known:
             return None
@@ -213,7 +344,7 @@ class BatchResult(_EstimateViews):
 
     @cached_property
     def V(self) -> np.ndarray | None:
-        """(B, T+1) V_t = ||true - estimate_t||^2 (26), computed on first use."""
+        """(B, T + 1) V_t = ||true - estimate_t||^2 (26) on [theta, b, D, eps], computed on first use (or None)."""
         true = self.true_vectors
         if true is None:
             return None
@@ -222,12 +353,12 @@ class BatchResult(_EstimateViews):
 
     @property
     def T(self) -> int:
-        """Horizon."""
+        """The horizon T."""
         return self.y.shape[1] - 1
 
     @property
     def t(self) -> np.ndarray:
-        """0..T."""
+        """The times 0..T."""
         return np.arange(self.T + 1)
 
     @property
@@ -236,7 +367,21 @@ class BatchResult(_EstimateViews):
         return self.ystar - self.y
 
     def to_npz(self, path) -> Path:
-        """Save every trajectory array (and V when known) to one .npz file."""
+        """Save every trajectory array (and V when known) to one .npz file.
+
+        The keys are ``ystar, estimate, y, u, gamma, ebar, f0, D0, active, diverged_at,
+        scenario_index``, and ``V`` when it is known.
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file to write (``numpy.savez`` adds ``.npz`` when missing).
+
+        Returns
+        -------
+        pathlib.Path
+            ``path`` as given.
+        """
         path = Path(path)
         data = {k: getattr(self, k) for k in ("ystar", "estimate", *TRAJECTORY, "diverged_at", "scenario_index")}
         if self.V is not None:
@@ -245,7 +390,23 @@ class BatchResult(_EstimateViews):
         return path
 
     def run(self, i: int) -> SimulationResult:
-        """Run ``i`` as a :class:`SimulationResult` (cut before its divergence step)."""
+        """Run ``i`` as a :class:`SimulationResult` (cut before its divergence step).
+
+        Parameters
+        ----------
+        i : int
+            The run, 0 <= i < B (negative indices are refused).
+
+        Returns
+        -------
+        SimulationResult
+            Copies of the run's arrays, with its scenario's ``g``, V and ``diverged_at``.
+
+        Raises
+        ------
+        ValidationError
+            ``i`` is out of range.
+        """
         i = int(i)
         if not (0 <= i < self.B):
             raise ValidationError("i", f"a run index in [0, {self.B})", i)

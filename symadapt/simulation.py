@@ -31,32 +31,46 @@ _DIAG0 = ("gamma", "f0", "D0", "active")  # ebar_0 does not exist (no chi_{-1}):
 
 
 def simulate(plant: Plant, law: EstimatorLaw, scenario: Scenario, initial, *, x0=None) -> SimulationResult:
-    """Simulate one closed-loop run: plant (3), law (15)-(24), control (11).
+    """Simulate one closed-loop run: plant (3), the law (the paper's: (15)-(24)), control (11).
+
+    Evaluates :attr:`ClosedLoop.init_function` at t = 0 (no update, u_0 from (11)) and
+    :attr:`ClosedLoop.step_function` for t = 1..T with CasADi's own evaluator
+    (docs/conventions.md).
 
     Parameters
     ----------
     plant : Plant
         The plant.
     law : EstimatorLaw
-        The adaptive law (``law.d`` must equal ``plant.d``); any baseline of
-        :mod:`symadapt.baselines` or a user's own EstimatorLaw runs the same way.
+        The law (``law.d`` must equal ``plant.d``): the paper's
+        :class:`~symadapt.law.AdaptiveLaw`, any baseline of :mod:`symadapt.baselines` or a
+        user's own EstimatorLaw runs the same way.
     scenario : Scenario
         ystar, v, Delta, g of length T + 1.
     initial : array_like
-        The initial estimate [theta, b, D, eps] (b != 0, D >= 0, eps >= 0).
+        The initial estimate [theta, b, D, eps] (b != 0, D >= 0, eps >= 0), or the law's
+        full state of length ``law.n_estimate``.
     x0 : array_like, optional
         Initial past outputs [y_0, ..., y_{1-N}] (default zeros).
 
     Returns
     -------
     SimulationResult
-        A run whose state becomes non-finite (or whose control becomes singular, b_t = 0)
-        stops there; ``diverged_at`` says at which step.
+        A run whose state (estimate, u, y) becomes non-finite, or whose control becomes
+        singular (b_t = 0), stops there: ``diverged_at`` is that step and the arrays end
+        before it (empty when u_0 already fails).
 
     Raises
     ------
-    ParameterTypeError, ShapeError, NonFiniteError, ValidationError
-        Bad input, naming the parameter.
+    ParameterTypeError
+        ``plant`` is not a Plant, ``law`` not an EstimatorLaw, ``scenario`` not a
+        Scenario, or ``initial`` / ``x0`` not real arrays.
+    ShapeError
+        ``law.d != plant.d``, or ``initial`` / ``x0`` of the wrong length.
+    NonFiniteError
+        ``initial`` or ``x0`` holds NaN or infinity.
+    ValidationError
+        ``initial`` with b_0 = 0, D_0 < 0 or eps_0 < 0 (or extra state the law refuses).
 
     Examples
     --------
@@ -130,6 +144,10 @@ def simulate_batch(plant: Plant, law: EstimatorLaw, scenarios: Scenario | Scenar
                    chunk_size: int | None = None, progress: bool = False) -> BatchResult:
     """Simulate many closed-loop runs: one per scenario and/or initial estimate.
 
+    The number of runs B is the common count of scenarios, rows of ``initials`` and rows
+    of ``x0``, where a count of 1 broadcasts; with S > 1 scenarios run i uses scenario
+    ``i % S``.
+
     Parameters
     ----------
     plant : Plant
@@ -139,13 +157,16 @@ def simulate_batch(plant: Plant, law: EstimatorLaw, scenarios: Scenario | Scenar
     scenarios : Scenario, ScenarioBatch or sequence of Scenario
         Signals of one horizon T (a ScenarioBatch avoids stacking them on every call).
     initials : array_like
-        One estimate (d + 3) or a (B, d + 3) array.
+        One estimate (d + 3) or a (B, d + 3) array (or full states of length
+        ``law.n_estimate``), each checked as in :func:`simulate`.
     x0 : array_like, optional
-        One (N,) or (B, N) array of initial past outputs.
+        One (N,) or (B, N) array of initial past outputs (default zeros).
     backend : Backend
-        Compiled C (AUTO falls back to CasADi with a :class:`~symadapt.errors.CompilerWarning`).
+        ``Backend.AUTO`` (default): compiled C, falling back to CasADi's ``mapaccum``/``map``
+        with a :class:`~symadapt.errors.CompilerWarning`; ``Backend.COMPILED``: compiled C
+        only; ``Backend.CASADI``: CasADi only.
     threads : int, optional
-        Worker threads (default: all cores).
+        Worker threads of the compiled path (default: all cores); the CasADi path ignores it.
     chunk_size : int, optional
         Runs per task; results are bitwise identical whatever ``threads`` and ``chunk_size``.
     progress : bool
@@ -154,14 +175,33 @@ def simulate_batch(plant: Plant, law: EstimatorLaw, scenarios: Scenario | Scenar
     Returns
     -------
     BatchResult
-        Singletons broadcast to B runs; every run equals :func:`simulate` of the same inputs.
+        Singletons broadcast to B runs; every run equals :func:`simulate` of the same
+        inputs, and a run that stops holds NaN from ``diverged_at[i]`` on.
 
     Raises
     ------
     CompilerUnavailable
-        ``backend=Backend.COMPILED`` and no working C compiler.
-    ParameterTypeError, ShapeError, NonFiniteError, ValidationError
-        Bad input, naming the parameter.
+        ``backend=Backend.COMPILED`` and no working C compiler (or compilation failed).
+    ParameterTypeError
+        As :func:`simulate`; also ``backend`` not a Backend, ``scenarios`` neither a
+        Scenario, a ScenarioBatch nor a non-empty sequence of Scenarios, or ``threads`` /
+        ``chunk_size`` not an integer.
+    ShapeError
+        As :func:`simulate`; also scenarios of different horizons, ``x0`` without N
+        columns, or row counts that neither agree nor are 1.
+    NonFiniteError, ValidationError
+        As :func:`simulate` (the row is named); ValidationError also for ``threads`` or
+        ``chunk_size`` < 1.
+
+    Examples
+    --------
+    >>> import symadapt as sa
+    >>> ex = sa.paper_example(steps=20)
+    >>> batch = sa.paper_scenarios(range(4), steps=20)
+    >>> res = sa.simulate_batch(ex.plant, ex.law, batch, ex.initial, backend=sa.Backend.CASADI)
+    >>> one = sa.simulate(ex.plant, ex.law, batch[2], ex.initial)
+    >>> res.B, bool((res.run(2).y == one.y).all())
+    (4, True)
     """
     cl = closed_loop(plant, law)
     backend = val.enum_member("backend", backend, Backend)
@@ -201,10 +241,21 @@ _COMPILED_CACHE: dict[str, _compiled.CompiledLoop] = {}
 def compiled(cl: ClosedLoop) -> _compiled.CompiledLoop:
     """The compiled batch library of a closed loop (built once per process and cached on disk).
 
+    Parameters
+    ----------
+    cl : ClosedLoop
+        The closed loop; its :attr:`~symadapt.controller.ClosedLoop.key` identifies the
+        library in the per-process cache.
+
+    Returns
+    -------
+    symadapt._compiled.CompiledLoop
+        The loaded library of its step, init and block Functions.
+
     Raises
     ------
     CompilerUnavailable
-        No working C compiler.
+        No C compiler was found, or compiling failed.
     """
     lib = _COMPILED_CACHE.get(cl.key)
     if lib is None:
