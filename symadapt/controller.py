@@ -50,7 +50,11 @@ def _check_law(law) -> EstimatorLaw:
 
 
 def control_expression(law: EstimatorLaw, phi_x: cs.SX, estimate: cs.SX, ystar: cs.SX) -> cs.SX:
-    """u_t of ``law`` from the estimate at t: for the paper's law (11).
+    """u_t of ``law`` from the estimate at t: for the paper's law u_t = b_t^{-1} [y*_t - theta_t^T phi(x_t)]   (11).
+
+    The law's :meth:`~symadapt.law.EstimatorLaw.control` hook is called with ``x = None``,
+    so this serves laws whose control reads phi(x_t) but not x_t itself (the default hook,
+    (11)); the ``singular`` flag is dropped.
 
     Parameters
     ----------
@@ -67,12 +71,21 @@ def control_expression(law: EstimatorLaw, phi_x: cs.SX, estimate: cs.SX, ystar: 
     -------
     casadi.SX
         u_t (guarded at b_t = 0, see :func:`symadapt.law.terms.certainty_equivalence`).
+
+    Raises
+    ------
+    ParameterTypeError
+        ``law`` is not an EstimatorLaw.
     """
     return _check_law(law).control(estimate, phi_x, None, ystar)[0]
 
 
 class Controller:
     """The adaptive controller: a basis phi (2) and a law, as CasADi Functions of one step.
+
+    From x_{t-1}, u_{t-1} and the measured y_t it forms chi_{t-1} (18), runs the law's
+    update, shifts the past outputs to x_t and computes u_t from the new estimate (11).
+    Its Functions are the ones the generated C and the python-control controller run.
 
     Parameters
     ----------
@@ -87,6 +100,13 @@ class Controller:
         ``basis`` is not a Basis or ``law`` is not an EstimatorLaw.
     ShapeError
         ``law.d != basis.d``.
+
+    Examples
+    --------
+    >>> import symadapt as sa
+    >>> ctrl = sa.Controller(sa.Basis.paper(), sa.AdaptiveLaw(1))
+    >>> ctrl.init_function(estimate=[1.5, 0.5, 0.0, 0.0], x=[0.0], ystar=1.0)["u"]   # (1 - 0) / 0.5
+    DM(2)
     """
 
     def __init__(self, basis: Basis, law: EstimatorLaw):
@@ -111,8 +131,31 @@ class Controller:
     def expressions(self, estimate: cs.SX, x: cs.SX, u: cs.SX, y: cs.SX, g: cs.SX, ystar: cs.SX) -> dict:
         """One controller step t-1 -> t as expressions (keys :data:`CONTROLLER_OUTPUTS`).
 
-        ``x`` = x_{t-1} = [y_{t-1}..y_{t-N}], ``u`` = u_{t-1}, ``y`` = y_t, ``g`` = g_t,
-        ``ystar`` = y*_t.
+        chi_{t-1} = [phi(x_{t-1}), u_{t-1}] (18); the law's
+        :meth:`~symadapt.law.EstimatorLaw.controller_expressions` (for the paper's law
+        (15)-(24)); x_t = :meth:`Basis.shift` (x_{t-1}, y_t); u_t and ``singular`` from the
+        law's :meth:`~symadapt.law.EstimatorLaw.control` with the new estimate (11).
+
+        Parameters
+        ----------
+        estimate : casadi.SX
+            The law's state at t - 1 (length :attr:`n_estimate`).
+        x : casadi.SX
+            x_{t-1} = [y_{t-1}..y_{t-N}].
+        u : casadi.SX
+            u_{t-1}.
+        y : casadi.SX
+            The measured output y_t.
+        g : casadi.SX
+            The known bound g_t (7).
+        ystar : casadi.SX
+            The set-point y*_t.
+
+        Returns
+        -------
+        dict of str to casadi.SX
+            ``estimate_next, x_next, u_next``, the law's diagnostics ``gamma, ebar, f0, D0,
+            active, norm2`` and ``singular``.
         """
         basis, law = self.basis, self.law
         chi = cs.vertcat(basis.at(x), u)  # chi_{t-1} = [phi(x_{t-1}), u_{t-1}]   (18)
@@ -123,7 +166,7 @@ class Controller:
 
     @cached_property
     def step_function(self) -> cs.Function:
-        """controller_step(estimate, x, u, y, g, ystar) -> :data:`CONTROLLER_OUTPUTS`."""
+        """controller_step(estimate, x, u, y, g, ystar) -> :data:`CONTROLLER_OUTPUTS` (:meth:`expressions`)."""
         sym = dict(estimate=cs.SX.sym("estimate", self.n_estimate), x=cs.SX.sym("x", self.N),
                    **{k: cs.SX.sym(k) for k in ("u", "y", "g", "ystar")})
         out = self.expressions(**sym)
@@ -142,6 +185,10 @@ class Controller:
 class ClosedLoop:
     """The plant (3) and the adaptive controller as CasADi Functions of one step.
 
+    The step Function computes y_t (3) and calls :attr:`Controller.step_function` on it,
+    so the simulated, proved and generated loops are one graph. Build it with
+    :func:`closed_loop` to share the cached instance.
+
     Parameters
     ----------
     plant : Plant
@@ -151,8 +198,21 @@ class ClosedLoop:
 
     Raises
     ------
-    ParameterTypeError, ShapeError
-        As :class:`Controller`; the dimension error names ``law``.
+    ParameterTypeError
+        ``plant`` is not a Plant or ``law`` is not an EstimatorLaw.
+    ShapeError
+        ``law.d != plant.d`` (the error names ``law``).
+
+    Examples
+    --------
+    >>> import symadapt as sa
+    >>> from symadapt.controller import closed_loop
+    >>> ex = sa.paper_example()
+    >>> cl = closed_loop(ex.plant, ex.law)
+    >>> cl.step_function.name_in()
+    ['estimate', 'x', 'u', 'ystar', 'v', 'Delta', 'g']
+    >>> closed_loop(ex.plant, ex.law) is cl
+    True
     """
 
     def __init__(self, plant: Plant, law: EstimatorLaw):
@@ -198,10 +258,21 @@ class ClosedLoop:
     def block_function(self, K: int) -> cs.Function:
         """K consecutive steps unrolled into one Function (for the compiled batch path).
 
-        Inputs as :attr:`step_function` but with ystar, v, Delta, g of length K; outputs
-        ``estimate_seq`` (n_estimate x K, column j = step j), ``x_next`` (after the K steps),
-        then u_next, y, gamma, ebar, f0, D0, active, singular (K x 1 each). The same
-        operations in the same order as K calls of :attr:`step_function`.
+        The same operations in the same order as K calls of :attr:`step_function`, each
+        step's carried state (estimate, x, u) fed to the next.
+
+        Parameters
+        ----------
+        K : int
+            Number of steps.
+
+        Returns
+        -------
+        casadi.Function
+            ``closed_loop_block`` with the inputs of :attr:`step_function` but ystar, v,
+            Delta, g of length K; outputs ``estimate_seq`` (n_estimate x K, column j =
+            step j), ``x_next`` (after the K steps), then u_next, y, gamma, ebar, f0, D0,
+            active, singular (K x 1 each).
         """
         F = self.step_function
         est0 = cs.SX.sym("estimate", self.n_estimate)
@@ -237,7 +308,7 @@ class ClosedLoop:
 
     @cached_property
     def key(self) -> str:
-        """A hash of the two Functions' expression graphs (identifies compiled code)."""
+        """The SHA-256 hex digest of the serialized step and init Functions (identifies compiled code)."""
         text = self.step_function.serialize() + self.init_function.serialize()
         return hashlib.sha256(text.encode()).hexdigest()
 
@@ -245,10 +316,27 @@ class ClosedLoop:
 def closed_loop(plant: Plant, law: EstimatorLaw) -> ClosedLoop:
     """The (cached) :class:`ClosedLoop` of a plant and a law.
 
+    Up to 64 loops are kept, keyed by the plant and the law (both hash by identity unless
+    a law defines its own hash); a law that is not hashable gets a new, uncached loop.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant.
+    law : EstimatorLaw
+        The law, ``law.d == plant.d``.
+
+    Returns
+    -------
+    ClosedLoop
+        The loop; the same object for the same (hashable) plant and law.
+
     Raises
     ------
-    ParameterTypeError, ShapeError
-        As :class:`ClosedLoop`.
+    ParameterTypeError
+        ``plant`` is not a Plant or ``law`` is not an EstimatorLaw.
+    ShapeError
+        ``law.d != plant.d``.
     """
     if not isinstance(plant, Plant):
         raise ParameterTypeError("plant", "a symadapt.Plant", plant)

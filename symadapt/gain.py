@@ -46,6 +46,21 @@ class GainPolicy(abc.ABC):
     guarantee : float or None
         The rho of the promise |b_t| >= rho |b_{t-1}| (hence b_t != 0 whenever
         b_{t-1} != 0 when rho > 0), or None when the policy promises nothing about b_t.
+
+    Examples
+    --------
+    A policy of one's own (here a constant gain) needs only the declarations and
+    :meth:`expression`:
+
+    >>> import casadi as cs
+    >>> import symadapt as sa
+    >>> class Half(sa.GainPolicy):
+    ...     gamma_min = gamma_max = nominal = 0.5
+    ...     def expression(self, b_prev, c):
+    ...         return cs.SX(0.5)
+    >>> law = sa.AdaptiveLaw(1, gain=Half())
+    >>> law.step([0.5, 2.0, 0.3, 0.1], [1.0, 0.5], 2.0, 3.0).gamma
+    0.5
     """
 
     gamma_min: float
@@ -54,7 +69,7 @@ class GainPolicy(abc.ABC):
 
     @property
     def guarantee(self) -> float | None:
-        """The rho of |b_t| >= rho |b_{t-1}| that the policy promises, or None."""
+        """The rho of |b_t| >= rho |b_{t-1}| (12) that the policy promises, or None (the default)."""
         return None
 
     @abc.abstractmethod
@@ -77,6 +92,21 @@ class GainPolicy(abc.ABC):
     def gamma_expression(self, b_prev: cs.SX, c: cs.SX) -> cs.SX:
         """:meth:`expression`, checked to be one scalar CasADi expression.
 
+        A Python int or float returned by :meth:`expression` is wrapped as ``casadi.SX``.
+        The laws call this, not :meth:`expression`.
+
+        Parameters
+        ----------
+        b_prev : casadi.SX
+            b_{t-1}.
+        c : casadi.SX
+            c_t, the b-increment per unit gain.
+
+        Returns
+        -------
+        casadi.SX
+            The scalar gamma_t (25).
+
         Raises
         ------
         ParameterTypeError
@@ -96,12 +126,30 @@ class GainPolicy(abc.ABC):
         return out
 
     def describe(self) -> str:
-        """A one-line description (used in generated code and reports)."""
+        """A one-line description (used in generated code and reports).
+
+        Returns
+        -------
+        str
+            ``repr(self)`` unless a subclass overrides it.
+        """
         return repr(self)
 
 
 def check_gain(gain, *, default: GainPolicy | None = None) -> GainPolicy:
     """Return ``gain`` (or ``default`` when it is None) if it is a :class:`GainPolicy`.
+
+    Parameters
+    ----------
+    gain : GainPolicy or None
+        The policy given by the user.
+    default : GainPolicy, optional
+        Used when ``gain`` is None; when both are None, ``SingularityAvoidingGain()``.
+
+    Returns
+    -------
+    GainPolicy
+        The policy (not copied).
 
     Raises
     ------
@@ -138,8 +186,19 @@ class FixedGain(GainPolicy):
 
     Raises
     ------
+    ParameterTypeError
+        ``gamma`` is not a real number.
+    NonFiniteError
+        ``gamma`` is NaN or infinite.
     ValidationError
         ``gamma`` outside (0, 2).
+
+    Examples
+    --------
+    >>> import symadapt as sa
+    >>> pol = sa.FixedGain(0.5)
+    >>> pol.gamma_min, pol.gamma_max, pol.nominal, pol.guarantee
+    (0.5, 0.5, 0.5, None)
     """
 
     gamma: float = 1.0
@@ -149,10 +208,12 @@ class FixedGain(GainPolicy):
 
     @property
     def gamma_min(self) -> float:
+        """The lower end of the declared range (25): ``gamma``."""
         return self.gamma
 
     @property
     def gamma_max(self) -> float:
+        """The upper end of the declared range (25): ``gamma``."""
         return self.gamma
 
     @property
@@ -161,6 +222,7 @@ class FixedGain(GainPolicy):
         return self.gamma
 
     def expression(self, b_prev: cs.SX, c: cs.SX) -> cs.SX:
+        """gamma_t = gamma, the constant ``casadi.SX(gamma)``; ``b_prev`` and ``c`` are not used."""
         return cs.SX(self.gamma)
 
 
@@ -192,8 +254,27 @@ class SingularityAvoidingGain(GainPolicy):
 
     Raises
     ------
+    ParameterTypeError
+        A parameter is not a real number.
+    NonFiniteError
+        A parameter is NaN or infinite.
     ValidationError
-        A parameter outside its admissible range (the message names it).
+        A parameter outside its admissible range (the message names it): gamma_min or
+        gamma_max outside (0, 2), gamma_min > gamma_max, nominal outside [gamma_min,
+        gamma_max], rho outside (0, rho_max).
+
+    Examples
+    --------
+    With b_{t-1} = 1 and c_t = -1 the nominal gain 1 would put b_t on 0; the policy takes
+    the lower edge gamma0 (1 - rho_select) of the forbidden interval instead:
+
+    >>> import casadi as cs
+    >>> import symadapt as sa
+    >>> pol = sa.SingularityAvoidingGain()
+    >>> b, c = cs.SX.sym("b"), cs.SX.sym("c")
+    >>> gamma = cs.Function("gamma", [b, c], [pol.gamma_expression(b, c)])
+    >>> round(float(gamma(1.0, -1.0)), 6), float(gamma(1.0, 0.5)), round(pol.rho_max, 6)
+    (0.4996, 1.0, 0.9)
     """
 
     nominal: float = 1.0
@@ -218,7 +299,7 @@ class SingularityAvoidingGain(GainPolicy):
 
     @property
     def guarantee(self) -> float:
-        """rho: the policy promises |b_t| >= rho |b_{t-1}|."""
+        """rho: the policy promises |b_t| >= rho |b_{t-1}| (12)."""
         return self.rho
 
     @property
@@ -232,6 +313,13 @@ class SingularityAvoidingGain(GainPolicy):
         return self.rho + SELECT_MARGIN * (self.rho_max - self.rho)
 
     def expression(self, b_prev: cs.SX, c: cs.SX) -> cs.SX:
+        """gamma_t: ``nominal`` when |b_{t-1} + nominal c_t| >= rho |b_{t-1}|, else an edge.
+
+        The edges are gamma0 (1 -+ rho_select), gamma0 = -b_{t-1}/c_t; the lower one is
+        taken when it is >= gamma_min and either the upper one exceeds gamma_max or the
+        lower one is at least as near to ``nominal``, otherwise the upper one. c_t = 0 is
+        always safe (the division is guarded so the unused branch stays finite).
+        """
         gn, gmin, gmax = self.nominal, self.gamma_min, self.gamma_max
         rs = self.rho_select
         # nominal is safe when |b_{t-1} + gamma_nom c_t| >= rho |b_{t-1}|
