@@ -55,7 +55,11 @@ class Variant(enum.Enum):
 
 
 class AdaptiveLaw(EstimatorLaw):
-    """The estimator (15)-(24) for a d-dimensional basis.
+    """The estimator (15)-(24) for a d-dimensional basis, with the gain policy (25).
+
+    The state is the estimate [theta_1..theta_d, b, D, eps] (19), length d + 3 (no extra
+    state). The certainty-equivalence control (11) is the default
+    :meth:`~symadapt.law.EstimatorLaw.control`.
 
     Parameters
     ----------
@@ -90,19 +94,63 @@ class AdaptiveLaw(EstimatorLaw):
         self.gain = check_gain(gain)
 
     def __repr__(self):
+        """``AdaptiveLaw(d=..., variant=Variant...., gain=...)`` with the gain's :meth:`~GainPolicy.describe`."""
         return f"AdaptiveLaw(d={self.d}, variant=Variant.{self.variant.name}, gain={self.gain.describe()})"
 
     @property
     def function_name(self) -> str:
+        """Name of the step Function: ``"adaptive_law_update"`` (fixed, not derived from :attr:`label`)."""
         return "adaptive_law_update"
 
     def dead_zone_size(self, estimate: cs.SX, g: cs.SX) -> cs.SX:
-        """D0 = eps + D g (21) of the current estimate."""
+        """D0(t) = eps_{t-1} + D_{t-1} g_t (21), read from the estimate's D and eps entries.
+
+        Parameters
+        ----------
+        estimate : casadi.SX
+            The estimate [theta, b, D, eps] (19).
+        g : casadi.SX
+            g_t.
+
+        Returns
+        -------
+        casadi.SX
+            The scalar dead-zone size.
+        """
         d = self.d
         return terms.dead_zone_size(estimate[d + 2], estimate[d + 1], g)
 
     def expressions(self, estimate: cs.SX, chi: cs.SX, g: cs.SX, y: cs.SX) -> dict[str, cs.SX]:
-        """The law as CasADi expressions of (estimate, chi, g, y); keys as in the Function."""
+        """p_t = p_{t-1} + gamma_t f0(ebar_t, D0(t)) / ||w_t||^2 w_t   (20), (22)-(24), with its diagnostics.
+
+        ebar_t (16), D0(t) (21), f0 (15) and the normalization (||w_t||^2 of (20), or
+        1 + ||chi||^2 + g_t as printed in (22)-(24)) follow :attr:`variant`; w_t is (17).
+        gamma_t is the gain policy's expression of b_{t-1} and c_t = f0 / norm2
+        sign(ebar_t) u_{t-1}, the b-increment per unit gain.
+
+        Parameters
+        ----------
+        estimate : casadi.SX
+            p_{t-1} = [theta_{t-1}, b_{t-1}, D_{t-1}, eps_{t-1}] (19).
+        chi : casadi.SX
+            chi_{t-1} = [phi(x_{t-1}), u_{t-1}] (18).
+        g : casadi.SX
+            g_t.
+        y : casadi.SX
+            y_t.
+
+        Returns
+        -------
+        dict of str to casadi.SX
+            ``estimate_next`` (p_t), ``gamma``, ``ebar``, ``f0``, ``D0``, ``active``
+            (f0 != 0) and ``norm2``.
+
+        Raises
+        ------
+        ParameterTypeError, ShapeError
+            The gain policy's expression is not one scalar (see
+            :meth:`~symadapt.gain.GainPolicy.gamma_expression`).
+        """
         d, variant = self.d, self.variant
         ebar = terms.identification_error(terms.parameters(estimate, d), chi, y)  # (16)
         D0 = self.dead_zone_size(estimate, g)  # (21)

@@ -57,11 +57,13 @@ class LawStep:
     ebar : float
         The identification error ebar_t (16).
     f0 : float
-        The dead-zone output (15) (|ebar_t| for laws without a dead zone).
+        The dead-zone output (15) (|ebar_t| for the baseline laws without a dead zone, 0
+        for a fixed-gain controller).
     D0 : float
         The dead-zone size (21) (0 for laws without a dead zone).
     active : bool
-        True when the estimate moved, False inside the dead zone.
+        True when the law reports an update (f0 != 0 for the dead-zone laws, ebar_t != 0
+        for the laws without one), False inside the dead zone.
     norm2 : float
         The normalization of the update: ||w_t||^2 (20) for the paper's law (its printed
         form for printed variants), 1 + ||chi||^2 for the gradient laws, the RLS
@@ -95,9 +97,31 @@ class EstimatorLaw(abc.ABC):
     d : int
         Number of basis functions.
     label : str
-        A short name used in tables.
+        A short name used in tables (and, made a C identifier, in :attr:`function_name`).
     requires : tuple of str
         The prior knowledge the law needs (shown in tables).
+
+    Examples
+    --------
+    A law of one's own runs through :func:`symadapt.simulate` unregistered; this one never
+    adapts:
+
+    >>> import casadi as cs
+    >>> import symadapt as sa
+    >>> from symadapt.law import terms
+    >>> class Frozen(sa.EstimatorLaw):
+    ...     label = "frozen"
+    ...     def __init__(self, d):
+    ...         self.d = d
+    ...     def expressions(self, estimate, chi, g, y):
+    ...         ebar = terms.identification_error(terms.parameters(estimate, self.d), chi, y)
+    ...         zero = cs.SX(0)
+    ...         return dict(estimate_next=estimate, gamma=zero, ebar=ebar, f0=zero, D0=zero, active=zero,
+    ...                     norm2=cs.SX(1))
+    >>> ex = sa.paper_example(steps=10)
+    >>> r = sa.simulate(ex.plant, Frozen(1), ex.scenario, ex.initial)
+    >>> r.status, bool((r.estimate == ex.initial).all()), float(r.gamma[0])
+    ('completed 10 steps', True, 0.0)
     """
 
     d: int
@@ -117,8 +141,10 @@ class EstimatorLaw(abc.ABC):
 
     @property
     def nominal_gain(self) -> float:
-        """gamma reported at t = 0 (no update): the gain policy's nominal gain, 0 for a law
-        without one (override where the law has a gain of another kind)."""
+        """gamma_0 reported at t = 0 (no update): ``gain.nominal``, or 0 for a law without ``gain``.
+
+        Override where the law has a gain of another kind.
+        """
         gain = getattr(self, "gain", None)
         return float(gain.nominal) if gain is not None else 0.0
 
@@ -145,7 +171,20 @@ class EstimatorLaw(abc.ABC):
         """
 
     def dead_zone_size(self, estimate: cs.SX, g: cs.SX) -> cs.SX:
-        """D0 as the law defines it, reported at t = 0 where there is no update (default 0)."""
+        """D0 as the law defines it, reported at t = 0 where there is no update (default 0).
+
+        Parameters
+        ----------
+        estimate : casadi.SX
+            The state at t = 0.
+        g : casadi.SX
+            g_0.
+
+        Returns
+        -------
+        casadi.SX
+            The scalar D0(0): ``casadi.SX(0)`` unless a law overrides it.
+        """
         return cs.SX(0)
 
     def initial_expressions(self, estimate: cs.SX, g: cs.SX) -> dict[str, cs.SX]:
@@ -153,6 +192,18 @@ class EstimatorLaw(abc.ABC):
 
         Keys :data:`INITIAL_DIAGNOSTICS`: gamma_0 the nominal gain, f0 = 0, inactive, D0(0)
         from :meth:`dead_zone_size`. (ebar_0 does not exist: there is no chi_{-1}.)
+
+        Parameters
+        ----------
+        estimate : casadi.SX
+            The initial state.
+        g : casadi.SX
+            g_0.
+
+        Returns
+        -------
+        dict of str to casadi.SX
+            ``gamma`` (:attr:`nominal_gain`), ``f0`` (0), ``D0`` and ``active`` (0).
         """
         return dict(gamma=cs.SX(self.nominal_gain), f0=cs.SX(0), D0=self.dead_zone_size(estimate, g),
                     active=cs.SX(0))
@@ -163,6 +214,18 @@ class EstimatorLaw(abc.ABC):
 
         Default: :meth:`expressions` (the set-point is not used). A law whose state holds
         controller memory (an integrator of y - y*) overrides this.
+
+        Parameters
+        ----------
+        estimate, chi, g, y : casadi.SX
+            As for :meth:`expressions`.
+        ystar : casadi.SX
+            The set-point y*_t.
+
+        Returns
+        -------
+        dict
+            Expressions for every key of :data:`EXPRESSION_KEYS`.
         """
         return self.expressions(estimate, chi, g, y)
 
@@ -184,6 +247,8 @@ class EstimatorLaw(abc.ABC):
         -------
         u, singular : casadi.SX
             The control and the flag that it is undefined (see :func:`terms.certainty_equivalence`).
+            The default reads theta_t = ``estimate[:d]`` and b_t = ``estimate[d]``; ``x`` is
+            not used.
         """
         d = self.d
         return terms.certainty_equivalence(estimate[:d], estimate[d], phi_x, ystar)
@@ -191,13 +256,13 @@ class EstimatorLaw(abc.ABC):
     # -- derived forms -------------------------------------------------------------------------
     @cached_property
     def symbols(self) -> dict[str, cs.SX]:
-        """The input symbols of the step Function, by name."""
+        """The input symbols ``estimate, chi, g, y`` of the step Function, by name (built once)."""
         return dict(estimate=cs.SX.sym("estimate", self.n_estimate), chi=cs.SX.sym("chi", self.d + 1),
                     g=cs.SX.sym("g"), y=cs.SX.sym("y"))
 
     @property
     def function_name(self) -> str:
-        """Name of the step Function (a C identifier)."""
+        """Name of the step Function (a C identifier): :attr:`label`, non-alphanumerics as ``_``, + ``_update``."""
         return "".join(ch if ch.isalnum() else "_" for ch in self.label) + "_update"
 
     @cached_property
@@ -218,7 +283,21 @@ class EstimatorLaw(abc.ABC):
         return cs.Function(self.function_name, [sym[k] for k in INPUTS], exprs, list(INPUTS), list(EXPRESSION_KEYS))
 
     def casadi_function(self) -> cs.Function:
-        """The CasADi Function of one step: (estimate, chi, g, y) -> :data:`EXPRESSION_KEYS`."""
+        """The CasADi Function of one step: (estimate, chi, g, y) -> :data:`EXPRESSION_KEYS`.
+
+        Built once from :meth:`expressions` on :attr:`symbols` and cached.
+
+        Returns
+        -------
+        casadi.Function
+            Named :attr:`function_name`, with named inputs and outputs (docs/conventions.md).
+
+        Raises
+        ------
+        ShapeError
+            :meth:`expressions` misses a key, returns an ``estimate_next`` not of length
+            :attr:`n_estimate`, or a non-scalar diagnostic.
+        """
         return self._function
 
     @cached_property
@@ -229,7 +308,15 @@ class EstimatorLaw(abc.ABC):
                            ["estimate", "g"], list(INITIAL_DIAGNOSTICS))
 
     def initial_function(self) -> cs.Function:
-        """The CasADi Function of the t = 0 diagnostics: (estimate, g) -> :data:`INITIAL_DIAGNOSTICS`."""
+        """The CasADi Function of the t = 0 diagnostics: (estimate, g) -> :data:`INITIAL_DIAGNOSTICS`.
+
+        Built once from :meth:`initial_expressions` and cached.
+
+        Returns
+        -------
+        casadi.Function
+            Named ``f"{function_name}_initial"``.
+        """
         return self._initial_function
 
     def step(self, estimate, chi, g, y) -> LawStep:
@@ -249,11 +336,26 @@ class EstimatorLaw(abc.ABC):
         Returns
         -------
         LawStep
+            The new state and the step's diagnostics.
 
         Raises
         ------
-        ShapeError, NonFiniteError, ValidationError
-            Bad input (wrong length, NaN/inf, g < 0), naming the parameter.
+        ParameterTypeError
+            An input that is not real.
+        ShapeError
+            ``estimate`` or ``chi`` of the wrong length (or a malformed :meth:`expressions`,
+            see :meth:`casadi_function`).
+        NonFiniteError
+            An input holding NaN or infinity.
+        ValidationError
+            ``g < 0``.
+
+        Examples
+        --------
+        >>> import symadapt as sa
+        >>> st = sa.AdaptiveLaw(1).step([0.5, 2.0, 0.3, 0.1], [1.0, 0.5], 2.0, 3.0)
+        >>> st.active, st.norm2, st.estimate.round(6).tolist()    # ||w||^2 = 1 + 1.25 + 4
+        (True, 6.25, [0.628, 2.064, 0.556, 0.228])
         """
         estimate = v.finite_array("estimate", estimate, shape=(self.n_estimate,))
         chi = v.finite_array("chi", chi, shape=(self.d + 1,))
@@ -267,13 +369,41 @@ class EstimatorLaw(abc.ABC):
                        active=bool(float(res["active"])), norm2=float(res["norm2"]))
 
     def describe(self) -> str:
-        """A one-line description (used in generated code and reports)."""
+        """A one-line description (used in generated code and reports).
+
+        Returns
+        -------
+        str
+            ``repr(self)`` unless a subclass overrides it.
+        """
         return repr(self)
 
     # -- initial states ----------------------------------------------------------------------
     def extend_initial(self, initial) -> np.ndarray:
-        """The full initial state from an initial estimate [theta, b, D, eps] (d + 3), or from
-        a (B, d + 3) array; a full state (n_estimate) is returned unchanged."""
+        """The full initial state from an initial estimate [theta, b, D, eps] (d + 3).
+
+        The law's extra entries are appended (zeros by default; a law overrides
+        ``_initial_extra``, as RLS does with P_0 = p0 I). Nothing but finiteness and the
+        last axis is checked: use :meth:`check_initial` for the admissibility of b, D, eps.
+
+        Parameters
+        ----------
+        initial : array_like
+            A (d + 3,) estimate or a (B, d + 3) array of them; a full state (last axis of
+            length :attr:`n_estimate`) is returned unchanged.
+
+        Returns
+        -------
+        numpy.ndarray
+            The float64 state(s), last axis of length :attr:`n_estimate`.
+
+        Raises
+        ------
+        ParameterTypeError, NonFiniteError
+            ``initial`` is not a finite real array.
+        ShapeError
+            The last axis is neither d + 3 nor :attr:`n_estimate`.
+        """
         arr = v.finite_array("initial", initial)
         if arr.shape[-1] == self.n_estimate:
             return arr
@@ -288,8 +418,24 @@ class EstimatorLaw(abc.ABC):
         return np.zeros(self.n_extra)
 
     def check_extra(self, name: str, extra: np.ndarray, where: str = "") -> None:
-        """Validate the law-specific part of an initial state (raise ValidationError); the
-        default accepts any finite values (already checked by the caller)."""
+        """Validate the law-specific part of an initial state; the default accepts any finite values.
+
+        Called by :meth:`check_initial` for each row of a law with extra state.
+
+        Parameters
+        ----------
+        name : str
+            The parameter name for the error message.
+        extra : numpy.ndarray
+            The entries after [theta, b, D, eps] (already checked finite).
+        where : str
+            A suffix naming the row of a batch, e.g. ``" (row 2)"``.
+
+        Raises
+        ------
+        ValidationError
+            In an override, when the entries are not admissible.
+        """
         return None
 
     def check_initial(self, initial, name: str = "initial", *, batch: bool = False) -> np.ndarray:
@@ -297,7 +443,17 @@ class EstimatorLaw(abc.ABC):
 
         With ``batch`` also a (B, d + 3) array of them. For a law with a longer state the
         law's extra entries follow; an estimate of length d + 3 is extended by
-        :meth:`extend_initial`.
+        :meth:`extend_initial`, and the extra entries of every row are checked by
+        :meth:`check_extra`.
+
+        Parameters
+        ----------
+        initial : array_like
+            The estimate, or the full state of length :attr:`n_estimate`.
+        name : str
+            The parameter name used in error messages.
+        batch : bool
+            Also accept a 2-D array of one estimate per row.
 
         Returns
         -------
@@ -306,8 +462,23 @@ class EstimatorLaw(abc.ABC):
 
         Raises
         ------
-        ShapeError, NonFiniteError, ValidationError
-            Naming ``name`` (and the row for a batch).
+        ParameterTypeError
+            ``initial`` is not an array of real numbers.
+        ShapeError
+            The wrong number of dimensions or the wrong length.
+        NonFiniteError
+            NaN or infinity.
+        ValidationError
+            b_0 = 0 (12), D_0 < 0 or eps_0 < 0, or extra state refused by
+            :meth:`check_extra`; the message names ``name`` and, for a batch, the row.
+
+        Examples
+        --------
+        >>> import symadapt as sa
+        >>> sa.AdaptiveLaw(1).check_initial([1.5, 0.0, 0.0, 0.0])  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ...
+        symadapt.errors.ValidationError: initial: expected a nonzero initial b_0 (12), received ...
         """
         d = self.d
         arr = v.finite_array(name, initial)
@@ -337,7 +508,34 @@ def with_gain(law: EstimatorLaw, gain) -> EstimatorLaw:
     """A copy of ``law`` (same class, same expressions) with its gain policy replaced.
 
     The proofs use it to put a free symbol in the place of gamma_t while keeping every
-    other part of the law's own code, overridden methods included.
+    other part of the law's own code, overridden methods included. The copy is shallow
+    (``copy.copy``); its cached Functions and symbols are dropped, and ``gain`` is set even
+    on a frozen dataclass. ``gain`` is not checked.
+
+    Parameters
+    ----------
+    law : EstimatorLaw
+        A law with a ``gain`` attribute.
+    gain : object
+        The new gain policy (a :class:`~symadapt.gain.GainPolicy`, or any object with the
+        same interface).
+
+    Returns
+    -------
+    EstimatorLaw
+        The copy; ``law`` is unchanged.
+
+    Raises
+    ------
+    ValidationError
+        ``law`` has no ``gain`` attribute.
+
+    Examples
+    --------
+    >>> import symadapt as sa
+    >>> from symadapt.law import with_gain
+    >>> with_gain(sa.AdaptiveLaw(1), sa.FixedGain(0.5))
+    AdaptiveLaw(d=1, variant=Variant.CORRECTED, gain=FixedGain(gamma=0.5))
     """
     if not hasattr(law, "gain"):
         raise ValidationError("law", "a law with a gain policy (attribute 'gain')", type(law).__name__)

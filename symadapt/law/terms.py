@@ -55,6 +55,8 @@ def with_parameters(estimate: cs.SX, theta0_next: cs.SX, d: int) -> cs.SX:
 def identification_error(theta0: cs.SX, chi: cs.SX, y: cs.SX) -> cs.SX:
     """ebar_t = y_t - theta_{t-1}^T phi(x_{t-1}) - b_{t-1} u_{t-1} = y_t - theta0^T chi   (16).
 
+    Works on CasADi SX and DM alike (a DM gives the number).
+
     Parameters
     ----------
     theta0 : casadi.SX
@@ -68,6 +70,13 @@ def identification_error(theta0: cs.SX, chi: cs.SX, y: cs.SX) -> cs.SX:
     -------
     casadi.SX
         The scalar ebar_t.
+
+    Examples
+    --------
+    >>> import casadi as cs
+    >>> from symadapt.law import terms
+    >>> float(terms.identification_error(cs.DM([0.5, 2.0]), cs.DM([1.0, 0.5]), cs.DM(3.0)))   # 3 - 0.5 - 1
+    1.5
     """
     return y - cs.dot(theta0, chi)
 
@@ -91,7 +100,7 @@ def dead_zone_size(eps, D, g: cs.SX) -> cs.SX:
 
 
 def dead_zone(ebar: cs.SX, D0: cs.SX, *, printed: bool = False) -> cs.SX:
-    """f0 of (15): |ebar| - D0 when |ebar| >= D0, else 0.
+    """f0(ebar, D0) = |ebar| - D0 if |ebar| >= D0, else 0   (15), corrected (printed: D0 - |ebar|).
 
     Parameters
     ----------
@@ -107,6 +116,15 @@ def dead_zone(ebar: cs.SX, D0: cs.SX, *, printed: bool = False) -> cs.SX:
     -------
     casadi.SX
         The scalar f0 (>= 0 in the corrected form).
+
+    Examples
+    --------
+    >>> import casadi as cs
+    >>> from symadapt.law import terms
+    >>> float(terms.dead_zone(cs.DM(-1.5), cs.DM(0.7))), float(terms.dead_zone(cs.DM(0.5), cs.DM(0.7)))
+    (0.8, 0.0)
+    >>> float(terms.dead_zone(cs.DM(-1.5), cs.DM(0.7), printed=True))
+    -0.8
     """
     a = cs.fabs(ebar)
     if printed:
@@ -151,6 +169,14 @@ def normalization(chi: cs.SX, g: cs.SX, *, printed: bool = False) -> cs.SX:
     -------
     casadi.SX
         The scalar normalization N_t (>= 1 for g_t >= 0).
+
+    Examples
+    --------
+    >>> import casadi as cs
+    >>> from symadapt.law import terms
+    >>> chi, g = cs.DM([1.0, 0.5]), cs.DM(2.0)
+    >>> float(terms.normalization(chi, g)), float(terms.normalization(chi, g, printed=True))
+    (6.25, 4.25)
     """
     chi2 = cs.sumsqr(chi)
     if printed:
@@ -228,6 +254,17 @@ def certainty_equivalence(theta: cs.SX, b: cs.SX, phi_x: cs.SX, ystar: cs.SX) ->
         The control (11).
     singular : casadi.SX
         1 when b_t = 0 (u is then not (11)), else 0.
+
+    Examples
+    --------
+    >>> import casadi as cs
+    >>> from symadapt.law import terms
+    >>> u, singular = terms.certainty_equivalence(cs.DM([0.5]), cs.DM(2.0), cs.DM([1.0]), cs.DM(2.0))
+    >>> float(u), float(singular)                  # (2 - 0.5) / 2
+    (0.75, 0.0)
+    >>> u, singular = terms.certainty_equivalence(cs.DM([0.5]), cs.DM(0.0), cs.DM([1.0]), cs.DM(2.0))
+    >>> float(u), float(singular)                  # divided by 1, flagged
+    (1.5, 1.0)
     """
     singular = b == 0
     u = (ystar - cs.dot(theta, phi_x)) / cs.if_else(singular, 1, b)  # (11), guarded at b = 0
