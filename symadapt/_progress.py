@@ -15,7 +15,7 @@ class Progress:
     Parameters
     ----------
     total : int
-        Number of items of work.
+        Number of items of work (at least 1 is used).
     label : str
         Shown first on the line.
     unit : str
@@ -31,7 +31,18 @@ class Progress:
 
     Notes
     -----
-    The line ends with a newline once every item is done.
+    The line (label, bar, done/total, elapsed time, estimated time left, and the rate with
+    ``per_item``) is redrawn in place with a carriage return, once at construction and on
+    every :meth:`add`; it ends with a newline once every item is done. :meth:`add` may be
+    called from several threads.
+
+    Examples
+    --------
+    >>> from symadapt._progress import Progress
+    >>> bar = Progress(3, label="demo", unit="runs", enabled=False)
+    >>> bar.add(2)
+    >>> bar.done, bar.total
+    (2, 3)
     """
 
     def __init__(self, total: int, *, label: str, unit: str, per_item: float | None = None,
@@ -47,7 +58,13 @@ class Progress:
             self._write()
 
     def add(self, n: int = 1) -> None:
-        """Count ``n`` more items done and redraw the line."""
+        """Count ``n`` more items done and redraw the line (when enabled).
+
+        Parameters
+        ----------
+        n : int
+            Number of items finished since the last call.
+        """
         with self._lock:
             self.done += n
             if self.enabled:

@@ -36,6 +36,25 @@ class Option:
     ``types`` (a type or a tuple) are the types a TOML value may have; numbers given as
     ``int`` are accepted where ``float`` is (and converted). ``default`` is
     :data:`REQUIRED` for a mandatory option.
+
+    Parameters
+    ----------
+    name : str
+        The option's name (a keyword argument of the kind's builder).
+    types : type or tuple of type
+        The accepted types (``float``, ``int``, ``str``, ``list``, ...).
+    default : object
+        The value used when the option is not given, or :data:`REQUIRED`.
+    help : str
+        One line for ``--help`` and messages.
+
+    Examples
+    --------
+    >>> from symadapt.registry import Option
+    >>> Option("gamma", float, 1.0).check(2, "fixed.gamma")
+    2.0
+    >>> Option("poles", list, None).check([0.5, 0.4], "pole-placement.poles")
+    (0.5, 0.4)
     """
 
     name: str
@@ -45,11 +64,37 @@ class Option:
 
     @property
     def accepts(self) -> tuple:
+        """The accepted types as a tuple: ``types``, plus ``int`` where ``float`` is accepted."""
         t = self.types if isinstance(self.types, tuple) else (self.types,)
         return t + ((int,) if float in t and int not in t else ())
 
     def check(self, value, where: str):
-        """``value`` converted to this option's type, or a typed error naming ``where``."""
+        """``value`` converted to this option's type, or a typed error naming ``where``.
+
+        An int is converted to float where ``float`` but not ``int`` is declared; a list
+        or tuple must hold finite numbers and becomes a tuple of floats; other values are
+        returned as they are.
+
+        Parameters
+        ----------
+        value : object
+            The given value.
+        where : str
+            The name used in errors, e.g. ``"avoid.rho"``.
+
+        Returns
+        -------
+        object
+            The checked value.
+
+        Raises
+        ------
+        ParameterTypeError
+            ``value`` (or an entry of a list) has a type the option does not accept (a bool
+            is accepted only where ``bool`` is declared).
+        ValidationError
+            A float (or an entry of a list) is NaN or infinite.
+        """
         if isinstance(value, bool) and bool not in self.accepts:
             raise ParameterTypeError(where, f"a {self.type_name}", value)
         if not isinstance(value, self.accepts):
@@ -70,6 +115,7 @@ class Option:
 
     @property
     def type_name(self) -> str:
+        """The accepted types for messages, e.g. ``"number"``, ``"integer"``, ``"list of numbers"``."""
         t = self.types if isinstance(self.types, tuple) else (self.types,)
         names = {float: "number", int: "integer", str: "string", list: "list of numbers", tuple: "list of numbers",
                  bool: "boolean"}
@@ -78,7 +124,25 @@ class Option:
 
 @dataclass(frozen=True)
 class Kind:
-    """A named kind: ``build(**options)`` (for laws ``build(context, **options)``)."""
+    """A named kind: ``build(**options)`` (for laws ``build(context, **options)``).
+
+    Made by :meth:`Registry.register`.
+
+    Parameters
+    ----------
+    family, name : str
+        The family (``"gain"``, ``"basis"`` or ``"law"``) and the registered name.
+    build : callable
+        The builder.
+    options : tuple of Option
+        The option schema, in the order the command-line spelling gives values.
+    help, spelling : str
+        One line for ``--help``; how the command line writes the kind.
+    adaptive : bool
+        False for fixed controllers.
+    aliases : tuple of str
+        Other names the kind is found under.
+    """
 
     family: str
     name: str
@@ -92,10 +156,24 @@ class Kind:
     aliases: tuple[str, ...] = ()
 
     def option_names(self) -> tuple[str, ...]:
+        """The names of :attr:`options`, in order."""
         return tuple(o.name for o in self.options)
 
     def resolve(self, options: Mapping[str, Any] | None = None, *, where: str | None = None) -> dict:
         """The options with defaults filled in, each checked against the schema.
+
+        Parameters
+        ----------
+        options : mapping, optional
+            The given options by name.
+        where : str, optional
+            The prefix of the names in errors (default: the kind's name).
+
+        Returns
+        -------
+        dict
+            Every option of the schema: the checked given value (:meth:`Option.check`) or
+            the default.
 
         Raises
         ------
@@ -128,7 +206,7 @@ class Kind:
 class LawContext:
     """What a law kind may need to know of the problem it is built for.
 
-    Attributes
+    Parameters
     ----------
     d : int
         Number of basis functions.
@@ -152,14 +230,63 @@ class LawContext:
 
 @dataclass
 class Registry:
-    """The kinds of one family (``"gain"``, ``"basis"``, ``"law"``), by name."""
+    """The kinds of one family (``"gain"``, ``"basis"``, ``"law"``), by name.
+
+    ``name in registry`` tests a name or alias; ``registry[name]`` returns its :class:`Kind`.
+    The package's registries are :data:`GAINS`, :data:`BASES` and :data:`LAWS`.
+
+    Parameters
+    ----------
+    family : str
+        The family's name, used in messages.
+    kinds : dict
+        Name or alias -> Kind (filled by :meth:`register`; empty by default).
+
+    Examples
+    --------
+    >>> from symadapt.registry import BASES, GAINS
+    >>> GAINS.names(), GAINS.spellings()
+    (['avoid', 'fixed'], 'avoid, avoid:NOMINAL,GMIN,GMAX,RHO or fixed:GAMMA')
+    >>> GAINS.parse("fixed:0.5"), BASES.parse("poly:3:2")
+    (FixedGain(gamma=0.5), Basis(name='poly3n2', N=2, d=6))
+    """
 
     family: str
     kinds: dict = field(default_factory=dict)
 
     def register(self, name: str, build: Callable, *, options=(), help: str = "", spelling: str = "",
                  adaptive: bool = True, aliases=()) -> Kind:
-        """Add a kind (its name and aliases must be new) and return it."""
+        """Add a kind (its name and aliases must be new) and return it.
+
+        Parameters
+        ----------
+        name : str
+            Lower-case letters, digits and '-', starting with a letter.
+        build : callable
+            ``build(**options)``; for the law family ``build(context, **options)`` with a
+            :class:`LawContext`.
+        options : sequence of Option
+            The option schema, in the order of the command-line values.
+        help : str
+            One line for ``--help``.
+        spelling : str
+            How the command line writes it; default ``NAME:OPT1,OPT2,...`` from the
+            upper-cased option names (``NAME`` alone without options).
+        adaptive : bool
+            False for fixed controllers.
+        aliases : sequence of str
+            Other names for the same kind (not checked against the name pattern).
+
+        Returns
+        -------
+        Kind
+            The registered kind.
+
+        Raises
+        ------
+        ValidationError
+            ``name`` does not match the pattern, or it or an alias is registered already.
+        """
         if not isinstance(name, str) or not re.fullmatch(r"[a-z][a-z0-9-]*", name):
             raise ValidationError("name", "a lower-case name of letters, digits and '-'", name)
         for n in (name, *aliases):
@@ -177,18 +304,28 @@ class Registry:
         return name + (":" + ",".join(metas) if metas else "")
 
     def names(self) -> list[str]:
-        """The registered names (aliases excluded), in registration order."""
+        """The registered names as a list (aliases excluded), in registration order."""
         return list(dict.fromkeys(k.name for k in self.kinds.values()))
 
     def spellings(self) -> str:
-        """'a, b or c': how every kind is written on the command line."""
+        """'a, b or c': how every kind is written on the command line (one string)."""
         seen = list(dict.fromkeys(k.spelling for k in self.kinds.values()))
         return ", ".join(seen[:-1]) + (" or " if len(seen) > 1 else "") + seen[-1]
 
     def __contains__(self, name) -> bool:
+        """Whether ``name`` is a registered name or alias."""
         return name in self.kinds
 
     def __getitem__(self, name: str) -> Kind:
+        """The :class:`Kind` registered under the name or alias ``name`` (a str).
+
+        Raises
+        ------
+        ParameterTypeError
+            ``name`` is not a string.
+        ValidationError
+            ``name`` is not registered (the message lists the names).
+        """
         if not isinstance(name, str):
             raise ParameterTypeError(self.family, f"a {self.family} name (one of {', '.join(self.names())})", name)
         try:
@@ -198,7 +335,31 @@ class Registry:
 
     def build(self, name: str, options: Mapping[str, Any] | None = None, *, context: LawContext | None = None,
               where: str | None = None):
-        """Build the kind ``name`` with ``options`` (and ``context`` for laws)."""
+        """Build the kind ``name`` with ``options`` (and ``context`` for laws).
+
+        Parameters
+        ----------
+        name : str
+            A registered name or alias.
+        options : mapping, optional
+            The options by name (checked by :meth:`Kind.resolve`).
+        context : LawContext, optional
+            Passed as the builder's first argument in the law family (required there by
+            the package's law builders); unused otherwise.
+        where : str, optional
+            The prefix of option names in errors.
+
+        Returns
+        -------
+        object
+            What the builder returns: a GainPolicy, a Basis or an EstimatorLaw.
+
+        Raises
+        ------
+        ParameterTypeError, ValidationError
+            As :meth:`__getitem__` and :meth:`Kind.resolve`; the builder's own typed errors
+            (e.g. a gain outside (0, 2), a missing bound) propagate.
+        """
         kind = self[name]
         opts = kind.resolve(options, where=where)
         return kind.build(context, **opts) if self.family == "law" else kind.build(**opts)
@@ -207,11 +368,29 @@ class Registry:
         """Build a kind from its command-line spelling ``NAME[:V1,V2,...]`` (values in the
         order of the options, separated by ',' or ':'), or ``NAME:opt=value,...``.
 
+        Positional values may be followed by ``opt=value`` items, not the other way round.
+        Values are converted to the option's int or float (a string option keeps the text);
+        omitted options take their defaults.
+
+        Parameters
+        ----------
+        text : str
+            The spelling.
+
+        Returns
+        -------
+        object
+            The built kind (as :meth:`build`, without a context).
+
         Raises
         ------
+        ParameterTypeError
+            ``text`` is not a string.
         ValidationError
-            The text is not one of :meth:`spellings` (the message lists them); an option
-            value out of range raises the builder's own error, naming that option.
+            The text is not one of :meth:`spellings` (the message lists them): unknown name
+            or option, too many values, a value that is not a number, a required option
+            missing. An option value out of range raises the builder's own error, naming
+            that option.
         """
         if not isinstance(text, str):
             raise ParameterTypeError(self.family, f"a string: {self.spellings()}", text)
