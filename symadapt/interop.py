@@ -40,8 +40,31 @@ def to_nlsys(plant: Plant, law: EstimatorLaw, *,
              name: str = "symadapt_closed_loop") -> control.NonlinearIOSystem:
     """The closed loop (3) + (15)-(24) + (11) as one discrete-time NonlinearIOSystem.
 
-    States: estimate (d+3), x (N past outputs), u. Inputs (next step's signals): ystar, v,
-    Delta, g. Outputs: y, u, then the estimate.
+    The update calls :attr:`ClosedLoop.step_function <symadapt.controller.ClosedLoop.step_function>`.
+    States: the law's state (``law.n_estimate``: theta, b, D, eps, then ``extra[i]``), x
+    (N past outputs ``x[j]``), u. Inputs (the next step's signals): ystar, v, Delta, g.
+    Outputs: y (= x[0]), u, then the law's state.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant.
+    law : EstimatorLaw
+        The law (``law.d == plant.d``).
+    name : str
+        The system's name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        The system, dt = 1; drive it with :func:`closed_loop_inputs` from
+        :func:`closed_loop_initial_state`.
+
+    Raises
+    ------
+    ParameterTypeError, ShapeError
+        As :func:`symadapt.controller.closed_loop` (not a Plant / EstimatorLaw, ``law.d !=
+        plant.d``).
     """
     cl = closed_loop(plant, law)
     F = cl.step_function
@@ -63,13 +86,51 @@ def to_nlsys(plant: Plant, law: EstimatorLaw, *,
 
 
 def closed_loop_inputs(scenario: Scenario) -> np.ndarray:
-    """The (4, T+1) input array for :func:`to_nlsys`: column k holds the signals at k+1."""
+    """The (4, T+1) input array for :func:`to_nlsys`: column k holds ystar, v, Delta, g at k+1.
+
+    The last column (k = T) repeats the signals at T; it is not used.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The signals.
+
+    Returns
+    -------
+    numpy.ndarray
+        Rows ystar, v, Delta, g.
+    """
     U = np.stack([scenario.ystar, scenario.v, scenario.Delta, scenario.g])
     return np.concatenate([U[:, 1:], U[:, -1:]], axis=1)
 
 
 def closed_loop_initial_state(plant: Plant, law: EstimatorLaw, initial, *, scenario: Scenario, x0=None) -> np.ndarray:
-    """[estimate_0, x_0, u_0] with u_0 from (11) at t = 0."""
+    """[estimate_0, x_0, u_0] for :func:`to_nlsys`, with u_0 from (11) at t = 0 (no update).
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant.
+    law : EstimatorLaw
+        The law (``law.d == plant.d``).
+    initial : array_like
+        The initial estimate (as for :func:`symadapt.simulate`).
+    scenario : Scenario
+        The signals (y*_0 enters u_0).
+    x0 : array_like, optional
+        Initial past outputs [y_0, ..., y_{1-N}] (default zeros).
+
+    Returns
+    -------
+    numpy.ndarray
+        The initial state, length n_estimate + N + 1.
+
+    Raises
+    ------
+    ParameterTypeError, ShapeError, NonFiniteError, ValidationError
+        ``initial`` or ``x0`` not admissible, or a plant and law that do not make a loop,
+        as in :func:`symadapt.simulate`.
+    """
     cl = closed_loop(plant, law)
     p0 = law.check_initial(initial)
     x = val.past_outputs("x0", x0, plant.N)
@@ -79,7 +140,48 @@ def closed_loop_initial_state(plant: Plant, law: EstimatorLaw, initial, *, scena
 
 def response(plant: Plant, law: EstimatorLaw, scenario: Scenario, initial, *, x0=None,
              system: control.NonlinearIOSystem | None = None) -> control.TimeResponseData:
-    """``control.input_output_response`` of the closed loop over t = 0..T."""
+    """``control.input_output_response`` of the closed loop over t = 0..T.
+
+    Reproduces :func:`symadapt.simulate` for a run that does not stop (the python-control
+    run does not stop at a non-finite state or a singular control).
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant.
+    law : EstimatorLaw
+        The law (``law.d == plant.d``).
+    scenario : Scenario
+        The signals.
+    initial : array_like
+        The initial estimate.
+    x0 : array_like, optional
+        Initial past outputs (default zeros).
+    system : control.NonlinearIOSystem, optional
+        A system from :func:`to_nlsys` to reuse (default: built anew).
+
+    Returns
+    -------
+    control.TimeResponseData
+        Outputs y, u and the law's state at t = 0..T.
+
+    Raises
+    ------
+    ParameterTypeError, ShapeError, NonFiniteError, ValidationError
+        ``initial`` or ``x0`` not admissible, or a plant and law that do not make a loop,
+        as in :func:`symadapt.simulate`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import symadapt as sa
+    >>> from symadapt.interop import response
+    >>> ex = sa.paper_example(steps=10)
+    >>> r = sa.simulate(ex.plant, ex.law, ex.scenario, ex.initial)
+    >>> resp = response(ex.plant, ex.law, ex.scenario, ex.initial)
+    >>> bool(np.array_equal(resp.outputs[0], r.y)), bool(np.array_equal(resp.outputs[2:].T, r.estimate))
+    (True, True)
+    """
     sys = system if system is not None else to_nlsys(plant, law)
     return control.input_output_response(
         sys, T=np.arange(scenario.T + 1), U=closed_loop_inputs(scenario),
@@ -88,7 +190,20 @@ def response(plant: Plant, law: EstimatorLaw, scenario: Scenario, initial, *, x0
 
 def plant_nlsys(plant: Plant, *, name: str = "plant") -> control.NonlinearIOSystem:
     """The plant (3) alone. State x_k = [y_k..y_{k-N+1}]; inputs u (u_k), v, Delta (v_{k+1},
-    Delta_{k+1}); output y = y_k."""
+    Delta_{k+1}); output y = y_k (strictly proper).
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant.
+    name : str
+        The system's name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        The system, dt = 1, states ``x[j]``.
+    """
     N = plant.N
     x = cs.SX.sym("x", N)
     u, vt, dt_ = cs.SX.sym("u"), cs.SX.sym("v"), cs.SX.sym("Delta")
@@ -106,7 +221,28 @@ def controller_function(plant: Plant, law: EstimatorLaw) -> cs.Function:
     """adaptive_controller(state, y, ystar, g) -> (state_next, u): the controller step
     (:attr:`symadapt.controller.Controller.step_function`) with state [estimate_{k-1},
     x_{k-1}, u_{k-1}, started]; while ``started`` is 0 (k = 0) the estimate is kept and u_k
-    comes from :attr:`~symadapt.controller.Controller.init_function` (no update at k = 0)."""
+    comes from :attr:`~symadapt.controller.Controller.init_function` (no update at k = 0).
+
+    ``state_next`` is [estimate_k, x_k, u_k, 1]; ``started`` counts as set when > 0.5.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant.
+    law : EstimatorLaw
+        The law (``law.d == plant.d``).
+
+    Returns
+    -------
+    casadi.Function
+        The Function, inputs ``state`` (n_estimate + N + 2), ``y``, ``ystar``, ``g``.
+
+    Raises
+    ------
+    ParameterTypeError, ShapeError
+        As :func:`symadapt.controller.closed_loop` (not a Plant / EstimatorLaw, ``law.d !=
+        plant.d``).
+    """
     ctrl = closed_loop(plant, law).controller
     ne, N = ctrl.n_estimate, ctrl.N
     s = cs.SX.sym("state", ne + N + 2)
@@ -123,7 +259,32 @@ def controller_function(plant: Plant, law: EstimatorLaw) -> cs.Function:
 
 
 def controller_nlsys(plant: Plant, law: EstimatorLaw, *, name: str = "controller") -> control.NonlinearIOSystem:
-    """The adaptive controller alone: inputs y, ystar, g; outputs u and the estimate."""
+    """The adaptive controller alone: inputs y, ystar, g; outputs u and the estimate.
+
+    Wraps :func:`controller_function`: the state is [estimate_{k-1}, x_{k-1}, u_{k-1},
+    started] (``prev_...`` and ``started``); the outputs at k, u_k and estimate_k, depend
+    on the input y_k (feedthrough).
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant.
+    law : EstimatorLaw
+        The law (``law.d == plant.d``).
+    name : str
+        The system's name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        The system, dt = 1; start it from :func:`controller_initial_state`.
+
+    Raises
+    ------
+    ParameterTypeError, ShapeError
+        As :func:`symadapt.controller.closed_loop` (not a Plant / EstimatorLaw, ``law.d !=
+        plant.d``).
+    """
     F = controller_function(plant, law)
     ne, N = law.n_estimate, plant.N
 
@@ -142,7 +303,32 @@ def controller_nlsys(plant: Plant, law: EstimatorLaw, *, name: str = "controller
 
 
 def controller_initial_state(plant: Plant, law: EstimatorLaw, initial, *, x0=None) -> np.ndarray:
-    """The controller state at k = 0: [estimate_0, x_{-1}, 0, started = 0]."""
+    """The controller state at k = 0: [estimate_0, x_{-1}, 0, started = 0].
+
+    x_{-1} = [y_{-1}, ..., y_{1-N}, 0] is built from ``x0`` (the oldest past output is
+    taken as 0; it drops out of x_0); the u_{-1} slot is 0 and unused.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant.
+    law : EstimatorLaw
+        The law (``law.d == plant.d``).
+    initial : array_like
+        The initial estimate.
+    x0 : array_like, optional
+        Initial past outputs [y_0, ..., y_{1-N}] (default zeros).
+
+    Returns
+    -------
+    numpy.ndarray
+        The state, length n_estimate + N + 2.
+
+    Raises
+    ------
+    ParameterTypeError, ShapeError, NonFiniteError, ValidationError
+        ``initial`` or ``x0`` not admissible, as in :func:`symadapt.simulate`.
+    """
     p0 = law.check_initial(initial)
     x = val.past_outputs("x0", x0, plant.N)
     x_prev = np.concatenate([x[1:], [0.0]])
@@ -151,7 +337,27 @@ def controller_initial_state(plant: Plant, law: EstimatorLaw, initial, *, x0=Non
 
 def interconnected(plant: Plant, law: EstimatorLaw) -> control.InterconnectedSystem:
     """plant_nlsys and controller_nlsys connected (y -> controller, u -> plant). Inputs:
-    ystar, g (at k), v, Delta (at k+1). Outputs y, u, estimate."""
+    ystar, g (at k), v, Delta (at k+1). Outputs y, u, estimate.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant.
+    law : EstimatorLaw
+        The law (``law.d == plant.d``).
+
+    Returns
+    -------
+    control.InterconnectedSystem
+        ``symadapt_interconnected``, dt = 1; drive it with :func:`interconnected_inputs`
+        from :func:`interconnected_initial_state`.
+
+    Raises
+    ------
+    ParameterTypeError, ShapeError
+        As :func:`symadapt.controller.closed_loop` (not a Plant / EstimatorLaw, ``law.d !=
+        plant.d``).
+    """
     P = plant_nlsys(plant)
     C = controller_nlsys(plant, law)
     est = _estimate_names(law)
@@ -164,11 +370,46 @@ def interconnected(plant: Plant, law: EstimatorLaw) -> control.InterconnectedSys
 
 
 def interconnected_inputs(scenario: Scenario) -> np.ndarray:
-    """The (4, T+1) input array for :func:`interconnected`: ystar_k, g_k, v_{k+1}, Delta_{k+1}."""
+    """The (4, T+1) input array for :func:`interconnected`: ystar_k, g_k, v_{k+1}, Delta_{k+1}.
+
+    In the last column v and Delta repeat their values at T (unused).
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The signals.
+
+    Returns
+    -------
+    numpy.ndarray
+        Rows ystar, g, v, Delta.
+    """
     nxt = lambda a: np.concatenate([a[1:], a[-1:]])  # noqa: E731
     return np.stack([scenario.ystar, scenario.g, nxt(scenario.v), nxt(scenario.Delta)])
 
 
 def interconnected_initial_state(plant: Plant, law: EstimatorLaw, initial, *, x0=None) -> np.ndarray:
-    """[plant x_0, controller state at k = 0] for :func:`interconnected`."""
+    """[plant x_0, controller state at k = 0] for :func:`interconnected`.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant.
+    law : EstimatorLaw
+        The law (``law.d == plant.d``).
+    initial : array_like
+        The initial estimate.
+    x0 : array_like, optional
+        Initial past outputs [y_0, ..., y_{1-N}] (default zeros).
+
+    Returns
+    -------
+    numpy.ndarray
+        x_0 followed by :func:`controller_initial_state`.
+
+    Raises
+    ------
+    ParameterTypeError, ShapeError, NonFiniteError, ValidationError
+        ``initial`` or ``x0`` not admissible, as in :func:`symadapt.simulate`.
+    """
     return np.concatenate([val.past_outputs("x0", x0, plant.N), controller_initial_state(plant, law, initial, x0=x0)])

@@ -22,7 +22,30 @@ from .signals import Scenario
 
 @dataclass(frozen=True, eq=False)
 class LongRunResult:
-    """Block envelopes of one long run: block b covers t in (b * every, (b + 1) * every]."""
+    """Block envelopes of one long run: block b covers t in (b * every, (b + 1) * every].
+
+    The last block ends at T. A block that is not full (T not a multiple of ``every``),
+    the block of a divergence and every block after it hold NaN envelopes (the padding
+    and the NaN entries propagate through the max/min).
+
+    Attributes
+    ----------
+    every : int
+        Steps per block.
+    t_end : numpy.ndarray
+        Last step of each block, min((b + 1) every, T).
+    max_param_norm : numpy.ndarray
+        max ||[theta_t, b_t]||_2 (13) in each block.
+    max_abs_e : numpy.ndarray
+        max |e_t| = |y*_t - y_t| (8) in each block.
+    min_abs_b : numpy.ndarray
+        min |b_t| in each block (how near the singularity (12) the run came).
+    final_estimate : numpy.ndarray
+        The law's state at T; after a divergence, the state the diverging segment started
+        from.
+    diverged_at : int or None
+        The step at which the run stopped (:func:`symadapt.simulate`'s rule), or None.
+    """
 
     every: int
     t_end: np.ndarray
@@ -35,7 +58,13 @@ class LongRunResult:
     diverged_at: int | None
 
     def running_max_norm(self) -> np.ndarray:
-        """max_{s <= t} ||[theta_s, b_s]|| at the end of each block."""
+        """max_{s <= t} ||[theta_s, b_s]|| at the end of each block (from t = 1; NaN from the first NaN block on).
+
+        Returns
+        -------
+        numpy.ndarray
+            The running maximum of :attr:`max_param_norm`.
+        """
         return np.maximum.accumulate(self.max_param_norm)
 
 
@@ -43,7 +72,54 @@ def simulate_long(
     plant, law, scenario: Scenario, initial, *, segment: int = 100_000, every: int = 1000, x0=None
 ) -> LongRunResult:
     """Simulate one run of ``scenario.T`` steps in segments of ``segment`` steps (memory
-    O(segment)), keeping per-block envelopes (see :class:`LongRunResult`)."""
+    O(segment)), keeping per-block envelopes (see :class:`LongRunResult`).
+
+    Each segment runs through :func:`symadapt.simulate_batch` (one thread, default
+    backend, so a :class:`~symadapt.errors.CompilerWarning` may be issued) and the next
+    starts from its last state and past outputs. The scenario's bounds are not used (no V).
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant.
+    law : EstimatorLaw
+        The law.
+    scenario : Scenario
+        The signals of the whole run.
+    initial : array_like
+        The initial estimate (as for :func:`symadapt.simulate`).
+    segment : int
+        Steps per segment, a multiple of ``every``.
+    every : int
+        Steps per envelope block.
+    x0 : array_like, optional
+        Initial past outputs [y_0, ..., y_{1-N}] (default zeros).
+
+    Returns
+    -------
+    LongRunResult
+        The envelopes, the final state and the divergence step.
+
+    Raises
+    ------
+    ParameterTypeError
+        ``scenario`` is not a Scenario, ``segment`` or ``every`` not an integer, or bad
+        ``initial`` / ``x0`` / plant / law as in :func:`symadapt.simulate`.
+    ValidationError
+        ``segment`` or ``every`` < 1, ``segment`` not a multiple of ``every``, or an
+        inadmissible ``initial``.
+    ShapeError, NonFiniteError
+        ``initial`` or ``x0`` of the wrong length or not finite.
+
+    Examples
+    --------
+    >>> import symadapt as sa
+    >>> from symadapt.longrun import simulate_long
+    >>> ex = sa.paper_example(steps=200)
+    >>> res = simulate_long(ex.plant, ex.law, ex.scenario, ex.initial, segment=100, every=50)
+    >>> res.t_end.tolist(), res.diverged_at, res.final_estimate.shape
+    ([50, 100, 150, 200], None, (4,))
+    """
     from .simulation import simulate_batch
 
     if not isinstance(scenario, Scenario):

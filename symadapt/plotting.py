@@ -16,7 +16,24 @@ from .results import SimulationResult
 
 
 def new_figure(nrows: int = 1, *, figsize=(7, 4), sharex: bool = False):
-    """A Figure with an Agg canvas and ``nrows`` axes (no pyplot state involved)."""
+    """A Figure with an Agg canvas and ``nrows`` axes stacked vertically (no pyplot state involved).
+
+    Parameters
+    ----------
+    nrows : int
+        Number of axes.
+    figsize : tuple of float
+        Width and height in inches.
+    sharex : bool
+        Share the x axis between the axes.
+
+    Returns
+    -------
+    fig : matplotlib.figure.Figure
+        The figure.
+    axes : matplotlib.axes.Axes or numpy.ndarray
+        One Axes for ``nrows=1``, else an array of them.
+    """
     fig = Figure(figsize=figsize)
     FigureCanvasAgg(fig)
     return fig, fig.subplots(nrows, 1, sharex=sharex)
@@ -30,7 +47,23 @@ def _finish(fig, path):
 
 
 def figure1(result: SimulationResult, path) -> Path:
-    """Fig. 1: plant output y_t with y* (upper) and control input u_t (lower)."""
+    """Fig. 1: plant output y_t with y* (upper) and control input u_t (lower).
+
+    When the run diverged the upper axes carry a red note "diverged at t = k"; otherwise, when
+    some |estimate| exceeds 1e6, the upper y axis is symlog.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run.
+    path : str or os.PathLike
+        The image file to write (format from its suffix, 120 dpi).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     fig, (ax1, ax2) = new_figure(2, figsize=(7, 5), sharex=True)
     ax1.plot(result.t, result.y, label="$y_t$")
     ax1.step(result.t, result.ystar, "k--", where="post", lw=1, label="$y^*$")
@@ -46,7 +79,23 @@ def figure1(result: SimulationResult, path) -> Path:
 
 
 def figure2(result: SimulationResult, path) -> Path:
-    """Fig. 2: parameter estimates b_t and theta_t, with the true values when known."""
+    """Fig. 2: parameter estimates b_t and theta_t, with the true values (dotted) when known.
+
+    When the run diverged the axes carry a red note "diverged at t = k"; otherwise, when
+    some |estimate| exceeds 1e6, the y axis is symlog.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run; its ``true_vector`` gives the true b and theta.
+    path : str or os.PathLike
+        The image file to write (format from its suffix, 120 dpi).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     fig, ax = new_figure()
     ax.plot(result.t, result.b, label="$b_t$")
     for i in range(result.d):
@@ -64,7 +113,23 @@ def figure2(result: SimulationResult, path) -> Path:
 
 
 def figure3(result: SimulationResult, path) -> Path:
-    """Fig. 3: bound estimates eps_t (solid) and D_t (dotted)."""
+    """Fig. 3: bound estimates eps_t (solid) and D_t (dotted), (23)-(24).
+
+    When the run diverged the axes carry a red note "diverged at t = k"; otherwise, when
+    some |estimate| exceeds 1e6, the y axis is symlog.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run.
+    path : str or os.PathLike
+        The image file to write (format from its suffix, 120 dpi).
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     fig, ax = new_figure()
     ax.plot(result.t, result.eps, "-", label=r"$\varepsilon_t$")
     ax.plot(result.t, result.D, ":", label="$D_t$")
@@ -76,6 +141,31 @@ def figure3(result: SimulationResult, path) -> Path:
 
 
 def paper_figures(result: SimulationResult, out_dir) -> list[Path]:
+    """Figures 1-3 of a run as ``fig1.png``, ``fig2.png``, ``fig3.png`` in ``out_dir``.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run (for the paper's figures, Section 5: :func:`symadapt.paper_example`).
+    out_dir : str or os.PathLike
+        The directory, created with its parents when missing.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The three files, in order.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> import symadapt as sa
+    >>> from symadapt.plotting import paper_figures
+    >>> ex = sa.paper_example(steps=10)
+    >>> r = sa.simulate(ex.plant, ex.law, ex.scenario, ex.initial)
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     [p.name for p in paper_figures(r, tmp)]
+    ['fig1.png', 'fig2.png', 'fig3.png']
+    """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     return [figure1(result, out / "fig1.png"), figure2(result, out / "fig2.png"),
