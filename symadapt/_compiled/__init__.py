@@ -1,9 +1,10 @@
 """Compile the closed-loop step to a shared library and drive it over a batch (internal).
 
-The CasADi code generator writes ``closed_loop_step`` and ``closed_loop_init`` to C; the
-batch loop of ``driver.c`` is appended and the whole is compiled once with the system C
-compiler. Libraries are cached in a per-user directory, keyed by a hash of the generated
-source, the compiler and the flags, so later runs and other processes load them directly.
+The CasADi code generator writes ``closed_loop_step``, ``closed_loop_init`` and
+``closed_loop_block`` to C; the batch loop of ``driver.c`` is appended and the whole is
+compiled once with the system C compiler. Libraries are cached in a per-user directory,
+keyed by a hash of the generated source, the compiler, the flags, the CasADi version and
+the platform, so later runs and other processes load them directly.
 """
 
 from __future__ import annotations
@@ -32,7 +33,13 @@ _DRIVER = Path(__file__).with_name("driver.c")
 
 def cache_dir() -> Path:
     """Where compiled libraries live: $SYMADAPT_CACHE_DIR, else $XDG_CACHE_HOME/symadapt,
-    else ~/.cache/symadapt."""
+    else ~/.cache/symadapt.
+
+    Returns
+    -------
+    pathlib.Path
+        The directory (not created here; it is created when a library is built).
+    """
     env = os.environ.get("SYMADAPT_CACHE_DIR")
     if env:
         return Path(env)
@@ -41,7 +48,15 @@ def cache_dir() -> Path:
 
 
 def find_compiler() -> str | None:
-    """The C compiler to use ($CC, else cc, gcc, clang), or None when there is none."""
+    """The C compiler to use ($CC, else cc, gcc, clang), or None when there is none.
+
+    When $CC is set (non-empty) only it is tried.
+
+    Returns
+    -------
+    str or None
+        The compiler's full path (``shutil.which``), or None.
+    """
     candidates = [os.environ["CC"]] if os.environ.get("CC") else ["cc", "gcc", "clang"]
     for name in candidates:
         path = shutil.which(name)
@@ -55,7 +70,20 @@ BLOCK = 8
 
 
 def generate_source(step: cs.Function, init: cs.Function, block: cs.Function) -> str:
-    """The CasADi-generated C of the three Functions followed by the batch driver."""
+    """The CasADi-generated C of the three Functions followed by the batch driver.
+
+    Parameters
+    ----------
+    step, init, block : casadi.Function
+        ``closed_loop_step``, ``closed_loop_init`` and ``closed_loop_block`` (with
+        :data:`BLOCK` steps) of a :class:`~symadapt.controller.ClosedLoop`.
+
+    Returns
+    -------
+    str
+        The C source (``casadi_real`` = double, ``casadi_int`` = long long, ``SA_BLOCK``
+        defined as :data:`BLOCK`).
+    """
     with tempfile.TemporaryDirectory() as tmp:
         gen = cs.CodeGenerator("closed_loop.c", {"with_header": False, "casadi_real": "double",
                                                  "casadi_int": "long long"})
@@ -69,7 +97,13 @@ def generate_source(step: cs.Function, init: cs.Function, block: cs.Function) ->
 
 
 class CompiledLoop:
-    """A loaded library exposing ``symadapt_batch`` for one closed loop."""
+    """A loaded library exposing ``symadapt_batch`` for one closed loop.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The shared library, loaded with ``ctypes.CDLL``.
+    """
 
     def __init__(self, path: Path):
         self.path = path
@@ -82,7 +116,39 @@ class CompiledLoop:
         self._fn = fn
 
     def run(self, r0, r1, T, NE, NX, est0, est0_stride, x0, x0_stride, sig, sig_stride, out):
-        """Run trajectories r0..r1-1 (releases the GIL for the duration of the call)."""
+        """Run trajectories r0..r1-1 (releases the GIL for the duration of the call).
+
+        Arrays must be C-contiguous float64 (``diverged`` int64); the outputs are written in
+        place. A stride of 0 makes every run read the same row.
+
+        Parameters
+        ----------
+        r0, r1 : int
+            The first run and one past the last.
+        T : int
+            Steps per run.
+        NE, NX : int
+            Length of the law's state and of x.
+        est0 : numpy.ndarray
+            Initial states, row ``run * est0_stride``.
+        est0_stride : int
+            NE, or 0 for one shared initial state.
+        x0 : numpy.ndarray
+            Initial past outputs, row ``run * x0_stride``.
+        x0_stride : int
+            NX, or 0 for one shared x0.
+        sig : dict of numpy.ndarray
+            ``ystar``, ``v``, ``Delta``, ``g``, row ``run * sig_stride``.
+        sig_stride : int
+            T + 1, or 0 for one shared scenario.
+        out : dict of numpy.ndarray
+            The arrays of :func:`empty_outputs`.
+
+        Raises
+        ------
+        MemoryError
+            The driver could not allocate its work arrays.
+        """
         p = lambda a: a.ctypes.data  # noqa: E731
         status = self._fn(r0, r1, T, NE, NX, p(est0), est0_stride, p(x0), x0_stride,
                           p(sig["ystar"]), p(sig["v"]), p(sig["Delta"]), p(sig["g"]), sig_stride,
@@ -122,7 +188,24 @@ def _load(source: str, compiler: str) -> CompiledLoop:
 def compiled_loop(step: cs.Function, init: cs.Function, block: cs.Function) -> CompiledLoop:
     """Build (or fetch from the cache) the library for these Functions.
 
-    Raises CompilerUnavailable when no C compiler is found or compilation fails.
+    Compiled with :data:`CFLAGS` into :func:`cache_dir` (written atomically); loaded
+    libraries are also kept in memory per source and compiler.
+
+    Parameters
+    ----------
+    step, init, block : casadi.Function
+        As for :func:`generate_source`.
+
+    Returns
+    -------
+    CompiledLoop
+        The loaded library.
+
+    Raises
+    ------
+    CompilerUnavailable
+        No C compiler is found (:func:`find_compiler`), or compilation fails (the message
+        ends with the compiler's error output).
     """
     compiler = find_compiler()
     if compiler is None:
@@ -131,6 +214,23 @@ def compiled_loop(step: cs.Function, init: cs.Function, block: cs.Function) -> C
 
 
 def empty_outputs(B: int, T: int, NE: int) -> dict[str, np.ndarray]:
+    """Uninitialized output arrays of a batch of B runs of T steps.
+
+    Parameters
+    ----------
+    B : int
+        Number of runs.
+    T : int
+        Steps per run.
+    NE : int
+        Length of the law's state.
+
+    Returns
+    -------
+    dict of str to numpy.ndarray
+        ``y, u, gamma, ebar, f0, D0, active`` (B, T + 1), ``estimate`` (B, T + 1, NE),
+        ``diverged`` (B,) int64.
+    """
     shape = (B, T + 1)
     out = {k: np.empty(shape) for k in ("y", "u", "gamma", "ebar", "f0", "D0", "active")}
     out["estimate"] = np.empty((B, T + 1, NE))

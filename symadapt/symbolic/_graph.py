@@ -12,14 +12,46 @@ _OP_NAMES = {getattr(cs, n): n for n in dir(cs) if n.startswith("OP_")}
 
 
 def op_name(code: int) -> str:
-    """The CasADi name of an operation code, e.g. ``OP_MUL``."""
+    """The CasADi name of an operation code, e.g. ``OP_MUL``.
+
+    Parameters
+    ----------
+    code : int
+        A CasADi operation code (``casadi.OP_*``).
+
+    Returns
+    -------
+    str
+        The name, or ``"<unknown op CODE>"``.
+
+    Examples
+    --------
+    >>> import casadi as cs
+    >>> from symadapt.symbolic import op_name
+    >>> op_name(cs.OP_MUL)
+    'OP_MUL'
+    """
     return _OP_NAMES.get(code, f"<unknown op {code}>")
 
 
 class UnsupportedOperationError(SymadaptError, NotImplementedError):
     """An expression graph contains an operation the target algebra does not translate.
 
-    Attributes: ``operation`` (CasADi name, e.g. ``OP_EXP``), ``backend`` ("z3"/"sympy").
+    A subclass of :class:`~symadapt.errors.SymadaptError` and ``NotImplementedError``.
+
+    Parameters
+    ----------
+    operation : str
+        The CasADi name of the operation, e.g. ``OP_EXP``.
+    backend : str
+        ``"z3"`` or ``"sympy"``.
+    detail : str
+        Appended to the message after a colon when given.
+
+    Attributes
+    ----------
+    operation, backend : str
+        As given.
     """
 
     def __init__(self, operation: str, backend: str, detail: str = ""):
@@ -30,10 +62,40 @@ class UnsupportedOperationError(SymadaptError, NotImplementedError):
 
 
 def supported_ops(table: Mapping[int, Any]) -> tuple[str, ...]:
+    """The sorted CasADi names of the operation codes that key ``table``.
+
+    Parameters
+    ----------
+    table : mapping
+        Operation code -> translator.
+
+    Returns
+    -------
+    tuple of str
+        The names (:func:`op_name`).
+    """
     return tuple(sorted(op_name(k) for k in table))
 
 
 def check_function(f) -> cs.Function:
+    """Return ``f`` if it is an SX ``casadi.Function`` (the only kind whose instructions are walked).
+
+    Parameters
+    ----------
+    f : object
+        The candidate.
+
+    Returns
+    -------
+    casadi.Function
+        ``f``.
+
+    Raises
+    ------
+    ParameterTypeError
+        ``f`` is not a casadi.Function, or is not an SXFunction (e.g. an MX Function;
+        expand it first).
+    """
     if not isinstance(f, cs.Function):
         raise ParameterTypeError("f", "a casadi.Function", f)
     if not f.is_a("SXFunction"):
@@ -42,7 +104,30 @@ def check_function(f) -> cs.Function:
 
 
 def bind_inputs(f: cs.Function, inputs: Mapping[str, Sequence[Any]] | Sequence[Sequence[Any]]):
-    """Per-input lists of target values, by name or by position, with length checks."""
+    """Per-input lists of target values, by name or by position, with length checks.
+
+    Parameters
+    ----------
+    f : casadi.Function
+        The Function whose inputs are bound.
+    inputs : mapping or sequence
+        Input name -> values, or one entry per input in order. Each entry is a list or
+        tuple with one value per structural nonzero of that input (a single value is
+        taken as a list of one).
+
+    Returns
+    -------
+    list of list
+        The values of each input, in input order.
+
+    Raises
+    ------
+    ParameterTypeError
+        A mapping with names that are not inputs of ``f``.
+    ShapeError
+        A mapping missing an input, a sequence of the wrong length, or an entry whose
+        length is not the input's number of structural nonzeros.
+    """
     names = f.name_in()
     if isinstance(inputs, Mapping):
         unknown = sorted(set(inputs) - set(names))
@@ -71,7 +156,33 @@ def walk(
     """Evaluate ``f``'s instructions with ``table[op](*args)``; return outputs by name.
 
     Outputs are lists over the structural nonzeros of each output (dense outputs: all
-    entries, column-major); unset nonzeros are ``const(0.0)``.
+    entries, column-major); unset nonzeros are ``const(0.0)``. Inputs and outputs are
+    copied, constants go through ``const``, every other operation through ``table``.
+
+    Parameters
+    ----------
+    f : casadi.Function
+        An SX Function.
+    inputs : mapping or sequence
+        The target values of the inputs (see :func:`bind_inputs`).
+    const : callable
+        ``const(x)`` -> the target value of the double ``x``.
+    table : mapping
+        Operation code -> callable on the target values of the instruction's arguments.
+    backend : str
+        The backend's name, for errors.
+
+    Returns
+    -------
+    dict of str to list
+        Output name -> target values over its nonzeros.
+
+    Raises
+    ------
+    ParameterTypeError, ShapeError
+        As :func:`check_function` and :func:`bind_inputs`.
+    UnsupportedOperationError
+        An operation code missing from ``table``.
     """
     f = check_function(f)
     ins = bind_inputs(f, inputs)

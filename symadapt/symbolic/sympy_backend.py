@@ -17,7 +17,37 @@ from ._graph import UnsupportedOperationError, walk
 
 def to_sympy(f: cs.Function, inputs=None) -> dict[str, list]:
     """Translate ``f``; ``inputs`` maps input names to lists of sympy expressions (default:
-    fresh real symbols named ``<input>_<k>``). Returns output name -> list over nonzeros."""
+    fresh real symbols named ``<input>_<k>``). Returns output name -> list over nonzeros.
+
+    Parameters
+    ----------
+    f : casadi.Function
+        An SX Function.
+    inputs : mapping or sequence, optional
+        Input name -> list of sympy expressions (one per structural nonzero), or such
+        lists by position; default real symbols ``<input>_<k>``.
+
+    Returns
+    -------
+    dict of str to list
+        Output name -> sympy expressions over its nonzeros (booleans as 0/1
+        ``Piecewise``).
+
+    Raises
+    ------
+    ParameterTypeError, ShapeError
+        ``f`` is not an SX Function, or ``inputs`` does not match its inputs.
+    UnsupportedOperationError
+        An operation outside the translated set, or a non-finite constant.
+
+    Examples
+    --------
+    >>> import casadi as cs
+    >>> from symadapt.symbolic import to_sympy
+    >>> x = cs.SX.sym("x")
+    >>> to_sympy(cs.Function("f", [x], [x * x + cs.fabs(x)], ["x"], ["out"]))
+    {'out': [x_0**2 + Abs(x_0)]}
+    """
     import sympy as sp
 
     if inputs is None:
@@ -111,6 +141,37 @@ def evaluate(expr, assignment: dict):
 
     Evaluates bottom-up with exact rationals and takes only the selected branch of each
     ``Piecewise`` (``subs`` would evaluate every branch, including guarded divisions).
+
+    Parameters
+    ----------
+    expr : sympy.Basic
+        An expression of :func:`to_sympy`.
+    assignment : dict
+        Symbol -> number (a sympy number is used as it is, anything else as the exact
+        rational of its double); every symbol of ``expr`` must be assigned.
+
+    Returns
+    -------
+    sympy.Basic
+        The value (a sympy number, or a boolean for a condition).
+
+    Raises
+    ------
+    KeyError
+        A symbol of ``expr`` is not assigned.
+    ValueError
+        No branch of a ``Piecewise`` is selected.
+
+    Examples
+    --------
+    >>> import casadi as cs
+    >>> import sympy as sp
+    >>> from symadapt.symbolic import to_sympy
+    >>> from symadapt.symbolic.sympy_backend import evaluate
+    >>> x = cs.SX.sym("x")
+    >>> out = to_sympy(cs.Function("f", [x], [cs.if_else(x > 0, 1 / x, 0)], ["x"], ["out"]))["out"][0]
+    >>> evaluate(out, {sp.Symbol("x_0", real=True): 4}), evaluate(out, {sp.Symbol("x_0", real=True): 0})
+    (1/4, 0)
     """
     import sympy as sp
 

@@ -30,7 +30,22 @@ _fresh = count()
 
 @dataclass
 class Z3Translation:
-    """Outputs (name -> list of z3 terms over the nonzeros) plus proof obligations."""
+    """Outputs (name -> list of z3 terms over the nonzeros) plus proof obligations.
+
+    ``translation[name]`` is ``outputs[name]``. Output terms are reals (booleans are
+    converted to 0/1 with ``If``).
+
+    Parameters
+    ----------
+    outputs : dict of str to list
+        Output name -> z3 terms over its structural nonzeros.
+    divisors : list
+        Every divisor of the graph (a proof discharges ``divisor != 0`` where needed).
+    side_conditions : list
+        The constraints defining the fresh reals that stand for square roots.
+    sqrt_args : list
+        The arguments of the square roots.
+    """
 
     outputs: dict[str, list]
     divisors: list = field(default_factory=list)
@@ -38,12 +53,43 @@ class Z3Translation:
     sqrt_args: list = field(default_factory=list)
 
     def __getitem__(self, name):
+        """The list of z3 terms of the output ``name`` (KeyError when there is none)."""
         return self.outputs[name]
 
     def evaluate(self, term, assignment: dict) -> float:
         """Value of ``term`` at ``assignment`` (z3 input const -> number). Exact rationals
-        when the term has no sqrt; otherwise the side conditions are solved and the
-        algebraic value approximated to 30 digits."""
+        when the translation has no sqrt; otherwise the side conditions are solved and the
+        algebraic value approximated to 30 digits.
+
+        Parameters
+        ----------
+        term : z3 expression
+            A term of this translation (an output, a divisor, ...).
+        assignment : dict
+            z3 constant -> number (each converted to the exact rational of its double).
+
+        Returns
+        -------
+        float
+            The value (1.0 / 0.0 for a boolean term).
+
+        Raises
+        ------
+        ValueError
+            The sqrt side conditions are unsatisfiable at the point (a negative argument),
+            or, without sqrt, the term does not reduce to a rational (an unassigned
+            constant).
+
+        Examples
+        --------
+        >>> import casadi as cs
+        >>> import z3
+        >>> from symadapt.symbolic import to_z3
+        >>> x, y = cs.SX.sym("x"), cs.SX.sym("y")
+        >>> tr = to_z3(cs.Function("f", [x, y], [x / y], ["x", "y"], ["q"]), {"x": [z3.Real("X")], "y": [z3.Real("Y")]})
+        >>> tr.evaluate(tr.scalar("q"), {z3.Real("X"): 1.0, z3.Real("Y"): 4.0}), tr.divisors
+        (0.25, [Y])
+        """
         if not self.sqrt_args:
             return float(evaluate(term, assignment))
         z3 = _z3()
@@ -60,7 +106,23 @@ class Z3Translation:
         return float(Fraction(val.numerator_as_long(), val.denominator_as_long()))
 
     def scalar(self, name):
-        """The single term of a scalar output."""
+        """The single term of a scalar output.
+
+        Parameters
+        ----------
+        name : str
+            The output's name.
+
+        Returns
+        -------
+        z3 expression
+            Its only term.
+
+        Raises
+        ------
+        ValueError
+            The output has more than one nonzero.
+        """
         vals = self.outputs[name]
         if len(vals) != 1:
             raise ValueError(f"output {name} has {len(vals)} entries, not 1")
@@ -74,7 +136,24 @@ def _z3():
 
 
 def real_value(x: float):
-    """The exact rational of a double, as a z3 RealVal."""
+    """The exact rational of a double, as a z3 RealVal.
+
+    Parameters
+    ----------
+    x : float
+        The double (finite).
+
+    Returns
+    -------
+    z3.RatNumRef
+        ``numerator/denominator`` of ``fractions.Fraction(x)``.
+
+    Examples
+    --------
+    >>> from symadapt.symbolic.z3_backend import real_value
+    >>> real_value(0.1)
+    3602879701896397/36028797018963968
+    """
     z3 = _z3()
     fr = Fraction(x)
     return z3.RealVal(f"{fr.numerator}/{fr.denominator}") if fr.denominator != 1 else z3.RealVal(fr.numerator)
@@ -83,8 +162,29 @@ def real_value(x: float):
 def to_z3(f: cs.Function, inputs) -> Z3Translation:
     """Translate the SX Function ``f`` with z3 terms bound to its inputs.
 
-    ``inputs``: mapping input name -> list of z3 terms (one per structural nonzero), or a
-    sequence of such lists by position. Returns a :class:`Z3Translation`.
+    The semantics are the module's: real division with every divisor recorded, sqrt as a
+    fresh real with side conditions, integer powers expanded, no transcendental functions.
+
+    Parameters
+    ----------
+    f : casadi.Function
+        An SX Function.
+    inputs : mapping or sequence
+        Input name -> list of z3 terms (one per structural nonzero), or a sequence of such
+        lists by position.
+
+    Returns
+    -------
+    Z3Translation
+        The output terms and the proof obligations.
+
+    Raises
+    ------
+    ParameterTypeError, ShapeError
+        ``f`` is not an SX Function, or ``inputs`` does not match its inputs.
+    UnsupportedOperationError
+        An operation outside the supported set (:func:`supported_z3_ops`), a non-integer
+        exponent, or a non-finite constant.
     """
     z3 = _z3()
     tr = Z3Translation(outputs={})
@@ -170,6 +270,13 @@ SUPPORTED = None  # filled lazily by supported_z3_ops()
 
 
 def supported_z3_ops() -> tuple[str, ...]:
+    """The sorted CasADi names of the operations :func:`to_z3` translates (inputs, outputs and constants included).
+
+    Returns
+    -------
+    tuple of str
+        The names.
+    """
     from ._graph import op_name
 
     return tuple(
@@ -210,7 +317,34 @@ def supported_z3_ops() -> tuple[str, ...]:
 
 
 def evaluate(term: Any, assignment: dict) -> Fraction:
-    """Exact value of a z3 term under ``{z3 const: python number}`` (rationals)."""
+    """Exact value of a z3 term under ``{z3 const: python number}`` (rationals).
+
+    Parameters
+    ----------
+    term : z3 expression
+        A real or boolean term without sqrt.
+    assignment : dict
+        z3 constant -> number (a ``Fraction`` is used exactly, anything else as the exact
+        rational of its double).
+
+    Returns
+    -------
+    fractions.Fraction
+        The value (1 / 0 for a boolean term).
+
+    Raises
+    ------
+    ValueError
+        The term does not simplify to a rational (an unassigned constant, a sqrt).
+
+    Examples
+    --------
+    >>> import z3
+    >>> from symadapt.symbolic.z3_backend import evaluate
+    >>> X = z3.Real("X")
+    >>> evaluate(X / 3, {X: 1})
+    Fraction(1, 3)
+    """
     z3 = _z3()
     subs = [
         (
