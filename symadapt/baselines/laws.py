@@ -67,7 +67,22 @@ class NormalizedGradient(EstimatorLaw):
     d : int
         Number of basis functions.
     gain : GainPolicy, optional
-        gamma_t (25) applied to the b-increment; default ``FixedGain(1.0)``.
+        gamma_t (25), computed from b_{t-1} and the b-increment c_t = ebar_t u_{t-1} /
+        (1 + ||chi_{t-1}||^2) and applied to the whole theta0 step; default ``FixedGain(1.0)``.
+
+    Raises
+    ------
+    ParameterTypeError
+        ``d`` is not an integer, ``gain`` not a GainPolicy.
+    ValidationError
+        ``d < 1``.
+
+    Examples
+    --------
+    >>> from symadapt.baselines import NormalizedGradient
+    >>> st = NormalizedGradient(1).step([0.5, 2.0, 0.3, 0.1], [1.0, 0.5], 2.0, 3.0)
+    >>> st.f0, st.D0, st.norm2, st.estimate.round(6).tolist()    # ebar = 1.5, 1 + ||chi||^2 = 2.25
+    (1.5, 0.0, 2.25, [1.166667, 2.333333, 0.3, 0.1])
     """
 
     d: int
@@ -80,6 +95,10 @@ class NormalizedGradient(EstimatorLaw):
         object.__setattr__(self, "gain", _gain(self.gain))
 
     def expressions(self, estimate, chi, g, y):
+        """theta0_t = theta0_{t-1} + gamma_t ebar_t chi_{t-1} / (1 + ||chi_{t-1}||^2); D, eps carried.
+
+        Diagnostics: f0 = |ebar_t|, D0 = 0, active = (ebar_t != 0), norm2 = 1 + ||chi||^2.
+        """
         d = self.d
         theta0 = terms.parameters(estimate, d)
         ebar = terms.identification_error(theta0, chi, y)  # (16)
@@ -113,6 +132,21 @@ class FixedDeadZone(EstimatorLaw):
     ------
     MissingBoundError
         A bound was not given.
+    ParameterTypeError
+        ``d`` is not an integer, ``gain`` not a GainPolicy.
+        Also a bound that is not a real number.
+    NonFiniteError
+        A bound is NaN or infinite.
+    ValidationError
+        ``d < 1`` or a negative bound.
+
+    Examples
+    --------
+    >>> from symadapt.baselines import FixedDeadZone
+    >>> law = FixedDeadZone(1, eps_bound=0.5, D_bound=1.0)
+    >>> st = law.step([0.5, 2.0, 0.3, 0.1], [1.0, 0.5], 2.0, 3.0)    # |ebar| = 1.5 < 0.5 + 1.0 * 2
+    >>> st.D0, st.active, st.estimate.tolist()
+    (2.5, False, [0.5, 2.0, 0.3, 0.1])
     """
 
     d: int
@@ -136,10 +170,15 @@ class FixedDeadZone(EstimatorLaw):
         object.__setattr__(self, "gain", _gain(self.gain))
 
     def dead_zone_size(self, estimate, g):
-        """D0(t) = eps + D g_t with the known bounds (21)."""
+        """D0(t) = eps + D g_t (21) with the known bounds ``eps_bound``, ``D_bound`` (the estimate is not read)."""
         return terms.dead_zone_size(self.eps_bound, self.D_bound, g)
 
     def expressions(self, estimate, chi, g, y):
+        """theta0_t = theta0_{t-1} + gamma_t f0 sign(ebar_t) chi_{t-1} / (1 + ||chi_{t-1}||^2), fixed D0.
+
+        f0 is (15) (corrected) with D0(t) = eps + D g_t of the known bounds; D and eps of
+        the state are carried. Diagnostics: active = (f0 != 0), norm2 = 1 + ||chi||^2.
+        """
         d = self.d
         theta0 = terms.parameters(estimate, d)
         ebar = terms.identification_error(theta0, chi, y)  # (16)
@@ -185,6 +224,12 @@ class SigmaModification(EstimatorLaw):
     ------
     MissingBoundError
         No reference given.
+    ParameterTypeError
+        ``d`` is not an integer, ``gain`` not a GainPolicy.
+    ShapeError, NonFiniteError
+        ``reference`` not of length d + 1, or not finite.
+    ValidationError
+        ``d < 1``, the reference's b is 0, or ``sigma`` outside (0, 1).
     """
 
     d: int
@@ -207,6 +252,12 @@ class SigmaModification(EstimatorLaw):
         object.__setattr__(self, "gain", _gain(self.gain))
 
     def expressions(self, estimate, chi, g, y):
+        """The leaked normalized-gradient update of theta0; D, eps carried.
+
+        gamma_t is the policy's expression of the leaked b_{t-1} - sigma (b_{t-1} - b_ref)
+        and c_t = ebar_t u_{t-1} / (1 + ||chi||^2). Diagnostics as
+        :class:`NormalizedGradient`.
+        """
         d = self.d
         theta0 = terms.parameters(estimate, d)
         ebar = terms.identification_error(theta0, chi, y)  # (16)
@@ -241,8 +292,18 @@ class BoxProjection(EstimatorLaw):
     ------
     MissingBoundError
         A corner was not given.
+    ParameterTypeError
+        ``d`` is not an integer, a corner or ``gamma`` not real.
+    ShapeError, NonFiniteError
+        A corner not of length d + 1, or not finite.
     ValidationError
-        lower > upper somewhere, or the b interval contains 0.
+        ``d < 1``, lower > upper somewhere, the b interval contains 0, or ``gamma``
+        outside (0, 2).
+
+    Notes
+    -----
+    The law has no gain policy (no ``gain`` attribute): gamma is fixed, and the
+    singularity is kept away by the box.
     """
 
     d: int
@@ -271,9 +332,14 @@ class BoxProjection(EstimatorLaw):
 
     @property
     def nominal_gain(self) -> float:
+        """gamma_0 reported at t = 0: the fixed ``gamma`` (the law has no gain policy)."""
         return self.gamma
 
     def expressions(self, estimate, chi, g, y):
+        """The normalized-gradient step with the fixed gamma, clipped to [lower, upper]; D, eps carried.
+
+        Diagnostics as :class:`NormalizedGradient`, with gamma = the fixed ``gamma``.
+        """
         d = self.d
         theta0 = terms.parameters(estimate, d)
         ebar = terms.identification_error(theta0, chi, y)  # (16)
@@ -308,7 +374,24 @@ class RLS(EstimatorLaw):
     trace_max : float
         The clamp, >= p0 (d + 1).
     gain : GainPolicy, optional
-        gamma_t (25); default ``FixedGain(1.0)`` (plain RLS).
+        gamma_t (25), from b_{t-1} and c_t = k_t[b] ebar_t; default ``FixedGain(1.0)``
+        (plain RLS).
+
+    Raises
+    ------
+    ParameterTypeError
+        ``d`` is not an integer, ``gain`` not a GainPolicy, or a number not real.
+    NonFiniteError
+        A number is NaN or infinite.
+    ValidationError
+        ``d < 1``, ``forgetting`` outside (0, 1], ``p0 <= 0`` or ``trace_max < p0 (d + 1)``.
+
+    Examples
+    --------
+    >>> from symadapt.baselines import RLS
+    >>> law = RLS(1, p0=10.0, trace_max=100.0)
+    >>> law.n_extra, law.extend_initial([1.5, 0.5, 0.0, 0.0]).tolist()   # vech(P_0) = [10, 0, 10]
+    (3, [1.5, 0.5, 0.0, 0.0, 10.0, 0.0, 10.0])
     """
 
     d: int
@@ -338,6 +421,7 @@ class RLS(EstimatorLaw):
 
     @property
     def n_extra(self) -> int:
+        """Number of entries of vech(P): (d + 1)(d + 2) / 2."""
         m = self.d + 1
         return m * (m + 1) // 2
 
@@ -359,6 +443,13 @@ class RLS(EstimatorLaw):
         return np.array([self.p0 if i == j else 0.0 for i, j in self._upper()])
 
     def check_extra(self, name, extra, where=""):
+        """Check that vech(P_0) (the extra entries of a full initial state) gives a positive definite P_0.
+
+        Raises
+        ------
+        ValidationError
+            An eigenvalue of P_0 is <= 0.
+        """
         m = self.d + 1
         P = np.zeros((m, m))
         P[np.triu_indices(m)] = extra
@@ -367,6 +458,11 @@ class RLS(EstimatorLaw):
             raise ValidationError(name, f"a positive definite initial covariance P_0{where}", P.tolist())
 
     def expressions(self, estimate, chi, g, y):
+        """The RLS step of the class docstring on theta0 and vech(P); D, eps carried.
+
+        Diagnostics: f0 = |ebar_t|, D0 = 0, active = (ebar_t != 0), norm2 = lambda +
+        chi^T P_{t-1} chi.
+        """
         d = self.d
         m = d + 1
         theta0 = terms.parameters(estimate, d)

@@ -44,7 +44,20 @@ from ..plant import Plant
 
 @dataclass(frozen=True, eq=False)
 class Linearization:
-    """A linearization: ``sys`` (control.StateSpace, dt = 1) and the operating point."""
+    """A linearization: ``sys`` (control.StateSpace, dt = 1) and the operating point.
+
+    Parameters
+    ----------
+    sys : control.StateSpace
+        ``control.ss(A, B, C, 0, dt=1)``: the Jacobians A = dF/dx, B = dF/du at the
+        operating point and C = [1, 0, ..., 0] (a model of the deviations from it).
+    x_op : numpy.ndarray
+        The operating state y_op 1 (length N).
+    u_op : float
+        The operating input.
+    y_op : float
+        The operating output.
+    """
 
     sys: object
     x_op: np.ndarray
@@ -53,10 +66,12 @@ class Linearization:
 
     @property
     def A(self) -> np.ndarray:
+        """The (N, N) state matrix dF/dx at the operating point."""
         return np.asarray(self.sys.A)
 
     @property
     def B(self) -> np.ndarray:
+        """The (N, 1) input matrix dF/du at the operating point."""
         return np.asarray(self.sys.B)
 
 
@@ -78,7 +93,27 @@ def _state_map(plant: Plant):
 
 
 def equilibrium_input(plant: Plant, y_op: float) -> float:
-    """u_op with y_op = f(y_op 1) + b u_op: the input holding the output at y_op."""
+    """u_op with y_op = f(y_op 1) + b u_op: the input holding the output at y_op.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant (or model); its true f is used.
+    y_op : float
+        The output to hold (not checked).
+
+    Returns
+    -------
+    float
+        (y_op - f(y_op 1)) / b.
+
+    Examples
+    --------
+    >>> import symadapt as sa
+    >>> from symadapt.baselines.linearized import equilibrium_input
+    >>> equilibrium_input(sa.paper_example().plant, 1.0)     # (1 + 0.5 * 1/2) / 4
+    0.3125
+    """
     x, u, xn = _state_map(plant)
     f0 = float(cs.Function("f", [x, u], [xn[0]])(np.full(plant.N, y_op), 0.0))
     return (y_op - f0) / plant.b
@@ -86,7 +121,42 @@ def equilibrium_input(plant: Plant, y_op: float) -> float:
 
 def linearize(plant: Plant, *, y_op: float, u_op: float | None = None, theta=None, b=None) -> Linearization:
     """Exact linearization (CasADi Jacobians) of the plant, or of the model with the given
-    ``theta``/``b``, at x_op = y_op 1 and u_op (default: the equilibrium input)."""
+    ``theta``/``b``, at x_op = y_op 1 and u_op (default: the equilibrium input).
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant.
+    y_op : float
+        The operating output.
+    u_op : float, optional
+        The operating input (default :func:`equilibrium_input` of the model).
+    theta, b : array_like and float, optional
+        Replace the plant's theta and b: the model is then theta^T phi + b u on the
+        plant's basis (a ``true_f`` of the plant is dropped). Default: the plant itself.
+
+    Returns
+    -------
+    Linearization
+        ``sys`` = ``control.ss(A, B, C, 0, dt=1)`` and the operating point.
+
+    Raises
+    ------
+    ParameterTypeError
+        ``plant`` is not a Plant, or ``y_op`` / ``u_op`` not real.
+    NonFiniteError
+        ``y_op`` or ``u_op`` is not finite.
+    ShapeError, ValidationError
+        A ``theta`` / ``b`` that the Plant refuses (wrong length, b = 0).
+
+    Examples
+    --------
+    >>> import symadapt as sa
+    >>> from symadapt.baselines import linearize
+    >>> lin = linearize(sa.paper_example().plant, y_op=1.0)    # A = theta phi'(1) = -0.5
+    >>> lin.A.tolist(), lin.B.tolist(), lin.u_op
+    ([[-0.5]], [[4.0]], 0.3125)
+    """
     import control
 
     model = _model(plant, theta, b)
@@ -122,7 +192,26 @@ class FixedGainController(EstimatorLaw):
     u_ff(y*)); ``K`` (length N) the state gain, ``K_z`` the integral gain (0 = none). The
     state is [theta_nom, b_nom, D, eps, z]: theta and b hold the design model (an initial
     estimate of length d + 3 is extended with them and z_0 = 0; they stay constant), D and eps
-    are carried, z_t = z_{t-1} + y_t - y*_t is the integrator.
+    are carried, z_t = z_{t-1} + y_t - y*_t is the integrator. Usually built by
+    :func:`design_controller`; ``label`` is the design's value.
+
+    Parameters
+    ----------
+    model : Plant
+        The nominal design model.
+    K : sequence of float
+        The state gain (length N).
+    K_z : float
+        The integral gain.
+    design : Design
+        The design that produced the gains (sets ``label``).
+
+    Raises
+    ------
+    ParameterTypeError
+        ``model`` is not a Plant, ``K`` / ``K_z`` not real, ``design`` not a Design.
+    ShapeError, NonFiniteError
+        ``K`` not of length N, or not finite (likewise ``K_z``).
     """
 
     model: Plant
@@ -143,14 +232,35 @@ class FixedGainController(EstimatorLaw):
 
     @property
     def d(self) -> int:
+        """Number of basis functions (the model's d)."""
         return self.model.d
 
     @property
     def n_extra(self) -> int:
+        """One extra state entry: the integrator z."""
         return 1
 
     def extend_initial(self, initial):
-        """The initial state with theta, b set to the design model and z_0 = 0."""
+        """The initial state with theta, b set to the design model and z_0 = 0.
+
+        A full state (length d + 4) keeps its z but also has theta, b replaced by the
+        model's. (:meth:`check_initial` calls this only for estimates of length d + 3.)
+
+        Parameters
+        ----------
+        initial : array_like
+            A (d + 3,) estimate, a (B, d + 3) array, or full state(s).
+
+        Returns
+        -------
+        numpy.ndarray
+            The full state(s), length d + 4.
+
+        Raises
+        ------
+        ParameterTypeError, ShapeError, NonFiniteError
+            As :meth:`EstimatorLaw.extend_initial`.
+        """
         arr = super().extend_initial(initial)
         arr = np.array(arr, dtype=float)
         arr[..., : self.d + 1] = self.model.parameters
@@ -158,7 +268,11 @@ class FixedGainController(EstimatorLaw):
 
     def expressions(self, estimate, chi, g, y):
         """No adaptation: the estimate is carried; ebar is the design model's prediction error.
-        (The integrator needs y*_t: :meth:`controller_expressions`.)"""
+        (The integrator needs y*_t: :meth:`controller_expressions`.)
+
+        Diagnostics: gamma = f0 = D0 = active = 0, norm2 = 1, ebar (16) with the state's
+        theta, b.
+        """
         d = self.d
         ebar = terms.identification_error(terms.parameters(estimate, d), chi, y)
         z = cs.SX(0)
@@ -166,7 +280,7 @@ class FixedGainController(EstimatorLaw):
 
     def controller_expressions(self, estimate, chi, g, y, ystar):
         """The integrator z_t = z_{t-1} + y_t - y*_t; theta, b report the design model
-        (constant); D, eps carried."""
+        (constant); D, eps carried. Diagnostics as :meth:`expressions`."""
         ne = self.n_estimate
         out = self.expressions(estimate, chi, g, y)
         z = estimate[ne - 1] + (y - ystar)  # z_t = z_{t-1} + y_t - y*_t
@@ -174,7 +288,11 @@ class FixedGainController(EstimatorLaw):
         return dict(out, estimate_next=est_next)
 
     def control(self, estimate, phi_x, x, ystar):
-        """u = u_ff(y*) - K (x - y* 1) - K_z z, u_ff(y*) = (y* - f_nom(y* 1)) / b_nom (never singular)."""
+        """u = u_ff(y*) - K (x - y* 1) - K_z z, u_ff(y*) = (y* - f_nom(y* 1)) / b_nom (never singular).
+
+        Replaces (11): reads x_t and the integrator z_t of the state (not its theta, b);
+        ``singular`` is always 0.
+        """
         N = self.model.N
         xs = cs.DM.ones(N) * ystar if N > 1 else ystar
         u_ff = (ystar - self.model.f_expression(xs)) / self.model.b
@@ -190,6 +308,52 @@ def design_controller(
 
     ``poles`` (pole placement; default 0.5, 0.45, ...), ``Q`` (LQR state weight on [x, z],
     default identity) and ``R`` (LQR input weight).
+
+    Parameters
+    ----------
+    design : Design
+        POLE_PLACEMENT (``control.place``), DEADBEAT (``control.acker``, all poles at 0)
+        or LQR_INTEGRAL (``control.dlqr`` on the system augmented with
+        z_{t+1} = z_t + y_{t+1} - y*).
+    plant : Plant
+        The plant.
+    y_op : float
+        The operating output of the linearization.
+    theta, b : array_like and float, optional
+        Replace the plant's theta and b: the model is then theta^T phi + b u on the
+        plant's basis (a ``true_f`` of the plant is dropped). Default: the plant itself.
+    poles : array_like, optional
+        POLE_PLACEMENT only: N poles inside the unit circle.
+    Q : array_like, optional
+        LQR_INTEGRAL only: the (N + 1, N + 1) state weight.
+    R : float
+        LQR_INTEGRAL only: the input weight, > 0.
+
+    Returns
+    -------
+    FixedGainController
+        The controller on the nominal model (K_z = 0 except for LQR_INTEGRAL).
+
+    Raises
+    ------
+    ParameterTypeError
+        ``design`` is not a Design, ``plant`` not a Plant, ``y_op`` / ``R`` not real.
+    ShapeError, NonFiniteError
+        ``poles`` or ``Q`` of the wrong shape or not finite.
+    ValidationError
+        A pole on or outside the unit circle, ``R <= 0``, or a ``theta`` / ``b`` the Plant
+        refuses.
+
+    Examples
+    --------
+    >>> import symadapt as sa
+    >>> from symadapt.baselines import Design, design_controller
+    >>> ex = sa.paper_example()
+    >>> ctrl = design_controller(Design.POLE_PLACEMENT, ex.plant, y_op=1.0)   # -0.5 - 4 K = 0.5
+    >>> ctrl.K, ctrl.label
+    ((-0.25,), 'pole-placement')
+    >>> sa.simulate(ex.plant, ctrl, ex.scenario, ex.initial).status
+    'completed 100 steps'
     """
     import control
 
@@ -225,6 +389,37 @@ def frozen_pole(plant: Plant, estimate, *, ystar: float) -> np.ndarray:
     """Closed-loop poles (eigenvalues) at x = y* 1 of plant + (11) with the estimate frozen.
 
     ``estimate`` is [theta_hat, b_hat] (d + 1) or [theta_hat, b_hat, D, eps] (d + 3).
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant (its true f).
+    estimate : array_like
+        The frozen estimate (D and eps, when given, are not used).
+    ystar : float
+        The set-point.
+
+    Returns
+    -------
+    numpy.ndarray
+        The N eigenvalues of the Jacobian of x_{t-1} -> x_t (complex when they are).
+
+    Raises
+    ------
+    ParameterTypeError, NonFiniteError
+        ``estimate`` or ``ystar`` not finite real.
+    ShapeError
+        ``estimate`` not 1-D of length d + 1 or d + 3.
+    ValidationError
+        b_hat = 0 ((11) is singular there).
+
+    Examples
+    --------
+    >>> import symadapt as sa
+    >>> from symadapt.baselines import frozen_pole
+    >>> plant = sa.paper_example().plant
+    >>> frozen_pole(plant, [-0.5, 4.0], ystar=1.0).tolist(), frozen_pole(plant, [1.5, 0.5], ystar=1.0).tolist()
+    ([0.0], [-12.5])
     """
     fn = _frozen_jacobian(plant)
     est = v.finite_array("estimate", estimate)
@@ -258,7 +453,30 @@ _FROZEN: dict = {}
 
 def frozen_pole_grid(plant: Plant, theta_hat, b_hat, *, ystar: float) -> np.ndarray:
     """Spectral radius of the frozen-estimate loop on the grid theta_hat x b_hat (d = 1):
-    array of shape (len(b_hat), len(theta_hat)); NaN where b_hat = 0."""
+    array of shape (len(b_hat), len(theta_hat)); NaN where b_hat = 0.
+
+    Parameters
+    ----------
+    plant : Plant
+        A plant with d = 1.
+    theta_hat, b_hat : array_like
+        1-D grids of the frozen estimates.
+    ystar : float
+        The set-point (not checked).
+
+    Returns
+    -------
+    numpy.ndarray
+        max |eigenvalue| of :func:`frozen_pole`'s Jacobian at each grid point, rows by
+        b_hat.
+
+    Raises
+    ------
+    ShapeError
+        ``plant.d != 1``, or a grid that is not 1-D.
+    ParameterTypeError, NonFiniteError
+        A grid that is not finite real.
+    """
     if plant.d != 1:
         raise ShapeError("plant", "a plant with d = 1 (a 2-D grid of theta_hat, b_hat)", f"d = {plant.d}")
     th = v.finite_array("theta_hat", theta_hat, shape=(None,))
@@ -277,7 +495,30 @@ def frozen_pole_grid(plant: Plant, theta_hat, b_hat, *, ystar: float) -> np.ndar
 
 def plot_frozen_poles(plant: Plant, theta_hat, b_hat, *, ystar: float, path, trajectory=None):
     """Contour plot of the frozen-loop spectral radius over (theta_hat, b_hat), with the
-    stability boundary |lambda| = 1 and optionally an estimate trajectory; writes ``path``."""
+    stability boundary |lambda| = 1 and optionally an estimate trajectory; writes ``path``.
+
+    The colour is log10 of the radius clipped to [1e-3, 1e3]; the true (theta, b) is
+    marked with a red star.
+
+    Parameters
+    ----------
+    plant, theta_hat, b_hat, ystar
+        As :func:`frozen_pole_grid`.
+    path : str or os.PathLike
+        The image file to write (110 dpi).
+    trajectory : array_like, optional
+        (n, >= 2) rows [theta_t, b_t, ...] (e.g. ``result.estimate``) drawn as a line.
+
+    Returns
+    -------
+    str or os.PathLike
+        ``path`` as given.
+
+    Raises
+    ------
+    ShapeError, ParameterTypeError, NonFiniteError
+        As :func:`frozen_pole_grid`.
+    """
     from ..plotting import new_figure
 
     rho = frozen_pole_grid(plant, theta_hat, b_hat, ystar=ystar)
