@@ -50,7 +50,7 @@ def _check_law(law) -> EstimatorLaw:
 
 
 def control_expression(law: EstimatorLaw, phi_x: cs.SX, estimate: cs.SX, ystar: cs.SX) -> cs.SX:
-    """u_t of ``law`` from the estimate at t: for the paper's law u_t = b_t^{-1} [y*_t - theta_t^T phi(x_t)]   (11).
+    """u_t = b_t^{-1} [y*_t - theta_t^T phi(x_t)]   (11): ``law``'s control from the estimate at t.
 
     The law's :meth:`~symadapt.law.EstimatorLaw.control` hook is called with ``x = None``,
     so this serves laws whose control reads phi(x_t) but not x_t itself (the default hook,

@@ -22,7 +22,7 @@ from .errors import NonFiniteError, ParameterTypeError, ShapeError, ValidationEr
 
 @dataclass(frozen=True, eq=False)
 class Plant:
-    """The plant (3): y_t = f(x_{t-1}) + b u_{t-1} + v_t + Delta_t, with f = theta^T phi by default.
+    """y_t = f(x_{t-1}) + b u_{t-1} + v_t + Delta_t   (1), (3): the plant, with f = theta^T phi by default.
 
     Frozen; compares by identity. ``theta`` is stored as a float64 array and ``b`` as a
     float after validation.
