@@ -1,0 +1,36 @@
+"""Embedded C of the adaptive law (15)-(24) and of the controller step (11) + (15)-(24).
+
+The arithmetic comes from the CasADi code generator applied to the package's own
+expressions: the law's :meth:`~symadapt.law.EstimatorLaw.casadi_function` for the update
+law, and the Functions of :class:`symadapt.controller.Controller` (the law followed by the
+control (11)) for the controller step. The CasADi kernel is made ``static`` and wrapped by a
+short, readable C API:
+
+- a state struct ``NAME_state`` holding theta[d], b, D, eps (the estimate (19)), then the
+  law's own entries ``extra[NAME_NEXTRA]`` for a law with a longer state (RLS), plus the
+  past outputs x and the last control u for the controller;
+- ``NAME_step`` taking chi_{t-1} (18), g_t, y_t (update) or y_t, g_t, y*_t (controller),
+  writing the new state and the diagnostics gamma_t (25), ebar_t (16), f0 (15), D0 (21),
+  ||w_t||^2 (20) and the dead-zone flag, and returning a status bit mask.
+
+The library object is C99, allocates nothing, uses no stdio and no mutable static state
+(re-entrant), and exports only ``NAME_``-prefixed symbols. A float build is single
+precision throughout. See docs/codegen.md.
+
+Modules: :mod:`~symadapt.codegen.options` (:class:`Precision`, :class:`What`,
+:class:`CodegenError`), :mod:`~symadapt.codegen.prefix` (:func:`validate_prefix`),
+:mod:`~symadapt.codegen.kernel` (the CasADi kernels), :mod:`~symadapt.codegen.render` (the
+template renderer), :mod:`~symadapt.codegen.context` (the placeholder values) and
+:mod:`~symadapt.codegen.generator` (:func:`generate`). The C, Make, CMake and README text is
+in the files of ``symadapt/codegen/templates``.
+"""
+
+from __future__ import annotations
+
+from .generator import GeneratedCode, controller_functions, generate
+from .kernel import Kernel, kernel_source
+from .options import CodegenError, Precision, What
+from .prefix import MAX_PREFIX, validate_prefix
+
+__all__ = ["CodegenError", "GeneratedCode", "Kernel", "MAX_PREFIX", "Precision", "What", "controller_functions",
+           "generate", "kernel_source", "validate_prefix"]

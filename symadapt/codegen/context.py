@@ -1,0 +1,210 @@
+"""The values of the templates' placeholders, computed from what is generated.
+
+:func:`context` turns a :class:`~symadapt.codegen.generate.GeneratedCode` and its kernels
+into the dict :class:`~symadapt.codegen.render.Renderer` renders from: names, sizes, the
+kernel text, the line guards, and the few snippets that are computed rather than written
+(the work-array declarations, the kernel calls, the special values of the example, the
+initial values of a law's extra state).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..law import AdaptiveLaw
+from ..law.protocol import DIAGNOSTICS
+from .kernel import Kernel
+from .options import CodegenError, Precision, What
+from .render import guard
+
+# extremes of the type for the example's --stress mode (converting an out-of-range double
+# to float is undefined behaviour, so the float list stays inside float's range)
+_SPECIALS = {
+    Precision.FLOAT: "0.0, -0.0, 1e-38, -1e-38, 1e38, -1e38, 1e-30, 1e30, 1e-45, 3e38, 1.0, -1.0",
+    Precision.DOUBLE: "0.0, -0.0, 1e-300, -1e-300, 1e300, -1e300, 1e-30, 1e30, 5e-324, 1.7e308, 1.0, -1.0",
+}
+# ||chi|| at which 1 + ||chi||^2 + g^2 first overflows (README)
+_OVERFLOW = {Precision.FLOAT: "1.8e19", Precision.DOUBLE: "1.3e154"}
+# the initial b of the examples' states (update: identification; controller: closed loop)
+_EXAMPLE_B0 = {What.UPDATE: 1.0, What.CONTROLLER: 0.5}
+
+
+def describe(law, basis) -> str:
+    """The description line of the generated files: ``law.describe()`` and the basis.
+
+    Parameters
+    ----------
+    law : EstimatorLaw
+        The law generated.
+    basis : Basis or None
+        The controller's basis (None for the update law).
+
+    Returns
+    -------
+    str
+        For example ``AdaptiveLaw(d=1, ...), basis 'paper' (N=1, d=1)``.
+    """
+    text = law.describe()
+    if basis is not None:
+        text += f", basis '{basis.name}' (N={basis.N}, d={basis.d})"
+    return text
+
+
+def work_declarations(prefix: str, kernel: Kernel) -> str:
+    """The wrapper's ``arg``/``res`` pointer arrays and the work arrays ``kernel`` uses.
+
+    Parameters
+    ----------
+    prefix : str
+        The C prefix (``NAME_real`` is the element type of ``w``).
+    kernel : Kernel
+        The kernel the arrays are passed to (at least one pointer per input and output of
+        its Function, which the wrapper sets).
+
+    Returns
+    -------
+    str
+        Declaration lines, each indented by four spaces and ending with a newline.
+    """
+    fn = kernel.function
+    lines = [f"const {prefix}_real *arg[{max(kernel.sz_arg, fn.n_in())}];",
+             f"{prefix}_real *res[{max(kernel.sz_res, fn.n_out())}];"]
+    if kernel.sz_iw:
+        lines.append(f"int iw[{kernel.sz_iw}];")
+    if kernel.sz_w:
+        lines.append(f"{prefix}_real w[{kernel.sz_w}];")
+    return "".join(f"    {line}\n" for line in lines)
+
+
+# the wrapper's C variable of each input / output of the kernels, by the Function's names
+# (:data:`symadapt.law.protocol.INPUTS`, :data:`symadapt.controller.CONTROLLER_INPUTS`, ...)
+_ARGS = {"estimate": "est", "chi": "c", "x": "x", "u": "&uv", "y": "&yv", "g": "&gv", "ystar": "&ys"}
+_RESULTS = {"estimate_next": "est_next", "x_next": "x_next", "u_next": "&u_next", "u": "&u", "singular": "&singular"}
+
+
+def bind(kernel: Kernel) -> str:
+    """The lines that point the kernel's ``arg``/``res`` at the wrapper's variables.
+
+    The order is the Function's own (``name_in()``, ``name_out()``), so the wrapper cannot
+    pass the inputs in another order than the kernel reads them. The diagnostics
+    :data:`~symadapt.law.protocol.DIAGNOSTICS` go to ``out[0..5]`` through one loop.
+
+    Parameters
+    ----------
+    kernel : Kernel
+        The update kernel, or the controller's step or init kernel.
+
+    Returns
+    -------
+    str
+        C statements, indented by eight spaces, each line ending with a newline.
+
+    Raises
+    ------
+    CodegenError
+        The Function has an input or output the wrapper does not know, or its diagnostics
+        are not the six of DIAGNOSTICS in that order.
+    """
+    fn = kernel.function
+    lines = []
+    for i, name in enumerate(fn.name_in()):
+        if name not in _ARGS:
+            raise CodegenError(f"{fn.name()}: input {name!r} has no variable in the wrapper")
+        lines.append(f"arg[{i}] = {_ARGS[name]};")
+    names = fn.name_out()
+    i = 0
+    while i < len(names):
+        if names[i] == DIAGNOSTICS[0]:
+            if tuple(names[i:i + len(DIAGNOSTICS)]) != DIAGNOSTICS:
+                raise CodegenError(f"{fn.name()}: diagnostics {names[i:]} are not {DIAGNOSTICS}")
+            lines += [f"for (i = 0; i < {len(DIAGNOSTICS)}; ++i) {{", f"    res[i + {i}] = &out[i];", "}"]
+            i += len(DIAGNOSTICS)
+            continue
+        if names[i] not in _RESULTS:
+            raise CodegenError(f"{fn.name()}: output {names[i]!r} has no variable in the wrapper")
+        lines.append(f"res[{i}] = {_RESULTS[names[i]]};")
+        i += 1
+    return "".join(f"        {line}\n" for line in lines)
+
+
+def _extra_init(law, what: What, suffix: str) -> str:
+    """The initializer of ``extra`` in the example's state: the law's own initial values."""
+    if law.n_extra == 0:
+        return ""
+    start = np.zeros(law.d + 3)
+    start[law.d] = _EXAMPLE_B0[what]
+    values = np.asarray(law.extend_initial(start), dtype=float)[law.d + 3:]
+    return ", {" + ", ".join(repr(float(x)) + suffix for x in values) + "}"
+
+
+def _example_plant(basis) -> tuple[str, str]:
+    """The plant the controller example simulates (C expression in x, u) and its description."""
+    if basis is not None and basis.name == "paper":
+        return "-0.5 * x * x * x / (1.0 + x * x) + 4.0 * u", "the Section 5 example, theta = -0.5, b = 4"
+    return "0.5 * x + 2.0 * u", "a stable linear stand-in, y_t = 0.5 y_{t-1} + 2 u_{t-1}"
+
+
+def context(code, kernel_c: str, kernels: list[Kernel], casadi_version: str) -> dict[str, str]:
+    """The placeholder values of every template for one generated build.
+
+    Parameters
+    ----------
+    code : GeneratedCode
+        What is generated (prefix, precision, what, law, basis, N).
+    kernel_c : str
+        The static kernels (:func:`~symadapt.codegen.kernel.kernel_source`).
+    kernels : list of Kernel
+        The update kernel, or the controller's step and init kernels, in that order.
+    casadi_version : str
+        The CasADi version named in the source's header comment.
+
+    Returns
+    -------
+    dict
+        Placeholder name -> text. The fragments (``api``, ``wrapper``, ``tail``, ``stress``,
+        ``main``) are added by the caller once rendered.
+    """
+    p, law, precision = code.prefix, code.law, code.precision
+    P = p.upper()
+    ctrl = code.what is What.CONTROLLER
+    extra = law.n_extra > 0
+    paper = isinstance(law, AdaptiveLaw)
+    size_real = 4 if precision is Precision.FLOAT else 8
+    suffix = "f" if precision is Precision.FLOAT else ""
+    n_state = code.d + 3 + law.n_extra + ((code.N or 0) + 1 if ctrl else 0)
+    stack = sum(k.sz_w for k in kernels)
+    sizes = f"`{P}_D` = d = {code.d}, `{P}_NCHI` = d + 1, `{P}_NEST` = d + 3"
+    state = f"`theta[{P}_D]`, `b`, `D`, `eps` (the estimate (19))"
+    if extra:
+        sizes += f" + {P}_NEXTRA, `{P}_NEXTRA` = {law.n_extra}"
+        state += f", `extra[{P}_NEXTRA]` (the law's own state)"
+    if ctrl:
+        sizes += f", `{P}_N` = N = {code.N}"
+        state += f", `x[{P}_N]` (past outputs y_{{t-1}}..y_{{t-N}}), `u` (u_{{t-1}})"
+    if precision is Precision.FLOAT:
+        libm = " (fabsf only; a single-precision FPU is enough)" if paper else " (single-precision functions only)"
+    else:
+        libm = ""
+    plant, plant_text = _example_plant(code.basis)
+    ctx = dict(
+        prefix=p, PREFIX=P, precision=precision.value, real_type=precision.c_type,
+        kind="controller" if ctrl else "update law", description=describe(law, code.basis if ctrl else None),
+        d=str(code.d), N=str(code.N) if ctrl else "", n_extra=str(law.n_extra),
+        if_update=guard(not ctrl), if_controller=guard(ctrl), if_extra=guard(extra), if_no_extra=guard(not extra),
+        if_paper_law=guard(paper), if_other_law=guard(not paper),
+        casadi_version=casadi_version, kernels=kernel_c,
+        zero="0.0f" if precision is Precision.FLOAT else "0.0", f=suffix,
+        specials=_SPECIALS[precision], extra_init=_extra_init(law, code.what, suffix),
+        plant=plant, plant_text=plant_text,
+        function_names=", ".join(f.name() for f in code.functions), sizes=sizes, state_fields=state,
+        n_state=str(n_state), state_bytes=str(n_state * size_real),
+        work_note=f"a work array of {stack * size_real} bytes and " if stack else "",
+        overflow_limit=_OVERFLOW[precision], libm_note=libm,
+    )
+    if ctrl:
+        step, init = kernels
+        ctx.update(init_work=work_declarations(p, init), init_bind=bind(init), init_call=init.call)
+    else:
+        step = kernels[0]
+    ctx.update(work=work_declarations(p, step), bind=bind(step), call=step.call)
+    return ctx

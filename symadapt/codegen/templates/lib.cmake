@@ -1,0 +1,12 @@
+# CMake snippet: include(@{prefix}.cmake) from your CMakeLists.txt, then
+#   target_link_libraries(your_firmware PRIVATE @{prefix})
+add_library(@{prefix} STATIC ${CMAKE_CURRENT_LIST_DIR}/@{prefix}.c)
+target_include_directories(@{prefix} PUBLIC ${CMAKE_CURRENT_LIST_DIR})
+set_target_properties(@{prefix} PROPERTIES C_STANDARD 99 C_STANDARD_REQUIRED ON C_EXTENSIONS OFF)
+if(CMAKE_C_COMPILER_ID MATCHES "GNU|Clang")
+  target_compile_options(@{prefix} PRIVATE -ffp-contract=off)
+endif()
+find_library(@{prefix}_LIBM m)
+if(@{prefix}_LIBM)
+  target_link_libraries(@{prefix} PUBLIC ${@{prefix}_LIBM})
+endif()

@@ -1,0 +1,53 @@
+int @{prefix}_control_init(@{prefix}_state *s, @{prefix}_real ystar)
+{
+    @{prefix}_real est[@{PREFIX}_NEST], x[@{PREFIX}_N], ys = ystar, u = NAN, singular;
+@{init_work}    int i, status = @{PREFIX}_OK;
+
+    @{prefix}_pack(s, est);
+    for (i = 0; i < @{PREFIX}_N; ++i) {
+        x[i] = s->x[i];
+    }
+    if (!(@{prefix}_nonfinite(est, @{PREFIX}_NEST) + @{prefix}_nonfinite(x, @{PREFIX}_N) + (ys - ys) == @{zero})) {
+        status = @{PREFIX}_STATUS_NONFINITE_INPUT;
+    } else if (est[@{PREFIX}_D] == @{zero}) {
+        status = @{PREFIX}_STATUS_INVALID_INPUT;
+    } else {
+@{init_bind}        (void)@{init_call};
+        if (!(u - u == @{zero})) {
+            status = @{PREFIX}_STATUS_OVERFLOW;
+            u = NAN;
+        }
+    }
+    s->u = status == @{PREFIX}_OK ? u : NAN;
+    return status;
+}
+
+int @{prefix}_step(const @{prefix}_state *prev, @{prefix}_real y, @{prefix}_real g, @{prefix}_real ystar,
+             @{prefix}_state *next, @{prefix}_diag *diag)
+{
+    @{prefix}_real est[@{PREFIX}_NEST], x[@{PREFIX}_N], uv, yv = y, gv = g, ys = ystar;
+    @{prefix}_real est_next[@{PREFIX}_NEST], x_next[@{PREFIX}_N], u_next, singular;
+    @{prefix}_real out[6];    /* gamma, ebar, f0, D0, active, norm2 */
+@{work}    int i, status = @{PREFIX}_OK;
+
+    @{prefix}_pack(prev, est);
+    for (i = 0; i < @{PREFIX}_N; ++i) {
+        x[i] = prev->x[i];
+    }
+    uv = prev->u;
+    /* the inputs are checked before the kernel: a basis may map a non-finite x to a finite
+     * phi(x) (for example through fmax), so the outputs alone would not show it */
+    if (!(@{prefix}_nonfinite(est, @{PREFIX}_NEST) + @{prefix}_nonfinite(x, @{PREFIX}_N) + (uv - uv) + (yv - yv) + (gv - gv)
+          + (ys - ys) == @{zero})) {
+        status = @{PREFIX}_STATUS_NONFINITE_INPUT;
+    } else if (gv < @{zero} || est[@{PREFIX}_D] == @{zero}) {
+        status = @{PREFIX}_STATUS_INVALID_INPUT;
+    } else {
+@{bind}        (void)@{call};
+        if (!(@{prefix}_nonfinite(est_next, @{PREFIX}_NEST) + @{prefix}_nonfinite(out, 6) + (u_next - u_next) == @{zero})) {
+            status = @{PREFIX}_STATUS_OVERFLOW;
+        } else if (singular != @{zero}) {   /* b_t = 0: the guarded (11) is flagged, not used */
+            status = @{PREFIX}_STATUS_SINGULAR;
+        }
+    }
+@{tail}
