@@ -43,7 +43,8 @@ def compile_c(sources, out: Path, *, std="c99", extra=(), shared=True, include=N
 
 UPDATE_HARNESS = r"""
 #include "{p}.h"
-/* n steps on independent inputs; diag_out holds gamma, ebar, f0, D0, norm2, active */
+/* n steps on independent inputs (a state of NEST entries: the estimate, then any extra
+ * entries of the law); diag_out holds gamma, ebar, f0, D0, norm2, active */
 void harness_batch(long n, const {p}_real *est, const {p}_real *chi, const {p}_real *g,
                    const {p}_real *y, {p}_real *est_out, {p}_real *diag_out, int *status)
 {{
@@ -58,6 +59,11 @@ void harness_batch(long n, const {p}_real *est, const {p}_real *chi, const {p}_r
         s.b = est[k * {P}_NEST + {P}_D];
         s.D = est[k * {P}_NEST + {P}_D + 1];
         s.eps = est[k * {P}_NEST + {P}_D + 2];
+#ifdef {P}_NEXTRA
+        for (i = 0; i < {P}_NEXTRA; ++i) {{
+            s.extra[i] = est[k * {P}_NEST + {P}_D + 3 + i];
+        }}
+#endif
         status[k] = {p}_step(&s, chi + k * {P}_NCHI, g[k], y[k], &t, &dg);
         for (i = 0; i < {P}_D; ++i) {{
             est_out[k * {P}_NEST + i] = t.theta[i];
@@ -65,6 +71,11 @@ void harness_batch(long n, const {p}_real *est, const {p}_real *chi, const {p}_r
         est_out[k * {P}_NEST + {P}_D] = t.b;
         est_out[k * {P}_NEST + {P}_D + 1] = t.D;
         est_out[k * {P}_NEST + {P}_D + 2] = t.eps;
+#ifdef {P}_NEXTRA
+        for (i = 0; i < {P}_NEXTRA; ++i) {{
+            est_out[k * {P}_NEST + {P}_D + 3 + i] = t.extra[i];
+        }}
+#endif
         diag_out[6 * k] = dg.gamma;
         diag_out[6 * k + 1] = dg.ebar;
         diag_out[6 * k + 2] = dg.f0;
@@ -87,6 +98,7 @@ class UpdateLib:
                               include=code.out_dir)
         self.dtype = np.float32 if code.precision.value == "float" else np.float64
         self.d = code.d
+        self.n_estimate = code.law.n_estimate
         self._lib = ctypes.CDLL(str(self.path))
         self._fn = self._lib.harness_batch
         self._fn.restype = None
@@ -98,7 +110,7 @@ class UpdateLib:
         chi = np.ascontiguousarray(chi, dtype=dt)
         g = np.ascontiguousarray(g, dtype=dt)
         y = np.ascontiguousarray(y, dtype=dt)
-        est_out = np.empty((n, self.d + 3), dtype=dt)
+        est_out = np.empty((n, self.n_estimate), dtype=dt)
         diag = np.empty((n, 6), dtype=dt)
         status = np.empty(n, dtype=np.intc)
         self._fn(n, *(a.ctypes.data for a in (est, chi, g, y, est_out, diag, status)))
@@ -205,6 +217,11 @@ void harness_ctrl(long n, const {p}_real *est, const {p}_real *x, const {p}_real
         s.b = est[k * {P}_NEST + {P}_D];
         s.D = est[k * {P}_NEST + {P}_D + 1];
         s.eps = est[k * {P}_NEST + {P}_D + 2];
+#ifdef {P}_NEXTRA
+        for (i = 0; i < {P}_NEXTRA; ++i) {{
+            s.extra[i] = est[k * {P}_NEST + {P}_D + 3 + i];
+        }}
+#endif
         for (i = 0; i < {P}_N; ++i) {{
             s.x[i] = x[k * {P}_N + i];
         }}
@@ -216,6 +233,11 @@ void harness_ctrl(long n, const {p}_real *est, const {p}_real *x, const {p}_real
         o[{P}_D] = t.b;
         o[{P}_D + 1] = t.D;
         o[{P}_D + 2] = t.eps;
+#ifdef {P}_NEXTRA
+        for (i = 0; i < {P}_NEXTRA; ++i) {{
+            o[{P}_D + 3 + i] = t.extra[i];
+        }}
+#endif
         for (i = 0; i < {P}_N; ++i) {{
             o[{P}_NEST + i] = t.x[i];
         }}
@@ -239,7 +261,7 @@ class ControllerLib:
         harness = tmp / "ctrl_harness.c"
         harness.write_text(CONTROLLER_HARNESS.format(p=p, P=P))
         self.path = compile_c([code.source, harness], tmp / f"libctrl{p}.so", include=code.out_dir)
-        self.d, self.N = code.d, code.N
+        self.d, self.N, self.n_estimate = code.d, code.N, code.law.n_estimate
         self._fn = ctypes.CDLL(str(self.path)).harness_ctrl
         self._fn.restype = None
         self._fn.argtypes = [ctypes.c_long] + [ctypes.c_void_p] * 8
@@ -247,7 +269,7 @@ class ControllerLib:
     def __call__(self, est, x, u, y, g, ystar):
         n = len(u)
         args = [np.ascontiguousarray(a, dtype=np.float64) for a in (est, x, u, y, g, ystar)]
-        ne, N = self.d + 3, self.N
+        ne, N = self.n_estimate, self.N
         out = np.empty((n, ne + N + 7))
         status = np.empty(n, dtype=np.intc)
         self._fn(n, *(a.ctypes.data for a in args), out.ctypes.data, status.ctypes.data)
