@@ -7,7 +7,7 @@ from pathlib import Path
 
 import casadi as cs
 
-from .. import _validate as v
+from .._validate import enum_member, positive_int
 from ..basis import Basis
 from ..controller import Controller
 from ..errors import ParameterTypeError, ShapeError, ValidationError
@@ -111,7 +111,7 @@ def _resolve(d, basis, what):
     if basis is not None and not isinstance(basis, Basis):
         raise ParameterTypeError("basis", "a symadapt.Basis or None", basis)
     if d is not None:
-        d = v.positive_int("d", d)
+        d = positive_int("d", d)
     if basis is not None:
         if d is not None and d != basis.d:
             raise ShapeError("d", f"d equal to the basis' d = {basis.d}", d)
@@ -133,7 +133,7 @@ def _given_law(law, d, basis, gain, variant):
     for name, value in (("gain", gain), ("variant", variant)):
         if value is not None:
             raise ValidationError(name, f"no {name} when law is given (the law carries its own)", value)
-    if d is not None and v.positive_int("d", d) != law.d:
+    if d is not None and positive_int("d", d) != law.d:
         raise ShapeError("d", f"d equal to the law's d = {law.d}", d)
     if isinstance(basis, Basis) and basis.d != law.d:
         raise ShapeError("basis", f"a basis with d = {law.d} functions (the law's)", f"d = {basis.d}")
@@ -207,12 +207,12 @@ def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precis
         ``d``, the basis' d and the law's d disagree.
     """
     prefix = validate_prefix(prefix)
-    precision = v.enum_member("precision", precision, Precision)
-    what = v.enum_member("what", what, What)
+    precision = enum_member("precision", precision, Precision)
+    what = enum_member("what", what, What)
     if law is not None:
         d = _given_law(law, d, basis, gain, variant)
     else:
-        variant = Variant.CORRECTED if variant is None else v.enum_member("variant", variant, Variant)
+        variant = Variant.CORRECTED if variant is None else enum_member("variant", variant, Variant)
     if isinstance(out_dir, (str, Path)):
         out = Path(out_dir)
     else:

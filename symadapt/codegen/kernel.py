@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 import casadi as cs
 
-from .. import _validate as v
+from .._validate import enum_member
 from .options import CodegenError, Precision
 
 _LIBM = ("fabs", "sqrt", "pow", "exp", "log", "log10", "log1p", "expm1", "sin", "cos", "tan",
@@ -122,7 +122,7 @@ def kernel_source(functions: list[cs.Function], precision: Precision) -> tuple[s
     CodegenError
         The CasADi output does not have the expected layout (another CasADi version).
     """
-    precision = v.enum_member("precision", precision, Precision)
+    precision = enum_member("precision", precision, Precision)
     gen = cs.CodeGenerator("symadapt_kernel.c", {"casadi_real": precision.c_type, "casadi_int": "int",
                                                  "with_header": False})
     for fn in functions:
