@@ -7,8 +7,10 @@ Tolerance: the C build of RLS against ``law.casadi_function()``, both in double,
 
 from __future__ import annotations
 
+import ctypes
 import subprocess
 
+import casadi as cs
 import numpy as np
 import pytest
 from _codegen_support import ControllerLib, UpdateLib, compile_c, needs_gcc, reference
@@ -18,6 +20,7 @@ from symadapt import codegen as cg
 from symadapt.baselines import RLS
 from symadapt.codegen.render import PLACEHOLDER, CTemplate, Renderer, guard, template_names
 from symadapt.errors import ParameterTypeError, ShapeError, ValidationError
+from symadapt.law import EstimatorLaw
 
 REL = 1e-14
 N_RANDOM = 400
@@ -201,3 +204,52 @@ def test_rls_controller_matches_casadi(builds, tmp_path):
         _assert_rel(c[k].T, ref[k], k)
     for k in ("u_next", "gamma", "ebar", "f0", "D0", "norm2", "active"):
         _assert_rel(c[k], ref[k], k)
+
+
+class _GuardedControl(EstimatorLaw):
+    """The paper's update with a control the law itself flags as undefined for |b| < 0.1."""
+
+    label = "guarded"
+
+    def __init__(self):
+        self.d = 1
+        self._paper = sa.AdaptiveLaw(1)
+
+    def expressions(self, estimate, chi, g, y):
+        return self._paper.expressions(estimate, chi, g, y)
+
+    def control(self, estimate, phi_x, x, ystar):
+        u, singular = super().control(estimate, phi_x, x, ystar)
+        return u, cs.fmax(singular, cs.fabs(estimate[self.d]) < 0.1)
+
+
+@pytest.mark.codegen
+@needs_gcc
+def test_singular_status_comes_from_the_kernel(tmp_path):
+    """STATUS_SINGULAR is the kernel's own ``singular`` output (res[9] of the step, res[1] of
+    the initial control), not a test of the wrapper's: a law's own flag reaches the caller."""
+    code = cg.generate(tmp_path / "gen", prefix="gc", law=_GuardedControl(), what=cg.What.CONTROLLER)
+    lib = ctypes.CDLL(str(compile_c([code.source], tmp_path / "libgc.so")))
+    real = ctypes.c_double
+
+    class State(ctypes.Structure):
+        _fields_ = [("theta", real * 1), ("b", real), ("D", real), ("eps", real), ("x", real * 1), ("u", real)]
+
+    class Diag(ctypes.Structure):
+        _fields_ = [("gamma", real), ("ebar", real), ("f0", real), ("D0", real), ("norm2", real),
+                    ("active", ctypes.c_int)]
+
+    lib.gc_control_init.argtypes = [ctypes.POINTER(State), real]
+    lib.gc_step.argtypes = [ctypes.POINTER(State), real, real, real, ctypes.POINTER(State), ctypes.POINTER(Diag)]
+    s = State((real * 1)(0.0), 0.05, 0.0, 0.0, (real * 1)(0.0), 0.0)
+    assert lib.gc_control_init(ctypes.byref(s), 1.0) == 8 and np.isnan(s.u)
+    s.b = 0.5
+    assert lib.gc_control_init(ctypes.byref(s), 1.0) == 0 and s.u == 2.0
+    # inside the dead zone (eps = 1): the estimate stays, so b_t = b_{t-1}
+    nxt, diag = State(), Diag()
+    s.eps, s.b = 1.0, 0.05
+    assert lib.gc_step(ctypes.byref(s), 0.0, 0.0, 1.0, ctypes.byref(nxt), ctypes.byref(diag)) == 8
+    assert np.isnan(nxt.u) and diag.active == -1
+    s.b = 0.5
+    assert lib.gc_step(ctypes.byref(s), 0.0, 0.0, 1.0, ctypes.byref(nxt), ctypes.byref(diag)) == 0
+    assert nxt.u == 2.0 and diag.active == 0

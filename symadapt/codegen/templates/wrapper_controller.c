@@ -16,6 +16,8 @@ int @{prefix}_control_init(@{prefix}_state *s, @{prefix}_real ystar)
         if (!(u - u == @{zero})) {
             status = @{PREFIX}_STATUS_OVERFLOW;
             u = NAN;
+@{if_other_law}        } else if (singular != @{zero}) {   /* the law flags its control (11) as undefined */
+@{if_other_law}            status = @{PREFIX}_STATUS_SINGULAR;
         }
     }
     s->u = status == @{PREFIX}_OK ? u : NAN;
