@@ -1,6 +1,6 @@
 """The values of the templates' placeholders, computed from what is generated.
 
-:func:`context` turns a :class:`~symadapt.codegen.generate.GeneratedCode` and its kernels
+:func:`context` turns a :class:`~symadapt.codegen.generator.GeneratedCode` and its kernels
 into the dict :class:`~symadapt.codegen.render.Renderer` renders from: names, sizes, the
 kernel text, the line guards, and the few snippets that are computed rather than written
 (the work-array declarations, the kernel calls, the special values of the example, the
