@@ -22,7 +22,7 @@ b (2(d+1)), 2 for D, 1 for eps. Total F(d) = 6d + 28.
 ``ops`` is the number of arithmetic operations in the generated kernel (counted in its source),
 which also evaluates the unused branch of the gain policy (if_else evaluates both sides in C).
 
-Target (DESIGN.md section 6): <= 20 ns per update for d = 1.
+Target (the quality bars of docs/architecture.md): <= 20 ns per update for d = 1.
 Writes build/bench/codegen.csv and codegen.json; with arm-none-eabi-gcc present, also the
 Cortex-M4 .text size of the float builds.
 """

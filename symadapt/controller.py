@@ -49,12 +49,13 @@ def _check_law(law) -> EstimatorLaw:
     return law
 
 
-def control_expression(law: EstimatorLaw, phi_x: cs.SX, estimate: cs.SX, ystar: cs.SX) -> cs.SX:
+def control_expression(law: EstimatorLaw, phi_x: cs.SX, estimate: cs.SX, ystar: cs.SX, *,
+                       x: cs.SX | None = None) -> cs.SX:
     """u_t = b_t^{-1} [y*_t - theta_t^T phi(x_t)]   (11): ``law``'s control from the estimate at t.
 
-    The law's :meth:`~symadapt.law.EstimatorLaw.control` hook is called with ``x = None``,
-    so this serves laws whose control reads phi(x_t) but not x_t itself (the default hook,
-    (11)); the ``singular`` flag is dropped.
+    The law's :meth:`~symadapt.law.EstimatorLaw.control` hook with the ``singular`` flag
+    dropped. The default hook, (11), reads phi(x_t) only; a law whose control reads x_t
+    itself (a fixed-gain controller) needs ``x``.
 
     Parameters
     ----------
@@ -66,6 +67,8 @@ def control_expression(law: EstimatorLaw, phi_x: cs.SX, estimate: cs.SX, ystar: 
         The state at t.
     ystar : casadi.SX
         The set-point.
+    x : casadi.SX, optional
+        x_t, for laws whose control reads it.
 
     Returns
     -------
@@ -77,7 +80,7 @@ def control_expression(law: EstimatorLaw, phi_x: cs.SX, estimate: cs.SX, ystar: 
     ParameterTypeError
         ``law`` is not an EstimatorLaw.
     """
-    return _check_law(law).control(estimate, phi_x, None, ystar)[0]
+    return _check_law(law).control(estimate, phi_x, x, ystar)[0]
 
 
 class Controller:

@@ -135,7 +135,10 @@ class CompilerWarning(SymadaptWarning, RuntimeWarning):
 
 
 def _render(value: object) -> str:
-    """Descriptions (strings) as they are; values by repr, shortened."""
+    """Descriptions (strings) as they are; values by repr (NumPy scalars as the Python
+    number they hold), shortened."""
+    if type(value).__module__ == "numpy" and getattr(value, "shape", None) == ():
+        value = value.item()
     text = value if isinstance(value, str) else repr(value)
     if len(text) > 80:
         text = text[:77] + "..."

@@ -157,9 +157,10 @@ def simulate_long(
         pad = k * every - (s1 - s0)
         blocks = slice(s0 // every, s0 // every + k)
         with np.errstate(invalid="ignore"):
-            maxn[blocks] = np.max(np.pad(n, (0, pad), constant_values=np.nan).reshape(k, every), axis=1)
-            maxe[blocks] = np.max(np.pad(e, (0, pad), constant_values=np.nan).reshape(k, every), axis=1)
-            minb[blocks] = np.min(np.pad(b, (0, pad), constant_values=np.nan).reshape(k, every), axis=1)
+            # a partial last block is padded with NaN and reduced over its own steps only
+            maxn[blocks] = np.nanmax(np.pad(n, (0, pad), constant_values=np.nan).reshape(k, every), axis=1)
+            maxe[blocks] = np.nanmax(np.pad(e, (0, pad), constant_values=np.nan).reshape(k, every), axis=1)
+            minb[blocks] = np.nanmin(np.pad(b, (0, pad), constant_values=np.nan).reshape(k, every), axis=1)
         if res.diverged_at[0] >= 0:
             diverged = s0 + int(res.diverged_at[0])
             break

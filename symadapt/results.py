@@ -131,14 +131,11 @@ class SimulationResult(_EstimateViews):
 
     @property
     def status(self) -> str:
-        """One line: ``"completed T steps"``, or at which step the run stopped.
-
-        The stop message reads "the state became non-finite" also when the stop was a
-        singular control (b_t = 0).
-        """
+        """One line: ``"completed T steps"``, or at which step the run stopped and why it can."""
         if self.diverged_at is None:
             return f"completed {self.T} steps"
-        return (f"diverged at step {self.diverged_at} of {self.T}: the state became non-finite; "
+        return (f"diverged at step {self.diverged_at} of {self.T}: the state became non-finite or the control "
+                f"singular (b_t = 0); "
                 f"data kept for t = 0..{self.diverged_at - 1}")
 
     def columns(self) -> dict[str, np.ndarray]:

@@ -90,7 +90,7 @@ def lfsr_period(nbits: int, *, state: int = 1) -> int:
     nbits : int
         The register length n, a key of :data:`LFSR_TAPS`.
     state : int
-        The start state (not checked; use a nonzero value below 2^n).
+        The start state, a nonzero integer below 2^n.
 
     Returns
     -------
@@ -102,7 +102,8 @@ def lfsr_period(nbits: int, *, state: int = 1) -> int:
     ParameterTypeError
         ``nbits`` is not an integer.
     ValidationError
-        ``nbits < 2`` or ``nbits`` has no taps in :data:`LFSR_TAPS`.
+        ``nbits < 2``, ``nbits`` has no taps in :data:`LFSR_TAPS`, or ``state`` is not a
+        nonzero integer below 2^n.
 
     Examples
     --------
@@ -114,8 +115,10 @@ def lfsr_period(nbits: int, *, state: int = 1) -> int:
     if nbits not in LFSR_TAPS:
         raise ValidationError("nbits", f"one of {sorted(LFSR_TAPS)}", nbits)
     mask = (1 << nbits) - 1
+    if isinstance(state, bool) or not isinstance(state, (int, np.integer)) or not (0 < state <= mask):
+        raise ValidationError("state", f"a nonzero integer below 2^{nbits}", state)
     taps = LFSR_TAPS[nbits]
-    s, n = state, 0
+    s, n = int(state), 0
     while True:
         fb = 0
         for tap in taps:
@@ -451,7 +454,10 @@ class ScenarioBatch:
         for name in ("eps_bound", "D_bound"):
             value = getattr(self, name)
             if value is not None:
-                arr = val.finite_array(name, np.broadcast_to(np.asarray(value, dtype=float), (S,)), shape=(S,))
+                arr = val.finite_array(name, value)
+                if arr.ndim > 1 or arr.size not in (1, S):
+                    raise ShapeError(name, f"one bound or one per scenario ({S})", f"shape {arr.shape}")
+                arr = np.broadcast_to(arr.reshape(-1), (S,)).copy()
                 if np.any(arr < 0):
                     raise ValidationError(name, "non-negative bounds", value)
                 object.__setattr__(self, name, arr)

@@ -1,6 +1,6 @@
 """Generated C vs the CasADi Function of the law: compile (strict), load, compare, sanitize.
 
-Tolerances (DESIGN.md section 6):
+Tolerances (the quality bars of docs/architecture.md):
 - double: relative difference <= 1e-14 per output (REL_DOUBLE); the C kernel performs the
   same operations as CasADi's evaluator in the same order, so it is usually exact.
 - float: <= 4 float32 eps (FLOAT_UNITS) relative to a first-order magnitude scale of each

@@ -45,7 +45,7 @@ static {p}_real plant_y(const {p}_real *x, {p}_real u, {p}_real v, {p}_real delt
     return y;
 }}
 
-/* the closed loop of DESIGN.md section 3 for t = 1..T; returns the first failing step or 0 */
+/* the closed loop of docs/conventions.md for t = 1..T; returns the first failing step or 0 */
 long harness_loop(long T, const {p}_real *est0, const {p}_real *ystar, const {p}_real *v,
                   const {p}_real *delta, const {p}_real *g, {p}_real *est, {p}_real *y, {p}_real *u,
                   int *active)
