@@ -283,6 +283,4 @@ def build_law(spec: LawSpec, plant: PlantSpec, scenario: ScenarioSpec, *, built_
         prefix the configuration adds).
     """
     context = law_context(plant, scenario, built_plant=built_plant)
-    # list options are stored as tuples (a spec is hashable); the schema takes them as lists
-    options = {k: list(v) if isinstance(v, tuple) else v for k, v in spec.options}
-    return LAWS.build(spec.kind.name, options, context=context)
+    return LAWS.build(spec.kind.name, dict(spec.options), context=context)

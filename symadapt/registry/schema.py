@@ -1,18 +1,6 @@
-"""Named kinds of gain policies, bases and laws: one table behind every spelling.
+"""The schema of a named kind: :class:`Option`, :class:`Kind`, :class:`LawContext` and the
+:class:`Registry` that holds the kinds of one family (see :mod:`symadapt.registry`)."""
 
-The command line (``--gain avoid:1,0.1,1.9,0.5``, ``--basis poly:3:2``), the campaign TOML
-(``[[laws]] kind = "rls"``, ``[[plants]] basis = "linear"``) and
-:func:`symadapt.campaign.build_law` all resolve names here. A :class:`Kind` holds the
-builder, the option schema (name, accepted types, default, help) and the spelling shown in
-messages; :meth:`Registry.register` adds one, so a user can make their own policy or law
-available under a name without editing the package::
-
-    from symadapt.registry import GAINS, Option
-    GAINS.register("clamped", MyClampedGain, options=(Option("gamma", float, 1.0),))
-
-Laws are built for a context (:class:`LawContext`: the dimension, the plant, the bounds and
-the initial estimate of a campaign cell), since some baselines need prior knowledge.
-"""
 
 from __future__ import annotations
 
@@ -23,7 +11,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
-from .errors import ParameterTypeError, ValidationError
+from ..errors import ParameterTypeError, ValidationError
 
 REQUIRED = object()
 _NUMBER = (int, float)
@@ -64,9 +52,11 @@ class Option:
 
     @property
     def accepts(self) -> tuple:
-        """The accepted types as a tuple: ``types``, plus ``int`` where ``float`` is accepted."""
+        """The accepted types as a tuple: ``types``, plus ``int`` where ``float`` is accepted and
+        ``tuple`` where ``list`` is (a spec stores lists as tuples, to be hashable)."""
         t = self.types if isinstance(self.types, tuple) else (self.types,)
-        return t + ((int,) if float in t and int not in t else ())
+        return (t + ((int,) if float in t and int not in t else ())
+                + ((tuple,) if list in t and tuple not in t else ()))
 
     def check(self, value, where: str):
         """``value`` converted to this option's type, or a typed error naming ``where``.
@@ -432,161 +422,3 @@ def _from_text(text: str, opt: Option, bad: Exception):
     if str in accepts:
         return text
     raise bad
-
-
-# -- gain policies (25) ------------------------------------------------------------------------
-def _avoid(nominal, gamma_min, gamma_max, rho):
-    from .gain import SingularityAvoidingGain
-
-    return SingularityAvoidingGain(nominal=nominal, gamma_min=gamma_min, gamma_max=gamma_max, rho=rho)
-
-
-def _fixed(gamma):
-    from .gain import FixedGain
-
-    return FixedGain(gamma)
-
-
-GAINS = Registry("gain")
-GAINS.register("avoid", _avoid, options=(
-    Option("nominal", float, 1.0, "the preferred gain"), Option("gamma_min", float, 0.1, "lower end of (25)"),
-    Option("gamma_max", float, 1.9, "upper end of (25)"), Option("rho", float, 0.5, "|b_t| >= rho |b_{t-1}|")),
-    help="SingularityAvoidingGain: the gain nearest to nominal with |b_t| >= rho |b_{t-1}|",
-    spelling="avoid, avoid:NOMINAL,GMIN,GMAX,RHO")
-GAINS.register("fixed", _fixed, options=(Option("gamma", float, REQUIRED, "the gain, in (0, 2)"),),
-               help="FixedGain: gamma_t = gamma (no singularity protection)", spelling="fixed:GAMMA")
-
-
-# -- bases phi (2) -----------------------------------------------------------------------------
-def _paper():
-    from .basis import Basis
-
-    return Basis.paper()
-
-
-def _linear(N):
-    from .basis import Basis
-
-    return Basis.linear(N)
-
-
-def _poly(degree, N, constant=False):
-    from .basis import Basis
-
-    return Basis.polynomial(degree, N=N, constant=constant)
-
-
-BASES = Registry("basis")
-BASES.register("paper", _paper, help="phi(y) = y^3/(1 + y^2) of Section 5 (N = 1, d = 1)")
-BASES.register("linear", _linear, options=(Option("N", int, 1, "number of past outputs"),),
-               help="phi(x) = x, an ARX-type model (d = N)", spelling="linear:N")
-BASES.register("poly", _poly, options=(Option("degree", int, REQUIRED, "highest power"),
-                                        Option("N", int, 1, "number of past outputs")),
-               help="phi(x) = [x_i^k, k = 1..degree] (C2 for degree >= 2)", spelling="poly:DEGREE[:N]",
-               aliases=("polynomial",))
-BASES.register("polyc", lambda degree, N: _poly(degree, N, constant=True),
-               options=(Option("degree", int, REQUIRED, "highest power"), Option("N", int, 1, "past outputs")),
-               help="poly with a constant term 1", spelling="polyc:DEGREE[:N]")
-
-
-# -- laws --------------------------------------------------------------------------------------
-def _paper_law(ctx: LawContext, nominal, gamma_min, gamma_max, rho):
-    from .law import AdaptiveLaw
-
-    return AdaptiveLaw(ctx.d, gain=_avoid(nominal, gamma_min, gamma_max, rho))
-
-
-def _paper_fixed(ctx: LawContext, gamma):
-    from .law import AdaptiveLaw
-
-    return AdaptiveLaw(ctx.d, gain=_fixed(gamma))
-
-
-def _gradient(ctx: LawContext, gamma):
-    from .baselines.laws import NormalizedGradient
-
-    return NormalizedGradient(ctx.d, gain=_fixed(gamma))
-
-
-def _dead_zone(ctx: LawContext, gamma):
-    from .baselines.laws import FixedDeadZone
-
-    return FixedDeadZone(ctx.d, eps_bound=ctx.eps_bound, D_bound=ctx.D_bound, gain=_fixed(gamma))
-
-
-def _sigma(ctx: LawContext, gamma, sigma):
-    from .baselines.laws import SigmaModification
-
-    return SigmaModification(ctx.d, reference=tuple(ctx.initial[: ctx.d + 1]), sigma=sigma, gain=_fixed(gamma))
-
-
-def _projection(ctx: LawContext, gamma, lower, upper, box_margin):
-    from .baselines.laws import BoxProjection
-
-    d = ctx.d
-    if box_margin is not None:
-        m = float(box_margin)
-        plant = ctx.plant
-        true = np.array([*plant.theta, plant.b])
-        lower, upper = true - m, true + m
-        # the b interval must keep the sign of b (projection assumes it known)
-        if plant.b > 0:
-            lower[d] = max(lower[d], 1e-3 * abs(plant.b))
-        else:
-            upper[d] = min(upper[d], -1e-3 * abs(plant.b))
-    elif lower is None or upper is None:
-        from .errors import MissingBoundError
-
-        missing = "lower" if lower is None else "upper"
-        raise MissingBoundError(missing, "the known parameter box (lower and upper, or box_margin around the true "
-                                "parameters): projection needs it (missing bound)", None)
-    return BoxProjection(d, lower=tuple(lower), upper=tuple(upper), gamma=gamma)
-
-
-def _rls(ctx: LawContext, forgetting, p0, trace_max):
-    from .baselines.laws import RLS
-
-    return RLS(ctx.d, forgetting=forgetting, p0=p0, trace_max=trace_max)
-
-
-_MODEL = Option("model", str, "initial", "'initial' (design on the initial estimates) or 'true' (an oracle)")
-
-
-def _design(design_name):
-    def build(ctx: LawContext, model, **extra):
-        from .baselines import linearized as lz
-
-        if model not in ("initial", "true"):
-            raise ValidationError("model", "'initial' (design on the initial estimates) or 'true' (oracle)", model)
-        nominal = {} if model == "true" else dict(theta=ctx.initial[: ctx.d], b=ctx.initial[ctx.d])
-        extra = {k: (list(v) if isinstance(v, tuple) else v) for k, v in extra.items() if v is not None}
-        return lz.design_controller(lz.Design(design_name), ctx.plant, y_op=ctx.setpoint, **nominal, **extra)
-
-    return build
-
-
-_GAMMA = Option("gamma", float, 1.0, "the fixed gain gamma (25)")
-LAWS = Registry("law")
-LAWS.register("paper", _paper_law, options=GAINS["avoid"].options,
-              help="the paper's law (15)-(24), corrected, with the singularity-avoiding gain (25)")
-LAWS.register("paper-fixed-gain", _paper_fixed, options=(_GAMMA,),
-              help="the paper's law with a fixed gamma (no singularity protection)")
-LAWS.register("gradient", _gradient, options=(_GAMMA,), help="normalized gradient, no dead zone")
-LAWS.register("dead-zone", _dead_zone, options=(_GAMMA,), help="fixed dead zone with the true bounds eps, D")
-LAWS.register("sigma-mod", _sigma, options=(_GAMMA, Option("sigma", float, 0.01, "leakage in (0, 1)")),
-              help="sigma-modification toward the initial estimate")
-LAWS.register("projection", _projection, options=(
-    _GAMMA, Option("lower", list, None, "box corner [theta, b]"), Option("upper", list, None, "box corner"),
-    Option("box_margin", float, None, "box of this half-width around the true [theta, b]")),
-    help="normalized gradient with projection onto a known box")
-LAWS.register("rls", _rls, options=(Option("forgetting", float, 1.0, "lambda in (0, 1]"),
-                                    Option("p0", float, 100.0, "P_0 = p0 I"),
-                                    Option("trace_max", float, 1e4, "bound on trace(P_t)")),
-              help="recursive least squares with a bounded covariance")
-LAWS.register("pole-placement", _design("pole-placement"), options=(
-    _MODEL, Option("poles", list, None, "closed-loop poles (default 0.5, 0.45, ...)")), adaptive=False,
-    help="fixed gain by pole placement on the linearized nominal model")
-LAWS.register("lqr-integral", _design("lqr-integral"), options=(_MODEL, Option("R", float, 1.0, "input weight")),
-              adaptive=False, help="fixed gain LQR with integral action on the linearized nominal model")
-LAWS.register("deadbeat", _design("deadbeat"), options=(_MODEL,), adaptive=False,
-              help="fixed deadbeat gain on the linearized nominal model")
