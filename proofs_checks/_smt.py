@@ -1,13 +1,13 @@
-"""z3 terms of the law (15)-(24), translated from its CasADi expression graph.
+"""z3 terms of a law's step (for the paper's law (15)-(24)), translated from its CasADi graph.
 
-:func:`law_terms` translates ``AdaptiveLaw.casadi_function()`` (the Function the simulator,
+:func:`law_terms` translates ``law.casadi_function()`` (the Function the simulator,
 the batch path and the generated C use) into z3 terms over fresh real variables, together
 with the true extended vector [theta*, b*, D*, eps*] (19) and the admissibility hypotheses
 of (3), (6), (7): g >= 0, D* >= 0, eps* >= 0 and |y - chi^T theta0*| <= eps* + D* g.
 
 The claims about the law are proved on its own Function, gain policy subgraph included.
 With ``free_gamma=True`` the policy's subgraph is replaced by a free variable gamma (the
-rest of the graph is the law's own code, built by ``AdaptiveLaw.expressions``); this is
+rest of the graph is the law's own code, built by ``law.expressions``); this is
 used where gamma is itself quantified over, as in the exact condition of
 ``lyapunov.check_exact_condition`` ("for every gamma in (0, 2)").
 """
@@ -22,10 +22,13 @@ from typing import Any
 import casadi as cs
 import numpy as np
 
-from symadapt import AdaptiveLaw, GainPolicy
+from symadapt import EstimatorLaw, GainPolicy
 from symadapt.law import with_gain
+from symadapt.law.protocol import EXPRESSION_KEYS
 from symadapt.symbolic import to_z3
 from symadapt.symbolic.z3_backend import evaluate, real_value
+
+from ._common import gain_of
 
 # z3 per-query timeout (ms); a query that times out makes the claim INCONCLUSIVE.
 QUERY_TIMEOUT_MS = 8000
@@ -43,31 +46,89 @@ class _FreeGain(GainPolicy):
         return self._symbol
 
 
-def free_gamma_law(law: AdaptiveLaw) -> tuple[AdaptiveLaw, cs.SX]:
-    """The law itself (its own class and expressions) with gamma_t a free symbol."""
+def free_gamma_law(law: EstimatorLaw) -> tuple[EstimatorLaw, cs.SX]:
+    """The law itself (its own class and expressions) with gamma_t a free symbol.
+
+    Parameters
+    ----------
+    law : symadapt.EstimatorLaw
+        A law with a gain policy (25).
+
+    Returns
+    -------
+    twin : symadapt.EstimatorLaw
+        :func:`symadapt.law.with_gain` of ``law`` with the free gain.
+    symbol : casadi.SX
+        The free gamma_t.
+
+    Raises
+    ------
+    symadapt.ValidationError
+        Naming ``law`` when it has no gain policy.
+    """
     sym = cs.SX.sym("gamma_free")
-    return with_gain(law, _FreeGain(sym, law.gain)), sym
+    return with_gain(law, _FreeGain(sym, gain_of(law))), sym
 
 
-def law_function(law: AdaptiveLaw, *, free_gamma: bool) -> cs.Function:
-    """The law's Function; with ``free_gamma`` an extra input ``gamma_in``."""
+def law_function(law: EstimatorLaw, *, free_gamma: bool) -> cs.Function:
+    """The law's Function (estimate, chi, g, y) -> :data:`EXPRESSION_KEYS`.
+
+    Parameters
+    ----------
+    law : symadapt.EstimatorLaw
+        Any law.
+    free_gamma : bool
+        Replace the gain policy's subgraph by an extra input ``gamma_in``.
+
+    Returns
+    -------
+    casadi.Function
+
+    Raises
+    ------
+    symadapt.ValidationError
+        ``free_gamma`` for a law without a gain policy.
+    """
     if not free_gamma:
         return law.casadi_function()
     twin, sym = free_gamma_law(law)
     s = twin.symbols
     out = twin.expressions(**s)
-    names = ("estimate_next", "gamma", "ebar", "f0", "D0", "active", "norm2")
     return cs.Function(
-        "adaptive_law_update_free_gamma",
+        "law_update_free_gamma",
         [s["estimate"], s["chi"], s["g"], s["y"], sym],
-        [out[k] for k in names],
+        [out[k] for k in EXPRESSION_KEYS],
         ["estimate", "chi", "g", "y", "gamma_in"],
-        list(names),
+        list(EXPRESSION_KEYS),
     )
 
 
 @dataclass
 class LawTerms:
+    """The z3 terms of one step of a law (see :func:`law_terms`).
+
+    Attributes
+    ----------
+    d : int
+        Number of basis functions.
+    est : list
+        The state at t - 1: [theta, b, D, eps] (19), then the law's extra entries.
+    chi : list
+        chi_{t-1} (18).
+    g, y
+        g_t and y_t (y_t an expression of ``ebar_var`` with ``ebar_variable``).
+    gamma_in
+        The free gamma_t, or None.
+    true : list
+        The true extended vector [theta*, b*, D*, eps*] (19).
+    out : dict
+        The translated outputs (:data:`EXPRESSION_KEYS`; vectors as lists).
+    divisors, side : list
+        Every divisor of the graph, and the side conditions of the translation.
+    inputs : list
+        The free variables of the step (state, regressor, g, y or ebar_var, gamma).
+    """
+
     d: int
     est: list
     chi: list
@@ -78,20 +139,35 @@ class LawTerms:
     out: dict
     divisors: list
     side: list
+    inputs: list
+
+    @property
+    def p(self) -> list:
+        """The extended estimate [theta, b, D, eps] (19) at t - 1 (the first d + 3 entries)."""
+        return self.est[: self.d + 3]
+
+    @property
+    def p_next(self) -> list:
+        """The extended estimate (19) at t."""
+        return self.out["estimate_next"][: self.d + 3]
 
     @property
     def theta0_true(self):
+        """[theta*, b*] (13)."""
         return self.true[: self.d + 1]
 
     @property
     def Dstar(self):
+        """D* of (7)."""
         return self.true[self.d + 1]
 
     @property
     def epsstar(self):
+        """eps* of (6)."""
         return self.true[self.d + 2]
 
     def noise(self):
+        """y_t - chi^T theta0*: v_t + Delta_t for the true vector (3)."""
         return self.y - sum(c * t for c, t in zip(self.chi, self.theta0_true, strict=True))
 
     def admissible(self):
@@ -101,8 +177,8 @@ class LawTerms:
         return [self.g >= 0, self.Dstar >= 0, self.epsstar >= 0, n <= B, -n <= B]
 
     def V(self, p):
-        """(26): ||true - p||^2."""
-        return sum((a - b) * (a - b) for a, b in zip(self.true, p, strict=True))
+        """(26): ||true - p||^2 on the extended estimate (the first d + 3 entries of ``p``)."""
+        return sum((a - b) * (a - b) for a, b in zip(self.true, p[: self.d + 3], strict=True))
 
     def defined(self):
         """Every division of the translated graph has a nonzero divisor (so the real-number
@@ -112,20 +188,49 @@ class LawTerms:
         return z3.And(*[dv != 0 for dv in self.divisors]) if self.divisors else z3.BoolVal(True)
 
     def variables(self):
-        v = self.est + self.chi + [self.g, self.y] + self.true
-        return v + ([self.gamma_in] if self.gamma_in is not None else [])
+        """The step's free variables and the true vector (for models)."""
+        return self.inputs + self.true
+
+    def inputs_at(self, model: dict) -> tuple[list, list, float, float]:
+        """(estimate, chi, g, y) of a z3 model (name -> float), y from ``ebar_var`` if needed."""
+        est = [model[str(v)] for v in self.est]
+        chi = [model[str(v)] for v in self.chi]
+        y = model["y"] if "y" in model else model["ebar_var"] + float(np.dot(chi, est[: self.d + 1]))
+        return est, chi, model["g"], y
 
 
-def law_terms(law: AdaptiveLaw, *, free_gamma: bool, ebar_variable: bool = False) -> LawTerms:
-    """Translate the law. With ``ebar_variable`` the output y_t is re-expressed as
-    y = e + chi^T theta0 with a fresh variable e (a change of variables, exact: every term is
-    the same function, written so that sign(ebar_t) is the sign of a variable), which the
-    nonlinear solver handles much faster. ``LawTerms.y`` is then that expression."""
+def law_terms(law: EstimatorLaw, *, free_gamma: bool, ebar_variable: bool = False) -> LawTerms:
+    """Translate the law's Function into z3 terms over fresh real variables.
+
+    Parameters
+    ----------
+    law : symadapt.EstimatorLaw
+        Any law; the state has ``law.n_estimate`` entries (extra state after [theta, b, D,
+        eps] gets variables ``extra1..``).
+    free_gamma : bool
+        gamma_t a free variable ``gamma`` instead of the policy's subgraph (see
+        :func:`law_function`).
+    ebar_variable : bool
+        Re-express y_t as y = e + chi^T theta0 with a fresh variable e (``ebar_var``): a
+        change of variables, exact (every term is the same function, written so that
+        sign(ebar_t) is the sign of a variable), which the nonlinear solver handles much
+        faster. ``LawTerms.y`` is then that expression.
+
+    Returns
+    -------
+    LawTerms
+
+    Raises
+    ------
+    symadapt.ValidationError
+        ``free_gamma`` for a law without a gain policy.
+    """
     import z3
 
     d = law.d
     f = law_function(law, free_gamma=free_gamma)
     est = [z3.Real(f"theta{i + 1}") for i in range(d)] + [z3.Real("b"), z3.Real("D"), z3.Real("eps")]
+    est += [z3.Real(f"extra{i + 1}") for i in range(law.n_estimate - d - 3)]
     chi = [z3.Real(f"phi{i + 1}") for i in range(d)] + [z3.Real("u")]
     g, y = z3.Real("g"), z3.Real("y")
     true = [z3.Real(f"theta{i + 1}_true") for i in range(d)] + [
@@ -140,6 +245,7 @@ def law_terms(law: AdaptiveLaw, *, free_gamma: bool, ebar_variable: bool = False
         inputs["gamma_in"] = [gin]
     tr = to_z3(f, inputs)
     outs, divs, side = tr.outputs, tr.divisors, tr.side_conditions
+    free = est + chi + [g, y]
     if ebar_variable:
         e = z3.Real("ebar_var")
         yv = e + sum(c * q for c, q in zip(chi, est[: d + 1], strict=True))
@@ -148,22 +254,56 @@ def law_terms(law: AdaptiveLaw, *, free_gamma: bool, ebar_variable: bool = False
         divs = [z3.substitute(x, sub) for x in divs]
         side = [z3.substitute(x, sub) for x in side]
         y = yv
+        free = est + chi + [g, e]
     out = {k: (v if len(v) > 1 else v[0]) for k, v in outs.items()}
-    return LawTerms(d=d, est=est, chi=chi, g=g, y=y, gamma_in=gin, true=true, out=out, divisors=divs, side=side)
+    return LawTerms(d=d, est=est, chi=chi, g=g, y=y, gamma_in=gin, true=true, out=out, divisors=divs, side=side,
+                    inputs=free + ([gin] if gin is not None else []))
 
 
 @dataclass
 class Outcome:
-    status: str  # "unsat" (claim proved), "sat" (model), "unknown"
+    """What :func:`prove` found.
+
+    Attributes
+    ----------
+    status : str
+        "unsat" (the claim is proved), "sat" (a model refutes it) or "unknown".
+    model : dict or None
+        For "sat": variable name -> Fraction.
+    seconds : float
+        Solver time.
+    cases : list
+        (case, status, seconds) per query.
+    """
+
+    status: str
     model: dict | None
     seconds: float
     cases: list
 
 
 def prove(hyps, claim, *, cases=((),), timeout_ms: int = QUERY_TIMEOUT_MS, variables=()) -> Outcome:
-    """Prove ``hyps -> claim`` by showing ``hyps & case & not claim`` unsat for every case
-    of an explicit case split (the cases must cover the hypotheses; callers include the
-    complement). Returns the first model found (as {name: Fraction}) if any case is sat."""
+    """Prove ``hyps -> claim`` by showing ``hyps & case & not claim`` unsat for every case.
+
+    Parameters
+    ----------
+    hyps : list of z3 terms
+        The hypotheses.
+    claim : z3 term
+        The claim.
+    cases : sequence of tuples of z3 terms
+        An explicit case split; the cases must cover the hypotheses (callers include the
+        complement). Default: one query.
+    timeout_ms : int
+        Per-query timeout.
+    variables : sequence of z3 terms
+        The variables a model reports.
+
+    Returns
+    -------
+    Outcome
+        With the first model found (as {name: Fraction}) if any case is sat.
+    """
     import z3
 
     t0 = time.perf_counter()
@@ -199,15 +339,40 @@ def _to_fraction(val) -> Fraction | float:
 
 
 def exact(term, assignment: dict[Any, Any]) -> Fraction:
-    """Evaluate a z3 term at a point (rational arithmetic)."""
+    """Evaluate a z3 term at a point in rational arithmetic.
+
+    Parameters
+    ----------
+    term : z3 term
+    assignment : dict
+        z3 variable -> value.
+
+    Returns
+    -------
+    Fraction
+    """
     return evaluate(term, assignment)
 
 
 def rational(x) -> Any:
+    """The double ``x`` as an exact z3 rational."""
     return real_value(float(x))
 
 
-def casadi_eval(law: AdaptiveLaw, est, chi, g, y) -> dict[str, np.ndarray]:
-    """Re-evaluate the law's own CasADi Function (double precision)."""
+def casadi_eval(law: EstimatorLaw, est, chi, g, y) -> dict[str, np.ndarray]:
+    """Re-evaluate the law's own CasADi Function (double precision).
+
+    Parameters
+    ----------
+    law : symadapt.EstimatorLaw
+    est, chi : array_like
+        State (``law.n_estimate``) and regressor (d + 1).
+    g, y : float
+
+    Returns
+    -------
+    dict
+        Output name -> flat array.
+    """
     res = law.casadi_function()(estimate=np.asarray(est, float), chi=np.asarray(chi, float), g=float(g), y=float(y))
     return {k: np.array(v).ravel() for k, v in res.items()}

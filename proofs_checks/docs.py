@@ -13,6 +13,10 @@ from pathlib import Path
 
 from .registry import CLAIMS, NOT_CHECKED
 
+_LAW = "symadapt/law/adaptive.py AdaptiveLaw.expressions"
+_TERMS = "symadapt/law/terms.py"
+_TRAJ = "proofs_checks/trajectories.py"
+
 # equation -> (what it is, where it lives in the code)
 EQUATIONS: dict[str, tuple[str, str]] = {
     "(1)": ("plant y_t = f(x_{t-1}) + b u_{t-1} + v_t", "symadapt/plant.py Plant.output_expression"),
@@ -22,43 +26,36 @@ EQUATIONS: dict[str, tuple[str, str]] = {
     "(5)": ("sector bound ||phi|| <= k1||x|| + k0 (A1)", "proofs_checks/sector.py sector_constants"),
     "(6)": ("|v_t| <= eps (A2)", "symadapt/signals.py Scenario.eps_bound, bounds_hold"),
     "(7)": ("|Delta_t| <= delta_t g_t, delta <= D (A3)", "symadapt/signals.py Scenario.D_bound, bounds_hold"),
-    "(8)": ("e_t = y* - y_t", "symadapt/simulate.py SimulationResult.e"),
-    "(9)": (
-        "non-adaptive control u = (y* - theta^T phi)/b",
-        "symadapt/controller.py control_expression (true params)",
-    ),
+    "(8)": ("e_t = y* - y_t", "symadapt/results.py SimulationResult.e, BatchResult.e"),
+    "(9)": ("non-adaptive control u = (y* - theta^T phi)/b", "symadapt/controller.py control_expression (true params)"),
     "(10)": ("|e_t| <= eps + g_t D (non-adaptive)", "proofs_checks/structure.py check_bound10"),
-    "(11)": ("certainty-equivalence control", "symadapt/controller.py control_expression"),
-    "(12)": ("b_t != 0", "symadapt/gain.py SingularityAvoidingGain"),
-    "(13)": ("theta0 = [theta, b]", "symadapt/law.py (estimate[:d+1])"),
+    "(11)": ("certainty-equivalence control (guarded at b_t = 0)",
+             f"{_TERMS} certainty_equivalence; symadapt/controller.py Controller"),
+    "(12)": ("b_t != 0", "symadapt/gain.py SingularityAvoidingGain; proofs_checks/controller.py check_guard"),
+    "(13)": ("theta0 = [theta, b]", f"{_TERMS} parameters (estimate[:d+1])"),
     "(14)": ("inequalities |y - theta^T phi - b u| <= eps + D g", "proofs_checks/structure.py"),
-    "(15)": ("dead zone f0 (corrected sign: |e| - D0)", "symadapt/law.py AdaptiveLaw.expressions"),
-    "(16)": ("identification error ebar_t", "symadapt/law.py AdaptiveLaw.expressions"),
-    "(17)": ("w_t = [chi sign ebar, g, 1]", "symadapt/law.py AdaptiveLaw.expressions"),
-    "(18)": ("chi_{t-1} = [phi(x_{t-1}), u_{t-1}]", "symadapt/controller.py ClosedLoop.step_function"),
-    "(19)": ("extended estimate [theta, b, D, eps]", "symadapt/law.py (estimate ordering)"),
-    "(20)": ("update normalized by ||w||^2", "symadapt/law.py AdaptiveLaw.expressions"),
-    "(21)": ("D0(t) = eps_{t-1} + D_{t-1} g_t", "symadapt/law.py AdaptiveLaw.expressions"),
-    "(22)": ("theta0 update (printed normalization 1+||chi||^2+g)", "symadapt/law.py (Variant)"),
-    "(23)": ("D_t update", "symadapt/law.py AdaptiveLaw.expressions"),
-    "(24)": ("eps_t update", "symadapt/law.py AdaptiveLaw.expressions"),
-    "(25)": ("0 < gamma_min <= gamma_t <= gamma_max < 2", "symadapt/gain.py"),
-    "(26)": (
-        "V_t = ||theta~0 - theta~0(t)||^2",
-        "symadapt/simulate.py (V); proofs_checks/_smt.py LawTerms.V",
-    ),
+    "(15)": ("dead zone f0 (corrected sign: |e| - D0)", f"{_TERMS} dead_zone; {_LAW}"),
+    "(16)": ("identification error ebar_t", f"{_TERMS} identification_error"),
+    "(17)": ("w_t = [chi sign ebar, g, 1]", f"{_TERMS} update_direction"),
+    "(18)": ("chi_{t-1} = [phi(x_{t-1}), u_{t-1}]", "symadapt/controller.py Controller.expressions"),
+    "(19)": ("extended estimate [theta, b, D, eps]", "symadapt/law/protocol.py (estimate layout)"),
+    "(20)": ("update normalized by ||w||^2", f"{_TERMS} normalization, relaxed_update"),
+    "(21)": ("D0(t) = eps_{t-1} + D_{t-1} g_t", f"{_TERMS} dead_zone_size"),
+    "(22)": ("theta0 update (printed normalization 1+||chi||^2+g)", "symadapt/law/adaptive.py (Variant)"),
+    "(23)": ("D_t update", _LAW),
+    "(24)": ("eps_t update", _LAW),
+    "(25)": ("0 < gamma_min <= gamma_t <= gamma_max < 2", "symadapt/gain.py GainPolicy"),
+    "(26)": ("V_t = ||theta~0 - theta~0(t)||^2", "symadapt/results.py (V); proofs_checks/_smt.py LawTerms.V"),
     "(27)": ("per-step decrease of V", "proofs_checks/lyapunov.py"),
-    "(28)": ("V_t <= V_{t-1}", "proofs_checks/lyapunov.py, trajectories.py"),
-    "(29)": ("sum bound on f0^2/N", "proofs_checks/trajectories.py check_lemma_b"),
-    "(30)": ("f0^2/N -> 0", "proofs_checks/trajectories.py check_ratio"),
-    "(31)": (
-        "ultimate bound (well-posed: limsup(|e_t| - eps_inf - D_inf g_t) <= 0)",
-        "proofs_checks/trajectories.py check_ultimate; structure.py check_ultimate_step",
-    ),
-    "(32)": ("|u| linearly bounded", "proofs_checks/trajectories.py check_linear_bound"),
-    "(33)": ("||chi|| <= C3 max|e| + C4", "proofs_checks/trajectories.py check_linear_bound"),
-    "(34)": ("||chi|| <= C5 max|f0| + C6", "proofs_checks/trajectories.py check_linear_bound"),
-    "(35)": ("f0 -> 0", "proofs_checks/trajectories.py check_ratio"),
+    "(28)": ("V_t <= V_{t-1}", f"proofs_checks/lyapunov.py, {_TRAJ}"),
+    "(29)": ("sum bound on f0^2/N", f"{_TRAJ} check_lemma_b"),
+    "(30)": ("f0^2/N -> 0", f"{_TRAJ} check_ratio"),
+    "(31)": ("ultimate bound (well-posed: limsup(|e_t| - eps_inf - D_inf g_t) <= 0)",
+             f"{_TRAJ} check_ultimate; proofs_checks/structure.py check_ultimate_step"),
+    "(32)": ("|u| linearly bounded", f"{_TRAJ} check_linear_bound"),
+    "(33)": ("||chi|| <= C3 max|e| + C4", f"{_TRAJ} check_linear_bound"),
+    "(34)": ("||chi|| <= C5 max|f0| + C6", f"{_TRAJ} check_linear_bound"),
+    "(35)": ("f0 -> 0", f"{_TRAJ} check_ratio"),
 }
 
 

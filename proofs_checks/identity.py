@@ -24,23 +24,41 @@ from __future__ import annotations
 
 import time
 
-from symadapt import AdaptiveLaw
+from symadapt import EstimatorLaw
 from symadapt.symbolic import to_sympy
 
 from . import _smt
-from ._common import result_fields, variant_name
-from .report import Expect, Method, Result, Verdict
+from .evidence import Finding, Method, Verdict, found
 
 
-def check_identity(law: AdaptiveLaw, *, expected: Expect = Expect.INFO) -> Result:
+def check_identity(law: EstimatorLaw) -> Finding:
+    """Verify the exact identity for V_t - V_{t-1} (26) on the four branches (module doc).
+
+    Parameters
+    ----------
+    law : symadapt.EstimatorLaw
+        A law with a gain policy (gamma_t is made a free symbol); V is on the first d + 3
+        entries of its state, the extra entries are free symbols.
+
+    Returns
+    -------
+    Finding
+        PROVED when the identity holds and the extra terms vanish (so (27a) follows),
+        INCONCLUSIVE with the terms that do not vanish, REFUTED when the identity fails.
+
+    Raises
+    ------
+    symadapt.ValidationError
+        A law without a gain policy (naming ``law``).
+    """
     import sympy as sp
 
     t0 = time.perf_counter()
     d = law.d
-    base = result_fields("lyapunov-identity", variant=variant_name(law), d=d, expected=expected)
     f = _smt.law_function(law, free_gamma=True)
     th = [sp.Symbol(f"theta0_{i}", real=True) for i in range(d + 1)]
     D = sp.Symbol("D", real=True)
+    extra = [sp.Symbol(f"extra_{i}", real=True) for i in range(law.n_estimate - d - 3)]
     chi = [sp.Symbol(f"chi_{i}", real=True) for i in range(d + 1)]
     g = sp.Symbol("g", nonnegative=True)
     e, fp, gam = sp.Symbol("e", positive=True), sp.Symbol("f", positive=True), sp.Symbol("gamma", positive=True)
@@ -48,32 +66,25 @@ def check_identity(law: AdaptiveLaw, *, expected: Expect = Expect.INFO) -> Resul
     Ds, es = sp.Symbol("D_true", real=True), sp.Symbol("eps_true", real=True)
     true = ts + [Ds, es]
     leftover = []
+
+    def step(p, y):
+        out = to_sympy(f, {"estimate": p + extra, "chi": chi, "g": [g], "y": [y], "gamma_in": [gam]})
+        return out, out["estimate_next"][: d + 3]
+
     for s in (1, -1):
         y = s * e + sum(c * t for c, t in zip(chi, th, strict=True))
         # inactive branch: no update
-        eps_in = e - D * g + fp
-        out = to_sympy(f, {"estimate": th + [D, eps_in], "chi": chi, "g": [g], "y": [y], "gamma_in": [gam]})
-        if any(sp.simplify(a - b) != 0 for a, b in zip(out["estimate_next"], th + [D, eps_in], strict=True)):
-            return Result(
-                **base,
-                method=Method.SYMBOLIC,
-                verdict=Verdict.REFUTED,
-                detail=f"inactive step (s={s}) moves the estimate",
-                seconds=time.perf_counter() - t0,
-            )
+        p = th + [D, e - D * g + fp]
+        _, pn = step(p, y)
+        if any(sp.simplify(a - b) != 0 for a, b in zip(pn, p, strict=True)):
+            return found(t0, Method.SYMBOLIC, Verdict.REFUTED, detail=f"inactive step (s={s}) moves the estimate")
         # active branch
         eps = e - D * g - fp
         p = th + [D, eps]
-        out = to_sympy(f, {"estimate": p, "chi": chi, "g": [g], "y": [y], "gamma_in": [gam]})
-        pn, f0, N = out["estimate_next"], sp.simplify(out["f0"][0]), sp.simplify(out["norm2"][0])
+        out, pn = step(p, y)
+        f0, N = sp.simplify(out["f0"][0]), sp.simplify(out["norm2"][0])
         if f0.has(sp.Piecewise) or N.has(sp.Piecewise):
-            return Result(
-                **base,
-                method=Method.SYMBOLIC,
-                verdict=Verdict.INCONCLUSIVE,
-                detail="a branch could not be decided symbolically",
-                seconds=time.perf_counter() - t0,
-            )
+            return found(t0, Method.SYMBOLIC, Verdict.INCONCLUSIVE, detail="a branch could not be decided symbolically")
         V = sum((a - b) ** 2 for a, b in zip(true, p, strict=True))
         Vn = sum((a - b) ** 2 for a, b in zip(true, pn, strict=True))
         B = es + Ds * g
@@ -87,31 +98,15 @@ def check_identity(law: AdaptiveLaw, *, expected: Expect = Expect.INFO) -> Resul
             + gam**2 * f0**2 * (w2 - N) / N**2
         )
         if sp.simplify(sp.expand(Vn - V - rhs)) != 0:
-            return Result(
-                **base,
-                method=Method.SYMBOLIC,
-                verdict=Verdict.REFUTED,
-                detail=f"identity fails on the active branch s={s}",
-                seconds=time.perf_counter() - t0,
-            )
+            return found(t0, Method.SYMBOLIC, Verdict.REFUTED, detail=f"identity fails on the active branch s={s}")
         for name, term in (("|ebar| - D0 - f0", sp.simplify(dz)), ("||w||^2 - N", sp.simplify(w2 - N))):
             if term != 0:
                 leftover.append(f"{name} = {term}")
         if sp.simplify(f0 - fp) != 0:
             leftover.append(f"f0 = {f0} (not |ebar| - D0 >= 0)")
     if leftover:
-        return Result(
-            **base,
-            method=Method.SYMBOLIC,
-            verdict=Verdict.INCONCLUSIVE,
-            detail="identity holds, but (27a) does not follow: " + "; ".join(sorted(set(leftover))),
-            seconds=time.perf_counter() - t0,
-        )
-    return Result(
-        **base,
-        method=Method.SYMBOLIC,
-        verdict=Verdict.PROVED,
-        detail="identity on 4 branches (boundaries ebar = 0, |ebar| = D0: z3 only); remaining term "
-        "-2 gamma f0 (B* - s n)/N <= 0",
-        seconds=time.perf_counter() - t0,
-    )
+        return found(t0, Method.SYMBOLIC, Verdict.INCONCLUSIVE,
+                     detail="identity holds, but (27a) does not follow: " + "; ".join(sorted(set(leftover))))
+    return found(t0, Method.SYMBOLIC, Verdict.PROVED,
+                 detail="identity on 4 branches (boundaries ebar = 0, |ebar| = D0: z3 only); remaining term "
+                 "-2 gamma f0 (B* - s n)/N <= 0")

@@ -8,8 +8,9 @@ For every admissible true vector (|y_t - chi_{t-1}^T theta0*| <= eps* + D* g_t, 
     (28)  V_t <= V_{t-1}
 
 where estimate_next, gamma_t, ebar_t, f0 and the normalization N_t (``norm2``) are the
-translated outputs of the law's own CasADi Function. The query is split by hand on the
-sign of ebar_t and on whether the dead zone is active. For the printed normalization and
+translated outputs of the law's own CasADi Function (any law: a baseline or a user's own;
+V is on the first d + 3 entries of its state). One query is tried first, then a split by
+hand on the sign of ebar_t and on whether the dead zone is active. For the printed normalization and
 the printed dead-zone sign a counterexample is searched with the worst-case witness
 truth (theta0* = theta0(t-1), D* = D_{t-1}, eps* = eps_{t-1} + |ebar_t| - D0(t), for which
 w_t^T (theta~0 - theta~0(t-1)) = |ebar_t| - D0(t)) and confirmed exactly and through the
@@ -20,86 +21,99 @@ normalization: iff ||w_t||^2 <= N_t, resp. gamma_t ||w_t||^2 <= 2 N_t.
 from __future__ import annotations
 
 import time
-from fractions import Fraction
 
 import numpy as np
 
-from symadapt import AdaptiveLaw
+from symadapt import EstimatorLaw
 
 from . import _smt
-from ._common import candidate_points, gain_range, result_fields, variant_name
-from .report import Expect, Method, Result, Verdict
+from ._common import candidate_points, full_state, gain_of, gain_range
+from .evidence import Finding, Method, Verdict, found
 
-EQUATIONS = {"lyapunov-27a": "(27)", "lyapunov-27b": "(27),(25)", "lyapunov-28": "(28)"}
-STATEMENTS = {
-    "lyapunov-27a": "V_t - V_{t-1} <= -gamma_t(2-gamma_t) f0^2/N_t for every admissible true vector",
-    "lyapunov-27b": "V_t - V_{t-1} <= -gamma_min(2-gamma_max) f0^2/N_t with gamma_min(2-gamma_max) > 0, "
-    "for every "
-    "admissible true vector",
-    "lyapunov-28": "V_t <= V_{t-1} for every admissible true vector",
-}
 # Numerical tolerance of the CasADi re-check of a counterexample: the violation must exceed
 # this (relative to max(1, |V|)) in double precision, well above rounding (~1e-15).
 RECHECK_TOL = 1e-9
 
 
-def _claim_term(kind: str, T: _smt.LawTerms, p_next, gamma, f0, n2, gmin, gmax):
-    dV = T.V(p_next) - T.V(T.est)
-    if kind == "lyapunov-27a":
-        return dV <= -gamma * (2 - gamma) * f0 * f0 / n2
-    if kind == "lyapunov-27b":
-        return dV <= -_smt.rational(gmin) * (2 - _smt.rational(gmax)) * f0 * f0 / n2
-    return dV <= 0
-
-
-def _claim_numeric(kind, true, est, est_next, gamma, f0, n2, gmin, gmax) -> float:
-    """Margin rhs - lhs of the claim in double precision (negative = violated)."""
-    V0 = float(np.sum((true - est) ** 2))
-    V1 = float(np.sum((true - est_next) ** 2))
-    dV = V1 - V0
-    if kind == "lyapunov-27a":
-        rhs = -gamma * (2 - gamma) * f0**2 / n2
-    elif kind == "lyapunov-27b":
-        rhs = -gmin * (2 - gmax) * f0**2 / n2
-    else:
-        rhs = 0.0
-    return (rhs - dV) / max(1.0, abs(V0))
-
-
-def check(
-    kind: str, law: AdaptiveLaw, *, expected: Expect = Expect.INFO, timeout_ms: int = _smt.QUERY_TIMEOUT_MS
-) -> Result:
-    """Prove or refute (27a), (27b) or (28) (``kind``) for ``law`` (its own expressions)."""
-    t0 = time.perf_counter()
+def _decrease_constant(kind: str, law: EstimatorLaw, const=float):
+    """gamma_min (2 - gamma_max) of (27b) (``const`` maps a double to the number type), None
+    for the other claims (they need no gain policy)."""
+    if kind != "lyapunov-27b":
+        return None
     gmin, gmax = gain_range(law)
+    return const(gmin) * (2 - const(gmax))
+
+
+def _rhs(kind: str, gamma, f0, n2, k):
+    """The right-hand side of ``kind``: -gamma(2-gamma) f0^2/N (27a), -k f0^2/N (27b with
+    k = gamma_min(2-gamma_max)), 0 (28); for z3 terms, doubles and arrays alike."""
+    if kind == "lyapunov-27a":
+        return -gamma * (2 - gamma) * f0 * f0 / n2
+    if kind == "lyapunov-27b":
+        return -k * f0 * f0 / n2
+    return 0
+
+
+def _claim_term(kind: str, T: _smt.LawTerms, k):
+    """The z3 claim ``kind`` on the translated step: V_t - V_{t-1} <= rhs."""
+    o = T.out
+    return T.V(o["estimate_next"]) - T.V(T.est) <= _rhs(kind, o["gamma"], o["f0"], o["norm2"], k)
+
+
+def _margin(kind, true, est, est_next, gamma, f0, n2, k):
+    """Margins (rhs - lhs)/max(1, V_{t-1}) of ``kind`` (negative = violated) in double
+    precision; rows of (B, .) arrays or single points alike (the first d + 3 entries of
+    the states)."""
+    n = true.shape[-1]
+    V0 = np.sum((true - est[..., :n]) ** 2, axis=-1)
+    dV = np.sum((true - est_next[..., :n]) ** 2, axis=-1) - V0
+    return (_rhs(kind, gamma, f0, n2, k) - dV) / np.maximum(1.0, V0)
+
+
+def _included(law: EstimatorLaw) -> str:
+    gain = getattr(law, "gain", None)
+    return f"{type(gain).__name__} subgraph included" if gain is not None else "the law's own Function"
+
+
+def check(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+    """Prove or refute (27a), (27b) or (28) for ``law`` (its own expressions).
+
+    Parameters
+    ----------
+    kind : str
+        "lyapunov-27a", "lyapunov-27b" or "lyapunov-28".
+    law : symadapt.EstimatorLaw
+        Any law; (27b) needs a gain policy (its declared range).
+    timeout_ms : int
+        z3 per-query timeout.
+
+    Returns
+    -------
+    Finding
+        PROVED (z3, with the numeric cross-check's worst margin), REFUTED (a witness
+        confirmed exactly and through CasADi) or INCONCLUSIVE.
+
+    Raises
+    ------
+    symadapt.ValidationError
+        (27b) for a law without a gain policy (naming ``law``).
+    """
+    t0 = time.perf_counter()
     # the law's own Function, gain policy subgraph included (no abstraction of gamma_t)
-    how = f"{type(law.gain).__name__} subgraph included"
-    base = result_fields(kind, variant=variant_name(law), d=law.d, expected=expected)
-    if kind == "lyapunov-27b" and not gmin * (2 - gmax) > 0:
-        # (27b) is only a decrease when gamma_min (2 - gamma_max) > 0, as (25) demands
-        cex = find_counterexample("lyapunov-28", law)
-        return Result(
-            **base,
-            method=Method.WITNESS,
-            verdict=Verdict.REFUTED,
-            margin=gmin * (2 - gmax),
-            counterexample=cex,
-            detail=f"gamma_min(2-gamma_max) = {gmin * (2 - gmax):g} <= 0"
-            + (f"; V increases: {_describe(cex)}" if cex else ""),
-            seconds=time.perf_counter() - t0,
-        )
+    how = _included(law)
+    if kind == "lyapunov-27b":
+        gmin, gmax = gain_range(law)
+        if not gmin * (2 - gmax) > 0:
+            # (27b) is only a decrease when gamma_min (2 - gamma_max) > 0, as (25) demands
+            cex = find_counterexample("lyapunov-28", law)
+            return found(t0, Method.WITNESS, Verdict.REFUTED, margin=gmin * (2 - gmax), counterexample=cex,
+                         detail=f"gamma_min(2-gamma_max) = {gmin * (2 - gmax):g} <= 0"
+                         + (f"; V increases: {_describe(cex)}" if cex else ""))
     # cheap first: readable witness points (a refutation needs no proof attempt)
     cex = find_counterexample(kind, law)
     if cex is not None:
-        return Result(
-            **base,
-            method=Method.WITNESS,
-            verdict=Verdict.REFUTED,
-            margin=cex["margin"],
-            counterexample=cex,
-            detail=_describe(cex),
-            seconds=time.perf_counter() - t0,
-        )
+        return found(t0, Method.WITNESS, Verdict.REFUTED, margin=cex["margin"], counterexample=cex,
+                     detail=_describe(cex))
     # (27b) is proved as (27a) plus gamma_t in [gamma_min, gamma_max] plus a scalar lemma
     # (lemma chaining, each step by z3):
     # gamma in [gamma_min, gamma_max], q >= 0, dV <= -gamma(2-gamma) q  =>  dV <= -gamma_min(2-gamma_max) q
@@ -113,36 +127,48 @@ def check(
         if lem.status != "unsat" or rng.verdict is not Verdict.PROVED:
             lem.status = "unknown" if lem.status == "unsat" else lem.status
         if lem.status == "unsat":
-            return _proved(kind, law, base, f"(27a) + gamma_t range (gain-25) + scalar lemma; {how}", t0)
+            return _proved(kind, law, f"(27a) + gamma_t range (gain-25) + scalar lemma; {how}", t0)
         out = lem
     elif out.status == "unsat":
-        return _proved(kind, law, base, how, t0)
-    return Result(
-        **base,
-        method=Method.SMT,
-        verdict=Verdict.INCONCLUSIVE,
-        detail=f"z3 {out.status} ({how}); no counterexample among witness points",
-        seconds=time.perf_counter() - t0,
-    )
+        return _proved(kind, law, how, t0)
+    return found(t0, Method.SMT, Verdict.INCONCLUSIVE,
+                 detail=f"z3 {out.status} ({how}); no counterexample among witness points")
 
 
 # first attempt of the automatic mode: one query with this timeout, then the case split
 ONE_QUERY_TIMEOUT_MS = 3000
 
 
-def prove_smt(kind: str, law: AdaptiveLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS, split: bool | None = True):
-    """The z3 query of (27a) or (28) on the law's whole Function (gain policy included):
-    hypotheses = admissible truth, cases = sign(ebar_t) x dead zone active (4 queries), or
-    one query with ``split=False``; ``split=None`` tries the one query first (measured
-    faster with the ebar change of variables, benchmarks/bench_proofs.py) and falls back to
-    the split. Returns the :class:`_smt.Outcome` (``cases`` tells which was used)."""
+def prove_smt(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS, split: bool | None = True):
+    """The z3 query of (27a), (27b) or (28) on the law's whole Function (gain policy included).
+
+    Hypotheses: an admissible truth. The claim includes N_t > 0 and that no divisor of the
+    graph vanishes.
+
+    Parameters
+    ----------
+    kind : str
+        "lyapunov-27a", "lyapunov-27b" or "lyapunov-28".
+    law : symadapt.EstimatorLaw
+        Any law ((27b) needs a gain policy).
+    timeout_ms : int
+        z3 per-query timeout.
+    split : bool or None
+        True: the cases sign(ebar_t) x dead zone active (4 queries); False: one query;
+        None: the one query first (measured faster with the ebar change of variables,
+        benchmarks/bench_proofs.py), the split as fallback.
+
+    Returns
+    -------
+    _smt.Outcome
+        ``cases`` tells which route was used.
+    """
     import z3
 
-    gmin, gmax = gain_range(law)
     T = _smt.law_terms(law, free_gamma=False, ebar_variable=True)
     o = T.out
     hyps = T.admissible() + T.side
-    claim = _claim_term(kind, T, o["estimate_next"], o["gamma"], o["f0"], o["norm2"], gmin, gmax)
+    claim = _claim_term(kind, T, _decrease_constant(kind, law, _smt.rational))
     act = o["active"] == 1
     cases = [(o["ebar"] > 0, act), (o["ebar"] < 0, act), (o["ebar"] == 0, act), (z3.Not(act),)]
     # N_t > 0 is part of what is proved: the divisor of (20) never vanishes
@@ -155,28 +181,14 @@ def prove_smt(kind: str, law: AdaptiveLaw, *, timeout_ms: int = _smt.QUERY_TIMEO
     return _smt.prove(hyps, claim, cases=cases if split else ((),), timeout_ms=timeout_ms)
 
 
-def _proved(kind, law, base, how, t0) -> Result:
-    """A PROVED result, with the numeric cross-check's worst margin (must not contradict)."""
+def _proved(kind, law, how, t0) -> Finding:
+    """A PROVED finding, with the numeric cross-check's worst margin (must not contradict)."""
     worst, n = cross_check(kind, law)
     if worst < -CROSS_TOL:
-        return Result(
-            **base,
-            method=Method.SMT,
-            verdict=Verdict.INCONCLUSIVE,
-            margin=worst,
-            samples=n,
-            detail=f"z3 says proved but the numeric cross-check violates it: {worst:.3g}",
-            seconds=time.perf_counter() - t0,
-        )
-    return Result(
-        **base,
-        method=Method.SMT,
-        verdict=Verdict.PROVED,
-        margin=worst,
-        samples=n,
-        detail=how + "; numeric cross-check (samples + Nelder-Mead) agrees",
-        seconds=time.perf_counter() - t0,
-    )
+        return found(t0, Method.SMT, Verdict.INCONCLUSIVE, margin=worst, samples=n,
+                     detail=f"z3 says proved but the numeric cross-check violates it: {worst:.3g}")
+    return found(t0, Method.SMT, Verdict.PROVED, margin=worst, samples=n,
+                 detail=how + "; numeric cross-check (samples + Nelder-Mead) agrees")
 
 
 def _scalar_lemma(gmin: float, gmax: float, timeout_ms: int):
@@ -192,23 +204,51 @@ def _describe(cex) -> str:
     return f"g={cex['g']:g}, gamma={cex['gamma']:g}, ebar={cex['ebar']:g}, f0={cex['f0']:g}, dV={cex['dV']:.4g}"
 
 
-def witness_truth(law: AdaptiveLaw, est, ebar: float, D0: float) -> np.ndarray:
-    """The worst-case admissible true vector for a step with |ebar| > D0: theta0* = theta0,
-    D* = D, eps* = eps + |ebar| - D0 (then y = chi^T theta0* + ebar, |ebar| = eps* + D* g)."""
+def witness_truth(law: EstimatorLaw, est, ebar: float, D0: float) -> np.ndarray:
+    """The worst-case admissible true vector for a step with |ebar| > D0.
+
+    theta0* = theta0, D* = D, eps* = eps + |ebar| - D0 (then y = chi^T theta0* + ebar and
+    |ebar| = eps* + D* g).
+
+    Parameters
+    ----------
+    law : symadapt.EstimatorLaw
+    est : array_like
+        The state at t - 1 (its first d + 3 entries are used).
+    ebar, D0 : float
+        (16) and (21) of the step.
+
+    Returns
+    -------
+    numpy.ndarray
+        [theta*, b*, D*, eps*] (19).
+    """
     d = law.d
-    true = np.array(est, float).copy()
+    true = np.array(est[: d + 3], float).copy()
     true[d + 2] = est[d + 2] + abs(ebar) - D0
     return true
 
 
-def find_counterexample(kind: str, law: AdaptiveLaw) -> dict | None:
+def find_counterexample(kind: str, law: EstimatorLaw) -> dict | None:
     """A concrete violation of ``kind`` for ``law`` at its own gamma_t, or None.
 
     Tries readable candidate points with the witness truth, each confirmed (i) exactly with
     the z3 translation of the law's Function evaluated in rationals and (ii) in double
     precision through the CasADi Function.
+
+    Parameters
+    ----------
+    kind : str
+        "lyapunov-27a", "lyapunov-27b" or "lyapunov-28".
+    law : symadapt.EstimatorLaw
+        Any law ((27b) needs a gain policy).
+
+    Returns
+    -------
+    dict or None
+        The point, the truth, the step's values, V before and after, the margin.
     """
-    gmin, gmax = gain_range(law)
+    k = _decrease_constant(kind, law)
     f = law.casadi_function()
     T = None
     for est, chi, g, y in candidate_points(law):
@@ -216,29 +256,24 @@ def find_counterexample(kind: str, law: AdaptiveLaw) -> dict | None:
         ebar, D0, f0 = float(res["ebar"]), float(res["D0"]), float(res["f0"])
         if abs(ebar) <= D0 or f0 == 0:
             continue
-        true = witness_truth(law, np.array(est), ebar, D0)
+        true = witness_truth(law, est, ebar, D0)
         if true[law.d + 1] < 0 or true[law.d + 2] < 0:
             continue
         est_next = np.array(res["estimate_next"]).ravel()
         gamma, n2 = float(res["gamma"]), float(res["norm2"])
-        margin = _claim_numeric(kind, true, np.array(est), est_next, gamma, f0, n2, gmin, gmax)
+        margin = float(_margin(kind, true, np.array(est), est_next, gamma, f0, n2, k))
         if margin >= -RECHECK_TOL:
             continue
         # exact confirmation through the translated graph (rationals, no rounding)
         if T is None:
             T = _smt.law_terms(law, free_gamma=False)
-        asg = {}
-        for sym, val in zip(
-            T.est + T.chi + [T.g, T.y] + T.true, list(est) + list(chi) + [g, y] + list(true), strict=True
-        ):
-            asg[sym] = val
-        o = T.out
-        claim = _claim_term(kind, T, o["estimate_next"], o["gamma"], o["f0"], o["norm2"], gmin, gmax)
+            term = _claim_term(kind, T, _decrease_constant(kind, law, _smt.rational))
+        asg = dict(zip(T.variables(), list(est) + list(chi) + [g, y] + list(true), strict=True))
         adm = all(_smt.exact(h, asg) == 1 for h in T.admissible())
-        if not adm or _smt.exact(claim, asg) != 0:
+        if not adm or _smt.exact(term, asg) != 0:
             continue
-        V0 = float(np.sum((true - est) ** 2))
-        V1 = float(np.sum((true - est_next) ** 2))
+        V0 = float(np.sum((true - est[: law.d + 3]) ** 2))
+        V1 = float(np.sum((true - est_next[: law.d + 3]) ** 2))
         return dict(
             estimate=list(est),
             chi=list(chi),
@@ -259,30 +294,42 @@ def find_counterexample(kind: str, law: AdaptiveLaw) -> dict | None:
     return None
 
 
-def check_exact_condition(
-    law: AdaptiveLaw, *, expected: Expect = Expect.INFO, timeout_ms: int = _smt.QUERY_TIMEOUT_MS
-) -> Result:
-    """For a law with the corrected dead-zone sign and any normalization N_t: with
-    s = sign(ebar_t) and ||w_t||^2 = s^2 ||chi||^2 + g^2 + 1 (17), for an active step
+def check_exact_condition(law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+    """When (27a)/(28) hold, for a law with the corrected dead-zone sign and any normalization.
+
+    With s = sign(ebar_t) and ||w_t||^2 = s^2 ||chi||^2 + g^2 + 1 (17), for an active step
 
         (27a) holds for every admissible truth  <=>  ||w_t||^2 <= N_t
         (28)  holds for every admissible truth  <=>  gamma_t ||w_t||^2 <= 2 N_t
 
     '=>' by the witness truth (both sides proved by z3 over all estimates, regressors,
     g_t, y_t and gamma). For the printed N_t = 1 + ||chi||^2 + g_t the first condition is
-    g_t <= 1 and the second gamma (1 + ||chi||^2 + g^2) <= 2 (1 + ||chi||^2 + g)."""
+    g_t <= 1 and the second gamma (1 + ||chi||^2 + g^2) <= 2 (1 + ||chi||^2 + g).
+
+    Parameters
+    ----------
+    law : symadapt.EstimatorLaw
+        A law with a gain policy (gamma_t is made a free variable in (0, 2)); a law with
+        the printed dead-zone sign is not checkable.
+    timeout_ms : int
+        z3 per-query timeout.
+
+    Returns
+    -------
+    Finding
+
+    Raises
+    ------
+    symadapt.ValidationError
+        A law without a gain policy (naming ``law``).
+    """
     import z3
 
     t0 = time.perf_counter()
-    base = result_fields("lyapunov-exact", variant=variant_name(law), d=law.d, expected=expected)
-    if law.variant.printed_dead_zone:
-        return Result(
-            **base,
-            method=Method.NONE,
-            verdict=Verdict.NOT_CHECKABLE,
-            detail="stated for the corrected dead-zone sign only",
-            seconds=time.perf_counter() - t0,
-        )
+    gain_of(law)
+    variant = getattr(law, "variant", None)
+    if getattr(variant, "printed_dead_zone", False):
+        return found(t0, Method.NONE, Verdict.NOT_CHECKABLE, detail="stated for the corrected dead-zone sign only")
     T = _smt.law_terms(law, free_gamma=True, ebar_variable=True)
     o = T.out
     gam, f0, n2, ebar = o["gamma"], o["f0"], o["norm2"], o["ebar"]
@@ -290,16 +337,11 @@ def check_exact_condition(
     dV = T.V(o["estimate_next"]) - T.V(T.est)
     c27 = dV <= -gam * (2 - gam) * f0 * f0 / n2
     c28 = dV <= 0
-    hyps = T.admissible() + [
-        T.gamma_in > 0,
-        T.gamma_in < 2,
-        o["active"] == 1,
-        T.est[law.d + 1] >= 0,
-        T.est[law.d + 2] >= 0,
-    ]
+    d = law.d
+    hyps = T.admissible() + [T.gamma_in > 0, T.gamma_in < 2, o["active"] == 1, T.est[d + 1] >= 0, T.est[d + 2] >= 0]
     # witness truth: theta0* = theta0, D* = D, eps* = eps + f0 (f0 = |ebar| - D0 here)
-    wit = [a == b for a, b in zip(T.true[: law.d + 2], T.est[: law.d + 2], strict=True)]
-    wit.append(T.true[law.d + 2] == T.est[law.d + 2] + f0)
+    wit = [a == b for a, b in zip(T.true[: d + 2], T.est[: d + 2], strict=True)]
+    wit.append(T.true[d + 2] == T.est[d + 2] + f0)
     log = []
     # ebar != 0 (s^2 = 1, ||w||^2 = ||chi||^2 + g^2 + 1); ebar = 0 cannot be active when
     # D, eps, g >= 0 (then D0 >= 0 = |ebar| gives f0 = 0): proved as the third query.
@@ -315,38 +357,17 @@ def check_exact_condition(
             r = _smt.prove(h, c, cases=(case,), timeout_ms=timeout_ms)
             log.append(f"{name} {r.status} {r.seconds:.2f}s")
             if r.status != "unsat":
-                return Result(
-                    **base,
-                    method=Method.SMT,
-                    verdict=Verdict.INCONCLUSIVE,
-                    detail="; ".join(log),
-                    seconds=time.perf_counter() - t0,
-                )
+                return found(t0, Method.SMT, Verdict.INCONCLUSIVE, detail="; ".join(log))
     r = _smt.prove(hyps, z3.BoolVal(False), cases=((ebar == 0,),), timeout_ms=timeout_ms)
     if r.status != "unsat":
-        return Result(
-            **base,
-            method=Method.SMT,
-            verdict=Verdict.INCONCLUSIVE,
-            detail="could not exclude an active step with ebar = 0",
-            seconds=time.perf_counter() - t0,
-        )
-    note = (
-        "N_t = ||w||^2 when ebar != 0: (27a) always"
-        if not law.variant.printed_normalization
-        else "printed N_t: (27a) iff g_t <= 1"
-    )
-    return Result(
-        **base,
-        method=Method.SMT,
-        verdict=Verdict.PROVED,
-        detail=note + "; 4 implications x 2 cases + ebar = 0 excluded",
-        seconds=time.perf_counter() - t0,
-    )
-
-
-def _frac(x):
-    return Fraction(x)
+        return found(t0, Method.SMT, Verdict.INCONCLUSIVE, detail="could not exclude an active step with ebar = 0")
+    if variant is None:
+        note = "the law's N_t"
+    elif not variant.printed_normalization:
+        note = "N_t = ||w||^2 when ebar != 0: (27a) always"
+    else:
+        note = "printed N_t: (27a) iff g_t <= 1"
+    return found(t0, Method.SMT, Verdict.PROVED, detail=note + "; 4 implications x 2 cases + ebar = 0 excluded")
 
 
 # Numeric cross-check of a proof: random admissible steps plus an adversarial local search.
@@ -356,33 +377,48 @@ CROSS_SAMPLES = 2000
 CROSS_TOL = 1e-9
 
 
-def _margins(kind, law, est, chi, g, true, nfrac, gmin, gmax):
+def _margins(kind, law, est, chi, g, true, nfrac, k):
     """Vectorized margins (rhs - lhs)/max(1, V) of ``kind`` at B random steps."""
     d = law.d
     B = est.shape[0]
     bound = true[:, d + 2] + true[:, d + 1] * g
     y = np.sum(chi * true[:, : d + 1], axis=1) + nfrac * bound
     F = law.casadi_function().map(B)
-    res = F(est.T, chi.T, g[None, :], y[None, :])
+    state = full_state(law, est)
+    res = F(state.T, chi.T, g[None, :], y[None, :])
     est_next = np.array(res[0]).T
-    gam, f0, n2 = (np.array(res[k]).ravel() for k in (1, 3, 6))
-    V0 = np.sum((true - est) ** 2, axis=1)
-    dV = np.sum((true - est_next) ** 2, axis=1) - V0
-    if kind == "lyapunov-27a":
-        rhs = -gam * (2 - gam) * f0**2 / n2
-    elif kind == "lyapunov-27b":
-        rhs = -gmin * (2 - gmax) * f0**2 / n2
-    else:
-        rhs = np.zeros(B)
-    return (rhs - dV) / np.maximum(1.0, V0)
+    gam, f0, n2 = (np.array(res[i]).ravel() for i in (1, 3, 6))
+    return _margin(kind, true, state, est_next, gam, f0, n2, k)
 
 
-def cross_check(kind: str, law: AdaptiveLaw, *, n: int = CROSS_SAMPLES, seed: int = 0) -> tuple[float, int]:
-    """Worst margin of ``kind`` over n random admissible steps (g in [0, 3], a third of
-    them with the disturbance at its bound) and a Nelder-Mead search from the worst one."""
+def cross_check(kind: str, law: EstimatorLaw, *, n: int = CROSS_SAMPLES, seed: int = 0) -> tuple[float, int]:
+    """Worst margin of ``kind`` over random admissible steps and a local search.
+
+    n random steps (g in [0, 3], a third of them with the disturbance at its bound; the
+    law's extra state, if any, at its initial value) and a Nelder-Mead search from the
+    worst one.
+
+    Parameters
+    ----------
+    kind : str
+        "lyapunov-27a", "lyapunov-27b" or "lyapunov-28".
+    law : symadapt.EstimatorLaw
+        Any law ((27b) needs a gain policy).
+    n : int
+        Number of random steps.
+    seed : int
+        Seed of the samples.
+
+    Returns
+    -------
+    worst : float
+        Worst relative margin (< 0 violated).
+    evaluations : int
+        Samples plus local-search evaluations.
+    """
     from scipy.optimize import minimize
 
-    gmin, gmax = gain_range(law)
+    k = _decrease_constant(kind, law)
     d = law.d
     rng = np.random.default_rng(seed)
     est = rng.normal(size=(n, d + 3))
@@ -392,10 +428,10 @@ def cross_check(kind: str, law: AdaptiveLaw, *, n: int = CROSS_SAMPLES, seed: in
     true = rng.normal(size=(n, d + 3))
     true[:, d + 1 :] = np.abs(true[:, d + 1 :])
     nfrac = np.where(rng.random(n) < 1 / 3, rng.choice([-1.0, 1.0], n), rng.uniform(-1, 1, n))
-    m = _margins(kind, law, est, chi, g, true, nfrac, gmin, gmax)
-    k = int(np.argmin(m))
-    worst = float(m[k])
-    z0 = np.concatenate([est[k], chi[k], [g[k]], true[k], [np.arctanh(np.clip(nfrac[k], -0.999, 0.999))]])
+    m = _margins(kind, law, est, chi, g, true, nfrac, k)
+    i = int(np.argmin(m))
+    worst = float(m[i])
+    z0 = np.concatenate([est[i], chi[i], [g[i]], true[i], [np.arctanh(np.clip(nfrac[i], -0.999, 0.999))]])
 
     def unpack(z):
         e = z[: d + 3].copy()
@@ -407,7 +443,7 @@ def cross_check(kind: str, law: AdaptiveLaw, *, n: int = CROSS_SAMPLES, seed: in
         return e[None], c[None], np.array([gg]), t[None], np.array([np.tanh(z[-1])])
 
     def obj(z):
-        return float(_margins(kind, law, *unpack(z), gmin, gmax)[0])
+        return float(_margins(kind, law, *unpack(z), k)[0])
 
     r = minimize(obj, z0, method="Nelder-Mead", options=dict(maxiter=400, xatol=1e-10, fatol=1e-14))
     return min(worst, float(r.fun)), n + int(r.nfev)

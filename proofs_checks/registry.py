@@ -1,231 +1,310 @@
-"""The claim registry: one entry per claim id, with its equations, statement, the claim
-family (module), the code it checks, and the expected verdict per law variant.
+"""The claim registry: one :class:`~proofs_checks.evidence.Claim` record per claim id, with
+its equations, statement, the code it checks, the expected verdict per law variant and the
+check that decides it; the errata of the printed paper; :func:`run_claim`.
 
-``run_all`` (proofs_checks/__init__.py) walks this table; docs/equations.md is checked
-against it by tests/test_proofs_equations_doc.py.
+``run_all`` (proofs_checks/__init__.py) walks :data:`CLAIMS`; docs/equations.md is checked
+against it by tests/test_proofs_equations_doc.py. The claim modules know nothing of this
+table: each check receives its claim record and builds its result from it.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import time
+from dataclasses import dataclass, replace
+from functools import partial
+from typing import Callable
 
+import symadapt as sa
 from symadapt import Variant
 
-from .report import Expect
+from . import _smt, controller, gain_policy, identity, lyapunov, structure, trajectories
+from .evidence import Claim, Context, Expect, Finding, Result
+from .sector import sector_constants
 
 C, PDZ, PN, P = Variant.CORRECTED, Variant.PRINTED_DEAD_ZONE, Variant.PRINTED_NORMALIZATION, Variant.PRINTED
-
-
-@dataclass(frozen=True)
-class Claim:
-    id: str
-    equations: tuple[str, ...]
-    statement: str
-    module: str
-    code: str
-    """Where the checked expression lives in the package."""
-    per_d: bool
-    """Checked for each d (SMT) rather than once (trajectories of the d = 1 plant, bases)."""
-    expect: dict = field(default_factory=dict)
-    """Variant -> Expect; variants missing are not run for this claim."""
-
-    def expected(self, variant: Variant) -> Expect:
-        return self.expect.get(variant, Expect.INFO)
-
-
 _H, _R, _I = Expect.HOLD, Expect.REFUTE, Expect.INFO
 ALL_HOLD = {C: _H, PDZ: _H, PN: _H, P: _H}
+#: the variant column of the claims about the Section 5 plant rather than a law
+PLANT = "section 5 plant"
+
+
+# -- adapters: (claim, law, ctx) -> Result over the claim modules' findings ------------------
+def _on_law(fn: Callable[..., Finding], *, timed: bool = True):
+    """The check of a claim decided on the law's own Function: ``fn(law[, timeout_ms=])``."""
+
+    def check(claim: Claim, law, ctx: Context) -> Result:
+        finding = fn(law, timeout_ms=ctx.timeout_ms) if timed else fn(law)
+        return claim.law_result(finding, law, ctx)
+
+    return check
+
+
+def _on_runs(fn: Callable[[trajectories.Runs], Finding]):
+    """The check of a trajectory claim: ``fn`` on the law's simulated runs (timed with them)."""
+
+    def check(claim: Claim, law, ctx: Context) -> Result:
+        t0 = time.perf_counter()
+        runs, steps = ((trajectories.QUICK_RUNS, trajectories.QUICK_STEPS) if ctx.quick
+                       else (trajectories.TRAJ_RUNS, trajectories.TRAJ_STEPS))
+        finding = fn(trajectories.simulate_runs(law, runs=runs, steps=steps))
+        return claim.law_result(replace(finding, seconds=time.perf_counter() - t0), law, ctx)
+
+    return check
+
+
+def _monte_carlo(claim: Claim, law, ctx: Context) -> Result:
+    runs, steps = ((gain_policy.MC_QUICK_RUNS, gain_policy.MC_QUICK_STEPS) if ctx.quick
+                   else (gain_policy.MC_RUNS, gain_policy.MC_STEPS))
+    return claim.law_result(gain_policy.observed_min_b(law, runs=runs, steps=steps), law, ctx)
+
+
+def _compat(claim: Claim, law, ctx: Context) -> Result:
+    ex = sa.paper_example(seed=0)
+    s = ex.scenario
+    finding = structure.check_compat_bounds(ex.plant, eps_bound=s.eps_bound, D_bound=s.D_bound, eps=s.eps_bound,
+                                            D=s.D_bound, timeout_ms=ctx.timeout_ms)
+    return claim.result(finding, variant=PLANT, d=ex.plant.d, expected=ctx.expected)
+
+
+def _bound10(claim: Claim, law, ctx: Context) -> Result:
+    ex = sa.paper_example(seed=0)
+    s = ex.scenario
+    finding = structure.check_bound10(ex.plant, law if law.d == ex.plant.d else ex.law, eps=s.eps_bound,
+                                      D=s.D_bound, timeout_ms=ctx.timeout_ms)
+    return claim.result(finding, variant=PLANT, d=ex.plant.d, expected=ctx.expected)
+
+
+def sector_result(basis: sa.Basis, expected: Expect) -> Result:
+    """The ``sector-5`` result of one basis (:func:`proofs_checks.sector.sector_constants`).
+
+    Parameters
+    ----------
+    basis : symadapt.Basis
+        The basis checked.
+    expected : Expect
+        What the verdict must be (a cubic basis must be refuted: (C2)).
+
+    Returns
+    -------
+    Result
+        With the variant column "basis NAME".
+    """
+    return _sector_result(BY_ID["sector-5"], basis, expected)
+
+
+def _sector_result(claim: Claim, basis: sa.Basis, expected: Expect) -> Result:
+    finding = sector_constants(basis).evidence
+    return claim.result(finding, variant=f"basis {basis.name}", d=basis.d, expected=expected)
+
+
+def _sector(claim: Claim, law, ctx: Context) -> Result:
+    return _sector_result(claim, sa.paper_example(seed=0).plant.basis, ctx.expected)
+
+
+_LAW = "symadapt/law/adaptive.py AdaptiveLaw.expressions"
+_GAIN = "symadapt/gain.py GainPolicy.expression (the law's policy)"
+_RUNS = "symadapt/simulation.py simulate_batch"
 
 CLAIMS: tuple[Claim, ...] = (
     Claim(
         "sector-5",
         ("(5)", "(C1)", "(C2)"),
         "||phi(x)|| <= k1||x|| + k0; growth exponent",
-        "sector",
         "symadapt/basis.py Basis.expr",
         per_d=False,
         expect={C: _H},
+        check=_sector,
     ),
     Claim(
         "compat-14",
         ("(3)", "(4)", "(6)", "(7)", "(14)"),
         "true theta~0 satisfies (14) when (6),(7) hold",
-        "structure",
         "symadapt/plant.py Plant.output_expression",
         per_d=False,
         expect={C: _H},
+        check=_compat,
     ),
     Claim(
         "bound-10",
         ("(8)", "(9)", "(10)"),
         "known theta, b: |e_t| <= eps + D g_t",
-        "structure",
         "symadapt/controller.py control_expression",
         per_d=False,
         expect={C: _H},
+        check=_bound10,
+    ),
+    Claim(
+        "controller-11",
+        ("(11)", "(12)"),
+        "the guard of (11) acts only at b_t = 0: singular iff b_t = 0, else u_t b_t = y* - theta_t^T phi(x_t); "
+        "divisors nonzero (Controller step and init Functions)",
+        "symadapt/law/terms.py certainty_equivalence; symadapt/controller.py Controller",
+        per_d=True,
+        expect=ALL_HOLD,
+        check=_on_law(controller.check_guard),
     ),
     Claim(
         "projection-20",
         ("(13)", "(16)", "(17)", "(19)", "(20)", "(21)", "(22)", "(23)", "(24)"),
         "update = gamma-relaxed orthogonal projection onto the (14) half-space at time t",
-        "structure",
-        "symadapt/law.py AdaptiveLaw.expressions",
+        _LAW,
         per_d=True,
         expect={C: _H, PDZ: _R, PN: _R, P: _R},
+        check=_on_law(structure.check_projection),
     ),
     Claim(
         "lyapunov-27a",
         ("(26)", "(27)"),
         "V_t - V_{t-1} <= -gamma_t(2-gamma_t) f0^2/N_t",
-        "lyapunov",
-        "symadapt/law.py AdaptiveLaw.expressions",
+        _LAW,
         per_d=True,
         expect={C: _H, PDZ: _R, PN: _R, P: _R},
+        check=_on_law(partial(lyapunov.check, "lyapunov-27a")),
     ),
     Claim(
         "lyapunov-27b",
         ("(25)", "(27)"),
         "V_t - V_{t-1} <= -gamma_min(2-gamma_max) f0^2/N_t",
-        "lyapunov",
-        "symadapt/law.py + symadapt/gain.py",
+        "symadapt/law/adaptive.py + symadapt/gain.py",
         per_d=True,
         expect={C: _H, PDZ: _R, PN: _R, P: _R},
+        check=_on_law(partial(lyapunov.check, "lyapunov-27b")),
     ),
     Claim(
         "lyapunov-28",
         ("(28)",),
         "V_t <= V_{t-1}",
-        "lyapunov",
-        "symadapt/law.py AdaptiveLaw.expressions",
+        _LAW,
         per_d=True,
         expect={C: _H, PDZ: _R, PN: _R, P: _R},
+        check=_on_law(partial(lyapunov.check, "lyapunov-28")),
     ),
     Claim(
         "lyapunov-identity",
         ("(26)", "(27)"),
         "exact identity for V_t - V_{t-1} (sympy); implies (27a) when the extra terms vanish",
-        "identity",
-        "symadapt/law.py AdaptiveLaw.expressions",
+        _LAW,
         per_d=True,
         expect={C: _H, PDZ: _I, PN: _I, P: _I},
+        check=_on_law(identity.check_identity, timed=False),
     ),
     Claim(
         "lyapunov-exact",
         ("(17)", "(27)", "(28)"),
         "(27a) <=> ||w||^2 <= N_t; (28) <=> gamma||w||^2 <= 2N_t",
-        "lyapunov",
-        "symadapt/law.py AdaptiveLaw.expressions",
+        _LAW,
         per_d=True,
         expect={C: _H, PN: _H},
+        check=_on_law(lyapunov.check_exact_condition),
     ),
     Claim(
         "gain-25",
         ("(25)",),
         "0 < gamma_min <= gamma_t <= gamma_max < 2",
-        "gain_policy",
-        "symadapt/gain.py SingularityAvoidingGain.expression",
+        _GAIN,
         per_d=True,
         expect=ALL_HOLD,
+        check=_on_law(gain_policy.check_range),
     ),
     Claim(
         "gain-12",
         ("(11)", "(12)"),
         "b_{t-1} != 0 -> |b_t| >= rho|b_{t-1}|, b_t != 0",
-        "gain_policy",
-        "symadapt/gain.py SingularityAvoidingGain.expression",
+        _GAIN,
         per_d=True,
         expect=ALL_HOLD,
+        check=_on_law(gain_policy.check_b_ratio),
     ),
     Claim(
         "gain-uniform",
         ("(12)",),
         "along Monte Carlo runs |b_t| >= rho |b_{t-1}| and b_t != 0 (observed); min |b_t| reported "
         "(no uniform bound guaranteed)",
-        "gain_policy",
-        "symadapt/simulate.py simulate_batch",
+        _RUNS,
         per_d=False,
         expect={C: _H},
+        check=_monte_carlo,
     ),
     Claim(
         "gain-no-uniform",
         ("(12)", "(25)"),
         "the policy alone gives a uniform bound |b_t| >= c > 0 (refuted by an input sequence)",
-        "gain_policy",
-        "symadapt/gain.py SingularityAvoidingGain.expression",
+        _GAIN,
         per_d=False,
         expect={C: _R},
+        check=_on_law(gain_policy.no_uniform_bound, timed=False),
     ),
     Claim(
         "lemma-a-step",
         ("(15)", "(23)", "(24)"),
         "D_t >= D_{t-1}, eps_t >= eps_{t-1}",
-        "structure",
-        "symadapt/law.py AdaptiveLaw.expressions",
+        _LAW,
         per_d=True,
         expect={C: _H, PDZ: _R, PN: _H, P: _R},
+        check=_on_law(structure.check_monotone),
     ),
     Claim(
         "lemma-a",
         ("(23)", "(24)", "Lemma a)"),
         "D_t, eps_t non-decreasing, bounded by D*+sqrt(V_0), eps*+sqrt(V_0)",
-        "trajectories",
-        "symadapt/simulate.py simulate_batch",
+        _RUNS,
         per_d=False,
         expect={C: _H, PDZ: _R, PN: _I, P: _R},
+        check=_on_runs(trajectories.check_lemma_a),
     ),
     Claim(
         "lemma-b",
         ("(29)", "Lemma b)"),
         "sum f0^2/N_t <= V_0/(gamma_min(2-gamma_max))",
-        "trajectories",
-        "symadapt/simulate.py simulate_batch",
+        _RUNS,
         per_d=False,
         expect={C: _H, PDZ: _R, PN: _I, P: _R},
+        check=_on_runs(trajectories.check_lemma_b),
     ),
     Claim(
         "traj-28",
         ("(28)",),
         "V_t <= V_{t-1} along runs (G = 1 and G = 3)",
-        "trajectories",
-        "symadapt/simulate.py",
+        _RUNS,
         per_d=False,
         expect={C: _H, PDZ: _R, PN: _I, P: _R},
+        check=_on_runs(trajectories.check_V_traj),
     ),
     Claim(
         "ktl-30",
         ("(30)", "(35)"),
         "f0^2/N_t -> 0, in the quantitative form #{t: f0^2/N_t > eta} <= V_0/(gamma_min(2-gamma_max) eta)",
-        "trajectories",
-        "symadapt/simulate.py",
+        _RUNS,
         per_d=False,
         expect={C: _H, PDZ: _I, PN: _I, P: _I},
+        check=_on_runs(trajectories.check_ratio),
     ),
     Claim(
         "ktl-34",
         ("(32)", "(33)", "(34)"),
         "||chi_{t-1}|| <= C5 max|f0| + C6 (and C3 max|e| + C4); fitted C do not grow with the horizon",
-        "trajectories",
-        "symadapt/simulate.py",
+        _RUNS,
         per_d=False,
         expect={C: _H, PDZ: _I, PN: _I, P: _I},
+        check=_on_runs(trajectories.check_linear_bound),
     ),
     Claim(
         "ultimate-step",
         ("(15)", "(21)", "(31)"),
         "|ebar| - eps' - D' g <= f0 for eps' >= eps, D' >= D",
-        "structure",
-        "symadapt/law.py AdaptiveLaw.expressions",
+        _LAW,
         per_d=True,
         expect={C: _H, PDZ: _R, PN: _H, P: _R},
+        check=_on_law(structure.check_ultimate_step),
     ),
     Claim(
         "ultimate-31",
         ("(31)", "(11)", "(16)"),
         "limsup_t (|e_t| - eps_inf - D_inf g_t) <= 0 (well-posed (31)); checked on the last quarter with eps_T, D_T",
-        "trajectories",
-        "symadapt/simulate.py",
+        _RUNS,
         per_d=False,
         expect={C: _H, PDZ: _I, PN: _I, P: _I},
+        check=_on_runs(trajectories.check_ultimate),
     ),
 )
 
@@ -235,15 +314,68 @@ BY_ID = {c.id: c for c in CLAIMS}
 NOT_CHECKED = {
     "(1)": "plant definition: symadapt/plant.py Plant.output_expression (used by compat-14, bound-10)",
     "(2)": "model definition: symadapt/basis.py, symadapt/plant.py (theta^T phi)",
-    "(11)": "control law: symadapt/controller.py control_expression (used by bound-10 and every trajectory)",
-    "(18)": "regressor definition: symadapt/controller.py ClosedLoop.step_function (used by trajectories)",
+    "(18)": "regressor definition: symadapt/controller.py Controller.expressions (used by trajectories)",
 }
+
+
+def run_claim(
+    claim: Claim | str,
+    law: sa.EstimatorLaw,
+    *,
+    quick: bool = False,
+    expected: Expect | None = None,
+    timeout_ms: int | None = None,
+) -> Result:
+    """Check one claim for one law (any law, including deliberately broken ones).
+
+    Parameters
+    ----------
+    claim : Claim or str
+        The claim record or its id.
+    law : symadapt.EstimatorLaw
+        The law checked: an AdaptiveLaw of any variant, a baseline, a user's own law.
+    quick : bool
+        Shorter trajectories and Monte Carlo runs.
+    expected : Expect, optional
+        What the verdict must be; default the registry's expectation for the law's
+        variant (Expect.INFO for a law without a variant).
+    timeout_ms : int, optional
+        z3 per-query timeout (default ``_smt.QUERY_TIMEOUT_MS``).
+
+    Returns
+    -------
+    Result
+
+    Raises
+    ------
+    symadapt.ValidationError
+        An unknown claim id (naming ``claim``); a claim about a gain policy for a law
+        without one, or a trajectory claim for d != 1 (naming ``law``).
+    symadapt.ParameterTypeError
+        ``law`` is not an EstimatorLaw.
+    """
+    if isinstance(claim, str):
+        if claim not in BY_ID:
+            raise sa.ValidationError("claim", f"one of {sorted(BY_ID)}", claim)
+        claim = BY_ID[claim]
+    if not isinstance(law, sa.EstimatorLaw):
+        raise sa.ParameterTypeError("law", "a symadapt.EstimatorLaw (an AdaptiveLaw, a baseline, your own)", law)
+    ctx = Context(timeout_ms=timeout_ms or _smt.QUERY_TIMEOUT_MS, quick=quick,
+                  expected=claim.expected(law) if expected is None else expected)
+    return claim.check(claim, law, ctx)
 
 
 @dataclass(frozen=True)
 class Erratum:
-    """One inconsistency of the printed paper (DESIGN.md section 4) and the checks that
-    settle it: (claim id, variant value) pairs whose verdicts are quoted as evidence."""
+    """One inconsistency of the printed paper and the checks that settle it.
+
+    Attributes
+    ----------
+    id, title, resolution : str
+        The erratum, what the paper prints, and what symadapt does instead.
+    evidence : tuple of (str, str)
+        (claim id, variant value) pairs whose verdicts are quoted as evidence.
+    """
 
     id: str
     title: str
@@ -286,10 +418,12 @@ ERRATA: tuple[Erratum, ...] = (
         "E4",
         "the proof divides by b_t; no gamma_t rule is given",
         "SingularityAvoidingGain: |b_t| >= rho|b_{t-1}| proved; a uniform bound is not implied (an input "
-        "sequence drives |b_t| to 1e-12); min |b_t| on closed-loop runs observed only",
+        "sequence drives |b_t| to 1e-12); min |b_t| on closed-loop runs observed only; the control (11) is "
+        "guarded and flags b_t = 0, the guard proved to act at b_t = 0 only",
         (
             ("gain-25", "corrected"),
             ("gain-12", "corrected"),
+            ("controller-11", "corrected"),
             ("gain-no-uniform", "corrected"),
             ("gain-uniform", "corrected"),
         ),

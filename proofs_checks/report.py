@@ -1,91 +1,17 @@
-"""Evidence, results and the report of ``proofs_checks.run_all``."""
+"""The report of ``proofs_checks.run_all``: tables, JSON, Markdown and the errata evidence.
+
+Depends on the evidence types and on the registry's errata, in one direction only.
+"""
 
 from __future__ import annotations
 
-import enum
 import json
-import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-
-class Verdict(enum.Enum):
-    """What a check established."""
-
-    PROVED = "proved"
-    """SMT proof (z3, nonlinear real arithmetic) or exact symbolic identity."""
-    REFUTED = "refuted"
-    """A counterexample, re-evaluated exactly (rationals) and through the CasADi Function."""
-    HOLDS_NUMERICALLY = "holds numerically"
-    """No violation on N samples / M trajectories plus an adversarial search."""
-    VIOLATED_NUMERICALLY = "violated numerically"
-    """A violation observed on samples or trajectories (not an exact counterexample)."""
-    INCONCLUSIVE = "inconclusive"
-    """The solver timed out or returned unknown."""
-    NOT_CHECKABLE = "not checkable here"
-
-
-class Method(enum.Enum):
-    SMT = "SMT (z3)"
-    SYMBOLIC = "exact algebra (sympy)"
-    WITNESS = "constructed witness, exact + CasADi re-check"
-    SAMPLING = "random samples + adversarial search"
-    TRAJECTORY = "closed-loop trajectories"
-    NONE = "none"
-
-
-class Expect(enum.Enum):
-    """What the check must report for the run to pass (exit code of ``symadapt check``)."""
-
-    HOLD = "hold"
-    """proved or holds numerically"""
-    REFUTE = "refute"
-    """a refutation (counterexample or observed violation) must be found"""
-    INFO = "info"
-    """reported, never fails the run"""
-
-
-_HOLDING = (Verdict.PROVED, Verdict.HOLDS_NUMERICALLY)
-_FAILING = (Verdict.REFUTED, Verdict.VIOLATED_NUMERICALLY)
-
-
-@dataclass(frozen=True)
-class Result:
-    """One claim checked for one law variant (and dimension d where it applies)."""
-
-    claim: str
-    equations: str
-    statement: str
-    variant: str
-    d: int | None
-    method: Method
-    verdict: Verdict
-    expected: Expect = Expect.INFO
-    detail: str = ""
-    margin: float | None = None
-    """Worst margin found (>= 0 holds, < 0 violated), when the check measures one."""
-    samples: int | None = None
-    counterexample: dict[str, Any] | None = None
-    seconds: float = 0.0
-
-    @property
-    def ok(self) -> bool:
-        if self.expected is Expect.HOLD:
-            return self.verdict in _HOLDING
-        if self.expected is Expect.REFUTE:
-            return self.verdict in _FAILING
-        return True
-
-    def as_dict(self) -> dict[str, Any]:
-        out = asdict(self)
-        out["method"] = self.method.value
-        out["verdict"] = self.verdict.value
-        out["expected"] = self.expected.value
-        out["ok"] = self.ok
-        if out["margin"] is not None and not math.isfinite(out["margin"]):
-            out["margin"] = str(out["margin"])
-        return out
+from .evidence import Result
+from .registry import ERRATA
 
 
 @dataclass
@@ -130,8 +56,6 @@ class Report:
 
     def errata(self) -> list[dict[str, Any]]:
         """Each erratum of the printed paper with the verdicts (from this run) that settle it."""
-        from .registry import ERRATA
-
         out = []
         for e in ERRATA:
             ev = []

@@ -24,8 +24,7 @@ import numpy as np
 import symadapt as sa
 from symadapt.symbolic import UnsupportedOperationError, to_sympy, to_z3
 
-from ._common import result_fields
-from .report import Expect, Method, Result, Verdict
+from .evidence import Finding, Method, Verdict, found
 
 R_MAX = 1e6
 # growth exponents up to 1 + BETA_TOL count as linear (C1) in the numeric estimate
@@ -42,16 +41,28 @@ REFINE_ROUNDS = 4
 
 @dataclass(frozen=True)
 class SectorConstants:
-    """k0, k1 of (5) (None when no finite k1 exists), the growth exponent beta, and the
-    evidence (a Result)."""
+    """The constants of (5) for a basis, its growth, and the evidence.
+
+    Attributes
+    ----------
+    k0, k1 : float or None
+        The constants of (5) (None when no finite k1 exists).
+    beta : float
+        The growth exponent estimated from samples.
+    beta_symbolic : float or None
+        The growth exponent from sympy limits (N = 1), when decided.
+    condition : str
+        "C1" (linear growth, (5) holds) or "C2" (faster than linear: (5) fails).
+    evidence : Finding
+        What establishes the constants (z3 proof, samples, symbolic growth).
+    """
 
     k0: float | None
     k1: float | None
     beta: float
     beta_symbolic: float | None
     condition: str
-    """"C1" (linear growth, (5) holds) or "C2" (faster than linear: (5) fails)."""
-    evidence: Result
+    evidence: Finding
 
 
 def _round_up(x: float, digits: int = 3) -> float:
@@ -122,10 +133,27 @@ def _z3_prove(basis: sa.Basis, k1: float, k0: float, timeout_ms: int = 5000) -> 
     return "proved" if res == z3.unsat and s2.check() == z3.unsat else str(res)
 
 
-def sector_constants(
-    basis: sa.Basis, *, seed: int = 0, expected: Expect = Expect.INFO, prove: bool = True
-) -> SectorConstants:
-    """k0, k1 of (5) for ``basis``, the growth exponent and the evidence (see module doc)."""
+def sector_constants(basis: sa.Basis, *, seed: int = 0, prove: bool = True) -> SectorConstants:
+    """k0, k1 of (5) for ``basis``, the growth exponent and the evidence (see module doc).
+
+    Parameters
+    ----------
+    basis : symadapt.Basis
+        The basis (its own CasADi expression).
+    seed : int
+        Seed of the random sampling directions.
+    prove : bool
+        Ask z3 for a proof of the rounded bound (else samples and local search only).
+
+    Returns
+    -------
+    SectorConstants
+
+    Raises
+    ------
+    symadapt.ParameterTypeError
+        ``basis`` is not a Basis.
+    """
     if not isinstance(basis, sa.Basis):
         raise sa.ParameterTypeError("basis", "a symadapt.Basis", basis)
     t0 = time.perf_counter()
@@ -147,25 +175,17 @@ def sector_constants(
     beta = float(np.polyfit(np.log(radii[sel]), lg, 1)[0]) if np.all(np.isfinite(lg)) else float("inf")
     beta_sym = _symbolic_beta(basis)
     linear = (beta_sym <= 1.0) if beta_sym is not None else (beta <= 1 + BETA_TOL)
-    base = result_fields("sector-5", variant=f"basis {basis.name}", d=basis.d, expected=expected)
     if not finite.all():
-        ev = Result(
-            **base,
-            method=Method.SAMPLING,
-            verdict=Verdict.VIOLATED_NUMERICALLY,
-            detail="phi not finite at some sample",
-            seconds=time.perf_counter() - t0,
-        )
+        ev = found(t0, Method.SAMPLING, Verdict.VIOLATED_NUMERICALLY, detail="phi not finite at some sample")
         return SectorConstants(None, None, beta, beta_sym, "C2", ev)
     if not linear:
-        ev = Result(
-            **base,
-            method=Method.SYMBOLIC if beta_sym is not None else Method.SAMPLING,
-            verdict=Verdict.REFUTED if beta_sym is not None else Verdict.VIOLATED_NUMERICALLY,
+        ev = found(
+            t0,
+            Method.SYMBOLIC if beta_sym is not None else Method.SAMPLING,
+            Verdict.REFUTED if beta_sym is not None else Verdict.VIOLATED_NUMERICALLY,
             margin=-(beta - 1),
             samples=int(pts.shape[0]),
             detail=f"growth exponent {beta_sym if beta_sym is not None else beta:.3g} > 1: (C2), no finite k1",
-            seconds=time.perf_counter() - t0,
         )
         return SectorConstants(None, None, beta, beta_sym, "C2", ev)
     outer = nx >= R_MAX / 10
@@ -185,26 +205,14 @@ def sector_constants(
             k0 = _round_up(max(k0, pw - k1 * nw) * (1 + 1e-9))
     status = _z3_prove(basis, k1, k0) if prove else "skipped"
     if status == "proved":
-        ev = Result(
-            **base,
-            method=Method.SMT,
-            verdict=Verdict.PROVED,
-            margin=-worst,
-            samples=int(pts.shape[0]),
-            detail=f"k1={k1:g}, k0={k0:g}, beta={beta_sym if beta_sym is not None else beta:.3g}; z3 proof for all x",
-            seconds=time.perf_counter() - t0,
-        )
+        ev = found(t0, Method.SMT, Verdict.PROVED, margin=-worst, samples=int(pts.shape[0]),
+                   detail=f"k1={k1:g}, k0={k0:g}, beta={beta_sym if beta_sym is not None else beta:.3g}; "
+                   "z3 proof for all x")
     else:
         ok = worst <= ADV_TOL
-        ev = Result(
-            **base,
-            method=Method.SAMPLING,
-            verdict=Verdict.HOLDS_NUMERICALLY if ok else Verdict.VIOLATED_NUMERICALLY,
-            margin=-worst,
-            samples=int(pts.shape[0]),
-            detail=f"k1={k1:g}, k0={k0:g}, beta={beta:.3g}; z3 {status}; radii to {R_MAX:g}",
-            seconds=time.perf_counter() - t0,
-        )
+        ev = found(t0, Method.SAMPLING, Verdict.HOLDS_NUMERICALLY if ok else Verdict.VIOLATED_NUMERICALLY,
+                   margin=-worst, samples=int(pts.shape[0]),
+                   detail=f"k1={k1:g}, k0={k0:g}, beta={beta:.3g}; z3 {status}; radii to {R_MAX:g}")
     return SectorConstants(k0, k1, beta, beta_sym, "C1", ev)
 
 

@@ -24,12 +24,8 @@ from symadapt.controller import control_expression
 from symadapt.symbolic import to_z3
 
 from . import _smt
-from ._common import gain_range, result_fields, smt_unknown, variant_name
-from .report import Expect, Method, Result, Verdict
-
-
-def _abs(z3, x):
-    return z3.If(x >= 0, x, -x)
+from ._common import full_state, settle, z3_abs
+from .evidence import Finding
 
 
 def _plant_terms(plant: sa.Plant):
@@ -47,254 +43,227 @@ def _plant_terms(plant: sa.Plant):
     return X, U, V, DL, tr
 
 
-def check_compat_bounds(
-    plant: sa.Plant,
-    *,
-    eps_bound: float,
-    D_bound: float,
-    eps: float,
-    D: float,
-    expected=Expect.INFO,
-    label="plant",
-    timeout_ms: int = _smt.QUERY_TIMEOUT_MS,
-) -> Result:
-    """(14) for all x, u, g >= 0 and admissible v, Delta: the disturbance bounds (eps_bound, D_bound) of (6),
-    (7) separate from the (eps, D) placed in the vector: a too-small vector is refuted."""
+def _disturbances(V, DL, *, eps: float, D: float):
+    """(6), (7): |v_t| <= eps and |Delta_t| <= delta_t g_t with 0 <= delta_t <= D, g_t >= 0;
+    returns (g, delta, hypotheses)."""
     import z3
 
+    g, delta = z3.Reals("g delta")
+    R = _smt.rational
+    return g, delta, [g >= 0, delta >= 0, delta <= R(D), z3_abs(V) <= R(eps), z3_abs(DL) <= delta * g]
+
+
+def check_compat_bounds(
+    plant: sa.Plant, *, eps_bound: float, D_bound: float, eps: float, D: float,
+    timeout_ms: int = _smt.QUERY_TIMEOUT_MS,
+) -> Finding:
+    """(14) holds for the true vector: |y - theta^T phi - b u| <= eps + D g for all x, u,
+    g >= 0 and admissible v, Delta.
+
+    Parameters
+    ----------
+    plant : symadapt.Plant
+        The plant (its own output expression (3) is translated).
+    eps_bound, D_bound : float
+        The disturbance bounds of (6), (7).
+    eps, D : float
+        The (eps, D) placed in the vector; a too-small vector is refuted.
+    timeout_ms : int
+        z3 timeout.
+
+    Returns
+    -------
+    Finding
+    """
     t0 = time.perf_counter()
-    base = result_fields("compat-14", variant=label, d=plant.d, expected=expected)
     X, U, V, DL, tr = _plant_terms(plant)
     y, phi = tr.outputs["y"][0], tr.outputs["phi"]
-    g, delta = z3.Reals("g delta")
+    g, delta, hyps = _disturbances(V, DL, eps=eps_bound, D=D_bound)
     th = [_smt.rational(t) for t in plant.theta]
     resid = y - sum(a * p for a, p in zip(th, phi, strict=True)) - _smt.rational(plant.b) * U
-    hyps = [
-        g >= 0,
-        delta >= 0,
-        delta <= _smt.rational(D_bound),
-        _abs(z3, V) <= _smt.rational(eps_bound),
-        _abs(z3, DL) <= delta * g,
-    ] + tr.side_conditions
-    claim = _abs(z3, resid) <= _smt.rational(eps) + _smt.rational(D) * g
-    out = _smt.prove(hyps, claim, timeout_ms=timeout_ms, variables=X + [U, V, DL, g, delta])
+    claim = z3_abs(resid) <= _smt.rational(eps) + _smt.rational(D) * g
+    out = _smt.prove(hyps + tr.side_conditions, claim, timeout_ms=timeout_ms, variables=X + [U, V, DL, g, delta])
     det = f"vector eps = {eps:g}, D = {D:g}; bounds (6),(7): {eps_bound:g}, {D_bound:g}"
-    if out.status == "unsat":
-        return Result(**base, method=Method.SMT, verdict=Verdict.PROVED, detail=det, seconds=time.perf_counter() - t0)
-    if out.status == "sat":
-        return Result(
-            **base,
-            method=Method.SMT,
-            verdict=Verdict.REFUTED,
-            counterexample={k: float(v) for k, v in out.model.items()},
-            detail=det + "; z3 model",
-            seconds=time.perf_counter() - t0,
-        )
-    return smt_unknown(base, t0)
+    return settle(out, t0, proved=det, refute=lambda m: (True, dict(counterexample=m, detail=det + "; z3 model")))
 
 
 def check_bound10(
-    plant: sa.Plant,
-    law: sa.AdaptiveLaw,
-    *,
-    eps: float,
-    D: float,
-    expected=Expect.INFO,
-    timeout_ms: int = _smt.QUERY_TIMEOUT_MS,
-) -> Result:
-    """(9)/(10): u from control_expression (11) evaluated at the true [theta, b] is (9);
-    then y_t = y* + v_t + Delta_t and |e_t| <= eps + D g_t, for all x, y*, admissible v, Delta."""
+    plant: sa.Plant, law: sa.EstimatorLaw, *, eps: float, D: float, timeout_ms: int = _smt.QUERY_TIMEOUT_MS
+) -> Finding:
+    """(9)/(10): the law's control (11) at the true [theta, b] is (9); then y_t = y* + v_t +
+    Delta_t and |e_t| <= eps + D g_t, for all x, y*, admissible v, Delta.
+
+    Parameters
+    ----------
+    plant : symadapt.Plant
+        The plant (true parameters, output expression (3)).
+    law : symadapt.EstimatorLaw
+        The law whose control hook (:func:`symadapt.controller.control_expression`) is used;
+        its state beyond (19) takes its initial value.
+    eps, D : float
+        The bounds of (6), (7) (also the D, eps of the state).
+    timeout_ms : int
+        z3 timeout.
+
+    Returns
+    -------
+    Finding
+    """
     import z3
 
     t0 = time.perf_counter()
-    base = result_fields("bound-10", variant="section 5 plant", d=plant.d, expected=expected)
     N = plant.N
     xs, ystar, v, Dl = cs.SX.sym("x", N), cs.SX.sym("ystar"), cs.SX.sym("v"), cs.SX.sym("Delta")
-    est = cs.SX(np.concatenate([plant.parameters, [D, eps]]))
+    est = cs.SX(full_state(law, np.concatenate([plant.parameters, [D, eps]])))
     phi = cs.substitute(plant.basis.expr, plant.basis.x, xs)
     u = control_expression(law, phi, est, ystar)
     y = plant.output_expression(xs, u, v, Dl)
     f = cs.Function("nonadaptive", [xs, ystar, v, Dl], [ystar - y], ["x", "ystar", "v", "Delta"], ["e"])
     X = [z3.Real(f"x{i + 1}") for i in range(N)]
-    YS, V, DL, g, delta = z3.Reals("ystar v Delta g delta")
+    YS, V, DL = z3.Reals("ystar v Delta")
     tr = to_z3(f, {"x": X, "ystar": [YS], "v": [V], "Delta": [DL]})
     e = tr.outputs["e"][0]
-    hyps = [
-        g >= 0,
-        delta >= 0,
-        delta <= _smt.rational(D),
-        _abs(z3, V) <= _smt.rational(eps),
-        _abs(z3, DL) <= delta * g,
-    ] + tr.side_conditions
-    out = _smt.prove(hyps, _abs(z3, e) <= _smt.rational(eps) + _smt.rational(D) * g, timeout_ms=timeout_ms)
-    verdict = {"unsat": Verdict.PROVED, "sat": Verdict.REFUTED}.get(out.status, Verdict.INCONCLUSIVE)
-    return Result(
-        **base,
-        method=Method.SMT,
-        verdict=verdict,
-        detail=f"eps = {eps:g}, D = {D:g}",
-        seconds=time.perf_counter() - t0,
-    )
+    g, delta, hyps = _disturbances(V, DL, eps=eps, D=D)
+    out = _smt.prove(hyps + tr.side_conditions, z3_abs(e) <= _smt.rational(eps) + _smt.rational(D) * g,
+                     timeout_ms=timeout_ms, variables=X + [YS, V, DL, g, delta])
+    det = f"eps = {eps:g}, D = {D:g}"
+    return settle(out, t0, proved=det, refute=lambda m: (True, dict(counterexample=m, detail=det + "; z3 model")))
 
 
-def check_projection(law: sa.AdaptiveLaw, *, expected=Expect.INFO, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Result:
+def check_projection(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+    """(20): the update is the gamma_t-relaxed orthogonal projection onto the half-space of (14).
+
+    theta~0(t) = p + gamma_t (P_t - p), P_t the projection of p = theta~0(t-1) onto
+    {q : w_t^T q >= sign(ebar_t) y_t}, proved per component of the extended estimate (19)
+    on the law's own Function (gain policy included).
+
+    Parameters
+    ----------
+    law : symadapt.EstimatorLaw
+        Any law.
+    timeout_ms : int
+        z3 per-query timeout.
+
+    Returns
+    -------
+    Finding
+        A refutation is re-checked through the CasADi Function.
+    """
     import z3
 
     t0 = time.perf_counter()
     d = law.d
-    base = result_fields("projection-20", variant=variant_name(law), d=d, expected=expected)
-    free = False  # the law's own Function, gain policy subgraph included
-    T = _smt.law_terms(law, free_gamma=free)
+    # the law's own Function, gain policy subgraph included; y = ebar + chi^T theta0 (so
+    # ebar_t is a variable): the same formulas, easier for the nonlinear solver
+    T = _smt.law_terms(law, free_gamma=False, ebar_variable=True)
     o = T.out
     ebar = o["ebar"]
     s = z3.If(ebar > 0, 1, z3.If(ebar < 0, -1, 0))
     w = [c * s for c in T.chi] + [T.g, z3.RealVal(1)]
-    p = T.est
+    p = T.p
     w2 = sum(a * a for a in w)
     viol = s * T.y - sum(a * b for a, b in zip(w, p, strict=True))  # > 0 iff p violates the half-space
     # P = p + max(viol, 0)/||w||^2 w  (projection onto {q: w^T q >= s y})
     P = [pi + z3.If(viol > 0, viol, 0) / w2 * wi for pi, wi in zip(p, w, strict=True)]
     gam = o["gamma"]
-    comps = [ni == pi + gam * (Pi - pi) for ni, pi, Pi in zip(o["estimate_next"], p, P, strict=True)]
-    # change of variables y = e + chi^T theta0 (so ebar_t is the variable e): the same
-    # formulas, easier for the nonlinear solver
-    e_var = z3.Real("ebar_var")
-    sub = (T.y, e_var + sum(c * q for c, q in zip(T.chi, p[: d + 1], strict=True)))
-    comps = [z3.substitute(c, sub) for c in comps]
-    ebar = z3.substitute(ebar, sub)
-    o = dict(o, active=z3.substitute(o["active"], sub))
+    comps = [ni == pi + gam * (Pi - pi) for ni, pi, Pi in zip(T.p_next, p, P, strict=True)]
     hyps = [T.g >= 0, p[d + 1] >= 0, p[d + 2] >= 0] + T.side
-    if free:
-        gmin, gmax = gain_range(law)
-        hyps += [T.gamma_in >= _smt.rational(gmin), T.gamma_in <= _smt.rational(gmax)]
     act = o["active"] == 1
     cases = [(ebar > 0, act), (ebar < 0, act), (ebar == 0,), (z3.Not(act),)]
     # one query per component and case (the negated conjunction is a disjunction; split it)
     out = None
     for claim in comps:
-        out = _smt.prove(
-            hyps,
-            claim,
-            cases=cases,
-            timeout_ms=timeout_ms,
-            variables=T.est + T.chi + [T.g, e_var] + ([T.gamma_in] if free else []),
-        )
+        out = _smt.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms, variables=T.inputs)
         if out.status != "unsat":
             break
-    if out.status == "unsat":
-        return Result(
-            **base,
-            method=Method.SMT,
-            verdict=Verdict.PROVED,
-            detail="per component, 4-case split (sign(ebar), dead zone)",
-            seconds=time.perf_counter() - t0,
-        )
-    if out.status == "sat":
-        m = {k: float(v) for k, v in out.model.items()}
-        est = np.array([m[str(v)] for v in T.est])
-        chi = np.array([m[str(v)] for v in T.chi])
-        y = m["ebar_var"] + float(chi @ est[: d + 1])
-        gam_num = m.get("gamma")
-        dev = _projection_deviation(law, est, chi, m["g"], y, gam_num)
+
+    def refute(m):
+        est, chi, g, y = T.inputs_at(m)
+        dev = _projection_deviation(law, np.array(est), np.array(chi), g, y)
         m["y"] = y
-        verdict = Verdict.REFUTED if dev > 1e-9 else Verdict.INCONCLUSIVE
-        return Result(
-            **base,
-            method=Method.SMT,
-            verdict=verdict,
-            counterexample=m,
-            margin=-dev,
-            detail=f"g={m['g']:g}: update differs from the gamma-relaxed projection by {dev:.3g} (CasADi re-check)",
-            seconds=time.perf_counter() - t0,
-        )
-    return smt_unknown(base, t0)
+        return dev > 1e-9, dict(counterexample=m, margin=-dev,
+                                detail=f"g={g:g}: update differs from the gamma-relaxed projection by {dev:.3g} "
+                                "(CasADi re-check)")
+
+    return settle(out, t0, proved="per component, 4-case split (sign(ebar), dead zone)", refute=refute)
 
 
-def _projection_deviation(law, est, chi, g, y, gamma=None) -> float:
-    """max |estimate_next - (p + gamma (P - p))| in double precision, through the CasADi
-    Function (with the free-gamma twin when the model fixed gamma)."""
-    if gamma is None:
-        res = _smt.casadi_eval(law, est, chi, g, y)
-    else:
-        f = _smt.law_function(law, free_gamma=True)
-        r = f(estimate=est, chi=chi, g=g, y=y, gamma_in=gamma)
-        res = {k: np.array(v).ravel() for k, v in r.items()}
-    ebar = y - float(chi @ est[: law.d + 1])
+def _projection_deviation(law, est, chi, g, y) -> float:
+    """max |p_t - (p + gamma (P - p))| over the extended estimate, in double precision,
+    through the CasADi Function."""
+    res = _smt.casadi_eval(law, est, chi, g, y)
+    p = est[: law.d + 3]
+    ebar = y - float(chi @ p[: law.d + 1])
     s = np.sign(ebar)
     w = np.concatenate([chi * s, [g, 1.0]])
-    viol = s * y - float(w @ est)
-    P = est + max(viol, 0.0) / float(w @ w) * w
+    viol = s * y - float(w @ p)
+    P = p + max(viol, 0.0) / float(w @ w) * w
     gam = float(res["gamma"][0])
-    return float(np.max(np.abs(res["estimate_next"] - (est + gam * (P - est)))))
+    return float(np.max(np.abs(res["estimate_next"][: law.d + 3] - (p + gam * (P - p)))))
 
 
-def check_monotone(law: sa.AdaptiveLaw, *, expected=Expect.INFO, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Result:
+def check_monotone(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+    """Lemma a), per step: D_t >= D_{t-1} and eps_t >= eps_{t-1} (23), (24) for every input,
+    and no divisor of the graph vanishes.
+
+    Parameters
+    ----------
+    law : symadapt.EstimatorLaw
+        Any law (its own Function, gain policy included).
+    timeout_ms : int
+        z3 per-query timeout.
+
+    Returns
+    -------
+    Finding
+        A refutation is re-checked through the CasADi Function.
+    """
     import z3
 
     t0 = time.perf_counter()
     d = law.d
-    base = result_fields("lemma-a-step", variant=variant_name(law), d=d, expected=expected)
     T = _smt.law_terms(law, free_gamma=False)
     n = T.out["estimate_next"]
     claim = z3.And(n[d + 1] >= T.est[d + 1], n[d + 2] >= T.est[d + 2], T.defined())
     hyps = [T.g >= 0] + T.side
     act = T.out["active"] == 1
     cases = [(T.out["ebar"] > 0, act), (T.out["ebar"] < 0, act), (T.out["ebar"] == 0, act), (z3.Not(act),)]
-    out = _smt.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms, variables=T.est + T.chi + [T.g, T.y])
-    if out.status == "unsat":
-        return Result(
-            **base,
-            method=Method.SMT,
-            verdict=Verdict.PROVED,
-            detail="law's own gamma policy included",
-            seconds=time.perf_counter() - t0,
-        )
-    if out.status == "sat":
-        m = {k: float(v) for k, v in out.model.items()}
-        est = [m[str(v)] for v in T.est]
-        res = _smt.casadi_eval(law, est, [m[str(v)] for v in T.chi], m["g"], m["y"])
-        nd = res["estimate_next"]
-        dec = min(nd[d + 1] - est[d + 1], nd[d + 2] - est[d + 2])
-        return Result(
-            **base,
-            method=Method.SMT,
-            verdict=Verdict.REFUTED if dec < 0 else Verdict.INCONCLUSIVE,
-            counterexample=m,
-            margin=float(dec),
-            detail=f"CasADi re-check: change {dec:.3g}",
-            seconds=time.perf_counter() - t0,
-        )
-    return smt_unknown(base, t0)
+    out = _smt.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms, variables=T.inputs)
+
+    def refute(m):
+        est, chi, g, y = T.inputs_at(m)
+        nd = _smt.casadi_eval(law, est, chi, g, y)["estimate_next"]
+        dec = float(min(nd[d + 1] - est[d + 1], nd[d + 2] - est[d + 2]))
+        return dec < 0, dict(counterexample=m, margin=dec, detail=f"CasADi re-check: change {dec:.3g}")
+
+    return settle(out, t0, proved="law's own gamma policy included", refute=refute)
 
 
-def check_ultimate_step(
-    law: sa.AdaptiveLaw, *, expected=Expect.INFO, timeout_ms: int = _smt.QUERY_TIMEOUT_MS
-) -> Result:
+def check_ultimate_step(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+    """(31) from (15), (21): |ebar_t| - eps' - D' g_t <= f0 for every eps' >= eps_{t-1},
+    D' >= D_{t-1} (the step that turns (35) into (31)).
+
+    Parameters
+    ----------
+    law : symadapt.EstimatorLaw
+        Any law.
+    timeout_ms : int
+        z3 per-query timeout.
+
+    Returns
+    -------
+    Finding
+    """
     import z3
 
     t0 = time.perf_counter()
     d = law.d
-    base = result_fields("ultimate-step", variant=variant_name(law), d=d, expected=expected)
     T = _smt.law_terms(law, free_gamma=False)
     o = T.out
     ep, Dp = z3.Reals("eps_inf D_inf")
     hyps = [T.g >= 0, ep >= T.est[d + 2], Dp >= T.est[d + 1], T.est[d + 1] >= 0, T.est[d + 2] >= 0] + T.side
     ebar = o["ebar"]
-    claim = _abs(z3, ebar) - ep - Dp * T.g <= o["f0"]
-    out = _smt.prove(
-        hyps,
-        claim,
-        cases=[(ebar >= 0,), (ebar < 0,)],
-        timeout_ms=timeout_ms,
-        variables=T.est + T.chi + [T.g, T.y, ep, Dp],
-    )
-    verdict = {"unsat": Verdict.PROVED, "sat": Verdict.REFUTED}.get(out.status, Verdict.INCONCLUSIVE)
-    cex = {k: float(v) for k, v in out.model.items()} if out.model else None
-    return Result(
-        **base,
-        method=Method.SMT,
-        verdict=verdict,
-        counterexample=cex,
-        detail="z3 model" if cex else "",
-        seconds=time.perf_counter() - t0,
-    )
+    claim = z3_abs(ebar) - ep - Dp * T.g <= o["f0"]
+    out = _smt.prove(hyps, claim, cases=[(ebar >= 0,), (ebar < 0,)], timeout_ms=timeout_ms,
+                     variables=T.inputs + [ep, Dp])
+    return settle(out, t0, proved="2-case split (sign(ebar))")

@@ -17,6 +17,7 @@ re-evaluated by mapping the law's own Function over the recorded steps.
 
 from __future__ import annotations
 
+import functools
 import time
 from dataclasses import dataclass
 from functools import lru_cache
@@ -24,9 +25,14 @@ from functools import lru_cache
 import numpy as np
 
 import symadapt as sa
+from symadapt.law.protocol import EXPRESSION_KEYS
 
-from ._common import gain_range, result_fields, variant_name
-from .report import Expect, Method, Result, Verdict
+from ._common import gain_range
+from .evidence import Finding, Method, Verdict, found
+
+# Runs x steps of the d = 1 Section 5 plant (G alternating 1 and 3), full and quick
+TRAJ_RUNS, TRAJ_STEPS = 32, 1000
+QUICK_RUNS, QUICK_STEPS = 8, 300
 
 # Tolerances (named, explained):
 # MONO_TOL: D_t, eps_t are sums of non-negative terms in exact arithmetic; in double
@@ -48,17 +54,44 @@ FIT_REL_TOL = 1e-6
 
 @dataclass(frozen=True)
 class Runs:
-    law: sa.AdaptiveLaw
+    """Simulated closed-loop runs of one law, with the per-step quantities the checks need.
+
+    Attributes
+    ----------
+    law : symadapt.EstimatorLaw
+        The law simulated.
+    batch : symadapt.BatchResult
+        The runs.
+    chi : numpy.ndarray
+        (B, T, 2): chi_{t-1} (18) for t = 1..T.
+    norm2 : numpy.ndarray
+        (B, T): the law's normalization N_t, re-evaluated through its Function.
+    g : numpy.ndarray
+        (B, T + 1): g_t.
+    true : numpy.ndarray
+        (B, d + 3): the true extended vector (19) of each run.
+    steps : int
+        T.
+    """
+
+    law: sa.EstimatorLaw
     batch: sa.BatchResult
-    chi: np.ndarray  # (B, T, 2): chi_{t-1} for t = 1..T
-    norm2: np.ndarray  # (B, T)
-    g: np.ndarray  # (B, T+1)
-    true: np.ndarray  # (B, d+3)
+    chi: np.ndarray
+    norm2: np.ndarray
+    g: np.ndarray
+    true: np.ndarray
     steps: int
 
     @property
     def ok_rows(self) -> np.ndarray:
+        """Runs that did not diverge."""
         return np.asarray(self.batch.diverged_at) < 0
+
+    @property
+    def decrease_constant(self) -> float:
+        """gamma_min (2 - gamma_max) of the law's gain policy (25), as in (27b), (29)."""
+        gmin, gmax = gain_range(self.law)
+        return gmin * (2 - gmax)
 
 
 def scenarios(*, runs: int, steps: int, seed: int = 0):
@@ -87,14 +120,37 @@ def scenarios(*, runs: int, steps: int, seed: int = 0):
     return out
 
 
-def simulate_runs(law: sa.AdaptiveLaw, *, runs: int = 16, steps: int = 400, seed: int = 0) -> Runs:
+def simulate_runs(law: sa.EstimatorLaw, *, runs: int = 16, steps: int = 400, seed: int = 0) -> Runs:
+    """Simulate ``runs`` runs of ``steps`` steps of the Section 5 plant under ``law`` (cached).
+
+    Parameters
+    ----------
+    law : symadapt.EstimatorLaw
+        A d = 1 law (the plant's); a law that is not hashable is simulated, not cached.
+    runs, steps : int
+        Number and length of the runs (:func:`scenarios`).
+    seed : int
+        Seed of the scenarios.
+
+    Returns
+    -------
+    Runs
+
+    Raises
+    ------
+    symadapt.ValidationError
+        ``law.d != 1`` (naming ``law``).
+    """
     if law.d != 1:
         raise sa.ValidationError("law", "a d = 1 law (the Section 5 plant)", f"d = {law.d}")
-    return _runs(law, runs, steps, seed)
+    try:
+        hash(law)
+    except TypeError:
+        return _simulate(law, runs, steps, seed)
+    return _cached(law, runs, steps, seed)
 
 
-@lru_cache(maxsize=16)
-def _runs(law, runs, steps, seed) -> Runs:
+def _simulate(law, runs, steps, seed) -> Runs:
     ex = sa.paper_example(seed=0)
     scen = scenarios(runs=runs, steps=steps, seed=seed)
     batch = sa.simulate_batch(ex.plant, law, scen, ex.initial)
@@ -108,77 +164,85 @@ def _runs(law, runs, steps, seed) -> Runs:
     F = law.casadi_function().map(B * T)
     est_prev = batch.estimate[:, :-1, :].reshape(B * T, -1).T
     res = F(est_prev, chi.reshape(B * T, 2).T, g[:, 1:].reshape(1, -1), y[:, 1:].reshape(1, -1))
-    norm2 = np.array(res[6]).reshape(B, T)
+    norm2 = np.array(res[EXPRESSION_KEYS.index("norm2")]).reshape(B, T)
     true = np.stack([ex.plant.true_extended(s.eps_bound, s.D_bound) for s in scen])
     return Runs(law=law, batch=batch, chi=chi, norm2=norm2, g=g, true=true, steps=steps)
 
 
-def _base(claim, law, expected):
-    return result_fields(claim, variant=variant_name(law), d=law.d, expected=expected)
+_cached = lru_cache(maxsize=16)(_simulate)
 
 
-def _nan_guard(R: Runs, base, t0):
-    ok = R.ok_rows
-    if not ok.any():
-        return Result(
-            **base,
-            method=Method.TRAJECTORY,
-            verdict=Verdict.VIOLATED_NUMERICALLY,
-            detail="every run diverged",
-            seconds=time.perf_counter() - t0,
-        )
-    return None
+def _judged(fn):
+    """A trajectory check from ``fn(R) -> (holds, Finding fields)``: holds numerically or
+    violated numerically; when every run diverged, violated without calling ``fn``."""
+
+    @functools.wraps(fn)
+    def check(R: Runs) -> Finding:
+        t0 = time.perf_counter()
+        if not R.ok_rows.any():
+            return found(t0, Method.TRAJECTORY, Verdict.VIOLATED_NUMERICALLY, detail="every run diverged")
+        holds, fields = fn(R)
+        return found(t0, Method.TRAJECTORY, Verdict.HOLDS_NUMERICALLY if holds else Verdict.VIOLATED_NUMERICALLY,
+                     **fields)
+
+    return check
 
 
-def check_lemma_a(R: Runs, *, expected=Expect.INFO) -> Result:
-    t0 = time.perf_counter()
+@_judged
+def check_lemma_a(R: Runs):
+    """Lemma a): D_t, eps_t non-decreasing and bounded by D* + sqrt(V_0), eps* + sqrt(V_0).
+
+    Parameters
+    ----------
+    R : Runs
+        The simulated runs.
+
+    Returns
+    -------
+    Finding
+        Holds numerically when no run decreases, exceeds a cap or diverges.
+    """
     law, b = R.law, R.batch
-    base = _base("lemma-a", law, expected)
-    bad = _nan_guard(R, base, t0)
-    if bad:
-        return bad
     d = law.d
     est = b.estimate[R.ok_rows]
     true = R.true[R.ok_rows]
     dD = np.diff(est[:, :, d + 1], axis=1)
     de = np.diff(est[:, :, d + 2], axis=1)
     worst_mono = float(min(dD.min(), de.min()))
-    V0 = np.sum((true - est[:, 0, :]) ** 2, axis=1)
+    V0 = np.sum((true - est[:, 0, : d + 3]) ** 2, axis=1)
     capD = true[:, d + 1] + np.sqrt(V0)
     cape = true[:, d + 2] + np.sqrt(V0)
     worst_cap = float(min((capD - est[:, :, d + 1].max(axis=1)).min(), (cape - est[:, :, d + 2].max(axis=1)).min()))
     n_div = int((~R.ok_rows).sum())
-    ok = worst_mono >= -MONO_TOL and worst_cap >= 0 and n_div == 0
-    return Result(
-        **base,
-        method=Method.TRAJECTORY,
-        verdict=Verdict.HOLDS_NUMERICALLY if ok else Verdict.VIOLATED_NUMERICALLY,
-        margin=min(worst_mono, worst_cap),
-        samples=int(est.shape[0]),
+    return worst_mono >= -MONO_TOL and worst_cap >= 0 and n_div == 0, dict(
+        margin=min(worst_mono, worst_cap), samples=int(est.shape[0]),
         detail=f"min increment {worst_mono:.3g}, min cap slack {worst_cap:.3g}, diverged {n_div}; "
-        f"T={R.steps} (finite horizon)",
-        seconds=time.perf_counter() - t0,
-    )
+        f"T={R.steps} (finite horizon)")
 
 
-def check_lemma_b(R: Runs, *, expected=Expect.INFO) -> Result:
-    t0 = time.perf_counter()
-    law, b = R.law, R.batch
-    base = _base("lemma-b", law, expected)
-    gmin, gmax = gain_range(law)
-    k = gmin * (2 - gmax)
+@_judged
+def check_lemma_b(R: Runs):
+    """(29): sum_t f0^2/N_t <= V_0/(gamma_min(2 - gamma_max)), and the sharper
+    sum_t gamma_t(2 - gamma_t) f0^2/N_t <= V_0 - V_T.
+
+    Parameters
+    ----------
+    R : Runs
+        The simulated runs (of a law with a gain policy).
+
+    Returns
+    -------
+    Finding
+
+    Raises
+    ------
+    symadapt.ValidationError
+        A law without a gain policy (naming ``law``).
+    """
+    b = R.batch
+    k = R.decrease_constant
     if not k > 0:
-        return Result(
-            **base,
-            method=Method.TRAJECTORY,
-            verdict=Verdict.VIOLATED_NUMERICALLY,
-            margin=k,
-            detail=f"gamma_min(2 - gamma_max) = {k:g} <= 0: (29) bounds nothing",
-            seconds=time.perf_counter() - t0,
-        )
-    bad = _nan_guard(R, base, t0)
-    if bad:
-        return bad
+        return False, dict(margin=k, detail=f"gamma_min(2 - gamma_max) = {k:g} <= 0: (29) bounds nothing")
     ok = R.ok_rows
     f0 = b.f0[ok, 1:]
     s = np.sum(f0**2 / R.norm2[ok], axis=1)
@@ -189,54 +253,59 @@ def check_lemma_b(R: Runs, *, expected=Expect.INFO) -> Result:
     sharp = np.sum(gam * (2 - gam) * f0**2 / R.norm2[ok], axis=1)
     rel2 = (V[:, 0] - V[:, -1] - sharp) / np.maximum(1.0, V[:, 0])
     worst = float(min(rel.min(), rel2.min()))
-    holds = worst >= -SUM_REL_TOL and (~ok).sum() == 0
-    return Result(
-        **base,
-        method=Method.TRAJECTORY,
-        verdict=Verdict.HOLDS_NUMERICALLY if holds else Verdict.VIOLATED_NUMERICALLY,
-        margin=worst,
-        samples=int(ok.sum()),
-        detail=f"max sum/bound = {float(np.max(s / bound)):.3g}; sharper form slack {float(rel2.min()):.3g}",
-        seconds=time.perf_counter() - t0,
-    )
+    return worst >= -SUM_REL_TOL and (~ok).sum() == 0, dict(
+        margin=worst, samples=int(ok.sum()),
+        detail=f"max sum/bound = {float(np.max(s / bound)):.3g}; sharper form slack {float(rel2.min()):.3g}")
 
 
-def check_V_traj(R: Runs, *, expected=Expect.INFO) -> Result:
-    t0 = time.perf_counter()
-    law, b = R.law, R.batch
-    base = _base("traj-28", law, expected)
-    V = b.V
+@_judged
+def check_V_traj(R: Runs):
+    """(28) along the runs: V_t <= V_{t-1} (relative tolerance V_TOL).
+
+    Parameters
+    ----------
+    R : Runs
+        The simulated runs.
+
+    Returns
+    -------
+    Finding
+    """
+    V = R.batch.V
     dV = np.diff(V, axis=1) / np.maximum(1.0, V[:, :-1])
     fin = np.isfinite(dV)
     worst = float(-np.max(np.where(fin, dV, -np.inf)))
     n_inc = int(np.sum(np.where(fin, dV, 0) > V_TOL))
     n_div = int((~R.ok_rows).sum())
-    ok = n_inc == 0 and n_div == 0
-    return Result(
-        **base,
-        method=Method.TRAJECTORY,
-        verdict=Verdict.HOLDS_NUMERICALLY if ok else Verdict.VIOLATED_NUMERICALLY,
-        margin=worst,
-        samples=int(fin.sum()),
-        detail=f"{n_inc} increases, {n_div} diverged runs",
-        seconds=time.perf_counter() - t0,
-    )
+    return n_inc == 0 and n_div == 0, dict(margin=worst, samples=int(fin.sum()),
+                                           detail=f"{n_inc} increases, {n_div} diverged runs")
 
 
-def check_ratio(R: Runs, *, expected=Expect.INFO) -> Result:
-    """(30) r_t = f0^2/N_t -> 0 is asymptotic; on a finite run its quantitative content is
-    checked: by (29), for every level eta the number of steps with r_t > eta is at most
+@_judged
+def check_ratio(R: Runs):
+    """(30), (35): r_t = f0^2/N_t -> 0, in its quantitative form on a finite run.
+
+    By (29), for every level eta the number of steps with r_t > eta is at most
     V_0 / (gamma_min (2 - gamma_max) eta), a bound that does not grow with T (so r_t -> 0).
     The ratio of the tail maximum (last quarter) to the head maximum (first quarter) is
-    reported, not judged: with disturbances at their bounds late bursts are sparse but occur."""
-    t0 = time.perf_counter()
-    law, b = R.law, R.batch
-    base = _base("ktl-30", law, expected)
-    bad = _nan_guard(R, base, t0)
-    if bad:
-        return bad
-    gmin, gmax = gain_range(law)
-    k = gmin * (2 - gmax)
+    reported, not judged: with disturbances at their bounds late bursts are sparse but occur.
+
+    Parameters
+    ----------
+    R : Runs
+        The simulated runs (of a law with a gain policy).
+
+    Returns
+    -------
+    Finding
+
+    Raises
+    ------
+    symadapt.ValidationError
+        A law without a gain policy (naming ``law``).
+    """
+    b = R.batch
+    k = R.decrease_constant
     ok = R.ok_rows
     r = b.f0[ok, 1:] ** 2 / R.norm2[ok]
     V0 = b.V[ok, 0]
@@ -248,17 +317,10 @@ def check_ratio(R: Runs, *, expected=Expect.INFO) -> Result:
         worst = min(worst, float(np.min(allowed - count)))
     head = r[:, : T // 4].max(axis=1)
     tail = r[:, 3 * T // 4 :].max(axis=1)
-    holds = worst >= 0 and (~ok).sum() == 0
-    return Result(
-        **base,
-        method=Method.TRAJECTORY,
-        verdict=Verdict.HOLDS_NUMERICALLY if holds else Verdict.VIOLATED_NUMERICALLY,
-        margin=worst,
-        samples=int(ok.sum()),
+    return worst >= 0 and (~ok).sum() == 0, dict(
+        margin=worst, samples=int(ok.sum()),
         detail=f"min slack of the counts {worst:.3g} (eta = {', '.join(f'{e:g}' for e in ETA_LEVELS)}); "
-        f"tail/head max {float(np.max(tail / np.maximum(head, ABS_TINY))):.2g}; T={R.steps}, finite horizon",
-        seconds=time.perf_counter() - t0,
-    )
+        f"tail/head max {float(np.max(tail / np.maximum(head, ABS_TINY))):.2g}; T={R.steps}, finite horizon")
 
 
 def _fit(norm_chi, driver):
@@ -270,13 +332,24 @@ def _fit(norm_chi, driver):
     return res.x if res.success else np.array([np.inf, np.inf])
 
 
-def check_linear_bound(R: Runs, *, expected=Expect.INFO) -> Result:
-    t0 = time.perf_counter()
-    law, b = R.law, R.batch
-    base = _base("ktl-34", law, expected)
-    bad = _nan_guard(R, base, t0)
-    if bad:
-        return bad
+@_judged
+def check_linear_bound(R: Runs):
+    """(32)-(34): ||chi_{t-1}|| <= C5 max_{tau<=t} |f0_tau| + C6 (and C3 max |e_tau| + C4).
+
+    The smallest constants are fitted per run on the horizons T/2 and T; they must not grow
+    (relative FIT_REL_TOL).
+
+    Parameters
+    ----------
+    R : Runs
+        The simulated runs.
+
+    Returns
+    -------
+    Finding
+        With the largest fitted constants over the runs.
+    """
+    b = R.batch
     ok = np.flatnonzero(R.ok_rows)
     worst = 0.0
     worst_c = None
@@ -293,7 +366,6 @@ def check_linear_bound(R: Runs, *, expected=Expect.INFO) -> Result:
             grow = (cf.sum() - ch.sum()) / max(1.0, ch.sum()) if np.all(np.isfinite(cf)) else np.inf
             if not grow <= worst:
                 worst, worst_c = grow, (name, ch, cf)
-    holds = worst <= FIT_REL_TOL and len(ok) == b.B
     c5, c6 = cmax["34"]
     c3, c4 = cmax["33"]
     det = (
@@ -302,29 +374,29 @@ def check_linear_bound(R: Runs, *, expected=Expect.INFO) -> Result:
         if worst_c is None
         else (f"({worst_c[0]}) C grew {worst:.3g}: {worst_c[1].round(4).tolist()} -> {worst_c[2].round(4).tolist()}")
     )
-    return Result(
-        **base,
-        method=Method.TRAJECTORY,
-        verdict=Verdict.HOLDS_NUMERICALLY if holds else Verdict.VIOLATED_NUMERICALLY,
-        margin=-worst,
-        samples=len(ok),
-        detail=det + f"; T={R.steps}",
-        seconds=time.perf_counter() - t0,
-    )
+    return worst <= FIT_REL_TOL and len(ok) == b.B, dict(margin=-worst, samples=len(ok), detail=det + f"; T={R.steps}")
 
 
-def check_ultimate(R: Runs, *, expected=Expect.INFO) -> Result:
-    """(31) as printed has t on both sides of a limsup; the well-posed form is
-    limsup_t (|e_t| - eps_inf - D_inf g_t) <= 0. On a finite run: the positive excess over
-    every excess is dominated by f0_t (so (31) follows from (35)); tail excess reported."""
-    t0 = time.perf_counter()
-    law, b = R.law, R.batch
-    base = _base("ultimate-31", law, expected)
-    bad = _nan_guard(R, base, t0)
-    if bad:
-        return bad
+@_judged
+def check_ultimate(R: Runs):
+    """(31), well posed: limsup_t (|e_t| - eps_inf - D_inf g_t) <= 0 (printed (31) has t on
+    both sides of a limsup).
+
+    On a finite run: the positive excess is dominated by f0_t on every step (so (31) follows
+    from (35)); the tail excess is reported.
+
+    Parameters
+    ----------
+    R : Runs
+        The simulated runs.
+
+    Returns
+    -------
+    Finding
+    """
+    b = R.batch
     ok = R.ok_rows
-    d = law.d
+    d = R.law.d
     e = np.abs(b.e[ok])
     epsT = b.estimate[ok, -1, d + 2][:, None]
     DT = b.estimate[ok, -1, d + 1][:, None]
@@ -344,14 +416,7 @@ def check_ultimate(R: Runs, *, expected=Expect.INFO) -> Result:
     gap_ebar = float(np.max((ebar - epsT - DT * g - f0)[:, 1:]))
     tail = excess[:, 3 * T // 4 :]
     worst = float(np.max(tail))
-    holds = bool(max(dom, gap_ebar) <= ULT_TOL and (~ok).sum() == 0 and np.isfinite(worst))
-    return Result(
-        **base,
-        method=Method.TRAJECTORY,
-        verdict=Verdict.HOLDS_NUMERICALLY if holds else Verdict.VIOLATED_NUMERICALLY,
-        margin=-max(dom, gap_ebar),
-        samples=int(ok.sum()),
+    return bool(max(dom, gap_ebar) <= ULT_TOL and (~ok).sum() == 0 and np.isfinite(worst)), dict(
+        margin=-max(dom, gap_ebar), samples=int(ok.sum()),
         detail=f"tail max excess {worst:.3g}; excess - f0 <= {max(dom, gap_ebar):.2g} on all steps "
-        f"(reduces (31) to (35)); T={R.steps}, finite horizon",
-        seconds=time.perf_counter() - t0,
-    )
+        f"(reduces (31) to (35)); T={R.steps}, finite horizon")

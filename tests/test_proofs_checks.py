@@ -15,7 +15,7 @@ import pytest
 import proofs_checks as pc
 import symadapt as sa
 from proofs_checks import run_claim
-from proofs_checks.report import Expect, Verdict
+from proofs_checks.evidence import Expect, Verdict
 from proofs_checks.sector import sector_constants
 
 C, PDZ, PN, P = (

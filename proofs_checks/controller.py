@@ -1,0 +1,145 @@
+"""(11), (12): the guard of the certainty-equivalence control is sound.
+
+(11), u_t = b_t^{-1} [y*_t - theta_t^T phi(x_t)], is undefined at b_t = 0; the controller
+divides by a guarded b_t and raises the flag ``singular`` beside u_t
+(:func:`symadapt.law.terms.certainty_equivalence`). The claim ``controller-11`` is proved by
+z3 on the :class:`symadapt.Controller`'s own step and init Functions (the graphs the
+simulator, the generated C and python-control run), translated with
+:func:`symadapt.symbolic.to_z3`. With the linear basis phi(x) = x (so phi(x_t) is the
+free x_t) and the law's own update, for every state, input, output, g_t >= 0 and set-point:
+
+    (i)   singular = 1  <=>  b_t = 0          (b_t = estimate_next[d]; singular in {0, 1})
+    (ii)  singular = 0  =>   u_t b_t = y*_t - theta_t^T phi(x_t)   (u_t is (11), exactly)
+    (iii) no divisor of the graph vanishes
+
+and the same for the init Function (t = 0, no update) with the initial estimate. A guard
+that also acts at some b_t != 0 breaks (i) or (ii): z3 finds the point, which is re-checked
+in double precision through the same CasADi Function.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+import symadapt as sa
+from symadapt.controller import CONTROLLER_INPUTS, INIT_INPUTS
+from symadapt.symbolic import to_z3
+
+from . import _smt
+from .evidence import Finding, Method, Verdict, found
+
+# relative tolerance of the double re-check of u_t b_t = y* - theta^T phi (rounding only)
+RECHECK_RTOL = 1e-9
+
+
+def _variables(f, names) -> dict[str, list]:
+    """Fresh z3 reals for the inputs ``names`` of ``f`` (input ``estimate`` of length n -> estimate_1..n)."""
+    import z3
+
+    out = {}
+    for i, name in enumerate(names):
+        n = f.nnz_in(i)
+        out[name] = [z3.Real(name if n == 1 else f"{name}_{k + 1}") for k in range(n)]
+    return out
+
+
+def _obligations(d: int, estimate, x, u, singular, ystar, divisors) -> list[tuple[str, object]]:
+    """The three parts (i)-(iii) as z3 claims, for the estimate at t and x_t."""
+    import z3
+
+    b, theta = estimate[d], estimate[:d]
+    rhs = ystar - sum(t * p for t, p in zip(theta, x, strict=True))  # phi(x_t) = x_t (linear basis)
+    return [
+        ("singular iff b_t = 0", z3.And(z3.Or(singular == 0, singular == 1), (singular == 1) == (b == 0))),
+        ("u_t b_t = y* - theta_t^T phi(x_t)", z3.Implies(singular == 0, u * b == rhs)),
+        ("divisors nonzero", z3.And(*[dv != 0 for dv in divisors]) if divisors else z3.BoolVal(True)),
+    ]
+
+
+def _violation(d: int, outputs: dict, estimate, x, u, singular, ystar) -> str | None:
+    """Which of (i)-(iii) fails at a double-precision evaluation (``outputs`` of the
+    Function; a vanishing divisor shows as a non-finite output), or None."""
+    bad = sorted(k for k, v in outputs.items() if not np.all(np.isfinite(v)))
+    if bad:
+        return f"non-finite {', '.join(bad)}"
+    b = float(estimate[d])
+    s = float(singular)
+    if s not in (0.0, 1.0) or (s == 1.0) != (b == 0.0):
+        return f"singular = {s:g} at b_t = {b:.3g}"
+    lhs, rhs = float(u) * b, float(ystar) - float(np.dot(estimate[:d], x))
+    if s == 0.0 and abs(lhs - rhs) > RECHECK_RTOL * max(abs(lhs), abs(rhs)):
+        return f"u_t b_t = {lhs:.6g} but y* - theta_t^T phi(x_t) = {rhs:.6g} at b_t = {b:.3g}"
+    return None
+
+
+def _step_terms(ctrl: sa.Controller, d: int):
+    f = ctrl.step_function
+    ins = _variables(f, CONTROLLER_INPUTS)
+    tr = to_z3(f, ins)
+    o = tr.outputs
+    hyps = [ins["g"][0] >= 0] + tr.side_conditions
+    claims = _obligations(d, o["estimate_next"], o["x_next"], o["u_next"][0], o["singular"][0], ins["ystar"][0],
+                          tr.divisors)
+
+    def recheck(point):
+        r = {k: np.array(v).ravel() for k, v in f(**point).items()}
+        return _violation(d, r, r["estimate_next"], r["x_next"], r["u_next"][0], r["singular"][0], point["ystar"][0])
+
+    return f, ins, hyps, claims, recheck
+
+
+def _init_terms(ctrl: sa.Controller, d: int):
+    f = ctrl.init_function
+    ins = _variables(f, INIT_INPUTS)
+    tr = to_z3(f, ins)
+    o = tr.outputs
+    claims = _obligations(d, ins["estimate"], ins["x"], o["u"][0], o["singular"][0], ins["ystar"][0], tr.divisors)
+
+    def recheck(point):
+        r = {k: np.array(v).ravel() for k, v in f(**point).items()}
+        return _violation(d, r, point["estimate"], point["x"], r["u"][0], r["singular"][0], point["ystar"][0])
+
+    return f, ins, tr.side_conditions, claims, recheck
+
+
+def check_guard(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+    """Prove (i)-(iii) of the module doc on ``Controller(Basis.linear(d), law)``.
+
+    Parameters
+    ----------
+    law : symadapt.EstimatorLaw
+        Any law: its update and its control hook (default (11)) are in the Functions.
+    timeout_ms : int
+        z3 per-query timeout.
+
+    Returns
+    -------
+    Finding
+        PROVED when the 6 queries (3 parts x step, init) are unsat; REFUTED by a z3 model
+        confirmed through the CasADi Function; INCONCLUSIVE otherwise.
+    """
+    t0 = time.perf_counter()
+    d = law.d
+    ctrl = sa.Controller(sa.Basis.linear(d), law)
+    log = []
+    for where, terms in (("step", _step_terms), ("init", _init_terms)):
+        f, ins, hyps, claims, recheck = terms(ctrl, d)
+        variables = [v for vs in ins.values() for v in vs]
+        for name, claim in claims:
+            out = _smt.prove(hyps, claim, timeout_ms=timeout_ms, variables=variables)
+            log.append(f"{where}: {name} {out.status}")
+            if out.status == "unsat":
+                continue
+            if out.status != "sat":
+                return found(t0, Method.SMT, Verdict.INCONCLUSIVE, detail="; ".join(log))
+            model = {k: float(v) for k, v in out.model.items()}
+            point = {n: np.array([model[str(v)] for v in vs]) for n, vs in ins.items()}
+            why = recheck(point)
+            return found(t0, Method.SMT, Verdict.REFUTED if why else Verdict.INCONCLUSIVE,
+                         counterexample={n: v.tolist() for n, v in point.items()},
+                         detail=f"{where}: {name} fails: " + (why or "z3 model not confirmed by CasADi"))
+    return found(t0, Method.SMT, Verdict.PROVED,
+                 detail="(i) singular iff b_t = 0, (ii) u_t b_t = y* - theta_t^T phi(x_t), (iii) divisors nonzero; "
+                 "step and init Functions, 6 queries")
