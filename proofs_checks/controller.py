@@ -74,34 +74,13 @@ def _violation(d: int, outputs: dict, estimate, x, u, singular, ystar) -> str | 
     return None
 
 
-def _step_terms(ctrl: sa.Controller, d: int):
-    f = ctrl.step_function
-    ins = _variables(f, CONTROLLER_INPUTS)
-    tr = to_z3(f, ins)
-    o = tr.outputs
-    hyps = [ins["g"][0] >= 0] + tr.side_conditions
-    claims = _obligations(d, o["estimate_next"], o["x_next"], o["u_next"][0], o["singular"][0], ins["ystar"][0],
-                          tr.divisors)
-
-    def recheck(point):
-        r = {k: np.array(v).ravel() for k, v in f(**point).items()}
-        return _violation(d, r, r["estimate_next"], r["x_next"], r["u_next"][0], r["singular"][0], point["ystar"][0])
-
-    return f, ins, hyps, claims, recheck
-
-
-def _init_terms(ctrl: sa.Controller, d: int):
-    f = ctrl.init_function
-    ins = _variables(f, INIT_INPUTS)
-    tr = to_z3(f, ins)
-    o = tr.outputs
-    claims = _obligations(d, ins["estimate"], ins["x"], o["u"][0], o["singular"][0], ins["ystar"][0], tr.divisors)
-
-    def recheck(point):
-        r = {k: np.array(v).ravel() for k, v in f(**point).items()}
-        return _violation(d, r, point["estimate"], point["x"], r["u"][0], r["singular"][0], point["ystar"][0])
-
-    return f, ins, tr.side_conditions, claims, recheck
+# The two Functions: (name, Controller attribute, input names, and where the estimate at t,
+# x_t, u_t and the flag are among the inputs i and outputs o, symbolic or numeric alike)
+_FUNCTIONS = (
+    ("step", "step_function", CONTROLLER_INPUTS,
+     lambda i, o: (o["estimate_next"], o["x_next"], o["u_next"][0], o["singular"][0])),
+    ("init", "init_function", INIT_INPUTS, lambda i, o: (i["estimate"], i["x"], o["u"][0], o["singular"][0])),
+)
 
 
 def check_guard(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
@@ -124,10 +103,13 @@ def check_guard(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS
     d = law.d
     ctrl = sa.Controller(sa.Basis.linear(d), law)
     log = []
-    for where, terms in (("step", _step_terms), ("init", _init_terms)):
-        f, ins, hyps, claims, recheck = terms(ctrl, d)
+    for where, attr, names, at in _FUNCTIONS:
+        f = getattr(ctrl, attr)
+        ins = _variables(f, names)
+        tr = to_z3(f, ins)
+        hyps = ([ins["g"][0] >= 0] if "g" in ins else []) + tr.side_conditions
         variables = [v for vs in ins.values() for v in vs]
-        for name, claim in claims:
+        for name, claim in _obligations(d, *at(ins, tr.outputs), ins["ystar"][0], tr.divisors):
             out = _smt.prove(hyps, claim, timeout_ms=timeout_ms, variables=variables)
             log.append(f"{where}: {name} {out.status}")
             if out.status == "unsat":
@@ -136,7 +118,8 @@ def check_guard(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS
                 return found(t0, Method.SMT, Verdict.INCONCLUSIVE, detail="; ".join(log))
             model = {k: float(v) for k, v in out.model.items()}
             point = {n: np.array([model[str(v)] for v in vs]) for n, vs in ins.items()}
-            why = recheck(point)
+            r = {k: np.array(v).ravel() for k, v in f(**point).items()}
+            why = _violation(d, r, *at(point, r), point["ystar"][0])
             return found(t0, Method.SMT, Verdict.REFUTED if why else Verdict.INCONCLUSIVE,
                          counterexample={n: v.tolist() for n, v in point.items()},
                          detail=f"{where}: {name} fails: " + (why or "z3 model not confirmed by CasADi"))

@@ -223,7 +223,7 @@ def no_uniform_bound(law: sa.EstimatorLaw, *, steps: int = 40) -> Finding:
     Raises
     ------
     symadapt.ValidationError
-        A law without a gain policy (naming ``law``).
+        ``law`` has no gain policy whose nominal gain would set the inputs.
     """
     t0 = time.perf_counter()
     d = law.d

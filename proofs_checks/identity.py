@@ -49,7 +49,7 @@ def check_identity(law: EstimatorLaw) -> Finding:
     Raises
     ------
     symadapt.ValidationError
-        A law without a gain policy (naming ``law``).
+        ``law`` has no gain policy to abstract to the free gamma.
     """
     import sympy as sp
 

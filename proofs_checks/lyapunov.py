@@ -25,6 +25,7 @@ import time
 import numpy as np
 
 from symadapt import EstimatorLaw
+from symadapt.law.protocol import EXPRESSION_KEYS
 
 from . import _smt
 from ._common import candidate_points, full_state, gain_of, gain_range
@@ -81,11 +82,11 @@ def check(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_
     Parameters
     ----------
     kind : str
-        "lyapunov-27a", "lyapunov-27b" or "lyapunov-28".
+        The claim id decided: "lyapunov-27a", "lyapunov-27b" or "lyapunov-28".
     law : symadapt.EstimatorLaw
         Any law; (27b) needs a gain policy (its declared range).
     timeout_ms : int
-        z3 per-query timeout.
+        Timeout of each z3 query (the one query, each case of the split, the lemmas).
 
     Returns
     -------
@@ -148,11 +149,11 @@ def prove_smt(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIME
     Parameters
     ----------
     kind : str
-        "lyapunov-27a", "lyapunov-27b" or "lyapunov-28".
+        The inequality queried (a claim id, as for :func:`check`).
     law : symadapt.EstimatorLaw
-        Any law ((27b) needs a gain policy).
+        The law whose whole Function is translated; (27b) reads its policy's range.
     timeout_ms : int
-        z3 per-query timeout.
+        Timeout of each query (the one query gets at most ONE_QUERY_TIMEOUT_MS).
     split : bool or None
         True: the cases sign(ebar_t) x dead zone active (4 queries); False: one query;
         None: the one query first (measured faster with the ebar change of variables,
@@ -239,9 +240,9 @@ def find_counterexample(kind: str, law: EstimatorLaw) -> dict | None:
     Parameters
     ----------
     kind : str
-        "lyapunov-27a", "lyapunov-27b" or "lyapunov-28".
+        The inequality (a claim id, as for :func:`check`).
     law : symadapt.EstimatorLaw
-        Any law ((27b) needs a gain policy).
+        The law evaluated at the candidate points of ``_common.candidate_points``.
 
     Returns
     -------
@@ -312,16 +313,18 @@ def check_exact_condition(law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIM
         A law with a gain policy (gamma_t is made a free variable in (0, 2)); a law with
         the printed dead-zone sign is not checkable.
     timeout_ms : int
-        z3 per-query timeout.
+        Timeout of each of the 9 queries.
 
     Returns
     -------
     Finding
+        PROVED with the normalization's condition in the detail, INCONCLUSIVE with the log
+        of the queries, or NOT_CHECKABLE.
 
     Raises
     ------
     symadapt.ValidationError
-        A law without a gain policy (naming ``law``).
+        ``law`` has no gain policy to replace by the free gamma_t.
     """
     import z3
 
@@ -387,7 +390,7 @@ def _margins(kind, law, est, chi, g, true, nfrac, k):
     state = full_state(law, est)
     res = F(state.T, chi.T, g[None, :], y[None, :])
     est_next = np.array(res[0]).T
-    gam, f0, n2 = (np.array(res[i]).ravel() for i in (1, 3, 6))
+    gam, f0, n2 = (np.array(res[EXPRESSION_KEYS.index(key)]).ravel() for key in ("gamma", "f0", "norm2"))
     return _margin(kind, true, state, est_next, gam, f0, n2, k)
 
 
@@ -400,10 +403,9 @@ def cross_check(kind: str, law: EstimatorLaw, *, n: int = CROSS_SAMPLES, seed: i
 
     Parameters
     ----------
-    kind : str
-        "lyapunov-27a", "lyapunov-27b" or "lyapunov-28".
-    law : symadapt.EstimatorLaw
-        Any law ((27b) needs a gain policy).
+    kind, law
+        The inequality sampled and the law whose Function is mapped over the samples, as
+        for :func:`check`.
     n : int
         Number of random steps.
     seed : int

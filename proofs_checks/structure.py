@@ -69,11 +69,12 @@ def check_compat_bounds(
     eps, D : float
         The (eps, D) placed in the vector; a too-small vector is refuted.
     timeout_ms : int
-        z3 timeout.
+        Timeout of the single query.
 
     Returns
     -------
     Finding
+        PROVED, or REFUTED with the z3 model (x, u, v, Delta, g, delta).
     """
     t0 = time.perf_counter()
     X, U, V, DL, tr = _plant_terms(plant)
@@ -103,11 +104,12 @@ def check_bound10(
     eps, D : float
         The bounds of (6), (7) (also the D, eps of the state).
     timeout_ms : int
-        z3 timeout.
+        Timeout of the single query.
 
     Returns
     -------
     Finding
+        PROVED, or REFUTED with the z3 model (x, y*, v, Delta, g, delta) of a larger |e_t|.
     """
     import z3
 
@@ -140,14 +142,15 @@ def check_projection(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEO
     Parameters
     ----------
     law : symadapt.EstimatorLaw
-        Any law.
+        Any law; the projection is of its first d + 3 state entries.
     timeout_ms : int
-        z3 per-query timeout.
+        Timeout of each query (one per component and case).
 
     Returns
     -------
     Finding
-        A refutation is re-checked through the CasADi Function.
+        A z3 model refutes when the CasADi Function's update deviates from the relaxed
+        projection by more than 1e-9.
     """
     import z3
 
@@ -211,12 +214,12 @@ def check_monotone(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT
     law : symadapt.EstimatorLaw
         Any law (its own Function, gain policy included).
     timeout_ms : int
-        z3 per-query timeout.
+        Timeout of each of the 4 cases (sign(ebar_t), dead zone).
 
     Returns
     -------
     Finding
-        A refutation is re-checked through the CasADi Function.
+        A z3 model refutes when D or eps decreases in the CasADi evaluation too.
     """
     import z3
 

@@ -195,12 +195,13 @@ def check_lemma_a(R: Runs):
     Parameters
     ----------
     R : Runs
-        The simulated runs.
+        The runs; V_0 on the first d + 3 entries of the initial state.
 
     Returns
     -------
     Finding
-        Holds numerically when no run decreases, exceeds a cap or diverges.
+        Holds numerically when no run decreases, exceeds a cap or diverges; the margin is
+        the smaller of the least increment and the least cap slack.
     """
     law, b = R.law, R.batch
     d = law.d
@@ -228,16 +229,18 @@ def check_lemma_b(R: Runs):
     Parameters
     ----------
     R : Runs
-        The simulated runs (of a law with a gain policy).
+        Runs of a law with a gain policy: its gamma_min, gamma_max give the constant.
 
     Returns
     -------
     Finding
+        The margin is the worst relative slack of the two sums; violated when
+        gamma_min (2 - gamma_max) <= 0 (then (29) bounds nothing).
 
     Raises
     ------
     symadapt.ValidationError
-        A law without a gain policy (naming ``law``).
+        ``R.law`` has no gain policy, so (29) has no constant.
     """
     b = R.batch
     k = R.decrease_constant
@@ -265,11 +268,13 @@ def check_V_traj(R: Runs):
     Parameters
     ----------
     R : Runs
-        The simulated runs.
+        The runs (V_t from the batch result, on [theta, b, D, eps]).
 
     Returns
     -------
     Finding
+        Holds numerically with no increase and no divergence; the margin is the least
+        relative decrease.
     """
     V = R.batch.V
     dV = np.diff(V, axis=1) / np.maximum(1.0, V[:, :-1])
@@ -293,16 +298,17 @@ def check_ratio(R: Runs):
     Parameters
     ----------
     R : Runs
-        The simulated runs (of a law with a gain policy).
+        Runs of a law with a gain policy (the count bound uses gamma_min (2 - gamma_max)).
 
     Returns
     -------
     Finding
+        The margin is the least slack (allowed - observed count) over the levels eta.
 
     Raises
     ------
     symadapt.ValidationError
-        A law without a gain policy (naming ``law``).
+        ``R.law`` has no gain policy to bound the counts with.
     """
     b = R.batch
     k = R.decrease_constant
@@ -342,12 +348,13 @@ def check_linear_bound(R: Runs):
     Parameters
     ----------
     R : Runs
-        The simulated runs.
+        The runs (chi_{t-1}, f0 and e_t of each).
 
     Returns
     -------
     Finding
-        With the largest fitted constants over the runs.
+        With the largest fitted constants over the runs; the margin is minus the largest
+        relative growth of C5 + C6 (or C3 + C4).
     """
     b = R.batch
     ok = np.flatnonzero(R.ok_rows)
@@ -388,11 +395,12 @@ def check_ultimate(R: Runs):
     Parameters
     ----------
     R : Runs
-        The simulated runs.
+        The runs; eps_T, D_T of the last estimate stand for eps_inf, D_inf.
 
     Returns
     -------
     Finding
+        The margin is minus the largest excess over f0_t (rounding allowance ULT_TOL).
     """
     b = R.batch
     ok = R.ok_rows
