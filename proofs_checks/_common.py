@@ -132,7 +132,17 @@ def settle(out, t0: float, *, proved: str, refute: Callable[[dict], tuple[bool, 
 
 
 def z3_abs(x):
-    """|x| as a z3 term."""
+    """|x| as a z3 term.
+
+    Parameters
+    ----------
+    x : z3 arithmetic term
+
+    Returns
+    -------
+    z3 term
+        ``If(x >= 0, x, -x)``.
+    """
     import z3
 
     return z3.If(x >= 0, x, -x)

@@ -167,32 +167,79 @@ class LawTerms:
         return self.true[self.d + 2]
 
     def noise(self):
-        """y_t - chi^T theta0*: v_t + Delta_t for the true vector (3)."""
+        """The disturbance the true vector implies.
+
+        Returns
+        -------
+        z3 term
+            y_t - chi^T theta0* = v_t + Delta_t (3).
+        """
         return self.y - sum(c * t for c, t in zip(self.chi, self.theta0_true, strict=True))
 
     def admissible(self):
-        """(3), (6), (7): the true vector explains y within eps* + D* g."""
+        """The hypotheses of an admissible truth: (3), (6), (7), the true vector explains
+        y_t within eps* + D* g_t.
+
+        Returns
+        -------
+        list of z3 terms
+            g >= 0, D* >= 0, eps* >= 0, |noise| <= eps* + D* g.
+        """
         n = self.noise()
         B = self.epsstar + self.Dstar * self.g
         return [self.g >= 0, self.Dstar >= 0, self.epsstar >= 0, n <= B, -n <= B]
 
     def V(self, p):
-        """(26): ||true - p||^2 on the extended estimate (the first d + 3 entries of ``p``)."""
+        """The Lyapunov function (26).
+
+        Parameters
+        ----------
+        p : list of z3 terms
+            A state; its first d + 3 entries (the extended estimate (19)) are used.
+
+        Returns
+        -------
+        z3 term
+            ||true - p[:d + 3]||^2.
+        """
         return sum((a - b) * (a - b) for a, b in zip(self.true, p[: self.d + 3], strict=True))
 
     def defined(self):
-        """Every division of the translated graph has a nonzero divisor (so the real-number
-        semantics of the proof is the CasADi evaluation's, with no inf/NaN)."""
+        """Definedness: every division of the translated graph has a nonzero divisor (so the
+        real-number semantics of the proof is the CasADi evaluation's, with no inf/NaN).
+
+        Returns
+        -------
+        z3 term
+            The conjunction of ``divisor != 0`` (True without divisions).
+        """
         import z3
 
         return z3.And(*[dv != 0 for dv in self.divisors]) if self.divisors else z3.BoolVal(True)
 
     def variables(self):
-        """The step's free variables and the true vector (for models)."""
+        """The step's free variables followed by the true vector (the order of a model).
+
+        Returns
+        -------
+        list of z3 terms
+        """
         return self.inputs + self.true
 
     def inputs_at(self, model: dict) -> tuple[list, list, float, float]:
-        """(estimate, chi, g, y) of a z3 model (name -> float), y from ``ebar_var`` if needed."""
+        """The Function's inputs at a z3 model.
+
+        Parameters
+        ----------
+        model : dict
+            Variable name -> float (from :func:`prove` with ``variables=self.inputs``).
+
+        Returns
+        -------
+        estimate, chi : list of float
+        g, y : float
+            y from ``ebar_var`` under the change of variables.
+        """
         est = [model[str(v)] for v in self.est]
         chi = [model[str(v)] for v in self.chi]
         y = model["y"] if "y" in model else model["ebar_var"] + float(np.dot(chi, est[: self.d + 1]))
@@ -355,7 +402,17 @@ def exact(term, assignment: dict[Any, Any]) -> Fraction:
 
 
 def rational(x) -> Any:
-    """The double ``x`` as an exact z3 rational."""
+    """The double ``x`` as an exact z3 rational.
+
+    Parameters
+    ----------
+    x : float
+
+    Returns
+    -------
+    z3 rational value
+        Exactly the binary value of ``x``.
+    """
     return real_value(float(x))
 
 

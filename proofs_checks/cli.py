@@ -40,6 +40,16 @@ def _claim(text: str) -> str:
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
+    """Add the options of ``symadapt check`` to ``parser``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+
+    Returns
+    -------
+    None
+    """
     parser.add_argument(
         "--d",
         type=_ds,
@@ -70,6 +80,18 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run the checks, print the table and the errata, write the requested files.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        As parsed with the options of :func:`configure`.
+
+    Returns
+    -------
+    int
+        The exit code: 0 when every result is as expected, else 1.
+    """
     from . import run_all
     from .report import format_row, format_table
 

@@ -60,7 +60,18 @@ EQUATIONS: dict[str, tuple[str, str]] = {
 
 
 def parse(text: str) -> dict[str, list[str]]:
-    """equation -> claim ids, read back from a rendered docs/equations.md."""
+    """Read the check column back from a rendered docs/equations.md.
+
+    Parameters
+    ----------
+    text : str
+        The Markdown.
+
+    Returns
+    -------
+    dict
+        Equation, e.g. "(27)" -> the claim ids listed for it.
+    """
     import re
 
     out = {}
@@ -73,11 +84,34 @@ def parse(text: str) -> dict[str, list[str]]:
 
 
 def claims_for(eq: str) -> list[str]:
+    """The registered claims about one equation.
+
+    Parameters
+    ----------
+    eq : str
+        An equation number, e.g. "(11)".
+
+    Returns
+    -------
+    list of str
+        Claim ids, in registry order.
+    """
     return [c.id for c in CLAIMS if eq in c.equations]
 
 
 def table(verdicts: dict[str, str] | None = None) -> str:
-    """The Markdown table; ``verdicts`` maps claim id -> corrected-law verdict summary."""
+    """The Markdown map: one row per equation of :data:`EQUATIONS`.
+
+    Parameters
+    ----------
+    verdicts : dict, optional
+        Claim id -> corrected-law verdict summary (:func:`verdict_summary`); without it
+        the verdict column points to ``symadapt check``.
+
+    Returns
+    -------
+    str
+    """
     lines = ["| eq. | what | code | checks | verdict (corrected law) |", "|---|---|---|---|---|"]
     for eq, (what, code) in EQUATIONS.items():
         ids = claims_for(eq)
@@ -93,6 +127,18 @@ def table(verdicts: dict[str, str] | None = None) -> str:
 
 
 def verdict_summary(report) -> dict[str, str]:
+    """The verdicts of the corrected law (and of the Section 5 plant and basis) per claim.
+
+    Parameters
+    ----------
+    report : Report
+        A run of the checks.
+
+    Returns
+    -------
+    dict
+        Claim id -> e.g. "proved (d=1,2,3)".
+    """
     out: dict[str, list] = {}
     for r in report.results:
         if r.variant == "corrected" or r.variant.startswith("basis paper") or r.variant in ("plant", "section 5 plant"):
@@ -131,10 +177,33 @@ check column in sync with proofs_checks/registry.py.
 
 
 def render(report=None) -> str:
+    """The whole of docs/equations.md.
+
+    Parameters
+    ----------
+    report : Report, optional
+        The run whose verdicts fill the last column.
+
+    Returns
+    -------
+    str
+    """
     return HEADER + table(verdict_summary(report) if report is not None else None)
 
 
 def main(argv=None) -> int:
+    """Run every check and rewrite docs/equations.md.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Unused (no options).
+
+    Returns
+    -------
+    int
+        0 when the run passes, 1 otherwise.
+    """
     from . import run_all
 
     rep = run_all()

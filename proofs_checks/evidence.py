@@ -117,6 +117,19 @@ class Result:
 
     The identifying fields (claim, equations, statement) come from the :class:`Claim`
     record, the others from the :class:`Finding` (see :meth:`Claim.result`).
+
+    Attributes
+    ----------
+    claim, equations, statement : str
+        The claim id, its equation numbers (comma-joined) and statement.
+    variant : str
+        The law variant (or label), "section 5 plant" or "basis NAME".
+    d : int or None
+        The dimension checked.
+    method, verdict, detail, margin, samples, counterexample, seconds
+        As :class:`Finding`.
+    expected : Expect
+        What the verdict must be for :attr:`ok`.
     """
 
     claim: str
@@ -144,7 +157,13 @@ class Result:
         return True
 
     def as_dict(self) -> dict[str, Any]:
-        """The result as JSON-ready values (enums by value, a non-finite margin as text)."""
+        """The result as JSON-ready values.
+
+        Returns
+        -------
+        dict
+            Every field (enums by value, a non-finite margin as text) and ``ok``.
+        """
         out = asdict(self)
         out["method"] = self.method.value
         out["verdict"] = self.verdict.value

@@ -67,7 +67,17 @@ def check_range(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS
 
 
 def rho_of(law: sa.EstimatorLaw) -> float:
-    """The rho the law's gain policy declares (its ``guarantee``), 0 when it promises none.
+    """The rho of (12) the law's gain policy declares (its ``guarantee``).
+
+    Parameters
+    ----------
+    law : symadapt.EstimatorLaw
+        A law with a gain policy.
+
+    Returns
+    -------
+    float
+        The declared rho, 0 when the policy promises none.
 
     Raises
     ------

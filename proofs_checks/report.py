@@ -16,19 +16,47 @@ from .registry import ERRATA
 
 @dataclass
 class Report:
-    """All results of one run; ``ok`` is the exit-code criterion of ``symadapt check``."""
+    """All results of one run; ``ok`` is the exit-code criterion of ``symadapt check``.
+
+    Attributes
+    ----------
+    results : list of Result
+        In the order they were checked.
+    seconds : float
+        Wall time of the run.
+    """
 
     results: list[Result] = field(default_factory=list)
     seconds: float = 0.0
 
     @property
     def ok(self) -> bool:
+        """True when every result is as expected (:attr:`Result.ok`)."""
         return all(r.ok for r in self.results)
 
     def failures(self) -> list[Result]:
+        """The results that are not as expected.
+
+        Returns
+        -------
+        list of Result
+        """
         return [r for r in self.results if not r.ok]
 
     def select(self, claim: str | None = None, variant: str | None = None, d: int | None = None) -> list[Result]:
+        """The results matching every filter given.
+
+        Parameters
+        ----------
+        claim, variant : str, optional
+            A claim id, a variant column value.
+        d : int, optional
+            A dimension.
+
+        Returns
+        -------
+        list of Result
+        """
         return [
             r
             for r in self.results
@@ -38,6 +66,13 @@ class Report:
         ]
 
     def as_dict(self) -> dict[str, Any]:
+        """The report as JSON-ready values.
+
+        Returns
+        -------
+        dict
+            ``ok``, ``seconds``, ``results`` (:meth:`Result.as_dict`) and ``errata``.
+        """
         return {
             "ok": self.ok,
             "seconds": self.seconds,
@@ -46,16 +81,40 @@ class Report:
         }
 
     def to_json(self, path) -> Path:
+        """Write :meth:`as_dict` as JSON (parent folders are created).
+
+        Parameters
+        ----------
+        path : str or Path
+
+        Returns
+        -------
+        Path
+            The file written.
+        """
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(self.as_dict(), indent=2, default=str))
         return path
 
     def table(self) -> str:
+        """The results as a fixed-width text table (:func:`format_table`).
+
+        Returns
+        -------
+        str
+        """
         return format_table(self.results)
 
     def errata(self) -> list[dict[str, Any]]:
-        """Each erratum of the printed paper with the verdicts (from this run) that settle it."""
+        """Each erratum of the printed paper with the verdicts (from this run) that settle it.
+
+        Returns
+        -------
+        list of dict
+            ``id``, ``title``, ``resolution`` and ``evidence`` (one line per quoted claim
+            and variant checked in this run).
+        """
         out = []
         for e in ERRATA:
             ev = []
@@ -71,6 +130,12 @@ class Report:
         return out
 
     def errata_text(self) -> str:
+        """The errata and their evidence as indented text (the end of ``symadapt check``).
+
+        Returns
+        -------
+        str
+        """
         lines = ["Errata of the printed paper (evidence from this run):"]
         for e in self.errata():
             lines.append(f"  {e['id']} {e['title']}")
@@ -80,6 +145,17 @@ class Report:
         return "\n".join(lines)
 
     def to_markdown(self, path=None) -> str:
+        """The results and the errata as Markdown.
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            Also write the text there (parent folders are created).
+
+        Returns
+        -------
+        str
+        """
         lines = [
             "| claim | eq. | variant | d | verdict | method | expected | ok | margin / detail | s |",
             "|---|---|---|---|---|---|---|---|---|---|",
@@ -121,6 +197,16 @@ def _detail(r: Result, width: int = 70) -> str:
 
 
 def format_row(r: Result) -> str:
+    """One fixed-width line of the text table (also the progress line of ``symadapt check``).
+
+    Parameters
+    ----------
+    r : Result
+
+    Returns
+    -------
+    str
+    """
     d = "" if r.d is None else str(r.d)
     return (
         f"{r.claim:<22} {r.equations:<18} {r.variant:<22} {d:>2} {r.verdict.value:<20} "
@@ -129,6 +215,16 @@ def format_row(r: Result) -> str:
 
 
 def format_table(results) -> str:
+    """The fixed-width text table: a header, a rule, one :func:`format_row` per result.
+
+    Parameters
+    ----------
+    results : iterable of Result
+
+    Returns
+    -------
+    str
+    """
     head = (
         f"{'claim':<22} {'eq.':<18} {'variant':<22} {'d':>2} {'verdict':<20} {'method':<22} "
         f"{'ok':<4} {'time':>7}  detail"

@@ -95,10 +95,24 @@ class Runs:
 
 
 def scenarios(*, runs: int, steps: int, seed: int = 0):
-    """Section 5 signals with seeds from ``seed`` and G alternating 1 (as in the paper, g_t <= 1)
-    and 3 (g_t up to 3: where the printed normalization matters). v_t is the PRBS, always at
-    its bound +-eps; in every other pair of runs Delta_t is also put on its bound, +-D g_t with
-    a random sign (extreme points of the admissible disturbances, (6), (7))."""
+    """The scenarios of the trajectory claims.
+
+    Section 5 signals with seeds from ``seed`` and G alternating 1 (as in the paper,
+    g_t <= 1) and 3 (g_t up to 3: where the printed normalization matters). v_t is the PRBS,
+    always at its bound +-eps; in every other pair of runs Delta_t is also put on its bound,
+    +-D g_t with a random sign (extreme points of the admissible disturbances, (6), (7)).
+
+    Parameters
+    ----------
+    runs, steps : int
+        Number and length of the scenarios.
+    seed : int
+        Seed of the scenario seeds and of the signs of Delta_t.
+
+    Returns
+    -------
+    list of symadapt.Scenario
+    """
     rng = np.random.default_rng(seed)
     seeds = rng.integers(0, 2**31, runs)
     Gs = [1.0 if i % 2 == 0 else 3.0 for i in range(runs)]
