@@ -20,7 +20,6 @@ from __future__ import annotations
 import functools
 import time
 from dataclasses import dataclass
-from functools import lru_cache
 
 import numpy as np
 
@@ -183,7 +182,7 @@ def _simulate(law, runs, steps, seed) -> Runs:
     return Runs(law=law, batch=batch, chi=chi, norm2=norm2, g=g, true=true, steps=steps)
 
 
-_cached = lru_cache(maxsize=16)(_simulate)
+_cached = functools.lru_cache(maxsize=16)(_simulate)
 
 
 def _judged(fn):
