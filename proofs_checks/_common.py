@@ -40,11 +40,11 @@ def gain_range(law: sa.EstimatorLaw) -> tuple[float, float]:
     Parameters
     ----------
     law : symadapt.EstimatorLaw
-        A law with a gain policy.
+        A law with a gain policy (its declared range is read, never its class).
 
     Returns
     -------
-    tuple of float
+    gamma_min, gamma_max : float
 
     Raises
     ------

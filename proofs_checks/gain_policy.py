@@ -72,7 +72,7 @@ def rho_of(law: sa.EstimatorLaw) -> float:
     Parameters
     ----------
     law : symadapt.EstimatorLaw
-        A law with a gain policy.
+        A law whose ``gain`` declares (or does not declare) |b_t| >= rho |b_{t-1}|.
 
     Returns
     -------
