@@ -1,108 +1,62 @@
-"""Evidence, results and the report of ``proofs_checks.run_all``."""
+"""The report of ``proofs_checks.run_all``: tables, JSON, Markdown and the errata evidence.
+
+Depends on the evidence types and on the registry's errata, in one direction only.
+"""
 
 from __future__ import annotations
 
-import enum
 import json
-import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-
-class Verdict(enum.Enum):
-    """What a check established."""
-
-    PROVED = "proved"
-    """SMT proof (z3, nonlinear real arithmetic) or exact symbolic identity."""
-    REFUTED = "refuted"
-    """A counterexample, re-evaluated exactly (rationals) and through the CasADi Function."""
-    HOLDS_NUMERICALLY = "holds numerically"
-    """No violation on N samples / M trajectories plus an adversarial search."""
-    VIOLATED_NUMERICALLY = "violated numerically"
-    """A violation observed on samples or trajectories (not an exact counterexample)."""
-    INCONCLUSIVE = "inconclusive"
-    """The solver timed out or returned unknown."""
-    NOT_CHECKABLE = "not checkable here"
-
-
-class Method(enum.Enum):
-    SMT = "SMT (z3)"
-    SYMBOLIC = "exact algebra (sympy)"
-    WITNESS = "constructed witness, exact + CasADi re-check"
-    SAMPLING = "random samples + adversarial search"
-    TRAJECTORY = "closed-loop trajectories"
-    NONE = "none"
-
-
-class Expect(enum.Enum):
-    """What the check must report for the run to pass (exit code of ``symadapt check``)."""
-
-    HOLD = "hold"
-    """proved or holds numerically"""
-    REFUTE = "refute"
-    """a refutation (counterexample or observed violation) must be found"""
-    INFO = "info"
-    """reported, never fails the run"""
-
-
-_HOLDING = (Verdict.PROVED, Verdict.HOLDS_NUMERICALLY)
-_FAILING = (Verdict.REFUTED, Verdict.VIOLATED_NUMERICALLY)
-
-
-@dataclass(frozen=True)
-class Result:
-    """One claim checked for one law variant (and dimension d where it applies)."""
-
-    claim: str
-    equations: str
-    statement: str
-    variant: str
-    d: int | None
-    method: Method
-    verdict: Verdict
-    expected: Expect = Expect.INFO
-    detail: str = ""
-    margin: float | None = None
-    """Worst margin found (>= 0 holds, < 0 violated), when the check measures one."""
-    samples: int | None = None
-    counterexample: dict[str, Any] | None = None
-    seconds: float = 0.0
-
-    @property
-    def ok(self) -> bool:
-        if self.expected is Expect.HOLD:
-            return self.verdict in _HOLDING
-        if self.expected is Expect.REFUTE:
-            return self.verdict in _FAILING
-        return True
-
-    def as_dict(self) -> dict[str, Any]:
-        out = asdict(self)
-        out["method"] = self.method.value
-        out["verdict"] = self.verdict.value
-        out["expected"] = self.expected.value
-        out["ok"] = self.ok
-        if out["margin"] is not None and not math.isfinite(out["margin"]):
-            out["margin"] = str(out["margin"])
-        return out
+from .evidence import Result
+from .registry import ERRATA
 
 
 @dataclass
 class Report:
-    """All results of one run; ``ok`` is the exit-code criterion of ``symadapt check``."""
+    """All results of one run; ``ok`` is the exit-code criterion of ``symadapt check``.
+
+    Attributes
+    ----------
+    results : list of Result
+        In the order they were checked.
+    seconds : float
+        Wall time of the run.
+    """
 
     results: list[Result] = field(default_factory=list)
     seconds: float = 0.0
 
     @property
     def ok(self) -> bool:
+        """True when every result is as expected (:attr:`Result.ok`)."""
         return all(r.ok for r in self.results)
 
     def failures(self) -> list[Result]:
+        """The results that are not as expected.
+
+        Returns
+        -------
+        list of Result
+        """
         return [r for r in self.results if not r.ok]
 
     def select(self, claim: str | None = None, variant: str | None = None, d: int | None = None) -> list[Result]:
+        """The results matching every filter given.
+
+        Parameters
+        ----------
+        claim, variant : str, optional
+            A claim id, a variant column value.
+        d : int, optional
+            A dimension.
+
+        Returns
+        -------
+        list of Result
+        """
         return [
             r
             for r in self.results
@@ -112,6 +66,13 @@ class Report:
         ]
 
     def as_dict(self) -> dict[str, Any]:
+        """The report as JSON-ready values.
+
+        Returns
+        -------
+        dict
+            ``ok``, ``seconds``, ``results`` (:meth:`Result.as_dict`) and ``errata``.
+        """
         return {
             "ok": self.ok,
             "seconds": self.seconds,
@@ -120,18 +81,40 @@ class Report:
         }
 
     def to_json(self, path) -> Path:
+        """Write :meth:`as_dict` as JSON (parent folders are created).
+
+        Parameters
+        ----------
+        path : str or Path
+
+        Returns
+        -------
+        Path
+            The file written.
+        """
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(self.as_dict(), indent=2, default=str))
         return path
 
     def table(self) -> str:
+        """The results as a fixed-width text table (:func:`format_table`).
+
+        Returns
+        -------
+        str
+        """
         return format_table(self.results)
 
     def errata(self) -> list[dict[str, Any]]:
-        """Each erratum of the printed paper with the verdicts (from this run) that settle it."""
-        from .registry import ERRATA
+        """Each erratum of the printed paper with the verdicts (from this run) that settle it.
 
+        Returns
+        -------
+        list of dict
+            ``id``, ``title``, ``resolution`` and ``evidence`` (one line per quoted claim
+            and variant checked in this run).
+        """
         out = []
         for e in ERRATA:
             ev = []
@@ -147,6 +130,12 @@ class Report:
         return out
 
     def errata_text(self) -> str:
+        """The errata and their evidence as indented text (the end of ``symadapt check``).
+
+        Returns
+        -------
+        str
+        """
         lines = ["Errata of the printed paper (evidence from this run):"]
         for e in self.errata():
             lines.append(f"  {e['id']} {e['title']}")
@@ -156,6 +145,17 @@ class Report:
         return "\n".join(lines)
 
     def to_markdown(self, path=None) -> str:
+        """The results and the errata as Markdown.
+
+        Parameters
+        ----------
+        path : str or Path, optional
+            Also write the text there (parent folders are created).
+
+        Returns
+        -------
+        str
+        """
         lines = [
             "| claim | eq. | variant | d | verdict | method | expected | ok | margin / detail | s |",
             "|---|---|---|---|---|---|---|---|---|---|",
@@ -197,6 +197,16 @@ def _detail(r: Result, width: int = 70) -> str:
 
 
 def format_row(r: Result) -> str:
+    """One fixed-width line of the text table (also the progress line of ``symadapt check``).
+
+    Parameters
+    ----------
+    r : Result
+
+    Returns
+    -------
+    str
+    """
     d = "" if r.d is None else str(r.d)
     return (
         f"{r.claim:<22} {r.equations:<18} {r.variant:<22} {d:>2} {r.verdict.value:<20} "
@@ -205,6 +215,16 @@ def format_row(r: Result) -> str:
 
 
 def format_table(results) -> str:
+    """The fixed-width text table: a header, a rule, one :func:`format_row` per result.
+
+    Parameters
+    ----------
+    results : iterable of Result
+
+    Returns
+    -------
+    str
+    """
     head = (
         f"{'claim':<22} {'eq.':<18} {'variant':<22} {'d':>2} {'verdict':<20} {'method':<22} "
         f"{'ok':<4} {'time':>7}  detail"
