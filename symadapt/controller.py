@@ -83,7 +83,24 @@ def control_expression(law: EstimatorLaw, phi_x: cs.SX, estimate: cs.SX, ystar: 
     return _check_law(law).control(estimate, phi_x, x, ystar)[0]
 
 
-class Controller:
+class _Dimensions:
+    """N and the state length of a loop part holding ``basis`` and ``law``."""
+
+    basis: Basis
+    law: EstimatorLaw
+
+    @property
+    def N(self) -> int:
+        """Number of past outputs in x."""
+        return self.basis.N
+
+    @property
+    def n_estimate(self) -> int:
+        """Length of the law's state."""
+        return self.law.n_estimate
+
+
+class Controller(_Dimensions):
     """The adaptive controller: a basis phi (2) and a law, as CasADi Functions of one step.
 
     From x_{t-1}, u_{t-1} and the measured y_t it forms chi_{t-1} (18), runs the law's
@@ -120,16 +137,6 @@ class Controller:
             raise ShapeError("basis", f"a basis with d = {law.d} functions (the law's)", f"d = {basis.d}")
         self.basis = basis
         self.law = law
-
-    @property
-    def N(self) -> int:
-        """Number of past outputs in x."""
-        return self.basis.N
-
-    @property
-    def n_estimate(self) -> int:
-        """Length of the law's state."""
-        return self.law.n_estimate
 
     def expressions(self, estimate: cs.SX, x: cs.SX, u: cs.SX, y: cs.SX, g: cs.SX, ystar: cs.SX) -> dict:
         """One controller step t-1 -> t as expressions (keys :data:`CONTROLLER_OUTPUTS`).
@@ -185,7 +192,7 @@ class Controller:
                            list(INIT_OUTPUTS))
 
 
-class ClosedLoop:
+class ClosedLoop(_Dimensions):
     """The plant (3) and the adaptive controller as CasADi Functions of one step.
 
     The step Function computes y_t (3) and calls :attr:`Controller.step_function` on it,
@@ -226,18 +233,9 @@ class ClosedLoop:
             raise ShapeError("law", f"a law for d = {plant.d} basis functions (the plant's)",
                              f"a law with d = {law.d}")
         self.plant = plant
+        self.basis = plant.basis
         self.law = law
         self.controller = Controller(plant.basis, law)
-
-    @property
-    def N(self) -> int:
-        """Number of past outputs in x."""
-        return self.plant.N
-
-    @property
-    def n_estimate(self) -> int:
-        """Length of the law's state."""
-        return self.law.n_estimate
 
     @cached_property
     def step_function(self) -> cs.Function:

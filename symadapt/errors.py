@@ -16,7 +16,18 @@ class SymadaptError(Exception):
     """
 
 
-class ValidationError(SymadaptError, ValueError):
+class _ParameterError(SymadaptError):
+    """The common form of the errors about one parameter: ``PARAMETER: expected WHAT,
+    received VALUE`` (:class:`ValidationError` and :class:`ParameterTypeError`)."""
+
+    def __init__(self, parameter: str, expected: str, received: object):
+        self.parameter = parameter
+        self.expected = expected
+        self.received = _render(received)
+        super().__init__(f"{parameter}: expected {expected}, received {self.received}")
+
+
+class ValidationError(_ParameterError, ValueError):
     """A value given to a public function is not admissible.
 
     The message reads ``PARAMETER: expected WHAT, received VALUE`` (docs/conventions.md).
@@ -50,12 +61,6 @@ class ValidationError(SymadaptError, ValueError):
     ('gamma', '2.5', True)
     """
 
-    def __init__(self, parameter: str, expected: str, received: object):
-        self.parameter = parameter
-        self.expected = expected
-        self.received = _render(received)
-        super().__init__(f"{parameter}: expected {expected}, received {self.received}")
-
 
 class ShapeError(ValidationError):
     """An array has the wrong number of dimensions or the wrong length.
@@ -72,7 +77,7 @@ class NonFiniteError(ValidationError):
     """
 
 
-class ParameterTypeError(SymadaptError, TypeError):
+class ParameterTypeError(_ParameterError, TypeError):
     """A parameter has the wrong type (for example a string where an Enum is required).
 
     A subclass of ``TypeError`` (not of :class:`ValidationError`); the message reads
@@ -98,12 +103,6 @@ class ParameterTypeError(SymadaptError, TypeError):
     >>> str(ParameterTypeError("backend", "one of Backend.AUTO, Backend.COMPILED", "auto"))
     'backend: expected one of Backend.AUTO, Backend.COMPILED, received auto'
     """
-
-    def __init__(self, parameter: str, expected: str, received: object):
-        self.parameter = parameter
-        self.expected = expected
-        self.received = _render(received)
-        super().__init__(f"{parameter}: expected {expected}, received {self.received}")
 
 
 class MissingBoundError(ValidationError):

@@ -126,14 +126,18 @@ class GainPolicy(abc.ABC):
         return out
 
     def describe(self) -> str:
-        """A one-line description (used in generated code and reports).
+        """A one-line, reproducible description (used in generated code and reports).
 
         Returns
         -------
         str
-            ``repr(self)`` unless a subclass overrides it.
+            ``repr(self)`` when the class defines a repr (a dataclass does), else the class
+            name with the declared range, nominal gain and guarantee.
         """
-        return repr(self)
+        if type(self).__repr__ is not object.__repr__:
+            return repr(self)
+        return (f"{type(self).__name__}(gamma_min={self.gamma_min!r}, gamma_max={self.gamma_max!r}, "
+                f"nominal={self.nominal!r}, guarantee={self.guarantee!r})")
 
 
 def check_gain(gain, *, default: GainPolicy | None = None) -> GainPolicy:

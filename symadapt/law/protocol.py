@@ -369,14 +369,19 @@ class EstimatorLaw(abc.ABC):
                        active=bool(float(res["active"])), norm2=float(res["norm2"]))
 
     def describe(self) -> str:
-        """A one-line description (used in generated code and reports).
+        """A one-line, reproducible description (used in generated code and reports).
 
         Returns
         -------
         str
-            ``repr(self)`` unless a subclass overrides it.
+            ``repr(self)`` when the class defines a repr (a dataclass does), else the class
+            name with d, the state length and the gain policy's description.
         """
-        return repr(self)
+        if type(self).__repr__ is not object.__repr__:
+            return repr(self)
+        gain = getattr(self, "gain", None)
+        return (f"{type(self).__name__}(d={self.d}, n_estimate={self.n_estimate}"
+                + (f", gain={gain.describe()}" if gain is not None else "") + ")")
 
     # -- initial states ----------------------------------------------------------------------
     def extend_initial(self, initial) -> np.ndarray:
