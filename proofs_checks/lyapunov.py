@@ -25,7 +25,6 @@ import time
 import numpy as np
 
 from symadapt import EstimatorLaw
-from symadapt.law.protocol import EXPRESSION_KEYS
 
 from . import _smt
 from ._common import candidate_points, full_state, gain_of, gain_range
@@ -388,9 +387,9 @@ def _margins(kind, law, est, chi, g, true, nfrac, k):
     y = np.sum(chi * true[:, : d + 1], axis=1) + nfrac * bound
     F = law.casadi_function().map(B)
     state = full_state(law, est)
-    res = F(state.T, chi.T, g[None, :], y[None, :])
-    est_next = np.array(res[0]).T
-    gam, f0, n2 = (np.array(res[EXPRESSION_KEYS.index(key)]).ravel() for key in ("gamma", "f0", "norm2"))
+    res = F(estimate=state.T, chi=chi.T, g=g[None, :], y=y[None, :])
+    est_next = np.array(res["estimate_next"]).T
+    gam, f0, n2 = (np.array(res[key]).ravel() for key in ("gamma", "f0", "norm2"))
     return _margin(kind, true, state, est_next, gam, f0, n2, k)
 
 

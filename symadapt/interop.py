@@ -289,8 +289,7 @@ def controller_nlsys(plant: Plant, law: EstimatorLaw, *, name: str = "controller
     ne, N = law.n_estimate, plant.N
 
     def step(xs, us):
-        out = F(xs, us[0], us[1], us[2])
-        return np.array(out[0]).ravel()
+        return np.array(F(state=xs, y=us[0], ystar=us[1], g=us[2])["state_next"]).ravel()
 
     def output(t, xs, us, params):
         nxt = step(xs, us)

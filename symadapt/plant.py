@@ -90,7 +90,7 @@ class Plant:
             if not isinstance(f, cs.SX) or f.numel() != 1:
                 raise ShapeError("true_f", "a scalar CasADi expression",
                                  getattr(f, "shape", type(f).__name__))
-            val = float(cs.Function("f", [x], [f])(np.zeros(self.basis.N)))
+            val = float(cs.Function("true_f", [x], [f], ["x"], ["f"])(x=np.zeros(self.basis.N))["f"])
             if not np.isfinite(val):
                 raise NonFiniteError("true_f", "a finite value at x = 0", val)
         object.__setattr__(self, "_f_expr", f)

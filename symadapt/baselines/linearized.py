@@ -115,7 +115,7 @@ def equilibrium_input(plant: Plant, y_op: float) -> float:
     0.3125
     """
     x, u, xn = _state_map(plant)
-    f0 = float(cs.Function("f", [x, u], [xn[0]])(np.full(plant.N, y_op), 0.0))
+    f0 = float(cs.Function("f", [x, u], [xn[0]], ["x", "u"], ["y"])(x=np.full(plant.N, y_op), u=0.0)["y"])
     return (y_op - f0) / plant.b
 
 
@@ -165,9 +165,10 @@ def linearize(plant: Plant, *, y_op: float, u_op: float | None = None, theta=Non
         u_op = equilibrium_input(model, y_op)
     u_op = v.real_scalar("u_op", u_op)
     x, u, xn = _state_map(model)
-    jac = cs.Function("lin", [x, u], [cs.jacobian(xn, x), cs.jacobian(xn, u)])
+    jac = cs.Function("lin", [x, u], [cs.jacobian(xn, x), cs.jacobian(xn, u)], ["x", "u"], ["A", "B"])
     x_op = np.full(model.N, y_op)
-    A, B = (np.array(m, dtype=float) for m in jac(x_op, u_op))
+    lin = jac(x=x_op, u=u_op)
+    A, B = (np.array(lin[k], dtype=float) for k in ("A", "B"))
     C = np.zeros((1, model.N))
     C[0, 0] = 1.0
     return Linearization(sys=control.ss(A, B, C, np.zeros((1, 1)), dt=1), x_op=x_op, u_op=u_op, y_op=y_op)
