@@ -105,7 +105,7 @@ def test_the_graph_reader_sees_a_cycle():
     assert _cycles(g) == [["a", "b", "c"]]
     graph = import_graph()
     # imports inside functions are edges too (symadapt.registry builds laws lazily)
-    assert "symadapt.baselines.laws" in graph["symadapt.registry.builtins"]
+    assert "symadapt.baselines.laws" in graph["symadapt.registry._builtins"]
     assert "symadapt.law.protocol" in graph["symadapt.controller"]
 
 

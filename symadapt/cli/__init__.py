@@ -23,6 +23,12 @@ SUBCOMMANDS = {
 
 
 def build_parser() -> argparse.ArgumentParser:
+    """The ``symadapt`` argument parser with one subparser per entry of :data:`SUBCOMMANDS`.
+
+    Returns
+    -------
+    argparse.ArgumentParser
+    """
     parser = argparse.ArgumentParser(
         prog="symadapt",
         description="Singularity-free adaptive control of nonlinear discrete-time systems.")
@@ -41,6 +47,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The ``symadapt`` command.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        The arguments (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit code of the subcommand (2 without one).
+    """
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.command is None:

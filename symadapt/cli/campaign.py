@@ -30,11 +30,25 @@ def _executor_args(parser):
 
 
 def configure_campaign(parser: argparse.ArgumentParser):
+    """Add the arguments of ``symadapt campaign CONFIG`` to ``parser``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    """
     parser.add_argument("config", metavar="CONFIG", help="campaign TOML file (see examples/campaign.toml)")
     _executor_args(parser)
 
 
 def configure_compare(parser: argparse.ArgumentParser):
+    """Add the arguments of ``symadapt compare`` to ``parser``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    """
     parser.add_argument("--runs", type=int, default=50, help="runs per cell (default 50)")
     parser.add_argument("--steps", type=int, default=300, help="steps per run (default 300)")
     parser.add_argument("--seed", type=int, default=0)
@@ -70,6 +84,18 @@ def _run_cli(config: CampaignConfig, args, default_out: str) -> int:
 
 
 def run_campaign(args) -> int:
+    """Run ``symadapt campaign CONFIG`` with parsed arguments.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The arguments added by :func:`configure_campaign`.
+
+    Returns
+    -------
+    int
+        The exit code: 0 on success, 2 for a bad argument or input (one line on stderr).
+    """
     try:
         config = load_config(args.config)
     except ConfigError as exc:
@@ -79,6 +105,18 @@ def run_campaign(args) -> int:
 
 
 def run_compare(args) -> int:
+    """Run ``symadapt compare`` with parsed arguments.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The arguments added by :func:`configure_compare`.
+
+    Returns
+    -------
+    int
+        The exit code: 0 on success, 2 for a bad argument or input (one line on stderr).
+    """
     try:
         config = compare_config(runs=args.runs, steps=args.steps, seed=args.seed)
     except ConfigError as exc:

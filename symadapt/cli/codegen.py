@@ -14,6 +14,13 @@ from ..registry import BASES, GAINS
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
+    """Add the arguments of ``symadapt codegen`` to ``parser``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    """
     parser.add_argument("--out", required=True, metavar="DIR", help="output directory")
     parser.add_argument("--prefix", default="symadapt", help="prefix of every C symbol (default symadapt)")
     parser.add_argument("--precision", choices=[p.value for p in Precision], default="double",
@@ -33,6 +40,18 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    """Run ``symadapt codegen`` with parsed arguments.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The arguments added by :func:`configure`.
+
+    Returns
+    -------
+    int
+        The exit code: 0 on success, 2 for a bad argument or input (one line on stderr).
+    """
     try:
         code = generate(args.out, prefix=args.prefix, precision=Precision(args.precision),
                         what=What(args.what), d=args.d,

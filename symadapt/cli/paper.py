@@ -22,6 +22,13 @@ V_TOL = 1e-12
 
 
 def configure(p: argparse.ArgumentParser) -> None:
+    """Add the arguments of ``symadapt paper`` to ``p``.
+
+    Parameters
+    ----------
+    p : argparse.ArgumentParser
+        The subcommand's parser.
+    """
     p.add_argument("--out", required=True, type=Path, help="directory for fig1-3.png, trajectory.csv, summary.json")
     p.add_argument("--seed", type=int, default=0, help="seed of the PRBS start state and delta_t (default 0)")
     p.add_argument("--steps", type=int, default=100, help="horizon T (default 100, as in the paper)")
@@ -31,7 +38,18 @@ def configure(p: argparse.ArgumentParser) -> None:
 
 
 def summarize(result: SimulationResult) -> dict:
-    """The numbers the command prints: final estimates, tail error vs (31), min |b_t|, V_t."""
+    """The numbers the command prints: final estimates, tail error vs (31), min |b_t|, V_t.
+
+    Parameters
+    ----------
+    result : SimulationResult
+        A run of the Section 5 example.
+
+    Returns
+    -------
+    dict
+        The fields of ``summary.json`` that describe the run.
+    """
     n = len(result.t)
     tail = slice(max(1, n - TAIL), n)
     eps_inf, D_inf = float(result.eps[-1]), float(result.D[-1])
@@ -58,6 +76,18 @@ def summarize(result: SimulationResult) -> dict:
 
 
 def run(args) -> int:
+    """Run ``symadapt paper`` with parsed arguments.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The arguments added by :func:`configure`.
+
+    Returns
+    -------
+    int
+        The exit code: 0 on success, 2 for a bad argument or input (one line on stderr).
+    """
     variant = Variant(args.variant)
     t0 = time.perf_counter()
     ex = paper_example(seed=args.seed, steps=args.steps, variant=variant)

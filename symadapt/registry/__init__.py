@@ -16,7 +16,7 @@ the initial estimate of a campaign cell), since some baselines need prior knowle
 
 from __future__ import annotations
 
-from . import builtins as _b
+from . import _builtins as _b
 from .schema import REQUIRED, Kind, LawContext, Option, Registry
 
 __all__ = ["BASES", "GAINS", "LAWS", "REQUIRED", "Kind", "LawContext", "Option", "Registry"]
