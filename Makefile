@@ -1,13 +1,14 @@
-# symadapt: make demo | make test | make bench | make check | make notebooks
+# symadapt: make demo | make test | make bench | make check | make notebooks | make docs
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP_BASE := $(VENV)/.installed-base
 STAMP_TEST := $(VENV)/.installed-test
 STAMP_NB   := $(VENV)/.installed-notebooks
+STAMP_DOCS := $(VENV)/.installed-docs
 OUT    ?= build/paper
 
-.PHONY: demo test bench check compare notebooks lint clean
+.PHONY: demo test bench check compare notebooks docs lint clean
 
 $(BIN)/python:
 	@$(PYTHON) -m venv $(VENV)
@@ -19,8 +20,13 @@ $(STAMP_BASE): pyproject.toml | $(BIN)/python
 	@touch $@
 
 $(STAMP_TEST): pyproject.toml | $(BIN)/python
-	@echo "installing symadapt[test] into $(VENV) ..."
-	@$(BIN)/python -m pip install --quiet -e ".[test]" > $(VENV)/install.log 2>&1 || { cat $(VENV)/install.log; exit 1; }
+	@echo "installing symadapt[test,docs] into $(VENV) ..."
+	@$(BIN)/python -m pip install --quiet -e ".[test,docs]" > $(VENV)/install.log 2>&1 || { cat $(VENV)/install.log; exit 1; }
+	@touch $@ $(STAMP_BASE) $(STAMP_DOCS)
+
+$(STAMP_DOCS): pyproject.toml | $(BIN)/python
+	@echo "installing symadapt[docs] into $(VENV) ..."
+	@$(BIN)/python -m pip install --quiet -e ".[docs]" > $(VENV)/install.log 2>&1 || { cat $(VENV)/install.log; exit 1; }
 	@touch $@ $(STAMP_BASE)
 
 $(STAMP_NB): pyproject.toml | $(BIN)/python
@@ -45,6 +51,10 @@ check: $(STAMP_BASE)
 
 notebooks: $(STAMP_NB)
 	@$(BIN)/python notebooks/render.py
+
+docs: $(STAMP_DOCS)
+	@$(BIN)/python -m sphinx -b html -W --keep-going -q docs build/docs/html
+	@echo "wrote build/docs/html/index.html"
 
 lint: $(STAMP_TEST)
 	@$(BIN)/ruff check .

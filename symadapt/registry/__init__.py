@@ -21,6 +21,7 @@ from .schema import REQUIRED, Kind, LawContext, Option, Registry
 
 __all__ = ["BASES", "GAINS", "LAWS", "REQUIRED", "Kind", "LawContext", "Option", "Registry"]
 
+#: The gain policies (25): "avoid" (SingularityAvoidingGain) and "fixed" (FixedGain).
 GAINS = Registry("gain")
 GAINS.register("avoid", _b.avoid, options=(
     Option("nominal", float, 1.0, "the preferred gain"), Option("gamma_min", float, 0.1, "lower end of (25)"),
@@ -30,6 +31,7 @@ GAINS.register("avoid", _b.avoid, options=(
 GAINS.register("fixed", _b.fixed, options=(Option("gamma", float, REQUIRED, "the gain, in (0, 2)"),),
                help="FixedGain: gamma_t = gamma (no singularity protection)", spelling="fixed:GAMMA")
 
+#: The bases phi (2): "paper", "linear", "poly" (alias "polynomial") and "polyc".
 BASES = Registry("basis")
 BASES.register("paper", _b.paper, help="phi(y) = y^3/(1 + y^2) of Section 5 (N = 1, d = 1)")
 BASES.register("linear", _b.linear, options=(Option("N", int, 1, "number of past outputs"),),
@@ -44,6 +46,8 @@ BASES.register("polyc", _b.polyc, options=(Option("degree", int, REQUIRED, "high
 
 _GAMMA = Option("gamma", float, 1.0, "the fixed gain gamma (25)")
 _MODEL = Option("model", str, "initial", "'initial' (design on the initial estimates) or 'true' (an oracle)")
+#: The laws of campaigns: the paper's law (with an avoiding or a fixed gain), the baselines of
+#: :mod:`symadapt.baselines` and the fixed-gain designs on the linearized nominal model.
 LAWS = Registry("law")
 LAWS.register("paper", _b.paper_law, options=GAINS["avoid"].options,
               help="the paper's law (15)-(24), corrected, with the singularity-avoiding gain (25)")

@@ -1,0 +1,319 @@
+"""Sphinx configuration of the symadapt documentation (``make docs`` -> build/docs/html).
+
+The notebooks of ``notebooks/`` are copied into ``docs/notebooks/`` (generated, not tracked)
+and executed at build time in their fast setting (``SYMADAPT_NOTEBOOK_FAST=1``), with a
+cache under ``build/docs/``; the repository keeps them without outputs. Nothing is fetched:
+references into other projects' documentation (numpy, CasADi, python-control) stay plain
+text.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import sys
+from pathlib import Path
+
+DOCS = Path(__file__).resolve().parent
+ROOT = DOCS.parent
+sys.path.insert(0, str(ROOT))
+
+import symadapt  # noqa: E402
+
+project = "symadapt"
+author = "the symadapt developers"
+copyright = "the symadapt developers"
+release = version = symadapt.__version__
+
+extensions = [
+    "sphinx.ext.autodoc",
+    "sphinx.ext.autosummary",
+    "sphinx.ext.mathjax",
+    "numpydoc",
+    "myst_nb",
+]
+# .rst first: autosummary writes its generated pages with the first suffix
+source_suffix = {".rst": "restructuredtext", ".md": "myst-nb", ".ipynb": "myst-nb"}
+root_doc = "index"
+exclude_patterns = ["_build", "notebooks/.ipynb_checkpoints", "**/.ipynb_checkpoints"]
+templates_path = ["_templates"]
+
+# -- API reference -------------------------------------------------------------------------
+autosummary_generate = True
+autosummary_imported_members = False
+autodoc_default_options = {"members": True, "show-inheritance": True}
+autodoc_typehints = "none"  # the numpydoc sections carry the types
+numpydoc_show_class_members = False
+numpydoc_class_members_toctree = False
+numpydoc_xref_param_type = True
+numpydoc_xref_ignore = {"optional", "or", "of", "default", "shape", "array_like", "file-like", "callable", "the",
+                        "a", "an", "same", "as", "one", "tuple", "list", "dict", "str", "int", "float", "bool",
+                        "None", "object", "mapping", "sequence", "type", "Any", "iterable", "length",
+                        "scalar", "SX", "with", "keys", "function", "names", "values", "number", "numbers",
+                        "in", "to", "pairs", "value", "and", "per", "run", "name", "entries", "by", "for",
+                        "each", "any", "like", "nonzeros", "list-like", "class", "instance", "subclass",
+                        "numeric", "vector", "matrix", "row", "rows", "column", "columns", "floats", "ints",
+                        "context", "manager"}
+numpydoc_validation_checks = set()
+# numpydoc's default links point into the Python and NumPy docs (intersphinx, which would
+# fetch at build time): builtin and NumPy glossary types stay plain class names here
+numpydoc_xref_aliases = {k: f":class:`{k}`" for k in (
+    "bool", "boolean", "iterable", "sequence", "generator", "array-like", "array_like", "scalar", "callable",
+    "None", "True", "False", "list", "tuple", "str", "string", "dict", "float", "int")}
+
+# cross-references: every reference into symadapt and proofs_checks must resolve; names of
+# other projects (no intersphinx: nothing is fetched at build time) stay plain text
+nitpicky = True
+nitpick_ignore_regex = [
+    (r"py:.*", r"python:.*"),
+    (r"py:.*", r"(str|int|float|dict|tuple|list|bool|None|callable|iterable|object|type|bytes|complex|set|"
+               r"frozenset|slice|sequence|mapping|array_like|array-like|path|file)"),
+    (r"py:.*", r"(.*\.)?_[A-Za-z][A-Za-z0-9_]*(\..*)?"),  # private names (bases shown by show-inheritance)
+    (r"py:.*", r"(numpy|np|casadi|cs|control|z3|sympy|sp|matplotlib|pathlib|argparse|os|concurrent|typing|"
+               r"collections|fractions|enum|abc|dataclasses|ctypes|io|distributed|scipy)(\..*)?"),
+    (r"py:.*", r"(ndarray|Path|Figure|Axes|Executor|ArgumentParser|Namespace|Fraction|Enum|TimeResponseData|"
+               r"NonlinearIOSystem|InterconnectedSystem|StateSpace|Function|DM|MX|ExprRef|BoolRef|ArithRef|"
+               r"Expr|Basic|Boolean|Callable|Mapping|Sequence|Iterable|Any|Exception|ValueError|TypeError|"
+               r"RuntimeError|NotImplementedError|UserWarning|RuntimeWarning|file-like|path-like|PathLike)"),
+    (r"py:.*", r".*\b(SX|array|arrays|real|reals|integer|integers|string|strings|symbol|symbols|expression|"
+               r"expressions|term|terms|z3 .*|sympy .*|casadi .*)\b.*"),
+]
+
+# The public API, page by page: a module's public names are its ``__all__`` (else the
+# public names it defines). An object re-exported by several modules is documented once,
+# at the first module listed here that exports it; references through the other names are
+# resolved to that page (see _resolve_alias).
+API_MODULES = (
+    "symadapt", "symadapt.law", "symadapt.law.terms", "symadapt.gain", "symadapt.basis", "symadapt.plant",
+    "symadapt.controller", "symadapt.signals", "symadapt.paper", "symadapt.simulation", "symadapt.results",
+    "symadapt.errors", "symadapt.codegen", "symadapt.baselines", "symadapt.interop", "symadapt.campaign",
+    "symadapt.registry", "symadapt.plotting", "symadapt.longrun", "symadapt.symbolic",
+    "proofs_checks", "proofs_checks.evidence", "proofs_checks.registry", "proofs_checks.report",
+    "proofs_checks.sector",
+)
+
+
+def _all_modules() -> tuple[str, ...]:
+    """API_MODULES, then every other public module of the two packages (their docstrings)."""
+    import pkgutil
+
+    import proofs_checks
+
+    found = []
+    for pkg in (symadapt, proofs_checks):
+        for info in pkgutil.walk_packages(pkg.__path__, pkg.__name__ + "."):
+            if not any(part.startswith("_") for part in info.name.split(".")):
+                found.append(info.name)
+    return API_MODULES + tuple(sorted(set(found) - set(API_MODULES)))
+
+
+def public_names(modname: str) -> list[str]:
+    """The public names of a module: ``__all__``, else what it defines without a leading '_'."""
+    import importlib
+    import inspect
+
+    mod = importlib.import_module(modname)
+    if hasattr(mod, "__all__"):
+        return [n for n in mod.__all__ if not inspect.ismodule(getattr(mod, n))]
+    own = sorted(n for n, o in vars(mod).items() if not n.startswith("_") and not inspect.ismodule(o)
+                 and getattr(o, "__module__", None) == modname and (inspect.isclass(o) or inspect.isfunction(o)))
+    return own
+
+
+def module_constants(modname: str) -> list[str]:
+    """Upper-case names a module assigns at its top level (its documented constants)."""
+    import ast
+    import importlib
+
+    mod = importlib.import_module(modname)
+    tree = ast.parse(Path(mod.__file__).read_text())
+    names = []
+    for node in tree.body:
+        targets = node.targets if isinstance(node, ast.Assign) else [node.target] if isinstance(
+            node, ast.AnnAssign) else []
+        names += [t.id for t in targets if isinstance(t, ast.Name) and t.id.isupper() and not t.id.startswith("_")]
+    return names
+
+
+def api_pages() -> dict[str, list[str]]:
+    """module -> the names documented on its page (each object once)."""
+    import importlib
+
+    seen, pages = set(), {}
+    for modname in _all_modules():
+        mod = importlib.import_module(modname)
+        names = []
+        for n in public_names(modname):
+            obj = getattr(mod, n)
+            key = id(obj) if callable(obj) or isinstance(obj, type) else (modname, n)
+            if key in seen:
+                continue
+            seen.add(key)
+            names.append(n)
+        pages[modname] = names
+    return pages
+
+
+def _write_api(app):
+    """docs/api/<module>.md (generated, not tracked): the module docstring and an autosummary."""
+    out = DOCS / "api" / "modules"
+    out.mkdir(parents=True, exist_ok=True)
+    for old in out.glob("*.md"):
+        old.unlink()
+    for modname, names in api_pages().items():
+        lines = [f"# `{modname}`", "", "```{eval-rst}", f".. automodule:: {modname}", "   :no-members:", "",
+                 f".. currentmodule:: {modname}", ""]
+        names = [n for n in names if not n.isupper()]
+        if names:
+            lines += [".. autosummary::", "   :toctree: ../generated", "   :nosignatures:", ""]
+            lines += [f"   {n}" for n in names]
+            lines += [""]
+        for const in module_constants(modname):
+            lines += [f".. autodata:: {const}", "   :no-value:" if len(repr(getattr(
+                __import__(modname, fromlist=["_"]), const))) > 200 else "", ""]
+        lines += ["```", ""]
+        (out / f"{modname}.md").write_text("\n".join(lines))
+
+
+def _documented():
+    """id of every documented class or function -> the name it is documented under; and
+    'data:' + name of a documented constant -> the same."""
+    import importlib
+
+    where = {}
+    for modname, names in api_pages().items():
+        mod = importlib.import_module(modname)
+        for n in names:
+            obj = getattr(mod, n)
+            if callable(obj) or isinstance(obj, type):
+                where[id(obj)] = f"{modname}.{n}"
+        for n in module_constants(modname):
+            where.setdefault(f"data:{n}", f"{modname}.{n}")
+    return where
+
+
+_WHERE: dict = {}
+
+
+def _documented_name(path: str) -> str | None:
+    """The documented name of the object at ``path`` (a module prefix, then attributes), or
+    of its nearest documented owner followed by the remaining attribute names."""
+    import importlib
+
+    parts = path.split(".")
+    for i in range(len(parts), 0, -1):
+        try:
+            obj = importlib.import_module(".".join(parts[:i]))
+        except ImportError:
+            continue
+        chain, attrs = [obj], parts[i:]
+        for attr in attrs:  # an attribute that only instances have (or a dataclass field) ends the chain
+            obj = getattr(obj, attr, None)
+            if obj is None:
+                break
+            chain.append(obj)
+        for k in range(len(chain) - 1, 0, -1):
+            base = _WHERE.get(id(chain[k]))
+            if base:
+                return ".".join([base, *attrs[k:]])
+        return None
+    return None
+
+
+def _resolve_alias(app, env, node, contnode):
+    """Resolve a reference to a package object through any name it is importable by
+    (``symadapt.law.AdaptiveLaw``, ``symadapt.law.adaptive.AdaptiveLaw``, a bare
+    ``AdaptiveLaw`` in a numpydoc type), or to one of its members."""
+    if node.get("refdomain") != "py":
+        return None
+    if not _WHERE:
+        _WHERE.update(_documented())
+    target = node["reftarget"].lstrip("~.")
+    head, _, rest = target.partition(".")
+    context = [c for c in (node.get("py:module"), node.get("py:class")) if c]
+    candidates = []
+    if f"data:{target.rsplit('.', 1)[-1]}" in _WHERE and node.get("reftype") in ("data", "obj", "const"):
+        candidates.append(_WHERE[f"data:{target.rsplit('.', 1)[-1]}"])
+    candidates.append(_documented_name(target))
+    short = {f for k, f in _WHERE.items() if not str(k).startswith("data:") and f.rsplit(".", 1)[-1] == head}
+    if len(short) == 1:  # a bare documented name (a numpydoc type), possibly with a member after it
+        base = short.pop()
+        candidates.append(_documented_name(f"{base}.{rest}") if rest else base)
+    if context:  # a member named inside its class or module
+        candidates.append(_documented_name(".".join(context + [target])))
+    py = env.get_domain("py")
+    for full in candidates:
+        if not full or full == target:
+            continue
+        # the member itself, else the nearest documented owner (an attribute without a docstring)
+        names = [full] + [full.rsplit(".", k)[0] for k in range(1, full.count(".") + 1)]
+        for name in names:
+            for typ in dict.fromkeys((node.get("reftype"), "obj", "class")):
+                res = py.resolve_xref(env, node.get("refdoc", ""), app.builder, typ, name, node, contnode)
+                if res is not None:
+                    return res
+    return None
+
+
+# -- notebooks -----------------------------------------------------------------------------
+nb_execution_mode = "cache"
+nb_execution_cache_path = str(ROOT / "build" / "docs" / ".jupyter_cache")
+nb_execution_timeout = 300
+nb_execution_raise_on_error = True
+nb_execution_in_temp = True
+nb_merge_streams = True
+os.environ["SYMADAPT_NOTEBOOK_FAST"] = "1"
+myst_enable_extensions = ["dollarmath", "colon_fence"]
+myst_heading_anchors = 3
+suppress_warnings = ["myst.header"]
+
+# -- HTML ----------------------------------------------------------------------------------
+html_theme = "pydata_sphinx_theme"
+html_title = f"symadapt {release}"
+html_static_path = []
+html_theme_options = {"navigation_depth": 3, "show_toc_level": 2, "secondary_sidebar_items": ["page-toc"]}
+html_show_sourcelink = False
+
+
+def _copy_notebooks(app):
+    """notebooks/*.ipynb -> docs/notebooks/ (the copies are generated, not tracked)."""
+    target = DOCS / "notebooks"
+    target.mkdir(exist_ok=True)
+    for old in target.glob("*.ipynb"):
+        old.unlink()
+    for nb in sorted((ROOT / "notebooks").glob("*.ipynb")):
+        shutil.copy2(nb, target / nb.name)
+
+
+_CODE = re.compile(r"``.*?``|`[^`]*`")
+
+
+def _escape_bars(app, what, name, obj, options, lines):
+    """|x| in a docstring is an absolute value, not a reST substitution: escape the bars
+    outside literals, doctest blocks and literal blocks."""
+    literal = False
+    for i, line in enumerate(lines):
+        stripped = line.strip()
+        if stripped.startswith(">>>"):
+            literal = True
+        elif not stripped:
+            literal = False
+        if literal or "|" not in line or stripped.startswith("+-"):
+            continue
+        parts, last = [], 0
+        for m in _CODE.finditer(line):
+            parts.append(line[last:m.start()].replace("|", "\\|"))
+            parts.append(m.group(0))
+            last = m.end()
+        parts.append(line[last:].replace("|", "\\|"))
+        lines[i] = "".join(parts)
+
+
+def setup(app):
+    app.connect("autodoc-process-docstring", _escape_bars)
+    # written when the configuration is read: before the sources are discovered and before
+    # autosummary generates its stubs from the pages
+    app.connect("config-inited", lambda app, config: _copy_notebooks(app))
+    app.connect("config-inited", lambda app, config: _write_api(app))
+    app.connect("missing-reference", _resolve_alias)
