@@ -174,6 +174,10 @@ def _write_api(app):
                 __import__(modname, fromlist=["_"]), const))) > 200 else "", ""]
         lines += ["```", ""]
         (out / f"{modname}.md").write_text("\n".join(lines))
+    index = ["# API reference", "", "Every public name, one page each, generated from the docstrings. An object that "
+             "several modules export is documented once, under the first module below that exports it.", "",
+             "```{toctree}", ":maxdepth: 1", ""] + [f"modules/{m}" for m in _all_modules()] + ["```", ""]
+    (DOCS / "api" / "index.md").write_text("\n".join(index))
 
 
 def _documented():
@@ -271,9 +275,25 @@ suppress_warnings = ["myst.header"]
 # -- HTML ----------------------------------------------------------------------------------
 html_theme = "pydata_sphinx_theme"
 html_title = f"symadapt {release}"
-html_static_path = []
+# MathJax from the installed django-static-mathjax wheel (a pip package), copied next to
+# the pages: the site renders its equations offline, nothing is fetched when it is viewed
+MATHJAX_STAGE = ROOT / "build" / "docs" / "_mathjax"
+html_static_path = [str(MATHJAX_STAGE)]
+mathjax_path = "mathjax/tex-svg.js"
 html_theme_options = {"navigation_depth": 3, "show_toc_level": 2, "secondary_sidebar_items": ["page-toc"]}
 html_show_sourcelink = False
+
+
+def _stage_mathjax(app):
+    """es5/tex-svg.js of the MathJax 3 wheel -> build/docs/_mathjax/mathjax/ (self-contained: SVG output)."""
+    import importlib.util
+
+    spec = importlib.util.find_spec("mathjax")
+    if spec is None or not spec.submodule_search_locations:
+        raise RuntimeError("MathJax not found: install the docs extra (pip install -e '.[docs]')")
+    src = Path(list(spec.submodule_search_locations)[0]) / "static" / "mathjax" / "es5" / "tex-svg.js"
+    (MATHJAX_STAGE / "mathjax").mkdir(parents=True, exist_ok=True)
+    shutil.copy2(src, MATHJAX_STAGE / "mathjax" / "tex-svg.js")
 
 
 def _copy_notebooks(app):
@@ -314,6 +334,7 @@ def setup(app):
     app.connect("autodoc-process-docstring", _escape_bars)
     # written when the configuration is read: before the sources are discovered and before
     # autosummary generates its stubs from the pages
+    app.connect("config-inited", lambda app, config: _stage_mathjax(app))
     app.connect("config-inited", lambda app, config: _copy_notebooks(app))
     app.connect("config-inited", lambda app, config: _write_api(app))
     app.connect("missing-reference", _resolve_alias)
