@@ -3,8 +3,9 @@
 
 :func:`sector_constants` works on the basis's own CasADi expression:
 
-1. symbolic growth (sympy, N = 1): beta = lim log|phi_i(x)| / log|x| for x -> +-inf, from
-   the sympy translation of ``basis.function``;
+1. growth, (C1) or (C2), by the rule of :mod:`symadapt.growth` (the one the loop entry
+   points warn by): symbolic growth (sympy, N = 1), beta = lim log|phi_i(x)| / log|x| for
+   x -> +-inf, else the numeric slope over the outer two decades of the samples below;
 2. numeric constants: ||phi|| sampled on rays (axes, diagonals and seeded random
    directions) at geometric radii up to R_MAX; k1 = sup of ||phi||/||x|| on the outer
    decade, k0 = sup of (||phi|| - k1 ||x||)+ over every sample, then both rounded up;
@@ -22,18 +23,18 @@ from dataclasses import dataclass
 import numpy as np
 
 import symadapt as sa
-from symadapt.symbolic import UnsupportedOperationError, to_sympy, to_z3
+from symadapt import growth as _growth
+from symadapt.symbolic import UnsupportedOperationError, to_z3
 
 from .evidence import Finding, Method, Verdict, found
 
-R_MAX = 1e6
-# growth exponents up to 1 + BETA_TOL count as linear (C1) in the numeric estimate
-BETA_TOL = 0.05
-N_DIRECTIONS = 64
-# radii per ray, geometric from 1e-3 to R_MAX: dense enough to resolve oscillating bases
-# (e.g. y sin y, whose peaks set k1) on the outer decade
-N_RADII_1D = 200_001
-N_RADII = 2_001
+# the sampling and the growth rule (C1)/(C2) are symadapt's (symadapt.growth), so that the
+# warning of the loop entry points and these checks decide alike
+R_MAX = _growth.R_MAX
+BETA_TOL = _growth.BETA_TOL
+N_DIRECTIONS = _growth.N_DIRECTIONS
+N_RADII_1D = _growth.N_RADII_1D
+N_RADII = _growth.N_RADII
 # relative rounding allowance of the numeric comparison ||phi|| <= k1||x|| + k0
 ADV_TOL = 1e-12
 REFINE_ROUNDS = 4
@@ -51,8 +52,9 @@ class SectorConstants:
         The growth exponent estimated from samples.
     beta_symbolic : float or None
         The growth exponent from sympy limits (N = 1), when decided.
-    condition : str
-        "C1" (linear growth, (5) holds) or "C2" (faster than linear: (5) fails).
+    condition : symadapt.growth.Condition
+        C1 (linear growth, (5) holds) or C2 (faster than linear: (5) fails); compares
+        equal to the strings "C1" and "C2". Decided by :func:`symadapt.growth.measure_growth`.
     evidence : Finding
         What establishes the constants (z3 proof, samples, symbolic growth).
     """
@@ -70,41 +72,6 @@ def _round_up(x: float, digits: int = 3) -> float:
         return 0.0
     e = math.floor(math.log10(x)) - digits + 1
     return math.ceil(x / 10**e) * 10**e
-
-
-def _directions(N: int, seed: int) -> np.ndarray:
-    if N == 1:
-        return np.array([[1.0], [-1.0]])
-    rng = np.random.default_rng(seed)
-    eye = np.eye(N)
-    dirs = [eye, -eye, np.ones((1, N)) / math.sqrt(N), -np.ones((1, N)) / math.sqrt(N)]
-    r = rng.normal(size=(N_DIRECTIONS, N))
-    dirs.append(r / np.linalg.norm(r, axis=1, keepdims=True))
-    return np.vstack(dirs)
-
-
-def _symbolic_beta(basis: sa.Basis) -> float | None:
-    if basis.N != 1:
-        return None
-    import sympy as sp
-
-    try:
-        phi = to_sympy(basis.function)["phi"]
-    except UnsupportedOperationError:
-        return None
-    x = sp.Symbol("x_0", real=True)
-    beta = 0.0
-    for comp in phi:
-        comp = sp.piecewise_fold(comp)
-        for lim in (sp.oo, -sp.oo):
-            try:
-                val = sp.limit(sp.log(sp.Abs(comp)) / sp.log(sp.Abs(x)), x, lim)
-            except Exception:  # sympy could not decide: leave it to the numeric estimate
-                return None
-            if val.is_finite is not True:
-                return None
-            beta = max(beta, float(val))
-    return beta
 
 
 def _z3_prove(basis: sa.Basis, k1: float, k0: float, timeout_ms: int = 5000) -> str:
@@ -157,28 +124,15 @@ def sector_constants(basis: sa.Basis, *, seed: int = 0, prove: bool = True) -> S
     if not isinstance(basis, sa.Basis):
         raise sa.ParameterTypeError("basis", "a symadapt.Basis", basis)
     t0 = time.perf_counter()
-    N = basis.N
-    dirs = _directions(N, seed)
-    radii = np.geomspace(1e-3, R_MAX, N_RADII_1D if N == 1 else N_RADII)
-    pts = (dirs[:, None, :] * radii[None, :, None]).reshape(-1, N)
-    pts = np.vstack([np.zeros((1, N)), pts])
-    F = basis.function.map(pts.shape[0])
-    vals = np.array(F(pts.T)).T
+    g, smp = _growth.measure_growth(basis, seed=seed)
+    pts, vals = smp.points, smp.values
     nphi = np.linalg.norm(vals, axis=1)
     nx = np.linalg.norm(pts, axis=1)
-    finite = np.isfinite(nphi)
-    # growth exponent from the outer two decades: slope of log max||phi|| against log r
-    per_r = nphi[1:].reshape(dirs.shape[0], radii.size).max(axis=0)
-    sel = radii >= R_MAX / 100
-    with np.errstate(divide="ignore"):
-        lg = np.log(np.maximum(per_r[sel], 1e-300))
-    beta = float(np.polyfit(np.log(radii[sel]), lg, 1)[0]) if np.all(np.isfinite(lg)) else float("inf")
-    beta_sym = _symbolic_beta(basis)
-    linear = (beta_sym <= 1.0) if beta_sym is not None else (beta <= 1 + BETA_TOL)
-    if not finite.all():
+    beta, beta_sym = g.beta, g.beta_symbolic
+    if not g.finite:
         ev = found(t0, Method.SAMPLING, Verdict.VIOLATED_NUMERICALLY, detail="phi not finite at some sample")
-        return SectorConstants(None, None, beta, beta_sym, "C2", ev)
-    if not linear:
+        return SectorConstants(None, None, beta, beta_sym, g.condition, ev)
+    if g.condition is _growth.Condition.C2:
         ev = found(
             t0,
             Method.SYMBOLIC if beta_sym is not None else Method.SAMPLING,
@@ -187,7 +141,7 @@ def sector_constants(basis: sa.Basis, *, seed: int = 0, prove: bool = True) -> S
             samples=int(pts.shape[0]),
             detail=f"growth exponent {beta_sym if beta_sym is not None else beta:.3g} > 1: (C2), no finite k1",
         )
-        return SectorConstants(None, None, beta, beta_sym, "C2", ev)
+        return SectorConstants(None, None, beta, beta_sym, g.condition, ev)
     outer = nx >= R_MAX / 10
     k1 = _round_up(float(np.max(nphi[outer] / nx[outer])))
     k0 = _round_up(float(np.max(np.maximum(nphi - k1 * nx, 0.0))))
@@ -213,7 +167,7 @@ def sector_constants(basis: sa.Basis, *, seed: int = 0, prove: bool = True) -> S
         ev = found(t0, Method.SAMPLING, Verdict.HOLDS_NUMERICALLY if ok else Verdict.VIOLATED_NUMERICALLY,
                    margin=-worst, samples=int(pts.shape[0]),
                    detail=f"k1={k1:g}, k0={k0:g}, beta={beta:.3g}; z3 {status}; radii to {R_MAX:g}")
-    return SectorConstants(k0, k1, beta, beta_sym, "C1", ev)
+    return SectorConstants(k0, k1, beta, beta_sym, g.condition, ev)
 
 
 def _adversarial(basis, k1, k0, starts) -> float:

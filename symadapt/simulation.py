@@ -20,6 +20,7 @@ from . import _validate as val
 from ._progress import Progress
 from .controller import START_OUTPUTS, STEP_OUTPUTS, ClosedLoop, closed_loop
 from .errors import CompilerUnavailable, CompilerWarning, ParameterTypeError, ShapeError
+from .growth import warn_if_not_c1
 from .law.protocol import EstimatorLaw
 from .plant import Plant
 from .results import TRAJECTORY, Backend, BatchResult, SimulationResult, make_result
@@ -72,6 +73,11 @@ def simulate(plant: Plant, law: EstimatorLaw, scenario: Scenario, initial, *, x0
     ValidationError
         ``initial`` with b_0 = 0, D_0 < 0 or eps_0 < 0 (or extra state the law refuses).
 
+    Warns
+    -----
+    GrowthWarning
+        Once per basis, when the plant's basis is not (C1) (:mod:`symadapt.growth`).
+
     Examples
     --------
     >>> import symadapt as sa
@@ -81,6 +87,7 @@ def simulate(plant: Plant, law: EstimatorLaw, scenario: Scenario, initial, *, x0
     ('completed 100 steps', (101, 4), 0)
     """
     cl = closed_loop(plant, law)
+    warn_if_not_c1(plant.basis)  # (C2): the paper's stability result does not cover this loop
     if not isinstance(scenario, Scenario):
         raise ParameterTypeError("scenario", "a symadapt.Scenario (argument order: plant, law, scenario, initial)",
                                  scenario)
@@ -193,6 +200,11 @@ def simulate_batch(plant: Plant, law: EstimatorLaw, scenarios: Scenario | Scenar
         As :func:`simulate` (the row is named); ValidationError also for ``threads`` or
         ``chunk_size`` < 1.
 
+    Warns
+    -----
+    GrowthWarning
+        Once per basis (and process), when the plant's basis is not (C1).
+
     Examples
     --------
     >>> import symadapt as sa
@@ -204,6 +216,7 @@ def simulate_batch(plant: Plant, law: EstimatorLaw, scenarios: Scenario | Scenar
     (4, True)
     """
     cl = closed_loop(plant, law)
+    warn_if_not_c1(plant.basis)  # (C2): the paper's stability result does not cover this loop
     backend = val.enum_member("backend", backend, Backend)
     scenarios, init, x0, B = _broadcast(plant, law, scenarios, initials, x0)
     if threads is not None:

@@ -1,0 +1,418 @@
+"""How fast a basis grows: linear growth (C1), under which the sector bound (5) holds, or
+faster growth (C2), under which it fails.
+
+    (5)   ||phi(x)||_2 <= k1 ||x||_2 + k0   for all x        (C1: beta <= 1)
+    (C2)  ||phi(x)|| grows like ||x||^beta with beta > 1     (no finite k1)
+
+The stability result of the paper (BIBO stability of the loop, (32)-(34)) rests on (5). This
+module decides which condition a basis meets from its own CasADi expression, with one rule
+used everywhere: the checks (``proofs_checks.sector.sector_constants``, which adds the
+constants k0, k1 and their proof), and the warning the loop entry points issue
+(:func:`warn_if_not_c1`: :func:`symadapt.simulate`, :func:`symadapt.simulate_batch` and so
+campaigns, :func:`symadapt.codegen.generate`, :class:`symadapt.AdaptiveController`,
+:func:`symadapt.estimate_offline`).
+
+The rule (:func:`measure_growth`):
+
+1. ||phi|| is sampled on rays (both directions for N = 1; axes, diagonals and seeded random
+   directions otherwise) at geometric radii from 1e-3 to :data:`R_MAX`; a non-finite value
+   anywhere means (C2) (phi is not even bounded on bounded sets);
+2. the symbolic growth exponent beta = lim log|phi_i(x)| / log|x| for x -> +-inf (sympy,
+   N = 1), when sympy decides it, settles the condition: (C1) iff beta <= 1;
+3. otherwise the numeric exponent, the slope of log max ||phi|| against log r over the outer
+   two decades, does: (C1) iff beta <= 1 + :data:`BETA_TOL`.
+
+:func:`growth` caches the decision per basis (in memory, and on disk next to the compiled
+batch libraries, so that worker processes of a campaign do not sample again).
+"""
+
+from __future__ import annotations
+
+import enum
+import hashlib
+import json
+import math
+import os
+import tempfile
+import threading
+import warnings
+import weakref
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._compiled import cache_dir
+from .basis import Basis
+from .errors import ParameterTypeError, SymadaptWarning
+
+#: largest radius sampled
+R_MAX = 1e6
+#: growth exponents up to 1 + BETA_TOL count as linear (C1) in the numeric estimate
+BETA_TOL = 0.05
+#: random directions sampled for N > 1 (besides the axes and the diagonal)
+N_DIRECTIONS = 64
+#: radii per ray, geometric from 1e-3 to R_MAX: dense enough to resolve oscillating bases
+#: (e.g. y sin y, whose peaks set k1 in proofs_checks.sector) on the outer decade
+N_RADII_1D = 200_001
+N_RADII = 2_001
+#: changes whenever the rule changes (the disk cache keys on it)
+RULE_VERSION = 1
+
+
+class Condition(str, enum.Enum):
+    """The growth condition a basis meets (compares equal to its value, ``"C1"`` or ``"C2"``)."""
+
+    C1 = "C1"
+    """Linear growth: the sector bound (5) holds for some finite k0, k1."""
+    C2 = "C2"
+    """Faster than linear growth (or phi not finite somewhere): no finite k1 exists."""
+
+
+class GrowthWarning(SymadaptWarning):
+    """The basis grows faster than linearly ((C2)): the paper's stability result does not cover the loop.
+
+    Issued once per basis (and process) by the loop entry points (see :mod:`symadapt.growth`).
+    The run, the code or the estimate is still produced; the closed loop may leave every bound.
+    """
+
+
+@dataclass(frozen=True)
+class Growth:
+    """The growth of a basis and the condition it meets.
+
+    Attributes
+    ----------
+    condition : Condition
+        (C1) or (C2), by the rule of :mod:`symadapt.growth`.
+    beta : float
+        The numeric growth exponent (slope over the outer two decades; inf when phi is not
+        finite on those radii).
+    beta_symbolic : float or None
+        The exponent from sympy limits (N = 1), when sympy decided it.
+    finite : bool
+        Whether phi was finite at every sample.
+    samples : int
+        Number of sampled states.
+    """
+
+    condition: Condition
+    beta: float
+    beta_symbolic: float | None
+    finite: bool
+    samples: int
+
+    @property
+    def detail(self) -> str:
+        """One line: the exponent that decided, and the condition."""
+        if not self.finite:
+            return "phi is not finite at some sampled state: (C2), no finite k1"
+        beta = self.beta_symbolic if self.beta_symbolic is not None else self.beta
+        how = "symbolic" if self.beta_symbolic is not None else "numeric"
+        if self.condition is Condition.C1:
+            return f"growth exponent {beta:.3g} ({how}) <= 1: (C1), the sector bound (5) holds"
+        return f"growth exponent {beta:.3g} ({how}) > 1: (C2), no finite k1"
+
+
+@dataclass(frozen=True)
+class GrowthSamples:
+    """The samples behind a :class:`Growth` (``proofs_checks.sector`` reuses them for k0, k1).
+
+    Attributes
+    ----------
+    directions : numpy.ndarray
+        (n_dir, N) unit directions.
+    radii : numpy.ndarray
+        The geometric radii of every ray.
+    points : numpy.ndarray
+        (1 + n_dir * n_radii, N): x = 0, then every direction times every radius.
+    values : numpy.ndarray
+        (len(points), d) phi at the points.
+    """
+
+    directions: np.ndarray
+    radii: np.ndarray
+    points: np.ndarray
+    values: np.ndarray
+
+
+def directions(N: int, seed: int = 0) -> np.ndarray:
+    """The sampling directions: +-1 for N = 1; else the axes, the diagonals and random ones.
+
+    Parameters
+    ----------
+    N : int
+        Number of past outputs.
+    seed : int
+        Seed of the random directions (N > 1).
+
+    Returns
+    -------
+    numpy.ndarray
+        (n_dir, N) unit vectors.
+    """
+    if N == 1:
+        return np.array([[1.0], [-1.0]])
+    rng = np.random.default_rng(seed)
+    eye = np.eye(N)
+    dirs = [eye, -eye, np.ones((1, N)) / math.sqrt(N), -np.ones((1, N)) / math.sqrt(N)]
+    r = rng.normal(size=(N_DIRECTIONS, N))
+    dirs.append(r / np.linalg.norm(r, axis=1, keepdims=True))
+    return np.vstack(dirs)
+
+
+def sample(basis: Basis, *, seed: int = 0) -> GrowthSamples:
+    """phi on the rays of :func:`directions` at the radii of the rule (and at x = 0).
+
+    Parameters
+    ----------
+    basis : Basis
+        The basis.
+    seed : int
+        Seed of the random directions (N > 1).
+
+    Returns
+    -------
+    GrowthSamples
+        The points and values.
+    """
+    N = basis.N
+    dirs = directions(N, seed)
+    radii = np.geomspace(1e-3, R_MAX, N_RADII_1D if N == 1 else N_RADII)
+    pts = (dirs[:, None, :] * radii[None, :, None]).reshape(-1, N)
+    pts = np.vstack([np.zeros((1, N)), pts])
+    vals = np.array(basis.function.map(pts.shape[0])(pts.T)).T
+    return GrowthSamples(dirs, radii, pts, vals)
+
+
+def numeric_exponent(samples: GrowthSamples) -> float:
+    """The slope of log max ||phi|| against log r over the outer two decades of radii.
+
+    Parameters
+    ----------
+    samples : GrowthSamples
+        From :func:`sample`.
+
+    Returns
+    -------
+    float
+        The exponent, inf when phi is not finite (or zero) on those radii.
+    """
+    nphi = np.linalg.norm(samples.values, axis=1)
+    radii = samples.radii
+    per_r = nphi[1:].reshape(samples.directions.shape[0], radii.size).max(axis=0)
+    sel = radii >= R_MAX / 100
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lg = np.log(np.maximum(per_r[sel], 1e-300))
+    return float(np.polyfit(np.log(radii[sel]), lg, 1)[0]) if np.all(np.isfinite(lg)) else float("inf")
+
+
+def symbolic_exponent(basis: Basis) -> float | None:
+    """beta = max_i lim log|phi_i(x)| / log|x| for x -> +-inf, by sympy (N = 1 only).
+
+    Parameters
+    ----------
+    basis : Basis
+        The basis; its CasADi expression is translated to sympy.
+
+    Returns
+    -------
+    float or None
+        The exponent, or None when N > 1, the expression has an operation the sympy
+        translation does not support, or sympy does not decide a limit.
+    """
+    if basis.N != 1:
+        return None
+    import sympy as sp
+
+    from .symbolic import UnsupportedOperationError, to_sympy
+
+    try:
+        phi = to_sympy(basis.function)["phi"]
+    except UnsupportedOperationError:
+        return None
+    x = sp.Symbol("x_0", real=True)
+    beta = 0.0
+    for comp in phi:
+        comp = sp.piecewise_fold(comp)
+        for lim in (sp.oo, -sp.oo):
+            try:
+                val = sp.limit(sp.log(sp.Abs(comp)) / sp.log(sp.Abs(x)), x, lim)
+            except Exception:  # sympy could not decide: leave it to the numeric estimate
+                return None
+            if val.is_finite is not True:
+                return None
+            beta = max(beta, float(val))
+    return beta
+
+
+def classify(beta: float, beta_symbolic: float | None, finite: bool) -> Condition:
+    """The rule: (C2) when phi is not finite somewhere, else the symbolic exponent when known
+    (C1 iff <= 1), else the numeric one (C1 iff <= 1 + BETA_TOL).
+
+    Parameters
+    ----------
+    beta : float
+        The numeric exponent.
+    beta_symbolic : float or None
+        The symbolic exponent.
+    finite : bool
+        phi finite at every sample.
+
+    Returns
+    -------
+    Condition
+        C1 or C2.
+    """
+    if not finite:
+        return Condition.C2
+    linear = beta_symbolic <= 1.0 if beta_symbolic is not None else beta <= 1 + BETA_TOL
+    return Condition.C1 if linear else Condition.C2
+
+
+def measure_growth(basis: Basis, *, seed: int = 0) -> tuple[Growth, GrowthSamples]:
+    """Sample and classify ``basis`` (uncached): the rule of :mod:`symadapt.growth`.
+
+    Parameters
+    ----------
+    basis : Basis
+        The basis.
+    seed : int
+        Seed of the random sampling directions (N > 1).
+
+    Returns
+    -------
+    growth : Growth
+        The decision.
+    samples : GrowthSamples
+        The samples it was made from.
+
+    Raises
+    ------
+    ParameterTypeError
+        ``basis`` is not a Basis.
+    """
+    if not isinstance(basis, Basis):
+        raise ParameterTypeError("basis", "a symadapt.Basis", basis)
+    s = sample(basis, seed=seed)
+    finite = bool(np.all(np.isfinite(s.values)))
+    beta = numeric_exponent(s)
+    beta_sym = symbolic_exponent(basis)
+    return Growth(classify(beta, beta_sym, finite), beta, beta_sym, finite, int(s.points.shape[0])), s
+
+
+_LOCK = threading.Lock()
+_BY_OBJECT: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+_BY_KEY: dict[str, Growth] = {}
+_WARNED: set[str] = set()
+
+
+def _key(basis: Basis) -> str:
+    text = f"{RULE_VERSION}\0{basis.N}\0{basis.function.serialize()}"
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+def _disk_load(key: str) -> Growth | None:
+    path = cache_dir() / f"growth_{key}.json"
+    try:
+        data = json.loads(path.read_text())
+        return Growth(Condition(data["condition"]), float(data["beta"]),
+                      None if data["beta_symbolic"] is None else float(data["beta_symbolic"]),
+                      bool(data["finite"]), int(data["samples"]))
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def _disk_store(key: str, g: Growth) -> None:
+    directory = cache_dir()
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(suffix=".json", dir=directory)
+        with os.fdopen(fd, "w") as fh:
+            json.dump({"condition": g.condition.value, "beta": g.beta, "beta_symbolic": g.beta_symbolic,
+                       "finite": g.finite, "samples": g.samples}, fh)
+        os.replace(tmp, directory / f"growth_{key}.json")  # atomic: readers never see a partial file
+    except OSError:  # a read-only cache is not an error: the decision is recomputed next time
+        pass
+
+
+def growth(basis: Basis) -> Growth:
+    """The growth of ``basis`` by the rule of :mod:`symadapt.growth`, cached.
+
+    Cached per basis object, per expression (two bases with the same expression share the
+    entry) and on disk in the compile cache directory (``$SYMADAPT_CACHE_DIR``, ...).
+
+    Parameters
+    ----------
+    basis : Basis
+        The basis.
+
+    Returns
+    -------
+    Growth
+        The decision (seed 0).
+
+    Raises
+    ------
+    ParameterTypeError
+        ``basis`` is not a Basis.
+
+    Examples
+    --------
+    >>> import symadapt as sa
+    >>> from symadapt.growth import growth
+    >>> growth(sa.Basis.paper()).condition, growth(sa.Basis.polynomial(2)).condition
+    (<Condition.C1: 'C1'>, <Condition.C2: 'C2'>)
+    """
+    if not isinstance(basis, Basis):
+        raise ParameterTypeError("basis", "a symadapt.Basis", basis)
+    hit = _BY_OBJECT.get(basis)
+    if hit is not None:
+        return hit
+    key = _key(basis)
+    with _LOCK:
+        hit = _BY_KEY.get(key)
+    if hit is None:
+        hit = _disk_load(key)
+        if hit is None:
+            hit = measure_growth(basis)[0]
+            _disk_store(key, hit)
+        with _LOCK:
+            _BY_KEY[key] = hit
+    _BY_OBJECT[basis] = hit
+    return hit
+
+
+def warn_if_not_c1(basis: Basis, *, stacklevel: int = 3) -> Growth:
+    """Issue a :class:`GrowthWarning` when ``basis`` is not (C1), once per basis expression.
+
+    Parameters
+    ----------
+    basis : Basis
+        The basis of the loop, controller or estimator about to be built.
+    stacklevel : int
+        Passed to :func:`warnings.warn` (the default points at the caller of the function
+        that calls this one).
+
+    Returns
+    -------
+    Growth
+        The decision (:func:`growth`).
+
+    Raises
+    ------
+    ParameterTypeError
+        ``basis`` is not a Basis.
+    """
+    g = growth(basis)
+    if g.condition is Condition.C2:
+        key = _key(basis)
+        with _LOCK:
+            first = key not in _WARNED
+            _WARNED.add(key)
+        if first:
+            warnings.warn(
+                f"basis {basis.name!r} (N={basis.N}, d={basis.d}) is not (C1): {g.detail}. The paper's stability "
+                "result needs the sector bound (5); this loop may leave every bound "
+                "(symadapt check --claim sector-5, proofs_checks.sector.sector_constants)",
+                GrowthWarning, stacklevel=stacklevel)
+    return g
