@@ -7,6 +7,9 @@ generated C and the proof layer) reads the basis from this one expression.
 
 from __future__ import annotations
 
+import builtins
+import dis
+import types
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -223,7 +226,11 @@ class Basis:
     def from_callable(cls, fn: Callable, *, N: int, d: int | None = None, name: str = "user") -> "Basis":
         """Build a basis from ``fn(x)`` working on a CasADi SX column of length N.
 
-        ``fn`` is called once on the symbol ``x``. It must return a CasADi SX expression
+        ``fn`` is called once on the symbol ``x``, so it must be built from CasADi
+        operations (``casadi.sin``, ``casadi.fmax``, ``casadi.if_else``, arithmetic operators);
+        a callable whose code calls ``math`` or ``numpy`` functions (``math.sin`` turns a
+        symbol into nan, numpy's functions are not CasADi's) is refused before it is called,
+        naming them (:func:`foreign_functions`). It must return a CasADi SX expression
         with d entries (a column, or a row that is transposed), a list/tuple of them, or a
         plain number (d = 1). The result is densified and evaluated at a few probe states
         (multiples of ``linspace(1, 2, N)`` by 0, 1, -1, 0.5, -3, 10 and -100), where
@@ -248,8 +255,10 @@ class Basis:
         Raises
         ------
         ParameterTypeError
-            ``N`` or ``d`` is not an integer; ``fn`` is not callable, raises on CasADi
-            symbols, or returns something that is not an SX expression.
+            ``N`` or ``d`` is not an integer; ``fn`` is not callable, calls ``math`` or
+            ``numpy`` functions instead of CasADi's (the message names them and their CasADi
+            counterparts), raises on CasADi symbols, or returns something that is not an SX
+            expression.
         ValidationError
             ``N < 1`` or ``d < 1``.
         ShapeError
@@ -270,18 +279,29 @@ class Basis:
             d = v.positive_int("d", d)
         if not callable(fn):
             raise ParameterTypeError("fn", "a callable taking a CasADi SX vector", fn)
+        foreign = foreign_functions(fn)
+        if foreign:  # math.sin(SX) is nan and numpy's functions are not CasADi's: say so before calling
+            raise ParameterTypeError("fn", _casadi_instead(foreign), "a callable calling " + ", ".join(foreign))
         x = cs.SX.sym("x", N)
         try:
             out = fn(x)
         except Exception as exc:  # the user's callable failed on symbols: say so plainly
             raise ParameterTypeError(
-                "fn", "a callable that works on CasADi SX symbols", f"{fn!r} raising {exc!r}") from exc
+                "fn", "a callable that works on CasADi SX symbols (CasADi functions such as casadi.sin, "
+                "casadi.fmax, casadi.if_else; no Python if/max on symbols)", f"{fn!r} raising {exc!r}") from exc
+        if isinstance(out, np.ndarray) and out.dtype == object:
+            raise ParameterTypeError("fn", "a CasADi expression or a list of them (casadi.vertcat, not numpy.array)",
+                                     "a numpy array of CasADi values")
         if isinstance(out, (list, tuple)):
             out = cs.vertcat(*[cs.SX(o) if not isinstance(o, cs.SX) else o for o in out])
         if isinstance(out, (int, float)):
             out = cs.SX(out)
         if not isinstance(out, cs.SX):
             raise ParameterTypeError("fn", "a callable returning a CasADi SX expression", type(out).__name__)
+        if out.numel() > 0 and not cs.depends_on(out, x) and np.isnan(np.array(cs.DM(cs.evalf(out)))).any():
+            # math.sin(x[0]) on a CasADi symbol gives nan (a float), silently
+            raise ParameterTypeError("fn", "CasADi functions of the symbol x (casadi.sin, not math.sin: a math "
+                                     "function turns a CasADi symbol into nan)", "an expression holding nan")
         if out.shape[1] != 1 and out.shape[0] == 1:
             out = out.T
         if out.shape[1] != 1 or out.shape[0] < 1:
@@ -302,3 +322,115 @@ class Basis:
 
 def _c_name(text: str) -> str:
     return "".join(ch if ch.isalnum() else "_" for ch in text)
+
+
+# numpy / math names whose CasADi counterpart has another name
+_COUNTERPART = {"abs": "fabs", "absolute": "fabs", "maximum": "fmax", "minimum": "fmin", "where": "if_else",
+                "array": "vertcat", "asarray": "vertcat", "hstack": "vertcat", "stack": "vertcat",
+                "arcsin": "asin", "arccos": "acos", "arctan": "atan", "arctan2": "atan2", "arcsinh": "asinh",
+                "arccosh": "acosh", "arctanh": "atanh", "power": "power (or **)", "clip": "fmin/fmax",
+                "square": "sq", "norm": "norm_2", "isclose": "a comparison", "dot": "dot (or mtimes)", "sum": "sum1"}
+_FOREIGN_MODULES = ("math", "cmath", "numpy")
+
+
+def _foreign_module(obj) -> str | None:
+    """The math/numpy module ``obj`` is (or belongs to), else None."""
+    name = obj.__name__ if isinstance(obj, types.ModuleType) else getattr(obj, "__module__", None)
+    if isinstance(obj, np.ufunc):
+        name = "numpy"
+    if not isinstance(name, str):
+        return None
+    root = name.partition(".")[0]
+    return root if root in _FOREIGN_MODULES else None
+
+
+def _resolve(code: types.CodeType, fn, name: str):
+    closure = dict(zip(code.co_freevars, (c.cell_contents for c in (getattr(fn, "__closure__", None) or ()))))
+    if name in closure:
+        return closure[name]
+    glob = getattr(fn, "__globals__", {})
+    if name in glob:
+        return glob[name]
+    return getattr(builtins, name, None)
+
+
+def _codes(code: types.CodeType):
+    yield code
+    for const in code.co_consts:
+        if isinstance(const, types.CodeType):
+            yield from _codes(const)
+
+
+def foreign_functions(fn, *, _depth: int = 0, _seen: set | None = None) -> list[str]:
+    """The ``math`` / ``numpy`` functions a callable calls, read from its code.
+
+    Looks at the names the code of ``fn`` (and of its nested functions, and of the plain
+    Python functions it calls, three levels deep) loads: a function of ``math``, ``cmath``
+    or ``numpy`` (``math.sin``, ``np.tanh``, ``np.linalg.norm``, ``from numpy import exp``)
+    is listed; numpy types and constants (``np.float64``, ``np.pi``) are not.
+
+    Parameters
+    ----------
+    fn : callable
+        The callable (a function, a lambda, a ``functools.partial``, an object with
+        ``__call__``).
+
+    Returns
+    -------
+    list of str
+        Dotted names such as ``"numpy.sin"``, in the order first seen (empty when none).
+
+    Examples
+    --------
+    >>> import math
+    >>> from symadapt.basis import foreign_functions
+    >>> foreign_functions(lambda x: math.sin(x[0]) + x[0] ** 2)
+    ['math.sin']
+    """
+    seen = set() if _seen is None else _seen
+    inner = getattr(fn, "func", None)  # functools.partial
+    if inner is not None and not hasattr(fn, "__code__"):
+        fn = inner
+    method = vars(type(fn)).get("__call__") if not hasattr(fn, "__code__") else None
+    if isinstance(method, types.FunctionType):  # an object with a Python __call__
+        fn = method
+    code = getattr(fn, "__code__", None)
+    if code is None or id(code) in seen or _depth > 3:
+        return []
+    seen.add(id(code))
+    out: list[str] = []
+    for c in _codes(code):
+        obj, path = None, ""
+        for ins in dis.get_instructions(c):
+            if ins.opname in ("LOAD_GLOBAL", "LOAD_NAME", "LOAD_DEREF", "LOAD_CLASSDEREF"):
+                name = ins.argval if isinstance(ins.argval, str) else str(ins.argval)
+                obj = _resolve(code, fn, name)
+                path = getattr(obj, "__name__", name) if isinstance(obj, types.ModuleType) else name
+            elif ins.opname in ("LOAD_ATTR", "LOAD_METHOD") and isinstance(obj, types.ModuleType):
+                obj = getattr(obj, ins.argval, None)
+                path = f"{path}.{ins.argval}"
+            else:
+                obj = None
+                continue
+            if obj is None or isinstance(obj, (types.ModuleType, type)) or not callable(obj):
+                continue
+            module = _foreign_module(obj)
+            if module is not None:
+                label = path if "." in path else f"{module}.{getattr(obj, '__name__', path)}"
+                if label not in out:
+                    out.append(label)
+            elif isinstance(obj, types.FunctionType) and _foreign_module(obj) is None \
+                    and not getattr(obj, "__module__", "").startswith(("casadi", "symadapt")):
+                out += [n for n in foreign_functions(obj, _depth=_depth + 1, _seen=seen) if n not in out]
+    return out
+
+
+def _casadi_instead(foreign: list[str]) -> str:
+    """'casadi.sin instead of numpy.sin, ...': the expected part of the error for foreign calls."""
+    pairs = []
+    for name in foreign:
+        short = name.rpartition(".")[2]
+        alt = _COUNTERPART.get(short, short)
+        pairs.append(f"casadi.{alt} instead of {name}" if hasattr(cs, alt.partition(" ")[0].partition("/")[0])
+                     else f"a CasADi operation instead of {name}")
+    return "a callable built from CasADi operations on the symbol x: " + ", ".join(pairs)
