@@ -41,17 +41,21 @@ class Plant:
         true f(x) of (1) as a scalar SX expression (or a number). When omitted,
         f = theta^T phi(x); when given, the mismatch f - theta^T phi (4) is added to the
         scenario's Delta_t.
+    name : str, optional
+        A short name for titles and tables (figures of its runs are titled with it); default
+        ``"<basis name> plant"``.
 
     Raises
     ------
     ParameterTypeError
-        ``basis`` is not a Basis; ``theta`` or ``b`` is not real; ``true_f`` is not callable.
+        ``basis`` is not a Basis; ``theta`` or ``b`` is not real; ``true_f`` is not callable;
+        ``name`` is not a string.
     ShapeError
         ``theta`` has not d entries; ``true_f`` does not return a scalar SX expression.
     NonFiniteError
         ``theta`` or ``b`` is NaN or infinite; ``true_f`` is not finite at x = 0.
     ValidationError
-        ``b == 0``.
+        ``b == 0``; ``name`` is empty.
 
     Examples
     --------
@@ -59,16 +63,25 @@ class Plant:
     >>> plant = sa.Plant(theta=[-0.5], b=4.0, basis=sa.Basis.paper())
     >>> plant.parameters, plant.true_extended(eps=0.5, D=1.0)
     (array([-0.5,  4. ]), array([-0.5,  4. ,  1. ,  0.5]))
+    >>> plant.name, sa.Plant(theta=[-0.5], b=4.0, basis=sa.Basis.paper(), name="tank").name
+    ('paper plant', 'tank')
     """
 
     theta: np.ndarray
     b: float
     basis: Basis
     true_f: Callable | None = field(default=None, repr=False)
+    name: str | None = None
 
     def __post_init__(self):
         if not isinstance(self.basis, Basis):
             raise ParameterTypeError("basis", "a symadapt.Basis", self.basis)
+        if self.name is None:
+            object.__setattr__(self, "name", f"{self.basis.name} plant")
+        elif not isinstance(self.name, str):
+            raise ParameterTypeError("name", "a string (the plant's name in titles)", self.name)
+        elif not self.name.strip():
+            raise ValidationError("name", "a non-empty name", self.name)
         theta = v.finite_array("theta", np.atleast_1d(np.asarray(self.theta, dtype=float))
                                if not isinstance(self.theta, str) else self.theta,
                                shape=(self.basis.d,))

@@ -92,6 +92,8 @@ class SimulationResult(_EstimateViews):
         the arrays stop before it. None for a completed run.
     true_vector : numpy.ndarray or None
         The true [theta, b, D, eps] behind ``V``, or None.
+    name : str
+        The plant's name (:attr:`symadapt.Plant.name`), used in figure titles.
 
     Notes
     -----
@@ -128,6 +130,7 @@ class SimulationResult(_EstimateViews):
     T: int
     diverged_at: int | None = None
     true_vector: np.ndarray | None = None
+    name: str = "plant"
 
     @property
     def status(self) -> str:
@@ -227,6 +230,40 @@ class SimulationResult(_EstimateViews):
             return None
         return int(np.sum(np.diff(self.V) > tol))
 
+    def to_response(self):
+        """The run as a ``control.TimeResponseData`` with named signals (python-control's ``.plot()``,
+        ``to_pandas()`` and analysis functions read it).
+
+        The signals are those of :func:`symadapt.interop.to_nlsys` run on the same loop:
+        outputs ``y``, ``u`` and the law's state (``theta`` or ``theta[i]``, ``b``, ``D``,
+        ``eps``, then ``extra[i]``), inputs ``ystar`` and ``g`` (the disturbances v_t and
+        Delta_t are not part of a result). A run that stopped has ``success`` False and its
+        :attr:`status` as ``message``.
+
+        Returns
+        -------
+        control.TimeResponseData
+            Time t = 0..n-1, ``sysname`` and ``title`` the plant's name.
+
+        Examples
+        --------
+        >>> import symadapt as sa
+        >>> ex = sa.paper_example(steps=5)
+        >>> resp = sa.simulate(ex.plant, ex.law, ex.scenario, ex.initial).to_response()
+        >>> resp.output_labels, resp.input_labels
+        (['y', 'u', 'theta', 'b', 'D', 'eps'], ['ystar', 'g'])
+        """
+        import control
+
+        d, extra = self.d, self.estimate.shape[1] - self.d - 3
+        names = ([f"theta[{i}]" for i in range(d)] if d > 1 else ["theta"]) + ["b", "D", "eps"]
+        names += [f"extra[{i}]" for i in range(extra)]
+        outputs = np.vstack([self.y[None, :], self.u[None, :], self.estimate.T])
+        return control.TimeResponseData(
+            self.t.astype(float), outputs, inputs=np.vstack([self.ystar, self.g]), output_labels=["y", "u", *names],
+            input_labels=["ystar", "g"], title=self.name, sysname=self.name, issiso=False,
+            success=self.diverged_at is None, message=None if self.diverged_at is None else self.status)
+
 
 def make_result(plant: Plant, scenario: Scenario, estimate: np.ndarray, traj: dict,
                 diverged_at: int | None) -> SimulationResult:
@@ -262,7 +299,8 @@ def make_result(plant: Plant, scenario: Scenario, estimate: np.ndarray, traj: di
     return SimulationResult(
         t=np.arange(n), y=y, u=traj["u"], ystar=ystar, e=ystar - y, estimate=estimate, gamma=traj["gamma"],
         ebar=traj["ebar"], f0=traj["f0"], D0=traj["D0"], active=traj["active"].astype(bool), V=V,
-        g=scenario.g[:n].copy(), d=plant.d, T=scenario.T, diverged_at=diverged_at, true_vector=true)
+        g=scenario.g[:n].copy(), d=plant.d, T=scenario.T, diverged_at=diverged_at, true_vector=true,
+        name=plant.name)
 
 
 @dataclass(frozen=True, eq=False)
