@@ -20,7 +20,10 @@ from .errors import (
     ValidationError,
 )
 from .gain import FixedGain, GainPolicy, SingularityAvoidingGain
+from .growth import GrowthWarning
 from .law import AdaptiveLaw, EstimatorLaw, LawStep, Variant
+from .offline import EstimationResult, estimate_offline
+from .online import AdaptiveController, ControllerBackend, ControllerFault
 from .paper import PaperExample, paper_example, paper_scenario, paper_scenarios
 from .plant import Plant
 from .results import Backend, BatchResult, SimulationResult
@@ -30,9 +33,10 @@ from .simulation import simulate, simulate_batch
 __version__ = "0.1.0"
 
 __all__ = [
-    "AdaptiveLaw", "Backend", "Basis", "BatchResult", "ClosedLoop", "CompilerUnavailable", "CompilerWarning",
-    "Controller", "EstimatorLaw", "FixedGain", "GainPolicy", "LawStep", "MissingBoundError", "NonFiniteError",
-    "PaperExample", "ParameterTypeError", "Plant", "Scenario", "ScenarioBatch", "ShapeError", "SimulationResult",
-    "SingularityAvoidingGain", "SymadaptError", "SymadaptWarning", "ValidationError", "Variant", "paper_example",
-    "paper_scenario", "paper_scenarios", "simulate", "simulate_batch",
+    "AdaptiveController", "AdaptiveLaw", "Backend", "Basis", "BatchResult", "ClosedLoop", "CompilerUnavailable",
+    "CompilerWarning", "Controller", "ControllerBackend", "ControllerFault", "EstimationResult", "EstimatorLaw",
+    "FixedGain", "GainPolicy", "GrowthWarning", "LawStep", "MissingBoundError", "NonFiniteError", "PaperExample",
+    "ParameterTypeError", "Plant", "Scenario", "ScenarioBatch", "ShapeError", "SimulationResult",
+    "SingularityAvoidingGain", "SymadaptError", "SymadaptWarning", "ValidationError", "Variant", "__version__",
+    "estimate_offline", "paper_example", "paper_scenario", "paper_scenarios", "simulate", "simulate_batch",
 ]

@@ -1,0 +1,127 @@
+"""The generated controller C (``symadapt.codegen``, What.CONTROLLER) as a shared library for
+:class:`symadapt.AdaptiveController` (internal).
+
+The C is what :func:`symadapt.codegen.generate` writes for the controller's own step and
+init Functions, compiled once with the flags of the batch path (no fused multiply-add, so it
+rounds as CasADi does) and cached like the batch libraries: on disk in
+:func:`symadapt._compiled.cache_dir`, keyed by the source, compiler, flags, CasADi version
+and platform, and in memory per Functions. ctypes calls ``NAME_control_init`` and
+``NAME_step`` on state buffers laid out as ``NAME_state`` (double: the estimate, x, u).
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import subprocess
+import sys
+import tempfile
+import threading
+import warnings
+from pathlib import Path
+
+import casadi as cs
+
+from ._compiled import cache_dir, find_compiler
+from .controller import Controller
+from .errors import CompilerUnavailable
+
+PREFIX = "sa_online"
+# as the batch path (symadapt._compiled.CFLAGS): no fused multiply-add, no fast math
+CFLAGS = ("-O2", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-fast-math")
+
+
+
+class Diag(ctypes.Structure):
+    """``NAME_diag`` of a double build: gamma, ebar, f0, D0, norm2, active (1 outside the dead zone)."""
+
+    _fields_ = [("gamma", ctypes.c_double), ("ebar", ctypes.c_double), ("f0", ctypes.c_double),
+                ("D0", ctypes.c_double), ("norm2", ctypes.c_double), ("active", ctypes.c_int)]
+
+
+_LOCK = threading.Lock()
+_LOADED: dict[str, "ControllerLibrary"] = {}
+
+
+class ControllerLibrary:
+    """A loaded controller library: ``init`` and ``step`` on float64 state buffers.
+
+    Parameters
+    ----------
+    path : pathlib.Path
+        The shared library.
+    n_state : int
+        Reals in ``NAME_state``: n_estimate + N + 1.
+    """
+
+    def __init__(self, path: Path, n_state: int):
+        self.path = path
+        self.n_state = n_state
+        lib = ctypes.CDLL(str(path))
+        ptr, real = ctypes.c_void_p, ctypes.c_double
+        self.init = lib[f"{PREFIX}_control_init"]
+        self.init.argtypes = [ptr, real]
+        self.init.restype = ctypes.c_int
+        self.step = lib[f"{PREFIX}_step"]
+        self.step.argtypes = [ptr, real, real, real, ptr, ptr]
+        self.step.restype = ctypes.c_int
+        self._lib = lib
+
+
+def _source(ctrl: Controller) -> tuple[str, str]:
+    from .codegen import What, generate
+
+    with tempfile.TemporaryDirectory() as tmp, warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # the controller has issued its own warnings (growth)
+        code = generate(tmp, prefix=PREFIX, what=What.CONTROLLER, basis=ctrl.basis, law=ctrl.law)
+        return code.source.read_text(), code.header.read_text()
+
+
+def load(ctrl: Controller) -> ControllerLibrary:
+    """The compiled controller C of ``ctrl`` (generated, compiled and cached on first use).
+
+    Parameters
+    ----------
+    ctrl : Controller
+        The controller (basis and law).
+
+    Returns
+    -------
+    ControllerLibrary
+        The loaded library.
+
+    Raises
+    ------
+    CompilerUnavailable
+        No C compiler was found, or compiling failed (the message ends with its output).
+    """
+    fkey = hashlib.sha256((ctrl.step_function.serialize() + ctrl.init_function.serialize()).encode()).hexdigest()
+    with _LOCK:
+        hit = _LOADED.get(fkey)
+    if hit is not None:
+        return hit
+    compiler = find_compiler()
+    if compiler is None:
+        raise CompilerUnavailable("no C compiler found ($CC, cc, gcc, clang)")
+    source, header = _source(ctrl)
+    key = hashlib.sha256("\0".join([source, header, compiler, " ".join(CFLAGS), cs.__version__,
+                                    sys.platform]).encode()).hexdigest()[:24]
+    directory = cache_dir()
+    directory.mkdir(parents=True, exist_ok=True)
+    lib = directory / f"controller_{key}.so"
+    if not lib.exists():
+        with tempfile.TemporaryDirectory(dir=directory) as tmp:
+            (Path(tmp) / f"{PREFIX}.c").write_text(source)
+            (Path(tmp) / f"{PREFIX}.h").write_text(header)
+            out = Path(tmp) / "lib.so"
+            proc = subprocess.run([compiler, *CFLAGS, str(Path(tmp) / f"{PREFIX}.c"), "-o", str(out), "-lm"],
+                                  capture_output=True, text=True)
+            if proc.returncode != 0:
+                raise CompilerUnavailable(
+                    f"compiling the generated controller with {compiler} failed:\n{proc.stderr[-2000:]}")
+            os.replace(out, lib)  # atomic: concurrent builders never see a partial file
+    loaded = ControllerLibrary(lib, ctrl.n_estimate + ctrl.N + 1)
+    with _LOCK:
+        _LOADED[fkey] = loaded
+    return loaded

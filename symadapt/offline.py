@@ -1,0 +1,283 @@
+"""The estimator over recorded data: :func:`estimate_offline` and its result, :class:`EstimationResult`.
+
+No plant and no controller: given the recorded outputs y_t, controls u_t and bounds g_t of a
+loop (any loop: the paper's controller, a PID, a person at the valve), the law runs over
+them as it would have online,
+
+    chi_{t-1} = [phi(x_{t-1}), u_{t-1}]   (18),    estimate_t = law(estimate_{t-1}, chi_{t-1}, g_t, y_t),
+
+with x_{t-1} = [y_{t-1}, ..., y_{t-N}] from the recorded outputs (and ``x0`` before t = 0).
+phi is the basis's own Function (2) and the update the law's own Function (for the paper's
+law (15)-(24)), evaluated by CasADi: CasADi's ``map`` over the recorded regressors, then its
+``mapaccum`` of the law over time. Fed the y, u, g of a :func:`symadapt.simulate` run, the
+estimates are that run's, bit for bit.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import _validate as val
+from .basis import Basis
+from .controller import Controller
+from .errors import ShapeError, ValidationError
+from .law.protocol import EXPRESSION_KEYS, INITIAL_DIAGNOSTICS, EstimatorLaw
+from .results import _EstimateViews
+
+#: the per-step diagnostics of a result, in the order of :attr:`EstimationResult.columns`
+DIAGNOSTICS = ("gamma", "ebar", "f0", "D0", "active")
+
+
+@dataclass(frozen=True, eq=False)
+class EstimationResult(_EstimateViews):
+    """The estimates of a law over recorded data (or over the calls of an online controller).
+
+    Returned by :func:`estimate_offline` and :meth:`symadapt.AdaptiveController.history`;
+    frozen. The views ``theta`` (n, d), ``b``, ``D`` and ``eps`` read the columns of
+    ``estimate`` in the order [theta, b, D, eps] (19).
+
+    Attributes
+    ----------
+    t : numpy.ndarray
+        Time 0..n-1.
+    y, u, g : numpy.ndarray
+        The data the law ran on: outputs, controls and bounds g_t (length n).
+    estimate : numpy.ndarray
+        (n, n_estimate): row t is the estimate after y_t (row 0 the initial estimate: no
+        update at t = 0), ordered [theta, b, D, eps] (19), then any extra state of the law.
+    gamma, ebar, f0, D0 : numpy.ndarray
+        The law's diagnostics (25), (16), (15), (21); at t = 0 as in
+        :class:`~symadapt.SimulationResult` (ebar_0 NaN).
+    active : numpy.ndarray
+        Bool: True where the estimate moved.
+    d : int
+        Number of basis functions.
+    T : int
+        The last time of the data (n - 1 unless the estimate stopped early).
+    diverged_at : int or None
+        The first step whose estimate was not finite (the arrays stop before it), or None.
+    ystar : numpy.ndarray or None
+        The set-points, when known (the online controller's history), else None.
+    true_vector : numpy.ndarray or None
+        True [theta, b, D, eps] when known (for reference lines in figures), else None.
+    name : str
+        A name for titles (default ``"estimate"``).
+
+    Examples
+    --------
+    >>> import symadapt as sa
+    >>> ex = sa.paper_example(steps=5)
+    >>> r = sa.simulate(ex.plant, ex.law, ex.scenario, ex.initial)
+    >>> est = sa.estimate_offline(ex.plant.basis, ex.law, r.y, r.u, r.g, ex.initial)
+    >>> bool((est.estimate == r.estimate).all()), est.status
+    (True, 'estimated over 5 steps')
+    """
+
+    t: np.ndarray
+    y: np.ndarray
+    u: np.ndarray
+    g: np.ndarray
+    estimate: np.ndarray
+    gamma: np.ndarray
+    ebar: np.ndarray
+    f0: np.ndarray
+    D0: np.ndarray
+    active: np.ndarray
+    d: int
+    T: int
+    diverged_at: int | None = None
+    ystar: np.ndarray | None = None
+    true_vector: np.ndarray | None = None
+    name: str = "estimate"
+
+    @property
+    def status(self) -> str:
+        """One line: ``"estimated over T steps"``, or where the estimate stopped."""
+        if self.diverged_at is None:
+            return f"estimated over {self.T} steps"
+        return (f"stopped at step {self.diverged_at} of {self.T}: the estimate became non-finite; "
+                f"data kept for t = 0..{self.diverged_at - 1}")
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """The result as named 1-D columns.
+
+        Returns
+        -------
+        dict of str to numpy.ndarray
+            ``t, y, u``, ``ystar`` when known, ``g``, ``theta`` (``theta_1``.. for d > 1),
+            ``b, D, eps, gamma, ebar, f0, D0`` and ``active`` (0/1 ints); a law's extra state
+            is not included.
+        """
+        cols = {"t": self.t, "y": self.y, "u": self.u}
+        if self.ystar is not None:
+            cols["ystar"] = self.ystar
+        cols["g"] = self.g
+        for i in range(self.d):
+            cols[f"theta_{i + 1}" if self.d > 1 else "theta"] = self.theta[:, i]
+        cols.update(b=self.b, D=self.D, eps=self.eps, gamma=self.gamma, ebar=self.ebar, f0=self.f0, D0=self.D0,
+                    active=self.active.astype(int))
+        return cols
+
+    def to_csv(self, path) -> Path:
+        """Write :meth:`columns` as CSV (floats by ``repr``: exact round trip; t, active as integers).
+
+        Parameters
+        ----------
+        path : str or os.PathLike
+            The file to write (overwritten).
+
+        Returns
+        -------
+        pathlib.Path
+            ``path``.
+        """
+        path = Path(path)
+        cols = self.columns()
+        with path.open("w", newline="") as fh:
+            writer = csv.writer(fh)
+            writer.writerow(cols)
+            for row in zip(*cols.values()):
+                writer.writerow([repr(float(x)) if isinstance(x, (float, np.floating)) else int(x) for x in row])
+        return path
+
+
+def _series(name: str, value, n: int | None) -> np.ndarray:
+    arr = val.finite_array(name, value)
+    if arr.ndim != 1 or arr.size < 1:
+        raise ShapeError(name, "a 1-D array of recorded values (one per t = 0..T)", f"an array of shape {arr.shape}")
+    if n is not None and arr.size != n:
+        raise ShapeError(name, f"{n} values, one per t = 0..T like y", f"{arr.size} values")
+    return arr
+
+
+def recorded_data(y, u, g) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Check recorded y, u, g: finite 1-D arrays of one length T + 1, g >= 0.
+
+    Parameters
+    ----------
+    y, u, g : array_like
+        Outputs, controls and bounds g_t, indexed by t = 0..T.
+
+    Returns
+    -------
+    y, u, g : numpy.ndarray
+        float64 copies.
+
+    Raises
+    ------
+    ParameterTypeError, NonFiniteError
+        Not a finite real array (the message names the array and the first bad index).
+    ShapeError
+        Not 1-D, empty, or of different lengths.
+    ValidationError
+        Some g_t < 0.
+    """
+    y = _series("y", y, None)
+    u = _series("u", u, y.size)
+    g = _series("g", g, y.size)
+    if (g < 0).any():
+        k = int(np.argmax(g < 0))
+        raise ValidationError("g", "non-negative bounds g_t >= 0 (7)", f"{float(g[k])!r} at index {k}")
+    return y, u, g
+
+
+def _past(y: np.ndarray, x0: np.ndarray, N: int, T: int) -> np.ndarray:
+    """(T, N): row t-1 is x_{t-1} = [y_{t-1}, ..., y_{t-N}] for t = 1..T (x0[1:] before t = 0)."""
+    history = np.concatenate([x0[1:][::-1], y[:T]])  # y_{1-N} .. y_{T-1}, oldest first
+    cols = [history[N - 1 - j: N - 1 - j + T] for j in range(N)]  # column j: y_{t-1-j}
+    return np.stack(cols, axis=1)
+
+
+def estimate_offline(basis: Basis, law: EstimatorLaw, y, u, g, initial, *, x0=None,
+                     name: str = "estimate") -> EstimationResult:
+    """Run the estimator over recorded data: no plant, no controller.
+
+    For t = 1..T the law updates with chi_{t-1} = [phi(x_{t-1}), u_{t-1}] (18), g_t and
+    y_t, exactly as the closed loop does (docs/conventions.md); at t = 0 there is no update.
+    The basis's Function phi (2) is mapped over the recorded regressors and the law's step
+    Function accumulated over time, both by CasADi: the result equals the estimates of a
+    :func:`symadapt.simulate` run fed its own y, u, g, bit for bit.
+
+    Parameters
+    ----------
+    basis : Basis
+        The basis phi of the model (2).
+    law : EstimatorLaw
+        The law (``law.d == basis.d``): the paper's :class:`~symadapt.AdaptiveLaw`, a
+        baseline estimator of :mod:`symadapt.baselines.laws` (RLS, gradient, ...) or your
+        own.
+    y, u, g : array_like
+        The recorded outputs y_t, controls u_t and bounds g_t >= 0 for t = 0..T (one
+        length; u_T and g_0 enter only the diagnostics of t = 0 and nothing, as in a run).
+    initial : array_like
+        The initial estimate [theta, b, D, eps] (b != 0, D >= 0, eps >= 0), or the law's
+        full state.
+    x0 : array_like, optional
+        The past outputs [y_0, y_{-1}, ..., y_{1-N}] as in :func:`symadapt.simulate`; y_0 is
+        ``y[0]``, so only ``x0[1:]`` is read (default zeros).
+    name : str
+        A name for titles of figures of the result.
+
+    Returns
+    -------
+    EstimationResult
+        The estimates and diagnostics for t = 0..T; an estimate that becomes non-finite (a
+        printed variant diverging) stops there (``diverged_at``).
+
+    Raises
+    ------
+    ParameterTypeError
+        ``basis`` is not a Basis, ``law`` not an EstimatorLaw, or data / ``initial`` / ``x0``
+        not real arrays.
+    ShapeError
+        ``law.d != basis.d``; ``y``, ``u``, ``g`` not 1-D arrays of one length; ``initial``
+        or ``x0`` of the wrong length.
+    NonFiniteError
+        NaN or infinity in the data, ``initial`` or ``x0`` (the message names the index).
+    ValidationError
+        Some g_t < 0; ``initial`` with b_0 = 0, D_0 < 0 or eps_0 < 0.
+
+    Examples
+    --------
+    >>> import symadapt as sa
+    >>> from symadapt.baselines.laws import RLS
+    >>> ex = sa.paper_example(steps=30)
+    >>> r = sa.simulate(ex.plant, ex.law, ex.scenario, ex.initial)
+    >>> est = sa.estimate_offline(ex.plant.basis, RLS(1), r.y, r.u, r.g, ex.initial)
+    >>> est.estimate.shape       # [theta, b, D, eps] and the 4 entries of RLS's covariance
+    (31, 8)
+    """
+    ctrl = Controller(basis, law)  # checks basis, law and their d
+    y, u, g = recorded_data(y, u, g)
+    p0 = law.check_initial(initial)
+    x0 = val.past_outputs("x0", x0, basis.N)
+    if not isinstance(name, str):
+        raise ValidationError("name", "a string", name)
+    T, NE, d = y.size - 1, ctrl.n_estimate, basis.d
+    start = law.initial_function()(estimate=p0, g=g[0])
+    est = np.empty((T + 1, NE))
+    est[0] = p0
+    diag = {k: np.empty(T + 1) for k in DIAGNOSTICS}
+    for k in INITIAL_DIAGNOSTICS:
+        diag[k][0] = float(start[k])
+    diag["ebar"][0] = np.nan  # there is no chi_{-1}
+    if T > 0:
+        X = _past(y, x0, basis.N, T)
+        phi = np.array(basis.function.map(T)(X.T)).reshape(d, T)  # phi(x_{t-1}), t = 1..T   (2)
+        chi = np.vstack([phi, u[None, :T]])  # chi_{t-1} = [phi(x_{t-1}), u_{t-1}]   (18)
+        F = law.casadi_function().mapaccum(f"{law.function_name}_offline", T, 1)
+        out = dict(zip(EXPRESSION_KEYS, F(p0, chi, g[None, 1:], y[None, 1:])))
+        est[1:] = np.array(out["estimate_next"]).T
+        for k in DIAGNOSTICS:
+            diag[k][1:] = np.array(out[k]).ravel()
+    bad = ~np.isfinite(est).all(axis=1)
+    stop = int(np.argmax(bad)) if bad.any() else None
+    n = T + 1 if stop is None else stop
+    return EstimationResult(
+        t=np.arange(n), y=y[:n], u=u[:n], g=g[:n], estimate=est[:n], gamma=diag["gamma"][:n],
+        ebar=diag["ebar"][:n], f0=diag["f0"][:n], D0=diag["D0"][:n], active=diag["active"][:n].astype(bool),
+        d=d, T=T, diverged_at=stop, name=name)
