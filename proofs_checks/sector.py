@@ -126,7 +126,8 @@ def sector_constants(basis: sa.Basis, *, seed: int = 0, prove: bool = True) -> S
     t0 = time.perf_counter()
     g, smp = _growth.measure_growth(basis, seed=seed)
     pts, vals = smp.points, smp.values
-    nphi = np.linalg.norm(vals, axis=1)
+    with np.errstate(over="ignore", invalid="ignore"):
+        nphi = np.linalg.norm(vals, axis=1)
     nx = np.linalg.norm(pts, axis=1)
     beta, beta_sym = g.beta, g.beta_symbolic
     if not g.finite:

@@ -197,7 +197,8 @@ def numeric_exponent(samples: GrowthSamples) -> float:
     float
         The exponent, inf when phi is not finite (or zero) on those radii.
     """
-    nphi = np.linalg.norm(samples.values, axis=1)
+    with np.errstate(over="ignore", invalid="ignore"):
+        nphi = np.linalg.norm(samples.values, axis=1)
     radii = samples.radii
     per_r = nphi[1:].reshape(samples.directions.shape[0], radii.size).max(axis=0)
     sel = radii >= R_MAX / 100

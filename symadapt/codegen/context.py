@@ -139,9 +139,32 @@ def _extra_init(law, what: What, suffix: str) -> str:
 
 def _example_plant(basis) -> tuple[str, str]:
     """The plant the controller example simulates (C expression in x, u) and its description."""
-    if basis is not None and basis.name == "paper":
+    if _is_paper(basis):
         return "-0.5 * x * x * x / (1.0 + x * x) + 4.0 * u", "the Section 5 example, theta = -0.5, b = 4"
     return "0.5 * x + 2.0 * u", "a stable linear stand-in, y_t = 0.5 y_{t-1} + 2 u_{t-1}"
+
+
+def _is_paper(basis) -> bool:
+    return basis is not None and basis.name == "paper"
+
+
+def _c_text(text: str) -> str:
+    """``text`` safe inside a C string literal that is a printf format."""
+    return text.replace("\\", "/").replace('"', "'").replace("%", "%%")
+
+
+def _growth(code) -> dict[str, str]:
+    """The example's placeholders that depend on the basis' growth (C1) / (C2) (:mod:`symadapt.growth`)."""
+    from ..growth import Condition, growth
+
+    ctrl = code.what is What.CONTROLLER
+    c2 = ctrl and growth(code.basis).condition is Condition.C2
+    detail = growth(code.basis).detail if ctrl else ""
+    # the Section 5 start for its own basis; elsewhere theta_0 = 0, no nonlinearity assumed yet
+    theta0 = "1.5" if _is_paper(code.basis) else "0.0"
+    return dict(if_c2=guard(c2), basis_name=_c_text(code.basis.name) if code.basis is not None else "",
+                growth_detail=_c_text(detail), fail_exit="0" if c2 else "1", theta0=theta0, theta0_text=theta0,
+                invalid_text="g < 0, or b = 0: the control (11) would divide by zero" if ctrl else "g < 0")
 
 
 def context(code, kernel_c: str, kernels: list[Kernel], casadi_version: str) -> dict[str, str]:
@@ -199,7 +222,7 @@ def context(code, kernel_c: str, kernels: list[Kernel], casadi_version: str) -> 
         function_names=", ".join(f.name() for f in code.functions), sizes=sizes, state_fields=state,
         n_state=str(n_state), state_bytes=str(n_state * size_real),
         work_note=f"a work array of {stack * size_real} bytes and " if stack else "",
-        overflow_limit=_OVERFLOW[precision], libm_note=libm,
+        overflow_limit=_OVERFLOW[precision], libm_note=libm, **_growth(code),
     )
     if ctrl:
         step, init = kernels

@@ -12,6 +12,7 @@ from ..basis import Basis
 from ..controller import Controller
 from ..errors import ParameterTypeError, ShapeError, ValidationError
 from ..gain import GainPolicy
+from ..growth import warn_if_not_c1
 from ..law import AdaptiveLaw, EstimatorLaw, Variant
 from .context import context
 from .kernel import kernel_source
@@ -205,6 +206,12 @@ def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precis
         ``gain`` or ``variant`` given with ``law``.
     ShapeError
         ``d``, the basis' d and the law's d disagree.
+
+    Warns
+    -----
+    GrowthWarning
+        Once per basis, when the basis is not (C1) (:mod:`symadapt.growth`); the controller's
+        example then explains (C2) and decodes the status of a step that cannot be computed.
     """
     prefix = validate_prefix(prefix)
     precision = enum_member("precision", precision, Precision)
@@ -220,6 +227,8 @@ def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precis
     if out.exists() and not out.is_dir():
         raise ValidationError("out_dir", "a directory (or a path to create one)", str(out))
     d, basis = _resolve(d, basis, what)
+    if basis is not None:
+        warn_if_not_c1(basis)  # (C2): the example says so, and the paper's stability result does not apply
     if law is None:
         law = AdaptiveLaw(d, variant=variant, gain=gain)
     if what is What.UPDATE:

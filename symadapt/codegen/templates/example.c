@@ -39,4 +39,23 @@ static @{prefix}_real wild(unsigned long *s)
     return (@{prefix}_real)(mant * 10.0);
 }
 
+/* The status bits of @{prefix}_step and @{prefix}_control_init, decoded (see @{prefix}.h). */
+static void print_status(long t, int status)
+{
+    printf("step %ld not computed:", t);
+    if (status & @{PREFIX}_STATUS_NONFINITE_INPUT) {
+        printf(" NONFINITE_INPUT (an input, state or argument, is NaN or +-inf);");
+    }
+    if (status & @{PREFIX}_STATUS_INVALID_INPUT) {
+        printf(" INVALID_INPUT (@{invalid_text});");
+    }
+    if (status & @{PREFIX}_STATUS_OVERFLOW) {
+        printf(" OVERFLOW (finite inputs, but a result or ||w_t||^2 (20) is not finite);");
+    }
+@{if_controller}    if (status & @{PREFIX}_STATUS_SINGULAR) {
+@{if_controller}        printf(" SINGULAR (b_t = 0 after the update: the control (11) is undefined);");
+@{if_controller}    }
+    printf(" every output is NaN\n");
+}
+
 @{main}

@@ -23,7 +23,7 @@ int main(int argc, char **argv)
         }
         status = @{prefix}_step(&s, chi, 0.0@{f}, y, &s, &diag);
         if (status != @{PREFIX}_OK) {
-            printf("step %ld: status %d\n", t, status);
+            print_status(t, status);
             return 1;
         }
         moves += diag.active;
