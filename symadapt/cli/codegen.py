@@ -5,10 +5,11 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import warnings
 from pathlib import Path
 
 from ..codegen import Precision, What, generate
-from ..errors import SymadaptError
+from ..errors import ShapeError, SymadaptError, SymadaptWarning, ValidationError
 from ..law import Variant
 from ..registry import BASES, GAINS
 
@@ -21,22 +22,27 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser : argparse.ArgumentParser
         The subcommand's parser.
     """
-    parser.add_argument("--out", required=True, metavar="DIR", help="output directory")
-    parser.add_argument("--prefix", default="symadapt", help="prefix of every C symbol (default symadapt)")
+    parser.add_argument("--out", required=True, metavar="DIR", help="output directory (required; created if missing)")
+    parser.add_argument("--prefix", default="symadapt",
+                        help="prefix of every C symbol, NAME_step, NAME_state, ... (default symadapt)")
     parser.add_argument("--precision", choices=[p.value for p in Precision], default="double",
                         help="floating-point type of the generated code (default double)")
     parser.add_argument("--what", choices=[w.value for w in What], default="update",
-                        help="update: the law (15)-(24); controller: law + control (11) (default update)")
-    parser.add_argument("--d", type=int, default=None, help="number of basis functions (update law; default 1)")
+                        help="update: the law (15)-(24) on a given chi_{t-1}; controller: law + control (11), "
+                        "with the basis phi inside (default update)")
+    parser.add_argument("--d", type=int, default=None,
+                        help="number of basis functions of the update law (default 1; with --what controller "
+                        "the basis sets d)")
     parser.add_argument("--basis", default=None,
                         help=BASES.spellings().replace(", ", " | ").replace(" or ", " | ")
-                        + " (controller; default paper)")
+                        + " (--what controller only; default paper)")
     parser.add_argument("--gain", default="avoid",
-                        help=GAINS.spellings().replace(", ", " | ").replace(" or ", " | ") + " (default avoid)")
+                        help=GAINS.spellings().replace(", ", " | ").replace(" or ", " | ")
+                        + " (gain policy (25); default avoid = avoid:1,0.1,1.9,0.5)")
     parser.add_argument("--variant", choices=[m.value for m in Variant], default=Variant.CORRECTED.value,
-                        help="law variant (default corrected)")
+                        help="law variant of (15) and (22)-(24) (default corrected)")
     parser.add_argument("--json", default=None, metavar="PATH",
-                        help="also write a JSON summary (files, prefix, precision, d, law) here")
+                        help="also write a JSON summary (files, prefix, precision, d, law) here (default: none)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -50,16 +56,28 @@ def run(args: argparse.Namespace) -> int:
     Returns
     -------
     int
-        The exit code: 0 on success, 2 for a bad argument or input (one line on stderr).
+        The exit code: 0 on success, 2 for a bad argument or input (one line on stderr),
+        also for ``--basis`` with ``--what update``. Warnings (a (C2) basis) are one line on
+        stderr each.
     """
     try:
-        code = generate(args.out, prefix=args.prefix, precision=Precision(args.precision),
-                        what=What(args.what), d=args.d,
-                        basis=BASES.parse(args.basis) if args.basis else None,
-                        gain=GAINS.parse(args.gain), variant=Variant(args.variant))
+        basis = BASES.parse(args.basis) if args.basis else None
+        if basis is not None and What(args.what) is What.UPDATE:
+            if args.d is not None and args.d != basis.d:
+                raise ShapeError("d", f"d equal to the basis' d = {basis.d}", args.d)
+            raise ValidationError("--basis", "no basis with --what update (the update law takes chi_{t-1} = "
+                                  "[phi(x_{t-1}), u_{t-1}] from the caller: give --d N, or --what controller for "
+                                  "the controller with phi inside)", args.basis)
+        with warnings.catch_warnings(record=True) as notes:
+            warnings.simplefilter("always", SymadaptWarning)
+            code = generate(args.out, prefix=args.prefix, precision=Precision(args.precision),
+                            what=What(args.what), d=args.d, basis=basis,
+                            gain=GAINS.parse(args.gain), variant=Variant(args.variant))
     except SymadaptError as exc:
         print(f"symadapt codegen: {exc}", file=sys.stderr)
         return 2
+    for note in notes:  # a (C2) basis: one line, the generated example explains it too
+        print(f"symadapt codegen: warning: {note.message}", file=sys.stderr)
     for path in code.files:
         print(path)
     if args.json:
