@@ -1,7 +1,18 @@
-"""Figures 1-3 of the paper (PNG, rendered with matplotlib's Agg canvas).
+"""Figures of a run or an estimate, for any plant: output and control, parameter estimates,
+bound estimates (Figures 1-3 of the paper for its Section 5 example).
 
-Figures are built on ``matplotlib.figure.Figure`` directly, not through pyplot, so they do
-not touch the global backend (a notebook keeps its inline backend) and are thread-safe.
+Every function returns a ``matplotlib.figure.Figure`` built directly, not through pyplot, so
+it touches no global backend (a notebook keeps its inline backend; Jupyter displays the
+returned Figure) and is thread-safe; saving is the caller's choice (:func:`save`,
+``fig.savefig``). Titles come from the result's ``name`` (the plant's name for a
+:class:`~symadapt.SimulationResult`); only :func:`paper_figures`, the reproduction of the
+paper, titles them "Fig. 1" to "Fig. 3". Each estimate has one colour, and its true value,
+when known, is a dotted line of the same colour.
+
+The functions read ``t``, ``y``, ``u``, ``ystar`` (may be None), ``theta``, ``b``, ``D``,
+``eps``, ``d``, ``estimate``, ``diverged_at``, ``true_vector`` and ``name``: a
+:class:`~symadapt.SimulationResult`, an :class:`~symadapt.EstimationResult` (offline, or
+the history of an :class:`~symadapt.AdaptiveController`) or ``BatchResult.run(i)``.
 """
 
 from __future__ import annotations
@@ -12,7 +23,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from .results import SimulationResult
+from . import _validate as val
 
 
 def new_figure(nrows: int = 1, *, figsize=(7, 4), sharex: bool = False):
@@ -39,109 +50,189 @@ def new_figure(nrows: int = 1, *, figsize=(7, 4), sharex: bool = False):
     return fig, fig.subplots(nrows, 1, sharex=sharex)
 
 
-def _finish(fig, path):
-    fig.tight_layout()
+def save(fig: Figure, path, *, dpi: int = 120) -> Path:
+    """Write ``fig`` to ``path`` (format from the suffix).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        A figure of this module (or any Figure).
+    path : str or os.PathLike
+        The image file (overwritten).
+    dpi : int
+        Resolution.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
     path = Path(path)
-    fig.savefig(path, dpi=120)
+    fig.savefig(path, dpi=dpi)
     return path
 
 
-def figure1(result: SimulationResult, path) -> Path:
-    """Fig. 1: plant output y_t with y* (upper) and control input u_t (lower).
+def _true(result, true) -> np.ndarray | None:
+    """The true [theta, b, D, eps]: ``true`` when given (checked), else the result's, else None."""
+    if true is None:
+        return getattr(result, "true_vector", None)
+    return val.finite_array("true", true, shape=(result.d + 3,))
 
-    When the run diverged the upper axes carry a red note "diverged at t = k"; otherwise, when
-    some |estimate| exceeds 1e6, the upper y axis is symlog.
+
+def _title(result, title: str | None, what: str) -> str:
+    return title if title is not None else f"{getattr(result, 'name', 'run')}: {what}"
+
+
+def _theta_label(d: int, i: int) -> str:
+    return r"$\theta_t$" if d == 1 else rf"$\theta_{{{i + 1},t}}$"
+
+
+def output_figure(result, *, title: str | None = None) -> Figure:
+    """Output y_t with the set-point y*_t (when known), and the control u_t.
 
     Parameters
     ----------
-    result : SimulationResult
-        The run.
-    path : str or os.PathLike
-        The image file to write (format from its suffix, 120 dpi).
+    result : SimulationResult or EstimationResult
+        The run or the recorded data.
+    title : str, optional
+        The figure's title (default ``"<name>: output and control"``).
 
     Returns
     -------
-    pathlib.Path
-        ``path``.
+    matplotlib.figure.Figure
+        Two axes sharing t; a run that stopped carries a red note "stopped at t = k".
     """
     fig, (ax1, ax2) = new_figure(2, figsize=(7, 5), sharex=True)
-    ax1.plot(result.t, result.y, label="$y_t$")
-    ax1.step(result.t, result.ystar, "k--", where="post", lw=1, label="$y^*$")
-    ax1.set_ylabel("output")
+    ax1.plot(result.t, result.y, color="C0", label="$y_t$")
+    if getattr(result, "ystar", None) is not None:
+        ax1.step(result.t, result.ystar, "k--", where="post", lw=1, label="$y^*_t$")
+    ax1.set_ylabel("output $y_t$")
     ax1.legend(loc="best")
     ax2.plot(result.t, result.u, color="C1", label="$u_t$")
-    ax2.set_ylabel("control")
+    ax2.set_ylabel("control $u_t$")
     ax2.set_xlabel("t")
     ax2.legend(loc="best")
-    _diverged_note(ax1, result)
-    fig.suptitle("Fig. 1: plant output and control input")
-    return _finish(fig, path)
+    _stopped_note(ax1, result)
+    fig.suptitle(_title(result, title, "output and control"))
+    fig.tight_layout()
+    return fig
 
 
-def figure2(result: SimulationResult, path) -> Path:
-    """Fig. 2: parameter estimates b_t and theta_t, with the true values (dotted) when known.
-
-    When the run diverged the axes carry a red note "diverged at t = k"; otherwise, when
-    some |estimate| exceeds 1e6, the y axis is symlog.
+def parameter_figure(result, *, true=None, title: str | None = None) -> Figure:
+    """The parameter estimates theta_t (each entry) and b_t, each with its true value (dotted, same colour).
 
     Parameters
     ----------
-    result : SimulationResult
-        The run; its ``true_vector`` gives the true b and theta.
-    path : str or os.PathLike
-        The image file to write (format from its suffix, 120 dpi).
+    result : SimulationResult or EstimationResult
+        The run or the estimate.
+    true : array_like, optional
+        True [theta, b, D, eps] (default: the result's ``true_vector``, known for a
+        simulated run with known bounds; no reference lines when None).
+    title : str, optional
+        The figure's title (default ``"<name>: parameter estimates"``).
 
     Returns
     -------
-    pathlib.Path
-        ``path``.
+    matplotlib.figure.Figure
+        One axes; the y axis is symlog when some |estimate| exceeds 1e6.
+
+    Raises
+    ------
+    ShapeError, NonFiniteError, ParameterTypeError
+        ``true`` is not a finite vector of length d + 3.
     """
-    fig, ax = new_figure()
-    ax.plot(result.t, result.b, label="$b_t$")
-    for i in range(result.d):
-        ax.plot(result.t, result.theta[:, i], label=r"$\theta_t$" if result.d == 1 else rf"$\theta_{{{i + 1},t}}$")
-    if result.true_vector is not None:
-        tv = result.true_vector
-        ax.axhline(tv[result.d], color="C0", ls=":", lw=1, label="true $b$")
-        for i in range(result.d):
-            ax.axhline(tv[i], color="C1", ls=":", lw=1, label=r"true $\theta$" if i == 0 else None)
+    tv, d = _true(result, true), result.d
+    fig, ax = new_figure(figsize=(7, 4.2))
+    series = [(_theta_label(d, i), result.theta[:, i], None if tv is None else tv[i]) for i in range(d)]
+    series.append(("$b_t$", result.b, None if tv is None else tv[d]))
+    for k, (label, values, truth) in enumerate(series):
+        colour = f"C{k % 10}"
+        ax.plot(result.t, values, color=colour, label=label)
+        if truth is not None:
+            ax.axhline(truth, color=colour, ls=":", lw=1.2, label="true " + label.replace("_t", "").replace(",t}", "}"))
+    ax.set_ylabel("parameter estimate")
     ax.set_xlabel("t")
-    ax.legend(loc="best")
-    _diverged_note(ax, result)
-    fig.suptitle(r"Fig. 2: parameter estimates $b_t$ and $\theta_t$")
-    return _finish(fig, path)
+    ax.legend(loc="best", ncol=2 if len(series) > 3 else 1, fontsize="small")
+    _stopped_note(ax, result)
+    fig.suptitle(_title(result, title, r"parameter estimates $\theta_t$, $b_t$"))
+    fig.tight_layout()
+    return fig
 
 
-def figure3(result: SimulationResult, path) -> Path:
-    """Fig. 3: bound estimates eps_t (solid) and D_t (dotted), (23)-(24).
-
-    When the run diverged the axes carry a red note "diverged at t = k"; otherwise, when
-    some |estimate| exceeds 1e6, the y axis is symlog.
+def bound_figure(result, *, true=None, title: str | None = None) -> Figure:
+    """The bound estimates eps_t and D_t (23)-(24), each with its true bound (dotted, same colour).
 
     Parameters
     ----------
-    result : SimulationResult
-        The run.
-    path : str or os.PathLike
-        The image file to write (format from its suffix, 120 dpi).
+    result : SimulationResult or EstimationResult
+        The run or the estimate.
+    true : array_like, optional
+        True [theta, b, D, eps] (default: the result's ``true_vector``; no reference lines
+        when None).
+    title : str, optional
+        The figure's title (default ``"<name>: bound estimates"``).
 
     Returns
     -------
-    pathlib.Path
-        ``path``.
+    matplotlib.figure.Figure
+        One axes.
+
+    Raises
+    ------
+    ShapeError, NonFiniteError, ParameterTypeError
+        ``true`` is not a finite vector of length d + 3.
     """
+    tv, d = _true(result, true), result.d
     fig, ax = new_figure()
-    ax.plot(result.t, result.eps, "-", label=r"$\varepsilon_t$")
-    ax.plot(result.t, result.D, ":", label="$D_t$")
+    for colour, label, values, truth in (("C0", r"$\varepsilon_t$", result.eps, None if tv is None else tv[d + 2]),
+                                         ("C1", "$D_t$", result.D, None if tv is None else tv[d + 1])):
+        ax.plot(result.t, values, color=colour, label=label)
+        if truth is not None:
+            ax.axhline(truth, color=colour, ls=":", lw=1.2, label="true " + label.replace("_t", ""))
+    ax.set_ylabel("bound estimate")
     ax.set_xlabel("t")
     ax.legend(loc="best")
-    _diverged_note(ax, result)
-    fig.suptitle(r"Fig. 3: estimates $\varepsilon_t$ and $D_t$")
-    return _finish(fig, path)
+    _stopped_note(ax, result)
+    fig.suptitle(_title(result, title, r"bound estimates $\varepsilon_t$, $D_t$"))
+    fig.tight_layout()
+    return fig
 
 
-def paper_figures(result: SimulationResult, out_dir) -> list[Path]:
-    """Figures 1-3 of a run as ``fig1.png``, ``fig2.png``, ``fig3.png`` in ``out_dir``.
+def figures(result, *, true=None) -> list[Figure]:
+    """:func:`output_figure`, :func:`parameter_figure` and :func:`bound_figure` of one result.
+
+    Parameters
+    ----------
+    result : SimulationResult or EstimationResult
+        The run or the estimate.
+    true : array_like, optional
+        True [theta, b, D, eps] for the reference lines (default: the result's).
+
+    Returns
+    -------
+    list of matplotlib.figure.Figure
+        The three figures, in that order.
+    """
+    return [output_figure(result), parameter_figure(result, true=true), bound_figure(result, true=true)]
+
+
+def figure1(result) -> Figure:
+    """Fig. 1 of the paper: :func:`output_figure` titled "Fig. 1: plant output and control input"."""
+    return output_figure(result, title="Fig. 1: plant output and control input")
+
+
+def figure2(result) -> Figure:
+    """Fig. 2 of the paper: :func:`parameter_figure` titled "Fig. 2: parameter estimates b_t and theta_t"."""
+    return parameter_figure(result, title=r"Fig. 2: parameter estimates $b_t$ and $\theta_t$")
+
+
+def figure3(result) -> Figure:
+    r"""Fig. 3 of the paper: :func:`bound_figure` titled "Fig. 3: estimates eps_t and D_t"."""
+    return bound_figure(result, title=r"Fig. 3: estimates $\varepsilon_t$ and $D_t$")
+
+
+def paper_figures(result, out_dir) -> list[Path]:
+    """Figures 1-3 of a run as ``fig1.png``, ``fig2.png``, ``fig3.png`` in ``out_dir`` (the paper's titles).
 
     Parameters
     ----------
@@ -168,13 +259,11 @@ def paper_figures(result: SimulationResult, out_dir) -> list[Path]:
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    return [figure1(result, out / "fig1.png"), figure2(result, out / "fig2.png"),
-            figure3(result, out / "fig3.png")]
+    return [save(fig(result), out / f"fig{i}.png") for i, fig in enumerate((figure1, figure2, figure3), 1)]
 
 
-def _diverged_note(ax, result):
+def _stopped_note(ax, result):
     if result.diverged_at is not None:
-        ax.text(0.02, 0.95, f"diverged at t = {result.diverged_at}", transform=ax.transAxes,
-                va="top", color="red")
-    elif np.nanmax(np.abs(result.estimate)) > 1e6:
+        ax.text(0.02, 0.95, f"stopped at t = {result.diverged_at}", transform=ax.transAxes, va="top", color="red")
+    elif result.estimate.size and np.nanmax(np.abs(result.estimate)) > 1e6:
         ax.set_yscale("symlog")
