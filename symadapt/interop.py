@@ -10,7 +10,14 @@ builds that array from a Scenario and :func:`response` runs the whole thing, rep
 For the separate systems: :func:`plant_nlsys` has state x_k and inputs (u_k, v_{k+1},
 Delta_{k+1}) and output y_k = x_k[0] (strictly proper); :func:`controller_nlsys` has inputs
 (y_k, y*_k, g_k), output u_k (with feedthrough) and estimate_k, and a start flag in its state so
-that, as docs/conventions.md states, there is no update at k = 0. Every system wraps the
+that, as docs/conventions.md states, there is no update at k = 0.
+
+The two closed-loop forms take the same inputs in the same order, :data:`INPUTS` =
+(ystar, v, Delta, g), and give the same outputs (y, u, the law's state). They differ in the
+time of ystar and g only: :func:`to_nlsys` reads the signals of step k+1 in column k,
+:func:`interconnected` reads y*_k and g_k (and v_{k+1}, Delta_{k+1}); build the input array with
+the helper of the form (:func:`closed_loop_inputs`, :func:`interconnected_inputs`), or with
+:func:`inputs`, which picks it from the system. Every system wraps the
 Functions of :class:`symadapt.controller.ClosedLoop` / :class:`~symadapt.controller.Controller`;
 none assembles a loop of its own.
 """
@@ -27,6 +34,9 @@ from .controller import STEP_OUTPUTS, closed_loop
 from .law.protocol import EstimatorLaw
 from .plant import Plant
 from .signals import Scenario
+
+#: the inputs of both closed-loop forms, in order (:func:`to_nlsys`, :func:`interconnected`)
+INPUTS = ("ystar", "v", "Delta", "g")
 
 
 def _estimate_names(law) -> list[str]:
@@ -81,7 +91,7 @@ def to_nlsys(plant: Plant, law: EstimatorLaw, *,
         return np.concatenate([[xs[ne], xs[ne + N]], xs[:ne]])
 
     states = _estimate_names(law) + [f"x[{j}]" for j in range(N)] + ["u"]
-    return control.nlsys(update, output, inputs=["ystar", "v", "Delta", "g"],
+    return control.nlsys(update, output, inputs=list(INPUTS),
                          outputs=["y", "u"] + _estimate_names(law), states=states, dt=1, name=name)
 
 
@@ -335,8 +345,9 @@ def controller_initial_state(plant: Plant, law: EstimatorLaw, initial, *, x0=Non
 
 
 def interconnected(plant: Plant, law: EstimatorLaw) -> control.InterconnectedSystem:
-    """plant_nlsys and controller_nlsys connected (y -> controller, u -> plant). Inputs:
-    ystar, g (at k), v, Delta (at k+1). Outputs y, u, estimate.
+    """plant_nlsys and controller_nlsys connected (y -> controller, u -> plant). Inputs
+    :data:`INPUTS` (the order of :func:`to_nlsys`): ystar (at k), v, Delta (at k+1), g (at k).
+    Outputs y, u, estimate.
 
     Parameters
     ----------
@@ -362,14 +373,14 @@ def interconnected(plant: Plant, law: EstimatorLaw) -> control.InterconnectedSys
     est = _estimate_names(law)
     return control.interconnect(
         [P, C], connections=[["controller.y", "plant.y"], ["plant.u", "controller.u"]],
-        inplist=["controller.ystar", "controller.g", "plant.v", "plant.Delta"],
-        inputs=["ystar", "g", "v", "Delta"],
+        inplist=["controller.ystar", "plant.v", "plant.Delta", "controller.g"],
+        inputs=list(INPUTS),
         outlist=["plant.y", "controller.u"] + [f"controller.{n}" for n in est],
         outputs=["y", "u"] + est, dt=1, name="symadapt_interconnected")
 
 
 def interconnected_inputs(scenario: Scenario) -> np.ndarray:
-    """The (4, T+1) input array for :func:`interconnected`: ystar_k, g_k, v_{k+1}, Delta_{k+1}.
+    """The (4, T+1) input array for :func:`interconnected`: ystar_k, v_{k+1}, Delta_{k+1}, g_k.
 
     In the last column v and Delta repeat their values at T (unused).
 
@@ -381,10 +392,40 @@ def interconnected_inputs(scenario: Scenario) -> np.ndarray:
     Returns
     -------
     numpy.ndarray
-        Rows ystar, g, v, Delta.
+        Rows ystar, v, Delta, g (:data:`INPUTS`).
     """
     nxt = lambda a: np.concatenate([a[1:], a[-1:]])  # noqa: E731
-    return np.stack([scenario.ystar, scenario.g, nxt(scenario.v), nxt(scenario.Delta)])
+    return np.stack([scenario.ystar, nxt(scenario.v), nxt(scenario.Delta), scenario.g])
+
+
+def inputs(system, scenario: Scenario) -> np.ndarray:
+    """The input array of ``scenario`` for either closed-loop form: :func:`closed_loop_inputs`
+    for a system of :func:`to_nlsys`, :func:`interconnected_inputs` for one of :func:`interconnected`.
+
+    Parameters
+    ----------
+    system : control.NonlinearIOSystem or control.InterconnectedSystem
+        A system built by :func:`to_nlsys` or :func:`interconnected`.
+    scenario : Scenario
+        The signals.
+
+    Returns
+    -------
+    numpy.ndarray
+        (4, T+1), rows :data:`INPUTS`, each at the time the system reads it.
+
+    Raises
+    ------
+    ParameterTypeError
+        ``system`` is neither form.
+    """
+    from .errors import ParameterTypeError
+
+    if isinstance(system, control.InterconnectedSystem) and system.name == "symadapt_interconnected":
+        return interconnected_inputs(scenario)
+    if isinstance(system, control.NonlinearIOSystem) and list(system.input_labels) == list(INPUTS):
+        return closed_loop_inputs(scenario)
+    raise ParameterTypeError("system", "a system of symadapt.interop.to_nlsys or interconnected", system)
 
 
 def interconnected_initial_state(plant: Plant, law: EstimatorLaw, initial, *, x0=None) -> np.ndarray:
