@@ -6,6 +6,7 @@ python-control systems are derived from them. docs/architecture.md maps the modu
 docs/conventions.md states the conventions outside code relies on.
 """
 
+from ._version import __version__
 from .basis import Basis
 from .controller import ClosedLoop, Controller
 from .errors import (
@@ -29,8 +30,6 @@ from .plant import Plant
 from .results import Backend, BatchResult, SimulationResult
 from .signals import Scenario, ScenarioBatch
 from .simulation import simulate, simulate_batch
-
-__version__ = "0.1.0"
 
 __all__ = [
     "AdaptiveController", "AdaptiveLaw", "Backend", "Basis", "BatchResult", "ClosedLoop", "CompilerUnavailable",

@@ -2,8 +2,9 @@
 
 Each subcommand lives in its own module exposing ``configure(parser)`` (adds arguments)
 and ``run(args) -> int`` (the exit code): :mod:`symadapt.cli.paper`,
-:mod:`symadapt.cli.codegen`, :mod:`symadapt.cli.campaign` (``campaign`` and ``compare``)
-and ``proofs_checks.cli`` (``check``). This module only dispatches.
+:mod:`symadapt.cli.codegen`, :mod:`symadapt.cli.campaign` (``campaign`` and ``compare``),
+:mod:`symadapt.cli.estimate` and ``proofs_checks.cli`` (``check``). This module only
+dispatches (and answers ``--version``).
 """
 
 from __future__ import annotations
@@ -19,7 +20,20 @@ SUBCOMMANDS = {
     "codegen": ("symadapt.cli.codegen", "generate the update law (or controller step) as embedded C"),
     "campaign": ("symadapt.cli.campaign", "run a Monte Carlo campaign from a TOML config"),
     "compare": ("symadapt.cli.campaign", "compare every law and baseline on built-in scenarios"),
+    "estimate": ("symadapt.cli.estimate", "run the estimator over recorded data (CSV); write estimates and figures"),
 }
+
+
+def _version() -> str:
+    """The installed distribution's version (the package's ``__version__`` when not installed)."""
+    try:
+        from importlib.metadata import PackageNotFoundError, version
+
+        return version("symadapt")
+    except PackageNotFoundError:
+        from .._version import __version__
+
+        return __version__
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -32,6 +46,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="symadapt",
         description="Singularity-free adaptive control of nonlinear discrete-time systems.")
+    parser.add_argument("--version", action="version", version=f"symadapt {_version()}",
+                        help="print the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, (module, help_text) in SUBCOMMANDS.items():
         p = sub.add_parser(name, help=help_text, description=help_text)
