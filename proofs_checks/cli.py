@@ -71,12 +71,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
         action="append",
         dest="claims",
         metavar="ID",
-        help="only these claim ids (repeatable): " + ", ".join(BY_ID),
+        help="only these claim ids (repeatable): " + ", ".join(BY_ID) + " (default: every claim)",
     )
-    parser.add_argument("--json", metavar="PATH", help="write the report as JSON")
-    parser.add_argument("--markdown", metavar="PATH", help="write the report as a Markdown table")
-    parser.add_argument("--quick", action="store_true", help="shorter trajectories and Monte Carlo runs")
-    parser.add_argument("--quiet", action="store_true", help="no per-claim progress lines")
+    parser.add_argument("--json", metavar="PATH", help="write the report as JSON (default: none)")
+    parser.add_argument("--markdown", metavar="PATH", help="write the report as a Markdown table (default: none)")
+    parser.add_argument("--quick", action="store_true",
+                        help="shorter trajectories and Monte Carlo runs (default: full length)")
+    parser.add_argument("--quiet", action="store_true", help="no per-claim progress lines (default: shown)")
 
 
 def run(args: argparse.Namespace) -> int:

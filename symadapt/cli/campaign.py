@@ -14,19 +14,21 @@ def _executor_args(parser):
         "--executor",
         choices=[k.value for k in ExecutorKind],
         default=None,
-        help="where runs execute: process (default), thread, dask, serial",
+        help="where runs execute: process, thread, dask, serial (default process; dask with --scheduler)",
     )
     parser.add_argument("--workers", type=int, default=None, help="worker count (default: all cores)")
     parser.add_argument(
         "--scheduler",
         metavar="ADDRESS",
         default=None,
-        help="Dask scheduler address (implies --executor dask)",
+        help="Dask scheduler address, implies --executor dask (default: none, a local cluster for dask)",
     )
-    parser.add_argument("--out", default=None, help="output directory for CSV/JSON/PNG")
-    parser.add_argument("--json", metavar="PATH", default=None, help="write the per-cell summary as JSON")
-    parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--out", default=None,
+                        help="output directory for CSV/JSON/PNG (default build/campaign/NAME, build/compare)")
+    parser.add_argument("--json", metavar="PATH", default=None,
+                        help="write the per-cell summary as JSON (default: none)")
+    parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots (default: written)")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar (default: shown on a terminal)")
 
 
 def configure_campaign(parser: argparse.ArgumentParser):
@@ -37,7 +39,7 @@ def configure_campaign(parser: argparse.ArgumentParser):
     parser : argparse.ArgumentParser
         The subcommand's parser.
     """
-    parser.add_argument("config", metavar="CONFIG", help="campaign TOML file (see examples/campaign.toml)")
+    parser.add_argument("config", metavar="CONFIG", help="campaign TOML file (required; see examples/campaign.toml)")
     _executor_args(parser)
 
 
@@ -51,7 +53,7 @@ def configure_compare(parser: argparse.ArgumentParser):
     """
     parser.add_argument("--runs", type=int, default=50, help="runs per cell (default 50)")
     parser.add_argument("--steps", type=int, default=300, help="steps per run (default 300)")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=int, default=0, help="seed of the campaign's signals (default 0)")
     _executor_args(parser)
 
 
