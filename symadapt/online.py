@@ -94,15 +94,17 @@ class StepDiagnostics:
 class _Evaluator:
     """Numeric evaluation of a CasADi Function on fixed float64 arrays, by name.
 
-    ``args[name]`` and ``res[name]`` are arrays of the inputs' and outputs' sizes;
-    :meth:`evaluate` runs the Function on ``args`` into ``res`` through CasADi's
+    ``args[name]`` and ``res[name]`` are arrays of the inputs' and outputs' sizes (those
+    named in ``bind`` are the given arrays, e.g. views of a state buffer, the others are
+    new); :meth:`evaluate` runs the Function on ``args`` into ``res`` through CasADi's
     ``Function.buffer`` (no conversion per call) or, on a CasADi without it, a plain call.
     """
 
-    def __init__(self, fn: cs.Function):
+    def __init__(self, fn: cs.Function, bind: dict | None = None):
+        bind = bind or {}
         self.fn = fn
-        self.args = {fn.name_in(i): np.zeros(fn.nnz_in(i)) for i in range(fn.n_in())}
-        self.res = {fn.name_out(i): np.zeros(fn.nnz_out(i)) for i in range(fn.n_out())}
+        self.args = {n: bind.get(n, np.zeros(fn.nnz_in(i))) for i, n in enumerate(fn.name_in())}
+        self.res = {n: bind.get(n, np.zeros(fn.nnz_out(i))) for i, n in enumerate(fn.name_out())}
         self._eval = None
         if hasattr(fn, "buffer"):
             buf, self._eval = fn.buffer()
@@ -181,8 +183,17 @@ class AdaptiveController:
             raise ValidationError("name", "a string", name)
         self.name = name or f"{basis.name} controller"
         warn_if_not_c1(basis)
-        self._init = _Evaluator(self._ctrl.init_function)
-        self._step = _Evaluator(self._ctrl.step_function)
+        ne, N = self._ctrl.n_estimate, self._ctrl.N
+        # [estimate, x, u]: the layout of the generated C's state struct (x = x_{t-1}, u = u_{t-1});
+        # two buffers, current and next, swapped per step
+        self._bufs = (np.zeros(ne + N + 1), np.zeros(ne + N + 1))
+        self._ptrs = tuple(b.ctypes.data for b in self._bufs)
+        parts = [dict(estimate=b[:ne], x=b[ne:ne + N], u=b[ne + N:]) for b in self._bufs]
+        # step k reads buffer k and writes buffer 1 - k; init writes the estimate's buffer's u
+        self._steps = tuple(_Evaluator(self._ctrl.step_function, dict(
+            parts[k], estimate_next=parts[1 - k]["estimate"], x_next=parts[1 - k]["x"],
+            u_next=parts[1 - k]["u"])) for k in (0, 1))
+        self._inits = tuple(_Evaluator(self._ctrl.init_function, parts[k]) for k in (0, 1))
         self._t0 = law.initial_function()
         self._lib = None
         if self._backend is ControllerBackend.C:
@@ -227,7 +238,9 @@ class AdaptiveController:
     @property
     def last(self) -> StepDiagnostics | None:
         """gamma, ebar, f0, D0, active of the last call (None before the first)."""
-        return self._last
+        if self._t is None:
+            return None
+        return StepDiagnostics(self._t, *self._rows[-1][4:])
 
     @property
     def _state(self) -> np.ndarray:
@@ -235,14 +248,11 @@ class AdaptiveController:
 
     def reset(self) -> None:
         """Back to the initial estimate and ``x0``, before the first call; the history is cleared."""
-        ne, N = self._ctrl.n_estimate, self._ctrl.N
-        # [estimate, x, u]: the layout of the generated C's state struct (x = x_{t-1}, u = u_{t-1})
-        self._bufs = (np.zeros(ne + N + 1), np.zeros(ne + N + 1))  # current and next state, swapped per step
-        self._ptrs = tuple(b.ctypes.data for b in self._bufs)
+        for b in self._bufs:
+            b[:] = 0.0
         self._cur = 0
-        self._bufs[0][:ne] = self._p0
+        self._bufs[0][: self._ctrl.n_estimate] = self._p0
         self._t = None
-        self._last = None
         self._rows: list[tuple] = []
         self._est_rows: list[np.ndarray] = []
 
@@ -284,9 +294,7 @@ class AdaptiveController:
         if self._t is None:
             return self._first(y, ystar, g)
         t = self._t + 1
-        ne, N = self._ctrl.n_estimate, self._ctrl.N
         cur, other = self._cur, 1 - self._cur
-        s, nxt = self._bufs[cur], self._bufs[other]
         if self._lib is not None:
             status = self._lib.step(self._ptrs[cur], y, g, ystar, self._ptrs[other], self._diag_ptr)
             if status:
@@ -294,15 +302,11 @@ class AdaptiveController:
             dg = self._diag
             diag = (dg.gamma, dg.ebar, dg.f0, dg.D0, dg.active == 1)
         else:
-            a, r = self._step.args, self._step.res
-            a["estimate"][:] = s[:ne]
-            a["x"][:] = s[ne:ne + N]
-            a["u"][0], a["y"][0], a["g"][0], a["ystar"][0] = s[ne + N], y, g, ystar
-            self._step.evaluate()
-            nxt[:ne] = r["estimate_next"]
-            nxt[ne:ne + N] = r["x_next"]
-            nxt[ne + N] = r["u_next"][0]
-            if not all(map(math.isfinite, nxt.tolist())):
+            ev = self._steps[cur]
+            a, r = ev.args, ev.res
+            a["y"][0], a["g"][0], a["ystar"][0] = y, g, ystar
+            ev.evaluate()  # reads buffer cur, writes estimate, x, u of buffer other
+            if not all(map(math.isfinite, self._bufs[other].tolist())):
                 raise ControllerFault(t, 4)
             if r["singular"][0]:
                 raise ControllerFault(t, 8)
@@ -323,15 +327,12 @@ class AdaptiveController:
             if status:
                 raise ControllerFault(0, status)
         else:
-            a, r = self._init.args, self._init.res
-            a["estimate"][:] = s[:ne]
-            a["x"][:] = s[ne:ne + N]
-            a["ystar"][0] = ystar
-            self._init.evaluate()
-            s[ne + N] = r["u"][0]
-            if not np.isfinite(s[ne + N]):
+            ev = self._inits[other]
+            ev.args["ystar"][0] = ystar
+            ev.evaluate()  # u_0 into buffer other
+            if not math.isfinite(s[ne + N]):
                 raise ControllerFault(0, 4)
-            if r["singular"][0]:
+            if ev.res["singular"][0]:
                 raise ControllerFault(0, 8)
         start = dict(zip(("gamma", "f0", "D0", "active"), self._t0(s[:ne], g)))
         diag = (float(start["gamma"]), float("nan"), float(start["f0"]), float(start["D0"]),
@@ -342,7 +343,6 @@ class AdaptiveController:
     def _record(self, t, y, ystar, g, diag) -> float:
         ne, u = self._ctrl.n_estimate, float(self._state[-1])
         self._t = t
-        self._last = StepDiagnostics(t, *diag)
         self._rows.append((y, ystar, g, u, *diag))
         self._est_rows.append(self._state[:ne].copy())
         return u
