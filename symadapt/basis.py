@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import builtins
 import dis
+import math
 import types
 from dataclasses import dataclass, field
 from typing import Callable
@@ -298,8 +299,7 @@ class Basis:
             out = cs.SX(out)
         if not isinstance(out, cs.SX):
             raise ParameterTypeError("fn", "a callable returning a CasADi SX expression", type(out).__name__)
-        if out.numel() > 0 and not cs.depends_on(out, x) and np.isnan(np.array(cs.DM(cs.evalf(out)))).any():
-            # math.sin(x[0]) on a CasADi symbol gives nan (a float), silently
+        if _holds_nan(x, out):  # math.sin(x[0]) on a CasADi symbol gives nan (a float), silently
             raise ParameterTypeError("fn", "CasADi functions of the symbol x (casadi.sin, not math.sin: a math "
                                      "function turns a CasADi symbol into nan)", "an expression holding nan")
         if out.shape[1] != 1 and out.shape[0] == 1:
@@ -331,6 +331,13 @@ _COUNTERPART = {"abs": "fabs", "absolute": "fabs", "maximum": "fmax", "minimum":
                 "arccosh": "acosh", "arctanh": "atanh", "power": "power (or **)", "clip": "fmin/fmax",
                 "square": "sq", "norm": "norm_2", "isclose": "a comparison", "dot": "dot (or mtimes)", "sum": "sum1"}
 _FOREIGN_MODULES = ("math", "cmath", "numpy")
+
+
+def _holds_nan(x: cs.SX, expr: cs.SX) -> bool:
+    """Whether the expression graph of ``expr`` holds a NaN constant."""
+    fn = cs.Function("probe", [x], [cs.densify(expr)])
+    return any(fn.instruction_id(k) == cs.OP_CONST and math.isnan(fn.instruction_constant(k))
+               for k in range(fn.n_instructions()))
 
 
 def _foreign_module(obj) -> str | None:

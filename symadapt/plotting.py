@@ -217,17 +217,50 @@ def figures(result, *, true=None) -> list[Figure]:
 
 
 def figure1(result) -> Figure:
-    """Fig. 1 of the paper: :func:`output_figure` titled "Fig. 1: plant output and control input"."""
+    """Fig. 1 of the paper: :func:`output_figure` titled "Fig. 1: plant output and control input".
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run (the paper's: :func:`symadapt.paper_example`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     return output_figure(result, title="Fig. 1: plant output and control input")
 
 
 def figure2(result) -> Figure:
-    """Fig. 2 of the paper: :func:`parameter_figure` titled "Fig. 2: parameter estimates b_t and theta_t"."""
+    """Fig. 2 of the paper: :func:`parameter_figure` titled "Fig. 2: parameter estimates b_t and theta_t".
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run (the paper's: :func:`symadapt.paper_example`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     return parameter_figure(result, title=r"Fig. 2: parameter estimates $b_t$ and $\theta_t$")
 
 
 def figure3(result) -> Figure:
-    r"""Fig. 3 of the paper: :func:`bound_figure` titled "Fig. 3: estimates eps_t and D_t"."""
+    """Fig. 3 of the paper: :func:`bound_figure` (eps_t, D_t, true bounds) titled "Fig. 3: estimates eps_t and D_t".
+
+    Parameters
+    ----------
+    result : SimulationResult
+        The run (the paper's: :func:`symadapt.paper_example`).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The figure.
+    """
     return bound_figure(result, title=r"Fig. 3: estimates $\varepsilon_t$ and $D_t$")
 
 

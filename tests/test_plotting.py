@@ -47,7 +47,7 @@ def test_true_line_for_every_estimate_in_its_colour(run):
     truths = [ln for ln in lines if ln[2]]
     assert len(estimates) == len(truths) == d + 1
     assert len({c for _, c, _ in estimates}) == d + 1  # one colour per parameter
-    for (label, colour, _), (tlabel, tcolour, _) in zip(estimates, truths):
+    for (_, colour, _), (tlabel, tcolour, _) in zip(estimates, truths):
         assert colour == tcolour and tlabel.startswith("true ")
     ax = parameter_figure(run).axes[0]
     refs = sorted(ln.get_ydata()[0] for ln in ax.get_lines() if ln.get_linestyle() == ":")

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from ..codegen import Precision, What, generate
 from ..errors import ShapeError, SymadaptError, SymadaptWarning, ValidationError
+from ..growth import Condition, GrowthWarning, growth
 from ..law import Variant
 from ..registry import BASES, GAINS
 
@@ -76,8 +77,14 @@ def run(args: argparse.Namespace) -> int:
     except SymadaptError as exc:
         print(f"symadapt codegen: {exc}", file=sys.stderr)
         return 2
-    for note in notes:  # a (C2) basis: one line, the generated example explains it too
-        print(f"symadapt codegen: warning: {note.message}", file=sys.stderr)
+    for note in notes:  # other notices than the growth one, which is printed below every time
+        if not issubclass(note.category, GrowthWarning):
+            print(f"symadapt codegen: warning: {note.message}", file=sys.stderr)
+    if code.basis is not None and What(args.what) is What.CONTROLLER:
+        g = growth(code.basis)
+        if g.condition is Condition.C2:  # one line; the generated example explains it too
+            print(f"symadapt codegen: warning: basis {code.basis.name!r} is not (C1): {g.detail}; the paper's "
+                  "stability result needs the sector bound (5) (the example says so)", file=sys.stderr)
     for path in code.files:
         print(path)
     if args.json:

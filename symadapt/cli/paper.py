@@ -29,12 +29,14 @@ def configure(p: argparse.ArgumentParser) -> None:
     p : argparse.ArgumentParser
         The subcommand's parser.
     """
-    p.add_argument("--out", required=True, type=Path, help="directory for fig1-3.png, trajectory.csv, summary.json (required)")
+    p.add_argument("--out", required=True, type=Path,
+                   help="directory for fig1-3.png, trajectory.csv, summary.json (required)")
     p.add_argument("--seed", type=int, default=0, help="seed of the PRBS start state and delta_t (default 0)")
     p.add_argument("--steps", type=int, default=100, help="horizon T (default 100, as in the paper)")
     p.add_argument("--variant", choices=[v.value for v in Variant], default=Variant.CORRECTED.value,
                    help="law variant (default: corrected)")
-    p.add_argument("--json", type=Path, default=None, help="also write the summary JSON here (default: only DIR/summary.json)")
+    p.add_argument("--json", type=Path, default=None,
+                   help="also write the summary JSON here (default: only DIR/summary.json)")
 
 
 def summarize(result: SimulationResult) -> dict:
