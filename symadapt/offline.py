@@ -24,7 +24,7 @@ import numpy as np
 from . import _validate as val
 from .basis import Basis
 from .controller import Controller
-from .errors import ShapeError, ValidationError
+from .errors import ParameterTypeError, ShapeError, ValidationError
 from .law.protocol import EXPRESSION_KEYS, INITIAL_DIAGNOSTICS, EstimatorLaw
 from .results import _EstimateViews
 
@@ -239,7 +239,8 @@ def estimate_offline(basis: Basis, law: EstimatorLaw, y, u, g, initial, *, x0=No
     NonFiniteError
         NaN or infinity in the data, ``initial`` or ``x0`` (the message names the index).
     ValidationError
-        Some g_t < 0; ``initial`` with b_0 = 0, D_0 < 0 or eps_0 < 0.
+        Some g_t < 0; ``initial`` with b_0 = 0, D_0 < 0 or eps_0 < 0; a law whose update
+        reads the set-point (a fixed-gain controller of :mod:`symadapt.baselines.linearized`).
 
     Examples
     --------
@@ -252,11 +253,15 @@ def estimate_offline(basis: Basis, law: EstimatorLaw, y, u, g, initial, *, x0=No
     (31, 8)
     """
     ctrl = Controller(basis, law)  # checks basis, law and their d
+    if type(law).controller_expressions is not EstimatorLaw.controller_expressions:
+        raise ValidationError("law", "an estimator whose update needs no set-point (this law's state follows y*_t, "
+                              "as a fixed-gain controller's integrator does: run it in a loop, AdaptiveController "
+                              "or simulate)", type(law).__name__)
     y, u, g = recorded_data(y, u, g)
     p0 = law.check_initial(initial)
     x0 = val.past_outputs("x0", x0, basis.N)
     if not isinstance(name, str):
-        raise ValidationError("name", "a string", name)
+        raise ParameterTypeError("name", "a string (the title of figures)", name)
     T, NE, d = y.size - 1, ctrl.n_estimate, basis.d
     start = law.initial_function()(estimate=p0, g=g[0])
     est = np.empty((T + 1, NE))

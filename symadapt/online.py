@@ -25,7 +25,7 @@ import numpy as np
 from . import _validate as val
 from .basis import Basis
 from .controller import Controller
-from .errors import SymadaptError, ValidationError
+from .errors import ParameterTypeError, SymadaptError, ValidationError
 from .law.protocol import EstimatorLaw
 from .offline import DIAGNOSTICS, EstimationResult
 
@@ -149,7 +149,8 @@ class AdaptiveController:
     ------
     ParameterTypeError
         ``basis`` / ``law`` of the wrong type, ``backend`` not a ControllerBackend (a
-        string such as ``"c"`` included), ``initial`` or ``x0`` not real arrays.
+        string such as ``"c"`` included), ``initial`` or ``x0`` not real arrays, ``name``
+        not a string.
     ShapeError, NonFiniteError, ValidationError
         ``law.d != basis.d``, or ``initial`` / ``x0`` not admissible (as in simulate).
     CompilerUnavailable
@@ -180,7 +181,7 @@ class AdaptiveController:
         self._p0 = law.check_initial(initial)
         self._x0 = val.past_outputs("x0", x0, basis.N)
         if name is not None and not isinstance(name, str):
-            raise ValidationError("name", "a string", name)
+            raise ParameterTypeError("name", "a string (the title of figures)", name)
         self.name = name or f"{basis.name} controller"
         warn_if_not_c1(basis)
         ne, N = self._ctrl.n_estimate, self._ctrl.N

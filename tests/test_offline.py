@@ -80,6 +80,16 @@ def test_bad_data_is_typed(kwargs, error, name):
         sa.estimate_offline(sa.Basis.linear(2), sa.AdaptiveLaw(1), [0.0], [0.0], [0.0], [1.5, 0.5, 0.0, 0.0])
     with pytest.raises(sa.ValidationError, match="initial"):
         sa.estimate_offline(sa.Basis.paper(), sa.AdaptiveLaw(1), [0.0], [0.0], [0.0], [1.5, 0.0, 0.0, 0.0])
+    with pytest.raises(sa.ParameterTypeError, match="name"):
+        sa.estimate_offline(sa.Basis.paper(), sa.AdaptiveLaw(1), [0.0], [0.0], [0.0], [1.5, 0.5, 0.0, 0.0], name=3)
+
+
+def test_a_fixed_gain_controller_is_not_an_estimator(example):
+    from symadapt.baselines.linearized import Design, design_controller
+
+    law = design_controller(Design.POLE_PLACEMENT, example.plant, y_op=1.0)
+    with pytest.raises(sa.ValidationError, match="law: expected an estimator whose update needs no set-point"):
+        sa.estimate_offline(example.plant.basis, law, [0.0, 1.0], [0.0, 0.0], [0.0, 0.0], example.initial)
 
 
 def test_columns_and_csv_round_trip(tmp_path, example):

@@ -165,3 +165,15 @@ def test_arguments_are_checked(example):
     with pytest.raises(sa.ShapeError, match="x0"):
         sa.AdaptiveController(basis, law, initial, x0=[0.0, 1.0])
     assert "ControllerBackend.CASADI" in repr(sa.AdaptiveController(basis, law, initial))
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_fixed_gain_controller_runs_online_too(backend, example):
+    """A law whose update reads the set-point (an integrator of y - y*) is a controller the object runs."""
+    from symadapt.baselines.linearized import Design, design_controller
+
+    law = design_controller(Design.LQR_INTEGRAL, example.plant, y_op=1.0)
+    r = sa.simulate(example.plant, law, sa.paper_scenario(seed=0, steps=60), example.initial)
+    ctrl = sa.AdaptiveController(example.plant.basis, law, example.initial, backend=backend)
+    assert [ctrl.step(*row) for row in zip(r.y, r.ystar, r.g)] == r.u.tolist()
+    np.testing.assert_array_equal(ctrl.history().estimate, r.estimate)
