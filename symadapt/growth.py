@@ -366,7 +366,8 @@ def growth(basis: Basis) -> Growth:
     """
     if not isinstance(basis, Basis):
         raise ParameterTypeError("basis", "a symadapt.Basis", basis)
-    hit = _BY_OBJECT.get(basis)
+    with _LOCK:
+        hit = _BY_OBJECT.get(basis)
     if hit is not None:
         return hit
     key = _key(basis)
@@ -374,12 +375,12 @@ def growth(basis: Basis) -> Growth:
         hit = _BY_KEY.get(key)
     if hit is None:
         hit = _disk_load(key)
-        if hit is None:
+        if hit is None:  # sampled outside the lock: threads of a campaign may do it at once, alike
             hit = measure_growth(basis)[0]
             _disk_store(key, hit)
-        with _LOCK:
-            _BY_KEY[key] = hit
-    _BY_OBJECT[basis] = hit
+    with _LOCK:
+        _BY_KEY[key] = hit
+        _BY_OBJECT[basis] = hit
     return hit
 
 
