@@ -70,7 +70,7 @@ nitpick_ignore_regex = [
     (r"py:.*", r"(str|int|float|dict|tuple|list|bool|None|callable|iterable|object|type|bytes|complex|set|"
                r"frozenset|slice|sequence|mapping|array_like|array-like|path|file)"),
     (r"py:.*", r"(.*\.)?_[A-Za-z][A-Za-z0-9_]*(\..*)?"),  # private names (bases shown by show-inheritance)
-    (r"py:.*", r"(numpy|np|casadi|cs|control|z3|sympy|sp|matplotlib|pathlib|argparse|os|concurrent|typing|"
+    (r"py:.*", r"(numpy|np|casadi|cs|control|z3|sympy|sp|matplotlib|pathlib|argparse|os|concurrent|typing|warnings|"
                r"collections|fractions|enum|abc|dataclasses|ctypes|io|distributed|scipy)(\..*)?"),
     (r"py:.*", r"(ndarray|Path|Figure|Axes|Executor|ArgumentParser|Namespace|Fraction|Enum|TimeResponseData|"
                r"NonlinearIOSystem|InterconnectedSystem|StateSpace|Function|DM|MX|ExprRef|BoolRef|ArithRef|"
@@ -330,11 +330,18 @@ def _escape_bars(app, what, name, obj, options, lines):
         lines[i] = "".join(parts)
 
 
+def _write_api_and_list(app, config):
+    """Write the API pages and hand them to autosummary by name (so its stubs are generated
+    in an incremental build too, where its own discovery would not see new pages)."""
+    _write_api(app)
+    config.autosummary_generate = sorted(str(p.relative_to(DOCS)) for p in (DOCS / "api" / "modules").glob("*.md"))
+
+
 def setup(app):
     app.connect("autodoc-process-docstring", _escape_bars)
     # written when the configuration is read: before the sources are discovered and before
     # autosummary generates its stubs from the pages
     app.connect("config-inited", lambda app, config: _stage_mathjax(app))
     app.connect("config-inited", lambda app, config: _copy_notebooks(app))
-    app.connect("config-inited", lambda app, config: _write_api(app))
+    app.connect("config-inited", _write_api_and_list)
     app.connect("missing-reference", _resolve_alias)

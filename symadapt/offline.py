@@ -249,8 +249,8 @@ def estimate_offline(basis: Basis, law: EstimatorLaw, y, u, g, initial, *, x0=No
     >>> ex = sa.paper_example(steps=30)
     >>> r = sa.simulate(ex.plant, ex.law, ex.scenario, ex.initial)
     >>> est = sa.estimate_offline(ex.plant.basis, RLS(1), r.y, r.u, r.g, ex.initial)
-    >>> est.estimate.shape       # [theta, b, D, eps] and the 4 entries of RLS's covariance
-    (31, 8)
+    >>> est.estimate.shape       # [theta, b, D, eps] and the upper triangle of RLS's 2 x 2 covariance
+    (31, 7)
     """
     ctrl = Controller(basis, law)  # checks basis, law and their d
     if type(law).controller_expressions is not EstimatorLaw.controller_expressions:
