@@ -7,9 +7,13 @@ of (3), (6), (7): g >= 0, D* >= 0, eps* >= 0 and |y - chi^T theta0*| <= eps* + D
 
 The claims about the law are proved on its own Function, gain policy subgraph included.
 With ``free_gamma=True`` the policy's subgraph is replaced by a free variable gamma (the
-rest of the graph is the law's own code, built by ``law.expressions``); this is
-used where gamma is itself quantified over, as in the exact condition of
-``lyapunov.check_exact_condition`` ("for every gamma in (0, 2)").
+rest of the graph is the law's own code, built by ``law.expressions``); this is used where
+gamma is itself quantified over, as in the exact condition of
+``lyapunov.check_exact_condition`` ("for every gamma in (0, 2)"), and, through the
+agreement lemma of :mod:`proofs_checks._agree`, to prove the per-step claims faster.
+
+:func:`prove` checks an explicit case split itself: one extra query shows that the cases
+cover the hypotheses, so no claim can forget a case.
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ from typing import Any
 import casadi as cs
 import numpy as np
 
-from symadapt import EstimatorLaw, GainPolicy
+from symadapt import EstimatorLaw, GainPolicy, ValidationError
 from symadapt.law import with_gain
 from symadapt.law.protocol import EXPRESSION_KEYS
 from symadapt.symbolic import to_z3
@@ -36,14 +40,19 @@ QUERY_TIMEOUT_MS = 8000
 
 class _FreeGain(GainPolicy):
     """A gain whose expression is a free symbol (only for proofs), declaring the range of the
-    policy it stands in for."""
+    policy it stands in for; it records the arguments the law passes to it and has no guard."""
 
     def __init__(self, symbol: cs.SX, like: GainPolicy):
         self._symbol = symbol
         self.gamma_min, self.gamma_max, self.nominal = like.gamma_min, like.gamma_max, like.nominal
+        self.seen: list[tuple[cs.SX, cs.SX]] = []
+
+    def select(self, b_prev, c, b_next):
+        self.seen.append((cs.SX(b_prev), cs.SX(c)))
+        return self._symbol
 
     def expression(self, b_prev, c):
-        return self._symbol
+        return self.select(b_prev, c, None)
 
 
 def free_gamma_law(law: EstimatorLaw) -> tuple[EstimatorLaw, cs.SX]:
@@ -67,7 +76,12 @@ def free_gamma_law(law: EstimatorLaw) -> tuple[EstimatorLaw, cs.SX]:
         Naming ``law`` when it has no gain policy.
     """
     sym = cs.SX.sym("gamma_free")
-    return with_gain(law, _FreeGain(sym, gain_of(law))), sym
+    try:
+        twin = with_gain(law, _FreeGain(sym, gain_of(law)))
+    except AttributeError as exc:  # a read-only gain attribute
+        raise ValidationError("law", "a law whose gain policy can be replaced (attribute 'gain')",
+                              f"{type(law).__name__}: {exc}") from None
+    return twin, sym
 
 
 def law_function(law: EstimatorLaw, *, free_gamma: bool) -> cs.Function:
@@ -83,23 +97,35 @@ def law_function(law: EstimatorLaw, *, free_gamma: bool) -> cs.Function:
     Returns
     -------
     casadi.Function
+        With ``free_gamma`` also the outputs ``policy_b`` and ``policy_c``: the b_{t-1}
+        and c_t the law passed to its policy.
 
     Raises
     ------
     symadapt.ValidationError
-        ``free_gamma`` for a law without a gain policy.
+        ``free_gamma`` for a law without a gain policy, or whose expressions do not take
+        gamma_t from ``law.gain`` exactly once and report it as ``gamma``.
     """
     if not free_gamma:
         return law.casadi_function()
     twin, sym = free_gamma_law(law)
     s = twin.symbols
     out = twin.expressions(**s)
+    seen = twin.gain.seen
+    # the law must take gamma_t from its policy, once, and report it: otherwise the free
+    # symbol would not stand for the law's gamma_t (a law reading another policy object)
+    if len(seen) != 1 or not cs.is_equal(cs.SX(out["gamma"]), sym, 2) or not cs.depends_on(
+            cs.SX(out["estimate_next"]), sym):
+        raise ValidationError("law", "a law whose expressions take gamma_t once from law.gain (gamma_expression) "
+                              "and report it as the gamma output", f"{type(law).__name__} (gain called "
+                              f"{len(seen)} times)")
+    b_seen, c_seen = seen[0]
     return cs.Function(
         "law_update_free_gamma",
         [s["estimate"], s["chi"], s["g"], s["y"], sym],
-        [out[k] for k in EXPRESSION_KEYS],
+        [out[k] for k in EXPRESSION_KEYS] + [b_seen, c_seen],
         ["estimate", "chi", "g", "y", "gamma_in"],
-        list(EXPRESSION_KEYS),
+        list(EXPRESSION_KEYS) + ["policy_b", "policy_c"],
     )
 
 
@@ -307,6 +333,10 @@ def law_terms(law: EstimatorLaw, *, free_gamma: bool, ebar_variable: bool = Fals
                     inputs=free + ([gin] if gin is not None else []))
 
 
+# first attempt of a single query before a case split (ms)
+ONE_QUERY_TIMEOUT_MS = 3000
+
+
 @dataclass
 class Outcome:
     """What :func:`prove` found.
@@ -314,19 +344,27 @@ class Outcome:
     Attributes
     ----------
     status : str
-        "unsat" (the claim is proved), "sat" (a model refutes it) or "unknown".
+        "unsat" (the claim is proved), "sat" (a model refutes it), "uncovered" (every case
+        is unsat but the cases miss part of the hypotheses) or "unknown".
     model : dict or None
         For "sat": variable name -> Fraction.
     seconds : float
         Solver time.
     cases : list
         (case, status, seconds) per query.
+    coverage : str or None
+        Status of the coverage query of a split ("unsat": the cases cover the hypotheses),
+        None without a split.
+    route : str
+        Which terms the query was on (set by :func:`prove_step`).
     """
 
     status: str
     model: dict | None
     seconds: float
     cases: list
+    coverage: str | None = None
+    route: str = ""
 
 
 def prove(hyps, claim, *, cases=((),), timeout_ms: int = QUERY_TIMEOUT_MS, variables=()) -> Outcome:
@@ -339,8 +377,9 @@ def prove(hyps, claim, *, cases=((),), timeout_ms: int = QUERY_TIMEOUT_MS, varia
     claim : z3 term
         The claim.
     cases : sequence of tuples of z3 terms
-        An explicit case split; the cases must cover the hypotheses (callers include the
-        complement). Default: one query.
+        An explicit case split. When every case is unsat, one more query proves that the
+        cases cover the hypotheses (hyps and no case is unsat); if they do not, the status is
+        "uncovered" (not a proof). Default: one query (no split).
     timeout_ms : int
         Per-query timeout.
     variables : sequence of z3 terms
@@ -356,9 +395,9 @@ def prove(hyps, claim, *, cases=((),), timeout_ms: int = QUERY_TIMEOUT_MS, varia
     t0 = time.perf_counter()
     log = []
     status = "unsat"
+    cases = [tuple(c) for c in cases]
     for case in cases:
-        s = z3.Solver()
-        s.set("timeout", int(timeout_ms))
+        s = _solver(timeout_ms)
         s.add(*hyps, *case, z3.Not(claim))
         t1 = time.perf_counter()
         r = s.check()
@@ -372,7 +411,30 @@ def prove(hyps, claim, *, cases=((),), timeout_ms: int = QUERY_TIMEOUT_MS, varia
             return Outcome("sat", model, time.perf_counter() - t0, log)
         if r != z3.unsat:
             status = "unknown"
-    return Outcome(status, None, time.perf_counter() - t0, log)
+    coverage = None
+    if status == "unsat" and all(cases):
+        # the split must cover the hypotheses: hyps & no case at all is unsat
+        s = _solver(timeout_ms)
+        s.add(*hyps, z3.Not(z3.Or(*[z3.And(*c) for c in cases])))
+        r = s.check()
+        coverage = str(r)
+        if r != z3.unsat:
+            status = "uncovered" if r == z3.sat else "unknown"
+    return Outcome(status, None, time.perf_counter() - t0, log, coverage)
+
+
+#: the z3 solver of every query: "QF_NRA" (nlsat, complete for nonlinear real arithmetic;
+#: measured far steadier on these queries than the default portfolio) or "default"
+SOLVER = "QF_NRA"
+
+
+def _solver(timeout_ms: int):
+    """A fresh z3 solver (:data:`SOLVER`) with the per-query timeout."""
+    import z3
+
+    s = z3.SolverFor("QF_NRA") if SOLVER == "QF_NRA" else z3.Solver()
+    s.set("timeout", int(timeout_ms))
+    return s
 
 
 def _to_fraction(val) -> Fraction | float:
@@ -399,6 +461,30 @@ def exact(term, assignment: dict[Any, Any]) -> Fraction:
     Fraction
     """
     return evaluate(term, assignment)
+
+
+def confirm(model: dict, hyps, claim, variables) -> bool:
+    """Re-check a z3 model exactly: every hypothesis true and the claim false, in rationals.
+
+    Parameters
+    ----------
+    model : dict
+        Variable name -> Fraction (an :class:`Outcome` model).
+    hyps : list of z3 terms
+    claim : z3 term
+    variables : list of z3 terms
+        The variables of the model (every free variable of the terms).
+
+    Returns
+    -------
+    bool
+        False also when a term does not reduce to a rational (a sqrt, an unassigned variable).
+    """
+    asg = {v: model[str(v)] for v in variables if str(v) in model}
+    try:
+        return all(exact(h, asg) == 1 for h in hyps) and exact(claim, asg) == 0
+    except (ValueError, ZeroDivisionError):
+        return False
 
 
 def rational(x) -> Any:

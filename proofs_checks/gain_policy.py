@@ -120,10 +120,13 @@ def check_b_ratio(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_
     claim = z3.And(z3_abs(b1) >= _smt.rational(rho) * z3_abs(b0), b1 != 0, T.defined())
     hyps = [T.g >= 0, b0 != 0] + T.side
     act = T.out["active"] == 1
-    cases = [(T.out["ebar"] > 0, act), (T.out["ebar"] < 0, act), (z3.Not(act),)]
+    eb = T.out["ebar"]
+    # ebar = 0 and active is a case of its own: possible once D0 < 0 (the hypotheses put no
+    # sign on D, eps); the coverage query of _smt.prove would flag its omission
+    cases = [(eb > 0, act), (eb < 0, act), (eb == 0, act), (z3.Not(act),)]
     out = _smt.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms, variables=T.inputs)
     if out.status == "unsat":
-        return found(t0, Method.SMT, Verdict.PROVED, detail=f"rho = {rho:g}, 3-case split")
+        return found(t0, Method.SMT, Verdict.PROVED, detail=f"rho = {rho:g}, 4-case split, coverage proved")
     if out.status == "sat":
         cex = {k: float(v) for k, v in out.model.items()}
     else:

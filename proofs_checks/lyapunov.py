@@ -26,7 +26,7 @@ import numpy as np
 
 from symadapt import EstimatorLaw
 
-from . import _smt
+from . import _agree, _smt
 from ._common import candidate_points, full_state, gain_of, gain_range
 from .evidence import Finding, Method, Verdict, found
 
@@ -118,7 +118,8 @@ def check(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_
     # (lemma chaining, each step by z3):
     # gamma in [gamma_min, gamma_max], q >= 0, dV <= -gamma(2-gamma) q  =>  dV <= -gamma_min(2-gamma_max) q
     out = prove_smt("lyapunov-27a" if kind == "lyapunov-27b" else kind, law, timeout_ms=timeout_ms, split=None)
-    how = ("one query" if len(out.cases) == 1 else "4-case split (sign(ebar), dead zone)") + ", " + how
+    how = ("one query" if len(out.cases) == 1 else "4-case split (sign(ebar), dead zone), coverage proved") + ", " + how
+    how += f"; {out.route}" if out.route else ""
     if out.status == "unsat" and kind == "lyapunov-27b":
         from .gain_policy import check_range
 
@@ -136,49 +137,50 @@ def check(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_
 
 
 # first attempt of the automatic mode: one query with this timeout, then the case split
-ONE_QUERY_TIMEOUT_MS = 3000
+ONE_QUERY_TIMEOUT_MS = _smt.ONE_QUERY_TIMEOUT_MS
 
 
 def prove_smt(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS, split: bool | None = True):
-    """The z3 query of (27a), (27b) or (28) on the law's whole Function (gain policy included).
+    """The z3 query of (27a), (27b) or (28) for the law (gain policy included).
 
     Hypotheses: an admissible truth. The claim includes N_t > 0 and that no divisor of the
-    graph vanishes.
+    graph vanishes. The terms are those of :func:`_agree.step_terms`: the free-gamma twin
+    with gamma in the declared range when the agreement lemma holds (so the proof is about
+    the law itself), else the law's whole Function; a query that is not unsat on the twin
+    is repeated on the law's whole Function.
 
     Parameters
     ----------
     kind : str
         The inequality queried (a claim id, as for :func:`check`).
     law : symadapt.EstimatorLaw
-        The law whose whole Function is translated; (27b) reads its policy's range.
+        The law whose Function is translated; (27b) reads its policy's range.
     timeout_ms : int
         Timeout of each query (the one query gets at most ONE_QUERY_TIMEOUT_MS).
     split : bool or None
-        True: the cases sign(ebar_t) x dead zone active (4 queries); False: one query;
-        None: the one query first (measured faster with the ebar change of variables,
-        benchmarks/bench_proofs.py), the split as fallback.
+        True: the cases sign(ebar_t) x dead zone active (4 queries, and the coverage
+        query); False: one query; None: the one query first (measured faster with the ebar
+        change of variables, benchmarks/bench_proofs.py), the split as fallback.
 
     Returns
     -------
     _smt.Outcome
-        ``cases`` tells which route was used.
+        ``cases`` tells which route was used, ``route`` on which terms.
     """
     import z3
 
-    T = _smt.law_terms(law, free_gamma=False, ebar_variable=True)
-    o = T.out
-    hyps = T.admissible() + T.side
-    claim = _claim_term(kind, T, _decrease_constant(kind, law, _smt.rational))
-    act = o["active"] == 1
-    cases = [(o["ebar"] > 0, act), (o["ebar"] < 0, act), (o["ebar"] == 0, act), (z3.Not(act),)]
-    # N_t > 0 is part of what is proved: the divisor of (20) never vanishes
-    claim = z3.And(claim, o["norm2"] > 0, T.defined())
+    def build(T):
+        o = T.out
+        hyps = T.admissible() + T.side
+        claim = _claim_term(kind, T, _decrease_constant(kind, law, _smt.rational))
+        act = o["active"] == 1
+        cases = [(o["ebar"] > 0, act), (o["ebar"] < 0, act), (o["ebar"] == 0, act), (z3.Not(act),)]
+        # N_t > 0 is part of what is proved: the divisor of (20) never vanishes
+        return hyps, z3.And(claim, o["norm2"] > 0, T.defined()), (cases if split is not False else [()])
+
     if split is None:
-        one = _smt.prove(hyps, claim, timeout_ms=min(timeout_ms, ONE_QUERY_TIMEOUT_MS))
-        if one.status == "unsat":
-            return one
-        return _smt.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms)
-    return _smt.prove(hyps, claim, cases=cases if split else ((),), timeout_ms=timeout_ms)
+        return _agree.prove_step(law, build, ebar_variable=True, timeout_ms=timeout_ms, single_first=True)[0]
+    return _agree.prove_step(law, build, ebar_variable=True, timeout_ms=timeout_ms)[0]
 
 
 def _proved(kind, law, how, t0) -> Finding:
@@ -303,50 +305,63 @@ def check_exact_condition(law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIM
         (28)  holds for every admissible truth  <=>  gamma_t ||w_t||^2 <= 2 N_t
 
     '=>' by the witness truth (both sides proved by z3 over all estimates, regressors,
-    g_t, y_t and gamma). For the printed N_t = 1 + ||chi||^2 + g_t the first condition is
-    g_t <= 1 and the second gamma (1 + ||chi||^2 + g^2) <= 2 (1 + ||chi||^2 + g).
+    g_t, y_t and gamma in (0, 2), on the free-gamma twin; the agreement lemma
+    (:func:`_agree.gamma_cut`) makes it a statement about the law itself). Then the law's own
+    N_t is decided on its graph and compared with what its variant states: for the
+    corrected law ||w_t||^2 <= N_t on every active step ((27a) always), for the printed
+    normalization ||w_t||^2 <= N_t iff g_t <= 1; a law whose N_t does not meet its variant's
+    statement (a subclass without the g^2 term) is refuted with a z3 model.
 
     Parameters
     ----------
     law : symadapt.EstimatorLaw
-        A law with a gain policy (gamma_t is made a free variable in (0, 2)); a law with
-        the printed dead-zone sign is not checkable.
+        A law with a gain policy (gamma_t is made a free variable in (0, 2)).
     timeout_ms : int
-        Timeout of each of the 9 queries.
+        Timeout of each query.
 
     Returns
     -------
     Finding
-        PROVED with the normalization's condition in the detail, INCONCLUSIVE with the log
-        of the queries, or NOT_CHECKABLE.
+        PROVED with the law's condition in the detail; REFUTED when the law's N_t
+        contradicts its variant; NOT_CHECKABLE when f0 is not |ebar| - D0 on active steps
+        (the printed dead-zone sign) or the law is not its free-gamma twin; INCONCLUSIVE
+        with the log of the queries.
 
     Raises
     ------
     symadapt.ValidationError
-        ``law`` has no gain policy to replace by the free gamma_t.
+        ``law`` has no gain policy to replace by the free gamma_t, or takes gamma_t from
+        somewhere else than ``law.gain``.
     """
     import z3
 
     t0 = time.perf_counter()
     gain_of(law)
-    variant = getattr(law, "variant", None)
-    if getattr(variant, "printed_dead_zone", False):
-        return found(t0, Method.NONE, Verdict.NOT_CHECKABLE, detail="stated for the corrected dead-zone sign only")
     T = _smt.law_terms(law, free_gamma=True, ebar_variable=True)
+    cut = _agree.gamma_cut(law, timeout_ms=timeout_ms)
+    if not cut.holds:
+        return found(t0, Method.SMT, Verdict.NOT_CHECKABLE, detail=f"the law is not its free-gamma twin: {cut.detail}")
     o = T.out
     gam, f0, n2, ebar = o["gamma"], o["f0"], o["norm2"], o["ebar"]
+    d = law.d
+    base = T.admissible() + [T.gamma_in > 0, T.gamma_in < 2, T.est[d + 1] >= 0, T.est[d + 2] >= 0] + T.side
+    hyps = base + [o["active"] == 1]
+    sides = [(ebar > 0,), (ebar < 0,), (ebar == 0,)]
+    # the statement is about the corrected dead zone: f0 = |ebar| - D0 on every active step
+    pre = _smt.prove(hyps, f0 == z3.If(ebar >= 0, ebar, -ebar) - o["D0"], cases=sides, timeout_ms=timeout_ms)
+    if pre.status != "unsat":
+        return found(t0, Method.SMT, Verdict.NOT_CHECKABLE,
+                     detail=f"stated for f0 = |ebar| - D0 on active steps (the corrected dead zone): z3 {pre.status}")
     chi2 = sum(c * c for c in T.chi)
     dV = T.V(o["estimate_next"]) - T.V(T.est)
     c27 = dV <= -gam * (2 - gam) * f0 * f0 / n2
     c28 = dV <= 0
-    d = law.d
-    hyps = T.admissible() + [T.gamma_in > 0, T.gamma_in < 2, o["active"] == 1, T.est[d + 1] >= 0, T.est[d + 2] >= 0]
     # witness truth: theta0* = theta0, D* = D, eps* = eps + f0 (f0 = |ebar| - D0 here)
     wit = [a == b for a, b in zip(T.true[: d + 2], T.est[: d + 2], strict=True)]
     wit.append(T.true[d + 2] == T.est[d + 2] + f0)
     log = []
-    # ebar != 0 (s^2 = 1, ||w||^2 = ||chi||^2 + g^2 + 1); ebar = 0 cannot be active when
-    # D, eps, g >= 0 (then D0 >= 0 = |ebar| gives f0 = 0): proved as the third query.
+    # ||w||^2 = ||chi||^2 + g^2 + 1 when ebar != 0; ebar = 0 cannot be active when D, eps,
+    # g >= 0 (then D0 >= 0 = |ebar| gives f0 = 0): that case of each split is empty
     w2 = chi2 + T.g * T.g + 1
     queries = [
         ("27a if", hyps + [w2 <= n2], c27),
@@ -354,22 +369,46 @@ def check_exact_condition(law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIM
         ("27a only if", hyps + wit + [w2 > n2], z3.Not(c27)),
         ("28 only if", hyps + wit + [gam * w2 > 2 * n2], z3.Not(c28)),
     ]
+    variables = T.inputs + T.true
     for name, h, c in queries:
-        for case in ((ebar > 0,), (ebar < 0,)):
-            r = _smt.prove(h, c, cases=(case,), timeout_ms=timeout_ms)
-            log.append(f"{name} {r.status} {r.seconds:.2f}s")
-            if r.status != "unsat":
-                return found(t0, Method.SMT, Verdict.INCONCLUSIVE, detail="; ".join(log))
-    r = _smt.prove(hyps, z3.BoolVal(False), cases=((ebar == 0,),), timeout_ms=timeout_ms)
-    if r.status != "unsat":
-        return found(t0, Method.SMT, Verdict.INCONCLUSIVE, detail="could not exclude an active step with ebar = 0")
-    if variant is None:
-        note = "the law's N_t"
-    elif not variant.printed_normalization:
-        note = "N_t = ||w||^2 when ebar != 0: (27a) always"
-    else:
-        note = "printed N_t: (27a) iff g_t <= 1"
-    return found(t0, Method.SMT, Verdict.PROVED, detail=note + "; 4 implications x 2 cases + ebar = 0 excluded")
+        r = _smt.prove(h, c, cases=sides, timeout_ms=timeout_ms, variables=variables)
+        log.append(f"{name} {r.status} {r.seconds:.2f}s")
+        if r.status == "sat" and _smt.confirm(r.model, h, c, variables):
+            model = {k: float(v) for k, v in r.model.items()}
+            return found(t0, Method.SMT, Verdict.REFUTED, counterexample=model,
+                         detail=f"'{name}' fails at a z3 model re-checked exactly (g = {model['g']:g}): the law's "
+                         "reported N_t is not the normalization its update uses")
+        if r.status != "unsat":
+            return found(t0, Method.SMT, Verdict.INCONCLUSIVE, detail="; ".join(log))
+    # the law's own N_t: which side of the condition is it on?
+    nz = hyps + [ebar != 0]
+    always = _smt.prove(nz, w2 <= n2, cases=sides[:2], timeout_ms=timeout_ms, variables=T.inputs)
+    variant = getattr(law, "variant", None)
+    stated = "corrected" if variant is not None and not variant.printed_normalization else (
+        "printed" if variant is not None else None)
+    if stated == "printed":
+        iff = _smt.prove(nz, (w2 <= n2) == (T.g <= 1), cases=sides[:2], timeout_ms=timeout_ms, variables=T.inputs)
+        if iff.status == "unsat":
+            return found(t0, Method.SMT, Verdict.PROVED, detail="printed N_t: ||w||^2 <= N_t iff g_t <= 1 (proved), so "
+                         "(27a) iff g_t <= 1; 4 implications x 3 cases, coverage proved; agreement lemma")
+        return _law_condition_refuted(t0, iff, "printed normalization: ||w||^2 <= N_t iff g_t <= 1")
+    if always.status == "unsat":
+        return found(t0, Method.SMT, Verdict.PROVED, detail="||w||^2 <= N_t on every active step (proved): (27a) "
+                     "always; 4 implications x 3 cases, coverage proved; agreement lemma")
+    if stated == "corrected":
+        return _law_condition_refuted(t0, always, "corrected law: ||w||^2 <= N_t on every active step")
+    return found(t0, Method.SMT, Verdict.PROVED, detail=f"the equivalences hold; ||w||^2 <= N_t always: z3 "
+                 f"{always.status} (so (27a) only where it holds); agreement lemma")
+
+
+def _law_condition_refuted(t0, out, what: str) -> Finding:
+    """The law's N_t contradicts what its variant states (a z3 model), or INCONCLUSIVE."""
+    if out.status != "sat":
+        return found(t0, Method.SMT, Verdict.INCONCLUSIVE, detail=f"{what}: z3 {out.status}")
+    model = {k: float(v) for k, v in out.model.items()}
+    return found(t0, Method.SMT, Verdict.REFUTED, counterexample=model,
+                 detail=f"{what} fails (z3 model, g = {model.get('g', float('nan')):g}): by the proved equivalence "
+                 "(27a) fails there for the witness truth")
 
 
 # Numeric cross-check of a proof: random admissible steps plus an adversarial local search.

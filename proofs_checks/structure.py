@@ -23,9 +23,9 @@ import symadapt as sa
 from symadapt.controller import control_expression
 from symadapt.symbolic import to_z3
 
-from . import _smt
-from ._common import full_state, settle, z3_abs
-from .evidence import Finding
+from . import _agree, _smt
+from ._common import candidate_points, full_state, settle, z3_abs
+from .evidence import Finding, Method, Verdict, found
 
 
 def _plant_terms(plant: sa.Plant):
@@ -156,27 +156,35 @@ def check_projection(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEO
 
     t0 = time.perf_counter()
     d = law.d
-    # the law's own Function, gain policy subgraph included; y = ebar + chi^T theta0 (so
-    # ebar_t is a variable): the same formulas, easier for the nonlinear solver
-    T = _smt.law_terms(law, free_gamma=False, ebar_variable=True)
-    o = T.out
-    ebar = o["ebar"]
-    s = z3.If(ebar > 0, 1, z3.If(ebar < 0, -1, 0))
-    w = [c * s for c in T.chi] + [T.g, z3.RealVal(1)]
-    p = T.p
-    w2 = sum(a * a for a in w)
-    viol = s * T.y - sum(a * b for a, b in zip(w, p, strict=True))  # > 0 iff p violates the half-space
-    # P = p + max(viol, 0)/||w||^2 w  (projection onto {q: w^T q >= s y})
-    P = [pi + z3.If(viol > 0, viol, 0) / w2 * wi for pi, wi in zip(p, w, strict=True)]
-    gam = o["gamma"]
-    comps = [ni == pi + gam * (Pi - pi) for ni, pi, Pi in zip(T.p_next, p, P, strict=True)]
-    hyps = [T.g >= 0, p[d + 1] >= 0, p[d + 2] >= 0] + T.side
-    act = o["active"] == 1
-    cases = [(ebar > 0, act), (ebar < 0, act), (ebar == 0,), (z3.Not(act),)]
-    # one query per component and case (the negated conjunction is a disjunction; split it)
-    out = None
-    for claim in comps:
-        out = _smt.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms, variables=T.inputs)
+
+    def build(T, k):
+        o = T.out
+        ebar = o["ebar"]
+        s = z3.If(ebar > 0, 1, z3.If(ebar < 0, -1, 0))
+        w = [c * s for c in T.chi] + [T.g, z3.RealVal(1)]
+        p = T.p
+        w2 = sum(a * a for a in w)
+        viol = s * T.y - sum(a * b for a, b in zip(w, p, strict=True))  # > 0 iff p violates the half-space
+        # P = p + max(viol, 0)/||w||^2 w  (projection onto {q: w^T q >= s y})
+        P = [pi + z3.If(viol > 0, viol, 0) / w2 * wi for pi, wi in zip(p, w, strict=True)]
+        claim = T.p_next[k] == p[k] + o["gamma"] * (P[k] - p[k])
+        hyps = [T.g >= 0, p[d + 1] >= 0, p[d + 2] >= 0] + T.side
+        act = o["active"] == 1
+        return hyps, claim, [(ebar > 0, act), (ebar < 0, act), (ebar == 0,), (z3.Not(act),)]
+
+    # cheap first: readable witness points, confirmed exactly (rationals, the law's graph) and
+    # in double precision (CasADi)
+    wit = _projection_witness(law, build)
+    if wit is not None:
+        return found(t0, Method.WITNESS, Verdict.REFUTED, counterexample=wit, margin=-wit["deviation"],
+                     detail=f"g={wit['g']:g}: update differs from the gamma-relaxed projection by "
+                     f"{wit['deviation']:.3g} (exact and CasADi re-check)")
+    # the law itself (through the agreement lemma, or its whole Function); y = ebar +
+    # chi^T theta0 (so ebar_t is a variable): the same formulas, easier for the nonlinear
+    # solver; one query per component and case (the negated conjunction is a disjunction)
+    out, T, how = None, None, ""
+    for k in range(d + 3):
+        out, T, how = _agree.prove_step(law, lambda T, k=k: build(T, k), ebar_variable=True, timeout_ms=timeout_ms)
         if out.status != "unsat":
             break
 
@@ -188,7 +196,29 @@ def check_projection(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEO
                                 detail=f"g={g:g}: update differs from the gamma-relaxed projection by {dev:.3g} "
                                 "(CasADi re-check)")
 
-    return settle(out, t0, proved="per component, 4-case split (sign(ebar), dead zone)", refute=refute)
+    return settle(out, t0, proved=f"per component, 4-case split (sign(ebar), dead zone), coverage proved; {how}",
+                  refute=refute)
+
+
+def _projection_witness(law, build) -> dict | None:
+    """A readable point where the update is not the relaxed projection, or None.
+
+    Candidates of ``_common.candidate_points``; a deviation above 1e-6 in double precision
+    must be confirmed exactly: some component's claim term, evaluated in rationals on the
+    z3 translation of the law's whole Function, is false."""
+    T = None
+    for est, chi, g, y in candidate_points(law):
+        dev = _projection_deviation(law, np.array(est), np.array(chi), g, y)
+        if not dev > 1e-6:
+            continue
+        if T is None:
+            T = _smt.law_terms(law, free_gamma=False)
+        asg = dict(zip(T.inputs, list(est) + list(chi) + [g, y], strict=True))
+        if all(_smt.exact(build(T, k)[1], asg) == 1 for k in range(law.d + 3)):
+            continue
+        return dict(estimate=list(est), chi=list(chi), g=g, y=y, deviation=dev,
+                    confirmed="exact (z3 rationals) and CasADi double")
+    return None
 
 
 def _projection_deviation(law, est, chi, g, y) -> float:
@@ -225,13 +255,15 @@ def check_monotone(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT
 
     t0 = time.perf_counter()
     d = law.d
-    T = _smt.law_terms(law, free_gamma=False)
-    n = T.out["estimate_next"]
-    claim = z3.And(n[d + 1] >= T.est[d + 1], n[d + 2] >= T.est[d + 2], T.defined())
-    hyps = [T.g >= 0] + T.side
-    act = T.out["active"] == 1
-    cases = [(T.out["ebar"] > 0, act), (T.out["ebar"] < 0, act), (T.out["ebar"] == 0, act), (z3.Not(act),)]
-    out = _smt.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms, variables=T.inputs)
+
+    def build(T):
+        n = T.out["estimate_next"]
+        claim = z3.And(n[d + 1] >= T.est[d + 1], n[d + 2] >= T.est[d + 2], T.defined())
+        act = T.out["active"] == 1
+        eb = T.out["ebar"]
+        return [T.g >= 0] + T.side, claim, [(eb > 0, act), (eb < 0, act), (eb == 0, act), (z3.Not(act),)]
+
+    out, T, how = _agree.prove_step(law, build, timeout_ms=timeout_ms)
 
     def refute(m):
         est, chi, g, y = T.inputs_at(m)
@@ -239,7 +271,7 @@ def check_monotone(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT
         dec = float(min(nd[d + 1] - est[d + 1], nd[d + 2] - est[d + 2]))
         return dec < 0, dict(counterexample=m, margin=dec, detail=f"CasADi re-check: change {dec:.3g}")
 
-    return settle(out, t0, proved="law's own gamma policy included", refute=refute)
+    return settle(out, t0, proved=f"4-case split, coverage proved; {how}", refute=refute)
 
 
 def check_ultimate_step(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:

@@ -13,6 +13,7 @@ from .errors import (
     CompilerWarning,
     MissingBoundError,
     NonFiniteError,
+    NumericalOverflowError,
     ParameterTypeError,
     ShapeError,
     SymadaptError,
@@ -32,6 +33,7 @@ __version__ = "0.1.0"
 __all__ = [
     "AdaptiveLaw", "Backend", "Basis", "BatchResult", "ClosedLoop", "CompilerUnavailable", "CompilerWarning",
     "Controller", "EstimatorLaw", "FixedGain", "GainPolicy", "LawStep", "MissingBoundError", "NonFiniteError",
+    "NumericalOverflowError",
     "PaperExample", "ParameterTypeError", "Plant", "Scenario", "ScenarioBatch", "ShapeError", "SimulationResult",
     "SingularityAvoidingGain", "SymadaptError", "SymadaptWarning", "ValidationError", "Variant", "paper_example",
     "paper_scenario", "paper_scenarios", "simulate", "simulate_batch",

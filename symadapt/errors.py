@@ -77,6 +77,27 @@ class NonFiniteError(ValidationError):
     """
 
 
+class NumericalOverflowError(ValidationError):
+    """Finite inputs whose step is not finite in double precision (an overflow).
+
+    Raised by :meth:`symadapt.EstimatorLaw.step` when every input is finite but an output
+    is not: ||w_t||^2 = 1 + ||chi||^2 + g_t^2 or D0 = eps + D g_t overflowing (the paper's
+    law turns both into a non-finite estimate, :func:`symadapt.law.terms.normalized_step`),
+    or the update itself. ``parameter`` names the input of largest magnitude, the likely
+    cause; ``received`` shows it and the outputs that are not finite. The simulators stop
+    such a run instead (status "overflow"), and the generated C returns STATUS_OVERFLOW.
+    A subclass of :class:`ValidationError` (and so of ``ValueError``).
+
+    Examples
+    --------
+    >>> import symadapt as sa
+    >>> sa.AdaptiveLaw(1).step([0.0, 1.0, 0.0, 0.0], [0.0, 1.0], 1e155, 1.0)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    symadapt.errors.NumericalOverflowError: g: expected inputs whose step is finite in double precision, ...
+    """
+
+
 class ParameterTypeError(_ParameterError, TypeError):
     """A parameter has the wrong type (for example a string where an Enum is required).
 

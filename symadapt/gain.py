@@ -9,33 +9,57 @@ b-increment per unit gain c_t, where the update (22) gives
 subclass, registered nowhere) runs through ``simulate``, ``simulate_batch``,
 ``codegen.generate`` and ``proofs_checks`` unchanged. The checks read what a policy
 declares (:attr:`GainPolicy.gamma_min`, :attr:`GainPolicy.gamma_max`,
-:attr:`GainPolicy.guarantee`) and prove it on the policy's own expression.
+:attr:`GainPolicy.guarantee`, :attr:`GainPolicy.selection_ratio`, and the parameter domain
+:attr:`GainPolicy.PARAMETERS` / :meth:`GainPolicy.parameter_conditions`) and prove it on
+the policy's own expression.
+
+Two optional hooks make a guarantee exact in floating point (docs/checks.md, "Floating
+point"): :meth:`GainPolicy.select` sees ``b_next(gamma)``, the b_t the law's update computes
+for a gain (the same CasADi operations), and :meth:`GainPolicy.accepts` is an exact
+floating-point test of a computed b_t; :meth:`GainPolicy.guard` keeps b_{t-1} where the
+test fails. :class:`SingularityAvoidingGain` uses both.
 """
 
 from __future__ import annotations
 
 import abc
-from dataclasses import dataclass
+import copy
+from dataclasses import dataclass, field
+from fractions import Fraction
+from typing import Callable
 
 import casadi as cs
+import numpy as np
 
 from . import _validate as v
 from .errors import ParameterTypeError, ShapeError, ValidationError
 
 # The singularity-avoiding policy moves gamma to the edge of the forbidden interval computed
-# with rho_sel = rho + SELECT_MARGIN * (rho_max - rho) rather than rho itself, so the
-# guarantee |b_t| >= rho |b_{t-1}| holds with a strict margin after floating-point rounding.
-# rho_sel < rho_max keeps the edge inside [gamma_min, gamma_max] (see rho_max).
+# with rho_sel = rho + SELECT_MARGIN * (rho_max - rho) rather than rho itself, so the edge
+# passes the exact floating-point test (ratio rho_test, rho < rho_test < rho_sel) with a
+# margin far above rounding. rho_sel < rho_max keeps the edge inside [gamma_min, gamma_max].
 SELECT_MARGIN = 1e-3
+# rho_test is the smallest binary32 number >= rho (1 + TEST_MARGIN): one constant that is
+# exact in the double and in the float build, and large enough that fl(rho_test x) >= rho x
+# for every normal product x in binary64 (rounding 2^-53) and binary32 (2^-24).
+TEST_MARGIN = 2.0 ** -21
+# |b_{t-1}| below SMALL_B is scaled by SCALE^2 = 2^128 (two exact multiplications, each
+# representable in binary32) before the test, so the product rho_test |b_{t-1}| is a normal
+# number even for subnormal b_{t-1} (binary64 and binary32).
+SMALL_B = 2.0 ** -60
+SCALE = 2.0 ** 64
+# smallest admissible rho: rho_test |b| SCALE^2 stays normal for every nonzero |b|
+RHO_MIN = 2.0 ** -60
 
 
 class GainPolicy(abc.ABC):
     """A rule for the relaxation gain gamma_t of (25).
 
-    Subclasses provide :meth:`expression` and the declared range ``gamma_min``,
-    ``gamma_max`` (with 0 < gamma_min <= gamma_max < 2, as (25) requires), the ``nominal``
-    gain and the ``guarantee`` they promise. ``proofs_checks`` proves the declarations on
-    the expression itself (claims ``gain-25`` and ``gain-12``); nothing is taken on trust.
+    Subclasses provide :meth:`expression` (or :meth:`select`) and the declared range
+    ``gamma_min``, ``gamma_max`` (with 0 < gamma_min <= gamma_max < 2, as (25) requires),
+    the ``nominal`` gain and the ``guarantee`` they promise. ``proofs_checks`` proves the
+    declarations on the expression itself (claims ``gain-25``, ``gain-12``,
+    ``gain-nearest``); nothing is taken on trust.
 
     Attributes
     ----------
@@ -46,6 +70,10 @@ class GainPolicy(abc.ABC):
     guarantee : float or None
         The rho of the promise |b_t| >= rho |b_{t-1}| (hence b_t != 0 whenever
         b_{t-1} != 0 when rho > 0), or None when the policy promises nothing about b_t.
+    PARAMETERS : tuple of str
+        The names of the numeric attributes the policy's expression reads (default none).
+        With :meth:`parameter_conditions` they let the checks prove the policy for every
+        admissible parameter value, not only for the instance (:meth:`symbolic_twin`).
 
     Examples
     --------
@@ -66,10 +94,21 @@ class GainPolicy(abc.ABC):
     gamma_min: float
     gamma_max: float
     nominal: float
+    PARAMETERS: tuple[str, ...] = ()
 
     @property
     def guarantee(self) -> float | None:
         """The rho of |b_t| >= rho |b_{t-1}| (12) that the policy promises, or None (the default)."""
+        return None
+
+    @property
+    def selection_ratio(self) -> float | None:
+        """The ratio of the nearest-gain rule, or None (the default: no such rule declared).
+
+        A policy declaring r promises: gamma_t is at least as near to ``nominal`` as every
+        gamma in [gamma_min, gamma_max] with |b_{t-1} + gamma c_t| >= r |b_{t-1}| (claim
+        ``gain-nearest``).
+        """
         return None
 
     @abc.abstractmethod
@@ -89,11 +128,93 @@ class GainPolicy(abc.ABC):
             The scalar gamma_t.
         """
 
-    def gamma_expression(self, b_prev: cs.SX, c: cs.SX) -> cs.SX:
-        """:meth:`expression`, checked to be one scalar CasADi expression.
+    def select(self, b_prev: cs.SX, c: cs.SX, b_next: Callable[[object], cs.SX]) -> cs.SX:
+        """gamma_t, given also ``b_next(gamma)``: the b_t the law's update computes for a gain.
 
-        A Python int or float returned by :meth:`expression` is wrapped as ``casadi.SX``.
-        The laws call this, not :meth:`expression`.
+        ``b_next`` builds the same CasADi operations as the law's update of b, so a test on
+        ``b_next(gamma)`` is a test on the b_t the evaluated graph produces for that gain
+        (bit for bit in IEEE arithmetic). The default ignores it and returns
+        :meth:`expression`.
+
+        Parameters
+        ----------
+        b_prev, c : casadi.SX
+            As for :meth:`expression`.
+        b_next : callable
+            gamma (a number or an SX scalar) -> the SX expression of b_t(gamma).
+
+        Returns
+        -------
+        casadi.SX
+            The scalar gamma_t.
+        """
+        return self.expression(b_prev, c)
+
+    def accepts(self, b_prev: cs.SX, b_next: cs.SX) -> cs.SX | None:
+        """An exact floating-point test that ``b_next`` keeps the promise, or None (the default).
+
+        Parameters
+        ----------
+        b_prev, b_next : casadi.SX
+            b_{t-1} and a computed b_t.
+
+        Returns
+        -------
+        casadi.SX or None
+            A 0/1 expression, true where b_t keeps |b_t| >= rho |b_{t-1}| exactly; None
+            when the policy has no such test.
+        """
+        return None
+
+    def parameter_conditions(self) -> list:
+        """The validation rules of the policy's parameters, as conditions on its attributes.
+
+        Evaluated on the instance they are Python booleans (all true); on
+        :meth:`symbolic_twin` they are CasADi expressions of the parameter symbols, the
+        domain over which the checks prove the policy. Default: none.
+
+        Returns
+        -------
+        list
+            Conditions (bool or casadi.SX).
+        """
+        return []
+
+    def symbolic_twin(self) -> tuple[GainPolicy, dict[str, cs.SX], list] | None:
+        """A copy of the policy with the attributes :attr:`PARAMETERS` replaced by SX symbols.
+
+        Only for the proofs: the copy bypasses validation; its expression is the policy's
+        own code on symbolic parameters.
+
+        Returns
+        -------
+        tuple or None
+            (twin, {name: symbol}, the twin's :meth:`parameter_conditions`), or None when
+            the policy declares no parameters.
+        """
+        if not self.PARAMETERS:
+            return None
+        twin = copy.copy(self)
+        syms = {name: cs.SX.sym(name) for name in self.PARAMETERS}
+        for name, sym in syms.items():
+            object.__setattr__(twin, name, sym)
+        return twin, syms, twin.parameter_conditions()
+
+    def _entry(self):
+        """The method that builds gamma_t: :meth:`select` or :meth:`expression`, whichever the
+        most derived class defines (a subclass overriding only ``expression`` is respected)."""
+        for klass in type(self).__mro__:
+            if "select" in klass.__dict__:
+                return "select"
+            if "expression" in klass.__dict__:
+                return "expression"
+        return "select"  # pragma: no cover - GainPolicy defines select
+
+    def gamma_expression(self, b_prev: cs.SX, c: cs.SX, b_next: Callable[[object], cs.SX] | None = None) -> cs.SX:
+        """gamma_t from :meth:`select` (or :meth:`expression`), checked to be one scalar expression.
+
+        A Python int or float returned by the policy is wrapped as ``casadi.SX``. The laws
+        call this, not :meth:`expression`.
 
         Parameters
         ----------
@@ -101,6 +222,9 @@ class GainPolicy(abc.ABC):
             b_{t-1}.
         c : casadi.SX
             c_t, the b-increment per unit gain.
+        b_next : callable, optional
+            gamma -> b_t(gamma) as the law's update computes it (see :meth:`select`);
+            default ``b_prev + gamma c``.
 
         Returns
         -------
@@ -114,7 +238,13 @@ class GainPolicy(abc.ABC):
         ShapeError
             The policy returned a non-scalar expression.
         """
-        out = self.expression(b_prev, c)
+        if b_next is None:
+            def b_next(gamma):
+                return b_prev + gamma * c
+        if self._entry() == "select":
+            out = self.select(b_prev, c, b_next)
+        else:
+            out = self.expression(b_prev, c)
         if isinstance(out, (int, float)) and not isinstance(out, bool):
             out = cs.SX(out)
         if not isinstance(out, cs.SX):
@@ -124,6 +254,24 @@ class GainPolicy(abc.ABC):
             raise ShapeError("gain", f"{type(self).__name__}.expression returning one scalar gamma_t",
                              f"an expression of shape {out.shape}")
         return out
+
+    def guard(self, b_prev: cs.SX, b_next: cs.SX) -> cs.SX:
+        """b_t as the law stores it: ``b_next`` where :meth:`accepts` holds, else b_{t-1}.
+
+        Without a test (:meth:`accepts` returns None) ``b_next`` itself.
+
+        Parameters
+        ----------
+        b_prev, b_next : casadi.SX
+            b_{t-1} and the b_t the update computed.
+
+        Returns
+        -------
+        casadi.SX
+            The guarded b_t.
+        """
+        ok = self.accepts(b_prev, b_next)
+        return b_next if ok is None else cs.if_else(ok, b_next, b_prev)
 
     def describe(self) -> str:
         """A one-line, reproducible description (used in generated code and reports).
@@ -138,6 +286,13 @@ class GainPolicy(abc.ABC):
             return repr(self)
         return (f"{type(self).__name__}(gamma_min={self.gamma_min!r}, gamma_max={self.gamma_max!r}, "
                 f"nominal={self.nominal!r}, guarantee={self.guarantee!r})")
+
+
+def _abs(x: cs.SX) -> cs.SX:
+    """|x| as ``if_else(x < 0, -x, x)``: exact in IEEE arithmetic like fabs (NaN stays NaN), and a
+    branch the sympy translation handles inside nested branches (its ``Abs`` of a Piecewise
+    does not always evaluate)."""
+    return cs.if_else(x < 0, -x, x)
 
 
 def check_gain(gain, *, default: GainPolicy | None = None) -> GainPolicy:
@@ -206,6 +361,7 @@ class FixedGain(GainPolicy):
     """
 
     gamma: float = 1.0
+    PARAMETERS = ("gamma",)
 
     def __post_init__(self):
         object.__setattr__(self, "gamma", v.in_open_interval("gamma", self.gamma, 0.0, 2.0))
@@ -225,9 +381,43 @@ class FixedGain(GainPolicy):
         """The gain used whenever nothing forces another (here: always)."""
         return self.gamma
 
+    def parameter_conditions(self) -> list:
+        """The validation rule 0 < gamma < 2 (as conditions on ``gamma``)."""
+        return [0 < self.gamma, self.gamma < 2]
+
     def expression(self, b_prev: cs.SX, c: cs.SX) -> cs.SX:
         """gamma_t = gamma, the constant ``casadi.SX(gamma)``; ``b_prev`` and ``c`` are not used."""
         return cs.SX(self.gamma)
+
+
+def rho_test_of(rho: float) -> float:
+    """The ratio of the exact floating-point test: the smallest binary32 value >= rho (1 + 2^-21).
+
+    Exact in binary32 and binary64, so the float and the double builds use the same
+    constant; for every normal product x, fl(rho_test x) >= rho x in both formats
+    (rounding loses at most a factor 1 - 2^-24).
+
+    Parameters
+    ----------
+    rho : float
+        The promised ratio (0 < rho < 1).
+
+    Returns
+    -------
+    float
+        rho_test.
+
+    Examples
+    --------
+    >>> from symadapt.gain import rho_test_of
+    >>> rho_test_of(0.5) > 0.5, rho_test_of(0.5) < 0.5 * (1 + 2**-20)
+    (True, True)
+    """
+    target = Fraction(rho) * (1 + Fraction(1, 2**21))
+    r = np.float32(float(target))
+    while Fraction(float(r)) < target:
+        r = np.nextafter(r, np.float32(np.inf))
+    return float(r)
 
 
 @dataclass(frozen=True)
@@ -238,14 +428,30 @@ class SingularityAvoidingGain(GainPolicy):
     {gamma : |b_t(gamma)| < rho |b_{t-1}|} is the open interval gamma0 (1 -+ rho) around
     gamma0 = -b_{t-1}/c_t. For 0 < rho < rho_max = (gamma_max - gamma_min)/(gamma_max +
     gamma_min) that interval cannot cover [gamma_min, gamma_max], so a gamma outside it
-    always exists. The policy keeps ``nominal`` when it is outside the interval, and
-    otherwise takes the nearest edge (computed with a slightly larger rho, SELECT_MARGIN)
-    that lies in [gamma_min, gamma_max].
+    always exists. The policy keeps ``nominal`` when the b_t it gives passes the exact test
+    |b_t| >= rho_test |b_{t-1}| (:meth:`accepts`), and otherwise takes the nearest edge of
+    the interval computed with rho_select (rho < rho_test < rho_select < rho_max) that lies
+    in [gamma_min, gamma_max], clamped to [gamma_min, gamma_max]. The law
+    (:class:`~symadapt.law.AdaptiveLaw`) applies :meth:`guard` to the b_t it computes: b_t
+    is kept only if it passes the same exact test, else b_{t-1} is kept.
 
-    Guarantee (proved in proofs_checks, claim ``gain-12``): gamma_min <= gamma_t <=
-    gamma_max and |b_t| >= rho |b_{t-1}|, hence b_t != 0 for all t when b_0 != 0. Not
-    guaranteed: a uniform lower bound on |b_t| (it may shrink by the factor rho at every
-    step; claim ``gain-no-uniform``).
+    Guarantee in exact arithmetic (proved in proofs_checks, claims ``gain-25``,
+    ``gain-12``, ``gain-nearest``, for the instance and for every admissible parameter
+    value): gamma_min <= gamma_t <= gamma_max, |b_t| >= rho |b_{t-1}| (so b_t != 0 for all t
+    when b_0 != 0), the guard never acts, and gamma_t is the gain nearest to ``nominal``
+    among those with |b_t(gamma)| >= rho_select |b_{t-1}|. Not guaranteed: a uniform lower
+    bound on |b_t| (it may shrink by the factor rho at every step; claim
+    ``gain-no-uniform``).
+
+    Guarantee in IEEE-754 floating point (binary64 as CasADi and the double C build
+    evaluate it, binary32 in the float C build, both without fused multiply-add): for every
+    input (any finite b_{t-1} != 0, subnormal included, any other inputs, even non-finite
+    ones), the law's b_t satisfies b_t != 0 and |b_t| >= rho |b_{t-1}| exactly (as real
+    numbers), and gamma_t lies in [gamma_min, gamma_max]; b_t may be infinite only when the
+    step overflowed, which the law reports (claims ``gain-12-fp64``, ``gain-12-fp32``: z3's
+    floating-point theory on the guard's operations). Where rounding or underflow makes the
+    computed b_t fail the test (e.g. f0/||w||^2 underflowing), b_t = b_{t-1}: the b
+    component of that step is not updated.
 
     Parameters
     ----------
@@ -254,7 +460,13 @@ class SingularityAvoidingGain(GainPolicy):
     gamma_min, gamma_max : float
         The range (25), 0 < gamma_min <= gamma_max < 2.
     rho : float
-        The promised ratio, 0 < rho < rho_max.
+        The promised ratio, 2^-60 <= rho < rho_max, with room for the floating-point test
+        (rho_test < rho_select, i.e. rho not within about 0.06 % of rho_max).
+
+    Attributes
+    ----------
+    rho_test : float
+        The ratio of the exact test (:func:`rho_test_of`).
 
     Raises
     ------
@@ -265,7 +477,7 @@ class SingularityAvoidingGain(GainPolicy):
     ValidationError
         A parameter outside its admissible range (the message names it): gamma_min or
         gamma_max outside (0, 2), gamma_min > gamma_max, nominal outside [gamma_min,
-        gamma_max], rho outside (0, rho_max).
+        gamma_max], rho outside (0, rho_max), rho below 2^-60 or too close to rho_max.
 
     Examples
     --------
@@ -285,6 +497,8 @@ class SingularityAvoidingGain(GainPolicy):
     gamma_min: float = 0.1
     gamma_max: float = 1.9
     rho: float = 0.5
+    rho_test: float = field(init=False, repr=False, compare=False)
+    PARAMETERS = ("nominal", "gamma_min", "gamma_max", "rho", "rho_test")
 
     def __post_init__(self):
         lo, hi = _gamma_bounds(self.gamma_min, self.gamma_max)
@@ -299,7 +513,14 @@ class SingularityAvoidingGain(GainPolicy):
         if not (0.0 < rho < rmax):
             raise ValidationError(
                 "rho", f"0 < rho < (gamma_max - gamma_min)/(gamma_max + gamma_min) = {rmax:.6g}", self.rho)
+        if rho < RHO_MIN:
+            raise ValidationError("rho", f"rho >= 2^-60 = {RHO_MIN:.3g} (the floating-point test needs rho |b| "
+                                  "normal)", self.rho)
         object.__setattr__(self, "rho", rho)
+        object.__setattr__(self, "rho_test", rho_test_of(rho))
+        if not self.rho_test < self.rho_select:
+            raise ValidationError("rho", f"rho with room below rho_max = {rmax:.6g} for the floating-point test "
+                                  f"(rho_test = {self.rho_test!r} < rho_select = {self.rho_select!r})", self.rho)
 
     @property
     def guarantee(self) -> float:
@@ -307,29 +528,63 @@ class SingularityAvoidingGain(GainPolicy):
         return self.rho
 
     @property
-    def rho_max(self) -> float:
+    def selection_ratio(self):
+        """rho_select: gamma_t is the gain nearest to ``nominal`` with |b_t(gamma)| >= rho_select |b_{t-1}|
+        (or ``nominal`` itself when it passes the test)."""
+        return self.rho_select
+
+    @property
+    def rho_max(self):
         """(gamma_max - gamma_min) / (gamma_max + gamma_min): the supremum of admissible rho."""
         return (self.gamma_max - self.gamma_min) / (self.gamma_max + self.gamma_min)
 
     @property
-    def rho_select(self) -> float:
+    def rho_select(self):
         """The rho used to place the edge: rho + SELECT_MARGIN (rho_max - rho)."""
         return self.rho + SELECT_MARGIN * (self.rho_max - self.rho)
 
-    def expression(self, b_prev: cs.SX, c: cs.SX) -> cs.SX:
-        """gamma_t: ``nominal`` when |b_{t-1} + nominal c_t| >= rho |b_{t-1}|, else an edge.
+    def parameter_conditions(self) -> list:
+        """The validation rules as conditions on the parameters (rho_test a parameter of its own).
+
+        0 < gamma_min <= gamma_max < 2, gamma_min <= nominal <= gamma_max,
+        2^-60 <= rho < rho_max and rho < rho_test < rho_select.
+        """
+        return [0 < self.gamma_min, self.gamma_min <= self.gamma_max, self.gamma_max < 2,
+                self.gamma_min <= self.nominal, self.nominal <= self.gamma_max,
+                RHO_MIN <= self.rho, self.rho < self.rho_max,
+                self.rho < self.rho_test, self.rho_test < self.rho_select]
+
+    def accepts(self, b_prev: cs.SX, b_next: cs.SX) -> cs.SX:
+        """The exact floating-point test |b_next| >= rho_test |b_{t-1}| (and b_next != 0).
+
+        Both sides are scaled by 2^128 (two exact multiplications by 2^64) when
+        |b_{t-1}| < 2^-60, so the one rounded operation, fl(rho_test A), has a normal
+        result; then fl(rho_test A) >= rho A and the test implies |b_next| >= rho |b_{t-1}|
+        exactly, in binary64 and binary32. NaN fails the test. In exact arithmetic it is
+        |b_next| >= rho_test |b_{t-1}| and (b_next != 0 or b_{t-1} = 0).
+        """
+        a, an = _abs(b_prev), _abs(b_next)
+        small = a < SMALL_B
+        big_a = cs.if_else(small, (a * SCALE) * SCALE, a)
+        big_an = cs.if_else(small, (an * SCALE) * SCALE, an)
+        return cs.logic_and(big_an >= self.rho_test * big_a, cs.logic_or(b_next != 0, b_prev == 0))
+
+    def select(self, b_prev: cs.SX, c: cs.SX, b_next: Callable[[object], cs.SX]) -> cs.SX:
+        """gamma_t: ``nominal`` when b_next(nominal) passes :meth:`accepts`, else an edge; clamped.
 
         The edges are gamma0 (1 -+ rho_select), gamma0 = -b_{t-1}/c_t; the lower one is
         taken when it is >= gamma_min and either the upper one exceeds gamma_max or the
         lower one is at least as near to ``nominal``, otherwise the upper one. c_t = 0 is
-        always safe (the division is guarded so the unused branch stays finite).
+        always safe (the division is guarded so the unused branch stays finite). The edge is
+        clamped to [gamma_min, gamma_max]: nothing changes in exact arithmetic (proved), and
+        gamma_t stays in range under rounding (a NaN edge fails the comparison and becomes
+        gamma_min; ``nominal`` is in range by validation).
         """
         gn, gmin, gmax = self.nominal, self.gamma_min, self.gamma_max
         rs = self.rho_select
-        # nominal is safe when |b_{t-1} + gamma_nom c_t| >= rho |b_{t-1}|
-        safe = cs.fabs(b_prev + gn * c) >= self.rho * cs.fabs(b_prev)
-        # gamma0 = -b_{t-1}/c_t, the gain that would put b_t on zero (guarded: c_t = 0 is
-        # always safe, the guard only keeps the unused branch free of a division by zero)
+        keep_nominal = self.accepts(b_prev, b_next(gn))
+        # gamma0 = -b_{t-1}/c_t, the gain that would put b_t on zero (guarded: c_t = 0 leaves
+        # b_t = b_{t-1}, which passes the test; the guard keeps the unused branch finite)
         c_safe = cs.if_else(c == 0, 1, c)
         gamma0 = -b_prev / c_safe
         lo = gamma0 * (1 - rs)
@@ -340,4 +595,10 @@ class SingularityAvoidingGain(GainPolicy):
         hi_ok = hi <= gmax
         take_lo = cs.logic_and(lo_ok, cs.logic_or(cs.logic_not(hi_ok), (gn - lo) <= (hi - gn)))
         edge = cs.if_else(take_lo, lo, hi)
-        return cs.if_else(safe, gn, edge)
+        edge = cs.if_else(edge >= gmin, edge, gmin)  # a NaN edge fails the test: gamma_min
+        edge = cs.if_else(edge <= gmax, edge, gmax)
+        return cs.if_else(keep_nominal, gn, edge)
+
+    def expression(self, b_prev: cs.SX, c: cs.SX) -> cs.SX:
+        """:meth:`select` with b_t(gamma) = b_{t-1} + gamma c_t (for a law that passes no b_next)."""
+        return self.select(b_prev, c, lambda gamma: b_prev + gamma * c)

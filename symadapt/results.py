@@ -92,6 +92,8 @@ class SimulationResult(_EstimateViews):
         the arrays stop before it. None for a completed run.
     true_vector : numpy.ndarray or None
         The true [theta, b, D, eps] behind ``V``, or None.
+    stop_reason : str or None
+        Why the run stopped, when known (see :attr:`status`).
 
     Notes
     -----
@@ -128,15 +130,20 @@ class SimulationResult(_EstimateViews):
     T: int
     diverged_at: int | None = None
     true_vector: np.ndarray | None = None
+    stop_reason: str | None = None
 
     @property
     def status(self) -> str:
-        """One line: ``"completed T steps"``, or at which step the run stopped and why it can."""
+        """One line: ``"completed T steps"``, or at which step the run stopped and why.
+
+        :func:`symadapt.simulate` records the reason ("overflow: ..." when a value of the
+        step was not finite, "singular control (b_t = 0)"); a run taken from a batch names
+        both possibilities.
+        """
         if self.diverged_at is None:
             return f"completed {self.T} steps"
-        return (f"diverged at step {self.diverged_at} of {self.T}: the state became non-finite or the control "
-                f"singular (b_t = 0); "
-                f"data kept for t = 0..{self.diverged_at - 1}")
+        why = self.stop_reason or "the state became non-finite or the control singular (b_t = 0)"
+        return f"diverged at step {self.diverged_at} of {self.T}: {why}; data kept for t = 0..{self.diverged_at - 1}"
 
     def columns(self) -> dict[str, np.ndarray]:
         """The trajectory as named 1-D columns (estimate split into theta_i, b, D, eps).
@@ -229,7 +236,7 @@ class SimulationResult(_EstimateViews):
 
 
 def make_result(plant: Plant, scenario: Scenario, estimate: np.ndarray, traj: dict,
-                diverged_at: int | None) -> SimulationResult:
+                diverged_at: int | None, stop_reason: str | None = None) -> SimulationResult:
     """A :class:`SimulationResult` from the arrays of one run (``traj`` keyed by :data:`TRAJECTORY`).
 
     Computes V (26) when the scenario's bounds are known and e_t = y*_t - y_t (8), and cuts
@@ -247,6 +254,8 @@ def make_result(plant: Plant, scenario: Scenario, estimate: np.ndarray, traj: di
         The n-long arrays ``y, u, gamma, ebar, f0, D0, active``.
     diverged_at : int or None
         The divergence step, or None.
+    stop_reason : str, optional
+        Why the run stopped.
 
     Returns
     -------
@@ -262,7 +271,8 @@ def make_result(plant: Plant, scenario: Scenario, estimate: np.ndarray, traj: di
     return SimulationResult(
         t=np.arange(n), y=y, u=traj["u"], ystar=ystar, e=ystar - y, estimate=estimate, gamma=traj["gamma"],
         ebar=traj["ebar"], f0=traj["f0"], D0=traj["D0"], active=traj["active"].astype(bool), V=V,
-        g=scenario.g[:n].copy(), d=plant.d, T=scenario.T, diverged_at=diverged_at, true_vector=true)
+        g=scenario.g[:n].copy(), d=plant.d, T=scenario.T, diverged_at=diverged_at, true_vector=true,
+        stop_reason=stop_reason)
 
 
 @dataclass(frozen=True, eq=False)

@@ -93,6 +93,7 @@ def simulate(plant: Plant, law: EstimatorLaw, scenario: Scenario, initial, *, x0
     start = dict(zip(START_OUTPUTS, cl.init_function(p, x, ys[0], gs[0])))
     u = float(start["u"])
     stop = None if np.isfinite(u) and not float(start["singular"]) else 0
+    reason = None if stop is None else _why(bool(np.isfinite(u)))
     if stop is None:
         est[0] = p
         traj["y"][0] = x[0]
@@ -106,8 +107,9 @@ def simulate(plant: Plant, law: EstimatorLaw, scenario: Scenario, initial, *, x0
         p_next = np.array(out[i["estimate_next"]]).ravel()
         u = float(out[i["u_next"]])
         y = float(out[i["y"]])
-        if not (np.all(np.isfinite(p_next)) and np.isfinite(u) and np.isfinite(y)) or float(out[i["singular"]]):
-            stop = t
+        finite = bool(np.all(np.isfinite(p_next)) and np.isfinite(u) and np.isfinite(y))
+        if not finite or float(out[i["singular"]]):
+            stop, reason = t, _why(finite)
             break
         p, x = p_next, np.array(out[i["x_next"]]).ravel()
         est[t] = p
@@ -116,7 +118,14 @@ def simulate(plant: Plant, law: EstimatorLaw, scenario: Scenario, initial, *, x0
         for k in _DIAG:
             traj[k][t] = float(out[i[k]])
     n = T + 1 if stop is None else stop
-    return make_result(plant, scenario, est[:n], {k: a[:n] for k, a in traj.items()}, stop)
+    return make_result(plant, scenario, est[:n], {k: a[:n] for k, a in traj.items()}, stop, reason)
+
+
+def _why(finite: bool) -> str:
+    """Why a run stopped: a singular control when every value was finite, else an overflow (the
+    inputs of every step are finite, so a non-finite value is an overflow)."""
+    return ("singular control (b_t = 0)" if finite else
+            "overflow (a value of the step was not finite in double precision: state, u or y)")
 
 
 def _broadcast(plant, law, scenarios, initials, x0):

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 
+import casadi as cs
 import numpy as np
 import pytest
 
@@ -33,9 +34,19 @@ def fixed_gain_unchecked(gamma: float) -> sa.FixedGain:
     return g
 
 
+class _InexactTest(sa.SingularityAvoidingGain):
+    """The policy with the test it had before the floating-point guard: |b_t| >= rho |b_{t-1}|
+    only (no b_t != 0 condition, no margin)."""
+
+    def accepts(self, b_prev, b_next):
+        return cs.fabs(b_next) >= self.rho * cs.fabs(b_prev)
+
+
 def zero_rho_policy() -> sa.SingularityAvoidingGain:
-    g = object.__new__(sa.SingularityAvoidingGain)
-    for k, v in dict(nominal=1.0, gamma_min=0.1, gamma_max=1.9, rho=0.0).items():
+    # with rho = 0 the shipped exact test still requires b_t != 0 (so gain-12 is proved for
+    # it); the old, inexact test lets b_t reach 0
+    g = object.__new__(_InexactTest)
+    for k, v in dict(nominal=1.0, gamma_min=0.1, gamma_max=1.9, rho=0.0, rho_test=0.0).items():
         object.__setattr__(g, k, v)
     return g
 
@@ -267,10 +278,11 @@ def test_sympy_identity_route():
     from proofs_checks.identity import check_identity
 
     assert check_identity(sa.AdaptiveLaw(2)).verdict is Verdict.PROVED
+    # a term that does not vanish refutes the claim (the old verdict, inconclusive, hid it)
     pn = check_identity(sa.AdaptiveLaw(1, variant=PN))
-    assert pn.verdict is Verdict.INCONCLUSIVE and "||w||^2 - N" in pn.detail
+    assert pn.verdict is Verdict.REFUTED and "||w||^2 - N" in pn.detail
     pdz = check_identity(sa.AdaptiveLaw(1, variant=PDZ))
-    assert pdz.verdict is Verdict.INCONCLUSIVE and "f0 = -f" in pdz.detail
+    assert pdz.verdict is Verdict.REFUTED and "f0 = -f" in pdz.detail
 
 
 def test_both_smt_routes_prove_27a_and_find_the_printed_violation():

@@ -126,7 +126,12 @@ class AdaptiveLaw(EstimatorLaw):
         ebar_t (16), D0(t) (21), f0 (15) and the normalization (||w_t||^2 of (20), or
         1 + ||chi||^2 + g_t as printed in (22)-(24)) follow :attr:`variant`; w_t is (17).
         gamma_t is the gain policy's expression of b_{t-1} and c_t = f0 / norm2
-        sign(ebar_t) u_{t-1}, the b-increment per unit gain.
+        sign(ebar_t) u_{t-1}, the b-increment per unit gain; the policy also sees
+        b_t(gamma) as this update computes it, and its :meth:`~symadapt.GainPolicy.guard`
+        applies to the computed b_t (the floating-point guarantee of
+        :class:`~symadapt.SingularityAvoidingGain`). The step is
+        :func:`~symadapt.law.terms.normalized_step`: an overflow of N_t or D0 gives a
+        non-finite estimate.
 
         Parameters
         ----------
@@ -157,9 +162,17 @@ class AdaptiveLaw(EstimatorLaw):
         f0 = terms.dead_zone(ebar, D0, printed=variant.printed_dead_zone)  # (15)
         w = terms.update_direction(chi, ebar, g)  # (17)
         norm2 = terms.normalization(chi, g, printed=variant.printed_normalization)  # (20) / (22)
-        step = f0 / norm2
+        step = terms.normalized_step(f0, norm2, D0)  # f0 / N_t (NaN where N_t or D0 overflowed)
+        b_prev = estimate[d]
         c = step * w[d]  # b_t(gamma) = b_{t-1} + gamma c_t
-        gamma = self.gain.gamma_expression(estimate[d], c)  # (25)
-        estimate_next = terms.relaxed_update(estimate, gamma, step, w)  # (20), (22)-(24)
+
+        def b_next(gamma):  # b_t(gamma) with the same operations as the update below
+            return terms.relaxed_update(b_prev, gamma, step, w[d])
+
+        gamma = self.gain.gamma_expression(b_prev, c, b_next)  # (25)
+        update = terms.relaxed_update(estimate, gamma, step, w)  # (20), (22)-(24)
+        # the policy's exact floating-point test on the b_t this graph computes (b_{t-1} kept
+        # where it fails; in exact arithmetic it never does, see SingularityAvoidingGain)
+        estimate_next = cs.vertcat(update[:d], self.gain.guard(b_prev, update[d]), update[d + 1:])
         return dict(estimate_next=estimate_next, gamma=gamma, ebar=ebar, f0=f0, D0=D0, active=f0 != 0,
                     norm2=norm2)

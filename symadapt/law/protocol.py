@@ -28,7 +28,7 @@ import casadi as cs
 import numpy as np
 
 from .. import _validate as v
-from ..errors import ShapeError, ValidationError
+from ..errors import NumericalOverflowError, ShapeError, ValidationError
 from . import terms
 
 #: inputs of a law's step Function, in order
@@ -347,6 +347,9 @@ class EstimatorLaw(abc.ABC):
             see :meth:`casadi_function`).
         NonFiniteError
             An input holding NaN or infinity.
+        NumericalOverflowError
+            Every input finite but an output is not (an overflow in double precision, e.g.
+            g_t = 1e155 makes ||w_t||^2 infinite): never a silent no-update or an infinity.
         ValidationError
             ``g < 0``.
 
@@ -364,6 +367,9 @@ class EstimatorLaw(abc.ABC):
             raise ValidationError("g", "a non-negative bound g_t >= 0 (7)", g)
         y = v.real_scalar("y", y)
         res = self._function(estimate=estimate, chi=chi, g=g, y=y)
+        bad = [k for k in EXPRESSION_KEYS if not np.all(np.isfinite(np.array(res[k], float)))]
+        if bad:
+            _overflow(bad, estimate=estimate, chi=chi, g=g, y=y)
         return LawStep(estimate=np.array(res["estimate_next"]).ravel(), gamma=float(res["gamma"]),
                        ebar=float(res["ebar"]), f0=float(res["f0"]), D0=float(res["D0"]),
                        active=bool(float(res["active"])), norm2=float(res["norm2"]))
@@ -444,7 +450,7 @@ class EstimatorLaw(abc.ABC):
         return None
 
     def check_initial(self, initial, name: str = "initial", *, batch: bool = False) -> np.ndarray:
-        """Validate an initial estimate [theta, b, D, eps] (b != 0, D >= 0, eps >= 0).
+        """Validate an initial estimate [theta, b, D, eps] (b != 0 and not subnormal, D >= 0, eps >= 0).
 
         With ``batch`` also a (B, d + 3) array of them. For a law with a longer state the
         law's extra entries follow; an estimate of length d + 3 is extended by
@@ -474,7 +480,7 @@ class EstimatorLaw(abc.ABC):
         NonFiniteError
             NaN or infinity.
         ValidationError
-            b_0 = 0 (12), D_0 < 0 or eps_0 < 0, or extra state refused by
+            b_0 = 0 (12), b_0 subnormal (|b_0| < 2.2e-308), D_0 < 0 or eps_0 < 0, or extra state refused by
             :meth:`check_extra`; the message names ``name`` and, for a batch, the row.
 
         Examples
@@ -500,6 +506,9 @@ class EstimatorLaw(abc.ABC):
             where = "" if arr.ndim == 1 else f" (row {i})"
             if row[d] == 0.0:
                 raise ValidationError(name, f"a nonzero initial b_0{where} (12)", row[d])
+            if abs(row[d]) < _TINY:
+                raise ValidationError(name, f"a normal (not subnormal) initial b_0{where}, |b_0| >= {_TINY!r} "
+                                      "(u_0 = (11) would overflow)", row[d])
             if row[d + 1] < 0:
                 raise ValidationError(name, f"a non-negative initial D_0{where}", row[d + 1])
             if row[d + 2] < 0:
@@ -507,6 +516,19 @@ class EstimatorLaw(abc.ABC):
             if extra:
                 self.check_extra(name, row[d + 3:], where)
         return arr
+
+
+#: the smallest normal double: a subnormal b_0 is refused (check_initial)
+_TINY = float(np.finfo(np.float64).tiny)
+
+
+def _overflow(bad: list[str], **inputs) -> None:
+    """Raise :class:`NumericalOverflowError` for finite ``inputs`` whose outputs ``bad`` are
+    not finite, naming the input of largest magnitude (the likely cause)."""
+    name, value = max(((k, float(np.max(np.abs(np.atleast_1d(a))))) for k, a in inputs.items()),
+                      key=lambda kv: kv[1])
+    raise NumericalOverflowError(name, "inputs whose step is finite in double precision",
+                                 f"max |{name}| = {value!r}, non-finite {', '.join(bad)}")
 
 
 def with_gain(law: EstimatorLaw, gain) -> EstimatorLaw:

@@ -200,6 +200,50 @@ def gradient_normalization(chi: cs.SX) -> cs.SX:
     return 1 + cs.sumsqr(chi)
 
 
+def normalized_step(f0: cs.SX, norm2: cs.SX, D0: cs.SX) -> cs.SX:
+    """f0 / N_t, the step length per unit gain of (20), made NaN where N_t or D0 overflowed.
+
+    With finite inputs, N_t = 1 + ||chi||^2 + g_t^2 or D0 = eps + D g_t can overflow in
+    floating point (||chi|| or g_t above about 1.3e154 in double, 1.8e19 in float): f0 / inf
+    would be a silent no-update, and D0 = inf a silent dead zone. The step is
+
+        f0 / N_t + (h - (N_t - h)) + (max(a, a/2) - a),    h = N_t / 2, a = |D0|,
+
+    where both brackets are exactly 0 in IEEE arithmetic for every finite N_t and D0 (N_t/2
+    and N_t - N_t/2 are exact, max(a, a/2) = a), and NaN when N_t or D0 is infinite (inf -
+    inf). So the new estimate is non-finite and every evaluator reports the overflow
+    (``LawStep`` raises, ``simulate`` and the batch path stop the run, the generated C
+    returns ``STATUS_OVERFLOW``). In exact arithmetic both brackets are 0 (a >= 0): the
+    expression is f0 / N_t, with no branch for the solvers to decide.
+
+    Parameters
+    ----------
+    f0 : casadi.SX
+        The dead-zone output (15).
+    norm2 : casadi.SX
+        The normalization N_t.
+    D0 : casadi.SX
+        The dead-zone size (21).
+
+    Returns
+    -------
+    casadi.SX
+        The scalar step.
+
+    Examples
+    --------
+    >>> import casadi as cs
+    >>> from symadapt.law import terms
+    >>> float(terms.normalized_step(cs.DM(1.0), cs.DM(4.0), cs.DM(0.5)))
+    0.25
+    >>> float(terms.normalized_step(cs.DM(1.0), cs.DM(float("inf")), cs.DM(0.5)))
+    nan
+    """
+    half = 0.5 * norm2
+    a = cs.fabs(D0)
+    return f0 / norm2 + (half - (norm2 - half)) + (cs.fmax(a, 0.5 * a) - a)
+
+
 def relaxed_update(estimate: cs.SX, gamma: cs.SX, step: cs.SX, direction: cs.SX) -> cs.SX:
     """p_t = p_{t-1} + gamma_t step_t w_t: the relaxed projection (20), (22)-(24).
 
