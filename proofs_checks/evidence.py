@@ -23,7 +23,8 @@ class Verdict(enum.Enum):
     """What a check established."""
 
     PROVED = "proved"
-    """SMT proof (z3, nonlinear real arithmetic) or exact symbolic identity."""
+    """SMT proof (z3, nonlinear real arithmetic or IEEE-754 floating point), exact symbolic
+    identity, or a reduction to such proofs whose every scalar step is z3-checked."""
     REFUTED = "refuted"
     """A counterexample, re-evaluated exactly (rationals) and through the CasADi Function."""
     HOLDS_NUMERICALLY = "holds numerically"
@@ -41,6 +42,10 @@ class Method(enum.Enum):
     SMT = "SMT (z3)"
     SYMBOLIC = "exact algebra (sympy)"
     WITNESS = "constructed witness, exact + CasADi re-check"
+    REDUCTION = "reduction to proved per-step claims"
+    """Induction or telescoping from per-step claims proved by z3, each scalar step z3-checked."""
+    FLOAT = "SMT (z3 floating point)"
+    """z3's IEEE-754 theory on the exact operation sequence of a subgraph."""
     SAMPLING = "random samples + adversarial search"
     TRAJECTORY = "closed-loop trajectories"
     NONE = "none"

@@ -1,12 +1,16 @@
 """(25) and (12): the gamma_t policy keeps gamma_t in [gamma_min, gamma_max] within (0, 2)
-and b_t away from zero.
+and b_t away from zero, and takes the gain nearest to its nominal one.
 
-Both are proved on the law's own Function (the policy's subgraph included, translated to
-z3), for every estimate, regressor, g_t >= 0 and y_t:
+Each is proved on the law's own Function (the policy's subgraph included, translated to
+z3), for every estimate, regressor, g_t >= 0 and y_t, and on the policy alone
+(:mod:`proofs_checks.policy`) at its parameters and over its declared parameter domain:
 
-    gain-25   0 < gamma_min <= gamma_t <= gamma_max < 2
-    gain-12   b_{t-1} != 0  ->  |b_t| >= rho |b_{t-1}|  (so b_t != 0; rho = 0 for a policy
-              without a ratio guarantee, which then must still give b_t != 0)
+    gain-25       the declared 0 < gamma_min <= gamma_max < 2, and gamma_min <= gamma_t <= gamma_max
+    gain-12       b_{t-1} != 0  ->  |b_t| >= rho |b_{t-1}|  (so b_t != 0; rho = 0 for a policy
+                  without a ratio guarantee, which then must still give b_t != 0)
+    gain-nearest  gamma_t is at least as near to nominal as every gamma in the range with
+                  |b_{t-1} + gamma c_t| >= r |b_{t-1}| (r the declared selection ratio); on the
+                  law: it passes its policy b_{t-1} and c_t with b_t(gamma) = b_{t-1} + gamma c_t
 
 What is not guaranteed, a uniform lower bound inf_t |b_t| > 0, is reported from Monte Carlo
 runs (:func:`observed_min_b`), never as proved.
@@ -20,7 +24,7 @@ import numpy as np
 
 import symadapt as sa
 
-from . import _smt
+from . import _agree, _smt, policy
 from ._common import full_state, gain_of, gain_range, settle, z3_abs
 from .evidence import Finding, Method, Verdict, found
 
@@ -50,6 +54,10 @@ def check_range(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS
 
     t0 = time.perf_counter()
     gmin, gmax = gain_range(law)
+    if not (0 < gmin <= gmax < 2):
+        return found(t0, Method.WITNESS, Verdict.REFUTED, margin=min(gmin, 2 - gmax, gmax - gmin),
+                     counterexample=dict(gamma_min=gmin, gamma_max=gmax),
+                     detail=f"the declared range [{gmin:g}, {gmax:g}] is not within 0 < gamma_min <= gamma_max < 2")
     T = _smt.law_terms(law, free_gamma=False)
     gam = T.out["gamma"]
     R = _smt.rational
@@ -63,7 +71,23 @@ def check_range(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS
         return not ok_num, dict(counterexample=dict(m, gamma=gnum), margin=margin,
                                 detail=f"gamma_t = {gnum:g} (CasADi re-check)")
 
-    return settle(out, t0, proved=f"gamma_t in [{gmin:g}, {gmax:g}] for all inputs", refute=refute)
+    law_level = settle(out, t0, proved=f"gamma_t in [{gmin:g}, {gmax:g}] for all inputs", refute=refute)
+    return _with_policy(law_level, law, "range", timeout_ms, t0)
+
+
+def _with_policy(law_level: Finding, law, what: str, timeout_ms: int, t0: float) -> Finding:
+    """The law-level finding combined with the policy alone (instance and declared domain)."""
+    if law_level.verdict is not Verdict.PROVED:
+        return law_level
+    pol = gain_of(law)
+    verdict, detail, cex = policy.verdict_of([policy.check(pol, what, symbolic=s, timeout_ms=timeout_ms)
+                                              for s in (False, True)])
+    if verdict == "refuted":
+        return found(t0, Method.SMT, Verdict.REFUTED, counterexample=cex, detail=detail)
+    if verdict == "inconclusive":
+        return found(t0, Method.SMT, Verdict.INCONCLUSIVE, counterexample=cex,
+                     detail=f"{law_level.detail} on the law; {detail}")
+    return found(t0, Method.SMT, Verdict.PROVED, detail=f"{law_level.detail} on the law; {detail}")
 
 
 def rho_of(law: sa.EstimatorLaw) -> float:
@@ -126,7 +150,8 @@ def check_b_ratio(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_
     cases = [(eb > 0, act), (eb < 0, act), (eb == 0, act), (z3.Not(act),)]
     out = _smt.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms, variables=T.inputs)
     if out.status == "unsat":
-        return found(t0, Method.SMT, Verdict.PROVED, detail=f"rho = {rho:g}, 4-case split, coverage proved")
+        law_level = found(t0, Method.SMT, Verdict.PROVED, detail=f"rho = {rho:g}, 4-case split, coverage proved")
+        return _with_policy(law_level, law, "ratio", timeout_ms, t0)
     if out.status == "sat":
         cex = {k: float(v) for k, v in out.model.items()}
     else:
@@ -138,6 +163,76 @@ def check_b_ratio(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_
                      counterexample=dict(cex, b_next=bn), margin=abs(bn) - rho * abs(bp),
                      detail=f"b_prev={bp:g} -> b_t={bn:g} (CasADi re-check)")
     return found(t0, Method.SMT, Verdict.INCONCLUSIVE, detail=f"z3 {out.status}")
+
+
+def check_nearest(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+    """gamma_t is the admissible gain nearest to nominal (the declared selection ratio r).
+
+    On the policy alone, at its parameters and over its declared domain: for every b, c and
+    every gamma in [gamma_min, gamma_max] with |b + gamma c| >= r |b|, |gamma_t - nominal| <=
+    |gamma - nominal|. On the law (z3, its whole Function and its free-gamma twin, with the
+    agreement lemma): the law passes its policy b_{t-1} and the c_t with b_t(gamma) =
+    b_{t-1} + gamma c_t, and its gamma_t is the policy's value at (b_{t-1}, c_t).
+
+    Parameters
+    ----------
+    law : symadapt.EstimatorLaw
+        A law with a gain policy.
+    timeout_ms : int
+        z3 per-query timeout.
+
+    Returns
+    -------
+    Finding
+        NOT_CHECKABLE when the policy declares no selection ratio.
+
+    Raises
+    ------
+    symadapt.ValidationError
+        A law without a gain policy (naming ``law``).
+    """
+    t0 = time.perf_counter()
+    pol = gain_of(law)
+    if pol.selection_ratio is None:
+        return found(t0, Method.NONE, Verdict.NOT_CHECKABLE, detail="the policy declares no selection ratio")
+    feed = _feed_lemma(law, timeout_ms)
+    if feed != "unsat":
+        return found(t0, Method.SMT, Verdict.INCONCLUSIVE,
+                     detail=f"the law does not feed its policy (b_{{t-1}}, c_t) with b_t = b + gamma c: z3 {feed}")
+    law_level = found(t0, Method.SMT, Verdict.PROVED, detail="the law feeds its policy b_{t-1}, c_t (feed lemma, "
+                      "agreement lemma)")
+    return _with_policy(law_level, law, "nearest", timeout_ms, t0)
+
+
+def _feed_lemma(law: sa.EstimatorLaw, timeout_ms: int) -> str:
+    """z3: the policy sees b_{t-1} and c_t with b_t(gamma) = b_{t-1} + gamma c_t (the twin), the
+    law's gamma_t is the policy's value there, and the law is its twin (agreement lemma)."""
+    import casadi as cs
+    import z3
+
+    from symadapt.symbolic import to_z3
+
+    cut = _agree.gamma_cut(law, timeout_ms=timeout_ms)
+    if not cut.holds:
+        return f"{cut.status} (agreement lemma)"
+    d = law.d
+    twin = _smt.law_function(law, free_gamma=True)
+    P, _ = policy.policy_function(gain_of(law), symbolic=False)
+    est, chi, g, y, gam = (cs.SX.sym("estimate", law.n_estimate), cs.SX.sym("chi", d + 1), cs.SX.sym("g"),
+                           cs.SX.sym("y"), cs.SX.sym("gamma_in"))
+    a = law.casadi_function()(estimate=est, chi=chi, g=g, y=y)
+    w = twin(estimate=est, chi=chi, g=g, y=y, gamma_in=gam)
+    p = P(b=w["policy_b"], c=w["policy_c"])
+    F = cs.Function("feed", [est, chi, g, y, gam], [a["gamma"], p["gamma"], w["policy_b"], w["policy_c"],
+                                                    w["estimate_next"][d], est[d]],
+                    ["estimate", "chi", "g", "y", "gamma_in"], ["a_gamma", "p_gamma", "pb", "pc", "b_next", "b"])
+    E = [z3.Real(f"estimate_{i + 1}") for i in range(law.n_estimate)]
+    X = [z3.Real(f"chi_{i + 1}") for i in range(d + 1)]
+    G, Y, Gm = z3.Real("g"), z3.Real("y"), z3.Real("gamma_in")
+    o = to_z3(F, {"estimate": E, "chi": X, "g": [G], "y": [Y], "gamma_in": [Gm]})
+    v = {k: o.outputs[k][0] for k in o.outputs}
+    claim = z3.And(v["pb"] == v["b"], v["b_next"] == v["pb"] + Gm * v["pc"], v["a_gamma"] == v["p_gamma"])
+    return _smt.prove([G >= 0] + o.side_conditions, claim, timeout_ms=timeout_ms).status
 
 
 def _zero_b_witness(law: sa.EstimatorLaw, T: _smt.LawTerms) -> dict:

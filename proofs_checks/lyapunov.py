@@ -117,7 +117,7 @@ def check(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_
     # (27b) is proved as (27a) plus gamma_t in [gamma_min, gamma_max] plus a scalar lemma
     # (lemma chaining, each step by z3):
     # gamma in [gamma_min, gamma_max], q >= 0, dV <= -gamma(2-gamma) q  =>  dV <= -gamma_min(2-gamma_max) q
-    out = prove_smt("lyapunov-27a" if kind == "lyapunov-27b" else kind, law, timeout_ms=timeout_ms, split=None)
+    out = _proof("lyapunov-27a" if kind == "lyapunov-27b" else kind, law, timeout_ms)
     how = ("one query" if len(out.cases) == 1 else "4-case split (sign(ebar), dead zone), coverage proved") + ", " + how
     how += f"; {out.route}" if out.route else ""
     if out.status == "unsat" and kind == "lyapunov-27b":
@@ -138,6 +138,20 @@ def check(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_
 
 # first attempt of the automatic mode: one query with this timeout, then the case split
 ONE_QUERY_TIMEOUT_MS = _smt.ONE_QUERY_TIMEOUT_MS
+
+
+_PROOFS: dict = {}
+
+
+def _proof(kind: str, law: EstimatorLaw, timeout_ms: int):
+    """:func:`prove_smt` with the split (steadier than one query on these graphs), cached by
+    the law's graph and declared range ((27b) reuses the proof of (27a))."""
+    key = (kind, law.casadi_function().serialize(), repr(getattr(law, "gain", None)), timeout_ms)
+    if key not in _PROOFS:
+        if len(_PROOFS) > 256:
+            _PROOFS.clear()
+        _PROOFS[key] = prove_smt(kind, law, timeout_ms=timeout_ms, split=True)
+    return _PROOFS[key]
 
 
 def prove_smt(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS, split: bool | None = True):

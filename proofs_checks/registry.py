@@ -17,7 +17,7 @@ from typing import Callable
 import symadapt as sa
 from symadapt import Variant
 
-from . import _smt, controller, gain_policy, identity, lyapunov, structure, trajectories
+from . import _smt, controller, gain_policy, identity, lyapunov, reductions, structure, trajectories
 from .evidence import Claim, Context, Expect, Finding, Result
 from .sector import sector_constants
 
@@ -47,6 +47,21 @@ def _on_runs(fn: Callable[[trajectories.Runs], Finding]):
         runs, steps = ((trajectories.QUICK_RUNS, trajectories.QUICK_STEPS) if ctx.quick
                        else (trajectories.TRAJ_RUNS, trajectories.TRAJ_STEPS))
         finding = fn(trajectories.simulate_runs(law, runs=runs, steps=steps))
+        return claim.law_result(replace(finding, seconds=time.perf_counter() - t0), law, ctx)
+
+    return check
+
+
+def _reduced(fn: Callable[[trajectories.Runs], Finding]):
+    """The check of a trajectory claim decided by reduction to the per-step proofs
+    (:func:`proofs_checks.reductions.reduce`), the runs' ``fn`` as the cross-check."""
+
+    def check(claim: Claim, law, ctx: Context) -> Result:
+        t0 = time.perf_counter()
+        runs, steps = ((trajectories.QUICK_RUNS, trajectories.QUICK_STEPS) if ctx.quick
+                       else (trajectories.TRAJ_RUNS, trajectories.TRAJ_STEPS))
+        finding = reductions.reduce(claim.id, law, fn(trajectories.simulate_runs(law, runs=runs, steps=steps)),
+                                    timeout_ms=ctx.timeout_ms)
         return claim.law_result(replace(finding, seconds=time.perf_counter() - t0), law, ctx)
 
     return check
@@ -200,7 +215,8 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "gain-25",
         ("(25)",),
-        "0 < gamma_min <= gamma_t <= gamma_max < 2",
+        "the declared 0 < gamma_min <= gamma_max < 2, and gamma_min <= gamma_t <= gamma_max: on the law, and on the "
+        "policy alone at its parameters and over its declared parameter domain",
         _GAIN,
         per_d=True,
         expect=ALL_HOLD,
@@ -209,11 +225,23 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "gain-12",
         ("(11)", "(12)"),
-        "b_{t-1} != 0 -> |b_t| >= rho|b_{t-1}|, b_t != 0",
+        "b_{t-1} != 0 -> |b_t| >= rho|b_{t-1}|, b_t != 0: on the law, and on the policy alone (its guard "
+        "never acting) at its parameters and over its declared parameter domain",
         _GAIN,
         per_d=True,
         expect=ALL_HOLD,
         check=_on_law(gain_policy.check_b_ratio),
+    ),
+    Claim(
+        "gain-nearest",
+        ("(25)",),
+        "gamma_t is the admissible gain nearest to nominal: no gamma in [gamma_min, gamma_max] with "
+        "|b_{t-1} + gamma c_t| >= r |b_{t-1}| (r the declared selection ratio) is nearer; the law feeds its policy "
+        "b_{t-1}, c_t",
+        _GAIN,
+        per_d=True,
+        expect=ALL_HOLD,
+        check=_on_law(gain_policy.check_nearest),
     ),
     Claim(
         "gain-uniform",
@@ -246,46 +274,51 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "lemma-a",
         ("(23)", "(24)", "Lemma a)"),
-        "D_t, eps_t non-decreasing, bounded by D*+sqrt(V_0), eps*+sqrt(V_0)",
+        "D_t, eps_t non-decreasing, bounded by D*+sqrt(V_0), eps*+sqrt(V_0), so convergent: by induction from "
+        "compat-14, lemma-a-step, lyapunov-28 (exact arithmetic); runs as cross-check",
         _RUNS,
         per_d=False,
         expect={C: _H, PDZ: _R, PN: _I, P: _R},
-        check=_on_runs(trajectories.check_lemma_a),
+        check=_reduced(trajectories.check_lemma_a),
     ),
     Claim(
         "lemma-b",
         ("(29)", "Lemma b)"),
-        "sum f0^2/N_t <= V_0/(gamma_min(2-gamma_max))",
+        "sum_{t<=N} f0^2/N_t <= V_0/(gamma_min(2-gamma_max)) for every N: telescoping (27b) (compat-14, "
+        "lyapunov-27b, gain-25); runs as cross-check",
         _RUNS,
         per_d=False,
         expect={C: _H, PDZ: _R, PN: _I, P: _R},
-        check=_on_runs(trajectories.check_lemma_b),
+        check=_reduced(trajectories.check_lemma_b),
     ),
     Claim(
         "traj-28",
         ("(28)",),
-        "V_t <= V_{t-1} along runs (G = 1 and G = 3)",
+        "V_t <= V_{t-1} at every step of every trajectory: lyapunov-28 at each step (compat-14); runs (G = 1 "
+        "and G = 3) as cross-check",
         _RUNS,
         per_d=False,
         expect={C: _H, PDZ: _R, PN: _I, P: _R},
-        check=_on_runs(trajectories.check_V_traj),
+        check=_reduced(trajectories.check_V_traj),
     ),
     Claim(
-        "ktl-30",
-        ("(30)", "(35)"),
-        "f0^2/N_t -> 0, in the quantitative form #{t: f0^2/N_t > eta} <= V_0/(gamma_min(2-gamma_max) eta)",
+        "ratio-30",
+        ("(29)", "(30)"),
+        "f0^2/N_t -> 0 in the form #{t <= N: f0^2/N_t > eta} <= V_0/(gamma_min(2-gamma_max) eta) for every eta, N: "
+        "from (29) by induction; says nothing about (35) f0 -> 0",
         _RUNS,
         per_d=False,
         expect={C: _H, PDZ: _I, PN: _I, P: _I},
-        check=_on_runs(trajectories.check_ratio),
+        check=_reduced(trajectories.check_ratio),
     ),
     Claim(
-        "ktl-34",
+        "fit-34",
         ("(32)", "(33)", "(34)"),
-        "||chi_{t-1}|| <= C5 max|f0| + C6 (and C3 max|e| + C4); fitted C do not grow with the horizon",
+        "a finite-run fit, not a proof: smallest C5, C6 (C3, C4) with ||chi_{t-1}|| <= C5 max|f0| + C6 "
+        "(C3 max|e| + C4) on T/2 and T; C6 = 0 fits; says nothing about t -> inf",
         _RUNS,
         per_d=False,
-        expect={C: _H, PDZ: _I, PN: _I, P: _I},
+        expect={C: _I, PDZ: _I, PN: _I, P: _I},
         check=_on_runs(trajectories.check_linear_bound),
     ),
     Claim(
@@ -299,12 +332,13 @@ CLAIMS: tuple[Claim, ...] = (
     ),
     Claim(
         "ultimate-31",
-        ("(31)", "(11)", "(16)"),
-        "limsup_t (|e_t| - eps_inf - D_inf g_t) <= 0 (well-posed (31)); checked on the last quarter with eps_T, D_T",
+        ("(31)", "(11)", "(16)", "(35)"),
+        "(35) => (31): if f0_t -> 0 then limsup_t (|e_t| - eps_inf - D_inf g_t) <= 0 (well-posed (31)); from "
+        "ultimate-step, lemma-a-step, controller-11; (35) itself is not proved; tail excess on runs reported",
         _RUNS,
         per_d=False,
         expect={C: _H, PDZ: _I, PN: _I, P: _I},
-        check=_on_runs(trajectories.check_ultimate),
+        check=_reduced(trajectories.check_ultimate),
     ),
 )
 
@@ -412,7 +446,7 @@ ERRATA: tuple[Erratum, ...] = (
         "E3",
         "(31) has t on both sides of a limsup",
         "check limsup_t (|e_t| - eps_inf - D_inf g_t) <= 0",
-        (("ultimate-step", "corrected"), ("ultimate-31", "corrected"), ("ktl-30", "corrected")),
+        (("ultimate-step", "corrected"), ("ultimate-31", "corrected"), ("ratio-30", "corrected")),
     ),
     Erratum(
         "E4",

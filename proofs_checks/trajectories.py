@@ -5,14 +5,19 @@ Section 5 plant (symadapt.simulate_batch, the same CasADi closed-loop step as ev
     lemma-b     (29)       sum_t f0^2/N_t <= V_0 / (gamma_min (2 - gamma_max)), and the sharper
                            sum_t gamma_t (2 - gamma_t) f0^2/N_t <= V_0 - V_T
     traj-28     (28)       V_t non-increasing along the runs
-    ktl-30      (30),(35)  f0^2/N_t -> 0: tail maximum against the head maximum
-    ktl-34      (33),(34)  smallest C with ||chi_{t-1}|| <= C5 max_{tau<=t} |f0_tau| + C6 (and with
-                           max |e_tau| for (33)) fitted on growing horizons; must not grow
-    ultimate-31 (31)       well-posed form limsup_t (|e_t| - eps_inf - D_inf g_t) <= 0, on tails
+    ratio-30    (30)       the count of steps with f0^2/N_t > eta against V_0/(gamma_min (2 -
+                           gamma_max) eta), for several eta; the tail/head maximum is reported
+    fit-34      (33),(34)  smallest C with ||chi_{t-1}|| <= C5 max_{tau<=t} |f0_tau| + C6 (and with
+                           max |e_tau| for (33)) fitted on T/2 and T: an observation, not a proof
+    ultimate-31 (31)       |e_t| - eps_T - D_T g_t <= f0_t on every step with constant y* (the
+                           per-step reduction of (31) to (35)); the tail excess is reported
 
-All asymptotic statements are checked on finite horizons only ("holds numerically" means:
-on these runs, to the stated tolerance), never reported as proved. N_t, f0 and gamma_t are
-re-evaluated by mapping the law's own Function over the recorded steps.
+A run checks a statement on a finite horizon only ("holds numerically": on these runs, to
+the stated tolerance). lemma-a, lemma-b, traj-28, ratio-30 and ultimate-31 are decided by
+:mod:`proofs_checks.reductions` (induction and telescoping from the per-step proofs); these
+runs are their floating-point cross-check, and the verdict for a law whose premises fail.
+N_t, f0 and gamma_t are re-evaluated by mapping the law's own Function over the recorded
+steps.
 """
 
 from __future__ import annotations
@@ -428,7 +433,7 @@ def check_ultimate(R: Runs):
     ebar = np.abs(b.ebar[ok])
     # e_t = -ebar_t when y*_t = y*_{t-1} ((8), (11), (16)); on those steps the exact
     # structure gives |e_t| - eps_T - D_T g_t <= f0_t (proved per step: ultimate-step), so
-    # (31) follows from (35), f0_t -> 0 (ktl-30). Checked here on every such step.
+    # (31) follows from (35), f0_t -> 0 (not proved here). Checked here on every such step.
     ys = b.ystar[ok]
     const = np.zeros_like(e, dtype=bool)
     const[:, 1:] = ys[:, 1:] == ys[:, :-1]

@@ -16,7 +16,7 @@ import pytest
 import proofs_checks as pc
 import symadapt as sa
 from proofs_checks import run_claim
-from proofs_checks.evidence import Expect, Verdict
+from proofs_checks.evidence import Expect, Method, Verdict
 from proofs_checks.sector import sector_constants
 
 C, PDZ, PN, P = (
@@ -93,7 +93,7 @@ def test_gamma_above_two_is_caught():
     est_next, _, _ = reference_step(np.array(cex["estimate"]), np.array(cex["chi"]), cex["g"], cex["y"], 2.5)
     true = np.array(cex["true"])
     assert np.sum((true - est_next) ** 2) > np.sum((true - np.array(cex["estimate"])) ** 2)
-    for claim in ("lemma-b", "traj-28", "ktl-30"):
+    for claim in ("lemma-b", "traj-28", "ratio-30"):
         assert run_claim(claim, law, quick=True).verdict in FAILS
 
 
@@ -105,10 +105,11 @@ def test_printed_dead_zone_sign_is_refuted():
         assert r.ok  # the refutation is what the registry expects for this printed form
     r = run_claim("lyapunov-28", law)
     assert r.counterexample["f0"] < 0
-    for claim in ("lemma-a", "lemma-b", "traj-28", "ktl-30", "ultimate-31"):
+    for claim in ("lemma-a", "lemma-b", "traj-28", "ratio-30", "ultimate-31"):
         assert run_claim(claim, law, quick=True).verdict in FAILS, claim
-    # with the corrected law the same claims are not violated
-    assert run_claim("lemma-a", sa.AdaptiveLaw(1), quick=True).verdict is Verdict.HOLDS_NUMERICALLY
+    # with the corrected law the same claims are not violated: proved by reduction (issue 15:
+    # "holds numerically" on runs said less than the per-step proofs give)
+    assert run_claim("lemma-a", sa.AdaptiveLaw(1), quick=True).verdict is Verdict.PROVED
 
 
 def test_printed_normalization_counterexample_has_g_above_one():
@@ -179,7 +180,11 @@ def test_sector_constants():
 
 def test_trajectory_claims_hold_for_corrected_law():
     law = sa.AdaptiveLaw(1)
-    for claim in ("lemma-a", "lemma-b", "traj-28", "ktl-30", "ktl-34", "ultimate-31", "gain-uniform"):
+    # reductions to the per-step proofs (the runs are their cross-check)
+    for claim in ("lemma-a", "lemma-b", "traj-28", "ratio-30", "ultimate-31"):
+        r = run_claim(claim, law, quick=True)
+        assert r.verdict is Verdict.PROVED and r.method is Method.REDUCTION, r
+    for claim in ("fit-34", "gain-uniform"):
         r = run_claim(claim, law, quick=True)
         assert r.verdict is Verdict.HOLDS_NUMERICALLY, r
 
@@ -259,7 +264,7 @@ def test_bound10_and_linear_bound_have_teeth():
     assert structure.check_bound10(ex.plant, ex.law, eps=0.5, D=1.0).verdict is Verdict.PROVED
     mis = sa.Plant(theta=[-0.5], b=4.0, basis=sa.Basis.paper(), true_f=lambda x: -0.5 * x[0] + 0.2)
     assert structure.check_bound10(mis, ex.law, eps=0.5, D=1.0).verdict is Verdict.REFUTED
-    assert run_claim("ktl-34", sa.AdaptiveLaw(1, variant=PDZ), quick=True).verdict in FAILS
+    assert run_claim("fit-34", sa.AdaptiveLaw(1, variant=PDZ), quick=True).verdict in FAILS
 
 
 def test_no_uniform_bound_and_oscillating_sector_basis():

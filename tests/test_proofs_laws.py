@@ -97,7 +97,7 @@ def test_law_with_extra_state_is_checked_on_its_own_function():
     for claim in ("lyapunov-28", "projection-20", "lemma-a-step", "controller-11", "lyapunov-identity"):
         r = run_claim(claim, law)
         assert r.verdict is Verdict.PROVED, r
-    assert run_claim("traj-28", law, quick=True).verdict is Verdict.HOLDS_NUMERICALLY
+    assert run_claim("traj-28", law, quick=True).verdict is Verdict.PROVED  # by reduction (issue 15)
 
 
 def test_baseline_without_variant_reports_its_label_and_info():

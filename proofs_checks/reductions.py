@@ -1,0 +1,147 @@
+"""The trajectory statements of Lemma a), b), (28)-(31) as reductions to the per-step proofs.
+
+On every closed-loop trajectory of a plant whose true vector satisfies (14) at every step
+(``compat-14``, proved for the plant's own output expression), each step is an instance of
+the per-step claims, which hold for every admissible truth. The trajectory statements then
+follow by induction over t or by telescoping sums; each such step is a small scalar
+implication, checked here by z3 (:data:`STEPS`). What is not machine-checked is said in the
+detail: the induction schema itself, and, for Lemma a)'s convergence, that a bounded
+monotone sequence converges (to a limit that bounds every term).
+
+    lemma-a      compat-14, lemma-a-step, lyapunov-28; V_t <= V_0 by induction, then
+                 (D_t - D*)^2 <= V_t gives D_t <= D* + sqrt(V_0) (eps_t alike)
+    lemma-b      compat-14, lyapunov-27b, gain-25 (k = gamma_min (2 - gamma_max) > 0); the sum
+                 telescopes: sum_{t<=N} f0^2/N_t <= (V_0 - V_N)/k <= V_0/k                 (29)
+    traj-28      compat-14, lyapunov-28 at every step                                     (28)
+    ratio-30     the premises of lemma-b; #{t <= N : f0^2/N_t > eta} <= V_0/(k eta) for
+                 every eta > 0 and N, by induction on N: this is f0^2/N_t -> 0            (30)
+    ultimate-31  ultimate-step, lemma-a-step, controller-11: |ebar_t| - eps_inf - D_inf g_t <=
+                 f0_t on every step (eps_inf >= eps_{t-1}, D_inf >= D_{t-1}); e_t = -ebar_t
+                 while y* is constant; so (35), f0_t -> 0, implies the well-posed (31). (35)
+                 itself needs the Key Technical Lemma and is not proved here.
+
+The statements are about the exact-arithmetic closed loop. The simulated runs of
+:mod:`proofs_checks.trajectories` are kept as a cross-check in floating point: a reduction
+whose runs disagree is reported inconclusive; a law whose premises are not proved (a
+printed form) gets the verdict of its runs.
+"""
+
+from __future__ import annotations
+
+import time
+
+import symadapt as sa
+
+from . import _smt, controller, gain_policy, lyapunov, structure
+from .evidence import Finding, Method, Verdict, found
+
+#: the per-step premises of each reduction (plant claim "compat-14" and law claims)
+PREMISES = {
+    "lemma-a": ("compat-14", "lemma-a-step", "lyapunov-28"),
+    "lemma-b": ("compat-14", "lyapunov-27b", "gain-25"),
+    "traj-28": ("compat-14", "lyapunov-28"),
+    "ratio-30": ("compat-14", "lyapunov-27b", "gain-25"),
+    "ultimate-31": ("ultimate-step", "lemma-a-step", "controller-11"),
+}
+
+
+def _scalar_steps():
+    """The z3-checked steps of the reductions: name -> (hypotheses, claim)."""
+    import z3
+
+    V0, Vp, Vt, s, x, xs, r, k, S, a, eta, c, e_p, e_t, L = z3.Reals("V0 Vp Vt s x xs r k S a eta c e_p e_t L")
+    return {
+        # V_{t-1} <= V_0 and V_t <= V_{t-1}  =>  V_t <= V_0
+        "V induction": ([Vp <= V0, Vt <= Vp], Vt <= V0),
+        # V_t = s + (x - x*)^2 with s >= 0, V_t <= V_0 = r^2, r >= 0  =>  x <= x* + r
+        "cap": ([s >= 0, Vt == s + (x - xs) * (x - xs), Vt <= V0, r >= 0, r * r == V0], x <= xs + r),
+        # S_{t-1} <= (V_0 - V_{t-1})/k and k a_t <= V_{t-1} - V_t  =>  S_{t-1} + a_t <= (V_0 - V_t)/k
+        "telescoping": ([k > 0, S * k <= V0 - Vp, k * a <= Vp - Vt], (S + a) * k <= V0 - Vt),
+        # S <= (V_0 - V_N)/k, V_N >= 0  =>  S <= V_0/k
+        "sum bound": ([k > 0, S * k <= V0 - Vt, Vt >= 0], S * k <= V0),
+        # eta c_{t-1} <= S_{t-1}, a_t >= 0  =>  eta c_t <= S_t  (c counts the a > eta)
+        "count": ([eta > 0, eta * c <= S, a >= 0], eta * (c + z3.If(a > eta, 1, 0)) <= S + a),
+        # e_{t-1} <= e_t <= L (non-decreasing, L the limit/supremum)  =>  e_{t-1} <= L
+        "limit bound": ([e_p <= e_t, e_t <= L], e_p <= L),
+    }
+
+
+#: which scalar steps each reduction uses
+STEPS = {
+    "lemma-a": ("V induction", "cap"),
+    "lemma-b": ("telescoping", "sum bound"),
+    "traj-28": (),
+    "ratio-30": ("telescoping", "sum bound", "count"),
+    "ultimate-31": ("limit bound",),
+}
+
+_CACHE: dict = {}
+
+
+def _premise(name: str, law: sa.EstimatorLaw, timeout_ms: int) -> Finding:
+    """The per-step premise ``name`` for ``law`` (cached by the law's graph)."""
+    key = (name, law.casadi_function().serialize(), repr(getattr(law, "gain", None)), timeout_ms)
+    if key in _CACHE:
+        return _CACHE[key]
+    if name == "compat-14":
+        ex = sa.paper_example(seed=0)
+        s = ex.scenario
+        out = structure.check_compat_bounds(ex.plant, eps_bound=s.eps_bound, D_bound=s.D_bound, eps=s.eps_bound,
+                                            D=s.D_bound, timeout_ms=timeout_ms)
+    elif name in ("lyapunov-27b", "lyapunov-28"):
+        out = lyapunov.check(name, law, timeout_ms=timeout_ms)
+    else:
+        fn = {"lemma-a-step": structure.check_monotone, "ultimate-step": structure.check_ultimate_step,
+              "gain-25": gain_policy.check_range, "controller-11": controller.check_guard}[name]
+        out = fn(law, timeout_ms=timeout_ms)
+    _CACHE[key] = out
+    return out
+
+
+def reduce(kind: str, law: sa.EstimatorLaw, runs: Finding, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+    """Decide the trajectory claim ``kind`` by reduction, with the runs' finding as cross-check.
+
+    Parameters
+    ----------
+    kind : str
+        A key of :data:`PREMISES`.
+    law : symadapt.EstimatorLaw
+        The law (its own Function; a gain policy for lemma-b and ratio-30).
+    runs : Finding
+        The finding of the trajectory check of the same statement (simulated runs).
+    timeout_ms : int
+        z3 per-query timeout.
+
+    Returns
+    -------
+    Finding
+        PROVED (Method.REDUCTION) when every premise is proved, every scalar step is
+        unsat and the runs do not contradict; INCONCLUSIVE when the runs contradict a
+        proved reduction; otherwise the runs' own finding, with the failed premise named.
+    """
+    t0 = time.perf_counter()
+    failed = []
+    for name in PREMISES[kind]:
+        verdict = _premise(name, law, timeout_ms).verdict
+        if verdict is not Verdict.PROVED:
+            failed.append(f"{name} {verdict.value}")
+    if failed:
+        return found(t0, runs.method, runs.verdict, margin=runs.margin, samples=runs.samples,
+                     counterexample=runs.counterexample,
+                     detail=f"no reduction ({', '.join(failed)}); runs: {runs.detail}")
+    steps = _scalar_steps()
+    for name in STEPS[kind]:
+        hyps, claim = steps[name]
+        out = _smt.prove(hyps, claim, timeout_ms=timeout_ms)
+        if out.status != "unsat":
+            return found(t0, Method.REDUCTION, Verdict.INCONCLUSIVE, detail=f"scalar step '{name}': z3 {out.status}")
+    if runs.verdict not in (Verdict.HOLDS_NUMERICALLY, Verdict.PROVED):
+        return found(t0, Method.REDUCTION, Verdict.INCONCLUSIVE, margin=runs.margin, samples=runs.samples,
+                     detail=f"the reduction is proved but the runs disagree: {runs.detail}")
+    z3_steps = ", ".join(STEPS[kind]) if STEPS[kind] else "none needed"
+    rest = {"lemma-a": "; convergence: bounded monotone sequences converge (not machine-checked)",
+            "ultimate-31": "; conditional on (35), which is not proved here (Key Technical Lemma); the limit step "
+                           "is the definition of limsup"}.get(kind, "; induction schema over t")
+    return found(t0, Method.REDUCTION, Verdict.PROVED, margin=runs.margin, samples=runs.samples,
+                 detail=f"from {', '.join(PREMISES[kind])} (proved, d = {law.d}); z3 steps: {z3_steps}{rest}; "
+                 f"runs agree: {runs.detail}")
