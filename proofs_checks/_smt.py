@@ -397,16 +397,14 @@ def prove(hyps, claim, *, cases=((),), timeout_ms: int = QUERY_TIMEOUT_MS, varia
     status = "unsat"
     cases = [tuple(c) for c in cases]
     for case in cases:
-        s = _solver(timeout_ms)
-        s.add(*hyps, *case, z3.Not(claim))
         t1 = time.perf_counter()
-        r = s.check()
+        r, s, tr = _check([*hyps, *case, z3.Not(claim)], timeout_ms)
         log.append((str(case)[:60], str(r), time.perf_counter() - t1))
         if r == z3.sat:
             m = s.model()
             model = {}
             for v in variables:
-                val = m.eval(v, model_completion=True)
+                val = m.eval(tr([v])[0], model_completion=True)
                 model[str(v)] = _to_fraction(val)
             return Outcome("sat", model, time.perf_counter() - t0, log)
         if r != z3.unsat:
@@ -414,27 +412,55 @@ def prove(hyps, claim, *, cases=((),), timeout_ms: int = QUERY_TIMEOUT_MS, varia
     coverage = None
     if status == "unsat" and all(cases):
         # the split must cover the hypotheses: hyps & no case at all is unsat
-        s = _solver(timeout_ms)
-        s.add(*hyps, z3.Not(z3.Or(*[z3.And(*c) for c in cases])))
-        r = s.check()
+        r, _, _ = _check([*hyps, z3.Not(z3.Or(*[z3.And(*c) for c in cases]))], timeout_ms)
         coverage = str(r)
         if r != z3.unsat:
             status = "uncovered" if r == z3.sat else "unknown"
     return Outcome(status, None, time.perf_counter() - t0, log, coverage)
 
 
-#: the z3 solver of every query: "QF_NRA" (nlsat, complete for nonlinear real arithmetic;
-#: measured far steadier on these queries than the default portfolio) or "default"
-SOLVER = "QF_NRA"
+#: the z3 solvers of every query, in turn until one decides it: "QF_NRA" (nlsat, complete
+#: for nonlinear real arithmetic; measured far steadier on most of these queries) for at
+#: most FIRST_TRY_MS, then z3's default solver (its SAT core handles branch structure that
+#: nlsat can get lost in), then nlsat again with the full timeout
+SOLVERS = ("QF_NRA", "default", "QF_NRA")
+FIRST_TRY_MS = 2000
 
 
-def _solver(timeout_ms: int):
-    """A fresh z3 solver (:data:`SOLVER`) with the per-query timeout."""
+def _check(terms, timeout_ms: int):
+    """Check the conjunction of ``terms`` with :data:`SOLVERS` in turn.
+
+    Returns
+    -------
+    result, solver, tr
+        z3's result (sat / unsat / unknown), the solver that gave it and its term translator.
+    """
     import z3
 
-    s = z3.SolverFor("QF_NRA") if SOLVER == "QF_NRA" else z3.Solver()
+    budgets = (min(timeout_ms, FIRST_TRY_MS), timeout_ms, timeout_ms)
+    for kind, budget in zip(SOLVERS, budgets, strict=True):
+        s, tr = _solver(budget, kind)
+        s.add(*tr(terms))
+        r = s.check()
+        if r != z3.unknown:
+            return r, s, tr
+    return r, s, tr
+
+
+def _solver(timeout_ms: int, kind: str = "QF_NRA"):
+    """A fresh z3 solver (``kind``: "QF_NRA" or "default") in a fresh z3 context, with a timeout.
+
+    Returns the solver and ``tr(terms)``, which translates terms into its context. A fresh
+    context makes a query's run independent of every term built before it (z3's heuristics
+    depend on the order its terms were created: the same query was measured to take 0.2 s
+    alone and to time out after a long session in the shared context).
+    """
+    import z3
+
+    ctx = z3.Context()
+    s = z3.SolverFor("QF_NRA", ctx=ctx) if kind == "QF_NRA" else z3.Solver(ctx=ctx)
     s.set("timeout", int(timeout_ms))
-    return s
+    return s, (lambda terms: [t.translate(ctx) for t in terms])
 
 
 def _to_fraction(val) -> Fraction | float:

@@ -146,11 +146,14 @@ def check(policy: sa.GainPolicy, what: str, *, symbolic: bool, timeout_ms: int =
     extra, claims = _claims(what, o, B, C, G2)
     hyps = conds + extra + tr.side_conditions
     variables = [B, C] + P + ([G2] if what == "nearest" else [])
-    cases = [(B > 0, C > 0), (B > 0, C <= 0), (B <= 0, C > 0), (B <= 0, C <= 0)]
+    # b c < 0: the line b_t(gamma) = b + gamma c crosses zero at a positive gamma (measured
+    # the steadiest split for the solver)
+    cases = [(B * C >= 0,), (B * C < 0,)]
+    # a conjunction is proved conjunct by conjunct (the same statement; the solver is much
+    # steadier on the parts)
+    claims = [part for claim in claims for part in (claim.children() if z3.is_and(claim) else [claim])]
     for claim in claims:
-        out = _smt.prove(hyps, claim, timeout_ms=min(timeout_ms, _smt.ONE_QUERY_TIMEOUT_MS), variables=variables)
-        if out.status not in ("unsat", "sat"):
-            out = _smt.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms, variables=variables)
+        out = _smt.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms, variables=variables)
         if out.status != "unsat":
             break
     where = "over the declared parameter domain" if symbolic else "at the instance's parameters"

@@ -10,14 +10,15 @@ table: each check receives its claim record and builds its result from it.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from functools import partial
 from typing import Callable
 
 import symadapt as sa
 from symadapt import Variant
 
-from . import _smt, controller, gain_policy, identity, lyapunov, reductions, structure, trajectories
+from . import _smt, controller, floating, gain_policy, identity, lyapunov, reductions, structure, trajectories
+from .errata import ERRATA, Erratum  # noqa: F401 (re-exported)
 from .evidence import Claim, Context, Expect, Finding, Result
 from .sector import sector_constants
 
@@ -81,12 +82,34 @@ def _compat(claim: Claim, law, ctx: Context) -> Result:
     return claim.result(finding, variant=PLANT, d=ex.plant.d, expected=ctx.expected)
 
 
+def _plant_law(law) -> sa.EstimatorLaw:
+    """The law of a claim about the Section 5 plant (d = 1): the law given, never another."""
+    if law.d != 1:
+        raise sa.ValidationError("law", "a d = 1 law (the claim is about the Section 5 plant)", f"d = {law.d}")
+    return law
+
+
 def _bound10(claim: Claim, law, ctx: Context) -> Result:
     ex = sa.paper_example(seed=0)
     s = ex.scenario
-    finding = structure.check_bound10(ex.plant, law if law.d == ex.plant.d else ex.law, eps=s.eps_bound,
-                                      D=s.D_bound, timeout_ms=ctx.timeout_ms)
+    finding = structure.check_bound10(ex.plant, _plant_law(law), eps=s.eps_bound, D=s.D_bound,
+                                      timeout_ms=ctx.timeout_ms)
     return claim.result(finding, variant=PLANT, d=ex.plant.d, expected=ctx.expected)
+
+
+def _bound32(claim: Claim, law, ctx: Context) -> Result:
+    ex = sa.paper_example(seed=0)
+    s = ex.scenario
+    finding = structure.check_bound32(ex.plant, eps=s.eps_bound, D=s.D_bound, timeout_ms=ctx.timeout_ms)
+    return claim.result(finding, variant=PLANT, d=ex.plant.d, expected=ctx.expected)
+
+
+def _assumptions(claim: Claim, law, ctx: Context) -> Result:
+    ex = sa.paper_example(seed=0)
+    s = ex.scenario
+    finding = structure.check_assumptions(_plant_law(law), ex.plant, eps=s.eps_bound, D=s.D_bound,
+                                          timeout_ms=ctx.timeout_ms)
+    return claim.law_result(finding, law, ctx)
 
 
 def sector_result(basis: sa.Basis, expected: Expect) -> Result:
@@ -119,6 +142,7 @@ def _sector(claim: Claim, law, ctx: Context) -> Result:
 _LAW = "symadapt/law/adaptive.py AdaptiveLaw.expressions"
 _GAIN = "symadapt/gain.py GainPolicy.expression (the law's policy)"
 _RUNS = "symadapt/simulation.py simulate_batch"
+_GUARD = "symadapt/gain.py SingularityAvoidingGain.accepts, GainPolicy.guard; symadapt/law/adaptive.py"
 
 CLAIMS: tuple[Claim, ...] = (
     Claim(
@@ -133,7 +157,8 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "compat-14",
         ("(3)", "(4)", "(6)", "(7)", "(14)"),
-        "true theta~0 satisfies (14) when (6),(7) hold",
+        "true theta~0 satisfies (14) when (6),(7) hold; close to a tautology ((14) is (3) with (6), (7) "
+        "substituted): what is checked is the plant's own output expression, with g_t >= 0 and delta_t <= D",
         "symadapt/plant.py Plant.output_expression",
         per_d=False,
         expect={C: _H},
@@ -142,7 +167,8 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "bound-10",
         ("(8)", "(9)", "(10)"),
-        "known theta, b: |e_t| <= eps + D g_t",
+        "known theta, b: |e_t| <= eps + D g_t for every t (well-posed (10)); close to a tautology (with (9), "
+        "e_t = -(v_t + Delta_t)): what is checked is the law's control hook at the true parameters",
         "symadapt/controller.py control_expression",
         per_d=False,
         expect={C: _H},
@@ -244,6 +270,26 @@ CLAIMS: tuple[Claim, ...] = (
         check=_on_law(gain_policy.check_nearest),
     ),
     Claim(
+        "gain-12-fp64",
+        ("(12)",),
+        "IEEE binary64 (CasADi, double C): every finite b_{t-1} != 0 (subnormal included), any other input -> "
+        "b_t != 0 and |b_t| >= rho|b_{t-1}| exactly; z3 floating point on the guard's operations, structure "
+        "checked on the law's graph",
+        _GUARD,
+        per_d=True,
+        expect=ALL_HOLD,
+        check=_on_law(partial(floating.check, precision="fp64"), timed=False),
+    ),
+    Claim(
+        "gain-12-fp32",
+        ("(12)",),
+        "IEEE binary32 (float C build): the same as gain-12-fp64 with the guard's constants rounded to float",
+        _GUARD,
+        per_d=True,
+        expect=ALL_HOLD,
+        check=_on_law(partial(floating.check, precision="fp32"), timed=False),
+    ),
+    Claim(
         "gain-uniform",
         ("(12)",),
         "along Monte Carlo runs |b_t| >= rho |b_{t-1}| and b_t != 0 (observed); min |b_t| reported "
@@ -261,6 +307,16 @@ CLAIMS: tuple[Claim, ...] = (
         per_d=False,
         expect={C: _R},
         check=_on_law(gain_policy.no_uniform_bound, timed=False),
+    ),
+    Claim(
+        "assume-g",
+        ("(7)", "(15)", "(23)", "(24)"),
+        "the results hold without g_t >= 0 (which the paper never states): refuted (lemma-a-step, compat-14); "
+        "delta_t >= 0 is not needed",
+        "symadapt/law/adaptive.py; symadapt/plant.py Plant.output_expression",
+        per_d=False,
+        expect={C: _R},
+        check=_assumptions,
     ),
     Claim(
         "lemma-a-step",
@@ -320,6 +376,16 @@ CLAIMS: tuple[Claim, ...] = (
         per_d=False,
         expect={C: _I, PDZ: _I, PN: _I, P: _I},
         check=_on_runs(trajectories.check_linear_bound),
+    ),
+    Claim(
+        "bound-32",
+        ("(3)", "(32)"),
+        "per step |b||u_{t-1}| <= |y_t| + sum|theta_i||phi_i(x_{t-1})| + eps + D g_t (coefficient 1/|b| on "
+        "max|y|); the printed coefficient 1 fails for |b| < 1 whatever C1, C2",
+        "symadapt/plant.py Plant.output_expression",
+        per_d=False,
+        expect={C: _H},
+        check=_bound32,
     ),
     Claim(
         "ultimate-step",
@@ -397,69 +463,3 @@ def run_claim(
     ctx = Context(timeout_ms=timeout_ms or _smt.QUERY_TIMEOUT_MS, quick=quick,
                   expected=claim.expected(law) if expected is None else expected)
     return claim.check(claim, law, ctx)
-
-
-@dataclass(frozen=True)
-class Erratum:
-    """One inconsistency of the printed paper and the checks that settle it.
-
-    Attributes
-    ----------
-    id, title, resolution : str
-        The erratum, what the paper prints, and what symadapt does instead.
-    evidence : tuple of (str, str)
-        (claim id, variant value) pairs whose verdicts are quoted as evidence.
-    """
-
-    id: str
-    title: str
-    resolution: str
-    evidence: tuple[tuple[str, str], ...]
-
-
-ERRATA: tuple[Erratum, ...] = (
-    Erratum(
-        "E1",
-        "dead-zone sign (15): printed D0 - |e| <= 0",
-        "use f0 = |e| - D0 (projection reading of (14)/(20))",
-        (
-            ("projection-20", "corrected"),
-            ("projection-20", "printed-dead-zone"),
-            ("lemma-a-step", "printed-dead-zone"),
-            ("lyapunov-28", "printed-dead-zone"),
-            ("traj-28", "printed-dead-zone"),
-        ),
-    ),
-    Erratum(
-        "E2",
-        "normalization: (20) ||w||^2 = 1+||chi||^2+g^2 vs (22)-(24) 1+||chi||^2+g",
-        "use ||w||^2; the printed form satisfies (27) iff g_t <= 1 and (28) iff "
-        "gamma(1+||chi||^2+g^2) <= 2(1+||chi||^2+g)",
-        (
-            ("lyapunov-27a", "corrected"),
-            ("lyapunov-27a", "printed-normalization"),
-            ("lyapunov-28", "printed-normalization"),
-            ("lyapunov-exact", "printed-normalization"),
-        ),
-    ),
-    Erratum(
-        "E3",
-        "(31) has t on both sides of a limsup",
-        "check limsup_t (|e_t| - eps_inf - D_inf g_t) <= 0",
-        (("ultimate-step", "corrected"), ("ultimate-31", "corrected"), ("ratio-30", "corrected")),
-    ),
-    Erratum(
-        "E4",
-        "the proof divides by b_t; no gamma_t rule is given",
-        "SingularityAvoidingGain: |b_t| >= rho|b_{t-1}| proved; a uniform bound is not implied (an input "
-        "sequence drives |b_t| to 1e-12); min |b_t| on closed-loop runs observed only; the control (11) is "
-        "guarded and flags b_t = 0, the guard proved to act at b_t = 0 only",
-        (
-            ("gain-25", "corrected"),
-            ("gain-12", "corrected"),
-            ("controller-11", "corrected"),
-            ("gain-no-uniform", "corrected"),
-            ("gain-uniform", "corrected"),
-        ),
-    ),
-)

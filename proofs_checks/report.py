@@ -10,8 +10,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from .errata import ERRATA
 from .evidence import Result
-from .registry import ERRATA
 
 
 @dataclass

@@ -43,19 +43,21 @@ def _plant_terms(plant: sa.Plant):
     return X, U, V, DL, tr
 
 
-def _disturbances(V, DL, *, eps: float, D: float):
+def _disturbances(V, DL, *, eps: float, D: float, g_nonneg: bool = True, delta_nonneg: bool = True):
     """(6), (7): |v_t| <= eps and |Delta_t| <= delta_t g_t with 0 <= delta_t <= D, g_t >= 0;
-    returns (g, delta, hypotheses)."""
+    returns (g, delta, hypotheses). The two sign conditions, which the paper leaves implicit,
+    can be dropped (claim ``assume-g``)."""
     import z3
 
     g, delta = z3.Reals("g delta")
     R = _smt.rational
-    return g, delta, [g >= 0, delta >= 0, delta <= R(D), z3_abs(V) <= R(eps), z3_abs(DL) <= delta * g]
+    hyps = [delta <= R(D), z3_abs(V) <= R(eps), z3_abs(DL) <= delta * g]
+    return g, delta, hyps + ([g >= 0] if g_nonneg else []) + ([delta >= 0] if delta_nonneg else [])
 
 
 def check_compat_bounds(
     plant: sa.Plant, *, eps_bound: float, D_bound: float, eps: float, D: float,
-    timeout_ms: int = _smt.QUERY_TIMEOUT_MS,
+    timeout_ms: int = _smt.QUERY_TIMEOUT_MS, g_nonneg: bool = True, delta_nonneg: bool = True,
 ) -> Finding:
     """(14) holds for the true vector: |y - theta^T phi - b u| <= eps + D g for all x, u,
     g >= 0 and admissible v, Delta.
@@ -70,6 +72,8 @@ def check_compat_bounds(
         The (eps, D) placed in the vector; a too-small vector is refuted.
     timeout_ms : int
         Timeout of the single query.
+    g_nonneg, delta_nonneg : bool
+        Assume g_t >= 0, delta_t >= 0 (the defaults; the paper leaves both implicit).
 
     Returns
     -------
@@ -79,7 +83,7 @@ def check_compat_bounds(
     t0 = time.perf_counter()
     X, U, V, DL, tr = _plant_terms(plant)
     y, phi = tr.outputs["y"][0], tr.outputs["phi"]
-    g, delta, hyps = _disturbances(V, DL, eps=eps_bound, D=D_bound)
+    g, delta, hyps = _disturbances(V, DL, eps=eps_bound, D=D_bound, g_nonneg=g_nonneg, delta_nonneg=delta_nonneg)
     th = [_smt.rational(t) for t in plant.theta]
     resid = y - sum(a * p for a, p in zip(th, phi, strict=True)) - _smt.rational(plant.b) * U
     claim = z3_abs(resid) <= _smt.rational(eps) + _smt.rational(D) * g
@@ -130,6 +134,102 @@ def check_bound10(
                      timeout_ms=timeout_ms, variables=X + [YS, V, DL, g, delta])
     det = f"eps = {eps:g}, D = {D:g}"
     return settle(out, t0, proved=det, refute=lambda m: (True, dict(counterexample=m, detail=det + "; z3 model")))
+
+
+def check_assumptions(law: sa.EstimatorLaw, plant: sa.Plant, *, eps: float, D: float,
+                      timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+    """Refute "the results hold without g_t >= 0": the paper never states it ((7) bounds
+    ||g||_inf only), and delta_t >= 0 is implied by (7a) wherever g_t > 0.
+
+    Without g_t >= 0: ``lemma-a-step`` (D_t non-decreasing) and ``compat-14`` ((14) for the
+    true vector) are refuted by z3 models, re-checked through CasADi / exactly. Without
+    delta_t >= 0 (g_t >= 0 kept) ``compat-14`` is still proved: that sign is not needed.
+
+    Parameters
+    ----------
+    law : symadapt.EstimatorLaw
+        The law of ``lemma-a-step``.
+    plant : symadapt.Plant
+        The plant of ``compat-14``.
+    eps, D : float
+        The bounds (6), (7) (also the vector's).
+    timeout_ms : int
+        z3 per-query timeout.
+
+    Returns
+    -------
+    Finding
+        REFUTED when both refutations are found, INCONCLUSIVE otherwise.
+    """
+    t0 = time.perf_counter()
+    mono = check_monotone(law, timeout_ms=timeout_ms, g_nonneg=False)
+    compat = check_compat_bounds(plant, eps_bound=eps, D_bound=D, eps=eps, D=D, timeout_ms=timeout_ms, g_nonneg=False)
+    delta = check_compat_bounds(plant, eps_bound=eps, D_bound=D, eps=eps, D=D, timeout_ms=timeout_ms,
+                                delta_nonneg=False)
+    refuted = mono.verdict is Verdict.REFUTED and compat.verdict is Verdict.REFUTED
+
+    def at(f):
+        m = f.counterexample or {}
+        return ", ".join(f"{k} = {m[k]:g}" for k in ("D", "eps", "g", "v", "delta") if k in m)
+
+    return found(t0, Method.SMT, Verdict.REFUTED if refuted else Verdict.INCONCLUSIVE,
+                 counterexample=dict(lemma_a_step=mono.counterexample, compat_14=compat.counterexample),
+                 detail=f"without g_t >= 0: lemma-a-step {mono.verdict.value} ({at(mono)}), compat-14 "
+                 f"{compat.verdict.value} ({at(compat)}); without delta_t >= 0: compat-14 {delta.verdict.value}")
+
+
+def check_bound32(plant: sa.Plant, *, eps: float, D: float, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+    """(32) per step, with the coefficient the plant gives: |b| |u_{t-1}| <= |y_t| +
+    sum_i |theta_i| |phi_i(x_{t-1})| + eps + D g_t (the plant (3) inverted with the true b);
+    and the printed coefficient 1 on |y_t| fails for |b| < 1, whatever C1, C2.
+
+    (a) is proved by z3 on the plant's own output expression for every x, u, g >= 0 and
+    admissible v, Delta. (b) takes the plant with b = 1/2 (the same theta and basis): for
+    every C1, C2 >= 0 the step x = 0, u = 2 (C2 + 1), v = Delta = 0 violates
+    |u| <= |y| + C1 ||phi(x)|| + C2 (z3: the violation is proved for all C1, C2), needing
+    phi(0) = 0.
+
+    Parameters
+    ----------
+    plant : symadapt.Plant
+        The plant.
+    eps, D : float
+        The bounds (6), (7).
+    timeout_ms : int
+        z3 per-query timeout.
+
+    Returns
+    -------
+    Finding
+        PROVED when (a) holds and (b)'s violation is proved; REFUTED with a z3 model when
+        (a) fails; INCONCLUSIVE otherwise.
+    """
+    import z3
+
+    t0 = time.perf_counter()
+    X, U, V, DL, tr = _plant_terms(plant)
+    y, phi = tr.outputs["y"][0], tr.outputs["phi"]
+    g, delta, hyps = _disturbances(V, DL, eps=eps, D=D)
+    R = _smt.rational
+    rhs = z3_abs(y) + sum(abs(R(t)) * z3_abs(p) for t, p in zip(plant.theta, phi, strict=True)) + R(eps) + R(D) * g
+    out = _smt.prove(hyps + tr.side_conditions, abs(R(plant.b)) * z3_abs(U) <= rhs, timeout_ms=timeout_ms,
+                     variables=X + [U, V, DL, g, delta])
+    if out.status != "unsat":
+        return settle(out, t0, proved="", refute=lambda m: (True, dict(counterexample=m, detail="(a) fails: z3 model")))
+    half = sa.Plant(theta=plant.theta, b=0.5, basis=plant.basis)
+    X2, U2, V2, DL2, tr2 = _plant_terms(half)
+    C1, C2 = z3.Reals("C1 C2")
+    point = [x == 0 for x in X2] + [U2 == 2 * (C2 + 1), V2 == 0, DL2 == 0]
+    y2, phi2 = tr2.outputs["y"][0], tr2.outputs["phi"]
+    norm = sum(z3_abs(p) for p in phi2)
+    printed = z3_abs(U2) <= z3_abs(y2) + C1 * norm + C2
+    viol = _smt.prove([C1 >= 0, C2 >= 0] + point + tr2.side_conditions, z3.Not(printed), timeout_ms=timeout_ms)
+    if viol.status != "unsat":
+        return found(t0, Method.SMT, Verdict.INCONCLUSIVE, detail=f"(a) proved; (b) the printed coefficient: z3 "
+                     f"{viol.status} (needs phi(0) = 0)")
+    return found(t0, Method.SMT, Verdict.PROVED,
+                 detail=f"(a) |b||u| <= |y| + sum|theta_i||phi_i| + eps + D g proved (b = {plant.b:g}): coefficient "
+                 "1/|b| on max|y|; (b) with b = 1/2 the printed coefficient 1 fails for every C1, C2 (z3)")
 
 
 def check_projection(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
@@ -235,7 +335,7 @@ def _projection_deviation(law, est, chi, g, y) -> float:
     return float(np.max(np.abs(res["estimate_next"][: law.d + 3] - (p + gam * (P - p)))))
 
 
-def check_monotone(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+def check_monotone(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS, g_nonneg: bool = True) -> Finding:
     """Lemma a), per step: D_t >= D_{t-1} and eps_t >= eps_{t-1} (23), (24) for every input,
     and no divisor of the graph vanishes.
 
@@ -245,6 +345,9 @@ def check_monotone(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT
         Any law (its own Function, gain policy included).
     timeout_ms : int
         Timeout of each of the 4 cases (sign(ebar_t), dead zone).
+    g_nonneg : bool
+        Assume g_t >= 0 (the default; without it the claim is decided on the law's whole
+        Function, since the agreement lemma is proved for g_t >= 0).
 
     Returns
     -------
@@ -261,9 +364,15 @@ def check_monotone(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT
         claim = z3.And(n[d + 1] >= T.est[d + 1], n[d + 2] >= T.est[d + 2], T.defined())
         act = T.out["active"] == 1
         eb = T.out["ebar"]
-        return [T.g >= 0] + T.side, claim, [(eb > 0, act), (eb < 0, act), (eb == 0, act), (z3.Not(act),)]
+        return ([T.g >= 0] if g_nonneg else []) + T.side, claim, [(eb > 0, act), (eb < 0, act), (eb == 0, act),
+                                                                  (z3.Not(act),)]
 
-    out, T, how = _agree.prove_step(law, build, timeout_ms=timeout_ms)
+    if g_nonneg:
+        out, T, how = _agree.prove_step(law, build, timeout_ms=timeout_ms)
+    else:
+        T, how = _smt.law_terms(law, free_gamma=False), "the law's whole Function, g_t of any sign"
+        hyps, claim, cases = build(T)
+        out = _smt.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms, variables=T.inputs)
 
     def refute(m):
         est, chi, g, y = T.inputs_at(m)

@@ -43,13 +43,14 @@ SELECT_MARGIN = 1e-3
 # exact in the double and in the float build, and large enough that fl(rho_test x) >= rho x
 # for every normal product x in binary64 (rounding 2^-53) and binary32 (2^-24).
 TEST_MARGIN = 2.0 ** -21
-# |b_{t-1}| below SMALL_B is scaled by SCALE^2 = 2^128 (two exact multiplications, each
-# representable in binary32) before the test, so the product rho_test |b_{t-1}| is a normal
-# number even for subnormal b_{t-1} (binary64 and binary32).
+# |b_{t-1}| below SMALL_B is scaled by SCALE = 2^64 (exact, and representable in binary32)
+# before the test, so the product rho_test |b_{t-1}| is a normal number even for subnormal
+# b_{t-1}: |b| 2^64 >= 2^-1010 in binary64 (2^-85 in binary32).
 SMALL_B = 2.0 ** -60
 SCALE = 2.0 ** 64
-# smallest admissible rho: rho_test |b| SCALE^2 stays normal for every nonzero |b|
-RHO_MIN = 2.0 ** -60
+# smallest admissible rho: rho_test |b| SCALE >= 2^-12 2^-1010 = 2^-1022 stays normal for every
+# nonzero binary64 |b| (binary32 needs only rho >= 2^-41)
+RHO_MIN = 2.0 ** -12
 
 
 class GainPolicy(abc.ABC):
@@ -460,7 +461,7 @@ class SingularityAvoidingGain(GainPolicy):
     gamma_min, gamma_max : float
         The range (25), 0 < gamma_min <= gamma_max < 2.
     rho : float
-        The promised ratio, 2^-60 <= rho < rho_max, with room for the floating-point test
+        The promised ratio, 2^-12 <= rho < rho_max, with room for the floating-point test
         (rho_test < rho_select, i.e. rho not within about 0.06 % of rho_max).
 
     Attributes
@@ -477,7 +478,7 @@ class SingularityAvoidingGain(GainPolicy):
     ValidationError
         A parameter outside its admissible range (the message names it): gamma_min or
         gamma_max outside (0, 2), gamma_min > gamma_max, nominal outside [gamma_min,
-        gamma_max], rho outside (0, rho_max), rho below 2^-60 or too close to rho_max.
+        gamma_max], rho outside (0, rho_max), rho below 2^-12 or too close to rho_max.
 
     Examples
     --------
@@ -514,7 +515,7 @@ class SingularityAvoidingGain(GainPolicy):
             raise ValidationError(
                 "rho", f"0 < rho < (gamma_max - gamma_min)/(gamma_max + gamma_min) = {rmax:.6g}", self.rho)
         if rho < RHO_MIN:
-            raise ValidationError("rho", f"rho >= 2^-60 = {RHO_MIN:.3g} (the floating-point test needs rho |b| "
+            raise ValidationError("rho", f"rho >= 2^-12 = {RHO_MIN:.6g} (the floating-point test needs rho |b| "
                                   "normal)", self.rho)
         object.__setattr__(self, "rho", rho)
         object.__setattr__(self, "rho_test", rho_test_of(rho))
@@ -547,7 +548,7 @@ class SingularityAvoidingGain(GainPolicy):
         """The validation rules as conditions on the parameters (rho_test a parameter of its own).
 
         0 < gamma_min <= gamma_max < 2, gamma_min <= nominal <= gamma_max,
-        2^-60 <= rho < rho_max and rho < rho_test < rho_select.
+        2^-12 <= rho < rho_max and rho < rho_test < rho_select.
         """
         return [0 < self.gamma_min, self.gamma_min <= self.gamma_max, self.gamma_max < 2,
                 self.gamma_min <= self.nominal, self.nominal <= self.gamma_max,
@@ -557,16 +558,16 @@ class SingularityAvoidingGain(GainPolicy):
     def accepts(self, b_prev: cs.SX, b_next: cs.SX) -> cs.SX:
         """The exact floating-point test |b_next| >= rho_test |b_{t-1}| (and b_next != 0).
 
-        Both sides are scaled by 2^128 (two exact multiplications by 2^64) when
-        |b_{t-1}| < 2^-60, so the one rounded operation, fl(rho_test A), has a normal
-        result; then fl(rho_test A) >= rho A and the test implies |b_next| >= rho |b_{t-1}|
+        Both sides are scaled by 2^64 (exact: a power of two; +inf only for a |b_next| so
+        large that the test holds anyway) when |b_{t-1}| < 2^-60, so the one rounded
+        operation, fl(rho_test A), has a normal result for every nonzero b_{t-1} (rho >=
+        2^-12); then fl(rho_test A) >= rho A and the test implies |b_next| >= rho |b_{t-1}|
         exactly, in binary64 and binary32. NaN fails the test. In exact arithmetic it is
         |b_next| >= rho_test |b_{t-1}| and (b_next != 0 or b_{t-1} = 0).
         """
         a, an = _abs(b_prev), _abs(b_next)
         small = a < SMALL_B
-        big_a = cs.if_else(small, (a * SCALE) * SCALE, a)
-        big_an = cs.if_else(small, (an * SCALE) * SCALE, an)
+        big_a, big_an = cs.if_else(small, a * SCALE, a), cs.if_else(small, an * SCALE, an)
         return cs.logic_and(big_an >= self.rho_test * big_a, cs.logic_or(b_next != 0, b_prev == 0))
 
     def select(self, b_prev: cs.SX, c: cs.SX, b_next: Callable[[object], cs.SX]) -> cs.SX:
