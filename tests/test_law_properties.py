@@ -4,6 +4,8 @@ the Lyapunov decrease (27) when the true bounds hold, monotone D_t and eps_t, ga
 
 from __future__ import annotations
 
+from fractions import Fraction
+
 import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
@@ -12,7 +14,9 @@ import symadapt as sa
 
 GAINS = [sa.SingularityAvoidingGain(), sa.SingularityAvoidingGain(nominal=1.8, gamma_min=0.2, gamma_max=1.95,
                                                                     rho=0.7),
+         sa.SingularityAvoidingGain(nominal=0.7, gamma_min=0.1, gamma_max=1.9, rho=0.3),
          sa.FixedGain(1.0), sa.FixedGain(0.3), sa.FixedGain(1.99)]
+N_AVOID = 3  # the first N_AVOID policies promise |b_t| >= rho |b_{t-1}|
 LAWS = {(d, i): sa.AdaptiveLaw(d, gain=g) for d in (1, 2, 3) for i, g in enumerate(GAINS)}
 
 # Tolerance of (27) in floating point: the identity V_t - V_{t-1} = ... involves terms of
@@ -66,7 +70,7 @@ def test_bounds_nondecreasing_and_gamma_in_range(case):
 def singular_cases(draw):
     """Inputs for which a chosen gamma in [gamma_min, gamma_max] would put b_t on zero."""
     d = draw(st.sampled_from([1, 2, 3]))
-    gi = draw(st.sampled_from([0, 1]))
+    gi = draw(st.sampled_from(range(N_AVOID)))
     gain = GAINS[gi]
     est = np.array(draw(st.lists(real, min_size=d + 1, max_size=d + 1)) + [draw(pos), draw(pos)])
     if abs(est[d]) < 1e-6:
@@ -88,10 +92,12 @@ def singular_cases(draw):
 @given(st.one_of(singular_cases(), law_cases().map(lambda c: c[:6])))
 def test_policy_guarantee_b_ratio(case):
     d, gi, est, chi, g, y = case
-    if gi > 1:
+    if gi >= N_AVOID:
         gi = 0
     law = LAWS[(d, gi)]
     step = law.step(est, chi, g, y)
     assert law.gain.gamma_min <= step.gamma <= law.gain.gamma_max
-    assert abs(step.estimate[d]) >= law.gain.rho * abs(est[d])
+    # compared exactly (rationals): a floating-point comparison hid a 1-ulp violation of the
+    # nominal branch (issue 15)
+    assert Fraction(abs(step.estimate[d])) >= Fraction(law.gain.rho) * Fraction(abs(est[d]))
     assert step.estimate[d] != 0
