@@ -194,7 +194,7 @@ def test_guard_boundaries_exact(built, precision):
         ([0.5, 1.0, 0.0, 0.0], [2.0, 1.0], 0.0, 2.0),                   # ebar = D0 = 0
         ([0.5, 1.0, 0.25, 0.5], [0.0, 0.0], 1.0, 3.0),                  # ||chi|| = 0, c_t = 0
         ([0.5, 1.0, 0.25, 0.5], [-0.0, -0.0], 0.0, 0.0),                # ||chi|| = 0, inside
-        ([0.0, 1.0, 0.0, 0.0], [0.0, 1.0], 0.0, 0.0),                   # |b + c| = rho |b| exactly
+        ([0.0, 1.0, 0.0, 0.0], [0.0, 1.0], 0.0, 2.0 ** -21),             # |b + c| = rho_test |b| exactly
         ([0.0, 0.0, 0.0, 0.0], [0.0, 1.0], 0.0, 1.0),                   # b_{t-1} = 0
     ]
     est = np.array([c[0] for c in cases])
@@ -206,8 +206,11 @@ def test_guard_boundaries_exact(built, precision):
     assert np.all(c["status"] == 0)
     _compare_double(c, r, np.ones(len(cases), bool))
     assert c["f0"][0] == 0 and c["f0"][1] == 0 and c["active"][2] == 0
-    # at the threshold the nominal gain is kept and |b_t| = rho |b_{t-1}|
-    assert c["gamma"][5] == 1.0 and c["estimate_next"][5, 1] == 0.5
+    # at the threshold of the exact test the nominal gain is kept and |b_t| = rho_test |b_{t-1}|
+    # (the margin applies to the nominal branch too, issue 15: at |b_t| = rho |b_{t-1}| exactly
+    # the nominal gain is no longer kept)
+    rho_test = code.law.gain.rho_test
+    assert c["gamma"][5] == 1.0 and c["estimate_next"][5, 1] == rho_test
 
 
 def test_invalid_g_reports_status(built):

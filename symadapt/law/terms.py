@@ -207,14 +207,14 @@ def normalized_step(f0: cs.SX, norm2: cs.SX, D0: cs.SX) -> cs.SX:
     floating point (||chi|| or g_t above about 1.3e154 in double, 1.8e19 in float): f0 / inf
     would be a silent no-update, and D0 = inf a silent dead zone. The step is
 
-        f0 / N_t + (h - (N_t - h)) + (max(a, a/2) - a),    h = N_t / 2, a = |D0|,
+        f0 / N_t + (h - (s - h)),    s = N_t + |D0|,  h = s / 2,
 
-    where both brackets are exactly 0 in IEEE arithmetic for every finite N_t and D0 (N_t/2
-    and N_t - N_t/2 are exact, max(a, a/2) = a), and NaN when N_t or D0 is infinite (inf -
-    inf). So the new estimate is non-finite and every evaluator reports the overflow
-    (``LawStep`` raises, ``simulate`` and the batch path stop the run, the generated C
-    returns ``STATUS_OVERFLOW``). In exact arithmetic both brackets are 0 (a >= 0): the
-    expression is f0 / N_t, with no branch for the solvers to decide.
+    where the bracket is exactly 0 in IEEE arithmetic for every finite s >= 1 (s/2 and
+    s - s/2 are exact; N_t >= 1 when g_t >= 0) and NaN when N_t or D0 (or their sum) is
+    infinite (inf - inf). So the new estimate is non-finite and every evaluator reports the
+    overflow (``LawStep`` raises, ``simulate`` and the batch path stop the run, the
+    generated C returns ``STATUS_OVERFLOW``), with no libm call. In exact arithmetic the
+    bracket is 0: the expression is f0 / N_t, with no branch for the solvers to decide.
 
     Parameters
     ----------
@@ -239,9 +239,9 @@ def normalized_step(f0: cs.SX, norm2: cs.SX, D0: cs.SX) -> cs.SX:
     >>> float(terms.normalized_step(cs.DM(1.0), cs.DM(float("inf")), cs.DM(0.5)))
     nan
     """
-    half = 0.5 * norm2
-    a = cs.fabs(D0)
-    return f0 / norm2 + (half - (norm2 - half)) + (cs.fmax(a, 0.5 * a) - a)
+    size = norm2 + cs.fabs(D0)
+    half = 0.5 * size
+    return f0 / norm2 + (half - (size - half))
 
 
 def relaxed_update(estimate: cs.SX, gamma: cs.SX, step: cs.SX, direction: cs.SX) -> cs.SX:
