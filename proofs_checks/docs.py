@@ -16,6 +16,7 @@ from .registry import CLAIMS, NOT_CHECKED
 _LAW = "symadapt/law/adaptive.py AdaptiveLaw.expressions"
 _TERMS = "symadapt/law/terms.py"
 _TRAJ = "proofs_checks/trajectories.py"
+_RED = "proofs_checks/reductions.py"
 
 # equation -> (what it is, where it lives in the code)
 EQUATIONS: dict[str, tuple[str, str]] = {
@@ -31,7 +32,8 @@ EQUATIONS: dict[str, tuple[str, str]] = {
     "(10)": ("|e_t| <= eps + g_t D (non-adaptive)", "proofs_checks/structure.py check_bound10"),
     "(11)": ("certainty-equivalence control (guarded at b_t = 0)",
              f"{_TERMS} certainty_equivalence; symadapt/controller.py Controller"),
-    "(12)": ("b_t != 0", "symadapt/gain.py SingularityAvoidingGain; proofs_checks/controller.py check_guard"),
+    "(12)": ("b_t != 0 (exact, and in IEEE binary64/binary32)",
+             "symadapt/gain.py SingularityAvoidingGain; proofs_checks/floating.py; proofs_checks/controller.py"),
     "(13)": ("theta0 = [theta, b]", f"{_TERMS} parameters (estimate[:d+1])"),
     "(14)": ("inequalities |y - theta^T phi - b u| <= eps + D g", "proofs_checks/structure.py"),
     "(15)": ("dead zone f0 (corrected sign: |e| - D0)", f"{_TERMS} dead_zone; {_LAW}"),
@@ -48,14 +50,15 @@ EQUATIONS: dict[str, tuple[str, str]] = {
     "(26)": ("V_t = ||theta~0 - theta~0(t)||^2", "symadapt/results.py (V); proofs_checks/_smt.py LawTerms.V"),
     "(27)": ("per-step decrease of V", "proofs_checks/lyapunov.py"),
     "(28)": ("V_t <= V_{t-1}", f"proofs_checks/lyapunov.py, {_TRAJ}"),
-    "(29)": ("sum bound on f0^2/N", f"{_TRAJ} check_lemma_b"),
-    "(30)": ("f0^2/N -> 0", f"{_TRAJ} check_ratio"),
-    "(31)": ("ultimate bound (well-posed: limsup(|e_t| - eps_inf - D_inf g_t) <= 0)",
-             f"{_TRAJ} check_ultimate; proofs_checks/structure.py check_ultimate_step"),
-    "(32)": ("|u| linearly bounded", f"{_TRAJ} check_linear_bound"),
+    "(29)": ("sum bound on f0^2/N", f"{_RED}; {_TRAJ} check_lemma_b"),
+    "(30)": ("f0^2/N -> 0", f"{_RED}; {_TRAJ} check_ratio"),
+    "(31)": ("ultimate bound (well-posed: limsup(|e_t| - eps_inf - D_inf g_t) <= 0), from (35)",
+             f"{_RED}; proofs_checks/structure.py check_ultimate_step"),
+    "(32)": ("|u| linearly bounded (coefficient 1/|b| on max|y|)",
+             f"proofs_checks/structure.py check_bound32; {_TRAJ} check_linear_bound"),
     "(33)": ("||chi|| <= C3 max|e| + C4", f"{_TRAJ} check_linear_bound"),
     "(34)": ("||chi|| <= C5 max|f0| + C6", f"{_TRAJ} check_linear_bound"),
-    "(35)": ("f0 -> 0", f"{_TRAJ} check_ratio"),
+    "(35)": ("f0 -> 0 (not proved here: needs the Key Technical Lemma)", f"{_RED} (premise of ultimate-31)"),
 }
 
 

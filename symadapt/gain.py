@@ -34,10 +34,9 @@ import numpy as np
 from . import _validate as v
 from .errors import ParameterTypeError, ShapeError, ValidationError
 
-# The singularity-avoiding policy moves gamma to the edge of the forbidden interval computed
-# with rho_sel = rho + SELECT_MARGIN * (rho_max - rho) rather than rho itself, so the edge
-# passes the exact floating-point test (ratio rho_test, rho < rho_test < rho_sel) with a
-# margin far above rounding. rho_sel < rho_max keeps the edge inside [gamma_min, gamma_max].
+# The singularity-avoiding policy places the edge of the forbidden interval with rho_sel =
+# rho + SELECT_MARGIN (rho_max - rho), so it passes the exact test (rho < rho_test < rho_sel)
+# far above rounding; rho_sel < rho_max keeps the edge inside [gamma_min, gamma_max].
 SELECT_MARGIN = 1e-3
 # rho_test is the smallest binary32 number >= rho (1 + TEST_MARGIN): one constant that is
 # exact in the double and in the float build, and large enough that fl(rho_test x) >= rho x
@@ -69,8 +68,7 @@ class GainPolicy(abc.ABC):
     nominal : float
         The gain used whenever nothing forces another one (reported at t = 0).
     guarantee : float or None
-        The rho of the promise |b_t| >= rho |b_{t-1}| (hence b_t != 0 whenever
-        b_{t-1} != 0 when rho > 0), or None when the policy promises nothing about b_t.
+        The rho of |b_t| >= rho |b_{t-1}| (hence b_t != 0 if b_{t-1} != 0), or None.
     PARAMETERS : tuple of str
         The names of the numeric attributes the policy's expression reads (default none).
         With :meth:`parameter_conditions` they let the checks prove the policy for every
@@ -170,9 +168,8 @@ class GainPolicy(abc.ABC):
     def parameter_conditions(self) -> list:
         """The validation rules of the policy's parameters, as conditions on its attributes.
 
-        Evaluated on the instance they are Python booleans (all true); on
-        :meth:`symbolic_twin` they are CasADi expressions of the parameter symbols, the
-        domain over which the checks prove the policy. Default: none.
+        On the instance they are Python booleans (all true); on :meth:`symbolic_twin`, CasADi
+        expressions of the parameter symbols: the domain the checks prove the policy over.
 
         Returns
         -------
@@ -184,8 +181,7 @@ class GainPolicy(abc.ABC):
     def symbolic_twin(self) -> tuple[GainPolicy, dict[str, cs.SX], list] | None:
         """A copy of the policy with the attributes :attr:`PARAMETERS` replaced by SX symbols.
 
-        Only for the proofs: the copy bypasses validation; its expression is the policy's
-        own code on symbolic parameters.
+        Only for the proofs (validation bypassed): the policy's own code on symbols.
 
         Returns
         -------
@@ -202,8 +198,7 @@ class GainPolicy(abc.ABC):
         return twin, syms, twin.parameter_conditions()
 
     def _entry(self):
-        """The method that builds gamma_t: :meth:`select` or :meth:`expression`, whichever the
-        most derived class defines (a subclass overriding only ``expression`` is respected)."""
+        """:meth:`select` or :meth:`expression`, whichever the most derived class defines."""
         for klass in type(self).__mro__:
             if "select" in klass.__dict__:
                 return "select"
@@ -411,8 +406,8 @@ def rho_test_of(rho: float) -> float:
     Examples
     --------
     >>> from symadapt.gain import rho_test_of
-    >>> rho_test_of(0.5) > 0.5, rho_test_of(0.5) < 0.5 * (1 + 2**-20)
-    (True, True)
+    >>> 0.5 < rho_test_of(0.5) < 0.5 * (1 + 2**-20)
+    True
     """
     target = Fraction(rho) * (1 + Fraction(1, 2**21))
     r = np.float32(float(target))

@@ -236,7 +236,7 @@ def test_cli_check(tmp_path, capsys):
         ]
     )
     out = capsys.readouterr().out
-    assert code == 0 and "PASS" in out and "lyapunov-28" in out and "E4 the proof divides by b_t" in out
+    assert code == 0 and "PASS" in out and "lyapunov-28" in out and "E4 (25): 'such a choice is always possible'" in out
     assert json.loads(js.read_text())["ok"] is True
     with pytest.raises(SystemExit) as exc:
         main(["check", "--d", "0"])

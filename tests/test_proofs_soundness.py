@@ -269,3 +269,11 @@ def test_errata_numbers_and_entries():
         assert item in text, item
     ids = {e.id for e in pc.errata.ERRATA}
     assert {"E5", "E6", "E7", "E8", "E9"} <= ids
+
+
+def test_checks_doc_lists_every_claim_with_its_evidence():
+    text = (DOCS / "checks.md").read_text()
+    table = text[text.index("## Claims, evidence and what is checked"):text.index("## Floating point")]
+    rows = [line for line in table.splitlines() if line.startswith("| `")]
+    listed = {cid.strip("` ") for row in rows for cid in row.split("|")[1].split(",")}
+    assert listed == set(pc.registry.BY_ID), sorted(listed ^ set(pc.registry.BY_ID))
