@@ -2,7 +2,7 @@
 
 Broken gains are built bypassing validation (object.__new__ + object.__setattr__ on the
 frozen dataclass), only here: FixedGain(2.5) violates (25); a singularity-avoiding policy
-with rho = 0 lets b_t reach 0.
+with rho = 0 and the old, inexact test (no b_t != 0 condition) lets b_t reach 0.
 """
 
 from __future__ import annotations
