@@ -10,14 +10,15 @@ table: each check receives its claim record and builds its result from it.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from functools import partial
 from typing import Callable
 
 import symadapt as sa
 from symadapt import Variant
 
-from . import _smt, controller, gain_policy, identity, lyapunov, structure, trajectories
+from . import _smt, controller, floating, gain_policy, identity, lyapunov, reductions, structure, trajectories
+from .errata import ERRATA, Erratum  # noqa: F401 (re-exported)
 from .evidence import Claim, Context, Expect, Finding, Result
 from .sector import sector_constants
 
@@ -52,6 +53,21 @@ def _on_runs(fn: Callable[[trajectories.Runs], Finding]):
     return check
 
 
+def _reduced(fn: Callable[[trajectories.Runs], Finding]):
+    """The check of a trajectory claim decided by reduction to the per-step proofs
+    (:func:`proofs_checks.reductions.reduce`), the runs' ``fn`` as the cross-check."""
+
+    def check(claim: Claim, law, ctx: Context) -> Result:
+        t0 = time.perf_counter()
+        runs, steps = ((trajectories.QUICK_RUNS, trajectories.QUICK_STEPS) if ctx.quick
+                       else (trajectories.TRAJ_RUNS, trajectories.TRAJ_STEPS))
+        finding = reductions.reduce(claim.id, law, fn(trajectories.simulate_runs(law, runs=runs, steps=steps)),
+                                    timeout_ms=ctx.timeout_ms)
+        return claim.law_result(replace(finding, seconds=time.perf_counter() - t0), law, ctx)
+
+    return check
+
+
 def _monte_carlo(claim: Claim, law, ctx: Context) -> Result:
     runs, steps = ((gain_policy.MC_QUICK_RUNS, gain_policy.MC_QUICK_STEPS) if ctx.quick
                    else (gain_policy.MC_RUNS, gain_policy.MC_STEPS))
@@ -66,12 +82,34 @@ def _compat(claim: Claim, law, ctx: Context) -> Result:
     return claim.result(finding, variant=PLANT, d=ex.plant.d, expected=ctx.expected)
 
 
+def _plant_law(law) -> sa.EstimatorLaw:
+    """The law of a claim about the Section 5 plant (d = 1): the law given, never another."""
+    if law.d != 1:
+        raise sa.ValidationError("law", "a d = 1 law (the claim is about the Section 5 plant)", f"d = {law.d}")
+    return law
+
+
 def _bound10(claim: Claim, law, ctx: Context) -> Result:
     ex = sa.paper_example(seed=0)
     s = ex.scenario
-    finding = structure.check_bound10(ex.plant, law if law.d == ex.plant.d else ex.law, eps=s.eps_bound,
-                                      D=s.D_bound, timeout_ms=ctx.timeout_ms)
+    finding = structure.check_bound10(ex.plant, _plant_law(law), eps=s.eps_bound, D=s.D_bound,
+                                      timeout_ms=ctx.timeout_ms)
     return claim.result(finding, variant=PLANT, d=ex.plant.d, expected=ctx.expected)
+
+
+def _bound32(claim: Claim, law, ctx: Context) -> Result:
+    ex = sa.paper_example(seed=0)
+    s = ex.scenario
+    finding = structure.check_bound32(ex.plant, eps=s.eps_bound, D=s.D_bound, timeout_ms=ctx.timeout_ms)
+    return claim.result(finding, variant=PLANT, d=ex.plant.d, expected=ctx.expected)
+
+
+def _assumptions(claim: Claim, law, ctx: Context) -> Result:
+    ex = sa.paper_example(seed=0)
+    s = ex.scenario
+    finding = structure.check_assumptions(_plant_law(law), ex.plant, eps=s.eps_bound, D=s.D_bound,
+                                          timeout_ms=ctx.timeout_ms)
+    return claim.law_result(finding, law, ctx)
 
 
 def sector_result(basis: sa.Basis, expected: Expect) -> Result:
@@ -104,6 +142,7 @@ def _sector(claim: Claim, law, ctx: Context) -> Result:
 _LAW = "symadapt/law/adaptive.py AdaptiveLaw.expressions"
 _GAIN = "symadapt/gain.py GainPolicy.expression (the law's policy)"
 _RUNS = "symadapt/simulation.py simulate_batch"
+_GUARD = "symadapt/gain.py SingularityAvoidingGain.accepts, GainPolicy.guard; symadapt/law/adaptive.py"
 
 CLAIMS: tuple[Claim, ...] = (
     Claim(
@@ -118,7 +157,8 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "compat-14",
         ("(3)", "(4)", "(6)", "(7)", "(14)"),
-        "true theta~0 satisfies (14) when (6),(7) hold",
+        "true theta~0 satisfies (14) when (6),(7) hold; close to a tautology ((14) is (3) with (6), (7) "
+        "substituted): what is checked is the plant's own output expression, with g_t >= 0 and delta_t <= D",
         "symadapt/plant.py Plant.output_expression",
         per_d=False,
         expect={C: _H},
@@ -127,7 +167,8 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "bound-10",
         ("(8)", "(9)", "(10)"),
-        "known theta, b: |e_t| <= eps + D g_t",
+        "known theta, b: |e_t| <= eps + D g_t for every t (well-posed (10)); close to a tautology (with (9), "
+        "e_t = -(v_t + Delta_t)): what is checked is the law's control hook at the true parameters",
         "symadapt/controller.py control_expression",
         per_d=False,
         expect={C: _H},
@@ -200,7 +241,8 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "gain-25",
         ("(25)",),
-        "0 < gamma_min <= gamma_t <= gamma_max < 2",
+        "the declared 0 < gamma_min <= gamma_max < 2, and gamma_min <= gamma_t <= gamma_max: on the law, and on the "
+        "policy alone at its parameters and over its declared parameter domain",
         _GAIN,
         per_d=True,
         expect=ALL_HOLD,
@@ -209,11 +251,43 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "gain-12",
         ("(11)", "(12)"),
-        "b_{t-1} != 0 -> |b_t| >= rho|b_{t-1}|, b_t != 0",
+        "b_{t-1} != 0 -> |b_t| >= rho|b_{t-1}|, b_t != 0: on the law, and on the policy alone (its guard "
+        "never acting) at its parameters and over its declared parameter domain",
         _GAIN,
         per_d=True,
         expect=ALL_HOLD,
         check=_on_law(gain_policy.check_b_ratio),
+    ),
+    Claim(
+        "gain-nearest",
+        ("(25)",),
+        "gamma_t is the admissible gain nearest to nominal: no gamma in [gamma_min, gamma_max] with "
+        "|b_{t-1} + gamma c_t| >= r |b_{t-1}| (r the declared selection ratio) is nearer; the law feeds its policy "
+        "b_{t-1}, c_t",
+        _GAIN,
+        per_d=True,
+        expect=ALL_HOLD,
+        check=_on_law(gain_policy.check_nearest),
+    ),
+    Claim(
+        "gain-12-fp64",
+        ("(12)",),
+        "IEEE binary64 (CasADi, double C): every finite b_{t-1} != 0 (subnormal included), any other input -> "
+        "b_t != 0 and |b_t| >= rho|b_{t-1}| exactly; z3 floating point on the guard's operations, structure "
+        "checked on the law's graph",
+        _GUARD,
+        per_d=True,
+        expect=ALL_HOLD,
+        check=_on_law(partial(floating.check, precision="fp64"), timed=False),
+    ),
+    Claim(
+        "gain-12-fp32",
+        ("(12)",),
+        "IEEE binary32 (float C build): the same as gain-12-fp64 with the guard's constants rounded to float",
+        _GUARD,
+        per_d=True,
+        expect=ALL_HOLD,
+        check=_on_law(partial(floating.check, precision="fp32"), timed=False),
     ),
     Claim(
         "gain-uniform",
@@ -235,6 +309,16 @@ CLAIMS: tuple[Claim, ...] = (
         check=_on_law(gain_policy.no_uniform_bound, timed=False),
     ),
     Claim(
+        "assume-g",
+        ("(7)", "(15)", "(23)", "(24)"),
+        "the results hold without g_t >= 0 (which the paper never states): refuted (lemma-a-step, compat-14); "
+        "delta_t >= 0 is not needed",
+        "symadapt/law/adaptive.py; symadapt/plant.py Plant.output_expression",
+        per_d=False,
+        expect={C: _R},
+        check=_assumptions,
+    ),
+    Claim(
         "lemma-a-step",
         ("(15)", "(23)", "(24)"),
         "D_t >= D_{t-1}, eps_t >= eps_{t-1}",
@@ -246,47 +330,62 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "lemma-a",
         ("(23)", "(24)", "Lemma a)"),
-        "D_t, eps_t non-decreasing, bounded by D*+sqrt(V_0), eps*+sqrt(V_0)",
+        "D_t, eps_t non-decreasing, bounded by D*+sqrt(V_0), eps*+sqrt(V_0), so convergent: by induction from "
+        "compat-14, lemma-a-step, lyapunov-28 (exact arithmetic); runs as cross-check",
         _RUNS,
         per_d=False,
         expect={C: _H, PDZ: _R, PN: _I, P: _R},
-        check=_on_runs(trajectories.check_lemma_a),
+        check=_reduced(trajectories.check_lemma_a),
     ),
     Claim(
         "lemma-b",
         ("(29)", "Lemma b)"),
-        "sum f0^2/N_t <= V_0/(gamma_min(2-gamma_max))",
+        "sum_{t<=N} f0^2/N_t <= V_0/(gamma_min(2-gamma_max)) for every N: telescoping (27b) (compat-14, "
+        "lyapunov-27b, gain-25); runs as cross-check",
         _RUNS,
         per_d=False,
         expect={C: _H, PDZ: _R, PN: _I, P: _R},
-        check=_on_runs(trajectories.check_lemma_b),
+        check=_reduced(trajectories.check_lemma_b),
     ),
     Claim(
         "traj-28",
         ("(28)",),
-        "V_t <= V_{t-1} along runs (G = 1 and G = 3)",
+        "V_t <= V_{t-1} at every step of every trajectory: lyapunov-28 at each step (compat-14); runs (G = 1 "
+        "and G = 3) as cross-check",
         _RUNS,
         per_d=False,
         expect={C: _H, PDZ: _R, PN: _I, P: _R},
-        check=_on_runs(trajectories.check_V_traj),
+        check=_reduced(trajectories.check_V_traj),
     ),
     Claim(
-        "ktl-30",
-        ("(30)", "(35)"),
-        "f0^2/N_t -> 0, in the quantitative form #{t: f0^2/N_t > eta} <= V_0/(gamma_min(2-gamma_max) eta)",
+        "ratio-30",
+        ("(29)", "(30)"),
+        "f0^2/N_t -> 0 in the form #{t <= N: f0^2/N_t > eta} <= V_0/(gamma_min(2-gamma_max) eta) for every eta, N: "
+        "from (29) by induction; says nothing about (35) f0 -> 0",
         _RUNS,
         per_d=False,
         expect={C: _H, PDZ: _I, PN: _I, P: _I},
-        check=_on_runs(trajectories.check_ratio),
+        check=_reduced(trajectories.check_ratio),
     ),
     Claim(
-        "ktl-34",
+        "fit-34",
         ("(32)", "(33)", "(34)"),
-        "||chi_{t-1}|| <= C5 max|f0| + C6 (and C3 max|e| + C4); fitted C do not grow with the horizon",
+        "a finite-run fit, not a proof: smallest C5, C6 (C3, C4) with ||chi_{t-1}|| <= C5 max|f0| + C6 "
+        "(C3 max|e| + C4) on T/2 and T; C6 = 0 fits; says nothing about t -> inf",
         _RUNS,
         per_d=False,
-        expect={C: _H, PDZ: _I, PN: _I, P: _I},
+        expect={C: _I, PDZ: _I, PN: _I, P: _I},
         check=_on_runs(trajectories.check_linear_bound),
+    ),
+    Claim(
+        "bound-32",
+        ("(3)", "(32)"),
+        "per step |b||u_{t-1}| <= |y_t| + sum|theta_i||phi_i(x_{t-1})| + eps + D g_t (coefficient 1/|b| on "
+        "max|y|); the printed coefficient 1 fails for |b| < 1 whatever C1, C2",
+        "symadapt/plant.py Plant.output_expression",
+        per_d=False,
+        expect={C: _H},
+        check=_bound32,
     ),
     Claim(
         "ultimate-step",
@@ -299,12 +398,13 @@ CLAIMS: tuple[Claim, ...] = (
     ),
     Claim(
         "ultimate-31",
-        ("(31)", "(11)", "(16)"),
-        "limsup_t (|e_t| - eps_inf - D_inf g_t) <= 0 (well-posed (31)); checked on the last quarter with eps_T, D_T",
+        ("(31)", "(11)", "(16)", "(35)"),
+        "(35) => (31): if f0_t -> 0 then limsup_t (|e_t| - eps_inf - D_inf g_t) <= 0 (well-posed (31)); from "
+        "ultimate-step, lemma-a-step, controller-11; (35) itself is not proved; tail excess on runs reported",
         _RUNS,
         per_d=False,
         expect={C: _H, PDZ: _I, PN: _I, P: _I},
-        check=_on_runs(trajectories.check_ultimate),
+        check=_reduced(trajectories.check_ultimate),
     ),
 )
 
@@ -363,69 +463,3 @@ def run_claim(
     ctx = Context(timeout_ms=timeout_ms or _smt.QUERY_TIMEOUT_MS, quick=quick,
                   expected=claim.expected(law) if expected is None else expected)
     return claim.check(claim, law, ctx)
-
-
-@dataclass(frozen=True)
-class Erratum:
-    """One inconsistency of the printed paper and the checks that settle it.
-
-    Attributes
-    ----------
-    id, title, resolution : str
-        The erratum, what the paper prints, and what symadapt does instead.
-    evidence : tuple of (str, str)
-        (claim id, variant value) pairs whose verdicts are quoted as evidence.
-    """
-
-    id: str
-    title: str
-    resolution: str
-    evidence: tuple[tuple[str, str], ...]
-
-
-ERRATA: tuple[Erratum, ...] = (
-    Erratum(
-        "E1",
-        "dead-zone sign (15): printed D0 - |e| <= 0",
-        "use f0 = |e| - D0 (projection reading of (14)/(20))",
-        (
-            ("projection-20", "corrected"),
-            ("projection-20", "printed-dead-zone"),
-            ("lemma-a-step", "printed-dead-zone"),
-            ("lyapunov-28", "printed-dead-zone"),
-            ("traj-28", "printed-dead-zone"),
-        ),
-    ),
-    Erratum(
-        "E2",
-        "normalization: (20) ||w||^2 = 1+||chi||^2+g^2 vs (22)-(24) 1+||chi||^2+g",
-        "use ||w||^2; the printed form satisfies (27) iff g_t <= 1 and (28) iff "
-        "gamma(1+||chi||^2+g^2) <= 2(1+||chi||^2+g)",
-        (
-            ("lyapunov-27a", "corrected"),
-            ("lyapunov-27a", "printed-normalization"),
-            ("lyapunov-28", "printed-normalization"),
-            ("lyapunov-exact", "printed-normalization"),
-        ),
-    ),
-    Erratum(
-        "E3",
-        "(31) has t on both sides of a limsup",
-        "check limsup_t (|e_t| - eps_inf - D_inf g_t) <= 0",
-        (("ultimate-step", "corrected"), ("ultimate-31", "corrected"), ("ktl-30", "corrected")),
-    ),
-    Erratum(
-        "E4",
-        "the proof divides by b_t; no gamma_t rule is given",
-        "SingularityAvoidingGain: |b_t| >= rho|b_{t-1}| proved; a uniform bound is not implied (an input "
-        "sequence drives |b_t| to 1e-12); min |b_t| on closed-loop runs observed only; the control (11) is "
-        "guarded and flags b_t = 0, the guard proved to act at b_t = 0 only",
-        (
-            ("gain-25", "corrected"),
-            ("gain-12", "corrected"),
-            ("controller-11", "corrected"),
-            ("gain-no-uniform", "corrected"),
-            ("gain-uniform", "corrected"),
-        ),
-    ),
-)

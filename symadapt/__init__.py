@@ -14,6 +14,7 @@ from .errors import (
     CompilerWarning,
     MissingBoundError,
     NonFiniteError,
+    NumericalOverflowError,
     ParameterTypeError,
     ShapeError,
     SymadaptError,
@@ -34,8 +35,9 @@ from .simulation import simulate, simulate_batch
 __all__ = [
     "AdaptiveController", "AdaptiveLaw", "Backend", "Basis", "BatchResult", "ClosedLoop", "CompilerUnavailable",
     "CompilerWarning", "Controller", "ControllerBackend", "ControllerFault", "EstimationResult", "EstimatorLaw",
-    "FixedGain", "GainPolicy", "GrowthWarning", "LawStep", "MissingBoundError", "NonFiniteError", "PaperExample",
-    "ParameterTypeError", "Plant", "Scenario", "ScenarioBatch", "ShapeError", "SimulationResult",
-    "SingularityAvoidingGain", "SymadaptError", "SymadaptWarning", "ValidationError", "Variant", "__version__",
-    "estimate_offline", "paper_example", "paper_scenario", "paper_scenarios", "simulate", "simulate_batch",
+    "FixedGain", "GainPolicy", "GrowthWarning", "LawStep", "MissingBoundError", "NonFiniteError",
+    "NumericalOverflowError", "PaperExample", "ParameterTypeError", "Plant", "Scenario", "ScenarioBatch", "ShapeError",
+    "SimulationResult", "SingularityAvoidingGain", "SymadaptError", "SymadaptWarning", "ValidationError", "Variant",
+    "__version__", "estimate_offline", "paper_example", "paper_scenario", "paper_scenarios", "simulate",
+    "simulate_batch",
 ]

@@ -2,20 +2,21 @@
 
 Broken gains are built bypassing validation (object.__new__ + object.__setattr__ on the
 frozen dataclass), only here: FixedGain(2.5) violates (25); a singularity-avoiding policy
-with rho = 0 lets b_t reach 0.
+with rho = 0 and the old, inexact test (no b_t != 0 condition) lets b_t reach 0.
 """
 
 from __future__ import annotations
 
 import json
 
+import casadi as cs
 import numpy as np
 import pytest
 
 import proofs_checks as pc
 import symadapt as sa
 from proofs_checks import run_claim
-from proofs_checks.evidence import Expect, Verdict
+from proofs_checks.evidence import Expect, Method, Verdict
 from proofs_checks.sector import sector_constants
 
 C, PDZ, PN, P = (
@@ -33,9 +34,19 @@ def fixed_gain_unchecked(gamma: float) -> sa.FixedGain:
     return g
 
 
+class _InexactTest(sa.SingularityAvoidingGain):
+    """The policy with the test it had before the floating-point guard: |b_t| >= rho |b_{t-1}|
+    only (no b_t != 0 condition, no margin)."""
+
+    def accepts(self, b_prev, b_next):
+        return cs.fabs(b_next) >= self.rho * cs.fabs(b_prev)
+
+
 def zero_rho_policy() -> sa.SingularityAvoidingGain:
-    g = object.__new__(sa.SingularityAvoidingGain)
-    for k, v in dict(nominal=1.0, gamma_min=0.1, gamma_max=1.9, rho=0.0).items():
+    # with rho = 0 the shipped exact test still requires b_t != 0 (so gain-12 is proved for
+    # it); the old, inexact test lets b_t reach 0
+    g = object.__new__(_InexactTest)
+    for k, v in dict(nominal=1.0, gamma_min=0.1, gamma_max=1.9, rho=0.0, rho_test=0.0).items():
         object.__setattr__(g, k, v)
     return g
 
@@ -82,7 +93,7 @@ def test_gamma_above_two_is_caught():
     est_next, _, _ = reference_step(np.array(cex["estimate"]), np.array(cex["chi"]), cex["g"], cex["y"], 2.5)
     true = np.array(cex["true"])
     assert np.sum((true - est_next) ** 2) > np.sum((true - np.array(cex["estimate"])) ** 2)
-    for claim in ("lemma-b", "traj-28", "ktl-30"):
+    for claim in ("lemma-b", "traj-28", "ratio-30"):
         assert run_claim(claim, law, quick=True).verdict in FAILS
 
 
@@ -94,10 +105,11 @@ def test_printed_dead_zone_sign_is_refuted():
         assert r.ok  # the refutation is what the registry expects for this printed form
     r = run_claim("lyapunov-28", law)
     assert r.counterexample["f0"] < 0
-    for claim in ("lemma-a", "lemma-b", "traj-28", "ktl-30", "ultimate-31"):
+    for claim in ("lemma-a", "lemma-b", "traj-28", "ratio-30", "ultimate-31"):
         assert run_claim(claim, law, quick=True).verdict in FAILS, claim
-    # with the corrected law the same claims are not violated
-    assert run_claim("lemma-a", sa.AdaptiveLaw(1), quick=True).verdict is Verdict.HOLDS_NUMERICALLY
+    # with the corrected law the same claims are not violated: proved by reduction (issue 15:
+    # "holds numerically" on runs said less than the per-step proofs give)
+    assert run_claim("lemma-a", sa.AdaptiveLaw(1), quick=True).verdict is Verdict.PROVED
 
 
 def test_printed_normalization_counterexample_has_g_above_one():
@@ -168,7 +180,11 @@ def test_sector_constants():
 
 def test_trajectory_claims_hold_for_corrected_law():
     law = sa.AdaptiveLaw(1)
-    for claim in ("lemma-a", "lemma-b", "traj-28", "ktl-30", "ktl-34", "ultimate-31", "gain-uniform"):
+    # reductions to the per-step proofs (the runs are their cross-check)
+    for claim in ("lemma-a", "lemma-b", "traj-28", "ratio-30", "ultimate-31"):
+        r = run_claim(claim, law, quick=True)
+        assert r.verdict is Verdict.PROVED and r.method is Method.REDUCTION, r
+    for claim in ("fit-34", "gain-uniform"):
         r = run_claim(claim, law, quick=True)
         assert r.verdict is Verdict.HOLDS_NUMERICALLY, r
 
@@ -220,7 +236,7 @@ def test_cli_check(tmp_path, capsys):
         ]
     )
     out = capsys.readouterr().out
-    assert code == 0 and "PASS" in out and "lyapunov-28" in out and "E4 the proof divides by b_t" in out
+    assert code == 0 and "PASS" in out and "lyapunov-28" in out and "E4 (25): 'such a choice is always possible'" in out
     assert json.loads(js.read_text())["ok"] is True
     with pytest.raises(SystemExit) as exc:
         main(["check", "--d", "0"])
@@ -248,7 +264,7 @@ def test_bound10_and_linear_bound_have_teeth():
     assert structure.check_bound10(ex.plant, ex.law, eps=0.5, D=1.0).verdict is Verdict.PROVED
     mis = sa.Plant(theta=[-0.5], b=4.0, basis=sa.Basis.paper(), true_f=lambda x: -0.5 * x[0] + 0.2)
     assert structure.check_bound10(mis, ex.law, eps=0.5, D=1.0).verdict is Verdict.REFUTED
-    assert run_claim("ktl-34", sa.AdaptiveLaw(1, variant=PDZ), quick=True).verdict in FAILS
+    assert run_claim("fit-34", sa.AdaptiveLaw(1, variant=PDZ), quick=True).verdict in FAILS
 
 
 def test_no_uniform_bound_and_oscillating_sector_basis():
@@ -267,10 +283,11 @@ def test_sympy_identity_route():
     from proofs_checks.identity import check_identity
 
     assert check_identity(sa.AdaptiveLaw(2)).verdict is Verdict.PROVED
+    # a term that does not vanish refutes the claim (the old verdict, inconclusive, hid it)
     pn = check_identity(sa.AdaptiveLaw(1, variant=PN))
-    assert pn.verdict is Verdict.INCONCLUSIVE and "||w||^2 - N" in pn.detail
+    assert pn.verdict is Verdict.REFUTED and "||w||^2 - N" in pn.detail
     pdz = check_identity(sa.AdaptiveLaw(1, variant=PDZ))
-    assert pdz.verdict is Verdict.INCONCLUSIVE and "f0 = -f" in pdz.detail
+    assert pdz.verdict is Verdict.REFUTED and "f0 = -f" in pdz.detail
 
 
 def test_both_smt_routes_prove_27a_and_find_the_printed_violation():
