@@ -159,8 +159,8 @@ def _write_api(app):
     """docs/api/<module>.md (generated, not tracked): the module docstring and an autosummary."""
     out = DOCS / "api" / "modules"
     out.mkdir(parents=True, exist_ok=True)
-    for old in out.glob("*.md"):
-        old.unlink()
+    for old in [*out.glob("*.md"), *(DOCS / "api" / "generated").glob("*.rst")]:
+        old.unlink()  # pages of names that moved or went must not linger
     for modname, names in api_pages().items():
         lines = [f"# `{modname}`", "", "```{eval-rst}", f".. automodule:: {modname}", "   :no-members:", "",
                  f".. currentmodule:: {modname}", ""]
@@ -270,7 +270,10 @@ nb_merge_streams = True
 os.environ["SYMADAPT_NOTEBOOK_FAST"] = "1"
 myst_enable_extensions = ["dollarmath", "colon_fence"]
 myst_heading_anchors = 3
-suppress_warnings = ["myst.header"]
+# Links to the per-claim anchors of checks.md (raw HTML ids in its table) are not known to
+# MyST's own check; tests/test_docs.py follows every internal link and anchor of the built
+# site instead, so no broken link goes unnoticed.
+suppress_warnings = ["myst.header", "myst.xref_missing"]
 
 # -- HTML ----------------------------------------------------------------------------------
 html_theme = "pydata_sphinx_theme"

@@ -13,53 +13,66 @@ from pathlib import Path
 
 from .registry import CLAIMS, NOT_CHECKED
 
-_LAW = "symadapt/law/adaptive.py AdaptiveLaw.expressions"
-_TERMS = "symadapt/law/terms.py"
-_TRAJ = "proofs_checks/trajectories.py"
-_RED = "proofs_checks/reductions.py"
+_LAW = "symadapt.law.adaptive.AdaptiveLaw.expressions"
+_T = "symadapt.law.terms."
+_TRAJ = "proofs_checks.trajectories"
+_RED = "proofs_checks.reductions"
 
-# equation -> (what it is, where it lives in the code)
-EQUATIONS: dict[str, tuple[str, str]] = {
-    "(1)": ("plant y_t = f(x_{t-1}) + b u_{t-1} + v_t", "symadapt/plant.py Plant.output_expression"),
-    "(2)": ("model f^(x, theta) = theta^T phi(x)", "symadapt/basis.py Basis; symadapt/plant.py"),
-    "(3)": ("LP form with Delta_t", "symadapt/plant.py Plant.output_expression"),
-    "(4)": ("Delta_t = f - theta^T phi", "symadapt/plant.py (true_f mismatch enters Delta)"),
-    "(5)": ("sector bound ||phi|| <= k1||x|| + k0 (A1)", "proofs_checks/sector.py sector_constants"),
-    "(6)": ("|v_t| <= eps (A2)", "symadapt/signals.py Scenario.eps_bound, bounds_hold"),
-    "(7)": ("|Delta_t| <= delta_t g_t, delta <= D (A3)", "symadapt/signals.py Scenario.D_bound, bounds_hold"),
-    "(8)": ("e_t = y* - y_t", "symadapt/results.py SimulationResult.e, BatchResult.e"),
-    "(9)": ("non-adaptive control u = (y* - theta^T phi)/b", "symadapt/controller.py control_expression (true params)"),
-    "(10)": ("|e_t| <= eps + g_t D (non-adaptive)", "proofs_checks/structure.py check_bound10"),
+# equation -> (what it is, the objects or modules that implement or check it, as dotted names
+# rendered as links into the API reference)
+EQUATIONS: dict[str, tuple[str, tuple[str, ...]]] = {
+    "(1)": ("plant y_t = f(x_{t-1}) + b u_{t-1} + v_t", ("symadapt.plant.Plant.output_expression",)),
+    "(2)": ("model f^(x, theta) = theta^T phi(x)", ("symadapt.basis.Basis", "symadapt.plant.Plant")),
+    "(3)": ("LP form with Delta_t", ("symadapt.plant.Plant.output_expression",)),
+    "(4)": ("Delta_t = f - theta^T phi", ("symadapt.plant.Plant.f_expression",)),
+    "(5)": ("sector bound ||phi|| <= k1||x|| + k0 (A1)", ("proofs_checks.sector.sector_constants",)),
+    "(6)": ("|v_t| <= eps (A2)", ("symadapt.signals.Scenario.bounds_hold",)),
+    "(7)": ("|Delta_t| <= delta_t g_t, delta <= D (A3)", ("symadapt.signals.Scenario.bounds_hold",)),
+    "(8)": ("e_t = y* - y_t", ("symadapt.results.SimulationResult", "symadapt.results.BatchResult.e")),
+    "(9)": ("non-adaptive control u = (y* - theta^T phi)/b", ("symadapt.controller.control_expression",)),
+    "(10)": ("|e_t| <= eps + g_t D (non-adaptive)", ("proofs_checks.structure.check_bound10",)),
     "(11)": ("certainty-equivalence control (guarded at b_t = 0)",
-             f"{_TERMS} certainty_equivalence; symadapt/controller.py Controller"),
+             (_T + "certainty_equivalence", "symadapt.controller.Controller")),
     "(12)": ("b_t != 0 (exact, and in IEEE binary64/binary32)",
-             "symadapt/gain.py SingularityAvoidingGain; proofs_checks/floating.py; proofs_checks/controller.py"),
-    "(13)": ("theta0 = [theta, b]", f"{_TERMS} parameters (estimate[:d+1])"),
-    "(14)": ("inequalities |y - theta^T phi - b u| <= eps + D g", "proofs_checks/structure.py"),
-    "(15)": ("dead zone f0 (corrected sign: |e| - D0)", f"{_TERMS} dead_zone; {_LAW}"),
-    "(16)": ("identification error ebar_t", f"{_TERMS} identification_error"),
-    "(17)": ("w_t = [chi sign ebar, g, 1]", f"{_TERMS} update_direction"),
-    "(18)": ("chi_{t-1} = [phi(x_{t-1}), u_{t-1}]", "symadapt/controller.py Controller.expressions"),
-    "(19)": ("extended estimate [theta, b, D, eps]", "symadapt/law/protocol.py (estimate layout)"),
-    "(20)": ("update normalized by ||w||^2", f"{_TERMS} normalization, relaxed_update"),
-    "(21)": ("D0(t) = eps_{t-1} + D_{t-1} g_t", f"{_TERMS} dead_zone_size"),
-    "(22)": ("theta0 update (printed normalization 1+||chi||^2+g)", "symadapt/law/adaptive.py (Variant)"),
-    "(23)": ("D_t update", _LAW),
-    "(24)": ("eps_t update", _LAW),
-    "(25)": ("0 < gamma_min <= gamma_t <= gamma_max < 2", "symadapt/gain.py GainPolicy"),
-    "(26)": ("V_t = ||theta~0 - theta~0(t)||^2", "symadapt/results.py (V); proofs_checks/_smt.py LawTerms.V"),
-    "(27)": ("per-step decrease of V", "proofs_checks/lyapunov.py"),
-    "(28)": ("V_t <= V_{t-1}", f"proofs_checks/lyapunov.py, {_TRAJ}"),
-    "(29)": ("sum bound on f0^2/N", f"{_RED}; {_TRAJ} check_lemma_b"),
-    "(30)": ("f0^2/N -> 0", f"{_RED}; {_TRAJ} check_ratio"),
+             ("symadapt.gain.SingularityAvoidingGain", "proofs_checks.floating", "proofs_checks.controller")),
+    "(13)": ("theta0 = [theta, b]", (_T + "parameters",)),
+    "(14)": ("inequalities |y - theta^T phi - b u| <= eps + D g", ("proofs_checks.structure",)),
+    "(15)": ("dead zone f0 (corrected sign: |e| - D0)", (_T + "dead_zone", _LAW)),
+    "(16)": ("identification error ebar_t", (_T + "identification_error",)),
+    "(17)": ("w_t = [chi sign ebar, g, 1]", (_T + "update_direction",)),
+    "(18)": ("chi_{t-1} = [phi(x_{t-1}), u_{t-1}]", ("symadapt.controller.Controller.expressions",)),
+    "(19)": ("extended estimate [theta, b, D, eps]", ("symadapt.law.protocol.EstimatorLaw",)),
+    "(20)": ("update normalized by ||w||^2", (_T + "normalization", _T + "relaxed_update")),
+    "(21)": ("D0(t) = eps_{t-1} + D_{t-1} g_t", (_T + "dead_zone_size",)),
+    "(22)": ("theta0 update (printed normalization 1+||chi||^2+g)", ("symadapt.law.adaptive.Variant", _LAW)),
+    "(23)": ("D_t update", (_LAW,)),
+    "(24)": ("eps_t update", (_LAW,)),
+    "(25)": ("0 < gamma_min <= gamma_t <= gamma_max < 2", ("symadapt.gain.GainPolicy",)),
+    "(26)": ("V_t = ||theta~0 - theta~0(t)||^2", ("symadapt.results.BatchResult.V", "proofs_checks._smt")),
+    "(27)": ("per-step decrease of V", ("proofs_checks.lyapunov",)),
+    "(28)": ("V_t <= V_{t-1}", ("proofs_checks.lyapunov", _RED)),
+    "(29)": ("sum bound on f0^2/N", (_RED, _TRAJ + ".check_lemma_b")),
+    "(30)": ("f0^2/N -> 0", (_RED, _TRAJ + ".check_ratio")),
     "(31)": ("ultimate bound (well-posed: limsup(|e_t| - eps_inf - D_inf g_t) <= 0), from (35)",
-             f"{_RED}; proofs_checks/structure.py check_ultimate_step"),
+             (_RED, "proofs_checks.structure.check_ultimate_step")),
     "(32)": ("|u| linearly bounded (coefficient 1/|b| on max|y|)",
-             f"proofs_checks/structure.py check_bound32; {_TRAJ} check_linear_bound"),
-    "(33)": ("||chi|| <= C3 max|e| + C4", f"{_TRAJ} check_linear_bound"),
-    "(34)": ("||chi|| <= C5 max|f0| + C6", f"{_TRAJ} check_linear_bound"),
-    "(35)": ("f0 -> 0 (not proved here: needs the Key Technical Lemma)", f"{_RED} (premise of ultimate-31)"),
+             ("proofs_checks.structure.check_bound32", _TRAJ + ".check_linear_bound")),
+    "(33)": ("||chi|| <= C3 max|e| + C4", (_TRAJ + ".check_linear_bound",)),
+    "(34)": ("||chi|| <= C5 max|f0| + C6", (_TRAJ + ".check_linear_bound",)),
+    "(35)": ("f0 -> 0 (not proved here: needs the Key Technical Lemma)", (_RED,)),
 }
+
+
+def _ref(name: str) -> str:
+    """A MyST link into the API reference (a module, or an object of one)."""
+    import importlib
+
+    try:
+        importlib.import_module(name)
+        role = "py:mod"
+    except ImportError:
+        role = "py:obj"
+    return f"{{{role}}}`~{name}`"
 
 
 def parse(text: str) -> dict[str, list[str]]:
@@ -116,10 +129,11 @@ def table(verdicts: dict[str, str] | None = None) -> str:
     str
     """
     lines = ["| eq. | what | code | checks | verdict (corrected law) |", "|---|---|---|---|---|"]
-    for eq, (what, code) in EQUATIONS.items():
+    for eq, (what, refs) in EQUATIONS.items():
         ids = claims_for(eq)
+        code = ", ".join(_ref(r) for r in refs)
         if ids:
-            chk = ", ".join(f"`{i}`" for i in ids)
+            chk = ", ".join(f"[`{i}`](checks.md#claim-{i})" for i in ids)
             ver = "; ".join(f"{i}: {verdicts.get(i, 'not run')}" for i in ids) if verdicts else "see `symadapt check`"
         else:
             chk = "-"
@@ -158,9 +172,10 @@ HEADER = """# Equations -> code -> checks
 
 Every numbered equation of the paper, where it lives in symadapt, which check of
 `symadapt check` covers it and the verdict measured for the corrected law (default
-settings, d = 1, 2, 3). Printed-form verdicts and the evidence are in docs/errata.md.
-Generated by `python -m proofs_checks.docs`; tests/test_proofs_equations_doc.py keeps the
-check column in sync with proofs_checks/registry.py.
+settings, d = 1, 2, 3). The code column links into the API reference, the checks column to
+what each claim checks (docs/checks.md). Printed-form verdicts and the evidence are in
+docs/errata.md. Generated by `python -m proofs_checks.docs`; tests/test_proofs_equations_doc.py
+keeps the check column in sync with proofs_checks/registry.py.
 
 ## Symbols
 

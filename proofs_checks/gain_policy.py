@@ -3,7 +3,7 @@ and b_t away from zero, and takes the gain nearest to its nominal one.
 
 Each is proved on the law's own Function (the policy's subgraph included, translated to
 z3), for every estimate, regressor, g_t >= 0 and y_t, and on the policy alone
-(:mod:`proofs_checks.policy`) at its parameters and over its declared parameter domain:
+(:mod:`proofs_checks.policy`) at its parameters and over its declared parameter domain::
 
     gain-25       the declared 0 < gamma_min <= gamma_max < 2, and gamma_min <= gamma_t <= gamma_max
     gain-12       b_{t-1} != 0  ->  |b_t| >= rho |b_{t-1}|  (so b_t != 0; rho = 0 for a policy

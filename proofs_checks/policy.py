@@ -3,7 +3,7 @@
 A policy maps (b_{t-1}, c_t) to gamma_t, where b_t(gamma) = b_{t-1} + gamma c_t (22). The
 checks here translate the policy's own expression (``GainPolicy.gamma_expression`` with
 b_next(gamma) = b + gamma c, and its ``guard``) to z3 for free b, c and prove what it
-declares:
+declares::
 
     range    gamma_min <= gamma_t <= gamma_max and 0 < gamma_t < 2           (gain-25)
     ratio    b != 0  ->  |b + gamma_t c| >= rho |b|, b + gamma_t c != 0, and the guard keeps

@@ -6,7 +6,7 @@ the per-step claims, which hold for every admissible truth. The trajectory state
 follow by induction over t or by telescoping sums; each such step is a small scalar
 implication, checked here by z3 (:data:`STEPS`). What is not machine-checked is said in the
 detail: the induction schema itself, and, for Lemma a)'s convergence, that a bounded
-monotone sequence converges (to a limit that bounds every term).
+monotone sequence converges (to a limit that bounds every term). The reductions::
 
     lemma-a      compat-14, lemma-a-step, lyapunov-28; V_t <= V_0 by induction, then
                  (D_t - D*)^2 <= V_t gives D_t <= D* + sqrt(V_0) (eps_t alike)

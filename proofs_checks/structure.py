@@ -1,15 +1,17 @@
-"""Per-step structural claims, proved on the translated law and plant expressions:
+"""Per-step structural claims, proved on the translated law and plant expressions.
 
-compat-14     (14)       the true extended vector satisfies (14) whenever (6), (7) hold
-                         (from Plant.output_expression translated to z3)
-bound-10      (9),(10)   with known theta, b the control (9) gives |e_t| <= eps + D g_t
-                         (controller.control_expression at the true parameters)
-projection-20 (20)       theta~0(t) = theta~0(t-1) + gamma_t (P_t - theta~0(t-1)), P_t the
-                         orthogonal projection of theta~0(t-1) onto the half-space of (14) at
-                         time t selected by sign(ebar_t): {q : w_t^T q >= sign(ebar_t) y_t}
-lemma-a-step  Lemma a)   D_t >= D_{t-1}, eps_t >= eps_{t-1} (every step, any inputs)
-ultimate-step (31),(15)  |ebar_t| - eps' - D' g_t <= f0 for every eps' >= eps_{t-1},
-                         D' >= D_{t-1}: the step that turns (35) into (31)
+The claims::
+
+    compat-14     (14)       the true extended vector satisfies (14) whenever (6), (7) hold
+                             (from Plant.output_expression translated to z3)
+    bound-10      (9),(10)   with known theta, b the control (9) gives |e_t| <= eps + D g_t
+                             (controller.control_expression at the true parameters)
+    projection-20 (20)       theta~0(t) = theta~0(t-1) + gamma_t (P_t - theta~0(t-1)), P_t the
+                             orthogonal projection of theta~0(t-1) onto the half-space of (14) at
+                             time t selected by sign(ebar_t): {q : w_t^T q >= sign(ebar_t) y_t}
+    lemma-a-step  Lemma a)   D_t >= D_{t-1}, eps_t >= eps_{t-1} (every step, any inputs)
+    ultimate-step (31),(15)  |ebar_t| - eps' - D' g_t <= f0 for every eps' >= eps_{t-1},
+                             D' >= D_{t-1}: the step that turns (35) into (31)
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """Claims about whole closed-loop trajectories, checked on simulated runs of the d = 1
-Section 5 plant (symadapt.simulate_batch, the same CasADi closed-loop step as everywhere):
+Section 5 plant (symadapt.simulate_batch, the same CasADi closed-loop step as everywhere)::
 
     lemma-a     (Lemma a)  D_t, eps_t non-decreasing and bounded by D* + sqrt(V_0), eps* + sqrt(V_0)
     lemma-b     (29)       sum_t f0^2/N_t <= V_0 / (gamma_min (2 - gamma_max)), and the sharper
