@@ -21,6 +21,7 @@ from .errors import (
 )
 from .gain import FixedGain, GainPolicy, SingularityAvoidingGain
 from .law import AdaptiveLaw, EstimatorLaw, LawStep, Variant
+from .metrics import BatchMetrics
 from .paper import PaperExample, paper_example, paper_scenario, paper_scenarios
 from .plant import Plant
 from .results import Backend, BatchResult, SimulationResult
@@ -30,7 +31,7 @@ from .simulation import simulate, simulate_batch
 __version__ = "0.1.0"
 
 __all__ = [
-    "AdaptiveLaw", "Backend", "Basis", "BatchResult", "ClosedLoop", "CompilerUnavailable", "CompilerWarning",
+    "AdaptiveLaw", "Backend", "Basis", "BatchMetrics", "BatchResult", "ClosedLoop", "CompilerUnavailable", "CompilerWarning",
     "Controller", "EstimatorLaw", "FixedGain", "GainPolicy", "LawStep", "MissingBoundError", "NonFiniteError",
     "PaperExample", "ParameterTypeError", "Plant", "Scenario", "ScenarioBatch", "ShapeError", "SimulationResult",
     "SingularityAvoidingGain", "SymadaptError", "SymadaptWarning", "ValidationError", "Variant", "paper_example",

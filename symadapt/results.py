@@ -17,6 +17,9 @@ from .signals import Scenario, ScenarioBatch
 
 #: per-step arrays of a trajectory besides the estimate, in the order of the results
 TRAJECTORY = ("y", "u", "gamma", "ebar", "f0", "D0", "active")
+#: names ``simulate_batch(record=...)`` accepts in a subset: the trajectory arrays, the
+#: whole estimate, or its parts theta (d columns), b, D, eps
+RECORDABLE = (*TRAJECTORY, "estimate", "theta", "b", "D", "eps")
 
 
 class Backend(enum.Enum):
@@ -274,6 +277,11 @@ class BatchResult(_EstimateViews):
     ``run(i)`` gives run i as a :class:`SimulationResult`. The views ``theta``, ``b``,
     ``D``, ``eps`` read the last axis of ``estimate`` (19). Frozen.
 
+    A batch recorded with ``record=("y", "u", "b")`` (a subset of
+    :data:`RECORDABLE`) holds only those signals: the others are None, ``recorded`` names
+    what is there, and an estimate part recorded without the whole estimate is in
+    ``parts`` (read through ``theta``, ``b``, ``D``, ``eps`` as usual).
+
     Attributes
     ----------
     y, u, ystar : numpy.ndarray
@@ -294,6 +302,11 @@ class BatchResult(_EstimateViews):
         The S scenarios.
     scenario_index : numpy.ndarray
         (B,) the scenario of each run (``i % S``, or 0 when S = 1).
+    recorded : tuple of str or None
+        The signals recorded (a subset of :data:`RECORDABLE`), None for everything.
+    parts : dict or None
+        Estimate parts recorded without the whole estimate: ``theta`` (B, T + 1, d),
+        ``b``, ``D``, ``eps`` (B, T + 1).
 
     Examples
     --------
@@ -303,27 +316,58 @@ class BatchResult(_EstimateViews):
     ...                         backend=sa.Backend.CASADI)
     >>> res.B, res.T, res.estimate.shape, res.diverged_at.tolist(), res.V.shape
     (3, 5, (3, 6, 4), [-1, -1, -1], (3, 6))
+    >>> sub = sa.simulate_batch(ex.plant, ex.law, sa.paper_scenarios(range(3), steps=5), ex.initial,
+    ...                         record=("y", "b"), backend=sa.Backend.CASADI)
+    >>> sub.recorded, sub.u is None, bool((sub.b == res.b).all())
+    (('y', 'b'), True, True)
     """
 
-    y: np.ndarray
-    u: np.ndarray
+    y: np.ndarray | None
+    u: np.ndarray | None
     ystar: np.ndarray
-    estimate: np.ndarray
-    gamma: np.ndarray
-    ebar: np.ndarray
-    f0: np.ndarray
-    D0: np.ndarray
-    active: np.ndarray
+    estimate: np.ndarray | None
+    gamma: np.ndarray | None
+    ebar: np.ndarray | None
+    f0: np.ndarray | None
+    D0: np.ndarray | None
+    active: np.ndarray | None
     diverged_at: np.ndarray
     backend: Backend
     plant: Plant
     scenarios: ScenarioBatch
     scenario_index: np.ndarray
+    recorded: tuple | None = None
+    parts: dict | None = None
+
+    def _part(self, name: str, view):
+        if self.estimate is not None:
+            return view()
+        return None if self.parts is None else self.parts.get(name)
+
+    @property
+    def theta(self) -> np.ndarray | None:
+        """theta_t (last axis of length d); None when not recorded."""
+        return self._part("theta", lambda: _EstimateViews.theta.fget(self))
+
+    @property
+    def b(self) -> np.ndarray | None:
+        """b_t; None when not recorded."""
+        return self._part("b", lambda: _EstimateViews.b.fget(self))
+
+    @property
+    def D(self) -> np.ndarray | None:
+        """D_t, the estimate of the bound on Delta / g (7); None when not recorded."""
+        return self._part("D", lambda: _EstimateViews.D.fget(self))
+
+    @property
+    def eps(self) -> np.ndarray | None:
+        """eps_t, the estimate of the bound on v (6); None when not recorded."""
+        return self._part("eps", lambda: _EstimateViews.eps.fget(self))
 
     @property
     def B(self) -> int:
         """Number of runs."""
-        return self.y.shape[0]
+        return self.diverged_at.shape[0]
 
     @property
     def d(self) -> int:
@@ -343,7 +387,7 @@ class BatchResult(_EstimateViews):
     def V(self) -> np.ndarray | None:
         """(B, T + 1) V_t = ||true - estimate_t||^2 (26) on [theta, b, D, eps], computed on first use (or None)."""
         true = self.true_vectors
-        if true is None:
+        if true is None or self.estimate is None:
             return None
         # on [theta, b, D, eps]: a law's extra state entries (RLS covariance, ...) are not part of V
         return np.sum((true[:, None, :] - self.estimate[:, :, : true.shape[1]]) ** 2, axis=2)
@@ -351,7 +395,7 @@ class BatchResult(_EstimateViews):
     @property
     def T(self) -> int:
         """The horizon T."""
-        return self.y.shape[1] - 1
+        return self.scenarios.T
 
     @property
     def t(self) -> np.ndarray:
@@ -359,15 +403,16 @@ class BatchResult(_EstimateViews):
         return np.arange(self.T + 1)
 
     @property
-    def e(self) -> np.ndarray:
-        """(B, T+1) e_t = y* - y_t (8)."""
-        return self.ystar - self.y
+    def e(self) -> np.ndarray | None:
+        """(B, T+1) e_t = y* - y_t (8); None when y was not recorded."""
+        return None if self.y is None else self.ystar - self.y
 
     def to_npz(self, path) -> Path:
         """Save every trajectory array (and V when known) to one .npz file.
 
         The keys are ``ystar, estimate, y, u, gamma, ebar, f0, D0, active, diverged_at,
-        scenario_index``, and ``V`` when it is known.
+        scenario_index``, and ``V`` when it is known (of a partial record: the recorded
+        arrays, estimate parts by their names).
 
         Parameters
         ----------
@@ -380,7 +425,9 @@ class BatchResult(_EstimateViews):
             ``path`` as given.
         """
         path = Path(path)
-        data = {k: getattr(self, k) for k in ("ystar", "estimate", *TRAJECTORY, "diverged_at", "scenario_index")}
+        data = {k: getattr(self, k) for k in ("ystar", "estimate", *TRAJECTORY, "diverged_at", "scenario_index")
+                if getattr(self, k) is not None}
+        data.update(self.parts or {})
         if self.V is not None:
             data["V"] = self.V
         np.savez(path, **data)
@@ -402,8 +449,11 @@ class BatchResult(_EstimateViews):
         Raises
         ------
         ValidationError
-            ``i`` is out of range.
+            ``i`` is out of range, or the batch holds only some signals (``recorded``).
         """
+        if self.recorded is not None:
+            raise ValidationError("record", "a batch recorded with record='full' (run(i) needs every signal)",
+                                  self.recorded)
         i = int(i)
         if not (0 <= i < self.B):
             raise ValidationError("i", f"a run index in [0, {self.B})", i)

@@ -2,15 +2,16 @@
 
 Both evaluate the Functions of one closed loop (:class:`symadapt.controller.ClosedLoop`):
 ``simulate`` through CasADi's own evaluator, step by step; ``simulate_batch`` through the
-same Functions generated to C and compiled (or, without a C compiler, through CasADi's
-``mapaccum``/``map``). Time runs t = 0..T with no update at t = 0 (docs/conventions.md).
+same Functions generated to C, rewritten to run over SIMD lanes and compiled for this CPU
+(:mod:`symadapt._compiled`; without a C compiler, through CasADi's ``mapaccum``/``map``).
+All of them agree bit for bit. ``simulate_batch`` records full trajectories, a subset of
+them, or per-run metrics streamed inside the loop (:mod:`symadapt.metrics`). Time runs
+t = 0..T with no update at t = 0 (docs/conventions.md).
 """
 
 from __future__ import annotations
 
-import os
 import warnings
-from concurrent.futures import ThreadPoolExecutor
 from typing import Sequence
 
 import numpy as np
@@ -19,10 +20,11 @@ from . import _compiled
 from . import _validate as val
 from ._progress import Progress
 from .controller import START_OUTPUTS, STEP_OUTPUTS, ClosedLoop, closed_loop
-from .errors import CompilerUnavailable, CompilerWarning, ParameterTypeError, ShapeError
+from .errors import CompilerUnavailable, CompilerWarning, ParameterTypeError, ShapeError, ValidationError
 from .law.protocol import EstimatorLaw
+from .metrics import RUN_ARRAYS, BatchMetrics, batch_metrics, metrics_from_trajectories
 from .plant import Plant
-from .results import TRAJECTORY, Backend, BatchResult, SimulationResult, make_result
+from .results import RECORDABLE, TRAJECTORY, Backend, BatchResult, SimulationResult, make_result
 from .signals import Scenario, ScenarioBatch
 
 _SIGNALS = ("ystar", "v", "Delta", "g")
@@ -141,12 +143,16 @@ def _broadcast(plant, law, scenarios, initials, x0):
 
 def simulate_batch(plant: Plant, law: EstimatorLaw, scenarios: Scenario | ScenarioBatch | Sequence[Scenario],
                    initials, *, x0=None, backend: Backend = Backend.AUTO, threads: int | None = None,
-                   chunk_size: int | None = None, progress: bool = False) -> BatchResult:
+                   chunk_size: int | None = None, progress: bool = False, record="full", tail: float | None = None,
+                   V_rtol: float | None = None, V_atol: float | None = None, samples=None,
+                   out=None) -> BatchResult | BatchMetrics:
     """Simulate many closed-loop runs: one per scenario and/or initial estimate.
 
     The number of runs B is the common count of scenarios, rows of ``initials`` and rows
     of ``x0``, where a count of 1 broadcasts; with S > 1 scenarios run i uses scenario
-    ``i % S``.
+    ``i % S``. The compiled path runs CasADi's generated step over SIMD lanes (several
+    runs per instruction); every run equals :func:`simulate` of the same inputs bit for
+    bit, whatever the backend, ``record``, ``threads`` and ``chunk_size``.
 
     Parameters
     ----------
@@ -171,12 +177,30 @@ def simulate_batch(plant: Plant, law: EstimatorLaw, scenarios: Scenario | Scenar
         Runs per task; results are bitwise identical whatever ``threads`` and ``chunk_size``.
     progress : bool
         Show a one-line progress bar on stderr.
+    record : str or sequence of str
+        ``"full"`` (default): every trajectory (:class:`BatchResult`); a subset of
+        :data:`~symadapt.results.RECORDABLE` such as ``("y", "u", "b")``: only those
+        arrays (a :class:`BatchResult` whose other arrays are None; less memory and
+        bandwidth); ``"metrics"``: per-run metrics computed inside the loop, nothing of
+        size T kept (:class:`~symadapt.metrics.BatchMetrics`).
+    tail : float, optional
+        ``record="metrics"``: the fraction of the horizon of the tail metrics, in (0, 1]
+        (default 0.2: the tail is t = k0..T, k0 = T + 1 - max(1, ceil(tail T))).
+    V_rtol, V_atol : float, optional
+        ``record="metrics"``: V_t counts as an increase when V_t > V_{t-1} (1 + V_rtol) +
+        V_atol (default 0, 0).
+    samples : sequence of int, optional
+        ``record="metrics"``: times 0..T at which y, u and the estimate are kept.
+    out : BatchResult or BatchMetrics, optional
+        A result of an earlier call with the same ``record``, B, T and law: its arrays are
+        overwritten and shared by the returned result (no new memory for callers that run
+        many batches).
 
     Returns
     -------
-    BatchResult
-        Singletons broadcast to B runs; every run equals :func:`simulate` of the same
-        inputs, and a run that stops holds NaN from ``diverged_at[i]`` on.
+    BatchResult or BatchMetrics
+        Singletons broadcast to B runs; a run that stops holds NaN from ``diverged_at[i]``
+        on (metrics: over the steps it completed).
 
     Raises
     ------
@@ -184,14 +208,16 @@ def simulate_batch(plant: Plant, law: EstimatorLaw, scenarios: Scenario | Scenar
         ``backend=Backend.COMPILED`` and no working C compiler (or compilation failed).
     ParameterTypeError
         As :func:`simulate`; also ``backend`` not a Backend, ``scenarios`` neither a
-        Scenario, a ScenarioBatch nor a non-empty sequence of Scenarios, or ``threads`` /
-        ``chunk_size`` not an integer.
+        Scenario, a ScenarioBatch nor a non-empty sequence of Scenarios, ``threads`` /
+        ``chunk_size`` not an integer, ``record`` neither a string nor a sequence of names,
+        ``out`` not a result of the right kind.
     ShapeError
         As :func:`simulate`; also scenarios of different horizons, ``x0`` without N
-        columns, or row counts that neither agree nor are 1.
+        columns, row counts that neither agree nor are 1, or ``out`` of other shapes.
     NonFiniteError, ValidationError
         As :func:`simulate` (the row is named); ValidationError also for ``threads`` or
-        ``chunk_size`` < 1.
+        ``chunk_size`` < 1, an unknown ``record`` name, metric options without
+        ``record="metrics"`` or out of range.
 
     Examples
     --------
@@ -202,44 +228,233 @@ def simulate_batch(plant: Plant, law: EstimatorLaw, scenarios: Scenario | Scenar
     >>> one = sa.simulate(ex.plant, ex.law, batch[2], ex.initial)
     >>> res.B, bool((res.run(2).y == one.y).all())
     (4, True)
+    >>> m = sa.simulate_batch(ex.plant, ex.law, batch, ex.initial, record="metrics", backend=sa.Backend.CASADI)
+    >>> bool(m.max_abs_u[2] == abs(one.u).max())
+    True
     """
     cl = closed_loop(plant, law)
     backend = val.enum_member("backend", backend, Backend)
     scenarios, init, x0, B = _broadcast(plant, law, scenarios, initials, x0)
+    threads, chunk_size = _threads_chunks(threads, chunk_size)
+    names = _record(record)
+    T, S = scenarios.T, len(scenarios)
+    request = _request(names, T, tail, V_rtol, V_atol, samples)
+    inputs = _compiled.BatchInputs(
+        B=B, T=T, signals={k: getattr(scenarios, k) for k in _SIGNALS}, initials=np.ascontiguousarray(init),
+        x0=np.ascontiguousarray(x0), true_vectors=_true_vectors(plant, scenarios.eps_bound, scenarios.D_bound))
+    scenario_index = np.arange(B) % S if S > 1 else np.zeros(B, dtype=int)
+    if names == "metrics":
+        return simulate_metrics(plant, law, inputs, request, backend=backend, threads=threads,
+                                chunk_size=chunk_size, progress=progress, out=out, scenario_index=scenario_index)
+    bar = Progress(B, label="simulate_batch", unit="runs", per_item=T) if progress else None
+    lib = _library(cl, backend)
+    full = names is None
+    wanted = TRAJECTORY + ("estimate",) if full else names
+    arrays, parts = _record_outputs(out, full, wanted, B, T, cl.n_estimate, law.d)
+    if lib is not None:
+        channels = _compiled.record_channels(arrays, parts, B, T, cl.n_estimate, law.d)
+        params = _compiled.record_params(lib, inputs, channels, arrays["diverged"])
+        _compiled.run_chunks(lib, params, B, threads, chunk_size, bar)
+        used = Backend.COMPILED
+    else:
+        res = _compiled.casadi_batch(cl, inputs, chunk_size, bar)
+        for k, a in arrays.items():
+            a[...] = res[k]
+        for k, a in parts.items():
+            a[...] = _part_of(res["estimate"], k, law.d)
+        used = Backend.CASADI
+    ystar = scenarios.ystar if S == B else np.broadcast_to(scenarios.ystar, (B, T + 1))
+    return BatchResult(ystar=ystar, estimate=arrays.get("estimate"), **{k: arrays.get(k) for k in TRAJECTORY},
+                       diverged_at=arrays["diverged"], backend=used, plant=plant, scenarios=scenarios,
+                       scenario_index=scenario_index, recorded=None if full else tuple(names),
+                       parts=parts or None)
+
+
+def simulate_metrics(plant: Plant, law: EstimatorLaw, inputs: _compiled.BatchInputs,
+                     request: _compiled.MetricsRequest, *, backend: Backend = Backend.AUTO,
+                     threads: int | None = None, chunk_size: int | None = None, progress: bool = False,
+                     out: BatchMetrics | None = None, scenario_index: np.ndarray | None = None) -> BatchMetrics:
+    """The per-run metrics of a batch given as driver inputs (``simulate_batch(record="metrics")``).
+
+    For callers that build the signals themselves (the campaigns): the arrays of
+    ``inputs`` are read as they are (any non-negative strides, e.g. time-major signals),
+    checked for shape, dtype and layout only.
+
+    Parameters
+    ----------
+    plant : Plant
+        The plant (its true [theta, b] for the parameter error).
+    law : EstimatorLaw
+        The law.
+    inputs : symadapt._compiled.BatchInputs
+        Signals, initial states, true vectors.
+    request : symadapt._compiled.MetricsRequest
+        Tail, V tolerances, sample times.
+    backend, threads, chunk_size, progress, out
+        As for :func:`simulate_batch`.
+    scenario_index : numpy.ndarray, optional
+        (B,) the scenario of each run (default zeros).
+
+    Returns
+    -------
+    BatchMetrics
+        The metrics.
+
+    Raises
+    ------
+    CompilerUnavailable
+        ``backend=Backend.COMPILED`` without a working compiler.
+    ParameterTypeError, ShapeError
+        An input or ``out`` array of the wrong type, shape or layout.
+    """
+    cl = closed_loop(plant, law)
+    B, T, NE = inputs.B, inputs.T, cl.n_estimate
+    bounds = inputs.true_vectors is not None
+    arrays = _metric_outputs(out, B, NE, bounds, len(request.sample_times))
+    true_param = np.concatenate([plant.theta, [plant.b]]).astype(float)
+    bar = Progress(B, label="simulate_batch", unit="runs", per_item=T) if progress else None
+    lib = _library(cl, backend)
+    k0 = request.tail_start(T)
+    if lib is not None:
+        params = _compiled.metrics_params(lib, inputs, request, true_param, arrays)
+        _compiled.run_chunks(lib, params, B, threads, chunk_size, bar)
+        used = Backend.COMPILED
+    else:
+        full = _compiled.casadi_batch(cl, inputs, chunk_size, bar)
+        tv = None if not bounds else np.broadcast_to(inputs.true_vectors, (B, inputs.true_vectors.shape[1]))
+        ref = metrics_from_trajectories(
+            estimate=full["estimate"], y=full["y"], u=full["u"], active=full["active"], diverged=full["diverged"],
+            ystar=np.broadcast_to(inputs.signals["ystar"], (B, T + 1)),
+            g=np.broadcast_to(inputs.signals["g"], (B, T + 1)), d=law.d, k0=k0, true_param=true_param,
+            true_vectors=tv, V_rtol=request.V_rtol, V_atol=request.V_atol, sample_times=request.sample_times)
+        for k, a in arrays.items():
+            if a is not None:
+                a[...] = ref[k]
+        used = Backend.CASADI
+    index = np.zeros(B, dtype=int) if scenario_index is None else scenario_index
+    return batch_metrics(arrays, tail=request.tail, tail_start=k0, T=T, sample_times=request.sample_times,
+                         backend=used, plant=plant, scenario_index=index)
+
+
+def _threads_chunks(threads, chunk_size):
     if threads is not None:
         threads = val.positive_int("threads", threads)
     if chunk_size is not None:
         chunk_size = val.positive_int("chunk_size", chunk_size)
-    T, S = scenarios.T, len(scenarios)
-    sig = {k: getattr(scenarios, k) for k in _SIGNALS}
-    scenario_index = np.arange(B) % S if S > 1 else np.zeros(B, dtype=int)
-    bar = Progress(B, label="simulate_batch", unit="runs", per_item=T) if progress else None
-    lib = None
-    if backend is not Backend.CASADI:
-        try:
-            lib = compiled(cl)
-        except CompilerUnavailable as exc:
-            if backend is Backend.COMPILED:
-                raise
-            warnings.warn(f"no working C compiler ({str(exc).splitlines()[0]}); using CasADi map/mapaccum "
-                          "(slower)", CompilerWarning, stacklevel=2)
-    if lib is not None:
-        out = _compiled_batch(lib, cl, T, B, init, x0, sig, S, threads, chunk_size, bar)
-        used = Backend.COMPILED
-    else:
-        out = _casadi_batch(cl, T, B, init, x0, sig, S, chunk_size, bar)
-        used = Backend.CASADI
-    ystar = sig["ystar"] if S == B else np.broadcast_to(sig["ystar"], (B, T + 1))
-    return BatchResult(ystar=ystar, estimate=out["estimate"], **{k: out[k] for k in TRAJECTORY},
-                       diverged_at=out["diverged"], backend=used, plant=plant, scenarios=scenarios,
-                       scenario_index=scenario_index)
+    return threads, chunk_size
 
 
-_COMPILED_CACHE: dict[str, _compiled.CompiledLoop] = {}
+def _record(record):
+    """None for "full", "metrics", or the tuple of names of a subset."""
+    if isinstance(record, str):
+        if record in ("full", "metrics"):
+            return None if record == "full" else "metrics"
+        record = (record,)
+    if isinstance(record, bytes) or not hasattr(record, "__iter__"):
+        raise ParameterTypeError("record", "'full', 'metrics' or a sequence of signal names", record)
+    names = tuple(record)
+    if not names or not all(isinstance(n, str) for n in names):
+        raise ParameterTypeError("record", "'full', 'metrics' or a non-empty sequence of signal names", record)
+    unknown = [n for n in names if n not in RECORDABLE]
+    if unknown:
+        raise ValidationError("record", f"'full', 'metrics' or names among {', '.join(RECORDABLE)}", unknown[0])
+    return tuple(dict.fromkeys(names))
 
 
-def compiled(cl: ClosedLoop) -> _compiled.CompiledLoop:
-    """The compiled batch library of a closed loop (built once per process and cached on disk).
+def _request(names, T, tail, V_rtol, V_atol, samples):
+    given = {k: v for k, v in (("tail", tail), ("V_rtol", V_rtol), ("V_atol", V_atol), ("samples", samples))
+             if v is not None}
+    if names != "metrics":
+        if given:
+            name = next(iter(given))
+            raise ValidationError(name, "an option of record='metrics' only", given[name])
+        return None
+    tail = 0.2 if tail is None else val.real_scalar("tail", tail)
+    if not 0 < tail <= 1:
+        raise ValidationError("tail", "a fraction of the horizon in (0, 1]", tail)
+    tol = []
+    for name, value in (("V_rtol", V_rtol), ("V_atol", V_atol)):
+        value = 0.0 if value is None else val.real_scalar(name, value)
+        if value < 0:
+            raise ValidationError(name, "a non-negative tolerance", value)
+        tol.append(value)
+    times = ()
+    if samples is not None:
+        arr = np.asarray(samples)
+        if arr.ndim != 1 or arr.dtype.kind not in "iu":
+            raise ParameterTypeError("samples", "a sequence of integer times", samples)
+        if arr.size and (arr.min() < 0 or arr.max() > T):
+            raise ValidationError("samples", f"times in 0..T = 0..{T}", samples)
+        times = tuple(int(t) for t in np.unique(arr))
+    return _compiled.MetricsRequest(tail=tail, V_rtol=tol[0], V_atol=tol[1], sample_times=times)
+
+
+def _true_vectors(plant, eps_bound, D_bound):
+    if eps_bound is None or D_bound is None:
+        return None
+    return np.ascontiguousarray(np.stack([plant.true_extended(e, D) for e, D in zip(eps_bound, D_bound)]))
+
+
+def _library(cl, backend):
+    if backend is Backend.CASADI:
+        return None
+    try:
+        return compiled(cl)
+    except CompilerUnavailable as exc:
+        if backend is Backend.COMPILED:
+            raise
+        warnings.warn(f"no working C compiler ({str(exc).splitlines()[0]}); using CasADi map/mapaccum "
+                      "(slower)", CompilerWarning, stacklevel=3)
+    return None
+
+
+def _part_of(estimate, name, d):
+    j = {"b": d, "D": d + 1, "eps": d + 2}
+    return estimate[..., :d] if name == "theta" else estimate[..., j[name]]
+
+
+def _record_outputs(out, full, wanted, B, T, NE, d):
+    """The arrays a record call writes: fresh, or those of ``out`` (checked)."""
+    part_names = [n for n in wanted if n in ("theta", "b", "D", "eps")] if "estimate" not in wanted else []
+    names = [n for n in wanted if n in TRAJECTORY or n == "estimate"]
+    if out is None:
+        arrays = _compiled.empty_outputs(B, T, NE, names)
+        parts = {n: np.empty((B, T + 1, d) if n == "theta" else (B, T + 1)) for n in part_names}
+        return arrays, parts
+    if not isinstance(out, BatchResult):
+        raise ParameterTypeError("out", "a BatchResult of an earlier simulate_batch call with the same record", out)
+    recorded = None if full else tuple(wanted)
+    if out.recorded != recorded:
+        raise ValidationError("out", f"a batch recorded with record={recorded or 'full'!r}", out.recorded or "full")
+    arrays = {n: _compiled.c_array(f"out.{n}", getattr(out, n), (B, T + 1, NE) if n == "estimate" else (B, T + 1),
+                                   writable=True) for n in names}
+    arrays["diverged"] = _compiled.c_array("out.diverged_at", out.diverged_at, (B,), np.int64, writable=True)
+    parts = {n: _compiled.c_array(f"out.{n}", (out.parts or {}).get(n), (B, T + 1, d) if n == "theta" else (B, T + 1),
+                                  writable=True) for n in part_names}
+    return arrays, parts
+
+
+def _metric_outputs(out, B, NE, bounds, P):
+    if out is None:
+        return _compiled.empty_metrics(B, NE, bounds, P)
+    if not isinstance(out, BatchMetrics):
+        raise ParameterTypeError("out", "a BatchMetrics of an earlier simulate_batch(record='metrics') call", out)
+    arrays = {k: getattr(out, k) for k in RUN_ARRAYS if k != "diverged_at"}
+    arrays["diverged"] = out.diverged_at
+    if (out.V_increases is not None) != bounds:
+        raise ValidationError("out", "a BatchMetrics of runs with the same bounds (known or not)", out.V_increases)
+    if len(out.sample_times) != P:
+        raise ShapeError("out", f"{P} sample times", f"{len(out.sample_times)}")
+    if P:
+        arrays.update(sample_y=out.samples["y"], sample_u=out.samples["u"], sample_estimate=out.samples["estimate"])
+    return arrays
+
+
+_COMPILED_CACHE: dict[str, _compiled.LaneLibrary] = {}
+
+
+def compiled(cl: ClosedLoop) -> _compiled.LaneLibrary:
+    """The compiled lane library of a closed loop (built once per process and cached on disk).
 
     Parameters
     ----------
@@ -249,8 +464,8 @@ def compiled(cl: ClosedLoop) -> _compiled.CompiledLoop:
 
     Returns
     -------
-    symadapt._compiled.CompiledLoop
-        The loaded library of its step, init and block Functions.
+    symadapt._compiled.LaneLibrary
+        The loaded library of its step and init Functions.
 
     Raises
     ------
@@ -259,75 +474,6 @@ def compiled(cl: ClosedLoop) -> _compiled.CompiledLoop:
     """
     lib = _COMPILED_CACHE.get(cl.key)
     if lib is None:
-        lib = _compiled.compiled_loop(cl.step_function, cl.init_function, cl.block_function(_compiled.BLOCK))
+        lib = _compiled.compiled_loop(cl.step_function, cl.init_function, cl.law.d)
         _COMPILED_CACHE[cl.key] = lib
     return lib
-
-
-def _compiled_batch(lib, cl, T, B, init, x0, sig, S, threads, chunk_size, bar):
-    NE, NX = cl.n_estimate, cl.N
-    out = _compiled.empty_outputs(B, T, NE)
-    init_c = np.ascontiguousarray(init)
-    x0_c = np.ascontiguousarray(x0)
-    nthreads = threads or os.cpu_count() or 1
-    chunk = chunk_size or max(1, -(-B // (4 * nthreads)))
-    bounds = [(r, min(B, r + chunk)) for r in range(0, B, chunk)]
-
-    def work(rng):
-        lib.run(rng[0], rng[1], T, NE, NX, init_c, NE if init.shape[0] > 1 else 0,
-                x0_c, NX if x0.shape[0] > 1 else 0, sig, (T + 1) if S > 1 else 0, out)
-        if bar is not None:
-            bar.add(rng[1] - rng[0])
-
-    if nthreads == 1 or len(bounds) == 1:
-        for rng in bounds:
-            work(rng)
-    else:
-        with ThreadPoolExecutor(max_workers=nthreads) as pool:
-            list(pool.map(work, bounds))
-    return out
-
-
-def _casadi_batch(cl: ClosedLoop, T, B, init, x0, sig, S, chunk_size, bar):
-    """The fallback: mapaccum over time, map over runs, evaluated by CasADi."""
-    NE = cl.n_estimate
-    traj = cl.step_function.mapaccum("closed_loop_traj", T, 3)
-    out = _compiled.empty_outputs(B, T, NE)
-    chunk = chunk_size or B
-    bad = np.zeros((B, T + 1), dtype=bool)
-    for r0 in range(0, B, chunk):
-        r1 = min(B, r0 + chunk)
-        n = r1 - r0
-        rows = np.arange(r0, r1)
-        P0 = init[rows % init.shape[0]] if init.shape[0] > 1 else np.repeat(init, n, axis=0)
-        X0 = x0[rows % x0.shape[0]] if x0.shape[0] > 1 else np.repeat(x0, n, axis=0)
-        ys, vs, ds, gs = (sig[k][rows % S] for k in _SIGNALS)
-        start = cl.init_function.map(n)(estimate=P0.T, x=X0.T, ystar=ys[:, 0][None, :], g=gs[:, 0][None, :])
-        start = {k: np.array(v).reshape(n) for k, v in start.items()}
-        # inputs of the mapped trajectory: per run, signals laid out as 1 x T rows side by side
-        res = traj.map(n)(P0.T, X0.T, start["u"][None, :], *(a[:, 1:].reshape(1, n * T) for a in (ys, vs, ds, gs)))
-        res = dict(zip(STEP_OUTPUTS, res))
-        out["estimate"][r0:r1, 0] = P0
-        out["estimate"][r0:r1, 1:] = np.array(res["estimate_next"]).reshape(NE, n, T).transpose(1, 2, 0)
-        out["y"][r0:r1, 0] = X0[:, 0]
-        out["u"][r0:r1, 0] = start["u"]
-        out["u"][r0:r1, 1:] = np.array(res["u_next"]).reshape(n, T)
-        out["y"][r0:r1, 1:] = np.array(res["y"]).reshape(n, T)
-        out["ebar"][r0:r1, 0] = np.nan
-        for k in _DIAG:
-            out[k][r0:r1, 0] = start[k] if k in _DIAG0 else np.nan
-            out[k][r0:r1, 1:] = np.array(res[k]).reshape(n, T)
-        bad[r0:r1, 0] = start["singular"] != 0
-        bad[r0:r1, 1:] = np.array(res["singular"]).reshape(n, T) != 0
-        if bar is not None:
-            bar.add(n)
-    # stop each run at its first non-finite state or singular control, as the compiled driver does
-    bad |= ~np.isfinite(out["estimate"]).all(axis=2) | ~np.isfinite(out["u"]) | ~np.isfinite(out["y"])
-    first = np.where(bad.any(axis=1), bad.argmax(axis=1), -1)
-    out["diverged"][:] = first
-    for i in np.flatnonzero(first >= 0):
-        k = first[i]
-        for name in TRAJECTORY:
-            out[name][i, k:] = np.nan
-        out["estimate"][i, k:] = np.nan
-    return out

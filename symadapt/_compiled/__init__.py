@@ -1,34 +1,36 @@
-"""Compile the closed-loop step to a shared library and drive it over a batch (internal).
+"""Compile the closed-loop step to a lane-parallel shared library and cache it (internal).
 
-The CasADi code generator writes ``closed_loop_step``, ``closed_loop_init`` and
-``closed_loop_block`` to C; the batch loop of ``driver.c`` is appended and the whole is
-compiled once with the system C compiler. Libraries are cached in a per-user directory,
-keyed by a hash of the generated source, the compiler, the flags, the CasADi version and
-the platform, so later runs and other processes load them directly.
+CasADi generates the C of ``closed_loop_step`` and ``closed_loop_init``; :mod:`.lanes`
+rewrites the step's statements to run over SIMD lanes (several runs per instruction),
+:mod:`.build` chooses the compiler flags for this CPU and assembles the source with the
+driver (``driver.c``, parameters named in :mod:`.layout`), and :mod:`.native` calls it.
+Libraries are cached in a per-user directory under a key computed without generating C
+(:func:`.build.library_key`), so a warm first call in a new process only loads the file.
+:mod:`.signals` describes the signal arrays the driver reads, :mod:`.jobs` fills the
+parameters of a call, and :mod:`.reference` defines the streamed metrics in numpy.
 """
 
 from __future__ import annotations
 
-import ctypes
-import hashlib
 import os
 import shutil
-import subprocess
-import sys
-import tempfile
 from functools import lru_cache
 from pathlib import Path
 
 import casadi as cs
-import numpy as np
 
 from ..errors import CompilerUnavailable
+from . import build
+from .execute import casadi_batch, empty_outputs, record_channels, run_chunks
+from .jobs import BatchInputs, MetricsRequest, empty_metrics, metrics_params, record_params
+from .native import LaneLibrary, c_array
 
-# -ffp-contract=off: no fused multiply-add, so the compiled step rounds exactly like
-# CasADi's own evaluation of the same expression graph.
-CFLAGS = ("-O3", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-fast-math")
+__all__ = ["BatchInputs", "CFLAGS", "LaneLibrary", "MetricsRequest", "c_array", "cache_dir", "casadi_batch",
+           "compiled_loop", "empty_metrics", "empty_outputs", "find_compiler", "metrics_params", "record_channels",
+           "record_params", "run_chunks", "toolchain", "vectorization_report"]
 
-_DRIVER = Path(__file__).with_name("driver.c")
+#: flags of every build (:func:`toolchain` adds the vector flags chosen for this CPU)
+CFLAGS = build.BASE_FLAGS
 
 
 def cache_dir() -> Path:
@@ -65,140 +67,50 @@ def find_compiler() -> str | None:
     return None
 
 
-# Steps per call of the unrolled block function (controller.ClosedLoop.block_function).
-BLOCK = 8
-
-
-def generate_source(step: cs.Function, init: cs.Function, block: cs.Function) -> str:
-    """The CasADi-generated C of the three Functions followed by the batch driver.
-
-    Parameters
-    ----------
-    step, init, block : casadi.Function
-        ``closed_loop_step``, ``closed_loop_init`` and ``closed_loop_block`` (with
-        :data:`BLOCK` steps) of a :class:`~symadapt.controller.ClosedLoop`.
+def toolchain() -> build.Toolchain:
+    """The compiler (:func:`find_compiler`) with the flags chosen for this CPU.
 
     Returns
     -------
-    str
-        The C source (``casadi_real`` = double, ``casadi_int`` = long long, ``SA_BLOCK``
-        defined as :data:`BLOCK`).
+    symadapt._compiled.build.Toolchain
+        Probed once per compiler and CPU (remembered in :func:`cache_dir`).
+
+    Raises
+    ------
+    CompilerUnavailable
+        No C compiler is found, or it does not run.
     """
-    with tempfile.TemporaryDirectory() as tmp:
-        gen = cs.CodeGenerator("closed_loop.c", {"with_header": False, "casadi_real": "double",
-                                                 "casadi_int": "long long"})
-        gen.add(step)
-        gen.add(init)
-        gen.add(block)
-        gen.generate(tmp + os.sep)
-        generated = Path(tmp, "closed_loop.c").read_text()
-    return (generated + f"\n/* ---- batch driver ---- */\n#define SA_BLOCK {BLOCK}\n"
-            + _DRIVER.read_text())
-
-
-class CompiledLoop:
-    """A loaded library exposing ``symadapt_batch`` for one closed loop.
-
-    Parameters
-    ----------
-    path : pathlib.Path
-        The shared library, loaded with ``ctypes.CDLL``.
-    """
-
-    def __init__(self, path: Path):
-        self.path = path
-        self._lib = ctypes.CDLL(str(path))
-        fn = self._lib.symadapt_batch
-        i64, ptr = ctypes.c_longlong, ctypes.c_void_p
-        fn.argtypes = [i64, i64, i64, i64, i64, ptr, i64, ptr, i64, ptr, ptr, ptr, ptr, i64,
-                       ptr, ptr, ptr, ptr, ptr, ptr, ptr, ptr, ptr]
-        fn.restype = ctypes.c_int
-        self._fn = fn
-
-    def run(self, r0, r1, T, NE, NX, est0, est0_stride, x0, x0_stride, sig, sig_stride, out):
-        """Run trajectories r0..r1-1 (releases the GIL for the duration of the call).
-
-        Arrays must be C-contiguous float64 (``diverged`` int64); the outputs are written in
-        place. A stride of 0 makes every run read the same row.
-
-        Parameters
-        ----------
-        r0, r1 : int
-            The first run and one past the last.
-        T : int
-            Steps per run.
-        NE, NX : int
-            Length of the law's state and of x.
-        est0 : numpy.ndarray
-            Initial states, row ``run * est0_stride``.
-        est0_stride : int
-            NE, or 0 for one shared initial state.
-        x0 : numpy.ndarray
-            Initial past outputs, row ``run * x0_stride``.
-        x0_stride : int
-            NX, or 0 for one shared x0.
-        sig : dict of numpy.ndarray
-            ``ystar``, ``v``, ``Delta``, ``g``, row ``run * sig_stride``.
-        sig_stride : int
-            T + 1, or 0 for one shared scenario.
-        out : dict of numpy.ndarray
-            The arrays of :func:`empty_outputs`.
-
-        Raises
-        ------
-        MemoryError
-            The driver could not allocate its work arrays.
-        """
-        p = lambda a: a.ctypes.data  # noqa: E731
-        status = self._fn(r0, r1, T, NE, NX, p(est0), est0_stride, p(x0), x0_stride,
-                          p(sig["ystar"]), p(sig["v"]), p(sig["Delta"]), p(sig["g"]), sig_stride,
-                          p(out["estimate"]), p(out["y"]), p(out["u"]), p(out["gamma"]),
-                          p(out["ebar"]), p(out["f0"]), p(out["D0"]), p(out["active"]),
-                          p(out["diverged"]))
-        if status != 0:
-            raise MemoryError("symadapt_batch could not allocate its work arrays")
+    compiler = find_compiler()
+    if compiler is None:
+        raise CompilerUnavailable("no C compiler found ($CC, cc, gcc, clang)")
+    return build.toolchain(compiler, str(cache_dir()))
 
 
 @lru_cache(maxsize=32)
-def _load(source: str, compiler: str) -> CompiledLoop:
-    key = hashlib.sha256("\0".join([source, compiler, " ".join(CFLAGS), cs.__version__,
-                                    sys.platform]).encode()).hexdigest()[:24]
-    directory = cache_dir()
-    directory.mkdir(parents=True, exist_ok=True)
-    lib = directory / f"closed_loop_{key}.so"
+def _load(key: str, directory: str, step: cs.Function, init: cs.Function, d: int,
+          tc: build.Toolchain) -> LaneLibrary:
+    lib = Path(directory) / f"closed_loop_{key}.so"
     if not lib.exists():
-        fd, tmp_c = tempfile.mkstemp(suffix=".c", dir=directory)
-        with os.fdopen(fd, "w") as fh:
-            fh.write(source)
-        tmp_so = tmp_c[:-2] + ".so"
-        try:
-            proc = subprocess.run([compiler, *CFLAGS, tmp_c, "-o", tmp_so, "-lm"],
-                                  capture_output=True, text=True)
-            if proc.returncode != 0:
-                raise CompilerUnavailable(
-                    f"compiling the closed-loop step with {compiler} failed:\n{proc.stderr[-2000:]}")
-            os.replace(tmp_so, lib)  # atomic: concurrent builders never see a partial file
-        finally:
-            for leftover in (tmp_c, tmp_so):
-                if os.path.exists(leftover):
-                    os.unlink(leftover)
-    return CompiledLoop(lib)
+        lib.parent.mkdir(parents=True, exist_ok=True)
+        source, vectorized = build.generate_source(step, init, d)
+        build.compile_source(source, tc, lib)
+    return LaneLibrary(lib, width=build.LANES, n_estimate=step.numel_in(0), n_x=step.numel_in(1), d=d, toolchain=tc)
 
 
-def compiled_loop(step: cs.Function, init: cs.Function, block: cs.Function) -> CompiledLoop:
-    """Build (or fetch from the cache) the library for these Functions.
-
-    Compiled with :data:`CFLAGS` into :func:`cache_dir` (written atomically); loaded
-    libraries are also kept in memory per source and compiler.
+def compiled_loop(step: cs.Function, init: cs.Function, d: int) -> LaneLibrary:
+    """Build (or fetch from the cache) the lane library of these Functions.
 
     Parameters
     ----------
-    step, init, block : casadi.Function
-        As for :func:`generate_source`.
+    step, init : casadi.Function
+        ``closed_loop_step`` and ``closed_loop_init`` of a
+        :class:`~symadapt.controller.ClosedLoop`.
+    d : int
+        The number of basis functions.
 
     Returns
     -------
-    CompiledLoop
+    LaneLibrary
         The loaded library.
 
     Raises
@@ -207,32 +119,54 @@ def compiled_loop(step: cs.Function, init: cs.Function, block: cs.Function) -> C
         No C compiler is found (:func:`find_compiler`), or compilation fails (the message
         ends with the compiler's error output).
     """
-    compiler = find_compiler()
-    if compiler is None:
-        raise CompilerUnavailable("no C compiler found ($CC, cc, gcc, clang)")
-    return _load(generate_source(step, init, block), compiler)
+    tc = toolchain()
+    directory = cache_dir()
+    return _load(build.library_key(step, init, d, tc), str(directory), step, init, d, tc)
 
 
-def empty_outputs(B: int, T: int, NE: int) -> dict[str, np.ndarray]:
-    """Uninitialized output arrays of a batch of B runs of T steps.
+def vectorization_report(step: cs.Function, init: cs.Function, d: int) -> dict:
+    """What the compiler vectorized in the lane library (``-fopt-info-vec``; gcc only).
 
     Parameters
     ----------
-    B : int
-        Number of runs.
-    T : int
-        Steps per run.
-    NE : int
-        Length of the law's state.
+    step, init : casadi.Function
+        As for :func:`compiled_loop`.
+    d : int
+        The number of basis functions.
 
     Returns
     -------
-    dict of str to numpy.ndarray
-        ``y, u, gamma, ebar, f0, D0, active`` (B, T + 1), ``estimate`` (B, T + 1, NE),
-        ``diverged`` (B,) int64.
+    dict
+        ``rewritten`` (the step runs as the lane kernel, not per lane through CasADi's
+        scalar function), ``isa`` and ``flags`` of the build, ``step_loop`` (the compiler's
+        message for the lane loop of ``sa_step_lanes``, or None when it was not
+        vectorized) and ``messages`` (every ``optimized:`` line).
+
+    Raises
+    ------
+    CompilerUnavailable
+        No C compiler, or compilation fails.
     """
-    shape = (B, T + 1)
-    out = {k: np.empty(shape) for k in ("y", "u", "gamma", "ebar", "f0", "D0", "active")}
-    out["estimate"] = np.empty((B, T + 1, NE))
-    out["diverged"] = np.empty(B, dtype=np.int64)
-    return out
+    import subprocess
+    import tempfile
+
+    tc = toolchain()
+    source, rewritten = build.generate_source(step, init, d)
+    lines = source.splitlines()
+    start = next(i for i, s in enumerate(lines) if s.startswith("static void sa_step_lanes")) + 1
+    end = next(i for i in range(start, len(lines)) if lines[i] == "}") + 1
+    with tempfile.TemporaryDirectory() as tmp:
+        c = Path(tmp, "lanes.c")
+        c.write_text(source)
+        proc = subprocess.run([tc.compiler, *tc.flags, "-fopt-info-vec-optimized", str(c), "-o",
+                               str(Path(tmp, "lanes.so")), "-lm"], capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise CompilerUnavailable(f"compiling the lane library with {tc.compiler} failed:\n{proc.stderr[-2000:]}")
+    messages = [m for m in proc.stderr.splitlines() if "optimized:" in m]
+    step_loop = None
+    for m in messages:
+        parts = m.split(":")
+        if len(parts) > 2 and parts[1].isdigit() and start <= int(parts[1]) <= end and "loop vectorized" in m:
+            step_loop = m.split("optimized:", 1)[1].strip()
+    return dict(rewritten=rewritten, isa=tc.isa, flags=tc.flags, step_loop=step_loop, messages=messages)
+

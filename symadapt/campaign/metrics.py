@@ -1,9 +1,12 @@
-"""Per-run metrics of a batch and per-cell aggregates with confidence intervals.
+"""Per-run metrics of a campaign and per-cell aggregates with confidence intervals.
 
-Per run (arrays over the runs of a batch):
+The runs of a task are simulated with ``record="metrics"``: the compiled loop streams the
+per-run quantities of :class:`symadapt.metrics.BatchMetrics` and keeps nothing of size T
+(:func:`run_metrics` turns them into the campaign's metrics). Per run:
 
 * ``rms_e``             sqrt(mean_{t>=1} e_t^2), e_t = y* - y_t (8)
-* ``tail_max_e``        max |e_t| over the tail (last ``tail`` fraction of the horizon)
+* ``tail_max_e``        max |e_t| over the tail (last ``tail`` fraction of the horizon: t = k0..T,
+                        k0 = T + 1 - max(1, ceil(tail T)))
 * ``tail_ratio``        max over the tail of |e_t| / (eps_T + D_T g_t): the bound (31) with the
                         law's own final eps, D (NaN when the law learns no bounds: eps_T = D_T = 0)
 * ``tail_ratio_true``   max over the tail of |e_t| / (eps + D g_t): the minimum (10) with the true bounds
@@ -15,7 +18,8 @@ Per run (arrays over the runs of a batch):
 * ``diverged``          1 when the state became non-finite or |y| or |u| exceeded the threshold
 
 The continuous metrics of a diverged run are NaN; aggregates are over completed runs, and the
-failure rate counts diverged runs, with a Clopper-Pearson interval.
+failure rate counts diverged runs, with a Clopper-Pearson interval. The traces (for the
+plots) are ||estimate|| and |e_t| at ``trace_points`` sample times, kept by the same loop.
 """
 
 from __future__ import annotations
@@ -42,21 +46,38 @@ V_REL, V_ABS = 1e-9, 1e-12
 CONFIDENCE = 0.95
 
 
-def run_metrics(batch, plant, *, tail: float, threshold: float, points: int) -> dict:
-    """The per-run metrics of a batch, and the subsampled traces kept for the plots.
+def trace_times(T: int, points: int) -> np.ndarray:
+    """The sample times of the traces: ``points`` times evenly spread over 0..T.
 
     Parameters
     ----------
-    batch : symadapt.BatchResult
-        The simulated runs.
+    T : int
+        The horizon.
+    points : int
+        Samples kept per run (at most T + 1 are used).
+
+    Returns
+    -------
+    numpy.ndarray
+        The rounded times, increasing.
+    """
+    return np.linspace(0, T, min(points, T + 1)).round().astype(int)
+
+
+def run_metrics(metrics, plant, *, threshold: float, ystar: np.ndarray) -> dict:
+    """The campaign's per-run metrics and traces from the streamed metrics of a batch.
+
+    Parameters
+    ----------
+    metrics : symadapt.metrics.BatchMetrics
+        The runs, simulated with the campaign's tail, the tolerances :data:`V_REL`,
+        :data:`V_ABS` and the sample times :func:`trace_times` (true bounds known).
     plant : symadapt.Plant
         The true plant (the parameter errors are measured against it).
-    tail : float
-        Fraction of the horizon of the tail metrics, in (0, 1].
     threshold : float
         A run whose |y| or |u| exceeds it counts as diverged.
-    points : int
-        Samples kept per run of ||estimate|| and |e|.
+    ystar : numpy.ndarray
+        (T + 1,) the set-point (shared by the runs), for |e_t| at the sample times.
 
     Returns
     -------
@@ -66,63 +87,31 @@ def run_metrics(batch, plant, *, tail: float, threshold: float, points: int) -> 
         ``trace_abs_e`` (runs x samples).
     """
     d = plant.d
-    B, T = batch.B, batch.T
-    y, u = batch.y, batch.u
-    e = batch.e
-    est = batch.estimate
-    finite_state = np.isfinite(y) & np.isfinite(u)
-    blowup = np.any(
-        (np.abs(np.where(finite_state, y, 0)) > threshold)
-        | (np.abs(np.where(finite_state, u, 0)) > threshold),
-        axis=1,
-    )
-    diverged = (batch.diverged_at >= 0) | blowup
+    m = metrics
+    diverged = (m.diverged_at >= 0) | (m.max_abs_y > threshold) | (m.max_abs_u > threshold)
     true = np.concatenate([plant.theta, [plant.b]])
-    with np.errstate(invalid="ignore", divide="ignore"):
-        rms = np.sqrt(np.mean(e[:, 1:] ** 2, axis=1))
-        k0 = T + 1 - max(1, int(np.ceil(tail * T)))
-        abs_tail = np.abs(e[:, k0:])
-        tail_max = np.max(abs_tail, axis=1)
-        g = batch.scenarios.g[batch.scenario_index][:, k0:]
-        eps_T, D_T = est[:, -1, d + 2], est[:, -1, d + 1]
-        den = eps_T[:, None] + D_T[:, None] * g
-        ratio = np.where(
-            np.all(den > 0, axis=1), np.max(abs_tail / np.where(den > 0, den, 1), axis=1), np.nan
-        )
-        eps_true = batch.scenarios.eps_bound[batch.scenario_index]
-        D_true = batch.scenarios.D_bound[batch.scenario_index]
-        den_t = eps_true[:, None] + D_true[:, None] * g
-        ratio_true = np.where(
-            np.all(den_t > 0, axis=1), np.max(abs_tail / np.where(den_t > 0, den_t, 1), axis=1), np.nan
-        )
-        perr = np.sqrt(np.einsum("btk,btk->bt", est[:, :, : d + 1] - true, est[:, :, : d + 1] - true))
-        norm = np.sqrt(np.einsum("btk,btk->bt", est[:, :, : d + 3], est[:, :, : d + 3]))
-        min_b = np.min(np.abs(est[:, :, d]), axis=1)
-        max_u = np.max(np.abs(u), axis=1)
-        if batch.V is not None:
-            V = batch.V
-            vinc = np.sum(V[:, 1:] > V[:, :-1] * (1 + V_REL) + V_ABS, axis=1).astype(float)
-        else:
-            vinc = np.full(B, np.nan)
+    with np.errstate(invalid="ignore"):
+        final_err = np.sqrt(np.sum((m.final_estimate[:, : d + 1] - true) ** 2, axis=1))
     out = dict(
-        rms_e=rms,
-        tail_max_e=tail_max,
-        tail_ratio=ratio,
-        tail_ratio_true=ratio_true,
-        final_param_error=perr[:, -1],
-        max_param_error=np.max(perr, axis=1),
-        max_norm=np.max(norm, axis=1),
-        min_abs_b=min_b,
-        max_abs_u=max_u,
-        V_increases=vinc,
+        rms_e=m.rms_e,
+        tail_max_e=m.tail_max_abs_e,
+        tail_ratio=m.tail_ratio,
+        tail_ratio_true=m.tail_ratio_true,
+        final_param_error=final_err,
+        max_param_error=m.max_param_error,
+        max_norm=m.max_norm,
+        min_abs_b=m.min_abs_b,
+        max_abs_u=m.max_abs_u,
+        V_increases=m.V_increases,
     )
     for k in out:
         out[k] = np.where(diverged, np.nan, out[k]).astype(float)
     out["diverged"] = diverged.astype(float)
-    idx = np.linspace(0, T, min(points, T + 1)).round().astype(int)
+    idx = m.sample_times
     out["trace_t"] = idx
-    out["trace_norm"] = norm[:, idx]
-    out["trace_abs_e"] = np.abs(e[:, idx])
+    est = m.samples["estimate"][:, :, : d + 3]
+    out["trace_norm"] = np.sqrt(np.sum(est**2, axis=2))
+    out["trace_abs_e"] = np.abs(ystar[idx][None, :] - m.samples["y"])
     return out
 
 

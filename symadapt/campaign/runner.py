@@ -2,11 +2,13 @@
 
 Each cell (plant x scenario x law) is split into tasks of ``chunk_size`` runs handed to a
 ``concurrent.futures.Executor`` (processes, threads, a Dask distributed client) or run in
-this process. A worker builds (compiles or loads) a cell's closed loop once, simulates its
-runs with :func:`symadapt.simulation.simulate_batch` and returns their metrics; results
-are assembled in task order, so they are bitwise identical whatever the executor, worker
-count or chunking (the signals of a run depend only on its seed,
-:mod:`symadapt.campaign.signals`).
+this process. A worker builds (compiles or loads) a cell's closed loop once, generates its
+runs' signals at once (:func:`symadapt.campaign.signals.campaign_inputs`), runs them
+through the compiled loop recording only per-run metrics
+(:func:`symadapt.simulation.simulate_metrics`, the path of ``simulate_batch(...,
+record="metrics")``) and returns them; results are assembled in task order, so they are
+bitwise identical whatever the executor, worker count or chunking (the signals of a run
+depend only on its seed and number, :mod:`symadapt.campaign.signals`).
 """
 
 from __future__ import annotations
@@ -24,9 +26,9 @@ import numpy as np
 from .._progress import Progress
 from ..errors import ParameterTypeError
 from .config import ConfigError
-from .metrics import run_metrics
+from .metrics import V_ABS, V_REL, run_metrics, trace_times
 from .result import CampaignResult, assemble
-from .signals import build_scenarios
+from .signals import _deterministic_signals, campaign_inputs
 from .spec import CampaignConfig, CampaignSettings, LawSpec, PlantSpec, ScenarioSpec, build_law
 
 
@@ -129,13 +131,19 @@ def run_task(task: Task) -> dict:
         The metrics and traces of :func:`symadapt.campaign.metrics.run_metrics`, with
         ``cell`` and ``r0``.
     """
-    from ..simulation import simulate_batch
+    from .._compiled import MetricsRequest
+    from ..simulation import simulate_metrics
 
     plant, law = _built(task)
-    s = task.settings
-    scenarios = build_scenarios(task.scenario, s.steps, s.seed, task.scenario_index, task.r0, task.r1)
-    batch = simulate_batch(plant, law, scenarios, np.array(task.scenario.initial), threads=1)
-    out = run_metrics(batch, plant, tail=s.tail, threshold=s.divergence_threshold, points=s.trace_points)
+    s, sc = task.settings, task.scenario
+    true = plant.true_extended(sc.amplitude, sc.delta_max)
+    inputs = campaign_inputs(sc, s.steps, s.seed, task.scenario_index, task.r0, task.r1,
+                             law.check_initial(np.array(sc.initial)), true, plant.N)
+    request = MetricsRequest(tail=s.tail, V_rtol=V_REL, V_atol=V_ABS,
+                             sample_times=tuple(int(t) for t in trace_times(s.steps, s.trace_points)))
+    metrics = simulate_metrics(plant, law, inputs, request, threads=1)
+    _, ystar = _deterministic_signals(sc, s.steps + 1)
+    out = run_metrics(metrics, plant, threshold=s.divergence_threshold, ystar=ystar)
     out["cell"] = task.cell
     out["r0"] = task.r0
     return out

@@ -1,8 +1,21 @@
 """Seeded scenario signals of a campaign: common random numbers for every law.
 
-Run r of scenario s uses the seed SeedSequence([seed, s, r]) (the PRBS start state and
-delta_t), whatever the plant, law, executor, worker count or chunking, so every law sees
-the same signals and results do not depend on how the runs are split.
+The random numbers of a run come from a counter-based stream: number j of run r of
+scenario s is a pure function of (seed, s, r, j), the SplitMix64 output
+
+    z = mix64(key_s + (2^32 r + j + 1) * 0x9E3779B97F4A7C15),   u = (z >> 11) 2^-53,
+
+with key_s drawn once per scenario from ``SeedSequence([seed, s])`` (mix64 is SplitMix64's
+finalizer). Number 0 picks the PRBS start state, numbers 1..T+1 are delta_t / delta_max for
+t = 0..T. Every number of a task is computed at once with numpy (no generator object per
+run), and whatever the plant, law, executor, worker count or chunking, run r sees the same
+signals, so every law sees the same signals and results do not depend on how runs are
+split. (Campaigns before this stream used one ``SeedSequence([seed, s, r])`` generator per
+run: the same distributions, other draws.)
+
+:func:`campaign_inputs` lays a task's signals out time-major, as the compiled loop reads
+them fastest; :func:`build_scenario` / :func:`build_scenarios` give the same numbers as
+:class:`~symadapt.Scenario` objects.
 """
 
 from __future__ import annotations
@@ -12,6 +25,10 @@ from functools import lru_cache
 import numpy as np
 
 from .spec import ScenarioSpec
+
+_GOLDEN = np.uint64(0x9E3779B97F4A7C15)
+_M1, _M2 = np.uint64(0xBF58476D1CE4E5B9), np.uint64(0x94D049BB133111EB)
+_S30, _S27, _S31, _S11 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(11)
 
 
 @lru_cache(maxsize=64)
@@ -53,14 +70,104 @@ def _deterministic_signals(spec: ScenarioSpec, n: int):
     return g, ystar
 
 
-def _random_signals(spec: ScenarioSpec, n: int, seed: int, scenario_index: int, run: int):
-    """v_t and delta_t of one run, seeded by SeedSequence([seed, scenario_index, run])."""
-    rng = np.random.default_rng(np.random.SeedSequence([seed, scenario_index, run]))
+@lru_cache(maxsize=256)
+def stream_key(seed: int, scenario_index: int) -> int:
+    """The 64-bit key of a scenario's stream, from ``SeedSequence([seed, scenario_index])``.
+
+    Parameters
+    ----------
+    seed : int
+        The campaign's root seed.
+    scenario_index : int
+        The scenario's index.
+
+    Returns
+    -------
+    int
+        The key.
+    """
+    return int(np.random.SeedSequence([seed, scenario_index]).generate_state(1, np.uint64)[0])
+
+
+def uniforms(key: int, runs: np.ndarray, count: int) -> np.ndarray:
+    """The first ``count`` numbers in [0, 1) of the streams of ``runs``, time-major.
+
+    Parameters
+    ----------
+    key : int
+        :func:`stream_key` of the scenario.
+    runs : numpy.ndarray
+        The run numbers (non-negative, < 2^32).
+    count : int
+        How many numbers per run (< 2^32).
+
+    Returns
+    -------
+    numpy.ndarray
+        (count, len(runs)) float64: entry [j, i] is number j of run ``runs[i]``.
+    """
+    runs = np.asarray(runs, dtype=np.uint64)
+    with np.errstate(over="ignore"):
+        base = (np.uint64(key) + _GOLDEN) + (runs << np.uint64(32)) * _GOLDEN  # the Weyl sequence at j = 0
+        z = np.arange(count, dtype=np.uint64)[:, None] * _GOLDEN + base[None, :]
+        z ^= z >> _S30
+        z *= _M1
+        z ^= z >> _S27
+        z *= _M2
+        z ^= z >> _S31
+    z >>= _S11
+    return z.astype(np.float64) * 2.0 ** -53
+
+
+def _random_signals(spec: ScenarioSpec, n: int, seed: int, scenario_index: int, runs: np.ndarray):
+    """v_t and delta_t of ``runs`` as (n, R) time-major arrays."""
+    u = uniforms(stream_key(seed, scenario_index), runs, n + 1)
     period = prbs_period(spec.prbs_bits)
-    start = int(rng.integers(period.shape[0]))
-    v = spec.amplitude * np.take(period, np.arange(start, start + n), mode="wrap")
-    delta = rng.uniform(0.0, spec.delta_max, n)
+    P = period.shape[0]
+    start = (u[0] * P).astype(np.int64)
+    ext = np.concatenate([period, np.tile(period, -(-n // P))])[: P + n] * spec.amplitude
+    v = ext[start[None, :] + np.arange(n)[:, None]]
+    delta = u[1:] * spec.delta_max
     return v, delta
+
+
+def campaign_inputs(spec: ScenarioSpec, steps: int, seed: int, scenario_index: int, r0: int, r1: int, initial,
+                    true_vector, N: int = 1):
+    """The inputs of runs r0..r1-1 for the compiled loop: time-major signals, shared rows.
+
+    Parameters
+    ----------
+    spec : ScenarioSpec
+        The scenario.
+    steps : int
+        The horizon.
+    seed, scenario_index : int
+        As for :func:`build_scenario`.
+    r0, r1 : int
+        The runs r0 <= r < r1.
+    initial : numpy.ndarray
+        The initial state (n_estimate,).
+    true_vector : numpy.ndarray
+        The true [theta, b, D, eps] (d + 3,).
+    N : int
+        The plant's number of past outputs (x_0 = 0).
+
+    Returns
+    -------
+    symadapt._compiled.BatchInputs
+        v and Delta as transposes of (T + 1, R) arrays (one contiguous row of runs per
+        t), ystar and g as one shared row.
+    """
+    from .._compiled import BatchInputs
+
+    n = steps + 1
+    v, delta = _random_signals(spec, n, seed, scenario_index, np.arange(r0, r1))
+    g, ystar = _deterministic_signals(spec, n)
+    Delta = delta * g[:, None]
+    return BatchInputs(B=r1 - r0, T=steps, signals={"ystar": ystar[None, :], "v": v.T, "Delta": Delta.T,
+                                                     "g": g[None, :]},
+                       initials=np.ascontiguousarray(np.atleast_2d(initial), dtype=float), x0=np.zeros((1, N)),
+                       true_vectors=np.ascontiguousarray(np.atleast_2d(true_vector), dtype=float))
 
 
 def build_scenario(spec: ScenarioSpec, steps: int, seed: int, scenario_index: int, run: int):
@@ -80,7 +187,7 @@ def build_scenario(spec: ScenarioSpec, steps: int, seed: int, scenario_index: in
     scenario_index : int
         The scenario's index in the campaign.
     run : int
-        The run: the signals are seeded by SeedSequence([seed, scenario_index, run]).
+        The run: its numbers are those of the counter-based stream (module docstring).
 
     Returns
     -------
@@ -90,10 +197,10 @@ def build_scenario(spec: ScenarioSpec, steps: int, seed: int, scenario_index: in
     from ..signals import Scenario
 
     n = steps + 1
-    v, delta = _random_signals(spec, n, seed, scenario_index, run)
+    v, delta = _random_signals(spec, n, seed, scenario_index, np.array([run]))
     g, ystar = _deterministic_signals(spec, n)
-    return Scenario(ystar=ystar, v=v, Delta=delta * g, g=g, eps_bound=spec.amplitude, D_bound=spec.delta_max,
-                    name=f"{spec.name}-run{run}")
+    return Scenario(ystar=ystar, v=v[:, 0], Delta=delta[:, 0] * g, g=g, eps_bound=spec.amplitude,
+                    D_bound=spec.delta_max, name=f"{spec.name}-run{run}")
 
 
 def build_scenarios(spec: ScenarioSpec, steps: int, seed: int, scenario_index: int, r0: int, r1: int):
@@ -115,10 +222,7 @@ def build_scenarios(spec: ScenarioSpec, steps: int, seed: int, scenario_index: i
 
     n = steps + 1
     B = r1 - r0
-    v = np.empty((B, n))
-    delta = np.empty((B, n))
-    for j in range(B):
-        v[j], delta[j] = _random_signals(spec, n, seed, scenario_index, r0 + j)
+    v, delta = _random_signals(spec, n, seed, scenario_index, np.arange(r0, r1))
     g, ystar = _deterministic_signals(spec, n)
-    return ScenarioBatch(ystar=np.broadcast_to(ystar, (B, n)), v=v, Delta=delta * g, g=np.broadcast_to(g, (B, n)),
-                         eps_bound=spec.amplitude, D_bound=spec.delta_max)
+    return ScenarioBatch(ystar=np.broadcast_to(ystar, (B, n)), v=v.T, Delta=(delta * g[:, None]).T,
+                         g=np.broadcast_to(g, (B, n)), eps_bound=spec.amplitude, D_bound=spec.delta_max)

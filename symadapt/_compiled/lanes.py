@@ -1,0 +1,309 @@
+"""CasADi's generated C of the closed-loop step, run over SIMD lanes (a mechanical rewrite).
+
+CasADi writes an SX Function as straight-line scalar statements (``a3=(a1*a2);``). The
+lane kernel is that statement list, unchanged in its operations and their order, placed in
+a loop over ``SA_W`` independent runs ("lanes"): inputs are read from, and outputs written
+to, lane arrays (``s->estimate[k*SA_W+l]``), and the few constructs that would branch are
+replaced by exact branch-free selects so the compiler can vectorize the loop:
+
+=====================  ===========================================  ==========================
+generated              rewritten to                                 same value because
+=====================  ===========================================  ==========================
+``(a<=b)`` (``<``,     ``((a<=b) ? 1. : 0.)``                       the comparison's 0 or 1,
+``==``, ``!=``)                                                     as a double select
+``(!a)``               ``((a==0) ? 1. : 0.)``                       C's definition of ``!``
+``(a||b)``             ``(((a!=0)|(b!=0)) ? 1. : 0.)``              no side effects to skip
+``(a&&b)``             ``(((a!=0)&(b!=0)) ? 1. : 0.)``              idem
+``casadi_sq(a)``       ``(a*a)``                                    CasADi's ``sq`` is ``x*x``
+``casadi_fabs(a)``     ``fabs(a)``                                  the function it calls
+``casadi_sign(a)``     its body, ``(a<0 ? -1 : (a>0 ? 1 : a))``     inlined
+``casadi_fmax(a,b)``   ``(((a>=b)|(b!=b)) ? a : b)``                CasADi's evaluator: ties
+                                                                    and NaN as ``std::fmax``
+``casadi_fmin(a,b)``   ``(((a<=b)|(b!=b)) ? a : b)``                idem
+=====================  ===========================================  ==========================
+
+Any other statement is kept as written (a call of ``sqrt``, ``exp``, ... is evaluated per
+lane by the same libm function; such a loop may simply not vectorize). A statement of a
+form this module does not know (work vectors, calls of other Functions) makes
+:func:`lane_kernel` return None, and the driver then calls CasADi's scalar function once
+per lane. Nothing here writes a formula of the law: tests/test_lanes.py checks the kernel
+against CasADi's own evaluation bit for bit.
+
+The module also holds the summation orders the streamed metrics reproduce: numpy's
+pairwise summation (:func:`pairwise_expression`, :func:`pairwise_schedule`).
+"""
+
+from __future__ import annotations
+
+import re
+
+#: the lane-array expression of each input / output of ``closed_loop_step`` (by name; the
+#: driver's structs ``sa_state`` s/n, ``sa_signals`` sig and ``sa_diag`` o)
+INPUT_ARRAYS = {"estimate": "s->estimate", "x": "s->x", "u": "s->u", "ystar": "sig->ystar", "v": "sig->v",
+                "Delta": "sig->Delta", "g": "sig->g"}
+OUTPUT_ARRAYS = {"estimate_next": "n->estimate", "x_next": "n->x", "u_next": "n->u", "y": "o->y",
+                 "gamma": "o->gamma", "ebar": "o->ebar", "f0": "o->f0", "D0": "o->D0", "active": "o->active",
+                 "singular": "o->singular"}
+
+_VAR = r"a\d+"
+_DECL = re.compile(r"^casadi_real (?:a\d+)(?:, a\d+)*;$")
+_INPUT = re.compile(rf"^({_VAR})=arg\[(\d+)\]\? arg\[\2\]\[(\d+)\] : 0;$")
+_OUTPUT = re.compile(rf"^if \(res\[(\d+)\]!=0\) res\[\1\]\[(\d+)\]=({_VAR});$")
+_ASSIGN = re.compile(rf"^({_VAR})=(.*);$")
+_CONST = r"-?(?:\d+\.\d*(?:e[-+]?\d+)?|\d+\.?)"
+# the right-hand sides CasADi writes for an SX Function, each rewritten as in the table
+_RHS = [
+    (re.compile(rf"^{_CONST}$"), lambda m: m.group(0)),
+    (re.compile(rf"^\(({_VAR})([-+*/])({_VAR})\)$"), lambda m: f"({m[1]}{m[2]}{m[3]})"),
+    (re.compile(rf"^\(({_VAR})(<=|<|==|!=)({_VAR})\)$"), lambda m: f"(({m[1]}{m[2]}{m[3]}) ? 1. : 0.)"),
+    (re.compile(rf"^\(-({_VAR})\)$"), lambda m: f"(-{m[1]})"),
+    (re.compile(rf"^\(!({_VAR})\)$"), lambda m: f"(({m[1]}==0) ? 1. : 0.)"),
+    (re.compile(rf"^\(({_VAR})\|\|({_VAR})\)$"), lambda m: f"((({m[1]}!=0)|({m[2]}!=0)) ? 1. : 0.)"),
+    (re.compile(rf"^\(({_VAR})&&({_VAR})\)$"), lambda m: f"((({m[1]}!=0)&({m[2]}!=0)) ? 1. : 0.)"),
+    (re.compile(rf"^\(({_VAR})\?({_VAR}):0\)$"), lambda m: f"({m[1]}!=0 ? {m[2]} : 0)"),
+    (re.compile(rf"^casadi_sq\(({_VAR})\)$"), lambda m: f"({m[1]}*{m[1]})"),
+    (re.compile(rf"^casadi_fabs\(({_VAR})\)$"), lambda m: f"fabs({m[1]})"),
+    (re.compile(rf"^casadi_sign\(({_VAR})\)$"), lambda m: f"({m[1]}<0 ? -1. : ({m[1]}>0 ? 1. : {m[1]}))"),
+    (re.compile(rf"^casadi_fmax\(({_VAR}),({_VAR})\)$"),
+     lambda m: f"((({m[1]}>={m[2]})|({m[2]}!={m[2]})) ? {m[1]} : {m[2]})"),
+    (re.compile(rf"^casadi_fmin\(({_VAR}),({_VAR})\)$"),
+     lambda m: f"((({m[1]}<={m[2]})|({m[2]}!={m[2]})) ? {m[1]} : {m[2]})"),
+    # calls of libm (sqrt, exp, sin, pow, ...) on variables and constants: evaluated per lane as written
+    (re.compile(rf"^([a-z][a-z0-9]*)\(((?:{_VAR}|{_CONST})(?:,(?:{_VAR}|{_CONST}))*)\)$"),
+     lambda m: m.group(0) if not m[1].startswith("casadi_") else None),
+]
+
+
+def function_body(source: str, name: str) -> list[str] | None:
+    """The statements of the generated C function of the CasADi Function ``name``.
+
+    Parameters
+    ----------
+    source : str
+        The output of ``casadi.CodeGenerator`` holding ``name``.
+    name : str
+        The Function's name (CasADi writes ``/* name:(...)->(...) */`` before its body).
+
+    Returns
+    -------
+    list of str or None
+        The stripped statements between the opening brace and ``return 0;`` (None when the
+        body is not found).
+    """
+    m = re.search(rf"/\* {re.escape(name)}:\(.*?\*/\nstatic int casadi_f\d+\([^)]*\) \{{\n(.*?)\n  return 0;\n\}}",
+                  source, re.S)
+    if m is None:
+        return None
+    return [line.strip() for line in m.group(1).splitlines() if line.strip()]
+
+
+def _rewrite(rhs: str) -> str | None:
+    for pattern, make in _RHS:
+        m = pattern.match(rhs)
+        if m:
+            return make(m)
+    return None
+
+
+def lane_statements(body: list[str], inputs: list[tuple[str, int]], outputs: list[tuple[str, int]],
+                    width: str = "SA_W") -> list[str] | None:
+    """Rewrite a generated body to act on lane ``l`` (see the module docstring).
+
+    Parameters
+    ----------
+    body : list of str
+        :func:`function_body` of the step.
+    inputs, outputs : list of (str, int)
+        The Function's inputs / outputs in order, as (name, number of entries); names must
+        be keys of :data:`INPUT_ARRAYS` / :data:`OUTPUT_ARRAYS`.
+    width : str
+        The C expression of the lane count.
+
+    Returns
+    -------
+    list of str or None
+        The rewritten statements, or None when some statement has an unknown form.
+    """
+    out = []
+    for line in body:
+        if _DECL.match(line):
+            out.append(line)
+            continue
+        m = _INPUT.match(line)
+        if m:
+            name, size = inputs[int(m[2])]
+            j = int(m[3])
+            if j >= size:
+                return None
+            out.append(f"{m[1]}={INPUT_ARRAYS[name]}[{j}*{width}+l];")
+            continue
+        m = _OUTPUT.match(line)
+        if m:
+            name, size = outputs[int(m[1])]
+            j = int(m[2])
+            if j >= size:
+                return None
+            out.append(f"{OUTPUT_ARRAYS[name]}[{j}*{width}+l]={m[3]};")
+            continue
+        m = _ASSIGN.match(line)
+        rhs = _rewrite(m[2]) if m else None
+        if rhs is None:
+            return None
+        out.append(f"{m[1]}={rhs};")
+    return out
+
+
+def lane_kernel(source: str, name: str, inputs: list[tuple[str, int]], outputs: list[tuple[str, int]]) -> str | None:
+    """The C function ``sa_step_lanes`` running the step ``name`` over the ``SA_W`` lanes.
+
+    Parameters
+    ----------
+    source : str
+        The CasADi-generated C holding ``name``.
+    name : str
+        The step Function's name (``closed_loop_step``).
+    inputs, outputs : list of (str, int)
+        As for :func:`lane_statements`.
+
+    Returns
+    -------
+    str or None
+        The C function, or None when the body has a statement of an unknown form (the
+        driver then calls the scalar function per lane).
+    """
+    body = function_body(source, name)
+    stmts = None if body is None else lane_statements(body, inputs, outputs)
+    if stmts is None:
+        return None
+    lines = "\n".join("    " + s for s in stmts)
+    return ("/* closed_loop_step over SA_W lanes: CasADi's statements, one lane per iteration */\n"
+            "static void sa_step_lanes(const sa_state* SA_RESTRICT s, const sa_signals* SA_RESTRICT sig,\n"
+            "                          sa_state* SA_RESTRICT n, sa_diag* SA_RESTRICT o) {\n"
+            "  sa_int l;\n"
+            "  for (l = 0; l < SA_W; ++l) {\n"
+            f"{lines}\n"
+            "  }\n"
+            "}\n")
+
+
+def scalar_lane_kernel(name: str, inputs: list[tuple[str, int]], outputs: list[tuple[str, int]]) -> str:
+    """``sa_step_lanes`` calling CasADi's scalar function ``name`` once per lane (the fallback).
+
+    Parameters
+    ----------
+    name : str
+        The step Function's name.
+    inputs, outputs : list of (str, int)
+        As for :func:`lane_statements`.
+
+    Returns
+    -------
+    str
+        The C function (it copies each lane's entries to and from small contiguous buffers).
+    """
+    decl, load, store, args, ress = [], [], [], [], []
+    for i, (nm, size) in enumerate(inputs):
+        decl.append(f"    casadi_real in{i}[{size}];")
+        load.append(f"    for (j = 0; j < {size}; ++j) in{i}[j] = {INPUT_ARRAYS[nm]}[j*SA_W+l];")
+        args.append(f"arg[{i}] = in{i};")
+    for i, (nm, size) in enumerate(outputs):
+        decl.append(f"    casadi_real out{i}[{size}];")
+        store.append(f"    for (j = 0; j < {size}; ++j) {OUTPUT_ARRAYS[nm]}[j*SA_W+l] = out{i}[j];")
+        ress.append(f"res[{i}] = out{i};")
+    return ("/* closed_loop_step per lane through CasADi's scalar function (a body this driver does not rewrite) */\n"
+            "static void sa_step_lanes(const sa_state* SA_RESTRICT s, const sa_signals* SA_RESTRICT sig,\n"
+            "                          sa_state* SA_RESTRICT n, sa_diag* SA_RESTRICT o) {\n"
+            "  sa_int l, j;\n"
+            f"  const casadi_real* arg[{max(len(inputs), 1) + 8}];\n"
+            f"  casadi_real* res[{max(len(outputs), 1) + 8}];\n"
+            "  casadi_int iw[SA_STEP_IW + 1];\n"
+            "  casadi_real w[SA_STEP_W + 1];\n"
+            "  for (l = 0; l < SA_W; ++l) {\n"
+            + "\n".join(decl) + "\n"
+            + "\n".join(load) + "\n"
+            + "    " + " ".join(args) + "\n"
+            + "    " + " ".join(ress) + "\n"
+            f"    {name}(arg, res, iw, w, 0);\n"
+            + "\n".join(store) + "\n"
+            "  }\n"
+            "}\n")
+
+
+# -- numpy's summation order -------------------------------------------------------------------
+#: numpy sums blocks of up to this many numbers with 8 accumulators, longer runs by halving
+PAIRWISE_BLOCK = 128
+
+
+def pairwise_expression(terms: list[str]) -> str:
+    """A C expression summing ``terms`` in the order of numpy's pairwise summation.
+
+    ``np.sum(a, axis=-1)`` (and ``np.add.reduce``) over a contiguous axis of n numbers
+    adds them one after the other for n < 8, with 8 interleaved partial sums combined as
+    ``((r0+r1)+(r2+r3))+((r4+r5)+(r6+r7))`` (then the remainder) for 8 <= n <= 128, and
+    as the sum of the two halves (split at a multiple of 8) beyond. The first addition of
+    numpy's ``0 + a_0`` is left out: the terms summed here are squares (never -0).
+
+    Parameters
+    ----------
+    terms : list of str
+        C expressions, at least one.
+
+    Returns
+    -------
+    str
+        The parenthesized sum.
+    """
+    n = len(terms)
+    if n < 8:
+        out = terms[0]
+        for t in terms[1:]:
+            out = f"({out}+{t})"
+        return out
+    if n <= PAIRWISE_BLOCK:
+        r = list(terms[:8])
+        i = 8
+        while i < n - n % 8:
+            for j in range(8):
+                r[j] = f"({r[j]}+{terms[i + j]})"
+            i += 8
+        out = f"((({r[0]}+{r[1]})+({r[2]}+{r[3]}))+(({r[4]}+{r[5]})+({r[6]}+{r[7]})))"
+        for t in terms[i:]:
+            out = f"({out}+{t})"
+        return out
+    n2 = n // 2
+    n2 -= n2 % 8
+    return f"({pairwise_expression(terms[:n2])}+{pairwise_expression(terms[n2:])})"
+
+
+def pairwise_schedule(n: int) -> tuple[list[int], list[int]]:
+    """The leaves of numpy's pairwise summation of n numbers, for summing a stream.
+
+    Parameters
+    ----------
+    n : int
+        How many numbers (>= 1).
+
+    Returns
+    -------
+    (list of int, list of int)
+        The leaf lengths (each <= 128, in order) and, per leaf, how many times the two
+        top partial sums are added (left + right) after the leaf's sum is pushed: the
+        reverse Polish form of numpy's recursion, which the C driver runs while the
+        numbers arrive.
+    """
+    leaves: list[int] = []
+    combine: list[int] = []
+
+    def split(m):
+        if m <= PAIRWISE_BLOCK:
+            leaves.append(m)
+            combine.append(0)
+            return
+        m2 = m // 2
+        m2 -= m2 % 8
+        split(m2)
+        split(m - m2)
+        combine[-1] += 1
+
+    split(int(n))
+    return leaves, combine
