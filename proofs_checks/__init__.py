@@ -18,6 +18,8 @@ trajectories; they receive their claim and import no registry), :mod:`~proofs_ch
 
 from __future__ import annotations
 
+import os
+import sys
 import time
 from typing import Callable, Iterable
 
@@ -41,6 +43,30 @@ def _parse_variants(variants) -> tuple[Variant, ...]:
     return out
 
 
+#: the extra sector checks of run_all: (basis builder, argument, expectation)
+_EXTRA_BASES = (("linear", 2, Expect.HOLD), ("polynomial", 3, Expect.REFUTE))
+
+
+def _check(job: tuple) -> Result:
+    """One check of :func:`run_all`, described by picklable values (runs in a worker process)."""
+    if job[0] == "claim":
+        _, claim_id, variant, k, quick, timeout_ms = job
+        return run_claim(BY_ID[claim_id], sa.AdaptiveLaw(k, variant=variant), quick=quick, timeout_ms=timeout_ms)
+    _, builder, arg, expected = job
+    return sector_result(getattr(sa.Basis, builder)(arg), expected)
+
+
+def _pool(jobs: int):
+    """A process pool of ``jobs`` workers: forked where the platform can (the workers start
+    with this process's imports), spawned elsewhere."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    methods = multiprocessing.get_all_start_methods()
+    ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") and "fork" in methods else "spawn")
+    return ProcessPoolExecutor(max_workers=jobs, mp_context=ctx)
+
+
 def run_all(
     *,
     d: Iterable[int] = (1, 2, 3),
@@ -50,6 +76,7 @@ def run_all(
     progress: Callable[[Result, int, int], None] | None = None,
     extra_bases: bool = True,
     timeout_ms: int | None = None,
+    jobs: int | None = None,
 ) -> Report:
     """Check every registered claim for each variant (and each d for per-step claims).
 
@@ -64,11 +91,16 @@ def run_all(
     claims : iterable of str, optional
         Only these claim ids.
     progress : callable, optional
-        ``progress(result, k, n)``, called after each check.
+        ``progress(result, k, n)``, called after each check (in the order checks finish;
+        k counts them).
     extra_bases : bool
         Add the sector check of a linear and a cubic basis (the cubic must be refuted: (C2)).
     timeout_ms : int, optional
         z3 per-query timeout.
+    jobs : int, optional
+        Worker processes the checks are spread over (default: every core; 1 runs them in
+        this process, one after the other). The report lists the results in the same
+        order whatever ``jobs``.
 
     Returns
     -------
@@ -77,33 +109,43 @@ def run_all(
     Raises
     ------
     symadapt.ValidationError
-        A bad d or an unknown claim id.
+        A bad d or ``jobs``, or an unknown claim id.
     symadapt.ParameterTypeError
         ``variants`` not Variant members.
     """
     ds = tuple(sa._validate.positive_int("d", k) for k in ((d,) if isinstance(d, int) else d))
     vs = _parse_variants(variants)
+    workers = (os.cpu_count() or 1) if jobs is None else sa._validate.positive_int("jobs", jobs)
     wanted = None if claims is None else set(claims)
     if wanted is not None:
         unknown = sorted(wanted - set(BY_ID))
         if unknown:
             raise sa.ValidationError("claims", f"claim ids among {sorted(BY_ID)}", unknown)
-    jobs = [(c, v, k) for c in CLAIMS if wanted is None or c.id in wanted
+    todo = [("claim", c.id, v, k, quick, timeout_ms) for c in CLAIMS if wanted is None or c.id in wanted
             for v in vs if v in c.expect
             for k in (ds if c.per_d else (1,))]
-    extra = []
     if extra_bases and (wanted is None or "sector-5" in wanted):
-        extra = [(sa.Basis.linear(2), Expect.HOLD), (sa.Basis.polynomial(3), Expect.REFUTE)]
-    n = len(jobs) + len(extra)
+        todo += [("sector", builder, arg, e) for builder, arg, e in _EXTRA_BASES]
+    n = len(todo)
     report = Report()
     t0 = time.perf_counter()
-    checks = [lambda c=c, v=v, k=k: run_claim(c, sa.AdaptiveLaw(k, variant=v), quick=quick, timeout_ms=timeout_ms)
-              for c, v, k in jobs]
-    checks += [lambda b=b, e=e: sector_result(b, e) for b, e in extra]
-    for k, check in enumerate(checks, start=1):
-        r = check()
-        report.results.append(r)
-        if progress:
-            progress(r, k, n)
+    results: list = [None] * n
+    if workers == 1 or n <= 1:
+        for k, job in enumerate(todo):
+            results[k] = _check(job)
+            if progress:
+                progress(results[k], k + 1, n)
+    else:
+        from concurrent.futures import as_completed
+
+        # the larger d first (the SMT queries grow with d): the long checks start early
+        order = sorted(range(n), key=lambda i: (-(todo[i][3] if todo[i][0] == "claim" else 1), i))
+        with _pool(min(workers, n)) as pool:
+            futures = {pool.submit(_check, todo[i]): i for i in order}
+            for done, f in enumerate(as_completed(futures), start=1):
+                results[futures[f]] = f.result()
+                if progress:
+                    progress(results[futures[f]], done, n)
+    report.results.extend(results)
     report.seconds = time.perf_counter() - t0
     return report

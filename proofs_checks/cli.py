@@ -33,6 +33,16 @@ def _variant(text: str) -> Variant:
     )
 
 
+def _jobs(text: str) -> int:
+    try:
+        out = int(text)
+    except ValueError:
+        out = 0
+    if out < 1:
+        raise argparse.ArgumentTypeError(f"--jobs: expected an integer >= 1, received {text!r}")
+    return out
+
+
 def _claim(text: str) -> str:
     if text not in BY_ID:
         raise argparse.ArgumentTypeError(f"--claim: expected one of {', '.join(BY_ID)}, received {text!r}")
@@ -76,6 +86,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", metavar="PATH", help="write the report as JSON")
     parser.add_argument("--markdown", metavar="PATH", help="write the report as a Markdown table")
     parser.add_argument("--quick", action="store_true", help="shorter trajectories and Monte Carlo runs")
+    parser.add_argument("--jobs", type=_jobs, default=None, metavar="N",
+                        help="worker processes the checks are spread over (default: every core; 1: in this process)")
     parser.add_argument("--quiet", action="store_true", help="no per-claim progress lines")
 
 
@@ -100,7 +112,8 @@ def run(args: argparse.Namespace) -> int:
             print(f"[{k:3d}/{n}] {format_row(r)}", file=sys.stderr, flush=True)
 
     variants = tuple(args.variants) if args.variants else tuple(Variant)
-    report = run_all(d=args.d, variants=variants, quick=args.quick, claims=args.claims, progress=progress)
+    report = run_all(d=args.d, variants=variants, quick=args.quick, claims=args.claims, progress=progress,
+                     jobs=args.jobs)
     print(format_table(report.results))
     print()
     print(report.errata_text())

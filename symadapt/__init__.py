@@ -31,8 +31,9 @@ from .simulation import simulate, simulate_batch
 __version__ = "0.1.0"
 
 __all__ = [
-    "AdaptiveLaw", "Backend", "Basis", "BatchMetrics", "BatchResult", "ClosedLoop", "CompilerUnavailable", "CompilerWarning",
-    "Controller", "EstimatorLaw", "FixedGain", "GainPolicy", "LawStep", "MissingBoundError", "NonFiniteError",
+    "AdaptiveLaw", "Backend", "Basis", "BatchMetrics", "BatchResult", "ClosedLoop", "CompilerUnavailable",
+    "CompilerWarning", "Controller", "EstimatorLaw", "FixedGain", "GainPolicy", "LawStep", "MissingBoundError",
+    "NonFiniteError",
     "PaperExample", "ParameterTypeError", "Plant", "Scenario", "ScenarioBatch", "ShapeError", "SimulationResult",
     "SingularityAvoidingGain", "SymadaptError", "SymadaptWarning", "ValidationError", "Variant", "paper_example",
     "paper_scenario", "paper_scenarios", "simulate", "simulate_batch",
