@@ -1,12 +1,22 @@
-"""Closed-loop steps per second for the Section 5 plant (issue: core benchmark).
+"""Closed-loop throughput of the Section 5 loop, every path side by side (``make bench``).
 
-Measured in one run, on the same closed loop:
-  - simulate_batch, compiled C, 1 thread and 2 threads (B x T steps; scenarios given as a
-    ScenarioBatch, and once as a list of Scenario objects, which adds the stacking)
-  - simulate_batch, CasADi map/mapaccum fallback (fewer runs, scaled)
-  - a Python loop calling the CasADi step Function once per step (fewer steps, scaled)
-  - python-control input_output_response on the interop system (fewer steps, scaled)
-Prints a table with ratios and writes build/bench/batch.{csv,json}.
+One table, the same closed loop (plant, paper's law, T steps per run), steps/s and ns per
+step per core, the minimum and the median of ``--repeat`` repetitions:
+
+  - python-control ``input_output_response`` on the interop system (one short run, scaled)
+  - ``simulate`` (CasADi's evaluator, step by step; one run, scaled)
+  - ``simulate_batch`` record="full" (fresh arrays, and reused ``out=`` buffers), a subset
+    ("y", "u", "b") and "metrics", on 1 and 2 threads (B x T steps, a ScenarioBatch)
+  - the CasADi map/mapaccum fallback (fewer runs, scaled)
+  - a campaign of ``--campaign-runs`` x T steps end to end (a process pool of 2 workers,
+    started inside the timing) and ``symadapt check`` (wall time)
+
+with two reference lines computed from measured instruction throughput (benchmarks/limits.py,
+a C micro-benchmark built with the same compiler and flags): the divider limit (the step's
+divisions x ns per vector division) and the bandwidth limit of full records (bytes per step /
+single-core store bandwidth). Writes build/bench/batch.{csv,json,png}.
+
+    python -m benchmarks batch [--runs 1000] [--steps 1000] [--repeat 7] [--campaign-runs 100000]
 """
 
 from __future__ import annotations
@@ -15,92 +25,197 @@ import argparse
 import csv
 import json
 import os
+import subprocess
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
 import symadapt as sa
+from benchmarks import limits
 from symadapt import interop
 from symadapt.controller import closed_loop
 
 OUT = Path("build/bench")
 
 
-def _best(fn, repeat):
-    times = []
+def _times(fn, repeat):
+    out = []
     for _ in range(repeat):
         t0 = time.perf_counter()
         fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+        out.append(time.perf_counter() - t0)
+    return min(out), float(np.median(out))
+
+
+def _campaign_config(runs, steps, chunk):
+    from symadapt.campaign import loads_config
+
+    return loads_config(f"""
+[campaign]
+name = "bench"
+runs = {runs}
+steps = {steps}
+chunk_size = {chunk}
+[[plants]]
+theta = [-0.5]
+b = 4.0
+[[scenarios]]
+name = "section5"
+[[laws]]
+kind = "paper"
+""")
+
+
+def _campaign_end_to_end(runs, steps, chunk, workers):
+    """Seconds from the config to the CampaignResult, the process pool started inside."""
+    from symadapt import campaign as C
+    from symadapt.campaign import ExecutorKind
+
+    cfg = _campaign_config(runs, steps, chunk)
+    t0 = time.perf_counter()
+    with C.make_executor(ExecutorKind.PROCESS, workers=workers) as ex:
+        res = C.run(cfg, executor=ex, progress=False)
+    return time.perf_counter() - t0, res
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m benchmarks batch")
     ap.add_argument("--runs", type=int, default=1000)
     ap.add_argument("--steps", type=int, default=1000)
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--campaign-runs", type=int, default=100_000)
+    ap.add_argument("--no-campaign", action="store_true")
+    ap.add_argument("--no-check", action="store_true", help="do not time symadapt check")
     args = ap.parse_args(argv)
-    B, T = args.runs, args.steps
+    B, T, R = args.runs, args.steps, args.repeat
     ex = sa.paper_example(seed=0, steps=T)
-    scenario_list = [sa.paper_scenario(seed=s, steps=T) for s in range(B)]
-    scenarios = sa.ScenarioBatch.from_scenarios(scenario_list)  # stacked once, as a Monte Carlo study would
     plant, law = ex.plant, ex.law
-    # warm-up: compile (or load from the cache) once, outside the timings
-    sa.simulate_batch(plant, law, scenario_list[:2], ex.initial, backend=sa.Backend.COMPILED)
-
+    scenarios = sa.paper_scenarios(range(B), steps=T)
+    cl = closed_loop(plant, law)
+    sa.simulate_batch(plant, law, scenarios[0], ex.initial, backend=sa.Backend.COMPILED)  # compile outside timings
     rows = []
 
-    def add(name, steps, seconds, note=""):
-        rows.append(dict(method=name, steps=steps, seconds=seconds, steps_per_s=steps / seconds, note=note))
+    def add(name, threads, steps, times, note=""):
+        best, med = times
+        rows.append(dict(method=name, threads=threads, steps=steps, seconds_min=best, seconds_median=med,
+                         steps_per_s=steps / best, steps_per_s_median=steps / med,
+                         ns_per_step_core=best / steps * 1e9 * threads, note=note))
 
-    for threads in (1, 2):
-        s = _best(lambda n=threads: sa.simulate_batch(plant, law, scenarios, ex.initial,
-                                                      backend=sa.Backend.COMPILED, threads=n), args.repeat)
-        add(f"simulate_batch compiled, {threads} thread{'s' if threads > 1 else ''}", B * T, s,
-            f"B={B} x T={T}")
-    s = _best(lambda: sa.simulate_batch(plant, law, scenario_list, ex.initial, backend=sa.Backend.COMPILED,
-                                        threads=1), args.repeat)
-    add("simulate_batch compiled, 1 thread, list of Scenarios", B * T, s, "includes stacking the list")
-    Bf = max(1, B // 50)
-    s = _best(lambda: sa.simulate_batch(plant, law, scenario_list[:Bf], ex.initial, backend=sa.Backend.CASADI), 1)
-    add("simulate_batch CasADi fallback (map/mapaccum)", Bf * T, s, f"B={Bf} x T={T}, scaled")
-    Tl = max(10, T // 5)
-    F = closed_loop(plant, law).step_function
-    sc = scenario_list[0]
-
-    def py_loop():
-        p, x, u = ex.initial, np.zeros(1), 0.0
-        for t in range(1, Tl + 1):
-            out = F(p, x, u, sc.ystar[t], sc.v[t], sc.Delta[t], sc.g[t])
-            p, x, u = out[0], out[1], out[2]
-
-    s = _best(py_loop, 1)
-    add("Python loop, CasADi Function per step", Tl, s, f"T={Tl}, scaled")
-    short = sa.paper_scenario(seed=0, steps=Tl)
+    Tpc = max(10, T // 5)
+    short = sa.paper_scenario(seed=0, steps=Tpc)
     sysc = interop.to_nlsys(plant, law)
-    s = _best(lambda: interop.response(plant, law, short, ex.initial, system=sysc), 1)
-    add("python-control input_output_response (interop)", Tl, s, f"T={Tl}, scaled")
+    add("python-control input_output_response", 1, Tpc,
+        _times(lambda: interop.response(plant, law, short, ex.initial, system=sysc), 3), f"T={Tpc}, scaled")
+    Ts = max(10, T)
+    one = sa.paper_scenario(seed=0, steps=Ts)
+    add("simulate (CasADi evaluator, per step)", 1, Ts, _times(lambda: sa.simulate(plant, law, one, ex.initial), 3),
+        f"T={Ts}")
+    for threads in (1, 2):
+        kw = dict(threads=threads)
+        add("simulate_batch full, fresh arrays", threads, B * T,
+            _times(lambda: sa.simulate_batch(plant, law, scenarios, ex.initial, **kw), R), f"B={B} x T={T}")
+        full = sa.simulate_batch(plant, law, scenarios, ex.initial, **kw)
+        add("simulate_batch full, out= buffers", threads, B * T,
+            _times(lambda: sa.simulate_batch(plant, law, scenarios, ex.initial, out=full, **kw), R))
+        sub = sa.simulate_batch(plant, law, scenarios, ex.initial, record=("y", "u", "b"), **kw)
+        add("simulate_batch subset (y, u, b), out=", threads, B * T,
+            _times(lambda: sa.simulate_batch(plant, law, scenarios, ex.initial, record=("y", "u", "b"), out=sub,
+                                             **kw), R))
+        met = sa.simulate_batch(plant, law, scenarios, ex.initial, record="metrics", **kw)
+        add("simulate_batch metrics", threads, B * T,
+            _times(lambda: sa.simulate_batch(plant, law, scenarios, ex.initial, record="metrics", out=met, **kw), R))
+    Bf = max(1, B // 50)
+    few = sa.paper_scenarios(range(Bf), steps=T)
+    add("simulate_batch CasADi fallback (map/mapaccum)", 1, Bf * T,
+        _times(lambda: sa.simulate_batch(plant, law, few, ex.initial, backend=sa.Backend.CASADI), 3),
+        f"B={Bf} x T={T}, scaled")
+    campaign_s = None
+    if not args.no_campaign:
+        _campaign_end_to_end(8, T, 4, 2)  # the workers' compile cache is warm: time the run, not a build
+        times = [_campaign_end_to_end(args.campaign_runs, T, 2000, 2)[0] for _ in range(2)]
+        campaign_s = min(times)
+        add("campaign end to end (process pool, 2 workers)", 2, args.campaign_runs * T,
+            (min(times), float(np.median(times))), f"{args.campaign_runs} runs x T={T}, pool start included")
+    check_s = None
+    if not args.no_check:
+        t0 = time.perf_counter()
+        proc = subprocess.run([sys.executable, "-m", "symadapt.cli", "check", "--quiet"], capture_output=True, text=True)
+        check_s = time.perf_counter() - t0
+        rows.append(dict(method="symadapt check (wall)", threads=os.cpu_count(), steps=0, seconds_min=check_s,
+                         seconds_median=check_s, steps_per_s=float("nan"), steps_per_s_median=float("nan"),
+                         ns_per_step_core=float("nan"), note=proc.stdout.strip().splitlines()[-1] if proc.stdout else ""))
 
-    ref = {r["method"]: r["steps_per_s"] for r in rows}
-    pc = ref["python-control input_output_response (interop)"]
-    one = ref["simulate_batch compiled, 1 thread"]
-    print(f"Section 5 closed loop, {os.cpu_count()} cores; best of {args.repeat} for the compiled path")
-    print(f"{'method':56s} {'steps':>9s} {'seconds':>9s} {'steps/s':>11s} {'vs python-control':>18s}")
+    lim = limits.measure()
+    counts = limits.step_counts(cl)
+    rec_bytes = 8 * (len(sa.results.TRAJECTORY) + cl.n_estimate)
+    divider_ns = counts["divisions"] * lim["div_ns"]
+    bandwidth_ns = rec_bytes / lim["nt_store_gbs"] + 32 / lim["read_gbs"]
+    bandwidth_rfo_ns = rec_bytes / lim["store_gbs"] + 32 / lim["read_gbs"]
+    ref = {(r["method"], r["threads"]): r for r in rows}
+    pc = ref[("python-control input_output_response", 1)]["steps_per_s"]
+    try:
+        load = "load average %.2f" % os.getloadavg()[0]
+    except OSError:
+        load = ""
+    print(f"Section 5 closed loop, {os.cpu_count()} cores, {load}; {lim['isa']} ({lim['flags'] or 'portable'}); "
+          f"min and median of {R} repetitions")
+    print(f"{'method':48s} {'thr':>3s} {'steps':>10s} {'min s':>8s} {'median s':>8s} {'steps/s':>10s} "
+          f"{'ns/step/core':>12s} {'vs p-c':>8s}  note")
     for r in rows:
-        print(f"{r['method']:56s} {r['steps']:9d} {r['seconds']:9.4f} {r['steps_per_s']:11.3e} "
-              f"{r['steps_per_s'] / pc:17.1f}x   {r['note']}")
-    print(f"targets: compiled 1 thread >= 2e7 steps/s: {'met' if one >= 2e7 else 'NOT met'} ({one:.3e}); "
-          f">= 500x python-control: {'met' if one / pc >= 500 else 'NOT met'} ({one / pc:.0f}x)")
+        vs = r["steps_per_s"] / pc if np.isfinite(r["steps_per_s"]) else float("nan")
+        print(f"{r['method']:48s} {r['threads']:3d} {r['steps']:10d} {r['seconds_min']:8.4f} {r['seconds_median']:8.4f} "
+              f"{r['steps_per_s']:10.3e} {r['ns_per_step_core']:12.2f} {vs:8.0f}x  {r['note']}")
+    print(f"reference: one step = {counts['flops']} flops with {counts['divisions']} divisions; a division "
+          f"{lim['div_ns']:.3f} ns -> divider limit {divider_ns:.2f} ns/step/core ({1e9 / divider_ns:.2e} steps/s/core)")
+    print(f"reference: full record {rec_bytes} B/step + 32 B/step of signals; stores {lim['store_gbs']:.1f} GB/s, "
+          f"non-temporal {lim['nt_store_gbs']:.1f} GB/s, reads {lim['read_gbs']:.1f} GB/s per core -> bandwidth "
+          f"limit {bandwidth_ns:.2f} ns/step/core ({bandwidth_rfo_ns:.2f} with ordinary stores)")
+    m1, m2 = ref[("simulate_batch metrics", 1)]["steps_per_s"], ref[("simulate_batch metrics", 2)]["steps_per_s"]
+    f2 = max(ref[("simulate_batch full, out= buffers", 2)]["steps_per_s"],
+             ref[("simulate_batch full, fresh arrays", 2)]["steps_per_s"])
+    targets = [("metrics, 2 threads >= 1e8 steps/s", m2 >= 1e8, f"{m2:.3e}"),
+               ("metrics, 1 thread >= 6e7 steps/s", m1 >= 6e7, f"{m1:.3e}"),
+               ("metrics >= 2000x python-control", m2 / pc >= 2000, f"{m2 / pc:.0f}x"),
+               ("full trajectories >= 5e7 steps/s", f2 >= 5e7, f"{f2:.3e}")]
+    if campaign_s is not None:
+        targets.append((f"campaign {args.campaign_runs} x {T} end to end <= 5 s", campaign_s <= 5, f"{campaign_s:.2f} s"))
+    if check_s is not None:
+        targets.append(("symadapt check <= 12 s", check_s <= 12, f"{check_s:.1f} s"))
+    for name, ok, val in targets:
+        print(f"target {name}: {'met' if ok else 'NOT met'} ({val})")
     OUT.mkdir(parents=True, exist_ok=True)
     with (OUT / "batch.csv").open("w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
         w.writerows(rows)
-    (OUT / "batch.json").write_text(json.dumps(rows, indent=2))
+    doc = dict(rows=rows, limits=dict(lim, **counts, divider_ns=divider_ns, bandwidth_ns=bandwidth_ns,
+                                      bandwidth_rfo_ns=bandwidth_rfo_ns, record_bytes=rec_bytes),
+               targets=[dict(target=n, met=bool(ok), value=v) for n, ok, v in targets], load=load)
+    (OUT / "batch.json").write_text(json.dumps(doc, indent=1))
+    _plot(rows, divider_ns, bandwidth_ns, OUT / "batch.png")
     return 0
 
 
+def _plot(rows, divider_ns, bandwidth_ns, path):
+    from matplotlib.figure import Figure
+
+    rows = [r for r in rows if np.isfinite(r["ns_per_step_core"])]
+    fig = Figure(figsize=(9, 0.45 * len(rows) + 1.5))
+    ax = fig.add_subplot()
+    labels = [f"{r['method']} ({r['threads']}t)" for r in rows]
+    ax.barh(range(len(rows)), [r["ns_per_step_core"] for r in rows], color="tab:blue")
+    ax.set_yticks(range(len(rows)), labels, fontsize=8)
+    ax.invert_yaxis()
+    ax.set_xscale("log")
+    ax.axvline(divider_ns, color="tab:red", ls="--", label=f"divider limit {divider_ns:.1f} ns")
+    ax.axvline(bandwidth_ns, color="tab:green", ls=":", label=f"bandwidth limit (full record) {bandwidth_ns:.1f} ns")
+    ax.set_xlabel("ns per step per core (min of repetitions; lower is faster)")
+    ax.legend(fontsize=8, loc="lower right")
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+
+
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(main(sys.argv[1:]))

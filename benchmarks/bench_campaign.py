@@ -1,11 +1,14 @@
-"""Campaign throughput (runs x steps / s): 1e4 runs of 1e3 steps of the Section 5 loop
+"""Campaign throughput (runs x steps / s): 1e5 runs of 1e3 steps of the Section 5 loop
 (paper's law), in this process (serial), on a thread pool, on a process pool and on a Dask
 LocalCluster (loopback), all in the same run; results checked bitwise identical. "startup"
 is the executor start plus a small warm-up campaign (workers import symadapt and load the
-compiled loop); "run" is the timed campaign alone.
+compiled loop); "run" is the timed campaign alone. Each task generates its runs' signals at
+once and streams per-run metrics in the compiled loop (record="metrics"): nothing of size
+T leaves a worker. The end-to-end time of one campaign, pool start included, is a row of
+``python -m benchmarks batch``.
 
     python -m benchmarks campaign            # full size
-    python -m benchmarks.bench_campaign --runs 2000 --steps 500 --workers 2
+    python -m benchmarks.bench_campaign --runs 20000 --steps 500 --workers 2
 """
 
 from __future__ import annotations
@@ -46,11 +49,11 @@ def main(argv) -> int:
     from symadapt.campaign import ExecutorKind
 
     ap = argparse.ArgumentParser(prog="bench_campaign")
-    ap.add_argument("--runs", type=int, default=10_000)
+    ap.add_argument("--runs", type=int, default=100_000)
     ap.add_argument("--steps", type=int, default=1000)
-    ap.add_argument("--chunk", type=int, default=500)
+    ap.add_argument("--chunk", type=int, default=2000)
     ap.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
-    ap.add_argument("--repeat", type=int, default=3, help="timed campaigns per executor (best and worst reported)")
+    ap.add_argument("--repeat", type=int, default=2, help="timed campaigns per executor (best and worst reported)")
     args = ap.parse_args(argv)
     cfg = _config(args.runs, args.steps, args.chunk)
     C.run(_config(4, args.steps, 4))  # compile (cached) outside the timings

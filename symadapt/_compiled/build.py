@@ -76,12 +76,15 @@ class Toolchain:
         ``("-march=native",)``, ``("-mavx2",)`` or ``()`` (portable C).
     isa : str
         What the flags enable: ``"avx512"``, ``"avx2"``, ``"sse2"`` or ``"portable"``.
+    family : str
+        ``"gcc"``, ``"clang"`` or ``"other"`` (from the compiler's predefined macros).
     """
 
     compiler: str
     identity: str
     vector_flags: tuple
     isa: str
+    family: str = "other"
 
     @property
     def flags(self) -> tuple:
@@ -93,15 +96,22 @@ def _run(cmd, **kw):
     return subprocess.run(cmd, capture_output=True, text=True, **kw)
 
 
-def _isa_of(compiler: str, flags) -> str | None:
+def _macros(compiler: str, flags) -> str | None:
     proc = _run([compiler, *flags, "-dM", "-E", "-x", "c", os.devnull])
-    if proc.returncode != 0:
-        return None
-    macros = proc.stdout
+    return proc.stdout if proc.returncode == 0 else None
+
+
+def _isa_of(macros: str) -> str:
     for name, macro in (("avx512", "__AVX512F__"), ("avx2", "__AVX2__"), ("sse2", "__SSE2__")):
         if f"#define {macro} " in macros:
             return name
     return "portable"
+
+
+def _family(macros: str | None) -> str:
+    if macros is None:
+        return "other"
+    return "clang" if "#define __clang__ " in macros else "gcc" if "#define __GNUC__ " in macros else "other"
 
 
 def _probe(compiler: str) -> Toolchain:
@@ -114,10 +124,11 @@ def _probe(compiler: str) -> Toolchain:
     if " avx2 " in f" {features} ":
         candidates.append(("-mavx2",))
     for flags in candidates:
-        isa = _isa_of(compiler, flags)
-        if isa is not None:
-            return Toolchain(compiler, identity, flags, isa)
-    return Toolchain(compiler, identity, (), _isa_of(compiler, ()) or "portable")
+        macros = _macros(compiler, flags)
+        if macros is not None:
+            return Toolchain(compiler, identity, flags, _isa_of(macros), _family(macros))
+    macros = _macros(compiler, ())
+    return Toolchain(compiler, identity, (), _isa_of(macros or ""), _family(macros))
 
 
 @lru_cache(maxsize=8)
@@ -147,7 +158,7 @@ def toolchain(compiler: str, cache: str) -> Toolchain:
     path = Path(cache) / f"toolchain_{tag}.json"
     try:
         data = json.loads(path.read_text())
-        return Toolchain(data["compiler"], data["identity"], tuple(data["vector_flags"]), data["isa"])
+        return Toolchain(data["compiler"], data["identity"], tuple(data["vector_flags"]), data["isa"], data["family"])
     except (OSError, ValueError, KeyError):
         pass
     tc = _probe(compiler)
@@ -156,7 +167,7 @@ def toolchain(compiler: str, cache: str) -> Toolchain:
         fd, tmp = tempfile.mkstemp(suffix=".json", dir=path.parent)
         with os.fdopen(fd, "w") as fh:
             json.dump(dict(compiler=tc.compiler, identity=tc.identity, vector_flags=list(tc.vector_flags),
-                           isa=tc.isa), fh)
+                           isa=tc.isa, family=tc.family), fh)
         os.replace(tmp, path)
     except OSError:
         pass
