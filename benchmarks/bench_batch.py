@@ -112,20 +112,15 @@ def main(argv=None) -> int:
     one = sa.paper_scenario(seed=0, steps=Ts)
     add("simulate (CasADi evaluator, per step)", 1, Ts, _times(lambda: sa.simulate(plant, law, one, ex.initial), 3),
         f"T={Ts}")
-    for threads in (1, 2):
-        kw = dict(threads=threads)
-        add("simulate_batch full, fresh arrays", threads, B * T,
-            _times(lambda: sa.simulate_batch(plant, law, scenarios, ex.initial, **kw), R), f"B={B} x T={T}")
-        full = sa.simulate_batch(plant, law, scenarios, ex.initial, **kw)
-        add("simulate_batch full, out= buffers", threads, B * T,
-            _times(lambda: sa.simulate_batch(plant, law, scenarios, ex.initial, out=full, **kw), R))
-        sub = sa.simulate_batch(plant, law, scenarios, ex.initial, record=("y", "u", "b"), **kw)
-        add("simulate_batch subset (y, u, b), out=", threads, B * T,
-            _times(lambda: sa.simulate_batch(plant, law, scenarios, ex.initial, record=("y", "u", "b"), out=sub,
-                                             **kw), R))
-        met = sa.simulate_batch(plant, law, scenarios, ex.initial, record="metrics", **kw)
-        add("simulate_batch metrics", threads, B * T,
-            _times(lambda: sa.simulate_batch(plant, law, scenarios, ex.initial, record="metrics", out=met, **kw), R))
+    def batch(record="full", out=None, threads=1):
+        return lambda: sa.simulate_batch(plant, law, scenarios, ex.initial, record=record, out=out, threads=threads)
+
+    for th in (1, 2):
+        add("simulate_batch full, fresh arrays", th, B * T, _times(batch(threads=th), R), f"B={B} x T={T}")
+        for name, record in (("full, out= buffers", "full"), ("subset (y, u, b), out=", ("y", "u", "b")),
+                             ("metrics", "metrics")):
+            out = batch(record, threads=th)()
+            add(f"simulate_batch {name}", th, B * T, _times(batch(record, out, th), R))
     Bf = max(1, B // 50)
     few = sa.paper_scenarios(range(Bf), steps=T)
     add("simulate_batch CasADi fallback (map/mapaccum)", 1, Bf * T,
@@ -141,11 +136,13 @@ def main(argv=None) -> int:
     check_s = None
     if not args.no_check:
         t0 = time.perf_counter()
-        proc = subprocess.run([sys.executable, "-m", "symadapt.cli", "check", "--quiet"], capture_output=True, text=True)
+        proc = subprocess.run([sys.executable, "-m", "symadapt.cli", "check", "--quiet"], capture_output=True,
+                              text=True)
         check_s = time.perf_counter() - t0
+        note = proc.stdout.strip().splitlines()[-1] if proc.stdout else ""
         rows.append(dict(method="symadapt check (wall)", threads=os.cpu_count(), steps=0, seconds_min=check_s,
                          seconds_median=check_s, steps_per_s=float("nan"), steps_per_s_median=float("nan"),
-                         ns_per_step_core=float("nan"), note=proc.stdout.strip().splitlines()[-1] if proc.stdout else ""))
+                         ns_per_step_core=float("nan"), note=note))
 
     lim = limits.measure()
     counts = limits.step_counts(cl)
@@ -165,10 +162,12 @@ def main(argv=None) -> int:
           f"{'ns/step/core':>12s} {'vs p-c':>8s}  note")
     for r in rows:
         vs = r["steps_per_s"] / pc if np.isfinite(r["steps_per_s"]) else float("nan")
-        print(f"{r['method']:48s} {r['threads']:3d} {r['steps']:10d} {r['seconds_min']:8.4f} {r['seconds_median']:8.4f} "
-              f"{r['steps_per_s']:10.3e} {r['ns_per_step_core']:12.2f} {vs:8.0f}x  {r['note']}")
+        print(f"{r['method']:48s} {r['threads']:3d} {r['steps']:10d} {r['seconds_min']:8.4f} "
+              f"{r['seconds_median']:8.4f} {r['steps_per_s']:10.3e} {r['ns_per_step_core']:12.2f} {vs:8.0f}x  "
+              f"{r['note']}")
     print(f"reference: one step = {counts['flops']} flops with {counts['divisions']} divisions; a division "
-          f"{lim['div_ns']:.3f} ns -> divider limit {divider_ns:.2f} ns/step/core ({1e9 / divider_ns:.2e} steps/s/core)")
+          f"{lim['div_ns']:.3f} ns -> divider limit {divider_ns:.2f} ns/step/core "
+          f"({1e9 / divider_ns:.2e} steps/s/core)")
     print(f"reference: full record {rec_bytes} B/step + 32 B/step of signals; stores {lim['store_gbs']:.1f} GB/s, "
           f"non-temporal {lim['nt_store_gbs']:.1f} GB/s, reads {lim['read_gbs']:.1f} GB/s per core -> bandwidth "
           f"limit {bandwidth_ns:.2f} ns/step/core ({bandwidth_rfo_ns:.2f} with ordinary stores)")
@@ -180,7 +179,8 @@ def main(argv=None) -> int:
                ("metrics >= 2000x python-control", m2 / pc >= 2000, f"{m2 / pc:.0f}x"),
                ("full trajectories >= 5e7 steps/s", f2 >= 5e7, f"{f2:.3e}")]
     if campaign_s is not None:
-        targets.append((f"campaign {args.campaign_runs} x {T} end to end <= 5 s", campaign_s <= 5, f"{campaign_s:.2f} s"))
+        targets.append((f"campaign {args.campaign_runs} x {T} end to end <= 5 s", campaign_s <= 5,
+                        f"{campaign_s:.2f} s"))
     if check_s is not None:
         targets.append(("symadapt check <= 12 s", check_s <= 12, f"{check_s:.1f} s"))
     for name, ok, val in targets:

@@ -48,6 +48,7 @@ double sa_div_ns(long reps) {
 }
 
 /* GB/s of one core: 0 ordinary stores, 1 non-temporal stores, 2 reads, over n doubles */
+volatile double sa_sink;
 double sa_bandwidth(long n, int kind) {
   double* a = (double*)malloc(sizeof(double) * (size_t)n + 64);
   double* p = (double*)(((size_t)a + 63) & ~(size_t)63);
@@ -77,9 +78,10 @@ double sa_bandwidth(long n, int kind) {
     }
     t0 = now() - t0;
     if (t0 < best) best = t0;
+    sa_sink = acc[0] + acc[1] + acc[2] + acc[3] + acc[4] + acc[5] + acc[6] + acc[7] + p[n / 2];
   }
   free(a);
-  return (acc[0] + acc[7] >= 0 ? 1.0 : 1.0) * 8.0 * (double)(n - 8) / best / 1e9;
+  return 8.0 * (double)(n - 8) / best / 1e9;
 }
 """
 

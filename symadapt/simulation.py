@@ -324,8 +324,8 @@ def simulate_metrics(plant: Plant, law: EstimatorLaw, inputs: _compiled.BatchInp
         tv = None if not bounds else np.broadcast_to(inputs.true_vectors, (B, inputs.true_vectors.shape[1]))
         ref = metrics_from_trajectories(
             estimate=full["estimate"], y=full["y"], u=full["u"], active=full["active"], diverged=full["diverged"],
-            ystar=np.broadcast_to(inputs.signals["ystar"], (B, T + 1)),
-            g=np.broadcast_to(inputs.signals["g"], (B, T + 1)), d=law.d, k0=k0, true_param=true_param,
+            ystar=_compiled.signal_rows(inputs.signals["ystar"], B, T),
+            g=_compiled.signal_rows(inputs.signals["g"], B, T), d=law.d, k0=k0, true_param=true_param,
             true_vectors=tv, V_rtol=request.V_rtol, V_atol=request.V_atol, sample_times=request.sample_times)
         for k, a in arrays.items():
             if a is not None:

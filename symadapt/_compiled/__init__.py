@@ -22,12 +22,12 @@ import casadi as cs
 from ..errors import CompilerUnavailable
 from . import build
 from .execute import casadi_batch, empty_outputs, record_channels, run_chunks
-from .jobs import BatchInputs, MetricsRequest, empty_metrics, metrics_params, record_params
+from .jobs import BatchInputs, MetricsRequest, Windows, empty_metrics, metrics_params, record_params, signal_rows
 from .native import LaneLibrary, c_array
 
 __all__ = ["BatchInputs", "CFLAGS", "LaneLibrary", "MetricsRequest", "c_array", "cache_dir", "casadi_batch",
            "compiled_loop", "empty_metrics", "empty_outputs", "find_compiler", "metrics_params", "record_channels",
-           "record_params", "run_chunks", "toolchain", "vectorization_report"]
+           "record_params", "run_chunks", "signal_rows", "toolchain", "vectorization_report", "Windows"]
 
 #: flags of every build (:func:`toolchain` adds the vector flags chosen for this CPU)
 CFLAGS = build.BASE_FLAGS

@@ -88,25 +88,34 @@ typedef char sa_diag_unpadded[(sizeof(sa_diag) == 7 * SA_W * sizeof(casadi_real)
 
 static const casadi_real sa_nan = NAN;
 
+static const int sa_rs_slot[4] = {SA_I_YSTAR_RS, SA_I_V_RS, SA_I_DELTA_RS, SA_I_G_RS};
+static const int sa_ts_slot[4] = {SA_I_YSTAR_TS, SA_I_V_TS, SA_I_DELTA_TS, SA_I_G_TS};
+static const int sa_p_slot[4] = {SA_P_YSTAR, SA_P_V, SA_P_DELTA, SA_P_G};
+static const int sa_off_slot[4] = {SA_P_YSTAR_OFF, SA_P_V_OFF, SA_P_DELTA_OFF, SA_P_G_OFF};
+
+/* where row r of signal k starts: base + off[r] for windows into one array, else base + r*rs */
+static const casadi_real* sa_row(const sa_int* ip, void* const* pp, int k, sa_int r) {
+  const sa_int* off = (const sa_int*)pp[sa_off_slot[k]];
+  return (const casadi_real*)pp[sa_p_slot[k]] + (off ? off[r] : r * ip[sa_rs_slot[k]]);
+}
+
 /* the signals of times t0..t0+tn-1 into the tile: a broadcast (rs = 0), rows of a
  * time-major array (rs = 1, consecutive runs), or each lane's row read along time */
 static void sa_load_tile(const sa_int* ip, void* const* pp, sa_work* w, sa_int t0, sa_int tn, sa_int nl) {
-  static const int rs_slot[4] = {SA_I_YSTAR_RS, SA_I_V_RS, SA_I_DELTA_RS, SA_I_G_RS};
-  static const int ts_slot[4] = {SA_I_YSTAR_TS, SA_I_V_TS, SA_I_DELTA_TS, SA_I_G_TS};
-  static const int p_slot[4] = {SA_P_YSTAR, SA_P_V, SA_P_DELTA, SA_P_G};
   casadi_real* SA_RESTRICT tile = (casadi_real*)w->sig;
   int k;
   sa_int l, tt;
   for (k = 0; k < 4; ++k) {
-    const sa_int rs = ip[rs_slot[k]], ts = ip[ts_slot[k]];
-    const casadi_real* src = (const casadi_real*)pp[p_slot[k]] + t0 * ts;
-    if (rs == 0) {
+    const sa_int rs = ip[sa_rs_slot[k]], ts = ip[sa_ts_slot[k]];
+    const int windows = pp[sa_off_slot[k]] != 0;
+    const casadi_real* src = (const casadi_real*)pp[sa_p_slot[k]] + t0 * ts;
+    if (rs == 0 && !windows) {
       for (tt = 0; tt < tn; ++tt) {
         const casadi_real v = src[tt * ts];
         casadi_real* SA_RESTRICT d = tile + (tt * 4 + k) * SA_W;
         for (l = 0; l < SA_W; ++l) d[l] = v;
       }
-    } else if (rs == 1 && nl == SA_W) {
+    } else if (rs == 1 && !windows && nl == SA_W) {
       for (tt = 0; tt < tn; ++tt) {
         const casadi_real* SA_RESTRICT row = src + tt * ts + w->run[0];
         casadi_real* SA_RESTRICT d = tile + (tt * 4 + k) * SA_W;
@@ -114,7 +123,7 @@ static void sa_load_tile(const sa_int* ip, void* const* pp, sa_work* w, sa_int t
       }
     } else {
       for (l = 0; l < SA_W; ++l) {
-        const casadi_real* SA_RESTRICT row = src + w->run[l] * rs;
+        const casadi_real* SA_RESTRICT row = sa_row(ip, pp, k, w->run[l]) + t0 * ts;
         for (tt = 0; tt < tn; ++tt) tile[(tt * 4 + k) * SA_W + l] = row[tt * ts];
 #if defined(__GNUC__)
         /* many rows are read at once, more than the hardware prefetchers follow: ask for the next tile */
@@ -131,8 +140,6 @@ static void sa_load_tile(const sa_int* ip, void* const* pp, sa_work* w, sa_int t
 static void sa_start(const sa_int* ip, void* const* pp, sa_work* w, sa_state* s, sa_diag* o) {
   const casadi_real* est0 = (const casadi_real*)pp[SA_P_EST0];
   const casadi_real* x0 = (const casadi_real*)pp[SA_P_X0];
-  const casadi_real* ystar = (const casadi_real*)pp[SA_P_YSTAR];
-  const casadi_real* g = (const casadi_real*)pp[SA_P_G];
   const casadi_real* arg[SA_INIT_ARG + 1];
   casadi_real* res[SA_INIT_RES + 1];
   casadi_int iw[SA_INIT_IW + 1];
@@ -145,7 +152,7 @@ static void sa_start(const sa_int* ip, void* const* pp, sa_work* w, sa_state* s,
     const casadi_real* xr = x0 + r * ip[SA_I_X0_RS];
     for (k = 0; k < SA_NE; ++k) s->estimate[k * SA_W + l] = e0[k];
     for (k = 0; k < SA_NX; ++k) s->x[k * SA_W + l] = xr[k];
-    arg[0] = e0; arg[1] = xr; arg[2] = ystar + r * ip[SA_I_YSTAR_RS]; arg[3] = g + r * ip[SA_I_G_RS];
+    arg[0] = e0; arg[1] = xr; arg[2] = sa_row(ip, pp, 0, r); arg[3] = sa_row(ip, pp, 3, r);
     res[0] = s->u + l; res[1] = &singular; res[2] = o->gamma + l; res[3] = o->f0 + l;
     res[4] = o->D0 + l; res[5] = o->active + l;
     closed_loop_init(arg, res, iw, wk, 0);

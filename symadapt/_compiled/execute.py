@@ -13,7 +13,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-from .jobs import SIGNALS, BatchInputs
+from .jobs import SIGNALS, BatchInputs, signal_rows
 
 #: per-step arrays of a trajectory besides the estimate (as :data:`symadapt.results.TRAJECTORY`)
 TRAJECTORY = ("y", "u", "gamma", "ebar", "f0", "D0", "active")
@@ -160,7 +160,7 @@ def casadi_batch(cl, inputs: BatchInputs, chunk_size: int | None, bar) -> dict:
     B, T, NE = inputs.B, inputs.T, cl.n_estimate
     traj = cl.step_function.mapaccum("closed_loop_traj", T, 3)
     out = empty_outputs(B, T, NE)
-    sig = {k: np.broadcast_to(inputs.signals[k], (B, T + 1)) for k in SIGNALS}
+    sig = {k: signal_rows(inputs.signals[k], B, T) for k in SIGNALS}
     init, x0 = inputs.initials, inputs.x0
     chunk = chunk_size or B
     bad = np.zeros((B, T + 1), dtype=bool)

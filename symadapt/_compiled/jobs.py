@@ -24,6 +24,60 @@ SIGNALS = ("ystar", "v", "Delta", "g")
 
 
 @dataclass(frozen=True, eq=False)
+class Windows:
+    """A signal whose row r is the window ``data[offsets[r] : offsets[r] + T + 1]`` of one array.
+
+    A campaign's PRBS: every run reads the same period from its own start, so nothing of
+    size B x T is stored.
+
+    Attributes
+    ----------
+    data : numpy.ndarray
+        1-D float64, C-contiguous.
+    offsets : numpy.ndarray
+        (B,) int64, where each row starts.
+    """
+
+    data: np.ndarray
+    offsets: np.ndarray
+
+    def rows(self, T: int) -> np.ndarray:
+        """The (B, T + 1) rows as an array (a copy).
+
+        Parameters
+        ----------
+        T : int
+            The horizon.
+
+        Returns
+        -------
+        numpy.ndarray
+            Row r = the window at ``offsets[r]``.
+        """
+        return np.lib.stride_tricks.sliding_window_view(self.data, T + 1)[self.offsets]
+
+
+def signal_rows(signal, B: int, T: int) -> np.ndarray:
+    """A signal of :class:`BatchInputs` as a (B, T + 1) array (a view where it can be).
+
+    Parameters
+    ----------
+    signal : numpy.ndarray or Windows
+        The signal.
+    B, T : int
+        Runs and horizon.
+
+    Returns
+    -------
+    numpy.ndarray
+        (B, T + 1).
+    """
+    if isinstance(signal, Windows):
+        return signal.rows(T)
+    return np.broadcast_to(signal, (B, T + 1))
+
+
+@dataclass(frozen=True, eq=False)
 class BatchInputs:
     """The signals, initial states and bounds of B runs of T steps (what the driver reads).
 
@@ -31,9 +85,9 @@ class BatchInputs:
     ----------
     B, T : int
         Runs and horizon.
-    signals : dict of str to numpy.ndarray
+    signals : dict of str to numpy.ndarray or Windows
         ``ystar, v, Delta, g``, each (1, T + 1) (shared) or (B, T + 1), float64, any
-        non-negative strides.
+        non-negative strides, or :class:`Windows` of one array.
     initials : numpy.ndarray
         (1, NE) or (B, NE) initial states, C-contiguous.
     x0 : numpy.ndarray
@@ -106,7 +160,21 @@ def _common(lib, inputs: BatchInputs, params: layout.Params) -> None:
     params.ptr("x0", x0)
     params.int("x0_rs", NX if x0.shape[0] > 1 else 0)
     for name in SIGNALS:
-        arr, rs, ts = strided_rows(name, inputs.signals[name], (1, B), T + 1)
+        sig = inputs.signals[name]
+        if isinstance(sig, Windows):
+            if not isinstance(sig.data, np.ndarray) or sig.data.ndim != 1:
+                raise ShapeError(f"{name}.data", "a 1-D float64 array", type(sig.data).__name__)
+            data = c_array(f"{name}.data", sig.data, sig.data.shape)
+            off = c_array(f"{name}.offsets", sig.offsets, (B,), np.int64)
+            if B and (off.min() < 0 or off.max() + T + 1 > data.shape[0]):
+                raise ShapeError(f"{name}.offsets", f"windows of T + 1 = {T + 1} values inside data of length "
+                                 f"{data.shape[0]}", f"offsets in [{off.min()}, {off.max()}]")
+            params.ptr(name, data)
+            params.ptr(f"{name}_off", off)
+            params.int(f"{name}_rs", 0)
+            params.int(f"{name}_ts", 1)
+            continue
+        arr, rs, ts = strided_rows(name, sig, (1, B), T + 1)
         params.ptr(name, arr)
         params.int(f"{name}_rs", rs)
         params.int(f"{name}_ts", ts)

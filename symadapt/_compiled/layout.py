@@ -28,7 +28,8 @@ METRIC_OUTPUTS = ("max_abs_e", "tail_max_abs_e", "min_abs_b", "max_abs_u", "max_
                   "V_increases", "max_V_increase")
 INT_METRICS = ("n_active", "V_increases")
 #: pointer slots
-POINTERS = ("est0", "x0", "ystar", "v", "Delta", "g", "diverged", "ch", "ch_rs", "ch_ts",
+POINTERS = ("est0", "x0", "ystar", "v", "Delta", "g", "ystar_off", "v_off", "Delta_off", "g_off", "diverged", "ch",
+            "ch_rs", "ch_ts",
             *(f"m_{k}" for k in METRIC_OUTPUTS),
             "true_vec", "true_param", "sample_t", "s_y", "s_u", "s_est", "leaf_len", "leaf_comb")
 #: record channels before the state entries (the diagnostics of a step, y and u)

@@ -6,16 +6,16 @@ scenario s is a pure function of (seed, s, r, j), the SplitMix64 output
     z = mix64(key_s + (2^32 r + j + 1) * 0x9E3779B97F4A7C15),   u = (z >> 11) 2^-53,
 
 with key_s drawn once per scenario from ``SeedSequence([seed, s])`` (mix64 is SplitMix64's
-finalizer). Number 0 picks the PRBS start state, numbers 1..T+1 are delta_t / delta_max for
-t = 0..T. Every number of a task is computed at once with numpy (no generator object per
-run), and whatever the plant, law, executor, worker count or chunking, run r sees the same
-signals, so every law sees the same signals and results do not depend on how runs are
-split. (Campaigns before this stream used one ``SeedSequence([seed, s, r])`` generator per
-run: the same distributions, other draws.)
+finalizer). Number 0 picks the PRBS start state, numbers 1..T+1 are u_t = delta_t / delta_max
+for t = 0..T, and Delta_t = u_t (delta_max g_t). Every number of a task is computed at once
+with numpy (no generator object per run), and whatever the plant, law, executor, worker
+count or chunking, run r sees the same signals, so every law sees the same signals and
+results do not depend on how runs are split. (Campaigns before this stream used one
+``SeedSequence([seed, s, r])`` generator per run: the same distributions, other draws.)
 
-:func:`campaign_inputs` lays a task's signals out time-major, as the compiled loop reads
-them fastest; :func:`build_scenario` / :func:`build_scenarios` give the same numbers as
-:class:`~symadapt.Scenario` objects.
+:func:`campaign_inputs` gives a task's signals as the compiled loop reads them fastest
+(the PRBS as windows into one repeated period, Delta time-major); :func:`build_scenario`
+and :func:`build_scenarios` give the same numbers as :class:`~symadapt.Scenario` objects.
 """
 
 from __future__ import annotations
@@ -29,6 +29,7 @@ from .spec import ScenarioSpec
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _M1, _M2 = np.uint64(0xBF58476D1CE4E5B9), np.uint64(0x94D049BB133111EB)
 _S30, _S27, _S31, _S11 = np.uint64(30), np.uint64(27), np.uint64(31), np.uint64(11)
+_BLOCK = 32  # rows of numbers computed together
 
 
 @lru_cache(maxsize=64)
@@ -89,8 +90,8 @@ def stream_key(seed: int, scenario_index: int) -> int:
     return int(np.random.SeedSequence([seed, scenario_index]).generate_state(1, np.uint64)[0])
 
 
-def uniforms(key: int, runs: np.ndarray, count: int) -> np.ndarray:
-    """The first ``count`` numbers in [0, 1) of the streams of ``runs``, time-major.
+def uniforms(key: int, runs: np.ndarray, j0: int, j1: int, out: np.ndarray | None = None) -> np.ndarray:
+    """Numbers j0..j1-1 in [0, 1) of the streams of ``runs``, time-major.
 
     Parameters
     ----------
@@ -98,42 +99,58 @@ def uniforms(key: int, runs: np.ndarray, count: int) -> np.ndarray:
         :func:`stream_key` of the scenario.
     runs : numpy.ndarray
         The run numbers (non-negative, < 2^32).
-    count : int
-        How many numbers per run (< 2^32).
+    j0, j1 : int
+        The numbers wanted (0 <= j0 <= j1 < 2^32).
+    out : numpy.ndarray, optional
+        A (j1 - j0, len(runs)) float64 array to fill.
 
     Returns
     -------
     numpy.ndarray
-        (count, len(runs)) float64: entry [j, i] is number j of run ``runs[i]``.
+        (j1 - j0, len(runs)) float64: entry [j - j0, i] is number j of run ``runs[i]``.
     """
     runs = np.asarray(runs, dtype=np.uint64)
+    if out is None:
+        out = np.empty((j1 - j0, runs.shape[0]))
     with np.errstate(over="ignore"):
         base = (np.uint64(key) + _GOLDEN) + (runs << np.uint64(32)) * _GOLDEN  # the Weyl sequence at j = 0
-        z = np.arange(count, dtype=np.uint64)[:, None] * _GOLDEN + base[None, :]
-        z ^= z >> _S30
-        z *= _M1
-        z ^= z >> _S27
-        z *= _M2
-        z ^= z >> _S31
-    z >>= _S11
-    return z.astype(np.float64) * 2.0 ** -53
+        step = np.arange(j0, j1, dtype=np.uint64)[:, None] * _GOLDEN
+        for a in range(0, j1 - j0, _BLOCK):  # blocks of rows that stay in cache through the passes
+            z = step[a: a + _BLOCK] + base[None, :]
+            z ^= z >> _S30
+            z *= _M1
+            z ^= z >> _S27
+            z *= _M2
+            z ^= z >> _S31
+            z >>= _S11
+            np.multiply(z, 2.0 ** -53, out=out[a: a + _BLOCK], casting="unsafe")
+    return out
 
 
-def _random_signals(spec: ScenarioSpec, n: int, seed: int, scenario_index: int, runs: np.ndarray):
-    """v_t and delta_t of ``runs`` as (n, R) time-major arrays."""
-    u = uniforms(stream_key(seed, scenario_index), runs, n + 1)
+def _random_signals(spec: ScenarioSpec, n: int, seed: int, scenario_index: int, runs: np.ndarray, g: np.ndarray):
+    """The PRBS start of each run and Delta_t = delta_t g_t (n, R) time-major, delta_t = delta_max u_t."""
+    key = stream_key(seed, scenario_index)
     period = prbs_period(spec.prbs_bits)
     P = period.shape[0]
-    start = (u[0] * P).astype(np.int64)
-    ext = np.concatenate([period, np.tile(period, -(-n // P))])[: P + n] * spec.amplitude
-    v = ext[start[None, :] + np.arange(n)[:, None]]
-    delta = u[1:] * spec.delta_max
-    return v, delta
+    start = (uniforms(key, runs, 0, 1)[0] * P).astype(np.int64)
+    Delta = uniforms(key, runs, 1, n + 1)
+    Delta *= (spec.delta_max * g)[:, None]
+    return start, Delta
+
+
+@lru_cache(maxsize=64)
+def _prbs_windows(nbits: int, amplitude: float, n: int) -> np.ndarray:
+    """amplitude x the PRBS period repeated to P + n values: the run starting at s reads [s, s + n)."""
+    period = prbs_period(nbits)
+    P = period.shape[0]
+    ext = amplitude * np.concatenate([period, np.tile(period, -(-n // P))])[: P + n]
+    ext.setflags(write=False)
+    return ext
 
 
 def campaign_inputs(spec: ScenarioSpec, steps: int, seed: int, scenario_index: int, r0: int, r1: int, initial,
                     true_vector, N: int = 1):
-    """The inputs of runs r0..r1-1 for the compiled loop: time-major signals, shared rows.
+    """The inputs of runs r0..r1-1 for the compiled loop: windows of one PRBS, time-major Delta.
 
     Parameters
     ----------
@@ -155,16 +172,16 @@ def campaign_inputs(spec: ScenarioSpec, steps: int, seed: int, scenario_index: i
     Returns
     -------
     symadapt._compiled.BatchInputs
-        v and Delta as transposes of (T + 1, R) arrays (one contiguous row of runs per
-        t), ystar and g as one shared row.
+        v as windows into one repeated PRBS period, Delta the transpose of a (T + 1, R)
+        array (one contiguous row of runs per t), ystar and g one shared row.
     """
-    from .._compiled import BatchInputs
+    from .._compiled import BatchInputs, Windows
 
     n = steps + 1
-    v, delta = _random_signals(spec, n, seed, scenario_index, np.arange(r0, r1))
     g, ystar = _deterministic_signals(spec, n)
-    Delta = delta * g[:, None]
-    return BatchInputs(B=r1 - r0, T=steps, signals={"ystar": ystar[None, :], "v": v.T, "Delta": Delta.T,
+    start, Delta = _random_signals(spec, n, seed, scenario_index, np.arange(r0, r1), g)
+    v = Windows(_prbs_windows(spec.prbs_bits, spec.amplitude, n), start)
+    return BatchInputs(B=r1 - r0, T=steps, signals={"ystar": ystar[None, :], "v": v, "Delta": Delta.T,
                                                      "g": g[None, :]},
                        initials=np.ascontiguousarray(np.atleast_2d(initial), dtype=float), x0=np.zeros((1, N)),
                        true_vectors=np.ascontiguousarray(np.atleast_2d(true_vector), dtype=float))
@@ -174,7 +191,8 @@ def build_scenario(spec: ScenarioSpec, steps: int, seed: int, scenario_index: in
     """The signals of one run of a scenario (Section 5 construction).
 
     v_t is a PRBS of +-amplitude (the LFSR sequence from a seeded start), delta_t uniform on
-    [0, delta_max], g_t = |G sin(omega t)|, Delta_t = delta_t g_t.
+    [0, delta_max], g_t = |G sin(omega t)|, Delta_t = delta_t g_t (computed as u_t (delta_max
+    g_t) from the stream's u_t in [0, 1)).
 
     Parameters
     ----------
@@ -196,10 +214,8 @@ def build_scenario(spec: ScenarioSpec, steps: int, seed: int, scenario_index: in
     """
     from ..signals import Scenario
 
-    n = steps + 1
-    v, delta = _random_signals(spec, n, seed, scenario_index, np.array([run]))
-    g, ystar = _deterministic_signals(spec, n)
-    return Scenario(ystar=ystar, v=v[:, 0], Delta=delta[:, 0] * g, g=g, eps_bound=spec.amplitude,
+    b = build_scenarios(spec, steps, seed, scenario_index, run, run + 1)
+    return Scenario(ystar=b.ystar[0], v=b.v[0], Delta=b.Delta[0], g=b.g[0], eps_bound=spec.amplitude,
                     D_bound=spec.delta_max, name=f"{spec.name}-run{run}")
 
 
@@ -216,13 +232,17 @@ def build_scenarios(spec: ScenarioSpec, steps: int, seed: int, scenario_index: i
     Returns
     -------
     symadapt.ScenarioBatch
-        Row j equals ``build_scenario(spec, steps, seed, scenario_index, r0 + j)``.
+        Row j equals ``build_scenario(spec, steps, seed, scenario_index, r0 + j)``, and the
+        signals of :func:`campaign_inputs` for the same runs.
     """
     from ..signals import ScenarioBatch
 
     n = steps + 1
     B = r1 - r0
-    v, delta = _random_signals(spec, n, seed, scenario_index, np.arange(r0, r1))
     g, ystar = _deterministic_signals(spec, n)
-    return ScenarioBatch(ystar=np.broadcast_to(ystar, (B, n)), v=v.T, Delta=(delta * g[:, None]).T,
-                         g=np.broadcast_to(g, (B, n)), eps_bound=spec.amplitude, D_bound=spec.delta_max)
+    start, Delta = _random_signals(spec, n, seed, scenario_index, np.arange(r0, r1), g)
+    from .._compiled import Windows
+
+    v = Windows(_prbs_windows(spec.prbs_bits, spec.amplitude, n), start).rows(steps)
+    return ScenarioBatch(ystar=np.broadcast_to(ystar, (B, n)), v=v, Delta=Delta.T, g=np.broadcast_to(g, (B, n)),
+                         eps_bound=spec.amplitude, D_bound=spec.delta_max)
