@@ -81,9 +81,9 @@ def test_lane_kernel_is_casadi_bit_for_bit(basis, theta):
 def test_every_built_in_law_is_rewritten_not_called_per_lane(example):
     for name, law in _laws(example.plant).items():
         cl = closed_loop(example.plant, law)
-        src, rewritten = build.generate_source(cl.step_function, cl.init_function, law.d)
-        assert rewritten, name
-        assert "sa_step_lanes" in src and "if (res[" in src  # CasADi's own function is in the library too
+        src = build.generate_source(cl.step_function, cl.init_function, law.d)
+        assert src.rewritten, name
+        assert "sa_step_lanes" in src.loop and "if (res[" in src.loop  # CasADi's own function is in the library too
 
 
 def test_selects_keep_casadi_semantics_of_fmin_fmax_and_zeros(tmp_path):
@@ -132,10 +132,10 @@ def test_unknown_statement_falls_back_to_casadi_per_lane(example, monkeypatch, t
     monkeypatch.setenv("SYMADAPT_CACHE_DIR", str(tmp_path))
     monkeypatch.setattr(lanes, "lane_kernel", lambda *a: None)
     cl = closed_loop(example.plant, example.law)
-    src, rewritten = build.generate_source(cl.step_function, cl.init_function, 1)
-    assert not rewritten and "per lane through CasADi's scalar function" in src
+    src = build.generate_source(cl.step_function, cl.init_function, 1)
+    assert not src.rewritten and "per lane through CasADi's scalar function" in src.loop
     lib_path = tmp_path / "fallback.so"
-    build.compile_source(src, _compiled.toolchain(), lib_path)
+    build.compile_library(src, _compiled.toolchain(), lib_path)
     lib = _compiled.LaneLibrary(lib_path, width=build.LANES, n_estimate=4, n_x=1, d=1, toolchain=None)
     ins = _inputs(np.random.default_rng(1), 500, 4, 1, 1)
     fast = compiled(cl).eval_step(ins)

@@ -92,8 +92,7 @@ def _load(key: str, directory: str, step: cs.Function, init: cs.Function, d: int
     lib = Path(directory) / f"closed_loop_{key}.so"
     if not lib.exists():
         lib.parent.mkdir(parents=True, exist_ok=True)
-        source, vectorized = build.generate_source(step, init, d)
-        build.compile_source(source, tc, lib)
+        build.compile_library(build.generate_source(step, init, d), tc, lib)
     return LaneLibrary(lib, width=build.LANES, n_estimate=step.numel_in(0), n_x=step.numel_in(1), d=d, toolchain=tc)
 
 
@@ -151,22 +150,22 @@ def vectorization_report(step: cs.Function, init: cs.Function, d: int) -> dict:
     import tempfile
 
     tc = toolchain()
-    source, rewritten = build.generate_source(step, init, d)
-    lines = source.splitlines()
-    start = next(i for i, s in enumerate(lines) if s.startswith("static void sa_step_lanes")) + 1
+    sources = build.generate_source(step, init, d)
+    lines = sources.loop.splitlines()
+    start = next(i for i, s in enumerate(lines) if "void sa_step_lanes(" in s) + 1
     end = next(i for i in range(start, len(lines)) if lines[i] == "}") + 1
     with tempfile.TemporaryDirectory() as tmp:
-        c = Path(tmp, "lanes.c")
-        c.write_text(source)
-        proc = subprocess.run([tc.compiler, *tc.flags, "-fopt-info-vec-optimized", str(c), "-o",
-                               str(Path(tmp, "lanes.so")), "-lm"], capture_output=True, text=True)
+        c = Path(tmp, "loop.c")
+        c.write_text(sources.loop)
+        flags = [f for f in tc.flags if f != "-shared"]
+        proc = subprocess.run([tc.compiler, *flags, "-fopt-info-vec-optimized", "-c", str(c), "-o",
+                               str(Path(tmp, "loop.o"))], capture_output=True, text=True)
     if proc.returncode != 0:
-        raise CompilerUnavailable(f"compiling the lane library with {tc.compiler} failed:\n{proc.stderr[-2000:]}")
+        raise CompilerUnavailable(f"compiling the lane kernel with {tc.compiler} failed:\n{proc.stderr[-2000:]}")
     messages = [m for m in proc.stderr.splitlines() if "optimized:" in m]
     step_loop = None
     for m in messages:
         parts = m.split(":")
         if len(parts) > 2 and parts[1].isdigit() and start <= int(parts[1]) <= end and "loop vectorized" in m:
             step_loop = m.split("optimized:", 1)[1].strip()
-    return dict(rewritten=rewritten, isa=tc.isa, flags=tc.flags, step_loop=step_loop, messages=messages)
-
+    return dict(rewritten=sources.rewritten, isa=tc.isa, flags=tc.flags, step_loop=step_loop, messages=messages)

@@ -40,8 +40,8 @@ BASE_FLAGS = ("-O3", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-
 LANES = 32
 _HERE = Path(__file__).parent
 _DRIVER = _HERE / "driver.c"
-_SOURCES = (_DRIVER, _HERE / "lanes.py", _HERE / "layout.py", Path(__file__))
-_MARKER = "/* SA_LANE_KERNEL */"
+_HEADER = _HERE / "lanes.h"
+_SOURCES = (_DRIVER, _HEADER, _HERE / "lanes.py", _HERE / "layout.py", Path(__file__))
 
 
 def cpu_features() -> str:
@@ -209,8 +209,55 @@ def _io(fn: cs.Function, inputs: bool) -> list[tuple[str, int]]:
     return list(zip(names, sizes))
 
 
-def generate_source(step: cs.Function, init: cs.Function, d: int, width: int = LANES) -> tuple[str, bool]:
-    """The C of the lane driver for ``step`` and ``init``: CasADi's code, the lane kernel, the driver.
+@dataclass(frozen=True)
+class Sources:
+    """The two compilation units of a lane library.
+
+    Attributes
+    ----------
+    loop : str
+        CasADi's C of the step and init Functions, ``sa_step_lanes`` and ``sa_init_lane``.
+    driver : str
+        The driver (driver.c) for this shape: the same for every loop with the same lane
+        count, state length, number of past outputs and d (compiled once, cached).
+    rewritten : bool
+        The step runs as the rewritten lane kernel (False: CasADi's scalar function per lane).
+    """
+
+    loop: str
+    driver: str
+    rewritten: bool
+
+
+def _shape(width: int, NE: int, NX: int, d: int) -> str:
+    defs = [f"#define SA_W {width}", f"#define SA_NE {NE}", f"#define SA_NX {NX}", f"#define SA_D {d}",
+            f"#define SA_NV {d + 3}", f"#define SA_NP {d + 1}",
+            "#define SA_PW_NV(a) " + lanes.pairwise_expression([f"(a)[{k}]" for k in range(d + 3)]),
+            "#define SA_PW_NP(a) " + lanes.pairwise_expression([f"(a)[{k}]" for k in range(d + 1)])]
+    return "\n".join(defs) + "\n" + layout.defines()
+
+
+def driver_source(NE: int, NX: int, d: int, width: int = LANES) -> str:
+    """The driver unit of one shape: its definitions, lanes.h and driver.c.
+
+    Parameters
+    ----------
+    NE, NX, d : int
+        The state length, number of past outputs and number of basis functions.
+    width : int
+        The lane count.
+
+    Returns
+    -------
+    str
+        The C source.
+    """
+    return ("/* lane driver unit (symadapt/_compiled) */\n" + _shape(width, NE, NX, d) + _HEADER.read_text()
+            + _DRIVER.read_text())
+
+
+def generate_source(step: cs.Function, init: cs.Function, d: int, width: int = LANES) -> Sources:
+    """The C of a lane library for ``step`` and ``init``: CasADi's code and the lane kernel, the driver.
 
     Parameters
     ----------
@@ -224,9 +271,10 @@ def generate_source(step: cs.Function, init: cs.Function, d: int, width: int = L
 
     Returns
     -------
-    (str, bool)
-        The source, and whether the step runs as the rewritten lane kernel (False: CasADi's
-        scalar function is called per lane, see :func:`lanes.lane_kernel`).
+    Sources
+        The loop unit, the driver unit, and whether the step runs as the rewritten lane
+        kernel (False: CasADi's scalar function is called per lane, see
+        :func:`lanes.lane_kernel`).
     """
     with tempfile.TemporaryDirectory() as tmp:
         gen = cs.CodeGenerator("closed_loop.c", {"with_header": False, "casadi_real": "double",
@@ -237,52 +285,100 @@ def generate_source(step: cs.Function, init: cs.Function, d: int, width: int = L
         generated = Path(tmp, "closed_loop.c").read_text()
     ins, outs = _io(step, True), _io(step, False)
     kernel = lanes.lane_kernel(generated, step.name(), ins, outs)
-    vectorized = kernel is not None
+    rewritten = kernel is not None
     if kernel is None:
         kernel = lanes.scalar_lane_kernel(step.name(), ins, outs)
     sizes = dict(ins)
-    defs = [f"#define SA_W {width}", f"#define SA_NE {sizes['estimate']}", f"#define SA_NX {sizes['x']}",
-            f"#define SA_D {d}", f"#define SA_NV {d + 3}", f"#define SA_NP {d + 1}",
-            f"#define SA_STEP_IW {step.sz_iw()}", f"#define SA_STEP_W {step.sz_w()}",
+    NE, NX = sizes["estimate"], sizes["x"]
+    work = [f"#define SA_STEP_IW {step.sz_iw()}", f"#define SA_STEP_W {step.sz_w()}",
             f"#define SA_INIT_ARG {init.sz_arg()}", f"#define SA_INIT_RES {init.sz_res()}",
-            f"#define SA_INIT_IW {init.sz_iw()}", f"#define SA_INIT_W {init.sz_w()}",
-            "#define SA_PW_NV(a) " + lanes.pairwise_expression([f"(a)[{k}]" for k in range(d + 3)]),
-            "#define SA_PW_NP(a) " + lanes.pairwise_expression([f"(a)[{k}]" for k in range(d + 1)])]
-    driver = _DRIVER.read_text().replace(_MARKER, kernel)
-    return (generated + "\n/* ---- lane driver (symadapt/_compiled) ---- */\n" + "\n".join(defs) + "\n"
-            + layout.defines() + driver), vectorized
+            f"#define SA_INIT_IW {init.sz_iw()}", f"#define SA_INIT_W {init.sz_w()}"]
+    loop = (generated + "\n/* ---- the step over the lanes (symadapt/_compiled) ---- */\n" + _shape(width, NE, NX, d)
+            + "\n".join(work) + "\n" + _HEADER.read_text() + kernel + "\n"
+            + lanes.init_wrapper(init.name(), init.name_in(), init.name_out()))
+    return Sources(loop=loop, driver=driver_source(NE, NX, d, width), rewritten=rewritten)
 
 
-def compile_source(source: str, tc: Toolchain, target: Path, *, extra_flags=()) -> None:
-    """Compile ``source`` to the shared library ``target`` (written atomically).
+def _compile(tc: Toolchain, source: str, obj: Path, extra=()) -> None:
+    """Compile ``source`` to the object file ``obj`` (written atomically)."""
+    fd, tmp_c = tempfile.mkstemp(suffix=".c", dir=obj.parent)
+    with os.fdopen(fd, "w") as fh:
+        fh.write(source)
+    tmp_o = tmp_c[:-2] + ".o.tmp"
+    try:
+        flags = [f for f in tc.flags if f != "-shared"]
+        proc = _run([tc.compiler, *flags, *extra, "-c", tmp_c, "-o", tmp_o])
+        if proc.returncode != 0:
+            raise CompilerUnavailable(
+                f"compiling the closed-loop step with {tc.compiler} failed:\n{proc.stderr[-2000:]}")
+        os.replace(tmp_o, obj)
+    finally:
+        for leftover in (tmp_c, tmp_o):
+            if os.path.exists(leftover):
+                os.unlink(leftover)
+
+
+def driver_object(tc: Toolchain, driver: str, directory: Path) -> Path:
+    """The compiled driver unit of one shape, from the cache or compiled now.
 
     Parameters
     ----------
-    source : str
-        The C source.
     tc : Toolchain
         The compiler and flags.
-    target : pathlib.Path
-        The library to create (its directory must exist).
-    extra_flags : tuple of str
-        Flags added after the toolchain's.
+    driver : str
+        :attr:`Sources.driver`.
+    directory : pathlib.Path
+        The cache directory.
+
+    Returns
+    -------
+    pathlib.Path
+        ``lanes_driver_<key>.o`` in ``directory``.
 
     Raises
     ------
     CompilerUnavailable
-        The compiler fails (the message ends with its error output).
+        The compiler fails.
     """
-    fd, tmp_c = tempfile.mkstemp(suffix=".c", dir=target.parent)
-    with os.fdopen(fd, "w") as fh:
-        fh.write(source)
-    tmp_so = tmp_c[:-2] + ".tmp"
-    try:
-        proc = _run([tc.compiler, *tc.flags, *extra_flags, tmp_c, "-o", tmp_so, "-lm"])
+    h = hashlib.sha256("\0".join([driver, tc.compiler, tc.identity, " ".join(tc.flags), cpu_features(),
+                                   sys.platform, platform.machine()]).encode()).hexdigest()[:24]
+    obj = directory / f"lanes_driver_{h}.o"
+    if not obj.exists():
+        _compile(tc, driver, obj)
+    return obj
+
+
+def compile_library(sources: Sources, tc: Toolchain, target: Path, *, extra_flags=()) -> None:
+    """Compile the loop unit, link it with the (cached) driver unit into ``target`` (atomically).
+
+    Parameters
+    ----------
+    sources : Sources
+        The two units.
+    tc : Toolchain
+        The compiler and flags.
+    target : pathlib.Path
+        The shared library to create (its directory must exist; the driver object is cached
+        there).
+    extra_flags : tuple of str
+        Flags added after the toolchain's (both units; the driver is then not cached).
+
+    Raises
+    ------
+    CompilerUnavailable
+        The compiler or the linker fails (the message ends with its error output).
+    """
+    with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
+        if extra_flags:
+            driver = Path(tmp, "driver.o")
+            _compile(tc, sources.driver, driver, extra_flags)
+        else:
+            driver = driver_object(tc, sources.driver, target.parent)
+        loop = Path(tmp, "loop.o")
+        _compile(tc, sources.loop, loop, extra_flags)
+        tmp_so = Path(tmp, "lib.so")
+        proc = _run([tc.compiler, "-shared", "-fPIC", *tc.vector_flags, str(loop), str(driver), "-o", str(tmp_so),
+                     "-lm"])
         if proc.returncode != 0:
-            raise CompilerUnavailable(
-                f"compiling the closed-loop step with {tc.compiler} failed:\n{proc.stderr[-2000:]}")
+            raise CompilerUnavailable(f"linking the lane library with {tc.compiler} failed:\n{proc.stderr[-2000:]}")
         os.replace(tmp_so, target)  # atomic: concurrent builders never see a partial file
-    finally:
-        for leftover in (tmp_c, tmp_so):
-            if os.path.exists(leftover):
-                os.unlink(leftover)

@@ -177,8 +177,8 @@ def lane_kernel(source: str, name: str, inputs: list[tuple[str, int]], outputs: 
         return None
     lines = "\n".join("    " + s for s in stmts)
     return ("/* closed_loop_step over SA_W lanes: CasADi's statements, one lane per iteration */\n"
-            "static void sa_step_lanes(const sa_state* SA_RESTRICT s, const sa_signals* SA_RESTRICT sig,\n"
-            "                          sa_state* SA_RESTRICT n, sa_diag* SA_RESTRICT o) {\n"
+            "SA_HIDDEN void sa_step_lanes(const sa_state* SA_RESTRICT s, const sa_signals* SA_RESTRICT sig,\n"
+            "                             sa_state* SA_RESTRICT n, sa_diag* SA_RESTRICT o) {\n"
             "  sa_int l;\n"
             "  for (l = 0; l < SA_W; ++l) {\n"
             f"{lines}\n"
@@ -211,8 +211,8 @@ def scalar_lane_kernel(name: str, inputs: list[tuple[str, int]], outputs: list[t
         store.append(f"    for (j = 0; j < {size}; ++j) {OUTPUT_ARRAYS[nm]}[j*SA_W+l] = out{i}[j];")
         ress.append(f"res[{i}] = out{i};")
     return ("/* closed_loop_step per lane through CasADi's scalar function (a body this driver does not rewrite) */\n"
-            "static void sa_step_lanes(const sa_state* SA_RESTRICT s, const sa_signals* SA_RESTRICT sig,\n"
-            "                          sa_state* SA_RESTRICT n, sa_diag* SA_RESTRICT o) {\n"
+            "SA_HIDDEN void sa_step_lanes(const sa_state* SA_RESTRICT s, const sa_signals* SA_RESTRICT sig,\n"
+            "                             sa_state* SA_RESTRICT n, sa_diag* SA_RESTRICT o) {\n"
             "  sa_int l, j;\n"
             f"  const casadi_real* arg[{max(len(inputs), 1) + 8}];\n"
             f"  casadi_real* res[{max(len(outputs), 1) + 8}];\n"
@@ -226,6 +226,39 @@ def scalar_lane_kernel(name: str, inputs: list[tuple[str, int]], outputs: list[t
             f"    {name}(arg, res, iw, w, 0);\n"
             + "\n".join(store) + "\n"
             "  }\n"
+            "}\n")
+
+
+def init_wrapper(name: str, inputs: list[str], outputs: list[str]) -> str:
+    """``sa_init_lane``: CasADi's scalar ``closed_loop_init`` for one run, inputs and outputs by name.
+
+    Parameters
+    ----------
+    name : str
+        The init Function's name.
+    inputs, outputs : list of str
+        Its input and output names (a permutation of estimate, x, ystar, g and of u,
+        singular, gamma, f0, D0, active).
+
+    Returns
+    -------
+    str
+        The C function (the work sizes ``SA_INIT_*`` are defined by the generator).
+    """
+    args = {"estimate": "estimate", "x": "x", "ystar": "ystar", "g": "g"}
+    slot = {k: i for i, k in enumerate(("u", "singular", "gamma", "f0", "D0", "active"))}
+    arg = " ".join(f"arg[{i}] = {args[k]};" for i, k in enumerate(inputs))
+    res = " ".join(f"res[{i}] = out + {slot[k]};" for i, k in enumerate(outputs))
+    return ("/* t = 0 of one run through CasADi's closed_loop_init: out = u, singular, gamma, f0, D0, active */\n"
+            "SA_HIDDEN void sa_init_lane(const casadi_real* estimate, const casadi_real* x, const casadi_real* ystar,\n"
+            "                            const casadi_real* g, casadi_real* out) {\n"
+            "  const casadi_real* arg[SA_INIT_ARG + 1];\n"
+            "  casadi_real* res[SA_INIT_RES + 1];\n"
+            "  casadi_int iw[SA_INIT_IW + 1];\n"
+            "  casadi_real w[SA_INIT_W + 1];\n"
+            f"  {arg}\n"
+            f"  {res}\n"
+            f"  {name}(arg, res, iw, w, 0);\n"
             "}\n")
 
 
