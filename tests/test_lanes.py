@@ -69,13 +69,14 @@ def test_lane_kernel_is_casadi_bit_for_bit(basis, theta):
         lib = compiled(cl)
         n = 3001  # not a multiple of the lane count: the last group is partial
         ins = _inputs(rng, n, cl.n_estimate, cl.N, law.d)
-        outs = lib.eval_step(ins)
         ref = cl.step_function.map(n)(*[np.asarray(a).reshape(n, -1).T for a in ins])
-        for k, (r, o) in enumerate(zip(ref, outs)):
-            r = np.array(r).T
-            assert np.array_equal(r, o, equal_nan=True), (name, cl.step_function.name_out(k))
-            num = ~np.isnan(r)  # a NaN is a NaN (its sign bit is not part of the value)
-            assert np.array_equal(np.signbit(r[num]), np.signbit(o[num])), (name, "signs of zeros", k)
+        for width in lib.widths:
+            outs = lib.eval_step(ins, width=width)
+            for k, (r, o) in enumerate(zip(ref, outs)):
+                r = np.array(r).T
+                assert np.array_equal(r, o, equal_nan=True), (name, width, cl.step_function.name_out(k))
+                num = ~np.isnan(r)  # a NaN is a NaN (its sign bit is not part of the value)
+                assert np.array_equal(np.signbit(r[num]), np.signbit(o[num])), (name, width, "signs of zeros", k)
 
 
 def test_every_built_in_law_is_rewritten_not_called_per_lane(example):
@@ -136,7 +137,7 @@ def test_unknown_statement_falls_back_to_casadi_per_lane(example, monkeypatch, t
     assert not src.rewritten and "per lane through CasADi's scalar function" in src.loop
     lib_path = tmp_path / "fallback.so"
     build.compile_library(src, _compiled.toolchain(), lib_path)
-    lib = _compiled.LaneLibrary(lib_path, width=build.LANES, n_estimate=4, n_x=1, d=1, toolchain=None)
+    lib = _compiled.LaneLibrary(lib_path, widths=build.WIDTHS, n_estimate=4, n_x=1, d=1, toolchain=None)
     ins = _inputs(np.random.default_rng(1), 500, 4, 1, 1)
     fast = compiled(cl).eval_step(ins)
     slow = lib.eval_step(ins)

@@ -93,7 +93,8 @@ def _load(key: str, directory: str, step: cs.Function, init: cs.Function, d: int
     if not lib.exists():
         lib.parent.mkdir(parents=True, exist_ok=True)
         build.compile_library(build.generate_source(step, init, d), tc, lib)
-    return LaneLibrary(lib, width=build.LANES, n_estimate=step.numel_in(0), n_x=step.numel_in(1), d=d, toolchain=tc)
+    return LaneLibrary(lib, widths=build.WIDTHS, n_estimate=step.numel_in(0), n_x=step.numel_in(1), d=d,
+                       toolchain=tc)
 
 
 def compiled_loop(step: cs.Function, init: cs.Function, d: int) -> LaneLibrary:

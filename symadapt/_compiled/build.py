@@ -38,10 +38,14 @@ BASE_FLAGS = ("-O3", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-
               "-fno-semantic-interposition")
 #: runs per lane group (independent runs the vectorized step advances together)
 LANES = 32
+#: the lane widths of a library: full groups of LANES runs, and narrower groups for the
+#: runs left over (a single run is not computed 32 times)
+WIDTHS = (LANES, 8, 1)
 _HERE = Path(__file__).parent
 _DRIVER = _HERE / "driver.c"
 _HEADER = _HERE / "lanes.h"
-_SOURCES = (_DRIVER, _HEADER, _HERE / "lanes.py", _HERE / "layout.py", Path(__file__))
+_WIDTH_HEADER = _HERE / "lanes_w.h"
+_SOURCES = (_DRIVER, _HEADER, _WIDTH_HEADER, _HERE / "lanes.py", _HERE / "layout.py", Path(__file__))
 
 
 def cpu_features() -> str:
@@ -174,7 +178,7 @@ def toolchain(compiler: str, cache: str) -> Toolchain:
     return tc
 
 
-def library_key(step: cs.Function, init: cs.Function, d: int, tc: Toolchain, width: int = LANES) -> str:
+def library_key(step: cs.Function, init: cs.Function, d: int, tc: Toolchain, widths=WIDTHS) -> str:
     """The cache key of the library of ``step`` and ``init`` built by ``tc`` (no C generated).
 
     Parameters
@@ -185,8 +189,8 @@ def library_key(step: cs.Function, init: cs.Function, d: int, tc: Toolchain, wid
         The number of basis functions.
     tc : Toolchain
         The compiler and flags.
-    width : int
-        The lane count.
+    widths : tuple of int
+        The lane widths.
 
     Returns
     -------
@@ -194,7 +198,7 @@ def library_key(step: cs.Function, init: cs.Function, d: int, tc: Toolchain, wid
         24 hex digits.
     """
     h = hashlib.sha256()
-    for part in (step.serialize(), init.serialize(), *(p.read_text() for p in _SOURCES), str(d), str(width),
+    for part in (step.serialize(), init.serialize(), *(p.read_text() for p in _SOURCES), str(d), str(widths),
                  tc.compiler, tc.identity, " ".join(tc.flags), cpu_features(), cs.__version__, sys.platform,
                  platform.machine()):
         h.update(part.encode())
@@ -211,26 +215,27 @@ def _io(fn: cs.Function, inputs: bool) -> list[tuple[str, int]]:
 
 @dataclass(frozen=True)
 class Sources:
-    """The two compilation units of a lane library.
+    """The compilation units of a lane library.
 
     Attributes
     ----------
     loop : str
-        CasADi's C of the step and init Functions, ``sa_step_lanes`` and ``sa_init_lane``.
-    driver : str
-        The driver (driver.c) for this shape: the same for every loop with the same lane
-        count, state length, number of past outputs and d (compiled once, cached).
+        CasADi's C of the step and init Functions, ``sa_step_lanes`` for every lane width
+        and ``sa_init_lane``.
+    drivers : dict of int to str
+        The driver (driver.c) for this shape, per lane width: the same for every loop with
+        the same state length, number of past outputs and d (compiled once, cached).
     rewritten : bool
         The step runs as the rewritten lane kernel (False: CasADi's scalar function per lane).
     """
 
     loop: str
-    driver: str
+    drivers: dict
     rewritten: bool
 
 
-def _shape(width: int, NE: int, NX: int, d: int) -> str:
-    defs = [f"#define SA_W {width}", f"#define SA_NE {NE}", f"#define SA_NX {NX}", f"#define SA_D {d}",
+def _shape(NE: int, NX: int, d: int) -> str:
+    defs = [f"#define SA_NE {NE}", f"#define SA_NX {NX}", f"#define SA_D {d}",
             f"#define SA_NV {d + 3}", f"#define SA_NP {d + 1}",
             "#define SA_PW_NV(a) " + lanes.pairwise_expression([f"(a)[{k}]" for k in range(d + 3)]),
             "#define SA_PW_NP(a) " + lanes.pairwise_expression([f"(a)[{k}]" for k in range(d + 1)])]
@@ -238,7 +243,7 @@ def _shape(width: int, NE: int, NX: int, d: int) -> str:
 
 
 def driver_source(NE: int, NX: int, d: int, width: int = LANES) -> str:
-    """The driver unit of one shape: its definitions, lanes.h and driver.c.
+    """The driver unit of one shape and lane width: its definitions, lanes.h, lanes_w.h, driver.c.
 
     Parameters
     ----------
@@ -252,12 +257,12 @@ def driver_source(NE: int, NX: int, d: int, width: int = LANES) -> str:
     str
         The C source.
     """
-    return ("/* lane driver unit (symadapt/_compiled) */\n" + _shape(width, NE, NX, d) + _HEADER.read_text()
-            + _DRIVER.read_text())
+    return (f"/* lane driver unit (symadapt/_compiled), {width} lanes */\n#define SA_W {width}\n"
+            + _shape(NE, NX, d) + _HEADER.read_text() + _WIDTH_HEADER.read_text() + _DRIVER.read_text())
 
 
-def generate_source(step: cs.Function, init: cs.Function, d: int, width: int = LANES) -> Sources:
-    """The C of a lane library for ``step`` and ``init``: CasADi's code and the lane kernel, the driver.
+def generate_source(step: cs.Function, init: cs.Function, d: int, widths=WIDTHS) -> Sources:
+    """The C of a lane library for ``step`` and ``init``: CasADi's code and the lane kernels, the drivers.
 
     Parameters
     ----------
@@ -266,13 +271,13 @@ def generate_source(step: cs.Function, init: cs.Function, d: int, width: int = L
         and ``closed_loop_init``.
     d : int
         The number of basis functions (the estimate starts with [theta_1..theta_d, b, D, eps]).
-    width : int
-        The lane count ``SA_W``.
+    widths : tuple of int
+        The lane widths (each a multiple of 8, or smaller than 8).
 
     Returns
     -------
     Sources
-        The loop unit, the driver unit, and whether the step runs as the rewritten lane
+        The loop unit, the driver units, and whether the step runs as the rewritten lane
         kernel (False: CasADi's scalar function is called per lane, see
         :func:`lanes.lane_kernel`).
     """
@@ -293,10 +298,13 @@ def generate_source(step: cs.Function, init: cs.Function, d: int, width: int = L
     work = [f"#define SA_STEP_IW {step.sz_iw()}", f"#define SA_STEP_W {step.sz_w()}",
             f"#define SA_INIT_ARG {init.sz_arg()}", f"#define SA_INIT_RES {init.sz_res()}",
             f"#define SA_INIT_IW {init.sz_iw()}", f"#define SA_INIT_W {init.sz_w()}"]
-    loop = (generated + "\n/* ---- the step over the lanes (symadapt/_compiled) ---- */\n" + _shape(width, NE, NX, d)
-            + "\n".join(work) + "\n" + _HEADER.read_text() + kernel + "\n"
-            + lanes.init_wrapper(init.name(), init.name_in(), init.name_out()))
-    return Sources(loop=loop, driver=driver_source(NE, NX, d, width), rewritten=rewritten)
+    parts = [generated, "\n/* ---- the step over the lanes (symadapt/_compiled) ---- */\n", _shape(NE, NX, d),
+             "\n".join(work), "\n", _HEADER.read_text()]
+    for w in widths:
+        parts += [f"#undef SA_W\n#define SA_W {w}\n", _WIDTH_HEADER.read_text(), kernel, "\n"]
+    parts.append(lanes.init_wrapper(init.name(), init.name_in(), init.name_out()))
+    return Sources(loop="".join(parts), drivers={w: driver_source(NE, NX, d, w) for w in widths},
+                   rewritten=rewritten)
 
 
 def _compile(tc: Toolchain, source: str, obj: Path, extra=()) -> None:
@@ -349,19 +357,19 @@ def driver_object(tc: Toolchain, driver: str, directory: Path) -> Path:
 
 
 def compile_library(sources: Sources, tc: Toolchain, target: Path, *, extra_flags=()) -> None:
-    """Compile the loop unit, link it with the (cached) driver unit into ``target`` (atomically).
+    """Compile the loop unit, link it with the (cached) driver units into ``target`` (atomically).
 
     Parameters
     ----------
     sources : Sources
-        The two units.
+        The units.
     tc : Toolchain
         The compiler and flags.
     target : pathlib.Path
-        The shared library to create (its directory must exist; the driver object is cached
-        there).
+        The shared library to create (its directory must exist; the driver objects are
+        cached there).
     extra_flags : tuple of str
-        Flags added after the toolchain's (both units; the driver is then not cached).
+        Flags added after the toolchain's (every unit; the drivers are then not cached).
 
     Raises
     ------
@@ -369,16 +377,18 @@ def compile_library(sources: Sources, tc: Toolchain, target: Path, *, extra_flag
         The compiler or the linker fails (the message ends with its error output).
     """
     with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
-        if extra_flags:
-            driver = Path(tmp, "driver.o")
-            _compile(tc, sources.driver, driver, extra_flags)
-        else:
-            driver = driver_object(tc, sources.driver, target.parent)
+        drivers = []
+        for w, text in sources.drivers.items():
+            if extra_flags:
+                drivers.append(Path(tmp, f"driver_{w}.o"))
+                _compile(tc, text, drivers[-1], extra_flags)
+            else:
+                drivers.append(driver_object(tc, text, target.parent))
         loop = Path(tmp, "loop.o")
         _compile(tc, sources.loop, loop, extra_flags)
         tmp_so = Path(tmp, "lib.so")
-        proc = _run([tc.compiler, "-shared", "-fPIC", *tc.vector_flags, str(loop), str(driver), "-o", str(tmp_so),
-                     "-lm"])
+        proc = _run([tc.compiler, "-shared", "-fPIC", *tc.vector_flags, str(loop), *map(str, drivers), "-o",
+                     str(tmp_so), "-lm"])
         if proc.returncode != 0:
             raise CompilerUnavailable(f"linking the lane library with {tc.compiler} failed:\n{proc.stderr[-2000:]}")
         os.replace(tmp_so, target)  # atomic: concurrent builders never see a partial file

@@ -149,7 +149,6 @@ def _common(lib, inputs: BatchInputs, params: layout.Params) -> None:
     params.int("T", T)
     params.int("NE", NE)
     params.int("NX", NX)
-    params.int("W", lib.width)
     init = c_array("initials", inputs.initials, (inputs.initials.shape[0], NE))
     x0 = c_array("x0", inputs.x0, (inputs.x0.shape[0], NX))
     for name, arr in (("initials", init), ("x0", x0)):

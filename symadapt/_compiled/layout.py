@@ -17,7 +17,7 @@ import ctypes
 import numpy as np
 
 #: integer slots
-INTS = ("T", "NE", "NX", "W", "mode", "est0_rs", "x0_rs",
+INTS = ("T", "NE", "NX", "mode", "est0_rs", "x0_rs",
         "ystar_rs", "v_rs", "Delta_rs", "g_rs", "ystar_ts", "v_ts", "Delta_ts", "g_ts",
         "k0", "n_samples", "true_rs", "has_true", "n_leaves")
 #: real slots
