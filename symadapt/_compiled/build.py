@@ -2,7 +2,9 @@
 
 The flags are probed once per compiler and CPU (and remembered in the cache directory):
 ``-march=native`` when the compiler accepts it (the vector instructions of the running CPU:
-AVX-512, AVX2, ...), else explicit ``-mavx2`` when the CPU has AVX2, else portable C. Every
+AVX-512, AVX2, ...; with AVX-512 also ``-mprefer-vector-width=512``, which compilers do not
+choose by themselves on these CPUs), else explicit ``-mavx2`` when the CPU has AVX2, else
+portable C. Every
 build has ``-ffp-contract=off`` (no fused multiply-add: the compiled step rounds exactly as
 CasADi's evaluation of the graph, on every machine) and ``-fno-fast-math``;
 ``-fno-math-errno`` and ``-fno-semantic-interposition`` only drop errno writes and symbol
@@ -36,8 +38,9 @@ from . import lanes, layout
 #: flags of every build (the vector flags of :class:`Toolchain` are added)
 BASE_FLAGS = ("-O3", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-fast-math", "-fno-math-errno",
               "-fno-semantic-interposition")
-#: runs per lane group (independent runs the vectorized step advances together)
-LANES = 32
+#: runs per lane group (independent runs the vectorized step advances together): two
+#: AVX-512 vectors of doubles
+LANES = 16
 #: the lane widths of a library: full groups of LANES runs, and narrower groups for the
 #: runs left over (a single run is not computed 32 times)
 WIDTHS = (LANES, 8, 1)
@@ -77,7 +80,8 @@ class Toolchain:
     identity : str
         The first line of ``compiler --version``.
     vector_flags : tuple of str
-        ``("-march=native",)``, ``("-mavx2",)`` or ``()`` (portable C).
+        ``("-march=native",)`` (with ``-mprefer-vector-width=512`` on AVX-512 CPUs),
+        ``("-mavx2",)`` or ``()`` (portable C).
     isa : str
         What the flags enable: ``"avx512"``, ``"avx2"``, ``"sse2"`` or ``"portable"``.
     family : str
@@ -129,8 +133,12 @@ def _probe(compiler: str) -> Toolchain:
         candidates.append(("-mavx2",))
     for flags in candidates:
         macros = _macros(compiler, flags)
-        if macros is not None:
-            return Toolchain(compiler, identity, flags, _isa_of(macros), _family(macros))
+        if macros is None:
+            continue
+        isa = _isa_of(macros)
+        if isa == "avx512" and _macros(compiler, (*flags, "-mprefer-vector-width=512")) is not None:
+            flags = (*flags, "-mprefer-vector-width=512")  # compilers default to 256-bit vectors on these CPUs
+        return Toolchain(compiler, identity, flags, isa, _family(macros))
     macros = _macros(compiler, ())
     return Toolchain(compiler, identity, (), _isa_of(macros or ""), _family(macros))
 
