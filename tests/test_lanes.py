@@ -227,3 +227,41 @@ def test_gcc_vectorizes_the_lane_loop(example):
     assert report["rewritten"]
     if report["isa"] in ("avx2", "avx512", "sse2"):
         assert report["step_loop"] is not None and "vectorized" in report["step_loop"], report["messages"][:20]
+
+
+def _run_library(lib, ex, scenarios, B, T):
+    from symadapt._compiled import execute, jobs
+
+    inputs = jobs.BatchInputs(B=B, T=T, signals={k: getattr(scenarios, k) for k in jobs.SIGNALS},
+                              initials=np.ascontiguousarray(np.atleast_2d(ex.initial)), x0=np.zeros((1, 1)),
+                              true_vectors=np.ascontiguousarray(np.stack(
+                                  [ex.plant.true_extended(e, D) for e, D in zip(scenarios.eps_bound,
+                                                                               scenarios.D_bound)])))
+    full = execute.empty_outputs(B, T, 4)
+    lib.run(jobs.record_params(lib, inputs, execute.record_channels(full, {}, B, T, 4, 1), full["diverged"]), 0, B)
+    m = jobs.empty_metrics(B, 4, True, 3)
+    lib.run(jobs.metrics_params(lib, inputs, jobs.MetricsRequest(sample_times=(0, 5, T)), np.array([-0.5, 4.0]), m),
+            0, B)
+    return full, m
+
+
+@pytest.mark.parametrize("flags", [("-mavx2",), ()], ids=["avx2", "portable"])
+def test_every_instruction_set_gives_the_same_bits(flags, tmp_path):
+    """The AVX2 and the portable builds (other transposes, other vectors) record the same bits."""
+    tc = _compiled.toolchain()
+    if flags and " avx2 " not in f" {build.cpu_features()} ":
+        pytest.skip("the CPU has no AVX2")
+    other = build.Toolchain(tc.compiler, tc.identity, flags, "avx2" if flags else "portable", tc.family)
+    ex = sa.paper_example(steps=150)
+    cl = closed_loop(ex.plant, ex.law)
+    B, T = 37, 150  # 2 groups of 16 lanes, then 5 runs on 8 lanes
+    scenarios = sa.paper_scenarios(range(B), steps=T)
+    path = tmp_path / "other.so"
+    build.compile_library(build.generate_source(cl.step_function, cl.init_function, 1), other, path)
+    lib = _compiled.LaneLibrary(path, widths=build.WIDTHS, n_estimate=4, n_x=1, d=1, toolchain=other)
+    full, m = _run_library(lib, ex, scenarios, B, T)
+    ref_full, ref_m = _run_library(compiled(cl), ex, scenarios, B, T)
+    for k in full:
+        assert np.array_equal(full[k], ref_full[k], equal_nan=True), k
+    for k in m:
+        assert (m[k] is None and ref_m[k] is None) or np.array_equal(m[k], ref_m[k], equal_nan=True), k
