@@ -146,6 +146,9 @@ def main(argv=None) -> int:
 
     lim = limits.measure()
     counts = limits.step_counts(cl)
+    vec = None
+    if sa._compiled.toolchain().family == "gcc":
+        vec = sa._compiled.vectorization_report(cl.step_function, cl.init_function, law.d)
     rec_bytes = 8 * (len(sa.results.TRAJECTORY) + cl.n_estimate)
     divider_ns = counts["divisions"] * lim["div_ns"]
     bandwidth_ns = rec_bytes / lim["nt_store_gbs"] + 32 / lim["read_gbs"]
@@ -168,6 +171,9 @@ def main(argv=None) -> int:
     print(f"reference: one step = {counts['flops']} flops with {counts['divisions']} divisions; a division "
           f"{lim['div_ns']:.3f} ns -> divider limit {divider_ns:.2f} ns/step/core "
           f"({1e9 / divider_ns:.2e} steps/s/core)")
+    if vec is not None:
+        print(f"gcc -fopt-info-vec on the lane kernel: {vec['step_loop'] or 'NOT vectorized'} "
+              f"(rewritten statements: {vec['rewritten']})")
     print(f"reference: full record {rec_bytes} B/step + 32 B/step of signals; stores {lim['store_gbs']:.1f} GB/s, "
           f"non-temporal {lim['nt_store_gbs']:.1f} GB/s, reads {lim['read_gbs']:.1f} GB/s per core -> bandwidth "
           f"limit {bandwidth_ns:.2f} ns/step/core ({bandwidth_rfo_ns:.2f} with ordinary stores)")
@@ -192,6 +198,7 @@ def main(argv=None) -> int:
         w.writerows(rows)
     doc = dict(rows=rows, limits=dict(lim, **counts, divider_ns=divider_ns, bandwidth_ns=bandwidth_ns,
                                       bandwidth_rfo_ns=bandwidth_rfo_ns, record_bytes=rec_bytes),
+               vectorization=None if vec is None else vec["step_loop"],
                targets=[dict(target=n, met=bool(ok), value=v) for n, ok, v in targets], load=load)
     (OUT / "batch.json").write_text(json.dumps(doc, indent=1))
     _plot(rows, divider_ns, bandwidth_ns, OUT / "batch.png")

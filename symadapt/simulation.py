@@ -390,9 +390,14 @@ def _request(names, T, tail, V_rtol, V_atol, samples):
 
 
 def _true_vectors(plant, eps_bound, D_bound):
+    """(S, d + 3) true [theta, b, D, eps] per scenario (the layout of Plant.true_extended)."""
     if eps_bound is None or D_bound is None:
         return None
-    return np.ascontiguousarray(np.stack([plant.true_extended(e, D) for e, D in zip(eps_bound, D_bound)]))
+    d = plant.d
+    out = np.tile(plant.true_extended(0.0, 0.0), (len(eps_bound), 1))
+    out[:, d + 1] = D_bound
+    out[:, d + 2] = eps_bound
+    return out
 
 
 def _library(cl, backend):
