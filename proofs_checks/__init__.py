@@ -21,6 +21,7 @@ from __future__ import annotations
 import os
 import sys
 import time
+from functools import lru_cache
 from typing import Callable, Iterable
 
 import symadapt as sa
@@ -47,11 +48,18 @@ def _parse_variants(variants) -> tuple[Variant, ...]:
 _EXTRA_BASES = (("linear", 2, Expect.HOLD), ("polynomial", 3, Expect.REFUTE))
 
 
+@lru_cache(maxsize=None)
+def _law(d: int, variant: Variant) -> sa.AdaptiveLaw:
+    """The law checked for (d, variant), one per process: the checks of one law share the
+    Functions and translations it caches (laws are immutable)."""
+    return sa.AdaptiveLaw(d, variant=variant)
+
+
 def _check(job: tuple) -> Result:
     """One check of :func:`run_all`, described by picklable values (runs in a worker process)."""
     if job[0] == "claim":
         _, claim_id, variant, k, quick, timeout_ms = job
-        return run_claim(BY_ID[claim_id], sa.AdaptiveLaw(k, variant=variant), quick=quick, timeout_ms=timeout_ms)
+        return run_claim(BY_ID[claim_id], _law(k, variant), quick=quick, timeout_ms=timeout_ms)
     _, builder, arg, expected = job
     return sector_result(getattr(sa.Basis, builder)(arg), expected)
 
