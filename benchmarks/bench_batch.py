@@ -8,8 +8,9 @@ step per core, the minimum and the median of ``--repeat`` repetitions:
   - ``simulate_batch`` record="full" (fresh arrays, and reused ``out=`` buffers), a subset
     ("y", "u", "b") and "metrics", on 1 and 2 threads (B x T steps, a ScenarioBatch)
   - the CasADi map/mapaccum fallback (fewer runs, scaled)
-  - a campaign of ``--campaign-runs`` x T steps end to end (a process pool of 2 workers,
-    started inside the timing) and ``symadapt check`` (wall time)
+  - a campaign of ``--campaign-runs`` x T steps end to end (a thread pool and a process
+    pool of 2 workers, started inside the timing, aggregates included) and ``symadapt
+    check`` (wall time)
 
 with two reference lines computed from measured instruction throughput (benchmarks/limits.py,
 a C micro-benchmark built with the same compiler and flags): the divider limit (the step's
@@ -68,14 +69,14 @@ kind = "paper"
 """)
 
 
-def _campaign_end_to_end(runs, steps, chunk, workers):
-    """Seconds from the config to the CampaignResult, the process pool started inside."""
+def _campaign_end_to_end(runs, steps, chunk, workers, kind):
+    """Seconds from the config to the CampaignResult (aggregates included), the pool started inside."""
     from symadapt import campaign as C
     from symadapt.campaign import ExecutorKind
 
     cfg = _campaign_config(runs, steps, chunk)
     t0 = time.perf_counter()
-    with C.make_executor(ExecutorKind.PROCESS, workers=workers) as ex:
+    with C.make_executor(ExecutorKind(kind), workers=workers) as ex:
         res = C.run(cfg, executor=ex, progress=False)
     return time.perf_counter() - t0, res
 
@@ -128,11 +129,13 @@ def main(argv=None) -> int:
         f"B={Bf} x T={T}, scaled")
     campaign_s = None
     if not args.no_campaign:
-        _campaign_end_to_end(8, T, 4, 2)  # the workers' compile cache is warm: time the run, not a build
-        times = [_campaign_end_to_end(args.campaign_runs, T, 2000, 2)[0] for _ in range(2)]
-        campaign_s = min(times)
-        add("campaign end to end (process pool, 2 workers)", 2, args.campaign_runs * T,
-            (min(times), float(np.median(times))), f"{args.campaign_runs} runs x T={T}, pool start included")
+        for kind in ("thread", "process"):
+            _campaign_end_to_end(8, T, 4, 2, kind)  # the compile cache is warm: time the run, not a build
+            times = [_campaign_end_to_end(args.campaign_runs, T, 2000, 2, kind)[0] for _ in range(2)]
+            campaign_s = min(times) if campaign_s is None else min(campaign_s, min(times))
+            add(f"campaign end to end ({kind} pool, 2 workers)", 2, args.campaign_runs * T,
+                (min(times), float(np.median(times))), f"{args.campaign_runs} runs x T={T}, pool start and "
+                "aggregates included")
     check_s = None
     if not args.no_check:
         t0 = time.perf_counter()
