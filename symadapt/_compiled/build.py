@@ -45,10 +45,12 @@ LANES = 16
 #: runs left over (a single run is not computed 32 times)
 WIDTHS = (LANES, 8, 1)
 _HERE = Path(__file__).parent
-_DRIVER = _HERE / "driver.c"
-_HEADER = _HERE / "lanes.h"
-_WIDTH_HEADER = _HERE / "lanes_w.h"
-_SOURCES = (_DRIVER, _HEADER, _WIDTH_HEADER, _HERE / "lanes.py", _HERE / "layout.py", Path(__file__))
+#: the driver unit's C files, in the order they are put together
+_DRIVER_FILES = tuple(_HERE / f for f in ("driver.c", "records.c", "metrics.c", "groups.c"))
+_DRIVER = _DRIVER_FILES[0]
+_COMMON = _HERE / "unit_common.c"  # fragments put in front of both units
+_WIDTH = _HERE / "unit_width.c"
+_SOURCES = (*_DRIVER_FILES, _COMMON, _WIDTH, _HERE / "lanes.py", _HERE / "layout.py", Path(__file__))
 
 
 def cpu_features() -> str:
@@ -251,7 +253,7 @@ def _shape(NE: int, NX: int, d: int) -> str:
 
 
 def driver_source(NE: int, NX: int, d: int, width: int = LANES) -> str:
-    """The driver unit of one shape and lane width: its definitions, lanes.h, lanes_w.h, driver.c.
+    """The driver unit of one shape and lane width: definitions, unit_common.c, unit_width.c, the driver files.
 
     Parameters
     ----------
@@ -266,7 +268,8 @@ def driver_source(NE: int, NX: int, d: int, width: int = LANES) -> str:
         The C source.
     """
     return (f"/* lane driver unit (symadapt/_compiled), {width} lanes */\n#define SA_W {width}\n"
-            + _shape(NE, NX, d) + _HEADER.read_text() + _WIDTH_HEADER.read_text() + _DRIVER.read_text())
+            + _shape(NE, NX, d) + _COMMON.read_text() + _WIDTH.read_text()
+            + "".join(f.read_text() for f in _DRIVER_FILES))
 
 
 def generate_source(step: cs.Function, init: cs.Function, d: int, widths=WIDTHS) -> Sources:
@@ -307,9 +310,9 @@ def generate_source(step: cs.Function, init: cs.Function, d: int, widths=WIDTHS)
             f"#define SA_INIT_ARG {init.sz_arg()}", f"#define SA_INIT_RES {init.sz_res()}",
             f"#define SA_INIT_IW {init.sz_iw()}", f"#define SA_INIT_W {init.sz_w()}"]
     parts = [generated, "\n/* ---- the step over the lanes (symadapt/_compiled) ---- */\n", _shape(NE, NX, d),
-             "\n".join(work), "\n", _HEADER.read_text()]
+             "\n".join(work), "\n", _COMMON.read_text()]
     for w in widths:
-        parts += [f"#undef SA_W\n#define SA_W {w}\n", _WIDTH_HEADER.read_text(), kernel, "\n"]
+        parts += [f"#undef SA_W\n#define SA_W {w}\n", _WIDTH.read_text(), kernel, "\n"]
     parts.append(lanes.init_wrapper(init.name(), init.name_in(), init.name_out()))
     return Sources(loop="".join(parts), drivers={w: driver_source(NE, NX, d, w) for w in widths},
                    rewritten=rewritten)

@@ -1,4 +1,5 @@
-/* Definitions shared by the two halves of a lane library (symadapt/_compiled):
+/* Definitions shared by the two halves of a lane library (symadapt/_compiled); a fragment the
+ * generator puts in front of both units (build.py), never compiled alone:
  *
  *   the loop unit    CasADi's C of closed_loop_step and closed_loop_init, the step run over
  *                    SA_W lanes (sa_step_lanes, lanes.py) for each lane width, and
@@ -7,10 +8,10 @@
  *                    compiled once per shape (SA_NE, SA_NX, SA_D) and lane width and kept in
  *                    the cache, then linked with each loop unit of that shape.
  *
- * This part is included once; lanes_w.h follows it once per lane width SA_W.
+ * This part comes once; unit_width.c follows it once per lane width SA_W.
  */
-#ifndef SA_LANES_H
-#define SA_LANES_H
+#ifndef SA_UNIT_COMMON
+#define SA_UNIT_COMMON
 
 #ifndef casadi_real
 #define casadi_real double /* as in CasADi's generated code (the loop unit defines it first) */

@@ -1,4 +1,4 @@
-/* The lane arrays of one lane width SA_W (included after lanes.h, once per width; the names
+/* The lane arrays of one lane width SA_W (a fragment put after unit_common.c, once per width; the names
  * carry the width, so several widths live in one translation unit). Entry k of lane l of a
  * lane array is at [k*SA_W + l]; with a multiple of 8 lanes every array starts on a cache line. */
 #undef SA_ALIGN
