@@ -113,15 +113,26 @@ def main(argv=None) -> int:
     one = sa.paper_scenario(seed=0, steps=Ts)
     add("simulate (CasADi evaluator, per step)", 1, Ts, _times(lambda: sa.simulate(plant, law, one, ex.initial), 3),
         f"T={Ts}")
+
     def batch(record="full", out=None, threads=1):
         return lambda: sa.simulate_batch(plant, law, scenarios, ex.initial, record=record, out=out, threads=threads)
 
+    # the batch paths are timed round-robin (one repetition of each per round), so that every
+    # path sees the same moments of a shared machine and the minimum compares like with like
+    suite = []
     for th in (1, 2):
-        add("simulate_batch full, fresh arrays", th, B * T, _times(batch(threads=th), R), f"B={B} x T={T}")
+        suite.append(("simulate_batch full, fresh arrays", th, batch(threads=th), f"B={B} x T={T}"))
         for name, record in (("full, out= buffers", "full"), ("subset (y, u, b), out=", ("y", "u", "b")),
                              ("metrics", "metrics")):
-            out = batch(record, threads=th)()
-            add(f"simulate_batch {name}", th, B * T, _times(batch(record, out, th), R))
+            suite.append((f"simulate_batch {name}", th, batch(record, batch(record, threads=th)(), th), ""))
+    times = [[] for _ in suite]
+    for _ in range(R):
+        for k, (_, _, fn, _) in enumerate(suite):
+            t0 = time.perf_counter()
+            fn()
+            times[k].append(time.perf_counter() - t0)
+    for (name, th, _, note), ts in zip(suite, times):
+        add(name, th, B * T, (min(ts), float(np.median(ts))), note)
     Bf = max(1, B // 50)
     few = sa.paper_scenarios(range(Bf), steps=T)
     add("simulate_batch CasADi fallback (map/mapaccum)", 1, Bf * T,
