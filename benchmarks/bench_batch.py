@@ -50,10 +50,8 @@ def _times(fn, repeat):
     return min(out), float(np.median(out))
 
 
-def _campaign_config(runs, steps, chunk):
-    from symadapt.campaign import loads_config
-
-    return loads_config(f"""
+def _campaign_config_text(runs, steps, chunk):
+    return f"""
 [campaign]
 name = "bench"
 runs = {runs}
@@ -66,19 +64,31 @@ b = 4.0
 name = "section5"
 [[laws]]
 kind = "paper"
-""")
+"""
+
+
+_CAMPAIGN = """
+import sys, time
+from symadapt import campaign as C
+from symadapt.campaign import ExecutorKind, loads_config
+cfg = loads_config(sys.argv[1])
+t0 = time.perf_counter()
+with C.make_executor(ExecutorKind(sys.argv[2]), workers=int(sys.argv[3])) as ex:
+    res = C.run(cfg, executor=ex, progress=False)
+print(time.perf_counter() - t0, len(res.runs["run"]))
+"""
 
 
 def _campaign_end_to_end(runs, steps, chunk, workers, kind):
-    """Seconds from the config to the CampaignResult (aggregates included), the pool started inside."""
-    from symadapt import campaign as C
-    from symadapt.campaign import ExecutorKind
-
-    cfg = _campaign_config(runs, steps, chunk)
-    t0 = time.perf_counter()
-    with C.make_executor(ExecutorKind(kind), workers=workers) as ex:
-        res = C.run(cfg, executor=ex, progress=False)
-    return time.perf_counter() - t0, res
+    """Seconds from the config to the CampaignResult (aggregates included), the pool started
+    inside, in a fresh interpreter (spawned workers import only what a campaign needs)."""
+    text = _campaign_config_text(runs, steps, chunk)
+    proc = subprocess.run([sys.executable, "-c", _CAMPAIGN, text, kind, str(workers)], capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(proc.stderr[-2000:])
+    seconds, n = proc.stdout.split()
+    assert int(n) == runs
+    return float(seconds)
 
 
 def main(argv=None) -> int:
@@ -142,7 +152,7 @@ def main(argv=None) -> int:
     if not args.no_campaign:
         for kind in ("thread", "process"):
             _campaign_end_to_end(8, T, 4, 2, kind)  # the compile cache is warm: time the run, not a build
-            times = [_campaign_end_to_end(args.campaign_runs, T, 2000, 2, kind)[0] for _ in range(2)]
+            times = [_campaign_end_to_end(args.campaign_runs, T, 2000, 2, kind) for _ in range(2)]
             campaign_s = min(times) if campaign_s is None else min(campaign_s, min(times))
             add(f"campaign end to end ({kind} pool, 2 workers)", 2, args.campaign_runs * T,
                 (min(times), float(np.median(times))), f"{args.campaign_runs} runs x T={T}, pool start and "
