@@ -24,6 +24,7 @@ from .errors import (
 from .gain import FixedGain, GainPolicy, SingularityAvoidingGain
 from .growth import GrowthWarning
 from .law import AdaptiveLaw, EstimatorLaw, LawStep, Variant
+from .metrics import BatchMetrics
 from .offline import EstimationResult, estimate_offline
 from .online import AdaptiveController, ControllerBackend, ControllerFault
 from .paper import PaperExample, paper_example, paper_scenario, paper_scenarios
@@ -33,9 +34,9 @@ from .signals import Scenario, ScenarioBatch
 from .simulation import simulate, simulate_batch
 
 __all__ = [
-    "AdaptiveController", "AdaptiveLaw", "Backend", "Basis", "BatchResult", "ClosedLoop", "CompilerUnavailable",
-    "CompilerWarning", "Controller", "ControllerBackend", "ControllerFault", "EstimationResult", "EstimatorLaw",
-    "FixedGain", "GainPolicy", "GrowthWarning", "LawStep", "MissingBoundError", "NonFiniteError",
+    "AdaptiveController", "AdaptiveLaw", "Backend", "Basis", "BatchMetrics", "BatchResult", "ClosedLoop",
+    "CompilerUnavailable", "CompilerWarning", "Controller", "ControllerBackend", "ControllerFault", "EstimationResult",
+    "EstimatorLaw", "FixedGain", "GainPolicy", "GrowthWarning", "LawStep", "MissingBoundError", "NonFiniteError",
     "NumericalOverflowError", "PaperExample", "ParameterTypeError", "Plant", "Scenario", "ScenarioBatch", "ShapeError",
     "SimulationResult", "SingularityAvoidingGain", "SymadaptError", "SymadaptWarning", "ValidationError", "Variant",
     "__version__", "estimate_offline", "paper_example", "paper_scenario", "paper_scenarios", "simulate",
