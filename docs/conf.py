@@ -117,7 +117,8 @@ def public_names(modname: str) -> list[str]:
     if hasattr(mod, "__all__"):
         return [n for n in mod.__all__ if not inspect.ismodule(getattr(mod, n))]
     own = sorted(n for n, o in vars(mod).items() if not n.startswith("_") and not inspect.ismodule(o)
-                 and getattr(o, "__module__", None) == modname and (inspect.isclass(o) or inspect.isfunction(o)))
+                 and getattr(o, "__module__", None) == modname
+                 and (inspect.isclass(o) or inspect.isfunction(o) or hasattr(o, "__wrapped__")))
     return own
 
 
@@ -132,7 +133,8 @@ def module_constants(modname: str) -> list[str]:
     for node in tree.body:
         targets = node.targets if isinstance(node, ast.Assign) else [node.target] if isinstance(
             node, ast.AnnAssign) else []
-        names += [t.id for t in targets if isinstance(t, ast.Name) and t.id.isupper() and not t.id.startswith("_")]
+        flat = [e for t in targets for e in (t.elts if isinstance(t, ast.Tuple) else [t])]
+        names += [t.id for t in flat if isinstance(t, ast.Name) and t.id.isupper() and not t.id.startswith("_")]
     return names
 
 

@@ -330,6 +330,7 @@ def simulate_metrics(plant: Plant, law: EstimatorLaw, inputs: _compiled.BatchInp
         An input or ``out`` array of the wrong type, shape or layout.
     """
     cl = closed_loop(plant, law)
+    warn_if_not_c1(plant.basis)  # (C2): the paper's stability result does not cover this loop
     B, T, NE = inputs.B, inputs.T, cl.n_estimate
     bounds = inputs.true_vectors is not None
     arrays = _metric_outputs(out, B, NE, bounds, len(request.sample_times))

@@ -25,6 +25,7 @@ import numpy as np
 
 from .._progress import Progress
 from ..errors import ParameterTypeError
+from ..growth import warn_if_not_c1
 from .config import ConfigError
 from .metrics import V_ABS, V_REL, run_metrics, trace_times
 from .result import CampaignResult, assemble
@@ -276,9 +277,16 @@ def run(config: CampaignConfig, *, executor: Executor | None = None, progress: b
     ------
     ParameterTypeError
         ``config`` is not a CampaignConfig.
+
+    Warns
+    -----
+    GrowthWarning
+        Once per basis, in this process, when a plant's basis is not (C1).
     """
     if not isinstance(config, CampaignConfig):
         raise ParameterTypeError("config", "a CampaignConfig (see load_config / parse_config)", config)
+    for plant in config.plants:  # once, here, whatever executor the runs go to
+        warn_if_not_c1(plant.build().basis)
     todo = tasks(config)
     if progress is None:
         progress = sys.stderr.isatty() and len(todo) > 20
