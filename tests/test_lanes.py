@@ -87,13 +87,25 @@ def test_every_built_in_law_is_rewritten_not_called_per_lane(example):
         assert "sa_step_lanes" in src.loop and "if (res[" in src.loop  # CasADi's own function is in the library too
 
 
-def test_selects_keep_casadi_semantics_of_fmin_fmax_and_zeros(tmp_path):
-    """fmax, fmin, sign and if_else rewritten as selects keep CasADi's choices on ties
-    (-0 against +0), NaN and infinities."""
+def _selects(x, y):
+    return [cs.fmax(x, y), cs.fmin(x, y), cs.sign(x), cs.if_else(x < y, x, y)]
+
+
+def _logic(x, y):
+    # truth values combined (rewritten as arithmetic on 0 and 1) and logic of plain numbers
+    chain = cs.logic_or(cs.logic_and(x < y, x <= y), cs.logic_not(x == y))
+    return [chain, cs.logic_and(x, y), cs.logic_not(x), cs.if_else(cs.logic_or(x < y, cs.logic_not(y == y)), x, y)]
+
+
+@pytest.mark.parametrize("outputs", [_selects, _logic])
+def test_selects_keep_casadi_semantics_of_fmin_fmax_and_zeros(tmp_path, outputs):
+    """fmax, fmin, sign, if_else and the logical operators rewritten as selects or as
+    arithmetic on truth values keep CasADi's choices on ties (-0 against +0), NaN and
+    infinities."""
     import ctypes
 
     x, y = cs.SX.sym("x"), cs.SX.sym("y")
-    f = cs.Function("f", [x, y], [cs.fmax(x, y), cs.fmin(x, y), cs.sign(x), cs.if_else(x < y, x, y)])
+    f = cs.Function("f", [x, y], outputs(x, y))
     vals = [0.0, -0.0, 1.0, -1.0, np.nan, np.inf, -np.inf]
     pairs = np.array([(a, b) for a in vals for b in vals])
     n = len(pairs)

@@ -7,8 +7,11 @@ choose by themselves on these CPUs), else explicit ``-mavx2`` when the CPU has A
 portable C. Every
 build has ``-ffp-contract=off`` (no fused multiply-add: the compiled step rounds exactly as
 CasADi's evaluation of the graph, on every machine) and ``-fno-fast-math``;
-``-fno-math-errno`` and ``-fno-semantic-interposition`` only drop errno writes and symbol
-interposition, never change a value.
+``-fno-math-errno``, ``-fno-trapping-math`` and ``-fno-semantic-interposition`` only drop
+errno writes, floating-point traps (none is enabled: the compiler may then compute both sides
+of a select, which is what lets it vectorize the lane loop) and symbol interposition; none
+changes a value (tests/test_lanes.py compares the kernel with CasADi bit for bit, NaN,
+infinities and signed zeros included).
 
 The key of a library is computed without generating any C: the serialized step and init
 Functions, the driver's own files, the lane count, the compiler's identity, the flags, the
@@ -37,7 +40,7 @@ from . import lanes, layout
 
 #: flags of every build (the vector flags of :class:`Toolchain` are added)
 BASE_FLAGS = ("-O3", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-fast-math", "-fno-math-errno",
-              "-fno-semantic-interposition")
+              "-fno-trapping-math", "-fno-semantic-interposition")
 #: runs per lane group (independent runs the vectorized step advances together): two
 #: AVX-512 vectors of doubles
 LANES = 16

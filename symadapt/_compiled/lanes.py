@@ -14,6 +14,10 @@ generated              rewritten to                                 same value b
 ``(!a)``               ``((a==0) ? 1. : 0.)``                       C's definition of ``!``
 ``(a||b)``             ``(((a!=0)|(b!=0)) ? 1. : 0.)``              no side effects to skip
 ``(a&&b)``             ``(((a!=0)&(b!=0)) ? 1. : 0.)``              idem
+``(!a)``, ``(a&&b)``,  ``(1.-a)``, ``(a*b)``, ``((a+b)-(a*b))``     exact on 0 and 1
+``(a||b)`` of truth                                                 (no bool selects: a chain
+values                                                              of them defeats gcc's
+                                                                    if-conversion)
 ``casadi_sq(a)``       ``(a*a)``                                    CasADi's ``sq`` is ``x*x``
 ``casadi_fabs(a)``     ``fabs(a)``                                  the function it calls
 ``casadi_sign(a)``     its body, ``(a<0 ? -1 : (a>0 ? 1 : a))``     inlined
@@ -22,6 +26,7 @@ generated              rewritten to                                 same value b
 ``casadi_fmin(a,b)``   ``(((a<=b)|(b!=b)) ? a : b)``                idem
 =====================  ===========================================  ==========================
 
+A truth value is a variable last assigned a comparison or a logical operation (0 or 1).
 Any other statement is kept as written (a call of ``sqrt``, ``exp``, ... is evaluated per
 lane by the same libm function; such a loop may simply not vectorize). A statement of a
 form this module does not know (work vectors, calls of other Functions) makes
@@ -72,6 +77,12 @@ _RHS = [
     (re.compile(rf"^([a-z][a-z0-9]*)\(((?:{_VAR}|{_CONST})(?:,(?:{_VAR}|{_CONST}))*)\)$"),
      lambda m: m.group(0) if not m[1].startswith("casadi_") else None),
 ]
+
+
+# right-hand sides whose value is 0 or 1 (C's comparisons and logical operators)
+_TRUTH = re.compile(rf"^\(({_VAR})(<=|<|==|!=|\|\||&&)({_VAR})\)$|^\(!({_VAR})\)$")
+_NOT = re.compile(rf"^\(!({_VAR})\)$")
+_ANDOR = re.compile(rf"^\(({_VAR})(\|\||&&)({_VAR})\)$")
 
 
 def function_body(source: str, name: str) -> list[str] | None:
@@ -125,6 +136,7 @@ def lane_statements(body: list[str], inputs: list[tuple[str, int]], outputs: lis
         The rewritten statements, or None when some statement has an unknown form.
     """
     out = []
+    truth: set[str] = set()  # variables holding the 0 or 1 of a comparison or a logical operation
     for line in body:
         if _DECL.match(line):
             out.append(line)
@@ -146,11 +158,29 @@ def lane_statements(body: list[str], inputs: list[tuple[str, int]], outputs: lis
             out.append(f"{OUTPUT_ARRAYS[name]}[{j}*{width}+l]={m[3]};")
             continue
         m = _ASSIGN.match(line)
-        rhs = _rewrite(m[2]) if m else None
+        if m is None:
+            return None
+        rhs = _rewrite_logic(m[2], truth) or _rewrite(m[2])
         if rhs is None:
             return None
+        if _TRUTH.match(m[2]):
+            truth.add(m[1])
+        else:
+            truth.discard(m[1])
         out.append(f"{m[1]}={rhs};")
     return out
+
+
+def _rewrite_logic(rhs: str, truth: set[str]) -> str | None:
+    """``!``, ``||`` and ``&&`` of variables known to hold 0 or 1, as exact arithmetic."""
+    m = _NOT.match(rhs)
+    if m and m[1] in truth:
+        return f"(1.-{m[1]})"
+    m = _ANDOR.match(rhs)
+    if m and m[1] in truth and m[3] in truth:
+        a, b = m[1], m[3]
+        return f"({a}*{b})" if m[2] == "&&" else f"(({a}+{b})-({a}*{b}))"
+    return None
 
 
 def lane_kernel(source: str, name: str, inputs: list[tuple[str, int]], outputs: list[tuple[str, int]]) -> str | None:
