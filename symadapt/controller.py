@@ -256,42 +256,6 @@ class ClosedLoop(_Dimensions):
         return cs.Function("closed_loop_step", [est, x, u, ystar, vt, delta, g], exprs, list(STEP_INPUTS),
                            list(STEP_OUTPUTS))
 
-    def block_function(self, K: int) -> cs.Function:
-        """K consecutive steps unrolled into one Function (for the compiled batch path).
-
-        The same operations in the same order as K calls of :attr:`step_function`, each
-        step's carried state (estimate, x, u) fed to the next.
-
-        Parameters
-        ----------
-        K : int
-            Number of steps.
-
-        Returns
-        -------
-        casadi.Function
-            ``closed_loop_block`` with the inputs of :attr:`step_function` but ystar, v,
-            Delta, g of length K; outputs ``estimate_seq`` (n_estimate x K, column j =
-            step j), ``x_next`` (after the K steps), then u_next, y, gamma, ebar, f0, D0,
-            active, singular (K x 1 each).
-        """
-        F = self.step_function
-        est0 = cs.SX.sym("estimate", self.n_estimate)
-        x0 = cs.SX.sym("x", self.N)
-        u0 = cs.SX.sym("u")
-        sig = {n: cs.SX.sym(n, K) for n in ("ystar", "v", "Delta", "g")}
-        cols = {k: [] for k in STEP_OUTPUTS}
-        est, x, u = est0, x0, u0
-        for j in range(K):
-            out = F(estimate=est, x=x, u=u, **{n: s[j] for n, s in sig.items()})
-            for k in STEP_OUTPUTS:
-                cols[k].append(out[k])
-            est, x, u = out["estimate_next"], out["x_next"], out["u_next"]
-        per_step = STEP_OUTPUTS[2:]
-        outs = [cs.horzcat(*cols["estimate_next"]), x] + [cs.vertcat(*cols[k]) for k in per_step]
-        return cs.Function("closed_loop_block", [est0, x0, u0, *sig.values()], outs, list(STEP_INPUTS),
-                           ["estimate_seq", "x_next", *per_step])
-
     @cached_property
     def init_function(self) -> cs.Function:
         """closed_loop_init(estimate, x, ystar, g) -> :data:`START_OUTPUTS`: t = 0.

@@ -11,9 +11,6 @@ import symadapt as sa
 from symadapt.baselines import EstimatorLaw, MissingBoundError
 from symadapt.baselines.laws import RLS, BoxProjection, FixedDeadZone, NormalizedGradient, SigmaModification
 
-# simulate (CasADi evaluation) and simulate_batch (compiled C, unrolled blocks) evaluate the
-# same expression graph; the project tolerance for their agreement (tests/test_simulate.py)
-AGREE = 1e-12
 # agreement of the CasADi laws with the numpy references below: both evaluate the same
 # formulas in double precision, in a slightly different order, on O(1..100) numbers
 REF_TOL = 1e-12
@@ -42,8 +39,10 @@ def test_law_simulates_single_and_batch_identically(law):
     batch = sa.simulate_batch(plant, law, [sc, sa.paper_scenario(seed=2, steps=150)], init)
     assert batch.estimate.shape == (2, 151, law.n_estimate)
     assert one.diverged_at is None
+    # simulate (CasADi evaluation) and simulate_batch (compiled C over SIMD lanes) evaluate the
+    # same expression graph in the same order: the same bits
     for name in ("y", "u", "estimate", "ebar", "f0"):
-        np.testing.assert_allclose(getattr(one, name), getattr(batch.run(0), name), rtol=AGREE, atol=AGREE)
+        np.testing.assert_array_equal(getattr(one, name), getattr(batch.run(0), name), err_msg=name)
     assert one.V is not None and one.V.shape == (151,)
 
 
