@@ -15,7 +15,6 @@ estimates are that run's, bit for bit.
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,7 +25,7 @@ from .basis import Basis
 from .controller import Controller
 from .errors import ParameterTypeError, ShapeError, ValidationError
 from .law.protocol import EXPRESSION_KEYS, INITIAL_DIAGNOSTICS, EstimatorLaw
-from .results import _EstimateViews
+from .results import _EstimateViews, write_columns
 
 #: the per-step diagnostics of a result, in the order of :attr:`EstimationResult.columns`
 DIAGNOSTICS = ("gamma", "ebar", "f0", "D0", "active")
@@ -135,14 +134,7 @@ class EstimationResult(_EstimateViews):
         pathlib.Path
             ``path``.
         """
-        path = Path(path)
-        cols = self.columns()
-        with path.open("w", newline="") as fh:
-            writer = csv.writer(fh)
-            writer.writerow(cols)
-            for row in zip(*cols.values()):
-                writer.writerow([repr(float(x)) if isinstance(x, (float, np.floating)) else int(x) for x in row])
-        return path
+        return write_columns(path, self.columns())
 
 
 def _series(name: str, value, n: int | None) -> np.ndarray:

@@ -186,14 +186,7 @@ class SimulationResult(_EstimateViews):
         pathlib.Path
             ``path``.
         """
-        path = Path(path)
-        cols = self.columns()
-        with path.open("w", newline="") as fh:
-            writer = csv.writer(fh)
-            writer.writerow(cols)
-            for row in zip(*cols.values()):
-                writer.writerow([repr(float(x)) if isinstance(x, (float, np.floating)) else int(x) for x in row])
-        return path
+        return write_columns(path, self.columns())
 
     def to_npz(self, path) -> Path:
         """Write every array attribute, and d, T and diverged_at, to one .npz file.
@@ -509,3 +502,30 @@ class BatchResult(_EstimateViews):
         sc = self.scenarios[int(self.scenario_index[i])]
         traj = {a: getattr(self, a)[i, :n].copy() for a in TRAJECTORY}
         return make_result(self.plant, sc, self.estimate[i, :n].copy(), traj, None if k < 0 else k)
+
+
+def write_columns(path, cols: dict) -> Path:
+    """Write named columns as CSV: a header row, then one row per entry.
+
+    Floats are written by ``repr`` (exact round trip, ``nan`` for NaN), everything else as
+    an integer.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file to write (overwritten).
+    cols : dict of str to array_like
+        The columns, all of one length, in order.
+
+    Returns
+    -------
+    pathlib.Path
+        ``path``.
+    """
+    path = Path(path)
+    with path.open("w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(cols)
+        for row in zip(*cols.values()):
+            writer.writerow([repr(float(x)) if isinstance(x, (float, np.floating)) else int(x) for x in row])
+    return path
