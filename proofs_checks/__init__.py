@@ -13,7 +13,9 @@ checked (:func:`run_claim`): an AdaptiveLaw of any variant, a baseline, a user's
 Modules: :mod:`~proofs_checks.evidence` (the evidence types and the claim record, a leaf),
 the claim modules (lyapunov, structure, gain_policy, controller, identity, sector,
 trajectories; they receive their claim and import no registry), :mod:`~proofs_checks.registry`
-(the claims table, the errata, :func:`run_claim`) and :mod:`~proofs_checks.report`.
+(the claims table, the errata, :func:`run_claim`), :mod:`~proofs_checks.report` and
+:mod:`~proofs_checks.falsifier` (:func:`falsify`: a worst-case search over the admissible
+disturbances, IPOPT on the unrolled closed loop; a search, not a proof).
 """
 
 from __future__ import annotations
@@ -28,10 +30,12 @@ import symadapt as sa
 from symadapt import Variant
 
 from .evidence import Claim, Expect, Method, Result, Verdict
+from .falsifier import FalsifyResult, falsify
 from .registry import BY_ID, CLAIMS, run_claim, sector_result
 from .report import Report
 
-__all__ = ["CLAIMS", "Claim", "Expect", "Method", "Report", "Result", "Verdict", "run_all", "run_claim"]
+__all__ = ["CLAIMS", "Claim", "Expect", "FalsifyResult", "Method", "Report", "Result", "Verdict", "falsify", "run_all",
+           "run_claim"]
 
 
 def _parse_variants(variants) -> tuple[Variant, ...]:
