@@ -369,17 +369,23 @@ def _sample(s: _Setup, n: int, rng: np.random.Generator) -> np.ndarray:
     return np.hstack(parts)
 
 
-def _monte_carlo(objective: str, s: _Setup, Z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(score per run, per-step badness q (n, T + 1)) of the sample through simulate_batch."""
+def _monte_carlo(objective: str, s: _Setup, Z: np.ndarray, backend: sa.Backend) -> tuple[np.ndarray, np.ndarray]:
+    """(score per run, per-step badness q (n, T + 1), NaN on inactive steps) of the sample
+    through simulate_batch: where the runs rank and where their starts are."""
     n, T = Z.shape[0], s.T
     pad = np.zeros((n, 1))
     batch = sa.ScenarioBatch(ystar=np.tile(s.ystar, (n, 1)), v=np.hstack([pad, Z[:, :T]]),
                              Delta=np.hstack([pad, Z[:, T:2 * T] * s.g[1:]]), g=np.tile(s.g, (n, 1)),
                              eps_bound=s.eps, D_bound=s.D)
     initials = np.array([s.initial_of(z) for z in Z]) if s.box > 0 else s.initial
-    res = sa.simulate_batch(s.plant, s.law, batch, initials)
+    res = sa.simulate_batch(s.plant, s.law, batch, initials, backend=backend)
     q = _per_step(objective, res.V, res.b, res.estimate, res.e, res.eps, res.D, np.tile(s.g, (n, 1)), res.f0,
                   s.true)
+    if objective != "tail-error":
+        # the estimate moves only where the dead zone is active: elsewhere the surrogate is flat
+        # (zero gradient, IPOPT stops at once), so starts are chosen among the active steps
+        with np.errstate(invalid="ignore"):
+            q = np.where(np.asarray(res.f0) != 0, q, np.nan)
     return _score(q), q
 
 
@@ -408,7 +414,7 @@ def falsify(objective: str = "v-increase", *, variant: Variant | str = Variant.C
             b: float = 4.0, b0: float = INITIAL[1], G: float = 1.0, steps: int = 30, seed: int = 0,
             eps: float = 0.5, D: float = 1.0, theta: float = THETA, theta0: float = INITIAL[0], box: float = 0.0,
             samples: int = 256, starts: int = 4, caps: tuple[int, ...] = CAPS,
-            progress: bool = False) -> FalsifyResult:
+            backend: sa.Backend = sa.Backend.CASADI, progress: bool = False) -> FalsifyResult:
     """Search the admissible disturbances for the worst closed-loop run for ``objective``.
 
     See the module docstring for the objectives and claims. The Monte Carlo sample and the
@@ -444,6 +450,10 @@ def falsify(objective: str = "v-increase", *, variant: Variant | str = Variant.C
         Runs (start, step) optimized by IPOPT.
     caps : tuple of int
         IPOPT iteration caps, each run warm-started from the previous one.
+    backend : symadapt.Backend
+        The backend of the Monte Carlo batch. CasADi by default: a sample of a few hundred
+        short runs takes well under a second through CasADi's ``map``, less than compiling the
+        loop (once per plant and law) would; all backends give the same runs bit for bit.
     progress : bool
         A progress line on stderr.
 
@@ -479,7 +489,7 @@ def falsify(objective: str = "v-increase", *, variant: Variant | str = Variant.C
         raise sa.ValidationError("caps", "at least one iteration cap", caps)
     rng = np.random.default_rng(int(seed))
     Z = _sample(s, samples, rng)
-    score, q = _monte_carlo(objective, s, Z)
+    score, q = _monte_carlo(objective, s, Z, val.enum_member("backend", backend, sa.Backend))
     cands = _candidates(objective, score, q, starts)
     best_i = cands[0][0] if cands else 0
     lo, hi = s.bounds()

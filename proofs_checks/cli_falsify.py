@@ -1,0 +1,94 @@
+"""``symadapt falsify``: search the admissible disturbances for the worst run (:func:`proofs_checks.falsify`).
+
+Prints the worst value found (re-simulated), where, and whether the claim the objective
+tests was broken. Exit code 0 when no violation was found, 1 when one was, 2 for bad
+arguments (one line on stderr).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from symadapt import Variant
+from symadapt.errors import SymadaptError
+
+from .falsifier import CAPS, CLAIMS, OBJECTIVES
+
+
+def configure(parser: argparse.ArgumentParser) -> None:
+    """Add the options of ``symadapt falsify`` to ``parser``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+
+    Returns
+    -------
+    None
+    """
+    parser.add_argument("--objective", choices=OBJECTIVES, default="v-increase",
+                        help="what to make worst: " + "; ".join(f"{k}: {v}" for k, v in CLAIMS.items())
+                        + " (default v-increase)")
+    parser.add_argument("--variant", choices=[v.value for v in Variant], default=Variant.CORRECTED.value,
+                        help="law variant (default: corrected)")
+    parser.add_argument("--gain", default="avoid",
+                        help="gain policy (25): avoid, avoid:NOMINAL,GMIN,GMAX,RHO or fixed:GAMMA (default avoid)")
+    parser.add_argument("--b", type=float, default=4.0, help="true plant gain b (default 4, Section 5)")
+    parser.add_argument("--b0", type=float, default=0.5, help="initial estimate of b (default 0.5, Section 5)")
+    parser.add_argument("--theta0", type=float, default=1.5, help="initial estimate of theta (default 1.5)")
+    parser.add_argument("--box", type=float, default=0.0,
+                        help="half-width of a box of initial theta_0, b_0 searched too (default 0: fixed)")
+    parser.add_argument("--G", type=float, default=1.0, help="amplitude of g_t = |G sin(0.6 t)| (default 1)")
+    parser.add_argument("--eps", type=float, default=0.5, help="bound of |v_t| (default 0.5)")
+    parser.add_argument("--D", type=float, default=1.0, help="bound of |Delta_t| / g_t (default 1)")
+    parser.add_argument("--steps", type=int, default=30, help="horizon T (default 30)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the Monte Carlo sample (default 0)")
+    parser.add_argument("--samples", type=int, default=256, help="Monte Carlo runs (default 256)")
+    parser.add_argument("--starts", type=int, default=4, help="starts optimized by IPOPT (default 4)")
+    parser.add_argument("--caps", default=",".join(str(c) for c in CAPS),
+                        help=f"IPOPT iteration caps, warm-started in turn (default {','.join(str(c) for c in CAPS)})")
+    parser.add_argument("--json", metavar="PATH", default=None,
+                        help="write worst, violation, trajectory, seconds (and the settings) as JSON")
+    parser.add_argument("--quiet", action="store_true", help="no progress line (default: shown on stderr)")
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the search and print its result.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        As parsed with the options of :func:`configure`.
+
+    Returns
+    -------
+    int
+        0 when no violation was found, 1 when one was, 2 for a bad argument.
+    """
+    from .falsifier import falsify
+
+    try:
+        caps = tuple(int(c) for c in str(args.caps).split(",") if c.strip())
+    except ValueError:
+        print(f"symadapt falsify: --caps: expected a comma list of integers >= 1, received {args.caps!r}",
+              file=sys.stderr)
+        return 2
+    try:
+        result = falsify(args.objective, variant=args.variant, gain=args.gain, b=args.b, b0=args.b0,
+                         theta0=args.theta0, box=args.box, G=args.G, eps=args.eps, D=args.D, steps=args.steps,
+                         seed=args.seed, samples=args.samples, starts=args.starts, caps=caps,
+                         progress=not args.quiet)
+    except SymadaptError as exc:
+        print(f"symadapt falsify: {exc}", file=sys.stderr)
+        return 2
+    s = result.settings
+    print(f"falsify {result.objective}: variant {s['variant']}, gain {s['gain']}, b = {s['b']:g}, b0 = {s['b0']:g}, "
+          f"G = {s['G']:g}, T = {s['steps']}, seed {s['seed']}")
+    print(f"  claim tested: {result.claim}")
+    print(f"  worst (re-simulated): {result.worst:.6g} at t = {result.t} (best Monte Carlo run: {result.mc_best:.6g})")
+    print(f"  {'VIOLATED' if result.violation else 'no violation found'} (margin {result.margin:.3g}); "
+          f"{result.trajectory.status}; {len(result.starts)} IPOPT runs; {result.seconds:.2f} s")
+    if args.json:
+        result.to_json(args.json)
+    return 1 if result.violation else 0

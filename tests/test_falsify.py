@@ -1,0 +1,110 @@
+"""The worst-case falsifier finds the known violations of the printed paper and none for the
+corrected law; what it reports is what simulate gives."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import proofs_checks
+import symadapt as sa
+from proofs_checks import falsifier
+from symadapt.cli import main
+
+# small searches: the known violations are found within them
+FAST = dict(steps=10, samples=96, starts=2, caps=(10, 40))
+
+
+def _resimulated(r):
+    """The objective recomputed from an independent simulate of the reported inputs."""
+    s = r.settings
+    plant = sa.Plant(theta=[s["theta"]], b=s["b"], basis=sa.Basis.paper())
+    gain = sa.FixedGain(1.0) if s["gain"].startswith("FixedGain") else None
+    law = sa.AdaptiveLaw(1, variant=sa.Variant(s["variant"]), gain=gain)
+    return sa.simulate(plant, law, r.scenario, r.initial)
+
+
+def test_printed_normalization_at_G3_increases_V(capfd):
+    r = proofs_checks.falsify("v-increase", variant="printed-normalization", G=3.0, b0=4.0, **FAST)
+    assert r.violation and r.worst > 0.1
+    assert r.scenario.bounds_hold()  # admissible disturbances only
+    again = _resimulated(r)
+    assert np.max(np.diff(again.V)) == r.worst  # the reported value is the re-simulated one
+    assert r.worst >= r.mc_best
+    out = capfd.readouterr()
+    assert "Ipopt" not in out.out + out.err and "EXIT" not in out.out + out.err  # IPOPT silent
+
+
+def test_printed_dead_zone_sign_increases_V():
+    r = proofs_checks.falsify("v-increase", variant="printed-dead-zone", **FAST)
+    assert r.violation and r.worst > 0
+    assert np.max(np.diff(_resimulated(r).V)) == r.worst
+
+
+def test_fixed_gain_drives_b_to_zero_on_a_small_gain_plant():
+    """FixedGain(1), b = 0.2, b_0 = -0.5: b_t crosses zero, and the search puts it on ~1e-13."""
+    r = proofs_checks.falsify("min-b", gain="fixed:1", b=0.2, b0=-0.5, **FAST)
+    assert r.violation
+    assert r.worst < 1e-11 < r.mc_best  # the optimization, not the sample, gets there
+    again = _resimulated(r)
+    assert np.min(np.abs(again.b)) == r.worst
+
+
+@pytest.mark.parametrize("objective", falsifier.OBJECTIVES)
+def test_corrected_law_has_no_violation(objective):
+    r = proofs_checks.falsify(objective, G=3.0, b0=4.0, **FAST)
+    assert not r.violation, r.summary()
+    assert r.margin <= 0
+
+
+def test_corrected_law_keeps_b_away_on_the_small_gain_plant():
+    r = proofs_checks.falsify("min-b", b=0.2, b0=-0.5, **FAST)
+    assert not r.violation, r.summary()
+    b = np.abs(_resimulated(r).b)
+    assert np.all(b[1:] >= r.settings["rho"] * b[:-1])
+
+
+def test_printed_dead_zone_breaks_the_per_step_tail_bound():
+    r = proofs_checks.falsify("tail-error", variant="printed-dead-zone", **FAST)
+    assert r.violation and r.margin > 0
+
+
+def test_bad_input_raises_typed_errors():
+    with pytest.raises(sa.ValidationError, match="objective"):
+        proofs_checks.falsify("nonsense")
+    with pytest.raises(sa.ValidationError, match="b0"):
+        proofs_checks.falsify(b0=0.0)
+    with pytest.raises(sa.ValidationError, match="steps"):
+        proofs_checks.falsify(steps=1)
+    with pytest.raises(sa.ValidationError):
+        proofs_checks.falsify(gain="nonsense")
+    with pytest.raises(sa.ParameterTypeError, match="variant"):
+        proofs_checks.falsify(variant=3)
+    with pytest.raises(sa.ValidationError, match="box"):
+        proofs_checks.falsify(box=-1.0)
+
+
+def test_command_line(tmp_path, capsys):
+    path = tmp_path / "worst.json"
+    code = main(["falsify", "--variant", "printed-dead-zone", "--steps", "8", "--samples", "32", "--starts", "1",
+                 "--caps", "10", "--quiet", "--json", str(path)])
+    assert code == 1  # a violation was found
+    assert "VIOLATED" in capsys.readouterr().out
+    data = json.loads(path.read_text())
+    assert data["violation"] is True and data["worst"] > 0 and data["seconds"] > 0
+    assert len(data["trajectory"]["V"]) == 9 and len(data["trajectory"]["v"]) == 9
+    assert main(["falsify", "--b", "0", "--quiet"]) == 2
+    assert "b: expected a nonzero" in capsys.readouterr().err
+    with pytest.raises(SystemExit):
+        main(["falsify", "--objective", "nonsense"])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("objective", falsifier.OBJECTIVES)
+def test_corrected_law_has_no_violation_at_the_default_search_size(objective):
+    """The default search (T = 30, 256 runs, 4 starts) on the small-gain plant with G = 3 and a
+    wrong-sign b_0, where the margins are smallest."""
+    r = proofs_checks.falsify(objective, b=0.2, b0=-0.5, G=3.0)
+    assert not r.violation, r.summary()
