@@ -7,7 +7,7 @@ comes closest to breaking a claim of the paper (``symadapt falsify``).
 On the Section 5 plant (theta = -0.5, basis y^3/(1 + y^2), true b given) with the
 Section 5 set-point and bound g_t = |G sin(0.6 t)|, the search chooses v_t in [-eps, eps]
 and Delta_t in [-D g_t, D g_t] for t = 1..T (and, with ``box > 0``, theta_0 and b_0 in a
-box around the initial estimate) to make an objective as bad as it can:
+box around the initial estimate) to make an objective as bad as it can::
 
     v-increase     max_t V_t - V_{t-1}                claim (27)/(28): V_t <= V_{t-1}
     min-b          min_t |b_t|                        claim (12) with (25): |b_t| >= rho |b_{t-1}|
