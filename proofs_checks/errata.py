@@ -50,6 +50,7 @@ ERRATA: tuple[Erratum, ...] = (
             ("lyapunov-27a", "printed-normalization"),
             ("lyapunov-28", "printed-normalization"),
             ("lyapunov-exact", "printed-normalization"),
+            ("worst-28", "printed-normalization"),
         ),
     ),
     Erratum(

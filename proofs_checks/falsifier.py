@@ -37,7 +37,7 @@ from __future__ import annotations
 import json
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -51,7 +51,7 @@ from symadapt.signals import piecewise, sine_bound
 
 from . import _falsify_nlp as nlp
 
-__all__ = ["CLAIMS", "OBJECTIVES", "FalsifyResult", "falsify"]
+__all__ = ["CLAIMS", "OBJECTIVES", "FalsifyResult", "check_worst_V", "falsify"]
 
 #: the objectives, in the order of the command line's choices
 OBJECTIVES = ("v-increase", "min-b", "tail-error", "estimate-norm")
@@ -183,7 +183,7 @@ def _clean(x):
 @dataclass(frozen=True)
 class _Setup:
     plant: sa.Plant
-    law: sa.AdaptiveLaw
+    law: sa.EstimatorLaw
     initial: np.ndarray
     ystar: np.ndarray
     g: np.ndarray
@@ -352,6 +352,17 @@ def _setup(variant, gain, b, b0, G, steps, eps, D, theta, theta0, box) -> _Setup
                   D=_nonnegative("D", D), box=_nonnegative("box", box), rho=rho)
 
 
+def _with_law(s: _Setup, law) -> _Setup:
+    if not isinstance(law, sa.EstimatorLaw):
+        raise sa.ParameterTypeError("law", "a symadapt.EstimatorLaw with d = 1", law)
+    if law.d != 1:
+        raise sa.ValidationError("law", "a d = 1 law (the search runs on the Section 5 plant)", f"d = {law.d}")
+    declared = getattr(getattr(law, "gain", None), "guarantee", None)
+    rho = float(declared) if declared is not None else sa.SingularityAvoidingGain().rho
+    initial = np.asarray(law.check_initial(s.initial), dtype=float)
+    return replace(s, law=law, initial=initial, rho=rho)
+
+
 def _sample(s: _Setup, n: int, rng: np.random.Generator) -> np.ndarray:
     """n admissible points z: a third with v and delta at their bounds with one sign (the worst
     case of (14)), a third at the bounds with independent signs, a third uniform."""
@@ -414,7 +425,8 @@ def falsify(objective: str = "v-increase", *, variant: Variant | str = Variant.C
             b: float = 4.0, b0: float = INITIAL[1], G: float = 1.0, steps: int = 30, seed: int = 0,
             eps: float = 0.5, D: float = 1.0, theta: float = THETA, theta0: float = INITIAL[0], box: float = 0.0,
             samples: int = 256, starts: int = 4, caps: tuple[int, ...] = CAPS,
-            backend: sa.Backend = sa.Backend.CASADI, progress: bool = False) -> FalsifyResult:
+            backend: sa.Backend = sa.Backend.CASADI, law: sa.EstimatorLaw | None = None,
+            progress: bool = False) -> FalsifyResult:
     """Search the admissible disturbances for the worst closed-loop run for ``objective``.
 
     See the module docstring for the objectives and claims. The Monte Carlo sample and the
@@ -454,6 +466,10 @@ def falsify(objective: str = "v-increase", *, variant: Variant | str = Variant.C
         The backend of the Monte Carlo batch. CasADi by default: a sample of a few hundred
         short runs takes well under a second through CasADi's ``map``, less than compiling the
         loop (once per plant and law) would; all backends give the same runs bit for bit.
+    law : symadapt.EstimatorLaw, optional
+        A d = 1 law to search instead of ``AdaptiveLaw(1, variant=variant, gain=gain)`` (a
+        subclass, a baseline, your own law; ``variant`` and ``gain`` are then not used, and
+        the rho of ``min-b`` is its ``law.gain.guarantee`` when it declares one).
     progress : bool
         A progress line on stderr.
 
@@ -481,6 +497,8 @@ def falsify(objective: str = "v-increase", *, variant: Variant | str = Variant.C
     if not isinstance(objective, str) or objective not in OBJECTIVES:
         raise sa.ValidationError("objective", f"one of {', '.join(OBJECTIVES)}", objective)
     s = _setup(variant, gain, b, b0, G, steps, eps, D, theta, theta0, box)
+    if law is not None:
+        s = _with_law(s, law)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise sa.ValidationError("seed", "a non-negative integer", seed)
     samples, starts = val.positive_int("samples", samples), val.positive_int("starts", starts)
@@ -518,7 +536,10 @@ def falsify(objective: str = "v-increase", *, variant: Variant | str = Variant.C
                 best = (ev, r, sc, p0)
             bar.add()
     (worst, violation, t_w, margin), r, sc, p0 = best
-    settings = {"variant": s.law.variant.value, "gain": s.law.gain.describe(), "b": s.plant.b, "b0": float(b0),
+    pol = getattr(s.law, "gain", None)
+    settings = {"variant": getattr(getattr(s.law, "variant", None), "value", None),
+                "gain": pol.describe() if isinstance(pol, sa.GainPolicy) else None, "law": repr(s.law),
+                "b": s.plant.b, "b0": float(b0),
                 "theta": float(theta), "theta0": float(theta0), "G": float(G), "steps": T, "seed": int(seed),
                 "eps": s.eps, "D": s.D, "box": s.box, "samples": samples, "starts": starts, "caps": list(caps),
                 "rho": s.rho}
@@ -532,3 +553,46 @@ def _badness(objective: str, ev: tuple) -> tuple:
     worst, violation, _, margin = ev
     w = -math.inf if math.isnan(worst) else (-worst if objective == "min-b" else worst)
     return (violation, w)
+
+
+#: the searches of the ``worst-28`` claim (full, quick): G = 3, where the printed normalization
+#: matters, from b_0 = 4 (the true b: u_0 is small, so ||chi|| is small while the dead zone is)
+WORST_28 = dict(G=3.0, b0=4.0, steps=20)
+WORST_28_QUICK = dict(G=3.0, b0=4.0, steps=10, samples=96, starts=2, caps=(10, 40))
+
+
+def check_worst_V(law: sa.EstimatorLaw, *, quick: bool = False):
+    """The ``worst-28`` check: :func:`falsify` with ``v-increase`` on ``law`` (Section 5 plant, G = 3).
+
+    Parameters
+    ----------
+    law : symadapt.EstimatorLaw
+        A d = 1 law (other d: not checkable).
+    quick : bool
+        The smaller search (T = 10, 96 runs, 2 starts).
+
+    Returns
+    -------
+    proofs_checks.evidence.Finding
+        VIOLATED_NUMERICALLY with the re-simulated run as the counterexample when the search
+        found V_t > V_{t-1}, else HOLDS_NUMERICALLY (none found: a search, not a proof); the
+        margin is the allowance less the largest increase found.
+    """
+    from .evidence import Method, Verdict, found
+
+    t0 = time.perf_counter()
+    if law.d != 1:
+        return found(t0, Method.NONE, Verdict.NOT_CHECKABLE, detail="the search runs on the d = 1 Section 5 plant")
+    kw = WORST_28_QUICK if quick else WORST_28
+    r = falsify("v-increase", law=law, **kw)
+    st = r.settings
+    where = (f"worst-case search (G = 3, b_0 = 4, T = {st['steps']}, {st['samples']} Monte Carlo runs, "
+             f"{len(r.starts)} IPOPT runs, re-simulated)")
+    if r.violation:
+        n = len(r.trajectory.t)
+        cex = {"t": r.t, "V_increase": r.worst, "v": r.scenario.v[:n].tolist(),
+               "Delta": r.scenario.Delta[:n].tolist(), "initial": r.initial.tolist()}
+        return found(t0, Method.TRAJECTORY, Verdict.VIOLATED_NUMERICALLY, margin=-r.margin, counterexample=cex,
+                     samples=st["samples"], detail=f"{where}: V_t - V_{{t-1}} = {r.worst:.4g} at t = {r.t}")
+    return found(t0, Method.TRAJECTORY, Verdict.HOLDS_NUMERICALLY, margin=-r.margin, samples=st["samples"],
+                 detail=f"{where}: no increase found (max V_t - V_{{t-1}} = {r.worst:.3g}; a search, not a proof)")

@@ -20,6 +20,7 @@ from symadapt import Variant
 from . import _smt, controller, floating, gain_policy, identity, lyapunov, reductions, structure, trajectories
 from .errata import ERRATA, Erratum  # noqa: F401 (re-exported)
 from .evidence import Claim, Context, Expect, Finding, Result
+from .falsifier import check_worst_V
 from .sector import sector_constants
 
 C, PDZ, PN, P = Variant.CORRECTED, Variant.PRINTED_DEAD_ZONE, Variant.PRINTED_NORMALIZATION, Variant.PRINTED
@@ -72,6 +73,10 @@ def _monte_carlo(claim: Claim, law, ctx: Context) -> Result:
     runs, steps = ((gain_policy.MC_QUICK_RUNS, gain_policy.MC_QUICK_STEPS) if ctx.quick
                    else (gain_policy.MC_RUNS, gain_policy.MC_STEPS))
     return claim.law_result(gain_policy.observed_min_b(law, runs=runs, steps=steps), law, ctx)
+
+
+def _worst(claim: Claim, law, ctx: Context) -> Result:
+    return claim.law_result(check_worst_V(law, quick=ctx.quick), law, ctx)
 
 
 def _compat(claim: Claim, law, ctx: Context) -> Result:
@@ -356,6 +361,17 @@ CLAIMS: tuple[Claim, ...] = (
         per_d=False,
         expect={C: _H, PDZ: _R, PN: _I, P: _R},
         check=_reduced(trajectories.check_V_traj),
+    ),
+    Claim(
+        "worst-28",
+        ("(28)",),
+        "V_t <= V_{t-1} on the worst admissible closed-loop run a search finds (Section 5 plant, G = 3, b_0 = 4; "
+        "Monte Carlo, then IPOPT on the loop unrolled from its step Function, every optimum re-simulated): a "
+        "search, not a proof",
+        "proofs_checks/falsifier.py falsify",
+        per_d=False,
+        expect={C: _H, PDZ: _R, PN: _R, P: _R},
+        check=_worst,
     ),
     Claim(
         "ratio-30",
