@@ -108,3 +108,30 @@ def test_corrected_law_has_no_violation_at_the_default_search_size(objective):
     wrong-sign b_0, where the margins are smallest."""
     r = proofs_checks.falsify(objective, b=0.2, b0=-0.5, G=3.0)
     assert not r.violation, r.summary()
+
+
+def test_worst_28_in_the_registry_checks_the_law_given():
+    from proofs_checks.evidence import Verdict
+
+    ok = proofs_checks.run_claim("worst-28", sa.AdaptiveLaw(1), quick=True)
+    assert ok.verdict is Verdict.HOLDS_NUMERICALLY and ok.ok and "not a proof" in ok.detail
+    bad = proofs_checks.run_claim("worst-28", sa.AdaptiveLaw(1, variant=sa.Variant.PRINTED_NORMALIZATION), quick=True)
+    assert bad.verdict is Verdict.VIOLATED_NUMERICALLY and bad.ok  # a refutation is expected
+    cex = bad.counterexample  # the run, re-simulated from its own inputs, shows the increase
+    n = len(cex["v"])
+    sc = sa.Scenario(ystar=np.where(np.arange(n) < 41, 1.0, 5.0), v=cex["v"], Delta=cex["Delta"],
+                     g=np.abs(3.0 * np.sin(0.6 * np.arange(n))), eps_bound=0.5, D_bound=1.0)
+    plant = sa.Plant(theta=[-0.5], b=4.0, basis=sa.Basis.paper())
+    run = sa.simulate(plant, sa.AdaptiveLaw(1, variant=sa.Variant.PRINTED_NORMALIZATION), sc, cex["initial"])
+    assert sc.bounds_hold() and np.diff(run.V)[cex["t"] - 1] == cex["V_increase"] > 0
+    assert proofs_checks.run_claim("worst-28", sa.AdaptiveLaw(2)).verdict is Verdict.NOT_CHECKABLE
+
+
+def test_a_baseline_law_is_searched_as_given():
+    """The normalized gradient (no dead zone) makes no (28) promise: V increases on a found run."""
+    from symadapt.baselines import NormalizedGradient
+
+    r = proofs_checks.falsify("v-increase", law=NormalizedGradient(1, gain=sa.FixedGain(1.0)), **FAST)
+    assert r.violation and r.settings["law"].startswith("NormalizedGradient")
+    with pytest.raises(sa.ValidationError, match="law"):
+        proofs_checks.falsify(law=sa.AdaptiveLaw(2))
