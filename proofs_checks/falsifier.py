@@ -293,8 +293,8 @@ def _evaluate(objective: str, s: _Setup, r: sa.SimulationResult) -> tuple[float,
     else:
         bound = float(np.linalg.norm(r.true_vector)) + math.sqrt(float(r.V[0]))
         margin = worst - bound * (1 + NORM_RTOL)
-        if stopped:
-            margin = math.inf  # the estimate overflowed
+        if stopped and r.stop_reason and "overflow" in r.stop_reason:
+            margin = math.inf  # the estimate (or u, y) overflowed: unbounded
     return worst, bool(margin > 0), t, float(margin)
 
 
