@@ -46,6 +46,18 @@ def _parse_variants(variants) -> tuple[Variant, ...]:
 
 #: the extra sector checks of run_all: (basis builder, argument, expectation)
 _EXTRA_BASES = (("linear", 2, Expect.HOLD), ("polynomial", 3, Expect.REFUTE))
+#: the dimension-free claims run_all also checks for the baselines whose (27)-type claims apply
+#: (:func:`proofs_checks.dimfree.form_of`): a fixed dead zone, for truths within its known bounds
+BASELINE_CLAIMS = ("lyapunov-27a-any", "lyapunov-27b-any", "lyapunov-28-any")
+
+
+@lru_cache(maxsize=None)
+def _baseline(name: str) -> sa.EstimatorLaw:
+    """The baseline checked by the dimension-free claims (one per process), with the Section 5 bounds."""
+    from symadapt.baselines import FixedDeadZone
+
+    s = sa.paper_example(seed=0).scenario
+    return {"dead-zone": FixedDeadZone(1, eps_bound=s.eps_bound, D_bound=s.D_bound)}[name]
 
 
 @lru_cache(maxsize=None)
@@ -60,6 +72,9 @@ def _check(job: tuple) -> Result:
     if job[0] == "claim":
         _, claim_id, variant, k, quick, timeout_ms = job
         return run_claim(BY_ID[claim_id], _law(k, variant), quick=quick, timeout_ms=timeout_ms)
+    if job[0] == "baseline":
+        _, claim_id, name, timeout_ms = job
+        return run_claim(BY_ID[claim_id], _baseline(name), expected=Expect.HOLD, timeout_ms=timeout_ms)
     _, builder, arg, expected = job
     return sector_result(getattr(sa.Basis, builder)(arg), expected)
 
@@ -83,6 +98,7 @@ def run_all(
     claims: Iterable[str] | None = None,
     progress: Callable[[Result, int, int], None] | None = None,
     extra_bases: bool = True,
+    baselines: bool = True,
     timeout_ms: int | None = None,
     jobs: int | None = None,
 ) -> Report:
@@ -103,6 +119,9 @@ def run_all(
         k counts them).
     extra_bases : bool
         Add the sector check of a linear and a cubic basis (the cubic must be refuted: (C2)).
+    baselines : bool
+        Add the dimension-free claims of :data:`BASELINE_CLAIMS` for the fixed dead zone
+        (``FixedDeadZone`` with the Section 5 bounds; variant column "dead-zone", expected to hold).
     timeout_ms : int, optional
         z3 per-query timeout.
     jobs : int, optional
@@ -134,6 +153,9 @@ def run_all(
             for k in (ds if c.per_d else (1,))]
     if extra_bases and (wanted is None or "sector-5" in wanted):
         todo += [("sector", builder, arg, e) for builder, arg, e in _EXTRA_BASES]
+    if baselines:
+        todo += [("baseline", cid, "dead-zone", timeout_ms) for cid in BASELINE_CLAIMS
+                 if wanted is None or cid in wanted]
     n = len(todo)
     report = Report()
     t0 = time.perf_counter()

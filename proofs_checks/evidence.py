@@ -46,6 +46,9 @@ class Method(enum.Enum):
     """Induction or telescoping from per-step claims proved by z3, each scalar step z3-checked."""
     FLOAT = "SMT (z3 floating point)"
     """z3's IEEE-754 theory on the exact operation sequence of a subgraph."""
+    DIMFREE = "SMT (z3), scalar reduction + graph structure"
+    """A claim for every d: z3 on a statement over the scalars the update depends on, and z3
+    on the law's graph at each checked d that it is of that scalar form."""
     SAMPLING = "random samples + adversarial search"
     TRAJECTORY = "closed-loop trajectories"
     NONE = "none"
@@ -129,8 +132,8 @@ class Result:
         The claim id, its equation numbers (comma-joined) and statement.
     variant : str
         The law variant (or label), "section 5 plant" or "basis NAME".
-    d : int or None
-        The dimension checked.
+    d : int, str or None
+        The dimension checked; "any" for a claim proved for every d.
     method, verdict, detail, margin, samples, counterexample, seconds
         As :class:`Finding`.
     expected : Expect
@@ -141,7 +144,7 @@ class Result:
     equations: str
     statement: str
     variant: str
-    d: int | None
+    d: int | str | None
     method: Method
     verdict: Verdict
     expected: Expect = Expect.INFO
@@ -263,7 +266,7 @@ class Claim:
             return Expect.INFO
         return self.expect.get(variant, Expect.INFO)
 
-    def result(self, finding: Finding, *, variant: str, d: int | None, expected: Expect) -> Result:
+    def result(self, finding: Finding, *, variant: str, d: int | str | None, expected: Expect) -> Result:
         """Bind a finding to this claim.
 
         Parameters
@@ -272,8 +275,8 @@ class Claim:
             What the check established.
         variant : str
             The variant column (a law variant, "section 5 plant", "basis NAME").
-        d : int or None
-            The dimension the finding is for.
+        d : int, str or None
+            The dimension the finding is for ("any": every d).
         expected : Expect
             What the verdict must be.
 

@@ -17,9 +17,9 @@ from typing import Callable
 import symadapt as sa
 from symadapt import Variant
 
-from . import _smt, controller, floating, gain_policy, identity, lyapunov, reductions, structure, trajectories
+from . import _smt, controller, dimfree, floating, gain_policy, identity, lyapunov, reductions, structure, trajectories
 from .errata import ERRATA, Erratum  # noqa: F401 (re-exported)
-from .evidence import Claim, Context, Expect, Finding, Result
+from .evidence import Claim, Context, Expect, Finding, Result, variant_name
 from .sector import sector_constants
 
 C, PDZ, PN, P = Variant.CORRECTED, Variant.PRINTED_DEAD_ZONE, Variant.PRINTED_NORMALIZATION, Variant.PRINTED
@@ -64,6 +64,16 @@ def _reduced(fn: Callable[[trajectories.Runs], Finding]):
         finding = reductions.reduce(claim.id, law, fn(trajectories.simulate_runs(law, runs=runs, steps=steps)),
                                     timeout_ms=ctx.timeout_ms)
         return claim.law_result(replace(finding, seconds=time.perf_counter() - t0), law, ctx)
+
+    return check
+
+
+def _any_d(kind: str):
+    """The check of a dimension-free claim (:func:`proofs_checks.dimfree.check`): its row has d = "any"."""
+
+    def check(claim: Claim, law, ctx: Context) -> Result:
+        finding = dimfree.check(kind, law, timeout_ms=ctx.timeout_ms)
+        return claim.result(finding, variant=variant_name(law), d="any", expected=ctx.expected)
 
     return check
 
@@ -142,6 +152,8 @@ def _sector(claim: Claim, law, ctx: Context) -> Result:
 _LAW = "symadapt/law/adaptive.py AdaptiveLaw.expressions"
 _GAIN = "symadapt/gain.py GainPolicy.expression (the law's policy)"
 _RUNS = "symadapt/simulation.py simulate_batch"
+_ANY = ("; for every d: z3 on the scalars (ebar, n, ||chi||^2, g, D, eps, D*, eps*, gamma), the law's graph "
+        "checked to be p + kappa w at d = 1..5 and its own d")
 _GUARD = "symadapt/gain.py SingularityAvoidingGain.accepts, GainPolicy.guard; symadapt/law/adaptive.py"
 
 CLAIMS: tuple[Claim, ...] = (
@@ -194,6 +206,17 @@ CLAIMS: tuple[Claim, ...] = (
         check=_on_law(structure.check_projection),
     ),
     Claim(
+        "projection-20-any",
+        ("(13)", "(16)", "(17)", "(19)", "(20)", "(21)", "(22)", "(23)", "(24)"),
+        "update = gamma-relaxed orthogonal projection onto the (14) half-space at time t, for every d: kappa = gamma "
+        "max(|ebar| - D0, 0)/||w||^2 over the scalars, and the law's graph checked to be p + kappa w at d = 1..5 and "
+        "its own d",
+        _LAW,
+        per_d=False,
+        expect={C: _H, PDZ: _R, PN: _R, P: _R},
+        check=_any_d("projection-20"),
+    ),
+    Claim(
         "lyapunov-27a",
         ("(26)", "(27)"),
         "V_t - V_{t-1} <= -gamma_t(2-gamma_t) f0^2/N_t",
@@ -201,6 +224,15 @@ CLAIMS: tuple[Claim, ...] = (
         per_d=True,
         expect={C: _H, PDZ: _R, PN: _R, P: _R},
         check=_on_law(partial(lyapunov.check, "lyapunov-27a")),
+    ),
+    Claim(
+        "lyapunov-27a-any",
+        ("(26)", "(27)"),
+        "V_t - V_{t-1} <= -gamma_t(2-gamma_t) f0^2/N_t" + _ANY,
+        _LAW,
+        per_d=False,
+        expect={C: _H, PDZ: _R, PN: _R, P: _R},
+        check=_any_d("lyapunov-27a"),
     ),
     Claim(
         "lyapunov-27b",
@@ -212,6 +244,15 @@ CLAIMS: tuple[Claim, ...] = (
         check=_on_law(partial(lyapunov.check, "lyapunov-27b")),
     ),
     Claim(
+        "lyapunov-27b-any",
+        ("(25)", "(27)"),
+        "V_t - V_{t-1} <= -gamma_min(2-gamma_max) f0^2/N_t" + _ANY,
+        "symadapt/law/adaptive.py + symadapt/gain.py",
+        per_d=False,
+        expect={C: _H, PDZ: _R, PN: _R, P: _R},
+        check=_any_d("lyapunov-27b"),
+    ),
+    Claim(
         "lyapunov-28",
         ("(28)",),
         "V_t <= V_{t-1}",
@@ -219,6 +260,15 @@ CLAIMS: tuple[Claim, ...] = (
         per_d=True,
         expect={C: _H, PDZ: _R, PN: _R, P: _R},
         check=_on_law(partial(lyapunov.check, "lyapunov-28")),
+    ),
+    Claim(
+        "lyapunov-28-any",
+        ("(28)",),
+        "V_t <= V_{t-1}" + _ANY,
+        _LAW,
+        per_d=False,
+        expect={C: _H, PDZ: _R, PN: _R, P: _R},
+        check=_any_d("lyapunov-28"),
     ),
     Claim(
         "lyapunov-identity",

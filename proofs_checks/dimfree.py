@@ -1,0 +1,388 @@
+"""(20), (27a), (27b), (28) for every d at once: a scalar reduction, and the structure of the law's graph.
+
+The update of the paper's law is p_t = p + kappa w with w = [s chi, g, 1], s = sign(ebar),
+p = [theta0, D, eps] (19). With delta = truth - p, in any inner-product space (any d),
+
+    V_t - V_{t-1} = ||delta - kappa w||^2 - ||delta||^2 = -2 kappa <w, delta> + kappa^2 ||w||^2,
+    <w, delta>    = s (ebar - n) + g (D* - D) + (eps* - eps),    ||w||^2 = s^2 ||chi||^2 + g^2 + 1,
+
+where n = y - chi^T theta0* is the disturbance the truth implies (|n| <= eps* + D* g) and
+chi^T (theta0* - theta0) = (y - n) - (y - ebar). If kappa, f0, D0 and N_t are functions of
+the scalars (ebar, ||chi||^2, g, D, eps, gamma) only, every claim is a statement over about
+ten real numbers, whatever d: :func:`prove_scalar` decides it with z3 (split by
+sign(ebar) x dead zone, coverage proved). That is the *scalar theorem* of a
+:class:`ScalarForm`.
+
+It is about the law only through the *structural step* (:func:`check_structure`): z3
+proves, on the translated Function of the law at a given d (its free-gamma twin, with the
+agreement lemma of :mod:`proofs_checks._agree` that it is the law at its own gamma_t and
+gamma_t is in the declared range), that for every input with g >= 0
+
+    ebar = y - theta0^T chi,  f0, D0, norm2 = the form's scalar functions,
+    estimate_next[:d+3] = p + kappa(ebar, ||chi||^2, g, D, eps, gamma) w   (component by component),
+
+every divisor nonzero. So the law's graph at that d *is* the scalar form composed with
+those inner products; the scalar theorem then gives the claim at that d. What is assumed,
+not machine-checked: the bilinearity of the Euclidean inner product (the two identities
+above), and, for a d whose structure was not checked, that the law's code builds the same
+form there (the structure is checked at d = 1..:data:`DIMS` and at the law's own d; any
+other d takes one call of :func:`check_structure`).
+
+A law of the form :class:`ScalarForm` ``bounds=False`` (:class:`~symadapt.baselines.FixedDeadZone`)
+moves theta0 only, w = s chi, D and eps carried, with the dead zone of its known bounds: its
+claims are for truths within those bounds (eps* <= eps, D* <= D of the law).
+
+When the scalar theorem is not proved, or the graph is not of the form, the claim is
+decided per d (:mod:`proofs_checks.lyapunov`, :func:`proofs_checks.structure.check_projection`)
+at the law's d: a counterexample there refutes "for every d"; a proof there does not prove
+it (NOT_CHECKABLE, with the reason).
+"""
+
+from __future__ import annotations
+
+import copy
+import time
+from dataclasses import dataclass
+from types import SimpleNamespace
+
+from symadapt import EstimatorLaw, ValidationError, Variant
+from symadapt.law.protocol import _CACHED
+
+from . import _agree, _smt
+from ._common import gain_range, z3_abs
+from .evidence import Finding, Method, Verdict, found
+
+#: the dimensions the structural step is checked at (besides the law's own d)
+DIMS = (1, 2, 3, 4, 5)
+#: the claims with a dimension-free form, by the per-d claim they generalize
+KINDS = ("projection-20", "lyapunov-27a", "lyapunov-27b", "lyapunov-28")
+
+
+@dataclass(frozen=True)
+class ScalarForm:
+    """The scalar form of an update p_t = p + kappa w (see the module docstring).
+
+    Attributes
+    ----------
+    name : str
+        For the detail of a finding.
+    bounds : bool
+        True: w = [s chi, g, 1] moves [theta0, D, eps] (the paper's law); False: w = s chi
+        moves theta0, D and eps are carried (a fixed dead zone).
+    printed_dead_zone, printed_normalization : bool
+        The printed forms of (15) and (22)-(24) (:class:`symadapt.Variant`).
+    known : tuple of float or None
+        (eps, D) of a fixed dead zone (``bounds=False``); None: D0 = eps_{t-1} + D_{t-1} g.
+    """
+
+    name: str
+    bounds: bool = True
+    printed_dead_zone: bool = False
+    printed_normalization: bool = False
+    known: tuple[float, float] | None = None
+
+    def D0(self, S):
+        """D0(t) (21): eps + D g, of the estimate or of the known bounds."""
+        if self.known is not None:
+            return _smt.rational(self.known[0]) + _smt.rational(self.known[1]) * S.g
+        return S.eps + S.D * S.g
+
+    def f0(self, S):
+        """f0 (15): |ebar| - D0 if |ebar| >= D0, else 0 (printed: D0 - |ebar|)."""
+        import z3
+
+        a, D0 = z3_abs(S.e), self.D0(S)
+        return z3.If(a >= D0, D0 - a if self.printed_dead_zone else a - D0, 0)
+
+    def N(self, S):
+        """The normalization: 1 + ||chi||^2 + g^2 (printed: + g; a fixed dead zone: 1 + ||chi||^2)."""
+        if not self.bounds:
+            return 1 + S.X
+        return 1 + S.X + (S.g if self.printed_normalization else S.g * S.g)
+
+    def kappa(self, S):
+        """The step kappa = gamma f0 / N along w."""
+        return S.gamma * self.f0(S) / self.N(S)
+
+    def inner(self, S):
+        """<w, delta> and ||w||^2 in the scalars (the module docstring)."""
+        s = _sign(S.e)
+        if not self.bounds:
+            return s * (S.e - S.n), s * s * S.X
+        return s * (S.e - S.n) + S.g * (S.Ds - S.D) + (S.es - S.eps), s * s * S.X + S.g * S.g + 1
+
+    def truth(self, S):
+        """Hypotheses on the truth: D*, eps* >= 0, |n| <= eps* + D* g (within the known bounds
+        for a fixed dead zone)."""
+        hyps = [S.Ds >= 0, S.es >= 0, S.n <= S.es + S.Ds * S.g, -S.n <= S.es + S.Ds * S.g]
+        if self.known is not None:
+            hyps += [S.es <= _smt.rational(self.known[0]), S.Ds <= _smt.rational(self.known[1])]
+        return hyps
+
+
+def _sign(x):
+    import z3
+
+    return z3.If(x > 0, 1, z3.If(x < 0, -1, 0))
+
+
+def form_of(law: EstimatorLaw) -> ScalarForm | None:
+    """The scalar form a law states: the paper's law by its :class:`symadapt.Variant`, a
+    :class:`~symadapt.baselines.FixedDeadZone` by its known bounds; None for any other law.
+
+    The form is what is *stated*; :func:`check_structure` checks that the law's graph is it.
+
+    Parameters
+    ----------
+    law : symadapt.EstimatorLaw
+        Any law.
+
+    Returns
+    -------
+    ScalarForm or None
+    """
+    from symadapt.baselines import FixedDeadZone
+
+    if isinstance(law, FixedDeadZone):
+        return ScalarForm(f"fixed dead zone (eps = {law.eps_bound:g}, D = {law.D_bound:g})", bounds=False,
+                          known=(law.eps_bound, law.D_bound))
+    variant = getattr(law, "variant", None)
+    if isinstance(variant, Variant):
+        return ScalarForm(f"adaptive law ({variant.value})", printed_dead_zone=variant.printed_dead_zone,
+                          printed_normalization=variant.printed_normalization)
+    return None
+
+
+def _scalars():
+    import z3
+
+    names = "e n X g D eps Ds es gamma"
+    return SimpleNamespace(**dict(zip(names.split(), z3.Reals(names), strict=True)))
+
+
+def _cases(form: ScalarForm, S):
+    import z3
+
+    act = z3_abs(S.e) >= form.D0(S)
+    return [(S.e > 0, act), (S.e < 0, act), (S.e == 0,), (z3.Not(act),)]
+
+
+_SCALAR: dict = {}
+
+
+def prove_scalar(kind: str, form: ScalarForm, gmin: float, gmax: float, *,
+                 timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> _smt.Outcome:
+    """The scalar theorem of ``kind`` for ``form``, gamma in [gmin, gmax] (cached).
+
+    (27a): dV <= -gamma (2 - gamma) f0^2 / N and N > 0; (27b): dV <= -gmin (2 - gmax) f0^2 / N;
+    (28): dV <= 0, with dV = -2 kappa <w, delta> + kappa^2 ||w||^2, for every ebar, n,
+    ||chi||^2 >= 0, g >= 0, D, eps and admissible D*, eps*. (20): kappa = gamma max(|ebar| -
+    D0, 0) / ||w||^2 (the relaxed projection onto {q : w^T q >= s y}: w^T p = s (y - ebar) +
+    g D + eps, so s y - w^T p = |ebar| - D0), for D, eps >= 0 (a form with ``bounds``).
+
+    Parameters
+    ----------
+    kind : str
+        One of :data:`KINDS`.
+    form : ScalarForm
+    gmin, gmax : float
+        The declared range of gamma_t.
+    timeout_ms : int
+        z3 per-query timeout.
+
+    Returns
+    -------
+    _smt.Outcome
+        Split by sign(ebar) x dead zone, coverage proved.
+    """
+    import z3
+
+    key = (kind, form, gmin, gmax, timeout_ms)
+    if key in _SCALAR:
+        return _SCALAR[key]
+    S = _scalars()
+    R = _smt.rational
+    hyps = [S.X >= 0, S.g >= 0, S.gamma >= R(gmin), S.gamma <= R(gmax)]
+    K, f0, N = form.kappa(S), form.f0(S), form.N(S)
+    wd, w2 = form.inner(S)
+    if kind == "projection-20":
+        if not form.bounds:
+            raise ValidationError("kind", "a claim of a form that moves [theta0, D, eps]", kind)
+        viol = z3_abs(S.e) - form.D0(S)
+        claim = K == S.gamma * z3.If(viol > 0, viol, 0) / w2
+        hyps += [S.D >= 0, S.eps >= 0]
+    else:
+        dV = -2 * K * wd + K * K * w2
+        rhs = {"lyapunov-27a": -S.gamma * (2 - S.gamma) * f0 * f0 / N,
+               "lyapunov-27b": -R(gmin) * (2 - R(gmax)) * f0 * f0 / N, "lyapunov-28": 0}[kind]
+        claim = z3.And(dV <= rhs, N > 0)
+        hyps += form.truth(S)
+    out = _smt.prove(hyps, claim, cases=_cases(form, S), timeout_ms=timeout_ms,
+                     variables=[S.e, S.n, S.X, S.g, S.D, S.eps, S.Ds, S.es, S.gamma])
+    _SCALAR[key] = out
+    return out
+
+
+_STRUCTURE: dict = {}
+
+
+def check_structure(law: EstimatorLaw, form: ScalarForm, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> _smt.Outcome:
+    """The structural step: the law's graph at its d is ``form`` composed with the inner products.
+
+    On the law's free-gamma twin (:func:`proofs_checks._smt.law_terms`, y = ebar +
+    chi^T theta0 with ebar a variable), z3 proves for every input with g >= 0: the law's
+    ``ebar`` is y - theta0^T chi; its ``f0``, ``D0``, ``norm2`` are the form's functions of
+    (ebar, ||chi||^2, g, D, eps); every entry of estimate_next[:d + 3] is p + kappa w with
+    the form's kappa and w = [s chi, g, 1] (or [s chi, 0, 0]); no divisor vanishes. Split
+    by sign(ebar) x dead zone, coverage proved. Cached by the law's graph.
+
+    Parameters
+    ----------
+    law : symadapt.EstimatorLaw
+        A law whose gain policy can be replaced by a free gamma_t.
+    form : ScalarForm
+        The form it states (:func:`form_of`).
+    timeout_ms : int
+        z3 per-query timeout.
+
+    Returns
+    -------
+    _smt.Outcome
+        "unsat": the structure holds; "sat": a model of the law's inputs where it does not.
+
+    Raises
+    ------
+    symadapt.ValidationError
+        The law does not take gamma_t once from ``law.gain`` (naming ``law``).
+    """
+    import z3
+
+    key = (law.casadi_function().serialize(), form, timeout_ms)
+    if key in _STRUCTURE:
+        return _STRUCTURE[key]
+    T = _smt.law_terms(law, free_gamma=True, ebar_variable=True)
+    d, o = law.d, T.out
+    e = T.inputs[len(T.est) + len(T.chi) + 1]
+    S = SimpleNamespace(e=e, X=sum(c * c for c in T.chi), g=T.g, D=T.est[d + 1], eps=T.est[d + 2], gamma=T.gamma_in)
+    s, K = _sign(e), form.kappa(S)
+    w = [s * c for c in T.chi] + ([T.g, z3.RealVal(1)] if form.bounds else [z3.RealVal(0)] * 2)
+    same = [o["ebar"] == e, o["f0"] == form.f0(S), o["D0"] == form.D0(S), o["norm2"] == form.N(S)]
+    same += [q == p + K * wi for q, p, wi in zip(T.p_next, T.p, w, strict=True)]
+    out = _smt.prove([T.g >= 0] + T.side, z3.And(*same, T.defined()), cases=_cases(form, S), timeout_ms=timeout_ms,
+                     variables=T.inputs)
+    _STRUCTURE[key] = out
+    return out
+
+
+def at_dimension(law: EstimatorLaw, d: int) -> EstimatorLaw | None:
+    """The same law (class, attributes, gain) with another d, or None if it cannot be built.
+
+    Parameters
+    ----------
+    law : symadapt.EstimatorLaw
+    d : int
+
+    Returns
+    -------
+    symadapt.EstimatorLaw or None
+        A shallow copy with ``d`` replaced and its cached Functions dropped; None when its
+        Function cannot be built at that d (a law with d-sized attributes).
+    """
+    if d == law.d:
+        return law
+    twin = copy.copy(law)
+    object.__setattr__(twin, "d", d)
+    for name in _CACHED:
+        twin.__dict__.pop(name, None)
+    try:
+        twin.casadi_function()
+    except Exception:  # noqa: BLE001 (any failure: that d is not checked, and the detail says so)
+        return None
+    return twin
+
+
+def _per_d(kind: str, law: EstimatorLaw, timeout_ms: int) -> Finding:
+    from . import lyapunov, structure
+
+    if kind == "projection-20":
+        return structure.check_projection(law, timeout_ms=timeout_ms)
+    return lyapunov.check(kind, law, timeout_ms=timeout_ms)
+
+
+def _decided_per_d(t0, kind: str, law: EstimatorLaw, why: str, timeout_ms: int) -> Finding:
+    """``kind`` at the law's d: a refutation refutes every d; anything else leaves it unproved."""
+    f = _per_d(kind, law, timeout_ms)
+    if f.verdict is Verdict.REFUTED:
+        return found(t0, f.method, Verdict.REFUTED, margin=f.margin, counterexample=f.counterexample,
+                     detail=f"{why}; refuted at d = {law.d}: {f.detail}")
+    return found(t0, Method.DIMFREE, Verdict.NOT_CHECKABLE,
+                 detail=f"{why}; at d = {law.d} alone: {f.verdict.value} (not a proof for every d)")
+
+
+def check(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS, dims=DIMS) -> Finding:
+    """Prove ``kind`` for every d: the scalar theorem, the agreement lemma and the structure.
+
+    Parameters
+    ----------
+    kind : str
+        One of :data:`KINDS` (the per-d claim generalized).
+    law : symadapt.EstimatorLaw
+        A law with a gain policy and a scalar form (:func:`form_of`).
+    timeout_ms : int
+        z3 per-query timeout.
+    dims : iterable of int
+        The dimensions the structure is checked at, besides the law's own d.
+
+    Returns
+    -------
+    Finding
+        PROVED (method ``Method.DIMFREE``) when the scalar theorem, the agreement lemma and
+        the structure at every d of ``dims`` and the law's d are proved; REFUTED by a
+        counterexample of the per-d claim; NOT_CHECKABLE (no scalar form, or not of it) or
+        INCONCLUSIVE otherwise.
+
+    Raises
+    ------
+    symadapt.ValidationError
+        A law without a gain policy (naming ``law``).
+    """
+    t0 = time.perf_counter()
+    gmin, gmax = gain_range(law)
+    form = form_of(law)
+    if form is None:
+        return found(t0, Method.DIMFREE, Verdict.NOT_CHECKABLE,
+                     detail=f"no scalar form stated for {type(law).__name__} (the paper's law, FixedDeadZone)")
+    if kind == "projection-20" and not form.bounds:
+        return found(t0, Method.DIMFREE, Verdict.NOT_CHECKABLE, detail=f"{form.name}: (20) is about [theta0, D, eps]")
+    if kind == "lyapunov-27b" and not gmin * (2 - gmax) > 0:
+        return _decided_per_d(t0, kind, law, f"gamma_min(2-gamma_max) = {gmin * (2 - gmax):g} <= 0", timeout_ms)
+    scalar = prove_scalar(kind, form, gmin, gmax, timeout_ms=timeout_ms)
+    if scalar.status != "unsat":
+        return _decided_per_d(t0, kind, law, f"scalar theorem of the {form.name}: z3 {scalar.status}", timeout_ms)
+    checked, skipped = [], []
+    for k in sorted({law.d, *dims}):
+        lk = at_dimension(law, k)
+        if lk is None:
+            skipped.append(k)
+            continue
+        cut = _agree.gamma_cut(lk, timeout_ms=timeout_ms)
+        if cut is None or not cut.holds:
+            return _decided_per_d(t0, kind, lk, f"agreement lemma at d = {k}: {cut.detail if cut else 'no gain'}",
+                                  timeout_ms)
+        try:
+            st = check_structure(lk, form, timeout_ms=timeout_ms)
+        except ValidationError as exc:
+            return _decided_per_d(t0, kind, lk, f"structure not checkable: {exc}", timeout_ms)
+        if st.status != "unsat":
+            return _decided_per_d(t0, kind, lk, f"the graph at d = {k} is not the {form.name}'s form "
+                                  f"p + kappa w (z3 {st.status})", timeout_ms)
+        checked.append(k)
+    what = "within the known bounds (eps* <= eps, D* <= D), V on theta0; " if not form.bounds else ""
+    skip = f"; not buildable at d = {', '.join(map(str, skipped))}" if skipped else ""
+    return found(t0, Method.DIMFREE, Verdict.PROVED,
+                 detail=f"scalar theorem of the {form.name} proved for every d ({what}9 scalars, 4-case split, "
+                 f"coverage proved); the graph is p + kappa(ebar, ||chi||^2, g, D, eps, gamma) w at d = "
+                 f"{', '.join(map(str, checked))} (z3 on its Function) + agreement lemma{skip}")
+
+
+__all__ = ["DIMS", "KINDS", "ScalarForm", "at_dimension", "check", "check_structure", "form_of", "prove_scalar"]
