@@ -67,11 +67,28 @@ def _law(d: int, variant: Variant) -> sa.AdaptiveLaw:
     return sa.AdaptiveLaw(d, variant=variant)
 
 
+_CUSTOM: dict = {}
+
+
+def _custom_law(laws: Callable, d: int, variant: Variant) -> sa.EstimatorLaw:
+    """``laws(d, variant=variant)``, once per process and arguments (the checks of one law
+    share its cached Functions)."""
+    key = (laws, d, variant)
+    if key not in _CUSTOM:
+        law = laws(d, variant=variant)
+        if not isinstance(law, sa.EstimatorLaw):
+            raise sa.ParameterTypeError("laws", "a callable laws(d, variant=...) returning a symadapt.EstimatorLaw",
+                                        law)
+        _CUSTOM[key] = law
+    return _CUSTOM[key]
+
+
 def _check(job: tuple) -> Result:
     """One check of :func:`run_all`, described by picklable values (runs in a worker process)."""
     if job[0] == "claim":
-        _, claim_id, variant, k, quick, timeout_ms = job
-        return run_claim(BY_ID[claim_id], _law(k, variant), quick=quick, timeout_ms=timeout_ms)
+        _, claim_id, variant, k, quick, timeout_ms, laws = job
+        law = _law(k, variant) if laws is None else _custom_law(laws, k, variant)
+        return run_claim(BY_ID[claim_id], law, quick=quick, timeout_ms=timeout_ms)
     if job[0] == "baseline":
         _, claim_id, name, timeout_ms = job
         return run_claim(BY_ID[claim_id], _baseline(name), expected=Expect.HOLD, timeout_ms=timeout_ms)
@@ -101,6 +118,7 @@ def run_all(
     baselines: bool = True,
     timeout_ms: int | None = None,
     jobs: int | None = None,
+    laws: Callable | None = None,
 ) -> Report:
     """Check every registered claim for each variant (and each d for per-step claims).
 
@@ -128,6 +146,13 @@ def run_all(
         Worker processes the checks are spread over (default: every core; 1 runs them in
         this process, one after the other). The report lists the results in the same
         order whatever ``jobs``.
+    laws : callable, optional
+        The laws checked: ``laws(d, variant=variant)`` returns the law of each (d, variant)
+        row (a subclass of ``AdaptiveLaw``, the law with another gain policy:
+        ``functools.partial(symadapt.AdaptiveLaw, gain=...)``); default
+        ``symadapt.AdaptiveLaw(d, variant=variant)``. With ``jobs`` > 1 it must be picklable
+        (a class or a function of an importable module). The expectations are the
+        registry's for the law's variant.
 
     Returns
     -------
@@ -138,7 +163,7 @@ def run_all(
     symadapt.ValidationError
         A bad d or ``jobs``, or an unknown claim id.
     symadapt.ParameterTypeError
-        ``variants`` not Variant members.
+        ``variants`` not Variant members, or ``laws`` returning something else than a law.
     """
     ds = tuple(sa._validate.positive_int("d", k) for k in ((d,) if isinstance(d, int) else d))
     vs = _parse_variants(variants)
@@ -148,7 +173,7 @@ def run_all(
         unknown = sorted(wanted - set(BY_ID))
         if unknown:
             raise sa.ValidationError("claims", f"claim ids among {sorted(BY_ID)}", unknown)
-    todo = [("claim", c.id, v, k, quick, timeout_ms) for c in CLAIMS if wanted is None or c.id in wanted
+    todo = [("claim", c.id, v, k, quick, timeout_ms, laws) for c in CLAIMS if wanted is None or c.id in wanted
             for v in vs if v in c.expect
             for k in (ds if c.per_d else (1,))]
     if extra_bases and (wanted is None or "sector-5" in wanted):

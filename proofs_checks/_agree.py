@@ -162,7 +162,7 @@ def step_terms(law: EstimatorLaw, *, ebar_variable: bool = False, timeout_ms: in
 
 
 def prove_step(law: EstimatorLaw, build, *, ebar_variable: bool = False, timeout_ms: int = QUERY_TIMEOUT_MS,
-               single_first: bool = False):
+               single_first: bool = False, truth: bool = False):
     """Prove a per-step claim through :func:`step_terms`, falling back to the law's whole Function.
 
     ``build(T)`` returns ``(hyps, claim, cases)`` for terms ``T``. On the bounded twin a
@@ -181,6 +181,8 @@ def prove_step(law: EstimatorLaw, build, *, ebar_variable: bool = False, timeout
         z3 per-query timeout.
     single_first : bool
         Try one query (at most ONE_QUERY_TIMEOUT_MS) before the split.
+    truth : bool
+        A model also reports the true vector (``T.variables()``), for claims about it.
 
     Returns
     -------
@@ -202,7 +204,7 @@ def prove_step(law: EstimatorLaw, build, *, ebar_variable: bool = False, timeout
         attempts = ([dict(timeout_ms=min(timeout_ms, ONE_QUERY_TIMEOUT_MS))] if single_first else []) + [
             dict(cases=cases, timeout_ms=timeout_ms)]
         for kw in attempts:
-            out = prove(hyps, claim, variables=T.inputs, **kw)
+            out = prove(hyps, claim, variables=T.variables() if truth else T.inputs, **kw)
             out.route = how
             if out.status == "unsat" or (out.status == "sat" and not extra):
                 return out, T, how

@@ -132,6 +132,12 @@ def check(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_
         out = lem
     elif out.status == "unsat":
         return _proved(kind, law, how, t0)
+    if out.status == "sat" and kind == "lyapunov-27b":  # a model of (27a) need not violate (27b): ask for one
+        out = prove_smt(kind, law, timeout_ms=timeout_ms, split=True)
+    cex = model_counterexample(kind, law, out.model) if out.status == "sat" and out.model else None
+    if cex is not None:
+        return found(t0, Method.SMT, Verdict.REFUTED, margin=cex["margin"], counterexample=cex,
+                     detail=f"z3 model on the law's whole Function ({cex['confirmed']}): {_describe(cex)}")
     return found(t0, Method.SMT, Verdict.INCONCLUSIVE,
                  detail=f"z3 {out.status} ({how}); no counterexample among witness points")
 
@@ -192,9 +198,8 @@ def prove_smt(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIME
         # N_t > 0 is part of what is proved: the divisor of (20) never vanishes
         return hyps, z3.And(claim, o["norm2"] > 0, T.defined()), (cases if split is not False else [()])
 
-    if split is None:
-        return _agree.prove_step(law, build, ebar_variable=True, timeout_ms=timeout_ms, single_first=True)[0]
-    return _agree.prove_step(law, build, ebar_variable=True, timeout_ms=timeout_ms)[0]
+    return _agree.prove_step(law, build, ebar_variable=True, timeout_ms=timeout_ms, single_first=split is None,
+                             truth=True)[0]
 
 
 def _proved(kind, law, how, t0) -> Finding:
@@ -308,6 +313,53 @@ def find_counterexample(kind: str, law: EstimatorLaw) -> dict | None:
             confirmed="exact (z3 rationals) and CasADi double",
         )
     return None
+
+
+def model_counterexample(kind: str, law: EstimatorLaw, model: dict) -> dict | None:
+    """A z3 model of the negated ``kind`` on the law's whole Function, re-checked, or None.
+
+    The model (inputs, with y = ebar_var + chi^T theta0, and the truth) is confirmed (i)
+    exactly: the admissibility hypotheses hold and the claim fails, in rationals through the
+    translated graph, and (ii) in double precision through the CasADi Function (the margin
+    below -RECHECK_TOL).
+
+    Parameters
+    ----------
+    kind : str
+        The inequality (a claim id, as for :func:`check`).
+    law : symadapt.EstimatorLaw
+        The law whose Function the model is a point of.
+    model : dict
+        Variable name -> Fraction (an ``_smt.Outcome`` model with the truth).
+
+    Returns
+    -------
+    dict or None
+        As :func:`find_counterexample`.
+    """
+    T = _smt.law_terms(law, free_gamma=False, ebar_variable=True)
+    if any(str(v) not in model for v in T.variables()):
+        return None
+    asg = {v: model[str(v)] for v in T.variables()}
+    term = _claim_term(kind, T, _decrease_constant(kind, law, _smt.rational))
+    try:
+        if not all(_smt.exact(h, asg) == 1 for h in T.admissible()) or _smt.exact(term, asg) != 0:
+            return None
+    except (ValueError, ZeroDivisionError):
+        return None
+    est, chi, g, y = T.inputs_at({k: float(v) for k, v in model.items()})
+    true = np.array([float(model[str(v)]) for v in T.true])
+    res = _smt.casadi_eval(law, est, chi, g, y)
+    gamma, f0, n2 = float(res["gamma"][0]), float(res["f0"][0]), float(res["norm2"][0])
+    k = _decrease_constant(kind, law)
+    margin = float(_margin(kind, true, np.array(est), res["estimate_next"], gamma, f0, n2, k))
+    if not margin < -RECHECK_TOL:
+        return None
+    V0 = float(np.sum((true - np.array(est[: law.d + 3])) ** 2))
+    V1 = float(np.sum((true - res["estimate_next"][: law.d + 3]) ** 2))
+    return dict(estimate=est, chi=chi, g=g, y=y, true=true.tolist(), gamma=gamma, ebar=float(res["ebar"][0]),
+                D0=float(res["D0"][0]), f0=f0, norm2=n2, V_prev=V0, V_next=V1, dV=V1 - V0, margin=margin,
+                confirmed="exact (z3 rationals) and CasADi double")
 
 
 def check_exact_condition(law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
