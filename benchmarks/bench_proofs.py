@@ -6,7 +6,10 @@ of (27)), (28) and the per-step monotonicity of Lemma a), each the median of R r
 with the hand case split (sign(ebar) x dead zone active: 4 queries) and, in the same run,
 (27a) as one query without the split, to show what the split buys. Times are z3 queries
 plus the translation of the law's Function (no witness search, no numeric cross-check).
-Writes build/bench/proofs.csv and proofs.json.
+For the claims for every d (proofs_checks.dimfree) it times the structural step at each d
+(the agreement lemma and the check that the graph is p + kappa w, uncached) and, once, the
+scalar theorem of each claim (independent of d). Writes build/bench/proofs.csv and
+proofs.json.
 
     python -m benchmarks proofs [--max-d 5] [--repeats 3]
 """
@@ -54,6 +57,7 @@ def _plot(rows, path):
         ("t27a_nosplit_s", "(27a), one query"),
         ("t28_split_s", "(28), 4-case split"),
         ("t_lemma_a_s", "Lemma a), per step"),
+        ("t_structure_s", "structure p + kappa w (every d)"),
     ):
         ax.semilogy(ds, [r[key] for r in rows], marker="o", label=label)
     ax.set_xlabel("d (number of basis functions)")
@@ -67,7 +71,7 @@ def _plot(rows, path):
 
 
 def main(argv) -> int:
-    from proofs_checks import lyapunov, structure
+    from proofs_checks import _agree, dimfree, lyapunov, structure
 
     p = argparse.ArgumentParser(prog="bench_proofs")
     p.add_argument("--max-d", type=int, default=5)
@@ -76,7 +80,8 @@ def main(argv) -> int:
     a = p.parse_args(argv)
     rows = []
     print(f"z3 proof time (median of {a.repeats}), corrected law, SingularityAvoidingGain() included")
-    head = f"{'d':>2} {'(27a) split':>12} {'(28) split':>11} {'Lemma a)':>9} {'(27a) 1 query':>14}  verdicts"
+    head = (f"{'d':>2} {'(27a) split':>12} {'(28) split':>11} {'Lemma a)':>9} {'(27a) 1 query':>14} "
+            f"{'structure':>10}  verdicts")
     print(head)
     print("-" * len(head))
     for d in range(1, a.max_d + 1):
@@ -97,7 +102,15 @@ def main(argv) -> int:
         t27, v27 = _time(p27, a.repeats)
         t28, v28 = _time(p28, a.repeats)
         tla, vla = _time(pla, a.repeats)
+        def pst(law=law):
+            dimfree._STRUCTURE.clear()
+            _agree._CUTS.clear()
+            cut = _agree.gamma_cut(law)
+            st = dimfree.check_structure(law, dimfree.form_of(law))
+            return "proved" if cut.holds and st.status == "unsat" else f"cut {cut.status}, structure {st.status}"
+
         tns, vns = _time(pns, 1)
+        tst, vst = _time(pst, a.repeats)
         rows.append(
             dict(
                 d=d,
@@ -105,16 +118,29 @@ def main(argv) -> int:
                 t28_split_s=t28,
                 t_lemma_a_s=tla,
                 t27a_nosplit_s=tns,
+                t_structure_s=tst,
                 v27a=v27,
                 v28=v28,
                 v_lemma_a=vla,
                 v27a_nosplit=vns,
+                v_structure=vst,
             )
         )
         print(
-            f"{d:>2} {t27:>11.3f}s {t28:>10.3f}s {tla:>8.3f}s {tns:>13.3f}s  {v27}, {v28}, {vla}, 1-query: {vns}",
+            f"{d:>2} {t27:>11.3f}s {t28:>10.3f}s {tla:>8.3f}s {tns:>13.3f}s {tst:>9.3f}s  {v27}, {v28}, {vla}, "
+            f"1-query: {vns}, structure: {vst}",
             flush=True,
         )
+    form, gmin, gmax = dimfree.form_of(sa.AdaptiveLaw(1)), 0.1, 1.9
+    scalar = {}
+    for kind in dimfree.KINDS:
+        def psc(kind=kind):
+            dimfree._SCALAR.clear()
+            return _status(dimfree.prove_scalar(kind, form, gmin, gmax, timeout_ms=SPLIT_TIMEOUT_MS))
+
+        t, verdict = _time(psc, a.repeats)
+        scalar[kind] = dict(seconds=t, verdict=verdict)
+        print(f"scalar theorem (every d) {kind}: {t:.3f}s {verdict}")
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     with (out / "proofs.csv").open("w", newline="") as fh:
@@ -122,8 +148,9 @@ def main(argv) -> int:
         w.writeheader()
         w.writerows(rows)
     meta = dict(repeats=a.repeats, nosplit_timeout_ms=NOSPLIT_TIMEOUT_MS, split_timeout_ms=SPLIT_TIMEOUT_MS)
-    (out / "proofs.json").write_text(json.dumps(dict(meta, rows=rows), indent=2))
+    (out / "proofs.json").write_text(json.dumps(dict(meta, rows=rows, scalar_theorems=scalar), indent=2))
     _plot(rows, out / "proofs.png")
     print(f"wrote {out / 'proofs.csv'}, {out / 'proofs.json'} and {out / 'proofs.png'}")
-    ok = all(r["v27a"] == "proved" and r["v28"] == "proved" for r in rows)
+    ok = all(r["v27a"] == "proved" and r["v28"] == "proved" and r["v_structure"] == "proved" for r in rows)
+    ok = ok and all(v["verdict"] == "proved" for v in scalar.values())
     return 0 if ok else 1

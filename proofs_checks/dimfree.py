@@ -82,30 +82,85 @@ class ScalarForm:
     known: tuple[float, float] | None = None
 
     def D0(self, S):
-        """D0(t) (21): eps + D g, of the estimate or of the known bounds."""
+        """D0(t) (21): eps + D g, of the estimate or of the known bounds.
+
+        Parameters
+        ----------
+        S : namespace
+            The scalars as z3 terms: ``e`` (ebar), ``X`` (||chi||^2), ``g``, ``D``, ``eps``,
+            ``gamma`` (and ``n``, ``Ds``, ``es`` for the truth).
+
+        Returns
+        -------
+        z3 term
+        """
         if self.known is not None:
             return _smt.rational(self.known[0]) + _smt.rational(self.known[1]) * S.g
         return S.eps + S.D * S.g
 
     def f0(self, S):
-        """f0 (15): |ebar| - D0 if |ebar| >= D0, else 0 (printed: D0 - |ebar|)."""
+        """f0 (15): |ebar| - D0 if |ebar| >= D0, else 0 (printed: D0 - |ebar|).
+
+        Parameters
+        ----------
+        S : namespace
+            The scalars as z3 terms: ``e`` (ebar), ``X`` (||chi||^2), ``g``, ``D``, ``eps``,
+            ``gamma`` (and ``n``, ``Ds``, ``es`` for the truth).
+
+        Returns
+        -------
+        z3 term
+        """
         import z3
 
         a, D0 = z3_abs(S.e), self.D0(S)
         return z3.If(a >= D0, D0 - a if self.printed_dead_zone else a - D0, 0)
 
     def N(self, S):
-        """The normalization: 1 + ||chi||^2 + g^2 (printed: + g; a fixed dead zone: 1 + ||chi||^2)."""
+        """The normalization: 1 + ||chi||^2 + g^2 (printed: + g; a fixed dead zone: 1 + ||chi||^2).
+
+        Parameters
+        ----------
+        S : namespace
+            The scalars as z3 terms: ``e`` (ebar), ``X`` (||chi||^2), ``g``, ``D``, ``eps``,
+            ``gamma`` (and ``n``, ``Ds``, ``es`` for the truth).
+
+        Returns
+        -------
+        z3 term
+        """
         if not self.bounds:
             return 1 + S.X
         return 1 + S.X + (S.g if self.printed_normalization else S.g * S.g)
 
     def kappa(self, S):
-        """The step kappa = gamma f0 / N along w."""
+        """The step kappa = gamma f0 / N along w.
+
+        Parameters
+        ----------
+        S : namespace
+            The scalars as z3 terms: ``e`` (ebar), ``X`` (||chi||^2), ``g``, ``D``, ``eps``,
+            ``gamma`` (and ``n``, ``Ds``, ``es`` for the truth).
+
+        Returns
+        -------
+        z3 term
+        """
         return S.gamma * self.f0(S) / self.N(S)
 
     def inner(self, S):
-        """<w, delta> and ||w||^2 in the scalars (the module docstring)."""
+        """<w, delta> and ||w||^2 in the scalars (the module docstring).
+
+        Parameters
+        ----------
+        S : namespace
+            The scalars as z3 terms: ``e`` (ebar), ``X`` (||chi||^2), ``g``, ``D``, ``eps``,
+            ``gamma`` (and ``n``, ``Ds``, ``es`` for the truth).
+
+        Returns
+        -------
+        tuple of z3 terms
+        """
         s = _sign(S.e)
         if not self.bounds:
             return s * (S.e - S.n), s * s * S.X
@@ -113,7 +168,18 @@ class ScalarForm:
 
     def truth(self, S):
         """Hypotheses on the truth: D*, eps* >= 0, |n| <= eps* + D* g (within the known bounds
-        for a fixed dead zone)."""
+        for a fixed dead zone).
+
+        Parameters
+        ----------
+        S : namespace
+            The scalars as z3 terms: ``e`` (ebar), ``X`` (||chi||^2), ``g``, ``D``, ``eps``,
+            ``gamma`` (and ``n``, ``Ds``, ``es`` for the truth).
+
+        Returns
+        -------
+        list of z3 terms
+        """
         hyps = [S.Ds >= 0, S.es >= 0, S.n <= S.es + S.Ds * S.g, -S.n <= S.es + S.Ds * S.g]
         if self.known is not None:
             hyps += [S.es <= _smt.rational(self.known[0]), S.Ds <= _smt.rational(self.known[1])]

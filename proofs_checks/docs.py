@@ -42,15 +42,15 @@ EQUATIONS: dict[str, tuple[str, tuple[str, ...]]] = {
     "(17)": ("w_t = [chi sign ebar, g, 1]", (_T + "update_direction",)),
     "(18)": ("chi_{t-1} = [phi(x_{t-1}), u_{t-1}]", ("symadapt.controller.Controller.expressions",)),
     "(19)": ("extended estimate [theta, b, D, eps]", ("symadapt.law.protocol.EstimatorLaw",)),
-    "(20)": ("update normalized by ||w||^2", (_T + "normalization", _T + "relaxed_update")),
+    "(20)": ("update normalized by ||w||^2", (_T + "normalization", _T + "relaxed_update", "proofs_checks.dimfree")),
     "(21)": ("D0(t) = eps_{t-1} + D_{t-1} g_t", (_T + "dead_zone_size",)),
     "(22)": ("theta0 update (printed normalization 1+||chi||^2+g)", ("symadapt.law.adaptive.Variant", _LAW)),
     "(23)": ("D_t update", (_LAW,)),
     "(24)": ("eps_t update", (_LAW,)),
     "(25)": ("0 < gamma_min <= gamma_t <= gamma_max < 2", ("symadapt.gain.GainPolicy",)),
     "(26)": ("V_t = ||theta~0 - theta~0(t)||^2", ("symadapt.results.BatchResult.V", "proofs_checks._smt")),
-    "(27)": ("per-step decrease of V", ("proofs_checks.lyapunov",)),
-    "(28)": ("V_t <= V_{t-1}", ("proofs_checks.lyapunov", _RED)),
+    "(27)": ("per-step decrease of V", ("proofs_checks.lyapunov", "proofs_checks.dimfree")),
+    "(28)": ("V_t <= V_{t-1}", ("proofs_checks.lyapunov", "proofs_checks.dimfree", _RED)),
     "(29)": ("sum bound on f0^2/N", (_RED, _TRAJ + ".check_lemma_b")),
     "(30)": ("f0^2/N -> 0", (_RED, _TRAJ + ".check_ratio")),
     "(31)": ("ultimate bound (well-posed: limsup(|e_t| - eps_inf - D_inf g_t) <= 0), from (35)",
@@ -163,7 +163,7 @@ def verdict_summary(report) -> dict[str, str]:
     summ = {}
     for cid, rs in out.items():
         verdicts = sorted({r.verdict.value for r in rs})
-        ds = sorted({r.d for r in rs if r.d is not None})
+        ds = sorted({r.d for r in rs if r.d is not None}, key=str)
         summ[cid] = "/".join(verdicts) + (f" (d={','.join(map(str, ds))})" if len(ds) > 1 else "")
     return summ
 
