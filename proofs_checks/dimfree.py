@@ -25,8 +25,8 @@ every divisor nonzero. So the law's graph at that d *is* the scalar form compose
 those inner products; the scalar theorem then gives the claim at that d. What is assumed,
 not machine-checked: the bilinearity of the Euclidean inner product (the two identities
 above), and, for a d whose structure was not checked, that the law's code builds the same
-form there (the structure is checked at d = 1..:data:`DIMS` and at the law's own d; any
-other d takes one call of :func:`check_structure`).
+form there (the structure is checked at the dimensions :data:`DIMS`, 1 to 5, and at the
+law's own d; any other d takes one call of :func:`check`, ``dims=``, about a second at d = 20).
 
 A law of the form :class:`ScalarForm` ``bounds=False`` (:class:`~symadapt.baselines.FixedDeadZone`)
 moves theta0 only, w = s chi, D and eps carried, with the dead zone of its known bounds: its
