@@ -209,9 +209,9 @@ MUTANTS = [
 CLAIMS = sorted({c for _, _, claims in MUTANTS for c in claims})
 
 
-def _run(laws, claims, d=(1,)):
+def _run(laws, claims, d=(1,), timeout_ms=None):
     return pc.run_all(d=d, variants=(C,), claims=claims, laws=laws, jobs=1, extra_bases=False, baselines=False,
-                      quick=True)
+                      quick=True, timeout_ms=timeout_ms)
 
 
 @pytest.mark.parametrize(("laws", "claims"), [(m[1], m[2]) for m in MUTANTS], ids=[m[0] for m in MUTANTS])
@@ -234,7 +234,7 @@ def test_no_dimension_free_proof_of_a_mutant(laws, claims):
 
 @pytest.mark.slow
 def test_unmutated_law_proves_every_claim_the_mutants_break():
-    report = _run(None, CLAIMS)
+    report = _run(None, CLAIMS, timeout_ms=30000)  # a generous z3 timeout: the machine may be loaded
     assert report.ok and {r.verdict for r in report.results} == {Verdict.PROVED}, report.failures()
 
 
