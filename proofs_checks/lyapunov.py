@@ -90,8 +90,9 @@ def check(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_
     Returns
     -------
     Finding
-        PROVED (z3, with the numeric cross-check's worst margin), REFUTED (a witness
-        confirmed exactly and through CasADi) or INCONCLUSIVE.
+        PROVED (z3, with the numeric cross-check's worst margin), REFUTED (a witness, or a
+        z3 model on the law's whole Function, confirmed exactly and through CasADi:
+        :func:`model_counterexample`) or INCONCLUSIVE.
 
     Raises
     ------
