@@ -163,11 +163,13 @@ def run_all(
     symadapt.ValidationError
         A bad d or ``jobs``, or an unknown claim id.
     symadapt.ParameterTypeError
-        ``variants`` not Variant members, or ``laws`` returning something else than a law.
+        ``variants`` not Variant members, ``laws`` not callable or returning something else than a law.
     """
     ds = tuple(sa._validate.positive_int("d", k) for k in ((d,) if isinstance(d, int) else d))
     vs = _parse_variants(variants)
     workers = (os.cpu_count() or 1) if jobs is None else sa._validate.positive_int("jobs", jobs)
+    if laws is not None and not callable(laws):
+        raise sa.ParameterTypeError("laws", "a callable laws(d, variant=...) returning a symadapt.EstimatorLaw", laws)
     wanted = None if claims is None else set(claims)
     if wanted is not None:
         unknown = sorted(wanted - set(BY_ID))

@@ -247,3 +247,10 @@ def test_run_all_flags_a_representative_mutant():
     assert all(r.verdict is not Verdict.PROVED for r in report.failures())
     # the baseline rows are not about the mutant: they still hold
     assert all(r.ok for r in report.results if r.variant == "dead-zone")
+
+
+def test_laws_argument_is_checked():
+    with pytest.raises(sa.ParameterTypeError, match="^laws: expected a callable"):
+        pc.run_all(claims=["gain-25"], laws="paper", jobs=1)
+    with pytest.raises(sa.ParameterTypeError, match="^laws: expected a callable"):
+        pc.run_all(claims=["gain-25"], laws=lambda d, variant: "paper", jobs=1)
