@@ -50,6 +50,18 @@ def _parse_variants(variants) -> tuple[Variant, ...]:
 
 #: the extra sector checks of run_all: (basis builder, argument, expectation)
 _EXTRA_BASES = (("linear", 2, Expect.HOLD), ("polynomial", 3, Expect.REFUTE))
+#: the dimension-free claims run_all also checks for the baselines whose (27)-type claims apply
+#: (:func:`proofs_checks.dimfree.form_of`): a fixed dead zone, for truths within its known bounds
+BASELINE_CLAIMS = ("lyapunov-27a-any", "lyapunov-27b-any", "lyapunov-28-any")
+
+
+@lru_cache(maxsize=None)
+def _baseline(name: str) -> sa.EstimatorLaw:
+    """The baseline checked by the dimension-free claims (one per process), with the Section 5 bounds."""
+    from symadapt.baselines import FixedDeadZone
+
+    s = sa.paper_example(seed=0).scenario
+    return {"dead-zone": FixedDeadZone(1, eps_bound=s.eps_bound, D_bound=s.D_bound)}[name]
 
 
 @lru_cache(maxsize=None)
@@ -59,11 +71,31 @@ def _law(d: int, variant: Variant) -> sa.AdaptiveLaw:
     return sa.AdaptiveLaw(d, variant=variant)
 
 
+_CUSTOM: dict = {}
+
+
+def _custom_law(laws: Callable, d: int, variant: Variant) -> sa.EstimatorLaw:
+    """``laws(d, variant=variant)``, once per process and arguments (the checks of one law
+    share its cached Functions)."""
+    key = (laws, d, variant)
+    if key not in _CUSTOM:
+        law = laws(d, variant=variant)
+        if not isinstance(law, sa.EstimatorLaw):
+            raise sa.ParameterTypeError("laws", "a callable laws(d, variant=...) returning a symadapt.EstimatorLaw",
+                                        law)
+        _CUSTOM[key] = law
+    return _CUSTOM[key]
+
+
 def _check(job: tuple) -> Result:
     """One check of :func:`run_all`, described by picklable values (runs in a worker process)."""
     if job[0] == "claim":
-        _, claim_id, variant, k, quick, timeout_ms = job
-        return run_claim(BY_ID[claim_id], _law(k, variant), quick=quick, timeout_ms=timeout_ms)
+        _, claim_id, variant, k, quick, timeout_ms, laws = job
+        law = _law(k, variant) if laws is None else _custom_law(laws, k, variant)
+        return run_claim(BY_ID[claim_id], law, quick=quick, timeout_ms=timeout_ms)
+    if job[0] == "baseline":
+        _, claim_id, name, timeout_ms = job
+        return run_claim(BY_ID[claim_id], _baseline(name), expected=Expect.HOLD, timeout_ms=timeout_ms)
     _, builder, arg, expected = job
     return sector_result(getattr(sa.Basis, builder)(arg), expected)
 
@@ -87,8 +119,10 @@ def run_all(
     claims: Iterable[str] | None = None,
     progress: Callable[[Result, int, int], None] | None = None,
     extra_bases: bool = True,
+    baselines: bool = True,
     timeout_ms: int | None = None,
     jobs: int | None = None,
+    laws: Callable | None = None,
 ) -> Report:
     """Check every registered claim for each variant (and each d for per-step claims).
 
@@ -107,12 +141,22 @@ def run_all(
         k counts them).
     extra_bases : bool
         Add the sector check of a linear and a cubic basis (the cubic must be refuted: (C2)).
+    baselines : bool
+        Add the dimension-free claims of :data:`BASELINE_CLAIMS` for the fixed dead zone
+        (``FixedDeadZone`` with the Section 5 bounds; variant column "dead-zone", expected to hold).
     timeout_ms : int, optional
         z3 per-query timeout.
     jobs : int, optional
         Worker processes the checks are spread over (default: every core; 1 runs them in
         this process, one after the other). The report lists the results in the same
         order whatever ``jobs``.
+    laws : callable, optional
+        The laws checked: ``laws(d, variant=variant)`` returns the law of each (d, variant)
+        row (a subclass of ``AdaptiveLaw``, the law with another gain policy:
+        ``functools.partial(symadapt.AdaptiveLaw, gain=...)``); default
+        ``symadapt.AdaptiveLaw(d, variant=variant)``. With ``jobs`` > 1 it must be picklable
+        (a class or a function of an importable module). The expectations are the
+        registry's for the law's variant.
 
     Returns
     -------
@@ -123,21 +167,26 @@ def run_all(
     symadapt.ValidationError
         A bad d or ``jobs``, or an unknown claim id.
     symadapt.ParameterTypeError
-        ``variants`` not Variant members.
+        ``variants`` not Variant members, ``laws`` not callable or returning something else than a law.
     """
     ds = tuple(sa._validate.positive_int("d", k) for k in ((d,) if isinstance(d, int) else d))
     vs = _parse_variants(variants)
     workers = (os.cpu_count() or 1) if jobs is None else sa._validate.positive_int("jobs", jobs)
+    if laws is not None and not callable(laws):
+        raise sa.ParameterTypeError("laws", "a callable laws(d, variant=...) returning a symadapt.EstimatorLaw", laws)
     wanted = None if claims is None else set(claims)
     if wanted is not None:
         unknown = sorted(wanted - set(BY_ID))
         if unknown:
             raise sa.ValidationError("claims", f"claim ids among {sorted(BY_ID)}", unknown)
-    todo = [("claim", c.id, v, k, quick, timeout_ms) for c in CLAIMS if wanted is None or c.id in wanted
+    todo = [("claim", c.id, v, k, quick, timeout_ms, laws) for c in CLAIMS if wanted is None or c.id in wanted
             for v in vs if v in c.expect
             for k in (ds if c.per_d else (1,))]
     if extra_bases and (wanted is None or "sector-5" in wanted):
         todo += [("sector", builder, arg, e) for builder, arg, e in _EXTRA_BASES]
+    if baselines:
+        todo += [("baseline", cid, "dead-zone", timeout_ms) for cid in BASELINE_CLAIMS
+                 if wanted is None or cid in wanted]
     n = len(todo)
     report = Report()
     t0 = time.perf_counter()
