@@ -10,6 +10,8 @@ from ._version import __version__
 from .basis import Basis
 from .controller import ClosedLoop, Controller
 from .errors import (
+    CacheWarning,
+    CompilerError,
     CompilerUnavailable,
     CompilerWarning,
     MissingBoundError,
@@ -34,8 +36,9 @@ from .signals import Scenario, ScenarioBatch
 from .simulation import simulate, simulate_batch
 
 __all__ = [
-    "AdaptiveController", "AdaptiveLaw", "Backend", "Basis", "BatchMetrics", "BatchResult", "ClosedLoop",
-    "CompilerUnavailable", "CompilerWarning", "Controller", "ControllerBackend", "ControllerFault", "EstimationResult",
+    "AdaptiveController", "AdaptiveLaw", "Backend", "Basis", "BatchMetrics", "BatchResult", "CacheWarning",
+    "ClosedLoop", "CompilerError", "CompilerUnavailable", "CompilerWarning", "Controller", "ControllerBackend",
+    "ControllerFault", "EstimationResult",
     "EstimatorLaw", "FixedGain", "GainPolicy", "GrowthWarning", "LawStep", "MissingBoundError", "NonFiniteError",
     "NumericalOverflowError", "PaperExample", "ParameterTypeError", "Plant", "Scenario", "ScenarioBatch", "ShapeError",
     "SimulationResult", "SingularityAvoidingGain", "SymadaptError", "SymadaptWarning", "ValidationError", "Variant",

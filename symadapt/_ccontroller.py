@@ -13,8 +13,6 @@ from __future__ import annotations
 
 import ctypes
 import hashlib
-import os
-import subprocess
 import sys
 import tempfile
 import threading
@@ -23,9 +21,9 @@ from pathlib import Path
 
 import casadi as cs
 
-from ._compiled import cache_dir, find_compiler
+from ._compiled import cache, cc, find_compiler, usable_cache_dir
 from .controller import Controller
-from .errors import CompilerUnavailable
+from .errors import CompilerError, CompilerUnavailable
 
 PREFIX = "sa_online"
 # as the batch path (symadapt._compiled.CFLAGS): no fused multiply-add, no fast math
@@ -94,7 +92,10 @@ def load(ctrl: Controller) -> ControllerLibrary:
     Raises
     ------
     CompilerUnavailable
-        No C compiler was found, or compiling failed (the message ends with its output).
+        No C compiler was found.
+    CompilerError
+        Compiling failed or timed out, or the library does not load (the message ends with
+        the compiler's output).
     """
     fkey = hashlib.sha256((ctrl.step_function.serialize() + ctrl.init_function.serialize()).encode()).hexdigest()
     with _LOCK:
@@ -107,21 +108,21 @@ def load(ctrl: Controller) -> ControllerLibrary:
     source, header = _source(ctrl)
     key = hashlib.sha256("\0".join([source, header, compiler, " ".join(CFLAGS), cs.__version__,
                                     sys.platform]).encode()).hexdigest()[:24]
-    directory = cache_dir()
-    directory.mkdir(parents=True, exist_ok=True)
+    directory = usable_cache_dir()
     lib = directory / f"controller_{key}.so"
-    if not lib.exists():
+    if not cache.verified(lib, key):  # missing, corrupted, swapped or unsigned: rebuilt
         with tempfile.TemporaryDirectory(dir=directory) as tmp:
             (Path(tmp) / f"{PREFIX}.c").write_text(source)
             (Path(tmp) / f"{PREFIX}.h").write_text(header)
             out = Path(tmp) / "lib.so"
-            proc = subprocess.run([compiler, *CFLAGS, str(Path(tmp) / f"{PREFIX}.c"), "-o", str(out), "-lm"],
-                                  capture_output=True, text=True)
-            if proc.returncode != 0:
-                raise CompilerUnavailable(
-                    f"compiling the generated controller with {compiler} failed:\n{proc.stderr[-2000:]}")
-            os.replace(out, lib)  # atomic: concurrent builders never see a partial file
-    loaded = ControllerLibrary(lib, ctrl.n_estimate + ctrl.N + 1)
+            cc.checked([*cc.argv(compiler), *CFLAGS, str(Path(tmp) / f"{PREFIX}.c"), "-o", str(out), "-lm"],
+                       "compiling the generated controller", out)
+            cache.install(out, lib, key)  # atomic: concurrent builders never see a partial file
+    try:
+        loaded = ControllerLibrary(lib, ctrl.n_estimate + ctrl.N + 1)
+    except (OSError, AttributeError) as exc:  # the compiler exited 0 but wrote something else
+        cache.discard(lib)
+        raise CompilerError(f"the library built by {compiler} does not load as the controller ({exc})") from None
     with _LOCK:
         _LOADED[fkey] = loaded
     return loaded

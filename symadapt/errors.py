@@ -142,6 +142,44 @@ class CompilerUnavailable(SymadaptError, RuntimeError):
     """
 
 
+class CompilerError(CompilerUnavailable):
+    """The C compiler ran but did not produce a working library.
+
+    It failed, ran longer than ``$SYMADAPT_CC_TIMEOUT`` seconds (default 300), exited 0
+    without writing its output (``CC=/bin/true``), or wrote a file that does not load as
+    the library it should be. A subclass of :class:`CompilerUnavailable`, so
+    ``Backend.AUTO`` falls back to CasADi (with a :class:`CompilerWarning`) as when there
+    is no compiler, and ``Backend.COMPILED`` raises it.
+
+    Parameters
+    ----------
+    message : str
+        What failed.
+    stderr : str
+        The compiler's error output (the last 2000 characters are appended to the message).
+
+    Attributes
+    ----------
+    stderr : str
+        The compiler's error output.
+
+    Examples
+    --------
+    >>> from symadapt.errors import CompilerError
+    >>> err = CompilerError("compiling the closed-loop step with cc failed", "cc: error: x")
+    >>> print(err)
+    compiling the closed-loop step with cc failed:
+    cc: error: x
+    >>> isinstance(err, RuntimeError)
+    True
+    """
+
+    def __init__(self, message: str, stderr: str = ""):
+        self.stderr = stderr
+        tail = stderr.strip()[-2000:]
+        super().__init__(f"{message}:\n{tail}" if tail else message)
+
+
 class SymadaptWarning(UserWarning):
     """Base class of the warnings symadapt issues (notices that do not stop the work)."""
 
@@ -151,6 +189,14 @@ class CompilerWarning(SymadaptWarning, RuntimeWarning):
 
     Issued by ``simulate_batch(..., backend=Backend.AUTO)`` when compilation raised
     :class:`CompilerUnavailable`.
+    """
+
+
+class CacheWarning(SymadaptWarning, RuntimeWarning):
+    """The compile cache directory was refused; a private temporary directory is used instead.
+
+    Issued once per directory when it is owned by another user, writable by the group or
+    others, or cannot be created or written (docs/reliability.md).
     """
 
 

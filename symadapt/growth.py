@@ -41,7 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._compiled import cache_dir
+from ._compiled import usable_cache_dir
 from .basis import Basis
 from .errors import ParameterTypeError, SymadaptWarning
 
@@ -313,7 +313,7 @@ def _key(basis: Basis) -> str:
 
 
 def _disk_load(key: str) -> Growth | None:
-    path = cache_dir() / f"growth_{key}.json"
+    path = usable_cache_dir() / f"growth_{key}.json"
     try:
         data = json.loads(path.read_text())
         return Growth(Condition(data["condition"]), float(data["beta"]),
@@ -324,9 +324,8 @@ def _disk_load(key: str) -> Growth | None:
 
 
 def _disk_store(key: str, g: Growth) -> None:
-    directory = cache_dir()
+    directory = usable_cache_dir()
     try:
-        directory.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(suffix=".json", dir=directory)
         with os.fdopen(fd, "w") as fh:
             json.dump({"condition": g.condition.value, "beta": g.beta, "beta_symbolic": g.beta_symbolic,

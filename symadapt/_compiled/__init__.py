@@ -13,21 +13,21 @@ parameters of a call, and :mod:`.reference` defines the streamed metrics in nump
 from __future__ import annotations
 
 import os
-import shutil
 from functools import lru_cache
 from pathlib import Path
 
 import casadi as cs
 
-from ..errors import CompilerUnavailable
-from . import build
+from ..errors import CompilerError, CompilerUnavailable
+from . import build, cache, cc
 from .execute import casadi_batch, empty_outputs, record_channels, run_chunks
 from .jobs import BatchInputs, MetricsRequest, Windows, empty_metrics, metrics_params, record_params, signal_rows
 from .native import LaneLibrary, c_array
 
 __all__ = ["BatchInputs", "CFLAGS", "LaneLibrary", "MetricsRequest", "c_array", "cache_dir", "casadi_batch",
            "compiled_loop", "empty_metrics", "empty_outputs", "find_compiler", "metrics_params", "record_channels",
-           "record_params", "run_chunks", "signal_rows", "toolchain", "vectorization_report", "Windows"]
+           "record_params", "run_chunks", "signal_rows", "toolchain", "usable_cache_dir",
+           "vectorization_report", "Windows"]
 
 #: flags of every build (:func:`toolchain` adds the vector flags chosen for this CPU)
 CFLAGS = build.BASE_FLAGS
@@ -40,7 +40,7 @@ def cache_dir() -> Path:
     Returns
     -------
     pathlib.Path
-        The directory (not created here; it is created when a library is built).
+        The directory (not created here; :func:`usable_cache_dir` creates and checks it).
     """
     env = os.environ.get("SYMADAPT_CACHE_DIR")
     if env:
@@ -49,22 +49,36 @@ def cache_dir() -> Path:
     return Path(base) / "symadapt"
 
 
+def usable_cache_dir() -> Path:
+    """:func:`cache_dir`, created with mode 0700, or a private temporary directory when it is refused.
+
+    Returns
+    -------
+    pathlib.Path
+        The directory to read and write (:func:`symadapt._compiled.cache.usable`).
+
+    Warns
+    -----
+    CacheWarning
+        The configured directory is owned by another user, writable by the group or
+        others, or cannot be created or written.
+    """
+    return cache.usable(cache_dir())
+
+
 def find_compiler() -> str | None:
     """The C compiler to use ($CC, else cc, gcc, clang), or None when there is none.
 
-    When $CC is set (non-empty) only it is tried.
+    When $CC is set (non-empty) only it is tried; it is split like make does
+    (``"ccache gcc"``, ``"gcc -O2"``) and its first word looked up on PATH.
 
     Returns
     -------
     str or None
-        The compiler's full path (``shutil.which``), or None.
+        The compiler command: its full path, then the arguments from $CC, shell-quoted
+        (``shlex.split`` gives the argument vector); or None.
     """
-    candidates = [os.environ["CC"]] if os.environ.get("CC") else ["cc", "gcc", "clang"]
-    for name in candidates:
-        path = shutil.which(name)
-        if path:
-            return path
-    return None
+    return cc.find()
 
 
 def toolchain() -> build.Toolchain:
@@ -78,23 +92,28 @@ def toolchain() -> build.Toolchain:
     Raises
     ------
     CompilerUnavailable
-        No C compiler is found, or it does not run.
+        No C compiler is found (or $CC names none), or it does not run.
+    CompilerError
+        The compiler fails or times out when probed.
     """
     compiler = find_compiler()
     if compiler is None:
         raise CompilerUnavailable("no C compiler found ($CC, cc, gcc, clang)")
-    return build.toolchain(compiler, str(cache_dir()))
+    return build.toolchain(compiler, str(usable_cache_dir()))
 
 
 @lru_cache(maxsize=32)
 def _load(key: str, directory: str, step: cs.Function, init: cs.Function, d: int,
           tc: build.Toolchain) -> LaneLibrary:
     lib = Path(directory) / f"closed_loop_{key}.so"
-    if not lib.exists():
-        lib.parent.mkdir(parents=True, exist_ok=True)
-        build.compile_library(build.generate_source(step, init, d), tc, lib)
-    return LaneLibrary(lib, widths=build.WIDTHS, n_estimate=step.numel_in(0), n_x=step.numel_in(1), d=d,
-                       toolchain=tc)
+    if not cache.verified(lib, key):  # missing, corrupted, truncated, swapped or unsigned: rebuilt
+        build.compile_library(build.generate_source(step, init, d), tc, lib, key=key)
+    try:
+        return LaneLibrary(lib, widths=build.WIDTHS, n_estimate=step.numel_in(0), n_x=step.numel_in(1), d=d,
+                           toolchain=tc)
+    except (OSError, AttributeError) as exc:  # the compiler exited 0 but wrote something else
+        cache.discard(lib)
+        raise CompilerError(f"the library built by {tc.compiler} does not load as a lane library ({exc})") from None
 
 
 def compiled_loop(step: cs.Function, init: cs.Function, d: int) -> LaneLibrary:
@@ -116,11 +135,18 @@ def compiled_loop(step: cs.Function, init: cs.Function, d: int) -> LaneLibrary:
     Raises
     ------
     CompilerUnavailable
-        No C compiler is found (:func:`find_compiler`), or compilation fails (the message
-        ends with the compiler's error output).
+        No C compiler is found (:func:`find_compiler`).
+    CompilerError
+        Compilation fails, times out, or gives a file that does not load (the message
+        ends with the compiler's error output); nothing is left in the cache.
+
+    Warns
+    -----
+    CacheWarning
+        The cache directory is refused (:func:`usable_cache_dir`).
     """
     tc = toolchain()
-    directory = cache_dir()
+    directory = usable_cache_dir()
     return _load(build.library_key(step, init, d, tc), str(directory), step, init, d, tc)
 
 
@@ -147,7 +173,6 @@ def vectorization_report(step: cs.Function, init: cs.Function, d: int) -> dict:
     CompilerUnavailable
         No C compiler, or compilation fails.
     """
-    import subprocess
     import tempfile
 
     tc = toolchain()
@@ -159,10 +184,10 @@ def vectorization_report(step: cs.Function, init: cs.Function, d: int) -> dict:
         c = Path(tmp, "loop.c")
         c.write_text(sources.loop)
         flags = [f for f in tc.flags if f != "-shared"]
-        proc = subprocess.run([tc.compiler, *flags, "-fopt-info-vec-optimized", "-c", str(c), "-o",
-                               str(Path(tmp, "loop.o"))], capture_output=True, text=True)
+        proc = cc.run([*tc.argv, *flags, "-fopt-info-vec-optimized", "-c", str(c), "-o", str(Path(tmp, "loop.o"))],
+                      "compiling the lane kernel")
     if proc.returncode != 0:
-        raise CompilerUnavailable(f"compiling the lane kernel with {tc.compiler} failed:\n{proc.stderr[-2000:]}")
+        raise CompilerError(f"compiling the lane kernel with {tc.compiler} failed", proc.stderr)
     messages = [m for m in proc.stderr.splitlines() if "optimized:" in m]
     step_loop = None
     for m in messages:

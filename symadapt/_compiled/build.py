@@ -23,7 +23,7 @@ import json
 import os
 import platform
 import re
-import subprocess
+import shutil
 import sys
 import tempfile
 from dataclasses import dataclass
@@ -32,8 +32,9 @@ from pathlib import Path
 
 import casadi as cs
 
-from ..errors import CompilerUnavailable
-from . import lanes, layout
+from ..errors import CompilerError, CompilerUnavailable
+from . import cache as _cache
+from . import cc, lanes, layout
 
 #: flags of every build (the vector flags of :class:`Toolchain` are added)
 BASE_FLAGS = ("-O3", "-fPIC", "-shared", "-std=c99", "-ffp-contract=off", "-fno-fast-math", "-fno-math-errno",
@@ -78,7 +79,8 @@ class Toolchain:
     Attributes
     ----------
     compiler : str
-        The compiler's path.
+        The compiler command: its full path, then the arguments of ``$CC`` if any, shell-quoted
+        (:attr:`argv` splits it).
     identity : str
         The first line of ``compiler --version``.
     vector_flags : tuple of str
@@ -97,17 +99,18 @@ class Toolchain:
     family: str = "other"
 
     @property
+    def argv(self) -> list:
+        """The compiler command as an argument vector (``shlex.split`` of :attr:`compiler`)."""
+        return cc.argv(self.compiler)
+
+    @property
     def flags(self) -> tuple:
         """:data:`BASE_FLAGS` followed by the vector flags."""
         return BASE_FLAGS + self.vector_flags
 
 
-def _run(cmd, **kw):
-    return subprocess.run(cmd, capture_output=True, text=True, **kw)
-
-
 def _macros(compiler: str, flags) -> str | None:
-    proc = _run([compiler, *flags, "-dM", "-E", "-x", "c", os.devnull])
+    proc = cc.run([*cc.argv(compiler), *flags, "-dM", "-E", "-x", "c", os.devnull], "probing the compiler")
     return proc.stdout if proc.returncode == 0 else None
 
 
@@ -125,9 +128,9 @@ def _family(macros: str | None) -> str:
 
 
 def _probe(compiler: str) -> Toolchain:
-    version = _run([compiler, "--version"])
+    version = cc.run([*cc.argv(compiler), "--version"], "probing the compiler")
     if version.returncode != 0:
-        raise CompilerUnavailable(f"{compiler} --version failed: {version.stderr.strip()[:200]}")
+        raise CompilerError(f"{compiler} --version failed (exit status {version.returncode})", version.stderr)
     identity = (version.stdout.splitlines() or [""])[0].strip()
     features = cpu_features()
     candidates = [("-march=native",)]
@@ -152,7 +155,7 @@ def toolchain(compiler: str, cache: str) -> Toolchain:
     Parameters
     ----------
     compiler : str
-        The compiler's path.
+        The compiler command (:func:`symadapt._compiled.cc.find`).
     cache : str
         The cache directory (the probe is stored as ``toolchain_<hash>.json``).
 
@@ -163,10 +166,14 @@ def toolchain(compiler: str, cache: str) -> Toolchain:
 
     Raises
     ------
-    CompilerUnavailable
-        ``compiler --version`` fails.
+    CompilerError
+        ``compiler --version`` fails or times out.
     """
-    st = os.stat(compiler)
+    program = shutil.which(cc.argv(compiler)[0]) or cc.argv(compiler)[0]
+    try:
+        st = os.stat(program)
+    except OSError as exc:
+        raise CompilerUnavailable(f"the compiler {program} cannot be found ({exc.strerror})") from None
     tag = hashlib.sha256("\0".join([compiler, str(st.st_mtime_ns), str(st.st_size), cpu_features(),
                                     hashlib.sha256(Path(__file__).read_bytes()).hexdigest()]).encode()).hexdigest()[:20]
     path = Path(cache) / f"toolchain_{tag}.json"
@@ -177,12 +184,9 @@ def toolchain(compiler: str, cache: str) -> Toolchain:
         pass
     tc = _probe(compiler)
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(suffix=".json", dir=path.parent)
-        with os.fdopen(fd, "w") as fh:
-            json.dump(dict(compiler=tc.compiler, identity=tc.identity, vector_flags=list(tc.vector_flags),
-                           isa=tc.isa, family=tc.family), fh)
-        os.replace(tmp, path)
+        _cache.atomic_write(path, json.dumps(dict(compiler=tc.compiler, identity=tc.identity,
+                                                 vector_flags=list(tc.vector_flags), isa=tc.isa,
+                                                 family=tc.family)).encode())
     except OSError:
         pass
     return tc
@@ -318,19 +322,19 @@ def generate_source(step: cs.Function, init: cs.Function, d: int, widths=WIDTHS)
                    rewritten=rewritten)
 
 
-def _compile(tc: Toolchain, source: str, obj: Path, extra=()) -> None:
-    """Compile ``source`` to the object file ``obj`` (written atomically)."""
+def _compile(tc: Toolchain, source: str, obj: Path, extra=(), key: str | None = None) -> None:
+    """Compile ``source`` to the object file ``obj`` (written atomically; signed for ``key`` if given)."""
     fd, tmp_c = tempfile.mkstemp(suffix=".c", dir=obj.parent)
     with os.fdopen(fd, "w") as fh:
         fh.write(source)
     tmp_o = tmp_c[:-2] + ".o.tmp"
     try:
         flags = [f for f in tc.flags if f != "-shared"]
-        proc = _run([tc.compiler, *flags, *extra, "-c", tmp_c, "-o", tmp_o])
-        if proc.returncode != 0:
-            raise CompilerUnavailable(
-                f"compiling the closed-loop step with {tc.compiler} failed:\n{proc.stderr[-2000:]}")
-        os.replace(tmp_o, obj)
+        cc.checked([*tc.argv, *flags, *extra, "-c", tmp_c, "-o", tmp_o], "compiling the closed-loop step", tmp_o)
+        if key is None:
+            os.replace(tmp_o, obj)
+        else:
+            _cache.install(Path(tmp_o), obj, key)
     finally:
         for leftover in (tmp_c, tmp_o):
             if os.path.exists(leftover):
@@ -356,18 +360,18 @@ def driver_object(tc: Toolchain, driver: str, directory: Path) -> Path:
 
     Raises
     ------
-    CompilerUnavailable
-        The compiler fails.
+    CompilerError
+        The compiler fails, times out or writes no object.
     """
     h = hashlib.sha256("\0".join([driver, tc.compiler, tc.identity, " ".join(tc.flags), cpu_features(),
                                    sys.platform, platform.machine()]).encode()).hexdigest()[:24]
     obj = directory / f"lanes_driver_{h}.o"
-    if not obj.exists():
-        _compile(tc, driver, obj)
+    if not _cache.verified(obj, h):  # missing, or not the object signed for this key: rebuilt
+        _compile(tc, driver, obj, key=h)
     return obj
 
 
-def compile_library(sources: Sources, tc: Toolchain, target: Path, *, extra_flags=()) -> None:
+def compile_library(sources: Sources, tc: Toolchain, target: Path, *, extra_flags=(), key: str | None = None) -> None:
     """Compile the loop unit, link it with the (cached) driver units into ``target`` (atomically).
 
     Parameters
@@ -381,11 +385,15 @@ def compile_library(sources: Sources, tc: Toolchain, target: Path, *, extra_flag
         cached there).
     extra_flags : tuple of str
         Flags added after the toolchain's (every unit; the drivers are then not cached).
+    key : str, optional
+        The library's cache key: the signature of ``target`` is written beside it
+        (:func:`symadapt._compiled.cache.install`).
 
     Raises
     ------
-    CompilerUnavailable
-        The compiler or the linker fails (the message ends with its error output).
+    CompilerError
+        The compiler or the linker fails, times out or writes nothing (the message ends
+        with its error output).
     """
     with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
         drivers = []
@@ -398,8 +406,9 @@ def compile_library(sources: Sources, tc: Toolchain, target: Path, *, extra_flag
         loop = Path(tmp, "loop.o")
         _compile(tc, sources.loop, loop, extra_flags)
         tmp_so = Path(tmp, "lib.so")
-        proc = _run([tc.compiler, "-shared", "-fPIC", *tc.vector_flags, str(loop), *map(str, drivers), "-o",
-                     str(tmp_so), "-lm"])
-        if proc.returncode != 0:
-            raise CompilerUnavailable(f"linking the lane library with {tc.compiler} failed:\n{proc.stderr[-2000:]}")
-        os.replace(tmp_so, target)  # atomic: concurrent builders never see a partial file
+        cc.checked([*tc.argv, "-shared", "-fPIC", *tc.vector_flags, str(loop), *map(str, drivers), "-o",
+                    str(tmp_so), "-lm"], "linking the lane library", tmp_so)
+        if key is None:
+            os.replace(tmp_so, target)  # atomic: concurrent builders never see a partial file
+        else:
+            _cache.install(tmp_so, target, key)
