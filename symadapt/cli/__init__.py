@@ -73,7 +73,9 @@ def main(argv: list[str] | None = None) -> int:
     Returns
     -------
     int
-        The exit code of the subcommand (2 without one).
+        The exit code of the subcommand (2 without one, and for an ordinary mistake: a
+        typed symadapt error, a file that cannot be read or written, undecodable text;
+        printed as one line on stderr, never a traceback; 130 when interrupted).
     """
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -85,6 +87,35 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     mod = importlib.import_module(args._module)
     run = getattr(mod, f"run_{args.command}", None) or mod.run
-    return int(run(args) or 0)
+    try:
+        return int(run(args) or 0)
+    except KeyboardInterrupt:
+        print(f"symadapt {args.command}: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # an ordinary mistake: one line, exit 2 (a bug still shows its traceback)
+        line = _one_line(exc)
+        if line is None:
+            raise
+        print(f"symadapt {args.command}: {line}", file=sys.stderr)
+        return 2
+
+
+def _one_line(exc: BaseException) -> str | None:
+    """The one-line message of an error caused by the input or the environment, else None."""
+    from ..errors import SymadaptError
+
+    if isinstance(exc, SymadaptError):
+        text = str(exc)
+    elif isinstance(exc, OSError):
+        name = exc.filename if exc.filename is not None else ""
+        text = f"{name}: {exc.strerror or exc}" if name else str(exc.strerror or exc)
+    elif isinstance(exc, UnicodeError):
+        text = f"expected UTF-8 text, received undecodable bytes ({exc})"
+    elif isinstance(exc, MemoryError):
+        text = "out of memory (reduce runs, steps or the sweeps)"
+    else:
+        return None
+    lines = text.strip().splitlines() or [type(exc).__name__]
+    return lines[0]
 
 

@@ -13,6 +13,7 @@ from ..errors import ShapeError, SymadaptError, SymadaptWarning, ValidationError
 from ..growth import Condition, GrowthWarning, growth
 from ..law import Variant
 from ..registry import BASES, GAINS
+from ._io import output_file
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -42,6 +43,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         + " (gain policy (25); default avoid = avoid:1,0.1,1.9,0.5)")
     parser.add_argument("--variant", choices=[m.value for m in Variant], default=Variant.CORRECTED.value,
                         help="law variant of (15) and (22)-(24) (default corrected)")
+    parser.add_argument("--force", action="store_true",
+                        help="overwrite existing files of the same names that were not generated there "
+                        "(default: refuse; files listed in symadapt-manifest.json are always overwritten)")
     parser.add_argument("--json", default=None, metavar="PATH",
                         help="also write a JSON summary (files, prefix, precision, d, law) here (default: none)")
 
@@ -62,6 +66,8 @@ def run(args: argparse.Namespace) -> int:
         stderr each.
     """
     try:
+        if args.json:
+            output_file(args.json)
         basis = BASES.parse(args.basis) if args.basis else None
         if basis is not None and What(args.what) is What.UPDATE:
             if args.d is not None and args.d != basis.d:
@@ -73,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
             warnings.simplefilter("always", SymadaptWarning)
             code = generate(args.out, prefix=args.prefix, precision=Precision(args.precision),
                             what=What(args.what), d=args.d, basis=basis,
-                            gain=GAINS.parse(args.gain), variant=Variant(args.variant))
+                            gain=GAINS.parse(args.gain), variant=Variant(args.variant), force=args.force)
     except SymadaptError as exc:
         print(f"symadapt codegen: {exc}", file=sys.stderr)
         return 2

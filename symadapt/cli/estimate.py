@@ -20,6 +20,7 @@ import numpy as np
 from ..errors import SymadaptError, ValidationError
 from ..offline import estimate_offline
 from ..registry import BASES, LAWS, LawContext
+from ._io import output_dir, output_file
 
 
 def _estimators() -> list[str]:
@@ -183,6 +184,9 @@ def run(args: argparse.Namespace) -> int:
         The exit code: 0 on success, 2 for a bad argument or input (one line on stderr).
     """
     try:
+        out = output_dir(args.out)  # checked before the computation
+        if args.json:
+            output_file(args.json)
         basis = BASES.parse(args.basis)
         data = read_columns(args.data, {"y": args.y, "u": args.u, "g": args.g})
         initial = _numbers(args.initial, "--initial")
@@ -197,8 +201,6 @@ def run(args: argparse.Namespace) -> int:
     except SymadaptError as exc:
         print(f"symadapt estimate: {exc}", file=sys.stderr)
         return 2
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     files = [result.to_csv(out / "estimates.csv")]
     if not args.no_plots:
         from ..plotting import bound_figure, output_figure, parameter_figure, save

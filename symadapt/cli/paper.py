@@ -14,6 +14,7 @@ from ..paper import paper_example
 from ..plotting import paper_figures
 from ..results import SimulationResult
 from ..simulation import simulate
+from ._io import non_negative_int, output_dir, output_file, positive_int
 
 # Tail length over which the ultimate bound (31) is compared, as in the summary.
 TAIL = 20
@@ -31,8 +32,9 @@ def configure(p: argparse.ArgumentParser) -> None:
     """
     p.add_argument("--out", required=True, type=Path,
                    help="directory for fig1-3.png, trajectory.csv, summary.json (required)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the PRBS start state and delta_t (default 0)")
-    p.add_argument("--steps", type=int, default=100, help="horizon T (default 100, as in the paper)")
+    p.add_argument("--seed", type=non_negative_int, default=0,
+                   help="seed of the PRBS start state and delta_t (default 0)")
+    p.add_argument("--steps", type=positive_int, default=100, help="horizon T (default 100, as in the paper)")
     p.add_argument("--variant", choices=[v.value for v in Variant], default=Variant.CORRECTED.value,
                    help="law variant (default: corrected)")
     p.add_argument("--json", type=Path, default=None,
@@ -92,10 +94,11 @@ def run(args) -> int:
     """
     variant = Variant(args.variant)
     t0 = time.perf_counter()
+    out = output_dir(args.out)  # checked before the computation
+    if args.json is not None:
+        output_file(args.json)
     ex = paper_example(seed=args.seed, steps=args.steps, variant=variant)
     result = simulate(ex.plant, ex.law, ex.scenario, ex.initial)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
     figs = paper_figures(result, out)
     result.to_csv(out / "trajectory.csv")
     summary = dict(summarize(result), variant=variant.value, seed=args.seed,

@@ -14,6 +14,7 @@ from ..errors import ParameterTypeError, ShapeError, ValidationError
 from ..gain import GainPolicy
 from ..growth import warn_if_not_c1
 from ..law import AdaptiveLaw, EstimatorLaw, Variant
+from . import manifest
 from .context import context
 from .kernel import kernel_source
 from .options import Precision, What
@@ -161,7 +162,7 @@ def _render(code: GeneratedCode, kernel_c: str, kernels) -> tuple[dict, tuple[st
 def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precision.DOUBLE,
              what: What = What.UPDATE, d: int | None = None, basis: Basis | None = None,
              gain: GainPolicy | None = None, variant: Variant | None = None,
-             law: EstimatorLaw | None = None) -> GeneratedCode:
+             law: EstimatorLaw | None = None, force: bool = False) -> GeneratedCode:
     """Write ``NAME.c``, ``NAME.h``, ``main.c``, ``Makefile``, ``NAME.cmake`` and ``README.md``.
 
     The update build runs ``law.casadi_function()`` (15)-(24); the controller build runs
@@ -171,7 +172,9 @@ def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precis
     Parameters
     ----------
     out_dir : str or pathlib.Path
-        Directory to write (created if needed; files are overwritten).
+        Directory to write (created if needed). Files generated there before (listed in
+        its ``symadapt-manifest.json``, :mod:`symadapt.codegen.manifest`) are overwritten;
+        any other existing file of the same name is not, unless ``force``.
     prefix : str
         NAME, the prefix of every exported C symbol (validated by :func:`validate_prefix`).
     precision : Precision
@@ -191,6 +194,8 @@ def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precis
         ``variant`` must then not be given. A law with a longer state (``law.n_extra > 0``)
         gets ``NAME_real extra[NAME_NEXTRA]`` after ``eps`` in the state struct. Default:
         ``AdaptiveLaw(d, variant=variant, gain=gain)``.
+    force : bool
+        Overwrite existing files that were not generated into ``out_dir`` (default False).
 
     Returns
     -------
@@ -202,7 +207,8 @@ def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precis
     ParameterTypeError
         An option of the wrong type (naming it), e.g. ``precision`` not a Precision.
     ValidationError
-        A bad prefix, ``out_dir`` an existing file, no basis for a controller with d != 1,
+        A bad prefix, ``out_dir`` an existing file or holding a file of other origin that
+        would be overwritten (without ``force``), no basis for a controller with d != 1,
         ``gain`` or ``variant`` given with ``law``.
     ShapeError
         ``d``, the basis' d and the law's d disagree.
@@ -240,7 +246,14 @@ def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precis
                          N=basis.N if what is What.CONTROLLER else None, law=law,
                          basis=basis, functions=tuple(functions))
     texts, used = _render(code, kernel_c, kernels)
-    out.mkdir(parents=True, exist_ok=True)
-    for path, text in texts.items():
-        path.write_text(text)
+    if not isinstance(force, bool):
+        raise ParameterTypeError("force", "a bool", force)
+    manifest.check(out, texts, force)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        for path, text in texts.items():
+            path.write_text(text)
+        manifest.write(out, texts)
+    except OSError as exc:
+        raise ValidationError("out_dir", "a writable directory", f"{out} ({exc.strerror or exc})") from None
     return replace(code, templates=used)
