@@ -49,6 +49,7 @@ from pathlib import Path
 
 from ..errors import ParameterTypeError, ValidationError
 from ..registry import BASES, LAWS
+from . import limits
 from .spec import CampaignConfig, CampaignSettings, LawSpec, PlantSpec, ScenarioSpec, build_law
 
 
@@ -85,10 +86,15 @@ _NUM = (int, float)
 # -- validation helpers ----------------------------------------------------------------------
 
 
+_TYPE_WORDS = {"int": "an integer", "float": "a number", "str": "a string", "list": "a list", "dict": "a table",
+               "bool": "a boolean"}
+
+
 def _type_name(t):
-    if isinstance(t, tuple):
-        return " or ".join(x.__name__ for x in t)
-    return t.__name__
+    names = [x.__name__ for x in (t if isinstance(t, tuple) else (t,))]
+    if "int" in names and "float" in names:  # (int, float): a number
+        names = [n for n in names if n != "int"]
+    return " or ".join(dict.fromkeys(_TYPE_WORDS.get(n, n) for n in names))
 
 
 def _get(table: dict, key: str, where: str, types, default=None, required=False):
@@ -98,16 +104,22 @@ def _get(table: dict, key: str, where: str, types, default=None, required=False)
         return default
     value = table[key]
     if isinstance(value, bool) and bool not in (types if isinstance(types, tuple) else (types,)):
-        raise ConfigTypeError(f"{where}.{key}", f"a {_type_name(types)}", value)
+        raise ConfigTypeError(f"{where}.{key}", _type_name(types), value)
     if not isinstance(value, types):
-        raise ConfigTypeError(f"{where}.{key}", f"a {_type_name(types)}", value)
+        raise ConfigTypeError(f"{where}.{key}", _type_name(types), value)
     return value
 
 
 def _finite(name, value):
-    if not math.isfinite(float(value)):
+    try:
+        x = float(value)
+    except OverflowError:  # an integer too large for a double
+        raise ConfigError(name, "a finite number", value) from None
+    if not math.isfinite(x):
         raise ConfigError(name, "a finite number", value)
-    return float(value)
+    if abs(x) > limits.MAX_MAGNITUDE:
+        raise ConfigError(name, f"a number of magnitude at most {limits.MAX_MAGNITUDE:g}", value)
+    return x
 
 
 def _unknown(table: dict, allowed, where: str):
@@ -170,8 +182,10 @@ def _settings(table: dict) -> CampaignSettings:
     for key in ("runs", "steps", "chunk_size", "trace_points"):
         if key in kw and kw[key] < 1:
             raise ConfigError(f"{where}.{key}", "an integer >= 1", kw[key])
-    if "seed" in kw and kw["seed"] < 0:
-        raise ConfigError(f"{where}.seed", "a non-negative integer", kw["seed"])
+    if "seed" in kw and not 0 <= kw["seed"] <= limits.MAX_SEED:
+        raise ConfigError(f"{where}.seed", "an integer in [0, 2**63 - 1]", kw["seed"])
+    if "name" in kw and not kw["name"].strip():
+        raise ConfigError(f"{where}.name", "a non-empty name", kw["name"])
     if "tail" in kw and not (0 < kw["tail"] <= 1):
         raise ConfigError(f"{where}.tail", "a fraction in (0, 1]", kw["tail"])
     if "divergence_threshold" in kw and not (
@@ -280,6 +294,10 @@ def _scenarios(table, i, d_values) -> list[ScenarioSpec]:
         raise ConfigError(f"{where}.prbs_bits", f"one of {sorted(LFSR_TAPS)}", bits)
     setpoints = _setpoints(table, where)
     initials = _initials(table, where, d_values)
+    count = math.prod(len(v) for v in grid.values()) * len(initials)
+    if count > limits.MAX_SCENARIOS:  # counted before expanding
+        raise ConfigError(where, f"sweeps expanding to at most {limits.MAX_SCENARIOS} scenarios",
+                          f"{count} scenarios")
     out = []
     for combo in itertools.product(*grid.values(), range(len(initials))):
         vals = dict(zip(grid, combo[:-1], strict=True))
@@ -343,6 +361,27 @@ def check_law_options(spec: LawSpec, where: str, plants, scenarios) -> None:
                                   f"{scen.name!r}", f"{type(exc).__name__}: {exc}") from None
 
 
+def check_size(settings: CampaignSettings, cells: int) -> None:
+    """Reject a campaign beyond the limits of :mod:`symadapt.campaign.limits` (before anything runs).
+
+    Parameters
+    ----------
+    settings : CampaignSettings
+        Runs, steps, chunk size and trace points.
+    cells : int
+        Plants x scenarios x laws.
+
+    Raises
+    ------
+    ConfigError
+        Too many cells, simulated steps, result bytes or task bytes (the message states
+        the limit).
+    """
+    problem = limits.size_problem(settings.runs, settings.steps, settings.chunk_size, settings.trace_points, cells)
+    if problem is not None:
+        raise ConfigError(*problem)
+
+
 def _check_horizon(settings: CampaignSettings, scenarios) -> None:
     if settings.steps < max(s.setpoints[-1][0] for s in scenarios):
         raise ConfigError("campaign.steps", "a horizon covering every set-point start time", settings.steps)
@@ -386,7 +425,13 @@ def parse_config(data: dict) -> CampaignConfig:
     if len(d_values) > 1:
         raise ConfigError("plants", "plants with the same number of basis functions d (the initial estimates "
                           "are shared)", sorted(d_values))
-    scenarios = tuple(s for i, t in enumerate(data["scenarios"]) for s in _scenarios(t, i, d_values))
+    scenarios = []
+    for i, t in enumerate(data["scenarios"]):
+        scenarios += _scenarios(t, i, d_values)
+        if len(scenarios) > limits.MAX_SCENARIOS:
+            raise ConfigError("scenarios", f"at most {limits.MAX_SCENARIOS} scenarios after the sweeps",
+                              f"{len(scenarios)} or more")
+    scenarios = tuple(scenarios)
     laws = tuple(_law(t, i) for i, t in enumerate(data["laws"]))
     for i, spec in enumerate(laws):
         check_law_options(spec, f"laws[{i}]", plants, scenarios)
@@ -395,6 +440,7 @@ def parse_config(data: dict) -> CampaignConfig:
     if dup:
         raise ConfigError("laws", "distinct labels (set 'label' to tell apart two laws of one kind)", dup)
     _check_horizon(settings, scenarios)
+    check_size(settings, len(plants) * len(scenarios) * len(laws))
     return CampaignConfig(settings=settings, plants=plants, scenarios=scenarios, laws=laws)
 
 
@@ -430,7 +476,13 @@ def load_config(path) -> CampaignConfig:
     path = Path(path)
     if not path.is_file():
         raise ConfigError("config", "an existing TOML file", str(path))
-    return parse_config(_toml_data(path.read_text(), f"{path}: "))
+    try:
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError("config", "a UTF-8 text file (TOML)", f"{path}: undecodable byte at {exc.start}") from None
+    except OSError as exc:
+        raise ConfigError("config", "a readable TOML file", f"{path} ({exc.strerror or exc})") from None
+    return parse_config(_toml_data(text, f"{path}: "))
 
 
 def loads_config(text: str) -> CampaignConfig:
@@ -511,4 +563,5 @@ def with_settings(config: CampaignConfig, **changes) -> CampaignConfig:
         raise ParameterTypeError("config", "a CampaignConfig (see load_config / parse_config)", config)
     settings = _settings({**asdict(config.settings), **changes})
     _check_horizon(settings, config.scenarios)
+    check_size(settings, len(config.cells))
     return replace(config, settings=settings)

@@ -44,7 +44,11 @@ def _error_distribution(res, path: Path) -> Path:
             data.append(vals if vals.size else [np.nan])
         ax.boxplot(data, showfliers=False)
         ax.set_xticks(range(1, len(cells) + 1), [law.label for _, law in cells], fontsize=7, rotation=20)
-        ax.set_yscale("log")
+        if any(np.any(np.asarray(v) > 0) for v in data):  # log scale needs a positive value
+            ax.set_yscale("log")
+        else:  # every run of the panel diverged (or has zero error): nothing to draw on a log scale
+            ax.text(0.5, 0.5, "no run to show (every run diverged)", ha="center", va="center",
+                    transform=ax.transAxes, fontsize=8)
         ax.set_title(f"{title} (diverged runs excluded)", fontsize=8)
     return _save(fig, path)
 

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import ValidationError
 from .metrics import METRICS, aggregate
 from .plots import write_plots
 from .spec import CampaignConfig
@@ -152,11 +153,18 @@ class CampaignResult:
         dict
             The files written, by role (``runs``, ``cells``, ``summary``, ``markdown``,
             ``errors_png``, ``drift_png``).
+
+        Raises
+        ------
+        ValidationError
+            ``out_dir``: a file to write would land outside it (a symbolic link).
         """
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
         files = {"runs": out / "runs.csv", "cells": out / "cells.csv", "summary": out / "summary.json",
                  "markdown": out / "tables.md"}
+        for path in (*files.values(), out / "error_distribution.png", out / "estimate_norm.png"):
+            _inside(out, path)
         _write_runs_csv(self, files["runs"])
         _write_cells_csv(self, files["cells"])
         self.to_json(files["summary"])
@@ -204,6 +212,13 @@ def assemble(config: CampaignConfig, results: list, elapsed: float) -> CampaignR
                 "abs_e_median": np.nanmedian(err_tr[sel], axis=0) if sel.any() else None,
             }
     return CampaignResult(config=config, runs=runs, cells=cells, traces=traces, elapsed=elapsed)
+
+
+def _inside(out: Path, path: Path) -> None:
+    """Refuse a write that would land outside ``out`` (a symbolic link among the outputs)."""
+    base, target = out.resolve(), path.resolve()
+    if path.is_symlink() or target.parent != base:
+        raise ValidationError("out_dir", f"a directory whose output files stay inside it ({base})", str(target))
 
 
 def _jsonable(obj):

@@ -15,22 +15,52 @@ from __future__ import annotations
 
 import enum
 import os
+import signal
 import sys
 import threading
 import time
 from concurrent.futures import Executor, ProcessPoolExecutor, ThreadPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 
 import numpy as np
 
 from .._progress import Progress
-from ..errors import ParameterTypeError
+from ..errors import ParameterTypeError, SymadaptError
 from ..growth import warn_if_not_c1
+from .checkpoint import Checkpoint
 from .config import ConfigError
 from .metrics import V_ABS, V_REL, run_metrics, trace_times
 from .result import CampaignResult, assemble
 from .signals import _deterministic_signals, campaign_inputs
 from .spec import CampaignConfig, CampaignSettings, LawSpec, PlantSpec, ScenarioSpec, build_law
+
+#: seconds to wait for an existing Dask scheduler to answer
+SCHEDULER_TIMEOUT = 10.0
+#: how often the tasks left when a worker process died are run again in a new pool, before
+#: each of them is run alone (a task that kills its worker then fails alone)
+POOL_RETRIES = 1
+
+
+class CampaignTaskError(SymadaptError, RuntimeError):
+    """Some tasks of a campaign failed (their worker process died); the others completed.
+
+    With a checkpoint directory the completed tasks are saved: ``symadapt campaign CFG
+    --resume`` (or ``run(..., checkpoint=DIR, resume=True)``) runs only the failed ones.
+
+    Parameters
+    ----------
+    failed : list of int
+        The indices of the failed tasks (:func:`tasks`).
+    total : int
+        The number of tasks.
+    """
+
+    def __init__(self, failed: list, total: int):
+        self.failed = list(failed)
+        shown = ", ".join(str(i) for i in self.failed[:10]) + (", ..." if len(self.failed) > 10 else "")
+        super().__init__(f"{len(self.failed)} of {total} campaign tasks failed (their worker process died): "
+                         f"tasks {shown}; the other tasks completed")
 
 
 class ExecutorKind(enum.Enum):
@@ -172,6 +202,51 @@ def tasks(config: CampaignConfig) -> list[Task]:
 # -- executors ----------------------------------------------------------------------------------
 
 
+def _worker_init() -> None:
+    """In a worker process: Ctrl-C at the terminal reaches the whole process group; only the
+    main process handles it (it stops the workers)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def process_pool(workers: int) -> ProcessPoolExecutor:
+    """A pool of ``workers`` spawned processes that leave Ctrl-C to the main process.
+
+    Parameters
+    ----------
+    workers : int
+        The process count.
+
+    Returns
+    -------
+    concurrent.futures.ProcessPoolExecutor
+        The pool.
+    """
+    import multiprocessing
+
+    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                               initializer=_worker_init)
+
+
+def stop(executor) -> None:
+    """Cancel the pending work of ``executor`` and stop it at once (the processes of a pool are killed).
+
+    Parameters
+    ----------
+    executor : concurrent.futures.Executor or None
+        The executor (others than thread and process pools are left alone).
+    """
+    if isinstance(executor, ProcessPoolExecutor):
+        procs = list((getattr(executor, "_processes", None) or {}).values())
+        executor.shutdown(wait=False, cancel_futures=True)
+        for proc in procs:
+            if proc.is_alive():
+                proc.kill()
+        for proc in procs:
+            proc.join(5)
+    elif isinstance(executor, ThreadPoolExecutor):
+        executor.shutdown(wait=False, cancel_futures=True)
+
+
 def make_executor(kind: ExecutorKind, *, workers: int | None = None, scheduler: str | None = None):
     """A context manager yielding a ``concurrent.futures.Executor`` (None for SERIAL).
 
@@ -214,14 +289,9 @@ class _ExecutorContext:
         k, w = self.kind, self.workers or os.cpu_count() or 1
         if k is ExecutorKind.SERIAL:
             return None
-        if k is ExecutorKind.THREAD:
-            ex = ThreadPoolExecutor(max_workers=w)
-            self._close.append(ex.shutdown)
-            return ex
-        if k is ExecutorKind.PROCESS:
-            import multiprocessing
-
-            ex = ProcessPoolExecutor(max_workers=w, mp_context=multiprocessing.get_context("spawn"))
+        if k in (ExecutorKind.THREAD, ExecutorKind.PROCESS):
+            ex = ThreadPoolExecutor(max_workers=w) if k is ExecutorKind.THREAD else process_pool(w)
+            self._pool = ex
             self._close.append(ex.shutdown)
             return ex
         try:
@@ -235,13 +305,20 @@ class _ExecutorContext:
             self._close.append(cluster.close)
             client = Client(cluster)
         else:  # an existing scheduler: connect, and only disconnect on exit
-            client = Client(self.scheduler)
+            try:
+                client = Client(self.scheduler, timeout=SCHEDULER_TIMEOUT)
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise ConfigError("--scheduler", f"the address of a Dask scheduler answering within "
+                                  f"{SCHEDULER_TIMEOUT:g} s", f"{self.scheduler} ({type(exc).__name__}: "
+                                  f"{str(exc).splitlines()[0] if str(exc) else ''})") from None
         self._close.insert(0, client.close)
         # pure=False: every submission runs (Dask would otherwise reuse the result of an
         # identical earlier task, e.g. when a campaign is repeated for timing)
         return client.get_executor(pure=False)
 
-    def __exit__(self, *exc):
+    def __exit__(self, exc_type, *exc):
+        if exc_type is not None and getattr(self, "_pool", None) is not None:
+            stop(self._pool)  # interrupted or failed: pending work is cancelled, workers stopped
         for close in self._close:
             close()
         return False
@@ -251,7 +328,7 @@ class _ExecutorContext:
 
 
 def run(config: CampaignConfig, *, executor: Executor | None = None, progress: bool | None = None,
-        precompile: bool = True) -> CampaignResult:
+        precompile: bool = True, checkpoint=None, resume: bool = False) -> CampaignResult:
     """Run a campaign.
 
     Parameters
@@ -267,6 +344,13 @@ def run(config: CampaignConfig, *, executor: Executor | None = None, progress: b
         With an executor, first have the workers build each cell's compiled loop once (one
         build task per cell, spread over the workers), so that workers sharing the compile
         cache load it instead of compiling it again (no effect on results).
+    checkpoint : str or os.PathLike, optional
+        A directory where each task's result is written as soon as it finishes
+        (:mod:`symadapt.campaign.checkpoint`; default: none).
+    resume : bool
+        With ``checkpoint``: keep the results of this campaign found there and run only
+        the other tasks (the result is identical to an uninterrupted run). Without it the
+        directory's task files are removed first.
 
     Returns
     -------
@@ -277,6 +361,12 @@ def run(config: CampaignConfig, *, executor: Executor | None = None, progress: b
     ------
     ParameterTypeError
         ``config`` is not a CampaignConfig.
+    CampaignTaskError
+        Tasks whose worker process died twice (once in a shared pool, once alone); every
+        other task completed (and is in ``checkpoint``).
+    KeyboardInterrupt
+        Ctrl-C (or SIGTERM turned into it by the command line): pending tasks are cancelled
+        and a process pool's workers stopped; finished tasks are in ``checkpoint``.
 
     Warns
     -----
@@ -290,25 +380,65 @@ def run(config: CampaignConfig, *, executor: Executor | None = None, progress: b
     todo = tasks(config)
     if progress is None:
         progress = sys.stderr.isatty() and len(todo) > 20
+    store = Checkpoint(checkpoint, config, resume=resume) if checkpoint is not None else None
+    results = [store.load(i) if store is not None and resume else None for i in range(len(todo))]
     bar = Progress(len(todo), label="campaign", unit="tasks", enabled=progress)
+    bar.add(sum(r is not None for r in results))
     t0 = time.perf_counter()
-    results = [None] * len(todo)
+
+    def finished(i, result):
+        results[i] = result
+        if store is not None:
+            store.save(i, result)
+        bar.add()
+
+    pending = [i for i, r in enumerate(results) if r is None]
     if executor is None:
-        for i, task in enumerate(todo):
-            results[i] = run_task(task)
-            bar.add()
+        for i in pending:
+            finished(i, run_task(todo[i]))
     else:
-        if precompile:
-            for f in [executor.submit(build_task, task) for task in todo if task.r0 == 0]:
-                f.result()
-        futures = [executor.submit(run_task, task) for task in todo]
-        index = {id(f): i for i, f in enumerate(futures)}
-        try:
-            for f in as_completed(futures):
-                results[index[id(f)]] = f.result()
-                bar.add()
-        except Exception:
-            for f in futures:
-                f.cancel()
-            raise
+        failed = _run_pool(executor, todo, pending, finished, precompile)
+        if failed:
+            raise CampaignTaskError(failed, len(todo))
     return assemble(config, results, time.perf_counter() - t0)
+
+
+def _submit_all(executor, todo, pending, finished, precompile) -> list:
+    """Run the tasks ``pending`` on ``executor``; the indices left when its process pool broke."""
+    futures, done = {}, set()
+    try:
+        if precompile:
+            for f in [executor.submit(build_task, todo[i]) for i in pending if todo[i].r0 == 0]:
+                f.result()
+        futures = {executor.submit(run_task, todo[i]): i for i in pending}
+        for f in as_completed(futures):
+            finished(futures[f], f.result())
+            done.add(futures[f])
+    except BrokenProcessPool:
+        return [i for i in pending if i not in done]
+    except BaseException:
+        for f in futures:
+            f.cancel()
+        stop(executor)
+        raise
+    return []
+
+
+def _run_pool(executor, todo, pending, finished, precompile) -> list:
+    """Run ``pending``; after a worker process died, the tasks left run again in a new pool
+    (:data:`POOL_RETRIES` times), then each alone; returns the tasks that failed alone."""
+    left = _submit_all(executor, todo, pending, finished, precompile)
+    if not left:
+        return []
+    workers = getattr(executor, "_max_workers", None) or os.cpu_count() or 1
+    for _ in range(POOL_RETRIES):
+        with process_pool(workers) as pool:
+            left = _submit_all(pool, todo, left, finished, precompile)
+        if not left:
+            return []
+    failed = []
+    for i in left:
+        with process_pool(1) as pool:
+            if _submit_all(pool, todo, [i], finished, precompile=False):
+                failed.append(i)
+    return failed

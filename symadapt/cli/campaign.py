@@ -3,10 +3,16 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import sys
-from pathlib import Path
+import threading
 
-from ..campaign import CampaignConfig, ConfigError, ExecutorKind, compare_config, load_config, make_executor, run
+from ..campaign import CampaignConfig, ExecutorKind, compare_config, load_config, make_executor, run
+from ._io import output_dir, output_file, positive_int, safe_name
+
+#: the folder of --out where each finished task's result is written (``--resume`` reads it)
+TASKS_DIR = "tasks"
 
 
 def _executor_args(parser):
@@ -16,7 +22,7 @@ def _executor_args(parser):
         default=None,
         help="where runs execute: process, thread, dask, serial (default process; dask with --scheduler)",
     )
-    parser.add_argument("--workers", type=int, default=None, help="worker count (default: all cores)")
+    parser.add_argument("--workers", type=positive_int, default=None, help="worker count (default: all cores)")
     parser.add_argument(
         "--scheduler",
         metavar="ADDRESS",
@@ -40,6 +46,9 @@ def configure_campaign(parser: argparse.ArgumentParser):
         The subcommand's parser.
     """
     parser.add_argument("config", metavar="CONFIG", help="campaign TOML file (required; see examples/campaign.toml)")
+    parser.add_argument("--resume", action="store_true",
+                        help="keep the task results of this campaign already in OUT/tasks (an interrupted run) "
+                        "and run only the others (default: start afresh)")
     _executor_args(parser)
 
 
@@ -51,10 +60,36 @@ def configure_compare(parser: argparse.ArgumentParser):
     parser : argparse.ArgumentParser
         The subcommand's parser.
     """
-    parser.add_argument("--runs", type=int, default=50, help="runs per cell (default 50)")
-    parser.add_argument("--steps", type=int, default=300, help="steps per run (default 300)")
+    parser.add_argument("--runs", type=positive_int, default=50, help="runs per cell (default 50)")
+    parser.add_argument("--steps", type=positive_int, default=300, help="steps per run (default 300)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the campaign's signals (default 0)")
+    parser.add_argument("--resume", action="store_true",
+                        help="keep the task results already in OUT/tasks and run only the others (default: afresh)")
     _executor_args(parser)
+
+
+@contextlib.contextmanager
+def _sigterm_interrupts():
+    """SIGTERM raises KeyboardInterrupt in the main thread while the campaign runs (as Ctrl-C)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _check_outputs(args, default_out: str):
+    out = output_dir(args.out or default_out)
+    if args.json:
+        output_file(args.json)
+    return out
 
 
 def _run_cli(config: CampaignConfig, args, default_out: str) -> int:
@@ -69,15 +104,22 @@ def _run_cli(config: CampaignConfig, args, default_out: str) -> int:
     if args.workers is not None and args.workers < 1:
         print(f"symadapt: --workers: expected an integer >= 1, received {args.workers}", file=sys.stderr)
         return 2
-    with make_executor(kind, workers=args.workers, scheduler=args.scheduler) as ex:
-        res = run(config, executor=ex, progress=not args.no_progress and None)
+    out = _check_outputs(args, default_out)  # before anything runs
+    checkpoint = out / TASKS_DIR
+    try:
+        with _sigterm_interrupts(), make_executor(kind, workers=args.workers, scheduler=args.scheduler) as ex:
+            res = run(config, executor=ex, progress=not args.no_progress and None, checkpoint=checkpoint,
+                      resume=args.resume)
+    except KeyboardInterrupt:
+        print(f"symadapt {args.command}: interrupted; the finished tasks are in {checkpoint}: rerun with --resume "
+              "to complete the campaign", file=sys.stderr)
+        return 130
     print(res.table("rms_e"))
     print()
     print(res.table("tail_max_e"))
     print(
         f"({len(res.runs['run'])} runs x {config.settings.steps} steps in {res.elapsed:.1f} s, {kind.value})"
     )
-    out = Path(args.out or default_out)
     files = res.write(out, plots=not args.no_plots)
     print("wrote " + ", ".join(str(f) for f in files.values()))
     if args.json:
@@ -96,14 +138,13 @@ def run_campaign(args) -> int:
     Returns
     -------
     int
-        The exit code: 0 on success, 2 for a bad argument or input (one line on stderr).
+        The exit code: 0 on success, 2 for a bad argument or input (one line on stderr),
+        130 when interrupted (Ctrl-C or SIGTERM; the finished tasks are kept for ``--resume``).
     """
-    try:
-        config = load_config(args.config)
-    except ConfigError as exc:
-        print(f"symadapt campaign: {exc}", file=sys.stderr)
-        return 2
-    return _run_cli(config, args, f"build/campaign/{config.settings.name}")
+    if args.out:
+        _check_outputs(args, args.out)
+    config = load_config(args.config)  # a typed error: one line, exit 2 (symadapt.cli.main)
+    return _run_cli(config, args, f"build/campaign/{safe_name(config.settings.name)}")
 
 
 def run_compare(args) -> int:
@@ -119,11 +160,8 @@ def run_compare(args) -> int:
     int
         The exit code: 0 on success, 2 for a bad argument or input (one line on stderr).
     """
-    try:
-        config = compare_config(runs=args.runs, steps=args.steps, seed=args.seed)
-    except ConfigError as exc:
-        print(f"symadapt compare: {exc}", file=sys.stderr)
-        return 2
+    _check_outputs(args, "build/compare")  # before the laws are designed
+    config = compare_config(runs=args.runs, steps=args.steps, seed=args.seed)  # typed errors: exit 2
     return _run_cli(config, args, "build/compare")
 
 

@@ -78,7 +78,7 @@ def validate_prefix(prefix) -> str:
     if _RESERVED_FUNCTIONS.match(prefix):
         raise ValidationError("prefix", "a name not beginning with str, mem, wcs, is or to and a lowercase "
                               "letter (function names reserved by ISO C, C11 7.31)", prefix)
-    if _RESERVED_MACROS.match(prefix.upper() + "_"):
+    if _RESERVED_MACROS.match(prefix.upper() + "_OK"):
         raise ValidationError("prefix", "a name whose upper-cased macros do not begin with SIG or LC_ "
                               "(reserved by <signal.h>, <locale.h>)", prefix)
     if len(prefix) > MAX_PREFIX:

@@ -1,0 +1,226 @@
+"""The command line under ordinary mistakes: exit 2, one line naming the problem, never a traceback.
+
+Also: output paths checked before any work, safe file names from a campaign's ``name``,
+campaign size limits at load time, codegen prefixes and its manifest.
+"""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from symadapt import codegen as cg
+from symadapt.campaign import ConfigError, ConfigTypeError, limits, loads_config
+from symadapt.cli import main
+from symadapt.cli._io import inside, safe_name
+from symadapt.errors import ValidationError
+
+BASE = """
+[campaign]
+name = "t"
+runs = 2
+steps = 20
+[[plants]]
+theta = [-0.5]
+b = 4.0
+[[scenarios]]
+setpoints = [[0, 1.0]]
+[[laws]]
+kind = "paper"
+"""
+
+
+def _toml(campaign: str = "", scenario: str = "", extra: str = "") -> str:
+    return ("[campaign]\n" + campaign + "\n[[plants]]\ntheta = [-0.5]\nb = 4.0\n[[scenarios]]\n"
+            "setpoints = [[0, 1.0]]\n" + scenario + "\n[[laws]]\nkind = \"paper\"\n" + extra)
+
+
+def _corpus(tmp_path):
+    """(argv, what the one-line message must contain) for ordinary mistakes."""
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    bad = {
+        "float_runs.toml": _toml("runs = 4.0"),
+        "str_runs.toml": _toml('runs = "4"'),
+        "table_list.toml": _toml(extra="[[laws]]\nkind = [\"paper\"]\n"),
+        "huge_int.toml": _toml("runs = " + "9" * 400),
+        "huge_runs.toml": _toml("runs = 1_000_000_000_000_000\nsteps = 100"),
+        "sweeps.toml": _toml(scenario="\n".join(f"{k} = [{', '.join(str(0.1 * i) for i in range(1, 61))}]"
+                                                for k in ("amplitude", "delta_max", "G", "omega"))),
+        "big_bound.toml": _toml(scenario="delta_max = 1e308"),
+        "bad_toml.toml": "[campaign\nruns = 2\n",
+    }
+    for name, text in bad.items():
+        (tmp_path / name).write_text(text)
+    (tmp_path / "latin1.toml").write_bytes(b"[campaign]\nname = \"caf\xe9\"\n")
+    good = tmp_path / "good.toml"
+    good.write_text(BASE)
+    out = str(tmp_path / "o")
+    return [
+        (["paper", "--out", out, "--steps", "0"], "--steps"),
+        (["paper", "--out", out, "--steps", "-5"], "--steps"),
+        (["paper", "--out", out, "--seed", "-1"], "--seed"),
+        (["paper", "--out", out, "--steps", "1e3"], "--steps"),
+        (["paper", "--out", str(afile)], "--out"),
+        (["paper", "--out", str(afile / "sub")], "--out"),
+        (["paper", "--out", "/dev/null/x"], "--out"),
+        (["paper", "--out", out, "--json", str(tmp_path / "missing" / "s.json")], "--json"),
+        (["paper", "--out", out, "--json", str(tmp_path)], "--json"),
+        (["campaign", str(tmp_path / "nothere.toml")], "config"),
+        (["campaign", str(tmp_path)], "config"),
+        (["campaign", str(tmp_path / "float_runs.toml")], "campaign.runs"),
+        (["campaign", str(tmp_path / "str_runs.toml")], "campaign.runs"),
+        (["campaign", str(tmp_path / "table_list.toml")], "laws[1].kind"),
+        (["campaign", str(tmp_path / "huge_int.toml")], "campaign.runs"),
+        (["campaign", str(tmp_path / "huge_runs.toml")], "campaign.runs"),
+        (["campaign", str(tmp_path / "sweeps.toml")], "scenarios[0]"),
+        (["campaign", str(tmp_path / "big_bound.toml")], "delta_max"),
+        (["campaign", str(tmp_path / "bad_toml.toml")], "valid TOML"),
+        (["campaign", str(tmp_path / "latin1.toml")], "UTF-8"),
+        (["campaign", str(good), "--out", str(afile)], "--out"),
+        (["campaign", str(good), "--out", out, "--json", str(tmp_path / "no" / "x.json")], "--json"),
+        (["campaign", str(good), "--workers", "0"], "--workers"),
+        (["campaign", str(good), "--scheduler", "tcp://127.0.0.1:9", "--executor", "thread"], "--scheduler"),
+        (["compare", "--runs", "0"], "--runs"),
+        (["compare", "--runs", "2", "--steps", "50", "--out", str(afile)], "--out"),
+        (["compare", "--runs", "2", "--steps", "50", "--seed", "-3"], "campaign.seed"),
+        (["codegen", "--out", out, "--prefix", "main"], "prefix"),
+        (["codegen", "--out", out, "--prefix", "math"], "prefix"),
+        (["codegen", "--out", out, "--prefix", "x"], "prefix"),
+        (["codegen", "--out", str(afile)], "out_dir"),
+        (["codegen", "--out", out, "--json", str(tmp_path / "no" / "x.json")], "--json"),
+        (["codegen", "--out", out, "--d", "0"], "d"),
+        (["estimate", str(tmp_path / "none.csv"), "--out", out], "DATA.csv"),
+        (["estimate", str(good), "--out", str(afile)], "--out"),
+        (["nosuchcommand"], "invalid choice"),
+    ]
+
+
+def test_bad_invocations_exit_2_with_one_line(tmp_path, capsys):
+    for argv, needle in _corpus(tmp_path):
+        try:
+            code = main(argv)
+        except SystemExit as exc:  # argparse's own errors (usage line and the error)
+            code = exc.code
+        err = capsys.readouterr().err
+        assert code == 2, (argv, err)
+        assert "Traceback" not in err and needle in err, (argv, err)
+        lines = [ln for ln in err.strip().splitlines() if not ln.startswith("usage:") and ln.startswith(" ") is False]
+        assert len(lines) == 1, (argv, err)
+    assert not (tmp_path / "o" / "fig1.png").exists()  # nothing computed for a bad output path
+
+
+def test_dask_scheduler_unreachable_times_out(tmp_path, capsys, monkeypatch):
+    pytest.importorskip("distributed")
+    from symadapt.campaign import runner
+
+    monkeypatch.setattr(runner, "SCHEDULER_TIMEOUT", 1.0)
+    (tmp_path / "c.toml").write_text(BASE)
+    code = main(["campaign", str(tmp_path / "c.toml"), "--scheduler", "tcp://127.0.0.1:9", "--out",
+                 str(tmp_path / "o"), "--no-plots"])
+    err = capsys.readouterr().err
+    assert code == 2 and "--scheduler: expected the address of a Dask scheduler answering within 1 s" in err
+    assert "Traceback" not in err
+
+
+# ---- names, paths, limits ------------------------------------------------------------------
+
+@pytest.mark.parametrize("name,safe", [("../../escaped", "escaped"), ("/etc/passwd", "etc_passwd"),
+                                       ("..", "campaign"), ("", "campaign"), ("a b/c", "a_b_c"),
+                                       ("ok-1.2", "ok-1.2")])
+def test_safe_names(name, safe):
+    assert safe_name(name) == safe
+    assert "/" not in safe_name(name) and not safe_name(name).startswith(".")
+
+
+def test_writes_stay_inside_out(tmp_path):
+    assert inside(tmp_path, tmp_path / "a.csv") == tmp_path / "a.csv"
+    with pytest.raises(ValidationError, match="--out: expected files written inside"):
+        inside(tmp_path, tmp_path / ".." / "x.csv")
+    (tmp_path / "link").symlink_to("/tmp")
+    with pytest.raises(ValidationError):
+        inside(tmp_path, tmp_path / "link" / "x.csv")
+
+
+def test_campaign_result_refuses_a_symlinked_output(tmp_path):
+    from symadapt.campaign import result as R
+
+    (tmp_path / "runs.csv").symlink_to(tmp_path.parent / "elsewhere.csv")
+    with pytest.raises(ValidationError, match="out_dir: expected a directory whose output files stay inside"):
+        R._inside(tmp_path, tmp_path / "runs.csv")
+
+
+def test_escaping_name_lands_inside_build(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "c.toml").write_text(BASE.replace('name = "t"', 'name = "../../escaped"'))
+    cfg_name = loads_config((tmp_path / "c.toml").read_text()).settings.name
+    assert cfg_name == "../../escaped"
+    from symadapt.cli import campaign as cli_campaign
+
+    assert f"build/campaign/{safe_name(cfg_name)}" == "build/campaign/escaped"
+    assert cli_campaign.TASKS_DIR == "tasks"
+
+
+@pytest.mark.parametrize("text,key", [
+    (_toml("runs = 100000\nsteps = 10000000"), "campaign.runs"),
+    (_toml("runs = 100000000\nsteps = 1\ntrace_points = 1000"), "campaign.runs"),
+    (_toml("runs = 64\nsteps = 10000000\nchunk_size = 64"), "campaign.chunk_size"),
+    (_toml("seed = 9223372036854775808"), "campaign.seed"),
+    (_toml(scenario="G = 1e200"), "scenarios[0].G"),
+    (_toml(scenario="omega = [" + ", ".join(["1.0"] * (limits.MAX_SCENARIOS + 1)) + "]"), "scenarios[0]"),
+    (_toml('name = "  "'), "campaign.name"),
+])
+def test_limits_at_load_time(text, key):
+    with pytest.raises((ConfigError, ConfigTypeError), match=rf"^{key.replace('[', '.').replace(']', '.')}"):
+        loads_config(text)
+
+
+def test_type_errors_read_as_english():
+    with pytest.raises(ConfigTypeError, match=r"campaign.runs: expected an integer, received 4.0"):
+        loads_config(_toml("runs = 4.0"))
+    with pytest.raises(ConfigTypeError, match=r"campaign.tail: expected a number, received 0.2"):
+        loads_config(_toml('tail = "0.2"'))
+
+
+# ---- codegen -------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("prefix,rule", [
+    ("main", "not a generated file"), ("math", "standard header"), ("Stdio", "standard header"),
+    ("x", "at least 2 characters"), ("strategy", "str, mem, wcs, is or to"), ("total", "str, mem, wcs, is or to"),
+    ("sig", "SIG or LC_"), ("lc", "SIG or LC_"),
+])
+def test_colliding_prefixes_rejected(tmp_path, prefix, rule):
+    with pytest.raises(ValidationError, match=f"prefix: expected .*{rule}"):
+        cg.validate_prefix(prefix)
+    assert not tmp_path.joinpath("main.c").exists()
+
+
+@pytest.mark.parametrize("prefix", ["fw", "ctl", "sa", "law1", "symadapt", "ekf"])
+def test_ordinary_prefixes_accepted(prefix):
+    assert cg.validate_prefix(prefix) == prefix
+
+
+def test_manifest_protects_foreign_files(tmp_path, capsys):
+    (tmp_path / "Makefile").write_text("all:\n\techo mine\n")
+    (tmp_path / "README.md").write_text("my notes\n")
+    assert main(["codegen", "--out", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "Makefile, README.md" in err and "--force" in err and "Traceback" not in err
+    assert (tmp_path / "Makefile").read_text() == "all:\n\techo mine\n" and not (tmp_path / "symadapt.c").exists()
+    assert main(["codegen", "--out", str(tmp_path), "--force"]) == 0
+    manifest = json.loads((tmp_path / cg.manifest.MANIFEST).read_text())
+    assert {"Makefile", "README.md", "main.c", "symadapt.c", "symadapt.h", "symadapt.cmake"} <= set(manifest["files"])
+    capsys.readouterr()
+    assert main(["codegen", "--out", str(tmp_path), "--prefix", "law2"]) == 0  # our own files: overwritten
+    assert "law2" in (tmp_path / "main.c").read_text()
+    assert {"law2.c", "symadapt.c"} <= set(json.loads((tmp_path / cg.manifest.MANIFEST).read_text())["files"])
+
+
+def test_generate_api_refuses_foreign_main_c(tmp_path):
+    (tmp_path / "main.c").write_text("int main(void) { return 0; }\n")
+    with pytest.raises(ValidationError, match="out_dir: .*received main.c"):
+        cg.generate(tmp_path, prefix="ab")
+    assert (tmp_path / "main.c").read_text() == "int main(void) { return 0; }\n"
+    cg.generate(tmp_path, prefix="ab", force=True)
+    assert "ab_step" in (tmp_path / "main.c").read_text()
