@@ -16,6 +16,7 @@ import hashlib
 import json
 import os
 import tempfile
+import zipfile
 from pathlib import Path
 
 import numpy as np
@@ -122,7 +123,7 @@ class Checkpoint:
                 if str(data["__fingerprint__"]) != self.key:
                     return None
                 out = {k: data[k] for k in data.files if k != "__fingerprint__"}
-        except (OSError, ValueError, KeyError, EOFError):
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
             return None
         out["cell"], out["r0"] = int(out["cell"]), int(out["r0"])
         return out
