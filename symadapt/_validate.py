@@ -136,6 +136,50 @@ def positive_int(name: str, value: Any, *, minimum: int = 1) -> int:
     return int(value)
 
 
+def real_array(name: str, value: Any) -> np.ndarray:
+    """Return ``value`` as a float64 array, refusing what NumPy would convert silently or lossily.
+
+    Parameters
+    ----------
+    name : str
+        The parameter name used in the error message.
+    value : array_like
+        Real numbers (any shape): not strings (NumPy converts ``"1.5"``), not complex
+        values (NumPy drops the imaginary part), not ragged lists, not objects.
+
+    Returns
+    -------
+    numpy.ndarray
+        A new float64 array (NaN and infinity are kept: see :func:`finite_array`).
+
+    Raises
+    ------
+    ParameterTypeError
+        ``value`` is not an array of real numbers (the message says what it holds).
+
+    Examples
+    --------
+    >>> from symadapt._validate import real_array
+    >>> real_array("theta", [1, 2.5])
+    array([1. , 2.5])
+    >>> real_array("theta", [1, "a"])
+    Traceback (most recent call last):
+    ...
+    symadapt.errors.ParameterTypeError: theta: expected an array of real numbers, received [1, 'a']
+    """
+    if isinstance(value, (str, bytes)):
+        raise ParameterTypeError(name, "an array of real numbers", value)
+    try:
+        probe = np.asarray(value)
+    except (TypeError, ValueError):  # ragged
+        raise ParameterTypeError(name, "an array of real numbers", value) from None
+    if probe.dtype.kind == "c":
+        raise ParameterTypeError(name, "an array of real numbers (not complex)", value)
+    if probe.dtype.kind not in "biuf":
+        raise ParameterTypeError(name, "an array of real numbers", value)
+    return np.array(probe, dtype=np.float64)
+
+
 def finite_array(name: str, value: Any, *, shape: tuple[int | None, ...] | None = None) -> np.ndarray:
     """Return ``value`` as a float64 array of finite values with the given shape.
 
@@ -174,10 +218,7 @@ def finite_array(name: str, value: Any, *, shape: tuple[int | None, ...] | None 
     ...
     symadapt.errors.NonFiniteError: x0: expected finite values, received inf at index 1
     """
-    try:
-        arr = np.array(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ParameterTypeError(name, "an array of real numbers", value) from None
+    arr = real_array(name, value)
     if shape is not None:
         if arr.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, arr.shape)):
             want = "(" + ", ".join("any" if s is None else str(s) for s in shape) + ")"
@@ -258,3 +299,31 @@ def past_outputs(name: str, value: Any, N: int) -> np.ndarray:
     if value is None:
         return np.zeros(N)
     return finite_array(name, value, shape=(N,))
+
+
+def prefixed(prefix: str, check, *args):
+    """``check(*args)``, its typed errors re-raised with ``prefix`` in front of the parameter name.
+
+    Parameters
+    ----------
+    prefix : str
+        Put before the parameter an error names (``"gain."`` gives ``gain.gamma_min``).
+    check : callable
+        A check raising :class:`ValidationError` or :class:`ParameterTypeError`.
+    *args
+        Its arguments.
+
+    Returns
+    -------
+    object
+        What ``check`` returns.
+
+    Raises
+    ------
+    ValidationError, ParameterTypeError
+        As ``check``, renamed (the same class).
+    """
+    try:
+        return check(*args)
+    except (ValidationError, ParameterTypeError) as exc:
+        raise type(exc)(prefix + exc.parameter, exc.expected, exc.received) from None

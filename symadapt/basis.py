@@ -294,11 +294,12 @@ class Basis:
             raise ParameterTypeError("fn", "a CasADi expression or a list of them (casadi.vertcat, not numpy.array)",
                                      "a numpy array of CasADi values")
         if isinstance(out, (list, tuple)):
-            out = cs.vertcat(*[cs.SX(o) if not isinstance(o, cs.SX) else o for o in out])
+            out = cs.vertcat(*_list_items(out))
         if isinstance(out, (int, float)):
             out = cs.SX(out)
         if not isinstance(out, cs.SX):
             raise ParameterTypeError("fn", "a callable returning a CasADi SX expression", type(out).__name__)
+        _only_x(x, out)
         if _holds_nan(x, out):  # math.sin(x[0]) on a CasADi symbol gives nan (a float), silently
             raise ParameterTypeError("fn", "CasADi functions of the symbol x (casadi.sin, not math.sin: a math "
                                      "function turns a CasADi symbol into nan)", "an expression holding nan")
@@ -318,6 +319,32 @@ class Basis:
                     "fn", "finite basis values at every state (sector bound (5))",
                     f"{val.tolist()} at x = {(probe * scale).tolist()}")
         return basis
+
+
+def _list_items(out) -> list:
+    """The entries of a list returned by a basis callable, as SX columns (typed errors otherwise)."""
+    items = []
+    for j, o in enumerate(out):
+        if isinstance(o, (int, float, np.integer, np.floating)) and not isinstance(o, bool):
+            o = cs.SX(float(o))
+        if not isinstance(o, cs.SX):
+            raise ParameterTypeError("fn", "a list of scalar CasADi expressions or numbers (one per basis "
+                                     "function)", f"entry {j} of type {type(o).__name__}")
+        if o.shape[1] != 1:
+            raise ShapeError("fn", "a list of scalar CasADi expressions or columns (one width)",
+                             f"entry {j} of shape {o.shape}")
+        items.append(o)
+    if not items:
+        raise ShapeError("fn", "a column of basis values (d x 1)", "an empty list")
+    return items
+
+
+def _only_x(x: cs.SX, out: cs.SX) -> None:
+    """Refuse an expression holding CasADi symbols other than the state x."""
+    free = [str(s) for s in cs.symvar(out) if not any(cs.is_equal(s, x[i]) for i in range(x.numel()))]
+    if free:
+        raise ParameterTypeError("fn", "an expression of the state x only (no other CasADi symbols)",
+                                 "free symbols " + ", ".join(free[:5]))
 
 
 def _c_name(text: str) -> str:

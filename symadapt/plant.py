@@ -82,9 +82,8 @@ class Plant:
             raise ParameterTypeError("name", "a string (the plant's name in titles)", self.name)
         elif not self.name.strip():
             raise ValidationError("name", "a non-empty name", self.name)
-        theta = v.finite_array("theta", np.atleast_1d(np.asarray(self.theta, dtype=float))
-                               if not isinstance(self.theta, str) else self.theta,
-                               shape=(self.basis.d,))
+        theta = v.real_array("theta", self.theta)
+        theta = v.finite_array("theta", np.atleast_1d(theta), shape=(self.basis.d,))
         object.__setattr__(self, "theta", theta)
         b = v.real_scalar("b", self.b)
         if b == 0.0:

@@ -63,7 +63,7 @@ def test_defaults_and_law_shorthand():
             ConfigError,
             r"scenarios\[0\]\.colour: expected one of the keys .* \(unknown key\)",
         ),
-        ("G = 'big'", "", None, ConfigTypeError, r"scenarios\[0\]\.G: expected a int or float or list"),
+        ("G = 'big'", "", None, ConfigTypeError, r"scenarios\[0\]\.G: expected a number or a list"),
         ("G = [1.0, 'x']", "", None, ConfigTypeError, r"scenarios\[0\]\.G\[1\]: expected a number"),
         (
             "amplitude = -0.5",
@@ -174,7 +174,7 @@ def test_defaults_and_law_shorthand():
             ConfigError,
             r"campaign\.tail: expected a fraction",
         ),
-        ("", "", "[campaign]\nruns = true\nsteps = 60", ConfigTypeError, r"campaign\.runs: expected a int"),
+        ("", "", "[campaign]\nruns = true\nsteps = 60", ConfigTypeError, r"campaign\.runs: expected an integer"),
         (
             "",
             "",

@@ -1,0 +1,95 @@
+"""Bad input at the Python API: a typed symadapt error naming the parameter, never a CasADi or NumPy one."""
+
+from __future__ import annotations
+
+import casadi as cs
+import numpy as np
+import pytest
+
+import symadapt as sa
+from symadapt._validate import real_array
+
+
+@pytest.mark.parametrize("fn,error,match", [
+    (lambda x: ["a", "b"], sa.ParameterTypeError, r"fn: expected a list of scalar CasADi expressions .* entry 0 of "
+     r"type str"),
+    (lambda x: [[x[0], x[0]], [x[0]]], sa.ParameterTypeError, r"fn: expected a list of scalar .* entry 0 of type list"),
+    (lambda x: [x[0] * cs.SX.sym("z")], sa.ParameterTypeError, r"fn: expected an expression of the state x only.*"
+     r"free symbols z"),
+    (lambda x: [x[0], cs.horzcat(x[0], x[0])], sa.ShapeError, r"fn: expected .*\(one width\).*entry 1 "
+     r"of shape \(1, 2\)"),
+    (lambda x: [], sa.ShapeError, r"fn: expected a column of basis values"),
+])
+def test_basis_from_callable_bad_returns(fn, error, match):
+    with pytest.raises(error, match=match):
+        sa.Basis.from_callable(fn, N=1)
+
+
+def test_basis_from_callable_numbers_and_columns_still_work():
+    basis = sa.Basis.from_callable(lambda x: [x[0], 1, cs.vertcat(x[0] ** 2, x[0] ** 3)], N=1)
+    assert basis.d == 4
+
+
+@pytest.mark.parametrize("theta,match", [
+    ([1, "a"], r"theta: expected an array of real numbers, received \[1, 'a'\]"),
+    ([1 + 2j, 0], r"theta: expected an array of real numbers \(not complex\)"),
+    (np.array([1.0, 2.0]) + 0j, r"theta: expected an array of real numbers \(not complex\)"),
+    ("12", r"theta: expected an array of real numbers, received 12"),
+    ([[1.0], [2.0, 3.0]], r"theta: expected an array of real numbers"),
+])
+def test_plant_theta_not_real(theta, match):
+    with pytest.raises(sa.ParameterTypeError, match=match):
+        sa.Plant(theta=theta, b=1.0, basis=sa.Basis.linear(2))
+
+
+def test_complex_arrays_are_refused_not_truncated():
+    ex = sa.paper_example(seed=0, steps=10)
+    with pytest.raises(sa.ParameterTypeError, match=r"initial: expected an array of real numbers \(not complex\)"):
+        sa.simulate(ex.plant, ex.law, ex.scenario, np.array(ex.initial) + 0j)
+    sc = ex.scenario
+    with pytest.raises(sa.ParameterTypeError, match=r"ystar: expected an array of real numbers \(not complex\)"):
+        sa.Scenario(ystar=sc.ystar + 1j, v=sc.v, Delta=sc.Delta, g=sc.g)
+    with pytest.raises(sa.ParameterTypeError, match=r"estimate: expected an array of real numbers \(not complex\)"):
+        sa.AdaptiveLaw(1).step(np.array([0, 1, 0, 0], dtype=complex), [0.0, 1.0], 0.0, 1.0)
+    with pytest.raises(sa.ParameterTypeError, match=r"x: expected an array of real numbers"):
+        real_array("x", ["1.5"])  # numpy would turn the string into 1.5
+
+
+class _Declared(sa.GainPolicy):
+    gamma_min = gamma_max = nominal = 5.0
+
+    def expression(self, b_prev, c):
+        return 0.5
+
+
+class _Returns5(sa.GainPolicy):
+    gamma_min = gamma_max = nominal = 0.5
+
+    def expression(self, b_prev, c):
+        return 5.0
+
+
+class _Vector(sa.GainPolicy):
+    gamma_min = gamma_max = nominal = 0.5
+
+    def expression(self, b_prev, c):
+        return cs.vertcat(b_prev, c)
+
+
+class _Text(sa.GainPolicy):
+    gamma_min = "low"
+    gamma_max = nominal = 0.5
+
+    def expression(self, b_prev, c):
+        return 0.5
+
+
+@pytest.mark.parametrize("policy,error,match", [
+    (_Declared, sa.ValidationError, r"gain.gamma_min: expected a number in the open interval \(0, 2\), received 5"),
+    (_Returns5, sa.ValidationError, r"gain: expected _Returns5.expression returning gamma_t in \(0, 2\), received 5"),
+    (_Vector, sa.ShapeError, r"gain: expected _Vector.expression returning one scalar gamma_t"),
+    (_Text, sa.ParameterTypeError, r"gain.gamma_min: expected a real number, received low"),
+])
+def test_gain_subclasses_checked(policy, error, match):
+    with pytest.raises(error, match=match):
+        sa.AdaptiveLaw(1, gain=policy()).step([0.0, 1.0, 0.0, 0.0], [0.0, 1.0], 0.0, 1.0)
