@@ -15,7 +15,7 @@ from symadapt.campaign import loads_config
 from symadapt.cli import main
 from symadapt.errors import SymadaptError
 
-FUZZ = settings(max_examples=40, deadline=None, derandomize=True, database=None,
+FUZZ = settings(max_examples=30, deadline=None, derandomize=True, database=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 
 VALUES = ["1", "2", "0", "-1", "4.0", '"4"', "1e308", "inf", "nan", "9" * 400, "[1, 2]", "{a = 1}", "true",

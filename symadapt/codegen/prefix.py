@@ -40,7 +40,7 @@ def validate_prefix(prefix) -> str:
         exported name stays within C99's 31 significant characters; and colliding with
         nothing the code is compiled with: at least 2 characters (a one-letter prefix makes
         macros such as ``X_OK``, ``R_OK``, ``F_OK`` of <unistd.h>), not a file name in
-        :data:`FILE_NAMES` in any case (``main`` would overwrite the example ``main.c``,
+        ``FILE_NAMES`` in any case (``main`` would overwrite the example ``main.c``,
         ``math`` would make a ``math.h`` that shadows <math.h>), not beginning with ``str``,
         ``mem``, ``wcs``, ``is`` or ``to`` and a lowercase letter (function names ISO C
         reserves), and not such that ``NAME_OK`` begins with ``SIG`` or ``LC_`` and a
