@@ -49,7 +49,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--caps", default=",".join(str(c) for c in CAPS),
                         help=f"IPOPT iteration caps, warm-started in turn (default {','.join(str(c) for c in CAPS)})")
     parser.add_argument("--json", metavar="PATH", default=None,
-                        help="write worst, violation, trajectory, seconds (and the settings) as JSON")
+                        help="write worst, violation, trajectory, seconds (and the settings) as JSON (default: none)")
     parser.add_argument("--quiet", action="store_true", help="no progress line (default: shown on stderr)")
 
 
