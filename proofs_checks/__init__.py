@@ -29,6 +29,7 @@ from typing import Callable, Iterable
 import symadapt as sa
 from symadapt import Variant
 
+from . import floating
 from .evidence import Claim, Expect, Method, Result, Verdict
 from .falsifier import FalsifyResult, falsify
 from .registry import BY_ID, CLAIMS, run_claim, sector_result
@@ -87,12 +88,24 @@ def _custom_law(laws: Callable, d: int, variant: Variant) -> sa.EstimatorLaw:
     return _CUSTOM[key]
 
 
-def _check(job: tuple) -> Result:
-    """One check of :func:`run_all`, described by picklable values (runs in a worker process)."""
+#: claims sharing one expensive proof per policy (the floating-point guard; cached per
+#: process): in a pool, the first check of each runs alone and passes the proof to the others
+_SHARED = {"gain-12-fp64", "gain-12-fp32"}
+
+
+def _check(job: tuple, primer: bool = False, seeds: dict | None = None):
+    """One check of :func:`run_all`, described by picklable values (runs in a worker process).
+
+    ``seeds``: proofs of the floating-point guard already found by another worker (the same
+    cache entries this process would compute); ``primer``: also return this process's.
+    """
+    if seeds:
+        floating._CACHE.update(seeds)
     if job[0] == "claim":
         _, claim_id, variant, k, quick, timeout_ms, laws = job
         law = _law(k, variant) if laws is None else _custom_law(laws, k, variant)
-        return run_claim(BY_ID[claim_id], law, quick=quick, timeout_ms=timeout_ms)
+        res = run_claim(BY_ID[claim_id], law, quick=quick, timeout_ms=timeout_ms)
+        return (res, dict(floating._CACHE)) if primer else res
     if job[0] == "baseline":
         _, claim_id, name, timeout_ms = job
         return run_claim(BY_ID[claim_id], _baseline(name), expected=Expect.HOLD, timeout_ms=timeout_ms)
@@ -197,16 +210,33 @@ def run_all(
             if progress:
                 progress(results[k], k + 1, n)
     else:
-        from concurrent.futures import as_completed
+        from concurrent.futures import FIRST_COMPLETED, wait
 
         # the larger d first (the SMT queries grow with d): the long checks start early
         order = sorted(range(n), key=lambda i: (-(todo[i][3] if todo[i][0] == "claim" else 1), i))
+        shared = [i for i in order if todo[i][0] == "claim" and todo[i][1] in _SHARED]
+        primers = {todo[i][1]: i for i in reversed(shared)}  # the first check of each shared claim
+        later = [i for i in shared if i not in primers.values()]
+        first = [*primers.values(), *(i for i in order if i not in shared)]
+        done = 0
         with _pool(min(workers, n)) as pool:
-            futures = {pool.submit(_check, todo[i]): i for i in order}
-            for done, f in enumerate(as_completed(futures), start=1):
-                results[futures[f]] = f.result()
-                if progress:
-                    progress(results[futures[f]], done, n)
+            futures = {pool.submit(_check, todo[i], i in primers.values()): i for i in first}
+            pending = set(futures)
+            while pending:
+                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for f in finished:
+                    i = futures[f]
+                    res = f.result()
+                    if i in primers.values():
+                        res, seeds = res
+                        for k in (k for k in later if todo[k][1] == todo[i][1]):
+                            nf = pool.submit(_check, todo[k], False, seeds)
+                            futures[nf] = k
+                            pending.add(nf)
+                    results[i] = res
+                    done += 1
+                    if progress:
+                        progress(res, done, n)
     report.results.extend(results)
     report.seconds = time.perf_counter() - t0
     return report

@@ -124,9 +124,10 @@ def gamma_cut(law: EstimatorLaw, *, timeout_ms: int = QUERY_TIMEOUT_MS) -> Cut |
     cut = Cut(out.status, "the law's Function = its free-gamma twin at gamma_t, gamma_t in "
               f"[{gmin:g}, {gmax:g}]" if out.status == "unsat" else f"agreement lemma: z3 {out.status}",
               gmin, gmax, time.perf_counter() - t0)
-    if len(_CUTS) > 256:
-        _CUTS.clear()
-    _CUTS[key] = cut
+    if out.status in ("unsat", "sat"):  # a timeout is not remembered: a later claim tries again
+        if len(_CUTS) > 256:
+            _CUTS.clear()
+        _CUTS[key] = cut
     return cut
 
 

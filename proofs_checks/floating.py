@@ -192,7 +192,8 @@ def prove_guard(policy: sa.GainPolicy, precision: str, *, timeout_ms: int = FP_T
     if r == z3.sat:
         m = s.model()
         out["model"] = {k: _fp_value(m, v) for k, v in (("b", B), ("X", XV), ("b_t", bt))}
-    _CACHE[key] = out
+    if r != z3.unknown:  # a timeout is not remembered: a later claim tries again
+        _CACHE[key] = out
     return out
 
 

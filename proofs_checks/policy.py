@@ -166,7 +166,8 @@ def check(policy: sa.GainPolicy, what: str, *, symbolic: bool, timeout_ms: int =
         ok, why = _recheck(policy, what, model, params)
         res.update(status="sat" if ok else "unconfirmed", counterexample=model,
                    detail=f"policy alone {where}: {why}")
-    _CACHE[key] = dict(res)
+    if res["status"] != "unknown":  # a timeout is not remembered: a later claim tries again
+        _CACHE[key] = dict(res)
     return res
 
 
