@@ -300,30 +300,3 @@ def past_outputs(name: str, value: Any, N: int) -> np.ndarray:
         return np.zeros(N)
     return finite_array(name, value, shape=(N,))
 
-
-def prefixed(prefix: str, check, *args):
-    """``check(*args)``, its typed errors re-raised with ``prefix`` in front of the parameter name.
-
-    Parameters
-    ----------
-    prefix : str
-        Put before the parameter an error names (``"gain."`` gives ``gain.gamma_min``).
-    check : callable
-        A check raising :class:`ValidationError` or :class:`ParameterTypeError`.
-    *args
-        Its arguments.
-
-    Returns
-    -------
-    object
-        What ``check`` returns.
-
-    Raises
-    ------
-    ValidationError, ParameterTypeError
-        As ``check``, renamed (the same class).
-    """
-    try:
-        return check(*args)
-    except (ValidationError, ParameterTypeError) as exc:
-        raise type(exc)(prefix + exc.parameter, exc.expected, exc.received) from None

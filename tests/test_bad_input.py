@@ -55,20 +55,6 @@ def test_complex_arrays_are_refused_not_truncated():
         real_array("x", ["1.5"])  # numpy would turn the string into 1.5
 
 
-class _Declared(sa.GainPolicy):
-    gamma_min = gamma_max = nominal = 5.0
-
-    def expression(self, b_prev, c):
-        return 0.5
-
-
-class _Returns5(sa.GainPolicy):
-    gamma_min = gamma_max = nominal = 0.5
-
-    def expression(self, b_prev, c):
-        return 5.0
-
-
 class _Vector(sa.GainPolicy):
     gamma_min = gamma_max = nominal = 0.5
 
@@ -76,20 +62,11 @@ class _Vector(sa.GainPolicy):
         return cs.vertcat(b_prev, c)
 
 
-class _Text(sa.GainPolicy):
-    gamma_min = "low"
-    gamma_max = nominal = 0.5
-
-    def expression(self, b_prev, c):
-        return 0.5
-
-
 @pytest.mark.parametrize("policy,error,match", [
-    (_Declared, sa.ValidationError, r"gain.gamma_min: expected a number in the open interval \(0, 2\), received 5"),
-    (_Returns5, sa.ValidationError, r"gain: expected _Returns5.expression returning gamma_t in \(0, 2\), received 5"),
     (_Vector, sa.ShapeError, r"gain: expected _Vector.expression returning one scalar gamma_t"),
-    (_Text, sa.ParameterTypeError, r"gain.gamma_min: expected a real number, received low"),
 ])
 def test_gain_subclasses_checked(policy, error, match):
+    """A policy's gamma_t must be one scalar expression. (A policy declaring or returning a gamma outside
+    (0, 2) is accepted on purpose: ``symadapt check`` refutes (25) for it, tests/test_proofs_checks.py.)"""
     with pytest.raises(error, match=match):
         sa.AdaptiveLaw(1, gain=policy()).step([0.0, 1.0, 0.0, 0.0], [0.0, 1.0], 0.0, 1.0)

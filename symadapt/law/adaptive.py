@@ -26,8 +26,7 @@ import enum
 import casadi as cs
 
 from .. import _validate as v
-from ..errors import ValidationError
-from ..gain import GainPolicy, _gamma_bounds, check_gain
+from ..gain import GainPolicy, check_gain
 from . import terms
 from .protocol import EstimatorLaw
 
@@ -74,10 +73,9 @@ class AdaptiveLaw(EstimatorLaw):
     Raises
     ------
     ParameterTypeError
-        ``d`` not an integer, ``variant`` not a Variant, ``gain`` not a GainPolicy (or a
-        policy whose ``gamma_min`` / ``gamma_max`` is not a number: ``gain.gamma_min``).
+        ``d`` not an integer, ``variant`` not a Variant, ``gain`` not a GainPolicy.
     ValidationError
-        ``d < 1``, or a policy declaring no range 0 < gamma_min <= gamma_max < 2 (25).
+        ``d < 1``.
 
     Examples
     --------
@@ -94,9 +92,6 @@ class AdaptiveLaw(EstimatorLaw):
         self.d = v.positive_int("d", d)
         self.variant = v.enum_member("variant", variant, Variant)
         self.gain = check_gain(gain)
-        if not any(isinstance(getattr(self.gain, k, None), (cs.SX, cs.MX)) for k in ("gamma_min", "gamma_max")):
-            v.prefixed("gain.", _gamma_bounds, getattr(self.gain, "gamma_min", None),
-                       getattr(self.gain, "gamma_max", None))  # (25); a symbolic twin declares symbols
 
     def __repr__(self):
         """``AdaptiveLaw(d=..., variant=Variant...., gain=...)`` with the gain's :meth:`~GainPolicy.describe`."""
@@ -175,9 +170,6 @@ class AdaptiveLaw(EstimatorLaw):
             return terms.relaxed_update(b_prev, gamma, step, w[d])
 
         gamma = self.gain.gamma_expression(b_prev, c, b_next)  # (25)
-        if gamma.is_constant() and not 0.0 < float(gamma) < 2.0:  # a policy's constant outside (25)
-            raise ValidationError("gain", f"{type(self.gain).__name__}.expression returning gamma_t in (0, 2)",
-                                  float(gamma))
         update = terms.relaxed_update(estimate, gamma, step, w)  # (20), (22)-(24)
         # the policy's exact floating-point test on the b_t this graph computes (b_{t-1} kept
         # where it fails; in exact arithmetic it never does, see SingularityAvoidingGain)
