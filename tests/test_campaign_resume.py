@@ -194,3 +194,23 @@ def test_a_killed_worker_loses_nothing(long_reference, tmp_path):
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 0 and "Traceback" not in err, err
     assert (out / "runs.csv").read_text() == ref
+
+
+def _dies_on_run_2(task):
+    """Run by the pool's workers in place of run_task: the worker of run 2 dies (as if out of memory)."""
+    if task.r0 == 2:
+        os._exit(1)
+    return runner.run_task(task)
+
+
+@pytest.mark.slow
+def test_a_task_that_kills_its_worker_fails_alone(small, tmp_path, monkeypatch):
+    cfg = C.with_settings(small, runs=4, chunk_size=1)
+    monkeypatch.setattr(runner, "run_task", _dies_on_run_2)
+    with C.make_executor(C.ExecutorKind.PROCESS, workers=2) as ex, pytest.raises(
+            runner.CampaignTaskError, match=r"2 of 8 campaign tasks failed .*tasks 2, 6") as info:
+        C.run(cfg, executor=ex, checkpoint=tmp_path)
+    assert info.value.failed == [2, 6]  # run 2 of each of the two cells
+    assert len(list(tmp_path.glob("task_*.npz"))) == 6  # every other task completed and is saved
+    monkeypatch.undo()
+    _same(C.run(cfg, checkpoint=tmp_path, resume=True), C.run(cfg))
