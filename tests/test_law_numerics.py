@@ -177,3 +177,45 @@ def test_parameter_conditions_are_the_validation_rules():
         assert all(bool(c) for c in pol.parameter_conditions()), kw
         agree += 1
     assert agree > 100
+
+
+def _plain_quotient_gamma(pol, b, c):
+    """The policy's gamma_t with gamma0 = -b/c as one unguarded quotient (c = 0 aside): the
+    form that overflows for tiny |c|, kept here as the reference of the bounded one."""
+    import casadi as cs
+
+    gn, gmin, gmax, rs = pol.nominal, pol.gamma_min, pol.gamma_max, pol.rho_select
+    gamma0 = -b / cs.if_else(c == 0, 1, c)
+    lo, hi = gamma0 * (1 - rs), gamma0 * (1 + rs)
+    take_lo = cs.logic_and(lo >= gmin, cs.logic_or(cs.logic_not(hi <= gmax), (gn - lo) <= (hi - gn)))
+    edge = cs.if_else(take_lo, lo, hi)
+    edge = cs.if_else(edge >= gmin, edge, gmin)   # a NaN edge becomes gamma_min
+    edge = cs.if_else(edge <= gmax, edge, gmax)
+    return cs.if_else(pol.accepts(b, b + gn * c), gn, edge)
+
+
+@pytest.mark.parametrize("pol", [sa.SingularityAvoidingGain(),
+                                 sa.SingularityAvoidingGain(nominal=0.5, gamma_min=0.01, gamma_max=1.99, rho=0.9)])
+def test_bounded_quotient_selects_what_the_plain_quotient_selects(pol):
+    """gamma0 = -b/c is computed with |c| raised to |b|/M where it is smaller (no overflow, no
+    inf): gamma_t is bit for bit the same as with the plain quotient, on finite inputs over the
+    whole binary64 range and near the forbidden interval's edges, and on NaN and inf."""
+    import casadi as cs
+
+    b, c = cs.SX.sym("b"), cs.SX.sym("c")
+    new = cs.Function("new", [b, c], [pol.expression(b, c)])
+    ref = cs.Function("ref", [b, c], [_plain_quotient_gamma(pol, b, c)])
+    rng = np.random.default_rng(3)
+    special = [0.0, -0.0, 5e-324, -5e-324, 1e-310, 1.7e308, -1.7e308, 1.0, -1.0, np.inf, -np.inf, np.nan]
+    vals = np.concatenate([rng.standard_normal(4000) * 10.0 ** rng.integers(-320, 308, 4000), special])
+    B, C = rng.choice(vals, 100000), rng.choice(vals, 100000)
+    with np.errstate(all="ignore"):
+        g = rng.uniform(-3, 3, 30000)
+        C[:30000] = -B[:30000] / g * (1 + rng.standard_normal(30000) * 10.0 ** rng.integers(-16, 0, 30000))
+    got, want = (np.asarray(f(B[None], C[None])).ravel() for f in (new, ref))
+    finite = np.isfinite(B) & np.isfinite(C)
+    assert np.array_equal(got[finite], want[finite])
+    nonfinite_b = ~np.isfinite(B)   # b = +-inf only: the plain quotient's inf edge, a NaN here (gamma_min)
+    same = (got == want) | (np.isnan(got) & np.isnan(want))
+    assert same[~finite & ~nonfinite_b].all()
+    assert ((got >= pol.gamma_min) & (got <= pol.gamma_max))[~np.isnan(B)].all()
