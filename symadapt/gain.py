@@ -570,8 +570,8 @@ class SingularityAvoidingGain(GainPolicy):
 
         The edges are gamma0 (1 -+ rho_select), gamma0 = -b_{t-1}/c_t; the lower one is
         taken when it is >= gamma_min and either the upper one exceeds gamma_max or the
-        lower one is at least as near to ``nominal``, otherwise the upper one. No division
-        can overflow or divide by zero for b_{t-1} != 0 (a bounded quotient). The edge is
+        lower one is at least as near to ``nominal``, otherwise the upper one. c_t = 0 is
+        always safe (the division is guarded so the unused branch stays finite). The edge is
         clamped to [gamma_min, gamma_max]: nothing changes in exact arithmetic (proved), and
         gamma_t stays in range under rounding (a NaN edge fails the comparison and becomes
         gamma_min; ``nominal`` is in range by validation).
@@ -579,15 +579,16 @@ class SingularityAvoidingGain(GainPolicy):
         gn, gmin, gmax = self.nominal, self.gamma_min, self.gamma_max
         rs = self.rho_select
         keep_nominal = self.accepts(b_prev, b_next(gn))
-        # gamma0 = -b_{t-1}/c_t (b_t(gamma0) = 0), with c_t -> +-|b|/M where |c_t| < |b|/M, M = 4 gamma_max/(1 - rs):
-        # -b/c itself where |gamma0| <= M, else |gamma0| ~ M: the same clamped edge, and the quotient never overflows
-        t = _abs(b_prev) * ((1 - rs) / (4 * gmax))
-        c_safe = cs.if_else(_abs(c) < t, cs.if_else(c < 0, -t, t), cs.if_else(c == 0, 1, c))
+        # gamma0 = -b_{t-1}/c_t, the gain that would put b_t on zero (guarded: c_t = 0 leaves
+        # b_t = b_{t-1}, which passes the test; the guard keeps the unused branch finite)
+        c_safe = cs.if_else(c == 0, 1, c)
         gamma0 = -b_prev / c_safe
-        lo, hi = gamma0 * (1 - rs), gamma0 * (1 + rs)
+        lo = gamma0 * (1 - rs)
+        hi = gamma0 * (1 + rs)
         # take the lower edge when it is admissible and either the upper one is not or the
         # lower one is at least as near to the nominal gain; otherwise the upper edge
-        lo_ok, hi_ok = lo >= gmin, hi <= gmax
+        lo_ok = lo >= gmin
+        hi_ok = hi <= gmax
         take_lo = cs.logic_and(lo_ok, cs.logic_or(cs.logic_not(hi_ok), (gn - lo) <= (hi - gn)))
         edge = cs.if_else(take_lo, lo, hi)
         edge = cs.if_else(edge >= gmin, edge, gmin)  # a NaN edge fails the test: gamma_min
