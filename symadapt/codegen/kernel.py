@@ -93,6 +93,21 @@ class Kernel:
         return f"{self.c_name}(arg, res, {'iw' if self.sz_iw else '0'}, {'w' if self.sz_w else '0'}, 0)"
 
 
+def _one_variable_per_value(fn: cs.Function) -> cs.Function:
+    """An SX Function as the same instructions without reuse of its work variables.
+
+    CasADi's default (``live_variables``) lets one C variable hold several values in turn;
+    with one variable per value a comparison never overwrites the operand it tests, so an
+    interval analysis with an equality domain (``make analyze``) relates a selected value
+    to the condition that selected it. The instructions (and so every result) are the same;
+    the compiler allocates registers as before. Other Functions are returned unchanged.
+    """
+    if not fn.is_a("SXFunction"):
+        return fn
+    ins = fn.sx_in()
+    return cs.Function(fn.name(), ins, fn.call(ins), fn.name_in(), fn.name_out(), {"live_variables": False})
+
+
 def kernel_source(functions: list[cs.Function], precision: Precision) -> tuple[str, list[Kernel]]:
     """The CasADi code generator's output for ``functions``, reduced to static kernels.
 
@@ -125,7 +140,8 @@ def kernel_source(functions: list[cs.Function], precision: Precision) -> tuple[s
     precision = enum_member("precision", precision, Precision)
     gen = cs.CodeGenerator("symadapt_kernel.c", {"casadi_real": precision.c_type, "casadi_int": "int",
                                                  "with_header": False})
-    for fn in functions:
+    built = [_one_variable_per_value(fn) for fn in functions]
+    for fn in built:
         gen.add(fn)
     src = gen.dump()
     vis = src.find("/* Symbol visibility in DLLs */")
@@ -150,7 +166,7 @@ def kernel_source(functions: list[cs.Function], precision: Precision) -> tuple[s
     heads = list(_KERNEL_HEAD.finditer(body))
     if len(heads) != len(functions):
         raise CodegenError(f"expected {len(functions)} kernels in the CasADi output, found {len(heads)}")
-    for fn, m in zip(functions, heads, strict=True):
+    for fn, bf, m in zip(functions, built, heads, strict=True):
         comment = body.rfind("/* ", 0, m.start())
         if comment < 0 or not body[comment:m.start()].startswith(f"/* {fn.name()}:"):
             raise CodegenError(f"kernel {m.group(1)} is not the one generated for {fn.name()}")
@@ -163,8 +179,8 @@ def kernel_source(functions: list[cs.Function], precision: Precision) -> tuple[s
         # local variables and touches w / iw only when the body says so
         uses_w = re.search(r"\bw\s*[\[+]", text) is not None
         uses_iw = re.search(r"\biw\s*[\[+]", text) is not None
-        kernels.append(Kernel(fn, m.group(1), fn.sz_arg(), fn.sz_res(), fn.sz_iw() if uses_iw else 0,
-                              fn.sz_w() if uses_w else 0))
+        kernels.append(Kernel(fn, m.group(1), bf.sz_arg(), bf.sz_res(), bf.sz_iw() if uses_iw else 0,
+                              bf.sz_w() if uses_w else 0))
     code = helpers + "\n\n" + "\n\n".join(kernels_c)
     if "casadi_inf" in code or "casadi_nan" in code:
         code = "#define casadi_inf INFINITY\n#define casadi_nan NAN\n" + code

@@ -7,6 +7,7 @@
  */
 #include "@{prefix}.h"
 
+#include <float.h>
 #include <math.h>
 
 #define casadi_real @{prefix}_real
@@ -16,16 +17,18 @@
 @{kernels}
 
 /* ---- part 2: wrapper ---------------------------------------------------------------- */
-/* sum of a[i] - a[i]: 0 when every a[i] is finite, NaN when one is NaN or +-inf (IEEE 754;
- * do not compile with -ffast-math / -ffinite-math-only). One test for many values. */
-static @{prefix}_real @{prefix}_nonfinite(const @{prefix}_real *a, int n)
+/* 1 when every a[i] is finite, 0 when one is NaN or +-inf (a NaN fails both comparisons;
+ * do not compile with -ffast-math / -ffinite-math-only). Comparisons with constants only,
+ * so an interval analysis (make analyze) decides the test exactly on finite ranges. */
+static int @{prefix}_finite(const @{prefix}_real *a, int n)
 {
-    @{prefix}_real z = 0;
     int i;
     for (i = 0; i < n; ++i) {
-        z += a[i] - a[i];
+        if (!(a[i] >= -@{real_max} && a[i] <= @{real_max})) {
+            return 0;
+        }
     }
-    return z;
+    return 1;
 }
 
 static void @{prefix}_fail_diag(@{prefix}_diag *diag)

@@ -1,19 +1,19 @@
 int @{prefix}_control_init(@{prefix}_state *s, @{prefix}_real ystar)
 {
-    @{prefix}_real est[@{PREFIX}_NEST], x[@{PREFIX}_N], ys = ystar, u = NAN, singular;
+    @{prefix}_real est[@{PREFIX}_NEST], x[@{PREFIX}_N], ys = ystar, u = @{zero}, singular;
 @{init_work}    int i, status = @{PREFIX}_OK;
 
     @{prefix}_pack(s, est);
     for (i = 0; i < @{PREFIX}_N; ++i) {
         x[i] = s->x[i];
     }
-    if (!(@{prefix}_nonfinite(est, @{PREFIX}_NEST) + @{prefix}_nonfinite(x, @{PREFIX}_N) + (ys - ys) == @{zero})) {
+    if (!(@{prefix}_finite(est, @{PREFIX}_NEST) && @{prefix}_finite(x, @{PREFIX}_N) && @{prefix}_finite(&ys, 1))) {
         status = @{PREFIX}_STATUS_NONFINITE_INPUT;
     } else if (est[@{PREFIX}_D] == @{zero}) {
         status = @{PREFIX}_STATUS_INVALID_INPUT;
     } else {
 @{init_bind}        (void)@{init_call};
-        if (!(u - u == @{zero})) {
+        if (!@{prefix}_finite(&u, 1)) {
             status = @{PREFIX}_STATUS_OVERFLOW;
             u = NAN;
 @{if_other_law}        } else if (singular != @{zero}) {   /* the law flags its control (11) as undefined */
@@ -39,14 +39,14 @@ int @{prefix}_step(const @{prefix}_state *prev, @{prefix}_real y, @{prefix}_real
     uv = prev->u;
     /* the inputs are checked before the kernel: a basis may map a non-finite x to a finite
      * phi(x) (for example through fmax), so the outputs alone would not show it */
-    if (!(@{prefix}_nonfinite(est, @{PREFIX}_NEST) + @{prefix}_nonfinite(x, @{PREFIX}_N) + (uv - uv) + (yv - yv) + (gv - gv)
-          + (ys - ys) == @{zero})) {
+    if (!(@{prefix}_finite(est, @{PREFIX}_NEST) && @{prefix}_finite(x, @{PREFIX}_N) && @{prefix}_finite(&uv, 1)
+          && @{prefix}_finite(&yv, 1) && @{prefix}_finite(&gv, 1) && @{prefix}_finite(&ys, 1))) {
         status = @{PREFIX}_STATUS_NONFINITE_INPUT;
     } else if (gv < @{zero} || est[@{PREFIX}_D] == @{zero}) {
         status = @{PREFIX}_STATUS_INVALID_INPUT;
     } else {
 @{bind}        (void)@{call};
-        if (!(@{prefix}_nonfinite(est_next, @{PREFIX}_NEST) + @{prefix}_nonfinite(out, 6) + (u_next - u_next) == @{zero})) {
+        if (!(@{prefix}_finite(est_next, @{PREFIX}_NEST) && @{prefix}_finite(out, 6) && @{prefix}_finite(&u_next, 1))) {
             status = @{PREFIX}_STATUS_OVERFLOW;
         } else if (singular != @{zero}) {   /* b_t = 0: the guarded (11) is flagged, not used */
             status = @{PREFIX}_STATUS_SINGULAR;

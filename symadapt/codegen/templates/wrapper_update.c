@@ -15,20 +15,20 @@ int @{prefix}_step(const @{prefix}_state *prev, const @{prefix}_real chi[@{PREFI
 @{if_paper_law}     * reaches D0 (21), so one test on the results covers them; the inputs are examined only
 @{if_paper_law}     * on that (rare) path, to tell the caller which status applies. The kernel is safe on any
 @{if_paper_law}     * input with g >= 0 or NaN: its divisors are ||w||^2 >= 1 (or NaN) and a guarded c_t != 0. */
-@{if_paper_law}    if (gv < @{zero} && gv - gv == @{zero}) {   /* finite g < 0; g = -inf is a non-finite input */
+@{if_paper_law}    if (gv < @{zero} && @{prefix}_finite(&gv, 1)) {   /* finite g < 0; g = -inf is a non-finite input */
 @{if_paper_law}        status = @{PREFIX}_STATUS_INVALID_INPUT;
 @{if_paper_law}    } else {
 @{if_other_law}    /* the inputs are checked before the kernel: this law need not carry a NaN or +-inf of
 @{if_other_law}     * every input into its results (it may not use g at all, or clamp a value) */
-@{if_other_law}    if (!(@{prefix}_nonfinite(est, @{PREFIX}_NEST) + @{prefix}_nonfinite(c, @{PREFIX}_NCHI) + (gv - gv) + (yv - yv) == @{zero})) {
+@{if_other_law}    if (!(@{prefix}_finite(est, @{PREFIX}_NEST) && @{prefix}_finite(c, @{PREFIX}_NCHI) && @{prefix}_finite(&gv, 1) && @{prefix}_finite(&yv, 1))) {
 @{if_other_law}        status = @{PREFIX}_STATUS_NONFINITE_INPUT;
 @{if_other_law}    } else if (gv < @{zero}) {
 @{if_other_law}        status = @{PREFIX}_STATUS_INVALID_INPUT;
 @{if_other_law}    } else {
 @{bind}        (void)@{call};
-        if (!(@{prefix}_nonfinite(est_next, @{PREFIX}_NEST) + @{prefix}_nonfinite(out, 6) == @{zero})) {
-@{if_paper_law}            status = (@{prefix}_nonfinite(est, @{PREFIX}_NEST) + @{prefix}_nonfinite(c, @{PREFIX}_NCHI) + (gv - gv) + (yv - yv)
-@{if_paper_law}                      == @{zero}) ? @{PREFIX}_STATUS_OVERFLOW : @{PREFIX}_STATUS_NONFINITE_INPUT;
+        if (!(@{prefix}_finite(est_next, @{PREFIX}_NEST) && @{prefix}_finite(out, 6))) {
+@{if_paper_law}            status = (@{prefix}_finite(est, @{PREFIX}_NEST) && @{prefix}_finite(c, @{PREFIX}_NCHI) && @{prefix}_finite(&gv, 1)
+@{if_paper_law}                      && @{prefix}_finite(&yv, 1)) ? @{PREFIX}_STATUS_OVERFLOW : @{PREFIX}_STATUS_NONFINITE_INPUT;
 @{if_other_law}            status = @{PREFIX}_STATUS_OVERFLOW;
         }
     }
