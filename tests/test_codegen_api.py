@@ -69,7 +69,7 @@ def test_files_written_and_deterministic(tmp_path, what, precision):
     a = cg.generate(tmp_path / "a", prefix="fw", what=what, precision=precision, basis=sa.Basis.linear(2))
     b = cg.generate(tmp_path / "b", prefix="fw", what=what, precision=precision, basis=sa.Basis.linear(2))
     names = {p.name for p in a.files}
-    assert names == {"fw.c", "fw.h", "main.c", "Makefile", "fw.cmake", "README.md"}
+    assert names == {"fw.c", "fw.h", "main.c", "Makefile", "fw.cmake", "README.md", "analysis.c", "analyze.sh"}
     for pa, pb in zip(a.files, b.files, strict=True):
         assert pa.read_text() == pb.read_text()
     src = a.source.read_text()

@@ -74,13 +74,15 @@ def test_every_template_is_used_and_nothing_is_left(builds):
     used = set()
     for code in builds.values():
         used.update(code.templates)
-        assert len(code.templates) == 11  # 6 files, 5 fragments
+        assert len(code.templates) == 13  # 8 files, 5 fragments
         for path in code.files:
             text = path.read_text()
             assert not PLACEHOLDER.search(text), (path.name, PLACEHOLDER.search(text).group(0))
             assert "\0" not in text, path.name
             at = [line for line in text.splitlines() if "@" in line]
-            assert all(line.rstrip().endswith("$@") or "$@ " in line for line in at), (path.name, at)
+            # make's $@, and the ACSL checks of the EVA harness
+            assert all(line.rstrip().endswith("$@") or "$@ " in line or line.lstrip().startswith("/*@ check ")
+                       for line in at), (path.name, at)
     assert used == set(template_names())
 
 

@@ -13,6 +13,7 @@ import numpy as np
 
 from ..law import AdaptiveLaw
 from ..law.protocol import DIAGNOSTICS
+from . import analysis
 from .kernel import Kernel
 from .options import CodegenError, Precision, What
 from .render import guard
@@ -127,14 +128,20 @@ def bind(kernel: Kernel) -> str:
     return "".join(f"        {line}\n" for line in lines)
 
 
+def _extra_values(law, what: What) -> np.ndarray:
+    """The law's own initial values of its extra state (empty for the paper's law)."""
+    if law.n_extra == 0:
+        return np.zeros(0)
+    start = np.zeros(law.d + 3)
+    start[law.d] = _EXAMPLE_B0[what]
+    return np.asarray(law.extend_initial(start), dtype=float)[law.d + 3:]
+
+
 def _extra_init(law, what: What, suffix: str) -> str:
     """The initializer of ``extra`` in the example's state: the law's own initial values."""
     if law.n_extra == 0:
         return ""
-    start = np.zeros(law.d + 3)
-    start[law.d] = _EXAMPLE_B0[what]
-    values = np.asarray(law.extend_initial(start), dtype=float)[law.d + 3:]
-    return ", {" + ", ".join(repr(float(x)) + suffix for x in values) + "}"
+    return ", {" + ", ".join(repr(float(x)) + suffix for x in _extra_values(law, what)) + "}"
 
 
 def _example_plant(basis) -> tuple[str, str]:
@@ -217,6 +224,7 @@ def context(code, kernel_c: str, kernels: list[Kernel], casadi_version: str) -> 
         if_paper_law=guard(paper), if_other_law=guard(not paper),
         casadi_version=casadi_version, kernels=kernel_c,
         zero="0.0f" if precision is Precision.FLOAT else "0.0", f=suffix,
+        real_max="FLT_MAX" if precision is Precision.FLOAT else "DBL_MAX",
         specials=_SPECIALS[precision], extra_init=_extra_init(law, code.what, suffix),
         plant=plant, plant_text=plant_text,
         function_names=", ".join(f.name() for f in code.functions), sizes=sizes, state_fields=state,
@@ -224,6 +232,13 @@ def context(code, kernel_c: str, kernels: list[Kernel], casadi_version: str) -> 
         work_note=f"a work array of {stack * size_real} bytes and " if stack else "",
         overflow_limit=_OVERFLOW[precision], libm_note=libm, **_growth(code),
     )
+    extra_values = [float(x) for x in _extra_values(law, code.what)]
+    ctx.update(analysis_domain="\n".join(f" *   {line}" for line in analysis.domain_lines(code.what)),
+               harness=analysis.harness_body(p, code.what, precision, law.n_extra, extra_values),
+               eva_options=" ".join(analysis.EVA_OPTIONS),
+               entry_points=f"{p}_step {p}_control_init" if ctrl else f"{p}_step",
+               analysis_inputs="y, the past outputs x, u and y*" if ctrl else "chi and y",
+               analysis_result=analysis.RESULT[code.what] if paper else analysis.RESULT_OTHER)
     if ctrl:
         step, init = kernels
         ctx.update(init_work=work_declarations(p, init), init_bind=bind(init), init_call=init.call)

@@ -99,11 +99,14 @@ class GeneratedCode:
     makefile = _file("Makefile", "``Makefile`` of the example and the library object.")
     cmake = _file("{prefix}.cmake", "``NAME.cmake``: a CMake snippet defining the library target NAME.")
     readme = _file("README.md", "``README.md``: the C API of this build.")
+    harness = _file("analysis.c", "``analysis.c``: the Frama-C EVA harness over the header's input domain.")
+    analyze_script = _file("analyze.sh", "``analyze.sh``: the EVA run of ``make analyze`` and its verdict.")
 
     @property
     def files(self) -> tuple[Path, ...]:
-        """Every file written, in the order source, header, example, Makefile, CMake, README."""
-        return (self.source, self.header, self.example, self.makefile, self.cmake, self.readme)
+        """Every file written: source, header, example, Makefile, CMake, README, harness, analysis script."""
+        return (self.source, self.header, self.example, self.makefile, self.cmake, self.readme, self.harness,
+                self.analyze_script)
 
 
 def _resolve(d, basis, what):
@@ -154,6 +157,8 @@ def _render(code: GeneratedCode, kernel_c: str, kernels) -> tuple[dict, tuple[st
         code.makefile: r.render("Makefile"),
         code.cmake: r.render("lib.cmake"),
         code.readme: r.render("README.md"),
+        code.harness: r.render("analysis.c"),
+        code.analyze_script: r.render("analyze.sh"),
     }
     return texts, tuple(r.used)
 

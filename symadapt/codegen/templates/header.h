@@ -5,6 +5,13 @@
 @{if_extra} * State ordering: the estimate (19) [theta_1 .. theta_d, b, D, eps], then the law's
 @{if_extra} * @{PREFIX}_NEXTRA further entries (extra). All memory belongs to the caller;
  * the functions are re-entrant (no static state) and allocate nothing.
+ *
+ * Analysed input domain (`make analyze`: Frama-C EVA over every value of it at once, the
+ * harness analysis.c is generated from these numbers; docs/checks.md, "Runtime-error-free C"):
+@{analysis_domain}
+ * (a law's extra state entries, if any, at their initial values). The analysis checks that no
+ * step over the domain divides by zero, overflows, produces a NaN or an infinity, reads
+ * out of bounds or uninitialized memory, and that every step returns @{PREFIX}_OK.
  */
 #ifndef @{PREFIX}_H
 #define @{PREFIX}_H

@@ -1,0 +1,140 @@
+"""The input domain of the generated C and its Frama-C EVA harness (``make analyze``).
+
+:data:`DOMAIN` is the box of inputs over which ``make analyze`` runs Frama-C's EVA
+(abstract interpretation, sound for every input in the box) on the generated step: the
+generated header documents it, and :func:`harness_body` writes the harness ``analysis.c``
+from the same numbers, so the two cannot disagree. :data:`EVA_OPTIONS` are the analysis
+options the generated ``analyze.sh`` passes (docs/checks.md, "Runtime-error-free C").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .options import Precision, What
+
+
+@dataclass(frozen=True)
+class Range:
+    """One input of the domain: ``lo <= value <= hi``, or ``lo <= |value| <= hi`` when ``both_signs``.
+
+    Attributes
+    ----------
+    lo, hi : float
+        The bounds (finite, lo <= hi).
+    both_signs : bool
+        The value is in [lo, hi] or in [-hi, -lo] (for b: never 0).
+    """
+
+    lo: float
+    hi: float
+    both_signs: bool = False
+
+    def text(self, name: str) -> str:
+        """The range as the header states it, e.g. ``D in [0, 1000]``, ``|b| in [0.001, 1000] (either sign)``."""
+        box = f"[{self.lo:g}, {self.hi:g}]"
+        return f"|{name}| in {box} (either sign)" if self.both_signs else f"{name} in {box}"
+
+
+#: The analysed inputs (the state fields, the step's arguments; x and u are the controller's
+#: past outputs and last control, ystar its reference; chi the update law's regressor).
+DOMAIN: dict[str, Range] = {
+    "theta": Range(-1e3, 1e3),
+    "b": Range(1e-3, 1e3, both_signs=True),
+    "D": Range(0.0, 1e3),
+    "eps": Range(0.0, 1e3),
+    "g": Range(0.0, 1e3),
+    "chi": Range(-1e6, 1e6),
+    "y": Range(-1e6, 1e6),
+    "x": Range(-1e6, 1e6),
+    "u": Range(-1e6, 1e6),
+    "ystar": Range(-1e6, 1e6),
+}
+
+#: Frama-C options of ``analyze.sh``: EVA with its precision level 3 (loop unrolling and
+#: state splitting), and the equality domain, which keeps the relation between a comparison
+#: and the value it selects (CasADi writes ``if_else(c, x, y)`` as ``(c?x:0) + (!c?y:0)``).
+#: Non-finite floating-point values are alarms (Frama-C's default ``-warn-special-float
+#: non-finite``), as are signed overflow, invalid memory accesses and uninitialized reads.
+EVA_OPTIONS = ("-eva", "-eva-precision", "3", "-eva-domains", "equality", "-warn-special-float", "non-finite",
+               "-eva-no-show-progress")
+
+
+#: What ``make analyze`` reports for the paper's law (generated README).
+RESULT = {
+    What.UPDATE: "For this update law (the paper's, with its default policy) EVA reports two alarms, double "
+                 "and float, both at the policy's quotient gamma0 = -b/c: +-inf when |c| < |b|/DBL_MAX "
+                 "(FLT_MAX), which the clamps then map to gamma_min or gamma_max; nothing else (docs/checks.md).",
+    What.CONTROLLER: "For the controller it reports, besides those two, an alarm at the control's division "
+                     "u_t = (...)/b_t (11) (with the float build, also at products of the basis' terms): EVA's "
+                     "intervals do not carry |b_t| >= rho |b_{t-1}|, which the claims gain-12-fp64/fp32 prove; "
+                     "control_init has no alarm (docs/checks.md).",
+}
+RESULT_OTHER = "For a law other than the paper's, the result depends on the law: run it."
+
+
+def inputs(what: What) -> tuple[str, ...]:
+    """The names of :data:`DOMAIN` a build of ``what`` reads."""
+    common = ("theta", "b", "D", "eps", "g", "y")
+    return common + (("x", "u", "ystar") if what is What.CONTROLLER else ("chi",))
+
+
+def domain_lines(what: What) -> list[str]:
+    """The domain as comment lines for the generated header (without comment markers)."""
+    names = {"theta": "theta_i", "chi": "chi_i", "x": "x_i"}
+    return [DOMAIN[n].text(names.get(n, n)) for n in inputs(what)]
+
+
+def _literal(x: float, precision: Precision) -> str:
+    text = repr(float(x))
+    return text + "f" if precision is Precision.FLOAT else text
+
+
+def _draw(name: str, precision: Precision, domain: dict[str, Range]) -> str:
+    """A C expression for a value of input ``name`` (a Frama-C interval, or one of two)."""
+    fn = "Frama_C_float_interval" if precision is Precision.FLOAT else "Frama_C_double_interval"
+    r = domain[name]
+    lo, hi = _literal(r.lo, precision), _literal(r.hi, precision)
+    if r.both_signs:
+        return f"(Frama_C_nondet(0, 1) ? {fn}({lo}, {hi}) : {fn}(-{hi}, -{lo}))"
+    return f"{fn}({lo}, {hi})"
+
+
+def harness_body(prefix: str, what: What, precision: Precision, n_extra: int, extra_init: list[float],
+                 domain: dict[str, Range] | None = None) -> str:
+    """The statements of the harness' ``main`` that fill ``prev`` (and ``chi``) from the domain.
+
+    Parameters
+    ----------
+    prefix : str
+        The C prefix.
+    what : What
+        The update law or the controller.
+    precision : Precision
+        The literal and interval types.
+    n_extra : int
+        The law's extra state entries.
+    extra_init : list of float
+        Their values (the law's initial state: a point, not a range).
+    domain : dict, optional
+        Ranges replacing :data:`DOMAIN` (a test widens one to see the analysis fail).
+
+    Returns
+    -------
+    str
+        C statements, indented by four spaces, each line ending with a newline.
+    """
+    dom = dict(DOMAIN, **(domain or {}))
+    P = prefix.upper()
+    lines = [f"for (i = 0; i < {P}_D; ++i) {{", f"    prev.theta[i] = {_draw('theta', precision, dom)};", "}",
+             f"prev.b = {_draw('b', precision, dom)};", f"prev.D = {_draw('D', precision, dom)};",
+             f"prev.eps = {_draw('eps', precision, dom)};"]
+    lines += [f"prev.extra[{i}] = {_literal(v, precision)};" for i, v in enumerate(extra_init[:n_extra])]
+    if what is What.CONTROLLER:
+        lines += [f"for (i = 0; i < {P}_N; ++i) {{", f"    prev.x[i] = {_draw('x', precision, dom)};", "}",
+                  f"prev.u = {_draw('u', precision, dom)};"]
+    else:
+        lines += [f"for (i = 0; i < {P}_NCHI; ++i) {{", f"    chi[i] = {_draw('chi', precision, dom)};", "}"]
+    lines += [f"{name} = {_draw(name, precision, dom)};" for name in ("g", "y") + (
+        ("ystar",) if what is What.CONTROLLER else ())]
+    return "".join(f"    {line}\n" for line in lines)
