@@ -98,7 +98,7 @@ def test_no_broken_internal_link(site):
                 dest = dest / "index.html"
             if not dest.exists():
                 broken.append(f"{page.relative_to(site)} -> {href}")
-            elif frag and dest.suffix == ".html" and frag not in pages.get(dest, _parse(dest)).ids:
+            elif frag and dest.suffix == ".html" and frag not in (pages[dest] if dest in pages else _parse(dest)).ids:
                 broken.append(f"{page.relative_to(site)} -> {href} (no anchor)")
     assert broken == []
 
