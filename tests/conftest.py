@@ -28,3 +28,43 @@ def example():
 def _private_cache(tmp_path_factory, monkeypatch):
     """Compiled libraries go to one per-session temporary cache, not the user's."""
     monkeypatch.setenv("SYMADAPT_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "cache"))
+
+
+# -- the documentation site: built in a background process while the other tests run ------
+def _site_command(out):
+    import sys
+
+    docs = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "docs")
+    return [sys.executable, "-m", "sphinx", "-b", "html", "-W", "--keep-going", "-q", docs, str(out)]
+
+
+def pytest_collection_finish(session):
+    """Start the site build (tests/test_docs.py's ``site``) as soon as a test that needs it is
+    collected, so its minute of work overlaps the rest of the suite on the second core."""
+    import importlib.util
+    import subprocess
+    import tempfile
+
+    if not any("site" in getattr(item, "fixturenames", ()) for item in session.items):
+        return
+    if importlib.util.find_spec("sphinx") is None or importlib.util.find_spec("myst_nb") is None:
+        return
+    root = tempfile.mkdtemp(prefix="symadapt-site-")
+    env = dict(os.environ, SYMADAPT_CACHE_DIR=os.path.join(root, "cache"))
+    log = open(os.path.join(root, "build.log"), "w+")
+    proc = subprocess.Popen(_site_command(os.path.join(root, "html")), stdout=log, stderr=subprocess.STDOUT,
+                            env=env, cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    session.config._symadapt_site = (proc, root, log)
+
+
+def pytest_sessionfinish(session):
+    import shutil
+
+    started = getattr(session.config, "_symadapt_site", None)
+    if started is not None:
+        proc, root, log = started
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        log.close()
+        shutil.rmtree(root, ignore_errors=True)

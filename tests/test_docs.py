@@ -28,9 +28,17 @@ def _conf():
 
 
 @pytest.fixture(scope="module")
-def site(tmp_path_factory):
+def site(tmp_path_factory, request):
+    """The built site: the build tests/conftest.py started at collection, or built here."""
     pytest.importorskip("sphinx")
     pytest.importorskip("myst_nb")
+    started = getattr(request.config, "_symadapt_site", None)
+    if started is not None:
+        proc, root, log = started
+        rc = proc.wait(timeout=900)
+        log.seek(0)
+        assert rc == 0, log.read()[-5000:]
+        return Path(root) / "html"
     out = tmp_path_factory.mktemp("docs") / "html"
     proc = subprocess.run([sys.executable, "-m", "sphinx", "-b", "html", "-W", "--keep-going", "-q", str(DOCS),
                            str(out)], capture_output=True, text=True, cwd=ROOT, timeout=900)
