@@ -34,6 +34,10 @@ form this module does not know (work vectors, calls of other Functions) makes
 per lane. Nothing here writes a formula of the law: tests/test_lanes.py checks the kernel
 against CasADi's own evaluation bit for bit.
 
+One iteration of the lane loop advances k lanes (:data:`INTERLEAVE`, :func:`interleaved`):
+each statement is written k times in a row for lanes l, l + SA_W/k, ..., so the dependency
+chains of k runs overlap in the processor instead of one run's chain bounding the step.
+
 The module also holds the summation orders the streamed metrics reproduce: numpy's
 pairwise summation (:func:`pairwise_expression`, :func:`pairwise_schedule`).
 """
@@ -205,15 +209,67 @@ def lane_kernel(source: str, name: str, inputs: list[tuple[str, int]], outputs: 
     stmts = None if body is None else lane_statements(body, inputs, outputs)
     if stmts is None:
         return None
-    lines = "\n".join("    " + s for s in stmts)
-    return ("/* closed_loop_step over SA_W lanes: CasADi's statements, one lane per iteration */\n"
+    parts = []
+    for k in INTERLEAVE:
+        cond = "#if" if not parts else "#elif"
+        parts.append(f"{cond} SA_W % {k} == 0 && SA_W / {k} >= SA_VEC" if k > 1 else "#else")
+        parts.append(f"  for (l = 0; l < SA_W / {k}; ++l) {{")
+        parts.extend("    " + t for t in interleaved(stmts, k))
+        parts.append("  }")
+    parts.append("#endif")
+    body = "\n".join(parts)
+    return (_VEC + "/* closed_loop_step over SA_W lanes: CasADi's statements, for k lanes per iteration\n"
+            " * (l, l + SA_W/k, ...: independent runs whose statements interleave, so their dependency\n"
+            " * chains overlap) */\n"
             "SA_HIDDEN void sa_step_lanes(const sa_state* SA_RESTRICT s, const sa_signals* SA_RESTRICT sig,\n"
             "                             sa_state* SA_RESTRICT n, sa_diag* SA_RESTRICT o) {\n"
             "  sa_int l;\n"
-            "  for (l = 0; l < SA_W; ++l) {\n"
-            f"{lines}\n"
-            "  }\n"
+            f"{body}\n"
             "}\n")
+
+
+#: how many lanes one iteration of the lane loop advances: the first k that leaves at least a
+#: vector of lanes (SA_VEC doubles) to each copy; 1 otherwise
+INTERLEAVE = (4, 2, 1)
+# doubles per vector register of the target (from the compiler's own macros)
+_VEC = """#ifndef SA_VEC
+#if defined(__AVX512F__)
+#define SA_VEC 8
+#elif defined(__AVX__)
+#define SA_VEC 4
+#elif defined(__SSE2__) || defined(__ARM_NEON)
+#define SA_VEC 2
+#else
+#define SA_VEC 1
+#endif
+#endif
+"""
+
+
+def interleaved(stmts: list[str], k: int) -> list[str]:
+    """The statements of :func:`lane_statements` for lanes ``l + j*SA_W/k``, j < k, in one
+    iteration: each statement written k times in a row, its variables renamed per copy.
+
+    Parameters
+    ----------
+    stmts : list of str
+        Statements acting on lane ``l``.
+    k : int
+        Copies (lanes per iteration).
+
+    Returns
+    -------
+    list of str
+        The statements (the same operations, lane by lane, as k iterations of the plain loop).
+    """
+    if k == 1:
+        return list(stmts)
+    out = []
+    for t in stmts:
+        for j in range(k):
+            c = re.sub(r"\b(a\d+)\b", rf"\1_{j}", t)
+            out.append(c.replace("+l]", f"+l+{j}*(SA_W/{k})]") if j else c)
+    return out
 
 
 def scalar_lane_kernel(name: str, inputs: list[tuple[str, int]], outputs: list[tuple[str, int]]) -> str:
