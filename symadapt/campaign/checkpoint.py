@@ -14,13 +14,12 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import os
-import tempfile
 import zipfile
 from pathlib import Path
 
 import numpy as np
 
+from .._compiled.cache import atomic_write
 from .._version import __version__
 from ..registry import Kind
 from .spec import CampaignConfig
@@ -89,21 +88,10 @@ class Checkpoint:
         if not (resume and same):
             for f in self.directory.glob("task_*.npz"):
                 f.unlink()
-        self._atomic(header, json.dumps({"fingerprint": self.key, "version": __version__}).encode())
+        atomic_write(header, json.dumps({"fingerprint": self.key, "version": __version__}).encode())
 
     def _path(self, index: int) -> Path:
         return self.directory / f"task_{index:07d}.npz"
-
-    def _atomic(self, path: Path, data: bytes) -> None:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=self.directory)
-        try:
-            with os.fdopen(fd, "wb") as fh:
-                fh.write(data)
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
 
     def load(self, index: int) -> dict | None:
         """The saved result of task ``index``, or None (missing or unreadable: it runs again).
@@ -142,7 +130,7 @@ class Checkpoint:
 
         buf = io.BytesIO()
         np.savez(buf, __fingerprint__=np.array(self.key), **{k: np.asarray(v) for k, v in result.items()})
-        self._atomic(self._path(index), buf.getvalue())
+        atomic_write(self._path(index), buf.getvalue())
 
     def done(self) -> int:
         """The number of task files present."""
