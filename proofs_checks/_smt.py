@@ -367,7 +367,42 @@ class Outcome:
     route: str = ""
 
 
-def prove(hyps, claim, *, cases=((),), timeout_ms: int = QUERY_TIMEOUT_MS, variables=()) -> Outcome:
+#: budget (ms) of the first, quotient-free query of a case (:func:`prove`, ``abstract=True``)
+ABSTRACT_TRY_MS = 2000
+
+
+def abstract_quotients(terms: list) -> list:
+    """``terms`` with every real quotient x / y replaced by a fresh variable (one per quotient).
+
+    Sound for proofs: every model of the terms is a model of the result (each variable
+    taking its quotient's value), so an unsat result proves the original unsat. A sat result
+    says nothing (the variables forget what the quotients are).
+
+    Parameters
+    ----------
+    terms : list of z3 terms
+
+    Returns
+    -------
+    list of z3 terms
+    """
+    import z3
+
+    seen: dict = {}
+    todo = list(terms)
+    while todo:
+        t = todo.pop()
+        if t.get_id() in seen:
+            continue
+        seen[t.get_id()] = t
+        todo.extend(t.children())
+    pairs = [(t, z3.FreshReal("quot", t.ctx)) for t in seen.values()
+             if z3.is_app_of(t, z3.Z3_OP_DIV)]
+    return [z3.substitute(t, *pairs) for t in terms] if pairs else list(terms)
+
+
+def prove(hyps, claim, *, cases=((),), timeout_ms: int = QUERY_TIMEOUT_MS, variables=(),
+          abstract: bool = False) -> Outcome:
     """Prove ``hyps -> claim`` by showing ``hyps & case & not claim`` unsat for every case.
 
     Parameters
@@ -384,6 +419,11 @@ def prove(hyps, claim, *, cases=((),), timeout_ms: int = QUERY_TIMEOUT_MS, varia
         Per-query timeout.
     variables : sequence of z3 terms
         The variables a model reports.
+    abstract : bool
+        Try each case first with its quotients abstracted (:func:`abstract_quotients`, for
+        at most :data:`ABSTRACT_TRY_MS`): unsat there is unsat; otherwise the case is
+        decided on the full query. A claim that needs no property of its quotients is then
+        proved without the solver reasoning about division.
 
     Returns
     -------
@@ -398,7 +438,13 @@ def prove(hyps, claim, *, cases=((),), timeout_ms: int = QUERY_TIMEOUT_MS, varia
     cases = [tuple(c) for c in cases]
     for case in cases:
         t1 = time.perf_counter()
-        r, s, tr = _check([*hyps, *case, z3.Not(claim)], timeout_ms)
+        query = [*hyps, *case, z3.Not(claim)]
+        r = None
+        if abstract:
+            r, s, tr = _check(abstract_quotients(query), min(timeout_ms, ABSTRACT_TRY_MS))
+            r = z3.unsat if r == z3.unsat else None
+        if r is None:
+            r, s, tr = _check(query, timeout_ms)
         log.append((str(case)[:60], str(r), time.perf_counter() - t1))
         if r == z3.sat:
             m = s.model()

@@ -2,7 +2,9 @@
 
 Claims ``gain-12-fp64`` and ``gain-12-fp32``: for every finite b_{t-1} != 0 (subnormal
 included) and every other input, the b_t the law stores satisfies b_t != 0 and
-|b_t| >= rho |b_{t-1}| exactly (as real numbers), rho the policy's declared guarantee, when
+|b_t| >= rho |b_{t-1}| exactly (as real numbers), rho the policy's declared guarantee, and
+|b_t| >= F(b_{t-1}), the floor the control's division is written with
+(:meth:`symadapt.GainPolicy.accepted_floor`, when the policy has one), when
 the step is evaluated in binary64 (CasADi, the double C build) or binary32 (the float C
 build), with round-to-nearest-even and no fused multiply-add (``-ffp-contract=off``).
 
@@ -38,7 +40,7 @@ from ._common import gain_of
 from .evidence import Finding, Method, Verdict, found
 
 PRECISIONS = ("fp64", "fp32")
-# z3 timeout of the floating-point query (ms): the binary64 proof takes about 15 s
+# z3 timeout of the floating-point query (ms): the binary64 proof takes about 30 s
 FP_TIMEOUT_MS = 600_000
 _CACHE: dict = {}
 
@@ -170,7 +172,9 @@ def prove_guard(policy: sa.GainPolicy, precision: str, *, timeout_ms: int = FP_T
     import z3
 
     b, X = cs.SX.sym("b"), cs.SX.sym("X")
-    G = cs.Function("guard", [b, X], [policy.guard(b, X)], ["b", "X"], ["b_t"])
+    floor = policy.accepted_floor(b)
+    outs = [policy.guard(b, X)] + ([] if floor is None else [floor])
+    G = cs.Function("guard", [b, X], outs, ["b", "X"], ["b_t", "floor"][:len(outs)])
     rho = 0.0 if policy.guarantee is None else float(policy.guarantee)
     key = (G.serialize(), precision, rho)
     if key in _CACHE:
@@ -178,13 +182,18 @@ def prove_guard(policy: sa.GainPolicy, precision: str, *, timeout_ms: int = FP_T
     t0 = time.perf_counter()
     S = _sort(precision)
     B, XV = z3.FP("b", S), z3.FP("X", S)
-    bt = to_fp(G, {"b": [B], "X": [XV]}, precision)["b_t"][0]
+    terms = to_fp(G, {"b": [B], "X": [XV]}, precision)
+    bt = terms["b_t"][0]
     W = _wide(precision, rho)
     rne = z3.RNE()
     lhs = z3.fpToFP(rne, z3.fpAbs(bt), W)
     exact_ratio = z3.fpGEQ(lhs, z3.fpMul(rne, z3.FPVal(rho, W), z3.fpToFP(rne, z3.fpAbs(B), W)))
     claim = z3.And(z3.Not(z3.fpIsZero(bt)), z3.Not(z3.fpIsNaN(bt)), exact_ratio)
-    s = z3.SolverFor("QF_FP")
+    if "floor" in terms:  # the control's floor (GainPolicy.accepted_floor) is below |b_t|
+        claim = z3.And(claim, z3.fpGEQ(z3.fpAbs(bt), terms["floor"][0]))
+    # bit-blasted to SAT (the same decision as z3's QF_FP solver, measured about twice as fast here)
+    s = z3.Then("simplify", "propagate-values", "fpa2bv", "simplify", "propagate-values", "bit-blast",
+                "sat").solver()
     s.set("timeout", int(timeout_ms))
     s.add(z3.Not(z3.fpIsZero(B)), z3.Not(z3.fpIsNaN(B)), z3.Not(z3.fpIsInf(B)), z3.Not(claim))
     r = s.check()
@@ -263,6 +272,9 @@ def check(law: sa.EstimatorLaw, precision: str) -> Finding:
             bt = float(cs.Function("guard", [b, X], [policy.guard(b, X)])(m["b"], m["X"]))
             rho = Fraction(0.0 if policy.guarantee is None else float(policy.guarantee))
             bad = bt != bt or bt == 0 or (abs(bt) != float("inf") and Fraction(abs(bt)) < rho * Fraction(abs(m["b"])))
+            floor = policy.accepted_floor(b)
+            if floor is not None:  # or the control's floor above |b_t|
+                bad = bad or not abs(bt) >= float(cs.Function("floor", [b], [floor])(m["b"]))
             how = "z3 model, CasADi re-check " + ("confirms" if bad else "does NOT confirm")
             if not bad:
                 return found(t0, Method.FLOAT, Verdict.INCONCLUSIVE, counterexample=m, detail=how)

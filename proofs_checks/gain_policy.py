@@ -217,7 +217,7 @@ def _feed_lemma(law: sa.EstimatorLaw, timeout_ms: int) -> str:
         return f"{cut.status} (agreement lemma)"
     d = law.d
     twin = _smt.law_function(law, free_gamma=True)
-    P, _ = policy.policy_function(gain_of(law), symbolic=False)
+    P = policy.policy_function(gain_of(law), symbolic=False)[0]
     est, chi, g, y, gam = (cs.SX.sym("estimate", law.n_estimate), cs.SX.sym("chi", d + 1), cs.SX.sym("g"),
                            cs.SX.sym("y"), cs.SX.sym("gamma_in"))
     a = law.casadi_function()(estimate=est, chi=chi, g=g, y=y)

@@ -52,8 +52,10 @@ def policy_function(policy: sa.GainPolicy, *, symbolic: bool):
     Returns
     -------
     tuple or None
-        (Function, parameter names); None when ``symbolic`` and the policy declares no
-        parameters or its expression does not build with symbolic parameters.
+        (Function, parameter names, the Function of the policy's
+        :meth:`~symadapt.GainPolicy.proof_cases` or None); None when ``symbolic`` and the
+        policy declares no parameters or its expression does not build with symbolic
+        parameters.
     """
     b, c = cs.SX.sym("b"), cs.SX.sym("c")
     params, conds, pol = [], [], policy
@@ -71,6 +73,7 @@ def policy_function(policy: sa.GainPolicy, *, symbolic: bool):
         sel = pol.selection_ratio
         decl = [pol.gamma_min, pol.gamma_max, pol.nominal, 0.0 if rho is None else rho, -1.0 if sel is None else sel]
         outs = [gamma, bn, bt] + [cs.SX(x) for x in decl] + [cs.SX(k) for k in conds]
+        splits = [cs.SX(k) for k in pol.proof_cases(b, c)]
     except Exception:  # noqa: BLE001 - an expression that needs numeric parameters: not checkable
         if symbolic:
             return None
@@ -78,8 +81,11 @@ def policy_function(policy: sa.GainPolicy, *, symbolic: bool):
     names = ["gamma", "b_next", "b_t", "decl_gamma_min", "decl_gamma_max", "decl_nominal", "decl_rho", "decl_sel"]
     names += [f"cond_{k}" for k in range(len(conds))]
     ins = [b, c] + [syms[n] for n in params] if symbolic else [b, c]
-    f = cs.Function("policy", ins, outs, ["b", "c"] + [f"p_{n}" for n in params], names)
-    return f, params
+    in_names = ["b", "c"] + [f"p_{n}" for n in params]
+    f = cs.Function("policy", ins, outs, in_names, names)
+    # the policy's proof cases, a Function of their own (their terms stay out of the hypotheses)
+    split = cs.Function("policy_cases", ins, [cs.vertcat(*splits)], in_names, ["split"]) if splits else None
+    return f, params, split
 
 
 def _claims(what: str, o: dict, B, C, G2):
@@ -134,7 +140,7 @@ def check(policy: sa.GainPolicy, what: str, *, symbolic: bool, timeout_ms: int =
         why = "declares no parameters" if not policy.PARAMETERS else "needs numeric parameters"
         return dict(status="none", detail=f"parameter domain not checkable (the policy {why})", counterexample=None,
                     seconds=time.perf_counter() - t0)
-    f, params = built
+    f, params, split = built
     key = (f.serialize(), what, timeout_ms)
     if key in _CACHE:
         return dict(_CACHE[key])
@@ -149,11 +155,18 @@ def check(policy: sa.GainPolicy, what: str, *, symbolic: bool, timeout_ms: int =
     # b c < 0: the line b_t(gamma) = b + gamma c crosses zero at a positive gamma (measured
     # the steadiest split for the solver)
     cases = [(B * C >= 0,), (B * C < 0,)]
+    if split is not None and what == "ratio":
+        # the ratio is also split on the policy's proof cases (for the bounded quotient of
+        # SingularityAvoidingGain: about 1 s instead of a timeout over the parameter domain;
+        # the range and the nearest gain are proved faster without them)
+        inputs = {"b": [B], "c": [C], **{f"p_{p}": [v] for p, v in zip(params, P, strict=True)}}
+        for term in to_z3(split, inputs).outputs["split"]:
+            cases = [case + (branch,) for case in cases for branch in (term == 1, term != 1)]
     # a conjunction is proved conjunct by conjunct (the same statement; the solver is much
     # steadier on the parts)
     claims = [part for claim in claims for part in (claim.children() if z3.is_and(claim) else [claim])]
     for claim in claims:
-        out = _smt.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms, variables=variables)
+        out = _smt.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms, variables=variables, abstract=True)
         if out.status != "unsat":
             break
     where = "over the declared parameter domain" if symbolic else "at the instance's parameters"
@@ -181,14 +194,16 @@ def _recheck(policy, what, model, params) -> tuple[bool, str]:
     at the model's parameters)."""
     inst = policy
     if params:
-        init = {f.name for f in dataclasses.fields(policy) if f.init} if dataclasses.is_dataclass(policy) else set()
-        if not set(params) - {"rho_test"} <= init:
+        fields = dataclasses.fields(policy) if dataclasses.is_dataclass(policy) else ()
+        init = {f.name for f in fields if f.init}
+        derived = {f.name for f in fields if not f.init}  # rho_test, quotient_floor: set from the others
+        if not set(params) - derived <= init:
             return False, "z3 model at parameters " + _params(model, params) + " (policy not rebuildable)"
         try:
             inst = dataclasses.replace(policy, **{p: model[p] for p in params if p in init})
         except (sa.ValidationError, TypeError) as exc:
             return False, f"z3 model at {_params(model, params)}; rebuilding the policy failed: {exc}"
-    f, _ = policy_function(inst, symbolic=False)
+    f = policy_function(inst, symbolic=False)[0]
     r = {k.removeprefix("decl_"): float(v) for k, v in f(b=model["b"], c=model["c"]).items()}
     b, c, gam = model["b"], model["c"], r["gamma"]
     tol = RECHECK_RTOL * max(1.0, abs(b), abs(c))

@@ -171,7 +171,9 @@ class Controller(_Dimensions):
         chi = cs.vertcat(basis.at(x), u)  # chi_{t-1} = [phi(x_{t-1}), u_{t-1}]   (18)
         out = dict(law.controller_expressions(estimate, chi, g, y, ystar))  # (15)-(24)
         x_next = basis.shift(x, y)  # x_t
-        u_next, singular = law.control(out["estimate_next"], basis.at(x_next), x_next, ystar)  # (11)
+        floor = law.control_floor(estimate)  # a lower bound of |b_t|, for the division's analysis
+        extra = {} if floor is None else {"b_floor": floor}
+        u_next, singular = law.control(out["estimate_next"], basis.at(x_next), x_next, ystar, **extra)  # (11)
         return dict(out, x_next=x_next, u_next=u_next, singular=singular)
 
     @cached_property

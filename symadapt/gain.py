@@ -13,11 +13,11 @@ declares (:attr:`GainPolicy.gamma_min`, :attr:`GainPolicy.gamma_max`,
 :attr:`GainPolicy.PARAMETERS` / :meth:`GainPolicy.parameter_conditions`) and prove it on
 the policy's own expression.
 
-Two optional hooks make a guarantee exact in floating point (docs/checks.md, "Floating
-point"): :meth:`GainPolicy.select` sees ``b_next(gamma)``, the b_t the law's update computes
-for a gain (the same CasADi operations), and :meth:`GainPolicy.accepts` is an exact
-floating-point test of a computed b_t; :meth:`GainPolicy.guard` keeps b_{t-1} where the
-test fails. :class:`SingularityAvoidingGain` uses both.
+Optional hooks make a guarantee exact in floating point (docs/checks.md, "Floating point"):
+:meth:`GainPolicy.select` sees ``b_next(gamma)``, the b_t the law's update computes for a
+gain; :meth:`GainPolicy.accepts` is an exact test of a computed b_t, :meth:`GainPolicy.guard`
+keeps b_{t-1} where it fails, and :meth:`GainPolicy.accepted_floor` bounds the stored |b_t|
+from below for the control's division. :class:`SingularityAvoidingGain` uses them all.
 """
 
 from __future__ import annotations
@@ -25,31 +25,13 @@ from __future__ import annotations
 import abc
 import copy
 from dataclasses import dataclass, field
-from fractions import Fraction
 from typing import Callable
 
 import casadi as cs
-import numpy as np
 
 from . import _validate as v
+from ._fpratio import RHO_MIN, SCALE, SELECT_MARGIN, SMALL_B, TEST_MARGIN, quotient_floor_of, rho_test_of  # noqa: F401
 from .errors import ParameterTypeError, ShapeError, ValidationError
-
-# The singularity-avoiding policy places the edge of the forbidden interval with rho_sel =
-# rho + SELECT_MARGIN (rho_max - rho), so it passes the exact test (rho < rho_test < rho_sel)
-# far above rounding; rho_sel < rho_max keeps the edge inside [gamma_min, gamma_max].
-SELECT_MARGIN = 1e-3
-# rho_test is the smallest binary32 number >= rho (1 + TEST_MARGIN): one constant that is
-# exact in the double and in the float build, and large enough that fl(rho_test x) >= rho x
-# for every normal product x in binary64 (rounding 2^-53) and binary32 (2^-24).
-TEST_MARGIN = 2.0 ** -21
-# |b_{t-1}| below SMALL_B is scaled by SCALE = 2^64 (exact, and representable in binary32)
-# before the test, so the product rho_test |b_{t-1}| is a normal number even for subnormal
-# b_{t-1}: |b| 2^64 >= 2^-1010 in binary64 (2^-85 in binary32).
-SMALL_B = 2.0 ** -60
-SCALE = 2.0 ** 64
-# smallest admissible rho: rho_test |b| SCALE >= 2^-12 2^-1010 = 2^-1022 stays normal for every
-# nonzero binary64 |b| (binary32 needs only rho >= 2^-41)
-RHO_MIN = 2.0 ** -12
 
 
 class GainPolicy(abc.ABC):
@@ -164,6 +146,23 @@ class GainPolicy(abc.ABC):
             when the policy has no such test.
         """
         return None
+
+    def accepted_floor(self, b_prev: cs.SX) -> cs.SX | None:
+        """F(b_{t-1}) <= |b_t| for the b_t :meth:`guard` stores, in any IEEE arithmetic, or None.
+
+        F <= |b_{t-1}|, and |X| >= F for every X that :meth:`accepts`. The controller then
+        divides by b_t written as ``+-max(|b_t|, F)`` (the same value), which a static
+        analyser sees is at least F away from zero (``make analyze``). Default: None.
+        """
+        return None
+
+    def proof_cases(self, b_prev: cs.SX, c: cs.SX) -> list:
+        """0/1 expressions of b_{t-1}, c_t the proofs of the policy split on (default: none).
+
+        Only a hint to the solver: each condition doubles the cases, and the split is proved
+        to cover the hypotheses, so no hint can make a false claim pass.
+        """
+        return []
 
     def parameter_conditions(self) -> list:
         """The validation rules of the policy's parameters, as conditions on its attributes.
@@ -386,36 +385,6 @@ class FixedGain(GainPolicy):
         return cs.SX(self.gamma)
 
 
-def rho_test_of(rho: float) -> float:
-    """The ratio of the exact floating-point test: the smallest binary32 value >= rho (1 + 2^-21).
-
-    Exact in binary32 and binary64, so the float and the double builds use the same
-    constant; for every normal product x, fl(rho_test x) >= rho x in both formats
-    (rounding loses at most a factor 1 - 2^-24).
-
-    Parameters
-    ----------
-    rho : float
-        The promised ratio (0 < rho < 1).
-
-    Returns
-    -------
-    float
-        rho_test.
-
-    Examples
-    --------
-    >>> from symadapt.gain import rho_test_of
-    >>> 0.5 < rho_test_of(0.5) < 0.5 * (1 + 2**-20)
-    True
-    """
-    target = Fraction(rho) * (1 + Fraction(1, 2**21))
-    r = np.float32(float(target))
-    while Fraction(float(r)) < target:
-        r = np.nextafter(r, np.float32(np.inf))
-    return float(r)
-
-
 @dataclass(frozen=True)
 class SingularityAvoidingGain(GainPolicy):
     """gamma_t nearest to ``nominal`` such that |b_t| >= rho |b_{t-1}|   (12), (25).
@@ -494,7 +463,8 @@ class SingularityAvoidingGain(GainPolicy):
     gamma_max: float = 1.9
     rho: float = 0.5
     rho_test: float = field(init=False, repr=False, compare=False)
-    PARAMETERS = ("nominal", "gamma_min", "gamma_max", "rho", "rho_test")
+    quotient_floor: float = field(init=False, repr=False, compare=False)
+    PARAMETERS = ("nominal", "gamma_min", "gamma_max", "rho", "rho_test", "quotient_floor")
 
     def __post_init__(self):
         lo, hi = _gamma_bounds(self.gamma_min, self.gamma_max)
@@ -514,6 +484,7 @@ class SingularityAvoidingGain(GainPolicy):
                                   "normal)", self.rho)
         object.__setattr__(self, "rho", rho)
         object.__setattr__(self, "rho_test", rho_test_of(rho))
+        object.__setattr__(self, "quotient_floor", quotient_floor_of(self.rho_select, hi))
         if not self.rho_test < self.rho_select:
             raise ValidationError("rho", f"rho with room below rho_max = {rmax:.6g} for the floating-point test "
                                   f"(rho_test = {self.rho_test!r} < rho_select = {self.rho_select!r})", self.rho)
@@ -548,22 +519,38 @@ class SingularityAvoidingGain(GainPolicy):
         return [0 < self.gamma_min, self.gamma_min <= self.gamma_max, self.gamma_max < 2,
                 self.gamma_min <= self.nominal, self.nominal <= self.gamma_max,
                 RHO_MIN <= self.rho, self.rho < self.rho_max,
-                self.rho < self.rho_test, self.rho_test < self.rho_select]
+                self.rho < self.rho_test, self.rho_test < self.rho_select,
+                0 < self.quotient_floor, self.quotient_floor * self.gamma_max <= 1 - self.rho_select]
+
+    def proof_cases(self, b_prev: cs.SX, c: cs.SX) -> list:
+        """The bounded quotient's two branches, |c_t| >= q |b_{t-1}| or not (:meth:`select`)."""
+        return [_abs(c) >= _abs(b_prev) * self.quotient_floor]
 
     def accepts(self, b_prev: cs.SX, b_next: cs.SX) -> cs.SX:
         """The exact floating-point test |b_next| >= rho_test |b_{t-1}| (and b_next != 0).
 
-        Both sides are scaled by 2^64 (exact: a power of two; +inf only for a |b_next| so
-        large that the test holds anyway) when |b_{t-1}| < 2^-60, so the one rounded
+        Both sides are scaled by 2^64 (exact: a power of two) when |b_{t-1}| < 2^-60, |b_next|
+        first capped at 1 (which passes the test anyway there), so the one rounded
         operation, fl(rho_test A), has a normal result for every nonzero b_{t-1} (rho >=
-        2^-12); then fl(rho_test A) >= rho A and the test implies |b_next| >= rho |b_{t-1}|
-        exactly, in binary64 and binary32. NaN fails the test. In exact arithmetic it is
-        |b_next| >= rho_test |b_{t-1}| and (b_next != 0 or b_{t-1} = 0).
+        2^-12) and no product overflows; then fl(rho_test A) >= rho A and the test implies
+        |b_next| >= rho |b_{t-1}| exactly, in binary64 and binary32. NaN fails the test. In
+        exact arithmetic it is |b_next| >= rho_test |b_{t-1}| and (b_next != 0 or b_{t-1} = 0).
         """
         a, an = _abs(b_prev), _abs(b_next)
         small = a < SMALL_B
-        big_a, big_an = cs.if_else(small, a * SCALE, a), cs.if_else(small, an * SCALE, an)
+        capped = cs.if_else(an > 1, 1, an)  # NaN stays NaN
+        big_a, big_an = cs.if_else(small, a * SCALE, a), cs.if_else(small, capped * SCALE, an)
         return cs.logic_and(big_an >= self.rho_test * big_a, cs.logic_or(b_next != 0, b_prev == 0))
+
+    def accepted_floor(self, b_prev: cs.SX) -> cs.SX:
+        """F = fl(rho_test |b_{t-1}|), or 0 where |b_{t-1}| < 2^-60 (there :meth:`accepts` scales).
+
+        An accepted X has |X| >= F (the test, and rounding is monotone), and F <= |b_{t-1}|
+        (rho_test < 1), so |b_t| >= F for the stored b_t either way: proved in binary64
+        and binary32 with the guarantee (claims gain-12-fp64/fp32).
+        """
+        a = _abs(b_prev)
+        return cs.if_else(a < SMALL_B, 0, self.rho_test * a)
 
     def select(self, b_prev: cs.SX, c: cs.SX, b_next: Callable[[object], cs.SX]) -> cs.SX:
         """gamma_t: ``nominal`` when b_next(nominal) passes :meth:`accepts`, else an edge; clamped.
@@ -579,10 +566,16 @@ class SingularityAvoidingGain(GainPolicy):
         gn, gmin, gmax = self.nominal, self.gamma_min, self.gamma_max
         rs = self.rho_select
         keep_nominal = self.accepts(b_prev, b_next(gn))
-        # gamma0 = -b_{t-1}/c_t, the gain that would put b_t on zero (guarded: c_t = 0 leaves
-        # b_t = b_{t-1}, which passes the test; the guard keeps the unused branch finite)
-        c_safe = cs.if_else(c == 0, 1, c)
-        gamma0 = -b_prev / c_safe
+        # gamma0 = -b_{t-1}/c_t, the gain that would put b_t on zero, with the divisor's
+        # magnitude raised to q |b_{t-1}| where |c_t| is smaller: there |gamma0| > 1/q >=
+        # gamma_max / (1 - rho_select), so both quotients give the same clamped edge
+        # (gamma_max for gamma0 > 0, gamma_min for gamma0 < 0), and the quotient stays
+        # bounded by 1/q: no division overflows. c_t = 0 (then b_t = b_{t-1} passes the test
+        # and the edge is not used) divides by 1, as a NaN c_t does.
+        mag = _abs(c)
+        floor = _abs(b_prev) * self.quotient_floor
+        mag = cs.if_else(mag >= floor, mag, floor)
+        gamma0 = -b_prev / cs.if_else(c < 0, -mag, cs.if_else(c > 0, mag, 1))
         lo = gamma0 * (1 - rs)
         hi = gamma0 * (1 + rs)
         # take the lower edge when it is admissible and either the upper one is not or the

@@ -6,9 +6,9 @@ and reads EVA's own report: the summary's alarm count in ``eva.log`` and every p
 its status in ``eva.csv`` (``-report-csv``). Passing needs zero alarms, every evaluated
 property valid (the harness checks that each step returns NAME_OK included) and the entry
 points and the CasADi kernel analysed to their end, so a harness that never reaches the code
-fails. Today two alarms remain in the update law, both at the gain policy's quotient
-gamma0 = -b/c (docs/checks.md); the tests pin them there, and the zero-alarm goal is an xfail
-(strict). The negative tests widen the domain or skip the step and must be caught.
+fails. Every build of the paper's law (update and controller, double and float) is
+alarm-free over its documented domain (docs/checks.md); the negative tests widen the domain
+or skip the step and must be caught.
 """
 
 from __future__ import annotations
@@ -70,59 +70,34 @@ def _assert_reached(eva: Eva, functions) -> None:
     assert "NON TERMINATING" not in eva.log
 
 
-def _quotient_lines(code) -> range:
-    """The lines of the kernel from the policy's quotient gamma0 = -b_{t-1}/c_t to its two edges."""
-    lines = code.source.read_text().splitlines()
-    b = next(re.match(r"\s*(a\d+)=arg\[0\]\? arg\[0\]\[%d\] : 0;" % code.d, ln) for ln in lines
-             if re.match(r"\s*(a\d+)=arg\[0\]\? arg\[0\]\[%d\] : 0;" % code.d, ln)).group(1)
-    first = next(i for i, ln in enumerate(lines, 1) if re.search(rf"=\(-?{b}/a\d+\);", ln))
-    return range(first, first + 12)
-
-
 def _alarms(eva: Eva) -> list[dict]:
     return [r for r in eva.unproven if r["property kind"] != "user check"]
 
 
-@pytest.mark.parametrize(("precision", "d"), [(cg.Precision.DOUBLE, 1), (cg.Precision.FLOAT, 1),
-                                              (cg.Precision.DOUBLE, 3)])
-def test_update_law_alarms_are_only_the_policy_quotient(tmp_path, precision, d):
-    """Over the whole domain, the only alarms are the +-inf of gamma0 = -b/c (for |c| < |b|/MAX)
-    and of its edge gamma0 (1 + rho_select); every step returns EV_OK."""
-    code = cg.generate(tmp_path, prefix="ev", precision=precision, d=d)
+@pytest.mark.parametrize(("what", "precision", "d"), [
+    (cg.What.UPDATE, cg.Precision.DOUBLE, 1), (cg.What.UPDATE, cg.Precision.FLOAT, 1),
+    (cg.What.UPDATE, cg.Precision.DOUBLE, 3), (cg.What.CONTROLLER, cg.Precision.DOUBLE, 1),
+    (cg.What.CONTROLLER, cg.Precision.FLOAT, 1)])
+def test_no_alarm(tmp_path, what, precision, d):
+    """Over the whole documented domain: no alarm, every step returns OK (the harness' checks
+    proved valid), every entry point and kernel analysed to its end, ``make analyze`` passes."""
+    code = cg.generate(tmp_path, prefix="ez", precision=precision, what=what, d=d)
     eva = run_analyze(tmp_path)
-    _assert_reached(eva, ("main", "ev_step", "casadi_f0"))
-    alarms = _alarms(eva)
-    assert eva.alarms == len(alarms) == 2, eva.output
-    window = _quotient_lines(code)
-    assert all(r["function"] == "casadi_f0" and r["property kind"] == "is_nan_or_infinite"
-               and int(r["line"]) in window for r in alarms), alarms
-    assert any("div" in r["property"] for r in alarms)
-    # the harness' check that the step returns EV_OK over the whole domain was proved
-    assert [c["status"] for c in eva.checks] == ["Valid"], eva.checks
-    assert eva.returncode != 0 and "FAILED" in eva.output   # make analyze reports them
+    ctrl = what is cg.What.CONTROLLER
+    _assert_reached(eva, ("main", "ez_step", "casadi_f0") + (("ez_control_init", "casadi_f1") if ctrl else ()))
+    assert eva.clean and eva.alarms == 0, eva.output
+    assert [c["status"] for c in eva.checks] == ["Valid"] * (2 if ctrl else 1), eva.checks
+    assert "passed" in eva.output
     header = code.header.read_text()
-    for line in analysis.domain_lines(cg.What.UPDATE):
+    for line in analysis.domain_lines(what, precision):
         assert line in header
 
 
-@pytest.mark.parametrize("precision", list(cg.Precision))
-def test_controller_is_analysed_to_the_end(tmp_path, precision):
-    """The controller's harness reaches both entry points; control_init (casadi_f1) is alarm-free."""
-    cg.generate(tmp_path, prefix="ec", precision=precision, what=cg.What.CONTROLLER)
-    eva = run_analyze(tmp_path)
-    _assert_reached(eva, ("main", "ec_step", "ec_control_init", "casadi_f0", "casadi_f1"))
-    alarms = _alarms(eva)
-    assert eva.alarms == len(alarms) > 0
-    assert {r["function"] for r in alarms} <= {"casadi_f0", "ec_step"}, alarms
-
-
-@pytest.mark.xfail(strict=True, reason="the policy's quotient -b/c is +-inf for |c| < |b|/MAX, and EVA cannot bound "
-                   "u_t = (...)/b_t of the controller (|b_t| >= rho |b_{t-1}| is relational); docs/checks.md")
-@pytest.mark.parametrize("what", list(cg.What))
-@pytest.mark.parametrize("precision", list(cg.Precision))
-def test_no_alarm(tmp_path, what, precision):
-    cg.generate(tmp_path, prefix="ez", precision=precision, what=what)
-    assert run_analyze(tmp_path).clean
+def test_the_float_controller_domain_is_stated():
+    """The float controller is analysed over |x|, |y| <= 300 (docs/checks.md), and its header says so."""
+    lines = analysis.domain_lines(cg.What.CONTROLLER, cg.Precision.FLOAT)
+    assert "y in [-300, 300]" in lines and "x_i in [-300, 300]" in lines
+    assert "y in [-1e+06, 1e+06]" in analysis.domain_lines(cg.What.CONTROLLER, cg.Precision.DOUBLE)
 
 
 def _rewrite_harness(code, **domain) -> None:
@@ -133,15 +108,17 @@ def _rewrite_harness(code, **domain) -> None:
     code.harness.write_text(text.replace(body, analysis.harness_body(*args, domain=domain)))
 
 
-@pytest.mark.parametrize(("name", "rng"), [("chi", analysis.Range(-1e200, 1e200)),   # chi^2 overflows
-                                           ("g", analysis.Range(-1e3, 1e3))])         # g < 0 admitted
-def test_a_wider_domain_gives_more_alarms(tmp_path, name, rng):
-    code = cg.generate(tmp_path, prefix="ew")
+@pytest.mark.parametrize(("what", "precision", "name", "rng"), [
+    (cg.What.UPDATE, cg.Precision.DOUBLE, "chi", analysis.Range(-1e200, 1e200)),   # chi^2 overflows
+    (cg.What.UPDATE, cg.Precision.DOUBLE, "g", analysis.Range(-1e3, 1e3)),         # g < 0 admitted
+    (cg.What.UPDATE, cg.Precision.DOUBLE, "b", analysis.Range(0.0, 1e3)),          # b = 0 admitted
+    (cg.What.CONTROLLER, cg.Precision.FLOAT, "y", analysis.Range(-1e6, 1e6))])     # the double's domain
+def test_a_wider_domain_gives_alarms(tmp_path, what, precision, name, rng):
+    code = cg.generate(tmp_path, prefix="ew", what=what, precision=precision)
     _rewrite_harness(code, **{name: rng})
     eva = run_analyze(tmp_path)
-    window = _quotient_lines(code)
-    assert eva.returncode != 0 and eva.alarms and eva.alarms > 2, eva.output
-    assert any(int(r["line"]) not in window or r["function"] != "casadi_f0" for r in _alarms(eva))
+    assert eva.returncode != 0 and "FAILED" in eva.output, eva.output
+    assert (eva.alarms or 0) > 0 or any(c["status"] not in VALID for c in eva.checks), eva.output
 
 
 def test_a_harness_that_skips_the_step_is_caught(tmp_path):

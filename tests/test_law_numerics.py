@@ -172,8 +172,52 @@ def test_parameter_conditions_are_the_validation_rules():
             for k, v in kw.items():
                 object.__setattr__(twin, k, v)
             object.__setattr__(twin, "rho_test", sa.gain.rho_test_of(kw["rho"]) if kw["rho"] > 0 else 0.0)
+            q = sa.gain.quotient_floor_of(twin.rho_select, kw["gamma_max"]) if kw["gamma_max"] > 0 else 1.0
+            object.__setattr__(twin, "quotient_floor", q)
             assert not all(bool(c) for c in twin.parameter_conditions()), kw
             continue
         assert all(bool(c) for c in pol.parameter_conditions()), kw
         agree += 1
     assert agree > 100
+
+
+def _bits(a) -> np.ndarray:
+    """The IEEE bit patterns (every NaN as one pattern), for exact comparisons."""
+    a = np.asarray(a, dtype=float)
+    return np.where(np.isnan(a), np.uint64(0x7FF8000000000000), a.view(np.uint64))
+
+
+def test_control_floor_form_is_bit_identical():
+    """u_t and the flag with the divisor written +-max(|b_t|, F) (F the policy's accepted_floor of
+    b_{t-1}, b_t its guard's output) equal the plain guarded division bit for bit, NaN, +-0, inf,
+    subnormals and tiny b_{t-1} included; and |b_t| >= F holds at every sample."""
+    import casadi as cs
+
+    from symadapt.law import terms
+
+    pol = sa.SingularityAvoidingGain()
+    bp, X, num = cs.SX.sym("bp"), cs.SX.sym("X"), cs.SX.sym("num")
+    bt = pol.guard(bp, X)
+    F = pol.accepted_floor(bp)
+    one = cs.SX(1.0)
+    u_f, s_f = terms.certainty_equivalence(cs.SX(0.0), bt, one, num, b_floor=F)
+    u_p, s_p = terms.certainty_equivalence(cs.SX(0.0), bt, one, num)
+    f = cs.Function("f", [bp, X, num], [u_f, s_f, u_p, s_p, bt, F])
+    rng = np.random.default_rng(11)
+    n = 20000
+    mag = 10.0 ** rng.uniform(-320, 300, n)
+    special = np.array([0.0, -0.0, np.inf, -np.inf, np.nan, 5e-324, -5e-324, 2.0 ** -60, 1.0, -1.0])
+    b_prev = np.concatenate([mag * rng.choice([-1, 1], n), special, rng.choice(special, n)])
+    m = len(b_prev)
+    ratio = rng.choice([0.0, 0.3, 0.5, 0.50000024, 0.7, 1.0, 2.0, -0.5, 1e-30], m)
+    with np.errstate(invalid="ignore", over="ignore"):
+        scaled = b_prev * ratio * (1 + 1e-16 * rng.normal(size=m))
+    Xs = np.where(rng.uniform(size=m) < 0.1, rng.choice(special, m), scaled)
+    nums = rng.normal(size=m) * 10.0 ** rng.uniform(-5, 5, m)
+    out = [np.asarray(v).ravel() for v in f.map(m)(b_prev, Xs, nums)]
+    uf, sf, up, sp, b_t, floor = out
+    assert np.array_equal(_bits(uf), _bits(up))
+    assert np.array_equal(sf, sp)
+    fin = np.isfinite(b_prev) & np.isfinite(b_t)
+    assert np.all(np.abs(b_t[fin]) >= floor[fin])
+    assert np.count_nonzero(floor[fin] > 0) > m // 4  # the floor is not trivially 0

@@ -142,6 +142,7 @@ class RhoAboveMax(sa.SingularityAvoidingGain):
     def __post_init__(self):
         object.__setattr__(self, "rho", 0.95)
         object.__setattr__(self, "rho_test", sa.gain.rho_test_of(0.95))
+        object.__setattr__(self, "quotient_floor", sa.gain.quotient_floor_of(self.rho_select, self.gamma_max))
 
 
 @dataclass(frozen=True)

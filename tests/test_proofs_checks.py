@@ -46,7 +46,7 @@ def zero_rho_policy() -> sa.SingularityAvoidingGain:
     # with rho = 0 the shipped exact test still requires b_t != 0 (so gain-12 is proved for
     # it); the old, inexact test lets b_t reach 0
     g = object.__new__(_InexactTest)
-    for k, v in dict(nominal=1.0, gamma_min=0.1, gamma_max=1.9, rho=0.0, rho_test=0.0).items():
+    for k, v in dict(nominal=1.0, gamma_min=0.1, gamma_max=1.9, rho=0.0, rho_test=0.0, quotient_floor=0.125).items():
         object.__setattr__(g, k, v)
     return g
 

@@ -122,6 +122,16 @@ class InexactTest(sa.SingularityAvoidingGain):
     def accepts(self, b_prev, b_next):
         return cs.fabs(b_next) >= self.rho * cs.fabs(b_prev)
 
+    def accepted_floor(self, b_prev):
+        return None  # the ratio alone is under test here
+
+
+class FloorTooHigh(sa.SingularityAvoidingGain):
+    """Promises the control |b_t| >= |b_{t-1}|, which a step that shrinks b breaks."""
+
+    def accepted_floor(self, b_prev):
+        return cs.fabs(b_prev)
+
 
 def test_split_coverage_is_proved_by_the_helper():
     x = z3.Real("x")
@@ -238,6 +248,10 @@ def test_floating_point_guard(precision):
     assert bt == 0 or abs(bt) < 0.5 * abs(b) or abs(b) < 2.0 ** -1000  # a tiny b, where fl(rho |b|) rounds
     assert run_claim(f"gain-12-{precision}", sa.AdaptiveLaw(1, gain=sa.FixedGain(1.0))).verdict is \
         Verdict.NOT_CHECKABLE
+    high = run_claim(f"gain-12-{precision}", sa.AdaptiveLaw(1, gain=FloorTooHigh()), expected=Expect.HOLD)
+    assert high.verdict is Verdict.REFUTED, high
+    m = high.counterexample
+    assert abs(m["b_t"]) < abs(m["b"])  # the stored b_t is below the promised floor
 
 
 def test_floating_point_structure_is_read_from_the_graph():

@@ -51,24 +51,38 @@ DOMAIN: dict[str, Range] = {
     "ystar": Range(-1e6, 1e6),
 }
 
-#: Frama-C options of ``analyze.sh``: EVA with its precision level 3 (loop unrolling and
+#: The float controller's outputs x, y: EVA bounds a basis term such as x^3 / (1 + x^2) by
+#: x^3 (it does not relate the numerator and the denominator), and the update then squares
+#: and multiplies that bound; over |y| <= 1e6 the bounds pass FLT_MAX (the values do not), so
+#: the float controller is analysed, and its header documents, |x|, |y| <= 300.
+FLOAT_CONTROLLER: dict[str, Range] = {"x": Range(-300.0, 300.0), "y": Range(-300.0, 300.0)}
+
+
+def domain_of(what: What, precision: Precision) -> dict[str, Range]:
+    """The analysed domain of a build: :data:`DOMAIN`, with :data:`FLOAT_CONTROLLER` for the float controller."""
+    if what is What.CONTROLLER and precision is Precision.FLOAT:
+        return dict(DOMAIN, **FLOAT_CONTROLLER)
+    return dict(DOMAIN)
+
+
+#: Frama-C options of ``analyze.sh``: EVA with its precision level 4 (loop unrolling and
 #: state splitting), and the equality domain, which keeps the relation between a comparison
 #: and the value it selects (CasADi writes ``if_else(c, x, y)`` as ``(c?x:0) + (!c?y:0)``).
 #: Non-finite floating-point values are alarms (Frama-C's default ``-warn-special-float
 #: non-finite``), as are signed overflow, invalid memory accesses and uninitialized reads.
-EVA_OPTIONS = ("-eva", "-eva-precision", "3", "-eva-domains", "equality", "-warn-special-float", "non-finite",
+EVA_OPTIONS = ("-eva", "-eva-precision", "4", "-eva-domains", "equality", "-warn-special-float", "non-finite",
                "-eva-no-show-progress")
 
 
 #: What ``make analyze`` reports for the paper's law (generated README).
 RESULT = {
-    What.UPDATE: "For this update law (the paper's, with its default policy) EVA reports two alarms, double "
-                 "and float, both at the policy's quotient gamma0 = -b/c: +-inf when |c| < |b|/DBL_MAX "
-                 "(FLT_MAX), which the clamps then map to gamma_min or gamma_max; nothing else (docs/checks.md).",
-    What.CONTROLLER: "For the controller it reports, besides those two, an alarm at the control's division "
-                     "u_t = (...)/b_t (11) (with the float build, also at products of the basis' terms): EVA's "
-                     "intervals do not carry |b_t| >= rho |b_{t-1}|, which the claims gain-12-fp64/fp32 prove; "
-                     "control_init has no alarm (docs/checks.md).",
+    What.UPDATE: "For this update law (the paper's, with its default policy) EVA reports no alarm, double and "
+                 "float: the policy's quotient gamma0 = -b/c divides by c with its magnitude raised to "
+                 "q |b| (SingularityAvoidingGain.select), so it stays bounded (docs/checks.md).",
+    What.CONTROLLER: "For the controller it reports no alarm either, double and float (the float build over "
+                     "|x_i|, |y| <= 300): the control's division u_t = (...)/b_t (11) is written "
+                     "+-max(|b_t|, F) with the policy's floor F = fl(rho_test |b_(t-1)|) <= |b_t| "
+                     "(GainPolicy.accepted_floor; docs/checks.md).",
 }
 RESULT_OTHER = "For a law other than the paper's, the result depends on the law: run it."
 
@@ -79,10 +93,11 @@ def inputs(what: What) -> tuple[str, ...]:
     return common + (("x", "u", "ystar") if what is What.CONTROLLER else ("chi",))
 
 
-def domain_lines(what: What) -> list[str]:
-    """The domain as comment lines for the generated header (without comment markers)."""
+def domain_lines(what: What, precision: Precision) -> list[str]:
+    """The domain of a build as comment lines for the generated header (without comment markers)."""
     names = {"theta": "theta_i", "chi": "chi_i", "x": "x_i"}
-    return [DOMAIN[n].text(names.get(n, n)) for n in inputs(what)]
+    dom = domain_of(what, precision)
+    return [dom[n].text(names.get(n, n)) for n in inputs(what)]
 
 
 def _literal(x: float, precision: Precision) -> str:
@@ -117,14 +132,14 @@ def harness_body(prefix: str, what: What, precision: Precision, n_extra: int, ex
     extra_init : list of float
         Their values (the law's initial state: a point, not a range).
     domain : dict, optional
-        Ranges replacing :data:`DOMAIN` (a test widens one to see the analysis fail).
+        Ranges replacing those of :func:`domain_of` (a test widens one to see the analysis fail).
 
     Returns
     -------
     str
         C statements, indented by four spaces, each line ending with a newline.
     """
-    dom = dict(DOMAIN, **(domain or {}))
+    dom = dict(domain_of(what, precision), **(domain or {}))
     P = prefix.upper()
     lines = [f"for (i = 0; i < {P}_D; ++i) {{", f"    prev.theta[i] = {_draw('theta', precision, dom)};", "}",
              f"prev.b = {_draw('b', precision, dom)};", f"prev.D = {_draw('D', precision, dom)};",

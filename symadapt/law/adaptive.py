@@ -176,3 +176,7 @@ class AdaptiveLaw(EstimatorLaw):
         estimate_next = cs.vertcat(update[:d], self.gain.guard(b_prev, update[d]), update[d + 1:])
         return dict(estimate_next=estimate_next, gamma=gamma, ebar=ebar, f0=f0, D0=D0, active=f0 != 0,
                     norm2=norm2)
+
+    def control_floor(self, estimate: cs.SX) -> cs.SX | None:
+        """The policy's :meth:`~symadapt.GainPolicy.accepted_floor` of b_{t-1} (b_t is stored by its guard)."""
+        return self.gain.accepted_floor(estimate[self.d])

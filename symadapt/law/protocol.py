@@ -229,7 +229,17 @@ class EstimatorLaw(abc.ABC):
         """
         return self.expressions(estimate, chi, g, y)
 
-    def control(self, estimate: cs.SX, phi_x: cs.SX, x: cs.SX, ystar: cs.SX) -> tuple[cs.SX, cs.SX]:
+    def control_floor(self, estimate: cs.SX) -> cs.SX | None:
+        """F <= |b_t| for every step from the state ``estimate`` at t - 1, or None (the default).
+
+        The controller passes it to :meth:`control` as ``b_floor``: the control divides by
+        b_t written as +-max(|b_t|, F) (the same value), whose distance from zero a static
+        analyser sees (``make analyze``; :func:`terms.certainty_equivalence`).
+        """
+        return None
+
+    def control(self, estimate: cs.SX, phi_x: cs.SX, x: cs.SX, ystar: cs.SX, *,
+                b_floor: cs.SX | None = None) -> tuple[cs.SX, cs.SX]:
         """u_t from the state at t: default the certainty-equivalence control (11).
 
         Parameters
@@ -242,6 +252,8 @@ class EstimatorLaw(abc.ABC):
             x_t = [y_t..y_{t-N+1}].
         ystar : casadi.SX
             The set-point.
+        b_floor : casadi.SX, optional
+            :meth:`control_floor` of the state at t - 1 (given only when it is not None).
 
         Returns
         -------
@@ -251,7 +263,7 @@ class EstimatorLaw(abc.ABC):
             not used.
         """
         d = self.d
-        return terms.certainty_equivalence(estimate[:d], estimate[d], phi_x, ystar)
+        return terms.certainty_equivalence(estimate[:d], estimate[d], phi_x, ystar, b_floor=b_floor)
 
     # -- derived forms -------------------------------------------------------------------------
     @cached_property

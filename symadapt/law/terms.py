@@ -269,7 +269,8 @@ def relaxed_update(estimate: cs.SX, gamma: cs.SX, step: cs.SX, direction: cs.SX)
     return estimate + gamma * step * direction
 
 
-def certainty_equivalence(theta: cs.SX, b: cs.SX, phi_x: cs.SX, ystar: cs.SX) -> tuple[cs.SX, cs.SX]:
+def certainty_equivalence(theta: cs.SX, b: cs.SX, phi_x: cs.SX, ystar: cs.SX, *,
+                          b_floor: cs.SX | None = None) -> tuple[cs.SX, cs.SX]:
     """u_t = b_t^{-1} [y*_t - theta_t^T phi(x_t)]   (11), with its guard.
 
     (11) is undefined at b_t = 0. The gain policy (25) keeps b_t != 0 in exact arithmetic;
@@ -279,6 +280,12 @@ def certainty_equivalence(theta: cs.SX, b: cs.SX, phi_x: cs.SX, ystar: cs.SX) ->
     exactly (``0 + b`` is ``b`` in IEEE arithmetic), and at b = 0 the caller sees the flag
     (the simulators stop the run, the generated C returns STATUS_SINGULAR). The guard is
     proved to act only at b = 0 by the ``controller-11`` claim of proofs_checks.
+
+    With ``b_floor`` = F, a known lower bound of |b| (the gain policy's
+    :meth:`~symadapt.GainPolicy.accepted_floor`), the divisor is written
+    ``b > 0 ? m : (m == 0 ? 1 : -m)``, m = max(|b|, F), and the flag is ``m == 0``: the same
+    values for every b (m = |b|; a NaN b stays NaN), in a form whose distance from zero, at
+    least F, an interval analysis sees (Frama-C EVA, ``make analyze``).
 
     Parameters
     ----------
@@ -291,6 +298,8 @@ def certainty_equivalence(theta: cs.SX, b: cs.SX, phi_x: cs.SX, ystar: cs.SX) ->
     ystar : casadi.SX
         The set-point y* (the schedule's value y*_t at the step that computes u_t,
         docs/conventions.md).
+    b_floor : casadi.SX, optional
+        F <= |b| (None: the plain guarded divisor).
 
     Returns
     -------
@@ -310,6 +319,13 @@ def certainty_equivalence(theta: cs.SX, b: cs.SX, phi_x: cs.SX, ystar: cs.SX) ->
     >>> float(u), float(singular)                  # divided by 1, flagged
     (1.5, 1.0)
     """
-    singular = b == 0
-    u = (ystar - cs.dot(theta, phi_x)) / cs.if_else(singular, 1, b)  # (11), guarded at b = 0
+    if b_floor is None:
+        singular = b == 0
+        divisor = cs.if_else(singular, 1, b)
+    else:
+        a = cs.if_else(b < 0, -b, b)
+        m = cs.if_else(a < b_floor, b_floor, a)  # = |b| (|b| >= F); NaN stays NaN
+        singular = m == 0  # = (b == 0)
+        divisor = cs.if_else(b > 0, m, cs.if_else(singular, 1, -m))
+    u = (ystar - cs.dot(theta, phi_x)) / divisor  # (11), guarded at b = 0
     return u, singular
