@@ -65,7 +65,7 @@ def quotient_floor_of(rho_select: float, gamma_max: float) -> float:
     """q of the bounded quotient: the largest power of two <= (1 - rho_select) / (4 gamma_max).
 
     The policy's divisor of gamma0 = -b_{t-1}/c_t is c_t with its magnitude raised to
-    q |b_{t-1}| (:meth:`SingularityAvoidingGain.select`), so |gamma0| <= 1/q: a power of two
+    q |b_{t-1}| (:meth:`SingularityAvoidingGain.select`), so |gamma0| <= 1/q (c_t != 0): a power of two
     (exact in binary32 and binary64, and |b| q is exact unless it underflows) with
     q gamma_max <= (1 - rho_select) / 4, which leaves the clamped edge unchanged.
 

@@ -221,3 +221,36 @@ def test_control_floor_form_is_bit_identical():
     fin = np.isfinite(b_prev) & np.isfinite(b_t)
     assert np.all(np.abs(b_t[fin]) >= floor[fin])
     assert np.count_nonzero(floor[fin] > 0) > m // 4  # the floor is not trivially 0
+
+
+def test_bounded_quotient_gives_the_plain_quotients_gain():
+    """gamma_t with the bounded quotient equals, bit for bit, gamma_t with the plain -b/c (a
+    test-local copy of the earlier select) for every b != 0 and every c that is not NaN, the
+    tiny |c| < q |b| (where the plain quotient is huge or +-inf) included."""
+    import casadi as cs
+
+    pol = sa.SingularityAvoidingGain()
+
+    class Plain(sa.SingularityAvoidingGain):
+        def select(self, b_prev, c, b_next):
+            gn, gmin, gmax, rs = self.nominal, self.gamma_min, self.gamma_max, self.rho_select
+            keep = self.accepts(b_prev, b_next(gn))
+            gamma0 = -b_prev / cs.if_else(c == 0, 1, c)
+            lo, hi = gamma0 * (1 - rs), gamma0 * (1 + rs)
+            take_lo = cs.logic_and(lo >= gmin, cs.logic_or(cs.logic_not(hi <= gmax), (gn - lo) <= (hi - gn)))
+            edge = cs.if_else(take_lo, lo, hi)
+            edge = cs.if_else(edge >= gmin, edge, gmin)
+            edge = cs.if_else(edge <= gmax, edge, gmax)
+            return cs.if_else(keep, gn, edge)
+
+    b, c = cs.SX.sym("b"), cs.SX.sym("c")
+    f = cs.Function("g", [b, c], [pol.expression(b, c), Plain().expression(b, c)])
+    rng = np.random.default_rng(3)
+    n = 40000
+    bs = 10.0 ** rng.uniform(-300, 300, n) * rng.choice([-1, 1], n)
+    ratio = np.concatenate([10.0 ** rng.uniform(-330, 2, n // 2), rng.uniform(0.3, 3.0, n // 2)])
+    cs_ = -bs * ratio * rng.choice([-1, 1], n)
+    cs_[::97] = 0.0
+    new, old = (np.asarray(v).ravel() for v in f.map(n)(bs, cs_))
+    assert np.array_equal(_bits(new), _bits(old))
+    assert np.count_nonzero(np.abs(cs_) < pol.quotient_floor * np.abs(bs)) > n // 4   # the bounded branch is hit

@@ -14,7 +14,7 @@ int @{prefix}_step(const @{prefix}_state *prev, const @{prefix}_real chi[@{PREFI
 @{if_paper_law}     * a NaN or +-inf in the estimate reaches estimate_next, in chi or y reaches ebar (16), in g
 @{if_paper_law}     * reaches D0 (21), so one test on the results covers them; the inputs are examined only
 @{if_paper_law}     * on that (rare) path, to tell the caller which status applies. The kernel is safe on any
-@{if_paper_law}     * input with g >= 0 or NaN: its divisors are ||w||^2 >= 1 (or NaN) and a guarded c_t != 0. */
+@{if_paper_law}     * input with g >= 0 or NaN: its divisors are ||w||^2 >= 1 (or NaN) and the policy's bounded c_t. */
 @{if_paper_law}    if (gv < @{zero} && @{prefix}_finite(&gv, 1)) {   /* finite g < 0; g = -inf is a non-finite input */
 @{if_paper_law}        status = @{PREFIX}_STATUS_INVALID_INPUT;
 @{if_paper_law}    } else {
