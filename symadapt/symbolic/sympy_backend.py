@@ -78,7 +78,7 @@ def to_sympy(f: cs.Function, inputs=None) -> dict[str, list]:
         return pw(sp.Integer(1), a) if is_bool(a) else a
 
     def Bo(a):
-        return a if is_bool(a) else sp.Ne(a, 0)
+        return a if is_bool(a) else sp.Ne(a, 0, evaluate=False)
 
     def const(x: float):
         if x != x or x in (float("inf"), float("-inf")):
@@ -112,12 +112,16 @@ def to_sympy(f: cs.Function, inputs=None) -> dict[str, list]:
             (sp.Abs(R(a)), R(b) >= 0), (-sp.Abs(R(a)), True), evaluate=False
         ),
         cs.OP_IF_ELSE_ZERO: lambda c, a: pw(R(a), Bo(c)),
-        cs.OP_LT: lambda a, b: sp.Lt(R(a), R(b)),
-        cs.OP_LE: lambda a, b: sp.Le(R(a), R(b)),
-        cs.OP_EQ: lambda a, b: sp.Eq(R(a), R(b)),
-        cs.OP_NE: lambda a, b: sp.Ne(R(a), R(b)),
-        cs.OP_AND: lambda a, b: sp.And(Bo(a), Bo(b), evaluate=False),
-        cs.OP_OR: lambda a, b: sp.Or(Bo(a), Bo(b), evaluate=False),
+        # relations unevaluated: deciding them asks sympy's assumptions about nested
+        # Piecewise terms, which can fail or take exponential time (substitution decides them)
+        cs.OP_LT: lambda a, b: sp.Lt(R(a), R(b), evaluate=False),
+        cs.OP_LE: lambda a, b: sp.Le(R(a), R(b), evaluate=False),
+        cs.OP_EQ: lambda a, b: sp.Eq(R(a), R(b), evaluate=False),
+        cs.OP_NE: lambda a, b: sp.Ne(R(a), R(b), evaluate=False),
+        # built raw, as pw: And/Or sort their arguments by node count even unevaluated,
+        # exponential in the depth of shared subexpressions
+        cs.OP_AND: lambda a, b: Basic.__new__(sp.And, Bo(a), Bo(b)),
+        cs.OP_OR: lambda a, b: Basic.__new__(sp.Or, Bo(a), Bo(b)),
         cs.OP_NOT: lambda a: sp.Not(Bo(a), evaluate=False),
         cs.OP_ASSIGN: lambda a: a,
         cs.OP_EXP: lambda a: sp.exp(R(a)),
