@@ -18,6 +18,7 @@ t = 0 there is no update: u_0 comes from (11) with the initial estimate.
 from __future__ import annotations
 
 import hashlib
+import inspect
 from functools import cached_property, lru_cache
 
 import casadi as cs
@@ -100,6 +101,15 @@ class _Dimensions:
         return self.law.n_estimate
 
 
+def _takes_floor(law: EstimatorLaw) -> bool:
+    """Whether ``law.control`` accepts the keyword ``b_floor`` (the base class's does)."""
+    try:
+        params = inspect.signature(law.control).parameters
+    except (TypeError, ValueError):
+        return False
+    return "b_floor" in params or any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values())
+
+
 class Controller(_Dimensions):
     """The adaptive controller: a basis phi (2) and a law, as CasADi Functions of one step.
 
@@ -171,7 +181,9 @@ class Controller(_Dimensions):
         chi = cs.vertcat(basis.at(x), u)  # chi_{t-1} = [phi(x_{t-1}), u_{t-1}]   (18)
         out = dict(law.controller_expressions(estimate, chi, g, y, ystar))  # (15)-(24)
         x_next = basis.shift(x, y)  # x_t
-        floor = law.control_floor(estimate)  # a lower bound of |b_t|, for the division's analysis
+        # a lower bound of |b_t| for the division's analysis, to a control that takes it (a
+        # law that overrides control(estimate, phi_x, x, ystar) keeps its own division)
+        floor = law.control_floor(estimate) if _takes_floor(law) else None
         extra = {} if floor is None else {"b_floor": floor}
         u_next, singular = law.control(out["estimate_next"], basis.at(x_next), x_next, ystar, **extra)  # (11)
         return dict(out, x_next=x_next, u_next=u_next, singular=singular)
