@@ -232,11 +232,11 @@ class EstimatorLaw(abc.ABC):
     def control_floor(self, estimate: cs.SX) -> cs.SX | None:
         """F <= |b_t| for every step from the state ``estimate`` at t - 1, or None (the default).
 
-        The controller passes it to :meth:`control` as ``b_floor`` (when the method takes
-        that keyword; an override with the four positional arguments keeps its own
-        division): the control divides by
-        b_t written as +-max(|b_t|, F) (the same value), whose distance from zero a static
-        analyser sees (``make analyze``; :func:`terms.certainty_equivalence`).
+        The controller passes it to :meth:`control` as ``b_floor`` when the method takes
+        that keyword (an override with the four positional arguments keeps its own
+        division). The control then divides by b_t written as +-max(|b_t|, F), the same
+        value, whose distance from zero a static analyser sees (``make analyze``;
+        :func:`terms.certainty_equivalence`).
         """
         return None
 
