@@ -61,7 +61,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv or [])
     ex = sa.paper_example(seed=0, steps=1000)
     run = sa.simulate(ex.plant, ex.law, ex.scenario, ex.initial)
-    data = list(zip(run.y.tolist(), run.ystar.tolist(), run.g.tolist()))
+    data = list(zip(run.y.tolist(), run.ystar_next.tolist(), run.g.tolist()))
     T = len(data)
     rows, ok = [], True
 

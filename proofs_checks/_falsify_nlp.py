@@ -17,6 +17,7 @@ import casadi as cs
 import numpy as np
 
 from symadapt.controller import closed_loop
+from symadapt.signals import next_targets
 
 # IPOPT options: no banner or output; a small barrier parameter and small bound pushes
 # because the start (the best Monte Carlo run) is good and often on the bounds already;
@@ -73,7 +74,7 @@ def unroll(plant, law, initial: np.ndarray, ystar: np.ndarray, g: np.ndarray, *,
     initial : numpy.ndarray
         The initial estimate (the centre of the box).
     ystar, g : numpy.ndarray
-        y*_t and g_t, t = 0..T.
+        y*_t (the target of y_t) and g_t, t = 0..T; the step at t steers to y*_{t+1}.
     box : bool
         Whether theta_0 and b_0 are decision variables (offsets from ``initial``).
 
@@ -89,14 +90,15 @@ def unroll(plant, law, initial: np.ndarray, ystar: np.ndarray, g: np.ndarray, *,
     if box:
         est = cs.vertcat(est[: d + 1] + off, est[d + 1:])
     x = cs.DM.zeros(cl.N)
-    u = cl.init_function(estimate=est, x=x, ystar=ystar[0], g=g[0])["u"]
+    ahead = next_targets(ystar)  # y*_{t+1}: the target of u_t
+    u = cl.init_function(estimate=est, x=x, ystar_next=ahead[0], g=g[0])["u"]
     estimates, e, f0 = [est], [], []
     step = cl.step_function
     for t in range(1, T + 1):
-        out = step(estimate=est, x=x, u=u, ystar=ystar[t], v=v[t - 1], Delta=delta[t - 1] * g[t], g=g[t])
+        out = step(estimate=est, x=x, u=u, ystar_next=ahead[t], v=v[t - 1], Delta=delta[t - 1] * g[t], g=g[t])
         est, x, u = out["estimate_next"], out["x_next"], out["u_next"]
         estimates.append(est)
-        e.append(ystar[t] - out["y"])
+        e.append(ystar[t] - out["y"])  # e_t = y*_t - y_t   (8)
         f0.append(out["f0"])
     return Unrolled(v, delta, off, estimates, e, f0)
 

@@ -109,7 +109,7 @@ def check_guard(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS
         tr = to_z3(f, ins)
         hyps = ([ins["g"][0] >= 0] if "g" in ins else []) + tr.side_conditions
         variables = [v for vs in ins.values() for v in vs]
-        for name, claim in _obligations(d, *at(ins, tr.outputs), ins["ystar"][0], tr.divisors):
+        for name, claim in _obligations(d, *at(ins, tr.outputs), ins["ystar_next"][0], tr.divisors):
             out = _smt.prove(hyps, claim, timeout_ms=timeout_ms, variables=variables)
             log.append(f"{where}: {name} {out.status}")
             if out.status == "unsat":
@@ -119,7 +119,7 @@ def check_guard(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS
             model = {k: float(v) for k, v in out.model.items()}
             point = {n: np.array([model[str(v)] for v in vs]) for n, vs in ins.items()}
             r = {k: np.array(v).ravel() for k, v in f(**point).items()}
-            why = _violation(d, r, *at(point, r), point["ystar"][0])
+            why = _violation(d, r, *at(point, r), point["ystar_next"][0])
             return found(t0, Method.SMT, Verdict.REFUTED if why else Verdict.INCONCLUSIVE,
                          counterexample={n: v.tolist() for n, v in point.items()},
                          detail=f"{where}: {name} fails: " + (why or "z3 model not confirmed by CasADi"))

@@ -18,8 +18,8 @@ box around the initial estimate) to make an objective as bad as it can::
 
 (V_t of (26) with the true vector p* = [theta, b, D, eps]; rho is the gain policy's declared
 guarantee, or the default SingularityAvoidingGain's for a policy that declares none, as in
-``gain-uniform``; the tail claim applies where y* is constant over T - 1, T, so that
-e_T = -ebar_T.)
+``gain-uniform``; the tail claim uses e_T = -ebar_T, which holds whatever the reference:
+the step at T - 1 steers y_T to y*_T.)
 
 The search: a seeded Monte Carlo sample through :func:`symadapt.simulate_batch` (extreme
 disturbances, aligned and independent signs, and uniform ones), then, from the best runs,
@@ -59,7 +59,7 @@ OBJECTIVES = ("v-increase", "min-b", "tail-error", "estimate-norm")
 CLAIMS = {
     "v-increase": "(27)/(28): V_t <= V_{t-1} for every t",
     "min-b": "(12) with (25): |b_t| >= rho |b_{t-1}| and b_t != 0 for every t",
-    "tail-error": "(31) per step at t = T (y* constant): |e_T| - eps_T - D_T g_T <= f0_T",
+    "tail-error": "(31) per step at t = T: |e_T| - eps_T - D_T g_T <= f0_T",
     "estimate-norm": "(27): ||p_t - p*|| <= ||p_0 - p*||, so ||p_t|| <= ||p*|| + sqrt(V_0)",
 }
 
@@ -288,8 +288,9 @@ def _evaluate(objective: str, s: _Setup, r: sa.SimulationResult) -> tuple[float,
         if stopped and r.stop_reason and "singular" in r.stop_reason:
             margin = math.inf  # b_t = 0 exactly
     elif objective == "tail-error":
-        constant = n == s.T + 1 and s.ystar[s.T] == s.ystar[s.T - 1]
-        margin = (worst - float(r.f0[-1]) - ULT_TOL * max(1.0, abs(float(r.e[-1])))) if constant else -math.inf
+        # e_T = -ebar_T (the step at T - 1 steered y_T to y*_T), so |e_T| <= f0_T holds outside the dead zone
+        complete = n == s.T + 1
+        margin = (worst - float(r.f0[-1]) - ULT_TOL * max(1.0, abs(float(r.e[-1])))) if complete else -math.inf
     else:
         bound = float(np.linalg.norm(r.true_vector)) + math.sqrt(float(r.V[0]))
         margin = worst - bound * (1 + NORM_RTOL)

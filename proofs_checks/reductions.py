@@ -17,7 +17,7 @@ monotone sequence converges (to a limit that bounds every term). The reductions:
                  every eta > 0 and N, by induction on N: this is f0^2/N_t -> 0            (30)
     ultimate-31  ultimate-step, lemma-a-step, controller-11: |ebar_t| - eps_inf - D_inf g_t <=
                  f0_t on every step (eps_inf >= eps_{t-1}, D_inf >= D_{t-1}); e_t = -ebar_t
-                 while y* is constant; so (35), f0_t -> 0, implies the well-posed (31). (35)
+                 at every t >= 1; so (35), f0_t -> 0, implies the well-posed (31). (35)
                  itself needs the Key Technical Lemma and is not proved here.
 
 The statements are about the exact-arithmetic closed loop. The simulated runs of

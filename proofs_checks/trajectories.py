@@ -9,7 +9,7 @@ Section 5 plant (symadapt.simulate_batch, the same CasADi closed-loop step as ev
                            gamma_max) eta), for several eta; the tail/head maximum is reported
     fit-34      (33),(34)  smallest C with ||chi_{t-1}|| <= C5 max_{tau<=t} |f0_tau| + C6 (and with
                            max |e_tau| for (33)) fitted on T/2 and T: an observation, not a proof
-    ultimate-31 (31)       |e_t| - eps_T - D_T g_t <= f0_t on every step with constant y* (the
+    ultimate-31 (31)       |e_t| - eps_T - D_T g_t <= f0_t on every step (the
                            per-step reduction of (31) to (35)); the tail excess is reported
 
 A run checks a statement on a finite horizon only ("holds numerically": on these runs, to
@@ -431,14 +431,10 @@ def check_ultimate(R: Runs):
     excess = e - epsT - DT * g
     f0 = np.abs(b.f0[ok])
     ebar = np.abs(b.ebar[ok])
-    # e_t = -ebar_t when y*_t = y*_{t-1} ((8), (11), (16)); on those steps the exact
-    # structure gives |e_t| - eps_T - D_T g_t <= f0_t (proved per step: ultimate-step), so
-    # (31) follows from (35), f0_t -> 0 (not proved here). Checked here on every such step.
-    ys = b.ystar[ok]
-    const = np.zeros_like(e, dtype=bool)
-    const[:, 1:] = ys[:, 1:] == ys[:, :-1]
-    gap = np.where(const[:, 1:], excess[:, 1:] - f0[:, 1:], -np.inf)
-    dom = float(np.max(gap))
+    # e_t = -ebar_t for t >= 1 ((8), (11), (16): u_{t-1} steered y_t to y*_t), so the exact
+    # structure gives |e_t| - eps_T - D_T g_t <= f0_t (proved per step: ultimate-step), and
+    # (31) follows from (35), f0_t -> 0 (not proved here). Checked here on every step.
+    dom = float(np.max(excess[:, 1:] - f0[:, 1:]))
     gap_ebar = float(np.max((ebar - epsT - DT * g - f0)[:, 1:]))
     tail = excess[:, 3 * T // 4 :]
     worst = float(np.max(tail))

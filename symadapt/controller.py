@@ -1,6 +1,6 @@
 """The closed loop, assembled once: the adaptive controller (law + (11)) and the plant.
 
-    u_t = b_t^{-1} [y*_t - theta_t^T phi(x_t)]                             (11)
+    u_t = b_t^{-1} [y*_{t+1} - theta_t^T phi(x_t)]                         (11)
 
 :class:`Controller` is the controller half: from the measured output y_t it forms the
 regressor chi_{t-1} = [phi(x_{t-1}), u_{t-1}] (18), runs the law (15)-(24), shifts the past
@@ -11,36 +11,180 @@ loop's step Function *calls* the controller's, so the simulated, the proved and 
 generated loop are one CasADi graph. Nothing else in the package builds a loop.
 
 The time convention (docs/conventions.md): the plant produces y_t from x_{t-1}, u_{t-1},
-v_t, Delta_t; the law updates with chi_{t-1}, g_t, y_t; then u_t uses the new estimate. At
-t = 0 there is no update: u_0 comes from (11) with the initial estimate.
+v_t, Delta_t; the law updates with chi_{t-1}, g_t, y_t; then u_t uses the new estimate to
+steer y_{t+1} to its target y*_{t+1} (the input ``ystar_next``). At t = 0 there is no
+update: u_0 comes from (11) with the initial estimate. Hence e_t = y*_t - y_t = -ebar_t for
+t >= 1, (8) with (11) and (16), whatever the reference.
 """
 
 from __future__ import annotations
 
 import hashlib
 import inspect
+import math
+from dataclasses import dataclass
 from functools import cached_property, lru_cache
 
 import casadi as cs
+import numpy as np
 
 from .basis import Basis
-from .errors import ParameterTypeError, ShapeError
+from .errors import ParameterTypeError, ShapeError, ValidationError
 from .law.protocol import DIAGNOSTICS, INITIAL_DIAGNOSTICS, EstimatorLaw
 from .plant import Plant
 
 #: inputs and outputs of :attr:`Controller.step_function`
-CONTROLLER_INPUTS = ("estimate", "x", "u", "y", "g", "ystar")
+CONTROLLER_INPUTS = ("estimate", "x", "u", "y", "g", "ystar_next")
 CONTROLLER_OUTPUTS = ("estimate_next", "x_next", "u_next", *DIAGNOSTICS, "singular")
 #: inputs and outputs of :attr:`Controller.init_function`
-INIT_INPUTS = ("estimate", "x", "ystar")
+INIT_INPUTS = ("estimate", "x", "ystar_next")
 INIT_OUTPUTS = ("u", "singular")
 #: inputs and outputs of :attr:`ClosedLoop.step_function`. The first three outputs are the
 #: carried state, in the order of the first three inputs, so the Function chains with mapaccum.
-STEP_INPUTS = ("estimate", "x", "u", "ystar", "v", "Delta", "g")
+STEP_INPUTS = ("estimate", "x", "u", "ystar_next", "v", "Delta", "g")
 STEP_OUTPUTS = ("estimate_next", "x_next", "u_next", "y", "gamma", "ebar", "f0", "D0", "active", "singular")
 #: inputs and outputs of :attr:`ClosedLoop.init_function` (t = 0)
-START_INPUTS = ("estimate", "x", "ystar", "g")
+START_INPUTS = ("estimate", "x", "ystar_next", "g")
 START_OUTPUTS = ("u", "singular", *INITIAL_DIAGNOSTICS)
+
+
+@dataclass(frozen=True)
+class ActuatorLimits:
+    """Actuator limits: u_t in [lo, hi] and |u_t - u_{t-1}| <= du_max.
+
+    The controller applies the limited value of (11),
+
+        u_t = clip(u_t^(11), max(lo, u_{t-1} - du_max), min(hi, u_{t-1} + du_max)),
+
+    (at t = 0 only [lo, hi]: there is no u_{t-1}) and the estimator's regressor chi_t (18)
+    holds that applied u_t, so the law learns from what the plant received. A bound that
+    is infinite adds nothing to the graph; a NaN control stays NaN (the run stops as without
+    limits), +-inf is clipped to the finite bound.
+
+    Parameters
+    ----------
+    lo, hi : float
+        The range of u (default -inf, inf); lo < hi.
+    du_max : float
+        The largest change per step, > 0 (default inf).
+
+    Raises
+    ------
+    ParameterTypeError
+        A bound that is not a real number.
+    ValidationError
+        NaN, lo >= hi, du_max <= 0, lo = +inf or hi = -inf.
+
+    Examples
+    --------
+    >>> from symadapt.controller import ActuatorLimits
+    >>> ActuatorLimits(-1.0, 1.0).limited
+    True
+    >>> ActuatorLimits.of(None, None) is None
+    True
+    """
+
+    lo: float = -math.inf
+    hi: float = math.inf
+    du_max: float = math.inf
+
+    def __post_init__(self):
+        for name in ("lo", "hi", "du_max"):
+            object.__setattr__(self, name, _bound(name, getattr(self, name)))
+        if not self.lo < self.hi or self.lo == math.inf or self.hi == -math.inf:
+            raise ValidationError("u_limits", "(lo, hi) with lo < hi", (self.lo, self.hi))
+        if not self.du_max > 0:
+            raise ValidationError("du_max", "a positive largest change per step (or inf)", self.du_max)
+
+    @classmethod
+    def of(cls, u_limits=None, du_max=None) -> "ActuatorLimits | None":
+        """The limits of the ``u_limits=(lo, hi)`` and ``du_max=`` options, or None when neither is given.
+
+        Parameters
+        ----------
+        u_limits : tuple of two floats, ActuatorLimits or None
+            (lo, hi); an ActuatorLimits is returned as is (``du_max`` must then be None).
+        du_max : float or None
+            The rate limit.
+
+        Returns
+        -------
+        ActuatorLimits or None
+
+        Raises
+        ------
+        ParameterTypeError, ValidationError
+            ``u_limits`` not a pair of numbers, or bounds refused by the class.
+        """
+        if isinstance(u_limits, ActuatorLimits):
+            if du_max is not None:
+                raise ValidationError("du_max", "None when u_limits is an ActuatorLimits (it carries its own)", du_max)
+            return u_limits
+        if u_limits is None and du_max is None:
+            return None
+        lo, hi = -math.inf, math.inf
+        if u_limits is not None:
+            if isinstance(u_limits, (str, bytes)) or not hasattr(u_limits, "__len__") or len(u_limits) != 2:
+                raise ParameterTypeError("u_limits", "a pair (lo, hi) of numbers", u_limits)
+            lo, hi = (_bound("u_limits", b) for b in u_limits)  # the option's name in the message
+        return cls(lo, hi, math.inf if du_max is None else _bound("du_max", du_max))
+
+    @property
+    def limited(self) -> bool:
+        """Whether any bound is finite."""
+        return math.isfinite(self.lo) or math.isfinite(self.hi) or math.isfinite(self.du_max)
+
+    def apply(self, u: cs.SX, u_prev: cs.SX | None = None) -> cs.SX:
+        """The limited control: u clipped to [lo, hi], and to u_prev +- du_max when ``u_prev`` is given.
+
+        Parameters
+        ----------
+        u : casadi.SX
+            The control of (11).
+        u_prev : casadi.SX, optional
+            u_{t-1}, the previous applied control (None at t = 0).
+
+        Returns
+        -------
+        casadi.SX
+            The applied control (NaN stays NaN; an infinite bound adds no operation).
+        """
+        lo = None if self.lo == -math.inf else cs.SX(self.lo)
+        hi = None if self.hi == math.inf else cs.SX(self.hi)
+        if u_prev is not None and math.isfinite(self.du_max):
+            down, up = u_prev - self.du_max, u_prev + self.du_max
+            lo = down if lo is None else cs.if_else(down > lo, down, lo)  # max(lo, u_{t-1} - du_max)
+            hi = up if hi is None else cs.if_else(up < hi, up, hi)  # min(hi, u_{t-1} + du_max)
+        if hi is not None:
+            u = cs.if_else(u > hi, hi, u)
+        if lo is not None:
+            u = cs.if_else(u < lo, lo, u)
+        return u
+
+    def describe(self) -> str:
+        """One line: ``u in [lo, hi], |du| <= du_max`` (the finite parts)."""
+        parts = []
+        if math.isfinite(self.lo) or math.isfinite(self.hi):
+            parts.append(f"u in [{self.lo:g}, {self.hi:g}]")
+        if math.isfinite(self.du_max):
+            parts.append(f"|u_t - u_(t-1)| <= {self.du_max:g}")
+        return ", ".join(parts) or "no limits"
+
+
+def _bound(name: str, value) -> float:
+    """A bound of ActuatorLimits: a real number, +-inf allowed, NaN refused."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ParameterTypeError(name, "a real number (or +-inf)", value)
+    value = float(value)
+    if math.isnan(value):
+        raise ValidationError(name, "a bound that is not NaN", value)
+    return value
+
+
+def _check_limits(limits) -> ActuatorLimits | None:
+    if limits is not None and not isinstance(limits, ActuatorLimits):
+        raise ParameterTypeError("limits", "a symadapt.ActuatorLimits or None", limits)
+    return limits if limits is not None and limits.limited else None
 
 
 def _check_law(law) -> EstimatorLaw:
@@ -50,9 +194,9 @@ def _check_law(law) -> EstimatorLaw:
     return law
 
 
-def control_expression(law: EstimatorLaw, phi_x: cs.SX, estimate: cs.SX, ystar: cs.SX, *,
+def control_expression(law: EstimatorLaw, phi_x: cs.SX, estimate: cs.SX, ystar_next: cs.SX, *,
                        x: cs.SX | None = None) -> cs.SX:
-    """u_t = b_t^{-1} [y*_t - theta_t^T phi(x_t)]   (11): ``law``'s control from the estimate at t.
+    """u_t = b_t^{-1} [y*_{t+1} - theta_t^T phi(x_t)]   (11): ``law``'s control from the estimate at t.
 
     The law's :meth:`~symadapt.law.EstimatorLaw.control` hook with the ``singular`` flag
     dropped. The default hook, (11), reads phi(x_t) only; a law whose control reads x_t
@@ -66,8 +210,8 @@ def control_expression(law: EstimatorLaw, phi_x: cs.SX, estimate: cs.SX, ystar: 
         phi(x_t).
     estimate : casadi.SX
         The state at t.
-    ystar : casadi.SX
-        The set-point.
+    ystar_next : casadi.SX
+        y*_{t+1}, the target of the next output.
     x : casadi.SX, optional
         x_t, for laws whose control reads it.
 
@@ -81,7 +225,7 @@ def control_expression(law: EstimatorLaw, phi_x: cs.SX, estimate: cs.SX, ystar: 
     ParameterTypeError
         ``law`` is not an EstimatorLaw.
     """
-    return _check_law(law).control(estimate, phi_x, x, ystar)[0]
+    return _check_law(law).control(estimate, phi_x, x, ystar_next)[0]
 
 
 class _Dimensions:
@@ -123,11 +267,14 @@ class Controller(_Dimensions):
         The basis the law's regressor is built from.
     law : EstimatorLaw
         The estimator (``law.d`` must equal ``basis.d``).
+    limits : ActuatorLimits, optional
+        Actuator limits: u_t is the limited value of (11), and chi_t (18) holds it.
 
     Raises
     ------
     ParameterTypeError
-        ``basis`` is not a Basis or ``law`` is not an EstimatorLaw.
+        ``basis`` is not a Basis, ``law`` is not an EstimatorLaw or ``limits`` not an
+        ActuatorLimits.
     ShapeError
         ``law.d != basis.d``.
 
@@ -135,11 +282,11 @@ class Controller(_Dimensions):
     --------
     >>> import symadapt as sa
     >>> ctrl = sa.Controller(sa.Basis.paper(), sa.AdaptiveLaw(1))
-    >>> ctrl.init_function(estimate=[1.5, 0.5, 0.0, 0.0], x=[0.0], ystar=1.0)["u"]   # (1 - 0) / 0.5
+    >>> ctrl.init_function(estimate=[1.5, 0.5, 0.0, 0.0], x=[0.0], ystar_next=1.0)["u"]   # (1 - 0) / 0.5
     DM(2)
     """
 
-    def __init__(self, basis: Basis, law: EstimatorLaw):
+    def __init__(self, basis: Basis, law: EstimatorLaw, *, limits: ActuatorLimits | None = None):
         if not isinstance(basis, Basis):
             raise ParameterTypeError("basis", "a symadapt.Basis", basis)
         law = _check_law(law)
@@ -147,14 +294,16 @@ class Controller(_Dimensions):
             raise ShapeError("basis", f"a basis with d = {law.d} functions (the law's)", f"d = {basis.d}")
         self.basis = basis
         self.law = law
+        self.limits = _check_limits(limits)
 
-    def expressions(self, estimate: cs.SX, x: cs.SX, u: cs.SX, y: cs.SX, g: cs.SX, ystar: cs.SX) -> dict:
+    def expressions(self, estimate: cs.SX, x: cs.SX, u: cs.SX, y: cs.SX, g: cs.SX, ystar_next: cs.SX) -> dict:
         """One controller step t-1 -> t as expressions (keys :data:`CONTROLLER_OUTPUTS`).
 
         chi_{t-1} = [phi(x_{t-1}), u_{t-1}] (18); the law's
         :meth:`~symadapt.law.EstimatorLaw.controller_expressions` (for the paper's law
         (15)-(24)); x_t = :meth:`Basis.shift` (x_{t-1}, y_t); u_t and ``singular`` from the
-        law's :meth:`~symadapt.law.EstimatorLaw.control` with the new estimate (11).
+        law's :meth:`~symadapt.law.EstimatorLaw.control` with the new estimate (11), limited
+        by :attr:`limits` when given (:meth:`ActuatorLimits.apply` with u_{t-1}).
 
         Parameters
         ----------
@@ -168,8 +317,8 @@ class Controller(_Dimensions):
             The measured output y_t.
         g : casadi.SX
             The known bound g_t (7).
-        ystar : casadi.SX
-            The set-point y*_t.
+        ystar_next : casadi.SX
+            y*_{t+1}, the target u_t steers the next output y_{t+1} to.
 
         Returns
         -------
@@ -179,30 +328,34 @@ class Controller(_Dimensions):
         """
         basis, law = self.basis, self.law
         chi = cs.vertcat(basis.at(x), u)  # chi_{t-1} = [phi(x_{t-1}), u_{t-1}]   (18)
-        out = dict(law.controller_expressions(estimate, chi, g, y, ystar))  # (15)-(24)
+        out = dict(law.controller_expressions(estimate, chi, g, y, ystar_next))  # (15)-(24)
         x_next = basis.shift(x, y)  # x_t
         # a lower bound of |b_t| for the division's analysis, to a control that takes it (a
-        # law that overrides control(estimate, phi_x, x, ystar) keeps its own division)
+        # law that overrides control(estimate, phi_x, x, ystar_next) keeps its own division)
         floor = law.control_floor(estimate) if _takes_floor(law) else None
         extra = {} if floor is None else {"b_floor": floor}
-        u_next, singular = law.control(out["estimate_next"], basis.at(x_next), x_next, ystar, **extra)  # (11)
+        u_next, singular = law.control(out["estimate_next"], basis.at(x_next), x_next, ystar_next, **extra)  # (11)
+        if self.limits is not None:
+            u_next = self.limits.apply(u_next, u)  # the applied u_t: clip to [lo, hi] and u_{t-1} +- du_max
         return dict(out, x_next=x_next, u_next=u_next, singular=singular)
 
     @cached_property
     def step_function(self) -> cs.Function:
-        """controller_step(estimate, x, u, y, g, ystar) -> :data:`CONTROLLER_OUTPUTS` (:meth:`expressions`)."""
+        """controller_step(estimate, x, u, y, g, ystar_next) -> :data:`CONTROLLER_OUTPUTS` (:meth:`expressions`)."""
         sym = dict(estimate=cs.SX.sym("estimate", self.n_estimate), x=cs.SX.sym("x", self.N),
-                   **{k: cs.SX.sym(k) for k in ("u", "y", "g", "ystar")})
+                   **{k: cs.SX.sym(k) for k in ("u", "y", "g", "ystar_next")})
         out = self.expressions(**sym)
         return cs.Function("controller_step", [sym[k] for k in CONTROLLER_INPUTS],
                            [out[k] for k in CONTROLLER_OUTPUTS], list(CONTROLLER_INPUTS), list(CONTROLLER_OUTPUTS))
 
     @cached_property
     def init_function(self) -> cs.Function:
-        """controller_init(estimate, x, ystar) -> (u, singular): the control u_0 at t = 0 (no update)."""
-        est, x, ystar = cs.SX.sym("estimate", self.n_estimate), cs.SX.sym("x", self.N), cs.SX.sym("ystar")
-        u, singular = self.law.control(est, self.basis.at(x), x, ystar)  # (11) at t = 0
-        return cs.Function("controller_init", [est, x, ystar], [u, singular], list(INIT_INPUTS),
+        """controller_init(estimate, x, ystar_next) -> (u, singular): u_0 at t = 0 (no update), steering y_1 to y*_1."""
+        est, x, ystar_next = cs.SX.sym("estimate", self.n_estimate), cs.SX.sym("x", self.N), cs.SX.sym("ystar_next")
+        u, singular = self.law.control(est, self.basis.at(x), x, ystar_next)  # (11) at t = 0
+        if self.limits is not None:
+            u = self.limits.apply(u)  # [lo, hi] only: there is no u_{-1}
+        return cs.Function("controller_init", [est, x, ystar_next], [u, singular], list(INIT_INPUTS),
                            list(INIT_OUTPUTS))
 
 
@@ -219,11 +372,14 @@ class ClosedLoop(_Dimensions):
         The plant; its basis is the controller's.
     law : EstimatorLaw
         The estimator (``law.d`` must equal ``plant.d``).
+    limits : ActuatorLimits, optional
+        The controller's actuator limits (:class:`Controller`).
 
     Raises
     ------
     ParameterTypeError
-        ``plant`` is not a Plant or ``law`` is not an EstimatorLaw.
+        ``plant`` is not a Plant, ``law`` is not an EstimatorLaw or ``limits`` not an
+        ActuatorLimits.
     ShapeError
         ``law.d != plant.d`` (the error names ``law``).
 
@@ -234,12 +390,12 @@ class ClosedLoop(_Dimensions):
     >>> ex = sa.paper_example()
     >>> cl = closed_loop(ex.plant, ex.law)
     >>> cl.step_function.name_in()
-    ['estimate', 'x', 'u', 'ystar', 'v', 'Delta', 'g']
+    ['estimate', 'x', 'u', 'ystar_next', 'v', 'Delta', 'g']
     >>> closed_loop(ex.plant, ex.law) is cl
     True
     """
 
-    def __init__(self, plant: Plant, law: EstimatorLaw):
+    def __init__(self, plant: Plant, law: EstimatorLaw, *, limits: ActuatorLimits | None = None):
         if not isinstance(plant, Plant):
             raise ParameterTypeError("plant", "a symadapt.Plant", plant)
         law = _check_law(law)
@@ -249,40 +405,47 @@ class ClosedLoop(_Dimensions):
         self.plant = plant
         self.basis = plant.basis
         self.law = law
-        self.controller = Controller(plant.basis, law)
+        self.controller = Controller(plant.basis, law, limits=limits)
+
+    @property
+    def limits(self) -> ActuatorLimits | None:
+        """The controller's actuator limits (None: none)."""
+        return self.controller.limits
 
     @cached_property
     def step_function(self) -> cs.Function:
-        """closed_loop_step(estimate, x, u, ystar, v, Delta, g) -> :data:`STEP_OUTPUTS`.
+        """closed_loop_step(estimate, x, u, ystar_next, v, Delta, g) -> :data:`STEP_OUTPUTS`.
 
-        ``x`` = x_{t-1} = [y_{t-1}..y_{t-N}], ``u`` = u_{t-1}, signals at time t. The plant's
+        ``x`` = x_{t-1} = [y_{t-1}..y_{t-N}], ``u`` = u_{t-1}, the signals v, Delta, g at
+        time t and ``ystar_next`` = y*_{t+1}, the target of u_t (:func:`~symadapt.signals.next_targets`). The plant's
         y_t (3) fed to :attr:`Controller.step_function` (called, so the graph is the
         controller's own).
         """
         est = cs.SX.sym("estimate", self.n_estimate)
         x = cs.SX.sym("x", self.N)
-        u, ystar, vt, delta, g = (cs.SX.sym(n) for n in ("u", "ystar", "v", "Delta", "g"))
+        u, ystar_next, vt, delta, g = (cs.SX.sym(n) for n in ("u", "ystar_next", "v", "Delta", "g"))
         y = self.plant.output_expression(x, u, vt, delta)  # (3)
-        ctrl = self.controller.step_function(estimate=est, x=x, u=u, y=y, g=g, ystar=ystar)
+        ctrl = self.controller.step_function(estimate=est, x=x, u=u, y=y, g=g, ystar_next=ystar_next)
         outs = dict(ctrl, y=y)
         # common subexpressions (phi(x_{t-1}) appears in the plant and in chi) merged once
         exprs = cs.cse([outs[k] for k in STEP_OUTPUTS])
-        return cs.Function("closed_loop_step", [est, x, u, ystar, vt, delta, g], exprs, list(STEP_INPUTS),
+        return cs.Function("closed_loop_step", [est, x, u, ystar_next, vt, delta, g], exprs, list(STEP_INPUTS),
                            list(STEP_OUTPUTS))
 
     @cached_property
     def init_function(self) -> cs.Function:
-        """closed_loop_init(estimate, x, ystar, g) -> :data:`START_OUTPUTS`: t = 0.
+        """closed_loop_init(estimate, x, ystar_next, g) -> :data:`START_OUTPUTS`: t = 0.
 
-        u_0 from :attr:`Controller.init_function` (11) and the law's t = 0 diagnostics
+        u_0 from :attr:`Controller.init_function` (11), steering y_1 to ``ystar_next`` =
+        y*_1, and the law's t = 0 diagnostics
         (:meth:`EstimatorLaw.initial_expressions`: no update at t = 0).
         """
         est, x = cs.SX.sym("estimate", self.n_estimate), cs.SX.sym("x", self.N)
-        ystar, g = cs.SX.sym("ystar"), cs.SX.sym("g")
-        u = self.controller.init_function(estimate=est, x=x, ystar=ystar)
+        ystar_next, g = cs.SX.sym("ystar_next"), cs.SX.sym("g")
+        u = self.controller.init_function(estimate=est, x=x, ystar_next=ystar_next)
         diag = self.law.initial_function()(estimate=est, g=g)
         outs = dict(u, **diag)
-        return cs.Function("closed_loop_init", [est, x, ystar, g], [outs[k] for k in START_OUTPUTS],
+        return cs.Function("closed_loop_init", [est, x, ystar_next, g], [outs[k] for k in START_OUTPUTS],
                            list(START_INPUTS), list(START_OUTPUTS))
 
     @cached_property
@@ -292,11 +455,12 @@ class ClosedLoop(_Dimensions):
         return hashlib.sha256(text.encode()).hexdigest()
 
 
-def closed_loop(plant: Plant, law: EstimatorLaw) -> ClosedLoop:
-    """The (cached) :class:`ClosedLoop` of a plant and a law.
+def closed_loop(plant: Plant, law: EstimatorLaw, limits: ActuatorLimits | None = None) -> ClosedLoop:
+    """The (cached) :class:`ClosedLoop` of a plant and a law (and actuator limits).
 
-    Up to 64 loops are kept, keyed by the plant and the law (both hash by identity unless
-    a law defines its own hash); a law that is not hashable gets a new, uncached loop.
+    Up to 64 loops are kept, keyed by the plant, the law (both hash by identity unless
+    a law defines its own hash) and the limits; a law that is not hashable gets a new,
+    uncached loop.
 
     Parameters
     ----------
@@ -304,28 +468,32 @@ def closed_loop(plant: Plant, law: EstimatorLaw) -> ClosedLoop:
         The plant.
     law : EstimatorLaw
         The law, ``law.d == plant.d``.
+    limits : ActuatorLimits, optional
+        The controller's actuator limits.
 
     Returns
     -------
     ClosedLoop
-        The loop; the same object for the same (hashable) plant and law.
+        The loop; the same object for the same (hashable) plant, law and limits.
 
     Raises
     ------
     ParameterTypeError
-        ``plant`` is not a Plant or ``law`` is not an EstimatorLaw.
+        ``plant`` is not a Plant, ``law`` is not an EstimatorLaw or ``limits`` not an
+        ActuatorLimits.
     ShapeError
         ``law.d != plant.d``.
     """
     if not isinstance(plant, Plant):
         raise ParameterTypeError("plant", "a symadapt.Plant", plant)
+    limits = _check_limits(limits)
     try:
         hash(_check_law(law))
     except TypeError:  # a law that is not hashable (a user's mutable dataclass): built, not cached
-        return ClosedLoop(plant, law)
-    return _closed_loop(plant, law)
+        return ClosedLoop(plant, law, limits=limits)
+    return _closed_loop(plant, law, limits)
 
 
 @lru_cache(maxsize=64)
-def _closed_loop(plant: Plant, law: EstimatorLaw) -> ClosedLoop:
-    return ClosedLoop(plant, law)
+def _closed_loop(plant: Plant, law: EstimatorLaw, limits: ActuatorLimits | None) -> ClosedLoop:
+    return ClosedLoop(plant, law, limits=limits)

@@ -3,19 +3,20 @@
 
 Time alignment. python-control advances ``x[k+1] = f(k, x[k], u[k])``; in the closed loop
 the state at index k is (estimate_k, x_k, u_k) and the input column k carries the signals
-of the *next* step, (y*_{k+1}, v_{k+1}, Delta_{k+1}, g_{k+1}). :func:`closed_loop_inputs`
+of the *next* step, (y*_{k+2}, v_{k+1}, Delta_{k+1}, g_{k+1}): the step k -> k+1 computes
+u_{k+1}, which steers y_{k+2} to its target (docs/conventions.md). :func:`closed_loop_inputs`
 builds that array from a Scenario and :func:`response` runs the whole thing, reproducing
 :func:`symadapt.simulate`.
 
 For the separate systems: :func:`plant_nlsys` has state x_k and inputs (u_k, v_{k+1},
 Delta_{k+1}) and output y_k = x_k[0] (strictly proper); :func:`controller_nlsys` has inputs
-(y_k, y*_k, g_k), output u_k (with feedthrough) and estimate_k, and a start flag in its state so
-that, as docs/conventions.md states, there is no update at k = 0.
+(y_k, ystar_next_k = y*_{k+1}, g_k), output u_k (with feedthrough) and estimate_k, and a start
+flag in its state so that, as docs/conventions.md states, there is no update at k = 0.
 
 The two closed-loop forms take the same inputs in the same order, :data:`INPUTS` =
-(ystar, v, Delta, g), and give the same outputs (y, u, the law's state). They differ in the
-time of ystar and g only: :func:`to_nlsys` reads the signals of step k+1 in column k,
-:func:`interconnected` reads y*_k and g_k (and v_{k+1}, Delta_{k+1}); build the input array with
+(ystar_next, v, Delta, g), and give the same outputs (y, u, the law's state). They differ in
+the time of the set-point and g only: :func:`to_nlsys` reads the signals of step k+1 in column
+k, :func:`interconnected` reads y*_{k+1} and g_k (and v_{k+1}, Delta_{k+1}); build the input array with
 the helper of the form (:func:`closed_loop_inputs`, :func:`interconnected_inputs`), or with
 :func:`inputs`, which picks it from the system. Every system wraps the
 Functions of :class:`symadapt.controller.ClosedLoop` / :class:`~symadapt.controller.Controller`;
@@ -33,17 +34,16 @@ from .basis import Basis
 from .controller import STEP_OUTPUTS, closed_loop
 from .law.protocol import EstimatorLaw
 from .plant import Plant
+from .results import estimate_labels
 from .signals import Scenario
 
 #: the inputs of both closed-loop forms, in order (:func:`to_nlsys`, :func:`interconnected`)
-INPUTS = ("ystar", "v", "Delta", "g")
+INPUTS = ("ystar_next", "v", "Delta", "g")
 
 
 def _estimate_names(law) -> list[str]:
     """Names of the estimate entries: theta, b, D, eps, then a baseline law's extra state."""
-    d = law.d
-    theta = [f"theta[{i}]" for i in range(d)] if d > 1 else ["theta"]
-    return theta + ["b", "D", "eps"] + [f"extra[{i}]" for i in range(law.n_estimate - d - 3)]
+    return estimate_labels(law.d, law.n_estimate)
 
 
 def to_nlsys(plant: Plant, law: EstimatorLaw, *,
@@ -51,8 +51,8 @@ def to_nlsys(plant: Plant, law: EstimatorLaw, *,
     """The closed loop (3) + (15)-(24) + (11) as one discrete-time NonlinearIOSystem.
 
     The update calls :attr:`ClosedLoop.step_function <symadapt.controller.ClosedLoop.step_function>`.
-    States: the law's state (``law.n_estimate``: theta, b, D, eps, then ``extra[i]``), x
-    (N past outputs ``x[j]``), u. Inputs (the next step's signals): ystar, v, Delta, g.
+    States: the law's state (``law.n_estimate``: theta, b, D, eps, then ``extra_1``..), x
+    (N past outputs ``x[j]``), u. Inputs (the next step's signals): ystar_next, v, Delta, g.
     Outputs: y (= x[0]), u, then the law's state.
 
     Parameters
@@ -96,9 +96,10 @@ def to_nlsys(plant: Plant, law: EstimatorLaw, *,
 
 
 def closed_loop_inputs(scenario: Scenario) -> np.ndarray:
-    """The (4, T+1) input array for :func:`to_nlsys`: column k holds ystar, v, Delta, g at k+1.
+    """The (4, T+1) input array for :func:`to_nlsys`: column k holds the signals of step k+1.
 
-    The last column (k = T) repeats the signals at T; it is not used.
+    Those are y*_{k+2} (:attr:`Scenario.ystar_next` at k+1, the target of u_{k+1}), v_{k+1},
+    Delta_{k+1} and g_{k+1}. The last column (k = T) repeats the signals at T; it is not used.
 
     Parameters
     ----------
@@ -108,9 +109,9 @@ def closed_loop_inputs(scenario: Scenario) -> np.ndarray:
     Returns
     -------
     numpy.ndarray
-        Rows ystar, v, Delta, g.
+        Rows ystar_next, v, Delta, g.
     """
-    U = np.stack([scenario.ystar, scenario.v, scenario.Delta, scenario.g])
+    U = np.stack([scenario.ystar_next, scenario.v, scenario.Delta, scenario.g])
     return np.concatenate([U[:, 1:], U[:, -1:]], axis=1)
 
 
@@ -126,7 +127,7 @@ def closed_loop_initial_state(plant: Plant, law: EstimatorLaw, initial, *, scena
     initial : array_like
         The initial estimate (as for :func:`symadapt.simulate`).
     scenario : Scenario
-        The signals (y*_0 enters u_0).
+        The signals (y*_1 enters u_0).
     x0 : array_like, optional
         Initial past outputs [y_0, ..., y_{1-N}] (default zeros).
 
@@ -144,7 +145,7 @@ def closed_loop_initial_state(plant: Plant, law: EstimatorLaw, initial, *, scena
     cl = closed_loop(plant, law)
     p0 = law.check_initial(initial)
     x = val.past_outputs("x0", x0, plant.N)
-    u0 = float(cl.controller.init_function(estimate=p0, x=x, ystar=scenario.ystar[0])["u"])
+    u0 = float(cl.controller.init_function(estimate=p0, x=x, ystar_next=scenario.ystar_next[0])["u"])
     return np.concatenate([p0, x, [u0]])
 
 
@@ -228,7 +229,7 @@ def plant_nlsys(plant: Plant, *, name: str = "plant") -> control.NonlinearIOSyst
 
 
 def controller_function(plant: Plant, law: EstimatorLaw) -> cs.Function:
-    """adaptive_controller(state, y, ystar, g) -> (state_next, u): the controller step
+    """adaptive_controller(state, y, ystar_next, g) -> (state_next, u): the controller step
     (:attr:`symadapt.controller.Controller.step_function`) with state [estimate_{k-1},
     x_{k-1}, u_{k-1}, started]; while ``started`` is 0 (k = 0) the estimate is kept and u_k
     comes from :attr:`~symadapt.controller.Controller.init_function` (no update at k = 0).
@@ -245,7 +246,7 @@ def controller_function(plant: Plant, law: EstimatorLaw) -> cs.Function:
     Returns
     -------
     casadi.Function
-        The Function, inputs ``state`` (n_estimate + N + 2), ``y``, ``ystar``, ``g``.
+        The Function, inputs ``state`` (n_estimate + N + 2), ``y``, ``ystar_next`` (y*_{k+1}), ``g``.
 
     Raises
     ------
@@ -256,20 +257,20 @@ def controller_function(plant: Plant, law: EstimatorLaw) -> cs.Function:
     ctrl = closed_loop(plant, law).controller
     ne, N = ctrl.n_estimate, ctrl.N
     s = cs.SX.sym("state", ne + N + 2)
-    y, ystar, g = cs.SX.sym("y"), cs.SX.sym("ystar"), cs.SX.sym("g")
+    y, ystar_next, g = cs.SX.sym("y"), cs.SX.sym("ystar_next"), cs.SX.sym("g")
     est, x_prev, u_prev, started = s[:ne], s[ne:ne + N], s[ne + N], s[ne + N + 1]
-    step = ctrl.step_function(estimate=est, x=x_prev, u=u_prev, y=y, g=g, ystar=ystar)
+    step = ctrl.step_function(estimate=est, x=x_prev, u=u_prev, y=y, g=g, ystar_next=ystar_next)
     x_k = step["x_next"]
-    u_start = ctrl.init_function(estimate=est, x=x_k, ystar=ystar)["u"]
+    u_start = ctrl.init_function(estimate=est, x=x_k, ystar_next=ystar_next)["u"]
     on = started > 0.5
     est_k = cs.if_else(on, step["estimate_next"], est)  # no update at k = 0
     u_k = cs.if_else(on, step["u_next"], u_start)  # (11)
-    return cs.Function("adaptive_controller", [s, y, ystar, g], [cs.vertcat(est_k, x_k, u_k, 1), u_k],
-                       ["state", "y", "ystar", "g"], ["state_next", "u"])
+    return cs.Function("adaptive_controller", [s, y, ystar_next, g], [cs.vertcat(est_k, x_k, u_k, 1), u_k],
+                       ["state", "y", "ystar_next", "g"], ["state_next", "u"])
 
 
 def controller_nlsys(plant: Plant, law: EstimatorLaw, *, name: str = "controller") -> control.NonlinearIOSystem:
-    """The adaptive controller alone: inputs y, ystar, g; outputs u and the estimate.
+    """The adaptive controller alone: inputs y, ystar_next (y*_{k+1}), g; outputs u and the estimate.
 
     Wraps :func:`controller_function`: the state is [estimate_{k-1}, x_{k-1}, u_{k-1},
     started] (``prev_...`` and ``started``); the outputs at k, u_k and estimate_k, depend
@@ -299,7 +300,7 @@ def controller_nlsys(plant: Plant, law: EstimatorLaw, *, name: str = "controller
     ne, N = law.n_estimate, plant.N
 
     def step(xs, us):
-        return np.array(F(state=xs, y=us[0], ystar=us[1], g=us[2])["state_next"]).ravel()
+        return np.array(F(state=xs, y=us[0], ystar_next=us[1], g=us[2])["state_next"]).ravel()
 
     def output(t, xs, us, params):
         nxt = step(xs, us)
@@ -307,7 +308,7 @@ def controller_nlsys(plant: Plant, law: EstimatorLaw, *, name: str = "controller
 
     states = ([f"prev_{n}" for n in _estimate_names(law)] + [f"prev_x[{j}]" for j in range(N)]
               + ["prev_u", "started"])
-    return control.nlsys(lambda t, xs, us, params: step(xs, us), output, inputs=["y", "ystar", "g"],
+    return control.nlsys(lambda t, xs, us, params: step(xs, us), output, inputs=["y", "ystar_next", "g"],
                          outputs=["u"] + _estimate_names(law), states=states, dt=1, name=name)
 
 
@@ -346,7 +347,7 @@ def controller_initial_state(plant: Plant, law: EstimatorLaw, initial, *, x0=Non
 
 def interconnected(plant: Plant, law: EstimatorLaw) -> control.InterconnectedSystem:
     """plant_nlsys and controller_nlsys connected (y -> controller, u -> plant). Inputs
-    :data:`INPUTS` (the order of :func:`to_nlsys`): ystar (at k), v, Delta (at k+1), g (at k).
+    :data:`INPUTS` (the order of :func:`to_nlsys`): ystar_next (y*_{k+1}), v, Delta (at k+1), g (at k).
     Outputs y, u, estimate.
 
     Parameters
@@ -373,16 +374,16 @@ def interconnected(plant: Plant, law: EstimatorLaw) -> control.InterconnectedSys
     est = _estimate_names(law)
     return control.interconnect(
         [P, C], connections=[["controller.y", "plant.y"], ["plant.u", "controller.u"]],
-        inplist=["controller.ystar", "plant.v", "plant.Delta", "controller.g"],
+        inplist=["controller.ystar_next", "plant.v", "plant.Delta", "controller.g"],
         inputs=list(INPUTS),
         outlist=["plant.y", "controller.u"] + [f"controller.{n}" for n in est],
         outputs=["y", "u"] + est, dt=1, name="symadapt_interconnected")
 
 
 def interconnected_inputs(scenario: Scenario) -> np.ndarray:
-    """The (4, T+1) input array for :func:`interconnected`: ystar_k, v_{k+1}, Delta_{k+1}, g_k.
+    """The (4, T+1) input array for :func:`interconnected`: y*_{k+1}, v_{k+1}, Delta_{k+1}, g_k.
 
-    In the last column v and Delta repeat their values at T (unused).
+    In the last column ystar_next, v and Delta repeat their values at T (unused).
 
     Parameters
     ----------
@@ -395,7 +396,7 @@ def interconnected_inputs(scenario: Scenario) -> np.ndarray:
         Rows ystar, v, Delta, g (:data:`INPUTS`).
     """
     nxt = lambda a: np.concatenate([a[1:], a[-1:]])  # noqa: E731
-    return np.stack([scenario.ystar, nxt(scenario.v), nxt(scenario.Delta), scenario.g])
+    return np.stack([scenario.ystar_next, nxt(scenario.v), nxt(scenario.Delta), scenario.g])
 
 
 def inputs(system, scenario: Scenario) -> np.ndarray:

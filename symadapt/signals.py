@@ -1,7 +1,9 @@
 """Exogenous signals: PRBS from a maximal-length LFSR, delta_t, g_t, set-points, Scenario.
 
 All signal arrays have length T + 1 and are indexed by t = 0..T (docs/conventions.md);
-the entries at t = 0 of v, Delta and g are unused by the closed loop.
+the entries at t = 0 of v, Delta and g are unused by the closed loop. y*_t is the target of
+y_t: the control u_{t-1} steers y_t to it, so the step that computes u_t reads y*_{t+1}
+(:func:`next_targets`), and e_t = y*_t - y_t = -ebar_t for t >= 1, as in the paper.
 """
 
 from __future__ import annotations
@@ -297,6 +299,33 @@ def piecewise(length: int, pieces: Sequence[tuple[int, float]]) -> np.ndarray:
     return out
 
 
+def next_targets(ystar) -> np.ndarray:
+    """The target each step steers to: entry t is y*_{t+1}, the last one held (y*_T at t = T).
+
+    The control u_t of the step at time t steers y_{t+1} to y*_{t+1} (11), so the step reads
+    this array where the signals v, Delta, g are read at t. u_T steers the output after the
+    horizon, which no run records; it is computed with y*_T (the reference held).
+
+    Parameters
+    ----------
+    ystar : array_like
+        Set-points indexed by t = 0..T along the last axis (T >= 1).
+
+    Returns
+    -------
+    numpy.ndarray
+        A new float64 array of the same shape.
+
+    Examples
+    --------
+    >>> from symadapt.signals import next_targets
+    >>> next_targets([1.0, 1.0, 5.0, 5.0]).tolist()
+    [1.0, 5.0, 5.0, 5.0]
+    """
+    arr = np.asarray(ystar, dtype=float)
+    return np.concatenate([arr[..., 1:], arr[..., -1:]], axis=-1)
+
+
 @dataclass(frozen=True, eq=False)
 class Scenario:
     """The exogenous signals of one run, each of length T + 1 (indexed by t = 0..T).
@@ -308,7 +337,8 @@ class Scenario:
     Parameters
     ----------
     ystar : array_like
-        The set-point y*_t, length T + 1 >= 2.
+        The set-point y*_t, the target of y_t (the control u_{t-1} steers y_t to it),
+        length T + 1 >= 2; ``ystar[0]`` is only compared with y_0 (e_0).
     v : array_like
         The disturbance v_t (6), length T + 1.
     Delta : array_like
@@ -379,6 +409,11 @@ class Scenario:
         return self.ystar.shape[0] - 1
 
     @property
+    def ystar_next(self) -> np.ndarray:
+        """y*_{t+1} at index t (the target u_t steers to; y*_T held at t = T): :func:`next_targets`."""
+        return next_targets(self.ystar)
+
+    @property
     def bounds_known(self) -> bool:
         """True when both ``eps_bound`` and ``D_bound`` are given (then V_t (26) is known)."""
         return self.eps_bound is not None and self.D_bound is not None
@@ -415,7 +450,7 @@ class ScenarioBatch:
     Parameters
     ----------
     ystar : array_like
-        (S, T + 1) set-points, S >= 1, T >= 1.
+        (S, T + 1) set-points (y*_t the target of y_t), S >= 1, T >= 1.
     v, Delta, g : array_like
         (S, T + 1) disturbance, unmodeled term and its known bound (g >= 0), as in
         :class:`Scenario`.
@@ -513,6 +548,11 @@ class ScenarioBatch:
     def T(self) -> int:
         """The horizon T (the arrays have T + 1 columns)."""
         return self.ystar.shape[1] - 1
+
+    @property
+    def ystar_next(self) -> np.ndarray:
+        """(S, T + 1): y*_{t+1} in column t, y*_T held in column T (:func:`next_targets`)."""
+        return next_targets(self.ystar)
 
     @property
     def bounds_known(self) -> bool:

@@ -6,7 +6,8 @@ same Functions generated to C, rewritten to run over SIMD lanes and compiled for
 (:mod:`symadapt._compiled`; without a C compiler, through CasADi's ``mapaccum``/``map``).
 All of them agree bit for bit. ``simulate_batch`` records full trajectories, a subset of
 them, or per-run metrics streamed inside the loop (:mod:`symadapt.metrics`). Time runs
-t = 0..T with no update at t = 0 (docs/conventions.md).
+t = 0..T with no update at t = 0; the step at t steers y_{t+1} to y*_{t+1}, so e_t =
+y*_t - y_t = -ebar_t for t >= 1 (docs/conventions.md).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import numpy as np
 from . import _compiled
 from . import _validate as val
 from ._progress import Progress
-from .controller import START_OUTPUTS, STEP_OUTPUTS, ClosedLoop, closed_loop
+from .controller import START_OUTPUTS, STEP_OUTPUTS, ActuatorLimits, ClosedLoop, closed_loop
 from .errors import CompilerUnavailable, CompilerWarning, ParameterTypeError, ShapeError, ValidationError
 from .growth import warn_if_not_c1
 from .law.protocol import EstimatorLaw
@@ -33,12 +34,14 @@ _DIAG = ("gamma", "ebar", "f0", "D0", "active")
 _DIAG0 = ("gamma", "f0", "D0", "active")  # ebar_0 does not exist (no chi_{-1}): NaN
 
 
-def simulate(plant: Plant, law: EstimatorLaw, scenario: Scenario, initial, *, x0=None) -> SimulationResult:
+def simulate(plant: Plant, law: EstimatorLaw, scenario: Scenario, initial, *, x0=None, u_limits=None,
+             du_max=None) -> SimulationResult:
     """Simulate one closed-loop run: plant (3), the law (the paper's: (15)-(24)), control (11).
 
     Evaluates :attr:`ClosedLoop.init_function` at t = 0 (no update, u_0 from (11)) and
-    :attr:`ClosedLoop.step_function` for t = 1..T with CasADi's own evaluator
-    (docs/conventions.md).
+    :attr:`ClosedLoop.step_function` for t = 1..T with CasADi's own evaluator; the step at
+    t reads v_t, Delta_t, g_t and the target y*_{t+1} of the control u_t
+    (:attr:`Scenario.ystar_next`, docs/conventions.md).
 
     Parameters
     ----------
@@ -49,12 +52,17 @@ def simulate(plant: Plant, law: EstimatorLaw, scenario: Scenario, initial, *, x0
         :class:`~symadapt.law.AdaptiveLaw`, any baseline of :mod:`symadapt.baselines` or a
         user's own EstimatorLaw runs the same way.
     scenario : Scenario
-        ystar, v, Delta, g of length T + 1.
+        ystar, v, Delta, g of length T + 1 (y*_t the target of y_t).
     initial : array_like
         The initial estimate [theta, b, D, eps] (b != 0, D >= 0, eps >= 0), or the law's
         full state of length ``law.n_estimate``.
     x0 : array_like, optional
         Initial past outputs [y_0, ..., y_{1-N}] (default zeros).
+    u_limits : tuple of two floats or ActuatorLimits, optional
+        Actuator range (lo, hi): u_t is the limited value of (11), and the law's regressor
+        holds that applied u (:class:`~symadapt.ActuatorLimits`).
+    du_max : float, optional
+        Actuator rate limit, |u_t - u_{t-1}| <= du_max.
 
     Returns
     -------
@@ -73,7 +81,8 @@ def simulate(plant: Plant, law: EstimatorLaw, scenario: Scenario, initial, *, x0
     NonFiniteError
         ``initial`` or ``x0`` holds NaN or infinity.
     ValidationError
-        ``initial`` with b_0 = 0, D_0 < 0 or eps_0 < 0 (or extra state the law refuses).
+        ``initial`` with b_0 = 0, D_0 < 0 or eps_0 < 0 (or extra state the law refuses);
+        limits with lo >= hi or du_max <= 0.
 
     Warns
     -----
@@ -87,8 +96,13 @@ def simulate(plant: Plant, law: EstimatorLaw, scenario: Scenario, initial, *, x0
     >>> r = sa.simulate(ex.plant, ex.law, ex.scenario, ex.initial)
     >>> r.status, r.estimate.shape, r.V_increases()
     ('completed 100 steps', (101, 4), 0)
+    >>> bool(abs(r.e[1:] + r.ebar[1:]).max() < 1e-12)     # e_t = -ebar_t (8), (11), (16)
+    True
+    >>> sat = sa.simulate(ex.plant, ex.law, ex.scenario, ex.initial, u_limits=(-1.0, 1.0))
+    >>> float(abs(sat.u).max())
+    1.0
     """
-    cl = closed_loop(plant, law)
+    cl = closed_loop(plant, law, ActuatorLimits.of(u_limits, du_max))
     warn_if_not_c1(plant.basis)  # (C2): the paper's stability result does not cover this loop
     if not isinstance(scenario, Scenario):
         raise ParameterTypeError("scenario", "a symadapt.Scenario (argument order: plant, law, scenario, initial)",
@@ -98,7 +112,8 @@ def simulate(plant: Plant, law: EstimatorLaw, scenario: Scenario, initial, *, x0
     T = scenario.T
     est = np.full((T + 1, law.n_estimate), np.nan)
     traj = {k: np.full(T + 1, np.nan) for k in TRAJECTORY}
-    ys, vs, ds, gs = (getattr(scenario, k) for k in _SIGNALS)
+    ys = scenario.ystar_next  # y*_{t+1}: what u_t steers to
+    vs, ds, gs = scenario.v, scenario.Delta, scenario.g
     start = dict(zip(START_OUTPUTS, cl.init_function(p, x, ys[0], gs[0])))
     u = float(start["u"])
     stop = None if np.isfinite(u) and not float(start["singular"]) else 0
@@ -161,7 +176,7 @@ def simulate_batch(plant: Plant, law: EstimatorLaw, scenarios: Scenario | Scenar
                    initials, *, x0=None, backend: Backend = Backend.AUTO, threads: int | None = None,
                    chunk_size: int | None = None, progress: bool = False, record="full", tail: float | None = None,
                    V_rtol: float | None = None, V_atol: float | None = None, samples=None,
-                   out=None) -> BatchResult | BatchMetrics:
+                   out=None, u_limits=None, du_max=None) -> BatchResult | BatchMetrics:
     """Simulate many closed-loop runs: one per scenario and/or initial estimate.
 
     The number of runs B is the common count of scenarios, rows of ``initials`` and rows
@@ -211,6 +226,8 @@ def simulate_batch(plant: Plant, law: EstimatorLaw, scenarios: Scenario | Scenar
         A result of an earlier call with the same ``record``, B, T and law: its arrays are
         overwritten and shared by the returned result (no new memory for callers that run
         many batches).
+    u_limits, du_max : optional
+        Actuator limits, as in :func:`simulate`.
 
     Returns
     -------
@@ -253,7 +270,7 @@ def simulate_batch(plant: Plant, law: EstimatorLaw, scenarios: Scenario | Scenar
     >>> bool(m.max_abs_u[2] == abs(one.u).max())
     True
     """
-    cl = closed_loop(plant, law)
+    cl = closed_loop(plant, law, ActuatorLimits.of(u_limits, du_max))
     warn_if_not_c1(plant.basis)  # (C2): the paper's stability result does not cover this loop
     backend = val.enum_member("backend", backend, Backend)
     scenarios, init, x0, B = _broadcast(plant, law, scenarios, initials, x0)
@@ -266,8 +283,8 @@ def simulate_batch(plant: Plant, law: EstimatorLaw, scenarios: Scenario | Scenar
         x0=np.ascontiguousarray(x0), true_vectors=_true_vectors(plant, scenarios.eps_bound, scenarios.D_bound))
     scenario_index = np.arange(B) % S if S > 1 else np.zeros(B, dtype=int)
     if names == "metrics":
-        return simulate_metrics(plant, law, inputs, request, backend=backend, threads=threads,
-                                chunk_size=chunk_size, progress=progress, out=out, scenario_index=scenario_index)
+        return _metrics(cl, inputs, request, backend=backend, threads=threads, chunk_size=chunk_size,
+                        progress=progress, out=out, scenario_index=scenario_index)
     bar = Progress(B, label="simulate_batch", unit="runs", per_item=T) if progress else None
     lib = _library(cl, backend)
     full = names is None
@@ -295,7 +312,8 @@ def simulate_batch(plant: Plant, law: EstimatorLaw, scenarios: Scenario | Scenar
 def simulate_metrics(plant: Plant, law: EstimatorLaw, inputs: _compiled.BatchInputs,
                      request: _compiled.MetricsRequest, *, backend: Backend = Backend.AUTO,
                      threads: int | None = None, chunk_size: int | None = None, progress: bool = False,
-                     out: BatchMetrics | None = None, scenario_index: np.ndarray | None = None) -> BatchMetrics:
+                     out: BatchMetrics | None = None, scenario_index: np.ndarray | None = None,
+                     limits: ActuatorLimits | None = None) -> BatchMetrics:
     """The per-run metrics of a batch given as driver inputs (``simulate_batch(record="metrics")``).
 
     For callers that build the signals themselves (the campaigns): the arrays of
@@ -316,6 +334,8 @@ def simulate_metrics(plant: Plant, law: EstimatorLaw, inputs: _compiled.BatchInp
         As for :func:`simulate_batch`.
     scenario_index : numpy.ndarray, optional
         (B,) the scenario of each run (default zeros).
+    limits : ActuatorLimits, optional
+        The controller's actuator limits.
 
     Returns
     -------
@@ -329,8 +349,17 @@ def simulate_metrics(plant: Plant, law: EstimatorLaw, inputs: _compiled.BatchInp
     ParameterTypeError, ShapeError
         An input or ``out`` array of the wrong type, shape or layout.
     """
-    cl = closed_loop(plant, law)
+    cl = closed_loop(plant, law, limits)
     warn_if_not_c1(plant.basis)  # (C2): the paper's stability result does not cover this loop
+    threads, chunk_size = _threads_chunks(threads, chunk_size)
+    return _metrics(cl, inputs, request, backend=val.enum_member("backend", backend, Backend), threads=threads,
+                    chunk_size=chunk_size, progress=progress, out=out, scenario_index=scenario_index)
+
+
+def _metrics(cl: ClosedLoop, inputs: _compiled.BatchInputs, request: _compiled.MetricsRequest, *, backend: Backend,
+             threads, chunk_size, progress, out, scenario_index) -> BatchMetrics:
+    """:func:`simulate_metrics` on a loop already built and checked."""
+    plant, law = cl.plant, cl.law
     B, T, NE = inputs.B, inputs.T, cl.n_estimate
     bounds = inputs.true_vectors is not None
     arrays = _metric_outputs(out, B, NE, bounds, len(request.sample_times))

@@ -132,7 +132,7 @@ def _random_inputs(rng, n, d, N):
     est[: n // 10, d] = 0.0  # b_{t-1} = 0: the guard's branch
     x = rng.normal(size=(n, N)) * 2
     u = rng.normal(size=n)
-    sig = dict(ystar=rng.normal(size=n), v=rng.normal(size=n) * 0.5, Delta=rng.normal(size=n) * 0.5,
+    sig = dict(ystar_next=rng.normal(size=n), v=rng.normal(size=n) * 0.5, Delta=rng.normal(size=n) * 0.5,
                g=rng.uniform(0, 3, n) * (rng.random(n) < 0.8))
     return est, x, u, sig
 
@@ -151,7 +151,7 @@ def test_closed_loop_step_is_the_controller_step_after_the_plant(basis, theta):
     # a fixed gain puts b_t on zero for these y: b_t = b + gamma f0/||w||^2 u sign(ebar)
     loop = F.map(n)(estimate=est.T, x=x.T, u=u[None, :], **{k: v[None, :] for k, v in sig.items()})
     ctrl = G.map(n)(estimate=est.T, x=x.T, u=u[None, :], y=loop["y"], g=sig["g"][None, :],
-                    ystar=sig["ystar"][None, :])
+                    ystar_next=sig["ystar_next"][None, :])
     for k in set(STEP_OUTPUTS) & set(CONTROLLER_OUTPUTS):
         np.testing.assert_array_equal(np.array(loop[k]), np.array(ctrl[k]), err_msg=k)
     assert 0 < float(np.mean(np.array(ctrl["active"]))) < 1

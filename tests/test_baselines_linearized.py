@@ -88,9 +88,9 @@ def test_fixed_gain_runs_single_and_batch_identically():
     np.testing.assert_allclose(one.y, batch.y[0], rtol=1e-12, atol=1e-12)  # project tolerance (test_simulate)
     np.testing.assert_allclose(one.estimate, batch.estimate[0], rtol=1e-12, atol=1e-12)
     np.testing.assert_array_equal(one.estimate[:, :2], np.tile([-0.5, 4.0], (121, 1)))  # the design model
-    # integrator state = running sum of y - y*
+    # integrator state = running sum of y_t - y*_{t+1}
     np.testing.assert_allclose(
-        one.estimate[:, -1], np.cumsum(np.r_[0.0, (one.y - one.ystar)[1:]]), rtol=1e-12, atol=1e-9
+        one.estimate[:, -1], np.cumsum(np.r_[0.0, (one.y - one.ystar_next)[1:]]), rtol=1e-12, atol=1e-9
     )
 
 

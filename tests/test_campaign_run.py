@@ -336,7 +336,8 @@ gamma = 0.7
             np.testing.assert_array_equal(res.runs[k][mine], res.runs[k][builtin], err_msg=k)
         assert not np.array_equal(res.runs["rms_e"][res.runs["cell"] % 3 == 1], res.runs["rms_e"][mine])
         assert "mine-0.5" in res.table()
-        with pytest.raises(ConfigError, match=r"laws\[0\]\.sigma: expected one of the keys gamma, kind, label"):
+        keys = "du_max, gamma, kind, label, u_limits"
+        with pytest.raises(ConfigError, match=rf"laws\[0\]\.sigma: expected one of the keys {keys}"):
             loads_config(text.replace('kind = "my-gradient"\n', 'kind = "my-gradient"\nsigma = 0.1\n', 1))
         with pytest.raises(ConfigTypeError, match=r"laws\[1\]\.gamma: expected a number"):
             loads_config(text.replace("gamma = 0.5", 'gamma = "fast"'))
@@ -346,3 +347,31 @@ gamma = 0.7
         del LAWS.kinds["my-gradient"]
     with pytest.raises(ConfigError, match=r"laws\[0\]\.kind: expected one of 'paper'"):
         loads_config(text)
+
+
+def test_a_law_with_actuator_limits_runs_as_simulate_with_them():
+    """[[laws]] u_limits / du_max: the cell's runs are simulate's runs with the same limits."""
+    cfg = loads_config(SMALL.replace('[[laws]]\nkind = "rls"\n[[laws]]\nkind = "deadbeat"\n',
+                                     '[[laws]]\nkind = "paper"\nlabel = "saturated"\nu_limits = [-0.4, 0.4]\n'
+                                     'du_max = 0.2\n'))
+    assert cfg.laws[1].limits == sa.ActuatorLimits(-0.4, 0.4, 0.2)
+    assert cfg.laws[1].opts == {"label": "saturated", "u_limits": [-0.4, 0.4], "du_max": 0.2}
+    out = C.run(cfg)
+    plant, spec = cfg.plants[0].build(), cfg.scenarios[0]
+    sc = C.build_scenario(spec, cfg.settings.steps, cfg.settings.seed, 0, 2)
+    res = sa.simulate(plant, sa.AdaptiveLaw(1), sc, np.array(spec.initial), u_limits=(-0.4, 0.4), du_max=0.2)
+    i = np.flatnonzero((out.runs["cell"] == 1) & (out.runs["run"] == 2))[0]
+    assert out.runs["max_abs_u"][i] == np.max(np.abs(res.u)) <= 0.4
+    assert out.runs["rms_e"][i] == np.sqrt(np.mean(res.e[1:] ** 2))
+    free = np.flatnonzero(out.runs["cell"] == 0)
+    assert np.max(out.runs["max_abs_u"][free]) > 0.4  # the unlimited law goes beyond
+
+
+@pytest.mark.parametrize("extra, key", [("u_limits = [0.4, -0.4]", "laws[2].u_limits"),
+                                        ("u_limits = [0.4]", "laws[2].u_limits"),
+                                        ("du_max = -1.0", "laws[2].du_max"),
+                                        ('du_max = "fast"', "laws[2].du_max")])
+def test_bad_actuator_limits_name_the_key(extra, key):
+    with pytest.raises((C.ConfigError, C.ConfigTypeError)) as exc:
+        loads_config(SMALL + extra + "\n")
+    assert exc.value.parameter == key

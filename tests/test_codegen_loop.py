@@ -46,7 +46,7 @@ static {p}_real plant_y(const {p}_real *x, {p}_real u, {p}_real v, {p}_real delt
 }}
 
 /* the closed loop of docs/conventions.md for t = 1..T; returns the first failing step or 0 */
-long harness_loop(long T, const {p}_real *est0, const {p}_real *ystar, const {p}_real *v,
+long harness_loop(long T, const {p}_real *est0, const {p}_real *ystar_next, const {p}_real *v,
                   const {p}_real *delta, const {p}_real *g, {p}_real *est, {p}_real *y, {p}_real *u,
                   int *active)
 {{
@@ -63,14 +63,14 @@ long harness_loop(long T, const {p}_real *est0, const {p}_real *ystar, const {p}
     for (i = 0; i < {P}_N; ++i) {{
         s.x[i] = 0;
     }}
-    if ({p}_control_init(&s, ystar[0]) != {P}_OK) {{
+    if ({p}_control_init(&s, ystar_next[0]) != {P}_OK) {{
         return -1;
     }}
     u[0] = s.u;
     y[0] = s.x[0];
     for (t = 1; t <= T; ++t) {{
         {p}_real yt = plant_y(s.x, s.u, v[t], delta[t]);
-        if ({p}_step(&s, yt, g[t], ystar[t], &s, &dg) != {P}_OK) {{
+        if ({p}_step(&s, yt, g[t], ystar_next[t], &s, &dg) != {P}_OK) {{
             return t;
         }}
         for (i = 0; i < {P}_D; ++i) {{
@@ -103,7 +103,7 @@ def _c_loop(tmp, precision, plant, law, scenario, initial):
     lib = ctypes.CDLL(str(compile_c([code.source, src], tmp / "libloop.so", include=code.out_dir)))
     dt = np.float32 if precision is cg.Precision.FLOAT else np.float64
     T = scenario.T
-    sig = [np.ascontiguousarray(getattr(scenario, k), dtype=dt) for k in ("ystar", "v", "Delta", "g")]
+    sig = [np.ascontiguousarray(getattr(scenario, k), dtype=dt) for k in ("ystar_next", "v", "Delta", "g")]
     est = np.zeros((T + 1, law.n_estimate), dtype=dt)
     est[0] = initial
     y = np.zeros(T + 1, dtype=dt)

@@ -86,7 +86,7 @@ def test_guard_acting_at_nonzero_b_is_refuted(mutant):
     b = est[1]
     assert b != 0.0  # the guard acted at a nonzero b_t
     if singular[0] == 0.0:
-        assert abs(u[0] * b - (cex["ystar"][0] - est[0] * x[0])) > 1e-6
+        assert abs(u[0] * b - (cex["ystar_next"][0] - est[0] * x[0])) > 1e-6
     else:
         assert isinstance(law, EarlyFlag)
 

@@ -35,6 +35,7 @@ typedef struct {
   casadi_real max_u[SA_W] SA_ALIGN; casadi_real max_y[SA_W] SA_ALIGN; casadi_real max_p[SA_W] SA_ALIGN;
   casadi_real max_n[SA_W] SA_ALIGN; casadi_real tr_true[SA_W] SA_ALIGN; casadi_real dv_max[SA_W] SA_ALIGN;
   casadi_real v_prev[SA_W] SA_ALIGN;
+  casadi_real target[SA_W] SA_ALIGN; /* y*_t, the target of the y_t being accumulated (e_t = y*_t - y_t) */
   sa_int n_act[SA_W] SA_ALIGN; sa_int v_inc[SA_W] SA_ALIGN; sa_int den_ok[SA_W] SA_ALIGN;
   /* numpy's pairwise sum of e_t^2, t = 1..T: 8 partial sums, the leaf sum, the stack of leaves */
   casadi_real pw_r[8 * SA_W] SA_ALIGN; casadi_real pw_res[SA_W] SA_ALIGN;
@@ -52,7 +53,7 @@ typedef struct {
 typedef struct {
   sa_state st[SA_TT + 1]; /* st[k]: the state at time t0 - 1 + k of the current tile */
   sa_diag dg[SA_TT];      /* dg[tt]: the step outputs at time t0 + tt */
-  sa_signals sig[SA_TT];  /* sig[tt]: the signals at time t0 + tt */
+  sa_signals sig[SA_TT];  /* sig[tt]: the signals of the step at time t0 + tt (y*_{t+1}, v_t, Delta_t, g_t) */
   sa_acc m;
   casadi_real tv[SA_NV * SA_W] SA_ALIGN; /* metrics: the true [theta, b, D, eps] per lane */
   casadi_real sq[SA_W] SA_ALIGN;
@@ -83,33 +84,39 @@ static const casadi_real* sa_row(const sa_int* ip, void* const* pp, int k, sa_in
   return (const casadi_real*)pp[sa_p_slot[k]] + (off ? off[r] : r * ip[sa_rs_slot[k]]);
 }
 
-/* the signals of times t0..t0+tn-1 into the tile: a broadcast (rs = 0), rows of a
- * time-major array (rs = 1, consecutive runs), or each lane's row read along time */
+/* the signals of the steps at times t0..t0+tn-1 into the tile: a broadcast (rs = 0), rows of
+ * a time-major array (rs = 1, consecutive runs), or each lane's row read along time. Signal 0
+ * is the set-point read one time ahead: the step at t steers y_{t+1} to y*_{t+1} (at t = T,
+ * y*_T: the reference held), so its tile entry tt holds y*_{min(t0+tt+1, T)}. */
 static void sa_load_tile(const sa_int* ip, void* const* pp, sa_work* w, sa_int t0, sa_int tn, sa_int nl,
                          sa_int tile_len) {
   casadi_real* SA_RESTRICT tile = (casadi_real*)w->sig;
+  const sa_int T = ip[SA_I_T];
   int k;
   sa_int l, tt;
   for (k = 0; k < 4; ++k) {
     const sa_int rs = ip[sa_rs_slot[k]], ts = ip[sa_ts_slot[k]];
     const int windows = pp[sa_off_slot[k]] != 0;
-    const casadi_real* src = (const casadi_real*)pp[sa_p_slot[k]] + t0 * ts;
+    /* set-point: one time ahead for the first min(tn, T - t0) entries; the entry at t = T (if
+     * in this tile) reads y*_T again */
+    const sa_int ahead = k == 0, tn_read = (ahead && t0 + tn > T) ? T - t0 : tn;
+    const casadi_real* src = (const casadi_real*)pp[sa_p_slot[k]] + (t0 + ahead) * ts;
     if (rs == 0 && !windows) {
-      for (tt = 0; tt < tn; ++tt) {
+      for (tt = 0; tt < tn_read; ++tt) {
         const casadi_real v = src[tt * ts];
         casadi_real* SA_RESTRICT d = tile + (tt * 4 + k) * SA_W;
         for (l = 0; l < SA_W; ++l) d[l] = v;
       }
     } else if (rs == 1 && !windows && nl == SA_W) {
-      for (tt = 0; tt < tn; ++tt) {
+      for (tt = 0; tt < tn_read; ++tt) {
         const casadi_real* SA_RESTRICT row = src + tt * ts + w->run[0];
         casadi_real* SA_RESTRICT d = tile + (tt * 4 + k) * SA_W;
         for (l = 0; l < SA_W; ++l) d[l] = row[l];
       }
     } else {
       for (l = 0; l < SA_W; ++l) {
-        const casadi_real* SA_RESTRICT row = sa_row(ip, pp, k, w->run[l]) + t0 * ts;
-        for (tt = 0; tt < tn; ++tt) tile[(tt * 4 + k) * SA_W + l] = row[tt * ts];
+        const casadi_real* SA_RESTRICT row = sa_row(ip, pp, k, w->run[l]) + (t0 + ahead) * ts;
+        for (tt = 0; tt < tn_read; ++tt) tile[(tt * 4 + k) * SA_W + l] = row[tt * ts];
 #if defined(__GNUC__)
         /* many rows are read at once, more than the hardware prefetchers follow: ask for the next tile */
         if (ts == 1) {
@@ -119,12 +126,18 @@ static void sa_load_tile(const sa_int* ip, void* const* pp, sa_work* w, sa_int t
       }
     }
   }
+  if (t0 + tn > T) { /* the step at t = T: y*_T held */
+    const sa_int ts = ip[sa_ts_slot[0]];
+    for (l = 0; l < SA_W; ++l) tile[((T - t0) * 4) * SA_W + l] = sa_row(ip, pp, 0, w->run[l])[T * ts];
+  }
 }
 
-/* the t = 0 values of every lane: the initial state, u_0 from closed_loop_init (11) */
+/* the t = 0 values of every lane: the initial state, u_0 from closed_loop_init (11) steering
+ * y_1 to y*_1; the target y*_0 of y_0 for the metrics */
 static void sa_start(const sa_int* ip, void* const* pp, sa_work* w, sa_state* s, sa_diag* o) {
   const casadi_real* est0 = (const casadi_real*)pp[SA_P_EST0];
   const casadi_real* x0 = (const casadi_real*)pp[SA_P_X0];
+  const sa_int ahead = ip[SA_I_T] >= 1 ? ip[sa_ts_slot[0]] : 0;
   casadi_real out[6];
   sa_int l, k;
   for (l = 0; l < SA_W; ++l) {
@@ -133,7 +146,8 @@ static void sa_start(const sa_int* ip, void* const* pp, sa_work* w, sa_state* s,
     const casadi_real* xr = x0 + r * ip[SA_I_X0_RS];
     for (k = 0; k < SA_NE; ++k) s->estimate[k * SA_W + l] = e0[k];
     for (k = 0; k < SA_NX; ++k) s->x[k * SA_W + l] = xr[k];
-    sa_init_lane(e0, xr, sa_row(ip, pp, 0, r), sa_row(ip, pp, 3, r), out);
+    sa_init_lane(e0, xr, sa_row(ip, pp, 0, r) + ahead, sa_row(ip, pp, 3, r), out);
+    w->m.target[l] = sa_row(ip, pp, 0, r)[0];
     s->u[l] = out[0];
     o->gamma[l] = out[2]; o->f0[l] = out[3]; o->D0[l] = out[4]; o->active[l] = out[5];
     o->y[l] = xr[0];

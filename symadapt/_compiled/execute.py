@@ -13,6 +13,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+from ..signals import next_targets
 from .jobs import SIGNALS, BatchInputs, signal_rows
 
 #: per-step arrays of a trajectory besides the estimate (as :data:`symadapt.results.TRAJECTORY`)
@@ -171,7 +172,8 @@ def casadi_batch(cl, inputs: BatchInputs, chunk_size: int | None, bar) -> dict:
         P0 = init[rows] if init.shape[0] > 1 else np.repeat(init, n, axis=0)
         X0 = x0[rows] if x0.shape[0] > 1 else np.repeat(x0, n, axis=0)
         ys, vs, ds, gs = (np.ascontiguousarray(sig[k][r0:r1]) for k in SIGNALS)
-        start = cl.init_function.map(n)(estimate=P0.T, x=X0.T, ystar=ys[:, 0][None, :], g=gs[:, 0][None, :])
+        ys = next_targets(ys)  # the step at t (and the start) steers to y*_{t+1}
+        start = cl.init_function.map(n)(estimate=P0.T, x=X0.T, ystar_next=ys[:, 0][None, :], g=gs[:, 0][None, :])
         start = {k: np.array(v).reshape(n) for k, v in start.items()}
         # inputs of the mapped trajectory: per run, signals laid out as 1 x T rows side by side
         res = traj.map(n)(P0.T, X0.T, start["u"][None, :], *(a[:, 1:].reshape(1, n * T) for a in (ys, vs, ds, gs)))

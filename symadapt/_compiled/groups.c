@@ -78,7 +78,7 @@ int symadapt_eval_step(const casadi_real* const* in, casadi_real* const* out, sa
       const sa_int i = i0 + l < n ? i0 + l : n - 1;
       for (k = 0; k < SA_NE; ++k) s.estimate[k * SA_W + l] = in[0][i * SA_NE + k];
       for (k = 0; k < SA_NX; ++k) s.x[k * SA_W + l] = in[1][i * SA_NX + k];
-      s.u[l] = in[2][i]; sig.ystar[l] = in[3][i]; sig.v[l] = in[4][i]; sig.Delta[l] = in[5][i]; sig.g[l] = in[6][i];
+      s.u[l] = in[2][i]; sig.ystar_next[l] = in[3][i]; sig.v[l] = in[4][i]; sig.Delta[l] = in[5][i]; sig.g[l] = in[6][i];
     }
     sa_step_lanes(&s, &sig, &nx, &o);
     for (l = 0; l < SA_W && i0 + l < n; ++l) {

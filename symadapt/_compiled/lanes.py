@@ -48,7 +48,7 @@ import re
 
 #: the lane-array expression of each input / output of ``closed_loop_step`` (by name; the
 #: driver's structs ``sa_state`` s/n, ``sa_signals`` sig and ``sa_diag`` o)
-INPUT_ARRAYS = {"estimate": "s->estimate", "x": "s->x", "u": "s->u", "ystar": "sig->ystar", "v": "sig->v",
+INPUT_ARRAYS = {"estimate": "s->estimate", "x": "s->x", "u": "s->u", "ystar_next": "sig->ystar_next", "v": "sig->v",
                 "Delta": "sig->Delta", "g": "sig->g"}
 OUTPUT_ARRAYS = {"estimate_next": "n->estimate", "x_next": "n->x", "u_next": "n->u", "y": "o->y",
                  "gamma": "o->gamma", "ebar": "o->ebar", "f0": "o->f0", "D0": "o->D0", "active": "o->active",
@@ -323,7 +323,7 @@ def init_wrapper(name: str, inputs: list[str], outputs: list[str]) -> str:
     name : str
         The init Function's name.
     inputs, outputs : list of str
-        Its input and output names (a permutation of estimate, x, ystar, g and of u,
+        Its input and output names (a permutation of estimate, x, ystar_next, g and of u,
         singular, gamma, f0, D0, active).
 
     Returns
@@ -331,12 +331,13 @@ def init_wrapper(name: str, inputs: list[str], outputs: list[str]) -> str:
     str
         The C function (the work sizes ``SA_INIT_*`` are defined by the generator).
     """
-    args = {"estimate": "estimate", "x": "x", "ystar": "ystar", "g": "g"}
+    args = {"estimate": "estimate", "x": "x", "ystar_next": "ystar_next", "g": "g"}
     slot = {k: i for i, k in enumerate(("u", "singular", "gamma", "f0", "D0", "active"))}
     arg = " ".join(f"arg[{i}] = {args[k]};" for i, k in enumerate(inputs))
     res = " ".join(f"res[{i}] = out + {slot[k]};" for i, k in enumerate(outputs))
     return ("/* t = 0 of one run through CasADi's closed_loop_init: out = u, singular, gamma, f0, D0, active */\n"
-            "SA_HIDDEN void sa_init_lane(const casadi_real* estimate, const casadi_real* x, const casadi_real* ystar,\n"
+            "SA_HIDDEN void sa_init_lane(const casadi_real* estimate, const casadi_real* x,\n"
+            "                            const casadi_real* ystar_next,\n"
             "                            const casadi_real* g, casadi_real* out) {\n"
             "  const casadi_real* arg[SA_INIT_ARG + 1];\n"
             "  casadi_real* res[SA_INIT_RES + 1];\n"

@@ -59,7 +59,7 @@ static void sa_accumulate(const sa_int* ip, const double* dp, sa_work* w, const 
   sa_int l, k;
   for (l = 0; l < SA_W; ++l) {
     const sa_int a = w->alive[l];
-    const casadi_real e = sig->ystar[l] - o->y[l];
+    const casadi_real e = m->target[l] - o->y[l]; /* e_t = y*_t - y_t   (8) */
     const casadi_real ae = fabs(e);
     const casadi_real ab = fabs(s->estimate[SA_D * SA_W + l]);
     const casadi_real au = fabs(s->u[l]);
@@ -101,7 +101,7 @@ static void sa_accumulate(const sa_int* ip, const double* dp, sa_work* w, const 
     casadi_real* SA_RESTRICT tg = w->tail_g + tail_index * SA_W;
     for (l = 0; l < SA_W; ++l) {
       const sa_int a = w->alive[l];
-      const casadi_real ae = fabs(sig->ystar[l] - o->y[l]);
+      const casadi_real ae = fabs(m->target[l] - o->y[l]);
       m->tmax_e[l] = (a & (ae > m->tmax_e[l])) ? ae : m->tmax_e[l];
       te[l] = ae;
       tg[l] = sig->g[l];
@@ -110,12 +110,13 @@ static void sa_accumulate(const sa_int* ip, const double* dp, sa_work* w, const 
       for (l = 0; l < SA_W; ++l) {
         const sa_int a = w->alive[l];
         const casadi_real den = tv[(SA_D + 2) * SA_W + l] + tv[(SA_D + 1) * SA_W + l] * sig->g[l];
-        const casadi_real r = fabs(sig->ystar[l] - o->y[l]) / (den > 0 ? den : 1.0);
+        const casadi_real r = fabs(m->target[l] - o->y[l]) / (den > 0 ? den : 1.0);
         m->tr_true[l] = (a & (r > m->tr_true[l])) ? r : m->tr_true[l];
         m->den_ok[l] &= (a == 0) | (den > 0);
       }
     }
   }
+  for (l = 0; l < SA_W; ++l) m->target[l] = sig->ystar_next[l]; /* y*_{t+1}: the target of the next y */
 }
 
 /* metrics mode: write the samples of time t (y, u, estimate) of the lanes */

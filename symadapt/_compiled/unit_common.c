@@ -36,8 +36,8 @@ typedef long long sa_int;
 #define SA_CAT2(a, b) a##b
 #define SA_CAT(a, b) SA_CAT2(a, b)
 
-/* t = 0 of one run: out = u, singular, gamma, f0, D0, active (CasADi's closed_loop_init) */
-SA_HIDDEN void sa_init_lane(const casadi_real* estimate, const casadi_real* x, const casadi_real* ystar,
+/* t = 0 of one run: out = u, singular, gamma, f0, D0, active (CasADi's closed_loop_init; ystar_next = y*_1) */
+SA_HIDDEN void sa_init_lane(const casadi_real* estimate, const casadi_real* x, const casadi_real* ystar_next,
                             const casadi_real* g, casadi_real* out);
 
 #endif

@@ -16,10 +16,10 @@
 #define sa_diag SA_CAT(sa_diag_w, SA_W)
 #define sa_step_lanes SA_CAT(sa_step_lanes_w, SA_W)
 
-/* the lanes' state (s, n), signals at t (sig) and step outputs (o) */
+/* the lanes' state (s, n), signals of the step at t (sig: y*_{t+1}, v_t, Delta_t, g_t) and step outputs (o) */
 typedef struct { casadi_real estimate[SA_NE * SA_W] SA_ALIGN; casadi_real x[SA_NX * SA_W] SA_ALIGN;
                  casadi_real u[SA_W] SA_ALIGN; } sa_state;
-typedef struct { casadi_real ystar[SA_W] SA_ALIGN; casadi_real v[SA_W] SA_ALIGN; casadi_real Delta[SA_W] SA_ALIGN;
+typedef struct { casadi_real ystar_next[SA_W] SA_ALIGN; casadi_real v[SA_W] SA_ALIGN; casadi_real Delta[SA_W] SA_ALIGN;
                  casadi_real g[SA_W] SA_ALIGN; } sa_signals;
 typedef struct { casadi_real y[SA_W] SA_ALIGN; casadi_real gamma[SA_W] SA_ALIGN; casadi_real ebar[SA_W] SA_ALIGN;
                  casadi_real f0[SA_W] SA_ALIGN; casadi_real D0[SA_W] SA_ALIGN; casadi_real active[SA_W] SA_ALIGN;

@@ -279,22 +279,29 @@ class FixedGainController(EstimatorLaw):
         z = cs.SX(0)
         return dict(estimate_next=estimate, gamma=z, ebar=ebar, f0=z, D0=z, active=z, norm2=cs.SX(1))
 
-    def controller_expressions(self, estimate, chi, g, y, ystar):
-        """The integrator z_t = z_{t-1} + y_t - y*_t; theta, b report the design model
-        (constant); D, eps carried. Diagnostics as :meth:`expressions`."""
+    def controller_expressions(self, estimate, chi, g, y, ystar_next):
+        """The integrator z_t = z_{t-1} + y_t - y*_{t+1}; theta, b report the design model
+        (constant); D, eps carried. Diagnostics as :meth:`expressions`.
+
+        The integrator sums the distance of the output from the command at hand, the target
+        y*_{t+1} the control u_t steers to (as a sampled PI controller forms r_t - y_t); for
+        a constant set-point this is the tracking error (8) of the design's augmented
+        system z_{t+1} = z_t + y_{t+1} - y*."""
         ne = self.n_estimate
         out = self.expressions(estimate, chi, g, y)
-        z = estimate[ne - 1] + (y - ystar)  # z_t = z_{t-1} + y_t - y*_t
+        z = estimate[ne - 1] + (y - ystar_next)  # z_t = z_{t-1} + y_t - y*_{t+1}
         est_next = cs.vertcat(cs.DM(self.model.parameters), estimate[self.d + 1: ne - 1], z)
         return dict(out, estimate_next=est_next)
 
-    def control(self, estimate, phi_x, x, ystar):
-        """u = u_ff(y*) - K (x - y* 1) - K_z z, u_ff(y*) = (y* - f_nom(y* 1)) / b_nom (never singular).
+    def control(self, estimate, phi_x, x, ystar_next):
+        """u = u_ff(y*) - K (x - y* 1) - K_z z with y* = y*_{t+1}, u_ff(y*) = (y* - f_nom(y* 1)) / b_nom
+        (never singular).
 
         Replaces (11): reads x_t and the integrator z_t of the state (not its theta, b);
         ``singular`` is always 0.
         """
         N = self.model.N
+        ystar = ystar_next
         xs = cs.DM.ones(N) * ystar if N > 1 else ystar
         u_ff = (ystar - self.model.f_expression(xs)) / self.model.b
         z = estimate[self.n_estimate - 1]

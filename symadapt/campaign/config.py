@@ -47,6 +47,7 @@ from dataclasses import asdict, replace
 from importlib import resources
 from pathlib import Path
 
+from ..controller import ActuatorLimits
 from ..errors import ParameterTypeError, ValidationError
 from ..registry import BASES, LAWS
 from . import limits
@@ -309,7 +310,7 @@ def _scenarios(table, i, d_values) -> list[ScenarioSpec]:
     return out
 
 
-_LAW_KEYS = ("kind", "label")
+_LAW_KEYS = ("kind", "label", "u_limits", "du_max")
 
 
 def _law(entry, i) -> LawSpec:
@@ -323,7 +324,13 @@ def _law(entry, i) -> LawSpec:
     label = _get(entry, "label", where, str, kind.name)
     given = {k: val for k, val in entry.items() if k not in _LAW_KEYS}
     checked = _checked(lambda: kind.resolve(given, where=where))  # names, types, required options
-    return LawSpec(kind=kind, options=tuple(sorted((k, checked[k]) for k in given)), label=label)
+    u_limits = _get(entry, "u_limits", where, list, None)
+    du_max = _get(entry, "du_max", where, _NUM, None)
+    if u_limits is not None:
+        u_limits = tuple(u_limits)
+    _checked(lambda: ActuatorLimits.of(u_limits, du_max), where)  # (lo < hi, du_max > 0), named
+    return LawSpec(kind=kind, options=tuple(sorted((k, checked[k]) for k in given)), label=label,
+                   u_limits=u_limits, du_max=du_max)
 
 
 def check_law_options(spec: LawSpec, where: str, plants, scenarios) -> None:

@@ -129,7 +129,7 @@ def _built(task: Task):
             plant = task.plant.build()
             law = build_law(task.law, task.plant, task.scenario, built_plant=plant)
             try:
-                compiled(closed_loop(plant, law))
+                compiled(closed_loop(plant, law, task.law.limits))
             except CompilerUnavailable:
                 pass
             hit = (plant, law)
@@ -172,7 +172,7 @@ def run_task(task: Task) -> dict:
                              law.check_initial(np.array(sc.initial)), true, plant.N)
     request = MetricsRequest(tail=s.tail, V_rtol=V_REL, V_atol=V_ABS,
                              sample_times=tuple(int(t) for t in trace_times(s.steps, s.trace_points)))
-    metrics = simulate_metrics(plant, law, inputs, request, threads=1)
+    metrics = simulate_metrics(plant, law, inputs, request, threads=1, limits=task.law.limits)
     _, ystar = _deterministic_signals(sc, s.steps + 1)
     out = run_metrics(metrics, plant, threshold=s.divergence_threshold, ystar=ystar)
     out["cell"] = task.cell

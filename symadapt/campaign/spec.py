@@ -32,8 +32,8 @@ def _plant_spec(name, basis, theta, b, options):  # unpickling: the kind by name
     return PlantSpec(name=name, basis=BASES[basis], theta=theta, b=b, options=options)
 
 
-def _law_spec(kind, options, label):  # unpickling: the kind by name
-    return LawSpec(kind=LAWS[kind], options=options, label=label)
+def _law_spec(kind, options, label, u_limits=None, du_max=None):  # unpickling: the kind by name
+    return LawSpec(kind=LAWS[kind], options=options, label=label, u_limits=u_limits, du_max=du_max)
 
 
 @dataclass(frozen=True)
@@ -148,11 +148,17 @@ class LawSpec:
     label : str, optional
         The name of the law in tables and files (default: the kind's name); it tells two
         laws of one kind apart.
+    u_limits : tuple of two floats, optional
+        Actuator saturation (lo, hi) of the controller: u_t is the limited value of (11).
+    du_max : float, optional
+        Actuator rate limit |u_t - u_{t-1}| <= du_max.
     """
 
     kind: Kind
     options: tuple = ()
     label: str | None = None
+    u_limits: tuple | None = None
+    du_max: float | None = None
 
     def __post_init__(self):
         if self.label is None:
@@ -162,10 +168,21 @@ class LawSpec:
     def opts(self) -> dict:
         """The options as a dict, with ``label`` when it is not the kind's name."""
         extra = {"label": self.label} if self.label != self.kind.name else {}
+        if self.u_limits is not None:
+            extra["u_limits"] = list(self.u_limits)
+        if self.du_max is not None:
+            extra["du_max"] = self.du_max
         return {**dict(self.options), **extra}
 
+    @property
+    def limits(self):
+        """The controller's :class:`~symadapt.ActuatorLimits`, or None."""
+        from ..controller import ActuatorLimits
+
+        return ActuatorLimits.of(self.u_limits, self.du_max)
+
     def __reduce__(self):
-        return _law_spec, (self.kind.name, self.options, self.label)
+        return _law_spec, (self.kind.name, self.options, self.label, self.u_limits, self.du_max)
 
 
 @dataclass(frozen=True)

@@ -37,7 +37,7 @@ class Range:
 
 
 #: The analysed inputs (the state fields, the step's arguments; x and u are the controller's
-#: past outputs and last control, ystar its reference; chi the update law's regressor).
+#: past outputs and last control, ystar_next its reference; chi the update law's regressor).
 DOMAIN: dict[str, Range] = {
     "theta": Range(-1e3, 1e3),
     "b": Range(1e-3, 1e3, both_signs=True),
@@ -48,7 +48,7 @@ DOMAIN: dict[str, Range] = {
     "y": Range(-1e6, 1e6),
     "x": Range(-1e6, 1e6),
     "u": Range(-1e6, 1e6),
-    "ystar": Range(-1e6, 1e6),
+    "ystar_next": Range(-1e6, 1e6),
 }
 
 #: The float controller's outputs x, y: EVA bounds a basis term such as x^3 / (1 + x^2) by
@@ -90,7 +90,7 @@ RESULT_OTHER = "For a law other than the paper's, the result depends on the law:
 def inputs(what: What) -> tuple[str, ...]:
     """The names of :data:`DOMAIN` a build of ``what`` reads."""
     common = ("theta", "b", "D", "eps", "g", "y")
-    return common + (("x", "u", "ystar") if what is What.CONTROLLER else ("chi",))
+    return common + (("x", "u", "ystar_next") if what is What.CONTROLLER else ("chi",))
 
 
 def domain_lines(what: What, precision: Precision) -> list[str]:
@@ -151,5 +151,5 @@ def harness_body(prefix: str, what: What, precision: Precision, n_extra: int, ex
     else:
         lines += [f"for (i = 0; i < {P}_NCHI; ++i) {{", f"    chi[i] = {_draw('chi', precision, dom)};", "}"]
     lines += [f"{name} = {_draw(name, precision, dom)};" for name in ("g", "y") + (
-        ("ystar",) if what is What.CONTROLLER else ())]
+        ("ystar_next",) if what is What.CONTROLLER else ())]
     return "".join(f"    {line}\n" for line in lines)

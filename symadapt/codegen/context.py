@@ -79,7 +79,7 @@ def work_declarations(prefix: str, kernel: Kernel) -> str:
 
 # the wrapper's C variable of each input / output of the kernels, by the Function's names
 # (:data:`symadapt.law.protocol.INPUTS`, :data:`symadapt.controller.CONTROLLER_INPUTS`, ...)
-_ARGS = {"estimate": "est", "chi": "c", "x": "x", "u": "&uv", "y": "&yv", "g": "&gv", "ystar": "&ys"}
+_ARGS = {"estimate": "est", "chi": "c", "x": "x", "u": "&uv", "y": "&yv", "g": "&gv", "ystar_next": "&ys"}
 _RESULTS = {"estimate_next": "est_next", "x_next": "x_next", "u_next": "&u_next", "u": "&u", "singular": "&singular"}
 
 
@@ -218,7 +218,9 @@ def context(code, kernel_c: str, kernels: list[Kernel], casadi_version: str) -> 
     plant, plant_text = _example_plant(code.basis)
     ctx = dict(
         prefix=p, PREFIX=P, precision=precision.value, real_type=precision.c_type,
-        kind="controller" if ctrl else "update law", description=describe(law, code.basis if ctrl else None),
+        kind="controller" if ctrl else "update law",
+        description=describe(law, code.basis if ctrl else None) + (
+            f"; actuator limits {code.limits.describe()}" if code.limits is not None else ""),
         d=str(code.d), N=str(code.N) if ctrl else "", n_extra=str(law.n_extra),
         if_update=guard(not ctrl), if_controller=guard(ctrl), if_extra=guard(extra), if_no_extra=guard(not extra),
         if_paper_law=guard(paper), if_other_law=guard(not paper),

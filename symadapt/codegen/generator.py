@@ -9,7 +9,7 @@ import casadi as cs
 
 from .._validate import enum_member, positive_int
 from ..basis import Basis
-from ..controller import Controller
+from ..controller import ActuatorLimits, Controller
 from ..errors import ParameterTypeError, ShapeError, ValidationError
 from ..gain import GainPolicy
 from ..growth import warn_if_not_c1
@@ -22,7 +22,8 @@ from .prefix import validate_prefix
 from .render import Renderer
 
 
-def controller_functions(basis: Basis, law: EstimatorLaw) -> tuple[cs.Function, cs.Function]:
+def controller_functions(basis: Basis, law: EstimatorLaw,
+                         limits: ActuatorLimits | None = None) -> tuple[cs.Function, cs.Function]:
     """The controller step and the initial control, the Functions the controller build runs.
 
     They are :attr:`symadapt.controller.Controller.step_function` (the law (15)-(24), then
@@ -35,18 +36,20 @@ def controller_functions(basis: Basis, law: EstimatorLaw) -> tuple[cs.Function, 
         The basis phi (2) of the regressor.
     law : EstimatorLaw
         The estimator; ``law.d`` must equal ``basis.d``.
+    limits : ActuatorLimits, optional
+        Actuator limits: u_t is the limited value of (11).
 
     Returns
     -------
     step, init : casadi.Function
-        ``controller_step(estimate, x, u, y, g, ystar)`` and ``controller_init(estimate, x, ystar)``.
+        ``controller_step(estimate, x, u, y, g, ystar_next)`` and ``controller_init(estimate, x, ystar_next)``.
 
     Raises
     ------
     ParameterTypeError, ShapeError
         From :class:`~symadapt.controller.Controller`: not a Basis / law, or the d differ.
     """
-    ctrl = Controller(basis, law)
+    ctrl = Controller(basis, law, limits=limits)
     return ctrl.step_function, ctrl.init_function
 
 
@@ -79,6 +82,8 @@ class GeneratedCode:
         The controller's basis (the update law's, when one was given).
     functions : tuple of casadi.Function
         The Functions whose kernels the source holds.
+    limits : ActuatorLimits or None
+        The controller's actuator limits (None: none, or the update law).
     templates : tuple of str
         The files of ``symadapt/codegen/templates`` rendered for this build, in order.
     """
@@ -92,6 +97,7 @@ class GeneratedCode:
     law: EstimatorLaw
     basis: Basis | None
     functions: tuple
+    limits: ActuatorLimits | None = None
     templates: tuple[str, ...] = ()
 
     source = _file("{prefix}.c", "``NAME.c``: the kernels and the wrapper.")
@@ -167,7 +173,8 @@ def _render(code: GeneratedCode, kernel_c: str, kernels) -> tuple[dict, tuple[st
 def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precision.DOUBLE,
              what: What = What.UPDATE, d: int | None = None, basis: Basis | None = None,
              gain: GainPolicy | None = None, variant: Variant | None = None,
-             law: EstimatorLaw | None = None, force: bool = False) -> GeneratedCode:
+             law: EstimatorLaw | None = None, limits: ActuatorLimits | None = None,
+             force: bool = False) -> GeneratedCode:
     """Write ``NAME.c``, ``NAME.h``, ``main.c``, ``Makefile``, ``NAME.cmake`` and ``README.md``.
 
     The update build runs ``law.casadi_function()`` (15)-(24); the controller build runs
@@ -199,6 +206,9 @@ def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precis
         ``variant`` must then not be given. A law with a longer state (``law.n_extra > 0``)
         gets ``NAME_real extra[NAME_NEXTRA]`` after ``eps`` in the state struct. Default:
         ``AdaptiveLaw(d, variant=variant, gain=gain)``.
+    limits : ActuatorLimits, optional
+        The controller's actuator limits (What.CONTROLLER only): u_t is the limited value of
+        (11), and the state's u (the next regressor's u_{t-1}) holds it.
     force : bool
         Overwrite existing files that were not generated into ``out_dir`` (default False).
 
@@ -242,14 +252,21 @@ def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precis
         warn_if_not_c1(basis)  # (C2): the example says so, and the paper's stability result does not apply
     if law is None:
         law = AdaptiveLaw(d, variant=variant, gain=gain)
+    if limits is not None and not isinstance(limits, ActuatorLimits):
+        raise ParameterTypeError("limits", "a symadapt.ActuatorLimits or None", limits)
+    if limits is not None and not limits.limited:
+        limits = None
     if what is What.UPDATE:
+        if limits is not None:
+            raise ValidationError("limits", "no actuator limits for the update law (What.CONTROLLER only)",
+                                  limits.describe())
         functions = (law.casadi_function(),)
     else:
-        functions = controller_functions(basis, law)
+        functions = controller_functions(basis, law, limits)
     kernel_c, kernels = kernel_source(list(functions), precision)
     code = GeneratedCode(out_dir=out, prefix=prefix, precision=precision, what=what, d=d,
                          N=basis.N if what is What.CONTROLLER else None, law=law,
-                         basis=basis, functions=tuple(functions))
+                         basis=basis, functions=tuple(functions), limits=limits)
     texts, used = _render(code, kernel_c, kernels)
     if not isinstance(force, bool):
         raise ParameterTypeError("force", "a bool", force)

@@ -209,8 +209,8 @@ class EstimatorLaw(abc.ABC):
                     active=cs.SX(0))
 
     def controller_expressions(self, estimate: cs.SX, chi: cs.SX, g: cs.SX, y: cs.SX,
-                               ystar: cs.SX) -> dict[str, cs.SX]:
-        """The update as the controller runs it (with the set-point y*_t at hand).
+                               ystar_next: cs.SX) -> dict[str, cs.SX]:
+        """The update as the controller runs it (with the set-point at hand).
 
         Default: :meth:`expressions` (the set-point is not used). A law whose state holds
         controller memory (an integrator of y - y*) overrides this.
@@ -219,8 +219,8 @@ class EstimatorLaw(abc.ABC):
         ----------
         estimate, chi, g, y : casadi.SX
             As for :meth:`expressions`.
-        ystar : casadi.SX
-            The set-point y*_t.
+        ystar_next : casadi.SX
+            y*_{t+1}, the target the control u_t steers the next output to.
 
         Returns
         -------
@@ -240,7 +240,7 @@ class EstimatorLaw(abc.ABC):
         """
         return None
 
-    def control(self, estimate: cs.SX, phi_x: cs.SX, x: cs.SX, ystar: cs.SX, *,
+    def control(self, estimate: cs.SX, phi_x: cs.SX, x: cs.SX, ystar_next: cs.SX, *,
                 b_floor: cs.SX | None = None) -> tuple[cs.SX, cs.SX]:
         """u_t from the state at t: default the certainty-equivalence control (11).
 
@@ -252,8 +252,8 @@ class EstimatorLaw(abc.ABC):
             phi(x_t).
         x : casadi.SX
             x_t = [y_t..y_{t-N+1}].
-        ystar : casadi.SX
-            The set-point.
+        ystar_next : casadi.SX
+            y*_{t+1}, the target of the next output.
         b_floor : casadi.SX, optional
             :meth:`control_floor` of the state at t - 1 (given only when it is not None).
 
@@ -265,9 +265,15 @@ class EstimatorLaw(abc.ABC):
             not used.
         """
         d = self.d
-        return terms.certainty_equivalence(estimate[:d], estimate[d], phi_x, ystar, b_floor=b_floor)
+        return terms.certainty_equivalence(estimate[:d], estimate[d], phi_x, ystar_next, b_floor=b_floor)
 
     # -- derived forms -------------------------------------------------------------------------
+    def __getstate__(self) -> dict:
+        """Pickle (and deep-copy) the law's parameters only: its symbols and Functions, cached
+        on first use, are CasADi objects that do not pickle and are rebuilt on demand."""
+        cached = {k for klass in type(self).__mro__ for k, v in vars(klass).items() if isinstance(v, cached_property)}
+        return {k: v for k, v in self.__dict__.items() if k not in cached}
+
     @cached_property
     def symbols(self) -> dict[str, cs.SX]:
         """The input symbols ``estimate, chi, g, y`` of the step Function, by name (built once)."""

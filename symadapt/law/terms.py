@@ -269,9 +269,12 @@ def relaxed_update(estimate: cs.SX, gamma: cs.SX, step: cs.SX, direction: cs.SX)
     return estimate + gamma * step * direction
 
 
-def certainty_equivalence(theta: cs.SX, b: cs.SX, phi_x: cs.SX, ystar: cs.SX, *,
+def certainty_equivalence(theta: cs.SX, b: cs.SX, phi_x: cs.SX, ystar_next: cs.SX, *,
                           b_floor: cs.SX | None = None) -> tuple[cs.SX, cs.SX]:
-    """u_t = b_t^{-1} [y*_t - theta_t^T phi(x_t)]   (11), with its guard.
+    """u_t = b_t^{-1} [y*_{t+1} - theta_t^T phi(x_t)]   (11), with its guard.
+
+    The paper's y* is constant; with a moving set-point u_t steers y_{t+1} to its target
+    y*_{t+1}, so that e_t = y*_t - y_t = -ebar_t (8), (16) holds at every t >= 1.
 
     (11) is undefined at b_t = 0. The gain policy (25) keeps b_t != 0 in exact arithmetic;
     in floating point b_t can still be 0 (a fixed gain, or |b_{t-1}| so small that
@@ -295,9 +298,8 @@ def certainty_equivalence(theta: cs.SX, b: cs.SX, phi_x: cs.SX, ystar: cs.SX, *,
         b_t.
     phi_x : casadi.SX
         phi(x_t) (d).
-    ystar : casadi.SX
-        The set-point y* (the schedule's value y*_t at the step that computes u_t,
-        docs/conventions.md).
+    ystar_next : casadi.SX
+        y*_{t+1}, the target of the next output (docs/conventions.md).
     b_floor : casadi.SX, optional
         F <= |b| (None: the plain guarded divisor).
 
@@ -327,5 +329,5 @@ def certainty_equivalence(theta: cs.SX, b: cs.SX, phi_x: cs.SX, ystar: cs.SX, *,
         m = cs.if_else(a < b_floor, b_floor, a)  # = |b| (|b| >= F); NaN stays NaN
         singular = m == 0  # = (b == 0)
         divisor = cs.if_else(b > 0, m, cs.if_else(singular, 1, -m))
-    u = (ystar - cs.dot(theta, phi_x)) / divisor  # (11), guarded at b = 0
+    u = (ystar_next - cs.dot(theta, phi_x)) / divisor  # (11), guarded at b = 0
     return u, singular

@@ -13,15 +13,15 @@ int main(void)
     @{prefix}_state prev, next;
     @{prefix}_diag diag;
 @{if_update}    @{prefix}_real chi[@{PREFIX}_NCHI];
-@{if_controller}    @{prefix}_real ystar;
+@{if_controller}    @{prefix}_real ystar_next;
     @{prefix}_real g, y;
     int i, status;
 
 @{harness}
 @{if_update}    status = @{prefix}_step(&prev, chi, g, y, &next, &diag);
-@{if_controller}    status = @{prefix}_step(&prev, y, g, ystar, &next, &diag);
+@{if_controller}    status = @{prefix}_step(&prev, y, g, ystar_next, &next, &diag);
     /*@@ check step_ok: status == 0; */
-@{if_controller}    status = @{prefix}_control_init(&prev, ystar);
+@{if_controller}    status = @{prefix}_control_init(&prev, ystar_next);
 @{if_controller}    /*@@ check init_ok: status == 0; */
     return status;
 }

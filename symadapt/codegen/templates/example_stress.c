@@ -19,9 +19,9 @@
 @{if_controller}            }
 @{if_controller}            s.u = wild(&seed);
             y = wild(&seed);
-@{if_controller}            ystar = wild(&seed);
+@{if_controller}            ystar_next = wild(&seed);
 @{if_update}            status = @{prefix}_step(&s, chi, wild(&seed), y, &s, &diag);
-@{if_controller}            status = @{prefix}_step(&s, y, wild(&seed), ystar, &s, &diag);
+@{if_controller}            status = @{prefix}_step(&s, y, wild(&seed), ystar_next, &s, &diag);
             bad[status & 15]++;
         }
         printf("stress: %ld steps; status 0: %ld, nonfinite input: %ld, invalid input: %ld, overflow: %ld, "

@@ -1,6 +1,6 @@
-int @{prefix}_control_init(@{prefix}_state *s, @{prefix}_real ystar)
+int @{prefix}_control_init(@{prefix}_state *s, @{prefix}_real ystar_next)
 {
-    @{prefix}_real est[@{PREFIX}_NEST], x[@{PREFIX}_N], ys = ystar, u = @{zero}, singular;
+    @{prefix}_real est[@{PREFIX}_NEST], x[@{PREFIX}_N], ys = ystar_next, u = @{zero}, singular;
 @{init_work}    int i, status = @{PREFIX}_OK;
 
     @{prefix}_pack(s, est);
@@ -24,10 +24,10 @@ int @{prefix}_control_init(@{prefix}_state *s, @{prefix}_real ystar)
     return status;
 }
 
-int @{prefix}_step(const @{prefix}_state *prev, @{prefix}_real y, @{prefix}_real g, @{prefix}_real ystar,
+int @{prefix}_step(const @{prefix}_state *prev, @{prefix}_real y, @{prefix}_real g, @{prefix}_real ystar_next,
              @{prefix}_state *next, @{prefix}_diag *diag)
 {
-    @{prefix}_real est[@{PREFIX}_NEST], x[@{PREFIX}_N], uv, yv = y, gv = g, ys = ystar;
+    @{prefix}_real est[@{PREFIX}_NEST], x[@{PREFIX}_N], uv, yv = y, gv = g, ys = ystar_next;
     @{prefix}_real est_next[@{PREFIX}_NEST], x_next[@{PREFIX}_N], u_next, singular;
     @{prefix}_real out[6];    /* gamma, ebar, f0, D0, active, norm2 */
 @{work}    int i, status = @{PREFIX}_OK;
