@@ -8,7 +8,7 @@ docs/conventions.md states the conventions outside code relies on.
 
 from ._version import __version__
 from .basis import Basis
-from .controller import ClosedLoop, Controller
+from .controller import ActuatorLimits, ClosedLoop, Controller
 from .errors import (
     CacheWarning,
     CompilerError,
@@ -23,6 +23,7 @@ from .errors import (
     SymadaptWarning,
     ValidationError,
 )
+from .estimator import AdaptiveEstimator, EstimatorFault, EstimatorStep
 from .gain import FixedGain, GainPolicy, SingularityAvoidingGain
 from .growth import GrowthWarning
 from .law import AdaptiveLaw, EstimatorLaw, LawStep, Variant
@@ -36,9 +37,10 @@ from .signals import Scenario, ScenarioBatch
 from .simulation import simulate, simulate_batch
 
 __all__ = [
-    "AdaptiveController", "AdaptiveLaw", "Backend", "Basis", "BatchMetrics", "BatchResult", "CacheWarning",
+    "ActuatorLimits", "AdaptiveController", "AdaptiveEstimator", "AdaptiveLaw", "Backend", "Basis", "BatchMetrics",
+    "BatchResult", "CacheWarning",
     "ClosedLoop", "CompilerError", "CompilerUnavailable", "CompilerWarning", "Controller", "ControllerBackend",
-    "ControllerFault", "EstimationResult",
+    "ControllerFault", "EstimationResult", "EstimatorFault", "EstimatorStep",
     "EstimatorLaw", "FixedGain", "GainPolicy", "GrowthWarning", "LawStep", "MissingBoundError", "NonFiniteError",
     "NumericalOverflowError", "PaperExample", "ParameterTypeError", "Plant", "Scenario", "ScenarioBatch", "ShapeError",
     "SimulationResult", "SingularityAvoidingGain", "SymadaptError", "SymadaptWarning", "ValidationError", "Variant",

@@ -26,6 +26,12 @@ from .errors import NonFiniteError, ParameterTypeError, ShapeError
 _PROBE_SCALES = (0.0, 1.0, -1.0, 0.5, -3.0, 10.0, -100.0)
 
 
+def _from_serialized(name: str, N: int, d: int, text: str) -> "Basis":
+    """The Basis of a pickle: phi rebuilt on a new symbol from the serialized Function."""
+    x = cs.SX.sym("x", N)
+    return Basis(name, N, d, x, cs.Function.deserialize(text)(x))
+
+
 @dataclass(frozen=True, eq=False)
 class Basis:
     """phi(x) of (2): d basis functions of the vector x of N past outputs.
@@ -72,6 +78,10 @@ class Basis:
     def function(self) -> cs.Function:
         """CasADi Function ``phi(x)`` with input ``x`` (N) and output ``phi`` (d)."""
         return self._function
+
+    def __reduce__(self):
+        """Pickle (and deep-copy) through the serialized :attr:`function`: SX expressions do not pickle alone."""
+        return (_from_serialized, (self.name, self.N, self.d, self._function.serialize()))
 
     @staticmethod
     def shift(x: cs.SX, y: cs.SX) -> cs.SX:

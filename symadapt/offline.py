@@ -25,7 +25,7 @@ from .basis import Basis
 from .controller import Controller
 from .errors import ParameterTypeError, ShapeError, ValidationError
 from .law.protocol import EXPRESSION_KEYS, INITIAL_DIAGNOSTICS, EstimatorLaw
-from .results import _EstimateViews, write_columns
+from .results import _EstimateViews, estimate_labels, time_response, write_columns
 
 #: the per-step diagnostics of a result, in the order of :attr:`EstimationResult.columns`
 DIAGNOSTICS = ("gamma", "ebar", "f0", "D0", "active")
@@ -42,7 +42,8 @@ class EstimationResult(_EstimateViews):
     Attributes
     ----------
     t : numpy.ndarray
-        Time 0..n-1.
+        The times of the rows: 0..n-1 (the last calls kept, for an online object's
+        bounded history).
     y, u, g : numpy.ndarray
         The data the law ran on: outputs, controls and bounds g_t (length n).
     estimate : numpy.ndarray
@@ -60,7 +61,16 @@ class EstimationResult(_EstimateViews):
     diverged_at : int or None
         The first step whose estimate was not finite (the arrays stop before it), or None.
     ystar : numpy.ndarray or None
-        The set-points, when known (the online controller's history), else None.
+        y*_t, the target of y_t, when known (the online controller's history: the target
+        given at the call t - 1, NaN at t = 0), else None.
+    ystar_next : numpy.ndarray or None
+        The targets as given (the online controller's history): entry t is the y*_{t+1}
+        passed at call t, so ``ctrl.step(y[t], ystar_next[t], g[t])`` replays the calls; else None.
+    yhat : numpy.ndarray or None
+        The one-step predictions yhat_t = theta_{t-1}^T chi_{t-1} (an
+        :class:`~symadapt.AdaptiveEstimator`'s history), else None.
+    limits : ActuatorLimits or None
+        The controller's actuator limits (an online controller's history), for figures.
     true_vector : numpy.ndarray or None
         True [theta, b, D, eps] when known (for reference lines in figures), else None.
     name : str
@@ -90,8 +100,16 @@ class EstimationResult(_EstimateViews):
     T: int
     diverged_at: int | None = None
     ystar: np.ndarray | None = None
+    ystar_next: np.ndarray | None = None
+    yhat: np.ndarray | None = None
+    limits: object = None
     true_vector: np.ndarray | None = None
     name: str = "estimate"
+
+    @property
+    def e(self) -> np.ndarray | None:
+        """The tracking error e_t = y*_t - y_t (8) when the targets are known, else None."""
+        return None if self.ystar is None else self.ystar - self.y
 
     @property
     def status(self) -> str:
@@ -107,19 +125,69 @@ class EstimationResult(_EstimateViews):
         Returns
         -------
         dict of str to numpy.ndarray
-            ``t, y, u``, ``ystar`` when known, ``g``, ``theta`` (``theta_1``.. for d > 1),
+            ``t, y, u``, ``ystar``, ``ystar_next`` and ``yhat`` when known, ``g``, ``theta``
+            (``theta_1``.. for d > 1),
             ``b, D, eps, gamma, ebar, f0, D0`` and ``active`` (0/1 ints); a law's extra state
             is not included.
         """
         cols = {"t": self.t, "y": self.y, "u": self.u}
         if self.ystar is not None:
             cols["ystar"] = self.ystar
+        if self.ystar_next is not None:
+            cols["ystar_next"] = self.ystar_next
+        if self.yhat is not None:
+            cols["yhat"] = self.yhat
         cols["g"] = self.g
-        for i in range(self.d):
-            cols[f"theta_{i + 1}" if self.d > 1 else "theta"] = self.theta[:, i]
-        cols.update(b=self.b, D=self.D, eps=self.eps, gamma=self.gamma, ebar=self.ebar, f0=self.f0, D0=self.D0,
+        cols.update(zip(estimate_labels(self.d), self.estimate[:, : self.d + 3].T))
+        cols.update(gamma=self.gamma, ebar=self.ebar, f0=self.f0, D0=self.D0,
                     active=self.active.astype(int))
         return cols
+
+    def plot(self, *, true=None, title: str | None = None):
+        """The default figure: :func:`symadapt.plotting.overview_figure` (output and target,
+        control, estimates with their true values, the dead zone).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            Save it with ``fig.savefig(path)`` or :func:`symadapt.plotting.save`.
+        """
+        from .plotting import overview_figure
+
+        return overview_figure(self, true=true, title=title)
+
+    def to_response(self):
+        """The result as a ``control.TimeResponseData`` with named signals.
+
+        Outputs ``y``, ``yhat`` (when known) and the estimate (:func:`~symadapt.results.estimate_labels`:
+        ``theta`` or ``theta_1``.., ``b``, ``D``, ``eps``, ``extra_1``..); inputs ``u``, ``g``, and
+        ``ystar`` when known (the target of y_t). The labels are those of
+        :meth:`SimulationResult.to_response` and of :mod:`symadapt.interop`.
+
+        Returns
+        -------
+        control.TimeResponseData
+            Time :attr:`t`; ``title`` and ``sysname`` the result's name.
+
+        Examples
+        --------
+        >>> import symadapt as sa
+        >>> ex = sa.paper_example(steps=5)
+        >>> r = sa.simulate(ex.plant, ex.law, ex.scenario, ex.initial)
+        >>> resp = sa.estimate_offline(ex.plant.basis, ex.law, r.y, r.u, r.g, ex.initial).to_response()
+        >>> resp.output_labels, resp.input_labels
+        (['y', 'theta', 'b', 'D', 'eps'], ['u', 'g'])
+        """
+        outputs = {"y": self.y}
+        if self.yhat is not None:
+            outputs["yhat"] = self.yhat
+        outputs.update(zip(estimate_labels(self.d, self.estimate.shape[1]), self.estimate.T))
+        inputs = {"u": self.u, "g": self.g}
+        if self.ystar is not None:
+            inputs["ystar"] = self.ystar
+        ok = self.diverged_at is None
+        return time_response(self.t, outputs, inputs, title=self.name, success=ok,
+                             message=None if ok else self.status)
 
     def to_csv(self, path) -> Path:
         """Write :meth:`columns` as CSV (floats by ``repr``: exact round trip; t, active as integers).

@@ -1,37 +1,42 @@
 """The adaptive controller as a stateful object for a real loop: :class:`AdaptiveController`.
 
-    u_t = ctrl.step(y_t, ystar_t, g_t)
+    u_t = ctrl.step(y_t, ystar_next, g_t)
 
-takes the measured output y_t, the set-point y*_t that the next output y_{t+1} should reach
+takes the measured output y_t, the target y*_{t+1} that the next output y_{t+1} should reach
 and the known bound g_t (7); updates the estimate with chi_{t-1} = [phi(x_{t-1}), u_{t-1}]
 (18) (the law (15)-(24) for the paper's law), keeps the past outputs, and returns u_t of
-(11). On the first call there is no update (t = 0 in :func:`symadapt.simulate`). It is the
-controller half of the one loop (:class:`symadapt.controller.Controller`): the CasADi
-backend evaluates its ``step_function`` / ``init_function``, the C backend the code
+(11), limited to the actuator's range and rate when limits are given (the law then learns
+from the applied u). On the first call there is no update (t = 0 in :func:`symadapt.simulate`).
+It is the controller half of the one loop (:class:`symadapt.controller.Controller`): the
+CasADi backend evaluates its ``step_function`` / ``init_function``, the C backend the code
 :mod:`symadapt.codegen` generates from them, so both return the numbers a simulated run
-computes.
+computes, and fail on the same steps.
 """
 
 from __future__ import annotations
 
+import copy
 import ctypes
 import enum
 import math
+import threading
 from dataclasses import dataclass
 
-import casadi as cs
 import numpy as np
 
 from . import _validate as val
+from ._evaluator import Evaluator
+from ._history import DEFAULT_HISTORY, History, history_capacity
 from .basis import Basis
-from .controller import Controller
+from .controller import ActuatorLimits, Controller
 from .errors import ParameterTypeError, SymadaptError, ValidationError
 from .law.protocol import EstimatorLaw
-from .offline import DIAGNOSTICS, EstimationResult
+from .offline import EstimationResult
 
 
 class ControllerBackend(enum.Enum):
-    """What evaluates :class:`AdaptiveController`'s steps (the numbers are the same)."""
+    """What evaluates the steps of :class:`AdaptiveController` and :class:`~symadapt.AdaptiveEstimator`
+    (the numbers are the same)."""
 
     CASADI = "casadi"
     """CasADi's evaluation of the controller's step Function (no compiler needed)."""
@@ -42,16 +47,20 @@ class ControllerBackend(enum.Enum):
 
 #: status bits of a failed step, as the generated C reports them (docs/codegen.md)
 STATUS_BITS = {1: "nonfinite input", 2: "invalid input (g < 0 or b = 0)",
-               4: "overflow (a result or the norm (20) is not finite)",
+               4: "overflow (the new estimate, u_t or a diagnostic such as ||w_t||^2 (20) is not finite)",
                8: "singular control (b_t = 0 after the update: (11) is undefined)"}
+_OVERFLOW, _SINGULAR = 4, 8
+_DIAGNOSTICS = ("gamma", "ebar", "f0", "D0", "active", "norm2")
 
 
 class ControllerFault(SymadaptError, ArithmeticError):
     """A controller step could not produce a finite, defined control; the state is unchanged.
 
-    Raised by :meth:`AdaptiveController.step` when the update or the control overflows
-    (status 4) or the control (11) is singular (b_t = 0, status 8): the step is not applied,
-    so the controller can be stepped again (for example with a corrected measurement) or
+    Raised by :meth:`AdaptiveController.step` when the new estimate, u_t or a diagnostic is
+    not finite (status 4: for the paper's law ||w_t||^2 (20) beyond the largest double would
+    make the update silently zero) or the control (11) is singular (b_t = 0, status 8), with
+    either backend, by the rules of the generated C: the step is not applied, so the
+    controller can be stepped again (for example with a corrected measurement) or
     :meth:`~AdaptiveController.reset`.
 
     Attributes
@@ -91,37 +100,8 @@ class StepDiagnostics:
     active: bool
 
 
-class _Evaluator:
-    """Numeric evaluation of a CasADi Function on fixed float64 arrays, by name.
-
-    ``args[name]`` and ``res[name]`` are arrays of the inputs' and outputs' sizes (those
-    named in ``bind`` are the given arrays, e.g. views of a state buffer, the others are
-    new); :meth:`evaluate` runs the Function on ``args`` into ``res`` through CasADi's
-    ``Function.buffer`` (no conversion per call) or, on a CasADi without it, a plain call.
-    """
-
-    def __init__(self, fn: cs.Function, bind: dict | None = None):
-        bind = bind or {}
-        self.fn = fn
-        self.args = {n: bind.get(n, np.zeros(fn.nnz_in(i))) for i, n in enumerate(fn.name_in())}
-        self.res = {n: bind.get(n, np.zeros(fn.nnz_out(i))) for i, n in enumerate(fn.name_out())}
-        self._eval = None
-        if hasattr(fn, "buffer"):
-            buf, self._eval = fn.buffer()
-            for i, a in enumerate(self.args.values()):
-                buf.set_arg(i, memoryview(a))
-            for i, r in enumerate(self.res.values()):
-                buf.set_res(i, memoryview(r))
-            self._buffer = buf  # keeps the buffer alive with the arrays bound to it
-
-    def evaluate(self) -> None:
-        """Evaluate the Function on :attr:`args`, writing :attr:`res`."""
-        if self._eval is not None:
-            self._eval()
-            return
-        out = self.fn.call(dict(self.args))
-        for k, r in self.res.items():
-            r[:] = np.array(out[k]).ravel()
+# the columns of a history row
+_COLS = ("y", "ystar", "ystar_next", "g", "u", "gamma", "ebar", "f0", "D0", "active")
 
 
 class AdaptiveController:
@@ -142,6 +122,14 @@ class AdaptiveController:
     backend : ControllerBackend
         ``ControllerBackend.CASADI`` (default) or ``ControllerBackend.C`` (the generated C,
         compiled on first use and cached; needs a C compiler).
+    u_limits : tuple of two floats or ActuatorLimits, optional
+        The actuator's range (lo, hi): u_t is the limited value of (11), and the estimate
+        learns from that applied u (:class:`~symadapt.ActuatorLimits`).
+    du_max : float, optional
+        The actuator's rate limit |u_t - u_{t-1}| <= du_max.
+    history : None, int or "all"
+        What :meth:`history` keeps: the last ``history`` calls (default 10 000, a fixed
+        amount of memory however long the controller runs), ``"all"`` or None (nothing).
     name : str, optional
         A name for the titles of figures of :meth:`history` (default ``"<basis> controller"``).
 
@@ -150,9 +138,10 @@ class AdaptiveController:
     ParameterTypeError
         ``basis`` / ``law`` of the wrong type, ``backend`` not a ControllerBackend (a
         string such as ``"c"`` included), ``initial`` or ``x0`` not real arrays, ``name``
-        not a string.
+        not a string, ``history`` neither None, an int nor ``"all"``.
     ShapeError, NonFiniteError, ValidationError
-        ``law.d != basis.d``, or ``initial`` / ``x0`` not admissible (as in simulate).
+        ``law.d != basis.d``, ``initial`` / ``x0`` not admissible (as in simulate), limits
+        with lo >= hi or du_max <= 0, ``history < 1``.
     CompilerUnavailable
         ``backend=ControllerBackend.C`` and no working C compiler.
 
@@ -161,29 +150,44 @@ class AdaptiveController:
     GrowthWarning
         Once per basis, when the basis is not (C1) (:mod:`symadapt.growth`).
 
+    Notes
+    -----
+    Calls from several threads are serialized by a lock (each call sees the state of the
+    one before it). ``copy.copy``, ``copy.deepcopy`` and pickling give an independent
+    controller in the same state (its history included); a C backend is loaded again from
+    the compile cache.
+
     Examples
     --------
     >>> import symadapt as sa
     >>> ex = sa.paper_example(steps=20)
     >>> r = sa.simulate(ex.plant, ex.law, ex.scenario, ex.initial)
     >>> ctrl = sa.AdaptiveController(ex.plant.basis, ex.law, ex.initial)
-    >>> u = [ctrl.step(y, ys, g) for y, ys, g in zip(r.y, r.ystar, r.g)]
+    >>> u = [ctrl.step(y, ys, g) for y, ys, g in zip(r.y, ex.scenario.ystar_next, r.g)]
     >>> bool((u == r.u).all()), bool((ctrl.history().estimate == r.estimate).all())
     (True, True)
     """
 
     def __init__(self, basis: Basis, law: EstimatorLaw, initial, *, x0=None,
-                 backend: ControllerBackend = ControllerBackend.CASADI, name: str | None = None):
+                 backend: ControllerBackend = ControllerBackend.CASADI, u_limits=None, du_max=None,
+                 history=DEFAULT_HISTORY, name: str | None = None):
         from .growth import warn_if_not_c1
 
-        self._ctrl = Controller(basis, law)
+        self._ctrl = Controller(basis, law, limits=ActuatorLimits.of(u_limits, du_max))
         self._backend = val.enum_member("backend", backend, ControllerBackend)
         self._p0 = law.check_initial(initial)
         self._x0 = val.past_outputs("x0", x0, basis.N)
+        self._capacity = history_capacity(history)
         if name is not None and not isinstance(name, str):
             raise ParameterTypeError("name", "a string (the title of figures)", name)
         self.name = name or f"{basis.name} controller"
         warn_if_not_c1(basis)
+        self._lock = threading.Lock()
+        self._build()
+        self.reset()
+
+    def _build(self) -> None:
+        """The buffers and the evaluators (or the C library) of the steps; rebuilt after a copy."""
         ne, N = self._ctrl.n_estimate, self._ctrl.N
         # [estimate, x, u]: the layout of the generated C's state struct (x = x_{t-1}, u = u_{t-1});
         # two buffers, current and next, swapped per step
@@ -191,11 +195,11 @@ class AdaptiveController:
         self._ptrs = tuple(b.ctypes.data for b in self._bufs)
         parts = [dict(estimate=b[:ne], x=b[ne:ne + N], u=b[ne + N:]) for b in self._bufs]
         # step k reads buffer k and writes buffer 1 - k; init writes the estimate's buffer's u
-        self._steps = tuple(_Evaluator(self._ctrl.step_function, dict(
+        self._steps = tuple(Evaluator(self._ctrl.step_function, dict(
             parts[k], estimate_next=parts[1 - k]["estimate"], x_next=parts[1 - k]["x"],
             u_next=parts[1 - k]["u"])) for k in (0, 1))
-        self._inits = tuple(_Evaluator(self._ctrl.init_function, parts[k]) for k in (0, 1))
-        self._t0 = law.initial_function()
+        self._inits = tuple(Evaluator(self._ctrl.init_function, parts[k]) for k in (0, 1))
+        self._t0 = self.law.initial_function()
         self._lib = None
         if self._backend is ControllerBackend.C:
             from . import _ccontroller
@@ -203,7 +207,6 @@ class AdaptiveController:
             self._lib = _ccontroller.load(self._ctrl)
             self._diag = _ccontroller.Diag()
             self._diag_ptr = ctypes.addressof(self._diag)
-        self.reset()
 
     # -- state --------------------------------------------------------------------------------
     @property
@@ -215,6 +218,11 @@ class AdaptiveController:
     def law(self) -> EstimatorLaw:
         """The law."""
         return self._ctrl.law
+
+    @property
+    def limits(self) -> ActuatorLimits | None:
+        """The actuator limits (None: none)."""
+        return self._ctrl.limits
 
     @property
     def backend(self) -> ControllerBackend:
@@ -239,9 +247,7 @@ class AdaptiveController:
     @property
     def last(self) -> StepDiagnostics | None:
         """gamma, ebar, f0, D0, active of the last call (None before the first)."""
-        if self._t is None:
-            return None
-        return StepDiagnostics(self._t, *self._rows[-1][4:])
+        return self._last
 
     @property
     def _state(self) -> np.ndarray:
@@ -254,46 +260,51 @@ class AdaptiveController:
         self._cur = 0
         self._bufs[0][: self._ctrl.n_estimate] = self._p0
         self._t = None
-        self._rows: list[tuple] = []
-        self._est_rows: list[np.ndarray] = []
+        self._last = None
+        self._target = math.nan  # y*_t of the next measurement: the ystar_next of the last call
+        self._hist = History(len(_COLS), self._ctrl.n_estimate, self._capacity)
 
     # -- the step -------------------------------------------------------------------------------
-    def step(self, y, ystar, g) -> float:
+    def step(self, y, ystar_next, g) -> float:
         """One controller step: measure y_t, update (not on the first call), return u_t (11).
 
         Parameters
         ----------
         y : float
             The measured output y_t.
-        ystar : float
-            The set-point y*_t, the value the next output y_{t+1} should reach.
+        ystar_next : float
+            y*_{t+1}, the target the next output y_{t+1} should reach (u_t steers to it).
         g : float
             The known bound g_t >= 0 on the unmodeled term (7).
 
         Returns
         -------
         float
-            u_t, to be applied until the next call.
+            u_t, to be applied until the next call (within the actuator limits when given).
 
         Raises
         ------
         ParameterTypeError
             An argument that is not a real number.
         NonFiniteError
-            ``y``, ``ystar`` or ``g`` is NaN or infinite (the state is unchanged).
+            ``y``, ``ystar_next`` or ``g`` is NaN or infinite (the state is unchanged).
         ValidationError
             ``g < 0`` (the state is unchanged).
         ControllerFault
-            The update or the control overflowed or the control is singular (b_t = 0): the
+            The new estimate or u_t is not finite, or the control is singular (b_t = 0): the
             step is not applied and the state is unchanged.
         """
         y = val.real_scalar("y", y)
-        ystar = val.real_scalar("ystar", ystar)
+        ystar = val.real_scalar("ystar_next", ystar_next)
         g = val.real_scalar("g", g)
         if g < 0:
             raise ValidationError("g", "a non-negative bound g_t >= 0 (7)", g)
-        if self._t is None:
-            return self._first(y, ystar, g)
+        with self._lock:
+            if self._t is None:
+                return self._first(y, ystar, g)
+            return self._update(y, ystar, g)
+
+    def _update(self, y: float, ystar: float, g: float) -> float:
         t = self._t + 1
         cur, other = self._cur, 1 - self._cur
         if self._lib is not None:
@@ -305,12 +316,14 @@ class AdaptiveController:
         else:
             ev = self._steps[cur]
             a, r = ev.args, ev.res
-            a["y"][0], a["g"][0], a["ystar"][0] = y, g, ystar
+            a["y"][0], a["g"][0], a["ystar_next"][0] = y, g, ystar
             ev.evaluate()  # reads buffer cur, writes estimate, x, u of buffer other
-            if not all(map(math.isfinite, self._bufs[other].tolist())):
-                raise ControllerFault(t, 4)
+            # the rule of the generated C: the new state and every diagnostic finite
+            if not (all(map(math.isfinite, self._bufs[other].tolist()))
+                    and all(math.isfinite(r[k][0]) for k in _DIAGNOSTICS)):
+                raise ControllerFault(t, _OVERFLOW)
             if r["singular"][0]:
-                raise ControllerFault(t, 8)
+                raise ControllerFault(t, _SINGULAR)
             diag = (float(r["gamma"][0]), float(r["ebar"][0]), float(r["f0"][0]), float(r["D0"][0]),
                     bool(r["active"][0]))
         self._cur = other
@@ -329,12 +342,12 @@ class AdaptiveController:
                 raise ControllerFault(0, status)
         else:
             ev = self._inits[other]
-            ev.args["ystar"][0] = ystar
+            ev.args["ystar_next"][0] = ystar
             ev.evaluate()  # u_0 into buffer other
             if not math.isfinite(s[ne + N]):
-                raise ControllerFault(0, 4)
+                raise ControllerFault(0, _OVERFLOW)
             if ev.res["singular"][0]:
-                raise ControllerFault(0, 8)
+                raise ControllerFault(0, _SINGULAR)
         start = dict(zip(("gamma", "f0", "D0", "active"), self._t0(s[:ne], g)))
         diag = (float(start["gamma"]), float("nan"), float(start["f0"]), float(start["D0"]),
                 bool(float(start["active"])))
@@ -342,31 +355,70 @@ class AdaptiveController:
         return self._record(0, y, ystar, g, diag)
 
     def _record(self, t, y, ystar, g, diag) -> float:
-        ne, u = self._ctrl.n_estimate, float(self._state[-1])
+        state = self._state
+        u = float(state[-1])
         self._t = t
-        self._rows.append((y, ystar, g, u, *diag))
-        self._est_rows.append(self._state[:ne].copy())
+        self._hist.append((y, self._target, ystar, g, u, *diag), state[: self._ctrl.n_estimate])
+        self._target = ystar
+        self._last = StepDiagnostics(t, *diag)
         return u
 
     # -- the record ------------------------------------------------------------------------------
     def history(self) -> EstimationResult:
-        """Every call so far as arrays (t = 0..t): y, y*, g, u, the estimates and diagnostics.
+        """The calls kept (the ``history`` option) as arrays, oldest first: y, y*, g, u, estimates, diagnostics.
 
         Returns
         -------
         EstimationResult
-            With ``ystar`` set; :func:`symadapt.estimate_offline` on its y, u, g reproduces
-            its estimates. Empty arrays before the first call.
+            ``t`` the times of the calls kept; ``ystar``: y*_t, the target of y_t, is the
+            ``ystar_next`` of the call at t - 1 (NaN at t = 0, where no target was given), so
+            ``e`` is the tracking error of a simulated run; ``ystar_next`` as given, so
+            ``ctrl.step(h.y[k], h.ystar_next[k], h.g[k])`` replays the calls;
+            :func:`symadapt.estimate_offline` on its y, u, g reproduces its estimates. Empty
+            arrays before the first call.
         """
-        n, ne = len(self._rows), self._ctrl.n_estimate
-        cols = np.array(self._rows, dtype=float).reshape(n, 4 + len(DIAGNOSTICS))
-        y, ystar, g, u, gamma, ebar, f0, D0, active = cols.T
-        est = np.array(self._est_rows).reshape(n, ne)
-        return EstimationResult(t=np.arange(n), y=y, u=u, g=g, estimate=est, gamma=gamma, ebar=ebar, f0=f0, D0=D0,
-                                active=active.astype(bool), d=self._ctrl.basis.d, T=max(n - 1, 0), ystar=ystar,
-                                name=self.name)
+        with self._lock:
+            first, rows, est = self._hist.arrays()
+            t_last = -1 if self._t is None else self._t
+        y, ystar, ystar_next, g, u, gamma, ebar, f0, D0, active = rows.T
+        return EstimationResult(t=np.arange(first, first + rows.shape[0]), y=y, u=u, g=g, estimate=est, gamma=gamma,
+                                ebar=ebar, f0=f0, D0=D0, active=active.astype(bool), d=self.basis.d,
+                                T=max(t_last, 0), ystar=ystar, ystar_next=ystar_next, name=self.name,
+                                limits=self.limits)
+
+    # -- copies and pickling ----------------------------------------------------------------------
+    def __getstate__(self) -> dict:
+        with self._lock:
+            state = {k: self.__dict__[k] for k in _STATE}
+            state.update(basis=self.basis, law=self.law, limits=self.limits, current=self._state.copy(),
+                         hist=copy.deepcopy(self._hist))
+            return state
+
+    def __setstate__(self, state: dict) -> None:
+        state = dict(state)
+        basis, law, limits = state.pop("basis"), state.pop("law"), state.pop("limits")
+        current, hist = state.pop("current"), state.pop("hist")
+        self.__dict__.update(state)
+        self._ctrl = Controller(basis, law, limits=limits)
+        self._lock = threading.Lock()
+        self._build()
+        self._cur = 0
+        self._bufs[0][:] = current
+        self._hist = hist
+
+    def __copy__(self) -> "AdaptiveController":
+        """An independent controller in the same state (the basis and law are shared: they are immutable)."""
+        new = object.__new__(type(self))
+        new.__setstate__(self.__getstate__())
+        return new
 
     def __repr__(self) -> str:
         """``AdaptiveController(basis=..., law=..., backend=..., t=...)``."""
+        lim = "" if self.limits is None else f", limits={self.limits.describe()!r}"
         return (f"AdaptiveController(basis={self.basis!r}, law={self.law.describe()}, "
-                f"backend=ControllerBackend.{self._backend.name}, t={self._t})")
+                f"backend=ControllerBackend.{self._backend.name}{lim}, t={self._t})")
+
+
+# what a copy carries besides the current state buffer: configuration and state (the Functions,
+# buffers and library are rebuilt)
+_STATE = ("_backend", "_p0", "_x0", "_capacity", "name", "_t", "_last", "_target")

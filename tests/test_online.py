@@ -36,13 +36,16 @@ def test_replays_a_simulated_run_bit_for_bit(case, backend):
     r = sa.simulate(plant, law, scenario, initial, x0=x0)
     assert r.diverged_at is None
     ctrl = sa.AdaptiveController(plant.basis, law, initial, x0=x0, backend=backend)
-    u = np.array([ctrl.step(y, ys, g) for y, ys, g in zip(r.y, r.ystar, r.g)])
+    u = np.array([ctrl.step(y, ys, g) for y, ys, g in zip(r.y, r.ystar_next, r.g)])
     np.testing.assert_array_equal(u, r.u)
     h = ctrl.history()
     np.testing.assert_array_equal(h.estimate, r.estimate)
     for k in DIAG:
         np.testing.assert_array_equal(getattr(h, k), getattr(r, k), err_msg=k)
-    np.testing.assert_array_equal(h.ystar, r.ystar)
+    np.testing.assert_array_equal(h.ystar_next, r.ystar_next)
+    np.testing.assert_array_equal(h.ystar[1:], r.ystar[1:])  # y*_0 was never given
+    np.testing.assert_array_equal(h.e[1:], r.e[1:])
+    assert np.isnan(h.ystar[0])
     np.testing.assert_array_equal(ctrl.estimate, r.estimate[-1])
     assert ctrl.t == r.T and ctrl.last.t == r.T and ctrl.last.gamma == r.gamma[-1]
     np.testing.assert_array_equal(ctrl.past_outputs, r.y[::-1][: plant.N])
@@ -59,7 +62,7 @@ def test_in_a_loop_with_a_plant_stepped_by_hand():
     ctrl = sa.AdaptiveController(ex.plant.basis, ex.law, ex.initial)
     y, ys = 0.0, []
     for t in range(sc.T + 1):
-        u = ctrl.step(y, sc.ystar[t], sc.g[t])
+        u = ctrl.step(y, sc.ystar_next[t], sc.g[t])
         ys.append(y)
         if t < sc.T:  # the plant (3), written by the user, with the scenario's v and Delta
             y = -0.5 * y ** 3 / (1 + y ** 2) + 4.0 * u + sc.v[t + 1] + sc.Delta[t + 1]
@@ -82,7 +85,7 @@ def test_first_call_has_no_update(backend, example):
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("args,error,name", [
     ((float("nan"), 1.0, 0.5), sa.NonFiniteError, "y"),
-    ((0.1, float("inf"), 0.5), sa.NonFiniteError, "ystar"),
+    ((0.1, float("inf"), 0.5), sa.NonFiniteError, "ystar_next"),
     ((0.1, 1.0, float("nan")), sa.NonFiniteError, "g"),
     ((0.1, 1.0, -0.5), sa.ValidationError, "g"),
     (("0.1", 1.0, 0.5), sa.ParameterTypeError, "y"),
@@ -126,11 +129,11 @@ def test_singular_control_is_a_fault_and_not_applied(backend):
 def test_reset_starts_over(backend, example):
     r = sa.simulate(example.plant, example.law, sa.paper_scenario(seed=5, steps=30), example.initial)
     ctrl = sa.AdaptiveController(example.plant.basis, example.law, example.initial, backend=backend)
-    first = [ctrl.step(*row) for row in zip(r.y, r.ystar, r.g)]
+    first = [ctrl.step(*row) for row in zip(r.y, r.ystar_next, r.g)]
     ctrl.reset()
     assert ctrl.t is None and len(ctrl.history().t) == 0
     np.testing.assert_array_equal(ctrl.estimate, example.initial)
-    again = [ctrl.step(*row) for row in zip(r.y, r.ystar, r.g)]
+    again = [ctrl.step(*row) for row in zip(r.y, r.ystar_next, r.g)]
     assert first == again == r.u.tolist()
 
 
@@ -175,5 +178,5 @@ def test_a_fixed_gain_controller_runs_online_too(backend, example):
     law = design_controller(Design.LQR_INTEGRAL, example.plant, y_op=1.0)
     r = sa.simulate(example.plant, law, sa.paper_scenario(seed=0, steps=60), example.initial)
     ctrl = sa.AdaptiveController(example.plant.basis, law, example.initial, backend=backend)
-    assert [ctrl.step(*row) for row in zip(r.y, r.ystar, r.g)] == r.u.tolist()
+    assert [ctrl.step(*row) for row in zip(r.y, r.ystar_next, r.g)] == r.u.tolist()
     np.testing.assert_array_equal(ctrl.history().estimate, r.estimate)
