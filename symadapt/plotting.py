@@ -198,6 +198,72 @@ def bound_figure(result, *, true=None, title: str | None = None) -> Figure:
     return fig
 
 
+def overview_figure(result, *, true=None, title: str | None = None) -> Figure:
+    """One run on one page, top to bottom on a shared t: the output y_t with its target y*_t
+    (and the prediction yhat_t when known), the control u_t (with the actuator limits), the
+    estimates theta_t, b_t with their true values (dotted) and the dead zone: |ebar_t|
+    against its size D0(t) (21), with the steps that moved the estimate marked.
+
+    The default figure of :meth:`SimulationResult.plot` and :meth:`EstimationResult.plot`.
+
+    Parameters
+    ----------
+    result : SimulationResult or EstimationResult
+        A run, recorded data, or an online object's :meth:`history`.
+    true : array_like, optional
+        True [theta, b, D, eps] (default: the result's ``true_vector``; no reference lines
+        when None).
+    title : str, optional
+        The figure's title (default ``"<name>"``).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Four axes sharing t.
+
+    Raises
+    ------
+    ShapeError, NonFiniteError, ParameterTypeError
+        ``true`` is not a finite vector of length d + 3.
+    """
+    tv, d, t = _true(result, true), result.d, result.t
+    fig, (ay, au, ap, az) = new_figure(4, figsize=(8, 8.5), sharex=True)
+    ay.plot(t, result.y, color="C0", label="$y_t$")
+    if getattr(result, "ystar", None) is not None:
+        ay.step(t, result.ystar, "k--", where="post", lw=1, label="$y^*_t$")
+    if getattr(result, "yhat", None) is not None:
+        ay.plot(t, result.yhat, color="C2", lw=0.8, alpha=0.8, label=r"$\hat y_t$")
+    ay.set_ylabel("output")
+    ay.legend(loc="upper right", fontsize="small", ncol=3)
+    au.plot(t, result.u, color="C1", label="$u_t$")
+    limits = getattr(result, "limits", None)
+    if limits is not None:
+        for bound in (limits.lo, limits.hi):
+            if np.isfinite(bound):
+                au.axhline(bound, color="C3", ls="--", lw=1)
+    au.set_ylabel("control")
+    series = [(_theta_label(d, i), result.theta[:, i], None if tv is None else tv[i]) for i in range(d)]
+    series.append(("$b_t$", result.b, None if tv is None else tv[d]))
+    for k, (label, values, truth) in enumerate(series):
+        ap.plot(t, values, color=f"C{k % 10}", label=label)
+        if truth is not None:
+            ap.axhline(truth, color=f"C{k % 10}", ls=":", lw=1.2)
+    ap.set_ylabel("estimates" + ("\n(true: dotted)" if tv is not None else ""))
+    ap.legend(loc="upper right", fontsize="small", ncol=min(len(series), 4))
+    az.plot(t, np.abs(result.ebar), color="C0", lw=0.8, label=r"$|\bar e_t|$")
+    az.plot(t, result.D0, color="C3", lw=1, label="dead zone $D_0(t)$")
+    moved = np.asarray(result.active, dtype=bool)
+    if moved.any():
+        az.plot(t[moved], np.abs(result.ebar)[moved], "|", color="k", ms=6, label="estimate moved")
+    az.set_ylabel("prediction error")
+    az.set_xlabel("t")
+    az.legend(loc="upper right", fontsize="small", ncol=3)
+    _stopped_note(ap, result)
+    fig.suptitle(title or result.name)
+    fig.tight_layout()
+    return fig
+
+
 def figures(result, *, true=None) -> list[Figure]:
     """:func:`output_figure`, :func:`parameter_figure` and :func:`bound_figure` of one result.
 

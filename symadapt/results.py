@@ -13,7 +13,7 @@ import numpy as np
 
 from .errors import ValidationError
 from .plant import Plant
-from .signals import Scenario, ScenarioBatch
+from .signals import Scenario, ScenarioBatch, next_targets
 
 #: per-step arrays of a trajectory besides the estimate, in the order of the results
 TRAJECTORY = ("y", "u", "gamma", "ebar", "f0", "D0", "active")
@@ -60,6 +60,44 @@ class _EstimateViews:
         return self.estimate[..., self.d + 2]
 
 
+def estimate_labels(d: int, n_estimate: int | None = None) -> list[str]:
+    """The names of the estimate's entries, the one convention of CSV columns, python-control
+    signals and figures: ``theta`` (d = 1) or ``theta_1``.. ``theta_d``, then ``b, D, eps``, then
+    ``extra_1``.. for a law's extra state.
+
+    Parameters
+    ----------
+    d : int
+        Number of basis functions.
+    n_estimate : int, optional
+        Length of the law's state (default d + 3: no extra state).
+
+    Returns
+    -------
+    list of str
+
+    Examples
+    --------
+    >>> from symadapt.results import estimate_labels
+    >>> estimate_labels(1), estimate_labels(2, 6)
+    (['theta', 'b', 'D', 'eps'], ['theta_1', 'theta_2', 'b', 'D', 'eps', 'extra_1'])
+    """
+    extra = 0 if n_estimate is None else n_estimate - d - 3
+    theta = ["theta"] if d == 1 else [f"theta_{i + 1}" for i in range(d)]
+    return theta + ["b", "D", "eps"] + [f"extra_{i + 1}" for i in range(extra)]
+
+
+def time_response(t, outputs: dict, inputs: dict, *, title: str, success: bool = True, message: str | None = None):
+    """A ``control.TimeResponseData`` of named 1-D signals (python-control's ``.plot()``,
+    ``to_pandas()`` and analysis functions read it)."""
+    import control
+
+    return control.TimeResponseData(
+        np.asarray(t, dtype=float), np.vstack(list(outputs.values())), inputs=np.vstack(list(inputs.values())),
+        output_labels=list(outputs), input_labels=list(inputs), title=title, sysname=title, issiso=False,
+        success=success, message=message)
+
+
 @dataclass(frozen=True, eq=False)
 class SimulationResult(_EstimateViews):
     """One closed-loop trajectory, t = 0..T (or up to the step before divergence).
@@ -99,6 +137,9 @@ class SimulationResult(_EstimateViews):
         The plant's name (:attr:`symadapt.Plant.name`), used in figure titles.
     stop_reason : str or None
         Why the run stopped, when known (see :attr:`status`).
+    ystar_next : numpy.ndarray or None
+        y*_{t+1}, the target the control u_t steers to (:attr:`Scenario.ystar_next`), of
+        length n: ``ctrl.step(r.y[t], r.ystar_next[t], r.g[t])`` replays the run.
 
     Notes
     -----
@@ -137,6 +178,7 @@ class SimulationResult(_EstimateViews):
     true_vector: np.ndarray | None = None
     name: str = "plant"
     stop_reason: str | None = None
+    ystar_next: np.ndarray | None = None
 
     @property
     def status(self) -> str:
@@ -162,9 +204,8 @@ class SimulationResult(_EstimateViews):
             when known. A law's extra state entries are not included.
         """
         cols = {"t": self.t, "y": self.y, "u": self.u, "ystar": self.ystar, "e": self.e, "g": self.g}
-        for i in range(self.d):
-            cols[f"theta_{i + 1}" if self.d > 1 else "theta"] = self.theta[:, i]
-        cols.update(b=self.b, D=self.D, eps=self.eps, gamma=self.gamma, ebar=self.ebar,
+        cols.update(zip(estimate_labels(self.d), self.estimate[:, : self.d + 3].T))
+        cols.update(gamma=self.gamma, ebar=self.ebar,
                     f0=self.f0, D0=self.D0, active=self.active.astype(int))
         if self.V is not None:
             cols["V"] = self.V
@@ -233,13 +274,26 @@ class SimulationResult(_EstimateViews):
             return None
         return int(np.sum(np.diff(self.V) > tol))
 
+    def plot(self, *, true=None, title: str | None = None):
+        """The default figure: :func:`symadapt.plotting.overview_figure` (output and target,
+        control, estimates with their true values, the dead zone).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+            Save it with ``fig.savefig(path)`` or :func:`symadapt.plotting.save`.
+        """
+        from .plotting import overview_figure
+
+        return overview_figure(self, true=true, title=title)
+
     def to_response(self):
         """The run as a ``control.TimeResponseData`` with named signals (python-control's ``.plot()``,
         ``to_pandas()`` and analysis functions read it).
 
         The signals are those of :func:`symadapt.interop.to_nlsys` run on the same loop:
-        outputs ``y``, ``u`` and the law's state (``theta`` or ``theta[i]``, ``b``, ``D``,
-        ``eps``, then ``extra[i]``), inputs ``ystar`` and ``g`` (the disturbances v_t and
+        outputs ``y``, ``u`` and the law's state (:func:`estimate_labels`: ``theta`` or
+        ``theta_1``.., ``b``, ``D``, ``eps``, then ``extra_1``..), inputs ``ystar`` and ``g`` (the disturbances v_t and
         Delta_t are not part of a result). A run that stopped has ``success`` False and its
         :attr:`status` as ``message``.
 
@@ -256,16 +310,11 @@ class SimulationResult(_EstimateViews):
         >>> resp.output_labels, resp.input_labels
         (['y', 'u', 'theta', 'b', 'D', 'eps'], ['ystar', 'g'])
         """
-        import control
-
-        d, extra = self.d, self.estimate.shape[1] - self.d - 3
-        names = ([f"theta[{i}]" for i in range(d)] if d > 1 else ["theta"]) + ["b", "D", "eps"]
-        names += [f"extra[{i}]" for i in range(extra)]
-        outputs = np.vstack([self.y[None, :], self.u[None, :], self.estimate.T])
-        return control.TimeResponseData(
-            self.t.astype(float), outputs, inputs=np.vstack([self.ystar, self.g]), output_labels=["y", "u", *names],
-            input_labels=["ystar", "g"], title=self.name, sysname=self.name, issiso=False,
-            success=self.diverged_at is None, message=None if self.diverged_at is None else self.status)
+        names = estimate_labels(self.d, self.estimate.shape[1])
+        outputs = {"y": self.y, "u": self.u, **dict(zip(names, self.estimate.T))}
+        return time_response(self.t, outputs, {"ystar": self.ystar, "g": self.g}, title=self.name,
+                             success=self.diverged_at is None,
+                             message=None if self.diverged_at is None else self.status)
 
 
 def make_result(plant: Plant, scenario: Scenario, estimate: np.ndarray, traj: dict,
@@ -305,7 +354,7 @@ def make_result(plant: Plant, scenario: Scenario, estimate: np.ndarray, traj: di
         t=np.arange(n), y=y, u=traj["u"], ystar=ystar, e=ystar - y, estimate=estimate, gamma=traj["gamma"],
         ebar=traj["ebar"], f0=traj["f0"], D0=traj["D0"], active=traj["active"].astype(bool), V=V,
         g=scenario.g[:n].copy(), d=plant.d, T=scenario.T, diverged_at=diverged_at, true_vector=true,
-        name=plant.name, stop_reason=stop_reason)
+        name=plant.name, stop_reason=stop_reason, ystar_next=scenario.ystar_next[:n].copy())
 
 
 @dataclass(frozen=True, eq=False)
@@ -443,8 +492,13 @@ class BatchResult(_EstimateViews):
         return np.arange(self.T + 1)
 
     @property
+    def ystar_next(self) -> np.ndarray:
+        """(B, T+1) y*_{t+1}, the target u_t steers to (the last one held; docs/conventions.md)."""
+        return next_targets(self.ystar)
+
+    @property
     def e(self) -> np.ndarray | None:
-        """(B, T+1) e_t = y* - y_t (8); None when y was not recorded."""
+        """(B, T+1) e_t = y*_t - y_t (8); None when y was not recorded."""
         return None if self.y is None else self.ystar - self.y
 
     def to_npz(self, path) -> Path:

@@ -92,7 +92,7 @@ def test_stopped_record_is_marked():
 def test_to_response_named_signals(run, example):
     resp = run.to_response()
     assert isinstance(resp, control.TimeResponseData)
-    assert resp.output_labels == ["y", "u", "theta[0]", "theta[1]", "b", "D", "eps"]
+    assert resp.output_labels == ["y", "u", "theta_1", "theta_2", "b", "D", "eps"]
     assert resp.input_labels == ["ystar", "g"] and resp.title == "two-lag tank" and resp.success
     np.testing.assert_array_equal(resp.outputs[0], run.y)
     np.testing.assert_array_equal(resp.outputs[2:].T, run.estimate)
@@ -115,7 +115,7 @@ def test_to_response_named_signals(run, example):
 def test_both_python_control_forms_take_the_same_inputs(example):
     a = interop.to_nlsys(example.plant, example.law)
     b = interop.interconnected(example.plant, example.law)
-    assert list(a.input_labels) == list(b.input_labels) == list(interop.INPUTS) == ["ystar", "v", "Delta", "g"]
+    assert list(a.input_labels) == list(b.input_labels) == list(interop.INPUTS) == ["ystar_next", "v", "Delta", "g"]
     assert list(a.output_labels) == list(b.output_labels)
     r = sa.simulate(example.plant, example.law, example.scenario, example.initial)
     T = np.arange(example.scenario.T + 1)
