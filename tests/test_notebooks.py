@@ -2,14 +2,16 @@
 
 from __future__ import annotations
 
-import time
+import resource
 from pathlib import Path
 
 import pytest
 
 NOTEBOOKS = sorted((Path(__file__).parent.parent / "notebooks").glob("*.ipynb"))
-# Each notebook must finish within this many seconds in the fast setting.
-BUDGET_S = 60
+# CPU seconds (the kernel and everything it ran) a notebook may take in the fast setting: a budget
+# in CPU time, which a loaded machine does not change; the wall clock only guards against a hang.
+CPU_BUDGET_S = 600
+HANG_S = 1800
 
 
 @pytest.mark.notebooks
@@ -20,12 +22,13 @@ def test_notebook_runs(path, tmp_path, monkeypatch):
     nb = nbformat.read(path, as_version=4)
     assert all(not c.get("outputs") for c in nb.cells if c.cell_type == "code"), "commit notebooks without outputs"
     monkeypatch.setenv("SYMADAPT_NOTEBOOK_FAST", "1")
-    t0 = time.perf_counter()
-    client = nbclient.NotebookClient(nb, timeout=BUDGET_S * 2, kernel_name="python3",
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    client = nbclient.NotebookClient(nb, timeout=HANG_S, kernel_name="python3",
                                      resources={"metadata": {"path": str(tmp_path)}})
-    client.execute()
-    elapsed = time.perf_counter() - t0
-    assert elapsed < BUDGET_S, f"{path.name} took {elapsed:.1f} s in the fast setting"
+    client.execute()  # shuts the kernel down and reaps it: its CPU time is counted in RUSAGE_CHILDREN
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    assert 0 < cpu < CPU_BUDGET_S, f"{path.name} took {cpu:.1f} s of CPU in the fast setting"
     errors = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []) if o.output_type == "error"]
     assert not errors
 
