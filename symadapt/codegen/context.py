@@ -15,7 +15,7 @@ from ..law import AdaptiveLaw
 from ..law.protocol import DIAGNOSTICS
 from . import analysis
 from .kernel import Kernel
-from .options import CodegenError, Precision, What
+from .options import SEMANTIC_FLAGS, CodegenError, Precision, What
 from .render import guard
 
 # extremes of the type for the example's --stress mode (converting an out-of-range double
@@ -230,7 +230,8 @@ def context(code, kernel_c: str, kernels: list[Kernel], casadi_version: str) -> 
         function_names=", ".join(f.name() for f in code.functions), sizes=sizes, state_fields=state,
         n_state=str(n_state), state_bytes=str(n_state * size_real),
         work_note=f"a work array of {stack * size_real} bytes and " if stack else "",
-        overflow_limit=_OVERFLOW[precision], libm_note=libm, **_growth(code),
+        overflow_limit=_OVERFLOW[precision], libm_note=libm, semantic_flags=" ".join(SEMANTIC_FLAGS),
+        **_growth(code),
     )
     extra_values = [float(x) for x in _extra_values(law, code.what)]
     ctx.update(analysis_domain="\n".join(f" *   {line}" for line in analysis.domain_lines(code.what, precision)),

@@ -6,6 +6,14 @@ import enum
 
 from ..errors import SymadaptError
 
+#: The compiler flags the numbers of the generated C depend on, added after any flags of the
+#: user (the last of two contrary flags wins) by the generated Makefile and CMake snippet and
+#: by the FMU build: C99; no fused multiply-add, so the C rounds as CasADi's evaluation does;
+#: and every value-changing part of -ffast-math / -Ofast undone one by one (reassociation,
+#: reciprocals, finite-only math, the sign of zero), so the NaN / inf tests and the rounding hold.
+SEMANTIC_FLAGS = ("-std=c99", "-ffp-contract=off", "-fno-fast-math", "-fno-unsafe-math-optimizations",
+                  "-fno-associative-math", "-fno-reciprocal-math", "-fno-finite-math-only", "-fsigned-zeros")
+
 
 class Precision(enum.Enum):
     """Floating-point type of the generated code.

@@ -3,12 +3,17 @@
 #   make lib        @{prefix}.o               (the object to link into firmware)
 #   make analyze    Frama-C EVA over the input domain of @{prefix}.h (analyze.sh, analysis.c)
 #   make OPT=-O3    (on x86-64 the d = 1 update is about 25 % faster at -O3; see docs/codegen.md)
+#   make lib CFLAGS="-O3 -march=native"   (your flags; SEMANTICS is still appended after them)
 CC      ?= cc
-CSTD    ?= -std=c99
 WARN    ?= -pedantic -Wall -Wextra -Werror
 OPT     ?= -O2
-# -ffp-contract=off: no fused multiply-add, so results round as in symadapt's evaluation
-CFLAGS  ?= $(OPT) $(CSTD) $(WARN) -ffp-contract=off
+CFLAGS  ?= $(OPT) $(WARN)
+# The flags the numbers depend on, appended after CFLAGS in every rule, so no CFLAGS can drop
+# them (the last of two contrary flags wins): C99; no fused multiply-add, so results round as in
+# symadapt's evaluation; and every value-changing part of -ffast-math / -Ofast undone (NaN and
+# inf tests, signed zeros, no reassociation, no reciprocals). Not undone: -Ofast or -ffast-math
+# at link time of an executable, which links crtfastmath (flush-to-zero); `make lib` links nothing.
+SEMANTICS = @{semantic_flags}
 LDLIBS  ?= -lm
 SANITIZE = -fsanitize=address,undefined,float-divide-by-zero -fno-sanitize-recover=all -g
 
@@ -18,16 +23,16 @@ all: example
 lib: @{prefix}.o
 
 @{prefix}.o: @{prefix}.c @{prefix}.h
-	$(CC) $(CFLAGS) -c @{prefix}.c -o $@@
+	$(CC) $(CFLAGS) $(SEMANTICS) -c @{prefix}.c -o $@@
 
 example: main.c @{prefix}.o @{prefix}.h
-	$(CC) $(CFLAGS) main.c @{prefix}.o -o $@@ $(LDLIBS)
+	$(CC) $(CFLAGS) $(SEMANTICS) main.c @{prefix}.o -o $@@ $(LDLIBS)
 
 run: example
 	./example
 
 example_sanitize: main.c @{prefix}.c @{prefix}.h
-	$(CC) -O1 $(CSTD) $(WARN) $(SANITIZE) main.c @{prefix}.c -o $@@ $(LDLIBS)
+	$(CC) -O1 $(WARN) $(SEMANTICS) $(SANITIZE) main.c @{prefix}.c -o $@@ $(LDLIBS)
 
 sanitize: example_sanitize
 	./example_sanitize --stress 100000
