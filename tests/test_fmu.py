@@ -6,7 +6,7 @@ the two FMUs connected, and every u (and y) is bit for bit the one of `simulate`
 with b < 0. Refused calls (a doStep of another size, a NaN input, a step the C refuses) are FMI
 errors, logged, and leave the state unchanged. The FMU sources compile with the strict flags.
 
-The time convention at the FMU boundary (docs/fmi.md): at the communication point t the
+The time convention at the FMU boundary (docs/fmu.md): at the communication point t the
 controller gets y_t, ystar_next (the value `simulate` feeds its controller at step t as the
 target of y_{t+1}) and g_t, and outputs u_t at once; the plant outputs y_t and doStep(t, 1)
 computes y_{t+1} from u_t, v_next = v_{t+1} and Delta_next = Delta_{t+1}.
@@ -15,21 +15,22 @@ computes y_{t+1} from u_t, v_next = v_{t+1} and Delta_next = Delta_{t+1}.
 from __future__ import annotations
 
 import subprocess
+import sys
 import zipfile
+from pathlib import Path
 
 import casadi as cs
+import fmpy  # the test extra: a client symadapt did not write
 import numpy as np
 import pytest
 from _codegen_support import compile_c, needs_gcc
+from fmpy import extract, instantiate_fmu, read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.validation import validate_fmu
 
 import symadapt as sa
 from symadapt import codegen as cg
 from symadapt.errors import ParameterTypeError, ValidationError
-
-fmpy = pytest.importorskip("fmpy")
-from fmpy import extract, instantiate_fmu, read_model_description  # noqa: E402
-from fmpy.fmi1 import FMICallException  # noqa: E402
-from fmpy.validation import validate_fmu  # noqa: E402
 
 pytestmark = [pytest.mark.codegen, needs_gcc]
 
@@ -81,7 +82,8 @@ class Slave:
     """An FMU instantiated by FMPy, with set/get by name for either FMI version, its log kept."""
 
     def __init__(self, generated):
-        self.md = read_model_description(str(generated.path))
+        path = str(generated.path if isinstance(generated, cg.GeneratedFmu) else Path(generated))
+        self.md = read_model_description(path)
         self.v3 = self.md.fmiVersion.startswith("3")
         self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
         self.types = {v.name: v.type for v in self.md.modelVariables}
@@ -93,7 +95,7 @@ class Slave:
             def logger(env, name, status, category, message):
                 self.log.append((status, message.decode()))
         self._logger = logger
-        self.fmu = instantiate_fmu(extract(str(generated.path)), self.md, fmi_type="CoSimulation", logger=logger)
+        self.fmu = instantiate_fmu(extract(path), self.md, fmi_type="CoSimulation", logger=logger)
         if self.v3:
             self.fmu.enterInitializationMode(startTime=0.0)
         else:
@@ -197,22 +199,28 @@ def test_plant_fmu_under_simulate_fmu_equals_simulate(setup):
         assert np.array_equal(res["y"], run.y), fmi
 
 
+def _connected(controller, plant, sc, steps=STEPS):
+    """The two FMUs in a loop, as an FMI master with one communication step per sample: y, u."""
+    ctrl, plant = Slave(controller), Slave(plant)
+    y, u = np.empty(steps + 1), np.empty(steps + 1)
+    for t in range(steps + 1):
+        y[t], = plant.get("y")                      # y_t: no feedthrough, known before u_t
+        ctrl.set(y=y[t], ystar_next=_targets(sc)[t], g=sc.g[t])
+        u[t], = ctrl.get("u")                       # u_t: direct feedthrough from y_t
+        nv, nd = (sc.v[t + 1], sc.Delta[t + 1]) if t < steps else (0.0, 0.0)
+        plant.set(u=u[t], v_next=nv, Delta_next=nd)
+        ctrl.step(t)
+        plant.step(t)
+    assert ctrl.log == [] and plant.log == []
+    ctrl.free()
+    plant.free()
+    return y, u
+
+
 def test_controller_and_plant_fmus_connected_equal_simulate(setup):
     run, sc = setup["run"], setup["scenario"]
-    ys = _targets(sc)
     for fmi in VERSIONS:
-        ctrl, plant = Slave(setup["fmus"]["controller", fmi]), Slave(setup["fmus"]["plant", fmi])
-        y, u = np.empty(STEPS + 1), np.empty(STEPS + 1)
-        for t in range(STEPS + 1):
-            y[t], = plant.get("y")                      # y_t: no feedthrough, known before u_t
-            ctrl.set(y=y[t], ystar_next=ys[t], g=sc.g[t])
-            u[t], = ctrl.get("u")                       # u_t: direct feedthrough from y_t
-            nv, nd = (sc.v[t + 1], sc.Delta[t + 1]) if t < STEPS else (0.0, 0.0)
-            plant.set(u=u[t], v_next=nv, Delta_next=nd)
-            ctrl.step(t)
-            plant.step(t)
-        ctrl.free()
-        plant.free()
+        y, u = _connected(setup["fmus"]["controller", fmi], setup["fmus"]["plant", fmi], sc)
         assert np.array_equal(y, run.y), fmi
         assert np.array_equal(u, run.u), fmi
 
@@ -236,9 +244,9 @@ def test_refused_calls_are_fmi_errors_and_leave_the_state_unchanged(setup, fmi):
         s.set(y=run.y[t], ystar_next=ys[t], g=run.g[t])
         before = s.get(*names)
         if t in (10, 25):
-            assert _status(lambda: s.step(t, 0.5)) == FMI_ERROR
+            assert _status(lambda t=t: s.step(t, 0.5)) == FMI_ERROR
             assert "communicationStepSize: expected 1" in s.log[-1][1]
-            assert _status(lambda: s.step(t, 2.0)) == FMI_ERROR
+            assert _status(lambda t=t: s.step(t, 2.0)) == FMI_ERROR
             assert _status(lambda: s.set(y=float("nan"))) == FMI_ERROR
             assert "y: expected a finite value, received nan" in s.log[-1][1]
             assert _status(lambda: s.set(ystar_next=float("inf"), g=1.0)) == FMI_ERROR
@@ -247,7 +255,7 @@ def test_refused_calls_are_fmi_errors_and_leave_the_state_unchanged(setup, fmi):
             s.set(g=-1.0)                                  # finite, so accepted; the C refuses the step
             assert _status(lambda: s.get("u")) == FMI_ERROR
             assert "INVALID_INPUT" in s.log[-1][1] and "the state is unchanged" in s.log[-1][1]
-            assert _status(lambda: s.step(t)) == FMI_ERROR
+            assert _status(lambda t=t: s.step(t)) == FMI_ERROR
             assert _status(lambda: s.get("status")) == FMI_ERROR
             s.set(g=run.g[t])
             assert s.get("status") == [0]
@@ -319,6 +327,12 @@ def test_same_model_gives_the_same_file(tmp_path):
         assert za.read("modelDescription.xml") != zc.read("modelDescription.xml")
 
 
+def _cli(*argv):
+    """``symadapt ARGV`` in a fresh interpreter: (exit code, stdout, stderr)."""
+    proc = subprocess.run([sys.executable, "-m", "symadapt.cli", *argv], capture_output=True, text=True)
+    return proc.returncode, proc.stdout, proc.stderr
+
+
 def test_cli_writes_both_fmus(tmp_path):
     from symadapt.cli import main
 
@@ -326,6 +340,7 @@ def test_cli_writes_both_fmus(tmp_path):
     assert main(["fmu", "--out", str(tmp_path / "p.fmu"), "--what", "plant", "--basis", "linear:2",
                  "--theta", "0.5,-0.2", "--b", "-1.5", "--x0", "0.1,0"]) == 0
     assert validate_fmu(str(tmp_path / "c.fmu")) == [] and validate_fmu(str(tmp_path / "p.fmu")) == []
+    assert read_model_description(str(tmp_path / "c.fmu")).fmiVersion == "2.0"
     md = read_model_description(str(tmp_path / "p.fmu"))
     assert md.fmiVersion == "3.0" and {v.name for v in md.modelVariables} >= {"y_0", "y_past_1"}
     assert main(["fmu", "--out", str(tmp_path / "u.fmu"), "--basis", "linear:2", "--initial", "0,0,1,0,0",
@@ -335,13 +350,68 @@ def test_cli_writes_both_fmus(tmp_path):
     assert units["y"] == "m" and units["u"] == "V" and units["b"] == "m/V"
 
 
+def test_cli_paper_controller_on_recorded_inputs_equals_simulate(tmp_path):
+    """``symadapt fmu`` with its defaults is the Section 5 controller: FMPy runs it on the inputs of
+    ``simulate(paper_example)`` and gets the same u and estimate, bit for bit, in both FMI versions."""
+    ex = sa.paper_example(seed=0, steps=STEPS)
+    run = sa.simulate(ex.plant, ex.law, ex.scenario, ex.initial)
+    for major in ("3", "2"):
+        out = tmp_path / f"c{major}.fmu"
+        code, stdout, stderr = _cli("fmu", "--out", str(out), "--fmi", major, "--json", str(tmp_path / "c.json"))
+        assert (code, stdout.strip(), stderr) == (0, str(out), "")
+        assert validate_fmu(str(out)) == []
+        s = Slave(out)
+        u, est = np.empty(STEPS + 1), np.empty((STEPS + 1, 4))
+        for t in range(STEPS + 1):
+            s.set(y=run.y[t], ystar_next=_targets(ex.scenario)[t], g=run.g[t])
+            u[t], *est[t] = s.get("u", "theta", "b", "D", "eps")
+            s.step(t)
+        assert s.log == []
+        s.free()
+        assert np.array_equal(u, run.u), (major, np.flatnonzero(u != run.u)[:5])
+        assert np.array_equal(est, run.estimate), major
+
+
+def test_cli_user_model_fmus_connected_equal_simulate(tmp_path):
+    """A user model from the command line (basis linear:2, b < 0, gain and variant given): the
+    controller and plant FMUs connected by FMPy give simulate's y and u bit for bit."""
+    basis = sa.Basis.linear(2)
+    plant = sa.Plant(theta=[0.5, -0.2], b=-1.5, basis=basis)
+    law = sa.AdaptiveLaw(2, gain=sa.SingularityAvoidingGain(), variant=sa.Variant.CORRECTED)
+    initial, x0 = np.array([0.0, 0.0, -1.0, 0.0, 0.0]), np.array([0.1, 0.0])
+    sc = sa.paper_scenario(seed=5, steps=STEPS)
+    run = sa.simulate(plant, law, sc, initial, x0=x0)
+    assert run.diverged_at is None and run.active[1:].sum() > 0
+    common = ["--basis", "linear:2", "--x0", "0.1,0"]
+    code, _, err = _cli("fmu", "--out", str(tmp_path / "c.fmu"), *common, "--gain", "avoid:1,0.1,1.9,0.5",
+                        "--variant", "corrected", "--initial", "0,0,-1,0,0", "--prefix", "lin2_ctrl")
+    assert (code, err) == (0, "")
+    code, _, err = _cli("fmu", "--out", str(tmp_path / "p.fmu"), "--what", "plant", *common,
+                        "--theta", "0.5,-0.2", "--b", "-1.5")
+    assert (code, err) == (0, "")
+    assert validate_fmu(str(tmp_path / "c.fmu")) == [] and validate_fmu(str(tmp_path / "p.fmu")) == []
+    assert read_model_description(str(tmp_path / "c.fmu")).coSimulation.modelIdentifier == "lin2_ctrl"
+    y, u = _connected(tmp_path / "c.fmu", tmp_path / "p.fmu", sc)
+    assert np.array_equal(y, run.y)
+    assert np.array_equal(u, run.u)
+
+
 @pytest.mark.parametrize("argv, message", [
     (["--what", "plant", "--theta", "1"], "--theta: expected no --theta without --b"),
-    (["--what", "plant", "--initial", "1,1,0,0"], "initial: expected no initial for the plant FMU"),
-    (["--fmi", "4"], "invalid choice"),
+    (["--what", "plant", "--initial", "1,1,0,0"], "--initial: expected no --initial for the plant FMU"),
+    (["--what", "plant", "--gain", "fixed:1"], "--gain: expected no --gain for the plant FMU"),
+    (["--what", "plant", "--basis", "linear:2"], "--theta: expected --theta and --b for a plant of basis"),
+    (["--b", "2"], "--b: expected no --b for the controller FMU"),
+    (["--initial", "1,x"], "--initial: expected a comma-separated list of numbers"),
+    (["--basis", "linear:2", "--initial", "1,2"], "initial: expected [theta_1..theta_2, b, D, eps]"),
+    (["--prefix", "main"], "prefix: expected a name that is not a generated file"),
 ])
-def test_cli_bad_arguments_exit_2(tmp_path, argv, message):
-    proc = subprocess.run(["symadapt", "fmu", "--out", str(tmp_path / "x.fmu"), *argv], capture_output=True,
-                          text=True)
-    assert proc.returncode == 2 and message in proc.stderr, proc.stderr
-    assert len(proc.stderr.strip().splitlines()) <= 3
+def test_cli_bad_arguments_exit_2_with_one_line(tmp_path, argv, message):
+    code, stdout, stderr = _cli("fmu", "--out", str(tmp_path / "x.fmu"), *argv)
+    assert code == 2 and stderr.startswith(f"symadapt fmu: {message}") and stderr.count("\n") == 1, stderr
+    assert stdout == "" and not (tmp_path / "x.fmu").exists()
+
+
+def test_cli_bad_choice_is_an_argparse_error(tmp_path):
+    code, _, stderr = _cli("fmu", "--out", str(tmp_path / "x.fmu"), "--fmi", "4")
+    assert code == 2 and "--fmi: invalid choice: '4'" in stderr.strip().splitlines()[-1], stderr

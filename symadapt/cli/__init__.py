@@ -2,7 +2,7 @@
 
 Each subcommand lives in its own module exposing ``configure(parser)`` (adds arguments)
 and ``run(args) -> int`` (the exit code): :mod:`symadapt.cli.paper`,
-:mod:`symadapt.cli.codegen`, :mod:`symadapt.cli.campaign` (``campaign`` and ``compare``),
+:mod:`symadapt.cli.codegen`, :mod:`symadapt.cli.fmu`, :mod:`symadapt.cli.campaign` (``campaign`` and ``compare``),
 :mod:`symadapt.cli.estimate`, ``proofs_checks.cli`` (``check``) and ``proofs_checks.cli_falsify``
 (``falsify``). This module only
 dispatches (and answers ``--version``).
@@ -20,6 +20,7 @@ SUBCOMMANDS = {
     "check": ("proofs_checks.cli", "prove or refute the paper's claims; print the report"),
     "falsify": ("proofs_checks.cli_falsify", "search the admissible disturbances for the worst run of a claim"),
     "codegen": ("symadapt.cli.codegen", "generate the update law (or controller step) as embedded C"),
+    "fmu": ("symadapt.cli.fmu", "write the controller (or the plant) as an FMI 2.0 / 3.0 co-simulation FMU"),
     "campaign": ("symadapt.cli.campaign", "run a Monte Carlo campaign from a TOML config"),
     "compare": ("symadapt.cli.campaign", "compare every law and baseline on built-in scenarios"),
     "estimate": ("symadapt.cli.estimate", "run the estimator over recorded data (CSV); write estimates and figures"),

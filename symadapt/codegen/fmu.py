@@ -9,7 +9,7 @@ CasADi kernel of :meth:`symadapt.Plant.output_expression`: its output at t is y_
 connect without an algebraic loop. Each FMU carries its C sources and the FMI headers (a
 source FMU) and, when a C compiler is found, a binary for this platform built with the flags
 the numbers depend on (:data:`~symadapt.codegen.options.SEMANTIC_FLAGS`). See
-docs/fmi.md.
+docs/fmu.md.
 """
 
 from __future__ import annotations
@@ -36,9 +36,19 @@ from ..gain import GainPolicy
 from ..law import EstimatorLaw, Variant
 from ..plant import Plant
 from .context import work_declarations
-from .fmu_description import (Causality, FmiVersion, Units, Variable, build_description, c_start_values,
-                              c_variables, controller_variables, model_description, plant_variables,
-                              unsupported_functions)
+from .fmu_description import (
+    Causality,
+    FmiVersion,
+    Units,
+    Variable,
+    build_description,
+    c_start_values,
+    c_variables,
+    controller_variables,
+    model_description,
+    plant_variables,
+    unsupported_functions,
+)
 from .generator import generate
 from .kernel import kernel_source
 from .options import SEMANTIC_FLAGS, What
@@ -141,7 +151,7 @@ def _controller_sources(basis, law, gain, variant, identifier):
 
 
 def _default_plant(basis: Basis | None) -> Plant:
-    from ..paper import B, THETA
+    from ..paper import THETA, B
 
     if basis is not None and basis.name != "paper":
         raise ValidationError("plant", "a symadapt.Plant for a basis other than the Section 5 one", None)
@@ -317,8 +327,8 @@ def fmu(path, *, part: FmuPart = FmuPart.CONTROLLER, fmi: FmiVersion = FmiVersio
                    if_extra=guard(law.n_extra > 0), includes=f'#include "{identifier}.h"')
         description = f"adaptive controller: {code.law.describe()}, basis '{basis.name}' (N={basis.N}, d={basis.d})"
         c_files = (f"{identifier}.c", "fmu.c")
-        convention = (" * Controller: inputs y = y_t, ystar_next = y*_{t+1}, g = g_t; outputs u = u_t and the estimate\n"
-                      " * after the update of t, computed from the inputs as set (direct feedthrough).")
+        convention = (" * Controller: inputs y = y_t, ystar_next = y*_{t+1}, g = g_t; outputs u = u_t and the\n"
+                      " * estimate after the update of t, computed from the inputs as set (direct feedthrough).")
     else:
         for name, value in (("law", law), ("gain", gain), ("variant", variant), ("initial", initial)):
             if value is not None:
