@@ -90,11 +90,13 @@ void harness_batch(long n, const {p}_real *est, const {p}_real *chi, const {p}_r
 class UpdateLib:
     """A generated update law compiled with the batch harness and loaded by ctypes."""
 
-    def __init__(self, code, tmp: Path, *, std="c99", extra=()):
+    def __init__(self, code, tmp: Path, *, std="c99", extra=(), objects=None, tag=""):
+        """``objects``: link these object files (built elsewhere) instead of compiling the source."""
         p, P = code.prefix, code.prefix.upper()
         harness = tmp / "harness.c"
         harness.write_text(UPDATE_HARNESS.format(p=p, P=P))
-        self.path = compile_c([code.source, harness], tmp / f"lib{p}_{std}.so", std=std, extra=extra,
+        units = [code.source] if objects is None else list(objects)
+        self.path = compile_c([*units, harness], tmp / f"lib{p}_{std}{tag}.so", std=std, extra=extra,
                               include=code.out_dir)
         self.dtype = np.float32 if code.precision.value == "float" else np.float64
         self.d = code.d
