@@ -268,19 +268,31 @@ def test_refused_calls_are_fmi_errors_and_leave_the_state_unchanged(setup, fmi):
 
 
 @pytest.mark.parametrize("fmi", VERSIONS)
-def test_fmu_state_get_and_set_restores_a_step(setup, fmi):
+def test_fmu_state_get_set_and_serialize_restore_a_step(setup, fmi):
+    """canGetAndSetFMUState and canSerializeFMUState: a saved state, set back (also through its
+    serialized bytes, in a fresh instance), continues the run bit for bit."""
     run, ys = setup["run"], _targets(setup["scenario"])
     s = Slave(setup["fmus"]["controller", fmi])
     for t in range(5):
         s.set(y=run.y[t], ystar_next=ys[t], g=run.g[t])
         s.step(t)
     state = s.fmu.getFMUState() if s.v3 else s.fmu.getFMUstate()
+    blob = s.fmu.serializeFMUState(state) if s.v3 else s.fmu.serializeFMUstate(state)
     s.set(y=run.y[5] + 1.0, ystar_next=ys[5], g=run.g[5])
     s.step(5)
     (s.fmu.setFMUState if s.v3 else s.fmu.setFMUstate)(state)
     s.set(y=run.y[5], ystar_next=ys[5], g=run.g[5])
     assert s.get("u") == [run.u[5]]
     s.free()
+    fresh = Slave(setup["fmus"]["controller", fmi])
+    restored = fresh.fmu.deserializeFMUState(blob) if fresh.v3 else fresh.fmu.deSerializeFMUstate(blob)
+    (fresh.fmu.setFMUState if fresh.v3 else fresh.fmu.setFMUstate)(restored)
+    for t in range(5, 12):
+        fresh.set(y=run.y[t], ystar_next=ys[t], g=run.g[t])
+        assert fresh.get("u") == [run.u[t]], t
+        fresh.step(t)
+    assert fresh.log == []
+    fresh.free()
 
 
 def test_plant_overflow_is_an_error_that_keeps_the_state(tmp_path):
