@@ -21,15 +21,16 @@ Modules: :mod:`~symadapt.codegen.options` (:class:`Precision`, :class:`What`,
 :class:`CodegenError`), :mod:`~symadapt.codegen.prefix` (:func:`validate_prefix`),
 :mod:`~symadapt.codegen.kernel` (the CasADi kernels), :mod:`~symadapt.codegen.render` (the
 template renderer), :mod:`~symadapt.codegen.context` (the placeholder values) and
-:mod:`~symadapt.codegen.generator` (:func:`generate`); :mod:`~symadapt.codegen.fmu` (:func:`fmu`, the
-controller or the plant as an FMI co-simulation FMU) with :mod:`~symadapt.codegen.fmu_description`
-(its variables, modelDescription.xml). The C, Make, CMake and README text is in the files of
-``symadapt/codegen/templates`` (the FMU's in ``templates/fmu``, with the FMI standard's headers).
+:mod:`~symadapt.codegen.generator` (:func:`generate`); :mod:`~symadapt.codegen.fmu_generator`
+(:func:`fmu`, the controller or the plant as an FMI co-simulation FMU) with
+:mod:`~symadapt.codegen.fmu_description` (its variables, modelDescription.xml). The C, Make,
+CMake and README text is in the files of ``symadapt/codegen/templates`` (the FMU's in
+``templates/fmu``, with the FMI standard's headers).
 """
 
 from __future__ import annotations
 
-from .fmu import FmiVersion, FmuPart, GeneratedFmu, Units, fmu
+from .fmu_generator import FmiVersion, FmuPart, GeneratedFmu, Units, fmu
 from .generator import GeneratedCode, controller_functions, generate
 from .kernel import Kernel, kernel_source
 from .options import SEMANTIC_FLAGS, CodegenError, Precision, What
