@@ -74,8 +74,8 @@ def setup(request, tmp_path_factory):
 
 
 def _targets(scenario):
-    """What `simulate` feeds the controller at step t as the target of y_{t+1}."""
-    return scenario.ystar
+    """What `simulate` feeds the controller at step t: y*_{t+1}, the target of y_{t+1}."""
+    return scenario.ystar_next
 
 
 class Slave:
