@@ -195,7 +195,8 @@ CLAIMS: tuple[Claim, ...] = (
         "controller-11",
         ("(11)", "(12)"),
         "the guard of (11) acts only at b_t = 0: singular iff b_t = 0, else u_t b_t = y* - theta_t^T phi(x_t); "
-        "divisors nonzero (Controller step and init Functions)",
+        "divisors nonzero (Controller step and init Functions); with actuator limits (lo, hi, du_max) = "
+        "(-2, 3, 0.5): u_t = clip((11), max(lo, u_{t-1} - du_max), min(hi, u_{t-1} + du_max))",
         "symadapt/law/terms.py certainty_equivalence; symadapt/controller.py Controller",
         per_d=True,
         expect=ALL_HOLD,

@@ -117,3 +117,21 @@ def test_generated_controller_applies_the_limits(ex, tmp_path):
     with pytest.raises(sa.ValidationError) as exc:
         sa.codegen.generate(tmp_path / "u", what=sa.codegen.What.UPDATE, law=ex.law, limits=lim)
     assert exc.value.parameter == "limits"
+
+
+def test_controller_11_proves_the_limited_control_and_refutes_a_wrong_clip(monkeypatch):
+    """controller-11 with limits: (ii') u_t = clip((11), L_t, H_t) is proved on the Controller's graph;
+    a controller that forgets the lower bound and the rate limit is refuted, re-checked in double."""
+    import casadi as cs
+
+    from proofs_checks.controller import LIMITS, check_guard
+    from proofs_checks.evidence import Verdict
+
+    ok = check_guard(sa.AdaptiveLaw(1))
+    assert ok.verdict is Verdict.PROVED and "clip((11), L_t, H_t)" in ok.detail and "12 queries" in ok.detail
+    monkeypatch.setattr(sa.ActuatorLimits, "apply", lambda self, u, u_prev=None: cs.if_else(u > self.hi, self.hi, u))
+    bad = check_guard(sa.AdaptiveLaw(1))
+    assert bad.verdict is Verdict.REFUTED, bad
+    assert bad.detail.startswith("limited ") and "clip" in bad.detail
+    assert check_guard(sa.AdaptiveLaw(1), limits=None).verdict is Verdict.PROVED  # the unlimited part is untouched
+    assert LIMITS.lo < 0 < LIMITS.hi and LIMITS.du_max < LIMITS.hi - LIMITS.lo
