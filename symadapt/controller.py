@@ -102,7 +102,7 @@ class ActuatorLimits:
 
         Parameters
         ----------
-        u_limits : tuple of two floats, ActuatorLimits or None
+        u_limits : tuple of float, ActuatorLimits or None
             (lo, hi); an ActuatorLimits is returned as is (``du_max`` must then be None).
         du_max : float or None
             The rate limit.

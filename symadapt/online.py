@@ -122,7 +122,7 @@ class AdaptiveController:
     backend : ControllerBackend
         ``ControllerBackend.CASADI`` (default) or ``ControllerBackend.C`` (the generated C,
         compiled on first use and cached; needs a C compiler).
-    u_limits : tuple of two floats or ActuatorLimits, optional
+    u_limits : tuple of float or ActuatorLimits, optional
         The actuator's range (lo, hi): u_t is the limited value of (11), and the estimate
         learns from that applied u (:class:`~symadapt.ActuatorLimits`).
     du_max : float, optional

@@ -209,7 +209,7 @@ def overview_figure(result, *, true=None, title: str | None = None) -> Figure:
     Parameters
     ----------
     result : SimulationResult or EstimationResult
-        A run, recorded data, or an online object's :meth:`history`.
+        A run, recorded data, or an online object's ``history()``.
     true : array_like, optional
         True [theta, b, D, eps] (default: the result's ``true_vector``; no reference lines
         when None).

@@ -58,7 +58,7 @@ def simulate(plant: Plant, law: EstimatorLaw, scenario: Scenario, initial, *, x0
         full state of length ``law.n_estimate``.
     x0 : array_like, optional
         Initial past outputs [y_0, ..., y_{1-N}] (default zeros).
-    u_limits : tuple of two floats or ActuatorLimits, optional
+    u_limits : tuple of float or ActuatorLimits, optional
         Actuator range (lo, hi): u_t is the limited value of (11), and the law's regressor
         holds that applied u (:class:`~symadapt.ActuatorLimits`).
     du_max : float, optional

@@ -148,7 +148,7 @@ class LawSpec:
     label : str, optional
         The name of the law in tables and files (default: the kind's name); it tells two
         laws of one kind apart.
-    u_limits : tuple of two floats, optional
+    u_limits : tuple of float, optional
         Actuator saturation (lo, hi) of the controller: u_t is the limited value of (11).
     du_max : float, optional
         Actuator rate limit |u_t - u_{t-1}| <= du_max.
