@@ -28,7 +28,7 @@ from .gain import FixedGain, GainPolicy, SingularityAvoidingGain
 from .growth import GrowthWarning
 from .law import AdaptiveLaw, EstimatorLaw, LawStep, Variant
 from .metrics import BatchMetrics
-from .offline import EstimationResult, estimate_offline
+from .offline import EstimationResult, InitialEstimateWarning, InitialFit, estimate_offline, initial_from_data
 from .online import AdaptiveController, ControllerBackend, ControllerFault
 from .paper import PaperExample, paper_example, paper_scenario, paper_scenarios
 from .plant import Plant
@@ -41,9 +41,10 @@ __all__ = [
     "BatchResult", "CacheWarning",
     "ClosedLoop", "CompilerError", "CompilerUnavailable", "CompilerWarning", "Controller", "ControllerBackend",
     "ControllerFault", "EstimationResult", "EstimatorFault", "EstimatorStep",
-    "EstimatorLaw", "FixedGain", "GainPolicy", "GrowthWarning", "LawStep", "MissingBoundError", "NonFiniteError",
+    "EstimatorLaw", "FixedGain", "GainPolicy", "GrowthWarning", "InitialEstimateWarning", "InitialFit", "LawStep",
+    "MissingBoundError", "NonFiniteError",
     "NumericalOverflowError", "PaperExample", "ParameterTypeError", "Plant", "Scenario", "ScenarioBatch", "ShapeError",
     "SimulationResult", "SingularityAvoidingGain", "SymadaptError", "SymadaptWarning", "ValidationError", "Variant",
-    "__version__", "estimate_offline", "paper_example", "paper_scenario", "paper_scenarios", "simulate",
-    "simulate_batch",
+    "__version__", "estimate_offline", "initial_from_data", "paper_example", "paper_scenario", "paper_scenarios",
+    "simulate", "simulate_batch",
 ]

@@ -23,7 +23,7 @@ import numpy as np
 from . import _validate as val
 from .basis import Basis
 from .controller import Controller
-from .errors import ParameterTypeError, ShapeError, ValidationError
+from .errors import ParameterTypeError, ShapeError, SymadaptWarning, ValidationError
 from .law.protocol import EXPRESSION_KEYS, INITIAL_DIAGNOSTICS, EstimatorLaw
 from .results import _EstimateViews, estimate_labels, time_response, write_columns
 
@@ -252,7 +252,158 @@ def _past(y: np.ndarray, x0: np.ndarray, N: int, T: int) -> np.ndarray:
     return np.stack(cols, axis=1)
 
 
-def estimate_offline(basis: Basis, law: EstimatorLaw, y, u, g, initial, *, x0=None,
+def first_estimate(basis: Basis, y, u, initial=None, *, x0=None) -> InitialFit:
+    """The first estimate of a run on recorded data, with its warnings.
+
+    ``initial`` None: :func:`initial_from_data`, warning (:class:`InitialEstimateWarning`)
+    when the samples are not informative. ``initial`` given: returned as the estimate; when an
+    informative fit's b has the other sign than ``initial``'s b_0, the warning says so.
+
+    Returns
+    -------
+    InitialFit
+        The fit (``estimate`` replaced by ``initial`` when given).
+    """
+    import warnings
+
+    fit = initial_from_data(basis, y, u, x0=x0)
+    d = basis.d
+    if initial is None:
+        if not fit.informative:
+            warnings.warn(f"initial estimate: {fit.reason}; starting from theta = 0, b = 1, D = eps = 0, which "
+                          "assumes b > 0: give the initial estimate (--initial) with the sign of the true b",
+                          InitialEstimateWarning, stacklevel=3)
+        return fit
+    p = np.asarray(initial, dtype=float)
+    if fit.informative and np.sign(p[d]) != np.sign(fit.estimate[d]):
+        warnings.warn(f"initial estimate: b_0 = {p[d]:.4g} has the opposite sign of the least-squares fit "
+                      f"b = {fit.estimate[d]:.4g} (+- {fit.b_stderr:.2g}) on the first {fit.samples} samples; the law "
+                      "keeps the sign of b_0 (the estimate never crosses 0)", InitialEstimateWarning, stacklevel=3)
+    return InitialFit(p, fit.samples, fit.informative, fit.reason, fit.b_stderr)
+
+
+#: samples the least-squares first estimate uses by default: 10 (d + 1), at least 20
+FIT_SAMPLES_PER_PARAMETER, FIT_MIN_SAMPLES = 10, 20
+#: the regressors of the fit are informative when their condition number is below this
+FIT_MAX_CONDITION = 1e8
+
+
+class InitialEstimateWarning(SymadaptWarning):
+    """The first estimate on recorded data is a guess: the data do not determine it, or a given
+    b_0 has the opposite sign of what they show."""
+
+
+@dataclass(frozen=True)
+class InitialFit:
+    """A first estimate from the first samples of a log: least squares on (3) without v, Delta.
+
+    Attributes
+    ----------
+    estimate : numpy.ndarray
+        [theta, b, D, eps] with D = eps = 0 (the dead zone learns the bounds); the fallback
+        theta = 0, b = 1 when not ``informative``.
+    samples : int
+        The steps t = 1..samples that were fitted.
+    informative : bool
+        The regressors chi_{t-1} = [phi(x_{t-1}), u_{t-1}] have full rank d + 1, condition
+        number below :data:`FIT_MAX_CONDITION`, and the fitted b differs from 0 by more than
+        two standard errors (so its sign is what the data show).
+    reason : str
+        Why not informative ("" when informative).
+    b_stderr : float
+        The standard error of the fitted b (NaN when not computed).
+    """
+
+    estimate: np.ndarray
+    samples: int
+    informative: bool
+    reason: str = ""
+    b_stderr: float = float("nan")
+
+
+def initial_from_data(basis: Basis, y, u, *, x0=None, samples: int | None = None) -> InitialFit:
+    """Least squares of y_t = theta^T phi(x_{t-1}) + b u_{t-1} (3) on the first samples of a log.
+
+    Parameters
+    ----------
+    basis : Basis
+        The basis phi (2).
+    y, u : array_like
+        The recorded outputs and controls, t = 0..T (as :func:`estimate_offline`).
+    x0 : array_like, optional
+        Past outputs [y_0, ..., y_{1-N}] (only ``x0[1:]`` is read; default zeros).
+    samples : int, optional
+        Fit the steps t = 1..samples (default min(T, max(20, 10 (d + 1)))).
+
+    Returns
+    -------
+    InitialFit
+        The estimate [theta, b, 0, 0]; when the samples are not informative (rank, condition,
+        b indistinguishable from 0), ``informative`` is False, ``reason`` says why and the
+        estimate is the fallback theta = 0, b = 1.
+
+    Raises
+    ------
+    ParameterTypeError, ShapeError, NonFiniteError, ValidationError
+        Bad data (as :func:`estimate_offline`), ``samples`` not an integer in 1..T.
+
+    Examples
+    --------
+    >>> import casadi as cs, numpy as np, symadapt as sa
+    >>> u = np.random.default_rng(0).uniform(-1, 1, 201)
+    >>> y = np.zeros(201)
+    >>> for t in range(200):
+    ...     y[t + 1] = 0.6 * np.sin(y[t]) - 1.3 * u[t]
+    >>> fit = sa.initial_from_data(sa.Basis.from_callable(lambda x: [cs.sin(x[0])], N=1), y, u)
+    >>> fit.informative, fit.samples, np.round(fit.estimate, 6).tolist()
+    (True, 20, [0.6, -1.3, 0.0, 0.0])
+    """
+    if not isinstance(basis, Basis):
+        raise ParameterTypeError("basis", "a symadapt.Basis", basis)
+    y, u, _ = recorded_data(y, u, np.zeros(np.shape(y)))  # g plays no part in the fit
+    x0 = val.past_outputs("x0", x0, basis.N)
+    T, d = y.size - 1, basis.d
+    if samples is None:
+        n = min(T, max(FIT_MIN_SAMPLES, FIT_SAMPLES_PER_PARAMETER * (d + 1)))
+    else:
+        if isinstance(samples, bool) or not isinstance(samples, (int, np.integer)):
+            raise ParameterTypeError("samples", "an integer number of steps", samples)
+        if not 1 <= samples <= T:
+            raise ValidationError("samples", f"a number of steps in 1..{T} (the log's T)", samples)
+        n = int(samples)
+    fallback = np.r_[np.zeros(d), 1.0, 0.0, 0.0]
+    if n < 1:
+        return InitialFit(fallback, 0, False, "the log has no step t >= 1")
+    X = _past(y, x0, basis.N, n)
+    phi = np.array(basis.function.map(n)(X.T)).reshape(d, n)
+    A = np.vstack([phi, u[None, :n]]).T  # rows chi_{t-1}, t = 1..n   (18)
+    rhs = y[1:n + 1]
+    if not np.all(np.isfinite(A)):
+        return InitialFit(fallback, n, False, "phi is not finite on these samples")
+    sv = np.linalg.svd(A, compute_uv=False)
+    rank = int(np.sum(sv > sv[0] * 1e-12)) if sv.size and sv[0] > 0 else 0
+    if rank < d + 1:
+        return InitialFit(fallback, n, False, f"the regressors [phi(x_t-1), u_t-1] of {n} samples have rank {rank} "
+                          f"< {d + 1} (u or the outputs do not vary enough)")
+    cond = sv[0] / sv[-1]
+    if cond > FIT_MAX_CONDITION:
+        return InitialFit(fallback, n, False, f"the regressors of {n} samples are ill-conditioned "
+                          f"(condition number {cond:.3g} > {FIT_MAX_CONDITION:g})")
+    coef, *_ = np.linalg.lstsq(A, rhs, rcond=None)
+    resid = rhs - A @ coef
+    dof = n - (d + 1)
+    s2 = float(resid @ resid) / dof if dof > 0 else float("nan")
+    cov = s2 * np.linalg.inv(A.T @ A) if dof > 0 else np.full((d + 1, d + 1), np.nan)
+    se_b = float(np.sqrt(max(cov[d, d], 0.0))) if dof > 0 else float("nan")
+    b = float(coef[d])
+    if not (dof > 0 and abs(b) > 2.0 * se_b) or b == 0.0:
+        why = (f"the fitted b = {b:.4g} is within two standard errors ({se_b:.3g}) of 0" if dof > 0
+               else f"{n} samples leave no degree of freedom to tell b from 0 (need more than {d + 1})")
+        return InitialFit(fallback, n, False, why, se_b)
+    return InitialFit(np.r_[coef, 0.0, 0.0], n, True, "", se_b)
+
+
+def estimate_offline(basis: Basis, law: EstimatorLaw, y, u, g, initial=None, *, x0=None,
                      name: str = "estimate") -> EstimationResult:
     """Run the estimator over recorded data: no plant, no controller.
 
@@ -273,9 +424,14 @@ def estimate_offline(basis: Basis, law: EstimatorLaw, y, u, g, initial, *, x0=No
     y, u, g : array_like
         The recorded outputs y_t, controls u_t and bounds g_t >= 0 for t = 0..T (one
         length; u_T and g_0 enter only the diagnostics of t = 0 and nothing, as in a run).
-    initial : array_like
+    initial : array_like, optional
         The initial estimate [theta, b, D, eps] (b != 0, D >= 0, eps >= 0), or the law's
-        full state.
+        full state. Default: the least-squares fit of :func:`initial_from_data` on the first
+        samples (10 (d + 1), at least 20), with D = eps = 0; when those samples do not
+        determine it (rank, condition, b within two standard errors of 0) theta = 0, b = 1
+        and an :class:`InitialEstimateWarning` says so. A given b_0 whose sign is the
+        opposite of an informative fit's also gets that warning (the law keeps the sign of
+        b_0: the estimate cannot cross b = 0).
     x0 : array_like, optional
         The past outputs [y_0, y_{-1}, ..., y_{1-N}] as in :func:`symadapt.simulate`; y_0 is
         ``y[0]``, so only ``x0[1:]`` is read (default zeros).
@@ -318,8 +474,10 @@ def estimate_offline(basis: Basis, law: EstimatorLaw, y, u, g, initial, *, x0=No
                               "as a fixed-gain controller's integrator does: run it in a loop, AdaptiveController "
                               "or simulate)", type(law).__name__)
     y, u, g = recorded_data(y, u, g)
-    p0 = law.check_initial(initial)
     x0 = val.past_outputs("x0", x0, basis.N)
+    p0 = law.check_initial(first_estimate(basis, y, u, initial, x0=x0).estimate if initial is None else initial)
+    if initial is not None:
+        first_estimate(basis, y, u, p0, x0=x0)  # warns when b_0 has the sign opposite to the data's
     if not isinstance(name, str):
         raise ParameterTypeError("name", "a string (the title of figures)", name)
     T, NE, d = y.size - 1, ctrl.n_estimate, basis.d

@@ -13,12 +13,13 @@ import csv
 import json
 import re
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import SymadaptError, ValidationError
-from ..offline import estimate_offline
+from ..offline import InitialEstimateWarning, estimate_offline, first_estimate
 from ..registry import BASES, LAWS, LawContext
 from ._io import output_dir, output_file
 
@@ -46,7 +47,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         "positional or name=value, e.g. rls:0.98 or paper:nominal=1.5 (default paper)")
     parser.add_argument("--initial", default=None, metavar="THETA...,B,D,EPS",
                         help="initial estimate [theta_1..theta_d, b, D, eps], comma separated; b_0 needs the sign "
-                        "of the true b (default: theta = 0, b = 1, D = eps = 0)")
+                        "of the true b (default: least squares on the first 10 (d + 1), at least 20, samples with "
+                        "D = eps = 0; theta = 0, b = 1 with a warning when they do not determine it; a given b_0 "
+                        "of the sign opposite to that fit is warned about)")
     parser.add_argument("--x0", default=None, metavar="Y0,Y-1,...",
                         help="past outputs [y_0, .., y_{1-N}] before the data (only y_{-1}.. are read; "
                         "default zeros)")
@@ -189,18 +192,27 @@ def run(args: argparse.Namespace) -> int:
             output_file(args.json)
         basis = BASES.parse(args.basis)
         data = read_columns(args.data, {"y": args.y, "u": args.u, "g": args.g})
-        initial = _numbers(args.initial, "--initial")
-        if initial is None:
-            initial = [0.0] * basis.d + [1.0, 0.0, 0.0]
+        x0 = _numbers(args.x0, "--x0")
+        given = _numbers(args.initial, "--initial")
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", InitialEstimateWarning)
+            fit = first_estimate(basis, data["y"], data["u"], given, x0=x0)
+        initial = fit.estimate.tolist()
+        source = ("given (--initial)" if given is not None else
+                  f"least squares on the first {fit.samples} samples" if fit.informative else
+                  f"theta = 0, b = 1 ({fit.reason})")
         ctx = LawContext(d=basis.d, plant=None, initial=np.array(initial), eps_bound=args.eps_bound,
                          D_bound=args.D_bound, setpoint=0.0)
         law = parse_law(args.law, ctx)
         name = args.name or Path(args.data).stem
-        result = estimate_offline(basis, law, data["y"], data["u"], data["g"], initial,
-                                  x0=_numbers(args.x0, "--x0"), name=name)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", InitialEstimateWarning)  # said above, once
+            result = estimate_offline(basis, law, data["y"], data["u"], data["g"], initial, x0=x0, name=name)
     except SymadaptError as exc:
         print(f"symadapt estimate: {exc}", file=sys.stderr)
         return 2
+    for w in caught:  # after every argument and the data were accepted
+        print(f"symadapt estimate: warning: {w.message}", file=sys.stderr)
     files = [result.to_csv(out / "estimates.csv")]
     if not args.no_plots:
         from ..plotting import bound_figure, output_figure, parameter_figure, save
@@ -209,6 +221,7 @@ def run(args: argparse.Namespace) -> int:
                   save(bound_figure(result), out / "bounds.png")]
     summary = {"data": str(args.data), "basis": args.basis, "law": law.describe(), "status": result.status,
                "steps": result.T, "diverged_at": result.diverged_at,
+               "initial": {"estimate": [float(v) for v in initial], "source": source},
                "final_estimate": {"theta": result.theta[-1].tolist(), "b": float(result.b[-1]),
                                   "D": float(result.D[-1]), "eps": float(result.eps[-1])},
                "updates": int(result.active.sum()), "files": [str(f) for f in files]}
@@ -218,6 +231,7 @@ def run(args: argparse.Namespace) -> int:
         Path(args.json).write_text(text)
     fe = summary["final_estimate"]
     print(f"{name}: {result.status} with {law.describe()} on basis {basis.name!r}")
+    print(f"  initial estimate: {', '.join(f'{v:.4g}' for v in initial)} ({source})")
     print(f"  theta = {', '.join(f'{v:.4g}' for v in fe['theta'])}, b = {fe['b']:.4g}, D = {fe['D']:.4g}, "
           f"eps = {fe['eps']:.4g}; the estimate moved in {summary['updates']} of {result.T} steps")
     print(f"  wrote {', '.join(Path(f).name for f in files)}, summary.json to {out}")
