@@ -7,10 +7,12 @@ refutation of a printed form is found; 1 otherwise; 2 for bad arguments.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from symadapt import Variant
 
+from . import _smt
 from .registry import BY_ID
 
 
@@ -41,6 +43,19 @@ def _jobs(text: str) -> int:
     if out < 1:
         raise argparse.ArgumentTypeError(f"--jobs: expected an integer >= 1, received {text!r}")
     return out
+
+
+def _positive(option: str, kind):
+    def parse(text: str):
+        try:
+            out = kind(text)
+        except ValueError:
+            out = 0
+        if not out > 0:
+            raise argparse.ArgumentTypeError(f"{option}: expected a positive {kind.__name__}, received {text!r}")
+        return out
+
+    return parse
 
 
 def _claim(text: str) -> str:
@@ -90,6 +105,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--jobs", type=_jobs, default=None, metavar="N",
                         help="worker processes the checks are spread over (default: every core; 1: in this process)")
     parser.add_argument("--quiet", action="store_true", help="no per-claim progress lines (default: shown)")
+    parser.add_argument("--rlimit", type=_positive("--rlimit", int), default=None, metavar="N",
+                        help="z3 resource limit per query (deterministic: the same verdict at any load; default "
+                        f"{_smt.rlimit(_smt.QUERY_TIMEOUT_MS)}; a query's first, quick tries get at most "
+                        f"{_smt.rlimit(_smt.FIRST_TRY_MS)})")
+    parser.add_argument("--timeout", type=_positive("--timeout", float), default=None, metavar="S",
+                        help="wall-clock guard per z3 query, seconds (only against a hang; default "
+                        f"{_smt.WALL_GUARD_S:g})")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -113,8 +135,11 @@ def run(args: argparse.Namespace) -> int:
             print(f"[{k:3d}/{n}] {format_row(r)}", file=sys.stderr, flush=True)
 
     variants = tuple(args.variants) if args.variants else tuple(Variant)
+    if args.timeout is not None:
+        os.environ["SYMADAPT_Z3_WALL_S"] = repr(args.timeout)  # read by every worker's queries
+    budget = None if args.rlimit is None else max(1, -(-args.rlimit // _smt.RLIMIT_PER_MS))
     report = run_all(d=args.d, variants=variants, quick=args.quick, claims=args.claims, progress=progress,
-                     jobs=args.jobs)
+                     jobs=args.jobs, timeout_ms=budget)
     print(format_table(report.results))
     print()
     print(report.errata_text())

@@ -52,8 +52,9 @@ from . import _agree, _smt
 from ._common import gain_range, z3_abs
 from .evidence import Finding, Method, Verdict, found
 
-#: the dimensions the structural step is checked at (besides the law's own d)
-DIMS = (1, 2, 3, 4, 5)
+#: the dimensions the structural step is checked at (besides the law's own d); a proved row
+#: lists the d where it was checked (its d column), never "every d"
+DIMS = (1, 2, 3, 4, 5, 8)
 #: the claims with a dimension-free form, by the per-d claim they generalize
 KINDS = ("projection-20", "lyapunov-27a", "lyapunov-27b", "lyapunov-28")
 
@@ -385,8 +386,31 @@ def _decided_per_d(t0, kind: str, law: EstimatorLaw, why: str, timeout_ms: int) 
                  detail=f"{why}; at d = {law.d} alone: {f.verdict.value} (not a proof for every d)")
 
 
-def check(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS, dims=DIMS) -> Finding:
-    """Prove ``kind`` for every d: the scalar theorem, the agreement lemma and the structure.
+def dims_label(dims) -> str:
+    """The d column of a proved dimension-free row: the d where the graph was checked ("1-5,8")."""
+    ds, out, i = sorted(set(dims)), [], 0
+    while i < len(ds):
+        j = i
+        while j + 1 < len(ds) and ds[j + 1] == ds[j] + 1:
+            j += 1
+        out.append(str(ds[i]) if j - i < 2 else f"{ds[i]}-{ds[j]}")
+        if j - i == 1:
+            out.append(str(ds[j]))
+        i = j + 1
+    return ",".join(out)
+
+
+def check_dims(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS,
+               dims=DIMS) -> tuple[Finding, tuple[int, ...]]:
+    """:func:`check`, with the dimensions at which the law's graph was checked (empty unless PROVED)."""
+    found_ = check(kind, law, timeout_ms=timeout_ms, dims=dims, _checked=(out := []))
+    return found_, tuple(out) if found_.verdict is Verdict.PROVED else ()
+
+
+def check(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS, dims=DIMS,
+          _checked: list | None = None) -> Finding:
+    """Prove ``kind`` at every d where the law's graph is checked: the scalar theorem (every d),
+    the agreement lemma and the structure (at ``dims`` and the law's own d).
 
     Parameters
     ----------
@@ -403,7 +427,9 @@ def check(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_
     -------
     Finding
         PROVED (method ``Method.DIMFREE``) when the scalar theorem, the agreement lemma and
-        the structure at every d of ``dims`` and the law's d are proved; REFUTED by a
+        the structure at every d of ``dims`` and the law's d are proved (the claim then holds
+        at those d; at a d whose graph was not checked it is assumed, not proved: a law's code
+        could differ there); REFUTED by a
         counterexample of the per-d claim; NOT_CHECKABLE (no scalar form, or not of it) or
         INCONCLUSIVE otherwise.
 
@@ -443,12 +469,16 @@ def check(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_
             return _decided_per_d(t0, kind, lk, f"the graph at d = {k} is not the {form.name}'s form "
                                   f"p + kappa w (z3 {st.status})", timeout_ms)
         checked.append(k)
+    if _checked is not None:
+        _checked.extend(checked)
     what = "within the known bounds (eps* <= eps, D* <= D), V on theta0; " if not form.bounds else ""
     skip = f"; not buildable at d = {', '.join(map(str, skipped))}" if skipped else ""
     return found(t0, Method.DIMFREE, Verdict.PROVED,
-                 detail=f"scalar theorem of the {form.name} proved for every d ({what}9 scalars, 4-case split, "
-                 f"coverage proved); the graph is p + kappa(ebar, ||chi||^2, g, D, eps, gamma) w at d = "
-                 f"{', '.join(map(str, checked))} (z3 on its Function) + agreement lemma{skip}")
+                 detail=f"proved at d = {dims_label(checked)}: scalar theorem of the {form.name} for every d "
+                 f"({what}9 scalars, 4-case split, coverage proved) and the graph p + kappa(ebar, ||chi||^2, g, D, "
+                 f"eps, gamma) w at d = {', '.join(map(str, checked))} (z3 on its Function) + agreement lemma; "
+                 f"other d: not checked{skip}")
 
 
-__all__ = ["DIMS", "KINDS", "ScalarForm", "at_dimension", "check", "check_structure", "form_of", "prove_scalar"]
+__all__ = ["DIMS", "KINDS", "ScalarForm", "at_dimension", "check", "check_dims", "check_structure", "dims_label",
+           "form_of", "prove_scalar"]

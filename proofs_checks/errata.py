@@ -112,4 +112,17 @@ ERRATA: tuple[Erratum, ...] = (
         "estimate",
         (),
     ),
+    Erratum(
+        "E10",
+        "Section 5 prints '+ u_t' where the disturbance v_t belongs",
+        "the example plant uses v_t (the PRBS of the text; u_t is not known at time t)",
+        (),
+    ),
+    Erratum(
+        "E11",
+        "(15) is stated for D_0 > 0, but the paper's own example starts at D_0 = eps_0 = 0, so D_0(1) = 0",
+        "f0 is defined for D_0(t) >= 0 (f0 = |ebar| at D_0(t) = 0); the per-step claims are proved for every "
+        "estimate D, eps, D_0(t) = 0 included",
+        (("projection-20", "corrected"), ("lyapunov-28", "corrected"), ("lemma-a-step", "corrected")),
+    ),
 )

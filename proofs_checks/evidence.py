@@ -189,7 +189,9 @@ class Context:
     Attributes
     ----------
     timeout_ms : int
-        z3 per-query timeout; a query that times out makes the claim inconclusive.
+        The z3 per-query budget, enforced as the deterministic resource limit
+        ``_smt.RLIMIT_PER_MS x timeout_ms``; a query that reaches it makes the claim
+        inconclusive (the row says which limit stopped it).
     quick : bool
         Shorter trajectories and Monte Carlo runs.
     expected : Expect

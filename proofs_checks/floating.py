@@ -36,6 +36,7 @@ import numpy as np
 import symadapt as sa
 from symadapt.symbolic._graph import UnsupportedOperationError, walk
 
+from . import _smt
 from ._common import gain_of
 from .evidence import Finding, Method, Verdict, found
 
@@ -194,9 +195,11 @@ def prove_guard(policy: sa.GainPolicy, precision: str, *, timeout_ms: int = FP_T
     # bit-blasted to SAT (the same decision as z3's QF_FP solver, measured about twice as fast here)
     s = z3.Then("simplify", "propagate-values", "fpa2bv", "simplify", "propagate-values", "bit-blast",
                 "sat").solver()
-    s.set("timeout", int(timeout_ms))
+    _smt.limit(s, timeout_ms)
     s.add(z3.Not(z3.fpIsZero(B)), z3.Not(z3.fpIsNaN(B)), z3.Not(z3.fpIsInf(B)), z3.Not(claim))
     r = s.check()
+    if r == z3.unknown:
+        _smt.stopped(s, timeout_ms)
     out = dict(status=str(r), model=None, seconds=time.perf_counter() - t0)
     if r == z3.sat:
         m = s.model()

@@ -19,7 +19,7 @@ from symadapt import Variant
 
 from . import _smt, controller, dimfree, floating, gain_policy, identity, lyapunov, reductions, structure, trajectories
 from .errata import ERRATA, Erratum  # noqa: F401 (re-exported)
-from .evidence import Claim, Context, Expect, Finding, Result, variant_name
+from .evidence import Claim, Context, Expect, Finding, Result, Verdict, variant_name
 from .falsifier import check_worst_V
 from .sector import sector_constants
 
@@ -70,11 +70,13 @@ def _reduced(fn: Callable[[trajectories.Runs], Finding]):
 
 
 def _any_d(kind: str):
-    """The check of a dimension-free claim (:func:`proofs_checks.dimfree.check`): its row has d = "any"."""
+    """The check of a dimension-free claim (:func:`proofs_checks.dimfree.check`): a proved row's d column
+    lists the d where the law's graph was checked ("1-5,8"); any other verdict is about "any" d."""
 
     def check(claim: Claim, law, ctx: Context) -> Result:
-        finding = dimfree.check(kind, law, timeout_ms=ctx.timeout_ms)
-        return claim.result(finding, variant=variant_name(law), d="any", expected=ctx.expected)
+        finding, dims = dimfree.check_dims(kind, law, timeout_ms=ctx.timeout_ms)
+        d = dimfree.dims_label(dims) if dims else "any"
+        return claim.result(finding, variant=variant_name(law), d=d, expected=ctx.expected)
 
     return check
 
@@ -158,7 +160,7 @@ _LAW = "symadapt/law/adaptive.py AdaptiveLaw.expressions"
 _GAIN = "symadapt/gain.py GainPolicy.expression (the law's policy)"
 _RUNS = "symadapt/simulation.py simulate_batch"
 _ANY = ("; for every d: z3 on the scalars (ebar, n, ||chi||^2, g, D, eps, D*, eps*, gamma), the law's graph "
-        "checked to be p + kappa w at d = 1..5 and its own d")
+        "checked to be p + kappa w at d = 1-5, 8 and its own d (the d column lists them; other d not checked)")
 _GUARD = "symadapt/gain.py SingularityAvoidingGain.accepts, GainPolicy.guard; symadapt/law/adaptive.py"
 
 CLAIMS: tuple[Claim, ...] = (
@@ -215,7 +217,7 @@ CLAIMS: tuple[Claim, ...] = (
         "projection-20-any",
         ("(13)", "(16)", "(17)", "(19)", "(20)", "(21)", "(22)", "(23)", "(24)"),
         "update = gamma-relaxed orthogonal projection onto the (14) half-space at time t, for every d: kappa = gamma "
-        "max(|ebar| - D0, 0)/||w||^2 over the scalars, and the law's graph checked to be p + kappa w at d = 1..5 and "
+        "max(|ebar| - D0, 0)/||w||^2 over the scalars, and the law's graph checked to be p + kappa w at d = 1-5, 8 and "
         "its own d",
         _LAW,
         per_d=False,
@@ -386,8 +388,9 @@ CLAIMS: tuple[Claim, ...] = (
     Claim(
         "lemma-a",
         ("(23)", "(24)", "Lemma a)"),
-        "D_t, eps_t non-decreasing, bounded by D*+sqrt(V_0), eps*+sqrt(V_0), so convergent: by induction from "
-        "compat-14, lemma-a-step, lyapunov-28 (exact arithmetic); runs as cross-check",
+        "D_t, eps_t non-decreasing and bounded by D*+sqrt(V_0), eps*+sqrt(V_0): by induction from compat-14, "
+        "lemma-a-step, lyapunov-28 (exact arithmetic); convergence follows (bounded monotone sequences; not "
+        "machine-checked); runs as cross-check",
         _RUNS,
         per_d=False,
         expect={C: _H, PDZ: _R, PN: _I, P: _R},
@@ -507,7 +510,9 @@ def run_claim(
         What the verdict must be; default the registry's expectation for the law's
         variant (Expect.INFO for a law without a variant).
     timeout_ms : int, optional
-        z3 per-query timeout (default ``_smt.QUERY_TIMEOUT_MS``).
+        The z3 per-query budget (default ``_smt.QUERY_TIMEOUT_MS``), enforced as the
+        deterministic resource limit ``rlimit = _smt.RLIMIT_PER_MS x timeout_ms``: the verdict
+        does not depend on the machine's load.
 
     Returns
     -------
@@ -529,4 +534,12 @@ def run_claim(
         raise sa.ParameterTypeError("law", "a symadapt.EstimatorLaw (an AdaptiveLaw, a baseline, your own)", law)
     ctx = Context(timeout_ms=timeout_ms or _smt.QUERY_TIMEOUT_MS, quick=quick,
                   expected=claim.expected(law) if expected is None else expected)
-    return claim.check(claim, law, ctx)
+    _smt.take_stops()
+    result = claim.check(claim, law, ctx)
+    stops = _smt.take_stops()
+    if stops and result.verdict is Verdict.INCONCLUSIVE:  # say which limit stopped it, and how to raise it
+        result = replace(result, detail=f"{result.detail}; z3 stopped undecided: {', '.join(stops)} "
+                                     f"(per query: rlimit {_smt.rlimit(ctx.timeout_ms)}; raise it with symadapt check "
+                                     "--rlimit N or run_claim(..., timeout_ms=N / RLIMIT_PER_MS), the wall-clock "
+                                     "guard with --timeout S)")
+    return result

@@ -77,7 +77,7 @@ def _round_up(x: float, digits: int = 3) -> float:
 def _z3_prove(basis: sa.Basis, k1: float, k0: float, timeout_ms: int = 5000) -> str:
     import z3
 
-    from ._smt import rational
+    from ._smt import limit, rational
 
     X = [z3.Real(f"x{i + 1}") for i in range(basis.N)]
     try:
@@ -87,7 +87,7 @@ def _z3_prove(basis: sa.Basis, k1: float, k0: float, timeout_ms: int = 5000) -> 
     phi = tr.outputs["phi"]
     r = z3.Real("r")  # r = ||x||
     s = z3.Solver()
-    s.set("timeout", timeout_ms)
+    limit(s, timeout_ms)
     lhs = sum(p * p for p in phi)
     rhs = rational(k1) * r + rational(k0)
     s.add(r >= 0, r * r == sum(x * x for x in X), *tr.side_conditions, *[dv != 0 for dv in tr.divisors])
@@ -95,7 +95,7 @@ def _z3_prove(basis: sa.Basis, k1: float, k0: float, timeout_ms: int = 5000) -> 
     res = s.check()
     # divisors: a zero divisor would make phi undefined; prove none can vanish
     s2 = z3.Solver()
-    s2.set("timeout", timeout_ms)
+    limit(s2, timeout_ms)
     s2.add(z3.Or([dv == 0 for dv in tr.divisors]) if tr.divisors else z3.BoolVal(False))
     return "proved" if res == z3.unsat and s2.check() == z3.unsat else str(res)
 

@@ -53,7 +53,8 @@ def test_estimate_offline_without_initial_starts_from_the_fit_bit_for_bit():
 
 def test_a_given_b0_of_the_wrong_sign_is_warned_about():
     y, u, g = _log(noise=0.05)
-    with pytest.warns(sa.InitialEstimateWarning, match=r"b_0 = 1 has the opposite sign of the least-squares fit b = -1\.3"):
+    wrong = r"b_0 = 1 has the opposite sign of the least-squares fit b = -1\.3"
+    with pytest.warns(sa.InitialEstimateWarning, match=wrong):
         sa.estimate_offline(_basis(), sa.AdaptiveLaw(2), y, u, g, [0.0, 0.0, 1.0, 0.0, 0.0])
     with warnings.catch_warnings():
         warnings.simplefilter("error", sa.InitialEstimateWarning)

@@ -255,3 +255,42 @@ def test_laws_argument_is_checked():
         pc.run_all(claims=["gain-25"], laws="paper", jobs=1)
     with pytest.raises(sa.ParameterTypeError, match="^laws: expected a callable"):
         pc.run_all(claims=["gain-25"], laws=lambda d, variant: "paper", jobs=1)
+
+
+class TripledFromSeven(sa.AdaptiveLaw):
+    """The paper's law up to d = 6; from d = 7 on its step is tripled (the normalization divided by 3)."""
+
+    label = "tripled-from-7"
+
+    def expressions(self, estimate, chi, g, y):
+        if self.d < 7:
+            return super().expressions(estimate, chi, g, y)
+        return _compose(self, estimate, chi, g, y, norm2=terms.normalization(chi, g) / 3)
+
+
+class OnlyAtTwo(sa.AdaptiveLaw):
+    """The paper's law, whose expressions cannot be built at any d but 2."""
+
+    label = "only-at-2"
+
+    def expressions(self, estimate, chi, g, y):
+        if self.d != 2:
+            raise ValueError("this law is written for d = 2 only")
+        return super().expressions(estimate, chi, g, y)
+
+
+def test_a_law_that_differs_at_a_large_d_is_not_proved_for_every_d():
+    """Equal to the paper's law for d <= 6: the graph check at d = 8 sees the difference, and the
+    per-d claim there refutes it; at d = 7 the claim itself is refuted."""
+    for claim in ("lyapunov-28-any", "projection-20-any"):
+        r = pc.run_claim(claim, TripledFromSeven(1))
+        assert r.verdict is Verdict.REFUTED and r.d == "any" and r.counterexample, (claim, r.detail)
+        assert "d = 8" in r.detail, r.detail
+    assert pc.run_claim("lyapunov-28", TripledFromSeven(7)).verdict is Verdict.REFUTED
+    assert pc.run_claim("lyapunov-28-any", sa.AdaptiveLaw(1)).d == "1-5,8"  # the paper's law: the d checked
+
+
+def test_a_law_built_at_its_own_d_only_is_proved_there_only():
+    r = pc.run_claim("lyapunov-28-any", OnlyAtTwo(2))
+    assert r.verdict is Verdict.PROVED and r.d == "2", (r.d, r.detail)
+    assert "not buildable at d = 1, 3, 4, 5, 8" in r.detail and "other d: not checked" in r.detail

@@ -55,10 +55,11 @@ class FirstBasisTwice(sa.AdaptiveLaw):
 @pytest.mark.parametrize("claim", ANY)
 def test_corrected_law_is_proved_for_every_d(claim):
     r = run_claim(claim, sa.AdaptiveLaw(1))
-    assert r.verdict is Verdict.PROVED and r.ok and r.d == "any" and r.method is Method.DIMFREE, r
-    assert "at d = 1, 2, 3, 4, 5" in r.detail and "agreement lemma" in r.detail
+    assert r.verdict is Verdict.PROVED and r.ok and r.d == "1-5,8" and r.method is Method.DIMFREE, r
+    assert "at d = 1, 2, 3, 4, 5, 8" in r.detail and "agreement lemma" in r.detail
+    assert r.detail.startswith("proved at d = 1-5,8:") and "other d: not checked" in r.detail
     # the law's own d is checked too
-    assert "d = 1, 2, 3, 4, 5, 7" in run_claim(claim, sa.AdaptiveLaw(7)).detail
+    assert "d = 1, 2, 3, 4, 5, 7, 8" in run_claim(claim, sa.AdaptiveLaw(7)).detail
 
 
 @pytest.mark.parametrize("variant", [v for v in sa.Variant if v is not sa.Variant.CORRECTED])
@@ -117,6 +118,6 @@ def test_report_rows_beside_the_per_d_rows():
                      extra_bases=False)
     rows = [(r.claim, r.variant, r.d) for r in rep.results]
     assert rows == [("lyapunov-28", "corrected", 1), ("lyapunov-28", "corrected", 2),
-                    ("lyapunov-28-any", "corrected", "any"), ("lyapunov-28-any", "dead-zone", "any")]
+                    ("lyapunov-28-any", "corrected", "1-5,8"), ("lyapunov-28-any", "dead-zone", "1-5,8")]
     assert rep.ok
-    assert "| any |" in rep.to_markdown() and " any " in rep.table()
+    assert "| 1-5,8 |" in rep.to_markdown() and " 1-5,8 " in rep.table()
