@@ -15,13 +15,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import _seedseq
 from . import _validate as val
 from .basis import Basis
 from .errors import ValidationError
 from .gain import GainPolicy
 from .law import AdaptiveLaw, Variant
 from .plant import Plant
-from .signals import Scenario, ScenarioBatch, piecewise, prbs, sine_bound, uniform
+from .lfsr import prbs_rows
+from .signals import Scenario, ScenarioBatch, piecewise, sine_bound
 
 THETA, B = -0.5, 4.0
 PRBS_BITS, PRBS_AMPLITUDE = 10, 0.5
@@ -77,7 +79,10 @@ def paper_scenario(*, seed: int = 0, steps: int = STEPS, G: float = G, omega: fl
     v_t is a 10-bit PRBS of values +-``amplitude`` (:func:`~symadapt.signals.prbs`),
     delta_t uniform on [0, 1], g_t = |G sin(omega t)|, Delta_t = delta_t g_t, y*_t = 1 for
     t <= 40 and 5 for t > 40 (docs/conventions.md). ``seed`` seeds a
-    ``numpy.random.SeedSequence`` whose two children seed the PRBS and delta_t.
+    ``numpy.random.SeedSequence`` whose two children seed the PRBS and delta_t: the PRBS
+    starts from ``default_rng(child0).integers(1, 2^10)`` and delta_t is
+    ``default_rng(child1).uniform(0, 1, steps + 1)``. The same as row 0 of
+    ``paper_scenarios([seed])``.
 
     Parameters
     ----------
@@ -112,31 +117,31 @@ def paper_scenario(*, seed: int = 0, steps: int = STEPS, G: float = G, omega: fl
     >>> sc.T, sc.ystar[[40, 41]].tolist(), sorted(set(sc.v.tolist())), sc.eps_bound, sc.D_bound
     (100, [1.0, 5.0], [-0.5, 0.5], 0.5, 1.0)
     """
-    steps = val.positive_int("steps", steps)
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValidationError("seed", "a non-negative integer", seed)
-    n = steps + 1
-    ss = np.random.SeedSequence(int(seed))
-    s_prbs, s_delta = (int(c.generate_state(1)[0]) for c in ss.spawn(2))
-    v = prbs(n, nbits=PRBS_BITS, amplitude=amplitude, seed=s_prbs)
-    delta = uniform(n, low=DELTA_RANGE[0], high=DELTA_RANGE[1], seed=s_delta)
-    g = sine_bound(n, G=G, omega=omega)
-    ystar = piecewise(n, [p for p in SETPOINTS if p[0] < n])
-    return Scenario(ystar=ystar, v=v, Delta=delta * g, g=g, eps_bound=abs(amplitude),
-                    D_bound=DELTA_RANGE[1], name=f"section5-seed{seed}")
+    b = paper_scenarios([seed], steps=steps, G=G, omega=omega, amplitude=amplitude)
+    return Scenario(ystar=b.ystar[0], v=b.v[0], Delta=b.Delta[0], g=b.g[0], eps_bound=float(b.eps_bound[0]),
+                    D_bound=float(b.D_bound[0]), name=f"section5-seed{seed}")
 
 
-def paper_scenarios(seeds, *, steps: int = STEPS, **kwargs) -> ScenarioBatch:
+def paper_scenarios(seeds, *, steps: int = STEPS, G: float = G, omega: float = OMEGA,
+                    amplitude: float = PRBS_AMPLITUDE) -> ScenarioBatch:
     """Section 5 scenarios for each seed in ``seeds``, stacked for :func:`simulate_batch`.
+
+    Row i is :func:`paper_scenario` of ``seeds[i]`` bit for bit, computed for every seed at
+    once: numpy's ``SeedSequence`` hashing and PCG64 set-up run as array operations
+    (``symadapt._seedseq``), delta_t g_t comes from PCG64 in C for batches of 2^16 samples
+    or more where a compiler works (``symadapt._compiled.streams``; numpy's generators
+    otherwise), and each PRBS is a window into one period of the LFSR
+    (:func:`~symadapt.lfsr.prbs_rows`). The set-point and g_t are one row shared by
+    every scenario (broadcast, row stride 0).
 
     Parameters
     ----------
     seeds : iterable of int
-        The seeds, one scenario each.
+        The non-negative integer seeds, one scenario each.
     steps : int
         The horizon T.
-    **kwargs
-        ``G``, ``omega``, ``amplitude``, passed to :func:`paper_scenario`.
+    G, omega, amplitude : float
+        As for :func:`paper_scenario`.
 
     Returns
     -------
@@ -155,7 +160,57 @@ def paper_scenarios(seeds, *, steps: int = STEPS, **kwargs) -> ScenarioBatch:
     >>> len(batch), batch.T
     (3, 50)
     """
-    return ScenarioBatch.from_scenarios([paper_scenario(seed=s, steps=steps, **kwargs) for s in seeds])
+    from ._compiled import streams
+
+    steps = val.positive_int("steps", steps)
+    amplitude = val.real_scalar("amplitude", amplitude)
+    seeds = _seeds(seeds)
+    n = steps + 1
+    g = sine_bound(n, G=G, omega=omega)
+    ystar = piecewise(n, [p for p in SETPOINTS if p[0] < n])
+    child = _seedseq.spawned_seeds(seeds, 2)  # SeedSequence(seed).spawn(2): the PRBS's and delta_t's seeds
+    lib = streams.library() if len(seeds) * n >= _C_FROM else None
+    words = _seedseq.pcg64_words(child[:, 0])
+    first = lib.pcg64_first(words) if lib is not None else \
+        np.array([np.random.PCG64(int(s)).random_raw() for s in child[:, 0]], dtype=np.uint64)
+    start, again = _seedseq.lemire_bounded(first, 1, 1 << PRBS_BITS)  # default_rng(s).integers(1, 2^n)
+    for i in np.flatnonzero(again):  # the rare draw numpy rejects and repeats: numpy itself
+        start[i] = np.random.default_rng(int(child[i, 0])).integers(1, 1 << PRBS_BITS)
+    v = prbs_rows(start, n, nbits=PRBS_BITS, amplitude=amplitude)
+    Delta = np.empty((len(seeds), n))
+    # delta_t = low + (high - low) u_t = u_t exactly (DELTA_RANGE = [0, 1]), Delta_t = delta_t g_t
+    if lib is not None:
+        lib.pcg64_doubles(_seedseq.pcg64_words(child[:, 1]), Delta, scale=g)
+    else:
+        for i, s in enumerate(child[:, 1]):
+            np.multiply(np.random.default_rng(int(s)).uniform(*DELTA_RANGE, n), g, out=Delta[i])
+    S = len(seeds)
+    return ScenarioBatch._generated(ystar=np.broadcast_to(ystar, (S, n)), v=v, Delta=Delta,
+                                 g=np.broadcast_to(g, (S, n)), eps_bound=np.full(S, abs(amplitude)),
+                                 D_bound=np.full(S, DELTA_RANGE[1]))
+
+
+#: from how many samples of delta_t the scenarios' generators run in C (fewer: numpy's own generators)
+_C_FROM = 1 << 16
+
+
+def _seeds(seeds) -> list:
+    """The seeds as a list of non-negative ints (the first bad one named)."""
+    from .errors import ParameterTypeError
+
+    if isinstance(seeds, (str, bytes)) or not hasattr(seeds, "__iter__"):
+        raise ParameterTypeError("seeds", "an iterable of non-negative integer seeds", seeds)
+    if isinstance(seeds, range) and seeds.start >= 0 and seeds.stop >= seeds.start and seeds.step > 0:
+        out = list(seeds)
+    else:
+        out = []
+        for seed in seeds:
+            if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
+                raise ValidationError("seed", "a non-negative integer", seed)
+            out.append(int(seed))
+    if not out:
+        raise ParameterTypeError("seeds", "at least one seed", "an empty sequence")
+    return out
 
 
 def paper_example(*, seed: int = 0, steps: int = STEPS, variant: Variant = Variant.CORRECTED,

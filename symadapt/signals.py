@@ -1,5 +1,7 @@
 """Exogenous signals: PRBS from a maximal-length LFSR, delta_t, g_t, set-points, Scenario.
 
+The LFSRs themselves are in :mod:`symadapt.lfsr` (their names are importable from here too).
+
 All signal arrays have length T + 1 and are indexed by t = 0..T (docs/conventions.md);
 the entries at t = 0 of v, Delta and g are unused by the closed loop.
 """
@@ -13,121 +15,7 @@ import numpy as np
 
 from . import _validate as val
 from .errors import ShapeError, ValidationError
-
-# Feedback taps (1-indexed bit positions, the highest being n) of maximal-length Fibonacci
-# LFSRs: the register of n bits then runs through all 2^n - 1 nonzero states.
-# tests/test_signals.py checks every period.
-LFSR_TAPS: dict[int, tuple[int, ...]] = {
-    2: (2, 1), 3: (3, 2), 4: (4, 3), 5: (5, 3), 6: (6, 5), 7: (7, 6), 8: (8, 6, 5, 4),
-    9: (9, 5), 10: (10, 7), 11: (11, 9), 12: (12, 6, 4, 1), 13: (13, 4, 3, 1),
-    14: (14, 5, 3, 1), 15: (15, 14), 16: (16, 15, 13, 4), 17: (17, 14), 18: (18, 11),
-    19: (19, 6, 2, 1), 20: (20, 17),
-}
-
-
-def lfsr_bits(nbits: int, length: int, *, state: int = 1) -> np.ndarray:
-    """``length`` output bits (0/1) of the n-bit maximal-length Fibonacci LFSR started at ``state``.
-
-    Each step outputs the lowest bit of the register, then shifts it right and feeds the XOR
-    of the tap bits of :data:`LFSR_TAPS` into the highest bit; the output repeats with
-    period 2^n - 1.
-
-    Parameters
-    ----------
-    nbits : int
-        The register length n, a key of :data:`LFSR_TAPS` (2..20).
-    length : int
-        Number of bits to produce (>= 0).
-    state : int
-        The nonzero start state, 0 < state < 2^n.
-
-    Returns
-    -------
-    numpy.ndarray
-        The (length,) int8 array of 0/1 bits.
-
-    Raises
-    ------
-    ParameterTypeError
-        ``nbits`` or ``length`` is not an integer.
-    ValidationError
-        ``nbits < 2`` or without taps in :data:`LFSR_TAPS`, ``length < 0``, or ``state``
-        is not an integer in (0, 2^n).
-
-    Examples
-    --------
-    >>> from symadapt.signals import lfsr_bits
-    >>> lfsr_bits(3, 8)
-    array([1, 0, 0, 1, 0, 1, 1, 1], dtype=int8)
-    """
-    nbits = val.positive_int("nbits", nbits, minimum=2)
-    if nbits not in LFSR_TAPS:
-        raise ValidationError("nbits", f"one of {sorted(LFSR_TAPS)}", nbits)
-    length = val.positive_int("length", length, minimum=0)
-    mask = (1 << nbits) - 1
-    if not isinstance(state, (int, np.integer)) or not (0 < state <= mask):
-        raise ValidationError("state", f"a nonzero integer below 2^{nbits}", state)
-    taps = LFSR_TAPS[nbits]
-    out = np.empty(length, dtype=np.int8)
-    s = int(state)
-    for i in range(length):
-        out[i] = s & 1
-        fb = 0
-        for tap in taps:
-            fb ^= (s >> (nbits - tap)) & 1
-        s = ((s >> 1) | (fb << (nbits - 1))) & mask
-    return out
-
-
-def lfsr_period(nbits: int, *, state: int = 1) -> int:
-    """Number of steps until the n-bit LFSR of :func:`lfsr_bits` returns to ``state``.
-
-    2^n - 1 for the maximal-length taps of :data:`LFSR_TAPS` (the loop gives up after
-    2^n + 1 steps).
-
-    Parameters
-    ----------
-    nbits : int
-        The register length n, a key of :data:`LFSR_TAPS`.
-    state : int
-        The start state, a nonzero integer below 2^n.
-
-    Returns
-    -------
-    int
-        The period.
-
-    Raises
-    ------
-    ParameterTypeError
-        ``nbits`` is not an integer.
-    ValidationError
-        ``nbits < 2``, ``nbits`` has no taps in :data:`LFSR_TAPS`, or ``state`` is not a
-        nonzero integer below 2^n.
-
-    Examples
-    --------
-    >>> from symadapt.signals import lfsr_period
-    >>> lfsr_period(10)
-    1023
-    """
-    nbits = val.positive_int("nbits", nbits, minimum=2)
-    if nbits not in LFSR_TAPS:
-        raise ValidationError("nbits", f"one of {sorted(LFSR_TAPS)}", nbits)
-    mask = (1 << nbits) - 1
-    if isinstance(state, bool) or not isinstance(state, (int, np.integer)) or not (0 < state <= mask):
-        raise ValidationError("state", f"a nonzero integer below 2^{nbits}", state)
-    taps = LFSR_TAPS[nbits]
-    s, n = int(state), 0
-    while True:
-        fb = 0
-        for tap in taps:
-            fb ^= (s >> (nbits - tap)) & 1
-        s = ((s >> 1) | (fb << (nbits - 1))) & mask
-        n += 1
-        if s == state or n > mask + 1:
-            return n
-
+from .lfsr import LFSR_TAPS, lfsr_bits, lfsr_cycle, lfsr_period, prbs_rows  # noqa: F401 (importable from here)
 
 def prbs(length: int, *, nbits: int = 10, amplitude: float = 1.0, seed: int = 0) -> np.ndarray:
     """A PRBS of values +-amplitude from the n-bit LFSR; ``seed`` picks the start state.
@@ -397,6 +285,16 @@ class Scenario:
                     and np.all(np.abs(self.Delta[1:]) <= self.D_bound * self.g[1:]))
 
 
+def _signal_rows(name, value, shape):
+    """A checked (S, T + 1) signal: C-contiguous, or one checked row broadcast when ``value`` is a broadcast row."""
+    if isinstance(value, np.ndarray) and value.ndim == 2 and value.shape[0] > 1 and value.strides[0] == 0:
+        if shape is not None and value.shape != shape:
+            want = "(" + ", ".join(str(k) for k in shape) + ")"
+            raise ShapeError(name, f"an array of shape {want}", f"an array of shape {value.shape}")
+        return np.broadcast_to(val.finite_array(name, value[0]), value.shape)
+    return np.ascontiguousarray(val.finite_array(name, value, shape=(None, None) if shape is None else shape))
+
+
 def _seed(name, seed):
     if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValidationError(name, "a non-negative integer seed", seed)
@@ -409,8 +307,9 @@ class ScenarioBatch:
 
     Build with :meth:`from_scenarios` or directly from arrays; ``batch[i]`` is the i-th
     :class:`Scenario`, ``len(batch)`` is S and iterating yields the S scenarios. After
-    validation the signal arrays are C-contiguous, float64 and read-only. Frozen; compares
-    by identity.
+    validation the signal arrays are float64 and read-only, C-contiguous except a signal
+    given as one row broadcast to (S, T + 1) (row stride 0, ``numpy.broadcast_to``), which
+    stays one row (checked once, stored once). Frozen; compares by identity.
 
     Parameters
     ----------
@@ -440,16 +339,16 @@ class ScenarioBatch:
     D_bound: np.ndarray | None = None
 
     def __post_init__(self):
-        ystar = val.finite_array("ystar", self.ystar, shape=(None, None))
+        ystar = _signal_rows("ystar", self.ystar, None)
         S, n = ystar.shape
         if n < 2 or S < 1:
             raise ShapeError("ystar", "an (S, T + 1) array with S >= 1 and T >= 1", f"shape {ystar.shape}")
-        object.__setattr__(self, "ystar", np.ascontiguousarray(ystar))
+        object.__setattr__(self, "ystar", ystar)
         for name in ("v", "Delta", "g"):
-            arr = val.finite_array(name, getattr(self, name), shape=(S, n))
-            object.__setattr__(self, name, np.ascontiguousarray(arr))
-        if np.any(self.g < 0):
-            i = tuple(int(k) for k in np.argwhere(self.g < 0)[0])
+            object.__setattr__(self, name, _signal_rows(name, getattr(self, name), (S, n)))
+        g = self.g[:1] if self.g.strides[0] == 0 else self.g  # a broadcast row: its one row
+        if np.any(g < 0):
+            i = tuple(int(k) for k in np.argwhere(g < 0)[0])
             raise ValidationError("g", "a non-negative bound g_t >= 0 (7)", f"{self.g[i]} at index {i}")
         for name in ("eps_bound", "D_bound"):
             value = getattr(self, name)
@@ -463,6 +362,17 @@ class ScenarioBatch:
                 object.__setattr__(self, name, arr)
         for name in ("ystar", "v", "Delta", "g"):
             getattr(self, name).setflags(write=False)
+
+    @classmethod
+    def _generated(cls, *, ystar, v, Delta, g, eps_bound=None, D_bound=None) -> "ScenarioBatch":
+        """A batch of finite float64 arrays made by the package's own generators: kept as they are."""
+        batch = object.__new__(cls)
+        for name, arr in (("ystar", ystar), ("v", v), ("Delta", Delta), ("g", g), ("eps_bound", eps_bound),
+                          ("D_bound", D_bound)):
+            if arr is not None and name not in ("eps_bound", "D_bound"):
+                arr.setflags(write=False)
+            object.__setattr__(batch, name, arr)
+        return batch
 
     @classmethod
     def from_scenarios(cls, scenarios) -> "ScenarioBatch":

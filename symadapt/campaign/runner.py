@@ -169,7 +169,7 @@ def run_task(task: Task) -> dict:
     s, sc = task.settings, task.scenario
     true = plant.true_extended(sc.amplitude, sc.delta_max)
     inputs = campaign_inputs(sc, s.steps, s.seed, task.scenario_index, task.r0, task.r1,
-                             law.check_initial(np.array(sc.initial)), true, plant.N)
+                             law.check_initial(np.array(sc.initial)), true, plant.N, reuse=True)
     request = MetricsRequest(tail=s.tail, V_rtol=V_REL, V_atol=V_ABS,
                              sample_times=tuple(int(t) for t in trace_times(s.steps, s.trace_points)))
     metrics = simulate_metrics(plant, law, inputs, request, threads=1)

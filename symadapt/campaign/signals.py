@@ -7,11 +7,12 @@ scenario s is a pure function of (seed, s, r, j), the SplitMix64 output
 
 with key_s drawn once per scenario from ``SeedSequence([seed, s])`` (mix64 is SplitMix64's
 finalizer). Number 0 picks the PRBS start state, numbers 1..T+1 are u_t = delta_t / delta_max
-for t = 0..T, and Delta_t = u_t (delta_max g_t). Every number of a task is computed at once
-with numpy (no generator object per run), and whatever the plant, law, executor, worker
-count or chunking, run r sees the same signals, so every law sees the same signals and
-results do not depend on how runs are split. (Campaigns before this stream used one
-``SeedSequence([seed, s, r])`` generator per run: the same distributions, other draws.)
+for t = 0..T, and Delta_t = u_t (delta_max g_t). Every number of a task is computed at once,
+in C (with numpy where no compiler works; no generator object per run), and whatever the
+plant, law, executor, worker count or chunking, run r sees the same signals, so every law
+sees the same signals and results do not depend on how runs are split. (Campaigns before
+this stream used one ``SeedSequence([seed, s, r])`` generator per run: the same
+distributions, other draws.)
 
 :func:`campaign_inputs` gives a task's signals as the compiled loop reads them fastest
 (the PRBS as windows into one repeated period, Delta time-major); :func:`build_scenario`
@@ -20,6 +21,7 @@ and :func:`build_scenarios` give the same numbers as :class:`~symadapt.Scenario`
 
 from __future__ import annotations
 
+import threading
 from functools import lru_cache
 
 import numpy as np
@@ -39,7 +41,7 @@ def prbs_period(nbits: int) -> np.ndarray:
     Parameters
     ----------
     nbits : int
-        The LFSR length (a key of :data:`symadapt.signals.LFSR_TAPS`).
+        The LFSR length (a key of :data:`symadapt.lfsr.LFSR_TAPS`).
 
     Returns
     -------
@@ -51,7 +53,7 @@ def prbs_period(nbits: int) -> np.ndarray:
     ValidationError
         ``nbits`` has no tap table.
     """
-    from ..signals import lfsr_bits, lfsr_period
+    from ..lfsr import lfsr_bits, lfsr_period
 
     n = lfsr_period(nbits)
     period = 2.0 * lfsr_bits(nbits, n).astype(float) - 1.0
@@ -90,8 +92,12 @@ def stream_key(seed: int, scenario_index: int) -> int:
     return int(np.random.SeedSequence([seed, scenario_index]).generate_state(1, np.uint64)[0])
 
 
-def uniforms(key: int, runs: np.ndarray, j0: int, j1: int, out: np.ndarray | None = None) -> np.ndarray:
-    """Numbers j0..j1-1 in [0, 1) of the streams of ``runs``, time-major.
+def uniforms(key: int, runs: np.ndarray, j0: int, j1: int, out: np.ndarray | None = None,
+             scale: np.ndarray | None = None) -> np.ndarray:
+    """Numbers j0..j1-1 in [0, 1) of the streams of ``runs``, time-major (times ``scale``).
+
+    Computed in C where a compiler works (:mod:`symadapt._compiled.streams`), else with
+    numpy; the same numbers bit for bit.
 
     Parameters
     ----------
@@ -102,16 +108,32 @@ def uniforms(key: int, runs: np.ndarray, j0: int, j1: int, out: np.ndarray | Non
     j0, j1 : int
         The numbers wanted (0 <= j0 <= j1 < 2^32).
     out : numpy.ndarray, optional
-        A (j1 - j0, len(runs)) float64 array to fill.
+        A C-contiguous (j1 - j0, len(runs)) float64 array to fill.
+    scale : numpy.ndarray, optional
+        (j1 - j0,) float64: row j - j0 is multiplied by ``scale[j - j0]`` (one rounding).
 
     Returns
     -------
     numpy.ndarray
-        (j1 - j0, len(runs)) float64: entry [j - j0, i] is number j of run ``runs[i]``.
+        (j1 - j0, len(runs)) float64: entry [j - j0, i] is number j of run ``runs[i]``
+        (times ``scale[j - j0]``).
     """
+    from .._compiled import streams
+
     runs = np.asarray(runs, dtype=np.uint64)
     if out is None:
         out = np.empty((j1 - j0, runs.shape[0]))
+    lib = streams.library()
+    if lib is not None:
+        return lib.splitmix_uniforms(key, runs, j0, j1, out, scale)
+    _numpy_uniforms(key, runs, j0, j1, out)
+    if scale is not None:
+        out *= np.asarray(scale, dtype=np.float64)[:, None]
+    return out
+
+
+def _numpy_uniforms(key, runs, j0, j1, out):
+    """:func:`uniforms` with numpy (no compiler): the SplitMix64 outputs in blocks of rows."""
     with np.errstate(over="ignore"):
         base = (np.uint64(key) + _GOLDEN) + (runs << np.uint64(32)) * _GOLDEN  # the Weyl sequence at j = 0
         step = np.arange(j0, j1, dtype=np.uint64)[:, None] * _GOLDEN
@@ -127,15 +149,26 @@ def uniforms(key: int, runs: np.ndarray, j0: int, j1: int, out: np.ndarray | Non
     return out
 
 
-def _random_signals(spec: ScenarioSpec, n: int, seed: int, scenario_index: int, runs: np.ndarray, g: np.ndarray):
-    """The PRBS start of each run and Delta_t = delta_t g_t (n, R) time-major, delta_t = delta_max u_t."""
+def _random_signals(spec: ScenarioSpec, n: int, seed: int, scenario_index: int, runs: np.ndarray, g: np.ndarray,
+                    out: np.ndarray | None = None):
+    """The PRBS start of each run and Delta_t = u_t (delta_max g_t) (n, R) time-major (into ``out``)."""
     key = stream_key(seed, scenario_index)
     period = prbs_period(spec.prbs_bits)
     P = period.shape[0]
     start = (uniforms(key, runs, 0, 1)[0] * P).astype(np.int64)
-    Delta = uniforms(key, runs, 1, n + 1)
-    Delta *= (spec.delta_max * g)[:, None]
+    Delta = uniforms(key, runs, 1, n + 1, out=out, scale=spec.delta_max * g)
     return start, Delta
+
+
+_WORK = threading.local()
+
+
+def _work_buffer(n: int, R: int) -> np.ndarray:
+    """This thread's (n, R) buffer for a task's Delta, kept for its next task of the same shape."""
+    buf = getattr(_WORK, "delta", None)
+    if buf is None or buf.shape != (n, R):
+        buf = _WORK.delta = np.empty((n, R))
+    return buf
 
 
 @lru_cache(maxsize=64)
@@ -149,7 +182,7 @@ def _prbs_windows(nbits: int, amplitude: float, n: int) -> np.ndarray:
 
 
 def campaign_inputs(spec: ScenarioSpec, steps: int, seed: int, scenario_index: int, r0: int, r1: int, initial,
-                    true_vector, N: int = 1):
+                    true_vector, N: int = 1, *, reuse: bool = False):
     """The inputs of runs r0..r1-1 for the compiled loop: windows of one PRBS, time-major Delta.
 
     Parameters
@@ -168,6 +201,9 @@ def campaign_inputs(spec: ScenarioSpec, steps: int, seed: int, scenario_index: i
         The true [theta, b, D, eps] (d + 3,).
     N : int
         The plant's number of past outputs (x_0 = 0).
+    reuse : bool
+        Write Delta into this thread's work buffer, which the thread's next call of the same
+        shape overwrites (for a caller done with the inputs before its next call: a task).
 
     Returns
     -------
@@ -179,7 +215,8 @@ def campaign_inputs(spec: ScenarioSpec, steps: int, seed: int, scenario_index: i
 
     n = steps + 1
     g, ystar = _deterministic_signals(spec, n)
-    start, Delta = _random_signals(spec, n, seed, scenario_index, np.arange(r0, r1), g)
+    start, Delta = _random_signals(spec, n, seed, scenario_index, np.arange(r0, r1), g,
+                                   out=_work_buffer(n, r1 - r0) if reuse else None)
     v = Windows(_prbs_windows(spec.prbs_bits, spec.amplitude, n), start)
     return BatchInputs(B=r1 - r0, T=steps, signals={"ystar": ystar[None, :], "v": v, "Delta": Delta.T,
                                                      "g": g[None, :]},
