@@ -21,8 +21,8 @@ from .basis import Basis
 from .errors import ValidationError
 from .gain import GainPolicy
 from .law import AdaptiveLaw, Variant
-from .plant import Plant
 from .lfsr import prbs_rows
+from .plant import Plant
 from .signals import Scenario, ScenarioBatch, piecewise, sine_bound
 
 THETA, B = -0.5, 4.0
@@ -128,10 +128,10 @@ def paper_scenarios(seeds, *, steps: int = STEPS, G: float = G, omega: float = O
 
     Row i is :func:`paper_scenario` of ``seeds[i]`` bit for bit, computed for every seed at
     once: numpy's ``SeedSequence`` hashing and PCG64 set-up run as array operations
-    (``symadapt._seedseq``), delta_t g_t comes from PCG64 in C for batches of 2^16 samples
-    or more where a compiler works (``symadapt._compiled.streams``; numpy's generators
-    otherwise), and each PRBS is a window into one period of the LFSR
-    (:func:`~symadapt.lfsr.prbs_rows`). The set-point and g_t are one row shared by
+    (``symadapt._seedseq``; numpy's own objects for fewer than 16 seeds), delta_t g_t
+    comes from PCG64 in C for batches of 2^16 samples or more where a compiler works
+    (``symadapt._compiled.streams``; numpy's generators otherwise), and each PRBS is a
+    window into one period of the LFSR (:func:`~symadapt.lfsr.prbs_rows`). The set-point and g_t are one row shared by
     every scenario (broadcast, row stride 0).
 
     Parameters
@@ -168,10 +168,13 @@ def paper_scenarios(seeds, *, steps: int = STEPS, G: float = G, omega: float = O
     n = steps + 1
     g = sine_bound(n, G=G, omega=omega)
     ystar = piecewise(n, [p for p in SETPOINTS if p[0] < n])
-    child = _seedseq.spawned_seeds(seeds, 2)  # SeedSequence(seed).spawn(2): the PRBS's and delta_t's seeds
+    if len(seeds) < _VECTOR_FROM:  # a few seeds: numpy's own objects cost less than the array set-up
+        child = np.array([[c.generate_state(1)[0] for c in np.random.SeedSequence(s).spawn(2)] for s in seeds],
+                         dtype=np.int64)
+    else:
+        child = _seedseq.spawned_seeds(seeds, 2)  # SeedSequence(seed).spawn(2): the PRBS's and delta_t's seeds
     lib = streams.library() if len(seeds) * n >= _C_FROM else None
-    words = _seedseq.pcg64_words(child[:, 0])
-    first = lib.pcg64_first(words) if lib is not None else \
+    first = lib.pcg64_first(_seedseq.pcg64_words(child[:, 0])) if lib is not None else \
         np.array([np.random.PCG64(int(s)).random_raw() for s in child[:, 0]], dtype=np.uint64)
     start, again = _seedseq.lemire_bounded(first, 1, 1 << PRBS_BITS)  # default_rng(s).integers(1, 2^n)
     for i in np.flatnonzero(again):  # the rare draw numpy rejects and repeats: numpy itself
@@ -192,6 +195,8 @@ def paper_scenarios(seeds, *, steps: int = STEPS, G: float = G, omega: float = O
 
 #: from how many samples of delta_t the scenarios' generators run in C (fewer: numpy's own generators)
 _C_FROM = 1 << 16
+#: from how many seeds SeedSequence's hashing runs on arrays of seeds (fewer: one numpy object per seed)
+_VECTOR_FROM = 16
 
 
 def _seeds(seeds) -> list:

@@ -127,9 +127,11 @@ def test_c_streams_are_numpys():
     assert_bits_equal(lib.splitmix_uniforms(key, runs, 3, 12, np.empty((9, 3)), scale[:9]), expect * scale[:9, None])
 
 
+@pytest.mark.parametrize("vectorized", [True, False])
 @pytest.mark.parametrize("compiled", [pytest.param(True, marks=needs_cc), False])
-def test_paper_scenarios_are_the_plain_construction(compiled, monkeypatch):
+def test_paper_scenarios_are_the_plain_construction(compiled, vectorized, monkeypatch):
     monkeypatch.setattr(paper, "_C_FROM", 1 if compiled else 1 << 62)
+    monkeypatch.setattr(paper, "_VECTOR_FROM", 1 if vectorized else 1 << 62)
     seeds = list(range(300)) + BIG_SEEDS
     batch = sa.paper_scenarios(seeds, steps=130)
     assert batch.ystar.strides[0] == 0 and batch.g.strides[0] == 0  # one shared row
