@@ -77,12 +77,34 @@ def test_benchmarks_help_and_unknown_names():
                                     cwd=ROOT, timeout=120)
     ok = run("--help")
     assert ok.returncode == 0
-    for name in ("batch", "campaign", "codegen", "controller", "proofs"):
+    for name in ("batch", "campaign", "codegen", "controller", "proofs", "scenarios"):
         assert re.search(rf"^  {name}\s+\S", ok.stdout, re.M), ok.stdout
     bad = run("nonsense")
     assert bad.returncode == 2 and bad.stdout == ""
     assert len(bad.stderr.strip().splitlines()) == 1 and "unknown benchmark 'nonsense'" in bad.stderr
     assert "controller" in bad.stderr
+
+
+def test_benchmark_options_reach_the_benchmark(monkeypatch, capsys):
+    import benchmarks.__main__ as runner
+    from benchmarks import bench_batch, bench_controller
+
+    seen = []
+    monkeypatch.setattr(bench_controller, "main", lambda argv: seen.append(("controller", argv)) or 0)
+    monkeypatch.setattr(bench_batch, "main", lambda argv: seen.append(("batch", argv)) or 0)
+    assert runner.main(["batch", "--runs", "64", "--repeat=2", "--no-check", "bench_controller", "--calls", "5"]) == 0
+    assert seen == [("batch", ["--runs", "64", "--repeat=2", "--no-check"]), ("controller", ["--calls", "5"])]
+    assert runner.main(["--runs", "64", "batch"]) == 2
+    assert "option '--runs' before any benchmark name" in capsys.readouterr().err
+    assert runner.main(["batch", "--runs", "64", "65"]) == 2
+    assert "unknown benchmark '65'" in capsys.readouterr().err
+
+
+def test_a_benchmark_refuses_its_unknown_option(capsys):
+    import benchmarks.__main__ as runner
+
+    assert runner.main(["controller", "--no-such-option"]) == 2
+    assert "unrecognized arguments: --no-such-option" in capsys.readouterr().err
 
 
 def test_controller_benchmark_runs_quickly(tmp_path, monkeypatch):
