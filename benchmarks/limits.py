@@ -1,6 +1,8 @@
 """Hardware limits of the closed-loop step, from a tiny C micro-benchmark built and run here.
 
-Measured with the toolchain of the compiled batch path (same compiler, same flags):
+Measured with the toolchain of the compiled batch path (same compiler, same flags), each the
+best of five runs in the calling thread's CPU time (``CLOCK_THREAD_CPUTIME_ID``), so another
+process sharing the core does not inflate it:
 
 * ``div_ns``: nanoseconds per double division at full vector throughput (many independent
   divisions in flight, the loop vectorized like the lane kernel);
@@ -28,7 +30,12 @@ _SOURCE = r"""
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
-static double now(void) { struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }
+/* CPU time of the calling thread: time the thread spends descheduled on a loaded machine is not counted */
+static double now(void) {
+  struct timespec t;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t);
+  return t.tv_sec + 1e-9 * t.tv_nsec;
+}
 
 /* ns per division: 64 independent lanes divided over and over (vectorized by the compiler) */
 double sa_div_ns(long reps) {
