@@ -30,13 +30,14 @@ import symadapt as sa
 from symadapt import Variant
 
 from . import floating
+from .cache import ProofCache
 from .evidence import Claim, Expect, Method, Result, Verdict
 from .falsifier import FalsifyResult, falsify
 from .registry import BY_ID, CLAIMS, run_claim, sector_result
 from .report import Report
 
-__all__ = ["CLAIMS", "Claim", "Expect", "FalsifyResult", "Method", "Report", "Result", "Verdict", "falsify", "run_all",
-           "run_claim"]
+__all__ = ["CLAIMS", "Claim", "Expect", "FalsifyResult", "Method", "ProofCache", "Report", "Result", "Verdict",
+           "falsify", "run_all", "run_claim"]
 
 
 def _parse_variants(variants) -> tuple[Variant, ...]:
@@ -113,6 +114,28 @@ def _check(job: tuple, primer: bool = False, seeds: dict | None = None):
     return sector_result(getattr(sa.Basis, builder)(arg), expected)
 
 
+def _cache_key(job: tuple) -> str | None:
+    """The proof-cache key of one check of :func:`run_all` (:func:`proofs_checks.cache.key`),
+    or None when the check cannot be cached (:func:`proofs_checks.cache.law_identity`)."""
+    from . import cache
+
+    if job[0] == "claim":
+        _, claim_id, variant, k, quick, timeout_ms, laws = job
+        law = _law(k, variant) if laws is None else _custom_law(laws, k, variant)
+        subject = cache.law_identity(law)
+        check = ("claim", claim_id, variant.value, k, quick, timeout_ms)
+    elif job[0] == "baseline":
+        _, claim_id, name, timeout_ms = job
+        subject = cache.law_identity(_baseline(name))
+        check = ("baseline", claim_id, name, timeout_ms)
+    else:
+        _, builder, arg, expected = job
+        basis = getattr(sa.Basis, builder)(arg)
+        subject = (basis.name, basis.function.serialize())
+        check = ("sector", builder, arg, expected.value)
+    return None if subject is None else cache.key(check, subject)
+
+
 def _pool(jobs: int):
     """A process pool of ``jobs`` workers: forked where the platform can (the workers start
     with this process's imports), spawned elsewhere."""
@@ -136,6 +159,7 @@ def run_all(
     timeout_ms: int | None = None,
     jobs: int | None = None,
     laws: Callable | None = None,
+    cache: ProofCache | None = None,
 ) -> Report:
     """Check every registered claim for each variant (and each d for per-step claims).
 
@@ -170,6 +194,10 @@ def run_all(
         ``symadapt.AdaptiveLaw(d, variant=variant)``. With ``jobs`` > 1 it must be picklable
         (a class or a function of an importable module). The expectations are the
         registry's for the law's variant.
+    cache : ProofCache, optional
+        Answer each check found in it from it (the same claim, law graph, parameters, code
+        and solver versions: :mod:`proofs_checks.cache`) and store every new conclusive
+        result; default none (every check runs). ``Report.cached`` counts the answers.
 
     Returns
     -------
@@ -204,22 +232,40 @@ def run_all(
     report = Report()
     t0 = time.perf_counter()
     results: list = [None] * n
-    if workers == 1 or n <= 1:
-        for k, job in enumerate(todo):
-            results[k] = _check(job)
+    keys = [_cache_key(job) for job in todo] if cache is not None else [None] * n
+    done = 0
+    for i, name in enumerate(keys):
+        hit = None if name is None else cache.get(name)
+        if hit is not None:
+            results[i] = hit
+            done += 1
             if progress:
-                progress(results[k], k + 1, n)
+                progress(hit, done, n)
+    report.cached = done
+    misses = [i for i in range(n) if results[i] is None]
+
+    def record(i, res):
+        nonlocal done
+        results[i] = res
+        if keys[i] is not None:
+            cache.put(keys[i], res)
+        done += 1
+        if progress:
+            progress(res, done, n)
+
+    if workers == 1 or len(misses) <= 1:
+        for i in misses:
+            record(i, _check(todo[i]))
     else:
         from concurrent.futures import FIRST_COMPLETED, wait
 
         # the larger d first (the SMT queries grow with d): the long checks start early
-        order = sorted(range(n), key=lambda i: (-(todo[i][3] if todo[i][0] == "claim" else 1), i))
+        order = sorted(misses, key=lambda i: (-(todo[i][3] if todo[i][0] == "claim" else 1), i))
         shared = [i for i in order if todo[i][0] == "claim" and todo[i][1] in _SHARED]
         primers = {todo[i][1]: i for i in reversed(shared)}  # the first check of each shared claim
         later = [i for i in shared if i not in primers.values()]
         first = [*primers.values(), *(i for i in order if i not in shared)]
-        done = 0
-        with _pool(min(workers, n)) as pool:
+        with _pool(min(workers, len(misses))) as pool:
             futures = {pool.submit(_check, todo[i], i in primers.values()): i for i in first}
             pending = set(futures)
             while pending:
@@ -233,10 +279,7 @@ def run_all(
                             nf = pool.submit(_check, todo[k], False, seeds)
                             futures[nf] = k
                             pending.add(nf)
-                    results[i] = res
-                    done += 1
-                    if progress:
-                        progress(res, done, n)
+                    record(i, res)
     report.results.extend(results)
     report.seconds = time.perf_counter() - t0
     return report

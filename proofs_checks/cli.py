@@ -90,6 +90,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--jobs", type=_jobs, default=None, metavar="N",
                         help="worker processes the checks are spread over (default: every core; 1: in this process)")
     parser.add_argument("--quiet", action="store_true", help="no per-claim progress lines (default: shown)")
+    parser.add_argument("--no-cache", action="store_true",
+                        help="check every claim afresh, neither reading nor writing the proof cache (default: a "
+                             "check of the same claim, law graph, code and solvers is answered from the cache)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -105,7 +108,7 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit code: 0 when every result is as expected, else 1.
     """
-    from . import run_all
+    from . import ProofCache, run_all
     from .report import format_row, format_table
 
     def progress(r, k, n):
@@ -113,8 +116,9 @@ def run(args: argparse.Namespace) -> int:
             print(f"[{k:3d}/{n}] {format_row(r)}", file=sys.stderr, flush=True)
 
     variants = tuple(args.variants) if args.variants else tuple(Variant)
+    cache = None if args.no_cache else ProofCache()
     report = run_all(d=args.d, variants=variants, quick=args.quick, claims=args.claims, progress=progress,
-                     jobs=args.jobs)
+                     jobs=args.jobs, cache=cache)
     print(format_table(report.results))
     print()
     print(report.errata_text())
@@ -123,6 +127,9 @@ def run(args: argparse.Namespace) -> int:
         f"\n{len(report.results)} checks in {report.seconds:.1f} s: "
         f"{'PASS' if report.ok else f'FAIL ({len(fails)} not as expected)'}"
     )
+    if cache is not None and report.cached:
+        print(f"{report.cached} of {len(report.results)} answered from the proof cache ({cache.directory}; "
+              "--no-cache checks afresh)")
     for r in fails:
         print(f"  not as expected: {r.claim} [{r.variant}, d={r.d}] expected {r.expected.value}, got {r.verdict.value}")
     if args.json:

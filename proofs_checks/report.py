@@ -24,10 +24,14 @@ class Report:
         In the order they were checked.
     seconds : float
         Wall time of the run.
+    cached : int
+        How many of the results were answered from the proof cache
+        (:class:`proofs_checks.cache.ProofCache`) rather than checked in this run.
     """
 
     results: list[Result] = field(default_factory=list)
     seconds: float = 0.0
+    cached: int = 0
 
     @property
     def ok(self) -> bool:
@@ -71,11 +75,13 @@ class Report:
         Returns
         -------
         dict
-            ``ok``, ``seconds``, ``results`` (:meth:`Result.as_dict`) and ``errata``.
+            ``ok``, ``seconds``, ``cached`` (results answered from the proof cache),
+            ``results`` (:meth:`Result.as_dict`) and ``errata``.
         """
         return {
             "ok": self.ok,
             "seconds": self.seconds,
+            "cached": self.cached,
             "results": [r.as_dict() for r in self.results],
             "errata": self.errata(),
         }
