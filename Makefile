@@ -1,4 +1,5 @@
 # symadapt: make demo | make test | make bench | make check | make notebooks | make docs
+# make bench BENCH="check --afresh": only the benchmarks named, each with its options (python -m benchmarks --help)
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
@@ -7,6 +8,7 @@ STAMP_TEST := $(VENV)/.installed-test
 STAMP_NB   := $(VENV)/.installed-notebooks
 STAMP_DOCS := $(VENV)/.installed-docs
 OUT    ?= build/paper
+BENCH  ?=
 
 .PHONY: demo test bench check compare notebooks docs lint clean
 
@@ -41,7 +43,7 @@ test: $(STAMP_TEST)
 	@$(BIN)/python -m pytest -q
 
 bench: $(STAMP_TEST)
-	@$(BIN)/python -m benchmarks
+	@$(BIN)/python -m benchmarks $(BENCH)
 
 compare: $(STAMP_BASE)
 	@$(BIN)/symadapt compare --out build/compare

@@ -14,7 +14,8 @@ the minimum and the median of ``--repeat`` repetitions, and the CPU it ran on:
   - the CasADi map/mapaccum fallback (fewer runs, scaled)
   - a campaign of ``--campaign-runs`` x T steps end to end (a thread pool and a process
     pool of 2 workers, started inside the timing, aggregates included; CPU time of the
-    campaign's process and its workers) and ``symadapt check`` (wall and CPU time)
+    campaign's process and its workers) and ``symadapt check --no-cache`` (every claim proved
+    afresh, wall and CPU time; the proof cache is timed by ``python -m benchmarks check``)
 
 with two reference lines computed from measured instruction throughput (benchmarks/limits.py,
 a C micro-benchmark built with the same compiler and flags, timed in thread CPU time): the divider limit (the step's
@@ -110,7 +111,7 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=7, help="repetitions of the batch paths (default 7)")
     ap.add_argument("--campaign-runs", type=int, default=100_000, help="runs of the campaign (default 100000)")
     ap.add_argument("--no-campaign", action="store_true", help="do not time the campaign")
-    ap.add_argument("--no-check", action="store_true", help="do not time symadapt check")
+    ap.add_argument("--no-check", action="store_true", help="do not time symadapt check --no-cache")
     args = ap.parse_args(argv)
     B, T, R = args.runs, args.steps, args.repeat
     ex = sa.paper_example(seed=0, steps=T)
@@ -178,11 +179,11 @@ def main(argv=None) -> int:
     check_s = None
     if not args.no_check:
         t0, c0 = time.perf_counter(), _children_cpu()
-        proc = subprocess.run([sys.executable, "-m", "symadapt.cli", "check", "--quiet"], capture_output=True,
-                              text=True)
+        proc = subprocess.run([sys.executable, "-m", "symadapt.cli", "check", "--quiet", "--no-cache"],
+                              capture_output=True, text=True)
         check_s, check_cpu = time.perf_counter() - t0, _children_cpu() - c0
         note = proc.stdout.strip().splitlines()[-1] if proc.stdout else ""
-        rows.append(dict(method="symadapt check", threads=os.cpu_count(), steps=0, seconds_min=check_s,
+        rows.append(dict(method="symadapt check --no-cache", threads=os.cpu_count(), steps=0, seconds_min=check_s,
                          seconds_median=check_s, cpu_seconds_min=check_cpu, cpu_seconds_median=check_cpu,
                          steps_per_s=float("nan"), steps_per_s_median=float("nan"), ns_per_step_core=float("nan"),
                          note=note))
@@ -234,7 +235,8 @@ def main(argv=None) -> int:
         targets.append((f"campaign {args.campaign_runs} x {T} end to end <= 2 s wall", campaign_s <= 2,
                         f"{campaign_s:.2f} s"))
     if check_s is not None:
-        targets.append(("symadapt check <= 40 s wall", check_s <= 40, f"{check_s:.1f} s, {check_cpu:.1f} s CPU"))
+        targets.append(("symadapt check --no-cache (cold) <= 40 s wall", check_s <= 40,
+                        f"{check_s:.1f} s, {check_cpu:.1f} s CPU"))
     for name, ok, val in targets:
         print(f"target {name}: {'met' if ok else 'NOT met'} ({val})")
     OUT.mkdir(parents=True, exist_ok=True)

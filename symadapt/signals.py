@@ -17,6 +17,7 @@ from . import _validate as val
 from .errors import ShapeError, ValidationError
 from .lfsr import LFSR_TAPS, lfsr_bits, lfsr_cycle, lfsr_period, prbs_rows  # noqa: F401 (importable from here)
 
+
 def prbs(length: int, *, nbits: int = 10, amplitude: float = 1.0, seed: int = 0) -> np.ndarray:
     """A PRBS of values +-amplitude from the n-bit LFSR; ``seed`` picks the start state.
 

@@ -51,3 +51,32 @@ def test_machine_description_names_the_cpu():
     assert d["cpu"] and d["cores"] >= 1 and machine.cpu_name() in machine.describe()
     cpu, wall = machine.cpu_seconds(lambda: sum(i * i for i in range(200_000)))
     assert cpu > 0 and wall > 0
+
+
+_SMALL_CHECK = ["--claim", "gain-25", "--d", "1", "--variant", "corrected", "--jobs", "1"]
+
+
+def test_check_benchmark_runs_small_and_the_warm_run_is_cached(tmp_path, capsys):
+    from benchmarks import bench_check
+
+    assert bench_check.main([*_SMALL_CHECK, "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "0 of 1 from the cache" in out and "1 of 1 from the cache" in out and "not evaluated (a subset)" in out
+    doc = json.loads((tmp_path / "check.json").read_text())
+    assert doc["warm_equals_cold"] and doc["warm_all_cached"] and doc["machine"]["cpu"]
+    assert doc["runs"]["cold"]["cached"] == 0 and doc["runs"]["warm"]["cached"] == doc["runs"]["warm"]["checks"] == 1
+    assert not any(t["evaluated"] for t in doc["targets"])
+
+
+def test_check_benchmark_fails_when_the_warm_run_is_not_cached(tmp_path, monkeypatch):
+    from benchmarks import bench_check
+
+    real, calls = bench_check._run, []
+
+    def second_afresh(args, cache_dir, json_path):
+        calls.append(args)
+        return real([*args, "--no-cache"] if len(calls) == 2 else args, cache_dir, json_path)
+
+    monkeypatch.setattr(bench_check, "_run", second_afresh)
+    assert bench_check.main([*_SMALL_CHECK, "--out", str(tmp_path)]) == 1
+    assert json.loads((tmp_path / "check.json").read_text())["warm_all_cached"] is False
