@@ -15,6 +15,10 @@ from symadapt.campaign import loads_config
 from symadapt.cli import main
 from symadapt.errors import SymadaptError
 
+# CPU seconds (this process) one parse / one command line may take: a pathological input
+# (exponential backtracking, a busy loop) exceeds them; a loaded machine does not
+PARSE_CPU_S = 20
+COMMAND_CPU_S = 60
 FUZZ = settings(max_examples=30, deadline=None, derandomize=True, database=None,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 
@@ -59,12 +63,12 @@ def toml_documents(draw):
 @FUZZ
 @given(text=toml_documents())
 def test_fuzz_campaign_toml(text):
-    t0 = time.monotonic()
+    t0 = time.process_time()
     try:
         loads_config(text)
     except SymadaptError:
         pass
-    assert time.monotonic() - t0 < 20
+    assert time.process_time() - t0 < PARSE_CPU_S
 
 
 def _snapshot(root: Path) -> set[str]:
@@ -125,7 +129,7 @@ def test_fuzz_command_lines(arena, case, capsys):
     before_root, before = _snapshot(root.parent), _snapshot(work)
     cwd = os.getcwd()
     os.chdir(work)
-    t0 = time.monotonic()
+    t0 = time.process_time()
     try:
         try:
             code = main(argv)
@@ -134,7 +138,7 @@ def test_fuzz_command_lines(arena, case, capsys):
     finally:
         os.chdir(cwd)
     err = capsys.readouterr().err
-    assert time.monotonic() - t0 < 60, argv
+    assert time.process_time() - t0 < COMMAND_CPU_S, argv
     assert code in (0, 2), (argv, code, err)
     assert "Traceback" not in err, (argv, err)
     # nothing written outside the work folder; inside it only below --out or the default build/
