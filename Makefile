@@ -1,4 +1,4 @@
-# symadapt: make demo | make test | make bench | make check | make notebooks | make docs
+# symadapt: make demo | make test | make test-fast | make bench | make check | make notebooks | make docs
 # make bench BENCH="check --afresh": only the benchmarks named, each with its options (python -m benchmarks --help)
 PYTHON ?= python3
 VENV   := .venv
@@ -10,7 +10,7 @@ STAMP_DOCS := $(VENV)/.installed-docs
 OUT    ?= build/paper
 BENCH  ?=
 
-.PHONY: demo test bench check compare notebooks docs lint clean
+.PHONY: demo test test-fast bench check compare notebooks docs lint clean
 
 $(BIN)/python:
 	@$(PYTHON) -m venv $(VENV)
@@ -39,8 +39,14 @@ $(STAMP_NB): pyproject.toml | $(BIN)/python
 demo: $(STAMP_BASE)
 	@$(BIN)/symadapt paper --out $(OUT)
 
+# two tiers, both run (CI runs make test): the fast one first, then the tests marked slow
 test: $(STAMP_TEST)
-	@$(BIN)/python -m pytest -q
+	@$(BIN)/python -m pytest -q -m "not slow"; fast=$$?; \
+	$(BIN)/python -m pytest -q -m slow; slow=$$?; \
+	test $$fast -eq 0 && test $$slow -eq 0
+
+test-fast: $(STAMP_TEST)
+	@$(BIN)/python -m pytest -q -m "not slow"
 
 bench: $(STAMP_TEST)
 	@$(BIN)/python -m benchmarks $(BENCH)

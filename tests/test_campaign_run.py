@@ -116,6 +116,7 @@ def test_clopper_pearson_and_summary():
     assert s["ci_high"] - 2.0 == pytest.approx(4.302652729911275 / np.sqrt(3))  # t_{0.975, 2}
 
 
+@pytest.mark.slow
 def test_bitwise_identical_across_chunking_threads_processes(small, reference):
     for chunk in (1, 5):
         _same(reference, C.run(C.with_settings(small, chunk_size=chunk)))
@@ -190,6 +191,7 @@ def test_campaign_cli_rejects_bad_config(tmp_path, capsys):
     assert "laws[1].lambda: expected one of the keys" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_compare_cli_lists_every_law(tmp_path, capsys):
     code = main(
         [
@@ -257,6 +259,7 @@ def test_scenario_batch_rows_equal_single_scenarios(small):
     assert batch.eps_bound[0] == 0.5 and batch.D_bound[0] == 1.0
 
 
+@pytest.mark.slow
 def test_campaign_with_other_bases_d2():
     # a linear ARX plant with N = 2 (d = 2) and a polynomial plant (N = 1, degree 2): every law
     # kind builds and runs; the oracle LQR design tracks, RLS carries a 3 x 3 covariance

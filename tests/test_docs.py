@@ -127,7 +127,9 @@ def _python_blocks(text: str) -> str:
     return "\n\n".join(m.group(1) for m in re.finditer(r"```python\n(.*?)```", text, re.S))
 
 
-@pytest.mark.parametrize("page", GUIDE_PAGES, ids=lambda p: p.name)
+# getting_started.md runs the paper's whole example (simulations, a campaign): the slow tier
+@pytest.mark.parametrize("page", [pytest.param(p, marks=pytest.mark.slow) if p.name == "getting_started.md" else p
+                                  for p in GUIDE_PAGES], ids=lambda p: p.name)
 def test_user_guide_examples_run(page, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     text = _python_blocks(page.read_text())

@@ -17,6 +17,7 @@ _CPU_CELL = "import os as _os\n_t = _os.times()\nprint(_t.user + _t.system + _t.
 
 
 @pytest.mark.notebooks
+@pytest.mark.slow
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_notebook_runs(path, tmp_path, monkeypatch):
     nbformat = pytest.importorskip("nbformat")

@@ -238,6 +238,7 @@ def test_bound32_coefficient():
     assert structure.check_bound32(mis, eps=0.5, D=1.0).verdict is Verdict.REFUTED
 
 
+@pytest.mark.slow  # z3 bit-blasts the binary64 guard: the longest proof of the suite
 @pytest.mark.parametrize("precision", ["fp64", "fp32"])
 def test_floating_point_guard(precision):
     ok = run_claim(f"gain-12-{precision}", sa.AdaptiveLaw(1))
