@@ -20,7 +20,8 @@ the minimum and the median of ``--repeat`` repetitions, and the CPU it ran on:
 with two reference lines computed from measured instruction throughput (benchmarks/limits.py,
 a C micro-benchmark built with the same compiler and flags, timed in thread CPU time): the divider limit (the step's
 divisions x ns per vector division) and the bandwidth limit of full records (bytes per step /
-single-core store bandwidth). Writes build/bench/batch.{csv,json,png}.
+single-core store bandwidth). Writes build/bench/batch.{csv,json,png}; exit status 1 when a
+target printed is not met.
 
     python -m benchmarks batch [--runs 1000] [--steps 1000] [--repeat 7] [--campaign-runs 100000]
 """
@@ -251,7 +252,7 @@ def main(argv=None) -> int:
                machine=machine.info())
     (OUT / "batch.json").write_text(json.dumps(doc, indent=1))
     _plot(rows, divider_ns, bandwidth_ns, OUT / "batch.png")
-    return 0
+    return 0 if all(ok for _, ok, _ in targets) else 1  # python -m benchmarks: 1 when a target is not met
 
 
 def _plot(rows, divider_ns, bandwidth_ns, path):
