@@ -112,6 +112,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--timeout", type=_positive("--timeout", float), default=None, metavar="S",
                         help="wall-clock guard per z3 query, seconds (only against a hang; default "
                         f"{_smt.WALL_GUARD_S:g})")
+    parser.add_argument("--no-cache", action="store_true",
+                        help="check every claim afresh, neither reading nor writing the proof cache (default: a "
+                             "check of the same claim, law graph, code and solvers is answered from the cache)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -127,7 +130,7 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit code: 0 when every result is as expected, else 1.
     """
-    from . import run_all
+    from . import ProofCache, run_all
     from .report import format_row, format_table
 
     def progress(r, k, n):
@@ -138,8 +141,9 @@ def run(args: argparse.Namespace) -> int:
     if args.timeout is not None:
         os.environ["SYMADAPT_Z3_WALL_S"] = repr(args.timeout)  # read by every worker's queries
     budget = None if args.rlimit is None else max(1, -(-args.rlimit // _smt.RLIMIT_PER_MS))
+    cache = None if args.no_cache else ProofCache()
     report = run_all(d=args.d, variants=variants, quick=args.quick, claims=args.claims, progress=progress,
-                     jobs=args.jobs, timeout_ms=budget)
+                     jobs=args.jobs, timeout_ms=budget, cache=cache)
     print(format_table(report.results))
     print()
     print(report.errata_text())
@@ -148,6 +152,9 @@ def run(args: argparse.Namespace) -> int:
         f"\n{len(report.results)} checks in {report.seconds:.1f} s: "
         f"{'PASS' if report.ok else f'FAIL ({len(fails)} not as expected)'}"
     )
+    if cache is not None and report.cached:
+        print(f"{report.cached} of {len(report.results)} answered from the proof cache ({cache.directory}; "
+              "--no-cache checks afresh)")
     for r in fails:
         print(f"  not as expected: {r.claim} [{r.variant}, d={r.d}] expected {r.expected.value}, got {r.verdict.value}")
     if args.json:

@@ -2,19 +2,22 @@
 
 from __future__ import annotations
 
-import resource
 from pathlib import Path
 
 import pytest
 
 NOTEBOOKS = sorted((Path(__file__).parent.parent / "notebooks").glob("*.ipynb"))
-# CPU seconds (the kernel and everything it ran) a notebook may take in the fast setting: a budget
-# in CPU time, which a loaded machine does not change; the wall clock only guards against a hang.
-CPU_BUDGET_S = 600
-HANG_S = 1800
+# Each notebook must finish within this many CPU seconds in the fast setting (its kernel and
+# the processes it waited for: a loaded machine slows the wall clock, not this)
+BUDGET_CPU_S = 120
+# per cell, only against a hang (wall clock, far above any cell's time under load)
+HANG_GUARD_S = 600
+# the kernel's CPU seconds (user + system, its own and its finished children's), printed last
+_CPU_CELL = "import os as _os\n_t = _os.times()\nprint(_t.user + _t.system + _t.children_user + _t.children_system)"
 
 
 @pytest.mark.notebooks
+@pytest.mark.slow
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_notebook_runs(path, tmp_path, monkeypatch):
     nbformat = pytest.importorskip("nbformat")
@@ -22,15 +25,14 @@ def test_notebook_runs(path, tmp_path, monkeypatch):
     nb = nbformat.read(path, as_version=4)
     assert all(not c.get("outputs") for c in nb.cells if c.cell_type == "code"), "commit notebooks without outputs"
     monkeypatch.setenv("SYMADAPT_NOTEBOOK_FAST", "1")
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    client = nbclient.NotebookClient(nb, timeout=HANG_S, kernel_name="python3",
+    nb.cells.append(nbformat.v4.new_code_cell(_CPU_CELL))
+    client = nbclient.NotebookClient(nb, timeout=HANG_GUARD_S, kernel_name="python3",
                                      resources={"metadata": {"path": str(tmp_path)}})
-    client.execute()  # shuts the kernel down and reaps it: its CPU time is counted in RUSAGE_CHILDREN
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    assert 0 < cpu < CPU_BUDGET_S, f"{path.name} took {cpu:.1f} s of CPU in the fast setting"
+    client.execute()
     errors = [o for c in nb.cells if c.cell_type == "code" for o in c.get("outputs", []) if o.output_type == "error"]
     assert not errors
+    cpu = float("".join(o.get("text", "") for o in nb.cells[-1].outputs if o.output_type == "stream"))
+    assert 0 < cpu < BUDGET_CPU_S, f"{path.name} took {cpu:.1f} s of CPU in the fast setting"
 
 
 def test_notebooks_state_goals_and_exercises():
