@@ -183,7 +183,7 @@ def run_all(
         (``FixedDeadZone`` with the Section 5 bounds; variant column "dead-zone", expected to hold).
     timeout_ms : int, optional
         The z3 per-query budget (nominal ms; enforced as z3's deterministic resource limit
-        ``_smt.RLIMIT_PER_MS x timeout_ms``, so a verdict does not depend on the load).
+        ``_limits.RLIMIT_PER_MS x timeout_ms``, so a verdict does not depend on the load).
     jobs : int, optional
         Worker processes the checks are spread over (default: every core; 1 runs them in
         this process, one after the other). The report lists the results in the same

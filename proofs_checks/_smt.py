@@ -33,64 +33,7 @@ from symadapt.symbolic import to_z3
 from symadapt.symbolic.z3_backend import evaluate, real_value
 
 from ._common import gain_of
-
-# A query's budget, in nominal milliseconds (the ``timeout_ms`` of every check). z3 is stopped
-# by its deterministic resource limit, rlimit = RLIMIT_PER_MS x budget, which counts the
-# solver's own steps: the same query gets the same verdict on any machine at any load. A
-# query that reaches it makes the claim INCONCLUSIVE, and the row says so.
-QUERY_TIMEOUT_MS = 8000
-#: z3 resource units per nominal millisecond (measured: 0.9 to 6.7 million units per CPU
-#: second over the checker's queries, median 3.6 million, z3 4.x on the development machine)
-RLIMIT_PER_MS = 5000
-#: the wall-clock guard of one query (seconds; environment ``SYMADAPT_Z3_WALL_S``,
-#: ``symadapt check --timeout``): only a hang guard, far beyond any rlimit at any load
-WALL_GUARD_S = 600.0
-
-
-def rlimit(budget_ms: int) -> int:
-    """z3's resource limit for a query with the budget ``budget_ms`` (:data:`RLIMIT_PER_MS` x budget)."""
-    return int(budget_ms) * RLIMIT_PER_MS
-
-
-def wall_guard_s() -> float:
-    """The wall-clock guard in force (``SYMADAPT_Z3_WALL_S`` or :data:`WALL_GUARD_S`)."""
-    import os
-
-    try:
-        return float(os.environ.get("SYMADAPT_Z3_WALL_S", WALL_GUARD_S))
-    except ValueError:
-        return WALL_GUARD_S
-
-
-def limit(solver, budget_ms: int) -> None:
-    """Set the deterministic resource limit of ``budget_ms`` and the wall-clock guard on a z3 solver."""
-    solver.set("rlimit", rlimit(budget_ms))
-    solver.set("timeout", int(wall_guard_s() * 1000))
-
-
-# why queries of this thread stopped undecided (read and cleared by run_claim)
-_STOPS = __import__("threading").local()
-
-
-def stopped(solver, budget_ms: int) -> None:
-    """Record why ``solver`` answered unknown: its rlimit, the wall-clock guard or z3 itself."""
-    why = solver.reason_unknown()
-    if "resource" in why or "rlimit" in why:
-        text = f"rlimit {rlimit(budget_ms)} reached"
-    elif "timeout" in why or "canceled" in why:
-        text = f"wall-clock guard {wall_guard_s():g} s reached"
-    else:
-        text = f"z3: {why}"
-    if not hasattr(_STOPS, "reasons"):
-        _STOPS.reasons = []
-    _STOPS.reasons.append(text)
-
-
-def take_stops() -> list[str]:
-    """The reasons recorded since the last call (distinct, in order), cleared."""
-    out = list(dict.fromkeys(getattr(_STOPS, "reasons", [])))
-    _STOPS.reasons = []
-    return out
+from ._limits import QUERY_TIMEOUT_MS, limit, stopped
 
 
 class _FreeGain(GainPolicy):

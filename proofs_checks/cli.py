@@ -12,7 +12,7 @@ import sys
 
 from symadapt import Variant
 
-from . import _smt
+from . import _limits, _smt
 from .registry import BY_ID
 
 
@@ -107,11 +107,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no per-claim progress lines (default: shown)")
     parser.add_argument("--rlimit", type=_positive("--rlimit", int), default=None, metavar="N",
                         help="z3 resource limit per query (deterministic: the same verdict at any load; default "
-                        f"{_smt.rlimit(_smt.QUERY_TIMEOUT_MS)}; a query's first, quick tries get at most "
-                        f"{_smt.rlimit(_smt.FIRST_TRY_MS)})")
+                        f"{_limits.rlimit(_smt.QUERY_TIMEOUT_MS)}; a query's first, quick tries get at most "
+                        f"{_limits.rlimit(_smt.FIRST_TRY_MS)})")
     parser.add_argument("--timeout", type=_positive("--timeout", float), default=None, metavar="S",
                         help="wall-clock guard per z3 query, seconds (only against a hang; default "
-                        f"{_smt.WALL_GUARD_S:g})")
+                        f"{_limits.WALL_GUARD_S:g})")
     parser.add_argument("--no-cache", action="store_true",
                         help="check every claim afresh, neither reading nor writing the proof cache (default: a "
                              "check of the same claim, law graph, code and solvers is answered from the cache)")
@@ -140,7 +140,7 @@ def run(args: argparse.Namespace) -> int:
     variants = tuple(args.variants) if args.variants else tuple(Variant)
     if args.timeout is not None:
         os.environ["SYMADAPT_Z3_WALL_S"] = repr(args.timeout)  # read by every worker's queries
-    budget = None if args.rlimit is None else max(1, -(-args.rlimit // _smt.RLIMIT_PER_MS))
+    budget = None if args.rlimit is None else max(1, -(-args.rlimit // _limits.RLIMIT_PER_MS))
     cache = None if args.no_cache else ProofCache()
     report = run_all(d=args.d, variants=variants, quick=args.quick, claims=args.claims, progress=progress,
                      jobs=args.jobs, timeout_ms=budget, cache=cache)

@@ -190,7 +190,7 @@ class Context:
     ----------
     timeout_ms : int
         The z3 per-query budget, enforced as the deterministic resource limit
-        ``_smt.RLIMIT_PER_MS x timeout_ms``; a query that reaches it makes the claim
+        ``_limits.RLIMIT_PER_MS x timeout_ms``; a query that reaches it makes the claim
         inconclusive (the row says which limit stopped it).
     quick : bool
         Shorter trajectories and Monte Carlo runs.

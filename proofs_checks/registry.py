@@ -17,7 +17,19 @@ from typing import Callable
 import symadapt as sa
 from symadapt import Variant
 
-from . import _smt, controller, dimfree, floating, gain_policy, identity, lyapunov, reductions, structure, trajectories
+from . import (
+    _limits,
+    _smt,
+    controller,
+    dimfree,
+    floating,
+    gain_policy,
+    identity,
+    lyapunov,
+    reductions,
+    structure,
+    trajectories,
+)
 from .errata import ERRATA, Erratum  # noqa: F401 (re-exported)
 from .evidence import Claim, Context, Expect, Finding, Result, Verdict, variant_name
 from .falsifier import check_worst_V
@@ -511,7 +523,7 @@ def run_claim(
         variant (Expect.INFO for a law without a variant).
     timeout_ms : int, optional
         The z3 per-query budget (default ``_smt.QUERY_TIMEOUT_MS``), enforced as the
-        deterministic resource limit ``rlimit = _smt.RLIMIT_PER_MS x timeout_ms``: the verdict
+        deterministic resource limit ``rlimit = _limits.RLIMIT_PER_MS x timeout_ms``: the verdict
         does not depend on the machine's load.
 
     Returns
@@ -534,12 +546,11 @@ def run_claim(
         raise sa.ParameterTypeError("law", "a symadapt.EstimatorLaw (an AdaptiveLaw, a baseline, your own)", law)
     ctx = Context(timeout_ms=timeout_ms or _smt.QUERY_TIMEOUT_MS, quick=quick,
                   expected=claim.expected(law) if expected is None else expected)
-    _smt.take_stops()
+    _limits.take_stops()
     result = claim.check(claim, law, ctx)
-    stops = _smt.take_stops()
+    stops = _limits.take_stops()
     if stops and result.verdict is Verdict.INCONCLUSIVE:  # say which limit stopped it, and how to raise it
-        result = replace(result, detail=f"{result.detail}; z3 stopped undecided: {', '.join(stops)} "
-                                     f"(per query: rlimit {_smt.rlimit(ctx.timeout_ms)}; raise it with symadapt check "
-                                     "--rlimit N or run_claim(..., timeout_ms=N / RLIMIT_PER_MS), the wall-clock "
-                                     "guard with --timeout S)")
+        how = (f"per query: rlimit {_limits.rlimit(ctx.timeout_ms)}; raise it with symadapt check --rlimit N or "
+               "run_claim(..., timeout_ms=N / RLIMIT_PER_MS), the wall-clock guard with --timeout S")
+        result = replace(result, detail=f"{result.detail}; z3 stopped undecided: {', '.join(stops)} ({how})")
     return result

@@ -49,7 +49,7 @@ def builds(tmp_path_factory):
 # -- the renderer ----------------------------------------------------------------------------
 def test_renderer_guards_fragments_and_escapes():
     assert CTemplate("$(CC) -o $@@ @{name}.o ${VAR}").substitute(name="lib") == "$(CC) -o $@ lib.o ${VAR}"
-    r = Renderer(dict(prefix="ab", if_on=guard(True), if_off=guard(False)))
+    r = Renderer(dict(prefix="ab", if_on=guard(True), if_off=guard(False), semantic_flags="-std=c99"))
     assert r.render("lib.cmake").startswith("# CMake snippet: include(ab.cmake)")
     assert r.fragment("lib.cmake").endswith("endif()") and r.used == ["lib.cmake", "lib.cmake"]
     with pytest.raises(cg.CodegenError, match="no value for placeholder @{kind}"):

@@ -9,7 +9,7 @@ import time
 import pytest
 
 import symadapt as sa
-from proofs_checks import _smt, run_claim
+from proofs_checks import _limits, _smt, run_claim
 from proofs_checks.evidence import Verdict
 from symadapt.cli import main
 
@@ -44,8 +44,8 @@ def test_verdicts_are_the_same_with_every_core_busy():
 def test_a_small_rlimit_is_named_in_the_row():
     r = run_claim("controller-11", sa.AdaptiveLaw(2), timeout_ms=1)
     assert r.verdict is Verdict.INCONCLUSIVE
-    assert f"rlimit {_smt.rlimit(1)} reached" in r.detail and "--rlimit" in r.detail
-    assert _smt.take_stops() == []  # read and cleared by run_claim
+    assert f"rlimit {_limits.rlimit(1)} reached" in r.detail and "--rlimit" in r.detail
+    assert _limits.take_stops() == []  # read and cleared by run_claim
 
 
 def test_the_solver_gets_the_rlimit_and_the_wall_guard(monkeypatch):
@@ -55,9 +55,9 @@ def test_the_solver_gets_the_rlimit_and_the_wall_guard(monkeypatch):
     s, tr = _smt._solver(100)
     s.add(*tr([z3.Real("x") > 0]))
     assert s.check() == z3.sat
-    assert _smt.rlimit(100) == 100 * _smt.RLIMIT_PER_MS and _smt.wall_guard_s() == 12.5
+    assert _limits.rlimit(100) == 100 * _limits.RLIMIT_PER_MS and _limits.wall_guard_s() == 12.5
     monkeypatch.setenv("SYMADAPT_Z3_WALL_S", "soon")
-    assert _smt.wall_guard_s() == _smt.WALL_GUARD_S
+    assert _limits.wall_guard_s() == _limits.WALL_GUARD_S
 
 
 @pytest.mark.parametrize("argv, match", [(["--rlimit", "0"], "--rlimit: expected a positive int"),

@@ -45,10 +45,11 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="past outputs y_0,y_{-1},..,y_{1-N} (start values of the parameters; default zeros)")
     parser.add_argument("--theta", default=None, metavar="LIST",
                         help="plant: the true theta_1,..,theta_d (with --b; default the Section 5 plant)")
-    parser.add_argument("--b", type=float, default=None, help="plant: the true control gain b != 0 (with --theta)")
+    parser.add_argument("--b", type=float, default=None,
+                        help="plant: the true control gain b != 0 (with --theta; default the Section 5 plant)")
     parser.add_argument("--y-unit", default="1", help="unit of y in modelDescription.xml (default 1)")
     parser.add_argument("--u-unit", default="1", help="unit of u in modelDescription.xml (default 1)")
-    parser.add_argument("--force", action="store_true", help="overwrite an existing file symadapt did not write")
+    parser.add_argument("--force", action="store_true", help="overwrite an existing file symadapt did not write (default: refuse)")
     parser.add_argument("--json", default=None, metavar="PATH",
                         help="also write a JSON summary (file, variables, binary, size) here (default: none)")
 
