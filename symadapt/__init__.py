@@ -28,6 +28,7 @@ from .gain import FixedGain, GainPolicy, SingularityAvoidingGain
 from .growth import GrowthWarning
 from .law import AdaptiveLaw, EstimatorLaw, LawStep, Variant
 from .metrics import BatchMetrics
+from .model import Model, load_model, loads_model
 from .offline import EstimationResult, estimate_offline
 from .online import AdaptiveController, ControllerBackend, ControllerFault
 from .paper import PaperExample, paper_example, paper_scenario, paper_scenarios
@@ -38,12 +39,11 @@ from .simulation import simulate, simulate_batch
 
 __all__ = [
     "ActuatorLimits", "AdaptiveController", "AdaptiveEstimator", "AdaptiveLaw", "Backend", "Basis", "BatchMetrics",
-    "BatchResult", "CacheWarning",
-    "ClosedLoop", "CompilerError", "CompilerUnavailable", "CompilerWarning", "Controller", "ControllerBackend",
-    "ControllerFault", "EstimationResult", "EstimatorFault", "EstimatorStep",
-    "EstimatorLaw", "FixedGain", "GainPolicy", "GrowthWarning", "LawStep", "MissingBoundError", "NonFiniteError",
-    "NumericalOverflowError", "PaperExample", "ParameterTypeError", "Plant", "Scenario", "ScenarioBatch", "ShapeError",
-    "SimulationResult", "SingularityAvoidingGain", "SymadaptError", "SymadaptWarning", "ValidationError", "Variant",
-    "__version__", "estimate_offline", "paper_example", "paper_scenario", "paper_scenarios", "simulate",
-    "simulate_batch",
+    "BatchResult", "CacheWarning", "ClosedLoop", "CompilerError", "CompilerUnavailable", "CompilerWarning",
+    "Controller", "ControllerBackend", "ControllerFault", "EstimationResult", "EstimatorFault", "EstimatorStep",
+    "EstimatorLaw", "FixedGain", "GainPolicy", "GrowthWarning", "LawStep", "MissingBoundError", "Model",
+    "NonFiniteError", "NumericalOverflowError", "PaperExample", "ParameterTypeError", "Plant", "Scenario",
+    "ScenarioBatch", "ShapeError", "SimulationResult", "SingularityAvoidingGain", "SymadaptError", "SymadaptWarning",
+    "ValidationError", "Variant", "__version__", "estimate_offline", "load_model", "loads_model", "paper_example",
+    "paper_scenario", "paper_scenarios", "simulate", "simulate_batch",
 ]

@@ -18,7 +18,7 @@ import casadi as cs
 import numpy as np
 
 from . import _validate as v
-from .errors import NonFiniteError, ParameterTypeError, ShapeError
+from .errors import NonFiniteError, ParameterTypeError, ShapeError, ValidationError
 
 # Points at which a user basis is evaluated once at construction, to reject a callable
 # that is singular or non-finite at ordinary states (the sector bound (5) needs phi
@@ -329,6 +329,64 @@ class Basis:
                     "fn", "finite basis values at every state (sector bound (5))",
                     f"{val.tolist()} at x = {(probe * scale).tolist()}")
         return basis
+
+    @classmethod
+    def from_expressions(cls, texts, *, N: int, name: str = "user", where: str = "phi") -> "Basis":
+        """Build a basis from expressions such as ``["sin(x[0])", "x[1] / (1 + x[1]^2)"]`` (2).
+
+        Each text is read by a small parser (:func:`symadapt._expr.parse`: numbers, ``pi``,
+        ``x[i]``, ``+ - * / ^ **``, unary minus, parentheses and the functions sin cos tan
+        tanh exp log sqrt abs atan sinh cosh; nothing is evaluated by Python) and the list
+        goes through :meth:`from_callable`, so the basis is the one the equivalent Python
+        callable gives, probed for finiteness the same way.
+
+        Parameters
+        ----------
+        texts : list of str
+            The d expressions in ``x[0]..x[N-1]`` (x[0] = y_{t-1}, the newest past output).
+        N : int
+            Number of past outputs (>= 1).
+        name : str
+            A short name for the basis.
+        where : str
+            How errors name the list (entry i is ``where[i]``).
+
+        Returns
+        -------
+        Basis
+            The basis, d = ``len(texts)``.
+
+        Raises
+        ------
+        ParameterTypeError
+            ``texts`` is not a non-empty list of strings, or ``N`` is not an integer.
+        ValidationError
+            An expression that does not parse (unknown function, ``x[i]`` with i >= N,
+            a misplaced token; the message gives the column), or ``N < 1``.
+        NonFiniteError
+            phi is not finite at a probe state (named ``where``).
+
+        Examples
+        --------
+        >>> import symadapt as sa
+        >>> phi = sa.Basis.from_expressions(["sin(x[0])", "x[1] / (1 + x[1]^2)"], N=2, name="sinrat")
+        >>> phi.d, phi([0.0, 1.0]).tolist()
+        (2, [0.0, 0.5])
+        """
+        from ._expr import parse
+
+        N = v.positive_int("N", N)
+        if not isinstance(texts, (list, tuple)) or not texts or not all(isinstance(t, str) for t in texts):
+            raise ParameterTypeError(where, "a non-empty list of expressions (strings) in x[0]..x[N-1]", texts)
+        scratch = cs.SX.sym("x", N)
+        for i, text in enumerate(texts):  # the parse errors, named, before from_callable wraps fn's errors
+            parse(text, scratch, where=f"{where}[{i}]")
+        try:
+            return cls.from_callable(lambda x: [parse(t, x) for t in texts], N=N, d=len(texts), name=name)
+        except (ParameterTypeError, ValidationError) as exc:
+            if exc.parameter != "fn":
+                raise
+            raise type(exc)(where, exc.expected, exc.received) from None
 
 
 def _list_items(out) -> list:

@@ -42,122 +42,31 @@ from __future__ import annotations
 
 import itertools
 import math
-import sys
 from dataclasses import asdict, replace
 from importlib import resources
 from pathlib import Path
 
+from .. import _tables
+from .._tables import NUM as _NUM
+from .._tables import ConfigError, ConfigTypeError
+from .._tables import checked as _checked
+from .._tables import get as _get
+from .._tables import kind as _kind
+from .._tables import toml_data as _toml_data
+from .._tables import unknown as _unknown
 from ..controller import ActuatorLimits
-from ..errors import ParameterTypeError, ValidationError
+from ..errors import ParameterTypeError
 from ..registry import BASES, LAWS
 from . import limits
 from .spec import CampaignConfig, CampaignSettings, LawSpec, PlantSpec, ScenarioSpec, build_law
 
 
-class ConfigError(ValidationError):
-    """A campaign configuration is not admissible (names the key and the problem).
-
-    Parameters
-    ----------
-    parameter : str
-        The key as written in the file, e.g. ``scenarios[1].G``.
-    expected : str
-        What the key must hold.
-    received : object
-        What it holds.
-    """
-
-
-class ConfigTypeError(ParameterTypeError):
-    """A campaign configuration value has the wrong type.
-
-    Parameters
-    ----------
-    parameter : str
-        The key as written in the file.
-    expected : str
-        The type it must have.
-    received : object
-        What it holds.
-    """
-
-
-_NUM = (int, float)
-
-# -- validation helpers ----------------------------------------------------------------------
-
-
-_TYPE_WORDS = {"int": "an integer", "float": "a number", "str": "a string", "list": "a list", "dict": "a table",
-               "bool": "a boolean"}
-
-
-def _type_name(t):
-    names = [x.__name__ for x in (t if isinstance(t, tuple) else (t,))]
-    if "int" in names and "float" in names:  # (int, float): a number
-        names = [n for n in names if n != "int"]
-    return " or ".join(dict.fromkeys(_TYPE_WORDS.get(n, n) for n in names))
-
-
-def _get(table: dict, key: str, where: str, types, default=None, required=False):
-    if key not in table:
-        if required:
-            raise ConfigError(f"{where}.{key}", "a value (required key missing)", None)
-        return default
-    value = table[key]
-    if isinstance(value, bool) and bool not in (types if isinstance(types, tuple) else (types,)):
-        raise ConfigTypeError(f"{where}.{key}", _type_name(types), value)
-    if not isinstance(value, types):
-        raise ConfigTypeError(f"{where}.{key}", _type_name(types), value)
-    return value
-
-
 def _finite(name, value):
-    try:
-        x = float(value)
-    except OverflowError:  # an integer too large for a double
-        raise ConfigError(name, "a finite number", value) from None
-    if not math.isfinite(x):
-        raise ConfigError(name, "a finite number", value)
-    if abs(x) > limits.MAX_MAGNITUDE:
-        raise ConfigError(name, f"a number of magnitude at most {limits.MAX_MAGNITUDE:g}", value)
-    return x
-
-
-def _unknown(table: dict, allowed, where: str):
-    extra = sorted(set(table) - set(allowed))
-    if extra:
-        raise ConfigError(f"{where}.{extra[0]}", f"one of the keys {', '.join(sorted(allowed))} (unknown key)",
-                          table[extra[0]])
+    return _tables.finite(name, value, limits.MAX_MAGNITUDE)
 
 
 def _vector(name, value, length=None):
-    if not isinstance(value, list) or not all(isinstance(x, _NUM) and not isinstance(x, bool) for x in value):
-        raise ConfigTypeError(name, "a list of numbers", value)
-    if length is not None and len(value) != length:
-        raise ConfigError(name, f"a list of {length} numbers", value)
-    return tuple(_finite(f"{name}[{i}]", x) for i, x in enumerate(value))
-
-
-def _checked(build, where: str | None = None):
-    """``build()``, its typed errors turned into config errors; ``where`` prefixes the
-    parameter they name (a builder names its own option, the registry's schema check names
-    ``where.option`` already)."""
-    try:
-        return build()
-    except ParameterTypeError as exc:
-        raise ConfigTypeError(f"{where}.{exc.parameter}" if where else exc.parameter, exc.expected,
-                              exc.received) from None
-    except ValidationError as exc:
-        raise ConfigError(f"{where}.{exc.parameter}" if where else exc.parameter, exc.expected,
-                          exc.received) from None
-
-
-def _kind(registry, table: dict, key: str, where: str, default=None):
-    """The registry kind named by ``table[key]`` (``kind`` of a law, ``basis`` of a plant)."""
-    name = _get(table, key, where, str, default, required=default is None)
-    if name not in registry:
-        raise ConfigError(f"{where}.{key}", "one of " + ", ".join(repr(n) for n in registry.names()), name)
-    return registry[name]
+    return _tables.vector(name, value, length, limits.MAX_MAGNITUDE)
 
 
 # -- tables ----------------------------------------------------------------------------------
@@ -449,17 +358,6 @@ def parse_config(data: dict) -> CampaignConfig:
     _check_horizon(settings, scenarios)
     check_size(settings, len(plants) * len(scenarios) * len(laws))
     return CampaignConfig(settings=settings, plants=plants, scenarios=scenarios, laws=laws)
-
-
-def _toml_data(text: str, origin: str = "") -> dict:
-    if sys.version_info >= (3, 11):
-        import tomllib as toml
-    else:  # pragma: no cover (Python 3.10)
-        import tomli as toml
-    try:
-        return toml.loads(text)
-    except toml.TOMLDecodeError as exc:
-        raise ConfigError("config", "valid TOML", f"{origin}{exc}") from None
 
 
 def load_config(path) -> CampaignConfig:

@@ -21,13 +21,13 @@ from .schema import REQUIRED, Kind, LawContext, Option, Registry
 
 __all__ = ["BASES", "GAINS", "LAWS", "REQUIRED", "Kind", "LawContext", "Option", "Registry"]
 
-#: The gain policies (25): "avoid" (SingularityAvoidingGain) and "fixed" (FixedGain).
+#: The gain policies (25): "avoid" (alias "singularity-avoiding": SingularityAvoidingGain) and "fixed" (FixedGain).
 GAINS = Registry("gain")
 GAINS.register("avoid", _b.avoid, options=(
     Option("nominal", float, 1.0, "the preferred gain"), Option("gamma_min", float, 0.1, "lower end of (25)"),
     Option("gamma_max", float, 1.9, "upper end of (25)"), Option("rho", float, 0.5, "|b_t| >= rho |b_{t-1}|")),
     help="SingularityAvoidingGain: the gain nearest to nominal with |b_t| >= rho |b_{t-1}|",
-    spelling="avoid, avoid:NOMINAL,GMIN,GMAX,RHO")
+    spelling="avoid, avoid:NOMINAL,GMIN,GMAX,RHO", aliases=("singularity-avoiding",))
 GAINS.register("fixed", _b.fixed, options=(Option("gamma", float, REQUIRED, "the gain, in (0, 2)"),),
                help="FixedGain: gamma_t = gamma (no singularity protection)", spelling="fixed:GAMMA")
 
