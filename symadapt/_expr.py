@@ -51,22 +51,33 @@ class ExpressionError(ValidationError):
     """
 
 
-def _tokens(text: str, where: str) -> list[tuple[str, str, int]]:
-    """(kind, text, column) of each token, ending with ("end", "", len(text))."""
-    out, pos = [], 0
-    while pos < len(text):
-        if text[pos:].strip() == "":
-            break
-        m = _TOKEN.match(text, pos)
-        if m is None or m.end() == pos:
-            col = pos + len(text[pos:]) - len(text[pos:].lstrip())
-            raise ExpressionError(where, "numbers, x[i], + - * / ^ **, parentheses and functions",
-                                  f"{text[col]!r} at column {col + 1} of {text!r}")
-        kind = m.lastgroup
-        out.append((kind, m.group(kind), m.start(kind)))
-        pos = m.end()
-    out.append(("end", "", len(text)))
-    return out
+def _token(text: str, pos: int, where: str) -> tuple[tuple[str, str, int], int]:
+    """The token at ``pos`` as (kind, text, column) and the position after it; ("end", "", len) at the end."""
+    if text[pos:].strip() == "":
+        return ("end", "", len(text)), len(text)
+    m = _TOKEN.match(text, pos)
+    if m is None or m.end() == pos:
+        col = pos + len(text[pos:]) - len(text[pos:].lstrip())
+        raise ExpressionError(where, "numbers, x[i], + - * / ^ **, parentheses and functions",
+                              f"{text[col]!r} at column {col + 1} of {text!r}")
+    kind = m.lastgroup
+    return (kind, m.group(kind), m.start(kind)), m.end()
+
+
+class _Tokens:
+    """The tokens of a text, read as the parser asks for them (so the first problem in reading
+    order is the one reported)."""
+
+    def __init__(self, text: str, where: str):
+        self.text, self.where, self.pos, self.read = text, where, 0, []
+
+    def __getitem__(self, i: int):
+        while len(self.read) <= i:
+            if self.read and self.read[-1][0] == "end":
+                return self.read[-1]
+            tok, self.pos = _token(self.text, self.pos, self.where)
+            self.read.append(tok)
+        return self.read[i]
 
 
 class _Parser:
@@ -74,7 +85,7 @@ class _Parser:
 
     def __init__(self, text: str, x: cs.SX, where: str):
         self.text, self.x, self.where = text, x, where
-        self.toks = _tokens(text, where)
+        self.toks = _Tokens(text, where)
         self.i = 0
         self.depth = 0
 

@@ -61,9 +61,8 @@ def get(table: dict, key: str, where: str, types, default=None, required=False):
             raise ConfigError(f"{where}.{key}", "a value (required key missing)", None)
         return default
     value = table[key]
-    if isinstance(value, bool) and bool not in (types if isinstance(types, tuple) else (types,)):
-        raise ConfigTypeError(f"{where}.{key}", type_name(types), value)
-    if not isinstance(value, types):
+    if (isinstance(value, bool) and bool not in (types if isinstance(types, tuple) else (types,))) \
+            or not isinstance(value, types):
         raise ConfigTypeError(f"{where}.{key}", type_name(types), value)
     return value
 
