@@ -3,9 +3,8 @@
 Each subcommand lives in its own module exposing ``configure(parser)`` (adds arguments)
 and ``run(args) -> int`` (the exit code): :mod:`symadapt.cli.paper`,
 :mod:`symadapt.cli.codegen`, :mod:`symadapt.cli.fmu`, :mod:`symadapt.cli.campaign` (``campaign`` and ``compare``),
-:mod:`symadapt.cli.estimate`, ``proofs_checks.cli`` (``check``) and ``proofs_checks.cli_falsify``
-(``falsify``). This module only
-dispatches (and answers ``--version``).
+:mod:`symadapt.cli.estimate`, :mod:`symadapt.cli.simulate`, ``proofs_checks.cli`` (``check``) and
+``proofs_checks.cli_falsify`` (``falsify``). This module only dispatches (and answers ``--version``).
 """
 
 from __future__ import annotations
@@ -17,6 +16,7 @@ import sys
 # name -> (module, one-line help)
 SUBCOMMANDS = {
     "paper": ("symadapt.cli.paper", "run the Section 5 example; write Figures 1-3, CSV and JSON"),
+    "simulate": ("symadapt.cli.simulate", "run one scenario of a model file; write Figures 1-3, CSV and JSON"),
     "check": ("proofs_checks.cli", "prove or refute the paper's claims; print the report"),
     "falsify": ("proofs_checks.cli_falsify", "search the admissible disturbances for the worst run of a claim"),
     "codegen": ("symadapt.cli.codegen", "generate the update law (or controller step) as embedded C"),

@@ -39,9 +39,12 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="CSV file with a header row and one row per t = 0..T (columns named by --y, --u, --g)")
     parser.add_argument("--out", required=True, metavar="DIR",
                         help="output directory for estimates.csv, summary.json and the PNG figures (required)")
-    parser.add_argument("--basis", default="paper",
+    parser.add_argument("--model", default=None, metavar="FILE",
+                        help="a model file (docs/model_file.md): its basis, law, initial estimate and past outputs "
+                        "(then no --basis, --law, --initial, --eps-bound, --D-bound; --x0 replaces the model's)")
+    parser.add_argument("--basis", default=None,
                         help=BASES.spellings().replace(", ", " | ").replace(" or ", " | ") + " (default paper)")
-    parser.add_argument("--law", default="paper", metavar="LAW[:OPTIONS]",
+    parser.add_argument("--law", default=None, metavar="LAW[:OPTIONS]",
                         help="the estimator: " + ", ".join(_estimators()) + "; options as in a campaign, "
                         "positional or name=value, e.g. rls:0.98 or paper:nominal=1.5 (default paper)")
     parser.add_argument("--initial", default=None, metavar="THETA...,B,D,EPS",
@@ -170,6 +173,29 @@ def parse_law(text: str, context: LawContext):
                               text) from None
 
 
+def _setup(args: argparse.Namespace):
+    """(basis, law, initial, x0) from ``--model`` or from ``--basis``, ``--law``, ``--initial``, ``--x0``."""
+    x0 = _numbers(args.x0, "--x0")
+    if args.model is not None:
+        from ..model import load_model
+
+        given = [opt for opt, value in (("--basis", args.basis), ("--law", args.law), ("--initial", args.initial),
+                                        ("--eps-bound", args.eps_bound), ("--D-bound", args.D_bound))
+                 if value is not None]
+        if given:
+            raise ValidationError(given[0], "no " + given[0] + " with --model (the model file gives it)",
+                                  getattr(args, given[0].lstrip("-").replace("-", "_")))
+        model = load_model(args.model)
+        return model.plant.basis, model.law, model.initial, model.x0 if x0 is None else x0
+    basis = BASES.parse(args.basis or "paper")
+    initial = _numbers(args.initial, "--initial")
+    if initial is None:
+        initial = [0.0] * basis.d + [1.0, 0.0, 0.0]
+    ctx = LawContext(d=basis.d, plant=None, initial=np.array(initial), eps_bound=args.eps_bound,
+                     D_bound=args.D_bound, setpoint=0.0)
+    return basis, parse_law(args.law or "paper", ctx), initial, x0
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``symadapt estimate`` with parsed arguments.
 
@@ -187,17 +213,10 @@ def run(args: argparse.Namespace) -> int:
         out = output_dir(args.out)  # checked before the computation
         if args.json:
             output_file(args.json)
-        basis = BASES.parse(args.basis)
+        basis, law, initial, x0 = _setup(args)
         data = read_columns(args.data, {"y": args.y, "u": args.u, "g": args.g})
-        initial = _numbers(args.initial, "--initial")
-        if initial is None:
-            initial = [0.0] * basis.d + [1.0, 0.0, 0.0]
-        ctx = LawContext(d=basis.d, plant=None, initial=np.array(initial), eps_bound=args.eps_bound,
-                         D_bound=args.D_bound, setpoint=0.0)
-        law = parse_law(args.law, ctx)
         name = args.name or Path(args.data).stem
-        result = estimate_offline(basis, law, data["y"], data["u"], data["g"], initial,
-                                  x0=_numbers(args.x0, "--x0"), name=name)
+        result = estimate_offline(basis, law, data["y"], data["u"], data["g"], initial, x0=x0, name=name)
     except SymadaptError as exc:
         print(f"symadapt estimate: {exc}", file=sys.stderr)
         return 2
@@ -207,7 +226,8 @@ def run(args: argparse.Namespace) -> int:
 
         files += [save(output_figure(result), out / "data.png"), save(parameter_figure(result), out / "parameters.png"),
                   save(bound_figure(result), out / "bounds.png")]
-    summary = {"data": str(args.data), "basis": args.basis, "law": law.describe(), "status": result.status,
+    summary = {"data": str(args.data), "basis": basis.name if args.model else (args.basis or "paper"),
+               "law": law.describe(), "status": result.status,
                "steps": result.T, "diverged_at": result.diverged_at,
                "final_estimate": {"theta": result.theta[-1].tolist(), "b": float(result.b[-1]),
                                   "D": float(result.D[-1]), "eps": float(result.eps[-1])},

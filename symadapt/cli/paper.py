@@ -107,14 +107,26 @@ def run(args) -> int:
     (out / "summary.json").write_text(text)
     if args.json is not None:
         Path(args.json).write_text(text)
-    _print(summary, time.perf_counter() - t0)
+    print_summary(summary, time.perf_counter() - t0,
+                  f"Section 5 example, variant {summary['variant']}, seed {summary['seed']}: {summary['status']}")
     return 0
 
 
-def _print(s: dict, seconds: float) -> None:
+def print_summary(s: dict, seconds: float, title: str) -> None:
+    """Print a run's summary (:func:`summarize` with ``figures`` and ``trajectory``) under ``title``.
+
+    Parameters
+    ----------
+    s : dict
+        The summary.
+    seconds : float
+        The time the command took.
+    title : str
+        The first line.
+    """
     fe = s["final_estimate"]
     th = ", ".join(f"{v:.4f}" for v in fe["theta"])
-    print(f"Section 5 example, variant {s['variant']}, seed {s['seed']}: {s['status']}")
+    print(title)
     if s["true_vector"]:
         tv = s["true_vector"]
         print(f"  true      theta = {', '.join(f'{v:.4f}' for v in tv[:-3])}, b = {tv[-3]:.4f}, "

@@ -1,0 +1,92 @@
+"""``symadapt simulate --model`` and ``symadapt estimate --model`` give what the Python API
+gives on the model's objects; a bad model file is one line on stderr and exit 2."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import symadapt as sa
+from symadapt.cli import main
+from symadapt.cli.paper import summarize
+
+ROOT = Path(__file__).resolve().parent.parent
+EXAMPLE = ROOT / "examples" / "model_sinrat.toml"
+
+
+def test_the_example_file_is_the_issue_plant():
+    model = sa.load_model(EXAMPLE)
+    assert model.plant.name == "sinrat" and (model.N, model.d) == (2, 2)
+    assert model.plant.theta.tolist() == [0.6, 0.25] and model.plant.b == -1.3
+    x = np.array([0.8, -1.7])
+    assert model.plant.basis(x).tolist() == [np.sin(0.8), -1.7 / (1 + 1.7 ** 2)]
+    assert (model.signals.steps, model.signals.seed) == (200, 0)
+
+
+def test_simulate_equals_the_python_api(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["simulate", "--model", str(EXAMPLE), "--out", str(out), "--steps", "80", "--seed", "3"]) == 0
+    text = capsys.readouterr().out
+    assert text.startswith(f"Model {EXAMPLE} (sinrat, AdaptiveLaw(d=2") and "completed 80 steps" in text
+    model = sa.load_model(EXAMPLE)
+    result = sa.simulate(model.plant, model.law, model.scenario(seed=3, steps=80), model.initial, x0=model.x0)
+    ref = result.to_csv(tmp_path / "ref.csv")
+    assert (out / "trajectory.csv").read_bytes() == ref.read_bytes()
+    summary = json.loads((out / "summary.json").read_text())
+    assert {k: summary[k] for k in summarize(result)} == json.loads(json.dumps(summarize(result)))
+    assert (summary["seed"], summary["plant"], summary["model"]) == (3, "sinrat", str(EXAMPLE))
+    assert [Path(f).name for f in summary["figures"]] == ["fig1.png", "fig2.png", "fig3.png"]
+    assert all(Path(f).stat().st_size > 0 for f in summary["figures"])
+
+
+def test_simulate_defaults_come_from_the_signals_table(tmp_path, capsys):
+    text = EXAMPLE.read_text().replace("steps = 200", "steps = 30").replace("seed = 0", "seed = 5")
+    path = tmp_path / "m.toml"
+    path.write_text(text)
+    assert main(["simulate", "--model", str(path), "--out", str(tmp_path / "o")]) == 0
+    assert "seed 5: completed 30 steps" in capsys.readouterr().out
+    ref = sa.load_model(path).simulate().to_csv(tmp_path / "ref.csv")
+    assert (tmp_path / "o" / "trajectory.csv").read_bytes() == ref.read_bytes()
+
+
+def test_estimate_with_a_model_equals_estimate_offline(tmp_path, capsys):
+    model = sa.load_model(EXAMPLE)
+    run = model.simulate(seed=1, steps=120)
+    data = run.to_csv(tmp_path / "data.csv")
+    out = tmp_path / "est"
+    assert main(["estimate", str(data), "--model", str(EXAMPLE), "--out", str(out), "--no-plots"]) == 0
+    assert "on basis 'sinrat'" in capsys.readouterr().out
+    ref = sa.estimate_offline(model.plant.basis, model.law, run.y, run.u, run.g, model.initial, x0=model.x0,
+                              name="data").to_csv(tmp_path / "ref.csv")
+    assert (out / "estimates.csv").read_bytes() == ref.read_bytes()
+    # the estimator over the run's own data recovers the run's estimates (one law, one graph)
+    est = json.loads((out / "summary.json").read_text())["final_estimate"]
+    assert est["theta"] == run.theta[-1].tolist() and est["b"] == float(run.b[-1])
+
+
+def test_estimate_refuses_options_the_model_gives(tmp_path, capsys):
+    data = sa.load_model(EXAMPLE).simulate(steps=20).to_csv(tmp_path / "data.csv")
+    for option, value in (("--law", "rls"), ("--basis", "linear:2"), ("--initial", "0,0,1,0,0")):
+        code = main(["estimate", str(data), "--model", str(EXAMPLE), "--out", str(tmp_path / "o"), option, value])
+        err = capsys.readouterr().err
+        assert code == 2
+        assert err == f"symadapt estimate: {option}: expected no {option} with --model (the model file gives it), " \
+                      f"received {value}\n"
+
+
+@pytest.mark.parametrize("command", ["simulate", "estimate"])
+def test_a_bad_model_file_is_one_line_and_exit_2(tmp_path, capsys, command):
+    path = tmp_path / "bad.toml"
+    path.write_text(EXAMPLE.read_text().replace('"sin(x[0])"', '"sin(x[3])"'))
+    data = tmp_path / "data.csv"
+    data.write_text("y,u,g\n0,0,1\n1,0,1\n")
+    args = ["simulate"] if command == "simulate" else ["estimate", str(data)]
+    assert main([*args, "--model", str(path), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert err == (f"symadapt {command}: {path}: plant.phi[0]: expected an index 0..1 of x (N = 2 past outputs), "
+                   "received x[3] at column 5 of 'sin(x[3])'\n")
+    assert main([*args, "--model", str(tmp_path / "absent.toml"), "--out", str(tmp_path / "o")]) == 2
+    assert capsys.readouterr().err.startswith(f"symadapt {command}: model: expected an existing TOML model file")
