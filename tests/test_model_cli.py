@@ -90,3 +90,15 @@ def test_a_bad_model_file_is_one_line_and_exit_2(tmp_path, capsys, command):
                    "received x[3] at column 5 of 'sin(x[3])'\n")
     assert main([*args, "--model", str(tmp_path / "absent.toml"), "--out", str(tmp_path / "o")]) == 2
     assert capsys.readouterr().err.startswith(f"symadapt {command}: model: expected an existing TOML model file")
+
+
+def test_the_readme_model_loads():
+    import re
+
+    blocks = re.findall(r"```toml\n(.*?)```", (ROOT / "README.md").read_text(), flags=re.S)
+    assert len(blocks) == 1
+    model = sa.loads_model(blocks[0])
+    example = sa.load_model(EXAMPLE)
+    assert np.array_equal(model.plant.theta, example.plant.theta) and model.plant.b == example.plant.b
+    assert str(model.plant.basis.expr) == str(example.plant.basis.expr)
+    assert np.array_equal(model.initial, example.initial)
