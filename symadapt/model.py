@@ -89,8 +89,10 @@ class Signals:
         object.__setattr__(self, "seed", v.positive_int("seed", self.seed, minimum=0))
         object.__setattr__(self, "G", v.real_scalar("G", self.G))
         object.__setattr__(self, "omega", v.real_scalar("omega", self.omega))
-        if self.prbs_bits not in LFSR_TAPS or isinstance(self.prbs_bits, bool):
-            raise ValidationError("prbs_bits", f"one of {sorted(LFSR_TAPS)}", self.prbs_bits)
+        bits = v.positive_int("prbs_bits", self.prbs_bits, minimum=2)
+        if bits not in LFSR_TAPS:
+            raise ValidationError("prbs_bits", f"one of {sorted(LFSR_TAPS)}", bits)
+        object.__setattr__(self, "prbs_bits", bits)
         try:
             pairs = tuple((int(t), float(y)) for t, y in self.setpoints)
         except (TypeError, ValueError):

@@ -192,6 +192,30 @@ def test_optional_tables_and_other_law_kinds():
     assert repr(default.law) == repr(sa.AdaptiveLaw(2))
 
 
+@pytest.mark.parametrize(("law", "kind"), [
+    ('kind = "paper"\nnominal = 1.2', "AdaptiveLaw"), ('kind = "paper-fixed-gain"\ngamma = 0.5', "AdaptiveLaw"),
+    ('kind = "gradient"', "NormalizedGradient"), ('kind = "dead-zone"', "FixedDeadZone"),
+    ('kind = "sigma-mod"', "SigmaModification"), ('kind = "projection"\nbox_margin = 0.5', "BoxProjection"),
+    ('kind = "rls"', "RLS"), ('kind = "deadbeat"', "FixedGainController"),
+    ('kind = "adaptive"\n[law.gain]\nkind = "fixed"\ngamma = 0.7', "AdaptiveLaw"),
+])
+def test_every_registered_law_kind_builds_and_runs(law, kind):
+    model = sa.loads_model(_sub(_LAW + "\n" + _GAIN, "[law]\n" + law + "\n"))
+    assert type(model.law).__name__ == kind and model.law.d == 2
+    assert model.simulate(steps=20).status == "completed 20 steps"
+
+
+def test_signals_check_their_fields():
+    with pytest.raises(sa.ParameterTypeError, match="^prbs_bits: "):
+        Signals(prbs_bits=10.0)
+    with pytest.raises(sa.ValidationError, match="^prbs_bits: expected one of"):
+        Signals(prbs_bits=12345)
+    with pytest.raises(sa.ValidationError, match="^setpoints: expected strictly ascending"):
+        Signals(setpoints=((0, 1.0), (0, 2.0)))
+    with pytest.raises(sa.ValidationError, match="^steps: "):
+        Signals(steps=0)
+
+
 def test_model_checks_the_python_objects():
     plant = sa.Plant(theta=[0.6, 0.25], b=-1.3, basis=sa.Basis.linear(2))
     with pytest.raises(sa.ShapeError, match="^law: expected a law for d = 2"):
