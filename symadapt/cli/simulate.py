@@ -1,5 +1,8 @@
 """``symadapt simulate --model FILE``: one run of a model file, with the figures, CSV and JSON of ``paper``.
 
+The figures are those of Figures 1-3 (output and control, parameter estimates, bound
+estimates), titled with the run's name rather than the paper's figure numbers.
+
 The model's plant, law, initial estimate and past outputs (:func:`symadapt.load_model`)
 run over the signals of its ``[signals]`` table (:meth:`symadapt.Model.scenario`), the seed
 and horizon of which ``--seed`` and ``--steps`` replace.
@@ -13,7 +16,7 @@ import time
 from pathlib import Path
 
 from ..model import load_model
-from ..plotting import paper_figures
+from ..plotting import bound_figure, output_figure, parameter_figure, save
 from ..simulation import simulate
 from ._io import non_negative_int, output_dir, output_file, positive_int
 from .paper import print_summary, summarize
@@ -59,7 +62,10 @@ def run(args) -> int:
     model = load_model(args.model)
     scenario = model.scenario(seed=args.seed, steps=args.steps)
     result = simulate(model.plant, model.law, scenario, model.initial, x0=model.x0)
-    figs = paper_figures(result, out)
+    out.mkdir(parents=True, exist_ok=True)
+    # the files of `paper`, titled with the run's name (the model's plant is not the paper's)
+    figs = [save(fig(result), out / f"fig{i}.png")
+            for i, fig in enumerate((output_figure, parameter_figure, bound_figure), 1)]
     result.to_csv(out / "trajectory.csv")
     seed = model.signals.seed if args.seed is None else args.seed
     summary = dict(summarize(result), model=str(args.model), plant=model.plant.name, law=model.law.describe(),
