@@ -3,11 +3,14 @@ corpus of bad files, each refused with one line naming the file, the key and the
 
 from __future__ import annotations
 
+import operator
 import pickle
 
 import casadi as cs
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 import symadapt as sa
 from symadapt._expr import FUNCTIONS, ExpressionError, parse
@@ -347,3 +350,108 @@ def test_missing_and_undecodable_files(tmp_path):
         sa.load_model(path)
     with pytest.raises(sa.ParameterTypeError, match="^text: expected the TOML text"):
         sa.loads_model(b"[plant]")
+
+
+# -- property tests of the parser ----------------------------------------------------------------
+
+PROPERTY = settings(max_examples=300, deadline=None, derandomize=True, database=None,
+                    suppress_health_check=[HealthCheck.too_slow])
+_TOKENS = ["x[0]", "x[1]", "x[2]", "x", "[", "]", "(", ")", "+", "-", "*", "/", "^", "**", "1", "2.5", "1e3",
+           "sin", "log", "pi", "foo", ",", " ", "@", "'", "1e999", "."]
+
+
+@PROPERTY
+@given(st.lists(st.sampled_from(_TOKENS), max_size=25))
+def test_any_text_parses_or_is_refused_with_an_expression_error(tokens):
+    x = cs.SX.sym("x", 2)
+    try:
+        out = parse("".join(tokens), x)
+    except ExpressionError as exc:
+        assert "\n" not in str(exc) and exc.parameter == "expression"
+    else:
+        assert isinstance(out, cs.SX) and out.shape == (1, 1)
+
+
+# A random expression tree, printed with the parentheses the precedence rules need (and some
+# that they do not), evaluates as the same tree evaluated in numpy.
+_LEVEL = {"+": 1, "-": 1, "*": 2, "/": 2, "neg": 3, "^": 4}
+_NP = {"sin": np.sin, "cos": np.cos, "tanh": np.tanh, "atan": np.arctan, "exp": np.exp, "abs": np.abs,
+       "sqrt": np.sqrt, "log": np.log}
+_leaves = st.one_of(st.sampled_from([("num", v) for v in (0.5, 1.0, 2.0, 3.0, 1.25)]),
+                    st.sampled_from([("x", 0), ("x", 1)]))
+_trees = st.recursive(_leaves, lambda sub: st.one_of(
+    st.tuples(st.sampled_from(["+", "-", "*", "/"]), sub, sub),
+    st.tuples(st.just("^"), sub, st.sampled_from([("num", 2.0), ("num", 3.0), ("neg", ("num", 1.0))])),
+    st.tuples(st.just("neg"), sub),
+    st.tuples(st.sampled_from(sorted(_NP)), sub)), max_leaves=12)
+
+
+def _render(tree, extra) -> tuple[str, int]:
+    """(text, precedence level) of a tree; ``extra`` draws whether to add a redundant pair."""
+    op = tree[0]
+    if op == "num":
+        return repr(tree[1]), 5
+    if op == "x":
+        return f"x[{tree[1]}]", 5
+    if op in _NP:
+        return f"{op}({_render(tree[1], extra)[0]})", 5
+
+    def child(sub, minimum):
+        text, level = _render(sub, extra)
+        return f"({text})" if level < minimum or extra() else text
+
+    if op == "neg":
+        return "-" + child(tree[1], 3), 3
+    if op == "^":  # the base is an atom, the exponent a unary (right-associative)
+        return f"{child(tree[1], 5)}^{child(tree[2], 3)}", 4
+    level = _LEVEL[op]
+    return f"{child(tree[1], level)} {op} {child(tree[2], level + 1)}", level
+
+
+def _numpy(tree, x):
+    op = tree[0]
+    if op == "num":
+        return np.float64(tree[1])
+    if op == "x":
+        return np.float64(x[tree[1]])
+    if op in _NP:
+        return _NP[op](_numpy(tree[1], x))
+    if op == "neg":
+        return -_numpy(tree[1], x)
+    a, b = _numpy(tree[1], x), _numpy(tree[2], x)
+    return {"+": np.add, "-": np.subtract, "*": np.multiply, "/": np.divide, "^": np.power}[op](a, b)
+
+
+def _casadi(tree, x):
+    """The tree built with Python's operators on CasADi symbols: the 'equivalent Python' basis."""
+    op = tree[0]
+    if op == "num":  # an SX constant: a Python float would raise on 1 / 0
+        return cs.SX(tree[1])
+    if op == "x":
+        return x[tree[1]]
+    if op in _NP:
+        return FUNCTIONS[op](_casadi(tree[1], x))
+    if op == "neg":
+        return -_casadi(tree[1], x)
+    a, b = _casadi(tree[1], x), _casadi(tree[2], x)
+    return {"+": operator.add, "-": operator.sub, "*": operator.mul, "/": operator.truediv, "^": operator.pow}[op](a, b)
+
+
+@PROPERTY
+@given(_trees, st.lists(st.booleans(), min_size=1, max_size=40))
+def test_printed_trees_evaluate_as_the_tree(tree, coins):
+    flips = iter(coins * 40)
+    text, _ = _render(tree, lambda: next(flips))
+    point = (0.7, -1.3)
+    got = _value(text, x=point)
+    # bit for bit the same formula written in Python on CasADi symbols
+    xs = cs.SX.sym("x", 2)
+    python = float(cs.Function("f", [xs], [cs.SX(_casadi(tree, xs))])(np.array(point)))
+    assert got == python or (np.isnan(got) and np.isnan(python)), text
+    # and numpy's value of the tree where it is finite (CasADi simplifies some graphs, e.g.
+    # sqrt(x)^2 to x, so a nan of numpy may be a number here)
+    with np.errstate(all="ignore"):
+        expected = float(_numpy(tree, point))
+    if np.isfinite(expected):
+        # the same operations in the same order; libm and numpy may differ by an ulp per function
+        assert got == pytest.approx(expected, rel=1e-9, abs=1e-12), text
