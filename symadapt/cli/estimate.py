@@ -41,7 +41,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="output directory for estimates.csv, summary.json and the PNG figures (required)")
     parser.add_argument("--model", default=None, metavar="FILE",
                         help="a model file (docs/model_file.md): its basis, law, initial estimate and past outputs "
-                        "(then no --basis, --law, --initial, --eps-bound, --D-bound; --x0 replaces the model's)")
+                        "(then no --basis, --law, --initial, --eps-bound, --D-bound; --x0 replaces the model's; "
+                        "default: none)")
     parser.add_argument("--basis", default=None,
                         help=BASES.spellings().replace(", ", " | ").replace(" or ", " | ") + " (default paper)")
     parser.add_argument("--law", default=None, metavar="LAW[:OPTIONS]",
