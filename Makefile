@@ -1,4 +1,5 @@
-# symadapt: make demo | make test | make bench | make check | make notebooks | make docs
+# symadapt: make demo | make test | make test-fast | make bench | make check | make notebooks | make docs
+# make bench BENCH="check --afresh": only the benchmarks named, each with its options (python -m benchmarks --help)
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
@@ -7,8 +8,9 @@ STAMP_TEST := $(VENV)/.installed-test
 STAMP_NB   := $(VENV)/.installed-notebooks
 STAMP_DOCS := $(VENV)/.installed-docs
 OUT    ?= build/paper
+BENCH  ?=
 
-.PHONY: demo test bench check compare notebooks docs lint clean
+.PHONY: demo test test-fast bench check compare notebooks docs lint clean
 
 $(BIN)/python:
 	@$(PYTHON) -m venv $(VENV)
@@ -37,11 +39,17 @@ $(STAMP_NB): pyproject.toml | $(BIN)/python
 demo: $(STAMP_BASE)
 	@$(BIN)/symadapt paper --out $(OUT)
 
+# two tiers, both run (CI runs make test): the fast one first, then the tests marked slow
 test: $(STAMP_TEST)
-	@$(BIN)/python -m pytest -q
+	@$(BIN)/python -m pytest -q -m "not slow"; fast=$$?; \
+	$(BIN)/python -m pytest -q -m slow; slow=$$?; \
+	test $$fast -eq 0 && test $$slow -eq 0
+
+test-fast: $(STAMP_TEST)
+	@$(BIN)/python -m pytest -q -m "not slow"
 
 bench: $(STAMP_TEST)
-	@$(BIN)/python -m benchmarks
+	@$(BIN)/python -m benchmarks $(BENCH)
 
 compare: $(STAMP_BASE)
 	@$(BIN)/symadapt compare --out build/compare

@@ -13,12 +13,13 @@ import csv
 import json
 import re
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from ..errors import SymadaptError, ValidationError
-from ..offline import estimate_offline
+from ..offline import InitialEstimateWarning, estimate_offline, first_estimate
 from ..registry import BASES, LAWS, LawContext
 from ._io import output_dir, output_file
 
@@ -50,7 +51,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         "positional or name=value, e.g. rls:0.98 or paper:nominal=1.5 (default paper)")
     parser.add_argument("--initial", default=None, metavar="THETA...,B,D,EPS",
                         help="initial estimate [theta_1..theta_d, b, D, eps], comma separated; b_0 needs the sign "
-                        "of the true b (default: theta = 0, b = 1, D = eps = 0)")
+                        "of the true b (default: least squares on the first 10 (d + 1), at least 20, samples with "
+                        "D = eps = 0; theta = 0, b = 1 with a warning when they do not determine it; a given b_0 "
+                        "of the sign opposite to that fit is warned about)")
     parser.add_argument("--x0", default=None, metavar="Y0,Y-1,...",
                         help="past outputs [y_0, .., y_{1-N}] before the data (only y_{-1}.. are read; "
                         "default zeros)")
@@ -174,27 +177,17 @@ def parse_law(text: str, context: LawContext):
                               text) from None
 
 
-def _setup(args: argparse.Namespace):
-    """(basis, law, initial, x0) from ``--model`` or from ``--basis``, ``--law``, ``--initial``, ``--x0``."""
-    x0 = _numbers(args.x0, "--x0")
-    if args.model is not None:
-        from ..model import load_model
+def _model(args: argparse.Namespace):
+    """The model of ``--model``, refusing the options it gives."""
+    from ..model import load_model
 
-        given = [opt for opt, value in (("--basis", args.basis), ("--law", args.law), ("--initial", args.initial),
-                                        ("--eps-bound", args.eps_bound), ("--D-bound", args.D_bound))
-                 if value is not None]
-        if given:
-            raise ValidationError(given[0], "no " + given[0] + " with --model (the model file gives it)",
-                                  getattr(args, given[0].lstrip("-").replace("-", "_")))
-        model = load_model(args.model)
-        return model.plant.basis, model.law, model.initial, model.x0 if x0 is None else x0
-    basis = BASES.parse(args.basis or "paper")
-    initial = _numbers(args.initial, "--initial")
-    if initial is None:
-        initial = [0.0] * basis.d + [1.0, 0.0, 0.0]
-    ctx = LawContext(d=basis.d, plant=None, initial=np.array(initial), eps_bound=args.eps_bound,
-                     D_bound=args.D_bound, setpoint=0.0)
-    return basis, parse_law(args.law or "paper", ctx), initial, x0
+    given = [opt for opt, value in (("--basis", args.basis), ("--law", args.law), ("--initial", args.initial),
+                                    ("--eps-bound", args.eps_bound), ("--D-bound", args.D_bound))
+             if value is not None]
+    if given:
+        raise ValidationError(given[0], "no " + given[0] + " with --model (the model file gives it)",
+                              getattr(args, given[0].lstrip("-").replace("-", "_")))
+    return load_model(args.model)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -214,13 +207,36 @@ def run(args: argparse.Namespace) -> int:
         out = output_dir(args.out)  # checked before the computation
         if args.json:
             output_file(args.json)
-        basis, law, initial, x0 = _setup(args)
+        model = _model(args) if args.model is not None else None
+        basis = model.plant.basis if model is not None else BASES.parse(args.basis or "paper")
         data = read_columns(args.data, {"y": args.y, "u": args.u, "g": args.g})
+        x0 = _numbers(args.x0, "--x0")
+        if model is not None and x0 is None:
+            x0 = model.x0
+        given = list(model.initial) if model is not None else _numbers(args.initial, "--initial")
+        with warnings.catch_warnings(record=True) as caught:  # a given b_0 of the fit's other sign: warned
+            warnings.simplefilter("always", InitialEstimateWarning)
+            fit = first_estimate(basis, data["y"], data["u"], given, x0=x0)
+        initial = fit.estimate.tolist()
+        source = (f"the model file {args.model}" if model is not None else
+                  "given (--initial)" if given is not None else
+                  f"least squares on the first {fit.samples} samples" if fit.informative else
+                  f"theta = 0, b = 1 ({fit.reason})")
+        if model is not None:
+            law = model.law
+        else:
+            ctx = LawContext(d=basis.d, plant=None, initial=np.array(initial), eps_bound=args.eps_bound,
+                             D_bound=args.D_bound, setpoint=0.0)
+            law = parse_law(args.law or "paper", ctx)
         name = args.name or Path(args.data).stem
-        result = estimate_offline(basis, law, data["y"], data["u"], data["g"], initial, x0=x0, name=name)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", InitialEstimateWarning)  # said above, once
+            result = estimate_offline(basis, law, data["y"], data["u"], data["g"], initial, x0=x0, name=name)
     except SymadaptError as exc:
         print(f"symadapt estimate: {exc}", file=sys.stderr)
         return 2
+    for w in caught:  # after every argument and the data were accepted
+        print(f"symadapt estimate: warning: {w.message}", file=sys.stderr)
     files = [result.to_csv(out / "estimates.csv")]
     if not args.no_plots:
         from ..plotting import bound_figure, output_figure, parameter_figure, save
@@ -230,6 +246,7 @@ def run(args: argparse.Namespace) -> int:
     summary = {"data": str(args.data), "basis": basis.name if args.model else (args.basis or "paper"),
                "law": law.describe(), "status": result.status,
                "steps": result.T, "diverged_at": result.diverged_at,
+               "initial": {"estimate": [float(v) for v in initial], "source": source},
                "final_estimate": {"theta": result.theta[-1].tolist(), "b": float(result.b[-1]),
                                   "D": float(result.D[-1]), "eps": float(result.eps[-1])},
                "updates": int(result.active.sum()), "files": [str(f) for f in files]}
@@ -239,6 +256,7 @@ def run(args: argparse.Namespace) -> int:
         Path(args.json).write_text(text)
     fe = summary["final_estimate"]
     print(f"{name}: {result.status} with {law.describe()} on basis {basis.name!r}")
+    print(f"  initial estimate: {', '.join(f'{v:.4g}' for v in initial)} ({source})")
     print(f"  theta = {', '.join(f'{v:.4g}' for v in fe['theta'])}, b = {fe['b']:.4g}, D = {fe['D']:.4g}, "
           f"eps = {fe['eps']:.4g}; the estimate moved in {summary['updates']} of {result.T} steps")
     print(f"  wrote {', '.join(Path(f).name for f in files)}, summary.json to {out}")
