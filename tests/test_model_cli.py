@@ -102,3 +102,17 @@ def test_the_readme_model_loads():
     assert np.array_equal(model.plant.theta, example.plant.theta) and model.plant.b == example.plant.b
     assert str(model.plant.basis.expr) == str(example.plant.basis.expr)
     assert np.array_equal(model.initial, example.initial)
+
+
+def test_estimate_warns_of_a_model_b0_of_the_other_sign(tmp_path, capsys):
+    data = sa.load_model(EXAMPLE).simulate(seed=0).to_csv(tmp_path / "data.csv")
+    wrong = tmp_path / "wrong.toml"
+    wrong.write_text(EXAMPLE.read_text().replace("estimate = [0.0, 0.0, -1.0, 0.0, 0.0]",
+                                                 "estimate = [0.0, 0.0, 1.0, 0.0, 0.0]"))
+    out = tmp_path / "est"
+    assert main(["estimate", str(data), "--model", str(wrong), "--out", str(out), "--no-plots"]) == 0
+    err = capsys.readouterr().err
+    assert err.startswith("symadapt estimate: warning: initial estimate: b_0 = 1 has the opposite sign of the "
+                          "least-squares fit b = -1.")
+    initial = json.loads((out / "summary.json").read_text())["initial"]
+    assert initial == {"estimate": [0.0, 0.0, 1.0, 0.0, 0.0], "source": f"the model file {wrong}"}
