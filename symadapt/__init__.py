@@ -28,6 +28,7 @@ from .gain import FixedGain, GainPolicy, SingularityAvoidingGain
 from .growth import GrowthWarning
 from .law import AdaptiveLaw, EstimatorLaw, LawStep, Variant
 from .metrics import BatchMetrics
+from .model import Model, load_model, loads_model
 from .offline import EstimationResult, InitialEstimateWarning, InitialFit, estimate_offline, initial_from_data
 from .online import AdaptiveController, ControllerBackend, ControllerFault
 from .paper import PaperExample, paper_example, paper_scenario, paper_scenarios
@@ -38,13 +39,12 @@ from .simulation import simulate, simulate_batch
 
 __all__ = [
     "ActuatorLimits", "AdaptiveController", "AdaptiveEstimator", "AdaptiveLaw", "Backend", "Basis", "BatchMetrics",
-    "BatchResult", "CacheWarning",
-    "ClosedLoop", "CompilerError", "CompilerUnavailable", "CompilerWarning", "Controller", "ControllerBackend",
-    "ControllerFault", "EstimationResult", "EstimatorFault", "EstimatorStep",
-    "EstimatorLaw", "FixedGain", "GainPolicy", "GrowthWarning", "InitialEstimateWarning", "InitialFit", "LawStep",
-    "MissingBoundError", "NonFiniteError",
-    "NumericalOverflowError", "PaperExample", "ParameterTypeError", "Plant", "Scenario", "ScenarioBatch", "ShapeError",
-    "SimulationResult", "SingularityAvoidingGain", "SymadaptError", "SymadaptWarning", "ValidationError", "Variant",
-    "__version__", "estimate_offline", "initial_from_data", "paper_example", "paper_scenario", "paper_scenarios",
+    "BatchResult", "CacheWarning", "ClosedLoop", "CompilerError", "CompilerUnavailable", "CompilerWarning",
+    "Controller", "ControllerBackend", "ControllerFault", "EstimationResult", "EstimatorFault", "EstimatorLaw",
+    "EstimatorStep", "FixedGain", "GainPolicy", "GrowthWarning", "InitialEstimateWarning", "InitialFit", "LawStep",
+    "MissingBoundError", "Model", "NonFiniteError", "NumericalOverflowError", "PaperExample", "ParameterTypeError",
+    "Plant", "Scenario", "ScenarioBatch", "ShapeError", "SimulationResult", "SingularityAvoidingGain",
+    "SymadaptError", "SymadaptWarning", "ValidationError", "Variant", "__version__", "estimate_offline",
+    "initial_from_data", "load_model", "loads_model", "paper_example", "paper_scenario", "paper_scenarios",
     "simulate", "simulate_batch",
 ]

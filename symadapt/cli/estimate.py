@@ -40,9 +40,13 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="CSV file with a header row and one row per t = 0..T (columns named by --y, --u, --g)")
     parser.add_argument("--out", required=True, metavar="DIR",
                         help="output directory for estimates.csv, summary.json and the PNG figures (required)")
-    parser.add_argument("--basis", default="paper",
+    parser.add_argument("--model", default=None, metavar="FILE",
+                        help="a model file (docs/model_file.md): its basis, law, initial estimate and past outputs "
+                        "(then no --basis, --law, --initial, --eps-bound, --D-bound; --x0 replaces the model's; "
+                        "default: none)")
+    parser.add_argument("--basis", default=None,
                         help=BASES.spellings().replace(", ", " | ").replace(" or ", " | ") + " (default paper)")
-    parser.add_argument("--law", default="paper", metavar="LAW[:OPTIONS]",
+    parser.add_argument("--law", default=None, metavar="LAW[:OPTIONS]",
                         help="the estimator: " + ", ".join(_estimators()) + "; options as in a campaign, "
                         "positional or name=value, e.g. rls:0.98 or paper:nominal=1.5 (default paper)")
     parser.add_argument("--initial", default=None, metavar="THETA...,B,D,EPS",
@@ -173,6 +177,19 @@ def parse_law(text: str, context: LawContext):
                               text) from None
 
 
+def _model(args: argparse.Namespace):
+    """The model of ``--model``, refusing the options it gives."""
+    from ..model import load_model
+
+    given = [opt for opt, value in (("--basis", args.basis), ("--law", args.law), ("--initial", args.initial),
+                                    ("--eps-bound", args.eps_bound), ("--D-bound", args.D_bound))
+             if value is not None]
+    if given:
+        raise ValidationError(given[0], "no " + given[0] + " with --model (the model file gives it)",
+                              getattr(args, given[0].lstrip("-").replace("-", "_")))
+    return load_model(args.model)
+
+
 def run(args: argparse.Namespace) -> int:
     """Run ``symadapt estimate`` with parsed arguments.
 
@@ -190,20 +207,27 @@ def run(args: argparse.Namespace) -> int:
         out = output_dir(args.out)  # checked before the computation
         if args.json:
             output_file(args.json)
-        basis = BASES.parse(args.basis)
+        model = _model(args) if args.model is not None else None
+        basis = model.plant.basis if model is not None else BASES.parse(args.basis or "paper")
         data = read_columns(args.data, {"y": args.y, "u": args.u, "g": args.g})
         x0 = _numbers(args.x0, "--x0")
-        given = _numbers(args.initial, "--initial")
-        with warnings.catch_warnings(record=True) as caught:
+        if model is not None and x0 is None:
+            x0 = model.x0
+        given = list(model.initial) if model is not None else _numbers(args.initial, "--initial")
+        with warnings.catch_warnings(record=True) as caught:  # a given b_0 of the fit's other sign: warned
             warnings.simplefilter("always", InitialEstimateWarning)
             fit = first_estimate(basis, data["y"], data["u"], given, x0=x0)
         initial = fit.estimate.tolist()
-        source = ("given (--initial)" if given is not None else
+        source = (f"the model file {args.model}" if model is not None else
+                  "given (--initial)" if given is not None else
                   f"least squares on the first {fit.samples} samples" if fit.informative else
                   f"theta = 0, b = 1 ({fit.reason})")
-        ctx = LawContext(d=basis.d, plant=None, initial=np.array(initial), eps_bound=args.eps_bound,
-                         D_bound=args.D_bound, setpoint=0.0)
-        law = parse_law(args.law, ctx)
+        if model is not None:
+            law = model.law
+        else:
+            ctx = LawContext(d=basis.d, plant=None, initial=np.array(initial), eps_bound=args.eps_bound,
+                             D_bound=args.D_bound, setpoint=0.0)
+            law = parse_law(args.law or "paper", ctx)
         name = args.name or Path(args.data).stem
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", InitialEstimateWarning)  # said above, once
@@ -219,7 +243,8 @@ def run(args: argparse.Namespace) -> int:
 
         files += [save(output_figure(result), out / "data.png"), save(parameter_figure(result), out / "parameters.png"),
                   save(bound_figure(result), out / "bounds.png")]
-    summary = {"data": str(args.data), "basis": args.basis, "law": law.describe(), "status": result.status,
+    summary = {"data": str(args.data), "basis": basis.name if args.model else (args.basis or "paper"),
+               "law": law.describe(), "status": result.status,
                "steps": result.T, "diverged_at": result.diverged_at,
                "initial": {"estimate": [float(v) for v in initial], "source": source},
                "final_estimate": {"theta": result.theta[-1].tolist(), "b": float(result.b[-1]),
