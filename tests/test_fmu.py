@@ -427,3 +427,22 @@ def test_cli_bad_arguments_exit_2_with_one_line(tmp_path, argv, message):
 def test_cli_bad_choice_is_an_argparse_error(tmp_path):
     code, _, stderr = _cli("fmu", "--out", str(tmp_path / "x.fmu"), "--fmi", "4")
     assert code == 2 and "--fmi: invalid choice: '4'" in stderr.strip().splitlines()[-1], stderr
+
+
+def test_cli_model_file_fmus_connected_equal_the_models_simulate(tmp_path):
+    """``symadapt fmu --model FILE``: the controller and the plant of a model file (the issue's
+    sin/rational plant, N = 2, b < 0) connected by FMPy give the model's simulate bit for bit;
+    options the file gives are refused."""
+    path = Path(__file__).parent.parent / "examples" / "model_sinrat.toml"
+    model = sa.load_model(path)
+    sc = model.scenario(steps=STEPS)
+    run = model.simulate(steps=STEPS)
+    assert run.diverged_at is None and model.plant.b < 0
+    for what in ("controller", "plant"):
+        code, _, err = _cli("fmu", "--out", str(tmp_path / f"{what}.fmu"), "--what", what, "--model", str(path))
+        assert (code, err) == (0, ""), err
+        assert validate_fmu(str(tmp_path / f"{what}.fmu")) == []
+    y, u = _connected(tmp_path / "controller.fmu", tmp_path / "plant.fmu", sc)
+    assert np.array_equal(y, run.y) and np.array_equal(u, run.u)
+    code, _, err = _cli("fmu", "--out", str(tmp_path / "x.fmu"), "--model", str(path), "--basis", "paper")
+    assert code == 2 and err.startswith("symadapt fmu: --basis: expected no --basis with --model"), err

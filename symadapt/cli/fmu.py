@@ -45,11 +45,16 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         help="past outputs y_0,y_{-1},..,y_{1-N} (start values of the parameters; default zeros)")
     parser.add_argument("--theta", default=None, metavar="LIST",
                         help="plant: the true theta_1,..,theta_d (with --b; default the Section 5 plant)")
+    parser.add_argument("--model", default=None, metavar="FILE",
+                        help="a model file (docs/model_file.md): the controller of its basis, law, initial estimate "
+                        "and past outputs, or its plant (then none of --basis, --gain, --variant, --initial, --x0, "
+                        "--theta, --b; default: none)")
     parser.add_argument("--b", type=float, default=None,
                         help="plant: the true control gain b != 0 (with --theta; default the Section 5 plant)")
     parser.add_argument("--y-unit", default="1", help="unit of y in modelDescription.xml (default 1)")
     parser.add_argument("--u-unit", default="1", help="unit of u in modelDescription.xml (default 1)")
-    parser.add_argument("--force", action="store_true", help="overwrite an existing file symadapt did not write (default: refuse)")
+    parser.add_argument("--force", action="store_true",
+                        help="overwrite an existing file symadapt did not write (default: refuse)")
     parser.add_argument("--json", default=None, metavar="PATH",
                         help="also write a JSON summary (file, variables, binary, size) here (default: none)")
 
@@ -64,8 +69,26 @@ def _floats(text: str | None, option: str):
         raise ValidationError(option, "a comma-separated list of numbers", text) from None
 
 
+def _from_file(args: argparse.Namespace, part: FmuPart) -> dict:
+    """The keyword arguments of :func:`symadapt.codegen.fmu` from ``--model``, refusing the options it gives."""
+    from ..model import load_model
+
+    given = [opt for opt in ("--basis", "--gain", "--variant", "--initial", "--x0", "--theta", "--b")
+             if getattr(args, opt.lstrip("-").replace("-", "_")) is not None]
+    if given:
+        raise ValidationError(given[0], f"no {given[0]} with --model (the model file gives it)",
+                              getattr(args, given[0].lstrip("-").replace("-", "_")))
+    model = load_model(args.model)
+    x0 = None if model.x0 is None else list(model.x0)
+    if part is FmuPart.CONTROLLER:
+        return dict(basis=model.plant.basis, law=model.law, initial=list(model.initial), x0=x0)
+    return dict(plant=model.plant, x0=x0)
+
+
 def _model(args: argparse.Namespace, part: FmuPart) -> dict:
     """The keyword arguments of :func:`symadapt.codegen.fmu` from the command line (basis, law, plant, x0)."""
+    if args.model is not None:
+        return _from_file(args, part)
     basis = BASES.parse(args.basis) if args.basis else None
     pieces = dict(basis=basis, x0=_floats(args.x0, "--x0"))
     theta = _floats(args.theta, "--theta")
