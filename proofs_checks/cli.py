@@ -112,9 +112,48 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--timeout", type=_positive("--timeout", float), default=None, metavar="S",
                         help="wall-clock guard per z3 query, seconds (only against a hang; default "
                         f"{_limits.WALL_GUARD_S:g})")
+    parser.add_argument("--model", default=None, metavar="FILE",
+                        help="a model file (docs/model_file.md): the claims about its law at its d and variant, "
+                        "sector-5 on its basis; the claims about the Section 5 example are listed as not applying "
+                        "(then no --d, --variant; default: the paper's law)")
     parser.add_argument("--no-cache", action="store_true",
                         help="check every claim afresh, neither reading nor writing the proof cache (default: a "
                              "check of the same claim, law graph, code and solvers is answered from the cache)")
+
+
+def _model_law(path: str, d: int, variant=None):
+    """The law of the model file ``path``, at its own d (the rows for every d start from it; picklable
+    for the worker processes: the file is read there)."""
+    from symadapt.model import load_model
+
+    return load_model(path).law
+
+
+def _model_run(args: argparse.Namespace):
+    """d, variants, laws, claims and the claims left out (with why) of ``check --model``."""
+    from functools import partial
+
+    from symadapt.errors import ValidationError
+    from symadapt.model import load_model
+
+    from .registry import CLAIMS
+
+    for option, given in (("--d", args.d != (1, 2, 3)), ("--variant", bool(args.variants))):
+        if given:
+            raise ValidationError(option, f"no {option} with --model (the model's law gives it)",
+                                  " ".join(map(str, args.d)) if option == "--d" else [v.value for v in args.variants])
+    model = load_model(args.model)
+    variant = getattr(model.law, "variant", None)
+    if not isinstance(variant, Variant):
+        raise ValidationError("--model", "a model whose law is the paper's (kind adaptive or paper: the claims are "
+                              "about (15)-(25))", type(model.law).__name__)
+    about_law = [c.id for c in CLAIMS if c.per_d or c.id.endswith("-any")]
+    wanted = about_law if args.claims is None else [c for c in args.claims if c in about_law]
+    skipped = [(c.id, "about the Section 5 example, not the model's law" if c.id != "sector-5"
+                else "checked on the model's basis below") for c in CLAIMS if c.id not in about_law
+               and (args.claims is None or c.id in args.claims)]
+    skipped = [(cid, why) for cid, why in skipped if cid != "sector-5"]
+    return (model.d,), (variant,), partial(_model_law, str(args.model)), wanted, skipped
 
 
 def run(args: argparse.Namespace) -> int:
@@ -138,12 +177,25 @@ def run(args: argparse.Namespace) -> int:
             print(f"[{k:3d}/{n}] {format_row(r)}", file=sys.stderr, flush=True)
 
     variants = tuple(args.variants) if args.variants else tuple(Variant)
+    model_run = _model_run(args) if args.model is not None else None
+    if model_run is not None:
+        ds, variants, laws, claims, skipped = model_run
+    else:
+        ds, laws, claims, skipped = args.d, None, args.claims, []
     if args.timeout is not None:
         os.environ["SYMADAPT_Z3_WALL_S"] = repr(args.timeout)  # read by every worker's queries
     budget = None if args.rlimit is None else max(1, -(-args.rlimit // _limits.RLIMIT_PER_MS))
     cache = None if args.no_cache else ProofCache()
-    report = run_all(d=args.d, variants=variants, quick=args.quick, claims=args.claims, progress=progress,
-                     jobs=args.jobs, timeout_ms=budget, cache=cache)
+    report = run_all(d=ds, variants=variants, quick=args.quick, claims=claims, progress=progress,
+                     jobs=args.jobs, timeout_ms=budget, cache=cache, laws=laws,
+                     extra_bases=model_run is None, baselines=model_run is None)
+    if model_run is not None and (args.claims is None or "sector-5" in args.claims):
+        from symadapt.model import load_model
+
+        from .evidence import Expect
+        from .registry import sector_result
+
+        report.results.append(sector_result(load_model(args.model).plant.basis, Expect.INFO))
     print(format_table(report.results))
     print()
     print(report.errata_text())
@@ -155,6 +207,8 @@ def run(args: argparse.Namespace) -> int:
     if cache is not None and report.cached:
         print(f"{report.cached} of {len(report.results)} answered from the proof cache ({cache.directory}; "
               "--no-cache checks afresh)")
+    for cid, why in skipped:
+        print(f"  does not apply to the model: {cid} ({why})")
     for r in fails:
         print(f"  not as expected: {r.claim} [{r.variant}, d={r.d}] expected {r.expected.value}, got {r.verdict.value}")
     if args.json:

@@ -116,3 +116,29 @@ def test_estimate_warns_of_a_model_b0_of_the_other_sign(tmp_path, capsys):
                           "least-squares fit b = -1.")
     initial = json.loads((out / "summary.json").read_text())["initial"]
     assert initial == {"estimate": [0.0, 0.0, 1.0, 0.0, 0.0], "source": f"the model file {wrong}"}
+
+
+def test_check_runs_the_claims_about_the_models_law_and_its_basis(tmp_path, capsys):
+    """``symadapt check --model``: the per-step claims at the model's d and variant, sector-5 on its
+    basis, the claims about the Section 5 example listed as not applying; the rows are the Python API's."""
+    import proofs_checks as pc
+
+    out = tmp_path / "check.json"
+    rc = main(["check", "--model", str(EXAMPLE), "--claim", "lyapunov-28", "--claim", "sector-5", "--claim",
+               "compat-14", "--jobs", "1", "--quiet", "--no-cache", "--json", str(out)])
+    text = capsys.readouterr().out
+    assert rc == 0 and "does not apply to the model: compat-14 (about the Section 5 example" in text
+    rows = {r["claim"]: r for r in json.loads(out.read_text())["results"]}
+    assert set(rows) == {"lyapunov-28", "sector-5"}
+    model = sa.load_model(EXAMPLE)
+    api = pc.run_claim("lyapunov-28", model.law)
+    assert (rows["lyapunov-28"]["d"], rows["lyapunov-28"]["verdict"]) == (2, api.verdict.value) == (2, "proved")
+    assert rows["sector-5"]["variant"] == "basis sinrat" and rows["sector-5"]["d"] == 2
+    assert rows["sector-5"]["verdict"] == pc.sector_result(model.plant.basis, pc.Expect.INFO).verdict.value
+
+
+@pytest.mark.parametrize("extra, option", [(["--d", "1"], "--d"), (["--variant", "printed"], "--variant")])
+def test_check_model_refuses_what_the_model_gives(extra, option, capsys):
+    assert main(["check", "--model", str(EXAMPLE), *extra, "--claim", "lyapunov-28"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"symadapt check: {option}: expected no {option} with --model") and err.count("\n") == 1
