@@ -37,6 +37,8 @@ def test_verdicts_are_the_same_with_every_core_busy():
     finally:
         for h in hogs:
             h.terminate()
+        for h in hogs:
+            h.join()
     assert loaded == idle
     assert all(v is Verdict.PROVED for _, _, v in idle)
 
