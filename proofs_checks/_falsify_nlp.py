@@ -64,7 +64,8 @@ class Unrolled:
         return cs.vertcat(self.v[:t], self.delta[:t], self.box)
 
 
-def unroll(plant, law, initial: np.ndarray, ystar: np.ndarray, g: np.ndarray, *, box: bool) -> Unrolled:
+def unroll(plant, law, initial: np.ndarray, ystar: np.ndarray, g: np.ndarray, *, box: bool,
+           x0: np.ndarray | None = None) -> Unrolled:
     """Unroll the closed loop of ``plant`` and ``law`` over the horizon of ``ystar``.
 
     Parameters
@@ -77,6 +78,8 @@ def unroll(plant, law, initial: np.ndarray, ystar: np.ndarray, g: np.ndarray, *,
         y*_t (the target of y_t) and g_t, t = 0..T; the step at t steers to y*_{t+1}.
     box : bool
         Whether theta_0 and b_0 are decision variables (offsets from ``initial``).
+    x0 : numpy.ndarray, optional
+        The past outputs [y_0, ..., y_{1-N}] (default zeros), as in :func:`symadapt.simulate`.
 
     Returns
     -------
@@ -89,7 +92,7 @@ def unroll(plant, law, initial: np.ndarray, ystar: np.ndarray, g: np.ndarray, *,
     est = cs.DM(initial)
     if box:
         est = cs.vertcat(est[: d + 1] + off, est[d + 1:])
-    x = cs.DM.zeros(cl.N)
+    x = cs.DM.zeros(cl.N) if x0 is None else cs.DM(np.asarray(x0, dtype=float))
     ahead = next_targets(ystar)  # y*_{t+1}: the target of u_t
     u = cl.init_function(estimate=est, x=x, ystar_next=ahead[0], g=g[0])["u"]
     estimates, e, f0 = [est], [], []

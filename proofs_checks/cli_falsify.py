@@ -11,7 +11,7 @@ import argparse
 import sys
 
 from symadapt import Variant
-from symadapt.errors import SymadaptError
+from symadapt.errors import SymadaptError, ValidationError
 
 from .falsifier import CAPS, CLAIMS, OBJECTIVES
 
@@ -30,18 +30,22 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--objective", choices=OBJECTIVES, default="v-increase",
                         help="what to make worst: " + "; ".join(f"{k}: {v}" for k, v in CLAIMS.items())
                         + " (default v-increase)")
-    parser.add_argument("--variant", choices=[v.value for v in Variant], default=Variant.CORRECTED.value,
+    parser.add_argument("--model", default=None, metavar="FILE",
+                        help="a model file (docs/model_file.md): search on its plant, law, initial estimate, past "
+                        "outputs, bounds and signals (then none of --variant, --gain, --b, --b0, --theta0, --G, --eps, "
+                        "--D; default: the Section 5 plant)")
+    parser.add_argument("--variant", choices=[v.value for v in Variant], default=None,
                         help="law variant (default: corrected)")
-    parser.add_argument("--gain", default="avoid",
+    parser.add_argument("--gain", default=None,
                         help="gain policy (25): avoid, avoid:NOMINAL,GMIN,GMAX,RHO or fixed:GAMMA (default avoid)")
-    parser.add_argument("--b", type=float, default=4.0, help="true plant gain b (default 4, Section 5)")
-    parser.add_argument("--b0", type=float, default=0.5, help="initial estimate of b (default 0.5, Section 5)")
-    parser.add_argument("--theta0", type=float, default=1.5, help="initial estimate of theta (default 1.5)")
+    parser.add_argument("--b", type=float, default=None, help="true plant gain b (default 4, Section 5)")
+    parser.add_argument("--b0", type=float, default=None, help="initial estimate of b (default 0.5, Section 5)")
+    parser.add_argument("--theta0", type=float, default=None, help="initial estimate of theta (default 1.5)")
     parser.add_argument("--box", type=float, default=0.0,
                         help="half-width of a box of initial theta_0, b_0 searched too (default 0: fixed)")
-    parser.add_argument("--G", type=float, default=1.0, help="amplitude of g_t = |G sin(0.6 t)| (default 1)")
-    parser.add_argument("--eps", type=float, default=0.5, help="bound of |v_t| (default 0.5)")
-    parser.add_argument("--D", type=float, default=1.0, help="bound of |Delta_t| / g_t (default 1)")
+    parser.add_argument("--G", type=float, default=None, help="amplitude of g_t = |G sin(0.6 t)| (default 1)")
+    parser.add_argument("--eps", type=float, default=None, help="bound of |v_t| (default 0.5)")
+    parser.add_argument("--D", type=float, default=None, help="bound of |Delta_t| / g_t (default 1)")
     parser.add_argument("--steps", type=int, default=30, help="horizon T (default 30)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the Monte Carlo sample (default 0)")
     parser.add_argument("--samples", type=int, default=256, help="Monte Carlo runs (default 256)")
@@ -74,17 +78,32 @@ def run(args: argparse.Namespace) -> int:
         print(f"symadapt falsify: --caps: expected a comma list of integers >= 1, received {args.caps!r}",
               file=sys.stderr)
         return 2
+    plant_options = {"--variant": args.variant, "--gain": args.gain, "--b": args.b, "--b0": args.b0,
+                     "--theta0": args.theta0, "--G": args.G, "--eps": args.eps, "--D": args.D}
     try:
-        result = falsify(args.objective, variant=args.variant, gain=args.gain, b=args.b, b0=args.b0,
-                         theta0=args.theta0, box=args.box, G=args.G, eps=args.eps, D=args.D, steps=args.steps,
-                         seed=args.seed, samples=args.samples, starts=args.starts, caps=caps,
-                         progress=not args.quiet)
+        common = dict(box=args.box, steps=args.steps, seed=args.seed, samples=args.samples, starts=args.starts,
+                      caps=caps, progress=not args.quiet)
+        if args.model is not None:
+            from symadapt.model import load_model
+
+            given = [k for k, v in plant_options.items() if v is not None]
+            if given:
+                raise ValidationError(given[0], f"no {given[0]} with --model (the model file gives it)",
+                                      plant_options[given[0]])
+            result = falsify(args.objective, model=load_model(args.model), **common)
+        else:
+            pick = (lambda value, default: default if value is None else value)
+            result = falsify(args.objective, variant=pick(args.variant, Variant.CORRECTED.value),
+                             gain=pick(args.gain, "avoid"), b=pick(args.b, 4.0), b0=pick(args.b0, 0.5),
+                             theta0=pick(args.theta0, 1.5), G=pick(args.G, 1.0), eps=pick(args.eps, 0.5),
+                             D=pick(args.D, 1.0), **common)
     except SymadaptError as exc:
         print(f"symadapt falsify: {exc}", file=sys.stderr)
         return 2
     s = result.settings
-    print(f"falsify {result.objective}: variant {s['variant']}, gain {s['gain']}, b = {s['b']:g}, b0 = {s['b0']:g}, "
-          f"G = {s['G']:g}, T = {s['steps']}, seed {s['seed']}")
+    where = f"model {s['model']} (basis {s['basis']}), " if s.get("model") else ""
+    print(f"falsify {result.objective}: {where}variant {s['variant']}, gain {s['gain']}, b = {s['b']:g}, "
+          f"b0 = {s['b0']:g}, G = {s['G']:g}, T = {s['steps']}, seed {s['seed']}")
     print(f"  claim tested: {result.claim}")
     print(f"  worst (re-simulated): {result.worst:.6g} at t = {result.t} (best Monte Carlo run: {result.mc_best:.6g})")
     print(f"  {'VIOLATED' if result.violation else 'no violation found'} (margin {result.margin:.3g}); "

@@ -191,6 +191,7 @@ class _Setup:
     D: float
     box: float
     rho: float
+    x0: np.ndarray | None = None
 
     @property
     def T(self) -> int:
@@ -239,7 +240,7 @@ class _Setup:
         lo, hi = self.bounds()
         z = np.clip(z, lo, hi)
         sc, p0 = self.scenario(z), self.initial_of(z)
-        return sa.simulate(self.plant, self.law, sc, p0), sc, p0
+        return sa.simulate(self.plant, self.law, sc, p0, x0=self.x0), sc, p0
 
 
 def _per_step(objective: str, V, b, estimate, e, eps, D, g, f0, true) -> np.ndarray:
@@ -353,6 +354,30 @@ def _setup(variant, gain, b, b0, G, steps, eps, D, theta, theta0, box) -> _Setup
                   D=_nonnegative("D", D), box=_nonnegative("box", box), rho=rho)
 
 
+#: the arguments of :func:`falsify` a model gives (refused beside ``model=``), with their defaults
+_MODEL_GIVES = {"variant": Variant.CORRECTED, "gain": None, "b": 4.0, "b0": None, "theta": None, "theta0": None,
+                "G": 1.0, "eps": 0.5, "D": 1.0, "law": None}
+
+
+def _from_model(model, given: dict, steps, box) -> _Setup:
+    """The search on a model's plant, law, initial estimate, past outputs, bounds and signals."""
+    from symadapt.model import Model
+
+    if not isinstance(model, Model):
+        raise sa.ParameterTypeError("model", "a symadapt.Model (symadapt.load_model)", model)
+    for name, value in given.items():
+        default = _MODEL_GIVES[name]
+        if not (value is default or (value == default if isinstance(value, (int, float)) else False)):
+            raise sa.ValidationError(name, f"no {name} with model= (the model gives it)", value)
+    steps = val.positive_int("steps", steps, minimum=2)
+    sc = model.scenario(steps=steps)
+    declared = getattr(getattr(model.law, "gain", None), "guarantee", None)
+    rho = float(declared) if declared is not None else sa.SingularityAvoidingGain().rho
+    return _Setup(plant=model.plant, law=model.law, initial=np.asarray(model.initial, dtype=float), ystar=sc.ystar,
+                  g=sc.g, eps=float(model.eps), D=float(model.D), box=_nonnegative("box", box), rho=rho,
+                  x0=None if model.x0 is None else np.asarray(model.x0, dtype=float))
+
+
 def _with_law(s: _Setup, law) -> _Setup:
     if not isinstance(law, sa.EstimatorLaw):
         raise sa.ParameterTypeError("law", "a symadapt.EstimatorLaw with d = 1", law)
@@ -390,7 +415,7 @@ def _monte_carlo(objective: str, s: _Setup, Z: np.ndarray, backend: sa.Backend) 
                              Delta=np.hstack([pad, Z[:, T:2 * T] * s.g[1:]]), g=np.tile(s.g, (n, 1)),
                              eps_bound=s.eps, D_bound=s.D)
     initials = np.array([s.initial_of(z) for z in Z]) if s.box > 0 else s.initial
-    res = sa.simulate_batch(s.plant, s.law, batch, initials, backend=backend)
+    res = sa.simulate_batch(s.plant, s.law, batch, initials, x0=s.x0, backend=backend)
     q = _per_step(objective, res.V, res.b, res.estimate, res.e, res.eps, res.D, np.tile(s.g, (n, 1)), res.f0,
                   s.true)
     if objective != "tail-error":
@@ -422,10 +447,10 @@ def _candidates(objective: str, score: np.ndarray, q: np.ndarray, starts: int) -
     return out[:starts]
 
 
-def falsify(objective: str = "v-increase", *, variant: Variant | str = Variant.CORRECTED, gain=None,
-            b: float = 4.0, b0: float = INITIAL[1], G: float = 1.0, steps: int = 30, seed: int = 0,
-            eps: float = 0.5, D: float = 1.0, theta: float = THETA, theta0: float = INITIAL[0], box: float = 0.0,
-            samples: int = 256, starts: int = 4, caps: tuple[int, ...] = CAPS,
+def falsify(objective: str = "v-increase", *, model=None, variant: Variant | str = Variant.CORRECTED, gain=None,
+            b: float = 4.0, b0: float | None = None, G: float = 1.0, steps: int = 30, seed: int = 0,
+            eps: float = 0.5, D: float = 1.0, theta: float | None = None, theta0: float | None = None,
+            box: float = 0.0, samples: int = 256, starts: int = 4, caps: tuple[int, ...] = CAPS,
             backend: sa.Backend = sa.Backend.CASADI, law: sa.EstimatorLaw | None = None,
             progress: bool = False) -> FalsifyResult:
     """Search the admissible disturbances for the worst closed-loop run for ``objective``.
@@ -437,15 +462,22 @@ def falsify(objective: str = "v-increase", *, variant: Variant | str = Variant.C
     ----------
     objective : str
         One of :data:`OBJECTIVES`.
+    model : symadapt.Model, optional
+        Search on a model of your own (:func:`symadapt.load_model`): its plant (any basis, N,
+        d and sign of b), law, initial estimate (the centre of ``box``), past outputs, bounds
+        eps and D and the set-point and g_t of its signals over ``steps``. The arguments it
+        gives (variant, gain, b, b0, theta, theta0, G, eps, D, law) are then refused.
+        Default: the Section 5 plant with the arguments below.
     variant : symadapt.Variant or str
         The law's form of (15) and (22)-(24).
     gain : symadapt.GainPolicy or str, optional
         The gain policy (25), or its spelling (``"avoid"``, ``"fixed:1"``; see
         :data:`symadapt.registry.GAINS`); default ``SingularityAvoidingGain()``.
     b, theta : float
-        The true plant gain (nonzero) and parameter.
+        The true plant gain (nonzero) and parameter (default -0.5, the Section 5 plant).
     b0, theta0 : float
-        The initial estimates (b0 nonzero); the initial D and eps are 0.
+        The initial estimates (b0 nonzero; default the Section 5 ones, 0.5 and 1.5); the
+        initial D and eps are 0.
     G : float
         The amplitude of g_t = |G sin(0.6 t)| (>= 0).
     steps : int
@@ -497,9 +529,15 @@ def falsify(objective: str = "v-increase", *, variant: Variant | str = Variant.C
     t_start = time.perf_counter()
     if not isinstance(objective, str) or objective not in OBJECTIVES:
         raise sa.ValidationError("objective", f"one of {', '.join(OBJECTIVES)}", objective)
-    s = _setup(variant, gain, b, b0, G, steps, eps, D, theta, theta0, box)
-    if law is not None:
-        s = _with_law(s, law)
+    if model is not None:
+        s = _from_model(model, dict(variant=variant, gain=gain, b=b, b0=b0, theta=theta, theta0=theta0, G=G,
+                                    eps=eps, D=D, law=law), steps, box)
+    else:
+        b0 = INITIAL[1] if b0 is None else b0
+        s = _setup(variant, gain, b, b0, G, steps, eps, D, THETA if theta is None else theta,
+                   INITIAL[0] if theta0 is None else theta0, box)
+        if law is not None:
+            s = _with_law(s, law)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise sa.ValidationError("seed", "a non-negative integer", seed)
     samples, starts = val.positive_int("samples", samples), val.positive_int("starts", starts)
@@ -518,7 +556,7 @@ def falsify(objective: str = "v-increase", *, variant: Variant | str = Variant.C
     sign_of = (lambda x: 1.0 if x >= 0 else -1.0)
     better = (lambda a, c: _badness(objective, a) > _badness(objective, c))
     bar = Progress(len(cands) * len(caps), label=f"falsify {objective}", unit="solves", enabled=progress)
-    unrolled = nlp.unroll(s.plant, s.law, s.initial, s.ystar, s.g, box=s.box > 0) if cands else None
+    unrolled = nlp.unroll(s.plant, s.law, s.initial, s.ystar, s.g, box=s.box > 0, x0=s.x0) if cands else None
     log = []
     T = s.T
     for i, t in cands:
@@ -540,8 +578,11 @@ def falsify(objective: str = "v-increase", *, variant: Variant | str = Variant.C
     pol = getattr(s.law, "gain", None)
     settings = {"variant": getattr(getattr(s.law, "variant", None), "value", None),
                 "gain": pol.describe() if isinstance(pol, sa.GainPolicy) else None, "law": repr(s.law),
-                "b": s.plant.b, "b0": float(b0),
-                "theta": float(theta), "theta0": float(theta0), "G": float(G), "steps": T, "seed": int(seed),
+                "model": None if model is None else model.plant.name, "basis": s.plant.basis.name,
+                "b": s.plant.b, "b0": float(s.initial[s.d]),
+                "theta": s.plant.theta.tolist() if s.d > 1 else float(s.plant.theta[0]),
+                "theta0": s.initial[:s.d].tolist() if s.d > 1 else float(s.initial[0]),
+                "G": float(G) if model is None else model.signals.G, "steps": T, "seed": int(seed),
                 "eps": s.eps, "D": s.D, "box": s.box, "samples": samples, "starts": starts, "caps": list(caps),
                 "rho": s.rho}
     return FalsifyResult(objective=objective, claim=CLAIMS[objective], worst=worst, violation=violation, t=t_w,

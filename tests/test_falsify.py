@@ -135,3 +135,48 @@ def test_a_baseline_law_is_searched_as_given():
     assert r.violation and r.settings["law"].startswith("NormalizedGradient")
     with pytest.raises(sa.ValidationError, match="law"):
         proofs_checks.falsify(law=sa.AdaptiveLaw(2))
+
+
+# -- a model of your own: any basis, N, d and sign of b ----------------------------------------
+MODEL = __import__("pathlib").Path(__file__).resolve().parent.parent / "examples" / "model_sinrat.toml"
+
+
+def _model(tmp_path, variant):
+    path = tmp_path / f"{variant}.toml"
+    path.write_text(MODEL.read_text().replace('variant = "corrected"', f'variant = "{variant}"'))
+    return sa.load_model(path), path
+
+
+def test_falsify_on_a_model_finds_the_printed_dead_zone_and_not_the_corrected_law(tmp_path):
+    """The issue's plant (sin and a rational term, N = d = 2, b = -1.3): the printed dead zone's V
+    increase is found and re-simulated; the corrected law's V never increases."""
+    bad, _ = _model(tmp_path, "printed-dead-zone")
+    r = proofs_checks.falsify("v-increase", model=bad, steps=20, samples=32, starts=1)
+    assert r.violation and r.scenario.bounds_hold() and r.starts
+    again = sa.simulate(bad.plant, bad.law, r.scenario, r.initial, x0=bad.x0)
+    assert np.max(np.diff(again.V)) == r.worst > 0
+    assert (r.settings["model"], r.settings["basis"], r.settings["theta"]) == ("sinrat", "sinrat", [0.6, 0.25])
+    good, _ = _model(tmp_path, "corrected")
+    for objective in ("v-increase", "min-b", "tail-error"):
+        assert not proofs_checks.falsify(objective, model=good, steps=20, samples=32, starts=1).violation, objective
+
+
+def test_falsify_model_refuses_what_the_model_gives(tmp_path):
+    good, _ = _model(tmp_path, "corrected")
+    with pytest.raises(sa.ValidationError, match="b: expected no b with model="):
+        proofs_checks.falsify(model=good, b=2.0)
+    with pytest.raises(sa.ParameterTypeError, match="model: expected a symadapt.Model"):
+        proofs_checks.falsify(model="sinrat.toml")
+
+
+def test_falsify_command_on_a_model_file(tmp_path, capsys):
+    _, bad = _model(tmp_path, "printed-dead-zone")
+    out = tmp_path / "r.json"
+    argv = ["falsify", "--model", str(bad), "--steps", "20", "--samples", "32", "--starts", "1", "--quiet"]
+    assert main([*argv, "--json", str(out)]) == 1
+    text = capsys.readouterr().out
+    assert "model sinrat (basis sinrat)" in text and "VIOLATED" in text
+    assert json.loads(out.read_text())["violation"] is True
+    assert main([*argv, "--b", "2"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("symadapt falsify: --b: expected no --b with --model") and err.count("\n") == 1
