@@ -15,6 +15,7 @@ import shutil
 import signal
 import subprocess
 
+from .. import _lifetime
 from ..errors import CompilerError, CompilerUnavailable
 
 #: seconds a single compiler run may take when $SYMADAPT_CC_TIMEOUT is not set
@@ -97,6 +98,9 @@ def run(cmd: list, what: str) -> subprocess.CompletedProcess:
     CompilerError
         The command cannot be started, or runs longer than the timeout (it is killed with
         its process group).
+    KeyboardInterrupt
+        Interrupted: the compiler's process group is killed and waited for first (no
+        ``cc1`` outlives the call).
     """
     limit = timeout()
     try:
@@ -104,17 +108,27 @@ def run(cmd: list, what: str) -> subprocess.CompletedProcess:
                                 text=True, errors="replace", start_new_session=True)
     except OSError as exc:
         raise CompilerError(f"{what} with {cmd[0]} failed: it cannot be run ({exc.strerror or exc})", "") from None
-    try:
-        out, err = proc.communicate(timeout=limit)
-    except subprocess.TimeoutExpired:
+    with _lifetime.child_group(proc.pid):  # killed with this process, however it ends
         try:
-            os.killpg(proc.pid, signal.SIGKILL)
-        except OSError:
-            proc.kill()
-        out, err = proc.communicate()
-        raise CompilerError(f"{what} with {cmd[0]} timed out after {limit:g} s (SYMADAPT_CC_TIMEOUT)",
-                            err or "") from None
+            out, err = proc.communicate(timeout=limit)
+        except subprocess.TimeoutExpired:
+            _kill(proc)
+            out, err = proc.communicate()
+            raise CompilerError(f"{what} with {cmd[0]} timed out after {limit:g} s (SYMADAPT_CC_TIMEOUT)",
+                                err or "") from None
+        except BaseException:  # interrupted (Ctrl-C, SIGTERM, an exit): the compiler and its cc1 go too
+            _kill(proc)
+            proc.wait()
+            raise
     return subprocess.CompletedProcess(cmd, proc.returncode, out, err)
+
+
+def _kill(proc: subprocess.Popen) -> None:
+    """Kill the compiler's whole process group (the driver and the cc1, as, ld it runs)."""
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)
+    except OSError:
+        proc.kill()
 
 
 def checked(cmd: list, what: str, output) -> None:

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import enum
 import os
-import signal
 import sys
 import threading
 import time
@@ -25,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import _lifetime
 from .._progress import Progress
 from ..errors import ParameterTypeError, SymadaptError
 from ..growth import warn_if_not_c1
@@ -40,6 +40,8 @@ SCHEDULER_TIMEOUT = 10.0
 #: how often the tasks left when a worker process died are run again in a new pool, before
 #: each of them is run alone (a task that kills its worker then fails alone)
 POOL_RETRIES = 1
+#: seconds the workers of a stopped process pool get to clean up before they are killed
+STOP_GRACE = 2.0
 
 
 class CampaignTaskError(SymadaptError, RuntimeError):
@@ -202,14 +204,12 @@ def tasks(config: CampaignConfig) -> list[Task]:
 # -- executors ----------------------------------------------------------------------------------
 
 
-def _worker_init() -> None:
-    """In a worker process: Ctrl-C at the terminal reaches the whole process group; only the
-    main process handles it (it stops the workers)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
 def process_pool(workers: int) -> ProcessPoolExecutor:
-    """A pool of ``workers`` spawned processes that leave Ctrl-C to the main process.
+    """A pool of ``workers`` spawned processes that leave Ctrl-C to the main process and die with it.
+
+    Each worker ignores SIGINT (Ctrl-C at a terminal reaches the whole process group; the
+    main process stops the pool, :func:`stop`), cleans up and exits on SIGTERM, and exits
+    when the main process ends, however it ends (:func:`symadapt._lifetime.worker_init`).
 
     Parameters
     ----------
@@ -223,12 +223,26 @@ def process_pool(workers: int) -> ProcessPoolExecutor:
     """
     import multiprocessing
 
-    return ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
-                               initializer=_worker_init)
+    return _Pool(max_workers=workers, mp_context=multiprocessing.get_context("spawn"),
+                 initializer=_lifetime.worker_init)
+
+
+class _Pool(ProcessPoolExecutor):
+    """A process pool whose workers start with SIGINT blocked (:func:`symadapt._lifetime.sigint_blocked`)."""
+
+    def _spawn_process(self):
+        with _lifetime.sigint_blocked():
+            super()._spawn_process()
 
 
 def stop(executor) -> None:
-    """Cancel the pending work of ``executor`` and stop it at once (the processes of a pool are killed).
+    """Cancel the pending work of ``executor`` and stop it at once.
+
+    The processes of a pool get SIGTERM (each kills the compilers it runs and removes its
+    temporaries), are killed after :data:`STOP_GRACE` seconds if still alive, and are
+    joined; the pool's manager thread is then released (:func:`_release`), so that neither
+    this call nor the interpreter's exit waits on a worker that died halfway through
+    sending a result.
 
     Parameters
     ----------
@@ -237,14 +251,47 @@ def stop(executor) -> None:
     """
     if isinstance(executor, ProcessPoolExecutor):
         procs = list((getattr(executor, "_processes", None) or {}).values())
+        queues = (getattr(executor, "_result_queue", None), getattr(executor, "_call_queue", None))
+        manager = getattr(executor, "_executor_manager_thread", None)
         executor.shutdown(wait=False, cancel_futures=True)
+        for proc in procs:
+            if proc.is_alive():
+                proc.terminate()
+        deadline = time.monotonic() + STOP_GRACE
+        for proc in procs:
+            proc.join(max(0.0, deadline - time.monotonic()))
         for proc in procs:
             if proc.is_alive():
                 proc.kill()
         for proc in procs:
             proc.join(5)
+        _release(manager, *queues)
     elif isinstance(executor, ThreadPoolExecutor):
         executor.shutdown(wait=False, cancel_futures=True)
+
+
+def _release(manager, results, calls) -> None:
+    """Let the manager thread of a process pool whose workers are dead end, or forget it.
+
+    A worker killed while writing a result leaves the manager thread blocked reading the
+    rest, which never comes: this process also holds the pipe's write end. Closing this
+    process's ends of the result and call pipes gives it end-of-file (and the feeder
+    thread a broken pipe), so it ends as for a broken pool. Should it still not end within
+    :data:`STOP_GRACE` seconds, it is dropped from the threads the interpreter joins at exit.
+    """
+    if manager is None or not manager.is_alive():
+        return
+    for conn in (getattr(results, "_writer", None), getattr(calls, "_reader", None)):
+        try:
+            if conn is not None:
+                conn.close()
+        except OSError:
+            pass
+    manager.join(STOP_GRACE)
+    if manager.is_alive():
+        import concurrent.futures.process as cfp
+
+        getattr(cfp, "_threads_wakeups", {}).pop(manager, None)
 
 
 def make_executor(kind: ExecutorKind, *, workers: int | None = None, scheduler: str | None = None):

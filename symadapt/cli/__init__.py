@@ -77,28 +77,40 @@ def main(argv: list[str] | None = None) -> int:
     int
         The exit code of the subcommand (2 without one, and for an ordinary mistake: a
         typed symadapt error, a file that cannot be read or written, undecodable text;
-        printed as one line on stderr, never a traceback; 130 when interrupted).
+        printed as one line on stderr, never a traceback; 130 when interrupted by Ctrl-C
+        or SIGTERM, however often and whenever it arrives, :func:`symadapt._lifetime.interrupts`).
     """
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if args.command is None:
-        parser.print_help()
-        return 2
-    if getattr(args, "_missing", None):
-        print(f"symadapt {args.command}: unavailable ({args._missing})", file=sys.stderr)
-        return 2
-    mod = importlib.import_module(args._module)
-    run = getattr(mod, f"run_{args.command}", None) or mod.run
+    from .._lifetime import INTERRUPTED, interrupts
+
+    command = "symadapt"
+    with interrupts():  # SIGINT, SIGTERM: KeyboardInterrupt once, then ignored; the exit is bounded
+        try:
+            parser = build_parser()
+            args = parser.parse_args(argv)
+            if args.command is None:
+                parser.print_help()
+                return 2
+            command = f"symadapt {args.command}"
+            if getattr(args, "_missing", None):
+                print(f"{command}: unavailable ({args._missing})", file=sys.stderr)
+                return 2
+            mod = importlib.import_module(args._module)
+            run = getattr(mod, f"run_{args.command}", None) or mod.run
+            return _run(run, args, command)
+        except KeyboardInterrupt:
+            print(f"{command}: interrupted", file=sys.stderr)
+            return INTERRUPTED
+
+
+def _run(run, args, command: str) -> int:
+    """``run(args)``, an ordinary mistake turned into one line on stderr and exit status 2."""
     try:
         return int(run(args) or 0)
-    except KeyboardInterrupt:
-        print(f"symadapt {args.command}: interrupted", file=sys.stderr)
-        return 130
     except Exception as exc:  # an ordinary mistake: one line, exit 2 (a bug still shows its traceback)
         line = _one_line(exc)
         if line is None:
             raise
-        print(f"symadapt {args.command}: {line}", file=sys.stderr)
+        print(f"{command}: {line}", file=sys.stderr)
         return 2
 
 

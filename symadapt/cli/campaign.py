@@ -3,10 +3,7 @@
 from __future__ import annotations
 
 import argparse
-import contextlib
-import signal
 import sys
-import threading
 
 from ..campaign import CampaignConfig, ExecutorKind, compare_config, load_config, make_executor, run
 from ._io import output_dir, output_file, positive_int, safe_name
@@ -68,23 +65,6 @@ def configure_compare(parser: argparse.ArgumentParser):
     _executor_args(parser)
 
 
-@contextlib.contextmanager
-def _sigterm_interrupts():
-    """SIGTERM raises KeyboardInterrupt in the main thread while the campaign runs (as Ctrl-C)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def interrupt(signum, frame):
-        raise KeyboardInterrupt
-
-    previous = signal.signal(signal.SIGTERM, interrupt)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
 def _check_outputs(args, default_out: str):
     out = output_dir(args.out or default_out)
     if args.json:
@@ -107,7 +87,7 @@ def _run_cli(config: CampaignConfig, args, default_out: str) -> int:
     out = _check_outputs(args, default_out)  # before anything runs
     checkpoint = out / TASKS_DIR
     try:
-        with _sigterm_interrupts(), make_executor(kind, workers=args.workers, scheduler=args.scheduler) as ex:
+        with make_executor(kind, workers=args.workers, scheduler=args.scheduler) as ex:
             res = run(config, executor=ex, progress=not args.no_progress and None, checkpoint=checkpoint,
                       resume=args.resume)
     except KeyboardInterrupt:
