@@ -111,7 +111,7 @@ def load(ctrl: Controller) -> ControllerLibrary:
     directory = usable_cache_dir()
     lib = directory / f"controller_{key}.so"
     if not cache.verified(lib, key):  # missing, corrupted, swapped or unsigned: rebuilt
-        with tempfile.TemporaryDirectory(dir=directory) as tmp:
+        with cache.scratch_dir(directory) as tmp:
             (Path(tmp) / f"{PREFIX}.c").write_text(source)
             (Path(tmp) / f"{PREFIX}.h").write_text(header)
             out = Path(tmp) / "lib.so"

@@ -32,8 +32,6 @@ import enum
 import hashlib
 import json
 import math
-import os
-import tempfile
 import threading
 import warnings
 import weakref
@@ -41,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._compiled import usable_cache_dir
+from ._compiled import cache, usable_cache_dir
 from .basis import Basis
 from .errors import ParameterTypeError, SymadaptWarning
 
@@ -312,25 +310,37 @@ def _key(basis: Basis) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
+def _number(value, *, none: bool = False) -> bool:
+    return (value is None and none) or (isinstance(value, (int, float)) and not isinstance(value, bool)
+                                        and not math.isnan(value))
+
+
 def _disk_load(key: str) -> Growth | None:
-    path = usable_cache_dir() / f"growth_{key}.json"
+    """The decision stored for ``key``, or None unless its record is signed for ``key`` and
+    holds a decision the rule gives for its own numbers (then it is sampled again)."""
+    data = cache.read_signed(usable_cache_dir() / f"growth_{key}.json", key)
     try:
-        data = json.loads(path.read_text())
-        return Growth(Condition(data["condition"]), float(data["beta"]),
-                      None if data["beta_symbolic"] is None else float(data["beta_symbolic"]),
-                      bool(data["finite"]), int(data["samples"]))
-    except (OSError, ValueError, KeyError, TypeError):
+        rec = json.loads(data) if data is not None else None
+    except (ValueError, UnicodeError):
         return None
+    if not isinstance(rec, dict) or not _number(rec.get("beta")) or not _number(rec.get("beta_symbolic"), none=True):
+        return None
+    samples, finite = rec.get("samples"), rec.get("finite")
+    if not isinstance(samples, int) or isinstance(samples, bool) or samples < 1 or not isinstance(finite, bool):
+        return None
+    beta = float(rec["beta"])
+    beta_sym = None if rec["beta_symbolic"] is None else float(rec["beta_symbolic"])
+    condition = classify(beta, beta_sym, finite)
+    if rec.get("condition") != condition.value:
+        return None
+    return Growth(condition, beta, beta_sym, finite, samples)
 
 
 def _disk_store(key: str, g: Growth) -> None:
-    directory = usable_cache_dir()
     try:
-        fd, tmp = tempfile.mkstemp(suffix=".json", dir=directory)
-        with os.fdopen(fd, "w") as fh:
-            json.dump({"condition": g.condition.value, "beta": g.beta, "beta_symbolic": g.beta_symbolic,
-                       "finite": g.finite, "samples": g.samples}, fh)
-        os.replace(tmp, directory / f"growth_{key}.json")  # atomic: readers never see a partial file
+        cache.write_signed(usable_cache_dir() / f"growth_{key}.json",
+                           json.dumps({"condition": g.condition.value, "beta": g.beta, "beta_symbolic": g.beta_symbolic,
+                                       "finite": g.finite, "samples": g.samples}).encode(), key)
     except OSError:  # a read-only cache is not an error: the decision is recomputed next time
         pass
 

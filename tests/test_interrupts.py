@@ -9,6 +9,7 @@ down); they are not performance limits.
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -16,6 +17,8 @@ import time
 from pathlib import Path
 
 import pytest
+
+from symadapt import _compiled
 
 pytestmark = [pytest.mark.slow,
               pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc, signals process groups")]
@@ -116,3 +119,44 @@ def test_kill_9_of_the_main_process_takes_the_workers_with_it(tmp_path):
     proc.kill()
     proc.communicate()
     _until(lambda: not _group(proc.pid), "workers outlive the main process killed with SIGKILL")
+
+
+@pytest.mark.skipif(_compiled.find_compiler() is None, reason="no C compiler")
+@pytest.mark.parametrize("how", ["sigint", "sigterm-to-a-worker", "kill-9-then-the-next-process"])
+def test_an_interrupted_compilation_leaves_no_temporary_and_no_compiler(tmp_path, how):
+    real = shutil.which(_compiled.find_compiler().split()[0])
+    pidfile = tmp_path / "cc.pid"
+    fake = tmp_path / "slowcc"
+    fake.write_text(f"""#!/bin/sh
+for a in "$@"; do
+  case "$a" in *.c) sleep 600 & echo $! > {pidfile}; wait; exit 1;; esac
+done
+exec {real} "$@"
+""")  # probes like the real compiler, compiles forever (as cc1 on a large unit)
+    fake.chmod(0o755)
+    cache_dir = tmp_path / "cache"
+    env = _env(CC=str(fake), SYMADAPT_CACHE_DIR=str(cache_dir))
+    code = ("import symadapt as sa, symadapt._lifetime as lt\n"
+            + ("lt.worker_init()\n" if how == "sigterm-to-a-worker" else "")  # as a pool's worker
+            + "ex = sa.paper_example(seed=0, steps=30)\n"
+            "sa.simulate_batch(ex.plant, ex.law, [ex.scenario], ex.initial, backend=sa.Backend.COMPILED)\n")
+    proc = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True, env=env)
+    _until(lambda: pidfile.exists() and pidfile.read_text().strip() or proc.poll() is not None,
+           "the compiler was not started")
+    assert proc.poll() is None, proc.communicate()
+    compiler_child = int(pidfile.read_text())
+    assert [p for p in cache_dir.iterdir() if p.name.startswith(".tmp-")]  # a compilation's scratch exists
+    # the compiler runs in a session of its own: only Python gets the signal
+    os.killpg(proc.pid, {"sigint": signal.SIGINT, "sigterm-to-a-worker": signal.SIGTERM}.get(how, signal.SIGKILL))
+    _finish(proc)
+    assert proc.returncode != 0
+    if how.startswith("kill-9"):  # nothing runs in the killed process: the next one that uses the cache sweeps
+        os.kill(compiler_child, signal.SIGKILL)
+        subprocess.run([sys.executable, "-c", "from symadapt._compiled import usable_cache_dir; usable_cache_dir()"],
+                       env=env, check=True, timeout=HANG_GUARD)
+    leftovers = [p.name for p in cache_dir.iterdir() if p.name.startswith((".tmp", "tmp"))]
+    assert leftovers == []
+    _until(lambda: not Path(f"/proc/{compiler_child}").exists()
+           or Path(f"/proc/{compiler_child}/stat").read_text().rsplit(")", 1)[1].split()[0] == "Z",
+           "the compiler's child outlives the interrupted process")

@@ -130,6 +130,13 @@ def _family(macros: str | None) -> str:
     return "clang" if "#define __clang__ " in macros else "gcc" if "#define __GNUC__ " in macros else "other"
 
 
+#: the vector flags :func:`_probe` may choose (a remembered probe with others is not used)
+_VECTOR_FLAGS = ((), ("-march=native",), ("-mavx2",), ("-march=native", "-mprefer-vector-width=512"),
+                 ("-mavx2", "-mprefer-vector-width=512"))
+_ISAS = ("avx512", "avx2", "sse2", "portable")
+_FAMILIES = ("gcc", "clang", "other")
+
+
 def _probe(compiler: str) -> Toolchain:
     version = cc.run([*cc.argv(compiler), "--version"], "probing the compiler")
     if version.returncode != 0:
@@ -151,16 +158,38 @@ def _probe(compiler: str) -> Toolchain:
     return Toolchain(compiler, identity, (), _isa_of(macros or ""), _family(macros))
 
 
+def _remembered(data: bytes | None, compiler: str) -> Toolchain | None:
+    """The toolchain of a signed probe record, or None unless it is one :func:`_probe` could
+    have written for ``compiler`` (the right compiler, known vector flags, ISA and family)."""
+    try:
+        rec = json.loads(data) if data is not None else None
+    except (ValueError, UnicodeError):
+        return None
+    if not isinstance(rec, dict) or rec.get("compiler") != compiler or not isinstance(rec.get("identity"), str):
+        return None
+    flags = rec.get("vector_flags")
+    if not isinstance(flags, list) or tuple(flags) not in _VECTOR_FLAGS:
+        return None
+    if rec.get("isa") not in _ISAS or rec.get("family") not in _FAMILIES:
+        return None
+    return Toolchain(compiler, rec["identity"], tuple(flags), rec["isa"], rec["family"])
+
+
 @lru_cache(maxsize=8)
 def toolchain(compiler: str, cache: str) -> Toolchain:
     """The toolchain of ``compiler`` on this CPU, probed once and remembered in ``cache``.
+
+    The probe is stored as ``toolchain_<hash>.json``, signed like the libraries
+    (:func:`symadapt._compiled.cache.write_signed`); a record that is not signed for this
+    compiler and CPU, or holds anything the probe could not have chosen (other flags, a
+    value of the wrong type), is ignored and the compiler probed again.
 
     Parameters
     ----------
     compiler : str
         The compiler command (:func:`symadapt._compiled.cc.find`).
     cache : str
-        The cache directory (the probe is stored as ``toolchain_<hash>.json``).
+        The cache directory.
 
     Returns
     -------
@@ -180,16 +209,14 @@ def toolchain(compiler: str, cache: str) -> Toolchain:
     tag = hashlib.sha256("\0".join([compiler, str(st.st_mtime_ns), str(st.st_size), cpu_features(),
                                     hashlib.sha256(Path(__file__).read_bytes()).hexdigest()]).encode()).hexdigest()[:20]
     path = Path(cache) / f"toolchain_{tag}.json"
-    try:
-        data = json.loads(path.read_text())
-        return Toolchain(data["compiler"], data["identity"], tuple(data["vector_flags"]), data["isa"], data["family"])
-    except (OSError, ValueError, KeyError):
-        pass
+    tc = _remembered(_cache.read_signed(path, tag), compiler)
+    if tc is not None:
+        return tc
     tc = _probe(compiler)
     try:
-        _cache.atomic_write(path, json.dumps(dict(compiler=tc.compiler, identity=tc.identity,
-                                                 vector_flags=list(tc.vector_flags), isa=tc.isa,
-                                                 family=tc.family)).encode())
+        _cache.write_signed(path, json.dumps(dict(compiler=tc.compiler, identity=tc.identity,
+                                                  vector_flags=list(tc.vector_flags), isa=tc.isa,
+                                                  family=tc.family)).encode(), tag)
     except OSError:
         pass
     return tc
@@ -326,22 +353,19 @@ def generate_source(step: cs.Function, init: cs.Function, d: int, widths=WIDTHS)
 
 
 def _compile(tc: Toolchain, source: str, obj: Path, extra=(), key: str | None = None) -> None:
-    """Compile ``source`` to the object file ``obj`` (written atomically; signed for ``key`` if given)."""
-    fd, tmp_c = tempfile.mkstemp(suffix=".c", dir=obj.parent)
-    with os.fdopen(fd, "w") as fh:
-        fh.write(source)
-    tmp_o = tmp_c[:-2] + ".o.tmp"
-    try:
+    """Compile ``source`` to the object file ``obj`` (written atomically; signed for ``key`` if given).
+
+    The source and the object are written in a scratch directory beside ``obj``, removed
+    whatever happens (:func:`symadapt._compiled.cache.scratch_dir`)."""
+    with _cache.scratch_dir(obj.parent) as tmp:
+        unit, out = tmp / "unit.c", tmp / "unit.o"
+        unit.write_text(source)
         flags = [f for f in tc.flags if f != "-shared"]
-        cc.checked([*tc.argv, *flags, *extra, "-c", tmp_c, "-o", tmp_o], "compiling the closed-loop step", tmp_o)
+        cc.checked([*tc.argv, *flags, *extra, "-c", str(unit), "-o", str(out)], "compiling the closed-loop step", out)
         if key is None:
-            os.replace(tmp_o, obj)
+            os.replace(out, obj)
         else:
-            _cache.install(Path(tmp_o), obj, key)
-    finally:
-        for leftover in (tmp_c, tmp_o):
-            if os.path.exists(leftover):
-                os.unlink(leftover)
+            _cache.install(out, obj, key)
 
 
 def driver_object(tc: Toolchain, driver: str, directory: Path) -> Path:
@@ -398,7 +422,7 @@ def compile_library(sources: Sources, tc: Toolchain, target: Path, *, extra_flag
         The compiler or the linker fails, times out or writes nothing (the message ends
         with its error output).
     """
-    with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
+    with _cache.scratch_dir(target.parent) as tmp:
         drivers = []
         for w, text in sources.drivers.items():
             if extra_flags:
