@@ -68,6 +68,34 @@ def test_resume_runs_only_the_missing_tasks_and_is_identical(small, tmp_path, mo
     assert calls == []
 
 
+def test_resume_checks_each_task_files_identity(small, tmp_path, monkeypatch):
+    """A task file copied over another task's name (same campaign, valid file) is not taken for it."""
+    ref = C.run(small, checkpoint=tmp_path)
+    todo = runner.tasks(small)
+    files = sorted(tmp_path.glob("task_*.npz"))
+    same_cell = next(j for j in range(1, len(todo)) if todo[j].cell == todo[0].cell)
+    other_cell = next(j for j in range(len(todo)) if todo[j].cell != todo[0].cell)
+    files[0].write_bytes(files[same_cell].read_bytes())  # the same cell, other runs
+    files[same_cell].write_bytes(files[other_cell].read_bytes())  # another cell
+    calls = []
+    real = runner.run_task
+    monkeypatch.setattr(runner, "run_task", lambda task: calls.append(task) or real(task))
+    again = C.run(small, checkpoint=tmp_path, resume=True)
+    assert sorted(t.r0 + 1000 * t.cell for t in calls) == sorted(
+        todo[i].r0 + 1000 * todo[i].cell for i in (0, same_cell))  # exactly the two impostors ran again
+    _same(again, ref)
+
+
+def test_a_task_file_with_the_wrong_number_of_runs_is_run_again(small, tmp_path):
+    C.run(small, checkpoint=tmp_path)
+    store = Checkpoint(tmp_path, small, resume=True)
+    t = runner.tasks(small)[3]
+    saved = store.load(3, cell=t.cell, r0=t.r0, runs=t.r1 - t.r0)
+    assert saved is not None
+    store.save(3, {k: (v[:-1] if getattr(v, "ndim", 0) else v) for k, v in saved.items()})
+    assert store.load(3, cell=t.cell, r0=t.r0, runs=t.r1 - t.r0) is None
+
+
 def test_resume_ignores_another_campaigns_tasks(small, tmp_path, monkeypatch):
     C.run(small, checkpoint=tmp_path)
     other = C.with_settings(small, seed=4)

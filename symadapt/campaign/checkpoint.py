@@ -22,9 +22,12 @@ import numpy as np
 from .._compiled.cache import atomic_write
 from .._version import __version__
 from ..registry import Kind
+from .metrics import METRICS
 from .spec import CampaignConfig
 
-_HEADER = "campaign.json"
+#: the file of a checkpoint directory that holds the campaign's fingerprint (written first)
+HEADER = "campaign.json"
+_HEADER = HEADER
 
 
 def _canonical(obj):
@@ -93,13 +96,19 @@ class Checkpoint:
     def _path(self, index: int) -> Path:
         return self.directory / f"task_{index:07d}.npz"
 
-    def load(self, index: int) -> dict | None:
-        """The saved result of task ``index``, or None (missing or unreadable: it runs again).
+    def load(self, index: int, *, cell: int, r0: int, runs: int) -> dict | None:
+        """The saved result of task ``index``, or None (missing, unreadable or not this task's: it runs again).
+
+        A file is this task's when it has the campaign's fingerprint and holds the task's
+        own cell, first run and number of runs: a task file copied over another one's name
+        is not taken for it.
 
         Parameters
         ----------
         index : int
             The task's index in :func:`~symadapt.campaign.runner.tasks`.
+        cell, r0, runs : int
+            The task's cell, its first run and its number of runs.
 
         Returns
         -------
@@ -111,9 +120,13 @@ class Checkpoint:
                 if str(data["__fingerprint__"]) != self.key:
                     return None
                 out = {k: data[k] for k in data.files if k != "__fingerprint__"}
-        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile):
+            stored = (int(out["cell"]), int(out["r0"]))
+            lengths = {len(out[k]) for k in METRICS}
+        except (OSError, ValueError, KeyError, TypeError, EOFError, zipfile.BadZipFile):
             return None
-        out["cell"], out["r0"] = int(out["cell"]), int(out["r0"])
+        if stored != (cell, r0) or lengths != {runs}:
+            return None
+        out["cell"], out["r0"] = stored
         return out
 
     def save(self, index: int, result: dict) -> None:

@@ -428,7 +428,8 @@ def run(config: CampaignConfig, *, executor: Executor | None = None, progress: b
     if progress is None:
         progress = sys.stderr.isatty() and len(todo) > 20
     store = Checkpoint(checkpoint, config, resume=resume) if checkpoint is not None else None
-    results = [store.load(i) if store is not None and resume else None for i in range(len(todo))]
+    results = [store.load(i, cell=t.cell, r0=t.r0, runs=t.r1 - t.r0) if store is not None and resume else None
+               for i, t in enumerate(todo)]
     bar = Progress(len(todo), label="campaign", unit="tasks", enabled=progress)
     bar.add(sum(r is not None for r in results))
     t0 = time.perf_counter()
