@@ -10,6 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
+#: the figures :func:`write_plots` draws, by role
+PLOTS = {"errors_png": "error_distribution.png", "drift_png": "estimate_norm.png"}
+
 
 def _panels(res, ylabel: str):
     """A figure with one axes per (plant, scenario), and per axes (axes, title, the panel's
@@ -87,5 +90,5 @@ def write_plots(res, out: Path) -> dict:
         ``errors_png`` (error_distribution.png) and ``drift_png`` (estimate_norm.png).
     """
     out = Path(out)
-    return {"errors_png": _error_distribution(res, out / "error_distribution.png"),
-            "drift_png": _estimate_norm(res, out / "estimate_norm.png")}
+    return {"errors_png": _error_distribution(res, out / PLOTS["errors_png"]),
+            "drift_png": _estimate_norm(res, out / PLOTS["drift_png"])}

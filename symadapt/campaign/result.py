@@ -12,11 +12,13 @@ import numpy as np
 
 from ..errors import ValidationError
 from .metrics import METRICS, aggregate
-from .plots import write_plots
+from .plots import PLOTS, write_plots
 from .spec import CampaignConfig
 
 _STATS = ("mean", "ci_low", "ci_high", "median", "median_ci_low", "median_ci_high", "p95", "max")
 _MARKDOWN_METRICS = ("tail_max_e", "rms_e", "max_abs_u")
+#: the files :meth:`CampaignResult.write` writes, by role (and :data:`~symadapt.campaign.plots.PLOTS` with ``plots``)
+OUTPUTS = {"runs": "runs.csv", "cells": "cells.csv", "summary": "summary.json", "markdown": "tables.md"}
 
 
 @dataclass(frozen=True, eq=False)
@@ -161,9 +163,8 @@ class CampaignResult:
         """
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        files = {"runs": out / "runs.csv", "cells": out / "cells.csv", "summary": out / "summary.json",
-                 "markdown": out / "tables.md"}
-        for path in (*files.values(), out / "error_distribution.png", out / "estimate_norm.png"):
+        files = {role: out / name for role, name in OUTPUTS.items()}
+        for path in (*files.values(), *(out / name for name in PLOTS.values())):
             _inside(out, path)
         _write_runs_csv(self, files["runs"])
         _write_cells_csv(self, files["cells"])

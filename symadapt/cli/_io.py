@@ -11,6 +11,7 @@ import os
 import re
 from pathlib import Path
 
+from .._outputs import Outputs
 from ..errors import ValidationError
 
 #: characters kept in a name used as a file or directory name (the rest become "_")
@@ -131,6 +132,56 @@ def output_file(path, option: str = "--json") -> Path:
     if not os.access(parent, os.W_OK | os.X_OK) or (out.exists() and not os.access(out, os.W_OK)):
         raise ValidationError(option, "a writable file", str(out))
     return out
+
+
+def force_arg(parser: argparse.ArgumentParser) -> None:
+    """Add ``--force`` (overwrite files in the output directory that symadapt did not write, or that were edited).
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        A subcommand's parser.
+    """
+    parser.add_argument("--force", action="store_true",
+                        help="overwrite existing files of the output names that symadapt did not write there, or "
+                        "that were changed since (default: refuse, before any work)")
+
+
+def plan_outputs(out, names, *, force: bool, json=None, option: str = "--out") -> tuple[Outputs, Path]:
+    """The output directory and the files a subcommand writes there, checked before any work.
+
+    Parameters
+    ----------
+    out : str or os.PathLike
+        The output directory (created if missing).
+    names : iterable of str
+        The file names written there.
+    force : bool
+        ``--force``: overwrite files of other origin.
+    json : str or os.PathLike, optional
+        ``--json PATH``: a file the user named (overwritten; a link there is replaced).
+    option : str
+        The option of the directory, named in an error.
+
+    Returns
+    -------
+    (Outputs, pathlib.Path)
+        The plan (:class:`symadapt._outputs.Outputs`) and the directory.
+
+    Raises
+    ------
+    ValidationError
+        The directory cannot be used, or a planned file exists that symadapt did not write
+        there or that was changed since (all of them named), without ``force``.
+    """
+    plan = Outputs(force=force)
+    directory = plan.directory(out, option)
+    for name in names:
+        plan.file(directory / name, option)
+    if json is not None:
+        plan.file(json, "--json", named=True)
+    plan.check()
+    return plan, directory
 
 
 def safe_name(name: str, default: str = "campaign") -> str:

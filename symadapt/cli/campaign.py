@@ -5,8 +5,11 @@ from __future__ import annotations
 import argparse
 import sys
 
+from .. import _outputs
 from ..campaign import CampaignConfig, ExecutorKind, compare_config, load_config, make_executor, run
-from ._io import output_dir, output_file, positive_int, safe_name
+from ..campaign.checkpoint import HEADER as CHECKPOINT_HEADER
+from ..campaign.result import OUTPUTS, PLOTS
+from ._io import force_arg, plan_outputs, positive_int, safe_name
 
 #: the folder of --out where each finished task's result is written (``--resume`` reads it)
 TASKS_DIR = "tasks"
@@ -32,6 +35,7 @@ def _executor_args(parser):
                         help="write the per-cell summary as JSON (default: none)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots (default: written)")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar (default: shown on a terminal)")
+    force_arg(parser)
 
 
 def configure_campaign(parser: argparse.ArgumentParser):
@@ -66,10 +70,9 @@ def configure_compare(parser: argparse.ArgumentParser):
 
 
 def _check_outputs(args, default_out: str):
-    out = output_dir(args.out or default_out)
-    if args.json:
-        output_file(args.json)
-    return out
+    """The plan of the files written into --out (and --json), checked before anything runs."""
+    names = [*OUTPUTS.values(), *([] if args.no_plots else PLOTS.values())]
+    return plan_outputs(args.out or default_out, names, force=args.force, json=args.json)
 
 
 def _run_cli(config: CampaignConfig, args, default_out: str) -> int:
@@ -84,8 +87,8 @@ def _run_cli(config: CampaignConfig, args, default_out: str) -> int:
     if args.workers is not None and args.workers < 1:
         print(f"symadapt: --workers: expected an integer >= 1, received {args.workers}", file=sys.stderr)
         return 2
-    out = _check_outputs(args, default_out)  # before anything runs
-    checkpoint = out / TASKS_DIR
+    plan, out = _check_outputs(args, default_out)  # before anything runs
+    checkpoint = plan.subdirectory(out, TASKS_DIR, marker=CHECKPOINT_HEADER)  # not a link, not a user's folder
     try:
         with make_executor(kind, workers=args.workers, scheduler=args.scheduler) as ex:
             res = run(config, executor=ex, progress=not args.no_progress and None, checkpoint=checkpoint,
@@ -100,10 +103,13 @@ def _run_cli(config: CampaignConfig, args, default_out: str) -> int:
     print(
         f"({len(res.runs['run'])} runs x {config.settings.steps} steps in {res.elapsed:.1f} s, {kind.value})"
     )
-    files = res.write(out, plots=not args.no_plots)
+    with plan.staged(out) as stage:  # written there, then moved into place: a link at a name is replaced
+        files = {role: plan.install(f, out / f.name) for role, f in res.write(stage, plots=not args.no_plots).items()}
+    plan.done(*files.values())
     print("wrote " + ", ".join(str(f) for f in files.values()))
     if args.json:
-        res.to_json(args.json)
+        with plan.staged(out) as stage:
+            _outputs.write_bytes(args.json, res.to_json(stage / "summary.json").read_bytes())
     return 0
 
 

@@ -6,8 +6,8 @@ import argparse
 import json
 import sys
 import warnings
-from pathlib import Path
 
+from .. import _outputs
 from ..codegen import Precision, What, generate
 from ..errors import ShapeError, SymadaptError, SymadaptWarning, ValidationError
 from ..growth import Condition, GrowthWarning, growth
@@ -44,8 +44,9 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--variant", choices=[m.value for m in Variant], default=Variant.CORRECTED.value,
                         help="law variant of (15) and (22)-(24) (default corrected)")
     parser.add_argument("--force", action="store_true",
-                        help="overwrite existing files of the same names that were not generated there "
-                        "(default: refuse; files listed in symadapt-manifest.json are always overwritten)")
+                        help="overwrite existing files of the same names that were not generated there, and "
+                        "generated files edited since (default: refuse the former, keep the latter; unchanged "
+                        "files recorded in symadapt-manifest.json are overwritten)")
     parser.add_argument("--json", default=None, metavar="PATH",
                         help="also write a JSON summary (files, prefix, precision, d, law) here (default: none)")
 
@@ -92,10 +93,14 @@ def run(args: argparse.Namespace) -> int:
             print(f"symadapt codegen: warning: basis {code.basis.name!r} is not (C1): {g.detail}; the paper's "
                   "stability result needs the sector bound (5) (the example says so)", file=sys.stderr)
     for path in code.files:
-        print(path)
+        if path not in code.kept:
+            print(path)
+    for path in code.kept:
+        print(f"symadapt codegen: kept {path}: edited since it was generated (--force overwrites it)",
+              file=sys.stderr)
     if args.json:
         summary = {"out_dir": str(code.out_dir), "files": [str(p) for p in code.files], "prefix": code.prefix,
                    "precision": code.precision.value, "what": code.what.value, "d": code.d, "N": code.N,
                    "law": repr(code.law), "step_function": f"{code.prefix}_step"}
-        Path(args.json).write_text(json.dumps(summary, indent=2))
+        _outputs.write_text(args.json, json.dumps(summary, indent=2))  # a link there is replaced, not followed
     return 0

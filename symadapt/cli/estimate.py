@@ -17,10 +17,14 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import _outputs
 from ..errors import SymadaptError, ValidationError
 from ..offline import estimate_offline
 from ..registry import BASES, LAWS, LawContext
-from ._io import output_dir, output_file
+from ._io import force_arg, plan_outputs
+
+#: the figures written into --out (unless --no-plots)
+FIGURES = ("data.png", "parameters.png", "bounds.png")
 
 
 def _estimators() -> list[str]:
@@ -61,6 +65,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--name", default=None, help="title of the figures (default: the data file's name)")
     parser.add_argument("--json", default=None, metavar="PATH", help="also write summary.json here (default: none)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG figures (default: write them)")
+    force_arg(parser)
 
 
 def _numbers(text: str | None, name: str) -> list[float] | None:
@@ -184,9 +189,9 @@ def run(args: argparse.Namespace) -> int:
         The exit code: 0 on success, 2 for a bad argument or input (one line on stderr).
     """
     try:
-        out = output_dir(args.out)  # checked before the computation
-        if args.json:
-            output_file(args.json)
+        names = ["estimates.csv", "summary.json"] + ([] if args.no_plots else list(FIGURES))
+        plan, out = plan_outputs(args.out, names, force=getattr(args, "force", False),
+                                 json=args.json)  # checked before the computation
         basis = BASES.parse(args.basis)
         data = read_columns(args.data, {"y": args.y, "u": args.u, "g": args.g})
         initial = _numbers(args.initial, "--initial")
@@ -201,21 +206,22 @@ def run(args: argparse.Namespace) -> int:
     except SymadaptError as exc:
         print(f"symadapt estimate: {exc}", file=sys.stderr)
         return 2
-    files = [result.to_csv(out / "estimates.csv")]
-    if not args.no_plots:
-        from ..plotting import bound_figure, output_figure, parameter_figure, save
+    with plan.staged(out) as stage:  # written there, then moved into place: a link at a name is replaced
+        files = [plan.install(result.to_csv(stage / "estimates.csv"), out / "estimates.csv")]
+        if not args.no_plots:
+            from ..plotting import bound_figure, output_figure, parameter_figure, save
 
-        files += [save(output_figure(result), out / "data.png"), save(parameter_figure(result), out / "parameters.png"),
-                  save(bound_figure(result), out / "bounds.png")]
+            for name, figure in zip(FIGURES, (output_figure, parameter_figure, bound_figure)):
+                files.append(plan.install(save(figure(result), stage / name), out / name))
     summary = {"data": str(args.data), "basis": args.basis, "law": law.describe(), "status": result.status,
                "steps": result.T, "diverged_at": result.diverged_at,
                "final_estimate": {"theta": result.theta[-1].tolist(), "b": float(result.b[-1]),
                                   "D": float(result.D[-1]), "eps": float(result.eps[-1])},
                "updates": int(result.active.sum()), "files": [str(f) for f in files]}
     text = json.dumps(summary, indent=2)
-    (out / "summary.json").write_text(text)
+    plan.done(*files, _outputs.write_text(out / "summary.json", text))
     if args.json:
-        Path(args.json).write_text(text)
+        _outputs.write_text(args.json, text)
     fe = summary["final_estimate"]
     print(f"{name}: {result.status} with {law.describe()} on basis {basis.name!r}")
     print(f"  theta = {', '.join(f'{v:.4g}' for v in fe['theta'])}, b = {fe['b']:.4g}, D = {fe['D']:.4g}, "

@@ -9,17 +9,20 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import _outputs
 from ..law import Variant
 from ..paper import paper_example
 from ..plotting import paper_figures
 from ..results import SimulationResult
 from ..simulation import simulate
-from ._io import non_negative_int, output_dir, output_file, positive_int
+from ._io import force_arg, non_negative_int, plan_outputs, positive_int
 
 # Tail length over which the ultimate bound (31) is compared, as in the summary.
 TAIL = 20
 # A V_t increase smaller than this (relative to V_0) is rounding, not an increase.
 V_TOL = 1e-12
+#: the files written into --out
+OUTPUTS = ("fig1.png", "fig2.png", "fig3.png", "trajectory.csv", "summary.json")
 
 
 def configure(p: argparse.ArgumentParser) -> None:
@@ -39,6 +42,7 @@ def configure(p: argparse.ArgumentParser) -> None:
                    help="law variant (default: corrected)")
     p.add_argument("--json", type=Path, default=None,
                    help="also write the summary JSON here (default: only DIR/summary.json)")
+    force_arg(p)
 
 
 def summarize(result: SimulationResult) -> dict:
@@ -94,19 +98,20 @@ def run(args) -> int:
     """
     variant = Variant(args.variant)
     t0 = time.perf_counter()
-    out = output_dir(args.out)  # checked before the computation
-    if args.json is not None:
-        output_file(args.json)
+    plan, out = plan_outputs(args.out, OUTPUTS, force=getattr(args, "force", False),
+                             json=args.json)  # checked before the computation
     ex = paper_example(seed=args.seed, steps=args.steps, variant=variant)
     result = simulate(ex.plant, ex.law, ex.scenario, ex.initial)
-    figs = paper_figures(result, out)
-    result.to_csv(out / "trajectory.csv")
+    with plan.staged(out) as stage:  # drawn there, then moved into place: a link at a name is replaced
+        figs = [plan.install(f, out / f.name) for f in paper_figures(result, stage)]
+        trajectory = plan.install(result.to_csv(stage / "trajectory.csv"), out / "trajectory.csv")
     summary = dict(summarize(result), variant=variant.value, seed=args.seed,
-                   figures=[str(f) for f in figs], trajectory=str(out / "trajectory.csv"))
+                   figures=[str(f) for f in figs], trajectory=str(trajectory))
     text = json.dumps(summary, indent=2)
-    (out / "summary.json").write_text(text)
+    written = [*figs, trajectory, _outputs.write_text(out / "summary.json", text)]
     if args.json is not None:
-        Path(args.json).write_text(text)
+        _outputs.write_text(args.json, text)
+    plan.done(*written)
     _print(summary, time.perf_counter() - t0)
     return 0
 

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import casadi as cs
 
+from .. import _outputs
 from .._validate import enum_member, positive_int
 from ..basis import Basis
 from ..controller import Controller
@@ -81,6 +82,9 @@ class GeneratedCode:
         The Functions whose kernels the source holds.
     templates : tuple of str
         The files of ``symadapt/codegen/templates`` rendered for this build, in order.
+    kept : tuple of pathlib.Path
+        Files generated there before and edited since, kept as they are (not written this
+        time; ``force=True`` overwrites them), :mod:`symadapt.codegen.manifest`.
     """
 
     out_dir: Path
@@ -93,6 +97,7 @@ class GeneratedCode:
     basis: Basis | None
     functions: tuple
     templates: tuple[str, ...] = ()
+    kept: tuple = ()
 
     source = _file("{prefix}.c", "``NAME.c``: the kernels and the wrapper.")
     header = _file("{prefix}.h", "``NAME.h``: types, sizes, status bits, prototypes.")
@@ -105,7 +110,8 @@ class GeneratedCode:
 
     @property
     def files(self) -> tuple[Path, ...]:
-        """Every file written: source, header, example, Makefile, CMake, README, harness, analysis script."""
+        """Every file of the build: source, header, example, Makefile, CMake, README, harness, analysis
+        script (each written, except those in :attr:`kept`)."""
         return (self.source, self.header, self.example, self.makefile, self.cmake, self.readme, self.harness,
                 self.analyze_script)
 
@@ -177,9 +183,10 @@ def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precis
     Parameters
     ----------
     out_dir : str or pathlib.Path
-        Directory to write (created if needed). Files generated there before (listed in
-        its ``symadapt-manifest.json``, :mod:`symadapt.codegen.manifest`) are overwritten;
-        any other existing file of the same name is not, unless ``force``.
+        Directory to write (created if needed). Files generated there before (recorded with
+        their SHA-256 in its ``symadapt-manifest.json``, :mod:`symadapt.codegen.manifest`)
+        are overwritten if unchanged and kept if edited since; any other existing file of
+        the same name is refused. ``force`` overwrites both.
     prefix : str
         NAME, the prefix of every exported C symbol (validated by :func:`validate_prefix`).
     precision : Precision
@@ -200,7 +207,8 @@ def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precis
         gets ``NAME_real extra[NAME_NEXTRA]`` after ``eps`` in the state struct. Default:
         ``AdaptiveLaw(d, variant=variant, gain=gain)``.
     force : bool
-        Overwrite existing files that were not generated into ``out_dir`` (default False).
+        Overwrite existing files that were not generated into ``out_dir``, or were edited
+        since (default False).
 
     Returns
     -------
@@ -253,12 +261,11 @@ def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precis
     texts, used = _render(code, kernel_c, kernels)
     if not isinstance(force, bool):
         raise ParameterTypeError("force", "a bool", force)
-    manifest.check(out, texts, force)
     try:
         out.mkdir(parents=True, exist_ok=True)
-        for path, text in texts.items():
-            path.write_text(text)
-        manifest.write(out, texts)
+        plan = manifest.plan(out, texts, force)  # edited files kept, foreign ones refused: before writing any
+        written = [_outputs.write_text(path, text) for path, text in texts.items() if plan.writes(path)]
+        plan.done(*written)
     except OSError as exc:
         raise ValidationError("out_dir", "a writable directory", f"{out} ({exc.strerror or exc})") from None
-    return replace(code, templates=used)
+    return replace(code, templates=used, kept=tuple(plan.kept))

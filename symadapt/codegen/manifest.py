@@ -1,22 +1,23 @@
-"""The manifest of a generated directory: which files :func:`~symadapt.codegen.generate` wrote there.
+"""What a run of :func:`~symadapt.codegen.generate` may overwrite in its directory.
 
-``symadapt-manifest.json`` lists the names of the files generated into the directory (over
-every call). A later call overwrites those files, and refuses to overwrite any other
-existing file (a Makefile or README.md of your own, a ``main.c``) unless ``force=True``
-(``symadapt codegen --force``).
+``symadapt-manifest.json`` records each file generated into the directory with the SHA-256
+of what was written (:mod:`symadapt._outputs`). A later run
+
+- overwrites the files it generated there that are unchanged since;
+- keeps a generated file you have edited since (it is not written; the run says so and
+  ``kept`` of :class:`~symadapt.codegen.GeneratedCode` lists it), so your own ``main.c`` or
+  ``Makefile`` survives a new law; ``force=True`` (``symadapt codegen --force``) overwrites it;
+- refuses to overwrite any other existing file of the same name (a Makefile or README.md
+  of your own, a symbolic link), unless ``force``.
 """
 
 from __future__ import annotations
 
-import json
-import os
-import tempfile
 from pathlib import Path
 
-from ..errors import ValidationError
+from .._outputs import MANIFEST, Outputs, read_manifest
 
-#: the manifest's file name in the output directory
-MANIFEST = "symadapt-manifest.json"
+__all__ = ["MANIFEST", "listed", "plan"]
 
 
 def listed(out: Path) -> set[str]:
@@ -32,59 +33,35 @@ def listed(out: Path) -> set[str]:
     set of str
         File names relative to ``out``.
     """
-    try:
-        data = json.loads((out / MANIFEST).read_text())
-        files = data.get("files", []) if isinstance(data, dict) else []
-        return {f for f in files if isinstance(f, str)}
-    except (OSError, ValueError, UnicodeError):
-        return set()
+    found = read_manifest(out)
+    return set(found[0]) if found else set()
 
 
-def check(out: Path, paths, force: bool) -> None:
-    """Refuse to overwrite an existing file of ``paths`` the manifest does not list (unless ``force``).
+def plan(out: Path, paths, force: bool) -> Outputs:
+    """The files about to be generated into ``out``, checked: edited ones kept, foreign ones refused.
 
     Parameters
     ----------
     out : pathlib.Path
-        The output directory.
+        The output directory (it exists).
     paths : iterable of pathlib.Path
         The files about to be written (in ``out``).
     force : bool
-        Overwrite anyway.
+        Overwrite edited and foreign files.
+
+    Returns
+    -------
+    symadapt._outputs.Outputs
+        The plan: :attr:`~symadapt._outputs.Outputs.kept` lists the edited files kept,
+        :meth:`~symadapt._outputs.Outputs.done` records what was written.
 
     Raises
     ------
     ValidationError
         ``out_dir``: a file to write exists and was not generated there (named).
     """
-    if force:
-        return
-    ours = listed(out)
-    foreign = sorted(p.name for p in paths if p.name not in ours and (p.exists() or p.is_symlink()))
-    if foreign:
-        raise ValidationError("out_dir", f"a directory without files of other origin (not in {MANIFEST}; pass "
-                              "force=True, or --force, to overwrite them)", ", ".join(foreign))
-
-
-def write(out: Path, paths) -> Path:
-    """Add ``paths`` to the manifest of ``out`` (written atomically).
-
-    Parameters
-    ----------
-    out : pathlib.Path
-        The output directory.
-    paths : iterable of pathlib.Path
-        The files just written.
-
-    Returns
-    -------
-    pathlib.Path
-        The manifest.
-    """
-    names = sorted(listed(out) | {p.name for p in paths})
-    target = out / MANIFEST
-    fd, tmp = tempfile.mkstemp(prefix=".manifest.", dir=out)
-    with os.fdopen(fd, "w") as fh:
-        json.dump({"generator": "symadapt.codegen", "files": names}, fh, indent=1)
-    os.replace(tmp, target)
-    return target
+    outputs = Outputs(force=force, keep_edited=True)
+    for p in paths:
+        outputs.file(p, "out_dir")
+    outputs.check()
+    return outputs
