@@ -18,12 +18,22 @@ import casadi as cs
 import numpy as np
 
 from . import _validate as v
-from .errors import NonFiniteError, ParameterTypeError, ShapeError
+from .errors import NonFiniteError, ParameterTypeError, ShapeError, ValidationError
 
 # Points at which a user basis is evaluated once at construction, to reject a callable
 # that is singular or non-finite at ordinary states (the sector bound (5) needs phi
 # finite everywhere). Scaled per component by these factors.
 _PROBE_SCALES = (0.0, 1.0, -1.0, 0.5, -3.0, 10.0, -100.0)
+#: the most past outputs N and basis functions d a basis may have (a larger one is refused before it is
+#: built: at 10**8 the symbols alone take gigabytes)
+MAX_SIZE = 1_000
+
+
+def _bounded(name: str, value: int, what: str) -> int:
+    """``value`` if it is at most ``symadapt.basis.MAX_SIZE`` (1000), else a ValidationError naming ``name``."""
+    if value > MAX_SIZE:
+        raise ValidationError(name, f"at most {MAX_SIZE} {what}", value)
+    return value
 
 
 @dataclass(frozen=True, eq=False)
@@ -165,7 +175,7 @@ class Basis:
         ParameterTypeError
             ``N`` is not an integer.
         ValidationError
-            ``N < 1``.
+            ``N < 1`` or ``N >`` ``symadapt.basis.MAX_SIZE`` (1000).
 
         Examples
         --------
@@ -203,7 +213,8 @@ class Basis:
         ParameterTypeError
             ``degree`` or ``N`` is not an integer.
         ValidationError
-            ``degree < 1`` or ``N < 1``.
+            ``degree < 1`` or ``N < 1``; more than ``symadapt.basis.MAX_SIZE`` (1000) past outputs or basis
+            functions (checked before the basis is built).
 
         Examples
         --------
@@ -213,7 +224,8 @@ class Basis:
         (5, array([1., 1., 1., 2., 4.]))
         """
         degree = v.positive_int("degree", degree)
-        N = v.positive_int("N", N)
+        N = _bounded("N", v.positive_int("N", N), "past outputs")
+        _bounded("degree", N * degree + bool(constant), f"basis functions (N x degree{' + 1' if constant else ''})")
 
         def phi(x):
             terms = [x[i] ** k for i in range(N) for k in range(1, degree + 1)]
@@ -261,7 +273,7 @@ class Basis:
             counterparts), raises on CasADi symbols, or returns something that is not an SX
             expression.
         ValidationError
-            ``N < 1`` or ``d < 1``.
+            ``N < 1`` or ``d < 1``; more than ``symadapt.basis.MAX_SIZE`` (1000) past outputs or basis functions.
         ShapeError
             The result is not a column of at least one value, or has not ``d`` entries.
         NonFiniteError
@@ -275,9 +287,9 @@ class Basis:
         >>> phi.d, phi([0.0])
         (2, array([0., 0.]))
         """
-        N = v.positive_int("N", N)
+        N = _bounded("N", v.positive_int("N", N), "past outputs")
         if d is not None:
-            d = v.positive_int("d", d)
+            d = _bounded("d", v.positive_int("d", d), "basis functions")
         if not callable(fn):
             raise ParameterTypeError("fn", "a callable taking a CasADi SX vector", fn)
         foreign = foreign_functions(fn)
@@ -307,6 +319,7 @@ class Basis:
             out = out.T
         if out.shape[1] != 1 or out.shape[0] < 1:
             raise ShapeError("fn", "a column of basis values (d x 1)", f"an expression of shape {out.shape}")
+        _bounded("fn", out.shape[0], "basis functions")
         if d is not None and out.shape[0] != d:
             raise ShapeError("fn", f"{d} basis values (d = {d})", f"{out.shape[0]} values")
         out = cs.densify(out)
@@ -341,7 +354,8 @@ def _list_items(out) -> list:
 
 def _only_x(x: cs.SX, out: cs.SX) -> None:
     """Refuse an expression holding CasADi symbols other than the state x."""
-    free = [str(s) for s in cs.symvar(out) if not any(cs.is_equal(s, x[i]) for i in range(x.numel()))]
+    own = {x[i].element_hash() for i in range(x.numel())}  # the nodes of x (a set: linear in N, not N x d)
+    free = [str(s) for s in cs.symvar(out) if s.element_hash() not in own]
     if free:
         raise ParameterTypeError("fn", "an expression of the state x only (no other CasADi symbols)",
                                  "free symbols " + ", ".join(free[:5]))

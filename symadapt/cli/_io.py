@@ -49,6 +49,30 @@ def positive_int(text: str) -> int:
     return _integer(text, 1, "an integer >= 1")
 
 
+def bounded_int(maximum: int):
+    """An argparse type: an integer from 1 to ``maximum``.
+
+    Parameters
+    ----------
+    maximum : int
+        The largest value accepted.
+
+    Returns
+    -------
+    callable
+        ``str -> int``, raising ``argparse.ArgumentTypeError`` for anything else (a 20-digit
+        number included: one line, no traceback).
+    """
+    def parse(text: str) -> int:
+        value = _integer(text, 1, f"an integer from 1 to {maximum}")
+        if value > maximum:
+            raise argparse.ArgumentTypeError(f"expected an integer from 1 to {maximum}, received {value}")
+        return value
+
+    parse.__name__ = "integer"  # argparse names the type in its error
+    return parse
+
+
 def non_negative_int(text: str) -> int:
     """An argparse type: an integer >= 0.
 

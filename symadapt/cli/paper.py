@@ -15,12 +15,15 @@ from ..paper import paper_example
 from ..plotting import paper_figures
 from ..results import SimulationResult
 from ..simulation import simulate
-from ._io import force_arg, non_negative_int, plan_outputs, positive_int
+from ._io import bounded_int, force_arg, non_negative_int, plan_outputs
 
 # Tail length over which the ultimate bound (31) is compared, as in the summary.
 TAIL = 20
 # A V_t increase smaller than this (relative to V_0) is rounding, not an increase.
 V_TOL = 1e-12
+#: the largest --steps: the run, its CSV and its figures are held in memory (about 0.6 GB and two
+#: minutes at 10**6 steps; 10**8 took 10 GB)
+MAX_STEPS = 1_000_000
 #: the files written into --out
 OUTPUTS = ("fig1.png", "fig2.png", "fig3.png", "trajectory.csv", "summary.json")
 
@@ -37,7 +40,8 @@ def configure(p: argparse.ArgumentParser) -> None:
                    help="directory for fig1-3.png, trajectory.csv, summary.json (required)")
     p.add_argument("--seed", type=non_negative_int, default=0,
                    help="seed of the PRBS start state and delta_t (default 0)")
-    p.add_argument("--steps", type=positive_int, default=100, help="horizon T (default 100, as in the paper)")
+    p.add_argument("--steps", type=bounded_int(MAX_STEPS), default=100,
+                   help=f"horizon T, at most {MAX_STEPS} (default 100, as in the paper)")
     p.add_argument("--variant", choices=[v.value for v in Variant], default=Variant.CORRECTED.value,
                    help="law variant (default: corrected)")
     p.add_argument("--json", type=Path, default=None,

@@ -9,7 +9,7 @@ import casadi as cs
 
 from .. import _outputs
 from .._validate import enum_member, positive_int
-from ..basis import Basis
+from ..basis import MAX_SIZE, Basis
 from ..controller import Controller
 from ..errors import ParameterTypeError, ShapeError, ValidationError
 from ..gain import GainPolicy
@@ -123,6 +123,8 @@ def _resolve(d, basis, what):
         raise ParameterTypeError("basis", "a symadapt.Basis or None", basis)
     if d is not None:
         d = positive_int("d", d)
+        if d > MAX_SIZE:  # refused before anything is built (10**8 took gigabytes)
+            raise ValidationError("d", f"at most {MAX_SIZE} basis functions", d)
     if basis is not None:
         if d is not None and d != basis.d:
             raise ShapeError("d", f"d equal to the basis' d = {basis.d}", d)
@@ -194,7 +196,8 @@ def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precis
     what : What
         What.UPDATE (the law (15)-(24)) or What.CONTROLLER (law + control (11)).
     d : int, optional
-        Number of basis functions (default: the law's, else the basis', else 1).
+        Number of basis functions, at most ``symadapt.basis.MAX_SIZE`` (1000) (default: the law's,
+        else the basis', else 1).
     basis : Basis, optional
         The basis phi (2); needed by What.CONTROLLER (default ``Basis.paper()`` when d = 1).
     gain : GainPolicy, optional
