@@ -120,6 +120,75 @@ def test_bad_invocations_exit_2_with_one_line(tmp_path, capsys):
     assert not (tmp_path / "o" / "fig1.png").exists()  # nothing computed for a bad output path
 
 
+@pytest.fixture
+def _peer():
+    """A TCP server on loopback answering each connection with ``answer`` (None: never answering)."""
+    import socket
+    import threading
+
+    servers = []
+
+    def start(answer: bytes | None) -> str:
+        srv = socket.socket()
+        srv.bind(("127.0.0.1", 0))
+        srv.listen()
+        stop = threading.Event()
+
+        def serve():
+            while not stop.is_set():
+                try:
+                    conn, _ = srv.accept()
+                except OSError:
+                    return
+                if answer is not None:
+                    conn.sendall(answer)
+                stop.wait(30)
+                conn.close()
+
+        threading.Thread(target=serve, daemon=True).start()
+        servers.append((srv, stop))
+        return f"tcp://127.0.0.1:{srv.getsockname()[1]}"
+
+    yield start
+    for srv, stop in servers:
+        stop.set()
+        srv.close()
+
+
+@pytest.mark.parametrize("answer,why", [
+    (None, "no Dask handshake within 1 s"),  # a peer that accepts and says nothing (an HTTP server waiting)
+    (b"HTTP/1.0 400 Bad request\r\n\r\n", "an answer too long for a Dask handshake"),  # "HTTP/1.0" read as a length
+    (b"\xff" * 64, "an answer too long for a Dask handshake"),
+    (b"\x05\x00\x00\x00\x00\x00\x00\x00garbage", "an answer that is not a Dask handshake"),
+])
+def test_a_peer_that_is_not_a_dask_scheduler_is_refused_in_one_line(answer, why, _peer, tmp_path, capsys,
+                                                                     monkeypatch):
+    pytest.importorskip("distributed")
+    from symadapt.campaign import runner
+
+    monkeypatch.setattr(runner, "SCHEDULER_TIMEOUT", 1.0)
+    address = _peer(answer)
+    (tmp_path / "c.toml").write_text(BASE)
+    code = main(["campaign", str(tmp_path / "c.toml"), "--scheduler", address, "--out", str(tmp_path / "o"),
+                 "--no-plots", "--no-progress"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "Traceback" not in err, err
+    assert f"--scheduler: expected the address of a Dask scheduler answering within 1 s, received {address} " \
+           f"({why}" in err, err
+    assert "out of memory" not in err
+
+
+def test_the_probe_accepts_a_real_scheduler():
+    distributed = pytest.importorskip("distributed")
+    from symadapt.campaign import _scheduler
+
+    with distributed.LocalCluster(n_workers=0, processes=False, protocol="tcp", host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        _scheduler.probe(cluster.scheduler_address, 5.0)
+        _scheduler.probe(cluster.scheduler_address.removeprefix("tcp://"), 5.0)  # HOST:PORT
+    _scheduler.probe("inproc://10.0.0.1/1/2", 0.1)  # other schemes: not probed
+
+
 def test_dask_scheduler_unreachable_times_out(tmp_path, capsys, monkeypatch):
     pytest.importorskip("distributed")
     from symadapt.campaign import runner

@@ -352,8 +352,18 @@ class _ExecutorContext:
             self._close.append(cluster.close)
             client = Client(cluster)
         else:  # an existing scheduler: connect, and only disconnect on exit
+            from ._scheduler import NotAScheduler, probe
+
+            expected = f"the address of a Dask scheduler answering within {SCHEDULER_TIMEOUT:g} s"
+            try:  # the handshake bounded in time and size first: Client bounds only the connect
+                probe(self.scheduler, SCHEDULER_TIMEOUT)
+            except (NotAScheduler, ValueError) as exc:  # ValueError: not an address
+                raise ConfigError("--scheduler", expected, f"{self.scheduler} ({exc})") from None
             try:
                 client = Client(self.scheduler, timeout=SCHEDULER_TIMEOUT)
+            except MemoryError:
+                raise ConfigError("--scheduler", expected, f"{self.scheduler} (an answer that is not a Dask "
+                                  "handshake)") from None
             except (OSError, TimeoutError, ValueError) as exc:
                 raise ConfigError("--scheduler", f"the address of a Dask scheduler answering within "
                                   f"{SCHEDULER_TIMEOUT:g} s", f"{self.scheduler} ({type(exc).__name__}: "
