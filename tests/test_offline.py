@@ -169,3 +169,63 @@ def test_recorded_example_data_is_reproducible_and_estimates(tmp_path):
     ref = np.genfromtxt(tmp_path / "o" / "estimates_paper.csv", delimiter=",", names=True)
     got = np.genfromtxt(tmp_path / "cli" / "estimates.csv", delimiter=",", names=True)
     np.testing.assert_array_equal(got["b"], ref["b"])
+
+
+DATA = "t,y,u,g\n0,0.0,0.5,0.1\n1,1.0,0.2,0.3\n2,0.5,0.1,0.2\n"
+
+
+def test_a_byte_order_mark_before_the_header_is_accepted(tmp_path):
+    from symadapt.cli.estimate import read_columns
+
+    plain, bom = tmp_path / "plain.csv", tmp_path / "bom.csv"
+    text = DATA.replace("t,y,u,g", "y,t,u,g")  # y first, where the mark sticks to its name
+    plain.write_text(text)
+    bom.write_bytes(b"\xef\xbb\xbf" + text.encode())  # as spreadsheet programs save "CSV UTF-8"
+    names = {"y": "y", "u": "u", "g": "0.5"}
+    got, ref = read_columns(bom, names), read_columns(plain, names)
+    assert all(np.array_equal(got[k], ref[k]) for k in ref) and list(got["g"]) == [0.5] * 3
+    assert main(["estimate", str(bom), "--out", str(tmp_path / "o"), "--no-plots"]) == 0
+
+
+@pytest.mark.parametrize("make,match", [
+    (lambda p: p.write_text("t,y,u,g\n0,0.0,0.5," + "1" * 200_000 + "\n"), r"fields of at most 65536 characters.* "
+     r"at line 2 \(field larger than field limit"),
+    (lambda p: p.write_text("t,y,u,g\n" + "0," * 600_000 + "\n"), r"lines of at most 1048576 characters, received "
+     r"a longer line 2 in"),
+])
+def test_a_damaged_csv_gives_one_line(make, match, tmp_path, capsys):
+    data = tmp_path / "d.csv"
+    make(data)
+    assert main(["estimate", str(data), "--out", str(tmp_path / "o"), "--no-plots"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err and err.startswith("symadapt estimate: DATA.csv: "), err
+    import re
+
+    assert re.search(match, err), err
+
+
+def test_a_huge_sparse_csv_is_refused_without_reading_it(tmp_path, capsys):
+    """A 2 GB file of NUL bytes (``truncate -s 2G``): refused at its first line, never read into memory."""
+    import resource
+
+    data = tmp_path / "sparse.csv"
+    with open(data, "wb") as fh:
+        fh.truncate(2 * 1024**3)
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    assert main(["estimate", str(data), "--out", str(tmp_path / "o"), "--no-plots"]) == 2
+    assert "lines of at most 1048576 characters, received a longer line 1 in sparse.csv" in capsys.readouterr().err
+    grown_kb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - before
+    assert grown_kb < 200 * 1024  # at most one bounded line was held (the old reader took 4.3 GB)
+
+
+def test_the_row_limit(tmp_path, monkeypatch):
+    from symadapt.cli import estimate
+
+    monkeypatch.setattr(estimate, "MAX_ROWS", 2)
+    data = tmp_path / "d.csv"
+    data.write_text(DATA)
+    with pytest.raises(sa.errors.ValidationError, match=r"DATA.csv: expected at most 2 data rows, received more in "
+                       r"d.csv$"):
+        estimate.read_columns(data, {"y": "y"})
+    monkeypatch.setattr(estimate, "MAX_ROWS", 3)
+    assert len(estimate.read_columns(data, {"y": "y"})["y"]) == 3

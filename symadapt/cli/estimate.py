@@ -80,6 +80,11 @@ def _numbers(text: str | None, name: str) -> list[float] | None:
 def read_columns(path, names: dict[str, str]) -> dict[str, np.ndarray]:
     """The named columns of a CSV file with a header row, as float arrays.
 
+    The file is read as UTF-8 (a byte order mark before the header is accepted), one line at
+    a time: at most :data:`MAX_LINE` characters a line, :data:`MAX_FIELD` a field and
+    :data:`MAX_ROWS` data rows, so that a damaged or huge file gives one line, not gigabytes
+    read into memory. Only the named columns are kept.
+
     Parameters
     ----------
     path : str or os.PathLike
@@ -96,33 +101,84 @@ def read_columns(path, names: dict[str, str]) -> dict[str, np.ndarray]:
     ------
     ValidationError
         The file is missing or has no header, a column is missing (the message lists the
-        columns it has), or a value is not a number (naming column and row).
+        columns it has), a value is not a number (naming column and row), or the file is
+        not CSV within the limits above (naming the line).
     """
     path = Path(path)
     if not path.is_file():
         raise ValidationError("DATA.csv", "an existing CSV file", str(path))
-    with path.open(newline="") as fh:
-        rows = list(csv.reader(fh))
-    if not rows:
-        raise ValidationError("DATA.csv", "a header row naming the columns", "an empty file")
-    header = [h.strip() for h in rows[0]]
-    out = {}
-    for key, col in names.items():
-        if re.fullmatch(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?", col):
-            out[key] = np.full(len(rows) - 1, float(col))
-            continue
-        if col not in header:
-            raise ValidationError(f"--{key}", f"a column of {path.name} ({', '.join(header)})", col)
-        j = header.index(col)
-        values = []
-        for i, row in enumerate(rows[1:], start=2):
+    constants = {k: float(c) for k, c in names.items() if re.fullmatch(_NUMBER, c)}
+    with path.open(newline="", encoding="utf-8-sig") as fh:
+        rows = _rows(fh, path)
+        header = next(rows, None)
+        if header is None:
+            raise ValidationError("DATA.csv", "a header row naming the columns", "an empty file")
+        header = [h.strip() for h in header]
+        wanted = {}
+        for key, col in names.items():
+            if key in constants:
+                continue
+            if col not in header:
+                raise ValidationError(f"--{key}", f"a column of {path.name} ({', '.join(header)})", col)
+            wanted[key] = (col, header.index(col))
+        values: dict[str, list[float]] = {key: [] for key in wanted}
+        count = 0
+        for i, row in enumerate(rows, start=2):
+            count += 1
+            for key, (col, j) in wanted.items():
+                try:
+                    values[key].append(float(row[j]))
+                except (ValueError, IndexError):
+                    raise ValidationError(f"--{key}", f"numbers in column {col!r}",
+                                          f"{row[j] if j < len(row) else 'nothing'!r} in line {i}") from None
+    out = {key: np.array(v) for key, v in values.items()}
+    out.update({key: np.full(count, value) for key, value in constants.items()})
+    return {key: out[key] for key in names}
+
+
+#: a number given in place of a column name (a constant column)
+_NUMBER = r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?"
+#: the longest line of a data file, in characters
+MAX_LINE = 1 << 20
+#: the longest field of a data file, in characters
+MAX_FIELD = 1 << 16
+#: the most data rows of a data file (10**7 steps: 80 MB a column)
+MAX_ROWS = 10_000_000
+
+
+def _rows(fh, path: Path):
+    """The rows of the CSV file ``fh``, read one bounded line at a time (ValidationError naming the line)."""
+    def lines():
+        number = 0
+        while True:
+            line = fh.readline(MAX_LINE + 1)
+            if not line:
+                return
+            number += 1
+            if len(line) > MAX_LINE:
+                raise ValidationError("DATA.csv", f"lines of at most {MAX_LINE} characters",
+                                      f"a longer line {number} in {path.name}")
+            if number > MAX_ROWS + 1:
+                raise ValidationError("DATA.csv", f"at most {MAX_ROWS} data rows", f"more in {path.name}")
+            yield line
+
+    source = lines()
+    reader = csv.reader(source)
+    old = csv.field_size_limit(MAX_FIELD)
+    try:
+        while True:
             try:
-                values.append(float(row[j]))
-            except (ValueError, IndexError):
-                raise ValidationError(f"--{key}", f"numbers in column {col!r}",
-                                      f"{row[j] if j < len(row) else 'nothing'!r} in line {i}") from None
-        out[key] = np.array(values)
-    return out
+                row = next(reader)
+            except StopIteration:
+                return
+            except csv.Error as exc:
+                raise ValidationError("DATA.csv", f"a CSV file (fields of at most {MAX_FIELD} characters)",
+                                      f"{path.name} at line {reader.line_num} ({exc})") from None
+            csv.field_size_limit(old)
+            yield row
+            csv.field_size_limit(MAX_FIELD)
+    finally:
+        csv.field_size_limit(old)
 
 
 def parse_law(text: str, context: LawContext):
