@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 from symadapt import Variant
+from symadapt.cli._io import output_dir, output_file
 
 from .registry import BY_ID
 
@@ -103,7 +105,8 @@ def run(args: argparse.Namespace) -> int:
     Returns
     -------
     int
-        The exit code: 0 when every result is as expected, else 1.
+        The exit code: 0 when every result is as expected, else 1 (2, from :func:`symadapt.cli.main`, for
+        a --json or --markdown path that cannot be written: checked before any check runs).
     """
     from . import run_all
     from .report import format_row, format_table
@@ -112,6 +115,10 @@ def run(args: argparse.Namespace) -> int:
         if not args.quiet:
             print(f"[{k:3d}/{n}] {format_row(r)}", file=sys.stderr, flush=True)
 
+    for option, path in (("--json", args.json), ("--markdown", args.markdown)):
+        if path:  # checked (its folder created) before any check runs
+            output_dir(Path(path).parent, option)
+            output_file(path, option)
     variants = tuple(args.variants) if args.variants else tuple(Variant)
     report = run_all(d=args.d, variants=variants, quick=args.quick, claims=args.claims, progress=progress,
                      jobs=args.jobs)

@@ -11,6 +11,7 @@ import argparse
 import sys
 
 from symadapt import Variant
+from symadapt.cli._io import output_file
 from symadapt.errors import SymadaptError
 
 from .falsifier import CAPS, CLAIMS, OBJECTIVES
@@ -75,6 +76,8 @@ def run(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return 2
     try:
+        if args.json:
+            output_file(args.json)  # before the search
         result = falsify(args.objective, variant=args.variant, gain=args.gain, b=args.b, b0=args.b0,
                          theta0=args.theta0, box=args.box, G=args.G, eps=args.eps, D=args.D, steps=args.steps,
                          seed=args.seed, samples=args.samples, starts=args.starts, caps=caps,

@@ -72,6 +72,8 @@ RATIO_RTOL = 1e-12
 ULT_TOL = 1e-9
 # NORM_RTOL: relative allowance of ||p_t|| <= ||p*|| + sqrt(V_0).
 NORM_RTOL = 1e-12
+#: the largest G, eps, D and box accepted (as a campaign's bounds): wider ones overflow in double precision
+MAX_MAGNITUDE = 1e100
 # the b_0 of the box stays on its side of zero, at least this fraction of |b_0| away from it
 BOX_B_FLOOR = 1e-3
 # default IPOPT iteration caps (each run warm-started from the previous one)
@@ -332,8 +334,8 @@ def _nonzero(name, value):
 
 def _nonnegative(name, value):
     x = val.real_scalar(name, value)
-    if x < 0:
-        raise sa.ValidationError(name, "a non-negative real number", value)
+    if not 0 <= x <= MAX_MAGNITUDE:  # 1e308 would overflow the box's width and the bounds' products
+        raise sa.ValidationError(name, f"a non-negative real number at most {MAX_MAGNITUDE:g}", value)
     return x
 
 
@@ -480,7 +482,8 @@ def falsify(objective: str = "v-increase", *, variant: Variant | str = Variant.C
     Raises
     ------
     symadapt.ValidationError
-        An unknown objective or gain spelling, b or b0 = 0, a negative G, eps, D or box,
+        An unknown objective or gain spelling, b or b0 = 0, a negative G, eps, D or box (or one above
+        ``MAX_MAGNITUDE`` = 1e100),
         steps < 2, samples or starts < 1, an empty or non-positive ``caps``, a negative seed.
     symadapt.ParameterTypeError
         A value of the wrong type (a variant that is not a Variant, a gain that is not a

@@ -302,3 +302,29 @@ def test_generate_api_refuses_foreign_main_c(tmp_path):
     assert (tmp_path / "main.c").read_text() == "int main(void) { return 0; }\n"
     cg.generate(tmp_path, prefix="ab", force=True)
     assert "ab_step" in (tmp_path / "main.c").read_text()
+
+
+@pytest.mark.parametrize("argv", [["check", "--json", "{afile}/x"], ["check", "--markdown", "{afile}/x.md"],
+                                  ["check", "--json", "{tmp}"], ["falsify", "--json", "{tmp}/no/x.json"]])
+def test_check_and_falsify_output_paths_are_checked_before_any_work(argv, tmp_path, capsys, monkeypatch):
+    import proofs_checks
+    from proofs_checks import falsifier
+
+    def no_work(*a, **k):
+        raise AssertionError("the work ran before the output path was checked")
+
+    monkeypatch.setattr(proofs_checks, "run_all", no_work)
+    monkeypatch.setattr(falsifier, "falsify", no_work)
+    afile = tmp_path / "a_file"
+    afile.write_text("x")
+    assert main([a.format(afile=afile, tmp=tmp_path) for a in argv]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err and argv[1] in err, err
+
+
+@pytest.mark.parametrize("option", ["--box", "--G", "--eps", "--D"])
+def test_falsify_bounds_above_1e100_give_one_line(option, capsys):
+    assert main(["falsify", option, "1e308", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err == (f"symadapt falsify: {option.lstrip('-')}: expected a non-negative real number at most 1e+100, "
+                   "received 1e+308\n"), err
