@@ -11,6 +11,15 @@ import numpy as np
 from .errors import NonFiniteError, ParameterTypeError, ShapeError, ValidationError
 
 
+def _value(value: Any) -> Any:
+    """A value of the wrong type as an error shows it: a string quoted (``'2'``, not ``2``).
+
+    :class:`~symadapt.errors.ParameterTypeError` shows a string as it is (a description);
+    a string the caller passed as the value is a value, so it is shown by its ``repr``.
+    """
+    return repr(value) if isinstance(value, str) else value
+
+
 def real_scalar(name: str, value: Any) -> float:
     """Return ``value`` as a finite Python float, or raise naming ``name``.
 
@@ -45,11 +54,16 @@ def real_scalar(name: str, value: Any) -> float:
     ...
     symadapt.errors.ParameterTypeError: b: expected a real number, received True
     """
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+    if (isinstance(value, (bool, np.bool_, np.timedelta64))  # a timedelta64 is a NumPy integer, not a number
+            or not isinstance(value, (int, float, np.integer, np.floating))):
         if isinstance(value, np.ndarray) and value.shape == ():
             return real_scalar(name, value.item())
-        raise ParameterTypeError(name, "a real number", value)
-    out = float(value)
+        raise ParameterTypeError(name, "a real number", _value(value))
+    try:
+        out = float(value)
+    except OverflowError:  # an int beyond the double range (10**400)
+        raise NonFiniteError(name, "a finite real number (within the double range, about 1.8e308)",
+                             f"an integer of {value.bit_length()} bits") from None
     if not math.isfinite(out):
         raise NonFiniteError(name, "a finite real number", value)
     return out
@@ -130,7 +144,7 @@ def positive_int(name: str, value: Any, *, minimum: int = 1) -> int:
     symadapt.errors.ValidationError: N: expected an integer >= 1, received 0
     """
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
-        raise ParameterTypeError(name, f"an integer >= {minimum}", value)
+        raise ParameterTypeError(name, f"an integer >= {minimum}", _value(value))
     if value < minimum:
         raise ValidationError(name, f"an integer >= {minimum}", value)
     return int(value)
@@ -168,15 +182,15 @@ def real_array(name: str, value: Any) -> np.ndarray:
     symadapt.errors.ParameterTypeError: theta: expected an array of real numbers, received [1, 'a']
     """
     if isinstance(value, (str, bytes)):
-        raise ParameterTypeError(name, "an array of real numbers", value)
+        raise ParameterTypeError(name, "an array of real numbers", _value(value))
     try:
         probe = np.asarray(value)
     except (TypeError, ValueError):  # ragged
-        raise ParameterTypeError(name, "an array of real numbers", value) from None
+        raise ParameterTypeError(name, "an array of real numbers", _value(value)) from None
     if probe.dtype.kind == "c":
         raise ParameterTypeError(name, "an array of real numbers (not complex)", value)
     if probe.dtype.kind not in "biuf":
-        raise ParameterTypeError(name, "an array of real numbers", value)
+        raise ParameterTypeError(name, "an array of real numbers", _value(value))
     return np.array(probe, dtype=np.float64)
 
 
@@ -265,7 +279,7 @@ def enum_member(name: str, value: Any, kind: type[enum.Enum]) -> enum.Enum:
     if isinstance(value, kind):
         return value
     names = ", ".join(f"{kind.__name__}.{m.name}" for m in kind)
-    raise ParameterTypeError(name, f"one of {names}", value)
+    raise ParameterTypeError(name, f"one of {names}", _value(value))
 
 
 def past_outputs(name: str, value: Any, N: int) -> np.ndarray:

@@ -34,7 +34,7 @@ def test_basis_from_callable_numbers_and_columns_still_work():
     ([1, "a"], r"theta: expected an array of real numbers, received \[1, 'a'\]"),
     ([1 + 2j, 0], r"theta: expected an array of real numbers \(not complex\)"),
     (np.array([1.0, 2.0]) + 0j, r"theta: expected an array of real numbers \(not complex\)"),
-    ("12", r"theta: expected an array of real numbers, received 12"),
+    ("12", r"theta: expected an array of real numbers, received '12'"),  # a string quoted: not the number 12
     ([[1.0], [2.0, 3.0]], r"theta: expected an array of real numbers"),
 ])
 def test_plant_theta_not_real(theta, match):
@@ -70,3 +70,29 @@ def test_gain_subclasses_checked(policy, error, match):
     (0, 2) is accepted on purpose: ``symadapt check`` refutes (25) for it, tests/test_proofs_checks.py.)"""
     with pytest.raises(error, match=match):
         sa.AdaptiveLaw(1, gain=policy()).step([0.0, 1.0, 0.0, 0.0], [0.0, 1.0], 0.0, 1.0)
+
+
+@pytest.mark.parametrize("y,error,match", [
+    (10**400, sa.NonFiniteError, r"^y: expected a finite real number \(within the double range, about 1.8e308\), "
+     r"received an integer of 1329 bits$"),
+    (-10**309, sa.NonFiniteError, r"^y: expected a finite real number .*received an integer of 1027 bits$"),
+    (np.timedelta64(1, "s"), sa.ParameterTypeError, r"^y: expected a real number, received "),
+    (np.array(np.timedelta64(3, "ms")), sa.ParameterTypeError, r"^y: expected a real number, received "),
+    ("2", sa.ParameterTypeError, r"^y: expected a real number, received '2'$"),
+])
+def test_controller_step_refuses_what_is_not_a_double_with_a_typed_error(y, error, match):
+    ex = sa.paper_example(seed=0, steps=5)
+    ctrl = sa.AdaptiveController(ex.plant.basis, ex.law, ex.initial)
+    with pytest.raises(error, match=match):
+        ctrl.step(y, 0.0, 0.1)
+    assert ctrl.step(0.5, 1.0, 0.1) == sa.AdaptiveController(ex.plant.basis, ex.law, ex.initial).step(0.5, 1.0, 0.1)
+
+
+@pytest.mark.parametrize("make,match", [
+    (lambda: sa.AdaptiveLaw("2"), r"^d: expected an integer >= 1, received '2'$"),
+    (lambda: sa.AdaptiveLaw(1, variant="nope"), r"^variant: expected one of .*, received 'nope'$"),
+    (lambda: sa.Plant(theta=[-0.5], b="4", basis=sa.Basis.paper()), r"^b: expected a real number, received '4'$"),
+])
+def test_a_string_given_as_a_value_is_shown_quoted(make, match):
+    with pytest.raises(sa.ParameterTypeError, match=match):
+        make()
