@@ -482,8 +482,7 @@ def falsify(objective: str = "v-increase", *, variant: Variant | str = Variant.C
     Raises
     ------
     symadapt.ValidationError
-        An unknown objective or gain spelling, b or b0 = 0, a negative G, eps, D or box (or one above
-        ``MAX_MAGNITUDE`` = 1e100),
+        An unknown objective or gain spelling, b or b0 = 0, G, eps, D or box negative or above 1e100,
         steps < 2, samples or starts < 1, an empty or non-positive ``caps``, a negative seed.
     symadapt.ParameterTypeError
         A value of the wrong type (a variant that is not a Variant, a gain that is not a
