@@ -125,10 +125,7 @@ def sector_constants(basis: sa.Basis, *, seed: int = 0, prove: bool = True) -> S
         raise sa.ParameterTypeError("basis", "a symadapt.Basis", basis)
     t0 = time.perf_counter()
     g, smp = _growth.measure_growth(basis, seed=seed)
-    pts, vals = smp.points, smp.values
-    with np.errstate(over="ignore", invalid="ignore"):
-        nphi = np.linalg.norm(vals, axis=1)
-    nx = np.linalg.norm(pts, axis=1)
+    nphi, nx = smp.norms, smp.x_norms
     beta, beta_sym = g.beta, g.beta_symbolic
     if not g.finite:
         ev = found(t0, Method.SAMPLING, Verdict.VIOLATED_NUMERICALLY, detail="phi not finite at some sample")
@@ -139,7 +136,7 @@ def sector_constants(basis: sa.Basis, *, seed: int = 0, prove: bool = True) -> S
             Method.SYMBOLIC if beta_sym is not None else Method.SAMPLING,
             Verdict.REFUTED if beta_sym is not None else Verdict.VIOLATED_NUMERICALLY,
             margin=-(beta - 1),
-            samples=int(pts.shape[0]),
+            samples=smp.size,
             detail=f"growth exponent {beta_sym if beta_sym is not None else beta:.3g} > 1: (C2), no finite k1",
         )
         return SectorConstants(None, None, beta, beta_sym, g.condition, ev)
@@ -149,7 +146,7 @@ def sector_constants(basis: sa.Basis, *, seed: int = 0, prove: bool = True) -> S
     # refine: a point found by the adversarial search that violates the bound raises k1
     # (if it lies on the outer decade) or k0, and the search runs again (REFINE_ROUNDS)
     for _ in range(REFINE_ROUNDS):
-        worst, xw = _adversarial(basis, k1, k0, pts[np.argsort(nphi - k1 * nx)[-5:]])
+        worst, xw = _adversarial(basis, k1, k0, smp.points_at(np.argsort(nphi - k1 * nx)[-5:]))
         if worst <= ADV_TOL:
             break
         pw = float(np.linalg.norm(np.array(basis.function(xw)).ravel()))
@@ -160,13 +157,13 @@ def sector_constants(basis: sa.Basis, *, seed: int = 0, prove: bool = True) -> S
             k0 = _round_up(max(k0, pw - k1 * nw) * (1 + 1e-9))
     status = _z3_prove(basis, k1, k0) if prove else "skipped"
     if status == "proved":
-        ev = found(t0, Method.SMT, Verdict.PROVED, margin=-worst, samples=int(pts.shape[0]),
+        ev = found(t0, Method.SMT, Verdict.PROVED, margin=-worst, samples=smp.size,
                    detail=f"k1={k1:g}, k0={k0:g}, beta={beta_sym if beta_sym is not None else beta:.3g}; "
                    "z3 proof for all x")
     else:
         ok = worst <= ADV_TOL
         ev = found(t0, Method.SAMPLING, Verdict.HOLDS_NUMERICALLY if ok else Verdict.VIOLATED_NUMERICALLY,
-                   margin=-worst, samples=int(pts.shape[0]),
+                   margin=-worst, samples=smp.size,
                    detail=f"k1={k1:g}, k0={k0:g}, beta={beta:.3g}; z3 {status}; radii to {R_MAX:g}")
     return SectorConstants(k0, k1, beta, beta_sym, g.condition, ev)
 

@@ -115,22 +115,43 @@ class Growth:
 class GrowthSamples:
     """The samples behind a :class:`Growth` (``proofs_checks.sector`` reuses them for k0, k1).
 
+    The points are x = 0, then every direction times every radius, in that order; only
+    the norms of x and of phi(x) are kept (phi was evaluated a block of points at a time,
+    so that memory stays bounded whatever N and d), and :meth:`points_at` rebuilds points.
+
     Attributes
     ----------
     directions : numpy.ndarray
         (n_dir, N) unit directions.
     radii : numpy.ndarray
         The geometric radii of every ray.
-    points : numpy.ndarray
-        (1 + n_dir * n_radii, N): x = 0, then every direction times every radius.
-    values : numpy.ndarray
-        (len(points), d) phi at the points.
+    norms : numpy.ndarray
+        (1 + n_dir * n_radii,) ||phi(x)|| at the points (inf when it overflows, nan when
+        phi is nan).
+    x_norms : numpy.ndarray
+        ||x|| at the points.
+    finite : bool
+        Whether every entry of phi was finite at every point.
     """
 
     directions: np.ndarray
     radii: np.ndarray
-    points: np.ndarray
-    values: np.ndarray
+    norms: np.ndarray
+    x_norms: np.ndarray
+    finite: bool
+
+    @property
+    def size(self) -> int:
+        """The number of points."""
+        return int(self.norms.size)
+
+    def points_at(self, index) -> np.ndarray:
+        """The points of the indices ``index``, as a (len(index), N) array."""
+        return _points(self.directions, self.radii, np.asarray(index, dtype=np.int64))
+
+
+#: points of one evaluation block of :func:`sample` are at most this many doubles of phi or x
+_BLOCK_DOUBLES = 1 << 22
 
 
 def directions(N: int, seed: int = 0) -> np.ndarray:
@@ -176,10 +197,28 @@ def sample(basis: Basis, *, seed: int = 0) -> GrowthSamples:
     N = basis.N
     dirs = directions(N, seed)
     radii = np.geomspace(1e-3, R_MAX, N_RADII_1D if N == 1 else N_RADII)
-    pts = (dirs[:, None, :] * radii[None, :, None]).reshape(-1, N)
-    pts = np.vstack([np.zeros((1, N)), pts])
-    vals = np.array(basis.function.map(pts.shape[0])(pts.T)).T
-    return GrowthSamples(dirs, radii, pts, vals)
+    total = 1 + dirs.shape[0] * radii.size
+    block = max(1, min(total, _BLOCK_DOUBLES // max(N, basis.d)))
+    fn = basis.function.map(block)
+    norms, x_norms, finite = np.empty(total), np.empty(total), True
+    for start in range(0, total, block):
+        idx = np.arange(start, min(start + block, total))
+        pts = np.zeros((block, N))
+        pts[:idx.size] = _points(dirs, radii, idx)
+        x_norms[idx] = np.linalg.norm(pts[:idx.size], axis=1)
+        vals = np.array(fn(pts.T)).T[:idx.size]
+        finite = finite and bool(np.all(np.isfinite(vals)))
+        with np.errstate(over="ignore", invalid="ignore"):
+            norms[idx] = np.linalg.norm(vals, axis=1)
+    return GrowthSamples(dirs, radii, norms, x_norms, finite)
+
+
+def _points(dirs: np.ndarray, radii: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """Points ``index`` of the sampling order (x = 0, then every direction times every radius)."""
+    k = np.maximum(index - 1, 0)
+    pts = dirs[k // radii.size] * radii[k % radii.size][:, None]
+    pts[index == 0] = 0.0
+    return pts
 
 
 def numeric_exponent(samples: GrowthSamples) -> float:
@@ -195,8 +234,7 @@ def numeric_exponent(samples: GrowthSamples) -> float:
     float
         The exponent, inf when phi is not finite (or zero) on those radii.
     """
-    with np.errstate(over="ignore", invalid="ignore"):
-        nphi = np.linalg.norm(samples.values, axis=1)
+    nphi = samples.norms
     radii = samples.radii
     per_r = nphi[1:].reshape(samples.directions.shape[0], radii.size).max(axis=0)
     sel = radii >= R_MAX / 100
@@ -293,10 +331,9 @@ def measure_growth(basis: Basis, *, seed: int = 0) -> tuple[Growth, GrowthSample
     if not isinstance(basis, Basis):
         raise ParameterTypeError("basis", "a symadapt.Basis", basis)
     s = sample(basis, seed=seed)
-    finite = bool(np.all(np.isfinite(s.values)))
     beta = numeric_exponent(s)
     beta_sym = symbolic_exponent(basis)
-    return Growth(classify(beta, beta_sym, finite), beta, beta_sym, finite, int(s.points.shape[0])), s
+    return Growth(classify(beta, beta_sym, s.finite), beta, beta_sym, s.finite, s.size), s
 
 
 _LOCK = threading.Lock()

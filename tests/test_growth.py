@@ -179,3 +179,23 @@ def test_from_callable_nan_from_a_hidden_math_call():
     with pytest.raises(sa.ParameterTypeError, match=r"not math\.sin|works on CasADi SX symbols") as exc:
         sa.Basis.from_callable(lambda x: ns.sin(x[0]) + x[0], N=1)
     assert exc.value.parameter == "fn"
+
+
+def test_sampling_in_blocks_is_the_whole_evaluation_bit_for_bit(monkeypatch):
+    """phi is evaluated a bounded block of points at a time (memory bounded for any N and d)."""
+    import numpy as np
+
+    from symadapt import growth as G
+
+    basis = sa.Basis.polynomial(2, N=3, constant=True)
+    whole = G.sample(basis)
+    pts = whole.points_at(np.arange(whole.size))
+    ref = np.linalg.norm(np.array(basis.function.map(whole.size)(pts.T)).T, axis=1)
+    assert np.array_equal(whole.norms, ref) and np.array_equal(whole.x_norms, np.linalg.norm(pts, axis=1))
+    assert pts[0].tolist() == [0.0, 0.0, 0.0] and np.allclose(np.linalg.norm(pts[1:], axis=1), whole.x_norms[1:])
+    monkeypatch.setattr(G, "_BLOCK_DOUBLES", 1000)  # 142 blocks of 142 points (the last one padded)
+    blocks = G.sample(basis)
+    assert np.array_equal(blocks.norms, whole.norms) and np.array_equal(blocks.x_norms, whole.x_norms)
+    assert blocks.finite and whole.finite
+    inf = sa.Basis.from_callable(lambda x: cs.exp(x[0]), N=1)  # finite at the probes, overflows at large radii
+    assert not G.sample(inf).finite
