@@ -11,6 +11,7 @@ import argparse
 import sys
 
 from symadapt import Variant
+from symadapt.cli._io import output_file
 from symadapt.errors import SymadaptError, ValidationError
 
 from .falsifier import CAPS, CLAIMS, OBJECTIVES
@@ -81,6 +82,8 @@ def run(args: argparse.Namespace) -> int:
     plant_options = {"--variant": args.variant, "--gain": args.gain, "--b": args.b, "--b0": args.b0,
                      "--theta0": args.theta0, "--G": args.G, "--eps": args.eps, "--D": args.D}
     try:
+        if args.json:
+            output_file(args.json)  # before the search
         common = dict(box=args.box, steps=args.steps, seed=args.seed, samples=args.samples, starts=args.starts,
                       caps=caps, progress=not args.quiet)
         if args.model is not None:

@@ -116,7 +116,7 @@ def _build(functions, prefix: str, kind: str, make, options: dict):
     directory = usable_cache_dir()
     lib = directory / f"{kind}_{key}.so"
     if not cache.verified(lib, key):  # missing, corrupted, swapped or unsigned: rebuilt
-        with tempfile.TemporaryDirectory(dir=directory) as tmp:
+        with cache.scratch_dir(directory) as tmp:
             (Path(tmp) / f"{prefix}.c").write_text(source)
             (Path(tmp) / f"{prefix}.h").write_text(header)
             out = Path(tmp) / "lib.so"

@@ -32,8 +32,6 @@ import enum
 import hashlib
 import json
 import math
-import os
-import tempfile
 import threading
 import warnings
 import weakref
@@ -41,7 +39,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._compiled import usable_cache_dir
+from ._compiled import cache, usable_cache_dir
 from .basis import Basis
 from .errors import ParameterTypeError, SymadaptWarning
 
@@ -117,22 +115,43 @@ class Growth:
 class GrowthSamples:
     """The samples behind a :class:`Growth` (``proofs_checks.sector`` reuses them for k0, k1).
 
+    The points are x = 0, then every direction times every radius, in that order; only
+    the norms of x and of phi(x) are kept (phi was evaluated a block of points at a time,
+    so that memory stays bounded whatever N and d), and :meth:`points_at` rebuilds points.
+
     Attributes
     ----------
     directions : numpy.ndarray
         (n_dir, N) unit directions.
     radii : numpy.ndarray
         The geometric radii of every ray.
-    points : numpy.ndarray
-        (1 + n_dir * n_radii, N): x = 0, then every direction times every radius.
-    values : numpy.ndarray
-        (len(points), d) phi at the points.
+    norms : numpy.ndarray
+        (1 + n_dir * n_radii,) ||phi(x)|| at the points (inf when it overflows, nan when
+        phi is nan).
+    x_norms : numpy.ndarray
+        ||x|| at the points.
+    finite : bool
+        Whether every entry of phi was finite at every point.
     """
 
     directions: np.ndarray
     radii: np.ndarray
-    points: np.ndarray
-    values: np.ndarray
+    norms: np.ndarray
+    x_norms: np.ndarray
+    finite: bool
+
+    @property
+    def size(self) -> int:
+        """The number of points."""
+        return int(self.norms.size)
+
+    def points_at(self, index) -> np.ndarray:
+        """The points of the indices ``index``, as a (len(index), N) array."""
+        return _points(self.directions, self.radii, np.asarray(index, dtype=np.int64))
+
+
+#: points of one evaluation block of :func:`sample` are at most this many doubles of phi or x
+_BLOCK_DOUBLES = 1 << 22
 
 
 def directions(N: int, seed: int = 0) -> np.ndarray:
@@ -178,10 +197,28 @@ def sample(basis: Basis, *, seed: int = 0) -> GrowthSamples:
     N = basis.N
     dirs = directions(N, seed)
     radii = np.geomspace(1e-3, R_MAX, N_RADII_1D if N == 1 else N_RADII)
-    pts = (dirs[:, None, :] * radii[None, :, None]).reshape(-1, N)
-    pts = np.vstack([np.zeros((1, N)), pts])
-    vals = np.array(basis.function.map(pts.shape[0])(pts.T)).T
-    return GrowthSamples(dirs, radii, pts, vals)
+    total = 1 + dirs.shape[0] * radii.size
+    block = max(1, min(total, _BLOCK_DOUBLES // max(N, basis.d)))
+    fn = basis.function.map(block)
+    norms, x_norms, finite = np.empty(total), np.empty(total), True
+    for start in range(0, total, block):
+        idx = np.arange(start, min(start + block, total))
+        pts = np.zeros((block, N))
+        pts[:idx.size] = _points(dirs, radii, idx)
+        x_norms[idx] = np.linalg.norm(pts[:idx.size], axis=1)
+        vals = np.array(fn(pts.T)).T[:idx.size]
+        finite = finite and bool(np.all(np.isfinite(vals)))
+        with np.errstate(over="ignore", invalid="ignore"):
+            norms[idx] = np.linalg.norm(vals, axis=1)
+    return GrowthSamples(dirs, radii, norms, x_norms, finite)
+
+
+def _points(dirs: np.ndarray, radii: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """Points ``index`` of the sampling order (x = 0, then every direction times every radius)."""
+    k = np.maximum(index - 1, 0)
+    pts = dirs[k // radii.size] * radii[k % radii.size][:, None]
+    pts[index == 0] = 0.0
+    return pts
 
 
 def numeric_exponent(samples: GrowthSamples) -> float:
@@ -197,8 +234,7 @@ def numeric_exponent(samples: GrowthSamples) -> float:
     float
         The exponent, inf when phi is not finite (or zero) on those radii.
     """
-    with np.errstate(over="ignore", invalid="ignore"):
-        nphi = np.linalg.norm(samples.values, axis=1)
+    nphi = samples.norms
     radii = samples.radii
     per_r = nphi[1:].reshape(samples.directions.shape[0], radii.size).max(axis=0)
     sel = radii >= R_MAX / 100
@@ -295,10 +331,9 @@ def measure_growth(basis: Basis, *, seed: int = 0) -> tuple[Growth, GrowthSample
     if not isinstance(basis, Basis):
         raise ParameterTypeError("basis", "a symadapt.Basis", basis)
     s = sample(basis, seed=seed)
-    finite = bool(np.all(np.isfinite(s.values)))
     beta = numeric_exponent(s)
     beta_sym = symbolic_exponent(basis)
-    return Growth(classify(beta, beta_sym, finite), beta, beta_sym, finite, int(s.points.shape[0])), s
+    return Growth(classify(beta, beta_sym, s.finite), beta, beta_sym, s.finite, s.size), s
 
 
 _LOCK = threading.Lock()
@@ -312,25 +347,37 @@ def _key(basis: Basis) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
+def _number(value, *, none: bool = False) -> bool:
+    return (value is None and none) or (isinstance(value, (int, float)) and not isinstance(value, bool)
+                                        and not math.isnan(value))
+
+
 def _disk_load(key: str) -> Growth | None:
-    path = usable_cache_dir() / f"growth_{key}.json"
+    """The decision stored for ``key``, or None unless its record is signed for ``key`` and
+    holds a decision the rule gives for its own numbers (then it is sampled again)."""
+    data = cache.read_signed(usable_cache_dir() / f"growth_{key}.json", key)
     try:
-        data = json.loads(path.read_text())
-        return Growth(Condition(data["condition"]), float(data["beta"]),
-                      None if data["beta_symbolic"] is None else float(data["beta_symbolic"]),
-                      bool(data["finite"]), int(data["samples"]))
-    except (OSError, ValueError, KeyError, TypeError):
+        rec = json.loads(data) if data is not None else None
+    except (ValueError, UnicodeError):
         return None
+    if not isinstance(rec, dict) or not _number(rec.get("beta")) or not _number(rec.get("beta_symbolic"), none=True):
+        return None
+    samples, finite = rec.get("samples"), rec.get("finite")
+    if not isinstance(samples, int) or isinstance(samples, bool) or samples < 1 or not isinstance(finite, bool):
+        return None
+    beta = float(rec["beta"])
+    beta_sym = None if rec["beta_symbolic"] is None else float(rec["beta_symbolic"])
+    condition = classify(beta, beta_sym, finite)
+    if rec.get("condition") != condition.value:
+        return None
+    return Growth(condition, beta, beta_sym, finite, samples)
 
 
 def _disk_store(key: str, g: Growth) -> None:
-    directory = usable_cache_dir()
     try:
-        fd, tmp = tempfile.mkstemp(suffix=".json", dir=directory)
-        with os.fdopen(fd, "w") as fh:
-            json.dump({"condition": g.condition.value, "beta": g.beta, "beta_symbolic": g.beta_symbolic,
-                       "finite": g.finite, "samples": g.samples}, fh)
-        os.replace(tmp, directory / f"growth_{key}.json")  # atomic: readers never see a partial file
+        cache.write_signed(usable_cache_dir() / f"growth_{key}.json",
+                           json.dumps({"condition": g.condition.value, "beta": g.beta, "beta_symbolic": g.beta_symbolic,
+                                       "finite": g.finite, "samples": g.samples}).encode(), key)
     except OSError:  # a read-only cache is not an error: the decision is recomputed next time
         pass
 

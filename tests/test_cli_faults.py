@@ -62,6 +62,8 @@ def _corpus(tmp_path):
         (["paper", "--out", out, "--steps", "-5"], "--steps"),
         (["paper", "--out", out, "--seed", "-1"], "--seed"),
         (["paper", "--out", out, "--steps", "1e3"], "--steps"),
+        (["paper", "--out", out, "--steps", "99999999999999999999"], "--steps: expected an integer from 1 to"),
+        (["paper", "--out", out, "--steps", "1000001"], "--steps: expected an integer from 1 to 1000000"),
         (["paper", "--out", str(afile)], "--out"),
         (["paper", "--out", str(afile / "sub")], "--out"),
         (["paper", "--out", "/dev/null/x"], "--out"),
@@ -91,6 +93,13 @@ def _corpus(tmp_path):
         (["codegen", "--out", str(afile)], "out_dir"),
         (["codegen", "--out", out, "--json", str(tmp_path / "no" / "x.json")], "--json"),
         (["codegen", "--out", out, "--d", "0"], "d"),
+        (["codegen", "--out", out, "--d", "100000000"], "d: expected at most 1000 basis functions"),
+        (["codegen", "--out", out, "--d", "99999999999999999999"], "received 99999999999999999999"),
+        (["codegen", "--out", out, "--what", "controller", "--basis", "linear:100000000"],
+         "N: expected at most 1000 past outputs"),
+        (["codegen", "--out", out, "--what", "controller", "--basis", "poly:100000:1000"],
+         "degree: expected at most 1000 basis functions"),
+        (["estimate", str(tmp_path / "none.csv"), "--out", out, "--basis", "linear:100000000"], "N: expected at most"),
         (["estimate", str(tmp_path / "none.csv"), "--out", out], "DATA.csv"),
         (["estimate", str(good), "--out", str(afile)], "--out"),
         (["nosuchcommand"], "invalid choice"),
@@ -109,6 +118,75 @@ def test_bad_invocations_exit_2_with_one_line(tmp_path, capsys):
         lines = [ln for ln in err.strip().splitlines() if not ln.startswith("usage:") and ln.startswith(" ") is False]
         assert len(lines) == 1, (argv, err)
     assert not (tmp_path / "o" / "fig1.png").exists()  # nothing computed for a bad output path
+
+
+@pytest.fixture
+def _peer():
+    """A TCP server on loopback answering each connection with ``answer`` (None: never answering)."""
+    import socket
+    import threading
+
+    servers = []
+
+    def start(answer: bytes | None) -> str:
+        srv = socket.socket()
+        srv.bind(("127.0.0.1", 0))
+        srv.listen()
+        stop = threading.Event()
+
+        def serve():
+            while not stop.is_set():
+                try:
+                    conn, _ = srv.accept()
+                except OSError:
+                    return
+                if answer is not None:
+                    conn.sendall(answer)
+                stop.wait(30)
+                conn.close()
+
+        threading.Thread(target=serve, daemon=True).start()
+        servers.append((srv, stop))
+        return f"tcp://127.0.0.1:{srv.getsockname()[1]}"
+
+    yield start
+    for srv, stop in servers:
+        stop.set()
+        srv.close()
+
+
+@pytest.mark.parametrize("answer,why", [
+    (None, "no Dask handshake within 1 s"),  # a peer that accepts and says nothing (an HTTP server waiting)
+    (b"HTTP/1.0 400 Bad request\r\n\r\n", "an answer too long for a Dask handshake"),  # "HTTP/1.0" read as a length
+    (b"\xff" * 64, "an answer too long for a Dask handshake"),
+    (b"\x05\x00\x00\x00\x00\x00\x00\x00garbage", "an answer that is not a Dask handshake"),
+])
+def test_a_peer_that_is_not_a_dask_scheduler_is_refused_in_one_line(answer, why, _peer, tmp_path, capsys,
+                                                                     monkeypatch):
+    pytest.importorskip("distributed")
+    from symadapt.campaign import runner
+
+    monkeypatch.setattr(runner, "SCHEDULER_TIMEOUT", 1.0)
+    address = _peer(answer)
+    (tmp_path / "c.toml").write_text(BASE)
+    code = main(["campaign", str(tmp_path / "c.toml"), "--scheduler", address, "--out", str(tmp_path / "o"),
+                 "--no-plots", "--no-progress"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "Traceback" not in err, err
+    assert f"--scheduler: expected the address of a Dask scheduler answering within 1 s, received {address} " \
+           f"({why}" in err, err
+    assert "out of memory" not in err
+
+
+def test_the_probe_accepts_a_real_scheduler():
+    distributed = pytest.importorskip("distributed")
+    from symadapt.campaign import _scheduler
+
+    with distributed.LocalCluster(n_workers=0, processes=False, protocol="tcp", host="127.0.0.1",
+                                  dashboard_address=None) as cluster:
+        _scheduler.probe(cluster.scheduler_address, 5.0)
+        _scheduler.probe(cluster.scheduler_address.removeprefix("tcp://"), 5.0)  # HOST:PORT
+    _scheduler.probe("inproc://10.0.0.1/1/2", 0.1)  # other schemes: not probed
 
 
 def test_dask_scheduler_unreachable_times_out(tmp_path, capsys, monkeypatch):
@@ -224,3 +302,29 @@ def test_generate_api_refuses_foreign_main_c(tmp_path):
     assert (tmp_path / "main.c").read_text() == "int main(void) { return 0; }\n"
     cg.generate(tmp_path, prefix="ab", force=True)
     assert "ab_step" in (tmp_path / "main.c").read_text()
+
+
+@pytest.mark.parametrize("argv", [["check", "--json", "{afile}/x"], ["check", "--markdown", "{afile}/x.md"],
+                                  ["check", "--json", "{tmp}"], ["falsify", "--json", "{tmp}/no/x.json"]])
+def test_check_and_falsify_output_paths_are_checked_before_any_work(argv, tmp_path, capsys, monkeypatch):
+    import proofs_checks
+    from proofs_checks import falsifier
+
+    def no_work(*a, **k):
+        raise AssertionError("the work ran before the output path was checked")
+
+    monkeypatch.setattr(proofs_checks, "run_all", no_work)
+    monkeypatch.setattr(falsifier, "falsify", no_work)
+    afile = tmp_path / "a_file"
+    afile.write_text("x")
+    assert main([a.format(afile=afile, tmp=tmp_path) for a in argv]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err and argv[1] in err, err
+
+
+@pytest.mark.parametrize("option", ["--box", "--G", "--eps", "--D"])
+def test_falsify_bounds_above_1e100_give_one_line(option, capsys):
+    assert main(["falsify", option, "1e308", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err == (f"symadapt falsify: {option.lstrip('-')}: expected a non-negative real number at most 1e+100, "
+                   "received 1e+308\n"), err

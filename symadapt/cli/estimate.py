@@ -18,10 +18,14 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import _outputs
 from ..errors import SymadaptError, ValidationError
 from ..offline import InitialEstimateWarning, estimate_offline, first_estimate
 from ..registry import BASES, LAWS, LawContext
-from ._io import output_dir, output_file
+from ._io import force_arg, plan_outputs
+
+#: the figures written into --out (unless --no-plots)
+FIGURES = ("data.png", "parameters.png", "bounds.png")
 
 
 def _estimators() -> list[str]:
@@ -68,6 +72,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--name", default=None, help="title of the figures (default: the data file's name)")
     parser.add_argument("--json", default=None, metavar="PATH", help="also write summary.json here (default: none)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG figures (default: write them)")
+    force_arg(parser)
 
 
 def _numbers(text: str | None, name: str) -> list[float] | None:
@@ -81,6 +86,11 @@ def _numbers(text: str | None, name: str) -> list[float] | None:
 
 def read_columns(path, names: dict[str, str]) -> dict[str, np.ndarray]:
     """The named columns of a CSV file with a header row, as float arrays.
+
+    The file is read as UTF-8 (a byte order mark before the header is accepted), one line at
+    a time: at most :data:`MAX_LINE` characters a line, :data:`MAX_FIELD` a field and
+    :data:`MAX_ROWS` data rows, so that a damaged or huge file gives one line, not gigabytes
+    read into memory. Only the named columns are kept.
 
     Parameters
     ----------
@@ -98,33 +108,84 @@ def read_columns(path, names: dict[str, str]) -> dict[str, np.ndarray]:
     ------
     ValidationError
         The file is missing or has no header, a column is missing (the message lists the
-        columns it has), or a value is not a number (naming column and row).
+        columns it has), a value is not a number (naming column and row), or the file is
+        not CSV within the limits above (naming the line).
     """
     path = Path(path)
     if not path.is_file():
         raise ValidationError("DATA.csv", "an existing CSV file", str(path))
-    with path.open(newline="") as fh:
-        rows = list(csv.reader(fh))
-    if not rows:
-        raise ValidationError("DATA.csv", "a header row naming the columns", "an empty file")
-    header = [h.strip() for h in rows[0]]
-    out = {}
-    for key, col in names.items():
-        if re.fullmatch(r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?", col):
-            out[key] = np.full(len(rows) - 1, float(col))
-            continue
-        if col not in header:
-            raise ValidationError(f"--{key}", f"a column of {path.name} ({', '.join(header)})", col)
-        j = header.index(col)
-        values = []
-        for i, row in enumerate(rows[1:], start=2):
+    constants = {k: float(c) for k, c in names.items() if re.fullmatch(_NUMBER, c)}
+    with path.open(newline="", encoding="utf-8-sig") as fh:
+        rows = _rows(fh, path)
+        header = next(rows, None)
+        if header is None:
+            raise ValidationError("DATA.csv", "a header row naming the columns", "an empty file")
+        header = [h.strip() for h in header]
+        wanted = {}
+        for key, col in names.items():
+            if key in constants:
+                continue
+            if col not in header:
+                raise ValidationError(f"--{key}", f"a column of {path.name} ({', '.join(header)})", col)
+            wanted[key] = (col, header.index(col))
+        values: dict[str, list[float]] = {key: [] for key in wanted}
+        count = 0
+        for i, row in enumerate(rows, start=2):
+            count += 1
+            for key, (col, j) in wanted.items():
+                try:
+                    values[key].append(float(row[j]))
+                except (ValueError, IndexError):
+                    raise ValidationError(f"--{key}", f"numbers in column {col!r}",
+                                          f"{row[j] if j < len(row) else 'nothing'!r} in line {i}") from None
+    out = {key: np.array(v) for key, v in values.items()}
+    out.update({key: np.full(count, value) for key, value in constants.items()})
+    return {key: out[key] for key in names}
+
+
+#: a number given in place of a column name (a constant column)
+_NUMBER = r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?"
+#: the longest line of a data file, in characters
+MAX_LINE = 1 << 20
+#: the longest field of a data file, in characters
+MAX_FIELD = 1 << 16
+#: the most data rows of a data file (10**7 steps: 80 MB a column)
+MAX_ROWS = 10_000_000
+
+
+def _rows(fh, path: Path):
+    """The rows of the CSV file ``fh``, read one bounded line at a time (ValidationError naming the line)."""
+    def lines():
+        number = 0
+        while True:
+            line = fh.readline(MAX_LINE + 1)
+            if not line:
+                return
+            number += 1
+            if len(line) > MAX_LINE:
+                raise ValidationError("DATA.csv", f"lines of at most {MAX_LINE} characters",
+                                      f"a longer line {number} in {path.name}")
+            if number > MAX_ROWS + 1:
+                raise ValidationError("DATA.csv", f"at most {MAX_ROWS} data rows", f"more in {path.name}")
+            yield line
+
+    source = lines()
+    reader = csv.reader(source)
+    old = csv.field_size_limit(MAX_FIELD)
+    try:
+        while True:
             try:
-                values.append(float(row[j]))
-            except (ValueError, IndexError):
-                raise ValidationError(f"--{key}", f"numbers in column {col!r}",
-                                      f"{row[j] if j < len(row) else 'nothing'!r} in line {i}") from None
-        out[key] = np.array(values)
-    return out
+                row = next(reader)
+            except StopIteration:
+                return
+            except csv.Error as exc:
+                raise ValidationError("DATA.csv", f"a CSV file (fields of at most {MAX_FIELD} characters)",
+                                      f"{path.name} at line {reader.line_num} ({exc})") from None
+            csv.field_size_limit(old)
+            yield row
+            csv.field_size_limit(MAX_FIELD)
+    finally:
+        csv.field_size_limit(old)
 
 
 def parse_law(text: str, context: LawContext):
@@ -204,9 +265,9 @@ def run(args: argparse.Namespace) -> int:
         The exit code: 0 on success, 2 for a bad argument or input (one line on stderr).
     """
     try:
-        out = output_dir(args.out)  # checked before the computation
-        if args.json:
-            output_file(args.json)
+        names = ["estimates.csv", "summary.json"] + ([] if args.no_plots else list(FIGURES))
+        plan, out = plan_outputs(args.out, names, force=getattr(args, "force", False),
+                                 json=args.json)  # checked before the computation
         model = _model(args) if args.model is not None else None
         basis = model.plant.basis if model is not None else BASES.parse(args.basis or "paper")
         data = read_columns(args.data, {"y": args.y, "u": args.u, "g": args.g})
@@ -237,12 +298,13 @@ def run(args: argparse.Namespace) -> int:
         return 2
     for w in caught:  # after every argument and the data were accepted
         print(f"symadapt estimate: warning: {w.message}", file=sys.stderr)
-    files = [result.to_csv(out / "estimates.csv")]
-    if not args.no_plots:
-        from ..plotting import bound_figure, output_figure, parameter_figure, save
+    with plan.staged(out) as stage:  # written there, then moved into place: a link at a name is replaced
+        files = [plan.install(result.to_csv(stage / "estimates.csv"), out / "estimates.csv")]
+        if not args.no_plots:
+            from ..plotting import bound_figure, output_figure, parameter_figure, save
 
-        files += [save(output_figure(result), out / "data.png"), save(parameter_figure(result), out / "parameters.png"),
-                  save(bound_figure(result), out / "bounds.png")]
+            for file, figure in zip(FIGURES, (output_figure, parameter_figure, bound_figure)):
+                files.append(plan.install(save(figure(result), stage / file), out / file))
     summary = {"data": str(args.data), "basis": basis.name if args.model else (args.basis or "paper"),
                "law": law.describe(), "status": result.status,
                "steps": result.T, "diverged_at": result.diverged_at,
@@ -251,9 +313,9 @@ def run(args: argparse.Namespace) -> int:
                                   "D": float(result.D[-1]), "eps": float(result.eps[-1])},
                "updates": int(result.active.sum()), "files": [str(f) for f in files]}
     text = json.dumps(summary, indent=2)
-    (out / "summary.json").write_text(text)
+    plan.done(*files, _outputs.write_text(out / "summary.json", text))
     if args.json:
-        Path(args.json).write_text(text)
+        _outputs.write_text(args.json, text)
     fe = summary["final_estimate"]
     print(f"{name}: {result.status} with {law.describe()} on basis {basis.name!r}")
     print(f"  initial estimate: {', '.join(f'{v:.4g}' for v in initial)} ({source})")

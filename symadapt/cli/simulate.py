@@ -15,11 +15,12 @@ import json
 import time
 from pathlib import Path
 
+from .. import _outputs
 from ..model import load_model
 from ..plotting import bound_figure, output_figure, parameter_figure, save
 from ..simulation import simulate
-from ._io import non_negative_int, output_dir, output_file, positive_int
-from .paper import print_summary, summarize
+from ._io import force_arg, non_negative_int, plan_outputs, positive_int
+from .paper import OUTPUTS, print_summary, summarize
 
 
 def configure(p: argparse.ArgumentParser) -> None:
@@ -40,6 +41,7 @@ def configure(p: argparse.ArgumentParser) -> None:
                    help="horizon T (default: the model's [signals] steps, else 100)")
     p.add_argument("--json", type=Path, default=None,
                    help="also write the summary JSON here (default: only DIR/summary.json)")
+    force_arg(p)
 
 
 def run(args) -> int:
@@ -56,24 +58,24 @@ def run(args) -> int:
         The exit code: 0 on success, 2 for a bad model file or argument (one line on stderr).
     """
     t0 = time.perf_counter()
-    out = output_dir(args.out)  # checked before the computation
-    if args.json is not None:
-        output_file(args.json)
+    plan, out = plan_outputs(args.out, OUTPUTS, force=getattr(args, "force", False),
+                             json=args.json)  # checked before the computation
     model = load_model(args.model)
     scenario = model.scenario(seed=args.seed, steps=args.steps)
     result = simulate(model.plant, model.law, scenario, model.initial, x0=model.x0)
-    out.mkdir(parents=True, exist_ok=True)
     # the files of `paper`, titled with the run's name (the model's plant is not the paper's)
-    figs = [save(fig(result), out / f"fig{i}.png")
-            for i, fig in enumerate((output_figure, parameter_figure, bound_figure), 1)]
-    result.to_csv(out / "trajectory.csv")
+    with plan.staged(out) as stage:  # drawn there, then moved into place: a link at a name is replaced
+        figs = [plan.install(save(fig(result), stage / f"fig{i}.png"), out / f"fig{i}.png")
+                for i, fig in enumerate((output_figure, parameter_figure, bound_figure), 1)]
+        trajectory = plan.install(result.to_csv(stage / "trajectory.csv"), out / "trajectory.csv")
     seed = model.signals.seed if args.seed is None else args.seed
     summary = dict(summarize(result), model=str(args.model), plant=model.plant.name, law=model.law.describe(),
-                   seed=seed, figures=[str(f) for f in figs], trajectory=str(out / "trajectory.csv"))
+                   seed=seed, figures=[str(f) for f in figs], trajectory=str(trajectory))
     text = json.dumps(summary, indent=2)
-    (out / "summary.json").write_text(text)
+    written = [*figs, trajectory, _outputs.write_text(out / "summary.json", text)]
     if args.json is not None:
-        Path(args.json).write_text(text)
+        _outputs.write_text(args.json, text)
+    plan.done(*written)
     print_summary(summary, time.perf_counter() - t0,
                   f"Model {args.model} ({model.plant.name}, {summary['law']}), seed {seed}: {summary['status']}")
     return 0

@@ -7,8 +7,9 @@ from pathlib import Path
 
 import casadi as cs
 
+from .. import _outputs
 from .._validate import enum_member, positive_int
-from ..basis import Basis
+from ..basis import MAX_SIZE, Basis
 from ..controller import ActuatorLimits, Controller
 from ..errors import ParameterTypeError, ShapeError, ValidationError
 from ..gain import GainPolicy
@@ -86,6 +87,9 @@ class GeneratedCode:
         The controller's actuator limits (None: none, or the update law).
     templates : tuple of str
         The files of ``symadapt/codegen/templates`` rendered for this build, in order.
+    kept : tuple of pathlib.Path
+        Files generated there before and edited since, kept as they are (not written this
+        time; ``force=True`` overwrites them), :mod:`symadapt.codegen.manifest`.
     """
 
     out_dir: Path
@@ -99,6 +103,7 @@ class GeneratedCode:
     functions: tuple
     limits: ActuatorLimits | None = None
     templates: tuple[str, ...] = ()
+    kept: tuple = ()
 
     source = _file("{prefix}.c", "``NAME.c``: the kernels and the wrapper.")
     header = _file("{prefix}.h", "``NAME.h``: types, sizes, status bits, prototypes.")
@@ -111,7 +116,8 @@ class GeneratedCode:
 
     @property
     def files(self) -> tuple[Path, ...]:
-        """Every file written: source, header, example, Makefile, CMake, README, harness, analysis script."""
+        """Every file of the build: source, header, example, Makefile, CMake, README, harness, analysis
+        script (each written, except those in :attr:`kept`)."""
         return (self.source, self.header, self.example, self.makefile, self.cmake, self.readme, self.harness,
                 self.analyze_script)
 
@@ -123,6 +129,8 @@ def _resolve(d, basis, what):
         raise ParameterTypeError("basis", "a symadapt.Basis or None", basis)
     if d is not None:
         d = positive_int("d", d)
+        if d > MAX_SIZE:  # refused before anything is built (10**8 took gigabytes)
+            raise ValidationError("d", f"at most {MAX_SIZE} basis functions", d)
     if basis is not None:
         if d is not None and d != basis.d:
             raise ShapeError("d", f"d equal to the basis' d = {basis.d}", d)
@@ -184,9 +192,10 @@ def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precis
     Parameters
     ----------
     out_dir : str or pathlib.Path
-        Directory to write (created if needed). Files generated there before (listed in
-        its ``symadapt-manifest.json``, :mod:`symadapt.codegen.manifest`) are overwritten;
-        any other existing file of the same name is not, unless ``force``.
+        Directory to write (created if needed). Files generated there before (recorded with
+        their SHA-256 in its ``symadapt-manifest.json``, :mod:`symadapt.codegen.manifest`)
+        are overwritten if unchanged and kept if edited since; any other existing file of
+        the same name is refused. ``force`` overwrites both.
     prefix : str
         NAME, the prefix of every exported C symbol (validated by :func:`validate_prefix`).
     precision : Precision
@@ -194,7 +203,8 @@ def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precis
     what : What
         What.UPDATE (the law (15)-(24)) or What.CONTROLLER (law + control (11)).
     d : int, optional
-        Number of basis functions (default: the law's, else the basis', else 1).
+        Number of basis functions, at most ``symadapt.basis.MAX_SIZE`` (1000) (default: the law's,
+        else the basis', else 1).
     basis : Basis, optional
         The basis phi (2); needed by What.CONTROLLER (default ``Basis.paper()`` when d = 1).
     gain : GainPolicy, optional
@@ -210,7 +220,8 @@ def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precis
         The controller's actuator limits (What.CONTROLLER only): u_t is the limited value of
         (11), and the state's u (the next regressor's u_{t-1}) holds it.
     force : bool
-        Overwrite existing files that were not generated into ``out_dir`` (default False).
+        Overwrite existing files that were not generated into ``out_dir``, or were edited
+        since (default False).
 
     Returns
     -------
@@ -270,12 +281,11 @@ def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precis
     texts, used = _render(code, kernel_c, kernels)
     if not isinstance(force, bool):
         raise ParameterTypeError("force", "a bool", force)
-    manifest.check(out, texts, force)
     try:
         out.mkdir(parents=True, exist_ok=True)
-        for path, text in texts.items():
-            path.write_text(text)
-        manifest.write(out, texts)
+        plan = manifest.plan(out, texts, force)  # edited files kept, foreign ones refused: before writing any
+        written = [_outputs.write_text(path, text) for path, text in texts.items() if plan.writes(path)]
+        plan.done(*written)
     except OSError as exc:
         raise ValidationError("out_dir", "a writable directory", f"{out} ({exc.strerror or exc})") from None
-    return replace(code, templates=used)
+    return replace(code, templates=used, kept=tuple(plan.kept))
