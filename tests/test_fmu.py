@@ -446,3 +446,16 @@ def test_cli_model_file_fmus_connected_equal_the_models_simulate(tmp_path):
     assert np.array_equal(y, run.y) and np.array_equal(u, run.u)
     code, _, err = _cli("fmu", "--out", str(tmp_path / "x.fmu"), "--model", str(path), "--basis", "paper")
     assert code == 2 and err.startswith("symadapt fmu: --basis: expected no --basis with --model"), err
+
+
+def test_a_link_at_the_fmu_path_is_refused_and_with_force_replaced_never_followed(tmp_path):
+    victim = tmp_path / "outside" / "victim.fmu"
+    victim.parent.mkdir()
+    cg.fmu(victim)  # an FMU symadapt wrote: the old rule would have overwritten it through the link
+    before = victim.read_bytes()
+    link = tmp_path / "c.fmu"
+    link.symlink_to(victim)
+    with pytest.raises(ValidationError, match="it is a symbolic link"):
+        cg.fmu(link)
+    cg.fmu(link, force=True, part=cg.FmuPart.PLANT)
+    assert victim.read_bytes() == before and not link.is_symlink() and validate_fmu(str(link)) == []

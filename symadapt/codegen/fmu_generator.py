@@ -28,6 +28,7 @@ from pathlib import Path
 
 import casadi as cs
 
+from .. import _outputs
 from .. import _validate as val
 from .._version import __version__
 from ..basis import Basis
@@ -204,9 +205,12 @@ def _check_target(path, force: bool) -> Path:
         raise ValidationError("path", "a file name ending in .fmu", str(out))
     if not isinstance(force, bool):
         raise ParameterTypeError("force", "a bool", force)
-    if out.is_dir():
+    if out.is_dir() and not out.is_symlink():
         raise ValidationError("path", "a file path (it is a directory)", str(out))
-    if out.exists() and not force and not _written_by_symadapt(out):
+    if out.is_symlink() and not force:  # never followed: with force the link itself is replaced
+        raise ValidationError("path", "a new file, or an FMU symadapt wrote (it is a symbolic link; give "
+                              "force=True / --force to replace the link, never its target)", str(out))
+    if out.exists() and not out.is_symlink() and not force and not _written_by_symadapt(out):
         raise ValidationError("path", "a new file, or an FMU symadapt wrote (give force=True / --force to "
                               "overwrite another file)", str(out))
     return out
@@ -368,7 +372,7 @@ def fmu(path, *, part: FmuPart = FmuPart.CONTROLLER, fmi: FmiVersion = FmiVersio
     binary = _compile(sources, fmi, identifier, c_files)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
-        with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as zf:
+        with _outputs.atomic_open(out, "wb") as fh, zipfile.ZipFile(fh, "w", zipfile.ZIP_DEFLATED) as zf:
             for name, text in files.items():
                 zf.writestr(zipfile.ZipInfo(name, _ZIP_TIME), text.encode("utf-8"), zipfile.ZIP_DEFLATED)
             if binary is not None:
