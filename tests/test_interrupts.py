@@ -136,7 +136,9 @@ exec {real} "$@"
     fake.chmod(0o755)
     cache_dir = tmp_path / "cache"
     env = _env(CC=str(fake), SYMADAPT_CACHE_DIR=str(cache_dir))
-    code = ("import symadapt as sa, symadapt._lifetime as lt\n"
+    # SIGINT as a terminal gives a command (a parent started in the background may pass it on ignored)
+    code = ("import signal\nsignal.signal(signal.SIGINT, signal.default_int_handler)\n"
+            "import symadapt as sa, symadapt._lifetime as lt\n"
             + ("lt.worker_init()\n" if how == "sigterm-to-a-worker" else "")  # as a pool's worker
             + "ex = sa.paper_example(seed=0, steps=30)\n"
             "sa.simulate_batch(ex.plant, ex.law, [ex.scenario], ex.initial, backend=sa.Backend.COMPILED)\n")
