@@ -38,11 +38,15 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--basis", default=None,
                         help=BASES.spellings().replace(", ", " | ").replace(" or ", " | ")
                         + " (--what controller only; default paper)")
-    parser.add_argument("--gain", default="avoid",
+    parser.add_argument("--gain", default=None,
                         help=GAINS.spellings().replace(", ", " | ").replace(" or ", " | ")
                         + " (gain policy (25); default avoid = avoid:1,0.1,1.9,0.5)")
-    parser.add_argument("--variant", choices=[m.value for m in Variant], default=Variant.CORRECTED.value,
+    parser.add_argument("--variant", choices=[m.value for m in Variant], default=None,
                         help="law variant of (15) and (22)-(24) (default corrected)")
+    parser.add_argument("--model", default=None, metavar="FILE",
+                        help="a model file (docs/model_file.md): its basis and law, and with --what controller "
+                        "the example simulates its plant from its initial estimate (then no --d, --basis, --gain, "
+                        "--variant; default: none, the example runs the Section 5 plant or a linear stand-in)")
     parser.add_argument("--force", action="store_true",
                         help="overwrite existing files of the same names that were not generated there, and "
                         "generated files edited since (default: refuse the former, keep the latter; unchanged "
@@ -69,6 +73,15 @@ def run(args: argparse.Namespace) -> int:
     try:
         if args.json:
             output_file(args.json)
+        model = None
+        if args.model is not None:
+            from ..model import load_model
+
+            for option in ("--d", "--basis", "--gain", "--variant"):
+                value = getattr(args, option.lstrip("-"))
+                if value is not None:
+                    raise ValidationError(option, f"no {option} with --model (the model file gives it)", value)
+            model = load_model(args.model)
         basis = BASES.parse(args.basis) if args.basis else None
         if basis is not None and What(args.what) is What.UPDATE:
             if args.d is not None and args.d != basis.d:
@@ -78,9 +91,13 @@ def run(args: argparse.Namespace) -> int:
                                   "the controller with phi inside)", args.basis)
         with warnings.catch_warnings(record=True) as notes:
             warnings.simplefilter("always", SymadaptWarning)
-            code = generate(args.out, prefix=args.prefix, precision=Precision(args.precision),
-                            what=What(args.what), d=args.d, basis=basis,
-                            gain=GAINS.parse(args.gain), variant=Variant(args.variant), force=args.force)
+            if model is not None:
+                code = generate(args.out, prefix=args.prefix, precision=Precision(args.precision),
+                                what=What(args.what), model=model, force=args.force)
+            else:
+                code = generate(args.out, prefix=args.prefix, precision=Precision(args.precision),
+                                what=What(args.what), d=args.d, basis=basis, gain=GAINS.parse(args.gain or "avoid"),
+                                variant=Variant(args.variant or Variant.CORRECTED.value), force=args.force)
     except SymadaptError as exc:
         print(f"symadapt codegen: {exc}", file=sys.stderr)
         return 2

@@ -9,6 +9,7 @@ initial values of a law's extra state).
 
 from __future__ import annotations
 
+import casadi as cs
 import numpy as np
 
 from ..law import AdaptiveLaw
@@ -145,10 +146,56 @@ def _extra_init(law, what: What, suffix: str) -> str:
 
 
 def _example_plant(basis) -> tuple[str, str]:
-    """The plant the controller example simulates (C expression in x, u) and its description."""
+    """The plant the controller example simulates without a model (C expression in x, u) and its description."""
     if _is_paper(basis):
         return "-0.5 * x * x * x / (1.0 + x * x) + 4.0 * u", "the Section 5 example, theta = -0.5, b = 4"
-    return "0.5 * x + 2.0 * u", "a stable linear stand-in, y_t = 0.5 y_{t-1} + 2 u_{t-1}"
+    return "0.5 * x + 2.0 * u", ("a stable linear stand-in, y_t = 0.5 y_{t-1} + 2 u_{t-1} (give a plant, "
+                                 "symadapt codegen --model FILE, to simulate your own)")
+
+
+#: the example's disturbances without a model: v_t = +-0.1 (a PRBS), Delta_t in [0, g_t]
+_NOISE = "0.5 * ((lcg(&seed) >> 16) & 1u ? 1.0 : -1.0) * 0.2\n                   + g * 0.5 * (uniform(&seed) + 1.0)"
+
+
+def _num(x: float) -> str:
+    """A double as C text that reads back to the same value."""
+    return repr(float(x)).replace("inf", "HUGE_VAL")
+
+
+def _example(code) -> dict[str, str]:
+    """The placeholders of the controller example: the plant it simulates, its disturbances, the start."""
+    plant, initial = code.plant, code.initial
+    if plant is None:
+        expr, text = _example_plant(code.basis)
+        theta0 = "1.5" if _is_paper(code.basis) else "0.0"
+        start = dict(theta0_list=", ".join([theta0] * code.d), b0="0.5", D0="0.0", eps0="0.0")
+        return dict(plant=expr, plant_text=text, plant_code="", noise=_NOISE, theta0_text=theta0, **start)
+    from .kernel import kernel_source
+
+    x, u = cs.SX.sym("x", plant.N), cs.SX.sym("u")
+    f = cs.Function("example_plant", [x, u], [plant.output_expression(x, u, 0, 0)], ["x", "u"], ["y"])
+    kernel_c, (k,) = kernel_source([f], Precision.DOUBLE)
+    theta = ", ".join(f"{t:.6g}" for t in plant.theta)
+    text = f"the model's own plant '{plant.name}': theta = [{theta}], b = {plant.b:.6g}, basis '{plant.basis.name}'"
+    est = [float(v) for v in initial] if initial is not None else [0.0] * code.d + [1.0, 0.0, 0.0]
+    d = code.d
+    eps, D = (float(b) for b in code.bounds) if code.bounds is not None else (0.0, 0.0)
+    lines = ["/* The model's plant y_t = theta^T phi(x_{t-1}) + b u_{t-1} (+ v_t + Delta_t below), in double:",
+             " * CasADi's C of symadapt.Plant.output_expression, as the library's kernels are. */",
+             "#define casadi_real double", "#define casadi_int int", kernel_c.strip(), "#undef casadi_real",
+             "#undef casadi_int", "",
+             "static double model_plant(const double *x, double u)", "{",
+             f"    const double *arg[{max(k.sz_arg, 2)}];", f"    double *res[{max(k.sz_res, 1)}];",
+             f"    int iw[{max(k.sz_iw, 1)}];", f"    double w[{max(k.sz_w, 1)}], y = 0.0;",
+             "    arg[0] = x;", "    arg[1] = &u;", "    res[0] = &y;",
+             f"    (void){k.c_name}(arg, res, iw, w, 0);", "    return y;", "}", ""]
+    noise = (f"{_num(eps)} * ((lcg(&seed) >> 16) & 1u ? 1.0 : -1.0)\n"
+             f"                   + g * {_num(D)} * 0.5 * (uniform(&seed) + 1.0)")
+    return dict(plant="model_plant(xs, u)", plant_text=_c_text(text) + f", |v_t| = eps = {eps:g}, "
+                f"Delta_t in [0, {D:g} g_t]", plant_code="\n".join(lines), noise=noise,
+                theta0_text="the model's [initial] estimate",
+                theta0_list=", ".join(_num(v) for v in est[:d]), b0=_num(est[d]), D0=_num(est[d + 1]),
+                eps0=_num(est[d + 2]))
 
 
 def _is_paper(basis) -> bool:
@@ -170,7 +217,7 @@ def _growth(code) -> dict[str, str]:
     # the Section 5 start for its own basis; elsewhere theta_0 = 0, no nonlinearity assumed yet
     theta0 = "1.5" if _is_paper(code.basis) else "0.0"
     return dict(if_c2=guard(c2), basis_name=_c_text(code.basis.name) if code.basis is not None else "",
-                growth_detail=_c_text(detail), fail_exit="0" if c2 else "1", theta0=theta0, theta0_text=theta0,
+                growth_detail=_c_text(detail), fail_exit="0" if c2 else "1", theta0=theta0,
                 invalid_text="g < 0, or b = 0: the control (11) would divide by zero" if ctrl else "g < 0")
 
 
@@ -215,7 +262,6 @@ def context(code, kernel_c: str, kernels: list[Kernel], casadi_version: str) -> 
         libm = " (fabsf only; a single-precision FPU is enough)" if paper else " (single-precision functions only)"
     else:
         libm = ""
-    plant, plant_text = _example_plant(code.basis)
     ctx = dict(
         prefix=p, PREFIX=P, precision=precision.value, real_type=precision.c_type,
         kind="controller" if ctrl else "update law",
@@ -228,7 +274,8 @@ def context(code, kernel_c: str, kernels: list[Kernel], casadi_version: str) -> 
         zero="0.0f" if precision is Precision.FLOAT else "0.0", f=suffix,
         real_max="FLT_MAX" if precision is Precision.FLOAT else "DBL_MAX",
         specials=_SPECIALS[precision], extra_init=_extra_init(law, code.what, suffix),
-        plant=plant, plant_text=plant_text,
+        **(_example(code) if ctrl else dict(plant="", plant_text="", plant_code="", noise="", theta0_text="",
+                                            theta0_list="", b0="", D0="", eps0="")),
         function_names=", ".join(f.name() for f in code.functions), sizes=sizes, state_fields=state,
         n_state=str(n_state), state_bytes=str(n_state * size_real),
         work_note=f"a work array of {stack * size_real} bytes and " if stack else "",

@@ -85,6 +85,9 @@ class GeneratedCode:
         The Functions whose kernels the source holds.
     limits : ActuatorLimits or None
         The controller's actuator limits (None: none, or the update law).
+    plant, initial, bounds
+        The model's plant, initial estimate and (eps, D) that the controller example simulates
+        (``generate(model=...)``), or None: the Section 5 example or a linear stand-in.
     templates : tuple of str
         The files of ``symadapt/codegen/templates`` rendered for this build, in order.
     kept : tuple of pathlib.Path
@@ -102,6 +105,9 @@ class GeneratedCode:
     basis: Basis | None
     functions: tuple
     limits: ActuatorLimits | None = None
+    plant: object = None
+    initial: object = None
+    bounds: tuple | None = None
     templates: tuple[str, ...] = ()
     kept: tuple = ()
 
@@ -182,7 +188,7 @@ def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precis
              what: What = What.UPDATE, d: int | None = None, basis: Basis | None = None,
              gain: GainPolicy | None = None, variant: Variant | None = None,
              law: EstimatorLaw | None = None, limits: ActuatorLimits | None = None,
-             force: bool = False) -> GeneratedCode:
+             model=None, force: bool = False) -> GeneratedCode:
     """Write ``NAME.c``, ``NAME.h``, ``main.c``, ``Makefile``, ``NAME.cmake`` and ``README.md``.
 
     The update build runs ``law.casadi_function()`` (15)-(24); the controller build runs
@@ -219,6 +225,12 @@ def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precis
     limits : ActuatorLimits, optional
         The controller's actuator limits (What.CONTROLLER only): u_t is the limited value of
         (11), and the state's u (the next regressor's u_{t-1}) holds it.
+    model : symadapt.Model, optional
+        A model of your own (:func:`symadapt.load_model`): its basis and law (``basis``,
+        ``d``, ``gain``, ``variant``, ``law`` are then not given), and the controller example
+        (``main.c``, What.CONTROLLER) simulates its plant, from its initial estimate, with
+        disturbances within its eps and D. Without a model the example runs the Section 5
+        plant (paper basis) or a stable linear stand-in, and says which.
     force : bool
         Overwrite existing files that were not generated into ``out_dir``, or were edited
         since (default False).
@@ -248,6 +260,19 @@ def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precis
     prefix = validate_prefix(prefix)
     precision = enum_member("precision", precision, Precision)
     what = enum_member("what", what, What)
+    example = {}
+    if model is not None:
+        from ..model import Model
+
+        if not isinstance(model, Model):
+            raise ParameterTypeError("model", "a symadapt.Model (symadapt.load_model)", model)
+        for name, value in (("basis", basis), ("d", d), ("gain", gain), ("variant", variant), ("law", law)):
+            if value is not None:
+                raise ValidationError(name, f"no {name} with model (the model gives it)", value)
+        basis, law = model.plant.basis, model.law
+        if what is What.CONTROLLER:
+            example = dict(plant=model.plant, initial=tuple(float(v) for v in model.initial[: law.d + 3]),
+                           bounds=(float(model.eps), float(model.D)))
     if law is not None:
         d = _given_law(law, d, basis, gain, variant)
     else:
@@ -277,7 +302,7 @@ def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precis
     kernel_c, kernels = kernel_source(list(functions), precision)
     code = GeneratedCode(out_dir=out, prefix=prefix, precision=precision, what=what, d=d,
                          N=basis.N if what is What.CONTROLLER else None, law=law,
-                         basis=basis, functions=tuple(functions), limits=limits)
+                         basis=basis, functions=tuple(functions), limits=limits, **example)
     texts, used = _render(code, kernel_c, kernels)
     if not isinstance(force, bool):
         raise ParameterTypeError("force", "a bool", force)

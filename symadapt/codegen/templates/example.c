@@ -39,6 +39,7 @@ static @{prefix}_real wild(unsigned long *s)
     return (@{prefix}_real)(mant * 10.0);
 }
 
+@{plant_code}
 /* The status bits of @{prefix}_step and @{prefix}_control_init, decoded (see @{prefix}.h). */
 static void print_status(long t, int status)
 {

@@ -1,7 +1,8 @@
 int main(int argc, char **argv)
 {
     /* Closed loop: the controller against a plant simulated here in the example. */
-    @{prefix}_state s = {{0}, 0.5@{f}, 0.0@{f}, 0.0@{f}@{extra_init}, {0}, 0.0@{f}};
+    static const double theta0[@{PREFIX}_D] = {@{theta0_list}};
+    @{prefix}_state s = {{0}, (@{prefix}_real)@{b0}, (@{prefix}_real)@{D0}, (@{prefix}_real)@{eps0}@{extra_init}, {0}, 0.0@{f}};
     @{prefix}_diag diag;
     @{prefix}_real y = 0.0@{f}, ystar = 1.0@{f}, ystar_next;
     unsigned long seed = 1u;
@@ -15,9 +16,10 @@ int main(int argc, char **argv)
 @{if_c2}    printf("basis '@{basis_name}' (N = %d, d = %d): @{growth_detail}.\n"
 @{if_c2}           "The stability result of the paper needs the sector bound (5), (C1): this loop may leave every bound.\n",
 @{if_c2}           @{PREFIX}_N, @{PREFIX}_D);
-    /* plant: @{plant_text}; initial estimate theta = @{theta0_text}, b = 0.5, D = eps = 0 */
+    /* initial estimate: theta = @{theta0_text} */
+    printf("plant: @{plant_text}\n");
     for (i = 0; i < @{PREFIX}_D; ++i) {
-        s.theta[i] = @{theta0}@{f};
+        s.theta[i] = (@{prefix}_real)theta0[i];
     }
     /* y*_t, the target of y_t, is 1 for t <= steps / 2 and 2 after; the control u_t steers y_{t+1}
      * to y*_{t+1}, so each call is given the next target */
@@ -27,10 +29,14 @@ int main(int argc, char **argv)
         return @{fail_exit};
     }
     for (t = 1; t <= steps; ++t) {
-        double x = (double)s.x[0], u = (double)s.u;
+        double xs[@{PREFIX}_N], x = (double)s.x[0], u = (double)s.u;
         double g = fabs(sin(0.6 * (double)t));
-        y = (@{prefix}_real)(@{plant} + 0.5 * ((lcg(&seed) >> 16) & 1u ? 1.0 : -1.0) * 0.2
-                   + g * 0.5 * (uniform(&seed) + 1.0));
+        for (i = 0; i < @{PREFIX}_N; ++i) {
+            xs[i] = (double)s.x[i];
+        }
+        (void)x;
+        (void)xs;
+        y = (@{prefix}_real)(@{plant} + @{noise});
         ystar_next = t + 1 <= steps / 2 ? 1.0@{f} : 2.0@{f};
         status = @{prefix}_step(&s, y, (@{prefix}_real)g, ystar_next, &s, &diag);
         if (status != @{PREFIX}_OK) {
@@ -44,5 +50,8 @@ int main(int argc, char **argv)
         }
         ystar = ystar_next;
     }
+    printf("end: |y - y*| = %.5f; learned eps = %.5f, D = %.5f: the law keeps |e_t| within its learned dead zone "
+           "eps_t + D_t g_t (31), not within the true bounds\n", fabs((double)y - (double)ystar), (double)s.eps,
+           (double)s.D);
     return 0;
 }
