@@ -17,7 +17,8 @@ from symadapt.growth import GrowthWarning
 pytestmark = [pytest.mark.codegen, needs_gcc]
 
 # every kind of symadapt.registry.BASES, with N > 1 and a constant term among them
-SPELLINGS = ["paper", "linear", "linear:3", "poly:2", "poly:3:2", "polyc:1", "polyc:2:2"]
+SPELLINGS = ["paper", "linear", "linear:3", "poly:2", "poly:3:2", "polyc:1", "polyc:2:2",
+             "expressions:x[0];tanh(x[1]):2"]
 C2 = {"poly:2", "poly:3:2", "polyc:2:2"}
 
 

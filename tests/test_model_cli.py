@@ -142,3 +142,62 @@ def test_check_model_refuses_what_the_model_gives(extra, option, capsys):
     assert main(["check", "--model", str(EXAMPLE), *extra, "--claim", "lyapunov-28"]) == 2
     err = capsys.readouterr().err
     assert err.startswith(f"symadapt check: {option}: expected no {option} with --model") and err.count("\n") == 1
+
+
+CAMPAIGN = """
+[campaign]
+name = "m"
+runs = 3
+steps = 60
+chunk_size = 1
+[[plants]]
+{plants}
+[[scenarios]]
+setpoints = [[0, 1.0]]
+initial = [0.0, 0.0, -1.0, 0.0, 0.0]
+[[laws]]
+kind = "paper"
+"""
+
+
+def test_a_campaign_plant_from_a_model_file_runs_as_simulate(tmp_path):
+    """``[[plants]] model = "FILE"`` (relative to the campaign file): the plant of the model file,
+    built by name in any worker (basis kind "expressions"); a run equals simulate on the model's plant."""
+    from symadapt import campaign as C
+
+    (tmp_path / "m.toml").write_text(EXAMPLE.read_text())
+    cfg_path = tmp_path / "c.toml"
+    cfg_path.write_text(CAMPAIGN.format(plants='model = "m.toml"'))
+    cfg = C.load_config(cfg_path)
+    spec, model = cfg.plants[0], sa.load_model(EXAMPLE)
+    assert (spec.name, spec.basis.name, spec.theta, spec.b) == ("sinrat", "expressions", (0.6, 0.25), -1.3)
+    x = np.random.default_rng(0).normal(size=(2, 50)) * 3
+    assert np.array_equal(np.array(spec.build().basis.function(x)), np.array(model.plant.basis.function(x)))
+    out = C.run(cfg)
+    sc = C.build_scenario(cfg.scenarios[0], cfg.settings.steps, cfg.settings.seed, 0, 1)
+    res = sa.simulate(model.plant, sa.AdaptiveLaw(2), sc, np.array(cfg.scenarios[0].initial))
+    i = np.flatnonzero(out.runs["run"] == 1)[0]
+    assert out.runs["rms_e"][i] == np.sqrt(np.mean(res.e[1:] ** 2))
+
+
+def test_campaign_command_model_replaces_the_plants(tmp_path, capsys):
+    cfg_path = tmp_path / "c.toml"
+    cfg_path.write_text(CAMPAIGN.format(plants="theta = [-0.5]\nb = 4.0"))
+    assert main(["campaign", str(cfg_path), "--model", str(EXAMPLE), "--out", str(tmp_path / "o"),
+                 "--executor", "serial", "--no-plots", "--no-progress"]) == 0
+    runs = (tmp_path / "o" / "runs.csv").read_text().splitlines()
+    assert len(runs) == 4 and all(line.startswith("sinrat,") for line in runs[1:])
+
+
+@pytest.mark.parametrize("plants, key", [('model = "missing.toml"', "plants[0].model"),
+                                         ('model = "m.toml"\ntheta = [1.0]', "plants[0].theta"),
+                                         ("model = 3", "plants[0].model")])
+def test_a_bad_model_plant_names_the_key(tmp_path, plants, key):
+    from symadapt import campaign as C
+
+    (tmp_path / "m.toml").write_text(EXAMPLE.read_text())
+    cfg_path = tmp_path / "c.toml"
+    cfg_path.write_text(CAMPAIGN.format(plants=plants))
+    with pytest.raises((C.ConfigError, C.ConfigTypeError)) as exc:
+        C.load_config(cfg_path)
+    assert exc.value.parameter == key

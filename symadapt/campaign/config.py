@@ -108,10 +108,36 @@ def _settings(table: dict) -> CampaignSettings:
 _PLANT_KEYS = {"name": str, "basis": str, "theta": list, "b": _NUM}
 
 
+#: the folder a campaign file's relative model paths are read from (load_config sets it to the file's)
+_BASE = [Path(".")]
+
+
+def _model_plant(table: dict, where: str) -> PlantSpec:
+    """``[[plants]] model = "FILE"``: the plant (basis, theta, b) of a model file (docs/model_file.md)."""
+    import tomllib
+
+    from ..model import load_model
+
+    _unknown(table, ("model", "name"), where)
+    given = _get(table, "model", where, str, required=True)
+    path = Path(given) if Path(given).is_absolute() else _BASE[-1] / given
+    try:
+        model = load_model(path)
+    except (ConfigError, ConfigTypeError) as exc:
+        raise ConfigError(f"{where}.model", "a valid model file", str(exc)) from None
+    raw = tomllib.loads(path.read_text(encoding="utf-8"))["plant"]  # the texts load_model just accepted
+    spec = PlantSpec(name=_get(table, "name", where, str, model.plant.name), basis=BASES["expressions"],
+                     theta=tuple(float(t) for t in model.plant.theta), b=float(model.plant.b),
+                     options=(("phi", "; ".join(raw["phi"])), ("N", int(raw["N"]))))
+    return spec
+
+
 def _plant(table, i) -> PlantSpec:
     where = f"plants[{i}]"
     if not isinstance(table, dict):
         raise ConfigTypeError(where, "a table", table)
+    if "model" in table:
+        return _model_plant(table, where)
     basis = _kind(BASES, table, "basis", where, "paper")
     _unknown(table, (*_PLANT_KEYS, *basis.option_names()), where)
     given = {k: table[k] for k in basis.option_names() if k in table}
@@ -360,13 +386,17 @@ def parse_config(data: dict) -> CampaignConfig:
     return CampaignConfig(settings=settings, plants=plants, scenarios=scenarios, laws=laws)
 
 
-def load_config(path) -> CampaignConfig:
+def load_config(path, *, model=None) -> CampaignConfig:
     """Read and validate a TOML campaign file: :func:`loads_config` of its text.
 
     Parameters
     ----------
     path : str or os.PathLike
         Where the TOML document is.
+    model : str or os.PathLike, optional
+        A model file (docs/model_file.md) whose plant replaces the file's ``[[plants]]``
+        (``symadapt campaign --model FILE``). A ``[[plants]]`` table may also name one:
+        ``model = "FILE"`` (relative to the campaign file), with an optional ``name``.
 
     Returns
     -------
@@ -381,13 +411,22 @@ def load_config(path) -> CampaignConfig:
     path = Path(path)
     if not path.is_file():
         raise ConfigError("config", "an existing TOML file", str(path))
+    if model is not None and not isinstance(model, (str, Path)):
+        raise ConfigTypeError("model", "a model file path (str or pathlib.Path)", model)
     try:
         text = path.read_bytes().decode("utf-8")
     except UnicodeDecodeError as exc:
         raise ConfigError("config", "a UTF-8 text file (TOML)", f"{path}: undecodable byte at {exc.start}") from None
     except OSError as exc:
         raise ConfigError("config", "a readable TOML file", f"{path} ({exc.strerror or exc})") from None
-    return parse_config(_toml_data(text, f"{path}: "))
+    data = _toml_data(text, f"{path}: ")
+    if model is not None:  # the model's plant replaces the file's [[plants]]
+        data["plants"] = [{"model": str(Path(model).resolve())}]
+    _BASE.append(path.parent)
+    try:
+        return parse_config(data)
+    finally:
+        _BASE.pop()
 
 
 def loads_config(text: str) -> CampaignConfig:

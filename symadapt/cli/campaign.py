@@ -47,6 +47,9 @@ def configure_campaign(parser: argparse.ArgumentParser):
         The subcommand's parser.
     """
     parser.add_argument("config", metavar="CONFIG", help="campaign TOML file (required; see examples/campaign.toml)")
+    parser.add_argument("--model", default=None, metavar="FILE",
+                        help="a model file (docs/model_file.md) whose plant replaces the campaign's [[plants]] "
+                        "(default: the file's plants; a [[plants]] table may name a model file too: model = FILE)")
     parser.add_argument("--resume", action="store_true",
                         help="keep the task results of this campaign already in OUT/tasks (an interrupted run) "
                         "and run only the others (default: start afresh)")
@@ -129,7 +132,7 @@ def run_campaign(args) -> int:
     """
     if args.out:
         _check_outputs(args, args.out)
-    config = load_config(args.config)  # a typed error: one line, exit 2 (symadapt.cli.main)
+    config = load_config(args.config, model=args.model)  # a typed error: one line, exit 2 (symadapt.cli.main)
     return _run_cli(config, args, f"build/campaign/{safe_name(config.settings.name)}")
 
 

@@ -31,7 +31,8 @@ GAINS.register("avoid", _b.avoid, options=(
 GAINS.register("fixed", _b.fixed, options=(Option("gamma", float, REQUIRED, "the gain, in (0, 2)"),),
                help="FixedGain: gamma_t = gamma (no singularity protection)", spelling="fixed:GAMMA")
 
-#: The bases phi (2): "paper", "linear", "poly" (alias "polynomial") and "polyc".
+#: The bases phi (2): "paper", "linear", "poly" (alias "polynomial"), "polyc" and "expressions"
+#: (the basis of a model file, phi given as text).
 BASES = Registry("basis")
 BASES.register("paper", _b.paper, help="phi(y) = y^3/(1 + y^2) of Section 5 (N = 1, d = 1)")
 BASES.register("linear", _b.linear, options=(Option("N", int, 1, "number of past outputs"),),
@@ -43,6 +44,12 @@ BASES.register("poly", _b.poly, options=(Option("degree", int, REQUIRED, "highes
 BASES.register("polyc", _b.polyc, options=(Option("degree", int, REQUIRED, "highest power"),
                                             Option("N", int, 1, "number of past outputs")),
                help="poly with a constant term 1", spelling="polyc:DEGREE[:N]")
+BASES.register("expressions", _b.expressions,
+               options=(Option("phi", str, REQUIRED, "the basis functions, expressions in x[0]..x[N-1] separated "
+                               "by ';' (docs/model_file.md)"),
+                        Option("N", int, 1, "number of past outputs")),
+               help="phi from expressions, as a model file's [plant] phi (a campaign plant of a model file)",
+               spelling="expressions:PHI1;PHI2;...[:N]")
 
 _GAMMA = Option("gamma", float, 1.0, "the fixed gain gamma (25)")
 _MODEL = Option("model", str, "initial", "'initial' (design on the initial estimates) or 'true' (an oracle)")

@@ -46,6 +46,13 @@ def poly(degree, N):
     return Basis.polynomial(degree, N=N)
 
 
+def expressions(phi, N):
+    """phi from expressions in x[0]..x[N-1] separated by ';' (a model file's [plant] phi, one text)."""
+    from ..basis import Basis
+
+    return Basis.from_expressions([t.strip() for t in phi.split(";")], N=N, name="expressions")
+
+
 def polyc(degree, N):
     """:func:`poly` with a constant term 1."""
     from ..basis import Basis
