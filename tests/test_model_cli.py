@@ -201,3 +201,12 @@ def test_a_bad_model_plant_names_the_key(tmp_path, plants, key):
     with pytest.raises((C.ConfigError, C.ConfigTypeError)) as exc:
         C.load_config(cfg_path)
     assert exc.value.parameter == key
+
+
+def test_the_example_campaign_on_the_model_loads_with_the_models_plant():
+    from symadapt import campaign as C
+
+    cfg = C.load_config(ROOT / "examples" / "campaign_model.toml")
+    assert [p.name for p in cfg.plants] == ["sinrat"] and len(cfg.scenarios) == 2
+    other = C.load_config(ROOT / "examples" / "campaign_model.toml", model=ROOT / "examples" / "model_sinrat.toml")
+    assert other.plants == cfg.plants and other.scenarios[0].initial == tuple(sa.load_model(EXAMPLE).initial)

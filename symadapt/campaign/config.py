@@ -394,8 +394,9 @@ def load_config(path, *, model=None) -> CampaignConfig:
     path : str or os.PathLike
         Where the TOML document is.
     model : str or os.PathLike, optional
-        A model file (docs/model_file.md) whose plant replaces the file's ``[[plants]]``
-        (``symadapt campaign --model FILE``). A ``[[plants]]`` table may also name one:
+        A model file (docs/model_file.md) whose plant replaces the file's ``[[plants]]``, and
+        whose initial estimate replaces every scenario's ``initial`` (``symadapt campaign
+        --model FILE``). A ``[[plants]]`` table may also name one:
         ``model = "FILE"`` (relative to the campaign file), with an optional ``name``.
 
     Returns
@@ -420,8 +421,17 @@ def load_config(path, *, model=None) -> CampaignConfig:
     except OSError as exc:
         raise ConfigError("config", "a readable TOML file", f"{path} ({exc.strerror or exc})") from None
     data = _toml_data(text, f"{path}: ")
-    if model is not None:  # the model's plant replaces the file's [[plants]]
+    if model is not None:  # the model's plant replaces the file's [[plants]], its initial estimate theirs
+        from ..model import load_model
+
+        try:
+            first = [float(v) for v in load_model(model).initial]
+        except (ConfigError, ConfigTypeError) as exc:
+            raise ConfigError("model", "a valid model file", str(exc)) from None
         data["plants"] = [{"model": str(Path(model).resolve())}]
+        for table in data.get("scenarios") or []:
+            if isinstance(table, dict):
+                table["initial"] = first
     _BASE.append(path.parent)
     try:
         return parse_config(data)
