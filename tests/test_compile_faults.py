@@ -247,14 +247,12 @@ def test_failing_compiler_error_has_its_stderr(tmp_path, monkeypatch):
 
 def test_hanging_compiler_times_out_and_is_killed(tmp_path, monkeypatch):
     pidfile = tmp_path / "pid"
-    hang_s = 60  # the compiler's run: waited for, the call would take at least this long
-    fake = _script(tmp_path, "slowcc", f"sleep {hang_s} &\necho $! > {pidfile}\nwait\n")
+    # the compiler's run never ends by itself: the call returns only because the compiler was killed
+    fake = _script(tmp_path, "slowcc", f"sleep 3600 &\necho $! > {pidfile}\nwait\n")
     monkeypatch.setenv("CC", str(fake))
     monkeypatch.setenv("SYMADAPT_CC_TIMEOUT", "0.5")
-    t0 = time.monotonic()
     with pytest.raises(sa.CompilerError, match=r"timed out after 0.5 s"):
         _batch()
-    assert time.monotonic() - t0 < hang_s  # killed at its timeout, not waited for (however loaded the machine)
     pid = int(pidfile.read_text())
     for _ in range(50):  # the compiler's children are killed with it
         try:
