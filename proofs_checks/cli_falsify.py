@@ -94,12 +94,9 @@ def run(args: argparse.Namespace) -> int:
                 raise ValidationError(given[0], f"no {given[0]} with --model (the model file gives it)",
                                       plant_options[given[0]])
             result = falsify(args.objective, model=load_model(args.model), **common)
-        else:
-            pick = (lambda value, default: default if value is None else value)
-            result = falsify(args.objective, variant=pick(args.variant, Variant.CORRECTED.value),
-                             gain=pick(args.gain, "avoid"), b=pick(args.b, 4.0), b0=pick(args.b0, 0.5),
-                             theta0=pick(args.theta0, 1.5), G=pick(args.G, 1.0), eps=pick(args.eps, 0.5),
-                             D=pick(args.D, 1.0), **common)
+        else:  # the options given; falsify's own defaults (the Section 5 setting) for the others
+            given = {option.lstrip("-"): value for option, value in plant_options.items() if value is not None}
+            result = falsify(args.objective, **given, **common)
     except SymadaptError as exc:
         print(f"symadapt falsify: {exc}", file=sys.stderr)
         return 2

@@ -32,14 +32,14 @@ import numpy as np
 
 from . import _validate as val
 from ._evaluator import Evaluator
-from ._history import DEFAULT_HISTORY, History, history_capacity
+from ._history import DEFAULT_HISTORY, History
 from .basis import Basis
 from .controller import Controller
-from .errors import ParameterTypeError, SymadaptError, ValidationError
+from .errors import SymadaptError, ValidationError
 from .law import terms
 from .law.protocol import DIAGNOSTICS, EstimatorLaw
 from .offline import EstimationResult
-from .online import ControllerBackend, StepDiagnostics
+from .online import ControllerBackend, StepDiagnostics, _Online
 
 # the columns of a history row
 _COLS = ("y", "u", "g", "yhat", *DIAGNOSTICS[:-1])
@@ -96,7 +96,7 @@ class EstimatorStep:
     adapted: bool
 
 
-class AdaptiveEstimator:
+class AdaptiveEstimator(_Online):
     """The law as a stateful estimator over inputs you apply: ``step(y_t, u_{t-1}, g_t)``.
 
     Parameters
@@ -142,27 +142,17 @@ class AdaptiveEstimator:
     (True, True)
     """
 
+    kind = "estimator"
+
     def __init__(self, basis: Basis, law: EstimatorLaw, initial, *, x0=None,
                  backend: ControllerBackend = ControllerBackend.CASADI, history=DEFAULT_HISTORY,
                  name: str | None = None):
-        from .growth import warn_if_not_c1
-
-        self._ctrl = Controller(basis, law)
+        ctrl = Controller(basis, law)
         if type(law).controller_expressions is not EstimatorLaw.controller_expressions:
             raise ValidationError("law", "an estimator whose update needs no set-point (this law's state follows "
                                   "y*_t, as a fixed-gain controller's integrator does: run it in a loop)",
                                   type(law).__name__)
-        self._backend = val.enum_member("backend", backend, ControllerBackend)
-        self._p0 = law.check_initial(initial)
-        self._x0 = val.past_outputs("x0", x0, basis.N)
-        self._capacity = history_capacity(history)
-        if name is not None and not isinstance(name, str):
-            raise ParameterTypeError("name", "a string (the title of figures)", name)
-        self.name = name or f"{basis.name} estimator"
-        warn_if_not_c1(basis)
-        self._lock = threading.Lock()
-        self._build()
-        self.reset()
+        self._configure(ctrl, initial, x0, backend, history, name)
 
     # -- the Functions (rebuilt after unpickling) -----------------------------------------------
     def _build(self) -> None:
@@ -422,12 +412,6 @@ class AdaptiveEstimator:
         self._build()
         self._est[:], self._x[:] = est, x
         self._hist = hist
-
-    def __copy__(self) -> "AdaptiveEstimator":
-        """An independent estimator in the same state (the basis and law are shared: they are immutable)."""
-        new = object.__new__(type(self))
-        new.__setstate__(self.__getstate__())
-        return new
 
     def __repr__(self) -> str:
         """``AdaptiveEstimator(basis=..., law=..., backend=..., t=..., adapting=...)``."""

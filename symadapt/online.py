@@ -104,7 +104,43 @@ class StepDiagnostics:
 _COLS = ("y", "ystar", "ystar_next", "g", "u", "gamma", "ebar", "f0", "D0", "active")
 
 
-class AdaptiveController:
+class _Online:
+    """What :class:`AdaptiveController` and :class:`~symadapt.AdaptiveEstimator` share: the
+    checked configuration, the lock and copies through the pickled state.
+
+    A subclass sets ``kind`` (the default name's last word), defines ``_build`` (its buffers
+    and evaluators), ``reset``, ``__getstate__`` and ``__setstate__``, and calls
+    :meth:`_configure` from its constructor. (Its properties stay on each class, where the API
+    reference lists them.)
+    """
+
+    kind = "object"
+
+    def _configure(self, ctrl: Controller, initial, x0, backend, history, name) -> None:
+        """Check and keep the configuration (in the order the errors are documented), then build and reset."""
+        from .growth import warn_if_not_c1
+
+        self._ctrl = ctrl
+        self._backend = val.enum_member("backend", backend, ControllerBackend)
+        self._p0 = ctrl.law.check_initial(initial)
+        self._x0 = val.past_outputs("x0", x0, ctrl.basis.N)
+        self._capacity = history_capacity(history)
+        if name is not None and not isinstance(name, str):
+            raise ParameterTypeError("name", "a string (the title of figures)", name)
+        self.name = name or f"{ctrl.basis.name} {self.kind}"
+        warn_if_not_c1(ctrl.basis)
+        self._lock = threading.Lock()
+        self._build()
+        self.reset()
+
+    def __copy__(self):
+        """An independent object in the same state (the basis and law are shared: they are immutable)."""
+        new = object.__new__(type(self))
+        new.__setstate__(self.__getstate__())
+        return new
+
+
+class AdaptiveController(_Online):
     """The adaptive controller (law + (11)) as a stateful numeric object.
 
     Parameters
@@ -168,23 +204,13 @@ class AdaptiveController:
     (True, True)
     """
 
+    kind = "controller"
+
     def __init__(self, basis: Basis, law: EstimatorLaw, initial, *, x0=None,
                  backend: ControllerBackend = ControllerBackend.CASADI, u_limits=None, du_max=None,
                  history=DEFAULT_HISTORY, name: str | None = None):
-        from .growth import warn_if_not_c1
-
-        self._ctrl = Controller(basis, law, limits=ActuatorLimits.of(u_limits, du_max))
-        self._backend = val.enum_member("backend", backend, ControllerBackend)
-        self._p0 = law.check_initial(initial)
-        self._x0 = val.past_outputs("x0", x0, basis.N)
-        self._capacity = history_capacity(history)
-        if name is not None and not isinstance(name, str):
-            raise ParameterTypeError("name", "a string (the title of figures)", name)
-        self.name = name or f"{basis.name} controller"
-        warn_if_not_c1(basis)
-        self._lock = threading.Lock()
-        self._build()
-        self.reset()
+        self._configure(Controller(basis, law, limits=ActuatorLimits.of(u_limits, du_max)), initial, x0, backend,
+                        history, name)
 
     def _build(self) -> None:
         """The buffers and the evaluators (or the C library) of the steps; rebuilt after a copy."""
@@ -220,11 +246,6 @@ class AdaptiveController:
         return self._ctrl.law
 
     @property
-    def limits(self) -> ActuatorLimits | None:
-        """The actuator limits (None: none)."""
-        return self._ctrl.limits
-
-    @property
     def backend(self) -> ControllerBackend:
         """The backend evaluating the steps."""
         return self._backend
@@ -235,6 +256,16 @@ class AdaptiveController:
         return self._t
 
     @property
+    def last(self) -> StepDiagnostics | None:
+        """gamma, ebar, f0, D0, active of the last call (None before the first)."""
+        return self._last
+
+    @property
+    def limits(self) -> ActuatorLimits | None:
+        """The actuator limits (None: none)."""
+        return self._ctrl.limits
+
+    @property
     def estimate(self) -> np.ndarray:
         """The current estimate [theta, b, D, eps] (19) (and any extra state): a copy."""
         return self._state[: self._ctrl.n_estimate].copy()
@@ -243,11 +274,6 @@ class AdaptiveController:
     def past_outputs(self) -> np.ndarray:
         """x_t = [y_t, ..., y_{t-N+1}] after the last call (before the first: ``x0`` as given): a copy."""
         return self._state[self._ctrl.n_estimate: -1].copy() if self._t is not None else self._x0.copy()
-
-    @property
-    def last(self) -> StepDiagnostics | None:
-        """gamma, ebar, f0, D0, active of the last call (None before the first)."""
-        return self._last
 
     @property
     def _state(self) -> np.ndarray:
@@ -405,12 +431,6 @@ class AdaptiveController:
         self._cur = 0
         self._bufs[0][:] = current
         self._hist = hist
-
-    def __copy__(self) -> "AdaptiveController":
-        """An independent controller in the same state (the basis and law are shared: they are immutable)."""
-        new = object.__new__(type(self))
-        new.__setstate__(self.__getstate__())
-        return new
 
     def __repr__(self) -> str:
         """``AdaptiveController(basis=..., law=..., backend=..., t=...)``."""
