@@ -46,6 +46,9 @@ class Method(enum.Enum):
     """Induction or telescoping from per-step claims proved by z3, each scalar step z3-checked."""
     FLOAT = "SMT (z3 floating point)"
     """z3's IEEE-754 theory on the exact operation sequence of a subgraph."""
+    FLOAT_SEARCH = "floating-point search (binary64 / binary32), re-evaluated"
+    """The law's graph evaluated in IEEE binary64 or binary32 on points directed at underflow and
+    at random exponents; a point found is re-evaluated and compared exactly."""
     DIMFREE = "SMT (z3), scalar reduction + graph structure"
     """A claim for every d: z3 on a statement over the scalars the update depends on, and z3
     on the law's graph at each checked d that it is of that scalar form."""

@@ -36,7 +36,7 @@ import numpy as np
 import symadapt as sa
 from symadapt.symbolic._graph import UnsupportedOperationError, walk
 
-from . import _smt
+from . import _smt, fpsearch
 from ._common import gain_of
 from .evidence import Finding, Method, Verdict, found
 
@@ -227,6 +227,14 @@ def _fp_value(m, t) -> float:
     return float(Fraction(r.numerator_as_long(), r.denominator_as_long()))
 
 
+def _searched(law: sa.EstimatorLaw, precision: str, why: str) -> Finding:
+    """The law's graph searched in the format (:mod:`proofs_checks.fpsearch`), not checkable when untranslatable."""
+    try:
+        return fpsearch.search(law, precision, why=why)
+    except UnsupportedOperationError as exc:
+        return found(time.perf_counter(), Method.NONE, Verdict.NOT_CHECKABLE, detail=f"{why}; {exc}")
+
+
 def check(law: sa.EstimatorLaw, precision: str) -> Finding:
     """``gain-12-fp64`` / ``gain-12-fp32`` for ``law`` (module doc).
 
@@ -241,8 +249,9 @@ def check(law: sa.EstimatorLaw, precision: str) -> Finding:
     -------
     Finding
         PROVED (Method.FLOAT), REFUTED with the z3 FP model (re-checked through CasADi in
-        binary64), NOT_CHECKABLE when the policy has no exact test or the law's graph does
-        not apply it to its b_t, INCONCLUSIVE on a timeout.
+        binary64), INCONCLUSIVE on a timeout. When the policy has no exact test or the law's
+        graph does not apply it to its b_t: the search of :mod:`proofs_checks.fpsearch`
+        (REFUTED with a re-evaluated point, or HOLDS_NUMERICALLY).
 
     Raises
     ------
@@ -252,12 +261,11 @@ def check(law: sa.EstimatorLaw, precision: str) -> Finding:
     t0 = time.perf_counter()
     policy = gain_of(law)
     b, X = cs.SX.sym("b"), cs.SX.sym("X")
-    if policy.accepts(b, X) is None:
-        return found(t0, Method.NONE, Verdict.NOT_CHECKABLE,
-                     detail="the policy has no exact floating-point test (GainPolicy.accepts)")
+    if policy.accepts(b, X) is None:  # no proof applies: search the law's graph in the format
+        return _searched(law, precision, "the policy has no exact floating-point test (GainPolicy.accepts)")
     ok, structure = guard_structure(law)
     if not ok:
-        return found(t0, Method.NONE, Verdict.NOT_CHECKABLE, detail=structure)
+        return _searched(law, precision, structure)
     try:
         out = prove_guard(policy, precision)
     except UnsupportedOperationError as exc:

@@ -344,7 +344,7 @@ CLAIMS: tuple[Claim, ...] = (
         ("(12)",),
         "IEEE binary64 (CasADi, double C): every finite b_{t-1} != 0 (subnormal included), any other input -> "
         "b_t != 0 and |b_t| >= rho|b_{t-1}| exactly; z3 floating point on the guard's operations, structure "
-        "checked on the law's graph",
+        "checked on the law's graph (a law without the guard: its graph searched in the format)",
         _GUARD,
         per_d=True,
         expect=ALL_HOLD,

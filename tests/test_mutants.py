@@ -126,6 +126,19 @@ class Unclamped(sa.AdaptiveLaw):
         return _compose(self, estimate, chi, g, y, f0=cs.fabs(ebar) - D0)
 
 
+class GuardLess(sa.AdaptiveLaw):
+    """The paper's law storing the b_t its update computes, without the policy's exact test
+    (GainPolicy.guard): in exact arithmetic the same law, in floating point (12) fails."""
+
+    label = "guard-less"
+
+    def expressions(self, estimate, chi, g, y):
+        out = super().expressions(estimate, chi, g, y)
+        ebar, D0, f0, w = _pieces(self, estimate, chi, g, y)
+        step = terms.normalized_step(f0, terms.normalization(chi, g), D0)
+        return dict(out, estimate_next=terms.relaxed_update(estimate, out["gamma"], step, w))
+
+
 class ReachesTwo(sa.GainPolicy):
     """gamma_t = 2 when b_{t-1} > 0 (declaring gamma_max = 2: (25) needs gamma_max < 2)."""
 
@@ -206,6 +219,7 @@ MUTANTS = [
     ("no-margin", _with_gain(NoMargin()), ["gain-12", "lyapunov-28"]),
     ("farther-edge", _with_gain(FartherEdge()), ["gain-nearest"]),
     ("clamp-at-2", _with_gain(ClampAt2()), ["gain-25"]),
+    ("guard-less", GuardLess, ["gain-12-fp64", "gain-12-fp32"]),
 ]
 CLAIMS = sorted({c for _, _, claims in MUTANTS for c in claims})
 

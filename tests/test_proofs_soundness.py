@@ -247,8 +247,9 @@ def test_floating_point_guard(precision):
     assert bad.verdict is Verdict.REFUTED and not bad.ok, bad
     b, bt = bad.counterexample["b"], bad.counterexample["b_t"]
     assert bt == 0 or abs(bt) < 0.5 * abs(b) or abs(b) < 2.0 ** -1000  # a tiny b, where fl(rho |b|) rounds
+    # no exact test: the law's graph is searched in the format, and b_t = 0 is found (fpsearch)
     assert run_claim(f"gain-12-{precision}", sa.AdaptiveLaw(1, gain=sa.FixedGain(1.0))).verdict is \
-        Verdict.NOT_CHECKABLE
+        Verdict.REFUTED
     high = run_claim(f"gain-12-{precision}", sa.AdaptiveLaw(1, gain=FloorTooHigh()), expected=Expect.HOLD)
     assert high.verdict is Verdict.REFUTED, high
     m = high.counterexample
