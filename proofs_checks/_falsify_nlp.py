@@ -48,8 +48,10 @@ class Unrolled:
         offsets of [theta_0, b_0] (empty without a box).
     estimates : list of casadi.SX
         p_0..p_T.
-    e, f0 : list of casadi.SX
-        e_t = y*_t - y_t and f0 at t = 1..T (index t - 1).
+    e, f0, gamma, ebar : list of casadi.SX
+        e_t = y*_t - y_t, f0, gamma_t and ebar_t at t = 1..T (index t - 1).
+    u : list of casadi.SX
+        u_0..u_T.
     """
 
     v: cs.SX
@@ -58,6 +60,9 @@ class Unrolled:
     estimates: list
     e: list
     f0: list
+    gamma: list
+    ebar: list
+    u: list
 
     def variables(self, t: int) -> cs.SX:
         """The decision variables step t depends on: v_1..v_t, delta_1..delta_t, the box."""
@@ -95,7 +100,7 @@ def unroll(plant, law, initial: np.ndarray, ystar: np.ndarray, g: np.ndarray, *,
     x = cs.DM.zeros(cl.N) if x0 is None else cs.DM(np.asarray(x0, dtype=float))
     ahead = next_targets(ystar)  # y*_{t+1}: the target of u_t
     u = cl.init_function(estimate=est, x=x, ystar_next=ahead[0], g=g[0])["u"]
-    estimates, e, f0 = [est], [], []
+    estimates, e, f0, gamma, ebar, us = [est], [], [], [], [], [u]
     step = cl.step_function
     for t in range(1, T + 1):
         out = step(estimate=est, x=x, u=u, ystar_next=ahead[t], v=v[t - 1], Delta=delta[t - 1] * g[t], g=g[t])
@@ -103,7 +108,10 @@ def unroll(plant, law, initial: np.ndarray, ystar: np.ndarray, g: np.ndarray, *,
         estimates.append(est)
         e.append(ystar[t] - out["y"])  # e_t = y*_t - y_t   (8)
         f0.append(out["f0"])
-    return Unrolled(v, delta, off, estimates, e, f0)
+        gamma.append(out["gamma"])
+        ebar.append(out["ebar"])
+        us.append(u)
+    return Unrolled(v, delta, off, estimates, e, f0, gamma, ebar, us)
 
 
 def solve(objective: cs.SX, variables: cs.SX, start: np.ndarray, lower: np.ndarray, upper: np.ndarray,

@@ -15,6 +15,10 @@ box around the initial estimate) to make an objective as bad as it can::
                                                       |e_T| - eps_T - D_T g_T <= f0_T
     estimate-norm  max_t ||p_t||                      claim (27): ||p_t - p*|| <= ||p_0 - p*||,
                                                       so ||p_t|| <= ||p*|| + sqrt(V_0)
+    min-ratio      min_t |b_t| / |b_{t-1}|            claim (12): |b_t| >= rho |b_{t-1}|
+    gain-nearest   the largest breach of the policy's claim (25), (12): b_t = b_{t-1} + gamma_t c_t (the
+                   decision (:mod:`proofs_checks._falsify_gain`)  guard did not act), gamma_t admissible and
+                                                      the admissible gain nearest to nominal
 
 (V_t of (26) with the true vector p* = [theta, b, D, eps]; rho is the gain policy's declared
 guarantee, or the default SingularityAvoidingGain's for a policy that declares none, as in
@@ -48,19 +52,21 @@ from symadapt import _validate as val
 from symadapt._progress import Progress
 from symadapt.paper import INITIAL, THETA
 
+from . import _falsify_gain as gain_obj
 from . import _falsify_nlp as nlp
 from ._falsify_space import _from_model, _sample, _Setup, _setup, _with_law
 
 __all__ = ["CLAIMS", "OBJECTIVES", "FalsifyResult", "check_worst_V", "falsify"]
 
 #: the objectives, in the order of the command line's choices
-OBJECTIVES = ("v-increase", "min-b", "tail-error", "estimate-norm")
+OBJECTIVES = ("v-increase", "min-b", "tail-error", "estimate-norm", *gain_obj.OBJECTIVES)
 #: the claim each objective tests (the ``violation`` field says whether it broke)
 CLAIMS = {
     "v-increase": "(27)/(28): V_t <= V_{t-1} for every t",
     "min-b": "(12) with (25): |b_t| >= rho |b_{t-1}| and b_t != 0 for every t",
     "tail-error": "(31) per step at t = T: |e_T| - eps_T - D_T g_T <= f0_T",
     "estimate-norm": "(27): ||p_t - p*|| <= ||p_0 - p*||, so ||p_t|| <= ||p*|| + sqrt(V_0)",
+    **gain_obj.CLAIMS,
 }
 
 # Tolerances (rounding allowances of the exact re-simulated comparisons):
@@ -178,9 +184,13 @@ def _clean(x):
     return x
 
 
-def _per_step(objective: str, V, b, estimate, e, eps, D, g, f0, true) -> np.ndarray:
-    """The objective's per-step badness q_t (to maximize), t = 0..T, for arrays of one or many runs
+def _per_step(objective: str, s: _Setup, r) -> np.ndarray:
+    """The objective's per-step badness q_t (to maximize), t = 0..T, for a run or a batch ``r``
     (time on the last axis; NaN where a run stopped)."""
+    if objective in gain_obj.OBJECTIVES:
+        return gain_obj.per_step(objective, s.law, s.rho, r.b, r.eps, r.gamma, r.ebar, r.u)
+    V, b, estimate, e, eps, D, true = r.V, r.b, r.estimate, r.e, r.eps, r.D, s.true
+    g = np.broadcast_to(s.g[: np.shape(b)[-1]], np.shape(b))
     with np.errstate(invalid="ignore"):
         if objective == "v-increase":
             q = np.diff(V, axis=-1, prepend=np.nan)
@@ -205,14 +215,17 @@ def _evaluate(objective: str, s: _Setup, r: sa.SimulationResult) -> tuple[float,
     n = len(r.t)
     if n == 0:  # u_0 already failed
         return math.nan, objective == "min-b", 0, math.inf
-    q = _per_step(objective, r.V, r.b, r.estimate, r.e, r.eps, r.D, r.g, r.f0, r.true_vector)
+    q = _per_step(objective, s, r)
     if objective == "tail-error" and n < s.T + 1:
         q[-1] = np.nan  # the run stopped before T: no e_T
     finite = ~np.isnan(q)
     t = int(np.argmax(np.where(finite, q, -np.inf))) if finite.any() else 0
     worst = float(q[t]) if finite.any() else math.nan
     stopped = r.diverged_at is not None
-    if objective == "v-increase":
+    if objective in gain_obj.OBJECTIVES:
+        margin = gain_obj.margin(objective, s.rho, q, RATIO_RTOL)
+        worst = -worst if objective == "min-ratio" else worst
+    elif objective == "v-increase":
         tol = V_TOL * max(1.0, float(np.max(r.V)))
         margin = worst - tol
     elif objective == "min-b":
@@ -235,19 +248,23 @@ def _evaluate(objective: str, s: _Setup, r: sa.SimulationResult) -> tuple[float,
     return worst, bool(margin > 0), t, float(margin)
 
 
-def _surrogate(objective: str, u: nlp.Unrolled, t: int, true: np.ndarray, g_t: float, sign: float, scale: float):
-    """The smooth per-step objective at step t, to maximize (the max/min over t and |e_T| are not smooth)."""
+def _surrogates(objective: str, s: _Setup, u: nlp.Unrolled, t: int, sign: float, scale: float) -> list:
+    """The smooth per-step objectives at step t, to maximize (the max/min over t and |e_T| are not smooth)."""
     import casadi as cs
 
+    true, g_t = s.true, float(s.g[t])
     k = true.shape[0]  # p = [theta, b, D, eps]: b, D, eps at k - 3, k - 2, k - 1
     p, p_prev = u.estimates[t][:k], u.estimates[t - 1][:k]
+    if objective in gain_obj.OBJECTIVES:
+        return gain_obj.surrogates(objective, s.law, s.rho, p, p_prev, u.gamma[t - 1], u.ebar[t - 1], u.u[t - 1],
+                                   k - 3)
     if objective == "v-increase":
-        return cs.sumsqr(p - true) - cs.sumsqr(p_prev - true)
+        return [cs.sumsqr(p - true) - cs.sumsqr(p_prev - true)]
     if objective == "min-b":
-        return -(p[k - 3] ** 2) / scale
+        return [-(p[k - 3] ** 2) / scale]
     if objective == "estimate-norm":
-        return cs.sumsqr(p)
-    return sign * u.e[t - 1] - p[k - 1] - p[k - 2] * g_t  # tail-error with the sign of e_T at the start
+        return [cs.sumsqr(p)]
+    return [sign * u.e[t - 1] - p[k - 1] - p[k - 2] * g_t]  # tail-error with the sign of e_T at the start
 
 
 def _monte_carlo(objective: str, s: _Setup, Z: np.ndarray, backend: sa.Backend) -> tuple[np.ndarray, np.ndarray]:
@@ -260,8 +277,7 @@ def _monte_carlo(objective: str, s: _Setup, Z: np.ndarray, backend: sa.Backend) 
                              eps_bound=s.eps, D_bound=s.D)
     initials = np.array([s.initial_of(z) for z in Z]) if s.box > 0 else s.initial
     res = sa.simulate_batch(s.plant, s.law, batch, initials, x0=s.x0, backend=backend)
-    q = _per_step(objective, res.V, res.b, res.estimate, res.e, res.eps, res.D, np.tile(s.g, (n, 1)), res.f0,
-                  s.true)
+    q = _per_step(objective, s, res)
     if objective != "tail-error":
         # the estimate moves only where the dead zone is active: elsewhere the surrogate is flat
         # (zero gradient, IPOPT stops at once), so starts are chosen among the active steps
@@ -382,6 +398,7 @@ def falsify(objective: str = "v-increase", *, model=None, variant: Variant | str
                    INITIAL[0] if theta0 is None else theta0, box)
         if law is not None:
             s = _with_law(s, law)
+    gain_obj.check_law(objective, s.law)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise sa.ValidationError("seed", "a non-negative integer", seed)
     samples, starts = val.positive_int("samples", samples), val.positive_int("starts", starts)
@@ -399,7 +416,8 @@ def falsify(objective: str = "v-increase", *, model=None, variant: Variant | str
     mc_best = best[0][0]
     sign_of = (lambda x: 1.0 if x >= 0 else -1.0)
     better = (lambda a, c: _badness(objective, a) > _badness(objective, c))
-    bar = Progress(len(cands) * len(caps), label=f"falsify {objective}", unit="solves", enabled=progress)
+    per_start = len(gain_obj.BOUNDARY) if objective == "gain-nearest" else 1
+    bar = Progress(len(cands) * len(caps) * per_start, label=f"falsify {objective}", unit="solves", enabled=progress)
     unrolled = nlp.unroll(s.plant, s.law, s.initial, s.ystar, s.g, box=s.box > 0, x0=s.x0) if cands else None
     log = []
     T = s.T
@@ -408,16 +426,16 @@ def falsify(objective: str = "v-increase", *, model=None, variant: Variant | str
         idx = np.r_[np.arange(t), T + np.arange(t), 2 * T + np.arange(len(z0) - 2 * T)]
         sim0, _, _ = s.simulate(z0)
         sign = sign_of(sim0.e[min(t, len(sim0.e) - 1)]) if len(sim0.e) else 1.0
-        expr = _surrogate(objective, unrolled, t, s.true, float(s.g[t]), sign, max(s.initial[s.d] ** 2, 1e-300))
-        for x, status in nlp.solve(expr, unrolled.variables(t), z0[idx], lo[idx], hi[idx], caps):
-            z = z0.copy()
-            z[idx] = x
-            r, sc, p0 = s.simulate(z)
-            ev = _evaluate(objective, s, r)
-            log.append({"run": i, "t_star": t, "status": status, "value": ev[0], "violation": ev[1]})
-            if better(ev, best[0]):
-                best = (ev, r, sc, p0)
-            bar.add()
+        for expr in _surrogates(objective, s, unrolled, t, sign, max(s.initial[s.d] ** 2, 1e-300)):
+            for x, status in nlp.solve(expr, unrolled.variables(t), z0[idx], lo[idx], hi[idx], caps):
+                z = z0.copy()
+                z[idx] = x
+                r, sc, p0 = s.simulate(z)
+                ev = _evaluate(objective, s, r)
+                log.append({"run": i, "t_star": t, "status": status, "value": ev[0], "violation": ev[1]})
+                if better(ev, best[0]):
+                    best = (ev, r, sc, p0)
+                bar.add()
     (worst, violation, t_w, margin), r, sc, p0 = best
     pol = getattr(s.law, "gain", None)
     settings = {"variant": getattr(getattr(s.law, "variant", None), "value", None),
@@ -437,7 +455,7 @@ def falsify(objective: str = "v-increase", *, model=None, variant: Variant | str
 def _badness(objective: str, ev: tuple) -> tuple:
     """Order of two evaluations: a violation first, then the worse objective value."""
     worst, violation, _, margin = ev
-    w = -math.inf if math.isnan(worst) else (-worst if objective == "min-b" else worst)
+    w = -math.inf if math.isnan(worst) else (-worst if objective in ("min-b", "min-ratio") else worst)
     return (violation, w)
 
 

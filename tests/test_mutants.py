@@ -199,6 +199,46 @@ class ClampAt2(sa.SingularityAvoidingGain):
         return cs.if_else(keep, gn, cs.if_else(take_lo, lo, hi))
 
 
+@dataclass(frozen=True)
+class QuotientFloorTwo(sa.SingularityAvoidingGain):
+    """The bounded quotient's floor at 2 |b_{t-1}| instead of 1/16: gamma0 = -b/c_t is wrong
+    wherever |c_t| < 2 |b_{t-1}|, which is everywhere the policy acts."""
+
+    def __post_init__(self):
+        super().__post_init__()
+        object.__setattr__(self, "quotient_floor", 2.0)
+
+
+@dataclass(frozen=True)
+class NominalWithRho(sa.SingularityAvoidingGain):
+    """Keeps the nominal gain when |b_t(nominal)| >= rho |b_{t-1}| (a plain test with rho, not the
+    exact test with rho_test): for a ratio in [rho, rho_test) the law's guard then acts."""
+
+    def select(self, b_prev, c, b_next):
+        gn, gmin, gmax, rs = self.nominal, self.gamma_min, self.gamma_max, self.rho_select
+        keep = cs.fabs(b_next(gn)) >= self.rho * cs.fabs(b_prev)
+        mag, floor = cs.fabs(c), cs.fabs(b_prev) * self.quotient_floor
+        mag = cs.if_else(mag >= floor, mag, floor)
+        gamma0 = -b_prev / cs.if_else(c < 0, -mag, cs.if_else(c > 0, mag, 1))
+        lo, hi = gamma0 * (1 - rs), gamma0 * (1 + rs)
+        take_lo = cs.logic_and(lo >= gmin, cs.logic_or(hi > gmax, (gn - lo) <= (hi - gn)))
+        edge = cs.fmin(cs.fmax(cs.if_else(take_lo, lo, hi), gmin), gmax)
+        return cs.if_else(keep, gn, edge)
+
+
+class SignZeroPlus(sa.AdaptiveLaw):
+    """The update uses sign(0) = +1 while the policy sees sign(ebar) = 0, and no guard."""
+
+    label = "sign-zero-plus"
+
+    def expressions(self, estimate, chi, g, y):
+        ebar, D0, f0, w = _pieces(self, estimate, chi, g, y)
+        out = _compose(self, estimate, chi, g, y)
+        w_plus = cs.vertcat(chi * cs.if_else(ebar >= 0, 1, -1), g, 1)
+        step = f0 / terms.normalization(chi, g)
+        return dict(out, estimate_next=terms.relaxed_update(estimate, out["gamma"], step, w_plus))
+
+
 def _with_gain(gain):
     """A law factory for ``run_all(laws=...)``: the paper's law with another gain policy."""
     return partial(sa.AdaptiveLaw, gain=gain)
