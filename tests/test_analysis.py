@@ -22,6 +22,7 @@ from pathlib import Path
 
 import pytest
 
+import symadapt as sa
 from symadapt import codegen as cg
 from symadapt.codegen import analysis
 
@@ -89,23 +90,47 @@ def test_no_alarm(tmp_path, what, precision, d):
     assert [c["status"] for c in eva.checks] == ["Valid"] * (2 if ctrl else 1), eva.checks
     assert "passed" in eva.output
     header = code.header.read_text()
-    for line in analysis.domain_lines(what, precision):
+    loop = dict(law=code.law, basis=code.basis, limits=code.limits) if ctrl else {}
+    for line in analysis.domain_lines(what, precision, **loop):
         assert line in header
 
 
 def test_the_float_controller_domain_is_stated():
-    """The float controller is analysed over |x|, |y| <= 300 (docs/checks.md), and its header says so."""
+    """The float controller is analysed over |x|, |y| <= 300 (docs/checks.md), and its header says so and why."""
     lines = analysis.domain_lines(cg.What.CONTROLLER, cg.Precision.FLOAT)
-    assert "y in [-300, 300]" in lines and "x_i in [-300, 300]" in lines
+    assert "y in [-300, 300]" in lines and "x_i in [-300, 300]" in lines and analysis.FLOAT_WHY in lines
     assert "y in [-1e+06, 1e+06]" in analysis.domain_lines(cg.What.CONTROLLER, cg.Precision.DOUBLE)
+
+
+@pytest.mark.parametrize("precision", [cg.Precision.DOUBLE, cg.Precision.FLOAT])
+def test_the_controller_is_analysed_over_the_u_it_produces(tmp_path, precision):
+    """u_(t-1) ranges over every u_t the controller can give from the domain (closed under one step),
+    not the +-1e6 of before, and EVA still reports no alarm; the header states the range and why."""
+    code = cg.generate(tmp_path, prefix="eu", precision=precision, what=cg.What.CONTROLLER, d=1)
+    u = analysis.domain_of(cg.What.CONTROLLER, precision, law=code.law, basis=code.basis)["u"]
+    assert u.hi == -u.lo > 1e9 and u.hi == analysis.control_bound(code.law, code.basis, analysis.domain_of(
+        cg.What.CONTROLLER, precision))
+    assert f"u in [{u.lo:g}, {u.hi:g}]: every u_t the control (11) can give" in code.header.read_text()
+    assert f"prev.u = Frama_C_{precision.value}_interval(" in code.harness.read_text()
+    eva = run_analyze(tmp_path)
+    assert eva.clean and eva.alarms == 0, eva.output
+
+
+def test_actuator_limits_are_the_u_domain(tmp_path):
+    limits = sa.ActuatorLimits(lo=-2.0, hi=3.0, du_max=0.5)
+    code = cg.generate(tmp_path, prefix="el", what=cg.What.CONTROLLER, limits=limits)
+    assert "u in [-2, 3]: the actuator limits" in code.header.read_text()
+    eva = run_analyze(tmp_path)
+    assert eva.clean and eva.alarms == 0, eva.output
 
 
 def _rewrite_harness(code, **domain) -> None:
     args = (code.prefix, code.what, code.precision, 0, [])
+    loop = dict(law=code.law, basis=code.basis, limits=code.limits) if code.what is cg.What.CONTROLLER else {}
     text = code.harness.read_text()
-    body = analysis.harness_body(*args)
+    body = analysis.harness_body(*args, **loop)
     assert body in text
-    code.harness.write_text(text.replace(body, analysis.harness_body(*args, domain=domain)))
+    code.harness.write_text(text.replace(body, analysis.harness_body(*args, domain=domain, **loop)))
 
 
 @pytest.mark.parametrize(("what", "precision", "name", "rng"), [

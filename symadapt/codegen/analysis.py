@@ -56,13 +56,82 @@ DOMAIN: dict[str, Range] = {
 #: and multiplies that bound; over |y| <= 1e6 the bounds pass FLT_MAX (the values do not), so
 #: the float controller is analysed, and its header documents, |x|, |y| <= 300.
 FLOAT_CONTROLLER: dict[str, Range] = {"x": Range(-300.0, 300.0), "y": Range(-300.0, 300.0)}
+#: why, as the float controller's header states it
+FLOAT_WHY = ("x_i, y narrower than the double build's [-1e6, 1e6]: EVA bounds a basis term such as x^3 / (1 + x^2) "
+             "by x^3, and over the wider range the float step's bounds (not its values) pass FLT_MAX "
+             "(docs/codegen.md)")
 
 
-def domain_of(what: What, precision: Precision) -> dict[str, Range]:
-    """The analysed domain of a build: :data:`DOMAIN`, with :data:`FLOAT_CONTROLLER` for the float controller."""
-    if what is What.CONTROLLER and precision is Precision.FLOAT:
-        return dict(DOMAIN, **FLOAT_CONTROLLER)
-    return dict(DOMAIN)
+def _phi_bound(basis, xmax: float) -> float | None:
+    """sup |phi_i(x)| over |x_j| <= xmax for the bases where it is known in closed form, else None:
+    the Section 5 basis (|x^3 / (1 + x^2)| <= |x|) and the linear one (phi(x) = x), recognized by
+    their graph (the serialized Function), not their name."""
+    from ..basis import Basis
+
+    text = basis.function.serialize()
+    refs = [Basis.paper()] + ([Basis.linear(basis.N)] if basis.N >= 1 else [])
+    return float(xmax) if any(text == ref.function.serialize() for ref in refs) else None
+
+
+def control_bound(law, basis, domain: dict[str, Range]) -> float | None:
+    """A bound U on |u_t| of the paper's controller over ``domain``, whatever u_{t-1}; None where unknown.
+
+    u_t = (y*_{t+1} - theta_t^T phi(x_t)) / b_t (11), written with the divisor +-max(|b_t|, F),
+    F = the policy's floor of b_{t-1} (:meth:`~symadapt.GainPolicy.accepted_floor`), so
+    |u_t| <= (Y* + d Theta Phi) / F_min with F_min the floor at the smallest |b| of the domain,
+    Phi = sup |phi_i| over the x box (:func:`_phi_bound`) and Theta a bound on |theta_t|: with
+    gamma < 2, 0 <= f0 <= |ebar| (D0 >= 0 on the domain) and N_t >= 1 + ||chi||^2, each term of
+    |theta_t,i - theta_i| = gamma f0 |phi_i| / N_t is at most (2a/(1 + a^2) <= 1)
+
+        |Delta theta_i| <= |y| + (d + 1) max|theta| + max|b|,
+
+    independent of u_{t-1} (the u_{t-1}^2 of N_t absorbs the b u_{t-1} of ebar). The bound
+    holds for ``AdaptiveLaw`` itself (either variant; not a subclass, which may change the
+    update) with a policy that has a floor; it is raised by 1 % and rounded up to two digits
+    (the rounding of the computed u_t is far below that).
+    """
+    import casadi as cs
+
+    from ..law.adaptive import AdaptiveLaw
+
+    if type(law) is not AdaptiveLaw or basis is None:
+        return None
+    phi = _phi_bound(basis, max(abs(domain["x"].lo), abs(domain["x"].hi)))
+    b = cs.SX.sym("b")
+    floor = law.gain.accepted_floor(b)
+    if phi is None or floor is None:
+        return None
+    f_min = float(cs.Function("floor", [b], [floor])(domain["b"].lo))
+    if not f_min > 0:
+        return None
+    d = law.d
+    top = max(abs(domain["theta"].lo), abs(domain["theta"].hi))
+    theta = top + domain["y"].hi + (d + 1) * top + domain["b"].hi
+    bound = (max(abs(domain["ystar_next"].lo), domain["ystar_next"].hi) + d * theta * phi) / f_min * 1.01
+    digits = 10.0 ** (int(f"{bound:e}".split("e")[1]) - 1)
+    return float(-(-bound // digits) * digits)
+
+
+def domain_of(what: What, precision: Precision, *, law=None, basis=None, limits=None) -> dict[str, Range]:
+    """The analysed domain of a build: :data:`DOMAIN`, with :data:`FLOAT_CONTROLLER` for the float controller,
+    and for the controller u_{t-1} in the range u_t can take (:func:`u_range`)."""
+    dom = dict(DOMAIN, **FLOAT_CONTROLLER) if what is What.CONTROLLER and precision is Precision.FLOAT else dict(DOMAIN)
+    if what is What.CONTROLLER:
+        dom["u"] = u_range(dom, law=law, basis=basis, limits=limits)[0]
+    return dom
+
+
+def u_range(domain: dict[str, Range], *, law=None, basis=None, limits=None) -> tuple[Range, str]:
+    """The range of u_{t-1} and why: the actuator limits [lo, hi] when both are finite (u_t is
+    clipped to them), else [-U, U] with U = :func:`control_bound` (the domain is then closed under
+    one step for u), else the assumed [-1e6, 1e6] (not closed: no bound known for this law or basis)."""
+    if limits is not None and abs(limits.lo) < float("inf") and abs(limits.hi) < float("inf"):
+        return Range(float(limits.lo), float(limits.hi)), "the actuator limits: u_t is clipped to them"
+    U = None if law is None else control_bound(law, basis, domain)
+    if U is not None:
+        return Range(-U, U), ("every u_t the control (11) can give from this domain, so u_(t-1) stays in it "
+                              "(closed under one step; bound in docs/checks.md)")
+    return DOMAIN["u"], "assumed: no bound on u_t is known for this law or basis (not closed under a step)"
 
 
 #: Frama-C options of ``analyze.sh``: EVA with its precision level 4 (loop unrolling and
@@ -93,11 +162,17 @@ def inputs(what: What) -> tuple[str, ...]:
     return common + (("x", "u", "ystar_next") if what is What.CONTROLLER else ("chi",))
 
 
-def domain_lines(what: What, precision: Precision) -> list[str]:
+def domain_lines(what: What, precision: Precision, *, law=None, basis=None, limits=None) -> list[str]:
     """The domain of a build as comment lines for the generated header (without comment markers)."""
     names = {"theta": "theta_i", "chi": "chi_i", "x": "x_i"}
-    dom = domain_of(what, precision)
-    return [dom[n].text(names.get(n, n)) for n in inputs(what)]
+    dom = domain_of(what, precision, law=law, basis=basis, limits=limits)
+    lines = [dom[n].text(names.get(n, n)) for n in inputs(what)]
+    if what is What.CONTROLLER:
+        why = u_range(dom, law=law, basis=basis, limits=limits)[1]
+        lines[inputs(what).index("u")] += f": {why}"
+    if what is What.CONTROLLER and precision is Precision.FLOAT:
+        lines.append(FLOAT_WHY)
+    return lines
 
 
 def _literal(x: float, precision: Precision) -> str:
@@ -116,7 +191,7 @@ def _draw(name: str, precision: Precision, domain: dict[str, Range]) -> str:
 
 
 def harness_body(prefix: str, what: What, precision: Precision, n_extra: int, extra_init: list[float],
-                 domain: dict[str, Range] | None = None) -> str:
+                 domain: dict[str, Range] | None = None, *, law=None, basis=None, limits=None) -> str:
     """The statements of the harness' ``main`` that fill ``prev`` (and ``chi``) from the domain.
 
     Parameters
@@ -133,13 +208,15 @@ def harness_body(prefix: str, what: What, precision: Precision, n_extra: int, ex
         Their values (the law's initial state: a point, not a range).
     domain : dict, optional
         Ranges replacing those of :func:`domain_of` (a test widens one to see the analysis fail).
+    law, basis, limits : optional
+        The controller's law, basis and actuator limits (the range of u_{t-1}, :func:`u_range`).
 
     Returns
     -------
     str
         C statements, indented by four spaces, each line ending with a newline.
     """
-    dom = dict(domain_of(what, precision), **(domain or {}))
+    dom = dict(domain_of(what, precision, law=law, basis=basis, limits=limits), **(domain or {}))
     P = prefix.upper()
     lines = [f"for (i = 0; i < {P}_D; ++i) {{", f"    prev.theta[i] = {_draw('theta', precision, dom)};", "}",
              f"prev.b = {_draw('b', precision, dom)};", f"prev.D = {_draw('D', precision, dom)};",

@@ -283,8 +283,10 @@ def context(code, kernel_c: str, kernels: list[Kernel], casadi_version: str) -> 
         **_growth(code),
     )
     extra_values = [float(x) for x in _extra_values(law, code.what)]
-    ctx.update(analysis_domain="\n".join(f" *   {line}" for line in analysis.domain_lines(code.what, precision)),
-               harness=analysis.harness_body(p, code.what, precision, law.n_extra, extra_values),
+    loop = dict(law=law, basis=code.basis, limits=code.limits) if ctrl else {}
+    ctx.update(analysis_domain="\n".join(f" *   {line}" for line in analysis.domain_lines(code.what, precision,
+                                                                                          **loop)),
+               harness=analysis.harness_body(p, code.what, precision, law.n_extra, extra_values, **loop),
                eva_options=" ".join(analysis.EVA_OPTIONS),
                entry_points=f"{p}_step {p}_control_init" if ctrl else f"{p}_step",
                analysis_inputs="y, the past outputs x, u and y*" if ctrl else "chi and y",
