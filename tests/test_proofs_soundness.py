@@ -287,6 +287,16 @@ def test_errata_numbers_and_entries():
     assert {"E5", "E6", "E7", "E8", "E9"} <= ids
 
 
+def test_checks_doc_states_the_d_arithmetic_and_limit_of_every_claim():
+    text = (DOCS / "checks.md").read_text()
+    start = text.index("### Each row: the set of d, the arithmetic, the limit")
+    table = text[start:text.index("## Claims, evidence and what is checked")]
+    rows = [line.split("|") for line in table.splitlines() if line.startswith("| `")]
+    listed = [cid.strip("` ") for row in rows for cid in row[1].split(",")]
+    assert sorted(listed) == sorted(pc.registry.BY_ID), sorted(set(listed) ^ set(pc.registry.BY_ID))
+    assert all(len(row) == 6 and all(cell.strip() for cell in row[1:5]) for row in rows)  # d, arithmetic, limit
+
+
 def test_checks_doc_lists_every_claim_with_its_evidence():
     text = (DOCS / "checks.md").read_text()
     table = text[text.index("## Claims, evidence and what is checked"):text.index("## Floating point")]
