@@ -260,6 +260,9 @@ MUTANTS = [
     ("farther-edge", _with_gain(FartherEdge()), ["gain-nearest"]),
     ("clamp-at-2", _with_gain(ClampAt2()), ["gain-25"]),
     ("guard-less", GuardLess, ["gain-12-fp64", "gain-12-fp32"]),
+    ("quotient-floor-2", _with_gain(QuotientFloorTwo()), ["gain-12", "lyapunov-28"]),
+    ("nominal-with-rho", _with_gain(NominalWithRho()), ["gain-12", "lyapunov-28"]),
+    ("sign-zero-plus", SignZeroPlus, ["gain-12"]),
 ]
 CLAIMS = sorted({c for _, _, claims in MUTANTS for c in claims})
 
