@@ -33,10 +33,11 @@ from . import floating
 from .cache import ProofCache
 from .evidence import Claim, Expect, Method, Result, Verdict
 from .falsifier import FalsifyResult, falsify
-from .registry import BY_ID, CLAIMS, run_claim, sector_result
+from .registry import BY_ID, CLAIMS, controller_result, run_claim, sector_result
 from .report import Report
 
 __all__ = ["CLAIMS", "Claim", "Expect", "FalsifyResult", "Method", "ProofCache", "Report", "Result", "Verdict",
+           "controller_result", "sector_result",
            "falsify", "run_all", "run_claim"]
 
 

@@ -116,8 +116,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         f"{_limits.WALL_GUARD_S:g})")
     parser.add_argument("--model", default=None, metavar="FILE",
                         help="a model file (docs/model_file.md): the claims about its law at its d and variant, "
-                        "sector-5 on its basis; the claims about the Section 5 example are listed as not applying "
-                        "(then no --d, --variant; default: the paper's law)")
+                        "sector-5 and controller-11 on its basis; the claims about the Section 5 example are listed "
+                        "as not applying (then no --d, --variant; default: the paper's law)")
     parser.add_argument("--no-cache", action="store_true",
                         help="check every claim afresh, neither reading nor writing the proof cache (default: a "
                              "check of the same claim, law graph, code and solvers is answered from the cache)")
@@ -203,6 +203,13 @@ def run(args: argparse.Namespace) -> int:
         from .registry import sector_result
 
         report.results.append(sector_result(load_model(args.model).plant.basis, Expect.INFO))
+    if model_run is not None and (args.claims is None or "controller-11" in args.claims):
+        from symadapt.model import load_model
+
+        from .registry import controller_result
+
+        model = load_model(args.model)
+        report.results.append(controller_result(model.plant.basis, model.law, timeout_ms=budget))
     print(format_table(report.results))
     print()
     print(report.errata_text())

@@ -37,7 +37,7 @@ import time
 import numpy as np
 
 import symadapt as sa
-from symadapt.controller import CONTROLLER_INPUTS, INIT_INPUTS
+from symadapt.controller import CONTROLLER_INPUTS, FREE_INIT_INPUTS, FREE_INPUTS, INIT_INPUTS
 from symadapt.symbolic import to_z3
 
 from . import _smt
@@ -72,12 +72,12 @@ def _window(limits: sa.ActuatorLimits, u_prev):
     return z3.If(down > lo, down, lo), z3.If(up < hi, up, hi)
 
 
-def _obligations(d: int, estimate, x, u, singular, ystar, divisors, limits=None, u_prev=None):
-    """The three parts (i)-(iii) as z3 claims, for the estimate at t and x_t ((ii') with ``limits``)."""
+def _obligations(d: int, estimate, phi_x, u, singular, ystar, divisors, limits=None, u_prev=None):
+    """The three parts (i)-(iii) as z3 claims, for the estimate at t and phi(x_t) ((ii') with ``limits``)."""
     import z3
 
     b, theta = estimate[d], estimate[:d]
-    rhs = ystar - sum(t * p for t, p in zip(theta, x, strict=True))  # phi(x_t) = x_t (linear basis)
+    rhs = ystar - sum(t * p for t, p in zip(theta, phi_x, strict=True))  # y* - theta_t^T phi(x_t)
     if limits is None:
         control = ("u_t b_t = y* - theta_t^T phi(x_t)", z3.Implies(singular == 0, u * b == rhs))
     else:
@@ -93,9 +93,10 @@ def _obligations(d: int, estimate, x, u, singular, ystar, divisors, limits=None,
     ]
 
 
-def _violation(d: int, outputs: dict, estimate, x, u, singular, ystar, limits=None, u_prev=None) -> str | None:
+def _violation(d: int, outputs: dict, estimate, phi_x, u, singular, ystar, limits=None, u_prev=None) -> str | None:
     """Which of (i)-(iii) fails at a double-precision evaluation (``outputs`` of the
-    Function; a vanishing divisor shows as a non-finite output), or None."""
+    Function, ``phi_x`` = phi(x_t) in double; a vanishing divisor or an argument outside
+    the domain of sqrt or log shows as a non-finite output), or None."""
     bad = sorted(k for k, v in outputs.items() if not np.all(np.isfinite(v)))
     if bad:
         return f"non-finite {', '.join(bad)}"
@@ -103,7 +104,7 @@ def _violation(d: int, outputs: dict, estimate, x, u, singular, ystar, limits=No
     s = float(singular)
     if s not in (0.0, 1.0) or (s == 1.0) != (b == 0.0):
         return f"singular = {s:g} at b_t = {b:.3g}"
-    lhs, rhs = float(u) * b, float(ystar) - float(np.dot(estimate[:d], x))
+    lhs, rhs = float(u) * b, float(ystar) - float(np.dot(estimate[:d], phi_x))
     if s == 0.0 and limits is not None:
         lo, hi = limits.lo, limits.hi
         if u_prev is not None:
@@ -118,23 +119,38 @@ def _violation(d: int, outputs: dict, estimate, x, u, singular, ystar, limits=No
 
 
 # The two Functions: (name, Controller attribute, input names, and where the estimate at t,
-# x_t, u_t and the flag are among the inputs i and outputs o, symbolic or numeric alike)
+# phi(x_t), u_t and the flag are among the inputs i and outputs o, symbolic or numeric alike).
+# On the linear basis phi(x_t) = x_t; the free Functions take phi(x_t) as an input.
 _FUNCTIONS = (
     ("step", "step_function", CONTROLLER_INPUTS,
      lambda i, o: (o["estimate_next"], o["x_next"], o["u_next"][0], o["singular"][0])),
     ("init", "init_function", INIT_INPUTS, lambda i, o: (i["estimate"], i["x"], o["u"][0], o["singular"][0])),
 )
+_FREE_FUNCTIONS = (
+    ("step", "free_step_function", FREE_INPUTS,
+     lambda i, o: (o["estimate_next"], i["phi_next"], o["u_next"][0], o["singular"][0])),
+    ("init", "free_init_function", FREE_INIT_INPUTS,
+     lambda i, o: (i["estimate"], i["phi"], o["u"][0], o["singular"][0])),
+)
 
 
-def check_guard(law: sa.EstimatorLaw, *, limits: sa.ActuatorLimits | None = LIMITS,
-                timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
-    """Prove (i)-(iii) of the module doc on ``Controller(Basis.linear(d), law)``, and (i), (ii'), (iii)
-    on the same controller with actuator limits.
+def check_guard(law: sa.EstimatorLaw, *, basis: sa.Basis | None = None,
+                limits: sa.ActuatorLimits | None = LIMITS, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+    """Prove (i)-(iii) of the module doc on ``Controller(Basis.linear(d), law)``, or on every
+    basis with ``basis``, and (i), (ii'), (iii) on the same controller with actuator limits.
 
     Parameters
     ----------
     law : symadapt.EstimatorLaw
         Any law: its update and its control hook (default (11)) are in the Functions.
+    basis : symadapt.Basis, optional
+        A basis of the user's (a model file's). (i)-(iii) are then proved on the controller's
+        free step (:attr:`symadapt.Controller.free_step_function`: phi(x_{t-1}) and phi(x_t)
+        free reals, the step the controller composes with phi), so they hold for every basis,
+        and one more part on the basis itself: (iv) phi(x) is defined for every x (its
+        divisors nonzero, square-root arguments >= 0, logarithm arguments > 0), with its
+        transcendental functions abstracted (:func:`symadapt.symbolic.to_z3`,
+        ``transcendental="abstract"``). Default: ``Basis.linear(d)``, phi(x_t) = x_t.
     limits : ActuatorLimits or None
         The limits of the second controller (default :data:`LIMITS`; None: the unlimited one only).
     timeout_ms : int
@@ -143,15 +159,25 @@ def check_guard(law: sa.EstimatorLaw, *, limits: sa.ActuatorLimits | None = LIMI
     Returns
     -------
     Finding
-        PROVED when the 6 queries (3 parts x step, init) of each controller are unsat;
-        REFUTED by a z3 model confirmed through the CasADi Function; INCONCLUSIVE otherwise.
+        PROVED when every query is unsat; REFUTED by a z3 model confirmed through the CasADi
+        Function (for (iv): phi non-finite there); INCONCLUSIVE otherwise (also when a model
+        of (iv) relies on a value an abstracted function does not take).
     """
     t0 = time.perf_counter()
     d = law.d
+    if basis is not None and (not isinstance(basis, sa.Basis) or basis.d != d):
+        raise sa.ValidationError("basis", f"a symadapt.Basis with d = {d} functions (the law's)", basis)
     log = []
+    on = ""
+    if basis is not None:
+        defined = _check_defined(t0, basis, log, timeout_ms)
+        if isinstance(defined, Finding):
+            return defined
+        on = (f"; every basis (phi(x_{{t-1}}), phi(x_t) free in the controller's free step), and basis "
+              f"{basis.name} (N = {basis.N}): (iv) phi(x) defined for every x{defined}")
     for lim in (None, limits) if limits is not None else (None,):
-        ctrl = sa.Controller(sa.Basis.linear(d), law, limits=lim)
-        found_ = _check_controller(t0, d, ctrl, lim, log, timeout_ms)
+        ctrl = sa.Controller(basis if basis is not None else sa.Basis.linear(d), law, limits=lim)
+        found_ = _check_controller(t0, d, ctrl, lim, log, timeout_ms, free=basis is not None)
         if found_ is not None:
             return found_
     with_limits = ("" if limits is None else
@@ -159,13 +185,45 @@ def check_guard(law: sa.EstimatorLaw, *, limits: sa.ActuatorLimits | None = LIMI
                    "clip((11), L_t, H_t) for u_{t-1} in [lo, hi], (iii)")
     return found(t0, Method.SMT, Verdict.PROVED,
                  detail="(i) singular iff b_t = 0, (ii) u_t b_t = y* - theta_t^T phi(x_t), (iii) divisors nonzero; "
-                 f"step and init Functions{with_limits}; {len(log)} queries")
+                 f"step and init Functions{with_limits}{on}; {len(log)} queries")
 
 
-def _check_controller(t0, d, ctrl, limits, log, timeout_ms) -> Finding | None:
-    """The queries of one controller (None when all are unsat, else the REFUTED/INCONCLUSIVE finding)."""
+def _check_defined(t0, basis: sa.Basis, log, timeout_ms) -> Finding | str:
+    """(iv) on ``basis``: a Finding when it is not proved, else the detail's words on the abstraction."""
+    import casadi as cs
+    import z3
+
+    x = cs.SX.sym("x", basis.N)
+    phi = cs.Function("phi", [x], [basis.at(x)], ["x"], ["phi"])
+    xs = [z3.Real(f"x_{k}") for k in range(basis.N)]
+    tr = to_z3(phi, {"x": xs}, transcendental="abstract")
+    parts = [(f"divisor {dv} nonzero", dv != 0) for dv in tr.divisors]
+    parts += [(f"sqrt argument {a} >= 0", a >= 0) for a in tr.sqrt_args]
+    parts += [(f"log argument {a} > 0", a > 0) for a in tr.log_args]
+    for name, claim in parts:
+        out = _smt.prove(tr.side_conditions, claim, timeout_ms=timeout_ms, variables=xs)
+        log.append(f"basis: {name} {out.status}")
+        if out.status == "unsat":
+            continue
+        if out.status != "sat":
+            return found(t0, Method.SMT, Verdict.INCONCLUSIVE, detail="; ".join(log))
+        point = [float(out.model[str(v)]) for v in xs]
+        value = np.array(phi(point)).ravel()
+        ok = bool(np.all(np.isfinite(value)))
+        return found(t0, Method.SMT, Verdict.INCONCLUSIVE if ok else Verdict.REFUTED, counterexample={"x": point},
+                     detail=f"basis {basis.name}: {name} fails: " + (
+                         "z3 model not confirmed (it relies on a value of "
+                         f"{', '.join(tr.abstracted)} the function may not take; phi = {value.tolist()} there)" if ok
+                         else f"phi(x) = {value.tolist()} at x = {point}"))
+    return (f" ({len(parts)} divisors and arguments; {', '.join(tr.abstracted)} as uninterpreted functions with "
+            "their ranges)" if tr.abstracted else f" ({len(parts)} divisors and arguments)")
+
+
+def _check_controller(t0, d, ctrl, limits, log, timeout_ms, *, free: bool = False) -> Finding | None:
+    """The queries of one controller (None when all are unsat, else the REFUTED/INCONCLUSIVE finding);
+    ``free``: on its free Functions (phi(x_t) an input) rather than on the linear basis."""
     tag = "" if limits is None else "limited "
-    for where, attr, names, at in _FUNCTIONS:
+    for where, attr, names, at in (_FREE_FUNCTIONS if free else _FUNCTIONS):
         f = getattr(ctrl, attr)
         ins = _variables(f, names)
         tr = to_z3(f, ins)
@@ -177,7 +235,7 @@ def _check_controller(t0, d, ctrl, limits, log, timeout_ms) -> Finding | None:
         for name, claim in _obligations(d, *at(ins, tr.outputs), ins["ystar_next"][0], tr.divisors,
                                         limits, u_prev):
             out = _smt.prove(hyps, claim, timeout_ms=timeout_ms, variables=variables)
-            log.append(f"{tag}{where}: {name} {out.status}")
+            log.append(f"{tag}{'free ' if free else ''}{where}: {name} {out.status}")
             if out.status == "unsat":
                 continue
             if out.status != "sat":

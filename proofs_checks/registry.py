@@ -159,6 +159,32 @@ def sector_result(basis: sa.Basis, expected: Expect) -> Result:
     return _sector_result(BY_ID["sector-5"], basis, expected)
 
 
+def controller_result(basis: sa.Basis, law: sa.EstimatorLaw, *, timeout_ms: int | None = None) -> Result:
+    """The ``controller-11`` result of ``law`` on a basis of the user's (a model file's).
+
+    (i)-(iii) on the controller's free step (every basis) and (iv) phi defined for every x
+    (:func:`proofs_checks.controller.check_guard` with ``basis``).
+
+    Parameters
+    ----------
+    basis : symadapt.Basis
+        The basis (its d is the law's).
+    law : symadapt.EstimatorLaw
+        The law.
+    timeout_ms : int, optional
+        z3 per-query budget (default the checker's).
+
+    Returns
+    -------
+    Result
+        With the variant column "basis NAME" and the claim's expectation for the law's variant.
+    """
+    claim = BY_ID["controller-11"]
+    extra = {} if timeout_ms is None else {"timeout_ms": timeout_ms}
+    finding = controller.check_guard(law, basis=basis, **extra)
+    return claim.result(finding, variant=f"basis {basis.name}", d=law.d, expected=claim.expected(law))
+
+
 def _sector_result(claim: Claim, basis: sa.Basis, expected: Expect) -> Result:
     finding = sector_constants(basis).evidence
     return claim.result(finding, variant=f"basis {basis.name}", d=basis.d, expected=expected)

@@ -39,6 +39,10 @@ CONTROLLER_OUTPUTS = ("estimate_next", "x_next", "u_next", *DIAGNOSTICS, "singul
 #: inputs and outputs of :attr:`Controller.init_function`
 INIT_INPUTS = ("estimate", "x", "ystar_next")
 INIT_OUTPUTS = ("u", "singular")
+#: the inputs of :attr:`Controller.free_step_function`: the step with phi(x_{t-1}), phi(x_t) given
+FREE_INPUTS = ("estimate", "phi", "u", "y", "g", "ystar_next", "phi_next", "x_next")
+#: the inputs of :attr:`Controller.free_init_function`
+FREE_INIT_INPUTS = ("estimate", "phi", "x", "ystar_next")
 #: inputs and outputs of :attr:`ClosedLoop.step_function`. The first three outputs are the
 #: carried state, in the order of the first three inputs, so the Function chains with mapaccum.
 STEP_INPUTS = ("estimate", "x", "u", "ystar_next", "v", "Delta", "g")
@@ -326,18 +330,71 @@ class Controller(_Dimensions):
             ``estimate_next, x_next, u_next``, the law's diagnostics ``gamma, ebar, f0, D0,
             active, norm2`` and ``singular``.
         """
-        basis, law = self.basis, self.law
-        chi = cs.vertcat(basis.at(x), u)  # chi_{t-1} = [phi(x_{t-1}), u_{t-1}]   (18)
-        out = dict(law.controller_expressions(estimate, chi, g, y, ystar_next))  # (15)-(24)
+        basis = self.basis
         x_next = basis.shift(x, y)  # x_t
+        out = self.free_expressions(estimate, basis.at(x), u, y, g, ystar_next, basis.at(x_next), x_next)
+        return dict(out, x_next=x_next)
+
+    def free_expressions(self, estimate: cs.SX, phi: cs.SX, u: cs.SX, y: cs.SX, g: cs.SX, ystar_next: cs.SX,
+                         phi_next: cs.SX, x_next: cs.SX) -> dict:
+        """One controller step as expressions of the basis values: :meth:`expressions` with
+        phi(x_{t-1}) = ``phi`` and phi(x_t) = ``phi_next`` given (the step reads the basis only there).
+
+        :meth:`expressions` is this step with ``phi = basis.at(x)``, ``phi_next =
+        basis.at(x_next)``; with the values left free it is the step of every basis at once
+        (the guard claim ``controller-11`` is proved on it for a model's basis).
+
+        Parameters
+        ----------
+        estimate, u, y, g, ystar_next : casadi.SX
+            As in :meth:`expressions`.
+        phi : casadi.SX
+            phi(x_{t-1}) (length d).
+        phi_next : casadi.SX
+            phi(x_t) (length d).
+        x_next : casadi.SX
+            x_t (length N), for a law whose control reads x_t.
+
+        Returns
+        -------
+        dict of str to casadi.SX
+            The outputs of :meth:`expressions` but ``x_next``.
+        """
+        law = self.law
+        chi = cs.vertcat(phi, u)  # chi_{t-1} = [phi(x_{t-1}), u_{t-1}]   (18)
+        out = dict(law.controller_expressions(estimate, chi, g, y, ystar_next))  # (15)-(24)
         # a lower bound of |b_t| for the division's analysis, to a control that takes it (a
         # law that overrides control(estimate, phi_x, x, ystar_next) keeps its own division)
         floor = law.control_floor(estimate) if _takes_floor(law) else None
         extra = {} if floor is None else {"b_floor": floor}
-        u_next, singular = law.control(out["estimate_next"], basis.at(x_next), x_next, ystar_next, **extra)  # (11)
+        u_next, singular = law.control(out["estimate_next"], phi_next, x_next, ystar_next, **extra)  # (11)
         if self.limits is not None:
             u_next = self.limits.apply(u_next, u)  # the applied u_t: clip to [lo, hi] and u_{t-1} +- du_max
-        return dict(out, x_next=x_next, u_next=u_next, singular=singular)
+        return dict(out, u_next=u_next, singular=singular)
+
+    def free_init_expressions(self, estimate: cs.SX, phi: cs.SX, x: cs.SX, ystar_next: cs.SX) -> tuple:
+        """u_0 and ``singular`` at t = 0 with phi(x_0) = ``phi`` given (:meth:`free_expressions` for the init step).
+
+        Parameters
+        ----------
+        estimate : casadi.SX
+            The initial estimate.
+        phi : casadi.SX
+            phi(x_0) (length d).
+        x : casadi.SX
+            x_0 (length N), for a law whose control reads it.
+        ystar_next : casadi.SX
+            y*_1.
+
+        Returns
+        -------
+        tuple of casadi.SX
+            (u, singular).
+        """
+        u, singular = self.law.control(estimate, phi, x, ystar_next)  # (11) at t = 0
+        if self.limits is not None:
+            u = self.limits.apply(u)  # [lo, hi] only: there is no u_{-1}
+        return u, singular
 
     @cached_property
     def step_function(self) -> cs.Function:
@@ -352,11 +409,31 @@ class Controller(_Dimensions):
     def init_function(self) -> cs.Function:
         """controller_init(estimate, x, ystar_next) -> (u, singular): u_0 at t = 0 (no update), steering y_1 to y*_1."""
         est, x, ystar_next = cs.SX.sym("estimate", self.n_estimate), cs.SX.sym("x", self.N), cs.SX.sym("ystar_next")
-        u, singular = self.law.control(est, self.basis.at(x), x, ystar_next)  # (11) at t = 0
-        if self.limits is not None:
-            u = self.limits.apply(u)  # [lo, hi] only: there is no u_{-1}
+        u, singular = self.free_init_expressions(est, self.basis.at(x), x, ystar_next)
         return cs.Function("controller_init", [est, x, ystar_next], [u, singular], list(INIT_INPUTS),
                            list(INIT_OUTPUTS))
+
+    @cached_property
+    def free_step_function(self) -> cs.Function:
+        """controller_free_step(:data:`FREE_INPUTS`) -> :data:`CONTROLLER_OUTPUTS` but x_next
+        (:meth:`free_expressions`)."""
+        d = self.basis.d
+        sym = dict(estimate=cs.SX.sym("estimate", self.n_estimate), phi=cs.SX.sym("phi", d),
+                   **{k: cs.SX.sym(k) for k in ("u", "y", "g", "ystar_next")}, phi_next=cs.SX.sym("phi_next", d),
+                   x_next=cs.SX.sym("x_next", self.N))
+        out = self.free_expressions(**sym)
+        names = [k for k in CONTROLLER_OUTPUTS if k != "x_next"]
+        return cs.Function("controller_free_step", [sym[k] for k in FREE_INPUTS], [out[k] for k in names],
+                           list(FREE_INPUTS), names)
+
+    @cached_property
+    def free_init_function(self) -> cs.Function:
+        """controller_free_init(:data:`FREE_INIT_INPUTS`) -> (u, singular) (:meth:`free_init_expressions`)."""
+        sym = dict(estimate=cs.SX.sym("estimate", self.n_estimate), phi=cs.SX.sym("phi", self.basis.d),
+                   x=cs.SX.sym("x", self.N), ystar_next=cs.SX.sym("ystar_next"))
+        u, singular = self.free_init_expressions(**sym)
+        return cs.Function("controller_free_init", [sym[k] for k in FREE_INIT_INPUTS], [u, singular],
+                           list(FREE_INIT_INPUTS), list(INIT_OUTPUTS))
 
 
 class ClosedLoop(_Dimensions):

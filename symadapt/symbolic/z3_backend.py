@@ -11,7 +11,14 @@ Semantics that differ from IEEE evaluation, made explicit rather than hidden:
 - ``sqrt(a)`` is a fresh real ``r >= 0`` with ``a >= 0 -> r*r = a`` (side condition in
   :attr:`Z3Translation.side_conditions`); :attr:`Z3Translation.sqrt_args` lists ``a``.
 - ``pow``/``constpow`` only with a constant integer exponent (expanded into products).
-- Transcendental functions (exp, log, sin, ...) are refused.
+- Transcendental functions (exp, log, sin, ...) are refused, or, with
+  ``transcendental="abstract"``, each becomes an uninterpreted function of its argument
+  (one z3 declaration per function, so equal arguments give equal values) constrained
+  only by true facts about its range (:data:`ABSTRACT_RANGES`, e.g. -1 <= sin(a) <= 1,
+  exp(a) > 0), with ``log(a)`` recorded in :attr:`Z3Translation.log_args` (defined for
+  a > 0). A claim proved for every such interpretation holds for the true functions; a
+  model of a refuting query may rely on a value the true function does not take, so it is
+  re-checked numerically before it counts.
 """
 
 from __future__ import annotations
@@ -45,12 +52,18 @@ class Z3Translation:
         The constraints defining the fresh reals that stand for square roots.
     sqrt_args : list
         The arguments of the square roots.
+    log_args : list
+        The arguments of the logarithms (``transcendental="abstract"`` only).
+    abstracted : list of str
+        The functions translated as uninterpreted functions, in order of first use.
     """
 
     outputs: dict[str, list]
     divisors: list = field(default_factory=list)
     side_conditions: list = field(default_factory=list)
     sqrt_args: list = field(default_factory=list)
+    log_args: list = field(default_factory=list)
+    abstracted: list = field(default_factory=list)
 
     def __getitem__(self, name):
         """The list of z3 terms of the output ``name`` (KeyError when there is none)."""
@@ -159,11 +172,22 @@ def real_value(x: float):
     return z3.RealVal(f"{fr.numerator}/{fr.denominator}") if fr.denominator != 1 else z3.RealVal(fr.numerator)
 
 
-def to_z3(f: cs.Function, inputs) -> Z3Translation:
+#: What ``transcendental="abstract"`` asserts about each function f(a) (true for every real
+#: a where the function is defined; pi/2 < 1.5708): (lower, upper, strict) or None (no fact).
+ABSTRACT_RANGES = {
+    "sin": (-1, 1, False), "cos": (-1, 1, False), "tanh": (-1, 1, True), "atan": (-1.5708, 1.5708, True),
+    "exp": (0, None, True), "cosh": (1, None, False), "sinh": None, "tan": None, "log": None,
+}
+_TRANSCENDENTAL = {"sin": "OP_SIN", "cos": "OP_COS", "tan": "OP_TAN", "tanh": "OP_TANH", "exp": "OP_EXP",
+                   "log": "OP_LOG", "atan": "OP_ATAN", "sinh": "OP_SINH", "cosh": "OP_COSH"}
+
+
+def to_z3(f: cs.Function, inputs, *, transcendental: str = "refuse") -> Z3Translation:
     """Translate the SX Function ``f`` with z3 terms bound to its inputs.
 
     The semantics are the module's: real division with every divisor recorded, sqrt as a
-    fresh real with side conditions, integer powers expanded, no transcendental functions.
+    fresh real with side conditions, integer powers expanded, transcendental functions
+    refused or abstracted.
 
     Parameters
     ----------
@@ -172,6 +196,10 @@ def to_z3(f: cs.Function, inputs) -> Z3Translation:
     inputs : mapping or sequence
         Input name -> list of z3 terms (one per structural nonzero), or a sequence of such
         lists by position.
+    transcendental : {"refuse", "abstract"}
+        "refuse" (default): sin, exp, log, ... raise :class:`UnsupportedOperationError`.
+        "abstract": each is an uninterpreted function with the facts of
+        :data:`ABSTRACT_RANGES` in :attr:`Z3Translation.side_conditions` (module doc).
 
     Returns
     -------
@@ -186,6 +214,10 @@ def to_z3(f: cs.Function, inputs) -> Z3Translation:
         An operation outside the supported set (:func:`supported_z3_ops`), a non-integer
         exponent, or a non-finite constant.
     """
+    if transcendental not in ("refuse", "abstract"):
+        from ..errors import ValidationError
+
+        raise ValidationError("transcendental", "'refuse' or 'abstract'", transcendental)
     z3 = _z3()
     tr = Z3Translation(outputs={})
 
@@ -261,9 +293,36 @@ def to_z3(f: cs.Function, inputs) -> Z3Translation:
         cs.OP_NOT: lambda a: z3.Not(B(a)),
         cs.OP_ASSIGN: lambda a: a,
     }
+    if transcendental == "abstract":
+        table.update({getattr(cs, op): _abstract(z3, name, tr, R) for name, op in _TRANSCENDENTAL.items()})
     outs = walk(f, inputs, const=const, table=table, backend="z3")
     tr.outputs = {k: [R(x) for x in v] for k, v in outs.items()}
     return tr
+
+
+def _abstract(z3, name: str, tr: Z3Translation, R):
+    """The translation of the transcendental ``name``: an uninterpreted function applied to its argument."""
+    fn = z3.Function(name, z3.RealSort(), z3.RealSort())
+    facts = ABSTRACT_RANGES[name]
+
+    def apply(a):
+        a = R(a)
+        value = fn(a)
+        if name not in tr.abstracted:
+            tr.abstracted.append(name)
+        if facts is not None:
+            lo, hi, strict = facts
+            for bound, above in ((lo, True), (hi, False)):
+                if bound is None:
+                    continue
+                b = real_value(float(bound))
+                tr.side_conditions.append((value > b if strict else value >= b) if above
+                                          else (value < b if strict else value <= b))
+        if name == "log":
+            tr.log_args.append(a)
+        return value
+
+    return apply
 
 
 SUPPORTED = None  # filled lazily by supported_z3_ops()
