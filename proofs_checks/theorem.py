@@ -1,0 +1,390 @@
+"""``theorem-1``: the paper's Theorem, y_t and u_t bounded on every trajectory, with a
+quantitative Key Technical Lemma, and (35), (31).
+
+The chain (docs/checks.md, "The Theorem"), for a plant (3) with (A1)-(A3), the sector bound (5)
+(k0, k1 of ``sector-5``) and the law given:
+
+1. Lemma a), ratio-30: D_t <= D^ = D* + sqrt(V_0), eps_t <= eps^ = eps* + sqrt(V_0), and for
+   every eta > 0 at most K = V_0 / (gamma_min (2 - gamma_max) eta) steps have r_t = f0^2/N_t > eta
+   (their premises: compat-14 on the plant, lemma-a-step, lyapunov-27b, lyapunov-28, gain-25, and
+   the scalar steps of :mod:`proofs_checks.reductions`).
+2. Growth: ||chi_{t-1}|| <= c1 + c2 M_t, M_t = max_{tau<=t} |e_tau| (sector-5, bound-32).
+3. |e_t| <= f0_t + E (ultimate-step at the caps of 1, controller-11: e_t = -ebar_t); N_t <=
+   (1 + gbar + ||chi_{t-1}||)^2 (the law's own N_t, z3 on its graph).
+4. With s = 1/(2 c2), eta = s^2 and A = 2 (E + s (1 + gbar + c1)): a step with r_t <= eta and
+   |e_t| > A has |e_t| <= M_{t-1}. So M_t rises above A only at steps with r_t > eta: at most K.
+5. Boundedness: M_t <= max(A, |e_t| at the <= K rises), so sup |e_t|, sup |y_t| (<= Ys + sup M),
+   sup |u_t| (<= c1 + c2 sup M) are finite; the bound is per trajectory (the heights of the rises
+   are finite but not uniform: |b_t| has no uniform lower bound, ``gain-no-uniform``).
+6. (35): with N_t <= Nbar on the trajectory, #{t: f0_t^2 > eta'} <= V_0 Nbar / (k eta') for every
+   eta' > 0, i.e. f0_t -> 0; with ultimate-31's reduction this gives (31).
+
+Every inference is a z3 proof over scalars (:mod:`proofs_checks.theorem_steps`); every premise is
+a proved row. Not machine-checked: the induction schema over t, that a maximum of finitely many
+finite numbers is finite, and (for (31) only) that bounded monotone sequences converge.
+
+The printed A and K are checked on trajectories: a Monte Carlo batch and the falsifier's worst
+``tail-error`` and ``estimate-norm`` runs, each with its own constants (its V_0, sup g, sup |y*|):
+no run may show more than K rises of M_t above A.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+import symadapt as sa
+
+from . import _smt, reductions, structure, theorem_steps
+from ._common import gain_range
+from .evidence import Finding, Method, Verdict, found
+from .sector import sector_constants
+
+#: the per-step law rows the chain rests on (through run_claim, at the law's d)
+LAW_ROWS = ("controller-11", "gain-12", "gain-25", "ultimate-step", "lemma-a-step", "lyapunov-27b", "lyapunov-28")
+#: the scalar steps of reductions.py the chain reuses (Lemma a) caps, ratio-30's count, ultimate-31's limit)
+REDUCTION_STEPS = ("V induction", "cap", "telescoping", "sum bound", "count", "limit bound")
+# Monte Carlo runs x steps of the trajectory check of a model (full, quick)
+MODEL_RUNS, MODEL_STEPS = 16, 400
+MODEL_QUICK_RUNS, MODEL_QUICK_STEPS = 4, 150
+# the falsifier's search (full, quick): horizon, Monte Carlo sample, IPOPT starts, iteration caps
+FALSIFY = dict(steps=60, samples=64, starts=2, caps=(10, 40))
+FALSIFY_QUICK = dict(steps=30, samples=16, starts=1, caps=(10,))
+#: the falsifier objectives whose worst runs are checked against A and K
+OBJECTIVES = ("tail-error", "estimate-norm")
+
+
+@dataclass(frozen=True)
+class Constants:
+    """The constants of the quantitative Key Technical Lemma for one plant, law and run.
+
+    Attributes
+    ----------
+    V0, k : float
+        V_0 (26) and k = gamma_min (2 - gamma_max) (27b).
+    c1, c2 : float
+        ||chi_{t-1}|| <= c1 + c2 M_t (33).
+    E : float
+        |e_t| <= f0_t + E.
+    eta, A, K : float
+        The level eta = 1/(2 c2)^2, the threshold A and the bound K on the rises of M_t above A.
+    """
+
+    V0: float
+    k: float
+    c1: float
+    c2: float
+    E: float
+    eta: float
+    A: float
+    K: float
+
+    def text(self) -> str:
+        """The constants in one line."""
+        return (f"A = {self.A:.4g}, K = {self.K:.4g} (eta = {self.eta:.4g}, c1 = {self.c1:.4g}, c2 = {self.c2:.4g}, "
+                f"E = {self.E:.4g}, V_0 = {self.V0:.4g}, k = {self.k:.4g})")
+
+
+def constants(plant: sa.Plant, law: sa.EstimatorLaw, *, V0: float, eps: float, D: float, gbar: float,
+              ystar: float, y0: float, k0: float, k1: float) -> Constants:
+    """The constants of :mod:`proofs_checks.theorem_steps` (formulas in its docstring).
+
+    Parameters
+    ----------
+    plant : symadapt.Plant
+        Its theta, b and N (the length of x).
+    law : symadapt.EstimatorLaw
+        Its gain range gives k.
+    V0 : float
+        V_0 = ||p* - p_0||^2 (26).
+    eps, D : float
+        The true bounds (6), (7b).
+    gbar, ystar, y0 : float
+        sup g_t, sup |y*_t|, max |x_0| of the run.
+    k0, k1 : float
+        The constants of (5) (``sector-5``).
+
+    Returns
+    -------
+    Constants
+    """
+    gmin, gmax = gain_range(law)
+    k = gmin * (2 - gmax)
+    th, bb, sN = float(np.sum(np.abs(plant.theta))), abs(float(plant.b)), math.sqrt(plant.N)
+    one = 1 + th / bb
+    c2 = one * k1 * sN + 1 / bb
+    c1 = one * (k1 * sN * (y0 + ystar) + k0) + (ystar + eps + D * gbar) / bb
+    r = math.sqrt(V0)
+    E = eps + r + (D + r) * gbar
+    s = 1 / (2 * c2)
+    A = 2 * (E + s * (1 + gbar + c1))
+    return Constants(V0=V0, k=k, c1=c1, c2=c2, E=E, eta=s * s, A=A, K=V0 / (k * s * s) if k > 0 else math.inf)
+
+
+def rises(e_abs: np.ndarray, A: float) -> int:
+    """The steps t >= 1 where the running maximum M_t of |e_t| rises above A (M_0 = 0).
+
+    Parameters
+    ----------
+    e_abs : numpy.ndarray
+        |e_t| for t = 1..T; a non-finite entry (a diverged run) counts as a rise.
+    A : float
+        The threshold.
+
+    Returns
+    -------
+    int
+    """
+    e = np.where(np.isfinite(e_abs), e_abs, np.inf)
+    prev = np.concatenate([[0.0], np.maximum.accumulate(e)[:-1]])
+    return int(np.sum((e > A) & (e > prev)))
+
+
+def check_normalization(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+    """The law's own N_t: 1 <= N_t <= (1 + g_t + ||chi_{t-1}||)^2 for every input with g_t >= 0.
+
+    Parameters
+    ----------
+    law : symadapt.EstimatorLaw
+        Any law (its Function, translated to z3).
+    timeout_ms : int
+        z3 per-query budget.
+
+    Returns
+    -------
+    Finding
+    """
+    import z3
+
+    from ._common import settle
+
+    t0 = time.perf_counter()
+    T = _smt.law_terms(law, free_gamma=False)
+    n = z3.Real("chi_norm")
+    N = T.out["norm2"]
+    hyps = [T.g >= 0, n >= 0, n * n == sum(c * c for c in T.chi)] + T.side
+    out = _smt.prove(hyps, z3.And(N >= 1, N <= (1 + T.g + n) * (1 + T.g + n)), timeout_ms=timeout_ms,
+                     variables=T.inputs)
+    return settle(out, t0, proved="1 <= N_t <= (1 + g + ||chi||)^2 on the law's graph")
+
+
+def _plant_rows(plant: sa.Plant, *, eps: float, D: float, timeout_ms: int) -> dict:
+    """compat-14, bound-32 on the plant's output expression (not checkable when z3 cannot take it)."""
+    from symadapt.symbolic import UnsupportedOperationError
+
+    out = {}
+    for name, fn in (("compat-14", lambda: structure.check_compat_bounds(plant, eps_bound=eps, D_bound=D, eps=eps, D=D,
+                                                                       timeout_ms=timeout_ms)),
+                     ("bound-32", lambda: structure.check_bound32(plant, eps=eps, D=D, timeout_ms=timeout_ms))):
+        t0 = time.perf_counter()
+        try:
+            out[name] = fn()
+        except UnsupportedOperationError as exc:
+            out[name] = found(t0, Method.NONE, Verdict.NOT_CHECKABLE, detail=f"the plant's expression: {exc}")
+    return out
+
+
+def premises(law: sa.EstimatorLaw, plant: sa.Plant, *, eps: float, D: float, timeout_ms: int) -> tuple[dict, object]:
+    """Every row the chain rests on, and the sector constants of the plant's basis.
+
+    Parameters
+    ----------
+    law : symadapt.EstimatorLaw
+        The law (its per-step rows through :func:`proofs_checks.registry.run_claim`).
+    plant : symadapt.Plant
+        The plant (compat-14 and bound-32 on its output expression, sector-5 on its basis).
+    eps, D : float
+        The true bounds.
+    timeout_ms : int
+        z3 per-query budget.
+
+    Returns
+    -------
+    rows : dict
+        name -> Finding (or Result) with a ``verdict``.
+    sector : proofs_checks.sector.SectorConstants
+    """
+    from .registry import run_claim
+
+    rows: dict = {c: run_claim(c, law, timeout_ms=timeout_ms) for c in LAW_ROWS}
+    rows.update(_plant_rows(plant, eps=eps, D=D, timeout_ms=timeout_ms))
+    sec = sector_constants(plant.basis)
+    rows["sector-5"] = sec.evidence
+    rows["normalization"] = check_normalization(law, timeout_ms=timeout_ms)
+    return rows, sec
+
+
+def prove_steps(N: int, d: int, *, timeout_ms: int) -> list[str]:
+    """The scalar steps (theorem_steps and the reused reduction steps) that z3 did not prove."""
+    failed = []
+    red = reductions._scalar_steps()
+    todo = [(name, red[name]) for name in REDUCTION_STEPS] + list(theorem_steps.steps(N, d).items())
+    for name, (hyps, claim) in todo:
+        out = _smt.prove(hyps, claim, timeout_ms=timeout_ms)
+        if out.status != "unsat":
+            failed.append(f"{name}: z3 {out.status}")
+    return failed
+
+
+@dataclass(frozen=True)
+class RunCheck:
+    """One trajectory against its constants: rises of M_t above A, and A / max |e_t|."""
+
+    name: str
+    constants: Constants
+    rises: int
+    max_e: float
+
+    @property
+    def ok(self) -> bool:
+        """At most K rises, every |e_t| finite."""
+        return bool(math.isfinite(self.max_e) and self.rises <= self.constants.K)
+
+
+def check_run(name: str, plant, law, sec, *, e, g, ystar, V0, eps, D, x0) -> RunCheck:
+    """:class:`RunCheck` of one run (e, g, y* for t = 0..T; V_0; the true bounds; x_0)."""
+    c = constants(plant, law, V0=float(V0), eps=eps, D=D, gbar=float(np.max(g)), ystar=float(np.max(np.abs(ystar))),
+                  y0=float(np.max(np.abs(x0))) if x0 is not None and np.size(x0) else 0.0, k0=sec.k0, k1=sec.k1)
+    ea = np.abs(np.asarray(e, dtype=float)[1:])
+    return RunCheck(name, c, rises(ea, c.A), float(np.max(ea)) if np.all(np.isfinite(ea)) else math.inf)
+
+
+def decide(t0: float, rows: dict, failed_steps: list[str], runs: list[RunCheck], reference: Constants | None,
+           sec) -> Finding:
+    """The verdict of theorem-1 from its premises, its scalar steps and its runs (module docstring)."""
+    bad = [f"{k} {r.verdict.value}" for k, r in rows.items() if r.verdict is not Verdict.PROVED]
+    worst = max(runs, key=lambda r: (r.rises - r.constants.K, r.max_e / r.constants.A)) if runs else None
+    n_bad = sum(not r.ok for r in runs)
+    ratio = min((r.constants.A / r.max_e for r in runs if r.max_e > 0), default=math.inf)
+    obs = (f"runs: {len(runs)} ({', '.join(sorted({r.name.split('#')[0] for r in runs}))}); most rises above A "
+           f"{max((r.rises for r in runs), default=0)} (K of that run {worst.constants.K:.4g}); "
+           f"A / max |e_t| >= {ratio:.3g}; {n_bad} runs with more than K rises or not finite" if worst else "no runs")
+    margin = min((r.constants.K - r.rises for r in runs), default=None)
+    if sec.k1 is None:
+        verdict = Verdict.VIOLATED_NUMERICALLY if n_bad or any(not math.isfinite(r.max_e) for r in runs) \
+            else Verdict.INCONCLUSIVE
+        return found(t0, Method.REDUCTION, verdict, samples=len(runs),
+                     detail=f"no constants A, K: sector-5 {sec.evidence.verdict.value} ({sec.condition}: "
+                     f"{sec.evidence.detail}); not proved; {', '.join(bad)}")
+    ref = reference.text() if reference is not None else ""
+    if bad or failed_steps:
+        verdict = Verdict.VIOLATED_NUMERICALLY if n_bad else Verdict.HOLDS_NUMERICALLY
+        return found(t0, Method.TRAJECTORY, verdict, margin=margin, samples=len(runs),
+                     detail=f"not proved: {', '.join(bad + failed_steps)}; {ref}; {obs}")
+    if n_bad:
+        return found(t0, Method.REDUCTION, Verdict.INCONCLUSIVE, margin=margin, samples=len(runs),
+                     detail=f"the chain is proved but runs disagree: {obs}; {ref}")
+    n_steps = len(REDUCTION_STEPS) + len(theorem_steps.CHAIN)
+    return found(t0, Method.REDUCTION, Verdict.PROVED, margin=margin, samples=len(runs),
+                 detail=f"sup|e_t|, sup|y_t|, sup|u_t| finite on every trajectory, M_t above A at most K times, "
+                 f"(35) f0_t -> 0, and (31) with ultimate-31: from {', '.join(rows)} (proved) and {n_steps} z3 "
+                 f"scalar steps; {ref}; sector k1 = {sec.k1:g}, k0 = {sec.k0:g}; not machine-checked: the induction "
+                 f"schema, a finite maximum of finite numbers is finite, bounded monotone eps_t, D_t converge "
+                 f"(for (31)); the bound on sup|e_t| is per trajectory (gain-no-uniform); {obs}")
+
+
+def _falsified(plant, law, sec, *, model, quick: bool, eps: float, D: float) -> list[RunCheck]:
+    """The falsifier's worst ``tail-error`` and ``estimate-norm`` runs, each against its constants."""
+    from .falsifier import falsify
+
+    opts = FALSIFY_QUICK if quick else FALSIFY
+    out = []
+    for obj in OBJECTIVES:
+        fr = (falsify(obj, model=model, **opts) if model is not None else falsify(obj, law=law, G=3.0, **opts))
+        r = fr.trajectory
+        n = len(r.t)
+        out.append(check_run(f"falsify {obj}", plant, law, sec, e=r.e, g=fr.scenario.g[:n], ystar=r.ystar, V0=r.V[0],
+                             eps=eps, D=D, x0=None if model is None else model.x0))
+    return out
+
+
+def check_section5(law: sa.EstimatorLaw, *, quick: bool = False, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+    """theorem-1 for ``law`` on the Section 5 plant (d = 1).
+
+    The runs are those of the trajectory rows (:func:`proofs_checks.trajectories.simulate_runs`:
+    G = 1 and 3, half with Delta_t at its bound) and the falsifier's worst runs (G = 3); the
+    constants printed are those of the Section 5 scenario (G = 1, y* up to 5, the paper's p_0).
+
+    Parameters
+    ----------
+    law : symadapt.EstimatorLaw
+        A d = 1 law with a gain policy.
+    quick : bool
+        Fewer, shorter runs and a shorter search.
+    timeout_ms : int
+        z3 per-query budget.
+
+    Returns
+    -------
+    Finding
+    """
+    from . import trajectories
+
+    t0 = time.perf_counter()
+    ex = sa.paper_example(seed=0)
+    s, plant = ex.scenario, ex.plant
+    eps, D = s.eps_bound, s.D_bound
+    rows, sec = premises(law, plant, eps=eps, D=D, timeout_ms=timeout_ms)
+    failed = prove_steps(plant.N, plant.d, timeout_ms=timeout_ms)
+    if sec.k1 is None:
+        return decide(t0, rows, failed, [], None, sec)
+    n, T = (trajectories.QUICK_RUNS, trajectories.QUICK_STEPS) if quick else (trajectories.TRAJ_RUNS,
+                                                                              trajectories.TRAJ_STEPS)
+    R = trajectories.simulate_runs(law, runs=n, steps=T)
+    b = R.batch
+    runs = [check_run(f"monte carlo#{i}", plant, law, sec, e=b.e[i], g=R.g[i], ystar=b.ystar[i], V0=b.V[i, 0],
+                      eps=eps, D=D, x0=None) for i in range(b.B)]
+    runs += _falsified(plant, law, sec, model=None, quick=quick, eps=eps, D=D)
+    V0 = float(np.sum((plant.true_extended(eps, D) - ex.initial[: plant.d + 3]) ** 2))
+    ref = constants(plant, law, V0=V0, eps=eps, D=D, gbar=float(np.max(s.g)), ystar=float(np.max(np.abs(s.ystar))),
+                    y0=0.0, k0=sec.k0, k1=sec.k1)
+    return decide(t0, rows, failed, runs, ref, sec)
+
+
+def check_model(model, *, quick: bool = False, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+    """theorem-1 for a model's law on its plant (:class:`symadapt.Model`).
+
+    The runs: the model's signals with MODEL_RUNS seeds from its own, and the falsifier's
+    worst runs on the model; the constants printed are those of the model's own scenario.
+
+    Parameters
+    ----------
+    model : symadapt.Model
+        The plant, law (with a gain policy), initial estimate, bounds and signals.
+    quick : bool
+        Fewer, shorter runs and a shorter search.
+    timeout_ms : int
+        z3 per-query budget.
+
+    Returns
+    -------
+    Finding
+
+    Raises
+    ------
+    symadapt.ParameterTypeError
+        ``model`` is not a symadapt.Model.
+    """
+    if not isinstance(model, sa.Model):
+        raise sa.ParameterTypeError("model", "a symadapt.Model (symadapt.load_model)", model)
+    t0 = time.perf_counter()
+    plant, law = model.plant, model.law
+    rows, sec = premises(law, plant, eps=model.eps, D=model.D, timeout_ms=timeout_ms)
+    failed = prove_steps(plant.N, plant.d, timeout_ms=timeout_ms)
+    if sec.k1 is None:
+        return decide(t0, rows, failed, [], None, sec)
+    n, T = (MODEL_QUICK_RUNS, MODEL_QUICK_STEPS) if quick else (MODEL_RUNS, MODEL_STEPS)
+    scen = [model.scenario(seed=model.signals.seed + i, steps=T) for i in range(n)]
+    b = sa.simulate_batch(plant, law, scen, model.initial, x0=model.x0)
+    runs = [check_run(f"monte carlo#{i}", plant, law, sec, e=b.e[i], g=scen[i].g, ystar=b.ystar[i], V0=b.V[i, 0],
+                      eps=model.eps, D=model.D, x0=model.x0) for i in range(b.B)]
+    runs += _falsified(plant, law, sec, model=model, quick=quick, eps=model.eps, D=model.D)
+    s = model.scenario()
+    V0 = float(np.sum((plant.true_extended(model.eps, model.D) - np.asarray(model.initial)[: plant.d + 3]) ** 2))
+    y0 = float(np.max(np.abs(model.x0))) if model.x0 is not None else 0.0
+    ref = constants(plant, law, V0=V0, eps=model.eps, D=model.D, gbar=float(np.max(s.g)),
+                    ystar=float(np.max(np.abs(s.ystar))), y0=y0, k0=sec.k0, k1=sec.k1)
+    return decide(t0, rows, failed, runs, ref, sec)
