@@ -123,6 +123,10 @@ def configure(parser: argparse.ArgumentParser) -> None:
                              "check of the same claim, law graph, code and solvers is answered from the cache)")
 
 
+#: the claims ``check --model`` decides on the model's own plant (after the rows of its law)
+ON_MODEL = ("sector-5", "theorem-1")
+
+
 def _model_law(path: str, d: int, variant=None):
     """The law of the model file ``path``, at its own d (the rows for every d start from it; picklable
     for the worker processes: the file is read there)."""
@@ -151,10 +155,9 @@ def _model_run(args: argparse.Namespace):
                               "about (15)-(25))", type(model.law).__name__)
     about_law = [c.id for c in CLAIMS if c.per_d or c.id.endswith("-any")]
     wanted = about_law if args.claims is None else [c for c in args.claims if c in about_law]
-    skipped = [(c.id, "about the Section 5 example, not the model's law" if c.id != "sector-5"
-                else "checked on the model's basis below") for c in CLAIMS if c.id not in about_law
+    skipped = [(c.id, "about the Section 5 example, not the model's law") for c in CLAIMS if c.id not in about_law
                and (args.claims is None or c.id in args.claims)]
-    skipped = [(cid, why) for cid, why in skipped if cid != "sector-5"]
+    skipped = [(cid, why) for cid, why in skipped if cid not in ON_MODEL]
     return (model.d,), (variant,), partial(_model_law, str(args.model)), wanted, skipped
 
 
@@ -203,6 +206,15 @@ def run(args: argparse.Namespace) -> int:
         from .registry import sector_result
 
         report.results.append(sector_result(load_model(args.model).plant.basis, Expect.INFO))
+    if model_run is not None and (args.claims is None or "theorem-1" in args.claims):
+        from symadapt.model import load_model
+
+        from .registry import BY_ID, theorem_result
+
+        model = load_model(args.model)
+        report.results.append(theorem_result(model, BY_ID["theorem-1"].expected(model.law), quick=args.quick,
+                                             timeout_ms=budget))
+        report.seconds += report.results[-1].seconds
     print(format_table(report.results))
     print()
     print(report.errata_text())

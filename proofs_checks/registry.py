@@ -28,6 +28,7 @@ from . import (
     lyapunov,
     reductions,
     structure,
+    theorem,
     trajectories,
 )
 from .errata import ERRATA, Erratum  # noqa: F401 (re-exported)
@@ -166,6 +167,34 @@ def _sector_result(claim: Claim, basis: sa.Basis, expected: Expect) -> Result:
 
 def _sector(claim: Claim, law, ctx: Context) -> Result:
     return _sector_result(claim, sa.paper_example(seed=0).plant.basis, ctx.expected)
+
+
+def _theorem(claim: Claim, law, ctx: Context) -> Result:
+    finding = theorem.check_section5(_plant_law(law), quick=ctx.quick, timeout_ms=ctx.timeout_ms)
+    return claim.law_result(finding, law, ctx)
+
+
+def theorem_result(model: sa.Model, expected: Expect, *, quick: bool = False, timeout_ms: int | None = None) -> Result:
+    """The ``theorem-1`` result of a model's law on its plant (:func:`proofs_checks.theorem.check_model`).
+
+    Parameters
+    ----------
+    model : symadapt.Model
+        The model (plant, law, initial estimate, bounds, signals).
+    expected : Expect
+        What the verdict must be.
+    quick : bool
+        Fewer, shorter runs and a shorter search.
+    timeout_ms : int, optional
+        The z3 per-query budget (default ``_smt.QUERY_TIMEOUT_MS``).
+
+    Returns
+    -------
+    Result
+        With the variant column of the model's law and its d.
+    """
+    finding = theorem.check_model(model, quick=quick, timeout_ms=timeout_ms or _smt.QUERY_TIMEOUT_MS)
+    return BY_ID["theorem-1"].result(finding, variant=variant_name(model.law), d=model.law.d, expected=expected)
 
 
 _LAW = "symadapt/law/adaptive.py AdaptiveLaw.expressions"
@@ -487,6 +516,17 @@ CLAIMS: tuple[Claim, ...] = (
         per_d=False,
         expect={C: _H, PDZ: _I, PN: _I, P: _I},
         check=_reduced(trajectories.check_ultimate),
+    ),
+    Claim(
+        "theorem-1",
+        ("Theorem", "(31)", "(33)", "(35)"),
+        "y_t, u_t bounded on every trajectory: M_t = max|e_tau| rises above A at most K = V_0/(k eta) times "
+        "(explicit A, K); (35) f0_t -> 0 and (31); every inference z3 over scalars from proved rows "
+        "(proofs_checks/theorem.py); A, K checked on Monte Carlo and falsifier runs; the bound is per trajectory",
+        "proofs_checks/theorem.py; symadapt/law/adaptive.py; symadapt/plant.py",
+        per_d=False,
+        expect={C: _H, PDZ: _R, PN: _I, P: _R},
+        check=_theorem,
     ),
 )
 

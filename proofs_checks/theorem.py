@@ -258,14 +258,15 @@ def decide(t0: float, rows: dict, failed_steps: list[str], runs: list[RunCheck],
     bad = [f"{k} {r.verdict.value}" for k, r in rows.items() if r.verdict is not Verdict.PROVED]
     worst = max(runs, key=lambda r: (r.rises - r.constants.K, r.max_e / r.constants.A)) if runs else None
     n_bad = sum(not r.ok for r in runs)
-    ratio = min((r.constants.A / r.max_e for r in runs if r.max_e > 0), default=math.inf)
+    n_div = sum(not math.isfinite(r.max_e) for r in runs)
+    ratio = min((r.constants.A / r.max_e for r in runs if 0 < r.max_e < math.inf), default=math.inf)
     obs = (f"runs: {len(runs)} ({', '.join(sorted({r.name.split('#')[0] for r in runs}))}); most rises above A "
            f"{max((r.rises for r in runs), default=0)} (K of that run {worst.constants.K:.4g}); "
-           f"A / max |e_t| >= {ratio:.3g}; {n_bad} runs with more than K rises or not finite" if worst else "no runs")
+           f"A / max |e_t| >= {ratio:.3g} on the finite runs; {n_div} runs not finite (diverged), "
+           f"{n_bad - n_div} finite runs with more than K rises" if worst else "no runs")
     margin = min((r.constants.K - r.rises for r in runs), default=None)
     if sec.k1 is None:
-        verdict = Verdict.VIOLATED_NUMERICALLY if n_bad or any(not math.isfinite(r.max_e) for r in runs) \
-            else Verdict.INCONCLUSIVE
+        verdict = Verdict.VIOLATED_NUMERICALLY if n_bad else Verdict.INCONCLUSIVE
         return found(t0, Method.REDUCTION, verdict, samples=len(runs),
                      detail=f"no constants A, K: sector-5 {sec.evidence.verdict.value} ({sec.condition}: "
                      f"{sec.evidence.detail}); not proved; {', '.join(bad)}")
