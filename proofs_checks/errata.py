@@ -57,7 +57,8 @@ ERRATA: tuple[Erratum, ...] = (
         "E3",
         "(31) has t on both sides of a limsup",
         "check limsup_t (|e_t| - eps_inf - D_inf g_t) <= 0",
-        (("ultimate-step", "corrected"), ("ultimate-31", "corrected"), ("ratio-30", "corrected")),
+        (("ultimate-step", "corrected"), ("ultimate-31", "corrected"), ("ratio-30", "corrected"),
+         ("theorem-1", "corrected")),
     ),
     Erratum(
         "E4",
@@ -124,5 +125,13 @@ ERRATA: tuple[Erratum, ...] = (
         "f0 is defined for D_0(t) >= 0 (f0 = |ebar| at D_0(t) = 0); the per-step claims are proved for every "
         "estimate D, eps, D_0(t) = 0 included",
         (("projection-20", "corrected"), ("lyapunov-28", "corrected"), ("lemma-a-step", "corrected")),
+    ),
+    Erratum(
+        "E12",
+        "the Theorem's proof cites the Key Technical Lemma without its constants; its bound is per trajectory",
+        "theorem-1: M_t = max|e_tau| rises above an explicit A at most K = V_0/(gamma_min(2 - gamma_max) eta) "
+        "times; (33) with 1/|b| (E6) and max|x_0| in c1; sup|e_t| finite on every trajectory, not uniform "
+        "(gain-no-uniform); (35) proved",
+        (("theorem-1", "corrected"), ("gain-no-uniform", "corrected")),
     ),
 )

@@ -170,7 +170,8 @@ def _sector(claim: Claim, law, ctx: Context) -> Result:
 
 
 def _theorem(claim: Claim, law, ctx: Context) -> Result:
-    finding = theorem.check_section5(_plant_law(law), quick=ctx.quick, timeout_ms=ctx.timeout_ms)
+    finding = theorem.check_section5(_plant_law(law), row=partial(run_claim, timeout_ms=ctx.timeout_ms),
+                                     quick=ctx.quick, timeout_ms=ctx.timeout_ms)
     return claim.law_result(finding, law, ctx)
 
 
@@ -193,7 +194,8 @@ def theorem_result(model: sa.Model, expected: Expect, *, quick: bool = False, ti
     Result
         With the variant column of the model's law and its d.
     """
-    finding = theorem.check_model(model, quick=quick, timeout_ms=timeout_ms or _smt.QUERY_TIMEOUT_MS)
+    budget = timeout_ms or _smt.QUERY_TIMEOUT_MS
+    finding = theorem.check_model(model, row=partial(run_claim, timeout_ms=budget), quick=quick, timeout_ms=budget)
     return BY_ID["theorem-1"].result(finding, variant=variant_name(model.law), d=model.law.d, expected=expected)
 
 

@@ -33,6 +33,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -187,19 +188,23 @@ def _plant_rows(plant: sa.Plant, *, eps: float, D: float, timeout_ms: int) -> di
     return out
 
 
-def premises(law: sa.EstimatorLaw, plant: sa.Plant, *, eps: float, D: float, timeout_ms: int) -> tuple[dict, object]:
+def premises(law: sa.EstimatorLaw, plant: sa.Plant, *, eps: float, D: float, timeout_ms: int,
+             row: Callable) -> tuple[dict, object]:
     """Every row the chain rests on, and the sector constants of the plant's basis.
 
     Parameters
     ----------
     law : symadapt.EstimatorLaw
-        The law (its per-step rows through :func:`proofs_checks.registry.run_claim`).
+        The law (its per-step rows :data:`LAW_ROWS` through ``row``).
     plant : symadapt.Plant
         The plant (compat-14 and bound-32 on its output expression, sector-5 on its basis).
     eps, D : float
         The true bounds.
     timeout_ms : int
         z3 per-query budget.
+    row : callable
+        ``row(claim_id, law)``: the registry's result of that row for the law
+        (:func:`proofs_checks.registry.run_claim`, passed in by the registry).
 
     Returns
     -------
@@ -207,9 +212,7 @@ def premises(law: sa.EstimatorLaw, plant: sa.Plant, *, eps: float, D: float, tim
         name -> Finding (or Result) with a ``verdict``.
     sector : proofs_checks.sector.SectorConstants
     """
-    from .registry import run_claim
-
-    rows: dict = {c: run_claim(c, law, timeout_ms=timeout_ms) for c in LAW_ROWS}
+    rows: dict = {c: row(c, law) for c in LAW_ROWS}
     rows.update(_plant_rows(plant, eps=eps, D=D, timeout_ms=timeout_ms))
     sec = sector_constants(plant.basis)
     rows["sector-5"] = sec.evidence
@@ -264,7 +267,8 @@ def decide(t0: float, rows: dict, failed_steps: list[str], runs: list[RunCheck],
            f"{max((r.rises for r in runs), default=0)} (K of that run {worst.constants.K:.4g}); "
            f"A / max |e_t| >= {ratio:.3g} on the finite runs; {n_div} runs not finite (diverged), "
            f"{n_bad - n_div} finite runs with more than K rises" if worst else "no runs")
-    margin = min((r.constants.K - r.rises for r in runs), default=None)
+    # the margin: the least K - rises over the runs; -inf when a run did not stay finite
+    margin = -math.inf if n_div else min((r.constants.K - r.rises for r in runs), default=None)
     if sec.k1 is None:
         verdict = Verdict.VIOLATED_NUMERICALLY if n_bad else Verdict.INCONCLUSIVE
         return found(t0, Method.REDUCTION, verdict, samples=len(runs),
@@ -302,7 +306,8 @@ def _falsified(plant, law, sec, *, model, quick: bool, eps: float, D: float) -> 
     return out
 
 
-def check_section5(law: sa.EstimatorLaw, *, quick: bool = False, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+def check_section5(law: sa.EstimatorLaw, *, row: Callable, quick: bool = False,
+                   timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
     """theorem-1 for ``law`` on the Section 5 plant (d = 1).
 
     The runs are those of the trajectory rows (:func:`proofs_checks.trajectories.simulate_runs`:
@@ -313,6 +318,8 @@ def check_section5(law: sa.EstimatorLaw, *, quick: bool = False, timeout_ms: int
     ----------
     law : symadapt.EstimatorLaw
         A d = 1 law with a gain policy.
+    row : callable
+        ``row(claim_id, law)`` -> the result of a per-step row (:func:`premises`).
     quick : bool
         Fewer, shorter runs and a shorter search.
     timeout_ms : int
@@ -328,7 +335,7 @@ def check_section5(law: sa.EstimatorLaw, *, quick: bool = False, timeout_ms: int
     ex = sa.paper_example(seed=0)
     s, plant = ex.scenario, ex.plant
     eps, D = s.eps_bound, s.D_bound
-    rows, sec = premises(law, plant, eps=eps, D=D, timeout_ms=timeout_ms)
+    rows, sec = premises(law, plant, eps=eps, D=D, timeout_ms=timeout_ms, row=row)
     failed = prove_steps(plant.N, plant.d, timeout_ms=timeout_ms)
     if sec.k1 is None:
         return decide(t0, rows, failed, [], None, sec)
@@ -345,7 +352,7 @@ def check_section5(law: sa.EstimatorLaw, *, quick: bool = False, timeout_ms: int
     return decide(t0, rows, failed, runs, ref, sec)
 
 
-def check_model(model, *, quick: bool = False, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+def check_model(model, *, row: Callable, quick: bool = False, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
     """theorem-1 for a model's law on its plant (:class:`symadapt.Model`).
 
     The runs: the model's signals with MODEL_RUNS seeds from its own, and the falsifier's
@@ -355,6 +362,8 @@ def check_model(model, *, quick: bool = False, timeout_ms: int = _smt.QUERY_TIME
     ----------
     model : symadapt.Model
         The plant, law (with a gain policy), initial estimate, bounds and signals.
+    row : callable
+        ``row(claim_id, law)`` -> the result of a per-step row (:func:`premises`).
     quick : bool
         Fewer, shorter runs and a shorter search.
     timeout_ms : int
@@ -373,7 +382,7 @@ def check_model(model, *, quick: bool = False, timeout_ms: int = _smt.QUERY_TIME
         raise sa.ParameterTypeError("model", "a symadapt.Model (symadapt.load_model)", model)
     t0 = time.perf_counter()
     plant, law = model.plant, model.law
-    rows, sec = premises(law, plant, eps=model.eps, D=model.D, timeout_ms=timeout_ms)
+    rows, sec = premises(law, plant, eps=model.eps, D=model.D, timeout_ms=timeout_ms, row=row)
     failed = prove_steps(plant.N, plant.d, timeout_ms=timeout_ms)
     if sec.k1 is None:
         return decide(t0, rows, failed, [], None, sec)

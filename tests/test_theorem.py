@@ -103,14 +103,14 @@ def test_theorem_not_proved_for_a_c2_basis():
     basis = sa.Basis.polynomial(3)
     model = sa.Model(plant=sa.Plant(theta=[0.1, 0.0, 0.05], b=2.0, basis=basis), law=sa.AdaptiveLaw(3),
                      initial=[0.0, 0.0, 0.0, 1.0, 0.0, 0.0], eps=0.1, D=0.0)
-    f = theorem.check_model(model, quick=True)
+    f = theorem.check_model(model, row=run_claim, quick=True)
     assert f.verdict is not Verdict.PROVED
     assert "no constants A, K: sector-5 refuted" in f.detail
 
 
 def test_check_model_refuses_what_is_not_a_model():
     with pytest.raises(sa.ParameterTypeError, match="model"):
-        theorem.check_model(sa.AdaptiveLaw(1))
+        theorem.check_model(sa.AdaptiveLaw(1), row=run_claim)
 
 
 def test_cli_proves_it_on_a_model_with_negative_b(tmp_path, capsys):
