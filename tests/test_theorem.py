@@ -122,3 +122,12 @@ def test_cli_proves_it_on_a_model_with_negative_b(tmp_path, capsys):
     assert set(rows) == {"theorem-1"}
     assert rows["theorem-1"]["verdict"] == "proved" and rows["theorem-1"]["d"] == 2
     assert BY_ID["theorem-1"].expected(sa.Variant.CORRECTED).value == "hold"
+
+
+def test_theorem_not_proved_for_a_mutant_normalization():
+    # the law checked is the law given: a normalization without g_t^2 breaks (27) for g_t > 1
+    from test_mutants import NoG2
+
+    r = run_claim("theorem-1", NoG2(1), quick=True)
+    assert r.verdict is not Verdict.PROVED
+    assert "lyapunov-27b refuted" in r.detail
