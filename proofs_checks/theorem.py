@@ -255,23 +255,28 @@ def check_run(name: str, plant, law, sec, *, e, g, ystar, V0, eps, D, x0) -> Run
     return RunCheck(name, c, rises(ea, c.A), float(np.max(ea)) if np.all(np.isfinite(ea)) else math.inf)
 
 
+def _group_text(name: str, group: list[RunCheck]) -> str:
+    """Rises above A (most, against the K of that run) and the least A / max |e_t| of a group of runs."""
+    top = max(group, key=lambda r: (r.rises - r.constants.K, r.rises))
+    finite = [r.constants.A / r.max_e for r in group if 0 < r.max_e < math.inf]
+    div = sum(not math.isfinite(r.max_e) for r in group)
+    return (f"{name} ({len(group)}): most rises above A {top.rises} (K {top.constants.K:.4g}), A / max|e_t| "
+            f">= {min(finite, default=math.inf):.3g}" + (f", {div} diverged" if div else ""))
+
+
 def decide(t0: float, rows: dict, failed_steps: list[str], runs: list[RunCheck], reference: Constants | None,
            sec) -> Finding:
     """The verdict of theorem-1 from its premises, its scalar steps and its runs (module docstring)."""
     bad = [f"{k} {r.verdict.value}" for k, r in rows.items() if r.verdict is not Verdict.PROVED]
-    worst = max(runs, key=lambda r: (r.rises - r.constants.K, r.max_e / r.constants.A)) if runs else None
     n_bad = sum(not r.ok for r in runs)
     n_div = sum(not math.isfinite(r.max_e) for r in runs)
-    ratio = min((r.constants.A / r.max_e for r in runs if 0 < r.max_e < math.inf), default=math.inf)
-    obs = (f"runs: {len(runs)} ({', '.join(sorted({r.name.split('#')[0] for r in runs}))}); most rises above A "
-           f"{max((r.rises for r in runs), default=0)} (K of that run {worst.constants.K:.4g}); "
-           f"A / max |e_t| >= {ratio:.3g} on the finite runs; {n_div} runs not finite (diverged), "
-           f"{n_bad - n_div} finite runs with more than K rises" if worst else "no runs")
+    obs = "runs: " + ("; ".join(_group_text(name, [r for r in runs if r.name.split("#")[0] == name])
+                                for name in dict.fromkeys(r.name.split("#")[0] for r in runs)) or "none")
     # the margin: the least K - rises over the runs; -inf when a run did not stay finite
     margin = -math.inf if n_div else min((r.constants.K - r.rises for r in runs), default=None)
     if sec.k1 is None:
         verdict = Verdict.VIOLATED_NUMERICALLY if n_bad else Verdict.INCONCLUSIVE
-        return found(t0, Method.REDUCTION, verdict, samples=len(runs),
+        return found(t0, Method.NONE, verdict, samples=len(runs),
                      detail=f"no constants A, K: sector-5 {sec.evidence.verdict.value} ({sec.condition}: "
                      f"{sec.evidence.detail}); not proved; {', '.join(bad)}")
     ref = reference.text() if reference is not None else ""

@@ -84,7 +84,7 @@ def test_theorem_proved_for_the_corrected_law():
     r = run_claim("theorem-1", sa.AdaptiveLaw(1), quick=True)
     assert r.verdict is Verdict.PROVED and r.ok, r.detail
     assert "A = 26.46" in r.detail and "K = 1.323e+04" in r.detail
-    assert "most rises above A 0" in r.detail and "0 runs not finite" in r.detail and r.margin > 0
+    assert "monte carlo (8): most rises above A 0" in r.detail and "diverged" not in r.detail and r.margin > 0
 
 
 def test_theorem_not_proved_for_the_printed_normalization():
