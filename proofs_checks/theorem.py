@@ -52,7 +52,7 @@ REDUCTION_STEPS = ("V induction", "cap", "telescoping", "sum bound", "count", "l
 MODEL_RUNS, MODEL_STEPS = 16, 400
 MODEL_QUICK_RUNS, MODEL_QUICK_STEPS = 4, 150
 # the falsifier's search (full, quick): horizon, Monte Carlo sample, IPOPT starts, iteration caps
-FALSIFY = dict(steps=60, samples=64, starts=2, caps=(10, 40))
+FALSIFY = dict(steps=60, samples=128, starts=2, caps=(10,))
 FALSIFY_QUICK = dict(steps=30, samples=16, starts=1, caps=(10,))
 #: the falsifier objectives whose worst runs are checked against A and K
 OBJECTIVES = ("tail-error", "estimate-norm")
@@ -357,11 +357,27 @@ def check_section5(law: sa.EstimatorLaw, *, row: Callable, quick: bool = False,
     return decide(t0, rows, failed, runs, ref, sec)
 
 
+def _model_scenarios(model, n: int, steps: int) -> list:
+    """The model's signals with ``n`` seeds from its own; in every other run Delta_t is put on its
+    bound, +-D g_t with a seeded random sign (extreme admissible disturbances, as the trajectory rows)."""
+    rng = np.random.default_rng(model.signals.seed)
+    out = []
+    for i in range(n):
+        sc = model.scenario(seed=model.signals.seed + i, steps=steps)
+        if i % 2 == 1:
+            sign = rng.choice([-1.0, 1.0], sc.g.shape[0])
+            sc = sa.Scenario(ystar=sc.ystar, v=sc.v, Delta=sign * sc.D_bound * sc.g, g=sc.g, eps_bound=sc.eps_bound,
+                             D_bound=sc.D_bound, name=sc.name + "-extreme")
+        out.append(sc)
+    return out
+
+
 def check_model(model, *, row: Callable, quick: bool = False, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
     """theorem-1 for a model's law on its plant (:class:`symadapt.Model`).
 
-    The runs: the model's signals with MODEL_RUNS seeds from its own, and the falsifier's
-    worst runs on the model; the constants printed are those of the model's own scenario.
+    The runs: the model's signals with MODEL_RUNS seeds from its own (half of them with
+    Delta_t at its bound), and the falsifier's worst runs on the model; the constants printed
+    are those of the model's own scenario.
 
     Parameters
     ----------
@@ -392,7 +408,7 @@ def check_model(model, *, row: Callable, quick: bool = False, timeout_ms: int = 
     if sec.k1 is None:
         return decide(t0, rows, failed, [], None, sec)
     n, T = (MODEL_QUICK_RUNS, MODEL_QUICK_STEPS) if quick else (MODEL_RUNS, MODEL_STEPS)
-    scen = [model.scenario(seed=model.signals.seed + i, steps=T) for i in range(n)]
+    scen = _model_scenarios(model, n, T)
     b = sa.simulate_batch(plant, law, scen, model.initial, x0=model.x0)
     runs = [check_run(f"monte carlo#{i}", plant, law, sec, e=b.e[i], g=scen[i].g, ystar=b.ystar[i], V0=b.V[i, 0],
                       eps=model.eps, D=model.D, x0=model.x0) for i in range(b.B)]
