@@ -28,6 +28,7 @@ from . import (
     lyapunov,
     reductions,
     structure,
+    theorem,
     trajectories,
 )
 from .errata import ERRATA, Erratum  # noqa: F401 (re-exported)
@@ -141,50 +142,6 @@ def _assumptions(claim: Claim, law, ctx: Context) -> Result:
     return claim.law_result(finding, law, ctx)
 
 
-def sector_result(basis: sa.Basis, expected: Expect) -> Result:
-    """The ``sector-5`` result of one basis (:func:`proofs_checks.sector.sector_constants`).
-
-    Parameters
-    ----------
-    basis : symadapt.Basis
-        The basis checked.
-    expected : Expect
-        What the verdict must be (a cubic basis must be refuted: (C2)).
-
-    Returns
-    -------
-    Result
-        With the variant column "basis NAME".
-    """
-    return _sector_result(BY_ID["sector-5"], basis, expected)
-
-
-def controller_result(basis: sa.Basis, law: sa.EstimatorLaw, *, timeout_ms: int | None = None) -> Result:
-    """The ``controller-11`` result of ``law`` on a basis of the user's (a model file's).
-
-    (i)-(iii) on the controller's free step (every basis) and (iv) phi defined for every x
-    (:func:`proofs_checks.controller.check_guard` with ``basis``).
-
-    Parameters
-    ----------
-    basis : symadapt.Basis
-        The basis (its d is the law's).
-    law : symadapt.EstimatorLaw
-        The law.
-    timeout_ms : int, optional
-        z3 per-query budget (default the checker's).
-
-    Returns
-    -------
-    Result
-        With the variant column "basis NAME" and the claim's expectation for the law's variant.
-    """
-    claim = BY_ID["controller-11"]
-    extra = {} if timeout_ms is None else {"timeout_ms": timeout_ms}
-    finding = controller.check_guard(law, basis=basis, **extra)
-    return claim.result(finding, variant=f"basis {basis.name}", d=law.d, expected=claim.expected(law))
-
-
 def _sector_result(claim: Claim, basis: sa.Basis, expected: Expect) -> Result:
     finding = sector_constants(basis).evidence
     return claim.result(finding, variant=f"basis {basis.name}", d=basis.d, expected=expected)
@@ -192,6 +149,12 @@ def _sector_result(claim: Claim, basis: sa.Basis, expected: Expect) -> Result:
 
 def _sector(claim: Claim, law, ctx: Context) -> Result:
     return _sector_result(claim, sa.paper_example(seed=0).plant.basis, ctx.expected)
+
+
+def _theorem(claim: Claim, law, ctx: Context) -> Result:
+    finding = theorem.check_section5(_plant_law(law), row=partial(run_claim, timeout_ms=ctx.timeout_ms),
+                                     quick=ctx.quick, timeout_ms=ctx.timeout_ms)
+    return claim.law_result(finding, law, ctx)
 
 
 _LAW = "symadapt/law/adaptive.py AdaptiveLaw.expressions"
@@ -513,6 +476,17 @@ CLAIMS: tuple[Claim, ...] = (
         per_d=False,
         expect={C: _H, PDZ: _I, PN: _I, P: _I},
         check=_reduced(trajectories.check_ultimate),
+    ),
+    Claim(
+        "theorem-1",
+        ("Theorem", "(31)", "(33)", "(35)"),
+        "y_t, u_t bounded on every trajectory: M_t = max|e_tau| rises above A at most K = V_0/(k eta) times "
+        "(explicit A, K); (35) f0_t -> 0 and (31); every inference z3 over scalars from proved rows "
+        "(proofs_checks/theorem.py); A, K checked on Monte Carlo and falsifier runs; the bound is per trajectory",
+        "proofs_checks/theorem.py; symadapt/law/adaptive.py; symadapt/plant.py",
+        per_d=False,
+        expect={C: _H, PDZ: _R, PN: _I, P: _R},
+        check=_theorem,
     ),
 )
 
