@@ -9,8 +9,11 @@
 2. numeric constants: ||phi|| sampled on rays (axes, diagonals and seeded random
    directions) at geometric radii up to R_MAX; k1 = sup of ||phi||/||x|| on the outer
    decade, k0 = sup of (||phi|| - k1 ||x||)+ over every sample, then both rounded up;
-3. proof: for bases whose graph z3 can take (rational functions), z3 proves the bound
-   with the rounded constants for all x (verdict "proved"); otherwise the samples plus an
+3. proof: z3 proves the bound with the rounded constants for all x (verdict "proved"),
+   on the basis's graph with its transcendental functions abstracted (sin, tanh, ... as
+   uninterpreted functions bounded by their ranges: ``to_z3(transcendental="abstract")``,
+   sound for a proof: sin(x) or x sin(x) is proved that way, a bound that needs more of the
+   function than its range and its value at 0 may not be); otherwise the samples plus an
    adversarial maximization (scipy) of ||phi|| - k1||x|| - k0 give "holds numerically".
 """
 
@@ -74,16 +77,17 @@ def _round_up(x: float, digits: int = 3) -> float:
     return math.ceil(x / 10**e) * 10**e
 
 
-def _z3_prove(basis: sa.Basis, k1: float, k0: float, timeout_ms: int = 5000) -> str:
+def _z3_prove(basis: sa.Basis, k1: float, k0: float, timeout_ms: int = 5000) -> tuple[str, list]:
+    """z3's answer to (5) with the constants for all x, and the functions it abstracted."""
     import z3
 
     from ._smt import limit, rational
 
     X = [z3.Real(f"x{i + 1}") for i in range(basis.N)]
     try:
-        tr = to_z3(basis.function, {"x": X})
+        tr = to_z3(basis.function, {"x": X}, transcendental="abstract")
     except UnsupportedOperationError:
-        return "unsupported"
+        return "unsupported", []
     phi = tr.outputs["phi"]
     r = z3.Real("r")  # r = ||x||
     s = z3.Solver()
@@ -97,7 +101,7 @@ def _z3_prove(basis: sa.Basis, k1: float, k0: float, timeout_ms: int = 5000) -> 
     s2 = z3.Solver()
     limit(s2, timeout_ms)
     s2.add(z3.Or([dv == 0 for dv in tr.divisors]) if tr.divisors else z3.BoolVal(False))
-    return "proved" if res == z3.unsat and s2.check() == z3.unsat else str(res)
+    return ("proved" if res == z3.unsat and s2.check() == z3.unsat else str(res)), tr.abstracted
 
 
 def sector_constants(basis: sa.Basis, *, seed: int = 0, prove: bool = True) -> SectorConstants:
@@ -155,11 +159,12 @@ def sector_constants(basis: sa.Basis, *, seed: int = 0, prove: bool = True) -> S
             k1 = _round_up(max(k1, pw / nw) * (1 + 1e-9))
         else:
             k0 = _round_up(max(k0, pw - k1 * nw) * (1 + 1e-9))
-    status = _z3_prove(basis, k1, k0) if prove else "skipped"
+    status, abstracted = _z3_prove(basis, k1, k0) if prove else ("skipped", [])
     if status == "proved":
+        how = f" ({', '.join(abstracted)} as uninterpreted functions with their ranges)" if abstracted else ""
         ev = found(t0, Method.SMT, Verdict.PROVED, margin=-worst, samples=smp.size,
                    detail=f"k1={k1:g}, k0={k0:g}, beta={beta_sym if beta_sym is not None else beta:.3g}; "
-                   "z3 proof for all x")
+                   f"z3 proof for all x{how}")
     else:
         ok = worst <= ADV_TOL
         ev = found(t0, Method.SAMPLING, Verdict.HOLDS_NUMERICALLY if ok else Verdict.VIOLATED_NUMERICALLY,

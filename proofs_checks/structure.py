@@ -31,7 +31,9 @@ from .evidence import Finding, Method, Verdict, found
 
 
 def _plant_terms(plant: sa.Plant):
-    """z3 terms of y = f(x) + b u + v + Delta (the plant's own expression) and phi(x)."""
+    """z3 terms of y = f(x) + b u + v + Delta (the plant's own expression) and phi(x); the
+    transcendental functions of a model's basis abstracted (``to_z3(transcendental="abstract")``:
+    a proof holds for the true functions, a z3 model is only a candidate, :func:`_abstract_model`)."""
     import z3
 
     N = plant.N
@@ -41,8 +43,21 @@ def _plant_terms(plant: sa.Plant):
     f = cs.Function("plant_output", [x, u, v, Dl], [y, phi], ["x", "u", "v", "Delta"], ["y", "phi"])
     X = [z3.Real(f"x{i + 1}") for i in range(N)]
     U, V, DL = z3.Reals("u v Delta")
-    tr = to_z3(f, {"x": X, "u": [U], "v": [V], "Delta": [DL]})
+    tr = to_z3(f, {"x": X, "u": [U], "v": [V], "Delta": [DL]}, transcendental="abstract")
     return X, U, V, DL, tr
+
+
+def _abstract_model(tr, detail: str):
+    """The ``refute`` of :func:`settle` for a plant query: a z3 model refutes the claim unless it
+    rests on abstracted functions (then it may give sin, exp, ... values they never take)."""
+
+    def refute(m):
+        if tr.abstracted:
+            return False, dict(counterexample=m, detail=f"{detail}; z3 model with {', '.join(tr.abstracted)} "
+                               "abstracted, not a confirmed counterexample")
+        return True, dict(counterexample=m, detail=detail + "; z3 model")
+
+    return refute
 
 
 def _disturbances(V, DL, *, eps: float, D: float, g_nonneg: bool = True, delta_nonneg: bool = True):
@@ -91,7 +106,9 @@ def check_compat_bounds(
     claim = z3_abs(resid) <= _smt.rational(eps) + _smt.rational(D) * g
     out = _smt.prove(hyps + tr.side_conditions, claim, timeout_ms=timeout_ms, variables=X + [U, V, DL, g, delta])
     det = f"vector eps = {eps:g}, D = {D:g}; bounds (6),(7): {eps_bound:g}, {D_bound:g}"
-    return settle(out, t0, proved=det, refute=lambda m: (True, dict(counterexample=m, detail=det + "; z3 model")))
+    if tr.abstracted:
+        det += f"; {', '.join(tr.abstracted)} as uninterpreted functions with their ranges"
+    return settle(out, t0, proved=det, refute=_abstract_model(tr, det))
 
 
 def check_bound10(
@@ -135,7 +152,9 @@ def check_bound10(
     out = _smt.prove(hyps + tr.side_conditions, z3_abs(e) <= _smt.rational(eps) + _smt.rational(D) * g,
                      timeout_ms=timeout_ms, variables=X + [YS, V, DL, g, delta])
     det = f"eps = {eps:g}, D = {D:g}"
-    return settle(out, t0, proved=det, refute=lambda m: (True, dict(counterexample=m, detail=det + "; z3 model")))
+    if tr.abstracted:
+        det += f"; {', '.join(tr.abstracted)} as uninterpreted functions with their ranges"
+    return settle(out, t0, proved=det, refute=_abstract_model(tr, det))
 
 
 def check_assumptions(law: sa.EstimatorLaw, plant: sa.Plant, *, eps: float, D: float,
@@ -217,7 +236,7 @@ def check_bound32(plant: sa.Plant, *, eps: float, D: float, timeout_ms: int = _s
     out = _smt.prove(hyps + tr.side_conditions, abs(R(plant.b)) * z3_abs(U) <= rhs, timeout_ms=timeout_ms,
                      variables=X + [U, V, DL, g, delta])
     if out.status != "unsat":
-        return settle(out, t0, proved="", refute=lambda m: (True, dict(counterexample=m, detail="(a) fails: z3 model")))
+        return settle(out, t0, proved="", refute=_abstract_model(tr, "(a) fails"))
     half = sa.Plant(theta=plant.theta, b=0.5, basis=plant.basis)
     X2, U2, V2, DL2, tr2 = _plant_terms(half)
     C1, C2 = z3.Reals("C1 C2")
@@ -231,7 +250,9 @@ def check_bound32(plant: sa.Plant, *, eps: float, D: float, timeout_ms: int = _s
                      f"{viol.status} (needs phi(0) = 0)")
     return found(t0, Method.SMT, Verdict.PROVED,
                  detail=f"(a) |b||u| <= |y| + sum|theta_i||phi_i| + eps + D g proved (b = {plant.b:g}): coefficient "
-                 "1/|b| on max|y|; (b) with b = 1/2 the printed coefficient 1 fails for every C1, C2 (z3)")
+                 "1/|b| on max|y|; (b) with b = 1/2 the printed coefficient 1 fails for every C1, C2 (z3)"
+                 + (f"; {', '.join(tr.abstracted)} as uninterpreted functions with their ranges" if tr.abstracted
+                    else ""))
 
 
 def check_projection(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:

@@ -120,5 +120,8 @@ def test_to_z3_abstracts_transcendental_functions_only_when_asked():
     s.add(*tr.side_conditions, z3.Or(tr["y"][0] > 1, tr["y"][2] <= 0))  # the facts exclude sin > 1, exp <= 0
     assert s.check() == z3.unsat
     s = z3.Solver()
-    s.add(*tr.side_conditions, tr["y"][0] == 1, xs[0] == 0)  # nothing more is assumed: sin(0) = 1 is allowed
+    s.add(*tr.side_conditions, tr["y"][0] == 1, xs[0] == 0)  # the value at one point: sin(0) = 0
+    assert s.check() == z3.unsat
+    s = z3.Solver()
+    s.add(*tr.side_conditions, tr["y"][0] == 1, xs[0] == 1)  # nothing more is assumed: sin(1) = 1 is allowed
     assert s.check() == z3.sat

@@ -276,7 +276,9 @@ def test_no_uniform_bound_and_oscillating_sector_basis():
     rho = sa.SingularityAvoidingGain().rho
     assert np.all(b[1:] >= rho * b[:-1])  # the proved per-step guarantee still holds on it
     ysin = sector_constants(sa.Basis.from_callable(lambda x: x[0] * cs.sin(x[0]), N=1, name="ysin"))
-    assert ysin.k1 >= 1.0 and ysin.evidence.verdict is Verdict.HOLDS_NUMERICALLY
+    # |x sin x| <= k1 |x| + k0 with k1 >= 1 needs only -1 <= sin <= 1: proved with sin abstracted
+    assert ysin.k1 >= 1.0 and ysin.evidence.verdict is Verdict.PROVED
+    assert "sin as uninterpreted functions" in ysin.evidence.detail
 
 
 def test_sympy_identity_route():

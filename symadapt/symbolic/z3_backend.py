@@ -178,6 +178,9 @@ ABSTRACT_RANGES = {
     "sin": (-1, 1, False), "cos": (-1, 1, False), "tanh": (-1, 1, True), "atan": (-1.5708, 1.5708, True),
     "exp": (0, None, True), "cosh": (1, None, False), "sinh": None, "tan": None, "log": None,
 }
+#: and its value at one point (a, f(a)), asserted as a = a0 -> f(a) = f(a0): sin(0) = 0, ...
+ABSTRACT_POINTS = {"sin": (0, 0), "cos": (0, 1), "tan": (0, 0), "tanh": (0, 0), "atan": (0, 0), "exp": (0, 1),
+                   "sinh": (0, 0), "cosh": (0, 1), "log": (1, 0)}
 _TRANSCENDENTAL = {"sin": "OP_SIN", "cos": "OP_COS", "tan": "OP_TAN", "tanh": "OP_TANH", "exp": "OP_EXP",
                    "log": "OP_LOG", "atan": "OP_ATAN", "sinh": "OP_SINH", "cosh": "OP_COSH"}
 
@@ -199,7 +202,8 @@ def to_z3(f: cs.Function, inputs, *, transcendental: str = "refuse") -> Z3Transl
     transcendental : {"refuse", "abstract"}
         "refuse" (default): sin, exp, log, ... raise :class:`UnsupportedOperationError`.
         "abstract": each is an uninterpreted function with the facts of
-        :data:`ABSTRACT_RANGES` in :attr:`Z3Translation.side_conditions` (module doc).
+        :data:`ABSTRACT_RANGES` and :data:`ABSTRACT_POINTS` in
+        :attr:`Z3Translation.side_conditions` (module doc).
 
     Returns
     -------
@@ -318,6 +322,8 @@ def _abstract(z3, name: str, tr: Z3Translation, R):
                 b = real_value(float(bound))
                 tr.side_conditions.append((value > b if strict else value >= b) if above
                                           else (value < b if strict else value <= b))
+        a0, f0 = ABSTRACT_POINTS[name]
+        tr.side_conditions.append(z3.Implies(a == real_value(float(a0)), value == real_value(float(f0))))
         if name == "log":
             tr.log_args.append(a)
         return value
