@@ -44,18 +44,27 @@ def _plant_terms(plant: sa.Plant):
     X = [z3.Real(f"x{i + 1}") for i in range(N)]
     U, V, DL = z3.Reals("u v Delta")
     tr = to_z3(f, {"x": X, "u": [U], "v": [V], "Delta": [DL]}, transcendental="abstract")
+    tr.function = f  # the CasADi Function the terms translate (the double re-check of a model)
     return X, U, V, DL, tr
 
 
-def _abstract_model(tr, detail: str):
+def _abstract_model(tr, detail: str, violates=None):
     """The ``refute`` of :func:`settle` for a plant query: a z3 model refutes the claim unless it
-    rests on abstracted functions (then it may give sin, exp, ... values they never take)."""
+    rests on abstracted functions (then it may give sin, exp, ... values they never take) and
+    ``violates(y, phi, model)``, the claim re-checked in double on the plant's own Function at
+    the model's point, does not confirm it."""
 
     def refute(m):
-        if tr.abstracted:
-            return False, dict(counterexample=m, detail=f"{detail}; z3 model with {', '.join(tr.abstracted)} "
-                               "abstracted, not a confirmed counterexample")
-        return True, dict(counterexample=m, detail=detail + "; z3 model")
+        if not tr.abstracted:
+            return True, dict(counterexample=m, detail=detail + "; z3 model")
+        if violates is not None:
+            N = tr.function.nnz_in(0)
+            out = tr.function(x=[m[f"x{i + 1}"] for i in range(N)], u=m["u"], v=m["v"], Delta=m["Delta"])
+            y, phi = float(out["y"]), np.array(out["phi"], dtype=float).ravel()
+            if violates(y, phi, m):
+                return True, dict(counterexample=m, detail=detail + "; z3 model, re-checked in double")
+        return False, dict(counterexample=m, detail=f"{detail}; z3 model with {', '.join(tr.abstracted)} "
+                           "abstracted, not a confirmed counterexample")
 
     return refute
 
@@ -108,7 +117,13 @@ def check_compat_bounds(
     det = f"vector eps = {eps:g}, D = {D:g}; bounds (6),(7): {eps_bound:g}, {D_bound:g}"
     if tr.abstracted:
         det += f"; {', '.join(tr.abstracted)} as uninterpreted functions with their ranges"
-    return settle(out, t0, proved=det, refute=_abstract_model(tr, det))
+
+    def violates(y, phi, m):  # the model admissible ((6), (7)) and |y - theta^T phi - b u| > eps + D g, in double
+        admissible = (abs(m["v"]) <= eps_bound and m["delta"] <= D_bound and abs(m["Delta"]) <= m["delta"] * m["g"]
+                      and (m["g"] >= 0 or not g_nonneg) and (m["delta"] >= 0 or not delta_nonneg))
+        return admissible and abs(y - float(np.dot(plant.theta, phi)) - plant.b * m["u"]) > eps + D * m["g"]
+
+    return settle(out, t0, proved=det, refute=_abstract_model(tr, det, violates))
 
 
 def check_bound10(

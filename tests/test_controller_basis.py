@@ -125,3 +125,21 @@ def test_to_z3_abstracts_transcendental_functions_only_when_asked():
     s = z3.Solver()
     s.add(*tr.side_conditions, tr["y"][0] == 1, xs[0] == 1)  # nothing more is assumed: sin(1) = 1 is allowed
     assert s.check() == z3.sat
+
+
+def test_plant_rows_and_sector_bound_are_proved_with_sin_abstracted():
+    """compat-14, bound-32 and sector-5 on the sin/rational model: proved, sin an uninterpreted
+    function in [-1, 1]; a vector too small for the disturbance is refuted by a z3 model re-checked in
+    double on the plant's Function (a model resting on sin alone would be a candidate only)."""
+    from proofs_checks import structure
+    from proofs_checks.sector import sector_constants
+
+    model = sa.load_model("examples/model_sinrat.toml")
+    plant = model.plant
+    compat = structure.check_compat_bounds(plant, eps_bound=0.05, D_bound=0.0, eps=0.05, D=0.0)
+    assert compat.verdict is Verdict.PROVED and "sin as uninterpreted functions" in compat.detail
+    assert structure.check_bound32(plant, eps=0.05, D=0.0).verdict is Verdict.PROVED
+    assert sector_constants(plant.basis).evidence.verdict is Verdict.PROVED
+    small = structure.check_compat_bounds(plant, eps_bound=0.05, D_bound=0.0, eps=0.01, D=0.0)
+    assert small.verdict is Verdict.REFUTED and "re-checked in double" in small.detail
+    assert abs(small.counterexample["v"]) > 0.01
