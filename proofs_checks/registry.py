@@ -28,6 +28,7 @@ from . import (
     lyapunov,
     reductions,
     structure,
+    theorem,
     trajectories,
 )
 from .errata import ERRATA, Erratum  # noqa: F401 (re-exported)
@@ -141,24 +142,6 @@ def _assumptions(claim: Claim, law, ctx: Context) -> Result:
     return claim.law_result(finding, law, ctx)
 
 
-def sector_result(basis: sa.Basis, expected: Expect) -> Result:
-    """The ``sector-5`` result of one basis (:func:`proofs_checks.sector.sector_constants`).
-
-    Parameters
-    ----------
-    basis : symadapt.Basis
-        The basis checked.
-    expected : Expect
-        What the verdict must be (a cubic basis must be refuted: (C2)).
-
-    Returns
-    -------
-    Result
-        With the variant column "basis NAME".
-    """
-    return _sector_result(BY_ID["sector-5"], basis, expected)
-
-
 def _sector_result(claim: Claim, basis: sa.Basis, expected: Expect) -> Result:
     finding = sector_constants(basis).evidence
     return claim.result(finding, variant=f"basis {basis.name}", d=basis.d, expected=expected)
@@ -166,6 +149,12 @@ def _sector_result(claim: Claim, basis: sa.Basis, expected: Expect) -> Result:
 
 def _sector(claim: Claim, law, ctx: Context) -> Result:
     return _sector_result(claim, sa.paper_example(seed=0).plant.basis, ctx.expected)
+
+
+def _theorem(claim: Claim, law, ctx: Context) -> Result:
+    finding = theorem.check_section5(_plant_law(law), row=partial(run_claim, timeout_ms=ctx.timeout_ms),
+                                     quick=ctx.quick, timeout_ms=ctx.timeout_ms)
+    return claim.law_result(finding, law, ctx)
 
 
 _LAW = "symadapt/law/adaptive.py AdaptiveLaw.expressions"
@@ -487,6 +476,17 @@ CLAIMS: tuple[Claim, ...] = (
         per_d=False,
         expect={C: _H, PDZ: _I, PN: _I, P: _I},
         check=_reduced(trajectories.check_ultimate),
+    ),
+    Claim(
+        "theorem-1",
+        ("Theorem", "(31)", "(33)", "(35)"),
+        "y_t, u_t bounded on every trajectory: M_t = max|e_tau| rises above A at most K = V_0/(k eta) times "
+        "(explicit A, K); (35) f0_t -> 0 and (31); every inference z3 over scalars from proved rows "
+        "(proofs_checks/theorem.py); A, K checked on Monte Carlo and falsifier runs; the bound is per trajectory",
+        "proofs_checks/theorem.py; symadapt/law/adaptive.py; symadapt/plant.py",
+        per_d=False,
+        expect={C: _H, PDZ: _R, PN: _I, P: _R},
+        check=_theorem,
     ),
 )
 
