@@ -94,7 +94,7 @@ def model_rows(model: sa.Model, *, claims=None, quick: bool = False, timeout_ms:
     ----------
     model : symadapt.Model
         The model.
-    claims : collection of str, optional
+    claims : iterable of str, optional
         Only the rows of these claim ids (default all three).
     quick : bool
         Fewer, shorter runs for ``theorem-1``.
