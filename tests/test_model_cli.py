@@ -202,7 +202,74 @@ def test_campaign_command_model_replaces_the_plants(tmp_path, capsys):
     assert main(["campaign", str(cfg_path), "--model", str(EXAMPLE), "--out", str(tmp_path / "o"),
                  "--executor", "serial", "--no-plots", "--no-progress"]) == 0
     runs = (tmp_path / "o" / "runs.csv").read_text().splitlines()
-    assert len(runs) == 4 and all(line.startswith("sinrat,") for line in runs[1:])
+    assert len(runs) == 7 and all(line.startswith("sinrat,") for line in runs[1:])  # 3 runs x (paper, the model's)
+    header = runs[0].split(",")
+    laws = {line.split(",")[header.index("law")] for line in runs[1:]}
+    assert laws == {"paper", "model_sinrat"}
+
+
+_LAW_FIXED = """[law]
+kind = "adaptive"
+variant = "printed-normalization"
+
+[law.gain]
+kind = "fixed"
+gamma = 0.7
+"""
+_LAW_RLS = """[law]
+kind = "rls"
+forgetting = 0.98
+"""
+
+
+@pytest.mark.parametrize("law_text, kind", [(None, "paper"), (_LAW_FIXED, "paper-fixed-gain"), (_LAW_RLS, "rls")])
+def test_a_campaign_law_from_a_model_file_is_the_models_law(tmp_path, law_text, kind):
+    """``[[laws]] model = "FILE"``: the model's [law] as a campaign law (kind and options), built for the
+    cell into the same graph as load_model's law."""
+    from symadapt import campaign as C
+    from symadapt.campaign.spec import build_law
+
+    text = EXAMPLE.read_text()
+    if law_text is not None:
+        start, end = text.index("[law]"), text.index("[initial]")
+        text = text[:start] + law_text + "\n" + text[end:]
+    (tmp_path / "m.toml").write_text(text)
+    cfg_path = tmp_path / "c.toml"
+    cfg_path.write_text(CAMPAIGN.format(plants='model = "m.toml"') + '[[laws]]\nmodel = "m.toml"\n')
+    cfg = C.load_config(cfg_path)
+    spec = cfg.laws[1]
+    assert (spec.label, spec.kind.name) == ("m", kind)
+    built = build_law(spec, cfg.plants[0], cfg.scenarios[0])
+    model = sa.load_model(tmp_path / "m.toml")
+    basis = model.plant.basis
+    assert (sa.Controller(basis, built).step_function.serialize()
+            == sa.Controller(basis, model.law).step_function.serialize())
+
+
+def test_the_models_law_joins_once(tmp_path):
+    """``--model`` adds the model's law unless a [[laws]] table names that file already."""
+    from symadapt import campaign as C
+
+    cfg_path = tmp_path / "c.toml"
+    cfg_path.write_text(CAMPAIGN.format(plants="theta = [-0.5]\nb = 4.0"))
+    assert [law.label for law in C.load_config(cfg_path, model=EXAMPLE).laws] == ["paper", "model_sinrat"]
+    cfg_path.write_text(CAMPAIGN.format(plants="theta = [-0.5]\nb = 4.0")
+                        + f'[[laws]]\nmodel = "{EXAMPLE}"\nlabel = "mine"\n')
+    assert [law.label for law in C.load_config(cfg_path, model=EXAMPLE).laws] == ["paper", "mine"]
+
+
+@pytest.mark.parametrize("extra, key", [('model = "missing.toml"', "laws[1].model"),
+                                        ('model = "m.toml"\nlabel = 3', "laws[1].label"),
+                                        ("model = 3", "laws[1].model")])
+def test_a_bad_model_law_names_the_key(tmp_path, extra, key):
+    from symadapt import campaign as C
+
+    (tmp_path / "m.toml").write_text(EXAMPLE.read_text())
+    cfg_path = tmp_path / "c.toml"
+    cfg_path.write_text(CAMPAIGN.format(plants='model = "m.toml"') + f"[[laws]]\n{extra}\n")
+    with pytest.raises((C.ConfigError, C.ConfigTypeError)) as exc:
+        C.load_config(cfg_path)
+    assert exc.value.parameter == key
 
 
 @pytest.mark.parametrize("plants, key", [('model = "missing.toml"', "plants[0].model"),

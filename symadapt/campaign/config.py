@@ -56,7 +56,7 @@ from .._tables import toml_data as _toml_data
 from .._tables import unknown as _unknown
 from ..controller import ActuatorLimits
 from ..errors import ParameterTypeError
-from ..registry import BASES, LAWS
+from ..registry import BASES, GAINS, LAWS
 from . import limits
 from .spec import CampaignConfig, CampaignSettings, LawSpec, PlantSpec, ScenarioSpec, build_law
 
@@ -248,12 +248,45 @@ def _scenarios(table, i, d_values) -> list[ScenarioSpec]:
 _LAW_KEYS = ("kind", "label", "u_limits", "du_max")
 
 
+def _model_law(table: dict, where: str) -> dict:
+    """``[[laws]] model = "FILE"`` (no ``kind``): the law of a model file as a ``[[laws]]`` table.
+
+    The model's ``[law]`` (docs/model_file.md): ``kind = "adaptive"`` (the default) with a
+    singularity-avoiding gain is the registry's ``paper`` law, with a fixed gain
+    ``paper-fixed-gain``, each with the model's variant and gain options; any other kind is
+    that registry law with its options. The law is built for every cell from the cell's plant
+    and scenario, as a law written in the campaign file is.
+    """
+    import tomllib
+
+    from ..model import load_model
+
+    given = _get(table, "model", where, str, required=True)
+    path = Path(given) if Path(given).is_absolute() else _BASE[-1] / given
+    try:
+        load_model(path)
+    except (ConfigError, ConfigTypeError) as exc:
+        raise ConfigError(f"{where}.model", "a valid model file", str(exc)) from None
+    law = dict(tomllib.loads(path.read_text(encoding="utf-8")).get("law", {}))  # what load_model accepted
+    kind = law.pop("kind", "adaptive")
+    if kind == "adaptive":
+        gain = dict(law.pop("gain", {}))
+        gkind = GAINS[gain.pop("kind", "avoid")].name
+        kind = "paper" if gkind == "avoid" else "paper-fixed-gain"
+        law = {**gain, **law}
+    extra = {k: table[k] for k in ("label", "u_limits", "du_max") if k in table}
+    return {"kind": kind, **law, "label": table.get("label", path.stem), **extra}
+
+
 def _law(entry, i) -> LawSpec:
     where = f"laws[{i}]"
     if isinstance(entry, str):
         entry = {"kind": entry}
     if not isinstance(entry, dict):
         raise ConfigTypeError(where, "a law name or a table with 'kind'", entry)
+    if "model" in entry and "kind" not in entry:  # a model file (with a kind, `model` is that law's option)
+        _unknown(entry, ("model", "label", "u_limits", "du_max"), where)
+        entry = _model_law(entry, where)
     kind = _kind(LAWS, entry, "kind", where)
     _unknown(entry, (*_LAW_KEYS, *kind.option_names()), where)
     label = _get(entry, "label", where, str, kind.name)
@@ -394,10 +427,13 @@ def load_config(path, *, model=None) -> CampaignConfig:
     path : str or os.PathLike
         Where the TOML document is.
     model : str or os.PathLike, optional
-        A model file (docs/model_file.md) whose plant replaces the file's ``[[plants]]``, and
-        whose initial estimate replaces every scenario's ``initial`` (``symadapt campaign
-        --model FILE``). A ``[[plants]]`` table may also name one:
-        ``model = "FILE"`` (relative to the campaign file), with an optional ``name``.
+        A model file (docs/model_file.md) whose plant replaces the file's ``[[plants]]``,
+        whose initial estimate replaces every scenario's ``initial``, and whose law joins the
+        file's ``[[laws]]`` (labelled by the file's stem; unless a ``[[laws]]`` table names
+        that file already) (``symadapt campaign --model FILE``). A ``[[plants]]`` table may
+        also name one: ``model = "FILE"`` (relative to the campaign file), with an optional
+        ``name``; so may a ``[[laws]]`` table without ``kind``: ``model = "FILE"``, with
+        optional ``label`` (default the file's stem), ``u_limits`` and ``du_max``.
 
     Returns
     -------
@@ -428,10 +464,16 @@ def load_config(path, *, model=None) -> CampaignConfig:
             first = [float(v) for v in load_model(model).initial]
         except (ConfigError, ConfigTypeError) as exc:
             raise ConfigError("model", "a valid model file", str(exc)) from None
-        data["plants"] = [{"model": str(Path(model).resolve())}]
+        resolved = str(Path(model).resolve())
+        data["plants"] = [{"model": resolved}]
         for table in data.get("scenarios") or []:
             if isinstance(table, dict):
                 table["initial"] = first
+        laws = data.get("laws")
+        if isinstance(laws, list) and not any(isinstance(t, dict) and "model" in t and "kind" not in t and
+                                              (path.parent / str(t["model"])).resolve() == Path(resolved)
+                                              for t in laws):
+            data["laws"] = [*laws, {"model": resolved}]  # the model's law joins the campaign's
     _BASE.append(path.parent)
     try:
         return parse_config(data)

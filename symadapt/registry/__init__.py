@@ -56,9 +56,11 @@ _MODEL = Option("model", str, "initial", "'initial' (design on the initial estim
 #: The laws of campaigns: the paper's law (with an avoiding or a fixed gain), the baselines of
 #: :mod:`symadapt.baselines` and the fixed-gain designs on the linearized nominal model.
 LAWS = Registry("law")
-LAWS.register("paper", _b.paper_law, options=GAINS["avoid"].options,
+_VARIANT = Option("variant", str, "corrected", "the reading of the printed paper: corrected, printed-dead-zone, "
+                  "printed-normalization or printed (docs/errata.md)")
+LAWS.register("paper", _b.paper_law, options=(*GAINS["avoid"].options, _VARIANT),
               help="the paper's law (15)-(24), corrected, with the singularity-avoiding gain (25)")
-LAWS.register("paper-fixed-gain", _b.paper_fixed, options=(_GAMMA,),
+LAWS.register("paper-fixed-gain", _b.paper_fixed, options=(_GAMMA, _VARIANT),
               help="the paper's law with a fixed gamma (no singularity protection)")
 LAWS.register("gradient", _b.gradient, options=(_GAMMA,), help="normalized gradient, no dead zone")
 LAWS.register("dead-zone", _b.dead_zone, options=(_GAMMA,), help="fixed dead zone with the true bounds eps, D")

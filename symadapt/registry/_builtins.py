@@ -61,18 +61,29 @@ def polyc(degree, N):
 
 
 # -- laws --------------------------------------------------------------------------------------
-def paper_law(ctx: LawContext, nominal, gamma_min, gamma_max, rho):
+def _variant(value: str):
+    """The :class:`~symadapt.Variant` named ``value`` ("corrected", "printed", ...), checked."""
+    from ..errors import ValidationError
+    from ..law import Variant
+
+    names = [m.value for m in Variant]
+    if value not in names:
+        raise ValidationError("variant", "one of " + ", ".join(repr(n) for n in names), value)
+    return Variant(value)
+
+
+def paper_law(ctx: LawContext, nominal, gamma_min, gamma_max, rho, variant="corrected"):
     """The paper's law (15)-(24) with the singularity-avoiding gain."""
     from ..law import AdaptiveLaw
 
-    return AdaptiveLaw(ctx.d, gain=avoid(nominal, gamma_min, gamma_max, rho))
+    return AdaptiveLaw(ctx.d, variant=_variant(variant), gain=avoid(nominal, gamma_min, gamma_max, rho))
 
 
-def paper_fixed(ctx: LawContext, gamma):
+def paper_fixed(ctx: LawContext, gamma, variant="corrected"):
     """The paper's law with a fixed gain."""
     from ..law import AdaptiveLaw
 
-    return AdaptiveLaw(ctx.d, gain=fixed(gamma))
+    return AdaptiveLaw(ctx.d, variant=_variant(variant), gain=fixed(gamma))
 
 
 def gradient(ctx: LawContext, gamma):
