@@ -124,9 +124,6 @@ def configure(parser: argparse.ArgumentParser) -> None:
 
 
 #: the claims ``check --model`` decides on the model's own plant (after the rows of its law)
-ON_MODEL = ("sector-5", "theorem-1")
-
-
 def _model_law(path: str, d: int, variant=None):
     """The law of the model file ``path``, at its own d (the rows for every d start from it; picklable
     for the worker processes: the file is read there)."""
@@ -142,6 +139,7 @@ def _model_run(args: argparse.Namespace):
     from symadapt.errors import ValidationError
     from symadapt.model import load_model
 
+    from .on_model import ROWS
     from .registry import CLAIMS
 
     for option, given in (("--d", args.d != (1, 2, 3)), ("--variant", bool(args.variants))):
@@ -155,9 +153,10 @@ def _model_run(args: argparse.Namespace):
                               "about (15)-(25))", type(model.law).__name__)
     about_law = [c.id for c in CLAIMS if c.per_d or c.id.endswith("-any")]
     wanted = about_law if args.claims is None else [c for c in args.claims if c in about_law]
-    skipped = [(c.id, "about the Section 5 example, not the model's law") for c in CLAIMS if c.id not in about_law
+    why = "about the Section 5 example's runs or law (d = 1); on the model, theorem-1 checks the trajectories"
+    skipped = [(c.id, why) for c in CLAIMS if c.id not in about_law
                and (args.claims is None or c.id in args.claims)]
-    skipped = [(cid, why) for cid, why in skipped if cid not in ON_MODEL]
+    skipped = [(cid, why) for cid, why in skipped if cid not in ROWS]
     return (model.d,), (variant,), partial(_model_law, str(args.model)), wanted, skipped
 
 

@@ -2,8 +2,8 @@
 
 ``symadapt check --model FILE`` runs the claims about the model's law through
 :func:`proofs_checks.run_all` at the law's d and variant, then these rows on the model itself:
-``sector-5`` and ``controller-11`` on its basis, ``theorem-1`` on its plant
-(:func:`model_rows`). Each returns a :class:`~proofs_checks.evidence.Result` of the
+``sector-5`` and ``controller-11`` on its basis, ``compat-14``, ``bound-10``, ``bound-32`` and
+``theorem-1`` on its plant (:func:`model_rows`). Each returns a :class:`~proofs_checks.evidence.Result` of the
 registry's claim, so a row reads like the claim's rows on the Section 5 example.
 """
 
@@ -14,9 +14,12 @@ from typing import Iterator
 
 import symadapt as sa
 
-from . import _smt, controller, theorem
+from . import _smt, controller, structure, theorem
 from .evidence import Expect, Result, variant_name
 from .registry import BY_ID, _sector_result, run_claim
+
+#: the claims with a row on the model itself (beside, for controller-11, its row on the law)
+ROWS = ("sector-5", "controller-11", "compat-14", "bound-10", "bound-32", "theorem-1")
 
 
 def sector_result(basis: sa.Basis, expected: Expect) -> Result:
@@ -87,15 +90,48 @@ def theorem_result(model: sa.Model, expected: Expect, *, quick: bool = False, ti
     return BY_ID["theorem-1"].result(finding, variant=variant_name(model.law), d=model.law.d, expected=expected)
 
 
+def plant_results(model: sa.Model, *, claims=("compat-14", "bound-10", "bound-32"),
+                  timeout_ms: int | None = None) -> Iterator[Result]:
+    """``compat-14``, ``bound-10``, ``bound-32`` on a model's own plant (its output expression, its
+    true bounds eps and D of (6), (7b); (10) with the model's law's control hook).
+
+    Parameters
+    ----------
+    model : symadapt.Model
+        The model.
+    claims : collection of str
+        Which of the three.
+    timeout_ms : int, optional
+        The z3 per-query budget.
+
+    Yields
+    ------
+    Result
+        With the variant column "plant NAME" and the claim's expectation (hold).
+    """
+    budget = timeout_ms or _smt.QUERY_TIMEOUT_MS
+    plant, eps, D = model.plant, model.eps, model.D
+    checks = {
+        "compat-14": lambda: structure.check_compat_bounds(plant, eps_bound=eps, D_bound=D, eps=eps, D=D,
+                                                           timeout_ms=budget),
+        "bound-10": lambda: structure.check_bound10(plant, model.law, eps=eps, D=D, timeout_ms=budget),
+        "bound-32": lambda: structure.check_bound32(plant, eps=eps, D=D, timeout_ms=budget),
+    }
+    for cid in claims:
+        claim = BY_ID[cid]
+        yield claim.result(checks[cid](), variant=f"plant {plant.name}", d=plant.d, expected=Expect.HOLD)
+
+
 def model_rows(model: sa.Model, *, claims=None, quick: bool = False, timeout_ms: int | None = None) -> Iterator[Result]:
-    """The rows on ``model`` itself: ``sector-5`` and ``controller-11`` on its basis, ``theorem-1`` on its plant.
+    """The rows on ``model`` itself: ``sector-5`` and ``controller-11`` on its basis, ``compat-14``,
+    ``bound-10``, ``bound-32`` and ``theorem-1`` on its plant.
 
     Parameters
     ----------
     model : symadapt.Model
         The model.
     claims : collection of str, optional
-        Only the rows of these claim ids (default all three).
+        Only the rows of these claim ids (default all of :data:`ROWS`).
     quick : bool
         Fewer, shorter runs for ``theorem-1``.
     timeout_ms : int, optional
@@ -113,5 +149,7 @@ def model_rows(model: sa.Model, *, claims=None, quick: bool = False, timeout_ms:
         yield sector_result(model.plant.basis, Expect.INFO)
     if wanted("controller-11"):
         yield controller_result(model.plant.basis, model.law, timeout_ms=timeout_ms)
+    yield from plant_results(model, claims=[c for c in ("compat-14", "bound-10", "bound-32") if wanted(c)],
+                             timeout_ms=timeout_ms)
     if wanted("theorem-1"):
         yield theorem_result(model, BY_ID["theorem-1"].expected(model.law), quick=quick, timeout_ms=timeout_ms)

@@ -48,25 +48,27 @@ def _plant_terms(plant: sa.Plant):
     return X, U, V, DL, tr
 
 
-def _abstract_model(tr, detail: str, violates=None):
+def _abstract_model(tr, detail: str, confirm=None):
     """The ``refute`` of :func:`settle` for a plant query: a z3 model refutes the claim unless it
     rests on abstracted functions (then it may give sin, exp, ... values they never take) and
-    ``violates(y, phi, model)``, the claim re-checked in double on the plant's own Function at
-    the model's point, does not confirm it."""
+    ``confirm(model)``, the claim re-checked in double on the CasADi Function at the model's
+    point, does not find it violated there."""
 
     def refute(m):
         if not tr.abstracted:
             return True, dict(counterexample=m, detail=detail + "; z3 model")
-        if violates is not None:
-            N = tr.function.nnz_in(0)
-            out = tr.function(x=[m[f"x{i + 1}"] for i in range(N)], u=m["u"], v=m["v"], Delta=m["Delta"])
-            y, phi = float(out["y"]), np.array(out["phi"], dtype=float).ravel()
-            if violates(y, phi, m):
-                return True, dict(counterexample=m, detail=detail + "; z3 model, re-checked in double")
+        if confirm is not None and confirm(m):
+            return True, dict(counterexample=m, detail=detail + "; z3 model, re-checked in double")
         return False, dict(counterexample=m, detail=f"{detail}; z3 model with {', '.join(tr.abstracted)} "
                            "abstracted, not a confirmed counterexample")
 
     return refute
+
+
+def _admissible(m: dict, *, eps: float, D: float, g_nonneg: bool = True, delta_nonneg: bool = True) -> bool:
+    """(6), (7) at a z3 model's point, in double: |v| <= eps, |Delta| <= delta g, delta <= D (and the signs)."""
+    return (abs(m["v"]) <= eps and m["delta"] <= D and abs(m["Delta"]) <= m["delta"] * m["g"]
+            and (m["g"] >= 0 or not g_nonneg) and (m["delta"] >= 0 or not delta_nonneg))
 
 
 def _disturbances(V, DL, *, eps: float, D: float, g_nonneg: bool = True, delta_nonneg: bool = True):
@@ -118,10 +120,12 @@ def check_compat_bounds(
     if tr.abstracted:
         det += f"; {', '.join(tr.abstracted)} as uninterpreted functions with their ranges"
 
-    def violates(y, phi, m):  # the model admissible ((6), (7)) and |y - theta^T phi - b u| > eps + D g, in double
-        admissible = (abs(m["v"]) <= eps_bound and m["delta"] <= D_bound and abs(m["Delta"]) <= m["delta"] * m["g"]
-                      and (m["g"] >= 0 or not g_nonneg) and (m["delta"] >= 0 or not delta_nonneg))
-        return admissible and abs(y - float(np.dot(plant.theta, phi)) - plant.b * m["u"]) > eps + D * m["g"]
+    def violates(m):  # admissible ((6), (7)) and |y - theta^T phi - b u| > eps + D g, in double
+        N = tr.function.nnz_in(0)
+        r = tr.function(x=[m[f"x{i + 1}"] for i in range(N)], u=m["u"], v=m["v"], Delta=m["Delta"])
+        y, phi = float(r["y"]), np.array(r["phi"], dtype=float).ravel()
+        return (_admissible(m, eps=eps_bound, D=D_bound, g_nonneg=g_nonneg, delta_nonneg=delta_nonneg)
+                and abs(y - float(np.dot(plant.theta, phi)) - plant.b * m["u"]) > eps + D * m["g"])
 
     return settle(out, t0, proved=det, refute=_abstract_model(tr, det, violates))
 
@@ -161,7 +165,7 @@ def check_bound10(
     f = cs.Function("nonadaptive", [xs, ystar, v, Dl], [ystar - y], ["x", "ystar", "v", "Delta"], ["e"])
     X = [z3.Real(f"x{i + 1}") for i in range(N)]
     YS, V, DL = z3.Reals("ystar v Delta")
-    tr = to_z3(f, {"x": X, "ystar": [YS], "v": [V], "Delta": [DL]})
+    tr = to_z3(f, {"x": X, "ystar": [YS], "v": [V], "Delta": [DL]}, transcendental="abstract")
     e = tr.outputs["e"][0]
     g, delta, hyps = _disturbances(V, DL, eps=eps, D=D)
     out = _smt.prove(hyps + tr.side_conditions, z3_abs(e) <= _smt.rational(eps) + _smt.rational(D) * g,
@@ -169,7 +173,12 @@ def check_bound10(
     det = f"eps = {eps:g}, D = {D:g}"
     if tr.abstracted:
         det += f"; {', '.join(tr.abstracted)} as uninterpreted functions with their ranges"
-    return settle(out, t0, proved=det, refute=_abstract_model(tr, det))
+
+    def violates(m):  # admissible and |e_t| > eps + D g, in double
+        r = f(x=[m[f"x{i + 1}"] for i in range(N)], ystar=m["ystar"], v=m["v"], Delta=m["Delta"])
+        return _admissible(m, eps=eps, D=D) and abs(float(r["e"])) > eps + D * m["g"]
+
+    return settle(out, t0, proved=det, refute=_abstract_model(tr, det, violates))
 
 
 def check_assumptions(law: sa.EstimatorLaw, plant: sa.Plant, *, eps: float, D: float,

@@ -120,17 +120,21 @@ def test_estimate_warns_of_a_model_b0_of_the_other_sign(tmp_path, capsys):
 
 def test_check_runs_the_claims_about_the_models_law_and_its_basis(tmp_path, capsys):
     """``symadapt check --model``: the per-step claims at the model's d and variant, sector-5 on its
-    basis, the claims about the Section 5 example listed as not applying; the rows are the Python API's."""
+    basis, compat-14 on its plant, the claims about the Section 5 runs listed as not applying; the rows
+    are the Python API's."""
     import proofs_checks as pc
 
     out = tmp_path / "check.json"
     rc = main(["check", "--model", str(EXAMPLE), "--claim", "lyapunov-28", "--claim", "sector-5", "--claim",
-               "compat-14", "--jobs", "1", "--quiet", "--no-cache", "--json", str(out)])
+               "compat-14", "--claim", "lemma-a", "--jobs", "1", "--quiet", "--no-cache", "--json", str(out)])
     text = capsys.readouterr().out
-    assert rc == 0 and "does not apply to the model: compat-14 (about the Section 5 example" in text
+    assert rc == 0 and "does not apply to the model: lemma-a (about the Section 5 example's runs" in text
     rows = {r["claim"]: r for r in json.loads(out.read_text())["results"]}
-    assert set(rows) == {"lyapunov-28", "sector-5"}
+    assert set(rows) == {"lyapunov-28", "sector-5", "compat-14"}
     model = sa.load_model(EXAMPLE)
+    compat = next(pc.on_model.plant_results(model, claims=["compat-14"]))
+    assert rows["compat-14"]["variant"] == "plant sinrat" and rows["compat-14"]["verdict"] == compat.verdict.value
+    assert compat.verdict is pc.Verdict.PROVED
     api = pc.run_claim("lyapunov-28", model.law)
     assert (rows["lyapunov-28"]["d"], rows["lyapunov-28"]["verdict"]) == (2, api.verdict.value) == (2, "proved")
     assert rows["sector-5"]["variant"] == "basis sinrat" and rows["sector-5"]["d"] == 2
