@@ -99,7 +99,7 @@ def plant_results(model: sa.Model, *, claims=("compat-14", "bound-10", "bound-32
     ----------
     model : symadapt.Model
         The model.
-    claims : collection of str
+    claims : iterable of str
         Which of the three.
     timeout_ms : int, optional
         The z3 per-query budget.
