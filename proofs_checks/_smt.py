@@ -29,7 +29,7 @@ import numpy as np
 from symadapt import EstimatorLaw, GainPolicy, ValidationError
 from symadapt.law import with_gain
 from symadapt.law.protocol import EXPRESSION_KEYS
-from symadapt.symbolic import to_z3
+from symadapt.symbolic import TranslationError, to_z3
 from symadapt.symbolic.z3_backend import evaluate, real_value
 
 from ._common import gain_of
@@ -555,7 +555,7 @@ def confirm(model: dict, hyps, claim, variables) -> bool:
     asg = {v: model[str(v)] for v in variables if str(v) in model}
     try:
         return all(exact(h, asg) == 1 for h in hyps) and exact(claim, asg) == 0
-    except (ValueError, ZeroDivisionError):
+    except (TranslationError, ZeroDivisionError):
         return False
 
 

@@ -25,6 +25,7 @@ import time
 import numpy as np
 
 from symadapt import EstimatorLaw
+from symadapt.symbolic import TranslationError
 
 from . import _agree, _smt
 from ._common import candidate_points, full_state, gain_of, gain_range
@@ -346,7 +347,7 @@ def model_counterexample(kind: str, law: EstimatorLaw, model: dict) -> dict | No
     try:
         if not all(_smt.exact(h, asg) == 1 for h in T.admissible()) or _smt.exact(term, asg) != 0:
             return None
-    except (ValueError, ZeroDivisionError):
+    except (TranslationError, ZeroDivisionError):
         return None
     est, chi, g, y = T.inputs_at({k: float(v) for k, v in model.items()})
     true = np.array([float(model[str(v)]) for v in T.true])

@@ -99,7 +99,7 @@ def plant_results(model: sa.Model, *, claims=("compat-14", "bound-10", "bound-32
     ----------
     model : symadapt.Model
         The model.
-    claims : collection of str
+    claims : sequence of str
         Which of the three.
     timeout_ms : int, optional
         The z3 per-query budget.
@@ -130,7 +130,7 @@ def model_rows(model: sa.Model, *, claims=None, quick: bool = False, timeout_ms:
     ----------
     model : symadapt.Model
         The model.
-    claims : collection of str, optional
+    claims : sequence of str, optional
         Only the rows of these claim ids (default all of :data:`ROWS`).
     quick : bool
         Fewer, shorter runs for ``theorem-1``.

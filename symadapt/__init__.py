@@ -10,12 +10,14 @@ from ._version import __version__
 from .basis import Basis
 from .controller import ActuatorLimits, ClosedLoop, Controller
 from .errors import (
+    BuildError,
     CacheWarning,
     CompilerError,
     CompilerUnavailable,
     CompilerWarning,
     MissingBoundError,
     NonFiniteError,
+    NumericalError,
     NumericalOverflowError,
     ParameterTypeError,
     ShapeError,
@@ -39,12 +41,12 @@ from .simulation import simulate, simulate_batch
 
 __all__ = [
     "ActuatorLimits", "AdaptiveController", "AdaptiveEstimator", "AdaptiveLaw", "Backend", "Basis", "BatchMetrics",
-    "BatchResult", "CacheWarning", "ClosedLoop", "CompilerError", "CompilerUnavailable", "CompilerWarning",
-    "Controller", "ControllerBackend", "ControllerFault", "EstimationResult", "EstimatorFault", "EstimatorLaw",
-    "EstimatorStep", "FixedGain", "GainPolicy", "GrowthWarning", "InitialEstimateWarning", "InitialFit", "LawStep",
-    "MissingBoundError", "Model", "NonFiniteError", "NumericalOverflowError", "PaperExample", "ParameterTypeError",
-    "Plant", "Scenario", "ScenarioBatch", "ShapeError", "SimulationResult", "SingularityAvoidingGain",
-    "SymadaptError", "SymadaptWarning", "ValidationError", "Variant", "__version__", "estimate_offline",
-    "initial_from_data", "load_model", "loads_model", "paper_example", "paper_scenario", "paper_scenarios",
-    "simulate", "simulate_batch",
+    "BatchResult", "BuildError", "CacheWarning", "ClosedLoop", "CompilerError", "CompilerUnavailable",
+    "CompilerWarning", "Controller", "ControllerBackend", "ControllerFault", "EstimationResult", "EstimatorFault",
+    "EstimatorLaw", "EstimatorStep", "FixedGain", "GainPolicy", "GrowthWarning", "InitialEstimateWarning",
+    "InitialFit", "LawStep", "MissingBoundError", "Model", "NonFiniteError", "NumericalError",
+    "NumericalOverflowError", "PaperExample", "ParameterTypeError", "Plant", "Scenario", "ScenarioBatch",
+    "ShapeError", "SimulationResult", "SingularityAvoidingGain", "SymadaptError", "SymadaptWarning",
+    "ValidationError", "Variant", "estimate_offline", "initial_from_data", "load_model", "loads_model",
+    "paper_example", "paper_scenario", "paper_scenarios", "simulate", "simulate_batch", "__version__",
 ]

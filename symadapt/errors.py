@@ -12,7 +12,10 @@ class SymadaptError(Exception):
 
     Catch it to handle any of the package's typed errors at once; each concrete error is
     also a subclass of the matching built-in (``ValueError``, ``TypeError``,
-    ``RuntimeError`` or ``NotImplementedError``).
+    ``ArithmeticError``, ``RuntimeError`` or ``NotImplementedError``). By kind of fault:
+    the input (:class:`ValidationError`, :class:`ParameterTypeError`), the arithmetic of
+    admissible input (:class:`NumericalError`), the build of compiled code
+    (:class:`BuildError`), the translation of a graph (``symadapt.symbolic.TranslationError``).
     """
 
 
@@ -77,7 +80,15 @@ class NonFiniteError(ValidationError):
     """
 
 
-class NumericalOverflowError(ValidationError):
+class NumericalError(SymadaptError, ArithmeticError):
+    """Admissible inputs whose computation fails in floating point (not a fault of the input).
+
+    The base of the numerical faults (:class:`NumericalOverflowError`); a subclass of
+    ``ArithmeticError``, not of :class:`ValidationError`: the inputs were admissible.
+    """
+
+
+class NumericalOverflowError(_ParameterError, NumericalError, OverflowError):
     """Finite inputs whose step is not finite in double precision (an overflow).
 
     Raised by :meth:`symadapt.EstimatorLaw.step` when every input is finite but an output
@@ -86,7 +97,8 @@ class NumericalOverflowError(ValidationError):
     or the update itself. ``parameter`` names the input of largest magnitude, the likely
     cause; ``received`` shows it and the outputs that are not finite. The simulators stop
     such a run instead (status "overflow"), and the generated C returns STATUS_OVERFLOW.
-    A subclass of :class:`ValidationError` (and so of ``ValueError``).
+    A :class:`NumericalError` (and ``OverflowError``), not a :class:`ValidationError`: the
+    inputs are admissible, their step is not representable.
 
     Examples
     --------
@@ -133,23 +145,33 @@ class MissingBoundError(ValidationError):
     """
 
 
-class CompilerUnavailable(SymadaptError, RuntimeError):
-    """No working C compiler was found, or compiling the closed-loop step failed.
+class BuildError(SymadaptError, RuntimeError):
+    """The compiled path cannot be built: no compiler (:class:`CompilerUnavailable`) or a
+    compiler that failed (:class:`CompilerError`).
 
-    Raised by the compiled batch path (``simulate_batch(..., backend=Backend.COMPILED)``);
-    the message is the reason (no compiler among ``$CC``, cc, gcc, clang, or the
-    compiler's error output). A subclass of ``RuntimeError``.
+    Catch it where either fault means the same (``Backend.AUTO`` falls back to CasADi with a
+    :class:`CompilerWarning`; ``Backend.COMPILED`` and ``ControllerBackend.C`` raise). A
+    subclass of ``RuntimeError``.
     """
 
 
-class CompilerError(CompilerUnavailable):
+class CompilerUnavailable(BuildError):
+    """No working C compiler was found (none among ``$CC``, cc, gcc, clang), or its
+    configuration is invalid (``$SYMADAPT_CC_TIMEOUT``).
+
+    Raised by the compiled batch path (``simulate_batch(..., backend=Backend.COMPILED)``)
+    and the C controller; the message is the reason. A :class:`BuildError`.
+    """
+
+
+class CompilerError(BuildError):
     """The C compiler ran but did not produce a working library.
 
     It failed, ran longer than ``$SYMADAPT_CC_TIMEOUT`` seconds (default 300), exited 0
     without writing its output (``CC=/bin/true``), or wrote a file that does not load as
-    the library it should be. A subclass of :class:`CompilerUnavailable`, so
-    ``Backend.AUTO`` falls back to CasADi (with a :class:`CompilerWarning`) as when there
-    is no compiler, and ``Backend.COMPILED`` raises it.
+    the library it should be. A :class:`BuildError` like :class:`CompilerUnavailable`
+    (not a subclass of it), so ``Backend.AUTO`` falls back to CasADi (with a
+    :class:`CompilerWarning`) as when there is no compiler, and ``Backend.COMPILED`` raises it.
 
     Parameters
     ----------
@@ -187,8 +209,8 @@ class SymadaptWarning(UserWarning):
 class CompilerWarning(SymadaptWarning, RuntimeWarning):
     """The compiled path is not available; the slower CasADi evaluation is used instead.
 
-    Issued by ``simulate_batch(..., backend=Backend.AUTO)`` when compilation raised
-    :class:`CompilerUnavailable`.
+    Issued by ``simulate_batch(..., backend=Backend.AUTO)`` when compilation raised a
+    :class:`BuildError`.
     """
 
 

@@ -21,7 +21,7 @@ from . import _compiled
 from . import _validate as val
 from ._progress import Progress
 from .controller import START_OUTPUTS, STEP_OUTPUTS, ActuatorLimits, ClosedLoop, closed_loop
-from .errors import CompilerUnavailable, CompilerWarning, ParameterTypeError, ShapeError, ValidationError
+from .errors import BuildError, CompilerWarning, ParameterTypeError, ShapeError, ValidationError
 from .growth import warn_if_not_c1
 from .law.protocol import EstimatorLaw
 from .metrics import RUN_ARRAYS, BatchMetrics, batch_metrics, metrics_from_trajectories
@@ -237,8 +237,9 @@ def simulate_batch(plant: Plant, law: EstimatorLaw, scenarios: Scenario | Scenar
 
     Raises
     ------
-    CompilerUnavailable
-        ``backend=Backend.COMPILED`` and no working C compiler (or compilation failed).
+    BuildError
+        ``backend=Backend.COMPILED`` and no working C compiler (CompilerUnavailable) or a
+        compilation that failed (CompilerError).
     ParameterTypeError
         As :func:`simulate`; also ``backend`` not a Backend, ``scenarios`` neither a
         Scenario, a ScenarioBatch nor a non-empty sequence of Scenarios, ``threads`` /
@@ -344,8 +345,9 @@ def simulate_metrics(plant: Plant, law: EstimatorLaw, inputs: _compiled.BatchInp
 
     Raises
     ------
-    CompilerUnavailable
-        ``backend=Backend.COMPILED`` without a working compiler.
+    BuildError
+        ``backend=Backend.COMPILED`` without a working compiler (CompilerUnavailable) or with
+        one that failed (CompilerError).
     ParameterTypeError, ShapeError
         An input or ``out`` array of the wrong type, shape or layout.
     """
@@ -457,7 +459,7 @@ def _library(cl, backend):
         return None
     try:
         return compiled(cl)
-    except CompilerUnavailable as exc:
+    except BuildError as exc:
         if backend is Backend.COMPILED:
             raise
         warnings.warn(f"no working C compiler ({str(exc).splitlines()[0]}); using CasADi map/mapaccum "
@@ -526,8 +528,8 @@ def compiled(cl: ClosedLoop) -> _compiled.LaneLibrary:
 
     Raises
     ------
-    CompilerUnavailable
-        No C compiler was found, or compiling failed.
+    BuildError
+        No C compiler was found (CompilerUnavailable), or compiling failed (CompilerError).
     """
     lib = _COMPILED_CACHE.get(cl.key)
     if lib is None:

@@ -160,3 +160,28 @@ def test_signal_generators():
         signals.uniform(10, low=2.0, high=1.0)
     with pytest.raises(sa.ParameterTypeError, match=r"steps: expected an integer >= 1"):
         sa.paper_example(steps=0.5)
+
+
+def test_errors_by_kind_of_fault():
+    """The input (ValidationError), the arithmetic of admissible input (NumericalError), the build
+    (BuildError: CompilerUnavailable and CompilerError side by side), a graph's translation
+    (TranslationError, not a ValueError): an ``except`` of one kind never catches another."""
+    from symadapt.symbolic import TranslationError, UnsupportedOperationError
+
+    assert issubclass(sa.NumericalOverflowError, sa.NumericalError) and issubclass(sa.NumericalError, ArithmeticError)
+    assert not issubclass(sa.NumericalError, (sa.ValidationError, ValueError))
+    assert issubclass(sa.CompilerError, sa.BuildError) and issubclass(sa.CompilerUnavailable, sa.BuildError)
+    assert not issubclass(sa.CompilerError, sa.CompilerUnavailable)
+    assert issubclass(UnsupportedOperationError, TranslationError) and issubclass(TranslationError, sa.SymadaptError)
+    assert not issubclass(TranslationError, ValueError)
+
+
+def test_a_term_that_is_not_rational_raises_a_translation_error():
+    import z3
+
+    from symadapt.symbolic import TranslationError
+    from symadapt.symbolic.z3_backend import evaluate
+
+    x, y = z3.Reals("x y")
+    with pytest.raises(TranslationError, match="term did not evaluate to a rational"):
+        evaluate(x + y, {x: 1.0})

@@ -108,7 +108,9 @@ def test_guarantee_or_overflow_error_on_extreme_inputs(case):
 def test_overflow_is_a_typed_error_naming_the_input(args, name):
     with pytest.raises(sa.NumericalOverflowError, match=rf"^{name}: expected inputs whose step is finite"):
         sa.AdaptiveLaw(1).step(*args)
-    assert issubclass(sa.NumericalOverflowError, sa.ValidationError)
+    # a numerical fault of admissible input, not a validation error
+    assert issubclass(sa.NumericalOverflowError, (sa.NumericalError, OverflowError))
+    assert not issubclass(sa.NumericalOverflowError, sa.ValidationError)
 
 
 def test_overflow_stops_simulate_and_batch_at_the_same_step():
@@ -122,7 +124,7 @@ def test_overflow_stops_simulate_and_batch_at_the_same_step():
     for backend in (sa.Backend.COMPILED, sa.Backend.CASADI):
         try:
             batch = sa.simulate_batch(ex.plant, ex.law, [bad], ex.initial, backend=backend)
-        except sa.CompilerUnavailable:
+        except sa.BuildError:
             continue
         assert int(batch.diverged_at[0]) == 5
 

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import CompilerError, CompilerUnavailable
+from ..errors import BuildError
 
 _SOURCE = Path(__file__).with_name("streams.c")
 
@@ -180,7 +180,7 @@ def _library(compiler: str, directory: str) -> StreamLibrary | None:
                            built)
                 cache.install(built, lib, key)
         return StreamLibrary(lib)
-    except (CompilerUnavailable, CompilerError):
+    except BuildError:
         return None
     except (OSError, AttributeError):  # written but not a loadable library: not kept
         if lib is not None:

@@ -125,14 +125,14 @@ def _built(task: Task):
         hit = _BUILT.get(key)
         if hit is None:
             from ..controller import closed_loop
-            from ..errors import CompilerUnavailable
+            from ..errors import BuildError
             from ..simulation import compiled
 
             plant = task.plant.build()
             law = build_law(task.law, task.plant, task.scenario, built_plant=plant)
             try:
                 compiled(closed_loop(plant, law, task.law.limits))
-            except CompilerUnavailable:
+            except BuildError:
                 pass
             hit = (plant, law)
             _BUILT[key] = hit

@@ -10,11 +10,13 @@ and rebuild every instruction in a target algebra:
 - :func:`to_sympy` -> sympy expressions (exact algebra, ``Piecewise`` for branches).
 
 Operations outside the supported set raise :class:`UnsupportedOperationError` naming the
-CasADi operation code; nothing is silently approximated.
+CasADi operation code; nothing is silently approximated. Every fault of a translation or an
+evaluation is a :class:`TranslationError`.
 """
 
-from ._graph import UnsupportedOperationError, op_name, supported_ops
+from ._graph import TranslationError, UnsupportedOperationError, op_name, supported_ops
 from .sympy_backend import to_sympy
 from .z3_backend import Z3Translation, to_z3
 
-__all__ = ["UnsupportedOperationError", "Z3Translation", "op_name", "supported_ops", "to_sympy", "to_z3"]
+__all__ = ["TranslationError", "UnsupportedOperationError", "Z3Translation", "op_name", "supported_ops", "to_sympy",
+           "to_z3"]

@@ -34,10 +34,21 @@ def op_name(code: int) -> str:
     return _OP_NAMES.get(code, f"<unknown op {code}>")
 
 
-class UnsupportedOperationError(SymadaptError, NotImplementedError):
+class TranslationError(SymadaptError):
+    """A graph or a term the translators cannot take as asked: an operation they do not
+    know (:class:`UnsupportedOperationError`), a term that does not evaluate to a rational,
+    side conditions that cannot hold at the point, a scalar asked of a vector output.
+
+    A fault of the translation, not of a user's input: not a ``ValueError``, so an
+    ``except`` of validation errors never catches it by accident.
+    """
+
+
+class UnsupportedOperationError(TranslationError, NotImplementedError):
     """An expression graph contains an operation the target algebra does not translate.
 
-    A subclass of :class:`~symadapt.errors.SymadaptError` and ``NotImplementedError``.
+    A :class:`TranslationError` (so a :class:`~symadapt.errors.SymadaptError`) and a
+    ``NotImplementedError``.
 
     Parameters
     ----------

@@ -12,7 +12,7 @@ from fractions import Fraction
 
 import casadi as cs
 
-from ._graph import UnsupportedOperationError, walk
+from ._graph import TranslationError, UnsupportedOperationError, walk
 
 
 def to_sympy(f: cs.Function, inputs=None) -> dict[str, list]:
@@ -163,7 +163,7 @@ def evaluate(expr, assignment: dict):
     ------
     KeyError
         A symbol of ``expr`` is not assigned.
-    ValueError
+    TranslationError
         No branch of a ``Piecewise`` is selected.
 
     Examples
@@ -203,7 +203,7 @@ def evaluate(expr, assignment: dict):
                     out = ev(pair.expr)
                     break
             if out is None:
-                raise ValueError("no Piecewise branch selected")
+                raise TranslationError("no Piecewise branch selected")
         else:
             out = e.func(*[ev(a) for a in e.args])
         memo[e] = out

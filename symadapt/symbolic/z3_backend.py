@@ -30,7 +30,7 @@ from typing import Any
 
 import casadi as cs
 
-from ._graph import UnsupportedOperationError, walk
+from ._graph import TranslationError, UnsupportedOperationError, walk
 
 _fresh = count()
 
@@ -88,7 +88,7 @@ class Z3Translation:
 
         Raises
         ------
-        ValueError
+        TranslationError
             The sqrt side conditions are unsatisfiable at the point (a negative argument),
             or, without sqrt, the term does not reduce to a rational (an unassigned
             constant).
@@ -110,7 +110,7 @@ class Z3Translation:
         s.add(*self.side_conditions)
         s.add(*[k == real_value(float(v)) for k, v in assignment.items()])
         if s.check() != z3.sat:
-            raise ValueError("sqrt side conditions are unsatisfiable at this point (negative argument)")
+            raise TranslationError("sqrt side conditions are unsatisfiable at this point (negative argument)")
         val = s.model().eval(term, model_completion=True)
         if z3.is_algebraic_value(val):
             val = val.approx(30)
@@ -133,12 +133,12 @@ class Z3Translation:
 
         Raises
         ------
-        ValueError
+        TranslationError
             The output has more than one nonzero.
         """
         vals = self.outputs[name]
         if len(vals) != 1:
-            raise ValueError(f"output {name} has {len(vals)} entries, not 1")
+            raise TranslationError(f"output {name} has {len(vals)} entries, not 1")
         return vals[0]
 
 
@@ -399,7 +399,7 @@ def evaluate(term: Any, assignment: dict) -> Fraction:
 
     Raises
     ------
-    ValueError
+    TranslationError
         The term does not simplify to a rational (an unassigned constant, a sqrt).
 
     Examples
@@ -426,5 +426,5 @@ def evaluate(term: Any, assignment: dict) -> Fraction:
     if z3.is_false(val):
         return Fraction(0)
     if not z3.is_rational_value(val):
-        raise ValueError(f"term did not evaluate to a rational: {val}")
+        raise TranslationError(f"term did not evaluate to a rational: {val}")
     return Fraction(val.numerator_as_long(), val.denominator_as_long())
