@@ -12,7 +12,7 @@ import sys
 
 from symadapt import Variant
 from symadapt.cli._io import output_file
-from symadapt.errors import SymadaptError, ValidationError
+from symadapt.errors import ValidationError
 
 from .falsifier import CAPS, CLAIMS, OBJECTIVES
 
@@ -81,25 +81,21 @@ def run(args: argparse.Namespace) -> int:
         return 2
     plant_options = {"--variant": args.variant, "--gain": args.gain, "--b": args.b, "--b0": args.b0,
                      "--theta0": args.theta0, "--G": args.G, "--eps": args.eps, "--D": args.D}
-    try:
-        if args.json:
-            output_file(args.json)  # before the search
-        common = dict(box=args.box, steps=args.steps, seed=args.seed, samples=args.samples, starts=args.starts,
-                      caps=caps, progress=not args.quiet)
-        if args.model is not None:
-            from symadapt.model import load_model
+    if args.json:
+        output_file(args.json)  # before the search
+    common = dict(box=args.box, steps=args.steps, seed=args.seed, samples=args.samples, starts=args.starts,
+                  caps=caps, progress=not args.quiet)
+    if args.model is not None:
+        from symadapt.model import load_model
 
-            given = [k for k, v in plant_options.items() if v is not None]
-            if given:
-                raise ValidationError(given[0], f"no {given[0]} with --model (the model file gives it)",
-                                      plant_options[given[0]])
-            result = falsify(args.objective, model=load_model(args.model), **common)
-        else:  # the options given; falsify's own defaults (the Section 5 setting) for the others
-            given = {option.lstrip("-"): value for option, value in plant_options.items() if value is not None}
-            result = falsify(args.objective, **given, **common)
-    except SymadaptError as exc:
-        print(f"symadapt falsify: {exc}", file=sys.stderr)
-        return 2
+        given = [k for k, v in plant_options.items() if v is not None]
+        if given:
+            raise ValidationError(given[0], f"no {given[0]} with --model (the model file gives it)",
+                                  plant_options[given[0]])
+        result = falsify(args.objective, model=load_model(args.model), **common)
+    else:  # the options given; falsify's own defaults (the Section 5 setting) for the others
+        given = {option.lstrip("-"): value for option, value in plant_options.items() if value is not None}
+        result = falsify(args.objective, **given, **common)
     s = result.settings
     where = f"model {s['model']} (basis {s['basis']}), " if s.get("model") else ""
     print(f"falsify {result.objective}: {where}variant {s['variant']}, gain {s['gain']}, b = {s['b']:g}, "

@@ -9,7 +9,7 @@ import warnings
 
 from .. import _outputs
 from ..codegen import Precision, What, generate
-from ..errors import ShapeError, SymadaptError, SymadaptWarning, ValidationError
+from ..errors import ShapeError, SymadaptWarning, ValidationError
 from ..growth import Condition, GrowthWarning, growth
 from ..law import Variant
 from ..registry import BASES, GAINS
@@ -70,37 +70,33 @@ def run(args: argparse.Namespace) -> int:
         also for ``--basis`` with ``--what update``. Warnings (a (C2) basis) are one line on
         stderr each.
     """
-    try:
-        if args.json:
-            output_file(args.json)
-        model = None
-        if args.model is not None:
-            from ..model import load_model
+    if args.json:
+        output_file(args.json)
+    model = None
+    if args.model is not None:
+        from ..model import load_model
 
-            for option in ("--d", "--basis", "--gain", "--variant"):
-                value = getattr(args, option.lstrip("-"))
-                if value is not None:
-                    raise ValidationError(option, f"no {option} with --model (the model file gives it)", value)
-            model = load_model(args.model)
-        basis = BASES.parse(args.basis) if args.basis else None
-        if basis is not None and What(args.what) is What.UPDATE:
-            if args.d is not None and args.d != basis.d:
-                raise ShapeError("d", f"d equal to the basis' d = {basis.d}", args.d)
-            raise ValidationError("--basis", "no basis with --what update (the update law takes chi_{t-1} = "
-                                  "[phi(x_{t-1}), u_{t-1}] from the caller: give --d N, or --what controller for "
-                                  "the controller with phi inside)", args.basis)
-        with warnings.catch_warnings(record=True) as notes:
-            warnings.simplefilter("always", SymadaptWarning)
-            if model is not None:
-                code = generate(args.out, prefix=args.prefix, precision=Precision(args.precision),
-                                what=What(args.what), model=model, force=args.force)
-            else:
-                code = generate(args.out, prefix=args.prefix, precision=Precision(args.precision),
-                                what=What(args.what), d=args.d, basis=basis, gain=GAINS.parse(args.gain or "avoid"),
-                                variant=Variant(args.variant or Variant.CORRECTED.value), force=args.force)
-    except SymadaptError as exc:
-        print(f"symadapt codegen: {exc}", file=sys.stderr)
-        return 2
+        for option in ("--d", "--basis", "--gain", "--variant"):
+            value = getattr(args, option.lstrip("-"))
+            if value is not None:
+                raise ValidationError(option, f"no {option} with --model (the model file gives it)", value)
+        model = load_model(args.model)
+    basis = BASES.parse(args.basis) if args.basis else None
+    if basis is not None and What(args.what) is What.UPDATE:
+        if args.d is not None and args.d != basis.d:
+            raise ShapeError("d", f"d equal to the basis' d = {basis.d}", args.d)
+        raise ValidationError("--basis", "no basis with --what update (the update law takes chi_{t-1} = "
+                              "[phi(x_{t-1}), u_{t-1}] from the caller: give --d N, or --what controller for "
+                              "the controller with phi inside)", args.basis)
+    with warnings.catch_warnings(record=True) as notes:
+        warnings.simplefilter("always", SymadaptWarning)
+        if model is not None:
+            code = generate(args.out, prefix=args.prefix, precision=Precision(args.precision),
+                            what=What(args.what), model=model, force=args.force)
+        else:
+            code = generate(args.out, prefix=args.prefix, precision=Precision(args.precision),
+                            what=What(args.what), d=args.d, basis=basis, gain=GAINS.parse(args.gain or "avoid"),
+                            variant=Variant(args.variant or Variant.CORRECTED.value), force=args.force)
     for note in notes:  # other notices than the growth one, which is printed below every time
         if not issubclass(note.category, GrowthWarning):
             print(f"symadapt codegen: warning: {note.message}", file=sys.stderr)

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import _outputs
-from ..errors import SymadaptError, ValidationError
+from ..errors import ValidationError
 from ..offline import InitialEstimateWarning, estimate_offline, first_estimate
 from ..registry import BASES, LAWS, LawContext
 from ._io import force_arg, plan_outputs
@@ -264,38 +264,34 @@ def run(args: argparse.Namespace) -> int:
     int
         The exit code: 0 on success, 2 for a bad argument or input (one line on stderr).
     """
-    try:
-        names = ["estimates.csv", "summary.json"] + ([] if args.no_plots else list(FIGURES))
-        plan, out = plan_outputs(args.out, names, force=getattr(args, "force", False),
-                                 json=args.json)  # checked before the computation
-        model = _model(args) if args.model is not None else None
-        basis = model.plant.basis if model is not None else BASES.parse(args.basis or "paper")
-        data = read_columns(args.data, {"y": args.y, "u": args.u, "g": args.g})
-        x0 = _numbers(args.x0, "--x0")
-        if model is not None and x0 is None:
-            x0 = model.x0
-        given = list(model.initial) if model is not None else _numbers(args.initial, "--initial")
-        with warnings.catch_warnings(record=True) as caught:  # a given b_0 of the fit's other sign: warned
-            warnings.simplefilter("always", InitialEstimateWarning)
-            fit = first_estimate(basis, data["y"], data["u"], given, x0=x0)
-        initial = fit.estimate.tolist()
-        source = (f"the model file {args.model}" if model is not None else
-                  "given (--initial)" if given is not None else
-                  f"least squares on the first {fit.samples} samples" if fit.informative else
-                  f"theta = 0, b = 1 ({fit.reason})")
-        if model is not None:
-            law = model.law
-        else:
-            ctx = LawContext(d=basis.d, plant=None, initial=np.array(initial), eps_bound=args.eps_bound,
-                             D_bound=args.D_bound, setpoint=0.0)
-            law = parse_law(args.law or "paper", ctx)
-        name = args.name or Path(args.data).stem
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", InitialEstimateWarning)  # said above, once
-            result = estimate_offline(basis, law, data["y"], data["u"], data["g"], initial, x0=x0, name=name)
-    except SymadaptError as exc:
-        print(f"symadapt estimate: {exc}", file=sys.stderr)
-        return 2
+    names = ["estimates.csv", "summary.json"] + ([] if args.no_plots else list(FIGURES))
+    plan, out = plan_outputs(args.out, names, force=getattr(args, "force", False),
+                             json=args.json)  # checked before the computation
+    model = _model(args) if args.model is not None else None
+    basis = model.plant.basis if model is not None else BASES.parse(args.basis or "paper")
+    data = read_columns(args.data, {"y": args.y, "u": args.u, "g": args.g})
+    x0 = _numbers(args.x0, "--x0")
+    if model is not None and x0 is None:
+        x0 = model.x0
+    given = list(model.initial) if model is not None else _numbers(args.initial, "--initial")
+    with warnings.catch_warnings(record=True) as caught:  # a given b_0 of the fit's other sign: warned
+        warnings.simplefilter("always", InitialEstimateWarning)
+        fit = first_estimate(basis, data["y"], data["u"], given, x0=x0)
+    initial = fit.estimate.tolist()
+    source = (f"the model file {args.model}" if model is not None else
+              "given (--initial)" if given is not None else
+              f"least squares on the first {fit.samples} samples" if fit.informative else
+              f"theta = 0, b = 1 ({fit.reason})")
+    if model is not None:
+        law = model.law
+    else:
+        ctx = LawContext(d=basis.d, plant=None, initial=np.array(initial), eps_bound=args.eps_bound,
+                         D_bound=args.D_bound, setpoint=0.0)
+        law = parse_law(args.law or "paper", ctx)
+    name = args.name or Path(args.data).stem
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", InitialEstimateWarning)  # said above, once
+        result = estimate_offline(basis, law, data["y"], data["u"], data["g"], initial, x0=x0, name=name)
     for w in caught:  # after every argument and the data were accepted
         print(f"symadapt estimate: warning: {w.message}", file=sys.stderr)
     with plan.staged(out) as stage:  # written there, then moved into place: a link at a name is replaced
