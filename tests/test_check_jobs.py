@@ -18,7 +18,9 @@ def test_the_report_does_not_depend_on_the_job_count():
     seen = []
     one = pc.run_all(jobs=1, **kw)
     two = pc.run_all(jobs=2, progress=lambda r, k, n: seen.append((k, n)), **kw)
-    assert one.ok and two.ok and _rows(one) == _rows(two)
+    failed = [(r.claim, r.variant, r.d, r.verdict.value, r.detail) for r in one.failures() + two.failures()]
+    assert one.ok and two.ok, failed
+    assert _rows(one) == _rows(two)
     assert [k for k, _ in seen] == list(range(1, len(two.results) + 1)) and {n for _, n in seen} == {len(two.results)}
     assert any(r.variant.startswith("basis") for r in two.results)  # the extra sector checks ran in the pool
 
