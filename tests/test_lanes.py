@@ -79,6 +79,17 @@ def test_lane_kernel_is_casadi_bit_for_bit(basis, theta):
                 assert np.array_equal(np.signbit(r[num]), np.signbit(o[num])), (name, width, "signs of zeros", k)
 
 
+def test_the_paper_steps_if_else_are_single_selects(example):
+    """Every ``(c?x:0)+(!c?y:0)`` of CasADi's step is one select in the lane kernel."""
+    cl = closed_loop(example.plant, example.law)
+    src = build.generate_source(cl.step_function, cl.init_function, 1)
+    body = lanes.function_body(src.loop, cl.step_function.name())
+    halves = sum(bool(re.match(r"^a\d+=\(a\d+\?a\d+:0\);$", t)) for t in body)
+    stmts = lanes.lane_statements(body, build._io(cl.step_function, True), build._io(cl.step_function, False))
+    selects = [t for t in stmts if re.search(r"\) \? a\d+ : a\d+\)", t)]
+    assert halves >= 40 and 2 * len(selects) >= halves - 8, (halves, len(selects))
+
+
 def test_every_built_in_law_is_rewritten_not_called_per_lane(example):
     for name, law in _laws(example.plant).items():
         cl = closed_loop(example.plant, law)
@@ -97,7 +108,14 @@ def _logic(x, y):
     return [chain, cs.logic_and(x, y), cs.logic_not(x), cs.if_else(cs.logic_or(x < y, cs.logic_not(y == y)), x, y)]
 
 
-@pytest.mark.parametrize("outputs", [_selects, _logic])
+def _blends(x, y):
+    # if_else as one select: with +0. (either value may be -0), without it (neither can be:
+    # a constant, fabs, a square, a truth value), nested, and on a condition that is not a comparison
+    return [cs.if_else(x < y, -x, y), cs.if_else(x <= y, cs.fabs(x), 1.5),
+            cs.if_else(x == y, cs.if_else(y < 0, x * x, x < y), -y), cs.if_else(x * y, x - y, cs.sqrt(x))]
+
+
+@pytest.mark.parametrize("outputs", [_selects, _logic, _blends])
 def test_selects_keep_casadi_semantics_of_fmin_fmax_and_zeros(tmp_path, outputs):
     """fmax, fmin, sign, if_else and the logical operators rewritten as selects or as
     arithmetic on truth values keep CasADi's choices on ties (-0 against +0), NaN and
@@ -117,6 +135,9 @@ def test_selects_keep_casadi_semantics_of_fmin_fmax_and_zeros(tmp_path, outputs)
     outs = [("estimate_next", 1), ("x_next", 1), ("u_next", 1), ("y", 1)]
     stmts = lanes.lane_statements(body, [("estimate", 1), ("x", 1)], outs, width="n")
     assert stmts is not None and not any(re.search(r"\b(fmax|fmin|casadi_\w+)\(", t) for t in stmts)
+    if outputs is _blends:  # every if_else became one select; two of them need no +0.
+        sums = [t for t in stmts if re.search(r"\? a\d+ : a\d+\)", t)]
+        assert len(sums) == 5 and sum(t.endswith("+0.);") for t in sums) == 3, stmts
     code = "\n".join([
         "#include <math.h>", "typedef double casadi_real;",
         "struct in { const double *estimate, *x; }; struct out { double *estimate, *x, *u; }; struct d { double *y; };",

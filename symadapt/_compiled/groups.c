@@ -12,11 +12,14 @@ static void sa_group(const sa_int* ip, const double* dp, void* const* pp, sa_wor
   for (t0 = 0; t0 <= T; t0 += tile) {
     tn = (T + 1 - t0 < tile) ? T + 1 - t0 : tile;
     sa_load_tile(ip, pp, w, t0, tn, nl, tile);
-    if (t0 > 0) memcpy(&w->st[0], &w->st[tile], sizeof(sa_state));
+    if (t0 > 0 && mode == SA_MODE_RECORD) memcpy(&w->st[0], &w->st[tile], sizeof(sa_state));
     for (tt = 0; tt < tn; ++tt) {
-      sa_state* SA_RESTRICT s = w->st + tt;
-      sa_state* SA_RESTRICT n = w->st + tt + 1;
-      sa_diag* SA_RESTRICT o = w->dg + tt;
+      /* records keep the tile's states and outputs for sa_flush; metrics only the last two
+       * states and one output (alternating: the working set stays in L1) */
+      const sa_int keep = mode == SA_MODE_RECORD;
+      sa_state* SA_RESTRICT s = w->st + (keep ? tt : (t0 + tt) & 1);
+      sa_state* SA_RESTRICT n = w->st + (keep ? tt + 1 : (t0 + tt + 1) & 1);
+      sa_diag* SA_RESTRICT o = w->dg + (keep ? tt : 0);
       t = t0 + tt;
       if (t == 0) {
         sa_start(ip, pp, w, n, o);
@@ -32,7 +35,7 @@ static void sa_group(const sa_int* ip, const double* dp, void* const* pp, sa_wor
     }
     if (mode == SA_MODE_RECORD) sa_flush(pp, w, t0, tn, nl);
   }
-  if (mode == SA_MODE_METRICS) sa_metrics_write(ip, pp, w, w->st + (T % tile) + 1, nl);
+  if (mode == SA_MODE_METRICS) sa_metrics_write(ip, pp, w, w->st + ((T + 1) & 1), nl);
   for (l = 0; l < nl; ++l) diverged[w->run[l]] = w->stop[l];
 }
 

@@ -24,7 +24,19 @@ values                                                              of them defe
 ``casadi_fmax(a,b)``   ``(((a>=b)|(b!=b)) ? a : b)``                CasADi's evaluator: ties
                                                                     and NaN as ``std::fmax``
 ``casadi_fmin(a,b)``   ``(((a<=b)|(b!=b)) ? a : b)``                idem
+``if_else(c,x,y)``:    ``(((c) ? x : y)+0.)``, c the comparison     x + 0 or 0 + y: the
+``p=(c?x:0);``         that c holds when it is one; ``+0.`` left    chosen value, -0 made
+``n=(!c);``            out when neither x nor y can be -0            +0, a NaN kept
+``q=(n?y:0);``
+``(p+q)``
+``(c?x:0)`` otherwise  ``((c) ? x : 0)``                            C's definition of ``?:``
 =====================  ===========================================  ==========================
+
+The statements are first put in single-assignment form (CasADi reuses its work variables;
+every assignment here gets a fresh variable, declared where it is assigned), so that the
+select of an ``if_else`` can name its condition and both values although CasADi has
+overwritten them by the time it adds the two halves. The halves are still computed (and
+left to the compiler, which drops them when nothing else reads them).
 
 A truth value is a variable last assigned a comparison or a logical operation (0 or 1).
 Any other statement is kept as written (a call of ``sqrt``, ``exp``, ... is evaluated per
@@ -112,7 +124,10 @@ def function_body(source: str, name: str) -> list[str] | None:
     return [line.strip() for line in m.group(1).splitlines() if line.strip()]
 
 
-def _rewrite(rhs: str) -> str | None:
+def _rewrite(rhs: str, forms: dict | None = None) -> str | None:
+    m = _SEL.match(rhs)
+    if m and forms is not None:
+        return f"({_condition(m[1], forms)} ? {m[2]} : 0)"
     for pattern, make in _RHS:
         m = pattern.match(rhs)
         if m:
@@ -123,6 +138,10 @@ def _rewrite(rhs: str) -> str | None:
 def lane_statements(body: list[str], inputs: list[tuple[str, int]], outputs: list[tuple[str, int]],
                     width: str = "SA_W") -> list[str] | None:
     """Rewrite a generated body to act on lane ``l`` (see the module docstring).
+
+    The statements come out in single-assignment form (every assignment of CasADi's reused
+    work variables gets a fresh variable, declared where it is assigned), so that a select
+    can name the condition and both values it chooses between.
 
     Parameters
     ----------
@@ -140,10 +159,18 @@ def lane_statements(body: list[str], inputs: list[tuple[str, int]], outputs: lis
         The rewritten statements, or None when some statement has an unknown form.
     """
     out = []
+    current: dict[str, str] = {}  # CasADi's variable -> the fresh variable holding its value now
+    forms: dict[str, tuple] = {}  # fresh variable -> ("cmp", a, op, b) | ("not", c) | ("sel", c, x)
     truth: set[str] = set()  # variables holding the 0 or 1 of a comparison or a logical operation
+    unsigned: set[str] = set()  # variables that are never -0 (see _never_negative_zero)
+
+    def fresh(var):
+        current[var] = f"a{len(forms)}"
+        forms[current[var]] = ()
+        return current[var]
+
     for line in body:
         if _DECL.match(line):
-            out.append(line)
             continue
         m = _INPUT.match(line)
         if m:
@@ -151,28 +178,87 @@ def lane_statements(body: list[str], inputs: list[tuple[str, int]], outputs: lis
             j = int(m[3])
             if j >= size:
                 return None
-            out.append(f"{m[1]}={INPUT_ARRAYS[name]}[{j}*{width}+l];")
+            out.append(f"casadi_real {fresh(m[1])}={INPUT_ARRAYS[name]}[{j}*{width}+l];")
             continue
         m = _OUTPUT.match(line)
         if m:
             name, size = outputs[int(m[1])]
             j = int(m[2])
-            if j >= size:
+            if j >= size or m[3] not in current:
                 return None
-            out.append(f"{OUTPUT_ARRAYS[name]}[{j}*{width}+l]={m[3]};")
+            out.append(f"{OUTPUT_ARRAYS[name]}[{j}*{width}+l]={current[m[3]]};")
             continue
         m = _ASSIGN.match(line)
-        if m is None:
+        if m is None or any(v not in current for v in re.findall(rf"\b{_VAR}\b", m[2])):
             return None
-        rhs = _rewrite_logic(m[2], truth) or _rewrite(m[2])
+        src = re.sub(rf"\b{_VAR}\b", lambda v: current[v[0]], m[2])
+        rhs = _blend(src, forms, unsigned) or _rewrite_logic(src, truth) or _rewrite(src, forms)
         if rhs is None:
             return None
-        if _TRUTH.match(m[2]):
-            truth.add(m[1])
-        else:
-            truth.discard(m[1])
-        out.append(f"{m[1]}={rhs};")
+        var = fresh(m[1])
+        forms[var] = _form(src)
+        if _TRUTH.match(src):
+            truth.add(var)
+        if _never_negative_zero(src, rhs, unsigned, truth):
+            unsigned.add(var)
+        out.append(f"casadi_real {var}={rhs};")
     return out
+
+
+_SEL = re.compile(rf"^\(({_VAR})\?({_VAR}):0\)$")
+_CMP = re.compile(rf"^\(({_VAR})(<=|<|==|!=)({_VAR})\)$")
+_SUM = re.compile(rf"^\(({_VAR})\+({_VAR})\)$")
+
+
+def _form(src: str) -> tuple:
+    """What a right-hand side is, for the select rewrites: a comparison, a not, a select with 0."""
+    for kind, pattern in (("cmp", _CMP), ("not", _NOT), ("sel", _SEL)):
+        m = pattern.match(src)
+        if m:
+            return (kind, *m.groups())
+    return ()
+
+
+def _condition(c: str, forms: dict) -> str:
+    """The C condition "c is not 0": the comparison c holds, when c is one."""
+    f = forms.get(c, ())
+    return f"({f[1]}{f[2]}{f[3]})" if f and f[0] == "cmp" else f"({c}!=0)"
+
+
+def _blend(src: str, forms: dict, unsigned: set) -> str | None:
+    """CasADi's ``if_else(c, x, y)``, written ``(c?x:0)+(!c?y:0)``, as one select.
+
+    The sum is x + 0 where c holds and 0 + y where it does not, which is the chosen value
+    except that -0 becomes +0 (and a NaN stays a NaN): the select adds ``+0.`` unless
+    both x and y are never -0."""
+    m = _SUM.match(src)
+    if m is None:
+        return None
+    p, q = forms.get(m[1], ()), forms.get(m[2], ())
+    if not (p and q and p[0] == "sel" and q[0] == "sel"):
+        return None
+    for (c, x), (n, y) in (((p[1], p[2]), (q[1], q[2])), ((q[1], q[2]), (p[1], p[2]))):
+        if forms.get(n, ()) == ("not", c):
+            sel = f"({_condition(c, forms)} ? {x} : {y})"
+            return sel if x in unsigned and y in unsigned else f"({sel}+0.)"
+    return None
+
+
+def _never_negative_zero(src: str, rhs: str, unsigned: set, truth: set) -> bool:
+    """Whether a right-hand side is never -0 (round to nearest): a constant other than -0,
+    a truth value, fabs, a square, a select of such a value or 0, a select written with
+    ``+0.``, a sum with one such operand, a difference whose first operand is one."""
+    if re.match(rf"^{_CONST}$", src):
+        return not src.startswith("-") or float(src) != 0
+    if src in truth or _TRUTH.match(src) or rhs.endswith("+0.)"):
+        return True
+    if re.match(rf"^casadi_(fabs|sq)\(({_VAR})\)$", src):
+        return True
+    m = re.match(rf"^\(({_VAR})([-+])({_VAR})\)$", src)
+    if m:
+        return m[1] in unsigned or (m[2] == "+" and m[3] in unsigned)
+    m = _SEL.match(src)
+    return m is not None and m[2] in unsigned
 
 
 def _rewrite_logic(rhs: str, truth: set[str]) -> str | None:
@@ -211,12 +297,17 @@ def lane_kernel(source: str, name: str, inputs: list[tuple[str, int]], outputs: 
         return None
     parts = []
     for k in INTERLEAVE:
-        cond = "#if" if not parts else "#elif"
-        parts.append(f"{cond} SA_W % {k} == 0 && SA_W / {k} >= SA_VEC" if k > 1 else "#else")
+        if k > 1:
+            parts.append(f"{'#elif' if parts else '#if'} SA_W % {k} == 0 && SA_W / {k} >= SA_VEC")
+        elif parts:
+            parts.append("#else")
         parts.append(f"  for (l = 0; l < SA_W / {k}; ++l) {{")
         parts.extend("    " + t for t in interleaved(stmts, k))
         parts.append("  }")
-    parts.append("#endif")
+        if k == 1:
+            break
+    if parts[0].startswith("#if"):
+        parts.append("#endif")
     body = "\n".join(parts)
     return (_VEC + "/* closed_loop_step over SA_W lanes: CasADi's statements, for k lanes per iteration\n"
             " * (l, l + SA_W/k, ...: independent runs whose statements interleave, so their dependency\n"
