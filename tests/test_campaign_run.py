@@ -116,6 +116,30 @@ def test_clopper_pearson_and_summary():
     assert s["ci_high"] - 2.0 == pytest.approx(4.302652729911275 / np.sqrt(3))  # t_{0.975, 2}
 
 
+@pytest.mark.parametrize("n", [1, 2, 3, 8, 599, 600, 601, 1000, 1001])
+def test_trace_medians_are_numpys_nanmedian(n):
+    """The cells' median traces: np.nanmedian's numbers (NaN columns, all-NaN, infinities, -0)."""
+    import warnings
+
+    from symadapt.campaign.metrics import column_median
+
+    rng = np.random.default_rng(n)
+    a = rng.standard_normal((n, 9))
+    a[:, 0] = np.nan
+    a[: n // 2, 1] = np.nan
+    a[:, 2] = np.inf
+    a[: n // 2, 2] = -np.inf
+    a[:, 3] = -0.0
+    a[:, 4] = np.round(a[:, 4])  # ties
+    a[rng.random(n) < 0.1, 5] = np.nan
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        ref, got = np.nanmedian(a, axis=0), column_median(a)
+        assert np.array_equal(column_median([a[: n // 3], a[n // 3:]]), got, equal_nan=True)  # blocks of rows
+    num = ~np.isnan(ref)
+    assert np.array_equal(ref, got, equal_nan=True) and np.array_equal(np.signbit(ref[num]), np.signbit(got[num]))
+
+
 @pytest.mark.slow
 def test_bitwise_identical_across_chunking_threads_processes(small, reference):
     for chunk in (1, 5):

@@ -109,9 +109,58 @@ def run_metrics(metrics, plant, *, threshold: float, ystar: np.ndarray) -> dict:
     out["diverged"] = diverged.astype(float)
     idx = m.sample_times
     out["trace_t"] = idx
-    est = m.samples["estimate"][:, :, : d + 3]
-    out["trace_norm"] = np.sqrt(np.sum(est**2, axis=2))
+    est = m.samples["estimate"]
+    # ||estimate_t|| summed entry after entry: np.sum over the d + 3 entries adds them in this
+    # order below 8 (numpy's pairwise summation), which a reduction over so short an axis
+    # computes several times slower than these whole-array additions
+    if d + 3 < 8:
+        sq = est[:, :, 0] ** 2
+        for k in range(1, d + 3):
+            sq += est[:, :, k] ** 2
+    else:
+        sq = np.sum(est[:, :, : d + 3] ** 2, axis=2)
+    out["trace_norm"] = np.sqrt(sq)
     out["trace_abs_e"] = np.abs(ystar[idx][None, :] - m.samples["y"])
+    return out
+
+
+def column_median(blocks) -> np.ndarray:
+    """``np.nanmedian(np.concatenate(blocks), axis=0)``, the same numbers, faster on many rows.
+
+    The blocks are copied once, transposed, into contiguous rows (one per column); columns
+    without NaN are partitioned in place (numpy's median: the mean of the middle value, or
+    of the two middle values); columns with a NaN go to ``np.nanmedian`` (NaN for an
+    all-NaN column, with its RuntimeWarning).
+
+    Parameters
+    ----------
+    blocks : numpy.ndarray or sequence of numpy.ndarray
+        (n, m), or blocks (n_i, m) stacked by rows; n >= 1 rows in all.
+
+    Returns
+    -------
+    numpy.ndarray
+        (m,) the median of each column, NaN ignored.
+    """
+    blocks = [blocks] if isinstance(blocks, np.ndarray) else list(blocks)
+    n, m = sum(len(b) for b in blocks), blocks[0].shape[1]
+    rows = np.empty((m, n))
+    i = 0
+    for b in blocks:
+        rows[:, i: i + len(b)] = b.T
+        i += len(b)
+    has_nan = np.isnan(rows).any(axis=1)
+    out = np.empty(m)
+    if has_nan.any():
+        out[has_nan] = np.nanmedian(rows[has_nan].T, axis=0)
+        rows = rows[~has_nan]
+    k = n // 2
+    rows.partition(k, axis=1)
+    if n % 2:
+        mid = rows[:, k: k + 1]
+    else:  # the largest value left of k is the other middle one
+        mid = np.stack([rows[:, :k].max(axis=1), rows[:, k]], axis=1)
+    out[~has_nan] = np.mean(mid, axis=1)  # as numpy's median (a mean of one value turns -0 into +0)
     return out
 
 

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import ValidationError
-from .metrics import METRICS, aggregate
+from .metrics import METRICS, aggregate, column_median
 from .plots import PLOTS, write_plots
 from .spec import CampaignConfig
 
@@ -197,11 +197,10 @@ def assemble(config: CampaignConfig, results: list, elapsed: float) -> CampaignR
     runs["cell"] = cell_of_run
     runs["run"] = np.concatenate([np.arange(r["r0"], r["r0"] + len(r["rms_e"])) for r in results])
     traces = {"t": results[0]["trace_t"]}
-    norm_tr = np.concatenate([r["trace_norm"] for r in results])
-    err_tr = np.concatenate([r["trace_abs_e"] for r in results])
     cells = []
     for cell, (pi, si, li) in enumerate(config.cells):
         sel = cell_of_run == cell
+        mine = [r for r in results if r["cell"] == cell]  # the traces are not concatenated: one copy per cell
         agg = aggregate({k: runs[k][sel] for k in METRICS})
         agg.update(cell=cell, plant_index=pi, scenario_index=si, law_index=li, plant=config.plants[pi].name,
                    scenario=config.scenarios[si].name, law=config.laws[li].label)
@@ -209,8 +208,8 @@ def assemble(config: CampaignConfig, results: list, elapsed: float) -> CampaignR
         with warnings.catch_warnings():  # cells whose runs all diverged have all-NaN traces
             warnings.simplefilter("ignore", RuntimeWarning)
             traces[cell] = {
-                "norm_median": np.nanmedian(norm_tr[sel], axis=0) if sel.any() else None,
-                "abs_e_median": np.nanmedian(err_tr[sel], axis=0) if sel.any() else None,
+                "norm_median": column_median([r["trace_norm"] for r in mine]) if mine else None,
+                "abs_e_median": column_median([r["trace_abs_e"] for r in mine]) if mine else None,
             }
     return CampaignResult(config=config, runs=runs, cells=cells, traces=traces, elapsed=elapsed)
 
