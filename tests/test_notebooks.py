@@ -40,3 +40,44 @@ def test_notebooks_state_goals_and_exercises():
     for path in NOTEBOOKS:
         text = path.read_text()
         assert "Learning goals" in text and "Exercises" in text and "Hint" in text, path.name
+
+
+def _render_module():
+    """notebooks/render.py as a module (make notebooks' renderer)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("symadapt_notebooks_render", NOTEBOOKS[0].parent / "render.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def render_offline(out: Path) -> list[Path]:
+    """Every notebook (as committed, without outputs: its text and math) rendered as make
+    notebooks renders it, with MathJax staged beside the pages in ``out``."""
+    pytest.importorskip("nbconvert")
+    pytest.importorskip("mathjax")
+    nbformat = pytest.importorskip("nbformat")
+    render = _render_module()
+    render.stage_mathjax(out)
+    exporter = render.exporter()
+    pages = []
+    for path in NOTEBOOKS:
+        html, _ = exporter.from_notebook_node(nbformat.read(path, as_version=4))
+        pages.append(out / f"{path.stem}.html")
+        pages[-1].write_text(html)
+    return pages
+
+
+def test_rendered_html_loads_nothing_from_the_network(tmp_path):
+    import re
+
+    for page in render_offline(tmp_path):
+        html = page.read_text()
+        sources = re.findall(r"<(?:script|link|img|iframe)\b[^>]*\b(?:src|href)\s*=\s*[\"']([^\"']*)", html)
+        remote = [s for s in sources if re.match(r"^(?:[a-z]+:)?//", s)]
+        assert remote == [], f"{page.name} loads {remote}"
+        imports = re.findall(r"import\s*\(?\s*[\"'](https?://[^\"']+)", html)  # an ES module fetched by a script
+        assert imports == [], f"{page.name} imports {imports}"
+        assert "mathjax/tex-svg.js" in sources, f"{page.name} does not load the staged MathJax"
+    assert (tmp_path / "mathjax" / "tex-svg.js").stat().st_size > 100_000
