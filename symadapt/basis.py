@@ -44,7 +44,7 @@ def _from_serialized(name: str, N: int, d: int, text: str) -> "Basis":
 
 @dataclass(frozen=True, eq=False)
 class Basis:
-    """phi(x) of (2): d basis functions of the vector x of N past outputs.
+    r""":math:`\phi(x)` of (2): d basis functions of the vector :math:`x` of N past outputs.
 
     Use :meth:`paper`, :meth:`linear`, :meth:`polynomial` or :meth:`from_callable`
     rather than the constructor: the constructor checks nothing, while

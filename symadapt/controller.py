@@ -50,7 +50,7 @@ START_OUTPUTS = ("u", "singular", *INITIAL_DIAGNOSTICS)
 
 @dataclass(frozen=True)
 class ActuatorLimits:
-    """Actuator limits: u_t in [lo, hi] and |u_t - u_{t-1}| <= du_max.
+    r"""Actuator limits: :math:`u_t \in [\mathrm{lo}, \mathrm{hi}]` and :math:`|u_t - u_{t-1}| \le \mathrm{du\_max}`.
 
     The controller applies the limited value of (11),
 
@@ -196,7 +196,7 @@ def _check_law(law) -> EstimatorLaw:
 
 def control_expression(law: EstimatorLaw, phi_x: cs.SX, estimate: cs.SX, ystar_next: cs.SX, *,
                        x: cs.SX | None = None) -> cs.SX:
-    """u_t = b_t^{-1} [y*_{t+1} - theta_t^T phi(x_t)]   (11): ``law``'s control from the estimate at t.
+    r""":math:`u_t = b_t^{-1} [y^*_{t+1} - \theta_t^T \phi(x_t)]`   (11): ``law``'s control from the estimate at t.
 
     The law's :meth:`~symadapt.law.EstimatorLaw.control` hook with the ``singular`` flag
     dropped. The default hook, (11), reads phi(x_t) only; a law whose control reads x_t
@@ -255,7 +255,7 @@ def _takes_floor(law: EstimatorLaw) -> bool:
 
 
 class Controller(_Dimensions):
-    """The adaptive controller: a basis phi (2) and a law, as CasADi Functions of one step.
+    r"""The adaptive controller: a basis :math:`\phi` (2) and a law, as CasADi Functions of one step.
 
     From x_{t-1}, u_{t-1} and the measured y_t it forms chi_{t-1} (18), runs the law's
     update, shifts the past outputs to x_t and computes u_t from the new estimate (11).

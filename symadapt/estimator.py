@@ -46,7 +46,7 @@ _COLS = ("y", "u", "g", "yhat", *DIAGNOSTICS[:-1])
 
 
 class EstimatorFault(SymadaptError, ArithmeticError):
-    """An estimator step overflowed: its new estimate or a diagnostic (such as ||w_t||^2 (20)) is not finite.
+    r"""An estimator step overflowed: its new estimate or a diagnostic (such as :math:`\|w_t\|^2` (20)) is not finite.
 
     The rule of the generated C (``STATUS_OVERFLOW``), with either backend, whether or not
     adaptation is frozen: the step is not applied and the state is unchanged.

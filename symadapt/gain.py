@@ -35,7 +35,7 @@ from .errors import ParameterTypeError, ShapeError, ValidationError
 
 
 class GainPolicy(abc.ABC):
-    """A rule for the relaxation gain gamma_t of (25).
+    r"""A rule for the relaxation gain :math:`\gamma_t` of (25).
 
     Subclasses provide :meth:`expression` (or :meth:`select`) and the declared range
     ``gamma_min``, ``gamma_max`` (with 0 < gamma_min <= gamma_max < 2, as (25) requires),
@@ -328,7 +328,7 @@ def _gamma_bounds(gamma_min, gamma_max):
 
 @dataclass(frozen=True)
 class FixedGain(GainPolicy):
-    """gamma_t = gamma for every t (25) with gamma_min = gamma_max = gamma.
+    r""":math:`\gamma_t = \gamma` for every t (25), with :math:`\gamma_{\min} = \gamma_{\max} = \gamma`.
 
     Makes no promise about b_t (``guarantee`` is None): with a fixed gain b_t can land on
     zero, and (11) is then singular. Use :class:`SingularityAvoidingGain` to rule that out.
@@ -387,7 +387,7 @@ class FixedGain(GainPolicy):
 
 @dataclass(frozen=True)
 class SingularityAvoidingGain(GainPolicy):
-    """gamma_t nearest to ``nominal`` such that |b_t| >= rho |b_{t-1}|   (12), (25).
+    r""":math:`\gamma_t` nearest to ``nominal`` such that :math:`|b_t| \ge \rho |b_{t-1}|`   (12), (25).
 
     b_t(gamma) = b_{t-1} + gamma c_t is linear in gamma, so the forbidden set
     {gamma : |b_t(gamma)| < rho |b_{t-1}|} is the open interval gamma0 (1 -+ rho) around

@@ -313,7 +313,7 @@ def controller_nlsys(plant: Plant, law: EstimatorLaw, *, name: str = "controller
 
 
 def controller_initial_state(plant: Plant, law: EstimatorLaw, initial, *, x0=None) -> np.ndarray:
-    """The controller state at k = 0: [estimate_0, x_{-1}, 0, started = 0].
+    r"""The controller state at k = 0: :math:`[\hat p_0, x_{-1}, 0, \mathrm{started} = 0]`.
 
     x_{-1} = [y_{-1}, ..., y_{1-N}, 0] is built from ``x0`` (the oldest past output is
     taken as 0; it drops out of x_0); the u_{-1} slot is 0 and unused.
@@ -381,7 +381,7 @@ def interconnected(plant: Plant, law: EstimatorLaw) -> control.InterconnectedSys
 
 
 def interconnected_inputs(scenario: Scenario) -> np.ndarray:
-    """The (4, T+1) input array for :func:`interconnected`: y*_{k+1}, v_{k+1}, Delta_{k+1}, g_k.
+    r"""The (4, T+1) input array for :func:`interconnected`: :math:`y^*_{k+1}, v_{k+1}, \Delta_{k+1}, g_k`.
 
     In the last column ystar_next, v and Delta repeat their values at T (unused).
 

@@ -322,7 +322,7 @@ class InitialFit:
 
 
 def initial_from_data(basis: Basis, y, u, *, x0=None, samples: int | None = None) -> InitialFit:
-    """Least squares of y_t = theta^T phi(x_{t-1}) + b u_{t-1} (3) on the first samples of a log.
+    r"""Least squares of :math:`y_t = \theta^T \phi(x_{t-1}) + b u_{t-1}` (3) on the first samples of a log.
 
     Parameters
     ----------

@@ -74,7 +74,7 @@ class PaperExample:
 
 def paper_scenario(*, seed: int = 0, steps: int = STEPS, G: float = G, omega: float = OMEGA,
                    amplitude: float = PRBS_AMPLITUDE) -> Scenario:
-    """The Section 5 signals for t = 0..steps, seeded (PRBS start state and delta_t).
+    r"""The Section 5 signals for t = 0..steps, seeded (PRBS start state and :math:`\delta_t`).
 
     v_t is a 10-bit PRBS of values +-``amplitude`` (:func:`~symadapt.signals.prbs`),
     delta_t uniform on [0, 1], g_t = |G sin(omega t)|, Delta_t = delta_t g_t, y*_t = 1 for

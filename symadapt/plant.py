@@ -22,7 +22,7 @@ from .errors import NonFiniteError, ParameterTypeError, ShapeError, ValidationEr
 
 @dataclass(frozen=True, eq=False)
 class Plant:
-    """y_t = f(x_{t-1}) + b u_{t-1} + v_t + Delta_t   (1), (3): the plant, with f = theta^T phi by default.
+    r""":math:`y_t = f(x_{t-1}) + b u_{t-1} + v_t + \Delta_t` (1), (3): the plant; :math:`f = \theta^T \phi` by default.
 
     Frozen; compares by identity. ``theta`` is stored as a float64 array and ``b`` as a
     float after validation.
@@ -133,7 +133,7 @@ class Plant:
         return cs.substitute(self._f_expr, self.basis.x, x)
 
     def output_expression(self, x: cs.SX, u: cs.SX, v_t: cs.SX, delta_t: cs.SX) -> cs.SX:
-        """y_t = f(x_{t-1}) + b u_{t-1} + v_t + Delta_t   (1), (3).
+        r""":math:`y_t = f(x_{t-1}) + b u_{t-1} + v_t + \Delta_t`   (1), (3).
 
         Parameters
         ----------

@@ -88,7 +88,7 @@ def _theta_label(d: int, i: int) -> str:
 
 
 def output_figure(result, *, title: str | None = None) -> Figure:
-    """Output y_t with the set-point y*_t (when known), and the control u_t.
+    r"""Output :math:`y_t` with the set-point :math:`y^*_t` (when known), and the control :math:`u_t`.
 
     Parameters
     ----------
@@ -119,7 +119,7 @@ def output_figure(result, *, title: str | None = None) -> Figure:
 
 
 def parameter_figure(result, *, true=None, title: str | None = None) -> Figure:
-    """The parameter estimates theta_t (each entry) and b_t, each with its true value (dotted, same colour).
+    r"""The parameter estimates :math:`\theta_t` (each entry) and :math:`b_t`, each with its true value (dotted).
 
     Parameters
     ----------
@@ -160,7 +160,7 @@ def parameter_figure(result, *, true=None, title: str | None = None) -> Figure:
 
 
 def bound_figure(result, *, true=None, title: str | None = None) -> Figure:
-    """The bound estimates eps_t and D_t (23)-(24), each with its true bound (dotted, same colour).
+    r"""The bound estimates :math:`\varepsilon_t` and :math:`D_t` (23)-(24), each with its true bound (dotted).
 
     Parameters
     ----------

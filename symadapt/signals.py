@@ -70,7 +70,7 @@ def prbs(length: int, *, nbits: int = 10, amplitude: float = 1.0, seed: int = 0)
 
 
 def uniform(length: int, *, low: float = 0.0, high: float = 1.0, seed: int = 0) -> np.ndarray:
-    """Samples drawn uniformly from [low, high] by ``numpy.random.default_rng(seed)`` (delta_t of (7)).
+    r"""Samples drawn uniformly from [low, high] by ``numpy.random.default_rng(seed)`` (:math:`\delta_t` of (7)).
 
     Parameters
     ----------
@@ -104,7 +104,7 @@ def uniform(length: int, *, low: float = 0.0, high: float = 1.0, seed: int = 0) 
 
 
 def sine_bound(length: int, *, G: float = 1.0, omega: float = 0.6) -> np.ndarray:
-    """g_t = |G sin(omega t)| for t = 0..length-1 (Section 5; the known bound g_t of (7)).
+    r""":math:`g_t = |G \sin(\omega t)|` for t = 0..length-1 (Section 5; the known bound :math:`g_t` of (7)).
 
     Parameters
     ----------
@@ -189,7 +189,7 @@ def piecewise(length: int, pieces: Sequence[tuple[int, float]]) -> np.ndarray:
 
 
 def next_targets(ystar) -> np.ndarray:
-    """The target each step steers to: entry t is y*_{t+1}, the last one held (y*_T at t = T).
+    r"""The target each step steers to: entry t is :math:`y^*_{t+1}`, the last one held (:math:`y^*_T` at t = T).
 
     The control u_t of the step at time t steers y_{t+1} to y*_{t+1} (11), so the step reads
     this array where the signals v, Delta, g are read at t. u_T steers the output after the

@@ -63,7 +63,7 @@ def prbs_period(nbits: int) -> np.ndarray:
 
 @lru_cache(maxsize=256)
 def _deterministic_signals(spec: ScenarioSpec, n: int):
-    """g_t = |G sin(omega t)| and the set-point schedule: the same for every run."""
+    r""":math:`g_t = |G \sin(\omega t)|` and the set-point schedule: the same for every run."""
     from ..signals import piecewise
 
     g = np.abs(spec.G * np.sin(spec.omega * np.arange(n)))

@@ -38,7 +38,7 @@ def _law_spec(kind, options, label, u_limits=None, du_max=None):  # unpickling: 
 
 @dataclass(frozen=True)
 class PlantSpec:
-    """One plant (3) of a campaign: x_{t+1} = theta^T phi(x_t) + b u_t + disturbances.
+    r"""One plant (3) of a campaign: :math:`y_{t+1} = \theta^T \phi(x_t) + b u_t` + disturbances.
 
     Parameters
     ----------
@@ -104,7 +104,7 @@ class PlantSpec:
 
 @dataclass(frozen=True)
 class ScenarioSpec:
-    """The signals of one scenario; each run draws its own PRBS start and delta_t sequence.
+    r"""The signals of one scenario; each run draws its own PRBS start and :math:`\delta_t` sequence.
 
     Parameters
     ----------

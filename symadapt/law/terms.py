@@ -15,7 +15,7 @@ import casadi as cs
 
 
 def parameters(estimate: cs.SX, d: int) -> cs.SX:
-    """theta0 = [theta_1..theta_d, b], the first d + 1 entries of the estimate (13).
+    r""":math:`\theta_0 = [\theta_1, \dots, \theta_d, b]`, the first d + 1 entries of the estimate (13).
 
     Parameters
     ----------
@@ -33,7 +33,7 @@ def parameters(estimate: cs.SX, d: int) -> cs.SX:
 
 
 def with_parameters(estimate: cs.SX, theta0_next: cs.SX, d: int) -> cs.SX:
-    """The estimate with theta0 = [theta, b] replaced and every later entry carried.
+    r"""The estimate with :math:`\theta_0 = [\theta, b]` replaced and every later entry carried.
 
     Parameters
     ----------
@@ -53,23 +53,23 @@ def with_parameters(estimate: cs.SX, theta0_next: cs.SX, d: int) -> cs.SX:
 
 
 def identification_error(theta0: cs.SX, chi: cs.SX, y: cs.SX) -> cs.SX:
-    """ebar_t = y_t - theta_{t-1}^T phi(x_{t-1}) - b_{t-1} u_{t-1} = y_t - theta0^T chi   (16).
+    r""":math:`\bar e_t = y_t - \theta_{t-1}^T \phi(x_{t-1}) - b_{t-1} u_{t-1} = y_t - \theta_0^T \chi`   (16).
 
     Works on CasADi SX and DM alike (a DM gives the number).
 
     Parameters
     ----------
     theta0 : casadi.SX
-        [theta_{t-1}, b_{t-1}] (13).
+        :math:`[\theta_{t-1}, b_{t-1}]` (13).
     chi : casadi.SX
-        The regressor chi_{t-1} = [phi(x_{t-1}), u_{t-1}] (18).
+        The regressor :math:`\chi_{t-1} = [\phi(x_{t-1}), u_{t-1}]` (18).
     y : casadi.SX
-        The measured output y_t.
+        The measured output :math:`y_t`.
 
     Returns
     -------
     casadi.SX
-        The scalar ebar_t.
+        The scalar :math:`\bar e_t`.
 
     Examples
     --------
@@ -82,14 +82,14 @@ def identification_error(theta0: cs.SX, chi: cs.SX, y: cs.SX) -> cs.SX:
 
 
 def dead_zone_size(eps, D, g: cs.SX) -> cs.SX:
-    """D0(t) = eps_{t-1} + D_{t-1} g_t   (21).
+    r""":math:`D_0(t) = \varepsilon_{t-1} + D_{t-1} g_t`   (21).
 
     Parameters
     ----------
     eps, D : casadi.SX or float
         The current bound estimates (or, for a fixed dead zone, the known bounds (6), (7b)).
     g : casadi.SX
-        The known bound g_t >= 0 of (7).
+        The known bound :math:`g_t \ge 0` of (7).
 
     Returns
     -------
@@ -100,7 +100,7 @@ def dead_zone_size(eps, D, g: cs.SX) -> cs.SX:
 
 
 def dead_zone(ebar: cs.SX, D0: cs.SX, *, printed: bool = False) -> cs.SX:
-    """f0(ebar, D0) = |ebar| - D0 if |ebar| >= D0, else 0   (15), corrected (printed: D0 - |ebar|).
+    r""":math:`f_0 = |\bar e| - D_0` outside the dead zone, else 0 (15), corrected; printed: :math:`D_0 - |\bar e|`.
 
     Parameters
     ----------
@@ -133,7 +133,7 @@ def dead_zone(ebar: cs.SX, D0: cs.SX, *, printed: bool = False) -> cs.SX:
 
 
 def update_direction(chi: cs.SX, ebar: cs.SX, g: cs.SX) -> cs.SX:
-    """w_t = [chi_{t-1} sign(ebar_t), g_t, 1]   (17).
+    r""":math:`w_t = [\chi_{t-1} \operatorname{sign}(\bar e_t), g_t, 1]`   (17).
 
     Parameters
     ----------
@@ -153,7 +153,7 @@ def update_direction(chi: cs.SX, ebar: cs.SX, g: cs.SX) -> cs.SX:
 
 
 def normalization(chi: cs.SX, g: cs.SX, *, printed: bool = False) -> cs.SX:
-    """||w_t||^2 = 1 + ||chi_{t-1}||^2 + g_t^2, the normalization of (20).
+    r""":math:`\|w_t\|^2 = 1 + \|\chi_{t-1}\|^2 + g_t^2`, the normalization of (20).
 
     Parameters
     ----------
@@ -185,7 +185,7 @@ def normalization(chi: cs.SX, g: cs.SX, *, printed: bool = False) -> cs.SX:
 
 
 def gradient_normalization(chi: cs.SX) -> cs.SX:
-    """1 + ||chi_{t-1}||^2, the normalization of a plain normalized-gradient update of theta0.
+    r""":math:`1 + \|\chi_{t-1}\|^2`, the normalization of a plain normalized-gradient update of :math:`\theta_0`.
 
     Parameters
     ----------
@@ -201,13 +201,15 @@ def gradient_normalization(chi: cs.SX) -> cs.SX:
 
 
 def normalized_step(f0: cs.SX, norm2: cs.SX, D0: cs.SX) -> cs.SX:
-    """f0 / N_t, the step length per unit gain of (20), made NaN where N_t or D0 overflowed.
+    r""":math:`f_0 / N_t`, the step length per unit gain of (20), made NaN where :math:`N_t` or :math:`D_0` overflowed.
 
     With finite inputs, N_t = 1 + ||chi||^2 + g_t^2 or D0 = eps + D g_t can overflow in
     floating point (||chi|| or g_t above about 1.3e154 in double, 1.8e19 in float): f0 / inf
     would be a silent no-update, and D0 = inf a silent dead zone. The step is
 
-        f0 / N_t + (h - (s - h)),    s = N_t + |D0|,  h = s / 2,
+    .. math::
+
+        \frac{f_0}{N_t} + \bigl(h - (s - h)\bigr), \qquad s = N_t + |D_0|, \quad h = s / 2,
 
     where the bracket is exactly 0 in IEEE arithmetic for every finite s >= 1 (s/2 and
     s - s/2 are exact; N_t >= 1 when g_t >= 0) and NaN when N_t or D0 (or their sum) is
@@ -245,7 +247,7 @@ def normalized_step(f0: cs.SX, norm2: cs.SX, D0: cs.SX) -> cs.SX:
 
 
 def relaxed_update(estimate: cs.SX, gamma: cs.SX, step: cs.SX, direction: cs.SX) -> cs.SX:
-    """p_t = p_{t-1} + gamma_t step_t w_t: the relaxed projection (20), (22)-(24).
+    r""":math:`p_t = p_{t-1} + \gamma_t \, \mathrm{step}_t \, w_t`: the relaxed projection (20), (22)-(24).
 
     With ``step = f0 / ||w_t||^2`` this is the gamma_t-relaxed orthogonal projection of
     p_{t-1} onto the half-space of (14) selected by sign(ebar_t).
@@ -271,7 +273,7 @@ def relaxed_update(estimate: cs.SX, gamma: cs.SX, step: cs.SX, direction: cs.SX)
 
 def certainty_equivalence(theta: cs.SX, b: cs.SX, phi_x: cs.SX, ystar_next: cs.SX, *,
                           b_floor: cs.SX | None = None) -> tuple[cs.SX, cs.SX]:
-    """u_t = b_t^{-1} [y*_{t+1} - theta_t^T phi(x_t)]   (11), with its guard.
+    r""":math:`u_t = b_t^{-1} [y^*_{t+1} - \theta_t^T \phi(x_t)]`   (11), with its guard.
 
     The paper's y* is constant; with a moving set-point u_t steers y_{t+1} to its target
     y*_{t+1}, so that e_t = y*_t - y_t = -ebar_t (8), (16) holds at every t >= 1.
