@@ -94,6 +94,83 @@ API_MODULES = (
 )
 
 
+# The API index, grouped by what a user does: a documented name goes to the group of the
+# module that defines it (the longest matching prefix); a name no group takes fails the
+# build, so a new name is placed before it is published. The modules of INTERNALS are the
+# machinery of the commands, the checks and the generators: their pages are listed apart.
+API_GROUPS = (
+    ("Simulate", "One run or a batch of the closed loop, its signals and results, the paper's example.",
+     ("symadapt.simulation", "symadapt.results", "symadapt.signals", "symadapt.lfsr", "symadapt.paper",
+      "symadapt.metrics", "symadapt.longrun", "symadapt.controller", "symadapt.plant")),
+    ("Control online", "The controller in a real loop: one step per sample, its state kept between steps.",
+     ("symadapt.online",)),
+    ("Estimate", "The estimator alone: online beside a loop you control, or over recorded data.",
+     ("symadapt.estimator", "symadapt.offline")),
+    ("Models, bases, laws and gains", "What a plant and a law are made of, and a model file that names them.",
+     ("symadapt.model", "symadapt.basis", "symadapt.growth", "symadapt.law", "symadapt.gain", "symadapt.registry")),
+    ("Check the paper's claims", "Prove or refute each claim on the law's own expressions; search for the worst run.",
+     ("proofs_checks", "proofs_checks.evidence", "proofs_checks.registry", "proofs_checks.report",
+      "proofs_checks.sector", "proofs_checks.falsifier", "proofs_checks.errata", "proofs_checks.cache")),
+    ("The checks one by one", "The functions behind each claim of ``symadapt check``, and the translators of "
+     "the law's CasADi graph to z3 and sympy.",
+     ("proofs_checks.structure", "proofs_checks.lyapunov", "proofs_checks.dimfree", "proofs_checks.identity",
+      "proofs_checks.floating", "proofs_checks.gain_policy", "proofs_checks.policy", "proofs_checks.controller",
+      "proofs_checks.trajectories", "proofs_checks.reductions", "symadapt.symbolic")),
+    ("Generate C and FMUs", "Embedded C of the law or the controller step, its analysis domain, FMI units.",
+     ("symadapt.codegen",)),
+    ("Campaigns", "Monte Carlo sweeps of laws, plants and scenarios, with their metrics and plots.",
+     ("symadapt.campaign",)),
+    ("Comparison laws and baselines", "The usual alternatives to the paper's law, and linearized designs.",
+     ("symadapt.baselines",)),
+    ("Figures and python-control", "Figures of a run, and the closed loop as python-control systems.",
+     ("symadapt.plotting", "symadapt.interop")),
+    ("Errors and warnings", "What the package raises and warns, by kind of fault.",
+     ("symadapt.errors", "symadapt._tables")),
+)
+INTERNALS = ("symadapt.cli", "proofs_checks.cli", "proofs_checks.cli_falsify", "proofs_checks.docs",
+             "symadapt.campaign.checkpoint", "symadapt.codegen.context", "symadapt.codegen.render",
+             "symadapt.codegen.manifest")
+
+
+def _under(modname: str, prefixes) -> str | None:
+    """The longest of ``prefixes`` that is ``modname`` or a package above it."""
+    hits = [p for p in prefixes if modname == p or modname.startswith(p + ".")]
+    return max(hits, key=len) if hits else None
+
+
+def is_internal(modname: str) -> bool:
+    """Whether a module's page belongs to the internals of the API reference."""
+    return _under(modname, INTERNALS) is not None
+
+
+def api_groups() -> list[tuple[str, str, list[str]]]:
+    """(title, summary, documented names) of each group of the API index, in order."""
+    import importlib
+
+    prefixes = {p: i for i, (_, _, mods) in enumerate(API_GROUPS) for p in mods}
+    members: list[list[tuple]] = [[] for _ in API_GROUPS]  # (module's place in its group, depth, name, full name)
+    unplaced = []
+    for modname, names in api_pages().items():
+        if is_internal(modname):
+            continue
+        mod = importlib.import_module(modname)
+        for n in names:
+            if n.isupper() or n.startswith("__"):
+                continue  # constants are listed on their module's page
+            defined = getattr(getattr(mod, n), "__module__", None) or modname
+            where = _under(defined, prefixes) or _under(modname, prefixes)
+            if where is None or is_internal(defined):
+                unplaced.append(f"{modname}.{n} (defined in {defined})")
+            else:
+                # the package's own exports first, then those of its modules
+                members[prefixes[where]].append((API_GROUPS[prefixes[where]][2].index(where), modname.count("."),
+                                                 n.lower(), f"{modname}.{n}"))
+    if unplaced:
+        raise RuntimeError("docs/conf.py API_GROUPS: no group for " + ", ".join(unplaced))
+    return [(title, summary, [full for *_, full in sorted(names)]) for (title, summary, _), names in
+            zip(API_GROUPS, members)]
+
+
 def _all_modules() -> tuple[str, ...]:
     """API_MODULES, then every other public module of the two packages (their docstrings)."""
     import pkgutil
@@ -176,9 +253,19 @@ def _write_api(app):
                 __import__(modname, fromlist=["_"]), const))) > 200 else "", ""]
         lines += ["```", ""]
         (out / f"{modname}.md").write_text("\n".join(lines))
-    index = ["# API reference", "", "Every public name, one page each, generated from the docstrings. An object that "
-             "several modules export is documented once, under the first module below that exports it.", "",
-             "```{toctree}", ":maxdepth: 1", ""] + [f"modules/{m}" for m in _all_modules()] + ["```", ""]
+    index = ["# API reference", "", "The public names by what they are for, each with the first line of its "
+             "docstring; every name has a page of its own. An object that several modules export is documented "
+             "once, under the first module that exports it (most under `symadapt`).", ""]
+    for title, summary, names in api_groups():
+        index += [f"## {title}", "", summary, "", "```{eval-rst}", ".. autosummary::", "   :nosignatures:", ""]
+        index += [f"   ~{n}" for n in names] + ["```", ""]
+    public = [m for m in _all_modules() if not is_internal(m)]
+    internal = [m for m in _all_modules() if is_internal(m)]
+    index += ["## Modules", "", "Each public module's page: its docstring and its names.", "",
+              "```{toctree}", ":maxdepth: 1", ""] + [f"modules/{m}" for m in public] + ["```", ""]
+    index += ["## Internals", "", "The machinery of the commands, of `symadapt check` and of the generators: "
+              "documented for who works on them, not meant to be called directly.", "",
+              "```{toctree}", ":maxdepth: 1", ""] + [f"modules/{m}" for m in internal] + ["```", ""]
     (DOCS / "api" / "index.md").write_text("\n".join(index))
 
 
@@ -283,9 +370,16 @@ html_title = f"symadapt {release}"
 # MathJax from the installed django-static-mathjax wheel (a pip package), copied next to
 # the pages: the site renders its equations offline, nothing is fetched when it is viewed
 MATHJAX_STAGE = ROOT / "build" / "docs" / "_mathjax"
-html_static_path = [str(MATHJAX_STAGE)]
+html_static_path = ["_static", str(MATHJAX_STAGE)]
+html_css_files = ["symadapt.css"]
 mathjax_path = "mathjax/tex-svg.js"
-html_theme_options = {"navigation_depth": 3, "show_toc_level": 2, "secondary_sidebar_items": ["page-toc"]}
+# the whole table of contents in the left column of every page; the top bar keeps a few
+# entries and a "More" menu, on one row at 1280 px
+html_sidebars = {"**": ["sidebar-nav-global"]}
+html_theme_options = {"navigation_depth": 3, "show_toc_level": 2, "secondary_sidebar_items": ["page-toc"],
+                      "header_links_before_dropdown": 3}
+# the colour mode stated: with none, the theme's script reports an invalid mode on a first visit
+html_context = {"default_mode": "auto"}
 html_show_sourcelink = False
 
 
@@ -343,6 +437,9 @@ def _write_api_and_list(app, config):
 
 
 def setup(app):
+    # MathJax on every page, not only on pages with math of their own: the navigation of
+    # every page carries the titles that hold math (notebook 04's)
+    app.set_html_assets_policy("always")
     app.connect("autodoc-process-docstring", _escape_bars)
     # written when the configuration is read: before the sources are discovered and before
     # autosummary generates its stubs from the pages

@@ -22,8 +22,8 @@ is checked afresh.
 Inconclusive results (a timeout, an "unknown") are not stored: they depend on the load of
 the machine, not on the claim.
 
-The entries live in ``proofs/`` of the compile cache directory ($SYMADAPT_CACHE_DIR, else
-$XDG_CACHE_HOME/symadapt, else ~/.cache/symadapt), a directory private to the user
+The entries live in ``proofs/`` of the compile cache directory (``$SYMADAPT_CACHE_DIR``, else
+``$XDG_CACHE_HOME/symadapt``, else ``~/.cache/symadapt``), a directory private to the user
 (:func:`symadapt._compiled.usable_cache_dir`); ``symadapt check --no-cache`` neither reads
 nor writes them.
 """

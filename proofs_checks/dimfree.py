@@ -402,7 +402,7 @@ def dims_label(dims) -> str:
 
 def check_dims(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS,
                dims=DIMS) -> tuple[Finding, tuple[int, ...]]:
-    """:func:`check`, with the dimensions at which the law's graph was checked (empty unless PROVED)."""
+    """:func:`~proofs_checks.dimfree.check` and the d at which the law's graph was checked (empty unless PROVED)."""
     found_ = check(kind, law, timeout_ms=timeout_ms, dims=dims, _checked=(out := []))
     return found_, tuple(out) if found_.verdict is Verdict.PROVED else ()
 

@@ -183,13 +183,13 @@ keeps the check column in sync with proofs_checks/registry.py.
 
 | paper | code |
 |---|---|
-| theta, b | `estimate[:d]`, `estimate[d]` |
-| D_t, eps_t | `estimate[d+1]`, `estimate[d+2]` |
-| chi_{t-1} | `chi` = [phi(x_{t-1}), u_{t-1}] |
-| ebar_t, f0, D0(t) | `ebar`, `f0`, `D0` (law outputs) |
-| ||w_t||^2 (or the printed 1+||chi||^2+g) | `norm2` |
-| gamma_t | `gamma` |
-| V_t | `V` (SimulationResult, BatchResult) |
+| $\\theta$, $b$ | `estimate[:d]`, `estimate[d]` |
+| $D_t$, $\\varepsilon_t$ | `estimate[d+1]`, `estimate[d+2]` |
+| $\\chi_{t-1}$ | `chi` = $[\\phi(x_{t-1}), u_{t-1}]$ |
+| $\\bar e_t$, $f_0$, $D_0(t)$ | `ebar`, `f0`, `D0` (law outputs) |
+| $\\lVert w_t \\rVert^2$ (or the printed $1 + \\lVert \\chi \\rVert^2 + g$) | `norm2` |
+| $\\gamma_t$ | `gamma` |
+| $V_t$ | `V` (SimulationResult, BatchResult) |
 
 ## Map
 
