@@ -28,6 +28,7 @@ def main(out: Path) -> int:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import FuncFormatter
 
     out.mkdir(parents=True, exist_ok=True)
     plant = sa.Plant(theta=[-0.5], b=4.0, basis=sa.Basis.paper())
@@ -55,7 +56,11 @@ def main(out: Path) -> int:
     t = np.array([1e4, 1e6])
     ax.loglog(t, 16.2 * np.sqrt(t / 1e5), "k:", lw=0.8, label="~ sqrt(t)")
     ax.set_xlabel("t")
-    ax.set_ylabel("max_{s<=t} ||[theta_s, b_s]||")
+    ax.set_ylabel(r"$\max_{s \leq t} \, \|[\theta_s, b_s]\|$")
+    # plain numbers on the norm axis, which spans little more than a decade: 2, 3, 5, 10, 20, ...
+    plain = FuncFormatter(lambda v, _: f"{v:g}" if f"{v:.0e}"[0] in "1235" else "")
+    ax.yaxis.set_major_formatter(plain)
+    ax.yaxis.set_minor_formatter(plain)
     ax.set_title("drift under a bounded PRBS disturbance, y* = 0 (not PE)")
     ax.legend(fontsize=8)
     fig.tight_layout()
