@@ -429,6 +429,18 @@ def _escape_bars(app, what, name, obj, options, lines):
         lines[i] = "".join(parts)
 
 
+_EQUATION_FIRST = re.compile(r"^(\s*)\((\d+[a-z]?)\)(?=\s)")
+
+
+def _escape_equation_numbers(app, what, name, obj, options, lines):
+    """A paragraph that opens with an equation number, ``(28) along the runs: ...``, is text,
+    not an enumerated list of reST (which would drop it from the API index's summaries and
+    number it on the page): the parenthesis is escaped."""
+    for i, line in enumerate(lines):
+        if i == 0 or not lines[i - 1].strip():
+            lines[i] = _EQUATION_FIRST.sub(r"\1\\(\2)", line)
+
+
 def _write_api_and_list(app, config):
     """Write the API pages and hand them to autosummary by name (so its stubs are generated
     in an incremental build too, where its own discovery would not see new pages)."""
@@ -441,6 +453,7 @@ def setup(app):
     # every page carries the titles that hold math (notebook 04's)
     app.set_html_assets_policy("always")
     app.connect("autodoc-process-docstring", _escape_bars)
+    app.connect("autodoc-process-docstring", _escape_equation_numbers)
     # written when the configuration is read: before the sources are discovered and before
     # autosummary generates its stubs from the pages
     app.connect("config-inited", lambda app, config: _stage_mathjax(app))
