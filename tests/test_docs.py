@@ -91,6 +91,64 @@ def test_every_public_name_has_a_page(site):
                 assert id(obj) in documented, f"{modname}.{n}"
 
 
+def test_api_index_groups_every_public_name():
+    """Every documented public name is in one group of the API index, by what it is for; the
+    internal modules are in none."""
+    conf = _conf()
+    groups = conf.api_groups()
+    listed = [n for _, _, names in groups for n in names]
+    assert len(listed) == len(set(listed))
+    expected = {f"{m}.{n}" for m, names in conf.api_pages().items() if not conf.is_internal(m)
+                for n in names if not n.isupper() and not n.startswith("__")}
+    assert set(listed) == expected
+    group = {n: title for title, _, names in groups for n in names}
+    assert group["symadapt.simulate"] == "Simulate"
+    assert group["symadapt.AdaptiveController"] == "Control online"
+    assert group["symadapt.estimate_offline"] == "Estimate"
+    assert group["proofs_checks.run_all"] == "Check the paper's claims"
+    assert group["symadapt.codegen.generate"] == group["symadapt.codegen.fmu"] == "Generate C and FMUs"
+    assert group["symadapt.campaign.run"] == "Campaigns"
+    for internal in ("symadapt.cli", "symadapt.cli.simulate", "proofs_checks.docs", "symadapt.campaign.checkpoint"):
+        assert conf.is_internal(internal) and not any(n.startswith(internal + ".") for n in listed)
+
+
+@pytest.mark.docs
+@pytest.mark.slow
+def test_api_index_has_a_summary_for_every_name(site):
+    """The API index page: one row per grouped name, each with its one-line summary."""
+
+    class _Rows(HTMLParser):
+        def __init__(self):
+            super().__init__()
+            self.rows, self._cells, self._in = [], None, None
+
+        def handle_starttag(self, tag, attrs):
+            if tag == "tr":
+                self._cells = []
+            elif tag == "td" and self._cells is not None:
+                self._cells.append("")
+                self._in = True
+
+        def handle_endtag(self, tag):
+            if tag == "td":
+                self._in = False
+            elif tag == "tr" and self._cells is not None:
+                self.rows.append(self._cells)
+                self._cells = None
+
+        def handle_data(self, data):
+            if self._in and self._cells:
+                self._cells[-1] += data
+
+    rows = _Rows()
+    rows.feed((site / "api" / "index.html").read_text())
+    listed = [n for _, _, names in _conf().api_groups() for n in names]
+    assert len(rows.rows) == len(listed)
+    assert [r[0].strip().rstrip("()") for r in rows.rows] == [n.rpartition(".")[2] for n in listed]
+    no_summary = [r for r in rows.rows if len(r) != 2 or not r[1].strip()]
+    assert no_summary == []
+
+
 @pytest.mark.docs
 @pytest.mark.slow
 def test_no_broken_internal_link(site):
@@ -162,3 +220,90 @@ def test_docstring_examples_run(modname, tmp_path, monkeypatch):
     mod = importlib.import_module(modname)
     failures, _ = doctest.testmod(mod, optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE, report=True)
     assert failures == 0
+
+
+# -- the site as a reader sees it: headless Chromium, 1280 px wide, offline ----------------
+WINDOW = (1280, 900)  # CSS pixels: the width the layout must fit, the height of a screenshot
+SCREENSHOTS = ROOT / "build" / "docs" / "screenshots"  # kept as build artifacts
+KEY_PAGES = ("index.html", "guide/law.html", "equations.html", "notebooks/03_lyapunov.html", "api/index.html")
+FAULTS_JS = (Path(__file__).parent / "_site_faults.js").read_text()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    from _browser import Browser, find_chromium
+
+    exe = find_chromium()
+    if exe is None:
+        pytest.skip("chromium not installed (.ci/run installs the Debian package when it can)")
+    with Browser(exe, width=WINDOW[0], height=WINDOW[1]) as b:
+        yield b
+
+
+def _faults(browser, url: str) -> list[str]:
+    browser.load(url)
+    return browser.evaluate(FAULTS_JS) + browser.events
+
+
+def test_browser_check_finds_each_fault(browser, tmp_path):
+    """The page check reports each kind of fault it looks for, planted in a page of its own."""
+    (tmp_path / "figure.png").write_bytes(b"not a png")
+    planted = {
+        "raw TeX": r"<p>the estimate $\bar e_t$ of (16)</p>",
+        "math not typeset": r'<p><span class="math">\(x_t\)</span></p>',
+        "MathJax error": "<p><mjx-merror>Undefined control sequence</mjx-merror></p>",
+        "missing image": '<img src="figure.png" alt="a figure">',
+        "clipped": '<div style="width: 200px; overflow: hidden"><pre style="overflow: visible">'
+                   + "x" * 200 + "</pre></div>",
+        "wide in a": '<div style="width: 3000px">a row wider than the window</div>',
+        "failed to load": '<script src="https://cdn.example.org/mathjax.js"></script>',
+    }
+    for kind, body in planted.items():
+        page = tmp_path / f"{kind.replace(' ', '_')}.html"
+        page.write_text(f"<!doctype html><html><body>{body}</body></html>")
+        found = _faults(browser, page.as_uri())
+        assert any(kind.lower() in f.lower() for f in found), (kind, found)
+    # and a page without these faults has none of them (only the navigation of the site is missing)
+    clean = tmp_path / "clean.html"
+    clean.write_text('<!doctype html><html><body><p>the cost is 3 <code>$HOME</code></p>'
+                     '<div style="width: 200px; overflow-x: auto"><pre>' + "x" * 200 + "</pre></div></body></html>")
+    assert _faults(browser, clean.as_uri()) == ["no navigation in the left column"]
+
+
+@pytest.mark.docs
+@pytest.mark.slow
+def test_site_in_a_browser(site, browser):
+    """Every page of the built site, loaded from disk without network: no raw TeX, no MathJax
+    error, nothing clipped or wider than the window, every image loaded, navigation in the left
+    column and the top bar on one row; the key pages are kept as screenshots."""
+    pages = sorted(p for p in site.rglob("*.html") if "_static" not in p.relative_to(site).parts)
+    assert len(pages) > 100
+    SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+    faults = {}
+    for page in pages:
+        name = page.relative_to(site).as_posix()
+        found = _faults(browser, page.as_uri())
+        if found:
+            faults[name] = found
+        if name in KEY_PAGES:
+            browser.screenshot(SCREENSHOTS / (name.removesuffix(".html").replace("/", "-") + ".png"))
+    assert faults == {}
+    assert all((SCREENSHOTS / (n.removesuffix(".html").replace("/", "-") + ".png")).stat().st_size > 0
+               for n in KEY_PAGES)
+
+
+@pytest.mark.slow
+def test_notebook_html_in_a_browser(browser, tmp_path):
+    """make notebooks' HTML, offline: every $...$ and $$...$$ of the notebooks typeset by the
+    staged MathJax, no raw TeX, no MathJax error, nothing clipped (the site's navigation
+    checks do not apply to these single pages)."""
+    from test_notebooks import render_offline
+
+    site_only = ("no navigation in the left column", "top navigation on")
+    faults = {}
+    for page in render_offline(tmp_path):
+        found = [f for f in _faults(browser, page.as_uri()) if not f.startswith(site_only)]
+        typeset = browser.evaluate("document.querySelectorAll('mjx-container').length")
+        if found or typeset == 0:
+            faults[page.name] = found + ([] if typeset else ["no math typeset"])
+    assert faults == {}
