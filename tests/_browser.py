@@ -41,8 +41,9 @@ def _above(fd: int, lowest: int) -> int:
 
 
 class Browser:
-    """One headless Chromium with one page of ``width`` x ``height`` CSS pixels, offline (no
-    host name resolves: a page that fetches from the network shows it as a failed load).
+    """One headless Chromium with one page of ``width`` x ``height`` CSS pixels, scrollbars
+    shown as on a desktop, offline (no host name resolves: a page that fetches from the
+    network shows it as a failed load).
 
     ``load(url)`` navigates and waits for the load event and for MathJax's typesetting;
     ``evaluate(js)`` returns the value of an expression (a promise is awaited); ``events``
@@ -57,7 +58,7 @@ class Browser:
         # neither redirection overwrites the other end (bash: sh may take one digit only)
         to_browser_r, from_browser_w = (_above(fd, 10) for fd in (to_browser_r, from_browser_w))
         cmd = (f'exec "$0" --headless=new --no-sandbox --disable-gpu --no-first-run --no-default-browser-check '
-               f'--disable-extensions --disable-background-networking --mute-audio --hide-scrollbars '
+               f'--disable-extensions --disable-background-networking --disable-dev-shm-usage --mute-audio '
                f'--host-resolver-rules="MAP * ~NOTFOUND" --remote-debugging-pipe --user-data-dir="$1" '
                f'--window-size={width},{height} '
                f'3<&{to_browser_r} 4>&{from_browser_w} about:blank')

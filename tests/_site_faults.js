@@ -31,8 +31,10 @@
 
   // content wider than the window, or cut at the edge of a box that hides its overflow
   // (a box that scrolls is fine: its content can be reached)
-  if (document.documentElement.scrollWidth > window.innerWidth)
-    faults.push(`page ${document.documentElement.scrollWidth} px wide in a ${window.innerWidth} px window`);
+  // (scrollbars shown as on a desktop: the page has the window less its vertical scrollbar)
+  const page = document.documentElement;
+  if (page.scrollWidth > page.clientWidth)
+    faults.push(`page ${page.scrollWidth} px wide in a ${page.clientWidth} px window`);
   const rects = node => {
     if (node.nodeType !== Node.TEXT_NODE) return [node.getBoundingClientRect()];
     const range = document.createRange();
