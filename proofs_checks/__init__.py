@@ -33,10 +33,12 @@ from . import floating
 from .cache import ProofCache
 from .evidence import Claim, Expect, Method, Result, Verdict
 from .falsifier import FalsifyResult, falsify
-from .registry import BY_ID, CLAIMS, run_claim, sector_result
+from .on_model import controller_result, model_rows, sector_result, theorem_result
+from .registry import BY_ID, CLAIMS, run_claim
 from .report import Report
 
 __all__ = ["CLAIMS", "Claim", "Expect", "FalsifyResult", "Method", "ProofCache", "Report", "Result", "Verdict",
+           "controller_result", "model_rows", "sector_result", "theorem_result",
            "falsify", "run_all", "run_claim"]
 
 

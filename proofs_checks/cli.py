@@ -116,13 +116,14 @@ def configure(parser: argparse.ArgumentParser) -> None:
                         f"{_limits.WALL_GUARD_S:g})")
     parser.add_argument("--model", default=None, metavar="FILE",
                         help="a model file (docs/model_file.md): the claims about its law at its d and variant, "
-                        "sector-5 on its basis; the claims about the Section 5 example are listed as not applying "
-                        "(then no --d, --variant; default: the paper's law)")
+                        "sector-5 and controller-11 on its basis; the claims about the Section 5 example are listed "
+                        "as not applying (then no --d, --variant; default: the paper's law)")
     parser.add_argument("--no-cache", action="store_true",
                         help="check every claim afresh, neither reading nor writing the proof cache (default: a "
                              "check of the same claim, law graph, code and solvers is answered from the cache)")
 
 
+#: the claims ``check --model`` decides on the model's own plant (after the rows of its law)
 def _model_law(path: str, d: int, variant=None):
     """The law of the model file ``path``, at its own d (the rows for every d start from it; picklable
     for the worker processes: the file is read there)."""
@@ -138,6 +139,7 @@ def _model_run(args: argparse.Namespace):
     from symadapt.errors import ValidationError
     from symadapt.model import load_model
 
+    from .on_model import ROWS
     from .registry import CLAIMS
 
     for option, given in (("--d", args.d != (1, 2, 3)), ("--variant", bool(args.variants))):
@@ -151,10 +153,10 @@ def _model_run(args: argparse.Namespace):
                               "about (15)-(25))", type(model.law).__name__)
     about_law = [c.id for c in CLAIMS if c.per_d or c.id.endswith("-any")]
     wanted = about_law if args.claims is None else [c for c in args.claims if c in about_law]
-    skipped = [(c.id, "about the Section 5 example, not the model's law" if c.id != "sector-5"
-                else "checked on the model's basis below") for c in CLAIMS if c.id not in about_law
+    why = "about the Section 5 example's runs or law (d = 1); on the model, theorem-1 checks the trajectories"
+    skipped = [(c.id, why) for c in CLAIMS if c.id not in about_law
                and (args.claims is None or c.id in args.claims)]
-    skipped = [(cid, why) for cid, why in skipped if cid != "sector-5"]
+    skipped = [(cid, why) for cid, why in skipped if cid not in ROWS]
     return (model.d,), (variant,), partial(_model_law, str(args.model)), wanted, skipped
 
 
@@ -196,13 +198,14 @@ def run(args: argparse.Namespace) -> int:
     report = run_all(d=ds, variants=variants, quick=args.quick, claims=claims, progress=progress,
                      jobs=args.jobs, timeout_ms=budget, cache=cache, laws=laws,
                      extra_bases=model_run is None, baselines=model_run is None)
-    if model_run is not None and (args.claims is None or "sector-5" in args.claims):
+    if model_run is not None:
         from symadapt.model import load_model
 
-        from .evidence import Expect
-        from .registry import sector_result
+        from .on_model import model_rows
 
-        report.results.append(sector_result(load_model(args.model).plant.basis, Expect.INFO))
+        for row in model_rows(load_model(args.model), claims=args.claims, quick=args.quick, timeout_ms=budget):
+            report.results.append(row)
+            report.seconds += row.seconds
     print(format_table(report.results))
     print()
     print(report.errata_text())

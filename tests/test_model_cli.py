@@ -120,21 +120,41 @@ def test_estimate_warns_of_a_model_b0_of_the_other_sign(tmp_path, capsys):
 
 def test_check_runs_the_claims_about_the_models_law_and_its_basis(tmp_path, capsys):
     """``symadapt check --model``: the per-step claims at the model's d and variant, sector-5 on its
-    basis, the claims about the Section 5 example listed as not applying; the rows are the Python API's."""
+    basis, compat-14 on its plant, the claims about the Section 5 runs listed as not applying; the rows
+    are the Python API's."""
     import proofs_checks as pc
 
     out = tmp_path / "check.json"
     rc = main(["check", "--model", str(EXAMPLE), "--claim", "lyapunov-28", "--claim", "sector-5", "--claim",
-               "compat-14", "--jobs", "1", "--quiet", "--no-cache", "--json", str(out)])
+               "compat-14", "--claim", "lemma-a", "--jobs", "1", "--quiet", "--no-cache", "--json", str(out)])
     text = capsys.readouterr().out
-    assert rc == 0 and "does not apply to the model: compat-14 (about the Section 5 example" in text
+    assert rc == 0 and "does not apply to the model: lemma-a (about the Section 5 example's runs" in text
     rows = {r["claim"]: r for r in json.loads(out.read_text())["results"]}
-    assert set(rows) == {"lyapunov-28", "sector-5"}
+    assert set(rows) == {"lyapunov-28", "sector-5", "compat-14"}
     model = sa.load_model(EXAMPLE)
+    compat = next(pc.on_model.plant_results(model, claims=["compat-14"]))
+    assert rows["compat-14"]["variant"] == "plant sinrat" and rows["compat-14"]["verdict"] == compat.verdict.value
+    assert compat.verdict is pc.Verdict.PROVED
     api = pc.run_claim("lyapunov-28", model.law)
     assert (rows["lyapunov-28"]["d"], rows["lyapunov-28"]["verdict"]) == (2, api.verdict.value) == (2, "proved")
     assert rows["sector-5"]["variant"] == "basis sinrat" and rows["sector-5"]["d"] == 2
     assert rows["sector-5"]["verdict"] == pc.sector_result(model.plant.basis, pc.Expect.INFO).verdict.value
+
+
+def test_check_proves_the_guard_on_the_models_basis(tmp_path):
+    """``check --model --claim controller-11``: the row on the law (linear basis) and the row on the
+    model's basis (free step + phi defined everywhere), the latter the Python API's."""
+    import proofs_checks as pc
+
+    out = tmp_path / "check.json"
+    assert main(["check", "--model", str(EXAMPLE), "--claim", "controller-11", "--jobs", "1", "--quiet",
+                 "--no-cache", "--json", str(out)]) == 0
+    rows = {r["variant"]: r for r in json.loads(out.read_text())["results"]}
+    assert set(rows) == {"corrected", "basis sinrat"}
+    model = sa.load_model(EXAMPLE)
+    api = pc.controller_result(model.plant.basis, model.law)
+    assert rows["basis sinrat"]["verdict"] == api.verdict.value == "proved"
+    assert rows["basis sinrat"]["detail"] == api.detail and rows["corrected"]["verdict"] == "proved"
 
 
 @pytest.mark.parametrize("extra, option", [(["--d", "1"], "--d"), (["--variant", "printed"], "--variant")])
@@ -186,7 +206,74 @@ def test_campaign_command_model_replaces_the_plants(tmp_path, capsys):
     assert main(["campaign", str(cfg_path), "--model", str(EXAMPLE), "--out", str(tmp_path / "o"),
                  "--executor", "serial", "--no-plots", "--no-progress"]) == 0
     runs = (tmp_path / "o" / "runs.csv").read_text().splitlines()
-    assert len(runs) == 4 and all(line.startswith("sinrat,") for line in runs[1:])
+    assert len(runs) == 7 and all(line.startswith("sinrat,") for line in runs[1:])  # 3 runs x (paper, the model's)
+    header = runs[0].split(",")
+    laws = {line.split(",")[header.index("law")] for line in runs[1:]}
+    assert laws == {"paper", "model_sinrat"}
+
+
+_LAW_FIXED = """[law]
+kind = "adaptive"
+variant = "printed-normalization"
+
+[law.gain]
+kind = "fixed"
+gamma = 0.7
+"""
+_LAW_RLS = """[law]
+kind = "rls"
+forgetting = 0.98
+"""
+
+
+@pytest.mark.parametrize("law_text, kind", [(None, "paper"), (_LAW_FIXED, "paper-fixed-gain"), (_LAW_RLS, "rls")])
+def test_a_campaign_law_from_a_model_file_is_the_models_law(tmp_path, law_text, kind):
+    """``[[laws]] model = "FILE"``: the model's [law] as a campaign law (kind and options), built for the
+    cell into the same graph as load_model's law."""
+    from symadapt import campaign as C
+    from symadapt.campaign.spec import build_law
+
+    text = EXAMPLE.read_text()
+    if law_text is not None:
+        start, end = text.index("[law]"), text.index("[initial]")
+        text = text[:start] + law_text + "\n" + text[end:]
+    (tmp_path / "m.toml").write_text(text)
+    cfg_path = tmp_path / "c.toml"
+    cfg_path.write_text(CAMPAIGN.format(plants='model = "m.toml"') + '[[laws]]\nmodel = "m.toml"\n')
+    cfg = C.load_config(cfg_path)
+    spec = cfg.laws[1]
+    assert (spec.label, spec.kind.name) == ("m", kind)
+    built = build_law(spec, cfg.plants[0], cfg.scenarios[0])
+    model = sa.load_model(tmp_path / "m.toml")
+    basis = model.plant.basis
+    assert (sa.Controller(basis, built).step_function.serialize()
+            == sa.Controller(basis, model.law).step_function.serialize())
+
+
+def test_the_models_law_joins_once(tmp_path):
+    """``--model`` adds the model's law unless a [[laws]] table names that file already."""
+    from symadapt import campaign as C
+
+    cfg_path = tmp_path / "c.toml"
+    cfg_path.write_text(CAMPAIGN.format(plants="theta = [-0.5]\nb = 4.0"))
+    assert [law.label for law in C.load_config(cfg_path, model=EXAMPLE).laws] == ["paper", "model_sinrat"]
+    cfg_path.write_text(CAMPAIGN.format(plants="theta = [-0.5]\nb = 4.0")
+                        + f'[[laws]]\nmodel = "{EXAMPLE}"\nlabel = "mine"\n')
+    assert [law.label for law in C.load_config(cfg_path, model=EXAMPLE).laws] == ["paper", "mine"]
+
+
+@pytest.mark.parametrize("extra, key", [('model = "missing.toml"', "laws[1].model"),
+                                        ('model = "m.toml"\nlabel = 3', "laws[1].label"),
+                                        ("model = 3", "laws[1].model")])
+def test_a_bad_model_law_names_the_key(tmp_path, extra, key):
+    from symadapt import campaign as C
+
+    (tmp_path / "m.toml").write_text(EXAMPLE.read_text())
+    cfg_path = tmp_path / "c.toml"
+    cfg_path.write_text(CAMPAIGN.format(plants='model = "m.toml"') + f"[[laws]]\n{extra}\n")
+    with pytest.raises((C.ConfigError, C.ConfigTypeError)) as exc:
+        C.load_config(cfg_path)
+    assert exc.value.parameter == key
 
 
 @pytest.mark.parametrize("plants, key", [('model = "missing.toml"', "plants[0].model"),

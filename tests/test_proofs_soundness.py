@@ -247,8 +247,9 @@ def test_floating_point_guard(precision):
     assert bad.verdict is Verdict.REFUTED and not bad.ok, bad
     b, bt = bad.counterexample["b"], bad.counterexample["b_t"]
     assert bt == 0 or abs(bt) < 0.5 * abs(b) or abs(b) < 2.0 ** -1000  # a tiny b, where fl(rho |b|) rounds
+    # no exact test: the law's graph is searched in the format, and b_t = 0 is found (fpsearch)
     assert run_claim(f"gain-12-{precision}", sa.AdaptiveLaw(1, gain=sa.FixedGain(1.0))).verdict is \
-        Verdict.NOT_CHECKABLE
+        Verdict.REFUTED
     high = run_claim(f"gain-12-{precision}", sa.AdaptiveLaw(1, gain=FloorTooHigh()), expected=Expect.HOLD)
     assert high.verdict is Verdict.REFUTED, high
     m = high.counterexample
@@ -284,6 +285,16 @@ def test_errata_numbers_and_entries():
         assert item in text, item
     ids = {e.id for e in pc.errata.ERRATA}
     assert {"E5", "E6", "E7", "E8", "E9"} <= ids
+
+
+def test_checks_doc_states_the_d_arithmetic_and_limit_of_every_claim():
+    text = (DOCS / "checks.md").read_text()
+    start = text.index("### Each row: the set of d, the arithmetic, the limit")
+    table = text[start:text.index("## Claims, evidence and what is checked")]
+    rows = [line.split("|") for line in table.splitlines() if line.startswith("| `")]
+    listed = [cid.strip("` ") for row in rows for cid in row[1].split(",")]
+    assert sorted(listed) == sorted(pc.registry.BY_ID), sorted(set(listed) ^ set(pc.registry.BY_ID))
+    assert all(len(row) == 6 and all(cell.strip() for cell in row[1:5]) for row in rows)  # d, arithmetic, limit
 
 
 def test_checks_doc_lists_every_claim_with_its_evidence():
