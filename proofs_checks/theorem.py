@@ -339,21 +339,33 @@ def check_section5(law: sa.EstimatorLaw, *, row: Callable, quick: bool = False,
     t0 = time.perf_counter()
     ex = sa.paper_example(seed=0)
     s, plant = ex.scenario, ex.plant
-    eps, D = s.eps_bound, s.D_bound
+
+    def simulate():
+        n, T = (trajectories.QUICK_RUNS, trajectories.QUICK_STEPS) if quick else (trajectories.TRAJ_RUNS,
+                                                                                  trajectories.TRAJ_STEPS)
+        R = trajectories.simulate_runs(law, runs=n, steps=T)
+        return R.batch, R.g
+
+    return _chain(t0, plant, law, eps=s.eps_bound, D=s.D_bound, initial=ex.initial, reference=s, x0=None,
+                  model=None, simulate=simulate, row=row, quick=quick, timeout_ms=timeout_ms)
+
+
+def _chain(t0, plant, law, *, eps, D, initial, reference, x0, model, simulate, row, quick, timeout_ms) -> Finding:
+    """The theorem on one plant: the premises and scalar steps, then the constants checked on the
+    Monte Carlo runs of ``simulate() -> (batch, g)`` and the falsifier's worst runs; A and K
+    printed for the ``reference`` scenario (its sup g, sup |y*|) from ``initial`` and ``x0``."""
     rows, sec = premises(law, plant, eps=eps, D=D, timeout_ms=timeout_ms, row=row)
     failed = prove_steps(plant.N, plant.d, timeout_ms=timeout_ms)
     if sec.k1 is None:
         return decide(t0, rows, failed, [], None, sec)
-    n, T = (trajectories.QUICK_RUNS, trajectories.QUICK_STEPS) if quick else (trajectories.TRAJ_RUNS,
-                                                                              trajectories.TRAJ_STEPS)
-    R = trajectories.simulate_runs(law, runs=n, steps=T)
-    b = R.batch
-    runs = [check_run(f"monte carlo#{i}", plant, law, sec, e=b.e[i], g=R.g[i], ystar=b.ystar[i], V0=b.V[i, 0],
-                      eps=eps, D=D, x0=None) for i in range(b.B)]
-    runs += _falsified(plant, law, sec, model=None, quick=quick, eps=eps, D=D)
-    V0 = float(np.sum((plant.true_extended(eps, D) - ex.initial[: plant.d + 3]) ** 2))
-    ref = constants(plant, law, V0=V0, eps=eps, D=D, gbar=float(np.max(s.g)), ystar=float(np.max(np.abs(s.ystar))),
-                    y0=0.0, k0=sec.k0, k1=sec.k1)
+    b, g = simulate()
+    runs = [check_run(f"monte carlo#{i}", plant, law, sec, e=b.e[i], g=g[i], ystar=b.ystar[i], V0=b.V[i, 0],
+                      eps=eps, D=D, x0=x0) for i in range(b.B)]
+    runs += _falsified(plant, law, sec, model=model, quick=quick, eps=eps, D=D)
+    V0 = float(np.sum((plant.true_extended(eps, D) - np.asarray(initial)[: plant.d + 3]) ** 2))
+    y0 = float(np.max(np.abs(x0))) if x0 is not None else 0.0
+    ref = constants(plant, law, V0=V0, eps=eps, D=D, gbar=float(np.max(reference.g)),
+                    ystar=float(np.max(np.abs(reference.ystar))), y0=y0, k0=sec.k0, k1=sec.k1)
     return decide(t0, rows, failed, runs, ref, sec)
 
 
@@ -403,19 +415,11 @@ def check_model(model, *, row: Callable, quick: bool = False, timeout_ms: int = 
         raise sa.ParameterTypeError("model", "a symadapt.Model (symadapt.load_model)", model)
     t0 = time.perf_counter()
     plant, law = model.plant, model.law
-    rows, sec = premises(law, plant, eps=model.eps, D=model.D, timeout_ms=timeout_ms, row=row)
-    failed = prove_steps(plant.N, plant.d, timeout_ms=timeout_ms)
-    if sec.k1 is None:
-        return decide(t0, rows, failed, [], None, sec)
-    n, T = (MODEL_QUICK_RUNS, MODEL_QUICK_STEPS) if quick else (MODEL_RUNS, MODEL_STEPS)
-    scen = _model_scenarios(model, n, T)
-    b = sa.simulate_batch(plant, law, scen, model.initial, x0=model.x0)
-    runs = [check_run(f"monte carlo#{i}", plant, law, sec, e=b.e[i], g=scen[i].g, ystar=b.ystar[i], V0=b.V[i, 0],
-                      eps=model.eps, D=model.D, x0=model.x0) for i in range(b.B)]
-    runs += _falsified(plant, law, sec, model=model, quick=quick, eps=model.eps, D=model.D)
-    s = model.scenario()
-    V0 = float(np.sum((plant.true_extended(model.eps, model.D) - np.asarray(model.initial)[: plant.d + 3]) ** 2))
-    y0 = float(np.max(np.abs(model.x0))) if model.x0 is not None else 0.0
-    ref = constants(plant, law, V0=V0, eps=model.eps, D=model.D, gbar=float(np.max(s.g)),
-                    ystar=float(np.max(np.abs(s.ystar))), y0=y0, k0=sec.k0, k1=sec.k1)
-    return decide(t0, rows, failed, runs, ref, sec)
+
+    def simulate():
+        n, T = (MODEL_QUICK_RUNS, MODEL_QUICK_STEPS) if quick else (MODEL_RUNS, MODEL_STEPS)
+        scen = _model_scenarios(model, n, T)
+        return sa.simulate_batch(plant, law, scen, model.initial, x0=model.x0), [sc.g for sc in scen]
+
+    return _chain(t0, plant, law, eps=model.eps, D=model.D, initial=model.initial, reference=model.scenario(),
+                  x0=model.x0, model=model, simulate=simulate, row=row, quick=quick, timeout_ms=timeout_ms)
