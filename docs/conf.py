@@ -89,7 +89,7 @@ API_MODULES = (
     "symadapt.controller", "symadapt.signals", "symadapt.paper", "symadapt.simulation", "symadapt.results",
     "symadapt.errors", "symadapt.codegen", "symadapt.baselines", "symadapt.interop", "symadapt.campaign",
     "symadapt.registry", "symadapt.plotting", "symadapt.longrun", "symadapt.symbolic",
-    "proofs_checks", "proofs_checks.evidence", "proofs_checks.registry", "proofs_checks.report",
+    "proofs_checks", "proofs_checks.evidence", "proofs_checks.claims", "proofs_checks.context", "proofs_checks.report",
     "proofs_checks.sector",
 )
 
@@ -109,7 +109,8 @@ API_GROUPS = (
     ("Models, bases, laws and gains", "What a plant and a law are made of, and a model file that names them.",
      ("symadapt.model", "symadapt.basis", "symadapt.growth", "symadapt.law", "symadapt.gain", "symadapt.registry")),
     ("Check the paper's claims", "Prove or refute each claim on the law's own expressions; search for the worst run.",
-     ("proofs_checks", "proofs_checks.evidence", "proofs_checks.registry", "proofs_checks.report",
+     ("proofs_checks", "proofs_checks.evidence", "proofs_checks.claims", "proofs_checks.context",
+      "proofs_checks.report",
       "proofs_checks.sector", "proofs_checks.falsifier", "proofs_checks.errata", "proofs_checks.cache")),
     ("The checks one by one", "The functions behind each claim of ``symadapt check``, and the translators of "
      "the law's CasADi graph to z3 and sympy.",

@@ -3,17 +3,19 @@
     report = proofs_checks.run_all(d=(1, 2, 3), variants=tuple(symadapt.Variant), quick=False)
     print(report.table()); report.ok
 
-Each claim of the registry (proofs_checks.registry.CLAIMS) is checked with the strongest
+Each claim (proofs_checks.claims.CLAIMS, one object each) is checked with the strongest
 method that applies: an SMT proof (z3, on the translated expression graph), a refutation
 by a counterexample re-evaluated exactly and through the CasADi Function, a numerical
 check on samples/trajectories, or "not checkable here" with the reason. Any law can be
 checked (:func:`run_claim`): an AdaptiveLaw of any variant, a baseline, a user's own
 :class:`symadapt.EstimatorLaw` subclass.
 
-Modules: :mod:`~proofs_checks.evidence` (the evidence types and the claim record, a leaf),
+Modules: :mod:`~proofs_checks.evidence` (the evidence types and the claim object, a leaf),
+:mod:`~proofs_checks.context` (what a claim is checked on: the law, the model, the limits),
 the claim modules (lyapunov, structure, gain_policy, controller, identity, sector,
-trajectories; they receive their claim and import no registry), :mod:`~proofs_checks.registry`
-(the claims table, the errata, :func:`run_claim`), :mod:`~proofs_checks.report` and
+trajectories; they decide for the law, plant or basis they are given and import no claims
+table), :mod:`~proofs_checks.claims` (the claim objects, the errata, :func:`run_claim`),
+:mod:`~proofs_checks.report` and
 :mod:`~proofs_checks.falsifier` (:func:`falsify`: a worst-case search over the admissible
 disturbances, IPOPT on the unrolled closed loop; a search, not a proof).
 """
@@ -31,15 +33,17 @@ from symadapt import Variant
 
 from . import floating
 from .cache import ProofCache
+from .claims import BY_ID, CLAIMS, run_claim
+from .context import Context, section5
 from .evidence import Claim, Expect, Method, Result, Verdict
 from .falsifier import FalsifyResult, falsify
 from .on_model import controller_result, model_rows, sector_result, theorem_result
-from .registry import BY_ID, CLAIMS, run_claim
 from .report import Report
 
-__all__ = ["CLAIMS", "Claim", "Expect", "FalsifyResult", "Method", "ProofCache", "Report", "Result", "Verdict",
+__all__ = ["CLAIMS", "Claim", "Context", "Expect", "FalsifyResult", "Method", "ProofCache", "Report", "Result",
+           "Verdict",
            "controller_result", "model_rows", "sector_result", "theorem_result",
-           "falsify", "run_all", "run_claim"]
+           "falsify", "run_all", "run_claim", "section5"]
 
 
 def _parse_variants(variants) -> tuple[Variant, ...]:
@@ -64,8 +68,8 @@ def _baseline(name: str) -> sa.EstimatorLaw:
     """The baseline checked by the dimension-free claims (one per process), with the Section 5 bounds."""
     from symadapt.baselines import FixedDeadZone
 
-    s = sa.paper_example(seed=0).scenario
-    return {"dead-zone": FixedDeadZone(1, eps_bound=s.eps_bound, D_bound=s.D_bound)}[name]
+    m = section5()
+    return {"dead-zone": FixedDeadZone(1, eps_bound=m.eps, D_bound=m.D)}[name]
 
 
 @lru_cache(maxsize=None)
@@ -196,7 +200,7 @@ def run_all(
         ``functools.partial(symadapt.AdaptiveLaw, gain=...)``); default
         ``symadapt.AdaptiveLaw(d, variant=variant)``. With ``jobs`` > 1 it must be picklable
         (a class or a function of an importable module). The expectations are the
-        registry's for the law's variant.
+        claims' for the law's variant.
     cache : ProofCache, optional
         Answer each check found in it from it (the same claim, law graph, parameters, code
         and solver versions: :mod:`proofs_checks.cache`) and store every new conclusive

@@ -15,7 +15,7 @@ from symadapt import Variant
 from symadapt.cli._io import output_dir, output_file
 
 from . import _limits, _smt
-from .registry import BY_ID
+from .claims import BY_ID
 
 
 def _ds(text: str) -> tuple[int, ...]:
@@ -139,8 +139,7 @@ def _model_run(args: argparse.Namespace):
     from symadapt.errors import ValidationError
     from symadapt.model import load_model
 
-    from .on_model import ROWS
-    from .registry import CLAIMS
+    from .claims import CLAIMS, SECTION5_ONLY
 
     for option, given in (("--d", args.d != (1, 2, 3)), ("--variant", bool(args.variants))):
         if given:
@@ -154,9 +153,7 @@ def _model_run(args: argparse.Namespace):
     about_law = [c.id for c in CLAIMS if c.per_d or c.id.endswith("-any")]
     wanted = about_law if args.claims is None else [c for c in args.claims if c in about_law]
     why = "about the Section 5 example's runs or law (d = 1); on the model, theorem-1 checks the trajectories"
-    skipped = [(c.id, why) for c in CLAIMS if c.id not in about_law
-               and (args.claims is None or c.id in args.claims)]
-    skipped = [(cid, why) for cid, why in skipped if cid not in ROWS]
+    skipped = [(c.id, why) for c in CLAIMS if c.id in SECTION5_ONLY and (args.claims is None or c.id in args.claims)]
     return (model.d,), (variant,), partial(_model_law, str(args.model)), wanted, skipped
 
 

@@ -55,6 +55,45 @@ from .evidence import Finding, Method, Verdict, found
 #: the dimensions the structural step is checked at (besides the law's own d); a proved row
 #: lists the d where it was checked (its d column), never "every d"
 DIMS = (1, 2, 3, 4, 5, 8)
+
+
+@dataclass(frozen=True)
+class Projection:
+    """(20) over the scalars: kappa = gamma max(|ebar| - D0, 0)/||w||^2 (:data:`PROJECTION`).
+
+    Attributes
+    ----------
+    claim : str
+        The id of the per-d claim it generalizes.
+    """
+
+    claim: str = "projection-20"
+
+
+#: the scalar statement of (20)
+PROJECTION = Projection()
+
+
+def statement_of(statement):
+    """``statement`` as a scalar statement object: :data:`PROJECTION` or a
+    :class:`proofs_checks.lyapunov.Decrease`, given as itself or by its claim id.
+
+    Raises
+    ------
+    symadapt.ValidationError
+        Neither (naming ``statement``).
+    """
+    from . import lyapunov
+
+    if isinstance(statement, (Projection, lyapunov.Decrease)):
+        return statement
+    if statement == PROJECTION.claim:
+        return PROJECTION
+    if statement in lyapunov.DECREASES:
+        return lyapunov.DECREASES[statement]
+    raise ValidationError("statement", f"PROJECTION, a lyapunov.Decrease or one of {sorted(KINDS)}", statement)
+
+
 #: the claims with a dimension-free form, by the per-d claim they generalize
 KINDS = ("projection-20", "lyapunov-27a", "lyapunov-27b", "lyapunov-28")
 
@@ -237,20 +276,22 @@ def _cases(form: ScalarForm, S):
 _SCALAR: dict = {}
 
 
-def prove_scalar(kind: str, form: ScalarForm, gmin: float, gmax: float, *,
+def prove_scalar(statement, form: ScalarForm, gmin: float, gmax: float, *,
                  timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> _smt.Outcome:
-    """The scalar theorem of ``kind`` for ``form``, gamma in [gmin, gmax] (cached).
+    """The scalar theorem of ``statement`` for ``form``, gamma in [gmin, gmax] (cached).
 
     (27a): dV <= -gamma (2 - gamma) f0^2 / N and N > 0; (27b): dV <= -gmin (2 - gmax) f0^2 / N;
     (28): dV <= 0, with dV = -2 kappa <w, delta> + kappa^2 ||w||^2, for every ebar, n,
-    ||chi||^2 >= 0, g >= 0, D, eps and admissible D*, eps*. (20): kappa = gamma max(|ebar| -
+    ||chi||^2 >= 0, g >= 0, D, eps and admissible D*, eps*: the right-hand side is the
+    :class:`~proofs_checks.lyapunov.Decrease`'s own. (20): kappa = gamma max(|ebar| -
     D0, 0) / ||w||^2 (the relaxed projection onto {q : w^T q >= s y}: w^T p = s (y - ebar) +
     g D + eps, so s y - w^T p = |ebar| - D0), for D, eps >= 0 (a form with ``bounds``).
 
     Parameters
     ----------
-    kind : str
-        One of :data:`KINDS`.
+    statement : Projection, lyapunov.Decrease or str
+        :data:`PROJECTION` or a decrease (:data:`proofs_checks.lyapunov.DECREASES`), or its
+        claim id (one of :data:`KINDS`).
     form : ScalarForm
     gmin, gmax : float
         The declared range of gamma_t.
@@ -264,7 +305,8 @@ def prove_scalar(kind: str, form: ScalarForm, gmin: float, gmax: float, *,
     """
     import z3
 
-    key = (kind, form, gmin, gmax, timeout_ms)
+    statement = statement_of(statement)
+    key = (statement, form, gmin, gmax, timeout_ms)
     if key in _SCALAR:
         return _SCALAR[key]
     S = _scalars()
@@ -272,17 +314,15 @@ def prove_scalar(kind: str, form: ScalarForm, gmin: float, gmax: float, *,
     hyps = [S.X >= 0, S.g >= 0, S.gamma >= R(gmin), S.gamma <= R(gmax)]
     K, f0, N = form.kappa(S), form.f0(S), form.N(S)
     wd, w2 = form.inner(S)
-    if kind == "projection-20":
+    if statement is PROJECTION:
         if not form.bounds:
-            raise ValidationError("kind", "a claim of a form that moves [theta0, D, eps]", kind)
+            raise ValidationError("statement", "a claim of a form that moves [theta0, D, eps]", statement.claim)
         viol = z3_abs(S.e) - form.D0(S)
         claim = K == S.gamma * z3.If(viol > 0, viol, 0) / w2
         hyps += [S.D >= 0, S.eps >= 0]
     else:
         dV = -2 * K * wd + K * K * w2
-        rhs = {"lyapunov-27a": -S.gamma * (2 - S.gamma) * f0 * f0 / N,
-               "lyapunov-27b": -R(gmin) * (2 - R(gmax)) * f0 * f0 / N, "lyapunov-28": 0}[kind]
-        claim = z3.And(dV <= rhs, N > 0)
+        claim = z3.And(dV <= statement.rhs(S.gamma, f0, N, R(gmin) * (2 - R(gmax))), N > 0)
         hyps += form.truth(S)
     out = _smt.prove(hyps, claim, cases=_cases(form, S), timeout_ms=timeout_ms,
                      variables=[S.e, S.n, S.X, S.g, S.D, S.eps, S.Ds, S.es, S.gamma])
@@ -368,17 +408,18 @@ def at_dimension(law: EstimatorLaw, d: int) -> EstimatorLaw | None:
     return twin
 
 
-def _per_d(kind: str, law: EstimatorLaw, timeout_ms: int) -> Finding:
+def _per_d(statement, law: EstimatorLaw, timeout_ms: int) -> Finding:
+    """The per-d claim ``statement`` generalizes, at the law's d."""
     from . import lyapunov, structure
 
-    if kind == "projection-20":
+    if statement is PROJECTION:
         return structure.check_projection(law, timeout_ms=timeout_ms)
-    return lyapunov.check(kind, law, timeout_ms=timeout_ms)
+    return lyapunov.check(statement, law, timeout_ms=timeout_ms)
 
 
-def _decided_per_d(t0, kind: str, law: EstimatorLaw, why: str, timeout_ms: int) -> Finding:
-    """``kind`` at the law's d: a refutation refutes every d; anything else leaves it unproved."""
-    f = _per_d(kind, law, timeout_ms)
+def _decided_per_d(t0, statement, law: EstimatorLaw, why: str, timeout_ms: int) -> Finding:
+    """``statement`` at the law's d: a refutation refutes every d; anything else leaves it unproved."""
+    f = _per_d(statement, law, timeout_ms)
     if f.verdict is Verdict.REFUTED:
         return found(t0, f.method, Verdict.REFUTED, margin=f.margin, counterexample=f.counterexample,
                      detail=f"{why}; refuted at d = {law.d}: {f.detail}")
@@ -400,22 +441,22 @@ def dims_label(dims) -> str:
     return ",".join(out)
 
 
-def check_dims(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS,
+def check_dims(statement, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS,
                dims=DIMS) -> tuple[Finding, tuple[int, ...]]:
     """:func:`~proofs_checks.dimfree.check` and the d at which the law's graph was checked (empty unless PROVED)."""
-    found_ = check(kind, law, timeout_ms=timeout_ms, dims=dims, _checked=(out := []))
+    found_ = check(statement, law, timeout_ms=timeout_ms, dims=dims, _checked=(out := []))
     return found_, tuple(out) if found_.verdict is Verdict.PROVED else ()
 
 
-def check(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS, dims=DIMS,
+def check(statement, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS, dims=DIMS,
           _checked: list | None = None) -> Finding:
-    """Prove ``kind`` at every d where the law's graph is checked: the scalar theorem (every d),
+    """Prove ``statement`` at every d where the law's graph is checked: the scalar theorem (every d),
     the agreement lemma and the structure (at ``dims`` and the law's own d).
 
     Parameters
     ----------
-    kind : str
-        One of :data:`KINDS` (the per-d claim generalized).
+    statement : Projection, lyapunov.Decrease or str
+        The scalar statement (:func:`statement_of`): the per-d claim generalized.
     law : symadapt.EstimatorLaw
         A law with a gain policy and a scalar form (:func:`form_of`).
     timeout_ms : int
@@ -438,19 +479,20 @@ def check(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_
     symadapt.ValidationError
         A law without a gain policy (naming ``law``).
     """
+    statement = statement_of(statement)
     t0 = time.perf_counter()
     gmin, gmax = gain_range(law)
     form = form_of(law)
     if form is None:
         return found(t0, Method.DIMFREE, Verdict.NOT_CHECKABLE,
                      detail=f"no scalar form stated for {type(law).__name__} (the paper's law, FixedDeadZone)")
-    if kind == "projection-20" and not form.bounds:
+    if statement is PROJECTION and not form.bounds:
         return found(t0, Method.DIMFREE, Verdict.NOT_CHECKABLE, detail=f"{form.name}: (20) is about [theta0, D, eps]")
-    if kind == "lyapunov-27b" and not gmin * (2 - gmax) > 0:
-        return _decided_per_d(t0, kind, law, f"gamma_min(2-gamma_max) = {gmin * (2 - gmax):g} <= 0", timeout_ms)
-    scalar = prove_scalar(kind, form, gmin, gmax, timeout_ms=timeout_ms)
+    if getattr(statement, "uses_range", False) and not gmin * (2 - gmax) > 0:
+        return _decided_per_d(t0, statement, law, f"gamma_min(2-gamma_max) = {gmin * (2 - gmax):g} <= 0", timeout_ms)
+    scalar = prove_scalar(statement, form, gmin, gmax, timeout_ms=timeout_ms)
     if scalar.status != "unsat":
-        return _decided_per_d(t0, kind, law, f"scalar theorem of the {form.name}: z3 {scalar.status}", timeout_ms)
+        return _decided_per_d(t0, statement, law, f"scalar theorem of the {form.name}: z3 {scalar.status}", timeout_ms)
     checked, skipped = [], []
     for k in sorted({law.d, *dims}):
         lk = at_dimension(law, k)
@@ -459,14 +501,14 @@ def check(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_
             continue
         cut = _agree.gamma_cut(lk, timeout_ms=timeout_ms)
         if cut is None or not cut.holds:
-            return _decided_per_d(t0, kind, lk, f"agreement lemma at d = {k}: {cut.detail if cut else 'no gain'}",
+            return _decided_per_d(t0, statement, lk, f"agreement lemma at d = {k}: {cut.detail if cut else 'no gain'}",
                                   timeout_ms)
         try:
             st = check_structure(lk, form, timeout_ms=timeout_ms)
         except ValidationError as exc:
-            return _decided_per_d(t0, kind, lk, f"structure not checkable: {exc}", timeout_ms)
+            return _decided_per_d(t0, statement, lk, f"structure not checkable: {exc}", timeout_ms)
         if st.status != "unsat":
-            return _decided_per_d(t0, kind, lk, f"the graph at d = {k} is not the {form.name}'s form "
+            return _decided_per_d(t0, statement, lk, f"the graph at d = {k} is not the {form.name}'s form "
                                   f"p + kappa w (z3 {st.status})", timeout_ms)
         checked.append(k)
     if _checked is not None:
@@ -480,5 +522,6 @@ def check(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_
                  f"other d: not checked{skip}")
 
 
-__all__ = ["DIMS", "KINDS", "ScalarForm", "at_dimension", "check", "check_dims", "check_structure", "dims_label",
-           "form_of", "prove_scalar"]
+__all__ = ["DIMS", "KINDS", "PROJECTION", "Projection", "ScalarForm", "at_dimension", "check", "check_dims",
+           "check_structure", "dims_label",
+           "form_of", "prove_scalar", "statement_of"]

@@ -5,7 +5,7 @@ margin, counterexample, time); bound to the :class:`Claim` record it checks, the
 variant, d and the expectation, it becomes a :class:`Result`, one row of the report.
 
 This module is a leaf: it imports no other module of ``proofs_checks``, so every claim
-module, the registry and the report depend on it and on nothing circular.
+module, the claims table and the report depend on it and on nothing circular.
 """
 
 from __future__ import annotations
@@ -92,6 +92,9 @@ class Finding:
         The refuting point, when there is one.
     seconds : float
         Wall time of the check.
+    d : int, str or None
+        The dimensions the finding is about when not the law's: the d where the graph of a
+        law was checked for a claim for every d ("1-5,8"), "any" for a verdict about every d.
     """
 
     method: Method
@@ -101,6 +104,7 @@ class Finding:
     samples: int | None = None
     counterexample: dict[str, Any] | None = None
     seconds: float = 0.0
+    d: int | str | None = None
 
 
 def found(t0: float, method: Method, verdict: Verdict, **kw) -> Finding:
@@ -185,27 +189,6 @@ class Result:
         return out
 
 
-@dataclass(frozen=True)
-class Context:
-    """How a claim is checked: run length, solver timeout and the expected outcome.
-
-    Attributes
-    ----------
-    timeout_ms : int
-        The z3 per-query budget, enforced as the deterministic resource limit
-        ``_limits.RLIMIT_PER_MS x timeout_ms``; a query that reaches it makes the claim
-        inconclusive (the row says which limit stopped it).
-    quick : bool
-        Shorter trajectories and Monte Carlo runs.
-    expected : Expect
-        What the verdict must be for the run to pass.
-    """
-
-    timeout_ms: int
-    quick: bool = False
-    expected: Expect = Expect.INFO
-
-
 def variant_name(law) -> str:
     """The variant column of a law's results: its :class:`symadapt.Variant` value, or its
     ``label`` for a law without one (a baseline, a user's law).
@@ -224,8 +207,25 @@ def variant_name(law) -> str:
 
 
 @dataclass(frozen=True)
+class EveryD:
+    """The form of a per-step claim for every d (:mod:`proofs_checks.dimfree`).
+
+    Attributes
+    ----------
+    addendum : str
+        Appended to the claim's statement in the row of its every-d twin.
+    scalar : object
+        The statement over the scalars the update depends on: a
+        :class:`proofs_checks.lyapunov.Decrease` or :data:`proofs_checks.dimfree.PROJECTION`.
+    """
+
+    addendum: str
+    scalar: Any = field(repr=False)
+
+
+@dataclass(frozen=True, eq=False)
 class Claim:
-    """One claim of the paper and how it is checked.
+    """One claim of the paper: what it says, what it stands on, how it is decided.
 
     Attributes
     ----------
@@ -242,8 +242,23 @@ class Claim:
     expect : Mapping
         Variant -> :class:`Expect`; variants missing are not run for this claim by ``run_all``.
     check : callable
-        ``check(claim, law, ctx) -> Result``: decides the claim for ``law`` with the
-        :class:`Context` ``ctx``.
+        ``check(claim, context) -> Finding``: decides the claim in a
+        :class:`proofs_checks.context.Context` (the law, its model, the limits);
+        :meth:`prove` calls it.
+    subjects : tuple of str
+        What a row of the claim can be about (:data:`proofs_checks.context.SUBJECTS`), the
+        first by default: the law, the model's plant, a basis.
+    premises : tuple of Claim
+        The claims a reduction stands on, by object (empty for a claim decided directly);
+        the check receives their results through :func:`proofs_checks.claims.premise`.
+    every_d : EveryD or None
+        The claim's form for every d, if it has one (its row: :meth:`twin`).
+    of : Claim or None
+        For the every-d twin: the per-d claim it generalizes.
+    runs : bool
+        The check simulates closed-loop runs whose number and length follow the context's
+        ``quick`` (so ``quick`` is part of what its finding depends on); False for a check
+        that does not read it (a proof on the law's graph, the plant's expression, a basis).
     """
 
     id: str
@@ -252,7 +267,25 @@ class Claim:
     code: str
     per_d: bool
     expect: Mapping[Variant, Expect]
-    check: Callable[[Claim, Any, Context], Result] = field(compare=False, repr=False)
+    check: Callable[[Claim, Any], Finding] = field(repr=False)
+    subjects: tuple[str, ...] = ("law",)
+    premises: tuple[Claim, ...] = ()
+    every_d: EveryD | None = None
+    of: Claim | None = None
+    runs: bool = True
+
+    def prove(self, context) -> Finding:
+        """Decide the claim in ``context`` (a :class:`proofs_checks.context.Context`).
+
+        Parameters
+        ----------
+        context : proofs_checks.context.Context
+
+        Returns
+        -------
+        Finding
+        """
+        return self.check(self, context)
 
     def expected(self, subject) -> Expect:
         """The expectation for a :class:`symadapt.Variant` or for a law.
@@ -271,46 +304,49 @@ class Claim:
             return Expect.INFO
         return self.expect.get(variant, Expect.INFO)
 
-    def result(self, finding: Finding, *, variant: str, d: int | str | None, expected: Expect) -> Result:
-        """Bind a finding to this claim.
+    def result(self, finding: Finding, context) -> Result:
+        """Bind a finding to this claim: one row, its variant and d columns from what
+        ``context`` is about (a finding's own ``d`` first: the d of an every-d proof).
 
         Parameters
         ----------
         finding : Finding
             What the check established.
-        variant : str
-            The variant column (a law variant, "section 5 plant", "basis NAME").
-        d : int, str or None
-            The dimension the finding is for ("any": every d).
-        expected : Expect
-            What the verdict must be.
+        context : proofs_checks.context.Context
+            The law, model and subject of the row, and its expectation.
 
         Returns
         -------
         Result
         """
-        values = {f.name: getattr(finding, f.name) for f in fields(Finding)}
+        variant, d = context.columns()
+        values = {f.name: getattr(finding, f.name) for f in fields(Finding) if f.name != "d"}
         return Result(claim=self.id, equations=",".join(self.equations), statement=self.statement,
-                      variant=variant, d=d, expected=expected, **values)
+                      variant=variant, d=d if finding.d is None else finding.d, expected=context.expected, **values)
 
-    def law_result(self, finding: Finding, law, ctx: Context) -> Result:
-        """:meth:`result` for a finding about ``law`` (its variant name and d).
+    def twin(self, check: Callable[[Claim, Any], Finding]) -> Claim:
+        """The claim's every-d twin ``ID-any``: the statement with :attr:`every_d`'s addendum,
+        decided by ``check`` (once, not per d), the same expectations.
 
         Parameters
         ----------
-        finding : Finding
-            What the check established.
-        law : symadapt.EstimatorLaw
-            The law checked.
-        ctx : Context
-            Carries the expectation.
+        check : callable
+            ``check(twin, context) -> Finding`` (the twin's :attr:`of` is this claim).
 
         Returns
         -------
-        Result
+        Claim
+
+        Raises
+        ------
+        ValueError
+            The claim has no every-d form.
         """
-        return self.result(finding, variant=variant_name(law), d=law.d, expected=ctx.expected)
+        if self.every_d is None:
+            raise ValueError(f"{self.id} has no form for every d")
+        return Claim(f"{self.id}-any", self.equations, self.statement + self.every_d.addendum, self.code,
+                     per_d=False, expect=self.expect, check=check, of=self, runs=False)
 
 
-__all__ = ["FAILING", "HOLDING", "Claim", "Context", "Expect", "Finding", "Method", "Result", "Verdict", "found",
+__all__ = ["FAILING", "HOLDING", "Claim", "EveryD", "Expect", "Finding", "Method", "Result", "Verdict", "found",
            "variant_name"]

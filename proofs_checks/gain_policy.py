@@ -278,7 +278,9 @@ def observed_min_b(law: sa.EstimatorLaw, *, runs: int = 64, steps: int = 300, se
     if law.d != 1:
         return found(t0, Method.NONE, Verdict.NOT_CHECKABLE, detail="runs use the d = 1 plant")
     rng = np.random.default_rng(seed)
-    plant = sa.paper_example(seed=0).plant
+    from .context import section5
+
+    plant = section5().plant  # the runs are the paper's scenarios, on its plant
     scen = [
         sa.paper_scenario(seed=int(s), steps=steps, G=float(G))
         for s, G in zip(rng.integers(0, 2**31, runs), rng.choice([1.0, 2.0], runs), strict=True)

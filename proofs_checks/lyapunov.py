@@ -21,6 +21,7 @@ normalization: iff ||w_t||^2 <= N_t, resp. gamma_t ||w_t||^2 <= 2 N_t.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -36,39 +37,90 @@ from .evidence import Finding, Method, Verdict, found
 RECHECK_TOL = 1e-9
 
 
-def _decrease_constant(kind: str, law: EstimatorLaw, const=float):
-    """gamma_min (2 - gamma_max) of (27b) (``const`` maps a double to the number type), None
-    for the other claims (they need no gain policy)."""
-    if kind != "lyapunov-27b":
-        return None
-    gmin, gmax = gain_range(law)
-    return const(gmin) * (2 - const(gmax))
+@dataclass(frozen=True)
+class Decrease:
+    """One form of the per-step decrease V_t - V_{t-1} <= rhs: (27a), (27b) or (28).
+
+    The same object gives the right-hand side to the z3 query on the law's graph
+    (:func:`prove_smt`), to the scalar theorem for every d (:func:`proofs_checks.dimfree.prove_scalar`)
+    and to the numeric cross-check and the witnesses (:func:`cross_check`, :func:`find_counterexample`).
+
+    Attributes
+    ----------
+    claim : str
+        The id of the claim it is: "lyapunov-27a", "lyapunov-27b", "lyapunov-28".
+    rhs_text : str
+        The right-hand side as printed in the claim's statement.
+    uses_range : bool
+        The right-hand side is -k f0^2/N_t with k = gamma_min (2 - gamma_max) of the law's
+        declared gain range (27b), rather than a function of the step alone.
+    """
+
+    claim: str
+    rhs_text: str
+    uses_range: bool = False
+
+    def constant(self, law: EstimatorLaw, const=float):
+        """k = gamma_min (2 - gamma_max) of (27b) in the number type ``const`` (``float``,
+        ``_smt.rational``), None for a form that needs no gain range."""
+        if not self.uses_range:
+            return None
+        gmin, gmax = gain_range(law)
+        return const(gmin) * (2 - const(gmax))
+
+    def rhs(self, gamma, f0, n2, k):
+        """The right-hand side at gamma_t, f0, N_t (``n2``) and ``k`` (:meth:`constant`):
+        -gamma(2-gamma) f0^2/N (27a), -k f0^2/N (27b), 0 (28); z3 terms, doubles and arrays alike."""
+        if self.uses_range:
+            return -k * f0 * f0 / n2
+        if self.claim == "lyapunov-27a":
+            return -gamma * (2 - gamma) * f0 * f0 / n2
+        return 0
+
+    def __str__(self) -> str:
+        """The claim's statement: "V_t <= V_{t-1}" (28), else "V_t - V_{t-1} <= rhs"."""
+        return "V_t <= V_{t-1}" if self.rhs_text == "0" else f"V_t - V_{{t-1}} <= {self.rhs_text}"
 
 
-def _rhs(kind: str, gamma, f0, n2, k):
-    """The right-hand side of ``kind``: -gamma(2-gamma) f0^2/N (27a), -k f0^2/N (27b with
-    k = gamma_min(2-gamma_max)), 0 (28); for z3 terms, doubles and arrays alike."""
-    if kind == "lyapunov-27a":
-        return -gamma * (2 - gamma) * f0 * f0 / n2
-    if kind == "lyapunov-27b":
-        return -k * f0 * f0 / n2
-    return 0
+#: (27a), (27b), (28)
+DECREASE_27A = Decrease("lyapunov-27a", "-gamma_t(2-gamma_t) f0^2/N_t")
+DECREASE_27B = Decrease("lyapunov-27b", "-gamma_min(2-gamma_max) f0^2/N_t", uses_range=True)
+DECREASE_28 = Decrease("lyapunov-28", "0")
+#: claim id -> its decrease
+DECREASES = {f.claim: f for f in (DECREASE_27A, DECREASE_27B, DECREASE_28)}
 
 
-def _claim_term(kind: str, T: _smt.LawTerms, k):
-    """The z3 claim ``kind`` on the translated step: V_t - V_{t-1} <= rhs."""
+def decrease(form) -> Decrease:
+    """``form`` as a :class:`Decrease`: the object itself or its claim id.
+
+    Raises
+    ------
+    symadapt.ValidationError
+        Neither (naming ``form``).
+    """
+    if isinstance(form, Decrease):
+        return form
+    if form in DECREASES:
+        return DECREASES[form]
+    from symadapt import ValidationError
+
+    raise ValidationError("form", f"a Decrease or one of {sorted(DECREASES)}", form)
+
+
+def _claim_term(form: Decrease, T: _smt.LawTerms, k):
+    """The z3 claim ``form`` on the translated step: V_t - V_{t-1} <= rhs."""
     o = T.out
-    return T.V(o["estimate_next"]) - T.V(T.est) <= _rhs(kind, o["gamma"], o["f0"], o["norm2"], k)
+    return T.V(o["estimate_next"]) - T.V(T.est) <= form.rhs(o["gamma"], o["f0"], o["norm2"], k)
 
 
-def _margin(kind, true, est, est_next, gamma, f0, n2, k):
-    """Margins (rhs - lhs)/max(1, V_{t-1}) of ``kind`` (negative = violated) in double
+def _margin(form: Decrease, true, est, est_next, gamma, f0, n2, k):
+    """Margins (rhs - lhs)/max(1, V_{t-1}) of ``form`` (negative = violated) in double
     precision; rows of (B, .) arrays or single points alike (the first d + 3 entries of
     the states)."""
     n = true.shape[-1]
     V0 = np.sum((true - est[..., :n]) ** 2, axis=-1)
     dV = np.sum((true - est_next[..., :n]) ** 2, axis=-1) - V0
-    return (_rhs(kind, gamma, f0, n2, k) - dV) / np.maximum(1.0, V0)
+    return (form.rhs(gamma, f0, n2, k) - dV) / np.maximum(1.0, V0)
 
 
 def _included(law: EstimatorLaw) -> str:
@@ -76,13 +128,13 @@ def _included(law: EstimatorLaw) -> str:
     return f"{type(gain).__name__} subgraph included" if gain is not None else "the law's own Function"
 
 
-def check(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+def check(form: Decrease | str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
     """Prove or refute (27a), (27b) or (28) for ``law`` (its own expressions).
 
     Parameters
     ----------
-    kind : str
-        The claim id decided: "lyapunov-27a", "lyapunov-27b" or "lyapunov-28".
+    form : Decrease or str
+        The decrease decided (:data:`DECREASES`), or its claim id.
     law : symadapt.EstimatorLaw
         Any law; (27b) needs a gain policy (its declared range).
     timeout_ms : int
@@ -100,29 +152,30 @@ def check(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_
     symadapt.ValidationError
         (27b) for a law without a gain policy (naming ``law``).
     """
+    form = decrease(form)
     t0 = time.perf_counter()
     # the law's own Function, gain policy subgraph included (no abstraction of gamma_t)
     how = _included(law)
-    if kind == "lyapunov-27b":
+    if form.uses_range:
         gmin, gmax = gain_range(law)
         if not gmin * (2 - gmax) > 0:
             # (27b) is only a decrease when gamma_min (2 - gamma_max) > 0, as (25) demands
-            cex = find_counterexample("lyapunov-28", law)
+            cex = find_counterexample(DECREASE_28, law)
             return found(t0, Method.WITNESS, Verdict.REFUTED, margin=gmin * (2 - gmax), counterexample=cex,
                          detail=f"gamma_min(2-gamma_max) = {gmin * (2 - gmax):g} <= 0"
                          + (f"; V increases: {_describe(cex)}" if cex else ""))
     # cheap first: readable witness points (a refutation needs no proof attempt)
-    cex = find_counterexample(kind, law)
+    cex = find_counterexample(form, law)
     if cex is not None:
         return found(t0, Method.WITNESS, Verdict.REFUTED, margin=cex["margin"], counterexample=cex,
                      detail=_describe(cex))
     # (27b) is proved as (27a) plus gamma_t in [gamma_min, gamma_max] plus a scalar lemma
     # (lemma chaining, each step by z3):
     # gamma in [gamma_min, gamma_max], q >= 0, dV <= -gamma(2-gamma) q  =>  dV <= -gamma_min(2-gamma_max) q
-    out = _proof("lyapunov-27a" if kind == "lyapunov-27b" else kind, law, timeout_ms)
+    out = _proof(DECREASE_27A if form.uses_range else form, law, timeout_ms)
     how = ("one query" if len(out.cases) == 1 else "4-case split (sign(ebar), dead zone), coverage proved") + ", " + how
     how += f"; {out.route}" if out.route else ""
-    if out.status == "unsat" and kind == "lyapunov-27b":
+    if out.status == "unsat" and form.uses_range:
         from .gain_policy import check_range
 
         rng = check_range(law, timeout_ms=timeout_ms)
@@ -130,13 +183,13 @@ def check(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_
         if lem.status != "unsat" or rng.verdict is not Verdict.PROVED:
             lem.status = "unknown" if lem.status == "unsat" else lem.status
         if lem.status == "unsat":
-            return _proved(kind, law, f"(27a) + gamma_t range (gain-25) + scalar lemma; {how}", t0)
+            return _proved(form, law, f"(27a) + gamma_t range (gain-25) + scalar lemma; {how}", t0)
         out = lem
     elif out.status == "unsat":
-        return _proved(kind, law, how, t0)
-    if out.status == "sat" and kind == "lyapunov-27b":  # a model of (27a) need not violate (27b): ask for one
-        out = prove_smt(kind, law, timeout_ms=timeout_ms, split=True)
-    cex = model_counterexample(kind, law, out.model) if out.status == "sat" and out.model else None
+        return _proved(form, law, how, t0)
+    if out.status == "sat" and form.uses_range:  # a model of (27a) need not violate (27b): ask for one
+        out = prove_smt(form, law, timeout_ms=timeout_ms, split=True)
+    cex = model_counterexample(form, law, out.model) if out.status == "sat" and out.model else None
     if cex is not None:
         return found(t0, Method.SMT, Verdict.REFUTED, margin=cex["margin"], counterexample=cex,
                      detail=f"z3 model on the law's whole Function ({cex['confirmed']}): {_describe(cex)}")
@@ -151,18 +204,19 @@ ONE_QUERY_TIMEOUT_MS = _smt.ONE_QUERY_TIMEOUT_MS
 _PROOFS: dict = {}
 
 
-def _proof(kind: str, law: EstimatorLaw, timeout_ms: int):
+def _proof(form: Decrease, law: EstimatorLaw, timeout_ms: int):
     """:func:`prove_smt` with the split (steadier than one query on these graphs), cached by
     the law's graph and declared range ((27b) reuses the proof of (27a))."""
-    key = (kind, law.casadi_function().serialize(), repr(getattr(law, "gain", None)), timeout_ms)
+    key = (form.claim, law.casadi_function().serialize(), repr(getattr(law, "gain", None)), timeout_ms)
     if key not in _PROOFS:
         if len(_PROOFS) > 256:
             _PROOFS.clear()
-        _PROOFS[key] = prove_smt(kind, law, timeout_ms=timeout_ms, split=True)
+        _PROOFS[key] = prove_smt(form, law, timeout_ms=timeout_ms, split=True)
     return _PROOFS[key]
 
 
-def prove_smt(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS, split: bool | None = True):
+def prove_smt(form: Decrease | str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS,
+              split: bool | None = True):
     """The z3 query of (27a), (27b) or (28) for the law (gain policy included).
 
     Hypotheses: an admissible truth. The claim includes N_t > 0 and that no divisor of the
@@ -173,8 +227,8 @@ def prove_smt(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIME
 
     Parameters
     ----------
-    kind : str
-        The inequality queried (a claim id, as for :func:`check`).
+    form : Decrease or str
+        The decrease (:data:`DECREASES`), or its claim id.
     law : symadapt.EstimatorLaw
         The law whose Function is translated; (27b) reads its policy's range.
     timeout_ms : int
@@ -189,12 +243,13 @@ def prove_smt(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIME
     _smt.Outcome
         ``cases`` tells which route was used, ``route`` on which terms.
     """
+    form = decrease(form)
     import z3
 
     def build(T):
         o = T.out
         hyps = T.admissible() + T.side
-        claim = _claim_term(kind, T, _decrease_constant(kind, law, _smt.rational))
+        claim = _claim_term(form, T, form.constant(law, _smt.rational))
         act = o["active"] == 1
         cases = [(o["ebar"] > 0, act), (o["ebar"] < 0, act), (o["ebar"] == 0, act), (z3.Not(act),)]
         # N_t > 0 is part of what is proved: the divisor of (20) never vanishes
@@ -204,9 +259,9 @@ def prove_smt(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIME
                              truth=True)[0]
 
 
-def _proved(kind, law, how, t0) -> Finding:
+def _proved(form, law, how, t0) -> Finding:
     """A PROVED finding, with the numeric cross-check's worst margin (must not contradict)."""
-    worst, n = cross_check(kind, law)
+    worst, n = cross_check(form, law)
     if worst < -CROSS_TOL:
         return found(t0, Method.SMT, Verdict.INCONCLUSIVE, margin=worst, samples=n,
                      detail=f"z3 says proved but the numeric cross-check violates it: {worst:.3g}")
@@ -252,8 +307,8 @@ def witness_truth(law: EstimatorLaw, est, ebar: float, D0: float) -> np.ndarray:
     return true
 
 
-def find_counterexample(kind: str, law: EstimatorLaw) -> dict | None:
-    """A concrete violation of ``kind`` for ``law`` at its own gamma_t, or None.
+def find_counterexample(form: Decrease | str, law: EstimatorLaw) -> dict | None:
+    """A concrete violation of ``form`` for ``law`` at its own gamma_t, or None.
 
     Tries readable candidate points with the witness truth, each confirmed (i) exactly with
     the z3 translation of the law's Function evaluated in rationals and (ii) in double
@@ -261,8 +316,8 @@ def find_counterexample(kind: str, law: EstimatorLaw) -> dict | None:
 
     Parameters
     ----------
-    kind : str
-        The inequality (a claim id, as for :func:`check`).
+    form : Decrease or str
+        The decrease (:data:`DECREASES`), or its claim id.
     law : symadapt.EstimatorLaw
         The law evaluated at the candidate points of ``_common.candidate_points``.
 
@@ -271,7 +326,8 @@ def find_counterexample(kind: str, law: EstimatorLaw) -> dict | None:
     dict or None
         The point, the truth, the step's values, V before and after, the margin.
     """
-    k = _decrease_constant(kind, law)
+    form = decrease(form)
+    k = form.constant(law)
     f = law.casadi_function()
     T = None
     for est, chi, g, y in candidate_points(law):
@@ -284,13 +340,13 @@ def find_counterexample(kind: str, law: EstimatorLaw) -> dict | None:
             continue
         est_next = np.array(res["estimate_next"]).ravel()
         gamma, n2 = float(res["gamma"]), float(res["norm2"])
-        margin = float(_margin(kind, true, np.array(est), est_next, gamma, f0, n2, k))
+        margin = float(_margin(form, true, np.array(est), est_next, gamma, f0, n2, k))
         if margin >= -RECHECK_TOL:
             continue
         # exact confirmation through the translated graph (rationals, no rounding)
         if T is None:
             T = _smt.law_terms(law, free_gamma=False)
-            term = _claim_term(kind, T, _decrease_constant(kind, law, _smt.rational))
+            term = _claim_term(form, T, form.constant(law, _smt.rational))
         asg = dict(zip(T.variables(), list(est) + list(chi) + [g, y] + list(true), strict=True))
         adm = all(_smt.exact(h, asg) == 1 for h in T.admissible())
         if not adm or _smt.exact(term, asg) != 0:
@@ -317,8 +373,8 @@ def find_counterexample(kind: str, law: EstimatorLaw) -> dict | None:
     return None
 
 
-def model_counterexample(kind: str, law: EstimatorLaw, model: dict) -> dict | None:
-    """A z3 model of the negated ``kind`` on the law's whole Function, re-checked, or None.
+def model_counterexample(form: Decrease | str, law: EstimatorLaw, model: dict) -> dict | None:
+    """A z3 model of the negated ``form`` on the law's whole Function, re-checked, or None.
 
     The model (inputs, with y = ebar_var + chi^T theta0, and the truth) is confirmed (i)
     exactly: the admissibility hypotheses hold and the claim fails, in rationals through the
@@ -327,8 +383,8 @@ def model_counterexample(kind: str, law: EstimatorLaw, model: dict) -> dict | No
 
     Parameters
     ----------
-    kind : str
-        The inequality (a claim id, as for :func:`check`).
+    form : Decrease or str
+        The decrease (:data:`DECREASES`), or its claim id.
     law : symadapt.EstimatorLaw
         The law whose Function the model is a point of.
     model : dict
@@ -339,11 +395,12 @@ def model_counterexample(kind: str, law: EstimatorLaw, model: dict) -> dict | No
     dict or None
         As :func:`find_counterexample`.
     """
+    form = decrease(form)
     T = _smt.law_terms(law, free_gamma=False, ebar_variable=True)
     if any(str(v) not in model for v in T.variables()):
         return None
     asg = {v: model[str(v)] for v in T.variables()}
-    term = _claim_term(kind, T, _decrease_constant(kind, law, _smt.rational))
+    term = _claim_term(form, T, form.constant(law, _smt.rational))
     try:
         if not all(_smt.exact(h, asg) == 1 for h in T.admissible()) or _smt.exact(term, asg) != 0:
             return None
@@ -353,8 +410,8 @@ def model_counterexample(kind: str, law: EstimatorLaw, model: dict) -> dict | No
     true = np.array([float(model[str(v)]) for v in T.true])
     res = _smt.casadi_eval(law, est, chi, g, y)
     gamma, f0, n2 = float(res["gamma"][0]), float(res["f0"][0]), float(res["norm2"][0])
-    k = _decrease_constant(kind, law)
-    margin = float(_margin(kind, true, np.array(est), res["estimate_next"], gamma, f0, n2, k))
+    k = form.constant(law)
+    margin = float(_margin(form, true, np.array(est), res["estimate_next"], gamma, f0, n2, k))
     if not margin < -RECHECK_TOL:
         return None
     V0 = float(np.sum((true - np.array(est[: law.d + 3])) ** 2))
@@ -486,8 +543,8 @@ CROSS_SAMPLES = 2000
 CROSS_TOL = 1e-9
 
 
-def _margins(kind, law, est, chi, g, true, nfrac, k):
-    """Vectorized margins (rhs - lhs)/max(1, V) of ``kind`` at B random steps."""
+def _margins(form, law, est, chi, g, true, nfrac, k):
+    """Vectorized margins (rhs - lhs)/max(1, V) of ``form`` at B random steps."""
     d = law.d
     B = est.shape[0]
     bound = true[:, d + 2] + true[:, d + 1] * g
@@ -497,11 +554,12 @@ def _margins(kind, law, est, chi, g, true, nfrac, k):
     res = F(estimate=state.T, chi=chi.T, g=g[None, :], y=y[None, :])
     est_next = np.array(res["estimate_next"]).T
     gam, f0, n2 = (np.array(res[key]).ravel() for key in ("gamma", "f0", "norm2"))
-    return _margin(kind, true, state, est_next, gam, f0, n2, k)
+    return _margin(form, true, state, est_next, gam, f0, n2, k)
 
 
-def cross_check(kind: str, law: EstimatorLaw, *, n: int = CROSS_SAMPLES, seed: int = 0) -> tuple[float, int]:
-    """Worst margin of ``kind`` over random admissible steps and a local search.
+def cross_check(form: Decrease | str, law: EstimatorLaw, *, n: int = CROSS_SAMPLES,
+                seed: int = 0) -> tuple[float, int]:
+    """Worst margin of ``form`` over random admissible steps and a local search.
 
     n random steps (g in [0, 3], a third of them with the disturbance at its bound; the
     law's extra state, if any, at its initial value) and a Nelder-Mead search from the
@@ -509,9 +567,10 @@ def cross_check(kind: str, law: EstimatorLaw, *, n: int = CROSS_SAMPLES, seed: i
 
     Parameters
     ----------
-    kind, law
-        The inequality sampled and the law whose Function is mapped over the samples, as
-        for :func:`check`.
+    form : Decrease or str
+        The decrease sampled, or its claim id.
+    law : symadapt.EstimatorLaw
+        The law whose Function is mapped over the samples.
     n : int
         Number of random steps.
     seed : int
@@ -524,9 +583,10 @@ def cross_check(kind: str, law: EstimatorLaw, *, n: int = CROSS_SAMPLES, seed: i
     evaluations : int
         Samples plus local-search evaluations.
     """
+    form = decrease(form)
     from scipy.optimize import minimize
 
-    k = _decrease_constant(kind, law)
+    k = form.constant(law)
     d = law.d
     rng = np.random.default_rng(seed)
     est = rng.normal(size=(n, d + 3))
@@ -536,7 +596,7 @@ def cross_check(kind: str, law: EstimatorLaw, *, n: int = CROSS_SAMPLES, seed: i
     true = rng.normal(size=(n, d + 3))
     true[:, d + 1 :] = np.abs(true[:, d + 1 :])
     nfrac = np.where(rng.random(n) < 1 / 3, rng.choice([-1.0, 1.0], n), rng.uniform(-1, 1, n))
-    m = _margins(kind, law, est, chi, g, true, nfrac, k)
+    m = _margins(form, law, est, chi, g, true, nfrac, k)
     i = int(np.argmin(m))
     worst = float(m[i])
     z0 = np.concatenate([est[i], chi[i], [g[i]], true[i], [np.arctanh(np.clip(nfrac[i], -0.999, 0.999))]])
@@ -551,7 +611,7 @@ def cross_check(kind: str, law: EstimatorLaw, *, n: int = CROSS_SAMPLES, seed: i
         return e[None], c[None], np.array([gg]), t[None], np.array([np.tanh(z[-1])])
 
     def obj(z):
-        return float(_margins(kind, law, *unpack(z), k)[0])
+        return float(_margins(form, law, *unpack(z), k)[0])
 
     r = minimize(obj, z0, method="Nelder-Mead", options=dict(maxiter=400, xatol=1e-10, fatol=1e-14))
     return min(worst, float(r.fun)), n + int(r.nfev)

@@ -1,25 +1,27 @@
 """The rows about a model of the user's: its basis and its plant, beside the claims about its law.
 
 ``symadapt check --model FILE`` runs the claims about the model's law through
-:func:`proofs_checks.run_all` at the law's d and variant, then these rows on the model itself:
-``sector-5`` and ``controller-11`` on its basis, ``compat-14``, ``bound-10``, ``bound-32`` and
-``theorem-1`` on its plant (:func:`model_rows`). Each returns a :class:`~proofs_checks.evidence.Result` of the
-registry's claim, so a row reads like the claim's rows on the Section 5 example.
+:func:`proofs_checks.run_all` at the law's d and variant, then these rows on the model itself
+(:func:`model_rows`): ``sector-5`` and ``controller-11`` on its basis, ``compat-14``,
+``bound-10``, ``bound-32`` and ``theorem-1`` on its plant. Each is the claim object of
+:mod:`proofs_checks.claims` run with the model in its context (:func:`proofs_checks.run_claim`
+``model=``), so a row reads like the claim's rows on the Section 5 example and is decided by the
+same check.
 """
 
 from __future__ import annotations
 
-from functools import partial
 from typing import Iterator
 
 import symadapt as sa
 
-from . import _smt, controller, structure, theorem
-from .evidence import Expect, Result, variant_name
-from .registry import BY_ID, _sector_result, run_claim
+from .claims import BY_ID, run_claim
+from .evidence import Expect, Result
 
-#: the claims with a row on the model itself (beside, for controller-11, its row on the law)
+#: the claims with a row on the model itself, and what each row is about
 ROWS = ("sector-5", "controller-11", "compat-14", "bound-10", "bound-32", "theorem-1")
+_SUBJECT = {"sector-5": "basis", "controller-11": "basis", "compat-14": "plant", "bound-10": "plant",
+            "bound-32": "plant", "theorem-1": "law"}
 
 
 def sector_result(basis: sa.Basis, expected: Expect) -> Result:
@@ -37,7 +39,9 @@ def sector_result(basis: sa.Basis, expected: Expect) -> Result:
     Result
         With the variant column "basis NAME".
     """
-    return _sector_result(BY_ID["sector-5"], basis, expected)
+    from .context import section5
+
+    return run_claim("sector-5", section5().law, basis=basis, expected=expected)
 
 
 def controller_result(basis: sa.Basis, law: sa.EstimatorLaw, *, timeout_ms: int | None = None) -> Result:
@@ -60,10 +64,7 @@ def controller_result(basis: sa.Basis, law: sa.EstimatorLaw, *, timeout_ms: int 
     Result
         With the variant column "basis NAME" and the claim's expectation for the law's variant.
     """
-    claim = BY_ID["controller-11"]
-    extra = {} if timeout_ms is None else {"timeout_ms": timeout_ms}
-    finding = controller.check_guard(law, basis=basis, **extra)
-    return claim.result(finding, variant=f"basis {basis.name}", d=law.d, expected=claim.expected(law))
+    return run_claim("controller-11", law, subject="basis", basis=basis, timeout_ms=timeout_ms)
 
 
 def theorem_result(model: sa.Model, expected: Expect, *, quick: bool = False, timeout_ms: int | None = None) -> Result:
@@ -85,9 +86,7 @@ def theorem_result(model: sa.Model, expected: Expect, *, quick: bool = False, ti
     Result
         With the variant column of the model's law and its d.
     """
-    budget = timeout_ms or _smt.QUERY_TIMEOUT_MS
-    finding = theorem.check_model(model, row=partial(run_claim, timeout_ms=budget), quick=quick, timeout_ms=budget)
-    return BY_ID["theorem-1"].result(finding, variant=variant_name(model.law), d=model.law.d, expected=expected)
+    return run_claim("theorem-1", _law_of(model), model=model, quick=quick, expected=expected, timeout_ms=timeout_ms)
 
 
 def plant_results(model: sa.Model, *, claims=("compat-14", "bound-10", "bound-32"),
@@ -109,17 +108,14 @@ def plant_results(model: sa.Model, *, claims=("compat-14", "bound-10", "bound-32
     Result
         With the variant column "plant NAME" and the claim's expectation (hold).
     """
-    budget = timeout_ms or _smt.QUERY_TIMEOUT_MS
-    plant, eps, D = model.plant, model.eps, model.D
-    checks = {
-        "compat-14": lambda: structure.check_compat_bounds(plant, eps_bound=eps, D_bound=D, eps=eps, D=D,
-                                                           timeout_ms=budget),
-        "bound-10": lambda: structure.check_bound10(plant, model.law, eps=eps, D=D, timeout_ms=budget),
-        "bound-32": lambda: structure.check_bound32(plant, eps=eps, D=D, timeout_ms=budget),
-    }
     for cid in claims:
-        claim = BY_ID[cid]
-        yield claim.result(checks[cid](), variant=f"plant {plant.name}", d=plant.d, expected=Expect.HOLD)
+        yield run_claim(cid, _law_of(model), model=model, expected=Expect.HOLD, timeout_ms=timeout_ms)
+
+
+def _law_of(model) -> sa.EstimatorLaw:
+    if not isinstance(model, sa.Model):
+        raise sa.ParameterTypeError("model", "a symadapt.Model (symadapt.load_model)", model)
+    return model.law
 
 
 def model_rows(model: sa.Model, *, claims=None, quick: bool = False, timeout_ms: int | None = None) -> Iterator[Result]:
@@ -140,16 +136,14 @@ def model_rows(model: sa.Model, *, claims=None, quick: bool = False, timeout_ms:
     Yields
     ------
     Result
-        One row per claim wanted, in the order above.
+        One row per claim wanted, in the order above. ``sector-5`` is reported (expected
+        nothing): a basis outside (5) is a finding about the model, not a failure of the check;
+        the plant rows are expected to hold; ``theorem-1`` gets the claim's expectation for the
+        law's variant.
     """
-    def wanted(cid):
-        return claims is None or cid in claims
-
-    if wanted("sector-5"):
-        yield sector_result(model.plant.basis, Expect.INFO)
-    if wanted("controller-11"):
-        yield controller_result(model.plant.basis, model.law, timeout_ms=timeout_ms)
-    yield from plant_results(model, claims=[c for c in ("compat-14", "bound-10", "bound-32") if wanted(c)],
-                             timeout_ms=timeout_ms)
-    if wanted("theorem-1"):
-        yield theorem_result(model, BY_ID["theorem-1"].expected(model.law), quick=quick, timeout_ms=timeout_ms)
+    law = _law_of(model)
+    expected = {"sector-5": Expect.INFO, "compat-14": Expect.HOLD, "bound-10": Expect.HOLD, "bound-32": Expect.HOLD}
+    for cid in ROWS:
+        if claims is None or cid in claims:
+            yield run_claim(BY_ID[cid], law, model=model, subject=_SUBJECT[cid], expected=expected.get(cid),
+                            quick=quick, timeout_ms=timeout_ms)

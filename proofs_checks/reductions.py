@@ -6,7 +6,8 @@ the per-step claims, which hold for every admissible truth. The trajectory state
 follow by induction over t or by telescoping sums; each such step is a small scalar
 implication, checked here by z3 (:data:`STEPS`). What is not machine-checked is said in the
 detail: the induction schema itself, and, for Lemma a)'s convergence, that a bounded
-monotone sequence converges (to a limit that bounds every term). The reductions::
+monotone sequence converges (to a limit that bounds every term). The reductions (their premises
+are the claims' ``premises`` in :mod:`proofs_checks.claims`, passed in as results)::
 
     lemma-a      compat-14, lemma-a-step, lyapunov-28; V_t <= V_0 by induction, then
                  (D_t - D*)^2 <= V_t gives D_t <= D* + sqrt(V_0) (eps_t alike)
@@ -29,20 +30,12 @@ printed form) gets the verdict of its runs.
 from __future__ import annotations
 
 import time
+from typing import Mapping
 
 import symadapt as sa
 
-from . import _smt, controller, gain_policy, lyapunov, structure
-from .evidence import Finding, Method, Verdict, found
-
-#: the per-step premises of each reduction (plant claim "compat-14" and law claims)
-PREMISES = {
-    "lemma-a": ("compat-14", "lemma-a-step", "lyapunov-28"),
-    "lemma-b": ("compat-14", "lyapunov-27b", "gain-25"),
-    "traj-28": ("compat-14", "lyapunov-28"),
-    "ratio-30": ("compat-14", "lyapunov-27b", "gain-25"),
-    "ultimate-31": ("ultimate-step", "lemma-a-step", "controller-11"),
-}
+from . import _smt
+from .evidence import Finding, Method, Result, Verdict, found
 
 
 def _scalar_steps():
@@ -75,40 +68,21 @@ STEPS = {
     "ultimate-31": ("limit bound",),
 }
 
-_CACHE: dict = {}
-
-
-def _premise(name: str, law: sa.EstimatorLaw, timeout_ms: int) -> Finding:
-    """The per-step premise ``name`` for ``law`` (cached by the law's graph)."""
-    key = (name, law.casadi_function().serialize(), repr(getattr(law, "gain", None)), timeout_ms)
-    if key in _CACHE:
-        return _CACHE[key]
-    if name == "compat-14":
-        ex = sa.paper_example(seed=0)
-        s = ex.scenario
-        out = structure.check_compat_bounds(ex.plant, eps_bound=s.eps_bound, D_bound=s.D_bound, eps=s.eps_bound,
-                                            D=s.D_bound, timeout_ms=timeout_ms)
-    elif name in ("lyapunov-27b", "lyapunov-28"):
-        out = lyapunov.check(name, law, timeout_ms=timeout_ms)
-    else:
-        fn = {"lemma-a-step": structure.check_monotone, "ultimate-step": structure.check_ultimate_step,
-              "gain-25": gain_policy.check_range, "controller-11": controller.check_guard}[name]
-        out = fn(law, timeout_ms=timeout_ms)
-    _CACHE[key] = out
-    return out
-
-
-def reduce(kind: str, law: sa.EstimatorLaw, runs: Finding, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+def reduce(kind: str, law: sa.EstimatorLaw, runs: Finding, premises: Mapping[str, Result], *,
+           timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
     """Decide the trajectory claim ``kind`` by reduction, with the runs' finding as cross-check.
 
     Parameters
     ----------
     kind : str
-        A key of :data:`PREMISES`.
+        The claim id, a key of :data:`STEPS`.
     law : symadapt.EstimatorLaw
         The law (its own Function; a gain policy for lemma-b and ratio-30).
     runs : Finding
         The finding of the trajectory check of the same statement (simulated runs).
+    premises : mapping
+        Claim id -> the result of each premise of the claim (its ``premises``, decided by
+        :func:`proofs_checks.claims.premise` for the same law and model).
     timeout_ms : int
         z3 per-query timeout.
 
@@ -120,11 +94,14 @@ def reduce(kind: str, law: sa.EstimatorLaw, runs: Finding, *, timeout_ms: int = 
         proved reduction; otherwise the runs' own finding, with the failed premise named.
     """
     t0 = time.perf_counter()
+    if not premises:
+        return found(t0, runs.method, runs.verdict, margin=runs.margin, samples=runs.samples,
+                     counterexample=runs.counterexample,
+                     detail=f"no reduction (no premises given); runs: {runs.detail}")
     failed = []
-    for name in PREMISES[kind]:
-        verdict = _premise(name, law, timeout_ms).verdict
-        if verdict is not Verdict.PROVED:
-            failed.append(f"{name} {verdict.value}")
+    for name, result in premises.items():
+        if result.verdict is not Verdict.PROVED:
+            failed.append(f"{name} {result.verdict.value}")
     if failed:
         return found(t0, runs.method, runs.verdict, margin=runs.margin, samples=runs.samples,
                      counterexample=runs.counterexample,
@@ -143,5 +120,5 @@ def reduce(kind: str, law: sa.EstimatorLaw, runs: Finding, *, timeout_ms: int = 
             "ultimate-31": "; conditional on (35), which is not proved here (Key Technical Lemma); the limit step "
                            "is the definition of limsup"}.get(kind, "; induction schema over t")
     return found(t0, Method.REDUCTION, Verdict.PROVED, margin=runs.margin, samples=runs.samples,
-                 detail=f"from {', '.join(PREMISES[kind])} (proved, d = {law.d}); z3 steps: {z3_steps}{rest}; "
+                 detail=f"from {', '.join(premises)} (proved, d = {law.d}); z3 steps: {z3_steps}{rest}; "
                  f"runs agree: {runs.detail}")

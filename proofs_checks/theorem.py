@@ -33,19 +33,17 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from typing import Callable
+from typing import Mapping
 
 import numpy as np
 
 import symadapt as sa
 
-from . import _smt, reductions, structure, theorem_steps
+from . import _smt, reductions, theorem_steps
 from ._common import gain_range
 from .evidence import Finding, Method, Verdict, found
 from .sector import sector_constants
 
-#: the per-step law rows the chain rests on (through run_claim, at the law's d)
-LAW_ROWS = ("controller-11", "gain-12", "gain-25", "ultimate-step", "lemma-a-step", "lyapunov-27b", "lyapunov-28")
 #: the scalar steps of reductions.py the chain reuses (Lemma a) caps, ratio-30's count, ultimate-31's limit)
 REDUCTION_STEPS = ("V induction", "cap", "telescoping", "sum bound", "count", "limit bound")
 # Monte Carlo runs x steps of the trajectory check of a model (full, quick)
@@ -172,39 +170,22 @@ def check_normalization(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TI
     return settle(out, t0, proved="1 <= N_t <= (1 + g + ||chi||)^2 on the law's graph")
 
 
-def _plant_rows(plant: sa.Plant, *, eps: float, D: float, timeout_ms: int) -> dict:
-    """compat-14, bound-32 on the plant's output expression (not checkable when z3 cannot take it)."""
-    from symadapt.symbolic import UnsupportedOperationError
-
-    out = {}
-    for name, fn in (("compat-14", lambda: structure.check_compat_bounds(plant, eps_bound=eps, D_bound=D, eps=eps, D=D,
-                                                                       timeout_ms=timeout_ms)),
-                     ("bound-32", lambda: structure.check_bound32(plant, eps=eps, D=D, timeout_ms=timeout_ms))):
-        t0 = time.perf_counter()
-        try:
-            out[name] = fn()
-        except UnsupportedOperationError as exc:
-            out[name] = found(t0, Method.NONE, Verdict.NOT_CHECKABLE, detail=f"the plant's expression: {exc}")
-    return out
-
-
-def premises(law: sa.EstimatorLaw, plant: sa.Plant, *, eps: float, D: float, timeout_ms: int,
-             row: Callable) -> tuple[dict, object]:
+def premises(law: sa.EstimatorLaw, plant: sa.Plant, rows: Mapping[str, object], *,
+             timeout_ms: int) -> tuple[dict, object]:
     """Every row the chain rests on, and the sector constants of the plant's basis.
 
     Parameters
     ----------
     law : symadapt.EstimatorLaw
-        The law (its per-step rows :data:`LAW_ROWS` through ``row``).
+        The law (the normalization bound is proved on its graph here).
     plant : symadapt.Plant
-        The plant (compat-14 and bound-32 on its output expression, sector-5 on its basis).
-    eps, D : float
-        The true bounds.
+        The plant (sector-5 on its basis).
+    rows : mapping
+        Claim id -> result of each premise of ``theorem-1`` (its ``premises`` in
+        :mod:`proofs_checks.claims`: the law's per-step rows, compat-14 and bound-32 on the
+        plant), each with a ``verdict``.
     timeout_ms : int
         z3 per-query budget.
-    row : callable
-        ``row(claim_id, law)``: the registry's result of that row for the law
-        (:func:`proofs_checks.registry.run_claim`, passed in by the registry).
 
     Returns
     -------
@@ -212,12 +193,11 @@ def premises(law: sa.EstimatorLaw, plant: sa.Plant, *, eps: float, D: float, tim
         name -> Finding (or Result) with a ``verdict``.
     sector : proofs_checks.sector.SectorConstants
     """
-    rows: dict = {c: row(c, law) for c in LAW_ROWS}
-    rows.update(_plant_rows(plant, eps=eps, D=D, timeout_ms=timeout_ms))
+    out: dict = dict(rows)
     sec = sector_constants(plant.basis)
-    rows["sector-5"] = sec.evidence
-    rows["normalization"] = check_normalization(law, timeout_ms=timeout_ms)
-    return rows, sec
+    out["sector-5"] = sec.evidence
+    out["normalization"] = check_normalization(law, timeout_ms=timeout_ms)
+    return out, sec
 
 
 def prove_steps(N: int, d: int, *, timeout_ms: int) -> list[str]:
@@ -311,7 +291,7 @@ def _falsified(plant, law, sec, *, model, quick: bool, eps: float, D: float) -> 
     return out
 
 
-def check_section5(law: sa.EstimatorLaw, *, row: Callable, quick: bool = False,
+def check_section5(law: sa.EstimatorLaw, *, rows: Mapping[str, object], model: sa.Model, quick: bool = False,
                    timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
     """theorem-1 for ``law`` on the Section 5 plant (d = 1).
 
@@ -323,8 +303,11 @@ def check_section5(law: sa.EstimatorLaw, *, row: Callable, quick: bool = False,
     ----------
     law : symadapt.EstimatorLaw
         A d = 1 law with a gain policy.
-    row : callable
-        ``row(claim_id, law)`` -> the result of a per-step row (:func:`premises`).
+    rows : mapping
+        Claim id -> result of each premise (:func:`premises`).
+    model : symadapt.Model
+        The Section 5 example as a model (:func:`proofs_checks.context.section5`): its plant,
+        bounds, initial estimate and the paper's scenario.
     quick : bool
         Fewer, shorter runs and a shorter search.
     timeout_ms : int
@@ -337,8 +320,7 @@ def check_section5(law: sa.EstimatorLaw, *, row: Callable, quick: bool = False,
     from . import trajectories
 
     t0 = time.perf_counter()
-    ex = sa.paper_example(seed=0)
-    s, plant = ex.scenario, ex.plant
+    plant = model.plant
 
     def simulate():
         n, T = (trajectories.QUICK_RUNS, trajectories.QUICK_STEPS) if quick else (trajectories.TRAJ_RUNS,
@@ -346,15 +328,15 @@ def check_section5(law: sa.EstimatorLaw, *, row: Callable, quick: bool = False,
         R = trajectories.simulate_runs(law, runs=n, steps=T)
         return R.batch, R.g
 
-    return _chain(t0, plant, law, eps=s.eps_bound, D=s.D_bound, initial=ex.initial, reference=s, x0=None,
-                  model=None, simulate=simulate, row=row, quick=quick, timeout_ms=timeout_ms)
+    return _chain(t0, plant, law, eps=model.eps, D=model.D, initial=model.initial, reference=model.scenario(),
+                  x0=None, model=None, simulate=simulate, rows=rows, quick=quick, timeout_ms=timeout_ms)
 
 
-def _chain(t0, plant, law, *, eps, D, initial, reference, x0, model, simulate, row, quick, timeout_ms) -> Finding:
+def _chain(t0, plant, law, *, eps, D, initial, reference, x0, model, simulate, rows, quick, timeout_ms) -> Finding:
     """The theorem on one plant: the premises and scalar steps, then the constants checked on the
     Monte Carlo runs of ``simulate() -> (batch, g)`` and the falsifier's worst runs; A and K
     printed for the ``reference`` scenario (its sup g, sup |y*|) from ``initial`` and ``x0``."""
-    rows, sec = premises(law, plant, eps=eps, D=D, timeout_ms=timeout_ms, row=row)
+    rows, sec = premises(law, plant, rows, timeout_ms=timeout_ms)
     failed = prove_steps(plant.N, plant.d, timeout_ms=timeout_ms)
     if sec.k1 is None:
         return decide(t0, rows, failed, [], None, sec)
@@ -384,7 +366,8 @@ def _model_scenarios(model, n: int, steps: int) -> list:
     return out
 
 
-def check_model(model, *, row: Callable, quick: bool = False, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+def check_model(model, *, rows: Mapping[str, object], quick: bool = False,
+                timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
     """theorem-1 for a model's law on its plant (:class:`symadapt.Model`).
 
     The runs: the model's signals with MODEL_RUNS seeds from its own (half of them with
@@ -395,8 +378,8 @@ def check_model(model, *, row: Callable, quick: bool = False, timeout_ms: int = 
     ----------
     model : symadapt.Model
         The plant, law (with a gain policy), initial estimate, bounds and signals.
-    row : callable
-        ``row(claim_id, law)`` -> the result of a per-step row (:func:`premises`).
+    rows : mapping
+        Claim id -> result of each premise (:func:`premises`).
     quick : bool
         Fewer, shorter runs and a shorter search.
     timeout_ms : int
@@ -422,4 +405,4 @@ def check_model(model, *, row: Callable, quick: bool = False, timeout_ms: int = 
         return sa.simulate_batch(plant, law, scen, model.initial, x0=model.x0), [sc.g for sc in scen]
 
     return _chain(t0, plant, law, eps=model.eps, D=model.D, initial=model.initial, reference=model.scenario(),
-                  x0=model.x0, model=model, simulate=simulate, row=row, quick=quick, timeout_ms=timeout_ms)
+                  x0=model.x0, model=model, simulate=simulate, rows=rows, quick=quick, timeout_ms=timeout_ms)

@@ -169,7 +169,9 @@ def simulate_runs(law: sa.EstimatorLaw, *, runs: int = 16, steps: int = 400, see
 
 
 def _simulate(law, runs, steps, seed) -> Runs:
-    ex = sa.paper_example(seed=0)
+    from .context import section5
+
+    ex = section5()  # the paper's plant and initial estimate: these runs are Section 5's
     scen = scenarios(runs=runs, steps=steps, seed=seed)
     batch = sa.simulate_batch(ex.plant, law, scen, ex.initial)
     B, T = batch.B, batch.T

@@ -5,8 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from proofs_checks import docs
+from proofs_checks.claims import CLAIMS, NOT_CHECKED
 from proofs_checks.evidence import Verdict
-from proofs_checks.registry import CLAIMS, NOT_CHECKED
 
 DOC = Path(__file__).resolve().parent.parent / "docs" / "equations.md"
 

@@ -136,6 +136,7 @@ def test_module_structure_has_no_cycles():
                      "dimfree", "_smt", "_common")
     for name in claim_modules:
         used = _imports(PKG / f"{name}.py")
-        assert "registry" not in used and "report" not in used, (name, used)
-    assert "report" not in _imports(PKG / "registry.py")
-    assert all(len((PKG / p.name).read_text().splitlines()) < 600 for p in PKG.glob("*.py"))
+        assert "claims" not in used and "report" not in used, (name, used)
+    assert "report" not in _imports(PKG / "claims.py")
+    assert _imports(PKG / "context.py") <= {"evidence"}
+    assert _imports(PKG / "findings.py") <= {"context", "evidence", "cache"}

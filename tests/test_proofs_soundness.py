@@ -200,7 +200,7 @@ def test_identity_last_step_is_checked():
 
 
 def test_trajectory_claims_say_what_they_check():
-    by = pc.registry.BY_ID
+    by = pc.claims.BY_ID
     assert "ktl-30" not in by and "ktl-34" not in by
     assert "says nothing about (35)" in by["ratio-30"].statement
     assert "not a proof" in by["fit-34"].statement and set(by["fit-34"].expect.values()) == {Expect.INFO}
@@ -293,7 +293,7 @@ def test_checks_doc_states_the_d_arithmetic_and_limit_of_every_claim():
     table = text[start:text.index("## Claims, evidence and what is checked")]
     rows = [line.split("|") for line in table.splitlines() if line.startswith("| `")]
     listed = [cid.strip("` ") for row in rows for cid in row[1].split(",")]
-    assert sorted(listed) == sorted(pc.registry.BY_ID), sorted(set(listed) ^ set(pc.registry.BY_ID))
+    assert sorted(listed) == sorted(pc.claims.BY_ID), sorted(set(listed) ^ set(pc.claims.BY_ID))
     assert all(len(row) == 6 and all(cell.strip() for cell in row[1:5]) for row in rows)  # d, arithmetic, limit
 
 
@@ -302,4 +302,4 @@ def test_checks_doc_lists_every_claim_with_its_evidence():
     table = text[text.index("## Claims, evidence and what is checked"):text.index("## Floating point")]
     rows = [line for line in table.splitlines() if line.startswith("| `")]
     listed = {cid.strip("` ") for row in rows for cid in row.split("|")[1].split(",")}
-    assert listed == set(pc.registry.BY_ID), sorted(listed ^ set(pc.registry.BY_ID))
+    assert listed == set(pc.claims.BY_ID), sorted(listed ^ set(pc.claims.BY_ID))

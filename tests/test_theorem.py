@@ -11,8 +11,8 @@ import pytest
 
 import symadapt as sa
 from proofs_checks import _smt, theorem, theorem_steps
+from proofs_checks.claims import BY_ID, run_claim
 from proofs_checks.evidence import Verdict
-from proofs_checks.registry import BY_ID, run_claim
 from symadapt.cli import main
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -103,14 +103,16 @@ def test_theorem_not_proved_for_a_c2_basis():
     basis = sa.Basis.polynomial(3)
     model = sa.Model(plant=sa.Plant(theta=[0.1, 0.0, 0.05], b=2.0, basis=basis), law=sa.AdaptiveLaw(3),
                      initial=[0.0, 0.0, 0.0, 1.0, 0.0, 0.0], eps=0.1, D=0.0)
-    f = theorem.check_model(model, row=run_claim, quick=True)
-    assert f.verdict is not Verdict.PROVED
+    f = run_claim("theorem-1", model.law, model=model, quick=True)
+    assert f.variant == "corrected" and f.verdict is not Verdict.PROVED
     assert "no constants A, K: sector-5 refuted" in f.detail
 
 
 def test_check_model_refuses_what_is_not_a_model():
     with pytest.raises(sa.ParameterTypeError, match="model"):
-        theorem.check_model(sa.AdaptiveLaw(1), row=run_claim)
+        theorem.check_model(sa.AdaptiveLaw(1), rows={})
+    with pytest.raises(sa.ParameterTypeError, match="^model: expected a symadapt.Model"):
+        run_claim("theorem-1", sa.AdaptiveLaw(1), model=sa.AdaptiveLaw(1))
 
 
 def test_cli_proves_it_on_a_model_with_negative_b(tmp_path, capsys):
@@ -120,7 +122,7 @@ def test_cli_proves_it_on_a_model_with_negative_b(tmp_path, capsys):
     data = json.loads(out.read_text())
     rows = {r["claim"]: r for r in (data["results"] if isinstance(data, dict) else data)}
     assert set(rows) == {"theorem-1"}
-    assert rows["theorem-1"]["verdict"] == "proved" and rows["theorem-1"]["d"] == 2
+    assert rows["theorem-1"]["verdict"] == "proved" and rows["theorem-1"]["d"] == 2, rows["theorem-1"]["detail"]
     assert BY_ID["theorem-1"].expected(sa.Variant.CORRECTED).value == "hold"
 
 
