@@ -27,6 +27,7 @@ import symadapt as sa
 from . import _agree, _smt, policy
 from ._common import full_state, gain_of, gain_range, settle, z3_abs
 from .evidence import Finding, Method, Verdict, found
+from .tolerances import RATIO_RTOL  # the observed ratio |b_t|/|b_{t-1}| against rho
 
 
 def check_range(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
@@ -246,8 +247,6 @@ def _zero_b_witness(law: sa.EstimatorLaw, T: _smt.LawTerms) -> dict:
     return {str(k): float(x) for k, x in zip(T.inputs, vals, strict=True)}
 
 
-# relative rounding allowance for the observed ratio |b_t|/|b_{t-1}| against rho
-RATIO_RTOL = 1e-12
 # Monte Carlo runs x steps of gain-uniform (full and quick)
 MC_RUNS, MC_STEPS = 256, 400
 MC_QUICK_RUNS, MC_QUICK_STEPS = 32, 200

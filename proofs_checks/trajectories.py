@@ -33,6 +33,7 @@ from symadapt.law.protocol import EXPRESSION_KEYS
 
 from ._common import gain_range
 from .evidence import Finding, Method, Verdict, found
+from .tolerances import ULT_TOL, V_TOL
 
 # Runs x steps of the d = 1 Section 5 plant (G alternating 1 and 3), full and quick
 TRAJ_RUNS, TRAJ_STEPS = 32, 1000
@@ -44,14 +45,13 @@ QUICK_RUNS, QUICK_STEPS = 8, 300
 MONO_TOL = 0.0
 # SUM_REL_TOL: relative slack of the (29) comparison, for summation rounding over T terms.
 SUM_REL_TOL = 1e-9
-# V_TOL: relative slack for V_t <= V_{t-1} (rounding of the squared norm).
-V_TOL = 1e-12
+# V_TOL (proofs_checks.tolerances): relative slack for V_t <= V_{t-1} (rounding of the squared norm).
 # ETA_LEVELS: levels eta of the quantitative form of (30) (counts of f0^2/N_t > eta).
 ETA_LEVELS = (1e-1, 1e-2, 1e-3, 1e-4)
 # ABS_TINY: floor of the head maximum in the reported tail/head ratio.
 ABS_TINY = 1e-12
-# ULT_TOL: rounding allowance (output units) for the exact domination |e_t| - eps_T - D_T g_t <= f0_t.
-ULT_TOL = 1e-9
+# ULT_TOL (proofs_checks.tolerances): rounding allowance (output units) for the exact domination
+#   |e_t| - eps_T - D_T g_t <= f0_t.
 # FIT_REL_TOL: the fitted constants of (33)/(34) may not grow from horizon T/2 to T by more.
 FIT_REL_TOL = 1e-6
 
