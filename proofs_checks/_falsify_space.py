@@ -16,7 +16,7 @@ import numpy as np
 import symadapt as sa
 from symadapt import Variant
 from symadapt import _validate as val
-from symadapt.paper import OMEGA, SETPOINTS
+from symadapt.paper import INITIAL, OMEGA, SETPOINTS, THETA
 from symadapt.signals import piecewise, sine_bound
 
 #: the largest G, eps, D and box accepted (as a campaign's bounds): wider ones overflow in double precision
@@ -177,3 +177,27 @@ def _sample(s: _Setup, n: int, rng: np.random.Generator) -> np.ndarray:
         lo, hi = s.box_bounds()
         parts.append(rng.uniform(lo, hi, (n, s.d + 1)))
     return np.hstack(parts)
+
+
+def _space(model, given: dict, steps, box) -> _Setup:
+    """The loop searched: a model's (``given`` refused beside it), else the Section 5 setting with
+    the arguments ``given`` (variant, gain, b, b0, G, eps, D, theta, theta0, law; None: the
+    Section 5 value), every one validated here."""
+    if model is not None:
+        return _from_model(model, given, steps, box)
+    g = given
+    b0 = INITIAL[1] if g["b0"] is None else g["b0"]
+    s = _setup(g["variant"], g["gain"], g["b"], b0, g["G"], steps, g["eps"], g["D"],
+               THETA if g["theta"] is None else g["theta"], INITIAL[0] if g["theta0"] is None else g["theta0"], box)
+    return s if g["law"] is None else _with_law(s, g["law"])
+
+
+def _search_options(seed, samples, starts, caps) -> tuple[int, int, int, tuple[int, ...]]:
+    """(seed, samples, starts, caps) validated: a non-negative seed, positive counts, at least one positive cap."""
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise sa.ValidationError("seed", "a non-negative integer", seed)
+    samples, starts = val.positive_int("samples", samples), val.positive_int("starts", starts)
+    caps = tuple(val.positive_int("caps", c) for c in (caps if isinstance(caps, (tuple, list)) else (caps,)))
+    if not caps:
+        raise sa.ValidationError("caps", "at least one iteration cap", caps)
+    return int(seed), samples, starts, caps

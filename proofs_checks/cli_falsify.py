@@ -14,7 +14,8 @@ from symadapt import Variant
 from symadapt.cli._io import output_file
 from symadapt.errors import ValidationError
 
-from .falsifier import CAPS, CLAIMS, OBJECTIVES
+from .falsifier import CAPS
+from .objectives import BUILT_IN, OBJECTIVES
 
 
 def configure(parser: argparse.ArgumentParser) -> None:
@@ -29,7 +30,7 @@ def configure(parser: argparse.ArgumentParser) -> None:
     None
     """
     parser.add_argument("--objective", choices=OBJECTIVES, default="v-increase",
-                        help="what to make worst: " + "; ".join(f"{k}: {v}" for k, v in CLAIMS.items())
+                        help="what to make worst: " + "; ".join(f"{o.name}: {o.statement}" for o in BUILT_IN)
                         + " (default v-increase)")
     parser.add_argument("--model", default=None, metavar="FILE",
                         help="a model file (docs/model_file.md): search on its plant, law, initial estimate, past "

@@ -7,29 +7,18 @@ comes closest to breaking a claim of the paper (``symadapt falsify``).
 On the Section 5 plant (theta = -0.5, basis y^3/(1 + y^2), true b given) with the
 Section 5 set-point and bound g_t = |G sin(0.6 t)|, the search chooses v_t in [-eps, eps]
 and Delta_t in [-D g_t, D g_t] for t = 1..T (and, with ``box > 0``, theta_0 and b_0 in a
-box around the initial estimate) to make an objective as bad as it can::
-
-    v-increase     max_t V_t - V_{t-1}                claim (27)/(28): V_t <= V_{t-1}
-    min-b          min_t |b_t|                        claim (12) with (25): |b_t| >= rho |b_{t-1}|
-    tail-error     |e_T| - eps_T - D_T g_T            claim: the per-step form of (31),
-                                                      |e_T| - eps_T - D_T g_T <= f0_T
-    estimate-norm  max_t ||p_t||                      claim (27): ||p_t - p*|| <= ||p_0 - p*||,
-                                                      so ||p_t|| <= ||p*|| + sqrt(V_0)
-    min-ratio      min_t |b_t| / |b_{t-1}|            claim (12): |b_t| >= rho |b_{t-1}|
-    gain-nearest   the largest breach of the policy's claim (25), (12): b_t = b_{t-1} + gamma_t c_t (the
-                   decision (:mod:`proofs_checks._falsify_gain`)  guard did not act), gamma_t admissible and
-                                                      the admissible gain nearest to nominal
-
-(V_t of (26) with the true vector p* = [theta, b, D, eps]; rho is the gain policy's declared
-guarantee, or the default SingularityAvoidingGain's for a policy that declares none, as in
-``gain-uniform``; the tail claim uses e_T = -ebar_T, which holds whatever the reference:
-the step at T - 1 steers y_T to y*_T.)
+box around the initial estimate) to make an objective as bad as it can. Each objective is one
+:class:`~proofs_checks.objectives.Objective` (:mod:`proofs_checks.objectives`: the built-in
+``v-increase``, ``min-b``, ``tail-error``, ``estimate-norm``, ``min-ratio`` and
+``gain-nearest``, or one of your own): its per-step quantity, the claim it attacks and the
+margin that decides a violation, its smooth surrogate and its ranking; the search below is
+the same for all.
 
 The search: a seeded Monte Carlo sample through :func:`symadapt.simulate_batch` (extreme
 disturbances, aligned and independent signs, and uniform ones), then, from the best runs,
 IPOPT (CasADi ``nlpsol``, exact Hessian) on the closed loop unrolled from the package's own
-step Function (:mod:`proofs_checks._falsify_nlp`), maximizing a smooth per-step surrogate at
-the step where the start is worst (the objective's max or min over t is not smooth; where the
+step Function (:mod:`proofs_checks._falsify_nlp`), maximizing the objective's smooth per-step
+surrogate at the step where the start is worst (the objective's max or min over t is not smooth; where the
 dead zone is inactive it is flat, so starts are taken where it is active). Every point IPOPT
 returns, at every iteration cap, is re-simulated with :func:`symadapt.simulate`, and only the
 re-simulated exact objective is reported. It is a search, not a proof: "no violation" means
@@ -38,11 +27,7 @@ none was found.
 
 from __future__ import annotations
 
-import json
-import math
 import time
-from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -50,158 +35,16 @@ import symadapt as sa
 from symadapt import Variant
 from symadapt import _validate as val
 from symadapt._progress import Progress
-from symadapt.paper import INITIAL, THETA
 
-from . import _falsify_gain as gain_obj
 from . import _falsify_nlp as nlp
-from ._falsify_space import _from_model, _sample, _Setup, _setup, _with_law
+from ._falsify_result import FalsifyResult
+from ._falsify_space import _sample, _search_options, _Setup, _space
+from .objectives import OBJECTIVES, Objective, as_objective
 
-__all__ = ["CLAIMS", "OBJECTIVES", "FalsifyResult", "check_worst_V", "falsify"]
+__all__ = ["OBJECTIVES", "FalsifyResult", "check_worst_V", "falsify"]
 
-#: the objectives, in the order of the command line's choices
-OBJECTIVES = ("v-increase", "min-b", "tail-error", "estimate-norm", *gain_obj.OBJECTIVES)
-#: the claim each objective tests (the ``violation`` field says whether it broke)
-CLAIMS = {
-    "v-increase": "(27)/(28): V_t <= V_{t-1} for every t",
-    "min-b": "(12) with (25): |b_t| >= rho |b_{t-1}| and b_t != 0 for every t",
-    "tail-error": "(31) per step at t = T: |e_T| - eps_T - D_T g_T <= f0_T",
-    "estimate-norm": "(27): ||p_t - p*|| <= ||p_0 - p*||, so ||p_t|| <= ||p*|| + sqrt(V_0)",
-    **gain_obj.CLAIMS,
-}
-
-# Tolerances (rounding allowances of the exact re-simulated comparisons):
-# V_TOL: relative to max(1, max_t V_t), as traj-28 (rounding of the squared norms).
-V_TOL = 1e-12
-# RATIO_RTOL: relative allowance of |b_t| >= rho |b_{t-1}| (as gain-uniform).
-RATIO_RTOL = 1e-12
-# ULT_TOL: output units, relative to max(1, |e_T|) (as ultimate-31).
-ULT_TOL = 1e-9
-# NORM_RTOL: relative allowance of ||p_t|| <= ||p*|| + sqrt(V_0).
-NORM_RTOL = 1e-12
 # default IPOPT iteration caps (each run warm-started from the previous one)
 CAPS = (10, 40, 120)
-
-
-@dataclass(frozen=True)
-class FalsifyResult:
-    """The worst run found for one objective, re-simulated.
-
-    Attributes
-    ----------
-    objective, claim : str
-        The objective (:data:`OBJECTIVES`) and the claim it tests (:data:`CLAIMS`).
-    worst : float
-        The objective on the re-simulated worst run (for ``min-b`` the smallest |b_t|).
-    violation : bool
-        Whether that run breaks the claim (beyond the rounding allowance).
-    t : int
-        The step where ``worst`` is attained.
-    margin : float
-        How far the run is from breaking the claim: positive = broken (V_t - V_{t-1} less
-        the allowance; rho - the smallest |b_t|/|b_{t-1}|; the excess over f0_T; ||p_t||
-        less the bound).
-    trajectory : symadapt.SimulationResult
-        The re-simulated run (:func:`symadapt.simulate`).
-    scenario : symadapt.Scenario
-        Its signals (admissible: ``scenario.bounds_hold()``).
-    initial : numpy.ndarray
-        Its initial estimate.
-    mc_best : float
-        The objective on the best Monte Carlo run (re-simulated), before the optimization.
-    starts : tuple of dict
-        One entry per optimized start and iteration cap: the step t*, IPOPT's status and the
-        re-simulated objective.
-    settings : dict
-        The arguments of the search.
-    seconds : float
-        Wall time of the search.
-    """
-
-    objective: str
-    claim: str
-    worst: float
-    violation: bool
-    t: int
-    margin: float
-    trajectory: sa.SimulationResult
-    scenario: sa.Scenario
-    initial: np.ndarray
-    mc_best: float
-    starts: tuple = ()
-    settings: dict = field(default_factory=dict)
-    seconds: float = 0.0
-
-    def to_dict(self) -> dict:
-        """The result as JSON-ready values (non-finite numbers as None).
-
-        Returns
-        -------
-        dict
-            ``objective, claim, worst, violation, t, margin, mc_best, seconds, settings,
-            starts`` and ``trajectory`` (the columns of the re-simulated run with ``v`` and
-            ``Delta``, and its ``status``).
-        """
-        r = self.trajectory
-        n = len(r.t)
-        traj = {k: _clean(np.asarray(a).tolist()) for k, a in r.columns().items()}
-        traj.update(v=_clean(self.scenario.v[:n].tolist()), Delta=_clean(self.scenario.Delta[:n].tolist()),
-                    status=r.status, initial=_clean(self.initial.tolist()))
-        return {"objective": self.objective, "claim": self.claim, "worst": _clean(self.worst),
-                "violation": bool(self.violation), "t": int(self.t), "margin": _clean(self.margin),
-                "mc_best": _clean(self.mc_best), "seconds": float(self.seconds), "settings": self.settings,
-                "starts": [_clean(s) for s in self.starts], "trajectory": traj}
-
-    def to_json(self, path) -> Path:
-        """Write :meth:`to_dict` as JSON.
-
-        Parameters
-        ----------
-        path : str or pathlib.Path
-
-        Returns
-        -------
-        pathlib.Path
-        """
-        path = Path(path)
-        path.write_text(json.dumps(self.to_dict(), indent=2))
-        return path
-
-    def summary(self) -> str:
-        """One paragraph: the objective, the worst value, where, and the verdict."""
-        verdict = "VIOLATED" if self.violation else "not violated (none found)"
-        return (f"{self.objective}: worst {self.worst:.6g} at t = {self.t} (Monte Carlo best {self.mc_best:.6g}); "
-                f"claim {self.claim}: {verdict}, margin {self.margin:.3g}; {self.trajectory.status}; "
-                f"{self.seconds:.2f} s")
-
-
-def _clean(x):
-    if isinstance(x, dict):
-        return {k: _clean(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_clean(v) for v in x]
-    if isinstance(x, (float, np.floating)):
-        return float(x) if math.isfinite(x) else None
-    return x
-
-
-def _per_step(objective: str, s: _Setup, r) -> np.ndarray:
-    """The objective's per-step badness q_t (to maximize), t = 0..T, for a run or a batch ``r``
-    (time on the last axis; NaN where a run stopped)."""
-    if objective in gain_obj.OBJECTIVES:
-        return gain_obj.per_step(objective, s.law, s.rho, r.b, r.eps, r.gamma, r.ebar, r.u)
-    V, b, estimate, e, eps, D, true = r.V, r.b, r.estimate, r.e, r.eps, r.D, s.true
-    g = np.broadcast_to(s.g[: np.shape(b)[-1]], np.shape(b))
-    with np.errstate(invalid="ignore"):
-        if objective == "v-increase":
-            q = np.diff(V, axis=-1, prepend=np.nan)
-        elif objective == "min-b":
-            q = -np.abs(b)
-        elif objective == "estimate-norm":
-            q = np.sqrt(np.sum(estimate[..., : true.shape[0]] ** 2, axis=-1))
-        else:  # tail-error: only t = T counts
-            q = np.full(np.shape(b), np.nan)
-            q[..., -1] = (np.abs(e) - eps - D * g)[..., -1]
-    return q
 
 
 def _score(q: np.ndarray) -> np.ndarray:
@@ -210,64 +53,7 @@ def _score(q: np.ndarray) -> np.ndarray:
         return np.where(np.all(np.isnan(q), axis=-1), -np.inf, np.nanmax(np.where(np.isnan(q), -np.inf, q), axis=-1))
 
 
-def _evaluate(objective: str, s: _Setup, r: sa.SimulationResult) -> tuple[float, bool, int, float]:
-    """(worst, violation, t, margin) on a re-simulated run: the exact objective and the claim."""
-    n = len(r.t)
-    if n == 0:  # u_0 already failed
-        return math.nan, objective == "min-b", 0, math.inf
-    q = _per_step(objective, s, r)
-    if objective == "tail-error" and n < s.T + 1:
-        q[-1] = np.nan  # the run stopped before T: no e_T
-    finite = ~np.isnan(q)
-    t = int(np.argmax(np.where(finite, q, -np.inf))) if finite.any() else 0
-    worst = float(q[t]) if finite.any() else math.nan
-    stopped = r.diverged_at is not None
-    if objective in gain_obj.OBJECTIVES:
-        margin = gain_obj.margin(objective, s.rho, q, RATIO_RTOL)
-        worst = -worst if objective == "min-ratio" else worst
-    elif objective == "v-increase":
-        tol = V_TOL * max(1.0, float(np.max(r.V)))
-        margin = worst - tol
-    elif objective == "min-b":
-        worst = -worst
-        b = np.abs(r.b)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            ratio = b[1:] / b[:-1]
-        margin = s.rho * (1 - RATIO_RTOL) - float(np.min(ratio)) if ratio.size else -math.inf
-        if stopped and r.stop_reason and "singular" in r.stop_reason:
-            margin = math.inf  # b_t = 0 exactly
-    elif objective == "tail-error":
-        # e_T = -ebar_T (the step at T - 1 steered y_T to y*_T), so |e_T| <= f0_T holds outside the dead zone
-        complete = n == s.T + 1
-        margin = (worst - float(r.f0[-1]) - ULT_TOL * max(1.0, abs(float(r.e[-1])))) if complete else -math.inf
-    else:
-        bound = float(np.linalg.norm(r.true_vector)) + math.sqrt(float(r.V[0]))
-        margin = worst - bound * (1 + NORM_RTOL)
-        if stopped and r.stop_reason and "overflow" in r.stop_reason:
-            margin = math.inf  # the estimate (or u, y) overflowed: unbounded
-    return worst, bool(margin > 0), t, float(margin)
-
-
-def _surrogates(objective: str, s: _Setup, u: nlp.Unrolled, t: int, sign: float, scale: float) -> list:
-    """The smooth per-step objectives at step t, to maximize (the max/min over t and |e_T| are not smooth)."""
-    import casadi as cs
-
-    true, g_t = s.true, float(s.g[t])
-    k = true.shape[0]  # p = [theta, b, D, eps]: b, D, eps at k - 3, k - 2, k - 1
-    p, p_prev = u.estimates[t][:k], u.estimates[t - 1][:k]
-    if objective in gain_obj.OBJECTIVES:
-        return gain_obj.surrogates(objective, s.law, s.rho, p, p_prev, u.gamma[t - 1], u.ebar[t - 1], u.u[t - 1],
-                                   k - 3)
-    if objective == "v-increase":
-        return [cs.sumsqr(p - true) - cs.sumsqr(p_prev - true)]
-    if objective == "min-b":
-        return [-(p[k - 3] ** 2) / scale]
-    if objective == "estimate-norm":
-        return [cs.sumsqr(p)]
-    return [sign * u.e[t - 1] - p[k - 1] - p[k - 2] * g_t]  # tail-error with the sign of e_T at the start
-
-
-def _monte_carlo(objective: str, s: _Setup, Z: np.ndarray, backend: sa.Backend) -> tuple[np.ndarray, np.ndarray]:
+def _monte_carlo(objective: Objective, s: _Setup, Z: np.ndarray, backend: sa.Backend) -> tuple[np.ndarray, np.ndarray]:
     """(score per run, per-step badness q (n, T + 1), NaN on inactive steps) of the sample
     through simulate_batch: where the runs rank and where their starts are."""
     n, T = Z.shape[0], s.T
@@ -277,8 +63,8 @@ def _monte_carlo(objective: str, s: _Setup, Z: np.ndarray, backend: sa.Backend) 
                              eps_bound=s.eps, D_bound=s.D)
     initials = np.array([s.initial_of(z) for z in Z]) if s.box > 0 else s.initial
     res = sa.simulate_batch(s.plant, s.law, batch, initials, x0=s.x0, backend=backend)
-    q = _per_step(objective, s, res)
-    if objective != "tail-error":
+    q = objective.per_step(s, res)
+    if not objective.final_step:
         # the estimate moves only where the dead zone is active: elsewhere the surrogate is flat
         # (zero gradient, IPOPT stops at once), so starts are chosen among the active steps
         with np.errstate(invalid="ignore"):
@@ -286,13 +72,13 @@ def _monte_carlo(objective: str, s: _Setup, Z: np.ndarray, backend: sa.Backend) 
     return _score(q), q
 
 
-def _candidates(objective: str, score: np.ndarray, q: np.ndarray, starts: int) -> list[tuple[int, int]]:
+def _candidates(objective: Objective, score: np.ndarray, q: np.ndarray, starts: int) -> list[tuple[int, int]]:
     """(run, t*) pairs: the best runs at their worst step, and the best run at its next worst steps."""
     order = [int(i) for i in np.argsort(-score, kind="stable") if np.isfinite(score[i])]
     if not order:
         return []
     T = q.shape[1] - 1
-    if objective == "tail-error":
+    if objective.final_step:
         return [(i, T) for i in order[:starts]]
     out = []
     qs = np.where(np.isnan(q), -np.inf, q)
@@ -307,21 +93,23 @@ def _candidates(objective: str, score: np.ndarray, q: np.ndarray, starts: int) -
     return out[:starts]
 
 
-def falsify(objective: str = "v-increase", *, model=None, variant: Variant | str = Variant.CORRECTED, gain=None,
-            b: float = 4.0, b0: float | None = None, G: float = 1.0, steps: int = 30, seed: int = 0,
+def falsify(objective: str | Objective = "v-increase", *, model=None, variant: Variant | str = Variant.CORRECTED,
+            gain=None, b: float = 4.0, b0: float | None = None, G: float = 1.0, steps: int = 30, seed: int = 0,
             eps: float = 0.5, D: float = 1.0, theta: float | None = None, theta0: float | None = None,
             box: float = 0.0, samples: int = 256, starts: int = 4, caps: tuple[int, ...] = CAPS,
             backend: sa.Backend = sa.Backend.CASADI, law: sa.EstimatorLaw | None = None,
             progress: bool = False) -> FalsifyResult:
     """Search the admissible disturbances for the worst closed-loop run for ``objective``.
 
-    See the module docstring for the objectives and claims. The Monte Carlo sample and the
-    search are seeded: the same arguments give the same result.
+    See :mod:`proofs_checks.objectives` for the objectives and the claims they attack. The Monte
+    Carlo sample and the search are seeded: the same arguments give the same result.
 
     Parameters
     ----------
-    objective : str
-        One of :data:`OBJECTIVES`.
+    objective : str or proofs_checks.objectives.Objective
+        One of :data:`OBJECTIVES`, or an objective object (a built-in one of
+        :data:`~proofs_checks.objectives.BUILT_IN` or one of your own: a subclass of
+        :class:`~proofs_checks.objectives.Objective`).
     model : symadapt.Model, optional
         Search on a model of your own (:func:`symadapt.load_model`): its plant (any basis, N,
         d and sign of b), law, initial estimate (the centre of ``box``), past outputs, bounds
@@ -387,53 +175,39 @@ def falsify(objective: str = "v-increase", *, model=None, variant: Variant | str
     (True, True)
     """
     t_start = time.perf_counter()
-    if not isinstance(objective, str) or objective not in OBJECTIVES:
-        raise sa.ValidationError("objective", f"one of {', '.join(OBJECTIVES)}", objective)
-    if model is not None:
-        s = _from_model(model, dict(variant=variant, gain=gain, b=b, b0=b0, theta=theta, theta0=theta0, G=G,
-                                    eps=eps, D=D, law=law), steps, box)
-    else:
-        b0 = INITIAL[1] if b0 is None else b0
-        s = _setup(variant, gain, b, b0, G, steps, eps, D, THETA if theta is None else theta,
-                   INITIAL[0] if theta0 is None else theta0, box)
-        if law is not None:
-            s = _with_law(s, law)
-    gain_obj.check_law(objective, s.law)
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise sa.ValidationError("seed", "a non-negative integer", seed)
-    samples, starts = val.positive_int("samples", samples), val.positive_int("starts", starts)
-    caps = tuple(val.positive_int("caps", c) for c in (caps if isinstance(caps, (tuple, list)) else (caps,)))
-    if not caps:
-        raise sa.ValidationError("caps", "at least one iteration cap", caps)
-    rng = np.random.default_rng(int(seed))
+    obj = as_objective(objective)
+    s = _space(model, dict(variant=variant, gain=gain, b=b, b0=b0, theta=theta, theta0=theta0, G=G, eps=eps, D=D,
+                           law=law), steps, box)
+    obj.check_law(s.law)
+    seed, samples, starts, caps = _search_options(seed, samples, starts, caps)
+    rng = np.random.default_rng(seed)
     Z = _sample(s, samples, rng)
-    score, q = _monte_carlo(objective, s, Z, val.enum_member("backend", backend, sa.Backend))
-    cands = _candidates(objective, score, q, starts)
+    score, q = _monte_carlo(obj, s, Z, val.enum_member("backend", backend, sa.Backend))
+    cands = _candidates(obj, score, q, starts)
     best_i = cands[0][0] if cands else 0
     lo, hi = s.bounds()
     r, sc, p0 = s.simulate(Z[best_i])
-    best = (_evaluate(objective, s, r), r, sc, p0)
+    best = (obj.evaluate(s, r), r, sc, p0)
     mc_best = best[0][0]
-    sign_of = (lambda x: 1.0 if x >= 0 else -1.0)
-    better = (lambda a, c: _badness(objective, a) > _badness(objective, c))
-    per_start = len(gain_obj.BOUNDARY) if objective == "gain-nearest" else 1
-    bar = Progress(len(cands) * len(caps) * per_start, label=f"falsify {objective}", unit="solves", enabled=progress)
     unrolled = nlp.unroll(s.plant, s.law, s.initial, s.ystar, s.g, box=s.box > 0, x0=s.x0) if cands else None
-    log = []
     T = s.T
+    work = []  # (run, t*, its inputs' indices, the start z, the surrogates at t*)
     for i, t in cands:
         z0 = Z[i]
         idx = np.r_[np.arange(t), T + np.arange(t), 2 * T + np.arange(len(z0) - 2 * T)]
-        sim0, _, _ = s.simulate(z0)
-        sign = sign_of(sim0.e[min(t, len(sim0.e) - 1)]) if len(sim0.e) else 1.0
-        for expr in _surrogates(objective, s, unrolled, t, sign, max(s.initial[s.d] ** 2, 1e-300)):
+        work.append((i, t, idx, z0, obj.surrogates(s, unrolled, t, s.simulate(z0)[0])))
+    bar = Progress(sum(len(w[-1]) for w in work) * len(caps), label=f"falsify {obj.name}", unit="solves",
+                   enabled=progress)
+    log = []
+    for i, t, idx, z0, exprs in work:
+        for expr in exprs:
             for x, status in nlp.solve(expr, unrolled.variables(t), z0[idx], lo[idx], hi[idx], caps):
                 z = z0.copy()
                 z[idx] = x
                 r, sc, p0 = s.simulate(z)
-                ev = _evaluate(objective, s, r)
+                ev = obj.evaluate(s, r)
                 log.append({"run": i, "t_star": t, "status": status, "value": ev[0], "violation": ev[1]})
-                if better(ev, best[0]):
+                if obj.badness(ev) > obj.badness(best[0]):
                     best = (ev, r, sc, p0)
                 bar.add()
     (worst, violation, t_w, margin), r, sc, p0 = best
@@ -444,19 +218,12 @@ def falsify(objective: str = "v-increase", *, model=None, variant: Variant | str
                 "b": s.plant.b, "b0": float(s.initial[s.d]),
                 "theta": s.plant.theta.tolist() if s.d > 1 else float(s.plant.theta[0]),
                 "theta0": s.initial[:s.d].tolist() if s.d > 1 else float(s.initial[0]),
-                "G": float(G) if model is None else model.signals.G, "steps": T, "seed": int(seed),
+                "G": float(G) if model is None else model.signals.G, "steps": T, "seed": seed,
                 "eps": s.eps, "D": s.D, "box": s.box, "samples": samples, "starts": starts, "caps": list(caps),
                 "rho": s.rho}
-    return FalsifyResult(objective=objective, claim=CLAIMS[objective], worst=worst, violation=violation, t=t_w,
+    return FalsifyResult(objective=obj.name, claim=obj.statement, worst=worst, violation=violation, t=t_w,
                          margin=margin, trajectory=r, scenario=sc, initial=p0, mc_best=mc_best, starts=tuple(log),
                          settings=settings, seconds=time.perf_counter() - t_start)
-
-
-def _badness(objective: str, ev: tuple) -> tuple:
-    """Order of two evaluations: a violation first, then the worse objective value."""
-    worst, violation, _, margin = ev
-    w = -math.inf if math.isnan(worst) else (-worst if objective in ("min-b", "min-ratio") else worst)
-    return (violation, w)
 
 
 #: the searches of the ``worst-28`` claim (full, quick): G = 3, where the printed normalization

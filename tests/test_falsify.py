@@ -4,6 +4,8 @@ corrected law; what it reports is what simulate gives."""
 from __future__ import annotations
 
 import json
+import math
+from dataclasses import dataclass
 
 import numpy as np
 import pytest
@@ -11,6 +13,7 @@ import pytest
 import proofs_checks
 import symadapt as sa
 from proofs_checks import falsifier
+from proofs_checks.objectives import BUILT_IN, Objective, as_objective
 from symadapt.cli import main
 
 # small searches: the known violations are found within them
@@ -180,3 +183,57 @@ def test_falsify_command_on_a_model_file(tmp_path, capsys):
     assert main([*argv, "--b", "2"]) == 2
     err = capsys.readouterr().err
     assert err.startswith("symadapt falsify: --b: expected no --b with --model") and err.count("\n") == 1
+
+
+# -- an objective is one object: the built-in ones by name or as objects, and one of your own -----
+@dataclass(frozen=True)
+class MaxD(Objective):
+    """q_t = D_t, against Lemma a)'s D_t <= D* + sqrt(V_0) (``lemma_a``), or against D_t <= D*,
+    which the law does not promise (its estimate of D overshoots D*)."""
+
+    lemma_a: bool = True
+
+    def per_step(self, setup, run):
+        return np.asarray(run.estimate)[..., setup.d + 1]  # p = [theta, b, D, eps]
+
+    def margin(self, setup, run, q, worst):
+        return worst - setup.D - (math.sqrt(float(run.V[0])) if self.lemma_a else 0.0)
+
+    def surrogates(self, setup, loop, t, start):
+        return [loop.estimates[t][setup.d + 1]]
+
+
+def test_an_objective_of_your_own_is_searched_and_reported():
+    kept = MaxD("max-D", "Lemma a): D_t <= D* + sqrt(V_0)", ("lemma-a",))
+    r = proofs_checks.falsify(kept, G=3.0, b0=4.0, **FAST)
+    assert not r.violation and r.margin < 0, r.summary()
+    again = _resimulated(r)
+    assert np.max(again.estimate[:, 2]) == r.worst == again.estimate[r.t, 2]  # the re-simulated D_t
+    assert (r.objective, r.claim, r.to_dict()["objective"]) == ("max-D", kept.statement, "max-D")
+    unpromised = MaxD("max-D-star", "D_t <= D* (not claimed)", lemma_a=False)
+    r = proofs_checks.falsify(unpromised, G=3.0, b0=4.0, **FAST)
+    assert r.violation and r.margin == r.worst - 1.0 > 0 and r.scenario.bounds_hold(), r.summary()
+    assert np.max(_resimulated(r).estimate[:, 2]) == r.worst
+
+
+def test_a_built_in_objective_as_an_object_is_its_name():
+    small = dict(steps=6, samples=12, starts=1, caps=(10,))
+    for obj in (BUILT_IN[0], BUILT_IN[2]):
+        by_object = proofs_checks.falsify(obj, variant="printed-dead-zone", **small).to_dict()
+        by_name = proofs_checks.falsify(obj.name, variant="printed-dead-zone", **small).to_dict()
+        by_object.pop("seconds"), by_name.pop("seconds")
+        assert by_object == by_name and by_name["violation"]
+
+
+def test_objectives_name_the_claims_they_attack():
+    ids = {c.id for c in proofs_checks.CLAIMS}
+    assert falsifier.OBJECTIVES == tuple(o.name for o in BUILT_IN)
+    for obj in BUILT_IN:
+        assert obj.claims and set(obj.claims) <= ids, obj.name
+    assert as_objective("min-b") is BUILT_IN[1]
+    with pytest.raises(sa.ValidationError, match="^objective: expected one of v-increase, .*received 3"):
+        proofs_checks.falsify(3)
+    with pytest.raises(sa.ParameterTypeError, match="^name: expected a non-empty string"):
+        MaxD("", "no name")
+    with pytest.raises(sa.ParameterTypeError, match="^claims: expected a tuple"):
+        MaxD("max-D", "Lemma a)", "lemma-a")

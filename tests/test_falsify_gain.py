@@ -1,4 +1,4 @@
-"""The falsifier's objectives about the gain policy (proofs_checks/_falsify_gain.py): ``gain-nearest``
+"""The falsifier's objectives about the gain policy (proofs_checks/objectives.py): ``gain-nearest``
 finds the policy mutants that the SMT claims refute (no selection margin, quotient floor 2, the
 nominal gain tested with rho), on admissible closed-loop runs, re-simulated; the paper's law is
 not flagged. The fourth mutant (sign(0) = +1 in the update, no guard) differs from the paper's law
@@ -13,7 +13,8 @@ from test_mutants import NoMargin, NominalWithRho, QuotientFloorTwo, SignZeroPlu
 
 import proofs_checks as pc
 import symadapt as sa
-from proofs_checks import _falsify_gain
+from proofs_checks import objectives
+from proofs_checks.tolerances import GAIN_TOL
 
 # the small-gain plant with a wrong-sign initial b: b_t must cross zero, so the policy acts
 PLANT = dict(b=0.2, b0=-0.5)
@@ -31,9 +32,9 @@ def test_gain_nearest_finds_the_policy_mutant(gain):
     r = pc.falsify("gain-nearest", gain=gain, **PLANT)
     assert r.violation and r.margin > 0 and r.scenario.bounds_hold(), r.summary()
     run = _again(r, gain)  # an independent re-simulation of the reported inputs breaks the claim
-    q = _falsify_gain.per_step("gain-nearest", run_law := sa.AdaptiveLaw(1, gain=gain), RHO, run.b, run.eps,
-                               run.gamma, run.ebar, run.u)
-    assert run_law.gain is gain and np.nanmax(q) == r.worst > _falsify_gain.GAIN_TOL
+    q = objectives.nearest_gain_breach(run_law := sa.AdaptiveLaw(1, gain=gain), RHO, run.b, run.eps, run.gamma,
+                                       run.ebar, run.u)
+    assert run_law.gain is gain and np.nanmax(q) == r.worst > GAIN_TOL
     # at the step found the law stored b_{t-1} (its guard acted) or took a gain that is not the nearest
     t = r.t
     assert run.b[t] == run.b[t - 1] or run.gamma[t] != gain.nominal
@@ -46,7 +47,7 @@ def test_the_nominal_test_mutant_needs_the_boundary_search():
     assert r.violation and r.mc_best < 0
 
 
-@pytest.mark.parametrize("objective", _falsify_gain.OBJECTIVES)
+@pytest.mark.parametrize("objective", ["min-ratio", "gain-nearest"])
 @pytest.mark.parametrize("plant", [PLANT, dict(G=3.0, b0=4.0)], ids=["small-gain", "section-5"])
 def test_the_paper_law_is_not_flagged(objective, plant):
     r = pc.falsify(objective, **plant)
