@@ -18,7 +18,7 @@ The search: a seeded Monte Carlo sample through :func:`symadapt.simulate_batch` 
 disturbances, aligned and independent signs, and uniform ones), then, from the best runs,
 IPOPT (CasADi ``nlpsol``, exact Hessian) on the closed loop unrolled from the package's own
 step Function (:mod:`proofs_checks._falsify_nlp`), maximizing the objective's smooth per-step
-surrogate at the step where the start is worst (the objective's max or min over t is not smooth; where the
+surrogate at the step where the start is worst (the max or min over t is not smooth; where the
 dead zone is inactive it is flat, so starts are taken where it is active). Every point IPOPT
 returns, at every iteration cap, is re-simulated with :func:`symadapt.simulate`, and only the
 re-simulated exact objective is reported. It is a search, not a proof: "no violation" means

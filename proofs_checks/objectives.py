@@ -120,9 +120,10 @@ class Objective:
     minimize : bool
         The reported value is the smallest of a quantity over t (q_t is its negative).
     final_step : bool
-        Only t = T counts: the IPOPT starts are at T and the Monte Carlo ranking keeps the
-        steps where the dead zone is inactive (elsewhere, the surrogates of the estimate are
-        flat where it is inactive, so the starts are taken among the active steps).
+        Only t = T counts: the IPOPT starts are at T and the Monte Carlo ranking keeps every
+        run's q_T. Otherwise the ranking keeps only the steps where the dead zone is active
+        (elsewhere the estimate does not move and a surrogate of it is flat: IPOPT would stop
+        at once).
     broken_without_steps : bool
         A run whose u_0 already failed (b_0 = 0) breaks the claim.
     """
