@@ -2,8 +2,8 @@
 
     python -m proofs_checks.docs            # run the checks, rewrite docs/equations.md
 
-The claim column is generated from the registry; tests/test_proofs_equations_doc.py checks
-that the file on disk still matches the registry (so the map cannot silently go stale).
+The claim column is generated from the claims table; tests/test_proofs_equations_doc.py checks
+that the file on disk still matches the claims (so the map cannot silently go stale).
 """
 
 from __future__ import annotations
@@ -110,7 +110,7 @@ def claims_for(eq: str) -> list[str]:
     Returns
     -------
     list of str
-        Claim ids, in registry order.
+        Claim ids, in the order of the claims table.
     """
     return [c.id for c in CLAIMS if eq in c.equations]
 

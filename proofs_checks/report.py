@@ -1,6 +1,6 @@
 """The report of ``proofs_checks.run_all``: tables, JSON, Markdown and the errata evidence.
 
-Depends on the evidence types and on the registry's errata, in one direction only.
+Depends on the evidence types and on the errata, in one direction only.
 """
 
 from __future__ import annotations
