@@ -26,6 +26,7 @@ from symadapt import EstimatorLaw, GainPolicy, ValidationError
 from symadapt.law.protocol import EXPRESSION_KEYS
 from symadapt.symbolic import to_z3
 
+from ._memo import Memo
 from ._smt import ONE_QUERY_TIMEOUT_MS, QUERY_TIMEOUT_MS, law_function, law_terms, prove, rational
 
 
@@ -58,7 +59,7 @@ class Cut:
         return self.status == "unsat"
 
 
-_CUTS: dict = {}
+_CUTS = Memo()
 
 
 def gamma_cut(law: EstimatorLaw, *, timeout_ms: int = QUERY_TIMEOUT_MS) -> Cut | None:
@@ -125,8 +126,6 @@ def gamma_cut(law: EstimatorLaw, *, timeout_ms: int = QUERY_TIMEOUT_MS) -> Cut |
               f"[{gmin:g}, {gmax:g}]" if out.status == "unsat" else f"agreement lemma: z3 {out.status}",
               gmin, gmax, time.perf_counter() - t0)
     if out.status in ("unsat", "sat"):  # a timeout is not remembered: a later claim tries again
-        if len(_CUTS) > 256:
-            _CUTS.clear()
         _CUTS[key] = cut
     return cut
 

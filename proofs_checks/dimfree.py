@@ -50,6 +50,7 @@ from symadapt.law.protocol import _CACHED
 
 from . import _agree, _smt
 from ._common import gain_range, z3_abs
+from ._memo import Memo
 from .evidence import Finding, Method, Verdict, found
 
 #: the dimensions the structural step is checked at (besides the law's own d); a proved row
@@ -273,7 +274,7 @@ def _cases(form: ScalarForm, S):
     return [(S.e > 0, act), (S.e < 0, act), (S.e == 0,), (z3.Not(act),)]
 
 
-_SCALAR: dict = {}
+_SCALAR = Memo()
 
 
 def prove_scalar(statement, form: ScalarForm, gmin: float, gmax: float, *,
@@ -330,7 +331,7 @@ def prove_scalar(statement, form: ScalarForm, gmin: float, gmax: float, *,
     return out
 
 
-_STRUCTURE: dict = {}
+_STRUCTURE = Memo()
 
 
 def check_structure(law: EstimatorLaw, form: ScalarForm, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> _smt.Outcome:

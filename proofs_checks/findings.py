@@ -10,44 +10,11 @@ proved once per process. What z3 gave up on is never kept.
 from __future__ import annotations
 
 import os
-from collections import OrderedDict
 from dataclasses import replace
-from typing import Callable
 
+from ._memo import Memo
 from .context import Context
 from .evidence import Claim, Expect, Finding, Result, Verdict
-
-
-class Memo:
-    """A bounded least-recently-used map of decided findings (``memo.get(key, compute, keep)``).
-
-    What z3 gave up on (an inconclusive finding) is not kept, so a later check tries again;
-    everything kept is a decision that does not change when recomputed.
-    """
-
-    def __init__(self, max_entries: int = 512):
-        self.max_entries = max_entries
-        self._items: OrderedDict = OrderedDict()
-
-    def get(self, key, compute: Callable, keep: Callable = lambda value: True):
-        """The value of ``key``, computed by ``compute()`` and kept (when ``keep(value)``) on a miss."""
-        if key is not None and key in self._items:
-            self._items.move_to_end(key)
-            return self._items[key]
-        value = compute()
-        if key is not None and keep(value):
-            self._items[key] = value
-            while len(self._items) > self.max_entries:
-                self._items.popitem(last=False)
-        return value
-
-    def clear(self) -> None:
-        """Forget everything."""
-        self._items.clear()
-
-    def __len__(self) -> int:
-        return len(self._items)
-
 
 #: the findings of this process, by claim, subject, law, model and limits
 FINDINGS = Memo()

@@ -30,6 +30,7 @@ from symadapt.symbolic import TranslationError
 
 from . import _agree, _smt
 from ._common import candidate_points, full_state, gain_of, gain_range
+from ._memo import Memo
 from .evidence import Finding, Method, Verdict, found
 
 # Numerical tolerance of the CasADi re-check of a counterexample: the violation must exceed
@@ -201,7 +202,7 @@ def check(form: Decrease | str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUE
 ONE_QUERY_TIMEOUT_MS = _smt.ONE_QUERY_TIMEOUT_MS
 
 
-_PROOFS: dict = {}
+_PROOFS = Memo()
 
 
 def _proof(form: Decrease, law: EstimatorLaw, timeout_ms: int):
@@ -209,8 +210,6 @@ def _proof(form: Decrease, law: EstimatorLaw, timeout_ms: int):
     the law's graph and declared range ((27b) reuses the proof of (27a))."""
     key = (form.claim, law.casadi_function().serialize(), repr(getattr(law, "gain", None)), timeout_ms)
     if key not in _PROOFS:
-        if len(_PROOFS) > 256:
-            _PROOFS.clear()
         _PROOFS[key] = prove_smt(form, law, timeout_ms=timeout_ms, split=True)
     return _PROOFS[key]
 

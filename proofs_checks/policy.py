@@ -32,6 +32,7 @@ import symadapt as sa
 from symadapt.symbolic import to_z3
 
 from . import _smt
+from ._memo import Memo
 
 WHAT = ("range", "ratio", "nearest")
 # relative slack of the double re-check of a model (rounding only)
@@ -186,7 +187,7 @@ def check(policy: sa.GainPolicy, what: str, *, symbolic: bool, timeout_ms: int =
 
 # results by (the policy Function's serialization, what, timeout): a policy is checked once
 # per process, whatever the law, variant or d it sits in
-_CACHE: dict = {}
+_CACHE = Memo()
 
 
 def _recheck(policy, what, model, params) -> tuple[bool, str]:

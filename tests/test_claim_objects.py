@@ -113,6 +113,12 @@ def test_a_premise_shared_by_two_reductions_is_decided_once(monkeypatch):
 
 
 def test_the_findings_cache_is_bounded_and_keeps_no_inconclusive():
+    from proofs_checks import _agree, _memo, policy
+
+    # every cache of a decision in the checker has this one bounded shape
+    for cache in (claims.FINDINGS, _agree._CUTS, dimfree._SCALAR, dimfree._STRUCTURE, lyapunov._PROOFS,
+                  policy._CACHE):
+        assert isinstance(cache, _memo.Memo) and cache.max_entries == _memo.MAX_ENTRIES
     memo = claims.Memo(max_entries=3)
     for k in range(5):
         memo.get(k, lambda k=k: k)

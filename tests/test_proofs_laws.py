@@ -139,4 +139,5 @@ def test_module_structure_has_no_cycles():
         assert "claims" not in used and "report" not in used, (name, used)
     assert "report" not in _imports(PKG / "claims.py")
     assert _imports(PKG / "context.py") <= {"evidence"}
-    assert _imports(PKG / "findings.py") <= {"context", "evidence", "cache"}
+    assert _imports(PKG / "findings.py") <= {"_memo", "context", "evidence", "cache"}
+    assert _imports(PKG / "_memo.py") == set()
