@@ -17,33 +17,16 @@ several rows is proved once per process.
 
 from __future__ import annotations
 
-import time
 from dataclasses import replace
-from typing import Callable
 
 import symadapt as sa
 from symadapt import Variant
 
-from . import (
-    _limits,
-    _smt,
-    controller,
-    dimfree,
-    floating,
-    gain_policy,
-    identity,
-    lyapunov,
-    reductions,
-    structure,
-    theorem,
-    trajectories,
-)
+from . import _limits, _smt, checks, dimfree, floating, gain_policy, identity, lyapunov, structure, trajectories
 from .context import SUBJECTS, Context, section5
 from .errata import ERRATA, Erratum  # noqa: F401 (re-exported)
-from .evidence import Claim, EveryD, Expect, Finding, Method, Result, Verdict, found
-from .falsifier import check_worst_V
-from .findings import FINDINGS, Memo, decide, premise, premises  # noqa: F401 (FINDINGS, Memo re-exported)
-from .sector import sector_constants
+from .evidence import Claim, EveryD, Expect, Result, Verdict
+from .findings import FINDINGS, decide, premise, premises  # noqa: F401 (FINDINGS, premises re-exported)
 
 C, PDZ, PN, P = Variant.CORRECTED, Variant.PRINTED_DEAD_ZONE, Variant.PRINTED_NORMALIZATION, Variant.PRINTED
 _H, _R, _I = Expect.HOLD, Expect.REFUTE, Expect.INFO
@@ -51,135 +34,6 @@ ALL_HOLD = {C: _H, PDZ: _H, PN: _H, P: _H}
 #: the claims about the Section 5 example's own runs or law, which do not apply to another model
 SECTION5_ONLY = ("gain-uniform", "gain-no-uniform", "assume-g", "lemma-a", "lemma-b", "traj-28", "worst-28",
                  "ratio-30", "fit-34", "ultimate-31")
-
-
-# -- the checks: (claim, context) -> Finding -----------------------------------------------------
-def _on_law(fn: Callable[..., Finding], *, timed: bool = True):
-    """The check of a claim decided on the law's own Function: ``fn(law[, timeout_ms=])``."""
-
-    def check(claim: Claim, ctx: Context) -> Finding:
-        return fn(ctx.law, timeout_ms=ctx.timeout_ms) if timed else fn(ctx.law)
-
-    return check
-
-
-def _section5(claim: Claim, ctx: Context) -> None:
-    """Refuse a model other than Section 5 for a claim of :data:`SECTION5_ONLY`."""
-    if not ctx.is_section5:
-        raise sa.ValidationError("model", f"the Section 5 example ({claim.id} is about its runs or law)",
-                                 f"a model of the plant {ctx.plant.name}")
-
-
-def _runs(ctx: Context) -> trajectories.Runs:
-    runs, steps = ((trajectories.QUICK_RUNS, trajectories.QUICK_STEPS) if ctx.quick
-                   else (trajectories.TRAJ_RUNS, trajectories.TRAJ_STEPS))
-    return trajectories.simulate_runs(ctx.law, runs=runs, steps=steps)
-
-
-def _on_runs(fn: Callable[[trajectories.Runs], Finding]):
-    """The check of a trajectory claim: ``fn`` on the law's simulated runs (timed with them)."""
-
-    def check(claim: Claim, ctx: Context) -> Finding:
-        _section5(claim, ctx)
-        t0 = time.perf_counter()
-        return replace(fn(_runs(ctx)), seconds=time.perf_counter() - t0)
-
-    return check
-
-
-def _reduced(fn: Callable[[trajectories.Runs], Finding]):
-    """The check of a trajectory claim decided by reduction to its premises
-    (:func:`proofs_checks.reductions.reduce`), the runs' ``fn`` as the cross-check."""
-
-    def check(claim: Claim, ctx: Context) -> Finding:
-        _section5(claim, ctx)
-        t0 = time.perf_counter()
-        finding = reductions.reduce(claim.id, ctx.law, fn(_runs(ctx)), premises(claim, ctx),
-                                    timeout_ms=ctx.timeout_ms)
-        return replace(finding, seconds=time.perf_counter() - t0)
-
-    return check
-
-
-def _every_d(twin: Claim, ctx: Context) -> Finding:
-    """The check of an every-d twin (:func:`proofs_checks.dimfree.check`): a proved finding's d
-    lists the d where the law's graph was checked ("1-5,8"); any other verdict is about "any" d."""
-    finding, dims = dimfree.check_dims(twin.of.every_d.scalar, ctx.law, timeout_ms=ctx.timeout_ms)
-    return replace(finding, d=dimfree.dims_label(dims) if dims else "any")
-
-
-def _monte_carlo(claim: Claim, ctx: Context) -> Finding:
-    _section5(claim, ctx)
-    runs, steps = ((gain_policy.MC_QUICK_RUNS, gain_policy.MC_QUICK_STEPS) if ctx.quick
-                   else (gain_policy.MC_RUNS, gain_policy.MC_STEPS))
-    return gain_policy.observed_min_b(ctx.law, runs=runs, steps=steps)
-
-
-def _worst(claim: Claim, ctx: Context) -> Finding:
-    _section5(claim, ctx)
-    return check_worst_V(ctx.law, quick=ctx.quick)
-
-
-def _on_plant(fn: Callable[[Context], Finding]):
-    """The check of a claim about the model's plant (its output expression and true bounds);
-    not checkable when z3 cannot take the plant's expression."""
-
-    def check(claim: Claim, ctx: Context) -> Finding:
-        from symadapt.symbolic import UnsupportedOperationError
-
-        t0 = time.perf_counter()
-        try:
-            return fn(ctx)
-        except UnsupportedOperationError as exc:
-            return found(t0, Method.NONE, Verdict.NOT_CHECKABLE, detail=f"the plant's expression: {exc}")
-
-    return check
-
-
-def _compat(ctx: Context) -> Finding:
-    eps, D = ctx.bounds
-    return structure.check_compat_bounds(ctx.plant, eps_bound=eps, D_bound=D, eps=eps, D=D, timeout_ms=ctx.timeout_ms)
-
-
-def _bound10(ctx: Context) -> Finding:
-    eps, D = ctx.bounds
-    return structure.check_bound10(ctx.plant, ctx.plant_law(), eps=eps, D=D, timeout_ms=ctx.timeout_ms)
-
-
-def _bound32(ctx: Context) -> Finding:
-    eps, D = ctx.bounds
-    return structure.check_bound32(ctx.plant, eps=eps, D=D, timeout_ms=ctx.timeout_ms)
-
-
-def _assumptions(claim: Claim, ctx: Context) -> Finding:
-    _section5(claim, ctx)
-    eps, D = ctx.bounds
-    return structure.check_assumptions(ctx.plant_law(), ctx.plant, eps=eps, D=D, timeout_ms=ctx.timeout_ms)
-
-
-def _sector(claim: Claim, ctx: Context) -> Finding:
-    return sector_constants(ctx.the_basis).evidence
-
-
-def _guard(claim: Claim, ctx: Context) -> Finding:
-    """controller-11 on the free step (every basis), and on a basis: with (iv), phi defined for every x."""
-    if ctx.subject == "basis":
-        return controller.check_guard(ctx.law, basis=ctx.the_basis, timeout_ms=ctx.timeout_ms)
-    return controller.check_guard(ctx.law, timeout_ms=ctx.timeout_ms)
-
-
-def _theorem(claim: Claim, ctx: Context) -> Finding:
-    """theorem-1 on the context's model (its own runs and scenario; the paper's on Section 5),
-    its premises through :func:`premises` (timed with them)."""
-    t0 = time.perf_counter()
-    rows = premises(claim, ctx)
-    if ctx.is_section5:
-        out = theorem.check_section5(ctx.plant_law(), rows=rows, model=ctx.model, quick=ctx.quick,
-                                     timeout_ms=ctx.timeout_ms)
-    else:
-        out = theorem.check_model(ctx.model_of_law(), rows=rows, quick=ctx.quick, timeout_ms=ctx.timeout_ms)
-    return replace(out, seconds=time.perf_counter() - t0)
-
 
 _LAW = "symadapt/law/adaptive.py AdaptiveLaw.expressions"
 _GAIN = "symadapt/gain.py GainPolicy.expression (the law's policy)"
@@ -196,7 +50,7 @@ SECTOR = Claim(
     "symadapt/basis.py Basis.expr",
     per_d=False,
     expect={C: _H},
-    check=_sector,
+    check=checks.sector,
     subjects=("basis",),
     runs=False,
 )
@@ -208,7 +62,7 @@ COMPAT = Claim(
     "symadapt/plant.py Plant.output_expression",
     per_d=False,
     expect={C: _H},
-    check=_on_plant(_compat),
+    check=checks.on_plant(checks.compat),
     subjects=("plant",),
     runs=False,
 )
@@ -220,7 +74,7 @@ BOUND_10 = Claim(
     "symadapt/controller.py control_expression",
     per_d=False,
     expect={C: _H},
-    check=_on_plant(_bound10),
+    check=checks.on_plant(checks.bound10),
     subjects=("plant",),
     runs=False,
 )
@@ -233,7 +87,7 @@ CONTROLLER = Claim(
     "symadapt/law/terms.py certainty_equivalence; symadapt/controller.py Controller",
     per_d=True,
     expect=ALL_HOLD,
-    check=_guard,
+    check=checks.guard,
     subjects=("law", "basis"),
     runs=False,
 )
@@ -244,7 +98,7 @@ PROJECTION = Claim(
     _LAW,
     per_d=True,
     expect={C: _H, PDZ: _R, PN: _R, P: _R},
-    check=_on_law(structure.check_projection),
+    check=checks.on_law(structure.check_projection),
     every_d=EveryD(", for every d: kappa = gamma max(|ebar| - D0, 0)/||w||^2 over the scalars, and the law's graph "
                    "checked to be p + kappa w at d = 1-5, 8 and its own d", dimfree.PROJECTION),
     runs=False,
@@ -255,7 +109,7 @@ def _decrease(form: lyapunov.Decrease, equations: tuple, code: str = _LAW) -> Cl
     """The claim of one form of the Lyapunov decrease (:class:`proofs_checks.lyapunov.Decrease`):
     z3 on the law's graph per d, its scalar theorem for every d."""
     return Claim(form.claim, equations, str(form), code, per_d=True, expect={C: _H, PDZ: _R, PN: _R, P: _R},
-                 check=_on_law(lambda law, timeout_ms: lyapunov.check(form, law, timeout_ms=timeout_ms)),
+                 check=checks.on_law(lambda law, timeout_ms: lyapunov.check(form, law, timeout_ms=timeout_ms)),
                  every_d=EveryD(_ANY, form), runs=False)
 
 
@@ -269,7 +123,7 @@ IDENTITY = Claim(
     _LAW,
     per_d=True,
     expect={C: _H, PDZ: _I, PN: _I, P: _I},
-    check=_on_law(identity.check_identity, timed=False),
+    check=checks.on_law(identity.check_identity, timed=False),
     runs=False,
 )
 EXACT = Claim(
@@ -279,7 +133,7 @@ EXACT = Claim(
     _LAW,
     per_d=True,
     expect={C: _H, PN: _H},
-    check=_on_law(lyapunov.check_exact_condition),
+    check=checks.on_law(lyapunov.check_exact_condition),
     runs=False,
 )
 GAIN_25 = Claim(
@@ -290,7 +144,7 @@ GAIN_25 = Claim(
     _GAIN,
     per_d=True,
     expect=ALL_HOLD,
-    check=_on_law(gain_policy.check_range),
+    check=checks.on_law(gain_policy.check_range),
     runs=False,
 )
 GAIN_12 = Claim(
@@ -301,7 +155,7 @@ GAIN_12 = Claim(
     _GAIN,
     per_d=True,
     expect=ALL_HOLD,
-    check=_on_law(gain_policy.check_b_ratio),
+    check=checks.on_law(gain_policy.check_b_ratio),
     runs=False,
 )
 GAIN_NEAREST = Claim(
@@ -313,7 +167,7 @@ GAIN_NEAREST = Claim(
     _GAIN,
     per_d=True,
     expect=ALL_HOLD,
-    check=_on_law(gain_policy.check_nearest),
+    check=checks.on_law(gain_policy.check_nearest),
     runs=False,
 )
 GAIN_FP64 = Claim(
@@ -325,7 +179,7 @@ GAIN_FP64 = Claim(
     _GUARD,
     per_d=True,
     expect=ALL_HOLD,
-    check=_on_law(lambda law: floating.check(law, precision="fp64"), timed=False),
+    check=checks.on_law(lambda law: floating.check(law, precision="fp64"), timed=False),
     runs=False,
 )
 GAIN_FP32 = Claim(
@@ -335,7 +189,7 @@ GAIN_FP32 = Claim(
     _GUARD,
     per_d=True,
     expect=ALL_HOLD,
-    check=_on_law(lambda law: floating.check(law, precision="fp32"), timed=False),
+    check=checks.on_law(lambda law: floating.check(law, precision="fp32"), timed=False),
     runs=False,
 )
 GAIN_UNIFORM = Claim(
@@ -346,7 +200,7 @@ GAIN_UNIFORM = Claim(
     _RUNS,
     per_d=False,
     expect={C: _H},
-    check=_monte_carlo,
+    check=checks.monte_carlo,
 )
 GAIN_NO_UNIFORM = Claim(
     "gain-no-uniform",
@@ -355,7 +209,7 @@ GAIN_NO_UNIFORM = Claim(
     _GAIN,
     per_d=False,
     expect={C: _R},
-    check=_on_law(gain_policy.no_uniform_bound, timed=False),
+    check=checks.on_law(gain_policy.no_uniform_bound, timed=False),
     runs=False,
 )
 ASSUME_G = Claim(
@@ -366,7 +220,7 @@ ASSUME_G = Claim(
     "symadapt/law/adaptive.py; symadapt/plant.py Plant.output_expression",
     per_d=False,
     expect={C: _R},
-    check=_assumptions,
+    check=checks.assumptions,
     runs=False,
 )
 LEMMA_A_STEP = Claim(
@@ -376,7 +230,7 @@ LEMMA_A_STEP = Claim(
     _LAW,
     per_d=True,
     expect={C: _H, PDZ: _R, PN: _H, P: _R},
-    check=_on_law(structure.check_monotone),
+    check=checks.on_law(structure.check_monotone),
     runs=False,
 )
 LEMMA_A = Claim(
@@ -388,7 +242,7 @@ LEMMA_A = Claim(
     _RUNS,
     per_d=False,
     expect={C: _H, PDZ: _R, PN: _I, P: _R},
-    check=_reduced(trajectories.check_lemma_a),
+    check=checks.reduced(trajectories.check_lemma_a),
     premises=(COMPAT, LEMMA_A_STEP, LYAPUNOV_28),
 )
 LEMMA_B = Claim(
@@ -399,7 +253,7 @@ LEMMA_B = Claim(
     _RUNS,
     per_d=False,
     expect={C: _H, PDZ: _R, PN: _I, P: _R},
-    check=_reduced(trajectories.check_lemma_b),
+    check=checks.reduced(trajectories.check_lemma_b),
     premises=(COMPAT, LYAPUNOV_27B, GAIN_25),
 )
 TRAJ_28 = Claim(
@@ -410,7 +264,7 @@ TRAJ_28 = Claim(
     _RUNS,
     per_d=False,
     expect={C: _H, PDZ: _R, PN: _I, P: _R},
-    check=_reduced(trajectories.check_V_traj),
+    check=checks.reduced(trajectories.check_V_traj),
     premises=(COMPAT, LYAPUNOV_28),
 )
 WORST_28 = Claim(
@@ -422,7 +276,7 @@ WORST_28 = Claim(
     "proofs_checks/falsifier.py falsify",
     per_d=False,
     expect={C: _H, PDZ: _R, PN: _R, P: _R},
-    check=_worst,
+    check=checks.worst_run,
 )
 RATIO_30 = Claim(
     "ratio-30",
@@ -432,7 +286,7 @@ RATIO_30 = Claim(
     _RUNS,
     per_d=False,
     expect={C: _H, PDZ: _I, PN: _I, P: _I},
-    check=_reduced(trajectories.check_ratio),
+    check=checks.reduced(trajectories.check_ratio),
     premises=(COMPAT, LYAPUNOV_27B, GAIN_25),
 )
 FIT_34 = Claim(
@@ -443,7 +297,7 @@ FIT_34 = Claim(
     _RUNS,
     per_d=False,
     expect={C: _I, PDZ: _I, PN: _I, P: _I},
-    check=_on_runs(trajectories.check_linear_bound),
+    check=checks.on_runs(trajectories.check_linear_bound),
 )
 BOUND_32 = Claim(
     "bound-32",
@@ -453,7 +307,7 @@ BOUND_32 = Claim(
     "symadapt/plant.py Plant.output_expression",
     per_d=False,
     expect={C: _H},
-    check=_on_plant(_bound32),
+    check=checks.on_plant(checks.bound32),
     subjects=("plant",),
     runs=False,
 )
@@ -464,7 +318,7 @@ ULTIMATE_STEP = Claim(
     _LAW,
     per_d=True,
     expect={C: _H, PDZ: _R, PN: _H, P: _R},
-    check=_on_law(structure.check_ultimate_step),
+    check=checks.on_law(structure.check_ultimate_step),
     runs=False,
 )
 ULTIMATE_31 = Claim(
@@ -475,7 +329,7 @@ ULTIMATE_31 = Claim(
     _RUNS,
     per_d=False,
     expect={C: _H, PDZ: _I, PN: _I, P: _I},
-    check=_reduced(trajectories.check_ultimate),
+    check=checks.reduced(trajectories.check_ultimate),
     premises=(ULTIMATE_STEP, LEMMA_A_STEP, CONTROLLER),
 )
 THEOREM = Claim(
@@ -487,7 +341,7 @@ THEOREM = Claim(
     "proofs_checks/theorem.py; symadapt/law/adaptive.py; symadapt/plant.py",
     per_d=False,
     expect={C: _H, PDZ: _R, PN: _I, P: _R},
-    check=_theorem,
+    check=checks.theorem_1,
     premises=(CONTROLLER, GAIN_12, GAIN_25, ULTIMATE_STEP, LEMMA_A_STEP, LYAPUNOV_27B, LYAPUNOV_28, COMPAT,
               BOUND_32),
 )
@@ -495,10 +349,10 @@ THEOREM = Claim(
 #: every claim, in the order of the report (each every-d twin after its claim)
 CLAIMS: tuple[Claim, ...] = (
     SECTOR, COMPAT, BOUND_10, CONTROLLER,
-    PROJECTION, PROJECTION.twin(_every_d),
-    LYAPUNOV_27A, LYAPUNOV_27A.twin(_every_d),
-    LYAPUNOV_27B, LYAPUNOV_27B.twin(_every_d),
-    LYAPUNOV_28, LYAPUNOV_28.twin(_every_d),
+    PROJECTION, PROJECTION.twin(checks.every_d),
+    LYAPUNOV_27A, LYAPUNOV_27A.twin(checks.every_d),
+    LYAPUNOV_27B, LYAPUNOV_27B.twin(checks.every_d),
+    LYAPUNOV_28, LYAPUNOV_28.twin(checks.every_d),
     IDENTITY, EXACT, GAIN_25, GAIN_12, GAIN_NEAREST, GAIN_FP64, GAIN_FP32, GAIN_UNIFORM, GAIN_NO_UNIFORM, ASSUME_G,
     LEMMA_A_STEP, LEMMA_A, LEMMA_B, TRAJ_28, WORST_28, RATIO_30, FIT_34, BOUND_32, ULTIMATE_STEP, ULTIMATE_31,
     THEOREM,
@@ -595,5 +449,5 @@ def run_claim(
     return result
 
 
-__all__ = ["ALL_HOLD", "BY_ID", "CLAIMS", "ERRATA", "FINDINGS", "Memo", "NOT_CHECKED", "SECTION5_ONLY",
+__all__ = ["ALL_HOLD", "BY_ID", "CLAIMS", "ERRATA", "FINDINGS", "NOT_CHECKED", "SECTION5_ONLY",
            "SUBJECTS", "premise", "premises", "run_claim"]

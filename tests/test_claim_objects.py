@@ -119,7 +119,7 @@ def test_the_findings_cache_is_bounded_and_keeps_no_inconclusive():
     for cache in (claims.FINDINGS, _agree._CUTS, dimfree._SCALAR, dimfree._STRUCTURE, lyapunov._PROOFS,
                   policy._CACHE):
         assert isinstance(cache, _memo.Memo) and cache.max_entries == _memo.MAX_ENTRIES
-    memo = claims.Memo(max_entries=3)
+    memo = _memo.Memo(max_entries=3)
     for k in range(5):
         memo.get(k, lambda k=k: k)
     assert len(memo) == 3 and memo.get(0, lambda: "again") == "again"

@@ -137,7 +137,7 @@ def test_module_structure_has_no_cycles():
     for name in claim_modules:
         used = _imports(PKG / f"{name}.py")
         assert "claims" not in used and "report" not in used, (name, used)
-    assert "report" not in _imports(PKG / "claims.py")
+    assert "report" not in _imports(PKG / "claims.py") and "claims" not in _imports(PKG / "checks.py")
     assert _imports(PKG / "context.py") <= {"evidence"}
     assert _imports(PKG / "findings.py") <= {"_memo", "context", "evidence", "cache"}
     assert _imports(PKG / "_memo.py") == set()
