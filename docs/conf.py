@@ -115,7 +115,7 @@ API_GROUPS = (
     ("The checks one by one", "The functions behind each claim of ``symadapt check``, and the translators of "
      "the law's CasADi graph to z3 and sympy.",
      ("proofs_checks.structure", "proofs_checks.lyapunov", "proofs_checks.dimfree", "proofs_checks.identity",
-      "proofs_checks.floating", "proofs_checks.gain_policy", "proofs_checks.policy", "proofs_checks.controller",
+      "proofs_checks.floating", "proofs_checks.gain_law", "proofs_checks.policy", "proofs_checks.guard",
       "proofs_checks.trajectories", "proofs_checks.reductions", "proofs_checks.theorem", "proofs_checks.theorem_steps",
       "proofs_checks.on_model", "proofs_checks.findings", "proofs_checks.fpsearch", "proofs_checks.tolerances",
       "symadapt.symbolic")),

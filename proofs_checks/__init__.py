@@ -12,7 +12,7 @@ checked (:func:`run_claim`): an AdaptiveLaw of any variant, a baseline, a user's
 
 Modules: :mod:`~proofs_checks.evidence` (the evidence types and the claim object, a leaf),
 :mod:`~proofs_checks.context` (what a claim is checked on: the law, the model, the limits),
-the claim modules (lyapunov, structure, gain_policy, controller, identity, sector,
+the claim modules (lyapunov, structure, gain_law, guard, identity, sector,
 trajectories; they decide for the law, plant or basis they are given and import no claims
 table), :mod:`~proofs_checks.claims` (the claim objects, the errata, :func:`run_claim`),
 :mod:`~proofs_checks.report` and

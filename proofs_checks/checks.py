@@ -2,7 +2,7 @@
 
 A check reads what it needs from the :class:`~proofs_checks.context.Context` (the law, the
 model's plant and true bounds, the basis of the row, the z3 budget, ``quick``) and calls the
-claim module that decides it (lyapunov, structure, gain_policy, controller, ...); a reduction
+claim module that decides it (lyapunov, structure, gain_law, controller, ...); a reduction
 and the Theorem read their premises through :func:`proofs_checks.findings.premises`. The claim
 modules know nothing of claims or contexts: they take a law, a plant or a basis.
 """
@@ -15,7 +15,7 @@ from typing import Callable
 
 import symadapt as sa
 
-from . import controller, dimfree, gain_policy, reductions, structure, theorem, trajectories
+from . import dimfree, gain_law, guard, reductions, structure, theorem, trajectories
 from .context import Context
 from .evidence import Claim, Finding, Method, Verdict, found
 from .falsifier import check_worst_V
@@ -79,9 +79,9 @@ def every_d(twin: Claim, ctx: Context) -> Finding:
 
 def monte_carlo(claim: Claim, ctx: Context) -> Finding:
     _section5(claim, ctx)
-    runs, steps = ((gain_policy.MC_QUICK_RUNS, gain_policy.MC_QUICK_STEPS) if ctx.quick
-                   else (gain_policy.MC_RUNS, gain_policy.MC_STEPS))
-    return gain_policy.observed_min_b(ctx.law, runs=runs, steps=steps)
+    runs, steps = ((gain_law.MC_QUICK_RUNS, gain_law.MC_QUICK_STEPS) if ctx.quick
+                   else (gain_law.MC_RUNS, gain_law.MC_STEPS))
+    return gain_law.observed_min_b(ctx.law, runs=runs, steps=steps)
 
 
 def worst_run(claim: Claim, ctx: Context) -> Finding:
@@ -130,11 +130,11 @@ def sector(claim: Claim, ctx: Context) -> Finding:
     return sector_constants(ctx.the_basis).evidence
 
 
-def guard(claim: Claim, ctx: Context) -> Finding:
+def controller_11(claim: Claim, ctx: Context) -> Finding:
     """controller-11 on the free step (every basis), and on a basis: with (iv), phi defined for every x."""
     if ctx.subject == "basis":
-        return controller.check_guard(ctx.law, basis=ctx.the_basis, timeout_ms=ctx.timeout_ms)
-    return controller.check_guard(ctx.law, timeout_ms=ctx.timeout_ms)
+        return guard.check_guard(ctx.law, basis=ctx.the_basis, timeout_ms=ctx.timeout_ms)
+    return guard.check_guard(ctx.law, timeout_ms=ctx.timeout_ms)
 
 
 def theorem_1(claim: Claim, ctx: Context) -> Finding:
@@ -150,5 +150,5 @@ def theorem_1(claim: Claim, ctx: Context) -> Finding:
     return replace(out, seconds=time.perf_counter() - t0)
 
 
-__all__ = ["assumptions", "bound10", "bound32", "compat", "every_d", "guard", "monte_carlo", "on_law", "on_plant",
-           "on_runs", "reduced", "sector", "theorem_1", "worst_run"]
+__all__ = ["assumptions", "bound10", "bound32", "compat", "controller_11", "every_d", "monte_carlo", "on_law",
+           "on_plant", "on_runs", "reduced", "sector", "theorem_1", "worst_run"]

@@ -22,7 +22,7 @@ from dataclasses import replace
 import symadapt as sa
 from symadapt import Variant
 
-from . import _limits, _smt, checks, dimfree, floating, gain_policy, identity, lyapunov, structure, trajectories
+from . import _limits, _smt, checks, dimfree, floating, gain_law, identity, lyapunov, structure, trajectories
 from .context import SUBJECTS, Context, section5
 from .errata import ERRATA, Erratum  # noqa: F401 (re-exported)
 from .evidence import Claim, EveryD, Expect, Result, Verdict
@@ -87,7 +87,7 @@ CONTROLLER = Claim(
     "symadapt/law/terms.py certainty_equivalence; symadapt/controller.py Controller",
     per_d=True,
     expect=ALL_HOLD,
-    check=checks.guard,
+    check=checks.controller_11,
     subjects=("law", "basis"),
     runs=False,
 )
@@ -144,7 +144,7 @@ GAIN_25 = Claim(
     _GAIN,
     per_d=True,
     expect=ALL_HOLD,
-    check=checks.on_law(gain_policy.check_range),
+    check=checks.on_law(gain_law.check_range),
     runs=False,
 )
 GAIN_12 = Claim(
@@ -155,7 +155,7 @@ GAIN_12 = Claim(
     _GAIN,
     per_d=True,
     expect=ALL_HOLD,
-    check=checks.on_law(gain_policy.check_b_ratio),
+    check=checks.on_law(gain_law.check_b_ratio),
     runs=False,
 )
 GAIN_NEAREST = Claim(
@@ -167,7 +167,7 @@ GAIN_NEAREST = Claim(
     _GAIN,
     per_d=True,
     expect=ALL_HOLD,
-    check=checks.on_law(gain_policy.check_nearest),
+    check=checks.on_law(gain_law.check_nearest),
     runs=False,
 )
 GAIN_FP64 = Claim(
@@ -209,7 +209,7 @@ GAIN_NO_UNIFORM = Claim(
     _GAIN,
     per_d=False,
     expect={C: _R},
-    check=checks.on_law(gain_policy.no_uniform_bound, timed=False),
+    check=checks.on_law(gain_law.no_uniform_bound, timed=False),
     runs=False,
 )
 ASSUME_G = Claim(

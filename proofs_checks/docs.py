@@ -34,7 +34,7 @@ EQUATIONS: dict[str, tuple[str, tuple[str, ...]]] = {
     "(11)": ("certainty-equivalence control (guarded at b_t = 0)",
              (_T + "certainty_equivalence", "symadapt.controller.Controller")),
     "(12)": ("b_t != 0 (exact, and in IEEE binary64/binary32)",
-             ("symadapt.gain.SingularityAvoidingGain", "proofs_checks.floating", "proofs_checks.controller")),
+             ("symadapt.gain.SingularityAvoidingGain", "proofs_checks.floating", "proofs_checks.guard")),
     "(13)": ("theta0 = [theta, b]", (_T + "parameters",)),
     "(14)": ("inequalities |y - theta^T phi - b u| <= eps + D g", ("proofs_checks.structure",)),
     "(15)": ("dead zone f0 (corrected sign: |e| - D0)", (_T + "dead_zone", _LAW)),

@@ -177,7 +177,7 @@ def check(form: Decrease | str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUE
     how = ("one query" if len(out.cases) == 1 else "4-case split (sign(ebar), dead zone), coverage proved") + ", " + how
     how += f"; {out.route}" if out.route else ""
     if out.status == "unsat" and form.uses_range:
-        from .gain_policy import check_range
+        from .gain_law import check_range
 
         rng = check_range(law, timeout_ms=timeout_ms)
         lem = _scalar_lemma(gmin, gmax, timeout_ms)

@@ -48,7 +48,7 @@ def controller_result(basis: sa.Basis, law: sa.EstimatorLaw, *, timeout_ms: int 
     """The ``controller-11`` result of ``law`` on a basis of the user's (a model file's).
 
     (i)-(iii) on the controller's free step (every basis) and (iv) phi defined for every x
-    (:func:`proofs_checks.controller.check_guard` with ``basis``).
+    (:func:`proofs_checks.guard.check_guard` with ``basis``).
 
     Parameters
     ----------

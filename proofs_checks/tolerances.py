@@ -3,7 +3,7 @@
 A run is computed in IEEE binary64, so a claim that holds exactly can miss by a rounding error
 on a run; these allowances say how much. The trajectory checks
 (:mod:`proofs_checks.trajectories`), the observed ratio of ``gain-uniform``
-(:mod:`proofs_checks.gain_policy`) and the worst-case falsifier (:mod:`proofs_checks.objectives`)
+(:mod:`proofs_checks.gain_law`) and the worst-case falsifier (:mod:`proofs_checks.objectives`)
 read them from here, so a check and the search that attacks the same claim use one allowance.
 """
 

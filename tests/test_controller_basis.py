@@ -18,7 +18,7 @@ import z3
 
 import symadapt as sa
 from proofs_checks import Expect, Verdict, controller_result
-from proofs_checks.controller import check_guard
+from proofs_checks.guard import check_guard
 from symadapt.symbolic import UnsupportedOperationError, to_z3
 
 SINRAT = ("sin(x[0])", "x[1] / (1 + x[1]^2)")

@@ -124,8 +124,8 @@ def test_controller_11_proves_the_limited_control_and_refutes_a_wrong_clip(monke
     a controller that forgets the lower bound and the rate limit is refuted, re-checked in double."""
     import casadi as cs
 
-    from proofs_checks.controller import LIMITS, check_guard
     from proofs_checks.evidence import Verdict
+    from proofs_checks.guard import LIMITS, check_guard
 
     ok = check_guard(sa.AdaptiveLaw(1))
     assert ok.verdict is Verdict.PROVED and "clip((11), L_t, H_t)" in ok.detail and "12 queries" in ok.detail

@@ -132,7 +132,7 @@ def _imports(path: Path) -> set[str]:
 
 def test_module_structure_has_no_cycles():
     assert _imports(PKG / "evidence.py") == set()
-    claim_modules = ("lyapunov", "structure", "gain_policy", "trajectories", "identity", "sector", "controller",
+    claim_modules = ("lyapunov", "structure", "gain_law", "trajectories", "identity", "sector", "guard",
                      "dimfree", "_smt", "_common")
     for name in claim_modules:
         used = _imports(PKG / f"{name}.py")
