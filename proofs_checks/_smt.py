@@ -482,8 +482,8 @@ def _check(terms, timeout_ms: int):
     import z3
 
     budgets = (min(timeout_ms, FIRST_TRY_MS), timeout_ms, timeout_ms)
-    for kind, budget in zip(SOLVERS, budgets, strict=True):
-        s, tr = _solver(budget, kind)
+    for logic, budget in zip(SOLVERS, budgets, strict=True):
+        s, tr = _solver(budget, logic)
         s.add(*tr(terms))
         r = s.check()
         if r != z3.unknown:
@@ -492,8 +492,8 @@ def _check(terms, timeout_ms: int):
     return r, s, tr
 
 
-def _solver(timeout_ms: int, kind: str = "QF_NRA"):
-    """A fresh z3 solver (``kind``: "QF_NRA" or "default") in a fresh z3 context, with the
+def _solver(timeout_ms: int, logic: str = "QF_NRA"):
+    """A fresh z3 solver (``logic``: "QF_NRA" or "default") in a fresh z3 context, with the
     deterministic resource limit of the budget ``timeout_ms`` (:func:`limit`).
 
     Returns the solver and ``tr(terms)``, which translates terms into its context. A fresh
@@ -504,7 +504,7 @@ def _solver(timeout_ms: int, kind: str = "QF_NRA"):
     import z3
 
     ctx = z3.Context()
-    s = z3.SolverFor("QF_NRA", ctx=ctx) if kind == "QF_NRA" else z3.Solver(ctx=ctx)
+    s = z3.SolverFor("QF_NRA", ctx=ctx) if logic == "QF_NRA" else z3.Solver(ctx=ctx)
     limit(s, timeout_ms)
     return s, (lambda terms: [t.translate(ctx) for t in terms])
 

@@ -68,13 +68,13 @@ STEPS = {
     "ultimate-31": ("limit bound",),
 }
 
-def reduce(kind: str, law: sa.EstimatorLaw, runs: Finding, premises: Mapping[str, Result], *,
+def reduce(claim_id: str, law: sa.EstimatorLaw, runs: Finding, premises: Mapping[str, Result], *,
            timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
-    """Decide the trajectory claim ``kind`` by reduction, with the runs' finding as cross-check.
+    """Decide the trajectory claim ``claim_id`` by reduction, with the runs' finding as cross-check.
 
     Parameters
     ----------
-    kind : str
+    claim_id : str
         The claim id, a key of :data:`STEPS`.
     law : symadapt.EstimatorLaw
         The law (its own Function; a gain policy for lemma-b and ratio-30).
@@ -107,7 +107,7 @@ def reduce(kind: str, law: sa.EstimatorLaw, runs: Finding, premises: Mapping[str
                      counterexample=runs.counterexample,
                      detail=f"no reduction ({', '.join(failed)}); runs: {runs.detail}")
     steps = _scalar_steps()
-    for name in STEPS[kind]:
+    for name in STEPS[claim_id]:
         hyps, claim = steps[name]
         out = _smt.prove(hyps, claim, timeout_ms=timeout_ms)
         if out.status != "unsat":
@@ -115,10 +115,10 @@ def reduce(kind: str, law: sa.EstimatorLaw, runs: Finding, premises: Mapping[str
     if runs.verdict not in (Verdict.HOLDS_NUMERICALLY, Verdict.PROVED):
         return found(t0, Method.REDUCTION, Verdict.INCONCLUSIVE, margin=runs.margin, samples=runs.samples,
                      detail=f"the reduction is proved but the runs disagree: {runs.detail}")
-    z3_steps = ", ".join(STEPS[kind]) if STEPS[kind] else "none needed"
+    z3_steps = ", ".join(STEPS[claim_id]) if STEPS[claim_id] else "none needed"
     rest = {"lemma-a": "; convergence: bounded monotone sequences converge (not machine-checked)",
             "ultimate-31": "; conditional on (35), which is not proved here (Key Technical Lemma); the limit step "
-                           "is the definition of limsup"}.get(kind, "; induction schema over t")
+                           "is the definition of limsup"}.get(claim_id, "; induction schema over t")
     return found(t0, Method.REDUCTION, Verdict.PROVED, margin=runs.margin, samples=runs.samples,
                  detail=f"from {', '.join(premises)} (proved, d = {law.d}); z3 steps: {z3_steps}{rest}; "
                  f"runs agree: {runs.detail}")
