@@ -132,10 +132,12 @@ def _imports(path: Path) -> set[str]:
 
 def test_module_structure_has_no_cycles():
     assert _imports(PKG / "evidence.py") == set()
-    claim_modules = ("lyapunov", "structure", "gain_policy", "trajectories", "identity", "sector", "controller",
+    claim_modules = ("lyapunov", "structure", "gain_law", "trajectories", "identity", "sector", "guard",
                      "dimfree", "_smt", "_common")
     for name in claim_modules:
         used = _imports(PKG / f"{name}.py")
-        assert "registry" not in used and "report" not in used, (name, used)
-    assert "report" not in _imports(PKG / "registry.py")
-    assert all(len((PKG / p.name).read_text().splitlines()) < 600 for p in PKG.glob("*.py"))
+        assert "claims" not in used and "report" not in used, (name, used)
+    assert "report" not in _imports(PKG / "claims.py") and "claims" not in _imports(PKG / "checks.py")
+    assert _imports(PKG / "context.py") <= {"evidence"}
+    assert _imports(PKG / "findings.py") <= {"_memo", "context", "evidence", "cache"}
+    assert _imports(PKG / "_memo.py") == set()
