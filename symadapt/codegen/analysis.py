@@ -162,8 +162,92 @@ def inputs(what: What) -> tuple[str, ...]:
     return common + (("x", "u", "ystar_next") if what is What.CONTROLLER else ("chi",))
 
 
-def domain_lines(what: What, precision: Precision, *, law=None, basis=None, limits=None) -> list[str]:
-    """The domain of a build as comment lines for the generated header (without comment markers)."""
+#: what the header says of the estimate's part of the domain (theta, b, D, eps)
+ESTIMATE_WHY = ("theta_i, b, D, eps: one step from this box can leave it (theta_t moves by up to |y| + (d + 1) "
+                "max|theta| + max|b|, and the policy alone can drive |b_t| below any level: gain-no-uniform); "
+                "along every closed-loop run of a plant whose true [theta, b, D, eps] satisfies (14), V_t <= V_0 "
+                "(traj-28), so the estimate stays within sqrt(V_0) of the truth and in this box when that ball "
+                "is (then |b_t| >= |b*| - sqrt(V_0)): symadapt.codegen.analysis.estimate_stays_in")
+
+
+def estimate_stays_in(truth, initial, domain: dict[str, Range] | None = None) -> tuple[bool, str]:
+    """Whether every closed-loop estimate from ``initial`` stays in the domain's estimate box.
+
+    Along a run of a plant whose true vector p* = [theta*, b*, D*, eps*] satisfies (14) at every
+    step (``compat-14``), V_t = ||p* - p_t||^2 <= V_0 at every t in exact arithmetic
+    (``traj-28``: ``lyapunov-28`` at each step), so every p_t is in the ball of radius
+    sqrt(V_0) about p*, and D_t, eps_t are non-decreasing (``lemma-a-step``: from D_0, eps_0 up to
+    D* + sqrt(V_0), eps* + sqrt(V_0), Lemma a)). When those lie in the box of theta_i, D, eps and the b-interval
+    [b* - sqrt(V_0), b* + sqrt(V_0)] lies in one sign's part of the b range (away from 0 by the
+    domain's lower bound), every estimate of the run is in the analysed domain. The bound is
+    about the estimate; the run's y, x and u have their own ranges.
+
+    Parameters
+    ----------
+    truth : array_like
+        p* (length d + 3): ``plant.true_extended(eps, D)``.
+    initial : array_like
+        The initial estimate p_0 (its first d + 3 entries are used).
+    domain : dict, optional
+        The domain (default :data:`DOMAIN`).
+
+    Returns
+    -------
+    stays : bool
+        True when the ball is in the box (a run's estimates stay in the domain).
+    why : str
+        sqrt(V_0) and the first field whose ball interval leaves the box, or the b interval.
+
+    Raises
+    ------
+    symadapt.ShapeError
+        ``initial`` shorter than ``truth``.
+    symadapt.NonFiniteError
+        A value that is not finite.
+
+    Examples
+    --------
+    >>> estimate_stays_in([-0.5, 4.0, 1.0, 0.5], [-0.4, 3.5, 0.8, 0.4])[0]
+    True
+    >>> estimate_stays_in([-0.5, 4.0, 1.0, 0.5], [1.5, 0.5, 0.0, 0.0])  # the paper's start: b may cross 0
+    (False, 'sqrt(V_0) = 4.183: b in [-0.1833, 8.183] reaches |b| < 0.001')
+    """
+    import numpy as np
+
+    from .. import _validate as v
+    from ..errors import ShapeError
+
+    p = v.finite_array("truth", truth, shape=(None,))
+    q = v.finite_array("initial", initial, shape=(None,))
+    n = p.shape[0]
+    if n < 4 or q.shape[0] < n:
+        raise ShapeError("initial", f"an estimate of length >= {n} (the truth's [theta, b, D, eps])",
+                         f"length {q.shape[0]}")
+    dom = DOMAIN if domain is None else domain
+    r = float(np.sqrt(np.sum((p - q[:n]) ** 2)))
+    head = f"sqrt(V_0) = {r:.4g}"
+    d = n - 3
+    for i, (name, field) in enumerate([(f"theta_{k + 1}", "theta") for k in range(d)] + [("D", "D"), ("eps", "eps")]):
+        k = i if i < d else i + 1
+        # D_t, eps_t are non-decreasing (lemma-a-step): from D_0, eps_0 up to D* + sqrt(V_0), eps* + sqrt(V_0)
+        lo, hi = (p[k] - r if i < d else q[k]), p[k] + r
+        if lo < dom[field].lo or hi > dom[field].hi:
+            return False, f"{head}: {name} in [{lo:.4g}, {hi:.4g}] leaves {dom[field].text(field)}"
+    b, rb = p[d], dom["b"]
+    lo, hi = b - r, b + r
+    if min(abs(lo), abs(hi)) < rb.lo or lo <= 0 <= hi:
+        return False, f"{head}: b in [{lo:.4g}, {hi:.4g}] reaches |b| < {rb.lo:g}"
+    if max(abs(lo), abs(hi)) > rb.hi:
+        return False, f"{head}: b in [{lo:.4g}, {hi:.4g}] leaves {rb.text('b')}"
+    return True, f"{head}: the ball about the truth is in the box, |b_t| >= {min(abs(lo), abs(hi)):.4g}"
+
+
+def domain_lines(what: What, precision: Precision, *, law=None, basis=None, limits=None,
+                 example=None) -> list[str]:
+    """The domain of a build as comment lines for the generated header (without comment markers).
+
+    ``example``: the plant, initial estimate and (eps, D) the controller example runs, for the
+    line that says whether its estimates stay in the domain (:func:`estimate_stays_in`)."""
     names = {"theta": "theta_i", "chi": "chi_i", "x": "x_i"}
     dom = domain_of(what, precision, law=law, basis=basis, limits=limits)
     lines = [dom[n].text(names.get(n, n)) for n in inputs(what)]
@@ -172,6 +256,11 @@ def domain_lines(what: What, precision: Precision, *, law=None, basis=None, limi
         lines[inputs(what).index("u")] += f": {why}"
     if what is What.CONTROLLER and precision is Precision.FLOAT:
         lines.append(FLOAT_WHY)
+    lines.append(ESTIMATE_WHY)
+    if example is not None:
+        eps, D = example["bounds"]
+        stays, why = estimate_stays_in(example["plant"].true_extended(eps, D), example["initial"], dom)
+        lines.append(f"the example's run: its estimates {'stay' if stays else 'may leave'} in the box ({why})")
     return lines
 
 

@@ -284,8 +284,10 @@ def context(code, kernel_c: str, kernels: list[Kernel], casadi_version: str) -> 
     )
     extra_values = [float(x) for x in _extra_values(law, code.what)]
     loop = dict(law=law, basis=code.basis, limits=code.limits) if ctrl else {}
+    example = (dict(plant=code.plant, initial=code.initial, bounds=code.bounds)
+               if ctrl and code.plant is not None else None)
     ctx.update(analysis_domain="\n".join(f" *   {line}" for line in analysis.domain_lines(code.what, precision,
-                                                                                          **loop)),
+                                                                                          example=example, **loop)),
                harness=analysis.harness_body(p, code.what, precision, law.n_extra, extra_values, **loop),
                eva_options=" ".join(analysis.EVA_OPTIONS),
                entry_points=f"{p}_step {p}_control_init" if ctrl else f"{p}_step",
