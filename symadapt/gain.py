@@ -24,13 +24,15 @@ from __future__ import annotations
 
 import abc
 import copy
+import math
 from dataclasses import dataclass, field
+from fractions import Fraction
 from typing import Callable
 
 import casadi as cs
+import numpy as np
 
 from . import _validate as v
-from ._fpratio import RHO_MIN, SCALE, SELECT_MARGIN, SMALL_B, TEST_MARGIN, quotient_floor_of, rho_test_of  # noqa: F401
 from .errors import ParameterTypeError, ShapeError, ValidationError
 
 
@@ -383,6 +385,90 @@ class FixedGain(GainPolicy):
     def expression(self, b_prev: cs.SX, c: cs.SX) -> cs.SX:
         """gamma_t = gamma, the constant ``casadi.SX(gamma)``; ``b_prev`` and ``c`` are not used."""
         return cs.SX(self.gamma)
+
+
+# -- the floating-point constants of the exact test ------------------------------------------
+# Numbers chosen so that every step of SingularityAvoidingGain's test is exact or rounds the
+# safe way in binary64 and in binary32 (docs/checks.md, "Floating point").
+
+# The singularity-avoiding policy places the edge of the forbidden interval with rho_sel =
+# rho + SELECT_MARGIN (rho_max - rho), so it passes the exact test (rho < rho_test < rho_sel)
+# far above rounding; rho_sel < rho_max keeps the edge inside [gamma_min, gamma_max].
+SELECT_MARGIN = 1e-3
+# rho_test is the smallest binary32 number >= rho (1 + TEST_MARGIN): one constant that is
+# exact in the double and in the float build, and large enough that fl(rho_test x) >= rho x
+# for every normal product x in binary64 (rounding 2^-53) and binary32 (2^-24).
+TEST_MARGIN = 2.0 ** -21
+# |b_{t-1}| below SMALL_B is scaled by SCALE = 2^64 (exact, and representable in binary32)
+# before the test, so the product rho_test |b_{t-1}| is a normal number even for subnormal
+# b_{t-1}: |b| 2^64 >= 2^-1010 in binary64 (2^-85 in binary32).
+SMALL_B = 2.0 ** -60
+SCALE = 2.0 ** 64
+# smallest admissible rho: rho_test |b| SCALE >= 2^-12 2^-1010 = 2^-1022 stays normal for every
+# nonzero binary64 |b| (binary32 needs only rho >= 2^-41)
+RHO_MIN = 2.0 ** -12
+
+
+def rho_test_of(rho: float) -> float:
+    r"""The ratio of the exact test: the smallest binary32 value :math:`\ge ho (1 + 2^{-21})`.
+
+    The margin is :data:`TEST_MARGIN`. The value is exact in binary32 and binary64, so the
+    float and the double builds use the same constant; for every normal product :math:`x`,
+    :math:`\mathrm{fl}(ho_{test} x) \ge ho x` in both formats (rounding loses at most a
+    factor :math:`1 - 2^{-24}`).
+
+    Parameters
+    ----------
+    rho : float
+        The promised ratio (0 < rho < 1).
+
+    Returns
+    -------
+    float
+        rho_test.
+
+    Examples
+    --------
+    >>> from symadapt.gain import rho_test_of
+    >>> 0.5 < rho_test_of(0.5) < 0.5 * (1 + 2**-20)
+    True
+    """
+    target = Fraction(rho) * (1 + Fraction(TEST_MARGIN))
+    r = np.float32(float(target))
+    while Fraction(float(r)) < target:
+        r = np.nextafter(r, np.float32(np.inf))
+    return float(r)
+
+
+def quotient_floor_of(rho_select: float, gamma_max: float) -> float:
+    r"""q of the bounded quotient: the largest power of two :math:`\le (1 - ho_{select}) / (4 \gamma_{\max})`.
+
+    The policy's divisor of :math:`\gamma_0 = -b_{t-1}/c_t` is :math:`c_t` with its magnitude
+    raised to :math:`q |b_{t-1}|` (:meth:`SingularityAvoidingGain.select`), so
+    :math:`|\gamma_0| \le 1/q` (:math:`c_t 
+e 0`): a power of two (exact in binary32 and
+    binary64, and :math:`|b| q` is exact unless it underflows) with
+    :math:`q \gamma_{\max} \le (1 - ho_{select}) / 4`, which leaves the clamped edge unchanged.
+
+    Parameters
+    ----------
+    rho_select : float
+        The policy's selection ratio (< 1).
+    gamma_max : float
+        Its largest gain (> 0).
+
+    Returns
+    -------
+    float
+        q.
+
+    Examples
+    --------
+    >>> from symadapt.gain import quotient_floor_of
+    >>> quotient_floor_of(0.5004, 1.9)
+    0.0625
+    """
+    return math.ldexp(1.0, math.frexp((1 - rho_select) / (4 * gamma_max))[1] - 1)
 
 
 @dataclass(frozen=True)
