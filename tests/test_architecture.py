@@ -1,4 +1,4 @@
-"""The layout keeps its promises: no import cycles, no oversized modules, one loop graph.
+"""The layout keeps its promises: no import cycles, no module that reads like two, one loop graph.
 
 See docs/architecture.md for the layout these tests hold it to.
 """
@@ -6,6 +6,8 @@ See docs/architecture.md for the layout these tests hold it to.
 from __future__ import annotations
 
 import ast
+import io
+import tokenize
 from pathlib import Path
 
 import numpy as np
@@ -16,8 +18,14 @@ from symadapt.controller import CONTROLLER_OUTPUTS, STEP_OUTPUTS, Controller, cl
 
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGES = ("symadapt", "proofs_checks")
-# one concept per module: a module longer than this is split
-MAX_LINES = 600
+# one concept per module, split by meaning, not by size: more code lines than this is a hint
+# that a module holds two concepts (docstrings, comments and blank lines are not counted)
+MAX_CODE_LINES = 400
+# modules over the limit, each with the concept split that is under way; an entry that is no
+# longer over the limit fails the test too (remove it then)
+OVER_LIMIT = {
+    "proofs_checks/registry.py": "the claim table with an adapter per claim, becoming one object per claim (issue 27)",
+}
 
 
 def _modules() -> dict[str, Path]:
@@ -121,10 +129,53 @@ def test_package_modules_do_not_import_the_package_root():
     assert offenders == []
 
 
+def code_lines(source: str) -> int:
+    """The lines of ``source`` that hold code: not blank, not only a comment, not part of a
+    docstring (the first statement of a module, class or function, when it is a string)."""
+    docs = set()
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, (ast.Module, ast.ClassDef, ast.FunctionDef, ast.AsyncFunctionDef)) and node.body:
+            first = node.body[0]
+            if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant) and isinstance(first.value.value,
+                                                                                                      str):
+                docs.update(range(first.lineno, first.end_lineno + 1))
+    skip = (tokenize.COMMENT, tokenize.NL, tokenize.NEWLINE, tokenize.INDENT, tokenize.DEDENT, tokenize.ENDMARKER)
+    lines = set()
+    for tok in tokenize.generate_tokens(io.StringIO(source).readline):
+        if tok.type not in skip:
+            lines.update(range(tok.start[0], tok.end[0] + 1))
+    return len(lines - docs)
+
+
+def test_code_lines_leave_out_docstrings_comments_and_blank_lines():
+    source = "\n".join([
+        '"""A module docstring',
+        'over two lines."""',
+        "",
+        "# a comment",
+        "X = 1  # code with a comment",
+        "",
+        "def f(a):",
+        '    """A docstring."""',
+        '    text = """a string that is data,',
+        'over two lines"""',
+        "    return (a +",
+        "            1)",
+        "",
+        "class K:",
+        '    r"""Raw docstring."""',
+        "    y = 2",
+    ])
+    # X = 1; def f(a):; text = """... (2 lines); return (a +; 1); class K:; y = 2
+    assert code_lines(source) == 8
+
+
 def test_no_module_over_the_size_limit():
-    long = {str(p.relative_to(ROOT)): n for p in _modules().values()
-            if (n := len(p.read_text().splitlines())) > MAX_LINES}
-    assert long == {}
+    counts = {str(p.relative_to(ROOT)): code_lines(p.read_text()) for p in _modules().values()}
+    long = {m: n for m, n in counts.items() if n > MAX_CODE_LINES}
+    assert sorted(long) == sorted(OVER_LIMIT), (
+        f"modules over {MAX_CODE_LINES} code lines (a hint of two concepts in one module): {long}; "
+        f"listed as known: {sorted(OVER_LIMIT)}")
 
 
 def _random_inputs(rng, n, d, N):
