@@ -296,9 +296,19 @@ class Controller(_Dimensions):
         law = _check_law(law)
         if basis.d != law.d:
             raise ShapeError("basis", f"a basis with d = {law.d} functions (the law's)", f"d = {basis.d}")
+        self._set(basis, law, _check_limits(limits))
+
+    def _set(self, basis: Basis, law: EstimatorLaw, limits: ActuatorLimits | None) -> None:
         self.basis = basis
         self.law = law
-        self.limits = _check_limits(limits)
+        self.limits = limits
+
+    @classmethod
+    def _of_checked(cls, basis: Basis, law: EstimatorLaw, limits: ActuatorLimits | None) -> Controller:
+        """The controller of parts already checked (:func:`_checked_loop`): nothing is checked again."""
+        self = cls.__new__(cls)
+        self._set(basis, law, limits)
+        return self
 
     def expressions(self, estimate: cs.SX, x: cs.SX, u: cs.SX, y: cs.SX, g: cs.SX, ystar_next: cs.SX) -> dict:
         """One controller step t-1 -> t as expressions (keys :data:`CONTROLLER_OUTPUTS`).
@@ -473,16 +483,20 @@ class ClosedLoop(_Dimensions):
     """
 
     def __init__(self, plant: Plant, law: EstimatorLaw, *, limits: ActuatorLimits | None = None):
-        if not isinstance(plant, Plant):
-            raise ParameterTypeError("plant", "a symadapt.Plant", plant)
-        law = _check_law(law)
-        if plant.d != law.d:
-            raise ShapeError("law", f"a law for d = {plant.d} basis functions (the plant's)",
-                             f"a law with d = {law.d}")
+        self._set(*_checked_loop(plant, law, limits))
+
+    def _set(self, plant: Plant, law: EstimatorLaw, limits: ActuatorLimits | None) -> None:
         self.plant = plant
         self.basis = plant.basis
         self.law = law
-        self.controller = Controller(plant.basis, law, limits=limits)
+        self.controller = Controller._of_checked(plant.basis, law, limits)
+
+    @classmethod
+    def _of_checked(cls, plant: Plant, law: EstimatorLaw, limits: ActuatorLimits | None) -> ClosedLoop:
+        """The loop of parts already checked (:func:`_checked_loop`): nothing is checked again."""
+        self = cls.__new__(cls)
+        self._set(plant, law, limits)
+        return self
 
     @property
     def limits(self) -> ActuatorLimits | None:
@@ -561,16 +575,25 @@ def closed_loop(plant: Plant, law: EstimatorLaw, limits: ActuatorLimits | None =
     ShapeError
         ``law.d != plant.d``.
     """
+    plant, law, limits = _checked_loop(plant, law, limits)
+    try:
+        hash(law)
+    except TypeError:  # a law that is not hashable (a user's mutable dataclass): built, not cached
+        return ClosedLoop._of_checked(plant, law, limits)
+    return _closed_loop(plant, law, limits)
+
+
+def _checked_loop(plant, law, limits) -> tuple[Plant, EstimatorLaw, ActuatorLimits | None]:
+    """The one check of a loop's parts: ``plant`` a Plant, ``law`` an EstimatorLaw of its d, and
+    ``limits`` an ActuatorLimits or None (None also for limits that limit nothing)."""
     if not isinstance(plant, Plant):
         raise ParameterTypeError("plant", "a symadapt.Plant", plant)
-    limits = _check_limits(limits)
-    try:
-        hash(_check_law(law))
-    except TypeError:  # a law that is not hashable (a user's mutable dataclass): built, not cached
-        return ClosedLoop(plant, law, limits=limits)
-    return _closed_loop(plant, law, limits)
+    law = _check_law(law)
+    if plant.d != law.d:
+        raise ShapeError("law", f"a law for d = {plant.d} basis functions (the plant's)", f"a law with d = {law.d}")
+    return plant, law, _check_limits(limits)
 
 
 @lru_cache(maxsize=64)
 def _closed_loop(plant: Plant, law: EstimatorLaw, limits: ActuatorLimits | None) -> ClosedLoop:
-    return ClosedLoop(plant, law, limits=limits)
+    return ClosedLoop._of_checked(plant, law, limits)

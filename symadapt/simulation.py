@@ -102,8 +102,7 @@ def simulate(plant: Plant, law: EstimatorLaw, scenario: Scenario, initial, *, x0
     >>> float(abs(sat.u).max())
     1.0
     """
-    cl = closed_loop(plant, law, ActuatorLimits.of(u_limits, du_max))
-    warn_if_not_c1(plant.basis)  # (C2): the paper's stability result does not cover this loop
+    cl = _loop(plant, law, ActuatorLimits.of(u_limits, du_max))
     if not isinstance(scenario, Scenario):
         raise ParameterTypeError("scenario", "a symadapt.Scenario (argument order: plant, law, scenario, initial)",
                                  scenario)
@@ -145,6 +144,14 @@ def simulate(plant: Plant, law: EstimatorLaw, scenario: Scenario, initial, *, x0
     return make_result(plant, scenario, est[:n], {k: a[:n] for k, a in traj.items()}, stop, reason)
 
 
+def _loop(plant, law, limits) -> ClosedLoop:
+    """The one entry of a user's loop: plant, law and limits checked once (:func:`closed_loop`),
+    the growth warning issued once; everything after takes the returned loop as it is."""
+    cl = closed_loop(plant, law, limits)
+    warn_if_not_c1(plant.basis, stacklevel=4)  # (C2): the paper's stability result does not cover this loop
+    return cl
+
+
 def _why(finite: bool) -> str:
     """Why a run stopped: a singular control when every value was finite, else an overflow (the
     inputs of every step are finite, so a non-finite value is an overflow)."""
@@ -152,7 +159,10 @@ def _why(finite: bool) -> str:
             "overflow (a value of the step was not finite in double precision: state, u or y)")
 
 
-def _broadcast(plant, law, scenarios, initials, x0):
+def _broadcast(cl: ClosedLoop, scenarios, initials, x0):
+    """The scenarios, initial states and past outputs of a batch, checked against the loop ``cl``,
+    and the number of runs B."""
+    law = cl.law
     if isinstance(scenarios, Scenario):
         scenarios = ScenarioBatch.from_scenarios((scenarios,))
     elif not isinstance(scenarios, ScenarioBatch):
@@ -160,7 +170,7 @@ def _broadcast(plant, law, scenarios, initials, x0):
             raise ParameterTypeError("scenarios", "a Scenario, a ScenarioBatch or a sequence of Scenarios", scenarios)
         scenarios = ScenarioBatch.from_scenarios(scenarios)
     init = np.atleast_2d(law.check_initial(initials, "initials", batch=True))
-    nx = plant.N
+    nx = cl.N
     x0 = np.zeros((1, nx)) if x0 is None else np.atleast_2d(val.finite_array("x0", x0))
     if x0.ndim != 2 or x0.shape[1] != nx:
         raise ShapeError("x0", f"initial past outputs of length N = {nx} (or a (B, N) array)", f"shape {x0.shape}")
@@ -271,10 +281,9 @@ def simulate_batch(plant: Plant, law: EstimatorLaw, scenarios: Scenario | Scenar
     >>> bool(m.max_abs_u[2] == abs(one.u).max())
     True
     """
-    cl = closed_loop(plant, law, ActuatorLimits.of(u_limits, du_max))
-    warn_if_not_c1(plant.basis)  # (C2): the paper's stability result does not cover this loop
+    cl = _loop(plant, law, ActuatorLimits.of(u_limits, du_max))
     backend = val.enum_member("backend", backend, Backend)
-    scenarios, init, x0, B = _broadcast(plant, law, scenarios, initials, x0)
+    scenarios, init, x0, B = _broadcast(cl, scenarios, initials, x0)
     threads, chunk_size = _threads_chunks(threads, chunk_size)
     names = _record(record)
     T, S = scenarios.T, len(scenarios)
@@ -351,8 +360,7 @@ def simulate_metrics(plant: Plant, law: EstimatorLaw, inputs: _compiled.BatchInp
     ParameterTypeError, ShapeError
         An input or ``out`` array of the wrong type, shape or layout.
     """
-    cl = closed_loop(plant, law, limits)
-    warn_if_not_c1(plant.basis)  # (C2): the paper's stability result does not cover this loop
+    cl = _loop(plant, law, limits)
     threads, chunk_size = _threads_chunks(threads, chunk_size)
     return _metrics(cl, inputs, request, backend=val.enum_member("backend", backend, Backend), threads=threads,
                     chunk_size=chunk_size, progress=progress, out=out, scenario_index=scenario_index)
@@ -360,7 +368,7 @@ def simulate_metrics(plant: Plant, law: EstimatorLaw, inputs: _compiled.BatchInp
 
 def _metrics(cl: ClosedLoop, inputs: _compiled.BatchInputs, request: _compiled.MetricsRequest, *, backend: Backend,
              threads, chunk_size, progress, out, scenario_index) -> BatchMetrics:
-    """:func:`simulate_metrics` on a loop already built and checked."""
+    """:func:`simulate_metrics` on a loop already built and checked (:func:`_loop`): trusted as it is."""
     plant, law = cl.plant, cl.law
     B, T, NE = inputs.B, inputs.T, cl.n_estimate
     bounds = inputs.true_vectors is not None

@@ -4,11 +4,12 @@ Each cell (plant x scenario x law) is split into tasks of ``chunk_size`` runs ha
 ``concurrent.futures.Executor`` (processes, threads, a Dask distributed client) or run in
 this process. A worker builds (compiles or loads) a cell's closed loop once, generates its
 runs' signals at once (:func:`symadapt.campaign.signals.campaign_inputs`), runs them
-through the compiled loop recording only per-run metrics
-(:func:`symadapt.simulation.simulate_metrics`, the path of ``simulate_batch(...,
-record="metrics")``) and returns them; results are assembled in task order, so they are
-bitwise identical whatever the executor, worker count or chunking (the signals of a run
-depend only on its seed and number, :mod:`symadapt.campaign.signals`).
+through the compiled loop recording only per-run metrics (the path of
+:func:`symadapt.simulation.simulate_metrics` and ``simulate_batch(...,
+record="metrics")``, entered with the loop built and checked once per cell) and returns
+them; results are assembled in task order, so they are bitwise identical whatever the
+executor, worker count or chunking (the signals of a run depend only on its seed and
+number, :mod:`symadapt.campaign.signals`).
 """
 
 from __future__ import annotations
@@ -118,8 +119,9 @@ _BUILT: dict = {}
 
 
 def _built(task: Task):
-    """Plant and law of a cell with its compiled closed loop, built once per process (CasADi
-    graph construction is serialized: threads share this process)."""
+    """The closed loop of a cell (its plant and law built, checked once) with its compiled
+    library, built once per process (CasADi graph construction is serialized: threads share
+    this process)."""
     key = (task.plant, task.scenario, task.law)
     with _BUILD_LOCK:
         hit = _BUILT.get(key)
@@ -130,11 +132,11 @@ def _built(task: Task):
 
             plant = task.plant.build()
             law = build_law(task.law, task.plant, task.scenario, built_plant=plant)
+            hit = closed_loop(plant, law, task.law.limits)
             try:
-                compiled(closed_loop(plant, law, task.law.limits))
+                compiled(hit)
             except BuildError:
                 pass
-            hit = (plant, law)
             _BUILT[key] = hit
     return hit
 
@@ -165,16 +167,19 @@ def run_task(task: Task) -> dict:
         ``cell`` and ``r0``.
     """
     from .._compiled import MetricsRequest
-    from ..simulation import simulate_metrics
+    from ..results import Backend
+    from ..simulation import _metrics
 
-    plant, law = _built(task)
+    cl = _built(task)  # checked when built; run() has issued the growth warning
+    plant, law = cl.plant, cl.law
     s, sc = task.settings, task.scenario
     true = plant.true_extended(sc.amplitude, sc.delta_max)
     inputs = campaign_inputs(sc, s.steps, s.seed, task.scenario_index, task.r0, task.r1,
                              law.check_initial(np.array(sc.initial)), true, plant.N, reuse=True)
     request = MetricsRequest(tail=s.tail, V_rtol=V_REL, V_atol=V_ABS,
                              sample_times=tuple(int(t) for t in trace_times(s.steps, s.trace_points)))
-    metrics = simulate_metrics(plant, law, inputs, request, threads=1, limits=task.law.limits)
+    metrics = _metrics(cl, inputs, request, backend=Backend.AUTO, threads=1, chunk_size=None, progress=False,
+                       out=None, scenario_index=None)
     _, ystar = _deterministic_signals(sc, s.steps + 1)
     out = run_metrics(metrics, plant, threshold=s.divergence_threshold, ystar=ystar)
     out["cell"] = task.cell
