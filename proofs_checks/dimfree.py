@@ -40,13 +40,11 @@ it (NOT_CHECKABLE, with the reason).
 
 from __future__ import annotations
 
-import copy
 import time
 from dataclasses import dataclass
 from types import SimpleNamespace
 
 from symadapt import EstimatorLaw, ValidationError, Variant
-from symadapt.law.protocol import _CACHED
 
 from . import _agree, _smt
 from ._common import gain_range, z3_abs
@@ -352,15 +350,13 @@ def at_dimension(law: EstimatorLaw, d: int) -> EstimatorLaw | None:
     Returns
     -------
     symadapt.EstimatorLaw or None
-        A shallow copy with ``d`` replaced and its cached Functions dropped; None when its
-        Function cannot be built at that d (a law with d-sized attributes).
+        :meth:`~symadapt.EstimatorLaw.copy_with` ``(d=d)`` (a shallow copy without its
+        cached Functions); None when its Function cannot be built at that d (a law with
+        d-sized attributes).
     """
     if d == law.d:
         return law
-    twin = copy.copy(law)
-    object.__setattr__(twin, "d", d)
-    for name in _CACHED:
-        twin.__dict__.pop(name, None)
+    twin = law.copy_with(d=d)
     try:
         twin.casadi_function()
     except Exception:  # noqa: BLE001 (any failure: that d is not checked, and the detail says so)

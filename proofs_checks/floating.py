@@ -34,6 +34,7 @@ import casadi as cs
 import numpy as np
 
 import symadapt as sa
+from symadapt.gain import declared_rho
 from symadapt.symbolic._graph import UnsupportedOperationError, walk
 
 from . import _smt, fpsearch
@@ -176,7 +177,7 @@ def prove_guard(policy: sa.GainPolicy, precision: str, *, timeout_ms: int = FP_T
     floor = policy.accepted_floor(b)
     outs = [policy.guard(b, X)] + ([] if floor is None else [floor])
     G = cs.Function("guard", [b, X], outs, ["b", "X"], ["b_t", "floor"][:len(outs)])
-    rho = 0.0 if policy.guarantee is None else float(policy.guarantee)
+    rho = declared_rho(policy)
     key = (G.serialize(), precision, rho)
     if key in _CACHE:
         return _CACHE[key]
@@ -281,7 +282,7 @@ def check(law: sa.EstimatorLaw, precision: str) -> Finding:
         if precision == "fp64":  # re-check through CasADi's own (binary64) evaluation, compared exactly
             b, X = cs.SX.sym("b"), cs.SX.sym("X")
             bt = float(cs.Function("guard", [b, X], [policy.guard(b, X)])(m["b"], m["X"]))
-            rho = Fraction(0.0 if policy.guarantee is None else float(policy.guarantee))
+            rho = Fraction(declared_rho(policy))
             bad = bt != bt or bt == 0 or (abs(bt) != float("inf") and Fraction(abs(bt)) < rho * Fraction(abs(m["b"])))
             floor = policy.accepted_floor(b)
             if floor is not None:  # or the control's floor above |b_t|

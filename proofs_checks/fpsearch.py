@@ -33,6 +33,7 @@ import casadi as cs
 import numpy as np
 
 import symadapt as sa
+from symadapt.gain import declared_rho
 from symadapt.symbolic._graph import walk
 
 from ._common import full_state, gain_of
@@ -192,7 +193,7 @@ def search(law: sa.EstimatorLaw, precision: str, *, why: str, n: int = SEARCH_PO
     """
     t0 = time.perf_counter()
     policy = gain_of(law)
-    rho = Fraction(0.0 if policy.guarantee is None else float(policy.guarantee))
+    rho = Fraction(declared_rho(policy))
     d = law.d
     est, chi, g, y = points(law, precision, n, seed)
     finite_in = np.isfinite(est).all(axis=1) & np.isfinite(chi).all(axis=1) & np.isfinite(g) & np.isfinite(y)

@@ -23,6 +23,7 @@ import time
 import numpy as np
 
 import symadapt as sa
+from symadapt.gain import declared_rho
 
 from . import _agree, _smt, policy
 from ._common import full_state, gain_of, gain_range, settle, z3_abs
@@ -108,8 +109,7 @@ def rho_of(law: sa.EstimatorLaw) -> float:
     symadapt.ValidationError
         A law without a gain policy (naming ``law``).
     """
-    rho = gain_of(law).guarantee
-    return 0.0 if rho is None else float(rho)
+    return declared_rho(gain_of(law))
 
 
 def check_b_ratio(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
@@ -298,8 +298,7 @@ def observed_min_b(law: sa.EstimatorLaw, *, runs: int = 64, steps: int = 300, se
     ratio = b[:, 1:] / b[:, :-1]
     rmin = float(np.nanmin(np.where(np.isfinite(ratio), ratio, np.nan)))
     div = int(np.sum(res.diverged_at >= 0)) if np.issubdtype(np.asarray(res.diverged_at).dtype, np.number) else 0
-    declared = getattr(getattr(law, "gain", None), "guarantee", None)
-    rho = float(declared) if declared is not None else sa.SingularityAvoidingGain().rho
+    rho = declared_rho(law, default=sa.SingularityAvoidingGain.rho)
     ok = bmin > 0 and rmin >= rho * (1 - RATIO_RTOL)
     return found(t0, Method.TRAJECTORY, Verdict.HOLDS_NUMERICALLY if ok else Verdict.VIOLATED_NUMERICALLY,
                  margin=bmin, samples=runs * steps,

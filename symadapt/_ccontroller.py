@@ -102,7 +102,7 @@ def _source(prefix: str, **options) -> tuple[str, str]:
 
 def _build(functions, prefix: str, kind: str, make, options: dict):
     """Generate (``codegen.generate(**options)``), compile, cache and load one library."""
-    fkey = hashlib.sha256("".join(f.serialize() for f in functions).encode()).hexdigest()
+    fkey = cache.function_key(*functions)
     with _LOCK:
         hit = _LOADED.get(fkey)
     if hit is not None:

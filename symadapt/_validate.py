@@ -150,6 +150,41 @@ def positive_int(name: str, value: Any, *, minimum: int = 1) -> int:
     return int(value)
 
 
+def seed(name: str, value: Any) -> int:
+    """Return ``value`` as a Python int seed >= 0 (a Python or NumPy integer, not a bool).
+
+    Parameters
+    ----------
+    name : str
+        The parameter name used in the error message.
+    value : object
+        The seed.
+
+    Returns
+    -------
+    int
+        ``int(value)``.
+
+    Raises
+    ------
+    ValidationError
+        ``value`` is not an integer, is a bool, or is negative.
+
+    Examples
+    --------
+    >>> from symadapt._validate import seed
+    >>> seed("seed", 3)
+    3
+    >>> seed("seed", -1)
+    Traceback (most recent call last):
+    ...
+    symadapt.errors.ValidationError: seed: expected a non-negative integer, received -1
+    """
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise ValidationError(name, "a non-negative integer", value)
+    return int(value)
+
+
 def real_array(name: str, value: Any) -> np.ndarray:
     """Return ``value`` as a float64 array, refusing what NumPy would convert silently or lossily.
 

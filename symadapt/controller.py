@@ -19,7 +19,6 @@ t >= 1, (8) with (11) and (16), whatever the reference.
 
 from __future__ import annotations
 
-import hashlib
 import inspect
 import math
 from dataclasses import dataclass
@@ -28,6 +27,7 @@ from functools import cached_property, lru_cache
 import casadi as cs
 import numpy as np
 
+from ._compiled.cache import function_key
 from .basis import Basis
 from .errors import ParameterTypeError, ShapeError, ValidationError
 from .law.protocol import DIAGNOSTICS, INITIAL_DIAGNOSTICS, EstimatorLaw
@@ -542,8 +542,7 @@ class ClosedLoop(_Dimensions):
     @cached_property
     def key(self) -> str:
         """The SHA-256 hex digest of the serialized step and init Functions (identifies compiled code)."""
-        text = self.step_function.serialize() + self.init_function.serialize()
-        return hashlib.sha256(text.encode()).hexdigest()
+        return function_key(self.step_function, self.init_function)
 
 
 def closed_loop(plant: Plant, law: EstimatorLaw, limits: ActuatorLimits | None = None) -> ClosedLoop:

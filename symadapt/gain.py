@@ -320,6 +320,38 @@ def check_gain(gain, *, default: GainPolicy | None = None) -> GainPolicy:
     return gain
 
 
+def declared_rho(subject, *, default: float = 0.0) -> float:
+    r"""The :math:`\rho` of :math:`|b_t| \ge \rho |b_{t-1}|` (12) that a policy declares, or ``default``.
+
+    Parameters
+    ----------
+    subject : GainPolicy, EstimatorLaw or None
+        A policy (its :attr:`GainPolicy.guarantee`), or a law whose ``gain`` is read; a law
+        without a gain, or a policy without a guarantee, declares nothing.
+    default : float
+        The ratio where nothing is declared: 0 (the default: only :math:`b_t \ne 0` is
+        claimed), or for a search that needs a ratio the default policy's,
+        ``SingularityAvoidingGain.rho``.
+
+    Returns
+    -------
+    float
+        The declared ratio as a float, else ``default``.
+
+    Examples
+    --------
+    >>> import symadapt as sa
+    >>> from symadapt.gain import declared_rho
+    >>> declared_rho(sa.AdaptiveLaw(1, gain=sa.SingularityAvoidingGain(rho=0.25)))
+    0.25
+    >>> declared_rho(sa.FixedGain(1.0)), declared_rho(sa.FixedGain(1.0), default=sa.SingularityAvoidingGain.rho)
+    (0.0, 0.5)
+    """
+    policy = subject if isinstance(subject, GainPolicy) else getattr(subject, "gain", None)
+    rho = getattr(policy, "guarantee", None)
+    return float(default) if rho is None else float(rho)
+
+
 def _gamma_bounds(gamma_min, gamma_max):
     lo = v.in_open_interval("gamma_min", gamma_min, 0.0, 2.0)
     hi = v.in_open_interval("gamma_max", gamma_max, 0.0, 2.0)
@@ -391,30 +423,30 @@ class FixedGain(GainPolicy):
 # Numbers chosen so that every step of SingularityAvoidingGain's test is exact or rounds the
 # safe way in binary64 and in binary32 (docs/checks.md, "Floating point").
 
-# The singularity-avoiding policy places the edge of the forbidden interval with rho_sel =
-# rho + SELECT_MARGIN (rho_max - rho), so it passes the exact test (rho < rho_test < rho_sel)
-# far above rounding; rho_sel < rho_max keeps the edge inside [gamma_min, gamma_max].
+#: The policy places the edge of the forbidden interval with rho_sel = rho + SELECT_MARGIN
+#: (rho_max - rho), so it passes the exact test (rho < rho_test < rho_sel) far above
+#: rounding; rho_sel < rho_max keeps the edge inside [gamma_min, gamma_max].
 SELECT_MARGIN = 1e-3
-# rho_test is the smallest binary32 number >= rho (1 + TEST_MARGIN): one constant that is
-# exact in the double and in the float build, and large enough that fl(rho_test x) >= rho x
-# for every normal product x in binary64 (rounding 2^-53) and binary32 (2^-24).
+#: rho_test is the smallest binary32 number >= rho (1 + TEST_MARGIN): one constant that is
+#: exact in the double and in the float build, and large enough that fl(rho_test x) >= rho x
+#: for every normal product x in binary64 (rounding 2^-53) and binary32 (2^-24).
 TEST_MARGIN = 2.0 ** -21
-# |b_{t-1}| below SMALL_B is scaled by SCALE = 2^64 (exact, and representable in binary32)
-# before the test, so the product rho_test |b_{t-1}| is a normal number even for subnormal
-# b_{t-1}: |b| 2^64 >= 2^-1010 in binary64 (2^-85 in binary32).
+#: |b_{t-1}| below SMALL_B is scaled by SCALE before the test, so the product
+#: rho_test |b_{t-1}| is a normal number even for subnormal b_{t-1}.
 SMALL_B = 2.0 ** -60
+#: 2^64: exact, representable in binary32; |b| 2^64 >= 2^-1010 in binary64 (2^-85 in binary32).
 SCALE = 2.0 ** 64
-# smallest admissible rho: rho_test |b| SCALE >= 2^-12 2^-1010 = 2^-1022 stays normal for every
-# nonzero binary64 |b| (binary32 needs only rho >= 2^-41)
+#: The smallest admissible rho: rho_test |b| SCALE >= 2^-12 2^-1010 = 2^-1022 stays normal for
+#: every nonzero binary64 |b| (binary32 needs only rho >= 2^-41).
 RHO_MIN = 2.0 ** -12
 
 
 def rho_test_of(rho: float) -> float:
-    r"""The ratio of the exact test: the smallest binary32 value :math:`\ge ho (1 + 2^{-21})`.
+    r"""The ratio of the exact test: the smallest binary32 value :math:`\ge \rho (1 + 2^{-21})`.
 
     The margin is :data:`TEST_MARGIN`. The value is exact in binary32 and binary64, so the
     float and the double builds use the same constant; for every normal product :math:`x`,
-    :math:`\mathrm{fl}(ho_{test} x) \ge ho x` in both formats (rounding loses at most a
+    :math:`\mathrm{fl}(\rho_{test} x) \ge \rho x` in both formats (rounding loses at most a
     factor :math:`1 - 2^{-24}`).
 
     Parameters
@@ -441,14 +473,13 @@ def rho_test_of(rho: float) -> float:
 
 
 def quotient_floor_of(rho_select: float, gamma_max: float) -> float:
-    r"""q of the bounded quotient: the largest power of two :math:`\le (1 - ho_{select}) / (4 \gamma_{\max})`.
+    r"""q of the bounded quotient: the largest power of two :math:`\le (1 - \rho_{select}) / (4 \gamma_{\max})`.
 
     The policy's divisor of :math:`\gamma_0 = -b_{t-1}/c_t` is :math:`c_t` with its magnitude
     raised to :math:`q |b_{t-1}|` (:meth:`SingularityAvoidingGain.select`), so
-    :math:`|\gamma_0| \le 1/q` (:math:`c_t 
-e 0`): a power of two (exact in binary32 and
+    :math:`|\gamma_0| \le 1/q` (:math:`c_t \ne 0`): a power of two (exact in binary32 and
     binary64, and :math:`|b| q` is exact unless it underflows) with
-    :math:`q \gamma_{\max} \le (1 - ho_{select}) / 4`, which leaves the clamped edge unchanged.
+    :math:`q \gamma_{\max} \le (1 - \rho_{select}) / 4`, which leaves the clamped edge unchanged.
 
     Parameters
     ----------

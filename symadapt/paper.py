@@ -18,7 +18,6 @@ import numpy as np
 from . import _seedseq
 from . import _validate as val
 from .basis import Basis
-from .errors import ValidationError
 from .gain import GainPolicy
 from .law import AdaptiveLaw, Variant
 from .lfsr import prbs_rows
@@ -210,9 +209,7 @@ def _seeds(seeds) -> list:
     else:
         out = []
         for seed in seeds:
-            if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
-                raise ValidationError("seed", "a non-negative integer", seed)
-            out.append(int(seed))
+            out.append(val.seed("seed", seed))
     if not out:
         raise ParameterTypeError("seeds", "at least one seed", "an empty sequence")
     return out

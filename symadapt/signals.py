@@ -63,7 +63,7 @@ def prbs(length: int, *, nbits: int = 10, amplitude: float = 1.0, seed: int = 0)
     nbits = val.positive_int("nbits", nbits, minimum=2)
     if nbits not in LFSR_TAPS:
         raise ValidationError("nbits", f"one of {sorted(LFSR_TAPS)}", nbits)
-    rng = np.random.default_rng(_seed("seed", seed))
+    rng = np.random.default_rng(val.seed("seed", seed))
     state = int(rng.integers(1, 1 << nbits))
     bits = lfsr_bits(nbits, length, state=state)
     return amplitude * (2.0 * bits - 1.0)
@@ -100,7 +100,7 @@ def uniform(length: int, *, low: float = 0.0, high: float = 1.0, seed: int = 0) 
     if low > high:
         raise ValidationError("low", f"low <= high = {high:g}", low)
     length = val.positive_int("length", length, minimum=0)
-    return np.random.default_rng(_seed("seed", seed)).uniform(low, high, length)
+    return np.random.default_rng(val.seed("seed", seed)).uniform(low, high, length)
 
 
 def sine_bound(length: int, *, G: float = 1.0, omega: float = 0.6) -> np.ndarray:
@@ -329,12 +329,6 @@ def _signal_rows(name, value, shape):
             raise ShapeError(name, f"an array of shape {want}", f"an array of shape {value.shape}")
         return np.broadcast_to(val.finite_array(name, value[0]), value.shape)
     return np.ascontiguousarray(val.finite_array(name, value, shape=(None, None) if shape is None else shape))
-
-
-def _seed(name, seed):
-    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValidationError(name, "a non-negative integer seed", seed)
-    return int(seed)
 
 
 @dataclass(frozen=True, eq=False)

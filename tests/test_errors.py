@@ -152,7 +152,7 @@ def test_dimension_mismatch_and_batch_shapes(parts):
 def test_signal_generators():
     with pytest.raises(sa.ValidationError, match=r"nbits: expected one of \[2, 3,"):
         signals.prbs(10, nbits=40)
-    with pytest.raises(sa.ValidationError, match=r"seed: expected a non-negative integer seed, received -1"):
+    with pytest.raises(sa.ValidationError, match=r"seed: expected a non-negative integer, received -1"):
         signals.prbs(10, seed=-1)
     with pytest.raises(sa.ValidationError, match=r"pieces: expected strictly ascending start times"):
         signals.piecewise(10, [(0, 1.0), (0, 2.0)])

@@ -186,6 +186,12 @@ def scratch_dir(directory: Path):
         yield Path(path)
 
 
+def function_key(*functions) -> str:
+    """The SHA-256 hex digest of the serialized CasADi ``functions``, in order: the key of the
+    code compiled from them (a closed loop's step and init, a controller's) within a process."""
+    return hashlib.sha256("".join(f.serialize() for f in functions).encode()).hexdigest()
+
+
 def digest(path: Path) -> str:
     """The SHA-256 of the file's bytes (hex)."""
     h = hashlib.sha256()

@@ -40,8 +40,6 @@ DIAGNOSTICS = EXPRESSION_KEYS[1:]
 #: the diagnostics that have a value at t = 0, where there is no update (ebar_0 and the
 #: normalization need chi_{-1}, which does not exist: they are NaN in results)
 INITIAL_DIAGNOSTICS = ("gamma", "f0", "D0", "active")
-#: caches dropped when a law is copied with another gain (:func:`with_gain`)
-_CACHED = ("symbols", "_function", "_initial_function")
 
 
 @dataclass(frozen=True)
@@ -271,8 +269,51 @@ class EstimatorLaw(abc.ABC):
     def __getstate__(self) -> dict:
         """Pickle (and deep-copy) the law's parameters only: its symbols and Functions, cached
         on first use, are CasADi objects that do not pickle and are rebuilt on demand."""
-        cached = {k for klass in type(self).__mro__ for k, v in vars(klass).items() if isinstance(v, cached_property)}
+        cached = _cached_names(type(self))
         return {k: v for k, v in self.__dict__.items() if k not in cached}
+
+    def copy_with(self, **changes) -> EstimatorLaw:
+        """A shallow copy of the law with the attributes ``changes`` set, and none of its caches.
+
+        The copy has the same class, so its own code (overridden methods included) builds
+        its symbols and Functions again from its attributes on first use. The attributes are
+        set even on a frozen dataclass and are not validated: this is how the checks put a
+        free symbol in the place of the gain (:func:`with_gain`) or build the law at another
+        d (``proofs_checks.dimfree``). A law of fixed configuration is better built anew
+        (``dataclasses.replace``, which validates).
+
+        Parameters
+        ----------
+        **changes
+            New values of existing attributes, by name.
+
+        Returns
+        -------
+        EstimatorLaw
+            The copy; the law itself is unchanged.
+
+        Raises
+        ------
+        ValidationError
+            A name in ``changes`` that is not an attribute of the law.
+
+        Examples
+        --------
+        >>> import symadapt as sa
+        >>> law = sa.AdaptiveLaw(1)
+        >>> twin = law.copy_with(d=2)
+        >>> twin.d, twin.casadi_function().size1_in(1), law.casadi_function().size1_in(1)
+        (2, 3, 2)
+        """
+        for name in changes:
+            if not hasattr(self, name):
+                raise ValidationError(name, f"an attribute of {type(self).__name__}", "an unknown name")
+        twin = copy.copy(self)
+        for name, value in changes.items():
+            object.__setattr__(twin, name, value)
+        for name in _cached_names(type(self)):
+            twin.__dict__.pop(name, None)
+        return twin
 
     @cached_property
     def symbols(self) -> dict[str, cs.SX]:
@@ -555,9 +596,9 @@ def with_gain(law: EstimatorLaw, gain) -> EstimatorLaw:
     """A copy of ``law`` (same class, same expressions) with its gain policy replaced.
 
     The proofs use it to put a free symbol in the place of gamma_t while keeping every
-    other part of the law's own code, overridden methods included. The copy is shallow
-    (``copy.copy``); its cached Functions and symbols are dropped, and ``gain`` is set even
-    on a frozen dataclass. ``gain`` is not checked.
+    other part of the law's own code, overridden methods included:
+    :meth:`EstimatorLaw.copy_with` ``(gain=gain)`` (a shallow copy without its cached
+    Functions and symbols, ``gain`` set even on a frozen dataclass). ``gain`` is not checked.
 
     Parameters
     ----------
@@ -586,8 +627,9 @@ def with_gain(law: EstimatorLaw, gain) -> EstimatorLaw:
     """
     if not hasattr(law, "gain"):
         raise ValidationError("law", "a law with a gain policy (attribute 'gain')", type(law).__name__)
-    twin = copy.copy(law)
-    object.__setattr__(twin, "gain", gain)
-    for name in _CACHED:
-        twin.__dict__.pop(name, None)
-    return twin
+    return law.copy_with(gain=gain)
+
+
+def _cached_names(kind: type) -> set[str]:
+    """The attributes ``kind`` caches on first use (its ``cached_property`` attributes, inherited included)."""
+    return {k for klass in kind.__mro__ for k, v in vars(klass).items() if isinstance(v, cached_property)}
