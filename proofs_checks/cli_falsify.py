@@ -8,7 +8,6 @@ arguments (one line on stderr).
 from __future__ import annotations
 
 import argparse
-import sys
 
 from symadapt import Variant
 from symadapt.cli._io import output_file
@@ -76,9 +75,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         caps = tuple(int(c) for c in str(args.caps).split(",") if c.strip())
     except ValueError:
-        print(f"symadapt falsify: --caps: expected a comma list of integers >= 1, received {args.caps!r}",
-              file=sys.stderr)
-        return 2
+        raise ValidationError("--caps", "a comma list of integers >= 1", repr(args.caps)) from None
     plant_options = {"--variant": args.variant, "--gain": args.gain, "--b": args.b, "--b0": args.b0,
                      "--theta0": args.theta0, "--G": args.G, "--eps": args.eps, "--D": args.D}
     if args.json:

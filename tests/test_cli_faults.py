@@ -328,3 +328,49 @@ def test_falsify_bounds_above_1e100_give_one_line(option, capsys):
     err = capsys.readouterr().err
     assert err == (f"symadapt falsify: {option.lstrip('-')}: expected a non-negative real number at most 1e+100, "
                    "received 1e+308\n"), err
+
+
+def _cli_modules():
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    return [p for p in sorted((root / "symadapt" / "cli").glob("*.py")) if p.name != "__init__.py"] + sorted(
+        (root / "proofs_checks").glob("cli*.py"))
+
+
+def test_the_command_line_maps_errors_in_one_place():
+    """Only ``symadapt.cli`` turns an error into a message and an exit status: a subcommand
+    returns no 2 or 130 of its own, and a handler of what ``symadapt.cli`` handles (the typed
+    errors, OSError, UnicodeError, MemoryError, KeyboardInterrupt, Exception) re-raises, as it
+    is or as a typed error naming the option."""
+    import ast
+    import inspect
+
+    from symadapt import errors
+
+    handled = {n for n, o in vars(errors).items() if inspect.isclass(o) and issubclass(o, errors.SymadaptError)}
+    handled |= {"OSError", "UnicodeError", "UnicodeDecodeError", "MemoryError", "KeyboardInterrupt", "Exception",
+                "BaseException"}
+
+    def names(node):
+        if node is None:
+            return {"BaseException"}
+        items = node.elts if isinstance(node, ast.Tuple) else [node]
+        return {i.attr if isinstance(i, ast.Attribute) else getattr(i, "id", "") for i in items}
+
+    offenders, modules = [], _cli_modules()
+    assert len(modules) >= 8
+    for path in modules:
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Return) and isinstance(node.value, ast.Constant) and node.value.value in (2, 130):
+                offenders.append(f"{path.name}:{node.lineno} returns {node.value.value}")
+            if isinstance(node, ast.ExceptHandler) and names(node.type) & handled:
+                if not isinstance(node.body[-1], ast.Raise):
+                    offenders.append(f"{path.name}:{node.lineno} handles {sorted(names(node.type) & handled)}")
+    assert offenders == []
+
+
+def test_an_option_refused_inside_a_subcommand_is_one_line(capsys):
+    code = main(["falsify", "--caps", "1,x"])
+    err = capsys.readouterr().err
+    assert code == 2 and err == "symadapt falsify: --caps: expected a comma list of integers >= 1, received '1,x'\n"

@@ -98,8 +98,8 @@ def main(argv: list[str] | None = None) -> int:
             mod = importlib.import_module(args._module)
             run = getattr(mod, f"run_{args.command}", None) or mod.run
             return _run(run, args, command)
-        except KeyboardInterrupt:
-            print(f"{command}: interrupted", file=sys.stderr)
+        except KeyboardInterrupt as exc:  # a subcommand may say what is kept (its message)
+            print(f"{command}: interrupted" + (f"; {exc}" if str(exc) else ""), file=sys.stderr)
             return INTERRUPTED
 
 

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 import argparse
-import sys
 
 from .. import _outputs
 from ..campaign import CampaignConfig, ExecutorKind, compare_config, load_config, make_executor, run
 from ..campaign.checkpoint import HEADER as CHECKPOINT_HEADER
 from ..campaign.result import OUTPUTS, PLOTS
+from ..errors import ValidationError
 from ._io import force_arg, plan_outputs, positive_int, safe_name
 
 #: the folder of --out where each finished task's result is written (``--resume`` reads it)
@@ -85,21 +85,18 @@ def _run_cli(config: CampaignConfig, args, default_out: str) -> int:
         else (ExecutorKind.DASK if args.scheduler else ExecutorKind.PROCESS)
     )
     if args.scheduler and kind is not ExecutorKind.DASK:
-        print("symadapt: --scheduler needs --executor dask", file=sys.stderr)
-        return 2
+        raise ValidationError("--scheduler", "--executor dask (a scheduler is Dask's)", f"--executor {kind.value}")
     if args.workers is not None and args.workers < 1:
-        print(f"symadapt: --workers: expected an integer >= 1, received {args.workers}", file=sys.stderr)
-        return 2
+        raise ValidationError("--workers", "an integer >= 1", args.workers)
     plan, out = _check_outputs(args, default_out)  # before anything runs
     checkpoint = plan.subdirectory(out, TASKS_DIR, marker=CHECKPOINT_HEADER)  # not a link, not a user's folder
     try:
         with make_executor(kind, workers=args.workers, scheduler=args.scheduler) as ex:
             res = run(config, executor=ex, progress=not args.no_progress and None, checkpoint=checkpoint,
                       resume=args.resume)
-    except KeyboardInterrupt:
-        print(f"symadapt {args.command}: interrupted; the finished tasks are in {checkpoint}: rerun with --resume "
-              "to complete the campaign", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt:  # what the command line prints after "interrupted" (symadapt.cli.main)
+        raise KeyboardInterrupt(f"the finished tasks are in {checkpoint}: rerun with --resume to complete the "
+                                "campaign") from None
     print(res.table("rms_e"))
     print()
     print(res.table("tail_max_e"))
