@@ -23,9 +23,7 @@ PACKAGES = ("symadapt", "proofs_checks")
 MAX_CODE_LINES = 400
 # modules over the limit, each with the concept split that is under way; an entry that is no
 # longer over the limit fails the test too (remove it then)
-OVER_LIMIT = {
-    "proofs_checks/registry.py": "the claim table with an adapter per claim, becoming one object per claim (issue 27)",
-}
+OVER_LIMIT: dict[str, str] = {}
 
 
 def _modules() -> dict[str, Path]:
