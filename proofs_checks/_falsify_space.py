@@ -16,6 +16,7 @@ import numpy as np
 import symadapt as sa
 from symadapt import Variant
 from symadapt import _validate as val
+from symadapt.gain import declared_rho
 from symadapt.paper import INITIAL, OMEGA, SETPOINTS, THETA
 from symadapt.signals import piecewise, sine_bound
 
@@ -120,8 +121,7 @@ def _setup(variant, gain, b, b0, G, steps, eps, D, theta, theta0, box) -> _Setup
     plant = sa.Plant(theta=[val.real_scalar("theta", theta)], b=_nonzero("b", b), basis=sa.Basis.paper())
     law = sa.AdaptiveLaw(1, variant=variant, gain=gain)
     initial = np.array([val.real_scalar("theta0", theta0), _nonzero("b0", b0), 0.0, 0.0])
-    declared = gain.guarantee
-    rho = float(declared) if declared is not None else sa.SingularityAvoidingGain().rho
+    rho = declared_rho(gain, default=sa.SingularityAvoidingGain().rho)
     return _Setup(plant=plant, law=law, initial=initial, ystar=piecewise(steps + 1, SETPOINTS),
                   g=sine_bound(steps + 1, G=_nonnegative("G", G), omega=OMEGA), eps=_nonnegative("eps", eps),
                   D=_nonnegative("D", D), box=_nonnegative("box", box), rho=rho)
@@ -144,8 +144,7 @@ def _from_model(model, given: dict, steps, box) -> _Setup:
             raise sa.ValidationError(name, f"no {name} with model= (the model gives it)", value)
     steps = val.positive_int("steps", steps, minimum=2)
     sc = model.scenario(steps=steps)
-    declared = getattr(getattr(model.law, "gain", None), "guarantee", None)
-    rho = float(declared) if declared is not None else sa.SingularityAvoidingGain().rho
+    rho = declared_rho(model.law, default=sa.SingularityAvoidingGain().rho)
     return _Setup(plant=model.plant, law=model.law, initial=np.asarray(model.initial, dtype=float), ystar=sc.ystar,
                   g=sc.g, eps=float(model.eps), D=float(model.D), box=_nonnegative("box", box), rho=rho,
                   x0=None if model.x0 is None else np.asarray(model.x0, dtype=float))
@@ -156,8 +155,7 @@ def _with_law(s: _Setup, law) -> _Setup:
         raise sa.ParameterTypeError("law", "a symadapt.EstimatorLaw with d = 1", law)
     if law.d != 1:
         raise sa.ValidationError("law", "a d = 1 law (the search runs on the Section 5 plant)", f"d = {law.d}")
-    declared = getattr(getattr(law, "gain", None), "guarantee", None)
-    rho = float(declared) if declared is not None else sa.SingularityAvoidingGain().rho
+    rho = declared_rho(law, default=sa.SingularityAvoidingGain().rho)
     initial = np.asarray(law.check_initial(s.initial), dtype=float)
     return replace(s, law=law, initial=initial, rho=rho)
 
@@ -194,8 +192,7 @@ def _space(model, given: dict, steps, box) -> _Setup:
 
 def _search_options(seed, samples, starts, caps) -> tuple[int, int, int, tuple[int, ...]]:
     """(seed, samples, starts, caps) validated: a non-negative seed, positive counts, at least one positive cap."""
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise sa.ValidationError("seed", "a non-negative integer", seed)
+    seed = val.seed("seed", seed)
     samples, starts = val.positive_int("samples", samples), val.positive_int("starts", starts)
     caps = tuple(val.positive_int("caps", c) for c in (caps if isinstance(caps, (tuple, list)) else (caps,)))
     if not caps:
