@@ -1,6 +1,6 @@
 """The agreement lemma: per-step claims proved on the free-gamma twin hold for the law itself.
 
-A claim proved on the law's free-gamma twin (:func:`proofs_checks._smt.law_function` with
+A claim proved on the law's free-gamma twin (:func:`proofs_checks._lawterms.law_function` with
 ``free_gamma``: the law's own code with gamma_t a free variable) for every gamma in the
 declared range [gamma_min, gamma_max] holds for the law itself once z3 has proved, on the
 law's whole Function, that
@@ -26,8 +26,9 @@ from symadapt import EstimatorLaw, GainPolicy, ValidationError
 from symadapt.law.protocol import EXPRESSION_KEYS
 from symadapt.symbolic import to_z3
 
+from ._lawterms import law_function, law_terms
 from ._memo import Memo
-from ._smt import ONE_QUERY_TIMEOUT_MS, QUERY_TIMEOUT_MS, law_function, law_terms, prove, rational
+from ._prover import ONE_QUERY_TIMEOUT_MS, QUERY_TIMEOUT_MS, prove, rational
 
 
 @dataclass(frozen=True)

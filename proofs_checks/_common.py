@@ -100,11 +100,11 @@ def candidate_points(law: sa.EstimatorLaw):
 
 
 def settle(out, t0: float, *, proved: str, refute: Callable[[dict], tuple[bool, dict]] | None = None) -> Finding:
-    """The finding of an SMT outcome (``_smt.Outcome``).
+    """The finding of an SMT outcome (``_prover.Outcome``).
 
     Parameters
     ----------
-    out : _smt.Outcome
+    out : _prover.Outcome
         ``unsat`` proves the claim, ``sat`` carries a model, anything else is inconclusive.
     t0 : float
         Start of the check (``time.perf_counter()``).

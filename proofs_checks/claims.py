@@ -22,7 +22,7 @@ from dataclasses import replace
 import symadapt as sa
 from symadapt import Variant
 
-from . import _limits, _smt, checks, dimfree, floating, gain_law, identity, lyapunov, structure, trajectories
+from . import _limits, _prover, checks, dimfree, floating, gain_law, identity, lyapunov, structure, trajectories
 from .context import SUBJECTS, Context, section5
 from .errata import ERRATA, Erratum  # noqa: F401 (re-exported)
 from .evidence import Claim, EveryD, Expect, Result, Verdict
@@ -403,7 +403,7 @@ def run_claim(
         What the verdict must be; default the claim's expectation for the law's
         variant (Expect.INFO for a law without a variant).
     timeout_ms : int, optional
-        The z3 per-query budget (default ``_smt.QUERY_TIMEOUT_MS``), enforced as the
+        The z3 per-query budget (default ``_prover.QUERY_TIMEOUT_MS``), enforced as the
         deterministic resource limit ``rlimit = _limits.RLIMIT_PER_MS x timeout_ms``: the verdict
         does not depend on the machine's load.
 
@@ -437,7 +437,7 @@ def run_claim(
     if subject not in claim.subjects:
         raise sa.ValidationError("subject", f"one of {list(claim.subjects)} (what {claim.id} is about)", subject)
     ctx = Context(law=law, model=section5() if model is None else model,
-                  timeout_ms=timeout_ms or _smt.QUERY_TIMEOUT_MS, quick=quick,
+                  timeout_ms=timeout_ms or _prover.QUERY_TIMEOUT_MS, quick=quick,
                   expected=claim.expected(law) if expected is None else expected, subject=subject, basis=basis)
     _limits.take_stops()
     result = claim.result(decide(claim, ctx), ctx)

@@ -14,7 +14,7 @@ from pathlib import Path
 from symadapt import Variant
 from symadapt.cli._io import output_dir, output_file
 
-from . import _limits, _smt
+from . import _limits, _prover
 from .claims import BY_ID
 
 
@@ -109,8 +109,8 @@ def configure(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no per-claim progress lines (default: shown)")
     parser.add_argument("--rlimit", type=_positive("--rlimit", int), default=None, metavar="N",
                         help="z3 resource limit per query (deterministic: the same verdict at any load; default "
-                        f"{_limits.rlimit(_smt.QUERY_TIMEOUT_MS)}; a query's first, quick tries get at most "
-                        f"{_limits.rlimit(_smt.FIRST_TRY_MS)})")
+                        f"{_limits.rlimit(_prover.QUERY_TIMEOUT_MS)}; a query's first, quick tries get at most "
+                        f"{_limits.rlimit(_prover.FIRST_TRY_MS)})")
     parser.add_argument("--timeout", type=_positive("--timeout", float), default=None, metavar="S",
                         help="wall-clock guard per z3 query, seconds (only against a hang; default "
                         f"{_limits.WALL_GUARD_S:g})")

@@ -46,7 +46,7 @@ from types import SimpleNamespace
 
 from symadapt import EstimatorLaw, ValidationError, Variant
 
-from . import _agree, _smt
+from . import _agree, _lawterms, _prover
 from ._common import gain_range, z3_abs
 from ._memo import Memo
 from .evidence import Finding, Method, Verdict, found
@@ -134,7 +134,7 @@ class ScalarForm:
         z3 term
         """
         if self.known is not None:
-            return _smt.rational(self.known[0]) + _smt.rational(self.known[1]) * S.g
+            return _prover.rational(self.known[0]) + _prover.rational(self.known[1]) * S.g
         return S.eps + S.D * S.g
 
     def f0(self, S):
@@ -221,7 +221,7 @@ class ScalarForm:
         """
         hyps = [S.Ds >= 0, S.es >= 0, S.n <= S.es + S.Ds * S.g, -S.n <= S.es + S.Ds * S.g]
         if self.known is not None:
-            hyps += [S.es <= _smt.rational(self.known[0]), S.Ds <= _smt.rational(self.known[1])]
+            hyps += [S.es <= _prover.rational(self.known[0]), S.Ds <= _prover.rational(self.known[1])]
         return hyps
 
 
@@ -276,7 +276,7 @@ _SCALAR = Memo()
 
 
 def prove_scalar(statement, form: ScalarForm, gmin: float, gmax: float, *,
-                 timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> _smt.Outcome:
+                 timeout_ms: int = _prover.QUERY_TIMEOUT_MS) -> _prover.Outcome:
     """The scalar theorem of ``statement`` for ``form``, gamma in [gmin, gmax] (cached).
 
     (27a): dV <= -gamma (2 - gamma) f0^2 / N and N > 0; (27b): dV <= -gmin (2 - gmax) f0^2 / N;
@@ -299,7 +299,7 @@ def prove_scalar(statement, form: ScalarForm, gmin: float, gmax: float, *,
 
     Returns
     -------
-    _smt.Outcome
+    _prover.Outcome
         Split by sign(ebar) x dead zone, coverage proved.
     """
     import z3
@@ -309,7 +309,7 @@ def prove_scalar(statement, form: ScalarForm, gmin: float, gmax: float, *,
     if key in _SCALAR:
         return _SCALAR[key]
     S = _scalars()
-    R = _smt.rational
+    R = _prover.rational
     hyps = [S.X >= 0, S.g >= 0, S.gamma >= R(gmin), S.gamma <= R(gmax)]
     K, f0, N = form.kappa(S), form.f0(S), form.N(S)
     wd, w2 = form.inner(S)
@@ -323,7 +323,7 @@ def prove_scalar(statement, form: ScalarForm, gmin: float, gmax: float, *,
         dV = -2 * K * wd + K * K * w2
         claim = z3.And(dV <= statement.rhs(S.gamma, f0, N, R(gmin) * (2 - R(gmax))), N > 0)
         hyps += form.truth(S)
-    out = _smt.prove(hyps, claim, cases=_cases(form, S), timeout_ms=timeout_ms,
+    out = _prover.prove(hyps, claim, cases=_cases(form, S), timeout_ms=timeout_ms,
                      variables=[S.e, S.n, S.X, S.g, S.D, S.eps, S.Ds, S.es, S.gamma])
     _SCALAR[key] = out
     return out
@@ -332,10 +332,11 @@ def prove_scalar(statement, form: ScalarForm, gmin: float, gmax: float, *,
 _STRUCTURE = Memo()
 
 
-def check_structure(law: EstimatorLaw, form: ScalarForm, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> _smt.Outcome:
+def check_structure(law: EstimatorLaw, form: ScalarForm, *,
+                    timeout_ms: int = _prover.QUERY_TIMEOUT_MS) -> _prover.Outcome:
     """The structural step: the law's graph at its d is ``form`` composed with the inner products.
 
-    On the law's free-gamma twin (:func:`proofs_checks._smt.law_terms`, y = ebar +
+    On the law's free-gamma twin (:func:`proofs_checks._lawterms.law_terms`, y = ebar +
     chi^T theta0 with ebar a variable), z3 proves for every input with g >= 0: the law's
     ``ebar`` is y - theta0^T chi; its ``f0``, ``D0``, ``norm2`` are the form's functions of
     (ebar, ||chi||^2, g, D, eps); every entry of estimate_next[:d + 3] is p + kappa w with
@@ -353,7 +354,7 @@ def check_structure(law: EstimatorLaw, form: ScalarForm, *, timeout_ms: int = _s
 
     Returns
     -------
-    _smt.Outcome
+    _prover.Outcome
         "unsat": the structure holds; "sat": a model of the law's inputs where it does not.
 
     Raises
@@ -366,7 +367,7 @@ def check_structure(law: EstimatorLaw, form: ScalarForm, *, timeout_ms: int = _s
     key = (law.casadi_function().serialize(), form, timeout_ms)
     if key in _STRUCTURE:
         return _STRUCTURE[key]
-    T = _smt.law_terms(law, free_gamma=True, ebar_variable=True)
+    T = _lawterms.law_terms(law, free_gamma=True, ebar_variable=True)
     d, o = law.d, T.out
     e = T.inputs[len(T.est) + len(T.chi) + 1]
     S = SimpleNamespace(e=e, X=sum(c * c for c in T.chi), g=T.g, D=T.est[d + 1], eps=T.est[d + 2], gamma=T.gamma_in)
@@ -374,7 +375,7 @@ def check_structure(law: EstimatorLaw, form: ScalarForm, *, timeout_ms: int = _s
     w = [s * c for c in T.chi] + ([T.g, z3.RealVal(1)] if form.bounds else [z3.RealVal(0)] * 2)
     same = [o["ebar"] == e, o["f0"] == form.f0(S), o["D0"] == form.D0(S), o["norm2"] == form.N(S)]
     same += [q == p + K * wi for q, p, wi in zip(T.p_next, T.p, w, strict=True)]
-    out = _smt.prove([T.g >= 0] + T.side, z3.And(*same, T.defined()), cases=_cases(form, S), timeout_ms=timeout_ms,
+    out = _prover.prove([T.g >= 0] + T.side, z3.And(*same, T.defined()), cases=_cases(form, S), timeout_ms=timeout_ms,
                      variables=T.inputs)
     _STRUCTURE[key] = out
     return out
@@ -438,14 +439,14 @@ def dims_label(dims) -> str:
     return ",".join(out)
 
 
-def check_dims(statement, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS,
+def check_dims(statement, law: EstimatorLaw, *, timeout_ms: int = _prover.QUERY_TIMEOUT_MS,
                dims=DIMS) -> tuple[Finding, tuple[int, ...]]:
     """:func:`~proofs_checks.dimfree.check` and the d at which the law's graph was checked (empty unless PROVED)."""
     found_ = check(statement, law, timeout_ms=timeout_ms, dims=dims, _checked=(out := []))
     return found_, tuple(out) if found_.verdict is Verdict.PROVED else ()
 
 
-def check(statement, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS, dims=DIMS,
+def check(statement, law: EstimatorLaw, *, timeout_ms: int = _prover.QUERY_TIMEOUT_MS, dims=DIMS,
           _checked: list | None = None) -> Finding:
     """Prove ``statement`` at every d where the law's graph is checked: the scalar theorem (every d),
     the agreement lemma and the structure (at ``dims`` and the law's own d).

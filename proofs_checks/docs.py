@@ -48,7 +48,7 @@ EQUATIONS: dict[str, tuple[str, tuple[str, ...]]] = {
     "(23)": ("D_t update", (_LAW,)),
     "(24)": ("eps_t update", (_LAW,)),
     "(25)": ("0 < gamma_min <= gamma_t <= gamma_max < 2", ("symadapt.gain.GainPolicy",)),
-    "(26)": ("V_t = ||theta~0 - theta~0(t)||^2", ("symadapt.results.BatchResult.V", "proofs_checks._smt")),
+    "(26)": ("V_t = ||theta~0 - theta~0(t)||^2", ("symadapt.results.BatchResult.V", "proofs_checks._lawterms")),
     "(27)": ("per-step decrease of V", ("proofs_checks.lyapunov", "proofs_checks.dimfree")),
     "(28)": ("V_t <= V_{t-1}", ("proofs_checks.lyapunov", "proofs_checks.dimfree", _RED)),
     "(29)": ("sum bound on f0^2/N", (_RED, _TRAJ + ".check_lemma_b")),

@@ -37,7 +37,7 @@ import symadapt as sa
 from symadapt.gain import declared_rho
 from symadapt.symbolic._graph import UnsupportedOperationError, walk
 
-from . import _smt, fpsearch
+from . import _prover, fpsearch
 from ._common import gain_of
 from .evidence import Finding, Method, Verdict, found
 
@@ -196,11 +196,11 @@ def prove_guard(policy: sa.GainPolicy, precision: str, *, timeout_ms: int = FP_T
     # bit-blasted to SAT (the same decision as z3's QF_FP solver, measured about twice as fast here)
     s = z3.Then("simplify", "propagate-values", "fpa2bv", "simplify", "propagate-values", "bit-blast",
                 "sat").solver()
-    _smt.limit(s, timeout_ms)
+    _prover.limit(s, timeout_ms)
     s.add(z3.Not(z3.fpIsZero(B)), z3.Not(z3.fpIsNaN(B)), z3.Not(z3.fpIsInf(B)), z3.Not(claim))
     r = s.check()
     if r == z3.unknown:
-        _smt.stopped(s, timeout_ms)
+        _prover.stopped(s, timeout_ms)
     out = dict(status=str(r), model=None, seconds=time.perf_counter() - t0)
     if r == z3.sat:
         m = s.model()

@@ -25,13 +25,13 @@ import numpy as np
 import symadapt as sa
 from symadapt.gain import declared_rho
 
-from . import _agree, _smt, policy
+from . import _agree, _lawterms, _prover, policy
 from ._common import full_state, gain_of, gain_range, settle, z3_abs
 from .evidence import Finding, Method, Verdict, found
 from .tolerances import RATIO_RTOL  # the observed ratio |b_t|/|b_{t-1}| against rho
 
 
-def check_range(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+def check_range(law: sa.EstimatorLaw, *, timeout_ms: int = _prover.QUERY_TIMEOUT_MS) -> Finding:
     """(25): 0 < gamma_min <= gamma_t <= gamma_max < 2 for every input, with the range the
     law's gain policy declares, and no divisor of the graph vanishes.
 
@@ -60,14 +60,14 @@ def check_range(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS
         return found(t0, Method.WITNESS, Verdict.REFUTED, margin=min(gmin, 2 - gmax, gmax - gmin),
                      counterexample=dict(gamma_min=gmin, gamma_max=gmax),
                      detail=f"the declared range [{gmin:g}, {gmax:g}] is not within 0 < gamma_min <= gamma_max < 2")
-    T = _smt.law_terms(law, free_gamma=False)
+    T = _lawterms.law_terms(law, free_gamma=False)
     gam = T.out["gamma"]
-    R = _smt.rational
+    R = _prover.rational
     claim = z3.And(gam >= R(gmin), gam <= R(gmax), gam > 0, gam < 2, T.defined())
-    out = _smt.prove([T.g >= 0] + T.side, claim, timeout_ms=timeout_ms, variables=T.inputs)
+    out = _prover.prove([T.g >= 0] + T.side, claim, timeout_ms=timeout_ms, variables=T.inputs)
 
     def refute(m):
-        gnum = float(_smt.casadi_eval(law, *T.inputs_at(m))["gamma"][0])
+        gnum = float(_lawterms.casadi_eval(law, *T.inputs_at(m))["gamma"][0])
         ok_num = (gmin <= gnum <= gmax) and 0 < gnum < 2
         margin = min(gnum, 2 - gnum, gnum - gmin, gmax - gnum)
         return not ok_num, dict(counterexample=dict(m, gamma=gnum), margin=margin,
@@ -113,7 +113,7 @@ def rho_of(law: sa.EstimatorLaw) -> float:
     return declared_rho(gain_of(law))
 
 
-def check_b_ratio(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+def check_b_ratio(law: sa.EstimatorLaw, *, timeout_ms: int = _prover.QUERY_TIMEOUT_MS) -> Finding:
     """(12): b_{t-1} != 0 -> |b_t| >= rho |b_{t-1}| and b_t != 0, rho the policy's declared
     ``guarantee`` (0 when it declares none), and no divisor of the graph vanishes.
 
@@ -140,16 +140,16 @@ def check_b_ratio(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_
     t0 = time.perf_counter()
     rho = rho_of(law)
     d = law.d
-    T = _smt.law_terms(law, free_gamma=False)
+    T = _lawterms.law_terms(law, free_gamma=False)
     b0, b1 = T.est[d], T.out["estimate_next"][d]
-    claim = z3.And(z3_abs(b1) >= _smt.rational(rho) * z3_abs(b0), b1 != 0, T.defined())
+    claim = z3.And(z3_abs(b1) >= _prover.rational(rho) * z3_abs(b0), b1 != 0, T.defined())
     hyps = [T.g >= 0, b0 != 0] + T.side
     act = T.out["active"] == 1
     eb = T.out["ebar"]
     # ebar = 0 and active is a case of its own: possible once D0 < 0 (the hypotheses put no
-    # sign on D, eps); the coverage query of _smt.prove would flag its omission
+    # sign on D, eps); the coverage query of _prover.prove would flag its omission
     cases = [(eb > 0, act), (eb < 0, act), (eb == 0, act), (z3.Not(act),)]
-    out = _smt.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms, variables=T.inputs)
+    out = _prover.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms, variables=T.inputs)
     if out.status == "unsat":
         law_level = found(t0, Method.SMT, Verdict.PROVED, detail=f"rho = {rho:g}, 4-case split, coverage proved")
         return _with_policy(law_level, law, "ratio", timeout_ms, t0)
@@ -157,7 +157,7 @@ def check_b_ratio(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_
         cex = {k: float(v) for k, v in out.model.items()}
     else:
         cex = _zero_b_witness(law, T)
-    bn = float(_smt.casadi_eval(law, *T.inputs_at(cex))["estimate_next"][d])
+    bn = float(_lawterms.casadi_eval(law, *T.inputs_at(cex))["estimate_next"][d])
     bp = cex[str(T.est[d])]
     if abs(bn) < rho * abs(bp) or bn == 0.0:
         return found(t0, Method.SMT if out.status == "sat" else Method.WITNESS, Verdict.REFUTED,
@@ -166,7 +166,7 @@ def check_b_ratio(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_
     return found(t0, Method.SMT, Verdict.INCONCLUSIVE, detail=f"z3 {out.status}")
 
 
-def check_nearest(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+def check_nearest(law: sa.EstimatorLaw, *, timeout_ms: int = _prover.QUERY_TIMEOUT_MS) -> Finding:
     """gamma_t is the admissible gain nearest to nominal (the declared selection ratio r).
 
     On the policy alone, at its parameters and over its declared domain: for every b, c and
@@ -217,7 +217,7 @@ def _feed_lemma(law: sa.EstimatorLaw, timeout_ms: int) -> str:
     if not cut.holds:
         return f"{cut.status} (agreement lemma)"
     d = law.d
-    twin = _smt.law_function(law, free_gamma=True)
+    twin = _lawterms.law_function(law, free_gamma=True)
     P = policy.policy_function(gain_of(law), symbolic=False)[0]
     est, chi, g, y, gam = (cs.SX.sym("estimate", law.n_estimate), cs.SX.sym("chi", d + 1), cs.SX.sym("g"),
                            cs.SX.sym("y"), cs.SX.sym("gamma_in"))
@@ -233,10 +233,10 @@ def _feed_lemma(law: sa.EstimatorLaw, timeout_ms: int) -> str:
     o = to_z3(F, {"estimate": E, "chi": X, "g": [G], "y": [Y], "gamma_in": [Gm]})
     v = {k: o.outputs[k][0] for k in o.outputs}
     claim = z3.And(v["pb"] == v["b"], v["b_next"] == v["pb"] + Gm * v["pc"], v["a_gamma"] == v["p_gamma"])
-    return _smt.prove([G >= 0] + o.side_conditions, claim, timeout_ms=timeout_ms).status
+    return _prover.prove([G >= 0] + o.side_conditions, claim, timeout_ms=timeout_ms).status
 
 
-def _zero_b_witness(law: sa.EstimatorLaw, T: _smt.LawTerms) -> dict:
+def _zero_b_witness(law: sa.EstimatorLaw, T: _lawterms.LawTerms) -> dict:
     """A step that puts b_t exactly on zero for a fixed gain: b = 1, phi = 0, u = 1, g = 0,
     y chosen so that gamma f0 / (1 + u^2) * u = -1 (f0 = y - b u - D0 with D0 = 0)."""
     d = law.d

@@ -40,7 +40,7 @@ import symadapt as sa
 from symadapt.controller import CONTROLLER_INPUTS, FREE_INIT_INPUTS, FREE_INPUTS, INIT_INPUTS
 from symadapt.symbolic import to_z3
 
-from . import _smt
+from . import _prover
 from .evidence import Finding, Method, Verdict, found
 
 # relative tolerance of the double re-check of u_t b_t = y* - theta^T phi (rounding only)
@@ -135,7 +135,7 @@ _FREE_FUNCTIONS = (
 
 
 def check_guard(law: sa.EstimatorLaw, *, basis: sa.Basis | None = None,
-                limits: sa.ActuatorLimits | None = LIMITS, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+                limits: sa.ActuatorLimits | None = LIMITS, timeout_ms: int = _prover.QUERY_TIMEOUT_MS) -> Finding:
     """Prove (i)-(iii) of the module doc on ``Controller(Basis.linear(d), law)``, or on every
     basis with ``basis``, and (i), (ii'), (iii) on the same controller with actuator limits.
 
@@ -201,7 +201,7 @@ def _check_defined(t0, basis: sa.Basis, log, timeout_ms) -> Finding | str:
     parts += [(f"sqrt argument {a} >= 0", a >= 0) for a in tr.sqrt_args]
     parts += [(f"log argument {a} > 0", a > 0) for a in tr.log_args]
     for name, claim in parts:
-        out = _smt.prove(tr.side_conditions, claim, timeout_ms=timeout_ms, variables=xs)
+        out = _prover.prove(tr.side_conditions, claim, timeout_ms=timeout_ms, variables=xs)
         log.append(f"basis: {name} {out.status}")
         if out.status == "unsat":
             continue
@@ -234,7 +234,7 @@ def _check_controller(t0, d, ctrl, limits, log, timeout_ms, *, free: bool = Fals
         variables = [v for vs in ins.values() for v in vs]
         for name, claim in _obligations(d, *at(ins, tr.outputs), ins["ystar_next"][0], tr.divisors,
                                         limits, u_prev):
-            out = _smt.prove(hyps, claim, timeout_ms=timeout_ms, variables=variables)
+            out = _prover.prove(hyps, claim, timeout_ms=timeout_ms, variables=variables)
             log.append(f"{tag}{'free ' if free else ''}{where}: {name} {out.status}")
             if out.status == "unsat":
                 continue

@@ -33,7 +33,7 @@ import time
 from symadapt import EstimatorLaw
 from symadapt.symbolic import to_sympy
 
-from . import _agree, _smt
+from . import _agree, _lawterms, _prover
 from .evidence import Finding, Method, Verdict, found
 
 
@@ -138,7 +138,7 @@ def check_identity(law: EstimatorLaw) -> Finding:
 
     t0 = time.perf_counter()
     d = law.d
-    f = _smt.law_function(law, free_gamma=True)
+    f = _lawterms.law_function(law, free_gamma=True)
     cut = _agree.gamma_cut(law)
     if not cut.holds:
         return found(t0, Method.SYMBOLIC, Verdict.NOT_CHECKABLE,
@@ -221,12 +221,12 @@ def _last_step(law, cut):
     ebar != 0, admissible truth and gamma in the declared range (the step the identity leaves)."""
     import z3
 
-    T = _smt.law_terms(law, free_gamma=True, ebar_variable=True)
+    T = _lawterms.law_terms(law, free_gamma=True, ebar_variable=True)
     o = T.out
     ebar, f0, N, gam = o["ebar"], o["f0"], o["norm2"], o["gamma"]
     s = z3.If(ebar > 0, 1, -1)
     B = T.epsstar + T.Dstar * T.g
-    hyps = T.admissible() + T.side + [o["active"] == 1, ebar != 0, T.gamma_in >= _smt.rational(cut.gmin),
-                                      T.gamma_in <= _smt.rational(cut.gmax)]
+    hyps = T.admissible() + T.side + [o["active"] == 1, ebar != 0, T.gamma_in >= _prover.rational(cut.gmin),
+                                      T.gamma_in <= _prover.rational(cut.gmax)]
     claim = z3.And(-2 * gam * f0 * (B - s * T.noise()) / N <= 0, N > 0)
-    return _smt.prove(hyps, claim, cases=[(ebar > 0,), (ebar < 0,)])
+    return _prover.prove(hyps, claim, cases=[(ebar > 0,), (ebar < 0,)])

@@ -28,7 +28,7 @@ import numpy as np
 from symadapt import EstimatorLaw
 from symadapt.symbolic import TranslationError
 
-from . import _agree, _smt
+from . import _agree, _lawterms, _prover
 from ._common import candidate_points, full_state, gain_of, gain_range
 from ._memo import Memo
 from .evidence import Finding, Method, Verdict, found
@@ -63,7 +63,7 @@ class Decrease:
 
     def constant(self, law: EstimatorLaw, const=float):
         """k = gamma_min (2 - gamma_max) of (27b) in the number type ``const`` (``float``,
-        ``_smt.rational``), None for a form that needs no gain range."""
+        ``_prover.rational``), None for a form that needs no gain range."""
         if not self.uses_range:
             return None
         gmin, gmax = gain_range(law)
@@ -108,7 +108,7 @@ def decrease(form) -> Decrease:
     raise ValidationError("form", f"a Decrease or one of {sorted(DECREASES)}", form)
 
 
-def _claim_term(form: Decrease, T: _smt.LawTerms, k):
+def _claim_term(form: Decrease, T: _lawterms.LawTerms, k):
     """The z3 claim ``form`` on the translated step: V_t - V_{t-1} <= rhs."""
     o = T.out
     return T.V(o["estimate_next"]) - T.V(T.est) <= form.rhs(o["gamma"], o["f0"], o["norm2"], k)
@@ -129,7 +129,7 @@ def _included(law: EstimatorLaw) -> str:
     return f"{type(gain).__name__} subgraph included" if gain is not None else "the law's own Function"
 
 
-def check(form: Decrease | str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+def check(form: Decrease | str, law: EstimatorLaw, *, timeout_ms: int = _prover.QUERY_TIMEOUT_MS) -> Finding:
     """Prove or refute (27a), (27b) or (28) for ``law`` (its own expressions).
 
     Parameters
@@ -199,7 +199,7 @@ def check(form: Decrease | str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUE
 
 
 # first attempt of the automatic mode: one query with this timeout, then the case split
-ONE_QUERY_TIMEOUT_MS = _smt.ONE_QUERY_TIMEOUT_MS
+ONE_QUERY_TIMEOUT_MS = _prover.ONE_QUERY_TIMEOUT_MS
 
 
 _PROOFS = Memo()
@@ -214,7 +214,7 @@ def _proof(form: Decrease, law: EstimatorLaw, timeout_ms: int):
     return _PROOFS[key]
 
 
-def prove_smt(form: Decrease | str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS,
+def prove_smt(form: Decrease | str, law: EstimatorLaw, *, timeout_ms: int = _prover.QUERY_TIMEOUT_MS,
               split: bool | None = True):
     """The z3 query of (27a), (27b) or (28) for the law (gain policy included).
 
@@ -239,7 +239,7 @@ def prove_smt(form: Decrease | str, law: EstimatorLaw, *, timeout_ms: int = _smt
 
     Returns
     -------
-    _smt.Outcome
+    _prover.Outcome
         ``cases`` tells which route was used, ``route`` on which terms.
     """
     form = decrease(form)
@@ -248,7 +248,7 @@ def prove_smt(form: Decrease | str, law: EstimatorLaw, *, timeout_ms: int = _smt
     def build(T):
         o = T.out
         hyps = T.admissible() + T.side
-        claim = _claim_term(form, T, form.constant(law, _smt.rational))
+        claim = _claim_term(form, T, form.constant(law, _prover.rational))
         act = o["active"] == 1
         cases = [(o["ebar"] > 0, act), (o["ebar"] < 0, act), (o["ebar"] == 0, act), (z3.Not(act),)]
         # N_t > 0 is part of what is proved: the divisor of (20) never vanishes
@@ -272,9 +272,9 @@ def _scalar_lemma(gmin: float, gmax: float, timeout_ms: int):
     import z3
 
     gam, q, dV = z3.Reals("gamma q dV")
-    R = _smt.rational
+    R = _prover.rational
     hyps = [gam >= R(gmin), gam <= R(gmax), q >= 0, dV <= -gam * (2 - gam) * q]
-    return _smt.prove(hyps, dV <= -R(gmin) * (2 - R(gmax)) * q, timeout_ms=timeout_ms)
+    return _prover.prove(hyps, dV <= -R(gmin) * (2 - R(gmax)) * q, timeout_ms=timeout_ms)
 
 
 def _describe(cex) -> str:
@@ -344,11 +344,11 @@ def find_counterexample(form: Decrease | str, law: EstimatorLaw) -> dict | None:
             continue
         # exact confirmation through the translated graph (rationals, no rounding)
         if T is None:
-            T = _smt.law_terms(law, free_gamma=False)
-            term = _claim_term(form, T, form.constant(law, _smt.rational))
+            T = _lawterms.law_terms(law, free_gamma=False)
+            term = _claim_term(form, T, form.constant(law, _prover.rational))
         asg = dict(zip(T.variables(), list(est) + list(chi) + [g, y] + list(true), strict=True))
-        adm = all(_smt.exact(h, asg) == 1 for h in T.admissible())
-        if not adm or _smt.exact(term, asg) != 0:
+        adm = all(_prover.exact(h, asg) == 1 for h in T.admissible())
+        if not adm or _prover.exact(term, asg) != 0:
             continue
         V0 = float(np.sum((true - est[: law.d + 3]) ** 2))
         V1 = float(np.sum((true - est_next[: law.d + 3]) ** 2))
@@ -387,7 +387,7 @@ def model_counterexample(form: Decrease | str, law: EstimatorLaw, model: dict) -
     law : symadapt.EstimatorLaw
         The law whose Function the model is a point of.
     model : dict
-        Variable name -> Fraction (an ``_smt.Outcome`` model with the truth).
+        Variable name -> Fraction (an ``_prover.Outcome`` model with the truth).
 
     Returns
     -------
@@ -395,19 +395,19 @@ def model_counterexample(form: Decrease | str, law: EstimatorLaw, model: dict) -
         As :func:`find_counterexample`.
     """
     form = decrease(form)
-    T = _smt.law_terms(law, free_gamma=False, ebar_variable=True)
+    T = _lawterms.law_terms(law, free_gamma=False, ebar_variable=True)
     if any(str(v) not in model for v in T.variables()):
         return None
     asg = {v: model[str(v)] for v in T.variables()}
-    term = _claim_term(form, T, form.constant(law, _smt.rational))
+    term = _claim_term(form, T, form.constant(law, _prover.rational))
     try:
-        if not all(_smt.exact(h, asg) == 1 for h in T.admissible()) or _smt.exact(term, asg) != 0:
+        if not all(_prover.exact(h, asg) == 1 for h in T.admissible()) or _prover.exact(term, asg) != 0:
             return None
     except (TranslationError, ZeroDivisionError):
         return None
     est, chi, g, y = T.inputs_at({k: float(v) for k, v in model.items()})
     true = np.array([float(model[str(v)]) for v in T.true])
-    res = _smt.casadi_eval(law, est, chi, g, y)
+    res = _lawterms.casadi_eval(law, est, chi, g, y)
     gamma, f0, n2 = float(res["gamma"][0]), float(res["f0"][0]), float(res["norm2"][0])
     k = form.constant(law)
     margin = float(_margin(form, true, np.array(est), res["estimate_next"], gamma, f0, n2, k))
@@ -420,7 +420,7 @@ def model_counterexample(form: Decrease | str, law: EstimatorLaw, model: dict) -
                 confirmed="exact (z3 rationals) and CasADi double")
 
 
-def check_exact_condition(law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+def check_exact_condition(law: EstimatorLaw, *, timeout_ms: int = _prover.QUERY_TIMEOUT_MS) -> Finding:
     """When (27a)/(28) hold, for a law with the corrected dead-zone sign and any normalization.
 
     With s = sign(ebar_t) and ||w_t||^2 = s^2 ||chi||^2 + g^2 + 1 (17), for an active step
@@ -461,7 +461,7 @@ def check_exact_condition(law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIM
 
     t0 = time.perf_counter()
     gain_of(law)
-    T = _smt.law_terms(law, free_gamma=True, ebar_variable=True)
+    T = _lawterms.law_terms(law, free_gamma=True, ebar_variable=True)
     cut = _agree.gamma_cut(law, timeout_ms=timeout_ms)
     if not cut.holds:
         return found(t0, Method.SMT, Verdict.NOT_CHECKABLE, detail=f"the law is not its free-gamma twin: {cut.detail}")
@@ -472,7 +472,7 @@ def check_exact_condition(law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIM
     hyps = base + [o["active"] == 1]
     sides = [(ebar > 0,), (ebar < 0,), (ebar == 0,)]
     # the statement is about the corrected dead zone: f0 = |ebar| - D0 on every active step
-    pre = _smt.prove(hyps, f0 == z3.If(ebar >= 0, ebar, -ebar) - o["D0"], cases=sides, timeout_ms=timeout_ms)
+    pre = _prover.prove(hyps, f0 == z3.If(ebar >= 0, ebar, -ebar) - o["D0"], cases=sides, timeout_ms=timeout_ms)
     if pre.status != "unsat":
         return found(t0, Method.SMT, Verdict.NOT_CHECKABLE,
                      detail=f"stated for f0 = |ebar| - D0 on active steps (the corrected dead zone): z3 {pre.status}")
@@ -495,9 +495,9 @@ def check_exact_condition(law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIM
     ]
     variables = T.inputs + T.true
     for name, h, c in queries:
-        r = _smt.prove(h, c, cases=sides, timeout_ms=timeout_ms, variables=variables)
+        r = _prover.prove(h, c, cases=sides, timeout_ms=timeout_ms, variables=variables)
         log.append(f"{name} {r.status} {r.seconds:.2f}s")
-        if r.status == "sat" and _smt.confirm(r.model, h, c, variables):
+        if r.status == "sat" and _prover.confirm(r.model, h, c, variables):
             model = {k: float(v) for k, v in r.model.items()}
             return found(t0, Method.SMT, Verdict.REFUTED, counterexample=model,
                          detail=f"'{name}' fails at a z3 model re-checked exactly (g = {model['g']:g}): the law's "
@@ -506,12 +506,12 @@ def check_exact_condition(law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIM
             return found(t0, Method.SMT, Verdict.INCONCLUSIVE, detail="; ".join(log))
     # the law's own N_t: which side of the condition is it on?
     nz = hyps + [ebar != 0]
-    always = _smt.prove(nz, w2 <= n2, cases=sides[:2], timeout_ms=timeout_ms, variables=T.inputs)
+    always = _prover.prove(nz, w2 <= n2, cases=sides[:2], timeout_ms=timeout_ms, variables=T.inputs)
     variant = getattr(law, "variant", None)
     stated = "corrected" if variant is not None and not variant.printed_normalization else (
         "printed" if variant is not None else None)
     if stated == "printed":
-        iff = _smt.prove(nz, (w2 <= n2) == (T.g <= 1), cases=sides[:2], timeout_ms=timeout_ms, variables=T.inputs)
+        iff = _prover.prove(nz, (w2 <= n2) == (T.g <= 1), cases=sides[:2], timeout_ms=timeout_ms, variables=T.inputs)
         if iff.status == "unsat":
             return found(t0, Method.SMT, Verdict.PROVED, detail="printed N_t: ||w||^2 <= N_t iff g_t <= 1 (proved), so "
                          "(27a) iff g_t <= 1; 4 implications x 3 cases, coverage proved; agreement lemma")

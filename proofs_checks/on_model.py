@@ -79,7 +79,7 @@ def theorem_result(model: sa.Model, expected: Expect, *, quick: bool = False, ti
     quick : bool
         Fewer, shorter runs and a shorter search.
     timeout_ms : int, optional
-        The z3 per-query budget (default ``_smt.QUERY_TIMEOUT_MS``).
+        The z3 per-query budget (default ``_prover.QUERY_TIMEOUT_MS``).
 
     Returns
     -------

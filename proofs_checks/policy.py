@@ -31,7 +31,7 @@ import casadi as cs
 import symadapt as sa
 from symadapt.symbolic import to_z3
 
-from . import _smt
+from . import _prover
 from ._memo import Memo
 
 WHAT = ("range", "ratio", "nearest")
@@ -109,7 +109,7 @@ def _claims(what: str, o: dict, B, C, G2):
     return ([G2 >= gmin, G2 <= gmax, ab(B + G2 * C) >= sel * ab(B)], [ab(gam - nom) <= ab(G2 - nom)])
 
 
-def check(policy: sa.GainPolicy, what: str, *, symbolic: bool, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> dict:
+def check(policy: sa.GainPolicy, what: str, *, symbolic: bool, timeout_ms: int = _prover.QUERY_TIMEOUT_MS) -> dict:
     """Prove ``what`` ("range", "ratio", "nearest") for the policy alone (see the module doc).
 
     Parameters
@@ -167,7 +167,7 @@ def check(policy: sa.GainPolicy, what: str, *, symbolic: bool, timeout_ms: int =
     # steadier on the parts)
     claims = [part for claim in claims for part in (claim.children() if z3.is_and(claim) else [claim])]
     for claim in claims:
-        out = _smt.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms, variables=variables, abstract=True)
+        out = _prover.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms, variables=variables, abstract=True)
         if out.status != "unsat":
             break
     where = "over the declared parameter domain" if symbolic else "at the instance's parameters"

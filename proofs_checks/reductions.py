@@ -34,7 +34,7 @@ from typing import Mapping
 
 import symadapt as sa
 
-from . import _smt
+from . import _prover
 from .evidence import Finding, Method, Result, Verdict, found
 
 
@@ -69,7 +69,7 @@ STEPS = {
 }
 
 def reduce(claim_id: str, law: sa.EstimatorLaw, runs: Finding, premises: Mapping[str, Result], *,
-           timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+           timeout_ms: int = _prover.QUERY_TIMEOUT_MS) -> Finding:
     """Decide the trajectory claim ``claim_id`` by reduction, with the runs' finding as cross-check.
 
     Parameters
@@ -109,7 +109,7 @@ def reduce(claim_id: str, law: sa.EstimatorLaw, runs: Finding, premises: Mapping
     steps = _scalar_steps()
     for name in STEPS[claim_id]:
         hyps, claim = steps[name]
-        out = _smt.prove(hyps, claim, timeout_ms=timeout_ms)
+        out = _prover.prove(hyps, claim, timeout_ms=timeout_ms)
         if out.status != "unsat":
             return found(t0, Method.REDUCTION, Verdict.INCONCLUSIVE, detail=f"scalar step '{name}': z3 {out.status}")
     if runs.verdict not in (Verdict.HOLDS_NUMERICALLY, Verdict.PROVED):

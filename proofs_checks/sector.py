@@ -81,7 +81,7 @@ def _z3_prove(basis: sa.Basis, k1: float, k0: float, timeout_ms: int = 5000) -> 
     """z3's answer to (5) with the constants for all x, and the functions it abstracted."""
     import z3
 
-    from ._smt import _solver, rational
+    from ._prover import _solver, rational
 
     X = [z3.Real(f"x{i + 1}") for i in range(basis.N)]
     try:
@@ -90,7 +90,7 @@ def _z3_prove(basis: sa.Basis, k1: float, k0: float, timeout_ms: int = 5000) -> 
         return "unsupported", []
     phi = tr.outputs["phi"]
     r = z3.Real("r")  # r = ||x||
-    # each query in a fresh z3 context (_smt._solver): its answer does not depend on the terms
+    # each query in a fresh z3 context (_prover._solver): its answer does not depend on the terms
     # this process built before it (in a long session, or in a forked worker, it would)
     s, into = _solver(timeout_ms, "default")
     lhs = sum(p * p for p in phi)

@@ -25,7 +25,7 @@ import symadapt as sa
 from symadapt.controller import control_expression
 from symadapt.symbolic import to_z3
 
-from . import _agree, _smt
+from . import _agree, _lawterms, _prover
 from ._common import candidate_points, full_state, settle, z3_abs
 from .evidence import Finding, Method, Verdict, found
 
@@ -78,14 +78,14 @@ def _disturbances(V, DL, *, eps: float, D: float, g_nonneg: bool = True, delta_n
     import z3
 
     g, delta = z3.Reals("g delta")
-    R = _smt.rational
+    R = _prover.rational
     hyps = [delta <= R(D), z3_abs(V) <= R(eps), z3_abs(DL) <= delta * g]
     return g, delta, hyps + ([g >= 0] if g_nonneg else []) + ([delta >= 0] if delta_nonneg else [])
 
 
 def check_compat_bounds(
     plant: sa.Plant, *, eps_bound: float, D_bound: float, eps: float, D: float,
-    timeout_ms: int = _smt.QUERY_TIMEOUT_MS, g_nonneg: bool = True, delta_nonneg: bool = True,
+    timeout_ms: int = _prover.QUERY_TIMEOUT_MS, g_nonneg: bool = True, delta_nonneg: bool = True,
 ) -> Finding:
     """(14) holds for the true vector: |y - theta^T phi - b u| <= eps + D g for all x, u,
     g >= 0 and admissible v, Delta.
@@ -112,10 +112,10 @@ def check_compat_bounds(
     X, U, V, DL, tr = _plant_terms(plant)
     y, phi = tr.outputs["y"][0], tr.outputs["phi"]
     g, delta, hyps = _disturbances(V, DL, eps=eps_bound, D=D_bound, g_nonneg=g_nonneg, delta_nonneg=delta_nonneg)
-    th = [_smt.rational(t) for t in plant.theta]
-    resid = y - sum(a * p for a, p in zip(th, phi, strict=True)) - _smt.rational(plant.b) * U
-    claim = z3_abs(resid) <= _smt.rational(eps) + _smt.rational(D) * g
-    out = _smt.prove(hyps + tr.side_conditions, claim, timeout_ms=timeout_ms, variables=X + [U, V, DL, g, delta])
+    th = [_prover.rational(t) for t in plant.theta]
+    resid = y - sum(a * p for a, p in zip(th, phi, strict=True)) - _prover.rational(plant.b) * U
+    claim = z3_abs(resid) <= _prover.rational(eps) + _prover.rational(D) * g
+    out = _prover.prove(hyps + tr.side_conditions, claim, timeout_ms=timeout_ms, variables=X + [U, V, DL, g, delta])
     det = f"vector eps = {eps:g}, D = {D:g}; bounds (6),(7): {eps_bound:g}, {D_bound:g}"
     if tr.abstracted:
         det += f"; {', '.join(tr.abstracted)} as uninterpreted functions with their ranges"
@@ -131,7 +131,7 @@ def check_compat_bounds(
 
 
 def check_bound10(
-    plant: sa.Plant, law: sa.EstimatorLaw, *, eps: float, D: float, timeout_ms: int = _smt.QUERY_TIMEOUT_MS
+    plant: sa.Plant, law: sa.EstimatorLaw, *, eps: float, D: float, timeout_ms: int = _prover.QUERY_TIMEOUT_MS
 ) -> Finding:
     """(9)/(10): the law's control (11) at the true [theta, b] is (9); then y_t = y* + v_t +
     Delta_t and |e_t| <= eps + D g_t, for all x, y*, admissible v, Delta.
@@ -168,7 +168,7 @@ def check_bound10(
     tr = to_z3(f, {"x": X, "ystar": [YS], "v": [V], "Delta": [DL]}, transcendental="abstract")
     e = tr.outputs["e"][0]
     g, delta, hyps = _disturbances(V, DL, eps=eps, D=D)
-    out = _smt.prove(hyps + tr.side_conditions, z3_abs(e) <= _smt.rational(eps) + _smt.rational(D) * g,
+    out = _prover.prove(hyps + tr.side_conditions, z3_abs(e) <= _prover.rational(eps) + _prover.rational(D) * g,
                      timeout_ms=timeout_ms, variables=X + [YS, V, DL, g, delta])
     det = f"eps = {eps:g}, D = {D:g}"
     if tr.abstracted:
@@ -182,7 +182,7 @@ def check_bound10(
 
 
 def check_assumptions(law: sa.EstimatorLaw, plant: sa.Plant, *, eps: float, D: float,
-                      timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+                      timeout_ms: int = _prover.QUERY_TIMEOUT_MS) -> Finding:
     """Refute "the results hold without g_t >= 0": the paper never states it ((7) bounds
     ||g||_inf only), and delta_t >= 0 is implied by (7a) wherever g_t > 0.
 
@@ -223,7 +223,7 @@ def check_assumptions(law: sa.EstimatorLaw, plant: sa.Plant, *, eps: float, D: f
                  f"{compat.verdict.value} ({at(compat)}); without delta_t >= 0: compat-14 {delta.verdict.value}")
 
 
-def check_bound32(plant: sa.Plant, *, eps: float, D: float, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+def check_bound32(plant: sa.Plant, *, eps: float, D: float, timeout_ms: int = _prover.QUERY_TIMEOUT_MS) -> Finding:
     """(32) per step, with the coefficient the plant gives: |b| |u_{t-1}| <= |y_t| +
     sum_i |theta_i| |phi_i(x_{t-1})| + eps + D g_t (the plant (3) inverted with the true b);
     and the printed coefficient 1 on |y_t| fails for |b| < 1, whatever C1, C2.
@@ -255,9 +255,9 @@ def check_bound32(plant: sa.Plant, *, eps: float, D: float, timeout_ms: int = _s
     X, U, V, DL, tr = _plant_terms(plant)
     y, phi = tr.outputs["y"][0], tr.outputs["phi"]
     g, delta, hyps = _disturbances(V, DL, eps=eps, D=D)
-    R = _smt.rational
+    R = _prover.rational
     rhs = z3_abs(y) + sum(abs(R(t)) * z3_abs(p) for t, p in zip(plant.theta, phi, strict=True)) + R(eps) + R(D) * g
-    out = _smt.prove(hyps + tr.side_conditions, abs(R(plant.b)) * z3_abs(U) <= rhs, timeout_ms=timeout_ms,
+    out = _prover.prove(hyps + tr.side_conditions, abs(R(plant.b)) * z3_abs(U) <= rhs, timeout_ms=timeout_ms,
                      variables=X + [U, V, DL, g, delta])
     if out.status != "unsat":
         return settle(out, t0, proved="", refute=_abstract_model(tr, "(a) fails"))
@@ -268,7 +268,7 @@ def check_bound32(plant: sa.Plant, *, eps: float, D: float, timeout_ms: int = _s
     y2, phi2 = tr2.outputs["y"][0], tr2.outputs["phi"]
     norm = sum(z3_abs(p) for p in phi2)
     printed = z3_abs(U2) <= z3_abs(y2) + C1 * norm + C2
-    viol = _smt.prove([C1 >= 0, C2 >= 0] + point + tr2.side_conditions, z3.Not(printed), timeout_ms=timeout_ms)
+    viol = _prover.prove([C1 >= 0, C2 >= 0] + point + tr2.side_conditions, z3.Not(printed), timeout_ms=timeout_ms)
     if viol.status != "unsat":
         return found(t0, Method.SMT, Verdict.INCONCLUSIVE, detail=f"(a) proved; (b) the printed coefficient: z3 "
                      f"{viol.status} (needs phi(0) = 0)")
@@ -279,7 +279,7 @@ def check_bound32(plant: sa.Plant, *, eps: float, D: float, timeout_ms: int = _s
                     else ""))
 
 
-def check_projection(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+def check_projection(law: sa.EstimatorLaw, *, timeout_ms: int = _prover.QUERY_TIMEOUT_MS) -> Finding:
     """(20): the update is the gamma_t-relaxed orthogonal projection onto the half-space of (14).
 
     theta~0(t) = p + gamma_t (P_t - p), P_t the projection of p = theta~0(t-1) onto
@@ -359,9 +359,9 @@ def _projection_witness(law, build) -> dict | None:
         if not dev > 1e-6:
             continue
         if T is None:
-            T = _smt.law_terms(law, free_gamma=False)
+            T = _lawterms.law_terms(law, free_gamma=False)
         asg = dict(zip(T.inputs, list(est) + list(chi) + [g, y], strict=True))
-        if all(_smt.exact(build(T, k)[1], asg) == 1 for k in range(law.d + 3)):
+        if all(_prover.exact(build(T, k)[1], asg) == 1 for k in range(law.d + 3)):
             continue
         return dict(estimate=list(est), chi=list(chi), g=g, y=y, deviation=dev,
                     confirmed="exact (z3 rationals) and CasADi double")
@@ -371,7 +371,7 @@ def _projection_witness(law, build) -> dict | None:
 def _projection_deviation(law, est, chi, g, y) -> float:
     """max |p_t - (p + gamma (P - p))| over the extended estimate, in double precision,
     through the CasADi Function."""
-    res = _smt.casadi_eval(law, est, chi, g, y)
+    res = _lawterms.casadi_eval(law, est, chi, g, y)
     p = est[: law.d + 3]
     ebar = y - float(chi @ p[: law.d + 1])
     s = np.sign(ebar)
@@ -382,7 +382,8 @@ def _projection_deviation(law, est, chi, g, y) -> float:
     return float(np.max(np.abs(res["estimate_next"][: law.d + 3] - (p + gam * (P - p)))))
 
 
-def check_monotone(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS, g_nonneg: bool = True) -> Finding:
+def check_monotone(law: sa.EstimatorLaw, *, timeout_ms: int = _prover.QUERY_TIMEOUT_MS,
+                   g_nonneg: bool = True) -> Finding:
     """Lemma a), per step: D_t >= D_{t-1} and eps_t >= eps_{t-1} (23), (24) for every input,
     and no divisor of the graph vanishes.
 
@@ -417,20 +418,20 @@ def check_monotone(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT
     if g_nonneg:
         out, T, how = _agree.prove_step(law, build, timeout_ms=timeout_ms)
     else:
-        T, how = _smt.law_terms(law, free_gamma=False), "the law's whole Function, g_t of any sign"
+        T, how = _lawterms.law_terms(law, free_gamma=False), "the law's whole Function, g_t of any sign"
         hyps, claim, cases = build(T)
-        out = _smt.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms, variables=T.inputs)
+        out = _prover.prove(hyps, claim, cases=cases, timeout_ms=timeout_ms, variables=T.inputs)
 
     def refute(m):
         est, chi, g, y = T.inputs_at(m)
-        nd = _smt.casadi_eval(law, est, chi, g, y)["estimate_next"]
+        nd = _lawterms.casadi_eval(law, est, chi, g, y)["estimate_next"]
         dec = float(min(nd[d + 1] - est[d + 1], nd[d + 2] - est[d + 2]))
         return dec < 0, dict(counterexample=m, margin=dec, detail=f"CasADi re-check: change {dec:.3g}")
 
     return settle(out, t0, proved=f"4-case split, coverage proved; {how}", refute=refute)
 
 
-def check_ultimate_step(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+def check_ultimate_step(law: sa.EstimatorLaw, *, timeout_ms: int = _prover.QUERY_TIMEOUT_MS) -> Finding:
     """(31) from (15), (21): |ebar_t| - eps' - D' g_t <= f0 for every eps' >= eps_{t-1},
     D' >= D_{t-1} (the step that turns (35) into (31)).
 
@@ -449,12 +450,12 @@ def check_ultimate_step(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TI
 
     t0 = time.perf_counter()
     d = law.d
-    T = _smt.law_terms(law, free_gamma=False)
+    T = _lawterms.law_terms(law, free_gamma=False)
     o = T.out
     ep, Dp = z3.Reals("eps_inf D_inf")
     hyps = [T.g >= 0, ep >= T.est[d + 2], Dp >= T.est[d + 1], T.est[d + 1] >= 0, T.est[d + 2] >= 0] + T.side
     ebar = o["ebar"]
     claim = z3_abs(ebar) - ep - Dp * T.g <= o["f0"]
-    out = _smt.prove(hyps, claim, cases=[(ebar >= 0,), (ebar < 0,)], timeout_ms=timeout_ms,
+    out = _prover.prove(hyps, claim, cases=[(ebar >= 0,), (ebar < 0,)], timeout_ms=timeout_ms,
                      variables=T.inputs + [ep, Dp])
     return settle(out, t0, proved="2-case split (sign(ebar))")

@@ -39,7 +39,7 @@ import numpy as np
 
 import symadapt as sa
 
-from . import _smt, reductions, theorem_steps
+from . import _lawterms, _prover, reductions, theorem_steps
 from ._common import gain_range
 from .evidence import Finding, Method, Verdict, found
 from .sector import sector_constants
@@ -142,7 +142,7 @@ def rises(e_abs: np.ndarray, A: float) -> int:
     return int(np.sum((e > A) & (e > prev)))
 
 
-def check_normalization(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+def check_normalization(law: sa.EstimatorLaw, *, timeout_ms: int = _prover.QUERY_TIMEOUT_MS) -> Finding:
     """The law's own N_t: 1 <= N_t <= (1 + g_t + ||chi_{t-1}||)^2 for every input with g_t >= 0.
 
     Parameters
@@ -161,11 +161,11 @@ def check_normalization(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TI
     from ._common import settle
 
     t0 = time.perf_counter()
-    T = _smt.law_terms(law, free_gamma=False)
+    T = _lawterms.law_terms(law, free_gamma=False)
     n = z3.Real("chi_norm")
     N = T.out["norm2"]
     hyps = [T.g >= 0, n >= 0, n * n == sum(c * c for c in T.chi)] + T.side
-    out = _smt.prove(hyps, z3.And(N >= 1, N <= (1 + T.g + n) * (1 + T.g + n)), timeout_ms=timeout_ms,
+    out = _prover.prove(hyps, z3.And(N >= 1, N <= (1 + T.g + n) * (1 + T.g + n)), timeout_ms=timeout_ms,
                      variables=T.inputs)
     return settle(out, t0, proved="1 <= N_t <= (1 + g + ||chi||)^2 on the law's graph")
 
@@ -206,7 +206,7 @@ def prove_steps(N: int, d: int, *, timeout_ms: int) -> list[str]:
     red = reductions._scalar_steps()
     todo = [(name, red[name]) for name in REDUCTION_STEPS] + list(theorem_steps.steps(N, d).items())
     for name, (hyps, claim) in todo:
-        out = _smt.prove(hyps, claim, timeout_ms=timeout_ms)
+        out = _prover.prove(hyps, claim, timeout_ms=timeout_ms)
         if out.status != "unsat":
             failed.append(f"{name}: z3 {out.status}")
     return failed
@@ -292,7 +292,7 @@ def _falsified(plant, law, sec, *, model, quick: bool, eps: float, D: float) -> 
 
 
 def check_section5(law: sa.EstimatorLaw, *, rows: Mapping[str, object], model: sa.Model, quick: bool = False,
-                   timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+                   timeout_ms: int = _prover.QUERY_TIMEOUT_MS) -> Finding:
     """theorem-1 for ``law`` on the Section 5 plant (d = 1).
 
     The runs are those of the trajectory rows (:func:`proofs_checks.trajectories.simulate_runs`:
@@ -367,7 +367,7 @@ def _model_scenarios(model, n: int, steps: int) -> list:
 
 
 def check_model(model, *, rows: Mapping[str, object], quick: bool = False,
-                timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
+                timeout_ms: int = _prover.QUERY_TIMEOUT_MS) -> Finding:
     """theorem-1 for a model's law on its plant (:class:`symadapt.Model`).
 
     The runs: the model's signals with MODEL_RUNS seeds from its own (half of them with

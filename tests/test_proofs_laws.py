@@ -133,7 +133,7 @@ def _imports(path: Path) -> set[str]:
 def test_module_structure_has_no_cycles():
     assert _imports(PKG / "evidence.py") == set()
     claim_modules = ("lyapunov", "structure", "gain_law", "trajectories", "identity", "sector", "guard",
-                     "dimfree", "_smt", "_common")
+                     "dimfree", "_lawterms", "_prover", "_common")
     for name in claim_modules:
         used = _imports(PKG / f"{name}.py")
         assert "claims" not in used and "report" not in used, (name, used)

@@ -9,7 +9,7 @@ import time
 import pytest
 
 import symadapt as sa
-from proofs_checks import _limits, _smt, run_claim
+from proofs_checks import _limits, _prover, run_claim
 from proofs_checks.evidence import Verdict
 from symadapt.cli import main
 
@@ -54,7 +54,7 @@ def test_the_solver_gets_the_rlimit_and_the_wall_guard(monkeypatch):
     import z3
 
     monkeypatch.setenv("SYMADAPT_Z3_WALL_S", "12.5")
-    s, tr = _smt._solver(100)
+    s, tr = _prover._solver(100)
     s.add(*tr([z3.Real("x") > 0]))
     assert s.check() == z3.sat
     assert _limits.rlimit(100) == 100 * _limits.RLIMIT_PER_MS and _limits.wall_guard_s() == 12.5

@@ -12,7 +12,7 @@ import z3
 
 import proofs_checks as pc
 import symadapt as sa
-from proofs_checks import _smt, run_claim
+from proofs_checks import _prover, run_claim
 from proofs_checks.evidence import Expect, Method, Verdict
 from symadapt.law import terms
 
@@ -136,8 +136,8 @@ class FloorTooHigh(sa.SingularityAvoidingGain):
 def test_split_coverage_is_proved_by_the_helper():
     x = z3.Real("x")
     # x^2 > 0 holds on each listed case, but the split forgets x = 0
-    assert _smt.prove([], x * x > 0, cases=[(x > 0,), (x < 0,)]).status == "uncovered"
-    assert _smt.prove([x != 0], x * x > 0, cases=[(x > 0,), (x < 0,)]).status == "unsat"
+    assert _prover.prove([], x * x > 0, cases=[(x > 0,), (x < 0,)]).status == "uncovered"
+    assert _prover.prove([x != 0], x * x > 0, cases=[(x > 0,), (x < 0,)]).status == "unsat"
 
 
 def test_gain12_missing_case_is_refuted():

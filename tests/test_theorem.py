@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import symadapt as sa
-from proofs_checks import _smt, theorem, theorem_steps
+from proofs_checks import _prover, theorem, theorem_steps
 from proofs_checks.claims import BY_ID, run_claim
 from proofs_checks.evidence import Verdict
 from symadapt.cli import main
@@ -22,7 +22,7 @@ RATNEG = ROOT / "examples" / "model_ratneg.toml"
 @pytest.mark.parametrize("N, d", [(1, 1), (2, 2), (1, 3)])
 def test_every_scalar_step_is_proved(N, d):
     for name, (hyps, claim) in theorem_steps.steps(N, d).items():
-        assert _smt.prove(hyps, claim).status == "unsat", name
+        assert _prover.prove(hyps, claim).status == "unsat", name
 
 
 def _without(name: str, text: str):
@@ -41,14 +41,14 @@ def _without(name: str, text: str):
 ])
 def test_a_step_fails_without_its_premise(name, text):
     hyps, claim = _without(name, text)
-    assert _smt.prove(hyps, claim).status == "sat"
+    assert _prover.prove(hyps, claim).status == "sat"
 
 
 def test_the_key_step_needs_sqrt_eta_c2_at_most_one_half():
     hyps, claim = theorem_steps.steps(1, 1)["no new max above A"]
     keep = [h for h in hyps if not str(h).startswith("2*s*")]
     assert len(keep) == len(hyps) - 1
-    assert _smt.prove(keep, claim).status == "sat"
+    assert _prover.prove(keep, claim).status == "sat"
 
 
 def test_chain_names_every_step():
