@@ -1,6 +1,6 @@
-"""Basis functions phi: R^N -> R^d of the N past outputs, as CasADi expressions (2).
+r"""Basis functions :math:`\phi: \mathbb{R}^N \to \mathbb{R}^d` of the N past outputs, as CasADi expressions (2).
 
-A :class:`Basis` holds one CasADi SX expression of the symbol ``x = [y_{t-1}, ..., y_{t-N}]``
+A :class:`Basis` holds one CasADi SX expression of the symbol :math:`x = [y_{t-1}, \dots, y_{t-N}]`
 and the Function that evaluates it. Everything downstream (the law, the simulator, the
 generated C and the proof layer) reads the basis from this one expression.
 """
@@ -48,7 +48,7 @@ class Basis:
 
     Use :meth:`paper`, :meth:`linear`, :meth:`polynomial` or :meth:`from_callable`
     rather than the constructor: the constructor checks nothing, while
-    :meth:`from_callable` checks the shape and that phi is finite at a few probe states.
+    :meth:`from_callable` checks the shape and that :math:`\phi` is finite at a few probe states.
     Instances are frozen and compare by identity.
 
     Parameters
@@ -62,7 +62,7 @@ class Basis:
     x : casadi.SX
         The (N, 1) symbol of the past outputs, newest first (docs/conventions.md).
     expr : casadi.SX
-        The dense (d, 1) expression phi(x) of ``x``.
+        The dense (d, 1) expression :math:`\phi(x)` of ``x``.
 
     Examples
     --------
@@ -95,43 +95,43 @@ class Basis:
 
     @staticmethod
     def shift(x: cs.SX, y: cs.SX) -> cs.SX:
-        """x_t = [y_t, y_{t-1}, .., y_{t-N+1}] from x_{t-1} = [y_{t-1}, .., y_{t-N}] and y_t.
+        r""":math:`x_t = [y_t, y_{t-1}, \dots, y_{t-N+1}]` from :math:`x_{t-1} = [y_{t-1}, \dots, y_{t-N}]` and :math:`y_t`.
 
-        The state of the past outputs that phi reads (2); the one definition of the shift
+        The state of the past outputs that :math:`\phi` reads (2); the one definition of the shift
         (plant, controller, linearization and python-control systems all use it).
 
         Parameters
         ----------
         x : casadi.SX
-            x_{t-1} (length N).
+            :math:`x_{t-1}` (length N).
         y : casadi.SX
-            The new output y_t.
+            The new output :math:`y_t`.
 
         Returns
         -------
         casadi.SX
-            x_t (length N).
+            :math:`x_t` (length N).
         """
         N = x.shape[0]
         return cs.vertcat(y, x[: N - 1]) if N > 1 else y
 
     def at(self, x: cs.SX) -> cs.SX:
-        """phi(x) as an expression of ``x`` (the basis expression with its symbol replaced).
+        r""":math:`\phi(x)` as an expression of ``x`` (the basis expression with its symbol replaced).
 
         Parameters
         ----------
         x : casadi.SX
-            An (N, 1) expression, e.g. x_{t-1} or x_t.
+            An (N, 1) expression, e.g. :math:`x_{t-1}` or :math:`x_t`.
 
         Returns
         -------
         casadi.SX
-            The (d, 1) expression phi(x) (2).
+            The (d, 1) expression :math:`\phi(x)` (2).
         """
         return cs.substitute(self.expr, self.x, x)
 
     def __call__(self, x):
-        """phi(x) (2), evaluated on a CasADi symbol/expression or a numeric vector of length N.
+        r""":math:`\phi(x)` (2), evaluated on a CasADi symbol/expression or a numeric vector of length N.
 
         Parameters
         ----------
@@ -157,18 +157,18 @@ class Basis:
     # -- built-ins -------------------------------------------------------------------
     @classmethod
     def paper(cls) -> "Basis":
-        """The Section 5 basis phi(y) = y^3 / (1 + y^2)  (N = 1, d = 1), named ``"paper"``.
+        r"""The Section 5 basis :math:`\phi(y) = y^3 / (1 + y^2)`  (N = 1, d = 1), named ``"paper"``.
 
         Returns
         -------
         Basis
-            The basis; it satisfies the sector bound (5) with k_1 = 1, k_0 = 0.
+            The basis; it satisfies the sector bound (5) with :math:`k_1 = 1`, :math:`k_0 = 0`.
         """
         return cls.from_callable(lambda x: x[0] ** 3 / (1 + x[0] ** 2), N=1, name="paper")
 
     @classmethod
     def linear(cls, N: int = 1) -> "Basis":
-        """phi(x) = x: the linear ARX-type model (d = N), named ``"linear{N}"``.
+        r""":math:`\phi(x) = x`: the linear ARX-type model (d = N), named ``"linear{N}"``.
 
         Parameters
         ----------
@@ -198,10 +198,10 @@ class Basis:
 
     @classmethod
     def polynomial(cls, degree: int, *, N: int = 1, constant: bool = False) -> "Basis":
-        """phi(x) = [x_i^k for i < N, 1 <= k <= degree], optionally preceded by a constant 1.
+        r""":math:`\phi(x) = [x_i^k : i < N, 1 \le k \le \mathrm{degree}]`, optionally preceded by a constant 1.
 
-        The entries are ordered by past output, then by power: ``[x_0, x_0^2, ...,
-        x_1, ...]``; d = N degree (+ 1 with ``constant``). For degree >= 2 this grows
+        The entries are ordered by past output, then by power: :math:`[x_0, x_0^2, \dots,
+        x_1, \dots]`; d = N degree (+ 1 with ``constant``). For degree >= 2 this grows
         faster than linear, (C2) rather than (C1), so (5) does not hold.
 
         Parameters
@@ -247,7 +247,7 @@ class Basis:
 
     @classmethod
     def from_callable(cls, fn: Callable, *, N: int, d: int | None = None, name: str = "user") -> "Basis":
-        """Build a basis from ``fn(x)`` working on a CasADi SX column of length N.
+        r"""Build a basis from ``fn(x)`` working on a CasADi SX column of length N.
 
         ``fn`` is called once on the symbol ``x``, so it must be built from CasADi
         operations (``casadi.sin``, ``casadi.fmax``, ``casadi.if_else``, arithmetic operators);
@@ -287,7 +287,7 @@ class Basis:
         ShapeError
             The result is not a column of at least one value, or has not ``d`` entries.
         NonFiniteError
-            phi is NaN or infinite at a probe state (e.g. ``1 / x[0]`` at x = 0).
+            :math:`\phi` is NaN or infinite at a probe state (e.g. ``1 / x[0]`` at x = 0).
 
         Examples
         --------
@@ -345,7 +345,7 @@ class Basis:
 
     @classmethod
     def from_expressions(cls, texts, *, N: int, name: str = "user", where: str = "phi") -> "Basis":
-        """Build a basis from expressions such as ``["sin(x[0])", "x[1] / (1 + x[1]^2)"]`` (2).
+        r"""Build a basis from expressions such as ``["sin(x[0])", "x[1] / (1 + x[1]^2)"]`` (2).
 
         Each text is read by a small parser (:func:`symadapt._expr.parse`: numbers, ``pi``,
         ``x[i]``, ``+ - * / ^ **``, unary minus, parentheses and the functions sin cos tan
@@ -356,7 +356,7 @@ class Basis:
         Parameters
         ----------
         texts : list of str
-            The d expressions in ``x[0]..x[N-1]`` (x[0] = y_{t-1}, the newest past output).
+            The d expressions in ``x[0]..x[N-1]`` (``x[0]`` = :math:`y_{t-1}`, the newest past output).
         N : int
             Number of past outputs (>= 1).
         name : str
@@ -377,7 +377,7 @@ class Basis:
             An expression that does not parse (unknown function, ``x[i]`` with i >= N,
             a misplaced token; the message gives the column), or ``N < 1``.
         NonFiniteError
-            phi is not finite at a probe state (named ``where``).
+            :math:`\phi` is not finite at a probe state (named ``where``).
 
         Examples
         --------

@@ -1,20 +1,22 @@
-"""The closed loop, assembled once: the adaptive controller (law + (11)) and the plant.
+r"""The closed loop, assembled once: the adaptive controller (law + (11)) and the plant.
 
-    u_t = b_t^{-1} [y*_{t+1} - theta_t^T phi(x_t)]                         (11)
+.. math::
 
-:class:`Controller` is the controller half: from the measured output y_t it forms the
-regressor chi_{t-1} = [phi(x_{t-1}), u_{t-1}] (18), runs the law (15)-(24), shifts the past
-outputs and computes u_t from the new estimate. Its step Function is what the generated C
+    u_t = b_t^{-1} [y^*_{t+1} - \theta_t^T \phi(x_t)] \qquad (11)
+
+:class:`Controller` is the controller half: from the measured output :math:`y_t` it forms the
+regressor :math:`\chi_{t-1} = [\phi(x_{t-1}), u_{t-1}]` (18), runs the law (15)-(24), shifts the past
+outputs and computes :math:`u_t` from the new estimate. Its step Function is what the generated C
 controller runs (``symadapt.codegen``) and what python-control's controller system wraps
 (``symadapt.interop``). :class:`ClosedLoop` puts the plant (3) in front of it: the closed
 loop's step Function *calls* the controller's, so the simulated, the proved and the
 generated loop are one CasADi graph. Nothing else in the package builds a loop.
 
-The time convention (docs/conventions.md): the plant produces y_t from x_{t-1}, u_{t-1},
-v_t, Delta_t; the law updates with chi_{t-1}, g_t, y_t; then u_t uses the new estimate to
-steer y_{t+1} to its target y*_{t+1} (the input ``ystar_next``). At t = 0 there is no
-update: u_0 comes from (11) with the initial estimate. Hence e_t = y*_t - y_t = -ebar_t for
-t >= 1, (8) with (11) and (16), whatever the reference.
+The time convention (docs/conventions.md): the plant produces :math:`y_t` from :math:`x_{t-1}`, :math:`u_{t-1}`,
+:math:`v_t`, :math:`\Delta_t`; the law updates with :math:`\chi_{t-1}`, :math:`g_t`, :math:`y_t`; then :math:`u_t` uses the new estimate
+to steer :math:`y_{t+1}` to its target :math:`y^*_{t+1}` (the input ``ystar_next``). At t = 0 there is no
+update: :math:`u_0` comes from (11) with the initial estimate. Hence :math:`e_t = y^*_t - y_t = -\bar e_t` for
+:math:`t \ge 1`, (8) with (11) and (16), whatever the reference.
 """
 
 from __future__ import annotations
@@ -58,10 +60,13 @@ class ActuatorLimits:
 
     The controller applies the limited value of (11),
 
-        u_t = clip(u_t^(11), max(lo, u_{t-1} - du_max), min(hi, u_{t-1} + du_max)),
+    .. math::
 
-    (at t = 0 only [lo, hi]: there is no u_{t-1}) and the estimator's regressor chi_t (18)
-    holds that applied u_t, so the law learns from what the plant received. A bound that
+        u_t = \operatorname{clip}\bigl(u_t^{(11)}, \max(\mathrm{lo}, u_{t-1} - \mathrm{du\_max}),
+        \min(\mathrm{hi}, u_{t-1} + \mathrm{du\_max})\bigr),
+
+    (at t = 0 only [lo, hi]: there is no :math:`u_{t-1}`) and the estimator's regressor :math:`\chi_t` (18)
+    holds that applied :math:`u_t`, so the law learns from what the plant received. A bound that
     is infinite adds nothing to the graph; a NaN control stays NaN (the run stops as without
     limits), +-inf is clipped to the finite bound.
 
@@ -77,7 +82,7 @@ class ActuatorLimits:
     ParameterTypeError
         A bound that is not a real number.
     ValidationError
-        NaN, lo >= hi, du_max <= 0, lo = +inf or hi = -inf.
+        NaN, ``lo >= hi``, ``du_max <= 0``, ``lo = +inf`` or ``hi = -inf``.
 
     Examples
     --------
@@ -146,7 +151,7 @@ class ActuatorLimits:
         u : casadi.SX
             The control of (11).
         u_prev : casadi.SX, optional
-            u_{t-1}, the previous applied control (None at t = 0).
+            :math:`u_{t-1}`, the previous applied control (None at t = 0).
 
         Returns
         -------
@@ -203,7 +208,7 @@ def control_expression(law: EstimatorLaw, phi_x: cs.SX, estimate: cs.SX, ystar_n
     r""":math:`u_t = b_t^{-1} [y^*_{t+1} - \theta_t^T \phi(x_t)]`   (11): ``law``'s control from the estimate at t.
 
     The law's :meth:`~symadapt.law.EstimatorLaw.control` hook with the ``singular`` flag
-    dropped. The default hook, (11), reads phi(x_t) only; a law whose control reads x_t
+    dropped. The default hook, (11), reads :math:`\phi(x_t)` only; a law whose control reads :math:`x_t`
     itself (a fixed-gain controller) needs ``x``.
 
     Parameters
@@ -211,18 +216,18 @@ def control_expression(law: EstimatorLaw, phi_x: cs.SX, estimate: cs.SX, ystar_n
     law : EstimatorLaw
         The law whose control hook is used.
     phi_x : casadi.SX
-        phi(x_t).
+        :math:`\phi(x_t)`.
     estimate : casadi.SX
         The state at t.
     ystar_next : casadi.SX
-        y*_{t+1}, the target of the next output.
+        :math:`y^*_{t+1}`, the target of the next output.
     x : casadi.SX, optional
-        x_t, for laws whose control reads it.
+        :math:`x_t`, for laws whose control reads it.
 
     Returns
     -------
     casadi.SX
-        u_t (guarded at b_t = 0, see :func:`symadapt.law.terms.certainty_equivalence`).
+        :math:`u_t` (guarded at :math:`b_t = 0`, see :func:`symadapt.law.terms.certainty_equivalence`).
 
     Raises
     ------
@@ -261,8 +266,8 @@ def _takes_floor(law: EstimatorLaw) -> bool:
 class Controller(_Dimensions):
     r"""The adaptive controller: a basis :math:`\phi` (2) and a law, as CasADi Functions of one step.
 
-    From x_{t-1}, u_{t-1} and the measured y_t it forms chi_{t-1} (18), runs the law's
-    update, shifts the past outputs to x_t and computes u_t from the new estimate (11).
+    From :math:`x_{t-1}`, :math:`u_{t-1}` and the measured :math:`y_t` it forms :math:`\chi_{t-1}` (18), runs the law's
+    update, shifts the past outputs to :math:`x_t` and computes :math:`u_t` from the new estimate (11).
     Its Functions are the ones the generated C and the python-control controller run.
 
     Parameters
@@ -272,7 +277,7 @@ class Controller(_Dimensions):
     law : EstimatorLaw
         The estimator (``law.d`` must equal ``basis.d``).
     limits : ActuatorLimits, optional
-        Actuator limits: u_t is the limited value of (11), and chi_t (18) holds it.
+        Actuator limits: :math:`u_t` is the limited value of (11), and :math:`\chi_t` (18) holds it.
 
     Raises
     ------
@@ -301,28 +306,28 @@ class Controller(_Dimensions):
         self.limits = _check_limits(limits)
 
     def expressions(self, estimate: cs.SX, x: cs.SX, u: cs.SX, y: cs.SX, g: cs.SX, ystar_next: cs.SX) -> dict:
-        """One controller step t-1 -> t as expressions (keys :data:`CONTROLLER_OUTPUTS`).
+        r"""One controller step t-1 -> t as expressions (keys :data:`CONTROLLER_OUTPUTS`).
 
-        chi_{t-1} = [phi(x_{t-1}), u_{t-1}] (18); the law's
+        :math:`\chi_{t-1} = [\phi(x_{t-1}), u_{t-1}]` (18); the law's
         :meth:`~symadapt.law.EstimatorLaw.controller_expressions` (for the paper's law
-        (15)-(24)); x_t = :meth:`Basis.shift` (x_{t-1}, y_t); u_t and ``singular`` from the
+        (15)-(24)); :math:`x_t` = :meth:`Basis.shift` :math:`(x_{t-1}, y_t)`; :math:`u_t` and ``singular`` from the
         law's :meth:`~symadapt.law.EstimatorLaw.control` with the new estimate (11), limited
-        by :attr:`limits` when given (:meth:`ActuatorLimits.apply` with u_{t-1}).
+        by :attr:`limits` when given (:meth:`ActuatorLimits.apply` with :math:`u_{t-1}`).
 
         Parameters
         ----------
         estimate : casadi.SX
             The law's state at t - 1 (length :attr:`n_estimate`).
         x : casadi.SX
-            x_{t-1} = [y_{t-1}..y_{t-N}].
+            :math:`x_{t-1} = [y_{t-1}, \dots, y_{t-N}]`.
         u : casadi.SX
-            u_{t-1}.
+            :math:`u_{t-1}`.
         y : casadi.SX
-            The measured output y_t.
+            The measured output :math:`y_t`.
         g : casadi.SX
-            The known bound g_t (7).
+            The known bound :math:`g_t` (7).
         ystar_next : casadi.SX
-            y*_{t+1}, the target u_t steers the next output y_{t+1} to.
+            :math:`y^*_{t+1}`, the target :math:`u_t` steers the next output :math:`y_{t+1}` to.
 
         Returns
         -------
@@ -337,8 +342,8 @@ class Controller(_Dimensions):
 
     def free_expressions(self, estimate: cs.SX, phi: cs.SX, u: cs.SX, y: cs.SX, g: cs.SX, ystar_next: cs.SX,
                          phi_next: cs.SX, x_next: cs.SX) -> dict:
-        """One controller step as expressions of the basis values: :meth:`expressions` with
-        phi(x_{t-1}) = ``phi`` and phi(x_t) = ``phi_next`` given (the step reads the basis only there).
+        r"""One controller step as expressions of the basis values: :meth:`expressions` with
+        :math:`\phi(x_{t-1})` = ``phi`` and :math:`\phi(x_t)` = ``phi_next`` given (the step reads the basis only there).
 
         :meth:`expressions` is this step with ``phi = basis.at(x)``, ``phi_next =
         basis.at(x_next)``; with the values left free it is the step of every basis at once
@@ -349,11 +354,11 @@ class Controller(_Dimensions):
         estimate, u, y, g, ystar_next : casadi.SX
             As in :meth:`expressions`.
         phi : casadi.SX
-            phi(x_{t-1}) (length d).
+            :math:`\phi(x_{t-1})` (length d).
         phi_next : casadi.SX
-            phi(x_t) (length d).
+            :math:`\phi(x_t)` (length d).
         x_next : casadi.SX
-            x_t (length N), for a law whose control reads x_t.
+            :math:`x_t` (length N), for a law whose control reads :math:`x_t`.
 
         Returns
         -------
@@ -373,18 +378,18 @@ class Controller(_Dimensions):
         return dict(out, u_next=u_next, singular=singular)
 
     def free_init_expressions(self, estimate: cs.SX, phi: cs.SX, x: cs.SX, ystar_next: cs.SX) -> tuple:
-        """u_0 and ``singular`` at t = 0 with phi(x_0) = ``phi`` given (:meth:`free_expressions` for the init step).
+        r""":math:`u_0` and ``singular`` at t = 0 with :math:`\phi(x_0)` = ``phi`` given (:meth:`free_expressions` for the init step).
 
         Parameters
         ----------
         estimate : casadi.SX
             The initial estimate.
         phi : casadi.SX
-            phi(x_0) (length d).
+            :math:`\phi(x_0)` (length d).
         x : casadi.SX
-            x_0 (length N), for a law whose control reads it.
+            :math:`x_0` (length N), for a law whose control reads it.
         ystar_next : casadi.SX
-            y*_1.
+            :math:`y^*_1`.
 
         Returns
         -------
@@ -439,7 +444,7 @@ class Controller(_Dimensions):
 class ClosedLoop(_Dimensions):
     """The plant (3) and the adaptive controller as CasADi Functions of one step.
 
-    The step Function computes y_t (3) and calls :attr:`Controller.step_function` on it,
+    The step Function computes :math:`y_t` (3) and calls :attr:`Controller.step_function` on it,
     so the simulated, proved and generated loops are one graph. Build it with
     :func:`closed_loop` to share the cached instance.
 

@@ -1,10 +1,12 @@
-"""The linearly parameterized plant (1)-(4).
+r"""The linearly parameterized plant (1)-(4).
 
-    y_t = f(x_{t-1}) + b u_{t-1} + v_t + Delta_t                         (1)/(3)
+.. math::
 
-with x_{t-1} = [y_{t-1}, ..., y_{t-N}]. By default the true nonlinearity is the model,
-f = theta^T phi (2), and the unmodeled term Delta_t comes from the scenario. A different
-``true_f`` adds the mismatch f - theta^T phi to Delta_t, as in (4).
+    y_t = f(x_{t-1}) + b u_{t-1} + v_t + \Delta_t \qquad (1), (3)
+
+with :math:`x_{t-1} = [y_{t-1}, \dots, y_{t-N}]`. By default the true nonlinearity is the model,
+:math:`f = \theta^T \phi` (2), and the unmodeled term :math:`\Delta_t` comes from the scenario. A different
+``true_f`` adds the mismatch :math:`f - \theta^T \phi` to :math:`\Delta_t`, as in (4).
 """
 
 from __future__ import annotations
@@ -30,17 +32,17 @@ class Plant:
     Parameters
     ----------
     theta : array_like
-        The true parameter vector theta of (2), length ``basis.d`` (a scalar is accepted
+        The true parameter vector :math:`\theta` of (2), length ``basis.d`` (a scalar is accepted
         for d = 1).
     b : float
-        The control gain b of (1), nonzero, either sign.
+        The control gain :math:`b` of (1), nonzero, either sign.
     basis : Basis
-        The basis phi (2).
+        The basis :math:`\phi` (2).
     true_f : callable, optional
         ``true_f(x)`` on the basis symbol x (a ``casadi.SX`` of length N), returning the
-        true f(x) of (1) as a scalar SX expression (or a number). When omitted,
-        f = theta^T phi(x); when given, the mismatch f - theta^T phi (4) is added to the
-        scenario's Delta_t.
+        true :math:`f(x)` of (1) as a scalar SX expression (or a number). When omitted,
+        :math:`f = \theta^T \phi(x)`; when given, the mismatch :math:`f - \theta^T \phi` (4) is added to the
+        scenario's :math:`\Delta_t`.
     name : str, optional
         A short name for titles and tables (figures of its runs are titled with it); default
         ``"<basis name> plant"``.
@@ -114,11 +116,11 @@ class Plant:
 
     @property
     def d(self) -> int:
-        """Number of basis functions, the length of theta (the basis's d)."""
+        r"""Number of basis functions, the length of :math:`\theta` (the basis's d)."""
         return self.basis.d
 
     def f_expression(self, x: cs.SX) -> cs.SX:
-        """The true f(x) of (1) as an expression of ``x`` (substituted for the basis symbol).
+        r"""The true f(x) of (1) as an expression of ``x`` (substituted for the basis symbol).
 
         Parameters
         ----------
@@ -128,7 +130,7 @@ class Plant:
         Returns
         -------
         casadi.SX
-            The scalar f(x): ``true_f`` when given, else theta^T phi(x).
+            The scalar :math:`f(x)`: ``true_f`` when given, else :math:`\theta^T \phi(x)`.
         """
         return cs.substitute(self._f_expr, self.basis.x, x)
 
@@ -138,40 +140,40 @@ class Plant:
         Parameters
         ----------
         x : casadi.SX
-            x_{t-1} = [y_{t-1}, ..., y_{t-N}] (length N).
+            :math:`x_{t-1} = [y_{t-1}, \dots, y_{t-N}]` (length N).
         u : casadi.SX
-            u_{t-1}.
+            :math:`u_{t-1}`.
         v_t : casadi.SX
-            The disturbance v_t (6).
+            The disturbance :math:`v_t` (6).
         delta_t : casadi.SX
-            The unmodeled term Delta_t (7).
+            The unmodeled term :math:`\Delta_t` (7).
 
         Returns
         -------
         casadi.SX
-            The scalar y_t.
+            The scalar :math:`y_t`.
         """
         return self.f_expression(x) + self.b * u + v_t + delta_t
 
     @property
     def parameters(self) -> np.ndarray:
-        """[theta, b], the vector theta_0 of (13) for the true plant."""
+        r""":math:`[\theta, b]`, the vector :math:`\theta_0` of (13) for the true plant."""
         return np.concatenate([self.theta, [self.b]])
 
     def true_extended(self, eps: float, D: float) -> np.ndarray:
-        """The extended true vector [theta, b, D, eps] of (19)/(26) for given bounds.
+        r"""The extended true vector :math:`[\theta, b, D, \varepsilon]` of (19), (26) for given bounds.
 
         Parameters
         ----------
         eps : float
-            The bound eps on |v_t| (6).
+            The bound :math:`\varepsilon` on :math:`|v_t|` (6).
         D : float
-            The bound D on delta_t (7b).
+            The bound :math:`D` on :math:`\delta_t` (7b).
 
         Returns
         -------
         numpy.ndarray
-            The (d + 3,) vector, the reference point of V_t (26). The bounds are not
+            The (d + 3,) vector, the reference point of :math:`V_t` (26). The bounds are not
             checked.
         """
         return np.concatenate([self.theta, [self.b, D, eps]])

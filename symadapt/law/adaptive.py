@@ -1,22 +1,28 @@
-"""The adaptive law (15)-(24) of the paper: an adjustable dead zone learning eps and D.
+r"""The adaptive law (15)-(24) of the paper: an adjustable dead zone learning :math:`\varepsilon` and :math:`D`.
 
-With estimate ``p = [theta_1..theta_d, b, D, eps]`` (19), regressor chi_{t-1} =
-[phi(x_{t-1}), u_{t-1}] (18), known bound g_t and output y_t, one step is
+With estimate :math:`p = [\theta_1, \dots, \theta_d, b, D, \varepsilon]` (19), regressor
+:math:`\chi_{t-1} = [\phi(x_{t-1}), u_{t-1}]` (18), known bound :math:`g_t` and output :math:`y_t`,
+one step is
 
-    ebar_t = y_t - theta_{t-1}^T phi(x_{t-1}) - b_{t-1} u_{t-1}           (16)
-    D0(t)  = eps_{t-1} + D_{t-1} g_t                                      (21)
-    f0     = |ebar_t| - D0(t) if |ebar_t| >= D0(t), else 0                (15), corrected
-    w_t    = [chi_{t-1} sign(ebar_t), g_t, 1]                             (17)
-    p_t    = p_{t-1} + gamma_t f0 / ||w_t||^2 w_t                         (20), (22)-(24)
+.. math::
+
+    \begin{aligned}
+    \bar e_t &= y_t - \theta_{t-1}^T \phi(x_{t-1}) - b_{t-1} u_{t-1} && (16) \\
+    D_0(t) &= \varepsilon_{t-1} + D_{t-1} g_t && (21) \\
+    f_0 &= |\bar e_t| - D_0(t) \text{ if } |\bar e_t| \ge D_0(t), \text{ else } 0
+        && (15) \text{, corrected} \\
+    w_t &= [\chi_{t-1} \operatorname{sign}(\bar e_t), g_t, 1] && (17) \\
+    p_t &= p_{t-1} + \gamma_t \, \frac{f_0}{\|w_t\|^2} \, w_t && (20), (22)\text{-}(24)
+    \end{aligned}
 
 composed from :mod:`symadapt.law.terms`. This is the law written once; every other form
 (numeric step, batch simulation, C, proof objects, python-control systems) is derived from
 :meth:`AdaptiveLaw.expressions`.
 
 The printed paper differs in two places, kept as selectable :class:`Variant` members:
-(15) prints ``D0 - |e|`` (a non-positive value, so the update moves away from the
-solution set of (14)), and (22)-(24) print the normalization ``1 + ||chi||^2 + g_t``
-instead of ||w_t||^2 = 1 + ||chi||^2 + g_t^2. See docs/errata.md and proofs_checks.
+(15) prints :math:`D_0 - |e|` (a non-positive value, so the update moves away from the
+solution set of (14)), and (22)-(24) print the normalization :math:`1 + \|\chi\|^2 + g_t`
+instead of :math:`\|w_t\|^2 = 1 + \|\chi\|^2 + g_t^2`. See docs/errata.md and proofs_checks.
 """
 
 from __future__ import annotations
@@ -35,11 +41,11 @@ class Variant(enum.Enum):
     """Which form of (15) and (22)-(24) the law uses."""
 
     CORRECTED = "corrected"
-    """f0 = |ebar| - D0 and the normalization ||w||^2 = 1 + ||chi||^2 + g^2 (the default)."""
+    r""":math:`f_0 = |\bar e| - D_0` and the normalization :math:`\|w\|^2 = 1 + \|\chi\|^2 + g^2` (the default)."""
     PRINTED_DEAD_ZONE = "printed-dead-zone"
-    """f0 = D0 - |ebar| as printed in (15); normalization corrected."""
+    r""":math:`f_0 = D_0 - |\bar e|` as printed in (15); normalization corrected."""
     PRINTED_NORMALIZATION = "printed-normalization"
-    """Normalization 1 + ||chi||^2 + g as printed in (22)-(24); dead zone corrected."""
+    r"""Normalization :math:`1 + \|\chi\|^2 + g` as printed in (22)-(24); dead zone corrected."""
     PRINTED = "printed"
     """Both printed forms."""
 
@@ -55,9 +61,9 @@ class Variant(enum.Enum):
 
 
 class AdaptiveLaw(EstimatorLaw):
-    """The estimator (15)-(24) for a d-dimensional basis, with the gain policy (25).
+    r"""The estimator (15)-(24) for a d-dimensional basis, with the gain policy (25).
 
-    The state is the estimate [theta_1..theta_d, b, D, eps] (19), length d + 3 (no extra
+    The state is the estimate :math:`[\theta_1, \dots, \theta_d, b, D, \varepsilon]` (19), length d + 3 (no extra
     state). The certainty-equivalence control (11) is the default
     :meth:`~symadapt.law.EstimatorLaw.control`.
 
@@ -68,7 +74,7 @@ class AdaptiveLaw(EstimatorLaw):
     variant : Variant
         Corrected (default) or one of the printed forms.
     gain : GainPolicy
-        The gamma_t policy (25); default ``SingularityAvoidingGain()``.
+        The :math:`\gamma_t` policy (25); default ``SingularityAvoidingGain()``.
 
     Raises
     ------
@@ -103,14 +109,14 @@ class AdaptiveLaw(EstimatorLaw):
         return "adaptive_law_update"
 
     def dead_zone_size(self, estimate: cs.SX, g: cs.SX) -> cs.SX:
-        """D0(t) = eps_{t-1} + D_{t-1} g_t (21), read from the estimate's D and eps entries.
+        r""":math:`D_0(t) = \varepsilon_{t-1} + D_{t-1} g_t` (21), read from the estimate's D and eps entries.
 
         Parameters
         ----------
         estimate : casadi.SX
-            The estimate [theta, b, D, eps] (19).
+            The estimate :math:`[\theta, b, D, \varepsilon]` (19).
         g : casadi.SX
-            g_t.
+            :math:`g_t`.
 
         Returns
         -------
@@ -121,34 +127,34 @@ class AdaptiveLaw(EstimatorLaw):
         return terms.dead_zone_size(estimate[d + 2], estimate[d + 1], g)
 
     def expressions(self, estimate: cs.SX, chi: cs.SX, g: cs.SX, y: cs.SX) -> dict[str, cs.SX]:
-        """p_t = p_{t-1} + gamma_t f0(ebar_t, D0(t)) / ||w_t||^2 w_t   (20), (22)-(24), with its diagnostics.
+        r""":math:`p_t = p_{t-1} + \gamma_t f_0(\bar e_t, D_0(t)) / \|w_t\|^2 \, w_t`   (20), (22)-(24), with its diagnostics.
 
-        ebar_t (16), D0(t) (21), f0 (15) and the normalization (||w_t||^2 of (20), or
-        1 + ||chi||^2 + g_t as printed in (22)-(24)) follow :attr:`variant`; w_t is (17).
-        gamma_t is the gain policy's expression of b_{t-1} and c_t = f0 / norm2
-        sign(ebar_t) u_{t-1}, the b-increment per unit gain; the policy also sees
-        b_t(gamma) as this update computes it, and its :meth:`~symadapt.GainPolicy.guard`
-        applies to the computed b_t (the floating-point guarantee of
-        :class:`~symadapt.SingularityAvoidingGain`). The step is
-        :func:`~symadapt.law.terms.normalized_step`: an overflow of N_t or D0 gives a
+        :math:`\bar e_t` (16), :math:`D_0(t)` (21), :math:`f_0` (15) and the normalization
+        (:math:`\|w_t\|^2` of (20), or :math:`1 + \|\chi\|^2 + g_t` as printed in (22)-(24)) follow
+        :attr:`variant`; :math:`w_t` is (17). :math:`\gamma_t` is the gain policy's expression of
+        :math:`b_{t-1}` and :math:`c_t = (f_0 / N_t) \operatorname{sign}(\bar e_t) u_{t-1}`, the
+        b-increment per unit gain; the policy also sees :math:`b_t(\gamma)` as this update computes it,
+        and its :meth:`~symadapt.GainPolicy.guard` applies to the computed :math:`b_t` (the
+        floating-point guarantee of :class:`~symadapt.SingularityAvoidingGain`). The step is
+        :func:`~symadapt.law.terms.normalized_step`: an overflow of :math:`N_t` or :math:`D_0` gives a
         non-finite estimate.
 
         Parameters
         ----------
         estimate : casadi.SX
-            p_{t-1} = [theta_{t-1}, b_{t-1}, D_{t-1}, eps_{t-1}] (19).
+            :math:`p_{t-1} = [\theta_{t-1}, b_{t-1}, D_{t-1}, \varepsilon_{t-1}]` (19).
         chi : casadi.SX
-            chi_{t-1} = [phi(x_{t-1}), u_{t-1}] (18).
+            :math:`\chi_{t-1} = [\phi(x_{t-1}), u_{t-1}]` (18).
         g : casadi.SX
-            g_t.
+            :math:`g_t`.
         y : casadi.SX
-            y_t.
+            :math:`y_t`.
 
         Returns
         -------
         dict of str to casadi.SX
-            ``estimate_next`` (p_t), ``gamma``, ``ebar``, ``f0``, ``D0``, ``active``
-            (f0 != 0) and ``norm2``.
+            ``estimate_next`` (:math:`p_t`), ``gamma``, ``ebar``, ``f0``, ``D0``, ``active``
+            (:math:`f_0 \ne 0`) and ``norm2``.
 
         Raises
         ------
@@ -178,5 +184,5 @@ class AdaptiveLaw(EstimatorLaw):
                     norm2=norm2)
 
     def control_floor(self, estimate: cs.SX) -> cs.SX | None:
-        """The policy's :meth:`~symadapt.GainPolicy.accepted_floor` of b_{t-1} (b_t is stored by its guard)."""
+        """The policy's :meth:`~symadapt.GainPolicy.accepted_floor` of :math:`b_{t-1}` (:math:`b_t` is stored by its guard)."""
         return self.gain.accepted_floor(estimate[self.d])

@@ -1,10 +1,12 @@
-"""The protocol every estimator law satisfies, and the one result type of its step.
+r"""The protocol every estimator law satisfies, and the one result type of its step.
 
-A law is a pure map of CasADi expressions
+A law is a pure map of CasADi expressions, in the style of (20),
 
-    (estimate_{t-1}, chi_{t-1}, g_t, y_t) -> estimate_t and diagnostics         (20)-style
+.. math::
 
-whose state starts with the estimate layout of (19), ``[theta_1..theta_d, b, D, eps]``
+    (\mathrm{estimate}_{t-1}, \chi_{t-1}, g_t, y_t) \mapsto \mathrm{estimate}_t \text{ and diagnostics}
+
+whose state starts with the estimate layout of (19), :math:`[\theta_1, \dots, \theta_d, b, D, \varepsilon]`
 (docs/conventions.md), optionally followed by law-specific entries (the covariance of RLS,
 the integrator of a fixed-gain controller). Subclass :class:`EstimatorLaw`, implement
 :meth:`EstimatorLaw.expressions` (compose it from :mod:`symadapt.law.terms`), and the law
@@ -46,27 +48,27 @@ _CACHED = ("symbols", "_function", "_initial_function")
 
 @dataclass(frozen=True)
 class LawStep:
-    """One evaluated step of a law (numeric); returned by every law's ``step``.
+    r"""One evaluated step of a law (numeric); returned by every law's ``step``.
 
     Attributes
     ----------
     estimate : numpy.ndarray
-        The new state: the estimate [theta, b, D, eps] (19) and any extra entries.
+        The new state: the estimate :math:`[\theta, b, D, \varepsilon]` (19) and any extra entries.
     gamma : float
-        gamma_t (25) (0 for a law that does not adapt).
+        :math:`\gamma_t` (25) (0 for a law that does not adapt).
     ebar : float
-        The identification error ebar_t (16).
+        The identification error :math:`\bar e_t` (16).
     f0 : float
-        The dead-zone output (15) (|ebar_t| for the baseline laws without a dead zone, 0
+        The dead-zone output (15) (:math:`|\bar e_t|` for the baseline laws without a dead zone, 0
         for a fixed-gain controller).
     D0 : float
         The dead-zone size (21) (0 for laws without a dead zone).
     active : bool
-        True when the law reports an update (f0 != 0 for the dead-zone laws, ebar_t != 0
+        True when the law reports an update (:math:`f_0 \ne 0` for the dead-zone laws, :math:`\bar e_t \ne 0`
         for the laws without one), False inside the dead zone.
     norm2 : float
-        The normalization of the update: ||w_t||^2 (20) for the paper's law (its printed
-        form for printed variants), 1 + ||chi||^2 for the gradient laws, the RLS
+        The normalization of the update: :math:`\|w_t\|^2` (20) for the paper's law (its printed
+        form for printed variants), :math:`1 + \|\chi\|^2` for the gradient laws, the RLS
         denominator, 1 for a law that does not normalize.
     """
 
@@ -85,10 +87,10 @@ class LawStep:
 
 
 class EstimatorLaw(abc.ABC):
-    """Abstract estimator law on the conventions of docs/conventions.md.
+    r"""Abstract estimator law on the conventions of docs/conventions.md.
 
     Subclasses set ``d`` (number of basis functions) and implement :meth:`expressions`.
-    ``n_extra`` (default 0) is the number of state entries after ``[theta, b, D, eps]``.
+    ``n_extra`` (default 0) is the number of state entries after :math:`[\theta, b, D, \varepsilon]`.
     A law that uses a gain policy (25) keeps it in ``gain`` (a
     :class:`symadapt.gain.GainPolicy`); the checks read it from there.
 
@@ -131,7 +133,7 @@ class EstimatorLaw(abc.ABC):
     # -- layout ----------------------------------------------------------------------------
     @property
     def n_extra(self) -> int:
-        """Number of law-specific state entries after [theta, b, D, eps]."""
+        r"""Number of law-specific state entries after :math:`[\theta, b, D, \varepsilon]`."""
         return 0
 
     @property
@@ -141,7 +143,7 @@ class EstimatorLaw(abc.ABC):
 
     @property
     def nominal_gain(self) -> float:
-        """gamma_0 reported at t = 0 (no update): ``gain.nominal``, or 0 for a law without ``gain``.
+        r""":math:`\gamma_0` reported at t = 0 (no update): ``gain.nominal``, or 0 for a law without ``gain``.
 
         Override where the law has a gain of another kind.
         """
@@ -151,18 +153,18 @@ class EstimatorLaw(abc.ABC):
     # -- the expressions ---------------------------------------------------------------------
     @abc.abstractmethod
     def expressions(self, estimate: cs.SX, chi: cs.SX, g: cs.SX, y: cs.SX) -> dict[str, cs.SX]:
-        """The update as CasADi expressions.
+        r"""The update as CasADi expressions.
 
         Parameters
         ----------
         estimate : casadi.SX
             The state at t - 1 (length :attr:`n_estimate`).
         chi : casadi.SX
-            chi_{t-1} = [phi(x_{t-1}), u_{t-1}] (18), length d + 1.
+            :math:`\chi_{t-1} = [\phi(x_{t-1}), u_{t-1}]` (18), length d + 1.
         g : casadi.SX
-            The known bound g_t >= 0 (7).
+            The known bound :math:`g_t \ge 0` (7).
         y : casadi.SX
-            The output y_t.
+            The output :math:`y_t`.
 
         Returns
         -------
@@ -183,15 +185,16 @@ class EstimatorLaw(abc.ABC):
         Returns
         -------
         casadi.SX
-            The scalar D0(0): ``casadi.SX(0)`` unless a law overrides it.
+            The scalar :math:`D_0(0)`: ``casadi.SX(0)`` unless a law overrides it.
         """
         return cs.SX(0)
 
     def initial_expressions(self, estimate: cs.SX, g: cs.SX) -> dict[str, cs.SX]:
-        """The diagnostics at t = 0, where there is no update (docs/conventions.md).
+        r"""The diagnostics at t = 0, where there is no update (docs/conventions.md).
 
-        Keys :data:`INITIAL_DIAGNOSTICS`: gamma_0 the nominal gain, f0 = 0, inactive, D0(0)
-        from :meth:`dead_zone_size`. (ebar_0 does not exist: there is no chi_{-1}.)
+        Keys :data:`INITIAL_DIAGNOSTICS`: :math:`\gamma_0` the nominal gain, :math:`f_0 = 0`, inactive,
+        :math:`D_0(0)` from :meth:`dead_zone_size`. (:math:`\bar e_0` does not exist: there is no
+        :math:`\chi_{-1}`.)
 
         Parameters
         ----------
@@ -220,7 +223,7 @@ class EstimatorLaw(abc.ABC):
         estimate, chi, g, y : casadi.SX
             As for :meth:`expressions`.
         ystar_next : casadi.SX
-            y*_{t+1}, the target the control u_t steers the next output to.
+            :math:`y^*_{t+1}`, the target the control :math:`u_t` steers the next output to.
 
         Returns
         -------
@@ -230,11 +233,11 @@ class EstimatorLaw(abc.ABC):
         return self.expressions(estimate, chi, g, y)
 
     def control_floor(self, estimate: cs.SX) -> cs.SX | None:
-        """F <= |b_t| for every step from the state ``estimate`` at t - 1, or None (the default).
+        r""":math:`F \le |b_t|` for every step from the state ``estimate`` at t - 1, or None (the default).
 
         The controller passes it to :meth:`control` as ``b_floor`` when the method takes
         that keyword (an override with the four positional arguments keeps its own
-        division). The control then divides by b_t written as +-max(|b_t|, F), the same
+        division). The control then divides by :math:`b_t` written as :math:`\pm\max(|b_t|, F)`, the same
         value, whose distance from zero a static analyser sees (``make analyze``;
         :func:`terms.certainty_equivalence`).
         """
@@ -242,18 +245,18 @@ class EstimatorLaw(abc.ABC):
 
     def control(self, estimate: cs.SX, phi_x: cs.SX, x: cs.SX, ystar_next: cs.SX, *,
                 b_floor: cs.SX | None = None) -> tuple[cs.SX, cs.SX]:
-        """u_t from the state at t: default the certainty-equivalence control (11).
+        r""":math:`u_t` from the state at t: default the certainty-equivalence control (11).
 
         Parameters
         ----------
         estimate : casadi.SX
             The state at t.
         phi_x : casadi.SX
-            phi(x_t).
+            :math:`\phi(x_t)`.
         x : casadi.SX
-            x_t = [y_t..y_{t-N+1}].
+            :math:`x_t = [y_t, \dots, y_{t-N+1}]`.
         ystar_next : casadi.SX
-            y*_{t+1}, the target of the next output.
+            :math:`y^*_{t+1}`, the target of the next output.
         b_floor : casadi.SX, optional
             :meth:`control_floor` of the state at t - 1 (given only when it is not None).
 
@@ -261,7 +264,7 @@ class EstimatorLaw(abc.ABC):
         -------
         u, singular : casadi.SX
             The control and the flag that it is undefined (see :func:`terms.certainty_equivalence`).
-            The default reads theta_t = ``estimate[:d]`` and b_t = ``estimate[d]``; ``x`` is
+            The default reads :math:`\theta_t` = ``estimate[:d]`` and :math:`b_t` = ``estimate[d]``; ``x`` is
             not used.
         """
         d = self.d
@@ -340,18 +343,18 @@ class EstimatorLaw(abc.ABC):
         return self._initial_function
 
     def step(self, estimate, chi, g, y) -> LawStep:
-        """Evaluate one step numerically (pure: no state is kept).
+        r"""Evaluate one step numerically (pure: no state is kept).
 
         Parameters
         ----------
         estimate : array_like
             The state at t - 1 (length :attr:`n_estimate`).
         chi : array_like
-            chi_{t-1} (length d + 1).
+            :math:`\chi_{t-1}` (length d + 1).
         g : float
-            g_t >= 0.
+            :math:`g_t \ge 0`.
         y : float
-            y_t.
+            :math:`y_t`.
 
         Returns
         -------
@@ -369,7 +372,7 @@ class EstimatorLaw(abc.ABC):
             An input holding NaN or infinity.
         NumericalOverflowError
             Every input finite but an output is not (an overflow in double precision, e.g.
-            g_t = 1e155 makes ||w_t||^2 infinite): never a silent no-update or an infinity.
+            :math:`g_t = 10^{155}` makes :math:`\|w_t\|^2` infinite): never a silent no-update or an infinity.
         ValidationError
             ``g < 0``.
 
@@ -411,11 +414,11 @@ class EstimatorLaw(abc.ABC):
 
     # -- initial states ----------------------------------------------------------------------
     def extend_initial(self, initial) -> np.ndarray:
-        """The full initial state from an initial estimate [theta, b, D, eps] (d + 3).
+        r"""The full initial state from an initial estimate :math:`[\theta, b, D, \varepsilon]` (d + 3).
 
         The law's extra entries are appended (zeros by default; a law overrides
-        ``_initial_extra``, as RLS does with P_0 = p0 I). Nothing but finiteness and the
-        last axis is checked: use :meth:`check_initial` for the admissibility of b, D, eps.
+        ``_initial_extra``, as RLS does with :math:`P_0 = p_0 I`). Nothing but finiteness and the
+        last axis is checked: use :meth:`check_initial` for the admissibility of :math:`b, D, \varepsilon`.
 
         Parameters
         ----------
@@ -449,7 +452,7 @@ class EstimatorLaw(abc.ABC):
         return np.zeros(self.n_extra)
 
     def check_extra(self, name: str, extra: np.ndarray, where: str = "") -> None:
-        """Validate the law-specific part of an initial state; the default accepts any finite values.
+        r"""Validate the law-specific part of an initial state; the default accepts any finite values.
 
         Called by :meth:`check_initial` for each row of a law with extra state.
 
@@ -458,7 +461,7 @@ class EstimatorLaw(abc.ABC):
         name : str
             The parameter name for the error message.
         extra : numpy.ndarray
-            The entries after [theta, b, D, eps] (already checked finite).
+            The entries after :math:`[\theta, b, D, \varepsilon]` (already checked finite).
         where : str
             A suffix naming the row of a batch, e.g. ``" (row 2)"``.
 
@@ -470,7 +473,7 @@ class EstimatorLaw(abc.ABC):
         return None
 
     def check_initial(self, initial, name: str = "initial", *, batch: bool = False) -> np.ndarray:
-        """Validate an initial estimate [theta, b, D, eps] (b != 0 and not subnormal, D >= 0, eps >= 0).
+        r"""Validate an initial estimate :math:`[\theta, b, D, \varepsilon]` (:math:`b \ne 0` and not subnormal, :math:`D \ge 0`, :math:`\varepsilon \ge 0`).
 
         With ``batch`` also a (B, d + 3) array of them. For a law with a longer state the
         law's extra entries follow; an estimate of length d + 3 is extended by
@@ -500,7 +503,8 @@ class EstimatorLaw(abc.ABC):
         NonFiniteError
             NaN or infinity.
         ValidationError
-            b_0 = 0 (12), b_0 subnormal (|b_0| < 2.2e-308), D_0 < 0 or eps_0 < 0, or extra state refused by
+            :math:`b_0 = 0` (12), :math:`b_0` subnormal (:math:`|b_0| < 2.2 \cdot 10^{-308}`), :math:`D_0 < 0` or
+            :math:`\varepsilon_0 < 0`, or extra state refused by
             :meth:`check_extra`; the message names ``name`` and, for a batch, the row.
 
         Examples
@@ -552,9 +556,9 @@ def _overflow(bad: list[str], **inputs) -> None:
 
 
 def with_gain(law: EstimatorLaw, gain) -> EstimatorLaw:
-    """A copy of ``law`` (same class, same expressions) with its gain policy replaced.
+    r"""A copy of ``law`` (same class, same expressions) with its gain policy replaced.
 
-    The proofs use it to put a free symbol in the place of gamma_t while keeping every
+    The proofs use it to put a free symbol in the place of :math:`\gamma_t` while keeping every
     other part of the law's own code, overridden methods included. The copy is shallow
     (``copy.copy``); its cached Functions and symbols are dropped, and ``gain`` is set even
     on a frozen dataclass. ``gain`` is not checked.

@@ -1,12 +1,12 @@
-"""The pieces the laws are made of: pure CasADi SX expressions, one per equation.
+r"""The pieces the laws are made of: pure CasADi SX expressions, one per equation.
 
 Every estimator of the package (the paper's :class:`~symadapt.law.AdaptiveLaw` and the
 comparison laws of :mod:`symadapt.baselines`) and the certainty-equivalence control are
 composed from these functions, so an equation is written once. Each function is pure: it
 builds an expression from its arguments and keeps nothing.
 
-The estimate vector is ordered as (19): ``[theta_1..theta_d, b, D, eps]`` (see
-docs/conventions.md); ``theta0 = [theta, b]`` is the parameter part of (13).
+The estimate vector is ordered as (19): :math:`[\theta_1, \dots, \theta_d, b, D, \varepsilon]` (see
+docs/conventions.md); :math:`\theta_0 = [\theta, b]` is the parameter part of (13).
 """
 
 from __future__ import annotations
@@ -20,14 +20,14 @@ def parameters(estimate: cs.SX, d: int) -> cs.SX:
     Parameters
     ----------
     estimate : casadi.SX
-        The estimate ``[theta, b, D, eps, ...]`` (19).
+        The estimate :math:`[\theta, b, D, \varepsilon, \dots]` (19).
     d : int
         Number of basis functions.
 
     Returns
     -------
     casadi.SX
-        The (d + 1) vector theta0.
+        The (d + 1) vector :math:`\theta_0`.
     """
     return estimate[: d + 1]
 
@@ -94,7 +94,7 @@ def dead_zone_size(eps, D, g: cs.SX) -> cs.SX:
     Returns
     -------
     casadi.SX
-        The dead-zone size D0(t).
+        The dead-zone size :math:`D_0(t)`.
     """
     return eps + D * g
 
@@ -109,13 +109,13 @@ def dead_zone(ebar: cs.SX, D0: cs.SX, *, printed: bool = False) -> cs.SX:
     D0 : casadi.SX
         The dead-zone size (21).
     printed : bool
-        Use the sign printed in the paper, ``D0 - |ebar|`` (a non-positive value that moves
+        Use the sign printed in the paper, :math:`D_0 - |\bar e|` (a non-positive value that moves
         the estimate away from the solution set of (14): erratum E1, docs/errata.md).
 
     Returns
     -------
     casadi.SX
-        The scalar f0 (>= 0 in the corrected form).
+        The scalar :math:`f_0` (:math:`\ge 0` in the corrected form).
 
     Examples
     --------
@@ -142,12 +142,12 @@ def update_direction(chi: cs.SX, ebar: cs.SX, g: cs.SX) -> cs.SX:
     ebar : casadi.SX
         The identification error (16).
     g : casadi.SX
-        The known bound g_t.
+        The known bound :math:`g_t`.
 
     Returns
     -------
     casadi.SX
-        The (d + 3) direction of the update of [theta, b, D, eps].
+        The (d + 3) direction of the update of :math:`[\theta, b, D, \varepsilon]`.
     """
     return cs.vertcat(chi * cs.sign(ebar), g, 1)
 
@@ -160,15 +160,15 @@ def normalization(chi: cs.SX, g: cs.SX, *, printed: bool = False) -> cs.SX:
     chi : casadi.SX
         The regressor (18).
     g : casadi.SX
-        The known bound g_t.
+        The known bound :math:`g_t`.
     printed : bool
-        Use ``1 + ||chi||^2 + g_t`` as printed in (22)-(24) (erratum E2: equal to ||w_t||^2
-        only when g_t is 0 or 1).
+        Use :math:`1 + \|\chi\|^2 + g_t` as printed in (22)-(24) (erratum E2: equal to
+        :math:`\|w_t\|^2` only when :math:`g_t` is 0 or 1).
 
     Returns
     -------
     casadi.SX
-        The scalar normalization N_t (>= 1 for g_t >= 0).
+        The scalar normalization :math:`N_t` (:math:`\ge 1` for :math:`g_t \ge 0`).
 
     Examples
     --------
@@ -195,7 +195,7 @@ def gradient_normalization(chi: cs.SX) -> cs.SX:
     Returns
     -------
     casadi.SX
-        The scalar 1 + ||chi||^2.
+        The scalar :math:`1 + \|\chi\|^2`.
     """
     return 1 + cs.sumsqr(chi)
 
@@ -203,27 +203,28 @@ def gradient_normalization(chi: cs.SX) -> cs.SX:
 def normalized_step(f0: cs.SX, norm2: cs.SX, D0: cs.SX) -> cs.SX:
     r""":math:`f_0 / N_t`, the step length per unit gain of (20), made NaN where :math:`N_t` or :math:`D_0` overflowed.
 
-    With finite inputs, N_t = 1 + ||chi||^2 + g_t^2 or D0 = eps + D g_t can overflow in
-    floating point (||chi|| or g_t above about 1.3e154 in double, 1.8e19 in float): f0 / inf
-    would be a silent no-update, and D0 = inf a silent dead zone. The step is
+    With finite inputs, :math:`N_t = 1 + \|\chi\|^2 + g_t^2` or :math:`D_0 = \varepsilon + D g_t` can
+    overflow in floating point (:math:`\|\chi\|` or :math:`g_t` above about 1.3e154 in double, 1.8e19
+    in float): :math:`f_0 / \infty` would be a silent no-update, and :math:`D_0 = \infty` a silent
+    dead zone. The step is
 
     .. math::
 
         \frac{f_0}{N_t} + \bigl(h - (s - h)\bigr), \qquad s = N_t + |D_0|, \quad h = s / 2,
 
-    where the bracket is exactly 0 in IEEE arithmetic for every finite s >= 1 (s/2 and
-    s - s/2 are exact; N_t >= 1 when g_t >= 0) and NaN when N_t or D0 (or their sum) is
-    infinite (inf - inf). So the new estimate is non-finite and every evaluator reports the
+    where the bracket is exactly 0 in IEEE arithmetic for every finite :math:`s \ge 1` (:math:`s/2` and
+    :math:`s - s/2` are exact; :math:`N_t \ge 1` when :math:`g_t \ge 0`) and NaN when :math:`N_t` or
+    :math:`D_0` (or their sum) is infinite (:math:`\infty - \infty`). So the new estimate is non-finite and every evaluator reports the
     overflow (``LawStep`` raises, ``simulate`` and the batch path stop the run, the
     generated C returns ``STATUS_OVERFLOW``), with no libm call. In exact arithmetic the
-    bracket is 0: the expression is f0 / N_t, with no branch for the solvers to decide.
+    bracket is 0: the expression is :math:`f_0 / N_t`, with no branch for the solvers to decide.
 
     Parameters
     ----------
     f0 : casadi.SX
         The dead-zone output (15).
     norm2 : casadi.SX
-        The normalization N_t.
+        The normalization :math:`N_t`.
     D0 : casadi.SX
         The dead-zone size (21).
 
@@ -249,15 +250,15 @@ def normalized_step(f0: cs.SX, norm2: cs.SX, D0: cs.SX) -> cs.SX:
 def relaxed_update(estimate: cs.SX, gamma: cs.SX, step: cs.SX, direction: cs.SX) -> cs.SX:
     r""":math:`p_t = p_{t-1} + \gamma_t \, \mathrm{step}_t \, w_t`: the relaxed projection (20), (22)-(24).
 
-    With ``step = f0 / ||w_t||^2`` this is the gamma_t-relaxed orthogonal projection of
-    p_{t-1} onto the half-space of (14) selected by sign(ebar_t).
+    With :math:`\mathrm{step}_t = f_0 / \|w_t\|^2` this is the :math:`\gamma_t`-relaxed orthogonal
+    projection of :math:`p_{t-1}` onto the half-space of (14) selected by :math:`\operatorname{sign}(\bar e_t)`.
 
     Parameters
     ----------
     estimate : casadi.SX
-        p_{t-1}.
+        :math:`p_{t-1}`.
     gamma : casadi.SX
-        The relaxation gain gamma_t (25).
+        The relaxation gain :math:`\gamma_t` (25).
     step : casadi.SX
         The scalar step length per unit gain.
     direction : casadi.SX
@@ -266,7 +267,7 @@ def relaxed_update(estimate: cs.SX, gamma: cs.SX, step: cs.SX, direction: cs.SX)
     Returns
     -------
     casadi.SX
-        p_t.
+        :math:`p_t`.
     """
     return estimate + gamma * step * direction
 
@@ -275,42 +276,43 @@ def certainty_equivalence(theta: cs.SX, b: cs.SX, phi_x: cs.SX, ystar_next: cs.S
                           b_floor: cs.SX | None = None) -> tuple[cs.SX, cs.SX]:
     r""":math:`u_t = b_t^{-1} [y^*_{t+1} - \theta_t^T \phi(x_t)]`   (11), with its guard.
 
-    The paper's y* is constant; with a moving set-point u_t steers y_{t+1} to its target
-    y*_{t+1}, so that e_t = y*_t - y_t = -ebar_t (8), (16) holds at every t >= 1.
+    The paper's :math:`y^*` is constant; with a moving set-point :math:`u_t` steers :math:`y_{t+1}` to
+    its target :math:`y^*_{t+1}`, so that :math:`e_t = y^*_t - y_t = -\bar e_t` (8), (16) holds at every
+    :math:`t \ge 1`.
 
-    (11) is undefined at b_t = 0. The gain policy (25) keeps b_t != 0 in exact arithmetic;
-    in floating point b_t can still be 0 (a fixed gain, or |b_{t-1}| so small that
-    rho |b_{t-1}| underflows). The expression divides by ``if_else(b == 0, 1, b)`` and
-    returns the flag ``singular = (b == 0)`` beside u: for every b != 0 the value is (11)
+    (11) is undefined at :math:`b_t = 0`. The gain policy (25) keeps :math:`b_t \ne 0` in exact
+    arithmetic; in floating point :math:`b_t` can still be 0 (a fixed gain, or :math:`|b_{t-1}|` so small
+    that :math:`\rho |b_{t-1}|` underflows). The expression divides by ``if_else(b == 0, 1, b)`` and
+    returns the flag ``singular = (b == 0)`` beside u: for every :math:`b \ne 0` the value is (11)
     exactly (``0 + b`` is ``b`` in IEEE arithmetic), and at b = 0 the caller sees the flag
     (the simulators stop the run, the generated C returns STATUS_SINGULAR). The guard is
     proved to act only at b = 0 by the ``controller-11`` claim of proofs_checks.
 
-    With ``b_floor`` = F, a known lower bound of |b| (the gain policy's
+    With ``b_floor`` = F, a known lower bound of :math:`|b|` (the gain policy's
     :meth:`~symadapt.GainPolicy.accepted_floor`), the divisor is written
-    ``b > 0 ? m : (m == 0 ? 1 : -m)``, m = max(|b|, F), and the flag is ``m == 0``: the same
-    values for every b (m = |b|; a NaN b stays NaN), in a form whose distance from zero, at
+    ``b > 0 ? m : (m == 0 ? 1 : -m)``, :math:`m = \max(|b|, F)`, and the flag is ``m == 0``: the same
+    values for every b (:math:`m = |b|`; a NaN b stays NaN), in a form whose distance from zero, at
     least F, an interval analysis sees (Frama-C EVA, ``make analyze``).
 
     Parameters
     ----------
     theta : casadi.SX
-        theta_t (d).
+        :math:`\theta_t` (d).
     b : casadi.SX
-        b_t.
+        :math:`b_t`.
     phi_x : casadi.SX
-        phi(x_t) (d).
+        :math:`\phi(x_t)` (d).
     ystar_next : casadi.SX
-        y*_{t+1}, the target of the next output (docs/conventions.md).
+        :math:`y^*_{t+1}`, the target of the next output (docs/conventions.md).
     b_floor : casadi.SX, optional
-        F <= |b| (None: the plain guarded divisor).
+        :math:`F \le |b|` (None: the plain guarded divisor).
 
     Returns
     -------
     u : casadi.SX
         The control (11).
     singular : casadi.SX
-        1 when b_t = 0 (u is then not (11)), else 0.
+        1 when :math:`b_t = 0` (u is then not (11)), else 0.
 
     Examples
     --------
