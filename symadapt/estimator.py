@@ -1,15 +1,17 @@
-"""The estimator alone, fed the input you applied: :class:`AdaptiveEstimator`.
+r"""The estimator alone, fed the input you applied: :class:`AdaptiveEstimator`.
 
-    step = est.step(y_t, u_{t-1}, g_t)
+    ``step = est.step(y, u_prev, g)``
 
-takes the measured output y_t, the input u_{t-1} that was applied before it (by another
-controller, an operator, an identification experiment) and the known bound g_t (7); forms
-chi_{t-1} = [phi(x_{t-1}), u_{t-1}] (18), runs the law's update (for the paper's law
+takes the measured output :math:`y_t`, the input :math:`u_{t-1}` that was applied before it (by another
+controller, an operator, an identification experiment) and the known bound :math:`g_t` (7); forms
+:math:`\chi_{t-1} = [\phi(x_{t-1}), u_{t-1}]` (18), runs the law's update (for the paper's law
 (15)-(24)) and returns the new estimate with the one-step prediction
 
-    yhat_t = theta_{t-1}^T phi(x_{t-1}) + b_{t-1} u_{t-1},    ebar_t = y_t - yhat_t   (16).
+.. math::
 
-The first call records y_0 and does not update (t = 0 of :func:`symadapt.estimate_offline`),
+    \hat y_t = \theta_{t-1}^T \phi(x_{t-1}) + b_{t-1} u_{t-1}, \qquad \bar e_t = y_t - \hat y_t \qquad (16).
+
+The first call records :math:`y_0` and does not update (t = 0 of :func:`symadapt.estimate_offline`),
 so fed the rows of a log it returns :func:`~symadapt.estimate_offline`'s estimates bit for
 bit. Adaptation can be frozen (the estimate is kept, the predictions go on) and resumed, and
 the estimate can be set between calls. The CASADI backend evaluates the basis' and the law's
@@ -65,20 +67,20 @@ class EstimatorFault(SymadaptError, ArithmeticError):
 
 @dataclass(frozen=True)
 class EstimatorStep:
-    """What one call of :meth:`AdaptiveEstimator.step` produced.
+    r"""What one call of :meth:`AdaptiveEstimator.step` produced.
 
     Attributes
     ----------
     t : int
         The call's time (0 for the first call).
     estimate : numpy.ndarray
-        The estimate after the call, [theta, b, D, eps] (19) and any extra state (a copy).
+        The estimate after the call, :math:`[\theta, b, D, \varepsilon]` (19) and any extra state (a copy).
     yhat : float
-        The one-step prediction yhat_t = theta_{t-1}^T phi(x_{t-1}) + b_{t-1} u_{t-1} (NaN at t = 0).
+        The one-step prediction :math:`\hat y_t = \theta_{t-1}^T \phi(x_{t-1}) + b_{t-1} u_{t-1}` (NaN at t = 0).
     ebar : float
-        ebar_t (16) as the law computes it (NaN at t = 0).
+        :math:`\bar e_t` (16) as the law computes it (NaN at t = 0).
     gamma, f0, D0 : float
-        gamma_t (25), f0 (15), D0(t) (21) of the law.
+        :math:`\gamma_t` (25), :math:`f_0` (15), :math:`D_0(t)` (21) of the law.
     active : bool
         True when the law moves the estimate (outside the dead zone).
     adapted : bool
@@ -97,7 +99,7 @@ class EstimatorStep:
 
 
 class AdaptiveEstimator(_Online):
-    """The law as a stateful estimator over inputs you apply: ``step(y_t, u_{t-1}, g_t)``.
+    r"""The law as a stateful estimator over inputs you apply: ``step(y, u_prev, g)``.
 
     Parameters
     ----------
@@ -108,10 +110,11 @@ class AdaptiveEstimator(_Online):
         (RLS, gradient, ...) or your own; a law whose update needs the set-point (a
         fixed-gain controller's integrator) is refused.
     initial : array_like
-        The initial estimate [theta, b, D, eps] (b != 0, D >= 0, eps >= 0) or the law's
+        The initial estimate :math:`[\theta, b, D, \varepsilon]` (:math:`b 
+e 0`, :math:`D \ge 0`, :math:`\varepsilon \ge 0`) or the law's
         full state.
     x0 : array_like, optional
-        Past outputs [y_0, y_{-1}, ..., y_{1-N}]; the first call measures y_0, so only
+        Past outputs :math:`[y_0, y_{-1}, \dots, y_{1-N}]`; the first call measures :math:`y_0`, so only
         ``x0[1:]`` is read (default zeros).
     backend : ControllerBackend
         ``ControllerBackend.CASADI`` (default) or ``ControllerBackend.C`` (the law's update
@@ -213,7 +216,7 @@ class AdaptiveEstimator(_Online):
 
     @property
     def estimate(self) -> np.ndarray:
-        """The current estimate [theta, b, D, eps] (19) (and any extra state): a copy."""
+        r"""The current estimate :math:`[\theta, b, D, \varepsilon]` (19) (and any extra state): a copy."""
         return self._est.copy()
 
     @property
@@ -228,7 +231,7 @@ class AdaptiveEstimator(_Online):
 
     @property
     def last(self) -> StepDiagnostics | None:
-        """gamma, ebar, f0, D0, active of the last call (None before the first)."""
+        r""":math:`\gamma_t`, :math:`\bar e_t`, :math:`f_0`, :math:`D_0` and ``active`` of the last call (None before the first)."""
         return self._last
 
     def freeze(self) -> None:
@@ -240,12 +243,13 @@ class AdaptiveEstimator(_Online):
         self._adapting = True
 
     def set_estimate(self, estimate) -> None:
-        """Replace the estimate between calls (checked as ``initial``: b != 0, D >= 0, eps >= 0).
+        r"""Replace the estimate between calls (checked as ``initial``: :math:`b 
+e 0`, :math:`D \ge 0`, :math:`\varepsilon \ge 0`).
 
         Parameters
         ----------
         estimate : array_like
-            [theta, b, D, eps] or the law's full state.
+            :math:`[\theta, b, D, \varepsilon]` or the law's full state.
 
         Raises
         ------
@@ -267,22 +271,22 @@ class AdaptiveEstimator(_Online):
 
     # -- the step -----------------------------------------------------------------------------------
     def step(self, y, u_prev, g) -> EstimatorStep:
-        """Measure y_t with the input u_{t-1} applied before it; update (not on the first call).
+        r"""Measure :math:`y_t` with the input :math:`u_{t-1}` applied before it; update (not on the first call).
 
         Parameters
         ----------
         y : float
-            The measured output y_t.
+            The measured output :math:`y_t`.
         u_prev : float or None
-            u_{t-1}, the input applied from t - 1 to t (ignored on the first call, where it
+            :math:`u_{t-1}`, the input applied from t - 1 to t (ignored on the first call, where it
             may be None).
         g : float
-            The known bound g_t >= 0 of (7).
+            The known bound :math:`g_t \ge 0` of (7).
 
         Returns
         -------
         EstimatorStep
-            The estimate after the call, yhat_t, ebar_t and the law's diagnostics.
+            The estimate after the call, :math:`\hat y_t`, :math:`\bar e_t` and the law's diagnostics.
 
         Raises
         ------
@@ -357,7 +361,7 @@ class AdaptiveEstimator(_Online):
         Parameters
         ----------
         u : float
-            A candidate u_t.
+            A candidate :math:`u_t`.
 
         Returns
         -------

@@ -1,13 +1,16 @@
-"""The estimator over recorded data: :func:`estimate_offline` and its result, :class:`EstimationResult`.
+r"""The estimator over recorded data: :func:`estimate_offline` and its result, :class:`EstimationResult`.
 
-No plant and no controller: given the recorded outputs y_t, controls u_t and bounds g_t of a
+No plant and no controller: given the recorded outputs :math:`y_t`, controls :math:`u_t` and bounds :math:`g_t` of a
 loop (any loop: the paper's controller, a PID, a person at the valve), the law runs over
 them as it would have online,
 
-    chi_{t-1} = [phi(x_{t-1}), u_{t-1}]   (18),    estimate_t = law(estimate_{t-1}, chi_{t-1}, g_t, y_t),
+.. math::
 
-with x_{t-1} = [y_{t-1}, ..., y_{t-N}] from the recorded outputs (and ``x0`` before t = 0).
-phi is the basis's own Function (2) and the update the law's own Function (for the paper's
+    \chi_{t-1} = [\phi(x_{t-1}), u_{t-1}] \quad (18), \qquad
+    \mathrm{estimate}_t = \mathrm{law}(\mathrm{estimate}_{t-1}, \chi_{t-1}, g_t, y_t),
+
+with :math:`x_{t-1} = [y_{t-1}, \dots, y_{t-N}]` from the recorded outputs (and ``x0`` before t = 0).
+:math:`\phi` is the basis's own Function (2) and the update the law's own Function (for the paper's
 law (15)-(24)), evaluated by CasADi: CasADi's ``map`` over the recorded regressors, then its
 ``mapaccum`` of the law over time. Fed the y, u, g of a :func:`symadapt.simulate` run, the
 estimates are that run's, bit for bit.
@@ -33,11 +36,11 @@ DIAGNOSTICS = ("gamma", "ebar", "f0", "D0", "active")
 
 @dataclass(frozen=True, eq=False)
 class EstimationResult(_EstimateViews):
-    """The estimates of a law over recorded data (or over the calls of an online controller).
+    r"""The estimates of a law over recorded data (or over the calls of an online controller).
 
     Returned by :func:`estimate_offline` and :meth:`symadapt.AdaptiveController.history`;
     frozen. The views ``theta`` (n, d), ``b``, ``D`` and ``eps`` read the columns of
-    ``estimate`` in the order [theta, b, D, eps] (19).
+    ``estimate`` in the order :math:`[\theta, b, D, \varepsilon]` (19).
 
     Attributes
     ----------
@@ -45,13 +48,13 @@ class EstimationResult(_EstimateViews):
         The times of the rows: 0..n-1 (the last calls kept, for an online object's
         bounded history).
     y, u, g : numpy.ndarray
-        The data the law ran on: outputs, controls and bounds g_t (length n).
+        The data the law ran on: outputs, controls and bounds :math:`g_t` (length n).
     estimate : numpy.ndarray
-        (n, n_estimate): row t is the estimate after y_t (row 0 the initial estimate: no
-        update at t = 0), ordered [theta, b, D, eps] (19), then any extra state of the law.
+        (n, n_estimate): row t is the estimate after :math:`y_t` (row 0 the initial estimate: no
+        update at t = 0), ordered :math:`[\theta, b, D, \varepsilon]` (19), then any extra state of the law.
     gamma, ebar, f0, D0 : numpy.ndarray
         The law's diagnostics (25), (16), (15), (21); at t = 0 as in
-        :class:`~symadapt.SimulationResult` (ebar_0 NaN).
+        :class:`~symadapt.SimulationResult` (:math:`\bar e_0` NaN).
     active : numpy.ndarray
         Bool: True where the estimate moved.
     d : int
@@ -61,13 +64,13 @@ class EstimationResult(_EstimateViews):
     diverged_at : int or None
         The first step whose estimate was not finite (the arrays stop before it), or None.
     ystar : numpy.ndarray or None
-        y*_t, the target of y_t, when known (the online controller's history: the target
+        :math:`y^*_t`, the target of :math:`y_t`, when known (the online controller's history: the target
         given at the call t - 1, NaN at t = 0), else None.
     ystar_next : numpy.ndarray or None
-        The targets as given (the online controller's history): entry t is the y*_{t+1}
+        The targets as given (the online controller's history): entry t is the :math:`y^*_{t+1}`
         passed at call t, so ``ctrl.step(y[t], ystar_next[t], g[t])`` replays the calls; else None.
     yhat : numpy.ndarray or None
-        The one-step predictions yhat_t = theta_{t-1}^T chi_{t-1} (an
+        The one-step predictions :math:`\hat y_t = \theta_{0,t-1}^T \chi_{t-1}` (an
         :class:`~symadapt.AdaptiveEstimator`'s history), else None.
     limits : ActuatorLimits or None
         The controller's actuator limits (an online controller's history), for figures.
@@ -108,7 +111,7 @@ class EstimationResult(_EstimateViews):
 
     @property
     def e(self) -> np.ndarray | None:
-        """The tracking error e_t = y*_t - y_t (8) when the targets are known, else None."""
+        """The tracking error :math:`e_t = y^*_t - y_t` (8) when the targets are known, else None."""
         return None if self.ystar is None else self.ystar - self.y
 
     @property
@@ -161,7 +164,7 @@ class EstimationResult(_EstimateViews):
 
         Outputs ``y``, ``yhat`` (when known) and the estimate (:func:`~symadapt.results.estimate_labels`:
         ``theta`` or ``theta_1``.., ``b``, ``D``, ``eps``, ``extra_1``..); inputs ``u``, ``g``, and
-        ``ystar`` when known (the target of y_t). The labels are those of
+        ``ystar`` when known (the target of :math:`y_t`). The labels are those of
         :meth:`SimulationResult.to_response` and of :mod:`symadapt.interop`.
 
         Returns
@@ -215,12 +218,12 @@ def _series(name: str, value, n: int | None) -> np.ndarray:
 
 
 def recorded_data(y, u, g) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Check recorded y, u, g: finite 1-D arrays of one length T + 1, g >= 0.
+    r"""Check recorded y, u, g: finite 1-D arrays of one length T + 1, :math:`g \ge 0`.
 
     Parameters
     ----------
     y, u, g : array_like
-        Outputs, controls and bounds g_t, indexed by t = 0..T.
+        Outputs, controls and bounds :math:`g_t`, indexed by t = 0..T.
 
     Returns
     -------
@@ -234,7 +237,7 @@ def recorded_data(y, u, g) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     ShapeError
         Not 1-D, empty, or of different lengths.
     ValidationError
-        Some g_t < 0.
+        Some :math:`g_t < 0`.
     """
     y = _series("y", y, None)
     u = _series("u", u, y.size)
@@ -257,7 +260,7 @@ def first_estimate(basis: Basis, y, u, initial=None, *, x0=None) -> InitialFit:
 
     ``initial`` None: :func:`initial_from_data`, warning (:class:`InitialEstimateWarning`)
     when the samples are not informative. ``initial`` given: returned as the estimate; when an
-    informative fit's b has the other sign than ``initial``'s b_0, the warning says so.
+    informative fit's b has the other sign than ``initial``'s :math:`b_0`, the warning says so.
 
     Returns
     -------
@@ -290,22 +293,22 @@ FIT_MAX_CONDITION = 1e8
 
 class InitialEstimateWarning(SymadaptWarning):
     """The first estimate on recorded data is a guess: the data do not determine it, or a given
-    b_0 has the opposite sign of what they show."""
+    :math:`b_0` has the opposite sign of what they show."""
 
 
 @dataclass(frozen=True)
 class InitialFit:
-    """A first estimate from the first samples of a log: least squares on (3) without v, Delta.
+    r"""A first estimate from the first samples of a log: least squares on (3) without :math:`v`, :math:`\Delta`.
 
     Attributes
     ----------
     estimate : numpy.ndarray
-        [theta, b, D, eps] with D = eps = 0 (the dead zone learns the bounds); the fallback
-        theta = 0, b = 1 when not ``informative``.
+        :math:`[\theta, b, D, \varepsilon]` with :math:`D = \varepsilon = 0` (the dead zone learns the bounds); the fallback
+        :math:`\theta = 0`, :math:`b = 1` when not ``informative``.
     samples : int
         The steps t = 1..samples that were fitted.
     informative : bool
-        The regressors chi_{t-1} = [phi(x_{t-1}), u_{t-1}] have full rank d + 1, condition
+        The regressors :math:`\chi_{t-1} = [\phi(x_{t-1}), u_{t-1}]` have full rank d + 1, condition
         number below :data:`FIT_MAX_CONDITION`, and the fitted b differs from 0 by more than
         two standard errors (so its sign is what the data show).
     reason : str
@@ -327,20 +330,20 @@ def initial_from_data(basis: Basis, y, u, *, x0=None, samples: int | None = None
     Parameters
     ----------
     basis : Basis
-        The basis phi (2).
+        The basis :math:`\phi` (2).
     y, u : array_like
         The recorded outputs and controls, t = 0..T (as :func:`estimate_offline`).
     x0 : array_like, optional
-        Past outputs [y_0, ..., y_{1-N}] (only ``x0[1:]`` is read; default zeros).
+        Past outputs :math:`[y_0, \dots, y_{1-N}]` (only ``x0[1:]`` is read; default zeros).
     samples : int, optional
-        Fit the steps t = 1..samples (default min(T, max(20, 10 (d + 1)))).
+        Fit the steps t = 1..samples (default :math:`\min(T, \max(20, 10 (d + 1)))`).
 
     Returns
     -------
     InitialFit
-        The estimate [theta, b, 0, 0]; when the samples are not informative (rank, condition,
+        The estimate :math:`[\theta, b, 0, 0]`; when the samples are not informative (rank, condition,
         b indistinguishable from 0), ``informative`` is False, ``reason`` says why and the
-        estimate is the fallback theta = 0, b = 1.
+        estimate is the fallback :math:`\theta = 0`, :math:`b = 1`.
 
     Raises
     ------
@@ -405,7 +408,7 @@ def initial_from_data(basis: Basis, y, u, *, x0=None, samples: int | None = None
 
 def estimate_offline(basis: Basis, law: EstimatorLaw, y, u, g, initial=None, *, x0=None,
                      name: str = "estimate") -> EstimationResult:
-    """Run the estimator over recorded data: no plant, no controller.
+    r"""Run the estimator over recorded data: no plant, no controller.
 
     For t = 1..T the law updates with chi_{t-1} = [phi(x_{t-1}), u_{t-1}] (18), g_t and
     y_t, exactly as the closed loop does (docs/conventions.md); at t = 0 there is no update.
@@ -422,18 +425,19 @@ def estimate_offline(basis: Basis, law: EstimatorLaw, y, u, g, initial=None, *, 
         baseline estimator of :mod:`symadapt.baselines.laws` (RLS, gradient, ...) or your
         own.
     y, u, g : array_like
-        The recorded outputs y_t, controls u_t and bounds g_t >= 0 for t = 0..T (one
-        length; u_T and g_0 enter only the diagnostics of t = 0 and nothing, as in a run).
+        The recorded outputs :math:`y_t`, controls :math:`u_t` and bounds :math:`g_t \ge 0` for t = 0..T (one
+        length; :math:`u_T` and :math:`g_0` enter only the diagnostics of t = 0 and nothing, as in a run).
     initial : array_like, optional
-        The initial estimate [theta, b, D, eps] (b != 0, D >= 0, eps >= 0), or the law's
+        The initial estimate :math:`[\theta, b, D, \varepsilon]` (:math:`b 
+e 0`, :math:`D \ge 0`, :math:`\varepsilon \ge 0`), or the law's
         full state. Default: the least-squares fit of :func:`initial_from_data` on the first
-        samples (10 (d + 1), at least 20), with D = eps = 0; when those samples do not
-        determine it (rank, condition, b within two standard errors of 0) theta = 0, b = 1
-        and an :class:`InitialEstimateWarning` says so. A given b_0 whose sign is the
+        samples (10 (d + 1), at least 20), with :math:`D = \varepsilon = 0`; when those samples do not
+        determine it (rank, condition, b within two standard errors of 0) :math:`\theta = 0`, :math:`b = 1`
+        and an :class:`InitialEstimateWarning` says so. A given :math:`b_0` whose sign is the
         opposite of an informative fit's also gets that warning (the law keeps the sign of
-        b_0: the estimate cannot cross b = 0).
+        :math:`b_0`: the estimate cannot cross :math:`b = 0`).
     x0 : array_like, optional
-        The past outputs [y_0, y_{-1}, ..., y_{1-N}] as in :func:`symadapt.simulate`; y_0 is
+        The past outputs :math:`[y_0, y_{-1}, \dots, y_{1-N}]` as in :func:`symadapt.simulate`; :math:`y_0` is
         ``y[0]``, so only ``x0[1:]`` is read (default zeros).
     name : str
         A name for titles of figures of the result.
@@ -455,7 +459,7 @@ def estimate_offline(basis: Basis, law: EstimatorLaw, y, u, g, initial=None, *, 
     NonFiniteError
         NaN or infinity in the data, ``initial`` or ``x0`` (the message names the index).
     ValidationError
-        Some g_t < 0; ``initial`` with b_0 = 0, D_0 < 0 or eps_0 < 0; a law whose update
+        Some :math:`g_t < 0`; ``initial`` with :math:`b_0 = 0`, :math:`D_0 < 0` or :math:`\varepsilon_0 < 0`; a law whose update
         reads the set-point (a fixed-gain controller of :mod:`symadapt.baselines.linearized`).
 
     Examples

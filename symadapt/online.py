@@ -1,10 +1,10 @@
-"""The adaptive controller as a stateful object for a real loop: :class:`AdaptiveController`.
+r"""The adaptive controller as a stateful object for a real loop: :class:`AdaptiveController`.
 
-    u_t = ctrl.step(y_t, ystar_next, g_t)
+    ``u = ctrl.step(y, ystar_next, g)``
 
-takes the measured output y_t, the target y*_{t+1} that the next output y_{t+1} should reach
-and the known bound g_t (7); updates the estimate with chi_{t-1} = [phi(x_{t-1}), u_{t-1}]
-(18) (the law (15)-(24) for the paper's law), keeps the past outputs, and returns u_t of
+takes the measured output :math:`y_t`, the target :math:`y^*_{t+1}` that the next output :math:`y_{t+1}` should reach
+and the known bound :math:`g_t` (7); updates the estimate with :math:`\chi_{t-1} = [\phi(x_{t-1}), u_{t-1}]`
+(18) (the law (15)-(24) for the paper's law), keeps the past outputs, and returns :math:`u_t` of
 (11), limited to the actuator's range and rate when limits are given (the law then learns
 from the applied u). On the first call there is no update (t = 0 in :func:`symadapt.simulate`).
 It is the controller half of the one loop (:class:`symadapt.controller.Controller`): the
@@ -54,11 +54,11 @@ _DIAGNOSTICS = ("gamma", "ebar", "f0", "D0", "active", "norm2")
 
 
 class ControllerFault(SymadaptError, ArithmeticError):
-    """A controller step could not produce a finite, defined control; the state is unchanged.
+    r"""A controller step could not produce a finite, defined control; the state is unchanged.
 
-    Raised by :meth:`AdaptiveController.step` when the new estimate, u_t or a diagnostic is
-    not finite (status 4: for the paper's law ||w_t||^2 (20) beyond the largest double would
-    make the update silently zero) or the control (11) is singular (b_t = 0, status 8), with
+    Raised by :meth:`AdaptiveController.step` when the new estimate, :math:`u_t` or a diagnostic is
+    not finite (status 4: for the paper's law :math:`\|w_t\|^2` (20) beyond the largest double would
+    make the update silently zero) or the control (11) is singular (:math:`b_t = 0`, status 8), with
     either backend, by the rules of the generated C: the step is not applied, so the
     controller can be stepped again (for example with a corrected measurement) or
     :meth:`~AdaptiveController.reset`.
@@ -79,15 +79,15 @@ class ControllerFault(SymadaptError, ArithmeticError):
 
 @dataclass(frozen=True)
 class StepDiagnostics:
-    """The diagnostics of the last call of :meth:`AdaptiveController.step`.
+    r"""The diagnostics of the last call of :meth:`AdaptiveController.step`.
 
     Attributes
     ----------
     t : int
         The call's time (0 for the first call).
     gamma, ebar, f0, D0 : float
-        gamma_t (25), ebar_t (16), f0 (15), D0(t) (21); at t = 0 the law's values without an
-        update (ebar_0 NaN), as in :class:`~symadapt.SimulationResult`.
+        :math:`\gamma_t` (25), :math:`\bar e_t` (16), :math:`f_0` (15), :math:`D_0(t)` (21); at t = 0 the law's values without an
+        update (:math:`\bar e_0` NaN), as in :class:`~symadapt.SimulationResult`.
     active : bool
         True when the estimate moved.
     """
@@ -141,7 +141,7 @@ class _Online:
 
 
 class AdaptiveController(_Online):
-    """The adaptive controller (law + (11)) as a stateful numeric object.
+    r"""The adaptive controller (law + (11)) as a stateful numeric object.
 
     Parameters
     ----------
@@ -150,19 +150,20 @@ class AdaptiveController(_Online):
     law : EstimatorLaw
         The law (``law.d == basis.d``): :class:`~symadapt.AdaptiveLaw`, a baseline, yours.
     initial : array_like
-        The initial estimate [theta, b, D, eps] (b != 0, D >= 0, eps >= 0) or the law's
+        The initial estimate :math:`[\theta, b, D, \varepsilon]` (:math:`b 
+e 0`, :math:`D \ge 0`, :math:`\varepsilon \ge 0`) or the law's
         full state.
     x0 : array_like, optional
-        Past outputs [y_0, y_{-1}, ..., y_{1-N}] as in :func:`symadapt.simulate`; the first
-        call measures y_0, so only ``x0[1:]`` is read (default zeros).
+        Past outputs :math:`[y_0, y_{-1}, \dots, y_{1-N}]` as in :func:`symadapt.simulate`; the first
+        call measures :math:`y_0`, so only ``x0[1:]`` is read (default zeros).
     backend : ControllerBackend
         ``ControllerBackend.CASADI`` (default) or ``ControllerBackend.C`` (the generated C,
         compiled on first use and cached; needs a C compiler).
     u_limits : tuple of float or ActuatorLimits, optional
-        The actuator's range (lo, hi): u_t is the limited value of (11), and the estimate
+        The actuator's range (lo, hi): :math:`u_t` is the limited value of (11), and the estimate
         learns from that applied u (:class:`~symadapt.ActuatorLimits`).
     du_max : float, optional
-        The actuator's rate limit |u_t - u_{t-1}| <= du_max.
+        The actuator's rate limit :math:`|u_t - u_{t-1}| \le \mathrm{du\_max}`.
     history : None, int or "all"
         What :meth:`history` keeps: the last ``history`` calls (default 10 000, a fixed
         amount of memory however long the controller runs), ``"all"`` or None (nothing).
@@ -177,7 +178,7 @@ class AdaptiveController(_Online):
         not a string, ``history`` neither None, an int nor ``"all"``.
     ShapeError, NonFiniteError, ValidationError
         ``law.d != basis.d``, ``initial`` / ``x0`` not admissible (as in simulate), limits
-        with lo >= hi or du_max <= 0, ``history < 1``.
+        with ``lo >= hi`` or ``du_max <= 0``, ``history < 1``.
     CompilerUnavailable
         ``backend=ControllerBackend.C`` and no working C compiler.
 
@@ -257,7 +258,7 @@ class AdaptiveController(_Online):
 
     @property
     def last(self) -> StepDiagnostics | None:
-        """gamma, ebar, f0, D0, active of the last call (None before the first)."""
+        r""":math:`\gamma_t`, :math:`\bar e_t`, :math:`f_0`, :math:`D_0` and ``active`` of the last call (None before the first)."""
         return self._last
 
     @property
@@ -267,7 +268,7 @@ class AdaptiveController(_Online):
 
     @property
     def estimate(self) -> np.ndarray:
-        """The current estimate [theta, b, D, eps] (19) (and any extra state): a copy."""
+        r"""The current estimate :math:`[\theta, b, D, \varepsilon]` (19) (and any extra state): a copy."""
         return self._state[: self._ctrl.n_estimate].copy()
 
     @property
@@ -292,21 +293,21 @@ class AdaptiveController(_Online):
 
     # -- the step -------------------------------------------------------------------------------
     def step(self, y, ystar_next, g) -> float:
-        """One controller step: measure y_t, update (not on the first call), return u_t (11).
+        r"""One controller step: measure y_t, update (not on the first call), return u_t (11).
 
         Parameters
         ----------
         y : float
-            The measured output y_t.
+            The measured output :math:`y_t`.
         ystar_next : float
-            y*_{t+1}, the target the next output y_{t+1} should reach (u_t steers to it).
+            :math:`y^*_{t+1}`, the target the next output :math:`y_{t+1}` should reach (:math:`u_t` steers to it).
         g : float
-            The known bound g_t >= 0 on the unmodeled term (7).
+            The known bound :math:`g_t \ge 0` on the unmodeled term (7).
 
         Returns
         -------
         float
-            u_t, to be applied until the next call (within the actuator limits when given).
+            :math:`u_t`, to be applied until the next call (within the actuator limits when given).
 
         Raises
         ------
@@ -391,12 +392,12 @@ class AdaptiveController(_Online):
 
     # -- the record ------------------------------------------------------------------------------
     def history(self) -> EstimationResult:
-        """The calls kept (the ``history`` option) as arrays, oldest first: y, y*, g, u, estimates, diagnostics.
+        """The calls kept (the ``history`` option) as arrays, oldest first: :math:`y`, :math:`y^*`, :math:`g`, :math:`u`, estimates, diagnostics.
 
         Returns
         -------
         EstimationResult
-            ``t`` the times of the calls kept; ``ystar``: y*_t, the target of y_t, is the
+            ``t`` the times of the calls kept; ``ystar``: :math:`y^*_t`, the target of :math:`y_t`, is the
             ``ystar_next`` of the call at t - 1 (NaN at t = 0, where no target was given), so
             ``e`` is the tracking error of a simulated run; ``ystar_next`` as given, so
             ``ctrl.step(h.y[k], h.ystar_next[k], h.g[k])`` replays the calls;

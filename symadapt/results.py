@@ -34,29 +34,29 @@ class Backend(enum.Enum):
 
 
 class _EstimateViews:
-    """Named views of the estimate's last axis, ordered [theta, b, D, eps] (19)."""
+    r"""Named views of the estimate's last axis, ordered :math:`[\theta, b, D, \varepsilon]` (19)."""
 
     estimate: np.ndarray
     d: int
 
     @property
     def theta(self) -> np.ndarray:
-        """theta_t (last axis of length d)."""
+        r""":math:`\theta_t` (last axis of length d)."""
         return self.estimate[..., : self.d]
 
     @property
     def b(self) -> np.ndarray:
-        """b_t."""
+        """:math:`b_t`."""
         return self.estimate[..., self.d]
 
     @property
     def D(self) -> np.ndarray:
-        """D_t, the estimate of the bound on Delta / g (7)."""
+        r""":math:`D_t`, the estimate of the bound on :math:`\Delta / g` (7)."""
         return self.estimate[..., self.d + 1]
 
     @property
     def eps(self) -> np.ndarray:
-        """eps_t, the estimate of the bound on v (6)."""
+        r""":math:`\varepsilon_t`, the estimate of the bound on :math:`v` (6)."""
         return self.estimate[..., self.d + 2]
 
 
@@ -100,53 +100,53 @@ def time_response(t, outputs: dict, inputs: dict, *, title: str, success: bool =
 
 @dataclass(frozen=True, eq=False)
 class SimulationResult(_EstimateViews):
-    """One closed-loop trajectory, t = 0..T (or up to the step before divergence).
+    r"""One closed-loop trajectory, t = 0..T (or up to the step before divergence).
 
     Returned by :func:`symadapt.simulate` and :meth:`BatchResult.run`; frozen. The views
     ``theta`` (n, d), ``b``, ``D`` and ``eps`` read the columns of ``estimate`` in the order
-    [theta, b, D, eps] (19).
+    :math:`[\theta, b, D, \varepsilon]` (19).
 
     Attributes
     ----------
     t, y, u, ystar, g : numpy.ndarray
-        Time 0..n-1, output, control, set-point and the bound g_t, each of length n = T + 1
-        (shorter after a divergence). ``y[0]`` is y_0, the first entry of ``x0``.
+        Time 0..n-1, output, control, set-point and the bound :math:`g_t`, each of length n = T + 1
+        (shorter after a divergence). ``y[0]`` is :math:`y_0`, the first entry of ``x0``.
     e : numpy.ndarray
-        e_t = y*_t - y_t (8).
+        :math:`e_t = y^*_t - y_t` (8).
     estimate : numpy.ndarray
-        (n, n_estimate), ordered [theta, b, D, eps] (19) then any extra state of the law.
+        (n, n_estimate), ordered :math:`[\theta, b, D, \varepsilon]` (19) then any extra state of the law.
     gamma, ebar, f0, D0 : numpy.ndarray
-        The law's diagnostics gamma_t (25), ebar_t (16), f0 (15) and D0(t) (21).
+        The law's diagnostics :math:`\gamma_t` (25), :math:`\bar e_t` (16), :math:`f_0` (15) and :math:`D_0(t)` (21).
     active : numpy.ndarray
         Bool: True where the estimate moved, False in the dead zone (and at t = 0).
     V : numpy.ndarray or None
-        V_t = ||true - estimate_t||^2 (26) on [theta, b, D, eps] when the true bounds are
+        :math:`V_t = \|\mathrm{true} - \mathrm{estimate}_t\|^2` (26) on :math:`[\theta, b, D, \varepsilon]` when the true bounds are
         known (the law's extra state is not part of it).
     g : numpy.ndarray
-        The known bound g_t (7).
+        The known bound :math:`g_t` (7).
     d : int
         Number of basis functions.
     T : int
         The scenario's horizon (also when the run stopped early).
     diverged_at : int or None
-        The first step whose state was not finite or whose control was singular (b_t = 0);
+        The first step whose state was not finite or whose control was singular (:math:`b_t = 0`);
         the arrays stop before it. None for a completed run.
     true_vector : numpy.ndarray or None
-        The true [theta, b, D, eps] behind ``V``, or None.
+        The true :math:`[\theta, b, D, \varepsilon]` behind ``V``, or None.
     name : str
         The plant's name (:attr:`symadapt.Plant.name`), used in figure titles.
     stop_reason : str or None
         Why the run stopped, when known (see :attr:`status`).
     ystar_next : numpy.ndarray or None
-        y*_{t+1}, the target the control u_t steers to (:attr:`Scenario.ystar_next`), of
+        :math:`y^*_{t+1}`, the target the control :math:`u_t` steers to (:attr:`Scenario.ystar_next`), of
         length n: ``ctrl.step(r.y[t], r.ystar_next[t], r.g[t])`` replays the run.
 
     Notes
     -----
-    At t = 0 there is no update (docs/conventions.md): gamma_0 is the law's nominal gain
-    (the gain policy's ``nominal``, 0 for a law that does not adapt), f0_0 = 0 (inactive),
-    D0(0) is the law's dead-zone size at the initial estimate (eps_0 + D_0 g_0 for the
-    paper's law) and ebar_0 is NaN (there is no chi_{-1}).
+    At t = 0 there is no update (docs/conventions.md): :math:`\gamma_0` is the law's nominal gain
+    (the gain policy's ``nominal``, 0 for a law that does not adapt), :math:`f_0 = 0` (inactive),
+    :math:`D_0(0)` is the law's dead-zone size at the initial estimate (:math:`\varepsilon_0 + D_0 g_0` for the
+    paper's law) and :math:`\bar e_0` is NaN (there is no :math:`\chi_{-1}`).
 
     Examples
     --------
@@ -194,7 +194,7 @@ class SimulationResult(_EstimateViews):
         return f"diverged at step {self.diverged_at} of {self.T}: {why}; data kept for t = 0..{self.diverged_at - 1}"
 
     def columns(self) -> dict[str, np.ndarray]:
-        """The trajectory as named 1-D columns (estimate split into theta_i, b, D, eps).
+        r"""The trajectory as named 1-D columns (estimate split into :math:`\theta_i, b, D, \varepsilon`).
 
         Returns
         -------
@@ -255,9 +255,9 @@ class SimulationResult(_EstimateViews):
         return path
 
     def V_increases(self, tol: float = 0.0) -> int | None:
-        """Number of steps with V_t > V_{t-1} + tol: increases of the Lyapunov function (26).
+        r"""Number of steps with :math:`V_t > V_{t-1} + \mathrm{tol}`: increases of the Lyapunov function (26).
 
-        The lemma's (28) states V_t <= V_{t-1} for the paper's law (corrected variant) when
+        The lemma's (28) states :math:`V_t \le V_{t-1}` for the paper's law (corrected variant) when
         the bounds (6), (7) hold.
 
         Parameters
@@ -288,13 +288,13 @@ class SimulationResult(_EstimateViews):
         return overview_figure(self, true=true, title=title)
 
     def to_response(self):
-        """The run as a ``control.TimeResponseData`` with named signals (python-control's ``.plot()``,
+        r"""The run as a ``control.TimeResponseData`` with named signals (python-control's ``.plot()``,
         ``to_pandas()`` and analysis functions read it).
 
         The signals are those of :func:`symadapt.interop.to_nlsys` run on the same loop:
         outputs ``y``, ``u`` and the law's state (:func:`estimate_labels`: ``theta`` or
-        ``theta_1``.., ``b``, ``D``, ``eps``, then ``extra_1``..), inputs ``ystar`` and ``g`` (the disturbances v_t and
-        Delta_t are not part of a result). A run that stopped has ``success`` False and its
+        ``theta_1``.., ``b``, ``D``, ``eps``, then ``extra_1``..), inputs ``ystar`` and ``g`` (the disturbances :math:`v_t` and
+        :math:`\Delta_t` are not part of a result). A run that stopped has ``success`` False and its
         :attr:`status` as ``message``.
 
         Returns
@@ -319,15 +319,15 @@ class SimulationResult(_EstimateViews):
 
 def make_result(plant: Plant, scenario: Scenario, estimate: np.ndarray, traj: dict,
                 diverged_at: int | None, stop_reason: str | None = None) -> SimulationResult:
-    """A :class:`SimulationResult` from the arrays of one run (``traj`` keyed by :data:`TRAJECTORY`).
+    r"""A :class:`SimulationResult` from the arrays of one run (``traj`` keyed by :data:`TRAJECTORY`).
 
-    Computes V (26) when the scenario's bounds are known and e_t = y*_t - y_t (8), and cuts
+    Computes V (26) when the scenario's bounds are known and :math:`e_t = y^*_t - y_t` (8), and cuts
     ``ystar`` and ``g`` to the run's length.
 
     Parameters
     ----------
     plant : Plant
-        The plant (its d and true [theta, b]).
+        The plant (its d and true :math:`[\theta, b]`).
     scenario : Scenario
         The run's signals and bounds.
     estimate : numpy.ndarray
@@ -359,7 +359,7 @@ def make_result(plant: Plant, scenario: Scenario, estimate: np.ndarray, traj: di
 
 @dataclass(frozen=True, eq=False)
 class BatchResult(_EstimateViews):
-    """B closed-loop runs of T steps, returned by :func:`symadapt.simulate_batch`.
+    r"""B closed-loop runs of T steps, returned by :func:`symadapt.simulate_batch`.
 
     Arrays have the run index first: ``y`` (B, T + 1), ``estimate`` (B, T + 1, n_estimate),
     ... Runs that diverged hold NaN from ``diverged_at[i]`` on (-1 = did not diverge).
@@ -377,7 +377,7 @@ class BatchResult(_EstimateViews):
         (B, T + 1) output, control and set-point (``ystar`` may be a read-only broadcast
         view).
     estimate : numpy.ndarray
-        (B, T + 1, n_estimate) estimates [theta, b, D, eps, extra...].
+        (B, T + 1, n_estimate) estimates :math:`[\theta, b, D, \varepsilon, \dots]` (19) and any extra state.
     gamma, ebar, f0, D0, active : numpy.ndarray
         (B, T + 1) diagnostics as in :class:`SimulationResult` (``active`` as 0/1 floats,
         NaN after a divergence).
@@ -435,22 +435,22 @@ class BatchResult(_EstimateViews):
 
     @property
     def theta(self) -> np.ndarray | None:
-        """theta_t (last axis of length d); None when not recorded."""
+        r""":math:`\theta_t` (last axis of length d); None when not recorded."""
         return self._part("theta", lambda: _EstimateViews.theta.fget(self))
 
     @property
     def b(self) -> np.ndarray | None:
-        """b_t; None when not recorded."""
+        """:math:`b_t`; None when not recorded."""
         return self._part("b", lambda: _EstimateViews.b.fget(self))
 
     @property
     def D(self) -> np.ndarray | None:
-        """D_t, the estimate of the bound on Delta / g (7); None when not recorded."""
+        r""":math:`D_t`, the estimate of the bound on :math:`\Delta / g` (7); None when not recorded."""
         return self._part("D", lambda: _EstimateViews.D.fget(self))
 
     @property
     def eps(self) -> np.ndarray | None:
-        """eps_t, the estimate of the bound on v (6); None when not recorded."""
+        r""":math:`\varepsilon_t`, the estimate of the bound on :math:`v` (6); None when not recorded."""
         return self._part("eps", lambda: _EstimateViews.eps.fget(self))
 
     @property
@@ -465,7 +465,7 @@ class BatchResult(_EstimateViews):
 
     @cached_property
     def true_vectors(self) -> np.ndarray | None:
-        """(B, d + 3) true [theta, b, D, eps] per run, or None unless every scenario has bounds."""
+        r"""(B, d + 3) true :math:`[\theta, b, D, \varepsilon]` per run, or None unless every scenario has bounds."""
         sc = self.scenarios
         if not sc.bounds_known:
             return None
@@ -474,7 +474,7 @@ class BatchResult(_EstimateViews):
 
     @cached_property
     def V(self) -> np.ndarray | None:
-        """(B, T + 1) V_t = ||true - estimate_t||^2 (26) on [theta, b, D, eps], computed on first use (or None)."""
+        r"""(B, T + 1) :math:`V_t = \|\mathrm{true} - \mathrm{estimate}_t\|^2` (26) on :math:`[\theta, b, D, \varepsilon]`, computed on first use (or None)."""
         true = self.true_vectors
         if true is None or self.estimate is None:
             return None
@@ -493,12 +493,12 @@ class BatchResult(_EstimateViews):
 
     @property
     def ystar_next(self) -> np.ndarray:
-        """(B, T+1) y*_{t+1}, the target u_t steers to (the last one held; docs/conventions.md)."""
+        """(B, T+1) :math:`y^*_{t+1}`, the target :math:`u_t` steers to (the last one held; docs/conventions.md)."""
         return next_targets(self.ystar)
 
     @property
     def e(self) -> np.ndarray | None:
-        """(B, T+1) e_t = y*_t - y_t (8); None when y was not recorded."""
+        """(B, T+1) :math:`e_t = y^*_t - y_t` (8); None when y was not recorded."""
         return None if self.y is None else self.ystar - self.y
 
     def to_npz(self, path) -> Path:
@@ -528,12 +528,12 @@ class BatchResult(_EstimateViews):
         return path
 
     def run(self, i: int) -> SimulationResult:
-        """Run ``i`` as a :class:`SimulationResult` (cut before its divergence step).
+        r"""Run ``i`` as a :class:`SimulationResult` (cut before its divergence step).
 
         Parameters
         ----------
         i : int
-            The run, 0 <= i < B (negative indices are refused).
+            The run, :math:`0 \le i < B` (negative indices are refused).
 
         Returns
         -------

@@ -1,11 +1,11 @@
-"""Exogenous signals: PRBS from a maximal-length LFSR, delta_t, g_t, set-points, Scenario.
+r"""Exogenous signals: PRBS from a maximal-length LFSR, :math:`\delta_t`, :math:`g_t`, set-points, Scenario.
 
 The LFSRs themselves are in :mod:`symadapt.lfsr` (their names are importable from here too).
 
 All signal arrays have length T + 1 and are indexed by t = 0..T (docs/conventions.md);
-the entries at t = 0 of v, Delta and g are unused by the closed loop. y*_t is the target of
-y_t: the control u_{t-1} steers y_t to it, so the step that computes u_t reads y*_{t+1}
-(:func:`next_targets`), and e_t = y*_t - y_t = -ebar_t for t >= 1, as in the paper.
+the entries at t = 0 of v, Delta and g are unused by the closed loop. :math:`y^*_t` is the target of
+:math:`y_t`: the control :math:`u_{t-1}` steers :math:`y_t` to it, so the step that computes :math:`u_t` reads :math:`y^*_{t+1}`
+(:func:`next_targets`), and :math:`e_t = y^*_t - y_t = -\bar e_t` for :math:`t \ge 1`, as in the paper.
 """
 
 from __future__ import annotations
@@ -21,11 +21,11 @@ from .lfsr import LFSR_TAPS, lfsr_bits, lfsr_cycle, lfsr_period, prbs_rows  # no
 
 
 def prbs(length: int, *, nbits: int = 10, amplitude: float = 1.0, seed: int = 0) -> np.ndarray:
-    """A PRBS of values +-amplitude from the n-bit LFSR; ``seed`` picks the start state.
+    r"""A PRBS of values :math:`\pm` amplitude from the n-bit LFSR; ``seed`` picks the start state.
 
-    The start state is drawn by ``numpy.random.default_rng(seed)`` from 1..2^n - 1; bit 1
+    The start state is drawn by ``numpy.random.default_rng(seed)`` from :math:`1, \dots, 2^n - 1`; bit 1
     gives ``+amplitude`` and bit 0 ``-amplitude``. Section 5 uses ``nbits=10,
-    amplitude=0.5`` for v_t.
+    amplitude=0.5`` for :math:`v_t`.
 
     Parameters
     ----------
@@ -118,7 +118,7 @@ def sine_bound(length: int, *, G: float = 1.0, omega: float = 0.6) -> np.ndarray
     Returns
     -------
     numpy.ndarray
-        The (length,) float64 array, g_0 = 0.
+        The (length,) float64 array, :math:`g_0 = 0`.
 
     Raises
     ------
@@ -142,7 +142,7 @@ def sine_bound(length: int, *, G: float = 1.0, omega: float = 0.6) -> np.ndarray
 
 
 def piecewise(length: int, pieces: Sequence[tuple[int, float]]) -> np.ndarray:
-    """A piecewise-constant schedule (a set-point y*_t): each value holds from its t_start on.
+    """A piecewise-constant schedule (a set-point :math:`y^*_t`): each value holds from its t_start on.
 
     Parameters
     ----------
@@ -191,9 +191,9 @@ def piecewise(length: int, pieces: Sequence[tuple[int, float]]) -> np.ndarray:
 def next_targets(ystar) -> np.ndarray:
     r"""The target each step steers to: entry t is :math:`y^*_{t+1}`, the last one held (:math:`y^*_T` at t = T).
 
-    The control u_t of the step at time t steers y_{t+1} to y*_{t+1} (11), so the step reads
-    this array where the signals v, Delta, g are read at t. u_T steers the output after the
-    horizon, which no run records; it is computed with y*_T (the reference held).
+    The control :math:`u_t` of the step at time t steers :math:`y_{t+1}` to :math:`y^*_{t+1}` (11), so the step reads
+    this array where the signals v, Delta, g are read at t. :math:`u_T` steers the output after the
+    horizon, which no run records; it is computed with :math:`y^*_T` (the reference held).
 
     Parameters
     ----------
@@ -217,26 +217,26 @@ def next_targets(ystar) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class Scenario:
-    """The exogenous signals of one run, each of length T + 1 (indexed by t = 0..T).
+    r"""The exogenous signals of one run, each of length T + 1 (indexed by t = 0..T).
 
-    The entries at t = 0 of ``v``, ``Delta`` and ``g`` are unused by the update (g_0 enters
-    only the t = 0 diagnostic D0(0); docs/conventions.md). After validation the arrays are
+    The entries at t = 0 of ``v``, ``Delta`` and ``g`` are unused by the update (:math:`g_0` enters
+    only the t = 0 diagnostic :math:`D_0(0)`; docs/conventions.md). After validation the arrays are
     float64 and read-only. Frozen; compares by identity.
 
     Parameters
     ----------
     ystar : array_like
-        The set-point y*_t, the target of y_t (the control u_{t-1} steers y_t to it),
-        length T + 1 >= 2; ``ystar[0]`` is only compared with y_0 (e_0).
+        The set-point :math:`y^*_t`, the target of :math:`y_t` (the control :math:`u_{t-1}` steers :math:`y_t` to it),
+        length T + 1 >= 2; ``ystar[0]`` is only compared with :math:`y_0` (:math:`e_0`).
     v : array_like
-        The disturbance v_t (6), length T + 1.
+        The disturbance :math:`v_t` (6), length T + 1.
     Delta : array_like
-        The unmodeled term Delta_t (3), (7), length T + 1.
+        The unmodeled term :math:`\Delta_t` (3), (7), length T + 1.
     g : array_like
-        Its known bound g_t >= 0 (7), length T + 1.
+        Its known bound :math:`g_t \ge 0` (7), length T + 1.
     eps_bound, D_bound : float, optional
-        The true eps of (6) and D of (7b), when known (>= 0); with both, results carry
-        V_t (26). They are not checked against the signals (see :meth:`bounds_hold`).
+        The true :math:`\varepsilon` of (6) and :math:`D` of (7b), when known (:math:`\ge 0`); with both, results carry
+        :math:`V_t` (26). They are not checked against the signals (see :meth:`bounds_hold`).
     name : str
         A label.
 
@@ -248,7 +248,7 @@ class Scenario:
         A signal that is not 1-D, ``ystar`` with fewer than 2 samples, or a signal whose
         length differs from that of ``ystar``.
     ValidationError
-        Some g_t < 0, or a negative bound.
+        Some :math:`g_t < 0`, or a negative bound.
 
     Examples
     --------
@@ -299,16 +299,16 @@ class Scenario:
 
     @property
     def ystar_next(self) -> np.ndarray:
-        """y*_{t+1} at index t (the target u_t steers to; y*_T held at t = T): :func:`next_targets`."""
+        """:math:`y^*_{t+1}` at index t (the target :math:`u_t` steers to; :math:`y^*_T` held at t = T): :func:`next_targets`."""
         return next_targets(self.ystar)
 
     @property
     def bounds_known(self) -> bool:
-        """True when both ``eps_bound`` and ``D_bound`` are given (then V_t (26) is known)."""
+        """True when both ``eps_bound`` and ``D_bound`` are given (then :math:`V_t` (26) is known)."""
         return self.eps_bound is not None and self.D_bound is not None
 
     def bounds_hold(self) -> bool:
-        """Whether |v_t| <= eps and |Delta_t| <= D g_t for t = 1..T ((6), (7)).
+        r"""Whether :math:`|v_t| \le \varepsilon` and :math:`|\Delta_t| \le D g_t` for t = 1..T ((6), (7)).
 
         Returns
         -------
@@ -339,7 +339,7 @@ def _seed(name, seed):
 
 @dataclass(frozen=True, eq=False)
 class ScenarioBatch:
-    """S scenarios of one horizon T, stored as (S, T+1) arrays (what simulate_batch runs on).
+    r"""S scenarios of one horizon T, stored as (S, T+1) arrays (what simulate_batch runs on).
 
     Build with :meth:`from_scenarios` or directly from arrays; ``batch[i]`` is the i-th
     :class:`Scenario`, ``len(batch)`` is S and iterating yields the S scenarios. After
@@ -350,9 +350,9 @@ class ScenarioBatch:
     Parameters
     ----------
     ystar : array_like
-        (S, T + 1) set-points (y*_t the target of y_t), S >= 1, T >= 1.
+        (S, T + 1) set-points (:math:`y^*_t` the target of :math:`y_t`), S >= 1, T >= 1.
     v, Delta, g : array_like
-        (S, T + 1) disturbance, unmodeled term and its known bound (g >= 0), as in
+        (S, T + 1) disturbance, unmodeled term and its known bound (:math:`g \ge 0`), as in
         :class:`Scenario`.
     eps_bound, D_bound : array_like, optional
         The true bounds per scenario, (S,) or a scalar broadcast to (S,), >= 0.
@@ -462,7 +462,7 @@ class ScenarioBatch:
 
     @property
     def ystar_next(self) -> np.ndarray:
-        """(S, T + 1): y*_{t+1} in column t, y*_T held in column T (:func:`next_targets`)."""
+        """(S, T + 1): :math:`y^*_{t+1}` in column t, :math:`y^*_T` held in column T (:func:`next_targets`)."""
         return next_targets(self.ystar)
 
     @property
