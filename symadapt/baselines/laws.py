@@ -1,13 +1,17 @@
-"""Comparison estimator laws, each an EstimatorLaw composed from :mod:`symadapt.law.terms`.
+r"""Comparison estimator laws, each an EstimatorLaw composed from :mod:`symadapt.law.terms`.
 
 All of them use the identification error (16) and the regressor (18) of the paper,
 
-    ebar_t = y_t - theta_{t-1}^T phi(x_{t-1}) - b_{t-1} u_{t-1}          (16)
-    chi_{t-1} = [phi(x_{t-1}), u_{t-1}]                                   (18)
+.. math::
+
+    \begin{aligned}
+    \bar e_t &= y_t - \theta_{t-1}^T \phi(x_{t-1}) - b_{t-1} u_{t-1} && (16) \\
+    \chi_{t-1} &= [\phi(x_{t-1}), u_{t-1}] && (18)
+    \end{aligned}
 
 and drive the same certainty-equivalence control (11). The state starts with
-``[theta, b, D, eps]`` (19); the laws that do not learn bounds carry D and eps unchanged.
-The gain gamma_t comes from the same policies as the paper's law (25) (``FixedGain`` or
+:math:`[\theta, b, D, \varepsilon]` (19); the laws that do not learn bounds carry :math:`D` and :math:`\varepsilon` unchanged.
+The gain :math:`\gamma_t` comes from the same policies as the paper's law (25) (``FixedGain`` or
 ``SingularityAvoidingGain``), applied to the b-increment, so a comparison can hold the
 singularity protection fixed and vary only the update.
 
@@ -17,11 +21,11 @@ What each law needs to know in advance (``requires``):
 law                       prior knowledge
 ========================  ==========================================================
 NormalizedGradient        none (no robustness to disturbances: drifts, see docs)
-FixedDeadZone             the true bounds eps (6) and D (7b)
-SigmaModification         a reference (nominal) parameter vector and the leakage sigma
-BoxProjection             a box [lower, upper] holding [theta, b], b's sign known
+FixedDeadZone             the true bounds :math:`\varepsilon` (6) and :math:`D` (7b)
+SigmaModification         a reference (nominal) parameter vector and the leakage :math:`\sigma`
+BoxProjection             a box [lower, upper] holding :math:`[\theta, b]`, b's sign known
 RLS                       none (initial covariance, optional forgetting)
-AdaptiveLaw (the paper)   none: learns eps and D (15)-(24)
+AdaptiveLaw (the paper)   none: learns :math:`\varepsilon` and :math:`D` (15)-(24)
 ========================  ==========================================================
 """
 
@@ -54,21 +58,24 @@ def _no_dead_zone(ebar, norm2) -> dict:
 
 @dataclass(frozen=True, eq=False)
 class NormalizedGradient(EstimatorLaw):
-    """Normalized gradient: the paper's update (20)/(22) without the dead zone.
+    r"""Normalized gradient: the paper's update (20)/(22) without the dead zone.
 
-        theta0_t = theta0_{t-1} + gamma_t ebar_t chi_{t-1} / (1 + ||chi_{t-1}||^2)
+    .. math::
 
-    i.e. (22) with f0 = |ebar_t| (D0 = 0, no dead zone). Needs no bounds, and is not robust:
+        \theta_{0,t} = \theta_{0,t-1} + \gamma_t \bar e_t \chi_{t-1} / (1 + \|\chi_{t-1}\|^2)
+
+    i.e. (22) with :math:`f_0 = |\bar e_t|` (:math:`D_0 = 0`, no dead zone). Needs no bounds, and is not robust:
     with a bounded disturbance and a non-persistently exciting regressor the estimate can
-    drift without bound (docs/results.md). D and eps are carried unchanged.
+    drift without bound (docs/results.md). :math:`D` and :math:`\varepsilon` are carried unchanged.
 
     Parameters
     ----------
     d : int
         Number of basis functions.
     gain : GainPolicy, optional
-        gamma_t (25), computed from b_{t-1} and the b-increment c_t = ebar_t u_{t-1} /
-        (1 + ||chi_{t-1}||^2) and applied to the whole theta0 step; default ``FixedGain(1.0)``.
+        :math:`\gamma_t` (25), computed from :math:`b_{t-1}` and the b-increment
+        :math:`c_t = \bar e_t u_{t-1} / (1 + \|\chi_{t-1}\|^2)` and applied to the whole :math:`\theta_0` step; default
+        ``FixedGain(1.0)``.
 
     Raises
     ------
@@ -95,9 +102,9 @@ class NormalizedGradient(EstimatorLaw):
         object.__setattr__(self, "gain", _gain(self.gain))
 
     def expressions(self, estimate, chi, g, y):
-        """theta0_t = theta0_{t-1} + gamma_t ebar_t chi_{t-1} / (1 + ||chi_{t-1}||^2); D, eps carried.
+        r""":math:`\theta_{0,t} = \theta_{0,t-1} + \gamma_t \bar e_t \chi_{t-1} / (1 + \|\chi_{t-1}\|^2)`; :math:`D`, :math:`\varepsilon` carried.
 
-        Diagnostics: f0 = |ebar_t|, D0 = 0, active = (ebar_t != 0), norm2 = 1 + ||chi||^2.
+        Diagnostics: :math:`f_0 = |\bar e_t|`, :math:`D_0 = 0`, active = (:math:`\bar e_t \ne 0`), norm2 = :math:`1 + \|\chi\|^2`.
         """
         d = self.d
         theta0 = terms.parameters(estimate, d)
@@ -111,22 +118,26 @@ class NormalizedGradient(EstimatorLaw):
 
 @dataclass(frozen=True, eq=False)
 class FixedDeadZone(EstimatorLaw):
-    """Classical dead zone with the bounds known in advance (Goodwin and Sin; Ortega and Lozano):
+    r"""Classical dead zone with the bounds known in advance (Goodwin and Sin; Ortega and Lozano):
 
-        D0(t)  = eps + D g_t                        (21) with the true eps, D fixed
-        f0     = |ebar_t| - D0(t) if |ebar_t| >= D0(t), else 0      (15), corrected
-        theta0_t = theta0_{t-1} + gamma_t f0 sign(ebar_t) chi_{t-1} / (1 + ||chi_{t-1}||^2)
+    .. math::
 
-    The D and eps entries of the state are carried unchanged (set them to the bounds).
+        \begin{aligned}
+        D_0(t) &= \varepsilon + D g_t && (21) \text{ with the true } \varepsilon, D \text{ fixed} \\
+        f_0 &= |\bar e_t| - D_0(t) \text{ if } |\bar e_t| \ge D_0(t), \text{ else } 0 && (15) \text{, corrected} \\
+        \theta_{0,t} &= \theta_{0,t-1} + \gamma_t f_0 \operatorname{sign}(\bar e_t) \chi_{t-1} / (1 + \|\chi_{t-1}\|^2)
+        \end{aligned}
+
+    The :math:`D` and :math:`\varepsilon` entries of the state are carried unchanged (set them to the bounds).
 
     Parameters
     ----------
     d : int
         Number of basis functions.
     eps_bound, D_bound : float
-        The known bounds eps (6) and D (7b), both required.
+        The known bounds :math:`\varepsilon` (6) and :math:`D` (7b), both required.
     gain : GainPolicy, optional
-        gamma_t (25); default ``FixedGain(1.0)``.
+        :math:`\gamma_t` (25); default ``FixedGain(1.0)``.
 
     Raises
     ------
@@ -170,14 +181,14 @@ class FixedDeadZone(EstimatorLaw):
         object.__setattr__(self, "gain", _gain(self.gain))
 
     def dead_zone_size(self, estimate, g):
-        """D0(t) = eps + D g_t (21) with the known bounds ``eps_bound``, ``D_bound`` (the estimate is not read)."""
+        r""":math:`D_0(t) = \varepsilon + D g_t` (21) with the known bounds ``eps_bound``, ``D_bound`` (the estimate is not read)."""
         return terms.dead_zone_size(self.eps_bound, self.D_bound, g)
 
     def expressions(self, estimate, chi, g, y):
-        """theta0_t = theta0_{t-1} + gamma_t f0 sign(ebar_t) chi_{t-1} / (1 + ||chi_{t-1}||^2), fixed D0.
+        r""":math:`\theta_{0,t} = \theta_{0,t-1} + \gamma_t f_0 \operatorname{sign}(\bar e_t) \chi_{t-1} / (1 + \|\chi_{t-1}\|^2)`, fixed :math:`D_0`.
 
-        f0 is (15) (corrected) with D0(t) = eps + D g_t of the known bounds; D and eps of
-        the state are carried. Diagnostics: active = (f0 != 0), norm2 = 1 + ||chi||^2.
+        :math:`f_0` is (15) (corrected) with :math:`D_0(t) = \varepsilon + D g_t` of the known bounds; :math:`D` and
+        :math:`\varepsilon` of the state are carried. Diagnostics: active = (:math:`f_0 \ne 0`), norm2 = :math:`1 + \|\chi\|^2`.
         """
         d = self.d
         theta0 = terms.parameters(estimate, d)
@@ -200,13 +211,15 @@ def _param_vector(name, value, d):
 
 @dataclass(frozen=True, eq=False)
 class SigmaModification(EstimatorLaw):
-    """sigma-modification (leakage, Ioannou and Kokotovic) of the normalized gradient:
+    r""":math:`\sigma`-modification (leakage, Ioannou and Kokotovic) of the normalized gradient:
 
-        theta0_t = theta0_{t-1} - sigma (theta0_{t-1} - theta0_ref)
-                   + gamma_t ebar_t chi_{t-1} / (1 + ||chi_{t-1}||^2)
+    .. math::
 
-    Leakage is toward ``reference`` (a nominal [theta, b] with b != 0), not toward zero,
-    which would pull b_t onto the singularity of (11). Robust to bounded disturbances (no
+        \theta_{0,t} = \theta_{0,t-1} - \sigma (\theta_{0,t-1} - \theta_{0,\mathrm{ref}})
+        + \gamma_t \bar e_t \chi_{t-1} / (1 + \|\chi_{t-1}\|^2)
+
+    Leakage is toward ``reference`` (a nominal :math:`[\theta, b]` with :math:`b \ne 0`), not toward zero,
+    which would pull :math:`b_t` onto the singularity of (11). Robust to bounded disturbances (no
     drift) at the price of a bias toward the reference that does not vanish.
 
     Parameters
@@ -214,11 +227,11 @@ class SigmaModification(EstimatorLaw):
     d : int
         Number of basis functions.
     reference : sequence of float
-        The nominal [theta, b] (length d + 1, b != 0); required.
+        The nominal :math:`[\theta, b]` (length d + 1, :math:`b \ne 0`); required.
     sigma : float
-        The leakage, in (0, 1).
+        The leakage :math:`\sigma`, in (0, 1).
     gain : GainPolicy, optional
-        gamma_t (25); default ``FixedGain(1.0)``.
+        :math:`\gamma_t` (25); default ``FixedGain(1.0)``.
 
     Raises
     ------
@@ -252,10 +265,10 @@ class SigmaModification(EstimatorLaw):
         object.__setattr__(self, "gain", _gain(self.gain))
 
     def expressions(self, estimate, chi, g, y):
-        """The leaked normalized-gradient update of theta0; D, eps carried.
+        r"""The leaked normalized-gradient update of :math:`\theta_0`; :math:`D`, :math:`\varepsilon` carried.
 
-        gamma_t is the policy's expression of the leaked b_{t-1} - sigma (b_{t-1} - b_ref)
-        and c_t = ebar_t u_{t-1} / (1 + ||chi||^2). Diagnostics as
+        :math:`\gamma_t` is the policy's expression of the leaked :math:`b_{t-1} - \sigma (b_{t-1} - b_\mathrm{ref})`
+        and :math:`c_t = \bar e_t u_{t-1} / (1 + \|\chi\|^2)`. Diagnostics as
         :class:`NormalizedGradient`.
         """
         d = self.d
@@ -272,9 +285,12 @@ class SigmaModification(EstimatorLaw):
 
 @dataclass(frozen=True, eq=False)
 class BoxProjection(EstimatorLaw):
-    """Normalized gradient with projection onto a known box (Goodwin and Sin, Sec. 3.3):
+    r"""Normalized gradient with projection onto a known box (Goodwin and Sin, Sec. 3.3):
 
-        theta0_t = Proj_[lower, upper]( theta0_{t-1} + gamma ebar_t chi_{t-1} / (1 + ||chi||^2) )
+    .. math::
+
+        \theta_{0,t} = \operatorname{Proj}_{[\mathrm{lower}, \mathrm{upper}]}\bigl(\theta_{0,t-1}
+        + \gamma \bar e_t \chi_{t-1} / (1 + \|\chi_{t-1}\|^2)\bigr)
 
     componentwise clipping. The b interval must not contain 0 (the sign of b known), which
     keeps (11) non-singular.
@@ -284,7 +300,7 @@ class BoxProjection(EstimatorLaw):
     d : int
         Number of basis functions.
     lower, upper : sequence of float
-        The box corners for [theta, b] (length d + 1), both required.
+        The box corners for :math:`[\theta, b]` (length d + 1), both required.
     gamma : float
         The fixed gain, in (0, 2).
 
@@ -332,13 +348,13 @@ class BoxProjection(EstimatorLaw):
 
     @property
     def nominal_gain(self) -> float:
-        """gamma_0 reported at t = 0: the fixed ``gamma`` (the law has no gain policy)."""
+        r""":math:`\gamma_0` reported at t = 0: the fixed ``gamma`` (the law has no gain policy)."""
         return self.gamma
 
     def expressions(self, estimate, chi, g, y):
-        """The normalized-gradient step with the fixed gamma, clipped to [lower, upper]; D, eps carried.
+        r"""The normalized-gradient step with the fixed :math:`\gamma`, clipped to [lower, upper]; :math:`D`, :math:`\varepsilon` carried.
 
-        Diagnostics as :class:`NormalizedGradient`, with gamma = the fixed ``gamma``.
+        Diagnostics as :class:`NormalizedGradient`, with :math:`\gamma_t` = the fixed ``gamma``.
         """
         d = self.d
         theta0 = terms.parameters(estimate, d)
@@ -352,29 +368,33 @@ class BoxProjection(EstimatorLaw):
 
 @dataclass(frozen=True, eq=False)
 class RLS(EstimatorLaw):
-    """Recursive least squares with certainty equivalence (Goodwin and Sin, 3.3.54):
+    r"""Recursive least squares with certainty equivalence (Goodwin and Sin, 3.3.54):
 
-        k_t   = P_{t-1} chi_{t-1} / (lambda + chi^T P_{t-1} chi)
-        theta0_t = theta0_{t-1} + gamma_t k_t ebar_t
-        P_t   = (P_{t-1} - k_t chi^T P_{t-1}) / lambda,   symmetrized (P + P^T)/2,
-                scaled down to trace(P_t) <= trace_max when larger
+    .. math::
 
-    With lambda < 1 and a non-exciting regressor P grows (windup); the trace clamp keeps it
-    bounded. The state is [theta, b, D, eps, vech(P)] (upper triangle of P row by row,
-    (d+1)(d+2)/2 entries); an estimate of length d + 3 is extended with P_0 = p0 I.
+        \begin{aligned}
+        k_t &= P_{t-1} \chi_{t-1} / (\lambda + \chi_{t-1}^T P_{t-1} \chi_{t-1}) \\
+        \theta_{0,t} &= \theta_{0,t-1} + \gamma_t k_t \bar e_t \\
+        P_t &= (P_{t-1} - k_t \chi_{t-1}^T P_{t-1}) / \lambda, \quad \text{symmetrized } (P + P^T)/2,
+        \text{ scaled down to } \operatorname{trace}(P_t) \le \mathrm{trace\_max} \text{ when larger}
+        \end{aligned}
+
+    With :math:`\lambda < 1` and a non-exciting regressor :math:`P` grows (windup); the trace clamp keeps it
+    bounded. The state is :math:`[\theta, b, D, \varepsilon, \operatorname{vech}(P)]` (upper triangle of P row by row,
+    (d+1)(d+2)/2 entries); an estimate of length d + 3 is extended with :math:`P_0 = p_0 I`.
 
     Parameters
     ----------
     d : int
         Number of basis functions.
     forgetting : float
-        lambda in (0, 1].
+        :math:`\lambda` in (0, 1].
     p0 : float
-        P_0 = p0 I, p0 > 0.
+        :math:`P_0 = p_0 I`, :math:`p_0 > 0`.
     trace_max : float
-        The clamp, >= p0 (d + 1).
+        The clamp, :math:`\ge p_0 (d + 1)`.
     gain : GainPolicy, optional
-        gamma_t (25), from b_{t-1} and c_t = k_t[b] ebar_t; default ``FixedGain(1.0)``
+        :math:`\gamma_t` (25), from :math:`b_{t-1}` and :math:`c_t = k_t[b] \, \bar e_t`; default ``FixedGain(1.0)``
         (plain RLS).
 
     Raises
@@ -421,7 +441,7 @@ class RLS(EstimatorLaw):
 
     @property
     def n_extra(self) -> int:
-        """Number of entries of vech(P): (d + 1)(d + 2) / 2."""
+        r"""Number of entries of :math:`\operatorname{vech}(P)`: (d + 1)(d + 2) / 2."""
         m = self.d + 1
         return m * (m + 1) // 2
 
@@ -443,12 +463,12 @@ class RLS(EstimatorLaw):
         return np.array([self.p0 if i == j else 0.0 for i, j in self._upper()])
 
     def check_extra(self, name, extra, where=""):
-        """Check that vech(P_0) (the extra entries of a full initial state) gives a positive definite P_0.
+        r"""Check that :math:`\operatorname{vech}(P_0)` (the extra entries of a full initial state) gives a positive definite :math:`P_0`.
 
         Raises
         ------
         ValidationError
-            An eigenvalue of P_0 is <= 0.
+            An eigenvalue of :math:`P_0` is :math:`\le 0`.
         """
         m = self.d + 1
         P = np.zeros((m, m))
@@ -458,10 +478,10 @@ class RLS(EstimatorLaw):
             raise ValidationError(name, f"a positive definite initial covariance P_0{where}", P.tolist())
 
     def expressions(self, estimate, chi, g, y):
-        """The RLS step of the class docstring on theta0 and vech(P); D, eps carried.
+        r"""The RLS step of the class docstring on :math:`\theta_0` and :math:`\operatorname{vech}(P)`; :math:`D`, :math:`\varepsilon` carried.
 
-        Diagnostics: f0 = |ebar_t|, D0 = 0, active = (ebar_t != 0), norm2 = lambda +
-        chi^T P_{t-1} chi.
+        Diagnostics: :math:`f_0 = |\bar e_t|`, :math:`D_0 = 0`, active = (:math:`\bar e_t \ne 0`), norm2 =
+        :math:`\lambda + \chi_{t-1}^T P_{t-1} \chi_{t-1}`.
         """
         d = self.d
         m = d + 1

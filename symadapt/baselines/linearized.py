@@ -1,29 +1,39 @@
-"""Linearized baselines with python-control, and the frozen-parameter analysis.
+r"""Linearized baselines with python-control, and the frozen-parameter analysis.
 
 * :func:`linearize` -- the exact linearization of a plant (3) (or of a nominal model with
-  estimated theta, b) at an operating point, by CasADi Jacobians, as ``control.ss(dt=1)``.
-  With the state x_t = [y_t, ..., y_{t-N+1}] and v = Delta = 0,
+  estimated :math:`\theta`, :math:`b`) at an operating point, by CasADi Jacobians, as ``control.ss(dt=1)``.
+  With the state :math:`x_t = [y_t, \dots, y_{t-N+1}]` and :math:`v = \Delta = 0`,
 
-      x_{t+1} = F(x_t, u_t),   F = [f(x_t) + b u_t, y_t, ..., y_{t-N+2}]         (1)/(3)
-      A = dF/dx,  B = dF/du,  C = [1, 0, ..., 0],  D = 0   at (x_op, u_op).
+  .. math::
+
+      \begin{aligned}
+      x_{t+1} &= F(x_t, u_t), \quad F = [f(x_t) + b u_t, y_t, \dots, y_{t-N+2}] && (1), (3) \\
+      A &= \partial F / \partial x, \quad B = \partial F / \partial u, \quad C = [1, 0, \dots, 0], \quad D = 0
+      && \text{at } (x_\mathrm{op}, u_\mathrm{op}).
+      \end{aligned}
 
 * :func:`design_controller` -- fixed-gain controllers designed on the linearization of a
   nominal model: pole placement (``control.place``), LQR with integral action
-  (``control.dlqr`` on the system augmented with z_{t+1} = z_t + y_{t+1} - y*), deadbeat
+  (``control.dlqr`` on the system augmented with :math:`z_{t+1} = z_t + y_{t+1} - y^*`), deadbeat
   (``control.acker`` with all poles at 0). The result is a :class:`FixedGainController`,
   an EstimatorLaw whose closed loop replaces (11) by
 
-      u_t = u_ff(y*_t) - K (x_t - y*_t 1) - K_z z_t,   u_ff(y*) = (y* - f_nom(y* 1)) / b_nom
+  .. math::
+
+      u_t = u_\mathrm{ff}(y^*_t) - K (x_t - y^*_t \mathbf{1}) - K_z z_t, \qquad
+      u_\mathrm{ff}(y^*) = (y^* - f_\mathrm{nom}(y^* \mathbf{1})) / b_\mathrm{nom}
 
   so it simulates through ``simulate`` / ``simulate_batch`` (compiled C) like every law
   (its integrator and control law enter the loop through the law protocol's
   ``controller_expressions`` and ``control`` hooks).
 
 * :func:`frozen_pole` / :func:`frozen_pole_grid` -- with the estimates frozen at
-  (theta_hat, b_hat), the eigenvalues of the Jacobian at x = y* 1 of the closed-loop map
-  x_{t-1} -> x_t under the certainty-equivalence control (11); for N = 1 the single pole
+  :math:`(\hat\theta, \hat b)`, the eigenvalues of the Jacobian at :math:`x = y^* \mathbf{1}` of the closed-loop map
+  :math:`x_{t-1} \mapsto x_t` under the certainty-equivalence control (11); for N = 1 the single pole
 
-      lambda = phi'(y*) (theta - b theta_hat / b_hat).
+  .. math::
+
+      \lambda = \phi'(y^*) (\theta - b \hat\theta / \hat b).
 """
 
 from __future__ import annotations
@@ -120,7 +130,7 @@ def equilibrium_input(plant: Plant, y_op: float) -> float:
 
 
 def linearize(plant: Plant, *, y_op: float, u_op: float | None = None, theta=None, b=None) -> Linearization:
-    """Exact linearization (CasADi Jacobians) of the plant, or of the model with the given
+    r"""Exact linearization (CasADi Jacobians) of the plant, or of the model with the given
     ``theta``/``b``, at x_op = y_op 1 and u_op (default: the equilibrium input).
 
     Parameters
@@ -132,7 +142,7 @@ def linearize(plant: Plant, *, y_op: float, u_op: float | None = None, theta=Non
     u_op : float, optional
         The operating input (default :func:`equilibrium_input` of the model).
     theta, b : array_like and float, optional
-        Replace the plant's theta and b: the model is then theta^T phi + b u on the
+        Replace the plant's :math:`\theta` and :math:`b`: the model is then :math:`\theta^T \phi + b u` on the
         plant's basis (a ``true_f`` of the plant is dropped). Default: the plant itself.
 
     Returns
@@ -187,13 +197,13 @@ class Design(enum.Enum):
 
 @dataclass(frozen=True, eq=False)
 class FixedGainController(EstimatorLaw):
-    """A fixed linear controller around a nominal model (no adaptation), as an EstimatorLaw.
+    r"""A fixed linear controller around a nominal model (no adaptation), as an EstimatorLaw.
 
     ``model`` is the nominal plant the design used (its f and b give the feedforward
-    u_ff(y*)); ``K`` (length N) the state gain, ``K_z`` the integral gain (0 = none). The
-    state is [theta_nom, b_nom, D, eps, z]: theta and b hold the design model (an initial
-    estimate of length d + 3 is extended with them and z_0 = 0; they stay constant), D and eps
-    are carried, z_t = z_{t-1} + y_t - y*_t is the integrator. Usually built by
+    :math:`u_\mathrm{ff}(y^*)`); ``K`` (length N) the state gain, ``K_z`` the integral gain (0 = none). The
+    state is :math:`[\theta_\mathrm{nom}, b_\mathrm{nom}, D, \varepsilon, z]`: :math:`\theta` and :math:`b` hold the design model (an initial
+    estimate of length d + 3 is extended with them and :math:`z_0 = 0`; they stay constant), :math:`D` and :math:`\varepsilon`
+    are carried, :math:`z_t = z_{t-1} + y_t - y^*_t` is the integrator. Usually built by
     :func:`design_controller`; ``label`` is the design's value.
 
     Parameters
@@ -242,9 +252,9 @@ class FixedGainController(EstimatorLaw):
         return 1
 
     def extend_initial(self, initial):
-        """The initial state with theta, b set to the design model and z_0 = 0.
+        r"""The initial state with :math:`\theta`, :math:`b` set to the design model and :math:`z_0 = 0`.
 
-        A full state (length d + 4) keeps its z but also has theta, b replaced by the
+        A full state (length d + 4) keeps its z but also has :math:`\theta`, :math:`b` replaced by the
         model's. (:meth:`check_initial` calls this only for estimates of length d + 3.)
 
         Parameters
@@ -268,11 +278,11 @@ class FixedGainController(EstimatorLaw):
         return arr
 
     def expressions(self, estimate, chi, g, y):
-        """No adaptation: the estimate is carried; ebar is the design model's prediction error.
-        (The integrator needs y*_t: :meth:`controller_expressions`.)
+        r"""No adaptation: the estimate is carried; ebar is the design model's prediction error.
+        (The integrator needs :math:`y^*_t`: :meth:`controller_expressions`.)
 
-        Diagnostics: gamma = f0 = D0 = active = 0, norm2 = 1, ebar (16) with the state's
-        theta, b.
+        Diagnostics: :math:`\gamma_t = f_0 = D_0` = active = 0, norm2 = 1, :math:`\bar e_t` (16) with the state's
+        :math:`\theta`, :math:`b`.
         """
         d = self.d
         ebar = terms.identification_error(terms.parameters(estimate, d), chi, y)
@@ -280,13 +290,13 @@ class FixedGainController(EstimatorLaw):
         return dict(estimate_next=estimate, gamma=z, ebar=ebar, f0=z, D0=z, active=z, norm2=cs.SX(1))
 
     def controller_expressions(self, estimate, chi, g, y, ystar_next):
-        """The integrator z_t = z_{t-1} + y_t - y*_{t+1}; theta, b report the design model
-        (constant); D, eps carried. Diagnostics as :meth:`expressions`.
+        r"""The integrator :math:`z_t = z_{t-1} + y_t - y^*_{t+1}`; :math:`\theta`, :math:`b` report the design model
+        (constant); :math:`D`, :math:`\varepsilon` carried. Diagnostics as :meth:`expressions`.
 
         The integrator sums the distance of the output from the command at hand, the target
-        y*_{t+1} the control u_t steers to (as a sampled PI controller forms r_t - y_t); for
+        :math:`y^*_{t+1}` the control :math:`u_t` steers to (as a sampled PI controller forms :math:`r_t - y_t`); for
         a constant set-point this is the tracking error (8) of the design's augmented
-        system z_{t+1} = z_t + y_{t+1} - y*."""
+        system :math:`z_{t+1} = z_t + y_{t+1} - y^*`."""
         ne = self.n_estimate
         out = self.expressions(estimate, chi, g, y)
         z = estimate[ne - 1] + (y - ystar_next)  # z_t = z_{t-1} + y_t - y*_{t+1}
@@ -294,10 +304,10 @@ class FixedGainController(EstimatorLaw):
         return dict(out, estimate_next=est_next)
 
     def control(self, estimate, phi_x, x, ystar_next):
-        """u = u_ff(y*) - K (x - y* 1) - K_z z with y* = y*_{t+1}, u_ff(y*) = (y* - f_nom(y* 1)) / b_nom
-        (never singular).
+        r""":math:`u = u_\mathrm{ff}(y^*) - K (x - y^* \mathbf{1}) - K_z z` with :math:`y^* = y^*_{t+1}`,
+        :math:`u_\mathrm{ff}(y^*) = (y^* - f_\mathrm{nom}(y^* \mathbf{1})) / b_\mathrm{nom}` (never singular).
 
-        Replaces (11): reads x_t and the integrator z_t of the state (not its theta, b);
+        Replaces (11): reads :math:`x_t` and the integrator :math:`z_t` of the state (not its :math:`\theta`, :math:`b`);
         ``singular`` is always 0.
         """
         N = self.model.N
@@ -311,7 +321,7 @@ class FixedGainController(EstimatorLaw):
 def design_controller(
     design: Design, plant: Plant, *, y_op: float, theta=None, b=None, poles=None, Q=None, R: float = 1.0
 ) -> FixedGainController:
-    """Design a fixed-gain controller on the linearization at y_op of the nominal model
+    r"""Design a fixed-gain controller on the linearization at y_op of the nominal model
     (``plant`` with ``theta``/``b`` replaced when given: e.g. the initial estimates).
 
     ``poles`` (pole placement; default 0.5, 0.45, ...), ``Q`` (LQR state weight on [x, z],
@@ -322,13 +332,13 @@ def design_controller(
     design : Design
         POLE_PLACEMENT (``control.place``), DEADBEAT (``control.acker``, all poles at 0)
         or LQR_INTEGRAL (``control.dlqr`` on the system augmented with
-        z_{t+1} = z_t + y_{t+1} - y*).
+        :math:`z_{t+1} = z_t + y_{t+1} - y^*`).
     plant : Plant
         The plant.
     y_op : float
         The operating output of the linearization.
     theta, b : array_like and float, optional
-        Replace the plant's theta and b: the model is then theta^T phi + b u on the
+        Replace the plant's :math:`\theta` and :math:`b`: the model is then :math:`\theta^T \phi + b u` on the
         plant's basis (a ``true_f`` of the plant is dropped). Default: the plant itself.
     poles : array_like, optional
         POLE_PLACEMENT only: N poles inside the unit circle.
@@ -394,23 +404,23 @@ def design_controller(
 
 
 def frozen_pole(plant: Plant, estimate, *, ystar: float) -> np.ndarray:
-    """Closed-loop poles (eigenvalues) at x = y* 1 of plant + (11) with the estimate frozen.
+    r"""Closed-loop poles (eigenvalues) at :math:`x = y^* \mathbf{1}` of plant + (11) with the estimate frozen.
 
-    ``estimate`` is [theta_hat, b_hat] (d + 1) or [theta_hat, b_hat, D, eps] (d + 3).
+    ``estimate`` is :math:`[\hat\theta, \hat b]` (d + 1) or :math:`[\hat\theta, \hat b, D, \varepsilon]` (d + 3).
 
     Parameters
     ----------
     plant : Plant
         The plant (its true f).
     estimate : array_like
-        The frozen estimate (D and eps, when given, are not used).
+        The frozen estimate (:math:`D` and :math:`\varepsilon`, when given, are not used).
     ystar : float
         The set-point.
 
     Returns
     -------
     numpy.ndarray
-        The N eigenvalues of the Jacobian of x_{t-1} -> x_t (complex when they are).
+        The N eigenvalues of the Jacobian of :math:`x_{t-1} \mapsto x_t` (complex when they are).
 
     Raises
     ------
@@ -460,7 +470,7 @@ _FROZEN: dict = {}
 
 
 def frozen_pole_grid(plant: Plant, theta_hat, b_hat, *, ystar: float) -> np.ndarray:
-    """Spectral radius of the frozen-estimate loop on the grid theta_hat x b_hat (d = 1):
+    r"""Spectral radius of the frozen-estimate loop on the grid theta_hat x b_hat (d = 1):
     array of shape (len(b_hat), len(theta_hat)); NaN where b_hat = 0.
 
     Parameters
@@ -475,7 +485,7 @@ def frozen_pole_grid(plant: Plant, theta_hat, b_hat, *, ystar: float) -> np.ndar
     Returns
     -------
     numpy.ndarray
-        max |eigenvalue| of :func:`frozen_pole`'s Jacobian at each grid point, rows by
+        :math:`\max |\lambda|` over the eigenvalues of :func:`frozen_pole`'s Jacobian at each grid point, rows by
         b_hat.
 
     Raises
@@ -502,10 +512,10 @@ def frozen_pole_grid(plant: Plant, theta_hat, b_hat, *, ystar: float) -> np.ndar
 
 
 def plot_frozen_poles(plant: Plant, theta_hat, b_hat, *, ystar: float, path, trajectory=None):
-    """Contour plot of the frozen-loop spectral radius over (theta_hat, b_hat), with the
-    stability boundary |lambda| = 1 and optionally an estimate trajectory; writes ``path``.
+    r"""Contour plot of the frozen-loop spectral radius over :math:`(\hat\theta, \hat b)`, with the
+    stability boundary :math:`|\lambda| = 1` and optionally an estimate trajectory; writes ``path``.
 
-    The colour is log10 of the radius clipped to [1e-3, 1e3]; the true (theta, b) is
+    The colour is :math:`\log_{10}` of the radius clipped to :math:`[10^{-3}, 10^3]`; the true :math:`(\theta, b)` is
     marked with a red star.
 
     Parameters
@@ -515,7 +525,7 @@ def plot_frozen_poles(plant: Plant, theta_hat, b_hat, *, ystar: float, path, tra
     path : str or os.PathLike
         The image file to write (110 dpi).
     trajectory : array_like, optional
-        (n, >= 2) rows [theta_t, b_t, ...] (e.g. ``result.estimate``) drawn as a line.
+        (n, >= 2) rows :math:`[\theta_t, b_t, \dots]` (e.g. ``result.estimate``) drawn as a line.
 
     Returns
     -------
