@@ -1,22 +1,22 @@
-"""python-control interop: the closed loop, the plant and the controller as
+r"""python-control interop: the closed loop, the plant and the controller as
 ``control.NonlinearIOSystem`` objects with dt = 1, wrapping the package's CasADi Functions.
 
 Time alignment. python-control advances ``x[k+1] = f(k, x[k], u[k])``; in the closed loop
-the state at index k is (estimate_k, x_k, u_k) and the input column k carries the signals
-of the *next* step, (y*_{k+2}, v_{k+1}, Delta_{k+1}, g_{k+1}): the step k -> k+1 computes
-u_{k+1}, which steers y_{k+2} to its target (docs/conventions.md). :func:`closed_loop_inputs`
+the state at index k is :math:`(\mathrm{estimate}_k, x_k, u_k)` and the input column k carries the signals
+of the *next* step, :math:`(y^*_{k+2}, v_{k+1}, \Delta_{k+1}, g_{k+1})`: the step k -> k+1 computes
+:math:`u_{k+1}`, which steers :math:`y_{k+2}` to its target (docs/conventions.md). :func:`closed_loop_inputs`
 builds that array from a Scenario and :func:`response` runs the whole thing, reproducing
 :func:`symadapt.simulate`.
 
-For the separate systems: :func:`plant_nlsys` has state x_k and inputs (u_k, v_{k+1},
-Delta_{k+1}) and output y_k = x_k[0] (strictly proper); :func:`controller_nlsys` has inputs
-(y_k, ystar_next_k = y*_{k+1}, g_k), output u_k (with feedthrough) and estimate_k, and a start
+For the separate systems: :func:`plant_nlsys` has state :math:`x_k` and inputs :math:`(u_k, v_{k+1}, \Delta_{k+1})`
+and output :math:`y_k = x_k[0]` (strictly proper); :func:`controller_nlsys` has inputs
+:math:`(y_k, \mathrm{ystar\_next}_k = y^*_{k+1}, g_k)`, output :math:`u_k` (with feedthrough) and :math:`\mathrm{estimate}_k`, and a start
 flag in its state so that, as docs/conventions.md states, there is no update at k = 0.
 
 The two closed-loop forms take the same inputs in the same order, :data:`INPUTS` =
 (ystar_next, v, Delta, g), and give the same outputs (y, u, the law's state). They differ in
 the time of the set-point and g only: :func:`to_nlsys` reads the signals of step k+1 in column
-k, :func:`interconnected` reads y*_{k+1} and g_k (and v_{k+1}, Delta_{k+1}); build the input array with
+k, :func:`interconnected` reads :math:`y^*_{k+1}` and :math:`g_k` (and :math:`v_{k+1}`, :math:`\Delta_{k+1}`); build the input array with
 the helper of the form (:func:`closed_loop_inputs`, :func:`interconnected_inputs`), or with
 :func:`inputs`, which picks it from the system. Every system wraps the
 Functions of :class:`symadapt.controller.ClosedLoop` / :class:`~symadapt.controller.Controller`;
@@ -42,16 +42,16 @@ INPUTS = ("ystar_next", "v", "Delta", "g")
 
 
 def _estimate_names(law) -> list[str]:
-    """Names of the estimate entries: theta, b, D, eps, then a baseline law's extra state."""
+    r"""Names of the estimate entries: :math:`\theta, b, D, \varepsilon`, then a baseline law's extra state."""
     return estimate_labels(law.d, law.n_estimate)
 
 
 def to_nlsys(plant: Plant, law: EstimatorLaw, *,
              name: str = "symadapt_closed_loop") -> control.NonlinearIOSystem:
-    """The closed loop (3) + (15)-(24) + (11) as one discrete-time NonlinearIOSystem.
+    r"""The closed loop (3) + (15)-(24) + (11) as one discrete-time NonlinearIOSystem.
 
     The update calls :attr:`ClosedLoop.step_function <symadapt.controller.ClosedLoop.step_function>`.
-    States: the law's state (``law.n_estimate``: theta, b, D, eps, then ``extra_1``..), x
+    States: the law's state (``law.n_estimate``: :math:`\theta, b, D, \varepsilon`, then ``extra_1``..), x
     (N past outputs ``x[j]``), u. Inputs (the next step's signals): ystar_next, v, Delta, g.
     Outputs: y (= x[0]), u, then the law's state.
 
@@ -96,10 +96,10 @@ def to_nlsys(plant: Plant, law: EstimatorLaw, *,
 
 
 def closed_loop_inputs(scenario: Scenario) -> np.ndarray:
-    """The (4, T+1) input array for :func:`to_nlsys`: column k holds the signals of step k+1.
+    r"""The (4, T+1) input array for :func:`to_nlsys`: column k holds the signals of step k+1.
 
-    Those are y*_{k+2} (:attr:`Scenario.ystar_next` at k+1, the target of u_{k+1}), v_{k+1},
-    Delta_{k+1} and g_{k+1}. The last column (k = T) repeats the signals at T; it is not used.
+    Those are :math:`y^*_{k+2}` (:attr:`Scenario.ystar_next` at k+1, the target of :math:`u_{k+1}`), :math:`v_{k+1}`,
+    :math:`\Delta_{k+1}` and :math:`g_{k+1}`. The last column (k = T) repeats the signals at T; it is not used.
 
     Parameters
     ----------
@@ -116,7 +116,7 @@ def closed_loop_inputs(scenario: Scenario) -> np.ndarray:
 
 
 def closed_loop_initial_state(plant: Plant, law: EstimatorLaw, initial, *, scenario: Scenario, x0=None) -> np.ndarray:
-    """[estimate_0, x_0, u_0] for :func:`to_nlsys`, with u_0 from (11) at t = 0 (no update).
+    r""":math:`[\mathrm{estimate}_0, x_0, u_0]` for :func:`to_nlsys`, with :math:`u_0` from (11) at t = 0 (no update).
 
     Parameters
     ----------
@@ -127,9 +127,9 @@ def closed_loop_initial_state(plant: Plant, law: EstimatorLaw, initial, *, scena
     initial : array_like
         The initial estimate (as for :func:`symadapt.simulate`).
     scenario : Scenario
-        The signals (y*_1 enters u_0).
+        The signals (:math:`y^*_1` enters :math:`u_0`).
     x0 : array_like, optional
-        Initial past outputs [y_0, ..., y_{1-N}] (default zeros).
+        Initial past outputs :math:`[y_0, \dots, y_{1-N}]` (default zeros).
 
     Returns
     -------
@@ -200,8 +200,8 @@ def response(plant: Plant, law: EstimatorLaw, scenario: Scenario, initial, *, x0
 
 
 def plant_nlsys(plant: Plant, *, name: str = "plant") -> control.NonlinearIOSystem:
-    """The plant (3) alone. State x_k = [y_k..y_{k-N+1}]; inputs u (u_k), v, Delta (v_{k+1},
-    Delta_{k+1}); output y = y_k (strictly proper).
+    r"""The plant (3) alone. State :math:`x_k = [y_k, \dots, y_{k-N+1}]`; inputs u (:math:`u_k`), v, Delta (:math:`v_{k+1}`,
+    :math:`\Delta_{k+1}`); output y = :math:`y_k` (strictly proper).
 
     Parameters
     ----------
@@ -229,12 +229,12 @@ def plant_nlsys(plant: Plant, *, name: str = "plant") -> control.NonlinearIOSyst
 
 
 def controller_function(plant: Plant, law: EstimatorLaw) -> cs.Function:
-    """adaptive_controller(state, y, ystar_next, g) -> (state_next, u): the controller step
-    (:attr:`symadapt.controller.Controller.step_function`) with state [estimate_{k-1},
-    x_{k-1}, u_{k-1}, started]; while ``started`` is 0 (k = 0) the estimate is kept and u_k
+    r"""adaptive_controller(state, y, ystar_next, g) -> (state_next, u): the controller step
+    (:attr:`symadapt.controller.Controller.step_function`) with state $[\mathrm{estimate}_{k-1},
+    x_{k-1}, u_{k-1}, \mathrm{started}]:math:`; while ``started`` is 0 (k = 0) the estimate is kept and `u_k$
     comes from :attr:`~symadapt.controller.Controller.init_function` (no update at k = 0).
 
-    ``state_next`` is [estimate_k, x_k, u_k, 1]; ``started`` counts as set when > 0.5.
+    ``state_next`` is :math:`[\mathrm{estimate}_k, x_k, u_k, 1]`; ``started`` counts as set when > 0.5.
 
     Parameters
     ----------
@@ -246,7 +246,7 @@ def controller_function(plant: Plant, law: EstimatorLaw) -> cs.Function:
     Returns
     -------
     casadi.Function
-        The Function, inputs ``state`` (n_estimate + N + 2), ``y``, ``ystar_next`` (y*_{k+1}), ``g``.
+        The Function, inputs ``state`` (n_estimate + N + 2), ``y``, ``ystar_next`` (:math:`y^*_{k+1}`), ``g``.
 
     Raises
     ------
@@ -270,11 +270,11 @@ def controller_function(plant: Plant, law: EstimatorLaw) -> cs.Function:
 
 
 def controller_nlsys(plant: Plant, law: EstimatorLaw, *, name: str = "controller") -> control.NonlinearIOSystem:
-    """The adaptive controller alone: inputs y, ystar_next (y*_{k+1}), g; outputs u and the estimate.
+    r"""The adaptive controller alone: inputs y, ystar_next (:math:`y^*_{k+1}`), g; outputs u and the estimate.
 
-    Wraps :func:`controller_function`: the state is [estimate_{k-1}, x_{k-1}, u_{k-1},
-    started] (``prev_...`` and ``started``); the outputs at k, u_k and estimate_k, depend
-    on the input y_k (feedthrough).
+    Wraps :func:`controller_function`: the state is $[\mathrm{estimate}_{k-1}, x_{k-1}, u_{k-1},
+    \mathrm{started}]:math:` (``prev_...`` and ``started``); the outputs at k, `u_k:math:` and `\mathrm{estimate}_k$, depend
+    on the input :math:`y_k` (feedthrough).
 
     Parameters
     ----------
@@ -315,8 +315,8 @@ def controller_nlsys(plant: Plant, law: EstimatorLaw, *, name: str = "controller
 def controller_initial_state(plant: Plant, law: EstimatorLaw, initial, *, x0=None) -> np.ndarray:
     r"""The controller state at k = 0: :math:`[\hat p_0, x_{-1}, 0, \mathrm{started} = 0]`.
 
-    x_{-1} = [y_{-1}, ..., y_{1-N}, 0] is built from ``x0`` (the oldest past output is
-    taken as 0; it drops out of x_0); the u_{-1} slot is 0 and unused.
+    :math:`x_{-1} = [y_{-1}, \dots, y_{1-N}, 0]` is built from ``x0`` (the oldest past output is
+    taken as 0; it drops out of :math:`x_0`); the :math:`u_{-1}` slot is 0 and unused.
 
     Parameters
     ----------
@@ -327,7 +327,7 @@ def controller_initial_state(plant: Plant, law: EstimatorLaw, initial, *, x0=Non
     initial : array_like
         The initial estimate.
     x0 : array_like, optional
-        Initial past outputs [y_0, ..., y_{1-N}] (default zeros).
+        Initial past outputs :math:`[y_0, \dots, y_{1-N}]` (default zeros).
 
     Returns
     -------
@@ -347,7 +347,7 @@ def controller_initial_state(plant: Plant, law: EstimatorLaw, initial, *, x0=Non
 
 def interconnected(plant: Plant, law: EstimatorLaw) -> control.InterconnectedSystem:
     """plant_nlsys and controller_nlsys connected (y -> controller, u -> plant). Inputs
-    :data:`INPUTS` (the order of :func:`to_nlsys`): ystar_next (y*_{k+1}), v, Delta (at k+1), g (at k).
+    :data:`INPUTS` (the order of :func:`to_nlsys`): ystar_next (:math:`y^*_{k+1}`), v, Delta (at k+1), g (at k).
     Outputs y, u, estimate.
 
     Parameters
@@ -430,7 +430,7 @@ def inputs(system, scenario: Scenario) -> np.ndarray:
 
 
 def interconnected_initial_state(plant: Plant, law: EstimatorLaw, initial, *, x0=None) -> np.ndarray:
-    """[plant x_0, controller state at k = 0] for :func:`interconnected`.
+    r"""[plant :math:`x_0`, controller state at k = 0] for :func:`interconnected`.
 
     Parameters
     ----------
@@ -441,12 +441,12 @@ def interconnected_initial_state(plant: Plant, law: EstimatorLaw, initial, *, x0
     initial : array_like
         The initial estimate.
     x0 : array_like, optional
-        Initial past outputs [y_0, ..., y_{1-N}] (default zeros).
+        Initial past outputs :math:`[y_0, \dots, y_{1-N}]` (default zeros).
 
     Returns
     -------
     numpy.ndarray
-        x_0 followed by :func:`controller_initial_state`.
+        :math:`x_0` followed by :func:`controller_initial_state`.
 
     Raises
     ------

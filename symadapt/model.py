@@ -51,12 +51,12 @@ MAX_N = 1000
 
 @dataclass(frozen=True)
 class Signals:
-    """The signals of a model's runs: the shapes of Section 5 with the model's bounds.
+    r"""The signals of a model's runs: the shapes of Section 5 with the model's bounds.
 
-    v_t is a PRBS of values +-eps (6), delta_t uniform on [0, D], g_t = |G sin(omega t)|,
-    Delta_t = delta_t g_t (7), y*_t piecewise constant; seeded as :func:`symadapt.paper_scenario`
-    (a ``SeedSequence(seed)`` whose two children seed the PRBS and delta_t), so a model of the
-    Section 5 plant with eps = 0.5, D = 1 gives the paper's signals.
+    :math:`v_t` is a PRBS of values :math:`\pm\varepsilon` (6), :math:`\delta_t` uniform on :math:`[0, D]`, :math:`g_t = |G \sin(\omega t)|`,
+    :math:`\Delta_t = \delta_t g_t` (7), :math:`y^*_t` piecewise constant; seeded as :func:`symadapt.paper_scenario`
+    (a ``SeedSequence(seed)`` whose two children seed the PRBS and :math:`\delta_t`), so a model of the
+    Section 5 plant with :math:`\varepsilon = 0.5`, :math:`D = 1` gives the paper's signals.
 
     Parameters
     ----------
@@ -65,11 +65,11 @@ class Signals:
     seed : int
         The default seed (>= 0).
     G, omega : float
-        The amplitude and frequency of g_t.
+        The amplitude and frequency of :math:`g_t`.
     prbs_bits : int
         The LFSR length of the PRBS (a key of :data:`symadapt.signals.LFSR_TAPS`).
     setpoints : tuple of (int, float) pairs
-        (start time, y*) pairs, start times strictly ascending from 0.
+        (start time, :math:`y^*`) pairs, start times strictly ascending from 0.
 
     Raises
     ------
@@ -106,12 +106,12 @@ class Signals:
 
     def scenario(self, eps: float, D: float, *, seed: int | None = None, steps: int | None = None,
                  name: str = "model") -> Scenario:
-        """The signals for t = 0..steps with the bounds eps (6) and D (7b).
+        r"""The signals for t = 0..steps with the bounds :math:`\varepsilon` (6) and :math:`D` (7b).
 
         Parameters
         ----------
         eps, D : float
-            The PRBS amplitude and the upper end of the range of delta_t (>= 0).
+            The PRBS amplitude and the upper end of the range of :math:`\delta_t` (>= 0).
         seed, steps : int, optional
             Replace :attr:`seed` and :attr:`steps`.
         name : str
@@ -120,7 +120,7 @@ class Signals:
         Returns
         -------
         Scenario
-            With the true bounds eps_bound = eps, D_bound = D.
+            With the true bounds ``eps_bound = eps``, ``D_bound = D``.
         """
         seed = self.seed if seed is None else v.positive_int("seed", seed, minimum=0)
         n = (self.steps if steps is None else v.positive_int("steps", steps)) + 1
@@ -134,24 +134,25 @@ class Signals:
 
 @dataclass(frozen=True, eq=False)
 class Model:
-    """A plant (3), a law, the initial estimate (19) and the true bounds (6), (7b): one problem.
+    r"""A plant (3), a law, the initial estimate (19) and the true bounds (6), (7b): one problem.
 
     Checked once at construction; everything that takes a model trusts it afterwards.
 
     Parameters
     ----------
     plant : Plant
-        The plant, with its basis phi (2), theta and b.
+        The plant, with its basis :math:`\phi` (2), :math:`\theta` and :math:`b`.
     law : EstimatorLaw
         The law (``law.d == plant.d``), e.g. :class:`~symadapt.law.AdaptiveLaw`.
     initial : array_like
-        The initial estimate [theta_1..theta_d, b_0, D_0, eps_0] (length d + 3; b_0 != 0,
-        D_0 >= 0, eps_0 >= 0), or the law's full state (length ``law.n_estimate``).
+        The initial estimate :math:`[\theta_1, \dots, \theta_d, b_0, D_0, \varepsilon_0]` (length d + 3; :math:`b_0 
+e 0`,
+        :math:`D_0 \ge 0`, :math:`\varepsilon_0 \ge 0`), or the law's full state (length ``law.n_estimate``).
     eps, D : float
-        The true bounds eps of (6) and D of (7b) (>= 0): the amplitude of v_t and the range
-        of delta_t in :meth:`scenario`.
+        The true bounds :math:`\varepsilon` of (6) and :math:`D` of (7b) (>= 0): the amplitude of :math:`v_t` and the range
+        of :math:`\delta_t` in :meth:`scenario`.
     x0 : array_like, optional
-        The initial past outputs [y_0, ..., y_{1-N}] (default zeros).
+        The initial past outputs :math:`[y_0, \dots, y_{1-N}]` (default zeros).
     signals : Signals
         The shapes of the signals of :meth:`scenario`.
 
@@ -162,7 +163,7 @@ class Model:
     ShapeError
         ``law.d != plant.d``; ``initial`` or ``x0`` of the wrong length.
     NonFiniteError, ValidationError
-        ``initial``, ``x0``, ``eps`` or ``D`` not finite; b_0 = 0, D_0 < 0, eps_0 < 0, a
+        ``initial``, ``x0``, ``eps`` or ``D`` not finite; :math:`b_0 = 0`, :math:`D_0 < 0`, :math:`\varepsilon_0 < 0`, a
         negative bound.
 
     Examples

@@ -1,12 +1,14 @@
-"""The Section 5 example of the paper, exactly as docs/conventions.md states it.
+r"""The Section 5 example of the paper, exactly as docs/conventions.md states it.
 
-    y_t = theta y_{t-1}^3 / (1 + y_{t-1}^2) + b u_{t-1} + v_t + Delta_t,  theta = -0.5, b = 4
+.. math::
 
-The printed plant equation shows "+ u_t" where the disturbance v_t belongs (a typesetting
-slip: u_t is not yet known at time t, and the text describes v_t as the PRBS); symadapt
-uses v_t. v_t is a 10-bit PRBS of amplitude 0.5, delta_t uniform on [0, 1],
-g_t = |G sin(omega t)| with G = 1, omega = 0.6, Delta_t = delta_t g_t; initial estimates
-theta = 1.5, b = 0.5, D = 0, eps = 0; T = 100; y* = 1 for t <= 40 and 5 for t > 40.
+    y_t = \theta \frac{y_{t-1}^3}{1 + y_{t-1}^2} + b u_{t-1} + v_t + \Delta_t, \qquad \theta = -0.5, \quad b = 4
+
+The printed plant equation shows "+ :math:`u_t`" where the disturbance :math:`v_t` belongs (a typesetting
+slip: :math:`u_t` is not yet known at time t, and the text describes :math:`v_t` as the PRBS); symadapt
+uses :math:`v_t`. :math:`v_t` is a 10-bit PRBS of amplitude 0.5, :math:`\delta_t` uniform on [0, 1],
+:math:`g_t = |G \sin(\omega t)|` with :math:`G = 1`, :math:`\omega = 0.6`, :math:`\Delta_t = \delta_t g_t`; initial estimates
+:math:`\theta = 1.5`, :math:`b = 0.5`, :math:`D = 0`, :math:`\varepsilon = 0`; T = 100; :math:`y^* = 1` for :math:`t \le 40` and 5 for :math:`t > 40`.
 """
 
 from __future__ import annotations
@@ -36,18 +38,18 @@ SETPOINTS = ((0, 1.0), (41, 5.0))
 
 @dataclass(frozen=True, eq=False)
 class PaperExample:
-    """The Section 5 setup; unpacks as ``plant, law, initial, scenario``.
+    r"""The Section 5 setup; unpacks as ``plant, law, initial, scenario``.
 
     Note the order: :func:`symadapt.simulate` takes ``(plant, law, scenario, initial)``.
 
     Parameters
     ----------
     plant : Plant
-        theta = -0.5, b = 4, phi(y) = y^3/(1 + y^2).
+        :math:`\theta = -0.5`, :math:`b = 4`, :math:`\phi(y) = y^3/(1 + y^2)`.
     law : AdaptiveLaw
         The paper's law (15)-(24) for d = 1.
     initial : numpy.ndarray
-        The initial estimate [theta, b, D, eps] = [1.5, 0.5, 0, 0] (19).
+        The initial estimate :math:`[\theta, b, D, \varepsilon] = [1.5, 0.5, 0, 0]` (19).
     scenario : Scenario
         The signals of :func:`paper_scenario`.
     seed : int
@@ -76,11 +78,11 @@ def paper_scenario(*, seed: int = 0, steps: int = STEPS, G: float = G, omega: fl
                    amplitude: float = PRBS_AMPLITUDE) -> Scenario:
     r"""The Section 5 signals for t = 0..steps, seeded (PRBS start state and :math:`\delta_t`).
 
-    v_t is a 10-bit PRBS of values +-``amplitude`` (:func:`~symadapt.signals.prbs`),
-    delta_t uniform on [0, 1], g_t = |G sin(omega t)|, Delta_t = delta_t g_t, y*_t = 1 for
-    t <= 40 and 5 for t > 40 (docs/conventions.md). ``seed`` seeds a
-    ``numpy.random.SeedSequence`` whose two children seed the PRBS and delta_t: the PRBS
-    starts from ``default_rng(child0).integers(1, 2^10)`` and delta_t is
+    :math:`v_t` is a 10-bit PRBS of values :math:`\pm` ``amplitude`` (:func:`~symadapt.signals.prbs`),
+    :math:`\delta_t` uniform on [0, 1], :math:`g_t = |G \sin(\omega t)|`, :math:`\Delta_t = \delta_t g_t`, :math:`y^*_t = 1` for
+    :math:`t \le 40` and 5 for :math:`t > 40` (docs/conventions.md). ``seed`` seeds a
+    ``numpy.random.SeedSequence`` whose two children seed the PRBS and :math:`\delta_t`: the PRBS
+    starts from ``default_rng(child0).integers(1, 2^10)`` and :math:`\delta_t` is
     ``default_rng(child1).uniform(0, 1, steps + 1)``. The same as row 0 of
     ``paper_scenarios([seed])``.
 
@@ -91,15 +93,15 @@ def paper_scenario(*, seed: int = 0, steps: int = STEPS, G: float = G, omega: fl
     steps : int
         The horizon T (>= 1).
     G, omega : float
-        The amplitude and frequency of g_t.
+        The amplitude and frequency of :math:`g_t`.
     amplitude : float
         The PRBS amplitude.
 
     Returns
     -------
     Scenario
-        Named ``f"section5-seed{seed}"``, with the true bounds eps_bound = |amplitude| and
-        D_bound = 1 (the upper end of the range of delta_t).
+        Named ``f"section5-seed{seed}"``, with the true bounds ``eps_bound`` = \|amplitude\| and
+        ``D_bound`` = 1 (the upper end of the range of :math:`\delta_t`).
 
     Raises
     ------
@@ -124,14 +126,14 @@ def paper_scenario(*, seed: int = 0, steps: int = STEPS, G: float = G, omega: fl
 
 def paper_scenarios(seeds, *, steps: int = STEPS, G: float = G, omega: float = OMEGA,
                     amplitude: float = PRBS_AMPLITUDE) -> ScenarioBatch:
-    """Section 5 scenarios for each seed in ``seeds``, stacked for :func:`simulate_batch`.
+    r"""Section 5 scenarios for each seed in ``seeds``, stacked for :func:`simulate_batch`.
 
     Row i is :func:`paper_scenario` of ``seeds[i]`` bit for bit, computed for every seed at
     once: numpy's ``SeedSequence`` hashing and PCG64 set-up run as array operations
-    (``symadapt._seedseq``; numpy's own objects for fewer than 16 seeds), delta_t g_t
+    (``symadapt._seedseq``; numpy's own objects for fewer than 16 seeds), :math:`\delta_t g_t`
     comes from PCG64 in C for batches of 2^16 samples or more where a compiler works
     (``symadapt._compiled.streams``; numpy's generators otherwise), and each PRBS is a
-    window into one period of the LFSR (:func:`~symadapt.lfsr.prbs_rows`). The set-point and g_t are one row shared by
+    window into one period of the LFSR (:func:`~symadapt.lfsr.prbs_rows`). The set-point and :math:`g_t` are one row shared by
     every scenario (broadcast, row stride 0).
 
     Parameters
