@@ -100,7 +100,7 @@ def paper_scenario(*, seed: int = 0, steps: int = STEPS, G: float = G, omega: fl
     Returns
     -------
     Scenario
-        Named ``f"section5-seed{seed}"``, with the true bounds ``eps_bound`` = \|amplitude\| and
+        Named ``f"section5-seed{seed}"``, with the true bounds ``eps_bound`` = :math:`|\mathrm{amplitude}|` and
         ``D_bound`` = 1 (the upper end of the range of :math:`\delta_t`).
 
     Raises
