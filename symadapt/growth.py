@@ -1,26 +1,30 @@
-"""How fast a basis grows: linear growth (C1), under which the sector bound (5) holds, or
+r"""How fast a basis grows: linear growth (C1), under which the sector bound (5) holds, or
 faster growth (C2), under which it fails.
 
-    (5)   ||phi(x)||_2 <= k1 ||x||_2 + k0   for all x        (C1: beta <= 1)
-    (C2)  ||phi(x)|| grows like ||x||^beta with beta > 1     (no finite k1)
+.. math::
+
+    \begin{aligned}
+    &(5) && \|\phi(x)\|_2 \le k_1 \|x\|_2 + k_0 \text{ for all } x && (\text{C1}: \beta \le 1) \\
+    &(\text{C2}) && \|\phi(x)\| \text{ grows like } \|x\|^\beta \text{ with } \beta > 1 && (\text{no finite } k_1)
+    \end{aligned}
 
 The stability result of the paper (BIBO stability of the loop, (32)-(34)) rests on (5). This
 module decides which condition a basis meets from its own CasADi expression, with one rule
 used everywhere: the checks (``proofs_checks.sector.sector_constants``, which adds the
-constants k0, k1 and their proof), and the warning the loop entry points issue
+constants :math:`k_0`, :math:`k_1` and their proof), and the warning the loop entry points issue
 (:func:`warn_if_not_c1`: :func:`symadapt.simulate`, :func:`symadapt.simulate_batch` and so
 campaigns, :func:`symadapt.codegen.generate`, :class:`symadapt.AdaptiveController`,
 :func:`symadapt.estimate_offline`).
 
 The rule (:func:`measure_growth`):
 
-1. ||phi|| is sampled on rays (both directions for N = 1; axes, diagonals and seeded random
+1. :math:`\|\phi\|` is sampled on rays (both directions for N = 1; axes, diagonals and seeded random
    directions otherwise) at geometric radii from 1e-3 to :data:`R_MAX`; a non-finite value
-   anywhere means (C2) (phi is not even bounded on bounded sets);
-2. the symbolic growth exponent beta = lim log|phi_i(x)| / log|x| for x -> +-inf (sympy,
-   N = 1), when sympy decides it, settles the condition: (C1) iff beta <= 1;
-3. otherwise the numeric exponent, the slope of log max ||phi|| against log r over the outer
-   two decades, does: (C1) iff beta <= 1 + :data:`BETA_TOL`.
+   anywhere means (C2) (:math:`\phi` is not even bounded on bounded sets);
+2. the symbolic growth exponent :math:`\beta = \lim_{x \to \pm\infty} \log|\phi_i(x)| / \log|x|` (sympy,
+   N = 1), when sympy decides it, settles the condition: (C1) iff :math:`\beta \le 1`;
+3. otherwise the numeric exponent, the slope of :math:`\log \max \|\phi\|` against :math:`\log r` over the outer
+   two decades, does: (C1) iff :math:`\beta \le 1 +` :data:`BETA_TOL`.
 
 :func:`growth` caches the decision per basis (in memory, and on disk next to the compiled
 batch libraries, so that worker processes of a campaign do not sample again).
@@ -61,9 +65,9 @@ class Condition(str, enum.Enum):
     """The growth condition a basis meets (compares equal to its value, ``"C1"`` or ``"C2"``)."""
 
     C1 = "C1"
-    """Linear growth: the sector bound (5) holds for some finite k0, k1."""
+    """Linear growth: the sector bound (5) holds for some finite :math:`k_0`, :math:`k_1`."""
     C2 = "C2"
-    """Faster than linear growth (or phi not finite somewhere): no finite k1 exists."""
+    r"""Faster than linear growth (or :math:`\phi` not finite somewhere): no finite :math:`k_1` exists."""
 
 
 class GrowthWarning(SymadaptWarning):
@@ -76,19 +80,19 @@ class GrowthWarning(SymadaptWarning):
 
 @dataclass(frozen=True)
 class Growth:
-    """The growth of a basis and the condition it meets.
+    r"""The growth of a basis and the condition it meets.
 
     Attributes
     ----------
     condition : Condition
         (C1) or (C2), by the rule of :mod:`symadapt.growth`.
     beta : float
-        The numeric growth exponent (slope over the outer two decades; inf when phi is not
+        The numeric growth exponent :math:`\beta` (slope over the outer two decades; inf when :math:`\phi` is not
         finite on those radii).
     beta_symbolic : float or None
         The exponent from sympy limits (N = 1), when sympy decided it.
     finite : bool
-        Whether phi was finite at every sample.
+        Whether :math:`\phi` was finite at every sample.
     samples : int
         Number of sampled states.
     """
@@ -113,10 +117,10 @@ class Growth:
 
 @dataclass(frozen=True)
 class GrowthSamples:
-    """The samples behind a :class:`Growth` (``proofs_checks.sector`` reuses them for k0, k1).
+    r"""The samples behind a :class:`Growth` (``proofs_checks.sector`` reuses them for k0, k1).
 
     The points are x = 0, then every direction times every radius, in that order; only
-    the norms of x and of phi(x) are kept (phi was evaluated a block of points at a time,
+    the norms of :math:`x` and of :math:`\phi(x)` are kept (:math:`\phi` was evaluated a block of points at a time,
     so that memory stays bounded whatever N and d), and :meth:`points_at` rebuilds points.
 
     Attributes
@@ -126,12 +130,12 @@ class GrowthSamples:
     radii : numpy.ndarray
         The geometric radii of every ray.
     norms : numpy.ndarray
-        (1 + n_dir * n_radii,) ||phi(x)|| at the points (inf when it overflows, nan when
-        phi is nan).
+        (1 + n_dir * n_radii,) :math:`\|\phi(x)\|` at the points (inf when it overflows, nan when
+        :math:`\phi` is nan).
     x_norms : numpy.ndarray
-        ||x|| at the points.
+        :math:`\|x\|` at the points.
     finite : bool
-        Whether every entry of phi was finite at every point.
+        Whether every entry of :math:`\phi` was finite at every point.
     """
 
     directions: np.ndarray
@@ -180,7 +184,7 @@ def directions(N: int, seed: int = 0) -> np.ndarray:
 
 
 def sample(basis: Basis, *, seed: int = 0) -> GrowthSamples:
-    """phi on the rays of :func:`directions` at the radii of the rule (and at x = 0).
+    r""":math:`\phi` on the rays of :func:`directions` at the radii of the rule (and at x = 0).
 
     Parameters
     ----------
@@ -222,7 +226,7 @@ def _points(dirs: np.ndarray, radii: np.ndarray, index: np.ndarray) -> np.ndarra
 
 
 def numeric_exponent(samples: GrowthSamples) -> float:
-    """The slope of log max ||phi|| against log r over the outer two decades of radii.
+    r"""The slope of :math:`\log \max \|\phi\|` against :math:`\log r` over the outer two decades of radii.
 
     Parameters
     ----------
@@ -232,7 +236,7 @@ def numeric_exponent(samples: GrowthSamples) -> float:
     Returns
     -------
     float
-        The exponent, inf when phi is not finite (or zero) on those radii.
+        The exponent, inf when :math:`\phi` is not finite (or zero) on those radii.
     """
     nphi = samples.norms
     radii = samples.radii
@@ -244,7 +248,7 @@ def numeric_exponent(samples: GrowthSamples) -> float:
 
 
 def symbolic_exponent(basis: Basis) -> float | None:
-    """beta = max_i lim log|phi_i(x)| / log|x| for x -> +-inf, by sympy (N = 1 only).
+    r""":math:`\beta = \max_i \lim_{x \to \pm\infty} \log|\phi_i(x)| / \log|x|`, by sympy (N = 1 only).
 
     Parameters
     ----------
@@ -283,8 +287,8 @@ def symbolic_exponent(basis: Basis) -> float | None:
 
 
 def classify(beta: float, beta_symbolic: float | None, finite: bool) -> Condition:
-    """The rule: (C2) when phi is not finite somewhere, else the symbolic exponent when known
-    (C1 iff <= 1), else the numeric one (C1 iff <= 1 + BETA_TOL).
+    r"""The rule: (C2) when :math:`\phi` is not finite somewhere, else the symbolic exponent when known
+    (C1 iff :math:`\le 1`), else the numeric one (C1 iff :math:`\le 1 + \mathrm{BETA\_TOL}`).
 
     Parameters
     ----------
@@ -293,7 +297,7 @@ def classify(beta: float, beta_symbolic: float | None, finite: bool) -> Conditio
     beta_symbolic : float or None
         The symbolic exponent.
     finite : bool
-        phi finite at every sample.
+        :math:`\phi` finite at every sample.
 
     Returns
     -------
