@@ -1,17 +1,22 @@
-"""Per-step structural claims, proved on the translated law and plant expressions.
+r"""Per-step structural claims, proved on the translated law and plant expressions.
 
-The claims::
+The claims:
 
-    compat-14     (14)       the true extended vector satisfies (14) whenever (6), (7) hold
-                             (from Plant.output_expression translated to z3)
-    bound-10      (9),(10)   with known theta, b the control (9) gives |e_t| <= eps + D g_t
-                             (controller.control_expression at the true parameters)
-    projection-20 (20)       theta~0(t) = theta~0(t-1) + gamma_t (P_t - theta~0(t-1)), P_t the
-                             orthogonal projection of theta~0(t-1) onto the half-space of (14) at
-                             time t selected by sign(ebar_t): {q : w_t^T q >= sign(ebar_t) y_t}
-    lemma-a-step  Lemma a)   D_t >= D_{t-1}, eps_t >= eps_{t-1} (every step, any inputs)
-    ultimate-step (31),(15)  |ebar_t| - eps' - D' g_t <= f0 for every eps' >= eps_{t-1},
-                             D' >= D_{t-1}: the step that turns (35) into (31)
+``compat-14``, (14)
+    the true extended vector satisfies (14) whenever (6), (7) hold (from
+    ``Plant.output_expression`` translated to z3)
+``bound-10``, (9), (10)
+    with known :math:`\theta`, :math:`b` the control (9) gives :math:`|e_t| \le \varepsilon + D g_t`
+    (``controller.control_expression`` at the true parameters)
+``projection-20``, (20)
+    :math:`\tilde\theta_0(t) = \tilde\theta_0(t-1) + \gamma_t (P_t - \tilde\theta_0(t-1))`, :math:`P_t` the
+    orthogonal projection of :math:`\tilde\theta_0(t-1)` onto the half-space of (14) at time t selected
+    by :math:`\operatorname{sign}(\bar e_t)`: :math:`\{q : w_t^T q \ge \operatorname{sign}(\bar e_t) y_t\}`
+``lemma-a-step``, Lemma a)
+    :math:`D_t \ge D_{t-1}`, :math:`\varepsilon_t \ge \varepsilon_{t-1}` (every step, any inputs)
+``ultimate-step``, (31), (15)
+    :math:`|\bar e_t| - \varepsilon' - D' g_t \le f_0` for every :math:`\varepsilon' \ge \varepsilon_{t-1}`,
+    :math:`D' \ge D_{t-1}`: the step that turns (35) into (31)
 """
 
 from __future__ import annotations
@@ -87,8 +92,8 @@ def check_compat_bounds(
     plant: sa.Plant, *, eps_bound: float, D_bound: float, eps: float, D: float,
     timeout_ms: int = _smt.QUERY_TIMEOUT_MS, g_nonneg: bool = True, delta_nonneg: bool = True,
 ) -> Finding:
-    """(14) holds for the true vector: |y - theta^T phi - b u| <= eps + D g for all x, u,
-    g >= 0 and admissible v, Delta.
+    r"""(14) holds for the true vector: :math:`|y - \theta^T \phi - b u| \le \varepsilon + D g` for all :math:`x`, :math:`u`,
+    :math:`g \ge 0` and admissible :math:`v`, :math:`\Delta`.
 
     Parameters
     ----------
@@ -97,16 +102,16 @@ def check_compat_bounds(
     eps_bound, D_bound : float
         The disturbance bounds of (6), (7).
     eps, D : float
-        The (eps, D) placed in the vector; a too-small vector is refuted.
+        The :math:`(\varepsilon, D)` placed in the vector; a too-small vector is refuted.
     timeout_ms : int
         Timeout of the single query.
     g_nonneg, delta_nonneg : bool
-        Assume g_t >= 0, delta_t >= 0 (the defaults; the paper leaves both implicit).
+        Assume :math:`g_t \ge 0`, :math:`\delta_t \ge 0` (the defaults; the paper leaves both implicit).
 
     Returns
     -------
     Finding
-        PROVED, or REFUTED with the z3 model (x, u, v, Delta, g, delta).
+        PROVED, or REFUTED with the z3 model :math:`(x, u, v, \Delta, g, \delta)`.
     """
     t0 = time.perf_counter()
     X, U, V, DL, tr = _plant_terms(plant)
@@ -133,8 +138,8 @@ def check_compat_bounds(
 def check_bound10(
     plant: sa.Plant, law: sa.EstimatorLaw, *, eps: float, D: float, timeout_ms: int = _smt.QUERY_TIMEOUT_MS
 ) -> Finding:
-    """(9)/(10): the law's control (11) at the true [theta, b] is (9); then y_t = y* + v_t +
-    Delta_t and |e_t| <= eps + D g_t, for all x, y*, admissible v, Delta.
+    r"""(9)/(10): the law's control (11) at the true :math:`[\theta, b]` is (9); then :math:`y_t = y^* + v_t +
+    \Delta_t` and :math:`|e_t| \le \varepsilon + D g_t`, for all :math:`x`, :math:`y^*`, admissible :math:`v`, :math:`\Delta`.
 
     Parameters
     ----------
@@ -144,14 +149,14 @@ def check_bound10(
         The law whose control hook (:func:`symadapt.controller.control_expression`) is used;
         its state beyond (19) takes its initial value.
     eps, D : float
-        The bounds of (6), (7) (also the D, eps of the state).
+        The bounds of (6), (7) (also the :math:`D`, :math:`\varepsilon` of the state).
     timeout_ms : int
         Timeout of the single query.
 
     Returns
     -------
     Finding
-        PROVED, or REFUTED with the z3 model (x, y*, v, Delta, g, delta) of a larger |e_t|.
+        PROVED, or REFUTED with the z3 model :math:`(x, y^*, v, \Delta, g, \delta)` of a larger :math:`|e_t|`.
     """
     import z3
 
@@ -183,12 +188,12 @@ def check_bound10(
 
 def check_assumptions(law: sa.EstimatorLaw, plant: sa.Plant, *, eps: float, D: float,
                       timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
-    """Refute "the results hold without g_t >= 0": the paper never states it ((7) bounds
-    ||g||_inf only), and delta_t >= 0 is implied by (7a) wherever g_t > 0.
+    r"""Refute "the results hold without :math:`g_t \ge 0`": the paper never states it ((7) bounds
+    :math:`\|g\|_\infty` only), and :math:`\delta_t \ge 0` is implied by (7a) wherever :math:`g_t > 0`.
 
-    Without g_t >= 0: ``lemma-a-step`` (D_t non-decreasing) and ``compat-14`` ((14) for the
+    Without :math:`g_t \ge 0`: ``lemma-a-step`` (:math:`D_t` non-decreasing) and ``compat-14`` ((14) for the
     true vector) are refuted by z3 models, re-checked through CasADi / exactly. Without
-    delta_t >= 0 (g_t >= 0 kept) ``compat-14`` is still proved: that sign is not needed.
+    :math:`\delta_t \ge 0` (:math:`g_t \ge 0` kept) ``compat-14`` is still proved: that sign is not needed.
 
     Parameters
     ----------
@@ -224,15 +229,15 @@ def check_assumptions(law: sa.EstimatorLaw, plant: sa.Plant, *, eps: float, D: f
 
 
 def check_bound32(plant: sa.Plant, *, eps: float, D: float, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
-    """(32) per step, with the coefficient the plant gives: |b| |u_{t-1}| <= |y_t| +
-    sum_i |theta_i| |phi_i(x_{t-1})| + eps + D g_t (the plant (3) inverted with the true b);
-    and the printed coefficient 1 on |y_t| fails for |b| < 1, whatever C1, C2.
+    r"""(32) per step, with the coefficient the plant gives: (a) :math:`|b| |u_{t-1}| \le |y_t| +
+    \sum_i |\theta_i| |\phi_i(x_{t-1})| + \varepsilon + D g_t` (the plant (3) inverted with the true :math:`b`);
+    and (b) the printed coefficient 1 on :math:`|y_t|` fails for :math:`|b| < 1`, whatever :math:`C_1`, :math:`C_2`.
 
-    (a) is proved by z3 on the plant's own output expression for every x, u, g >= 0 and
-    admissible v, Delta. (b) takes the plant with b = 1/2 (the same theta and basis): for
-    every C1, C2 >= 0 the step x = 0, u = 2 (C2 + 1), v = Delta = 0 violates
-    |u| <= |y| + C1 ||phi(x)|| + C2 (z3: the violation is proved for all C1, C2), needing
-    phi(0) = 0.
+    (a) is proved by z3 on the plant's own output expression for every :math:`x`, :math:`u`, :math:`g \ge 0` and
+    admissible :math:`v`, :math:`\Delta`. (b) takes the plant with :math:`b = 1/2` (the same :math:`\theta` and basis): for
+    every :math:`C_1, C_2 \ge 0` the step :math:`x = 0`, :math:`u = 2 (C_2 + 1)`, :math:`v = \Delta = 0` violates
+    :math:`|u| \le |y| + C_1 \|\phi(x)\| + C_2` (z3: the violation is proved for all :math:`C_1`, :math:`C_2`), needing
+    :math:`\phi(0) = 0`.
 
     Parameters
     ----------
@@ -280,10 +285,10 @@ def check_bound32(plant: sa.Plant, *, eps: float, D: float, timeout_ms: int = _s
 
 
 def check_projection(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
-    """(20): the update is the gamma_t-relaxed orthogonal projection onto the half-space of (14).
+    r"""(20): the update is the :math:`\gamma_t`-relaxed orthogonal projection onto the half-space of (14).
 
-    theta~0(t) = p + gamma_t (P_t - p), P_t the projection of p = theta~0(t-1) onto
-    {q : w_t^T q >= sign(ebar_t) y_t}, proved per component of the extended estimate (19)
+    :math:`\tilde\theta_0(t) = p + \gamma_t (P_t - p)`, :math:`P_t` the projection of :math:`p = \tilde\theta_0(t-1)` onto
+    :math:`\{q : w_t^T q \ge \operatorname{sign}(\bar e_t) y_t\}`, proved per component of the extended estimate (19)
     on the law's own Function (gain policy included).
 
     Parameters
@@ -297,7 +302,7 @@ def check_projection(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEO
     -------
     Finding
         A z3 model refutes when the CasADi Function's update deviates from the relaxed
-        projection by more than 1e-9.
+        projection by more than :math:`10^{-9}`.
     """
     import z3
 
@@ -383,7 +388,7 @@ def _projection_deviation(law, est, chi, g, y) -> float:
 
 
 def check_monotone(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS, g_nonneg: bool = True) -> Finding:
-    """Lemma a), per step: D_t >= D_{t-1} and eps_t >= eps_{t-1} (23), (24) for every input,
+    r"""Lemma a), per step: :math:`D_t \ge D_{t-1}` and :math:`\varepsilon_t \ge \varepsilon_{t-1}` (23), (24) for every input,
     and no divisor of the graph vanishes.
 
     Parameters
@@ -391,15 +396,15 @@ def check_monotone(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT
     law : symadapt.EstimatorLaw
         Any law (its own Function, gain policy included).
     timeout_ms : int
-        Timeout of each of the 4 cases (sign(ebar_t), dead zone).
+        Timeout of each of the 4 cases (:math:`\operatorname{sign}(\bar e_t)`, dead zone).
     g_nonneg : bool
-        Assume g_t >= 0 (the default; without it the claim is decided on the law's whole
-        Function, since the agreement lemma is proved for g_t >= 0).
+        Assume :math:`g_t \ge 0` (the default; without it the claim is decided on the law's whole
+        Function, since the agreement lemma is proved for :math:`g_t \ge 0`).
 
     Returns
     -------
     Finding
-        A z3 model refutes when D or eps decreases in the CasADi evaluation too.
+        A z3 model refutes when :math:`D` or :math:`\varepsilon` decreases in the CasADi evaluation too.
     """
     import z3
 
@@ -431,8 +436,8 @@ def check_monotone(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT
 
 
 def check_ultimate_step(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
-    """(31) from (15), (21): |ebar_t| - eps' - D' g_t <= f0 for every eps' >= eps_{t-1},
-    D' >= D_{t-1} (the step that turns (35) into (31)).
+    r"""(31) from (15), (21): :math:`|\bar e_t| - \varepsilon' - D' g_t \le f_0` for every :math:`\varepsilon' \ge \varepsilon_{t-1}`,
+    :math:`D' \ge D_{t-1}` (the step that turns (35) into (31)).
 
     Parameters
     ----------
