@@ -1,25 +1,32 @@
-"""(26)/(27) by exact algebra: a second, independent proof route (sympy, not z3).
+r"""(26)/(27) by exact algebra: a second, independent proof route (sympy, not z3).
 
-The sympy translation of the law's Function (gain abstracted to a free gamma > 0, since
-the identity holds for every gamma) is evaluated on each branch by a change of variables
+The sympy translation of the law's Function (gain abstracted to a free :math:`\gamma > 0`, since
+the identity holds for every :math:`\gamma`) is evaluated on each branch by a change of variables
 that decides the branch exactly:
 
-    y = s e + chi^T theta0 with e > 0 and s = +1 or -1           (sign(ebar_t) = s)
-    active:   eps = e - D g - f with f > 0  (|ebar| - D0 = f > 0)
-    inactive: eps = e - D g + f with f > 0  (|ebar| < D0)
+.. math::
 
-With V (26), B* = eps* + D* g and n = y - chi^T theta0* (so |n| <= B* for an admissible
+    \begin{aligned}
+    & y = s e + \chi^T \theta_0 \text{ with } e > 0 \text{ and } s = \pm 1
+      && (\operatorname{sign}(\bar e_t) = s) \\
+    \text{active:} \quad & \varepsilon = e - D g - f \text{ with } f > 0 && (|\bar e| - D_0 = f > 0) \\
+    \text{inactive:} \quad & \varepsilon = e - D g + f \text{ with } f > 0 && (|\bar e| < D_0)
+    \end{aligned}
+
+With :math:`V` (26), :math:`B^* = \varepsilon^* + D^* g` and :math:`n = y - \chi^T \theta_0^*` (so :math:`|n| \le B^*` for an admissible
 truth), sympy verifies the exact identity on the active branches
 
-    V_t - V_{t-1} = -gamma (2 - gamma) f0^2 / N - 2 gamma f0 (B* - s n) / N
-                    - 2 gamma f0 (|ebar| - D0 - f0) / N + gamma^2 f0^2 (||w||^2 - N) / N^2
+.. math::
 
-and that estimate_next = estimate and f0 = 0 on the inactive ones. For the corrected law
-the last two terms vanish identically (f0 = |ebar| - D0, N = ||w||^2), and the second is
-<= 0 because f0 >= 0, N > 0 and B* - s n >= 0: this last step is checked by z3 on the same
-twin (every active step with ebar != 0, every admissible truth, gamma in the declared
-range). Then (27a) follows. For a printed form a term does not vanish (N - ||w||^2 = g -
-g^2, or |ebar| - D0 - f0 = 2 f): the claim (the extra terms vanish) is refuted, with the
+    V_t - V_{t-1} = -\gamma (2 - \gamma) \frac{f_0^2}{N} - 2 \gamma f_0 \frac{B^* - s n}{N}
+    - 2 \gamma f_0 \frac{|\bar e| - D_0 - f_0}{N} + \gamma^2 f_0^2 \frac{\|w\|^2 - N}{N^2}
+
+and that ``estimate_next = estimate`` and :math:`f_0 = 0` on the inactive ones. For the corrected law
+the last two terms vanish identically (:math:`f_0 = |\bar e| - D_0`, :math:`N = \|w\|^2`), and the second is
+:math:`\le 0` because :math:`f_0 \ge 0`, :math:`N > 0` and :math:`B^* - s n \ge 0`: this last step is checked by z3 on the same
+twin (every active step with :math:`\bar e \ne 0`, every admissible truth, :math:`\gamma` in the declared
+range). Then (27a) follows. For a printed form a term does not vanish (:math:`N - \|w\|^2 = g -
+g^2`, or :math:`|\bar e| - D_0 - f_0 = 2 f`): the claim (the extra terms vanish) is refuted, with the
 term and a point where it is not zero.
 
 The sympy translation is of the free-gamma twin; the agreement lemma
@@ -38,14 +45,14 @@ from .evidence import Finding, Method, Verdict, found
 
 
 def resolve(expr):
-    """``expr`` with every branch condition that sympy's assumptions decide replaced by its value.
+    r"""``expr`` with every branch condition that sympy's assumptions decide replaced by its value.
 
     A relational a < b (<=, >, >=) is decided when the sign of expand(b - a) is known from
     the symbols' assumptions (real, nonnegative, positive); And/Or/Not are re-evaluated and
     a Piecewise keeps the branches up to its first true condition. Only decided conditions
     change, so the result is the same function: sound, and much cheaper for the later
-    ``simplify`` than the undecided Piecewise (e.g. the overflow test N < 2N of
-    :func:`symadapt.law.terms.normalized_step`, true because N = 1 + ||chi||^2 + g^2 > 0).
+    ``simplify`` than the undecided Piecewise (e.g. the overflow test :math:`N < 2N` of
+    :func:`symadapt.law.terms.normalized_step`, true because :math:`N = 1 + \|\chi\|^2 + g^2 > 0`).
 
     Parameters
     ----------
@@ -112,12 +119,12 @@ def resolve(expr):
 
 
 def check_identity(law: EstimatorLaw) -> Finding:
-    """Verify the exact identity for V_t - V_{t-1} (26) on the four branches (module doc).
+    r"""Verify the exact identity for :math:`V_t - V_{t-1}` (26) on the four branches (module doc).
 
     Parameters
     ----------
     law : symadapt.EstimatorLaw
-        A law with a gain policy (gamma_t is made a free symbol); V is on the first d + 3
+        A law with a gain policy (:math:`\gamma_t` is made a free symbol); :math:`V` is on the first d + 3
         entries of its state, the extra entries are free symbols.
 
     Returns
@@ -131,7 +138,7 @@ def check_identity(law: EstimatorLaw) -> Finding:
     Raises
     ------
     symadapt.ValidationError
-        ``law`` has no gain policy to abstract to the free gamma, or does not take gamma_t
+        ``law`` has no gain policy to abstract to the free :math:`\gamma`, or does not take :math:`\gamma_t`
         from ``law.gain``.
     """
     import sympy as sp

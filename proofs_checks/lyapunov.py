@@ -1,21 +1,25 @@
-"""(27), (28): the per-step Lyapunov decrease of V_t = ||theta~0 - theta~0(t)||^2 (26).
+r"""(27), (28): the per-step Lyapunov decrease of :math:`V_t = \|\tilde\theta_0 - \tilde\theta_0(t)\|^2` (26).
 
-For every admissible true vector (|y_t - chi_{t-1}^T theta0*| <= eps* + D* g_t, (3), (6),
+For every admissible true vector (:math:`|y_t - \chi_{t-1}^T \theta_0^*| \le \varepsilon^* + D^* g_t`, (3), (6),
 (7)) the checks ask z3 to refute
 
-    (27a) V_t - V_{t-1} <= -gamma_t (2 - gamma_t) f0^2 / N_t
-    (27b) V_t - V_{t-1} <= -gamma_min (2 - gamma_max) f0^2 / N_t
-    (28)  V_t <= V_{t-1}
+.. math::
 
-where estimate_next, gamma_t, ebar_t, f0 and the normalization N_t (``norm2``) are the
+    \begin{aligned}
+    &(27a) && V_t - V_{t-1} \le -\gamma_t (2 - \gamma_t) f_0^2 / N_t \\
+    &(27b) && V_t - V_{t-1} \le -\gamma_{\min} (2 - \gamma_{\max}) f_0^2 / N_t \\
+    &(28) && V_t \le V_{t-1}
+    \end{aligned}
+
+where ``estimate_next``, :math:`\gamma_t`, :math:`\bar e_t`, :math:`f_0` and the normalization :math:`N_t` (``norm2``) are the
 translated outputs of the law's own CasADi Function (any law: a baseline or a user's own;
-V is on the first d + 3 entries of its state). One query is tried first, then a split by
-hand on the sign of ebar_t and on whether the dead zone is active. For the printed normalization and
+:math:`V` is on the first d + 3 entries of its state). One query is tried first, then a split by
+hand on the sign of :math:`\bar e_t` and on whether the dead zone is active. For the printed normalization and
 the printed dead-zone sign a counterexample is searched with the worst-case witness
-truth (theta0* = theta0(t-1), D* = D_{t-1}, eps* = eps_{t-1} + |ebar_t| - D0(t), for which
-w_t^T (theta~0 - theta~0(t-1)) = |ebar_t| - D0(t)) and confirmed exactly and through the
+truth (:math:`\theta_0^* = \theta_0(t-1)`, :math:`D^* = D_{t-1}`, :math:`\varepsilon^* = \varepsilon_{t-1} + |\bar e_t| - D_0(t)`, for which
+:math:`w_t^T (\tilde\theta_0 - \tilde\theta_0(t-1)) = |\bar e_t| - D_0(t)`) and confirmed exactly and through the
 CasADi Function. :func:`check_exact_condition` proves when (27a)/(28) hold for a given
-normalization: iff ||w_t||^2 <= N_t, resp. gamma_t ||w_t||^2 <= 2 N_t.
+normalization: iff :math:`\|w_t\|^2 \le N_t`, resp. :math:`\gamma_t \|w_t\|^2 \le 2 N_t`.
 """
 
 from __future__ import annotations
@@ -163,11 +167,11 @@ def _proof(kind: str, law: EstimatorLaw, timeout_ms: int):
 
 
 def prove_smt(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS, split: bool | None = True):
-    """The z3 query of (27a), (27b) or (28) for the law (gain policy included).
+    r"""The z3 query of (27a), (27b) or (28) for the law (gain policy included).
 
-    Hypotheses: an admissible truth. The claim includes N_t > 0 and that no divisor of the
+    Hypotheses: an admissible truth. The claim includes :math:`N_t > 0` and that no divisor of the
     graph vanishes. The terms are those of :func:`_agree.step_terms`: the free-gamma twin
-    with gamma in the declared range when the agreement lemma holds (so the proof is about
+    with :math:`\gamma` in the declared range when the agreement lemma holds (so the proof is about
     the law itself), else the law's whole Function; a query that is not unsat on the twin
     is repeated on the law's whole Function.
 
@@ -180,7 +184,7 @@ def prove_smt(kind: str, law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIME
     timeout_ms : int
         Timeout of each query (the one query gets at most ONE_QUERY_TIMEOUT_MS).
     split : bool or None
-        True: the cases sign(ebar_t) x dead zone active (4 queries, and the coverage
+        True: the cases :math:`\operatorname{sign}(\bar e_t)` x dead zone active (4 queries, and the coverage
         query); False: one query; None: the one query first (measured faster with the ebar
         change of variables, benchmarks/bench_proofs.py), the split as fallback.
 
@@ -228,10 +232,10 @@ def _describe(cex) -> str:
 
 
 def witness_truth(law: EstimatorLaw, est, ebar: float, D0: float) -> np.ndarray:
-    """The worst-case admissible true vector for a step with |ebar| > D0.
+    r"""The worst-case admissible true vector for a step with :math:`|\bar e| > D_0`.
 
-    theta0* = theta0, D* = D, eps* = eps + |ebar| - D0 (then y = chi^T theta0* + ebar and
-    |ebar| = eps* + D* g).
+    :math:`\theta_0^* = \theta_0`, :math:`D^* = D`, :math:`\varepsilon^* = \varepsilon + |\bar e| - D_0` (then
+    :math:`y = \chi^T \theta_0^* + \bar e` and :math:`|\bar e| = \varepsilon^* + D^* g`).
 
     Parameters
     ----------
@@ -244,7 +248,7 @@ def witness_truth(law: EstimatorLaw, est, ebar: float, D0: float) -> np.ndarray:
     Returns
     -------
     numpy.ndarray
-        [theta*, b*, D*, eps*] (19).
+        :math:`[\theta^*, b^*, D^*, \varepsilon^*]` (19).
     """
     d = law.d
     true = np.array(est[: d + 3], float).copy()
@@ -253,7 +257,7 @@ def witness_truth(law: EstimatorLaw, est, ebar: float, D0: float) -> np.ndarray:
 
 
 def find_counterexample(kind: str, law: EstimatorLaw) -> dict | None:
-    """A concrete violation of ``kind`` for ``law`` at its own gamma_t, or None.
+    r"""A concrete violation of ``kind`` for ``law`` at its own :math:`\gamma_t`, or None.
 
     Tries readable candidate points with the witness truth, each confirmed (i) exactly with
     the z3 translation of the law's Function evaluated in rationals and (ii) in double
@@ -318,12 +322,12 @@ def find_counterexample(kind: str, law: EstimatorLaw) -> dict | None:
 
 
 def model_counterexample(kind: str, law: EstimatorLaw, model: dict) -> dict | None:
-    """A z3 model of the negated ``kind`` on the law's whole Function, re-checked, or None.
+    r"""A z3 model of the negated ``kind`` on the law's whole Function, re-checked, or None.
 
-    The model (inputs, with y = ebar_var + chi^T theta0, and the truth) is confirmed (i)
+    The model (inputs, with :math:`y = \bar e + \chi^T \theta_0`, and the truth) is confirmed (i)
     exactly: the admissibility hypotheses hold and the claim fails, in rationals through the
     translated graph, and (ii) in double precision through the CasADi Function (the margin
-    below -RECHECK_TOL).
+    below ``-RECHECK_TOL``).
 
     Parameters
     ----------
@@ -365,40 +369,44 @@ def model_counterexample(kind: str, law: EstimatorLaw, model: dict) -> dict | No
 
 
 def check_exact_condition(law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
-    """When (27a)/(28) hold, for a law with the corrected dead-zone sign and any normalization.
+    r"""When (27a)/(28) hold, for a law with the corrected dead-zone sign and any normalization.
 
-    With s = sign(ebar_t) and ||w_t||^2 = s^2 ||chi||^2 + g^2 + 1 (17), for an active step
+    With :math:`s = \operatorname{sign}(\bar e_t)` and :math:`\|w_t\|^2 = s^2 \|\chi\|^2 + g^2 + 1` (17), for an active step
 
-        (27a) holds for every admissible truth  <=>  ||w_t||^2 <= N_t
-        (28)  holds for every admissible truth  <=>  gamma_t ||w_t||^2 <= 2 N_t
+    .. math::
 
-    '=>' by the witness truth (both sides proved by z3 over all estimates, regressors,
-    g_t, y_t and gamma in (0, 2), on the free-gamma twin; the agreement lemma
+        \begin{aligned}
+        &(27a) \text{ holds for every admissible truth} &&\iff \|w_t\|^2 \le N_t \\
+        &(28) \text{ holds for every admissible truth} &&\iff \gamma_t \|w_t\|^2 \le 2 N_t
+        \end{aligned}
+
+    :math:`\Rightarrow` by the witness truth (both sides proved by z3 over all estimates, regressors,
+    :math:`g_t`, :math:`y_t` and :math:`\gamma \in (0, 2)`, on the free-gamma twin; the agreement lemma
     (:func:`_agree.gamma_cut`) makes it a statement about the law itself). Then the law's own
-    N_t is decided on its graph and compared with what its variant states: for the
-    corrected law ||w_t||^2 <= N_t on every active step ((27a) always), for the printed
-    normalization ||w_t||^2 <= N_t iff g_t <= 1; a law whose N_t does not meet its variant's
-    statement (a subclass without the g^2 term) is refuted with a z3 model.
+    :math:`N_t` is decided on its graph and compared with what its variant states: for the
+    corrected law :math:`\|w_t\|^2 \le N_t` on every active step ((27a) always), for the printed
+    normalization :math:`\|w_t\|^2 \le N_t` iff :math:`g_t \le 1`; a law whose :math:`N_t` does not meet its variant's
+    statement (a subclass without the :math:`g^2` term) is refuted with a z3 model.
 
     Parameters
     ----------
     law : symadapt.EstimatorLaw
-        A law with a gain policy (gamma_t is made a free variable in (0, 2)).
+        A law with a gain policy (:math:`\gamma_t` is made a free variable in (0, 2)).
     timeout_ms : int
         Timeout of each query.
 
     Returns
     -------
     Finding
-        PROVED with the law's condition in the detail; REFUTED when the law's N_t
-        contradicts its variant; NOT_CHECKABLE when f0 is not |ebar| - D0 on active steps
+        PROVED with the law's condition in the detail; REFUTED when the law's :math:`N_t`
+        contradicts its variant; NOT_CHECKABLE when :math:`f_0` is not :math:`|\bar e| - D_0` on active steps
         (the printed dead-zone sign) or the law is not its free-gamma twin; INCONCLUSIVE
         with the log of the queries.
 
     Raises
     ------
     symadapt.ValidationError
-        ``law`` has no gain policy to replace by the free gamma_t, or takes gamma_t from
+        ``law`` has no gain policy to replace by the free :math:`\gamma_t`, or takes :math:`\gamma_t` from
         somewhere else than ``law.gain``.
     """
     import z3
@@ -501,9 +509,9 @@ def _margins(kind, law, est, chi, g, true, nfrac, k):
 
 
 def cross_check(kind: str, law: EstimatorLaw, *, n: int = CROSS_SAMPLES, seed: int = 0) -> tuple[float, int]:
-    """Worst margin of ``kind`` over random admissible steps and a local search.
+    r"""Worst margin of ``kind`` over random admissible steps and a local search.
 
-    n random steps (g in [0, 3], a third of them with the disturbance at its bound; the
+    n random steps (:math:`g \in [0, 3]`, a third of them with the disturbance at its bound; the
     law's extra state, if any, at its initial value) and a Nelder-Mead search from the
     worst one.
 
