@@ -1,31 +1,42 @@
-"""(11), (12): the guard of the certainty-equivalence control is sound.
+r"""(11), (12): the guard of the certainty-equivalence control is sound.
 
-(11), u_t = b_t^{-1} [y*_t - theta_t^T phi(x_t)], is undefined at b_t = 0; the controller
-divides by a guarded b_t and raises the flag ``singular`` beside u_t
+(11), :math:`u_t = b_t^{-1} [y^*_t - \theta_t^T \phi(x_t)]`, is undefined at :math:`b_t = 0`; the controller
+divides by a guarded :math:`b_t` and raises the flag ``singular`` beside :math:`u_t`
 (:func:`symadapt.law.terms.certainty_equivalence`). The claim ``controller-11`` is proved by
 z3 on the :class:`symadapt.Controller`'s own step and init Functions (the graphs the
 simulator, the generated C and python-control run), translated with
-:func:`symadapt.symbolic.to_z3`. With the linear basis phi(x) = x (so phi(x_t) is the
-free x_t) and the law's own update, for every state, input, output, g_t >= 0 and set-point:
+:func:`symadapt.symbolic.to_z3`. With the linear basis :math:`\phi(x) = x` (so :math:`\phi(x_t)` is the
+free :math:`x_t`) and the law's own update, for every state, input, output, :math:`g_t \ge 0` and set-point:
 
-    (i)   singular = 1  <=>  b_t = 0          (b_t = estimate_next[d]; singular in {0, 1})
-    (ii)  singular = 0  =>   u_t b_t = y*_t - theta_t^T phi(x_t)   (u_t is (11), exactly)
-    (iii) no divisor of the graph vanishes
+.. math::
+
+    \begin{aligned}
+    &(i) && \mathrm{singular} = 1 \iff b_t = 0
+      && (b_t = \mathrm{estimate\_next}[d];\ \mathrm{singular} \in \{0, 1\}) \\
+    &(ii) && \mathrm{singular} = 0 \implies u_t b_t = y^*_t - \theta_t^T \phi(x_t)
+      && (u_t \text{ is (11), exactly}) \\
+    &(iii) && \text{no divisor of the graph vanishes}
+    \end{aligned}
 
 and the same for the init Function (t = 0, no update) with the initial estimate. A guard
-that also acts at some b_t != 0 breaks (i) or (ii): z3 finds the point, which is re-checked
+that also acts at some :math:`b_t \ne 0` breaks (i) or (ii): z3 finds the point, which is re-checked
 in double precision through the same CasADi Function.
 
 With actuator limits (:class:`symadapt.ActuatorLimits`, checked at :data:`LIMITS`) the
 controller applies the limited value of (11), and (ii) becomes
 
-    (ii') singular = 0  =>  u_t = clip(q_t, L_t, H_t),   q_t b_t = y*_t - theta_t^T phi(x_t),
-          L_t = max(lo, u_{t-1} - du_max),  H_t = min(hi, u_{t-1} + du_max)
+.. math::
 
-(at t = 0: L_0 = lo, H_0 = hi), for every previous input u_{t-1} in [lo, hi] (the previous
+    \begin{aligned}
+    &(ii') && \mathrm{singular} = 0 \implies u_t = \operatorname{clip}(q_t, L_t, H_t), \quad
+      q_t b_t = y^*_t - \theta_t^T \phi(x_t), \\
+    &&& L_t = \max(\mathrm{lo}, u_{t-1} - \mathrm{du\_max}), \quad H_t = \min(\mathrm{hi}, u_{t-1} + \mathrm{du\_max})
+    \end{aligned}
+
+(at t = 0: :math:`L_0 = \mathrm{lo}`, :math:`H_0 = \mathrm{hi}`), for every previous input :math:`u_{t-1} \in [\mathrm{lo}, \mathrm{hi}]` (the previous
 applied input, which the controller itself keeps in that range). The clip is stated without
-dividing: u_t in [L_t, H_t] and u_t b_t = y* - theta^T phi, or u_t = L_t with q_t <= L_t,
-or u_t = H_t with q_t >= H_t (the sign of b_t decides the direction of each inequality).
+dividing: :math:`u_t \in [L_t, H_t]` and :math:`u_t b_t = y^* - \theta^T \phi`, or :math:`u_t = L_t` with :math:`q_t \le L_t`,
+or :math:`u_t = H_t` with :math:`q_t \ge H_t` (the sign of :math:`b_t` decides the direction of each inequality).
 The claims about the closed loop (the Theorem, (31)) assume the unlimited control; with
 limits only this claim and the estimator's own claims ((27), (25), (12)) apply.
 """
@@ -136,7 +147,7 @@ _FREE_FUNCTIONS = (
 
 def check_guard(law: sa.EstimatorLaw, *, basis: sa.Basis | None = None,
                 limits: sa.ActuatorLimits | None = LIMITS, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
-    """Prove (i)-(iii) of the module doc on ``Controller(Basis.linear(d), law)``, or on every
+    r"""Prove (i)-(iii) of the module doc on ``Controller(Basis.linear(d), law)``, or on every
     basis with ``basis``, and (i), (ii'), (iii) on the same controller with actuator limits.
 
     Parameters
@@ -145,12 +156,12 @@ def check_guard(law: sa.EstimatorLaw, *, basis: sa.Basis | None = None,
         Any law: its update and its control hook (default (11)) are in the Functions.
     basis : symadapt.Basis, optional
         A basis of the user's (a model file's). (i)-(iii) are then proved on the controller's
-        free step (:attr:`symadapt.Controller.free_step_function`: phi(x_{t-1}) and phi(x_t)
-        free reals, the step the controller composes with phi), so they hold for every basis,
-        and one more part on the basis itself: (iv) phi(x) is defined for every x (its
-        divisors nonzero, square-root arguments >= 0, logarithm arguments > 0), with its
+        free step (:attr:`symadapt.Controller.free_step_function`: :math:`\phi(x_{t-1})` and :math:`\phi(x_t)`
+        free reals, the step the controller composes with :math:`\phi`), so they hold for every basis,
+        and one more part on the basis itself: (iv) :math:`\phi(x)` is defined for every :math:`x` (its
+        divisors nonzero, square-root arguments :math:`\ge 0`, logarithm arguments :math:`> 0`), with its
         transcendental functions abstracted (:func:`symadapt.symbolic.to_z3`,
-        ``transcendental="abstract"``). Default: ``Basis.linear(d)``, phi(x_t) = x_t.
+        ``transcendental="abstract"``). Default: ``Basis.linear(d)``, :math:`\phi(x_t) = x_t`.
     limits : ActuatorLimits or None
         The limits of the second controller (default :data:`LIMITS`; None: the unlimited one only).
     timeout_ms : int
@@ -160,7 +171,7 @@ def check_guard(law: sa.EstimatorLaw, *, basis: sa.Basis | None = None,
     -------
     Finding
         PROVED when every query is unsat; REFUTED by a z3 model confirmed through the CasADi
-        Function (for (iv): phi non-finite there); INCONCLUSIVE otherwise (also when a model
+        Function (for (iv): :math:`\phi` non-finite there); INCONCLUSIVE otherwise (also when a model
         of (iv) relies on a value an abstracted function does not take).
     """
     t0 = time.perf_counter()

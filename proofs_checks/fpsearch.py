@@ -1,21 +1,23 @@
-"""(12) in IEEE-754 arithmetic for a law whose b_t is not guarded: a directed counterexample search.
+r"""(12) in IEEE-754 arithmetic for a law whose :math:`b_t` is not guarded: a directed counterexample search.
 
-``gain-12-fp64`` / ``gain-12-fp32`` prove (12) in floating point for a law whose stored b_t is
+``gain-12-fp64`` / ``gain-12-fp32`` prove (12) in floating point for a law whose stored :math:`b_t` is
 ``if_else(accepts(b_{t-1}, X), X, b_{t-1})`` (:mod:`proofs_checks.floating`). A law without that
-structure (no exact test, or a graph that stores the computed b_t as it is) is searched here for
+structure (no exact test, or a graph that stores the computed :math:`b_t` as it is) is searched here for
 a point where, evaluated in binary64 (the law's CasADi Function, as the double C build) or
 binary32 (the law's graph evaluated operation by operation in numpy float32, constants rounded
-to float, as the float C build), every input is finite, b_{t-1} != 0, every entry of the new
+to float, as the float C build), every input is finite, :math:`b_{t-1} \ne 0`, every entry of the new
 estimate is finite (no overflow, which the package reports), and
 
-    b_t = 0   or   |b_t| < rho |b_{t-1}|   (compared exactly, as rationals),
+.. math::
 
-rho the policy's declared guarantee (0 when it declares none: then only b_t = 0 counts).
+    b_t = 0 \quad \text{or} \quad |b_t| < \rho |b_{t-1}| \qquad \text{(compared exactly, as rationals)},
+
+:math:`\rho` the policy's declared guarantee (0 when it declares none: then only :math:`b_t = 0` counts).
 
 The points (``SEARCH_POINTS``, from a fixed seed) are directed at the cases rounding breaks:
-the step f0 / ||w||^2 underflowing while u_{t-1} is large and b_{t-1} tiny (y_t chosen so
-that the nominal b_t is small: the policy must act, and its edge is computed from an
-underflowed c_t), the point of the issue that found it
+the step :math:`f_0 / \|w\|^2` underflowing while :math:`u_{t-1}` is large and :math:`b_{t-1}` tiny (:math:`y_t` chosen so
+that the nominal :math:`b_t` is small: the policy must act, and its edge is computed from an
+underflowed :math:`c_t`), the point of the issue that found it
 (``AdaptiveLaw(1).step([0, -4.656722275298281e-222, 0, 0], [0, 9.427873023407259e101], 0,
 -2.043703025785041e-120)`` without the guard), and inputs with independent random exponents
 over the whole range of the format. A point found refutes the claim after it is re-evaluated:

@@ -1,16 +1,18 @@
-"""The gain policy (25) on its own: its declared promises, at its parameters and over its domain.
+r"""The gain policy (25) on its own: its declared promises, at its parameters and over its domain.
 
-A policy maps (b_{t-1}, c_t) to gamma_t, where b_t(gamma) = b_{t-1} + gamma c_t (22). The
+A policy maps :math:`(b_{t-1}, c_t)` to :math:`\gamma_t`, where :math:`b_t(\gamma) = b_{t-1} + \gamma c_t` (22). The
 checks here translate the policy's own expression (``GainPolicy.gamma_expression`` with
-b_next(gamma) = b + gamma c, and its ``guard``) to z3 for free b, c and prove what it
-declares::
+:math:`b_\mathrm{next}(\gamma) = b + \gamma c`, and its ``guard``) to z3 for free :math:`b`, :math:`c` and prove what it
+declares:
 
-    range    gamma_min <= gamma_t <= gamma_max and 0 < gamma_t < 2           (gain-25)
-    ratio    b != 0  ->  |b + gamma_t c| >= rho |b|, b + gamma_t c != 0, and the guard keeps
-             that b_t (it never acts in exact arithmetic)                    (gain-12)
-    nearest  for every gamma in [gamma_min, gamma_max] with |b + gamma c| >= r |b|:
-             |gamma_t - nominal| <= |gamma - nominal|, r the declared selection ratio
-                                                                              (gain-nearest)
+range (``gain-25``)
+    :math:`\gamma_{\min} \le \gamma_t \le \gamma_{\max}` and :math:`0 < \gamma_t < 2`
+ratio (``gain-12``)
+    :math:`b \ne 0 \implies |b + \gamma_t c| \ge \rho |b|`, :math:`b + \gamma_t c \ne 0`, and the guard keeps
+    that :math:`b_t` (it never acts in exact arithmetic)
+nearest (``gain-nearest``)
+    for every :math:`\gamma \in [\gamma_{\min}, \gamma_{\max}]` with :math:`|b + \gamma c| \ge r |b|`:
+    :math:`|\gamma_t - \mathrm{nominal}| \le |\gamma - \mathrm{nominal}|`, :math:`r` the declared selection ratio
 
 once at the instance's parameters, and, when the policy declares its parameters
 (``GainPolicy.PARAMETERS`` with ``parameter_conditions``, its validation rules), once with
@@ -39,7 +41,7 @@ RECHECK_RTOL = 1e-9
 
 
 def policy_function(policy: sa.GainPolicy, *, symbolic: bool):
-    """The policy as a Function (b, c[, parameters]) -> gamma, b_next, b_t and its declarations.
+    r"""The policy as a Function :math:`(b, c[, \mathrm{parameters}]) \mapsto \gamma`, :math:`b_\mathrm{next}`, :math:`b_t` and its declarations.
 
     Parameters
     ----------

@@ -1,20 +1,20 @@
-"""(5) / (A1): the sector bound ||phi(x)||_2 <= k1 ||x||_2 + k0, and the growth condition
-(C1) (linear growth) against (C2) (growth like ||x||^beta, beta > 1).
+r"""(5) / (A1): the sector bound :math:`\|\phi(x)\|_2 \le k_1 \|x\|_2 + k_0`, and the growth condition
+(C1) (linear growth) against (C2) (growth like :math:`\|x\|^\beta`, :math:`\beta > 1`).
 
 :func:`sector_constants` works on the basis's own CasADi expression:
 
 1. growth, (C1) or (C2), by the rule of :mod:`symadapt.growth` (the one the loop entry
-   points warn by): symbolic growth (sympy, N = 1), beta = lim log|phi_i(x)| / log|x| for
-   x -> +-inf, else the numeric slope over the outer two decades of the samples below;
-2. numeric constants: ||phi|| sampled on rays (axes, diagonals and seeded random
-   directions) at geometric radii up to R_MAX; k1 = sup of ||phi||/||x|| on the outer
-   decade, k0 = sup of (||phi|| - k1 ||x||)+ over every sample, then both rounded up;
+   points warn by): symbolic growth (sympy, N = 1), :math:`\beta = \lim_{x \to \pm\infty} \log|\phi_i(x)| / \log|x|`,
+   else the numeric slope over the outer two decades of the samples below;
+2. numeric constants: :math:`\|\phi\|` sampled on rays (axes, diagonals and seeded random
+   directions) at geometric radii up to :data:`R_MAX`; :math:`k_1 = \sup \|\phi\| / \|x\|` on the outer
+   decade, :math:`k_0 = \sup\, (\|\phi\| - k_1 \|x\|)_+` over every sample, then both rounded up;
 3. proof: z3 proves the bound with the rounded constants for all x (verdict "proved"),
    on the basis's graph with its transcendental functions abstracted (sin, tanh, ... as
    uninterpreted functions bounded by their ranges: ``to_z3(transcendental="abstract")``,
-   sound for a proof: sin(x) or x sin(x) is proved that way, a bound that needs more of the
+   sound for a proof: :math:`\sin x` or :math:`x \sin x` is proved that way, a bound that needs more of the
    function than its range and its value at 0 may not be); otherwise the samples plus an
-   adversarial maximization (scipy) of ||phi|| - k1||x|| - k0 give "holds numerically".
+   adversarial maximization (scipy) of :math:`\|\phi\| - k_1 \|x\| - k_0` give "holds numerically".
 """
 
 from __future__ import annotations
