@@ -505,10 +505,10 @@ def loads_config(text: str) -> CampaignConfig:
 
 
 def compare_config(*, runs: int | None = None, steps: int | None = None, seed: int | None = None) -> CampaignConfig:
-    """The built-in comparison campaign (``compare.toml`` of this package).
+    r"""The built-in comparison campaign (``compare.toml`` of this package).
 
     The Section 5 plant, a b < 0 variant and a small-gain variant b = 0.2 (the initial
-    b = 0.5 overestimates it: b_t must shrink toward the singularity, where the gamma policy
+    :math:`b = 0.5` overestimates it: :math:`b_t` must shrink toward the singularity, where the :math:`\gamma` policy
     (25) matters); the Section 5 scenario, larger disturbances, G = 3, and a wrong-sign
     initial b; every law and baseline (fixed-gain designs on the initial estimates,
     linearized at y* = 1).

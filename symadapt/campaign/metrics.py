@@ -1,25 +1,25 @@
-"""Per-run metrics of a campaign and per-cell aggregates with confidence intervals.
+r"""Per-run metrics of a campaign and per-cell aggregates with confidence intervals.
 
 The runs of a task are simulated with ``record="metrics"``: the compiled loop streams the
 per-run quantities of :class:`symadapt.metrics.BatchMetrics` and keeps nothing of size T
 (:func:`run_metrics` turns them into the campaign's metrics). Per run:
 
-* ``rms_e``             sqrt(mean_{t>=1} e_t^2), e_t = y* - y_t (8)
-* ``tail_max_e``        max |e_t| over the tail (last ``tail`` fraction of the horizon: t = k0..T,
-                        k0 = T + 1 - max(1, ceil(tail T)))
-* ``tail_ratio``        max over the tail of |e_t| / (eps_T + D_T g_t): the bound (31) with the
-                        law's own final eps, D (NaN when the law learns no bounds: eps_T = D_T = 0)
-* ``tail_ratio_true``   max over the tail of |e_t| / (eps + D g_t): the minimum (10) with the true bounds
-* ``final_param_error`` ||[theta_T, b_T] - [theta, b]||;  ``max_param_error`` its max over t
-* ``max_norm``          max_t ||[theta_t, b_t, D_t, eps_t]||  (parameter drift)
-* ``min_abs_b``         min_t |b_t|  (distance to the singularity (12))
-* ``max_abs_u``         max_t |u_t|  (a near-singular b_t shows here as a control spike)
-* ``V_increases``       #{t : V_t > V_{t-1} (1 + 1e-9) + 1e-12} for V (26)
-* ``diverged``          1 when the state became non-finite or |y| or |u| exceeded the threshold
+* ``rms_e``             :math:`\sqrt{\operatorname{mean}_{t \ge 1} e_t^2}`, :math:`e_t = y^* - y_t` (8)
+* ``tail_max_e``        :math:`\max |e_t|` over the tail (last ``tail`` fraction of the horizon: :math:`t = k_0, \dots, T`,
+                        :math:`k_0 = T + 1 - \max(1, \lceil \mathrm{tail} \cdot T \rceil)`)
+* ``tail_ratio``        max over the tail of :math:`|e_t| / (\varepsilon_T + D_T g_t)`: the bound (31) with the
+                        law's own final :math:`\varepsilon`, :math:`D` (NaN when the law learns no bounds: :math:`\varepsilon_T = D_T = 0`)
+* ``tail_ratio_true``   max over the tail of :math:`|e_t| / (\varepsilon + D g_t)`: the minimum (10) with the true bounds
+* ``final_param_error`` :math:`\|[\theta_T, b_T] - [\theta, b]\|`;  ``max_param_error`` its max over t
+* ``max_norm``          :math:`\max_t \|[\theta_t, b_t, D_t, \varepsilon_t]\|`  (parameter drift)
+* ``min_abs_b``         :math:`\min_t |b_t|`  (distance to the singularity (12))
+* ``max_abs_u``         :math:`\max_t |u_t|`  (a near-singular :math:`b_t` shows here as a control spike)
+* ``V_increases``       :math:`\#\{t : V_t > V_{t-1} (1 + 10^{-9}) + 10^{-12}\}` for :math:`V` (26)
+* ``diverged``          1 when the state became non-finite or :math:`|y|` or :math:`|u|` exceeded the threshold
 
 The continuous metrics of a diverged run are NaN; aggregates are over completed runs, and the
 failure rate counts diverged runs, with a Clopper-Pearson interval. The traces (for the
-plots) are ||estimate|| and |e_t| at ``trace_points`` sample times, kept by the same loop.
+plots) are :math:`\|\mathrm{estimate}\|` and :math:`|e_t|` at ``trace_points`` sample times, kept by the same loop.
 """
 
 from __future__ import annotations
@@ -75,9 +75,9 @@ def run_metrics(metrics, plant, *, threshold: float, ystar: np.ndarray) -> dict:
     plant : symadapt.Plant
         The true plant (the parameter errors are measured against it).
     threshold : float
-        A run whose |y| or |u| exceeds it counts as diverged.
+        A run whose :math:`|y|` or :math:`|u|` exceeds it counts as diverged.
     ystar : numpy.ndarray
-        (T + 1,) the set-point (shared by the runs), for |e_t| at the sample times.
+        (T + 1,) the set-point (shared by the runs), for :math:`|e_t|` at the sample times.
 
     Returns
     -------
@@ -190,10 +190,10 @@ def clopper_pearson(k: int, n: int, confidence: float = CONFIDENCE) -> tuple[flo
 
 
 def median_ci(x: np.ndarray, confidence: float = CONFIDENCE) -> tuple[float, float]:
-    """Distribution-free confidence interval of the median.
+    r"""Distribution-free confidence interval of the median.
 
-    The order statistics x_(j), x_(n-j+1) with j the largest index such that
-    P(Binomial(n, 1/2) < j) <= (1 - confidence)/2 (at least the nominal coverage).
+    The order statistics :math:`x_{(j)}`, :math:`x_{(n-j+1)}` with j the largest index such that
+    :math:`P(\mathrm{Binomial}(n, 1/2) < j) \le (1 - \mathrm{confidence})/2` (at least the nominal coverage).
 
     Parameters
     ----------

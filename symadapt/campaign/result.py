@@ -23,7 +23,7 @@ OUTPUTS = {"runs": "runs.csv", "cells": "cells.csv", "summary": "summary.json", 
 
 @dataclass(frozen=True, eq=False)
 class CampaignResult:
-    """What :func:`symadapt.campaign.run` returns.
+    r"""What :func:`symadapt.campaign.run` returns.
 
     Parameters
     ----------
@@ -37,7 +37,7 @@ class CampaignResult:
         indices (``plant_index``, ``scenario_index``, ``law_index``) and names.
     traces : dict
         ``t`` (the sampled times) and, per cell index, the medians over its runs of
-        ||estimate|| (``norm_median``) and |e_t| (``abs_e_median``), for the plots.
+        :math:`\|\mathrm{estimate}\|` (``norm_median``) and :math:`|e_t|` (``abs_e_median``), for the plots.
     elapsed : float
         Seconds spent running.
     """

@@ -1,13 +1,16 @@
-"""Seeded scenario signals of a campaign: common random numbers for every law.
+r"""Seeded scenario signals of a campaign: common random numbers for every law.
 
 The random numbers of a run come from a counter-based stream: number j of run r of
 scenario s is a pure function of (seed, s, r, j), the SplitMix64 output
 
-    z = mix64(key_s + (2^32 r + j + 1) * 0x9E3779B97F4A7C15),   u = (z >> 11) 2^-53,
+.. math::
 
-with key_s drawn once per scenario from ``SeedSequence([seed, s])`` (mix64 is SplitMix64's
-finalizer). Number 0 picks the PRBS start state, numbers 1..T+1 are u_t = delta_t / delta_max
-for t = 0..T, and Delta_t = u_t (delta_max g_t). Every number of a task is computed at once,
+    z = \mathrm{mix64}(\mathrm{key}_s + (2^{32} r + j + 1) \cdot \mathtt{0x9E3779B97F4A7C15}), \qquad
+    u = \lfloor z / 2^{11} \rfloor \, 2^{-53},
+
+with :math:`\mathrm{key}_s` drawn once per scenario from ``SeedSequence([seed, s])`` (mix64 is SplitMix64's
+finalizer). Number 0 picks the PRBS start state, numbers 1..T+1 are :math:`u_t = \delta_t / \delta_\mathrm{max}`
+for t = 0..T, and :math:`\Delta_t = u_t (\delta_\mathrm{max} g_t)`. Every number of a task is computed at once,
 in C (with numpy where no compiler works; no generator object per run), and whatever the
 plant, law, executor, worker count or chunking, run r sees the same signals, so every law
 sees the same signals and results do not depend on how runs are split. (Campaigns before
@@ -151,7 +154,7 @@ def _numpy_uniforms(key, runs, j0, j1, out):
 
 def _random_signals(spec: ScenarioSpec, n: int, seed: int, scenario_index: int, runs: np.ndarray, g: np.ndarray,
                     out: np.ndarray | None = None):
-    """The PRBS start of each run and Delta_t = u_t (delta_max g_t) (n, R) time-major (into ``out``)."""
+    r"""The PRBS start of each run and :math:`\Delta_t = u_t (\delta_\mathrm{max} g_t)` (n, R) time-major (into ``out``)."""
     key = stream_key(seed, scenario_index)
     period = prbs_period(spec.prbs_bits)
     P = period.shape[0]
@@ -183,7 +186,7 @@ def _prbs_windows(nbits: int, amplitude: float, n: int) -> np.ndarray:
 
 def campaign_inputs(spec: ScenarioSpec, steps: int, seed: int, scenario_index: int, r0: int, r1: int, initial,
                     true_vector, N: int = 1, *, reuse: bool = False):
-    """The inputs of runs r0..r1-1 for the compiled loop: windows of one PRBS, time-major Delta.
+    r"""The inputs of runs r0..r1-1 for the compiled loop: windows of one PRBS, time-major Delta.
 
     Parameters
     ----------
@@ -194,13 +197,13 @@ def campaign_inputs(spec: ScenarioSpec, steps: int, seed: int, scenario_index: i
     seed, scenario_index : int
         As for :func:`build_scenario`.
     r0, r1 : int
-        The runs r0 <= r < r1.
+        The runs :math:`r_0 \le r < r_1`.
     initial : numpy.ndarray
         The initial state (n_estimate,).
     true_vector : numpy.ndarray
-        The true [theta, b, D, eps] (d + 3,).
+        The true :math:`[\theta, b, D, \varepsilon]` (d + 3,).
     N : int
-        The plant's number of past outputs (x_0 = 0).
+        The plant's number of past outputs (:math:`x_0 = 0`).
     reuse : bool
         Write Delta into this thread's work buffer, which the thread's next call of the same
         shape overwrites (for a caller done with the inputs before its next call: a task).
@@ -225,11 +228,11 @@ def campaign_inputs(spec: ScenarioSpec, steps: int, seed: int, scenario_index: i
 
 
 def build_scenario(spec: ScenarioSpec, steps: int, seed: int, scenario_index: int, run: int):
-    """The signals of one run of a scenario (Section 5 construction).
+    r"""The signals of one run of a scenario (Section 5 construction).
 
-    v_t is a PRBS of +-amplitude (the LFSR sequence from a seeded start), delta_t uniform on
-    [0, delta_max], g_t = |G sin(omega t)|, Delta_t = delta_t g_t (computed as u_t (delta_max
-    g_t) from the stream's u_t in [0, 1)).
+    :math:`v_t` is a PRBS of :math:`\pm` amplitude (the LFSR sequence from a seeded start), :math:`\delta_t` uniform on
+    :math:`[0, \delta_\mathrm{max}]`, :math:`g_t = |G \sin(\omega t)|`, :math:`\Delta_t = \delta_t g_t` (computed as $u_t (\delta_\mathrm{max}
+    g_t):math:` from the stream's `u_t \in [0, 1)$).
 
     Parameters
     ----------
@@ -247,7 +250,7 @@ def build_scenario(spec: ScenarioSpec, steps: int, seed: int, scenario_index: in
     Returns
     -------
     symadapt.Scenario
-        The signals, with the true bounds eps = amplitude, D = delta_max.
+        The signals, with the true bounds :math:`\varepsilon` = amplitude, :math:`D` = delta_max.
     """
     from ..signals import Scenario
 
@@ -257,14 +260,14 @@ def build_scenario(spec: ScenarioSpec, steps: int, seed: int, scenario_index: in
 
 
 def build_scenarios(spec: ScenarioSpec, steps: int, seed: int, scenario_index: int, r0: int, r1: int):
-    """Runs r0..r1-1 of a scenario as one batch.
+    r"""Runs r0..r1-1 of a scenario as one batch.
 
     Parameters
     ----------
     spec, steps, seed, scenario_index
         As :func:`build_scenario`.
     r0, r1 : int
-        The runs r0 <= r < r1.
+        The runs :math:`r_0 \le r < r_1`.
 
     Returns
     -------

@@ -62,7 +62,7 @@ class PlantSpec:
     options: tuple = ()
 
     def basis_object(self):
-        """The basis phi of this plant (built once per kind and options).
+        r"""The basis :math:`\phi` of this plant (built once per kind and options).
 
         Returns
         -------
@@ -82,12 +82,12 @@ class PlantSpec:
         return self.basis_object().d
 
     def build(self):
-        """The plant object.
+        r"""The plant object.
 
         Returns
         -------
         symadapt.Plant
-            The plant with this spec's theta, b and basis.
+            The plant with this spec's :math:`\theta`, :math:`b` and basis.
 
         Raises
         ------
@@ -111,17 +111,17 @@ class ScenarioSpec:
     name : str
         The scenario's name (sweeps append the swept values, e.g. ``s[G=3]``).
     amplitude : float
-        eps of (6): v_t is a PRBS of values +-amplitude.
+        :math:`\varepsilon` of (6): :math:`v_t` is a PRBS of values :math:`\pm` amplitude.
     delta_max : float
-        D of (7b): delta_t is uniform on [0, delta_max], Delta_t = delta_t g_t.
+        :math:`D` of (7b): :math:`\delta_t` is uniform on :math:`[0, \delta_\mathrm{max}]`, :math:`\Delta_t = \delta_t g_t`.
     G, omega : float
-        g_t = |G sin(omega t)|.
+        :math:`g_t = |G \sin(\omega t)|`.
     prbs_bits : int
         The length of the LFSR behind the PRBS.
     setpoints : tuple of (int, float) pairs
         The set-point schedule: (start time, value), start times ascending from 0.
     initial : tuple of float
-        The initial estimate [theta_1..theta_d, b, D, eps] (length d + 3).
+        The initial estimate :math:`[\theta_1, \dots, \theta_d, b, D, \varepsilon]` (length d + 3).
     """
 
     name: str
@@ -136,7 +136,7 @@ class ScenarioSpec:
 
 @dataclass(frozen=True)
 class LawSpec:
-    """One law of a campaign: a registry law kind, its options and a label.
+    r"""One law of a campaign: a registry law kind, its options and a label.
 
     Parameters
     ----------
@@ -149,9 +149,9 @@ class LawSpec:
         The name of the law in tables and files (default: the kind's name); it tells two
         laws of one kind apart.
     u_limits : tuple of float, optional
-        Actuator saturation (lo, hi) of the controller: u_t is the limited value of (11).
+        Actuator saturation (lo, hi) of the controller: :math:`u_t` is the limited value of (11).
     du_max : float, optional
-        Actuator rate limit |u_t - u_{t-1}| <= du_max.
+        Actuator rate limit :math:`|u_t - u_{t-1}| \le \mathrm{du\_max}`.
     """
 
     kind: Kind
@@ -187,7 +187,7 @@ class LawSpec:
 
 @dataclass(frozen=True)
 class CampaignSettings:
-    """The ``[campaign]`` table: sizes, seed and the metric settings.
+    r"""The ``[campaign]`` table: sizes, seed and the metric settings.
 
     Parameters
     ----------
@@ -202,11 +202,11 @@ class CampaignSettings:
     tail : float
         Fraction of the horizon used for the tail metrics, in (0, 1].
     divergence_threshold : float
-        A run whose |y| or |u| exceeds this counts as diverged (as does a non-finite state).
+        A run whose :math:`|y|` or :math:`|u|` exceeds this counts as diverged (as does a non-finite state).
     chunk_size : int
         Runs per task handed to the executor (results do not depend on it).
     trace_points : int
-        Samples kept per run of ||estimate|| and |e| for the plots.
+        Samples kept per run of :math:`\|\mathrm{estimate}\|` and :math:`|e|` for the plots.
     """
 
     name: str = "campaign"
@@ -247,10 +247,10 @@ class CampaignConfig:
 
 
 def law_context(plant: PlantSpec, scenario: ScenarioSpec, *, built_plant=None) -> LawContext:
-    """What a law kind may know of a cell.
+    r"""What a law kind may know of a cell.
 
-    The bounds 'known in advance' (a fixed dead zone) are the scenario's true eps =
-    ``amplitude`` and D = ``delta_max``; the initial estimate is the scenario's; fixed-gain
+    The bounds 'known in advance' (a fixed dead zone) are the scenario's true :math:`\varepsilon` =
+    ``amplitude`` and :math:`D` = ``delta_max``; the initial estimate is the scenario's; fixed-gain
     designs linearize at the first set-point.
 
     Parameters
