@@ -1,12 +1,12 @@
-"""Very long runs (1e5-1e6 steps) through the compiled batch path, keeping only envelopes.
+r"""Very long runs (:math:`10^5` to :math:`10^6` steps) through the compiled batch path, keeping only envelopes.
 
 :func:`simulate_long` cuts the horizon into segments, simulates each with
 :func:`symadapt.simulate_batch` and continues the next segment from the last estimate and
-past outputs. The control u_t at a segment start is recomputed by the closed loop's init
-Function from the same estimate, outputs and y*_t, i.e. the same expression (11) the step
+past outputs. The control :math:`u_t` at a segment start is recomputed by the closed loop's init
+Function from the same estimate, outputs and :math:`y^*_t`, i.e. the same expression (11) the step
 uses, so the segmented run equals the unsegmented one bit for bit
 (tests/test_campaign_drift.py). Per block of ``every`` steps it keeps the max of
-||[theta_t, b_t]|| and of |e_t|, the min of |b_t|, and the final state.
+:math:`\|[\theta_t, b_t]\|` and of :math:`|e_t|`, the min of :math:`|b_t|`, and the final state.
 """
 
 from __future__ import annotations
@@ -22,7 +22,7 @@ from .signals import Scenario
 
 @dataclass(frozen=True, eq=False)
 class LongRunResult:
-    """Block envelopes of one long run: block b covers t in (b * every, (b + 1) * every].
+    r"""Block envelopes of one long run: block b covers t in (b * every, (b + 1) * every].
 
     The last block ends at T. A block that is not full (T not a multiple of ``every``),
     the block of a divergence and every block after it hold NaN envelopes (the padding
@@ -35,11 +35,11 @@ class LongRunResult:
     t_end : numpy.ndarray
         Last step of each block, min((b + 1) every, T).
     max_param_norm : numpy.ndarray
-        max ||[theta_t, b_t]||_2 (13) in each block.
+        :math:`\max \|[\theta_t, b_t]\|_2` (13) in each block.
     max_abs_e : numpy.ndarray
-        max |e_t| = |y*_t - y_t| (8) in each block.
+        :math:`\max |e_t| = |y^*_t - y_t|` (8) in each block.
     min_abs_b : numpy.ndarray
-        min |b_t| in each block (how near the singularity (12) the run came).
+        :math:`\min |b_t|` in each block (how near the singularity (12) the run came).
     final_estimate : numpy.ndarray
         The law's state at T; after a divergence, the state the diverging segment started
         from.
@@ -51,14 +51,14 @@ class LongRunResult:
     t_end: np.ndarray
     """Last step of each block."""
     max_param_norm: np.ndarray
-    """max ||[theta_t, b_t]|| in the block."""
+    r""":math:`\max \|[\theta_t, b_t]\|` in the block."""
     max_abs_e: np.ndarray
     min_abs_b: np.ndarray
     final_estimate: np.ndarray
     diverged_at: int | None
 
     def running_max_norm(self) -> np.ndarray:
-        """max_{s <= t} ||[theta_s, b_s]|| at the end of each block (from t = 1; NaN from the first NaN block on).
+        r""":math:`\max_{s \le t} \|[\theta_s, b_s]\|` at the end of each block (from t = 1; NaN from the first NaN block on).
 
         Returns
         -------
@@ -71,7 +71,7 @@ class LongRunResult:
 def simulate_long(
     plant, law, scenario: Scenario, initial, *, segment: int = 100_000, every: int = 1000, x0=None
 ) -> LongRunResult:
-    """Simulate one run of ``scenario.T`` steps in segments of ``segment`` steps (memory
+    r"""Simulate one run of ``scenario.T`` steps in segments of ``segment`` steps (memory
     O(segment)), keeping per-block envelopes (see :class:`LongRunResult`).
 
     Each segment runs through :func:`symadapt.simulate_batch` (one thread, default
@@ -93,7 +93,7 @@ def simulate_long(
     every : int
         Steps per envelope block.
     x0 : array_like, optional
-        Initial past outputs [y_0, ..., y_{1-N}] (default zeros).
+        Initial past outputs :math:`[y_0, \dots, y_{1-N}]` (default zeros).
 
     Returns
     -------

@@ -126,7 +126,7 @@ def parameter_figure(result, *, true=None, title: str | None = None) -> Figure:
     result : SimulationResult or EstimationResult
         The run or the estimate.
     true : array_like, optional
-        True [theta, b, D, eps] (default: the result's ``true_vector``, known for a
+        True :math:`[\theta, b, D, \varepsilon]` (default: the result's ``true_vector``, known for a
         simulated run with known bounds; no reference lines when None).
     title : str, optional
         The figure's title (default ``"<name>: parameter estimates"``).
@@ -134,7 +134,7 @@ def parameter_figure(result, *, true=None, title: str | None = None) -> Figure:
     Returns
     -------
     matplotlib.figure.Figure
-        One axes; the y axis is symlog when some |estimate| exceeds 1e6.
+        One axes; the y axis is symlog when some :math:`|\mathrm{estimate}|` exceeds :math:`10^6`.
 
     Raises
     ------
@@ -167,7 +167,7 @@ def bound_figure(result, *, true=None, title: str | None = None) -> Figure:
     result : SimulationResult or EstimationResult
         The run or the estimate.
     true : array_like, optional
-        True [theta, b, D, eps] (default: the result's ``true_vector``; no reference lines
+        True :math:`[\theta, b, D, \varepsilon]` (default: the result's ``true_vector``; no reference lines
         when None).
     title : str, optional
         The figure's title (default ``"<name>: bound estimates"``).
@@ -199,10 +199,10 @@ def bound_figure(result, *, true=None, title: str | None = None) -> Figure:
 
 
 def overview_figure(result, *, true=None, title: str | None = None) -> Figure:
-    """One run on one page, top to bottom on a shared t: the output y_t with its target y*_t
-    (and the prediction yhat_t when known), the control u_t (with the actuator limits), the
-    estimates theta_t, b_t with their true values (dotted) and the dead zone: |ebar_t|
-    against its size D0(t) (21), with the steps that moved the estimate marked.
+    r"""One run on one page, top to bottom on a shared t: the output :math:`y_t` with its target :math:`y^*_t`
+    (and the prediction :math:`\hat y_t` when known), the control :math:`u_t` (with the actuator limits), the
+    estimates :math:`\theta_t`, :math:`b_t` with their true values (dotted) and the dead zone: :math:`|\bar e_t|`
+    against its size :math:`D_0(t)` (21), with the steps that moved the estimate marked.
 
     The default figure of :meth:`SimulationResult.plot` and :meth:`EstimationResult.plot`.
 
@@ -211,7 +211,7 @@ def overview_figure(result, *, true=None, title: str | None = None) -> Figure:
     result : SimulationResult or EstimationResult
         A run, recorded data, or an online object's ``history()``.
     true : array_like, optional
-        True [theta, b, D, eps] (default: the result's ``true_vector``; no reference lines
+        True :math:`[\theta, b, D, \varepsilon]` (default: the result's ``true_vector``; no reference lines
         when None).
     title : str, optional
         The figure's title (default ``"<name>"``).
@@ -265,14 +265,14 @@ def overview_figure(result, *, true=None, title: str | None = None) -> Figure:
 
 
 def figures(result, *, true=None) -> list[Figure]:
-    """:func:`output_figure`, :func:`parameter_figure` and :func:`bound_figure` of one result.
+    r""":func:`output_figure`, :func:`parameter_figure` and :func:`bound_figure` of one result.
 
     Parameters
     ----------
     result : SimulationResult or EstimationResult
         The run or the estimate.
     true : array_like, optional
-        True [theta, b, D, eps] for the reference lines (default: the result's).
+        True :math:`[\theta, b, D, \varepsilon]` for the reference lines (default: the result's).
 
     Returns
     -------
@@ -315,7 +315,7 @@ def figure2(result) -> Figure:
 
 
 def figure3(result) -> Figure:
-    """Fig. 3 of the paper: :func:`bound_figure` (eps_t, D_t, true bounds) titled "Fig. 3: estimates eps_t and D_t".
+    r"""Fig. 3 of the paper: :func:`bound_figure` (:math:`\varepsilon_t`, :math:`D_t`, true bounds) titled "Fig. 3: estimates eps_t and D_t".
 
     Parameters
     ----------

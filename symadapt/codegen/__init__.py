@@ -1,4 +1,4 @@
-"""Embedded C of the adaptive law (15)-(24) and of the controller step (11) + (15)-(24).
+r"""Embedded C of the adaptive law (15)-(24) and of the controller step (11) + (15)-(24).
 
 The arithmetic comes from the CasADi code generator applied to the package's own
 expressions: the law's :meth:`~symadapt.law.EstimatorLaw.casadi_function` for the update
@@ -6,12 +6,12 @@ law, and the Functions of :class:`symadapt.controller.Controller` (the law follo
 control (11)) for the controller step. The CasADi kernel is made ``static`` and wrapped by a
 short, readable C API:
 
-- a state struct ``NAME_state`` holding theta[d], b, D, eps (the estimate (19)), then the
+- a state struct ``NAME_state`` holding ``theta[d]``, ``b``, ``D``, ``eps`` (the estimate (19)), then the
   law's own entries ``extra[NAME_NEXTRA]`` for a law with a longer state (RLS), plus the
   past outputs x and the last control u for the controller;
-- ``NAME_step`` taking chi_{t-1} (18), g_t, y_t (update) or y_t, g_t, y*_t (controller),
-  writing the new state and the diagnostics gamma_t (25), ebar_t (16), f0 (15), D0 (21),
-  ||w_t||^2 (20) and the dead-zone flag, and returning a status bit mask.
+- ``NAME_step`` taking :math:`\chi_{t-1}` (18), :math:`g_t`, :math:`y_t` (update) or :math:`y_t`, :math:`g_t`, :math:`y^*_{t+1}` (controller),
+  writing the new state and the diagnostics :math:`\gamma_t` (25), :math:`\bar e_t` (16), :math:`f_0` (15), :math:`D_0` (21),
+  :math:`\|w_t\|^2` (20) and the dead-zone flag, and returning a status bit mask.
 
 The library object is C99, allocates nothing, uses no stdio and no mutable static state
 (re-entrant), and exports only ``NAME_``-prefixed symbols. A float build is single

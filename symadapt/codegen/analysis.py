@@ -21,7 +21,7 @@ class Range:
     Attributes
     ----------
     lo, hi : float
-        The bounds (finite, lo <= hi).
+        The bounds (finite, ``lo <= hi``).
     both_signs : bool
         The value is in [lo, hi] or in [-hi, -lo] (for b: never 0).
     """
@@ -74,21 +74,23 @@ def _phi_bound(basis, xmax: float) -> float | None:
 
 
 def control_bound(law, basis, domain: dict[str, Range]) -> float | None:
-    """A bound U on |u_t| of the paper's controller over ``domain``, whatever u_{t-1}; None where unknown.
+    r"""A bound :math:`U` on :math:`|u_t|` of the paper's controller over ``domain``, whatever :math:`u_{t-1}`; None where unknown.
 
-    u_t = (y*_{t+1} - theta_t^T phi(x_t)) / b_t (11), written with the divisor +-max(|b_t|, F),
-    F = the policy's floor of b_{t-1} (:meth:`~symadapt.GainPolicy.accepted_floor`), so
-    |u_t| <= (Y* + d Theta Phi) / F_min with F_min the floor at the smallest |b| of the domain,
-    Phi = sup |phi_i| over the x box (:func:`_phi_bound`) and Theta a bound on |theta_t|: with
-    gamma < 2, 0 <= f0 <= |ebar| (D0 >= 0 on the domain) and N_t >= 1 + ||chi||^2, each term of
-    |theta_t,i - theta_i| = gamma f0 |phi_i| / N_t is at most (2a/(1 + a^2) <= 1)
+    :math:`u_t = (y^*_{t+1} - \theta_t^T \phi(x_t)) / b_t` (11), written with the divisor :math:`\pm\max(|b_t|, F)`,
+    :math:`F` = the policy's floor of :math:`b_{t-1}` (:meth:`~symadapt.GainPolicy.accepted_floor`), so
+    :math:`|u_t| \le (Y^* + d \Theta \Phi) / F_\mathrm{min}` with :math:`F_\mathrm{min}` the floor at the smallest :math:`|b|` of the domain,
+    :math:`\Phi = \sup |\phi_i|` over the x box (:func:`_phi_bound`) and :math:`\Theta` a bound on :math:`|\theta_t|`: with
+    :math:`\gamma < 2`, :math:`0 \le f_0 \le |\bar e|` (:math:`D_0 \ge 0` on the domain) and :math:`N_t \ge 1 + \|\chi\|^2`, each term of
+    :math:`|\theta_{t,i} - \theta_i| = \gamma f_0 |\phi_i| / N_t` is at most (:math:`2a/(1 + a^2) \le 1`)
 
-        |Delta theta_i| <= |y| + (d + 1) max|theta| + max|b|,
+    .. math::
 
-    independent of u_{t-1} (the u_{t-1}^2 of N_t absorbs the b u_{t-1} of ebar). The bound
+        |\Delta \theta_i| \le |y| + (d + 1) \max|\theta| + \max|b|,
+
+    independent of :math:`u_{t-1}` (the :math:`u_{t-1}^2` of :math:`N_t` absorbs the :math:`b u_{t-1}` of :math:`\bar e`). The bound
     holds for ``AdaptiveLaw`` itself (either variant; not a subclass, which may change the
     update) with a policy that has a floor; it is raised by 1 % and rounded up to two digits
-    (the rounding of the computed u_t is far below that).
+    (the rounding of the computed :math:`u_t` is far below that).
     """
     import casadi as cs
 
@@ -114,7 +116,7 @@ def control_bound(law, basis, domain: dict[str, Range]) -> float | None:
 
 def domain_of(what: What, precision: Precision, *, law=None, basis=None, limits=None) -> dict[str, Range]:
     """The analysed domain of a build: :data:`DOMAIN`, with :data:`FLOAT_CONTROLLER` for the float controller,
-    and for the controller u_{t-1} in the range u_t can take (:func:`u_range`)."""
+    and for the controller :math:`u_{t-1}` in the range :math:`u_t` can take (:func:`u_range`)."""
     dom = dict(DOMAIN, **FLOAT_CONTROLLER) if what is What.CONTROLLER and precision is Precision.FLOAT else dict(DOMAIN)
     if what is What.CONTROLLER:
         dom["u"] = u_range(dom, law=law, basis=basis, limits=limits)[0]
@@ -122,9 +124,9 @@ def domain_of(what: What, precision: Precision, *, law=None, basis=None, limits=
 
 
 def u_range(domain: dict[str, Range], *, law=None, basis=None, limits=None) -> tuple[Range, str]:
-    """The range of u_{t-1} and why: the actuator limits [lo, hi] when both are finite (u_t is
-    clipped to them), else [-U, U] with U = :func:`control_bound` (the domain is then closed under
-    one step for u), else the assumed [-1e6, 1e6] (not closed: no bound known for this law or basis)."""
+    """The range of :math:`u_{t-1}` and why: the actuator limits [lo, hi] when both are finite (:math:`u_t` is
+    clipped to them), else :math:`[-U, U]` with :math:`U` = :func:`control_bound` (the domain is then closed under
+    one step for u), else the assumed :math:`[-10^6, 10^6]` (not closed: no bound known for this law or basis)."""
     if limits is not None and abs(limits.lo) < float("inf") and abs(limits.hi) < float("inf"):
         return Range(float(limits.lo), float(limits.hi)), "the actuator limits: u_t is clipped to them"
     U = None if law is None else control_bound(law, basis, domain)
@@ -209,7 +211,7 @@ def harness_body(prefix: str, what: What, precision: Precision, n_extra: int, ex
     domain : dict, optional
         Ranges replacing those of :func:`domain_of` (a test widens one to see the analysis fail).
     law, basis, limits : optional
-        The controller's law, basis and actuator limits (the range of u_{t-1}, :func:`u_range`).
+        The controller's law, basis and actuator limits (the range of :math:`u_{t-1}`, :func:`u_range`).
 
     Returns
     -------

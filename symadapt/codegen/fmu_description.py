@@ -109,16 +109,16 @@ def _numbered(prefix: str, k: int, count: int) -> str:
 
 def controller_variables(d: int, N: int, n_extra: int, initial: np.ndarray, x0: np.ndarray,
                          units: Units) -> tuple[Variable, ...]:
-    """The variables of the controller FMU.
+    r"""The variables of the controller FMU.
 
     Parameters
     ----------
     d, N, n_extra : int
         The number of basis functions, of past outputs, and of the law's extra state entries.
     initial : numpy.ndarray
-        The start values of the initial state [theta, b, D, eps, extra].
+        The start values of the initial state :math:`[\theta, b, D, \varepsilon, \mathrm{extra}]`.
     x0 : numpy.ndarray
-        The past outputs [y_0, y_{-1}, .., y_{1-N}]; y_{-1} .. y_{1-N} are parameters (y_0 is
+        The past outputs :math:`[y_0, y_{-1}, \dots, y_{1-N}]`; :math:`y_{-1}, \dots, y_{1-N}` are parameters (:math:`y_0` is
         the first input y).
     units : Units
         The units of y and u.
@@ -187,14 +187,14 @@ def controller_variables(d: int, N: int, n_extra: int, initial: np.ndarray, x0: 
 
 
 def plant_variables(N: int, x0: np.ndarray, units: Units) -> tuple[Variable, ...]:
-    """The variables of the plant FMU: inputs u, v_next, Delta_next; output y; parameters x_0.
+    r"""The variables of the plant FMU: inputs u, v_next, Delta_next; output y; parameters x_0.
 
     Parameters
     ----------
     N : int
         The number of past outputs the plant's f reads.
     x0 : numpy.ndarray
-        The start values of y_0, y_{-1}, .., y_{1-N}.
+        The start values of :math:`y_0, y_{-1}, \dots, y_{1-N}`.
     units : Units
         The units of y and u.
 

@@ -1,11 +1,11 @@
-"""The controller, or the plant (3), as an FMI 2.0 / 3.0 co-simulation FMU: :func:`fmu`.
+r"""The controller, or the plant (3), as an FMI 2.0 / 3.0 co-simulation FMU: :func:`fmu`.
 
 The controller FMU wraps the generated controller C (:func:`symadapt.codegen.generate`,
 ``What.CONTROLLER``, double): at the communication point t the outputs are those of
 ``NAME_step(state_{t-1}, y_t, g_t, ystar_next_t)`` (at t = 0, ``NAME_control_init``), with direct
 feedthrough from the inputs, and ``doStep(t, 1)`` makes that step final. The plant FMU is the
-CasADi kernel of :meth:`symadapt.Plant.output_expression`: its output at t is y_t, and
-``doStep(t, 1)`` computes y_{t+1} from u_t, v_{t+1}, Delta_{t+1} (no feedthrough), so the two
+CasADi kernel of :meth:`symadapt.Plant.output_expression`: its output at t is :math:`y_t`, and
+``doStep(t, 1)`` computes :math:`y_{t+1}` from :math:`u_t`, :math:`v_{t+1}`, :math:`\Delta_{t+1}` (no feedthrough), so the two
 connect without an algebraic loop. Each FMU carries its C sources and the FMI headers (a
 source FMU) and, when a C compiler is found, a binary for this platform built with the flags
 the numbers depend on (:data:`~symadapt.codegen.options.SEMANTIC_FLAGS`). See
@@ -160,7 +160,7 @@ def _default_plant(basis: Basis | None) -> Plant:
 
 
 def _default_initial(basis: Basis, law: EstimatorLaw):
-    """The Section 5 start for its own basis and law defaults; else theta = 0, b = 1, D = eps = 0."""
+    r"""The Section 5 start for its own basis and law defaults; else :math:`\theta = 0`, :math:`b = 1`, :math:`D = \varepsilon = 0`."""
     from ..paper import INITIAL
 
     if basis.name == "paper" and law.d == 1:
@@ -249,14 +249,14 @@ def fmu(path, *, part: FmuPart = FmuPart.CONTROLLER, fmi: FmiVersion = FmiVersio
         basis: Basis | None = None, law: EstimatorLaw | None = None, gain: GainPolicy | None = None,
         variant: Variant | None = None, plant: Plant | None = None, initial=None, x0=None,
         identifier: str | None = None, units: Units | None = None, force: bool = False) -> GeneratedFmu:
-    """Write the controller (or the plant) as an FMI co-simulation FMU.
+    r"""Write the controller (or the plant) as an FMI co-simulation FMU.
 
     Time at the FMU boundary: one communication step is one sample; at the communication
-    point t the inputs are the values of sample t. The controller's inputs are y_t, ystar_next
-    = y*_{t+1} (the target of the next output) and g_t; its outputs u_t, the estimate after the
-    update of t, gamma_t, ebar_t, the dead zone D0(t), ``active`` and ``status`` depend on them
-    directly. The plant's output is y_t; ``doStep(t, 1)`` computes y_{t+1} from its inputs u_t,
-    v_next = v_{t+1} and Delta_next = Delta_{t+1}. A doStep of another size than 1, a NaN or
+    point t the inputs are the values of sample t. The controller's inputs are :math:`y_t`, ``ystar_next``
+    = :math:`y^*_{t+1}` (the target of the next output) and :math:`g_t`; its outputs :math:`u_t`, the estimate after the
+    update of t, :math:`\gamma_t`, :math:`\bar e_t`, the dead zone :math:`D_0(t)`, ``active`` and ``status`` depend on them
+    directly. The plant's output is :math:`y_t`; ``doStep(t, 1)`` computes :math:`y_{t+1}` from its inputs :math:`u_t`,
+    ``v_next`` = :math:`v_{t+1}` and ``Delta_next`` = :math:`\Delta_{t+1}`. A doStep of another size than 1, a NaN or
     inf input and a step the C refuses (its status) are FMI errors, logged, that leave the
     state as it was.
 
@@ -270,18 +270,18 @@ def fmu(path, *, part: FmuPart = FmuPart.CONTROLLER, fmi: FmiVersion = FmiVersio
     fmi : FmiVersion
         ``FmiVersion.FMI3`` (default) or ``FmiVersion.FMI2``.
     basis : Basis, optional
-        The controller's basis phi (2) (default the Section 5 basis); for the plant, its basis
+        The controller's basis :math:`\phi` (2) (default the Section 5 basis); for the plant, its basis
         must be ``plant.basis``.
     law, gain, variant
         The controller's law, as for :func:`symadapt.codegen.generate`.
     plant : Plant, optional
         The plant of the plant FMU (default the Section 5 plant, for the Section 5 basis).
     initial : array_like, optional
-        The start values of the controller's initial-estimate parameters [theta, b, D, eps]
+        The start values of the controller's initial-estimate parameters :math:`[\theta, b, D, \varepsilon]`
         (or the law's full state). Default: [1.5, 0.5, 0, 0] for the Section 5 basis and
-        law, else theta = 0, b = 1, D = eps = 0.
+        law, else :math:`\theta = 0`, :math:`b = 1`, :math:`D = \varepsilon = 0`.
     x0 : array_like, optional
-        The past outputs [y_0, y_{-1}, .., y_{1-N}] (default zeros): the start values of the
+        The past outputs :math:`[y_0, y_{-1}, \dots, y_{1-N}]` (default zeros): the start values of the
         parameters ``y_past_k`` (and the plant's ``y_0``).
     identifier : str, optional
         The modelIdentifier, a C prefix (:func:`~symadapt.codegen.validate_prefix`); default

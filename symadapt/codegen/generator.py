@@ -25,20 +25,20 @@ from .render import Renderer
 
 def controller_functions(basis: Basis, law: EstimatorLaw,
                          limits: ActuatorLimits | None = None) -> tuple[cs.Function, cs.Function]:
-    """The controller step and the initial control, the Functions the controller build runs.
+    r"""The controller step and the initial control, the Functions the controller build runs.
 
     They are :attr:`symadapt.controller.Controller.step_function` (the law (15)-(24), then
-    x_t and u_t of (11)) and :attr:`~symadapt.controller.Controller.init_function` (u_0 of
+    :math:`x_t` and :math:`u_t` of (11)) and :attr:`~symadapt.controller.Controller.init_function` (:math:`u_0` of
     (11)): the same graph the closed loop simulates.
 
     Parameters
     ----------
     basis : Basis
-        The basis phi (2) of the regressor.
+        The basis :math:`\phi` (2) of the regressor.
     law : EstimatorLaw
         The estimator; ``law.d`` must equal ``basis.d``.
     limits : ActuatorLimits, optional
-        Actuator limits: u_t is the limited value of (11).
+        Actuator limits: :math:`u_t` is the limited value of (11).
 
     Returns
     -------
@@ -61,7 +61,7 @@ def _file(name: str, doc: str) -> property:
 
 @dataclass(frozen=True)
 class GeneratedCode:
-    """What :func:`generate` wrote.
+    r"""What :func:`generate` wrote.
 
     Attributes
     ----------
@@ -86,7 +86,7 @@ class GeneratedCode:
     limits : ActuatorLimits or None
         The controller's actuator limits (None: none, or the update law).
     plant, initial, bounds
-        The model's plant, initial estimate and (eps, D) that the controller example simulates
+        The model's plant, initial estimate and :math:`(\varepsilon, D)` that the controller example simulates
         (``generate(model=...)``), or None: the Section 5 example or a linear stand-in.
     templates : tuple of str
         The files of ``symadapt/codegen/templates`` rendered for this build, in order.
@@ -189,7 +189,7 @@ def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precis
              gain: GainPolicy | None = None, variant: Variant | None = None,
              law: EstimatorLaw | None = None, limits: ActuatorLimits | None = None,
              model=None, force: bool = False) -> GeneratedCode:
-    """Write ``NAME.c``, ``NAME.h``, ``main.c``, ``Makefile``, ``NAME.cmake`` and ``README.md``.
+    r"""Write ``NAME.c``, ``NAME.h``, ``main.c``, ``Makefile``, ``NAME.cmake`` and ``README.md``.
 
     The update build runs ``law.casadi_function()`` (15)-(24); the controller build runs
     :func:`controller_functions` (the law, then the control (11)). The C text around the
@@ -212,9 +212,9 @@ def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precis
         Number of basis functions, at most ``symadapt.basis.MAX_SIZE`` (1000) (default: the law's,
         else the basis', else 1).
     basis : Basis, optional
-        The basis phi (2); needed by What.CONTROLLER (default ``Basis.paper()`` when d = 1).
+        The basis :math:`\phi` (2); needed by What.CONTROLLER (default ``Basis.paper()`` when d = 1).
     gain : GainPolicy, optional
-        The gamma_t policy (25) of the paper's law, default ``SingularityAvoidingGain()``.
+        The :math:`\gamma_t` policy (25) of the paper's law, default ``SingularityAvoidingGain()``.
     variant : Variant, optional
         Variant of (15)/(22)-(24) of the paper's law, default ``Variant.CORRECTED``.
     law : EstimatorLaw, optional
@@ -223,13 +223,13 @@ def generate(out_dir, *, prefix: str = "symadapt", precision: Precision = Precis
         gets ``NAME_real extra[NAME_NEXTRA]`` after ``eps`` in the state struct. Default:
         ``AdaptiveLaw(d, variant=variant, gain=gain)``.
     limits : ActuatorLimits, optional
-        The controller's actuator limits (What.CONTROLLER only): u_t is the limited value of
-        (11), and the state's u (the next regressor's u_{t-1}) holds it.
+        The controller's actuator limits (What.CONTROLLER only): :math:`u_t` is the limited value of
+        (11), and the state's u (the next regressor's :math:`u_{t-1}`) holds it.
     model : symadapt.Model, optional
         A model of your own (:func:`symadapt.load_model`): its basis and law (``basis``,
         ``d``, ``gain``, ``variant``, ``law`` are then not given), and the controller example
         (``main.c``, What.CONTROLLER) simulates its plant, from its initial estimate, with
-        disturbances within its eps and D. Without a model the example runs the Section 5
+        disturbances within its :math:`\varepsilon` and :math:`D`. Without a model the example runs the Section 5
         plant (paper basis) or a stable linear stand-in, and says which.
     force : bool
         Overwrite existing files that were not generated into ``out_dir``, or were edited

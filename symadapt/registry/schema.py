@@ -194,7 +194,7 @@ class Kind:
 
 @dataclass(frozen=True)
 class LawContext:
-    """What a law kind may need to know of the problem it is built for.
+    r"""What a law kind may need to know of the problem it is built for.
 
     Parameters
     ----------
@@ -203,7 +203,7 @@ class LawContext:
     plant : symadapt.Plant
         The true plant (used only by kinds that declare an oracle or a known box).
     initial : numpy.ndarray
-        The initial estimate [theta, b, D, eps].
+        The initial estimate :math:`[\theta, b, D, \varepsilon]`.
     eps_bound, D_bound : float
         The true disturbance bounds (6), (7b) (a fixed dead zone takes them as known).
     setpoint : float
