@@ -230,8 +230,8 @@ def plant_nlsys(plant: Plant, *, name: str = "plant") -> control.NonlinearIOSyst
 
 def controller_function(plant: Plant, law: EstimatorLaw) -> cs.Function:
     r"""adaptive_controller(state, y, ystar_next, g) -> (state_next, u): the controller step
-    (:attr:`symadapt.controller.Controller.step_function`) with state $[\mathrm{estimate}_{k-1},
-    x_{k-1}, u_{k-1}, \mathrm{started}]:math:`; while ``started`` is 0 (k = 0) the estimate is kept and `u_k$
+    (:attr:`symadapt.controller.Controller.step_function`) with state :math:`[\mathrm{estimate}_{k-1},
+    x_{k-1}, u_{k-1}, \mathrm{started}]`; while ``started`` is 0 (k = 0) the estimate is kept and :math:`u_k`
     comes from :attr:`~symadapt.controller.Controller.init_function` (no update at k = 0).
 
     ``state_next`` is :math:`[\mathrm{estimate}_k, x_k, u_k, 1]`; ``started`` counts as set when > 0.5.
@@ -272,8 +272,8 @@ def controller_function(plant: Plant, law: EstimatorLaw) -> cs.Function:
 def controller_nlsys(plant: Plant, law: EstimatorLaw, *, name: str = "controller") -> control.NonlinearIOSystem:
     r"""The adaptive controller alone: inputs y, ystar_next (:math:`y^*_{k+1}`), g; outputs u and the estimate.
 
-    Wraps :func:`controller_function`: the state is $[\mathrm{estimate}_{k-1}, x_{k-1}, u_{k-1},
-    \mathrm{started}]:math:` (``prev_...`` and ``started``); the outputs at k, `u_k:math:` and `\mathrm{estimate}_k$, depend
+    Wraps :func:`controller_function`: the state is :math:`[\mathrm{estimate}_{k-1}, x_{k-1}, u_{k-1},
+    \mathrm{started}]` (``prev_...`` and ``started``); the outputs at k, :math:`u_k` and :math:`\mathrm{estimate}_k`, depend
     on the input :math:`y_k` (feedthrough).
 
     Parameters

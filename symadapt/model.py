@@ -145,8 +145,7 @@ class Model:
     law : EstimatorLaw
         The law (``law.d == plant.d``), e.g. :class:`~symadapt.law.AdaptiveLaw`.
     initial : array_like
-        The initial estimate :math:`[\theta_1, \dots, \theta_d, b_0, D_0, \varepsilon_0]` (length d + 3; :math:`b_0 
-e 0`,
+        The initial estimate :math:`[\theta_1, \dots, \theta_d, b_0, D_0, \varepsilon_0]` (length d + 3; :math:`b_0 \ne 0`,
         :math:`D_0 \ge 0`, :math:`\varepsilon_0 \ge 0`), or the law's full state (length ``law.n_estimate``).
     eps, D : float
         The true bounds :math:`\varepsilon` of (6) and :math:`D` of (7b) (>= 0): the amplitude of :math:`v_t` and the range

@@ -428,8 +428,7 @@ def estimate_offline(basis: Basis, law: EstimatorLaw, y, u, g, initial=None, *, 
         The recorded outputs :math:`y_t`, controls :math:`u_t` and bounds :math:`g_t \ge 0` for t = 0..T (one
         length; :math:`u_T` and :math:`g_0` enter only the diagnostics of t = 0 and nothing, as in a run).
     initial : array_like, optional
-        The initial estimate :math:`[\theta, b, D, \varepsilon]` (:math:`b 
-e 0`, :math:`D \ge 0`, :math:`\varepsilon \ge 0`), or the law's
+        The initial estimate :math:`[\theta, b, D, \varepsilon]` (:math:`b \ne 0`, :math:`D \ge 0`, :math:`\varepsilon \ge 0`), or the law's
         full state. Default: the least-squares fit of :func:`initial_from_data` on the first
         samples (10 (d + 1), at least 20), with :math:`D = \varepsilon = 0`; when those samples do not
         determine it (rank, condition, b within two standard errors of 0) :math:`\theta = 0`, :math:`b = 1`

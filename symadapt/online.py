@@ -150,8 +150,7 @@ class AdaptiveController(_Online):
     law : EstimatorLaw
         The law (``law.d == basis.d``): :class:`~symadapt.AdaptiveLaw`, a baseline, yours.
     initial : array_like
-        The initial estimate :math:`[\theta, b, D, \varepsilon]` (:math:`b 
-e 0`, :math:`D \ge 0`, :math:`\varepsilon \ge 0`) or the law's
+        The initial estimate :math:`[\theta, b, D, \varepsilon]` (:math:`b \ne 0`, :math:`D \ge 0`, :math:`\varepsilon \ge 0`) or the law's
         full state.
     x0 : array_like, optional
         Past outputs :math:`[y_0, y_{-1}, \dots, y_{1-N}]` as in :func:`symadapt.simulate`; the first

@@ -231,8 +231,8 @@ def build_scenario(spec: ScenarioSpec, steps: int, seed: int, scenario_index: in
     r"""The signals of one run of a scenario (Section 5 construction).
 
     :math:`v_t` is a PRBS of :math:`\pm` amplitude (the LFSR sequence from a seeded start), :math:`\delta_t` uniform on
-    :math:`[0, \delta_\mathrm{max}]`, :math:`g_t = |G \sin(\omega t)|`, :math:`\Delta_t = \delta_t g_t` (computed as $u_t (\delta_\mathrm{max}
-    g_t):math:` from the stream's `u_t \in [0, 1)$).
+    :math:`[0, \delta_\mathrm{max}]`, :math:`g_t = |G \sin(\omega t)|`, :math:`\Delta_t = \delta_t g_t` (computed as :math:`u_t (\delta_\mathrm{max}
+    g_t)` from the stream's :math:`u_t \in [0, 1)`).
 
     Parameters
     ----------
