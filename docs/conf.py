@@ -411,15 +411,21 @@ _CODE = re.compile(r"``.*?``|`[^`]*`")
 
 def _escape_bars(app, what, name, obj, options, lines):
     """|x| in a docstring is an absolute value, not a reST substitution: escape the bars
-    outside literals, doctest blocks and literal blocks."""
-    literal = False
+    outside literals, :math: roles, doctest blocks and ``.. math::`` blocks (where TeX reads
+    a bar as a bar, and an escaped one as a norm)."""
+    literal, math_indent = False, None
     for i, line in enumerate(lines):
         stripped = line.strip()
+        indent = len(line) - len(line.lstrip())
+        if math_indent is not None and stripped and indent <= math_indent:
+            math_indent = None  # the text after a math block
+        if stripped.startswith(".. math::"):
+            math_indent = indent
         if stripped.startswith(">>>"):
             literal = True
         elif not stripped:
             literal = False
-        if literal or "|" not in line or stripped.startswith("+-"):
+        if literal or math_indent is not None or "|" not in line or stripped.startswith("+-"):
             continue
         parts, last = [], 0
         for m in _CODE.finditer(line):

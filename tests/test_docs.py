@@ -112,6 +112,29 @@ def test_api_index_groups_every_public_name():
         assert conf.is_internal(internal) and not any(n.startswith(internal + ".") for n in listed)
 
 
+def test_bars_escaped_as_text_and_kept_in_math():
+    """|x| in a docstring's text is escaped (not a reST substitution); in a :math: role, a
+    literal and a ``.. math::`` block it is left to TeX, where an escaped bar would be a norm."""
+    conf = _conf()
+    lines = ["An absolute value |b_t| in text, :math:`|b_t| \\le \\|w\\|` and ``|x|``.",
+             "",
+             ".. math::",
+             "",
+             "    s = N_t + |D_0|,",
+             "",
+             "    h = |s| / 2",
+             "",
+             "After the block |e_t| is text again.",
+             "",
+             "    >>> abs(-1) | 0",
+             "    1"]
+    conf._escape_bars(None, "function", "f", None, {}, lines)
+    assert lines[0] == "An absolute value \\|b_t\\| in text, :math:`|b_t| \\le \\|w\\|` and ``|x|``."
+    assert lines[4] == "    s = N_t + |D_0|," and lines[6] == "    h = |s| / 2"
+    assert lines[8] == "After the block \\|e_t\\| is text again."
+    assert lines[10] == "    >>> abs(-1) | 0"
+
+
 @pytest.mark.docs
 @pytest.mark.slow
 def test_api_index_has_a_summary_for_every_name(site):
