@@ -406,13 +406,15 @@ def _copy_notebooks(app):
         shutil.copy2(nb, target / nb.name)
 
 
-_CODE = re.compile(r"``.*?``|`[^`]*`")
+_CODE = re.compile(r"``.*?``|`[^`]*`", re.S)
 
 
 def _escape_bars(app, what, name, obj, options, lines):
     """|x| in a docstring is an absolute value, not a reST substitution: escape the bars
     outside literals, :math: roles, doctest blocks and ``.. math::`` blocks (where TeX reads
-    a bar as a bar, and an escaped one as a norm)."""
+    a bar as a bar, and an escaped one as a norm). A paragraph is scanned as a whole, so a
+    role or a literal that spans lines is recognised."""
+    keep = set()  # lines left as they are: doctests, math blocks, table borders
     literal, math_indent = False, None
     for i, line in enumerate(lines):
         stripped = line.strip()
@@ -425,15 +427,26 @@ def _escape_bars(app, what, name, obj, options, lines):
             literal = True
         elif not stripped:
             literal = False
-        if literal or math_indent is not None or "|" not in line or stripped.startswith("+-"):
+        if literal or math_indent is not None or stripped.startswith("+-"):
+            keep.add(i)
+    i = 0
+    while i < len(lines):
+        if i in keep or not lines[i].strip():
+            i += 1
             continue
-        parts, last = [], 0
-        for m in _CODE.finditer(line):
-            parts.append(line[last:m.start()].replace("|", "\\|"))
-            parts.append(m.group(0))
-            last = m.end()
-        parts.append(line[last:].replace("|", "\\|"))
-        lines[i] = "".join(parts)
+        j = i
+        while j < len(lines) and j not in keep and lines[j].strip():
+            j += 1
+        text = "\n".join(lines[i:j])
+        if "|" in text:
+            parts, last = [], 0
+            for m in _CODE.finditer(text):
+                parts.append(text[last:m.start()].replace("|", "\\|"))
+                parts.append(m.group(0))
+                last = m.end()
+            parts.append(text[last:].replace("|", "\\|"))
+            lines[i:j] = "".join(parts).split("\n")
+        i = j
 
 
 _EQUATION_FIRST = re.compile(r"^(\s*)\((\d+[a-z]?)\)(?=\s)")

@@ -127,12 +127,17 @@ def test_bars_escaped_as_text_and_kept_in_math():
              "After the block |e_t| is text again.",
              "",
              "    >>> abs(-1) | 0",
-             "    1"]
+             "    1",
+             "",
+             "A role over two lines, :math:`|b| |u_{t-1}| \\le |y_t| +",
+             "\\sum_i |\\theta_i|` (32), then |x| again."]
     conf._escape_bars(None, "function", "f", None, {}, lines)
     assert lines[0] == "An absolute value \\|b_t\\| in text, :math:`|b_t| \\le \\|w\\|` and ``|x|``."
     assert lines[4] == "    s = N_t + |D_0|," and lines[6] == "    h = |s| / 2"
     assert lines[8] == "After the block \\|e_t\\| is text again."
     assert lines[10] == "    >>> abs(-1) | 0"
+    assert lines[13:] == ["A role over two lines, :math:`|b| |u_{t-1}| \\le |y_t| +",
+                          "\\sum_i |\\theta_i|` (32), then \\|x\\| again."]
 
 
 @pytest.mark.docs
