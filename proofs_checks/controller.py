@@ -33,9 +33,11 @@ controller applies the limited value of (11), and (ii) becomes
     &&& L_t = \max(\mathrm{lo}, u_{t-1} - \mathrm{du\_max}), \quad H_t = \min(\mathrm{hi}, u_{t-1} + \mathrm{du\_max})
     \end{aligned}
 
-(at t = 0: :math:`L_0 = \mathrm{lo}`, :math:`H_0 = \mathrm{hi}`), for every previous input :math:`u_{t-1} \in [\mathrm{lo}, \mathrm{hi}]` (the previous
+(at t = 0: :math:`L_0 = \mathrm{lo}`, :math:`H_0 = \mathrm{hi}`), for every previous input :math:`u_{t-1} \in
+[\mathrm{lo}, \mathrm{hi}]` (the previous
 applied input, which the controller itself keeps in that range). The clip is stated without
-dividing: :math:`u_t \in [L_t, H_t]` and :math:`u_t b_t = y^* - \theta^T \phi`, or :math:`u_t = L_t` with :math:`q_t \le L_t`,
+dividing: :math:`u_t \in [L_t, H_t]` and :math:`u_t b_t = y^* - \theta^T \phi`, or :math:`u_t = L_t` with :math:`q_t
+\le L_t`,
 or :math:`u_t = H_t` with :math:`q_t \ge H_t` (the sign of :math:`b_t` decides the direction of each inequality).
 The claims about the closed loop (the Theorem, (31)) assume the unlimited control; with
 limits only this claim and the estimator's own claims ((27), (25), (12)) apply.

@@ -15,7 +15,8 @@ estimate is finite (no overflow, which the package reports), and
 :math:`\rho` the policy's declared guarantee (0 when it declares none: then only :math:`b_t = 0` counts).
 
 The points (``SEARCH_POINTS``, from a fixed seed) are directed at the cases rounding breaks:
-the step :math:`f_0 / \|w\|^2` underflowing while :math:`u_{t-1}` is large and :math:`b_{t-1}` tiny (:math:`y_t` chosen so
+the step :math:`f_0 / \|w\|^2` underflowing while :math:`u_{t-1}` is large and :math:`b_{t-1}` tiny (:math:`y_t` chosen
+so
 that the nominal :math:`b_t` is small: the policy must act, and its edge is computed from an
 underflowed :math:`c_t`), the point of the issue that found it
 (``AdaptiveLaw(1).step([0, -4.656722275298281e-222, 0, 0], [0, 9.427873023407259e101], 0,

@@ -13,7 +13,8 @@ that decides the branch exactly:
     \text{inactive:} \quad & \varepsilon = e - D g + f \text{ with } f > 0 && (|\bar e| < D_0)
     \end{aligned}
 
-With :math:`V` (26), :math:`B^* = \varepsilon^* + D^* g` and :math:`n = y - \chi^T \theta_0^*` (so :math:`|n| \le B^*` for an admissible
+With :math:`V` (26), :math:`B^* = \varepsilon^* + D^* g` and :math:`n = y - \chi^T \theta_0^*` (so :math:`|n| \le B^*`
+for an admissible
 truth), sympy verifies the exact identity on the active branches
 
 .. math::
@@ -23,7 +24,8 @@ truth), sympy verifies the exact identity on the active branches
 
 and that ``estimate_next = estimate`` and :math:`f_0 = 0` on the inactive ones. For the corrected law
 the last two terms vanish identically (:math:`f_0 = |\bar e| - D_0`, :math:`N = \|w\|^2`), and the second is
-:math:`\le 0` because :math:`f_0 \ge 0`, :math:`N > 0` and :math:`B^* - s n \ge 0`: this last step is checked by z3 on the same
+:math:`\le 0` because :math:`f_0 \ge 0`, :math:`N > 0` and :math:`B^* - s n \ge 0`: this last step is checked by z3 on
+the same
 twin (every active step with :math:`\bar e \ne 0`, every admissible truth, :math:`\gamma` in the declared
 range). Then (27a) follows. For a printed form a term does not vanish (:math:`N - \|w\|^2 = g -
 g^2`, or :math:`|\bar e| - D_0 - f_0 = 2 f`): the claim (the extra terms vanish) is refuted, with the

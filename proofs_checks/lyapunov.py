@@ -11,12 +11,14 @@ For every admissible true vector (:math:`|y_t - \chi_{t-1}^T \theta_0^*| \le \va
     &(28) && V_t \le V_{t-1}
     \end{aligned}
 
-where ``estimate_next``, :math:`\gamma_t`, :math:`\bar e_t`, :math:`f_0` and the normalization :math:`N_t` (``norm2``) are the
+where ``estimate_next``, :math:`\gamma_t`, :math:`\bar e_t`, :math:`f_0` and the normalization :math:`N_t` (``norm2``)
+are the
 translated outputs of the law's own CasADi Function (any law: a baseline or a user's own;
 :math:`V` is on the first d + 3 entries of its state). One query is tried first, then a split by
 hand on the sign of :math:`\bar e_t` and on whether the dead zone is active. For the printed normalization and
 the printed dead-zone sign a counterexample is searched with the worst-case witness
-truth (:math:`\theta_0^* = \theta_0(t-1)`, :math:`D^* = D_{t-1}`, :math:`\varepsilon^* = \varepsilon_{t-1} + |\bar e_t| - D_0(t)`, for which
+truth (:math:`\theta_0^* = \theta_0(t-1)`, :math:`D^* = D_{t-1}`,
+:math:`\varepsilon^* = \varepsilon_{t-1} + |\bar e_t| - D_0(t)`, for which
 :math:`w_t^T (\tilde\theta_0 - \tilde\theta_0(t-1)) = |\bar e_t| - D_0(t)`) and confirmed exactly and through the
 CasADi Function. :func:`check_exact_condition` proves when (27a)/(28) hold for a given
 normalization: iff :math:`\|w_t\|^2 \le N_t`, resp. :math:`\gamma_t \|w_t\|^2 \le 2 N_t`.
@@ -371,7 +373,8 @@ def model_counterexample(kind: str, law: EstimatorLaw, model: dict) -> dict | No
 def check_exact_condition(law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
     r"""When (27a)/(28) hold, for a law with the corrected dead-zone sign and any normalization.
 
-    With :math:`s = \operatorname{sign}(\bar e_t)` and :math:`\|w_t\|^2 = s^2 \|\chi\|^2 + g^2 + 1` (17), for an active step
+    With :math:`s = \operatorname{sign}(\bar e_t)` and :math:`\|w_t\|^2 = s^2 \|\chi\|^2 + g^2 + 1` (17), for an active
+    step
 
     .. math::
 

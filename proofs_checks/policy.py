@@ -41,7 +41,8 @@ RECHECK_RTOL = 1e-9
 
 
 def policy_function(policy: sa.GainPolicy, *, symbolic: bool):
-    r"""The policy as a Function :math:`(b, c[, \mathrm{parameters}]) \mapsto \gamma`, :math:`b_\mathrm{next}`, :math:`b_t` and its declarations.
+    r"""The policy as a Function :math:`(b, c[, \mathrm{parameters}]) \mapsto \gamma`, :math:`b_\mathrm{next}`,
+    :math:`b_t` and its declarations.
 
     Parameters
     ----------

@@ -92,7 +92,8 @@ def check_compat_bounds(
     plant: sa.Plant, *, eps_bound: float, D_bound: float, eps: float, D: float,
     timeout_ms: int = _smt.QUERY_TIMEOUT_MS, g_nonneg: bool = True, delta_nonneg: bool = True,
 ) -> Finding:
-    r"""(14) holds for the true vector: :math:`|y - \theta^T \phi - b u| \le \varepsilon + D g` for all :math:`x`, :math:`u`,
+    r"""(14) holds for the true vector: :math:`|y - \theta^T \phi - b u| \le \varepsilon + D g` for all :math:`x`,
+    :math:`u`,
     :math:`g \ge 0` and admissible :math:`v`, :math:`\Delta`.
 
     Parameters
@@ -139,7 +140,8 @@ def check_bound10(
     plant: sa.Plant, law: sa.EstimatorLaw, *, eps: float, D: float, timeout_ms: int = _smt.QUERY_TIMEOUT_MS
 ) -> Finding:
     r"""(9)/(10): the law's control (11) at the true :math:`[\theta, b]` is (9); then :math:`y_t = y^* + v_t +
-    \Delta_t` and :math:`|e_t| \le \varepsilon + D g_t`, for all :math:`x`, :math:`y^*`, admissible :math:`v`, :math:`\Delta`.
+    \Delta_t` and :math:`|e_t| \le \varepsilon + D g_t`, for all :math:`x`, :math:`y^*`, admissible :math:`v`,
+    :math:`\Delta`.
 
     Parameters
     ----------
@@ -234,7 +236,8 @@ def check_bound32(plant: sa.Plant, *, eps: float, D: float, timeout_ms: int = _s
     and (b) the printed coefficient 1 on :math:`|y_t|` fails for :math:`|b| < 1`, whatever :math:`C_1`, :math:`C_2`.
 
     (a) is proved by z3 on the plant's own output expression for every :math:`x`, :math:`u`, :math:`g \ge 0` and
-    admissible :math:`v`, :math:`\Delta`. (b) takes the plant with :math:`b = 1/2` (the same :math:`\theta` and basis): for
+    admissible :math:`v`, :math:`\Delta`. (b) takes the plant with :math:`b = 1/2` (the same :math:`\theta` and basis):
+    for
     every :math:`C_1, C_2 \ge 0` the step :math:`x = 0`, :math:`u = 2 (C_2 + 1)`, :math:`v = \Delta = 0` violates
     :math:`|u| \le |y| + C_1 \|\phi(x)\| + C_2` (z3: the violation is proved for all :math:`C_1`, :math:`C_2`), needing
     :math:`\phi(0) = 0`.
@@ -287,7 +290,8 @@ def check_bound32(plant: sa.Plant, *, eps: float, D: float, timeout_ms: int = _s
 def check_projection(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
     r"""(20): the update is the :math:`\gamma_t`-relaxed orthogonal projection onto the half-space of (14).
 
-    :math:`\tilde\theta_0(t) = p + \gamma_t (P_t - p)`, :math:`P_t` the projection of :math:`p = \tilde\theta_0(t-1)` onto
+    :math:`\tilde\theta_0(t) = p + \gamma_t (P_t - p)`, :math:`P_t` the projection of :math:`p = \tilde\theta_0(t-1)`
+    onto
     :math:`\{q : w_t^T q \ge \operatorname{sign}(\bar e_t) y_t\}`, proved per component of the extended estimate (19)
     on the law's own Function (gain policy included).
 
@@ -388,7 +392,8 @@ def _projection_deviation(law, est, chi, g, y) -> float:
 
 
 def check_monotone(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS, g_nonneg: bool = True) -> Finding:
-    r"""Lemma a), per step: :math:`D_t \ge D_{t-1}` and :math:`\varepsilon_t \ge \varepsilon_{t-1}` (23), (24) for every input,
+    r"""Lemma a), per step: :math:`D_t \ge D_{t-1}` and :math:`\varepsilon_t \ge \varepsilon_{t-1}` (23), (24) for
+    every input,
     and no divisor of the graph vanishes.
 
     Parameters
@@ -436,7 +441,8 @@ def check_monotone(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT
 
 
 def check_ultimate_step(law: sa.EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIMEOUT_MS) -> Finding:
-    r"""(31) from (15), (21): :math:`|\bar e_t| - \varepsilon' - D' g_t \le f_0` for every :math:`\varepsilon' \ge \varepsilon_{t-1}`,
+    r"""(31) from (15), (21): :math:`|\bar e_t| - \varepsilon' - D' g_t \le f_0` for every :math:`\varepsilon' \ge
+    \varepsilon_{t-1}`,
     :math:`D' \ge D_{t-1}` (the step that turns (35) into (31)).
 
     Parameters

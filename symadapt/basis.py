@@ -95,7 +95,8 @@ class Basis:
 
     @staticmethod
     def shift(x: cs.SX, y: cs.SX) -> cs.SX:
-        r""":math:`x_t = [y_t, y_{t-1}, \dots, y_{t-N+1}]` from :math:`x_{t-1} = [y_{t-1}, \dots, y_{t-N}]` and :math:`y_t`.
+        r""":math:`x_t = [y_t, y_{t-1}, \dots, y_{t-N+1}]` from :math:`x_{t-1} = [y_{t-1}, \dots, y_{t-N}]` and
+        :math:`y_t`.
 
         The state of the past outputs that :math:`\phi` reads (2); the one definition of the shift
         (plant, controller, linearization and python-control systems all use it).

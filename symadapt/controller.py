@@ -13,7 +13,8 @@ loop's step Function *calls* the controller's, so the simulated, the proved and 
 generated loop are one CasADi graph. Nothing else in the package builds a loop.
 
 The time convention (docs/conventions.md): the plant produces :math:`y_t` from :math:`x_{t-1}`, :math:`u_{t-1}`,
-:math:`v_t`, :math:`\Delta_t`; the law updates with :math:`\chi_{t-1}`, :math:`g_t`, :math:`y_t`; then :math:`u_t` uses the new estimate
+:math:`v_t`, :math:`\Delta_t`; the law updates with :math:`\chi_{t-1}`, :math:`g_t`, :math:`y_t`; then :math:`u_t` uses
+the new estimate
 to steer :math:`y_{t+1}` to its target :math:`y^*_{t+1}` (the input ``ystar_next``). At t = 0 there is no
 update: :math:`u_0` comes from (11) with the initial estimate. Hence :math:`e_t = y^*_t - y_t = -\bar e_t` for
 :math:`t \ge 1`, (8) with (11) and (16), whatever the reference.
@@ -343,7 +344,8 @@ class Controller(_Dimensions):
     def free_expressions(self, estimate: cs.SX, phi: cs.SX, u: cs.SX, y: cs.SX, g: cs.SX, ystar_next: cs.SX,
                          phi_next: cs.SX, x_next: cs.SX) -> dict:
         r"""One controller step as expressions of the basis values: :meth:`expressions` with
-        :math:`\phi(x_{t-1})` = ``phi`` and :math:`\phi(x_t)` = ``phi_next`` given (the step reads the basis only there).
+        :math:`\phi(x_{t-1})` = ``phi`` and :math:`\phi(x_t)` = ``phi_next`` given (the step reads the basis only
+        there).
 
         :meth:`expressions` is this step with ``phi = basis.at(x)``, ``phi_next =
         basis.at(x_next)``; with the values left free it is the step of every basis at once
@@ -378,7 +380,8 @@ class Controller(_Dimensions):
         return dict(out, u_next=u_next, singular=singular)
 
     def free_init_expressions(self, estimate: cs.SX, phi: cs.SX, x: cs.SX, ystar_next: cs.SX) -> tuple:
-        r""":math:`u_0` and ``singular`` at t = 0 with :math:`\phi(x_0)` = ``phi`` given (:meth:`free_expressions` for the init step).
+        r""":math:`u_0` and ``singular`` at t = 0 with :math:`\phi(x_0)` = ``phi`` given (:meth:`free_expressions` for
+        the init step).
 
         Parameters
         ----------

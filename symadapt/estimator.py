@@ -110,7 +110,8 @@ class AdaptiveEstimator(_Online):
         (RLS, gradient, ...) or your own; a law whose update needs the set-point (a
         fixed-gain controller's integrator) is refused.
     initial : array_like
-        The initial estimate :math:`[\theta, b, D, \varepsilon]` (:math:`b \ne 0`, :math:`D \ge 0`, :math:`\varepsilon \ge 0`) or the law's
+        The initial estimate :math:`[\theta, b, D, \varepsilon]` (:math:`b \ne 0`, :math:`D \ge 0`, :math:`\varepsilon
+        \ge 0`) or the law's
         full state.
     x0 : array_like, optional
         Past outputs :math:`[y_0, y_{-1}, \dots, y_{1-N}]`; the first call measures :math:`y_0`, so only
@@ -230,7 +231,8 @@ class AdaptiveEstimator(_Online):
 
     @property
     def last(self) -> StepDiagnostics | None:
-        r""":math:`\gamma_t`, :math:`\bar e_t`, :math:`f_0`, :math:`D_0` and ``active`` of the last call (None before the first)."""
+        r""":math:`\gamma_t`, :math:`\bar e_t`, :math:`f_0`, :math:`D_0` and ``active`` of the last call (None before
+        the first)."""
         return self._last
 
     def freeze(self) -> None:
@@ -242,7 +244,8 @@ class AdaptiveEstimator(_Online):
         self._adapting = True
 
     def set_estimate(self, estimate) -> None:
-        r"""Replace the estimate between calls (checked as ``initial``: :math:`b \ne 0`, :math:`D \ge 0`, :math:`\varepsilon \ge 0`).
+        r"""Replace the estimate between calls (checked as ``initial``: :math:`b \ne 0`, :math:`D \ge 0`,
+        :math:`\varepsilon \ge 0`).
 
         Parameters
         ----------

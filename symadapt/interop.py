@@ -10,13 +10,15 @@ builds that array from a Scenario and :func:`response` runs the whole thing, rep
 
 For the separate systems: :func:`plant_nlsys` has state :math:`x_k` and inputs :math:`(u_k, v_{k+1}, \Delta_{k+1})`
 and output :math:`y_k = x_k[0]` (strictly proper); :func:`controller_nlsys` has inputs
-:math:`(y_k, \mathrm{ystar\_next}_k = y^*_{k+1}, g_k)`, output :math:`u_k` (with feedthrough) and :math:`\mathrm{estimate}_k`, and a start
+:math:`(y_k, \mathrm{ystar\_next}_k = y^*_{k+1}, g_k)`, output :math:`u_k` (with feedthrough) and
+:math:`\mathrm{estimate}_k`, and a start
 flag in its state so that, as docs/conventions.md states, there is no update at k = 0.
 
 The two closed-loop forms take the same inputs in the same order, :data:`INPUTS` =
 (ystar_next, v, Delta, g), and give the same outputs (y, u, the law's state). They differ in
 the time of the set-point and g only: :func:`to_nlsys` reads the signals of step k+1 in column
-k, :func:`interconnected` reads :math:`y^*_{k+1}` and :math:`g_k` (and :math:`v_{k+1}`, :math:`\Delta_{k+1}`); build the input array with
+k, :func:`interconnected` reads :math:`y^*_{k+1}` and :math:`g_k` (and :math:`v_{k+1}`, :math:`\Delta_{k+1}`); build
+the input array with
 the helper of the form (:func:`closed_loop_inputs`, :func:`interconnected_inputs`), or with
 :func:`inputs`, which picks it from the system. Every system wraps the
 Functions of :class:`symadapt.controller.ClosedLoop` / :class:`~symadapt.controller.Controller`;
@@ -200,7 +202,8 @@ def response(plant: Plant, law: EstimatorLaw, scenario: Scenario, initial, *, x0
 
 
 def plant_nlsys(plant: Plant, *, name: str = "plant") -> control.NonlinearIOSystem:
-    r"""The plant (3) alone. State :math:`x_k = [y_k, \dots, y_{k-N+1}]`; inputs u (:math:`u_k`), v, Delta (:math:`v_{k+1}`,
+    r"""The plant (3) alone. State :math:`x_k = [y_k, \dots, y_{k-N+1}]`; inputs u (:math:`u_k`), v, Delta
+    (:math:`v_{k+1}`,
     :math:`\Delta_{k+1}`); output y = :math:`y_k` (strictly proper).
 
     Parameters
@@ -273,7 +276,8 @@ def controller_nlsys(plant: Plant, law: EstimatorLaw, *, name: str = "controller
     r"""The adaptive controller alone: inputs y, ystar_next (:math:`y^*_{k+1}`), g; outputs u and the estimate.
 
     Wraps :func:`controller_function`: the state is :math:`[\mathrm{estimate}_{k-1}, x_{k-1}, u_{k-1},
-    \mathrm{started}]` (``prev_...`` and ``started``); the outputs at k, :math:`u_k` and :math:`\mathrm{estimate}_k`, depend
+    \mathrm{started}]` (``prev_...`` and ``started``); the outputs at k, :math:`u_k` and :math:`\mathrm{estimate}_k`,
+    depend
     on the input :math:`y_k` (feedthrough).
 
     Parameters

@@ -58,7 +58,8 @@ class LongRunResult:
     diverged_at: int | None
 
     def running_max_norm(self) -> np.ndarray:
-        r""":math:`\max_{s \le t} \|[\theta_s, b_s]\|` at the end of each block (from t = 1; NaN from the first NaN block on).
+        r""":math:`\max_{s \le t} \|[\theta_s, b_s]\|` at the end of each block (from t = 1; NaN from the first NaN
+        block on).
 
         Returns
         -------

@@ -53,7 +53,8 @@ MAX_N = 1000
 class Signals:
     r"""The signals of a model's runs: the shapes of Section 5 with the model's bounds.
 
-    :math:`v_t` is a PRBS of values :math:`\pm\varepsilon` (6), :math:`\delta_t` uniform on :math:`[0, D]`, :math:`g_t = |G \sin(\omega t)|`,
+    :math:`v_t` is a PRBS of values :math:`\pm\varepsilon` (6), :math:`\delta_t` uniform on :math:`[0, D]`, :math:`g_t
+    = |G \sin(\omega t)|`,
     :math:`\Delta_t = \delta_t g_t` (7), :math:`y^*_t` piecewise constant; seeded as :func:`symadapt.paper_scenario`
     (a ``SeedSequence(seed)`` whose two children seed the PRBS and :math:`\delta_t`), so a model of the
     Section 5 plant with :math:`\varepsilon = 0.5`, :math:`D = 1` gives the paper's signals.
@@ -145,10 +146,12 @@ class Model:
     law : EstimatorLaw
         The law (``law.d == plant.d``), e.g. :class:`~symadapt.law.AdaptiveLaw`.
     initial : array_like
-        The initial estimate :math:`[\theta_1, \dots, \theta_d, b_0, D_0, \varepsilon_0]` (length d + 3; :math:`b_0 \ne 0`,
+        The initial estimate :math:`[\theta_1, \dots, \theta_d, b_0, D_0, \varepsilon_0]` (length d + 3; :math:`b_0 \ne
+        0`,
         :math:`D_0 \ge 0`, :math:`\varepsilon_0 \ge 0`), or the law's full state (length ``law.n_estimate``).
     eps, D : float
-        The true bounds :math:`\varepsilon` of (6) and :math:`D` of (7b) (>= 0): the amplitude of :math:`v_t` and the range
+        The true bounds :math:`\varepsilon` of (6) and :math:`D` of (7b) (>= 0): the amplitude of :math:`v_t` and the
+        range
         of :math:`\delta_t` in :meth:`scenario`.
     x0 : array_like, optional
         The initial past outputs :math:`[y_0, \dots, y_{1-N}]` (default zeros).

@@ -303,7 +303,8 @@ class InitialFit:
     Attributes
     ----------
     estimate : numpy.ndarray
-        :math:`[\theta, b, D, \varepsilon]` with :math:`D = \varepsilon = 0` (the dead zone learns the bounds); the fallback
+        :math:`[\theta, b, D, \varepsilon]` with :math:`D = \varepsilon = 0` (the dead zone learns the bounds); the
+        fallback
         :math:`\theta = 0`, :math:`b = 1` when not ``informative``.
     samples : int
         The steps t = 1..samples that were fitted.
@@ -428,7 +429,8 @@ def estimate_offline(basis: Basis, law: EstimatorLaw, y, u, g, initial=None, *, 
         The recorded outputs :math:`y_t`, controls :math:`u_t` and bounds :math:`g_t \ge 0` for t = 0..T (one
         length; :math:`u_T` and :math:`g_0` enter only the diagnostics of t = 0 and nothing, as in a run).
     initial : array_like, optional
-        The initial estimate :math:`[\theta, b, D, \varepsilon]` (:math:`b \ne 0`, :math:`D \ge 0`, :math:`\varepsilon \ge 0`), or the law's
+        The initial estimate :math:`[\theta, b, D, \varepsilon]` (:math:`b \ne 0`, :math:`D \ge 0`, :math:`\varepsilon
+        \ge 0`), or the law's
         full state. Default: the least-squares fit of :func:`initial_from_data` on the first
         samples (10 (d + 1), at least 20), with :math:`D = \varepsilon = 0`; when those samples do not
         determine it (rank, condition, b within two standard errors of 0) :math:`\theta = 0`, :math:`b = 1`
@@ -458,7 +460,8 @@ def estimate_offline(basis: Basis, law: EstimatorLaw, y, u, g, initial=None, *, 
     NonFiniteError
         NaN or infinity in the data, ``initial`` or ``x0`` (the message names the index).
     ValidationError
-        Some :math:`g_t < 0`; ``initial`` with :math:`b_0 = 0`, :math:`D_0 < 0` or :math:`\varepsilon_0 < 0`; a law whose update
+        Some :math:`g_t < 0`; ``initial`` with :math:`b_0 = 0`, :math:`D_0 < 0` or :math:`\varepsilon_0 < 0`; a law
+        whose update
         reads the set-point (a fixed-gain controller of :mod:`symadapt.baselines.linearized`).
 
     Examples

@@ -86,7 +86,8 @@ class StepDiagnostics:
     t : int
         The call's time (0 for the first call).
     gamma, ebar, f0, D0 : float
-        :math:`\gamma_t` (25), :math:`\bar e_t` (16), :math:`f_0` (15), :math:`D_0(t)` (21); at t = 0 the law's values without an
+        :math:`\gamma_t` (25), :math:`\bar e_t` (16), :math:`f_0` (15), :math:`D_0(t)` (21); at t = 0 the law's values
+        without an
         update (:math:`\bar e_0` NaN), as in :class:`~symadapt.SimulationResult`.
     active : bool
         True when the estimate moved.
@@ -150,7 +151,8 @@ class AdaptiveController(_Online):
     law : EstimatorLaw
         The law (``law.d == basis.d``): :class:`~symadapt.AdaptiveLaw`, a baseline, yours.
     initial : array_like
-        The initial estimate :math:`[\theta, b, D, \varepsilon]` (:math:`b \ne 0`, :math:`D \ge 0`, :math:`\varepsilon \ge 0`) or the law's
+        The initial estimate :math:`[\theta, b, D, \varepsilon]` (:math:`b \ne 0`, :math:`D \ge 0`, :math:`\varepsilon
+        \ge 0`) or the law's
         full state.
     x0 : array_like, optional
         Past outputs :math:`[y_0, y_{-1}, \dots, y_{1-N}]` as in :func:`symadapt.simulate`; the first
@@ -257,7 +259,8 @@ class AdaptiveController(_Online):
 
     @property
     def last(self) -> StepDiagnostics | None:
-        r""":math:`\gamma_t`, :math:`\bar e_t`, :math:`f_0`, :math:`D_0` and ``active`` of the last call (None before the first)."""
+        r""":math:`\gamma_t`, :math:`\bar e_t`, :math:`f_0`, :math:`D_0` and ``active`` of the last call (None before
+        the first)."""
         return self._last
 
     @property
@@ -391,7 +394,8 @@ class AdaptiveController(_Online):
 
     # -- the record ------------------------------------------------------------------------------
     def history(self) -> EstimationResult:
-        """The calls kept (the ``history`` option) as arrays, oldest first: :math:`y`, :math:`y^*`, :math:`g`, :math:`u`, estimates, diagnostics.
+        """The calls kept (the ``history`` option) as arrays, oldest first: :math:`y`, :math:`y^*`, :math:`g`,
+        :math:`u`, estimates, diagnostics.
 
         Returns
         -------

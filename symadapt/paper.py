@@ -7,8 +7,10 @@ r"""The Section 5 example of the paper, exactly as docs/conventions.md states it
 The printed plant equation shows "+ :math:`u_t`" where the disturbance :math:`v_t` belongs (a typesetting
 slip: :math:`u_t` is not yet known at time t, and the text describes :math:`v_t` as the PRBS); symadapt
 uses :math:`v_t`. :math:`v_t` is a 10-bit PRBS of amplitude 0.5, :math:`\delta_t` uniform on [0, 1],
-:math:`g_t = |G \sin(\omega t)|` with :math:`G = 1`, :math:`\omega = 0.6`, :math:`\Delta_t = \delta_t g_t`; initial estimates
-:math:`\theta = 1.5`, :math:`b = 0.5`, :math:`D = 0`, :math:`\varepsilon = 0`; T = 100; :math:`y^* = 1` for :math:`t \le 40` and 5 for :math:`t > 40`.
+:math:`g_t = |G \sin(\omega t)|` with :math:`G = 1`, :math:`\omega = 0.6`, :math:`\Delta_t = \delta_t g_t`; initial
+estimates
+:math:`\theta = 1.5`, :math:`b = 0.5`, :math:`D = 0`, :math:`\varepsilon = 0`; T = 100; :math:`y^* = 1` for :math:`t
+\le 40` and 5 for :math:`t > 40`.
 """
 
 from __future__ import annotations
@@ -79,7 +81,8 @@ def paper_scenario(*, seed: int = 0, steps: int = STEPS, G: float = G, omega: fl
     r"""The Section 5 signals for t = 0..steps, seeded (PRBS start state and :math:`\delta_t`).
 
     :math:`v_t` is a 10-bit PRBS of values :math:`\pm` ``amplitude`` (:func:`~symadapt.signals.prbs`),
-    :math:`\delta_t` uniform on [0, 1], :math:`g_t = |G \sin(\omega t)|`, :math:`\Delta_t = \delta_t g_t`, :math:`y^*_t = 1` for
+    :math:`\delta_t` uniform on [0, 1], :math:`g_t = |G \sin(\omega t)|`, :math:`\Delta_t = \delta_t g_t`, :math:`y^*_t
+    = 1` for
     :math:`t \le 40` and 5 for :math:`t > 40` (docs/conventions.md). ``seed`` seeds a
     ``numpy.random.SeedSequence`` whose two children seed the PRBS and :math:`\delta_t`: the PRBS
     starts from ``default_rng(child0).integers(1, 2^10)`` and :math:`\delta_t` is
@@ -133,7 +136,8 @@ def paper_scenarios(seeds, *, steps: int = STEPS, G: float = G, omega: float = O
     (``symadapt._seedseq``; numpy's own objects for fewer than 16 seeds), :math:`\delta_t g_t`
     comes from PCG64 in C for batches of 2^16 samples or more where a compiler works
     (``symadapt._compiled.streams``; numpy's generators otherwise), and each PRBS is a
-    window into one period of the LFSR (:func:`~symadapt.lfsr.prbs_rows`). The set-point and :math:`g_t` are one row shared by
+    window into one period of the LFSR (:func:`~symadapt.lfsr.prbs_rows`). The set-point and :math:`g_t` are one row
+    shared by
     every scenario (broadcast, row stride 0).
 
     Parameters

@@ -315,7 +315,8 @@ def figure2(result) -> Figure:
 
 
 def figure3(result) -> Figure:
-    r"""Fig. 3 of the paper: :func:`bound_figure` (:math:`\varepsilon_t`, :math:`D_t`, true bounds) titled "Fig. 3: estimates eps_t and D_t".
+    r"""Fig. 3 of the paper: :func:`bound_figure` (:math:`\varepsilon_t`, :math:`D_t`, true bounds) titled "Fig. 3:
+    estimates eps_t and D_t".
 
     Parameters
     ----------

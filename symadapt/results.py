@@ -120,7 +120,8 @@ class SimulationResult(_EstimateViews):
     active : numpy.ndarray
         Bool: True where the estimate moved, False in the dead zone (and at t = 0).
     V : numpy.ndarray or None
-        :math:`V_t = \|\mathrm{true} - \mathrm{estimate}_t\|^2` (26) on :math:`[\theta, b, D, \varepsilon]` when the true bounds are
+        :math:`V_t = \|\mathrm{true} - \mathrm{estimate}_t\|^2` (26) on :math:`[\theta, b, D, \varepsilon]` when the
+        true bounds are
         known (the law's extra state is not part of it).
     g : numpy.ndarray
         The known bound :math:`g_t` (7).
@@ -293,7 +294,8 @@ class SimulationResult(_EstimateViews):
 
         The signals are those of :func:`symadapt.interop.to_nlsys` run on the same loop:
         outputs ``y``, ``u`` and the law's state (:func:`estimate_labels`: ``theta`` or
-        ``theta_1``.., ``b``, ``D``, ``eps``, then ``extra_1``..), inputs ``ystar`` and ``g`` (the disturbances :math:`v_t` and
+        ``theta_1``.., ``b``, ``D``, ``eps``, then ``extra_1``..), inputs ``ystar`` and ``g`` (the disturbances
+        :math:`v_t` and
         :math:`\Delta_t` are not part of a result). A run that stopped has ``success`` False and its
         :attr:`status` as ``message``.
 
@@ -474,7 +476,8 @@ class BatchResult(_EstimateViews):
 
     @cached_property
     def V(self) -> np.ndarray | None:
-        r"""(B, T + 1) :math:`V_t = \|\mathrm{true} - \mathrm{estimate}_t\|^2` (26) on :math:`[\theta, b, D, \varepsilon]`, computed on first use (or None)."""
+        r"""(B, T + 1) :math:`V_t = \|\mathrm{true} - \mathrm{estimate}_t\|^2` (26) on :math:`[\theta, b, D,
+        \varepsilon]`, computed on first use (or None)."""
         true = self.true_vectors
         if true is None or self.estimate is None:
             return None

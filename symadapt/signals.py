@@ -4,7 +4,8 @@ The LFSRs themselves are in :mod:`symadapt.lfsr` (their names are importable fro
 
 All signal arrays have length T + 1 and are indexed by t = 0..T (docs/conventions.md);
 the entries at t = 0 of v, Delta and g are unused by the closed loop. :math:`y^*_t` is the target of
-:math:`y_t`: the control :math:`u_{t-1}` steers :math:`y_t` to it, so the step that computes :math:`u_t` reads :math:`y^*_{t+1}`
+:math:`y_t`: the control :math:`u_{t-1}` steers :math:`y_t` to it, so the step that computes :math:`u_t` reads
+:math:`y^*_{t+1}`
 (:func:`next_targets`), and :math:`e_t = y^*_t - y_t = -\bar e_t` for :math:`t \ge 1`, as in the paper.
 """
 
@@ -299,7 +300,8 @@ class Scenario:
 
     @property
     def ystar_next(self) -> np.ndarray:
-        """:math:`y^*_{t+1}` at index t (the target :math:`u_t` steers to; :math:`y^*_T` held at t = T): :func:`next_targets`."""
+        """:math:`y^*_{t+1}` at index t (the target :math:`u_t` steers to; :math:`y^*_T` held at t = T):
+        :func:`next_targets`."""
         return next_targets(self.ystar)
 
     @property

@@ -10,7 +10,8 @@ All of them use the identification error (16) and the regressor (18) of the pape
     \end{aligned}
 
 and drive the same certainty-equivalence control (11). The state starts with
-:math:`[\theta, b, D, \varepsilon]` (19); the laws that do not learn bounds carry :math:`D` and :math:`\varepsilon` unchanged.
+:math:`[\theta, b, D, \varepsilon]` (19); the laws that do not learn bounds carry :math:`D` and :math:`\varepsilon`
+unchanged.
 The gain :math:`\gamma_t` comes from the same policies as the paper's law (25) (``FixedGain`` or
 ``SingularityAvoidingGain``), applied to the b-increment, so a comparison can hold the
 singularity protection fixed and vary only the update.
@@ -102,9 +103,11 @@ class NormalizedGradient(EstimatorLaw):
         object.__setattr__(self, "gain", _gain(self.gain))
 
     def expressions(self, estimate, chi, g, y):
-        r""":math:`\theta_{0,t} = \theta_{0,t-1} + \gamma_t \bar e_t \chi_{t-1} / (1 + \|\chi_{t-1}\|^2)`; :math:`D`, :math:`\varepsilon` carried.
+        r""":math:`\theta_{0,t} = \theta_{0,t-1} + \gamma_t \bar e_t \chi_{t-1} / (1 + \|\chi_{t-1}\|^2)`; :math:`D`,
+        :math:`\varepsilon` carried.
 
-        Diagnostics: :math:`f_0 = |\bar e_t|`, :math:`D_0 = 0`, active = (:math:`\bar e_t \ne 0`), norm2 = :math:`1 + \|\chi\|^2`.
+        Diagnostics: :math:`f_0 = |\bar e_t|`, :math:`D_0 = 0`, active = (:math:`\bar e_t \ne 0`), norm2 = :math:`1 +
+        \|\chi\|^2`.
         """
         d = self.d
         theta0 = terms.parameters(estimate, d)
@@ -181,14 +184,17 @@ class FixedDeadZone(EstimatorLaw):
         object.__setattr__(self, "gain", _gain(self.gain))
 
     def dead_zone_size(self, estimate, g):
-        r""":math:`D_0(t) = \varepsilon + D g_t` (21) with the known bounds ``eps_bound``, ``D_bound`` (the estimate is not read)."""
+        r""":math:`D_0(t) = \varepsilon + D g_t` (21) with the known bounds ``eps_bound``, ``D_bound`` (the estimate is
+        not read)."""
         return terms.dead_zone_size(self.eps_bound, self.D_bound, g)
 
     def expressions(self, estimate, chi, g, y):
-        r""":math:`\theta_{0,t} = \theta_{0,t-1} + \gamma_t f_0 \operatorname{sign}(\bar e_t) \chi_{t-1} / (1 + \|\chi_{t-1}\|^2)`, fixed :math:`D_0`.
+        r""":math:`\theta_{0,t} = \theta_{0,t-1} + \gamma_t f_0 \operatorname{sign}(\bar e_t) \chi_{t-1} / (1 +
+        \|\chi_{t-1}\|^2)`, fixed :math:`D_0`.
 
         :math:`f_0` is (15) (corrected) with :math:`D_0(t) = \varepsilon + D g_t` of the known bounds; :math:`D` and
-        :math:`\varepsilon` of the state are carried. Diagnostics: active = (:math:`f_0 \ne 0`), norm2 = :math:`1 + \|\chi\|^2`.
+        :math:`\varepsilon` of the state are carried. Diagnostics: active = (:math:`f_0 \ne 0`), norm2 = :math:`1 +
+        \|\chi\|^2`.
         """
         d = self.d
         theta0 = terms.parameters(estimate, d)
@@ -352,7 +358,8 @@ class BoxProjection(EstimatorLaw):
         return self.gamma
 
     def expressions(self, estimate, chi, g, y):
-        r"""The normalized-gradient step with the fixed :math:`\gamma`, clipped to [lower, upper]; :math:`D`, :math:`\varepsilon` carried.
+        r"""The normalized-gradient step with the fixed :math:`\gamma`, clipped to [lower, upper]; :math:`D`,
+        :math:`\varepsilon` carried.
 
         Diagnostics as :class:`NormalizedGradient`, with :math:`\gamma_t` = the fixed ``gamma``.
         """
@@ -463,7 +470,8 @@ class RLS(EstimatorLaw):
         return np.array([self.p0 if i == j else 0.0 for i, j in self._upper()])
 
     def check_extra(self, name, extra, where=""):
-        r"""Check that :math:`\operatorname{vech}(P_0)` (the extra entries of a full initial state) gives a positive definite :math:`P_0`.
+        r"""Check that :math:`\operatorname{vech}(P_0)` (the extra entries of a full initial state) gives a positive
+        definite :math:`P_0`.
 
         Raises
         ------
@@ -478,7 +486,8 @@ class RLS(EstimatorLaw):
             raise ValidationError(name, f"a positive definite initial covariance P_0{where}", P.tolist())
 
     def expressions(self, estimate, chi, g, y):
-        r"""The RLS step of the class docstring on :math:`\theta_0` and :math:`\operatorname{vech}(P)`; :math:`D`, :math:`\varepsilon` carried.
+        r"""The RLS step of the class docstring on :math:`\theta_0` and :math:`\operatorname{vech}(P)`; :math:`D`,
+        :math:`\varepsilon` carried.
 
         Diagnostics: :math:`f_0 = |\bar e_t|`, :math:`D_0 = 0`, active = (:math:`\bar e_t \ne 0`), norm2 =
         :math:`\lambda + \chi_{t-1}^T P_{t-1} \chi_{t-1}`.

@@ -201,8 +201,10 @@ class FixedGainController(EstimatorLaw):
 
     ``model`` is the nominal plant the design used (its f and b give the feedforward
     :math:`u_\mathrm{ff}(y^*)`); ``K`` (length N) the state gain, ``K_z`` the integral gain (0 = none). The
-    state is :math:`[\theta_\mathrm{nom}, b_\mathrm{nom}, D, \varepsilon, z]`: :math:`\theta` and :math:`b` hold the design model (an initial
-    estimate of length d + 3 is extended with them and :math:`z_0 = 0`; they stay constant), :math:`D` and :math:`\varepsilon`
+    state is :math:`[\theta_\mathrm{nom}, b_\mathrm{nom}, D, \varepsilon, z]`: :math:`\theta` and :math:`b` hold the
+    design model (an initial
+    estimate of length d + 3 is extended with them and :math:`z_0 = 0`; they stay constant), :math:`D` and
+    :math:`\varepsilon`
     are carried, :math:`z_t = z_{t-1} + y_t - y^*_t` is the integrator. Usually built by
     :func:`design_controller`; ``label`` is the design's value.
 
@@ -307,7 +309,8 @@ class FixedGainController(EstimatorLaw):
         r""":math:`u = u_\mathrm{ff}(y^*) - K (x - y^* \mathbf{1}) - K_z z` with :math:`y^* = y^*_{t+1}`,
         :math:`u_\mathrm{ff}(y^*) = (y^* - f_\mathrm{nom}(y^* \mathbf{1})) / b_\mathrm{nom}` (never singular).
 
-        Replaces (11): reads :math:`x_t` and the integrator :math:`z_t` of the state (not its :math:`\theta`, :math:`b`);
+        Replaces (11): reads :math:`x_t` and the integrator :math:`z_t` of the state (not its :math:`\theta`,
+        :math:`b`);
         ``singular`` is always 0.
         """
         N = self.model.N

@@ -154,7 +154,8 @@ def _numpy_uniforms(key, runs, j0, j1, out):
 
 def _random_signals(spec: ScenarioSpec, n: int, seed: int, scenario_index: int, runs: np.ndarray, g: np.ndarray,
                     out: np.ndarray | None = None):
-    r"""The PRBS start of each run and :math:`\Delta_t = u_t (\delta_\mathrm{max} g_t)` (n, R) time-major (into ``out``)."""
+    r"""The PRBS start of each run and :math:`\Delta_t = u_t (\delta_\mathrm{max} g_t)` (n, R) time-major (into
+    ``out``)."""
     key = stream_key(seed, scenario_index)
     period = prbs_period(spec.prbs_bits)
     P = period.shape[0]
@@ -231,7 +232,8 @@ def build_scenario(spec: ScenarioSpec, steps: int, seed: int, scenario_index: in
     r"""The signals of one run of a scenario (Section 5 construction).
 
     :math:`v_t` is a PRBS of :math:`\pm` amplitude (the LFSR sequence from a seeded start), :math:`\delta_t` uniform on
-    :math:`[0, \delta_\mathrm{max}]`, :math:`g_t = |G \sin(\omega t)|`, :math:`\Delta_t = \delta_t g_t` (computed as :math:`u_t (\delta_\mathrm{max}
+    :math:`[0, \delta_\mathrm{max}]`, :math:`g_t = |G \sin(\omega t)|`, :math:`\Delta_t = \delta_t g_t` (computed as
+    :math:`u_t (\delta_\mathrm{max}
     g_t)` from the stream's :math:`u_t \in [0, 1)`).
 
     Parameters

@@ -113,7 +113,8 @@ class ScenarioSpec:
     amplitude : float
         :math:`\varepsilon` of (6): :math:`v_t` is a PRBS of values :math:`\pm` amplitude.
     delta_max : float
-        :math:`D` of (7b): :math:`\delta_t` is uniform on :math:`[0, \delta_\mathrm{max}]`, :math:`\Delta_t = \delta_t g_t`.
+        :math:`D` of (7b): :math:`\delta_t` is uniform on :math:`[0, \delta_\mathrm{max}]`, :math:`\Delta_t = \delta_t
+        g_t`.
     G, omega : float
         :math:`g_t = |G \sin(\omega t)|`.
     prbs_bits : int

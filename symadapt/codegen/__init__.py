@@ -9,8 +9,10 @@ short, readable C API:
 - a state struct ``NAME_state`` holding ``theta[d]``, ``b``, ``D``, ``eps`` (the estimate (19)), then the
   law's own entries ``extra[NAME_NEXTRA]`` for a law with a longer state (RLS), plus the
   past outputs x and the last control u for the controller;
-- ``NAME_step`` taking :math:`\chi_{t-1}` (18), :math:`g_t`, :math:`y_t` (update) or :math:`y_t`, :math:`g_t`, :math:`y^*_{t+1}` (controller),
-  writing the new state and the diagnostics :math:`\gamma_t` (25), :math:`\bar e_t` (16), :math:`f_0` (15), :math:`D_0` (21),
+- ``NAME_step`` taking :math:`\chi_{t-1}` (18), :math:`g_t`, :math:`y_t` (update) or :math:`y_t`, :math:`g_t`,
+  :math:`y^*_{t+1}` (controller),
+  writing the new state and the diagnostics :math:`\gamma_t` (25), :math:`\bar e_t` (16), :math:`f_0` (15), :math:`D_0`
+  (21),
   :math:`\|w_t\|^2` (20) and the dead-zone flag, and returning a status bit mask.
 
 The library object is C99, allocates nothing, uses no stdio and no mutable static state

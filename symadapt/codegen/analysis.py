@@ -74,20 +74,25 @@ def _phi_bound(basis, xmax: float) -> float | None:
 
 
 def control_bound(law, basis, domain: dict[str, Range]) -> float | None:
-    r"""A bound :math:`U` on :math:`|u_t|` of the paper's controller over ``domain``, whatever :math:`u_{t-1}`; None where unknown.
+    r"""A bound :math:`U` on :math:`|u_t|` of the paper's controller over ``domain``, whatever :math:`u_{t-1}`; None
+    where unknown.
 
     :math:`u_t = (y^*_{t+1} - \theta_t^T \phi(x_t)) / b_t` (11), written with the divisor :math:`\pm\max(|b_t|, F)`,
     :math:`F` = the policy's floor of :math:`b_{t-1}` (:meth:`~symadapt.GainPolicy.accepted_floor`), so
-    :math:`|u_t| \le (Y^* + d \Theta \Phi) / F_\mathrm{min}` with :math:`F_\mathrm{min}` the floor at the smallest :math:`|b|` of the domain,
-    :math:`\Phi = \sup |\phi_i|` over the x box (:func:`_phi_bound`) and :math:`\Theta` a bound on :math:`|\theta_t|`: with
-    :math:`\gamma < 2`, :math:`0 \le f_0 \le |\bar e|` (:math:`D_0 \ge 0` on the domain) and :math:`N_t \ge 1 + \|\chi\|^2`, each term of
+    :math:`|u_t| \le (Y^* + d \Theta \Phi) / F_\mathrm{min}` with :math:`F_\mathrm{min}` the floor at the smallest
+    :math:`|b|` of the domain,
+    :math:`\Phi = \sup |\phi_i|` over the x box (:func:`_phi_bound`) and :math:`\Theta` a bound on :math:`|\theta_t|`:
+    with
+    :math:`\gamma < 2`, :math:`0 \le f_0 \le |\bar e|` (:math:`D_0 \ge 0` on the domain) and :math:`N_t \ge 1 +
+    \|\chi\|^2`, each term of
     :math:`|\theta_{t,i} - \theta_i| = \gamma f_0 |\phi_i| / N_t` is at most (:math:`2a/(1 + a^2) \le 1`)
 
     .. math::
 
         |\Delta \theta_i| \le |y| + (d + 1) \max|\theta| + \max|b|,
 
-    independent of :math:`u_{t-1}` (the :math:`u_{t-1}^2` of :math:`N_t` absorbs the :math:`b u_{t-1}` of :math:`\bar e`). The bound
+    independent of :math:`u_{t-1}` (the :math:`u_{t-1}^2` of :math:`N_t` absorbs the :math:`b u_{t-1}` of :math:`\bar
+    e`). The bound
     holds for ``AdaptiveLaw`` itself (either variant; not a subclass, which may change the
     update) with a policy that has a floor; it is raised by 1 % and rounded up to two digits
     (the rounding of the computed :math:`u_t` is far below that).

@@ -118,7 +118,8 @@ def controller_variables(d: int, N: int, n_extra: int, initial: np.ndarray, x0: 
     initial : numpy.ndarray
         The start values of the initial state :math:`[\theta, b, D, \varepsilon, \mathrm{extra}]`.
     x0 : numpy.ndarray
-        The past outputs :math:`[y_0, y_{-1}, \dots, y_{1-N}]`; :math:`y_{-1}, \dots, y_{1-N}` are parameters (:math:`y_0` is
+        The past outputs :math:`[y_0, y_{-1}, \dots, y_{1-N}]`; :math:`y_{-1}, \dots, y_{1-N}` are parameters
+        (:math:`y_0` is
         the first input y).
     units : Units
         The units of y and u.

@@ -5,7 +5,8 @@ The controller FMU wraps the generated controller C (:func:`symadapt.codegen.gen
 ``NAME_step(state_{t-1}, y_t, g_t, ystar_next_t)`` (at t = 0, ``NAME_control_init``), with direct
 feedthrough from the inputs, and ``doStep(t, 1)`` makes that step final. The plant FMU is the
 CasADi kernel of :meth:`symadapt.Plant.output_expression`: its output at t is :math:`y_t`, and
-``doStep(t, 1)`` computes :math:`y_{t+1}` from :math:`u_t`, :math:`v_{t+1}`, :math:`\Delta_{t+1}` (no feedthrough), so the two
+``doStep(t, 1)`` computes :math:`y_{t+1}` from :math:`u_t`, :math:`v_{t+1}`, :math:`\Delta_{t+1}` (no feedthrough), so
+the two
 connect without an algebraic loop. Each FMU carries its C sources and the FMI headers (a
 source FMU) and, when a C compiler is found, a binary for this platform built with the flags
 the numbers depend on (:data:`~symadapt.codegen.options.SEMANTIC_FLAGS`). See
@@ -160,7 +161,8 @@ def _default_plant(basis: Basis | None) -> Plant:
 
 
 def _default_initial(basis: Basis, law: EstimatorLaw):
-    r"""The Section 5 start for its own basis and law defaults; else :math:`\theta = 0`, :math:`b = 1`, :math:`D = \varepsilon = 0`."""
+    r"""The Section 5 start for its own basis and law defaults; else :math:`\theta = 0`, :math:`b = 1`, :math:`D =
+    \varepsilon = 0`."""
     from ..paper import INITIAL
 
     if basis.name == "paper" and law.d == 1:
@@ -254,7 +256,8 @@ def fmu(path, *, part: FmuPart = FmuPart.CONTROLLER, fmi: FmiVersion = FmiVersio
     Time at the FMU boundary: one communication step is one sample; at the communication
     point t the inputs are the values of sample t. The controller's inputs are :math:`y_t`, ``ystar_next``
     = :math:`y^*_{t+1}` (the target of the next output) and :math:`g_t`; its outputs :math:`u_t`, the estimate after the
-    update of t, :math:`\gamma_t`, :math:`\bar e_t`, the dead zone :math:`D_0(t)`, ``active`` and ``status`` depend on them
+    update of t, :math:`\gamma_t`, :math:`\bar e_t`, the dead zone :math:`D_0(t)`, ``active`` and ``status`` depend on
+    them
     directly. The plant's output is :math:`y_t`; ``doStep(t, 1)`` computes :math:`y_{t+1}` from its inputs :math:`u_t`,
     ``v_next`` = :math:`v_{t+1}` and ``Delta_next`` = :math:`\Delta_{t+1}`. A doStep of another size than 1, a NaN or
     inf input and a step the C refuses (its status) are FMI errors, logged, that leave the

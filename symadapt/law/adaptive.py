@@ -127,7 +127,8 @@ class AdaptiveLaw(EstimatorLaw):
         return terms.dead_zone_size(estimate[d + 2], estimate[d + 1], g)
 
     def expressions(self, estimate: cs.SX, chi: cs.SX, g: cs.SX, y: cs.SX) -> dict[str, cs.SX]:
-        r""":math:`p_t = p_{t-1} + \gamma_t f_0(\bar e_t, D_0(t)) / \|w_t\|^2 \, w_t`   (20), (22)-(24), with its diagnostics.
+        r""":math:`p_t = p_{t-1} + \gamma_t f_0(\bar e_t, D_0(t)) / \|w_t\|^2 \, w_t`   (20), (22)-(24), with its
+        diagnostics.
 
         :math:`\bar e_t` (16), :math:`D_0(t)` (21), :math:`f_0` (15) and the normalization
         (:math:`\|w_t\|^2` of (20), or :math:`1 + \|\chi\|^2 + g_t` as printed in (22)-(24)) follow
@@ -184,5 +185,6 @@ class AdaptiveLaw(EstimatorLaw):
                     norm2=norm2)
 
     def control_floor(self, estimate: cs.SX) -> cs.SX | None:
-        """The policy's :meth:`~symadapt.GainPolicy.accepted_floor` of :math:`b_{t-1}` (:math:`b_t` is stored by its guard)."""
+        """The policy's :meth:`~symadapt.GainPolicy.accepted_floor` of :math:`b_{t-1}` (:math:`b_t` is stored by its
+        guard)."""
         return self.gain.accepted_floor(estimate[self.d])

@@ -473,7 +473,8 @@ class EstimatorLaw(abc.ABC):
         return None
 
     def check_initial(self, initial, name: str = "initial", *, batch: bool = False) -> np.ndarray:
-        r"""Validate an initial estimate :math:`[\theta, b, D, \varepsilon]` (:math:`b \ne 0` and not subnormal, :math:`D \ge 0`, :math:`\varepsilon \ge 0`).
+        r"""Validate an initial estimate :math:`[\theta, b, D, \varepsilon]` (:math:`b \ne 0` and not subnormal,
+        :math:`D \ge 0`, :math:`\varepsilon \ge 0`).
 
         With ``batch`` also a (B, d + 3) array of them. For a law with a longer state the
         law's extra entries follow; an estimate of length d + 3 is extended by

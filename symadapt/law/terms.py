@@ -214,7 +214,8 @@ def normalized_step(f0: cs.SX, norm2: cs.SX, D0: cs.SX) -> cs.SX:
 
     where the bracket is exactly 0 in IEEE arithmetic for every finite :math:`s \ge 1` (:math:`s/2` and
     :math:`s - s/2` are exact; :math:`N_t \ge 1` when :math:`g_t \ge 0`) and NaN when :math:`N_t` or
-    :math:`D_0` (or their sum) is infinite (:math:`\infty - \infty`). So the new estimate is non-finite and every evaluator reports the
+    :math:`D_0` (or their sum) is infinite (:math:`\infty - \infty`). So the new estimate is non-finite and every
+    evaluator reports the
     overflow (``LawStep`` raises, ``simulate`` and the batch path stop the run, the
     generated C returns ``STATUS_OVERFLOW``), with no libm call. In exact arithmetic the
     bracket is 0: the expression is :math:`f_0 / N_t`, with no branch for the solvers to decide.
