@@ -8,6 +8,7 @@ that the file on disk still matches the registry (so the map cannot silently go 
 
 from __future__ import annotations
 
+import re
 import sys
 from pathlib import Path
 
@@ -61,6 +62,174 @@ EQUATIONS: dict[str, tuple[str, tuple[str, ...]]] = {
     "(34)": ("||chi|| <= C5 max|f0| + C6", (_TRAJ + ".check_linear_bound",)),
     "(35)": ("f0 -> 0 (not proved here: needs the Key Technical Lemma)", (_RED,)),
 }
+
+
+# -- the "what" column as math --------------------------------------------------------------
+# The descriptions above are ASCII (as the terminal report prints the paper's symbols); the page
+# shows their math typeset: each run of math in a description becomes inline TeX ($...$).
+_GREEK = {name: "\\" + name for name in ("alpha", "beta", "gamma", "delta", "eta", "theta", "kappa", "lambda",
+                                          "mu", "xi", "rho", "sigma", "tau", "phi", "chi", "psi", "omega",
+                                          "Gamma", "Delta", "Theta", "Lambda", "Sigma", "Phi", "Psi", "Omega")}
+_GREEK["eps"] = "\\varepsilon"
+_LETTERS = {**_GREEK, "ebar": "\\bar e"}  # ebar_t: the identification error (16)
+_FUNCTIONS = {"sqrt": "\\sqrt", "max": "\\max", "min": "\\min", "limsup": "\\limsup", "liminf": "\\liminf",
+              "sup": "\\sup", "inf": "\\inf", "log": "\\log", "exp": "\\exp", "sin": "\\sin", "cos": "\\cos",
+              "sign": "\\operatorname{sign}"}
+_SUBSCRIPTS = {"min": "\\min", "max": "\\max", "inf": "\\infty"}
+_RELATIONS = {"<=": "\\le", ">=": "\\ge", "!=": "\\ne", "->": "\\to", "=": "=", "<": "<", ">": ">"}
+_TOKEN = re.compile(r"""
+    (?P<ref>\((?:A\d+|\d+[a-z]?)\))                                   # (A1), (35): a reference, text
+  | (?P<word>(?P<letters>[A-Za-z]+)(?P<tilde>~)?(?P<digits>\d+)?
+        (?P<suffix>(?:_\{[^{}]*\}|_[A-Za-z0-9]+|\^\{[^{}]*\}|\^[A-Za-z0-9]|\^(?=\()|\*(?![A-Za-z0-9]))*))
+  | (?P<num>\d+(?:\.\d+)?)
+  | (?P<op><=|>=|!=|->|[=<>+\-*/])
+  | (?P<bar2>\|\|) | (?P<bar>\|)
+  | (?P<sup>\^\{[^{}]*\}|\^[A-Za-z0-9])
+  | (?P<open>[(\[]) | (?P<close>[)\]]) | (?P<comma>,) | (?P<space>\s+)
+  | (?P<other>.)
+""", re.X)
+
+
+def _math_word(m: re.Match) -> bool:
+    """Whether a word token is a symbol (theta, b, f0, y_t, x^T) rather than an English word."""
+    letters, digits, suffix = m["letters"], m["digits"], m["suffix"]
+    if suffix or m["tilde"] or letters in _LETTERS:
+        return True
+    if len(letters) == 1:
+        return letters not in ("a", "A", "I") or bool(digits)
+    return bool(digits) and len(letters) <= 2  # f0, D0, k1, C3 (not binary64)
+
+
+def _tex_word(m: re.Match) -> str:
+    """A symbol as TeX: theta~0 -> \\tilde{\\theta}_{0}, f^ -> \\hat{f}, x_{t-1}, eps_inf, y*."""
+    letters = m["letters"]
+    base = _LETTERS.get(letters) or (letters if len(letters) == 1 else f"\\mathrm{{{letters}}}")
+    subs, sups = [m["digits"]] if m["digits"] else [], []
+    for part in re.findall(r"_\{[^{}]*\}|_[A-Za-z0-9]+|\^\{[^{}]*\}|\^[A-Za-z0-9]|\^|\*", m["suffix"]):
+        if part == "^":
+            base = f"\\hat{{{base}}}"  # f^(x): the model of f
+        elif part == "*":
+            sups.append("*")
+        else:
+            body = part[1:].strip("{}")
+            body = _SUBSCRIPTS.get(body) or re.sub(r"[A-Za-z]+", lambda w: _GREEK.get(w[0], w[0]), body)
+            (subs if part[0] == "_" else sups).append(body)
+    if m["tilde"]:
+        base = f"\\tilde{{{base}}}"
+    return base + (f"_{{{','.join(subs)}}}" if subs else "") + (f"^{{{''.join(sups)}}}" if sups else "")
+
+
+def _tex_run(tokens: list) -> str:
+    """TeX of one run of math tokens: bars paired into absolute values and norms, sqrt(...) braced."""
+    out, bars, norms, parens = [], 0, 0, []
+    for kind, m in tokens:
+        text = m[0]
+        if kind == "word":
+            out.append(_tex_word(m))
+        elif kind == "function":
+            out.append(_FUNCTIONS[m["letters"]])
+            if m["letters"] == "sqrt":
+                parens.append("sqrt")
+        elif kind == "op":
+            out.append(f" {_RELATIONS[text]} " if text in _RELATIONS else text)
+        elif kind == "bar":
+            out.append("\\rvert " if bars % 2 else "\\lvert ")
+            bars += 1
+        elif kind == "bar2":
+            out.append("\\rVert " if norms % 2 else "\\lVert ")
+            norms += 1
+        elif kind == "open":
+            if text == "(" and parens and parens[-1] == "sqrt" and out and out[-1] == "\\sqrt":
+                parens[-1] = "sqrt-open"
+                out.append("{")
+            else:
+                parens.append(text)
+                out.append(text)
+        elif kind == "close":
+            out.append("}" if parens and parens.pop() == "sqrt-open" else text)
+        else:
+            out.append(text)
+    return re.sub(r"\s+", " ", "".join(out)).strip()
+
+
+def _classify(text: str) -> list:
+    """(kind, match) of each token of ``text``: kind "word" or "function" for math, "text" for an
+    English word, a reference or punctuation, else the neutral kinds (operators, bars, brackets)."""
+    tokens = [(m.lastgroup if m.lastgroup not in ("letters", "tilde", "digits", "suffix") else "word", m)
+              for m in _TOKEN.finditer(text)]
+    kinds = []
+    for i, (kind, m) in enumerate(tokens):
+        if kind == "word" and not _math_word(m):
+            nxt = next((t for t in tokens[i + 1:] if t[0] != "space"), None)
+            after = nxt is not None and (nxt[0] in ("open", "bar", "bar2") or nxt[0] == "word" and _math_word(nxt[1]))
+            kind = "function" if m["letters"] in _FUNCTIONS and not m["suffix"] and after else "text"
+        elif kind in ("ref", "other"):
+            kind = "text"
+        kinds.append((kind, m))
+    return kinds
+
+
+def _trim(run: list) -> tuple[list, list, list]:
+    """(leading, run, trailing): spaces, commas and brackets that do not pair inside the run moved out."""
+    lead, trail = [], []
+    while run:
+        opens = sum(k == "open" for k, _ in run) - sum(k == "close" for k, _ in run)
+        if run[0][0] in ("space", "comma", "close") or run[0][0] == "open" and opens > 0:
+            lead.append(run.pop(0))
+        elif run[-1][0] in ("space", "comma", "open") or run[-1][0] == "close" and opens < 0:
+            trail.insert(0, run.pop())
+        else:
+            break
+    return lead, run, trail
+
+
+def math_markup(text: str) -> str:
+    r"""An ASCII description with its math as inline TeX for MyST (``$...$``).
+
+    The notation of the claim descriptions: subscripts ``_t``, ``_{t-1}``, superscripts ``^T``,
+    ``^2``, ``y*``; ``<=``, ``>=``, ``!=``, ``->``; ``|x|`` and ``||x||``; ``sqrt(...)``, ``max``,
+    ``sign``; Greek names (theta, phi, gamma, eps, rho, kappa, eta, Delta, chi, ...); ``theta~0``
+    (the error of the estimate), ``f^`` (the model of f), ``ebar``; a trailing digit is an index
+    (``f0``, ``k1``). English words, references such as (A1) or (35) and punctuation stay text.
+
+    Parameters
+    ----------
+    text : str
+        A description, e.g. ``"plant y_t = f(x_{t-1}) + b u_{t-1} + v_t"``.
+
+    Returns
+    -------
+    str
+        The same text with each run of math wrapped in ``$...$``.
+
+    Examples
+    --------
+    >>> math_markup("dead zone f0 (corrected sign: |e| - D0)")
+    'dead zone $f_{0}$ (corrected sign: $\\lvert e\\rvert - D_{0}$)'
+    >>> math_markup("0 < gamma_min <= gamma_t <= gamma_max < 2")
+    '$0 < \\gamma_{\\min} \\le \\gamma_{t} \\le \\gamma_{\\max} < 2$'
+    """
+    tokens = _classify(text)
+    out, run = [], []
+
+    def flush():
+        if not any(k in ("word", "function") for k, _ in run):
+            out.extend(m[0] for _, m in run)
+        else:
+            lead, core, trail = _trim(list(run))
+            out.extend(m[0] for _, m in lead)
+            out.append(f"${_tex_run(core)}$")
+            out.extend(m[0] for _, m in trail)
+        run.clear()
+
+    for kind, m in tokens:
+        if kind == "text":
+            flush()
+            out.append(m[0])
+        else:
+            run.append((kind, m))
+    flush()
+    return "".join(out)
 
 
 def _ref(name: str) -> str:
@@ -138,7 +307,7 @@ def table(verdicts: dict[str, str] | None = None) -> str:
         else:
             chk = "-"
             ver = "no check of its own: " + NOT_CHECKED.get(eq, "definition")
-        cells = [eq, what, code, chk, ver]
+        cells = [eq, math_markup(what), code, chk, ver]
         lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
     return "\n".join(lines) + "\n"
 
