@@ -5,9 +5,8 @@ per-run quantities of :class:`symadapt.metrics.BatchMetrics` and keeps nothing o
 (:func:`run_metrics` turns them into the campaign's metrics). Per run:
 
 * ``rms_e``             :math:`\sqrt{\operatorname{mean}_{t \ge 1} e_t^2}`, :math:`e_t = y^* - y_t` (8)
-* ``tail_max_e``        :math:`\max |e_t|` over the tail (last ``tail`` fraction of the horizon: :math:`t = k_0, \dots,
-                        T`,
-                        :math:`k_0 = T + 1 - \max(1, \lceil \mathrm{tail} \cdot T \rceil)`)
+* ``tail_max_e``        :math:`\max |e_t|` over the tail (last ``tail`` fraction of the horizon:
+                        :math:`t = k_0, \dots, T`, :math:`k_0 = T + 1 - \max(1, \lceil \mathrm{tail} \cdot T \rceil)`)
 * ``tail_ratio``        max over the tail of :math:`|e_t| / (\varepsilon_T + D_T g_t)`: the bound (31) with the
                         law's own final :math:`\varepsilon`, :math:`D` (NaN when the law learns no bounds:
                         :math:`\varepsilon_T = D_T = 0`)
