@@ -379,8 +379,8 @@ def check_exact_condition(law: EstimatorLaw, *, timeout_ms: int = _smt.QUERY_TIM
     .. math::
 
         \begin{aligned}
-        &(27a) \text{ holds for every admissible truth} &&\iff \|w_t\|^2 \le N_t \\
-        &(28) \text{ holds for every admissible truth} &&\iff \gamma_t \|w_t\|^2 \le 2 N_t
+        &(27a) \text{ for every admissible truth} &&\iff \|w_t\|^2 \le N_t \\
+        &(28) \text{ for every admissible truth} &&\iff \gamma_t \|w_t\|^2 \le 2 N_t
         \end{aligned}
 
     :math:`\Rightarrow` by the witness truth (both sides proved by z3 over all estimates, regressors,

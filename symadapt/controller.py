@@ -63,8 +63,10 @@ class ActuatorLimits:
 
     .. math::
 
-        u_t = \operatorname{clip}\bigl(u_t^{(11)}, \max(\mathrm{lo}, u_{t-1} - \mathrm{du\_max}),
-        \min(\mathrm{hi}, u_{t-1} + \mathrm{du\_max})\bigr),
+        \begin{aligned}
+        u_t = \operatorname{clip}\bigl(u_t^{(11)}, \; &\max(\mathrm{lo}, u_{t-1} - \mathrm{du\_max}), \\
+        &\min(\mathrm{hi}, u_{t-1} + \mathrm{du\_max})\bigr),
+        \end{aligned}
 
     (at t = 0 only [lo, hi]: there is no :math:`u_{t-1}`) and the estimator's regressor :math:`\chi_t` (18)
     holds that applied :math:`u_t`, so the law learns from what the plant received. A bound that

@@ -63,7 +63,7 @@ class NormalizedGradient(EstimatorLaw):
 
     .. math::
 
-        \theta_{0,t} = \theta_{0,t-1} + \gamma_t \bar e_t \chi_{t-1} / (1 + \|\chi_{t-1}\|^2)
+        \theta_{0,t} = \theta_{0,t-1} + \gamma_t \frac{\bar e_t \chi_{t-1}}{1 + \|\chi_{t-1}\|^2}
 
     i.e. (22) with :math:`f_0 = |\bar e_t|` (:math:`D_0 = 0`, no dead zone). Needs no bounds, and is not robust:
     with a bounded disturbance and a non-persistently exciting regressor the estimate can
@@ -126,12 +126,14 @@ class FixedDeadZone(EstimatorLaw):
     .. math::
 
         \begin{aligned}
-        D_0(t) &= \varepsilon + D g_t && (21) \text{ with the true } \varepsilon, D \text{ fixed} \\
-        f_0 &= |\bar e_t| - D_0(t) \text{ if } |\bar e_t| \ge D_0(t), \text{ else } 0 && (15) \text{, corrected} \\
-        \theta_{0,t} &= \theta_{0,t-1} + \gamma_t f_0 \operatorname{sign}(\bar e_t) \chi_{t-1} / (1 + \|\chi_{t-1}\|^2)
+        D_0(t) &= \varepsilon + D g_t && (21) \\
+        f_0 &= |\bar e_t| - D_0(t) \text{ if } |\bar e_t| \ge D_0(t), \text{ else } 0 && (15) \\
+        \theta_{0,t} &= \theta_{0,t-1}
+        + \gamma_t \frac{f_0 \operatorname{sign}(\bar e_t) \chi_{t-1}}{1 + \|\chi_{t-1}\|^2}
         \end{aligned}
 
-    The :math:`D` and :math:`\varepsilon` entries of the state are carried unchanged (set them to the bounds).
+    with the true :math:`\varepsilon`, :math:`D` fixed and the corrected sign of (15). The :math:`D` and
+    :math:`\varepsilon` entries of the state are carried unchanged (set them to the bounds).
 
     Parameters
     ----------
@@ -221,8 +223,10 @@ class SigmaModification(EstimatorLaw):
 
     .. math::
 
-        \theta_{0,t} = \theta_{0,t-1} - \sigma (\theta_{0,t-1} - \theta_{0,\mathrm{ref}})
-        + \gamma_t \bar e_t \chi_{t-1} / (1 + \|\chi_{t-1}\|^2)
+        \begin{aligned}
+        \theta_{0,t} = \theta_{0,t-1} &- \sigma (\theta_{0,t-1} - \theta_{0,\mathrm{ref}}) \\
+        &+ \gamma_t \frac{\bar e_t \chi_{t-1}}{1 + \|\chi_{t-1}\|^2}
+        \end{aligned}
 
     Leakage is toward ``reference`` (a nominal :math:`[\theta, b]` with :math:`b \ne 0`), not toward zero,
     which would pull :math:`b_t` onto the singularity of (11). Robust to bounded disturbances (no
@@ -295,8 +299,8 @@ class BoxProjection(EstimatorLaw):
 
     .. math::
 
-        \theta_{0,t} = \operatorname{Proj}_{[\mathrm{lower}, \mathrm{upper}]}\bigl(\theta_{0,t-1}
-        + \gamma \bar e_t \chi_{t-1} / (1 + \|\chi_{t-1}\|^2)\bigr)
+        \theta_{0,t} = \operatorname{Proj}_{[\mathrm{lower}, \mathrm{upper}]}\Bigl(\theta_{0,t-1}
+        + \gamma \frac{\bar e_t \chi_{t-1}}{1 + \|\chi_{t-1}\|^2}\Bigr)
 
     componentwise clipping. The b interval must not contain 0 (the sign of b known), which
     keeps (11) non-singular.
@@ -380,13 +384,14 @@ class RLS(EstimatorLaw):
     .. math::
 
         \begin{aligned}
-        k_t &= P_{t-1} \chi_{t-1} / (\lambda + \chi_{t-1}^T P_{t-1} \chi_{t-1}) \\
+        k_t &= \frac{P_{t-1} \chi_{t-1}}{\lambda + \chi_{t-1}^T P_{t-1} \chi_{t-1}} \\
         \theta_{0,t} &= \theta_{0,t-1} + \gamma_t k_t \bar e_t \\
-        P_t &= (P_{t-1} - k_t \chi_{t-1}^T P_{t-1}) / \lambda, \quad \text{symmetrized } (P + P^T)/2,
-        \text{ scaled down to } \operatorname{trace}(P_t) \le \mathrm{trace\_max} \text{ when larger}
+        P_t &= (P_{t-1} - k_t \chi_{t-1}^T P_{t-1}) / \lambda
         \end{aligned}
 
-    With :math:`\lambda < 1` and a non-exciting regressor :math:`P` grows (windup); the trace clamp keeps it
+    with :math:`P_t` symmetrized, :math:`(P_t + P_t^T)/2`, and scaled down to
+    :math:`\operatorname{trace}(P_t) \le` ``trace_max`` when larger. With :math:`\lambda < 1` and a
+    non-exciting regressor :math:`P` grows (windup); the trace clamp keeps it
     bounded. The state is :math:`[\theta, b, D, \varepsilon, \operatorname{vech}(P)]` (upper triangle of P row by row,
     (d+1)(d+2)/2 entries); an estimate of length d + 3 is extended with :math:`P_0 = p_0 I`.
 
