@@ -11,14 +11,13 @@ free :math:`x_t`) and the law's own update, for every state, input, output, :mat
 .. math::
 
     \begin{aligned}
-    &(i) && \mathrm{singular} = 1 \iff b_t = 0
-      && (b_t = \mathrm{estimate\_next}[d];\ \mathrm{singular} \in \{0, 1\}) \\
-    &(ii) && \mathrm{singular} = 0 \implies u_t b_t = y^*_t - \theta_t^T \phi(x_t)
-      && (u_t \text{ is (11), exactly}) \\
+    &(i) && \mathrm{singular} = 1 \iff b_t = 0 \\
+    &(ii) && \mathrm{singular} = 0 \implies u_t b_t = y^*_t - \theta_t^T \phi(x_t) \\
     &(iii) && \text{no divisor of the graph vanishes}
     \end{aligned}
 
-and the same for the init Function (t = 0, no update) with the initial estimate. A guard
+with :math:`b_t` = ``estimate_next[d]`` and ``singular`` in {0, 1}: (ii) says that :math:`u_t` is (11),
+exactly. And the same for the init Function (t = 0, no update) with the initial estimate. A guard
 that also acts at some :math:`b_t \ne 0` breaks (i) or (ii): z3 finds the point, which is re-checked
 in double precision through the same CasADi Function.
 
@@ -28,9 +27,10 @@ controller applies the limited value of (11), and (ii) becomes
 .. math::
 
     \begin{aligned}
-    &(ii') && \mathrm{singular} = 0 \implies u_t = \operatorname{clip}(q_t, L_t, H_t), \quad
-      q_t b_t = y^*_t - \theta_t^T \phi(x_t), \\
-    &&& L_t = \max(\mathrm{lo}, u_{t-1} - \mathrm{du\_max}), \quad H_t = \min(\mathrm{hi}, u_{t-1} + \mathrm{du\_max})
+    &(ii') && \mathrm{singular} = 0 \implies u_t = \operatorname{clip}(q_t, L_t, H_t), \\
+    &&& q_t b_t = y^*_t - \theta_t^T \phi(x_t), \\
+    &&& L_t = \max(\mathrm{lo}, u_{t-1} - \mathrm{du\_max}), \\
+    &&& H_t = \min(\mathrm{hi}, u_{t-1} + \mathrm{du\_max})
     \end{aligned}
 
 (at t = 0: :math:`L_0 = \mathrm{lo}`, :math:`H_0 = \mathrm{hi}`), for every previous input :math:`u_{t-1} \in
