@@ -95,6 +95,25 @@ def _custom_law(laws: Callable, d: int, variant: Variant) -> sa.EstimatorLaw:
 #: process): in a pool, the first check of each runs alone and passes the proof to the others
 _SHARED = {"gain-12-fp64", "gain-12-fp32"}
 
+#: the checks' expected CPU seconds (a cold ``symadapt check``, every claim measured one by
+#: one): the pool starts the longest first, so no long check is left for the end while the
+#: other worker idles. Only the schedule depends on it, never a result or the report's order;
+#: a check not listed counts as :data:`_SHORT_S`
+_EXPECTED_S = {"gain-12-fp64": 48.0, "theorem-1": 12.0, "gain-12-fp32": 13.0, "worst-28": 4.0,
+               "ultimate-31": 3.0, "controller-11": 1.5, "gain-12": 1.0, "lyapunov-exact": 1.0,
+               "fit-34": 0.8, "lemma-b": 0.7, "gain-nearest": 0.6}
+_SHORT_S = 0.2
+
+
+def _expected_s(job: tuple) -> float:
+    """The expected CPU seconds of one check of :func:`run_all` (:data:`_EXPECTED_S`; the
+    SMT queries grow with d, so a larger d breaks the ties first)."""
+    if job[0] == "claim":
+        return _EXPECTED_S.get(job[1], _SHORT_S) * (1.0 + 0.01 * job[3])
+    if job[0] == "baseline":
+        return 0.5
+    return _SHORT_S
+
 
 def _check(job: tuple, primer: bool = False, seeds: dict | None = None):
     """One check of :func:`run_all`, described by picklable values (runs in a worker process).
@@ -262,8 +281,8 @@ def run_all(
     else:
         from concurrent.futures import FIRST_COMPLETED, wait
 
-        # the larger d first (the SMT queries grow with d): the long checks start early
-        order = sorted(misses, key=lambda i: (-(todo[i][3] if todo[i][0] == "claim" else 1), i))
+        # the longest first (:data:`_EXPECTED_S`): the long checks start early, the short ones fill in
+        order = sorted(misses, key=lambda i: (-_expected_s(todo[i]), i))
         shared = [i for i in order if todo[i][0] == "claim" and todo[i][1] in _SHARED]
         primers = {todo[i][1]: i for i in reversed(shared)}  # the first check of each shared claim
         later = [i for i in shared if i not in primers.values()]
