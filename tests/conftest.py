@@ -24,6 +24,19 @@ def example():
     return sa.paper_example(seed=0)
 
 
+@pytest.fixture(scope="session")
+def sinrat_guard():
+    """``controller-11`` proved on the basis of examples/model_sinrat.toml for its law
+    (``proofs_checks.controller_result``): one z3 proof shared by the tests that read it."""
+    from pathlib import Path
+
+    import proofs_checks as pc
+    import symadapt as sa
+
+    model = sa.load_model(Path(__file__).resolve().parent.parent / "examples" / "model_sinrat.toml")
+    return pc.controller_result(model.plant.basis, model.law)
+
+
 @pytest.fixture(autouse=True)
 def _private_cache(tmp_path_factory, monkeypatch):
     """Compiled libraries go to one per-session temporary cache, not the user's."""

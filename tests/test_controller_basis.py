@@ -17,7 +17,7 @@ import pytest
 import z3
 
 import symadapt as sa
-from proofs_checks import Expect, Verdict, controller_result
+from proofs_checks import Expect, Verdict
 from proofs_checks.controller import check_guard
 from symadapt.symbolic import UnsupportedOperationError, to_z3
 
@@ -60,9 +60,8 @@ def test_step_is_the_free_step_composed_with_phi(limits):
         assert all(np.array_equal(np.array(free_init[k]), np.array(init[k])) for k in init)
 
 
-def test_guard_is_proved_on_the_models_basis():
-    model = sa.load_model("examples/model_sinrat.toml")
-    r = controller_result(model.plant.basis, model.law)
+def test_guard_is_proved_on_the_models_basis(sinrat_guard):
+    r = sinrat_guard  # proofs_checks.controller_result on examples/model_sinrat.toml (tests/conftest.py)
     assert r.verdict is Verdict.PROVED and r.ok, r
     assert (r.claim, r.variant, r.d, r.expected) == ("controller-11", "basis sinrat", 2, Expect.HOLD)
     assert "free step" in r.detail and "phi(x) defined for every x" in r.detail

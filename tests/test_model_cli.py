@@ -141,18 +141,16 @@ def test_check_runs_the_claims_about_the_models_law_and_its_basis(tmp_path, caps
     assert rows["sector-5"]["verdict"] == pc.sector_result(model.plant.basis, pc.Expect.INFO).verdict.value
 
 
-def test_check_proves_the_guard_on_the_models_basis(tmp_path):
+def test_check_proves_the_guard_on_the_models_basis(tmp_path, sinrat_guard):
     """``check --model --claim controller-11``: the row on the law (linear basis) and the row on the
-    model's basis (free step + phi defined everywhere), the latter the Python API's."""
-    import proofs_checks as pc
-
+    model's basis (free step + phi defined everywhere), the latter the Python API's (``sinrat_guard``:
+    ``proofs_checks.controller_result`` on the same model)."""
     out = tmp_path / "check.json"
     assert main(["check", "--model", str(EXAMPLE), "--claim", "controller-11", "--jobs", "1", "--quiet",
                  "--no-cache", "--json", str(out)]) == 0
     rows = {r["variant"]: r for r in json.loads(out.read_text())["results"]}
     assert set(rows) == {"corrected", "basis sinrat"}
-    model = sa.load_model(EXAMPLE)
-    api = pc.controller_result(model.plant.basis, model.law)
+    api = sinrat_guard
     assert rows["basis sinrat"]["verdict"] == api.verdict.value == "proved"
     assert rows["basis sinrat"]["detail"] == api.detail and rows["corrected"]["verdict"] == "proved"
 
