@@ -20,6 +20,19 @@ PLANT = dict(b=0.2, b0=-0.5)
 RHO = sa.SingularityAvoidingGain().rho
 
 
+#: the gain-nearest search of each policy mutant, run once (seeded: the same arguments give the same
+#: result) for the tests that read it
+_SEARCHES: dict = {}
+
+
+def _gain_nearest(gain):
+    """``pc.falsify("gain-nearest", gain=gain)`` on :data:`PLANT`, once per policy."""
+    key = (type(gain), repr(gain))
+    if key not in _SEARCHES:
+        _SEARCHES[key] = pc.falsify("gain-nearest", gain=gain, **PLANT)
+    return _SEARCHES[key]
+
+
 def _again(r, gain):
     plant = sa.Plant(theta=[-0.5], b=0.2, basis=sa.Basis.paper())
     return sa.simulate(plant, sa.AdaptiveLaw(1, gain=gain), r.scenario, r.initial)
@@ -28,7 +41,7 @@ def _again(r, gain):
 @pytest.mark.parametrize("gain", [NoMargin(), QuotientFloorTwo(), NominalWithRho()],
                          ids=["no-margin", "quotient-floor-2", "nominal-with-rho"])
 def test_gain_nearest_finds_the_policy_mutant(gain):
-    r = pc.falsify("gain-nearest", gain=gain, **PLANT)
+    r = _gain_nearest(gain)
     assert r.violation and r.margin > 0 and r.scenario.bounds_hold(), r.summary()
     run = _again(r, gain)  # an independent re-simulation of the reported inputs breaks the claim
     q = _falsify_gain.per_step("gain-nearest", run_law := sa.AdaptiveLaw(1, gain=gain), RHO, run.b, run.eps,
@@ -42,7 +55,7 @@ def test_gain_nearest_finds_the_policy_mutant(gain):
 def test_the_nominal_test_mutant_needs_the_boundary_search():
     """Its bug lives in a band of relative width 2^-21 above rho: the Monte Carlo sample misses it,
     the search aimed at the nominal gain's ratio = rho finds it."""
-    r = pc.falsify("gain-nearest", gain=NominalWithRho(), **PLANT)
+    r = _gain_nearest(NominalWithRho())
     assert r.violation and r.mc_best < 0
 
 
