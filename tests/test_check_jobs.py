@@ -14,7 +14,7 @@ def _rows(report):
 
 def test_the_report_does_not_depend_on_the_job_count():
     kw = dict(d=(1, 2), variants=(sa.Variant.CORRECTED, sa.Variant.PRINTED_DEAD_ZONE), quick=True,
-              claims=["lyapunov-27a", "lyapunov-28", "gain-25", "sector-5", "controller-11"])
+              claims=["lyapunov-27a", "lyapunov-28", "gain-25", "sector-5", "projection-20"])
     seen = []
     one = pc.run_all(jobs=1, **kw)
     two = pc.run_all(jobs=2, progress=lambda r, k, n: seen.append((k, n)), **kw)
