@@ -39,15 +39,10 @@ $(STAMP_NB): pyproject.toml | $(BIN)/python
 demo: $(STAMP_BASE)
 	@$(BIN)/symadapt paper --out $(OUT)
 
-# two tiers, both run (CI runs make test), side by side on two cores (each pytest runs its tests one
-# after the other): the tests marked slow in the background, their output in build/test-slow.log and
-# printed after the fast tier's; the exit code is 0 only when both pass
+# two tiers, both run (CI runs make test): the fast one first, then the tests marked slow
 test: $(STAMP_TEST)
-	@mkdir -p build; \
-	$(BIN)/python -m pytest -q -m slow > build/test-slow.log 2>&1 & slow_pid=$$!; \
-	$(BIN)/python -m pytest -q -m "not slow"; fast=$$?; \
-	wait $$slow_pid; slow=$$?; \
-	echo; echo "slow tier (build/test-slow.log):"; cat build/test-slow.log; \
+	@$(BIN)/python -m pytest -q -m "not slow"; fast=$$?; \
+	$(BIN)/python -m pytest -q -m slow; slow=$$?; \
 	test $$fast -eq 0 && test $$slow -eq 0
 
 test-fast: $(STAMP_TEST)
