@@ -89,10 +89,10 @@ class NumericalError(SymadaptError, ArithmeticError):
 
 
 class NumericalOverflowError(_ParameterError, NumericalError, OverflowError):
-    """Finite inputs whose step is not finite in double precision (an overflow).
+    r"""Finite inputs whose step is not finite in double precision (an overflow).
 
     Raised by :meth:`symadapt.EstimatorLaw.step` when every input is finite but an output
-    is not: ||w_t||^2 = 1 + ||chi||^2 + g_t^2 or D0 = eps + D g_t overflowing (the paper's
+    is not: :math:`\|w_t\|^2 = 1 + \|\chi\|^2 + g_t^2` or :math:`D_0 = \varepsilon + D g_t` overflowing (the paper's
     law turns both into a non-finite estimate, :func:`symadapt.law.terms.normalized_step`),
     or the update itself. ``parameter`` names the input of largest magnitude, the likely
     cause; ``received`` shows it and the outputs that are not finite. The simulators stop
@@ -139,7 +139,8 @@ class ParameterTypeError(_ParameterError, TypeError):
 
 
 class MissingBoundError(ValidationError):
-    """A law needs prior knowledge (eps, D, a parameter box, a reference, ...) that was not given.
+    r"""A law needs prior knowledge (:math:`\varepsilon`, :math:`D`, a parameter box, a reference, ...) that was
+    not given.
 
     A subclass of :class:`ValidationError`; ``received`` is ``None``.
     """

@@ -1,9 +1,12 @@
-"""Relaxation gain policies gamma_t (25) that keep b_t away from zero (12).
+r"""Relaxation gain policies :math:`\gamma_t` (25) that keep :math:`b_t` away from zero (12).
 
-A policy builds gamma_t as a CasADi expression of the previous estimate b_{t-1} and the
-b-increment per unit gain c_t, where the update (22) gives
+A policy builds :math:`\gamma_t` as a CasADi expression of the previous estimate :math:`b_{t-1}` and
+the :math:`b`-increment per unit gain :math:`c_t`, where the update (22) gives
 
-    b_t(gamma) = b_{t-1} + gamma c_t,     c_t = f0 / ||w_t||^2 * sign(ebar_t) u_{t-1}.
+.. math::
+
+    b_t(\gamma) = b_{t-1} + \gamma c_t, \qquad
+    c_t = \frac{f_0}{\|w_t\|^2} \operatorname{sign}(\bar e_t) u_{t-1}.
 
 :class:`GainPolicy` is the public base: a policy written in a user's own script (a
 subclass, registered nowhere) runs through ``simulate``, ``simulate_batch``,
@@ -14,10 +17,10 @@ declares (:attr:`GainPolicy.gamma_min`, :attr:`GainPolicy.gamma_max`,
 the policy's own expression.
 
 Optional hooks make a guarantee exact in floating point (docs/checks.md, "Floating point"):
-:meth:`GainPolicy.select` sees ``b_next(gamma)``, the b_t the law's update computes for a
-gain; :meth:`GainPolicy.accepts` is an exact test of a computed b_t, :meth:`GainPolicy.guard`
-keeps b_{t-1} where it fails, and :meth:`GainPolicy.accepted_floor` bounds the stored |b_t|
-from below for the control's division. :class:`SingularityAvoidingGain` uses them all.
+:meth:`GainPolicy.select` sees ``b_next(gamma)``, the :math:`b_t` the law's update computes for a
+gain; :meth:`GainPolicy.accepts` is an exact test of a computed :math:`b_t`, :meth:`GainPolicy.guard`
+keeps :math:`b_{t-1}` where it fails, and :meth:`GainPolicy.accepted_floor` bounds the stored
+:math:`|b_t|` from below for the control's division. :class:`SingularityAvoidingGain` uses them all.
 """
 
 from __future__ import annotations
@@ -40,7 +43,7 @@ class GainPolicy(abc.ABC):
     r"""A rule for the relaxation gain :math:`\gamma_t` of (25).
 
     Subclasses provide :meth:`expression` (or :meth:`select`) and the declared range
-    ``gamma_min``, ``gamma_max`` (with 0 < gamma_min <= gamma_max < 2, as (25) requires),
+    ``gamma_min``, ``gamma_max`` (with :math:`0 < \gamma_{\min} \le \gamma_{\max} < 2`, as (25) requires),
     the ``nominal`` gain and the ``guarantee`` they promise. ``proofs_checks`` proves the
     declarations on the expression itself (claims ``gain-25``, ``gain-12``,
     ``gain-nearest``); nothing is taken on trust.
@@ -48,11 +51,12 @@ class GainPolicy(abc.ABC):
     Attributes
     ----------
     gamma_min, gamma_max : float
-        The range of gamma_t the policy declares (25).
+        The range of :math:`\gamma_t` the policy declares (25).
     nominal : float
-        The gain used whenever nothing forces another one (reported at t = 0).
+        The gain used whenever nothing forces another one (reported at :math:`t = 0`).
     guarantee : float or None
-        The rho of |b_t| >= rho |b_{t-1}| (hence b_t != 0 if b_{t-1} != 0), or None.
+        The :math:`\rho` of :math:`|b_t| \ge \rho |b_{t-1}|` (hence :math:`b_t \ne 0` if :math:`b_{t-1} \ne 0`),
+        or None.
     PARAMETERS : tuple of str
         The names of the numeric attributes the policy's expression reads (default none).
         With :meth:`parameter_conditions` they let the checks prove the policy for every
@@ -81,41 +85,42 @@ class GainPolicy(abc.ABC):
 
     @property
     def guarantee(self) -> float | None:
-        """The rho of |b_t| >= rho |b_{t-1}| (12) that the policy promises, or None (the default)."""
+        r"""The :math:`\rho` of :math:`|b_t| \ge \rho |b_{t-1}|` (12) that the policy promises, or None (the
+        default)."""
         return None
 
     @property
     def selection_ratio(self) -> float | None:
-        """The ratio of the nearest-gain rule, or None (the default: no such rule declared).
+        r"""The ratio of the nearest-gain rule, or None (the default: no such rule declared).
 
-        A policy declaring r promises: gamma_t is at least as near to ``nominal`` as every
-        gamma in [gamma_min, gamma_max] with |b_{t-1} + gamma c_t| >= r |b_{t-1}| (claim
+        A policy declaring :math:`r` promises: :math:`\gamma_t` is at least as near to ``nominal`` as every
+        :math:`\gamma \in [\gamma_{\min}, \gamma_{\max}]` with :math:`|b_{t-1} + \gamma c_t| \ge r |b_{t-1}|` (claim
         ``gain-nearest``).
         """
         return None
 
     @abc.abstractmethod
     def expression(self, b_prev: cs.SX, c: cs.SX) -> cs.SX:
-        """gamma_t as a CasADi expression of b_{t-1} and the increment per unit gain c_t.
+        r""":math:`\gamma_t` as a CasADi expression of :math:`b_{t-1}` and the increment per unit gain :math:`c_t`.
 
         Parameters
         ----------
         b_prev : casadi.SX
-            b_{t-1}.
+            :math:`b_{t-1}`.
         c : casadi.SX
-            c_t, so that b_t(gamma) = b_{t-1} + gamma c_t (22).
+            :math:`c_t`, so that :math:`b_t(\gamma) = b_{t-1} + \gamma c_t` (22).
 
         Returns
         -------
         casadi.SX
-            The scalar gamma_t.
+            The scalar :math:`\gamma_t`.
         """
 
     def select(self, b_prev: cs.SX, c: cs.SX, b_next: Callable[[object], cs.SX]) -> cs.SX:
-        """gamma_t, given also ``b_next(gamma)``: the b_t the law's update computes for a gain.
+        r""":math:`\gamma_t`, given also ``b_next(gamma)``: the :math:`b_t` the law's update computes for a gain.
 
-        ``b_next`` builds the same CasADi operations as the law's update of b, so a test on
-        ``b_next(gamma)`` is a test on the b_t the evaluated graph produces for that gain
+        ``b_next`` builds the same CasADi operations as the law's update of :math:`b`, so a test on
+        ``b_next(gamma)`` is a test on the :math:`b_t` the evaluated graph produces for that gain
         (bit for bit in IEEE arithmetic). The default ignores it and returns
         :meth:`expression`.
 
@@ -124,42 +129,42 @@ class GainPolicy(abc.ABC):
         b_prev, c : casadi.SX
             As for :meth:`expression`.
         b_next : callable
-            gamma (a number or an SX scalar) -> the SX expression of b_t(gamma).
+            :math:`\gamma` (a number or an SX scalar) :math:`\mapsto` the SX expression of :math:`b_t(\gamma)`.
 
         Returns
         -------
         casadi.SX
-            The scalar gamma_t.
+            The scalar :math:`\gamma_t`.
         """
         return self.expression(b_prev, c)
 
     def accepts(self, b_prev: cs.SX, b_next: cs.SX) -> cs.SX | None:
-        """An exact floating-point test that ``b_next`` keeps the promise, or None (the default).
+        r"""An exact floating-point test that ``b_next`` keeps the promise, or None (the default).
 
         Parameters
         ----------
         b_prev, b_next : casadi.SX
-            b_{t-1} and a computed b_t.
+            :math:`b_{t-1}` and a computed :math:`b_t`.
 
         Returns
         -------
         casadi.SX or None
-            A 0/1 expression, true where b_t keeps |b_t| >= rho |b_{t-1}| exactly; None
+            A 0/1 expression, true where :math:`b_t` keeps :math:`|b_t| \ge \rho |b_{t-1}|` exactly; None
             when the policy has no such test.
         """
         return None
 
     def accepted_floor(self, b_prev: cs.SX) -> cs.SX | None:
-        """F(b_{t-1}) <= |b_t| for the b_t :meth:`guard` stores, in any IEEE arithmetic, or None.
+        r""":math:`F(b_{t-1}) \le |b_t|` for the :math:`b_t` :meth:`guard` stores, in any IEEE arithmetic, or None.
 
-        F <= |b_{t-1}|, and |X| >= F for every X that :meth:`accepts`. The controller then
-        divides by b_t written as ``+-max(|b_t|, F)`` (the same value), which a static
-        analyser sees is at least F away from zero (``make analyze``). Default: None.
+        :math:`F \le |b_{t-1}|`, and :math:`|X| \ge F` for every :math:`X` that :meth:`accepts`. The controller
+        then divides by :math:`b_t` written as ``+-max(|b_t|, F)`` (the same value), which a static
+        analyser sees is at least :math:`F` away from zero (``make analyze``). Default: None.
         """
         return None
 
     def proof_cases(self, b_prev: cs.SX, c: cs.SX) -> list:
-        """0/1 expressions of b_{t-1}, c_t the proofs of the policy split on (default: none).
+        """0/1 expressions of :math:`b_{t-1}`, :math:`c_t` the proofs of the policy split on (default: none).
 
         Only a hint to the solver: each condition doubles the cases, and the split is proved
         to cover the hypotheses, so no hint can make a false claim pass.
@@ -208,7 +213,7 @@ class GainPolicy(abc.ABC):
         return "select"  # pragma: no cover - GainPolicy defines select
 
     def gamma_expression(self, b_prev: cs.SX, c: cs.SX, b_next: Callable[[object], cs.SX] | None = None) -> cs.SX:
-        """gamma_t from :meth:`select` (or :meth:`expression`), checked to be one scalar expression.
+        r""":math:`\gamma_t` from :meth:`select` (or :meth:`expression`), checked to be one scalar expression.
 
         A Python int or float returned by the policy is wrapped as ``casadi.SX``. The laws
         call this, not :meth:`expression`.
@@ -216,17 +221,17 @@ class GainPolicy(abc.ABC):
         Parameters
         ----------
         b_prev : casadi.SX
-            b_{t-1}.
+            :math:`b_{t-1}`.
         c : casadi.SX
-            c_t, the b-increment per unit gain.
+            :math:`c_t`, the :math:`b`-increment per unit gain.
         b_next : callable, optional
-            gamma -> b_t(gamma) as the law's update computes it (see :meth:`select`);
+            :math:`\gamma \mapsto b_t(\gamma)` as the law's update computes it (see :meth:`select`);
             default ``b_prev + gamma c``.
 
         Returns
         -------
         casadi.SX
-            The scalar gamma_t (25).
+            The scalar :math:`\gamma_t` (25).
 
         Raises
         ------
@@ -253,19 +258,19 @@ class GainPolicy(abc.ABC):
         return out
 
     def guard(self, b_prev: cs.SX, b_next: cs.SX) -> cs.SX:
-        """b_t as the law stores it: ``b_next`` where :meth:`accepts` holds, else b_{t-1}.
+        """:math:`b_t` as the law stores it: ``b_next`` where :meth:`accepts` holds, else :math:`b_{t-1}`.
 
         Without a test (:meth:`accepts` returns None) ``b_next`` itself.
 
         Parameters
         ----------
         b_prev, b_next : casadi.SX
-            b_{t-1} and the b_t the update computed.
+            :math:`b_{t-1}` and the :math:`b_t` the update computed.
 
         Returns
         -------
         casadi.SX
-            The guarded b_t.
+            The guarded :math:`b_t`.
         """
         ok = self.accepts(b_prev, b_next)
         return b_next if ok is None else cs.if_else(ok, b_next, b_prev)
@@ -286,7 +291,7 @@ class GainPolicy(abc.ABC):
 
 
 def _abs(x: cs.SX) -> cs.SX:
-    """|x| as ``if_else(x < 0, -x, x)``: exact in IEEE arithmetic like fabs (NaN stays NaN), and a
+    """:math:`|x|` as ``if_else(x < 0, -x, x)``: exact in IEEE arithmetic like fabs (NaN stays NaN), and a
     branch the sympy translation handles inside nested branches (its ``Abs`` of a Piecewise
     does not always evaluate)."""
     return cs.if_else(x < 0, -x, x)
@@ -364,13 +369,13 @@ def _gamma_bounds(gamma_min, gamma_max):
 class FixedGain(GainPolicy):
     r""":math:`\gamma_t = \gamma` for every t (25), with :math:`\gamma_{\min} = \gamma_{\max} = \gamma`.
 
-    Makes no promise about b_t (``guarantee`` is None): with a fixed gain b_t can land on
+    Makes no promise about :math:`b_t` (``guarantee`` is None): with a fixed gain :math:`b_t` can land on
     zero, and (11) is then singular. Use :class:`SingularityAvoidingGain` to rule that out.
 
     Parameters
     ----------
     gamma : float
-        The gain, in the open interval (0, 2).
+        The gain, in the open interval :math:`(0, 2)`.
 
     Raises
     ------
@@ -379,7 +384,7 @@ class FixedGain(GainPolicy):
     NonFiniteError
         ``gamma`` is NaN or infinite.
     ValidationError
-        ``gamma`` outside (0, 2).
+        ``gamma`` outside :math:`(0, 2)`.
 
     Examples
     --------
@@ -411,11 +416,11 @@ class FixedGain(GainPolicy):
         return self.gamma
 
     def parameter_conditions(self) -> list:
-        """The validation rule 0 < gamma < 2 (as conditions on ``gamma``)."""
+        r"""The validation rule :math:`0 < \gamma < 2` (as conditions on ``gamma``)."""
         return [0 < self.gamma, self.gamma < 2]
 
     def expression(self, b_prev: cs.SX, c: cs.SX) -> cs.SX:
-        """gamma_t = gamma, the constant ``casadi.SX(gamma)``; ``b_prev`` and ``c`` are not used."""
+        r""":math:`\gamma_t = \gamma`, the constant ``casadi.SX(gamma)``; ``b_prev`` and ``c`` are not used."""
         return cs.SX(self.gamma)
 
 
@@ -452,12 +457,12 @@ def rho_test_of(rho: float) -> float:
     Parameters
     ----------
     rho : float
-        The promised ratio (0 < rho < 1).
+        The promised ratio (:math:`0 < \rho < 1`).
 
     Returns
     -------
     float
-        rho_test.
+        :math:`\rho_{test}`.
 
     Examples
     --------
@@ -473,7 +478,7 @@ def rho_test_of(rho: float) -> float:
 
 
 def quotient_floor_of(rho_select: float, gamma_max: float) -> float:
-    r"""q of the bounded quotient: the largest power of two :math:`\le (1 - \rho_{select}) / (4 \gamma_{\max})`.
+    r""":math:`q` of the bounded quotient: the largest power of two :math:`\le (1 - \rho_{select}) / (4 \gamma_{\max})`.
 
     The policy's divisor of :math:`\gamma_0 = -b_{t-1}/c_t` is :math:`c_t` with its magnitude
     raised to :math:`q |b_{t-1}|` (:meth:`SingularityAvoidingGain.select`), so
@@ -484,14 +489,14 @@ def quotient_floor_of(rho_select: float, gamma_max: float) -> float:
     Parameters
     ----------
     rho_select : float
-        The policy's selection ratio (< 1).
+        The policy's selection ratio (:math:`< 1`).
     gamma_max : float
-        Its largest gain (> 0).
+        Its largest gain (:math:`> 0`).
 
     Returns
     -------
     float
-        q.
+        :math:`q`.
 
     Examples
     --------
@@ -506,44 +511,45 @@ def quotient_floor_of(rho_select: float, gamma_max: float) -> float:
 class SingularityAvoidingGain(GainPolicy):
     r""":math:`\gamma_t` nearest to ``nominal`` such that :math:`|b_t| \ge \rho |b_{t-1}|`   (12), (25).
 
-    b_t(gamma) = b_{t-1} + gamma c_t is linear in gamma, so the forbidden set
-    {gamma : |b_t(gamma)| < rho |b_{t-1}|} is the open interval gamma0 (1 -+ rho) around
-    gamma0 = -b_{t-1}/c_t. For 0 < rho < rho_max = (gamma_max - gamma_min)/(gamma_max +
-    gamma_min) that interval cannot cover [gamma_min, gamma_max], so a gamma outside it
-    always exists. The policy keeps ``nominal`` when the b_t it gives passes the exact test
-    |b_t| >= rho_test |b_{t-1}| (:meth:`accepts`), and otherwise takes the nearest edge of
-    the interval computed with rho_select (rho < rho_test < rho_select < rho_max) that lies
-    in [gamma_min, gamma_max], clamped to [gamma_min, gamma_max]. The law
-    (:class:`~symadapt.law.AdaptiveLaw`) applies :meth:`guard` to the b_t it computes: b_t
-    is kept only if it passes the same exact test, else b_{t-1} is kept.
+    :math:`b_t(\gamma) = b_{t-1} + \gamma c_t` is linear in :math:`\gamma`, so the forbidden set
+    :math:`\{\gamma : |b_t(\gamma)| < \rho |b_{t-1}|\}` is the open interval :math:`\gamma_0 (1 \mp \rho)`
+    around :math:`\gamma_0 = -b_{t-1}/c_t`. For
+    :math:`0 < \rho < \rho_{\max} = (\gamma_{\max} - \gamma_{\min})/(\gamma_{\max} + \gamma_{\min})`
+    that interval cannot cover :math:`[\gamma_{\min}, \gamma_{\max}]`, so a :math:`\gamma` outside it
+    always exists. The policy keeps ``nominal`` when the :math:`b_t` it gives passes the exact test
+    :math:`|b_t| \ge \rho_{test} |b_{t-1}|` (:meth:`accepts`), and otherwise takes the nearest edge of
+    the interval computed with :math:`\rho_{select}` (:math:`\rho < \rho_{test} < \rho_{select} < \rho_{\max}`)
+    that lies in :math:`[\gamma_{\min}, \gamma_{\max}]`, clamped to :math:`[\gamma_{\min}, \gamma_{\max}]`. The
+    law (:class:`~symadapt.law.AdaptiveLaw`) applies :meth:`guard` to the :math:`b_t` it computes:
+    :math:`b_t` is kept only if it passes the same exact test, else :math:`b_{t-1}` is kept.
 
     Guarantee in exact arithmetic (proved in proofs_checks, claims ``gain-25``,
     ``gain-12``, ``gain-nearest``, for the instance and for every admissible parameter
-    value): gamma_min <= gamma_t <= gamma_max, |b_t| >= rho |b_{t-1}| (so b_t != 0 for all t
-    when b_0 != 0), the guard never acts, and gamma_t is the gain nearest to ``nominal``
-    among those with |b_t(gamma)| >= rho_select |b_{t-1}|. Not guaranteed: a uniform lower
-    bound on |b_t| (it may shrink by the factor rho at every step; claim
-    ``gain-no-uniform``).
+    value): :math:`\gamma_{\min} \le \gamma_t \le \gamma_{\max}`, :math:`|b_t| \ge \rho |b_{t-1}|` (so
+    :math:`b_t \ne 0` for all :math:`t` when :math:`b_0 \ne 0`), the guard never acts, and :math:`\gamma_t` is
+    the gain nearest to ``nominal`` among those with :math:`|b_t(\gamma)| \ge \rho_{select} |b_{t-1}|`. Not
+    guaranteed: a uniform lower bound on :math:`|b_t|` (it may shrink by the factor :math:`\rho` at every
+    step; claim ``gain-no-uniform``).
 
     Guarantee in IEEE-754 floating point (binary64 as CasADi and the double C build
     evaluate it, binary32 in the float C build, both without fused multiply-add): for every
-    input (any finite b_{t-1} != 0, subnormal included, any other inputs, even non-finite
-    ones), the law's b_t satisfies b_t != 0 and |b_t| >= rho |b_{t-1}| exactly (as real
-    numbers), and gamma_t lies in [gamma_min, gamma_max]; b_t may be infinite only when the
-    step overflowed, which the law reports (claims ``gain-12-fp64``, ``gain-12-fp32``: z3's
-    floating-point theory on the guard's operations). Where rounding or underflow makes the
-    computed b_t fail the test (e.g. f0/||w||^2 underflowing), b_t = b_{t-1}: the b
-    component of that step is not updated.
+    input (any finite :math:`b_{t-1} \ne 0`, subnormal included, any other inputs, even non-finite
+    ones), the law's :math:`b_t` satisfies :math:`b_t \ne 0` and :math:`|b_t| \ge \rho |b_{t-1}|` exactly (as
+    real numbers), and :math:`\gamma_t` lies in :math:`[\gamma_{\min}, \gamma_{\max}]`; :math:`b_t` may be
+    infinite only when the step overflowed, which the law reports (claims ``gain-12-fp64``,
+    ``gain-12-fp32``: z3's floating-point theory on the guard's operations). Where rounding or
+    underflow makes the computed :math:`b_t` fail the test (e.g. :math:`f_0/\|w\|^2` underflowing),
+    :math:`b_t = b_{t-1}`: the :math:`b` component of that step is not updated.
 
     Parameters
     ----------
     nominal : float
-        The preferred gain, in [gamma_min, gamma_max].
+        The preferred gain, in :math:`[\gamma_{\min}, \gamma_{\max}]`.
     gamma_min, gamma_max : float
-        The range (25), 0 < gamma_min <= gamma_max < 2.
+        The range (25), :math:`0 < \gamma_{\min} \le \gamma_{\max} < 2`.
     rho : float
-        The promised ratio, 2^-12 <= rho < rho_max, with room for the floating-point test
-        (rho_test < rho_select, i.e. rho not within about 0.06 % of rho_max).
+        The promised ratio, :math:`2^{-12} \le \rho < \rho_{\max}`, with room for the floating-point test
+        (:math:`\rho_{test} < \rho_{select}`, i.e. :math:`\rho` not within about 0.06 % of :math:`\rho_{\max}`).
 
     Attributes
     ----------
@@ -557,14 +563,15 @@ class SingularityAvoidingGain(GainPolicy):
     NonFiniteError
         A parameter is NaN or infinite.
     ValidationError
-        A parameter outside its admissible range (the message names it): gamma_min or
-        gamma_max outside (0, 2), gamma_min > gamma_max, nominal outside [gamma_min,
-        gamma_max], rho outside (0, rho_max), rho below 2^-12 or too close to rho_max.
+        A parameter outside its admissible range (the message names it): ``gamma_min`` or
+        ``gamma_max`` outside :math:`(0, 2)`, :math:`\gamma_{\min} > \gamma_{\max}`, ``nominal`` outside
+        :math:`[\gamma_{\min}, \gamma_{\max}]`, ``rho`` outside :math:`(0, \rho_{\max})`, below :math:`2^{-12}`
+        or too close to :math:`\rho_{\max}`.
 
     Examples
     --------
-    With b_{t-1} = 1 and c_t = -1 the nominal gain 1 would put b_t on 0; the policy takes
-    the lower edge gamma0 (1 - rho_select) of the forbidden interval instead:
+    With :math:`b_{t-1} = 1` and :math:`c_t = -1` the nominal gain 1 would put :math:`b_t` on 0; the policy
+    takes the lower edge :math:`\gamma_0 (1 - \rho_{select})` of the forbidden interval instead:
 
     >>> import casadi as cs
     >>> import symadapt as sa
@@ -608,30 +615,31 @@ class SingularityAvoidingGain(GainPolicy):
 
     @property
     def guarantee(self) -> float:
-        """rho: the policy promises |b_t| >= rho |b_{t-1}| (12)."""
+        r""":math:`\rho`: the policy promises :math:`|b_t| \ge \rho |b_{t-1}|` (12)."""
         return self.rho
 
     @property
     def selection_ratio(self):
-        """rho_select: gamma_t is the gain nearest to ``nominal`` with |b_t(gamma)| >= rho_select |b_{t-1}|
-        (or ``nominal`` itself when it passes the test)."""
+        r""":math:`\rho_{select}`: :math:`\gamma_t` is the gain nearest to ``nominal`` with
+        :math:`|b_t(\gamma)| \ge \rho_{select} |b_{t-1}|` (or ``nominal`` itself when it passes the test)."""
         return self.rho_select
 
     @property
     def rho_max(self):
-        """(gamma_max - gamma_min) / (gamma_max + gamma_min): the supremum of admissible rho."""
+        r""":math:`(\gamma_{\max} - \gamma_{\min}) / (\gamma_{\max} + \gamma_{\min})`: the supremum of admissible
+        :math:`\rho`."""
         return (self.gamma_max - self.gamma_min) / (self.gamma_max + self.gamma_min)
 
     @property
     def rho_select(self):
-        """The rho used to place the edge: rho + SELECT_MARGIN (rho_max - rho)."""
+        r"""The :math:`\rho` used to place the edge: :math:`\rho` + ``SELECT_MARGIN`` :math:`(\rho_{\max} - \rho)`."""
         return self.rho + SELECT_MARGIN * (self.rho_max - self.rho)
 
     def parameter_conditions(self) -> list:
-        """The validation rules as conditions on the parameters (rho_test a parameter of its own).
+        r"""The validation rules as conditions on the parameters (:math:`\rho_{test}` a parameter of its own).
 
-        0 < gamma_min <= gamma_max < 2, gamma_min <= nominal <= gamma_max,
-        2^-12 <= rho < rho_max and rho < rho_test < rho_select.
+        :math:`0 < \gamma_{\min} \le \gamma_{\max} < 2`, :math:`\gamma_{\min} \le \text{nominal} \le \gamma_{\max}`,
+        :math:`2^{-12} \le \rho < \rho_{\max}` and :math:`\rho < \rho_{test} < \rho_{select}`.
         """
         return [0 < self.gamma_min, self.gamma_min <= self.gamma_max, self.gamma_max < 2,
                 self.gamma_min <= self.nominal, self.nominal <= self.gamma_max,
@@ -640,18 +648,19 @@ class SingularityAvoidingGain(GainPolicy):
                 0 < self.quotient_floor, self.quotient_floor * self.gamma_max <= 1 - self.rho_select]
 
     def proof_cases(self, b_prev: cs.SX, c: cs.SX) -> list:
-        """The bounded quotient's two branches, |c_t| >= q |b_{t-1}| or not (:meth:`select`)."""
+        r"""The bounded quotient's two branches, :math:`|c_t| \ge q |b_{t-1}|` or not (:meth:`select`)."""
         return [_abs(c) >= _abs(b_prev) * self.quotient_floor]
 
     def accepts(self, b_prev: cs.SX, b_next: cs.SX) -> cs.SX:
-        """The exact floating-point test |b_next| >= rho_test |b_{t-1}| (and b_next != 0).
+        r"""The exact floating-point test :math:`|b_{next}| \ge \rho_{test} |b_{t-1}|` (and :math:`b_{next} \ne 0`).
 
-        Both sides are scaled by 2^64 (exact: a power of two) when |b_{t-1}| < 2^-60, |b_next|
-        first capped at 1 (which passes the test anyway there), so the one rounded
-        operation, fl(rho_test A), has a normal result for every nonzero b_{t-1} (rho >=
-        2^-12) and no product overflows; then fl(rho_test A) >= rho A and the test implies
-        |b_next| >= rho |b_{t-1}| exactly, in binary64 and binary32. NaN fails the test. In
-        exact arithmetic it is |b_next| >= rho_test |b_{t-1}| and (b_next != 0 or b_{t-1} = 0).
+        Both sides are scaled by :math:`2^{64}` (exact: a power of two) when :math:`|b_{t-1}| < 2^{-60}`,
+        :math:`|b_{next}|` first capped at 1 (which passes the test anyway there), so the one rounded
+        operation, :math:`\mathrm{fl}(\rho_{test} A)`, has a normal result for every nonzero :math:`b_{t-1}`
+        (:math:`\rho \ge 2^{-12}`) and no product overflows; then :math:`\mathrm{fl}(\rho_{test} A) \ge \rho A`
+        and the test implies :math:`|b_{next}| \ge \rho |b_{t-1}|` exactly, in binary64 and binary32. NaN fails
+        the test. In exact arithmetic it is :math:`|b_{next}| \ge \rho_{test} |b_{t-1}|` and
+        (:math:`b_{next} \ne 0` or :math:`b_{t-1} = 0`).
         """
         a, an = _abs(b_prev), _abs(b_next)
         small = a < SMALL_B
@@ -660,25 +669,27 @@ class SingularityAvoidingGain(GainPolicy):
         return cs.logic_and(big_an >= self.rho_test * big_a, cs.logic_or(b_next != 0, b_prev == 0))
 
     def accepted_floor(self, b_prev: cs.SX) -> cs.SX:
-        """F = fl(rho_test |b_{t-1}|), or 0 where |b_{t-1}| < 2^-60 (there :meth:`accepts` scales).
+        r""":math:`F = \mathrm{fl}(\rho_{test} |b_{t-1}|)`, or 0 where :math:`|b_{t-1}| < 2^{-60}` (there
+        :meth:`accepts` scales).
 
-        An accepted X has |X| >= F (the test, and rounding is monotone), and F <= |b_{t-1}|
-        (rho_test < 1), so |b_t| >= F for the stored b_t either way: proved in binary64
+        An accepted :math:`X` has :math:`|X| \ge F` (the test, and rounding is monotone), and
+        :math:`F \le |b_{t-1}|` (:math:`\rho_{test} < 1`), so :math:`|b_t| \ge F` for the stored :math:`b_t` either
+        way: proved in binary64
         and binary32 with the guarantee (claims gain-12-fp64/fp32).
         """
         a = _abs(b_prev)
         return cs.if_else(a < SMALL_B, 0, self.rho_test * a)
 
     def select(self, b_prev: cs.SX, c: cs.SX, b_next: Callable[[object], cs.SX]) -> cs.SX:
-        """gamma_t: ``nominal`` when b_next(nominal) passes :meth:`accepts`, else an edge; clamped.
+        r""":math:`\gamma_t`: ``nominal`` when ``b_next(nominal)`` passes :meth:`accepts`, else an edge; clamped.
 
-        The edges are gamma0 (1 -+ rho_select), gamma0 = -b_{t-1}/c_t; the lower one is
-        taken when it is >= gamma_min and either the upper one exceeds gamma_max or the
-        lower one is at least as near to ``nominal``, otherwise the upper one. c_t = 0 is
+        The edges are :math:`\gamma_0 (1 \mp \rho_{select})`, :math:`\gamma_0 = -b_{t-1}/c_t`; the lower one is
+        taken when it is :math:`\ge \gamma_{\min}` and either the upper one exceeds :math:`\gamma_{\max}` or the
+        lower one is at least as near to ``nominal``, otherwise the upper one. :math:`c_t = 0` is
         always safe (the division is guarded so the unused branch stays finite). The edge is
-        clamped to [gamma_min, gamma_max]: nothing changes in exact arithmetic (proved), and
-        gamma_t stays in range under rounding (a NaN edge fails the comparison and becomes
-        gamma_min; ``nominal`` is in range by validation).
+        clamped to :math:`[\gamma_{\min}, \gamma_{\max}]`: nothing changes in exact arithmetic (proved), and
+        :math:`\gamma_t` stays in range under rounding (a NaN edge fails the comparison and becomes
+        :math:`\gamma_{\min}`; ``nominal`` is in range by validation).
         """
         gn, gmin, gmax = self.nominal, self.gamma_min, self.gamma_max
         rs = self.rho_select
@@ -706,5 +717,5 @@ class SingularityAvoidingGain(GainPolicy):
         return cs.if_else(keep_nominal, gn, edge)
 
     def expression(self, b_prev: cs.SX, c: cs.SX) -> cs.SX:
-        """:meth:`select` with b_t(gamma) = b_{t-1} + gamma c_t (for a law that passes no b_next)."""
+        r""":meth:`select` with :math:`b_t(\gamma) = b_{t-1} + \gamma c_t` (for a law that passes no ``b_next``)."""
         return self.select(b_prev, c, lambda gamma: b_prev + gamma * c)

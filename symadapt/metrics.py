@@ -1,27 +1,30 @@
-"""Per-run metrics of a batch, computed while it runs: :class:`BatchMetrics`.
+r"""Per-run metrics of a batch, computed while it runs: :class:`BatchMetrics`.
 
 ``simulate_batch(..., record="metrics")`` streams these in the compiled loop and keeps
-nothing of size T. :func:`metrics_from_trajectories` defines each one in numpy on full
+nothing of size :math:`T`. :func:`metrics_from_trajectories` defines each one in numpy on full
 trajectories: the C loop meets it bit for bit (tests/test_batch_metrics.py) and the CasADi
-fallback computes it. A run records the steps t = 0..n-1, n = T + 1 for a
-completed run and n = ``diverged_at`` for a stopped one; every metric is over the
+fallback computes it. A run records the steps :math:`t = 0, \dots, n-1`, :math:`n = T + 1` for a
+completed run and :math:`n` = ``diverged_at`` for a stopped one; every metric is over the
 recorded steps (NaN where its window is empty):
 
-* ``max_abs_e``, ``max_abs_u``, ``max_abs_y``: max |e_t|, |u_t|, |y_t|, e_t = y*_t - y_t (8)
-* ``tail_max_abs_e``: max |e_t| over the tail t = k0..n-1, k0 = T + 1 - max(1, ceil(tail T))
-* ``min_abs_b``: min |b_t|;  ``final_estimate``: the estimate at t = n - 1
+* ``max_abs_e``, ``max_abs_u``, ``max_abs_y``: :math:`\max |e_t|`, :math:`|u_t|`, :math:`|y_t|`,
+  :math:`e_t = y^*_t - y_t` (8)
+* ``tail_max_abs_e``: :math:`\max |e_t|` over the tail :math:`t = k_0, \dots, n-1`,
+  :math:`k_0 = T + 1 - \max(1, \lceil \text{tail} \cdot T \rceil)`
+* ``min_abs_b``: :math:`\min |b_t|`;  ``final_estimate``: the estimate at :math:`t = n - 1`
 * ``n_active``: how many steps moved the estimate (``active`` != 0)
-* ``rms_e``: sqrt(mean_{t=1..T} e_t^2) (numpy's ``np.mean``, pairwise summation); NaN
-  unless the run completed
-* ``max_param_error``: max_t ||[theta_t, b_t] - [theta, b]|| (the plant's true values)
-* ``max_norm``: max_t ||[theta_t, b_t, D_t, eps_t]|| (parameter drift)
-* ``tail_ratio``: max over the tail of |e_t| / (eps_f + D_f g_t) with the final eps, D (the
-  bound (31) with the law's learned bounds); NaN when some denominator is <= 0
-* with the true bounds: ``tail_ratio_true`` (the same with the true eps + D g_t, the minimum
-  (10)), ``V_increases`` = #{t >= 1 : V_t > V_{t-1} (1 + V_rtol) + V_atol} and
-  ``max_V_increase`` = max_{t >= 1} V_t - V_{t-1}, V (26) as
+* ``rms_e``: :math:`\sqrt{\operatorname{mean}_{t=1..T} e_t^2}` (numpy's ``np.mean``, pairwise summation);
+  NaN unless the run completed
+* ``max_param_error``: :math:`\max_t \|[\theta_t, b_t] - [\theta, b]\|` (the plant's true values)
+* ``max_norm``: :math:`\max_t \|[\theta_t, b_t, D_t, \varepsilon_t]\|` (parameter drift)
+* ``tail_ratio``: max over the tail of :math:`|e_t| / (\varepsilon_f + D_f g_t)` with the final
+  :math:`\varepsilon`, :math:`D` (the bound (31) with the law's learned bounds); NaN when some denominator
+  is :math:`\le 0`
+* with the true bounds: ``tail_ratio_true`` (the same with the true :math:`\varepsilon + D g_t`, the
+  minimum (10)), ``V_increases`` :math:`= \#\{t \ge 1 : V_t > V_{t-1} (1 + V_{rtol}) + V_{atol}\}` and
+  ``max_V_increase`` :math:`= \max_{t \ge 1} V_t - V_{t-1}`, :math:`V` (26) as
   :attr:`symadapt.BatchResult.V` computes it
-* ``samples``: y, u and the estimate at the requested times (NaN after a stop)
+* ``samples``: :math:`y`, :math:`u` and the estimate at the requested times (NaN after a stop)
 
 Norms are the square roots of ``np.sum(x**2, axis=-1)``; the maxima are taken of the
 squares (the square root is monotone and correctly rounded, so it commutes with max).
@@ -50,26 +53,26 @@ def _vmin(x, mask):
 
 def metrics_from_trajectories(*, estimate, y, u, active, diverged, ystar, g, d, k0, true_param,
                               true_vectors=None, V_rtol=0.0, V_atol=0.0, sample_times=()) -> dict:
-    """The metrics of full trajectories (the arrays of a :class:`~symadapt.BatchResult`).
+    r"""The metrics of full trajectories (the arrays of a :class:`~symadapt.BatchResult`).
 
     Parameters
     ----------
     estimate : numpy.ndarray
-        (B, T + 1, NE), NaN from each run's stop on.
+        :math:`(B, T + 1, NE)`, NaN from each run's stop on.
     y, u, active : numpy.ndarray
-        (B, T + 1).
+        :math:`(B, T + 1)`.
     diverged : numpy.ndarray
-        (B,) the stop step of each run, -1 for none.
+        :math:`(B,)` the stop step of each run, -1 for none.
     ystar, g : numpy.ndarray
-        (B, T + 1) set-point and g_t of each run (broadcast views are fine).
+        :math:`(B, T + 1)` set-point and :math:`g_t` of each run (broadcast views are fine).
     d : int
         Number of basis functions.
     k0 : int
         The first step of the tail.
     true_param : numpy.ndarray
-        (d + 1,) the true [theta, b].
+        :math:`(d + 1,)` the true :math:`[\theta, b]`.
     true_vectors : numpy.ndarray, optional
-        (B, d + 3) true [theta, b, D, eps] per run, when the bounds are known.
+        :math:`(B, d + 3)` true :math:`[\theta, b, D, \varepsilon]` per run, when the bounds are known.
     V_rtol, V_atol : float
         The tolerance of ``V_increases``.
     sample_times : sequence of int
@@ -129,7 +132,7 @@ def metrics_from_trajectories(*, estimate, y, u, active, diverged, ystar, g, d, 
 
 @dataclass(frozen=True, eq=False)
 class BatchMetrics:
-    """Per-run metrics of B runs, returned by ``simulate_batch(..., record="metrics")``.
+    r"""Per-run metrics of :math:`B` runs, returned by ``simulate_batch(..., record="metrics")``.
 
     Every array has the run index first; the definitions are in the module docstring
     (:mod:`symadapt.metrics`). Frozen.
@@ -137,42 +140,43 @@ class BatchMetrics:
     Attributes
     ----------
     diverged_at : numpy.ndarray
-        (B,) int64, the stop step of each run, -1 for a completed run.
+        :math:`(B,)` int64, the stop step of each run, -1 for a completed run.
     max_abs_e, tail_max_abs_e, min_abs_b, max_abs_u, max_abs_y : numpy.ndarray
-        (B,) extremes over the recorded steps (the tail: t >= ``tail_start``).
+        :math:`(B,)` extremes over the recorded steps (the tail: :math:`t \ge` ``tail_start``).
     final_estimate : numpy.ndarray
-        (B, n_estimate) the estimate at the last recorded step.
+        :math:`(B, n_{estimate})` the estimate at the last recorded step.
     n_active : numpy.ndarray
-        (B,) int64, the steps that moved the estimate.
+        :math:`(B,)` int64, the steps that moved the estimate.
     rms_e : numpy.ndarray
-        (B,) sqrt(mean_{t=1..T} e_t^2); NaN for a run that stopped.
+        :math:`(B,)` :math:`\sqrt{\operatorname{mean}_{t=1..T} e_t^2}`; NaN for a run that stopped.
     max_param_error, max_norm : numpy.ndarray
-        (B,) max_t ||[theta_t, b_t] - [theta, b]|| and max_t ||[theta_t, b_t, D_t, eps_t]||.
+        :math:`(B,)` :math:`\max_t \|[\theta_t, b_t] - [\theta, b]\|` and
+        :math:`\max_t \|[\theta_t, b_t, D_t, \varepsilon_t]\|`.
     tail_ratio : numpy.ndarray
-        (B,) max over the tail of |e_t| / (eps_f + D_f g_t), the bound (31) with the final
-        estimates (NaN when a denominator is <= 0).
+        :math:`(B,)` max over the tail of :math:`|e_t| / (\varepsilon_f + D_f g_t)`, the bound (31) with the
+        final estimates (NaN when a denominator is :math:`\le 0`).
     tail_ratio_true, max_V_increase : numpy.ndarray or None
-        (B,) the tail ratio with the true bounds and max_t (V_t - V_{t-1}); None unless every
+        :math:`(B,)` the tail ratio with the true bounds and :math:`\max_t (V_t - V_{t-1})`; None unless every
         scenario has its bounds.
     V_increases : numpy.ndarray or None
-        (B,) int64, #{t : V_t > V_{t-1} (1 + V_rtol) + V_atol} (26); None without bounds.
+        :math:`(B,)` int64, :math:`\#\{t : V_t > V_{t-1} (1 + V_{rtol}) + V_{atol}\}` (26); None without bounds.
     tail : float
         The tail fraction.
     tail_start : int
-        k0 = T + 1 - max(1, ceil(tail T)): the tail is t = k0..T.
+        :math:`k_0 = T + 1 - \max(1, \lceil \text{tail} \cdot T \rceil)`: the tail is :math:`t = k_0, \dots, T`.
     T : int
         The horizon.
     sample_times : numpy.ndarray
-        (P,) the times of ``samples`` (empty when none were asked).
+        :math:`(P,)` the times of ``samples`` (empty when none were asked).
     samples : dict
-        ``y``, ``u`` (B, P) and ``estimate`` (B, P, n_estimate) at ``sample_times`` (NaN
+        ``y``, ``u`` :math:`(B, P)` and ``estimate`` :math:`(B, P, n_{estimate})` at ``sample_times`` (NaN
         after a stop); empty without sample times.
     backend : Backend
         COMPILED or CASADI.
     plant : Plant
         The plant.
     scenario_index : numpy.ndarray
-        (B,) the scenario of each run.
+        :math:`(B,)` the scenario of each run.
 
     Examples
     --------
@@ -215,7 +219,7 @@ class BatchMetrics:
 
     @property
     def completed(self) -> np.ndarray:
-        """(B,) bool: the runs that did not stop."""
+        """:math:`(B,)` bool: the runs that did not stop."""
         return self.diverged_at < 0
 
     def as_dict(self) -> dict:

@@ -1,4 +1,4 @@
-"""Closed-loop simulation: :func:`simulate` for one run, :func:`simulate_batch` for many.
+r"""Closed-loop simulation: :func:`simulate` for one run, :func:`simulate_batch` for many.
 
 Both evaluate the Functions of one closed loop (:class:`symadapt.controller.ClosedLoop`):
 ``simulate`` through CasADi's own evaluator, step by step; ``simulate_batch`` through the
@@ -6,8 +6,8 @@ same Functions generated to C, rewritten to run over SIMD lanes and compiled for
 (:mod:`symadapt._compiled`; without a C compiler, through CasADi's ``mapaccum``/``map``).
 All of them agree bit for bit. ``simulate_batch`` records full trajectories, a subset of
 them, or per-run metrics streamed inside the loop (:mod:`symadapt.metrics`). Time runs
-t = 0..T with no update at t = 0; the step at t steers y_{t+1} to y*_{t+1}, so e_t =
-y*_t - y_t = -ebar_t for t >= 1 (docs/conventions.md).
+:math:`t = 0, \dots, T` with no update at :math:`t = 0`; the step at :math:`t` steers :math:`y_{t+1}` to
+:math:`y^*_{t+1}`, so :math:`e_t = y^*_t - y_t = -\bar e_t` for :math:`t \ge 1` (docs/conventions.md).
 """
 
 from __future__ import annotations
@@ -36,11 +36,12 @@ _DIAG0 = ("gamma", "f0", "D0", "active")  # ebar_0 does not exist (no chi_{-1}):
 
 def simulate(plant: Plant, law: EstimatorLaw, scenario: Scenario, initial, *, x0=None, u_limits=None,
              du_max=None) -> SimulationResult:
-    """Simulate one closed-loop run: plant (3), the law (the paper's: (15)-(24)), control (11).
+    r"""Simulate one closed-loop run: plant (3), the law (the paper's: (15)-(24)), control (11).
 
-    Evaluates :attr:`ClosedLoop.init_function` at t = 0 (no update, u_0 from (11)) and
-    :attr:`ClosedLoop.step_function` for t = 1..T with CasADi's own evaluator; the step at
-    t reads v_t, Delta_t, g_t and the target y*_{t+1} of the control u_t
+    Evaluates :attr:`ClosedLoop.init_function` at :math:`t = 0` (no update, :math:`u_0` from (11)) and
+    :attr:`ClosedLoop.step_function` for :math:`t = 1, \dots, T` with CasADi's own evaluator; the step at
+    :math:`t` reads :math:`v_t`, :math:`\Delta_t`, :math:`g_t` and the target :math:`y^*_{t+1}` of the control
+    :math:`u_t`
     (:attr:`Scenario.ystar_next`, docs/conventions.md).
 
     Parameters
@@ -52,23 +53,23 @@ def simulate(plant: Plant, law: EstimatorLaw, scenario: Scenario, initial, *, x0
         :class:`~symadapt.law.AdaptiveLaw`, any baseline of :mod:`symadapt.baselines` or a
         user's own EstimatorLaw runs the same way.
     scenario : Scenario
-        ystar, v, Delta, g of length T + 1 (y*_t the target of y_t).
+        ``ystar``, ``v``, ``Delta``, ``g`` of length :math:`T + 1` (:math:`y^*_t` the target of :math:`y_t`).
     initial : array_like
-        The initial estimate [theta, b, D, eps] (b != 0, D >= 0, eps >= 0), or the law's
-        full state of length ``law.n_estimate``.
+        The initial estimate :math:`[\theta, b, D, \varepsilon]` (:math:`b \ne 0`, :math:`D \ge 0`,
+        :math:`\varepsilon \ge 0`), or the law's full state of length ``law.n_estimate``.
     x0 : array_like, optional
-        Initial past outputs [y_0, ..., y_{1-N}] (default zeros).
+        Initial past outputs :math:`[y_0, \dots, y_{1-N}]` (default zeros).
     u_limits : tuple of float or ActuatorLimits, optional
-        Actuator range (lo, hi): u_t is the limited value of (11), and the law's regressor
-        holds that applied u (:class:`~symadapt.ActuatorLimits`).
+        Actuator range ``(lo, hi)``: :math:`u_t` is the limited value of (11), and the law's regressor
+        holds that applied :math:`u` (:class:`~symadapt.ActuatorLimits`).
     du_max : float, optional
-        Actuator rate limit, |u_t - u_{t-1}| <= du_max.
+        Actuator rate limit, :math:`|u_t - u_{t-1}| \le` ``du_max``.
 
     Returns
     -------
     SimulationResult
         A run whose state (estimate, u, y) becomes non-finite, or whose control becomes
-        singular (b_t = 0), stops there: ``diverged_at`` is that step and the arrays end
+        singular (:math:`b_t = 0`), stops there: ``diverged_at`` is that step and the arrays end
         before it (empty when u_0 already fails).
 
     Raises
@@ -81,8 +82,8 @@ def simulate(plant: Plant, law: EstimatorLaw, scenario: Scenario, initial, *, x0
     NonFiniteError
         ``initial`` or ``x0`` holds NaN or infinity.
     ValidationError
-        ``initial`` with b_0 = 0, D_0 < 0 or eps_0 < 0 (or extra state the law refuses);
-        limits with lo >= hi or du_max <= 0.
+        ``initial`` with :math:`b_0 = 0`, :math:`D_0 < 0` or :math:`\varepsilon_0 < 0` (or extra state the law
+        refuses); limits with ``lo >= hi`` or ``du_max <= 0``.
 
     Warns
     -----
@@ -161,7 +162,7 @@ def _why(finite: bool) -> str:
 
 def _broadcast(cl: ClosedLoop, scenarios, initials, x0):
     """The scenarios, initial states and past outputs of a batch, checked against the loop ``cl``,
-    and the number of runs B."""
+    and the number of runs :math:`B`."""
     law = cl.law
     if isinstance(scenarios, Scenario):
         scenarios = ScenarioBatch.from_scenarios((scenarios,))
@@ -187,10 +188,10 @@ def simulate_batch(plant: Plant, law: EstimatorLaw, scenarios: Scenario | Scenar
                    chunk_size: int | None = None, progress: bool = False, record="full", tail: float | None = None,
                    V_rtol: float | None = None, V_atol: float | None = None, samples=None,
                    out=None, u_limits=None, du_max=None) -> BatchResult | BatchMetrics:
-    """Simulate many closed-loop runs: one per scenario and/or initial estimate.
+    r"""Simulate many closed-loop runs: one per scenario and/or initial estimate.
 
-    The number of runs B is the common count of scenarios, rows of ``initials`` and rows
-    of ``x0``, where a count of 1 broadcasts; with S > 1 scenarios run i uses scenario
+    The number of runs :math:`B` is the common count of scenarios, rows of ``initials`` and rows
+    of ``x0``, where a count of 1 broadcasts; with :math:`S > 1` scenarios run :math:`i` uses scenario
     ``i % S``. The compiled path runs CasADi's generated step over SIMD lanes (several
     runs per instruction); every run equals :func:`simulate` of the same inputs bit for
     bit, whatever the backend, ``record``, ``threads`` and ``chunk_size``.
@@ -202,12 +203,12 @@ def simulate_batch(plant: Plant, law: EstimatorLaw, scenarios: Scenario | Scenar
     law : EstimatorLaw
         The law (as in :func:`simulate`).
     scenarios : Scenario, ScenarioBatch or sequence of Scenario
-        Signals of one horizon T (a ScenarioBatch avoids stacking them on every call).
+        Signals of one horizon :math:`T` (a ScenarioBatch avoids stacking them on every call).
     initials : array_like
-        One estimate (d + 3) or a (B, d + 3) array (or full states of length
+        One estimate (:math:`d + 3`) or a :math:`(B, d + 3)` array (or full states of length
         ``law.n_estimate``), each checked as in :func:`simulate`.
     x0 : array_like, optional
-        One (N,) or (B, N) array of initial past outputs (default zeros).
+        One :math:`(N,)` or :math:`(B, N)` array of initial past outputs (default zeros).
     backend : Backend
         ``Backend.AUTO`` (default): compiled C, falling back to CasADi's ``mapaccum``/``map``
         with a :class:`~symadapt.errors.CompilerWarning`; ``Backend.COMPILED``: compiled C
@@ -223,17 +224,18 @@ def simulate_batch(plant: Plant, law: EstimatorLaw, scenarios: Scenario | Scenar
         :data:`~symadapt.results.RECORDABLE` such as ``("y", "u", "b")``: only those
         arrays (a :class:`BatchResult` whose other arrays are None; less memory and
         bandwidth); ``"metrics"``: per-run metrics computed inside the loop, nothing of
-        size T kept (:class:`~symadapt.metrics.BatchMetrics`).
+        size :math:`T` kept (:class:`~symadapt.metrics.BatchMetrics`).
     tail : float, optional
-        ``record="metrics"``: the fraction of the horizon of the tail metrics, in (0, 1]
-        (default 0.2: the tail is t = k0..T, k0 = T + 1 - max(1, ceil(tail T))).
+        ``record="metrics"``: the fraction of the horizon of the tail metrics, in :math:`(0, 1]`
+        (default 0.2: the tail is :math:`t = k_0, \dots, T`,
+        :math:`k_0 = T + 1 - \max(1, \lceil \text{tail} \cdot T \rceil)`).
     V_rtol, V_atol : float, optional
-        ``record="metrics"``: V_t counts as an increase when V_t > V_{t-1} (1 + V_rtol) +
-        V_atol (default 0, 0).
+        ``record="metrics"``: :math:`V_t` counts as an increase when
+        :math:`V_t > V_{t-1} (1 + V_{rtol}) + V_{atol}` (default 0, 0).
     samples : sequence of int, optional
-        ``record="metrics"``: times 0..T at which y, u and the estimate are kept.
+        ``record="metrics"``: times :math:`0, \dots, T` at which :math:`y`, :math:`u` and the estimate are kept.
     out : BatchResult or BatchMetrics, optional
-        A result of an earlier call with the same ``record``, B, T and law: its arrays are
+        A result of an earlier call with the same ``record``, :math:`B`, :math:`T` and law: its arrays are
         overwritten and shared by the returned result (no new memory for callers that run
         many batches).
     u_limits, du_max : optional
@@ -242,7 +244,7 @@ def simulate_batch(plant: Plant, law: EstimatorLaw, scenarios: Scenario | Scenar
     Returns
     -------
     BatchResult or BatchMetrics
-        Singletons broadcast to B runs; a run that stops holds NaN from ``diverged_at[i]``
+        Singletons broadcast to :math:`B` runs; a run that stops holds NaN from ``diverged_at[i]``
         on (metrics: over the steps it completed).
 
     Raises
@@ -256,11 +258,11 @@ def simulate_batch(plant: Plant, law: EstimatorLaw, scenarios: Scenario | Scenar
         ``chunk_size`` not an integer, ``record`` neither a string nor a sequence of names,
         ``out`` not a result of the right kind.
     ShapeError
-        As :func:`simulate`; also scenarios of different horizons, ``x0`` without N
+        As :func:`simulate`; also scenarios of different horizons, ``x0`` without :math:`N`
         columns, row counts that neither agree nor are 1, or ``out`` of other shapes.
     NonFiniteError, ValidationError
         As :func:`simulate` (the row is named); ValidationError also for ``threads`` or
-        ``chunk_size`` < 1, an unknown ``record`` name, metric options without
+        ``chunk_size`` :math:`< 1`, an unknown ``record`` name, metric options without
         ``record="metrics"`` or out of range.
 
     Warns
@@ -324,7 +326,7 @@ def simulate_metrics(plant: Plant, law: EstimatorLaw, inputs: _compiled.BatchInp
                      threads: int | None = None, chunk_size: int | None = None, progress: bool = False,
                      out: BatchMetrics | None = None, scenario_index: np.ndarray | None = None,
                      limits: ActuatorLimits | None = None) -> BatchMetrics:
-    """The per-run metrics of a batch given as driver inputs (``simulate_batch(record="metrics")``).
+    r"""The per-run metrics of a batch given as driver inputs (``simulate_batch(record="metrics")``).
 
     For callers that build the signals themselves (the campaigns): the arrays of
     ``inputs`` are read as they are (any non-negative strides, e.g. time-major signals),
@@ -333,17 +335,17 @@ def simulate_metrics(plant: Plant, law: EstimatorLaw, inputs: _compiled.BatchInp
     Parameters
     ----------
     plant : Plant
-        The plant (its true [theta, b] for the parameter error).
+        The plant (its true :math:`[\theta, b]` for the parameter error).
     law : EstimatorLaw
         The law.
     inputs : symadapt._compiled.BatchInputs
         Signals, initial states, true vectors.
     request : symadapt._compiled.MetricsRequest
-        Tail, V tolerances, sample times.
+        Tail, :math:`V` tolerances, sample times.
     backend, threads, chunk_size, progress, out
         As for :func:`simulate_batch`.
     scenario_index : numpy.ndarray, optional
-        (B,) the scenario of each run (default zeros).
+        :math:`(B,)` the scenario of each run (default zeros).
     limits : ActuatorLimits, optional
         The controller's actuator limits.
 
@@ -452,7 +454,8 @@ def _request(names, T, tail, V_rtol, V_atol, samples):
 
 
 def _true_vectors(plant, eps_bound, D_bound):
-    """(S, d + 3) true [theta, b, D, eps] per scenario (the layout of Plant.true_extended)."""
+    r""":math:`(S, d + 3)` true :math:`[\theta, b, D, \varepsilon]` per scenario (the layout of
+    ``Plant.true_extended``)."""
     if eps_bound is None or D_bound is None:
         return None
     d = plant.d
