@@ -71,8 +71,9 @@ def reduced(fn: Callable[[trajectories.Runs], Finding]):
 
 
 def every_d(twin: Claim, ctx: Context) -> Finding:
-    """The check of an every-d twin (:func:`proofs_checks.dimfree.check`): a proved finding's d
-    lists the d where the law's graph was checked ("1-5,8"); any other verdict is about "any" d."""
+    """The check of an every-:math:`d` twin (:func:`proofs_checks.dimfree.check`): a proved finding's
+    :math:`d` lists the :math:`d` where the law's graph was checked ("1-5,8"); any other verdict is about
+    "any" :math:`d`."""
     finding, dims = dimfree.check_dims(twin.of.every_d.scalar, ctx.law, timeout_ms=ctx.timeout_ms)
     return replace(finding, d=dimfree.dims_label(dims) if dims else "any")
 
@@ -131,7 +132,8 @@ def sector(claim: Claim, ctx: Context) -> Finding:
 
 
 def controller_11(claim: Claim, ctx: Context) -> Finding:
-    """controller-11 on the free step (every basis), and on a basis: with (iv), phi defined for every x."""
+    r"""controller-11 on the free step (every basis), and on a basis: with (iv), :math:`\phi` defined for
+    every :math:`x`."""
     if ctx.subject == "basis":
         return guard.check_guard(ctx.law, basis=ctx.the_basis, timeout_ms=ctx.timeout_ms)
     return guard.check_guard(ctx.law, timeout_ms=ctx.timeout_ms)

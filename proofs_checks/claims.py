@@ -107,7 +107,7 @@ PROJECTION = Claim(
 
 def _decrease(form: lyapunov.Decrease, equations: tuple, code: str = _LAW) -> Claim:
     """The claim of one form of the Lyapunov decrease (:class:`proofs_checks.lyapunov.Decrease`):
-    z3 on the law's graph per d, its scalar theorem for every d."""
+    z3 on the law's graph per :math:`d`, its scalar theorem for every :math:`d`."""
     return Claim(form.claim, equations, str(form), code, per_d=True, expect={C: _H, PDZ: _R, PN: _R, P: _R},
                  check=checks.on_law(lambda law, timeout_ms: lyapunov.check(form, law, timeout_ms=timeout_ms)),
                  every_d=EveryD(_ANY, form), runs=False)
@@ -379,7 +379,7 @@ def run_claim(
     expected: Expect | None = None,
     timeout_ms: int | None = None,
 ) -> Result:
-    """Check one claim for one law (any law, including deliberately broken ones), in one model.
+    r"""Check one claim for one law (any law, including deliberately broken ones), in one model.
 
     Parameters
     ----------
@@ -388,13 +388,13 @@ def run_claim(
     law : symadapt.EstimatorLaw
         The law checked: an AdaptiveLaw of any variant, a baseline, a user's own law.
     model : symadapt.Model, optional
-        Where the claims about a plant read the plant, its basis and its true bounds (eps, D)
+        Where the claims about a plant read the plant, its basis and its true bounds :math:`(\varepsilon, D)`
         from: a model of the user's (:func:`symadapt.load_model`); default the Section 5 example
         (:func:`proofs_checks.context.section5`). The claims of :data:`SECTION5_ONLY` are about
         that example's runs and refuse another model.
     subject : str, optional
         What the row is about, one of the claim's ``subjects`` (default its first): "law",
-        "plant" or "basis" (``controller-11`` on a basis adds (iv), phi defined for every x).
+        "plant" or "basis" (``controller-11`` on a basis adds (iv), :math:`\phi` defined for every :math:`x`).
     basis : symadapt.Basis, optional
         For a row about a basis: this basis instead of the model's plant's.
     quick : bool
@@ -404,7 +404,7 @@ def run_claim(
         variant (Expect.INFO for a law without a variant).
     timeout_ms : int, optional
         The z3 per-query budget (default ``_prover.QUERY_TIMEOUT_MS``), enforced as the
-        deterministic resource limit ``rlimit = _limits.RLIMIT_PER_MS x timeout_ms``: the verdict
+        deterministic resource limit ``rlimit = _limits.RLIMIT_PER_MS * timeout_ms``: the verdict
         does not depend on the machine's load.
 
     Returns
@@ -416,7 +416,7 @@ def run_claim(
     symadapt.ValidationError
         An unknown claim id (naming ``claim``), a subject the claim is not about (naming
         ``subject``); a claim about a gain policy for a law without one, or a trajectory
-        claim for d != 1 (naming ``law``); a claim about the Section 5 runs with another
+        claim for :math:`d \ne 1` (naming ``law``); a claim about the Section 5 runs with another
         model (naming ``model``).
     symadapt.ParameterTypeError
         ``law`` is not an EstimatorLaw, ``model`` not a symadapt.Model, ``basis`` not a Basis.

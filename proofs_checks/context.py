@@ -1,10 +1,10 @@
-"""What a claim is checked on and how: the law, the model it belongs to, the limits, the expectation.
+r"""What a claim is checked on and how: the law, the model it belongs to, the limits, the expectation.
 
 A claim is decided for a :class:`Context`: the law checked, the :class:`symadapt.Model` the
 plant claims read their plant and bounds from (default :func:`section5`, the paper's example),
 what the row is about (the law, the model's plant or a basis), the z3 budget, the length of
-the runs and the row's expectation. A check reads the plant, its basis, eps and D from the
-context, never from the paper, so the same claim object runs on any model: ``symadapt check
+the runs and the row's expectation. A check reads the plant, its basis, :math:`\varepsilon` and :math:`D`
+from the context, never from the paper, so the same claim object runs on any model: ``symadapt check
 --model FILE`` passes the file's model.
 """
 
@@ -25,13 +25,13 @@ SECTION5_PLANT = "section 5 plant"
 
 @lru_cache(maxsize=1)
 def section5() -> sa.Model:
-    """The Section 5 example as a :class:`symadapt.Model` (built once per process).
+    r"""The Section 5 example as a :class:`symadapt.Model` (built once per process).
 
     Returns
     -------
     symadapt.Model
-        The plant theta = -0.5, b = 4, phi(y) = y^3/(1 + y^2), the corrected law, the initial
-        estimate [1.5, 0.5, 0, 0] and the bounds eps = 0.5, D = 1 of
+        The plant :math:`\theta = -0.5`, :math:`b = 4`, :math:`\phi(y) = y^3/(1 + y^2)`, the corrected law, the
+        initial estimate :math:`[1.5, 0.5, 0, 0]` and the bounds :math:`\varepsilon = 0.5`, :math:`D = 1` of
         :func:`symadapt.paper_example`: its signals are the paper's (:func:`symadapt.paper_scenario`).
     """
     ex = sa.paper_example(seed=0)
@@ -52,14 +52,14 @@ class Context:
         (default :func:`section5`).
     timeout_ms : int
         The z3 per-query budget, enforced as the deterministic resource limit
-        ``_limits.RLIMIT_PER_MS x timeout_ms``; a query that reaches it makes the claim
+        ``_limits.RLIMIT_PER_MS * timeout_ms``; a query that reaches it makes the claim
         inconclusive (the row says which limit stopped it).
     quick : bool
         Shorter trajectories and Monte Carlo runs.
     expected : Expect
         What the verdict must be for the run to pass.
     subject : str
-        What the row is about, one of :data:`SUBJECTS`: the law (its variant and d), the
+        What the row is about, one of :data:`SUBJECTS`: the law (its variant and :math:`d`), the
         model's plant ("section 5 plant", "plant NAME") or a basis ("basis NAME").
     basis : symadapt.Basis or None
         The basis of a row about a basis other than the model's (``run_all``'s extra bases).
@@ -80,7 +80,7 @@ class Context:
 
     @property
     def bounds(self) -> tuple[float, float]:
-        """(eps, D): the model's true bounds of (6), (7b)."""
+        r""":math:`(\varepsilon, D)`: the model's true bounds of (6), (7b)."""
         return self.model.eps, self.model.D
 
     @property
@@ -102,7 +102,7 @@ class Context:
         return self.model if self.law is self.model.law else replace(self.model, law=self.law)
 
     def plant_law(self) -> sa.EstimatorLaw:
-        """The law of a claim about the plant: the law checked, refused when its d is not the plant's.
+        """The law of a claim about the plant: the law checked, refused when its :math:`d` is not the plant's.
 
         Raises
         ------
@@ -116,7 +116,7 @@ class Context:
         return self.law
 
     def columns(self) -> tuple[str, int]:
-        """The (variant, d) columns of the row about :attr:`subject`."""
+        """The (variant, :math:`d`) columns of the row about :attr:`subject`."""
         from .evidence import variant_name
 
         if self.subject == "plant":

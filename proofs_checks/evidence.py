@@ -74,7 +74,7 @@ FAILING = (Verdict.REFUTED, Verdict.VIOLATED_NUMERICALLY)
 
 @dataclass(frozen=True)
 class Finding:
-    """What one check established about one law (or plant, or basis).
+    r"""What one check established about one law (or plant, or basis).
 
     Attributes
     ----------
@@ -85,7 +85,7 @@ class Finding:
     detail : str
         A short human-readable account (case split, constants, counterexample summary).
     margin : float or None
-        Worst margin found (>= 0 holds, < 0 violated), when the check measures one.
+        Worst margin found (:math:`\ge 0` holds, :math:`< 0` violated), when the check measures one.
     samples : int or None
         Number of samples, runs or steps behind a numerical verdict.
     counterexample : dict or None
@@ -93,8 +93,9 @@ class Finding:
     seconds : float
         Wall time of the check.
     d : int, str or None
-        The dimensions the finding is about when not the law's: the d where the graph of a
-        law was checked for a claim for every d ("1-5,8"), "any" for a verdict about every d.
+        The dimensions the finding is about when not the law's: the :math:`d` where the graph of a
+        law was checked for a claim for every :math:`d` ("1-5,8"), "any" for a verdict about every
+        :math:`d`.
     """
 
     method: Method
@@ -128,7 +129,7 @@ def found(t0: float, method: Method, verdict: Verdict, **kw) -> Finding:
 
 @dataclass(frozen=True)
 class Result:
-    """One claim checked for one law variant (and dimension d where it applies).
+    """One claim checked for one law variant (and dimension :math:`d` where it applies).
 
     The identifying fields (claim, equations, statement) come from the :class:`Claim`
     record, the others from the :class:`Finding` (see :meth:`Claim.result`).
@@ -140,7 +141,7 @@ class Result:
     variant : str
         The law variant (or label), "section 5 plant" or "basis NAME".
     d : int, str or None
-        The dimension checked; "any" for a claim proved for every d.
+        The dimension checked; "any" for a claim proved for every :math:`d`.
     method, verdict, detail, margin, samples, counterexample, seconds
         As :class:`Finding`.
     expected : Expect
@@ -208,7 +209,7 @@ def variant_name(law) -> str:
 
 @dataclass(frozen=True)
 class EveryD:
-    """The form of a per-step claim for every d (:mod:`proofs_checks.dimfree`).
+    """The form of a per-step claim for every :math:`d` (:mod:`proofs_checks.dimfree`).
 
     Attributes
     ----------
@@ -238,7 +239,7 @@ class Claim:
     code : str
         Where the checked expression lives in the package.
     per_d : bool
-        Checked for each d (SMT) rather than once (trajectories of the d = 1 plant, bases).
+        Checked for each :math:`d` (SMT) rather than once (trajectories of the :math:`d = 1` plant, bases).
     expect : Mapping
         Variant -> :class:`Expect`; variants missing are not run for this claim by ``run_all``.
     check : callable
@@ -252,9 +253,9 @@ class Claim:
         The claims a reduction stands on, by object (empty for a claim decided directly);
         the check receives their results through :func:`proofs_checks.claims.premise`.
     every_d : EveryD or None
-        The claim's form for every d, if it has one (its row: :meth:`twin`).
+        The claim's form for every :math:`d`, if it has one (its row: :meth:`twin`).
     of : Claim or None
-        For the every-d twin: the per-d claim it generalizes.
+        For the every-:math:`d` twin: the per-:math:`d` claim it generalizes.
     runs : bool
         The check simulates closed-loop runs whose number and length follow the context's
         ``quick`` (so ``quick`` is part of what its finding depends on); False for a check
@@ -306,7 +307,7 @@ class Claim:
 
     def result(self, finding: Finding, context) -> Result:
         """Bind a finding to this claim: one row, its variant and d columns from what
-        ``context`` is about (a finding's own ``d`` first: the d of an every-d proof).
+        ``context`` is about (a finding's own ``d`` first: the :math:`d` of an every-:math:`d` proof).
 
         Parameters
         ----------
@@ -326,7 +327,7 @@ class Claim:
 
     def twin(self, check: Callable[[Claim, Any], Finding]) -> Claim:
         """The claim's every-d twin ``ID-any``: the statement with :attr:`every_d`'s addendum,
-        decided by ``check`` (once, not per d), the same expectations.
+        decided by ``check`` (once, not per :math:`d`), the same expectations.
 
         Parameters
         ----------

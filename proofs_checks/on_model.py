@@ -45,15 +45,15 @@ def sector_result(basis: sa.Basis, expected: Expect) -> Result:
 
 
 def controller_result(basis: sa.Basis, law: sa.EstimatorLaw, *, timeout_ms: int | None = None) -> Result:
-    """The ``controller-11`` result of ``law`` on a basis of the user's (a model file's).
+    r"""The ``controller-11`` result of ``law`` on a basis of the user's (a model file's).
 
-    (i)-(iii) on the controller's free step (every basis) and (iv) phi defined for every x
+    (i)-(iii) on the controller's free step (every basis) and (iv) :math:`\phi` defined for every :math:`x`
     (:func:`proofs_checks.guard.check_guard` with ``basis``).
 
     Parameters
     ----------
     basis : symadapt.Basis
-        The basis (its d is the law's).
+        The basis (its :math:`d` is the law's).
     law : symadapt.EstimatorLaw
         The law.
     timeout_ms : int, optional
@@ -84,15 +84,15 @@ def theorem_result(model: sa.Model, expected: Expect, *, quick: bool = False, ti
     Returns
     -------
     Result
-        With the variant column of the model's law and its d.
+        With the variant column of the model's law and its :math:`d`.
     """
     return run_claim("theorem-1", _law_of(model), model=model, quick=quick, expected=expected, timeout_ms=timeout_ms)
 
 
 def plant_results(model: sa.Model, *, claims=("compat-14", "bound-10", "bound-32"),
                   timeout_ms: int | None = None) -> Iterator[Result]:
-    """``compat-14``, ``bound-10``, ``bound-32`` on a model's own plant (its output expression, its
-    true bounds eps and D of (6), (7b); (10) with the model's law's control hook).
+    r"""``compat-14``, ``bound-10``, ``bound-32`` on a model's own plant (its output expression, its
+    true bounds :math:`\varepsilon` and :math:`D` of (6), (7b); (10) with the model's law's control hook).
 
     Parameters
     ----------

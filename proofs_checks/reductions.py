@@ -1,25 +1,31 @@
-"""The trajectory statements of Lemma a), b), (28)-(31) as reductions to the per-step proofs.
+r"""The trajectory statements of Lemma a), b), (28)-(31) as reductions to the per-step proofs.
 
 On every closed-loop trajectory of a plant whose true vector satisfies (14) at every step
 (``compat-14``, proved for the plant's own output expression), each step is an instance of
 the per-step claims, which hold for every admissible truth. The trajectory statements then
-follow by induction over t or by telescoping sums; each such step is a small scalar
+follow by induction over :math:`t` or by telescoping sums; each such step is a small scalar
 implication, checked here by z3 (:data:`STEPS`). What is not machine-checked is said in the
 detail: the induction schema itself, and, for Lemma a)'s convergence, that a bounded
 monotone sequence converges (to a limit that bounds every term). The reductions (their premises
-are the claims' ``premises`` in :mod:`proofs_checks.claims`, passed in as results)::
+are the claims' ``premises`` in :mod:`proofs_checks.claims`, passed in as results):
 
-    lemma-a      compat-14, lemma-a-step, lyapunov-28; V_t <= V_0 by induction, then
-                 (D_t - D*)^2 <= V_t gives D_t <= D* + sqrt(V_0) (eps_t alike)
-    lemma-b      compat-14, lyapunov-27b, gain-25 (k = gamma_min (2 - gamma_max) > 0); the sum
-                 telescopes: sum_{t<=N} f0^2/N_t <= (V_0 - V_N)/k <= V_0/k                 (29)
-    traj-28      compat-14, lyapunov-28 at every step                                     (28)
-    ratio-30     the premises of lemma-b; #{t <= N : f0^2/N_t > eta} <= V_0/(k eta) for
-                 every eta > 0 and N, by induction on N: this is f0^2/N_t -> 0            (30)
-    ultimate-31  ultimate-step, lemma-a-step, controller-11: |ebar_t| - eps_inf - D_inf g_t <=
-                 f0_t on every step (eps_inf >= eps_{t-1}, D_inf >= D_{t-1}); e_t = -ebar_t
-                 at every t >= 1; so (35), f0_t -> 0, implies the well-posed (31). (35)
-                 itself needs the Key Technical Lemma and is not proved here.
+``lemma-a``
+    ``compat-14``, ``lemma-a-step``, ``lyapunov-28``; :math:`V_t \le V_0` by induction, then
+    :math:`(D_t - D^*)^2 \le V_t` gives :math:`D_t \le D^* + \sqrt{V_0}` (:math:`\varepsilon_t` alike)
+``lemma-b``, (29)
+    ``compat-14``, ``lyapunov-27b``, ``gain-25`` (:math:`k = \gamma_{\min} (2 - \gamma_{\max}) > 0`); the sum
+    telescopes: :math:`\sum_{t \le N} f_0^2/N_t \le (V_0 - V_N)/k \le V_0/k`
+``traj-28``, (28)
+    ``compat-14``, ``lyapunov-28`` at every step
+``ratio-30``, (30)
+    the premises of ``lemma-b``; :math:`\#\{t \le N : f_0^2/N_t > \eta\} \le V_0/(k \eta)` for
+    every :math:`\eta > 0` and :math:`N`, by induction on :math:`N`: this is :math:`f_0^2/N_t \to 0`
+``ultimate-31``, (31)
+    ``ultimate-step``, ``lemma-a-step``, ``controller-11``:
+    :math:`|\bar e_t| - \varepsilon_\infty - D_\infty g_t \le f_0(t)` on every step
+    (:math:`\varepsilon_\infty \ge \varepsilon_{t-1}`, :math:`D_\infty \ge D_{t-1}`); :math:`e_t = -\bar e_t`
+    at every :math:`t \ge 1`; so (35), :math:`f_0(t) \to 0`, implies the well-posed (31). (35)
+    itself needs the Key Technical Lemma and is not proved here.
 
 The statements are about the exact-arithmetic closed loop. The simulated runs of
 :mod:`proofs_checks.trajectories` are kept as a cross-check in floating point: a reduction
@@ -77,7 +83,7 @@ def reduce(claim_id: str, law: sa.EstimatorLaw, runs: Finding, premises: Mapping
     claim_id : str
         The claim id, a key of :data:`STEPS`.
     law : symadapt.EstimatorLaw
-        The law (its own Function; a gain policy for lemma-b and ratio-30).
+        The law (its own Function; a gain policy for ``lemma-b`` and ``ratio-30``).
     runs : Finding
         The finding of the trajectory check of the same statement (simulated runs).
     premises : mapping
