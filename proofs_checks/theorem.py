@@ -1,31 +1,37 @@
-"""``theorem-1``: the paper's Theorem, y_t and u_t bounded on every trajectory, with a
+r"""``theorem-1``: the paper's Theorem, :math:`y_t` and :math:`u_t` bounded on every trajectory, with a
 quantitative Key Technical Lemma, and (35), (31).
 
 The chain (docs/checks.md, "The Theorem"), for a plant (3) with (A1)-(A3), the sector bound (5)
-(k0, k1 of ``sector-5``) and the law given:
+(:math:`k_0`, :math:`k_1` of ``sector-5``) and the law given:
 
-1. Lemma a), ratio-30: D_t <= D^ = D* + sqrt(V_0), eps_t <= eps^ = eps* + sqrt(V_0), and for
-   every eta > 0 at most K = V_0 / (gamma_min (2 - gamma_max) eta) steps have r_t = f0^2/N_t > eta
-   (their premises: compat-14 on the plant, lemma-a-step, lyapunov-27b, lyapunov-28, gain-25, and
-   the scalar steps of :mod:`proofs_checks.reductions`).
-2. Growth: ||chi_{t-1}|| <= c1 + c2 M_t, M_t = max_{tau<=t} |e_tau| (sector-5, bound-32).
-3. |e_t| <= f0_t + E (ultimate-step at the caps of 1, controller-11: e_t = -ebar_t); N_t <=
-   (1 + gbar + ||chi_{t-1}||)^2 (the law's own N_t, z3 on its graph).
-4. With s = 1/(2 c2), eta = s^2 and A = 2 (E + s (1 + gbar + c1)): a step with r_t <= eta and
-   |e_t| > A has |e_t| <= M_{t-1}. So M_t rises above A only at steps with r_t > eta: at most K.
-5. Boundedness: M_t <= max(A, |e_t| at the <= K rises), so sup |e_t|, sup |y_t| (<= Ys + sup M),
-   sup |u_t| (<= c1 + c2 sup M) are finite; the bound is per trajectory (the heights of the rises
-   are finite but not uniform: |b_t| has no uniform lower bound, ``gain-no-uniform``).
-6. (35): with N_t <= Nbar on the trajectory, #{t: f0_t^2 > eta'} <= V_0 Nbar / (k eta') for every
-   eta' > 0, i.e. f0_t -> 0; with ultimate-31's reduction this gives (31).
+1. Lemma a), ``ratio-30``: :math:`D_t \le \hat D = D^* + \sqrt{V_0}`,
+   :math:`\varepsilon_t \le \hat\varepsilon = \varepsilon^* + \sqrt{V_0}`, and for every :math:`\eta > 0` at most
+   :math:`K = V_0 / (\gamma_{\min} (2 - \gamma_{\max}) \eta)` steps have :math:`r_t = f_0^2/N_t > \eta`
+   (their premises: ``compat-14`` on the plant, ``lemma-a-step``, ``lyapunov-27b``, ``lyapunov-28``,
+   ``gain-25``, and the scalar steps of :mod:`proofs_checks.reductions`).
+2. Growth: :math:`\|\chi_{t-1}\| \le c_1 + c_2 M_t`, :math:`M_t = \max_{\tau \le t} |e_\tau|` (``sector-5``,
+   ``bound-32``).
+3. :math:`|e_t| \le f_0(t) + E` (``ultimate-step`` at the caps of 1, ``controller-11``:
+   :math:`e_t = -\bar e_t`); :math:`N_t \le (1 + \bar g + \|\chi_{t-1}\|)^2` (the law's own :math:`N_t`, z3 on
+   its graph).
+4. With :math:`s = 1/(2 c_2)`, :math:`\eta = s^2` and :math:`A = 2 (E + s (1 + \bar g + c_1))`: a step with
+   :math:`r_t \le \eta` and :math:`|e_t| > A` has :math:`|e_t| \le M_{t-1}`. So :math:`M_t` rises above
+   :math:`A` only at steps with :math:`r_t > \eta`: at most :math:`K`.
+5. Boundedness: :math:`M_t \le \max(A, |e_t| \text{ at the } \le K \text{ rises})`, so :math:`\sup |e_t|`,
+   :math:`\sup |y_t|` (:math:`\le Y_s + \sup M`), :math:`\sup |u_t|` (:math:`\le c_1 + c_2 \sup M`) are finite;
+   the bound is per trajectory (the heights of the rises are finite but not uniform: :math:`|b_t|` has
+   no uniform lower bound, ``gain-no-uniform``).
+6. (35): with :math:`N_t \le \bar N` on the trajectory,
+   :math:`\#\{t : f_0(t)^2 > \eta'\} \le V_0 \bar N / (k \eta')` for every :math:`\eta' > 0`, i.e.
+   :math:`f_0(t) \to 0`; with ``ultimate-31``'s reduction this gives (31).
 
 Every inference is a z3 proof over scalars (:mod:`proofs_checks.theorem_steps`); every premise is
-a proved row. Not machine-checked: the induction schema over t, that a maximum of finitely many
+a proved row. Not machine-checked: the induction schema over :math:`t`, that a maximum of finitely many
 finite numbers is finite, and (for (31) only) that bounded monotone sequences converge.
 
-The printed A and K are checked on trajectories: a Monte Carlo batch and the falsifier's worst
-``tail-error`` and ``estimate-norm`` runs, each with its own constants (its V_0, sup g, sup |y*|):
-no run may show more than K rises of M_t above A.
+The printed :math:`A` and :math:`K` are checked on trajectories: a Monte Carlo batch and the falsifier's
+worst ``tail-error`` and ``estimate-norm`` runs, each with its own constants (its :math:`V_0`,
+:math:`\sup g`, :math:`\sup |y^*|`): no run may show more than :math:`K` rises of :math:`M_t` above :math:`A`.
 """
 
 from __future__ import annotations
@@ -58,18 +64,19 @@ OBJECTIVES = ("tail-error", "estimate-norm")
 
 @dataclass(frozen=True)
 class Constants:
-    """The constants of the quantitative Key Technical Lemma for one plant, law and run.
+    r"""The constants of the quantitative Key Technical Lemma for one plant, law and run.
 
     Attributes
     ----------
     V0, k : float
-        V_0 (26) and k = gamma_min (2 - gamma_max) (27b).
+        :math:`V_0` (26) and :math:`k = \gamma_{\min} (2 - \gamma_{\max})` (27b).
     c1, c2 : float
-        ||chi_{t-1}|| <= c1 + c2 M_t (33).
+        :math:`\|\chi_{t-1}\| \le c_1 + c_2 M_t` (33).
     E : float
-        |e_t| <= f0_t + E.
+        :math:`|e_t| \le f_0(t) + E`.
     eta, A, K : float
-        The level eta = 1/(2 c2)^2, the threshold A and the bound K on the rises of M_t above A.
+        The level :math:`\eta = 1/(2 c_2)^2`, the threshold :math:`A` and the bound :math:`K` on the rises of
+        :math:`M_t` above :math:`A`.
     """
 
     V0: float
@@ -89,20 +96,20 @@ class Constants:
 
 def constants(plant: sa.Plant, law: sa.EstimatorLaw, *, V0: float, eps: float, D: float, gbar: float,
               ystar: float, y0: float, k0: float, k1: float) -> Constants:
-    """The constants of :mod:`proofs_checks.theorem_steps` (formulas in its docstring).
+    r"""The constants of :mod:`proofs_checks.theorem_steps` (formulas in its docstring).
 
     Parameters
     ----------
     plant : symadapt.Plant
-        Its theta, b and N (the length of x).
+        Its :math:`\theta`, :math:`b` and :math:`N` (the length of :math:`x`).
     law : symadapt.EstimatorLaw
-        Its gain range gives k.
+        Its gain range gives :math:`k`.
     V0 : float
-        V_0 = ||p* - p_0||^2 (26).
+        :math:`V_0 = \|p^* - p_0\|^2` (26).
     eps, D : float
         The true bounds (6), (7b).
     gbar, ystar, y0 : float
-        sup g_t, sup |y*_t|, max |x_0| of the run.
+        :math:`\sup g_t`, :math:`\sup |y^*_t|`, :math:`\max |x_0|` of the run.
     k0, k1 : float
         The constants of (5) (``sector-5``).
 
@@ -124,12 +131,13 @@ def constants(plant: sa.Plant, law: sa.EstimatorLaw, *, V0: float, eps: float, D
 
 
 def rises(e_abs: np.ndarray, A: float) -> int:
-    """The steps t >= 1 where the running maximum M_t of |e_t| rises above A (M_0 = 0).
+    r"""The steps :math:`t \ge 1` where the running maximum :math:`M_t` of :math:`|e_t|` rises above :math:`A`
+    (:math:`M_0 = 0`).
 
     Parameters
     ----------
     e_abs : numpy.ndarray
-        |e_t| for t = 1..T; a non-finite entry (a diverged run) counts as a rise.
+        :math:`|e_t|` for :math:`t = 1, \dots, T`; a non-finite entry (a diverged run) counts as a rise.
     A : float
         The threshold.
 
@@ -143,7 +151,8 @@ def rises(e_abs: np.ndarray, A: float) -> int:
 
 
 def check_normalization(law: sa.EstimatorLaw, *, timeout_ms: int = _prover.QUERY_TIMEOUT_MS) -> Finding:
-    """The law's own N_t: 1 <= N_t <= (1 + g_t + ||chi_{t-1}||)^2 for every input with g_t >= 0.
+    r"""The law's own :math:`N_t`: :math:`1 \le N_t \le (1 + g_t + \|\chi_{t-1}\|)^2` for every input with
+    :math:`g_t \ge 0`.
 
     Parameters
     ----------
@@ -214,7 +223,7 @@ def prove_steps(N: int, d: int, *, timeout_ms: int) -> list[str]:
 
 @dataclass(frozen=True)
 class RunCheck:
-    """One trajectory against its constants: rises of M_t above A, and A / max |e_t|."""
+    r"""One trajectory against its constants: rises of :math:`M_t` above :math:`A`, and :math:`A / \max |e_t|`."""
 
     name: str
     constants: Constants
@@ -223,12 +232,13 @@ class RunCheck:
 
     @property
     def ok(self) -> bool:
-        """At most K rises, every |e_t| finite."""
+        """At most :math:`K` rises, every :math:`|e_t|` finite."""
         return bool(math.isfinite(self.max_e) and self.rises <= self.constants.K)
 
 
 def check_run(name: str, plant, law, sec, *, e, g, ystar, V0, eps, D, x0) -> RunCheck:
-    """:class:`RunCheck` of one run (e, g, y* for t = 0..T; V_0; the true bounds; x_0)."""
+    r""":class:`RunCheck` of one run (:math:`e`, :math:`g`, :math:`y^*` for :math:`t = 0, \dots, T`; :math:`V_0`; the
+    true bounds; :math:`x_0`)."""
     c = constants(plant, law, V0=float(V0), eps=eps, D=D, gbar=float(np.max(g)), ystar=float(np.max(np.abs(ystar))),
                   y0=float(np.max(np.abs(x0))) if x0 is not None and np.size(x0) else 0.0, k0=sec.k0, k1=sec.k1)
     ea = np.abs(np.asarray(e, dtype=float)[1:])
@@ -236,7 +246,8 @@ def check_run(name: str, plant, law, sec, *, e, g, ystar, V0, eps, D, x0) -> Run
 
 
 def _group_text(name: str, group: list[RunCheck]) -> str:
-    """Rises above A (most, against the K of that run) and the least A / max |e_t| of a group of runs."""
+    r"""Rises above :math:`A` (most, against the :math:`K` of that run) and the least :math:`A / \max |e_t|` of a
+    group of runs."""
     top = max(group, key=lambda r: (r.rises - r.constants.K, r.rises))
     finite = [r.constants.A / r.max_e for r in group if 0 < r.max_e < math.inf]
     div = sum(not math.isfinite(r.max_e) for r in group)
@@ -293,16 +304,17 @@ def _falsified(plant, law, sec, *, model, quick: bool, eps: float, D: float) -> 
 
 def check_section5(law: sa.EstimatorLaw, *, rows: Mapping[str, object], model: sa.Model, quick: bool = False,
                    timeout_ms: int = _prover.QUERY_TIMEOUT_MS) -> Finding:
-    """theorem-1 for ``law`` on the Section 5 plant (d = 1).
+    r"""theorem-1 for ``law`` on the Section 5 plant (:math:`d = 1`).
 
     The runs are those of the trajectory rows (:func:`proofs_checks.trajectories.simulate_runs`:
-    G = 1 and 3, half with Delta_t at its bound) and the falsifier's worst runs (G = 3); the
-    constants printed are those of the Section 5 scenario (G = 1, y* up to 5, the paper's p_0).
+    :math:`G = 1` and 3, half with :math:`\Delta_t` at its bound) and the falsifier's worst runs (:math:`G = 3`);
+    the constants printed are those of the Section 5 scenario (:math:`G = 1`, :math:`y^*` up to 5, the paper's
+    :math:`p_0`).
 
     Parameters
     ----------
     law : symadapt.EstimatorLaw
-        A d = 1 law with a gain policy.
+        A :math:`d = 1` law with a gain policy.
     rows : mapping
         Claim id -> result of each premise (:func:`premises`).
     model : symadapt.Model
@@ -333,9 +345,9 @@ def check_section5(law: sa.EstimatorLaw, *, rows: Mapping[str, object], model: s
 
 
 def _chain(t0, plant, law, *, eps, D, initial, reference, x0, model, simulate, rows, quick, timeout_ms) -> Finding:
-    """The theorem on one plant: the premises and scalar steps, then the constants checked on the
-    Monte Carlo runs of ``simulate() -> (batch, g)`` and the falsifier's worst runs; A and K
-    printed for the ``reference`` scenario (its sup g, sup |y*|) from ``initial`` and ``x0``."""
+    r"""The theorem on one plant: the premises and scalar steps, then the constants checked on the
+    Monte Carlo runs of ``simulate() -> (batch, g)`` and the falsifier's worst runs; :math:`A` and :math:`K`
+    printed for the ``reference`` scenario (its :math:`\sup g`, :math:`\sup |y^*|`) from ``initial`` and ``x0``."""
     rows, sec = premises(law, plant, rows, timeout_ms=timeout_ms)
     failed = prove_steps(plant.N, plant.d, timeout_ms=timeout_ms)
     if sec.k1 is None:
@@ -352,8 +364,8 @@ def _chain(t0, plant, law, *, eps, D, initial, reference, x0, model, simulate, r
 
 
 def _model_scenarios(model, n: int, steps: int) -> list:
-    """The model's signals with ``n`` seeds from its own; in every other run Delta_t is put on its
-    bound, +-D g_t with a seeded random sign (extreme admissible disturbances, as the trajectory rows)."""
+    r"""The model's signals with ``n`` seeds from its own; in every other run :math:`\Delta_t` is put on its
+    bound, :math:`\pm D g_t` with a seeded random sign (extreme admissible disturbances, as the trajectory rows)."""
     rng = np.random.default_rng(model.signals.seed)
     out = []
     for i in range(n):
@@ -368,10 +380,10 @@ def _model_scenarios(model, n: int, steps: int) -> list:
 
 def check_model(model, *, rows: Mapping[str, object], quick: bool = False,
                 timeout_ms: int = _prover.QUERY_TIMEOUT_MS) -> Finding:
-    """theorem-1 for a model's law on its plant (:class:`symadapt.Model`).
+    r"""theorem-1 for a model's law on its plant (:class:`symadapt.Model`).
 
-    The runs: the model's signals with MODEL_RUNS seeds from its own (half of them with
-    Delta_t at its bound), and the falsifier's worst runs on the model; the constants printed
+    The runs: the model's signals with ``MODEL_RUNS`` seeds from its own (half of them with
+    :math:`\Delta_t` at its bound), and the falsifier's worst runs on the model; the constants printed
     are those of the model's own scenario.
 
     Parameters

@@ -1,19 +1,24 @@
-"""The scalar inferences of ``theorem-1`` (the paper's Theorem with a quantitative Key
+r"""The scalar inferences of ``theorem-1`` (the paper's Theorem with a quantitative Key
 Technical Lemma), each an implication between real numbers that z3 proves for all values of
 its symbols (the constants too: the proof does not depend on the plant's numbers).
 
-Notation (docs/checks.md, "The Theorem"): M_t = max_{1<=tau<=t} |e_tau| (M_0 = 0), r_t =
-f0_t^2 / N_t, n = ||chi_{t-1}||, Y0 = max |x_0| (the initial past outputs), Ys = sup |y*|,
-gbar = sup g_t, th = sum |theta_i|, |b| the true gain, N the number of past outputs in x,
-sN = sqrt(N), k0, k1 of (5), eps*, D* the true bounds, eps^, D^ the caps of Lemma a)
-(eps* + sqrt(V_0), D* + sqrt(V_0))::
+Notation (docs/checks.md, "The Theorem"): :math:`M_t = \max_{1 \le \tau \le t} |e_\tau|` (:math:`M_0 = 0`),
+:math:`r_t = f_0(t)^2 / N_t`, :math:`n = \|\chi_{t-1}\|`, :math:`Y_0 = \max |x_0|` (the initial past outputs),
+:math:`Y_s = \sup |y^*|`, :math:`\bar g = \sup g_t`, :math:`\mathrm{th} = \sum |\theta_i|`, :math:`|b|` the true gain,
+:math:`N` the number of past outputs in :math:`x`, :math:`s_N = \sqrt{N}`, :math:`k_0`, :math:`k_1` of (5),
+:math:`\varepsilon^*`, :math:`D^*` the true bounds, :math:`\hat\varepsilon`, :math:`\hat D` the caps of Lemma a)
+(:math:`\varepsilon^* + \sqrt{V_0}`, :math:`D^* + \sqrt{V_0}`):
 
-    c2 = (1 + th/|b|) k1 sN + 1/|b|
-    c1 = (1 + th/|b|)(k1 sN (Y0 + Ys) + k0) + (Ys + eps* + D* gbar)/|b|
-    E  = eps^ + D^ gbar
-    s  = 1 / (2 c2),  eta = s^2                  (so that sqrt(eta) c2 = 1/2)
-    A  = 2 (E + s (1 + gbar + c1))
-    K  = V_0 / (gamma_min (2 - gamma_max) eta)
+.. math::
+
+    \begin{aligned}
+    c_2 &= (1 + \mathrm{th}/|b|)\, k_1 s_N + 1/|b| \\
+    c_1 &= (1 + \mathrm{th}/|b|)\,(k_1 s_N (Y_0 + Y_s) + k_0) + (Y_s + \varepsilon^* + D^* \bar g)/|b| \\
+    E &= \hat\varepsilon + \hat D \bar g \\
+    s &= 1 / (2 c_2), \quad \eta = s^2 && \text{(so that } \sqrt{\eta}\, c_2 = 1/2\text{)} \\
+    A &= 2 (E + s (1 + \bar g + c_1)) \\
+    K &= V_0 / (\gamma_{\min} (2 - \gamma_{\max}) \eta)
+    \end{aligned}
 
 :func:`steps` returns name -> (hypotheses, claim); :data:`CHAIN` lists them in the order of
 the argument, with the rows each takes its hypotheses from.
@@ -35,7 +40,8 @@ def _max(a, b):
 
 
 def _constants(R):
-    """c1, c2, E, A of the module docstring as z3 terms over the symbols in ``R`` (|b| > 0)."""
+    """:math:`c_1`, :math:`c_2`, :math:`E`, :math:`A` of the module docstring as z3 terms over the symbols in
+    ``R`` (:math:`|b| > 0`)."""
     one = 1 + R["th"] / R["bb"]
     c2 = one * R["k1"] * R["sN"] + 1 / R["bb"]
     c1 = (one * (R["k1"] * R["sN"] * (R["Y0"] + R["Ys"]) + R["k0"])
@@ -46,12 +52,12 @@ def _constants(R):
 
 
 def steps(N: int, d: int) -> dict:
-    """The scalar steps of the Theorem for a basis of d functions of N past outputs.
+    r"""The scalar steps of the Theorem for a basis of :math:`d` functions of :math:`N` past outputs.
 
     Parameters
     ----------
     N, d : int
-        The length of x and of phi(x) (the two vector steps are stated in these dimensions).
+        The length of :math:`x` and of :math:`\phi(x)` (the two vector steps are stated in these dimensions).
 
     Returns
     -------
