@@ -1,15 +1,15 @@
-"""A worst-case falsifier: search the admissible disturbances for the closed-loop run that
+r"""A worst-case falsifier: search the admissible disturbances for the closed-loop run that
 comes closest to breaking a claim of the paper (``symadapt falsify``).
 
     result = proofs_checks.falsify("v-increase", variant=symadapt.Variant.PRINTED_NORMALIZATION, G=3.0, b0=4.0)
     result.worst, result.violation
 
-On the Section 5 plant (theta = -0.5, basis y^3/(1 + y^2), true b given) with the
-Section 5 set-point and bound g_t = |G sin(0.6 t)|, the search chooses v_t in [-eps, eps]
-and Delta_t in [-D g_t, D g_t] for t = 1..T (and, with ``box > 0``, theta_0 and b_0 in a
-box around the initial estimate) to make an objective as bad as it can. Each objective is one
-:class:`~proofs_checks.objectives.Objective` (:mod:`proofs_checks.objectives`: the built-in
-``v-increase``, ``min-b``, ``tail-error``, ``estimate-norm``, ``min-ratio`` and
+On the Section 5 plant (:math:`\theta = -0.5`, basis :math:`y^3/(1 + y^2)`, true :math:`b` given) with the
+Section 5 set-point and bound :math:`g_t = |G \sin(0.6 t)|`, the search chooses
+:math:`v_t \in [-\varepsilon, \varepsilon]` and :math:`\Delta_t \in [-D g_t, D g_t]` for :math:`t = 1, \dots, T`
+(and, with ``box > 0``, :math:`\theta_0` and :math:`b_0` in a box around the initial estimate) to make an objective as
+bad as it can. Each objective is one :class:`~proofs_checks.objectives.Objective` (:mod:`proofs_checks.objectives`: the
+built-in ``v-increase``, ``min-b``, ``tail-error``, ``estimate-norm``, ``min-ratio`` and
 ``gain-nearest``, or one of your own): its per-step quantity, the claim it attacks and the
 margin that decides a violation, its smooth surrogate and its ranking; the search below is
 the same for all.
@@ -18,7 +18,7 @@ The search: a seeded Monte Carlo sample through :func:`symadapt.simulate_batch` 
 disturbances, aligned and independent signs, and uniform ones), then, from the best runs,
 IPOPT (CasADi ``nlpsol``, exact Hessian) on the closed loop unrolled from the package's own
 step Function (:mod:`proofs_checks._falsify_nlp`), maximizing the objective's smooth per-step
-surrogate at the step where the start is worst (the max or min over t is not smooth; where the
+surrogate at the step where the start is worst (the max or min over :math:`t` is not smooth; where the
 dead zone is inactive it is flat, so starts are taken where it is active). Every point IPOPT
 returns, at every iteration cap, is re-simulated with :func:`symadapt.simulate`, and only the
 re-simulated exact objective is reported. It is a search, not a proof: "no violation" means
@@ -48,13 +48,13 @@ CAPS = (10, 40, 120)
 
 
 def _score(q: np.ndarray) -> np.ndarray:
-    """max_t q_t per run (-inf for a run with no finite value)."""
+    r""":math:`\max_t q_t` per run (-inf for a run with no finite value)."""
     with np.errstate(invalid="ignore"):
         return np.where(np.all(np.isnan(q), axis=-1), -np.inf, np.nanmax(np.where(np.isnan(q), -np.inf, q), axis=-1))
 
 
 def _monte_carlo(objective: Objective, s: _Setup, Z: np.ndarray, backend: sa.Backend) -> tuple[np.ndarray, np.ndarray]:
-    """(score per run, per-step badness q (n, T + 1), NaN on inactive steps) of the sample
+    """(score per run, per-step badness :math:`q` :math:`(n, T + 1)`, NaN on inactive steps) of the sample
     through simulate_batch: where the runs rank and where their starts are."""
     n, T = Z.shape[0], s.T
     pad = np.zeros((n, 1))
@@ -73,7 +73,7 @@ def _monte_carlo(objective: Objective, s: _Setup, Z: np.ndarray, backend: sa.Bac
 
 
 def _candidates(objective: Objective, score: np.ndarray, q: np.ndarray, starts: int) -> list[tuple[int, int]]:
-    """(run, t*) pairs: the best runs at their worst step, and the best run at its next worst steps."""
+    """(run, :math:`t^*`) pairs: the best runs at their worst step, and the best run at its next worst steps."""
     order = [int(i) for i in np.argsort(-score, kind="stable") if np.isfinite(score[i])]
     if not order:
         return []
@@ -99,7 +99,7 @@ def falsify(objective: str | Objective = "v-increase", *, model=None, variant: V
             box: float = 0.0, samples: int = 256, starts: int = 4, caps: tuple[int, ...] = CAPS,
             backend: sa.Backend = sa.Backend.CASADI, law: sa.EstimatorLaw | None = None,
             progress: bool = False) -> FalsifyResult:
-    """Search the admissible disturbances for the worst closed-loop run for ``objective``.
+    r"""Search the admissible disturbances for the worst closed-loop run for ``objective``.
 
     See :mod:`proofs_checks.objectives` for the objectives and the claims they attack. The Monte
     Carlo sample and the search are seeded: the same arguments give the same result.
@@ -111,10 +111,10 @@ def falsify(objective: str | Objective = "v-increase", *, model=None, variant: V
         :data:`~proofs_checks.objectives.BUILT_IN` or one of your own: a subclass of
         :class:`~proofs_checks.objectives.Objective`).
     model : symadapt.Model, optional
-        Search on a model of your own (:func:`symadapt.load_model`): its plant (any basis, N,
-        d and sign of b), law, initial estimate (the centre of ``box``), past outputs, bounds
-        eps and D and the set-point and g_t of its signals over ``steps``. The arguments it
-        gives (variant, gain, b, b0, theta, theta0, G, eps, D, law) are then refused.
+        Search on a model of your own (:func:`symadapt.load_model`): its plant (any basis, :math:`N`,
+        :math:`d` and sign of :math:`b`), law, initial estimate (the centre of ``box``), past outputs, bounds
+        :math:`\varepsilon` and :math:`D` and the set-point and :math:`g_t` of its signals over ``steps``. The arguments
+        it gives (variant, gain, b, b0, theta, theta0, G, eps, D, law) are then refused.
         Default: the Section 5 plant with the arguments below.
     variant : symadapt.Variant or str
         The law's form of (15) and (22)-(24).
@@ -124,19 +124,20 @@ def falsify(objective: str | Objective = "v-increase", *, model=None, variant: V
     b, theta : float
         The true plant gain (nonzero) and parameter (default -0.5, the Section 5 plant).
     b0, theta0 : float
-        The initial estimates (b0 nonzero; default the Section 5 ones, 0.5 and 1.5); the
-        initial D and eps are 0.
+        The initial estimates (``b0`` nonzero; default the Section 5 ones, 0.5 and 1.5); the
+        initial :math:`D` and :math:`\varepsilon` are 0.
     G : float
-        The amplitude of g_t = |G sin(0.6 t)| (>= 0).
+        The amplitude of :math:`g_t = |G \sin(0.6 t)|` (:math:`\ge 0`).
     steps : int
-        The horizon T (>= 2); y* is the Section 5 set-point (1, then 5 from t = 41).
+        The horizon :math:`T` (:math:`\ge 2`); :math:`y^*` is the Section 5 set-point (1, then 5 from :math:`t = 41`).
     seed : int
         Seed of the Monte Carlo sample.
     eps, D : float
-        The bounds of v_t and of Delta_t / g_t (>= 0); also the true eps and D of V_t (26).
+        The bounds of :math:`v_t` and of :math:`\Delta_t / g_t` (:math:`\ge 0`); also the true :math:`\varepsilon` and
+        :math:`D` of :math:`V_t` (26).
     box : float
-        Half-width of the box of theta_0 and b_0 around theta0, b0 (0: fixed; b_0 keeps its
-        sign).
+        Half-width of the box of :math:`\theta_0` and :math:`b_0` around ``theta0``, ``b0`` (0: fixed; :math:`b_0`
+        keeps its sign).
     samples : int
         Monte Carlo runs.
     starts : int
@@ -148,9 +149,9 @@ def falsify(objective: str | Objective = "v-increase", *, model=None, variant: V
         short runs takes well under a second through CasADi's ``map``, less than compiling the
         loop (once per plant and law) would; all backends give the same runs bit for bit.
     law : symadapt.EstimatorLaw, optional
-        A d = 1 law to search instead of ``AdaptiveLaw(1, variant=variant, gain=gain)`` (a
+        A :math:`d = 1` law to search instead of ``AdaptiveLaw(1, variant=variant, gain=gain)`` (a
         subclass, a baseline, your own law; ``variant`` and ``gain`` are then not used, and
-        the rho of ``min-b`` is its ``law.gain.guarantee`` when it declares one).
+        the :math:`\rho` of ``min-b`` is its ``law.gain.guarantee`` when it declares one).
     progress : bool
         A progress line on stderr.
 
@@ -161,8 +162,8 @@ def falsify(objective: str | Objective = "v-increase", *, model=None, variant: V
     Raises
     ------
     symadapt.ValidationError
-        An unknown objective or gain spelling, b or b0 = 0, G, eps, D or box negative or above 1e100,
-        steps < 2, samples or starts < 1, an empty or non-positive ``caps``, a negative seed.
+        An unknown objective or gain spelling, ``b`` or ``b0`` = 0, ``G``, ``eps``, ``D`` or ``box`` negative or
+        above 1e100, ``steps`` < 2, ``samples`` or ``starts`` < 1, an empty or non-positive ``caps``, a negative seed.
     symadapt.ParameterTypeError
         A value of the wrong type (a variant that is not a Variant, a gain that is not a
         policy or a string, a non-real number).
@@ -233,20 +234,20 @@ WORST_28_QUICK = dict(G=3.0, b0=4.0, steps=10, samples=96, starts=2, caps=(10, 4
 
 
 def check_worst_V(law: sa.EstimatorLaw, *, quick: bool = False):
-    """The ``worst-28`` check: :func:`falsify` with ``v-increase`` on ``law`` (Section 5 plant, G = 3).
+    """The ``worst-28`` check: :func:`falsify` with ``v-increase`` on ``law`` (Section 5 plant, :math:`G = 3`).
 
     Parameters
     ----------
     law : symadapt.EstimatorLaw
-        A d = 1 law (other d: not checkable).
+        A :math:`d = 1` law (other :math:`d`: not checkable).
     quick : bool
-        The smaller search (T = 10, 96 runs, 2 starts).
+        The smaller search (:math:`T = 10`, 96 runs, 2 starts).
 
     Returns
     -------
     proofs_checks.evidence.Finding
         VIOLATED_NUMERICALLY with the re-simulated run as the counterexample when the search
-        found V_t > V_{t-1}, else HOLDS_NUMERICALLY (none found: a search, not a proof); the
+        found :math:`V_t > V_{t-1}`, else HOLDS_NUMERICALLY (none found: a search, not a proof); the
         margin is the allowance less the largest increase found.
     """
     from .evidence import Method, Verdict, found

@@ -1,47 +1,55 @@
-"""The falsifier's objectives: each one object that :func:`proofs_checks.falsify` consumes.
+r"""The falsifier's objectives: each one object that :func:`proofs_checks.falsify` consumes.
 
-An :class:`Objective` says which claim it attacks and how: the per-step quantity q_t to make
+An :class:`Objective` says which claim it attacks and how: the per-step quantity :math:`q_t` to make
 large on a run, the margin that decides whether the run breaks the claim, the smooth CasADi
 surrogate IPOPT maximizes at a chosen step, and how two runs rank. The search
-(:mod:`proofs_checks.falsifier`) knows nothing else about it::
+(:mod:`proofs_checks.falsifier`) knows nothing else about it:
 
-    v-increase     max_t V_t - V_{t-1}                claim (27)/(28): V_t <= V_{t-1}
-    min-b          min_t |b_t|                        claim (12) with (25): |b_t| >= rho |b_{t-1}|
-    tail-error     |e_T| - eps_T - D_T g_T            claim: the per-step form of (31),
-                                                      |e_T| - eps_T - D_T g_T <= f0_T
-    estimate-norm  max_t ||p_t||                      claim (27): ||p_t - p*|| <= ||p_0 - p*||,
-                                                      so ||p_t|| <= ||p*|| + sqrt(V_0)
-    min-ratio      min_t |b_t| / |b_{t-1}|            claim (12): |b_t| >= rho |b_{t-1}|
-    gain-nearest   the largest breach of the policy's claim (25), (12): b_t = b_{t-1} + gamma_t c_t (the
-                   decision                           guard did not act), gamma_t admissible and
-                                                      the admissible gain nearest to nominal
+``v-increase``: :math:`\max_t V_t - V_{t-1}`
+    claim (27)/(28): :math:`V_t \le V_{t-1}`
+``min-b``: :math:`\min_t |b_t|`
+    claim (12) with (25): :math:`|b_t| \ge \rho |b_{t-1}|`
+``tail-error``: :math:`|e_T| - \varepsilon_T - D_T g_T`
+    claim: the per-step form of (31), :math:`|e_T| - \varepsilon_T - D_T g_T \le f_0(T)`
+``estimate-norm``: :math:`\max_t \|p_t\|`
+    claim (27): :math:`\|p_t - p^*\| \le \|p_0 - p^*\|`, so :math:`\|p_t\| \le \|p^*\| + \sqrt{V_0}`
+``min-ratio``: :math:`\min_t |b_t| / |b_{t-1}|`
+    claim (12): :math:`|b_t| \ge \rho |b_{t-1}|`
+``gain-nearest``: the largest breach of the policy's decision
+    claim (25), (12): :math:`b_t = b_{t-1} + \gamma_t c_t` (the guard did not act), :math:`\gamma_t`
+    admissible and the admissible gain nearest to nominal
 
-(V_t of (26) with the true vector p* = [theta, b, D, eps]; rho is the gain policy's declared
-guarantee, or the default SingularityAvoidingGain's for a policy that declares none, as in
-``gain-uniform``; the tail claim uses e_T = -ebar_T, which holds whatever the reference:
-the step at T - 1 steers y_T to y*_T.)
+(:math:`V_t` of (26) with the true vector :math:`p^* = [\theta, b, D, \varepsilon]`; :math:`\rho` is the gain
+policy's declared guarantee, or the default SingularityAvoidingGain's for a policy that declares none,
+as in ``gain-uniform``; the tail claim uses :math:`e_T = -\bar e_T`, which holds whatever the reference:
+the step at :math:`T - 1` steers :math:`y_T` to :math:`y^*_T`.)
 
-The gain objectives read a run's b_t, eps_t, gamma_t, ebar_t and u_t only. The b-increment per
-unit gain of step t is recovered from the eps component of the update, whose direction entry
-is 1 in (17), (20) and (24): eps_t - eps_{t-1} = gamma_t f0 / N_t, so
+The gain objectives read a run's :math:`b_t`, :math:`\varepsilon_t`, :math:`\gamma_t`, :math:`\bar e_t` and
+:math:`u_t` only. The :math:`b`-increment per unit gain of step :math:`t` is recovered from the
+:math:`\varepsilon` component of the update, whose direction entry is 1 in (17), (20) and (24):
+:math:`\varepsilon_t - \varepsilon_{t-1} = \gamma_t f_0 / N_t`, so
 
-    c_t = (eps_t - eps_{t-1}) / gamma_t * sign(ebar_t) u_{t-1},   b_t(gamma) = b_{t-1} + gamma c_t.
+.. math::
 
-``gain-nearest`` checks the policy's decision at step t against the statement of the claims
+    c_t = \frac{\varepsilon_t - \varepsilon_{t-1}}{\gamma_t} \operatorname{sign}(\bar e_t) u_{t-1}, \qquad
+    b_t(\gamma) = b_{t-1} + \gamma c_t.
+
+``gain-nearest`` checks the policy's decision at step :math:`t` against the statement of the claims
 ``gain-nearest`` and ``gain-12`` (no copy of any policy: the definitions, evaluated on the run):
 
-- the stored b_t is b_{t-1} + gamma_t c_t (the law's guard did not act: b_t = b_{t-1} while
-  gamma_t c_t is visible, |gamma_t c_t| > 2^-40 |b_{t-1}|, breaks it);
-- gamma_t is admissible: |b_t(gamma_t)| >= r |b_{t-1}|, r the declared selection ratio
-  (``GainPolicy.selection_ratio``; rho for the nominal gain, which the policy keeps when it
+- the stored :math:`b_t` is :math:`b_{t-1} + \gamma_t c_t` (the law's guard did not act:
+  :math:`b_t = b_{t-1}` while :math:`\gamma_t c_t` is visible, :math:`|\gamma_t c_t| > 2^{-40} |b_{t-1}|`,
+  breaks it);
+- :math:`\gamma_t` is admissible: :math:`|b_t(\gamma_t)| \ge r |b_{t-1}|`, :math:`r` the declared selection
+  ratio (``GainPolicy.selection_ratio``; :math:`\rho` for the nominal gain, which the policy keeps when it
   passes its test);
-- no gain in [gamma_min, gamma_max] admissible for r is nearer to the nominal one (the
-  candidates: the nominal gain, the edges gamma0 (1 -+ r) of the forbidden interval,
-  gamma0 = -b_{t-1} / c_t, clipped to the range, and the range's ends).
+- no gain in :math:`[\gamma_{\min}, \gamma_{\max}]` admissible for :math:`r` is nearer to the nominal one
+  (the candidates: the nominal gain, the edges :math:`\gamma_0 (1 \mp r)` of the forbidden interval,
+  :math:`\gamma_0 = -b_{t-1} / c_t`, clipped to the range, and the range's ends).
 
-Its q_t is the largest breach (relative to |b_{t-1}|, or in gain units), or, where none, minus
-the distance of the nominal gain's ratio |b_t(nominal)| / |b_{t-1}| to rho: the runs and steps
-nearest the policy's decision boundary rank first, and the search aims at that boundary from
+Its :math:`q_t` is the largest breach (relative to :math:`|b_{t-1}|`, or in gain units), or, where none,
+minus the distance of the nominal gain's ratio :math:`|b_t(\text{nominal})| / |b_{t-1}|` to :math:`\rho`: the runs and
+steps nearest the policy's decision boundary rank first, and the search aims at that boundary from
 both sides (:data:`BOUNDARY`), where a wrong test or a wrong edge shows.
 
 An objective of your own is a subclass with its ``per_step``, ``margin`` and ``surrogates``
@@ -75,7 +83,7 @@ class Evaluation(NamedTuple):
     Attributes
     ----------
     worst : float
-        The objective's value (for a minimized one, the smallest value over t).
+        The objective's value (for a minimized one, the smallest value over :math:`t`).
     violation : bool
         Whether the run breaks the claim beyond its allowance.
     t : int
@@ -97,17 +105,17 @@ def _stopped_by(run, word: str) -> bool:
 
 @dataclass(frozen=True)
 class Objective:
-    """What the falsifier makes as bad as it can, and the claim that decides a violation.
+    r"""What the falsifier makes as bad as it can, and the claim that decides a violation.
 
     A subclass implements :meth:`per_step`, :meth:`margin` and :meth:`surrogates`; the search
-    (:func:`proofs_checks.falsify`) ranks its Monte Carlo runs by max_t q_t, optimizes the
+    (:func:`proofs_checks.falsify`) ranks its Monte Carlo runs by :math:`\max_t q_t`, optimizes the
     surrogates with IPOPT at the steps where the best runs are worst, re-simulates every point
     and keeps the run :meth:`badness` ranks worst.
 
     The ``setup`` the methods receive is the search's loop: ``setup.plant``, ``setup.law``,
-    ``setup.initial`` (p_0), ``setup.ystar``, ``setup.g`` (g_0..g_T), ``setup.eps``,
+    ``setup.initial`` (:math:`p_0`), ``setup.ystar``, ``setup.g`` (:math:`g_0, \dots, g_T`), ``setup.eps``,
     ``setup.D``, ``setup.rho`` (the policy's declared guarantee, or the default policy's),
-    ``setup.T``, ``setup.d`` and ``setup.true`` (p* = [theta, b, D, eps]).
+    ``setup.T``, ``setup.d`` and ``setup.true`` (:math:`p^* = [\theta, b, D, \varepsilon]`).
 
     Attributes
     ----------
@@ -118,14 +126,14 @@ class Objective:
     claims : tuple of str
         The ids of the ``symadapt check`` claims it cross-checks (proofs_checks.CLAIMS).
     minimize : bool
-        The reported value is the smallest of a quantity over t (q_t is its negative).
+        The reported value is the smallest of a quantity over :math:`t` (:math:`q_t` is its negative).
     final_step : bool
-        Only t = T counts: the IPOPT starts are at T and the Monte Carlo ranking keeps every
-        run's q_T. Otherwise the ranking keeps only the steps where the dead zone is active
+        Only :math:`t = T` counts: the IPOPT starts are at :math:`T` and the Monte Carlo ranking keeps every
+        run's :math:`q_T`. Otherwise the ranking keeps only the steps where the dead zone is active
         (elsewhere the estimate does not move and a surrogate of it is flat: IPOPT would stop
         at once).
     broken_without_steps : bool
-        A run whose u_0 already failed (b_0 = 0) breaks the claim.
+        A run whose :math:`u_0` already failed (:math:`b_0 = 0`) breaks the claim.
     """
 
     name: str
@@ -144,8 +152,8 @@ class Objective:
             raise sa.ParameterTypeError("claims", "a tuple of claim ids (strings)", self.claims)
 
     def per_step(self, setup, run) -> np.ndarray:
-        """q_t to maximize, t = 0..T, for a run or a batch (time on the last axis; NaN where a run
-        stopped or where q_t is not defined).
+        r""":math:`q_t` to maximize, :math:`t = 0, \dots, T`, for a run or a batch (time on the last axis; NaN
+        where a run stopped or where :math:`q_t` is not defined).
 
         Parameters
         ----------
@@ -160,7 +168,7 @@ class Objective:
         raise NotImplementedError(f"{type(self).__name__}.per_step")
 
     def margin(self, setup, run, q: np.ndarray, worst: float) -> float:
-        """How far a re-simulated run is from breaking the claim (positive: broken).
+        r"""How far a re-simulated run is from breaking the claim (positive: broken).
 
         Parameters
         ----------
@@ -171,7 +179,7 @@ class Objective:
         q : numpy.ndarray
             Its :meth:`per_step`.
         worst : float
-            max_t q_t (NaN when no q_t is finite).
+            :math:`\max_t q_t` (NaN when no :math:`q_t` is finite).
 
         Returns
         -------
@@ -180,7 +188,7 @@ class Objective:
         raise NotImplementedError(f"{type(self).__name__}.margin")
 
     def surrogates(self, setup, loop, t: int, start) -> list:
-        """The smooth objectives at step t (to maximize), one IPOPT run each.
+        r"""The smooth objectives at step :math:`t` (to maximize), one IPOPT run each.
 
         Parameters
         ----------
@@ -188,10 +196,10 @@ class Objective:
             The search's loop.
         loop : proofs_checks._falsify_nlp.Unrolled
             The closed loop as CasADi SX expressions of the disturbances: ``loop.estimates[t]``
-            (p_t), ``loop.e[t - 1]``, ``loop.f0[t - 1]``, ``loop.gamma[t - 1]``, ``loop.ebar[t - 1]``
-            (at step t) and ``loop.u[t]``.
+            (:math:`p_t`), ``loop.e[t - 1]``, ``loop.f0[t - 1]``, ``loop.gamma[t - 1]``, ``loop.ebar[t - 1]``
+            (at step :math:`t`) and ``loop.u[t]``.
         t : int
-            The step, 1..T.
+            The step, :math:`1, \dots, T`.
         start : symadapt.SimulationResult
             The run IPOPT starts from.
 
@@ -252,13 +260,14 @@ class Objective:
 
 
 def _g(setup, b):
-    """g_t broadcast to the shape of a run's b (time on the last axis)."""
+    """:math:`g_t` broadcast to the shape of a run's :math:`b` (time on the last axis)."""
     return np.broadcast_to(setup.g[: np.shape(b)[-1]], np.shape(b))
 
 
 @dataclass(frozen=True)
 class _VIncrease(Objective):
-    """v-increase: q_t = V_t - V_{t-1}; the claim (27)/(28) V_t <= V_{t-1}, allowance V_TOL max(1, max_t V_t)."""
+    r"""v-increase: :math:`q_t = V_t - V_{t-1}`; the claim (27)/(28) :math:`V_t \le V_{t-1}`, allowance
+    ``V_TOL`` :math:`\max(1, \max_t V_t)`."""
 
     def per_step(self, setup, run):
         with np.errstate(invalid="ignore"):
@@ -277,7 +286,8 @@ class _VIncrease(Objective):
 
 @dataclass(frozen=True)
 class _MinB(Objective):
-    """min-b: q_t = -|b_t|; the claim (12) with (25) |b_t| >= rho |b_{t-1}|, b_t != 0 (b_t = 0: broken)."""
+    r"""min-b: :math:`q_t = -|b_t|`; the claim (12) with (25) :math:`|b_t| \ge \rho |b_{t-1}|`, :math:`b_t \ne 0`
+    (:math:`b_t = 0`: broken)."""
 
     def per_step(self, setup, run):
         with np.errstate(invalid="ignore"):
@@ -299,8 +309,9 @@ class _MinB(Objective):
 
 @dataclass(frozen=True)
 class _TailError(Objective):
-    """tail-error: q_T = |e_T| - eps_T - D_T g_T (NaN before T and on a run stopped before T);
-    the claim |e_T| - eps_T - D_T g_T <= f0_T, allowance ULT_TOL max(1, |e_T|)."""
+    r"""tail-error: :math:`q_T = |e_T| - \varepsilon_T - D_T g_T` (NaN before :math:`T` and on a run stopped
+    before :math:`T`); the claim :math:`|e_T| - \varepsilon_T - D_T g_T \le f_0(T)`, allowance ``ULT_TOL``
+    :math:`\max(1, |e_T|)`."""
 
     def per_step(self, setup, run):
         b = run.b
@@ -326,8 +337,8 @@ class _TailError(Objective):
 
 @dataclass(frozen=True)
 class _EstimateNorm(Objective):
-    """estimate-norm: q_t = ||p_t||; the claim ||p_t|| <= ||p*|| + sqrt(V_0), allowance NORM_RTOL
-    (an overflow of the estimate, u or y: broken)."""
+    r"""estimate-norm: :math:`q_t = \|p_t\|`; the claim :math:`\|p_t\| \le \|p^*\| + \sqrt{V_0}`, allowance
+    ``NORM_RTOL`` (an overflow of the estimate, :math:`u` or :math:`y`: broken)."""
 
     def per_step(self, setup, run):
         k = setup.true.shape[0]
@@ -347,18 +358,19 @@ class _EstimateNorm(Objective):
 
 
 def _previous(a: np.ndarray) -> np.ndarray:
-    """a_{t-1} on the last axis (NaN at t = 0)."""
+    """:math:`a_{t-1}` on the last axis (NaN at :math:`t = 0`)."""
     a = np.asarray(a, dtype=float)
     return np.concatenate([np.full(a.shape[:-1] + (1,), np.nan), a[..., :-1]], axis=-1)
 
 
 def gain_increments(b, eps, gamma, ebar, u) -> tuple[np.ndarray, np.ndarray]:
-    """(c_t, its relative rounding) for t = 0..T (NaN at t = 0), time on the last axis (module docstring).
+    r"""(:math:`c_t`, its relative rounding) for :math:`t = 0, \dots, T` (NaN at :math:`t = 0`), time on the
+    last axis (module docstring).
 
     Parameters
     ----------
     b, eps, gamma, ebar, u : array_like
-        The run's b_t, eps_t, gamma_t, ebar_t and u_t.
+        The run's :math:`b_t`, :math:`\varepsilon_t`, :math:`\gamma_t`, :math:`\bar e_t` and :math:`u_t`.
 
     Returns
     -------
@@ -372,9 +384,9 @@ def gain_increments(b, eps, gamma, ebar, u) -> tuple[np.ndarray, np.ndarray]:
 
 
 def nearest_gain_breach(law, rho: float, b, eps, gamma, ebar, u) -> np.ndarray:
-    """The ``gain-nearest`` q_t, t = 0..T: the largest breach of the policy's decision, or minus
-    the nominal ratio's distance to rho where none (module docstring); NaN at t = 0 and where a
-    value is missing.
+    r"""The ``gain-nearest`` :math:`q_t`, :math:`t = 0, \dots, T`: the largest breach of the policy's decision,
+    or minus the nominal ratio's distance to :math:`\rho` where none (module docstring); NaN at :math:`t = 0`
+    and where a value is missing.
 
     Parameters
     ----------
@@ -383,7 +395,8 @@ def nearest_gain_breach(law, rho: float, b, eps, gamma, ebar, u) -> np.ndarray:
     rho : float
         The policy's declared guarantee.
     b, eps, gamma, ebar, u : array_like
-        The run's b_t, eps_t, gamma_t, ebar_t and u_t (time on the last axis).
+        The run's :math:`b_t`, :math:`\varepsilon_t`, :math:`\gamma_t`, :math:`\bar e_t` and :math:`u_t` (time on the
+        last axis).
 
     Returns
     -------
@@ -427,7 +440,8 @@ def _finite_max(q: np.ndarray) -> float:
 
 @dataclass(frozen=True)
 class _MinRatio(Objective):
-    """min-ratio: q_t = -|b_t| / |b_{t-1}|; the claim (12) |b_t| >= rho |b_{t-1}|, allowance RATIO_RTOL rho."""
+    r"""min-ratio: :math:`q_t = -|b_t| / |b_{t-1}|`; the claim (12) :math:`|b_t| \ge \rho |b_{t-1}|`, allowance
+    ``RATIO_RTOL`` :math:`\rho`."""
 
     def per_step(self, setup, run):
         b = np.asarray(run.b, dtype=float)
@@ -446,8 +460,9 @@ class _MinRatio(Objective):
 
 @dataclass(frozen=True)
 class _GainNearest(Objective):
-    """gain-nearest: q_t = :func:`nearest_gain_breach`; broken where a breach exceeds its allowance.
-    IPOPT aims the nominal gain's squared ratio at (rho BOUNDARY)^2, one run per factor."""
+    r"""gain-nearest: :math:`q_t` = :func:`nearest_gain_breach`; broken where a breach exceeds its allowance.
+    IPOPT aims the nominal gain's squared ratio at :math:`(\rho \cdot` ``BOUNDARY`` :math:`)^2`, one run per
+    factor."""
 
     def per_step(self, setup, run):
         return nearest_gain_breach(setup.law, setup.rho, run.b, run.eps, run.gamma, run.ebar, run.u)
@@ -467,8 +482,8 @@ class _GainNearest(Objective):
         return [-(r_nom ** 2 - (setup.rho * k) ** 2) ** 2 for k in BOUNDARY]
 
     def check_law(self, law):
-        """Needs an :class:`~symadapt.AdaptiveLaw` (its eps entry of w_t is 1, which c_t's recovery
-        uses) whose policy declares a selection ratio."""
+        r"""Needs an :class:`~symadapt.AdaptiveLaw` (its :math:`\varepsilon` entry of :math:`w_t` is 1, which
+        :math:`c_t`'s recovery uses) whose policy declares a selection ratio."""
         pol = getattr(law, "gain", None)
         if not isinstance(law, sa.AdaptiveLaw) or not isinstance(pol, sa.GainPolicy) or pol.selection_ratio is None:
             raise sa.ValidationError("objective", "gain-nearest needs an AdaptiveLaw whose gain policy declares "
