@@ -1,18 +1,22 @@
-"""(25) and (12): the gamma_t policy keeps gamma_t in [gamma_min, gamma_max] within (0, 2)
-and b_t away from zero, and takes the gain nearest to its nominal one.
+r"""(25) and (12): the :math:`\gamma_t` policy keeps :math:`\gamma_t` in :math:`[\gamma_{\min}, \gamma_{\max}]`
+within :math:`(0, 2)` and :math:`b_t` away from zero, and takes the gain nearest to its nominal one.
 
 Each is proved on the law's own Function (the policy's subgraph included, translated to
-z3), for every estimate, regressor, g_t >= 0 and y_t, and on the policy alone
-(:mod:`proofs_checks.policy`) at its parameters and over its declared parameter domain::
+z3), for every estimate, regressor, :math:`g_t \ge 0` and :math:`y_t`, and on the policy alone
+(:mod:`proofs_checks.policy`) at its parameters and over its declared parameter domain:
 
-    gain-25       the declared 0 < gamma_min <= gamma_max < 2, and gamma_min <= gamma_t <= gamma_max
-    gain-12       b_{t-1} != 0  ->  |b_t| >= rho |b_{t-1}|  (so b_t != 0; rho = 0 for a policy
-                  without a ratio guarantee, which then must still give b_t != 0)
-    gain-nearest  gamma_t is at least as near to nominal as every gamma in the range with
-                  |b_{t-1} + gamma c_t| >= r |b_{t-1}| (r the declared selection ratio); on the
-                  law: it passes its policy b_{t-1} and c_t with b_t(gamma) = b_{t-1} + gamma c_t
+``gain-25``
+    the declared :math:`0 < \gamma_{\min} \le \gamma_{\max} < 2`, and
+    :math:`\gamma_{\min} \le \gamma_t \le \gamma_{\max}`
+``gain-12``
+    :math:`b_{t-1} \ne 0 \Rightarrow |b_t| \ge \rho |b_{t-1}|` (so :math:`b_t \ne 0`; :math:`\rho = 0` for a
+    policy without a ratio guarantee, which then must still give :math:`b_t \ne 0`)
+``gain-nearest``
+    :math:`\gamma_t` is at least as near to nominal as every :math:`\gamma` in the range with
+    :math:`|b_{t-1} + \gamma c_t| \ge r |b_{t-1}|` (:math:`r` the declared selection ratio); on the law: it
+    passes its policy :math:`b_{t-1}` and :math:`c_t` with :math:`b_t(\gamma) = b_{t-1} + \gamma c_t`
 
-What is not guaranteed, a uniform lower bound inf_t |b_t| > 0, is reported from Monte Carlo
+What is not guaranteed, a uniform lower bound :math:`\inf_t |b_t| > 0`, is reported from Monte Carlo
 runs (:func:`observed_min_b`), never as proved.
 """
 
@@ -32,7 +36,7 @@ from .tolerances import RATIO_RTOL  # the observed ratio |b_t|/|b_{t-1}| against
 
 
 def check_range(law: sa.EstimatorLaw, *, timeout_ms: int = _prover.QUERY_TIMEOUT_MS) -> Finding:
-    """(25): 0 < gamma_min <= gamma_t <= gamma_max < 2 for every input, with the range the
+    r"""(25): :math:`0 < \gamma_{\min} \le \gamma_t \le \gamma_{\max} < 2` for every input, with the range the
     law's gain policy declares, and no divisor of the graph vanishes.
 
     Parameters
@@ -93,17 +97,17 @@ def _with_policy(law_level: Finding, law, what: str, timeout_ms: int, t0: float)
 
 
 def rho_of(law: sa.EstimatorLaw) -> float:
-    """The rho of (12) the law's gain policy declares (its ``guarantee``).
+    r"""The :math:`\rho` of (12) the law's gain policy declares (its ``guarantee``).
 
     Parameters
     ----------
     law : symadapt.EstimatorLaw
-        A law whose ``gain`` declares (or does not declare) |b_t| >= rho |b_{t-1}|.
+        A law whose ``gain`` declares (or does not declare) :math:`|b_t| \ge \rho |b_{t-1}|`.
 
     Returns
     -------
     float
-        The declared rho, 0 when the policy promises none.
+        The declared :math:`\rho`, 0 when the policy promises none.
 
     Raises
     ------
@@ -114,7 +118,8 @@ def rho_of(law: sa.EstimatorLaw) -> float:
 
 
 def check_b_ratio(law: sa.EstimatorLaw, *, timeout_ms: int = _prover.QUERY_TIMEOUT_MS) -> Finding:
-    """(12): b_{t-1} != 0 -> |b_t| >= rho |b_{t-1}| and b_t != 0, rho the policy's declared
+    r"""(12): :math:`b_{t-1} \ne 0 \Rightarrow |b_t| \ge \rho |b_{t-1}|` and :math:`b_t \ne 0`, :math:`\rho` the
+    policy's declared
     ``guarantee`` (0 when it declares none), and no divisor of the graph vanishes.
 
     Parameters
@@ -127,7 +132,7 @@ def check_b_ratio(law: sa.EstimatorLaw, *, timeout_ms: int = _prover.QUERY_TIMEO
     Returns
     -------
     Finding
-        A refutation (a z3 model, or when z3 gives up the witness that puts b_t on 0 for a
+        A refutation (a z3 model, or when z3 gives up the witness that puts :math:`b_t` on 0 for a
         fixed gain) is re-checked through the CasADi Function.
 
     Raises
@@ -167,13 +172,14 @@ def check_b_ratio(law: sa.EstimatorLaw, *, timeout_ms: int = _prover.QUERY_TIMEO
 
 
 def check_nearest(law: sa.EstimatorLaw, *, timeout_ms: int = _prover.QUERY_TIMEOUT_MS) -> Finding:
-    """gamma_t is the admissible gain nearest to nominal (the declared selection ratio r).
+    r""":math:`\gamma_t` is the admissible gain nearest to nominal (the declared selection ratio :math:`r`).
 
-    On the policy alone, at its parameters and over its declared domain: for every b, c and
-    every gamma in [gamma_min, gamma_max] with |b + gamma c| >= r |b|, |gamma_t - nominal| <=
-    |gamma - nominal|. On the law (z3, its whole Function and its free-gamma twin, with the
-    agreement lemma): the law passes its policy b_{t-1} and the c_t with b_t(gamma) =
-    b_{t-1} + gamma c_t, and its gamma_t is the policy's value at (b_{t-1}, c_t).
+    On the policy alone, at its parameters and over its declared domain: for every :math:`b`, :math:`c` and
+    every :math:`\gamma \in [\gamma_{\min}, \gamma_{\max}]` with :math:`|b + \gamma c| \ge r |b|`,
+    :math:`|\gamma_t - \text{nominal}| \le |\gamma - \text{nominal}|`. On the law (z3, its whole Function and its
+    free-:math:`\gamma` twin, with the agreement lemma): the law passes its policy :math:`b_{t-1}` and the
+    :math:`c_t` with :math:`b_t(\gamma) = b_{t-1} + \gamma c_t`, and its :math:`\gamma_t` is the policy's value at
+    :math:`(b_{t-1}, c_t)`.
 
     Parameters
     ----------
@@ -206,8 +212,8 @@ def check_nearest(law: sa.EstimatorLaw, *, timeout_ms: int = _prover.QUERY_TIMEO
 
 
 def _feed_lemma(law: sa.EstimatorLaw, timeout_ms: int) -> str:
-    """z3: the policy sees b_{t-1} and c_t with b_t(gamma) = b_{t-1} + gamma c_t (the twin), the
-    law's gamma_t is the policy's value there, and the law is its twin (agreement lemma)."""
+    r"""z3: the policy sees :math:`b_{t-1}` and :math:`c_t` with :math:`b_t(\gamma) = b_{t-1} + \gamma c_t` (the
+    twin), the law's :math:`\gamma_t` is the policy's value there, and the law is its twin (agreement lemma)."""
     import casadi as cs
     import z3
 
@@ -237,8 +243,9 @@ def _feed_lemma(law: sa.EstimatorLaw, timeout_ms: int) -> str:
 
 
 def _zero_b_witness(law: sa.EstimatorLaw, T: _lawterms.LawTerms) -> dict:
-    """A step that puts b_t exactly on zero for a fixed gain: b = 1, phi = 0, u = 1, g = 0,
-    y chosen so that gamma f0 / (1 + u^2) * u = -1 (f0 = y - b u - D0 with D0 = 0)."""
+    r"""A step that puts :math:`b_t` exactly on zero for a fixed gain: :math:`b = 1`, :math:`\phi = 0`,
+    :math:`u = 1`, :math:`g = 0`, :math:`y` chosen so that :math:`\gamma f_0 / (1 + u^2) \, u = -1`
+    (:math:`f_0 = y - b u - D_0` with :math:`D_0 = 0`)."""
     d = law.d
     gam = float(gain_of(law).gamma_min)
     # b_t = 1 + gamma (y - 1) / 2 = 0  <=>  y = 1 - 2 / gamma
@@ -253,17 +260,18 @@ MC_QUICK_RUNS, MC_QUICK_STEPS = 32, 200
 
 
 def observed_min_b(law: sa.EstimatorLaw, *, runs: int = 64, steps: int = 300, seed: int = 0) -> Finding:
-    """min_t |b_t| and min_t |b_t|/|b_{t-1}| on Monte Carlo runs (a uniform bound is not claimed).
+    r""":math:`\min_t |b_t|` and :math:`\min_t |b_t|/|b_{t-1}|` on Monte Carlo runs (a uniform bound is not
+    claimed).
 
-    Section 5 scenarios with random initial estimates (b_0 of either sign, small). The
-    observed ratio is compared with the rho the law's gain policy declares, or with the
-    default policy's rho for a law whose policy declares none (or that has no policy): a
+    Section 5 scenarios with random initial estimates (:math:`b_0` of either sign, small). The
+    observed ratio is compared with the :math:`\rho` the law's gain policy declares, or with the
+    default policy's :math:`\rho` for a law whose policy declares none (or that has no policy): a
     fixed gain must be caught violating it.
 
     Parameters
     ----------
     law : symadapt.EstimatorLaw
-        A d = 1 law (the Section 5 plant); other d are not checkable.
+        A :math:`d = 1` law (the Section 5 plant); other :math:`d` are not checkable.
     runs, steps : int
         Number and length of the runs.
     seed : int
@@ -308,12 +316,13 @@ def observed_min_b(law: sa.EstimatorLaw, *, runs: int = 64, steps: int = 300, se
 
 
 def no_uniform_bound(law: sa.EstimatorLaw, *, steps: int = 40) -> Finding:
-    """Refute "the policy keeps |b_t| uniformly away from 0" with an explicit input sequence.
+    r"""Refute "the policy keeps :math:`|b_t|` uniformly away from 0" with an explicit input sequence.
 
-    Each step feeds the law's own Function with phi = 0, u = 1, g = 0 and an output y chosen
-    so that the nominal gain would put b_t exactly on 0 (c_t = -b_{t-1}/gamma_nom): with
-    D0 = eps_{t-1} (g = 0) that is ebar = -sign(b) (D0 + 2|b| / gamma_nom). The policy must then
-    move to an edge, |b_t| = rho_sel |b_{t-1}| (or at least rho |b_{t-1}|), and |b_t| decays
+    Each step feeds the law's own Function with :math:`\phi = 0`, :math:`u = 1`, :math:`g = 0` and an output
+    :math:`y` chosen so that the nominal gain would put :math:`b_t` exactly on 0
+    (:math:`c_t = -b_{t-1}/\gamma_{nom}`): with :math:`D_0 = \varepsilon_{t-1}` (:math:`g = 0`) that is
+    :math:`\bar e = -\operatorname{sign}(b) (D_0 + 2|b| / \gamma_{nom})`. The policy must then move to an edge,
+    :math:`|b_t| = \rho_{sel} |b_{t-1}|` (or at least :math:`\rho |b_{t-1}|`), and :math:`|b_t|` decays
     geometrically. The sequence is re-evaluated step by step through CasADi.
 
     Parameters
@@ -326,7 +335,7 @@ def no_uniform_bound(law: sa.EstimatorLaw, *, steps: int = 40) -> Finding:
     Returns
     -------
     Finding
-        REFUTED when |b_t| decayed below 1e-6 |b_0| while staying nonzero.
+        REFUTED when :math:`|b_t|` decayed below :math:`10^{-6} |b_0|` while staying nonzero.
 
     Raises
     ------

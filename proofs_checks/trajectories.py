@@ -1,22 +1,29 @@
-"""Claims about whole closed-loop trajectories, checked on simulated runs of the d = 1
-Section 5 plant (symadapt.simulate_batch, the same CasADi closed-loop step as everywhere)::
+r"""Claims about whole closed-loop trajectories, checked on simulated runs of the :math:`d = 1`
+Section 5 plant (``symadapt.simulate_batch``, the same CasADi closed-loop step as everywhere):
 
-    lemma-a     (Lemma a)  D_t, eps_t non-decreasing and bounded by D* + sqrt(V_0), eps* + sqrt(V_0)
-    lemma-b     (29)       sum_t f0^2/N_t <= V_0 / (gamma_min (2 - gamma_max)), and the sharper
-                           sum_t gamma_t (2 - gamma_t) f0^2/N_t <= V_0 - V_T
-    traj-28     (28)       V_t non-increasing along the runs
-    ratio-30    (30)       the count of steps with f0^2/N_t > eta against V_0/(gamma_min (2 -
-                           gamma_max) eta), for several eta; the tail/head maximum is reported
-    fit-34      (33),(34)  smallest C with ||chi_{t-1}|| <= C5 max_{tau<=t} |f0_tau| + C6 (and with
-                           max |e_tau| for (33)) fitted on T/2 and T: an observation, not a proof
-    ultimate-31 (31)       |e_t| - eps_T - D_T g_t <= f0_t on every step (the
-                           per-step reduction of (31) to (35)); the tail excess is reported
+``lemma-a``, Lemma a)
+    :math:`D_t`, :math:`\varepsilon_t` non-decreasing and bounded by :math:`D^* + \sqrt{V_0}`,
+    :math:`\varepsilon^* + \sqrt{V_0}`
+``lemma-b``, (29)
+    :math:`\sum_t f_0^2/N_t \le V_0 / (\gamma_{\min} (2 - \gamma_{\max}))`, and the sharper
+    :math:`\sum_t \gamma_t (2 - \gamma_t) f_0^2/N_t \le V_0 - V_T`
+``traj-28``, (28)
+    :math:`V_t` non-increasing along the runs
+``ratio-30``, (30)
+    the count of steps with :math:`f_0^2/N_t > \eta` against :math:`V_0/(\gamma_{\min} (2 - \gamma_{\max}) \eta)`,
+    for several :math:`\eta`; the tail/head maximum is reported
+``fit-34``, (33), (34)
+    smallest :math:`C` with :math:`\|\chi_{t-1}\| \le C_5 \max_{\tau \le t} |f_0(\tau)| + C_6` (and with
+    :math:`\max |e_\tau|` for (33)) fitted on :math:`T/2` and :math:`T`: an observation, not a proof
+``ultimate-31``, (31)
+    :math:`|e_t| - \varepsilon_T - D_T g_t \le f_0(t)` on every step (the per-step reduction of (31) to
+    (35)); the tail excess is reported
 
 A run checks a statement on a finite horizon only ("holds numerically": on these runs, to
-the stated tolerance). lemma-a, lemma-b, traj-28, ratio-30 and ultimate-31 are decided by
+the stated tolerance). ``lemma-a``, ``lemma-b``, ``traj-28``, ``ratio-30`` and ``ultimate-31`` are decided by
 :mod:`proofs_checks.reductions` (induction and telescoping from the per-step proofs); these
 runs are their floating-point cross-check, and the verdict for a law whose premises fail.
-N_t, f0 and gamma_t are re-evaluated by mapping the law's own Function over the recorded
+:math:`N_t`, :math:`f_0` and :math:`\gamma_t` are re-evaluated by mapping the law's own Function over the recorded
 steps.
 """
 
@@ -58,7 +65,7 @@ FIT_REL_TOL = 1e-6
 
 @dataclass(frozen=True)
 class Runs:
-    """Simulated closed-loop runs of one law, with the per-step quantities the checks need.
+    r"""Simulated closed-loop runs of one law, with the per-step quantities the checks need.
 
     Attributes
     ----------
@@ -67,15 +74,15 @@ class Runs:
     batch : symadapt.BatchResult
         The runs.
     chi : numpy.ndarray
-        (B, T, 2): chi_{t-1} (18) for t = 1..T.
+        :math:`(B, T, 2)`: :math:`\chi_{t-1}` (18) for :math:`t = 1, \dots, T`.
     norm2 : numpy.ndarray
-        (B, T): the law's normalization N_t, re-evaluated through its Function.
+        :math:`(B, T)`: the law's normalization :math:`N_t`, re-evaluated through its Function.
     g : numpy.ndarray
-        (B, T + 1): g_t.
+        :math:`(B, T + 1)`: :math:`g_t`.
     true : numpy.ndarray
-        (B, d + 3): the true extended vector (19) of each run.
+        :math:`(B, d + 3)`: the true extended vector (19) of each run.
     steps : int
-        T.
+        :math:`T`.
     """
 
     law: sa.EstimatorLaw
@@ -93,25 +100,25 @@ class Runs:
 
     @property
     def decrease_constant(self) -> float:
-        """gamma_min (2 - gamma_max) of the law's gain policy (25), as in (27b), (29)."""
+        r""":math:`\gamma_{\min} (2 - \gamma_{\max})` of the law's gain policy (25), as in (27b), (29)."""
         gmin, gmax = gain_range(self.law)
         return gmin * (2 - gmax)
 
 
 def scenarios(*, runs: int, steps: int, seed: int = 0):
-    """The scenarios of the trajectory claims.
+    r"""The scenarios of the trajectory claims.
 
-    Section 5 signals with seeds from ``seed`` and G alternating 1 (as in the paper,
-    g_t <= 1) and 3 (g_t up to 3: where the printed normalization matters). v_t is the PRBS,
-    always at its bound +-eps; in every other pair of runs Delta_t is also put on its bound,
-    +-D g_t with a random sign (extreme points of the admissible disturbances, (6), (7)).
+    Section 5 signals with seeds from ``seed`` and :math:`G` alternating 1 (as in the paper,
+    :math:`g_t \le 1`) and 3 (:math:`g_t` up to 3: where the printed normalization matters). :math:`v_t` is the
+    PRBS, always at its bound :math:`\pm\varepsilon`; in every other pair of runs :math:`\Delta_t` is also put on
+    its bound, :math:`\pm D g_t` with a random sign (extreme points of the admissible disturbances, (6), (7)).
 
     Parameters
     ----------
     runs, steps : int
         Number and length of the scenarios.
     seed : int
-        Seed of the scenario seeds and of the signs of Delta_t.
+        Seed of the scenario seeds and of the signs of :math:`\Delta_t`.
 
     Returns
     -------
@@ -144,7 +151,7 @@ def simulate_runs(law: sa.EstimatorLaw, *, runs: int = 16, steps: int = 400, see
     Parameters
     ----------
     law : symadapt.EstimatorLaw
-        A d = 1 law (the plant's); a law that is not hashable is simulated, not cached.
+        A :math:`d = 1` law (the plant's); a law that is not hashable is simulated, not cached.
     runs, steps : int
         Number and length of the runs (:func:`scenarios`).
     seed : int
@@ -210,12 +217,13 @@ def _judged(fn):
 
 @_judged
 def check_lemma_a(R: Runs):
-    """Lemma a): D_t, eps_t non-decreasing and bounded by D* + sqrt(V_0), eps* + sqrt(V_0).
+    r"""Lemma a): :math:`D_t`, :math:`\varepsilon_t` non-decreasing and bounded by :math:`D^* + \sqrt{V_0}`,
+    :math:`\varepsilon^* + \sqrt{V_0}`.
 
     Parameters
     ----------
     R : Runs
-        The runs; V_0 on the first d + 3 entries of the initial state.
+        The runs; :math:`V_0` on the first :math:`d + 3` entries of the initial state.
 
     Returns
     -------
@@ -243,19 +251,19 @@ def check_lemma_a(R: Runs):
 
 @_judged
 def check_lemma_b(R: Runs):
-    """(29): sum_t f0^2/N_t <= V_0/(gamma_min(2 - gamma_max)), and the sharper
-    sum_t gamma_t(2 - gamma_t) f0^2/N_t <= V_0 - V_T.
+    r"""(29): :math:`\sum_t f_0^2/N_t \le V_0/(\gamma_{\min}(2 - \gamma_{\max}))`, and the sharper
+    :math:`\sum_t \gamma_t(2 - \gamma_t) f_0^2/N_t \le V_0 - V_T`.
 
     Parameters
     ----------
     R : Runs
-        Runs of a law with a gain policy: its gamma_min, gamma_max give the constant.
+        Runs of a law with a gain policy: its :math:`\gamma_{\min}`, :math:`\gamma_{\max}` give the constant.
 
     Returns
     -------
     Finding
         The margin is the worst relative slack of the two sums; violated when
-        gamma_min (2 - gamma_max) <= 0 (then (29) bounds nothing).
+        :math:`\gamma_{\min} (2 - \gamma_{\max}) \le 0` (then (29) bounds nothing).
 
     Raises
     ------
@@ -283,12 +291,12 @@ def check_lemma_b(R: Runs):
 
 @_judged
 def check_V_traj(R: Runs):
-    """(28) along the runs: V_t <= V_{t-1} (relative tolerance V_TOL).
+    r"""(28) along the runs: :math:`V_t \le V_{t-1}` (relative tolerance ``V_TOL``).
 
     Parameters
     ----------
     R : Runs
-        The runs (V_t from the batch result, on [theta, b, D, eps]).
+        The runs (:math:`V_t` from the batch result, on :math:`[\theta, b, D, \varepsilon]`).
 
     Returns
     -------
@@ -308,22 +316,23 @@ def check_V_traj(R: Runs):
 
 @_judged
 def check_ratio(R: Runs):
-    """(30), (35): r_t = f0^2/N_t -> 0, in its quantitative form on a finite run.
+    r"""(30), (35): :math:`r_t = f_0^2/N_t \to 0`, in its quantitative form on a finite run.
 
-    By (29), for every level eta the number of steps with r_t > eta is at most
-    V_0 / (gamma_min (2 - gamma_max) eta), a bound that does not grow with T (so r_t -> 0).
+    By (29), for every level :math:`\eta` the number of steps with :math:`r_t > \eta` is at most
+    :math:`V_0 / (\gamma_{\min} (2 - \gamma_{\max}) \eta)`, a bound that does not grow with :math:`T` (so
+    :math:`r_t \to 0`).
     The ratio of the tail maximum (last quarter) to the head maximum (first quarter) is
     reported, not judged: with disturbances at their bounds late bursts are sparse but occur.
 
     Parameters
     ----------
     R : Runs
-        Runs of a law with a gain policy (the count bound uses gamma_min (2 - gamma_max)).
+        Runs of a law with a gain policy (the count bound uses :math:`\gamma_{\min} (2 - \gamma_{\max})`).
 
     Returns
     -------
     Finding
-        The margin is the least slack (allowed - observed count) over the levels eta.
+        The margin is the least slack (allowed - observed count) over the levels :math:`\eta`.
 
     Raises
     ------
@@ -350,7 +359,8 @@ def check_ratio(R: Runs):
 
 
 def _fit(norm_chi, driver):
-    """Smallest C5 + C6 (both >= 0) with norm_chi <= C5 driver + C6 (linear program)."""
+    r"""Smallest :math:`C_5 + C_6` (both :math:`\ge 0`) with ``norm_chi`` :math:`\le C_5` ``driver``
+    :math:`+ C_6` (linear program)."""
     from scipy.optimize import linprog
 
     A = -np.column_stack([driver, np.ones_like(driver)])
@@ -360,21 +370,22 @@ def _fit(norm_chi, driver):
 
 @_judged
 def check_linear_bound(R: Runs):
-    """(32)-(34): ||chi_{t-1}|| <= C5 max_{tau<=t} |f0_tau| + C6 (and C3 max |e_tau| + C4).
+    r"""(32)-(34): :math:`\|\chi_{t-1}\| \le C_5 \max_{\tau \le t} |f_0(\tau)| + C_6` (and
+    :math:`C_3 \max |e_\tau| + C_4`).
 
-    The smallest constants are fitted per run on the horizons T/2 and T; they must not grow
-    (relative FIT_REL_TOL).
+    The smallest constants are fitted per run on the horizons :math:`T/2` and :math:`T`; they must not grow
+    (relative ``FIT_REL_TOL``).
 
     Parameters
     ----------
     R : Runs
-        The runs (chi_{t-1}, f0 and e_t of each).
+        The runs (:math:`\chi_{t-1}`, :math:`f_0` and :math:`e_t` of each).
 
     Returns
     -------
     Finding
         With the largest fitted constants over the runs; the margin is minus the largest
-        relative growth of C5 + C6 (or C3 + C4).
+        relative growth of :math:`C_5 + C_6` (or :math:`C_3 + C_4`).
     """
     b = R.batch
     ok = np.flatnonzero(R.ok_rows)
@@ -406,21 +417,22 @@ def check_linear_bound(R: Runs):
 
 @_judged
 def check_ultimate(R: Runs):
-    """(31), well posed: limsup_t (|e_t| - eps_inf - D_inf g_t) <= 0 (printed (31) has t on
-    both sides of a limsup).
+    r"""(31), well posed: :math:`\limsup_t (|e_t| - \varepsilon_\infty - D_\infty g_t) \le 0` (printed (31) has
+    :math:`t` on both sides of a limsup).
 
-    On a finite run: the positive excess is dominated by f0_t on every step (so (31) follows
+    On a finite run: the positive excess is dominated by :math:`f_0(t)` on every step (so (31) follows
     from (35)); the tail excess is reported.
 
     Parameters
     ----------
     R : Runs
-        The runs; eps_T, D_T of the last estimate stand for eps_inf, D_inf.
+        The runs; :math:`\varepsilon_T`, :math:`D_T` of the last estimate stand for :math:`\varepsilon_\infty`,
+        :math:`D_\infty`.
 
     Returns
     -------
     Finding
-        The margin is minus the largest excess over f0_t (rounding allowance ULT_TOL).
+        The margin is minus the largest excess over :math:`f_0(t)` (rounding allowance ``ULT_TOL``).
     """
     b = R.batch
     ok = R.ok_rows
