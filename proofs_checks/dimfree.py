@@ -1,40 +1,57 @@
-"""(20), (27a), (27b), (28) for every d at once: a scalar reduction, and the structure of the law's graph.
+r"""(20), (27a), (27b), (28) for every :math:`d` at once: a scalar reduction, and the structure of the law's
+graph.
 
-The update of the paper's law is p_t = p + kappa w with w = [s chi, g, 1], s = sign(ebar),
-p = [theta0, D, eps] (19). With delta = truth - p, in any inner-product space (any d),
+The update of the paper's law is :math:`p_t = p + \kappa w` with :math:`w = [s \chi, g, 1]`,
+:math:`s = \operatorname{sign}(\bar e)`, :math:`p = [\tilde\theta_0, D, \varepsilon]` (19). With
+:math:`\delta = \text{truth} - p`, in any inner-product space (any :math:`d`),
 
-    V_t - V_{t-1} = ||delta - kappa w||^2 - ||delta||^2 = -2 kappa <w, delta> + kappa^2 ||w||^2,
-    <w, delta>    = s (ebar - n) + g (D* - D) + (eps* - eps),    ||w||^2 = s^2 ||chi||^2 + g^2 + 1,
+.. math::
 
-where n = y - chi^T theta0* is the disturbance the truth implies (|n| <= eps* + D* g) and
-chi^T (theta0* - theta0) = (y - n) - (y - ebar). If kappa, f0, D0 and N_t are functions of
-the scalars (ebar, ||chi||^2, g, D, eps, gamma) only, every claim is a statement over about
-ten real numbers, whatever d: :func:`prove_scalar` decides it with z3 (split by
-sign(ebar) x dead zone, coverage proved). That is the *scalar theorem* of a
+    \begin{aligned}
+    V_t - V_{t-1} &= \|\delta - \kappa w\|^2 - \|\delta\|^2 = -2 \kappa \langle w, \delta \rangle
+        + \kappa^2 \|w\|^2, \\
+    \langle w, \delta \rangle &= s (\bar e - n) + g (D^* - D) + (\varepsilon^* - \varepsilon), \qquad
+    \|w\|^2 = s^2 \|\chi\|^2 + g^2 + 1,
+    \end{aligned}
+
+where :math:`n = y - \chi^T \tilde\theta_0^*` is the disturbance the truth implies
+(:math:`|n| \le \varepsilon^* + D^* g`) and
+:math:`\chi^T (\tilde\theta_0^* - \tilde\theta_0) = (y - n) - (y - \bar e)`. If :math:`\kappa`, :math:`f_0`,
+:math:`D_0` and :math:`N_t` are functions of the scalars :math:`(\bar e, \|\chi\|^2, g, D, \varepsilon, \gamma)`
+only, every claim is a statement over about ten real numbers, whatever :math:`d`: :func:`prove_scalar`
+decides it with z3 (split by :math:`\operatorname{sign}(\bar e)` :math:`\times` dead zone, coverage
+proved). That is the *scalar theorem* of a
 :class:`ScalarForm`.
 
 It is about the law only through the *structural step* (:func:`check_structure`): z3
-proves, on the translated Function of the law at a given d (its free-gamma twin, with the
-agreement lemma of :mod:`proofs_checks._agree` that it is the law at its own gamma_t and
-gamma_t is in the declared range), that for every input with g >= 0
+proves, on the translated Function of the law at a given :math:`d` (its free-:math:`\gamma` twin, with the
+agreement lemma of :mod:`proofs_checks._agree` that it is the law at its own :math:`\gamma_t` and
+:math:`\gamma_t` is in the declared range), that for every input with :math:`g \ge 0`
 
-    ebar = y - theta0^T chi,  f0, D0, norm2 = the form's scalar functions,
-    estimate_next[:d+3] = p + kappa(ebar, ||chi||^2, g, D, eps, gamma) w   (component by component),
+.. math::
 
-every divisor nonzero. So the law's graph at that d *is* the scalar form composed with
+    \begin{aligned}
+    &\bar e = y - \tilde\theta_0^T \chi, \quad f_0, D_0, \mathit{norm2} = \text{the form's scalar functions}, \\
+    &\mathit{estimate\_next}[{:}d+3] = p + \kappa(\bar e, \|\chi\|^2, g, D, \varepsilon, \gamma)\, w
+        \quad \text{(component by component)},
+    \end{aligned}
+
+every divisor nonzero. So the law's graph at that :math:`d` *is* the scalar form composed with
 those inner products; the scalar theorem then gives the claim at that d. What is assumed,
 not machine-checked: the bilinearity of the Euclidean inner product (the two identities
 above), and, for a d whose structure was not checked, that the law's code builds the same
 form there (the structure is checked at the dimensions :data:`DIMS`, 1 to 5, and at the
-law's own d; any other d takes one call of :func:`check`, ``dims=``, about a second at d = 20).
+law's own :math:`d`; any other :math:`d` takes one call of :func:`check`, ``dims=``, about a second at
+:math:`d = 20`).
 
 A law of the form :class:`ScalarForm` ``bounds=False`` (:class:`~symadapt.baselines.FixedDeadZone`)
-moves theta0 only, w = s chi, D and eps carried, with the dead zone of its known bounds: its
-claims are for truths within those bounds (eps* <= eps, D* <= D of the law).
+moves :math:`\tilde\theta_0` only, :math:`w = s \chi`, :math:`D` and :math:`\varepsilon` carried, with the dead
+zone of its known bounds: its claims are for truths within those bounds (:math:`\varepsilon^* \le \varepsilon`,
+:math:`D^* \le D` of the law).
 
 When the scalar theorem is not proved, or the graph is not of the form, the claim is
-decided per d (:mod:`proofs_checks.lyapunov`, :func:`proofs_checks.structure.check_projection`)
-at the law's d: a counterexample there refutes "for every d"; a proof there does not prove
+decided per :math:`d` (:mod:`proofs_checks.lyapunov`, :func:`proofs_checks.structure.check_projection`)
+at the law's :math:`d`: a counterexample there refutes "for every :math:`d`"; a proof there does not prove
 it (NOT_CHECKABLE, with the reason).
 """
 
@@ -58,12 +75,12 @@ DIMS = (1, 2, 3, 4, 5, 8)
 
 @dataclass(frozen=True)
 class Projection:
-    """(20) over the scalars: kappa = gamma max(|ebar| - D0, 0)/||w||^2 (:data:`PROJECTION`).
+    r"""(20) over the scalars: :math:`\kappa = \gamma \max(|\bar e| - D_0, 0)/\|w\|^2` (:data:`PROJECTION`).
 
     Attributes
     ----------
     claim : str
-        The id of the per-d claim it generalizes.
+        The id of the per-:math:`d` claim it generalizes.
     """
 
     claim: str = "projection-20"
@@ -99,19 +116,21 @@ KINDS = ("projection-20", "lyapunov-27a", "lyapunov-27b", "lyapunov-28")
 
 @dataclass(frozen=True)
 class ScalarForm:
-    """The scalar form of an update p_t = p + kappa w (see the module docstring).
+    r"""The scalar form of an update :math:`p_t = p + \kappa w` (see the module docstring).
 
     Attributes
     ----------
     name : str
         For the detail of a finding.
     bounds : bool
-        True: w = [s chi, g, 1] moves [theta0, D, eps] (the paper's law); False: w = s chi
-        moves theta0, D and eps are carried (a fixed dead zone).
+        True: :math:`w = [s \chi, g, 1]` moves :math:`[\tilde\theta_0, D, \varepsilon]` (the paper's law); False:
+        :math:`w = s \chi` moves :math:`\tilde\theta_0`, :math:`D` and :math:`\varepsilon` are carried (a fixed dead
+        zone).
     printed_dead_zone, printed_normalization : bool
         The printed forms of (15) and (22)-(24) (:class:`symadapt.Variant`).
     known : tuple of float or None
-        (eps, D) of a fixed dead zone (``bounds=False``); None: D0 = eps_{t-1} + D_{t-1} g.
+        :math:`(\varepsilon, D)` of a fixed dead zone (``bounds=False``); None:
+        :math:`D_0 = \varepsilon_{t-1} + D_{t-1} g`.
     """
 
     name: str
@@ -121,12 +140,12 @@ class ScalarForm:
     known: tuple[float, float] | None = None
 
     def D0(self, S):
-        """D0(t) (21): eps + D g, of the estimate or of the known bounds.
+        r""":math:`D_0(t)` (21): :math:`\varepsilon + D g`, of the estimate or of the known bounds.
 
         Parameters
         ----------
         S : namespace
-            The scalars as z3 terms: ``e`` (ebar), ``X`` (||chi||^2), ``g``, ``D``, ``eps``,
+            The scalars as z3 terms: ``e`` (:math:`\bar e`), ``X`` (:math:`\|\chi\|^2`), ``g``, ``D``, ``eps``,
             ``gamma`` (and ``n``, ``Ds``, ``es`` for the truth).
 
         Returns
@@ -138,12 +157,13 @@ class ScalarForm:
         return S.eps + S.D * S.g
 
     def f0(self, S):
-        """f0 (15): |ebar| - D0 if |ebar| >= D0, else 0 (printed: D0 - |ebar|).
+        r""":math:`f_0` (15): :math:`|\bar e| - D_0` if :math:`|\bar e| \ge D_0`, else 0 (printed:
+        :math:`D_0 - |\bar e|`).
 
         Parameters
         ----------
         S : namespace
-            The scalars as z3 terms: ``e`` (ebar), ``X`` (||chi||^2), ``g``, ``D``, ``eps``,
+            The scalars as z3 terms: ``e`` (:math:`\bar e`), ``X`` (:math:`\|\chi\|^2`), ``g``, ``D``, ``eps``,
             ``gamma`` (and ``n``, ``Ds``, ``es`` for the truth).
 
         Returns
@@ -156,12 +176,13 @@ class ScalarForm:
         return z3.If(a >= D0, D0 - a if self.printed_dead_zone else a - D0, 0)
 
     def N(self, S):
-        """The normalization: 1 + ||chi||^2 + g^2 (printed: + g; a fixed dead zone: 1 + ||chi||^2).
+        r"""The normalization: :math:`1 + \|\chi\|^2 + g^2` (printed: :math:`+ g`; a fixed dead zone:
+        :math:`1 + \|\chi\|^2`).
 
         Parameters
         ----------
         S : namespace
-            The scalars as z3 terms: ``e`` (ebar), ``X`` (||chi||^2), ``g``, ``D``, ``eps``,
+            The scalars as z3 terms: ``e`` (:math:`\bar e`), ``X`` (:math:`\|\chi\|^2`), ``g``, ``D``, ``eps``,
             ``gamma`` (and ``n``, ``Ds``, ``es`` for the truth).
 
         Returns
@@ -173,12 +194,12 @@ class ScalarForm:
         return 1 + S.X + (S.g if self.printed_normalization else S.g * S.g)
 
     def kappa(self, S):
-        """The step kappa = gamma f0 / N along w.
+        r"""The step :math:`\kappa = \gamma f_0 / N` along :math:`w`.
 
         Parameters
         ----------
         S : namespace
-            The scalars as z3 terms: ``e`` (ebar), ``X`` (||chi||^2), ``g``, ``D``, ``eps``,
+            The scalars as z3 terms: ``e`` (:math:`\bar e`), ``X`` (:math:`\|\chi\|^2`), ``g``, ``D``, ``eps``,
             ``gamma`` (and ``n``, ``Ds``, ``es`` for the truth).
 
         Returns
@@ -188,12 +209,12 @@ class ScalarForm:
         return S.gamma * self.f0(S) / self.N(S)
 
     def inner(self, S):
-        """<w, delta> and ||w||^2 in the scalars (the module docstring).
+        r""":math:`\langle w, \delta \rangle` and :math:`\|w\|^2` in the scalars (the module docstring).
 
         Parameters
         ----------
         S : namespace
-            The scalars as z3 terms: ``e`` (ebar), ``X`` (||chi||^2), ``g``, ``D``, ``eps``,
+            The scalars as z3 terms: ``e`` (:math:`\bar e`), ``X`` (:math:`\|\chi\|^2`), ``g``, ``D``, ``eps``,
             ``gamma`` (and ``n``, ``Ds``, ``es`` for the truth).
 
         Returns
@@ -206,13 +227,13 @@ class ScalarForm:
         return s * (S.e - S.n) + S.g * (S.Ds - S.D) + (S.es - S.eps), s * s * S.X + S.g * S.g + 1
 
     def truth(self, S):
-        """Hypotheses on the truth: D*, eps* >= 0, |n| <= eps* + D* g (within the known bounds
-        for a fixed dead zone).
+        r"""Hypotheses on the truth: :math:`D^*, \varepsilon^* \ge 0`, :math:`|n| \le \varepsilon^* + D^* g` (within the
+        known bounds for a fixed dead zone).
 
         Parameters
         ----------
         S : namespace
-            The scalars as z3 terms: ``e`` (ebar), ``X`` (||chi||^2), ``g``, ``D``, ``eps``,
+            The scalars as z3 terms: ``e`` (:math:`\bar e`), ``X`` (:math:`\|\chi\|^2`), ``g``, ``D``, ``eps``,
             ``gamma`` (and ``n``, ``Ds``, ``es`` for the truth).
 
         Returns
@@ -277,14 +298,16 @@ _SCALAR = Memo()
 
 def prove_scalar(statement, form: ScalarForm, gmin: float, gmax: float, *,
                  timeout_ms: int = _prover.QUERY_TIMEOUT_MS) -> _prover.Outcome:
-    """The scalar theorem of ``statement`` for ``form``, gamma in [gmin, gmax] (cached).
+    r"""The scalar theorem of ``statement`` for ``form``, :math:`\gamma \in [g_{\min}, g_{\max}]` (cached).
 
-    (27a): dV <= -gamma (2 - gamma) f0^2 / N and N > 0; (27b): dV <= -gmin (2 - gmax) f0^2 / N;
-    (28): dV <= 0, with dV = -2 kappa <w, delta> + kappa^2 ||w||^2, for every ebar, n,
-    ||chi||^2 >= 0, g >= 0, D, eps and admissible D*, eps*: the right-hand side is the
-    :class:`~proofs_checks.lyapunov.Decrease`'s own. (20): kappa = gamma max(|ebar| -
-    D0, 0) / ||w||^2 (the relaxed projection onto {q : w^T q >= s y}: w^T p = s (y - ebar) +
-    g D + eps, so s y - w^T p = |ebar| - D0), for D, eps >= 0 (a form with ``bounds``).
+    (27a): :math:`dV \le -\gamma (2 - \gamma) f_0^2 / N` and :math:`N > 0`; (27b):
+    :math:`dV \le -g_{\min} (2 - g_{\max}) f_0^2 / N`; (28): :math:`dV \le 0`, with
+    :math:`dV = -2 \kappa \langle w, \delta \rangle + \kappa^2 \|w\|^2`, for every :math:`\bar e`, :math:`n`,
+    :math:`\|\chi\|^2 \ge 0`, :math:`g \ge 0`, :math:`D`, :math:`\varepsilon` and admissible :math:`D^*`,
+    :math:`\varepsilon^*`: the right-hand side is the :class:`~proofs_checks.lyapunov.Decrease`'s own. (20):
+    :math:`\kappa = \gamma \max(|\bar e| - D_0, 0) / \|w\|^2` (the relaxed projection onto
+    :math:`\{q : w^T q \ge s y\}`: :math:`w^T p = s (y - \bar e) + g D + \varepsilon`, so
+    :math:`s y - w^T p = |\bar e| - D_0`), for :math:`D, \varepsilon \ge 0` (a form with ``bounds``).
 
     Parameters
     ----------
@@ -293,14 +316,14 @@ def prove_scalar(statement, form: ScalarForm, gmin: float, gmax: float, *,
         claim id (one of :data:`KINDS`).
     form : ScalarForm
     gmin, gmax : float
-        The declared range of gamma_t.
+        The declared range of :math:`\gamma_t`.
     timeout_ms : int
         z3 per-query timeout.
 
     Returns
     -------
     _prover.Outcome
-        Split by sign(ebar) x dead zone, coverage proved.
+        Split by :math:`\operatorname{sign}(\bar e)` :math:`\times` dead zone, coverage proved.
     """
     import z3
 
@@ -334,19 +357,20 @@ _STRUCTURE = Memo()
 
 def check_structure(law: EstimatorLaw, form: ScalarForm, *,
                     timeout_ms: int = _prover.QUERY_TIMEOUT_MS) -> _prover.Outcome:
-    """The structural step: the law's graph at its d is ``form`` composed with the inner products.
+    r"""The structural step: the law's graph at its :math:`d` is ``form`` composed with the inner products.
 
-    On the law's free-gamma twin (:func:`proofs_checks._lawterms.law_terms`, y = ebar +
-    chi^T theta0 with ebar a variable), z3 proves for every input with g >= 0: the law's
-    ``ebar`` is y - theta0^T chi; its ``f0``, ``D0``, ``norm2`` are the form's functions of
-    (ebar, ||chi||^2, g, D, eps); every entry of estimate_next[:d + 3] is p + kappa w with
-    the form's kappa and w = [s chi, g, 1] (or [s chi, 0, 0]); no divisor vanishes. Split
-    by sign(ebar) x dead zone, coverage proved. Cached by the law's graph.
+    On the law's free-:math:`\gamma` twin (:func:`proofs_checks._lawterms.law_terms`,
+    :math:`y = \bar e + \chi^T \tilde\theta_0` with :math:`\bar e` a variable), z3 proves for every input with
+    :math:`g \ge 0`: the law's ``ebar`` is :math:`y - \tilde\theta_0^T \chi`; its ``f0``, ``D0``, ``norm2`` are
+    the form's functions of :math:`(\bar e, \|\chi\|^2, g, D, \varepsilon)`; every entry of
+    ``estimate_next[:d + 3]`` is :math:`p + \kappa w` with the form's :math:`\kappa` and
+    :math:`w = [s \chi, g, 1]` (or :math:`[s \chi, 0, 0]`); no divisor vanishes. Split by
+    :math:`\operatorname{sign}(\bar e)` :math:`\times` dead zone, coverage proved. Cached by the law's graph.
 
     Parameters
     ----------
     law : symadapt.EstimatorLaw
-        A law whose gain policy can be replaced by a free gamma_t.
+        A law whose gain policy can be replaced by a free :math:`\gamma_t`.
     form : ScalarForm
         The form it states (:func:`form_of`).
     timeout_ms : int
@@ -360,7 +384,7 @@ def check_structure(law: EstimatorLaw, form: ScalarForm, *,
     Raises
     ------
     symadapt.ValidationError
-        The law does not take gamma_t once from ``law.gain`` (naming ``law``).
+        The law does not take :math:`\gamma_t` once from ``law.gain`` (naming ``law``).
     """
     import z3
 
@@ -382,7 +406,7 @@ def check_structure(law: EstimatorLaw, form: ScalarForm, *,
 
 
 def at_dimension(law: EstimatorLaw, d: int) -> EstimatorLaw | None:
-    """The same law (class, attributes, gain) with another d, or None if it cannot be built.
+    """The same law (class, attributes, gain) with another :math:`d`, or None if it cannot be built.
 
     Parameters
     ----------
@@ -394,7 +418,7 @@ def at_dimension(law: EstimatorLaw, d: int) -> EstimatorLaw | None:
     symadapt.EstimatorLaw or None
         :meth:`~symadapt.EstimatorLaw.copy_with` ``(d=d)`` (a shallow copy without its
         cached Functions); None when its Function cannot be built at that d (a law with
-        d-sized attributes).
+        :math:`d`-sized attributes).
     """
     if d == law.d:
         return law
@@ -407,7 +431,7 @@ def at_dimension(law: EstimatorLaw, d: int) -> EstimatorLaw | None:
 
 
 def _per_d(statement, law: EstimatorLaw, timeout_ms: int) -> Finding:
-    """The per-d claim ``statement`` generalizes, at the law's d."""
+    """The per-:math:`d` claim ``statement`` generalizes, at the law's :math:`d`."""
     from . import lyapunov, structure
 
     if statement is PROJECTION:
@@ -416,7 +440,8 @@ def _per_d(statement, law: EstimatorLaw, timeout_ms: int) -> Finding:
 
 
 def _decided_per_d(t0, statement, law: EstimatorLaw, why: str, timeout_ms: int) -> Finding:
-    """``statement`` at the law's d: a refutation refutes every d; anything else leaves it unproved."""
+    """``statement`` at the law's :math:`d`: a refutation refutes every :math:`d`; anything else leaves it
+    unproved."""
     f = _per_d(statement, law, timeout_ms)
     if f.verdict is Verdict.REFUTED:
         return found(t0, f.method, Verdict.REFUTED, margin=f.margin, counterexample=f.counterexample,
@@ -426,7 +451,8 @@ def _decided_per_d(t0, statement, law: EstimatorLaw, why: str, timeout_ms: int) 
 
 
 def dims_label(dims) -> str:
-    """The d column of a proved dimension-free row: the d where the graph was checked ("1-5,8")."""
+    """The :math:`d` column of a proved dimension-free row: the :math:`d` where the graph was checked
+    ("1-5,8")."""
     ds, out, i = sorted(set(dims)), [], 0
     while i < len(ds):
         j = i
@@ -441,36 +467,36 @@ def dims_label(dims) -> str:
 
 def check_dims(statement, law: EstimatorLaw, *, timeout_ms: int = _prover.QUERY_TIMEOUT_MS,
                dims=DIMS) -> tuple[Finding, tuple[int, ...]]:
-    """:func:`~proofs_checks.dimfree.check` and the d at which the law's graph was checked (empty unless PROVED)."""
+    """:func:`~proofs_checks.dimfree.check` and the :math:`d` at which the law's graph was checked (empty unless
+    PROVED)."""
     found_ = check(statement, law, timeout_ms=timeout_ms, dims=dims, _checked=(out := []))
     return found_, tuple(out) if found_.verdict is Verdict.PROVED else ()
 
 
 def check(statement, law: EstimatorLaw, *, timeout_ms: int = _prover.QUERY_TIMEOUT_MS, dims=DIMS,
           _checked: list | None = None) -> Finding:
-    """Prove ``statement`` at every d where the law's graph is checked: the scalar theorem (every d),
-    the agreement lemma and the structure (at ``dims`` and the law's own d).
+    """Prove ``statement`` at every :math:`d` where the law's graph is checked: the scalar theorem (every
+    :math:`d`), the agreement lemma and the structure (at ``dims`` and the law's own :math:`d`).
 
     Parameters
     ----------
     statement : Projection, lyapunov.Decrease or str
-        The scalar statement (:func:`statement_of`): the per-d claim generalized.
+        The scalar statement (:func:`statement_of`): the per-:math:`d` claim generalized.
     law : symadapt.EstimatorLaw
         A law with a gain policy and a scalar form (:func:`form_of`).
     timeout_ms : int
         z3 per-query timeout.
     dims : iterable of int
-        The dimensions the structure is checked at, besides the law's own d.
+        The dimensions the structure is checked at, besides the law's own :math:`d`.
 
     Returns
     -------
     Finding
         PROVED (method ``Method.DIMFREE``) when the scalar theorem, the agreement lemma and
-        the structure at every d of ``dims`` and the law's d are proved (the claim then holds
-        at those d; at a d whose graph was not checked it is assumed, not proved: a law's code
-        could differ there); REFUTED by a
-        counterexample of the per-d claim; NOT_CHECKABLE (no scalar form, or not of it) or
-        INCONCLUSIVE otherwise.
+        the structure at every :math:`d` of ``dims`` and the law's :math:`d` are proved (the claim then holds
+        at those :math:`d`; at a :math:`d` whose graph was not checked it is assumed, not proved: a law's code
+        could differ there); REFUTED by a counterexample of the per-:math:`d` claim; NOT_CHECKABLE (no scalar form, or
+        not of it) or INCONCLUSIVE otherwise.
 
     Raises
     ------
