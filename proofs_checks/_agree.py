@@ -1,14 +1,16 @@
-"""The agreement lemma: per-step claims proved on the free-gamma twin hold for the law itself.
+r"""The agreement lemma: per-step claims proved on the free-:math:`\gamma` twin hold for the law itself.
 
-A claim proved on the law's free-gamma twin (:func:`proofs_checks._lawterms.law_function` with
-``free_gamma``: the law's own code with gamma_t a free variable) for every gamma in the
-declared range [gamma_min, gamma_max] holds for the law itself once z3 has proved, on the
-law's whole Function, that
+A claim proved on the law's free-:math:`\gamma` twin (:func:`proofs_checks._lawterms.law_function` with
+``free_gamma``: the law's own code with :math:`\gamma_t` a free variable) for every :math:`\gamma` in the
+declared range :math:`[\gamma_{\min}, \gamma_{\max}]` holds for the law itself once z3 has proved, on the
+law's whole Function (:func:`gamma_cut`), that every output of the law equals the twin's output at
+:math:`\gamma_{in} = \gamma_t`, the law's own gain, and
 
-    every output of the law = the twin's output at gamma_in = the law's own gamma_t, and
-    gamma_min <= gamma_t <= gamma_max                                   (:func:`gamma_cut`)
+.. math::
 
-(for the paper's law the equality of the b component says that the policy's
+    \gamma_{\min} \le \gamma_t \le \gamma_{\max}
+
+(for the paper's law the equality of the :math:`b` component says that the policy's
 floating-point guard never acts in exact arithmetic). The twin has no policy subgraph,
 which makes the nonlinear queries of (20), (27), (28) much easier; :func:`prove_step`
 tries the twin first and decides anything else on the law's whole Function, so a model is
@@ -33,7 +35,7 @@ from ._prover import ONE_QUERY_TIMEOUT_MS, QUERY_TIMEOUT_MS, prove, rational
 
 @dataclass(frozen=True)
 class Cut:
-    """The agreement lemma of :func:`gamma_cut`.
+    r"""The agreement lemma of :func:`gamma_cut`.
 
     Attributes
     ----------
@@ -43,7 +45,7 @@ class Cut:
     detail : str
         What was proved, or why not.
     gmin, gmax : float
-        The declared range the free gamma is bounded by.
+        The declared range the free :math:`\gamma` is bounded by.
     seconds : float
         Solver time.
     """
@@ -64,14 +66,15 @@ _CUTS = Memo()
 
 
 def gamma_cut(law: EstimatorLaw, *, timeout_ms: int = QUERY_TIMEOUT_MS) -> Cut | None:
-    """Prove that the law is its free-gamma twin at its own gamma_t, and gamma_t is in range.
+    r"""Prove that the law is its free-:math:`\gamma` twin at its own :math:`\gamma_t`, and :math:`\gamma_t` is in
+    range.
 
-    For every estimate, regressor, g_t >= 0 and y_t, with gamma_t = the law's ``gamma``
-    output: every output of the law's Function equals the output of the free-gamma twin
-    (:func:`law_function` with ``free_gamma``) at gamma_in = gamma_t, and gamma_min <=
-    gamma_t <= gamma_max (the declared range). Then a claim proved on the twin for every
-    gamma_in in the range holds for the law itself. For the paper's law the equality of the
-    b component says that the policy's floating-point guard never acts in exact arithmetic.
+    For every estimate, regressor, :math:`g_t \ge 0` and :math:`y_t`, with :math:`\gamma_t` the law's ``gamma``
+    output: every output of the law's Function equals the output of the free-:math:`\gamma` twin
+    (:func:`law_function` with ``free_gamma``) at :math:`\gamma_{in} = \gamma_t`, and
+    :math:`\gamma_{\min} \le \gamma_t \le \gamma_{\max}` (the declared range). Then a claim proved on the twin
+    for every :math:`\gamma_{in}` in the range holds for the law itself. For the paper's law the equality of
+    the :math:`b` component says that the policy's floating-point guard never acts in exact arithmetic.
 
     Parameters
     ----------
@@ -132,7 +135,7 @@ def gamma_cut(law: EstimatorLaw, *, timeout_ms: int = QUERY_TIMEOUT_MS) -> Cut |
 
 
 def step_terms(law: EstimatorLaw, *, ebar_variable: bool = False, timeout_ms: int = QUERY_TIMEOUT_MS):
-    """The terms a per-step claim is proved on: the bounded free-gamma twin when :func:`gamma_cut`
+    r"""The terms a per-step claim is proved on: the bounded free-:math:`\gamma` twin when :func:`gamma_cut`
     holds, else the law's whole Function.
 
     Parameters
@@ -148,7 +151,7 @@ def step_terms(law: EstimatorLaw, *, ebar_variable: bool = False, timeout_ms: in
     -------
     T : LawTerms
     extra : list
-        Hypotheses to add (gamma_min <= gamma_in <= gamma_max for the twin).
+        Hypotheses to add (:math:`\gamma_{\min} \le \gamma_{in} \le \gamma_{\max}` for the twin).
     how : str
         Which route, for the detail of a proof.
     """
@@ -181,7 +184,7 @@ def prove_step(law: EstimatorLaw, build, *, ebar_variable: bool = False, timeout
     timeout_ms : int
         z3 per-query timeout.
     single_first : bool
-        Try one query (at most ONE_QUERY_TIMEOUT_MS) before the split.
+        Try one query (at most ``ONE_QUERY_TIMEOUT_MS``) before the split.
     truth : bool
         A model also reports the true vector (``T.variables()``), for claims about it.
 

@@ -1,15 +1,16 @@
-"""z3 terms of a law's step (for the paper's law (15)-(24)), translated from its CasADi graph.
+r"""z3 terms of a law's step (for the paper's law (15)-(24)), translated from its CasADi graph.
 
 :func:`law_terms` translates ``law.casadi_function()`` (the Function the simulator,
 the batch path and the generated C use) into z3 terms over fresh real variables, together
-with the true extended vector [theta*, b*, D*, eps*] (19) and the admissibility hypotheses
-of (3), (6), (7): g >= 0, D* >= 0, eps* >= 0 and |y - chi^T theta0*| <= eps* + D* g.
+with the true extended vector :math:`[\theta^*, b^*, D^*, \varepsilon^*]` (19) and the admissibility
+hypotheses of (3), (6), (7): :math:`g \ge 0`, :math:`D^* \ge 0`, :math:`\varepsilon^* \ge 0` and
+:math:`|y - \chi^T \tilde\theta_0^*| \le \varepsilon^* + D^* g`.
 
 The claims about the law are proved on its own Function, gain policy subgraph included.
-With ``free_gamma=True`` the policy's subgraph is replaced by a free variable gamma (the
+With ``free_gamma=True`` the policy's subgraph is replaced by a free variable :math:`\gamma` (the
 rest of the graph is the law's own code, built by ``law.expressions``); this is used where
-gamma is itself quantified over, as in the exact condition of
-``lyapunov.check_exact_condition`` ("for every gamma in (0, 2)"), and, through the
+:math:`\gamma` is itself quantified over, as in the exact condition of
+``lyapunov.check_exact_condition`` ("for every :math:`\gamma \in (0, 2)`"), and, through the
 agreement lemma of :mod:`proofs_checks._agree`, to prove the per-step claims faster.
 :func:`casadi_eval` re-evaluates the same Function in double precision. The prover these
 terms go to is :mod:`proofs_checks._prover`.
@@ -49,7 +50,7 @@ class _FreeGain(GainPolicy):
 
 
 def free_gamma_law(law: EstimatorLaw) -> tuple[EstimatorLaw, cs.SX]:
-    """The law itself (its own class and expressions) with gamma_t a free symbol.
+    r"""The law itself (its own class and expressions) with :math:`\gamma_t` a free symbol.
 
     Parameters
     ----------
@@ -61,7 +62,7 @@ def free_gamma_law(law: EstimatorLaw) -> tuple[EstimatorLaw, cs.SX]:
     twin : symadapt.EstimatorLaw
         :func:`symadapt.law.with_gain` of ``law`` with the free gain.
     symbol : casadi.SX
-        The free gamma_t.
+        The free :math:`\gamma_t`.
 
     Raises
     ------
@@ -78,7 +79,7 @@ def free_gamma_law(law: EstimatorLaw) -> tuple[EstimatorLaw, cs.SX]:
 
 
 def law_function(law: EstimatorLaw, *, free_gamma: bool) -> cs.Function:
-    """The law's Function (estimate, chi, g, y) -> :data:`EXPRESSION_KEYS`.
+    r"""The law's Function (estimate, chi, g, y) -> :data:`EXPRESSION_KEYS`.
 
     Parameters
     ----------
@@ -90,14 +91,14 @@ def law_function(law: EstimatorLaw, *, free_gamma: bool) -> cs.Function:
     Returns
     -------
     casadi.Function
-        With ``free_gamma`` also the outputs ``policy_b`` and ``policy_c``: the b_{t-1}
-        and c_t the law passed to its policy.
+        With ``free_gamma`` also the outputs ``policy_b`` and ``policy_c``: the :math:`b_{t-1}`
+        and :math:`c_t` the law passed to its policy.
 
     Raises
     ------
     symadapt.ValidationError
         ``free_gamma`` for a law without a gain policy, or whose expressions do not take
-        gamma_t from ``law.gain`` exactly once and report it as ``gamma``.
+        :math:`\gamma_t` from ``law.gain`` exactly once and report it as ``gamma``.
     """
     if not free_gamma:
         return law.casadi_function()
@@ -124,22 +125,22 @@ def law_function(law: EstimatorLaw, *, free_gamma: bool) -> cs.Function:
 
 @dataclass
 class LawTerms:
-    """The z3 terms of one step of a law (see :func:`law_terms`).
+    r"""The z3 terms of one step of a law (see :func:`law_terms`).
 
     Attributes
     ----------
     d : int
         Number of basis functions.
     est : list
-        The state at t - 1: [theta, b, D, eps] (19), then the law's extra entries.
+        The state at :math:`t - 1`: :math:`[\theta, b, D, \varepsilon]` (19), then the law's extra entries.
     chi : list
-        chi_{t-1} (18).
+        :math:`\chi_{t-1}` (18).
     g, y
-        g_t and y_t (y_t an expression of ``ebar_var`` with ``ebar_variable``).
+        :math:`g_t` and :math:`y_t` (:math:`y_t` an expression of ``ebar_var`` with ``ebar_variable``).
     gamma_in
-        The free gamma_t, or None.
+        The free :math:`\gamma_t`, or None.
     true : list
-        The true extended vector [theta*, b*, D*, eps*] (19).
+        The true extended vector :math:`[\theta^*, b^*, D^*, \varepsilon^*]` (19).
     out : dict
         The translated outputs (:data:`EXPRESSION_KEYS`; vectors as lists).
     divisors, side : list
@@ -162,64 +163,66 @@ class LawTerms:
 
     @property
     def p(self) -> list:
-        """The extended estimate [theta, b, D, eps] (19) at t - 1 (the first d + 3 entries)."""
+        r"""The extended estimate :math:`[\theta, b, D, \varepsilon]` (19) at :math:`t - 1` (the first :math:`d + 3`
+        entries)."""
         return self.est[: self.d + 3]
 
     @property
     def p_next(self) -> list:
-        """The extended estimate (19) at t."""
+        """The extended estimate (19) at :math:`t`."""
         return self.out["estimate_next"][: self.d + 3]
 
     @property
     def theta0_true(self):
-        """[theta*, b*] (13)."""
+        r""":math:`[\theta^*, b^*]` (13)."""
         return self.true[: self.d + 1]
 
     @property
     def Dstar(self):
-        """D* of (7)."""
+        """:math:`D^*` of (7)."""
         return self.true[self.d + 1]
 
     @property
     def epsstar(self):
-        """eps* of (6)."""
+        r""":math:`\varepsilon^*` of (6)."""
         return self.true[self.d + 2]
 
     def noise(self):
-        """The disturbance the true vector implies.
+        r"""The disturbance the true vector implies.
 
         Returns
         -------
         z3 term
-            y_t - chi^T theta0* = v_t + Delta_t (3).
+            :math:`y_t - \chi^T \tilde\theta_0^* = v_t + \Delta_t` (3).
         """
         return self.y - sum(c * t for c, t in zip(self.chi, self.theta0_true, strict=True))
 
     def admissible(self):
-        """The hypotheses of an admissible truth: (3), (6), (7), the true vector explains
-        y_t within eps* + D* g_t.
+        r"""The hypotheses of an admissible truth: (3), (6), (7), the true vector explains
+        :math:`y_t` within :math:`\varepsilon^* + D^* g_t`.
 
         Returns
         -------
         list of z3 terms
-            g >= 0, D* >= 0, eps* >= 0, |noise| <= eps* + D* g.
+            :math:`g \ge 0`, :math:`D^* \ge 0`, :math:`\varepsilon^* \ge 0`,
+            :math:`|\mathit{noise}| \le \varepsilon^* + D^* g`.
         """
         n = self.noise()
         B = self.epsstar + self.Dstar * self.g
         return [self.g >= 0, self.Dstar >= 0, self.epsstar >= 0, n <= B, -n <= B]
 
     def V(self, p):
-        """The Lyapunov function (26).
+        r"""The Lyapunov function (26).
 
         Parameters
         ----------
         p : list of z3 terms
-            A state; its first d + 3 entries (the extended estimate (19)) are used.
+            A state; its first :math:`d + 3` entries (the extended estimate (19)) are used.
 
         Returns
         -------
         z3 term
-            ||true - p[:d + 3]||^2.
+            :math:`\|\mathit{true} - p_{[:d + 3]}\|^2`.
         """
         return sum((a - b) * (a - b) for a, b in zip(self.true, p[: self.d + 3], strict=True))
 
@@ -257,7 +260,7 @@ class LawTerms:
         -------
         estimate, chi : list of float
         g, y : float
-            y from ``ebar_var`` under the change of variables.
+            :math:`y` from ``ebar_var`` under the change of variables.
         """
         est = [model[str(v)] for v in self.est]
         chi = [model[str(v)] for v in self.chi]
@@ -266,20 +269,20 @@ class LawTerms:
 
 
 def law_terms(law: EstimatorLaw, *, free_gamma: bool, ebar_variable: bool = False) -> LawTerms:
-    """Translate the law's Function into z3 terms over fresh real variables.
+    r"""Translate the law's Function into z3 terms over fresh real variables.
 
     Parameters
     ----------
     law : symadapt.EstimatorLaw
-        Any law; the state has ``law.n_estimate`` entries (extra state after [theta, b, D,
-        eps] gets variables ``extra1..``).
+        Any law; the state has ``law.n_estimate`` entries (extra state after
+        :math:`[\theta, b, D, \varepsilon]` gets variables ``extra1..``).
     free_gamma : bool
-        gamma_t a free variable ``gamma`` instead of the policy's subgraph (see
+        :math:`\gamma_t` a free variable ``gamma`` instead of the policy's subgraph (see
         :func:`law_function`).
     ebar_variable : bool
-        Re-express y_t as y = e + chi^T theta0 with a fresh variable e (``ebar_var``): a
-        change of variables, exact (every term is the same function, written so that
-        sign(ebar_t) is the sign of a variable), which the nonlinear solver handles much
+        Re-express :math:`y_t` as :math:`y = e + \chi^T \tilde\theta_0` with a fresh variable :math:`e`
+        (``ebar_var``): a change of variables, exact (every term is the same function, written so that
+        :math:`\operatorname{sign}(\bar e_t)` is the sign of a variable), which the nonlinear solver handles much
         faster. ``LawTerms.y`` is then that expression.
 
     Returns
@@ -333,7 +336,7 @@ def casadi_eval(law: EstimatorLaw, est, chi, g, y) -> dict[str, np.ndarray]:
     ----------
     law : symadapt.EstimatorLaw
     est, chi : array_like
-        State (``law.n_estimate``) and regressor (d + 1).
+        State (``law.n_estimate``) and regressor (:math:`d + 1`).
     g, y : float
 
     Returns

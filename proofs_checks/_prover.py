@@ -60,7 +60,7 @@ ABSTRACT_TRY_MS = 2000
 
 
 def abstract_quotients(terms: list) -> list:
-    """``terms`` with every real quotient x / y replaced by a fresh variable (one per quotient).
+    """``terms`` with every real quotient :math:`x / y` replaced by a fresh variable (one per quotient).
 
     Sound for proofs: every model of the terms is a model of the result (each variable
     taking its quotient's value), so an unsat result proves the original unsat. A sat result
