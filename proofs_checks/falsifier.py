@@ -114,7 +114,8 @@ def falsify(objective: str | Objective = "v-increase", *, model=None, variant: V
         Search on a model of your own (:func:`symadapt.load_model`): its plant (any basis, :math:`N`,
         :math:`d` and sign of :math:`b`), law, initial estimate (the centre of ``box``), past outputs, bounds
         :math:`\varepsilon` and :math:`D` and the set-point and :math:`g_t` of its signals over ``steps``. The arguments
-        it gives (variant, gain, b, b0, theta, theta0, G, eps, D, law) are then refused.
+        it gives (``variant``, ``gain``, ``b``, ``b0``, ``theta``, ``theta0``, ``G``, ``eps``, ``D``, ``law``) are then
+        refused.
         Default: the Section 5 plant with the arguments below.
     variant : symadapt.Variant or str
         The law's form of (15) and (22)-(24).

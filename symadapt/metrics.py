@@ -12,7 +12,7 @@ recorded steps (NaN where its window is empty):
 * ``tail_max_abs_e``: :math:`\max |e_t|` over the tail :math:`t = k_0, \dots, n-1`,
   :math:`k_0 = T + 1 - \max(1, \lceil \text{tail} \cdot T \rceil)`
 * ``min_abs_b``: :math:`\min |b_t|`;  ``final_estimate``: the estimate at :math:`t = n - 1`
-* ``n_active``: how many steps moved the estimate (``active`` != 0)
+* ``n_active``: how many steps moved the estimate (``active`` :math:`\ne 0`)
 * ``rms_e``: :math:`\sqrt{\operatorname{mean}_{t=1..T} e_t^2}` (numpy's ``np.mean``, pairwise summation);
   NaN unless the run completed
 * ``max_param_error``: :math:`\max_t \|[\theta_t, b_t] - [\theta, b]\|` (the plant's true values)

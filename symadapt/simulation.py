@@ -70,7 +70,7 @@ def simulate(plant: Plant, law: EstimatorLaw, scenario: Scenario, initial, *, x0
     SimulationResult
         A run whose state (estimate, u, y) becomes non-finite, or whose control becomes
         singular (:math:`b_t = 0`), stops there: ``diverged_at`` is that step and the arrays end
-        before it (empty when u_0 already fails).
+        before it (empty when :math:`u_0` already fails).
 
     Raises
     ------
