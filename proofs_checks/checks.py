@@ -141,7 +141,7 @@ def controller_11(claim: Claim, ctx: Context) -> Finding:
 
 def theorem_1(claim: Claim, ctx: Context) -> Finding:
     """theorem-1 on the context's model (its own runs and scenario; the paper's on Section 5),
-    its premises through :func:`premises` (timed with them)."""
+    its premises through :func:`~proofs_checks.findings.premises` (timed with them)."""
     t0 = time.perf_counter()
     rows = premises(claim, ctx)
     if ctx.is_section5:

@@ -43,6 +43,7 @@ _ANY = ("; for every d: z3 on the scalars (ebar, n, ||chi||^2, g, D, eps, D*, ep
 _GUARD = "symadapt/gain.py SingularityAvoidingGain.accepts, GainPolicy.guard; symadapt/law/adaptive.py"
 
 
+#: The claim ``sector-5``, (5), (C1), (C2) (a :class:`~proofs_checks.evidence.Claim`).
 SECTOR = Claim(
     "sector-5",
     ("(5)", "(C1)", "(C2)"),
@@ -54,6 +55,7 @@ SECTOR = Claim(
     subjects=("basis",),
     runs=False,
 )
+#: The claim ``compat-14``, (3), (4), (6), (7), (14) (a :class:`~proofs_checks.evidence.Claim`).
 COMPAT = Claim(
     "compat-14",
     ("(3)", "(4)", "(6)", "(7)", "(14)"),
@@ -66,6 +68,7 @@ COMPAT = Claim(
     subjects=("plant",),
     runs=False,
 )
+#: The claim ``bound-10``, (8), (9), (10) (a :class:`~proofs_checks.evidence.Claim`).
 BOUND_10 = Claim(
     "bound-10",
     ("(8)", "(9)", "(10)"),
@@ -78,6 +81,7 @@ BOUND_10 = Claim(
     subjects=("plant",),
     runs=False,
 )
+#: The claim ``controller-11``, (11), (12) (a :class:`~proofs_checks.evidence.Claim`).
 CONTROLLER = Claim(
     "controller-11",
     ("(11)", "(12)"),
@@ -91,6 +95,8 @@ CONTROLLER = Claim(
     subjects=("law", "basis"),
     runs=False,
 )
+#: The claim ``projection-20``, (13), (16), (17), (19), (20), (21), (22), (23), (24)
+#: (a :class:`~proofs_checks.evidence.Claim`).
 PROJECTION = Claim(
     "projection-20",
     ("(13)", "(16)", "(17)", "(19)", "(20)", "(21)", "(22)", "(23)", "(24)"),
@@ -113,9 +119,13 @@ def _decrease(form: lyapunov.Decrease, equations: tuple, code: str = _LAW) -> Cl
                  every_d=EveryD(_ANY, form), runs=False)
 
 
+#: The claim ``lyapunov-27a``, (26), (27) (a :class:`~proofs_checks.evidence.Claim`).
 LYAPUNOV_27A = _decrease(lyapunov.DECREASE_27A, ("(26)", "(27)"))
+#: The claim ``lyapunov-27b``, (25), (27) (a :class:`~proofs_checks.evidence.Claim`).
 LYAPUNOV_27B = _decrease(lyapunov.DECREASE_27B, ("(25)", "(27)"), "symadapt/law/adaptive.py + symadapt/gain.py")
+#: The claim ``lyapunov-28``, (28) (a :class:`~proofs_checks.evidence.Claim`).
 LYAPUNOV_28 = _decrease(lyapunov.DECREASE_28, ("(28)",))
+#: The claim ``lyapunov-identity``, (26), (27) (a :class:`~proofs_checks.evidence.Claim`).
 IDENTITY = Claim(
     "lyapunov-identity",
     ("(26)", "(27)"),
@@ -126,6 +136,7 @@ IDENTITY = Claim(
     check=checks.on_law(identity.check_identity, timed=False),
     runs=False,
 )
+#: The claim ``lyapunov-exact``, (17), (27), (28) (a :class:`~proofs_checks.evidence.Claim`).
 EXACT = Claim(
     "lyapunov-exact",
     ("(17)", "(27)", "(28)"),
@@ -136,6 +147,7 @@ EXACT = Claim(
     check=checks.on_law(lyapunov.check_exact_condition),
     runs=False,
 )
+#: The claim ``gain-25``, (25) (a :class:`~proofs_checks.evidence.Claim`).
 GAIN_25 = Claim(
     "gain-25",
     ("(25)",),
@@ -147,6 +159,7 @@ GAIN_25 = Claim(
     check=checks.on_law(gain_law.check_range),
     runs=False,
 )
+#: The claim ``gain-12``, (11), (12) (a :class:`~proofs_checks.evidence.Claim`).
 GAIN_12 = Claim(
     "gain-12",
     ("(11)", "(12)"),
@@ -158,6 +171,7 @@ GAIN_12 = Claim(
     check=checks.on_law(gain_law.check_b_ratio),
     runs=False,
 )
+#: The claim ``gain-nearest``, (25) (a :class:`~proofs_checks.evidence.Claim`).
 GAIN_NEAREST = Claim(
     "gain-nearest",
     ("(25)",),
@@ -170,6 +184,7 @@ GAIN_NEAREST = Claim(
     check=checks.on_law(gain_law.check_nearest),
     runs=False,
 )
+#: The claim ``gain-12-fp64``, (12) (a :class:`~proofs_checks.evidence.Claim`).
 GAIN_FP64 = Claim(
     "gain-12-fp64",
     ("(12)",),
@@ -182,6 +197,7 @@ GAIN_FP64 = Claim(
     check=checks.on_law(lambda law: floating.check(law, precision="fp64"), timed=False),
     runs=False,
 )
+#: The claim ``gain-12-fp32``, (12) (a :class:`~proofs_checks.evidence.Claim`).
 GAIN_FP32 = Claim(
     "gain-12-fp32",
     ("(12)",),
@@ -192,6 +208,7 @@ GAIN_FP32 = Claim(
     check=checks.on_law(lambda law: floating.check(law, precision="fp32"), timed=False),
     runs=False,
 )
+#: The claim ``gain-uniform``, (12) (a :class:`~proofs_checks.evidence.Claim`).
 GAIN_UNIFORM = Claim(
     "gain-uniform",
     ("(12)",),
@@ -202,6 +219,7 @@ GAIN_UNIFORM = Claim(
     expect={C: _H},
     check=checks.monte_carlo,
 )
+#: The claim ``gain-no-uniform``, (12), (25) (a :class:`~proofs_checks.evidence.Claim`).
 GAIN_NO_UNIFORM = Claim(
     "gain-no-uniform",
     ("(12)", "(25)"),
@@ -212,6 +230,7 @@ GAIN_NO_UNIFORM = Claim(
     check=checks.on_law(gain_law.no_uniform_bound, timed=False),
     runs=False,
 )
+#: The claim ``assume-g``, (7), (15), (23), (24) (a :class:`~proofs_checks.evidence.Claim`).
 ASSUME_G = Claim(
     "assume-g",
     ("(7)", "(15)", "(23)", "(24)"),
@@ -223,6 +242,7 @@ ASSUME_G = Claim(
     check=checks.assumptions,
     runs=False,
 )
+#: The claim ``lemma-a-step``, (15), (23), (24) (a :class:`~proofs_checks.evidence.Claim`).
 LEMMA_A_STEP = Claim(
     "lemma-a-step",
     ("(15)", "(23)", "(24)"),
@@ -233,6 +253,7 @@ LEMMA_A_STEP = Claim(
     check=checks.on_law(structure.check_monotone),
     runs=False,
 )
+#: The claim ``lemma-a``, (23), (24), Lemma a) (a :class:`~proofs_checks.evidence.Claim`).
 LEMMA_A = Claim(
     "lemma-a",
     ("(23)", "(24)", "Lemma a)"),
@@ -245,6 +266,7 @@ LEMMA_A = Claim(
     check=checks.reduced(trajectories.check_lemma_a),
     premises=(COMPAT, LEMMA_A_STEP, LYAPUNOV_28),
 )
+#: The claim ``lemma-b``, (29), Lemma b) (a :class:`~proofs_checks.evidence.Claim`).
 LEMMA_B = Claim(
     "lemma-b",
     ("(29)", "Lemma b)"),
@@ -256,6 +278,7 @@ LEMMA_B = Claim(
     check=checks.reduced(trajectories.check_lemma_b),
     premises=(COMPAT, LYAPUNOV_27B, GAIN_25),
 )
+#: The claim ``traj-28``, (28) (a :class:`~proofs_checks.evidence.Claim`).
 TRAJ_28 = Claim(
     "traj-28",
     ("(28)",),
@@ -267,6 +290,7 @@ TRAJ_28 = Claim(
     check=checks.reduced(trajectories.check_V_traj),
     premises=(COMPAT, LYAPUNOV_28),
 )
+#: The claim ``worst-28``, (28) (a :class:`~proofs_checks.evidence.Claim`).
 WORST_28 = Claim(
     "worst-28",
     ("(28)",),
@@ -278,6 +302,7 @@ WORST_28 = Claim(
     expect={C: _H, PDZ: _R, PN: _R, P: _R},
     check=checks.worst_run,
 )
+#: The claim ``ratio-30``, (29), (30) (a :class:`~proofs_checks.evidence.Claim`).
 RATIO_30 = Claim(
     "ratio-30",
     ("(29)", "(30)"),
@@ -289,6 +314,7 @@ RATIO_30 = Claim(
     check=checks.reduced(trajectories.check_ratio),
     premises=(COMPAT, LYAPUNOV_27B, GAIN_25),
 )
+#: The claim ``fit-34``, (32), (33), (34) (a :class:`~proofs_checks.evidence.Claim`).
 FIT_34 = Claim(
     "fit-34",
     ("(32)", "(33)", "(34)"),
@@ -299,6 +325,7 @@ FIT_34 = Claim(
     expect={C: _I, PDZ: _I, PN: _I, P: _I},
     check=checks.on_runs(trajectories.check_linear_bound),
 )
+#: The claim ``bound-32``, (3), (32) (a :class:`~proofs_checks.evidence.Claim`).
 BOUND_32 = Claim(
     "bound-32",
     ("(3)", "(32)"),
@@ -311,6 +338,7 @@ BOUND_32 = Claim(
     subjects=("plant",),
     runs=False,
 )
+#: The claim ``ultimate-step``, (15), (21), (31) (a :class:`~proofs_checks.evidence.Claim`).
 ULTIMATE_STEP = Claim(
     "ultimate-step",
     ("(15)", "(21)", "(31)"),
@@ -321,6 +349,7 @@ ULTIMATE_STEP = Claim(
     check=checks.on_law(structure.check_ultimate_step),
     runs=False,
 )
+#: The claim ``ultimate-31``, (31), (11), (16), (35) (a :class:`~proofs_checks.evidence.Claim`).
 ULTIMATE_31 = Claim(
     "ultimate-31",
     ("(31)", "(11)", "(16)", "(35)"),
@@ -332,6 +361,7 @@ ULTIMATE_31 = Claim(
     check=checks.reduced(trajectories.check_ultimate),
     premises=(ULTIMATE_STEP, LEMMA_A_STEP, CONTROLLER),
 )
+#: The claim ``theorem-1``, Theorem, (31), (33), (35) (a :class:`~proofs_checks.evidence.Claim`).
 THEOREM = Claim(
     "theorem-1",
     ("Theorem", "(31)", "(33)", "(35)"),

@@ -311,7 +311,7 @@ def prove_scalar(statement, form: ScalarForm, gmin: float, gmax: float, *,
 
     Parameters
     ----------
-    statement : Projection, lyapunov.Decrease or str
+    statement : Projection, proofs_checks.lyapunov.Decrease or str
         :data:`PROJECTION` or a decrease (:data:`proofs_checks.lyapunov.DECREASES`), or its
         claim id (one of :data:`KINDS`).
     form : ScalarForm
@@ -480,7 +480,7 @@ def check(statement, law: EstimatorLaw, *, timeout_ms: int = _prover.QUERY_TIMEO
 
     Parameters
     ----------
-    statement : Projection, lyapunov.Decrease or str
+    statement : Projection, proofs_checks.lyapunov.Decrease or str
         The scalar statement (:func:`statement_of`): the per-:math:`d` claim generalized.
     law : symadapt.EstimatorLaw
         A law with a gain policy and a scalar form (:func:`form_of`).

@@ -245,7 +245,7 @@ class Claim:
     check : callable
         ``check(claim, context) -> Finding``: decides the claim in a
         :class:`proofs_checks.context.Context` (the law, its model, the limits);
-        :meth:`prove` calls it.
+        :meth:`~proofs_checks.evidence.Claim.prove` calls it.
     subjects : tuple of str
         What a row of the claim can be about (:data:`proofs_checks.context.SUBJECTS`), the
         first by default: the law, the model's plant, a basis.
@@ -253,7 +253,8 @@ class Claim:
         The claims a reduction stands on, by object (empty for a claim decided directly);
         the check receives their results through :func:`proofs_checks.claims.premise`.
     every_d : EveryD or None
-        The claim's form for every :math:`d`, if it has one (its row: :meth:`twin`).
+        The claim's form for every :math:`d`, if it has one (its row:
+        :meth:`~proofs_checks.evidence.Claim.twin`).
     of : Claim or None
         For the every-:math:`d` twin: the per-:math:`d` claim it generalizes.
     runs : bool
