@@ -79,6 +79,8 @@ def every_d(twin: Claim, ctx: Context) -> Finding:
 
 
 def monte_carlo(claim: Claim, ctx: Context) -> Finding:
+    r"""``gain-uniform`` on the Section 5 runs: :math:`\min_t |b_t|` and :math:`\min_t |b_t| / |b_{t-1}|` on Monte
+    Carlo runs (:func:`proofs_checks.gain_law.observed_min_b`; fewer, shorter runs with ``quick``)."""
     _section5(claim, ctx)
     runs, steps = ((gain_law.MC_QUICK_RUNS, gain_law.MC_QUICK_STEPS) if ctx.quick
                    else (gain_law.MC_RUNS, gain_law.MC_STEPS))
@@ -86,6 +88,8 @@ def monte_carlo(claim: Claim, ctx: Context) -> Finding:
 
 
 def worst_run(claim: Claim, ctx: Context) -> Finding:
+    """``worst-28`` on the Section 5 plant: the falsifier's worst run of ``v-increase``
+    (:func:`proofs_checks.falsifier.check_worst_V`; the smaller search with ``quick``)."""
     _section5(claim, ctx)
     return check_worst_V(ctx.law, quick=ctx.quick)
 
@@ -107,27 +111,37 @@ def on_plant(fn: Callable[[Context], Finding]):
 
 
 def compat(ctx: Context) -> Finding:
+    """``compat-14`` on the model's plant: the true vector satisfies (14) within the model's true bounds
+    (:func:`proofs_checks.structure.check_compat_bounds`)."""
     eps, D = ctx.bounds
     return structure.check_compat_bounds(ctx.plant, eps_bound=eps, D_bound=D, eps=eps, D=D, timeout_ms=ctx.timeout_ms)
 
 
 def bound10(ctx: Context) -> Finding:
+    """``bound-10`` on the model's plant: the control (9) at the true parameters meets (10), with the
+    control hook of the law checked (:func:`proofs_checks.structure.check_bound10`)."""
     eps, D = ctx.bounds
     return structure.check_bound10(ctx.plant, ctx.plant_law(), eps=eps, D=D, timeout_ms=ctx.timeout_ms)
 
 
 def bound32(ctx: Context) -> Finding:
+    """``bound-32`` on the model's plant: (32) per step with the coefficient the plant gives
+    (:func:`proofs_checks.structure.check_bound32`)."""
     eps, D = ctx.bounds
     return structure.check_bound32(ctx.plant, eps=eps, D=D, timeout_ms=ctx.timeout_ms)
 
 
 def assumptions(claim: Claim, ctx: Context) -> Finding:
+    r"""``assume-g`` on the Section 5 plant: what fails without :math:`g_t \ge 0`
+    (:func:`proofs_checks.structure.check_assumptions`)."""
     _section5(claim, ctx)
     eps, D = ctx.bounds
     return structure.check_assumptions(ctx.plant_law(), ctx.plant, eps=eps, D=D, timeout_ms=ctx.timeout_ms)
 
 
 def sector(claim: Claim, ctx: Context) -> Finding:
+    """``sector-5`` on the basis of the row: the constants of (5) and their evidence
+    (:func:`proofs_checks.sector.sector_constants`)."""
     return sector_constants(ctx.the_basis).evidence
 
 

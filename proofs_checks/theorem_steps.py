@@ -13,12 +13,15 @@ Notation (docs/checks.md, "The Theorem"): :math:`M_t = \max_{1 \le \tau \le t} |
 
     \begin{aligned}
     c_2 &= (1 + \mathrm{th}/|b|)\, k_1 s_N + 1/|b| \\
-    c_1 &= (1 + \mathrm{th}/|b|)\,(k_1 s_N (Y_0 + Y_s) + k_0) + (Y_s + \varepsilon^* + D^* \bar g)/|b| \\
+    c_1 &= (1 + \mathrm{th}/|b|)\,(k_1 s_N (Y_0 + Y_s) + k_0) \\
+        &\quad + (Y_s + \varepsilon^* + D^* \bar g)/|b| \\
     E &= \hat\varepsilon + \hat D \bar g \\
-    s &= 1 / (2 c_2), \quad \eta = s^2 && \text{(so that } \sqrt{\eta}\, c_2 = 1/2\text{)} \\
+    s &= 1 / (2 c_2), \quad \eta = s^2 \\
     A &= 2 (E + s (1 + \bar g + c_1)) \\
     K &= V_0 / (\gamma_{\min} (2 - \gamma_{\max}) \eta)
     \end{aligned}
+
+(so that :math:`\sqrt{\eta}\, c_2 = 1/2`).
 
 :func:`steps` returns name -> (hypotheses, claim); :data:`CHAIN` lists them in the order of
 the argument, with the rows each takes its hypotheses from.
