@@ -63,6 +63,22 @@
   for (const t of article ? article.querySelectorAll('table') : [])
     if (visible(t) && t.getBoundingClientRect().right > article.getBoundingClientRect().right + 1)
       faults.push(`table wider than the column: ${where(t)}`);
+  // a heading of the article that runs past its column (under the page's table of contents)
+  for (const h of article ? article.querySelectorAll('h1, h2, h3, h4') : []) {
+    if (!visible(h)) continue;
+    const range = document.createRange();
+    range.selectNodeContents(h);
+    if ([...range.getClientRects()].some(r => r.width > 0 && r.right > article.getBoundingClientRect().right + 1))
+      faults.push(`heading past the column: "${h.textContent.trim().slice(0, 40)}"`);
+  }
+  // an entry of the page's table of contents cut at the window's edge
+  for (const a of document.querySelectorAll('.bd-sidebar-secondary nav a')) {
+    if (!visible(a)) continue;
+    const range = document.createRange();
+    range.selectNodeContents(a);
+    if ([...range.getClientRects()].some(r => r.width > 0 && r.right > document.documentElement.clientWidth + 1))
+      faults.push(`contents entry cut at the window's edge: "${a.textContent.trim().slice(0, 40)}"`);
+  }
   // a table row with nothing in it (Sphinx's module index separates its letters with .pcap rows)
   for (const tr of document.querySelectorAll('tbody tr:not(.pcap)'))
     if ([...tr.cells].every(c => !c.textContent.trim() && !c.querySelector('img, svg'))) faults.push(`empty table row in ${where(tr)}`);
