@@ -44,6 +44,12 @@ def limit(solver, budget_ms: int) -> None:
     solver.set("timeout", int(wall_guard_s() * 1000))
 
 
+def used(solver) -> int:
+    """The resource units ``solver`` has spent (z3's "rlimit count"; 0 before a check)."""
+    stats = solver.statistics()
+    return int(stats.get_key_value("rlimit count")) if "rlimit count" in stats.keys() else 0
+
+
 # why queries of this thread stopped undecided (read and cleared by run_claim)
 _STOPS = threading.local()
 
@@ -51,7 +57,8 @@ _STOPS = threading.local()
 def stopped(solver, budget_ms: int) -> None:
     """Record why ``solver`` answered unknown: its rlimit, the wall-clock guard or z3 itself."""
     why = solver.reason_unknown()
-    if "resource" in why or "rlimit" in why:
+    # a tactic's solver says "canceled" for its rlimit too: the count tells the two apart
+    if "resource" in why or "rlimit" in why or used(solver) >= rlimit(budget_ms):
         text = f"rlimit {rlimit(budget_ms)} reached"
     elif "timeout" in why or "canceled" in why:
         text = f"wall-clock guard {wall_guard_s():g} s reached"

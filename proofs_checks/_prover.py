@@ -3,8 +3,9 @@
 :func:`prove` shows ``hyps & case & not claim`` unsat for every case; an explicit case split
 gets one extra query showing that the cases cover the hypotheses, so no claim can forget a
 case. Each query runs in a fresh z3 context with the deterministic resource limit of its
-budget (:mod:`proofs_checks._limits`), over a portfolio of solvers (:data:`SOLVERS`); a model
-(a counterexample) is returned in rationals and :func:`confirm` re-checks it exactly.
+budget (:mod:`proofs_checks._limits`), over a portfolio of timer-free strategies
+(:data:`SOLVERS`); a model (a counterexample) is returned in rationals and :func:`confirm`
+re-checks it exactly.
 :func:`exact` and :func:`rational` evaluate and build terms in exact arithmetic. The terms of
 a law's step come from :mod:`proofs_checks._lawterms`.
 """
@@ -153,11 +154,56 @@ def prove(hyps, claim, *, cases=((),), timeout_ms: int = QUERY_TIMEOUT_MS, varia
     return Outcome(status, None, time.perf_counter() - t0, log, coverage)
 
 
-#: the z3 solvers of every query, in turn until one decides it: "QF_NRA" (nlsat, complete
-#: for nonlinear real arithmetic; measured far steadier on most of these queries) for at
-#: most FIRST_TRY_MS, then z3's default solver (its SAT core handles branch structure that
-#: nlsat can get lost in), then nlsat again with the full timeout
-SOLVERS = ("QF_NRA", "default", "QF_NRA")
+@dataclass(frozen=True)
+class Strategy:
+    """One z3 strategy of the portfolio: nlsat (z3's complete procedure for nonlinear real
+    arithmetic) after simplification, with fixed parameters.
+
+    The pipeline is ``simplify; propagate-values; qfnra-nlsat`` and nothing else: no step of it
+    runs under a wall-clock limit and none depends on the process's memory use. z3's own
+    solvers for these queries do both (``SolverFor("QF_NRA")`` and the default solver run
+    nlsat variants under ``try_for`` wall-clock limits, chosen by a probe of the memory z3 has
+    allocated so far), so their verdict changed with the machine's load and with what ran
+    before in the process. Here only the deterministic rlimit stops a strategy.
+
+    Attributes
+    ----------
+    name : str
+        Shown in the docs and the tests.
+    seed : int or None
+        nlsat's random seed (None: z3's default).
+    factor : bool
+        Whether the goal's polynomials are factored first.
+    first_try : bool
+        Run with at most :data:`FIRST_TRY_MS` of the query's budget.
+    """
+
+    name: str
+    seed: int | None = None
+    factor: bool = True
+    first_try: bool = False
+
+    def solver(self, ctx):
+        """A z3 solver of this strategy in the context ``ctx`` (no limit set)."""
+        import z3
+
+        def tactic(name):
+            return z3.Tactic(name, ctx=ctx)
+
+        nlsat = tactic("qfnra-nlsat")
+        if self.seed is not None or not self.factor:
+            params = {"factor": self.factor} | ({"seed": self.seed} if self.seed is not None else {})
+            nlsat = z3.With(nlsat, ctx=ctx, **params)
+        return z3.Then(tactic("simplify"), tactic("propagate-values"), nlsat, ctx=ctx).solver()
+
+
+#: the strategies of every query, in turn until one decides it: nlsat for at most
+#: FIRST_TRY_MS (most queries are decided there), then nlsat with another seed and without
+#: factoring (measured to decide queries that the first spends its whole budget on), then
+#: nlsat again with the full budget. Each has its own deterministic rlimit, so a query's
+#: verdict and its resource count are the same at any load and after any earlier query.
+SOLVERS = (Strategy("nlsat", first_try=True), Strategy("nlsat-seed11", seed=11, factor=False),
+           Strategy("nlsat"))
 FIRST_TRY_MS = 2000
 
 
@@ -171,9 +217,9 @@ def _check(terms, timeout_ms: int):
     """
     import z3
 
-    budgets = (min(timeout_ms, FIRST_TRY_MS), timeout_ms, timeout_ms)
-    for logic, budget in zip(SOLVERS, budgets, strict=True):
-        s, tr = _solver(budget, logic)
+    for strategy in SOLVERS:
+        budget = min(timeout_ms, FIRST_TRY_MS) if strategy.first_try else timeout_ms
+        s, tr = _solver(budget, strategy)
         s.add(*tr(terms))
         r = s.check()
         if r != z3.unknown:
@@ -182,8 +228,8 @@ def _check(terms, timeout_ms: int):
     return r, s, tr
 
 
-def _solver(timeout_ms: int, logic: str = "QF_NRA"):
-    """A fresh z3 solver (``logic``: "QF_NRA" or "default") in a fresh z3 context, with the
+def _solver(timeout_ms: int, strategy: Strategy = SOLVERS[-1]):
+    """A fresh z3 solver of ``strategy`` (:class:`Strategy`) in a fresh z3 context, with the
     deterministic resource limit of the budget ``timeout_ms`` (:func:`limit`).
 
     Returns the solver and ``tr(terms)``, which translates terms into its context. A fresh
@@ -194,7 +240,7 @@ def _solver(timeout_ms: int, logic: str = "QF_NRA"):
     import z3
 
     ctx = z3.Context()
-    s = z3.SolverFor("QF_NRA", ctx=ctx) if logic == "QF_NRA" else z3.Solver(ctx=ctx)
+    s = strategy.solver(ctx)
     limit(s, timeout_ms)
     return s, (lambda terms: [t.translate(ctx) for t in terms])
 

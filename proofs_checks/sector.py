@@ -81,7 +81,7 @@ def _z3_prove(basis: sa.Basis, k1: float, k0: float, timeout_ms: int = 5000) -> 
     """z3's answer to (5) with the constants for all x, and the functions it abstracted."""
     import z3
 
-    from ._prover import _solver, rational
+    from ._prover import _check, rational
 
     X = [z3.Real(f"x{i + 1}") for i in range(basis.N)]
     try:
@@ -90,18 +90,16 @@ def _z3_prove(basis: sa.Basis, k1: float, k0: float, timeout_ms: int = 5000) -> 
         return "unsupported", []
     phi = tr.outputs["phi"]
     r = z3.Real("r")  # r = ||x||
-    # each query in a fresh z3 context (_prover._solver): its answer does not depend on the terms
-    # this process built before it (in a long session, or in a forked worker, it would)
-    s, into = _solver(timeout_ms, "default")
+    # each query in fresh z3 contexts over the prover's deterministic strategies
+    # (_prover._check): its answer does not depend on the load or on what this process ran before
     lhs = sum(p * p for p in phi)
     rhs = rational(k1) * r + rational(k0)
-    s.add(*into([r >= 0, r * r == sum(x * x for x in X), *tr.side_conditions, *[dv != 0 for dv in tr.divisors]]))
-    s.add(*into([z3.Not(lhs <= rhs * rhs)]))
-    res = s.check()
+    res, _, _ = _check([r >= 0, r * r == sum(x * x for x in X), *tr.side_conditions,
+                        *[dv != 0 for dv in tr.divisors], z3.Not(lhs <= rhs * rhs)], timeout_ms)
     # divisors: a zero divisor would make phi undefined; prove none can vanish
-    s2, into2 = _solver(timeout_ms, "default")
-    s2.add(*into2([z3.Or([dv == 0 for dv in tr.divisors]) if tr.divisors else z3.BoolVal(False)]))
-    return ("proved" if res == z3.unsat and s2.check() == z3.unsat else str(res)), tr.abstracted
+    none_vanish, _, _ = _check([z3.Or([dv == 0 for dv in tr.divisors]) if tr.divisors else z3.BoolVal(False)],
+                               timeout_ms)
+    return ("proved" if res == z3.unsat and none_vanish == z3.unsat else str(res)), tr.abstracted
 
 
 def sector_constants(basis: sa.Basis, *, seed: int = 0, prove: bool = True) -> SectorConstants:

@@ -3,8 +3,13 @@ inconclusive row says which limit stopped it and how to raise it."""
 
 from __future__ import annotations
 
+import json
 import multiprocessing as mp
+import os
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import pytest
 
@@ -13,7 +18,7 @@ from proofs_checks import _limits, _prover, run_claim
 from proofs_checks.evidence import Verdict
 from symadapt.cli import main
 
-CLAIMS = ("controller-11", "gain-nearest", "lyapunov-28", "gain-25")
+PROFILE = Path(__file__).resolve().parent / "_z3_profile.py"
 
 
 def _hog(stop_at: float) -> None:
@@ -21,26 +26,34 @@ def _hog(stop_at: float) -> None:
         pass
 
 
-def _verdicts():
-    return [(c, d, run_claim(c, sa.AdaptiveLaw(d)).verdict) for c in CLAIMS for d in (1, 2)]
+def _fresh(bloat: int = 0) -> list:
+    """tests/_z3_profile.py in a fresh interpreter (no cache, no z3 term built before): each
+    row's verdict and the (result, resource units) of each of its z3 queries."""
+    out = subprocess.run([sys.executable, str(PROFILE), str(bloat)], capture_output=True, text=True, check=True)
+    return json.loads(out.stdout)
 
 
 @pytest.mark.slow
-def test_verdicts_are_the_same_with_every_core_busy():
-    idle = _verdicts()
-    hogs = [mp.get_context("spawn").Process(target=_hog, args=(time.time() + 600,), daemon=True)
-            for _ in range(2 * (mp.cpu_count() or 2))]
+def test_every_query_spends_the_same_units_at_any_load():
+    idle = _fresh()
+    # four busy processes per core: enough for z3's own QF_NRA portfolio to turn the printed
+    # law's controller-11 at d = 2 inconclusive (measured: 42 889 203 units against 36 318 322 idle)
+    hogs = [mp.get_context("spawn").Process(target=_hog, args=(time.time() + 900,), daemon=True)
+            for _ in range(4 * len(os.sched_getaffinity(0)))]
     for h in hogs:
         h.start()
     try:
-        loaded = _verdicts()
+        loaded = _fresh()
     finally:
         for h in hogs:
             h.terminate()
         for h in hogs:
             h.join()
+    after_a_long_session = _fresh(bloat=180)  # about 700 MB held by z3
+    assert [r[3] for r in idle] == ["proved"] * 5
+    assert all(r[4] for r in idle) and sum(len(r[4]) for r in idle) > 20
     assert loaded == idle
-    assert all(v is Verdict.PROVED for _, _, v in idle)
+    assert after_a_long_session == idle
 
 
 def test_a_small_rlimit_is_named_in_the_row():
