@@ -39,14 +39,15 @@ $(STAMP_NB): pyproject.toml | $(BIN)/python
 demo: $(STAMP_BASE)
 	@$(BIN)/symadapt paper --out $(OUT)
 
-# two tiers, both run (CI runs make test): the fast one first, then the tests marked slow
+# both tiers (CI runs make test), the fast tests and those marked slow, in one run over
+# TEST_JOBS pytest-xdist workers (default: one per logical CPU); each test file runs whole on
+# one worker, so a file's fixtures are built once. TEST_JOBS=0 runs in this process.
+TEST_JOBS ?= logical
 test: $(STAMP_TEST)
-	@$(BIN)/python -m pytest -q -m "not slow"; fast=$$?; \
-	$(BIN)/python -m pytest -q -m slow; slow=$$?; \
-	test $$fast -eq 0 && test $$slow -eq 0
+	@$(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist loadfile -m "slow or not slow"
 
 test-fast: $(STAMP_TEST)
-	@$(BIN)/python -m pytest -q -m "not slow"
+	@$(BIN)/python -m pytest -q -n $(TEST_JOBS) --dist loadfile -m "not slow"
 
 bench: $(STAMP_TEST)
 	@$(BIN)/python -m benchmarks $(BENCH)

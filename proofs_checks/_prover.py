@@ -20,7 +20,7 @@ from typing import Any
 from symadapt.symbolic import TranslationError
 from symadapt.symbolic.z3_backend import evaluate, real_value
 
-from ._limits import QUERY_TIMEOUT_MS, limit, stopped
+from ._limits import QUERY_TIMEOUT_MS, limit, rlimit, stopped, used
 
 # first attempt of a single query before a case split (ms)
 ONE_QUERY_TIMEOUT_MS = 3000
@@ -190,6 +190,8 @@ class Strategy:
         def tactic(name):
             return z3.Tactic(name, ctx=ctx)
 
+        if self.name == "smt":
+            return z3.Then(tactic("simplify"), tactic("smt"), ctx=ctx).solver()
         nlsat = tactic("qfnra-nlsat")
         if self.seed is not None or not self.factor:
             params = {"factor": self.factor} | ({"seed": self.seed} if self.seed is not None else {})
@@ -204,6 +206,10 @@ class Strategy:
 #: verdict and its resource count are the same at any load and after any earlier query.
 SOLVERS = (Strategy("nlsat", first_try=True), Strategy("nlsat-seed11", seed=11, factor=False),
            Strategy("nlsat"))
+#: for a query outside nlsat's fragment (uninterpreted functions: a model's transcendental
+#: functions abstracted), which every nlsat strategy gives up on before its rlimit: z3's SMT
+#: core (``simplify; smt``: no timer and no probe either)
+OUTSIDE_NLSAT = Strategy("smt")
 FIRST_TRY_MS = 2000
 
 
@@ -217,13 +223,17 @@ def _check(terms, timeout_ms: int):
     """
     import z3
 
-    for strategy in SOLVERS:
+    gave_up = True  # every strategy so far stopped before its rlimit (outside its fragment)
+    for strategy in (*SOLVERS, OUTSIDE_NLSAT):
+        if strategy is OUTSIDE_NLSAT and not gave_up:
+            break
         budget = min(timeout_ms, FIRST_TRY_MS) if strategy.first_try else timeout_ms
         s, tr = _solver(budget, strategy)
         s.add(*tr(terms))
         r = s.check()
         if r != z3.unknown:
             return r, s, tr
+        gave_up = gave_up and used(s) < rlimit(budget) and "timeout" not in s.reason_unknown()
     stopped(s, budget)
     return r, s, tr
 

@@ -58,6 +58,11 @@ def pytest_collection_finish(session):
     import subprocess
     import tempfile
 
+    if hasattr(session.config, "workerinput"):
+        # a pytest-xdist worker: every worker collects every test, so none can tell whether the
+        # site's tests are its own; the worker that runs them builds the site (the other workers
+        # keep the other cores busy meanwhile)
+        return
     if not any("site" in getattr(item, "fixturenames", ()) for item in session.items):
         return
     if importlib.util.find_spec("sphinx") is None or importlib.util.find_spec("myst_nb") is None:
