@@ -20,7 +20,7 @@ from typing import Any
 from symadapt.symbolic import TranslationError
 from symadapt.symbolic.z3_backend import evaluate, real_value
 
-from ._limits import QUERY_TIMEOUT_MS, limit, rlimit, stopped, used
+from ._limits import QUERY_TIMEOUT_MS, check, limit, rlimit, stopped, used
 
 # first attempt of a single query before a case split (ms)
 ONE_QUERY_TIMEOUT_MS = 3000
@@ -230,10 +230,11 @@ def _check(terms, timeout_ms: int):
         budget = min(timeout_ms, FIRST_TRY_MS) if strategy.first_try else timeout_ms
         s, tr = _solver(budget, strategy)
         s.add(*tr(terms))
-        r = s.check()
+        r = check(s, budget)
         if r != z3.unknown:
             return r, s, tr
-        gave_up = gave_up and used(s) < rlimit(budget) and "timeout" not in s.reason_unknown()
+        gave_up = (gave_up and used(s) < rlimit(budget) and not s._symadapt_stalled
+                   and "timeout" not in s.reason_unknown())
     stopped(s, budget)
     return r, s, tr
 

@@ -63,6 +63,18 @@ def test_a_small_rlimit_is_named_in_the_row():
     assert _limits.take_stops() == []  # read and cleared by run_claim
 
 
+def test_a_stalled_strategy_is_stopped_by_its_cpu_time_and_named(monkeypatch):
+    # a guard of about 0 s: every strategy that runs past the watcher's first look is "stalled"
+    monkeypatch.setattr(_limits, "STALL_UNITS_PER_CPU_S", 10**15)
+    monkeypatch.setattr(_limits, "STALL_MIN_CPU_S", 0.0)
+    r = run_claim("controller-11", sa.AdaptiveLaw(2), timeout_ms=9000)
+    assert r.verdict is Verdict.INCONCLUSIVE
+    assert "stall guard" in r.detail and "s of CPU reached at" in r.detail, r.detail
+    monkeypatch.undo()
+    assert _limits.stall_guard_s(8000) == 8000 * _limits.RLIMIT_PER_MS / _limits.STALL_UNITS_PER_CPU_S == 80.0
+    assert _limits.stall_guard_s(1) == _limits.STALL_MIN_CPU_S
+
+
 def test_the_solver_gets_the_rlimit_and_the_wall_guard(monkeypatch):
     import z3
 
