@@ -116,6 +116,20 @@ def test_the_controller_is_analysed_over_the_u_it_produces(tmp_path, precision):
     assert eva.clean and eva.alarms == 0, eva.output
 
 
+@pytest.mark.parametrize("precision", [cg.Precision.DOUBLE, cg.Precision.FLOAT])
+def test_a_models_controller_is_analysed_over_the_u_it_produces(tmp_path, precision):
+    """A basis of your own (sin(x0), x1 / (1 + x1^2)): |phi_i| is bounded by interval arithmetic
+    on its graph, so u_(t-1) ranges over every u_t the controller can give (closed under one
+    step), not an assumed +-1e6, and EVA reports no alarm."""
+    model = sa.load_model(Path(__file__).resolve().parent.parent / "examples" / "model_sinrat.toml")
+    code = cg.generate(tmp_path, prefix="em", precision=precision, what=cg.What.CONTROLLER, model=model)
+    u = analysis.domain_of(cg.What.CONTROLLER, precision, law=code.law, basis=code.basis)["u"]
+    assert u.hi == -u.lo > 1e9
+    assert f"u in [{u.lo:g}, {u.hi:g}]: every u_t the control (11) can give" in code.header.read_text()
+    eva = run_analyze(tmp_path)
+    assert eva.clean and eva.alarms == 0, eva.output
+
+
 def test_actuator_limits_are_the_u_domain(tmp_path):
     limits = sa.ActuatorLimits(lo=-2.0, hi=3.0, du_max=0.5)
     code = cg.generate(tmp_path, prefix="el", what=cg.What.CONTROLLER, limits=limits)

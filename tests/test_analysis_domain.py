@@ -12,6 +12,8 @@ from symadapt import codegen as cg
 from symadapt.codegen import analysis
 from symadapt.controller import Controller
 
+SINRAT = sa.Basis.from_expressions(["sin(x[0])", "x[1] / (1 + x[1]^2)"], N=2, name="sinrat")
+
 
 def _states(rng, dom, d, N, n, U):
     """n states of the domain: half uniform, half at the corners (|b| smallest, theta, x, y, y* extreme)."""
@@ -34,7 +36,8 @@ def _states(rng, dom, d, N, n, U):
 
 
 @pytest.mark.parametrize("precision", [cg.Precision.DOUBLE, cg.Precision.FLOAT])
-@pytest.mark.parametrize(("basis", "d"), [(sa.Basis.paper(), 1), (sa.Basis.linear(2), 2)], ids=["paper", "linear2"])
+@pytest.mark.parametrize(("basis", "d"), [(sa.Basis.paper(), 1), (sa.Basis.linear(2), 2), (SINRAT, 2)],
+                         ids=["paper", "linear2", "sinrat"])
 def test_u_of_one_step_stays_in_the_domain(precision, basis, d):
     law = sa.AdaptiveLaw(d)
     dom = analysis.domain_of(cg.What.CONTROLLER, precision, law=law, basis=basis)
@@ -54,11 +57,19 @@ def test_u_of_one_step_stays_in_the_domain(precision, basis, d):
         assert worst > 1e9  # the +-1e6 assumed before was not (the controller's own output left it)
 
 
-def test_no_bound_for_an_unknown_basis_or_law_is_said():
-    sin = sa.Basis.from_expressions(["sin(x[0])"], N=1, name="sin")
-    for law, basis in ((sa.AdaptiveLaw(1), sin), (sa.AdaptiveLaw(1, gain=sa.FixedGain(1.0)), sa.Basis.paper())):
+def test_no_bound_for_an_unbounded_basis_or_a_law_without_floor_is_said():
+    exp = sa.Basis.from_expressions(["exp(x[0])"], N=1, name="exp")  # e^(1e6): no finite bound
+    for law, basis in ((sa.AdaptiveLaw(1), exp), (sa.AdaptiveLaw(1, gain=sa.FixedGain(1.0)), sa.Basis.paper())):
         assert analysis.control_bound(law, basis, analysis.DOMAIN) is None
         line = [t for t in analysis.domain_lines(cg.What.CONTROLLER, cg.Precision.DOUBLE, law=law, basis=basis)
                 if t.startswith("u in")][0]
         assert line == "u in [-1e+06, 1e+06]: assumed: no bound on u_t is known for this law or basis (not closed " \
                        "under a step)"
+
+
+def test_a_bound_that_leaves_the_floats_range_is_no_bound():
+    # e^300 is finite in double; the control bound it gives is beyond binary32 (FLT_MAX 3.4e38)
+    exp = sa.Basis.from_expressions(["exp(x[0])"], N=1, name="exp")
+    line = [t for t in analysis.domain_lines(cg.What.CONTROLLER, cg.Precision.FLOAT, law=sa.AdaptiveLaw(1), basis=exp)
+            if t.startswith("u in")][0]
+    assert line.startswith("u in [-1e+06, 1e+06]: assumed")

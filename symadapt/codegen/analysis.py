@@ -9,6 +9,7 @@ options the generated ``analyze.sh`` passes (docs/checks.md, "Runtime-error-free
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
 
 from .options import Precision, What
@@ -63,17 +64,22 @@ FLOAT_WHY = ("x_i, y narrower than the double build's [-1e6, 1e6]: EVA bounds a 
 
 
 def _phi_bound(basis, xmax: float) -> float | None:
-    """sup |phi_i(x)| over |x_j| <= xmax for the bases where it is known in closed form, else None:
-    the Section 5 basis (|x^3 / (1 + x^2)| <= |x|) and the linear one (phi(x) = x), recognized by
-    their graph (the serialized Function), not their name."""
+    r"""A bound on :math:`|\phi_i(x)|` over :math:`|x_j| \le` ``xmax``, else None: in closed form for
+    the Section 5 basis (:math:`|x^3 / (1 + x^2)| \le |x|`) and the linear one (:math:`\phi(x) = x`),
+    recognized by their graph (the serialized Function), not their name; for any other basis by
+    interval arithmetic on its graph (:func:`symadapt.codegen.intervals.sup_abs`: sound, not tight;
+    None where it finds no finite bound, e.g. :math:`e^x` over :math:`|x| \le 10^6`)."""
     from ..basis import Basis
+    from .intervals import sup_abs
 
     text = basis.function.serialize()
     refs = [Basis.paper()] + ([Basis.linear(basis.N)] if basis.N >= 1 else [])
-    return float(xmax) if any(text == ref.function.serialize() for ref in refs) else None
+    if any(text == ref.function.serialize() for ref in refs):
+        return float(xmax)
+    return sup_abs(basis.function, xmax)
 
 
-def control_bound(law, basis, domain: dict[str, Range]) -> float | None:
+def control_bound(law, basis, domain: dict[str, Range], largest: float = sys.float_info.max) -> float | None:
     r"""A bound :math:`U` on :math:`|u_t|` of the paper's controller over ``domain``, whatever :math:`u_{t-1}`; None
     where unknown.
 
@@ -115,6 +121,8 @@ def control_bound(law, basis, domain: dict[str, Range]) -> float | None:
     top = max(abs(domain["theta"].lo), abs(domain["theta"].hi))
     theta = top + domain["y"].hi + (d + 1) * top + domain["b"].hi
     bound = (max(abs(domain["ystar_next"].lo), domain["ystar_next"].hi) + d * theta * phi) / f_min * 1.01
+    if not bound < largest / 10:  # beyond the precision's range: no bound its arithmetic can use
+        return None
     digits = 10.0 ** (int(f"{bound:e}".split("e")[1]) - 1)
     return float(-(-bound // digits) * digits)
 
@@ -124,17 +132,23 @@ def domain_of(what: What, precision: Precision, *, law=None, basis=None, limits=
     and for the controller :math:`u_{t-1}` in the range :math:`u_t` can take (:func:`u_range`)."""
     dom = dict(DOMAIN, **FLOAT_CONTROLLER) if what is What.CONTROLLER and precision is Precision.FLOAT else dict(DOMAIN)
     if what is What.CONTROLLER:
-        dom["u"] = u_range(dom, law=law, basis=basis, limits=limits)[0]
+        dom["u"] = u_range(dom, law=law, basis=basis, limits=limits, largest=_largest(precision))[0]
     return dom
 
 
-def u_range(domain: dict[str, Range], *, law=None, basis=None, limits=None) -> tuple[Range, str]:
+def _largest(precision: Precision) -> float:
+    """The largest finite value of ``precision``."""
+    return 3.4028234663852886e38 if precision is Precision.FLOAT else sys.float_info.max
+
+
+def u_range(domain: dict[str, Range], *, law=None, basis=None, limits=None,
+            largest: float = sys.float_info.max) -> tuple[Range, str]:
     """The range of :math:`u_{t-1}` and why: the actuator limits [lo, hi] when both are finite (:math:`u_t` is
     clipped to them), else :math:`[-U, U]` with :math:`U` = :func:`control_bound` (the domain is then closed under
     one step for u), else the assumed :math:`[-10^6, 10^6]` (not closed: no bound known for this law or basis)."""
     if limits is not None and abs(limits.lo) < float("inf") and abs(limits.hi) < float("inf"):
         return Range(float(limits.lo), float(limits.hi)), "the actuator limits: u_t is clipped to them"
-    U = None if law is None else control_bound(law, basis, domain)
+    U = None if law is None else control_bound(law, basis, domain, largest)
     if U is not None:
         return Range(-U, U), ("every u_t the control (11) can give from this domain, so u_(t-1) stays in it "
                               "(closed under one step; bound in docs/checks.md)")
@@ -259,7 +273,7 @@ def domain_lines(what: What, precision: Precision, *, law=None, basis=None, limi
     dom = domain_of(what, precision, law=law, basis=basis, limits=limits)
     lines = [dom[n].text(names.get(n, n)) for n in inputs(what)]
     if what is What.CONTROLLER:
-        why = u_range(dom, law=law, basis=basis, limits=limits)[1]
+        why = u_range(dom, law=law, basis=basis, limits=limits, largest=_largest(precision))[1]
         lines[inputs(what).index("u")] += f": {why}"
     if what is What.CONTROLLER and precision is Precision.FLOAT:
         lines.append(FLOAT_WHY)
