@@ -124,7 +124,9 @@ def test_trace_medians_are_numpys_nanmedian(n):
     from symadapt.campaign.metrics import column_median
 
     rng = np.random.default_rng(n)
-    a = rng.standard_normal((n, 9))
+    a = rng.standard_normal((n, 19))  # columns in groups of MEDIAN_COLUMNS = 8: NaN in each group
+    a[:, 11] = np.nan
+    a[rng.random(n) < 0.3, 17] = np.nan
     a[:, 0] = np.nan
     a[: n // 2, 1] = np.nan
     a[:, 2] = np.inf

@@ -126,13 +126,19 @@ def run_metrics(metrics, plant, *, threshold: float, ystar: np.ndarray) -> dict:
     return out
 
 
+#: columns whose medians :func:`column_median` computes together (one buffer of this many rows)
+MEDIAN_COLUMNS = 8
+
+
 def column_median(blocks) -> np.ndarray:
     """``np.nanmedian(np.concatenate(blocks), axis=0)``, the same numbers, faster on many rows.
 
-    The blocks are copied once, transposed, into contiguous rows (one per column); columns
-    without NaN are partitioned in place (numpy's median: the mean of the middle value, or
-    of the two middle values); columns with a NaN go to ``np.nanmedian`` (NaN for an
-    all-NaN column, with its RuntimeWarning).
+    :data:`MEDIAN_COLUMNS` columns at a time are copied, transposed, into the contiguous rows of
+    one reused buffer (a cache line of each block row per copy, and no array of the whole
+    size: a fresh one of 1e5 x 200 doubles cost its page faults, up to 0.5 s); a column without
+    NaN is partitioned in place (numpy's median: the mean of the middle value, or of the two
+    middle values); a column with a NaN goes to ``np.nanmedian`` (NaN for an all-NaN column,
+    with its RuntimeWarning).
 
     Parameters
     ----------
@@ -146,23 +152,26 @@ def column_median(blocks) -> np.ndarray:
     """
     blocks = [blocks] if isinstance(blocks, np.ndarray) else list(blocks)
     n, m = sum(len(b) for b in blocks), blocks[0].shape[1]
-    rows = np.empty((m, n))
-    i = 0
-    for b in blocks:
-        rows[:, i: i + len(b)] = b.T
-        i += len(b)
-    has_nan = np.isnan(rows).any(axis=1)
+    buffer = np.empty((min(m, MEDIAN_COLUMNS), n))
     out = np.empty(m)
-    if has_nan.any():
-        out[has_nan] = np.nanmedian(rows[has_nan].T, axis=0)
-        rows = rows[~has_nan]
     k = n // 2
-    rows.partition(k, axis=1)
-    if n % 2:
-        mid = rows[:, k: k + 1]
-    else:  # the largest value left of k is the other middle one
-        mid = np.stack([rows[:, :k].max(axis=1), rows[:, k]], axis=1)
-    out[~has_nan] = np.mean(mid, axis=1)  # as numpy's median (a mean of one value turns -0 into +0)
+    for c0 in range(0, m, MEDIAN_COLUMNS):
+        c1 = min(m, c0 + MEDIAN_COLUMNS)
+        rows, i = buffer[: c1 - c0], 0
+        for b in blocks:
+            rows[:, i: i + len(b)] = b[:, c0:c1].T
+            i += len(b)
+        has_nan = np.isnan(rows).any(axis=1)
+        part = out[c0:c1]
+        if has_nan.any():
+            part[has_nan] = np.nanmedian(rows[has_nan].T, axis=0)
+            rows = rows[~has_nan]
+        rows.partition(k, axis=1)
+        if n % 2:
+            mid = rows[:, k: k + 1]
+        else:  # the largest value left of k is the other middle one
+            mid = np.stack([rows[:, :k].max(axis=1), rows[:, k]], axis=1)
+        part[~has_nan] = np.mean(mid, axis=1)  # as numpy's median (a mean of one value turns -0 into +0)
     return out
 
 
