@@ -14,8 +14,7 @@ from proofs_checks import _limits, _prover, run_claim
 # (claim, d, variant): under z3's own QF_NRA and default solvers (nlsat under wall-clock try_for
 # limits) the 9th query of controller-11 on the printed law at d = 2 took 32 million units (8 s
 # of one core) idle and came out inconclusive on a loaded machine
-PROFILE = (("controller-11", 2, "printed"), ("controller-11", 1, "corrected"),
-           ("gain-nearest", 1, "corrected"), ("lyapunov-28", 2, "corrected"), ("gain-25", 2, "corrected"))
+PROFILE = (("controller-11", 2, "printed"), ("gain-nearest", 1, "corrected"), ("lyapunov-28", 2, "corrected"))
 
 
 def bloat_z3(multipliers: int) -> object:

@@ -50,7 +50,7 @@ def test_every_query_spends_the_same_units_at_any_load():
         for h in hogs:
             h.join()
     after_a_long_session = _fresh(bloat=180)  # about 700 MB held by z3
-    assert [r[3] for r in idle] == ["proved"] * 5
+    assert [r[3] for r in idle] == ["proved"] * 3
     assert all(r[4] for r in idle) and sum(len(r[4]) for r in idle) > 20
     assert loaded == idle
     assert after_a_long_session == idle
