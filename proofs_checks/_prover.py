@@ -157,9 +157,10 @@ def prove(hyps, claim, *, cases=((),), timeout_ms: int = QUERY_TIMEOUT_MS, varia
 @dataclass(frozen=True)
 class Strategy:
     """One z3 strategy of the portfolio: nlsat (z3's complete procedure for nonlinear real
-    arithmetic) after simplification, with fixed parameters.
+    arithmetic) after simplification, with fixed parameters, or z3's SMT core.
 
-    The pipeline is ``simplify; propagate-values; qfnra-nlsat`` and nothing else: no step of it
+    The pipeline is ``simplify; propagate-values; qfnra-nlsat`` (``simplify; smt`` for the SMT
+    core) and nothing else: no step of it
     runs under a wall-clock limit and none depends on the process's memory use. z3's own
     solvers for these queries do both (``SolverFor("QF_NRA")`` and the default solver run
     nlsat variants under ``try_for`` wall-clock limits, chosen by a probe of the memory z3 has
@@ -170,6 +171,8 @@ class Strategy:
     ----------
     name : str
         Shown in the docs and the tests.
+    core : str
+        "qfnra-nlsat" or "smt": the tactic that decides.
     seed : int or None
         nlsat's random seed (None: z3's default).
     factor : bool
@@ -179,6 +182,7 @@ class Strategy:
     """
 
     name: str
+    core: str = "qfnra-nlsat"
     seed: int | None = None
     factor: bool = True
     first_try: bool = False
@@ -190,9 +194,9 @@ class Strategy:
         def tactic(name):
             return z3.Tactic(name, ctx=ctx)
 
-        if self.name == "smt":
+        if self.core == "smt":
             return z3.Then(tactic("simplify"), tactic("smt"), ctx=ctx).solver()
-        nlsat = tactic("qfnra-nlsat")
+        nlsat = tactic(self.core)
         if self.seed is not None or not self.factor:
             params = {"factor": self.factor} | ({"seed": self.seed} if self.seed is not None else {})
             nlsat = z3.With(nlsat, ctx=ctx, **params)
@@ -209,7 +213,7 @@ SOLVERS = (Strategy("nlsat", first_try=True), Strategy("nlsat-seed11", seed=11, 
 #: for a query outside nlsat's fragment (uninterpreted functions: a model's transcendental
 #: functions abstracted), which every nlsat strategy gives up on before its rlimit: z3's SMT
 #: core (``simplify; smt``: no timer and no probe either)
-OUTSIDE_NLSAT = Strategy("smt")
+OUTSIDE_NLSAT = Strategy("smt", core="smt")
 FIRST_TRY_MS = 2000
 
 
